@@ -1,0 +1,51 @@
+# Two commands set everything up on a fresh machine: `make book` and `make test`.
+# Both create .venv from environment.txt (exact pins) when it is missing or stale.
+
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
+
+.PHONY: venv book test unit nbval bench notebooks sweep clean
+
+venv: $(STAMP)
+
+# The .pth line puts the repository on the venv's path, so notebooks (whose kernel runs
+# in notebooks/) and tests import jibcrane_core without a build step.
+$(STAMP): environment.txt
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r environment.txt
+	echo "$(CURDIR)" > $$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/jibcrane_repo.pth
+	$(BIN)/python -m ipykernel install --sys-prefix --name python3 > /dev/null
+	touch $(STAMP)
+
+# Executes every notebook (jupyter-book, execute_notebooks: force) and builds _build/html;
+# -W turns every Sphinx warning and notebook error into a failure.
+book: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/jupyter-book build . --path-output . -W -n --keep-going
+
+test: unit nbval
+
+unit: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m pytest tests -q
+
+# Re-executes each stored notebook and compares the cells marked # NBVAL_CHECK_OUTPUT.
+nbval: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m pytest --nbval-lax --nbval-current-env -q -p no:cacheprovider $(NOTEBOOKS)
+
+# Refresh the stored outputs of the notebooks (run after editing one).
+notebooks: $(STAMP)
+	cd notebooks && for nb in $(notdir $(NOTEBOOKS)); do \
+	  MPLBACKEND=Agg ../$(BIN)/papermill --cwd . -k python3 $$nb $$nb || exit 1; done
+
+bench: $(STAMP)
+	for b in $(sort $(wildcard tests/benchmarks/bench_*.py)); do \
+	  MPLBACKEND=Agg $(BIN)/python $$b || exit 1; done
+
+SPEC ?=
+sweep: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/python -m jibcrane_core.sweep $(SPEC)
+
+clean:
+	rm -rf _build notebooks/results

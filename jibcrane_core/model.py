@@ -1,0 +1,346 @@
+"""Jib-crane model: plant parameters, eq. (25), the redundant descriptor form (28)-(30),
+the reduced state space (33) and the full nonlinear equations of motion.
+
+Conventions used throughout the package
+---------------------------------------
+* Generalised coordinates ``q = [xi, gamma]``: trolley position [m] and swing angle [rad].
+  The load sits at ``x_p = xi - l sin(gamma)``, ``y_p = -l cos(gamma)``.
+* ``m_j`` is the mass moved by the jib motor *including* the load (trolley + load) and
+  ``m_p`` the load; ``M = m_j - m_p`` is the trolley mass. The Lagrange equations below
+  linearise exactly to eq. (25) with this reading, which is why ``m_j > m_p`` is required.
+* The input ``u = I_j`` is the jib-motor current [A]; the trolley force is ``k_t u``.
+* Augmented state ``x~ = [xi, gamma, xi', gamma', z]`` with ``z' = r - y`` and
+  ``y = xi - l gamma`` (row 5 of eq. (28)); descriptor state
+  ``x~_d = [xi, gamma, xi', gamma', z, xi'', gamma'']``.
+* Uncertain parameter ``theta = (l, l', l'')``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .validation import check_bounds, check_positive, check_real
+
+__all__ = [
+    "CraneParameters",
+    "UncertaintyBox",
+    "mechanical_matrices",
+    "descriptor_matrices",
+    "descriptor_affine_terms",
+    "plant_state_space",
+    "augmented_state_space",
+    "augmented_from_descriptor",
+    "nonlinear_accelerations",
+    "load_position",
+    "pendulum_frequency",
+    "N_AUG",
+    "N_DESC",
+]
+
+N_AUG = 5  # [xi, gamma, xi', gamma', z]
+N_DESC = 7  # N_AUG + [xi'', gamma'']
+
+
+@dataclass(frozen=True)
+class CraneParameters:
+    """Physical parameters of the jib crane, eq. (25).
+
+    The paper does not publish them; the defaults are this book's assumption for a
+    laboratory jib crane (see ``book/intro.md``): a 1.5 kg trolley carrying a 1 kg load,
+    driven by a current-controlled motor with a 25 N/A force constant.
+
+    Parameters
+    ----------
+    m_j : float
+        Trolley plus load mass [kg]; must exceed ``m_p``.
+    m_p : float
+        Load mass [kg], > 0.
+    k_t : float
+        Motor force constant [N/A], > 0.
+    g : float
+        Gravitational acceleration [m/s^2], > 0.
+    """
+
+    m_j: float = 2.5
+    m_p: float = 1.0
+    k_t: float = 25.0
+    g: float = 9.81
+
+    def __post_init__(self):
+        for name in ("m_j", "m_p", "k_t", "g"):
+            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+        if self.m_j <= self.m_p:
+            raise ValueError(
+                f"m_j must be > m_p (m_j is trolley + load), got m_j={self.m_j!r}, m_p={self.m_p!r}"
+            )
+
+    @property
+    def trolley_mass(self):
+        """``M = m_j - m_p`` of eq. (33) (printed there, wrongly, as 1/(m_j - m_p))."""
+        return self.m_j - self.m_p
+
+    def as_dict(self):
+        """Plain dict for JSON results."""
+        return {"m_j": self.m_j, "m_p": self.m_p, "k_t": self.k_t, "g": self.g}
+
+
+@dataclass(frozen=True)
+class UncertaintyBox:
+    """Box of eq. (29) for ``theta = (l, l', l'')``.
+
+    A bound pair may be degenerate (``lower == upper``) to freeze that parameter; the rope
+    length must stay strictly positive.
+    """
+
+    l_bounds: tuple = (0.1, 0.7)
+    ld_bounds: tuple = (-0.2609, 0.2609)
+    ldd_bounds: tuple = (-2.0218, 2.0218)
+    _vertices: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        object.__setattr__(
+            self, "l_bounds", check_bounds("l_bounds", self.l_bounds, lower_min=0.0, strict_lower=True)
+        )
+        object.__setattr__(self, "ld_bounds", check_bounds("ld_bounds", self.ld_bounds))
+        object.__setattr__(self, "ldd_bounds", check_bounds("ldd_bounds", self.ldd_bounds))
+        corners = [sorted(set(b)) for b in (self.l_bounds, self.ld_bounds, self.ldd_bounds)]
+        verts = np.array(list(itertools.product(*corners)), dtype=float)
+        verts.setflags(write=False)
+        object.__setattr__(self, "_vertices", verts)
+
+    @classmethod
+    def frozen(cls, l, ld=0.0, ldd=0.0):
+        """A box collapsed to the single point ``theta = (l, ld, ldd)``."""
+        return cls((l, l), (ld, ld), (ldd, ldd))
+
+    @property
+    def vertices(self):
+        """Distinct vertices of the box, shape ``(n_vertices, 3)`` (8 for a full box)."""
+        return self._vertices
+
+    @property
+    def bounds(self):
+        """The three bound pairs as a ``(3, 2)`` array."""
+        return np.array([self.l_bounds, self.ld_bounds, self.ldd_bounds], dtype=float)
+
+    def contains(self, theta, tol=0.0):
+        """Whether each row of ``theta`` (shape ``(..., 3)``) lies inside the box."""
+        theta = np.asarray(theta, dtype=float)
+        b = self.bounds
+        return np.all((theta >= b[:, 0] - tol) & (theta <= b[:, 1] + tol), axis=-1)
+
+    def grid(self, n):
+        """A tensor grid of ``n`` points per (non-degenerate) axis, shape ``(N, 3)``."""
+        axes = [np.linspace(lo, hi, n if hi > lo else 1) for lo, hi in self.bounds]
+        return np.array(list(itertools.product(*axes)), dtype=float)
+
+    def as_dict(self):
+        """Plain dict for JSON results."""
+        return {
+            "l_bounds": list(self.l_bounds),
+            "ld_bounds": list(self.ld_bounds),
+            "ldd_bounds": list(self.ldd_bounds),
+        }
+
+
+def _theta(theta):
+    theta = np.asarray(theta, dtype=float).reshape(-1)
+    if theta.shape != (3,):
+        raise ValueError(f"theta must be (l, l', l''), got shape {theta.shape}")
+    l = check_real("l", theta[0])
+    if l <= 0:
+        raise ValueError(f"l must be > 0, got {l!r}")
+    return l, check_real("l'", theta[1]), check_real("l''", theta[2])
+
+
+def mechanical_matrices(params, theta):
+    """Matrices ``E(l), F(l'), G(l''), H`` of eq. (25).
+
+    ``E q'' + F q' + G q = H I_j - [F_n, 0]^T`` with ``q = [xi, gamma]``.
+    """
+    l, ld, ldd = _theta(theta)
+    m_j, m_p, k_t, g = params.m_j, params.m_p, params.k_t, params.g
+    E = np.array([[m_j, -m_p * l], [-m_p, m_p * l]])
+    F = np.array([[0.0, -2.0 * m_p * ld], [0.0, 2.0 * m_p * ld]])
+    G = np.array([[0.0, -m_p * ldd], [0.0, m_p * g]])
+    H = np.array([[k_t], [0.0]])
+    return E, F, G, H
+
+
+def descriptor_affine_terms(params):
+    """Affine split ``A~_d(theta) = A~_d0 + sum_i theta_i A~_di`` of eq. (30).
+
+    Returns
+    -------
+    E_d : (7, 7) ndarray
+        ``diag(1, 1, 1, 1, 1, 0, 0)`` of eq. (28).
+    A0 : (7, 7) ndarray
+        The parameter-free part.
+    A_i : (3, 7, 7) ndarray
+        Coefficients of ``l``, ``l'`` and ``l''``.
+    B_d : (7, 1) ndarray
+        Input matrix (``k_t`` in the trolley force balance, row 6).
+
+    Notes
+    -----
+    Row 3 carries its 1 in column 6 (``d/dt xi' = xi''``); the paper prints rows 3 and 4
+    identically (both in column 7), a typo. Rows 6-7 are ``0 = -(E q'' + F q' + G q) + H u``.
+    """
+    m_j, m_p, k_t, g = params.m_j, params.m_p, params.k_t, params.g
+    E_d = np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0])
+    A0 = np.zeros((N_DESC, N_DESC))
+    A0[0, 2] = 1.0  # xi'  = xi'
+    A0[1, 3] = 1.0  # gamma' = gamma'
+    A0[2, 5] = 1.0  # d/dt xi' = xi''   (typo fixed: column 6)
+    A0[3, 6] = 1.0  # d/dt gamma' = gamma''
+    A0[4, 0] = -1.0  # z' = -(xi - l gamma)  (+ r)
+    A0[5, 5] = -m_j
+    A0[6, 1] = -m_p * g
+    A0[6, 5] = m_p
+    A_l = np.zeros((N_DESC, N_DESC))
+    A_l[4, 1] = 1.0
+    A_l[5, 6] = m_p
+    A_l[6, 6] = -m_p
+    A_ld = np.zeros((N_DESC, N_DESC))
+    A_ld[5, 3] = 2.0 * m_p
+    A_ld[6, 3] = -2.0 * m_p
+    A_ldd = np.zeros((N_DESC, N_DESC))
+    A_ldd[5, 1] = m_p
+    B_d = np.zeros((N_DESC, 1))
+    B_d[5, 0] = k_t
+    return E_d, A0, np.stack([A_l, A_ld, A_ldd]), B_d
+
+
+def descriptor_matrices(params, theta):
+    """Redundant descriptor form ``E~_d x~_d' = A~_d(theta) x~_d + B~_d u`` of eq. (28).
+
+    Built entry by entry from eq. (25) (not from the affine split, so that the two can be
+    checked against each other).
+
+    Returns
+    -------
+    E_d, A_d, B_d : ndarray
+        Shapes (7, 7), (7, 7), (7, 1).
+    """
+    l, ld, ldd = _theta(theta)
+    E, F, G, H = mechanical_matrices(params, (l, ld, ldd))
+    E_d = np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0])
+    A_d = np.zeros((N_DESC, N_DESC))
+    A_d[0:2, 2:4] = np.eye(2)  # q' = q'
+    A_d[2:4, 5:7] = np.eye(2)  # (q')' = q''
+    A_d[4, 0:2] = [-1.0, l]  # z' = r - y, y = xi - l gamma
+    A_d[5:7, 0:2] = -G
+    A_d[5:7, 2:4] = -F
+    A_d[5:7, 5:7] = -E
+    B_d = np.zeros((N_DESC, 1))
+    B_d[5:7] = H
+    return E_d, A_d, B_d
+
+
+def plant_state_space(params, theta):
+    """Plant ``x' = A_s x + B_s u`` with ``x = [xi, gamma, xi', gamma']``, eq. (33).
+
+    At ``l' = l'' = 0`` this is eq. (33) with ``M = m_j - m_p``; for non-zero ``l'``,
+    ``l''`` it is ``E(l)^-1`` applied to eq. (25).
+    """
+    E, F, G, H = mechanical_matrices(params, theta)
+    Einv = np.linalg.inv(E)
+    A = np.zeros((4, 4))
+    A[0:2, 2:4] = np.eye(2)
+    A[2:4, 0:2] = -Einv @ G
+    A[2:4, 2:4] = -Einv @ F
+    B = np.zeros((4, 1))
+    B[2:4] = Einv @ H
+    return A, B
+
+
+def augmented_state_space(params, theta):
+    """Plant with the integrator ``z' = r - y`` appended (the 5-state reduced model).
+
+    Returns
+    -------
+    A : (5, 5) ndarray
+    B : (5, 1) ndarray
+        Input matrix of ``u``.
+    B_r : (5, 1) ndarray
+        Input matrix of the reference ``r``.
+    C : (1, 5) ndarray
+        Output ``y = xi - l gamma``.
+    """
+    l = _theta(theta)[0]
+    A_s, B_s = plant_state_space(params, theta)
+    A = np.zeros((N_AUG, N_AUG))
+    A[:4, :4] = A_s
+    C = np.array([[1.0, -l, 0.0, 0.0, 0.0]])
+    A[4, :] = -C[0]
+    B = np.vstack([B_s, [[0.0]]])
+    B_r = np.zeros((N_AUG, 1))
+    B_r[4, 0] = 1.0
+    return A, B, B_r, C
+
+
+def augmented_from_descriptor(E_d, A_d, B_d):
+    """Eliminate the algebraic rows of a descriptor triple (7 states) to the 5-state form.
+
+    ``0 = A21 x + A22 a + B2 u`` gives ``a = -A22^-1 (A21 x + B2 u)``; used to check the
+    descriptor form against :func:`augmented_state_space`.
+    """
+    n = N_AUG
+    if not np.allclose(E_d, np.diag([1.0] * n + [0.0] * (E_d.shape[0] - n))):
+        raise ValueError("E_d must be diag(I_5, 0)")
+    A11, A12 = A_d[:n, :n], A_d[:n, n:]
+    A21, A22 = A_d[n:, :n], A_d[n:, n:]
+    B1, B2 = B_d[:n], B_d[n:]
+    S21 = np.linalg.solve(A22, A21)
+    S2b = np.linalg.solve(A22, B2)
+    return A11 - A12 @ S21, B1 - A12 @ S2b
+
+
+def nonlinear_accelerations(params, q, qd, theta, force):
+    """Full nonlinear equations of motion (Lagrange), returning ``q''``.
+
+    With ``T = 1/2 M xi'^2 + 1/2 m_p |d/dt (x_p, y_p)|^2`` and ``V = -m_p g l cos(gamma)``,
+    ``l(t)`` prescribed by the hoist:
+
+    ``m_j xi'' - m_p l cos(g) gamma'' = f + m_p l'' sin(g) + 2 m_p l' gamma' cos(g) - m_p l gamma'^2 sin(g)``
+
+    ``-m_p cos(g) xi'' + m_p l gamma'' = -2 m_p l' gamma' - m_p g sin(g)``
+
+    Linearised about ``gamma = gamma' = 0`` this is eq. (25).
+
+    Parameters
+    ----------
+    q, qd : array_like, shape (2, ...) 
+        ``[xi, gamma]`` and ``[xi', gamma']``; trailing axes broadcast (batch).
+    theta : array_like, shape (3, ...)
+        ``(l, l', l'')``.
+    force : array_like
+        Net horizontal force on the trolley ``k_t I_j - F_n`` [N].
+    """
+    m_j, m_p, g = params.m_j, params.m_p, params.g
+    gam = np.asarray(q[1], dtype=float)
+    gd = np.asarray(qd[1], dtype=float)
+    l, ld, ldd = (np.asarray(t, dtype=float) for t in theta)
+    s, c = np.sin(gam), np.cos(gam)
+    f = np.asarray(force, dtype=float)
+    # 2x2 mass matrix [[m_j, -m_p l c], [-m_p c, m_p l]] solved in closed form.
+    r1 = f + m_p * ldd * s + 2.0 * m_p * ld * gd * c - m_p * l * gd**2 * s
+    r2 = -2.0 * m_p * ld * gd - m_p * g * s
+    det = m_p * l * (m_j - m_p * c**2)
+    xidd = (m_p * l * r1 + m_p * l * c * r2) / det
+    gdd = (m_p * c * r1 + m_j * r2) / det
+    return np.array([xidd, gdd])
+
+
+def load_position(xi, gamma, l):
+    """Horizontal load position ``x_p = xi - l sin(gamma)`` (the output of Fig. 3)."""
+    return np.asarray(xi) - np.asarray(l) * np.sin(gamma)
+
+
+def pendulum_frequency(params, l):
+    """Open-loop swing frequency ``sqrt(m_j g / (M l))`` [rad/s] of eq. (33) (free trolley)."""
+    l = np.asarray(l, dtype=float)
+    return np.sqrt(params.m_j * params.g / (params.trolley_mass * l))

@@ -1,0 +1,153 @@
+"""Input validation shared by every module and every notebook ``parameters`` cell.
+
+Each check raises ``ValueError`` whose message starts with the parameter's name and
+states the rule it broke, so that a bad papermill parameter is reported before any
+LMI is built or any simulation is started.
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Real
+
+import numpy as np
+
+__all__ = [
+    "check_real",
+    "check_positive",
+    "check_nonnegative",
+    "check_bounds",
+    "check_vector",
+    "validate_parameters",
+    "NOTEBOOK_PARAMETER_RULES",
+]
+
+
+def check_real(name, value):
+    """Return ``value`` as a finite float or raise ``ValueError`` naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return value
+
+
+def check_positive(name, value):
+    """Return ``value`` as a float after checking it is finite and > 0."""
+    value = check_real(name, value)
+    if value <= 0.0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+    return value
+
+
+def check_nonnegative(name, value):
+    """Return ``value`` as a float after checking it is finite and >= 0."""
+    value = check_real(name, value)
+    if value < 0.0:
+        raise ValueError(f"{name} must be >= 0, got {value!r}")
+    return value
+
+
+def check_bounds(name, pair, *, allow_degenerate=True, lower_min=None, strict_lower=False):
+    """Return a ``(lower, upper)`` float pair after checking its rules.
+
+    Parameters
+    ----------
+    name : str
+        Parameter name used in the error message.
+    pair : sequence of two reals
+        ``(lower, upper)``.
+    allow_degenerate : bool
+        Whether ``lower == upper`` (a frozen parameter) is allowed.
+    lower_min : float, optional
+        The lower bound must be ``>= lower_min`` (``> lower_min`` if ``strict_lower``).
+    """
+    try:
+        items = list(pair)
+    except TypeError:
+        raise ValueError(f"{name} must be a pair (lower, upper), got {pair!r}") from None
+    if len(items) != 2:
+        raise ValueError(f"{name} must be a pair (lower, upper), got {len(items)} values")
+    lower = check_real(f"{name}[0]", items[0])
+    upper = check_real(f"{name}[1]", items[1])
+    if lower > upper:
+        raise ValueError(f"{name} is reversed: lower {lower!r} > upper {upper!r}")
+    if not allow_degenerate and lower == upper:
+        raise ValueError(f"{name} must have lower < upper, got ({lower!r}, {upper!r})")
+    if lower_min is not None:
+        if strict_lower and lower <= lower_min:
+            raise ValueError(f"{name} lower bound must be > {lower_min}, got {lower!r}")
+        if not strict_lower and lower < lower_min:
+            raise ValueError(f"{name} lower bound must be >= {lower_min}, got {lower!r}")
+    return (lower, upper)
+
+
+def check_vector(name, values, length, *, nonnegative=False):
+    """Return ``values`` as a float array of ``length`` finite entries."""
+    if isinstance(values, (str, bytes)):
+        raise ValueError(f"{name} must be {length} numbers, got a string {values!r}")
+    try:
+        items = list(values)
+    except TypeError:
+        raise ValueError(f"{name} must be {length} numbers, got {values!r}") from None
+    if len(items) != length:
+        raise ValueError(f"{name} must have exactly {length} values, got {len(items)}")
+    checker = check_nonnegative if nonnegative else check_real
+    return np.array([checker(f"{name}[{i}]", v) for i, v in enumerate(items)], dtype=float)
+
+
+def _check_path(name, value):
+    if not isinstance(value, str) or not value.strip():
+        raise ValueError(f"{name} must be a non-empty path string, got {value!r}")
+    return value
+
+
+def _check_symmetric_bounds(name, pair):
+    return check_bounds(name, pair)
+
+
+# One rule per notebook parameter name; every notebook that takes a parameter uses the
+# same name, so the same rule applies everywhere.
+NOTEBOOK_PARAMETER_RULES = {
+    "m_j": check_positive,
+    "m_p": check_positive,
+    "k_t": check_positive,
+    "g": check_positive,
+    "l_bounds": lambda n, v: check_bounds(n, v, lower_min=0.0, strict_lower=True),
+    "ld_bounds": check_bounds,
+    "ldd_bounds": check_bounds,
+    "Q_diag": lambda n, v: check_vector(n, v, 7, nonnegative=True),
+    "R": check_positive,
+    "gamma_s": check_positive,
+    "sigma": check_nonnegative,
+    "phi1_bounds": check_bounds,
+    "phi3_bounds": check_bounds,
+    "r": check_real,
+    "t_final": check_positive,
+    "results_path": _check_path,
+}
+
+
+def validate_parameters(**params):
+    """Validate notebook parameters by name and return them converted.
+
+    Every name in :data:`NOTEBOOK_PARAMETER_RULES` is checked by its rule; cross-parameter
+    rules (``m_j > m_p``) are checked too. Names without a rule are returned unchanged so
+    that notebook-specific parameters can be validated by the module that uses them.
+
+    Raises
+    ------
+    ValueError
+        Naming the first parameter that breaks its rule.
+    """
+    out = {}
+    for name, value in params.items():
+        rule = NOTEBOOK_PARAMETER_RULES.get(name)
+        out[name] = rule(name, value) if rule is not None else value
+    if "m_j" in out and "m_p" in out and out["m_j"] <= out["m_p"]:
+        raise ValueError(
+            f"m_j must be > m_p (m_j is trolley + load, m_j - m_p the trolley mass), "
+            f"got m_j={out['m_j']!r}, m_p={out['m_p']!r}"
+        )
+    return out
