@@ -344,3 +344,74 @@ def pendulum_frequency(params, l):
     """Open-loop swing frequency ``sqrt(m_j g / (M l))`` [rad/s] of eq. (33) (free trolley)."""
     l = np.asarray(l, dtype=float)
     return np.sqrt(params.m_j * params.g / (params.trolley_mass * l))
+
+
+# --- Consistency checks between the model forms (used by notebook 01 and the tests) -----
+
+
+def _matched_max_distance(a, b):
+    """Largest distance between two eigenvalue sets after optimal one-to-one pairing."""
+    from scipy.optimize import linear_sum_assignment
+
+    a, b = np.asarray(a), np.asarray(b)
+    if a.size != b.size:
+        return np.inf
+    cost = np.abs(a[:, None] - b[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    return float(cost[rows, cols].max())
+
+
+def descriptor_eigenvalue_mismatch(params, theta, K=None):
+    """Distance between the finite generalised eigenvalues of (A~_d - B~_d [K 0], E~_d),
+    eq. (28), and the eigenvalues of the 5-state reduced model ``A - B K``, relative to the
+    largest eigenvalue.
+
+    ``K`` (5 gains, ``u = -K x~``; default none) closes the loop: in open loop the
+    integrator row never shows in the eigenvalues (``z`` has a zero column), under
+    feedback it does. Returns ``inf`` unless the pencil has exactly 5 finite eigenvalues.
+    """
+    import scipy.linalg as sla
+
+    K = np.zeros(N_AUG) if K is None else np.asarray(K, dtype=float).reshape(N_AUG)
+    E_d, A_d, B_d = descriptor_matrices(params, theta)
+    K_d = np.concatenate([K, np.zeros(N_DESC - N_AUG)])[None, :]
+    w_desc = sla.eigvals(A_d - B_d @ K_d, E_d)
+    w_desc = w_desc[np.isfinite(w_desc)]
+    A, B, _, _ = augmented_state_space(params, theta)
+    w_red = np.linalg.eigvals(A - B @ K[None, :])
+    return _matched_max_distance(w_desc, w_red) / max(1.0, float(np.abs(w_red).max()))
+
+
+def affine_split_error(params, theta):
+    """Largest entry of ``A~_d0 + sum theta_i A~_di - A~_d(theta)`` (eq. 30 vs eq. 28)."""
+    _, A0, A_i, _ = descriptor_affine_terms(params)
+    _, A_d, _ = descriptor_matrices(params, theta)
+    return float(np.abs(A0 + np.tensordot(np.asarray(theta, float), A_i, axes=1) - A_d).max())
+
+
+def nonlinear_jacobian(params, theta, x0=None, step=1e-6):
+    """Central-difference Jacobians ``(A, B)`` of the Lagrange equations about ``x0``.
+
+    ``x0 = [xi, gamma, xi', gamma']`` (default: rest), input ``u = I_j`` (force ``k_t u``).
+    At ``gamma = gamma' = 0`` they must equal :func:`plant_state_space` (eq. 25).
+    """
+    x0 = np.zeros(4) if x0 is None else np.asarray(x0, dtype=float)
+
+    def f(x, u):
+        qdd = nonlinear_accelerations(params, x[:2], x[2:], theta, params.k_t * u)
+        return np.concatenate([x[2:], qdd])
+
+    A = np.empty((4, 4))
+    for j in range(4):
+        dx = np.zeros(4)
+        dx[j] = step
+        A[:, j] = (f(x0 + dx, 0.0) - f(x0 - dx, 0.0)) / (2 * step)
+    B = ((f(x0, step) - f(x0, -step)) / (2 * step))[:, None]
+    return A, B
+
+
+def linearisation_error(params, theta, x0=None):
+    """Largest entry of (finite-difference Jacobian of the Lagrange EOM) - eq. (25) model."""
+    A_fd, B_fd = nonlinear_jacobian(params, theta, x0)
+    A_s, B_s = plant_state_space(params, theta)
+    return float(max(np.abs(A_fd - A_s).max(), np.abs(B_fd - B_s).max()))
