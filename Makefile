@@ -5,6 +5,8 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# Kernels must draw inline (stored PNGs, book figures) whatever the caller's MPLBACKEND is.
+NB_ENV := MPLBACKEND=module://matplotlib_inline.backend_inline
 NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
 
 .PHONY: venv book test unit nbval bench notebooks sweep clean
@@ -23,7 +25,7 @@ $(STAMP): environment.txt
 # Executes every notebook (jupyter-book, execute_notebooks: force) and builds _build/html;
 # -W turns every Sphinx warning and notebook error into a failure.
 book: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/jupyter-book build . --path-output . -W -n --keep-going
+	$(NB_ENV) $(BIN)/jupyter-book build . --path-output . -W -n --keep-going
 
 test: unit nbval
 
@@ -32,12 +34,12 @@ unit: $(STAMP)
 
 # Re-executes each stored notebook and compares the cells marked # NBVAL_CHECK_OUTPUT.
 nbval: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m pytest --nbval-lax --nbval-current-env -q -p no:cacheprovider $(NOTEBOOKS)
+	$(NB_ENV) $(BIN)/python -m pytest --nbval-lax --nbval-current-env -q -p no:cacheprovider $(NOTEBOOKS)
 
 # Refresh the stored outputs of the notebooks (run after editing one).
 notebooks: $(STAMP)
 	cd notebooks && for nb in $(notdir $(NOTEBOOKS)); do \
-	  MPLBACKEND=Agg ../$(BIN)/papermill --cwd . -k python3 $$nb $$nb || exit 1; done
+	  $(NB_ENV) ../$(BIN)/papermill --cwd . -k python3 $$nb $$nb || exit 1; done
 
 bench: $(STAMP)
 	for b in $(sort $(wildcard tests/benchmarks/bench_*.py)); do \

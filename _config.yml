@@ -1,0 +1,43 @@
+# Jupyter Book 1.x configuration (Sphinx based; builds offline).
+title: "Adaptive control of a jib crane: a reproducible book"
+author: The jibcrane reproduction team
+copyright: "2026"
+only_build_toc_files: true
+exclude_patterns: [.venv, _build, tests, .pytest_cache, "**/.pytest_cache", "**/.ipynb_checkpoints", sweeps, runs]
+
+execute:
+  # Every notebook is executed at each build with its default parameters; an error in any
+  # cell fails the build (allow_errors false, and make book passes -W).
+  execute_notebooks: force
+  timeout: 600
+  allow_errors: false
+  run_in_temp: false
+  stderr_output: show
+
+parse:
+  myst_enable_extensions:
+    - dollarmath
+    - amsmath
+    - colon_fence
+    - deflist
+  myst_dmath_double_inline: true
+
+bibtex_bibfiles:
+  - book/references.bib
+
+html:
+  use_issues_button: false
+  use_repository_button: false
+  home_page_in_navbar: true
+
+sphinx:
+  config:
+    numfig: true
+    math_numfig: true
+    math_eqref_format: "({number})"
+    bibtex_reference_style: author_year
+    suppress_warnings: ["mystnb.unknown_mime_type"]
+    nb_merge_streams: true
+    html_theme_options:
+      use_download_button: true
+      show_toc_level: 2
