@@ -1,0 +1,656 @@
+"""Adaptive layer: reference model (eq. 12), P of eq. (15), the sigma-modification law
+(13)-(14), and the quadratic-stability test of Theorem 2 (eqs. 18-23, 35).
+
+Conventions (fixed for the package)
+-----------------------------------
+* Plant state ``x_s = [xi, gamma, xi', gamma']``, integrator ``z' = r - y``,
+  ``y = xi - l gamma``; nominal control ``u_nom = -K_x x_s - K_I z`` (``u = -K x~``). With the
+  printed ``K_I = -0.0236`` this is ``+0.0236 * int(r - y)``, i.e. the integral gain of eq. (11)
+  is ``-K_I``.
+* The matched uncertainty enters as ``B_s (u + W^T phi(x_s))`` (eq. 9) and the control is
+  ``u = u_nom - u_ad`` with ``u_ad = W_hat^T phi`` (eqs. 10, 13).
+
+Which state carries the error (a design decision)
+-------------------------------------------------
+The reference model is the nominal closed loop *including its own integrator*
+``z_m' = r - y_m`` (eq. 12 as it is used in eq. 16). Subtracting plant and model, both with
+their integrators, the error ``e = [x_m - x_s; z_m - z]`` (5 states) obeys exactly
+
+    e' = A_m e + B_ad W_tilde^T phi(x_s),   A_m = [[A_s - B_s K_x, -B_s K_I], [-C_s, 0]],
+
+with ``B_ad = [B_s; 0]`` -- eq. (16). On the 4-state plant alone the error is *not* closed:
+``(x_m - x_s)' = (A_s - B_s K_x)(x_m - x_s) - B_s K_I (z_m - z) + ...`` is driven by the
+integrator mismatch, so eq. (16) with a 4x4 ``A_m`` holds only if ``z_m = z`` for all time.
+Hence ``A_m`` here is the 5x5 nominal closed-loop matrix ``A - B K`` of the augmented model,
+``P`` is 5x5 and ``e`` is 5-dimensional. The paper's ``A_m = A_s - B_s K_x`` (typo fixed: the
+printed eq. (33) has ``+``) is the upper-left block (``ReferenceModel.A_m_plant``) and its
+``B_m = B_s K_I`` (with eq. (11)'s sign of ``K_I``) is ``ReferenceModel.B_m_plant = -B_s K_I``
+with this package's ``K_I``.
+
+Dependence on the rope length
+-----------------------------
+``A_m(l) = A_0 + p A_p + l A_l`` with ``p = 1/l`` (``B_s`` carries ``1/l``, ``C_s`` carries
+``l``), not affine in ``l``. The two end points of ``l`` therefore do not by themselves
+certify the interior; :func:`l_cover_points` also offers the triangle of the chord and the two
+end-point tangents of the hyperbola ``p = 1/l`` in the ``(l, p)`` plane, which contains the
+whole curve, so an LMI affine in ``(l, p)`` that holds at its three corners holds for every
+``l`` in the interval.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from .model import augmented_state_space, plant_state_space
+from .validation import check_bounds, check_nonnegative, check_positive, check_real, check_vector
+
+__all__ = [
+    "DEFAULT_GAMMA_S",
+    "DEFAULT_SIGMA",
+    "PAPER_PHI1_BOUNDS",
+    "PAPER_PHI3_BOUNDS",
+    "N_ERROR",
+    "N_BASIS",
+    "ReferenceModel",
+    "reference_model",
+    "reference_model_rhs",
+    "closed_loop_matrices",
+    "l_cover_points",
+    "basis_phi",
+    "adaptive_input",
+    "adaptive_law_rate",
+    "LyapunovPResult",
+    "lyapunov_P",
+    "lyapunov_margins",
+    "error_system_matrix",
+    "theorem2_vertices",
+    "closed_form_certificate",
+    "theorem2_margins",
+    "Theorem2Result",
+    "theorem2_vertex_lmi",
+]
+
+DEFAULT_GAMMA_S = 5.5e-5  # adaptive gain of section 3
+DEFAULT_SIGMA = 5e-5  # sigma-modification gain of section 3
+PAPER_PHI1_BOUNDS = (-1.1, 1.1)  # xi range of eq. (34)
+PAPER_PHI3_BOUNDS = (-0.3, 0.3)  # xi' range of eq. (34)
+N_ERROR = 5  # e = [x_m - x_s; z_m - z]
+N_BASIS = 4  # phi = [xi, 0, xi', 0]
+
+# Clarabel tolerances. Eq. (15) is normalised so its margin is ~1: the 1e-8 defaults are
+# ample (1e-10 ends "optimal_inaccurate" on the triangle cover). The Theorem 2 margin is
+# O(sigma) ~ 1e-6 after normalisation, so that solve needs 1e-10 to keep several digits.
+_P_SETTINGS = {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-9, "max_iter": 200}
+_THEOREM2_SETTINGS = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10,
+                      "max_iter": 200}
+
+
+# --------------------------------------------------------------------------------------
+# Certification (used until / unless jibcrane_core.lmi provides the shared helper)
+# --------------------------------------------------------------------------------------
+try:  # the Theorem 1 module owns the shared error type once it exists
+    from .lmi import LMICertificationError  # type: ignore
+except ImportError:  # pragma: no cover - depends on the teammate's module being present
+    class LMICertificationError(RuntimeError):
+        """An LMI solve whose outcome is not certified (bad status or non-positive margin).
+
+        Attributes
+        ----------
+        status : str
+            Solver status string.
+        margins : dict
+            Margins re-evaluated with numpy at the returned point (may be empty).
+        """
+
+        def __init__(self, status, margins, message):
+            super().__init__(f"{message} (status={status!r}, margins={margins!r})")
+            self.status = status
+            self.margins = margins
+
+
+def _min_eig(S):
+    """Smallest eigenvalue of the symmetric part of ``S``."""
+    S = np.asarray(S, dtype=float)
+    return float(np.linalg.eigvalsh(0.5 * (S + S.T))[0])
+
+
+def _solve_certified(problem, solver_settings):
+    """Solve a cvxpy problem with Clarabel; refuse anything but status ``optimal``."""
+    import cvxpy as cp
+
+    t0 = time.perf_counter()
+    try:
+        problem.solve(solver=cp.CLARABEL, **solver_settings)
+    except cp.error.SolverError as exc:
+        raise LMICertificationError("solver_error", {}, f"Clarabel failed: {exc}") from exc
+    elapsed = time.perf_counter() - t0
+    status = problem.status
+    if status != cp.OPTIMAL:
+        raise LMICertificationError(status, {}, "LMI solve not certified: status is not optimal")
+    stats = problem.solver_stats
+    return {
+        "solver": "CLARABEL",
+        "settings": dict(solver_settings),
+        "status": status,
+        "iterations": getattr(stats, "num_iters", None),
+        "solve_time_s": elapsed,
+        "solver_time_s": getattr(stats, "solve_time", None),
+    }
+
+
+# --------------------------------------------------------------------------------------
+# Reference model, eq. (12) with its integrator
+# --------------------------------------------------------------------------------------
+def _gains(K_x, K_I):
+    K_I = np.ravel(np.asarray(K_I, dtype=float))
+    if K_I.size != 1:
+        raise ValueError(f"K_I must be a single number, got {K_I.size} values")
+    return check_vector("K_x", np.ravel(K_x), 4), check_real("K_I", K_I[0])
+
+
+@dataclass(frozen=True)
+class ReferenceModel:
+    """Matrices of the reference model of eq. (12) at a frozen rope length ``l``.
+
+    ``x_m' = A_m x_m + B_r r`` with ``x_m = [xi_m, gamma_m, xi_m', gamma_m', z_m]``.
+
+    Attributes
+    ----------
+    l : float
+    A_m : (5, 5) ndarray
+        Nominal closed loop ``[[A_s - B_s K_x, -B_s K_I], [-C_s, 0]]`` (the error matrix of
+        eq. 16).
+    B_r : (5, 1) ndarray
+        Reference input ``[0, 0, 0, 0, 1]^T`` (``z_m' = r - y_m``).
+    C_m : (1, 5) ndarray
+        Output ``y_m = xi_m - l gamma_m``.
+    B_ad : (5, 1) ndarray
+        Matched input direction ``[B_s; 0]`` through which ``W^T phi`` and ``u_ad`` enter.
+    A_m_plant : (4, 4) ndarray
+        ``A_s - B_s K_x``, the paper's ``A_m`` (eq. 12/33 with the sign typo fixed).
+    B_m_plant : (4, 1) ndarray
+        ``-B_s K_I``, the paper's ``B_m = B_s K_I`` in eq. (11)'s sign of ``K_I``.
+    """
+
+    l: float
+    A_m: np.ndarray
+    B_r: np.ndarray
+    C_m: np.ndarray
+    B_ad: np.ndarray
+    A_m_plant: np.ndarray
+    B_m_plant: np.ndarray
+
+    @property
+    def eigenvalues(self):
+        """Eigenvalues of ``A_m`` (5-state), sorted by real part."""
+        w = np.linalg.eigvals(self.A_m)
+        return w[np.argsort(w.real)]
+
+
+def reference_model(params, K_x, K_I, l):
+    """Reference model of eq. (12) (with integrator, as used in eq. 16) at rope length ``l``.
+
+    Built from :func:`jibcrane_core.model.augmented_state_space` at ``theta = (l, 0, 0)``:
+    ``A_m = A - B K`` with ``K = [K_x | K_I]``.
+
+    Parameters
+    ----------
+    params : CraneParameters
+    K_x : array_like, shape (4,)
+    K_I : float
+    l : float
+        Rope length [m], > 0.
+
+    Returns
+    -------
+    ReferenceModel
+    """
+    K_x, K_I = _gains(K_x, K_I)
+    l = check_positive("l", l)
+    A, B, B_r, C = augmented_state_space(params, (l, 0.0, 0.0))
+    K = np.append(K_x, K_I)[None, :]
+    A_s, B_s = A[:4, :4], B[:4]
+    return ReferenceModel(
+        l=l,
+        A_m=A - B @ K,
+        B_r=B_r,
+        C_m=C,
+        B_ad=B,
+        A_m_plant=A_s - B_s @ K_x[None, :],
+        B_m_plant=-B_s * K_I,
+    )
+
+
+def reference_model_rhs(model, x_m, r):
+    """Right-hand side ``x_m' = A_m x_m + B_r r`` of the reference model, eq. (12).
+
+    Vectorised: ``x_m`` has shape ``(5,)`` or ``(5, N)`` and ``r`` is a scalar or ``(N,)``.
+    """
+    x_m = np.asarray(x_m, dtype=float)
+    return model.A_m @ x_m + np.multiply.outer(model.B_r[:, 0], np.asarray(r, dtype=float))
+
+
+def closed_loop_matrices(params, K_x, K_I, l, p=None):
+    """``A_m`` and ``B_ad`` as affine functions of ``(l, p)``; ``p = 1/l`` on the physical curve.
+
+    ``A_s`` and ``B_s`` of eq. (33) are affine in ``p = 1/l`` (the pendulum row) and ``C_s`` is
+    affine in ``l``; evaluating with independent ``(l, p)`` gives the matrices at the corners of
+    a polytope covering ``l -> (l, 1/l)`` (see :func:`l_cover_points`).
+
+    Returns
+    -------
+    A_m : (5, 5) ndarray
+    B_ad : (5, 1) ndarray
+    """
+    K_x, K_I = _gains(K_x, K_I)
+    l = check_positive("l", l)
+    p = 1.0 / l if p is None else check_positive("p", p)
+    # exact affine-in-1/l split of eq. (33), taken from the model at l = 1 and l = 1/2
+    A1, B1 = plant_state_space(params, (1.0, 0.0, 0.0))
+    A2, B2 = plant_state_space(params, (0.5, 0.0, 0.0))
+    A_s = A1 + (p - 1.0) * (A2 - A1)
+    B_s = B1 + (p - 1.0) * (B2 - B1)
+    A_m = np.zeros((N_ERROR, N_ERROR))
+    A_m[:4, :4] = A_s - B_s @ K_x[None, :]
+    A_m[:4, 4] = -B_s[:, 0] * K_I
+    A_m[4, :4] = [-1.0, l, 0.0, 0.0]
+    return A_m, np.vstack([B_s, [[0.0]]])
+
+
+def l_cover_points(l_bounds, cover="endpoints"):
+    """Points ``(l, p)`` at which an ``(l, 1/l)``-affine LMI is imposed.
+
+    Parameters
+    ----------
+    l_bounds : pair
+        ``(l_min, l_max)``, ``l_min > 0``.
+    cover : {"endpoints", "triangle"}
+        ``"endpoints"``: the paper's two ends ``(l, 1/l)`` -- *not* sufficient for the interior.
+        ``"triangle"``: the ends plus the intersection of the end-point tangents of ``p = 1/l``,
+        ``(2 l0 l1 / (l0 + l1), 2 / (l0 + l1))``. Since ``1/l`` is convex the curve lies below
+        the chord and above both tangents, i.e. inside this triangle: an LMI affine in
+        ``(l, p)`` that holds at the three corners holds on the whole interval.
+
+    Returns
+    -------
+    (n, 2) ndarray
+    """
+    l0, l1 = check_bounds("l_bounds", l_bounds, lower_min=0.0, strict_lower=True)
+    if cover not in ("endpoints", "triangle"):
+        raise ValueError(f"cover must be 'endpoints' or 'triangle', got {cover!r}")
+    pts = [(l0, 1.0 / l0)] if l0 == l1 else [(l0, 1.0 / l0), (l1, 1.0 / l1)]
+    if cover == "triangle" and l1 > l0:
+        pts.append((2.0 * l0 * l1 / (l0 + l1), 2.0 / (l0 + l1)))
+    return np.array(pts, dtype=float)
+
+
+# --------------------------------------------------------------------------------------
+# Adaptive law, eqs. (13)-(14), (34)
+# --------------------------------------------------------------------------------------
+def basis_phi(x_s):
+    """Basis of eq. (34): ``phi(x_s) = [xi, 0, xi', 0]``.
+
+    ``x_s`` has shape ``(4, ...)`` or ``(5, ...)`` (plant state, optionally with ``z``);
+    trailing axes are a batch. Returns shape ``(4, ...)``.
+    """
+    x_s = np.asarray(x_s, dtype=float)
+    if x_s.ndim == 0 or x_s.shape[0] not in (4, 5):
+        raise ValueError(f"x_s must have 4 or 5 rows (state along axis 0), got shape {x_s.shape}")
+    phi = np.zeros((N_BASIS,) + x_s.shape[1:])
+    phi[0] = x_s[0]
+    phi[2] = x_s[2]
+    return phi
+
+
+def adaptive_input(W_hat, phi):
+    """Adaptive signal ``u_ad = W_hat^T phi`` of eq. (13); ``u = u_nom - u_ad`` (eq. 10).
+
+    ``W_hat`` and ``phi`` have shape ``(4, ...)`` (broadcasting); returns shape ``(...)``.
+    """
+    return np.sum(np.asarray(W_hat, dtype=float) * np.asarray(phi, dtype=float), axis=0)
+
+
+def adaptive_law_rate(W_hat, phi, e, PB, gamma_s=DEFAULT_GAMMA_S, sigma=DEFAULT_SIGMA):
+    """Sigma-modification law of eq. (14): ``W_hat' = -gamma_s phi (e^T P B) - sigma W_hat``.
+
+    Parameters
+    ----------
+    W_hat : array_like, shape (4, ...)
+    phi : array_like, shape (4, ...)
+        Basis :func:`basis_phi` of the *plant* state.
+    e : array_like, shape (5, ...)
+        Tracking error ``x_m - x_s`` including the integrator, ``[x_m - x_s; z_m - z]``.
+    PB : array_like, shape (5,)
+        ``P @ B_ad`` with ``B_ad = [B_s(l); 0]`` at the *current* rope length (the
+        cancellation behind Theorem 2 needs the same ``B`` as in the plant).
+    gamma_s : float, > 0
+    sigma : float, >= 0
+
+    Returns
+    -------
+    ndarray, shape of ``W_hat`` broadcast with ``phi``.
+    """
+    gamma_s = check_positive("gamma_s", gamma_s)
+    sigma = check_nonnegative("sigma", sigma)
+    PB = np.ravel(np.asarray(PB, dtype=float))
+    e = np.asarray(e, dtype=float)
+    if e.shape[0] != PB.size:
+        raise ValueError(f"e must have {PB.size} rows to match PB, got shape {e.shape}")
+    eTPB = np.tensordot(PB, e, axes=(0, 0))
+    return -gamma_s * np.asarray(phi, dtype=float) * eTPB - sigma * np.asarray(W_hat, dtype=float)
+
+
+# --------------------------------------------------------------------------------------
+# P of eq. (15)
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class LyapunovPResult:
+    """Common Lyapunov matrix of eq. (15) with its certification record.
+
+    Attributes
+    ----------
+    P : (5, 5) ndarray
+    points : (n, 2) ndarray
+        The ``(l, p)`` points imposed (see :func:`l_cover_points`).
+    margins : ndarray
+        ``-lambda_max(A_m^T P + P A_m)`` at each point (numpy, after the solve).
+    p_margin : float
+        Worst of ``margins`` -- the certified strict-inequality margin of eq. (15).
+    info : dict
+        solver, settings, status, iterations, solve_time_s, margins, lmi_margin,
+        normalisation, normalisation_residual.
+    """
+
+    P: np.ndarray
+    points: np.ndarray
+    margins: np.ndarray
+    p_margin: float
+    info: dict = field(repr=False)
+
+
+def lyapunov_margins(params, K_x, K_I, P, l_values):
+    """``-lambda_max(A_m(l)^T P + P A_m(l))`` for each ``l`` (eq. 15 margin; > 0 means it holds)."""
+    P = np.asarray(P, dtype=float)
+    out = []
+    for l in np.atleast_1d(np.asarray(l_values, dtype=float)):
+        A_m = reference_model(params, K_x, K_I, l).A_m
+        out.append(-float(np.linalg.eigvalsh(A_m.T @ P + P @ A_m)[-1]))
+    return np.array(out)
+
+
+def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
+               min_margin=1e-8, solver_settings=None):
+    """Common ``P > 0`` of eq. (15) for ``A_m(l)`` at the rope-length vertices, by an LMI.
+
+    Normalisation: ``A_m^T P + P A_m <= -Q`` at every point, minimise ``trace(P)``
+    (``Q = I_5`` by default). For a single ``A_m`` the unique minimiser is the Lyapunov
+    solution of ``A_m^T P + P A_m = -Q`` (every feasible ``P`` dominates it), so this is the
+    textbook MRAC choice extended to a common ``P``. Eq. (15) leaves the scale free:
+    ``Q -> c Q`` gives ``P -> c P``, and since the law (14) uses ``gamma_s P`` it is the same
+    as ``gamma_s -> c gamma_s``. The reported ``gamma_s`` therefore means "per unit ``Q = I``".
+
+    Parameters
+    ----------
+    params : CraneParameters
+    K_x, K_I : gains of ``u = -K_x x_s - K_I z``.
+    l_bounds : pair
+    Q : (5, 5) array_like, optional
+        Positive-definite decay weight of the normalisation.
+    cover : {"endpoints", "triangle"}
+        Points imposed, :func:`l_cover_points`. The paper's choice is ``"endpoints"``.
+    min_margin : float
+        Certified margin required: ``lambda_min(P)`` and ``-lambda_max(A_m^T P + P A_m)``
+        at every point must exceed it.
+    solver_settings : dict, optional
+        Overrides of the Clarabel settings.
+
+    Returns
+    -------
+    LyapunovPResult
+
+    Raises
+    ------
+    ValueError
+        Bad bounds or gains, non-Hurwitz ``A_m`` at a point, non-positive-definite ``Q``.
+    LMICertificationError
+        Solver status other than optimal, or a numpy-evaluated margin below ``min_margin``.
+    """
+    import cvxpy as cp
+
+    K_x, K_I = _gains(K_x, K_I)
+    points = l_cover_points(l_bounds, cover)
+    min_margin = check_positive("min_margin", min_margin)
+    Q = np.eye(N_ERROR) if Q is None else np.asarray(Q, dtype=float)
+    if Q.shape != (N_ERROR, N_ERROR) or not np.allclose(Q, Q.T) or _min_eig(Q) <= 0:
+        raise ValueError(f"Q must be a symmetric positive-definite 5x5 matrix, got {Q!r}")
+    A_list = [closed_loop_matrices(params, K_x, K_I, l, p)[0] for l, p in points]
+    for (l, p), A_m in zip(points, A_list):
+        if np.max(np.linalg.eigvals(A_m).real) >= 0:
+            raise ValueError(f"A_m is not Hurwitz at (l, 1/l-point)=({l}, {p}): the gain K "
+                             "does not stabilise the nominal loop, eq. (15) has no solution")
+    # Diagonal congruence P = T P_hat T with T^2 = diag of the Lyapunov solutions at the
+    # points: same feasible set and optimum, but P_hat has ~unit diagonal (the common P
+    # spans ~3 decades with a fast loop pole, which Clarabel otherwise ends "inaccurate").
+    P_lyap = sum(scipy.linalg.solve_continuous_lyapunov(A.T, -Q) for A in A_list) / len(A_list)
+    T = np.sqrt(np.diag(P_lyap))
+    Tinv = 1.0 / T
+    P_hat = cp.Variable((N_ERROR, N_ERROR), symmetric=True)
+    Q_hat = Tinv[:, None] * Q * Tinv[None, :]
+    cons = []
+    for A_m in A_list:
+        A_hat = T[:, None] * A_m * Tinv[None, :]
+        M = A_hat.T @ P_hat + P_hat @ A_hat
+        cons.append(0.5 * (M + M.T) << -Q_hat)
+    prob = cp.Problem(cp.Minimize(cp.sum(cp.multiply(T ** 2, cp.diag(P_hat)))), cons)
+    settings = dict(_P_SETTINGS, **(solver_settings or {}))
+    info = _solve_certified(prob, settings)
+    P = T[:, None] * P_hat.value * T[None, :]
+    P_val = 0.5 * (P + P.T)
+    margins = np.array([-float(np.linalg.eigvalsh(A.T @ P_val + P_val @ A)[-1]) for A in A_list])
+    p_min = float(np.linalg.eigvalsh(P_val)[0])
+    norm_res = min(_min_eig(-(A.T @ P_val + P_val @ A) - Q) for A in A_list)
+    cert = {"lambda_min_P": p_min, "eq15_margin": margins.tolist()}
+    info.update(margins=cert, lmi_margin=float(min(p_min, margins.min())),
+                normalisation="A_m^T P + P A_m <= -Q, minimise trace(P)",
+                normalisation_residual=norm_res, cover=cover, points=points.tolist())
+    if p_min <= min_margin or margins.min() <= min_margin:
+        raise LMICertificationError(info["status"], cert,
+                                    f"eq. (15) not certified: margin below {min_margin}")
+    return LyapunovPResult(P=P_val, points=points, margins=margins,
+                           p_margin=float(margins.min()), info=info)
+
+
+# --------------------------------------------------------------------------------------
+# Theorem 2, eqs. (18)-(23), (35)
+# --------------------------------------------------------------------------------------
+def error_system_matrix(A_m, B_ad, P, phi, gamma_s=DEFAULT_GAMMA_S, sigma=DEFAULT_SIGMA,
+                        scaled=False):
+    """``A_bar(rho)`` of eq. (18) for a frozen basis value ``rho = phi``.
+
+    ``A_bar = [[A_m, B_ad phi^T], [-gamma_s phi B_ad^T P, -sigma I]]`` on
+    ``zeta = [e; W_tilde]``. With ``scaled=True`` returns ``D A_bar D^-1`` for
+    ``D = diag(I, gamma_s^(-1/2) I)`` (coordinates ``[e; W_tilde / sqrt(gamma_s)]``), in
+    which the closed-form certificate is ``diag(P, I)`` instead of ``diag(P, I / gamma_s)``.
+    """
+    gamma_s = check_positive("gamma_s", gamma_s)
+    sigma = check_nonnegative("sigma", sigma)
+    A_m = np.asarray(A_m, dtype=float)
+    B = np.asarray(B_ad, dtype=float).reshape(-1, 1)
+    phi = np.asarray(phi, dtype=float).reshape(-1, 1)
+    n, nw = A_m.shape[0], phi.shape[0]
+    s = np.sqrt(gamma_s) if scaled else 1.0  # D A_bar D^-1 multiplies / divides by sqrt(gamma_s)
+    top_right = s * (B @ phi.T)
+    bottom_left = -(gamma_s / s) * phi @ (B.T @ np.asarray(P, dtype=float))
+    return np.block([[A_m, top_right], [bottom_left, -sigma * np.eye(nw)]])
+
+
+def theorem2_vertices(phi1_bounds=PAPER_PHI1_BOUNDS, phi3_bounds=PAPER_PHI3_BOUNDS,
+                      l_bounds=(0.1, 0.7), cover="endpoints"):
+    """Vertices ``(phi1, phi3, l, p)`` of the Theorem 2 test, eq. (35).
+
+    ``phi1 in phi1_bounds`` x ``phi3 in phi3_bounds`` x the ``l`` points of
+    :func:`l_cover_points` (``p = 1/l`` at the paper's end points). 8 for the paper's data.
+    """
+    f1 = check_bounds("phi1_bounds", phi1_bounds)
+    f3 = check_bounds("phi3_bounds", phi3_bounds)
+    pts = l_cover_points(l_bounds, cover)
+    rows = [(a, b, l, p) for l, p in pts for a in sorted(set(f1)) for b in sorted(set(f3))]
+    return np.array(rows, dtype=float)
+
+
+def _vertex_matrices(params, K_x, K_I, P, vertices, gamma_s, sigma, scaled):
+    mats = []
+    for phi1, phi3, l, p in vertices:
+        A_m, B_ad = closed_loop_matrices(params, K_x, K_I, l, p)
+        phi = np.array([phi1, 0.0, phi3, 0.0])
+        mats.append(error_system_matrix(A_m, B_ad, P, phi, gamma_s, sigma, scaled=scaled))
+    return mats
+
+
+def closed_form_certificate(P, gamma_s=DEFAULT_GAMMA_S, n_basis=N_BASIS, scaled=False):
+    """Closed-form Theorem 2 certificate ``X = diag(P, gamma_s^-1 I)`` (NOTES.md).
+
+    With it the cross terms of eq. (19) cancel for every ``rho``:
+    ``A_bar^T X + X A_bar = diag(A_m^T P + P A_m, -2 sigma / gamma_s I)``.
+    ``scaled=True`` gives the same certificate in the coordinates of
+    :func:`error_system_matrix` (``scaled=True``): ``diag(P, I)``.
+    """
+    gamma_s = check_positive("gamma_s", gamma_s)
+    P = np.asarray(P, dtype=float)
+    w = 1.0 if scaled else 1.0 / gamma_s
+    return np.block([[P, np.zeros((P.shape[0], n_basis))],
+                     [np.zeros((n_basis, P.shape[0])), w * np.eye(n_basis)]])
+
+
+def theorem2_margins(X, A_bars):
+    """Per-vertex margin ``-lambda_max(A_bar^T X + X A_bar)`` of eq. (23) (> 0: it holds)."""
+    X = np.asarray(X, dtype=float)
+    return np.array([-float(np.linalg.eigvalsh(A.T @ X + X @ A)[-1]) for A in A_bars])
+
+
+@dataclass(frozen=True)
+class Theorem2Result:
+    """Outcome of the Theorem 2 vertex LMI.
+
+    Attributes
+    ----------
+    X : (9, 9) ndarray
+        Certificate in the original coordinates ``zeta = [e; W_tilde]`` (eq. 23).
+    X_scaled : (9, 9) ndarray
+        The solver's variable, coordinates ``[e; W_tilde / sqrt(gamma_s)]``, ``trace = 9``.
+    vertices : (n, 4) ndarray
+        ``(phi1, phi3, l, p)`` rows.
+    vertex_margins : ndarray
+        ``-lambda_max(A_bar^T X_s + X_s A_bar)`` per vertex, scaled coordinates (numpy).
+    vertex_margins_original : ndarray
+        The same in original coordinates with ``X``.
+    margin : float
+        Certified worst-vertex margin, ``min(lambda_min(X_s), min(vertex_margins))``.
+    closed_form_margin : float
+        The same quantity for ``diag(P, I)`` normalised to trace 9 (NOTES.md certificate).
+    info : dict
+    """
+
+    X: np.ndarray
+    X_scaled: np.ndarray
+    vertices: np.ndarray
+    vertex_margins: np.ndarray
+    vertex_margins_original: np.ndarray
+    margin: float
+    closed_form_margin: float
+    info: dict = field(repr=False)
+
+
+def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=DEFAULT_GAMMA_S, sigma=DEFAULT_SIGMA,
+                        phi1_bounds=PAPER_PHI1_BOUNDS, phi3_bounds=PAPER_PHI3_BOUNDS,
+                        l_bounds=(0.1, 0.7), cover="endpoints", min_margin=1e-8,
+                        solver_settings=None):
+    """Quadratic stability of eq. (22) at the vertices of eq. (35): the LMI (23) of Theorem 2.
+
+    Solved in the coordinates ``[e; W_tilde / sqrt(gamma_s)]`` (:func:`error_system_matrix`
+    with ``scaled=True``), where the closed-form certificate is ``diag(P, I)`` rather than
+    ``diag(P, 1.8e4 I)``; the original-coordinate certificate is ``X = D X_s D``. The LMI is
+    normalised as
+
+        maximise t  s.t.  X_s >= t I,  A_bar_v^T X_s + X_s A_bar_v <= -t I (every vertex v),
+                          trace(X_s) = 9,
+
+    so ``t`` is a scale-free margin and the closed-form point (rescaled to trace 9) is
+    feasible: the solver's ``t`` must be at least its margin. Directions of ``W_tilde``
+    orthogonal to ``phi`` decay at exactly ``sigma``, so ``t = O(sigma)``; with ``sigma = 0``
+    no strict certificate exists and this raises :class:`LMICertificationError`.
+
+    Parameters
+    ----------
+    params, K_x, K_I : plant and gain (``A_m``, ``B_ad`` at each vertex).
+    P : (5, 5) array_like
+        The ``P`` of eq. (15) used in the law.
+    gamma_s : float, > 0
+    sigma : float, >= 0
+    phi1_bounds, phi3_bounds, l_bounds : pairs
+    cover : {"endpoints", "triangle"}
+        ``l`` points (:func:`l_cover_points`); ``"endpoints"`` is the paper's 8-vertex test.
+    min_margin : float
+        Required numpy-evaluated margin (scaled coordinates, trace 9).
+    solver_settings : dict, optional
+
+    Returns
+    -------
+    Theorem2Result
+
+    Raises
+    ------
+    ValueError
+        Bad ``gamma_s`` (<= 0), ``sigma`` (< 0), reversed bounds, wrong ``P`` shape.
+    LMICertificationError
+        Status other than optimal or a margin below ``min_margin`` at some vertex.
+    """
+    import cvxpy as cp
+
+    gamma_s = check_positive("gamma_s", gamma_s)
+    sigma = check_nonnegative("sigma", sigma)
+    vertices = theorem2_vertices(phi1_bounds, phi3_bounds, l_bounds, cover)
+    K_x, K_I = _gains(K_x, K_I)
+    min_margin = check_positive("min_margin", min_margin)
+    P = np.asarray(P, dtype=float)
+    if P.shape != (N_ERROR, N_ERROR):
+        raise ValueError(f"P must be 5x5, got shape {P.shape}")
+    mats = _vertex_matrices(params, K_x, K_I, P, vertices, gamma_s, sigma, scaled=True)
+    n = mats[0].shape[0]
+    X = cp.Variable((n, n), symmetric=True)
+    t = cp.Variable()
+    eye = np.eye(n)
+    cons = [X - t * eye >> 0, cp.trace(X) == n]
+    for A in mats:
+        M = A.T @ X + X @ A
+        cons.append(-0.5 * (M + M.T) - t * eye >> 0)
+    prob = cp.Problem(cp.Maximize(t), cons)
+    settings = dict(_THEOREM2_SETTINGS, **(solver_settings or {}))
+    info = _solve_certified(prob, settings)
+    X_s = 0.5 * (X.value + X.value.T)
+    vm = theorem2_margins(X_s, mats)
+    x_min = float(np.linalg.eigvalsh(X_s)[0])
+    D = np.diag(np.r_[np.ones(N_ERROR), np.full(n - N_ERROR, gamma_s ** -0.5)])
+    X_orig = D @ X_s @ D
+    mats_orig = _vertex_matrices(params, K_x, K_I, P, vertices, gamma_s, sigma, scaled=False)
+    vm_orig = theorem2_margins(X_orig, mats_orig)
+    X_cf = closed_form_certificate(P, gamma_s, n - N_ERROR, scaled=True)
+    X_cf *= n / np.trace(X_cf)
+    cf_margin = float(min(np.linalg.eigvalsh(X_cf)[0], theorem2_margins(X_cf, mats).min()))
+    margin = float(min(x_min, vm.min()))
+    cert = {"lambda_min_X_scaled": x_min, "vertex_margins": vm.tolist(),
+            "lambda_min_X": float(np.linalg.eigvalsh(X_orig)[0]),
+            "vertex_margins_original": vm_orig.tolist(), "solver_t": float(t.value)}
+    info.update(margins=cert, lmi_margin=margin, closed_form_margin=cf_margin,
+                normalisation="scaled coords [e; W~/sqrt(gamma_s)], trace(X_s)=9, max t",
+                cover=cover, n_vertices=len(vertices))
+    if margin <= min_margin or vm_orig.min() <= 0.0:
+        raise LMICertificationError(info["status"], cert,
+                                    f"Theorem 2 not certified: margin {margin:.3e} <= {min_margin}")
+    return Theorem2Result(X=X_orig, X_scaled=X_s, vertices=vertices, vertex_margins=vm,
+                          vertex_margins_original=vm_orig, margin=margin,
+                          closed_form_margin=cf_margin, info=info)
