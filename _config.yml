@@ -38,6 +38,7 @@ sphinx:
     bibtex_reference_style: author_year
     suppress_warnings: ["mystnb.unknown_mime_type"]
     nb_merge_streams: true
+    nb_execution_show_tb: true
     html_theme_options:
       use_download_button: true
       show_toc_level: 2

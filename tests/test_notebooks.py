@@ -1,0 +1,59 @@
+"""Notebooks driven through papermill: bad parameters stop at the validation cell.
+
+nbval (make nbval) re-executes every notebook with its defaults; these tests check the
+other half of the contract: a bad value passed as a papermill parameter is rejected by the
+core with an error naming the parameter, in the cell right after the parameters cell,
+i.e. before any heavy work.
+"""
+
+from pathlib import Path
+
+import pytest
+
+papermill = pytest.importorskip("papermill")
+
+NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
+
+# notebook stem -> list of (parameter overrides, expected start of the error message)
+BAD_PARAMETERS = {
+    "01_descriptor_model": [
+        ({"m_p": -1.0}, "m_p must be > 0"),
+        ({"m_j": 1.0, "m_p": 1.0}, "m_j must be > m_p"),
+        ({"l_bounds": [0.7, 0.1]}, "l_bounds is reversed"),
+    ],
+}
+
+CASES = [(stem, params, message) for stem, cases in BAD_PARAMETERS.items()
+         for params, message in cases if (NOTEBOOKS / f"{stem}.ipynb").exists()]
+
+
+def _parameters_cell_index(nb):
+    for i, cell in enumerate(nb.cells):
+        if "parameters" in cell.metadata.get("tags", []):
+            return i
+    raise AssertionError("no parameters cell")
+
+
+@pytest.mark.parametrize("stem, params, message", CASES,
+                         ids=[f"{s}-{'-'.join(p)}" for s, p, _ in CASES])
+def test_bad_papermill_parameter_is_rejected_before_any_work(tmp_path, stem, params, message):
+    out = tmp_path / f"{stem}.ipynb"
+    params = {**params, "results_path": str(tmp_path / "results.json")}
+    with pytest.raises(papermill.PapermillExecutionError) as info:
+        papermill.execute_notebook(str(NOTEBOOKS / f"{stem}.ipynb"), str(out), parameters=params,
+                                   kernel_name="python3", cwd=str(NOTEBOOKS), progress_bar=False)
+    err = info.value
+    assert err.ename == "ValueError"
+    assert err.evalue.startswith(message), err.evalue
+    # The failing cell is the first code cell after the injected parameters (papermill
+    # inserts "injected-parameters" right after the tagged cell): nothing heavy ran before.
+    import nbformat
+
+    nb = nbformat.read(out, as_version=4)
+    failing = [i for i, c in enumerate(nb.cells)
+               if c.cell_type == "code" and any(o.get("output_type") == "error" for o in c.get("outputs", []))]
+    injected = next(i for i, c in enumerate(nb.cells)
+                    if "injected-parameters" in c.metadata.get("tags", []))
+    next_code = next(i for i in range(injected + 1, len(nb.cells)) if nb.cells[i].cell_type == "code")
+    assert failing == [next_code]
+    assert not (tmp_path / "results.json").exists()
