@@ -1,0 +1,899 @@
+"""Parameter sweeps over a notebook with papermill: spec, point keys, run folders, summary.
+
+A sweep spec (YAML) names a notebook and the parameter sets to run it with::
+
+    name: qr_scaling                    # optional, defaults to the spec file's stem
+    notebook: 02_robust_lq.ipynb        # relative to the repository or to notebooks/
+    fixed: {l_bounds: [0.1, 0.7]}       # merged into every point
+    grid:                               # cartesian product of the lists
+      R: [0.1, 1.0, 10.0]
+    points:                             # explicit parameter sets, added to the grid's
+      - {R: -1.0}
+    monte_carlo:                        # optional: every set above x `samples` random draws
+      samples: 20
+      seed: 1
+      distributions:
+        friction_scale: {uniform: [0.5, 1.5]}     # also loguniform, normal, choice; `size`
+    timeout_s: 600                      # per-cell papermill timeout
+
+Point sets = (grid product, or nothing) + points; if ``monte_carlo`` is given every set is
+crossed with each draw (draws are reproducible from the seed). ``fixed`` fills in what a set
+does not give.
+
+Each point runs through ``papermill.execute_notebook`` (kernel ``python3``, cwd = the
+notebook's folder) and ends in its own run folder ``<out>/<sweep name>/<key>/`` holding
+``notebook.ipynb`` (executed), ``results.json`` (the notebook's ``results_path``) and
+``status.json``. The key is a hash of the notebook's code and of the canonical JSON of the
+point's parameters, so re-running a sweep skips points already done, redoes failed or missing
+ones, and a changed notebook gets new keys. The client process is the only writer of run
+folders, and every file is written atomically (temp file + rename), so a sweep killed at any
+moment leaves only complete run folders.
+
+Execution is parallel over local cores by default (``concurrent.futures.ProcessPoolExecutor``)
+or, given a scheduler address, on a ``dask.distributed`` cluster; the worker needs the
+package importable and receives the notebook's content with the task, it does not need the
+run folders. A progress bar (tqdm) counts finished points.
+
+Errors are kept apart by when they can be known:
+
+* spec errors (malformed spec, unknown notebook, a parameter name the notebook's
+  ``parameters`` cell does not define) raise :class:`SweepSpecError` before anything runs;
+* a bad value in one point (``R = -1``, a non-numeric ``Q_diag`` entry) fails that point only.
+  Values with a rule in :data:`jibcrane_core.validation.NOTEBOOK_PARAMETER_RULES` are checked
+  before a kernel is started (``error_stage = "prevalidation"``); everything else (e.g. a box
+  for which no robust controller exists) fails inside the notebook and the exception's name
+  and message are recorded (``error_stage = "notebook"``). ``error_parameter`` is the
+  parameter the message names (this package's messages start with it).
+
+Command line: ``python -m jibcrane_core.sweep SPEC [--scheduler ADDRESS] [--workers N]
+[--out DIR] [--limit N] [--dry-run]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import concurrent.futures
+import csv
+import hashlib
+import io
+import itertools
+import json
+import math
+import multiprocessing
+import os
+import socket
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+from .results import to_jsonable, write_results
+from .validation import NOTEBOOK_PARAMETER_RULES, validate_parameters
+
+__all__ = [
+    "SweepSpecError",
+    "SweepSpec",
+    "SweepPoint",
+    "SweepReport",
+    "REPO_ROOT",
+    "TIMING_COLUMNS",
+    "load_spec",
+    "notebook_parameter_names",
+    "notebook_code_hash",
+    "point_key",
+    "execute_point",
+    "run_sweep",
+    "collect_summary",
+    "write_summary",
+    "read_summary",
+    "summary_grid",
+    "main",
+]
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+NOTEBOOKS_DIR = REPO_ROOT / "notebooks"
+DEFAULT_OUT = REPO_ROOT / "runs"
+KERNEL_NAME = "python3"
+RESERVED_PARAMETERS = ("results_path",)
+SPEC_KEYS = {"name", "notebook", "description", "fixed", "grid", "points", "monte_carlo",
+             "timeout_s"}
+DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
+# Columns that legitimately differ between two runs of the same sweep (compare without them).
+TIMING_COLUMNS = ("started_at", "finished_at", "duration_s", "worker")
+STATUS_FILE = "status.json"
+RESULTS_FILE = "results.json"
+NOTEBOOK_FILE = "notebook.ipynb"
+# Lists longer than this are left out of the summary (time series, matrices): it holds scalars.
+MAX_FLAT_LIST = 12
+
+
+class SweepSpecError(ValueError):
+    """A sweep spec that cannot run: malformed, unknown notebook or unknown parameter name."""
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One parameter set of a sweep, with its key (run-folder name)."""
+
+    key: str
+    parameters: dict
+
+
+@dataclass
+class SweepSpec:
+    """A validated sweep: notebook, its accepted parameter names and the points to run."""
+
+    name: str
+    notebook: Path
+    notebook_source: str
+    notebook_hash: str
+    accepted_parameters: tuple
+    points: list
+    timeout_s: float = 600.0
+    description: str = ""
+    spec_path: Path | None = None
+
+    @property
+    def notebook_label(self):
+        """The notebook's path relative to the repository when inside it."""
+        try:
+            return str(self.notebook.relative_to(REPO_ROOT))
+        except ValueError:
+            return str(self.notebook)
+
+
+@dataclass
+class SweepReport:
+    """What a call of :func:`run_sweep` did."""
+
+    name: str
+    run_dir: Path
+    summary_path: Path
+    total: int
+    skipped: int
+    executed: int
+    done: int
+    failed: int
+    pending: int
+    wall_time_s: float
+    executed_keys: list = field(default_factory=list)
+
+    def __str__(self):
+        return (f"sweep {self.name}: {self.total} points, {self.skipped} already done, "
+                f"{self.executed} executed this run; now {self.done} done, {self.failed} failed, "
+                f"{self.pending} not run; {self.wall_time_s:.1f} s; summary {self.summary_path}")
+
+
+# --------------------------------------------------------------------------------------------
+# Spec
+# --------------------------------------------------------------------------------------------
+
+def resolve_notebook(name, spec_dir=None):
+    """Path of the notebook ``name``: absolute, or relative to the repo, notebooks/ or the spec."""
+    if not isinstance(name, str) or not name.strip():
+        raise SweepSpecError(f"notebook must be a non-empty path string, got {name!r}")
+    candidates = [Path(name)] if Path(name).is_absolute() else [
+        REPO_ROOT / name, NOTEBOOKS_DIR / name] + ([Path(spec_dir) / name] if spec_dir else [])
+    for path in candidates:
+        if path.is_file() and path.suffix == ".ipynb":
+            return path.resolve()
+    raise SweepSpecError(
+        f"notebook {name!r} not found (looked for " + ", ".join(str(c) for c in candidates) + ")")
+
+
+def _read_notebook(path):
+    try:
+        with open(path) as fh:
+            return fh.read()
+    except OSError as exc:
+        raise SweepSpecError(f"notebook {str(path)!r} cannot be read: {exc}") from None
+
+
+def notebook_parameter_names(notebook_source):
+    """Names assigned in the notebook's single ``parameters``-tagged cell (parsed with ``ast``).
+
+    Raises
+    ------
+    SweepSpecError
+        If the notebook has no or several ``parameters`` cells, or the cell does not parse.
+    """
+    nb = json.loads(notebook_source)
+    cells = [c for c in nb.get("cells", []) if c.get("cell_type") == "code"
+             and "parameters" in c.get("metadata", {}).get("tags", [])]
+    if len(cells) != 1:
+        raise SweepSpecError(f"the notebook must have exactly one code cell tagged 'parameters', "
+                             f"found {len(cells)}")
+    source = cells[0]["source"]
+    source = "".join(source) if isinstance(source, list) else source
+    try:
+        tree = ast.parse(source)
+    except SyntaxError as exc:
+        raise SweepSpecError(f"the notebook's parameters cell does not parse: {exc}") from None
+    names = []
+    for node in tree.body:
+        targets = node.targets if isinstance(node, ast.Assign) else (
+            [node.target] if isinstance(node, ast.AnnAssign) else [])
+        for target in targets:
+            for sub in ast.walk(target):
+                if isinstance(sub, ast.Name) and sub.id not in names:
+                    names.append(sub.id)
+    return tuple(names)
+
+
+def notebook_code_hash(notebook_source):
+    """SHA-256 of the notebook's code cells (sources and order) and kernel.
+
+    Stored outputs and markdown do not enter: re-executing a notebook in place or editing its
+    prose keeps the points of a sweep valid; changing any code makes them new points.
+    """
+    nb = json.loads(notebook_source)
+    digest = hashlib.sha256(KERNEL_NAME.encode())
+    for cell in nb.get("cells", []):
+        if cell.get("cell_type") == "code":
+            source = cell["source"]
+            source = "".join(source) if isinstance(source, list) else source
+            digest.update(b"\x00cell\x00" + source.encode())
+    return digest.hexdigest()
+
+
+def _canonical(value):
+    # Integers and floats of equal value hash alike (1 and 1.0 are the same R).
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        value = float(value)
+        return value if math.isfinite(value) else repr(value)
+    if isinstance(value, dict):
+        return {str(k): _canonical(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_canonical(v) for v in value]
+    return repr(value)
+
+
+def canonical_json(parameters):
+    """Canonical JSON of a parameter set (sorted keys, numbers as floats)."""
+    return json.dumps(_canonical(parameters), sort_keys=True, separators=(",", ":"))
+
+
+def point_key(notebook_hash, parameters):
+    """Run-folder key of a point: hash of the notebook code hash and the parameters' JSON."""
+    digest = hashlib.sha256((notebook_hash + "\x00" + canonical_json(parameters)).encode())
+    return digest.hexdigest()[:16]
+
+
+def _check_mapping(name, value):
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise SweepSpecError(f"{name} must be a mapping of parameter name to value, got "
+                             f"{type(value).__name__}")
+    return dict(value)
+
+
+def _draw(rng, name, dist):
+    if not isinstance(dist, dict):
+        raise SweepSpecError(f"monte_carlo.distributions.{name} must be a mapping like "
+                             f"{{uniform: [low, high]}}, got {dist!r}")
+    kinds = [k for k in dist if k in DISTRIBUTIONS]
+    extra = set(dist) - set(DISTRIBUTIONS) - {"size"}
+    if len(kinds) != 1 or extra:
+        raise SweepSpecError(f"monte_carlo.distributions.{name} needs exactly one of "
+                             f"{DISTRIBUTIONS} (and optionally size), got {sorted(dist)}")
+    kind, args = kinds[0], dist[kinds[0]]
+    size = dist.get("size")
+    if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 1):
+        raise SweepSpecError(f"monte_carlo.distributions.{name}.size must be an integer >= 1")
+    if kind == "choice":
+        if not isinstance(args, list) or not args:
+            raise SweepSpecError(f"monte_carlo.distributions.{name}.choice must be a non-empty list")
+        idx = rng.integers(len(args), size=size)
+        return [args[i] for i in idx] if size is not None else args[int(idx)]
+    if (not isinstance(args, list) or len(args) != 2
+            or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args)):
+        raise SweepSpecError(f"monte_carlo.distributions.{name}.{kind} must be two numbers")
+    a, b = float(args[0]), float(args[1])
+    if kind == "uniform":
+        if a > b:
+            raise SweepSpecError(f"monte_carlo.distributions.{name}.uniform is reversed: {a} > {b}")
+        out = rng.uniform(a, b, size=size)
+    elif kind == "loguniform":
+        if not 0 < a <= b:
+            raise SweepSpecError(f"monte_carlo.distributions.{name}.loguniform needs 0 < low <= high")
+        out = np.exp(rng.uniform(np.log(a), np.log(b), size=size))
+    else:
+        if b < 0:
+            raise SweepSpecError(f"monte_carlo.distributions.{name}.normal needs std >= 0")
+        out = rng.normal(a, b, size=size)
+    return out.tolist() if size is not None else float(out)
+
+
+def _monte_carlo_draws(mc):
+    if not isinstance(mc, dict):
+        raise SweepSpecError("monte_carlo must be a mapping with samples, seed, distributions")
+    unknown = set(mc) - {"samples", "seed", "distributions"}
+    if unknown:
+        raise SweepSpecError(f"monte_carlo has unknown keys {sorted(unknown)}")
+    samples, seed = mc.get("samples"), mc.get("seed")
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raise SweepSpecError(f"monte_carlo.samples must be an integer >= 1, got {samples!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise SweepSpecError(f"monte_carlo.seed must be an integer (draws must be "
+                             f"reproducible for re-runs to skip done points), got {seed!r}")
+    dists = _check_mapping("monte_carlo.distributions", mc.get("distributions"))
+    if not dists:
+        raise SweepSpecError("monte_carlo.distributions must name at least one parameter")
+    rng = np.random.default_rng(seed)
+    # Draw sample by sample, names in spec order, so adding samples keeps earlier draws.
+    return [{name: _draw(rng, name, dists[name]) for name in dists} for _ in range(samples)]
+
+
+def load_spec(spec, *, spec_path=None):
+    """Read and validate a sweep spec (a YAML path or an already parsed mapping).
+
+    Every parameter name used anywhere in the spec must be assigned in the notebook's
+    ``parameters`` cell, and ``results_path`` is reserved (the sweep sets it per point).
+
+    Returns
+    -------
+    SweepSpec
+
+    Raises
+    ------
+    SweepSpecError
+        Malformed spec, unknown notebook, unknown parameter name, no points.
+    """
+    spec_dir = None
+    if not isinstance(spec, dict):
+        spec_path = Path(spec)
+        if not spec_path.is_file():
+            raise SweepSpecError(f"sweep spec {str(spec_path)!r} not found")
+        import yaml
+
+        try:
+            with open(spec_path) as fh:
+                spec = yaml.safe_load(fh)
+        except yaml.YAMLError as exc:
+            raise SweepSpecError(f"sweep spec {str(spec_path)!r} is not valid YAML: {exc}") from None
+        if not isinstance(spec, dict):
+            raise SweepSpecError(f"sweep spec {str(spec_path)!r} must be a YAML mapping")
+    if spec_path is not None:
+        spec_dir = Path(spec_path).resolve().parent
+    unknown_keys = set(spec) - SPEC_KEYS
+    if unknown_keys:
+        raise SweepSpecError(f"sweep spec has unknown keys {sorted(unknown_keys)}; "
+                             f"allowed: {sorted(SPEC_KEYS)}")
+    name = spec.get("name") or (Path(spec_path).stem if spec_path is not None else None)
+    if not isinstance(name, str) or not name or any(c in name for c in "/\\ ") or name in (".", ".."):
+        raise SweepSpecError(f"name must be a non-empty folder name without '/', '\\' or "
+                             f"spaces, got {name!r}")
+    if "notebook" not in spec:
+        raise SweepSpecError("sweep spec must name a notebook")
+    notebook = resolve_notebook(spec["notebook"], spec_dir)
+    source = _read_notebook(notebook)
+    try:
+        accepted = notebook_parameter_names(source)
+    except json.JSONDecodeError as exc:
+        raise SweepSpecError(f"notebook {str(notebook)!r} is not valid JSON: {exc}") from None
+    nb_hash = notebook_code_hash(source)
+
+    fixed = _check_mapping("fixed", spec.get("fixed"))
+    grid = _check_mapping("grid", spec.get("grid"))
+    for gname, values in grid.items():
+        if not isinstance(values, list) or not values:
+            raise SweepSpecError(f"grid.{gname} must be a non-empty list of values, got {values!r}")
+    points = spec.get("points") or []
+    if not isinstance(points, list) or not all(isinstance(p, dict) for p in points):
+        raise SweepSpecError("points must be a list of mappings (parameter name -> value)")
+    sets = []
+    if grid:
+        names = list(grid)
+        sets += [dict(zip(names, combo)) for combo in itertools.product(*(grid[n] for n in names))]
+    sets += [dict(p) for p in points]
+    if "monte_carlo" in spec:
+        draws = _monte_carlo_draws(spec["monte_carlo"])
+        sets = [{**s, **d} for s in (sets or [{}]) for d in draws]
+    if not sets:
+        raise SweepSpecError("sweep spec gives no points: add a grid, points or monte_carlo")
+
+    used = set(fixed) | set(grid) | {n for s in sets for n in s}
+    reserved = sorted(used & set(RESERVED_PARAMETERS))
+    if reserved:
+        raise SweepSpecError(f"parameter(s) {reserved} are set by the sweep itself (each point "
+                             f"writes into its run folder); remove them from the spec")
+    unknown = sorted(used - set(accepted))
+    if unknown:
+        raise SweepSpecError(
+            f"unknown parameter name(s) {unknown} for notebook {notebook.name}; its parameters "
+            f"cell defines {list(accepted)}")
+
+    timeout = spec.get("timeout_s", 600.0)
+    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or timeout <= 0:
+        raise SweepSpecError(f"timeout_s must be a number > 0, got {timeout!r}")
+
+    seen = {}
+    for s in sets:
+        merged = {**fixed, **s}
+        key = point_key(nb_hash, merged)
+        seen.setdefault(key, SweepPoint(key, merged))  # duplicates run once
+    return SweepSpec(name=name, notebook=notebook, notebook_source=source,
+                     notebook_hash=nb_hash, accepted_parameters=accepted,
+                     points=list(seen.values()), timeout_s=float(timeout),
+                     description=str(spec.get("description", "")),
+                     spec_path=Path(spec_path).resolve() if spec_path is not None else None)
+
+
+# --------------------------------------------------------------------------------------------
+# One point
+# --------------------------------------------------------------------------------------------
+
+def _now():
+    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+
+
+def _parameter_named(message, names):
+    """The parameter a validation message starts with (``'R must be > 0'`` -> ``'R'``)."""
+    head = str(message).strip().split(" ", 1)[0].split("[", 1)[0].strip(":,'\"")
+    return head if head in names else None
+
+
+def prevalidate(parameters):
+    """Check the values that have a shared rule; return ``None`` or the ``ValueError`` message."""
+    ruled = {k: v for k, v in parameters.items() if k in NOTEBOOK_PARAMETER_RULES
+             or k in ("m_j", "m_p")}
+    try:
+        validate_parameters(**ruled)
+    except ValueError as exc:
+        return str(exc)
+    return None
+
+
+def _kernel_config(scratch):
+    # IPC (unix-socket) transport in the point's own scratch folder: kernels started at the
+    # same moment by parallel workers can neither be handed the same TCP port (jupyter_client
+    # picks free ports before the kernel binds them: "Address already in use") nor share the
+    # default "kernel-ipc-N" socket names of a common cwd (cross-talk: "Invalid Signature").
+    from traitlets.config import Config
+
+    return Config({"KernelManager": {"transport": "ipc", "ip": str(Path(scratch) / "kernel")}})
+
+
+def execute_point(task):
+    """Run one point through papermill in a scratch folder; return its outcome as a dict.
+
+    ``task`` holds ``key``, ``parameters``, ``notebook_source``, ``notebook_name``, ``cwd``
+    (used when it exists on this machine) and ``timeout_s``. Runs on a worker (local process
+    or dask worker): it never touches the run folders, the client writes them. Never raises
+    for a failing notebook; the exception's name and message go into the outcome.
+    """
+    import papermill
+    from papermill.exceptions import PapermillExecutionError
+
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    started, t0 = _now(), time.perf_counter()
+    outcome = {"key": task["key"], "started_at": started,
+               "worker": f"{socket.gethostname()}:{os.getpid()}",
+               "error_name": "", "error": "", "error_parameter": "", "error_stage": "",
+               "results": None, "executed_notebook": None}
+    cwd = task.get("cwd")
+    with tempfile.TemporaryDirectory(prefix=f"sweep-{task['key']}-") as scratch:
+        scratch = Path(scratch)
+        src, out_nb = scratch / "input.ipynb", scratch / NOTEBOOK_FILE
+        results_path = scratch / RESULTS_FILE
+        src.write_text(task["notebook_source"])
+        params = dict(task["parameters"], results_path=str(results_path))
+        try:
+            papermill.execute_notebook(
+                str(src), str(out_nb), parameters=params, kernel_name=KERNEL_NAME,
+                cwd=cwd if cwd and Path(cwd).is_dir() else str(scratch),
+                progress_bar=False, log_output=False, execution_timeout=task["timeout_s"],
+                config=_kernel_config(scratch))
+            if results_path.is_file():
+                with open(results_path) as fh:
+                    outcome["results"] = json.load(fh)
+                outcome["status"] = "done"
+            else:
+                outcome.update(status="failed", error_name="MissingResults", error_stage="notebook",
+                               error="the notebook ran but did not write results_path")
+        except PapermillExecutionError as exc:
+            outcome.update(status="failed", error_name=exc.ename, error=str(exc.evalue),
+                           error_stage="notebook", error_cell=exc.exec_count)
+        except Exception as exc:  # kernel death, timeout, bad notebook: a failed point
+            outcome.update(status="failed", error_name=type(exc).__name__, error=str(exc),
+                           error_stage="execution")
+        if out_nb.is_file():
+            outcome["executed_notebook"] = out_nb.read_text()
+    outcome["finished_at"] = _now()
+    outcome["duration_s"] = time.perf_counter() - t0
+    return outcome
+
+
+# --------------------------------------------------------------------------------------------
+# Run folders
+# --------------------------------------------------------------------------------------------
+
+def _atomic_write_text(path, text):
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _read_status(folder):
+    try:
+        with open(Path(folder) / STATUS_FILE) as fh:
+            return json.load(fh)
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
+def _is_done(folder):
+    status = _read_status(folder)
+    return bool(status and status.get("status") == "done" and (Path(folder) / RESULTS_FILE).is_file())
+
+
+def _record(spec, point, outcome, run_dir):
+    """Write a point's run folder: notebook, results (atomic), then the status file last."""
+    folder = run_dir / point.key
+    folder.mkdir(parents=True, exist_ok=True)
+    if outcome.get("executed_notebook"):
+        _atomic_write_text(folder / NOTEBOOK_FILE, outcome["executed_notebook"])
+    if outcome.get("results") is not None:
+        write_results(folder / RESULTS_FILE, outcome["results"])
+    elif (folder / RESULTS_FILE).exists():
+        (folder / RESULTS_FILE).unlink()  # a stale result of an earlier attempt is not this run's
+    previous = _read_status(folder) or {}
+    status = {k: outcome.get(k, "") for k in ("status", "error_name", "error", "error_parameter",
+                                               "error_stage", "started_at", "finished_at",
+                                               "duration_s", "worker")}
+    status.update(key=point.key, sweep=spec.name, notebook=spec.notebook_label,
+                  notebook_hash=spec.notebook_hash, parameters=point.parameters,
+                  attempts=int(previous.get("attempts", 0)) + 1)
+    if status["status"] == "failed" and not status["error_parameter"]:
+        status["error_parameter"] = _parameter_named(outcome.get("error", ""),
+                                                     spec.accepted_parameters) or ""
+    write_results(folder / STATUS_FILE, status)  # last: its presence means the folder is whole
+    return status
+
+
+def _prevalidation_outcome(point, message):
+    now = _now()
+    return {"key": point.key, "status": "failed", "error_name": "ValueError", "error": message,
+            "error_stage": "prevalidation", "started_at": now, "finished_at": now,
+            "duration_s": 0.0, "worker": "client", "results": None}
+
+
+def _tasks(spec, points):
+    cwd = str(spec.notebook.parent)
+    return [{"key": p.key, "parameters": p.parameters, "notebook_source": spec.notebook_source,
+             "notebook_name": spec.notebook.name, "cwd": cwd, "timeout_s": spec.timeout_s}
+            for p in points]
+
+
+def _progress(total, desc, enabled):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit="pt", disable=not enabled, file=sys.stderr)
+
+
+def _run_local(tasks, workers, on_outcome, progress):
+    # spawn: a clean interpreter per worker (no forked locks/threads from the client).
+    ctx = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        futures = {pool.submit(execute_point, t): t for t in tasks}
+        for fut in concurrent.futures.as_completed(futures):
+            on_outcome(futures[fut], _outcome_of(fut.result, futures[fut]))
+            progress.update(1)
+
+
+def _run_dask(tasks, scheduler, on_outcome, progress):
+    from distributed import Client, as_completed
+
+    with Client(scheduler, set_as_default=False) as client:
+        futures = client.map(execute_point, tasks, key=[f"sweep-point-{t['key']}" for t in tasks],
+                             pure=False)
+        by_key = {f.key: t for f, t in zip(futures, tasks)}
+        for fut in as_completed(futures, loop=client.loop):
+            task = by_key[fut.key]
+            on_outcome(task, _outcome_of(fut.result, task))
+            progress.update(1)
+            fut.release()
+
+
+def _outcome_of(result, task):
+    try:
+        return result()
+    except Exception as exc:  # worker lost, pickling: the point failed, the sweep goes on
+        now = _now()
+        return {"key": task["key"], "status": "failed", "error_name": type(exc).__name__,
+                "error": str(exc), "error_stage": "execution", "started_at": now,
+                "finished_at": now, "duration_s": 0.0, "worker": "", "results": None}
+
+
+def run_sweep(spec, out_dir=None, *, workers=None, scheduler=None, limit=None, progress=True,
+              redo_failed=True):
+    """Run the points of a sweep that are not done yet, then write its summary CSV.
+
+    Parameters
+    ----------
+    spec : SweepSpec, dict or path
+        The sweep (validated with :func:`load_spec` before anything runs).
+    out_dir : path, optional
+        Parent of the sweep's run folder ``<out_dir>/<name>/``; default ``<repo>/runs``.
+    workers : int, optional
+        Local worker processes (default: number of cores, at most the points to run).
+        Ignored when ``scheduler`` is given.
+    scheduler : str, optional
+        Address of a ``dask.distributed`` scheduler; the points run there.
+    limit : int, optional
+        Run at most this many of the pending points (the rest stay pending).
+    redo_failed : bool
+        Re-run points whose last attempt failed (default), or keep their failure.
+
+    Returns
+    -------
+    SweepReport
+    """
+    if not isinstance(spec, SweepSpec):
+        spec = load_spec(spec)
+    t0 = time.perf_counter()
+    run_dir = Path(out_dir if out_dir is not None else DEFAULT_OUT).resolve() / spec.name
+    run_dir.mkdir(parents=True, exist_ok=True)
+    _atomic_write_text(run_dir / "spec.json", json.dumps(
+        {"name": spec.name, "notebook": spec.notebook_label, "notebook_hash": spec.notebook_hash,
+         "points": [{"key": p.key, "parameters": p.parameters} for p in spec.points]},
+        indent=1, default=repr))
+
+    pending, skipped = [], 0
+    for point in spec.points:
+        status = _read_status(run_dir / point.key)
+        if _is_done(run_dir / point.key) or (
+                not redo_failed and status and status.get("status") == "failed"):
+            skipped += 1
+        else:
+            pending.append(point)
+    if limit is not None:
+        pending = pending[:max(int(limit), 0)]
+
+    by_key = {p.key: p for p in pending}
+    executed = []
+
+    def on_outcome(task, outcome):
+        _record(spec, by_key[task["key"]], outcome, run_dir)
+        executed.append(task["key"])
+
+    to_run = []
+    with _progress(len(pending), spec.name, progress) as bar:
+        for point in pending:
+            message = prevalidate(point.parameters)
+            if message is None:
+                to_run.append(point)
+            else:  # known bad value: record it without starting a kernel
+                _record(spec, point, _prevalidation_outcome(point, message), run_dir)
+                executed.append(point.key)
+                bar.update(1)
+        tasks = _tasks(spec, to_run)
+        if tasks and scheduler:
+            _run_dask(tasks, scheduler, on_outcome, bar)
+        elif tasks:
+            n = workers if workers is not None else (os.cpu_count() or 1)
+            _run_local(tasks, max(1, min(int(n), len(tasks))), on_outcome, bar)
+
+    rows = collect_summary(spec, run_dir)
+    summary_path = write_summary(rows, run_dir / "summary.csv")
+    counts = {s: sum(r["status"] == s for r in rows) for s in ("done", "failed", "pending")}
+    return SweepReport(name=spec.name, run_dir=run_dir, summary_path=summary_path,
+                       total=len(spec.points), skipped=skipped, executed=len(executed),
+                       done=counts["done"], failed=counts["failed"], pending=counts["pending"],
+                       wall_time_s=time.perf_counter() - t0, executed_keys=executed)
+
+
+# --------------------------------------------------------------------------------------------
+# Summary
+# --------------------------------------------------------------------------------------------
+
+def _flatten(prefix, value, out):
+    """Scalars of a JSON value as ``a.b[i]`` columns; long lists (series, matrices) skipped."""
+    if isinstance(value, dict):
+        for k in sorted(value):
+            _flatten(f"{prefix}.{k}" if prefix else str(k), value[k], out)
+    elif isinstance(value, list):
+        if len(value) <= MAX_FLAT_LIST and all(not isinstance(v, (dict, list)) for v in value):
+            for i, v in enumerate(value):
+                out[f"{prefix}[{i}]"] = v
+    else:
+        out[prefix] = value
+
+
+def collect_summary(spec, run_dir):
+    """One row per point of ``spec`` from its run folder, sorted by key.
+
+    Columns: ``key``, ``status`` (done / failed / pending), ``error_name``, ``error``,
+    ``error_parameter``, ``error_stage``, ``attempts``, the parameters as ``param.<name>``,
+    the scalar results as ``result.<name>`` (nested names joined by '.', short lists as
+    ``[i]``), and the timing columns :data:`TIMING_COLUMNS`.
+    """
+    if not isinstance(spec, SweepSpec):
+        spec = load_spec(spec)
+    run_dir = Path(run_dir)
+    rows = []
+    for point in sorted(spec.points, key=lambda p: p.key):
+        row = {"key": point.key}
+        folder = run_dir / point.key
+        status = _read_status(folder)
+        if status is None:
+            row.update(status="pending")
+        else:
+            row.update({k: status.get(k, "") for k in (
+                "status", "error_name", "error", "error_parameter", "error_stage", "attempts")})
+            if row["status"] == "done" and not (folder / RESULTS_FILE).is_file():
+                row.update(status="pending")
+        params = {}
+        _flatten("", _canonical_for_csv(point.parameters), params)
+        row.update({f"param.{k}": v for k, v in params.items()})
+        if row["status"] == "done":
+            with open(folder / RESULTS_FILE) as fh:
+                results = json.load(fh)
+            flat = {}
+            _flatten("", results, flat)
+            row.update({f"result.{k}": v for k, v in flat.items()})
+        if status is not None:
+            row.update({k: status.get(k, "") for k in TIMING_COLUMNS})
+        rows.append(row)
+    return rows
+
+
+def _canonical_for_csv(parameters):
+    return json.loads(json.dumps(to_jsonable(parameters), default=repr))
+
+
+def write_summary(rows, path):
+    """Write summary rows as CSV (union of columns, fixed order) atomically; return the path."""
+    first = ["key", "status", "error_name", "error_parameter", "error_stage", "error", "attempts"]
+    seen = []
+    for row in rows:
+        for k in row:
+            if k not in seen:
+                seen.append(k)
+    params = sorted(k for k in seen if k.startswith("param."))
+    results = sorted(k for k in seen if k.startswith("result."))
+    columns = first + params + results + list(TIMING_COLUMNS)
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: _csv_cell(row.get(k, "")) for k in columns})
+    _atomic_write_text(path, buf.getvalue())
+    return Path(path)
+
+
+def _csv_cell(value):
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)  # shortest round-trip form: local and dask summaries compare equal
+    return value
+
+
+def _parse_cell(text):
+    if text == "":
+        return None
+    if text in ("true", "false"):
+        return text == "true"
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def read_summary(path):
+    """Read a summary CSV as a dict of column name -> numpy array (numbers as float).
+
+    Numeric columns (empty cells as NaN) become float arrays, the others object arrays.
+    """
+    with open(path, newline="") as fh:
+        reader = csv.DictReader(fh)
+        raw = list(reader)
+        columns = list(reader.fieldnames or [])
+    out = {}
+    for col in columns:
+        values = [_parse_cell(r[col]) for r in raw]
+        if all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+               for v in values) and any(v is not None for v in values):
+            out[col] = np.array([np.nan if v is None else float(v) for v in values])
+        else:
+            out[col] = np.array(values, dtype=object)
+    return out
+
+
+def summary_grid(summary, row, column, value, *, where=None):
+    """Pivot a summary into a 2-D array ``value[row_value, column_value]`` for a heat map.
+
+    Parameters
+    ----------
+    summary : dict
+        From :func:`read_summary`.
+    row, column, value : str
+        Column names (e.g. ``"param.gamma_s"``, ``"param.sigma"``, ``"result.metrics.lq_mrac.iae"``).
+    where : dict, optional
+        ``{column: value}`` filters applied first (e.g. ``{"status": "done"}``).
+
+    Returns
+    -------
+    row_values, column_values, grid : sorted unique values and a float array (NaN where the
+        point is missing or failed). Raises ``ValueError`` if two rows land on one cell.
+    """
+    mask = np.ones(len(summary[row]), dtype=bool)
+    for col, wanted in (where or {}).items():
+        mask &= np.array([v == wanted for v in summary[col]])
+    rows_v = np.asarray(summary[row])[mask]
+    cols_v = np.asarray(summary[column])[mask]
+    vals = np.asarray(summary[value], dtype=float)[mask]
+    row_values, col_values = np.unique(rows_v), np.unique(cols_v)
+    grid = np.full((len(row_values), len(col_values)), np.nan)
+    filled = np.zeros_like(grid, dtype=bool)
+    for r, c, v in zip(rows_v, cols_v, vals):
+        i, j = np.searchsorted(row_values, r), np.searchsorted(col_values, c)
+        if filled[i, j]:
+            raise ValueError(f"summary_grid: several rows at {row}={r!r}, {column}={c!r}; "
+                             f"filter them with `where`")
+        grid[i, j], filled[i, j] = v, True
+    return row_values, col_values, grid
+
+
+# --------------------------------------------------------------------------------------------
+# Command line
+# --------------------------------------------------------------------------------------------
+
+def main(argv=None):
+    """Command line: run a sweep spec; exit 0 if all points are done, 1 if some failed."""
+    parser = argparse.ArgumentParser(prog="python -m jibcrane_core.sweep",
+                                     description="Run a papermill parameter sweep.")
+    parser.add_argument("spec", help="sweep spec YAML (see sweeps/)")
+    parser.add_argument("--scheduler", help="dask.distributed scheduler address, e.g. tcp://host:8786")
+    parser.add_argument("--workers", type=int, help="local worker processes (default: cores)")
+    parser.add_argument("--out", help=f"output folder (default {DEFAULT_OUT})")
+    parser.add_argument("--limit", type=int, help="run at most N pending points")
+    parser.add_argument("--dry-run", action="store_true", help="validate and list points only")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    if args.workers is not None and args.workers < 1:
+        parser.error("--workers must be >= 1")
+    try:
+        spec = load_spec(args.spec)
+    except SweepSpecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.dry_run:
+        print(f"sweep {spec.name}: notebook {spec.notebook_label}, {len(spec.points)} points")
+        for p in spec.points:
+            print(f"  {p.key}  {canonical_json(p.parameters)}")
+        return 0
+    report = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+                       limit=args.limit, progress=not args.no_progress)
+    print(report)
+    if report.failed:
+        print(f"{report.failed} point(s) failed; see the error columns of {report.summary_path}",
+              file=sys.stderr)
+    return 1 if report.failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
