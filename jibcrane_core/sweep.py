@@ -62,6 +62,7 @@ import json
 import math
 import multiprocessing
 import os
+import re
 import socket
 import sys
 import tempfile
@@ -441,6 +442,28 @@ def _parameter_named(message, names):
     return head if head in names else None
 
 
+BOX_PARAMETERS = ("l_bounds", "ld_bounds", "ldd_bounds")
+
+
+def _blamed_parameters(message, parameters, accepted):
+    """Parameter(s) an error message blames, comma-separated ('' if none can be told).
+
+    The name the message starts with (this package's ValueErrors do); else the accepted
+    names the message mentions as words; else, for a message about the uncertainty box (an
+    infeasible Theorem 1), the box bounds this point sets.
+    """
+    head = _parameter_named(message, accepted)
+    if head:
+        return head
+    words = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", str(message)))
+    mentioned = [n for n in accepted if n in words and n != "results_path"]
+    if mentioned:
+        return ",".join(mentioned)
+    if "box" in words:
+        return ",".join(n for n in BOX_PARAMETERS if n in parameters)
+    return ""
+
+
 def prevalidate(parameters):
     """Check the values that have a shared rule; return ``None`` or the ``ValueError`` message."""
     ruled = {k: v for k, v in parameters.items() if k in NOTEBOOK_PARAMETER_RULES
@@ -561,8 +584,8 @@ def _record(spec, point, outcome, run_dir):
                   notebook_hash=spec.notebook_hash, parameters=point.parameters,
                   attempts=int(previous.get("attempts", 0)) + 1)
     if status["status"] == "failed" and not status["error_parameter"]:
-        status["error_parameter"] = _parameter_named(outcome.get("error", ""),
-                                                     spec.accepted_parameters) or ""
+        status["error_parameter"] = _blamed_parameters(outcome.get("error", ""), point.parameters,
+                                                       spec.accepted_parameters)
     write_results(folder / STATUS_FILE, status)  # last: its presence means the folder is whole
     return status
 
