@@ -81,35 +81,20 @@ PAPER_PHI3_BOUNDS = (-0.3, 0.3)  # xi' range of eq. (34)
 N_ERROR = 5  # e = [x_m - x_s; z_m - z]
 N_BASIS = 4  # phi = [xi, 0, xi', 0]
 
-# Clarabel tolerances. Eq. (15) is normalised so its margin is ~1: the 1e-8 defaults are
-# ample (1e-10 ends "optimal_inaccurate" on the triangle cover). The Theorem 2 margin is
+# Clarabel tolerances. Eq. (15) is normalised so its margin is ~1 and only feasibility is
+# certified, so a 1e-7 duality gap is ample (tighter gaps stall at "optimal_inaccurate"
+# on the triangle cover: the minimal-trace P spans 2.5 decades). The Theorem 2 margin is
 # O(sigma) ~ 1e-6 after normalisation, so that solve needs 1e-10 to keep several digits.
-_P_SETTINGS = {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-9, "max_iter": 200}
+_P_SETTINGS = {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-8, "max_iter": 200}
 _THEOREM2_SETTINGS = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10,
                       "max_iter": 200}
 
 
 # --------------------------------------------------------------------------------------
-# Certification (used until / unless jibcrane_core.lmi provides the shared helper)
+# Solving (status gate; margins are certified with lmi.certify_lmis)
 # --------------------------------------------------------------------------------------
-try:  # the Theorem 1 module owns the shared error type once it exists
-    from .lmi import LMICertificationError  # type: ignore
-except ImportError:  # pragma: no cover - depends on the teammate's module being present
-    class LMICertificationError(RuntimeError):
-        """An LMI solve whose outcome is not certified (bad status or non-positive margin).
-
-        Attributes
-        ----------
-        status : str
-            Solver status string.
-        margins : dict
-            Margins re-evaluated with numpy at the returned point (may be empty).
-        """
-
-        def __init__(self, status, margins, message):
-            super().__init__(f"{message} (status={status!r}, margins={margins!r})")
-            self.status = status
-            self.margins = margins
+# The certification helper and the error type are shared with Theorem 1 (jibcrane_core.lmi).
+from .lmi import LMICertificationError, certify_lmis  # noqa: E402
 
 
 def _min_eig(S):
@@ -450,16 +435,20 @@ def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
     info = _solve_certified(prob, settings)
     P = T[:, None] * P_hat.value * T[None, :]
     P_val = 0.5 * (P + P.T)
-    margins = np.array([-float(np.linalg.eigvalsh(A.T @ P_val + P_val @ A)[-1]) for A in A_list])
-    p_min = float(np.linalg.eigvalsh(P_val)[0])
-    norm_res = min(_min_eig(-(A.T @ P_val + P_val @ A) - Q) for A in A_list)
-    cert = {"lambda_min_P": p_min, "eq15_margin": margins.tolist()}
-    info.update(margins=cert, lmi_margin=float(min(p_min, margins.min())),
-                normalisation="A_m^T P + P A_m <= -Q, minimise trace(P)",
-                normalisation_residual=norm_res, cover=cover, points=points.tolist())
-    if p_min <= min_margin or margins.min() <= min_margin:
-        raise LMICertificationError(info["status"], cert,
-                                    f"eq. (15) not certified: margin below {min_margin}")
+    blocks = {"P": P_val}
+    signs = {"P": 1}
+    for (l, p), A_m in zip(points, A_list):
+        key = f"eq15[l={l:.6g},p={p:.6g}]"
+        blocks[key] = A_m.T @ P_val + P_val @ A_m
+        signs[key] = -1
+    info.update(normalisation="A_m^T P + P A_m <= -Q, minimise trace(P)", cover=cover,
+                points=points.tolist(),
+                normalisation_residual=min(_min_eig(-(A.T @ P_val + P_val @ A) - Q)
+                                           for A in A_list))
+    cert = certify_lmis(blocks, signs, tol=min_margin, status=info["status"],
+                        context="eq. (15) common P")
+    margins = np.array([cert[k] for k in blocks if k != "P"])
+    info.update(margins=cert, lmi_margin=float(-min(cert.values())))
     return LyapunovPResult(P=P_val, points=points, margins=margins,
                            p_margin=float(margins.min()), info=info)
 
@@ -632,25 +621,31 @@ def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=DEFAULT_GAMMA_S, sigma=DEFA
     settings = dict(_THEOREM2_SETTINGS, **(solver_settings or {}))
     info = _solve_certified(prob, settings)
     X_s = 0.5 * (X.value + X.value.T)
-    vm = theorem2_margins(X_s, mats)
-    x_min = float(np.linalg.eigvalsh(X_s)[0])
     D = np.diag(np.r_[np.ones(N_ERROR), np.full(n - N_ERROR, gamma_s ** -0.5)])
     X_orig = D @ X_s @ D
     mats_orig = _vertex_matrices(params, K_x, K_I, P, vertices, gamma_s, sigma, scaled=False)
-    vm_orig = theorem2_margins(X_orig, mats_orig)
     X_cf = closed_form_certificate(P, gamma_s, n - N_ERROR, scaled=True)
     X_cf *= n / np.trace(X_cf)
     cf_margin = float(min(np.linalg.eigvalsh(X_cf)[0], theorem2_margins(X_cf, mats).min()))
-    margin = float(min(x_min, vm.min()))
-    cert = {"lambda_min_X_scaled": x_min, "vertex_margins": vm.tolist(),
-            "lambda_min_X": float(np.linalg.eigvalsh(X_orig)[0]),
-            "vertex_margins_original": vm_orig.tolist(), "solver_t": float(t.value)}
-    info.update(margins=cert, lmi_margin=margin, closed_form_margin=cf_margin,
-                normalisation="scaled coords [e; W~/sqrt(gamma_s)], trace(X_s)=9, max t",
-                cover=cover, n_vertices=len(vertices))
-    if margin <= min_margin or vm_orig.min() <= 0.0:
-        raise LMICertificationError(info["status"], cert,
-                                    f"Theorem 2 not certified: margin {margin:.3e} <= {min_margin}")
+    info.update(closed_form_margin=cf_margin, solver_t=float(t.value), cover=cover,
+                n_vertices=len(vertices),
+                normalisation="coordinates [e; W~/sqrt(gamma_s)], trace(X_s) = 9, maximise t")
+    # scaled coordinates: margin beyond the solver tolerance
+    blocks = {"X_s": X_s}
+    blocks.update({f"eq23[v{i}]": A.T @ X_s + X_s @ A for i, A in enumerate(mats)})
+    signs = {k: (1 if k == "X_s" else -1) for k in blocks}
+    cert = certify_lmis(blocks, signs, tol=min_margin, status=info["status"],
+                        context="Theorem 2 (scaled coordinates)")
+    # paper coordinates zeta = [e; W~]: strict sign beyond floating-point evaluation error
+    blocks_o = {"X": X_orig}
+    blocks_o.update({f"eq23[v{i}]": A.T @ X_orig + X_orig @ A for i, A in enumerate(mats_orig)})
+    cert_o = certify_lmis(blocks_o, {k: (1 if k == "X" else -1) for k in blocks_o}, tol=0.0,
+                          rel_tol=1e-12, status=info["status"],
+                          context="Theorem 2 (paper coordinates)")
+    vm = np.array([cert[f"eq23[v{i}]"] for i in range(len(mats))])
+    vm_orig = np.array([cert_o[f"eq23[v{i}]"] for i in range(len(mats))])
+    margin = float(min(cert.values()))
+    info.update(margins=cert, margins_original=cert_o, lmi_margin=-margin)
     return Theorem2Result(X=X_orig, X_scaled=X_s, vertices=vertices, vertex_margins=vm,
                           vertex_margins_original=vm_orig, margin=margin,
                           closed_form_margin=cf_margin, info=info)
