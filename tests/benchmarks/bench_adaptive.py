@@ -54,7 +54,7 @@ def main():
     print(f"  cold first solve (baseline)     : {cold * 1e3:8.1f} ms")
     print(f"  closed-form certificate (numpy) : {t_cf * 1e3:8.3f} ms  (baseline)")
     print(f"  warm solve, median of {N_WARM}        : {t_warm * 1e3:8.1f} ms  "
-          f"(last run: cvxpy solve call {res.info["solve_time_s"] * 1e3:.1f} ms, {res.info["iterations"]} iterations)")
+          f"(last run: cvxpy solve call {res.info['solve_time_s'] * 1e3:.1f} ms, {res.info['iterations']} iterations)")
     print(f"  ratio warm / cold               : {t_warm / cold:8.2f}x")
     print(f"  ratio warm / closed form        : {t_warm / t_cf:8.0f}x")
     print(f"  margin {res.margin:.4e} vs closed form {res.closed_form_margin:.4e}")
