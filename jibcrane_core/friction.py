@@ -1,14 +1,75 @@
-"""Trolley friction of eqs. (24) and (36): parameters and the Coulomb profile f_c(xi)."""
+"""Trolley friction of eqs. (24) and (36): parameters, the Coulomb profile f_c(xi) and the
+friction laws used by the closed-loop integrator (:mod:`jibcrane_core.simulate`).
+
+Friction laws (``friction=`` option of the simulator)
+-----------------------------------------------------
+``"stick-slip"``
+    Physically consistent stick-slip. Sliding (``xi' != 0``): ``F_n = f_v xi' + f_c(xi) sgn xi'``.
+    Stuck (``xi' = 0`` exactly): the friction is whatever force keeps the trolley still, as
+    long as its magnitude stays within the *break-away threshold*
+    ``max(f_s, f_c(xi))`` (:func:`breakaway_threshold`). The transitions are located as
+    events by the integrator.
+
+    Why ``max(f_s, f_c)`` and not ``f_s``: eq. (36) has ``f_c = 4.2 N > f_s = 2.3 N`` on the
+    middle segment (kinetic above static, physically odd). A trolley at rest there pushed
+    with ``f_s < |N| <= f_c`` "breaks free", but as soon as it moves the kinetic friction
+    ``f_c`` exceeds the push and decelerates it back to rest in zero time: no sliding
+    solution leaves ``xi' = 0``. A naive integrator chatters (stick, slip, stick, ...) with
+    a step-size-dependent, Zeno-like event cascade. The Filippov solution of the
+    set-valued law is to stay at rest with the friction equal to the push (it lies inside
+    the kinetic friction's range ``[-f_c, f_c]`` at zero velocity), which is what this
+    package does. Where ``f_c <= f_s`` (the outer segments) the threshold is ``f_s`` as usual.
+``"paper"``
+    Eq. (24) literally: ``f_v xi' + sgn(xi') f_c(xi)`` for ``xi' != 0`` and
+    ``sgn(I_j) f_s`` for ``xi' = 0``. It has no stuck state: the static branch acts only at
+    the isolated instants where ``xi'`` is exactly 0 (in practice only at t = 0), so a
+    slow trolley chatters around ``xi' = 0`` with the Coulomb sign flipping every step.
+    The outcome depends on the integration step; kept for comparison with the paper.
+``"tanh"``
+    Regularisation ``f_v xi' + tanh(xi' / v_eps) f_c(xi)`` (no static friction), used as the
+    smooth baseline for scipy ``solve_ivp``; its error against the exact law is measured in
+    ``tests/test_friction.py``.
+``"none"``
+    No friction.
+
+``f_c`` for ``xi < 0`` (eq. (36) defines ``xi >= 0`` only): this package extends the first
+segment (2.2 N) to ``xi < 0``.
+
+The scalar cores (``*_scalar``) are compiled with numba; the closed-loop kernel calls them
+per stage and the numpy-facing functions vectorise the same code, so each law is written once.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
-from .validation import check_nonnegative, check_vector
+from .validation import check_nonnegative, check_positive, check_vector
 
-__all__ = ["FrictionParameters", "coulomb_coefficient"]
+__all__ = [
+    "FrictionParameters",
+    "FRICTION_MODELS",
+    "check_friction_model",
+    "coulomb_coefficient",
+    "kinetic_friction",
+    "paper_friction",
+    "tanh_friction",
+    "breakaway_threshold",
+]
+
+#: Friction law names accepted by the simulator (``friction=``) and notebook 05.
+FRICTION_MODELS = ("stick-slip", "paper", "tanh", "none")
+#: Integer codes of :data:`FRICTION_MODELS` used inside the compiled kernel.
+FRICTION_CODES = {"none": 0, "stick-slip": 1, "paper": 2, "tanh": 3}
+
+
+def check_friction_model(name, value):
+    """Return ``value`` if it is one of :data:`FRICTION_MODELS`, else raise ``ValueError``."""
+    if not isinstance(value, str) or value not in FRICTION_MODELS:
+        raise ValueError(f"{name} must be one of {FRICTION_MODELS}, got {value!r}")
+    return value
 
 
 @dataclass(frozen=True)
@@ -52,11 +113,108 @@ class FrictionParameters:
             tuple(c * factor for c in self.f_c_levels), self.f_c_breaks,
         )
 
+    def as_array(self):
+        """``[f_v, f_s, c0, c1, c2, b0, b1]``: the layout the compiled kernel reads."""
+        return np.array([self.f_v, self.f_s, *self.f_c_levels, *self.f_c_breaks], dtype=float)
+
     def as_dict(self):
         """Plain dict for JSON results."""
         return {"f_v": self.f_v, "f_s": self.f_s, "f_c_levels": list(self.f_c_levels),
                 "f_c_breaks": list(self.f_c_breaks)}
 
+
+# ---------------------------------------------------------------- scalar cores (numba)
+# fr = FrictionParameters.as_array(): [f_v, f_s, c0, c1, c2, b0, b1]
+
+@numba.njit(cache=True, inline="always")
+def coulomb_scalar(fr, xi):
+    """``f_c(xi)`` of eq. (36) for one position (boundaries as printed: middle closed)."""
+    if xi < fr[5]:
+        return fr[2]
+    if xi <= fr[6]:
+        return fr[3]
+    return fr[4]
+
+
+@numba.njit(cache=True, inline="always")
+def kinetic_scalar(fr, xi, xid, direction):
+    """Sliding friction ``f_v xi' + f_c(xi) * direction`` (direction = sgn xi' = +-1)."""
+    return fr[0] * xid + direction * coulomb_scalar(fr, xi)
+
+
+@numba.njit(cache=True, inline="always")
+def paper_scalar(fr, xi, xid, current):
+    """Eq. (24) literally: ``sgn(I_j) f_s`` when ``xi'`` is exactly 0."""
+    if xid > 0.0:
+        return fr[0] * xid + coulomb_scalar(fr, xi)
+    if xid < 0.0:
+        return fr[0] * xid - coulomb_scalar(fr, xi)
+    return np.sign(current) * fr[1]
+
+
+@numba.njit(cache=True, inline="always")
+def tanh_scalar(fr, xi, xid, v_eps):
+    """Regularised ``f_v xi' + tanh(xi'/v_eps) f_c(xi)``."""
+    return fr[0] * xid + np.tanh(xid / v_eps) * coulomb_scalar(fr, xi)
+
+
+@numba.njit(cache=True, inline="always")
+def threshold_scalar(fr, xi):
+    """Break-away threshold ``max(f_s, f_c(xi))`` of the stick-slip law (see module doc)."""
+    return max(fr[1], coulomb_scalar(fr, xi))
+
+
+@numba.njit(cache=True)
+def _map_coulomb(fr, xi):
+    out = np.empty_like(xi)
+    for i in range(xi.size):
+        out[i] = coulomb_scalar(fr, xi[i])
+    return out
+
+
+@numba.njit(cache=True)
+def _map_kinetic(fr, xi, xid):
+    out = np.empty_like(xi)
+    for i in range(xi.size):
+        v = xid[i]
+        out[i] = kinetic_scalar(fr, xi[i], v, np.sign(v))
+    return out
+
+
+@numba.njit(cache=True)
+def _map_paper(fr, xi, xid, cur):
+    out = np.empty_like(xi)
+    for i in range(xi.size):
+        out[i] = paper_scalar(fr, xi[i], xid[i], cur[i])
+    return out
+
+
+@numba.njit(cache=True)
+def _map_tanh(fr, xi, xid, v_eps):
+    out = np.empty_like(xi)
+    for i in range(xi.size):
+        out[i] = tanh_scalar(fr, xi[i], xid[i], v_eps)
+    return out
+
+
+@numba.njit(cache=True)
+def _map_threshold(fr, xi):
+    out = np.empty_like(xi)
+    for i in range(xi.size):
+        out[i] = threshold_scalar(fr, xi[i])
+    return out
+
+
+def _arrays(*values):
+    arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in values))
+    return [np.ascontiguousarray(a).reshape(-1) for a in arrays], arrays[0].shape
+
+
+def _finish(out, shape):
+    return out.reshape(shape) if shape else float(out[0])
+
+
+# ---------------------------------------------------------------- numpy-facing API
 
 def coulomb_coefficient(friction, xi):
     """Position-dependent Coulomb level ``f_c(xi)`` of eq. (36) (vectorised).
@@ -64,7 +222,41 @@ def coulomb_coefficient(friction, xi):
     ``0.2 <= xi <= 0.6`` belongs to the middle segment, as printed; ``xi < 0`` uses the
     first level (this package's extension).
     """
-    xi = np.asarray(xi, dtype=float)
-    b0, b1 = friction.f_c_breaks
-    c0, c1, c2 = friction.f_c_levels
-    return np.where(xi < b0, c0, np.where(xi <= b1, c1, c2))
+    (xi_a,), shape = _arrays(xi)
+    out = _map_coulomb(friction.as_array(), xi_a)
+    return _finish(out, shape)
+
+
+def kinetic_friction(friction, xi, xid):
+    """Sliding friction ``f_v xi' + sgn(xi') f_c(xi)`` of eq. (24), first branch (vectorised).
+
+    At ``xi' = 0`` it returns 0 (the sliding law is undefined there; see the stick-slip law).
+    """
+    (xi_a, xid_a), shape = _arrays(xi, xid)
+    out = _map_kinetic(friction.as_array(), xi_a, xid_a)
+    return _finish(out, shape)
+
+
+def paper_friction(friction, xi, xid, current):
+    """Eq. (24) taken literally, both branches (vectorised over ``xi, xi', I_j``)."""
+    (xi_a, xid_a, cur_a), shape = _arrays(xi, xid, current)
+    out = _map_paper(friction.as_array(), xi_a, xid_a, cur_a)
+    return _finish(out, shape)
+
+
+def tanh_friction(friction, xi, xid, v_eps):
+    """Regularised friction ``f_v xi' + tanh(xi'/v_eps) f_c(xi)`` (vectorised)."""
+    v_eps = check_positive("v_eps", v_eps)
+    (xi_a, xid_a), shape = _arrays(xi, xid)
+    out = _map_tanh(friction.as_array(), xi_a, xid_a, v_eps)
+    return _finish(out, shape)
+
+
+def breakaway_threshold(friction, xi):
+    """Largest net applied force the stuck trolley resists: ``max(f_s, f_c(xi))``.
+
+    See the module docstring for why the kinetic level enters (eq. (36) has f_c > f_s).
+    """
+    (xi_a,), shape = _arrays(xi)
+    out = _map_threshold(friction.as_array(), xi_a)
+    return _finish(out, shape)

@@ -1,0 +1,201 @@
+"""Closed-loop integrator: closed form, refinement, plants, MRAC wiring, faults, batch, metrics."""
+
+import control
+import numpy as np
+import pytest
+import scipy.linalg
+from numpy.testing import assert_allclose
+
+from jibcrane_core import adaptive, model
+from jibcrane_core.model import CraneParameters, UncertaintyBox, augmented_state_space
+from jibcrane_core.simulate import (
+    HoistProfile, Scenario, SimulationDivergedError, UnstableGainError, check_gain_choice,
+    check_plant, closed_loop_rhs, mrac_setup, plant_accelerations, simulate, simulate_batch,
+    step_metrics,
+)
+
+Q5 = np.diag([2000.0, 500.0, 100.0, 100.0, 100.0])  # eq. (31), first five entries
+
+
+@pytest.fixture(scope="session")
+def mrac_ingredients():
+    """Development gain (control.lqr at l = 0.4, eq. (31) Q, R = 1) and a Lyapunov P."""
+    params = CraneParameters()
+    A, B, _, _ = augmented_state_space(params, (0.4, 0.0, 0.0))
+    K = control.lqr(A, B, Q5, 1.0)[0][0]
+    P = scipy.linalg.solve_continuous_lyapunov((A - B @ K[None]).T, -np.eye(5))
+    return K, mrac_setup(params, K, P)
+
+
+def test_friction_free_linear_run_matches_matrix_exponential(params, mrac_ingredients):
+    K, _ = mrac_ingredients
+    l, r = 0.4, 0.3
+    x0 = np.array([0.05, 0.02, -0.1, 0.0, 0.01])
+    sc = Scenario(K, r=r, plant="linear", friction="none", profile=HoistProfile.constant(l),
+                  x0=x0)
+    res = simulate(params, sc, 8.0, h=1e-3, dt_out=0.05)
+    A, B, B_r, _ = augmented_state_space(params, (l, 0.0, 0.0))
+    M = np.zeros((6, 6))
+    M[:5, :5] = A - B @ K[None]
+    M[:5, 5] = B_r[:, 0] * r
+    exact = np.array([(scipy.linalg.expm(M * t) @ np.r_[x0, 1.0])[:5] for t in res.t])
+    sim = np.stack([res[c] for c in ("xi", "gamma", "xi_d", "gamma_d", "z")], axis=1)
+    assert_allclose(sim, exact, rtol=0, atol=1e-6)
+    assert_allclose(res["u"], -(exact @ K), rtol=0, atol=1e-5)
+
+
+def test_step_refinement_changes_final_position_and_peak_swing_below_1e4(params,
+                                                                          mrac_ingredients):
+    K, setup = mrac_ingredients
+    sc = Scenario(K, r=0.7, plant="nonlinear", friction="stick-slip",
+                  mrac=setup.with_rates(gamma_s=0.5, sigma=5e-5))
+    coarse = simulate(params, sc, 30.0, h=1e-3, dt_out=0.01)
+    fine = simulate(params, sc, 30.0, h=1e-4, dt_out=0.01)
+    assert coarse.info["n_events"] > 0
+    assert abs(coarse.x_p[-1] - fine.x_p[-1]) < 1e-4
+    assert abs(np.abs(coarse["gamma"]).max() - np.abs(fine["gamma"]).max()) < 1e-4
+
+
+def test_kernel_plants_match_model_routines(params, rng):
+    n = 200
+    q = rng.normal(size=(2, n)) * [[0.3], [0.4]]
+    qd = rng.normal(size=(2, n)) * [[0.3], [1.0]]
+    theta = np.stack([rng.uniform(0.1, 0.7, n), rng.uniform(-0.26, 0.26, n),
+                      rng.uniform(-2.0, 2.0, n)])
+    f = rng.normal(size=n) * 5
+    assert_allclose(plant_accelerations(params, "nonlinear", q, qd, theta, f),
+                    model.nonlinear_accelerations(params, q, qd, theta, f), rtol=1e-12, atol=1e-12)
+    lin = plant_accelerations(params, "linear", q, qd, theta, f)
+    for i in range(10):
+        A_s, B_s = model.plant_state_space(params, theta[:, i])
+        x = np.r_[q[:, i], qd[:, i]]
+        assert_allclose(lin[:, i], (A_s @ x + B_s[:, 0] * f[i] / params.k_t)[2:], rtol=1e-11)
+
+
+def test_nonlinear_plant_matches_linear_for_small_swings(params, mrac_ingredients):
+    K, _ = mrac_ingredients
+
+    def swing(gamma0, plant):
+        sc = Scenario(K, r=0.0, plant=plant, friction="none", x0=[0, gamma0, 0, 0, 0],
+                      profile=HoistProfile(0.6, 0.2, 1.0, 4.0))
+        return simulate(params, sc, 8.0)["gamma"]
+
+    for gamma0, bound in ((0.01, 1e-4), (0.3, None)):
+        g_lin, g_nl = swing(gamma0, "linear"), swing(gamma0, "nonlinear")
+        rel = np.abs(g_nl - g_lin).max() / np.abs(g_lin).max()
+        if bound is not None:
+            assert rel < bound  # the difference is O(gamma^2) relative
+        else:
+            assert rel > 3e-3  # at 0.3 rad the nonlinearity shows: the check is not vacuous
+
+
+def test_mrac_right_hand_side_is_the_adaptive_module_law(params, mrac_ingredients, rng):
+    K, setup = mrac_ingredients
+    setup = setup.with_rates(gamma_s=0.7, sigma=0.03)
+    sc = Scenario(K, r=0.4, plant="nonlinear", friction="stick-slip", mrac=setup)
+    for _ in range(5):
+        s = rng.normal(size=14) * 0.2
+        t = rng.uniform(0, 6)
+        ds, aux = closed_loop_rhs(params, sc, t, s, mode=1)
+        l = aux["l"]
+        ref = adaptive.reference_model(params, K[:4], K[4], l)
+        x_s, x_m, W = s[:5], s[5:10], s[10:]
+        phi = adaptive.basis_phi(x_s)
+        u_ad = adaptive.adaptive_input(W, phi)
+        PB = setup.P @ ref.B_ad[:, 0]
+        assert_allclose(aux["u_ad"], u_ad, rtol=1e-12)
+        assert_allclose(aux["u"], -K @ x_s - u_ad, rtol=1e-12)
+        assert_allclose(ds[5:10], adaptive.reference_model_rhs(ref, x_m, 0.4), rtol=1e-10,
+                        atol=1e-12)
+        assert_allclose(ds[10:], adaptive.adaptive_law_rate(W, phi, x_m - x_s, PB, 0.7, 0.03),
+                        rtol=1e-10, atol=1e-15)
+        # plant rows: Lagrange equations with the sliding friction
+        Fn = aux["friction"]
+        acc = model.nonlinear_accelerations(params, s[:2], s[2:4], (l, aux["l_d"], aux["l_dd"]),
+                                            params.k_t * aux["u"] - Fn)
+        assert_allclose(ds[2:4], acc, rtol=1e-12)
+        assert_allclose(ds[4], 0.4 - (s[0] - l * s[1]), rtol=1e-12)
+
+
+def test_unstable_gain_and_divergence_raise_clear_errors(params, mrac_ingredients):
+    K, _ = mrac_ingredients
+    bad = -K
+    with pytest.raises(UnstableGainError, match="does not stabilise"):
+        simulate(params, Scenario(bad), 5.0)
+    with pytest.raises(SimulationDivergedError, match="diverged") as info:
+        simulate(params, Scenario(bad, friction="none"), 30.0, check_gain=False)
+    assert 0 < info.value.t_fail < 30.0
+
+
+def test_batch_flags_failures_and_reproduces_single_runs(params, mrac_ingredients):
+    K, setup = mrac_ingredients
+    good = [Scenario(K, r=0.5), Scenario(K, r=0.3, plant="linear", mrac=setup),
+            Scenario(K, r=0.6, friction="paper", profile=HoistProfile(0.6, 0.2, 1.0, 3.0))]
+    bad = [Scenario(-K), Scenario(-K, friction="none")]
+    batch = simulate_batch(params, good + bad, 10.0, n_threads=2)
+    assert batch.status_names == ["ok", "ok", "ok", "unstable_gain", "unstable_gain"]
+    unchecked = simulate_batch(params, bad, 10.0, check_gain=False)
+    assert unchecked.status_names == ["diverged", "diverged"]
+    assert np.all(np.isfinite(unchecked.data))  # flagged, not NaN-filled
+    assert np.isnan(unchecked.metrics()["iae"]).all()
+    for i, sc in enumerate(good):
+        single = simulate(params, sc, 10.0)
+        assert_allclose(batch.data[i], single.data, rtol=0, atol=0)
+
+
+def test_rope_profile_outside_the_box_is_rejected(params, mrac_ingredients):
+    K, _ = mrac_ingredients
+    with pytest.raises(ValueError, match=r"l' spans"):
+        simulate(params, Scenario(K, profile=HoistProfile(0.1, 0.7, 0.0, 1.0)), 2.0)
+    with pytest.raises(ValueError, match=r"l spans"):
+        simulate(params, Scenario(K, profile=HoistProfile(0.1, 0.8, 0.0, 8.0)), 2.0)
+    with pytest.raises(ValueError, match=r"l'' spans"):
+        HoistProfile(0.1, 0.7, 0, 0.9).check_in_box(UncertaintyBox(ld_bounds=(-2, 2)))
+    prof = HoistProfile()
+    prof.check_in_box(UncertaintyBox())
+    t = np.linspace(0, 6, 60001)
+    l, ld, ldd = prof.evaluate(t)
+    assert_allclose(np.gradient(l, t)[1:-1], ld[1:-1], atol=1e-6)
+    assert_allclose(np.abs(ld).max(), prof.peak_rates[0], rtol=1e-6)
+    assert_allclose(np.abs(ldd).max(), prof.peak_rates[1], rtol=1e-6)
+
+
+def test_saturation_limits_the_current(params, mrac_ingredients):
+    K, _ = mrac_ingredients
+    res = simulate(params, Scenario(K, r=0.5, u_max=0.05), 10.0)
+    assert np.abs(res["u"]).max() <= 0.05
+    free = simulate(params, Scenario(K, r=0.5), 10.0)
+    assert np.abs(free["u"]).max() > 0.05
+
+
+def test_step_metrics_on_known_responses():
+    t = np.linspace(0, 20, 20001)
+    tau, r = 2.0, 0.5
+    y = r * (1 - np.exp(-t / tau))
+    m = step_metrics(t, y, 0.01 * np.exp(-t), np.exp(-t), r)
+    assert_allclose(m["settling_time"], tau * np.log(50), atol=2e-3)
+    assert m["overshoot"] == 0.0
+    assert_allclose(m["iae"], r * tau * (1 - np.exp(-20 / tau)), rtol=1e-6)
+    assert_allclose(m["steady_state_error"], r * np.exp(-10), rtol=1e-9)
+    assert_allclose(m["peak_gamma"], 0.01)
+    assert_allclose(m["residual_swing"], 0.01 * np.exp(-tau * np.log(50)), rtol=1e-2)
+    assert_allclose(m["peak_u"], 1.0)
+    zeta, wn = 0.2, 2.0
+    wd = wn * np.sqrt(1 - zeta**2)
+    y2 = r * (1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / np.sqrt(1 - zeta**2)
+                                            * np.sin(wd * t)))
+    m2 = step_metrics(t, np.stack([y, y2]), np.zeros((2, t.size)), np.zeros((2, t.size)), r)
+    assert_allclose(m2["overshoot"][1], 100 * np.exp(-zeta * np.pi / np.sqrt(1 - zeta**2)),
+                    rtol=1e-4)
+    assert np.isinf(step_metrics(t[:100], y[:100], y[:100], y[:100], r)["settling_time"])
+
+
+def test_choice_validators_name_the_parameter():
+    with pytest.raises(ValueError, match="plant must be one of"):
+        check_plant("plant", "nonlinar")
+    with pytest.raises(ValueError, match="gain must be one of"):
+        check_gain_choice("gain", "lqr")
+    with pytest.raises(ValueError, match="t_final"):
+        simulate(CraneParameters(), Scenario(np.ones(5)), -1.0)
+    with pytest.raises(ValueError, match="multiple of the step"):
+        simulate(CraneParameters(), Scenario(np.ones(5)), 1.0005)
