@@ -3,7 +3,8 @@
 A sweep spec (YAML) names a notebook and the parameter sets to run it with::
 
     name: qr_scaling                    # optional, defaults to the spec file's stem
-    notebook: 02_robust_lq.ipynb        # relative to the repository or to notebooks/
+    notebook: 02_robust_lq.ipynb        # relative to the repository or notebooks/; a glob
+                                        # pattern ("02_*.ipynb") must match exactly one
     fixed: {l_bounds: [0.1, 0.7]}       # merged into every point
     grid:                               # cartesian product of the lists
       R: [0.1, 1.0, 10.0]
@@ -180,6 +181,14 @@ def resolve_notebook(name, spec_dir=None):
         raise SweepSpecError(f"notebook must be a non-empty path string, got {name!r}")
     candidates = [Path(name)] if Path(name).is_absolute() else [
         REPO_ROOT / name, NOTEBOOKS_DIR / name] + ([Path(spec_dir) / name] if spec_dir else [])
+    if any(c in name for c in "*?["):  # a pattern such as "05_*.ipynb" must match one file
+        found = sorted({m.resolve() for c in candidates for m in c.parent.glob(c.name)
+                        if m.is_file() and m.suffix == ".ipynb"})
+        if len(found) == 1:
+            return found[0]
+        if len(found) > 1:
+            raise SweepSpecError(f"notebook pattern {name!r} matches several notebooks: "
+                                 + ", ".join(str(f) for f in found))
     for path in candidates:
         if path.is_file() and path.suffix == ".ipynb":
             return path.resolve()
@@ -613,11 +622,17 @@ def _progress(total, desc, enabled):
 def _run_local(tasks, workers, on_outcome, progress):
     # spawn: a clean interpreter per worker (no forked locks/threads from the client).
     ctx = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    try:
         futures = {pool.submit(execute_point, t): t for t in tasks}
         for fut in concurrent.futures.as_completed(futures):
             on_outcome(futures[fut], _outcome_of(fut.result, futures[fut]))
             progress.update(1)
+    except BaseException:
+        # Ctrl-C: drop the queued points at once (they stay pending for the next run)
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
 
 
 def _run_dask(tasks, scheduler, on_outcome, progress):
@@ -627,11 +642,15 @@ def _run_dask(tasks, scheduler, on_outcome, progress):
         futures = client.map(execute_point, tasks, key=[f"sweep-point-{t['key']}" for t in tasks],
                              pure=False)
         by_key = {f.key: t for f, t in zip(futures, tasks)}
-        for fut in as_completed(futures, loop=client.loop):
-            task = by_key[fut.key]
-            on_outcome(task, _outcome_of(fut.result, task))
-            progress.update(1)
-            fut.release()
+        try:
+            for fut in as_completed(futures, loop=client.loop):
+                task = by_key[fut.key]
+                on_outcome(task, _outcome_of(fut.result, task))
+                progress.update(1)
+                fut.release()
+        except BaseException:
+            client.cancel(futures)  # the cluster outlives this client: stop queued points
+            raise
 
 
 def _outcome_of(result, task):
@@ -886,7 +905,11 @@ def summary_grid(summary, row, column, value, *, where=None):
 # --------------------------------------------------------------------------------------------
 
 def main(argv=None):
-    """Command line: run a sweep spec; exit 0 if all points are done, 1 if some failed."""
+    """Command line: run a sweep spec.
+
+    Exit status 0 if every point is done, 1 if some failed (their errors are in the summary),
+    2 for a spec error (nothing ran), 130 when interrupted.
+    """
     parser = argparse.ArgumentParser(prog="python -m jibcrane_core.sweep",
                                      description="Run a papermill parameter sweep.")
     parser.add_argument("spec", help="sweep spec YAML (see sweeps/)")
@@ -909,8 +932,13 @@ def main(argv=None):
         for p in spec.points:
             print(f"  {p.key}  {canonical_json(p.parameters)}")
         return 0
-    report = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
-                       limit=args.limit, progress=not args.no_progress)
+    try:
+        report = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+                           limit=args.limit, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        print("interrupted: finished points are kept; run the same command again to complete "
+              "the rest", file=sys.stderr)
+        return 130
     print(report)
     if report.failed:
         print(f"{report.failed} point(s) failed; see the error columns of {report.summary_path}",
