@@ -1,0 +1,826 @@
+"""Theorem 1: robust LQ state feedback in the redundant descriptor form, eqs. (5)-(7).
+
+Convention (fixed for the package): ``u = -K x~`` with ``x~ = [xi, gamma, xi', gamma', z]``,
+``z' = r - y``, ``y = xi - l gamma``; ``K = [K_x | K_I]``. With this sign of ``z`` a
+*negative* ``K_I`` means ``u = ... + |K_I| * integral(r - y)``, as in eq. (11).
+
+The LMI, read with ``He[A] = A^T + A`` and the closed loop ``A~_d - B~_d K_d``, is
+
+.. math::
+
+    \\begin{bmatrix} He[A_v X_d - B Y_d] & X_d^T Q^{1/2} & Y_d^T R^{1/2} \\\\
+    Q^{1/2} X_d & -I & 0 \\\\ R^{1/2} Y_d & 0 & -1 \\end{bmatrix} < 0 \\quad (5)
+
+at every vertex ``A_v`` of the box of eq. (29), ``X_d = [[X11, 0], [X21, X22]]``,
+``Y_d = [Y, 0]`` (6), ``[[Z, I], [I, X11]] > 0`` and ``min trace Z`` (7); ``K = Y X11^-1``.
+Pre/post-multiplying (5) by ``X_d^-T``/``X_d^-1`` gives the descriptor Lyapunov inequality
+for ``V = x^T X11^-1 x`` with ``V' <= -(x_d^T Q x_d + u^T R u)``, so
+``J <= x~(0)^T X11^-1 x~(0)`` and ``trace Z >= trace X11^-1`` bounds the cost averaged over
+``x~(0) ~ N(0, I)``. Because ``V`` does not depend on ``theta`` the bound also holds while
+``(l, l', l'')`` moves inside the box (quadratic stability).
+
+Why the literal problem is ill posed, and what is solved instead
+-----------------------------------------------------------------
+* The optimum is not attained: at a frozen point the LMI reproduces the Riccati cost only in
+  the limit ``X22 -> 0`` (the (2,2) block ``He[A22 X22]`` must vanish), and at the optimum
+  (5) and (7) are singular. An interior-point solver chases a boundary point with a zero
+  block and stalls or stops early. We therefore require a *margin*: (5) ``<= -eps I`` and
+  (7) ``>= eps I``. This makes the optimum attained and interior to the strict LMI, and
+  costs ``O(eps)`` in the bound.
+* The data span many decades (``k_t/M ~ 17``, Riccati ``P`` entries from ~2 to ~1400,
+  a closed-loop pole near -1700). The problem is solved in scaled coordinates
+  ``x~_d = T x^_d``, rows scaled by ``D`` (``D_1 = T_1^-1`` keeps ``E~_d``), chosen so that
+  the nominal Riccati matrix has unit diagonal and the algebraic rows have unit size.
+  This is a congruence of (5) and (7) (``X_d = T X^_d D^-1``, ``Y_d = Y^_d D^-1``), so the
+  feasible sets and ``K`` are the same in exact arithmetic; only the conditioning changes.
+  The same congruence shows that scaling the algebraic rows (e.g. ``m_j, m_p, k_t`` jointly)
+  cannot change the optimal ``K``.
+* ``Q^{1/2}`` and ``R^{1/2}`` are cvxpy Parameters; the compiled problem is cached per
+  ``(params, box, margin)`` so a new ``Q``/``R`` is a re-solve only.
+
+Every solve is certified: each vertex LMI (5), LMI (7) and ``X11 > 0`` are evaluated with
+numpy at the returned point, both in the scaled coordinates (margin beyond the solver
+tolerance) and in the paper's coordinates (strict sign), see :func:`certify_lmis`.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .model import (
+    N_AUG,
+    N_DESC,
+    augmented_state_space,
+    descriptor_affine_terms,
+    descriptor_matrices,
+)
+from .validation import check_nonnegative, check_positive, check_vector
+
+__all__ = [
+    "PAPER_K",
+    "PAPER_Q_DIAG",
+    "DEFAULT_MARGIN",
+    "LMICertificationError",
+    "lmi_margins",
+    "certify_lmis",
+    "SynthesisInfo",
+    "RobustLQResult",
+    "validate_weights",
+    "theorem1_lmi_blocks",
+    "robust_lq_gain",
+    "reduced_lq_weights",
+    "frozen_lqr",
+    "closed_loop_matrix",
+    "closed_loop_poles",
+    "frozen_lq_cost",
+    "rope_sweep_profile",
+    "ltv_closed_loop_response",
+]
+
+#: Eq. (32), in the package convention u = -K x~ (the paper's own).
+PAPER_K = np.array([0.1127, 0.2957, 0.1228, 0.1327, -0.0236])
+PAPER_K.setflags(write=False)
+#: Eq. (31): Q over the descriptor state [xi, gamma, xi', gamma', z, xi'', gamma''].
+PAPER_Q_DIAG = (2000.0, 500.0, 100.0, 100.0, 100.0, 0.0, 0.0)
+#: Margin required of (5) and (7) in the scaled coordinates (see module notes).
+DEFAULT_MARGIN = 1e-5
+#: Relative slack on the step-1 bound allowed to the tie-break step (see module notes).
+DEFAULT_REFINE_REL = 1e-4
+
+_CLARABEL_DEFAULTS = {
+    "tol_gap_abs": 1e-9,
+    "tol_gap_rel": 1e-9,
+    "tol_feas": 1e-9,
+    "tol_ktratio": 1e-7,
+    "max_iter": 200,
+}
+_PAPER_COORD_REL_TOL = 100 * np.finfo(float).eps
+_SCS_DEFAULTS = {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 100_000}
+
+
+# --------------------------------------------------------------------------------------
+# Certification (shared with eq. (15) and Theorem 2 in jibcrane_core.adaptive)
+# --------------------------------------------------------------------------------------
+class LMICertificationError(RuntimeError):
+    """An LMI solve that cannot be handed on: bad solver status or failed numpy check.
+
+    Attributes
+    ----------
+    status : str
+        Solver status (``"optimal"`` when the solver was satisfied but numpy was not),
+        ``"infeasible"``, ``"solver_error"``, ...
+    margins : dict
+        Signed margins found (see :func:`lmi_margins`); for an infeasible problem the
+        best achievable margin of the normalised stabilisation LMI under ``"best_margin"``.
+    """
+
+    def __init__(self, status, margins, message):
+        self.status = status
+        self.margins = dict(margins or {})
+        super().__init__(f"[{status}] {message}")
+
+
+def _as_symmetric(name, M):
+    M = np.asarray(M, dtype=float)
+    if M.ndim != 2 or M.shape[0] != M.shape[1]:
+        raise ValueError(f"LMI block {name!r} must be a square matrix, got shape {M.shape}")
+    if not np.all(np.isfinite(M)):
+        raise ValueError(f"LMI block {name!r} has non-finite entries")
+    scale = max(1.0, np.abs(M).max())
+    if np.abs(M - M.T).max() > 1e-9 * scale:
+        raise ValueError(f"LMI block {name!r} is not symmetric (assembly error)")
+    return 0.5 * (M + M.T)
+
+
+def lmi_margins(blocks, required_sign=-1):
+    """Signed margins of LMI blocks: ``-lambda_max`` for ``< 0`` and ``lambda_min`` for ``> 0``.
+
+    Parameters
+    ----------
+    blocks : dict[str, array_like]
+        Symmetric left-hand sides evaluated at a candidate point.
+    required_sign : {-1, +1} or dict[str, int]
+        ``-1``: the block must be negative definite; ``+1``: positive definite. A dict gives
+        the sign per block.
+
+    Returns
+    -------
+    dict[str, float]
+        For each block the distance of its extreme eigenvalue into the required side:
+        positive means satisfied strictly (``-lambda_max(M)`` for ``M < 0``,
+        ``lambda_min(M)`` for ``M > 0``).
+    """
+    out = {}
+    for name, M in blocks.items():
+        sign = required_sign[name] if isinstance(required_sign, dict) else required_sign
+        if sign not in (-1, 1):
+            raise ValueError(f"required_sign for {name!r} must be -1 or +1, got {sign!r}")
+        eig = np.linalg.eigvalsh(_as_symmetric(name, M))
+        out[name] = float(-eig[-1]) if sign < 0 else float(eig[0])
+    return out
+
+
+def certify_lmis(blocks, required_sign=-1, tol=1e-9, *, rel_tol=0.0, status="optimal",
+                 context=""):
+    """Check LMIs at a solver's point with numpy; return margins or raise.
+
+    A block passes when its margin (see :func:`lmi_margins`) exceeds
+    ``max(tol, rel_tol * ||M||_2)``: strictly inside the cone by more than the solver's
+    tolerance, not merely "feasible to tolerance".
+
+    Parameters
+    ----------
+    blocks : dict[str, array_like]
+        Left-hand sides of the LMIs at the returned point.
+    required_sign : {-1, +1} or dict[str, int]
+        Required sign per block (``-1``: ``< 0``).
+    tol : float
+        Absolute margin required.
+    rel_tol : float
+        Margin required relative to the block's spectral norm.
+    status : str
+        Solver status, carried into the error.
+    context : str
+        Text prefixed to the error message (which problem).
+
+    Returns
+    -------
+    dict[str, float]
+        Signed margins (positive = strictly satisfied).
+
+    Raises
+    ------
+    LMICertificationError
+        If any block misses its required margin; carries ``status`` and all margins.
+    """
+    margins = lmi_margins(blocks, required_sign)
+    failed = []
+    for name, M in blocks.items():
+        need = max(tol, rel_tol * float(np.linalg.norm(np.asarray(M, dtype=float), 2)))
+        if not margins[name] > need:
+            failed.append(f"{name}: margin {margins[name]:.3e} <= required {need:.1e}")
+    if failed:
+        prefix = f"{context}: " if context else ""
+        raise LMICertificationError(
+            status, margins, prefix + "LMI certification failed: " + "; ".join(failed)
+        )
+    return margins
+
+
+# --------------------------------------------------------------------------------------
+# Result records
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SynthesisInfo:
+    """How a Theorem 1 solution was obtained and how well it is certified.
+
+    ``margins`` are signed (positive = strict) per block in the paper's coordinates,
+    ``scaled_margins`` the same blocks in the solver's scaled coordinates; ``lmi_margin``
+    is ``-min(margins)``, i.e. the largest eigenvalue over all LMI left-hand sides written
+    as ``... < 0`` (so it is negative for a certified point).
+    """
+
+    solver: str
+    settings: dict
+    status: str
+    iterations: int | None
+    solve_time_s: float
+    setup_time_s: float
+    margins: dict
+    scaled_margins: dict
+    lmi_margin: float
+    design_margin: float
+    trace_X11_inv: float
+    bound_step1: float
+    refine_rel: float
+    refined: bool
+
+
+@dataclass(frozen=True)
+class RobustLQResult:
+    """Result of :func:`robust_lq_gain`: ``K`` (``u = -K x~``), the cost bound and the LMI point."""
+
+    K: np.ndarray
+    cost_bound: float
+    X11: np.ndarray
+    X21: np.ndarray
+    X22: np.ndarray
+    Y: np.ndarray
+    Z: np.ndarray
+    info: SynthesisInfo
+
+    @property
+    def K_x(self):
+        """State-feedback part ``[K_xi, K_gamma, K_xi', K_gamma']`` of eq. (8)."""
+        return self.K[:4].copy()
+
+    @property
+    def K_I(self):
+        """Integral gain of eq. (8) (``u`` contains ``-K_I z``, ``z' = r - y``)."""
+        return float(self.K[4])
+
+    @property
+    def P(self):
+        """Lyapunov matrix ``X11^-1`` of ``V = x~^T X11^-1 x~``."""
+        return np.linalg.inv(self.X11)
+
+
+# --------------------------------------------------------------------------------------
+# Theorem 1
+# --------------------------------------------------------------------------------------
+def validate_weights(Q_diag, R):
+    """Check the LQ weights of eq. (31); return ``(Q_diag as (7,) array, R as float)``."""
+    q = check_vector("Q_diag", Q_diag, N_DESC, nonnegative=True)
+    r = check_positive("R", R)
+    if not np.any(q[:N_AUG] > 0):
+        raise ValueError("Q_diag must weight at least one of the first 5 states (all are 0)")
+    return q, r
+
+
+def _box_vertices_A(params, box):
+    """``A~_d`` at every vertex, built from the affine split (30)."""
+    E_d, A0, A_i, B_d = descriptor_affine_terms(params)
+    verts = np.asarray(box.vertices, dtype=float)
+    A_v = A0[None] + np.einsum("vi,ijk->vjk", verts, A_i)
+    return E_d, A_v, B_d, verts
+
+
+def _lmi5_numpy(A, B, Xd, Yd, q_sqrt, r_sqrt, T=None):
+    n = A.shape[0]
+    M = A @ Xd - B @ Yd
+    QX = q_sqrt[:, None] * (Xd if T is None else T @ Xd)
+    RY = r_sqrt * Yd
+    top = np.hstack([M + M.T, QX.T, RY.T])
+    mid = np.hstack([QX, -np.eye(n), np.zeros((n, 1))])
+    bot = np.hstack([RY, np.zeros((1, n)), -np.ones((1, 1))])
+    return np.vstack([top, mid, bot])
+
+
+def theorem1_lmi_blocks(params, box, Q_diag, R, X11, X21, X22, Y, Z):
+    """Left-hand sides of LMIs (5) (every vertex), (7) and ``X11`` at a given point.
+
+    Evaluated with numpy in the paper's coordinates; for :func:`certify_lmis`.
+
+    Returns
+    -------
+    blocks : dict[str, ndarray]
+        ``"lmi5[l=..,ld=..,ldd=..]"`` per vertex (must be ``< 0``), ``"lmi7"`` and ``"X11"``
+        (must be ``> 0``).
+    required_sign : dict[str, int]
+    """
+    q, r = validate_weights(Q_diag, R)
+    _, A_v, B_d, verts = _box_vertices_A(params, box)
+    Xd = np.block([[X11, np.zeros((N_AUG, 2))], [X21, X22]])
+    Yd = np.hstack([np.atleast_2d(Y), np.zeros((1, 2))])
+    blocks, sign = {}, {}
+    for A, th in zip(A_v, verts):
+        name = f"lmi5[l={th[0]:.4g},ld={th[1]:.4g},ldd={th[2]:.4g}]"
+        blocks[name] = _lmi5_numpy(A, B_d, Xd, Yd, np.sqrt(q), np.sqrt(r))
+        sign[name] = -1
+    blocks["lmi7"] = np.block([[Z, np.eye(N_AUG)], [np.eye(N_AUG), X11]])
+    sign["lmi7"] = 1
+    blocks["X11"] = np.asarray(X11, dtype=float)
+    sign["X11"] = 1
+    return blocks, sign
+
+
+def reduced_lq_weights(params, theta, Q_diag, R):
+    """Reduced (5-state) LQ weights equivalent to the descriptor ``Q``, ``R`` at ``theta``.
+
+    Eliminating ``x2 = [xi'', gamma''] = F x~ + G u`` from ``x_d^T Q x_d + R u^2`` gives
+    ``x~^T (Q1 + F^T Q2 F) x~ + 2 x~^T F^T Q2 G u + u^T (R + G^T Q2 G) u``.
+
+    Returns
+    -------
+    A, B, Qr, Rr, Nr : ndarray
+        For ``control.lqr(A, B, Qr, Rr, Nr)``.
+    """
+    q, r = validate_weights(Q_diag, R)
+    _, A_d, B_d = descriptor_matrices(params, theta)
+    A21, A22, B2 = A_d[N_AUG:, :N_AUG], A_d[N_AUG:, N_AUG:], B_d[N_AUG:]
+    F = -np.linalg.solve(A22, A21)
+    G = -np.linalg.solve(A22, B2)
+    Q1, Q2 = np.diag(q[:N_AUG]), np.diag(q[N_AUG:])
+    A, B, _, _ = augmented_state_space(params, theta)
+    return A, B, Q1 + F.T @ Q2 @ F, np.array([[r]]) + G.T @ Q2 @ G, F.T @ Q2 @ G
+
+
+def frozen_lqr(params, theta, Q_diag=PAPER_Q_DIAG, R=1.0):
+    """Riccati LQR of the reduced 5-state model at a frozen ``theta`` (the oracle).
+
+    Returns
+    -------
+    K : (5,) ndarray
+        ``u = -K x~``.
+    P : (5, 5) ndarray
+        Riccati solution; the optimal cost is ``x~(0)^T P x~(0)``.
+    """
+    import control
+
+    A, B, Qr, Rr, Nr = reduced_lq_weights(params, theta, Q_diag, R)
+    K, P, _ = control.lqr(A, B, Qr, Rr, Nr)
+    return np.asarray(K).reshape(-1), np.asarray(P)
+
+
+@dataclass
+class _CompiledProblem:
+    problem: object
+    refine_problem: object
+    gamma_cap: object
+    W_paper: np.ndarray
+    variables: dict
+    q_param: object
+    r_param: object
+    T1: np.ndarray
+    t2: np.ndarray
+    d2: np.ndarray
+    sigma_u: float
+    T: np.ndarray
+    A_hat: np.ndarray
+    B_hat: np.ndarray
+    compiled_for: set = field(default_factory=set)
+
+
+_PROBLEM_CACHE: dict = {}
+
+
+def _algebraic_scaling(params, theta0, T1):
+    """``(t2, d2)``: scales of the acceleration variables and of the algebraic rows.
+
+    The margin on the algebraic block costs ~ ``margin * ||A^12 A^22^-1||^2`` (Schur
+    complement of the (2,2) block), and ``A^12 A^22^-1 = T1^-1 A12 A22^-1 D2^-1``: ``d2``
+    makes its columns unit, then ``t2`` makes ``A^22 = D2 A22 T2`` of unit size.
+    """
+    _, A_d, _ = descriptor_matrices(params, theta0)
+    A22 = A_d[N_AUG:, N_AUG:]
+    d2 = np.linalg.norm(np.linalg.solve(T1, A_d[:N_AUG, N_AUG:]) @ np.linalg.inv(A22), axis=0)
+    d2 = np.maximum(d2, 1e-12)
+    t2 = 1.0 / np.abs(d2[:, None] * A22).max(axis=0)
+    return t2, d2
+
+
+def _sym_sqrt(M, inverse=False):
+    from scipy.linalg import eigh
+
+    w, V = eigh(0.5 * (M + M.T))
+    w = 1.0 / np.sqrt(w) if inverse else np.sqrt(w)
+    return (V * w[None, :]) @ V.T
+
+
+def _compile(params, box, margin):
+    """Build (once per ``(params, box, margin)``) the scaled cvxpy problem.
+
+    The state scaling ``T1`` is chosen so that the scaled Lyapunov matrix is the identity
+    at a pilot solution: first ``P_nom^-1/2`` from the Riccati matrix at the box centre
+    (eq. (31) weights); then, if that pilot solve of Theorem 1 (eq. (31) weights)
+    succeeds, ``T1 = X11_pilot^{1/2}``. The robust ``P`` differs from the frozen one by a
+    factor ~10 and in shape, and the tie-break step needs the better conditioning.
+    """
+    key = (params, box, float(margin))
+    if key in _PROBLEM_CACHE:
+        return _PROBLEM_CACHE[key]
+    centre = box.bounds.mean(axis=1)
+    theta0 = (centre[0], 0.0, 0.0)
+    _, P0 = frozen_lqr(params, theta0, PAPER_Q_DIAG, 1.0)
+    T1 = _sym_sqrt(P0, inverse=True)
+    cpb = _build_problem(params, box, margin, T1, *_algebraic_scaling(params, theta0, T1))
+    cpb.q_param.value = np.sqrt(np.asarray(PAPER_Q_DIAG))
+    cpb.r_param.value = 1.0
+    try:
+        status, _ = _solve_step(cpb.problem, "CLARABEL", _CLARABEL_DEFAULTS, "pilot")
+    except LMICertificationError:
+        status = "solver_error"
+    if status == "optimal":
+        X11 = cpb.T1 @ cpb.variables["X11"].value @ cpb.T1.T
+        T1 = _sym_sqrt(X11)
+        cpb = _build_problem(params, box, margin, T1,
+                             *_algebraic_scaling(params, theta0, T1))
+    _PROBLEM_CACHE[key] = cpb
+    return cpb
+
+
+def _build_problem(params, box, margin, T1, t2, d2, su=1.0):
+    import cvxpy as cp
+
+    _, A_v, B_d, _ = _box_vertices_A(params, box)
+    m, n = N_AUG, N_DESC
+    T = np.zeros((n, n))
+    T[:m, :m], T[m:, m:] = T1, np.diag(t2)
+    D = np.zeros((n, n))
+    D[:m, :m], D[m:, m:] = np.linalg.inv(T1), np.diag(d2)
+    A_hat = np.einsum("ij,vjk,kl->vil", D, A_v, T)
+    B_hat = D @ B_d * su
+    X11 = cp.Variable((m, m), symmetric=True, name="X11")
+    X21 = cp.Variable((2, m), name="X21")
+    X22 = cp.Variable((2, 2), name="X22")
+    Y = cp.Variable((1, m), name="Y")
+    Z = cp.Variable((m, m), symmetric=True, name="Z")
+    q_par = cp.Parameter(n, nonneg=True, name="q_sqrt")
+    r_par = cp.Parameter(nonneg=True, name="r_sqrt_scaled")
+    Xd = cp.bmat([[X11, np.zeros((m, 2))], [X21, X22]])
+    Yd = cp.hstack([Y, np.zeros((1, 2))])
+    # Q^{1/2} X_d W = Q^{1/2} T X^_d: Q stays diagonal in the paper's coordinates.
+    QX = cp.multiply(cp.reshape(q_par, (n, 1), order="F") @ np.ones((1, n)), T @ Xd)
+    RY = r_par * Yd
+    cons = []
+    for A in A_hat:
+        M = A @ Xd - B_hat @ Yd
+        lmi = cp.bmat(
+            [
+                [M + M.T, QX.T, RY.T],
+                [QX, -np.eye(n), np.zeros((n, 1))],
+                [RY, np.zeros((1, n)), -np.ones((1, 1))],
+            ]
+        )
+        cons.append(lmi << -margin * np.eye(2 * n + 1))
+    # (7) in scaled coordinates: Z^ >= X^11^-1, Z = T1^-T Z^ T1^-1 (a congruence).
+    cons.append(cp.bmat([[Z, np.eye(m)], [np.eye(m), X11]]) >> margin * np.eye(2 * m))
+    # trace Z = trace(W Z^) with W = T1^-1 T1^-T = P_nom; normalised by its trace.
+    W = np.linalg.inv(T1) @ np.linalg.inv(T1).T
+    W_paper = W / np.trace(W)
+    prob = cp.Problem(cp.Minimize(cp.trace(W_paper @ Z)), cons)
+    # Step 2 (tie-break): among points within (1 + rho) of the step-1 bound, minimise the
+    # balanced trace(Z^) = trace(P_nom^-1 P). The LQ cost is extremely flat along the gain
+    # of the fast (~-1e3 rad/s) mode, so step 1 alone leaves K undetermined by several
+    # per cent at a cost change of ~1e-6; at a frozen point every positive weighting has
+    # the Riccati P as its minimiser, so step 2 pins K to the LQ optimum.
+    gamma_cap = cp.Parameter(nonneg=True, name="gamma_cap")
+    refine = cp.Problem(cp.Minimize(cp.trace(Z) / m),
+                        cons + [cp.trace(W_paper @ Z) <= gamma_cap])
+    compiled = _CompiledProblem(
+        prob, refine, gamma_cap, W_paper, {"X11": X11, "X21": X21, "X22": X22, "Y": Y, "Z": Z}, q_par, r_par,
+        T1, t2, d2, su, T, A_hat, B_hat,
+    )
+    return compiled
+
+
+def _best_stabilisation_margin(cp_problem, solver, settings):
+    """Best margin of the normalised stabilisation LMI ``He[A_v X_d - B Y_d] <= s I``.
+
+    Normalised in the scaled coordinates by ``I <= X11^``, ``trace X11^ <= 5e3`` and entries
+    of ``X21^, X22^, Y^`` bounded by 1e4 (the LMI is homogeneous, so this only excludes
+    extremely ill-conditioned certificates). ``s < 0`` means a robust quadratically
+    stabilising controller of this structure exists (and then Theorem 1 is feasible);
+    ``s >= 0`` is reported as infeasibility with this number.
+    """
+    import cvxpy as cp
+
+    m, n = N_AUG, N_DESC
+    X11 = cp.Variable((m, m), symmetric=True)
+    X21 = cp.Variable((2, m))
+    X22 = cp.Variable((2, 2))
+    Y = cp.Variable((1, m))
+    s = cp.Variable()
+    Xd = cp.bmat([[X11, np.zeros((m, 2))], [X21, X22]])
+    Yd = cp.hstack([Y, np.zeros((1, 2))])
+    cons = [X11 >> np.eye(m), cp.trace(X11) <= 1e3 * m, cp.abs(X21) <= 1e4,
+            cp.abs(X22) <= 1e4, cp.abs(Y) <= 1e4]
+    for A in cp_problem.A_hat:
+        M = A @ Xd - cp_problem.B_hat @ Yd
+        cons.append(M + M.T << s * np.eye(n))
+    prob = cp.Problem(cp.Minimize(s), cons)
+    try:
+        prob.solve(solver=solver, **settings)
+    except cp.error.SolverError:
+        return float("nan")
+    ok = prob.status in ("optimal", "optimal_inaccurate") and s.value is not None
+    return float(s.value) if ok else float("nan")
+
+
+def _solve_step(problem, solver, settings, what):
+    import cvxpy as cp
+
+    try:
+        problem.solve(solver=solver, **settings)
+    except cp.error.SolverError as exc:
+        raise LMICertificationError("solver_error", {}, f"{solver} failed ({what} step): "
+                                    f"{exc}") from exc
+    it = getattr(problem.solver_stats, "num_iters", None)
+    return problem.status, None if it is None else int(it)
+
+
+def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL",
+                   margin=DEFAULT_MARGIN, refine_rel=DEFAULT_REFINE_REL, certify_tol=None,
+                   **solver_opts):
+    """Robust LQ gain of Theorem 1, eqs. (5)-(7), over the vertices of the box (29).
+
+    Parameters
+    ----------
+    params : CraneParameters
+    box : UncertaintyBox
+        Box of ``(l, l', l'')``; a frozen box (``UncertaintyBox.frozen``) gives the
+        single-vertex problem (the Riccati oracle).
+    Q_diag : sequence of 7 floats >= 0
+        Diagonal of ``Q`` over ``[xi, gamma, xi', gamma', z, xi'', gamma'']`` (eq. 31).
+    R : float > 0
+    solver : {"CLARABEL", "SCS"}
+    margin : float
+        Margin required of (5) (``<= -margin I``) and (7) (``>= margin I``) in the scaled
+        coordinates; makes the optimum attained (see module notes).
+    refine_rel : float
+        Step 2 (tie-break) may raise the step-1 bound by this relative amount while it
+        minimises the balanced trace; ``0`` skips step 2.
+    certify_tol : float, optional
+        Margin the numpy check demands of every scaled block; default ``margin / 10``
+        (ten times the solver tolerance at least).
+    **solver_opts
+        Override the explicit solver settings (Clarabel: ``tol_gap_abs``, ``tol_gap_rel``,
+        ``tol_feas``, ``tol_ktratio``, ``max_iter``; SCS: ``eps_abs``, ``eps_rel``,
+        ``max_iters``).
+
+    Returns
+    -------
+    RobustLQResult
+        ``K`` with ``u = -K x~``, ``x~ = [xi, gamma, xi', gamma', z]``, ``z' = r - y``;
+        ``cost_bound = trace Z`` (``>= trace X11^-1``, the guaranteed cost averaged over
+        unit initial states); ``info`` with solver, settings, status, iterations, times
+        and the certified margins.
+
+    Raises
+    ------
+    ValueError
+        Bad ``Q_diag``/``R``/``margin``/``solver`` (before any solve).
+    LMICertificationError
+        Solver status other than ``optimal`` (``infeasible`` carries the best achievable
+        stabilisation margin), solver exception, or failed numpy certification.
+    """
+    import cvxpy as cp
+
+    q, r = validate_weights(Q_diag, R)
+    margin = check_positive("margin", margin)
+    refine_rel = check_nonnegative("refine_rel", refine_rel)
+    solver = str(solver).upper()
+    if solver == "CLARABEL":
+        settings = {**_CLARABEL_DEFAULTS, **solver_opts}
+        solver_tol = max(settings["tol_feas"], settings["tol_gap_abs"])
+    elif solver == "SCS":
+        settings = {**_SCS_DEFAULTS, **solver_opts}
+        solver_tol = max(settings["eps_abs"], settings["eps_rel"])
+    else:
+        raise ValueError(f"solver must be 'CLARABEL' or 'SCS', got {solver!r}")
+    certify_tol = max(margin / 10.0, 10.0 * solver_tol) if certify_tol is None else \
+        check_positive("certify_tol", certify_tol)
+
+    t_setup = time.perf_counter()
+    cpb = _compile(params, box, margin)
+    cpb.q_param.value = np.sqrt(q)
+    cpb.r_param.value = float(np.sqrt(r) * cpb.sigma_u)
+    setup_time = time.perf_counter() - t_setup
+
+    t0 = time.perf_counter()
+    try:
+        status, iterations = _solve_step(cpb.problem, solver, settings, "bound")
+        failure = None
+    except LMICertificationError as exc:
+        status, iterations, failure = exc.status, None, exc
+    if status != "optimal":
+        # Tell "no robust controller exists" apart from a numerical failure: the
+        # normalised stabilisation LMI has a negative optimum iff one exists.
+        best = _best_stabilisation_margin(cpb, "CLARABEL", _CLARABEL_DEFAULTS)
+        if status.startswith("infeasible") or (np.isfinite(best) and best >= 0):
+            raise LMICertificationError(
+                "infeasible",
+                {"best_margin": best},
+                f"no robust LQ controller for this box ({solver} status {status!r}): the "
+                f"best largest eigenvalue of the normalised stabilisation LMI "
+                f"He[A_v X_d - B Y_d] over all vertices is {best:.3e} (must be < 0)",
+            ) from failure
+        raise LMICertificationError(
+            status, {"best_margin": best},
+            f"{solver} returned status {status!r}; no gain is handed on (the box is robustly "
+            f"stabilisable: stabilisation margin {best:.3e})") from failure
+    gamma_step1 = float(cpb.problem.value)
+    refined = False
+    if refine_rel > 0:
+        cpb.gamma_cap.value = gamma_step1 * (1.0 + refine_rel)
+        try:
+            status2, it2 = _solve_step(cpb.refine_problem, solver, settings, "refine")
+        except LMICertificationError:
+            status2, it2 = "solver_error", None
+        if status2 == "optimal":
+            refined = True
+            iterations = None if iterations is None or it2 is None else iterations + it2
+        else:
+            # The tie-break only selects among near-optimal points; without it the step-1
+            # optimum is handed on (after the same certification), flagged refined=False.
+            warnings.warn(f"Theorem 1 tie-break step: {solver} status {status2!r}; "
+                          "using the step-1 optimum", RuntimeWarning, stacklevel=2)
+            status, iterations = _solve_step(cpb.problem, solver, settings, "bound")
+            if status != "optimal":
+                raise LMICertificationError(status, {}, f"{solver} returned status "
+                                            f"{status!r} on re-solve; no gain is handed on")
+    solve_time = time.perf_counter() - t0
+
+    v = cpb.variables
+    Xh = {k: np.asarray(var.value, dtype=float) for k, var in v.items()}
+    # Scaled-coordinate certificate (well conditioned; margin beyond solver tolerance).
+    n = N_DESC
+    Xd_h = np.block([[Xh["X11"], np.zeros((N_AUG, 2))], [Xh["X21"], Xh["X22"]]])
+    Yd_h = np.hstack([Xh["Y"], np.zeros((1, 2))])
+    blocks_h, sign_h = {}, {}
+    for idx, A in enumerate(cpb.A_hat):
+        blocks_h[f"lmi5[v{idx}]"] = _lmi5_numpy(A, cpb.B_hat, Xd_h, Yd_h,
+                                                cpb.q_param.value, cpb.r_param.value,
+                                                T=cpb.T)
+        sign_h[f"lmi5[v{idx}]"] = -1
+    blocks_h["lmi7"] = np.block([[Xh["Z"], np.eye(N_AUG)], [np.eye(N_AUG), Xh["X11"]]])
+    sign_h["lmi7"] = 1
+    blocks_h["X11"] = Xh["X11"]
+    sign_h["X11"] = 1
+    scaled_margins = certify_lmis(blocks_h, sign_h, tol=certify_tol, status=status,
+                                  context=f"Theorem 1 ({solver}, scaled coordinates)")
+
+    # Map back: X_d = T X^_d D^-T, Y_d = sigma_u Y^_d D^-T, Z = T1^-T Z^ T1^-1.
+    T1, t2, d2, su = cpb.T1, cpb.t2, cpb.d2, cpb.sigma_u
+    T1inv = np.linalg.inv(T1)
+    X11 = T1 @ Xh["X11"] @ T1.T
+    X21 = t2[:, None] * Xh["X21"] @ T1.T
+    X22 = t2[:, None] * Xh["X22"] / d2[None, :]
+    Y = su * Xh["Y"] @ T1.T
+    Z = T1inv.T @ Xh["Z"] @ T1inv
+    X11 = 0.5 * (X11 + X11.T)
+    Z = 0.5 * (Z + Z.T)
+    # Paper-coordinate certificate: strict sign beyond the floating-point error of the
+    # eigenvalues (|d lambda| <~ n eps ||M||; these blocks have norms up to ~1e5 while the
+    # congruence shrinks the margin by up to ||D||^2 ~ 1e3).
+    blocks, sign = theorem1_lmi_blocks(params, box, q, r, X11, X21, X22, Y, Z)
+    margins = certify_lmis(blocks, sign, tol=0.0, rel_tol=_PAPER_COORD_REL_TOL, status=status,
+                           context=f"Theorem 1 ({solver}, paper coordinates)")
+    K = np.linalg.solve(X11, Y.reshape(-1))  # K = Y X11^-1 (X11 symmetric)
+    info = SynthesisInfo(
+        solver=solver,
+        settings=dict(settings),
+        status=status,
+        iterations=None if iterations is None else int(iterations),
+        solve_time_s=float(solve_time),
+        setup_time_s=float(setup_time),
+        margins=margins,
+        scaled_margins=scaled_margins,
+        lmi_margin=float(-min(margins.values())),
+        design_margin=margin,
+        trace_X11_inv=float(np.trace(np.linalg.inv(X11))),
+        bound_step1=float(gamma_step1 * np.trace(np.linalg.inv(T1) @ np.linalg.inv(T1).T)),
+        refine_rel=refine_rel,
+        refined=refined,
+    )
+    return RobustLQResult(K=K, cost_bound=float(np.trace(Z)), X11=X11, X21=X21, X22=X22,
+                          Y=Y.reshape(-1), Z=Z, info=info)
+
+
+# --------------------------------------------------------------------------------------
+# Checks beyond the vertices
+# --------------------------------------------------------------------------------------
+def closed_loop_matrix(params, theta, K):
+    """Frozen closed loop ``A(theta) - B(theta) K`` of the reduced 5-state model."""
+    K = check_vector("K", K, N_AUG)
+    A, B, _, _ = augmented_state_space(params, theta)
+    return A - B @ K[None, :]
+
+
+def closed_loop_poles(params, thetas, K):
+    """Eigenvalues of the frozen closed loop at each row of ``thetas``; shape ``(N, 5)``."""
+    thetas = np.atleast_2d(np.asarray(thetas, dtype=float))
+    A_cl = np.stack([closed_loop_matrix(params, th, K) for th in thetas])
+    return np.linalg.eigvals(A_cl)
+
+
+def frozen_lq_cost(params, theta, K, Q_diag=PAPER_Q_DIAG, R=1.0):
+    """LQ cost ``trace P`` of the frozen closed loop (``x~(0) ~ N(0, I)``), eq. (4).
+
+    Solves ``A_cl^T P + P A_cl + Q_K = 0`` with the reduced weights of
+    :func:`reduced_lq_weights` and ``u = -K x~``; ``inf`` if ``A_cl`` is not Hurwitz.
+    """
+    from scipy.linalg import solve_continuous_lyapunov
+
+    K = check_vector("K", K, N_AUG)
+    A, B, Qr, Rr, Nr = reduced_lq_weights(params, theta, Q_diag, R)
+    A_cl = A - B @ K[None, :]
+    if np.linalg.eigvals(A_cl).real.max() >= 0:
+        return float("inf")
+    Kc = K[None, :]
+    Q_K = Qr - Nr @ Kc - Kc.T @ Nr.T + Kc.T @ Rr @ Kc
+    P = solve_continuous_lyapunov(A_cl.T, -Q_K)
+    return float(np.trace(P))
+
+
+def rope_sweep_profile(box, t):
+    """Rope length ``(l, l', l'')`` that sweeps the box at its limits (bang-bang ``l''``).
+
+    Starting at rest at ``l_min``: ``l'' = +ldd_max`` until ``l' = ld_max``, cruise, then
+    ``l'' = -ldd_max`` to stop exactly at ``l_max``, and back; repeated. Uses
+    ``ld_max = min(|ld_bounds|)``, ``ldd_max = min(|ldd_bounds|)`` so it stays in the box.
+
+    Returns
+    -------
+    l, ld, ldd : ndarray
+        Same shape as ``t``.
+    """
+    t = np.asarray(t, dtype=float)
+    l_lo, l_hi = box.l_bounds
+    v = min(abs(box.ld_bounds[0]), abs(box.ld_bounds[1]))
+    a = min(abs(box.ldd_bounds[0]), abs(box.ldd_bounds[1]))
+    L = l_hi - l_lo
+    if L == 0 or v == 0 or a == 0:
+        return np.full_like(t, l_lo), np.zeros_like(t), np.zeros_like(t)
+    v = min(v, np.sqrt(a * L))  # triangular profile when the range is too short to cruise
+    ta = v / a
+    tc = (L - v * ta) / v
+    half = 2 * ta + tc
+    tau = np.mod(t, 2 * half)
+    back = tau >= half
+    s = np.where(back, tau - half, tau)
+    pos = np.where(s < ta, 0.5 * a * s**2,
+                   np.where(s < ta + tc, 0.5 * a * ta**2 + v * (s - ta),
+                            L - 0.5 * a * np.maximum(half - s, 0.0) ** 2))
+    vel = np.where(s < ta, a * s, np.where(s < ta + tc, v, a * np.maximum(half - s, 0.0)))
+    acc = np.where(s < ta, a, np.where(s < ta + tc, 0.0, -a))
+    sign = np.where(back, -1.0, 1.0)
+    l = np.where(back, l_hi - pos, l_lo + pos)
+    return l, sign * vel, sign * acc
+
+
+def ltv_closed_loop_response(params, K, box, x0, t_final, n_out=2000):
+    """Linear time-varying closed loop ``x~' = (A(theta(t)) - B(theta(t)) K) x~``, r = 0.
+
+    ``theta(t)`` from :func:`rope_sweep_profile`; integrated piecewise (``l''`` constant on
+    each piece) with scipy's Radau method (the closed loop has a pole near -1e3).
+
+    Returns
+    -------
+    t : (n_out,) ndarray
+    x : (n_out, 5) ndarray
+    """
+    from scipy.integrate import solve_ivp
+
+    K = check_vector("K", K, N_AUG)
+    x0 = check_vector("x0", x0, N_AUG)
+    t_final = check_positive("t_final", t_final)
+    t_out = np.linspace(0.0, t_final, n_out)
+    # Breakpoints of the profile: where l'' switches.
+    probe = np.linspace(0.0, t_final, 200_001)
+    acc = rope_sweep_profile(box, probe)[2]
+    switch = probe[1:][np.diff(acc) != 0]
+    edges = np.unique(np.concatenate([[0.0], switch, [t_final]]))
+
+    xs = np.empty((n_out, N_AUG))
+    x = x0
+    for a, b in zip(edges[:-1], edges[1:]):
+        ldd_piece = float(rope_sweep_profile(box, 0.5 * (a + b))[2])
+
+        def rhs_piece(t, x, ldd_piece=ldd_piece):
+            l, ld, _ = (float(c) for c in rope_sweep_profile(box, t))
+            return closed_loop_matrix(params, (l, ld, ldd_piece), K) @ x
+
+        sol = solve_ivp(rhs_piece, (a, b), x, method="Radau", rtol=1e-8, atol=1e-10,
+                        dense_output=True)
+        if not sol.success:
+            raise RuntimeError(f"LTV integration failed on [{a}, {b}]: {sol.message}")
+        sel = (t_out >= a) & (t_out <= b)
+        if sel.any():
+            xs[sel] = sol.sol(t_out[sel]).T
+        x = sol.y[:, -1]
+    return t_out, xs
