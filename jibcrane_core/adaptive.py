@@ -72,6 +72,9 @@ __all__ = [
     "theorem2_margins",
     "Theorem2Result",
     "theorem2_vertex_lmi",
+    "GAIN_SOURCES",
+    "check_gain_source",
+    "select_gain",
 ]
 
 DEFAULT_GAMMA_S = 5.5e-5  # adaptive gain of section 3
@@ -357,12 +360,18 @@ class LyapunovPResult:
     info: dict = field(repr=False)
 
 
-def lyapunov_margins(params, K_x, K_I, P, l_values):
-    """``-lambda_max(A_m(l)^T P + P A_m(l))`` for each ``l`` (eq. 15 margin; > 0 means it holds)."""
+def lyapunov_margins(params, K_x, K_I, P, l_values, p_values=None):
+    """``-lambda_max(A_m^T P + P A_m)`` for each ``l`` (eq. 15 margin; > 0 means it holds).
+
+    ``p_values`` (optional, same length) evaluates at generalised points ``(l, p)`` of
+    :func:`closed_loop_matrices` (e.g. the corners of the triangle cover); default ``p = 1/l``.
+    """
     P = np.asarray(P, dtype=float)
+    ls = np.atleast_1d(np.asarray(l_values, dtype=float))
+    ps = 1.0 / ls if p_values is None else np.atleast_1d(np.asarray(p_values, dtype=float))
     out = []
-    for l in np.atleast_1d(np.asarray(l_values, dtype=float)):
-        A_m = reference_model(params, K_x, K_I, l).A_m
+    for l, p in zip(ls, ps):
+        A_m = closed_loop_matrices(params, K_x, K_I, l, p)[0]
         out.append(-float(np.linalg.eigvalsh(A_m.T @ P + P @ A_m)[-1]))
     return np.array(out)
 
@@ -649,3 +658,37 @@ def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=DEFAULT_GAMMA_S, sigma=DEFA
     return Theorem2Result(X=X_orig, X_scaled=X_s, vertices=vertices, vertex_margins=vm,
                           vertex_margins_original=vm_orig, margin=margin,
                           closed_form_margin=cf_margin, info=info)
+
+
+# --------------------------------------------------------------------------------------
+# Which K the reference model uses (notebook parameter ``gain_source``)
+# --------------------------------------------------------------------------------------
+GAIN_SOURCES = ("paper", "theorem1")
+
+
+def check_gain_source(gain_source):
+    """Validate the notebook parameter ``gain_source`` (``"paper"`` or ``"theorem1"``)."""
+    if gain_source not in GAIN_SOURCES:
+        raise ValueError(f"gain_source must be one of {GAIN_SOURCES}, got {gain_source!r}")
+    return gain_source
+
+
+def select_gain(gain_source, params, box, Q_diag=None, R=1.0):
+    """``(K_x, K_I, note)`` for the reference model: eq. (32)'s K or a Theorem 1 solve.
+
+    ``"paper"`` returns ``lmi.PAPER_K`` (eq. 32, package sign convention; it was designed for
+    the paper's unpublished plant parameters). ``"theorem1"`` calls
+    :func:`jibcrane_core.lmi.robust_lq_gain` on ``box`` with ``Q_diag``/``R`` and raises its
+    :class:`LMICertificationError` if that solve is not certified -- no silent fallback.
+    """
+    from . import lmi
+
+    check_gain_source(gain_source)
+    if gain_source == "paper":
+        K = np.array(lmi.PAPER_K, dtype=float)
+        note = "eq. (32) as printed (u = -K x~)"
+    else:
+        res = lmi.robust_lq_gain(params, box, lmi.PAPER_Q_DIAG if Q_diag is None else Q_diag, R)
+        K = np.asarray(res.K, dtype=float)
+        note = f"Theorem 1 (robust_lq_gain), status {res.info.status}"
+    return K[:4].copy(), float(K[4]), note
