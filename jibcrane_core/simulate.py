@@ -754,7 +754,7 @@ def _grid(t_final, h, dt_out):
     if rec_every < 1 or abs(rec_every * h - dt_out) > 1e-9 * dt_out:
         raise ValueError(f"dt_out={dt_out} must be a positive multiple of the step h={h}")
     n_rec = n_steps // rec_every + 1
-    return n_steps, rec_every, n_rec, np.arange(n_rec) * rec_every * h
+    return n_steps, rec_every, n_rec, np.round(np.arange(n_rec) * (rec_every * h), 12)
 
 
 @dataclass
