@@ -1,0 +1,184 @@
+"""Theorem 1 (jibcrane_core.lmi): oracle = control.lqr on the reduced model, certification,
+robustness beyond the vertices, bad input, infeasible boxes."""
+
+import control
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from jibcrane_core.lmi import (
+    PAPER_K,
+    PAPER_Q_DIAG,
+    LMICertificationError,
+    certify_lmis,
+    closed_loop_poles,
+    frozen_lq_cost,
+    lmi_margins,
+    ltv_closed_loop_response,
+    robust_lq_gain,
+    theorem1_lmi_blocks,
+)
+from jibcrane_core.model import CraneParameters, UncertaintyBox, augmented_state_space
+
+
+def _lqr_oracle(params, theta, q_diag, R):
+    """Independent route: control.lqr on augmented_state_space (accelerations unweighted)."""
+    A, B, _, _ = augmented_state_space(params, theta)
+    K, P, _ = control.lqr(A, B, np.diag(q_diag[:5]), R)
+    return np.asarray(K).ravel(), P
+
+
+@pytest.fixture(scope="module")
+def robust_default():
+    return robust_lq_gain(CraneParameters(), UncertaintyBox())
+
+
+# ---------------------------------------------------------------- oracle (frozen point)
+@pytest.mark.parametrize(
+    "plant, l, q_diag, R",
+    [
+        ((2.5, 1.0, 25.0), 0.1, PAPER_Q_DIAG, 1.0),
+        ((2.5, 1.0, 25.0), 0.4, PAPER_Q_DIAG, 1.0),
+        ((2.5, 1.0, 25.0), 0.7, PAPER_Q_DIAG, 1.0),
+        ((4.0, 0.5, 10.0), 0.5, PAPER_Q_DIAG, 1.0),
+        ((2.5, 1.0, 25.0), 0.6, (1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0), 10.0),
+        ((3.0, 1.5, 30.0), 0.3, (500.0, 2000.0, 10.0, 50.0, 300.0, 0.0, 0.0), 0.5),
+    ],
+)
+def test_frozen_point_matches_riccati_lqr(plant, l, q_diag, R):
+    params = CraneParameters(*plant)
+    res = robust_lq_gain(params, UncertaintyBox.frozen(l), q_diag, R)
+    K_lqr, P_lqr = _lqr_oracle(params, (l, 0.0, 0.0), q_diag, R)
+    # 1 % per gain, relative to the largest gain (a gain near 0, e.g. K_gamma' ~ 0.5
+    # next to 50, is compared at the scale of K).
+    assert_allclose(res.K, K_lqr, rtol=0, atol=1e-2 * np.abs(K_lqr).max())
+    assert_allclose(res.K, K_lqr, rtol=1e-2, atol=1e-2)
+    assert_allclose(res.cost_bound, np.trace(P_lqr), rtol=1e-2)
+    # A bound: never below the optimum (beyond solver tolerance).
+    assert res.cost_bound >= np.trace(P_lqr) * (1 - 1e-6)
+    assert res.info.status == "optimal" and res.info.lmi_margin < 0
+
+
+def test_frozen_point_with_acceleration_weights_matches_lqr_with_cross_term():
+    """Q on xi'', gamma'' becomes cross-weighted reduced LQ (independent elimination here)."""
+    params, l = CraneParameters(), 0.4
+    q = (2000.0, 500.0, 100.0, 100.0, 100.0, 1.0, 1.0)
+    res = robust_lq_gain(params, UncertaintyBox.frozen(l), q, 1.0)
+    A, B, _, _ = augmented_state_space(params, (l, 0, 0))
+    # accelerations = A[2:4] x + B[2:4] u (rows of the state-space model)
+    Fx, Gu = A[2:4, :], B[2:4, :]
+    Q2 = np.diag(q[5:])
+    K, P, _ = control.lqr(A, B, np.diag(q[:5]) + Fx.T @ Q2 @ Fx, 1.0 + Gu.T @ Q2 @ Gu,
+                          Fx.T @ Q2 @ Gu)
+    assert_allclose(res.K, np.ravel(K), rtol=1e-2, atol=1e-2)
+    assert_allclose(res.cost_bound, np.trace(P), rtol=1e-2)
+
+
+def test_joint_scaling_of_masses_and_motor_constant_leaves_K_unchanged(robust_default):
+    """Congruence diag(I, s I) maps the feasible sets onto each other (NOTES claims otherwise)."""
+    scaled = robust_lq_gain(CraneParameters(m_j=25.0, m_p=10.0, k_t=250.0), UncertaintyBox())
+    assert_allclose(scaled.K, robust_default.K, rtol=2e-2, atol=2e-3)
+    assert_allclose(scaled.cost_bound, robust_default.cost_bound, rtol=1e-3)
+
+
+# ---------------------------------------------------------------- certification
+def test_returned_point_satisfies_every_vertex_lmi(robust_default):
+    res = robust_default
+    p, box = CraneParameters(), UncertaintyBox()
+    blocks, sign = theorem1_lmi_blocks(p, box, PAPER_Q_DIAG, 1.0, res.X11, res.X21, res.X22,
+                                       res.Y, res.Z)
+    assert len([k for k in blocks if k.startswith("lmi5")]) == 8
+    margins = lmi_margins(blocks, sign)
+    assert min(margins.values()) > 0
+    assert_allclose(-min(margins.values()), res.info.lmi_margin, rtol=1e-9)
+    assert res.info.lmi_margin < 0
+    assert min(res.info.scaled_margins.values()) > res.info.design_margin / 10
+    # K = Y X11^-1 and the bound dominates trace X11^-1
+    assert_allclose(res.K @ res.X11, res.Y, rtol=1e-9, atol=1e-12)
+    assert res.cost_bound >= res.info.trace_X11_inv
+    assert res.info.solver == "CLARABEL" and "tol_feas" in res.info.settings
+
+
+def test_certification_rejects_a_wrong_gain(robust_default):
+    """Planted bug: flip the sign of Y (u = +K x) -> LMI (5) must fail."""
+    res = robust_default
+    blocks, sign = theorem1_lmi_blocks(CraneParameters(), UncertaintyBox(), PAPER_Q_DIAG, 1.0,
+                                       res.X11, res.X21, res.X22, -res.Y, res.Z)
+    with pytest.raises(LMICertificationError) as err:
+        certify_lmis(blocks, sign, tol=0.0, status="optimal")
+    assert err.value.status == "optimal"
+    assert min(err.value.margins.values()) < 0
+
+
+def test_certify_lmis_margins_and_errors():
+    blocks = {"neg": -np.diag([1.0, 2.0]), "pos": np.diag([3.0, 0.5])}
+    m = certify_lmis(blocks, {"neg": -1, "pos": 1}, tol=0.1)
+    assert_allclose([m["neg"], m["pos"]], [1.0, 0.5])
+    with pytest.raises(LMICertificationError):
+        certify_lmis(blocks, {"neg": -1, "pos": 1}, tol=0.6)
+    with pytest.raises(ValueError, match="symmetric"):
+        certify_lmis({"a": np.array([[0.0, 1.0], [0.0, 0.0]])})
+
+
+# ---------------------------------------------------------------- robustness beyond vertices
+def test_frozen_closed_loop_stable_on_dense_grid(robust_default):
+    grid = UncertaintyBox().grid(20)
+    assert grid.shape == (8000, 3)
+    poles = closed_loop_poles(CraneParameters(), grid, robust_default.K)
+    assert poles.real.max() < -0.1
+
+
+def test_frozen_vertex_costs_below_bound(robust_default):
+    p, box = CraneParameters(), UncertaintyBox()
+    for v in box.vertices:
+        cost = frozen_lq_cost(p, v, robust_default.K)
+        assert np.isfinite(cost) and cost < robust_default.cost_bound
+
+
+def test_ltv_closed_loop_at_box_limits_bounded_and_lyapunov_decreasing(robust_default):
+    res, p, box = robust_default, CraneParameters(), UncertaintyBox()
+    t, x = ltv_closed_loop_response(p, res.K, box, [0.1, 0.05, 0.0, 0.0, 0.0], 12.0, n_out=600)
+    V = np.einsum("ti,ij,tj->t", x, res.P, x)
+    assert np.all(np.diff(V) <= 1e-6 * V[0])  # quadratic stability for moving theta
+    assert V[-1] < 1e-2 * V[0]
+
+
+# ---------------------------------------------------------------- paper's K
+def test_paper_K_stabilises_vertices_but_costs_more(robust_default):
+    p, box = CraneParameters(), UncertaintyBox()
+    poles = closed_loop_poles(p, box.vertices, PAPER_K)
+    assert poles.real.max() < 0
+    ours = [frozen_lq_cost(p, v, robust_default.K) for v in box.vertices]
+    paper = [frozen_lq_cost(p, v, PAPER_K) for v in box.vertices]
+    assert np.all(np.array(paper) > np.array(ours))
+
+
+# ---------------------------------------------------------------- bad input, infeasible
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"Q_diag": (1.0,) * 6}, "Q_diag"),
+        ({"Q_diag": (1.0, 1.0, 1.0, 1.0, -1.0, 0.0, 0.0)}, "Q_diag"),
+        ({"R": 0.0}, "R"),
+        ({"R": -1.0}, "R"),
+        ({"margin": 0.0}, "margin"),
+        ({"solver": "MOSEK"}, "solver"),
+    ],
+)
+def test_bad_input_raises_value_error_naming_parameter(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        robust_lq_gain(CraneParameters(), UncertaintyBox(), **kwargs)
+
+
+def test_reversed_bounds_rejected():
+    with pytest.raises(ValueError, match="ldd_bounds"):
+        UncertaintyBox(ldd_bounds=(2.0, -2.0))
+
+
+@pytest.mark.parametrize("box", [UncertaintyBox(ldd_bounds=(-40.0, 40.0)),
+                                 UncertaintyBox(l_bounds=(0.001, 0.7))])
+def test_infeasible_box_reported_as_such(box):
+    with pytest.raises(LMICertificationError) as err:
+        robust_lq_gain(CraneParameters(), box)
+    assert err.value.status == "infeasible"
+    assert err.value.margins["best_margin"] > 0
