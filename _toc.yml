@@ -4,7 +4,12 @@ parts:
   - caption: The paper, section by section
     chapters:
       - file: notebooks/01_descriptor_model
+      - file: notebooks/02_robust_lq_synthesis
+      - file: notebooks/03_reference_model_and_P
+      - file: notebooks/04_theorem2_vertex_stability
+      - file: notebooks/05_friction_simulation
   - caption: Reference
     chapters:
+      - file: book/rerun
       - file: book/errata
       - file: book/references

@@ -63,6 +63,7 @@ __all__ = [
     "basis_phi",
     "adaptive_input",
     "adaptive_law_rate",
+    "sigma_modification_rate",
     "LyapunovPResult",
     "lyapunov_P",
     "lyapunov_margins",
@@ -329,7 +330,17 @@ def adaptive_law_rate(W_hat, phi, e, PB, gamma_s=DEFAULT_GAMMA_S, sigma=DEFAULT_
     if e.shape[0] != PB.size:
         raise ValueError(f"e must have {PB.size} rows to match PB, got shape {e.shape}")
     eTPB = np.tensordot(PB, e, axes=(0, 0))
-    return -gamma_s * np.asarray(phi, dtype=float) * eTPB - sigma * np.asarray(W_hat, dtype=float)
+    return sigma_modification_rate(np.asarray(W_hat, dtype=float), np.asarray(phi, dtype=float),
+                                   eTPB, gamma_s, sigma)
+
+
+def sigma_modification_rate(W_hat, phi, eTPB, gamma_s, sigma):
+    """Eq. (14) given the scalar ``e^T P B``: ``-gamma_s phi eTPB - sigma W_hat`` (no checks).
+
+    Plain arithmetic on floats or arrays, compiled as is by the simulator's kernel, so the
+    law exists once; :func:`adaptive_law_rate` is the validated public entry.
+    """
+    return -gamma_s * phi * eTPB - sigma * W_hat
 
 
 # --------------------------------------------------------------------------------------

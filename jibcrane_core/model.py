@@ -34,6 +34,7 @@ __all__ = [
     "augmented_state_space",
     "augmented_from_descriptor",
     "nonlinear_accelerations",
+    "accelerations_affine_in_force",
     "load_position",
     "pendulum_frequency",
     "N_AUG",
@@ -320,19 +321,36 @@ def nonlinear_accelerations(params, q, qd, theta, force):
     force : array_like
         Net horizontal force on the trolley ``k_t I_j - F_n`` [N].
     """
-    m_j, m_p, g = params.m_j, params.m_p, params.g
     gam = np.asarray(q[1], dtype=float)
     gd = np.asarray(qd[1], dtype=float)
     l, ld, ldd = (np.asarray(t, dtype=float) for t in theta)
-    s, c = np.sin(gam), np.cos(gam)
+    a_xi, a_g, b_xi, b_g = accelerations_affine_in_force(
+        params.m_j, params.m_p, params.g, np.sin(gam), np.cos(gam), gd, l, ld, ldd, True)
     f = np.asarray(force, dtype=float)
-    # 2x2 mass matrix [[m_j, -m_p l c], [-m_p c, m_p l]] solved in closed form.
-    r1 = f + m_p * ldd * s + 2.0 * m_p * ld * gd * c - m_p * l * gd**2 * s
-    r2 = -2.0 * m_p * ld * gd - m_p * g * s
-    det = m_p * l * (m_j - m_p * c**2)
-    xidd = (m_p * l * r1 + m_p * l * c * r2) / det
-    gdd = (m_p * c * r1 + m_j * r2) / det
-    return np.array([xidd, gdd])
+    return np.array([a_xi + b_xi * f, a_g + b_g * f])
+
+
+def accelerations_affine_in_force(m_j, m_p, g, sin_g, cos_g, gd, l, ld, ldd, centripetal):
+    """Lagrange equations solved as ``q'' = a + b f`` in the net trolley force ``f``.
+
+    Plain arithmetic on floats or arrays, so that the compiled simulator
+    (:mod:`jibcrane_core.simulate`) compiles this very function instead of a copy. With
+    ``sin_g = gamma``, ``cos_g = 1`` and ``centripetal=False`` it is the linear model,
+    eq. (25); with ``sin``, ``cos`` and ``centripetal=True`` the full equations of
+    :func:`nonlinear_accelerations`.
+
+    Returns
+    -------
+    a_xi, a_gamma, b_xi, b_gamma
+    """
+    # 2x2 mass matrix [[m_j, -m_p l c], [-m_p c, m_p l]] inverted in closed form.
+    quad = m_p * l * gd * gd * sin_g if centripetal else 0.0 * gd
+    h1 = m_p * ldd * sin_g + 2.0 * m_p * ld * gd * cos_g - quad
+    r2 = -2.0 * m_p * ld * gd - m_p * g * sin_g
+    det = m_p * l * (m_j - m_p * cos_g * cos_g)
+    a_xi = (m_p * l * h1 + m_p * l * cos_g * r2) / det
+    a_g = (m_p * cos_g * h1 + m_j * r2) / det
+    return a_xi, a_g, m_p * l / det, m_p * cos_g / det
 
 
 def load_position(xi, gamma, l):

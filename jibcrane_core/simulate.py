@@ -33,9 +33,10 @@ Control (package convention)
 ``x_m' = A_m(l) x_m + B_r r`` (5 states incl. its integrator, :mod:`jibcrane_core.adaptive`)
 and ``W_hat' = -gamma_s phi e^T P B_ad(l) - sigma W_hat`` with ``e = x_m - x~``. Optional
 saturation ``|u| <= u_max``. The reference model and ``P B_ad`` are taken from
-:mod:`jibcrane_core.adaptive` (as exact affine functions of ``(l, 1/l)``), the law's formula is
-evaluated in the compiled kernel and checked against ``adaptive.adaptive_law_rate`` in
-``tests/test_simulate.py``.
+:mod:`jibcrane_core.adaptive` (as exact affine functions of ``(l, 1/l)``); the kernel compiles
+``adaptive.sigma_modification_rate`` (eq. 14) and ``model.accelerations_affine_in_force``
+(eq. 25 / Lagrange) themselves, so neither formula exists twice; ``tests/test_simulate.py``
+checks the kernel against the public numpy routines.
 
 Hoisting profile
 ----------------
@@ -55,6 +56,7 @@ from dataclasses import dataclass, field, replace
 import numba
 import numpy as np
 
+from . import adaptive, model
 from . import friction as _fr
 from .friction import FRICTION_CODES, FrictionParameters, check_friction_model
 from .model import CraneParameters, UncertaintyBox, augmented_state_space
@@ -170,30 +172,20 @@ def _profile(t, l0, l1, t0, T):
     return l, ld, ldd
 
 
+_accelerations = numba.njit(cache=True, inline="always")(model.accelerations_affine_in_force)
+_sigma_law = numba.njit(cache=True, inline="always")(adaptive.sigma_modification_rate)
+
+
 @numba.njit(cache=True, inline="always")
 def _acc_affine(nonlinear, m_j, m_p, g, gam, gd, l, ld, ldd):
     """Accelerations as ``q'' = a + b f`` (f = net horizontal force on the trolley).
 
-    Nonlinear: the Lagrange equations of ``model.nonlinear_accelerations``; linear: eq. (25)
-    (sin -> gamma, cos -> 1, no gamma'^2 term). Checked against both model routines in the
-    tests.
+    Compiles ``model.accelerations_affine_in_force``: nonlinear = the Lagrange equations,
+    linear = eq. (25) (sin -> gamma, cos -> 1, no gamma'^2 term).
     """
     if nonlinear:
-        s = math.sin(gam)
-        c = math.cos(gam)
-        quad = m_p * l * gd * gd * s
-    else:
-        s = gam
-        c = 1.0
-        quad = 0.0
-    h1 = m_p * ldd * s + 2.0 * m_p * ld * gd * c - quad
-    r2 = -2.0 * m_p * ld * gd - m_p * g * s
-    det = m_p * l * (m_j - m_p * c * c)
-    a_xi = (m_p * l * h1 + m_p * l * c * r2) / det
-    a_g = (m_p * c * h1 + m_j * r2) / det
-    b_xi = m_p * l / det
-    b_g = m_p * c / det
-    return a_xi, a_g, b_xi, b_g
+        return _accelerations(m_j, m_p, g, math.sin(gam), math.cos(gam), gd, l, ld, ldd, True)
+    return _accelerations(m_j, m_p, g, gam, 1.0, gd, l, ld, ldd, False)
 
 
 @numba.njit(cache=True)
@@ -268,10 +260,10 @@ def _rhs(t, s, sp, mode, ds):
         # eq. (14): W' = -gamma_s phi e^T P B - sigma W, phi = [xi, 0, xi', 0]
         gs = sp[_I_GS]
         sig = sp[_I_SIG]
-        ds[10] = -gs * xi * eTPB - sig * s[10]
-        ds[11] = -sig * s[11]
-        ds[12] = -gs * xid * eTPB - sig * s[12]
-        ds[13] = -sig * s[13]
+        ds[10] = _sigma_law(s[10], xi, eTPB, gs, sig)
+        ds[11] = _sigma_law(s[11], 0.0, eTPB, gs, sig)
+        ds[12] = _sigma_law(s[12], xid, eTPB, gs, sig)
+        ds[13] = _sigma_law(s[13], 0.0, eTPB, gs, sig)
     else:
         for i in range(5, N_STATE):
             ds[i] = 0.0
@@ -599,7 +591,6 @@ def mrac_setup(params, K, P, gamma_s=5.5e-5, sigma=5e-5):
     ``(l, p)`` points, the split is exact since it is affine in ``(l, p = 1/l)``); the split is
     verified against ``adaptive.reference_model`` at another ``l``.
     """
-    from . import adaptive
 
     K = check_vector("K", K, 5)
     P = np.asarray(P, dtype=float)
