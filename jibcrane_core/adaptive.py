@@ -46,7 +46,8 @@ import numpy as np
 import scipy.linalg
 
 from .model import augmented_state_space, plant_state_space
-from .validation import check_bounds, check_nonnegative, check_positive, check_real, check_vector
+from .validation import (GAIN_CHOICES, check_bounds, check_choice, check_nonnegative, check_positive,
+                         check_real, check_vector)
 
 __all__ = [
     "DEFAULT_GAMMA_S",
@@ -73,8 +74,6 @@ __all__ = [
     "theorem2_margins",
     "Theorem2Result",
     "theorem2_vertex_lmi",
-    "GAIN_SOURCES",
-    "check_gain_source",
     "select_gain",
 ]
 
@@ -672,30 +671,20 @@ def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=DEFAULT_GAMMA_S, sigma=DEFA
 
 
 # --------------------------------------------------------------------------------------
-# Which K the reference model uses (notebook parameter ``gain_source``)
+# Which K the reference model uses (notebook parameter ``gain``)
 # --------------------------------------------------------------------------------------
-GAIN_SOURCES = ("paper", "theorem1")
+def select_gain(gain, params, box, Q_diag=None, R=1.0):
+    """``(K_x, K_I, note)`` for the reference model: a Theorem 1 solve or eq. (32)'s K.
 
-
-def check_gain_source(gain_source):
-    """Validate the notebook parameter ``gain_source`` (``"paper"`` or ``"theorem1"``)."""
-    if gain_source not in GAIN_SOURCES:
-        raise ValueError(f"gain_source must be one of {GAIN_SOURCES}, got {gain_source!r}")
-    return gain_source
-
-
-def select_gain(gain_source, params, box, Q_diag=None, R=1.0):
-    """``(K_x, K_I, note)`` for the reference model: eq. (32)'s K or a Theorem 1 solve.
-
-    ``"paper"`` returns ``lmi.PAPER_K`` (eq. 32, package sign convention; it was designed for
-    the paper's unpublished plant parameters). ``"theorem1"`` calls
-    :func:`jibcrane_core.lmi.robust_lq_gain` on ``box`` with ``Q_diag``/``R`` and raises its
-    :class:`LMICertificationError` if that solve is not certified -- no silent fallback.
+    ``gain="synthesized"`` calls :func:`jibcrane_core.lmi.robust_lq_gain` on ``box`` with
+    ``Q_diag``/``R`` and raises its :class:`LMICertificationError` if that solve is not
+    certified -- no silent fallback. ``"paper"`` returns ``lmi.PAPER_K`` (eq. 32, package
+    sign convention; designed for the paper's unpublished plant parameters).
     """
     from . import lmi
 
-    check_gain_source(gain_source)
-    if gain_source == "paper":
+    check_choice("gain", gain, GAIN_CHOICES)
+    if gain == "paper":
         K = np.array(lmi.PAPER_K, dtype=float)
         note = "eq. (32) as printed (u = -K x~)"
     else:

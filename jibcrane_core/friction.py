@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .validation import check_nonnegative, check_positive, check_vector
+from .validation import FRICTION_CHOICES, check_choice, check_nonnegative, check_positive, check_vector
 
 __all__ = [
     "FrictionParameters",
@@ -60,16 +60,14 @@ __all__ = [
 ]
 
 #: Friction law names accepted by the simulator (``friction=``) and notebook 05.
-FRICTION_MODELS = ("stick-slip", "paper", "tanh", "none")
+FRICTION_MODELS = FRICTION_CHOICES
 #: Integer codes of :data:`FRICTION_MODELS` used inside the compiled kernel.
 FRICTION_CODES = {"none": 0, "stick-slip": 1, "paper": 2, "tanh": 3}
 
 
 def check_friction_model(name, value):
     """Return ``value`` if it is one of :data:`FRICTION_MODELS`, else raise ``ValueError``."""
-    if not isinstance(value, str) or value not in FRICTION_MODELS:
-        raise ValueError(f"{name} must be one of {FRICTION_MODELS}, got {value!r}")
-    return value
+    return check_choice(name, value, FRICTION_MODELS)
 
 
 @dataclass(frozen=True)

@@ -60,7 +60,8 @@ from . import adaptive, model
 from . import friction as _fr
 from .friction import FRICTION_CODES, FrictionParameters, check_friction_model
 from .model import CraneParameters, UncertaintyBox, augmented_state_space
-from .validation import check_nonnegative, check_positive, check_real, check_vector
+from .validation import (GAIN_CHOICES, PLANT_CHOICES, check_choice, check_nonnegative, check_positive,
+                         check_real, check_vector)
 
 __all__ = [
     "PLANTS",
@@ -86,8 +87,7 @@ __all__ = [
     "plant_accelerations",
 ]
 
-PLANTS = ("linear", "nonlinear")
-GAIN_CHOICES = ("synthesized", "paper")
+PLANTS = PLANT_CHOICES
 STATUS_NAMES = ("ok", "diverged", "non_finite", "unstable_gain")
 N_STATE = 14  # [xi, gamma, xi', gamma', z | x_m (5) | W_hat (4)]
 #: Recorded channels, in order, of ``SimulationResult.data`` / ``BatchResult.data``.
@@ -120,16 +120,12 @@ _N_PAR = 115
 
 def check_plant(name, value):
     """Return ``value`` if it is ``"linear"`` or ``"nonlinear"``, else raise ``ValueError``."""
-    if not isinstance(value, str) or value not in PLANTS:
-        raise ValueError(f"{name} must be one of {PLANTS}, got {value!r}")
-    return value
+    return check_choice(name, value, PLANTS)
 
 
 def check_gain_choice(name, value):
     """Return ``value`` if it is ``"synthesized"`` or ``"paper"``, else raise ``ValueError``."""
-    if not isinstance(value, str) or value not in GAIN_CHOICES:
-        raise ValueError(f"{name} must be one of {GAIN_CHOICES}, got {value!r}")
-    return value
+    return check_choice(name, value, GAIN_CHOICES)
 
 
 class SimulationDivergedError(RuntimeError):

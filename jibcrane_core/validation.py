@@ -18,6 +18,10 @@ __all__ = [
     "check_nonnegative",
     "check_bounds",
     "check_vector",
+    "check_choice",
+    "GAIN_CHOICES",
+    "PLANT_CHOICES",
+    "FRICTION_CHOICES",
     "validate_parameters",
     "NOTEBOOK_PARAMETER_RULES",
 ]
@@ -97,6 +101,19 @@ def check_vector(name, values, length, *, nonnegative=False):
     return np.array([checker(f"{name}[{i}]", v) for i, v in enumerate(items)], dtype=float)
 
 
+def check_choice(name, value, choices):
+    """Return ``value`` if it is one of ``choices`` (strings), else raise ``ValueError``."""
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} must be one of {tuple(choices)}, got {value!r}")
+    return value
+
+
+# Choices of the string parameters shared by several notebooks.
+GAIN_CHOICES = ("synthesized", "paper")  # Theorem 1 solve, or eq. (32) as printed
+PLANT_CHOICES = ("linear", "nonlinear")  # eq. (25), or the Lagrange equations
+FRICTION_CHOICES = ("stick-slip", "paper", "tanh", "none")  # see jibcrane_core.friction
+
+
 def _check_path(name, value):
     if not isinstance(value, str) or not value.strip():
         raise ValueError(f"{name} must be a non-empty path string, got {value!r}")
@@ -126,6 +143,10 @@ NOTEBOOK_PARAMETER_RULES = {
     "r": check_real,
     "t_final": check_positive,
     "results_path": _check_path,
+    "gain": lambda n, v: check_choice(n, v, GAIN_CHOICES),
+    "plant": lambda n, v: check_choice(n, v, PLANT_CHOICES),
+    "friction": lambda n, v: check_choice(n, v, FRICTION_CHOICES),
+    "friction_scale": check_nonnegative,
 }
 
 

@@ -21,6 +21,22 @@ BAD_PARAMETERS = {
         ({"m_j": 1.0, "m_p": 1.0}, "m_j must be > m_p"),
         ({"l_bounds": [0.7, 0.1]}, "l_bounds is reversed"),
     ],
+    "02_robust_lq_synthesis": [
+        ({"Q_diag": [1, 2, 3]}, "Q_diag must have exactly 7 values"),
+        ({"R": -1.0}, "R must be > 0"),
+    ],
+    "03_reference_model_and_P": [
+        ({"gamma_s": 0.0}, "gamma_s must be > 0"),
+        ({"gain": "lqr"}, "gain must be one of"),
+    ],
+    "04_theorem2_vertex_stability": [
+        ({"sigma": -1e-5}, "sigma must be >= 0"),
+        ({"phi1_bounds": [1.1, -1.1]}, "phi1_bounds is reversed"),
+    ],
+    "05_friction_simulation": [
+        ({"plant": "nonlinar"}, "plant must be one of"),
+        ({"t_final": -1.0}, "t_final must be > 0"),
+    ],
 }
 
 CASES = [(stem, params, message) for stem, cases in BAD_PARAMETERS.items()
