@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -90,6 +90,8 @@ PAPER_Q_DIAG = (2000.0, 500.0, 100.0, 100.0, 100.0, 0.0, 0.0)
 DEFAULT_MARGIN = 1e-5
 #: Relative slack on the step-1 bound allowed to the tie-break step (see module notes).
 DEFAULT_REFINE_REL = 1e-4
+#: Weight of the balanced trace(Z^)/m beside trace Z for a frozen box (lossless there).
+FROZEN_TIEBREAK = 1.0
 
 _CLARABEL_DEFAULTS = {
     "tol_gap_abs": 1e-9,
@@ -382,7 +384,8 @@ class _CompiledProblem:
     T: np.ndarray
     A_hat: np.ndarray
     B_hat: np.ndarray
-    compiled_for: set = field(default_factory=set)
+    tiebreak: object = None
+    frozen: bool = False
 
 
 _PROBLEM_CACHE: dict = {}
@@ -411,36 +414,63 @@ def _sym_sqrt(M, inverse=False):
     return (V * w[None, :]) @ V.T
 
 
-def _compile(params, box, margin):
-    """Build (once per ``(params, box, margin)``) the scaled cvxpy problem.
+def _scaling_from_P(params, theta0, P):
+    """Scaling ``(T1, t2, d2)`` that makes the Lyapunov matrix ``P`` the identity."""
+    T1 = _sym_sqrt(P, inverse=True)
+    return (T1, *_algebraic_scaling(params, theta0, T1))
 
-    The state scaling ``T1`` is chosen so that the scaled Lyapunov matrix is the identity
-    at a pilot solution: first ``P_nom^-1/2`` from the Riccati matrix at the box centre
-    (eq. (31) weights); then, if that pilot solve of Theorem 1 (eq. (31) weights)
-    succeeds, ``T1 = X11_pilot^{1/2}``. The robust ``P`` differs from the frozen one by a
-    factor ~10 and in shape, and the tie-break step needs the better conditioning.
+
+def _compile(params, box, margin, q, r):
+    """Scaled cvxpy problem for ``(params, box, margin)`` and the weights ``q``, ``r``.
+
+    The state scaling ``T1`` makes the scaled Lyapunov matrix the identity at (an estimate
+    of) the optimum, so the margin ``eps I`` and the tie-break weigh all directions alike:
+
+    * frozen box (one vertex): ``T1 = P^-1/2`` from the Riccati LQR at this ``Q``/``R``
+      (exact: it *is* the optimum), rebuilt whenever ``Q``/``R`` change (cheap: one
+      Riccati equation and a one-vertex problem);
+    * robust box: the frozen Riccati ``P`` at the box centre first, then
+      ``T1 = X11_pilot^{1/2}`` from a pilot solve with eq. (31) weights (the robust ``P``
+      differs from the frozen one by a factor ~10 and in shape). Cached per
+      ``(params, box, margin)`` and reused for new ``Q``/``R`` (a parameter re-solve).
+      Re-scaling from the step-1 point of the new weights was measured and does not make a
+      failing tie-break step succeed, so it is not done.
     """
-    key = (params, box, float(margin))
-    if key in _PROBLEM_CACHE:
-        return _PROBLEM_CACHE[key]
     centre = box.bounds.mean(axis=1)
     theta0 = (centre[0], 0.0, 0.0)
-    _, P0 = frozen_lqr(params, theta0, PAPER_Q_DIAG, 1.0)
-    T1 = _sym_sqrt(P0, inverse=True)
-    cpb = _build_problem(params, box, margin, T1, *_algebraic_scaling(params, theta0, T1))
-    cpb.q_param.value = np.sqrt(np.asarray(PAPER_Q_DIAG))
-    cpb.r_param.value = 1.0
-    try:
-        status, _ = _solve_step(cpb.problem, "CLARABEL", _CLARABEL_DEFAULTS, "pilot")
-    except LMICertificationError:
-        status = "solver_error"
-    if status == "optimal":
-        X11 = cpb.T1 @ cpb.variables["X11"].value @ cpb.T1.T
-        T1 = _sym_sqrt(X11)
-        cpb = _build_problem(params, box, margin, T1,
-                             *_algebraic_scaling(params, theta0, T1))
+    frozen = len(box.vertices) == 1
+    key = (params, box, float(margin)) + ((tuple(q), float(r)) if frozen else ())
+    if key in _PROBLEM_CACHE:
+        return _PROBLEM_CACHE[key]
+    if frozen:
+        _, P0 = frozen_lqr(params, theta0, q, r)
+        cpb = _build_problem(params, box, margin, *_scaling_from_P(params, theta0, P0))
+        cpb.frozen = True
+    else:
+        _, P0 = frozen_lqr(params, theta0, PAPER_Q_DIAG, 1.0)
+        cpb = _build_problem(params, box, margin, *_scaling_from_P(params, theta0, P0))
+        cpb.q_param.value = np.sqrt(np.asarray(PAPER_Q_DIAG))
+        cpb.r_param.value = 1.0
+        cpb.tiebreak.value = 0.0
+        try:
+            status, _ = _solve_step(cpb.problem, "CLARABEL", _CLARABEL_DEFAULTS, "pilot")
+        except LMICertificationError:
+            status = "solver_error"
+        if status == "optimal":
+            cpb = _rescaled(cpb, params, box, margin)
+    if len(_PROBLEM_CACHE) > 64:  # frozen boxes add one entry per Q/R: keep it bounded
+        _PROBLEM_CACHE.pop(next(iter(_PROBLEM_CACHE)))
     _PROBLEM_CACHE[key] = cpb
     return cpb
+
+
+def _rescaled(cpb, params, box, margin):
+    """Problem rebuilt with ``T1 = X11^{1/2}`` at the last solution of ``cpb`` (paper coords)."""
+    centre = box.bounds.mean(axis=1)
+    theta0 = (centre[0], 0.0, 0.0)
+    X11 = cpb.T1 @ cpb.variables["X11"].value @ cpb.T1.T
+    return _build_problem(params, box, margin,
+                          *_scaling_from_P(params, theta0, np.linalg.inv(0.5 * (X11 + X11.T))))
 
 
 def _build_problem(params, box, margin, T1, t2, d2, su=1.0):
@@ -482,7 +512,11 @@ def _build_problem(params, box, margin, T1, t2, d2, su=1.0):
     # trace Z = trace(W Z^) with W = T1^-1 T1^-T = P_nom; normalised by its trace.
     W = np.linalg.inv(T1) @ np.linalg.inv(T1).T
     W_paper = W / np.trace(W)
-    prob = cp.Problem(cp.Minimize(cp.trace(W_paper @ Z)), cons)
+    # Objective: trace Z (normalised) + tiebreak * balanced trace(Z^)/m. At a frozen point
+    # both terms have the Riccati P as minimiser, so any weight is lossless there and a
+    # weight of 1 pins K in one solve (see the step-2 note below for why it is needed).
+    tiebreak = cp.Parameter(nonneg=True, name="tiebreak")
+    prob = cp.Problem(cp.Minimize(cp.trace(W_paper @ Z) + tiebreak * cp.trace(Z) / m), cons)
     # Step 2 (tie-break): among points within (1 + rho) of the step-1 bound, minimise the
     # balanced trace(Z^) = trace(P_nom^-1 P). The LQ cost is extremely flat along the gain
     # of the fast (~-1e3 rad/s) mode, so step 1 alone leaves K undetermined by several
@@ -492,8 +526,9 @@ def _build_problem(params, box, margin, T1, t2, d2, su=1.0):
     refine = cp.Problem(cp.Minimize(cp.trace(Z) / m),
                         cons + [cp.trace(W_paper @ Z) <= gamma_cap])
     compiled = _CompiledProblem(
-        prob, refine, gamma_cap, W_paper, {"X11": X11, "X21": X21, "X22": X22, "Y": Y, "Z": Z}, q_par, r_par,
-        T1, t2, d2, su, T, A_hat, B_hat,
+        prob, refine, gamma_cap, W_paper,
+        {"X11": X11, "X21": X21, "X22": X22, "Y": Y, "Z": Z}, q_par, r_par,
+        T1, t2, d2, su, T, A_hat, B_hat, tiebreak,
     )
     return compiled
 
@@ -541,6 +576,88 @@ def _solve_step(problem, solver, settings, what):
                                     f"{exc}") from exc
     it = getattr(problem.solver_stats, "num_iters", None)
     return problem.status, None if it is None else int(it)
+
+
+def _set_weights(cpb, q, r):
+    cpb.q_param.value = np.sqrt(q)
+    cpb.r_param.value = float(np.sqrt(r) * cpb.sigma_u)
+
+
+def _bound_value(cpb):
+    """Normalised ``trace Z`` at the current point (the step-1 objective without tie-break)."""
+    return float(np.trace(cpb.W_paper @ cpb.variables["Z"].value))
+
+
+def _raise_unsolved(cpb, solver, status, failure):
+    """Tell "no robust controller exists" apart from a numerical failure, then raise."""
+    # The normalised stabilisation LMI has a negative optimum iff a controller exists.
+    best = _best_stabilisation_margin(cpb, "CLARABEL", _CLARABEL_DEFAULTS)
+    if status.startswith("infeasible") or (np.isfinite(best) and best >= 0):
+        raise LMICertificationError(
+            "infeasible",
+            {"best_margin": best},
+            f"no robust LQ controller for this box ({solver} status {status!r}): the "
+            f"best largest eigenvalue of the normalised stabilisation LMI "
+            f"He[A_v X_d - B Y_d] over all vertices is {best:.3e} (must be < 0)",
+        ) from failure
+    raise LMICertificationError(
+        status, {"best_margin": best},
+        f"{solver} returned status {status!r}; no gain is handed on (the box is robustly "
+        f"stabilisable: stabilisation margin {best:.3e})") from failure
+
+
+def _step1(cpb, solver, settings, tiebreak):
+    cpb.tiebreak.value = float(tiebreak)
+    try:
+        status, iterations = _solve_step(cpb.problem, solver, settings, "bound")
+        failure = None
+    except LMICertificationError as exc:
+        status, iterations, failure = exc.status, None, exc
+    return status, iterations, failure
+
+
+def _step2(cpb, solver, settings, gamma_step1, refine_rel):
+    cpb.gamma_cap.value = gamma_step1 * (1.0 + refine_rel)
+    try:
+        return _solve_step(cpb.refine_problem, solver, settings, "refine")
+    except LMICertificationError:
+        return "solver_error", None
+
+
+def _solve_theorem1(cpb, params, box, margin, q, r, solver, settings, refine_rel):
+    """Bound and tie-break for Theorem 1; returns ``(cpb, status, iters, gamma1, refined)``.
+
+    Frozen box: one solve of ``trace Z + FROZEN_TIEBREAK * trace(Z^)/m`` in the exact
+    Riccati scaling (both terms share the minimiser there, so the weight costs nothing).
+    Robust box: step 1 (``min trace Z``) and step 2 (tie-break within ``refine_rel`` of the
+    bound); if step 2 fails, the step-1 point (kept, not re-solved) is handed on.
+    """
+    _set_weights(cpb, q, r)
+    if cpb.frozen:
+        tb = FROZEN_TIEBREAK if refine_rel > 0 else 0.0
+        status, iterations, failure = _step1(cpb, solver, settings, tb)
+        if status != "optimal":
+            _raise_unsolved(cpb, solver, status, failure)
+        return cpb, status, iterations, _bound_value(cpb), tb > 0
+
+    status, iterations, failure = _step1(cpb, solver, settings, 0.0)
+    if status != "optimal":
+        _raise_unsolved(cpb, solver, status, failure)
+    gamma_step1 = _bound_value(cpb)
+    if refine_rel == 0:
+        return cpb, status, iterations, gamma_step1, False
+    step1_point = {k: v.value.copy() for k, v in cpb.variables.items()}
+    status2, it2 = _step2(cpb, solver, settings, gamma_step1, refine_rel)
+    iterations = None if iterations is None or it2 is None else iterations + it2
+    if status2 == "optimal":
+        return cpb, status2, iterations, gamma_step1, True
+    # The tie-break only selects among near-optimal points; without it the step-1
+    # optimum is handed on (after the same certification), flagged refined=False.
+    warnings.warn(f"Theorem 1 tie-break step: {solver} status {status2!r}; using the "
+                  "step-1 optimum", RuntimeWarning, stacklevel=3)
+    for k, v in cpb.variables.items():
+        v.value = step1_point[k]
+    return cpb, status, iterations, gamma_step1, False
 
 
 def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL",
@@ -606,53 +723,12 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
         check_positive("certify_tol", certify_tol)
 
     t_setup = time.perf_counter()
-    cpb = _compile(params, box, margin)
-    cpb.q_param.value = np.sqrt(q)
-    cpb.r_param.value = float(np.sqrt(r) * cpb.sigma_u)
+    cpb = _compile(params, box, margin, q, r)
     setup_time = time.perf_counter() - t_setup
 
     t0 = time.perf_counter()
-    try:
-        status, iterations = _solve_step(cpb.problem, solver, settings, "bound")
-        failure = None
-    except LMICertificationError as exc:
-        status, iterations, failure = exc.status, None, exc
-    if status != "optimal":
-        # Tell "no robust controller exists" apart from a numerical failure: the
-        # normalised stabilisation LMI has a negative optimum iff one exists.
-        best = _best_stabilisation_margin(cpb, "CLARABEL", _CLARABEL_DEFAULTS)
-        if status.startswith("infeasible") or (np.isfinite(best) and best >= 0):
-            raise LMICertificationError(
-                "infeasible",
-                {"best_margin": best},
-                f"no robust LQ controller for this box ({solver} status {status!r}): the "
-                f"best largest eigenvalue of the normalised stabilisation LMI "
-                f"He[A_v X_d - B Y_d] over all vertices is {best:.3e} (must be < 0)",
-            ) from failure
-        raise LMICertificationError(
-            status, {"best_margin": best},
-            f"{solver} returned status {status!r}; no gain is handed on (the box is robustly "
-            f"stabilisable: stabilisation margin {best:.3e})") from failure
-    gamma_step1 = float(cpb.problem.value)
-    refined = False
-    if refine_rel > 0:
-        cpb.gamma_cap.value = gamma_step1 * (1.0 + refine_rel)
-        try:
-            status2, it2 = _solve_step(cpb.refine_problem, solver, settings, "refine")
-        except LMICertificationError:
-            status2, it2 = "solver_error", None
-        if status2 == "optimal":
-            refined = True
-            iterations = None if iterations is None or it2 is None else iterations + it2
-        else:
-            # The tie-break only selects among near-optimal points; without it the step-1
-            # optimum is handed on (after the same certification), flagged refined=False.
-            warnings.warn(f"Theorem 1 tie-break step: {solver} status {status2!r}; "
-                          "using the step-1 optimum", RuntimeWarning, stacklevel=2)
-            status, iterations = _solve_step(cpb.problem, solver, settings, "bound")
-            if status != "optimal":
-                raise LMICertificationError(status, {}, f"{solver} returned status "
-                                            f"{status!r} on re-solve; no gain is handed on")
+    cpb, status, iterations, gamma_step1, refined = _solve_theorem1(
+        cpb, params, box, margin, q, r, solver, settings, refine_rel)
     solve_time = time.perf_counter() - t0
 
     v = cpb.variables

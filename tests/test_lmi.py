@@ -28,6 +28,22 @@ def _lqr_oracle(params, theta, q_diag, R):
     return np.asarray(K).ravel(), P
 
 
+def _random_frozen_cases(n, seed):
+    """Seeded plants and weights: m_j 1-10 kg, m_p/m_j 0.05-0.9, k_t 2-200 N/A (2 decades),
+    l in the box, Q entries 0.1-100 (3 decades), R 0.05-5 (2 decades)."""
+    rng = np.random.default_rng(seed)
+    cases = []
+    for _ in range(n):
+        m_j = float(np.exp(rng.uniform(np.log(1.0), np.log(10.0))))
+        m_p = float(m_j * rng.uniform(0.05, 0.9))
+        k_t = float(np.exp(rng.uniform(np.log(2.0), np.log(200.0))))
+        l = float(rng.uniform(0.1, 0.7))
+        q = tuple(float(v) for v in np.exp(rng.uniform(np.log(0.1), np.log(100.0), 5)))
+        R = float(np.exp(rng.uniform(np.log(0.05), np.log(5.0))))
+        cases.append(((m_j, m_p, k_t), l, q + (0.0, 0.0), R))
+    return cases
+
+
 @pytest.fixture(scope="module")
 def robust_default():
     return robust_lq_gain(CraneParameters(), UncertaintyBox())
@@ -43,7 +59,11 @@ def robust_default():
         ((4.0, 0.5, 10.0), 0.5, PAPER_Q_DIAG, 1.0),
         ((2.5, 1.0, 25.0), 0.6, (1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0), 10.0),
         ((3.0, 1.5, 30.0), 0.3, (500.0, 2000.0, 10.0, 50.0, 300.0, 0.0, 0.0), 0.5),
-    ],
+        # Failed (K off 13.8 %) while the scaling was fitted to eq. (31) weights only.
+        ((1.2, 1.0, 5.0), 0.4, (10.0, 10.0, 1.0, 1.0, 1.0, 0.0, 0.0), 0.1),
+        ((1.2, 1.0, 5.0), 0.1, (10.0, 10.0, 1.0, 1.0, 1.0, 0.0, 0.0), 0.1),
+    ]
+    + _random_frozen_cases(8, seed=20260311),
 )
 def test_frozen_point_matches_riccati_lqr(plant, l, q_diag, R):
     params = CraneParameters(*plant)
