@@ -35,8 +35,13 @@ Why the literal problem is ill posed, and what is solved instead
   feasible sets and ``K`` are the same in exact arithmetic; only the conditioning changes.
   The same congruence shows that scaling the algebraic rows (e.g. ``m_j, m_p, k_t`` jointly)
   cannot change the optimal ``K``.
-* ``Q^{1/2}`` and ``R^{1/2}`` are cvxpy Parameters; the compiled problem is cached per
-  ``(params, box, margin)`` so a new ``Q``/``R`` is a re-solve only.
+* The scaling must fit the weights: fitted to eq. (31) only, a frozen point with
+  ``Q = diag(10, 10, 1, 1, 1)``, ``R = 0.1`` missed the Riccati ``K`` by 14 %. A frozen box
+  is scaled by the Riccati ``P`` of its own ``Q``/``R`` (exact) and solved once with the
+  tie-break in the objective (lossless there, see :func:`_solve_theorem1`). For a robust
+  box ``Q^{1/2}`` and ``R^{1/2}`` are cvxpy Parameters of a problem compiled and scaled
+  once per ``(params, box, margin)``, so a new ``Q``/``R`` is a re-solve only (canonical-
+  isation is ~3 ms of it; the rest is Clarabel).
 
 Every solve is certified: each vertex LMI (5), LMI (7) and ``X11 > 0`` are evaluated with
 numpy at the returned point, both in the scaled coordinates (margin beyond the solver
@@ -679,8 +684,10 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
         Margin required of (5) (``<= -margin I``) and (7) (``>= margin I``) in the scaled
         coordinates; makes the optimum attained (see module notes).
     refine_rel : float
-        Step 2 (tie-break) may raise the step-1 bound by this relative amount while it
-        minimises the balanced trace; ``0`` skips step 2.
+        Robust box: step 2 (tie-break) may raise the step-1 bound by this relative amount
+        while it minimises the balanced trace; ``0`` skips step 2. Frozen box: ``> 0``
+        adds the balanced trace with weight :data:`FROZEN_TIEBREAK` to the one objective
+        (lossless at a frozen point); ``0`` solves ``min trace Z`` alone.
     certify_tol : float, optional
         Margin the numpy check demands of every scaled block; default ``margin / 10``
         (ten times the solver tolerance at least).
