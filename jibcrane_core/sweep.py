@@ -47,7 +47,11 @@ Errors are kept apart by when they can be known:
   parameter the message names (this package's messages start with it).
 
 Command line: ``python -m jibcrane_core.sweep SPEC [--scheduler ADDRESS] [--workers N]
-[--out DIR] [--limit N] [--dry-run]``.
+[--out DIR] [--limit N] [--redo-stale] [--dry-run] [--no-progress]``.
+
+The key deliberately covers the notebook and the parameters only; the hash of the package
+sources (:func:`package_code_hash`) is recorded with each point, and ``--redo-stale`` re-runs the
+done points that another version of ``jibcrane_core`` computed.
 """
 
 from __future__ import annotations
@@ -94,6 +98,11 @@ __all__ = [
     "write_summary",
     "read_summary",
     "summary_grid",
+    "summary_freshness",
+    "package_code_hash",
+    "check_summary_path",
+    "check_spec_path",
+    "check_workers",
     "main",
 ]
 
@@ -484,6 +493,20 @@ def prevalidate(parameters):
     return None
 
 
+def package_code_hash():
+    """SHA-256 (16 hex) of this package's ``*.py`` sources (but this module) where this runs.
+
+    Recorded with every point (not part of its key): a summary whose points carry several
+    package hashes mixes results of different library versions and should be re-run.
+    """
+    digest = hashlib.sha256()
+    for path in sorted(Path(__file__).resolve().parent.glob("*.py")):
+        if path.name == "sweep.py":  # the sweep machinery itself computes no result
+            continue
+        digest.update(path.name.encode() + b"\x00" + path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def _kernel_config(scratch):
     # IPC (unix-socket) transport in the point's own scratch folder: kernels started at the
     # same moment by parallel workers can neither be handed the same TCP port (jupyter_client
@@ -510,7 +533,7 @@ def execute_point(task):
     outcome = {"key": task["key"], "started_at": started,
                "worker": f"{socket.gethostname()}:{os.getpid()}",
                "error_name": "", "error": "", "error_parameter": "", "error_stage": "",
-               "results": None, "executed_notebook": None}
+               "results": None, "executed_notebook": None, "package_hash": package_code_hash()}
     cwd = task.get("cwd")
     with tempfile.TemporaryDirectory(prefix=f"sweep-{task['key']}-") as scratch:
         scratch = Path(scratch)
@@ -588,7 +611,7 @@ def _record(spec, point, outcome, run_dir):
     previous = _read_status(folder) or {}
     status = {k: outcome.get(k, "") for k in ("status", "error_name", "error", "error_parameter",
                                                "error_stage", "started_at", "finished_at",
-                                               "duration_s", "worker")}
+                                               "duration_s", "worker", "package_hash")}
     status.update(key=point.key, sweep=spec.name, notebook=spec.notebook_label,
                   notebook_hash=spec.notebook_hash, parameters=point.parameters,
                   attempts=int(previous.get("attempts", 0)) + 1)
@@ -603,7 +626,8 @@ def _prevalidation_outcome(point, message):
     now = _now()
     return {"key": point.key, "status": "failed", "error_name": "ValueError", "error": message,
             "error_stage": "prevalidation", "started_at": now, "finished_at": now,
-            "duration_s": 0.0, "worker": "client", "results": None}
+            "duration_s": 0.0, "worker": "client", "results": None,
+            "package_hash": package_code_hash()}
 
 
 def _tasks(spec, points):
@@ -664,7 +688,7 @@ def _outcome_of(result, task):
 
 
 def run_sweep(spec, out_dir=None, *, workers=None, scheduler=None, limit=None, progress=True,
-              redo_failed=True):
+              redo_failed=True, redo_stale=False):
     """Run the points of a sweep that are not done yet, then write its summary CSV.
 
     Parameters
@@ -682,6 +706,9 @@ def run_sweep(spec, out_dir=None, *, workers=None, scheduler=None, limit=None, p
         Run at most this many of the pending points (the rest stay pending).
     redo_failed : bool
         Re-run points whose last attempt failed (default), or keep their failure.
+    redo_stale : bool
+        Also re-run done points computed by other ``jibcrane_core`` sources than the current
+        ones (:func:`package_code_hash`; the key covers only the notebook and parameters).
 
     Returns
     -------
@@ -698,9 +725,11 @@ def run_sweep(spec, out_dir=None, *, workers=None, scheduler=None, limit=None, p
         indent=1, default=repr))
 
     pending, skipped = [], 0
+    current_package = package_code_hash()
     for point in spec.points:
         status = _read_status(run_dir / point.key)
-        if _is_done(run_dir / point.key) or (
+        stale = redo_stale and status and status.get("package_hash") != current_package
+        if (_is_done(run_dir / point.key) and not stale) or (
                 not redo_failed and status and status.get("status") == "failed"):
             skipped += 1
         else:
@@ -778,7 +807,8 @@ def collect_summary(spec, run_dir):
             row.update(status="pending")
         else:
             row.update({k: status.get(k, "") for k in (
-                "status", "error_name", "error", "error_parameter", "error_stage", "attempts")})
+                "status", "error_name", "error", "error_parameter", "error_stage", "attempts",
+                "package_hash")})
             if row["status"] == "done" and not (folder / RESULTS_FILE).is_file():
                 row.update(status="pending")
         params = {}
@@ -802,7 +832,8 @@ def _canonical_for_csv(parameters):
 
 def write_summary(rows, path):
     """Write summary rows as CSV (union of columns, fixed order) atomically; return the path."""
-    first = ["key", "status", "error_name", "error_parameter", "error_stage", "error", "attempts"]
+    first = ["key", "status", "error_name", "error_parameter", "error_stage", "error", "attempts",
+             "package_hash"]
     seen = []
     for row in rows:
         for k in row:
@@ -900,6 +931,59 @@ def summary_grid(summary, row, column, value, *, where=None):
     return row_values, col_values, grid
 
 
+def summary_freshness(spec, summary):
+    """How many of the spec's current points a (cached) summary holds, done.
+
+    A point's key hashes the notebook's code, so a summary made before the notebook's code
+    changed holds none of the current keys: the cache is stale and must be regenerated.
+
+    Returns
+    -------
+    dict with ``points`` (current points of the spec), ``matching`` (of those in the summary),
+    ``done`` (of those done there), ``current`` (every point present), ``package_hashes``
+    (distinct :func:`package_code_hash` values of the done points) and ``package_current``
+    (all done points computed by the package as it is now).
+    """
+    if not isinstance(spec, SweepSpec):
+        spec = load_spec(spec)
+    keys = {p.key for p in spec.points}
+    status = dict(zip(summary["key"], summary["status"]))
+    matching = keys & set(status)
+    hashes = dict(zip(summary["key"], summary.get("package_hash", [None] * len(summary["key"]))))
+    package_hashes = sorted({str(hashes[k]) for k in matching if status[k] == "done"})
+    return {"points": len(keys), "matching": len(matching),
+            "done": sum(status[k] == "done" for k in matching),
+            "current": matching == keys, "package_hashes": package_hashes,
+            "package_current": package_hashes == [package_code_hash()]}
+
+
+def check_summary_path(name, path):
+    """Return ``path`` as a Path after checking that it is an existing summary CSV file."""
+    if not isinstance(path, (str, Path)) or not str(path).strip():
+        raise ValueError(f"{name} must be a non-empty path string, got {path!r}")
+    path = Path(path)
+    if not path.is_file() or path.suffix != ".csv":
+        raise ValueError(f"{name} must be an existing summary CSV file, got {str(path)!r}")
+    return path
+
+
+def check_spec_path(name, path):
+    """Return ``path`` as a Path after checking that it is an existing ``.yaml`` spec file."""
+    if not isinstance(path, (str, Path)) or not str(path).strip():
+        raise ValueError(f"{name} must be a non-empty path string, got {path!r}")
+    path = Path(path)
+    if not path.is_file() or path.suffix not in (".yaml", ".yml"):
+        raise ValueError(f"{name} must be an existing sweep spec (.yaml), got {str(path)!r}")
+    return path
+
+
+def check_workers(name, value):
+    """Return ``value`` as an int after checking it is an integer >= 1 (a worker count)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
 # --------------------------------------------------------------------------------------------
 # Command line
 # --------------------------------------------------------------------------------------------
@@ -917,6 +1001,8 @@ def main(argv=None):
     parser.add_argument("--workers", type=int, help="local worker processes (default: cores)")
     parser.add_argument("--out", help=f"output folder (default {DEFAULT_OUT})")
     parser.add_argument("--limit", type=int, help="run at most N pending points")
+    parser.add_argument("--redo-stale", action="store_true",
+                        help="also re-run done points computed by other jibcrane_core sources")
     parser.add_argument("--dry-run", action="store_true", help="validate and list points only")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
@@ -934,7 +1020,8 @@ def main(argv=None):
         return 0
     try:
         report = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
-                           limit=args.limit, progress=not args.no_progress)
+                           limit=args.limit, progress=not args.no_progress,
+                           redo_stale=args.redo_stale)
     except KeyboardInterrupt:
         print("interrupted: finished points are kept; run the same command again to complete "
               "the rest", file=sys.stderr)

@@ -3,7 +3,7 @@
 # Q = diag[2000 500 100 100 100 0 0], R = 1?  R spans four decades (scaling R by c is the
 # same as scaling all of Q by 1/c); each Q variant multiplies one weight of eq. (31) by 0.1
 # or 10 (position xi, swing gamma, integral z).  7 Q variants x 5 R = 35 points.
-# Run:  make sweep SPEC=sweeps/qr_scaling.yaml        (summary: runs/qr_scaling/summary.csv)
+# Run:  make sweep SPEC=sweeps/qr_scaling.yaml   (summary: runs/qr_scaling/summary.csv)
 name: qr_scaling
 notebook: 02_*.ipynb
 grid:

@@ -205,6 +205,15 @@ def test_rerun_skips_done_points_and_redoes_failed_ones(tmp_path):
     assert (status["attempts"], status["error_name"]) == (2, "RuntimeError")
     third = run_sweep(spec, tmp_path, progress=False, redo_failed=False)
     assert third.executed == 0 and len(counter.read_text().splitlines()) == 4
+    # a done point computed by other package sources is redone only when asked to
+    done_key = next(k for k in second.executed_keys + first.executed_keys if k != failed_key)
+    status_path = first.run_dir / done_key / "status.json"
+    status = json.loads(status_path.read_text())
+    assert status["package_hash"] == sweep.package_code_hash()
+    status_path.write_text(json.dumps(dict(status, package_hash="0" * 16)))
+    assert run_sweep(spec, tmp_path, progress=False, redo_failed=False).executed == 0
+    fourth = run_sweep(spec, tmp_path, progress=False, redo_failed=False, redo_stale=True)
+    assert fourth.executed_keys == [done_key] and len(counter.read_text().splitlines()) == 5
 
 
 def test_killed_sweep_resumes_with_only_the_missing_points(tmp_path):
@@ -249,28 +258,27 @@ def test_killed_sweep_resumes_with_only_the_missing_points(tmp_path):
 # ------------------------------------------------------------------ real notebook (slower)
 
 def test_real_notebook_02_sweep_with_bad_points(tmp_path):
-    matches = sorted((REPO / "notebooks").glob("02_*.ipynb"))
-    if not matches:
+    """The 'must show' of issue 6 on notebook 02: bad Q entry, R = -1, a box with no robust
+    controller fail with the parameter named; the good point's K arrives in the summary."""
+    if not sorted((REPO / "notebooks").glob("02_*.ipynb")):
         pytest.skip("notebook 02 does not exist yet")
-    spec = load_spec({"name": "nb02", "notebook": matches[0].name,
+    spec = load_spec({"name": "nb02", "notebook": "02_*.ipynb",
                       "points": [{"R": 1.0}, {"R": -1.0},
                                  {"Q_diag": [2000, 500, "x", 100, 100, 0, 0]},
-                                 # a box whose rope lengths and hoisting rates are too wide
-                                 # for one gain: Theorem 1 has no solution
+                                 # rope lengths and hoisting rates far too wide for one gain
                                  {"l_bounds": [0.01, 50.0], "ld_bounds": [-50.0, 50.0],
                                   "ldd_bounds": [-500.0, 500.0]}]})
     report = run_sweep(spec, tmp_path, workers=2, progress=False)
     assert (report.done, report.failed) == (1, 3)
-    rows = {r["status"] + str(r.get("param.R", "")) + r.get("error_parameter", ""): r
-            for r in collect_summary(spec, report.run_dir)}
-    good = next(r for r in rows.values() if r["status"] == "done")
+    rows = collect_summary(spec, report.run_dir)
+    good = next(r for r in rows if r["status"] == "done")
     from jibcrane_core.lmi import robust_lq_gain
     from jibcrane_core.model import CraneParameters, UncertaintyBox
 
-    K = robust_lq_gain(CraneParameters(), UncertaintyBox()).K
+    K = robust_lq_gain(CraneParameters(), UncertaintyBox(), R=1.0).K
     assert_allclose([good[f"result.K[{i}]"] for i in range(5)], K, rtol=1e-6, atol=1e-9)
-    failed = [r for r in rows.values() if r["status"] == "failed"]
-    named = sorted(r["error_parameter"] for r in failed)
-    assert "R" in named and "Q_diag" in named
-    box_row = next(r for r in failed if r["error_stage"] == "notebook")
-    assert "LMICertificationError" in box_row["error_name"] or "infeasible" in box_row["error"]
+    failed = {r["error_parameter"]: r for r in rows if r["status"] == "failed"}
+    assert set(failed) == {"R", "Q_diag", "l_bounds,ld_bounds,ldd_bounds"}
+    box_row = failed["l_bounds,ld_bounds,ldd_bounds"]
+    assert (box_row["error_stage"], box_row["error_name"]) == ("notebook", "LMICertificationError")
+    assert "infeasible" in box_row["error"] and "no robust LQ controller" in box_row["error"]
