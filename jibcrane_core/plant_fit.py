@@ -76,6 +76,7 @@ __all__ = [
     "joint_scaling_check",
     "run_plant_recovery_study",
     "STUDY_BOUNDS",
+    "tie_break_spread",
     "validate_study_parameters",
     "check_study_matches",
 ]
@@ -221,6 +222,9 @@ class GainFitObjective:
         Hard budget of syntheses; exceeding it stops the search (not an error).
     refine_rel : float
         Passed to ``robust_lq_gain`` (see :data:`FIT_REFINE_REL`).
+    require_refined : bool
+        Treat a certified solve whose tie-break step failed as a failure (for finite
+        differences, where the step-1/tie-break jump of a few per cent would dominate).
     shared_cache : dict, optional
         Syntheses shared between objectives (keyed by plant, SI weights, box and
         settings), so that fits under readings with the same ``Q`` reuse each other's
@@ -230,7 +234,9 @@ class GainFitObjective:
     def __init__(self, K_target=PAPER_K, box=None, Q_diag=PAPER_Q_DIAG, R=1.0, *,
                  convention="SI", fixed_m_j=None, gain_weights=None,
                  solver_cascade=DEFAULT_SOLVER_CASCADE, failure_residual=FAILURE_RESIDUAL,
-                 max_evaluations=None, refine_rel=FIT_REFINE_REL, shared_cache=None):
+                 max_evaluations=None, refine_rel=FIT_REFINE_REL, shared_cache=None,
+                 require_refined=False):
+        self.require_refined = bool(require_refined)
         self.K_target = check_vector("K_target", K_target, 5)
         if np.any(self.K_target == 0):
             raise ValueError("K_target must have no zero entry (relative errors are used)")
@@ -306,7 +312,7 @@ class GainFitObjective:
             self.history.append(rec)
             return out
         skey = (key, self.Q_design, self.R, self.box, self.refine_rel,
-                repr(self.solver_cascade))
+                repr(self.solver_cascade), self.require_refined)
         if self._shared is not None and skey in self._shared:
             K_si, rec_si = self._shared[skey]
             rec = dict(rec_si, reused=True, time_s=0.0)
@@ -350,6 +356,9 @@ class GainFitObjective:
                        lmi_margin=float(res.info.lmi_margin), cost_bound=float(res.cost_bound))
             if self.refine_rel > 0 and not refined:
                 self.n_unrefined += 1
+                if self.require_refined:
+                    K = None
+                    rec.update(K=None, status="unrefined")
         rec["time_s"] = time.perf_counter() - t0
         self.synthesis_time_s += rec["time_s"]
         if K is None:
@@ -628,7 +637,7 @@ def fit_plant(K_target=PAPER_K, box=None, Q_diag=PAPER_Q_DIAG, R=1.0, *, bounds=
 # Identifiability
 # --------------------------------------------------------------------------------------
 def gain_sensitivity(params, box=None, Q_diag=PAPER_Q_DIAG, R=1.0, *, convention="SI",
-                     K_ref=PAPER_K, log_step=0.02, solver_cascade=DEFAULT_SOLVER_CASCADE,
+                     K_ref=PAPER_K, log_step=0.05, solver_cascade=DEFAULT_SOLVER_CASCADE,
                      refine_rel=FIT_REFINE_REL):
     """Jacobian of the relative gains w.r.t. ``(log m_j, log m_p, log k_t)`` and its SVD.
 
@@ -654,15 +663,17 @@ def gain_sensitivity(params, box=None, Q_diag=PAPER_Q_DIAG, R=1.0, *, convention
         raise ValueError(f"params must be CraneParameters, got {type(params).__name__}")
     log_step = check_positive("log_step", log_step)
     K_ref = check_vector("K_ref", K_ref, 5)
+    # Only tie-break points: a step-1 fallback would jump by a few per cent.
     obj = GainFitObjective(K_ref, box, Q_diag, R, convention=convention,
-                           solver_cascade=solver_cascade, refine_rel=refine_rel)
+                           solver_cascade=solver_cascade, refine_rel=refine_rel,
+                           require_refined=refine_rel > 0)
     z0 = np.log([params.m_j, params.m_p, params.k_t])
     J = np.empty((5, 3))
     steps = []
-    # A perturbed plant can miss certification (solver failure): retry the column with
-    # the step halved, then doubled, before giving up.
+    # A perturbed plant can miss certification (or the tie-break): retry the column with
+    # the step doubled, then halved, before giving up.
     for j in range(3):
-        for h in (log_step, log_step / 2, 2 * log_step):
+        for h in (log_step, 2 * log_step, log_step / 2):
             cols, failed = [], None
             for sgn in (1.0, -1.0):
                 z = z0.copy()
@@ -718,6 +729,35 @@ def joint_scaling_check(params, factors=(0.1, 10.0), box=None, Q_diag=PAPER_Q_DI
 # --------------------------------------------------------------------------------------
 # The full study behind notebook 07 (cached)
 # --------------------------------------------------------------------------------------
+def tie_break_spread(params, slacks=(0.0, 1e-4, 1e-3), box=None, Q_diag=PAPER_Q_DIAG, R=1.0):
+    """``K`` of Theorem 1 for several tie-break slacks ``rho`` (how flat the optimum is in K).
+
+    Returns
+    -------
+    dict
+        ``slacks``, ``K`` (rows; ``None`` if not certified), ``refined`` flags,
+        ``cost_bound`` per slack, ``spread`` (``ptp`` of each gain over the certified rows
+        relative to the ``rho = 1e-4`` gain), ``evaluations``.
+    """
+    if not isinstance(params, CraneParameters):
+        raise ValueError(f"params must be CraneParameters, got {type(params).__name__}")
+    rows, refined, bounds = [], [], []
+    n = 0
+    for rho in slacks:
+        obj = GainFitObjective(PAPER_K, box, Q_diag, R, refine_rel=check_nonnegative(
+            "slacks[i]", rho))
+        K, rec = obj.gains(params.m_j, params.m_p, params.k_t)
+        n += obj.n_syntheses
+        rows.append(rec["K"])
+        refined.append(rec.get("refined"))
+        bounds.append(rec.get("cost_bound"))
+    good = np.array([r for r in rows if r is not None])
+    ref = np.abs(good[min(1, len(good) - 1)]) if len(good) else None
+    spread = (np.ptp(good, axis=0) / ref).tolist() if len(good) > 1 else None
+    return {"slacks": list(slacks), "K": rows, "refined": refined, "cost_bound": bounds,
+            "spread": spread, "evaluations": n}
+
+
 #: Search box of notebook 07's study with ``m_j`` held at the package default 2.5 kg:
 #: ``m_p / m_j`` from 0.01 to 0.98 and ``k_t / (m_j - m_p)`` from ~0.8 to ~8000 1/s^2.
 STUDY_BOUNDS = {"m_j": (2.5, 2.5), "m_p": (0.025, 2.45), "k_t": (2.0, 200.0)}
@@ -733,8 +773,8 @@ def run_plant_recovery_study(cache_path=None, *, box=None, Q_diag=PAPER_Q_DIAG, 
     squares, ``m_j`` fixed); (2) the same fit without ``K_gamma`` from the best point
     (which gains can be matched together); (3) one cheaper fit per alternative
     :data:`CONVENTIONS` reading; (4) :func:`gain_sensitivity` and (5)
-    :func:`joint_scaling_check` at the best plant; (6) the gain at the best plant for
-    tie-break slacks 0 and 1e-3 (how sharply Theorem 1 itself determines ``K``).
+    :func:`joint_scaling_check` and (6) :func:`tie_break_spread` (how sharply Theorem 1
+    itself determines ``K``) at the best plant and at the package default plant.
     Syntheses are shared between steps with the same SI weights.
 
     Returns
@@ -767,33 +807,31 @@ def run_plant_recovery_study(cache_path=None, *, box=None, Q_diag=PAPER_Q_DIAG, 
             conventions[name] = {"settings": {"convention": conv.as_dict()},
                                  "error": str(exc), "evaluations": 0}
     best = CraneParameters(**{k: main.params_fit[k] for k in PARAM_NAMES})
-    try:
-        sens = gain_sensitivity(best, box, Q_diag, R)
-    except RuntimeError as exc:  # reported in the record, the rest of the study is kept
-        sens = {"error": str(exc), "evaluations": 0}
-    try:
-        invariance = joint_scaling_check(best, (0.1, 10.0), box, Q_diag, R)
-    except RuntimeError as exc:
-        invariance = {"error": str(exc), "evaluations": 0}
-    slack = {}
-    for rr in (0.0, 1e-3):
-        obj = GainFitObjective(PAPER_K, box, Q_diag, R, refine_rel=rr)
-        K, rec = obj.gains(best.m_j, best.m_p, best.k_t)
-        slack[str(rr)] = {"K": rec["K"], "status": rec["status"],
-                          "cost_bound": rec.get("cost_bound"), "evaluations": obj.n_syntheses}
+    reference = CraneParameters()  # the package default: solves there are well behaved
+    diagnostics = {}
+    for label, plant in (("best", best), ("default", reference)):
+        d = {"params": plant.as_dict()}
+        for what, fn in (("sensitivity", lambda: gain_sensitivity(plant, box, Q_diag, R)),
+                         ("joint_scaling",
+                          lambda: joint_scaling_check(plant, (0.1, 10.0), box, Q_diag, R)),
+                         ("tie_break", lambda: tie_break_spread(plant, box=box, Q_diag=Q_diag,
+                                                                R=R))):
+            try:
+                d[what] = fn()
+            except RuntimeError as exc:  # reported in the record, the rest is kept
+                d[what] = {"error": str(exc), "evaluations": 0}
+        diagnostics[label] = d
     record = {
         "study": "plant recovery from eq. (32) (notebook 07)",
         "command": "python -m jibcrane_core.plant_fit --out notebooks/data/07_plant_fit_cache.json",
         "main_fit": main.as_dict(with_history=True),
         "four_gain_fit": four.as_dict(),
         "conventions": conventions,
-        "sensitivity": sens,
-        "joint_scaling": invariance,
-        "tie_break_slack": slack,
+        "diagnostics": diagnostics,
         "total_evaluations": int(main.evaluations + four.evaluations
                                  + sum(c.get("evaluations", 0) for c in conventions.values())
-                                 + sens["evaluations"] + invariance["evaluations"]
-                                 + sum(v["evaluations"] for v in slack.values())),
+                                 + sum(v["evaluations"] for d in diagnostics.values()
+                                       for k, v in d.items() if k != "params")),
         "total_wall_time_s": time.perf_counter() - t0,
     }
     record = to_jsonable(record)
