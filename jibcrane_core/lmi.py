@@ -463,7 +463,7 @@ def _compile(params, box, margin, q, r):
             status = "solver_error"
         if status == "optimal":
             cpb = _rescaled(cpb, params, box, margin)
-    if len(_PROBLEM_CACHE) > 64:  # frozen boxes add one entry per Q/R: keep it bounded
+    if len(_PROBLEM_CACHE) >= 16:  # ~20-50 MB per compiled problem: keep it bounded (FIFO)
         _PROBLEM_CACHE.pop(next(iter(_PROBLEM_CACHE)))
     _PROBLEM_CACHE[key] = cpb
     return cpb

@@ -57,7 +57,7 @@ from .lmi import (
     validate_weights,
 )
 from .model import CraneParameters, UncertaintyBox
-from .validation import check_bounds, check_nonnegative, check_positive, check_vector
+from .validation import check_bounds, check_count, check_nonnegative, check_positive, check_vector
 
 __all__ = [
     "GAIN_NAMES",
@@ -102,16 +102,6 @@ FAILURE_RESIDUAL = 10.0
 #: step-1 point; the cascade therefore continues until a refined point is found and only
 #: then accepts an unrefined one (recorded as ``refined: False``).
 FIT_REFINE_REL = DEFAULT_REFINE_REL
-
-
-def _check_count(name, value):
-    """``value`` as a non-negative int (rejects floats with a fractional part, bools)."""
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
-    v = check_nonnegative(name, value)
-    if v != int(v):
-        raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
-    return int(v)
 
 
 # --------------------------------------------------------------------------------------
@@ -259,7 +249,7 @@ class GainFitObjective:
         self.failure_residual = check_positive("failure_residual", failure_residual)
         self.refine_rel = check_nonnegative("refine_rel", refine_rel)
         self.max_evaluations = None if max_evaluations is None else \
-            _check_count("max_evaluations", max_evaluations)
+            check_count("max_evaluations", max_evaluations)
         self.history = []
         self._memo = {}
         if shared_cache is not None and not isinstance(shared_cache, dict):
@@ -502,11 +492,11 @@ def fit_plant(K_target=PAPER_K, box=None, Q_diag=PAPER_Q_DIAG, R=1.0, *, bounds=
     from scipy.optimize import least_squares
     from scipy.stats import qmc
 
-    n_sobol = _check_count("n_sobol", n_sobol)
-    n_local = _check_count("n_local", n_local)
-    local_max_evaluations = _check_count("local_max_evaluations", local_max_evaluations)
+    n_sobol = check_count("n_sobol", n_sobol)
+    n_local = check_count("n_local", n_local)
+    local_max_evaluations = check_count("local_max_evaluations", local_max_evaluations)
     diff_step = check_positive("diff_step", diff_step)
-    seed = _check_count("seed", seed)
+    seed = check_count("seed", seed)
     obj = GainFitObjective(K_target, box, Q_diag, R, convention=convention,
                            fixed_m_j=fixed_m_j, gain_weights=gain_weights,
                            solver_cascade=solver_cascade, failure_residual=failure_residual,
@@ -853,7 +843,7 @@ def validate_study_parameters(rerun_search, cache_path, fixed_m_j, seed):
     if not isinstance(cache_path, str) or not cache_path.strip():
         raise ValueError(f"cache_path must be a non-empty path string, got {cache_path!r}")
     return bool(rerun_search), cache_path, check_positive("fixed_m_j", fixed_m_j), \
-        _check_count("seed", seed)
+        check_count("seed", seed)
 
 
 def check_study_matches(study, Q_diag, R, box, fixed_m_j):

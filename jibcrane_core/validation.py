@@ -18,6 +18,7 @@ __all__ = [
     "check_nonnegative",
     "check_bounds",
     "check_vector",
+    "check_count",
     "check_choice",
     "GAIN_CHOICES",
     "PLANT_CHOICES",
@@ -85,6 +86,16 @@ def check_bounds(name, pair, *, allow_degenerate=True, lower_min=None, strict_lo
         if not strict_lower and lower < lower_min:
             raise ValueError(f"{name} lower bound must be >= {lower_min}, got {lower!r}")
     return (lower, upper)
+
+
+def check_count(name, value):
+    """Return ``value`` as a non-negative int (rejects bools and non-integral floats)."""
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+    v = check_nonnegative(name, value)
+    if v != int(v):
+        raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+    return int(v)
 
 
 def check_vector(name, values, length, *, nonnegative=False):

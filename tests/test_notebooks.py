@@ -37,6 +37,9 @@ BAD_PARAMETERS = {
         ({"plant": "nonlinar"}, "plant must be one of"),
         ({"t_final": -1.0}, "t_final must be > 0"),
     ],
+    "07_plant_recovery": [
+        ({"Q_diag": [1, 2, 3, 4, 5, 6, "x"]}, "Q_diag[6] must be a real number"),
+    ],
 }
 
 CASES = [(stem, params, message) for stem, cases in BAD_PARAMETERS.items()
