@@ -35,13 +35,25 @@ Why the literal problem is ill posed, and what is solved instead
   feasible sets and ``K`` are the same in exact arithmetic; only the conditioning changes.
   The same congruence shows that scaling the algebraic rows (e.g. ``m_j, m_p, k_t`` jointly)
   cannot change the optimal ``K``.
+* LMI (5) is compiled for the zero pattern of ``Q_diag`` only: a row of
+  ``Q^{1/2} X_d`` with zero weight is identically zero and, with its ``-1`` on the
+  diagonal, splits off LMI (5) as a constant block, so it is left out (eq. (31): 13x13
+  per vertex instead of 15x15; same feasible set and, for Clarabel, ~15 % less work).
+  If Clarabel does not reach ``optimal`` on the reduced program, the literal 15x15 one is
+  solved instead. Certification always evaluates the full 15x15 LMI (5).
+* Clarabel is called directly on the conic data of cvxpy's parametrised program
+  (:class:`_ClarabelProgram`): the same data, settings and status map as
+  ``Problem.solve``, re-filled from the Parameters by one matrix-vector product instead
+  of cvxpy's per-call reductions (~5 ms of ~60-80 ms per solve). SCS goes through
+  ``Problem.solve``.
 * The scaling must fit the weights: fitted to eq. (31) only, a frozen point with
   ``Q = diag(10, 10, 1, 1, 1)``, ``R = 0.1`` missed the Riccati ``K`` by 14 %. A frozen box
   is scaled by the Riccati ``P`` of its own ``Q``/``R`` (exact) and solved once with the
   tie-break in the objective (lossless there, see :func:`_solve_theorem1`). For a robust
-  box ``Q^{1/2}`` and ``R^{1/2}`` are cvxpy Parameters of a problem compiled and scaled
-  once per ``(params, box, margin)``, so a new ``Q``/``R`` is a re-solve only (canonical-
-  isation is ~3 ms of it; the rest is Clarabel).
+  box ``Q^{1/2}`` and ``R^{1/2}`` are cvxpy Parameters of a problem scaled once per
+  ``(params, box, margin)`` and compiled once per zero pattern of ``Q_diag``, so a new
+  ``Q``/``R`` is a re-solve only: two Clarabel solves of ~20-25 iterations each, which are
+  >90 % of the time (the 0.05 s target of issue 3 is not reached; see bench_lmi.py).
 
 Every solve is certified: each vertex LMI (5), LMI (7) and ``X11 > 0`` are evaluated with
 numpy at the returned point, both in the scaled coordinates (margin beyond the solver
@@ -52,7 +64,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -228,7 +240,9 @@ class SynthesisInfo:
     ``margins`` are signed (positive = strict) per block in the paper's coordinates,
     ``scaled_margins`` the same blocks in the solver's scaled coordinates; ``lmi_margin``
     is ``-min(margins)``, i.e. the largest eigenvalue over all LMI left-hand sides written
-    as ``... < 0`` (so it is negative for a certified point).
+    as ``... < 0`` (so it is negative for a certified point). ``phase_times_s`` splits the
+    time per step (``"bound"``, ``"refine"``: conic-data refill, Clarabel setup and
+    iterations, unpacking; or the whole ``Problem.solve``) plus the numpy certification.
     """
 
     solver: str
@@ -245,6 +259,7 @@ class SynthesisInfo:
     bound_step1: float
     refine_rel: float
     refined: bool
+    phase_times_s: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -391,9 +406,19 @@ class _CompiledProblem:
     B_hat: np.ndarray
     tiebreak: object = None
     frozen: bool = False
+    rows: tuple = ()
+    programs: dict = field(default_factory=dict)
+    phase_times: dict = field(default_factory=dict)
 
 
 _PROBLEM_CACHE: dict = {}
+_ALL_ROWS = tuple(range(N_DESC))
+#: Compile LMI (5) with only the rows of ``Q^{1/2} X_d`` whose weight is non-zero (13x13
+#: instead of 15x15 for eq. (31)); the literal 15x15 problem is the fallback.
+_REDUCED_ROWS = True
+#: Call Clarabel on the conic data of cvxpy's parametrised program directly (see
+#: :class:`_ClarabelProgram`) instead of through ``Problem.solve``.
+_DIRECT_CLARABEL = True
 
 
 def _algebraic_scaling(params, theta0, T1):
@@ -425,7 +450,7 @@ def _scaling_from_P(params, theta0, P):
     return (T1, *_algebraic_scaling(params, theta0, T1))
 
 
-def _compile(params, box, margin, q, r):
+def _compile(params, box, margin, q, r, reduce_rows=None):
     """Scaled cvxpy problem for ``(params, box, margin)`` and the weights ``q``, ``r``.
 
     The state scaling ``T1`` makes the scaled Lyapunov matrix the identity at (an estimate
@@ -436,49 +461,81 @@ def _compile(params, box, margin, q, r):
       Riccati equation and a one-vertex problem);
     * robust box: the frozen Riccati ``P`` at the box centre first, then
       ``T1 = X11_pilot^{1/2}`` from a pilot solve with eq. (31) weights (the robust ``P``
-      differs from the frozen one by a factor ~10 and in shape). Cached per
-      ``(params, box, margin)`` and reused for new ``Q``/``R`` (a parameter re-solve).
-      Re-scaling from the step-1 point of the new weights was measured and does not make a
-      failing tie-break step succeed, so it is not done.
+      differs from the frozen one by a factor ~10 and in shape), see
+      :func:`_robust_scaling`. Cached per ``(params, box, margin)`` and reused for new
+      ``Q``/``R`` (a parameter re-solve). Re-scaling from the step-1 point of the new
+      weights was measured and does not make a failing tie-break step succeed, so it is
+      not done.
+
+    The problem is compiled for the zero pattern of ``q`` (``reduce_rows``, default
+    :data:`_REDUCED_ROWS`): the rows of ``Q^{1/2} X_d`` with zero weight are identically
+    zero, and with their ``-1`` diagonal they only add a constant block to LMI (5), so
+    they are left out (13x13 instead of 15x15 per vertex for eq. (31)). The non-zero
+    weights stay cvxpy Parameters; a new pattern is a new compiled problem.
     """
     centre = box.bounds.mean(axis=1)
     theta0 = (centre[0], 0.0, 0.0)
     frozen = len(box.vertices) == 1
-    key = (params, box, float(margin)) + ((tuple(q), float(r)) if frozen else ())
+    reduce_rows = _REDUCED_ROWS if reduce_rows is None else reduce_rows
+    rows = _weighted_rows(q) if reduce_rows else _ALL_ROWS
+    key = (params, box, float(margin), rows) + ((tuple(q), float(r)) if frozen else ())
     if key in _PROBLEM_CACHE:
         return _PROBLEM_CACHE[key]
     if frozen:
         _, P0 = frozen_lqr(params, theta0, q, r)
-        cpb = _build_problem(params, box, margin, *_scaling_from_P(params, theta0, P0))
+        cpb = _build_problem(params, box, margin, *_scaling_from_P(params, theta0, P0),
+                             rows=rows)
         cpb.frozen = True
     else:
-        _, P0 = frozen_lqr(params, theta0, PAPER_Q_DIAG, 1.0)
-        cpb = _build_problem(params, box, margin, *_scaling_from_P(params, theta0, P0))
-        cpb.q_param.value = np.sqrt(np.asarray(PAPER_Q_DIAG))
-        cpb.r_param.value = 1.0
-        cpb.tiebreak.value = 0.0
-        try:
-            status, _ = _solve_step(cpb.problem, "CLARABEL", _CLARABEL_DEFAULTS, "pilot")
-        except LMICertificationError:
-            status = "solver_error"
-        if status == "optimal":
-            cpb = _rescaled(cpb, params, box, margin)
-    if len(_PROBLEM_CACHE) >= 16:  # ~20-50 MB per compiled problem: keep it bounded (FIFO)
-        _PROBLEM_CACHE.pop(next(iter(_PROBLEM_CACHE)))
-    _PROBLEM_CACHE[key] = cpb
+        cpb = _build_problem(params, box, margin, *_robust_scaling(params, box, margin),
+                             rows=rows)
+    _cache_put(_PROBLEM_CACHE, key, cpb, 16)  # ~20-50 MB per compiled problem: bounded
     return cpb
 
 
-def _rescaled(cpb, params, box, margin):
-    """Problem rebuilt with ``T1 = X11^{1/2}`` at the last solution of ``cpb`` (paper coords)."""
+def _weighted_rows(q):
+    """Indices of the non-zero entries of ``Q_diag``: the rows of ``Q^{1/2} X_d`` kept."""
+    return tuple(int(i) for i in np.flatnonzero(np.asarray(q) > 0))
+
+
+def _cache_put(cache, key, value, cap):
+    if len(cache) >= cap:  # FIFO
+        cache.pop(next(iter(cache)))
+    cache[key] = value
+
+
+_SCALING_CACHE: dict = {}
+
+
+def _robust_scaling(params, box, margin):
+    """``(T1, t2, d2)`` for a robust box: ``T1 = X11_pilot^{1/2}`` (see :func:`_compile`).
+
+    The pilot is the full (unreduced) problem with eq. (31) weights, scaled by the frozen
+    Riccati ``P`` at the box centre; if it fails, that frozen scaling is kept.
+    """
+    key = (params, box, float(margin))
+    if key in _SCALING_CACHE:
+        return _SCALING_CACHE[key]
     centre = box.bounds.mean(axis=1)
     theta0 = (centre[0], 0.0, 0.0)
-    X11 = cpb.T1 @ cpb.variables["X11"].value @ cpb.T1.T
-    return _build_problem(params, box, margin,
-                          *_scaling_from_P(params, theta0, np.linalg.inv(0.5 * (X11 + X11.T))))
+    _, P0 = frozen_lqr(params, theta0, PAPER_Q_DIAG, 1.0)
+    scaling = _scaling_from_P(params, theta0, P0)
+    pilot = _build_problem(params, box, margin, *scaling, rows=tuple(range(N_DESC)))
+    pilot.q_param.value = np.sqrt(np.asarray(PAPER_Q_DIAG))
+    pilot.r_param.value = 1.0
+    pilot.tiebreak.value = 0.0
+    try:
+        status, _ = _solve_step(pilot.problem, "CLARABEL", _CLARABEL_DEFAULTS, "pilot")
+    except LMICertificationError:
+        status = "solver_error"
+    if status == "optimal":
+        X11 = pilot.T1 @ pilot.variables["X11"].value @ pilot.T1.T
+        scaling = _scaling_from_P(params, theta0, np.linalg.inv(0.5 * (X11 + X11.T)))
+    _cache_put(_SCALING_CACHE, key, scaling, 64)
+    return scaling
 
 
-def _build_problem(params, box, margin, T1, t2, d2, su=1.0):
+def _build_problem(params, box, margin, T1, t2, d2, su=1.0, rows=None):
     import cvxpy as cp
 
     _, A_v, B_d, _ = _box_vertices_A(params, box)
@@ -494,12 +551,16 @@ def _build_problem(params, box, margin, T1, t2, d2, su=1.0):
     X22 = cp.Variable((2, 2), name="X22")
     Y = cp.Variable((1, m), name="Y")
     Z = cp.Variable((m, m), symmetric=True, name="Z")
-    q_par = cp.Parameter(n, nonneg=True, name="q_sqrt")
+    rows = list(range(n)) if rows is None else list(rows)
+    k = len(rows)
+    q_par = cp.Parameter(k, nonneg=True, name="q_sqrt")
     r_par = cp.Parameter(nonneg=True, name="r_sqrt_scaled")
     Xd = cp.bmat([[X11, np.zeros((m, 2))], [X21, X22]])
     Yd = cp.hstack([Y, np.zeros((1, 2))])
     # Q^{1/2} X_d W = Q^{1/2} T X^_d: Q stays diagonal in the paper's coordinates.
-    QX = cp.multiply(cp.reshape(q_par, (n, 1), order="F") @ np.ones((1, n)), T @ Xd)
+    # Only the rows of non-zero weight: the others are identically zero (with their -1
+    # diagonal they only add decoupled directions to the cone).
+    QX = cp.multiply(cp.reshape(q_par, (k, 1), order="F") @ np.ones((1, n)), (T @ Xd)[rows, :])
     RY = r_par * Yd
     cons = []
     for A in A_hat:
@@ -507,11 +568,11 @@ def _build_problem(params, box, margin, T1, t2, d2, su=1.0):
         lmi = cp.bmat(
             [
                 [M + M.T, QX.T, RY.T],
-                [QX, -np.eye(n), np.zeros((n, 1))],
-                [RY, np.zeros((1, n)), -np.ones((1, 1))],
+                [QX, -np.eye(k), np.zeros((k, 1))],
+                [RY, np.zeros((1, k)), -np.ones((1, 1))],
             ]
         )
-        cons.append(lmi << -margin * np.eye(2 * n + 1))
+        cons.append(lmi << -margin * np.eye(n + k + 1))
     # (7) in scaled coordinates: Z^ >= X^11^-1, Z = T1^-T Z^ T1^-1 (a congruence).
     cons.append(cp.bmat([[Z, np.eye(m)], [np.eye(m), X11]]) >> margin * np.eye(2 * m))
     # trace Z = trace(W Z^) with W = T1^-1 T1^-T = P_nom; normalised by its trace.
@@ -533,7 +594,7 @@ def _build_problem(params, box, margin, T1, t2, d2, su=1.0):
     compiled = _CompiledProblem(
         prob, refine, gamma_cap, W_paper,
         {"X11": X11, "X21": X21, "X22": X22, "Y": Y, "Z": Z}, q_par, r_par,
-        T1, t2, d2, su, T, A_hat, B_hat, tiebreak,
+        T1, t2, d2, su, T, A_hat, B_hat, tiebreak, rows=tuple(rows),
     )
     return compiled
 
@@ -571,20 +632,145 @@ def _best_stabilisation_margin(cp_problem, solver, settings):
     return float(s.value) if ok else float("nan")
 
 
-def _solve_step(problem, solver, settings, what):
+def _solve_step(problem, solver, settings, what, cpb=None):
+    """Solve one cvxpy problem; returns ``(cvxpy status, iterations)``.
+
+    With Clarabel and :data:`_DIRECT_CLARABEL`, ``cpb`` given: through the cached
+    :class:`_ClarabelProgram` of ``problem`` (same data, settings and status map as
+    ``Problem.solve``, without its per-call reductions).
+    """
     import cvxpy as cp
 
+    if solver == "CLARABEL" and _DIRECT_CLARABEL and cpb is not None:
+        prog = cpb.programs.get(what)
+        if prog is None:
+            prog = cpb.programs[what] = _ClarabelProgram(problem)
+        out = prog.solve(settings, what)
+        cpb.phase_times[what] = dict(prog.last_times)
+        return out
+    t0 = time.perf_counter()
     try:
         problem.solve(solver=solver, **settings)
     except cp.error.SolverError as exc:
         raise LMICertificationError("solver_error", {}, f"{solver} failed ({what} step): "
                                     f"{exc}") from exc
+    if cpb is not None:
+        cpb.phase_times[what] = {"cvxpy_solve": time.perf_counter() - t0}
     it = getattr(problem.solver_stats, "num_iters", None)
     return problem.status, None if it is None else int(it)
 
 
+class _ClarabelProgram:
+    """Clarabel conic data of a parametrised cvxpy problem, re-filled from its Parameters.
+
+    Built once from ``problem.get_problem_data(cp.CLARABEL)``: the data ``A(p), b(p), c(p)``
+    of cvxpy's parametrised cone program are affine in the parameter values ``p``, so they
+    are stored as ``base + coefficients @ p`` (one evaluation of cvxpy's
+    ``apply_parameters`` per scalar parameter, sparsity kept fixed and checked) and
+    re-filled with one small matrix-vector product per solve. Clarabel is then called on
+    exactly the data ``Problem.solve`` would pass it; the solution is mapped back to the
+    cvxpy Variables with cvxpy's own ``split_solution`` / ``recover_value_for_leaf``.
+    """
+
+    def __init__(self, problem):
+        import cvxpy as cp
+        from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import (
+            dims_to_solver_cones,
+        )
+
+        data, _, _ = problem.get_problem_data(cp.CLARABEL)
+        self.problem = problem
+        self.pp = data["param_prob"]
+        self.cones = dims_to_solver_cones(data["dims"])
+        self.parameters = list(problem.parameters())
+        self.variables = list(problem.variables())
+        current = self._param_vector()
+        # Affine decomposition: evaluate at p = 0 and at each unit vector.
+        c0, A0, b0 = self._evaluate(np.zeros_like(current))
+        self.A_indices, self.A_indptr, self.A_shape = A0.indices, A0.indptr, A0.shape
+        cols_A, cols_b, cols_c = [], [], []
+        for j in range(current.size):
+            e = np.zeros_like(current)
+            e[j] = 1.0
+            c1, A1, b1 = self._evaluate(e)
+            if not (np.array_equal(A1.indices, A0.indices)
+                    and np.array_equal(A1.indptr, A0.indptr)):
+                raise RuntimeError("cvxpy conic data changed sparsity with a parameter")
+            cols_A.append(A1.data - A0.data)
+            cols_b.append(b1 - b0)
+            cols_c.append(c1 - c0)
+        self.A0, self.b0, self.c0 = A0.data, b0, c0
+        self.GA = np.array(cols_A).T
+        self.Gb = np.array(cols_b).T
+        self.Gc = np.array(cols_c).T
+        # The data are affine in p (cvxpy's DPP canonicalisation): check at the values set.
+        c_ref, A_ref, b_ref = self._evaluate(current)
+        A_fit, b_fit, c_fit = self._data(current)
+        scale = max(1.0, np.abs(A_ref.data).max())
+        if (np.abs(A_fit.data - A_ref.data).max() > 1e-12 * scale
+                or np.abs(b_fit - b_ref).max() > 1e-12 * max(1.0, np.abs(b_ref).max())
+                or np.abs(c_fit - c_ref).max() > 1e-12 * max(1.0, np.abs(c_ref).max())):
+            raise RuntimeError("cvxpy conic data are not affine in the parameters")
+
+    def _param_vector(self):
+        return np.concatenate([np.ravel(np.asarray(p.value, dtype=float), order="F")
+                               for p in self.parameters])
+
+    def _evaluate(self, pvec):
+        values, k = {}, 0
+        for p in self.parameters:
+            size = int(np.prod(p.shape)) if p.shape else 1
+            values[p.id] = pvec[k:k + size].reshape(p.shape, order="F")
+            k += size
+        c, _, A, b = self.pp.apply_parameters(values, keep_zeros=True)
+        # As cvxpy's ConicSolver.apply: A x + s = b with s in the cones means data -A.
+        return np.asarray(c, dtype=float), -A.tocsc(), np.asarray(b, dtype=float)
+
+    def _data(self, pvec):
+        import scipy.sparse as sp
+
+        A = sp.csc_matrix((self.A0 + self.GA @ pvec, self.A_indices, self.A_indptr),
+                          shape=self.A_shape)
+        return A, self.b0 + self.Gb @ pvec, self.c0 + self.Gc @ pvec
+
+    def solve(self, settings, what):
+        """Solve at the current Parameter values; set the Variables; ``(status, iters)``."""
+        import clarabel
+        import scipy.sparse as sp
+        from cvxpy.reductions.cvx_attr2constr import recover_value_for_leaf
+        from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import CLARABEL
+
+        t0 = time.perf_counter()
+        A, b, c = self._data(self._param_vector())
+        opts = clarabel.DefaultSettings()
+        opts.verbose = False
+        for key, value in settings.items():
+            try:
+                setattr(opts, key, value)
+            except (AttributeError, TypeError) as exc:
+                raise ValueError(f"unknown or ill-typed Clarabel setting {key!r}") from exc
+        n = c.size
+        try:
+            t1 = time.perf_counter()
+            solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), c, A, b, self.cones, opts)
+            t2 = time.perf_counter()
+            sol = solver.solve()
+            t3 = time.perf_counter()
+        except Exception as exc:  # noqa: BLE001 - any solver exception means "no gain"
+            raise LMICertificationError("solver_error", {}, f"CLARABEL failed ({what} "
+                                        f"step): {exc}") from exc
+        status = CLARABEL.STATUS_MAP.get(str(sol.status), "solver_error")
+        if status in ("optimal", "optimal_inaccurate"):
+            parts = self.pp.split_solution(np.asarray(sol.x, dtype=float))
+            for var in self.variables:
+                var.value = recover_value_for_leaf(var, parts[var.id])
+        self.last_times = {"data": t1 - t0, "clarabel_setup": t2 - t1,
+                           "clarabel_solve": t3 - t2, "unpack": time.perf_counter() - t3}
+        return status, int(sol.iterations)
+
+
 def _set_weights(cpb, q, r):
-    cpb.q_param.value = np.sqrt(q)
+    cpb.q_param.value = np.sqrt(q)[list(cpb.rows)]
     cpb.r_param.value = float(np.sqrt(r) * cpb.sigma_u)
 
 
@@ -614,7 +800,7 @@ def _raise_unsolved(cpb, solver, status, failure):
 def _step1(cpb, solver, settings, tiebreak):
     cpb.tiebreak.value = float(tiebreak)
     try:
-        status, iterations = _solve_step(cpb.problem, solver, settings, "bound")
+        status, iterations = _solve_step(cpb.problem, solver, settings, "bound", cpb)
         failure = None
     except LMICertificationError as exc:
         status, iterations, failure = exc.status, None, exc
@@ -624,7 +810,7 @@ def _step1(cpb, solver, settings, tiebreak):
 def _step2(cpb, solver, settings, gamma_step1, refine_rel):
     cpb.gamma_cap.value = gamma_step1 * (1.0 + refine_rel)
     try:
-        return _solve_step(cpb.refine_problem, solver, settings, "refine")
+        return _solve_step(cpb.refine_problem, solver, settings, "refine", cpb)
     except LMICertificationError:
         return "solver_error", None
 
@@ -637,17 +823,18 @@ def _solve_theorem1(cpb, params, box, margin, q, r, solver, settings, refine_rel
     Robust box: step 1 (``min trace Z``) and step 2 (tie-break within ``refine_rel`` of the
     bound); if step 2 fails, the step-1 point (kept, not re-solved) is handed on.
     """
+    cpb.phase_times = {}
     _set_weights(cpb, q, r)
-    if cpb.frozen:
-        tb = FROZEN_TIEBREAK if refine_rel > 0 else 0.0
-        status, iterations, failure = _step1(cpb, solver, settings, tb)
-        if status != "optimal":
-            _raise_unsolved(cpb, solver, status, failure)
-        return cpb, status, iterations, _bound_value(cpb), tb > 0
-
-    status, iterations, failure = _step1(cpb, solver, settings, 0.0)
+    tb = FROZEN_TIEBREAK if cpb.frozen and refine_rel > 0 else 0.0
+    status, iterations, failure = _step1(cpb, solver, settings, tb)
+    if status != "optimal" and cpb.rows != _ALL_ROWS and not status.startswith("infeas"):
+        # Same LMI, but a numerically different cone program: try the literal one.
+        full = _compile(params, box, margin, q, r, reduce_rows=False)
+        return _solve_theorem1(full, params, box, margin, q, r, solver, settings, refine_rel)
     if status != "optimal":
         _raise_unsolved(cpb, solver, status, failure)
+    if cpb.frozen:
+        return cpb, status, iterations, _bound_value(cpb), tb > 0
     gamma_step1 = _bound_value(cpb)
     if refine_rel == 0:
         return cpb, status, iterations, gamma_step1, False
@@ -737,6 +924,7 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
     cpb, status, iterations, gamma_step1, refined = _solve_theorem1(
         cpb, params, box, margin, q, r, solver, settings, refine_rel)
     solve_time = time.perf_counter() - t0
+    t_certify = time.perf_counter()
 
     v = cpb.variables
     Xh = {k: np.asarray(var.value, dtype=float) for k, var in v.items()}
@@ -747,7 +935,7 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
     blocks_h, sign_h = {}, {}
     for idx, A in enumerate(cpb.A_hat):
         blocks_h[f"lmi5[v{idx}]"] = _lmi5_numpy(A, cpb.B_hat, Xd_h, Yd_h,
-                                                cpb.q_param.value, cpb.r_param.value,
+                                                np.sqrt(q), cpb.r_param.value,
                                                 T=cpb.T)
         sign_h[f"lmi5[v{idx}]"] = -1
     blocks_h["lmi7"] = np.block([[Xh["Z"], np.eye(N_AUG)], [np.eye(N_AUG), Xh["X11"]]])
@@ -789,6 +977,8 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
         bound_step1=float(gamma_step1 * np.trace(np.linalg.inv(T1) @ np.linalg.inv(T1).T)),
         refine_rel=refine_rel,
         refined=refined,
+        phase_times_s={**{k: dict(t) for k, t in cpb.phase_times.items()},
+                       "certify_and_map": time.perf_counter() - t_certify},
     )
     return RobustLQResult(K=K, cost_bound=float(np.trace(Z)), X11=X11, X21=X21, X22=X22,
                           Y=Y.reshape(-1), Z=Z, info=info)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from jibcrane_core import lmi
 from jibcrane_core.lmi import (
     PAPER_K,
     PAPER_Q_DIAG,
@@ -99,6 +100,64 @@ def test_joint_scaling_of_masses_and_motor_constant_leaves_K_unchanged(robust_de
     scaled = robust_lq_gain(CraneParameters(m_j=25.0, m_p=10.0, k_t=250.0), UncertaintyBox())
     assert_allclose(scaled.K, robust_default.K, rtol=2e-2, atol=2e-3)
     assert_allclose(scaled.cost_bound, robust_default.cost_bound, rtol=1e-3)
+
+
+# ---------------------------------------------------------------- how the program is solved
+def test_reduced_program_matches_literal_15x15_program(robust_default, monkeypatch):
+    """Dropping the zero-weight rows of Q^1/2 X_d leaves the optimum unchanged (planted bug:
+    dropping a weighted row changes the bound and K by far more than the tolerances)."""
+    params, box = CraneParameters(), UncertaintyBox()
+    q = np.asarray(PAPER_Q_DIAG)
+    assert lmi._compile(params, box, lmi.DEFAULT_MARGIN, q, 1.0).rows == (0, 1, 2, 3, 4)
+    monkeypatch.setattr(lmi, "_REDUCED_ROWS", False)
+    literal = robust_lq_gain(params, box)
+    assert lmi._compile(params, box, lmi.DEFAULT_MARGIN, q, 1.0).rows == tuple(range(7))
+    assert literal.info.refined and robust_default.info.refined
+    assert_allclose(robust_default.cost_bound, literal.cost_bound, rtol=1e-7)
+    assert_allclose(robust_default.K, literal.K, rtol=1e-4)
+
+
+def test_direct_clarabel_data_equal_cvxpy_data_after_parameter_change():
+    """The re-filled conic data equal cvxpy's own canonicalisation at new Q/R values."""
+    import cvxpy as cp
+
+    params, box = CraneParameters(), UncertaintyBox()
+    robust_lq_gain(params, box)  # compiles and builds the Clarabel programs
+    cpb = lmi._compile(params, box, lmi.DEFAULT_MARGIN, np.asarray(PAPER_Q_DIAG), 1.0)
+    lmi._set_weights(cpb, np.array([1000.0, 800.0, 50.0, 100.0, 200.0, 0.0, 0.0]), 2.0)
+    cpb.tiebreak.value, cpb.gamma_cap.value = 0.3, 1.7
+    for what, problem in (("bound", cpb.problem), ("refine", cpb.refine_problem)):
+        prog = cpb.programs[what]
+        A, b, c = prog._data(prog._param_vector())
+        data, _, _ = problem.get_problem_data(cp.CLARABEL)
+        assert A.nnz == data["A"].nnz
+        assert_allclose(A.toarray(), data["A"].toarray(), rtol=0, atol=1e-14)
+        assert_allclose(b, data["b"], rtol=0, atol=1e-14)
+        assert_allclose(c, data["c"], rtol=0, atol=1e-14)
+
+
+def test_direct_clarabel_matches_cvxpy_solve(robust_default, monkeypatch):
+    monkeypatch.setattr(lmi, "_DIRECT_CLARABEL", False)
+    via_cvxpy = robust_lq_gain(CraneParameters(), UncertaintyBox())
+    assert via_cvxpy.info.iterations == robust_default.info.iterations
+    assert_allclose(via_cvxpy.K, robust_default.K, rtol=1e-8)
+    assert_allclose(via_cvxpy.cost_bound, robust_default.cost_bound, rtol=1e-10)
+
+
+def test_failed_reduced_program_falls_back_to_literal_program(robust_default, monkeypatch):
+    calls = []
+    solve = lmi._ClarabelProgram.solve
+
+    def reduced_fails(prog, settings, what):
+        n_rows = next(p.size for p in prog.parameters if p.name() == "q_sqrt")
+        calls.append((what, n_rows))
+        return ("optimal_inaccurate", 7) if n_rows < 7 else solve(prog, settings, what)
+
+    monkeypatch.setattr(lmi._ClarabelProgram, "solve", reduced_fails)
+    res = robust_lq_gain(CraneParameters(), UncertaintyBox())
+    assert calls[0] == ("bound", 5) and ("bound", 7) in calls and ("refine", 7) in calls
+    assert res.info.status == "optimal" and res.info.lmi_margin < 0
+    assert_allclose(res.K, robust_default.K, rtol=1e-4)
 
 
 # ---------------------------------------------------------------- certification
