@@ -88,6 +88,7 @@ __all__ = [
     "SweepReport",
     "REPO_ROOT",
     "TIMING_COLUMNS",
+    "VOLATILE_COLUMNS",
     "load_spec",
     "notebook_parameter_names",
     "notebook_code_hash",
@@ -110,12 +111,15 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS_DIR = REPO_ROOT / "notebooks"
 DEFAULT_OUT = REPO_ROOT / "runs"
 KERNEL_NAME = "python3"
+INLINE_BACKEND = "module://matplotlib_inline.backend_inline"
 RESERVED_PARAMETERS = ("results_path",)
 SPEC_KEYS = {"name", "notebook", "description", "fixed", "grid", "points", "monte_carlo",
              "timeout_s"}
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
 # Columns that legitimately differ between two runs of the same sweep (compare without them).
 TIMING_COLUMNS = ("started_at", "finished_at", "duration_s", "worker")
+# ... and provenance: the package hash differs if someone edits jibcrane_core between runs.
+VOLATILE_COLUMNS = TIMING_COLUMNS + ("package_hash",)
 STATUS_FILE = "status.json"
 RESULTS_FILE = "results.json"
 NOTEBOOK_FILE = "notebook.ipynb"
@@ -528,7 +532,9 @@ def execute_point(task):
     import papermill
     from papermill.exceptions import PapermillExecutionError
 
-    os.environ.setdefault("MPLBACKEND", "Agg")
+    # The executed notebook in the run folder keeps its figures whatever the caller's
+    # MPLBACKEND (make sweep sets Agg for the client): kernels inherit this.
+    os.environ["MPLBACKEND"] = INLINE_BACKEND
     started, t0 = _now(), time.perf_counter()
     outcome = {"key": task["key"], "started_at": started,
                "worker": f"{socket.gethostname()}:{os.getpid()}",
@@ -541,6 +547,16 @@ def execute_point(task):
         results_path = scratch / RESULTS_FILE
         src.write_text(task["notebook_source"])
         params = dict(task["parameters"], results_path=str(results_path))
+        saved_stderr = None
+        if task.get("capture_kernel_stderr"):
+            # A local pool worker runs one point at a time in its own process, so its fd 2
+            # (inherited by the kernel) can go to a file: kernel log lines then neither
+            # clutter the terminal nor the cell outputs of a notebook that runs a sweep.
+            sys.stderr.flush()
+            saved_stderr = os.dup(2)
+            log_fd = os.open(scratch / "kernel_stderr.log", os.O_WRONLY | os.O_CREAT, 0o644)
+            os.dup2(log_fd, 2)
+            os.close(log_fd)
         try:
             papermill.execute_notebook(
                 str(src), str(out_nb), parameters=params, kernel_name=KERNEL_NAME,
@@ -560,6 +576,15 @@ def execute_point(task):
         except Exception as exc:  # kernel death, timeout, bad notebook: a failed point
             outcome.update(status="failed", error_name=type(exc).__name__, error=str(exc),
                            error_stage="execution")
+        finally:
+            if saved_stderr is not None:
+                os.dup2(saved_stderr, 2)
+                os.close(saved_stderr)
+        log = scratch / "kernel_stderr.log"
+        if outcome["status"] == "failed" and outcome["error_stage"] == "execution" and log.is_file():
+            tail = log.read_text(errors="replace")[-2000:].strip()
+            if tail:
+                outcome["error"] += f"\n--- kernel stderr (tail) ---\n{tail}"
         if out_nb.is_file():
             outcome["executed_notebook"] = out_nb.read_text()
     outcome["finished_at"] = _now()
@@ -578,6 +603,7 @@ def _atomic_write_text(path, text):
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
+        os.chmod(tmp, 0o644)  # mkstemp makes 0600; run folders and caches are shared
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -630,15 +656,16 @@ def _prevalidation_outcome(point, message):
             "package_hash": package_code_hash()}
 
 
-def _tasks(spec, points):
+def _tasks(spec, points, capture_kernel_stderr=False):
     cwd = str(spec.notebook.parent)
     return [{"key": p.key, "parameters": p.parameters, "notebook_source": spec.notebook_source,
-             "notebook_name": spec.notebook.name, "cwd": cwd, "timeout_s": spec.timeout_s}
+             "notebook_name": spec.notebook.name, "cwd": cwd, "timeout_s": spec.timeout_s,
+             "capture_kernel_stderr": capture_kernel_stderr}
             for p in points]
 
 
 def _progress(total, desc, enabled):
-    from tqdm.auto import tqdm
+    from tqdm.std import tqdm  # a terminal bar on stderr (tqdm.auto wants ipywidgets in kernels)
 
     return tqdm(total=total, desc=desc, unit="pt", disable=not enabled, file=sys.stderr)
 
@@ -754,7 +781,7 @@ def run_sweep(spec, out_dir=None, *, workers=None, scheduler=None, limit=None, p
                 _record(spec, point, _prevalidation_outcome(point, message), run_dir)
                 executed.append(point.key)
                 bar.update(1)
-        tasks = _tasks(spec, to_run)
+        tasks = _tasks(spec, to_run, capture_kernel_stderr=not scheduler)
         if tasks and scheduler:
             _run_dask(tasks, scheduler, on_outcome, bar)
         elif tasks:
@@ -876,10 +903,15 @@ def _parse_cell(text):
         return text
 
 
+TEXT_COLUMNS = ("key", "status", "error_name", "error_parameter", "error_stage", "error",
+                "package_hash", "started_at", "finished_at", "worker")
+
+
 def read_summary(path):
     """Read a summary CSV as a dict of column name -> numpy array (numbers as float).
 
-    Numeric columns (empty cells as NaN) become float arrays, the others object arrays.
+    Numeric columns (empty cells as NaN) become float arrays; :data:`TEXT_COLUMNS` and
+    any column that is not all numbers (or all booleans) keep their text, in object arrays.
     """
     with open(path, newline="") as fh:
         reader = csv.DictReader(fh)
@@ -887,12 +919,17 @@ def read_summary(path):
         columns = list(reader.fieldnames or [])
     out = {}
     for col in columns:
-        values = [_parse_cell(r[col]) for r in raw]
-        if all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
-               for v in values) and any(v is not None for v in values):
+        texts = [r[col] for r in raw]
+        values = [_parse_cell(t) for t in texts]
+        if col in TEXT_COLUMNS:
+            out[col] = np.array([t if t != "" else None for t in texts], dtype=object)
+        elif all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+                 for v in values) and any(v is not None for v in values):
             out[col] = np.array([np.nan if v is None else float(v) for v in values])
-        else:
+        elif all(v is None or isinstance(v, bool) for v in values):
             out[col] = np.array(values, dtype=object)
+        else:  # mixed column: keep the text (a key such as "12e4..." is not a number)
+            out[col] = np.array([t if t != "" else None for t in texts], dtype=object)
     return out
 
 

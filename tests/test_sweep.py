@@ -19,7 +19,7 @@ import yaml
 from numpy.testing import assert_allclose
 
 from jibcrane_core import sweep
-from jibcrane_core.sweep import (SweepSpecError, TIMING_COLUMNS, collect_summary, load_spec,
+from jibcrane_core.sweep import (SweepSpecError, VOLATILE_COLUMNS, collect_summary, load_spec,
                                  point_key, read_summary, run_sweep, summary_grid)
 
 REPO = Path(__file__).resolve().parent.parent
@@ -34,8 +34,8 @@ def _tiny_spec(**extra):
 
 
 def _comparable(rows):
-    # attempts and timing legitimately differ between two otherwise identical sweeps
-    return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in rows]
+    # timing, worker and package provenance legitimately differ between identical sweeps
+    return [{k: v for k, v in r.items() if k not in VOLATILE_COLUMNS} for r in rows]
 
 
 # ------------------------------------------------------------------ spec validation (no kernel)
@@ -130,6 +130,11 @@ def test_summary_grid_pivots_and_rejects_collisions(tmp_path):
     assert_allclose(a_vals, [1, 2, 3]) and assert_allclose(b_vals, [1, 2])
     assert_allclose(grid, [[11, 12], [21, 22], [31, np.nan]], equal_nan=True)
     assert summary["error"][-1] == "R must"
+    # keys stay text even when they read as numbers ("8e29..." would be inf, "00...12" an int)
+    keys = ["8e29207165126624", "0000000000000012", "abcdef0123456789"]
+    path = sweep.write_summary([{"key": k, "status": "done", "param.x": 1.5} for k in keys],
+                               tmp_path / "keys.csv")
+    assert list(read_summary(path)["key"]) == keys
     with pytest.raises(ValueError, match="several rows"):
         summary_grid({"x": np.array([1, 1.0]), "y": np.array([2, 2.0]), "v": np.array([0, 1.0])},
                      "x", "y", "v")
@@ -159,13 +164,15 @@ def test_local_and_dask_give_identical_summaries_and_bad_points_fail_named(tmp_p
         assert (report.total, report.done, report.failed, report.executed) == (23, 20, 3, 23)
     rows_local = collect_summary(spec, local.run_dir)
     rows_dask = collect_summary(spec, dask.run_dir)
-    assert _comparable(rows_local) == _comparable(rows_dask)
-    # the CSV files too, byte for byte apart from the timing columns
+    for a, b in zip(_comparable(rows_local), _comparable(rows_dask)):
+        assert a == b, {k: (a.get(k), b.get(k)) for k in set(a) | set(b) if a.get(k) != b.get(k)}
+    assert len(rows_local) == len(rows_dask) == 23
+    # the CSV files too, cell for cell apart from the volatile columns
     s_local, s_dask = read_summary(local.summary_path), read_summary(dask.summary_path)
-    assert [c for c in s_local if c not in TIMING_COLUMNS] == [c for c in s_dask
-                                                              if c not in TIMING_COLUMNS]
+    assert [c for c in s_local if c not in VOLATILE_COLUMNS] == [c for c in s_dask
+                                                                if c not in VOLATILE_COLUMNS]
     for col in s_local:
-        if col not in TIMING_COLUMNS:
+        if col not in VOLATILE_COLUMNS:
             assert list(s_local[col].astype(str)) == list(s_dask[col].astype(str)), col
 
     done = [r for r in rows_local if r["status"] == "done"]
