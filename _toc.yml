@@ -8,6 +8,7 @@ parts:
       - file: notebooks/03_reference_model_and_P
       - file: notebooks/04_theorem2_vertex_stability
       - file: notebooks/05_friction_simulation
+      - file: notebooks/06_parameter_sweeps
       - file: notebooks/07_plant_recovery
   - caption: Reference
     chapters:
