@@ -67,6 +67,7 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg
 
 from .model import (
     N_AUG,
@@ -184,7 +185,7 @@ def lmi_margins(blocks, required_sign=-1):
 
 
 def certify_lmis(blocks, required_sign=-1, tol=1e-9, *, rel_tol=0.0, status="optimal",
-                 context=""):
+                 context="", equilibrate=False):
     """Check LMIs at a solver's point with numpy; return margins or raise.
 
     A block passes when its margin (see :func:`lmi_margins`) exceeds
@@ -205,6 +206,12 @@ def certify_lmis(blocks, required_sign=-1, tol=1e-9, *, rel_tol=0.0, status="opt
         Solver status, carried into the error.
     context : str
         Text prefixed to the error message (which problem).
+    equilibrate : bool
+        Decide on the diagonally equilibrated block ``D M D``, ``D = |diag M|^{-1/2}``: a
+        congruence, so the same LMI (Sylvester's law of inertia), but its eigenvalues are
+        resolved to ``~eps`` of an O(1) norm instead of ``eps ||M||``. Needed for blocks
+        graded over many decades (the paper's coordinates, where raw eigenvalue margins
+        sink below floating-point resolution). The raw margins are still returned.
 
     Returns
     -------
@@ -217,11 +224,21 @@ def certify_lmis(blocks, required_sign=-1, tol=1e-9, *, rel_tol=0.0, status="opt
         If any block misses its required margin; carries ``status`` and all margins.
     """
     margins = lmi_margins(blocks, required_sign)
+    tested = margins
+    if equilibrate:
+        scaled = {}
+        for name, M in blocks.items():
+            M = _as_symmetric(name, M)
+            d = np.sqrt(np.abs(np.diag(M)))
+            d[d == 0.0] = 1.0
+            scaled[name] = M / d[:, None] / d[None, :]
+        blocks, tested = scaled, lmi_margins(scaled, required_sign)
     failed = []
     for name, M in blocks.items():
         need = max(tol, rel_tol * float(np.linalg.norm(np.asarray(M, dtype=float), 2)))
-        if not margins[name] > need:
-            failed.append(f"{name}: margin {margins[name]:.3e} <= required {need:.1e}")
+        if not tested[name] > need:
+            what = "equilibrated margin" if equilibrate else "margin"
+            failed.append(f"{name}: {what} {tested[name]:.3e} <= required {need:.1e}")
     if failed:
         prefix = f"{context}: " if context else ""
         raise LMICertificationError(
@@ -330,8 +347,8 @@ def theorem1_lmi_blocks(params, box, Q_diag, R, X11, X21, X22, Y, Z):
     Returns
     -------
     blocks : dict[str, ndarray]
-        ``"lmi5[l=..,ld=..,ldd=..]"`` per vertex (must be ``< 0``), ``"lmi7"`` and ``"X11"``
-        (must be ``> 0``).
+        ``"lmi5[l=..,ld=..,ldd=..]"`` per vertex (must be ``< 0``), ``"lmi7"`` (the Schur
+        complement ``Z - X11^-1`` of LMI (7)) and ``"X11"`` (must be ``> 0``).
     required_sign : dict[str, int]
     """
     q, r = validate_weights(Q_diag, R)
@@ -343,9 +360,19 @@ def theorem1_lmi_blocks(params, box, Q_diag, R, X11, X21, X22, Y, Z):
         name = f"lmi5[l={th[0]:.4g},ld={th[1]:.4g},ldd={th[2]:.4g}]"
         blocks[name] = _lmi5_numpy(A, B_d, Xd, Yd, np.sqrt(q), np.sqrt(r))
         sign[name] = -1
-    blocks["lmi7"] = np.block([[Z, np.eye(N_AUG)], [np.eye(N_AUG), X11]])
+    # LMI (7), [[Z, I], [I, X11]] > 0, is evaluated through its Schur complement
+    # Z - X11^-1 > 0 (equivalent when X11 > 0, itself a block below). In the paper's
+    # coordinates the 10x10 block is hopelessly graded: its smallest eigenvalue is ~1e-14 of
+    # its norm (below floating-point resolution as soon as Q is scaled up), while the Schur
+    # complement keeps a relative margin ~1e-7.
+    X11 = np.asarray(X11, dtype=float)
+    try:
+        X11_inv = scipy.linalg.cho_solve(scipy.linalg.cho_factor(X11), np.eye(N_AUG))
+    except np.linalg.LinAlgError:  # X11 not positive definite: its own block fails below
+        X11_inv = np.linalg.pinv(X11)
+    blocks["lmi7"] = np.asarray(Z, dtype=float) - 0.5 * (X11_inv + X11_inv.T)
     sign["lmi7"] = 1
-    blocks["X11"] = np.asarray(X11, dtype=float)
+    blocks["X11"] = X11
     sign["X11"] = 1
     return blocks, sign
 
@@ -450,7 +477,7 @@ def _scaling_from_P(params, theta0, P):
     return (T1, *_algebraic_scaling(params, theta0, T1))
 
 
-def _compile(params, box, margin, q, r, reduce_rows=None):
+def _compile(params, box, margin, q, r, reduce_rows=None, scaling_weights=None):
     """Scaled cvxpy problem for ``(params, box, margin)`` and the weights ``q``, ``r``.
 
     The state scaling ``T1`` makes the scaled Lyapunov matrix the identity at (an estimate
@@ -463,7 +490,9 @@ def _compile(params, box, margin, q, r, reduce_rows=None):
       ``T1 = X11_pilot^{1/2}`` from a pilot solve with eq. (31) weights (the robust ``P``
       differs from the frozen one by a factor ~10 and in shape), see
       :func:`_robust_scaling`. Cached per ``(params, box, margin)`` and reused for new
-      ``Q``/``R`` (a parameter re-solve). Re-scaling from the step-1 point of the new
+      ``Q``/``R`` (a parameter re-solve); if that solve fails for weights far from
+      eq. (31), :func:`robust_lq_gain` retries once with the pilot at the caller's weights
+      (``scaling_weights``). Re-scaling from the step-1 point of the new
       weights was measured and does not make a failing tie-break step succeed, so it is
       not done.
 
@@ -479,6 +508,8 @@ def _compile(params, box, margin, q, r, reduce_rows=None):
     reduce_rows = _REDUCED_ROWS if reduce_rows is None else reduce_rows
     rows = _weighted_rows(q) if reduce_rows else _ALL_ROWS
     key = (params, box, float(margin), rows) + ((tuple(q), float(r)) if frozen else ())
+    if scaling_weights is not None and not frozen:
+        key += ("scaled for", tuple(np.asarray(scaling_weights[0], float)), float(scaling_weights[1]))
     if key in _PROBLEM_CACHE:
         return _PROBLEM_CACHE[key]
     if frozen:
@@ -487,8 +518,8 @@ def _compile(params, box, margin, q, r, reduce_rows=None):
                              rows=rows)
         cpb.frozen = True
     else:
-        cpb = _build_problem(params, box, margin, *_robust_scaling(params, box, margin),
-                             rows=rows)
+        cpb = _build_problem(params, box, margin,
+                             *_robust_scaling(params, box, margin, scaling_weights), rows=rows)
     _cache_put(_PROBLEM_CACHE, key, cpb, 16)  # ~20-50 MB per compiled problem: bounded
     return cpb
 
@@ -507,22 +538,25 @@ def _cache_put(cache, key, value, cap):
 _SCALING_CACHE: dict = {}
 
 
-def _robust_scaling(params, box, margin):
+def _robust_scaling(params, box, margin, weights=None):
     """``(T1, t2, d2)`` for a robust box: ``T1 = X11_pilot^{1/2}`` (see :func:`_compile`).
 
-    The pilot is the full (unreduced) problem with eq. (31) weights, scaled by the frozen
-    Riccati ``P`` at the box centre; if it fails, that frozen scaling is kept.
+    The pilot is the full (unreduced) problem with ``weights = (q, r)`` (default eq. (31)),
+    scaled by the frozen Riccati ``P`` at the box centre; if it fails, that frozen scaling
+    is kept.
     """
-    key = (params, box, float(margin))
+    q_pilot, r_pilot = (np.asarray(PAPER_Q_DIAG, dtype=float), 1.0) if weights is None \
+        else (np.asarray(weights[0], dtype=float), float(weights[1]))
+    key = (params, box, float(margin), tuple(q_pilot), r_pilot)
     if key in _SCALING_CACHE:
         return _SCALING_CACHE[key]
     centre = box.bounds.mean(axis=1)
     theta0 = (centre[0], 0.0, 0.0)
-    _, P0 = frozen_lqr(params, theta0, PAPER_Q_DIAG, 1.0)
+    _, P0 = frozen_lqr(params, theta0, q_pilot, r_pilot)
     scaling = _scaling_from_P(params, theta0, P0)
     pilot = _build_problem(params, box, margin, *scaling, rows=tuple(range(N_DESC)))
-    pilot.q_param.value = np.sqrt(np.asarray(PAPER_Q_DIAG))
-    pilot.r_param.value = 1.0
+    pilot.q_param.value = np.sqrt(q_pilot)
+    pilot.r_param.value = np.sqrt(r_pilot)
     pilot.tiebreak.value = 0.0
     try:
         status, _ = _solve_step(pilot.problem, "CLARABEL", _CLARABEL_DEFAULTS, "pilot")
@@ -916,10 +950,28 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
     certify_tol = max(margin / 10.0, 10.0 * solver_tol) if certify_tol is None else \
         check_positive("certify_tol", certify_tol)
 
+    frozen = len(box.vertices) == 1
     t_setup = time.perf_counter()
     cpb = _compile(params, box, margin, q, r)
     setup_time = time.perf_counter() - t_setup
+    args = (params, box, q, r, margin, solver, settings, refine_rel, certify_tol, setup_time)
+    try:
+        return _synthesise(cpb, *args)
+    except LMICertificationError as first:
+        paper_weights = np.allclose(q, PAPER_Q_DIAG) and r == 1.0
+        if frozen or paper_weights or first.status == "infeasible" or solver != "CLARABEL":
+            raise
+    # The cached scaling was fitted to eq. (31); weights far from it (e.g. Q x 100) can
+    # leave the solver badly conditioned. Retry once with a pilot at the caller's weights.
+    t_setup = time.perf_counter()
+    cpb = _compile(params, box, margin, q, r, scaling_weights=(q, r))
+    args = args[:-1] + (time.perf_counter() - t_setup,)
+    return _synthesise(cpb, *args)
 
+
+def _synthesise(cpb, params, box, q, r, margin, solver, settings, refine_rel, certify_tol,
+                setup_time):
+    """Solve a compiled Theorem 1 problem, certify it with numpy, map to paper coordinates."""
     t0 = time.perf_counter()
     cpb, status, iterations, gamma_step1, refined = _solve_theorem1(
         cpb, params, box, margin, q, r, solver, settings, refine_rel)
@@ -956,11 +1008,13 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
     X11 = 0.5 * (X11 + X11.T)
     Z = 0.5 * (Z + Z.T)
     # Paper-coordinate certificate: strict sign beyond the floating-point error of the
-    # eigenvalues (|d lambda| <~ n eps ||M||; these blocks have norms up to ~1e5 while the
-    # congruence shrinks the margin by up to ||D||^2 ~ 1e3).
+    # eigenvalues, decided on the diagonally equilibrated blocks (same inertia): raw blocks
+    # have norms up to ~1e5 with margins graded down to ~1e-9, below eps ||M|| once Q or R
+    # move away from eq. (31). The raw margins are what info.margins reports.
     blocks, sign = theorem1_lmi_blocks(params, box, q, r, X11, X21, X22, Y, Z)
     margins = certify_lmis(blocks, sign, tol=0.0, rel_tol=_PAPER_COORD_REL_TOL, status=status,
-                           context=f"Theorem 1 ({solver}, paper coordinates)")
+                           context=f"Theorem 1 ({solver}, paper coordinates)",
+                           equilibrate=True)
     K = np.linalg.solve(X11, Y.reshape(-1))  # K = Y X11^-1 (X11 symmetric)
     info = SynthesisInfo(
         solver=solver,

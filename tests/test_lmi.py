@@ -261,3 +261,34 @@ def test_infeasible_box_reported_as_such(box):
         robust_lq_gain(CraneParameters(), box)
     assert err.value.status == "infeasible"
     assert err.value.margins["best_margin"] > 0
+
+
+def test_equilibrated_certification_resolves_graded_blocks_without_passing_bad_ones():
+    # diag(1e8, 1e-8) is positive definite, but its smallest eigenvalue is 1e-16 of its norm:
+    # below the floating-point resolution of a raw eigenvalue test. The congruence D M D keeps
+    # the inertia and resolves it; an indefinite graded block must still fail.
+    graded_pd = np.array([[1e8, 1e-1], [1e-1, 1e-8 + 1e-10]])
+    with pytest.raises(LMICertificationError):
+        certify_lmis({"M": graded_pd}, +1, tol=0.0, rel_tol=100 * np.finfo(float).eps)
+    margins = certify_lmis({"M": graded_pd}, +1, tol=0.0, rel_tol=100 * np.finfo(float).eps,
+                           equilibrate=True)
+    assert margins["M"] > 0  # raw margin still reported
+    graded_indefinite = np.array([[1e8, 2e0], [2e0, 1e-8]])  # det < 0
+    with pytest.raises(LMICertificationError):
+        certify_lmis({"M": graded_indefinite}, +1, tol=0.0, rel_tol=1e-14, equilibrate=True)
+
+
+@pytest.mark.parametrize("scale", [0.1, 10.0])
+def test_robust_synthesis_certifies_with_rescaled_weights(scale):
+    # Re-running with Q scaled by 10 used to fail the paper-coordinate check of LMI (7):
+    # its 10x10 block is graded over ~14 decades. Through the Schur complement and the
+    # equilibrated test it certifies, and every LMI is still re-checked.
+    q = np.asarray(PAPER_Q_DIAG) * scale
+    res = robust_lq_gain(CraneParameters(), UncertaintyBox(), q, 1.0)
+    assert res.info.status == "optimal"
+    assert res.info.lmi_margin < 0
+    blocks, sign = theorem1_lmi_blocks(CraneParameters(), UncertaintyBox(), q, 1.0, res.X11,
+                                       res.X21, res.X22, res.Y, res.Z)
+    for name, M in blocks.items():
+        w = np.linalg.eigvalsh(0.5 * (M + M.T))
+        assert (w[-1] < 0) if sign[name] < 0 else (w[0] > 0), name
