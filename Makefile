@@ -45,9 +45,12 @@ bench: $(STAMP)
 	for b in $(sort $(wildcard tests/benchmarks/bench_*.py)); do \
 	  MPLBACKEND=Agg $(BIN)/python $$b || exit 1; done
 
+# make sweep SPEC=sweeps/<name>.yaml [SWEEP_ARGS="--workers 2 --scheduler tcp://host:8786"]
 SPEC ?=
+SWEEP_ARGS ?=
 sweep: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m jibcrane_core.sweep $(SPEC)
+	@test -n "$(SPEC)" || { echo "usage: make sweep SPEC=sweeps/<name>.yaml [SWEEP_ARGS=...]"; exit 2; }
+	$(BIN)/python -m jibcrane_core.sweep $(SPEC) $(SWEEP_ARGS)
 
 clean:
 	rm -rf _build notebooks/results
