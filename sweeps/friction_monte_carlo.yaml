@@ -1,21 +1,27 @@
-# Monte Carlo over the friction level: 25 random friction_scale draws (every coefficient of
-# eq. (36) multiplied by the same factor, uniform in [0.5, 2]) under both friction laws
-# (physical stick-slip and eq. (24) taken literally) = 50 points of notebook 05.
+# Monte Carlo over the friction coefficients of eq. (36) and the rope (hoisting) profile:
+# LQ vs LQ + MRAC at notebook 05's defaults (nonlinear crane, stick-slip friction, synthesised
+# K, gamma_s = 5.5e-5, sigma = 5e-5, r = 0.5 m).  45 seeded draws = 45 points of notebook 05.
 #
-# LIMITATION: notebook 05 exposes neither the individual friction coefficients (f_v, f_s,
-# f_c levels) nor the rope profile (it always runs simulate.HoistProfile()'s default), so the
-# Monte Carlo "over friction coefficients and rope profiles" of issue 6 can only vary the
-# common friction scale here.  Once notebook 05 has such parameters, add them below, e.g.
-#   f_v: {uniform: [3.0, 9.0]}
-#   f_c_levels: {uniform: [1.5, 5.0], size: 3}
-#   hoist_l_end: {uniform: [0.2, 0.7]}
+# Friction: f_v and f_s uniform within +-30 % of eq. (36) (6.2 N s/m, 2.3 N).  The three
+# Coulomb levels (2.2, 4.2, 3.2 N) are drawn independently, each uniform in [1.54, 5.46] N =
+# [0.7 x 2.2, 1.3 x 4.2], the span of the three levels +-30 % (a spec distribution has one
+# range for all entries of a vector; the order of the levels is therefore not kept).
+# friction_scale stays 1.
+#
+# Rope profile (minimum-jerk, simulate.HoistProfile): lowered from l = 0.1 m at t = 0.5 s to
+# hoist_l_end uniform in [0.3, 0.7] m over hoist_duration uniform in [4.5, 8] s.  Every draw
+# stays inside the box of eq. (29): |dl| <= 0.6 m, so |l'| <= 1.875 * 0.6 / 4.5 = 0.250 <=
+# 0.2609 and |l''| <= 5.774 * 0.6 / 4.5^2 = 0.171 <= 2.0218; l in [0.1, 0.7].  (A draw
+# outside the box would fail as a named point: notebook 05 rejects it before simulating.)
 # Run:  make sweep SPEC=sweeps/friction_monte_carlo.yaml
 name: friction_monte_carlo
 notebook: 05_*.ipynb
-grid:
-  friction: [stick-slip, paper]
 monte_carlo:
-  samples: 25
+  samples: 45
   seed: 20261213
   distributions:
-    friction_scale: {uniform: [0.5, 2.0]}
+    f_v: {uniform: [4.34, 8.06]}
+    f_s: {uniform: [1.61, 2.99]}
+    f_c_levels: {uniform: [1.54, 5.46], size: 3}
+    hoist_l_end: {uniform: [0.3, 0.7]}
+    hoist_duration: {uniform: [4.5, 8.0]}
