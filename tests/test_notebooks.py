@@ -6,11 +6,13 @@ core with an error naming the parameter, in the cell right after the parameters 
 i.e. before any heavy work.
 """
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
-papermill = pytest.importorskip("papermill")
+yaml = pytest.importorskip("yaml")
 
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
 
@@ -58,17 +60,23 @@ def _parameters_cell_index(nb):
 def test_bad_papermill_parameter_is_rejected_before_any_work(tmp_path, stem, params, message):
     out = tmp_path / f"{stem}.ipynb"
     params = {**params, "results_path": str(tmp_path / "results.json")}
-    with pytest.raises(papermill.PapermillExecutionError) as info:
-        papermill.execute_notebook(str(NOTEBOOKS / f"{stem}.ipynb"), str(out), parameters=params,
-                                   kernel_name="python3", cwd=str(NOTEBOOKS), progress_bar=False)
-    err = info.value
-    assert err.ename == "ValueError"
-    assert err.evalue.startswith(message), err.evalue
-    # The failing cell is the first code cell after the injected parameters (papermill
-    # inserts "injected-parameters" right after the tagged cell): nothing heavy ran before.
+    # papermill's CLI in a subprocess: in-process runs patch asyncio for the rest of the
+    # pytest process, which then breaks the threaded dask LocalCluster of test_sweep.py.
+    cmd = [sys.executable, "-m", "papermill", str(NOTEBOOKS / f"{stem}.ipynb"), str(out),
+           "--cwd", str(NOTEBOOKS), "-k", "python3", "--no-progress-bar",
+           "-y", yaml.safe_dump(params)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert proc.returncode != 0, "papermill accepted a bad parameter"
     import nbformat
 
     nb = nbformat.read(out, as_version=4)
+    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+              if o.get("output_type") == "error"]
+    assert len(errors) == 1
+    assert errors[0]["ename"] == "ValueError"
+    assert errors[0]["evalue"].startswith(message), errors[0]["evalue"]
+    # The failing cell is the first code cell after the injected parameters (papermill
+    # inserts "injected-parameters" right after the tagged cell): nothing heavy ran before.
     failing = [i for i, c in enumerate(nb.cells)
                if c.cell_type == "code" and any(o.get("output_type") == "error" for o in c.get("outputs", []))]
     injected = next(i for i, c in enumerate(nb.cells)
