@@ -2,7 +2,9 @@
 
 One module per concept: :mod:`model` (plant, descriptor form), :mod:`friction`,
 :mod:`lmi` (Theorem 1), :mod:`adaptive` (reference model, eq. (15), eq. (14), Theorem 2),
-:mod:`simulate` (closed-loop integrator), :mod:`sweep`, :mod:`plots`, :mod:`results`.
+:mod:`simulate` (closed-loop integrator), :mod:`sweep` (papermill sweeps),
+:mod:`plant_fit` (recovering the unpublished plant from eq. (32)), :mod:`plots`,
+:mod:`results` (JSON), :mod:`validation` (one rule per notebook parameter).
 """
 
 from .friction import FrictionParameters, coulomb_coefficient
