@@ -562,9 +562,15 @@ def _robust_scaling(params, box, margin, weights=None):
         status, _ = _solve_step(pilot.problem, "CLARABEL", _CLARABEL_DEFAULTS, "pilot")
     except LMICertificationError:
         status = "solver_error"
-    if status == "optimal":
-        X11 = pilot.T1 @ pilot.variables["X11"].value @ pilot.T1.T
-        scaling = _scaling_from_P(params, theta0, np.linalg.inv(0.5 * (X11 + X11.T)))
+    # The pilot only sets coordinates (the final answer is certified on its own), so an
+    # "optimal_inaccurate" point is good enough if its X11 is positive definite; falling
+    # back to the frozen scaling instead cost ~1 % of the bound (e.g. plant x10).
+    X11 = pilot.variables["X11"].value if status in ("optimal", "optimal_inaccurate") else None
+    if X11 is not None and np.all(np.isfinite(X11)):
+        X11 = pilot.T1 @ X11 @ pilot.T1.T
+        X11 = 0.5 * (X11 + X11.T)
+        if np.linalg.eigvalsh(X11)[0] > 0:
+            scaling = _scaling_from_P(params, theta0, np.linalg.inv(X11))
     _cache_put(_SCALING_CACHE, key, scaling, 64)
     return scaling
 
