@@ -131,10 +131,6 @@ def _check_path(name, value):
     return value
 
 
-def _check_symmetric_bounds(name, pair):
-    return check_bounds(name, pair)
-
-
 # One rule per notebook parameter name; every notebook that takes a parameter uses the
 # same name, so the same rule applies everywhere.
 NOTEBOOK_PARAMETER_RULES = {
