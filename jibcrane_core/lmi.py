@@ -91,6 +91,7 @@ __all__ = [
     "theorem1_lmi_blocks",
     "robust_lq_gain",
     "reduced_lq_weights",
+    "weight_normalisation",
     "frozen_lqr",
     "closed_loop_matrix",
     "closed_loop_poles",
@@ -112,12 +113,23 @@ DEFAULT_REFINE_REL = 1e-4
 FROZEN_TIEBREAK = 1.0
 
 _CLARABEL_DEFAULTS = {
-    "tol_gap_abs": 1e-9,
-    "tol_gap_rel": 1e-9,
-    "tol_feas": 1e-9,
+    # 1e-8: two decades below the certified scaled margin (DEFAULT_MARGIN / 10); at 1e-9
+    # the tie-break step of a robust box often ends "AlmostSolved" (optimal_inaccurate)
+    # one iteration short, its residuals at the floating-point floor.
+    "tol_gap_abs": 1e-8,
+    "tol_gap_rel": 1e-8,
+    "tol_feas": 1e-8,
     "tol_ktratio": 1e-7,
     "max_iter": 200,
+    # Clarabel's default here is faer with 2 threads; for KKT systems of a few hundred
+    # rows the single-threaded QDLDL is ~1.5x faster (and leaves the other core to a
+    # sweep worker).
+    "direct_solve_method": "qdldl",
 }
+#: A frozen box (one vertex, the Riccati oracle) is solved tighter: there the tie-break is
+#: in the one objective and K's agreement with control.lqr degrades from ~4e-4 to ~2e-3
+#: (worst of 68 cases) at 1e-8.
+_CLARABEL_FROZEN = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}
 _PAPER_COORD_REL_TOL = 100 * np.finfo(float).eps
 _SCS_DEFAULTS = {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 100_000}
 
@@ -174,14 +186,20 @@ def lmi_margins(blocks, required_sign=-1):
         positive means satisfied strictly (``-lambda_max(M)`` for ``M < 0``,
         ``lambda_min(M)`` for ``M > 0``).
     """
-    out = {}
+    return _margins_and_norms(blocks, required_sign)[0]
+
+
+def _margins_and_norms(blocks, required_sign):
+    """:func:`lmi_margins` and the spectral norms (``max |eig|``) from the same eigenvalues."""
+    out, norms = {}, {}
     for name, M in blocks.items():
         sign = required_sign[name] if isinstance(required_sign, dict) else required_sign
         if sign not in (-1, 1):
             raise ValueError(f"required_sign for {name!r} must be -1 or +1, got {sign!r}")
         eig = np.linalg.eigvalsh(_as_symmetric(name, M))
         out[name] = float(-eig[-1]) if sign < 0 else float(eig[0])
-    return out
+        norms[name] = float(max(-eig[0], eig[-1]))
+    return out, norms
 
 
 def certify_lmis(blocks, required_sign=-1, tol=1e-9, *, rel_tol=0.0, status="optimal",
@@ -223,7 +241,7 @@ def certify_lmis(blocks, required_sign=-1, tol=1e-9, *, rel_tol=0.0, status="opt
     LMICertificationError
         If any block misses its required margin; carries ``status`` and all margins.
     """
-    margins = lmi_margins(blocks, required_sign)
+    margins, norms = _margins_and_norms(blocks, required_sign)
     tested = margins
     if equilibrate:
         scaled = {}
@@ -232,10 +250,10 @@ def certify_lmis(blocks, required_sign=-1, tol=1e-9, *, rel_tol=0.0, status="opt
             d = np.sqrt(np.abs(np.diag(M)))
             d[d == 0.0] = 1.0
             scaled[name] = M / d[:, None] / d[None, :]
-        blocks, tested = scaled, lmi_margins(scaled, required_sign)
+        tested, norms = _margins_and_norms(scaled, required_sign)
     failed = []
-    for name, M in blocks.items():
-        need = max(tol, rel_tol * float(np.linalg.norm(np.asarray(M, dtype=float), 2)))
+    for name in blocks:
+        need = max(tol, rel_tol * norms[name])
         if not tested[name] > need:
             what = "equilibrated margin" if equilibrate else "margin"
             failed.append(f"{name}: {what} {tested[name]:.3e} <= required {need:.1e}")
@@ -260,6 +278,8 @@ class SynthesisInfo:
     as ``... < 0`` (so it is negative for a certified point). ``phase_times_s`` splits the
     time per step (``"bound"``, ``"refine"``: conic-data refill, Clarabel setup and
     iterations, unpacking; or the whole ``Problem.solve``) plus the numpy certification.
+    ``weight_scale`` is the ``c`` of :func:`weight_normalisation` (the solver saw
+    ``Q/c``, ``R/c``; ``bound_step1`` and every returned matrix are for ``Q``, ``R``).
     """
 
     solver: str
@@ -276,6 +296,7 @@ class SynthesisInfo:
     bound_step1: float
     refine_rel: float
     refined: bool
+    weight_scale: float = 1.0
     phase_times_s: dict = field(default_factory=dict)
 
 
@@ -434,6 +455,7 @@ class _CompiledProblem:
     tiebreak: object = None
     frozen: bool = False
     rows: tuple = ()
+    lifted: bool = False
     programs: dict = field(default_factory=dict)
     phase_times: dict = field(default_factory=dict)
 
@@ -443,6 +465,11 @@ _ALL_ROWS = tuple(range(N_DESC))
 #: Compile LMI (5) with only the rows of ``Q^{1/2} X_d`` whose weight is non-zero (13x13
 #: instead of 15x15 for eq. (31)); the literal 15x15 problem is the fallback.
 _REDUCED_ROWS = True
+#: Compile LMI (5) in the lifted form (one ``S >= C^T C`` shared by the vertices, see
+#: :func:`_build_problem`); ``False`` gives the per-vertex blocks of the literal LMI (5).
+_LIFTED = True
+#: Formulation of the pilot solve that sets the robust scaling (see :func:`_robust_scaling`).
+_PILOT_LIFTED = False
 #: Call Clarabel on the conic data of cvxpy's parametrised program directly (see
 #: :class:`_ClarabelProgram`) instead of through ``Problem.solve``.
 _DIRECT_CLARABEL = True
@@ -477,7 +504,7 @@ def _scaling_from_P(params, theta0, P):
     return (T1, *_algebraic_scaling(params, theta0, T1))
 
 
-def _compile(params, box, margin, q, r, reduce_rows=None, scaling_weights=None):
+def _compile(params, box, margin, q, r, literal=False, scaling_weights=None):
     """Scaled cvxpy problem for ``(params, box, margin)`` and the weights ``q``, ``r``.
 
     The state scaling ``T1`` makes the scaled Lyapunov matrix the identity at (an estimate
@@ -505,9 +532,10 @@ def _compile(params, box, margin, q, r, reduce_rows=None, scaling_weights=None):
     centre = box.bounds.mean(axis=1)
     theta0 = (centre[0], 0.0, 0.0)
     frozen = len(box.vertices) == 1
-    reduce_rows = _REDUCED_ROWS if reduce_rows is None else reduce_rows
-    rows = _weighted_rows(q) if reduce_rows else _ALL_ROWS
-    key = (params, box, float(margin), rows) + ((tuple(q), float(r)) if frozen else ())
+    rows = _weighted_rows(q) if _REDUCED_ROWS and not literal else _ALL_ROWS
+    # The lifted form pays off when vertices share S; a frozen box has one vertex.
+    lifted = _LIFTED and not literal and not frozen
+    key = (params, box, float(margin), rows, lifted) + ((tuple(q), float(r)) if frozen else ())
     if scaling_weights is not None and not frozen:
         key += ("scaled for", tuple(np.asarray(scaling_weights[0], float)), float(scaling_weights[1]))
     if key in _PROBLEM_CACHE:
@@ -515,11 +543,12 @@ def _compile(params, box, margin, q, r, reduce_rows=None, scaling_weights=None):
     if frozen:
         _, P0 = frozen_lqr(params, theta0, q, r)
         cpb = _build_problem(params, box, margin, *_scaling_from_P(params, theta0, P0),
-                             rows=rows)
+                             rows=rows, lifted=lifted)
         cpb.frozen = True
     else:
         cpb = _build_problem(params, box, margin,
-                             *_robust_scaling(params, box, margin, scaling_weights), rows=rows)
+                             *_robust_scaling(params, box, margin, scaling_weights), rows=rows,
+                             lifted=lifted)
     _cache_put(_PROBLEM_CACHE, key, cpb, 16)  # ~20-50 MB per compiled problem: bounded
     return cpb
 
@@ -554,12 +583,14 @@ def _robust_scaling(params, box, margin, weights=None):
     theta0 = (centre[0], 0.0, 0.0)
     _, P0 = frozen_lqr(params, theta0, q_pilot, r_pilot)
     scaling = _scaling_from_P(params, theta0, P0)
-    pilot = _build_problem(params, box, margin, *scaling, rows=tuple(range(N_DESC)))
+    pilot = _build_problem(params, box, margin, *scaling, rows=tuple(range(N_DESC)),
+                           lifted=_PILOT_LIFTED)
     pilot.q_param.value = np.sqrt(q_pilot)
     pilot.r_param.value = np.sqrt(r_pilot)
     pilot.tiebreak.value = 0.0
     try:
-        status, _ = _solve_step(pilot.problem, "CLARABEL", _CLARABEL_DEFAULTS, "pilot")
+        status, _ = _solve_step(pilot.problem, "CLARABEL",
+                                {**_CLARABEL_DEFAULTS, **_CLARABEL_FROZEN}, "pilot")
     except LMICertificationError:
         status = "solver_error"
     # The pilot only sets coordinates (the final answer is certified on its own), so an
@@ -575,9 +606,19 @@ def _robust_scaling(params, box, margin, weights=None):
     return scaling
 
 
-def _build_problem(params, box, margin, T1, t2, d2, su=1.0, rows=None):
+def _lifted_cost_columns(rows):
+    """Columns of ``C = [Q^{1/2} X_d; R^{1/2} Y_d]`` that can be non-zero (lifted form).
+
+    ``X_d``'s first block row is ``[X11, 0]`` and ``Y_d = [Y, 0]``, so ``C`` has zero
+    acceleration columns unless ``Q`` weights an acceleration row.
+    """
+    return N_AUG if max(rows) < N_AUG else N_DESC
+
+
+def _build_problem(params, box, margin, T1, t2, d2, su=1.0, rows=None, lifted=None):
     import cvxpy as cp
 
+    lifted = _LIFTED if lifted is None else lifted
     _, A_v, B_d, _ = _box_vertices_A(params, box)
     m, n = N_AUG, N_DESC
     T = np.zeros((n, n))
@@ -591,6 +632,7 @@ def _build_problem(params, box, margin, T1, t2, d2, su=1.0, rows=None):
     X22 = cp.Variable((2, 2), name="X22")
     Y = cp.Variable((1, m), name="Y")
     Z = cp.Variable((m, m), symmetric=True, name="Z")
+    variables = {"X11": X11, "X21": X21, "X22": X22, "Y": Y, "Z": Z}
     rows = list(range(n)) if rows is None else list(rows)
     k = len(rows)
     q_par = cp.Parameter(k, nonneg=True, name="q_sqrt")
@@ -603,16 +645,32 @@ def _build_problem(params, box, margin, T1, t2, d2, su=1.0, rows=None):
     QX = cp.multiply(cp.reshape(q_par, (k, 1), order="F") @ np.ones((1, n)), (T @ Xd)[rows, :])
     RY = r_par * Yd
     cons = []
-    for A in A_hat:
-        M = A @ Xd - B_hat @ Yd
-        lmi = cp.bmat(
-            [
-                [M + M.T, QX.T, RY.T],
-                [QX, -np.eye(k), np.zeros((k, 1))],
-                [RY, np.zeros((1, k)), -np.ones((1, 1))],
-            ]
-        )
-        cons.append(lmi << -margin * np.eye(n + k + 1))
+    if lifted:
+        # LMI (5) is [[He M_v, C^T], [C, -I]] < 0 with C = [Q^1/2 X_d; R^1/2 Y_d] the same at
+        # every vertex, i.e. He M_v + C^T C < 0. One S >= C^T C (a Schur complement) serves
+        # all vertices: exactly the same feasible set in (X_d, Y_d), with 8 blocks of 7x7
+        # and one of (s + k + 1) instead of 8 of (7 + k + 1).
+        s_cols = _lifted_cost_columns(rows)
+        S = cp.Variable((s_cols, s_cols), symmetric=True, name="S")
+        variables["S"] = S
+        C = cp.vstack([QX[:, :s_cols], RY[:, :s_cols]])
+        cons.append(cp.bmat([[S, C.T], [C, np.eye(k + 1)]]) >> margin * np.eye(s_cols + k + 1))
+        S_full = S if s_cols == n else cp.bmat(
+            [[S, np.zeros((m, n - m))], [np.zeros((n - m, m)), np.zeros((n - m, n - m))]])
+        for A in A_hat:
+            M = A @ Xd - B_hat @ Yd
+            cons.append(M + M.T + S_full << -margin * np.eye(n))
+    else:
+        for A in A_hat:
+            M = A @ Xd - B_hat @ Yd
+            lmi = cp.bmat(
+                [
+                    [M + M.T, QX.T, RY.T],
+                    [QX, -np.eye(k), np.zeros((k, 1))],
+                    [RY, np.zeros((1, k)), -np.ones((1, 1))],
+                ]
+            )
+            cons.append(lmi << -margin * np.eye(n + k + 1))
     # (7) in scaled coordinates: Z^ >= X^11^-1, Z = T1^-T Z^ T1^-1 (a congruence).
     cons.append(cp.bmat([[Z, np.eye(m)], [np.eye(m), X11]]) >> margin * np.eye(2 * m))
     # trace Z = trace(W Z^) with W = T1^-1 T1^-T = P_nom; normalised by its trace.
@@ -632,9 +690,8 @@ def _build_problem(params, box, margin, T1, t2, d2, su=1.0, rows=None):
     refine = cp.Problem(cp.Minimize(cp.trace(Z) / m),
                         cons + [cp.trace(W_paper @ Z) <= gamma_cap])
     compiled = _CompiledProblem(
-        prob, refine, gamma_cap, W_paper,
-        {"X11": X11, "X21": X21, "X22": X22, "Y": Y, "Z": Z}, q_par, r_par,
-        T1, t2, d2, su, T, A_hat, B_hat, tiebreak, rows=tuple(rows),
+        prob, refine, gamma_cap, W_paper, variables, q_par, r_par,
+        T1, t2, d2, su, T, A_hat, B_hat, tiebreak, rows=tuple(rows), lifted=bool(lifted),
     )
     return compiled
 
@@ -709,7 +766,8 @@ class _ClarabelProgram:
     ``apply_parameters`` per scalar parameter, sparsity kept fixed and checked) and
     re-filled with one small matrix-vector product per solve. Clarabel is then called on
     exactly the data ``Problem.solve`` would pass it; the solution is mapped back to the
-    cvxpy Variables with cvxpy's own ``split_solution`` / ``recover_value_for_leaf``.
+    cvxpy Variables by the gather that cvxpy's own ``split_solution`` /
+    ``recover_value_for_leaf`` perform (probed once, checked; no per-call validation).
     """
 
     def __init__(self, problem):
@@ -743,6 +801,21 @@ class _ClarabelProgram:
         self.GA = np.array(cols_A).T
         self.Gb = np.array(cols_b).T
         self.Gc = np.array(cols_c).T
+        # The solution x maps to each Variable by a gather (cvxpy's split_solution and
+        # recover_value_for_leaf copy entries, symmetric ones into both triangles): found
+        # once by probing with x = 0, 1, 2, ..., checked with a random x.
+        from cvxpy.reductions.cvx_attr2constr import recover_value_for_leaf
+
+        n_x = self.c_size = c0.size
+        probe = np.arange(n_x, dtype=float)
+        parts = self.pp.split_solution(probe)
+        self.gathers = [np.rint(recover_value_for_leaf(v, parts[v.id])).astype(np.intp)
+                        for v in self.variables]
+        x_test = np.random.default_rng(0).standard_normal(n_x)
+        parts = self.pp.split_solution(x_test)
+        for v, g in zip(self.variables, self.gathers):
+            if not np.array_equal(x_test[g], recover_value_for_leaf(v, parts[v.id])):
+                raise RuntimeError(f"cvxpy solution map of {v.name()} is not a gather")
         # The data are affine in p (cvxpy's DPP canonicalisation): check at the values set.
         c_ref, A_ref, b_ref = self._evaluate(current)
         A_fit, b_fit, c_fit = self._data(current)
@@ -777,7 +850,6 @@ class _ClarabelProgram:
         """Solve at the current Parameter values; set the Variables; ``(status, iters)``."""
         import clarabel
         import scipy.sparse as sp
-        from cvxpy.reductions.cvx_attr2constr import recover_value_for_leaf
         from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import CLARABEL
 
         t0 = time.perf_counter()
@@ -801,9 +873,9 @@ class _ClarabelProgram:
                                         f"step): {exc}") from exc
         status = CLARABEL.STATUS_MAP.get(str(sol.status), "solver_error")
         if status in ("optimal", "optimal_inaccurate"):
-            parts = self.pp.split_solution(np.asarray(sol.x, dtype=float))
-            for var in self.variables:
-                var.value = recover_value_for_leaf(var, parts[var.id])
+            x = np.asarray(sol.x, dtype=float)
+            for var, gather in zip(self.variables, self.gathers):
+                var.save_value(x[gather])
         self.last_times = {"data": t1 - t0, "clarabel_setup": t2 - t1,
                            "clarabel_solve": t3 - t2, "unpack": time.perf_counter() - t3}
         return status, int(sol.iterations)
@@ -867,9 +939,10 @@ def _solve_theorem1(cpb, params, box, margin, q, r, solver, settings, refine_rel
     _set_weights(cpb, q, r)
     tb = FROZEN_TIEBREAK if cpb.frozen and refine_rel > 0 else 0.0
     status, iterations, failure = _step1(cpb, solver, settings, tb)
-    if status != "optimal" and cpb.rows != _ALL_ROWS and not status.startswith("infeas"):
+    literal = cpb.rows == _ALL_ROWS and not cpb.lifted
+    if status != "optimal" and not literal and not status.startswith("infeas"):
         # Same LMI, but a numerically different cone program: try the literal one.
-        full = _compile(params, box, margin, q, r, reduce_rows=False)
+        full = _compile(params, box, margin, q, r, literal=True)
         return _solve_theorem1(full, params, box, margin, q, r, solver, settings, refine_rel)
     if status != "optimal":
         _raise_unsolved(cpb, solver, status, failure)
@@ -945,8 +1018,9 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
     margin = check_positive("margin", margin)
     refine_rel = check_nonnegative("refine_rel", refine_rel)
     solver = str(solver).upper()
+    frozen = len(box.vertices) == 1
     if solver == "CLARABEL":
-        settings = {**_CLARABEL_DEFAULTS, **solver_opts}
+        settings = {**_CLARABEL_DEFAULTS, **(_CLARABEL_FROZEN if frozen else {}), **solver_opts}
         solver_tol = max(settings["tol_feas"], settings["tol_gap_abs"])
     elif solver == "SCS":
         settings = {**_SCS_DEFAULTS, **solver_opts}
@@ -956,28 +1030,59 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
     certify_tol = max(margin / 10.0, 10.0 * solver_tol) if certify_tol is None else \
         check_positive("certify_tol", certify_tol)
 
-    frozen = len(box.vertices) == 1
+    # K is invariant under (Q, R) -> (Q/c, R/c) (X_d, Y_d -> c X_d, c Y_d; the bound scales
+    # by 1/c), so a robust box is solved with Q on the scale of eq. (31), the weights its
+    # scaling is fitted to: Q x 100 used to end in solver_error, Q x 10 without tie-break.
+    # A frozen box is scaled by its own Riccati P, exact for any weights.
+    c = 1.0 if frozen else weight_normalisation(q)
+    qs, rs = q / c, r / c
     t_setup = time.perf_counter()
-    cpb = _compile(params, box, margin, q, r)
+    cpb = _compile(params, box, margin, qs, rs)
     setup_time = time.perf_counter() - t_setup
-    args = (params, box, q, r, margin, solver, settings, refine_rel, certify_tol, setup_time)
+    args = (params, box, qs, rs, margin, solver, settings, refine_rel, certify_tol, setup_time,
+            (q, r, c))
     try:
         return _synthesise(cpb, *args)
     except LMICertificationError as first:
-        paper_weights = np.allclose(q, PAPER_Q_DIAG) and r == 1.0
-        if frozen or paper_weights or first.status == "infeasible" or solver != "CLARABEL":
+        paper_weights = np.allclose(qs, PAPER_Q_DIAG) and rs == 1.0
+        if first.status == "infeasible" or solver != "CLARABEL":
             raise
-    # The cached scaling was fitted to eq. (31); weights far from it (e.g. Q x 100) can
-    # leave the solver badly conditioned. Retry once with a pilot at the caller's weights.
+        if frozen and settings != {**_CLARABEL_DEFAULTS, **solver_opts}:
+            # The tight frozen tolerances can end at a point the certification refuses
+            # (e.g. l = 0.1, R = 0.01: margin -1e-5); the package's robust-box tolerances
+            # are the one fallback, and their answer is certified the same way.
+            settings = {**_CLARABEL_DEFAULTS, **solver_opts}
+            return _synthesise(cpb, *args[:6], settings, *args[7:])
+        if frozen or paper_weights:
+            raise
+    # The cached scaling was fitted to eq. (31); weights far from it in shape can leave the
+    # solver badly conditioned. Retry once with a pilot at the caller's weights.
     t_setup = time.perf_counter()
-    cpb = _compile(params, box, margin, q, r, scaling_weights=(q, r))
-    args = args[:-1] + (time.perf_counter() - t_setup,)
+    cpb = _compile(params, box, margin, qs, rs, scaling_weights=(qs, rs))
+    args = args[:-2] + (time.perf_counter() - t_setup, args[-1])
     return _synthesise(cpb, *args)
 
 
+def weight_normalisation(Q_diag):
+    """Scale ``c`` of the weights solved for a robust box: ``sum Q[:5]`` over eq. (31)'s.
+
+    Theorem 1 for ``(Q/c, R/c)`` has the same ``K`` and the cost bound divided by ``c``
+    (``(X_d, Y_d, Z) -> (c X_d, c Y_d, Z / c)`` maps the feasible sets onto each other); the
+    bound is dominated by ``Q`` (it moves by < 1 % over ``R`` from 0.01 to 100), so this
+    puts the solver's variables on the scale its coordinates are fitted to.
+    """
+    q = np.asarray(Q_diag, dtype=float)
+    return float(q[:N_AUG].sum() / np.sum(PAPER_Q_DIAG[:N_AUG]))
+
+
 def _synthesise(cpb, params, box, q, r, margin, solver, settings, refine_rel, certify_tol,
-                setup_time):
-    """Solve a compiled Theorem 1 problem, certify it with numpy, map to paper coordinates."""
+                setup_time, caller_weights):
+    """Solve a compiled Theorem 1 problem, certify it with numpy, map to paper coordinates.
+
+    ``q, r`` are the weights solved for, ``caller_weights = (Q_diag, R, c)`` the caller's
+    with ``q = Q_diag / c``, ``r = R / c`` (see :func:`weight_normalisation`); the point is
+    mapped back to the caller's weights and certified for them.
+    """
     t0 = time.perf_counter()
     cpb, status, iterations, gamma_step1, refined = _solve_theorem1(
         cpb, params, box, margin, q, r, solver, settings, refine_rel)
@@ -991,11 +1096,25 @@ def _synthesise(cpb, params, box, q, r, margin, solver, settings, refine_rel, ce
     Xd_h = np.block([[Xh["X11"], np.zeros((N_AUG, 2))], [Xh["X21"], Xh["X22"]]])
     Yd_h = np.hstack([Xh["Y"], np.zeros((1, 2))])
     blocks_h, sign_h = {}, {}
-    for idx, A in enumerate(cpb.A_hat):
-        blocks_h[f"lmi5[v{idx}]"] = _lmi5_numpy(A, cpb.B_hat, Xd_h, Yd_h,
-                                                np.sqrt(q), cpb.r_param.value,
-                                                T=cpb.T)
-        sign_h[f"lmi5[v{idx}]"] = -1
+    if cpb.lifted:
+        # The blocks the solver was given: S >= C^T C and He M_v + S < 0 (see _build_problem).
+        rows, s_cols = list(cpb.rows), Xh["S"].shape[0]
+        C = np.vstack([np.sqrt(q)[rows, None] * (cpb.T @ Xd_h)[rows, :s_cols],
+                       cpb.r_param.value * Yd_h[:, :s_cols]])
+        blocks_h["lifted_cost"] = np.block([[Xh["S"], C.T], [C, np.eye(len(rows) + 1)]])
+        sign_h["lifted_cost"] = 1
+        S_full = np.zeros((n, n))
+        S_full[:s_cols, :s_cols] = Xh["S"]
+        for idx, A in enumerate(cpb.A_hat):
+            M = A @ Xd_h - cpb.B_hat @ Yd_h
+            blocks_h[f"lmi5_lifted[v{idx}]"] = M + M.T + S_full
+            sign_h[f"lmi5_lifted[v{idx}]"] = -1
+    else:
+        for idx, A in enumerate(cpb.A_hat):
+            blocks_h[f"lmi5[v{idx}]"] = _lmi5_numpy(A, cpb.B_hat, Xd_h, Yd_h,
+                                                    np.sqrt(q), cpb.r_param.value,
+                                                    T=cpb.T)
+            sign_h[f"lmi5[v{idx}]"] = -1
     blocks_h["lmi7"] = np.block([[Xh["Z"], np.eye(N_AUG)], [np.eye(N_AUG), Xh["X11"]]])
     sign_h["lmi7"] = 1
     blocks_h["X11"] = Xh["X11"]
@@ -1011,6 +1130,9 @@ def _synthesise(cpb, params, box, q, r, margin, solver, settings, refine_rel, ce
     X22 = t2[:, None] * Xh["X22"] / d2[None, :]
     Y = su * Xh["Y"] @ T1.T
     Z = T1inv.T @ Xh["Z"] @ T1inv
+    # Back to the caller's weights (Q_diag, R) = c (q, r): X_d / c, Y_d / c, Z c.
+    q, r, c = caller_weights
+    X11, X21, X22, Y, Z = X11 / c, X21 / c, X22 / c, Y / c, Z * c
     X11 = 0.5 * (X11 + X11.T)
     Z = 0.5 * (Z + Z.T)
     # Paper-coordinate certificate: strict sign beyond the floating-point error of the
@@ -1034,7 +1156,8 @@ def _synthesise(cpb, params, box, q, r, margin, solver, settings, refine_rel, ce
         lmi_margin=float(-min(margins.values())),
         design_margin=margin,
         trace_X11_inv=float(np.trace(np.linalg.inv(X11))),
-        bound_step1=float(gamma_step1 * np.trace(np.linalg.inv(T1) @ np.linalg.inv(T1).T)),
+        bound_step1=float(c * gamma_step1 * np.trace(np.linalg.inv(T1) @ np.linalg.inv(T1).T)),
+        weight_scale=float(c),
         refine_rel=refine_rel,
         refined=refined,
         phase_times_s={**{k: dict(t) for k, t in cpb.phase_times.items()},

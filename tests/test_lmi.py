@@ -108,13 +108,43 @@ def test_reduced_program_matches_literal_15x15_program(robust_default, monkeypat
     dropping a weighted row changes the bound and K by far more than the tolerances)."""
     params, box = CraneParameters(), UncertaintyBox()
     q = np.asarray(PAPER_Q_DIAG)
+    monkeypatch.setattr(lmi, "_LIFTED", False)
+    reduced = robust_lq_gain(params, box)
     assert lmi._compile(params, box, lmi.DEFAULT_MARGIN, q, 1.0).rows == (0, 1, 2, 3, 4)
     monkeypatch.setattr(lmi, "_REDUCED_ROWS", False)
     literal = robust_lq_gain(params, box)
     assert lmi._compile(params, box, lmi.DEFAULT_MARGIN, q, 1.0).rows == tuple(range(7))
+    assert literal.info.refined and reduced.info.refined
+    assert_allclose(reduced.cost_bound, literal.cost_bound, rtol=1e-7)
+    assert_allclose(reduced.K, literal.K, rtol=1e-4)
+
+
+def test_lifted_program_matches_literal_program(robust_default, monkeypatch):
+    """One S >= C^T C shared by the vertices is the same LMI (5): same bound and K up to
+    the O(margin) difference of the two margin sets."""
+    params, box = CraneParameters(), UncertaintyBox()
+    cpb = lmi._compile(params, box, lmi.DEFAULT_MARGIN, np.asarray(PAPER_Q_DIAG), 1.0)
+    assert cpb.lifted and cpb.variables["S"].shape == (5, 5)
+    psd = [c.args[0].shape[0] for c in cpb.problem.constraints]
+    assert sorted(psd) == [7] * 8 + [10, 11]  # 8 vertex blocks, LMI (7), S >= C^T C
+    monkeypatch.setattr(lmi, "_LIFTED", False)
+    monkeypatch.setattr(lmi, "_REDUCED_ROWS", False)
+    literal = robust_lq_gain(params, box)
     assert literal.info.refined and robust_default.info.refined
-    assert_allclose(robust_default.cost_bound, literal.cost_bound, rtol=1e-7)
-    assert_allclose(robust_default.K, literal.K, rtol=1e-4)
+    # measured: bound 2.0e-5, K 2.3e-5 of max|K| apart
+    assert_allclose(robust_default.cost_bound, literal.cost_bound, rtol=1e-4)
+    assert_allclose(robust_default.K, literal.K, rtol=0, atol=2e-4 * np.abs(literal.K).max())
+
+
+def test_lifted_form_is_used_for_robust_boxes_only():
+    params = CraneParameters()
+    q = np.asarray(PAPER_Q_DIAG)
+    assert not lmi._compile(params, UncertaintyBox.frozen(0.4), lmi.DEFAULT_MARGIN, q,
+                            1.0).lifted
+    # acceleration weights make the acceleration columns of C non-zero: S is 7x7
+    q_acc = q + np.array([0, 0, 0, 0, 0, 1.0, 1.0])
+    cpb = lmi._compile(params, UncertaintyBox(), lmi.DEFAULT_MARGIN, q_acc, 1.0)
+    assert cpb.lifted and cpb.variables["S"].shape == (7, 7)
 
 
 def test_direct_clarabel_data_equal_cvxpy_data_after_parameter_change():
@@ -144,7 +174,7 @@ def test_direct_clarabel_matches_cvxpy_solve(robust_default, monkeypatch):
     assert_allclose(via_cvxpy.cost_bound, robust_default.cost_bound, rtol=1e-10)
 
 
-def test_failed_reduced_program_falls_back_to_literal_program(robust_default, monkeypatch):
+def test_failed_lifted_program_falls_back_to_literal_program(robust_default, monkeypatch):
     calls = []
     solve = lmi._ClarabelProgram.solve
 
@@ -157,7 +187,7 @@ def test_failed_reduced_program_falls_back_to_literal_program(robust_default, mo
     res = robust_lq_gain(CraneParameters(), UncertaintyBox())
     assert calls[0] == ("bound", 5) and ("bound", 7) in calls and ("refine", 7) in calls
     assert res.info.status == "optimal" and res.info.lmi_margin < 0
-    assert_allclose(res.K, robust_default.K, rtol=1e-4)
+    assert_allclose(res.K, robust_default.K, rtol=0, atol=2e-4 * np.abs(res.K).max())
 
 
 # ---------------------------------------------------------------- certification
@@ -292,3 +322,37 @@ def test_robust_synthesis_certifies_with_rescaled_weights(scale):
     for name, M in blocks.items():
         w = np.linalg.eigvalsh(0.5 * (M + M.T))
         assert (w[-1] < 0) if sign[name] < 0 else (w[0] > 0), name
+
+
+@pytest.mark.parametrize("c", [30.0, 100.0, 1000.0])
+def test_jointly_scaled_weights_give_the_same_gain_and_a_scaled_bound(robust_default, c):
+    # (Q, R) -> (c Q, c R) maps the feasible sets onto each other with the same K and c
+    # times the bound. Q x 30 and Q x 100 (R = 1) were refused (optimal_inaccurate,
+    # solver_error) before the weights were normalised to eq. (31)'s scale.
+    q = np.asarray(PAPER_Q_DIAG) * c
+    res = robust_lq_gain(CraneParameters(), UncertaintyBox(), q, c)
+    assert res.info.status == "optimal" and res.info.refined and res.info.lmi_margin < 0
+    assert_allclose(res.info.weight_scale, c, rtol=1e-12)
+    assert_allclose(res.K, robust_default.K, rtol=0, atol=1e-6 * np.abs(res.K).max())
+    assert_allclose(res.cost_bound, c * robust_default.cost_bound, rtol=1e-9)
+    # Q alone scaled: a different (but certified) problem, K moves by < 1 % (R barely
+    # matters in this box, see chapter 6)
+    only_q = robust_lq_gain(CraneParameters(), UncertaintyBox(), q, 1.0)
+    assert only_q.info.refined and only_q.info.lmi_margin < 0
+    assert_allclose(only_q.K, robust_default.K, rtol=0, atol=1e-2 * np.abs(res.K).max())
+
+
+@pytest.mark.parametrize("q_factor", [(10.0, 1.0), (1.0, 0.1)])
+def test_frozen_extreme_weights_certify_through_the_tolerance_fallback(q_factor):
+    # l = 0.1, R = 0.01 with xi x 10 or z x 0.1: at the frozen tolerances (1e-9) Clarabel
+    # reports "optimal" at a point whose LMI (5) margin is -1e-5 (refused); the robust-box
+    # tolerances give a certified point that matches the Riccati LQR.
+    q = np.asarray(PAPER_Q_DIAG, dtype=float).copy()
+    q[0] *= q_factor[0]
+    q[4] *= q_factor[1]
+    params = CraneParameters()
+    res = robust_lq_gain(params, UncertaintyBox.frozen(0.1), q, 0.01)
+    assert res.info.settings["tol_feas"] == lmi._CLARABEL_DEFAULTS["tol_feas"]
+    K_lqr, P_lqr = _lqr_oracle(params, (0.1, 0.0, 0.0), q, 0.01)
+    assert_allclose(res.K, K_lqr, rtol=0, atol=1e-2 * np.abs(K_lqr).max())
+    assert_allclose(res.cost_bound, np.trace(P_lqr), rtol=1e-2)

@@ -2,17 +2,18 @@
 
 Figures, each printed as a ratio against a baseline measured in this process:
 1. median warm synthesis with Clarabel (both steps + numpy certification), target <= 0.3 s;
-   baselines: (a) the same problem through the previous path (literal 15x15 LMI (5),
-   Clarabel through cvxpy's ``Problem.solve``), (b) SCS (its status and certified margin
-   are printed, or its certification failure), target Clarabel >= 20x faster at an equal
-   or better margin.
+   baselines: (a) the same problem through the earlier paths: the 13x13 per-vertex LMI (5)
+   of session 1 (direct Clarabel call, its settings: tolerances 1e-9, Clarabel's default
+   faer solver) and the literal 15x15 LMI (5) through cvxpy's ``Problem.solve``; (b) SCS
+   (its status and certified margin are printed, or its certification failure), target
+   Clarabel >= 20x faster at an equal or better margin.
 2. re-solve with new Q/R through the cvxpy Parameters (no recompilation), target <= 0.05 s;
-   baselines: the previous path on the same re-solve, and the cold first synthesis.
+   baselines: the earlier paths on the same re-solve, and the cold first synthesis.
 
-Current and previous path are interleaved run by run (the machine is shared, so load
-drifts); wall-clock and process CPU medians are both printed, CPU being the steadier one.
-Per-phase medians come from ``info.phase_times_s`` (conic-data refill, Clarabel setup,
-Clarabel iterations, unpacking, numpy certification).
+Paths are interleaved run by run (the machine is shared, so load drifts); wall-clock and
+process CPU medians are both printed, CPU being the steadier one. Per-phase medians come
+from ``info.phase_times_s`` (conic-data refill, Clarabel setup, Clarabel iterations,
+unpacking, numpy certification).
 """
 
 import statistics
@@ -27,6 +28,9 @@ from jibcrane_core.model import CraneParameters, UncertaintyBox
 
 N_WARM = 11
 Q_NEW, R_NEW = (1000.0, 800.0, 50.0, 100.0, 200.0, 0.0, 0.0), 2.0
+#: Session 1's Clarabel settings (the defaults then), for the earlier paths.
+SESSION1_SETTINGS = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9,
+                     "direct_solve_method": "auto"}
 
 
 def _timed(fn):
@@ -36,20 +40,26 @@ def _timed(fn):
 
 
 class _Path:
-    """Switch between the current and the previous solve path of ``jibcrane_core.lmi``."""
+    """Switch between solve paths of ``jibcrane_core.lmi`` (formulation flags + settings)."""
 
-    def __init__(self, reduced_rows, direct_clarabel):
-        self.flags = (reduced_rows, direct_clarabel)
+    def __init__(self, lifted, reduced_rows, direct_clarabel, settings):
+        self.flags = (lifted, reduced_rows, direct_clarabel)
+        self.settings = settings
 
     def __enter__(self):
-        self.saved = (lmi._REDUCED_ROWS, lmi._DIRECT_CLARABEL)
-        lmi._REDUCED_ROWS, lmi._DIRECT_CLARABEL = self.flags
+        self.saved = (lmi._LIFTED, lmi._REDUCED_ROWS, lmi._DIRECT_CLARABEL)
+        lmi._LIFTED, lmi._REDUCED_ROWS, lmi._DIRECT_CLARABEL = self.flags
+        return self.settings
 
     def __exit__(self, *exc):
-        lmi._REDUCED_ROWS, lmi._DIRECT_CLARABEL = self.saved
+        lmi._LIFTED, lmi._REDUCED_ROWS, lmi._DIRECT_CLARABEL = self.saved
 
 
-PATHS = {"current": _Path(True, True), "previous": _Path(False, False)}
+PATHS = {
+    "current": _Path(True, True, True, {}),  # lifted LMI (5), package settings
+    "session1": _Path(False, True, True, SESSION1_SETTINGS),  # 13x13 per vertex
+    "literal": _Path(False, False, False, SESSION1_SETTINGS),  # 15x15, Problem.solve
+}
 
 
 def _phases(results):
@@ -63,57 +73,78 @@ def _phases(results):
 
 
 def _interleaved(jobs, n):
-    """Run each job ``n`` times, interleaved; medians of wall and CPU time, last result."""
+    """Run each job ``n`` times, interleaved; medians of wall and CPU time, all results."""
     runs = {key: [] for key in jobs}
     for _ in range(n):
         for key, (path, fn) in jobs.items():
-            with PATHS[path]:
-                runs[key].append(_timed(fn))
+            with PATHS[path] as settings:
+                runs[key].append(_timed(lambda: fn(settings)))
     return {key: (statistics.median(r[0] for r in v), statistics.median(r[1] for r in v),
                   [r[2] for r in v]) for key, v in runs.items()}
+
+
+def _compare(m, key, base_keys):
+    t, c, runs = m[key]
+    for b in base_keys:
+        tb, cb, rb = m[b]
+        print(f"[bench_lmi]   {b} path: {tb:.3f} s wall, {cb:.3f} s CPU, iterations "
+              f"{rb[-1].info.iterations}, refined {rb[-1].info.refined}; ratio {b}/current = "
+              f"{tb / t:.2f}x wall, {cb / c:.2f}x CPU")
+        print(f"[bench_lmi]     {b} phases (ms): {_phases(rb)}")
 
 
 def main():
     warnings.simplefilter("ignore", UserWarning)  # cvxpy "may be inaccurate": status is printed
     params, box = CraneParameters(), UncertaintyBox()
     cold, _, res = _timed(lambda: robust_lq_gain(params, box))
-    with PATHS["previous"]:
-        prev = robust_lq_gain(params, box)  # compiles the previous path's program
-        robust_lq_gain(params, box, Q_NEW, R_NEW)
+    earlier = {}
+    for path in ("session1", "literal"):
+        with PATHS[path] as settings:  # compiles each earlier path's programs
+            earlier[path] = robust_lq_gain(params, box, **settings)
+            robust_lq_gain(params, box, Q_NEW, R_NEW, **settings)
     robust_lq_gain(params, box, Q_NEW, R_NEW)
-    dK = abs(res.K - prev.K).max() / abs(prev.K).max()
-    print(f"[bench_lmi] K = {res.K.round(5).tolist()}, lmi_margin {res.info.lmi_margin:.3e}; "
-          f"max|K - K_previous|/max|K| = {dK:.1e} (rule <= 1e-3)")
+    print(f"[bench_lmi] K = {res.K.round(5).tolist()}, bound {res.cost_bound:.6g}, lmi_margin "
+          f"{res.info.lmi_margin:.3e}, refined {res.info.refined}")
+    for path, prev in earlier.items():
+        dK = abs(res.K - prev.K).max() / abs(prev.K).max()
+        print(f"[bench_lmi]   {path} path: max|K - K_{path}|/max|K| = {dK:.1e} (rule <= 1e-3), "
+              f"bound/bound_{path} - 1 = {res.cost_bound / prev.cost_bound - 1:.1e}, "
+              f"refined {prev.info.refined}")
+
+    def synth(settings):
+        return robust_lq_gain(params, box, **settings)
+
+    def resolve(settings):
+        return robust_lq_gain(params, box, Q_NEW, R_NEW, **settings)
 
     m = _interleaved({
-        "synth": ("current", lambda: robust_lq_gain(params, box)),
-        "synth_prev": ("previous", lambda: robust_lq_gain(params, box)),
-        "resolve": ("current", lambda: robust_lq_gain(params, box, Q_NEW, R_NEW)),
-        "resolve_prev": ("previous", lambda: robust_lq_gain(params, box, Q_NEW, R_NEW)),
-        "resolve_1": ("current", lambda: robust_lq_gain(params, box, Q_NEW, R_NEW,
-                                                        refine_rel=0.0)),
+        "synth": ("current", synth),
+        "synth_session1": ("session1", synth),
+        "synth_literal": ("literal", synth),
+        "resolve": ("current", resolve),
+        "resolve_session1": ("session1", resolve),
+        "resolve_literal": ("literal", resolve),
+        "resolve_1": ("current", lambda s: robust_lq_gain(params, box, Q_NEW, R_NEW,
+                                                          refine_rel=0.0, **s)),
     }, N_WARM)
 
     t_clar, c_clar, runs = m["synth"]
-    t_prev, c_prev, runs_prev = m["synth_prev"]
     print(f"[bench_lmi] Clarabel warm synthesis: median {t_clar:.3f} s wall, {c_clar:.3f} s "
-          f"CPU over {N_WARM} runs (target <= 0.3 s); iterations {runs[-1].info.iterations}")
+          f"CPU over {N_WARM} runs (target <= 0.3 s); iterations {runs[-1].info.iterations}, "
+          f"refined {runs[-1].info.refined}")
     print(f"[bench_lmi]   phases (ms): {_phases(runs)}")
-    print(f"[bench_lmi]   previous path (15x15 LMI, cvxpy Problem.solve): {t_prev:.3f} s wall, "
-          f"{c_prev:.3f} s CPU, iterations {runs_prev[-1].info.iterations}; ratio "
-          f"previous/current = {t_prev / t_clar:.2f}x wall, {c_prev / c_clar:.2f}x CPU")
-    print(f"[bench_lmi]   previous phases (ms): {_phases(runs_prev)}")
+    _compare(m, "synth", ("synth_session1", "synth_literal"))
 
-    # SCS, given a fair chance: the same scaled problem (the scaling is solver-independent),
-    # its default accuracy request, then looser eps with a design margin the certification
-    # can resolve (certify_tol = max(margin/10, 10 eps)); max_iters capped so the benchmark
-    # stays well under a minute. Only a certified result counts.
+    # SCS, given a fair chance: the same scaled problem (the scaling is solver-independent).
+    # First the package's design margin (1e-5) with eps 1e-8, then a ten times larger design
+    # margin with eps 1e-7 (certify_tol = max(margin/10, 10 eps)); 200k iterations each
+    # (~25 s). Looser requests (eps 1e-5..1e-7 with 20k-100k iterations) were measured and
+    # end optimal_inaccurate or fail the scaled certification. Only a certified result counts.
     best_scs = None
-    for label, opts in (("eps 1e-7", {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 20_000}),
-                        ("eps 1e-6, margin 1e-4", {"eps_abs": 1e-6, "eps_rel": 1e-6,
-                                                   "max_iters": 20_000, "margin": 1e-4}),
-                        ("eps 1e-5, margin 1e-3", {"eps_abs": 1e-5, "eps_rel": 1e-5,
-                                                   "max_iters": 20_000, "margin": 1e-3})):
+    for label, opts in (("eps 1e-8, margin 1e-5", {"eps_abs": 1e-8, "eps_rel": 1e-8,
+                                                   "max_iters": 200_000}),
+                        ("eps 1e-7, margin 1e-4", {"eps_abs": 1e-7, "eps_rel": 1e-7,
+                                                   "max_iters": 200_000, "margin": 1e-4})):
         t_scs, _, scs = _timed(lambda: _try(lambda: robust_lq_gain(params, box, solver="SCS",
                                                                    **opts)))
         if isinstance(scs, LMICertificationError):
@@ -121,6 +152,7 @@ def main():
         else:
             dK = abs(scs.K - res.K).max() / abs(res.K).max()
             print(f"[bench_lmi] SCS ({label}): {t_scs:.3f} s, status {scs.info.status}, "
+                  f"refined {scs.info.refined}, iterations {scs.info.iterations}, "
                   f"lmi_margin {scs.info.lmi_margin:.3e} (Clarabel {res.info.lmi_margin:.3e}), "
                   f"bound/Clarabel - 1 = {scs.cost_bound / res.cost_bound - 1:.1e}, "
                   f"max|dK|/max|K| = {dK:.1e}")
@@ -131,23 +163,23 @@ def main():
               f"{t_scs:.1f} s = {t_scs / t_clar:.0f}x the Clarabel time); target >= 20x at "
               f"an equal or better margin")
     else:
+        # lmi_margin is the largest eigenvalue over all LMIs (< 0): more negative is better.
         label, t_scs, scs = best_scs
-        better = scs.info.lmi_margin >= res.info.lmi_margin
-        print(f"[bench_lmi] ratio SCS ({label})/Clarabel = {t_scs / t_clar:.1f}x (target >= "
-              f"20x); Clarabel margin {'better' if better else 'worse'} than SCS's")
+        better = res.info.lmi_margin <= scs.info.lmi_margin
+        print(f"[bench_lmi] ratio SCS ({label})/Clarabel = {t_scs / t_clar:.0f}x (target >= "
+              f"20x at an equal or better margin); Clarabel's lmi_margin "
+              f"{res.info.lmi_margin:.3e} is {'equal or better' if better else 'WORSE'} "
+              f"than SCS's {scs.info.lmi_margin:.3e}")
 
     t_re, c_re, runs_re = m["resolve"]
-    t_re_prev, c_re_prev, runs_re_prev = m["resolve_prev"]
     t_re1, c_re1, runs_re1 = m["resolve_1"]
-    re, re_prev = runs_re[-1], runs_re_prev[-1]
+    re = runs_re[-1]
     print(f"[bench_lmi] re-solve with new Q/R via Parameters: median {t_re:.3f} s wall, "
           f"{c_re:.3f} s CPU (target <= 0.05 s); status {re.info.status}, refined "
-          f"{re.info.refined}, iterations {re.info.iterations}")
+          f"{re.info.refined}, iterations {re.info.iterations}; cold first synthesis "
+          f"{cold:.3f} s, ratio cold/re-solve = {cold / t_re:.1f}x")
     print(f"[bench_lmi]   phases (ms): {_phases(runs_re)}")
-    print(f"[bench_lmi]   previous path: {t_re_prev:.3f} s wall, {c_re_prev:.3f} s CPU, refined "
-          f"{re_prev.info.refined}, iterations {re_prev.info.iterations}; ratio previous/"
-          f"current = {t_re_prev / t_re:.2f}x wall, {c_re_prev / c_re:.2f}x CPU; cold first "
-          f"synthesis {cold:.3f} s, ratio cold/re-solve = {cold / t_re:.1f}x")
+    _compare(m, "resolve", ("resolve_session1", "resolve_literal"))
     print(f"[bench_lmi]   one solve only (refine_rel=0, step-1 point, no tie-break): "
           f"{t_re1:.3f} s wall, {c_re1:.3f} s CPU, iterations "
           f"{runs_re1[-1].info.iterations} = {t_re1 / t_re:.2f}x the two-step re-solve")
