@@ -85,10 +85,12 @@ N_ERROR = 5  # e = [x_m - x_s; z_m - z]
 N_BASIS = 4  # phi = [xi, 0, xi', 0]
 
 # Clarabel tolerances. Eq. (15) is normalised so its margin is ~1 and only feasibility is
-# certified, so a 1e-7 duality gap is ample (tighter gaps stall at "optimal_inaccurate"
-# on the triangle cover: the minimal-trace P spans 2.5 decades). The Theorem 2 margin is
-# O(sigma) ~ 1e-6 after normalisation, so that solve needs 1e-10 to keep several digits.
-_P_SETTINGS = {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-8, "max_iter": 200}
+# certified, so a 1e-7 duality gap and a 3e-7 feasibility tolerance are ample (tighter
+# ones stall at "optimal_inaccurate" one iteration short, the dual residual at ~1e-8: with
+# tol_feas 1e-8, 17 of 74 robust gains of the Q/R sweeps failed on the triangle cover and
+# 1 on the endpoints, with 3e-7 none). The Theorem 2 margin is O(sigma) ~ 1e-6 after
+# normalisation, so that solve needs 1e-10 to keep several digits.
+_P_SETTINGS = {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 3e-7, "max_iter": 200}
 _THEOREM2_SETTINGS = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10,
                       "max_iter": 200}
 

@@ -35,25 +35,40 @@ Why the literal problem is ill posed, and what is solved instead
   feasible sets and ``K`` are the same in exact arithmetic; only the conditioning changes.
   The same congruence shows that scaling the algebraic rows (e.g. ``m_j, m_p, k_t`` jointly)
   cannot change the optimal ``K``.
-* LMI (5) is compiled for the zero pattern of ``Q_diag`` only: a row of
-  ``Q^{1/2} X_d`` with zero weight is identically zero and, with its ``-1`` on the
-  diagonal, splits off LMI (5) as a constant block, so it is left out (eq. (31): 13x13
-  per vertex instead of 15x15; same feasible set and, for Clarabel, ~15 % less work).
-  If Clarabel does not reach ``optimal`` on the reduced program, the literal 15x15 one is
-  solved instead. Certification always evaluates the full 15x15 LMI (5).
+* LMI (5) is compiled in a *lifted* form: its cost rows ``C = [Q^{1/2} X_d; R^{1/2} Y_d]``
+  are the same at every vertex, and (5) is ``He[A_v X_d - B Y_d] + C^T C < 0`` (Schur
+  complement), so one symmetric ``S`` with ``[[S, C^T], [C, I]] >= 0`` and
+  ``He[A_v X_d - B Y_d] + diag(S, 0) < 0`` at the vertices describes exactly the same
+  ``(X_d, Y_d)``. ``C`` has zero acceleration columns unless ``Q`` weights an acceleration,
+  so ``S`` is 5x5 and Clarabel sees eight 7x7 blocks and one 11x11 block instead of eight
+  13x13 ones (15x15 literally; rows of zero weight are dropped either way): about half
+  the time, with ``K`` and the bound within ~2e-5 of the literal program (a test). A
+  frozen box (one vertex) keeps the per-vertex form. If Clarabel does not reach
+  ``optimal`` on the compiled program, the literal 15x15 one is solved instead.
+  Certification always evaluates the literal 15x15 LMI (5) in the paper's coordinates.
 * Clarabel is called directly on the conic data of cvxpy's parametrised program
   (:class:`_ClarabelProgram`): the same data, settings and status map as
   ``Problem.solve``, re-filled from the Parameters by one matrix-vector product instead
-  of cvxpy's per-call reductions (~5 ms of ~60-80 ms per solve). SCS goes through
-  ``Problem.solve``.
+  of cvxpy's per-call reductions. SCS goes through ``Problem.solve``.
 * The scaling must fit the weights: fitted to eq. (31) only, a frozen point with
   ``Q = diag(10, 10, 1, 1, 1)``, ``R = 0.1`` missed the Riccati ``K`` by 14 %. A frozen box
   is scaled by the Riccati ``P`` of its own ``Q``/``R`` (exact) and solved once with the
   tie-break in the objective (lossless there, see :func:`_solve_theorem1`). For a robust
-  box ``Q^{1/2}`` and ``R^{1/2}`` are cvxpy Parameters of a problem scaled once per
-  ``(params, box, margin)`` and compiled once per zero pattern of ``Q_diag``, so a new
-  ``Q``/``R`` is a re-solve only: two Clarabel solves of ~20-25 iterations each, which are
-  >90 % of the time (the 0.05 s target of issue 3 is not reached; see bench_lmi.py).
+  box the weights are first normalised, ``(Q, R) -> (Q/c, R/c)`` with ``c`` from
+  :func:`weight_normalisation` (same ``K``, bound divided by ``c``), so that they sit on
+  the scale of eq. (31); ``Q^{1/2}`` and ``R^{1/2}`` are cvxpy Parameters of a problem
+  scaled once per ``(params, box, margin)`` and compiled once per zero pattern of
+  ``Q_diag``, so a new ``Q``/``R`` is a re-solve only: one Clarabel solve of ~15
+  iterations (~25 ms, >90 % of the time).
+* No tie-break for a robust box. Step 1 (``min trace Z`` with the margin) has a
+  reproducible optimum: its ``K`` agrees to <= 4e-5 between the lifted and the literal
+  program and between margins 1e-5 and 3e-6 (23 plants and weights). An optional step 2
+  (``refine_rel > 0``) minimises the balanced ``trace(Z^)`` within ``(1 + refine_rel)`` of
+  the bound; it moves ``K`` along the flat valley of the optimum by an amount set by
+  ``refine_rel`` itself (1.4 % between 1e-5 and 1e-4, 4.6 % at 1e-3), so it is not the
+  default. It is more robust to poor coordinates (when the pilot scaling fails, the step-1
+  ``K`` moves by ~2 %, the tie-break ``K`` by ~0.2 %), which is why chapter 7's plant fit
+  uses it. The default before this change was step 1 + step 2 with ``refine_rel = 1e-4``.
 
 Every solve is certified: each vertex LMI (5), LMI (7) and ``X11 > 0`` are evaluated with
 numpy at the returned point, both in the scaled coordinates (margin beyond the solver
@@ -82,6 +97,7 @@ __all__ = [
     "PAPER_K",
     "PAPER_Q_DIAG",
     "DEFAULT_MARGIN",
+    "TIEBREAK_REFINE_REL",
     "LMICertificationError",
     "lmi_margins",
     "certify_lmis",
@@ -107,8 +123,9 @@ PAPER_K.setflags(write=False)
 PAPER_Q_DIAG = (2000.0, 500.0, 100.0, 100.0, 100.0, 0.0, 0.0)
 #: Margin required of (5) and (7) in the scaled coordinates (see module notes).
 DEFAULT_MARGIN = 1e-5
-#: Relative slack on the step-1 bound allowed to the tie-break step (see module notes).
-DEFAULT_REFINE_REL = 1e-4
+#: Relative slack on the step-1 bound allowed to the optional tie-break step of a robust box
+#: (``refine_rel``; off by default, see :func:`robust_lq_gain`; chapter 7's fit uses it).
+TIEBREAK_REFINE_REL = 1e-4
 #: Weight of the balanced trace(Z^)/m beside trace Z for a frozen box (lossless there).
 FROZEN_TIEBREAK = 1.0
 
@@ -681,11 +698,10 @@ def _build_problem(params, box, margin, T1, t2, d2, su=1.0, rows=None, lifted=No
     # weight of 1 pins K in one solve (see the step-2 note below for why it is needed).
     tiebreak = cp.Parameter(nonneg=True, name="tiebreak")
     prob = cp.Problem(cp.Minimize(cp.trace(W_paper @ Z) + tiebreak * cp.trace(Z) / m), cons)
-    # Step 2 (tie-break): among points within (1 + rho) of the step-1 bound, minimise the
-    # balanced trace(Z^) = trace(P_nom^-1 P). The LQ cost is extremely flat along the gain
-    # of the fast (~-1e3 rad/s) mode, so step 1 alone leaves K undetermined by several
-    # per cent at a cost change of ~1e-6; at a frozen point every positive weighting has
-    # the Riccati P as its minimiser, so step 2 pins K to the LQ optimum.
+    # Optional step 2 (tie-break, refine_rel > 0): among points within (1 + rho) of the
+    # step-1 bound, minimise the balanced trace(Z^) = trace(P_nom^-1 P). The cost is flat
+    # along the gain of the fast (~-1e3 rad/s) mode; step 2 selects a point of that valley
+    # that depends on rho (see the module notes), so it is off by default.
     gamma_cap = cp.Parameter(nonneg=True, name="gamma_cap")
     refine = cp.Problem(cp.Minimize(cp.trace(Z) / m),
                         cons + [cp.trace(W_paper @ Z) <= gamma_cap])
@@ -932,8 +948,9 @@ def _solve_theorem1(cpb, params, box, margin, q, r, solver, settings, refine_rel
 
     Frozen box: one solve of ``trace Z + FROZEN_TIEBREAK * trace(Z^)/m`` in the exact
     Riccati scaling (both terms share the minimiser there, so the weight costs nothing).
-    Robust box: step 1 (``min trace Z``) and step 2 (tie-break within ``refine_rel`` of the
-    bound); if step 2 fails, the step-1 point (kept, not re-solved) is handed on.
+    Robust box: step 1 (``min trace Z``) and, if ``refine_rel > 0``, step 2 (tie-break
+    within ``refine_rel`` of the bound); if step 2 fails, the step-1 point (kept, not
+    re-solved) is handed on.
     """
     cpb.phase_times = {}
     _set_weights(cpb, q, r)
@@ -966,7 +983,7 @@ def _solve_theorem1(cpb, params, box, margin, q, r, solver, settings, refine_rel
 
 
 def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL",
-                   margin=DEFAULT_MARGIN, refine_rel=DEFAULT_REFINE_REL, certify_tol=None,
+                   margin=DEFAULT_MARGIN, refine_rel=None, certify_tol=None,
                    **solver_opts):
     """Robust LQ gain of Theorem 1, eqs. (5)-(7), over the vertices of the box (29).
 
@@ -983,18 +1000,21 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
     margin : float
         Margin required of (5) (``<= -margin I``) and (7) (``>= margin I``) in the scaled
         coordinates; makes the optimum attained (see module notes).
-    refine_rel : float
-        Robust box: step 2 (tie-break) may raise the step-1 bound by this relative amount
-        while it minimises the balanced trace; ``0`` skips step 2. Frozen box: ``> 0``
-        adds the balanced trace with weight :data:`FROZEN_TIEBREAK` to the one objective
-        (lossless at a frozen point); ``0`` solves ``min trace Z`` alone.
+    refine_rel : float, optional
+        Robust box: ``> 0`` adds step 2 (tie-break), which may raise the step-1 bound by
+        this relative amount while it minimises the balanced trace; default (``None``) and
+        ``0``: the step-1 optimum of Theorem 1 itself, one solve. Frozen box: ``> 0`` and
+        the default add the balanced trace with weight :data:`FROZEN_TIEBREAK` to the one
+        objective (lossless at a frozen point, and what pins the Riccati ``K``); ``0``
+        solves ``min trace Z`` alone. See the module notes for why a robust box needs no
+        tie-break.
     certify_tol : float, optional
         Margin the numpy check demands of every scaled block; default ``margin / 10``
         (ten times the solver tolerance at least).
     **solver_opts
         Override the explicit solver settings (Clarabel: ``tol_gap_abs``, ``tol_gap_rel``,
-        ``tol_feas``, ``tol_ktratio``, ``max_iter``; SCS: ``eps_abs``, ``eps_rel``,
-        ``max_iters``).
+        ``tol_feas``, ``tol_ktratio``, ``max_iter``, ``direct_solve_method``, or any other
+        Clarabel setting; SCS: ``eps_abs``, ``eps_rel``, ``max_iters``).
 
     Returns
     -------
@@ -1016,9 +1036,11 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
 
     q, r = validate_weights(Q_diag, R)
     margin = check_positive("margin", margin)
+    frozen = len(box.vertices) == 1
+    if refine_rel is None:  # robust: the Theorem 1 optimum itself; frozen: lossless tie-break
+        refine_rel = TIEBREAK_REFINE_REL if frozen else 0.0
     refine_rel = check_nonnegative("refine_rel", refine_rel)
     solver = str(solver).upper()
-    frozen = len(box.vertices) == 1
     if solver == "CLARABEL":
         settings = {**_CLARABEL_DEFAULTS, **(_CLARABEL_FROZEN if frozen else {}), **solver_opts}
         solver_tol = max(settings["tol_feas"], settings["tol_gap_abs"])

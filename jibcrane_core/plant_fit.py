@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .lmi import (
-    DEFAULT_REFINE_REL,
+    TIEBREAK_REFINE_REL,
     PAPER_K,
     PAPER_Q_DIAG,
     LMICertificationError,
@@ -95,13 +95,14 @@ DEFAULT_SOLVER_CASCADE = (
 )
 #: Relative error charged to every gain when no certified K exists (1000 %).
 FAILURE_RESIDUAL = 10.0
-#: Tie-break slack passed to ``robust_lq_gain`` during the fit (the package default).
-#: Theorem 1's optimum is flat in ``K``: the step-1 point alone moves by a few per cent
-#: with the solver's path (e.g. when ``lmi``'s pilot scaling solve fails), while the
-#: tie-break point is reproducible. A solve whose tie-break step fails falls back to the
+#: Tie-break slack passed to ``robust_lq_gain`` during the fit (``robust_lq_gain`` itself
+#: has the tie-break off). Theorem 1's optimum is flat in ``K``: across the plants of a fit
+#: the step-1 point moves by ~2 % when ``lmi``'s pilot scaling solve fails and the frozen
+#: scaling is used, the tie-break point by ~0.2 % (measured at the default plant), which
+#: keeps the fit's finite differences smooth. A solve whose tie-break step fails falls back to the
 #: step-1 point; the cascade therefore continues until a refined point is found and only
 #: then accepts an unrefined one (recorded as ``refined: False``).
-FIT_REFINE_REL = DEFAULT_REFINE_REL
+FIT_REFINE_REL = TIEBREAK_REFINE_REL
 
 
 # --------------------------------------------------------------------------------------

@@ -114,7 +114,6 @@ def test_reduced_program_matches_literal_15x15_program(robust_default, monkeypat
     monkeypatch.setattr(lmi, "_REDUCED_ROWS", False)
     literal = robust_lq_gain(params, box)
     assert lmi._compile(params, box, lmi.DEFAULT_MARGIN, q, 1.0).rows == tuple(range(7))
-    assert literal.info.refined and reduced.info.refined
     assert_allclose(reduced.cost_bound, literal.cost_bound, rtol=1e-7)
     assert_allclose(reduced.K, literal.K, rtol=1e-4)
 
@@ -130,10 +129,29 @@ def test_lifted_program_matches_literal_program(robust_default, monkeypatch):
     monkeypatch.setattr(lmi, "_LIFTED", False)
     monkeypatch.setattr(lmi, "_REDUCED_ROWS", False)
     literal = robust_lq_gain(params, box)
-    assert literal.info.refined and robust_default.info.refined
-    # measured: bound 2.0e-5, K 2.3e-5 of max|K| apart
+    # measured: bound 2.0e-5, K 2.0e-5 of max|K| apart
     assert_allclose(robust_default.cost_bound, literal.cost_bound, rtol=1e-4)
     assert_allclose(robust_default.K, literal.K, rtol=0, atol=2e-4 * np.abs(literal.K).max())
+
+
+def test_robust_optimum_is_reproducible_without_tie_break(robust_default):
+    """The step-1 optimum (the default for a robust box) does not depend on the margin
+    (1e-5 vs 3e-6: K within 4e-5 of max|K| measured) - the reason no tie-break is needed."""
+    assert not robust_default.info.refined and robust_default.info.refine_rel == 0
+    tighter = robust_lq_gain(CraneParameters(), UncertaintyBox(), margin=3e-6)
+    assert_allclose(tighter.K, robust_default.K, rtol=0,
+                    atol=2e-4 * np.abs(robust_default.K).max())
+    assert_allclose(tighter.cost_bound, robust_default.cost_bound, rtol=1e-4)
+
+
+def test_optional_tie_break_stays_within_its_slack(robust_default):
+    res = robust_lq_gain(CraneParameters(), UncertaintyBox(), refine_rel=1e-4)
+    assert res.info.refined and res.info.lmi_margin < 0
+    assert_allclose(res.info.bound_step1, robust_default.cost_bound, rtol=1e-6)
+    assert robust_default.cost_bound <= res.cost_bound <= (1 + 1e-4) * res.info.bound_step1 * (
+        1 + 1e-7)
+    # it moves K along the flat valley of the optimum (measured 2.0 %) at <= 1e-4 of bound
+    assert np.abs(res.K - robust_default.K).max() > 1e-3 * np.abs(res.K).max()
 
 
 def test_lifted_form_is_used_for_robust_boxes_only():
@@ -152,7 +170,7 @@ def test_direct_clarabel_data_equal_cvxpy_data_after_parameter_change():
     import cvxpy as cp
 
     params, box = CraneParameters(), UncertaintyBox()
-    robust_lq_gain(params, box)  # compiles and builds the Clarabel programs
+    robust_lq_gain(params, box, refine_rel=1e-4)  # compiles and builds both Clarabel programs
     cpb = lmi._compile(params, box, lmi.DEFAULT_MARGIN, np.asarray(PAPER_Q_DIAG), 1.0)
     lmi._set_weights(cpb, np.array([1000.0, 800.0, 50.0, 100.0, 200.0, 0.0, 0.0]), 2.0)
     cpb.tiebreak.value, cpb.gamma_cap.value = 0.3, 1.7
@@ -185,7 +203,7 @@ def test_failed_lifted_program_falls_back_to_literal_program(robust_default, mon
 
     monkeypatch.setattr(lmi._ClarabelProgram, "solve", reduced_fails)
     res = robust_lq_gain(CraneParameters(), UncertaintyBox())
-    assert calls[0] == ("bound", 5) and ("bound", 7) in calls and ("refine", 7) in calls
+    assert calls[0] == ("bound", 5) and ("bound", 7) in calls
     assert res.info.status == "optimal" and res.info.lmi_margin < 0
     assert_allclose(res.K, robust_default.K, rtol=0, atol=2e-4 * np.abs(res.K).max())
 
@@ -331,14 +349,14 @@ def test_jointly_scaled_weights_give_the_same_gain_and_a_scaled_bound(robust_def
     # solver_error) before the weights were normalised to eq. (31)'s scale.
     q = np.asarray(PAPER_Q_DIAG) * c
     res = robust_lq_gain(CraneParameters(), UncertaintyBox(), q, c)
-    assert res.info.status == "optimal" and res.info.refined and res.info.lmi_margin < 0
+    assert res.info.status == "optimal" and res.info.lmi_margin < 0
     assert_allclose(res.info.weight_scale, c, rtol=1e-12)
     assert_allclose(res.K, robust_default.K, rtol=0, atol=1e-6 * np.abs(res.K).max())
     assert_allclose(res.cost_bound, c * robust_default.cost_bound, rtol=1e-9)
     # Q alone scaled: a different (but certified) problem, K moves by < 1 % (R barely
     # matters in this box, see chapter 6)
     only_q = robust_lq_gain(CraneParameters(), UncertaintyBox(), q, 1.0)
-    assert only_q.info.refined and only_q.info.lmi_margin < 0
+    assert only_q.info.status == "optimal" and only_q.info.lmi_margin < 0
     assert_allclose(only_q.K, robust_default.K, rtol=0, atol=1e-2 * np.abs(res.K).max())
 
 
