@@ -15,6 +15,7 @@ A sweep spec (YAML) names a notebook and the parameter sets to run it with::
       seed: 1
       distributions:
         friction_scale: {uniform: [0.5, 1.5]}     # also loguniform, normal, choice; `size`
+        f_c_levels: {uniform: [[1.5, 2.9], [2.9, 5.5], [2.2, 4.2]]}   # one range per entry
     timeout_s: 600                      # per-cell papermill timeout
 
 Point sets = (grid product, or nothing) + points; if ``monte_carlo`` is given every set is
@@ -316,23 +317,47 @@ def _draw(rng, name, dist):
             raise SweepSpecError(f"monte_carlo.distributions.{name}.choice must be a non-empty list")
         idx = rng.integers(len(args), size=size)
         return [args[i] for i in idx] if size is not None else args[int(idx)]
-    if (not isinstance(args, list) or len(args) != 2
-            or not all(isinstance(a, (int, float)) and not isinstance(a, bool) for a in args)):
-        raise SweepSpecError(f"monte_carlo.distributions.{name}.{kind} must be two numbers")
-    a, b = float(args[0]), float(args[1])
+    a, b, per_entry = _distribution_arguments(name, kind, args, size)
     if kind == "uniform":
-        if a > b:
-            raise SweepSpecError(f"monte_carlo.distributions.{name}.uniform is reversed: {a} > {b}")
-        out = rng.uniform(a, b, size=size)
+        if np.any(a > b):
+            raise SweepSpecError(f"monte_carlo.distributions.{name}.uniform is reversed: "
+                                 f"low > high in {args}")
+        out = rng.uniform(a, b, size=None if per_entry else size)
     elif kind == "loguniform":
-        if not 0 < a <= b:
+        if not (np.all(0 < a) and np.all(a <= b)):
             raise SweepSpecError(f"monte_carlo.distributions.{name}.loguniform needs 0 < low <= high")
-        out = np.exp(rng.uniform(np.log(a), np.log(b), size=size))
+        out = np.exp(rng.uniform(np.log(a), np.log(b), size=None if per_entry else size))
     else:
-        if b < 0:
+        if np.any(b < 0):
             raise SweepSpecError(f"monte_carlo.distributions.{name}.normal needs std >= 0")
-        out = rng.normal(a, b, size=size)
-    return out.tolist() if size is not None else float(out)
+        out = rng.normal(a, b, size=None if per_entry else size)
+    return out.tolist() if (size is not None or per_entry) else float(out)
+
+
+def _distribution_arguments(name, kind, args, size):
+    """``(a, b, per_entry)`` of a uniform/loguniform/normal spec entry.
+
+    ``[a, b]`` draws a scalar (or ``size`` of them from the same range); ``[[a1, b1],
+    [a2, b2], ...]`` draws a vector with its own range per entry (``size``, if given, must be
+    its length).
+    """
+    def two_numbers(pair):
+        return (isinstance(pair, list) and len(pair) == 2
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in pair))
+
+    if isinstance(args, list) and args and all(isinstance(v, list) for v in args):
+        if not all(two_numbers(pair) for pair in args):
+            raise SweepSpecError(f"monte_carlo.distributions.{name}.{kind} per entry must be a "
+                                 f"list of [low, high] pairs, got {args!r}")
+        if size is not None and size != len(args):
+            raise SweepSpecError(f"monte_carlo.distributions.{name}.size is {size} but "
+                                 f"{len(args)} per-entry ranges are given")
+        pairs = np.array(args, dtype=float)
+        return pairs[:, 0], pairs[:, 1], True
+    if not two_numbers(args):
+        raise SweepSpecError(f"monte_carlo.distributions.{name}.{kind} must be two numbers "
+                             f"or a list of [low, high] pairs")
+    return float(args[0]), float(args[1]), False
 
 
 def _monte_carlo_draws(mc):

@@ -3,9 +3,8 @@
 # K, gamma_s = 5.5e-5, sigma = 5e-5, r = 0.5 m).  45 seeded draws = 45 points of notebook 05.
 #
 # Friction: f_v and f_s uniform within +-30 % of eq. (36) (6.2 N s/m, 2.3 N).  The three
-# Coulomb levels (2.2, 4.2, 3.2 N) are drawn independently, each uniform in [1.54, 5.46] N =
-# [0.7 x 2.2, 1.3 x 4.2], the span of the three levels +-30 % (a spec distribution has one
-# range for all entries of a vector; the order of the levels is therefore not kept).
+# Coulomb levels (2.2, 4.2, 3.2 N on xi < 0.2, 0.2-0.6, > 0.6 m) are drawn independently,
+# each uniform within +-30 % of its own value (one range per entry of the vector).
 # friction_scale stays 1.
 #
 # Rope profile (minimum-jerk, simulate.HoistProfile): lowered from l = 0.1 m at t = 0.5 s to
@@ -22,6 +21,6 @@ monte_carlo:
   distributions:
     f_v: {uniform: [4.34, 8.06]}
     f_s: {uniform: [1.61, 2.99]}
-    f_c_levels: {uniform: [1.54, 5.46], size: 3}
+    f_c_levels: {uniform: [[1.54, 2.86], [2.94, 5.46], [2.24, 4.16]]}
     hoist_l_end: {uniform: [0.3, 0.7]}
     hoist_duration: {uniform: [4.5, 8.0]}

@@ -70,6 +70,15 @@ def test_unknown_parameter_name_fails_before_anything_runs(tmp_path):
      "uniform is reversed"),
     ({"monte_carlo": {"samples": 3, "seed": 1, "distributions": {"R": {"beta": [2, 1]}}}},
      "needs exactly one of"),
+    ({"monte_carlo": {"samples": 3, "seed": 1,
+                      "distributions": {"Q_diag": {"uniform": [[0, 1], [2]]}}}},
+     "list of \\[low, high\\] pairs"),
+    ({"monte_carlo": {"samples": 3, "seed": 1,
+                      "distributions": {"Q_diag": {"uniform": [[0, 1], [2, 3]], "size": 7}}}},
+     "size is 7 but 2 per-entry ranges"),
+    ({"monte_carlo": {"samples": 3, "seed": 1,
+                      "distributions": {"Q_diag": {"uniform": [[0, 1], [3, 2]]}}}},
+     "uniform is reversed"),
 ])
 def test_malformed_spec_is_rejected(bad, message):
     with pytest.raises(SweepSpecError, match=message):
@@ -104,6 +113,23 @@ def test_grid_points_and_monte_carlo_compose():
     scales = np.array([p.parameters["scale"] for p in a.points])
     assert np.all((scales >= 0.1) & (scales <= 10.0)) and len(set(scales)) == 4
     assert all(len(p.parameters["Q_diag"]) == 7 for p in a.points)
+
+
+def test_monte_carlo_per_entry_ranges_draw_each_entry_in_its_own_range():
+    ranges = [[1.54, 2.86], [2.94, 5.46], [2.24, 4.16], [0.0, 0.0], [9.0, 10.0], [0, 1], [0, 1]]
+    mc = {"samples": 50, "seed": 3, "distributions": {"Q_diag": {"uniform": ranges}}}
+    spec = load_spec(_tiny_spec(monte_carlo=mc))
+    draws = np.array([p.parameters["Q_diag"] for p in spec.points])
+    assert draws.shape == (50, 7)
+    lo, hi = np.array(ranges, dtype=float).T
+    assert np.all((draws >= lo) & (draws <= hi))
+    assert np.all(draws[:, 3] == 0.0)
+    # each entry uses its range (not one shared range): the means sit near the mid-points
+    np.testing.assert_allclose(draws[:, :3].mean(axis=0), (lo + hi)[:3] / 2, rtol=0.1)
+    logs = load_spec(_tiny_spec(monte_carlo={"samples": 20, "seed": 3, "distributions": {
+        "Q_diag": {"loguniform": [[1, 10], [100, 1000]] + [[1, 1]] * 5}}}))
+    q = np.array([p.parameters["Q_diag"] for p in logs.points])
+    assert np.all((q[:, 0] >= 1) & (q[:, 0] <= 10) & (q[:, 1] >= 100) & (q[:, 1] <= 1000))
 
 
 def test_point_key_depends_on_code_and_parameters_only(tmp_path):
