@@ -61,7 +61,7 @@ Why the literal problem is ill posed, and what is solved instead
   ``Q_diag``, so a new ``Q``/``R`` is a re-solve only: one Clarabel solve of ~15
   iterations (~25 ms, >90 % of the time).
 * No tie-break for a robust box. Step 1 (``min trace Z`` with the margin) has a
-  reproducible optimum: its ``K`` agrees to <= 4e-5 between the lifted and the literal
+  reproducible optimum: its ``K`` agrees to <= 5e-5 between the lifted and the literal
   program and between margins 1e-5 and 3e-6 (23 plants and weights). An optional step 2
   (``refine_rel > 0``) minimises the balanced ``trace(Z^)`` within ``(1 + refine_rel)`` of
   the bound; it moves ``K`` along the flat valley of the optimum by an amount set by
@@ -822,7 +822,7 @@ class _ClarabelProgram:
         # once by probing with x = 0, 1, 2, ..., checked with a random x.
         from cvxpy.reductions.cvx_attr2constr import recover_value_for_leaf
 
-        n_x = self.c_size = c0.size
+        n_x = c0.size
         probe = np.arange(n_x, dtype=float)
         parts = self.pp.split_solution(probe)
         self.gathers = [np.rint(recover_value_for_leaf(v, parts[v.id])).astype(np.intp)
