@@ -31,6 +31,10 @@ html:
   home_page_in_navbar: true
 
 sphinx:
+  # MathJax 3.2.2 is copied into the built book (_static/mathjax), so formulas render without
+  # network access instead of from the jsdelivr CDN.
+  extra_extensions:
+    - sphinx-mathjax-offline
   config:
     numfig: true
     math_numfig: true
