@@ -143,10 +143,10 @@ _CLARABEL_DEFAULTS = {
     # sweep worker).
     "direct_solve_method": "qdldl",
 }
-#: A frozen box (one vertex, the Riccati oracle) is solved tighter: there the tie-break is
-#: in the one objective and K's agreement with control.lqr degrades from ~4e-4 to ~2e-3
-#: (worst of 68 cases) at 1e-8.
-_CLARABEL_FROZEN = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}
+#: Tighter tolerances for a frozen box (one vertex, the Riccati oracle: there the tie-break
+#: is in the one objective and K's agreement with control.lqr degrades from ~4e-4 to ~2e-3,
+#: worst of 68 cases, at 1e-8) and for the pilot solve that sets a robust box's scaling.
+_CLARABEL_TIGHT = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}
 _PAPER_COORD_REL_TOL = 100 * np.finfo(float).eps
 _SCS_DEFAULTS = {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 100_000}
 
@@ -485,8 +485,6 @@ _REDUCED_ROWS = True
 #: Compile LMI (5) in the lifted form (one ``S >= C^T C`` shared by the vertices, see
 #: :func:`_build_problem`); ``False`` gives the per-vertex blocks of the literal LMI (5).
 _LIFTED = True
-#: Formulation of the pilot solve that sets the robust scaling (see :func:`_robust_scaling`).
-_PILOT_LIFTED = False
 #: Call Clarabel on the conic data of cvxpy's parametrised program directly (see
 #: :class:`_ClarabelProgram`) instead of through ``Problem.solve``.
 _DIRECT_CLARABEL = True
@@ -540,10 +538,11 @@ def _compile(params, box, margin, q, r, literal=False, scaling_weights=None):
       weights was measured and does not make a failing tie-break step succeed, so it is
       not done.
 
-    The problem is compiled for the zero pattern of ``q`` (``reduce_rows``, default
-    :data:`_REDUCED_ROWS`): the rows of ``Q^{1/2} X_d`` with zero weight are identically
-    zero, and with their ``-1`` diagonal they only add a constant block to LMI (5), so
-    they are left out (13x13 instead of 15x15 per vertex for eq. (31)). The non-zero
+    The problem is compiled for the zero pattern of ``q`` (:data:`_REDUCED_ROWS`): the rows
+    of ``Q^{1/2} X_d`` with zero weight are identically zero, and with their ``-1`` diagonal
+    they only add a constant block to LMI (5), so they are left out. A robust box is
+    compiled in the lifted form (:data:`_LIFTED`, see :func:`_build_problem`).
+    ``literal=True`` gives the literal 15x15 per-vertex program (the fallback). The non-zero
     weights stay cvxpy Parameters; a new pattern is a new compiled problem.
     """
     centre = box.bounds.mean(axis=1)
@@ -600,14 +599,14 @@ def _robust_scaling(params, box, margin, weights=None):
     theta0 = (centre[0], 0.0, 0.0)
     _, P0 = frozen_lqr(params, theta0, q_pilot, r_pilot)
     scaling = _scaling_from_P(params, theta0, P0)
-    pilot = _build_problem(params, box, margin, *scaling, rows=tuple(range(N_DESC)),
-                           lifted=_PILOT_LIFTED)
+    # The literal program, so the coordinates do not depend on the formulation flags.
+    pilot = _build_problem(params, box, margin, *scaling, rows=_ALL_ROWS, lifted=False)
     pilot.q_param.value = np.sqrt(q_pilot)
     pilot.r_param.value = np.sqrt(r_pilot)
     pilot.tiebreak.value = 0.0
     try:
         status, _ = _solve_step(pilot.problem, "CLARABEL",
-                                {**_CLARABEL_DEFAULTS, **_CLARABEL_FROZEN}, "pilot")
+                                {**_CLARABEL_DEFAULTS, **_CLARABEL_TIGHT}, "pilot")
     except LMICertificationError:
         status = "solver_error"
     # The pilot only sets coordinates (the final answer is certified on its own), so an
@@ -1032,8 +1031,6 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
         Solver status other than ``optimal`` (``infeasible`` carries the best achievable
         stabilisation margin), solver exception, or failed numpy certification.
     """
-    import cvxpy as cp
-
     q, r = validate_weights(Q_diag, R)
     margin = check_positive("margin", margin)
     frozen = len(box.vertices) == 1
@@ -1042,7 +1039,7 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
     refine_rel = check_nonnegative("refine_rel", refine_rel)
     solver = str(solver).upper()
     if solver == "CLARABEL":
-        settings = {**_CLARABEL_DEFAULTS, **(_CLARABEL_FROZEN if frozen else {}), **solver_opts}
+        settings = {**_CLARABEL_DEFAULTS, **(_CLARABEL_TIGHT if frozen else {}), **solver_opts}
         solver_tol = max(settings["tol_feas"], settings["tol_gap_abs"])
     elif solver == "SCS":
         settings = {**_SCS_DEFAULTS, **solver_opts}
@@ -1058,31 +1055,29 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
     # A frozen box is scaled by its own Riccati P, exact for any weights.
     c = 1.0 if frozen else weight_normalisation(q)
     qs, rs = q / c, r / c
-    t_setup = time.perf_counter()
-    cpb = _compile(params, box, margin, qs, rs)
-    setup_time = time.perf_counter() - t_setup
-    args = (params, box, qs, rs, margin, solver, settings, refine_rel, certify_tol, setup_time,
-            (q, r, c))
+
+    def attempt(settings, scaling_weights=None):
+        t_setup = time.perf_counter()
+        cpb = _compile(params, box, margin, qs, rs, scaling_weights=scaling_weights)
+        return _synthesise(cpb, params, box, qs, rs, margin, solver, settings, refine_rel,
+                           certify_tol, time.perf_counter() - t_setup, (q, r, c))
+
     try:
-        return _synthesise(cpb, *args)
+        return attempt(settings)
     except LMICertificationError as first:
-        paper_weights = np.allclose(qs, PAPER_Q_DIAG) and rs == 1.0
         if first.status == "infeasible" or solver != "CLARABEL":
             raise
-        if frozen and settings != {**_CLARABEL_DEFAULTS, **solver_opts}:
+        robust_settings = {**_CLARABEL_DEFAULTS, **solver_opts}
+        if frozen and settings != robust_settings:
             # The tight frozen tolerances can end at a point the certification refuses
             # (e.g. l = 0.1, R = 0.01: margin -1e-5); the package's robust-box tolerances
             # are the one fallback, and their answer is certified the same way.
-            settings = {**_CLARABEL_DEFAULTS, **solver_opts}
-            return _synthesise(cpb, *args[:6], settings, *args[7:])
-        if frozen or paper_weights:
+            return attempt(robust_settings)
+        if frozen or (np.allclose(qs, PAPER_Q_DIAG) and rs == 1.0):
             raise
     # The cached scaling was fitted to eq. (31); weights far from it in shape can leave the
     # solver badly conditioned. Retry once with a pilot at the caller's weights.
-    t_setup = time.perf_counter()
-    cpb = _compile(params, box, margin, qs, rs, scaling_weights=(qs, rs))
-    args = args[:-2] + (time.perf_counter() - t_setup, args[-1])
-    return _synthesise(cpb, *args)
+    return attempt(settings, scaling_weights=(qs, rs))
 
 
 def weight_normalisation(Q_diag):
@@ -1153,7 +1148,7 @@ def _synthesise(cpb, params, box, q, r, margin, solver, settings, refine_rel, ce
     Y = su * Xh["Y"] @ T1.T
     Z = T1inv.T @ Xh["Z"] @ T1inv
     # Back to the caller's weights (Q_diag, R) = c (q, r): X_d / c, Y_d / c, Z c.
-    q, r, c = caller_weights
+    q_caller, r_caller, c = caller_weights
     X11, X21, X22, Y, Z = X11 / c, X21 / c, X22 / c, Y / c, Z * c
     X11 = 0.5 * (X11 + X11.T)
     Z = 0.5 * (Z + Z.T)
@@ -1161,7 +1156,7 @@ def _synthesise(cpb, params, box, q, r, margin, solver, settings, refine_rel, ce
     # eigenvalues, decided on the diagonally equilibrated blocks (same inertia): raw blocks
     # have norms up to ~1e5 with margins graded down to ~1e-9, below eps ||M|| once Q or R
     # move away from eq. (31). The raw margins are what info.margins reports.
-    blocks, sign = theorem1_lmi_blocks(params, box, q, r, X11, X21, X22, Y, Z)
+    blocks, sign = theorem1_lmi_blocks(params, box, q_caller, r_caller, X11, X21, X22, Y, Z)
     margins = certify_lmis(blocks, sign, tol=0.0, rel_tol=_PAPER_COORD_REL_TOL, status=status,
                            context=f"Theorem 1 ({solver}, paper coordinates)",
                            equilibrate=True)
