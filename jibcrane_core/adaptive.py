@@ -10,28 +10,31 @@ Conventions (fixed for the package)
 * The matched uncertainty enters as ``B_s (u + W^T phi(x_s))`` (eq. 9) and the control is
   ``u = u_nom - u_ad`` with ``u_ad = W_hat^T phi`` (eqs. 10, 13).
 
-Which state carries the error (a design decision)
--------------------------------------------------
-The reference model is the nominal closed loop *including its own integrator*
-``z_m' = r - y_m`` (eq. 12 as it is used in eq. 16). Subtracting plant and model, both with
-their integrators, the error ``e = [x_m - x_s; z_m - z]`` (5 states) obeys exactly
+Which state carries the error: ``error_model``
+----------------------------------------------
+The reference model is the nominal closed loop with its own integrator ``z_m' = r - y_m``
+(eq. 12: ``x_m' = A_m x_m + B_m int(r - y_m) dt``), simulated with 5 states in both cases.
+What differs is the tracking error that drives the law (14):
 
-    e' = A_m e + B_ad W_tilde^T phi(x_s),   A_m = [[A_s - B_s K_x, -B_s K_I], [-C_s, 0]],
+* ``"paper"`` (default, eqs. 12-16 as printed): ``e = x_m - x_s`` on the 4 plant states,
+  ``A_m = A_s - B_s K_x`` (4x4; the printed eq. (33) has ``+``, a typo), ``P`` 4x4 from
+  eq. (15) and ``B_s`` in the law. Eq. (16) then omits the integrator mismatch: the exact
+  error obeys ``(x_m - x_s)' = A_m (x_m - x_s) - B_s K_I (z_m - z) + B_s W_tilde^T phi``.
+* ``"augmented"`` (our variant): ``e = [x_m - x_s; z_m - z]`` (5 states), for which eq. (16)
+  is exact, ``e' = A_m e + B_ad W_tilde^T phi`` with
+  ``A_m = [[A_s - B_s K_x, -B_s K_I], [-C_s, 0]]`` and ``B_ad = [B_s; 0]``; ``P`` is 5x5.
 
-with ``B_ad = [B_s; 0]`` -- eq. (16). On the 4-state plant alone the error is *not* closed:
-``(x_m - x_s)' = (A_s - B_s K_x)(x_m - x_s) - B_s K_I (z_m - z) + ...`` is driven by the
-integrator mismatch, so eq. (16) with a 4x4 ``A_m`` holds only if ``z_m = z`` for all time.
-Hence ``A_m`` here is the 5x5 nominal closed-loop matrix ``A - B K`` of the augmented model,
-``P`` is 5x5 and ``e`` is 5-dimensional. The paper's ``A_m = A_s - B_s K_x`` (typo fixed: the
-printed eq. (33) has ``+``) is the upper-left block (``ReferenceModel.A_m_plant``) and its
-``B_m = B_s K_I`` (with eq. (11)'s sign of ``K_I``) is ``ReferenceModel.B_m_plant = -B_s K_I``
-with this package's ``K_I``.
+:func:`error_matrices` returns ``(A_m, B)`` of the chosen model; :func:`lyapunov_P`,
+:func:`theorem2_vertex_lmi` and :func:`jibcrane_core.simulate.mrac_setup` take
+``error_model``. The paper's ``B_m = B_s K_I`` (eq. 11's sign of ``K_I``) is
+``ReferenceModel.B_m_plant = -B_s K_I`` with this package's ``K_I``.
 
 Dependence on the rope length
 -----------------------------
-``A_m(l) = A_0 + p A_p + l A_l`` with ``p = 1/l`` (``B_s`` carries ``1/l``, ``C_s`` carries
-``l``), not affine in ``l``. The two end points of ``l`` therefore do not by themselves
-certify the interior; :func:`l_cover_points` also offers the triangle of the chord and the two
+``A_s`` and ``B_s`` are affine in ``p = 1/l``, so the paper's 4x4 ``A_m`` is affine in ``p``
+and its two end points certify the whole interval. The 5x5 ``A_m(l) = A_0 + p A_p + l A_l``
+also carries ``C_s = [1, -l, 0, 0]`` and is not affine in ``l``: its two end points do not by
+themselves certify the interior; :func:`l_cover_points` also offers the triangle of the chord and the two
 end-point tangents of the hyperbola ``p = 1/l`` in the ``(l, p)`` plane, which contains the
 whole curve, so an LMI affine in ``(l, p)`` that holds at its three corners holds for every
 ``l`` in the interval.
@@ -46,8 +49,8 @@ import numpy as np
 import scipy.linalg
 
 from .model import augmented_state_space, plant_state_space
-from .validation import (GAIN_CHOICES, check_bounds, check_choice, check_nonnegative, check_positive,
-                         check_real, check_vector)
+from .validation import (ERROR_MODEL_CHOICES, GAIN_CHOICES, check_bounds, check_choice, check_gain,
+                         check_nonnegative, check_positive, check_real, check_vector)
 
 __all__ = [
     "DEFAULT_GAMMA_S",
@@ -56,6 +59,11 @@ __all__ = [
     "PAPER_PHI3_BOUNDS",
     "N_ERROR",
     "N_BASIS",
+    "DEFAULT_ERROR_MODEL",
+    "ERROR_MODEL_CHOICES",
+    "check_error_model",
+    "error_dimension",
+    "error_matrices",
     "ReferenceModel",
     "reference_model",
     "reference_model_rhs",
@@ -81,8 +89,9 @@ DEFAULT_GAMMA_S = 5.5e-5  # adaptive gain of section 3
 DEFAULT_SIGMA = 5e-5  # sigma-modification gain of section 3
 PAPER_PHI1_BOUNDS = (-1.1, 1.1)  # xi range of eq. (34)
 PAPER_PHI3_BOUNDS = (-0.3, 0.3)  # xi' range of eq. (34)
-N_ERROR = 5  # e = [x_m - x_s; z_m - z]
+N_ERROR = 5  # reference-model states [x_m; z_m]; the "augmented" error has all of them
 N_BASIS = 4  # phi = [xi, 0, xi', 0]
+DEFAULT_ERROR_MODEL = "paper"  # eqs. (12)-(16) as printed
 
 # Clarabel tolerances. Eq. (15) is normalised so its margin is ~1 and only feasibility is
 # certified, so a 1e-7 duality gap and a 3e-7 feasibility tolerance are ample (tighter
@@ -140,6 +149,16 @@ def _gains(K_x, K_I):
     if K_I.size != 1:
         raise ValueError(f"K_I must be a single number, got {K_I.size} values")
     return check_vector("K_x", np.ravel(K_x), 4), check_real("K_I", K_I[0])
+
+
+def check_error_model(error_model):
+    """Return ``error_model`` if it is ``"paper"`` or ``"augmented"``, else raise naming it."""
+    return check_choice("error_model", error_model, ERROR_MODEL_CHOICES)
+
+
+def error_dimension(error_model):
+    """Size of the tracking error ``e``: 4 (``"paper"``, eq. 16 as printed) or 5 (``"augmented"``)."""
+    return 4 if check_error_model(error_model) == "paper" else 5
 
 
 @dataclass(frozen=True)
@@ -251,6 +270,19 @@ def closed_loop_matrices(params, K_x, K_I, l, p=None):
     return A_m, np.vstack([B_s, [[0.0]]])
 
 
+def error_matrices(params, K_x, K_I, l, p=None, error_model=DEFAULT_ERROR_MODEL):
+    """``(A_m, B)`` of the error dynamics (16) for ``error_model`` at a point ``(l, p)``.
+
+    ``"paper"``: ``A_m = A_s - B_s K_x`` (4x4) and ``B = B_s`` (4x1), eqs. (12), (16) as
+    printed. ``"augmented"``: the 5x5 ``A_m`` and ``B_ad = [B_s; 0]`` of
+    :func:`closed_loop_matrices`. ``p = 1/l`` unless given (cover corners).
+    """
+    A_m, B_ad = closed_loop_matrices(params, K_x, K_I, l, p)
+    if check_error_model(error_model) == "paper":
+        return A_m[:4, :4].copy(), B_ad[:4].copy()
+    return A_m, B_ad
+
+
 def l_cover_points(l_bounds, cover="endpoints"):
     """Points ``(l, p)`` at which an ``(l, 1/l)``-affine LMI is imposed.
 
@@ -353,7 +385,8 @@ class LyapunovPResult:
 
     Attributes
     ----------
-    P : (5, 5) ndarray
+    P : (n, n) ndarray
+        4x4 for ``error_model="paper"``, 5x5 for ``"augmented"``.
     points : (n, 2) ndarray
         The ``(l, p)`` points imposed (see :func:`l_cover_points`).
     margins : ndarray
@@ -362,7 +395,7 @@ class LyapunovPResult:
         Worst of ``margins`` -- the certified strict-inequality margin of eq. (15).
     info : dict
         solver, settings, status, iterations, solve_time_s, margins, lmi_margin,
-        normalisation, normalisation_residual.
+        normalisation, normalisation_residual, error_model.
     """
 
     P: np.ndarray
@@ -372,28 +405,32 @@ class LyapunovPResult:
     info: dict = field(repr=False)
 
 
-def lyapunov_margins(params, K_x, K_I, P, l_values, p_values=None):
+def lyapunov_margins(params, K_x, K_I, P, l_values, p_values=None, error_model=None):
     """``-lambda_max(A_m^T P + P A_m)`` for each ``l`` (eq. 15 margin; > 0 means it holds).
 
     ``p_values`` (optional, same length) evaluates at generalised points ``(l, p)`` of
     :func:`closed_loop_matrices` (e.g. the corners of the triangle cover); default ``p = 1/l``.
+    ``error_model`` defaults to the one ``P``'s size implies (4: ``"paper"``, 5: ``"augmented"``).
     """
     P = np.asarray(P, dtype=float)
+    error_model = _error_model_of(P, error_model)
     ls = np.atleast_1d(np.asarray(l_values, dtype=float))
     ps = 1.0 / ls if p_values is None else np.atleast_1d(np.asarray(p_values, dtype=float))
     out = []
     for l, p in zip(ls, ps):
-        A_m = closed_loop_matrices(params, K_x, K_I, l, p)[0]
+        A_m = error_matrices(params, K_x, K_I, l, p, error_model)[0]
         out.append(-float(np.linalg.eigvalsh(A_m.T @ P + P @ A_m)[-1]))
     return np.array(out)
 
 
 def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
-               min_margin=1e-8, solver_settings=None):
+               min_margin=1e-8, solver_settings=None, error_model=DEFAULT_ERROR_MODEL):
     """Common ``P > 0`` of eq. (15) for ``A_m(l)`` at the rope-length vertices, by an LMI.
 
+    ``A_m`` is the error matrix of ``error_model`` (:func:`error_matrices`): 4x4
+    ``A_s - B_s K_x`` for ``"paper"``, the 5x5 loop with integrator for ``"augmented"``.
     Normalisation: ``A_m^T P + P A_m <= -Q`` at every point, minimise ``trace(P)``
-    (``Q = I_5`` by default). For a single ``A_m`` the unique minimiser is the Lyapunov
+    (``Q = I`` by default). For a single ``A_m`` the unique minimiser is the Lyapunov
     solution of ``A_m^T P + P A_m = -Q`` (every feasible ``P`` dominates it), so this is the
     textbook MRAC choice extended to a common ``P``. Eq. (15) leaves the scale free:
     ``Q -> c Q`` gives ``P -> c P``, and since the law (14) uses ``gamma_s P`` it is the same
@@ -404,15 +441,17 @@ def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
     params : CraneParameters
     K_x, K_I : gains of ``u = -K_x x_s - K_I z``.
     l_bounds : pair
-    Q : (5, 5) array_like, optional
-        Positive-definite decay weight of the normalisation.
+    Q : (n, n) array_like, optional
+        Positive-definite decay weight of the normalisation (n = 4 or 5).
     cover : {"endpoints", "triangle"}
-        Points imposed, :func:`l_cover_points`. The paper's choice is ``"endpoints"``.
+        Points imposed, :func:`l_cover_points`. The paper's choice is ``"endpoints"``; for
+        ``"paper"`` it already covers the interval (``A_m`` affine in ``1/l``).
     min_margin : float
         Certified margin required: ``lambda_min(P)`` and ``-lambda_max(A_m^T P + P A_m)``
         at every point must exceed it.
     solver_settings : dict, optional
         Overrides of the Clarabel settings.
+    error_model : {"paper", "augmented"}
 
     Returns
     -------
@@ -421,30 +460,34 @@ def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
     Raises
     ------
     ValueError
-        Bad bounds or gains, non-Hurwitz ``A_m`` at a point, non-positive-definite ``Q``.
+        Bad bounds, gains or ``error_model``, non-Hurwitz ``A_m`` at a point (message names
+        ``gain``), non-positive-definite ``Q``.
     LMICertificationError
         Solver status other than optimal, or a numpy-evaluated margin below ``min_margin``.
     """
     import cvxpy as cp
 
     K_x, K_I = _gains(K_x, K_I)
+    n = error_dimension(error_model)
     points = l_cover_points(l_bounds, cover)
     min_margin = check_positive("min_margin", min_margin)
-    Q = np.eye(N_ERROR) if Q is None else np.asarray(Q, dtype=float)
-    if Q.shape != (N_ERROR, N_ERROR) or not np.allclose(Q, Q.T) or _min_eig(Q) <= 0:
-        raise ValueError(f"Q must be a symmetric positive-definite 5x5 matrix, got {Q!r}")
-    A_list = [closed_loop_matrices(params, K_x, K_I, l, p)[0] for l, p in points]
+    Q = np.eye(n) if Q is None else np.asarray(Q, dtype=float)
+    if Q.shape != (n, n) or not np.allclose(Q, Q.T) or _min_eig(Q) <= 0:
+        raise ValueError(f"Q must be a symmetric positive-definite {n}x{n} matrix "
+                         f"(error_model={error_model!r}), got {Q!r}")
+    A_list = [error_matrices(params, K_x, K_I, l, p, error_model)[0] for l, p in points]
     for (l, p), A_m in zip(points, A_list):
         if np.max(np.linalg.eigvals(A_m).real) >= 0:
-            raise ValueError(f"A_m is not Hurwitz at (l, 1/l-point)=({l}, {p}): the gain K "
-                             "does not stabilise the nominal loop, eq. (15) has no solution")
+            raise ValueError(f"gain: A_m ({error_model} error model) is not Hurwitz at "
+                             f"(l, p)=({l:.6g}, {p:.6g}); the gain does not stabilise the "
+                             "reference model there and eq. (15) has no solution")
     # Diagonal congruence P = T P_hat T with T^2 = diag of the Lyapunov solutions at the
     # points: same feasible set and optimum, but P_hat has ~unit diagonal (the common P
     # spans ~3 decades with a fast loop pole, which Clarabel otherwise ends "inaccurate").
     P_lyap = sum(scipy.linalg.solve_continuous_lyapunov(A.T, -Q) for A in A_list) / len(A_list)
     T = np.sqrt(np.diag(P_lyap))
     Tinv = 1.0 / T
-    P_hat = cp.Variable((N_ERROR, N_ERROR), symmetric=True)
+    P_hat = cp.Variable((n, n), symmetric=True)
     Q_hat = Tinv[:, None] * Q * Tinv[None, :]
     cons = []
     for A_m in A_list:
@@ -463,11 +506,12 @@ def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
         blocks[key] = A_m.T @ P_val + P_val @ A_m
         signs[key] = -1
     info.update(normalisation="A_m^T P + P A_m <= -Q, minimise trace(P)", cover=cover,
+                error_model=error_model,
                 points=points.tolist(),
                 normalisation_residual=min(_min_eig(-(A.T @ P_val + P_val @ A) - Q)
                                            for A in A_list))
     cert = certify_lmis(blocks, signs, tol=min_margin, status=info["status"],
-                        context="eq. (15) common P")
+                        context=f"eq. (15) common P ({error_model} error model)")
     margins = np.array([cert[k] for k in blocks if k != "P"])
     info.update(margins=cert, lmi_margin=float(-min(cert.values())))
     return LyapunovPResult(P=P_val, points=points, margins=margins,
@@ -498,6 +542,19 @@ def error_system_matrix(A_m, B_ad, P, phi, gamma_s=DEFAULT_GAMMA_S, sigma=DEFAUL
     return np.block([[A_m, top_right], [bottom_left, -sigma * np.eye(nw)]])
 
 
+def _error_model_of(P, error_model):
+    """``error_model`` checked against ``P``'s size, or implied by it when ``None``."""
+    n = np.asarray(P).shape[0]
+    if error_model is None:
+        if n not in (4, 5):
+            raise ValueError(f"P must be 4x4 (paper error model) or 5x5 (augmented), got {n}x{n}")
+        return "paper" if n == 4 else "augmented"
+    if np.asarray(P).shape != (error_dimension(error_model),) * 2:
+        raise ValueError(f"P must be {error_dimension(error_model)}x{error_dimension(error_model)} "
+                         f"for error_model={error_model!r}, got shape {np.asarray(P).shape}")
+    return error_model
+
+
 def theorem2_vertices(phi1_bounds=PAPER_PHI1_BOUNDS, phi3_bounds=PAPER_PHI3_BOUNDS,
                       l_bounds=(0.1, 0.7), cover="endpoints"):
     """Vertices ``(phi1, phi3, l, p)`` of the Theorem 2 test, eq. (35).
@@ -512,17 +569,17 @@ def theorem2_vertices(phi1_bounds=PAPER_PHI1_BOUNDS, phi3_bounds=PAPER_PHI3_BOUN
     return np.array(rows, dtype=float)
 
 
-def _vertex_matrices(params, K_x, K_I, P, vertices, gamma_s, sigma, scaled):
+def _vertex_matrices(params, K_x, K_I, P, vertices, gamma_s, sigma, scaled, error_model):
     mats = []
     for phi1, phi3, l, p in vertices:
-        A_m, B_ad = closed_loop_matrices(params, K_x, K_I, l, p)
+        A_m, B_ad = error_matrices(params, K_x, K_I, l, p, error_model)
         phi = np.array([phi1, 0.0, phi3, 0.0])
         mats.append(error_system_matrix(A_m, B_ad, P, phi, gamma_s, sigma, scaled=scaled))
     return mats
 
 
 def closed_form_certificate(P, gamma_s=DEFAULT_GAMMA_S, n_basis=N_BASIS, scaled=False):
-    """Closed-form Theorem 2 certificate ``X = diag(P, gamma_s^-1 I)`` (NOTES.md).
+    """Closed-form Theorem 2 certificate ``X = diag(P, gamma_s^-1 I)`` of eqs. (19), (23).
 
     With it the cross terms of eq. (19) cancel for every ``rho``:
     ``A_bar^T X + X A_bar = diag(A_m^T P + P A_m, -2 sigma / gamma_s I)``.
@@ -548,10 +605,11 @@ class Theorem2Result:
 
     Attributes
     ----------
-    X : (9, 9) ndarray
-        Certificate in the original coordinates ``zeta = [e; W_tilde]`` (eq. 23).
-    X_scaled : (9, 9) ndarray
-        The solver's variable, coordinates ``[e; W_tilde / sqrt(gamma_s)]``, ``trace = 9``.
+    X : (n + 4, n + 4) ndarray
+        Certificate in the original coordinates ``zeta = [e; W_tilde]`` (eq. 23); ``n = 4``
+        (``"paper"`` error model) or 5 (``"augmented"``).
+    X_scaled : (n + 4, n + 4) ndarray
+        The solver's variable, coordinates ``[e; W_tilde / sqrt(gamma_s)]``, ``trace = n + 4``.
     vertices : (n, 4) ndarray
         ``(phi1, phi3, l, p)`` rows.
     vertex_margins : ndarray
@@ -561,7 +619,7 @@ class Theorem2Result:
     margin : float
         Certified worst-vertex margin, ``min(lambda_min(X_s), min(vertex_margins))``.
     closed_form_margin : float
-        The same quantity for ``diag(P, I)`` normalised to trace 9 (NOTES.md certificate).
+        The same quantity for ``diag(P, I)`` normalised to the same trace.
     info : dict
     """
 
@@ -578,7 +636,7 @@ class Theorem2Result:
 def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=DEFAULT_GAMMA_S, sigma=DEFAULT_SIGMA,
                         phi1_bounds=PAPER_PHI1_BOUNDS, phi3_bounds=PAPER_PHI3_BOUNDS,
                         l_bounds=(0.1, 0.7), cover="endpoints", min_margin=1e-8,
-                        solver_settings=None):
+                        solver_settings=None, error_model=None):
     """Quadratic stability of eq. (22) at the vertices of eq. (35): the LMI (23) of Theorem 2.
 
     Solved in the coordinates ``[e; W_tilde / sqrt(gamma_s)]`` (:func:`error_system_matrix`
@@ -587,7 +645,7 @@ def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=DEFAULT_GAMMA_S, sigma=DEFA
     normalised as
 
         maximise t  s.t.  X_s >= t I,  A_bar_v^T X_s + X_s A_bar_v <= -t I (every vertex v),
-                          trace(X_s) = 9,
+                          trace(X_s) = dim(zeta),
 
     so ``t`` is a scale-free margin and the closed-form point (rescaled to trace 9) is
     feasible: the solver's ``t`` must be at least its margin. Directions of ``W_tilde``
@@ -597,16 +655,18 @@ def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=DEFAULT_GAMMA_S, sigma=DEFA
     Parameters
     ----------
     params, K_x, K_I : plant and gain (``A_m``, ``B_ad`` at each vertex).
-    P : (5, 5) array_like
-        The ``P`` of eq. (15) used in the law.
+    P : (n, n) array_like
+        The ``P`` of eq. (15) used in the law (4x4 ``"paper"``, 5x5 ``"augmented"``).
     gamma_s : float, > 0
     sigma : float, >= 0
     phi1_bounds, phi3_bounds, l_bounds : pairs
     cover : {"endpoints", "triangle"}
         ``l`` points (:func:`l_cover_points`); ``"endpoints"`` is the paper's 8-vertex test.
     min_margin : float
-        Required numpy-evaluated margin (scaled coordinates, trace 9).
+        Required numpy-evaluated margin (scaled coordinates, trace ``dim(zeta)``).
     solver_settings : dict, optional
+    error_model : {"paper", "augmented"}, optional
+        Defaults to the model ``P``'s size implies.
 
     Returns
     -------
@@ -627,9 +687,9 @@ def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=DEFAULT_GAMMA_S, sigma=DEFA
     K_x, K_I = _gains(K_x, K_I)
     min_margin = check_positive("min_margin", min_margin)
     P = np.asarray(P, dtype=float)
-    if P.shape != (N_ERROR, N_ERROR):
-        raise ValueError(f"P must be 5x5, got shape {P.shape}")
-    mats = _vertex_matrices(params, K_x, K_I, P, vertices, gamma_s, sigma, scaled=True)
+    error_model = _error_model_of(P, error_model)
+    n_e = P.shape[0]
+    mats = _vertex_matrices(params, K_x, K_I, P, vertices, gamma_s, sigma, True, error_model)
     n = mats[0].shape[0]
     X = cp.Variable((n, n), symmetric=True)
     t = cp.Variable()
@@ -642,15 +702,15 @@ def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=DEFAULT_GAMMA_S, sigma=DEFA
     settings = dict(_THEOREM2_SETTINGS, **(solver_settings or {}))
     info = _solve_certified(prob, settings)
     X_s = 0.5 * (X.value + X.value.T)
-    D = np.diag(np.r_[np.ones(N_ERROR), np.full(n - N_ERROR, gamma_s ** -0.5)])
+    D = np.diag(np.r_[np.ones(n_e), np.full(n - n_e, gamma_s ** -0.5)])
     X_orig = D @ X_s @ D
-    mats_orig = _vertex_matrices(params, K_x, K_I, P, vertices, gamma_s, sigma, scaled=False)
-    X_cf = closed_form_certificate(P, gamma_s, n - N_ERROR, scaled=True)
+    mats_orig = _vertex_matrices(params, K_x, K_I, P, vertices, gamma_s, sigma, False, error_model)
+    X_cf = closed_form_certificate(P, gamma_s, n - n_e, scaled=True)
     X_cf *= n / np.trace(X_cf)
     cf_margin = float(min(np.linalg.eigvalsh(X_cf)[0], theorem2_margins(X_cf, mats).min()))
     info.update(closed_form_margin=cf_margin, solver_t=float(t.value), cover=cover,
-                n_vertices=len(vertices),
-                normalisation="coordinates [e; W~/sqrt(gamma_s)], trace(X_s) = 9, maximise t")
+                n_vertices=len(vertices), error_model=error_model,
+                normalisation=f"coordinates [e; W~/sqrt(gamma_s)], trace(X_s) = {n}, maximise t")
     # scaled coordinates: margin beyond the solver tolerance
     blocks = {"X_s": X_s}
     blocks.update({f"eq23[v{i}]": A.T @ X_s + X_s @ A for i, A in enumerate(mats)})
@@ -675,22 +735,51 @@ def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=DEFAULT_GAMMA_S, sigma=DEFA
 # --------------------------------------------------------------------------------------
 # Which K the reference model uses (notebook parameter ``gain``)
 # --------------------------------------------------------------------------------------
-def select_gain(gain, params, box, Q_diag=None, R=1.0):
-    """``(K_x, K_I, note)`` for the reference model: a Theorem 1 solve or eq. (32)'s K.
+def select_gain(gain, params, box, Q_diag=None, R=1.0, error_model=None):
+    """``(K_x, K_I, note)`` for the reference model: a Theorem 1 solve, eq. (32), or a given K.
 
     ``gain="synthesized"`` calls :func:`jibcrane_core.lmi.robust_lq_gain` on ``box`` with
     ``Q_diag``/``R`` and raises its :class:`LMICertificationError` if that solve is not
     certified -- no silent fallback. ``"paper"`` returns ``lmi.PAPER_K`` (eq. 32, package
-    sign convention; designed for the paper's unpublished plant parameters).
+    sign convention; designed for the paper's unpublished plant parameters). Five numbers are
+    an explicit ``K = [K_x | K_I]`` of ``u = -K x~``.
+
+    Every gain is checked before it is used: the frozen closed loop ``A(l) - B(l) K`` must be
+    Hurwitz on a 25-point grid of ``box.l_bounds`` (ends included), and with ``error_model``
+    given, the error matrix of that model (:func:`error_matrices`) too.
+
+    Raises
+    ------
+    ValueError
+        ``gain`` malformed, or the gain does not stabilise the loop (the message names
+        ``gain``, the rope length and the largest real part).
     """
     from . import lmi
+    from .model import augmented_state_space
 
-    check_choice("gain", gain, GAIN_CHOICES)
-    if gain == "paper":
+    gain = check_gain("gain", gain)
+    if isinstance(gain, str) and gain == "paper":
         K = np.array(lmi.PAPER_K, dtype=float)
         note = "eq. (32) as printed (u = -K x~)"
-    else:
+    elif isinstance(gain, str):
         res = lmi.robust_lq_gain(params, box, lmi.PAPER_Q_DIAG if Q_diag is None else Q_diag, R)
         K = np.asarray(res.K, dtype=float)
         note = f"Theorem 1 (robust_lq_gain), status {res.info.status}"
+    else:
+        K = np.asarray(gain, dtype=float)
+        note = "given by the reader (u = -K x~)"
+    l0, l1 = check_bounds("l_bounds", box.l_bounds, lower_min=0.0, strict_lower=True)
+    for l in np.unique(np.linspace(l0, l1, 25)):
+        A, B, _, _ = augmented_state_space(params, (l, 0.0, 0.0))
+        worst = float(np.linalg.eigvals(A - B @ K[None, :]).real.max())
+        if worst >= 0:
+            raise ValueError(f"gain: K={np.round(K, 6).tolist()} does not stabilise the frozen "
+                             f"closed loop at l={l:.4g} m (largest real part {worst:.4g} 1/s)")
+        if error_model is not None:
+            A_m = error_matrices(params, K[:4], K[4], l, None, error_model)[0]
+            worst = float(np.linalg.eigvals(A_m).real.max())
+            if worst >= 0:
+                raise ValueError(f"gain: K={np.round(K, 6).tolist()} leaves the {error_model} "
+                                 f"error matrix A_m unstable at l={l:.4g} m (largest real part "
+                                 f"{worst:.4g} 1/s), so eq. (15) has no solution")
     return K[:4].copy(), float(K[4]), note

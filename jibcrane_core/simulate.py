@@ -31,7 +31,10 @@ Control (package convention)
 (the controller uses the linear output on both plants); with MRAC ``u = u_nom - u_ad``,
 ``u_ad = W_hat^T phi(x_s)``, ``phi = [xi, 0, xi', 0]`` (eq. 34), the reference model
 ``x_m' = A_m(l) x_m + B_r r`` (5 states incl. its integrator, :mod:`jibcrane_core.adaptive`)
-and ``W_hat' = -gamma_s phi e^T P B_ad(l) - sigma W_hat`` with ``e = x_m - x~``. Optional
+and ``W_hat' = -gamma_s phi e^T P B(l) - sigma W_hat``; the error is ``e = x_m - x_s`` on the
+4 plant states with ``B = B_s`` (``error_model="paper"``, eq. 14 as printed) or
+``[x_m - x_s; z_m - z]`` with ``B = [B_s; 0]`` (``"augmented"``). The kernel evaluates both as
+``(x_m - x~)^T (P B)`` over 5 entries, the 5th entry of ``P B`` being 0 for ``"paper"``. Optional
 saturation ``|u| <= u_max``. The reference model and ``P B_ad`` are taken from
 :mod:`jibcrane_core.adaptive` (as exact affine functions of ``(l, 1/l)``); the kernel compiles
 ``adaptive.sigma_modification_rate`` (eq. 14) and ``model.accelerations_affine_in_force``
@@ -83,6 +86,7 @@ __all__ = [
     "simulate_batch",
     "step_metrics",
     "METRIC_NAMES",
+    "region_exit",
     "closed_loop_rhs",
     "plant_accelerations",
 ]
@@ -562,7 +566,8 @@ class MRACSetup:
     """Everything the compiled kernel needs for the MRAC law of eqs. (12)-(14).
 
     ``A_m(l) = A_0 + l A_l + (1/l) A_p`` (5x5 reference model with its integrator) and
-    ``P B_ad(l) = PB_0 + (1/l) PB_p``, both exact affine splits of
+    ``P B(l) = PB_0 + (1/l) PB_p`` padded to 5 entries (the 5th is 0 for the ``"paper"``
+    error model), both exact affine splits of
     :func:`jibcrane_core.adaptive.closed_loop_matrices`; ``P`` from eq. (15).
     """
 
@@ -572,6 +577,7 @@ class MRACSetup:
     gamma_s: float = 5.5e-5
     sigma: float = 5e-5
     K: np.ndarray = field(default=None, repr=False)
+    error_model: str = adaptive.DEFAULT_ERROR_MODEL
 
     def with_rates(self, gamma_s=None, sigma=None):
         """The same reference model and P with other adaptation gains."""
@@ -580,18 +586,21 @@ class MRACSetup:
             "sigma", sigma))
 
 
-def mrac_setup(params, K, P, gamma_s=5.5e-5, sigma=5e-5):
-    """Build :class:`MRACSetup` from the gain ``K`` (5,) and the eq. (15) matrix ``P`` (5x5).
+def mrac_setup(params, K, P, gamma_s=5.5e-5, sigma=5e-5, error_model=adaptive.DEFAULT_ERROR_MODEL):
+    """Build :class:`MRACSetup` from the gain ``K`` (5,) and the eq. (15) matrix ``P``.
 
-    The reference-model matrices come from ``adaptive.closed_loop_matrices`` (at three
-    ``(l, p)`` points, the split is exact since it is affine in ``(l, p = 1/l)``); the split is
-    verified against ``adaptive.reference_model`` at another ``l``.
+    ``P`` is 4x4 for ``error_model="paper"`` (``e = x_m - x_s``, law (14) with ``B_s``) and
+    5x5 for ``"augmented"`` (``e = [x_m - x_s; z_m - z]``, ``B_ad = [B_s; 0]``). The
+    reference-model matrices come from ``adaptive.closed_loop_matrices`` (at three ``(l, p)``
+    points, the split is exact since it is affine in ``(l, p = 1/l)``); the split is verified
+    against ``adaptive.reference_model`` at another ``l``.
     """
 
     K = check_vector("K", K, 5)
+    n_e = adaptive.error_dimension(error_model)
     P = np.asarray(P, dtype=float)
-    if P.shape != (5, 5):
-        raise ValueError(f"P must be 5x5 (error state incl. the integrator), got {P.shape}")
+    if P.shape != (n_e, n_e):
+        raise ValueError(f"P must be {n_e}x{n_e} for error_model={error_model!r}, got {P.shape}")
     if not np.allclose(P, P.T, rtol=1e-10, atol=1e-12 * np.abs(P).max()):
         raise ValueError("P must be symmetric")
     if np.linalg.eigvalsh(0.5 * (P + P.T))[0] <= 0:
@@ -612,8 +621,11 @@ def mrac_setup(params, K, P, gamma_s=5.5e-5, sigma=5e-5):
     err_b = np.abs(B_0 + B_p / l_chk - ref.B_ad[:, 0]).max()
     if err > 1e-9 * (1 + np.abs(ref.A_m).max()) or err_b > 1e-12 * (1 + np.abs(ref.B_ad).max()):
         raise RuntimeError(f"reference model is not affine in (l, 1/l): mismatch {err}, {err_b}")
-    return MRACSetup(np.stack([A_0, A_l, A_p]), np.stack([P @ B_0, P @ B_p]), P.copy(),
-                     gamma_s, sigma, K.copy())
+    PB_terms = np.zeros((2, 5))
+    PB_terms[0, :n_e] = P @ B_0[:n_e]
+    PB_terms[1, :n_e] = P @ B_p[:n_e]
+    return MRACSetup(np.stack([A_0, A_l, A_p]), PB_terms, P.copy(), gamma_s, sigma, K.copy(),
+                     error_model)
 
 
 @dataclass(frozen=True)
@@ -711,6 +723,7 @@ class Scenario:
                 "profile": self.profile.as_dict(), "mrac": self.mrac is not None,
                 "gamma_s": None if self.mrac is None else self.mrac.gamma_s,
                 "sigma": None if self.mrac is None else self.mrac.sigma,
+                "error_model": None if self.mrac is None else self.mrac.error_model,
                 "u_max": self.u_max}
 
 
@@ -992,6 +1005,35 @@ def step_metrics(t, y, gamma, u, r, band=0.02, tail=0.25):
     peak_u = np.max(np.abs(u), axis=-1)
     return {"settling_time": t_settle, "overshoot": overshoot, "steady_state_error": ess,
             "iae": iae, "peak_gamma": peak_gamma, "residual_swing": residual, "peak_u": peak_u}
+
+
+def region_exit(t, xi, xi_d, phi1_bounds=adaptive.PAPER_PHI1_BOUNDS,
+                phi3_bounds=adaptive.PAPER_PHI3_BOUNDS):
+    """Whether and when a run left the basis box of eq. (34) on which Theorem 2 is certified.
+
+    Theorem 2 (eq. 35) holds for ``phi1 = xi`` in ``phi1_bounds`` and ``phi3 = xi'`` in
+    ``phi3_bounds``; outside that set the quadratic-stability certificate says nothing.
+    Vectorised over leading axes of ``xi``, ``xi_d`` (samples along the last axis).
+
+    Returns
+    -------
+    dict of arrays
+        ``left`` (bool), ``t_exit`` [s] (first sample outside, NaN if never), ``time_outside``
+        [s] (samples outside times the sampling interval), ``max_abs_xi`` [m],
+        ``max_abs_xi_d`` [m/s].
+    """
+    lo1, hi1 = phi1_bounds
+    lo3, hi3 = phi3_bounds
+    t = np.asarray(t, dtype=float)
+    xi = np.asarray(xi, dtype=float)
+    xi_d = np.asarray(xi_d, dtype=float)
+    outside = (xi < lo1) | (xi > hi1) | (xi_d < lo3) | (xi_d > hi3)
+    left = outside.any(axis=-1)
+    first = np.argmax(outside, axis=-1)
+    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+    return {"left": left, "t_exit": np.where(left, t[first], np.nan),
+            "time_outside": outside.sum(axis=-1) * dt,
+            "max_abs_xi": np.abs(xi).max(axis=-1), "max_abs_xi_d": np.abs(xi_d).max(axis=-1)}
 
 
 # ====================================================================== introspection

@@ -21,6 +21,8 @@ __all__ = [
     "check_count",
     "check_choice",
     "GAIN_CHOICES",
+    "ERROR_MODEL_CHOICES",
+    "check_gain",
     "PLANT_CHOICES",
     "FRICTION_CHOICES",
     "validate_parameters",
@@ -121,8 +123,36 @@ def check_choice(name, value, choices):
 
 # Choices of the string parameters shared by several notebooks.
 GAIN_CHOICES = ("synthesized", "paper")  # Theorem 1 solve, or eq. (32) as printed
+# Tracking error of the adaptive law: eqs. (12)-(16) as printed (4 plant states, 4x4 P), or
+# the exact error of the loop with integrator [x_m - x_s; z_m - z] (5 states, 5x5 P).
+ERROR_MODEL_CHOICES = ("paper", "augmented")
 PLANT_CHOICES = ("linear", "nonlinear")  # eq. (25), or the Lagrange equations
 FRICTION_CHOICES = ("stick-slip", "paper", "tanh", "none")  # see jibcrane_core.friction
+
+
+def check_gain(name, value):
+    """Return a gain choice of :data:`GAIN_CHOICES` or an explicit ``K`` as 5 floats.
+
+    An explicit gain is ``K = [K_x (4) | K_I]`` of ``u = -K x~``; it may arrive as a list or
+    as its text (papermill's ``-p gain "[0.1, -0.2, 0.2, 0.2, -0.03]"``). Whether it
+    stabilises a plant is checked where the plant is known
+    (:func:`jibcrane_core.adaptive.select_gain`).
+    """
+    if isinstance(value, str):
+        text = value.strip()
+        if not text.startswith("["):
+            return check_choice(name, value, GAIN_CHOICES)
+        import ast
+
+        try:
+            value = ast.literal_eval(text)
+        except (ValueError, SyntaxError):
+            raise ValueError(f"{name} must be one of {GAIN_CHOICES} or 5 numbers "
+                             f"[K_1, ..., K_5], got {value!r}") from None
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return check_vector(name, value, 5)
+    raise ValueError(f"{name} must be one of {GAIN_CHOICES} or 5 numbers [K_1, ..., K_5], "
+                     f"got {value!r}")
 
 
 def _check_path(name, value):
@@ -150,7 +180,8 @@ NOTEBOOK_PARAMETER_RULES = {
     "r": check_real,
     "t_final": check_positive,
     "results_path": _check_path,
-    "gain": lambda n, v: check_choice(n, v, GAIN_CHOICES),
+    "gain": check_gain,
+    "error_model": lambda n, v: check_choice(n, v, ERROR_MODEL_CHOICES),
     "plant": lambda n, v: check_choice(n, v, PLANT_CHOICES),
     "friction": lambda n, v: check_choice(n, v, FRICTION_CHOICES),
     "friction_scale": check_nonnegative,

@@ -1,7 +1,8 @@
 """Tests of the adaptive layer: reference model (12), P of (15), the law (13)-(14), Theorem 2.
 
 Gains: the paper's K of eq. (32) (package convention u = -K x~), so these tests do not depend
-on the Theorem 1 solve. Independent routes: the Lyapunov equation (scipy) for a single-point
+on the Theorem 1 solve. Both error models are tested: "paper" (e = x_m - x_s, 4x4 P, B_s, as
+eqs. 12-16 print it) and "augmented" (e = [x_m - x_s; z_m - z], 5x5 P, [B_s; 0]). Independent routes: the Lyapunov equation (scipy) for a single-point
 eq. (15), the block structure of the closed-form certificate, and closed-loop integrations
 (solve_ivp) against equilibria derived by hand from the law.
 """
@@ -21,11 +22,23 @@ L_BOUNDS = (0.1, 0.7)
 L_GRID = np.linspace(*L_BOUNDS, 61)
 
 
+ERROR_MODELS = ("paper", "augmented")
+
+
 @pytest.fixture(scope="module")
 def P_result():
+    """The 5x5 P of the augmented error model (the tests below that use x_m - x~ whole)."""
     from jibcrane_core.model import CraneParameters
 
-    return ad.lyapunov_P(CraneParameters(), K_X, K_I, L_BOUNDS)
+    return ad.lyapunov_P(CraneParameters(), K_X, K_I, L_BOUNDS, error_model="augmented")
+
+
+@pytest.fixture(scope="module")
+def P_results():
+    from jibcrane_core.model import CraneParameters
+
+    return {em: ad.lyapunov_P(CraneParameters(), K_X, K_I, L_BOUNDS, error_model=em)
+            for em in ERROR_MODELS}
 
 
 # ---------------------------------------------------------------- reference model
@@ -102,72 +115,124 @@ def test_P_inequality_holds_on_interior_grid(P_result, params):
     assert ad.lyapunov_margins(params, K_X, K_I, P_result.P, L_GRID).min() > 0.99
 
 
-def test_P_single_point_equals_lyapunov_equation(params):
+@pytest.mark.parametrize("error_model", ERROR_MODELS)
+def test_P_single_point_equals_lyapunov_equation(params, error_model):
     # with one A_m, min trace(P) s.t. A^T P + P A <= -I is the Lyapunov solution (= -I)
     l = 0.45
-    res = ad.lyapunov_P(params, K_X, K_I, (l, l))
-    A_m = ad.reference_model(params, K_X, K_I, l).A_m
-    P_lyap = scipy.linalg.solve_continuous_lyapunov(A_m.T, -np.eye(5))
+    res = ad.lyapunov_P(params, K_X, K_I, (l, l), error_model=error_model)
+    ref = ad.reference_model(params, K_X, K_I, l)
+    A_m = ref.A_m_plant if error_model == "paper" else ref.A_m
+    n = A_m.shape[0]
+    assert res.P.shape == (n, n) and n == ad.error_dimension(error_model)
+    P_lyap = scipy.linalg.solve_continuous_lyapunov(A_m.T, -np.eye(n))
     assert_allclose(res.P, P_lyap, rtol=1e-5, atol=1e-5 * np.abs(P_lyap).max())
+    assert res.info["error_model"] == error_model
 
 
-def test_P_scales_with_Q(params, P_result):
-    res = ad.lyapunov_P(params, K_X, K_I, L_BOUNDS, Q=3.0 * np.eye(5))
-    assert_allclose(res.P, 3.0 * P_result.P, rtol=1e-5, atol=1e-5 * np.abs(P_result.P).max())
+def test_paper_error_matrices_are_the_plant_block(params):
+    for l in (0.1, 0.33, 0.7):
+        A4, B4 = ad.error_matrices(params, K_X, K_I, l, error_model="paper")
+        A_s, B_s = plant_state_space(params, (l, 0.0, 0.0))
+        assert_allclose(A4, A_s - B_s @ K_X[None, :], atol=1e-13)
+        assert_allclose(B4, B_s, atol=1e-14)
+        A5, B5 = ad.error_matrices(params, K_X, K_I, l, error_model="augmented")
+        assert_allclose(A5, ad.reference_model(params, K_X, K_I, l).A_m, atol=1e-12)
+    with pytest.raises(ValueError, match="error_model"):
+        ad.error_matrices(params, K_X, K_I, 0.3, error_model="4-state")
+
+
+def test_paper_P_endpoints_certify_the_interval(params, P_results):
+    # the 4x4 A_m is affine in p = 1/l alone, so the end points cover the whole interval
+    P = P_results["paper"].P
+    assert ad.lyapunov_margins(params, K_X, K_I, P, L_GRID, error_model="paper").min() > 0.999
+    l_c, p_c = ad.l_cover_points(L_BOUNDS, "triangle")[2]
+    A_c = ad.error_matrices(params, K_X, K_I, l_c, p_c, "paper")[0]
+    A_mid = ad.error_matrices(params, K_X, K_I, 1.0 / p_c, None, "paper")[0]
+    assert_allclose(A_c, A_mid, atol=1e-12)  # l does not enter: only p matters
+
+
+@pytest.mark.parametrize("error_model", ERROR_MODELS)
+def test_P_scales_with_Q(params, P_results, error_model):
+    n = ad.error_dimension(error_model)
+    ref = P_results[error_model].P
+    res = ad.lyapunov_P(params, K_X, K_I, L_BOUNDS, Q=3.0 * np.eye(n), error_model=error_model)
+    # the optimal value scales exactly (solver gap 1e-7); the minimiser sits on a flat face of
+    # the two-vertex problem for the 4x4 model, so entries agree only to ~3e-4 of the largest
+    assert_allclose(np.trace(res.P), 3.0 * np.trace(ref), rtol=1e-6)
+    assert_allclose(res.P, 3.0 * ref, rtol=0, atol=1e-3 * np.abs(ref).max())
 
 
 def test_P_triangle_cover_certifies_interior(params):
-    res = ad.lyapunov_P(params, K_X, K_I, L_BOUNDS, cover="triangle")
+    res = ad.lyapunov_P(params, K_X, K_I, L_BOUNDS, cover="triangle", error_model="augmented")
     assert len(res.margins) == 3 and res.margins.min() > 0.99
     assert ad.lyapunov_margins(params, K_X, K_I, res.P, L_GRID).min() > 0.99
 
 
-def test_P_refuses_unstable_gain(params):
-    with pytest.raises(ValueError, match="Hurwitz"):
-        ad.lyapunov_P(params, -K_X, K_I, L_BOUNDS)
+@pytest.mark.parametrize("error_model", ERROR_MODELS)
+def test_P_refuses_unstable_gain(params, error_model):
+    with pytest.raises(ValueError, match="gain: .*Hurwitz"):
+        ad.lyapunov_P(params, -K_X, K_I, L_BOUNDS, error_model=error_model)
+
+
+def test_P_shape_must_match_error_model(params, P_results):
+    with pytest.raises(ValueError, match="P must be 5x5 for error_model='augmented'"):
+        ad.theorem2_vertex_lmi(params, K_X, K_I, P_results["paper"].P, error_model="augmented")
 
 
 # ---------------------------------------------------------------- Theorem 2
-def test_closed_form_certificate_cancels_cross_terms_at_every_vertex(P_result, params):
-    P, g, s = P_result.P, ad.DEFAULT_GAMMA_S, ad.DEFAULT_SIGMA
+@pytest.mark.parametrize("error_model", ERROR_MODELS)
+def test_closed_form_certificate_cancels_cross_terms_at_every_vertex(P_results, params, error_model):
+    P, g, s = P_results[error_model].P, ad.DEFAULT_GAMMA_S, ad.DEFAULT_SIGMA
+    n = P.shape[0]
     verts = ad.theorem2_vertices()
     assert verts.shape == (8, 4)
     X = ad.closed_form_certificate(P, g)
-    assert_allclose(np.diag(X)[5:], 1.0 / g)
+    assert_allclose(np.diag(X)[n:], 1.0 / g)
     for phi1, phi3, l, p in verts:
-        A_m, B_ad = ad.closed_loop_matrices(params, K_X, K_I, l, p)
-        Abar = ad.error_system_matrix(A_m, B_ad, P, [phi1, 0, phi3, 0], g, s)
+        A_m, B_e = ad.error_matrices(params, K_X, K_I, l, p, error_model)
+        Abar = ad.error_system_matrix(A_m, B_e, P, [phi1, 0, phi3, 0], g, s)
         lhs = Abar.T @ X + X @ Abar
         expected = scipy.linalg.block_diag(A_m.T @ P + P @ A_m, -2 * s / g * np.eye(4))
         assert_allclose(lhs, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
         assert np.linalg.eigvalsh(lhs)[-1] < 0
         # planted bug: a law using B_s at another rope length breaks the cancellation
-        _, B_wrong = ad.closed_loop_matrices(params, K_X, K_I, 0.4)
-        top = np.block([[A_m, B_ad @ np.array([[phi1, 0, phi3, 0]])],
+        _, B_wrong = ad.error_matrices(params, K_X, K_I, 0.4, None, error_model)
+        top = np.block([[A_m, B_e @ np.array([[phi1, 0, phi3, 0]])],
                         [-g * np.array([[phi1], [0], [phi3], [0]]) @ B_wrong.T @ P, -s * np.eye(4)]])
         if l != 0.4:
-            assert np.abs((top.T @ X + X @ top)[:5, 5:]).max() > 1e-3
+            assert np.abs((top.T @ X + X @ top)[:n, n:]).max() > 1e-3
 
 
-def test_theorem2_lmi_certified_and_not_worse_than_closed_form(P_result, params):
-    res = ad.theorem2_vertex_lmi(params, K_X, K_I, P_result.P)
+@pytest.mark.parametrize("error_model", ERROR_MODELS)
+def test_theorem2_lmi_certified_and_not_worse_than_closed_form(P_results, params, error_model):
+    P = P_results[error_model].P
+    n = P.shape[0] + 4
+    res = ad.theorem2_vertex_lmi(params, K_X, K_I, P, error_model=error_model)
     assert res.info["n_vertices"] == 8 and res.info["status"] == "optimal"
+    assert res.info["error_model"] == error_model and res.X.shape == (n, n)
     assert res.vertex_margins.min() > 0 and res.vertex_margins_original.min() > 0
     assert np.linalg.eigvalsh(res.X)[0] > 0
-    assert_allclose(np.trace(res.X_scaled), 9.0, rtol=1e-7)
-    # the closed-form point (trace 9) is feasible, so the optimum is at least as good
+    assert_allclose(np.trace(res.X_scaled), n, rtol=1e-7)
+    # the closed-form point (same trace) is feasible, so the optimum is at least as good
     assert res.margin >= res.closed_form_margin * (1 - 1e-6)
-    # closed-form margin: 9/(trace P + 4) * 2 sigma (the W~ block limits it)
-    cf = 9.0 / (np.trace(P_result.P) + 4.0) * 2 * ad.DEFAULT_SIGMA
+    # closed-form margin: n/(trace P + 4) * 2 sigma (the W~ block limits it)
+    cf = n / (np.trace(P) + 4.0) * 2 * ad.DEFAULT_SIGMA
     assert_allclose(res.closed_form_margin, cf, rtol=1e-6)
     # the decay of W~ orthogonal to phi is exactly sigma: no certificate beats ~2 sigma scale
     assert res.margin < 2 * ad.DEFAULT_SIGMA
+    # the solver's X re-evaluated here, at every vertex, in the paper's coordinates
+    for phi1, phi3, l, p in res.vertices:
+        A_m, B_e = ad.error_matrices(params, K_X, K_I, l, p, error_model)
+        Abar = ad.error_system_matrix(A_m, B_e, P, [phi1, 0, phi3, 0])
+        assert np.linalg.eigvalsh(Abar.T @ res.X + res.X @ Abar)[-1] < 0
 
 
 def test_theorem2_fails_without_sigma(P_result, params):
     # sigma = 0: W~ directions orthogonal to phi are undamped -> no strict certificate
     with pytest.raises(LMICertificationError):
         ad.theorem2_vertex_lmi(params, K_X, K_I, P_result.P, sigma=0.0)
+    with pytest.raises(LMICertificationError):
+        ad.theorem2_vertex_lmi(params, K_X, K_I, ad.lyapunov_P(params, K_X, K_I).P, sigma=0.0)
 
 
 @pytest.mark.parametrize("kwargs, name", [
@@ -207,10 +272,16 @@ def test_basis_and_law_vectorised(rng):
 
 
 def _closed_loop(params, P, gamma_s, sigma, W, r_of_t, t_final, l=0.4):
-    """Plant with matched uncertainty W^T phi, reference model, law (14); frozen l."""
+    """Plant with matched uncertainty W^T phi, reference model, law (14); frozen l.
+
+    ``P`` 5x5: augmented error x_m - x~ with B_ad; 4x4: the paper's x_m - x_s with B_s
+    (written as a 5-vector P B with a zero last entry).
+    """
     A, B, B_r, _ = augmented_state_space(params, (l, 0.0, 0.0))
     ref = ad.reference_model(params, K_X, K_I, l)
-    PB = P @ ref.B_ad[:, 0]
+    n = P.shape[0]
+    PB = np.zeros(5)
+    PB[:n] = P @ ref.B_ad[:n, 0]
 
     def rhs(t, s):
         x, xm, W_hat = s[:5], s[5:10], s[10:]
@@ -229,10 +300,14 @@ def _closed_loop(params, P, gamma_s, sigma, W, r_of_t, t_final, l=0.4):
 W_TRUE = np.array([0.04, 0.5, -0.2, -0.3])  # W_2, W_4 multiply phi_2 = phi_4 = 0
 
 
-def test_law_converges_to_true_W_with_persistent_excitation(P_result, params):
+@pytest.mark.parametrize("error_model", ERROR_MODELS)
+def test_law_converges_to_true_W_with_persistent_excitation(P_results, params, error_model):
     # sigma = 0, r = two sinusoids: phi = [xi, 0, xi', 0] is persistently exciting in (1, 3)
-    final, _ = _closed_loop(params, P_result.P, 1e-2, 0.0, W_TRUE,
-                            lambda t: 0.4 * np.sin(0.3 * t) + 0.3 * np.sin(0.9 * t), 60.0)
+    # the 4-state error also carries the integrator mismatch -B_s K_I (z_m - z), which slows
+    # the convergence: 300 s instead of 60 s at the same gain
+    t_final = 300.0 if error_model == "paper" else 60.0
+    final, _ = _closed_loop(params, P_results[error_model].P, 1e-2, 0.0, W_TRUE,
+                            lambda t: 0.4 * np.sin(0.3 * t) + 0.3 * np.sin(0.9 * t), t_final)
     W_hat = final[10:]
     assert_allclose(W_hat[[0, 2]], W_TRUE[[0, 2]], atol=2e-3)
     assert_allclose(W_hat[[1, 3]], 0.0, atol=1e-12)  # no excitation, no sigma: never moves
@@ -251,3 +326,23 @@ def test_law_sigma_biased_equilibrium(P_result, params):
     assert_allclose(final[10:], [c / (1 + c) * W_TRUE[0], 0, 0, 0], rtol=1e-4, atol=1e-7)
     assert_allclose(final[:4], [r0, 0, 0, 0], atol=1e-7)
     assert_allclose(final[5:9], [r0, 0, 0, 0], atol=1e-7)
+
+
+# ---------------------------------------------------------------- the gain parameter
+def test_select_gain_accepts_an_explicit_K_and_refuses_bad_ones(params):
+    from jibcrane_core.model import UncertaintyBox
+
+    box = UncertaintyBox()
+    K_x, K_I, note = ad.select_gain(list(PAPER_K), params, box, error_model="paper")
+    assert_allclose(np.r_[K_x, K_I], PAPER_K, rtol=0, atol=0) and "reader" in note
+    # the same K typed as papermill's -p passes it (text)
+    K_x2, K_I2, _ = ad.select_gain(str(list(PAPER_K)), params, box)
+    assert_allclose(np.r_[K_x2, K_I2], PAPER_K)
+    with pytest.raises(ValueError, match="^gain must have exactly 5 values"):
+        ad.select_gain([1, 2, 3], params, box)
+    with pytest.raises(ValueError, match="^gain: .*does not stabilise the frozen closed loop"):
+        ad.select_gain(list(-PAPER_K), params, box)
+    with pytest.raises(ValueError, match="^gain must be one of"):
+        ad.select_gain("lqr", params, box)
+    with pytest.raises(ValueError, match=r"^gain\[4\] must be finite"):
+        ad.select_gain([0.1, 0.3, 0.1, 0.1, float("nan")], params, box)

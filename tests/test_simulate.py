@@ -10,8 +10,8 @@ from jibcrane_core import adaptive, model
 from jibcrane_core.model import CraneParameters, UncertaintyBox, augmented_state_space
 from jibcrane_core.simulate import (
     HoistProfile, Scenario, SimulationDivergedError, UnstableGainError, check_gain_choice,
-    check_plant, closed_loop_rhs, mrac_setup, plant_accelerations, simulate, simulate_batch,
-    step_metrics,
+    check_plant, closed_loop_rhs, mrac_setup, plant_accelerations, region_exit, simulate,
+    simulate_batch, step_metrics,
 )
 
 Q5 = np.diag([2000.0, 500.0, 100.0, 100.0, 100.0])  # eq. (31), first five entries
@@ -19,12 +19,23 @@ Q5 = np.diag([2000.0, 500.0, 100.0, 100.0, 100.0])  # eq. (31), first five entri
 
 @pytest.fixture(scope="session")
 def mrac_ingredients():
-    """Development gain (control.lqr at l = 0.4, eq. (31) Q, R = 1) and a Lyapunov P."""
+    """Development gain (control.lqr at l = 0.4, eq. (31) Q, R = 1) and a 5x5 Lyapunov P
+    (augmented error model)."""
     params = CraneParameters()
     A, B, _, _ = augmented_state_space(params, (0.4, 0.0, 0.0))
     K = control.lqr(A, B, Q5, 1.0)[0][0]
     P = scipy.linalg.solve_continuous_lyapunov((A - B @ K[None]).T, -np.eye(5))
-    return K, mrac_setup(params, K, P)
+    return K, mrac_setup(params, K, P, error_model="augmented")
+
+
+@pytest.fixture(scope="session")
+def mrac_paper_setup(mrac_ingredients):
+    """The same gain with the paper's error model: 4x4 P of A_s - B_s K_x at l = 0.4."""
+    params = CraneParameters()
+    K, _ = mrac_ingredients
+    A_m4 = adaptive.error_matrices(params, K[:4], K[4], 0.4, error_model="paper")[0]
+    P4 = scipy.linalg.solve_continuous_lyapunov(A_m4.T, -np.eye(4))
+    return mrac_setup(params, K, P4, error_model="paper")
 
 
 def test_friction_free_linear_run_matches_matrix_exponential(params, mrac_ingredients):
@@ -89,9 +100,14 @@ def test_nonlinear_plant_matches_linear_for_small_swings(params, mrac_ingredient
             assert rel > 3e-3  # at 0.3 rad the nonlinearity shows: the check is not vacuous
 
 
-def test_mrac_right_hand_side_is_the_adaptive_module_law(params, mrac_ingredients, rng):
+@pytest.mark.parametrize("error_model", ["augmented", "paper"])
+def test_mrac_right_hand_side_is_the_adaptive_module_law(params, mrac_ingredients, mrac_paper_setup,
+                                                         rng, error_model):
     K, setup = mrac_ingredients
-    setup = setup.with_rates(gamma_s=0.7, sigma=0.03)
+    setup = (setup if error_model == "augmented" else mrac_paper_setup).with_rates(
+        gamma_s=0.7, sigma=0.03)
+    n = adaptive.error_dimension(error_model)
+    assert setup.error_model == error_model and setup.P.shape == (n, n)
     sc = Scenario(K, r=0.4, plant="nonlinear", friction="stick-slip", mrac=setup)
     for _ in range(5):
         s = rng.normal(size=14) * 0.2
@@ -102,19 +118,60 @@ def test_mrac_right_hand_side_is_the_adaptive_module_law(params, mrac_ingredient
         x_s, x_m, W = s[:5], s[5:10], s[10:]
         phi = adaptive.basis_phi(x_s)
         u_ad = adaptive.adaptive_input(W, phi)
-        PB = setup.P @ ref.B_ad[:, 0]
+        # eq. (14): e = x_m - x_s (paper, B_s) or [x_m - x_s; z_m - z] (augmented, [B_s; 0])
+        PB = setup.P @ ref.B_ad[:n, 0]
         assert_allclose(aux["u_ad"], u_ad, rtol=1e-12)
         assert_allclose(aux["u"], -K @ x_s - u_ad, rtol=1e-12)
         assert_allclose(ds[5:10], adaptive.reference_model_rhs(ref, x_m, 0.4), rtol=1e-10,
                         atol=1e-12)
-        assert_allclose(ds[10:], adaptive.adaptive_law_rate(W, phi, x_m - x_s, PB, 0.7, 0.03),
-                        rtol=1e-10, atol=1e-15)
+        assert_allclose(ds[10:], adaptive.adaptive_law_rate(W, phi, (x_m - x_s)[:n], PB, 0.7,
+                                                            0.03), rtol=1e-10, atol=1e-15)
         # plant rows: Lagrange equations with the sliding friction
         Fn = aux["friction"]
         acc = model.nonlinear_accelerations(params, s[:2], s[2:4], (l, aux["l_d"], aux["l_dd"]),
                                             params.k_t * aux["u"] - Fn)
         assert_allclose(ds[2:4], acc, rtol=1e-12)
         assert_allclose(ds[4], 0.4 - (s[0] - l * s[1]), rtol=1e-12)
+
+
+@pytest.mark.parametrize("error_model", ["augmented", "paper"])
+def test_mrac_without_uncertainty_leaves_the_lq_response_unchanged(params, mrac_ingredients,
+                                                                 mrac_paper_setup, error_model):
+    # W = 0 (no friction), linear plant, constant l: the plant is the reference model, so
+    # e = 0 and W_hat = 0 for all time, for either error model, at any adaptation rate
+    K, setup = mrac_ingredients
+    setup = setup if error_model == "augmented" else mrac_paper_setup
+    profile = HoistProfile.constant(0.4)
+    runs = simulate_batch(params, [
+        Scenario(K, r=0.5, plant="linear", friction="none", profile=profile),
+        Scenario(K, r=0.5, plant="linear", friction="none", profile=profile,
+                 mrac=setup.with_rates(gamma_s=50.0, sigma=5e-5))], 10.0, dt_out=0.05)
+    assert runs.ok.all()
+    assert_allclose(runs.data[1, :5], runs.data[0, :5], rtol=0, atol=1e-12)
+    assert np.abs(runs.channel("W1")[1]).max() < 1e-12
+    # with friction the same law does act (the test above could not pass by a dead law)
+    fr = simulate(params, Scenario(K, r=0.5, plant="linear", friction="stick-slip",
+                                   profile=profile, mrac=setup.with_rates(gamma_s=50.0)), 10.0)
+    assert np.abs(fr["W3"]).max() > 1e-4
+
+
+def test_mrac_setup_checks_P_against_the_error_model(params, mrac_ingredients):
+    K, setup = mrac_ingredients
+    with pytest.raises(ValueError, match="P must be 4x4 for error_model='paper'"):
+        mrac_setup(params, K, setup.P, error_model="paper")
+    with pytest.raises(ValueError, match="error_model must be one of"):
+        mrac_setup(params, K, setup.P, error_model="5-state")
+
+
+def test_region_exit_reports_first_time_outside_the_theorem2_box():
+    t = np.linspace(0.0, 10.0, 101)
+    xi = np.where(t > 4.0, 1.2, 0.5)          # leaves |xi| <= 1.1 at t = 4.1
+    xi_d = np.where((t > 2.0) & (t < 2.35), -0.4, 0.0)   # leaves |xi'| <= 0.3 at t = 2.1
+    out = region_exit(t, np.stack([xi, 0 * xi]), np.stack([xi_d, 0 * xi]))
+    assert out["left"].tolist() == [True, False]
+    assert_allclose(out["t_exit"][0], 2.1) and np.isnan(out["t_exit"][1])
+    assert_allclose(out["time_outside"][0], 0.1 * (3 + 60))
+    assert_allclose(out["max_abs_xi"], [1.2, 0.0])
 
 
 def test_unstable_gain_and_divergence_raise_clear_errors(params, mrac_ingredients):
