@@ -336,7 +336,7 @@ def test_select_gain_accepts_an_explicit_K_and_refuses_bad_ones(params):
     K_x, K_I, note = ad.select_gain(list(PAPER_K), params, box, error_model="paper")
     assert_allclose(np.r_[K_x, K_I], PAPER_K, rtol=0, atol=0) and "reader" in note
     # the same K typed as papermill's -p passes it (text)
-    K_x2, K_I2, _ = ad.select_gain(str(list(PAPER_K)), params, box)
+    K_x2, K_I2, _ = ad.select_gain(str(np.asarray(PAPER_K).tolist()), params, box)
     assert_allclose(np.r_[K_x2, K_I2], PAPER_K)
     with pytest.raises(ValueError, match="^gain must have exactly 5 values"):
         ad.select_gain([1, 2, 3], params, box)
