@@ -83,6 +83,7 @@ __all__ = [
     "Theorem2Result",
     "theorem2_vertex_lmi",
     "select_gain",
+    "adaptation_rate_normalisations",
 ]
 
 DEFAULT_GAMMA_S = 5.5e-5  # adaptive gain of section 3
@@ -423,6 +424,33 @@ def lyapunov_margins(params, K_x, K_I, P, l_values, p_values=None, error_model=N
     return np.array(out)
 
 
+def _min_trace_common_P(A_list, Q, trace_weights, solver_settings=None):
+    """Solve ``min sum_i w_i P_ii`` s.t. ``A^T P + P A <= -Q`` for every ``A`` (Clarabel).
+
+    Solved after the diagonal congruence ``P = T P_hat T`` with ``T^2`` the diagonal of the
+    mean Lyapunov solution: same feasible set and optimum, but ``P_hat`` has ~unit diagonal
+    (the common ``P`` spans ~3 decades with a fast loop pole, which Clarabel otherwise ends
+    "inaccurate"). The caller certifies the returned ``P``.
+    """
+    import cvxpy as cp
+
+    n = Q.shape[0]
+    P_lyap = sum(scipy.linalg.solve_continuous_lyapunov(A.T, -Q) for A in A_list) / len(A_list)
+    T = np.sqrt(np.diag(P_lyap))
+    Tinv = 1.0 / T
+    P_hat = cp.Variable((n, n), symmetric=True)
+    Q_hat = Tinv[:, None] * Q * Tinv[None, :]
+    cons = []
+    for A_m in A_list:
+        A_hat = T[:, None] * A_m * Tinv[None, :]
+        M = A_hat.T @ P_hat + P_hat @ A_hat
+        cons.append(0.5 * (M + M.T) << -Q_hat)
+    w = np.asarray(trace_weights, dtype=float) * T ** 2
+    prob = cp.Problem(cp.Minimize(cp.sum(cp.multiply(w / w.max(), cp.diag(P_hat)))), cons)
+    info = _solve_certified(prob, dict(_P_SETTINGS, **(solver_settings or {})))
+    return T[:, None] * P_hat.value * T[None, :], info
+
+
 def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
                min_margin=1e-8, solver_settings=None, error_model=DEFAULT_ERROR_MODEL):
     """Common ``P > 0`` of eq. (15) for ``A_m(l)`` at the rope-length vertices, by an LMI.
@@ -481,23 +509,7 @@ def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
             raise ValueError(f"gain: A_m ({error_model} error model) is not Hurwitz at "
                              f"(l, p)=({l:.6g}, {p:.6g}); the gain does not stabilise the "
                              "reference model there and eq. (15) has no solution")
-    # Diagonal congruence P = T P_hat T with T^2 = diag of the Lyapunov solutions at the
-    # points: same feasible set and optimum, but P_hat has ~unit diagonal (the common P
-    # spans ~3 decades with a fast loop pole, which Clarabel otherwise ends "inaccurate").
-    P_lyap = sum(scipy.linalg.solve_continuous_lyapunov(A.T, -Q) for A in A_list) / len(A_list)
-    T = np.sqrt(np.diag(P_lyap))
-    Tinv = 1.0 / T
-    P_hat = cp.Variable((n, n), symmetric=True)
-    Q_hat = Tinv[:, None] * Q * Tinv[None, :]
-    cons = []
-    for A_m in A_list:
-        A_hat = T[:, None] * A_m * Tinv[None, :]
-        M = A_hat.T @ P_hat + P_hat @ A_hat
-        cons.append(0.5 * (M + M.T) << -Q_hat)
-    prob = cp.Problem(cp.Minimize(cp.sum(cp.multiply(T ** 2, cp.diag(P_hat)))), cons)
-    settings = dict(_P_SETTINGS, **(solver_settings or {}))
-    info = _solve_certified(prob, settings)
-    P = T[:, None] * P_hat.value * T[None, :]
+    P, info = _min_trace_common_P(A_list, Q, np.ones(n), solver_settings)
     P_val = 0.5 * (P + P.T)
     blocks = {"P": P_val}
     signs = {"P": 1}
@@ -516,6 +528,69 @@ def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
     info.update(margins=cert, lmi_margin=float(-min(cert.values())))
     return LyapunovPResult(P=P_val, points=points, margins=margins,
                            p_margin=float(margins.min()), info=info)
+
+
+def adaptation_rate_normalisations(params, K_x, K_I, l_bounds=(0.1, 0.7), gamma_s=DEFAULT_GAMMA_S,
+                                   error_model=DEFAULT_ERROR_MODEL, xi_scales=(10.0, 100.0, 1000.0),
+                                   u_scales=(1000.0,)):
+    """``gamma_s * |P B|`` of the law (14) under several normalisations of ``P`` (eq. 15).
+
+    Eq. (15) fixes ``P`` only up to scale, and the law (14) uses ``gamma_s P``, so the effect
+    of a printed ``gamma_s`` depends on a choice the paper does not state. Rows:
+
+    * ``"decay <= -I, min trace (book)"``: :func:`lyapunov_P` (common to both ``l`` ends);
+    * ``"P >= I"``: the same ``P`` scaled to ``lambda_min(P) = 1``;
+    * ``"Lyapunov Q_m = I at l = ..."``: ``A_m(l)^T P + P A_m(l) = -I`` at each end alone;
+    * ``"xi in 1/s m"`` (``s`` in ``xi_scales``) and ``"u in 1/c A"`` (``c`` in ``u_scales``):
+      the law written with ``P`` normalised ``<= -I`` in those units, mapped back to SI. With
+      ``x' = T x``, ``u' = c u``, ``phi' = T_phi phi`` the SI law is
+      ``W_hat' = -gamma_s (T_phi^2 / c^2) phi e^T P_T B`` with ``P_T`` the book's ``P`` for
+      the decay weight ``T^T T``; the reported rate is that of ``phi_1 = xi``.
+
+    Returns
+    -------
+    list of dict
+        ``normalisation``, ``rate_l_min``, ``rate_l_max`` (``gamma_s |P B(l)|`` at the ends,
+        SI units), ``factor`` (ratio to the book's row at ``l_min``), ``lambda_min_P``,
+        ``lambda_max_P``.
+    """
+    K_x, K_I = _gains(K_x, K_I)
+    gamma_s = check_positive("gamma_s", gamma_s)
+    n = error_dimension(error_model)
+    l0, l1 = check_bounds("l_bounds", l_bounds, lower_min=0.0, strict_lower=True)
+    B = [error_matrices(params, K_x, K_I, l, None, error_model)[1][:, 0] for l in (l0, l1)]
+
+    def row(name, P, weight=1.0):
+        rates = [weight * gamma_s * float(np.linalg.norm(P @ b)) for b in B]
+        ev = np.linalg.eigvalsh(P)
+        return {"normalisation": name, "rate_l_min": rates[0], "rate_l_max": rates[1],
+                "lambda_min_P": float(ev[0]), "lambda_max_P": float(ev[-1])}
+
+    P_book = lyapunov_P(params, K_x, K_I, (l0, l1), error_model=error_model).P
+    rows = [row("decay <= -I, min trace (book)", P_book),
+            row("P >= I (book's P / lambda_min)", P_book / np.linalg.eigvalsh(P_book)[0])]
+    for l in sorted({l0, l1}):
+        A_m = error_matrices(params, K_x, K_I, l, None, error_model)[0]
+        rows.append(row(f"Lyapunov Q_m = I at l = {l:g} m",
+                        scipy.linalg.solve_continuous_lyapunov(A_m.T, -np.eye(n))))
+    A_ends = [error_matrices(params, K_x, K_I, l, None, error_model)[0] for l in (l0, l1)]
+    for s_xi in xi_scales:
+        # min trace(P') s.t. A'^T P' + P' A' <= -I in the new units, A' = T A T^-1; in SI
+        # P_T = T P' T: A^T P_T + P_T A <= -T^T T, minimising sum_i (P_T)_ii / t_i^2
+        t = np.ones(n)
+        t[[0, 2]] = check_positive("xi_scales", s_xi)
+        P_T, info = _min_trace_common_P(A_ends, np.diag(t ** 2), 1.0 / t ** 2)
+        P_T = 0.5 * (P_T + P_T.T)
+        certify_lmis({"P": P_T, **{f"eq15[l={l:g}]": A.T @ P_T + P_T @ A
+                                   for l, A in zip((l0, l1), A_ends)}},
+                     {"P": 1, **{f"eq15[l={l:g}]": -1 for l in (l0, l1)}}, tol=0.0,
+                     rel_tol=1e-9, status=info["status"], context=f"eq. (15), xi in 1/{s_xi:g} m")
+        rows.append(row(f"xi in 1/{s_xi:g} m", P_T, weight=s_xi ** 2))
+    for c in u_scales:
+        rows.append(row(f"u in 1/{c:g} A", P_book, weight=1.0 / check_positive("u_scales", c) ** 2))
+    for r in rows:
+        r["factor"] = r["rate_l_min"] / rows[0]["rate_l_min"]
+    return rows
 
 
 # --------------------------------------------------------------------------------------

@@ -346,3 +346,24 @@ def test_select_gain_accepts_an_explicit_K_and_refuses_bad_ones(params):
         ad.select_gain("lqr", params, box)
     with pytest.raises(ValueError, match=r"^gain\[4\] must be finite"):
         ad.select_gain([0.1, 0.3, 0.1, 0.1, float("nan")], params, box)
+
+
+def test_adaptation_rate_normalisations_against_closed_forms(params):
+    rows = {r["normalisation"]: r for r in ad.adaptation_rate_normalisations(
+        params, K_X, K_I, L_BOUNDS, gamma_s=2e-3, error_model="paper", xi_scales=(10.0,))}
+    book = rows["decay <= -I, min trace (book)"]
+    P = ad.lyapunov_P(params, K_X, K_I, L_BOUNDS, error_model="paper").P
+    B0 = ad.error_matrices(params, K_X, K_I, 0.1, error_model="paper")[1][:, 0]
+    assert_allclose(book["rate_l_min"], 2e-3 * np.linalg.norm(P @ B0), rtol=1e-12)
+    # P >= I is the book's P divided by its smallest eigenvalue
+    assert_allclose(rows["P >= I (book's P / lambda_min)"]["factor"], 1 / np.linalg.eigvalsh(P)[0],
+                    rtol=1e-9)
+    # a single-end Lyapunov equation against scipy
+    A0 = ad.error_matrices(params, K_X, K_I, 0.1, error_model="paper")[0]
+    P0 = scipy.linalg.solve_continuous_lyapunov(A0.T, -np.eye(4))
+    assert_allclose(rows["Lyapunov Q_m = I at l = 0.1 m"]["rate_l_min"],
+                    2e-3 * np.linalg.norm(P0 @ B0), rtol=1e-9)
+    # u in mA: the law's rate in SI falls by c^2 exactly
+    assert_allclose(rows["u in 1/1000 A"]["factor"], 1e-6, rtol=1e-12)
+    # xi in dm: the P of the new units mapped back is feasible for eq. (15) in SI
+    assert rows["xi in 1/10 m"]["factor"] > 100
