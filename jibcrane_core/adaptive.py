@@ -581,10 +581,13 @@ def adaptation_rate_normalisations(params, K_x, K_I, l_bounds=(0.1, 0.7), gamma_
         t[[0, 2]] = check_positive("xi_scales", s_xi)
         P_T, info = _min_trace_common_P(A_ends, np.diag(t ** 2), 1.0 / t ** 2)
         P_T = 0.5 * (P_T + P_T.T)
-        certify_lmis({"P": P_T, **{f"eq15[l={l:g}]": A.T @ P_T + P_T @ A
-                                   for l, A in zip((l0, l1), A_ends)}},
-                     {"P": 1, **{f"eq15[l={l:g}]": -1 for l in (l0, l1)}}, tol=0.0,
-                     rel_tol=1e-9, status=info["status"], context=f"eq. (15), xi in 1/{s_xi:g} m")
+        # certified in the new units, where the LMI is O(1): P' > 0, A'^T P' + P' A' < 0
+        P_new = P_T / np.outer(t, t)
+        A_new = [A * t[:, None] / t[None, :] for A in A_ends]
+        certify_lmis({"P": P_new, **{f"eq15[l={l:g}]": A.T @ P_new + P_new @ A
+                                     for l, A in zip((l0, l1), A_new)}},
+                     {"P": 1, **{f"eq15[l={l:g}]": -1 for l in (l0, l1)}}, tol=1e-8,
+                     status=info["status"], context=f"eq. (15), xi in 1/{s_xi:g} m")
         rows.append(row(f"xi in 1/{s_xi:g} m", P_T, weight=s_xi ** 2))
     for c in u_scales:
         rows.append(row(f"u in 1/{c:g} A", P_book, weight=1.0 / check_positive("u_scales", c) ** 2))

@@ -1,14 +1,15 @@
 """Shared plotting helpers for the closed-loop figures (paper Figs. 3-4 style).
 
 The paper draws LQ + MRAC solid and LQ only dotted; :func:`paper_pair` does that on one axis.
-:func:`metrics_table` formats :func:`jibcrane_core.simulate.step_metrics` results as text.
+:func:`metrics_table` formats :func:`jibcrane_core.simulate.step_metrics` results as text,
+:func:`metrics_frame` as a pandas DataFrame (an HTML table in the book).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["paper_pair", "metrics_table", "METRIC_LABELS"]
+__all__ = ["paper_pair", "metrics_table", "metrics_frame", "METRIC_LABELS"]
 
 #: Column labels (with units) of :func:`metrics_table`.
 METRIC_LABELS = {
@@ -70,3 +71,24 @@ def metrics_table(rows, names=None, digits=4):
     widths = [max(len(r[i]) for r in [head] + body) for i in range(len(head))]
     line = lambda r: "  ".join(c.rjust(w) for c, w in zip(r, widths))  # noqa: E731
     return "\n".join([line(head), line(["-" * w for w in widths])] + [line(r) for r in body])
+
+
+def metrics_frame(rows, names=None, digits=4):
+    """Step metrics as a pandas DataFrame, one row per controller, units in the headers.
+
+    ``rows`` and ``names`` as :func:`metrics_table`; values are rounded to ``digits``
+    significant digits and an infinite settling time reads "not settled".
+    """
+    import pandas as pd
+
+    names = list(METRIC_LABELS) if names is None else list(names)
+    table = {}
+    for label, m in rows.items():
+        cells = {}
+        for n in names:
+            v = float(np.asarray(m[n]))
+            cells[METRIC_LABELS.get(n, n)] = "not settled" if np.isinf(v) else float(f"{v:.{digits}g}")
+        table[str(label)] = cells
+    frame = pd.DataFrame.from_dict(table, orient="index")
+    frame.index.name = "controller"
+    return frame

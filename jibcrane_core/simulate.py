@@ -579,6 +579,18 @@ class MRACSetup:
     K: np.ndarray = field(default=None, repr=False)
     error_model: str = adaptive.DEFAULT_ERROR_MODEL
 
+    def error_signal(self, x, x_m, l):
+        """``e^T P B(l)`` of the law (14) from recorded states (the scalar that drives ``W_hat``).
+
+        ``x``, ``x_m`` have shape ``(5, ...)`` (``x~`` and the reference model incl. ``z``),
+        ``l`` broadcasts against the trailing axes; for ``"paper"`` only the 4 plant states
+        enter (the 5th entry of ``P B`` is 0).
+        """
+        l = np.asarray(l, dtype=float)
+        PB = self.PB_terms[0][:, None] + np.multiply.outer(self.PB_terms[1], 1.0 / np.ravel(l))
+        e = (np.asarray(x_m, dtype=float) - np.asarray(x, dtype=float)).reshape(5, -1)
+        return np.sum(e * PB, axis=0).reshape(np.shape(x)[1:])
+
     def with_rates(self, gamma_s=None, sigma=None):
         """The same reference model and P with other adaptation gains."""
         return replace(self, gamma_s=self.gamma_s if gamma_s is None else check_positive(

@@ -19,6 +19,7 @@ __all__ = [
     "check_bounds",
     "check_vector",
     "check_count",
+    "check_flag",
     "check_choice",
     "GAIN_CHOICES",
     "ERROR_MODEL_CHOICES",
@@ -88,6 +89,13 @@ def check_bounds(name, pair, *, allow_degenerate=True, lower_min=None, strict_lo
         if not strict_lower and lower < lower_min:
             raise ValueError(f"{name} lower bound must be >= {lower_min}, got {lower!r}")
     return (lower, upper)
+
+
+def check_flag(name, value):
+    """Return ``value`` if it is a bool (papermill passes ``-p flag False`` as a bool)."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ValueError(f"{name} must be True or False, got {value!r}")
 
 
 def check_count(name, value):
@@ -185,6 +193,7 @@ NOTEBOOK_PARAMETER_RULES = {
     "plant": lambda n, v: check_choice(n, v, PLANT_CHOICES),
     "friction": lambda n, v: check_choice(n, v, FRICTION_CHOICES),
     "friction_scale": check_nonnegative,
+    "extra_studies": check_flag,
 }
 
 
