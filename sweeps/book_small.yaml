@@ -5,6 +5,9 @@
 # notebook 06 checks the live numbers against the cached summary.
 name: book_small
 notebook: 05_*.ipynb
+fixed:
+  extra_studies: false
+  gamma_s: 5.5e-5
 points:
   - {friction_scale: 0.0, plant: nonlinear}
   - {friction_scale: 1.0, plant: nonlinear}

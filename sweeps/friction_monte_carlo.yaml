@@ -1,6 +1,8 @@
 # Monte Carlo over the friction coefficients of eq. (36) and the rope (hoisting) profile:
 # LQ vs LQ + MRAC at notebook 05's defaults (nonlinear crane, stick-slip friction, synthesised
-# K, gamma_s = 5.5e-5, sigma = 5e-5, r = 0.5 m).  45 seeded draws = 45 points of notebook 05.
+# K, the paper's error model, sigma = 5e-5, r = 0.5 m), at the printed gamma_s = 5.5e-5 and
+# at 5.5 (where chapter 5 finds the claim best supported for the default design).
+# 45 seeded draws x 2 gamma_s = 90 points of notebook 05, its extra studies switched off.
 #
 # Friction: f_v and f_s uniform within +-30 % of eq. (36) (6.2 N s/m, 2.3 N).  The three
 # Coulomb levels (2.2, 4.2, 3.2 N on xi < 0.2, 0.2-0.6, > 0.6 m) are drawn independently,
@@ -15,6 +17,10 @@
 # Run:  make sweep SPEC=sweeps/friction_monte_carlo.yaml
 name: friction_monte_carlo
 notebook: 05_*.ipynb
+fixed:
+  extra_studies: false
+grid:
+  gamma_s: [5.5e-5, 5.5]
 monte_carlo:
   samples: 45
   seed: 20261213
