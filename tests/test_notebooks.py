@@ -30,14 +30,21 @@ BAD_PARAMETERS = {
     "03_reference_model_and_P": [
         ({"gamma_s": 0.0}, "gamma_s must be > 0"),
         ({"gain": "lqr"}, "gain must be one of"),
+        ({"gain": [1, 2, 3]}, "gain must have exactly 5 values"),
+        ({"error_model": "4-state"}, "error_model must be one of"),
     ],
     "04_theorem2_vertex_stability": [
         ({"sigma": -1e-5}, "sigma must be >= 0"),
         ({"phi1_bounds": [1.1, -1.1]}, "phi1_bounds is reversed"),
+        # eq. (32)'s K with every sign flipped: the frozen loop is unstable
+        ({"gain": [-0.1127, -0.2957, -0.1228, -0.1327, 0.0236]}, "gain: K="),
     ],
     "05_friction_simulation": [
         ({"plant": "nonlinar"}, "plant must be one of"),
         ({"t_final": -1.0}, "t_final must be > 0"),
+        ({"gain": [1, 2, 3]}, "gain must have exactly 5 values"),
+        ({"gain": [-0.1127, -0.2957, -0.1228, -0.1327, 0.0236]}, "gain: K="),
+        ({"extra_studies": "no"}, "extra_studies must be True or False"),
     ],
     "07_plant_recovery": [
         ({"Q_diag": [1, 2, 3, 4, 5, 6, "x"]}, "Q_diag[6] must be a real number"),
