@@ -13,66 +13,40 @@ The LMI, read with ``He[A] = A^T + A`` and the closed loop ``A~_d - B~_d K_d``, 
 
 at every vertex ``A_v`` of the box of eq. (29), ``X_d = [[X11, 0], [X21, X22]]``,
 ``Y_d = [Y, 0]`` (6), ``[[Z, I], [I, X11]] > 0`` and ``min trace Z`` (7); ``K = Y X11^-1``.
-Pre/post-multiplying (5) by ``X_d^-T``/``X_d^-1`` gives the descriptor Lyapunov inequality
-for ``V = x^T X11^-1 x`` with ``V' <= -(x_d^T Q x_d + u^T R u)``, so
-``J <= x~(0)^T X11^-1 x~(0)`` and ``trace Z >= trace X11^-1`` bounds the cost averaged over
-``x~(0) ~ N(0, I)``. Because ``V`` does not depend on ``theta`` the bound also holds while
-``(l, l', l'')`` moves inside the box (quadratic stability).
+``J <= x~(0)^T X11^-1 x~(0)`` for every motion of ``(l, l', l'')`` inside the box, and
+``trace Z >= trace X11^-1`` bounds the cost averaged over ``x~(0) ~ N(0, I)``.
 
-Why the literal problem is ill posed, and what is solved instead
------------------------------------------------------------------
-* The optimum is not attained: at a frozen point the LMI reproduces the Riccati cost only in
-  the limit ``X22 -> 0`` (the (2,2) block ``He[A22 X22]`` must vanish), and at the optimum
-  (5) and (7) are singular. An interior-point solver chases a boundary point with a zero
-  block and stalls or stops early. We therefore require a *margin*: (5) ``<= -eps I`` and
-  (7) ``>= eps I``. This makes the optimum attained and interior to the strict LMI, and
-  costs ``O(eps)`` in the bound.
-* The data span many decades (``k_t/M ~ 17``, Riccati ``P`` entries from ~2 to ~1400,
-  a closed-loop pole near -1700). The problem is solved in scaled coordinates
-  ``x~_d = T x^_d``, rows scaled by ``D`` (``D_1 = T_1^-1`` keeps ``E~_d``), chosen so that
-  the nominal Riccati matrix has unit diagonal and the algebraic rows have unit size.
-  This is a congruence of (5) and (7) (``X_d = T X^_d D^-1``, ``Y_d = Y^_d D^-1``), so the
-  feasible sets and ``K`` are the same in exact arithmetic; only the conditioning changes.
-  The same congruence shows that scaling the algebraic rows (e.g. ``m_j, m_p, k_t`` jointly)
-  cannot change the optimal ``K``.
-* LMI (5) is compiled in a *lifted* form: its cost rows ``C = [Q^{1/2} X_d; R^{1/2} Y_d]``
-  are the same at every vertex, and (5) is ``He[A_v X_d - B Y_d] + C^T C < 0`` (Schur
-  complement), so one symmetric ``S`` with ``[[S, C^T], [C, I]] >= 0`` and
-  ``He[A_v X_d - B Y_d] + diag(S, 0) < 0`` at the vertices describes exactly the same
-  ``(X_d, Y_d)``. ``C`` has zero acceleration columns unless ``Q`` weights an acceleration,
-  so ``S`` is 5x5 and Clarabel sees eight 7x7 blocks and one 11x11 block instead of eight
-  13x13 ones (15x15 literally; rows of zero weight are dropped either way): about half
-  the time, with ``K`` and the bound within ~2e-5 of the literal program (a test). A
-  frozen box (one vertex) keeps the per-vertex form. If Clarabel does not reach
-  ``optimal`` on the compiled program, the literal 15x15 one is solved instead.
-  Certification always evaluates the literal 15x15 LMI (5) in the paper's coordinates.
-* Clarabel is called directly on the conic data of cvxpy's parametrised program
-  (:class:`_ClarabelProgram`): the same data, settings and status map as
-  ``Problem.solve``, re-filled from the Parameters by one matrix-vector product instead
-  of cvxpy's per-call reductions. SCS goes through ``Problem.solve``.
-* The scaling must fit the weights: fitted to eq. (31) only, a frozen point with
-  ``Q = diag(10, 10, 1, 1, 1)``, ``R = 0.1`` missed the Riccati ``K`` by 14 %. A frozen box
-  is scaled by the Riccati ``P`` of its own ``Q``/``R`` (exact) and solved once with the
-  tie-break in the objective (lossless there, see :func:`_solve_theorem1`). For a robust
-  box the weights are first normalised, ``(Q, R) -> (Q/c, R/c)`` with ``c`` from
-  :func:`weight_normalisation` (same ``K``, bound divided by ``c``), so that they sit on
-  the scale of eq. (31); ``Q^{1/2}`` and ``R^{1/2}`` are cvxpy Parameters of a problem
-  scaled once per ``(params, box, margin)`` and compiled once per zero pattern of
-  ``Q_diag``, so a new ``Q``/``R`` is a re-solve only: one Clarabel solve of ~15
-  iterations (~25 ms, >90 % of the time).
-* No tie-break for a robust box. Step 1 (``min trace Z`` with the margin) has a
-  reproducible optimum: its ``K`` agrees to <= 5e-5 between the lifted and the literal
-  program and between margins 1e-5 and 3e-6 (23 plants and weights). An optional step 2
-  (``refine_rel > 0``) minimises the balanced ``trace(Z^)`` within ``(1 + refine_rel)`` of
-  the bound; it moves ``K`` along the flat valley of the optimum by an amount set by
-  ``refine_rel`` itself (1.4 % between 1e-5 and 1e-4, 4.6 % at 1e-3), so it is not the
-  default. It is more robust to poor coordinates (when the pilot scaling fails, the step-1
-  ``K`` moves by ~2 %, the tie-break ``K`` by ~0.2 %), which is why chapter 7's plant fit
-  uses it. The default before this change was step 1 + step 2 with ``refine_rel = 1e-4``.
+How it is solved
+----------------
+* **Margin.** The optimum of (5)-(7) is not attained (at a frozen point only in the limit
+  ``X22 -> 0``), so (5) ``<= -eps I`` and (7) ``>= eps I`` are required in the solver's
+  coordinates; the bound loses ``O(eps)``.
+* **Coordinates from the data.** The solver sees ``x~_d = T x^_d``, rows scaled by ``D``
+  (``D_1 = T_1^-1`` keeps ``E~_d``), ``u = sigma_u u^``. ``T1 = P^-1/2`` makes an estimate
+  ``P`` of the Lyapunov matrix ``X11^-1`` the identity, ``D_2, T_2`` give the algebraic
+  rows and accelerations unit size and ``sigma_u = R_r^-1/2`` the input unit weight. It is
+  a congruence (``X_d = T X^_d D^-T``, ``Y_d = sigma_u Y^_d D^-T``, ``Z = T1^-T Z^ T1^-1``),
+  so the feasible set is the same, and it maps the exact invariances of Theorem 1
+  (``u -> c u``; ``m_j, m_p, k_t`` scaled jointly; ``(Q, R) -> c (Q, R)``) onto the *same*
+  scaled problem. ``P`` is first the frozen Riccati solution at the box centre (the exact
+  optimum for a frozen box), then, for a robust box, ``X11^-1`` of that first solve.
+* **One formulation.** The cost rows ``C = [Q^{1/2} X_d; R^{1/2} Y_d]`` are common to the
+  vertices, so (5) is ``He[A_v X_d - B Y_d] + C^T C < 0``; one ``S`` with
+  ``[[S, C^T], [C, I]] >= eps I`` and ``He[A_v X_d - B Y_d] + diag(S, 0) <= -eps I`` carries
+  it (rows of zero weight dropped). The conic data are assembled here with numpy and
+  handed to Clarabel directly.
+* **One retry policy** (:func:`robust_lq_gain`): a failed pass is re-solved in coordinates
+  from its own point if ``X11 > 0``, else from a stabilising point of the normalised
+  stabilisation LMI (:func:`_stabilisation_test`); that problem's dual is the only route to
+  an "infeasible" verdict, and only when its bound, recomputed with numpy, is negative.
+* **Tie-breaks.** A frozen box minimises ``trace Z + trace(Z^)/5`` (both terms share the
+  Riccati minimiser, so it is lossless and pins ``K``). A robust box returns the ``min
+  trace Z`` point itself; ``refine_rel > 0`` adds a step minimising ``trace Z^`` within
+  ``(1 + refine_rel)`` of that bound.
 
-Every solve is certified: each vertex LMI (5), LMI (7) and ``X11 > 0`` are evaluated with
-numpy at the returned point, both in the scaled coordinates (margin beyond the solver
-tolerance) and in the paper's coordinates (strict sign), see :func:`certify_lmis`.
+Every returned point is certified with numpy: the blocks the solver saw (margin beyond its
+tolerance) and the literal 15x15 LMI (5) at every vertex, (7) and ``X11 > 0`` in the paper's
+coordinates (strict sign), see :func:`certify_lmis`.
 """
 
 from __future__ import annotations
@@ -84,36 +58,17 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from .model import (
-    N_AUG,
-    N_DESC,
-    augmented_state_space,
-    descriptor_affine_terms,
-    descriptor_matrices,
-)
+from .model import N_AUG, N_DESC, augmented_state_space, descriptor_affine_terms, \
+    descriptor_matrices
 from .validation import check_nonnegative, check_positive, check_vector
 
 __all__ = [
-    "PAPER_K",
-    "PAPER_Q_DIAG",
-    "DEFAULT_MARGIN",
-    "TIEBREAK_REFINE_REL",
-    "LMICertificationError",
-    "lmi_margins",
-    "certify_lmis",
-    "SynthesisInfo",
-    "RobustLQResult",
-    "validate_weights",
-    "theorem1_lmi_blocks",
-    "robust_lq_gain",
-    "reduced_lq_weights",
-    "weight_normalisation",
-    "frozen_lqr",
-    "closed_loop_matrix",
-    "closed_loop_poles",
-    "frozen_lq_cost",
-    "rope_sweep_profile",
-    "ltv_closed_loop_response",
+    "PAPER_K", "PAPER_Q_DIAG", "DEFAULT_MARGIN", "TIEBREAK_REFINE_REL", "FROZEN_TIEBREAK",
+    "INFEASIBILITY_TOL", "LMICertificationError", "LMIInfeasibleError", "LMISolverError",
+    "lmi_margins", "certify_lmis", "SynthesisInfo", "RobustLQResult", "validate_weights",
+    "theorem1_lmi_blocks", "robust_lq_gain", "reduced_lq_weights", "weight_normalisation",
+    "frozen_lqr", "closed_loop_matrix", "closed_loop_poles", "frozen_lq_cost",
+    "rope_sweep_profile", "ltv_closed_loop_response",
 ]
 
 #: Eq. (32), in the package convention u = -K x~ (the paper's own).
@@ -121,38 +76,37 @@ PAPER_K = np.array([0.1127, 0.2957, 0.1228, 0.1327, -0.0236])
 PAPER_K.setflags(write=False)
 #: Eq. (31): Q over the descriptor state [xi, gamma, xi', gamma', z, xi'', gamma''].
 PAPER_Q_DIAG = (2000.0, 500.0, 100.0, 100.0, 100.0, 0.0, 0.0)
-#: Margin required of (5) and (7) in the scaled coordinates (see module notes).
+#: Margin required of (5) and (7) in the solver's coordinates (see module notes).
 DEFAULT_MARGIN = 1e-5
-#: Relative slack on the step-1 bound allowed to the optional tie-break step of a robust box
-#: (``refine_rel``; off by default, see :func:`robust_lq_gain`; chapter 7's fit uses it).
+#: Relative slack of the optional tie-break step of a robust box (``refine_rel``).
 TIEBREAK_REFINE_REL = 1e-4
-#: Weight of the balanced trace(Z^)/m beside trace Z for a frozen box (lossless there).
+#: Weight of the balanced trace(Z^)/5 beside trace Z for a frozen box (lossless there).
 FROZEN_TIEBREAK = 1.0
+#: "Infeasible" is claimed when a numpy-checked dual certificate bounds the margin of the
+#: stabilisation LMI by this fraction of the point's size: ten times below the smallest
+#: relative margin the certification of a solution accepts.
+INFEASIBILITY_TOL = 1e-7
+#: Solver passes of :func:`robust_lq_gain` (first coordinates, then two re-scalings).
+MAX_PASSES = 3
 
 _CLARABEL_DEFAULTS = {
-    # 1e-8: two decades below the certified scaled margin (DEFAULT_MARGIN / 10); at 1e-9
-    # the tie-break step of a robust box often ends "AlmostSolved" (optimal_inaccurate)
-    # one iteration short, its residuals at the floating-point floor.
-    "tol_gap_abs": 1e-8,
-    "tol_gap_rel": 1e-8,
-    "tol_feas": 1e-8,
-    "tol_ktratio": 1e-7,
+    # 1e-8: two decades below the certified scaled margin (DEFAULT_MARGIN / 10).
+    "tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8, "tol_feas": 1e-8, "tol_ktratio": 1e-7,
     "max_iter": 200,
-    # Clarabel's default here is faer with 2 threads; for KKT systems of a few hundred
-    # rows the single-threaded QDLDL is ~1.5x faster (and leaves the other core to a
-    # sweep worker).
+    # Single-threaded QDLDL: faster than faer for KKT systems of a few hundred rows.
     "direct_solve_method": "qdldl",
 }
-#: Tighter tolerances for a frozen box (one vertex, the Riccati oracle: there the tie-break
-#: is in the one objective and K's agreement with control.lqr degrades from ~4e-4 to ~2e-3,
-#: worst of 68 cases, at 1e-8) and for the pilot solve that sets a robust box's scaling.
+#: Tighter tolerances for a frozen box (pins the Riccati K through the tie-break).
 _CLARABEL_TIGHT = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9}
 _PAPER_COORD_REL_TOL = 100 * np.finfo(float).eps
-_SCS_DEFAULTS = {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 100_000}
+_STATUS = {"Solved": "optimal", "AlmostSolved": "optimal_inaccurate",
+           "PrimalInfeasible": "infeasible", "AlmostPrimalInfeasible": "infeasible_inaccurate",
+           "DualInfeasible": "unbounded", "AlmostDualInfeasible": "unbounded_inaccurate",
+           "MaxIterations": "user_limit", "MaxTime": "user_limit"}
 
 
 # --------------------------------------------------------------------------------------
-# Certification (shared with eq. (15) and Theorem 2 in jibcrane_core.adaptive)
+# Errors and certification (shared with eq. (15) and Theorem 2 in jibcrane_core.adaptive)
 # --------------------------------------------------------------------------------------
 class LMICertificationError(RuntimeError):
     """An LMI solve that cannot be handed on: bad solver status or failed numpy check.
@@ -163,8 +117,7 @@ class LMICertificationError(RuntimeError):
         Solver status (``"optimal"`` when the solver was satisfied but numpy was not),
         ``"infeasible"``, ``"solver_error"``, ...
     margins : dict
-        Signed margins found (see :func:`lmi_margins`); for an infeasible problem the
-        best achievable margin of the normalised stabilisation LMI under ``"best_margin"``.
+        Signed margins found (see :func:`lmi_margins`), where known.
     """
 
     def __init__(self, status, margins, message):
@@ -173,14 +126,40 @@ class LMICertificationError(RuntimeError):
         super().__init__(f"[{status}] {message}")
 
 
+class LMIInfeasibleError(LMICertificationError):
+    """Theorem 1 has no solution, proved by a dual certificate checked with numpy.
+
+    ``certificate`` holds the numbers of :func:`_stabilisation_test`: ``residual_l1``
+    (``||g||_1``, the verified bound on the relative margin), ``trace_V``, ``min_eig_W``
+    (smallest multiplier eigenvalue before projection), ``margin`` (best margin found),
+    solver ``status`` and ``iterations``.
+    """
+
+    def __init__(self, certificate, message):
+        self.certificate = dict(certificate)
+        super().__init__("infeasible", {"best_margin": certificate["margin"],
+                                        "relative_margin_bound": certificate["residual_l1"]},
+                         message)
+
+
+class LMISolverError(LMICertificationError):
+    """The solver failed on every attempt; no claim about feasibility is made.
+
+    ``attempts`` lists each pass (coordinates, settings, status, iterations, margins).
+    """
+
+    def __init__(self, status, margins, message, attempts=()):
+        self.attempts = list(attempts)
+        super().__init__(status, margins, message)
+
+
 def _as_symmetric(name, M):
     M = np.asarray(M, dtype=float)
     if M.ndim != 2 or M.shape[0] != M.shape[1]:
         raise ValueError(f"LMI block {name!r} must be a square matrix, got shape {M.shape}")
     if not np.all(np.isfinite(M)):
         raise ValueError(f"LMI block {name!r} has non-finite entries")
-    scale = max(1.0, np.abs(M).max())
-    if np.abs(M - M.T).max() > 1e-9 * scale:
+    if np.abs(M - M.T).max() > 1e-9 * max(1.0, np.abs(M).max()):
         raise ValueError(f"LMI block {name!r} is not symmetric (assembly error)")
     return 0.5 * (M + M.T)
 
@@ -193,21 +172,18 @@ def lmi_margins(blocks, required_sign=-1):
     blocks : dict[str, array_like]
         Symmetric left-hand sides evaluated at a candidate point.
     required_sign : {-1, +1} or dict[str, int]
-        ``-1``: the block must be negative definite; ``+1``: positive definite. A dict gives
-        the sign per block.
+        ``-1``: the block must be negative definite; ``+1``: positive definite.
 
     Returns
     -------
     dict[str, float]
-        For each block the distance of its extreme eigenvalue into the required side:
-        positive means satisfied strictly (``-lambda_max(M)`` for ``M < 0``,
-        ``lambda_min(M)`` for ``M > 0``).
+        Per block the distance of its extreme eigenvalue into the required side (positive
+        means strictly satisfied).
     """
     return _margins_and_norms(blocks, required_sign)[0]
 
 
 def _margins_and_norms(blocks, required_sign):
-    """:func:`lmi_margins` and the spectral norms (``max |eig|``) from the same eigenvalues."""
     out, norms = {}, {}
     for name, M in blocks.items():
         sign = required_sign[name] if isinstance(required_sign, dict) else required_sign
@@ -223,9 +199,8 @@ def certify_lmis(blocks, required_sign=-1, tol=1e-9, *, rel_tol=0.0, status="opt
                  context="", equilibrate=False):
     """Check LMIs at a solver's point with numpy; return margins or raise.
 
-    A block passes when its margin (see :func:`lmi_margins`) exceeds
-    ``max(tol, rel_tol * ||M||_2)``: strictly inside the cone by more than the solver's
-    tolerance, not merely "feasible to tolerance".
+    A block passes when its margin (:func:`lmi_margins`) exceeds
+    ``max(tol, rel_tol * ||M||_2)``.
 
     Parameters
     ----------
@@ -233,20 +208,15 @@ def certify_lmis(blocks, required_sign=-1, tol=1e-9, *, rel_tol=0.0, status="opt
         Left-hand sides of the LMIs at the returned point.
     required_sign : {-1, +1} or dict[str, int]
         Required sign per block (``-1``: ``< 0``).
-    tol : float
-        Absolute margin required.
-    rel_tol : float
-        Margin required relative to the block's spectral norm.
+    tol, rel_tol : float
+        Absolute margin required, and margin relative to the block's spectral norm.
     status : str
         Solver status, carried into the error.
     context : str
-        Text prefixed to the error message (which problem).
+        Text prefixed to the error message.
     equilibrate : bool
-        Decide on the diagonally equilibrated block ``D M D``, ``D = |diag M|^{-1/2}``: a
-        congruence, so the same LMI (Sylvester's law of inertia), but its eigenvalues are
-        resolved to ``~eps`` of an O(1) norm instead of ``eps ||M||``. Needed for blocks
-        graded over many decades (the paper's coordinates, where raw eigenvalue margins
-        sink below floating-point resolution). The raw margins are still returned.
+        Decide on ``D M D``, ``D = |diag M|^{-1/2}`` (a congruence: same inertia), which
+        resolves blocks graded over many decades; the raw margins are still returned.
 
     Returns
     -------
@@ -268,17 +238,13 @@ def certify_lmis(blocks, required_sign=-1, tol=1e-9, *, rel_tol=0.0, status="opt
             d[d == 0.0] = 1.0
             scaled[name] = M / d[:, None] / d[None, :]
         tested, norms = _margins_and_norms(scaled, required_sign)
-    failed = []
-    for name in blocks:
-        need = max(tol, rel_tol * norms[name])
-        if not tested[name] > need:
-            what = "equilibrated margin" if equilibrate else "margin"
-            failed.append(f"{name}: {what} {tested[name]:.3e} <= required {need:.1e}")
+    failed = [f"{name}: {'equilibrated margin' if equilibrate else 'margin'} "
+              f"{tested[name]:.3e} <= required {max(tol, rel_tol * norms[name]):.1e}"
+              for name in blocks if not tested[name] > max(tol, rel_tol * norms[name])]
     if failed:
         prefix = f"{context}: " if context else ""
-        raise LMICertificationError(
-            status, margins, prefix + "LMI certification failed: " + "; ".join(failed)
-        )
+        raise LMICertificationError(status, margins,
+                                    prefix + "LMI certification failed: " + "; ".join(failed))
     return margins
 
 
@@ -290,13 +256,9 @@ class SynthesisInfo:
     """How a Theorem 1 solution was obtained and how well it is certified.
 
     ``margins`` are signed (positive = strict) per block in the paper's coordinates,
-    ``scaled_margins`` the same blocks in the solver's scaled coordinates; ``lmi_margin``
-    is ``-min(margins)``, i.e. the largest eigenvalue over all LMI left-hand sides written
-    as ``... < 0`` (so it is negative for a certified point). ``phase_times_s`` splits the
-    time per step (``"bound"``, ``"refine"``: conic-data refill, Clarabel setup and
-    iterations, unpacking; or the whole ``Problem.solve``) plus the numpy certification.
-    ``weight_scale`` is the ``c`` of :func:`weight_normalisation` (the solver saw
-    ``Q/c``, ``R/c``; ``bound_step1`` and every returned matrix are for ``Q``, ``R``).
+    ``scaled_margins`` the blocks the solver saw; ``lmi_margin = -min(margins)`` (negative
+    for a certified point). ``attempts`` records every solver pass (coordinates, status,
+    iterations, time); ``phase_times_s`` the time of assembly, solve, certification.
     """
 
     solver: str
@@ -313,7 +275,7 @@ class SynthesisInfo:
     bound_step1: float
     refine_rel: float
     refined: bool
-    weight_scale: float = 1.0
+    attempts: list = field(default_factory=list)
     phase_times_s: dict = field(default_factory=dict)
 
 
@@ -347,7 +309,7 @@ class RobustLQResult:
 
 
 # --------------------------------------------------------------------------------------
-# Theorem 1
+# Theorem 1 in the paper's coordinates (numpy)
 # --------------------------------------------------------------------------------------
 def validate_weights(Q_diag, R):
     """Check the LQ weights of eq. (31); return ``(Q_diag as (7,) array, R as float)``."""
@@ -358,60 +320,59 @@ def validate_weights(Q_diag, R):
     return q, r
 
 
+def weight_normalisation(Q_diag):
+    """Ratio ``c = sum Q[:5] / sum Q31[:5]`` of the weights to eq. (31)'s.
+
+    ``(Q, R) -> (Q / c, R / c)`` leaves Theorem 1's ``K`` unchanged and divides the bound
+    by ``c``; the solver's coordinates absorb this scale by themselves.
+    """
+    q = np.asarray(Q_diag, dtype=float)
+    return float(q[:N_AUG].sum() / np.sum(PAPER_Q_DIAG[:N_AUG]))
+
+
 def _box_vertices_A(params, box):
     """``A~_d`` at every vertex, built from the affine split (30)."""
-    E_d, A0, A_i, B_d = descriptor_affine_terms(params)
+    _, A0, A_i, B_d = descriptor_affine_terms(params)
     verts = np.asarray(box.vertices, dtype=float)
-    A_v = A0[None] + np.einsum("vi,ijk->vjk", verts, A_i)
-    return E_d, A_v, B_d, verts
+    return A0[None] + np.einsum("vi,ijk->vjk", verts, A_i), B_d, verts
 
 
-def _lmi5_numpy(A, B, Xd, Yd, q_sqrt, r_sqrt, T=None):
+def _lmi5_numpy(A, B, Xd, Yd, q_sqrt, r_sqrt):
     n = A.shape[0]
     M = A @ Xd - B @ Yd
-    QX = q_sqrt[:, None] * (Xd if T is None else T @ Xd)
-    RY = r_sqrt * Yd
-    top = np.hstack([M + M.T, QX.T, RY.T])
-    mid = np.hstack([QX, -np.eye(n), np.zeros((n, 1))])
-    bot = np.hstack([RY, np.zeros((1, n)), -np.ones((1, 1))])
-    return np.vstack([top, mid, bot])
+    QX, RY = q_sqrt[:, None] * Xd, r_sqrt * Yd
+    return np.block([[M + M.T, QX.T, RY.T], [QX, -np.eye(n), np.zeros((n, 1))],
+                     [RY, np.zeros((1, n)), -np.ones((1, 1))]])
 
 
 def theorem1_lmi_blocks(params, box, Q_diag, R, X11, X21, X22, Y, Z):
-    """Left-hand sides of LMIs (5) (every vertex), (7) and ``X11`` at a given point.
+    """Left-hand sides of LMIs (5) (every vertex, literal 15x15), (7) and ``X11`` at a point.
 
-    Evaluated with numpy in the paper's coordinates; for :func:`certify_lmis`.
+    Evaluated with numpy in the paper's coordinates; for :func:`certify_lmis`. LMI (7) is
+    evaluated through its Schur complement ``Z - X11^-1`` (equivalent when ``X11 > 0``,
+    itself a block), which keeps a resolvable relative margin.
 
     Returns
     -------
     blocks : dict[str, ndarray]
-        ``"lmi5[l=..,ld=..,ldd=..]"`` per vertex (must be ``< 0``), ``"lmi7"`` (the Schur
-        complement ``Z - X11^-1`` of LMI (7)) and ``"X11"`` (must be ``> 0``).
+        ``"lmi5[l=..,ld=..,ldd=..]"`` per vertex (``< 0``), ``"lmi7"`` and ``"X11"`` (``> 0``).
     required_sign : dict[str, int]
     """
     q, r = validate_weights(Q_diag, R)
-    _, A_v, B_d, verts = _box_vertices_A(params, box)
+    A_v, B_d, verts = _box_vertices_A(params, box)
     Xd = np.block([[X11, np.zeros((N_AUG, 2))], [X21, X22]])
     Yd = np.hstack([np.atleast_2d(Y), np.zeros((1, 2))])
     blocks, sign = {}, {}
     for A, th in zip(A_v, verts):
         name = f"lmi5[l={th[0]:.4g},ld={th[1]:.4g},ldd={th[2]:.4g}]"
-        blocks[name] = _lmi5_numpy(A, B_d, Xd, Yd, np.sqrt(q), np.sqrt(r))
-        sign[name] = -1
-    # LMI (7), [[Z, I], [I, X11]] > 0, is evaluated through its Schur complement
-    # Z - X11^-1 > 0 (equivalent when X11 > 0, itself a block below). In the paper's
-    # coordinates the 10x10 block is hopelessly graded: its smallest eigenvalue is ~1e-14 of
-    # its norm (below floating-point resolution as soon as Q is scaled up), while the Schur
-    # complement keeps a relative margin ~1e-7.
+        blocks[name], sign[name] = _lmi5_numpy(A, B_d, Xd, Yd, np.sqrt(q), np.sqrt(r)), -1
     X11 = np.asarray(X11, dtype=float)
     try:
         X11_inv = scipy.linalg.cho_solve(scipy.linalg.cho_factor(X11), np.eye(N_AUG))
-    except np.linalg.LinAlgError:  # X11 not positive definite: its own block fails below
+    except np.linalg.LinAlgError:  # X11 not positive definite: its own block fails
         X11_inv = np.linalg.pinv(X11)
-    blocks["lmi7"] = np.asarray(Z, dtype=float) - 0.5 * (X11_inv + X11_inv.T)
-    sign["lmi7"] = 1
-    blocks["X11"] = X11
-    sign["X11"] = 1
+    blocks["lmi7"], sign["lmi7"] = np.asarray(Z, float) - 0.5 * (X11_inv + X11_inv.T), 1
+    blocks["X11"], sign["X11"] = X11, 1
     return blocks, sign
 
 
@@ -429,8 +390,7 @@ def reduced_lq_weights(params, theta, Q_diag, R):
     q, r = validate_weights(Q_diag, R)
     _, A_d, B_d = descriptor_matrices(params, theta)
     A21, A22, B2 = A_d[N_AUG:, :N_AUG], A_d[N_AUG:, N_AUG:], B_d[N_AUG:]
-    F = -np.linalg.solve(A22, A21)
-    G = -np.linalg.solve(A22, B2)
+    F, G = -np.linalg.solve(A22, A21), -np.linalg.solve(A22, B2)
     Q1, Q2 = np.diag(q[:N_AUG]), np.diag(q[N_AUG:])
     A, B, _, _ = augmented_state_space(params, theta)
     return A, B, Q1 + F.T @ Q2 @ F, np.array([[r]]) + G.T @ Q2 @ G, F.T @ Q2 @ G
@@ -439,6 +399,8 @@ def reduced_lq_weights(params, theta, Q_diag, R):
 def frozen_lqr(params, theta, Q_diag=PAPER_Q_DIAG, R=1.0):
     """Riccati LQR of the reduced 5-state model at a frozen ``theta`` (the oracle).
 
+    Solves the continuous algebraic Riccati equation with cross term (scipy).
+
     Returns
     -------
     K : (5,) ndarray
@@ -446,539 +408,368 @@ def frozen_lqr(params, theta, Q_diag=PAPER_Q_DIAG, R=1.0):
     P : (5, 5) ndarray
         Riccati solution; the optimal cost is ``x~(0)^T P x~(0)``.
     """
-    import control
-
     A, B, Qr, Rr, Nr = reduced_lq_weights(params, theta, Q_diag, R)
-    K, P, _ = control.lqr(A, B, Qr, Rr, Nr)
-    return np.asarray(K).reshape(-1), np.asarray(P)
+    P = scipy.linalg.solve_continuous_are(A, B, Qr, Rr, s=Nr)
+    K = np.linalg.solve(Rr, B.T @ P + Nr.T)
+    return K.reshape(-1), 0.5 * (P + P.T)
 
 
+# --------------------------------------------------------------------------------------
+# Conic data assembled with numpy: an affine matrix expression is an array (p, q, 1 + n)
+# holding the constant and the coefficient of each scalar variable.
+# --------------------------------------------------------------------------------------
+class _Program:
+    """Variables, PSD/linear constraints and objective of one cone program for Clarabel."""
+
+    def __init__(self):
+        self.n, self.vars, self.rows = 0, {}, []
+
+    def add_var(self, name, shape, symmetric=False):
+        p, q = shape
+        idx = [(i, j) for j in range(q) for i in range(j + 1 if symmetric else p)]
+        self.vars[name] = (shape, symmetric, self.n, idx)
+        self.n += len(idx)
+
+    def expr(self, name):
+        """The variable as an expression (after every ``add_var``)."""
+        (p, q), sym, off, idx = self.vars[name]
+        E = np.zeros((p, q, 1 + self.n))
+        for k, (i, j) in enumerate(idx):
+            E[i, j, 1 + off + k] = 1.0
+            if sym:
+                E[j, i, 1 + off + k] = 1.0
+        return E
+
+    def const(self, M):
+        M = np.atleast_2d(np.asarray(M, dtype=float))
+        E = np.zeros(M.shape + (1 + self.n,))
+        E[..., 0] = M
+        return E
+
+    def psd(self, name, E, shift=0.0):
+        """``E(x) - shift I >= 0`` (``E`` symmetric)."""
+        self.rows.append(("psd", name, E, shift))
+
+    def nonneg(self, name, e):
+        """``e(x) >= 0`` for a vector expression ``e`` of shape ``(k, 1 + n)``."""
+        self.rows.append(("nn", name, np.atleast_2d(e), 0.0))
+
+    def data(self, objective):
+        """Clarabel ``(A, b, c, cones)`` for ``min objective . [1, x]``."""
+        import clarabel
+
+        A_parts, b_parts, cones = [], [], []
+        for kind, _, E, shift in self.rows:
+            if kind == "psd":
+                m = E.shape[0]
+                iu, ju = _svec_index(m)
+                w = np.where(iu == ju, 1.0, np.sqrt(2.0))
+                V = E[iu, ju, :] * w[:, None]
+                V[:, 0] -= shift * (iu == ju)
+                cones.append(clarabel.PSDTriangleConeT(m))
+            else:
+                V = E
+                cones.append(clarabel.NonnegativeConeT(V.shape[0]))
+            b_parts.append(V[:, 0])
+            A_parts.append(-V[:, 1:])
+        return np.vstack(A_parts), np.concatenate(b_parts), np.asarray(objective[1:]), cones
+
+    def value(self, name, x):
+        (p, q), sym, off, idx = self.vars[name]
+        M = np.zeros((p, q))
+        for k, (i, j) in enumerate(idx):
+            M[i, j] = x[off + k]
+            if sym:
+                M[j, i] = x[off + k]
+        return M
+
+    def evaluate(self, E, x):
+        return E[..., 0] + E[..., 1:] @ x
+
+
+def _svec_index(m):
+    """Row/column of each entry of Clarabel's svec: upper triangle, column by column."""
+    ju, iu = np.tril_indices(m)
+    return iu, ju
+
+
+def _mul(M, E):
+    return np.einsum("ij,jkn->ikn", M, E)
+
+
+def _he(E):
+    return E + E.transpose(1, 0, 2)
+
+
+def _solve_clarabel(prog, objective, settings):
+    """Solve with Clarabel; returns ``(status, x, z, iterations, seconds)``."""
+    import clarabel
+    import scipy.sparse as sp
+
+    A, b, c, cones = prog.data(objective)
+    opts = clarabel.DefaultSettings()
+    opts.verbose = False
+    for key, value in settings.items():
+        try:
+            setattr(opts, key, value)
+        except (AttributeError, TypeError) as exc:
+            raise ValueError(f"unknown or ill-typed Clarabel setting {key!r}") from exc
+    t0 = time.perf_counter()
+    try:
+        solver = clarabel.DefaultSolver(sp.csc_matrix((prog.n, prog.n)), c,
+                                        sp.csc_matrix(A), b, cones, opts)
+        sol = solver.solve()
+    except Exception as exc:  # noqa: BLE001 - any solver exception means "no point"
+        return f"solver_error ({exc})", None, None, None, time.perf_counter() - t0
+    status = _STATUS.get(str(sol.status), "solver_error")
+    return (status, np.asarray(sol.x, float), np.asarray(sol.z, float), int(sol.iterations),
+            time.perf_counter() - t0)
+
+
+# --------------------------------------------------------------------------------------
+# Coordinates and the scaled programs
+# --------------------------------------------------------------------------------------
 @dataclass
-class _CompiledProblem:
-    problem: object
-    refine_problem: object
-    gamma_cap: object
-    W_paper: np.ndarray
-    variables: dict
-    q_param: object
-    r_param: object
+class _Coordinates:
     T1: np.ndarray
     t2: np.ndarray
     d2: np.ndarray
     sigma_u: float
-    T: np.ndarray
     A_hat: np.ndarray
     B_hat: np.ndarray
-    tiebreak: object = None
-    frozen: bool = False
-    rows: tuple = ()
-    lifted: bool = False
-    programs: dict = field(default_factory=dict)
-    phase_times: dict = field(default_factory=dict)
+    source: str
 
 
-_PROBLEM_CACHE: dict = {}
-_ALL_ROWS = tuple(range(N_DESC))
-#: Compile LMI (5) with only the rows of ``Q^{1/2} X_d`` whose weight is non-zero (13x13
-#: instead of 15x15 for eq. (31)); the literal 15x15 problem is the fallback.
-_REDUCED_ROWS = True
-#: Compile LMI (5) in the lifted form (one ``S >= C^T C`` shared by the vertices, see
-#: :func:`_build_problem`); ``False`` gives the per-vertex blocks of the literal LMI (5).
-_LIFTED = True
-#: Call Clarabel on the conic data of cvxpy's parametrised program directly (see
-#: :class:`_ClarabelProgram`) instead of through ``Problem.solve``.
-_DIRECT_CLARABEL = True
-
-
-def _algebraic_scaling(params, theta0, T1):
-    """``(t2, d2)``: scales of the acceleration variables and of the algebraic rows.
-
-    The margin on the algebraic block costs ~ ``margin * ||A^12 A^22^-1||^2`` (Schur
-    complement of the (2,2) block), and ``A^12 A^22^-1 = T1^-1 A12 A22^-1 D2^-1``: ``d2``
-    makes its columns unit, then ``t2`` makes ``A^22 = D2 A22 T2`` of unit size.
-    """
-    _, A_d, _ = descriptor_matrices(params, theta0)
-    A22 = A_d[N_AUG:, N_AUG:]
-    d2 = np.linalg.norm(np.linalg.solve(T1, A_d[:N_AUG, N_AUG:]) @ np.linalg.inv(A22), axis=0)
-    d2 = np.maximum(d2, 1e-12)
+def _coordinates(params, box, P, source):
+    """Congruence that makes ``P`` the identity, the algebraic rows and the input unit."""
+    A_v, B_d, _ = _box_vertices_A(params, box)
+    w, V = np.linalg.eigh(0.5 * (P + P.T))
+    T1 = (V / np.sqrt(w)[None, :]) @ V.T  # P^-1/2
+    _, A_c, _ = descriptor_matrices(params, (box.bounds[0].mean(), 0.0, 0.0))
+    A22 = A_c[N_AUG:, N_AUG:]
+    # d2: unit columns of T1^-1 A12 A22^-1 (what the margin on the algebraic block costs);
+    # t2: then A^22 = D2 A22 T2 of unit size.
+    d2 = np.linalg.norm(np.linalg.solve(T1, A_c[:N_AUG, N_AUG:]) @ np.linalg.inv(A22), axis=0)
+    d2 = np.maximum(d2, 1e-300)
     t2 = 1.0 / np.abs(d2[:, None] * A22).max(axis=0)
-    return t2, d2
+    T = scipy.linalg.block_diag(T1, np.diag(t2))
+    D = scipy.linalg.block_diag(np.linalg.inv(T1), np.diag(d2))
+    sigma_u = 1.0 / np.linalg.norm(D @ B_d)
+    return _Coordinates(T1, t2, d2, sigma_u, np.einsum("ij,vjk,kl->vil", D, A_v, T),
+                        D @ B_d * sigma_u, source)
 
 
-def _sym_sqrt(M, inverse=False):
-    from scipy.linalg import eigh
-
-    w, V = eigh(0.5 * (M + M.T))
-    w = 1.0 / np.sqrt(w) if inverse else np.sqrt(w)
-    return (V * w[None, :]) @ V.T
-
-
-def _scaling_from_P(params, theta0, P):
-    """Scaling ``(T1, t2, d2)`` that makes the Lyapunov matrix ``P`` the identity."""
-    T1 = _sym_sqrt(P, inverse=True)
-    return (T1, *_algebraic_scaling(params, theta0, T1))
+def _structure(prog):
+    """``X_d``, ``Y_d`` of eq. (6) as expressions of the program's variables."""
+    X11, X21, X22, Y = (prog.expr(k) for k in ("X11", "X21", "X22", "Y"))
+    m, n1 = N_AUG, 1 + prog.n
+    Xd = np.concatenate([np.concatenate([X11, np.zeros((m, 2, n1))], axis=1),
+                         np.concatenate([X21, X22], axis=1)], axis=0)
+    Yd = np.concatenate([Y, np.zeros((1, 2, n1))], axis=1)
+    return Xd, Yd
 
 
-def _compile(params, box, margin, q, r, literal=False, scaling_weights=None):
-    """Scaled cvxpy problem for ``(params, box, margin)`` and the weights ``q``, ``r``.
+def _theorem1_program(co, q, r, margin):
+    """Scaled Theorem 1 (lifted form); returns ``(program, checks, W)``.
 
-    The state scaling ``T1`` makes the scaled Lyapunov matrix the identity at (an estimate
-    of) the optimum, so the margin ``eps I`` and the tie-break weigh all directions alike:
-
-    * frozen box (one vertex): ``T1 = P^-1/2`` from the Riccati LQR at this ``Q``/``R``
-      (exact: it *is* the optimum), rebuilt whenever ``Q``/``R`` change (cheap: one
-      Riccati equation and a one-vertex problem);
-    * robust box: the frozen Riccati ``P`` at the box centre first, then
-      ``T1 = X11_pilot^{1/2}`` from a pilot solve with eq. (31) weights (the robust ``P``
-      differs from the frozen one by a factor ~10 and in shape), see
-      :func:`_robust_scaling`. Cached per ``(params, box, margin)`` and reused for new
-      ``Q``/``R`` (a parameter re-solve); if that solve fails for weights far from
-      eq. (31), :func:`robust_lq_gain` retries once with the pilot at the caller's weights
-      (``scaling_weights``). Re-scaling from the step-1 point of the new
-      weights was measured and does not make a failing tie-break step succeed, so it is
-      not done.
-
-    The problem is compiled for the zero pattern of ``q`` (:data:`_REDUCED_ROWS`): the rows
-    of ``Q^{1/2} X_d`` with zero weight are identically zero, and with their ``-1`` diagonal
-    they only add a constant block to LMI (5), so they are left out. A robust box is
-    compiled in the lifted form (:data:`_LIFTED`, see :func:`_build_problem`).
-    ``literal=True`` gives the literal 15x15 per-vertex program (the fallback). The non-zero
-    weights stay cvxpy Parameters; a new pattern is a new compiled problem.
+    ``checks`` are the blocks handed to the solver without their margin (name, expression,
+    required sign) for the scaled certificate; ``W = T1^-1 T1^-T`` gives ``trace Z``.
     """
-    centre = box.bounds.mean(axis=1)
-    theta0 = (centre[0], 0.0, 0.0)
-    frozen = len(box.vertices) == 1
-    rows = _weighted_rows(q) if _REDUCED_ROWS and not literal else _ALL_ROWS
-    # The lifted form pays off when vertices share S; a frozen box has one vertex.
-    lifted = _LIFTED and not literal and not frozen
-    key = (params, box, float(margin), rows, lifted) + ((tuple(q), float(r)) if frozen else ())
-    if scaling_weights is not None and not frozen:
-        key += ("scaled for", tuple(np.asarray(scaling_weights[0], float)), float(scaling_weights[1]))
-    if key in _PROBLEM_CACHE:
-        return _PROBLEM_CACHE[key]
-    if frozen:
-        _, P0 = frozen_lqr(params, theta0, q, r)
-        cpb = _build_problem(params, box, margin, *_scaling_from_P(params, theta0, P0),
-                             rows=rows, lifted=lifted)
-        cpb.frozen = True
-    else:
-        cpb = _build_problem(params, box, margin,
-                             *_robust_scaling(params, box, margin, scaling_weights), rows=rows,
-                             lifted=lifted)
-    _cache_put(_PROBLEM_CACHE, key, cpb, 16)  # ~20-50 MB per compiled problem: bounded
-    return cpb
+    rows = [int(i) for i in np.flatnonzero(q > 0)]
+    s_cols = N_AUG if max(rows) < N_AUG else N_DESC
+    prog = _Program()
+    for name, shape, sym in (("X11", (5, 5), True), ("X21", (2, 5), False),
+                             ("X22", (2, 2), False), ("Y", (1, 5), False),
+                             ("Z", (5, 5), True), ("S", (s_cols, s_cols), True)):
+        prog.add_var(name, shape, sym)
+    Xd, Yd = _structure(prog)
+    T = scipy.linalg.block_diag(co.T1, np.diag(co.t2))
+    C = np.concatenate([np.sqrt(q)[rows, None, None] * _mul(T, Xd)[rows, :s_cols],
+                        np.sqrt(r) * co.sigma_u * Yd[:, :s_cols]], axis=0)
+    k = len(rows) + 1
+    S = prog.expr("S")
+    lifted = np.concatenate([np.concatenate([S, C.transpose(1, 0, 2)], axis=1),
+                             np.concatenate([C, prog.const(np.eye(k))], axis=1)], axis=0)
+    checks = [("lifted_cost", lifted, 1)]
+    S_full = np.zeros((N_DESC, N_DESC, 1 + prog.n))
+    S_full[:s_cols, :s_cols] = S
+    for v, A in enumerate(co.A_hat):
+        checks.append((f"lmi5_lifted[v{v}]", _he(_mul(A, Xd) - _mul(co.B_hat, Yd)) + S_full, -1))
+    X11, Z, I5 = prog.expr("X11"), prog.expr("Z"), prog.const(np.eye(N_AUG))
+    checks.append(("lmi7", np.concatenate([np.concatenate([Z, I5], axis=1),
+                                           np.concatenate([I5, X11], axis=1)], axis=0), 1))
+    for name, E, sign in checks:
+        prog.psd(name, sign * E, margin)
+    checks.append(("X11", X11, 1))
+    Ti = np.linalg.inv(co.T1)
+    return prog, checks, Ti @ Ti.T
 
 
-def _weighted_rows(q):
-    """Indices of the non-zero entries of ``Q_diag``: the rows of ``Q^{1/2} X_d`` kept."""
-    return tuple(int(i) for i in np.flatnonzero(np.asarray(q) > 0))
+def _trace_expr(prog, W):
+    """``trace(W Z)`` as a coefficient row."""
+    return np.einsum("ij,jin->n", W, prog.expr("Z"))
 
 
-def _cache_put(cache, key, value, cap):
-    if len(cache) >= cap:  # FIFO
-        cache.pop(next(iter(cache)))
-    cache[key] = value
+def _stabilisation_test(co, settings):
+    """Normalised stabilisation LMI: max ``s`` with ``-He[A^_v X^_d - B^ Y^_d] >= s I``.
 
+    Subject to ``X^11 >= s I`` and ``|entries| <= 1`` in the coordinates ``co`` (the
+    system is homogeneous, so this normalisation loses nothing). Returns
+    ``(X11 in the paper's coordinates, record)`` for a stabilising point (``s > 0``
+    re-checked with numpy), or ``(None, record)`` when undecided.
 
-_SCALING_CACHE: dict = {}
-
-
-def _robust_scaling(params, box, margin, weights=None):
-    """``(T1, t2, d2)`` for a robust box: ``T1 = X11_pilot^{1/2}`` (see :func:`_compile`).
-
-    The pilot is the full (unreduced) problem with ``weights = (q, r)`` (default eq. (31)),
-    scaled by the frozen Riccati ``P`` at the box centre; if it fails, that frozen scaling
-    is kept.
+    Raises
+    ------
+    LMIInfeasibleError
+        When the dual multipliers ``W_v, V`` (projected onto the PSD cone and normalised to
+        total trace 1) prove with numpy that every point has ``s <= ||g||_1 max|x^|``,
+        ``g`` being their adjoint, with ``||g||_1 <= INFEASIBILITY_TOL``.
     """
-    q_pilot, r_pilot = (np.asarray(PAPER_Q_DIAG, dtype=float), 1.0) if weights is None \
-        else (np.asarray(weights[0], dtype=float), float(weights[1]))
-    key = (params, box, float(margin), tuple(q_pilot), r_pilot)
-    if key in _SCALING_CACHE:
-        return _SCALING_CACHE[key]
-    centre = box.bounds.mean(axis=1)
-    theta0 = (centre[0], 0.0, 0.0)
-    _, P0 = frozen_lqr(params, theta0, q_pilot, r_pilot)
-    scaling = _scaling_from_P(params, theta0, P0)
-    # The literal program, so the coordinates do not depend on the formulation flags.
-    pilot = _build_problem(params, box, margin, *scaling, rows=_ALL_ROWS, lifted=False)
-    pilot.q_param.value = np.sqrt(q_pilot)
-    pilot.r_param.value = np.sqrt(r_pilot)
-    pilot.tiebreak.value = 0.0
-    try:
-        status, _ = _solve_step(pilot.problem, "CLARABEL",
-                                {**_CLARABEL_DEFAULTS, **_CLARABEL_TIGHT}, "pilot")
-    except LMICertificationError:
-        status = "solver_error"
-    # The pilot only sets coordinates (the final answer is certified on its own), so an
-    # "optimal_inaccurate" point is good enough if its X11 is positive definite; falling
-    # back to the frozen scaling instead cost ~1 % of the bound (e.g. plant x10).
-    X11 = pilot.variables["X11"].value if status in ("optimal", "optimal_inaccurate") else None
-    if X11 is not None and np.all(np.isfinite(X11)):
-        X11 = pilot.T1 @ X11 @ pilot.T1.T
-        X11 = 0.5 * (X11 + X11.T)
-        if np.linalg.eigvalsh(X11)[0] > 0:
-            scaling = _scaling_from_P(params, theta0, np.linalg.inv(X11))
-    _cache_put(_SCALING_CACHE, key, scaling, 64)
-    return scaling
+    prog = _Program()
+    for name, shape, sym in (("X11", (5, 5), True), ("X21", (2, 5), False),
+                             ("X22", (2, 2), False), ("Y", (1, 5), False), ("s", (1, 1), False)):
+        prog.add_var(name, shape, sym)
+    Xd, Yd = _structure(prog)
+    s_I = prog.expr("s")[0, 0][None, None, :] * np.eye(N_DESC)[:, :, None]
+    L = [-_he(_mul(A, Xd) - _mul(co.B_hat, Yd)) for A in co.A_hat] + [prog.expr("X11")]
+    for v, Lv in enumerate(L):
+        prog.psd(f"block{v}", Lv - s_I[:Lv.shape[0], :Lv.shape[0]])
+    n_x = prog.n - 1
+    unit = np.hstack([np.ones((n_x, 1)), np.eye(n_x), np.zeros((n_x, 1))])
+    prog.nonneg("|x| <= 1", np.vstack([unit, unit * np.r_[1.0, -np.ones(n_x), 0.0]]))
+    objective = np.zeros(1 + prog.n)
+    objective[-1] = -1.0
+    status, x, z, iters, _ = _solve_clarabel(prog, objective, settings)
+    rec = {"status": status, "iterations": iters}
+    if status not in ("optimal", "optimal_inaccurate"):
+        return None, rec
+    rec["margin"] = s_num = float(min(np.linalg.eigvalsh(prog.evaluate(Lv, x))[0] for Lv in L))
+    if s_num > 0:
+        X11_h = prog.value("X11", x)
+        return co.T1 @ X11_h @ co.T1.T, rec
+    # Dual multipliers W_v, V (svec order), then alternating projections onto the PSD cone
+    # and the null space of the adjoint, trace normalised: the residual ||g||_1 it ends
+    # with is computed in numpy from the projected (PSD) multipliers.
+    sizes = [E.shape[0] for _, _, E, _ in prog.rows[:len(L)]]
+    idx = [_svec_index(m) for m in sizes]
+    F = np.vstack([(Lv[iu, ju, 1:-1] * np.where(iu == ju, 1.0, np.sqrt(2.0))[:, None])
+                   for Lv, (iu, ju) in zip(L, idx)])  # svec(W) . F = adjoint g
+    tr = np.concatenate([(iu == ju).astype(float) for iu, ju in idx])
+    w = z[:F.shape[0]].copy()
+    F_pinv = np.linalg.pinv(F.T)
 
-
-def _lifted_cost_columns(rows):
-    """Columns of ``C = [Q^{1/2} X_d; R^{1/2} Y_d]`` that can be non-zero (lifted form).
-
-    ``X_d``'s first block row is ``[X11, 0]`` and ``Y_d = [Y, 0]``, so ``C`` has zero
-    acceleration columns unless ``Q`` weights an acceleration row.
-    """
-    return N_AUG if max(rows) < N_AUG else N_DESC
-
-
-def _build_problem(params, box, margin, T1, t2, d2, su=1.0, rows=None, lifted=None):
-    import cvxpy as cp
-
-    lifted = _LIFTED if lifted is None else lifted
-    _, A_v, B_d, _ = _box_vertices_A(params, box)
-    m, n = N_AUG, N_DESC
-    T = np.zeros((n, n))
-    T[:m, :m], T[m:, m:] = T1, np.diag(t2)
-    D = np.zeros((n, n))
-    D[:m, :m], D[m:, m:] = np.linalg.inv(T1), np.diag(d2)
-    A_hat = np.einsum("ij,vjk,kl->vil", D, A_v, T)
-    B_hat = D @ B_d * su
-    X11 = cp.Variable((m, m), symmetric=True, name="X11")
-    X21 = cp.Variable((2, m), name="X21")
-    X22 = cp.Variable((2, 2), name="X22")
-    Y = cp.Variable((1, m), name="Y")
-    Z = cp.Variable((m, m), symmetric=True, name="Z")
-    variables = {"X11": X11, "X21": X21, "X22": X22, "Y": Y, "Z": Z}
-    rows = list(range(n)) if rows is None else list(rows)
-    k = len(rows)
-    q_par = cp.Parameter(k, nonneg=True, name="q_sqrt")
-    r_par = cp.Parameter(nonneg=True, name="r_sqrt_scaled")
-    Xd = cp.bmat([[X11, np.zeros((m, 2))], [X21, X22]])
-    Yd = cp.hstack([Y, np.zeros((1, 2))])
-    # Q^{1/2} X_d W = Q^{1/2} T X^_d: Q stays diagonal in the paper's coordinates.
-    # Only the rows of non-zero weight: the others are identically zero (with their -1
-    # diagonal they only add decoupled directions to the cone).
-    QX = cp.multiply(cp.reshape(q_par, (k, 1), order="F") @ np.ones((1, n)), (T @ Xd)[rows, :])
-    RY = r_par * Yd
-    cons = []
-    if lifted:
-        # LMI (5) is [[He M_v, C^T], [C, -I]] < 0 with C = [Q^1/2 X_d; R^1/2 Y_d] the same at
-        # every vertex, i.e. He M_v + C^T C < 0. One S >= C^T C (a Schur complement) serves
-        # all vertices: exactly the same feasible set in (X_d, Y_d), with 8 blocks of 7x7
-        # and one of (s + k + 1) instead of 8 of (7 + k + 1).
-        s_cols = _lifted_cost_columns(rows)
-        S = cp.Variable((s_cols, s_cols), symmetric=True, name="S")
-        variables["S"] = S
-        C = cp.vstack([QX[:, :s_cols], RY[:, :s_cols]])
-        cons.append(cp.bmat([[S, C.T], [C, np.eye(k + 1)]]) >> margin * np.eye(s_cols + k + 1))
-        S_full = S if s_cols == n else cp.bmat(
-            [[S, np.zeros((m, n - m))], [np.zeros((n - m, m)), np.zeros((n - m, n - m))]])
-        for A in A_hat:
-            M = A @ Xd - B_hat @ Yd
-            cons.append(M + M.T + S_full << -margin * np.eye(n))
-    else:
-        for A in A_hat:
-            M = A @ Xd - B_hat @ Yd
-            lmi = cp.bmat(
-                [
-                    [M + M.T, QX.T, RY.T],
-                    [QX, -np.eye(k), np.zeros((k, 1))],
-                    [RY, np.zeros((1, k)), -np.ones((1, 1))],
-                ]
-            )
-            cons.append(lmi << -margin * np.eye(n + k + 1))
-    # (7) in scaled coordinates: Z^ >= X^11^-1, Z = T1^-T Z^ T1^-1 (a congruence).
-    cons.append(cp.bmat([[Z, np.eye(m)], [np.eye(m), X11]]) >> margin * np.eye(2 * m))
-    # trace Z = trace(W Z^) with W = T1^-1 T1^-T = P_nom; normalised by its trace.
-    W = np.linalg.inv(T1) @ np.linalg.inv(T1).T
-    W_paper = W / np.trace(W)
-    # Objective: trace Z (normalised) + tiebreak * balanced trace(Z^)/m. At a frozen point
-    # both terms have the Riccati P as minimiser, so any weight is lossless there and a
-    # weight of 1 pins K in one solve (see the step-2 note below for why it is needed).
-    tiebreak = cp.Parameter(nonneg=True, name="tiebreak")
-    prob = cp.Problem(cp.Minimize(cp.trace(W_paper @ Z) + tiebreak * cp.trace(Z) / m), cons)
-    # Optional step 2 (tie-break, refine_rel > 0): among points within (1 + rho) of the
-    # step-1 bound, minimise the balanced trace(Z^) = trace(P_nom^-1 P). The cost is flat
-    # along the gain of the fast (~-1e3 rad/s) mode; step 2 selects a point of that valley
-    # that depends on rho (see the module notes), so it is off by default.
-    gamma_cap = cp.Parameter(nonneg=True, name="gamma_cap")
-    refine = cp.Problem(cp.Minimize(cp.trace(Z) / m),
-                        cons + [cp.trace(W_paper @ Z) <= gamma_cap])
-    compiled = _CompiledProblem(
-        prob, refine, gamma_cap, W_paper, variables, q_par, r_par,
-        T1, t2, d2, su, T, A_hat, B_hat, tiebreak, rows=tuple(rows), lifted=bool(lifted),
-    )
-    return compiled
-
-
-def _best_stabilisation_margin(cp_problem, solver, settings):
-    """Best margin of the normalised stabilisation LMI ``He[A_v X_d - B Y_d] <= s I``.
-
-    Normalised in the scaled coordinates by ``I <= X11^``, ``trace X11^ <= 5e3`` and entries
-    of ``X21^, X22^, Y^`` bounded by 1e4 (the LMI is homogeneous, so this only excludes
-    extremely ill-conditioned certificates). ``s < 0`` means a robust quadratically
-    stabilising controller of this structure exists (and then Theorem 1 is feasible);
-    ``s >= 0`` is reported as infeasibility with this number.
-    """
-    import cvxpy as cp
-
-    m, n = N_AUG, N_DESC
-    X11 = cp.Variable((m, m), symmetric=True)
-    X21 = cp.Variable((2, m))
-    X22 = cp.Variable((2, 2))
-    Y = cp.Variable((1, m))
-    s = cp.Variable()
-    Xd = cp.bmat([[X11, np.zeros((m, 2))], [X21, X22]])
-    Yd = cp.hstack([Y, np.zeros((1, 2))])
-    cons = [X11 >> np.eye(m), cp.trace(X11) <= 1e3 * m, cp.abs(X21) <= 1e4,
-            cp.abs(X22) <= 1e4, cp.abs(Y) <= 1e4]
-    for A in cp_problem.A_hat:
-        M = A @ Xd - cp_problem.B_hat @ Yd
-        cons.append(M + M.T << s * np.eye(n))
-    prob = cp.Problem(cp.Minimize(s), cons)
-    try:
-        prob.solve(solver=solver, **settings)
-    except cp.error.SolverError:
-        return float("nan")
-    ok = prob.status in ("optimal", "optimal_inaccurate") and s.value is not None
-    return float(s.value) if ok else float("nan")
-
-
-def _solve_step(problem, solver, settings, what, cpb=None):
-    """Solve one cvxpy problem; returns ``(cvxpy status, iterations)``.
-
-    With Clarabel and :data:`_DIRECT_CLARABEL`, ``cpb`` given: through the cached
-    :class:`_ClarabelProgram` of ``problem`` (same data, settings and status map as
-    ``Problem.solve``, without its per-call reductions).
-    """
-    import cvxpy as cp
-
-    if solver == "CLARABEL" and _DIRECT_CLARABEL and cpb is not None:
-        prog = cpb.programs.get(what)
-        if prog is None:
-            prog = cpb.programs[what] = _ClarabelProgram(problem)
-        out = prog.solve(settings, what)
-        cpb.phase_times[what] = dict(prog.last_times)
+    def blocks(w):
+        out, k = [], 0
+        for m, (iu, ju) in zip(sizes, idx):
+            M = np.zeros((m, m))
+            M[iu, ju] = M[ju, iu] = w[k:k + len(iu)] / np.where(iu == ju, 1.0, np.sqrt(2.0))
+            out.append((M, iu, ju))
+            k += len(iu)
         return out
+
+    def project_psd(w):
+        out = []
+        for M, iu, ju in blocks(w):
+            lam, U = np.linalg.eigh(M)
+            M = (U * np.maximum(lam, 0.0)) @ U.T
+            out.append(M[iu, ju] * np.where(iu == ju, 1.0, np.sqrt(2.0)))
+        return np.concatenate(out)
+
+    rec["min_eig_W"] = float(min(np.linalg.eigvalsh(M)[0] for M, _, _ in blocks(w)))
+    for _ in range(50):
+        w = project_psd(w)
+        if not tr @ w > 0:
+            return None, rec
+        w = w / (tr @ w)
+        if np.abs(F.T @ w).sum() <= 1e-3 * INFEASIBILITY_TOL:
+            break
+        w = w - F_pinv @ (F.T @ w)
+    w = project_psd(w)
+    if not tr @ w > 0:
+        return None, rec
+    w = w / (tr @ w)
+    g = F.T @ w
+    rec.update(residual_l1=float(np.abs(g).sum()), trace_V=float(tr[-15:] @ w[-15:]))
+    if rec["residual_l1"] <= INFEASIBILITY_TOL:
+        raise LMIInfeasibleError(rec, (
+            f"Theorem 1 is infeasible for this box: no X_d, Y_d of the structure (6) makes "
+            f"He[A_v X_d - B Y_d] < 0 at every vertex with X11 > 0 by more than "
+            f"{rec['residual_l1']:.2e} x max|entry| (balanced coordinates). Certificate "
+            f"checked with numpy: PSD multipliers W_v, V of total trace 1 (smallest "
+            f"eigenvalue before projection {rec['min_eig_W']:.1e}, tr V = "
+            f"{rec['trace_V']:.3f}) whose adjoint has ||g||_1 = {rec['residual_l1']:.2e} "
+            f"<= {INFEASIBILITY_TOL:.0e}; best margin found {s_num:.2e}"))
+    return None, rec
+
+
+# --------------------------------------------------------------------------------------
+# Theorem 1
+# --------------------------------------------------------------------------------------
+def _theorem1_pass(co, params, box, q, r, margin, settings, tiebreak, refine_rel, certify_tol):
+    """One solve in coordinates ``co``, certified; returns ``(result or None, record)``."""
     t0 = time.perf_counter()
-    try:
-        problem.solve(solver=solver, **settings)
-    except cp.error.SolverError as exc:
-        raise LMICertificationError("solver_error", {}, f"{solver} failed ({what} step): "
-                                    f"{exc}") from exc
-    if cpb is not None:
-        cpb.phase_times[what] = {"cvxpy_solve": time.perf_counter() - t0}
-    it = getattr(problem.solver_stats, "num_iters", None)
-    return problem.status, None if it is None else int(it)
-
-
-class _ClarabelProgram:
-    """Clarabel conic data of a parametrised cvxpy problem, re-filled from its Parameters.
-
-    Built once from ``problem.get_problem_data(cp.CLARABEL)``: the data ``A(p), b(p), c(p)``
-    of cvxpy's parametrised cone program are affine in the parameter values ``p``, so they
-    are stored as ``base + coefficients @ p`` (one evaluation of cvxpy's
-    ``apply_parameters`` per scalar parameter, sparsity kept fixed and checked) and
-    re-filled with one small matrix-vector product per solve. Clarabel is then called on
-    exactly the data ``Problem.solve`` would pass it; the solution is mapped back to the
-    cvxpy Variables by the gather that cvxpy's own ``split_solution`` /
-    ``recover_value_for_leaf`` perform (probed once, checked; no per-call validation).
-    """
-
-    def __init__(self, problem):
-        import cvxpy as cp
-        from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import (
-            dims_to_solver_cones,
-        )
-
-        data, _, _ = problem.get_problem_data(cp.CLARABEL)
-        self.problem = problem
-        self.pp = data["param_prob"]
-        self.cones = dims_to_solver_cones(data["dims"])
-        self.parameters = list(problem.parameters())
-        self.variables = list(problem.variables())
-        current = self._param_vector()
-        # Affine decomposition: evaluate at p = 0 and at each unit vector.
-        c0, A0, b0 = self._evaluate(np.zeros_like(current))
-        self.A_indices, self.A_indptr, self.A_shape = A0.indices, A0.indptr, A0.shape
-        cols_A, cols_b, cols_c = [], [], []
-        for j in range(current.size):
-            e = np.zeros_like(current)
-            e[j] = 1.0
-            c1, A1, b1 = self._evaluate(e)
-            if not (np.array_equal(A1.indices, A0.indices)
-                    and np.array_equal(A1.indptr, A0.indptr)):
-                raise RuntimeError("cvxpy conic data changed sparsity with a parameter")
-            cols_A.append(A1.data - A0.data)
-            cols_b.append(b1 - b0)
-            cols_c.append(c1 - c0)
-        self.A0, self.b0, self.c0 = A0.data, b0, c0
-        self.GA = np.array(cols_A).T
-        self.Gb = np.array(cols_b).T
-        self.Gc = np.array(cols_c).T
-        # The solution x maps to each Variable by a gather (cvxpy's split_solution and
-        # recover_value_for_leaf copy entries, symmetric ones into both triangles): found
-        # once by probing with x = 0, 1, 2, ..., checked with a random x.
-        from cvxpy.reductions.cvx_attr2constr import recover_value_for_leaf
-
-        n_x = c0.size
-        probe = np.arange(n_x, dtype=float)
-        parts = self.pp.split_solution(probe)
-        self.gathers = [np.rint(recover_value_for_leaf(v, parts[v.id])).astype(np.intp)
-                        for v in self.variables]
-        x_test = np.random.default_rng(0).standard_normal(n_x)
-        parts = self.pp.split_solution(x_test)
-        for v, g in zip(self.variables, self.gathers):
-            if not np.array_equal(x_test[g], recover_value_for_leaf(v, parts[v.id])):
-                raise RuntimeError(f"cvxpy solution map of {v.name()} is not a gather")
-        # The data are affine in p (cvxpy's DPP canonicalisation): check at the values set.
-        c_ref, A_ref, b_ref = self._evaluate(current)
-        A_fit, b_fit, c_fit = self._data(current)
-        scale = max(1.0, np.abs(A_ref.data).max())
-        if (np.abs(A_fit.data - A_ref.data).max() > 1e-12 * scale
-                or np.abs(b_fit - b_ref).max() > 1e-12 * max(1.0, np.abs(b_ref).max())
-                or np.abs(c_fit - c_ref).max() > 1e-12 * max(1.0, np.abs(c_ref).max())):
-            raise RuntimeError("cvxpy conic data are not affine in the parameters")
-
-    def _param_vector(self):
-        return np.concatenate([np.ravel(np.asarray(p.value, dtype=float), order="F")
-                               for p in self.parameters])
-
-    def _evaluate(self, pvec):
-        values, k = {}, 0
-        for p in self.parameters:
-            size = int(np.prod(p.shape)) if p.shape else 1
-            values[p.id] = pvec[k:k + size].reshape(p.shape, order="F")
-            k += size
-        c, _, A, b = self.pp.apply_parameters(values, keep_zeros=True)
-        # As cvxpy's ConicSolver.apply: A x + s = b with s in the cones means data -A.
-        return np.asarray(c, dtype=float), -A.tocsc(), np.asarray(b, dtype=float)
-
-    def _data(self, pvec):
-        import scipy.sparse as sp
-
-        A = sp.csc_matrix((self.A0 + self.GA @ pvec, self.A_indices, self.A_indptr),
-                          shape=self.A_shape)
-        return A, self.b0 + self.Gb @ pvec, self.c0 + self.Gc @ pvec
-
-    def solve(self, settings, what):
-        """Solve at the current Parameter values; set the Variables; ``(status, iters)``."""
-        import clarabel
-        import scipy.sparse as sp
-        from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import CLARABEL
-
-        t0 = time.perf_counter()
-        A, b, c = self._data(self._param_vector())
-        opts = clarabel.DefaultSettings()
-        opts.verbose = False
-        for key, value in settings.items():
-            try:
-                setattr(opts, key, value)
-            except (AttributeError, TypeError) as exc:
-                raise ValueError(f"unknown or ill-typed Clarabel setting {key!r}") from exc
-        n = c.size
-        try:
-            t1 = time.perf_counter()
-            solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), c, A, b, self.cones, opts)
-            t2 = time.perf_counter()
-            sol = solver.solve()
-            t3 = time.perf_counter()
-        except Exception as exc:  # noqa: BLE001 - any solver exception means "no gain"
-            raise LMICertificationError("solver_error", {}, f"CLARABEL failed ({what} "
-                                        f"step): {exc}") from exc
-        status = CLARABEL.STATUS_MAP.get(str(sol.status), "solver_error")
-        if status in ("optimal", "optimal_inaccurate"):
-            x = np.asarray(sol.x, dtype=float)
-            for var, gather in zip(self.variables, self.gathers):
-                var.save_value(x[gather])
-        self.last_times = {"data": t1 - t0, "clarabel_setup": t2 - t1,
-                           "clarabel_solve": t3 - t2, "unpack": time.perf_counter() - t3}
-        return status, int(sol.iterations)
-
-
-def _set_weights(cpb, q, r):
-    cpb.q_param.value = np.sqrt(q)[list(cpb.rows)]
-    cpb.r_param.value = float(np.sqrt(r) * cpb.sigma_u)
-
-
-def _bound_value(cpb):
-    """Normalised ``trace Z`` at the current point (the step-1 objective without tie-break)."""
-    return float(np.trace(cpb.W_paper @ cpb.variables["Z"].value))
-
-
-def _raise_unsolved(cpb, solver, status, failure):
-    """Tell "no robust controller exists" apart from a numerical failure, then raise."""
-    # The normalised stabilisation LMI has a negative optimum iff a controller exists.
-    best = _best_stabilisation_margin(cpb, "CLARABEL", _CLARABEL_DEFAULTS)
-    if status.startswith("infeasible") or (np.isfinite(best) and best >= 0):
-        raise LMICertificationError(
-            "infeasible",
-            {"best_margin": best},
-            f"no robust LQ controller for this box ({solver} status {status!r}): the "
-            f"best largest eigenvalue of the normalised stabilisation LMI "
-            f"He[A_v X_d - B Y_d] over all vertices is {best:.3e} (must be < 0)",
-        ) from failure
-    raise LMICertificationError(
-        status, {"best_margin": best},
-        f"{solver} returned status {status!r}; no gain is handed on (the box is robustly "
-        f"stabilisable: stabilisation margin {best:.3e})") from failure
-
-
-def _step1(cpb, solver, settings, tiebreak):
-    cpb.tiebreak.value = float(tiebreak)
-    try:
-        status, iterations = _solve_step(cpb.problem, solver, settings, "bound", cpb)
-        failure = None
-    except LMICertificationError as exc:
-        status, iterations, failure = exc.status, None, exc
-    return status, iterations, failure
-
-
-def _step2(cpb, solver, settings, gamma_step1, refine_rel):
-    cpb.gamma_cap.value = gamma_step1 * (1.0 + refine_rel)
-    try:
-        return _solve_step(cpb.refine_problem, solver, settings, "refine", cpb)
-    except LMICertificationError:
-        return "solver_error", None
-
-
-def _solve_theorem1(cpb, params, box, margin, q, r, solver, settings, refine_rel):
-    """Bound and tie-break for Theorem 1; returns ``(cpb, status, iters, gamma1, refined)``.
-
-    Frozen box: one solve of ``trace Z + FROZEN_TIEBREAK * trace(Z^)/m`` in the exact
-    Riccati scaling (both terms share the minimiser there, so the weight costs nothing).
-    Robust box: step 1 (``min trace Z``) and, if ``refine_rel > 0``, step 2 (tie-break
-    within ``refine_rel`` of the bound); if step 2 fails, the step-1 point (kept, not
-    re-solved) is handed on.
-    """
-    cpb.phase_times = {}
-    _set_weights(cpb, q, r)
-    tb = FROZEN_TIEBREAK if cpb.frozen and refine_rel > 0 else 0.0
-    status, iterations, failure = _step1(cpb, solver, settings, tb)
-    literal = cpb.rows == _ALL_ROWS and not cpb.lifted
-    if status != "optimal" and not literal and not status.startswith("infeas"):
-        # Same LMI, but a numerically different cone program: try the literal one.
-        full = _compile(params, box, margin, q, r, literal=True)
-        return _solve_theorem1(full, params, box, margin, q, r, solver, settings, refine_rel)
+    prog, checks, W = _theorem1_program(co, q, r, margin)
+    Wn = W / np.trace(W)
+    obj = _trace_expr(prog, Wn) + tiebreak * _trace_expr(prog, np.eye(N_AUG)) / N_AUG
+    t_setup = time.perf_counter() - t0
+    status, x, _, iters, t_solve = _solve_clarabel(prog, obj, settings)
+    rec = {"coordinates": co.source, "settings": dict(settings), "status": status,
+           "iterations": iters, "time_s": t_setup + t_solve}
     if status != "optimal":
-        _raise_unsolved(cpb, solver, status, failure)
-    if cpb.frozen:
-        return cpb, status, iterations, _bound_value(cpb), tb > 0
-    gamma_step1 = _bound_value(cpb)
-    if refine_rel == 0:
-        return cpb, status, iterations, gamma_step1, False
-    step1_point = {k: v.value.copy() for k, v in cpb.variables.items()}
-    status2, it2 = _step2(cpb, solver, settings, gamma_step1, refine_rel)
-    iterations = None if iterations is None or it2 is None else iterations + it2
-    if status2 == "optimal":
-        return cpb, status2, iterations, gamma_step1, True
-    # The tie-break only selects among near-optimal points; without it the step-1
-    # optimum is handed on (after the same certification), flagged refined=False.
-    warnings.warn(f"Theorem 1 tie-break step: {solver} status {status2!r}; using the "
-                  "step-1 optimum", RuntimeWarning, stacklevel=3)
-    for k, v in cpb.variables.items():
-        v.value = step1_point[k]
-    return cpb, status, iterations, gamma_step1, False
+        return None, rec, (prog, x if status == "optimal_inaccurate" else None)
+    gamma1, refined = float(_trace_expr(prog, Wn)[1:] @ x), False
+    if refine_rel > 0:
+        prog.nonneg("bound cap", (gamma1 * (1 + refine_rel) * np.eye(1 + prog.n)[0]
+                                  - _trace_expr(prog, Wn))[None, :])
+        s2, x2, _, it2, t2 = _solve_clarabel(prog, _trace_expr(prog, np.eye(N_AUG)) / N_AUG,
+                                             settings)
+        rec.update(refine_status=s2, time_s=rec["time_s"] + t2)
+        if s2 == "optimal":
+            x, refined, iters = x2, True, iters + it2
+        else:
+            warnings.warn(f"Theorem 1 tie-break step: CLARABEL status {s2!r}; using the "
+                          "step-1 optimum", RuntimeWarning, stacklevel=4)
+    t1 = time.perf_counter()
+    try:
+        blocks = {name: prog.evaluate(E, x) for name, E, _ in checks}
+        scaled = certify_lmis(blocks, {name: s for name, _, s in checks}, tol=certify_tol,
+                              status=status, context="Theorem 1 (scaled coordinates)")
+        Xh = {k: prog.value(k, x) for k in ("X11", "X21", "X22", "Y", "Z")}
+        T1, t2, d2, su = co.T1, co.t2, co.d2, co.sigma_u
+        Ti = np.linalg.inv(T1)
+        X11 = T1 @ Xh["X11"] @ T1.T
+        X11 = 0.5 * (X11 + X11.T)
+        X21 = t2[:, None] * Xh["X21"] @ T1.T
+        X22 = t2[:, None] * Xh["X22"] / d2[None, :]
+        Y = (su * Xh["Y"] @ T1.T).reshape(-1)
+        Z = Ti.T @ Xh["Z"] @ Ti
+        Z = 0.5 * (Z + Z.T)
+        pb, ps = theorem1_lmi_blocks(params, box, q, r, X11, X21, X22, Y, Z)
+        margins = certify_lmis(pb, ps, tol=0.0, rel_tol=_PAPER_COORD_REL_TOL, status=status,
+                               context="Theorem 1 (paper coordinates)", equilibrate=True)
+    except LMICertificationError as exc:
+        rec.update(status=f"optimal but not certified: {exc}", margins=exc.margins)
+        return None, rec, (prog, x)
+    rec["margins_min"] = float(min(margins.values()))
+    info = dict(status=status, iterations=iters, solve_time_s=t_solve, setup_time_s=t_setup,
+                margins=margins, scaled_margins=scaled, bound_step1=gamma1 * np.trace(W),
+                refined=refined, certify_s=time.perf_counter() - t1)
+    return (X11, X21, X22, Y, Z, info), rec, (prog, x)
+
+
+def _result(out, settings, margin, refine_rel, tiebreak, attempts, t_start):
+    X11, X21, X22, Y, Z, d = out
+    info = SynthesisInfo(
+        solver="CLARABEL", settings=dict(settings), status=d["status"],
+        iterations=d["iterations"], solve_time_s=float(d["solve_time_s"]),
+        setup_time_s=float(d["setup_time_s"]), margins=d["margins"],
+        scaled_margins=d["scaled_margins"], lmi_margin=float(-min(d["margins"].values())),
+        design_margin=margin, trace_X11_inv=float(np.trace(np.linalg.inv(X11))),
+        bound_step1=float(d["bound_step1"]), refine_rel=refine_rel,
+        refined=bool(d["refined"] or tiebreak > 0), attempts=attempts,
+        phase_times_s={"total": time.perf_counter() - t_start, "certify": d["certify_s"]})
+    return RobustLQResult(K=np.linalg.solve(X11, Y), cost_bound=float(np.trace(Z)), X11=X11,
+                          X21=X21, X22=X22, Y=Y, Z=Z, info=info)
 
 
 def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL",
@@ -995,193 +786,85 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
     Q_diag : sequence of 7 floats >= 0
         Diagonal of ``Q`` over ``[xi, gamma, xi', gamma', z, xi'', gamma'']`` (eq. 31).
     R : float > 0
-    solver : {"CLARABEL", "SCS"}
+    solver : {"CLARABEL"}
     margin : float
-        Margin required of (5) (``<= -margin I``) and (7) (``>= margin I``) in the scaled
-        coordinates; makes the optimum attained (see module notes).
+        Margin required of (5) and (7) in the solver's coordinates.
     refine_rel : float, optional
-        Robust box: ``> 0`` adds step 2 (tie-break), which may raise the step-1 bound by
-        this relative amount while it minimises the balanced trace; default (``None``) and
-        ``0``: the step-1 optimum of Theorem 1 itself, one solve. Frozen box: ``> 0`` and
-        the default add the balanced trace with weight :data:`FROZEN_TIEBREAK` to the one
-        objective (lossless at a frozen point, and what pins the Riccati ``K``); ``0``
-        solves ``min trace Z`` alone. See the module notes for why a robust box needs no
-        tie-break.
+        Robust box: ``> 0`` adds the tie-break step (bound may rise by this relative
+        amount); default and ``0``: the ``min trace Z`` point. Frozen box: ``> 0`` and the
+        default add the balanced trace with weight :data:`FROZEN_TIEBREAK` (lossless).
     certify_tol : float, optional
-        Margin the numpy check demands of every scaled block; default ``margin / 10``
-        (ten times the solver tolerance at least).
+        Margin the numpy check demands of every scaled block; default
+        ``max(margin / 10, 10 * solver tolerance)``.
     **solver_opts
-        Override the explicit solver settings (Clarabel: ``tol_gap_abs``, ``tol_gap_rel``,
-        ``tol_feas``, ``tol_ktratio``, ``max_iter``, ``direct_solve_method``, or any other
-        Clarabel setting; SCS: ``eps_abs``, ``eps_rel``, ``max_iters``).
+        Clarabel settings overriding the package's (``tol_gap_abs``, ``tol_feas``, ...).
 
     Returns
     -------
     RobustLQResult
-        ``K`` with ``u = -K x~``, ``x~ = [xi, gamma, xi', gamma', z]``, ``z' = r - y``;
-        ``cost_bound = trace Z`` (``>= trace X11^-1``, the guaranteed cost averaged over
-        unit initial states); ``info`` with solver, settings, status, iterations, times
-        and the certified margins.
+        ``K`` with ``u = -K x~``; ``cost_bound = trace Z``; ``info`` with solver, settings,
+        status, iterations, times, the certified margins and every attempt.
 
     Raises
     ------
     ValueError
         Bad ``Q_diag``/``R``/``margin``/``solver`` (before any solve).
-    LMICertificationError
-        Solver status other than ``optimal`` (``infeasible`` carries the best achievable
-        stabilisation margin), solver exception, or failed numpy certification.
+    LMIInfeasibleError
+        No solution exists, with a dual certificate checked in numpy.
+    LMISolverError
+        Every pass failed (status, passes tried, margins); nothing is claimed.
     """
     q, r = validate_weights(Q_diag, R)
     margin = check_positive("margin", margin)
+    if str(solver).upper() != "CLARABEL":
+        raise ValueError(f"solver must be 'CLARABEL', got {solver!r}")
     frozen = len(box.vertices) == 1
-    if refine_rel is None:  # robust: the Theorem 1 optimum itself; frozen: lossless tie-break
-        refine_rel = TIEBREAK_REFINE_REL if frozen else 0.0
-    refine_rel = check_nonnegative("refine_rel", refine_rel)
-    solver = str(solver).upper()
-    if solver == "CLARABEL":
-        settings = {**_CLARABEL_DEFAULTS, **(_CLARABEL_TIGHT if frozen else {}), **solver_opts}
-        solver_tol = max(settings["tol_feas"], settings["tol_gap_abs"])
-    elif solver == "SCS":
-        settings = {**_SCS_DEFAULTS, **solver_opts}
-        solver_tol = max(settings["eps_abs"], settings["eps_rel"])
-    else:
-        raise ValueError(f"solver must be 'CLARABEL' or 'SCS', got {solver!r}")
-    certify_tol = max(margin / 10.0, 10.0 * solver_tol) if certify_tol is None else \
+    refine_rel = check_nonnegative("refine_rel", TIEBREAK_REFINE_REL if frozen and
+                                   refine_rel is None else (refine_rel or 0.0))
+    base = {**_CLARABEL_DEFAULTS, **solver_opts}
+    settings = {**_CLARABEL_DEFAULTS, **(_CLARABEL_TIGHT if frozen else {}), **solver_opts}
+    tol = max(settings["tol_feas"], settings["tol_gap_abs"])
+    certify_tol = max(margin / 10.0, 10.0 * tol) if certify_tol is None else \
         check_positive("certify_tol", certify_tol)
-
-    # K is invariant under (Q, R) -> (Q/c, R/c) (X_d, Y_d -> c X_d, c Y_d; the bound scales
-    # by 1/c), so a robust box is solved with Q on the scale of eq. (31), the weights its
-    # scaling is fitted to: Q x 100 used to end in solver_error, Q x 10 without tie-break.
-    # A frozen box is scaled by its own Riccati P, exact for any weights.
-    c = 1.0 if frozen else weight_normalisation(q)
-    qs, rs = q / c, r / c
-
-    def attempt(settings, scaling_weights=None):
-        t_setup = time.perf_counter()
-        cpb = _compile(params, box, margin, qs, rs, scaling_weights=scaling_weights)
-        return _synthesise(cpb, params, box, qs, rs, margin, solver, settings, refine_rel,
-                           certify_tol, time.perf_counter() - t_setup, (q, r, c))
-
-    try:
-        return attempt(settings)
-    except LMICertificationError as first:
-        if first.status == "infeasible" or solver != "CLARABEL":
-            raise
-        robust_settings = {**_CLARABEL_DEFAULTS, **solver_opts}
-        if frozen and settings != robust_settings:
-            # The tight frozen tolerances can end at a point the certification refuses
-            # (e.g. l = 0.1, R = 0.01: margin -1e-5); the package's robust-box tolerances
-            # are the one fallback, and their answer is certified the same way.
-            return attempt(robust_settings)
-        if frozen or (np.allclose(qs, PAPER_Q_DIAG) and rs == 1.0):
-            raise
-    # The cached scaling was fitted to eq. (31); weights far from it in shape can leave the
-    # solver badly conditioned. Retry once with a pilot at the caller's weights.
-    return attempt(settings, scaling_weights=(qs, rs))
-
-
-def weight_normalisation(Q_diag):
-    """Scale ``c`` of the weights solved for a robust box: ``sum Q[:5]`` over eq. (31)'s.
-
-    Theorem 1 for ``(Q/c, R/c)`` has the same ``K`` and the cost bound divided by ``c``
-    (``(X_d, Y_d, Z) -> (c X_d, c Y_d, Z / c)`` maps the feasible sets onto each other); the
-    bound is dominated by ``Q`` (it moves by < 1 % over ``R`` from 0.01 to 100), so this
-    puts the solver's variables on the scale its coordinates are fitted to.
-    """
-    q = np.asarray(Q_diag, dtype=float)
-    return float(q[:N_AUG].sum() / np.sum(PAPER_Q_DIAG[:N_AUG]))
-
-
-def _synthesise(cpb, params, box, q, r, margin, solver, settings, refine_rel, certify_tol,
-                setup_time, caller_weights):
-    """Solve a compiled Theorem 1 problem, certify it with numpy, map to paper coordinates.
-
-    ``q, r`` are the weights solved for, ``caller_weights = (Q_diag, R, c)`` the caller's
-    with ``q = Q_diag / c``, ``r = R / c`` (see :func:`weight_normalisation`); the point is
-    mapped back to the caller's weights and certified for them.
-    """
-    t0 = time.perf_counter()
-    cpb, status, iterations, gamma_step1, refined = _solve_theorem1(
-        cpb, params, box, margin, q, r, solver, settings, refine_rel)
-    solve_time = time.perf_counter() - t0
-    t_certify = time.perf_counter()
-
-    v = cpb.variables
-    Xh = {k: np.asarray(var.value, dtype=float) for k, var in v.items()}
-    # Scaled-coordinate certificate (well conditioned; margin beyond solver tolerance).
-    n = N_DESC
-    Xd_h = np.block([[Xh["X11"], np.zeros((N_AUG, 2))], [Xh["X21"], Xh["X22"]]])
-    Yd_h = np.hstack([Xh["Y"], np.zeros((1, 2))])
-    blocks_h, sign_h = {}, {}
-    if cpb.lifted:
-        # The blocks the solver was given: S >= C^T C and He M_v + S < 0 (see _build_problem).
-        rows, s_cols = list(cpb.rows), Xh["S"].shape[0]
-        C = np.vstack([np.sqrt(q)[rows, None] * (cpb.T @ Xd_h)[rows, :s_cols],
-                       cpb.r_param.value * Yd_h[:, :s_cols]])
-        blocks_h["lifted_cost"] = np.block([[Xh["S"], C.T], [C, np.eye(len(rows) + 1)]])
-        sign_h["lifted_cost"] = 1
-        S_full = np.zeros((n, n))
-        S_full[:s_cols, :s_cols] = Xh["S"]
-        for idx, A in enumerate(cpb.A_hat):
-            M = A @ Xd_h - cpb.B_hat @ Yd_h
-            blocks_h[f"lmi5_lifted[v{idx}]"] = M + M.T + S_full
-            sign_h[f"lmi5_lifted[v{idx}]"] = -1
-    else:
-        for idx, A in enumerate(cpb.A_hat):
-            blocks_h[f"lmi5[v{idx}]"] = _lmi5_numpy(A, cpb.B_hat, Xd_h, Yd_h,
-                                                    np.sqrt(q), cpb.r_param.value,
-                                                    T=cpb.T)
-            sign_h[f"lmi5[v{idx}]"] = -1
-    blocks_h["lmi7"] = np.block([[Xh["Z"], np.eye(N_AUG)], [np.eye(N_AUG), Xh["X11"]]])
-    sign_h["lmi7"] = 1
-    blocks_h["X11"] = Xh["X11"]
-    sign_h["X11"] = 1
-    scaled_margins = certify_lmis(blocks_h, sign_h, tol=certify_tol, status=status,
-                                  context=f"Theorem 1 ({solver}, scaled coordinates)")
-
-    # Map back: X_d = T X^_d D^-T, Y_d = sigma_u Y^_d D^-T, Z = T1^-T Z^ T1^-1.
-    T1, t2, d2, su = cpb.T1, cpb.t2, cpb.d2, cpb.sigma_u
-    T1inv = np.linalg.inv(T1)
-    X11 = T1 @ Xh["X11"] @ T1.T
-    X21 = t2[:, None] * Xh["X21"] @ T1.T
-    X22 = t2[:, None] * Xh["X22"] / d2[None, :]
-    Y = su * Xh["Y"] @ T1.T
-    Z = T1inv.T @ Xh["Z"] @ T1inv
-    # Back to the caller's weights (Q_diag, R) = c (q, r): X_d / c, Y_d / c, Z c.
-    q_caller, r_caller, c = caller_weights
-    X11, X21, X22, Y, Z = X11 / c, X21 / c, X22 / c, Y / c, Z * c
-    X11 = 0.5 * (X11 + X11.T)
-    Z = 0.5 * (Z + Z.T)
-    # Paper-coordinate certificate: strict sign beyond the floating-point error of the
-    # eigenvalues, decided on the diagonally equilibrated blocks (same inertia): raw blocks
-    # have norms up to ~1e5 with margins graded down to ~1e-9, below eps ||M|| once Q or R
-    # move away from eq. (31). The raw margins are what info.margins reports.
-    blocks, sign = theorem1_lmi_blocks(params, box, q_caller, r_caller, X11, X21, X22, Y, Z)
-    margins = certify_lmis(blocks, sign, tol=0.0, rel_tol=_PAPER_COORD_REL_TOL, status=status,
-                           context=f"Theorem 1 ({solver}, paper coordinates)",
-                           equilibrate=True)
-    K = np.linalg.solve(X11, Y.reshape(-1))  # K = Y X11^-1 (X11 symmetric)
-    info = SynthesisInfo(
-        solver=solver,
-        settings=dict(settings),
-        status=status,
-        iterations=None if iterations is None else int(iterations),
-        solve_time_s=float(solve_time),
-        setup_time_s=float(setup_time),
-        margins=margins,
-        scaled_margins=scaled_margins,
-        lmi_margin=float(-min(margins.values())),
-        design_margin=margin,
-        trace_X11_inv=float(np.trace(np.linalg.inv(X11))),
-        bound_step1=float(c * gamma_step1 * np.trace(np.linalg.inv(T1) @ np.linalg.inv(T1).T)),
-        weight_scale=float(c),
-        refine_rel=refine_rel,
-        refined=refined,
-        phase_times_s={**{k: dict(t) for k, t in cpb.phase_times.items()},
-                       "certify_and_map": time.perf_counter() - t_certify},
-    )
-    return RobustLQResult(K=K, cost_bound=float(np.trace(Z)), X11=X11, X21=X21, X22=X22,
-                          Y=Y.reshape(-1), Z=Z, info=info)
+    tiebreak = FROZEN_TIEBREAK if frozen and refine_rel > 0 else 0.0
+    t_start = time.perf_counter()
+    theta0 = (box.bounds[0].mean(), 0.0, 0.0)
+    P0 = frozen_lqr(params, theta0, q, r)[1]
+    co = _coordinates(params, box, P0 if frozen else np.diag(np.diag(P0)),
+                      "riccati@centre" if frozen else "diag(riccati@centre)")
+    attempts = []
+    for n_pass in range(1, MAX_PASSES + 1):
+        out, rec, (prog, x) = _theorem1_pass(co, params, box, q, r, margin, settings,
+                                             tiebreak, 0.0 if frozen else refine_rel,
+                                             certify_tol)
+        attempts.append(rec)
+        if out is not None and (frozen or co.source.startswith("theorem1")
+                                or n_pass == MAX_PASSES):
+            return _result(out, settings, margin, refine_rel, tiebreak, attempts, t_start)
+        # Next coordinates: from this pass's point if its X11 > 0, else from a stabilising
+        # point of the normalised test (whose dual is the only "infeasible" verdict).
+        X11_next, source = None, f"theorem1 pass {n_pass}"
+        if out is not None:
+            X11_next = out[0]
+        elif x is not None:
+            Xh = prog.value("X11", x)
+            if np.all(np.isfinite(Xh)) and np.linalg.eigvalsh(Xh)[0] > 0:
+                X11_next = co.T1 @ Xh @ co.T1.T
+        if X11_next is None:
+            X11_next, rec["stabilisation_test"] = _stabilisation_test(co, base)
+            source = f"stabilising point after pass {n_pass}"
+            if X11_next is None:
+                break
+        if out is None:
+            settings = base
+        co = _coordinates(params, box, np.linalg.inv(0.5 * (X11_next + X11_next.T)), source)
+    last = attempts[-1]
+    raise LMISolverError(
+        str(last["status"]).split(":")[0], last.get("margins", {}),
+        f"Theorem 1 not solved: {len(attempts)} pass(es), last status {last['status']!r}; "
+        "no gain is handed on and no infeasibility is claimed. Passes: "
+        + "; ".join(f"{a['coordinates']}: {str(a['status'])[:120]}" for a in attempts),
+        attempts)
 
 
 # --------------------------------------------------------------------------------------
@@ -1197,8 +880,7 @@ def closed_loop_matrix(params, theta, K):
 def closed_loop_poles(params, thetas, K):
     """Eigenvalues of the frozen closed loop at each row of ``thetas``; shape ``(N, 5)``."""
     thetas = np.atleast_2d(np.asarray(thetas, dtype=float))
-    A_cl = np.stack([closed_loop_matrix(params, th, K) for th in thetas])
-    return np.linalg.eigvals(A_cl)
+    return np.linalg.eigvals(np.stack([closed_loop_matrix(params, th, K) for th in thetas]))
 
 
 def frozen_lq_cost(params, theta, K, Q_diag=PAPER_Q_DIAG, R=1.0):
@@ -1207,8 +889,6 @@ def frozen_lq_cost(params, theta, K, Q_diag=PAPER_Q_DIAG, R=1.0):
     Solves ``A_cl^T P + P A_cl + Q_K = 0`` with the reduced weights of
     :func:`reduced_lq_weights` and ``u = -K x~``; ``inf`` if ``A_cl`` is not Hurwitz.
     """
-    from scipy.linalg import solve_continuous_lyapunov
-
     K = check_vector("K", K, N_AUG)
     A, B, Qr, Rr, Nr = reduced_lq_weights(params, theta, Q_diag, R)
     A_cl = A - B @ K[None, :]
@@ -1216,9 +896,7 @@ def frozen_lq_cost(params, theta, K, Q_diag=PAPER_Q_DIAG, R=1.0):
         return float("inf")
     Kc = K[None, :]
     Q_K = Qr - Nr @ Kc - Kc.T @ Nr.T + Kc.T @ Rr @ Kc
-    P = solve_continuous_lyapunov(A_cl.T, -Q_K)
-    return float(np.trace(P))
-
+    return float(np.trace(scipy.linalg.solve_continuous_lyapunov(A_cl.T, -Q_K)))
 
 def rope_sweep_profile(box, t):
     """Rope length ``(l, l', l'')`` that sweeps the box at its limits (bang-bang ``l''``).
