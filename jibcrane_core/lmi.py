@@ -834,12 +834,13 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
                       "riccati@centre" if frozen else "diag(riccati@centre)")
     attempts = []
     for n_pass in range(1, MAX_PASSES + 1):
+        # Final: coordinates balanced by a Theorem 1 point (exact Riccati for a frozen box).
+        final = frozen or co.source.startswith("theorem1") or n_pass == MAX_PASSES
         out, rec, (prog, x) = _theorem1_pass(co, params, box, q, r, margin, settings,
-                                             tiebreak, 0.0 if frozen else refine_rel,
-                                             certify_tol)
+                                             tiebreak, refine_rel if final and not frozen
+                                             else 0.0, certify_tol)
         attempts.append(rec)
-        if out is not None and (frozen or co.source.startswith("theorem1")
-                                or n_pass == MAX_PASSES):
+        if out is not None and final:
             return _result(out, settings, margin, refine_rel, tiebreak, attempts, t_start)
         # Next coordinates: from this pass's point if its X11 > 0, else from a stabilising
         # point of the normalised test (whose dual is the only "infeasible" verdict).

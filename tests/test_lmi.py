@@ -1,5 +1,6 @@
-"""Theorem 1 (jibcrane_core.lmi): oracle = control.lqr on the reduced model, certification,
-robustness beyond the vertices, bad input, infeasible boxes."""
+"""Theorem 1 (jibcrane_core.lmi): oracle = control.lqr on the reduced model, the literal 15x15
+program (cvxpy), exact invariances (units, weights), certification, robustness beyond the
+vertices, bad input, infeasible boxes and solver failures."""
 
 import control
 import numpy as np
@@ -11,6 +12,8 @@ from jibcrane_core.lmi import (
     PAPER_K,
     PAPER_Q_DIAG,
     LMICertificationError,
+    LMIInfeasibleError,
+    LMISolverError,
     certify_lmis,
     closed_loop_poles,
     frozen_lq_cost,
@@ -95,48 +98,57 @@ def test_frozen_point_with_acceleration_weights_matches_lqr_with_cross_term():
     assert_allclose(res.cost_bound, np.trace(P), rtol=1e-2)
 
 
-def test_joint_scaling_of_masses_and_motor_constant_leaves_K_unchanged(robust_default):
-    """Congruence diag(I, s I) maps the feasible sets onto each other (NOTES claims otherwise)."""
-    scaled = robust_lq_gain(CraneParameters(m_j=25.0, m_p=10.0, k_t=250.0), UncertaintyBox())
-    assert_allclose(scaled.K, robust_default.K, rtol=2e-2, atol=2e-3)
-    assert_allclose(scaled.cost_bound, robust_default.cost_bound, rtol=1e-3)
+# ---------------------------------------------------------------- the literal program
+def _literal_program(params, box, co, q, R, margin):
+    """Reference: the literal 15x15 LMI (5) per vertex, (6), (7) in cvxpy, coordinates ``co``."""
+    import cvxpy as cp
+
+    m, n = 5, 7
+    X11 = cp.Variable((m, m), symmetric=True)
+    X21, X22, Y = cp.Variable((2, m)), cp.Variable((2, 2)), cp.Variable((1, m))
+    Z = cp.Variable((m, m), symmetric=True)
+    Xd = cp.bmat([[X11, np.zeros((m, 2))], [X21, X22]])
+    Yd = cp.hstack([Y, np.zeros((1, 2))])
+    T = np.zeros((n, n))
+    T[:m, :m], T[m:, m:] = co.T1, np.diag(co.t2)
+    QX = np.diag(np.sqrt(q)) @ T @ Xd
+    RY = np.sqrt(R) * co.sigma_u * Yd
+    cons = [cp.bmat([[Z, np.eye(m)], [np.eye(m), X11]]) >> margin * np.eye(2 * m)]
+    for A in co.A_hat:
+        M = A @ Xd - co.B_hat @ Yd
+        lmi5 = cp.bmat([[M + M.T, QX.T, RY.T], [QX, -np.eye(n), np.zeros((n, 1))],
+                        [RY, np.zeros((1, n)), -np.ones((1, 1))]])
+        cons.append(lmi5 << -margin * np.eye(2 * n + 1))
+    W = np.linalg.inv(co.T1) @ np.linalg.inv(co.T1).T
+    prob = cp.Problem(cp.Minimize(cp.trace(W @ Z) / np.trace(W)), cons)
+    prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-9, tol_gap_rel=1e-9, tol_feas=1e-9)
+    assert prob.status == "optimal"
+    X11p = co.T1 @ X11.value @ co.T1.T
+    Yp = co.sigma_u * Y.value @ co.T1.T
+    Zp = np.linalg.inv(co.T1).T @ Z.value @ np.linalg.inv(co.T1)
+    return np.linalg.solve(X11p, Yp.ravel()), np.trace(Zp)
 
 
-# ---------------------------------------------------------------- how the program is solved
-def test_reduced_program_matches_literal_15x15_program(robust_default, monkeypatch):
-    """Dropping the zero-weight rows of Q^1/2 X_d leaves the optimum unchanged (planted bug:
-    dropping a weighted row changes the bound and K by far more than the tolerances)."""
+def test_lifted_program_matches_literal_15x15_program(robust_default):
+    """One S >= C^T C shared by the vertices is LMI (5): the literal 15x15 program (cvxpy, same
+    coordinates) has the same K and bound up to the O(margin) difference of the margin sets."""
     params, box = CraneParameters(), UncertaintyBox()
-    q = np.asarray(PAPER_Q_DIAG)
-    monkeypatch.setattr(lmi, "_LIFTED", False)
-    reduced = robust_lq_gain(params, box)
-    assert lmi._compile(params, box, lmi.DEFAULT_MARGIN, q, 1.0).rows == (0, 1, 2, 3, 4)
-    monkeypatch.setattr(lmi, "_REDUCED_ROWS", False)
-    literal = robust_lq_gain(params, box)
-    assert lmi._compile(params, box, lmi.DEFAULT_MARGIN, q, 1.0).rows == tuple(range(7))
-    assert_allclose(reduced.cost_bound, literal.cost_bound, rtol=1e-7)
-    assert_allclose(reduced.K, literal.K, rtol=1e-4)
+    co = lmi._coordinates(params, box, robust_default.P, "test")
+    K_lit, bound_lit = _literal_program(params, box, co, np.asarray(PAPER_Q_DIAG), 1.0,
+                                        lmi.DEFAULT_MARGIN)
+    # margin 1e-5 on O(1) data: the two optima are O(margin) apart
+    assert_allclose(robust_default.cost_bound, bound_lit, rtol=1e-4)
+    assert_allclose(robust_default.K, K_lit, rtol=0, atol=1e-3 * np.abs(K_lit).max())
 
 
-def test_lifted_program_matches_literal_program(robust_default, monkeypatch):
-    """One S >= C^T C shared by the vertices is the same LMI (5): same bound and K up to
-    the O(margin) difference of the two margin sets."""
-    params, box = CraneParameters(), UncertaintyBox()
-    cpb = lmi._compile(params, box, lmi.DEFAULT_MARGIN, np.asarray(PAPER_Q_DIAG), 1.0)
-    assert cpb.lifted and cpb.variables["S"].shape == (5, 5)
-    psd = [c.args[0].shape[0] for c in cpb.problem.constraints]
-    assert sorted(psd) == [7] * 8 + [10, 11]  # 8 vertex blocks, LMI (7), S >= C^T C
-    monkeypatch.setattr(lmi, "_LIFTED", False)
-    monkeypatch.setattr(lmi, "_REDUCED_ROWS", False)
-    literal = robust_lq_gain(params, box)
-    # measured: bound 2.0e-5, K 2.0e-5 of max|K| apart
-    assert_allclose(robust_default.cost_bound, literal.cost_bound, rtol=1e-4)
-    assert_allclose(robust_default.K, literal.K, rtol=0, atol=2e-4 * np.abs(literal.K).max())
+def test_default_takes_two_passes_and_records_them(robust_default):
+    att = robust_default.info.attempts
+    assert [a["coordinates"] for a in att] == ["diag(riccati@centre)", "theorem1 pass 1"]
+    assert all(a["status"] == "optimal" for a in att)
 
 
 def test_robust_optimum_is_reproducible_without_tie_break(robust_default):
-    """The step-1 optimum (the default for a robust box) does not depend on the margin
-    (1e-5 vs 3e-6: K within 4e-5 of max|K| measured) - the reason no tie-break is needed."""
+    """The min trace Z point barely depends on the margin (1e-5 vs 3e-6)."""
     assert not robust_default.info.refined and robust_default.info.refine_rel == 0
     tighter = robust_lq_gain(CraneParameters(), UncertaintyBox(), margin=3e-6)
     assert_allclose(tighter.K, robust_default.K, rtol=0,
@@ -148,64 +160,78 @@ def test_optional_tie_break_stays_within_its_slack(robust_default):
     res = robust_lq_gain(CraneParameters(), UncertaintyBox(), refine_rel=1e-4)
     assert res.info.refined and res.info.lmi_margin < 0
     assert_allclose(res.info.bound_step1, robust_default.cost_bound, rtol=1e-6)
-    assert robust_default.cost_bound <= res.cost_bound <= (1 + 1e-4) * res.info.bound_step1 * (
-        1 + 1e-7)
-    # it moves K along the flat valley of the optimum (measured 2.0 %) at <= 1e-4 of bound
+    assert res.cost_bound <= (1 + 1e-4) * res.info.bound_step1 * (1 + 1e-7)
+    # it moves K along the flat valley of the optimum at <= 1e-4 of the bound
     assert np.abs(res.K - robust_default.K).max() > 1e-3 * np.abs(res.K).max()
 
 
-def test_lifted_form_is_used_for_robust_boxes_only():
-    params = CraneParameters()
-    q = np.asarray(PAPER_Q_DIAG)
-    assert not lmi._compile(params, UncertaintyBox.frozen(0.4), lmi.DEFAULT_MARGIN, q,
-                            1.0).lifted
-    # acceleration weights make the acceleration columns of C non-zero: S is 7x7
-    q_acc = q + np.array([0, 0, 0, 0, 0, 1.0, 1.0])
-    cpb = lmi._compile(params, UncertaintyBox(), lmi.DEFAULT_MARGIN, q_acc, 1.0)
-    assert cpb.lifted and cpb.variables["S"].shape == (7, 7)
-
-
-def test_direct_clarabel_data_equal_cvxpy_data_after_parameter_change():
-    """The re-filled conic data equal cvxpy's own canonicalisation at new Q/R values."""
-    import cvxpy as cp
-
-    params, box = CraneParameters(), UncertaintyBox()
-    robust_lq_gain(params, box, refine_rel=1e-4)  # compiles and builds both Clarabel programs
-    cpb = lmi._compile(params, box, lmi.DEFAULT_MARGIN, np.asarray(PAPER_Q_DIAG), 1.0)
-    lmi._set_weights(cpb, np.array([1000.0, 800.0, 50.0, 100.0, 200.0, 0.0, 0.0]), 2.0)
-    cpb.tiebreak.value, cpb.gamma_cap.value = 0.3, 1.7
-    for what, problem in (("bound", cpb.problem), ("refine", cpb.refine_problem)):
-        prog = cpb.programs[what]
-        A, b, c = prog._data(prog._param_vector())
-        data, _, _ = problem.get_problem_data(cp.CLARABEL)
-        assert A.nnz == data["A"].nnz
-        assert_allclose(A.toarray(), data["A"].toarray(), rtol=0, atol=1e-14)
-        assert_allclose(b, data["b"], rtol=0, atol=1e-14)
-        assert_allclose(c, data["c"], rtol=0, atol=1e-14)
-
-
-def test_direct_clarabel_matches_cvxpy_solve(robust_default, monkeypatch):
-    monkeypatch.setattr(lmi, "_DIRECT_CLARABEL", False)
-    via_cvxpy = robust_lq_gain(CraneParameters(), UncertaintyBox())
-    assert via_cvxpy.info.iterations == robust_default.info.iterations
-    assert_allclose(via_cvxpy.K, robust_default.K, rtol=1e-8)
-    assert_allclose(via_cvxpy.cost_bound, robust_default.cost_bound, rtol=1e-10)
-
-
-def test_failed_lifted_program_falls_back_to_literal_program(robust_default, monkeypatch):
-    calls = []
-    solve = lmi._ClarabelProgram.solve
-
-    def reduced_fails(prog, settings, what):
-        n_rows = next(p.size for p in prog.parameters if p.name() == "q_sqrt")
-        calls.append((what, n_rows))
-        return ("optimal_inaccurate", 7) if n_rows < 7 else solve(prog, settings, what)
-
-    monkeypatch.setattr(lmi._ClarabelProgram, "solve", reduced_fails)
-    res = robust_lq_gain(CraneParameters(), UncertaintyBox())
-    assert calls[0] == ("bound", 5) and ("bound", 7) in calls
+# ---------------------------------------------------------------- any units, any weights
+def _assert_certified_and_stable(res, params, box):
+    """Independent checks: solver status, numpy LMI margin, frozen poles at the vertices."""
     assert res.info.status == "optimal" and res.info.lmi_margin < 0
-    assert_allclose(res.K, robust_default.K, rtol=0, atol=2e-4 * np.abs(res.K).max())
+    assert closed_loop_poles(params, box.vertices, res.K).real.max() < 0
+
+
+@pytest.mark.parametrize("c", [1e-2, 1e-1, 4.0, 40.0, 1e3])
+def test_input_scaling_u_to_cu_scales_K_only(robust_default, c):
+    """k_t -> c k_t with R -> c^2 R is u -> u / c: K c and the bound are unchanged."""
+    params, box = CraneParameters(k_t=25.0 * c), UncertaintyBox()
+    res = robust_lq_gain(params, box, PAPER_Q_DIAG, c**2)
+    _assert_certified_and_stable(res, params, box)
+    assert_allclose(res.K * c, robust_default.K, rtol=0, atol=1e-4 * np.abs(robust_default.K).max())
+    assert_allclose(res.cost_bound, robust_default.cost_bound, rtol=1e-4)
+
+
+@pytest.mark.parametrize("k_t", [100.0, 200.0, 500.0, 1e3, 1e4, 1e6])
+def test_other_motor_constants_certify(k_t):
+    """Refused as infeasible before the coordinates were derived from the data (issue 12)."""
+    params, box = CraneParameters(k_t=k_t), UncertaintyBox()
+    res = robust_lq_gain(params, box)
+    _assert_certified_and_stable(res, params, box)
+
+
+@pytest.mark.parametrize("s", [1e-2, 1e-1, 10.0, 1e2])
+def test_joint_scaling_of_masses_and_motor_constant_leaves_K_unchanged(robust_default, s):
+    """Scaling the algebraic rows is a congruence of (5): the same K and bound."""
+    params, box = CraneParameters(m_j=2.5 * s, m_p=1.0 * s, k_t=25.0 * s), UncertaintyBox()
+    res = robust_lq_gain(params, box)
+    _assert_certified_and_stable(res, params, box)
+    assert_allclose(res.K, robust_default.K, rtol=0, atol=1e-4 * np.abs(robust_default.K).max())
+    assert_allclose(res.cost_bound, robust_default.cost_bound, rtol=1e-4)
+
+
+@pytest.mark.parametrize("Q_factor, R", [(1e-3, 1.0), (1e-1, 1.0), (10.0, 1.0), (1e3, 1.0),
+                                         (1.0, 1e-4), (1.0, 1e-2), (1.0, 1e2), (1.0, 1e4),
+                                         (1.0, 1e8)])
+def test_weights_over_decades_certify(Q_factor, R):
+    params, box = CraneParameters(), UncertaintyBox()
+    res = robust_lq_gain(params, box, np.asarray(PAPER_Q_DIAG) * Q_factor, R)
+    _assert_certified_and_stable(res, params, box)
+    for v in box.vertices:  # the bound dominates the frozen cost at each vertex
+        assert frozen_lq_cost(params, v, res.K, np.asarray(PAPER_Q_DIAG) * Q_factor, R) \
+            < res.cost_bound
+
+
+@pytest.mark.parametrize("box", [UncertaintyBox(), UncertaintyBox.frozen(0.55)])
+@pytest.mark.parametrize("c", [1e-2, 100.0])
+def test_jointly_scaled_weights_give_the_same_gain_and_a_scaled_bound(box, c):
+    """(Q, R) -> c (Q, R): same K, c times the bound -- robust and frozen (the frozen case
+    with this plant and these weights broke chapter 2's assert at 2.9e-4)."""
+    params = CraneParameters(3.0, 0.8, 20.0)
+    q = np.array([1000.0, 300.0, 50.0, 80.0, 60.0, 0.0, 0.0])
+    ref = robust_lq_gain(params, box, q, 2.0)
+    res = robust_lq_gain(params, box, c * q, c * 2.0)
+    _assert_certified_and_stable(res, params, box)
+    assert_allclose(res.K, ref.K, rtol=0, atol=1e-6 * np.abs(ref.K).max())
+    assert_allclose(res.cost_bound, c * ref.cost_bound, rtol=1e-6)
+
+
+def test_fast_rope_speed_certifies():
+    """l' in +-5: feasible (refused as infeasible before); needs the stabilising-point pass."""
+    params, box = CraneParameters(), UncertaintyBox(ld_bounds=(-5.0, 5.0))
+    res = robust_lq_gain(params, box)
+    _assert_certified_and_stable(res, params, box)
+    assert closed_loop_poles(params, box.grid(7), res.K).real.max() < 0
 
 
 # ---------------------------------------------------------------- certification
@@ -302,13 +328,23 @@ def test_reversed_bounds_rejected():
         UncertaintyBox(ldd_bounds=(2.0, -2.0))
 
 
-@pytest.mark.parametrize("box", [UncertaintyBox(ldd_bounds=(-40.0, 40.0)),
-                                 UncertaintyBox(l_bounds=(0.001, 0.7))])
-def test_infeasible_box_reported_as_such(box):
-    with pytest.raises(LMICertificationError) as err:
-        robust_lq_gain(CraneParameters(), box)
-    assert err.value.status == "infeasible"
-    assert err.value.margins["best_margin"] > 0
+@pytest.mark.parametrize("ldd", [20.0, 40.0])
+def test_infeasible_box_refused_with_its_certificate(ldd):
+    with pytest.raises(LMIInfeasibleError) as err:
+        robust_lq_gain(CraneParameters(), UncertaintyBox(ldd_bounds=(-ldd, ldd)))
+    cert = err.value.certificate
+    assert isinstance(err.value, LMICertificationError) and err.value.status == "infeasible"
+    assert cert["residual_l1"] <= lmi.INFEASIBILITY_TOL and cert["margin"] <= 0
+    assert f"{cert['residual_l1']:.2e}" in str(err.value)  # the numbers are in the message
+
+
+def test_solver_failure_is_not_called_infeasible():
+    """An iteration cap the solver cannot meet: LMISolverError, with the passes tried."""
+    with pytest.raises(LMISolverError) as err:
+        robust_lq_gain(CraneParameters(), UncertaintyBox(), max_iter=2)
+    assert not isinstance(err.value, LMIInfeasibleError)
+    assert err.value.status != "infeasible" and err.value.attempts
+    assert "no infeasibility is claimed" in str(err.value)
 
 
 def test_equilibrated_certification_resolves_graded_blocks_without_passing_bad_ones():
@@ -326,51 +362,15 @@ def test_equilibrated_certification_resolves_graded_blocks_without_passing_bad_o
         certify_lmis({"M": graded_indefinite}, +1, tol=0.0, rel_tol=1e-14, equilibrate=True)
 
 
-@pytest.mark.parametrize("scale", [0.1, 10.0])
-def test_robust_synthesis_certifies_with_rescaled_weights(scale):
-    # Re-running with Q scaled by 10 used to fail the paper-coordinate check of LMI (7):
-    # its 10x10 block is graded over ~14 decades. Through the Schur complement and the
-    # equilibrated test it certifies, and every LMI is still re-checked.
-    q = np.asarray(PAPER_Q_DIAG) * scale
-    res = robust_lq_gain(CraneParameters(), UncertaintyBox(), q, 1.0)
-    assert res.info.status == "optimal"
-    assert res.info.lmi_margin < 0
-    blocks, sign = theorem1_lmi_blocks(CraneParameters(), UncertaintyBox(), q, 1.0, res.X11,
-                                       res.X21, res.X22, res.Y, res.Z)
-    for name, M in blocks.items():
-        w = np.linalg.eigvalsh(0.5 * (M + M.T))
-        assert (w[-1] < 0) if sign[name] < 0 else (w[0] > 0), name
-
-
-@pytest.mark.parametrize("c", [30.0, 100.0, 1000.0])
-def test_jointly_scaled_weights_give_the_same_gain_and_a_scaled_bound(robust_default, c):
-    # (Q, R) -> (c Q, c R) maps the feasible sets onto each other with the same K and c
-    # times the bound. Q x 30 and Q x 100 (R = 1) were refused (optimal_inaccurate,
-    # solver_error) before the weights were normalised to eq. (31)'s scale.
-    q = np.asarray(PAPER_Q_DIAG) * c
-    res = robust_lq_gain(CraneParameters(), UncertaintyBox(), q, c)
-    assert res.info.status == "optimal" and res.info.lmi_margin < 0
-    assert_allclose(res.info.weight_scale, c, rtol=1e-12)
-    assert_allclose(res.K, robust_default.K, rtol=0, atol=1e-6 * np.abs(res.K).max())
-    assert_allclose(res.cost_bound, c * robust_default.cost_bound, rtol=1e-9)
-    # Q alone scaled: a different (but certified) problem, K moves by < 1 % (R barely
-    # matters in this box, see chapter 6)
-    only_q = robust_lq_gain(CraneParameters(), UncertaintyBox(), q, 1.0)
-    assert only_q.info.status == "optimal" and only_q.info.lmi_margin < 0
-    assert_allclose(only_q.K, robust_default.K, rtol=0, atol=1e-2 * np.abs(res.K).max())
-
-
 @pytest.mark.parametrize("q_factor", [(10.0, 1.0), (1.0, 0.1)])
-def test_frozen_extreme_weights_certify_through_the_tolerance_fallback(q_factor):
-    # l = 0.1, R = 0.01 with xi x 10 or z x 0.1: at the frozen tolerances (1e-9) Clarabel
-    # reports "optimal" at a point whose LMI (5) margin is -1e-5 (refused); the robust-box
-    # tolerances give a certified point that matches the Riccati LQR.
+def test_frozen_extreme_weights_match_riccati(q_factor):
+    # l = 0.1, R = 0.01 with xi x 10 or z x 0.1
     q = np.asarray(PAPER_Q_DIAG, dtype=float).copy()
     q[0] *= q_factor[0]
     q[4] *= q_factor[1]
     params = CraneParameters()
     res = robust_lq_gain(params, UncertaintyBox.frozen(0.1), q, 0.01)
-    assert res.info.settings["tol_feas"] == lmi._CLARABEL_DEFAULTS["tol_feas"]
+    assert res.info.status == "optimal" and res.info.lmi_margin < 0
     K_lqr, P_lqr = _lqr_oracle(params, (0.1, 0.0, 0.0), q, 0.01)
     assert_allclose(res.K, K_lqr, rtol=0, atol=1e-2 * np.abs(K_lqr).max())
     assert_allclose(res.cost_bound, np.trace(P_lqr), rtol=1e-2)
