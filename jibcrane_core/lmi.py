@@ -692,13 +692,13 @@ def _stabilisation_test(co, settings):
     rec.update(residual_l1=float(np.abs(g).sum()), trace_V=float(tr[-15:] @ w[-15:]))
     if rec["residual_l1"] <= INFEASIBILITY_TOL:
         raise LMIInfeasibleError(rec, (
-            f"Theorem 1 is infeasible for this box: no X_d, Y_d of the structure (6) makes "
-            f"He[A_v X_d - B Y_d] < 0 at every vertex with X11 > 0 by more than "
-            f"{rec['residual_l1']:.2e} x max|entry| (balanced coordinates). Certificate "
-            f"checked with numpy: PSD multipliers W_v, V of total trace 1 (smallest "
-            f"eigenvalue before projection {rec['min_eig_W']:.1e}, tr V = "
-            f"{rec['trace_V']:.3f}) whose adjoint has ||g||_1 = {rec['residual_l1']:.2e} "
-            f"<= {INFEASIBILITY_TOL:.0e}; best margin found {s_num:.2e}"))
+            f"no robust LQ controller for this box: Theorem 1 is infeasible. No X_d, Y_d of "
+            f"the structure (6) with X11 > 0 makes He[A_v X_d - B Y_d] < 0 at every vertex "
+            f"by more than {rec['residual_l1']:.2e} x max|entry| (balanced coordinates). "
+            f"Certificate checked with numpy: PSD multipliers of total trace 1 (smallest "
+            f"eigenvalue before projection {rec['min_eig_W']:.1e}, trace on X11 "
+            f"{rec['trace_V']:.3f}) whose adjoint residual is {rec['residual_l1']:.2e} (l1 "
+            f"norm) <= {INFEASIBILITY_TOL:.0e}; best margin found {s_num:.2e}"))
     return None, rec
 
 

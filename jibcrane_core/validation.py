@@ -7,8 +7,11 @@ LMI is built or any simulation is started.
 
 from __future__ import annotations
 
+import ast
 import math
+import os
 from numbers import Real
+from pathlib import Path
 
 import numpy as np
 
@@ -25,6 +28,7 @@ __all__ = [
     "FRICTION_CHOICES",
     "validate_parameters",
     "NOTEBOOK_PARAMETER_RULES",
+    "LIST_PARAMETERS",
 ]
 
 
@@ -126,9 +130,43 @@ FRICTION_CHOICES = ("stick-slip", "paper", "tanh", "none")  # see jibcrane_core.
 
 
 def _check_path(name, value):
+    """A non-empty path the notebook can write to: not a directory, and its parent folder
+    exists and is writable or can be created (checked before any computation)."""
     if not isinstance(value, str) or not value.strip():
         raise ValueError(f"{name} must be a non-empty path string, got {value!r}")
+    path = Path(value).expanduser()
+    if path.is_dir():
+        raise ValueError(f"{name} must be a file path, got the directory {value!r}")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ValueError(f"{name} is not writable: {value!r}")
+    parent = path.absolute().parent
+    while not parent.exists():  # the nearest existing ancestor must allow creating the rest
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ValueError(f"{name} cannot be created: {str(parent)!r} is a file ({value!r})")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"{name} cannot be written: folder {str(parent)!r} is not writable")
     return value
+
+
+#: List-valued notebook parameters; papermill's ``-p`` passes them as text ("[0.2, 0.9]").
+LIST_PARAMETERS = ("l_bounds", "ld_bounds", "ldd_bounds", "Q_diag", "phi1_bounds",
+                   "phi3_bounds")
+
+
+def _list_from_text(name, value):
+    """Parse a list typed as text (``-p l_bounds "[0.2, 0.9]"``); other values unchanged."""
+    if not isinstance(value, str):
+        return value
+    try:
+        parsed = ast.literal_eval(value.strip())
+    except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
+        parsed = None
+    if not isinstance(parsed, (list, tuple)) or not all(
+            isinstance(v, Real) and not isinstance(v, bool) for v in parsed):
+        raise ValueError(f"{name} must be a list of numbers, e.g. \"[0.2, 0.9]\", got the "
+                         f"text {value!r}")
+    return list(parsed)
 
 
 # One rule per notebook parameter name; every notebook that takes a parameter uses the
@@ -160,7 +198,9 @@ NOTEBOOK_PARAMETER_RULES = {
 def validate_parameters(**params):
     """Validate notebook parameters by name and return them converted.
 
-    Every name in :data:`NOTEBOOK_PARAMETER_RULES` is checked by its rule; cross-parameter
+    List parameters (:data:`LIST_PARAMETERS`) given as text, as papermill's ``-p`` passes
+    them, are parsed first. Every name in :data:`NOTEBOOK_PARAMETER_RULES` is checked by its
+    rule (``results_path`` must be writable); cross-parameter
     rules (``m_j > m_p``) are checked too. Names without a rule are returned unchanged so
     that notebook-specific parameters can be validated by the module that uses them.
 
@@ -171,6 +211,8 @@ def validate_parameters(**params):
     """
     out = {}
     for name, value in params.items():
+        if name in LIST_PARAMETERS:
+            value = _list_from_text(name, value)
         rule = NOTEBOOK_PARAMETER_RULES.get(name)
         out[name] = rule(name, value) if rule is not None else value
     if "m_j" in out and "m_p" in out and out["m_j"] <= out["m_p"]:

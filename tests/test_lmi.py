@@ -336,6 +336,7 @@ def test_infeasible_box_refused_with_its_certificate(ldd):
     assert isinstance(err.value, LMICertificationError) and err.value.status == "infeasible"
     assert cert["residual_l1"] <= lmi.INFEASIBILITY_TOL and cert["margin"] <= 0
     assert f"{cert['residual_l1']:.2e}" in str(err.value)  # the numbers are in the message
+    assert "no robust LQ controller for this box" in str(err.value)
 
 
 def test_solver_failure_is_not_called_infeasible():
