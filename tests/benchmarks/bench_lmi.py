@@ -1,211 +1,152 @@
 """Benchmark: Theorem 1 (robust LQ synthesis, eqs. 5-7) for the default problem.
 
-Figures, each printed as a ratio against a baseline measured in this process:
-1. median warm synthesis with Clarabel (solve + numpy certification), target <= 0.3 s;
-   baselines: (a) the earlier paths: session 1's (13x13 per-vertex LMI (5), direct
-   Clarabel call, tolerances 1e-9, Clarabel's default faer solver, bound + tie-break step
-   with refine_rel = 1e-4) and the literal 15x15 LMI (5) through cvxpy's ``Problem.solve``
-   with the same settings and steps; (b) SCS (status and certified margin printed, or its
-   certification failure), target Clarabel >= 20x faster at an equal or better margin.
-2. re-solve with new Q/R through the cvxpy Parameters (no recompilation), target <= 0.05 s;
-   baselines: the earlier paths on the same re-solve, and the cold first synthesis; also
-   the current path with the optional tie-break step (refine_rel = 1e-4).
-
-Paths are interleaved run by run (the machine is shared, so load drifts); wall-clock and
-process CPU medians are both printed, CPU being the steadier one. Per-phase medians come
-from ``info.phase_times_s`` (conic-data refill, Clarabel setup, Clarabel iterations,
-unpacking, numpy certification).
+Figures, each printed with a ratio against a baseline measured in the same run:
+1. cold first synthesis in a fresh process (what every papermill point pays), target
+   <= 0.3 s; the import of the package is timed separately. Baseline: the same in a fresh
+   process with the package as of ``BASELINE_COMMIT`` (``git archive``; skipped if git or the
+   commit is unavailable), which also gives the default K before this implementation.
+2. median warm synthesis (solve + numpy certification) in this process, target <= 0.3 s;
+   baseline: the literal 15x15 program of LMI (5) through cvxpy's ``Problem.solve`` (Clarabel,
+   same coordinates and margin), solved in this process.
+3. re-solve with new Q/R, target <= 0.05 s.
+Wall-clock and process CPU medians are both printed (the machine is shared).
 """
 
+import json
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 import warnings
+from pathlib import Path
 
-import cvxpy  # noqa: F401  (import cost not part of the measurement)
+import numpy as np
 
 from jibcrane_core import lmi
-from jibcrane_core.lmi import LMICertificationError, robust_lq_gain
+from jibcrane_core.lmi import PAPER_Q_DIAG, robust_lq_gain
 from jibcrane_core.model import CraneParameters, UncertaintyBox
 
-N_WARM = 11
+REPO = Path(__file__).resolve().parents[2]
+BASELINE_COMMIT = "4f282e1"  # lmi.py before the coordinates were derived from the data
+N_WARM, N_COLD = 11, 3
 Q_NEW, R_NEW = (1000.0, 800.0, 50.0, 100.0, 200.0, 0.0, 0.0), 2.0
-#: Session 1's Clarabel settings (the defaults then), for the earlier paths.
-SESSION1_SETTINGS = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9,
-                     "direct_solve_method": "auto", "refine_rel": 1e-4}
+COLD = """
+import json, time
+t0 = time.perf_counter()
+from jibcrane_core.lmi import robust_lq_gain
+from jibcrane_core.model import CraneParameters, UncertaintyBox
+t1 = time.perf_counter()
+res = robust_lq_gain(CraneParameters(), UncertaintyBox())
+t2 = time.perf_counter()
+print(json.dumps({"import": t1 - t0, "first": t2 - t1, "K": res.K.tolist(),
+                  "bound": res.cost_bound}))
+"""
 
 
-def _timed(fn):
-    t0, c0 = time.perf_counter(), time.process_time()
-    out = fn()
-    return time.perf_counter() - t0, time.process_time() - c0, out
+def _cold(pythonpath):
+    env = dict(os.environ, PYTHONPATH=str(pythonpath))
+    runs = []
+    for _ in range(N_COLD):
+        out = subprocess.run([sys.executable, "-c", COLD], env=env, capture_output=True,
+                             text=True, check=True, cwd=tempfile.gettempdir())
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    return (statistics.median(r["import"] for r in runs),
+            statistics.median(r["first"] for r in runs), runs[-1])
 
 
-class _Path:
-    """Switch between solve paths of ``jibcrane_core.lmi`` (formulation flags + settings)."""
-
-    def __init__(self, lifted, reduced_rows, direct_clarabel, settings):
-        self.flags = (lifted, reduced_rows, direct_clarabel)
-        self.settings = settings
-
-    def __enter__(self):
-        self.saved = (lmi._LIFTED, lmi._REDUCED_ROWS, lmi._DIRECT_CLARABEL)
-        lmi._LIFTED, lmi._REDUCED_ROWS, lmi._DIRECT_CLARABEL = self.flags
-        return self.settings
-
-    def __exit__(self, *exc):
-        lmi._LIFTED, lmi._REDUCED_ROWS, lmi._DIRECT_CLARABEL = self.saved
+def _baseline_package(tmp):
+    """The package as of BASELINE_COMMIT, extracted into ``tmp``; None if unavailable."""
+    try:
+        archive = subprocess.run(["git", "-C", str(REPO), "archive", BASELINE_COMMIT,
+                                  "jibcrane_core"], capture_output=True, check=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive, check=True)
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return tmp
 
 
-PATHS = {
-    "current": _Path(True, True, True, {}),  # lifted LMI (5), package settings
-    "session1": _Path(False, True, True, SESSION1_SETTINGS),  # 13x13 per vertex
-    "literal": _Path(False, False, False, SESSION1_SETTINGS),  # 15x15, Problem.solve
-}
-
-
-def _phases(results):
-    """Median per phase over the runs, in ms, as text."""
-    acc = {}
-    for res in results:
-        for step, t in res.info.phase_times_s.items():
-            for name, val in (t.items() if isinstance(t, dict) else [("", t)]):
-                acc.setdefault(f"{step}.{name}" if name else step, []).append(val)
-    return ", ".join(f"{k} {1e3 * statistics.median(v):.1f}" for k, v in acc.items())
-
-
-def _interleaved(jobs, n):
-    """Run each job ``n`` times, interleaved; medians of wall and CPU time, all results."""
-    runs = {key: [] for key in jobs}
+def _timed(fn, n):
+    walls, cpus, out = [], [], None
     for _ in range(n):
-        for key, (path, fn) in jobs.items():
-            with PATHS[path] as settings:
-                runs[key].append(_timed(lambda: fn(settings)))
-    return {key: (statistics.median(r[0] for r in v), statistics.median(r[1] for r in v),
-                  [r[2] for r in v]) for key, v in runs.items()}
+        t0, c0 = time.perf_counter(), time.process_time()
+        out = fn()
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    return statistics.median(walls), statistics.median(cpus), out
 
 
-def _compare(m, key, base_keys):
-    t, c, runs = m[key]
-    for b in base_keys:
-        tb, cb, rb = m[b]
-        print(f"[bench_lmi]   {b} path: {tb:.3f} s wall, {cb:.3f} s CPU, iterations "
-              f"{rb[-1].info.iterations}, refined {rb[-1].info.refined}; ratio {b}/current = "
-              f"{tb / t:.2f}x wall, {cb / c:.2f}x CPU")
-        print(f"[bench_lmi]     {b} phases (ms): {_phases(rb)}")
+def _literal_program(params, box, res):
+    """LMI (5) literally (15x15 per vertex), (6), (7) in cvxpy, coordinates of ``res``."""
+    import cvxpy as cp
+
+    co = lmi._coordinates(params, box, res.P, "literal")
+    q, m, n = np.asarray(PAPER_Q_DIAG), 5, 7
+    X11 = cp.Variable((m, m), symmetric=True)
+    X21, X22, Y = cp.Variable((2, m)), cp.Variable((2, 2)), cp.Variable((1, m))
+    Z = cp.Variable((m, m), symmetric=True)
+    Xd = cp.bmat([[X11, np.zeros((m, 2))], [X21, X22]])
+    Yd = cp.hstack([Y, np.zeros((1, 2))])
+    T = np.zeros((n, n))
+    T[:m, :m], T[m:, m:] = co.T1, np.diag(co.t2)
+    QX, RY = np.diag(np.sqrt(q)) @ T @ Xd, co.sigma_u * Yd
+    eps = lmi.DEFAULT_MARGIN
+    cons = [cp.bmat([[Z, np.eye(m)], [np.eye(m), X11]]) >> eps * np.eye(2 * m)]
+    for A in co.A_hat:
+        M = A @ Xd - co.B_hat @ Yd
+        cons.append(cp.bmat([[M + M.T, QX.T, RY.T], [QX, -np.eye(n), np.zeros((n, 1))],
+                             [RY, np.zeros((1, n)), -np.ones((1, 1))]]) << -eps * np.eye(15))
+    W = np.linalg.inv(co.T1) @ np.linalg.inv(co.T1).T
+    prob = cp.Problem(cp.Minimize(cp.trace(W @ Z) / np.trace(W)), cons)
+
+    def solve():
+        prob.solve(solver=cp.CLARABEL, **{k: v for k, v in lmi._CLARABEL_DEFAULTS.items()})
+        X11p = co.T1 @ X11.value @ co.T1.T
+        return prob.status, np.linalg.solve(X11p, (co.sigma_u * Y.value @ co.T1.T).ravel())
+
+    return solve
 
 
 def main():
-    warnings.simplefilter("ignore", UserWarning)  # cvxpy "may be inaccurate": status is printed
-    params, box = CraneParameters(), UncertaintyBox()
-    cold, _, res = _timed(lambda: robust_lq_gain(params, box))
-    earlier = {}
-    for path in ("session1", "literal"):
-        with PATHS[path] as settings:  # compiles each earlier path's programs
-            earlier[path] = robust_lq_gain(params, box, **settings)
-            robust_lq_gain(params, box, Q_NEW, R_NEW, **settings)
-    robust_lq_gain(params, box, Q_NEW, R_NEW)
-    with PATHS["literal"]:  # same definition (no tie-break) through the literal program
-        literal_step1 = robust_lq_gain(params, box, refine_rel=0.0, **{
-            k: v for k, v in SESSION1_SETTINGS.items() if k != "refine_rel"})
-    tiebreak = robust_lq_gain(params, box, refine_rel=1e-4)
-    print(f"[bench_lmi] K = {res.K.round(5).tolist()}, bound {res.cost_bound:.6g}, lmi_margin "
-          f"{res.info.lmi_margin:.3e}, refined {res.info.refined}")
-    dK = abs(res.K - literal_step1.K).max() / abs(literal_step1.K).max()
-    print(f"[bench_lmi]   same problem, literal 15x15 program: max|dK|/max|K| = {dK:.1e} (rule "
-          f"<= 1e-3), bound ratio - 1 = {res.cost_bound / literal_step1.cost_bound - 1:.1e}")
-    for path, prev in earlier.items():
-        dK = abs(tiebreak.K - prev.K).max() / abs(prev.K).max()
-        dK0 = abs(res.K - prev.K).max() / abs(prev.K).max()
-        print(f"[bench_lmi]   {path} path (tie-break, refined {prev.info.refined}): vs current "
-              f"with tie-break max|dK|/max|K| = {dK:.1e} (rule <= 1e-3); vs current default "
-              f"{dK0:.1e} (the tie-break moves K); bound ratio - 1 = "
-              f"{res.cost_bound / prev.cost_bound - 1:.1e}")
-
-    def synth(settings):
-        return robust_lq_gain(params, box, **settings)
-
-    def resolve(settings):
-        return robust_lq_gain(params, box, Q_NEW, R_NEW, **settings)
-
-    m = _interleaved({
-        "synth": ("current", synth),
-        "synth_session1": ("session1", synth),
-        "synth_literal": ("literal", synth),
-        "resolve": ("current", resolve),
-        "resolve_session1": ("session1", resolve),
-        "resolve_literal": ("literal", resolve),
-        "resolve_tb": ("current", lambda s: robust_lq_gain(params, box, Q_NEW, R_NEW,
-                                                           refine_rel=1e-4, **s)),
-    }, N_WARM)
-
-    t_clar, c_clar, runs = m["synth"]
-    print(f"[bench_lmi] Clarabel warm synthesis: median {t_clar:.3f} s wall, {c_clar:.3f} s "
-          f"CPU over {N_WARM} runs (target <= 0.3 s); iterations {runs[-1].info.iterations}, "
-          f"refined {runs[-1].info.refined}")
-    print(f"[bench_lmi]   phases (ms): {_phases(runs)}")
-    _compare(m, "synth", ("synth_session1", "synth_literal"))
-
-    # SCS, given a fair chance: the same scaled problem (the scaling is solver-independent).
-    # First the package's design margin (1e-5) with eps 1e-8, then a ten times larger design
-    # margin with eps 1e-7 (certify_tol = max(margin/10, 10 eps)); at most 200k iterations
-    # (~20-30k are used). Looser requests (eps 1e-5..1e-7 with 20k-100k iterations) were
-    # measured with the earlier two-step default and ended optimal_inaccurate or failed the
-    # scaled certification. Only a certified result counts.
-    best_scs = None
-    for label, opts in (("eps 1e-8, margin 1e-5", {"eps_abs": 1e-8, "eps_rel": 1e-8,
-                                                   "max_iters": 200_000}),
-                        ("eps 1e-7, margin 1e-4", {"eps_abs": 1e-7, "eps_rel": 1e-7,
-                                                   "max_iters": 200_000, "margin": 1e-4})):
-        t_scs, _, scs = _timed(lambda: _try(lambda: robust_lq_gain(params, box, solver="SCS",
-                                                                   **opts)))
-        if isinstance(scs, LMICertificationError):
-            print(f"[bench_lmi] SCS ({label}): {t_scs:.3f} s, NOT certified: {str(scs)[:140]}")
+    warnings.simplefilter("ignore", UserWarning)
+    imp, first, cur = _cold(REPO)
+    print(f"[bench_lmi] cold first synthesis, fresh process (median of {N_COLD}): {first:.3f} s "
+          f"(target <= 0.3 s); package import {imp:.3f} s")
+    with tempfile.TemporaryDirectory() as tmp:
+        base = _baseline_package(Path(tmp))
+        if base is None:
+            print(f"[bench_lmi]   baseline {BASELINE_COMMIT} unavailable (no git history)")
         else:
-            dK = abs(scs.K - res.K).max() / abs(res.K).max()
-            print(f"[bench_lmi] SCS ({label}): {t_scs:.3f} s, status {scs.info.status}, "
-                  f"refined {scs.info.refined}, iterations {scs.info.iterations}, "
-                  f"lmi_margin {scs.info.lmi_margin:.3e} (Clarabel {res.info.lmi_margin:.3e}), "
-                  f"bound/Clarabel - 1 = {scs.cost_bound / res.cost_bound - 1:.1e}, "
-                  f"max|dK|/max|K| = {dK:.1e}")
-            if best_scs is None:
-                best_scs = (label, t_scs, scs)
-    if best_scs is None:
-        print(f"[bench_lmi] ratio SCS/Clarabel: no certified SCS result (last attempt "
-              f"{t_scs:.1f} s = {t_scs / t_clar:.0f}x the Clarabel time); target >= 20x at "
-              f"an equal or better margin")
-    else:
-        # lmi_margin is the largest eigenvalue over all LMIs (< 0): more negative is better.
-        # Both are set by the same design margin, so "equal" means within 1 % of each other.
-        label, t_scs, scs = best_scs
-        rel = res.info.lmi_margin / scs.info.lmi_margin - 1
-        verdict = "better" if rel > 0.01 else ("equal (within 1 %)" if rel >= -0.01 else "WORSE")
-        print(f"[bench_lmi] ratio SCS ({label})/Clarabel = {t_scs / t_clar:.0f}x (target >= "
-              f"20x at an equal or better margin); Clarabel's lmi_margin "
-              f"{res.info.lmi_margin:.4e} vs SCS's {scs.info.lmi_margin:.4e}: {verdict}; "
-              f"smallest scaled margin Clarabel "
-              f"{min(res.info.scaled_margins.values()):.3e}, SCS "
-              f"{min(scs.info.scaled_margins.values()):.3e}")
+            imp0, first0, old = _cold(base)
+            dK = np.abs(np.array(cur["K"]) - old["K"]).max() / np.abs(old["K"]).max()
+            print(f"[bench_lmi]   baseline {BASELINE_COMMIT}: first synthesis {first0:.3f} s, "
+                  f"import {imp0:.3f} s; ratio baseline/current = {first0 / first:.1f}x")
+            print(f"[bench_lmi]   default K now {np.round(cur['K'], 6).tolist()}, bound "
+                  f"{cur['bound']:.6f}; at {BASELINE_COMMIT} {np.round(old['K'], 6).tolist()}, "
+                  f"bound {old['bound']:.6f}: max|dK|/max|K| = {dK:.1e}, bound ratio - 1 = "
+                  f"{cur['bound'] / old['bound'] - 1:.1e}")
 
-    t_re, c_re, runs_re = m["resolve"]
-    t_re1, c_re1, runs_re1 = m["resolve_tb"]
-    re = runs_re[-1]
-    print(f"[bench_lmi] re-solve with new Q/R via Parameters: median {t_re:.3f} s wall, "
-          f"{c_re:.3f} s CPU (target <= 0.05 s); status {re.info.status}, refined "
-          f"{re.info.refined}, iterations {re.info.iterations}; cold first synthesis "
-          f"{cold:.3f} s, ratio cold/re-solve = {cold / t_re:.1f}x")
-    print(f"[bench_lmi]   phases (ms): {_phases(runs_re)}")
-    _compare(m, "resolve", ("resolve_session1", "resolve_literal"))
-    print(f"[bench_lmi]   with the optional tie-break step (refine_rel=1e-4): "
-          f"{t_re1:.3f} s wall, {c_re1:.3f} s CPU, iterations "
-          f"{runs_re1[-1].info.iterations}, refined {runs_re1[-1].info.refined} = "
-          f"{t_re1 / t_re:.2f}x the default re-solve")
-
-
-def _try(fn):
-    try:
-        return fn()
-    except LMICertificationError as exc:
-        return exc
+    params, box = CraneParameters(), UncertaintyBox()
+    t, c, res = _timed(lambda: robust_lq_gain(params, box), N_WARM)
+    passes = [a["coordinates"] for a in res.info.attempts]
+    print(f"[bench_lmi] warm synthesis: median {t:.3f} s wall, {c:.3f} s CPU over {N_WARM} runs "
+          f"(target <= 0.3 s); passes {passes}, iterations {res.info.iterations}, "
+          f"lmi_margin {res.info.lmi_margin:.2e}")
+    solve = _literal_program(params, box, res)
+    solve()  # cvxpy compiles on the first call
+    tl, cl, (status, K_lit) = _timed(solve, N_WARM)
+    print(f"[bench_lmi]   baseline literal 15x15 program via cvxpy Problem.solve (one solve in "
+          f"the final coordinates, no certification): {tl:.3f} s wall, {cl:.3f} s CPU, status "
+          f"{status}; ratio literal/current = {tl / t:.2f}x wall; max|dK|/max|K| = "
+          f"{np.abs(K_lit - res.K).max() / np.abs(res.K).max():.1e}")
+    tr, cr, re = _timed(lambda: robust_lq_gain(params, box, Q_NEW, R_NEW), N_WARM)
+    print(f"[bench_lmi] re-solve with new Q/R: median {tr:.3f} s wall, {cr:.3f} s CPU (target "
+          f"<= 0.05 s); status {re.info.status}, passes {len(re.info.attempts)}; ratio warm "
+          f"default / re-solve = {t / tr:.2f}x")
+    tb, _, rb = _timed(lambda: robust_lq_gain(params, box, refine_rel=1e-4), 5)
+    print(f"[bench_lmi]   with the optional tie-break step (refine_rel=1e-4): {tb:.3f} s, refined "
+          f"{rb.info.refined} = {tb / t:.2f}x the default synthesis")
 
 
 if __name__ == "__main__":
