@@ -1,52 +1,39 @@
 """Theorem 1: robust LQ state feedback in the redundant descriptor form, eqs. (5)-(7).
 
-Convention (fixed for the package): ``u = -K x~`` with ``x~ = [xi, gamma, xi', gamma', z]``,
-``z' = r - y``, ``y = xi - l gamma``; ``K = [K_x | K_I]``. With this sign of ``z`` a
-*negative* ``K_I`` means ``u = ... + |K_I| * integral(r - y)``, as in eq. (11).
-
-The LMI, read with ``He[A] = A^T + A`` and the closed loop ``A~_d - B~_d K_d``, is
-
-.. math::
-
-    \\begin{bmatrix} He[A_v X_d - B Y_d] & X_d^T Q^{1/2} & Y_d^T R^{1/2} \\\\
-    Q^{1/2} X_d & -I & 0 \\\\ R^{1/2} Y_d & 0 & -1 \\end{bmatrix} < 0 \\quad (5)
-
-at every vertex ``A_v`` of the box of eq. (29), ``X_d = [[X11, 0], [X21, X22]]``,
-``Y_d = [Y, 0]`` (6), ``[[Z, I], [I, X11]] > 0`` and ``min trace Z`` (7); ``K = Y X11^-1``.
-``J <= x~(0)^T X11^-1 x~(0)`` for every motion of ``(l, l', l'')`` inside the box, and
-``trace Z >= trace X11^-1`` bounds the cost averaged over ``x~(0) ~ N(0, I)``.
+Convention: ``u = -K x~``, ``x~ = [xi, gamma, xi', gamma', z]``, ``z' = r - y``,
+``y = xi - l gamma``, ``K = [K_x | K_I]`` (a negative ``K_I`` adds ``|K_I| int(r - y)``,
+eq. 11). With ``He[A] = A^T + A``, LMI (5) ``[[He[A_v X_d - B Y_d], X_d^T Q^1/2,
+Y_d^T R^1/2], [Q^1/2 X_d, -I, 0], [R^1/2 Y_d, 0, -1]] < 0`` holds at every vertex ``A_v`` of
+the box (29), ``X_d = [[X11, 0], [X21, X22]]``, ``Y_d = [Y, 0]`` (6), ``[[Z, I], [I, X11]] > 0``
+and ``min trace Z`` (7); ``K = Y X11^-1``. Then ``J <= x~(0)^T X11^-1 x~(0)`` for every motion
+of ``(l, l', l'')`` inside the box, and ``trace Z`` bounds the cost for ``x~(0) ~ N(0, I)``.
 
 How it is solved
 ----------------
-* **Margin.** The optimum of (5)-(7) is not attained (at a frozen point only in the limit
-  ``X22 -> 0``), so (5) ``<= -eps I`` and (7) ``>= eps I`` are required in the solver's
-  coordinates; the bound loses ``O(eps)``.
-* **Coordinates from the data.** The solver sees ``x~_d = T x^_d``, rows scaled by ``D``
-  (``D_1 = T_1^-1`` keeps ``E~_d``), ``u = sigma_u u^``. ``T1 = P^-1/2`` makes an estimate
-  ``P`` of the Lyapunov matrix ``X11^-1`` the identity, ``D_2, T_2`` give the algebraic
-  rows and accelerations unit size and ``sigma_u = R_r^-1/2`` the input unit weight. It is
-  a congruence (``X_d = T X^_d D^-T``, ``Y_d = sigma_u Y^_d D^-T``, ``Z = T1^-T Z^ T1^-1``),
-  so the feasible set is the same, and it maps the exact invariances of Theorem 1
-  (``u -> c u``; ``m_j, m_p, k_t`` scaled jointly; ``(Q, R) -> c (Q, R)``) onto the *same*
-  scaled problem. ``P`` is first the frozen Riccati solution at the box centre (the exact
-  optimum for a frozen box), then, for a robust box, ``X11^-1`` of that first solve.
-* **One formulation.** The cost rows ``C = [Q^{1/2} X_d; R^{1/2} Y_d]`` are common to the
-  vertices, so (5) is ``He[A_v X_d - B Y_d] + C^T C < 0``; one ``S`` with
-  ``[[S, C^T], [C, I]] >= eps I`` and ``He[A_v X_d - B Y_d] + diag(S, 0) <= -eps I`` carries
-  it (rows of zero weight dropped). The conic data are assembled here with numpy and
-  handed to Clarabel directly.
-* **One retry policy** (:func:`robust_lq_gain`): a failed pass is re-solved in coordinates
-  from its own point if ``X11 > 0``, else from a stabilising point of the normalised
-  stabilisation LMI (:func:`_stabilisation_test`); that problem's dual is the only route to
-  an "infeasible" verdict, and only when its bound, recomputed with numpy, is negative.
-* **Tie-breaks.** A frozen box minimises ``trace Z + trace(Z^)/5`` (both terms share the
-  Riccati minimiser, so it is lossless and pins ``K``). A robust box returns the ``min
-  trace Z`` point itself; ``refine_rel > 0`` adds a step minimising ``trace Z^`` within
-  ``(1 + refine_rel)`` of that bound.
+* Margin: the optimum is not attained (at a frozen point only as ``X22 -> 0``), so (5)
+  ``<= -eps I`` and (7) ``>= eps I`` in the solver's coordinates; the bound loses ``O(eps)``.
+* Coordinates from the data: ``x~_d = T x^_d``, rows scaled by ``D`` (``D_1 = T_1^-1`` keeps
+  ``E~_d``), ``u = sigma_u u^``, with ``T1 = P^-1/2`` for an estimate ``P`` of ``X11^-1``,
+  ``D_2, T_2`` giving the algebraic rows and accelerations unit size and ``sigma_u`` the
+  scaled input column unit norm. A congruence (``X_d = T X^_d D^-T``, ``Y_d = sigma_u Y^_d
+  D^-T``, ``Z = T1^-T Z^ T1^-1``): same feasible set, and the exact invariances (``u -> c u``,
+  ``m_j, m_p, k_t`` scaled jointly, ``(Q, R) -> c (Q, R)``) reach the solver as the same
+  problem. ``P``: frozen box, the Riccati solution (the exact optimum); robust box, its
+  diagonal at the box centre, then ``X11^-1`` of that first solve.
+* One formulation: (5) is ``He[A_v X_d - B Y_d] + C^T C < 0`` with the vertex-independent
+  ``C = [Q^1/2 X_d; R^1/2 Y_d]``; one ``S`` with ``[[S, C^T], [C, I]] >= eps I`` and
+  ``He[A_v X_d - B Y_d] + diag(S, 0) <= -eps I`` carries it (zero-weight rows dropped). The
+  conic data are assembled with numpy and handed to Clarabel.
+* One retry policy (:func:`robust_lq_gain`): a failed pass is repeated in coordinates from its
+  own point, or from a stabilising point of the normalised stabilisation LMI
+  (:func:`_stabilisation_test`), whose numpy-checked dual is the only "infeasible" verdict.
+* Tie-breaks: a frozen box minimises ``trace Z + trace(Z^)/5`` (lossless: both share the
+  Riccati minimiser; pins ``K``); a robust box returns the ``min trace Z`` point, and
+  ``refine_rel > 0`` adds a step minimising ``trace Z^`` within ``(1 + refine_rel)`` of it.
 
 Every returned point is certified with numpy: the blocks the solver saw (margin beyond its
-tolerance) and the literal 15x15 LMI (5) at every vertex, (7) and ``X11 > 0`` in the paper's
-coordinates (strict sign), see :func:`certify_lmis`.
+tolerance) and, in the paper's coordinates, the literal 15x15 LMI (5) at every vertex, (7)
+and ``X11 > 0`` (strict sign), see :func:`jibcrane_core.certify.certify_lmis`.
 """
 
 from __future__ import annotations
@@ -58,6 +45,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
+from .certify import (
+    LMICertificationError,
+    LMIInfeasibleError,
+    LMISolverError,
+    certify_lmis,
+    lmi_margins,
+)
 from .model import N_AUG, N_DESC, augmented_state_space, descriptor_affine_terms, \
     descriptor_matrices
 from .validation import check_nonnegative, check_positive, check_vector
@@ -103,149 +97,6 @@ _STATUS = {"Solved": "optimal", "AlmostSolved": "optimal_inaccurate",
            "PrimalInfeasible": "infeasible", "AlmostPrimalInfeasible": "infeasible_inaccurate",
            "DualInfeasible": "unbounded", "AlmostDualInfeasible": "unbounded_inaccurate",
            "MaxIterations": "user_limit", "MaxTime": "user_limit"}
-
-
-# --------------------------------------------------------------------------------------
-# Errors and certification (shared with eq. (15) and Theorem 2 in jibcrane_core.adaptive)
-# --------------------------------------------------------------------------------------
-class LMICertificationError(RuntimeError):
-    """An LMI solve that cannot be handed on: bad solver status or failed numpy check.
-
-    Attributes
-    ----------
-    status : str
-        Solver status (``"optimal"`` when the solver was satisfied but numpy was not),
-        ``"infeasible"``, ``"solver_error"``, ...
-    margins : dict
-        Signed margins found (see :func:`lmi_margins`), where known.
-    """
-
-    def __init__(self, status, margins, message):
-        self.status = status
-        self.margins = dict(margins or {})
-        super().__init__(f"[{status}] {message}")
-
-
-class LMIInfeasibleError(LMICertificationError):
-    """Theorem 1 has no solution, proved by a dual certificate checked with numpy.
-
-    ``certificate`` holds the numbers of :func:`_stabilisation_test`: ``residual_l1``
-    (``||g||_1``, the verified bound on the relative margin), ``trace_V``, ``min_eig_W``
-    (smallest multiplier eigenvalue before projection), ``margin`` (best margin found),
-    solver ``status`` and ``iterations``.
-    """
-
-    def __init__(self, certificate, message):
-        self.certificate = dict(certificate)
-        super().__init__("infeasible", {"best_margin": certificate["margin"],
-                                        "relative_margin_bound": certificate["residual_l1"]},
-                         message)
-
-
-class LMISolverError(LMICertificationError):
-    """The solver failed on every attempt; no claim about feasibility is made.
-
-    ``attempts`` lists each pass (coordinates, settings, status, iterations, margins).
-    """
-
-    def __init__(self, status, margins, message, attempts=()):
-        self.attempts = list(attempts)
-        super().__init__(status, margins, message)
-
-
-def _as_symmetric(name, M):
-    M = np.asarray(M, dtype=float)
-    if M.ndim != 2 or M.shape[0] != M.shape[1]:
-        raise ValueError(f"LMI block {name!r} must be a square matrix, got shape {M.shape}")
-    if not np.all(np.isfinite(M)):
-        raise ValueError(f"LMI block {name!r} has non-finite entries")
-    if np.abs(M - M.T).max() > 1e-9 * max(1.0, np.abs(M).max()):
-        raise ValueError(f"LMI block {name!r} is not symmetric (assembly error)")
-    return 0.5 * (M + M.T)
-
-
-def lmi_margins(blocks, required_sign=-1):
-    """Signed margins of LMI blocks: ``-lambda_max`` for ``< 0`` and ``lambda_min`` for ``> 0``.
-
-    Parameters
-    ----------
-    blocks : dict[str, array_like]
-        Symmetric left-hand sides evaluated at a candidate point.
-    required_sign : {-1, +1} or dict[str, int]
-        ``-1``: the block must be negative definite; ``+1``: positive definite.
-
-    Returns
-    -------
-    dict[str, float]
-        Per block the distance of its extreme eigenvalue into the required side (positive
-        means strictly satisfied).
-    """
-    return _margins_and_norms(blocks, required_sign)[0]
-
-
-def _margins_and_norms(blocks, required_sign):
-    out, norms = {}, {}
-    for name, M in blocks.items():
-        sign = required_sign[name] if isinstance(required_sign, dict) else required_sign
-        if sign not in (-1, 1):
-            raise ValueError(f"required_sign for {name!r} must be -1 or +1, got {sign!r}")
-        eig = np.linalg.eigvalsh(_as_symmetric(name, M))
-        out[name] = float(-eig[-1]) if sign < 0 else float(eig[0])
-        norms[name] = float(max(-eig[0], eig[-1]))
-    return out, norms
-
-
-def certify_lmis(blocks, required_sign=-1, tol=1e-9, *, rel_tol=0.0, status="optimal",
-                 context="", equilibrate=False):
-    """Check LMIs at a solver's point with numpy; return margins or raise.
-
-    A block passes when its margin (:func:`lmi_margins`) exceeds
-    ``max(tol, rel_tol * ||M||_2)``.
-
-    Parameters
-    ----------
-    blocks : dict[str, array_like]
-        Left-hand sides of the LMIs at the returned point.
-    required_sign : {-1, +1} or dict[str, int]
-        Required sign per block (``-1``: ``< 0``).
-    tol, rel_tol : float
-        Absolute margin required, and margin relative to the block's spectral norm.
-    status : str
-        Solver status, carried into the error.
-    context : str
-        Text prefixed to the error message.
-    equilibrate : bool
-        Decide on ``D M D``, ``D = |diag M|^{-1/2}`` (a congruence: same inertia), which
-        resolves blocks graded over many decades; the raw margins are still returned.
-
-    Returns
-    -------
-    dict[str, float]
-        Signed margins (positive = strictly satisfied).
-
-    Raises
-    ------
-    LMICertificationError
-        If any block misses its required margin; carries ``status`` and all margins.
-    """
-    margins, norms = _margins_and_norms(blocks, required_sign)
-    tested = margins
-    if equilibrate:
-        scaled = {}
-        for name, M in blocks.items():
-            M = _as_symmetric(name, M)
-            d = np.sqrt(np.abs(np.diag(M)))
-            d[d == 0.0] = 1.0
-            scaled[name] = M / d[:, None] / d[None, :]
-        tested, norms = _margins_and_norms(scaled, required_sign)
-    failed = [f"{name}: {'equilibrated margin' if equilibrate else 'margin'} "
-              f"{tested[name]:.3e} <= required {max(tol, rel_tol * norms[name]):.1e}"
-              for name in blocks if not tested[name] > max(tol, rel_tol * norms[name])]
-    if failed:
-        prefix = f"{context}: " if context else ""
-        raise LMICertificationError(status, margins,
-                                    prefix + "LMI certification failed: " + "; ".join(failed))
-    return margins
 
 
 # --------------------------------------------------------------------------------------
@@ -647,47 +498,35 @@ def _stabilisation_test(co, settings):
     if s_num > 0:
         X11_h = prog.value("X11", x)
         return co.T1 @ X11_h @ co.T1.T, rec
-    # Dual multipliers W_v, V (svec order), then alternating projections onto the PSD cone
-    # and the null space of the adjoint, trace normalised: the residual ||g||_1 it ends
-    # with is computed in numpy from the projected (PSD) multipliers.
-    sizes = [E.shape[0] for _, _, E, _ in prog.rows[:len(L)]]
-    idx = [_svec_index(m) for m in sizes]
-    F = np.vstack([(Lv[iu, ju, 1:-1] * np.where(iu == ju, 1.0, np.sqrt(2.0))[:, None])
-                   for Lv, (iu, ju) in zip(L, idx)])  # svec(W) . F = adjoint g
-    tr = np.concatenate([(iu == ju).astype(float) for iu, ju in idx])
-    w = z[:F.shape[0]].copy()
-    F_pinv = np.linalg.pinv(F.T)
+    # Multipliers of the PSD blocks (Clarabel's svec), alternately projected onto the PSD
+    # cone and the null space of their adjoint; the bound is recomputed from the PSD end point.
+    svecs = [_svec_index(Lv.shape[0]) for Lv in L]
+    scale = [np.where(iu == ju, 1.0, np.sqrt(2.0)) for iu, ju in svecs]
+    F = np.vstack([Lv[iu, ju, 1:-1] * c[:, None] for Lv, (iu, ju), c in zip(L, svecs, scale)])
+    tr = np.concatenate([(iu == ju) * 1.0 for iu, ju in svecs])
+    cuts = np.cumsum([0] + [len(c) for c in scale])
+    eigs = []
 
-    def blocks(w):
-        out, k = [], 0
-        for m, (iu, ju) in zip(sizes, idx):
-            M = np.zeros((m, m))
-            M[iu, ju] = M[ju, iu] = w[k:k + len(iu)] / np.where(iu == ju, 1.0, np.sqrt(2.0))
-            out.append((M, iu, ju))
-            k += len(iu)
-        return out
-
-    def project_psd(w):
+    def psd_part(w):
         out = []
-        for M, iu, ju in blocks(w):
+        for (iu, ju), c, lo, hi in zip(svecs, scale, cuts[:-1], cuts[1:]):
+            M = np.zeros((iu.max() + 1,) * 2)
+            M[iu, ju] = M[ju, iu] = w[lo:hi] / c
             lam, U = np.linalg.eigh(M)
-            M = (U * np.maximum(lam, 0.0)) @ U.T
-            out.append(M[iu, ju] * np.where(iu == ju, 1.0, np.sqrt(2.0)))
+            eigs.append(lam[0])
+            out.append(((U * np.maximum(lam, 0.0)) @ U.T)[iu, ju] * c)
         return np.concatenate(out)
 
-    rec["min_eig_W"] = float(min(np.linalg.eigvalsh(M)[0] for M, _, _ in blocks(w)))
+    w, F_pinv = z[:F.shape[0]], np.linalg.pinv(F.T)
     for _ in range(50):
-        w = project_psd(w)
+        w = psd_part(w)
         if not tr @ w > 0:
             return None, rec
         w = w / (tr @ w)
         if np.abs(F.T @ w).sum() <= 1e-3 * INFEASIBILITY_TOL:
             break
-        w = w - F_pinv @ (F.T @ w)
-    w = project_psd(w)
-    if not tr @ w > 0:
-        return None, rec
-    w = w / (tr @ w)
+        w = psd_part(w - F_pinv @ (F.T @ w))
+    rec["min_eig_W"] = float(min(eigs[:len(L)]))
     g = F.T @ w
     rec.update(residual_l1=float(np.abs(g).sum()), trace_V=float(tr[-15:] @ w[-15:]))
     if rec["residual_l1"] <= INFEASIBILITY_TOL:
@@ -868,111 +707,11 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
         attempts)
 
 
-# --------------------------------------------------------------------------------------
-# Checks beyond the vertices
-# --------------------------------------------------------------------------------------
-def closed_loop_matrix(params, theta, K):
-    """Frozen closed loop ``A(theta) - B(theta) K`` of the reduced 5-state model."""
-    K = check_vector("K", K, N_AUG)
-    A, B, _, _ = augmented_state_space(params, theta)
-    return A - B @ K[None, :]
-
-
-def closed_loop_poles(params, thetas, K):
-    """Eigenvalues of the frozen closed loop at each row of ``thetas``; shape ``(N, 5)``."""
-    thetas = np.atleast_2d(np.asarray(thetas, dtype=float))
-    return np.linalg.eigvals(np.stack([closed_loop_matrix(params, th, K) for th in thetas]))
-
-
-def frozen_lq_cost(params, theta, K, Q_diag=PAPER_Q_DIAG, R=1.0):
-    """LQ cost ``trace P`` of the frozen closed loop (``x~(0) ~ N(0, I)``), eq. (4).
-
-    Solves ``A_cl^T P + P A_cl + Q_K = 0`` with the reduced weights of
-    :func:`reduced_lq_weights` and ``u = -K x~``; ``inf`` if ``A_cl`` is not Hurwitz.
-    """
-    K = check_vector("K", K, N_AUG)
-    A, B, Qr, Rr, Nr = reduced_lq_weights(params, theta, Q_diag, R)
-    A_cl = A - B @ K[None, :]
-    if np.linalg.eigvals(A_cl).real.max() >= 0:
-        return float("inf")
-    Kc = K[None, :]
-    Q_K = Qr - Nr @ Kc - Kc.T @ Nr.T + Kc.T @ Rr @ Kc
-    return float(np.trace(scipy.linalg.solve_continuous_lyapunov(A_cl.T, -Q_K)))
-
-def rope_sweep_profile(box, t):
-    """Rope length ``(l, l', l'')`` that sweeps the box at its limits (bang-bang ``l''``).
-
-    Starting at rest at ``l_min``: ``l'' = +ldd_max`` until ``l' = ld_max``, cruise, then
-    ``l'' = -ldd_max`` to stop exactly at ``l_max``, and back; repeated. Uses
-    ``ld_max = min(|ld_bounds|)``, ``ldd_max = min(|ldd_bounds|)`` so it stays in the box.
-
-    Returns
-    -------
-    l, ld, ldd : ndarray
-        Same shape as ``t``.
-    """
-    t = np.asarray(t, dtype=float)
-    l_lo, l_hi = box.l_bounds
-    v = min(abs(box.ld_bounds[0]), abs(box.ld_bounds[1]))
-    a = min(abs(box.ldd_bounds[0]), abs(box.ldd_bounds[1]))
-    L = l_hi - l_lo
-    if L == 0 or v == 0 or a == 0:
-        return np.full_like(t, l_lo), np.zeros_like(t), np.zeros_like(t)
-    v = min(v, np.sqrt(a * L))  # triangular profile when the range is too short to cruise
-    ta = v / a
-    tc = (L - v * ta) / v
-    half = 2 * ta + tc
-    tau = np.mod(t, 2 * half)
-    back = tau >= half
-    s = np.where(back, tau - half, tau)
-    pos = np.where(s < ta, 0.5 * a * s**2,
-                   np.where(s < ta + tc, 0.5 * a * ta**2 + v * (s - ta),
-                            L - 0.5 * a * np.maximum(half - s, 0.0) ** 2))
-    vel = np.where(s < ta, a * s, np.where(s < ta + tc, v, a * np.maximum(half - s, 0.0)))
-    acc = np.where(s < ta, a, np.where(s < ta + tc, 0.0, -a))
-    sign = np.where(back, -1.0, 1.0)
-    l = np.where(back, l_hi - pos, l_lo + pos)
-    return l, sign * vel, sign * acc
-
-
-def ltv_closed_loop_response(params, K, box, x0, t_final, n_out=2000):
-    """Linear time-varying closed loop ``x~' = (A(theta(t)) - B(theta(t)) K) x~``, r = 0.
-
-    ``theta(t)`` from :func:`rope_sweep_profile`; integrated piecewise (``l''`` constant on
-    each piece) with scipy's Radau method (the closed loop has a pole near -1e3).
-
-    Returns
-    -------
-    t : (n_out,) ndarray
-    x : (n_out, 5) ndarray
-    """
-    from scipy.integrate import solve_ivp
-
-    K = check_vector("K", K, N_AUG)
-    x0 = check_vector("x0", x0, N_AUG)
-    t_final = check_positive("t_final", t_final)
-    t_out = np.linspace(0.0, t_final, n_out)
-    # Breakpoints of the profile: where l'' switches.
-    probe = np.linspace(0.0, t_final, 200_001)
-    acc = rope_sweep_profile(box, probe)[2]
-    switch = probe[1:][np.diff(acc) != 0]
-    edges = np.unique(np.concatenate([[0.0], switch, [t_final]]))
-
-    xs = np.empty((n_out, N_AUG))
-    x = x0
-    for a, b in zip(edges[:-1], edges[1:]):
-        ldd_piece = float(rope_sweep_profile(box, 0.5 * (a + b))[2])
-
-        def rhs_piece(t, x, ldd_piece=ldd_piece):
-            l, ld, _ = (float(c) for c in rope_sweep_profile(box, t))
-            return closed_loop_matrix(params, (l, ld, ldd_piece), K) @ x
-
-        sol = solve_ivp(rhs_piece, (a, b), x, method="Radau", rtol=1e-8, atol=1e-10,
-                        dense_output=True)
-        if not sol.success:
-            raise RuntimeError(f"LTV integration failed on [{a}, {b}]: {sol.message}")
-        sel = (t_out >= a) & (t_out <= b)
-        if sel.any():
-            xs[sel] = sol.sol(t_out[sel]).T
-        x = sol.y[:, -1]
-    return t_out, xs
+# The closed-loop checks live in jibcrane_core.closed_loop; re-exported under their old names.
+from .closed_loop import (  # noqa: E402
+    closed_loop_matrix,
+    closed_loop_poles,
+    frozen_lq_cost,
+    ltv_closed_loop_response,
+    rope_sweep_profile,
+)

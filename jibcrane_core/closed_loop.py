@@ -1,0 +1,127 @@
+"""Frozen and time-varying closed loops of a state feedback ``u = -K x~``: poles, LQ cost,
+the rope profile at the limits of the box (29), and the linear time-varying response.
+
+These check a gain of Theorem 1 (:mod:`jibcrane_core.lmi`) beyond the vertices of the box.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+from .model import N_AUG, augmented_state_space
+from .validation import check_positive, check_vector
+
+__all__ = ["closed_loop_matrix", "closed_loop_poles", "frozen_lq_cost", "rope_sweep_profile",
+           "ltv_closed_loop_response"]
+
+
+def closed_loop_matrix(params, theta, K):
+    """Frozen closed loop ``A(theta) - B(theta) K`` of the reduced 5-state model."""
+    K = check_vector("K", K, N_AUG)
+    A, B, _, _ = augmented_state_space(params, theta)
+    return A - B @ K[None, :]
+
+
+def closed_loop_poles(params, thetas, K):
+    """Eigenvalues of the frozen closed loop at each row of ``thetas``; shape ``(N, 5)``."""
+    thetas = np.atleast_2d(np.asarray(thetas, dtype=float))
+    return np.linalg.eigvals(np.stack([closed_loop_matrix(params, th, K) for th in thetas]))
+
+
+def frozen_lq_cost(params, theta, K, Q_diag=None, R=1.0):
+    """LQ cost ``trace P`` of the frozen closed loop (``x~(0) ~ N(0, I)``), eq. (4).
+
+    Solves ``A_cl^T P + P A_cl + Q_K = 0`` with the reduced weights of
+    :func:`jibcrane_core.lmi.reduced_lq_weights` and ``u = -K x~``; ``inf`` if ``A_cl`` is
+    not Hurwitz. ``Q_diag`` defaults to eq. (31).
+    """
+    from .lmi import PAPER_Q_DIAG, reduced_lq_weights
+
+    Q_diag = PAPER_Q_DIAG if Q_diag is None else Q_diag
+    K = check_vector("K", K, N_AUG)
+    A, B, Qr, Rr, Nr = reduced_lq_weights(params, theta, Q_diag, R)
+    A_cl = A - B @ K[None, :]
+    if np.linalg.eigvals(A_cl).real.max() >= 0:
+        return float("inf")
+    Kc = K[None, :]
+    Q_K = Qr - Nr @ Kc - Kc.T @ Nr.T + Kc.T @ Rr @ Kc
+    return float(np.trace(scipy.linalg.solve_continuous_lyapunov(A_cl.T, -Q_K)))
+
+def rope_sweep_profile(box, t):
+    """Rope length ``(l, l', l'')`` that sweeps the box at its limits (bang-bang ``l''``).
+
+    Starting at rest at ``l_min``: ``l'' = +ldd_max`` until ``l' = ld_max``, cruise, then
+    ``l'' = -ldd_max`` to stop exactly at ``l_max``, and back; repeated. Uses
+    ``ld_max = min(|ld_bounds|)``, ``ldd_max = min(|ldd_bounds|)`` so it stays in the box.
+
+    Returns
+    -------
+    l, ld, ldd : ndarray
+        Same shape as ``t``.
+    """
+    t = np.asarray(t, dtype=float)
+    l_lo, l_hi = box.l_bounds
+    v = min(abs(box.ld_bounds[0]), abs(box.ld_bounds[1]))
+    a = min(abs(box.ldd_bounds[0]), abs(box.ldd_bounds[1]))
+    L = l_hi - l_lo
+    if L == 0 or v == 0 or a == 0:
+        return np.full_like(t, l_lo), np.zeros_like(t), np.zeros_like(t)
+    v = min(v, np.sqrt(a * L))  # triangular profile when the range is too short to cruise
+    ta = v / a
+    tc = (L - v * ta) / v
+    half = 2 * ta + tc
+    tau = np.mod(t, 2 * half)
+    back = tau >= half
+    s = np.where(back, tau - half, tau)
+    pos = np.where(s < ta, 0.5 * a * s**2,
+                   np.where(s < ta + tc, 0.5 * a * ta**2 + v * (s - ta),
+                            L - 0.5 * a * np.maximum(half - s, 0.0) ** 2))
+    vel = np.where(s < ta, a * s, np.where(s < ta + tc, v, a * np.maximum(half - s, 0.0)))
+    acc = np.where(s < ta, a, np.where(s < ta + tc, 0.0, -a))
+    sign = np.where(back, -1.0, 1.0)
+    l = np.where(back, l_hi - pos, l_lo + pos)
+    return l, sign * vel, sign * acc
+
+
+def ltv_closed_loop_response(params, K, box, x0, t_final, n_out=2000):
+    """Linear time-varying closed loop ``x~' = (A(theta(t)) - B(theta(t)) K) x~``, r = 0.
+
+    ``theta(t)`` from :func:`rope_sweep_profile`; integrated piecewise (``l''`` constant on
+    each piece) with scipy's Radau method (the closed loop has a pole near -1e3).
+
+    Returns
+    -------
+    t : (n_out,) ndarray
+    x : (n_out, 5) ndarray
+    """
+    from scipy.integrate import solve_ivp
+
+    K = check_vector("K", K, N_AUG)
+    x0 = check_vector("x0", x0, N_AUG)
+    t_final = check_positive("t_final", t_final)
+    t_out = np.linspace(0.0, t_final, n_out)
+    # Breakpoints of the profile: where l'' switches.
+    probe = np.linspace(0.0, t_final, 200_001)
+    acc = rope_sweep_profile(box, probe)[2]
+    switch = probe[1:][np.diff(acc) != 0]
+    edges = np.unique(np.concatenate([[0.0], switch, [t_final]]))
+
+    xs = np.empty((n_out, N_AUG))
+    x = x0
+    for a, b in zip(edges[:-1], edges[1:]):
+        ldd_piece = float(rope_sweep_profile(box, 0.5 * (a + b))[2])
+
+        def rhs_piece(t, x, ldd_piece=ldd_piece):
+            l, ld, _ = (float(c) for c in rope_sweep_profile(box, t))
+            return closed_loop_matrix(params, (l, ld, ldd_piece), K) @ x
+
+        sol = solve_ivp(rhs_piece, (a, b), x, method="Radau", rtol=1e-8, atol=1e-10,
+                        dense_output=True)
+        if not sol.success:
+            raise RuntimeError(f"LTV integration failed on [{a}, {b}]: {sol.message}")
+        sel = (t_out >= a) & (t_out <= b)
+        if sel.any():
+            xs[sel] = sol.sol(t_out[sel]).T
+        x = sol.y[:, -1]
+    return t_out, xs
