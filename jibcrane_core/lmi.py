@@ -703,7 +703,9 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
         str(last["status"]).split(":")[0], last.get("margins", {}),
         f"Theorem 1 not solved: {len(attempts)} pass(es), last status {last['status']!r}; "
         "no gain is handed on and no infeasibility is claimed. Passes: "
-        + "; ".join(f"{a['coordinates']}: {str(a['status'])[:120]}" for a in attempts),
+        + "; ".join(f"{a['coordinates']}: {str(a['status'])[:120]}"
+                    + (f" (stabilisation test: {a['stabilisation_test']})"
+                       if "stabilisation_test" in a else "") for a in attempts),
         attempts)
 
 

@@ -37,11 +37,11 @@ import json, time
 t0 = time.perf_counter()
 from jibcrane_core.lmi import robust_lq_gain
 from jibcrane_core.model import CraneParameters, UncertaintyBox
-t1 = time.perf_counter()
+t1, c1 = time.perf_counter(), time.process_time()
 res = robust_lq_gain(CraneParameters(), UncertaintyBox())
-t2 = time.perf_counter()
-print(json.dumps({"import": t1 - t0, "first": t2 - t1, "K": res.K.tolist(),
-                  "bound": res.cost_bound}))
+t2, c2 = time.perf_counter(), time.process_time()
+print(json.dumps({"import": t1 - t0, "first": t2 - t1, "first_cpu": c2 - c1,
+                  "K": res.K.tolist(), "bound": res.cost_bound}))
 """
 
 
@@ -53,7 +53,8 @@ def _cold(pythonpath):
                              text=True, check=True, cwd=tempfile.gettempdir())
         runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
     return (statistics.median(r["import"] for r in runs),
-            statistics.median(r["first"] for r in runs), runs[-1])
+            statistics.median(r["first"] for r in runs),
+            dict(runs[-1], first_cpu=statistics.median(r["first_cpu"] for r in runs)))
 
 
 def _baseline_package(tmp):
@@ -112,7 +113,7 @@ def main():
     warnings.simplefilter("ignore", UserWarning)
     imp, first, cur = _cold(REPO)
     print(f"[bench_lmi] cold first synthesis, fresh process (median of {N_COLD}): {first:.3f} s "
-          f"(target <= 0.3 s); package import {imp:.3f} s")
+          f"wall, {cur['first_cpu']:.3f} s CPU (target <= 0.3 s); package import {imp:.3f} s")
     with tempfile.TemporaryDirectory() as tmp:
         base = _baseline_package(Path(tmp))
         if base is None:
@@ -120,8 +121,9 @@ def main():
         else:
             imp0, first0, old = _cold(base)
             dK = np.abs(np.array(cur["K"]) - old["K"]).max() / np.abs(old["K"]).max()
-            print(f"[bench_lmi]   baseline {BASELINE_COMMIT}: first synthesis {first0:.3f} s, "
-                  f"import {imp0:.3f} s; ratio baseline/current = {first0 / first:.1f}x")
+            print(f"[bench_lmi]   baseline {BASELINE_COMMIT}: first synthesis {first0:.3f} s wall, "
+                  f"{old['first_cpu']:.3f} s CPU, import {imp0:.3f} s; ratio baseline/current = "
+                  f"{first0 / first:.1f}x wall, {old['first_cpu'] / cur['first_cpu']:.1f}x CPU")
             print(f"[bench_lmi]   default K now {np.round(cur['K'], 6).tolist()}, bound "
                   f"{cur['bound']:.6f}; at {BASELINE_COMMIT} {np.round(old['K'], 6).tolist()}, "
                   f"bound {old['bound']:.6f}: max|dK|/max|K| = {dK:.1e}, bound ratio - 1 = "
