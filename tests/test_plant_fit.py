@@ -63,11 +63,14 @@ def test_failed_or_rejected_plants_are_finite_penalties():
     r = obj.residuals(np.log([2.0, 3.0, 25.0]))  # m_p > m_j
     assert_allclose(r, FAILURE_RESIDUAL)
     assert obj.n_rejected == 1 and obj.n_syntheses == 0
-    # m_p / m_j = 0.8: no quadratically stabilising controller over the box of eq. (29)
-    r = obj.residuals(np.log([1.0, 0.8, 2.0]))
+    # l'' in +-20: no quadratically stabilising controller over that box (certified infeasible)
+    from jibcrane_core.model import UncertaintyBox
+
+    wide = GainFitObjective(box=UncertaintyBox((0.1, 0.7), (-0.2609, 0.2609), (-20.0, 20.0)))
+    r = wide.residuals(np.log([2.5, 1.0, 25.0]))
     assert np.all(np.isfinite(r))
     assert_allclose(r, FAILURE_RESIDUAL)
-    assert obj.n_failures == 1 and obj.history[-1]["status"] == "infeasible"
+    assert wide.n_failures == 1 and wide.history[-1]["status"] == "infeasible"
 
 
 def test_conventions_map_weights_and_gains():

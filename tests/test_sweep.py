@@ -313,5 +313,5 @@ def test_real_notebook_02_sweep_with_bad_points(tmp_path):
     failed = {r["error_parameter"]: r for r in rows if r["status"] == "failed"}
     assert set(failed) == {"R", "Q_diag", "l_bounds,ld_bounds,ldd_bounds"}
     box_row = failed["l_bounds,ld_bounds,ldd_bounds"]
-    assert (box_row["error_stage"], box_row["error_name"]) == ("notebook", "LMICertificationError")
+    assert (box_row["error_stage"], box_row["error_name"]) == ("notebook", "LMIInfeasibleError")
     assert "infeasible" in box_row["error"] and "no robust LQ controller" in box_row["error"]
