@@ -24,6 +24,8 @@ from jibcrane_core.lmi import (
 )
 from jibcrane_core.model import CraneParameters, UncertaintyBox, augmented_state_space
 
+from .literal_theorem1 import literal_program
+
 
 def _lqr_oracle(params, theta, q_diag, R):
     """Independent route: control.lqr on augmented_state_space (accelerations unweighted)."""
@@ -103,30 +105,10 @@ def _literal_program(params, box, co, q, R, margin):
     """Reference: the literal 15x15 LMI (5) per vertex, (6), (7) in cvxpy, coordinates ``co``."""
     import cvxpy as cp
 
-    m, n = 5, 7
-    X11 = cp.Variable((m, m), symmetric=True)
-    X21, X22, Y = cp.Variable((2, m)), cp.Variable((2, 2)), cp.Variable((1, m))
-    Z = cp.Variable((m, m), symmetric=True)
-    Xd = cp.bmat([[X11, np.zeros((m, 2))], [X21, X22]])
-    Yd = cp.hstack([Y, np.zeros((1, 2))])
-    T = np.zeros((n, n))
-    T[:m, :m], T[m:, m:] = co.T1, np.diag(co.t2)
-    QX = np.diag(np.sqrt(q)) @ T @ Xd
-    RY = np.sqrt(R) * co.sigma_u * Yd
-    cons = [cp.bmat([[Z, np.eye(m)], [np.eye(m), X11]]) >> margin * np.eye(2 * m)]
-    for A in co.A_hat:
-        M = A @ Xd - co.B_hat @ Yd
-        lmi5 = cp.bmat([[M + M.T, QX.T, RY.T], [QX, -np.eye(n), np.zeros((n, 1))],
-                        [RY, np.zeros((1, n)), -np.ones((1, 1))]])
-        cons.append(lmi5 << -margin * np.eye(2 * n + 1))
-    W = np.linalg.inv(co.T1) @ np.linalg.inv(co.T1).T
-    prob = cp.Problem(cp.Minimize(cp.trace(W @ Z) / np.trace(W)), cons)
+    prob, unpack = literal_program(co, q, R, margin)
     prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-9, tol_gap_rel=1e-9, tol_feas=1e-9)
     assert prob.status == "optimal"
-    X11p = co.T1 @ X11.value @ co.T1.T
-    Yp = co.sigma_u * Y.value @ co.T1.T
-    Zp = np.linalg.inv(co.T1).T @ Z.value @ np.linalg.inv(co.T1)
-    return np.linalg.solve(X11p, Yp.ravel()), np.trace(Zp)
+    return unpack()
 
 
 def test_lifted_program_matches_literal_15x15_program(robust_default):

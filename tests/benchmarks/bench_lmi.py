@@ -24,6 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from literal_theorem1 import literal_program  # noqa: E402
+
 from jibcrane_core import lmi
 from jibcrane_core.lmi import PAPER_Q_DIAG, robust_lq_gain
 from jibcrane_core.model import CraneParameters, UncertaintyBox
@@ -83,28 +86,11 @@ def _literal_program(params, box, res):
     import cvxpy as cp
 
     co = lmi._coordinates(params, box, res.P, "literal")
-    q, m, n = np.asarray(PAPER_Q_DIAG), 5, 7
-    X11 = cp.Variable((m, m), symmetric=True)
-    X21, X22, Y = cp.Variable((2, m)), cp.Variable((2, 2)), cp.Variable((1, m))
-    Z = cp.Variable((m, m), symmetric=True)
-    Xd = cp.bmat([[X11, np.zeros((m, 2))], [X21, X22]])
-    Yd = cp.hstack([Y, np.zeros((1, 2))])
-    T = np.zeros((n, n))
-    T[:m, :m], T[m:, m:] = co.T1, np.diag(co.t2)
-    QX, RY = np.diag(np.sqrt(q)) @ T @ Xd, co.sigma_u * Yd
-    eps = lmi.DEFAULT_MARGIN
-    cons = [cp.bmat([[Z, np.eye(m)], [np.eye(m), X11]]) >> eps * np.eye(2 * m)]
-    for A in co.A_hat:
-        M = A @ Xd - co.B_hat @ Yd
-        cons.append(cp.bmat([[M + M.T, QX.T, RY.T], [QX, -np.eye(n), np.zeros((n, 1))],
-                             [RY, np.zeros((1, n)), -np.ones((1, 1))]]) << -eps * np.eye(15))
-    W = np.linalg.inv(co.T1) @ np.linalg.inv(co.T1).T
-    prob = cp.Problem(cp.Minimize(cp.trace(W @ Z) / np.trace(W)), cons)
+    prob, unpack = literal_program(co, PAPER_Q_DIAG, 1.0, lmi.DEFAULT_MARGIN)
 
     def solve():
         prob.solve(solver=cp.CLARABEL, **{k: v for k, v in lmi._CLARABEL_DEFAULTS.items()})
-        X11p = co.T1 @ X11.value @ co.T1.T
-        return prob.status, np.linalg.solve(X11p, (co.sigma_u * Y.value @ co.T1.T).ravel())
+        return prob.status, unpack()[0]
 
     return solve
 
