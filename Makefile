@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 NB_ENV := MPLBACKEND=module://matplotlib_inline.backend_inline
 NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.ipynb))
 
-.PHONY: venv book test unit nbval bench notebooks sweep clean
+.PHONY: venv book check-book test unit nbval bench notebooks sweep clean
 
 venv: $(STAMP)
 
@@ -26,6 +26,13 @@ $(STAMP): environment.txt
 # -W turns every Sphinx warning and notebook error into a failure.
 book: $(STAMP)
 	$(NB_ENV) $(BIN)/jupyter-book build . --path-output . -W -n --keep-going
+
+# Builds the book, then opens every page in headless Chromium (Debian's chromium, installed
+# with apt-get when missing) and fails on MathJax errors, raw math delimiters, lines/formulas/
+# tables wider than the content column, figures shown below 75 % of their natural width and
+# broken relative links; the defects are listed per page.
+check-book: book
+	$(BIN)/python tools/check_book.py _build/html
 
 test: unit nbval
 

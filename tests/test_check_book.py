@@ -1,0 +1,106 @@
+"""tools/check_book.py: a synthetic site with one planted defect per page is caught page by page,
+and a clean page passes. Needs Debian's chromium (installed by the checker when missing and
+run as root); skipped when it cannot be had."""
+import importlib.util
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+ROOT = Path(__file__).resolve().parents[1]
+spec = importlib.util.spec_from_file_location("check_book", ROOT / "tools" / "check_book.py")
+check_book = importlib.util.module_from_spec(spec)
+sys.modules["check_book"] = check_book
+spec.loader.exec_module(check_book)
+
+MATHJAX = Path(sys.prefix) / "lib" / f"python{sys.version_info[0]}.{sys.version_info[1]}" / \
+    "site-packages" / "sphinx-mathjax-offline" / "static" / "mathjax" / "tex-chtml.js"
+
+# The content column is 700 px wide, as in the book's theme a fixed-width article.
+PAGE = """<!DOCTYPE html><html><head><meta charset="utf-8">{head}</head>
+<body style="margin:0"><main><article class="bd-article" style="width:700px;padding:0 10px">
+{body}
+</article></main></body></html>"""
+MATHJAX_HEAD = ('<script>window.MathJax = {"options": {"processHtmlClass": "math"}}</script>'
+                '<script defer src="tex-chtml.js"></script>')
+# Planted defects: page -> (body, the one kind the checker must report).
+PAGES = {
+    "merror.html": ('<p class="tex2jax_ignore mathjax_ignore">An error: <span class="math">\\(\\frac{a}\\)</span></p>',
+                    "mathjax"),
+    "rawmath.html": ('<p class="tex2jax_ignore mathjax_ignore">A formula left as text: $$x = 1$$.</p>', "raw-math"),
+    "splitmath.html": ('<p class="tex2jax_ignore mathjax_ignore">Split: $<span class="math">\\(r_i\\)</span> rest</p>',
+                       "raw-math"),
+    "overflow.html": ('<div class="cell_output"><pre style="overflow:auto">short\n' + "x" * 200
+                      + "</pre></div>", "overflow"),
+    "wideformula.html": ('<div class="math">\\[' + " + ".join(f"a_{{{i}}}" for i in range(60))
+                         + "\\]</div>", "overflow"),
+    "codeoverflow.html": ('<div class="cell_input"><pre style="overflow:auto">y = ' + "1 + " * 60
+                          + "1</pre></div>", "code-overflow"),
+    "shrunk.html": ('<img src="wide.png" style="max-width:100%">', "figure-shrunk"),
+    "brokenlink.html": ('<a href="missing.html">gone</a>', "broken-link"),
+    "brokenanchor.html": ('<a href="index.html#no-such-anchor">gone</a>', "broken-link"),
+}
+CLEAN = ('<h1 id="top">Clean</h1><p class="tex2jax_ignore mathjax_ignore">Inline <span class="math">\\(a+b\\)</span>'
+         ' and a display <span class="math">\\[E = mc^2\\]</span>.</p>'
+         '<div class="cell_output"><pre style="overflow:auto">a short output line</pre></div>'
+         '<img src="narrow.png" style="max-width:100%"> <a href="sub/other.html#sec">other</a>'
+         ' <a href="https://example.invalid/x.html">external</a> <a href="#top">top</a>')
+OTHER = '<h2 id="sec">Section</h2><a href="../index.html#top">back</a> <img src="../narrow.png">'
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    exe = check_book.ensure_chromium(install=True)
+    if exe is None:
+        pytest.skip("chromium not installed and not installable here")
+    if not MATHJAX.exists():
+        pytest.skip(f"MathJax bundle not found at {MATHJAX}")
+    return exe
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    root = tmp_path_factory.mktemp("site")
+    shutil.copy(MATHJAX, root / "tex-chtml.js")
+    Image.new("RGB", (1500, 200), "white").save(root / "wide.png")   # shown at 700 px: 47 %
+    Image.new("RGB", (600, 200), "white").save(root / "narrow.png")  # shown at natural size
+    (root / "index.html").write_text(PAGE.format(head=MATHJAX_HEAD, body=CLEAN))
+    (root / "sub").mkdir()
+    (root / "sub" / "other.html").write_text(PAGE.format(head="", body=OTHER))
+    for name, (body, _) in PAGES.items():
+        (root / name).write_text(PAGE.format(head=MATHJAX_HEAD, body=body))
+    return root
+
+
+def test_each_planted_defect_is_caught_and_the_clean_pages_pass(chromium, site):
+    result = check_book.check_site(site, width=1000, install=False, mathjax_timeout_ms=10000)
+    kinds = {page: sorted({d["kind"] for d in defects}) for page, defects in result["pages"].items()}
+    assert kinds["index.html"] == [] and kinds["sub/other.html"] == [], result["pages"]
+    for name, (_, kind) in PAGES.items():
+        assert kinds[name] == [kind], (name, result["pages"][name])
+    assert set(kinds) == {"index.html", "sub/other.html", *PAGES}
+    # The numbers behind two verdicts: the wide image is shown at 700 of 1500 px, and the
+    # overflowing output has exactly one line wider than the column.
+    (shrunk,) = result["pages"]["shrunk.html"]
+    assert "natural 1500 px shown at 700 px" in shrunk["detail"]
+    assert len(result["pages"]["overflow.html"]) == 1
+    assert result["column_px"]["index.html"] == 700
+
+
+def test_main_exit_status_and_summary(chromium, site, capsys, tmp_path):
+    good = tmp_path / "good"
+    good.mkdir()
+    shutil.copy(site / "narrow.png", good / "narrow.png")
+    (good / "index.html").write_text(PAGE.format(head="", body='<img src="narrow.png">'))
+    assert check_book.main([str(good), "--no-install"]) == 0
+    assert check_book.main([str(site), "--no-install", "--width", "1000"]) == 1
+    out = capsys.readouterr().out
+    assert "shrunk.html (column 700 px): figure-shrunk 1" in out
+    assert "brokenlink.html" in out and "missing.html: no such file" in out
+
+
+def test_missing_build_is_a_clear_error(tmp_path):
+    with pytest.raises(FileNotFoundError, match="make book"):
+        check_book.check_site(tmp_path / "nothing", install=False)

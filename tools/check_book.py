@@ -1,0 +1,402 @@
+"""Open every page of the built book in headless Chromium and list what a reader would see broken.
+
+Usage::
+
+    python tools/check_book.py [_build/html] [--width 1366] [--json report.json] [--no-install]
+
+The pages are served from a local HTTP server on 127.0.0.1 and loaded one by one in a
+headless Chromium driven through the DevTools protocol (CDP). After MathJax has typeset a
+page, a measurement script runs inside it and reports these defects:
+
+``mathjax``
+    a MathJax error (``mjx-merror``), or MathJax present but not finished typesetting.
+``raw-math``
+    a math delimiter (``$$``, ``\\(``, ``\\[``, or a lone ``$`` next to a typeset formula)
+    left as text where the reader sees it (code blocks excluded).
+``overflow``
+    a visible line of a ``pre`` block (cell output, shell example) wider than its box, a
+    display formula wider than the content column, or a table wider than the content column:
+    the reader sees it cut off or has to scroll sideways.
+``code-overflow``
+    the same for a line of a visible code cell (its input).
+``figure-shrunk``
+    an image displayed at less than 75 % of its natural width: its fonts are shrunk by the
+    same factor (a figure drawn for the column is shown at full size).
+``broken-link``
+    a relative link (``a href``, ``img src``) to a file that is not in the build, or to an
+    anchor that the target page does not define.
+
+Exit status 0 when no page has a defect, 1 otherwise (the list is printed per page), 2 when
+Chromium is missing and cannot be installed. Chromium is Debian's ``chromium`` package;
+it is installed with ``apt-get`` when absent (needs root), unless ``--no-install``.
+"""
+from __future__ import annotations
+
+import argparse
+import collections
+import contextlib
+import functools
+import http.server
+import json
+import os
+import posixpath
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import urllib.parse
+import urllib.request
+from pathlib import Path
+
+import websocket  # websocket-client
+
+CHROMIUM_FLAGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    "--hide-scrollbars", "--mute-audio", "--disable-extensions",
+]
+FIGURE_MIN_RATIO = 0.75
+KINDS = ("mathjax", "raw-math", "overflow", "code-overflow", "figure-shrunk", "broken-link")
+
+# Runs inside the page once MathJax is done; returns {"defects": [...], "ids": [...], "links": [...]}.
+MEASURE_JS = r"""
+async (minRatio, mathjaxTimeoutMs) => {
+  const defects = [];
+  const add = (kind, detail) => defects.push({kind, detail});
+  const visible = (el) => {
+    if (!el.getClientRects().length) return false;
+    const cs = getComputedStyle(el);
+    return cs.visibility !== "hidden" && cs.display !== "none";
+  };
+  const snippet = (s, n = 90) => { s = s.replace(/\s+/g, " ").trim(); return s.length > n ? s.slice(0, n) + "…" : s; };
+
+  // --- MathJax: wait for the initial typeset (bounded), then look for errors.
+  const hasMathJaxScript = !!document.querySelector("script[src*='mathjax' i], script[src*='tex-']");
+  if (hasMathJaxScript) {
+    const t0 = Date.now();
+    while (!(window.MathJax && MathJax.startup && MathJax.startup.promise) && Date.now() - t0 < mathjaxTimeoutMs)
+      await new Promise(r => setTimeout(r, 50));
+    if (window.MathJax && MathJax.startup && MathJax.startup.promise) {
+      const done = await Promise.race([MathJax.startup.promise.then(() => true),
+                                       new Promise(r => setTimeout(() => r(false), mathjaxTimeoutMs))]);
+      if (!done) add("mathjax", "MathJax did not finish typesetting within " + mathjaxTimeoutMs + " ms");
+    } else {
+      add("mathjax", "MathJax script present but MathJax did not start");
+    }
+  }
+  for (const e of document.querySelectorAll("mjx-merror")) {
+    add("mathjax", "MathJax error: " + snippet(e.getAttribute("data-mjx-error") || e.textContent));
+  }
+
+  // --- Images must be loaded before their natural size is known.
+  await Promise.all([...document.images].map(img => img.complete ? null :
+      new Promise(r => { img.addEventListener("load", r); img.addEventListener("error", r); setTimeout(r, 5000); })));
+
+  const article = document.querySelector("article.bd-article") || document.querySelector("main") || document.body;
+  const colRect = article.getBoundingClientRect();
+  const colStyle = getComputedStyle(article);
+  const colRight = colRect.right - parseFloat(colStyle.paddingRight || 0);
+  const colWidth = colRight - colRect.left - parseFloat(colStyle.paddingLeft || 0);
+
+  // --- Raw math delimiters in visible text (not in code).
+  const skip = "pre, code, kbd, samp, script, style, textarea, mjx-container, .highlight, .MathJax";
+  const walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
+  const seen = new Set();
+  for (let n = walker.nextNode(); n; n = walker.nextNode()) {
+    const t = n.nodeValue;
+    const el = n.parentElement;
+    const isMath = (x) => x && x.nodeType === 1 && (x.matches("mjx-container, .math") || !!x.querySelector?.("mjx-container"));
+    // A lone $ glued to a typeset formula is the remnant of a $$ pair the parser split.
+    const stray = (/\$\s*$/.test(t) && isMath(n.nextSibling)) || (/^\s*\$/.test(t) && isMath(n.previousSibling));
+    if (!(stray || t.includes("$$") || t.includes("\\(") || t.includes("\\["))) continue;
+    if (!el || el.closest(skip) || !visible(el)) continue;
+    const i = Math.max(t.indexOf("$"), t.indexOf("\\("), t.indexOf("\\["));
+    const key = el.tagName + snippet(t, 40);
+    if (seen.has(key)) continue;
+    seen.add(key);
+    add("raw-math", "<" + el.tagName.toLowerCase() + "> " + snippet(t.slice(Math.max(0, i - 30)), 80));
+  }
+
+  // --- Lines of pre blocks wider than their box (cut off or scrolled sideways).
+  const canvas = document.createElement("canvas").getContext("2d");
+  for (const pre of article.querySelectorAll("pre")) {
+    if (!visible(pre)) continue;
+    const cs = getComputedStyle(pre);
+    if (cs.whiteSpace.startsWith("pre-wrap") || cs.whiteSpace === "normal") continue;
+    const box = Math.min(pre.clientWidth, colWidth) - parseFloat(cs.paddingLeft) - parseFloat(cs.paddingRight);
+    canvas.font = cs.font || (cs.fontSize + " " + cs.fontFamily);
+    const where = pre.closest(".cell_output, .output") ? "output" : (pre.closest(".cell_input") ? "code" : "block");
+    let wide = 0;
+    for (const line of pre.textContent.split("\n")) {
+      const w = canvas.measureText(line.replace(/\t/g, "        ")).width;
+      if (w > box + 1) { wide++; add(where === "code" ? "code-overflow" : "overflow", `${where} line ${Math.round(w)} px > ${Math.round(box)} px: ${snippet(line, 70)}`); }
+    }
+    if (!wide && pre.scrollWidth > pre.clientWidth + 1)
+      add(where === "code" ? "code-overflow" : "overflow", `${where} block scrolls (${pre.scrollWidth} px > ${pre.clientWidth} px): ${snippet(pre.textContent.split("\n")[0], 70)}`);
+  }
+  // Display formulas and tables wider than the column.
+  for (const m of article.querySelectorAll("mjx-container[display='true'], mjx-container[display]")) {
+    if (!visible(m)) continue;
+    const inner = m.firstElementChild || m;
+    const w = Math.max(inner.getBoundingClientRect().width, m.scrollWidth);
+    const avail = Math.min(colWidth, (m.parentElement || article).clientWidth || colWidth);
+    if (w > avail + 1)
+      add("overflow", `display formula ${Math.round(w)} px > ${Math.round(avail)} px: ${snippet(m.closest(".math")?.id || m.textContent, 50)}`);
+  }
+  for (const t of article.querySelectorAll("table")) {
+    if (!visible(t)) continue;
+    const w = t.getBoundingClientRect().width;
+    const holder = t.parentElement;
+    const clipped = holder && holder.scrollWidth > holder.clientWidth + 1 && getComputedStyle(holder).overflowX !== "visible";
+    if (w > colWidth + 1 || clipped)
+      add("overflow", `table ${Math.round(w)} px > ${Math.round(colWidth)} px: ${snippet(t.textContent, 50)}`);
+  }
+
+  // --- Figures shown below minRatio of their natural width.
+  for (const img of article.querySelectorAll("img")) {
+    if (!visible(img) || !img.naturalWidth) continue;
+    if (/\.svg(\?|$)/i.test(img.currentSrc || img.src)) continue;
+    const w = img.getBoundingClientRect().width;
+    if (w < minRatio * img.naturalWidth)
+      add("figure-shrunk", `${decodeURIComponent((img.currentSrc || img.src).split("/").pop())}: natural ${img.naturalWidth} px shown at ${Math.round(w)} px (${Math.round(100 * w / img.naturalWidth)} %)`);
+  }
+
+  // --- Links and anchors, checked against the build by the caller.
+  const links = [];
+  for (const a of document.querySelectorAll("a[href]")) links.push(a.getAttribute("href"));
+  for (const i of document.querySelectorAll("img[src]")) links.push(i.getAttribute("src"));
+  const ids = [...document.querySelectorAll("[id]")].map(e => e.id).concat(
+      [...document.querySelectorAll("a[name]")].map(e => e.getAttribute("name")));
+  return {defects, ids, links, column_px: Math.round(colWidth), href: location.href};
+}
+"""
+
+
+def ensure_chromium(install: bool = True) -> str | None:
+    """Return the path of Debian's chromium, installing it with apt-get when missing."""
+    for name in ("chromium", "chromium-browser"):
+        path = shutil.which(name)
+        if path:
+            return path
+    if not install or not shutil.which("apt-get") or os.geteuid() != 0:
+        return None
+    env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
+    subprocess.run(["apt-get", "update", "-qq"], check=False, env=env)
+    subprocess.run(["apt-get", "install", "-y", "-qq", "chromium"], check=False, env=env,
+                   stdout=subprocess.DEVNULL)
+    return shutil.which("chromium")
+
+
+class _QuietHandler(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, *args):
+        pass
+
+
+@contextlib.contextmanager
+def serve(root: Path):
+    """Serve ``root`` on 127.0.0.1 (random free port) in a background thread."""
+    handler = functools.partial(_QuietHandler, directory=str(root))
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{server.server_address[1]}/"
+    finally:
+        server.shutdown()
+        server.server_close()
+
+
+class Browser:
+    """A headless Chromium with a fresh profile, driven over CDP (one page target)."""
+
+    def __init__(self, executable: str, width: int = 1366, height: int = 900):
+        self.profile = tempfile.mkdtemp(prefix="check_book_chromium_")
+        self.proc = subprocess.Popen(
+            [executable, *CHROMIUM_FLAGS, f"--user-data-dir={self.profile}",
+             "--remote-debugging-port=0", f"--window-size={width},{height}", "about:blank"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        port_file = Path(self.profile) / "DevToolsActivePort"
+        t0 = time.monotonic()
+        while not (port_file.exists() and len(port_file.read_text().split()) >= 2):
+            if self.proc.poll() is not None or time.monotonic() - t0 > 30:
+                self.close()
+                raise RuntimeError("chromium did not start (no DevToolsActivePort)")
+            time.sleep(0.05)
+        port = int(port_file.read_text().split()[0])
+        targets = json.load(urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=10))
+        page = next(t for t in targets if t.get("type") == "page")
+        self.ws = websocket.create_connection(page["webSocketDebuggerUrl"], timeout=60,
+                                              suppress_origin=True)
+        self._id = 0
+        self._events: list[dict] = []
+        self.call("Page.enable")
+        self.call("Runtime.enable")
+        self.call("Emulation.setDeviceMetricsOverride", width=width, height=height,
+                  deviceScaleFactor=1, mobile=False)
+
+    def call(self, method: str, **params):
+        self._id += 1
+        self.ws.send(json.dumps({"id": self._id, "method": method, "params": params}))
+        while True:
+            msg = json.loads(self.ws.recv())
+            if msg.get("id") == self._id:
+                if "error" in msg:
+                    raise RuntimeError(f"{method}: {msg['error']}")
+                return msg.get("result", {})
+            self._events.append(msg)
+
+    def goto(self, url: str, timeout: float = 30.0):
+        self._events.clear()
+        self.call("Page.navigate", url=url)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout:
+            if any(e.get("method") == "Page.loadEventFired" for e in self._events):
+                return
+            self.ws.settimeout(max(0.1, timeout - (time.monotonic() - t0)))
+            try:
+                self._events.append(json.loads(self.ws.recv()))
+            except websocket.WebSocketTimeoutException:
+                break
+        raise RuntimeError(f"page did not load within {timeout} s: {url}")
+
+    def evaluate(self, expression: str):
+        res = self.call("Runtime.evaluate", expression=expression, awaitPromise=True,
+                        returnByValue=True)
+        if "exceptionDetails" in res:
+            raise RuntimeError(f"page script failed: {res['exceptionDetails']}")
+        return res["result"].get("value")
+
+    def close(self):
+        with contextlib.suppress(Exception):
+            self.ws.close()
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        shutil.rmtree(self.profile, ignore_errors=True)
+
+
+def html_pages(root: Path) -> list[str]:
+    """Every built HTML page below ``root`` (relative posix paths), the theme's folders excluded."""
+    skip = {"_static", "_sources", "_images", "_downloads"}
+    return sorted(p.relative_to(root).as_posix() for p in root.rglob("*.html")
+                  if not (set(p.relative_to(root).parts[:-1]) & skip))
+
+
+def _resolve(page: str, href: str) -> tuple[str, str] | None:
+    """Target file (relative to the root) and fragment of a relative link; None if external."""
+    parts = urllib.parse.urlsplit(href)
+    if parts.scheme or parts.netloc or href.startswith(("mailto:", "javascript:", "data:")):
+        return None
+    path = urllib.parse.unquote(parts.path)
+    if not path:
+        target = page
+    elif path.startswith("/"):
+        target = path.lstrip("/")
+    else:
+        target = posixpath.normpath(posixpath.join(posixpath.dirname(page), path))
+    return target, urllib.parse.unquote(parts.fragment)
+
+
+def check_site(root: str | os.PathLike, *, width: int = 1366, install: bool = True,
+               mathjax_timeout_ms: int = 20000, pages: list[str] | None = None) -> dict:
+    """Load every page of the HTML build at ``root`` in headless Chromium; return defects per page.
+
+    Returns ``{"pages": {page: [{"kind", "detail"}, ...]}, "column_px": {...}, "chromium": path}``.
+    Raises FileNotFoundError for a missing build and RuntimeError when Chromium is unavailable.
+    """
+    root = Path(root)
+    if not (root / "index.html").exists() and not pages:
+        raise FileNotFoundError(f"no built book at {root} (index.html missing); run `make book`")
+    exe = ensure_chromium(install)
+    if exe is None:
+        raise RuntimeError("chromium is not installed and could not be installed with apt-get")
+    pages = pages or html_pages(root)
+    report: dict[str, list[dict]] = {}
+    ids: dict[str, set[str]] = {}
+    links: dict[str, list[str]] = {}
+    columns: dict[str, int] = {}
+    with serve(root) as base:
+        browser = Browser(exe, width=width)
+        try:
+            for page in pages:
+                try:
+                    browser.goto(base + urllib.parse.quote(page))
+                    res = browser.evaluate(f"({MEASURE_JS})({FIGURE_MIN_RATIO}, {mathjax_timeout_ms})")
+                except RuntimeError as exc:
+                    report[page] = [{"kind": "mathjax", "detail": f"page could not be measured: {exc}"}]
+                    continue
+                final = urllib.parse.unquote(urllib.parse.urlsplit(res["href"]).path).lstrip("/")
+                if final != page:  # a redirect page (index.html -> the root page)
+                    if final not in pages:
+                        report[page] = [{"kind": "broken-link", "detail": f"redirects to {final}, not in the build"}]
+                    else:
+                        report[page] = []
+                    continue
+                report[page] = res["defects"]
+                ids[page] = set(res["ids"])
+                links[page] = res["links"]
+                columns[page] = res["column_px"]
+        finally:
+            browser.close()
+    for page, hrefs in links.items():
+        seen = set()
+        for href in hrefs:
+            resolved = _resolve(page, href)
+            if resolved is None or href in seen:
+                continue
+            seen.add(href)
+            target, fragment = resolved
+            file = root / target
+            if file.is_dir():
+                file = file / "index.html"
+                target = posixpath.join(target, "index.html")
+            if not file.is_file():
+                report[page].append({"kind": "broken-link", "detail": f"{href}: no such file"})
+            elif fragment and target in ids and fragment not in ids[target]:
+                report[page].append({"kind": "broken-link", "detail": f"{href}: no anchor #{fragment}"})
+    return {"pages": report, "column_px": columns, "chromium": exe}
+
+
+def summarise(result: dict) -> str:
+    """Per page: a count per defect kind, then each defect."""
+    lines = []
+    for page, defects in result["pages"].items():
+        counts = collections.Counter(d["kind"] for d in defects)
+        col = result["column_px"].get(page)
+        head = ", ".join(f"{k} {counts[k]}" for k in KINDS if counts[k]) or "ok"
+        lines.append(f"{page} (column {col} px): {head}")
+        for d in defects:
+            lines.append(f"    [{d['kind']}] {d['detail']}")
+    total = collections.Counter(d["kind"] for ds in result["pages"].values() for d in ds)
+    bad = sum(1 for ds in result["pages"].values() if ds)
+    lines.append(f"{len(result['pages'])} pages, {bad} with defects: "
+                 + (", ".join(f"{k} {total[k]}" for k in KINDS if total[k]) or "none"))
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("root", nargs="?", default="_build/html")
+    ap.add_argument("--width", type=int, default=1366, help="viewport width [px]")
+    ap.add_argument("--json", help="also write the report as JSON here")
+    ap.add_argument("--no-install", action="store_true", help="do not apt-get install chromium")
+    args = ap.parse_args(argv)
+    try:
+        result = check_site(args.root, width=args.width, install=not args.no_install)
+    except RuntimeError as exc:
+        print(f"check_book: {exc}", file=sys.stderr)
+        return 2
+    print(summarise(result))
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=1))
+    return 1 if any(result["pages"].values()) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
