@@ -1,5 +1,8 @@
-"""Shared plotting helpers for the closed-loop figures (paper Figs. 3-4 style).
+"""Shared plotting helpers: figures sized for the book's column, paper Figs. 3-4 style panels.
 
+:func:`column_figure` creates a figure drawn for the book's content column (shown at its
+natural size, so its fonts are read as drawn); :func:`check_column_figure` verifies a finished
+figure fits the column with every text at least :data:`MIN_FONT_PX` pixels tall.
 The paper draws LQ + MRAC solid and LQ only dotted; :func:`paper_pair` does that on one axis.
 :func:`metrics_table` formats :func:`jibcrane_core.simulate.step_metrics` results as text.
 """
@@ -8,7 +11,18 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["paper_pair", "metrics_table", "METRIC_LABELS"]
+__all__ = ["paper_pair", "metrics_table", "METRIC_LABELS", "column_figure", "figure_metrics",
+           "check_column_figure", "BOOK_DPI", "COLUMN_WIDTH_IN", "COLUMN_PX", "MIN_FONT_PX"]
+
+#: Resolution of the PNGs the notebooks store (matplotlib's and the inline backend's default).
+BOOK_DPI = 100
+#: Width of a figure drawn by :func:`column_figure` [in]: 650 px at :data:`BOOK_DPI`.
+COLUMN_WIDTH_IN = 6.5
+#: Content column of the book's theme in a 1366 px wide window [px], as measured by
+#: ``tools/check_book.py``; a wider image is scaled down and its fonts with it.
+COLUMN_PX = 757
+#: Smallest legible text height as rendered [px].
+MIN_FONT_PX = 9.0
 
 #: Column labels (with units) of :func:`metrics_table`.
 METRIC_LABELS = {
@@ -70,3 +84,75 @@ def metrics_table(rows, names=None, digits=4):
     widths = [max(len(r[i]) for r in [head] + body) for i in range(len(head))]
     line = lambda r: "  ".join(c.rjust(w) for c, w in zip(r, widths))  # noqa: E731
     return "\n".join([line(head), line(["-" * w for w in widths])] + [line(r) for r in body])
+
+
+def column_figure(nrows=1, ncols=1, *, height=None, **subplots_kw):
+    """Create a figure and axes drawn for the book's content column.
+
+    The figure is :data:`COLUMN_WIDTH_IN` wide at :data:`BOOK_DPI` (650 px, narrower than the
+    757 px column, so it is shown unscaled) with a constrained layout; matplotlib's default
+    font sizes then render at 11.6-13.9 px, above :data:`MIN_FONT_PX`.
+
+    Parameters
+    ----------
+    nrows, ncols : int
+        Grid of axes, passed to ``plt.subplots``.
+    height : float, optional
+        Figure height [in]; default 2.6 in per row of axes.
+    **subplots_kw
+        Further arguments of ``plt.subplots`` (``sharex``, ``gridspec_kw``, ...).
+
+    Returns
+    -------
+    fig, axes
+        As ``plt.subplots`` returns them.
+    """
+    import matplotlib.pyplot as plt
+
+    if height is None:
+        height = 2.6 * nrows
+    subplots_kw.setdefault("layout", "constrained")
+    return plt.subplots(nrows, ncols, figsize=(COLUMN_WIDTH_IN, float(height)), dpi=BOOK_DPI,
+                        **subplots_kw)
+
+
+def figure_metrics(fig, dpi=BOOK_DPI):
+    """Width and height of ``fig`` as stored (tight bounding box) [px] and its smallest font [px].
+
+    The inline backend stores a figure cropped to its tight bounding box (0.1 in padding) at
+    ``dpi``; a text of ``s`` points is ``s * dpi / 72`` pixels tall there. Only visible,
+    non-empty texts count.
+
+    Returns
+    -------
+    dict
+        ``width_px``, ``height_px``, ``min_font_px`` and ``smallest_text`` (that text).
+    """
+    from matplotlib.text import Text
+
+    fig.draw_without_rendering()  # runs the layout engine, as saving does
+    renderer = fig.canvas.get_renderer()
+    bbox = fig.get_tightbbox(renderer)
+    texts = [t for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()]
+    smallest = min(texts, key=lambda t: t.get_fontsize(), default=None)
+    return {
+        "width_px": (bbox.width + 0.2) * dpi,
+        "height_px": (bbox.height + 0.2) * dpi,
+        "min_font_px": smallest.get_fontsize() * dpi / 72 if smallest is not None else float("inf"),
+        "smallest_text": smallest.get_text() if smallest is not None else None,
+    }
+
+
+def check_column_figure(fig, *, max_width_px=COLUMN_PX, min_font_px=MIN_FONT_PX, dpi=BOOK_DPI):
+    """Raise ``ValueError`` unless ``fig`` fits the column with all fonts >= ``min_font_px``.
+
+    Returns the :func:`figure_metrics` of the figure when it passes.
+    """
+    m = figure_metrics(fig, dpi)
+    if m["width_px"] > max_width_px:
+        raise ValueError(f"figure is {m['width_px']:.0f} px wide, the column {max_width_px:.0f} px: "
+                         f"it would be shown scaled down")
+    if m["min_font_px"] < min_font_px:
+        raise ValueError(f"figure text {m['smallest_text']!r} is {m['min_font_px']:.1f} px tall "
+                         f"(< {min_font_px} px)")
+    return m

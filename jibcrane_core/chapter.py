@@ -1,0 +1,80 @@
+"""The validate-then-build step that opens every chapter: parameters, plant of eq. (25), box of eq. (29).
+
+A chapter's ``parameters`` cell is followed by one call::
+
+    checked, plant, box = chapter_setup(m_j=m_j, m_p=m_p, k_t=k_t, g=g, l_bounds=l_bounds,
+                                        ld_bounds=ld_bounds, ldd_bounds=ldd_bounds,
+                                        results_path=results_path)
+
+which validates every parameter at once (a bad one raises ``ValueError`` naming it, before
+any computation) and builds the objects the chapters share.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from .model import CraneParameters, UncertaintyBox
+from .validation import validate_parameters
+
+__all__ = ["ChapterSetup", "chapter_setup", "PLANT_NAMES", "BOX_NAMES"]
+
+#: Parameters of :class:`~jibcrane_core.model.CraneParameters` (eq. (25)).
+PLANT_NAMES = ("m_j", "m_p", "k_t", "g")
+#: Parameters of :class:`~jibcrane_core.model.UncertaintyBox` (eq. (29)).
+BOX_NAMES = ("l_bounds", "ld_bounds", "ldd_bounds")
+
+
+class ChapterSetup(NamedTuple):
+    """What :func:`chapter_setup` returns; unpacks as ``checked, plant, box``."""
+
+    #: Every parameter passed, validated and converted by ``validate_parameters``.
+    params: dict
+    #: The plant of eq. (25), or None when the chapter passes none of m_j, m_p, k_t, g.
+    plant: CraneParameters | None
+    #: The uncertainty box of eq. (29), or None when the chapter passes none of its bounds.
+    box: UncertaintyBox | None
+
+
+def _group(checked, names, label):
+    given = [n for n in names if n in checked]
+    if not given:
+        return None
+    missing = [n for n in names if n not in checked]
+    if missing:
+        raise ValueError(f"{missing[0]} is missing: the {label} needs all of {', '.join(names)} "
+                         f"(got {', '.join(given)})")
+    return [checked[n] for n in names]
+
+
+def chapter_setup(**params) -> ChapterSetup:
+    """Validate a chapter's parameters and build its plant (eq. (25)) and box (eq. (29)).
+
+    Parameters
+    ----------
+    **params
+        The chapter's parameters by their book-wide names (``m_j``, ``m_p``, ``k_t``, ``g``,
+        ``l_bounds``, ``ld_bounds``, ``ldd_bounds``, ``Q_diag``, ``R``, ...). Every one is
+        checked by :func:`jibcrane_core.validation.validate_parameters`; names without a rule
+        there are returned unchanged.
+
+    Returns
+    -------
+    ChapterSetup
+        ``(params, plant, box)``: the validated dict; a
+        :class:`~jibcrane_core.model.CraneParameters` if the plant parameters were given
+        (all four), else None; an :class:`~jibcrane_core.model.UncertaintyBox` if the three
+        bounds were given, else None.
+
+    Raises
+    ------
+    ValueError
+        Naming the first parameter that breaks its rule (``m_j > m_p`` included), or the
+        first missing member of a group that was given only in part.
+    """
+    checked = validate_parameters(**params)
+    plant_args = _group(checked, PLANT_NAMES, "plant (eq. (25))")
+    box_args = _group(checked, BOX_NAMES, "uncertainty box (eq. (29))")
+    plant = CraneParameters(*plant_args) if plant_args is not None else None
+    box = UncertaintyBox(*box_args) if box_args is not None else None
+    return ChapterSetup(checked, plant, box)
