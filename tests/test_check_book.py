@@ -104,3 +104,14 @@ def test_main_exit_status_and_summary(chromium, site, capsys, tmp_path):
 def test_missing_build_is_a_clear_error(tmp_path):
     with pytest.raises(FileNotFoundError, match="make book"):
         check_book.check_site(tmp_path / "nothing", install=False)
+
+
+def test_folded_cells_are_not_visible(chromium, tmp_path):
+    # A hide-input cell is a closed <details>: its long line is not on the page until unfolded.
+    body = ('<details class="hide above-input"><summary>Show code</summary><div class="cell_input">'
+            '<pre style="overflow:auto">' + "z" * 300 + "</pre></div></details>")
+    (tmp_path / "index.html").write_text(PAGE.format(head="", body=body))
+    assert check_book.check_site(tmp_path, width=1000, install=False)["pages"]["index.html"] == []
+    (tmp_path / "index.html").write_text(PAGE.format(head="", body=body.replace("<details ", "<details open ")))
+    (d,) = check_book.check_site(tmp_path, width=1000, install=False)["pages"]["index.html"]
+    assert d["kind"] == "code-overflow"

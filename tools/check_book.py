@@ -66,6 +66,9 @@ async (minRatio, mathjaxTimeoutMs) => {
   const defects = [];
   const add = (kind, detail) => defects.push({kind, detail});
   const visible = (el) => {
+    // checkVisibility is false inside a closed <details> (a folded hide-input cell).
+    if (el.checkVisibility && !el.checkVisibility({contentVisibilityAuto: true, visibilityProperty: true}))
+      return false;
     if (!el.getClientRects().length) return false;
     const cs = getComputedStyle(el);
     return cs.visibility !== "hidden" && cs.display !== "none";
