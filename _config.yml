@@ -37,6 +37,13 @@ sphinx:
     - sphinx-mathjax-offline
   config:
     numfig: true
+    # Chapters of the first part are numbered (_toc.yml), so figures read "Figure 5.1" in the
+    # caption and through {numref}.
+    numfig_format:
+      figure: "Figure %s"
+      table: "Table %s"
+      code-block: "Listing %s"
+      section: "Section %s"
     math_numfig: true
     math_eqref_format: "({number})"
     bibtex_reference_style: author_year

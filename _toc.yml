@@ -2,6 +2,7 @@ format: jb-book
 root: book/intro
 parts:
   - caption: The paper, section by section
+    numbered: true
     chapters:
       - file: notebooks/01_descriptor_model
       - file: notebooks/02_robust_lq_synthesis
