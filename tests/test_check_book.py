@@ -71,6 +71,9 @@ def site(tmp_path_factory):
     (root / "sub" / "other.html").write_text(PAGE.format(head="", body=OTHER))
     for name, (body, _) in PAGES.items():
         (root / name).write_text(PAGE.format(head=MATHJAX_HEAD, body=body))
+    # Redirect pages (as Jupyter Book's index.html): only their target is checked.
+    for name, target in [("redirect.html", "sub/other.html"), ("badredirect.html", "gone.html")]:
+        (root / name).write_text(f'<meta http-equiv="Refresh" content="0; url={target}" />')
     return root
 
 
@@ -80,7 +83,8 @@ def test_each_planted_defect_is_caught_and_the_clean_pages_pass(chromium, site):
     assert kinds["index.html"] == [] and kinds["sub/other.html"] == [], result["pages"]
     for name, (_, kind) in PAGES.items():
         assert kinds[name] == [kind], (name, result["pages"][name])
-    assert set(kinds) == {"index.html", "sub/other.html", *PAGES}
+    assert kinds["redirect.html"] == [] and kinds["badredirect.html"] == ["broken-link"]
+    assert set(kinds) == {"index.html", "sub/other.html", "redirect.html", "badredirect.html", *PAGES}
     # The numbers behind two verdicts: the wide image is shown at 700 of 1500 px, and the
     # overflowing output has exactly one line wider than the column.
     (shrunk,) = result["pages"]["shrunk.html"]

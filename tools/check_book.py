@@ -3,6 +3,7 @@
 Usage::
 
     python tools/check_book.py [_build/html] [--width 1366] [--json report.json] [--no-install]
+                               [--screenshots DIR]
 
 The pages are served from a local HTTP server on 127.0.0.1 and loaded one by one in a
 headless Chromium driven through the DevTools protocol (CDP). After MathJax has typeset a
@@ -33,6 +34,7 @@ it is installed with ``apt-get`` when absent (needs root), unless ``--no-install
 from __future__ import annotations
 
 import argparse
+import base64
 import collections
 import contextlib
 import functools
@@ -40,6 +42,7 @@ import http.server
 import json
 import os
 import posixpath
+import re
 import shutil
 import subprocess
 import sys
@@ -215,6 +218,7 @@ class Browser:
     """A headless Chromium with a fresh profile, driven over CDP (one page target)."""
 
     def __init__(self, executable: str, width: int = 1366, height: int = 900):
+        self.width, self.height = width, height
         self.profile = tempfile.mkdtemp(prefix="check_book_chromium_")
         self.proc = subprocess.Popen(
             [executable, *CHROMIUM_FLAGS, f"--user-data-dir={self.profile}",
@@ -235,6 +239,7 @@ class Browser:
         self._id = 0
         self._events: list[dict] = []
         self.call("Page.enable")
+        self.call("Page.setLifecycleEventsEnabled", enabled=True)
         self.call("Runtime.enable")
         self.call("Emulation.setDeviceMetricsOverride", width=width, height=height,
                   deviceScaleFactor=1, mobile=False)
@@ -252,10 +257,13 @@ class Browser:
 
     def goto(self, url: str, timeout: float = 30.0):
         self._events.clear()
-        self.call("Page.navigate", url=url)
+        loader = self.call("Page.navigate", url=url).get("loaderId")
         t0 = time.monotonic()
         while time.monotonic() - t0 < timeout:
-            if any(e.get("method") == "Page.loadEventFired" for e in self._events):
+            # The load event of this navigation, not a late one of the page before.
+            if any(e.get("method") == "Page.lifecycleEvent" and e["params"].get("name") == "load"
+                   and e["params"].get("loaderId") == loader for e in self._events):
+                self.ws.settimeout(60)
                 return
             self.ws.settimeout(max(0.1, timeout - (time.monotonic() - t0)))
             try:
@@ -270,6 +278,17 @@ class Browser:
         if "exceptionDetails" in res:
             raise RuntimeError(f"page script failed: {res['exceptionDetails']}")
         return res["result"].get("value")
+
+    def screenshot(self) -> dict:
+        """A PNG of the whole page (the viewport grown to the page height, then restored)."""
+        height = min(int(self.evaluate("document.documentElement.scrollHeight")), 30000)
+        self.call("Emulation.setDeviceMetricsOverride", width=self.width, height=height,
+                  deviceScaleFactor=1, mobile=False)
+        self.evaluate("new Promise(r => requestAnimationFrame(() => setTimeout(r, 300)))")
+        shot = self.call("Page.captureScreenshot", format="png")
+        self.call("Emulation.setDeviceMetricsOverride", width=self.width, height=self.height,
+                  deviceScaleFactor=1, mobile=False)
+        return shot
 
     def close(self):
         with contextlib.suppress(Exception):
@@ -291,6 +310,14 @@ def html_pages(root: Path) -> list[str]:
                   if not (set(p.relative_to(root).parts[:-1]) & skip))
 
 
+def _meta_refresh(path: Path) -> str | None:
+    """Target of a ``<meta http-equiv="refresh" content="0; url=...">`` redirect page, else None."""
+    head = path.read_text(errors="replace")[:4000]
+    m = re.search(r'<meta[^>]+http-equiv=["\']?refresh["\']?[^>]*content=["\'][^"\']*url=([^"\'>]+)',
+                  head, re.IGNORECASE)
+    return m.group(1).strip() if m else None
+
+
 def _resolve(page: str, href: str) -> tuple[str, str] | None:
     """Target file (relative to the root) and fragment of a relative link; None if external."""
     parts = urllib.parse.urlsplit(href)
@@ -307,10 +334,12 @@ def _resolve(page: str, href: str) -> tuple[str, str] | None:
 
 
 def check_site(root: str | os.PathLike, *, width: int = 1366, install: bool = True,
-               mathjax_timeout_ms: int = 20000, pages: list[str] | None = None) -> dict:
+               mathjax_timeout_ms: int = 20000, pages: list[str] | None = None,
+               screenshots: str | os.PathLike | None = None) -> dict:
     """Load every page of the HTML build at ``root`` in headless Chromium; return defects per page.
 
     Returns ``{"pages": {page: [{"kind", "detail"}, ...]}, "column_px": {...}, "chromium": path}``.
+    With ``screenshots`` (a folder) a full-page PNG of every page is saved there as well.
     Raises FileNotFoundError for a missing build and RuntimeError when Chromium is unavailable.
     """
     root = Path(root)
@@ -328,20 +357,23 @@ def check_site(root: str | os.PathLike, *, width: int = 1366, install: bool = Tr
         browser = Browser(exe, width=width)
         try:
             for page in pages:
+                redirect = _meta_refresh(root / page)
+                if redirect is not None:  # e.g. index.html -> the root page: check the target only
+                    links[page], ids[page] = [redirect], set()
+                    report[page] = []
+                    continue
                 try:
                     browser.goto(base + urllib.parse.quote(page))
                     res = browser.evaluate(f"({MEASURE_JS})({FIGURE_MIN_RATIO}, {mathjax_timeout_ms})")
                 except RuntimeError as exc:
                     report[page] = [{"kind": "mathjax", "detail": f"page could not be measured: {exc}"}]
                     continue
-                final = urllib.parse.unquote(urllib.parse.urlsplit(res["href"]).path).lstrip("/")
-                if final != page:  # a redirect page (index.html -> the root page)
-                    if final not in pages:
-                        report[page] = [{"kind": "broken-link", "detail": f"redirects to {final}, not in the build"}]
-                    else:
-                        report[page] = []
-                    continue
                 report[page] = res["defects"]
+                if screenshots is not None:
+                    shot = browser.screenshot()
+                    out = Path(screenshots) / (page.replace("/", "__")[:-5] + ".png")
+                    out.parent.mkdir(parents=True, exist_ok=True)
+                    out.write_bytes(base64.b64decode(shot["data"]))
                 ids[page] = set(res["ids"])
                 links[page] = res["links"]
                 columns[page] = res["column_px"]
@@ -389,9 +421,11 @@ def main(argv=None) -> int:
     ap.add_argument("--width", type=int, default=1366, help="viewport width [px]")
     ap.add_argument("--json", help="also write the report as JSON here")
     ap.add_argument("--no-install", action="store_true", help="do not apt-get install chromium")
+    ap.add_argument("--screenshots", metavar="DIR", help="also save a full-page PNG of every page")
     args = ap.parse_args(argv)
     try:
-        result = check_site(args.root, width=args.width, install=not args.no_install)
+        result = check_site(args.root, width=args.width, install=not args.no_install,
+                            screenshots=args.screenshots)
     except RuntimeError as exc:
         print(f"check_book: {exc}", file=sys.stderr)
         return 2
