@@ -43,6 +43,7 @@ whole curve, so an LMI affine in ``(l, p)`` that holds at its three corners hold
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -118,18 +119,26 @@ def _min_eig(S):
     return float(np.linalg.eigvalsh(0.5 * (S + S.T))[0])
 
 
-def _solve_certified(problem, solver_settings):
-    """Solve a cvxpy problem with Clarabel; refuse anything but status ``optimal``."""
+def _solve_certified(problem, solver_settings, accept_inaccurate=False):
+    """Solve a cvxpy problem with Clarabel; refuse anything but status ``optimal``.
+
+    With ``accept_inaccurate`` an ``optimal_inaccurate`` point is returned too: the caller
+    must then certify it in numpy (its status is recorded in the info).
+    """
     import cvxpy as cp
 
     t0 = time.perf_counter()
     try:
-        problem.solve(solver=cp.CLARABEL, **solver_settings)
+        with warnings.catch_warnings():
+            if accept_inaccurate:  # cvxpy warns on "optimal_inaccurate"; numpy decides here
+                warnings.simplefilter("ignore", UserWarning)
+            problem.solve(solver=cp.CLARABEL, **solver_settings)
     except cp.error.SolverError as exc:
         raise LMICertificationError("solver_error", {}, f"Clarabel failed: {exc}") from exc
     elapsed = time.perf_counter() - t0
     status = problem.status
-    if status != cp.OPTIMAL:
+    accepted = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) if accept_inaccurate else (cp.OPTIMAL,)
+    if status not in accepted or problem.variables()[0].value is None:
         raise LMICertificationError(status, {}, "LMI solve not certified: status is not optimal")
     stats = problem.solver_stats
     return {
@@ -447,7 +456,11 @@ def _min_trace_common_P(A_list, Q, trace_weights, solver_settings=None):
         cons.append(0.5 * (M + M.T) << -Q_hat)
     w = np.asarray(trace_weights, dtype=float) * T ** 2
     prob = cp.Problem(cp.Minimize(cp.sum(cp.multiply(w / w.max(), cp.diag(P_hat)))), cons)
-    info = _solve_certified(prob, dict(_P_SETTINGS, **(solver_settings or {})))
+    # Only the numpy certification of the returned P decides (the caller's): a point that
+    # Clarabel ends one iteration short of its gap tolerance ("optimal_inaccurate") is
+    # accepted as a candidate, its status kept in the info.
+    info = _solve_certified(prob, dict(_P_SETTINGS, **(solver_settings or {})),
+                            accept_inaccurate=True)
     return T[:, None] * P_hat.value * T[None, :], info
 
 

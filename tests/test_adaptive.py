@@ -367,3 +367,17 @@ def test_adaptation_rate_normalisations_against_closed_forms(params):
     assert_allclose(rows["u in 1/1000 A"]["factor"], 1e-6, rtol=1e-12)
     # xi in dm: the P of the new units mapped back is feasible for eq. (15) in SI
     assert rows["xi in 1/10 m"]["factor"] > 100
+
+
+def test_P_point_left_inaccurate_by_the_solver_is_certified_in_numpy(params):
+    # Q_z x 0.1 and R = 0.01 (a point of the Q/R sweep): Clarabel ends the 4x4 eq. (15) one
+    # iteration short of its gap tolerance; the point itself satisfies eq. (15) and is kept
+    from jibcrane_core.lmi import robust_lq_gain
+    from jibcrane_core.model import UncertaintyBox
+
+    K = robust_lq_gain(params, UncertaintyBox(), [2000, 500, 100, 100, 10, 0, 0], 0.01).K
+    res = ad.lyapunov_P(params, K[:4], K[4], L_BOUNDS, error_model="paper")
+    for l in L_BOUNDS:
+        A_m = ad.error_matrices(params, K[:4], K[4], l, error_model="paper")[0]
+        assert np.linalg.eigvalsh(A_m.T @ res.P + res.P @ A_m)[-1] < -0.999
+    assert np.linalg.eigvalsh(res.P)[0] > 0 and res.info["status"] in ("optimal", "optimal_inaccurate")
