@@ -36,6 +36,8 @@ sphinx:
   extra_extensions:
     - sphinx-mathjax-offline
   config:
+    html_static_path: ["_static"]
+    html_css_files: ["tables.css"]
     numfig: true
     # Chapters of the first part are numbered (_toc.yml), so figures read "Figure 5.1" in the
     # caption and through {numref}.
