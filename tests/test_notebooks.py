@@ -91,3 +91,22 @@ def test_bad_papermill_parameter_is_rejected_before_any_work(tmp_path, stem, par
     next_code = next(i for i in range(injected + 1, len(nb.cells)) if nb.cells[i].cell_type == "code")
     assert failing == [next_code]
     assert not (tmp_path / "results.json").exists()
+
+
+def test_no_visible_code_cell_holds_plumbing():
+    """Imports, validation, checks and result writing are folded or removed from the page
+    (tags hide-input, remove-input, remove-cell); the checks still run."""
+    import json
+    import re
+
+    hidden = {"hide-input", "remove-input", "remove-cell"}
+    offenders = []
+    for path in sorted(NOTEBOOKS.glob("[0-9][0-9]_*.ipynb")):
+        for i, cell in enumerate(json.loads(path.read_text())["cells"]):
+            if cell["cell_type"] != "code" or hidden & set(cell["metadata"].get("tags", [])):
+                continue
+            source = "".join(cell["source"])
+            for word in ("validate_parameters", "write_results", "import", "assert"):
+                if re.search(rf"(^|\W){word}\W", source):
+                    offenders.append(f"{path.name} cell {i}: {word}")
+    assert not offenders, offenders
