@@ -846,7 +846,6 @@ def select_gain(gain, params, box, Q_diag=None, R=1.0, error_model=None):
         ``gain``, the rope length and the largest real part).
     """
     from . import lmi
-    from .model import augmented_state_space
 
     gain = check_gain("gain", gain)
     if isinstance(gain, str) and gain == "paper":
@@ -860,9 +859,9 @@ def select_gain(gain, params, box, Q_diag=None, R=1.0, error_model=None):
         K = np.asarray(gain, dtype=float)
         note = "given by the reader (u = -K x~)"
     l0, l1 = check_bounds("l_bounds", box.l_bounds, lower_min=0.0, strict_lower=True)
-    for l in np.unique(np.linspace(l0, l1, 25)):
-        A, B, _, _ = augmented_state_space(params, (l, 0.0, 0.0))
-        worst = float(np.linalg.eigvals(A - B @ K[None, :]).real.max())
+    l_grid = np.unique(np.linspace(l0, l1, 25))
+    worst_frozen = lmi.closed_loop_poles(params, [(l, 0.0, 0.0) for l in l_grid], K).real.max(axis=1)
+    for l, worst in zip(l_grid, worst_frozen):
         if worst >= 0:
             raise ValueError(f"gain: K={np.round(K, 6).tolist()} does not stabilise the frozen "
                              f"closed loop at l={l:.4g} m (largest real part {worst:.4g} 1/s)")

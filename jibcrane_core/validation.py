@@ -151,16 +151,9 @@ def check_gain(name, value):
     (:func:`jibcrane_core.adaptive.select_gain`).
     """
     if isinstance(value, str):
-        text = value.strip()
-        if not text.startswith("["):
+        if not value.strip().startswith("["):
             return check_choice(name, value, GAIN_CHOICES)
-        import ast
-
-        try:
-            value = ast.literal_eval(text)
-        except (ValueError, SyntaxError):
-            raise ValueError(f"{name} must be one of {GAIN_CHOICES} or 5 numbers "
-                             f"[K_1, ..., K_5], got {value!r}") from None
+        value = _list_from_text(name, value)
     if isinstance(value, (list, tuple, np.ndarray)):
         return check_vector(name, value, 5)
     raise ValueError(f"{name} must be one of {GAIN_CHOICES} or 5 numbers [K_1, ..., K_5], "
