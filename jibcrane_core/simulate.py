@@ -87,6 +87,9 @@ __all__ = [
     "step_metrics",
     "METRIC_NAMES",
     "region_exit",
+    "MATERIAL_IAE_GAIN",
+    "claim_support",
+    "best_supported_rate",
     "closed_loop_rhs",
     "plant_accelerations",
 ]
@@ -1017,6 +1020,45 @@ def step_metrics(t, y, gamma, u, r, band=0.02, tail=0.25):
     peak_u = np.max(np.abs(u), axis=-1)
     return {"settling_time": t_settle, "overshoot": overshoot, "steady_state_error": ess,
             "iae": iae, "peak_gamma": peak_gamma, "residual_swing": residual, "peak_u": peak_u}
+
+
+#: Smallest relative IAE gain counted as an improvement in Figs. 3-4 (visible in Fig. 3).
+MATERIAL_IAE_GAIN = 0.05
+
+
+def claim_support(iae_ratio, ess_ratio, swing_ratio, ok=True,
+                  material_iae_gain=MATERIAL_IAE_GAIN):
+    """Whether LQ + MRAC supports the claim of Figs. 3-4 against LQ only, and whether it is inert.
+
+    The ratios are LQ + MRAC over LQ only (absolute values) of the IAE, the final error and
+    the residual swing (vectorised). *Supported*: an IAE at least ``material_iae_gain`` lower,
+    a smaller final error and no larger residual swing. *Inert*: all three within 1 % of 1.
+    ``ok`` (bool or array) masks runs that failed.
+
+    Returns
+    -------
+    supported, inert : bool arrays
+    """
+    iae, ess, swing = (np.asarray(x, dtype=float) for x in (iae_ratio, ess_ratio, swing_ratio))
+    ok = np.asarray(ok, dtype=bool)
+    supported = (iae < 1 - material_iae_gain) & (ess < 1) & (swing <= 1) & ok
+    inert = (np.abs(iae - 1) < 0.01) & (np.abs(ess - 1) < 0.01) & (np.abs(swing - 1) < 0.01) & ok
+    return supported, inert
+
+
+def best_supported_rate(rates, iae, supported, inside, ok):
+    """The rate (e.g. ``gamma_s``) at which the claim is best supported, from a study.
+
+    Lowest IAE among the supported runs that stay ``inside`` the box where Theorem 2 holds;
+    else among the supported; else among the runs that are ``ok``; NaN if none is.
+    """
+    rates, iae = np.asarray(rates, dtype=float), np.asarray(iae, dtype=float)
+    supported, inside, ok = (np.asarray(x, dtype=bool) for x in (supported, inside, ok))
+    for pool in (supported & inside, supported, ok):
+        if pool.any():
+            idx = np.flatnonzero(pool)
+            return float(rates[idx[np.argmin(iae[idx])]])
+    return float("nan")
 
 
 def region_exit(t, xi, xi_d, phi1_bounds=adaptive.PAPER_PHI1_BOUNDS,

@@ -256,3 +256,24 @@ def test_choice_validators_name_the_parameter():
         simulate(CraneParameters(), Scenario(np.ones(5)), -1.0)
     with pytest.raises(ValueError, match="multiple of the step"):
         simulate(CraneParameters(), Scenario(np.ones(5)), 1.0005)
+
+
+def test_claim_support_and_best_rate_follow_their_definitions():
+    from jibcrane_core.simulate import MATERIAL_IAE_GAIN, best_supported_rate, claim_support
+
+    iae = np.array([0.999, 0.96, 0.94, 0.5, 0.5, 0.4])
+    ess = np.array([1.005, 0.5, 0.5, 0.5, 1.2, 0.3])
+    swing = np.array([1.0, 0.9, 0.9, 1.0, 0.5, 0.2])
+    ok = np.array([True, True, True, True, True, False])
+    supported, inert = claim_support(iae, ess, swing, ok)
+    # IAE must drop by the material gain; |e_ss| must drop; swing must not grow; failed runs never count
+    assert MATERIAL_IAE_GAIN == 0.05
+    assert supported.tolist() == [False, False, True, True, False, False]
+    assert inert.tolist() == [True, False, False, False, False, False]
+    rates = np.array([1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0])
+    inside = np.array([True, True, True, False, True, True])
+    # lowest IAE among supported runs inside the box (index 2), not index 3 (outside)
+    assert best_supported_rate(rates, iae, supported, inside, ok) == 1e-3
+    assert best_supported_rate(rates, iae, supported, np.zeros(6, bool), ok) == 1e-2
+    assert best_supported_rate(rates, iae, np.zeros(6, bool), inside, ok) == 1e-2
+    assert np.isnan(best_supported_rate(rates, iae, np.zeros(6, bool), inside, np.zeros(6, bool)))
