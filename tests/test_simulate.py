@@ -277,3 +277,17 @@ def test_claim_support_and_best_rate_follow_their_definitions():
     assert best_supported_rate(rates, iae, supported, np.zeros(6, bool), ok) == 1e-2
     assert best_supported_rate(rates, iae, np.zeros(6, bool), inside, ok) == 1e-2
     assert np.isnan(best_supported_rate(rates, iae, np.zeros(6, bool), inside, np.zeros(6, bool)))
+
+
+@pytest.mark.parametrize("error_model", ["augmented", "paper"])
+def test_error_signal_is_the_kernels_e_T_P_B(params, mrac_ingredients, mrac_paper_setup, rng,
+                                             error_model):
+    # W1' = -gamma_s xi e^T P B - sigma W1 in the kernel; error_signal recomputes e^T P B
+    K, setup = mrac_ingredients
+    setup = (setup if error_model == "augmented" else mrac_paper_setup).with_rates(0.7, 0.03)
+    sc = Scenario(K, r=0.4, plant="linear", friction="none", mrac=setup)
+    for _ in range(3):
+        s = rng.normal(size=14) * 0.2
+        ds, aux = closed_loop_rhs(params, sc, rng.uniform(0, 6), s)
+        eTPB = -(ds[10] + 0.03 * s[10]) / (0.7 * s[0])
+        assert_allclose(setup.error_signal(s[:5], s[5:10], aux["l"]), eTPB, rtol=1e-9)
