@@ -1,72 +1,44 @@
-"""Parameter sweeps over a notebook with papermill: spec, point keys, run folders, summary.
+"""Papermill sweeps of a chapter: spec, hashed run folders, resume, failures named, Dask.
 
 A sweep spec (YAML) names a notebook and the parameter sets to run it with::
 
-    name: qr_scaling                    # optional, defaults to the spec file's stem
-    notebook: 02_robust_lq.ipynb        # relative to the repository or notebooks/; a glob
-                                        # pattern ("02_*.ipynb") must match exactly one
-    fixed: {l_bounds: [0.1, 0.7]}       # merged into every point
-    grid:                               # cartesian product of the lists
-      R: [0.1, 1.0, 10.0]
-    points:                             # explicit parameter sets, added to the grid's
-      - {R: -1.0}
-    monte_carlo:                        # optional: every set above x `samples` random draws
-      samples: 20
-      seed: 1
-      distributions:
-        friction_scale: {uniform: [0.5, 1.5]}     # also loguniform, normal, choice; `size`
-        f_c_levels: {uniform: [[1.5, 2.9], [2.9, 5.5], [2.2, 4.2]]}   # one range per entry
-    timeout_s: 600                      # per-cell papermill timeout
+    name: qr_scaling                  # optional, defaults to the spec file's stem
+    notebook: 02_*.ipynb              # relative to the repository or notebooks/; a pattern
+                                      # must match exactly one notebook
+    fixed: {l_bounds: [0.1, 0.7]}     # merged into every point
+    grid: {R: [0.1, 1.0, 10.0]}       # cartesian product of the lists
+    points: [{R: -1.0}]               # explicit parameter sets, added to the grid's
+    timeout_s: 600                    # per-cell papermill timeout
 
-Point sets = (grid product, or nothing) + points; if ``monte_carlo`` is given every set is
-crossed with each draw (draws are reproducible from the seed). ``fixed`` fills in what a set
-does not give.
+Each point runs through ``papermill.execute_notebook`` and ends in its own run folder
+``<out>/<sweep name>/<key>/`` (``notebook.ipynb``, ``results.json`` -- the notebook's
+``results_path`` -- and ``status.json``). The key hashes the notebook's code and the point's
+canonical parameters, so re-running a sweep skips the points done and redoes failed or missing
+ones; the client is the only writer and writes every file atomically, so a sweep killed at any
+moment leaves only whole run folders. The hash of the package sources that computed a point is
+recorded with it; ``redo_stale`` re-runs the points another version computed.
 
-Each point runs through ``papermill.execute_notebook`` (kernel ``python3``, cwd = the
-notebook's folder) and ends in its own run folder ``<out>/<sweep name>/<key>/`` holding
-``notebook.ipynb`` (executed), ``results.json`` (the notebook's ``results_path``) and
-``status.json``. The key is a hash of the notebook's code and of the canonical JSON of the
-point's parameters, so re-running a sweep skips points already done, redoes failed or missing
-ones, and a changed notebook gets new keys. The client process is the only writer of run
-folders, and every file is written atomically (temp file + rename), so a sweep killed at any
-moment leaves only complete run folders.
-
-Execution is parallel over local cores by default (``concurrent.futures.ProcessPoolExecutor``)
-or, given a scheduler address, on a ``dask.distributed`` cluster; the worker needs the
-package importable and receives the notebook's content with the task, it does not need the
-run folders. A progress bar (tqdm) counts finished points.
-
-Errors are kept apart by when they can be known:
-
-* spec errors (malformed spec, unknown notebook, a parameter name the notebook's
-  ``parameters`` cell does not define) raise :class:`SweepSpecError` before anything runs;
-* a bad value in one point (``R = -1``, a non-numeric ``Q_diag`` entry) fails that point only.
-  Values with a rule in :data:`jibcrane_core.validation.NOTEBOOK_PARAMETER_RULES` are checked
-  before a kernel is started (``error_stage = "prevalidation"``); everything else (e.g. a box
-  for which no robust controller exists) fails inside the notebook and the exception's name
-  and message are recorded (``error_stage = "notebook"``). ``error_parameter`` is the
-  parameter the message names (this package's messages start with it).
+Points run as Dask tasks (:func:`jibcrane_core.executor.run_tasks`): on a ``LocalCluster`` of
+worker processes by default, or on the cluster at ``scheduler``. Errors are kept apart by when
+they can be known: spec errors (unknown notebook or parameter name) raise
+:class:`SweepSpecError` before anything runs; a value that breaks a rule of
+:data:`jibcrane_core.validation.NOTEBOOK_PARAMETER_RULES` fails its point without a kernel
+(``error_stage = "prevalidation"``); anything else fails inside the notebook (``"notebook"``)
+or the kernel (``"execution"``), ``error_parameter`` naming the parameter the message names.
+Seeded random studies are :mod:`jibcrane_core.studies`, not specs.
 
 Command line: ``python -m jibcrane_core.sweep SPEC [--scheduler ADDRESS] [--workers N]
 [--out DIR] [--limit N] [--redo-stale] [--dry-run] [--no-progress]``.
-
-The key deliberately covers the notebook and the parameters only; the hash of the package
-sources (:func:`package_code_hash`) is recorded with each point, and ``--redo-stale`` re-runs the
-done points that another version of ``jibcrane_core`` computed.
 """
 
 from __future__ import annotations
 
 import argparse
 import ast
-import concurrent.futures
-import csv
 import hashlib
-import io
 import itertools
 import json
 import math
-import multiprocessing
 import os
 import re
 import socket
@@ -79,33 +51,15 @@ from pathlib import Path
 
 import numpy as np
 
+from .executor import run_tasks
 from .results import to_jsonable, write_results
 from .validation import NOTEBOOK_PARAMETER_RULES, validate_parameters
 
 __all__ = [
-    "SweepSpecError",
-    "SweepSpec",
-    "SweepPoint",
-    "SweepReport",
-    "REPO_ROOT",
-    "TIMING_COLUMNS",
-    "VOLATILE_COLUMNS",
-    "load_spec",
-    "notebook_parameter_names",
-    "notebook_code_hash",
-    "point_key",
-    "execute_point",
-    "run_sweep",
-    "collect_summary",
-    "write_summary",
-    "read_summary",
-    "summary_grid",
-    "summary_freshness",
-    "package_code_hash",
-    "check_summary_path",
-    "check_spec_path",
-    "check_workers",
-    "main",
+    "SweepSpecError", "SweepSpec", "SweepPoint", "SweepReport", "REPO_ROOT",
+    "VOLATILE_COLUMNS", "load_spec", "notebook_parameter_names", "notebook_code_hash",
+    "point_key", "execute_point", "run_sweep", "collect_summary", "read_summary",
+    "package_code_hash", "check_spec_path", "check_workers", "main",
 ]
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -114,16 +68,17 @@ DEFAULT_OUT = REPO_ROOT / "runs"
 KERNEL_NAME = "python3"
 INLINE_BACKEND = "module://matplotlib_inline.backend_inline"
 RESERVED_PARAMETERS = ("results_path",)
-SPEC_KEYS = {"name", "notebook", "description", "fixed", "grid", "points", "monte_carlo",
-             "timeout_s"}
-DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
+SPEC_KEYS = {"name", "notebook", "description", "fixed", "grid", "points", "timeout_s"}
 # Columns that legitimately differ between two runs of the same sweep (compare without them).
 TIMING_COLUMNS = ("started_at", "finished_at", "duration_s", "worker")
-# ... and provenance: the package hash differs if someone edits jibcrane_core between runs.
 VOLATILE_COLUMNS = TIMING_COLUMNS + ("package_hash",)
 STATUS_FILE = "status.json"
 RESULTS_FILE = "results.json"
 NOTEBOOK_FILE = "notebook.ipynb"
+STATUS_COLUMNS = ("status", "error_name", "error", "error_parameter", "error_stage",
+                  "attempts", "package_hash")
+TEXT_COLUMNS = ("key", "status", "error_name", "error", "error_parameter", "error_stage",
+                "package_hash", "started_at", "finished_at", "worker")
 # Lists longer than this are left out of the summary (time series, matrices): it holds scalars.
 MAX_FLAT_LIST = 12
 
@@ -184,10 +139,6 @@ class SweepReport:
                 f"{self.executed} executed this run; now {self.done} done, {self.failed} failed, "
                 f"{self.pending} not run; {self.wall_time_s:.1f} s; summary {self.summary_path}")
 
-
-# --------------------------------------------------------------------------------------------
-# Spec
-# --------------------------------------------------------------------------------------------
 
 def resolve_notebook(name, spec_dir=None):
     """Path of the notebook ``name``: absolute, or relative to the repo, notebooks/ or the spec."""
@@ -299,87 +250,6 @@ def _check_mapping(name, value):
     return dict(value)
 
 
-def _draw(rng, name, dist):
-    if not isinstance(dist, dict):
-        raise SweepSpecError(f"monte_carlo.distributions.{name} must be a mapping like "
-                             f"{{uniform: [low, high]}}, got {dist!r}")
-    kinds = [k for k in dist if k in DISTRIBUTIONS]
-    extra = set(dist) - set(DISTRIBUTIONS) - {"size"}
-    if len(kinds) != 1 or extra:
-        raise SweepSpecError(f"monte_carlo.distributions.{name} needs exactly one of "
-                             f"{DISTRIBUTIONS} (and optionally size), got {sorted(dist)}")
-    kind, args = kinds[0], dist[kinds[0]]
-    size = dist.get("size")
-    if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 1):
-        raise SweepSpecError(f"monte_carlo.distributions.{name}.size must be an integer >= 1")
-    if kind == "choice":
-        if not isinstance(args, list) or not args:
-            raise SweepSpecError(f"monte_carlo.distributions.{name}.choice must be a non-empty list")
-        idx = rng.integers(len(args), size=size)
-        return [args[i] for i in idx] if size is not None else args[int(idx)]
-    a, b, per_entry = _distribution_arguments(name, kind, args, size)
-    if kind == "uniform":
-        if np.any(a > b):
-            raise SweepSpecError(f"monte_carlo.distributions.{name}.uniform is reversed: "
-                                 f"low > high in {args}")
-        out = rng.uniform(a, b, size=None if per_entry else size)
-    elif kind == "loguniform":
-        if not (np.all(0 < a) and np.all(a <= b)):
-            raise SweepSpecError(f"monte_carlo.distributions.{name}.loguniform needs 0 < low <= high")
-        out = np.exp(rng.uniform(np.log(a), np.log(b), size=None if per_entry else size))
-    else:
-        if np.any(b < 0):
-            raise SweepSpecError(f"monte_carlo.distributions.{name}.normal needs std >= 0")
-        out = rng.normal(a, b, size=None if per_entry else size)
-    return out.tolist() if (size is not None or per_entry) else float(out)
-
-
-def _distribution_arguments(name, kind, args, size):
-    """``(a, b, per_entry)`` of a uniform/loguniform/normal spec entry.
-
-    ``[a, b]`` draws a scalar (or ``size`` of them from the same range); ``[[a1, b1],
-    [a2, b2], ...]`` draws a vector with its own range per entry (``size``, if given, must be
-    its length).
-    """
-    def two_numbers(pair):
-        return (isinstance(pair, list) and len(pair) == 2
-                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in pair))
-
-    if isinstance(args, list) and args and all(isinstance(v, list) for v in args):
-        if not all(two_numbers(pair) for pair in args):
-            raise SweepSpecError(f"monte_carlo.distributions.{name}.{kind} per entry must be a "
-                                 f"list of [low, high] pairs, got {args!r}")
-        if size is not None and size != len(args):
-            raise SweepSpecError(f"monte_carlo.distributions.{name}.size is {size} but "
-                                 f"{len(args)} per-entry ranges are given")
-        pairs = np.array(args, dtype=float)
-        return pairs[:, 0], pairs[:, 1], True
-    if not two_numbers(args):
-        raise SweepSpecError(f"monte_carlo.distributions.{name}.{kind} must be two numbers "
-                             f"or a list of [low, high] pairs")
-    return float(args[0]), float(args[1]), False
-
-
-def _monte_carlo_draws(mc):
-    if not isinstance(mc, dict):
-        raise SweepSpecError("monte_carlo must be a mapping with samples, seed, distributions")
-    unknown = set(mc) - {"samples", "seed", "distributions"}
-    if unknown:
-        raise SweepSpecError(f"monte_carlo has unknown keys {sorted(unknown)}")
-    samples, seed = mc.get("samples"), mc.get("seed")
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-        raise SweepSpecError(f"monte_carlo.samples must be an integer >= 1, got {samples!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int):
-        raise SweepSpecError(f"monte_carlo.seed must be an integer (draws must be "
-                             f"reproducible for re-runs to skip done points), got {seed!r}")
-    dists = _check_mapping("monte_carlo.distributions", mc.get("distributions"))
-    if not dists:
-        raise SweepSpecError("monte_carlo.distributions must name at least one parameter")
-    rng = np.random.default_rng(seed)
-    # Draw sample by sample, names in spec order, so adding samples keeps earlier draws.
-    return [{name: _draw(rng, name, dists[name]) for name in dists} for _ in range(samples)]
-
-
 def load_spec(spec, *, spec_path=None):
     """Read and validate a sweep spec (a YAML path or an already parsed mapping).
 
@@ -442,11 +312,8 @@ def load_spec(spec, *, spec_path=None):
         names = list(grid)
         sets += [dict(zip(names, combo)) for combo in itertools.product(*(grid[n] for n in names))]
     sets += [dict(p) for p in points]
-    if "monte_carlo" in spec:
-        draws = _monte_carlo_draws(spec["monte_carlo"])
-        sets = [{**s, **d} for s in (sets or [{}]) for d in draws]
     if not sets:
-        raise SweepSpecError("sweep spec gives no points: add a grid, points or monte_carlo")
+        raise SweepSpecError("sweep spec gives no points: add a grid or points")
 
     used = set(fixed) | set(grid) | {n for s in sets for n in s}
     reserved = sorted(used & set(RESERVED_PARAMETERS))
@@ -474,10 +341,6 @@ def load_spec(spec, *, spec_path=None):
                      description=str(spec.get("description", "")),
                      spec_path=Path(spec_path).resolve() if spec_path is not None else None)
 
-
-# --------------------------------------------------------------------------------------------
-# One point
-# --------------------------------------------------------------------------------------------
 
 def _now():
     return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
@@ -530,7 +393,7 @@ def package_code_hash():
     """
     digest = hashlib.sha256()
     for path in sorted(Path(__file__).resolve().parent.glob("*.py")):
-        if path.name == "sweep.py":  # the sweep machinery itself computes no result
+        if path.name in ("sweep.py", "executor.py"):  # machinery: computes no result
             continue
         digest.update(path.name.encode() + b"\x00" + path.read_bytes())
     return digest.hexdigest()[:16]
@@ -617,10 +480,6 @@ def execute_point(task):
     return outcome
 
 
-# --------------------------------------------------------------------------------------------
-# Run folders
-# --------------------------------------------------------------------------------------------
-
 def _atomic_write_text(path, text):
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -681,12 +540,11 @@ def _prevalidation_outcome(point, message):
             "package_hash": package_code_hash()}
 
 
-def _tasks(spec, points, capture_kernel_stderr=False):
+def _tasks(spec, points, capture_kernel_stderr):
     cwd = str(spec.notebook.parent)
-    return [{"key": p.key, "parameters": p.parameters, "notebook_source": spec.notebook_source,
-             "notebook_name": spec.notebook.name, "cwd": cwd, "timeout_s": spec.timeout_s,
-             "capture_kernel_stderr": capture_kernel_stderr}
-            for p in points]
+    return [({"key": p.key, "parameters": p.parameters, "notebook_source": spec.notebook_source,
+              "notebook_name": spec.notebook.name, "cwd": cwd, "timeout_s": spec.timeout_s,
+              "capture_kernel_stderr": capture_kernel_stderr},) for p in points]
 
 
 def _progress(total, desc, enabled):
@@ -695,48 +553,16 @@ def _progress(total, desc, enabled):
     return tqdm(total=total, desc=desc, unit="pt", disable=not enabled, file=sys.stderr)
 
 
-def _run_local(tasks, workers, on_outcome, progress):
-    # spawn: a clean interpreter per worker (no forked locks/threads from the client).
-    ctx = multiprocessing.get_context("spawn")
-    pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
-    try:
-        futures = {pool.submit(execute_point, t): t for t in tasks}
-        for fut in concurrent.futures.as_completed(futures):
-            on_outcome(futures[fut], _outcome_of(fut.result, futures[fut]))
-            progress.update(1)
-    except BaseException:
-        # Ctrl-C: drop the queued points at once (they stay pending for the next run)
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown(wait=True)
+def _client(scheduler, workers, n_tasks):
+    """A client of ``scheduler``, or of a new LocalCluster of worker processes; and its cluster."""
+    from distributed import Client, LocalCluster
 
-
-def _run_dask(tasks, scheduler, on_outcome, progress):
-    from distributed import Client, as_completed
-
-    with Client(scheduler, set_as_default=False) as client:
-        futures = client.map(execute_point, tasks, key=[f"sweep-point-{t['key']}" for t in tasks],
-                             pure=False)
-        by_key = {f.key: t for f, t in zip(futures, tasks)}
-        try:
-            for fut in as_completed(futures, loop=client.loop):
-                task = by_key[fut.key]
-                on_outcome(task, _outcome_of(fut.result, task))
-                progress.update(1)
-                fut.release()
-        except BaseException:
-            client.cancel(futures)  # the cluster outlives this client: stop queued points
-            raise
-
-
-def _outcome_of(result, task):
-    try:
-        return result()
-    except Exception as exc:  # worker lost, pickling: the point failed, the sweep goes on
-        now = _now()
-        return {"key": task["key"], "status": "failed", "error_name": type(exc).__name__,
-                "error": str(exc), "error_stage": "execution", "started_at": now,
-                "finished_at": now, "duration_s": 0.0, "worker": "", "results": None}
+    if scheduler:
+        return Client(scheduler, set_as_default=False), None
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    cluster = LocalCluster(n_workers=max(1, min(int(n), n_tasks)), threads_per_worker=1,
+                           processes=True, dashboard_address=None, silence_logs=50)
+    return Client(cluster, set_as_default=False), cluster
 
 
 def run_sweep(spec, out_dir=None, *, workers=None, scheduler=None, limit=None, progress=True,
@@ -750,17 +576,16 @@ def run_sweep(spec, out_dir=None, *, workers=None, scheduler=None, limit=None, p
     out_dir : path, optional
         Parent of the sweep's run folder ``<out_dir>/<name>/``; default ``<repo>/runs``.
     workers : int, optional
-        Local worker processes (default: number of cores, at most the points to run).
-        Ignored when ``scheduler`` is given.
+        Worker processes of the local cluster (default: cores, at most the points to run).
     scheduler : str, optional
-        Address of a ``dask.distributed`` scheduler; the points run there.
+        Address of a ``dask.distributed`` scheduler to run the points on instead.
     limit : int, optional
         Run at most this many of the pending points (the rest stay pending).
     redo_failed : bool
         Re-run points whose last attempt failed (default), or keep their failure.
     redo_stale : bool
-        Also re-run done points computed by other ``jibcrane_core`` sources than the current
-        ones (:func:`package_code_hash`; the key covers only the notebook and parameters).
+        Also re-run done points computed by other ``jibcrane_core`` sources
+        (:func:`package_code_hash`; the key covers only the notebook and parameters).
 
     Returns
     -------
@@ -775,7 +600,6 @@ def run_sweep(spec, out_dir=None, *, workers=None, scheduler=None, limit=None, p
         {"name": spec.name, "notebook": spec.notebook_label, "notebook_hash": spec.notebook_hash,
          "points": [{"key": p.key, "parameters": p.parameters} for p in spec.points]},
         indent=1, default=repr))
-
     pending, skipped = [], 0
     current_package = package_code_hash()
     for point in spec.points:
@@ -788,15 +612,7 @@ def run_sweep(spec, out_dir=None, *, workers=None, scheduler=None, limit=None, p
             pending.append(point)
     if limit is not None:
         pending = pending[:max(int(limit), 0)]
-
-    by_key = {p.key: p for p in pending}
-    executed = []
-
-    def on_outcome(task, outcome):
-        _record(spec, by_key[task["key"]], outcome, run_dir)
-        executed.append(task["key"])
-
-    to_run = []
+    executed, to_run = [], []
     with _progress(len(pending), spec.name, progress) as bar:
         for point in pending:
             message = prevalidate(point.parameters)
@@ -806,227 +622,87 @@ def run_sweep(spec, out_dir=None, *, workers=None, scheduler=None, limit=None, p
                 _record(spec, point, _prevalidation_outcome(point, message), run_dir)
                 executed.append(point.key)
                 bar.update(1)
-        tasks = _tasks(spec, to_run, capture_kernel_stderr=not scheduler)
-        if tasks and scheduler:
-            _run_dask(tasks, scheduler, on_outcome, bar)
-        elif tasks:
-            n = workers if workers is not None else (os.cpu_count() or 1)
-            _run_local(tasks, max(1, min(int(n), len(tasks))), on_outcome, bar)
 
+        def on_result(i, outcome):
+            _record(spec, to_run[i], outcome, run_dir)
+            executed.append(to_run[i].key)
+
+        if to_run:
+            client, cluster = _client(scheduler, workers, len(to_run))
+            try:
+                run_tasks(execute_point, _tasks(spec, to_run, not scheduler), client=client,
+                          name=f"sweep-{spec.name}", on_result=on_result, progress=bar)
+            finally:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
     rows = collect_summary(spec, run_dir)
-    summary_path = write_summary(rows, run_dir / "summary.csv")
-    counts = {s: sum(r["status"] == s for r in rows) for s in ("done", "failed", "pending")}
+    summary_path = run_dir / "summary.csv"
+    _atomic_write_text(summary_path, rows.to_csv(index=False))
+    counts = rows["status"].value_counts()
     return SweepReport(name=spec.name, run_dir=run_dir, summary_path=summary_path,
                        total=len(spec.points), skipped=skipped, executed=len(executed),
-                       done=counts["done"], failed=counts["failed"], pending=counts["pending"],
+                       done=int(counts.get("done", 0)), failed=int(counts.get("failed", 0)),
+                       pending=int(counts.get("pending", 0)),
                        wall_time_s=time.perf_counter() - t0, executed_keys=executed)
 
 
-# --------------------------------------------------------------------------------------------
-# Summary
-# --------------------------------------------------------------------------------------------
+def _flat(prefix, value):
+    """A JSON mapping as flat ``prefix.a.b`` columns (pandas), short lists as ``[i]`` columns."""
+    import pandas as pd
 
-def _flatten(prefix, value, out):
-    """Scalars of a JSON value as ``a.b[i]`` columns; long lists (series, matrices) skipped."""
-    if isinstance(value, dict):
-        for k in sorted(value):
-            _flatten(f"{prefix}.{k}" if prefix else str(k), value[k], out)
-    elif isinstance(value, list):
-        if len(value) <= MAX_FLAT_LIST and all(not isinstance(v, (dict, list)) for v in value):
-            for i, v in enumerate(value):
-                out[f"{prefix}[{i}]"] = v
-    else:
-        out[prefix] = value
+    row = {}
+    for name, v in pd.json_normalize(value, sep=".").iloc[0].items():
+        if isinstance(v, list):
+            if len(v) <= MAX_FLAT_LIST and not any(isinstance(x, (dict, list)) for x in v):
+                row.update({f"{prefix}.{name}[{i}]": x for i, x in enumerate(v)})
+        else:
+            row[f"{prefix}.{name}"] = v
+    return row
 
 
 def collect_summary(spec, run_dir):
-    """One row per point of ``spec`` from its run folder, sorted by key.
+    """One row per point of ``spec`` from its run folder, sorted by key (a DataFrame).
 
-    Columns: ``key``, ``status`` (done / failed / pending), ``error_name``, ``error``,
-    ``error_parameter``, ``error_stage``, ``attempts``, the parameters as ``param.<name>``,
-    the scalar results as ``result.<name>`` (nested names joined by '.', short lists as
-    ``[i]``), and the timing columns :data:`TIMING_COLUMNS`.
+    Columns: ``key``, ``status`` (done / failed / pending), the error columns, ``attempts``,
+    ``package_hash``, the parameters as ``param.<name>``, the scalar results as
+    ``result.<name>`` (nested names joined by '.', short lists as ``[i]``) and the timing
+    columns.
     """
+    import pandas as pd
+
     if not isinstance(spec, SweepSpec):
         spec = load_spec(spec)
-    run_dir = Path(run_dir)
     rows = []
     for point in sorted(spec.points, key=lambda p: p.key):
-        row = {"key": point.key}
-        folder = run_dir / point.key
+        folder = Path(run_dir) / point.key
         status = _read_status(folder)
-        if status is None:
-            row.update(status="pending")
-        else:
-            row.update({k: status.get(k, "") for k in (
-                "status", "error_name", "error", "error_parameter", "error_stage", "attempts",
-                "package_hash")})
+        row = {"key": point.key, "status": "pending"}
+        if status is not None:
+            row.update({k: status.get(k, "") for k in STATUS_COLUMNS})
             if row["status"] == "done" and not (folder / RESULTS_FILE).is_file():
-                row.update(status="pending")
-        params = {}
-        _flatten("", _canonical_for_csv(point.parameters), params)
-        row.update({f"param.{k}": v for k, v in params.items()})
+                row["status"] = "pending"
+        row.update(_flat("param", json.loads(json.dumps(to_jsonable(point.parameters),
+                                                         default=repr))))
         if row["status"] == "done":
             with open(folder / RESULTS_FILE) as fh:
-                results = json.load(fh)
-            flat = {}
-            _flatten("", results, flat)
-            row.update({f"result.{k}": v for k, v in flat.items()})
+                row.update(_flat("result", json.load(fh)))
         if status is not None:
             row.update({k: status.get(k, "") for k in TIMING_COLUMNS})
         rows.append(row)
-    return rows
-
-
-def _canonical_for_csv(parameters):
-    return json.loads(json.dumps(to_jsonable(parameters), default=repr))
-
-
-def write_summary(rows, path):
-    """Write summary rows as CSV (union of columns, fixed order) atomically; return the path."""
-    first = ["key", "status", "error_name", "error_parameter", "error_stage", "error", "attempts",
-             "package_hash"]
-    seen = []
-    for row in rows:
-        for k in row:
-            if k not in seen:
-                seen.append(k)
-    params = sorted(k for k in seen if k.startswith("param."))
-    results = sorted(k for k in seen if k.startswith("result."))
-    columns = first + params + results + list(TIMING_COLUMNS)
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: _csv_cell(row.get(k, "")) for k in columns})
-    _atomic_write_text(path, buf.getvalue())
-    return Path(path)
-
-
-def _csv_cell(value):
-    if value is None:
-        return ""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return repr(value)  # shortest round-trip form: local and dask summaries compare equal
-    return value
-
-
-def _parse_cell(text):
-    if text == "":
-        return None
-    if text in ("true", "false"):
-        return text == "true"
-    try:
-        return int(text)
-    except ValueError:
-        pass
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
-TEXT_COLUMNS = ("key", "status", "error_name", "error_parameter", "error_stage", "error",
-                "package_hash", "started_at", "finished_at", "worker")
+    frame = pd.DataFrame(rows)
+    first = [c for c in ("key",) + STATUS_COLUMNS if c in frame]
+    params = sorted(c for c in frame if c.startswith("param."))
+    results = sorted(c for c in frame if c.startswith("result."))
+    timing = [c for c in TIMING_COLUMNS if c in frame]
+    return frame[first + params + results + timing]
 
 
 def read_summary(path):
-    """Read a summary CSV as a dict of column name -> numpy array (numbers as float).
+    """A summary CSV as a DataFrame (``pandas.read_csv``; keys and messages stay text)."""
+    import pandas as pd
 
-    Numeric columns (empty cells as NaN) become float arrays; :data:`TEXT_COLUMNS` and
-    any column that is not all numbers (or all booleans) keep their text, in object arrays.
-    """
-    with open(path, newline="") as fh:
-        reader = csv.DictReader(fh)
-        raw = list(reader)
-        columns = list(reader.fieldnames or [])
-    out = {}
-    for col in columns:
-        texts = [r[col] for r in raw]
-        values = [_parse_cell(t) for t in texts]
-        if col in TEXT_COLUMNS:
-            out[col] = np.array([t if t != "" else None for t in texts], dtype=object)
-        elif all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
-                 for v in values) and any(v is not None for v in values):
-            out[col] = np.array([np.nan if v is None else float(v) for v in values])
-        elif all(v is None or isinstance(v, bool) for v in values):
-            out[col] = np.array(values, dtype=object)
-        else:  # mixed column: keep the text (a key such as "12e4..." is not a number)
-            out[col] = np.array([t if t != "" else None for t in texts], dtype=object)
-    return out
-
-
-def summary_grid(summary, row, column, value, *, where=None):
-    """Pivot a summary into a 2-D array ``value[row_value, column_value]`` for a heat map.
-
-    Parameters
-    ----------
-    summary : dict
-        From :func:`read_summary`.
-    row, column, value : str
-        Column names (e.g. ``"param.gamma_s"``, ``"param.sigma"``, ``"result.metrics.lq_mrac.iae"``).
-    where : dict, optional
-        ``{column: value}`` filters applied first (e.g. ``{"status": "done"}``).
-
-    Returns
-    -------
-    row_values, column_values, grid : sorted unique values and a float array (NaN where the
-        point is missing or failed). Raises ``ValueError`` if two rows land on one cell.
-    """
-    mask = np.ones(len(summary[row]), dtype=bool)
-    for col, wanted in (where or {}).items():
-        mask &= np.array([v == wanted for v in summary[col]])
-    rows_v = np.asarray(summary[row])[mask]
-    cols_v = np.asarray(summary[column])[mask]
-    vals = np.asarray(summary[value], dtype=float)[mask]
-    row_values, col_values = np.unique(rows_v), np.unique(cols_v)
-    grid = np.full((len(row_values), len(col_values)), np.nan)
-    filled = np.zeros_like(grid, dtype=bool)
-    for r, c, v in zip(rows_v, cols_v, vals):
-        i, j = np.searchsorted(row_values, r), np.searchsorted(col_values, c)
-        if filled[i, j]:
-            raise ValueError(f"summary_grid: several rows at {row}={r!r}, {column}={c!r}; "
-                             f"filter them with `where`")
-        grid[i, j], filled[i, j] = v, True
-    return row_values, col_values, grid
-
-
-def summary_freshness(spec, summary):
-    """How many of the spec's current points a (cached) summary holds, done.
-
-    A point's key hashes the notebook's code, so a summary made before the notebook's code
-    changed holds none of the current keys: the cache is stale and must be regenerated.
-
-    Returns
-    -------
-    dict with ``points`` (current points of the spec), ``matching`` (of those in the summary),
-    ``done`` (of those done there), ``current`` (every point present), ``package_hashes``
-    (distinct :func:`package_code_hash` values of the done points) and ``package_current``
-    (all done points computed by the package as it is now).
-    """
-    if not isinstance(spec, SweepSpec):
-        spec = load_spec(spec)
-    keys = {p.key for p in spec.points}
-    status = dict(zip(summary["key"], summary["status"]))
-    matching = keys & set(status)
-    hashes = dict(zip(summary["key"], summary.get("package_hash", [None] * len(summary["key"]))))
-    package_hashes = sorted({str(hashes[k]) for k in matching if status[k] == "done"})
-    return {"points": len(keys), "matching": len(matching),
-            "done": sum(status[k] == "done" for k in matching),
-            "current": matching == keys, "package_hashes": package_hashes,
-            "package_current": package_hashes == [package_code_hash()]}
-
-
-def check_summary_path(name, path):
-    """Return ``path`` as a Path after checking that it is an existing summary CSV file."""
-    if not isinstance(path, (str, Path)) or not str(path).strip():
-        raise ValueError(f"{name} must be a non-empty path string, got {path!r}")
-    path = Path(path)
-    if not path.is_file() or path.suffix != ".csv":
-        raise ValueError(f"{name} must be an existing summary CSV file, got {str(path)!r}")
-    return path
+    return pd.read_csv(path, dtype={c: "string" for c in TEXT_COLUMNS})
 
 
 def check_spec_path(name, path):
@@ -1045,10 +721,6 @@ def check_workers(name, value):
         raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
     return int(value)
 
-
-# --------------------------------------------------------------------------------------------
-# Command line
-# --------------------------------------------------------------------------------------------
 
 def main(argv=None):
     """Command line: run a sweep spec.

@@ -1,0 +1,61 @@
+"""One executor for the studies and the sweeps: a loop here, or tasks on a Dask cluster."""
+
+from __future__ import annotations
+
+import uuid
+
+__all__ = ["run_tasks"]
+
+
+def run_tasks(fn, arguments, *, client=None, name="task", on_result=None, progress=None):
+    """``[fn(*args) for args in arguments]``, in order, in this process or on ``client``.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (it is pickled to the workers).
+    arguments : sequence of tuples
+    client : distributed.Client, optional
+        Run each call as one Dask task (``pure=False``). The scheduler re-runs the tasks a
+        lost worker held, so a worker's death costs only its tasks.
+    name : str
+        Prefix of the task keys.
+    on_result : callable, optional
+        ``on_result(i, result)`` as each call finishes (in completion order).
+    progress : tqdm bar, optional
+        Advanced by one per finished call.
+
+    Returns
+    -------
+    list
+        The results in the order of ``arguments``. An exception of a call propagates (the
+        other tasks are cancelled).
+    """
+    arguments = list(arguments)
+    out = [None] * len(arguments)
+
+    def finished(i, result):
+        out[i] = result
+        if on_result is not None:
+            on_result(i, result)
+        if progress is not None:
+            progress.update(1)
+
+    if client is None:
+        for i, args in enumerate(arguments):
+            finished(i, fn(*args))
+        return out
+    from distributed import as_completed
+
+    token = uuid.uuid4().hex[:8]
+    futures = [client.submit(fn, *args, key=f"{name}-{token}-{i}", pure=False)
+               for i, args in enumerate(arguments)]
+    index = {f.key: i for i, f in enumerate(futures)}
+    try:
+        for fut in as_completed(futures, loop=client.loop):
+            finished(index[fut.key], fut.result())
+            fut.release()
+    except BaseException:
+        client.cancel(futures)  # Ctrl-C or a failed call: stop what is queued
+        raise
+    return out

@@ -1,0 +1,519 @@
+"""The studies of chapter 6 as in-process loops over core calls, optionally on a Dask cluster.
+
+Each function answers one question the book asks and returns a pandas DataFrame, one row per
+point (or per scenario):
+
+* :func:`qr_scaling` -- Theorem 1 (:func:`jibcrane_core.lmi.robust_lq_gain`) over weights
+  ``Q_diag`` x ``R`` of eq. (31);
+* :func:`closed_loop_performance` -- chapter 5's LQ and LQ + MRAC runs for a gain synthesised
+  at each ``(Q_diag, R)``;
+* :func:`mrac_gains` -- LQ + MRAC over ``gamma_s`` x ``sigma`` x error model of eq. (14);
+* :func:`friction_level` -- LQ and LQ + MRAC with every coefficient of eq. (36) scaled;
+* :func:`friction_monte_carlo` -- seeded draws of the friction coefficients and of the rope
+  profile.
+
+The closed-loop studies take chapter 5's parameters by their book-wide names
+(:data:`CHAPTER5_DEFAULTS`; a name a study varies is given as a list argument instead) and
+build chapter 5's design once with :func:`chapter5_point`: the gain (Theorem 1, eq. (32) or
+given), ``P`` of eq. (15) per error model, the friction of eq. (36) and the rope profile.
+Every run is :func:`jibcrane_core.simulate.simulate_batch` with chapter 5's step and sampling;
+the comparison LQ + MRAC / LQ only is :func:`jibcrane_core.simulate.claim_support`.
+
+Execution: in-process by default (one ``simulate_batch`` per chunk, all numba threads); given
+a ``dask.distributed`` ``Client``, the chunks are Dask tasks (one numba thread each by
+default). Every random draw is made before any chunk runs, so a study gives the same
+DataFrame in-process and on any cluster, and a worker lost during a study costs only the
+chunks it held, which the scheduler runs again.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import adaptive as ad
+from . import simulate as sim
+from .chapter import chapter_setup
+from .executor import run_tasks
+from .friction import FrictionParameters
+from .model import CraneParameters, UncertaintyBox
+from .validation import check_choice, check_count, check_nonnegative, check_positive
+
+__all__ = [
+    "CHAPTER5_DEFAULTS",
+    "PAPER_Q_VARIANTS",
+    "q_variants",
+    "R_DECADES",
+    "STEP",
+    "DT_OUT",
+    "Chapter5Point",
+    "chapter5_point",
+    "hoist_profile",
+    "qr_scaling",
+    "closed_loop_performance",
+    "mrac_gains",
+    "friction_level",
+    "friction_monte_carlo",
+]
+
+#: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
+CHAPTER5_DEFAULTS = {
+    "m_j": 2.5, "m_p": 1.0, "k_t": 25.0, "g": 9.81,
+    "l_bounds": [0.1, 0.7], "ld_bounds": [-0.2609, 0.2609], "ldd_bounds": [-2.0218, 2.0218],
+    "Q_diag": [2000.0, 500.0, 100.0, 100.0, 100.0, 0.0, 0.0], "R": 1.0,
+    "gamma_s": 5.5e-5, "sigma": 5e-5, "r": 0.5, "t_final": 30.0,
+    "plant": "nonlinear", "friction": "stick-slip", "gain": "synthesized",
+    "error_model": "paper", "friction_scale": 1.0,
+    "f_v": 6.2, "f_s": 2.3, "f_c_levels": [2.2, 4.2, 3.2],
+    "hoist_l_start": 0.1, "hoist_l_end": 0.6, "hoist_t_start": 0.5, "hoist_duration": 4.0,
+    "phi1_bounds": [-1.1, 1.1], "phi3_bounds": [-0.3, 0.3],
+}
+PLANT_AND_BOX = ("m_j", "m_p", "k_t", "g", "l_bounds", "ld_bounds", "ldd_bounds")
+
+
+def q_variants(Q_diag):
+    """``Q_diag`` and six variants: its weight on xi, gamma or z multiplied by 0.1 or 10."""
+    return tuple(tuple(float(q) * (f if i == j else 1.0) for i, q in enumerate(Q_diag))
+                 for j, f in [(0, 1.0), (0, 0.1), (0, 10.0), (1, 0.1), (1, 10.0), (4, 0.1),
+                              (4, 10.0)])
+
+
+#: Eq. (31)'s Q and its six variants (:func:`q_variants`).
+PAPER_Q_VARIANTS = q_variants(CHAPTER5_DEFAULTS["Q_diag"])
+R_DECADES = (0.01, 0.1, 1.0, 10.0, 100.0)
+STEP, DT_OUT = 1e-3, 0.01  # chapter 5's RK4 step and sampling [s]
+METRICS = sim.METRIC_NAMES
+
+
+def hoist_profile(hoist_l_start, hoist_l_end, hoist_t_start, hoist_duration, box):
+    """Chapter 5's minimum-jerk rope profile, inside the box of eq. (29).
+
+    Raises ``ValueError`` naming the ``hoist_*`` parameter at fault.
+    """
+    try:
+        profile = sim.HoistProfile(hoist_l_start, hoist_l_end, hoist_t_start, hoist_duration)
+    except ValueError as err:
+        raise ValueError(f"hoist_{err}") from None
+    try:
+        return profile.check_in_box(box)
+    except ValueError as err:
+        culprit = ("hoist_l_start, hoist_l_end" if ": l spans" in str(err)
+                   else "hoist_duration (too short for |hoist_l_end - hoist_l_start|)")
+        raise ValueError(f"{culprit}: {err}") from None
+
+
+@dataclass(frozen=True)
+class Chapter5Point:
+    """Chapter 5's design at one parameter set: plant, box, gain, MRAC setups, friction, profile."""
+
+    parameters: dict
+    plant: CraneParameters
+    box: UncertaintyBox
+    K: np.ndarray
+    mrac: dict  # error model -> simulate.MRACSetup at (gamma_s, sigma)
+    friction_params: FrictionParameters
+    profile: sim.HoistProfile
+
+    def scenario(self, mrac=None, *, friction_params=None, profile=None, plant=None):
+        """A :class:`~jibcrane_core.simulate.Scenario` of this design (LQ only if ``mrac`` is None)."""
+        p = self.parameters
+        return sim.Scenario(self.K, r=p["r"], plant=plant or p["plant"], friction=p["friction"],
+                            friction_params=friction_params or self.friction_params,
+                            profile=profile or self.profile, mrac=mrac)
+
+
+def _merged(given, varied=()):
+    unknown = sorted(set(given) - set(CHAPTER5_DEFAULTS))
+    if unknown:
+        raise ValueError(f"{unknown[0]} is not a parameter of chapter 5; known: "
+                         f"{', '.join(CHAPTER5_DEFAULTS)}")
+    clash = sorted(set(given) & set(varied))
+    if clash:
+        raise ValueError(f"{clash[0]} is varied by this study; give its values as "
+                         f"{clash[0]}_values instead")
+    return {**CHAPTER5_DEFAULTS, **given}
+
+
+def chapter5_point(**parameters):
+    """Validate chapter 5's parameters and build its design (eqs. 15, 29, 32, 36; Theorem 1).
+
+    Parameters
+    ----------
+    **parameters
+        Any of :data:`CHAPTER5_DEFAULTS` (others keep their defaults).
+
+    Returns
+    -------
+    Chapter5Point
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter at fault, before any synthesis.
+    jibcrane_core.lmi.LMICertificationError
+        Theorem 1 or eq. (15) has no certified solution for these parameters.
+    """
+    checked, plant, box = chapter_setup(**_merged(parameters))
+    if checked["r"] == 0:
+        raise ValueError("r must be non-zero (a step of the load position)")
+    n = round(checked["t_final"] / STEP)
+    if abs(n * STEP - checked["t_final"]) > 1e-9 * checked["t_final"]:
+        raise ValueError(f"t_final must be a multiple of the step {STEP} s, got {checked['t_final']}")
+    friction = FrictionParameters(checked["f_v"], checked["f_s"], checked["f_c_levels"])
+    friction = friction.scaled(checked["friction_scale"])
+    profile = hoist_profile(checked["hoist_l_start"], checked["hoist_l_end"],
+                            checked["hoist_t_start"], checked["hoist_duration"], box)
+    K_x, K_I, _ = ad.select_gain(checked["gain"], plant, box, checked["Q_diag"], checked["R"],
+                                 error_model=checked["error_model"])
+    K = np.r_[K_x, K_I]
+    mrac = {}
+    for em in ad.ERROR_MODEL_CHOICES:
+        P = ad.lyapunov_P(plant, K_x, K_I, l_bounds=checked["l_bounds"], error_model=em).P
+        mrac[em] = sim.mrac_setup(plant, K, P, checked["gamma_s"], checked["sigma"],
+                                  error_model=em)
+    return Chapter5Point(checked, plant, box, K, mrac, friction, profile)
+
+
+# ------------------------------------------------------------------------------ execution
+
+def _progress(total, desc, enabled):
+    from tqdm.std import tqdm  # terminal bar on stderr (tqdm.auto wants ipywidgets)
+
+    return tqdm(total=total, desc=desc, unit="pt", disable=not enabled)
+
+
+def _map(fn, chunks, *, client, progress, desc, sizes):
+    """``[fn(*chunk) for chunk in chunks]`` in order, here or as Dask tasks on ``client``."""
+    with _progress(sum(sizes), desc, progress) as bar:
+        return run_tasks(fn, chunks, client=client, name=desc,
+                         on_result=lambda i, _: bar.update(sizes[i]))
+
+
+def _at_least_one(name, value):
+    value = check_count(name, value)
+    if value < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    return value
+
+
+def _chunks(items, chunk_size):
+    chunk_size = _at_least_one("chunk_size", chunk_size)
+    return [items[i:i + chunk_size] for i in range(0, len(items), chunk_size)]
+
+
+def _frame(rows):
+    import pandas as pd
+
+    return pd.DataFrame(rows)
+
+
+# ------------------------------------------------------------------------------ Theorem 1
+
+def _synthesise(plant, box, cases):
+    from . import lmi
+
+    rows = []
+    for labels, Q_diag, R in cases:
+        row = dict(labels, certified=False, cost_bound=np.nan, lmi_margin=np.nan,
+                   **{f"K_{j + 1}": np.nan for j in range(5)}, status="", error_name="",
+                   error="", solve_time_s=np.nan)
+        try:
+            res = lmi.robust_lq_gain(plant, box, Q_diag, R)
+        except lmi.LMICertificationError as err:
+            row.update(status=getattr(err, "status", ""), error_name=type(err).__name__,
+                       error=str(err))
+        else:
+            row.update(certified=True, cost_bound=res.cost_bound, status=res.info.status,
+                       lmi_margin=res.info.lmi_margin, solve_time_s=res.info.solve_time_s,
+                       **{f"K_{j + 1}": float(k) for j, k in enumerate(res.K)})
+        rows.append(row)
+    return rows
+
+
+def _weight_cases(Q_variants, R_values):
+    Q_variants = [tuple(Q) for Q in (PAPER_Q_VARIANTS if Q_variants is None else Q_variants)]
+    R_values = list(R_DECADES if R_values is None else R_values)
+    if not Q_variants or not R_values:
+        raise ValueError("Q_variants and R_values must not be empty")
+    checked = [chapter_setup(Q_diag=list(Q), R=R).params for Q, R in
+               itertools.product(Q_variants, R_values)]
+    return [({"Q_xi": c["Q_diag"][0], "Q_gamma": c["Q_diag"][1], "Q_z": c["Q_diag"][4],
+              "Q_diag": " ".join(f"{q:g}" for q in c["Q_diag"]), "R": c["R"]},
+             c["Q_diag"], c["R"]) for c in checked]
+
+
+def qr_scaling(Q_variants=None, R_values=None, *, client=None, chunk_size=5, progress=True,
+               **parameters):
+    """Theorem 1 (eqs. 5-8) for every ``(Q_diag, R)``: gain, cost bound, certification.
+
+    Parameters
+    ----------
+    Q_variants : sequence of 7-vectors, optional
+        Diagonals of ``Q`` (default :data:`PAPER_Q_VARIANTS`).
+    R_values : sequence of float, optional
+        Default :data:`R_DECADES`.
+    client : distributed.Client, optional
+    chunk_size : int
+        Syntheses per task.
+    progress : bool
+    **parameters
+        Plant and box (``m_j``, ``m_p``, ``k_t``, ``g``, ``l_bounds``, ``ld_bounds``,
+        ``ldd_bounds``); the others default to chapter 5's.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per point: ``Q_xi``, ``Q_gamma``, ``Q_z``, ``Q_diag`` (text), ``R``,
+        ``certified``, ``cost_bound``, ``lmi_margin``, ``K_1`` ... ``K_5`` (``u = -K x~``),
+        ``status``, ``error_name``, ``error`` (a refused point keeps its reason).
+    """
+    extra = sorted(set(parameters) - set(PLANT_AND_BOX))
+    if extra:
+        raise ValueError(f"{extra[0]} is not a parameter of qr_scaling (plant and box only)")
+    _, plant, box = chapter_setup(**{n: v for n, v in _merged(parameters).items()
+                                     if n in PLANT_AND_BOX})
+    cases = _weight_cases(Q_variants, R_values)
+    chunks = [(plant, box, c) for c in _chunks(cases, chunk_size)]
+    parts = _map(_synthesise, chunks, client=client, progress=progress, desc="qr_scaling",
+                 sizes=[len(c[2]) for c in chunks])
+    return _frame([row for part in parts for row in part])
+
+
+# ------------------------------------------------------------------------------ closed loop
+
+def _pair_rows(point, groups, n_threads):
+    """Simulate every group (LQ only + its MRAC runs) in one batch; one row per MRAC run.
+
+    A group is ``(labels, scenario overrides, [(labels, MRACSetup), ...])``.
+    """
+    scenarios, layout = [], []
+    for labels, overrides, mracs in groups:
+        scenarios.append(point.scenario(None, **overrides))
+        layout.append((labels, len(scenarios) - 1, []))
+        for run_labels, setup in mracs:
+            scenarios.append(point.scenario(setup, **overrides))
+            layout[-1][2].append((run_labels, len(scenarios) - 1))
+    batch = sim.simulate_batch(point.plant, scenarios, point.parameters["t_final"], h=STEP,
+                               dt_out=DT_OUT, box=point.box, n_threads=n_threads)
+    met = batch.metrics()
+    exits = sim.region_exit(batch.t, batch.channel("xi"), batch.channel("xi_d"),
+                            point.parameters["phi1_bounds"], point.parameters["phi3_bounds"])
+    rows = []
+    for labels, i_lq, runs in layout:
+        for run_labels, i in runs:
+            row = {**labels, **run_labels, "lq_status": batch.status_names[i_lq],
+                   "mrac_status": batch.status_names[i]}
+            row.update({f"lq_{m}": float(met[m][i_lq]) for m in METRICS})
+            row.update({f"mrac_{m}": float(met[m][i]) for m in METRICS})
+            ratios = [abs(met[m][i]) / abs(met[m][i_lq])
+                      for m in ("iae", "steady_state_error", "residual_swing")]
+            supported, inert = sim.claim_support(*ratios, ok=bool(batch.ok[i] and batch.ok[i_lq]))
+            row.update(iae_ratio=float(ratios[0]), ess_ratio=float(ratios[1]),
+                       swing_ratio=float(ratios[2]), supported=bool(supported),
+                       inert=bool(inert), left_box=bool(exits["left"][i]),
+                       t_exit=float(exits["t_exit"][i]))
+            rows.append(row)
+    return rows
+
+
+def _closed_loop(point, groups, *, client, chunk_size, progress, desc):
+    chunks = _chunks(groups, chunk_size)
+    n_threads = None if client is None else 1
+    parts = _map(_pair_rows, [(point, c, n_threads) for c in chunks], client=client,
+                 progress=progress, desc=desc, sizes=[len(c) for c in chunks])
+    return _frame([row for part in parts for row in part])
+
+
+def _values(name, values, rule):
+    values = list(values)
+    if not values:
+        raise ValueError(f"{name} must not be empty")
+    return [rule(f"{name}[{i}]", v) for i, v in enumerate(values)]
+
+
+def mrac_gains(gamma_s_values, sigma_values, error_models=ad.ERROR_MODEL_CHOICES, *,
+               client=None, chunk_size=20, progress=True, **parameters):
+    """LQ + MRAC (eq. 14) against LQ only over ``gamma_s`` x ``sigma`` x error model.
+
+    One LQ-only run (chapter 5's design) and one LQ + MRAC run per point. Other parameters
+    as chapter 5 (:data:`CHAPTER5_DEFAULTS`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``error_model``, ``gamma_s``, ``sigma``, ``lq_<metric>``, ``mrac_<metric>``
+        (:data:`jibcrane_core.simulate.METRIC_NAMES`), ``iae_ratio``, ``ess_ratio``,
+        ``swing_ratio`` (MRAC / LQ, absolute values), ``supported``, ``inert``
+        (:func:`~jibcrane_core.simulate.claim_support`), ``left_box``, ``t_exit`` (the
+        MRAC run left the box of eq. (34) where Theorem 2 holds), run statuses.
+    """
+    gammas = _values("gamma_s_values", gamma_s_values, check_positive)
+    sigmas = _values("sigma_values", sigma_values, check_nonnegative)
+    models = _values("error_models", error_models,
+                     lambda n, v: check_choice(n, v, ad.ERROR_MODEL_CHOICES))
+    point = chapter5_point(**_merged(parameters, ("gamma_s", "sigma", "error_model")))
+    mracs = [({"error_model": em, "gamma_s": gs, "sigma": s},
+              point.mrac[em].with_rates(gs, s))
+             for em, gs, s in itertools.product(models, gammas, sigmas)]
+    groups = [({}, {}, mracs[i:i + chunk_size]) for i in range(0, len(mracs), chunk_size)]
+    return _closed_loop(point, groups, client=client, chunk_size=1, progress=progress,
+                        desc="mrac_gains")
+
+
+def friction_level(scales, plants=("nonlinear",), gamma_s_values=None, *, client=None,
+                   chunk_size=4, progress=True, **parameters):
+    """LQ and LQ + MRAC with every coefficient of eq. (36) multiplied by each of ``scales``.
+
+    Parameters
+    ----------
+    scales : sequence of float >= 0
+    plants : sequence of {"linear", "nonlinear"}
+    gamma_s_values : sequence of float, optional
+        Adaptation rates (default: chapter 5's ``gamma_s``).
+    **parameters
+        Chapter 5's others (``friction_scale`` is what this study varies).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``friction_scale``, ``plant``, ``gamma_s`` and those of :func:`mrac_gains`.
+    """
+    scales = _values("scales", scales, check_nonnegative)
+    plants = _values("plants", plants, lambda n, v: check_choice(n, v, sim.PLANTS))
+    point = chapter5_point(**_merged(parameters, ("friction_scale",)))
+    gammas = _values("gamma_s_values", [point.parameters["gamma_s"]] if gamma_s_values is None
+                     else gamma_s_values, check_positive)
+    setup = point.mrac[point.parameters["error_model"]]
+    groups = [({"friction_scale": s, "plant": pl},
+               {"friction_params": point.friction_params.scaled(s), "plant": pl},
+               [({"gamma_s": gs}, setup.with_rates(gs)) for gs in gammas])
+              for s, pl in itertools.product(scales, plants)]
+    return _closed_loop(point, groups, client=client, chunk_size=chunk_size,
+                        progress=progress, desc="friction_level")
+
+
+def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.3,
+                         hoist_l_end_range=(0.3, 0.7), hoist_duration_range=(4.5, 8.0),
+                         chunk_size=50, progress=True, **parameters):
+    """Monte Carlo over the friction of eq. (36) and the rope profile: LQ vs LQ + MRAC per draw.
+
+    Each scenario draws ``f_v``, ``f_s`` and each of the three Coulomb levels independently,
+    uniform within ``+-spread`` (relative) of chapter 5's values, the final rope length
+    uniform in ``hoist_l_end_range`` and the hoisting time uniform in
+    ``hoist_duration_range`` (from ``hoist_l_start`` at ``hoist_t_start``). All draws come from
+    ``numpy.random.default_rng(seed)`` before anything runs. A drawn profile outside the box of
+    eq. (29) is reported (``status = "outside box"``) and not simulated.
+
+    Parameters
+    ----------
+    n : int
+        Number of scenarios.
+    seed : int
+    client : distributed.Client, optional
+        Run the chunks as Dask tasks (identical DataFrame).
+    gamma_s_values : sequence of float, optional
+        Adaptation rates compared with LQ only in every scenario (default chapter 5's
+        ``gamma_s``); one row per scenario and rate.
+    chunk_size : int
+        Scenarios per chunk (per Dask task).
+    **parameters
+        Chapter 5's parameters (:data:`CHAPTER5_DEFAULTS`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``scenario``, the drawn ``f_v``, ``f_s``, ``f_c_0`` ... ``f_c_2``, ``hoist_l_end``,
+        ``hoist_duration``, ``gamma_s``, ``status`` and the columns of :func:`mrac_gains`.
+    """
+    n = _at_least_one("n", n)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    spread = check_nonnegative("spread", spread)
+    if spread >= 1:
+        raise ValueError(f"spread must be < 1 (a relative half-width), got {spread!r}")
+    ranges = {}
+    for name, pair in (("hoist_l_end_range", hoist_l_end_range),
+                       ("hoist_duration_range", hoist_duration_range)):
+        lo, hi = (check_positive(f"{name}[{i}]", v) for i, v in enumerate(pair))
+        if lo > hi:
+            raise ValueError(f"{name} must be [low, high] with low <= high, got {list(pair)}")
+        ranges[name] = (lo, hi)
+    point = chapter5_point(**_merged(parameters))
+    p = point.parameters
+    gammas = _values("gamma_s_values", [p["gamma_s"]] if gamma_s_values is None
+                     else gamma_s_values, check_positive)
+    rng = np.random.default_rng(int(seed))
+    base = point.friction_params
+    nominal = np.array([base.f_v, base.f_s, *base.f_c_levels])
+    coeffs = nominal * rng.uniform(1 - spread, 1 + spread, size=(n, 5))
+    l_end = rng.uniform(*ranges["hoist_l_end_range"], size=n)
+    duration = rng.uniform(*ranges["hoist_duration_range"], size=n)
+    setup = point.mrac[p["error_model"]]
+    groups, outside = [], []
+    for k in range(n):
+        labels = {"scenario": k, "f_v": coeffs[k, 0], "f_s": coeffs[k, 1],
+                  **{f"f_c_{j}": coeffs[k, 2 + j] for j in range(3)},
+                  "hoist_l_end": l_end[k], "hoist_duration": duration[k]}
+        try:
+            profile = hoist_profile(p["hoist_l_start"], l_end[k], p["hoist_t_start"],
+                                    duration[k], point.box)
+        except ValueError as err:
+            outside += [dict(labels, gamma_s=gs, status="outside box", error=str(err))
+                        for gs in gammas]
+            continue
+        fr = FrictionParameters(coeffs[k, 0], coeffs[k, 1], tuple(coeffs[k, 2:]),
+                                base.f_c_breaks)
+        groups.append((dict(labels, status="simulated"),
+                       {"friction_params": fr, "profile": profile},
+                       [({"gamma_s": gs}, setup.with_rates(gs)) for gs in gammas]))
+    frame = _closed_loop(point, groups, client=client, chunk_size=chunk_size,
+                         progress=progress, desc="friction_monte_carlo") if groups else None
+    if outside:
+        import pandas as pd
+
+        frame = pd.concat([f for f in (frame, _frame(outside)) if f is not None])
+    return frame.sort_values(["scenario", "gamma_s"], kind="stable").reset_index(drop=True)
+
+
+def closed_loop_performance(Q_variants=None, R_values=None, gamma_s_values=None, *,
+                            client=None, chunk_size=1, progress=True, **parameters):
+    """Chapter 5's LQ and LQ + MRAC runs for a gain synthesised (Theorem 1) at each ``(Q, R)``.
+
+    A point whose Theorem 1 or eq. (15) has no certified solution is a row with its error.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``Q_xi``, ``Q_gamma``, ``Q_z``, ``Q_diag``, ``R``, ``gamma_s``, ``status``,
+        ``error_name``, ``error`` and the columns of :func:`mrac_gains`.
+    """
+    point0 = chapter5_point(**_merged(parameters, ("Q_diag", "R", "gain")))
+    cases = _weight_cases(Q_variants, R_values)
+    gammas = _values("gamma_s_values", [point0.parameters["gamma_s"]] if gamma_s_values is None
+                     else gamma_s_values, check_positive)
+    chunks = _chunks(cases, chunk_size)
+    n_threads = None if client is None else 1
+    parts = _map(_performance, [(dict(parameters), c, gammas, n_threads) for c in chunks],
+                 client=client, progress=progress, desc="closed_loop_performance",
+                 sizes=[len(c) for c in chunks])
+    return _frame([row for part in parts for row in part])
+
+
+def _performance(parameters, cases, gammas, n_threads):
+    from .certify import LMICertificationError
+
+    rows = []
+    for labels, Q_diag, R in cases:
+        try:
+            point = chapter5_point(**parameters, Q_diag=list(Q_diag), R=R)
+        except (LMICertificationError, ValueError) as err:
+            rows += [dict(labels, gamma_s=gs, status="no design", error_name=type(err).__name__,
+                          error=str(err)) for gs in gammas]
+            continue
+        setup = point.mrac[point.parameters["error_model"]]
+        group = (dict(labels, status="simulated", error_name="", error=""), {},
+                 [({"gamma_s": gs}, setup.with_rates(gs)) for gs in gammas])
+        rows += _pair_rows(point, [group], n_threads)
+    return rows
