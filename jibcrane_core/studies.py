@@ -307,8 +307,9 @@ def _pair_rows(point, groups, n_threads):
                    "mrac_status": batch.status_names[i]}
             row.update({f"lq_{m}": float(met[m][i_lq]) for m in METRICS})
             row.update({f"mrac_{m}": float(met[m][i]) for m in METRICS})
-            ratios = [abs(met[m][i]) / abs(met[m][i_lq])
-                      for m in ("iae", "steady_state_error", "residual_swing")]
+            with np.errstate(divide="ignore", invalid="ignore"):  # 0/0: no swing at all
+                ratios = [abs(met[m][i]) / abs(met[m][i_lq])
+                          for m in ("iae", "steady_state_error", "residual_swing")]
             supported, inert = sim.claim_support(*ratios, ok=bool(batch.ok[i] and batch.ok[i_lq]))
             row.update(iae_ratio=float(ratios[0]), ess_ratio=float(ratios[1]),
                        swing_ratio=float(ratios[2]), supported=bool(supported),
@@ -394,6 +395,31 @@ def friction_level(scales, plants=("nonlinear",), gamma_s_values=None, *, client
                         progress=progress, desc="friction_level")
 
 
+def _draws(point, n, seed, spread, ranges):
+    """The Monte Carlo scenarios: ``(labels, friction, profile or None, error)`` per draw."""
+    p, base = point.parameters, point.friction_params
+    rng = np.random.default_rng(int(seed))
+    nominal = np.array([base.f_v, base.f_s, *base.f_c_levels])
+    coeffs = nominal * rng.uniform(1 - spread, 1 + spread, size=(n, 5))
+    l_end = rng.uniform(*ranges["hoist_l_end_range"], size=n)
+    duration = rng.uniform(*ranges["hoist_duration_range"], size=n)
+    out = []
+    for k in range(n):
+        labels = {"scenario": k, "f_v": coeffs[k, 0], "f_s": coeffs[k, 1],
+                  **{f"f_c_{j}": coeffs[k, 2 + j] for j in range(3)},
+                  "hoist_l_end": l_end[k], "hoist_duration": duration[k]}
+        friction = FrictionParameters(coeffs[k, 0], coeffs[k, 1], tuple(coeffs[k, 2:]),
+                                      base.f_c_breaks)
+        try:
+            profile = hoist_profile(p["hoist_l_start"], l_end[k], p["hoist_t_start"],
+                                    duration[k], point.box)
+        except ValueError as err:
+            out.append((labels, friction, None, str(err)))
+        else:
+            out.append((labels, friction, profile, ""))
+    return out
+
+
 def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.3,
                          hoist_l_end_range=(0.3, 0.7), hoist_duration_range=(4.5, 8.0),
                          chunk_size=50, progress=True, **parameters):
@@ -444,29 +470,15 @@ def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.
     p = point.parameters
     gammas = _values("gamma_s_values", [p["gamma_s"]] if gamma_s_values is None
                      else gamma_s_values, check_positive)
-    rng = np.random.default_rng(int(seed))
-    base = point.friction_params
-    nominal = np.array([base.f_v, base.f_s, *base.f_c_levels])
-    coeffs = nominal * rng.uniform(1 - spread, 1 + spread, size=(n, 5))
-    l_end = rng.uniform(*ranges["hoist_l_end_range"], size=n)
-    duration = rng.uniform(*ranges["hoist_duration_range"], size=n)
     setup = point.mrac[p["error_model"]]
     groups, outside = [], []
-    for k in range(n):
-        labels = {"scenario": k, "f_v": coeffs[k, 0], "f_s": coeffs[k, 1],
-                  **{f"f_c_{j}": coeffs[k, 2 + j] for j in range(3)},
-                  "hoist_l_end": l_end[k], "hoist_duration": duration[k]}
-        try:
-            profile = hoist_profile(p["hoist_l_start"], l_end[k], p["hoist_t_start"],
-                                    duration[k], point.box)
-        except ValueError as err:
-            outside += [dict(labels, gamma_s=gs, status="outside box", error=str(err))
+    for labels, friction, profile, error in _draws(point, n, seed, spread, ranges):
+        if profile is None:
+            outside += [dict(labels, gamma_s=gs, status="outside box", error=error)
                         for gs in gammas]
             continue
-        fr = FrictionParameters(coeffs[k, 0], coeffs[k, 1], tuple(coeffs[k, 2:]),
-                                base.f_c_breaks)
         groups.append((dict(labels, status="simulated"),
-                       {"friction_params": fr, "profile": profile},
+                       {"friction_params": friction, "profile": profile},
                        [({"gamma_s": gs}, setup.with_rates(gs)) for gs in gammas]))
     frame = _closed_loop(point, groups, client=client, chunk_size=chunk_size,
                          progress=progress, desc="friction_monte_carlo") if groups else None

@@ -1,8 +1,7 @@
 # The small sweep notebook 06 runs live at every book build (about 3 kernels of notebook 05):
 # three friction levels on the nonlinear crane, plus one deliberately bad point (R = -1) that
-# must be reported as failed with R named, without starting a kernel.  The good points have
-# the same parameters as three points of friction_level.yaml, so their keys coincide and
-# notebook 06 checks the live numbers against the cached summary.
+# must be reported as failed with R named, without starting a kernel.  Notebook 06 checks
+# the three good points against the in-process studies.friction_level at chapter 5's defaults.
 name: book_small
 notebook: 05_*.ipynb
 fixed:

@@ -1,0 +1,153 @@
+"""The studies of chapter 6 (jibcrane_core.studies): chapter 5's design, rows against direct
+runs, seeded draws, validation before work, in-process = Dask, a killed worker loses nothing."""
+
+import ast
+import json
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from numpy.testing import assert_allclose
+
+from jibcrane_core import simulate as sim, studies
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _parameters_cell(pattern):
+    nb = json.loads(next((REPO / "notebooks").glob(pattern)).read_text())
+    cell = next(c for c in nb["cells"] if "parameters" in c["metadata"].get("tags", []))
+    tree = ast.parse("".join(cell["source"]))
+    return {n.targets[0].id: ast.literal_eval(n.value) for n in tree.body
+            if isinstance(n, ast.Assign)}
+
+
+def test_defaults_are_chapter_5s_parameters_cell():
+    cell = _parameters_cell("05_*.ipynb")
+    assert {k: v for k, v in cell.items() if k in studies.CHAPTER5_DEFAULTS} == \
+        studies.CHAPTER5_DEFAULTS
+    assert set(cell) - set(studies.CHAPTER5_DEFAULTS) <= {"extra_studies", "results_path"}
+
+
+def test_mrac_gains_rows_equal_direct_single_runs():
+    """A row of the batch study equals `simulate.simulate` of the same scenario, run alone."""
+    mg = studies.mrac_gains([5.5e-5, 5.5], [5e-5], ["paper"], progress=False, t_final=10.0)
+    assert len(mg) == 2 and list(mg.gamma_s) == [5.5e-5, 5.5]
+    short = studies.chapter5_point(t_final=10.0)
+    lq = sim.simulate(short.plant, short.scenario(None), 10.0).metrics()
+    for _, row in mg.iterrows():
+        mrac = short.mrac["paper"].with_rates(row.gamma_s, 5e-5)
+        alone = sim.simulate(short.plant, short.scenario(mrac), 10.0).metrics()
+        for m in sim.METRIC_NAMES:
+            assert_allclose(row[f"mrac_{m}"], alone[m], rtol=1e-12)
+            assert_allclose(row[f"lq_{m}"], lq[m], rtol=1e-12)
+        assert_allclose(row.iae_ratio, alone["iae"] / lq["iae"], rtol=1e-12)
+    # the printed rate is inert-ish, the large one supports the claim (chapter 5's verdict
+    # is asserted in chapter 6 against chapter 5's JSON; here only that the flags follow
+    # claim_support on the ratios)
+    sup, inert = sim.claim_support(mg.iae_ratio, mg.ess_ratio, mg.swing_ratio)
+    assert list(mg.supported) == list(sup) and list(mg.inert) == list(inert)
+
+
+def test_qr_scaling_R_and_Q_scale_together():
+    """Theorem 1 depends on Q/R only: (c Q, c R) gives the same K (an invariance)."""
+    Q = np.array(studies.CHAPTER5_DEFAULTS["Q_diag"])
+    qr = studies.qr_scaling([tuple(Q), tuple(10.0 * Q)], [1.0, 10.0], progress=False)
+    assert qr.certified.all() and len(qr) == 4
+    K = qr.set_index(["Q_xi", "R"])[[f"K_{j}" for j in range(1, 6)]]
+    assert_allclose(K.loc[(2000.0, 1.0)], K.loc[(20000.0, 10.0)], rtol=1e-4)
+    assert not np.allclose(K.loc[(2000.0, 1.0)], K.loc[(2000.0, 10.0)], rtol=1e-4)
+
+
+def test_bad_input_is_refused_before_any_work(monkeypatch):
+    def heavy(*args, **kwargs):
+        raise AssertionError("heavy work started before the input was checked")
+
+    from jibcrane_core import lmi
+
+    monkeypatch.setattr(lmi, "robust_lq_gain", heavy)
+    monkeypatch.setattr(sim, "simulate_batch", heavy)
+    cases = [
+        (lambda: studies.mrac_gains([1e-3], [-1.0]), "sigma_values\\[0\\] must be >= 0"),
+        (lambda: studies.mrac_gains([1e-3], [0.0], gamma_s=1.0), "gamma_s is varied"),
+        (lambda: studies.mrac_gains([], [0.0]), "gamma_s_values must not be empty"),
+        (lambda: studies.friction_level([1.0], R=-1.0), "R must be > 0"),
+        (lambda: studies.friction_level([1.0], Rr=1.0), "Rr is not a parameter"),
+        (lambda: studies.friction_level([1.0], plants=["stiff"]), "plants\\[0\\]"),
+        (lambda: studies.friction_monte_carlo(0, 1), "n must be an integer >= 1"),
+        (lambda: studies.friction_monte_carlo(3, -1), "seed must be"),
+        (lambda: studies.friction_monte_carlo(3, 1, spread=1.5), "spread must be < 1"),
+        (lambda: studies.friction_monte_carlo(3, 1, hoist_duration=0.1),
+         "hoist_duration \\(too short"),
+        (lambda: studies.qr_scaling(R_values=[0.0]), "R must be > 0"),
+        (lambda: studies.qr_scaling(gamma_s=1.0), "gamma_s is not a parameter of qr_scaling"),
+    ]
+    for call, message in cases:
+        with pytest.raises(ValueError, match=message):
+            call()
+
+
+def test_monte_carlo_draws_are_seeded_within_their_ranges_and_outside_box_reported():
+    a = studies.friction_monte_carlo(6, 7, progress=False, t_final=2.0, chunk_size=4)
+    b = studies.friction_monte_carlo(6, 7, progress=False, t_final=2.0, chunk_size=1)
+    pd.testing.assert_frame_equal(a, b)  # chunking does not change anything
+    c = studies.friction_monte_carlo(6, 8, progress=False, t_final=2.0)
+    assert not np.allclose(a.f_v, c.f_v)
+    nominal = studies.CHAPTER5_DEFAULTS
+    levels = np.array(nominal["f_c_levels"])
+    draws = a[["f_v", "f_s", "f_c_0", "f_c_1", "f_c_2"]].to_numpy()
+    centre = np.r_[nominal["f_v"], nominal["f_s"], levels]
+    assert np.all(np.abs(draws / centre - 1) <= 0.3)
+    assert a.hoist_l_end.between(0.3, 0.7).all() and a.hoist_duration.between(4.5, 8.0).all()
+    # 0.6 m in 1 s: |l'| = 1.125 m/s, outside the box of eq. (29): reported, not simulated
+    d = studies.friction_monte_carlo(3, 1, progress=False, t_final=2.0,
+                                     hoist_duration_range=(1.0, 1.0),
+                                     hoist_l_end_range=(0.7, 0.7))
+    assert (d.status == "outside box").all() and d.error.str.contains("hoist_").all()
+    assert "mrac_iae" not in d and len(d) == 3
+
+
+def _cluster():
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=50)
+    return cluster, Client(cluster)
+
+
+def test_in_process_and_local_cluster_give_identical_frames_and_a_killed_worker_loses_nothing():
+    kwargs = dict(progress=False, gamma_s_values=[5.5e-5, 5.5], chunk_size=2)
+    here = studies.friction_monte_carlo(40, 3, **kwargs)
+    cluster, client = _cluster()
+    try:
+        there = studies.friction_monte_carlo(40, 3, client=client, **kwargs)
+        pd.testing.assert_frame_equal(here, there)
+
+        pids = client.run(os.getpid)  # worker address -> process id
+        killed = []
+
+        def kill_a_busy_worker():
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and not killed:
+                busy = [w for w, keys in client.processing().items() if keys and w in pids]
+                if busy and any(client.who_has().values()):  # running, some chunks finished
+                    os.kill(pids[busy[0]], signal.SIGKILL)
+                    killed.append(pids[busy[0]])
+                time.sleep(0.01)
+
+        killer = threading.Thread(target=kill_a_busy_worker)
+        killer.start()
+        again = studies.friction_monte_carlo(40, 3, client=client, **kwargs)
+        killer.join()
+        assert killed, "no worker was killed during the study"
+        with pytest.raises(ProcessLookupError):
+            os.kill(killed[0], 0)  # that worker process is gone
+        pd.testing.assert_frame_equal(here, again)  # every scenario, the same numbers
+    finally:
+        client.close()
+        cluster.close()
