@@ -115,6 +115,7 @@ class Chapter5Point:
     mrac: dict  # error model -> simulate.MRACSetup at (gamma_s, sigma)
     friction_params: FrictionParameters
     profile: sim.HoistProfile
+    refused: dict  # error model -> why eq. (15) has no certified P for this gain
 
     def scenario(self, mrac=None, *, friction_params=None, profile=None, plant=None):
         """A :class:`~jibcrane_core.simulate.Scenario` of this design (LQ only if ``mrac`` is None)."""
@@ -136,6 +137,21 @@ def _merged(given, varied=()):
     return {**CHAPTER5_DEFAULTS, **given}
 
 
+def _validated(parameters, varied=()):
+    """Chapter 5's parameters checked (no synthesis yet): dict, plant, box, friction, profile."""
+    checked, plant, box = chapter_setup(**_merged(parameters, varied))
+    if checked["r"] == 0:
+        raise ValueError("r must be non-zero (a step of the load position)")
+    n = round(checked["t_final"] / STEP)
+    if abs(n * STEP - checked["t_final"]) > 1e-9 * checked["t_final"]:
+        raise ValueError(f"t_final must be a multiple of the step {STEP} s, got {checked['t_final']}")
+    friction = FrictionParameters(checked["f_v"], checked["f_s"], checked["f_c_levels"])
+    friction = friction.scaled(checked["friction_scale"])
+    profile = hoist_profile(checked["hoist_l_start"], checked["hoist_l_end"],
+                            checked["hoist_t_start"], checked["hoist_duration"], box)
+    return checked, plant, box, friction, profile
+
+
 def chapter5_point(**parameters):
     """Validate chapter 5's parameters and build its design (eqs. 15, 29, 32, 36; Theorem 1).
 
@@ -155,25 +171,25 @@ def chapter5_point(**parameters):
     jibcrane_core.lmi.LMICertificationError
         Theorem 1 or eq. (15) has no certified solution for these parameters.
     """
-    checked, plant, box = chapter_setup(**_merged(parameters))
-    if checked["r"] == 0:
-        raise ValueError("r must be non-zero (a step of the load position)")
-    n = round(checked["t_final"] / STEP)
-    if abs(n * STEP - checked["t_final"]) > 1e-9 * checked["t_final"]:
-        raise ValueError(f"t_final must be a multiple of the step {STEP} s, got {checked['t_final']}")
-    friction = FrictionParameters(checked["f_v"], checked["f_s"], checked["f_c_levels"])
-    friction = friction.scaled(checked["friction_scale"])
-    profile = hoist_profile(checked["hoist_l_start"], checked["hoist_l_end"],
-                            checked["hoist_t_start"], checked["hoist_duration"], box)
+    checked, plant, box, friction, profile = _validated(parameters)
     K_x, K_I, _ = ad.select_gain(checked["gain"], plant, box, checked["Q_diag"], checked["R"],
                                  error_model=checked["error_model"])
     K = np.r_[K_x, K_I]
-    mrac = {}
+    from .certify import LMICertificationError
+
+    mrac, refused = {}, {}
     for em in ad.ERROR_MODEL_CHOICES:
-        P = ad.lyapunov_P(plant, K_x, K_I, l_bounds=checked["l_bounds"], error_model=em).P
+        try:
+            ad.select_gain(K.tolist(), plant, box, error_model=em)  # A_m of em Hurwitz
+            P = ad.lyapunov_P(plant, K_x, K_I, l_bounds=checked["l_bounds"], error_model=em).P
+        except (ValueError, LMICertificationError) as err:
+            if em == checked["error_model"]:
+                raise
+            refused[em] = str(err)
+            continue
         mrac[em] = sim.mrac_setup(plant, K, P, checked["gamma_s"], checked["sigma"],
                                   error_model=em)
-    return Chapter5Point(checked, plant, box, K, mrac, friction, profile)
+    return Chapter5Point(checked, plant, box, K, mrac, friction, profile, refused)
 
 
 # ------------------------------------------------------------------------------ execution
@@ -339,7 +355,8 @@ def mrac_gains(gamma_s_values, sigma_values, error_models=ad.ERROR_MODEL_CHOICES
     """LQ + MRAC (eq. 14) against LQ only over ``gamma_s`` x ``sigma`` x error model.
 
     One LQ-only run (chapter 5's design) and one LQ + MRAC run per point. Other parameters
-    as chapter 5 (:data:`CHAPTER5_DEFAULTS`).
+    as chapter 5 (:data:`CHAPTER5_DEFAULTS`). An error model for which the gain has no
+    certified ``P`` of eq. (15) is left out, with the reason in ``frame.attrs["refused"]``.
 
     Returns
     -------
@@ -355,12 +372,15 @@ def mrac_gains(gamma_s_values, sigma_values, error_models=ad.ERROR_MODEL_CHOICES
     models = _values("error_models", error_models,
                      lambda n, v: check_choice(n, v, ad.ERROR_MODEL_CHOICES))
     point = chapter5_point(**_merged(parameters, ("gamma_s", "sigma", "error_model")))
+    models = [em for em in models if em in point.mrac]  # the others: frame.attrs["refused"]
     mracs = [({"error_model": em, "gamma_s": gs, "sigma": s},
               point.mrac[em].with_rates(gs, s))
              for em, gs, s in itertools.product(models, gammas, sigmas)]
     groups = [({}, {}, mracs[i:i + chunk_size]) for i in range(0, len(mracs), chunk_size)]
-    return _closed_loop(point, groups, client=client, chunk_size=1, progress=progress,
-                        desc="mrac_gains")
+    frame = _closed_loop(point, groups, client=client, chunk_size=1, progress=progress,
+                         desc="mrac_gains")
+    frame.attrs["refused"] = dict(point.refused)
+    return frame
 
 
 def friction_level(scales, plants=("nonlinear",), gamma_s_values=None, *, client=None,
@@ -501,9 +521,9 @@ def closed_loop_performance(Q_variants=None, R_values=None, gamma_s_values=None,
         ``Q_xi``, ``Q_gamma``, ``Q_z``, ``Q_diag``, ``R``, ``gamma_s``, ``status``,
         ``error_name``, ``error`` and the columns of :func:`mrac_gains`.
     """
-    point0 = chapter5_point(**_merged(parameters, ("Q_diag", "R", "gain")))
+    checked = _validated(parameters, ("Q_diag", "R", "gain"))[0]
     cases = _weight_cases(Q_variants, R_values)
-    gammas = _values("gamma_s_values", [point0.parameters["gamma_s"]] if gamma_s_values is None
+    gammas = _values("gamma_s_values", [checked["gamma_s"]] if gamma_s_values is None
                      else gamma_s_values, check_positive)
     chunks = _chunks(cases, chunk_size)
     n_threads = None if client is None else 1
