@@ -561,7 +561,7 @@ def _client(scheduler, workers, n_tasks):
         return Client(scheduler, set_as_default=False), None
     n = workers if workers is not None else (os.cpu_count() or 1)
     cluster = LocalCluster(n_workers=max(1, min(int(n), n_tasks)), threads_per_worker=1,
-                           processes=True, dashboard_address=None, silence_logs=50)
+                           processes=True, dashboard_address=":0", silence_logs=50)
     return Client(cluster, set_as_default=False), cluster
 
 

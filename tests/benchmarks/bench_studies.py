@@ -48,7 +48,7 @@ def main():
     here = studies.friction_monte_carlo(N, SEED, progress=False, chunk_size=100)
     t_here = time.perf_counter() - t0
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=50) as cluster, \
+                      dashboard_address=":0", silence_logs=50) as cluster, \
             Client(cluster) as client:
         studies.friction_monte_carlo(4, 1, client=client, progress=False)  # warm workers
         t0 = time.perf_counter()
