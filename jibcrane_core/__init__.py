@@ -7,9 +7,22 @@ One module per concept: :mod:`model` (plant, descriptor form), :mod:`friction`,
 :mod:`results` (JSON), :mod:`validation` (one rule per notebook parameter).
 """
 
-from .friction import FrictionParameters, coulomb_coefficient
 from .model import CraneParameters, UncertaintyBox
 from .validation import validate_parameters
+
+#: Names re-exported from submodules that import numba; loaded on first use, so that
+#: ``import jibcrane_core`` (validation, the model, the sweep spec) does not pay for numba.
+_LAZY = {"FrictionParameters": "friction", "coulomb_coefficient": "friction"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = ["CraneParameters", "UncertaintyBox", "FrictionParameters", "coulomb_coefficient",
            "validate_parameters"]

@@ -2,7 +2,9 @@
 
 :func:`column_figure` creates a figure drawn for the book's content column (shown at its
 natural size, so its fonts are read as drawn); :func:`check_column_figure` verifies a finished
-figure fits the column with every text at least :data:`MIN_FONT_PX` pixels tall.
+figure fits the column with every text at least :data:`MIN_FONT_PX` pixels tall;
+:func:`glue_figure` renders a finished figure once as the page's PNG, checks that PNG the same
+way and glues it (myst-nb) under a name.
 The paper draws LQ + MRAC solid and LQ only dotted; :func:`paper_pair` does that on one axis.
 :func:`metrics_table` formats :func:`jibcrane_core.simulate.step_metrics` results as text,
 :func:`metrics_frame` as a pandas DataFrame (an HTML table in the book).
@@ -13,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["paper_pair", "metrics_table", "metrics_frame", "METRIC_LABELS", "column_figure", "figure_metrics",
-           "check_column_figure", "BOOK_DPI", "COLUMN_WIDTH_IN", "COLUMN_PX", "MIN_FONT_PX"]
+           "check_column_figure", "glue_figure", "BOOK_DPI", "COLUMN_WIDTH_IN", "COLUMN_PX", "MIN_FONT_PX"]
 
 #: Resolution of the PNGs the notebooks store (matplotlib's and the inline backend's default).
 BOOK_DPI = 100
@@ -169,7 +171,10 @@ def check_column_figure(fig, *, max_width_px=COLUMN_PX, min_font_px=MIN_FONT_PX,
 
     Returns the :func:`figure_metrics` of the figure when it passes.
     """
-    m = figure_metrics(fig, dpi)
+    return _check(figure_metrics(fig, dpi), max_width_px, min_font_px)
+
+
+def _check(m, max_width_px, min_font_px):
     if m["width_px"] > max_width_px:
         raise ValueError(f"figure is {m['width_px']:.0f} px wide, the column {max_width_px:.0f} px: "
                          f"it would be shown scaled down")
@@ -177,3 +182,103 @@ def check_column_figure(fig, *, max_width_px=COLUMN_PX, min_font_px=MIN_FONT_PX,
         raise ValueError(f"figure text {m['smallest_text']!r} is {m['min_font_px']:.1f} px tall "
                          f"(< {min_font_px} px)")
     return m
+
+
+def _smallest_text(fig):
+    from matplotlib.text import Text
+
+    texts = [t for t in fig.findobj(Text) if t.get_visible() and t.get_text().strip()]
+    return min(texts, key=lambda t: t.get_fontsize(), default=None)
+
+
+def _png_size(png):
+    """Width and height [px] in the IHDR chunk of a PNG."""
+    if png[:8] != b"\x89PNG\r\n\x1a\n":
+        raise ValueError("not a PNG")
+    return int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")
+
+
+class _Rendered:
+    """A figure's display bundle, computed once (what ``glue`` stores for it)."""
+
+    def __init__(self, data, metadata):
+        self.data, self.metadata = data, metadata
+
+    def _repr_mimebundle_(self, include=None, exclude=None):
+        return self.data, self.metadata
+
+
+def glue_figure(name, fig, *, max_width_px=COLUMN_PX, min_font_px=MIN_FONT_PX, close=True):
+    """Render ``fig`` once as the page's PNG, check it fits the column, glue it as ``name``.
+
+    The figure is formatted by the running IPython shell exactly as ``myst_nb.glue(name,
+    fig, display=False)`` would format it (the inline backend's PNG: tight bounding box, the
+    figure's dpi), so the stored output is the same; the check reads that PNG's width and
+    the font sizes of the texts just drawn instead of laying the figure out a second time as
+    :func:`check_column_figure` does. Outside IPython the PNG is made by ``savefig`` with
+    the inline backend's settings and nothing is glued.
+
+    Parameters
+    ----------
+    name : str
+        The glue key (``{glue:figure}`` in the text).
+    fig : matplotlib Figure
+    max_width_px, min_font_px : float
+        As :func:`check_column_figure`; the width is the stored PNG's (device-independent
+        pixels: a 2x "retina" PNG counts half).
+    close : bool
+        Close the figure afterwards (it would otherwise be shown again at the end of the cell).
+
+    Returns
+    -------
+    dict
+        ``width_px``, ``height_px``, ``min_font_px``, ``smallest_text`` as
+        :func:`figure_metrics`, and ``png_bytes``.
+
+    Raises
+    ------
+    ValueError
+        The figure is wider than ``max_width_px`` or a text is smaller than ``min_font_px``
+        (nothing is glued then).
+    """
+    import base64
+
+    try:
+        from IPython import get_ipython
+        shell = get_ipython()
+    except ImportError:  # pragma: no cover - IPython is a dependency of the book
+        shell = None
+    data, metadata = ({}, {}) if shell is None else shell.display_formatter.format(fig)
+    png = data.get("image/png")
+    if png is None:  # no shell, or one that does not make PNGs: savefig as the inline backend
+        import io
+
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", bbox_inches="tight")
+        png, data = buf.getvalue(), {}
+    elif isinstance(png, str):
+        png = base64.b64decode(png)
+    width, height = _png_size(png)
+    scale = 1.0
+    meta = metadata.get("image/png", {}) if isinstance(metadata, dict) else {}
+    if meta.get("width"):  # a retina PNG carries its display size
+        scale = meta["width"] / width
+    smallest = _smallest_text(fig)
+    m = {
+        "width_px": width * scale,
+        "height_px": height * scale,
+        "min_font_px": smallest.get_fontsize() * fig.dpi / 72 if smallest is not None else float("inf"),
+        "smallest_text": smallest.get_text() if smallest is not None else None,
+    }
+    try:
+        _check(m, max_width_px, min_font_px)
+    finally:
+        if close:
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
+    if data:
+        from myst_nb import glue
+
+        glue(name, _Rendered(data, metadata), display=False)
+    return dict(m, png_bytes=len(png))

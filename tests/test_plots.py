@@ -1,4 +1,5 @@
 """jibcrane_core.plots: column figures, their measured width and font size as stored."""
+import base64
 import io
 
 import matplotlib
@@ -58,3 +59,57 @@ def test_check_rejects_a_wide_figure_and_small_fonts():
     with pytest.raises(ValueError, match="'tiny' is 6.9 px"):
         plots.check_column_figure(fig)
     plt.close(fig)
+
+
+def _two_panel(xlabel_size=None):
+    fig, (a, b) = plots.column_figure(1, 2)
+    for ax in (a, b):
+        ax.plot(np.linspace(0, 1, 3001), np.linspace(0, 1, 3001) ** 2, label="line")
+        ax.set_xlabel("time [s]", fontsize=xlabel_size); ax.set_ylabel("$x_p$ [m]")
+        ax.legend()
+    return fig
+
+
+def test_glue_figure_checks_the_png_it_makes():
+    # Outside IPython: the PNG of savefig (tight box); its width is checked against the
+    # layout-based measurement of figure_metrics and the decoded image.
+    fig = _two_panel()
+    ref = plots.figure_metrics(fig)
+    img = _png(fig)
+    m = plots.glue_figure("x", fig)
+    assert abs(m["width_px"] - img.shape[1]) < 0.5 and abs(m["height_px"] - img.shape[0]) < 0.5
+    assert abs(m["width_px"] - ref["width_px"]) <= 2
+    assert m["min_font_px"] == pytest.approx(ref["min_font_px"])
+    assert not plt.fignum_exists(fig.number)  # closed
+    wide = plt.figure(figsize=(11, 4), dpi=plots.BOOK_DPI)
+    wide.add_subplot().plot([0, 1])
+    with pytest.raises(ValueError, match="px wide"):
+        plots.glue_figure("x", wide)
+    with pytest.raises(ValueError, match="'time \\[s\\]' is 6.9 px"):
+        plots.glue_figure("x", _two_panel(xlabel_size=5))
+
+
+def test_glue_figure_stores_what_glue_of_the_figure_stores():
+    # In an IPython shell: the glued bundle is the one myst_nb.glue(name, fig) stores.
+    from IPython.core.interactiveshell import InteractiveShell
+    from IPython.utils.capture import capture_output
+    from myst_nb import glue
+
+    shell = InteractiveShell.instance()
+    from IPython.core.pylabtools import select_figure_formats
+
+    select_figure_formats(shell, {"png"}, bbox_inches="tight")  # what the inline backend does
+    try:
+        fig = _two_panel()
+        with capture_output() as ref:
+            glue("name", fig, display=False)
+        with capture_output() as got:
+            m = plots.glue_figure("name", fig)
+    finally:
+        InteractiveShell.clear_instance()
+    (r,), (g,) = ref.outputs, got.outputs
+    assert g.data == r.data and g.metadata == r.metadata
+    png = r.data["application/papermill.record/image/png"]
+    png = base64.b64decode(png) if isinstance(png, str) else png
+    assert m["png_bytes"] == len(png)
+    assert m["width_px"] == Image.open(io.BytesIO(png)).size[0]
