@@ -7,17 +7,20 @@ A chapter's ``parameters`` cell is followed by one call::
                                         results_path=results_path)
 
 which validates every parameter at once (a bad one raises ``ValueError`` naming it, before
-any computation) and builds the objects the chapters share.
+any computation) and builds the objects the chapters share. A chapter that papermill runs
+many times in fresh kernels (chapter 5) loads its libraries inside :func:`loading_libraries`.
 """
 
 from __future__ import annotations
 
+import contextlib
+import gc
 from typing import NamedTuple
 
 from .model import CraneParameters, UncertaintyBox
 from .validation import validate_parameters
 
-__all__ = ["ChapterSetup", "chapter_setup", "PLANT_NAMES", "BOX_NAMES"]
+__all__ = ["ChapterSetup", "chapter_setup", "loading_libraries", "PLANT_NAMES", "BOX_NAMES"]
 
 #: Parameters of :class:`~jibcrane_core.model.CraneParameters` (eq. (25)).
 PLANT_NAMES = ("m_j", "m_p", "k_t", "g")
@@ -78,3 +81,25 @@ def chapter_setup(**params) -> ChapterSetup:
     plant = CraneParameters(*plant_args) if plant_args is not None else None
     box = UncertaintyBox(*box_args) if box_args is not None else None
     return ChapterSetup(checked, plant, box)
+
+
+@contextlib.contextmanager
+def loading_libraries():
+    """Import a kernel's libraries without garbage collection, then exempt them from it.
+
+    Inside the block the cyclic garbage collector is off: numba, scipy, pandas and
+    matplotlib allocate some 250,000 objects while they load, which costs repeated full
+    collections (0.2-0.3 s here). On leaving, ``gc.freeze()`` moves every object that exists
+    then (the loaded modules, which live until the kernel exits) to the collector's permanent
+    generation, so later collections -- and the interpreter's own at exit -- do not walk
+    them again, and the collector is switched back on. Results are unaffected: only when
+    unreachable cycles are freed changes, and what the block leaves behind is kept.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.freeze()
+        if enabled:
+            gc.enable()

@@ -39,3 +39,28 @@ def test_units_three_decades_away_and_groups_left_out():
 def test_bad_input_names_the_parameter(kwargs, name):
     with pytest.raises(ValueError, match=rf"^{name}"):
         chapter_setup(**kwargs)
+
+
+def test_loading_libraries_collects_nothing_inside_and_freezes_what_it_loaded():
+    import gc
+
+    from jibcrane_core.chapter import loading_libraries
+
+    assert gc.isenabled()
+    frozen0 = gc.get_freeze_count()
+    try:
+        with loading_libraries():
+            assert not gc.isenabled()
+            kept = [[i] for i in range(1000)]  # tracked containers made inside the block
+        assert gc.isenabled()
+        assert gc.get_freeze_count() >= frozen0 + len(kept)
+        # frozen: in no generation the collector scans
+        ids = {id(x) for x in kept}
+        assert not any(id(o) in ids for g in range(3) for o in gc.get_objects(generation=g))
+        # an exception inside still re-enables the collector
+        with pytest.raises(RuntimeError):
+            with loading_libraries():
+                raise RuntimeError
+        assert gc.isenabled()
+    finally:
+        gc.unfreeze()
