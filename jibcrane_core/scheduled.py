@@ -1,0 +1,447 @@
+"""Gain-scheduled robust LQ on the measured rope length, in the redundant descriptor form of
+Theorem 1 (eqs. 5-7) with ``K = K(l)``.
+
+Designs (``u = -K(l) x~``, convention of :mod:`jibcrane_core.lmi`):
+
+* ``"common"``: ``Y(l) = Y0 + l Y1`` with the common ``X_d`` of eq. (6), so
+  ``K(l) = Y(l) X11^-1 = K0 + l K1``. LMI (5) is affine in ``(l, l', l'')``: its vertices
+  prove it on the box.
+* ``"pdlf"``: a parameter-dependent Lyapunov matrix ``X_d(l) = X_d0 + l X_d1`` (structure
+  (6) in both terms) and ``Y(l) = Y0 + l Y1``, ``K(l) = Y(l) X11(l)^-1``. With
+  ``V = x~^T X11(l)^-1 x~``, ``d/dt X11^-1 = -X11^-1 (l' X11_1) X11^-1`` adds
+  ``-l' diag(X11_1, 0)`` to the ``He`` block of (5):
+
+  ``[[He[A(theta) X_d(l) - B Y_d(l)] - l' diag(X11_1, 0), X_d(l)^T Q^1/2, Y_d(l)^T R^1/2],
+  [Q^1/2 X_d(l), -I, 0], [R^1/2 Y_d(l), 0, -1]] < 0``,
+
+  quadratic in ``l`` (through ``A_l l X_d1 l``), affine in ``l'`` and ``l''``. The solver
+  imposes it on a grid of ``l`` nodes at the four ``(l', l'')`` corners (the relaxation);
+  the certificate then covers the whole box exactly: on each interval ``[l_a, l_b]`` of a
+  dense grid, ``lambda_max F(l) <= max(lambda_max F(l_a), lambda_max F(l_b)) +
+  (l_b - l_a)^2 / 4 max(0, -lambda_min He[A_l X_d1])`` (``F`` is exactly quadratic in
+  ``l``, its second derivative is ``2 He[A_l X_d1]``), evaluated after a fixed congruence
+  per interval. A failed interval adds its midpoint to the design grid and the solve is
+  repeated.
+
+In both, (7) ``[[Z, I], [I, X11(l)]] > 0`` is affine in ``l`` (imposed at the two ends of the
+``l`` range) and ``J <= x~(0)^T X11(l(0))^-1 x~(0)``, so ``trace Z`` bounds the cost for
+``x~(0) ~ N(0, I)`` whatever ``l(0)`` and the motion of ``(l, l', l'')`` in the box: the same
+meaning as Theorem 1's bound, whose feasible set (``X_d1 = 0``, ``Y1 = 0``) both contain.
+
+The solver sees the congruence of :func:`jibcrane_core.lmi._coordinates` built from
+Theorem 1's ``X11`` (a frozen box: the Riccati ``P`` and Theorem 1's tie-break), the cost
+term in the lifted form with ``S(l) = S0 + l S1``, and the same margin; every returned point
+is certified with numpy in the paper's coordinates (:func:`scheduled_lmi_blocks`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from . import lmi
+from .certify import LMICertificationError, LMISolverError, certify_lmis
+from .lmi import (DEFAULT_MARGIN, FROZEN_TIEBREAK, PAPER_Q_DIAG, SynthesisInfo, _CLARABEL_DEFAULTS,
+                  _CLARABEL_TIGHT, _PAPER_COORD_REL_TOL, _coordinates, _he, _lmi5_numpy, _mul,
+                  _Program, _solve_clarabel, _trace_expr, validate_weights)
+from .model import N_AUG, N_DESC, descriptor_affine_terms
+from .validation import check_choice, check_count, check_positive
+
+__all__ = ["SCHEDULES", "DESIGN_LABELS", "check_designs", "ScheduledLQResult",
+           "scheduled_lq_gain", "scheduled_lmi_blocks", "frozen_lqr_schedule",
+           "gap_closed", "N_DESIGN_NODES", "N_CERTIFY_INTERVALS"]
+
+#: The scheduled designs this module solves.
+SCHEDULES = ("common", "pdlf")
+DESIGN_LABELS = {"common": "K(l), common X", "pdlf": "K(l), X(l)"}
+#: ``l`` nodes of the first "pdlf" solve (refined where the certificate needs it).
+N_DESIGN_NODES = 5
+#: Intervals of the dense ``l`` grid on which every design is certified.
+N_CERTIFY_INTERVALS = 200
+_MAX_REFINE = 3
+
+
+def check_designs(name, value):
+    """Return ``value`` as a list of design names from :data:`SCHEDULES` (at least one)."""
+    if isinstance(value, str):
+        from .validation import _list_from_text  # noqa: F401 (text lists are for numbers)
+
+        value = [v.strip(" '\"") for v in value.strip("[]() ").split(",") if v.strip()]
+    if not isinstance(value, (list, tuple)) or not value:
+        raise ValueError(f"{name} must be a non-empty list of {list(SCHEDULES)}, got {value!r}")
+    out = []
+    for v in value:
+        check_choice(name, v, SCHEDULES)
+        if v in out:
+            raise ValueError(f"{name} lists {v!r} twice")
+        out.append(v)
+    return out
+
+
+@dataclass(frozen=True)
+class ScheduledLQResult:
+    """Result of :func:`scheduled_lq_gain`: the scheduled gain, its bound and LMI point.
+
+    ``X11 = (X11_0, X11_1)`` etc. hold the constant and the ``l`` coefficient (the latter 0
+    for the common-``X`` design); ``K(l) = Y(l) X11(l)^-1``.
+    """
+
+    schedule: str
+    cost_bound: float
+    X11: tuple
+    X21: tuple
+    X22: tuple
+    Y: tuple
+    Z: np.ndarray
+    l_bounds: tuple
+    l_nodes: np.ndarray
+    info: SynthesisInfo
+
+    def X11_at(self, l):
+        return self.X11[0] + l * self.X11[1]
+
+    def K(self, l):
+        """Gain ``K(l)`` (5,) at rope length ``l``."""
+        return np.linalg.solve(self.X11_at(l), self.Y[0] + l * self.Y[1]).reshape(-1)
+
+    def K_table(self, l_values):
+        """Rows ``[l, K1..K5]`` at each ``l``."""
+        l_values = np.atleast_1d(np.asarray(l_values, dtype=float))
+        return np.column_stack([l_values, np.stack([self.K(l) for l in l_values])])
+
+    def gain_schedule(self, n=129):
+        """:class:`jibcrane_core.simulate.GainSchedule` sampled on ``n`` uniform nodes."""
+        from .simulate import GainSchedule
+
+        return GainSchedule.from_function(self.K, self.l_bounds, n)
+
+
+def _rates_corners(box):
+    ld = sorted(set(box.ld_bounds))
+    ldd = sorted(set(box.ldd_bounds))
+    return [(a, b) for a in ld for b in ldd]
+
+
+def _Xd(X11, X21, X22):
+    return np.block([[X11, np.zeros((N_AUG, 2))], [X21, X22]])
+
+
+def scheduled_lmi_blocks(params, box, Q_diag, R, point, l_values, schedule):
+    """Left-hand sides of the scheduled LMIs in the paper's coordinates (numpy).
+
+    ``"lmi5[l=..,ld=..,ldd=..]"`` (the literal 15x15 block above, ``< 0``) at every
+    ``l`` of ``l_values`` and every ``(l', l'')`` corner of ``box``; ``"lmi7[l=..]"`` (its
+    Schur complement ``Z - X11(l)^-1``) and ``"X11[l=..]"`` (``> 0``) at the two ends of
+    the ``l`` range.
+
+    Returns
+    -------
+    blocks, required_sign : dict
+    """
+    q, r = validate_weights(Q_diag, R)
+    _, A0, A_i, B_d = descriptor_affine_terms(params)
+    X11, X21, X22, Y, Z = point
+    blocks, sign = {}, {}
+    for l in l_values:
+        Xd = _Xd(X11[0] + l * X11[1], X21[0] + l * X21[1], X22[0] + l * X22[1])
+        Yd = np.hstack([np.atleast_2d(Y[0] + l * Y[1]), np.zeros((1, 2))])
+        for ld, ldd in _rates_corners(box):
+            A = A0 + l * A_i[0] + ld * A_i[1] + ldd * A_i[2]
+            M = _lmi5_numpy(A, B_d, Xd, Yd, np.sqrt(q), np.sqrt(r))
+            M[:N_AUG, :N_AUG] -= ld * X11[1]
+            name = f"lmi5[l={l:.6g},ld={ld:.4g},ldd={ldd:.4g}]"
+            blocks[name], sign[name] = M, -1
+    for l in sorted(set(box.l_bounds)):
+        X = X11[0] + l * X11[1]
+        X = 0.5 * (X + X.T)
+        try:
+            Xi = scipy.linalg.cho_solve(scipy.linalg.cho_factor(X), np.eye(N_AUG))
+        except np.linalg.LinAlgError:
+            Xi = np.linalg.pinv(X)
+        blocks[f"lmi7[l={l:.6g}]"], sign[f"lmi7[l={l:.6g}]"] = Z - 0.5 * (Xi + Xi.T), 1
+        blocks[f"X11[l={l:.6g}]"], sign[f"X11[l={l:.6g}]"] = X, 1
+    return blocks, sign
+
+
+def _interval_margins(params, box, Q_diag, R, point, l_grid, depth=12):
+    """Certified margin of the quadratic-in-``l`` LMI (5) on ``[l_grid[0], l_grid[-1]]``.
+
+    Per interval ``[l_a, l_b]`` and ``(l', l'')`` corner: ``-(max(lambda_max D F(l_a) D,
+    lambda_max D F(l_b) D) + h^2/4 max(0, -lambda_min D F2 D))`` with ``D`` the
+    equilibrating diagonal of ``F(l_a)`` (one congruence for the interval) and
+    ``F2 = He[A_l X_d1]``; an interval whose bound is not negative is bisected (up to
+    ``depth`` times). Returns per corner ``(margin, l where it is smallest, violated)``;
+    ``violated`` when a bisection point itself breaks the LMI.
+    """
+    q, r = validate_weights(Q_diag, R)
+    _, A0, A_i, B_d = descriptor_affine_terms(params)
+    X11, X21, X22, Y, _ = point
+    Xd1 = _Xd(X11[1], X21[1], X22[1])
+    n = 2 * N_DESC + 1
+    F2 = np.zeros((n, n))
+    F2[:N_DESC, :N_DESC] = A_i[0] @ Xd1 + (A_i[0] @ Xd1).T
+
+    def F(l, ld, ldd):
+        Xd = _Xd(X11[0] + l * X11[1], X21[0] + l * X21[1], X22[0] + l * X22[1])
+        Yd = np.hstack([np.atleast_2d(Y[0] + l * Y[1]), np.zeros((1, 2))])
+        A = A0 + l * A_i[0] + ld * A_i[1] + ldd * A_i[2]
+        M = _lmi5_numpy(A, B_d, Xd, Yd, np.sqrt(q), np.sqrt(r))
+        M[:N_AUG, :N_AUG] -= ld * X11[1]
+        return 0.5 * (M + M.T)
+
+    def bound(la, lb, Fa, Fb):
+        d = 1.0 / np.sqrt(np.abs(np.diag(Fa)))
+        Da, Db = d[:, None] * Fa * d[None, :], d[:, None] * Fb * d[None, :]
+        curv = max(0.0, -np.linalg.eigvalsh(d[:, None] * F2 * d[None, :])[0])
+        ea, eb = np.linalg.eigvalsh(Da)[-1], np.linalg.eigvalsh(Db)[-1]
+        return -(max(ea, eb) + (lb - la) ** 2 / 4 * curv), ea >= 0 or eb >= 0
+
+    out = {}
+    for ld, ldd in _rates_corners(box):
+        Fs = [F(l, ld, ldd) for l in l_grid]
+        worst, where, violated = np.inf, float(l_grid[0]), False
+        stack = [(float(l_grid[a]), float(l_grid[a + 1]), Fs[a], Fs[a + 1], depth)
+                 for a in range(len(l_grid) - 1)]
+        while stack:
+            la, lb, Fa, Fb, dep = stack.pop()
+            m, bad = bound(la, lb, Fa, Fb)
+            if m > _PAPER_COORD_REL_TOL:
+                if m < worst:
+                    worst, where = m, 0.5 * (la + lb)
+                continue
+            if bad or dep == 0:
+                worst, where, violated = min(worst, m), 0.5 * (la + lb), bool(bad)
+                break
+            lm = 0.5 * (la + lb)
+            Fm = F(lm, ld, ldd)
+            stack += [(la, lm, Fa, Fm, dep - 1), (lm, lb, Fm, Fb, dep - 1)]
+        out[(ld, ldd)] = (float(worst), float(where), violated)
+    return out
+
+
+def _program(co, q, r, margin, l_nodes, box, schedule, frozen):
+    """Scaled program; returns ``(program, checks, W, variables of the l terms)``."""
+    x_dep = schedule == "pdlf" and not frozen
+    y_dep = not frozen
+    rows = [int(i) for i in np.flatnonzero(q > 0)]
+    s_cols = N_AUG if max(rows) < N_AUG else N_DESC
+    prog = _Program()
+    shapes = (("X11", (5, 5), True), ("X21", (2, 5), False), ("X22", (2, 2), False),
+              ("Y", (1, 5), False), ("S", (s_cols, s_cols), True))
+    for name, shape, sym in shapes:
+        prog.add_var(name + "0", shape, sym)
+        if (name == "Y" and y_dep) or (name in ("X11", "X21", "X22") and x_dep) or \
+                (name == "S" and y_dep):
+            prog.add_var(name + "1", shape, sym)
+    prog.add_var("Z", (5, 5), True)
+    zero = {k: np.zeros(s + (1 + prog.n,)) for k, s, _ in shapes}
+
+    def part(name, i):
+        return prog.expr(f"{name}{i}") if f"{name}{i}" in prog.vars else zero[name]
+
+    def at(name, l):
+        return part(name, 0) + l * part(name, 1)
+
+    def Xd_Yd(l):
+        m, n1 = N_AUG, 1 + prog.n
+        Xd = np.concatenate([np.concatenate([at("X11", l), np.zeros((m, 2, n1))], axis=1),
+                             np.concatenate([at("X21", l), at("X22", l)], axis=1)], axis=0)
+        Yd = np.concatenate([at("Y", l), np.zeros((1, 2, n1))], axis=1)
+        return Xd, Yd
+
+    T = scipy.linalg.block_diag(co.T1, np.diag(co.t2))
+    D = scipy.linalg.block_diag(np.linalg.inv(co.T1), np.diag(co.d2))
+    _, A0, A_i, _ = co.affine
+    checks = []
+    k = len(rows) + 1
+    for l in sorted(set(box.l_bounds)):
+        Xd, Yd = Xd_Yd(l)
+        C = np.concatenate([np.sqrt(q)[rows, None, None] * _mul(T, Xd)[rows, :s_cols],
+                            np.sqrt(r) * co.sigma_u * Yd[:, :s_cols]], axis=0)
+        S = at("S", l)
+        lifted = np.concatenate([np.concatenate([S, C.transpose(1, 0, 2)], axis=1),
+                                 np.concatenate([C, prog.const(np.eye(k))], axis=1)], axis=0)
+        checks.append((f"lifted_cost[l={l:.6g}]", lifted, 1))
+        I5 = prog.const(np.eye(N_AUG))
+        checks.append((f"lmi7[l={l:.6g}]", np.concatenate(
+            [np.concatenate([prog.expr("Z"), I5], axis=1),
+             np.concatenate([I5, at("X11", l)], axis=1)], axis=0), 1))
+    for l in l_nodes:
+        Xd, Yd = Xd_Yd(l)
+        S_full = np.zeros((N_DESC, N_DESC, 1 + prog.n))
+        S_full[:s_cols, :s_cols] = at("S", l)
+        for ld, ldd in _rates_corners(box):
+            A_hat = D @ (A0 + l * A_i[0] + ld * A_i[1] + ldd * A_i[2]) @ T
+            E = _he(_mul(A_hat, Xd) - _mul(co.B_hat, Yd)) + S_full
+            if x_dep:
+                E[:N_AUG, :N_AUG] -= ld * part("X11", 1)
+            checks.append((f"lmi5_lifted[l={l:.6g},ld={ld:.4g},ldd={ldd:.4g}]", E, -1))
+    for name, E, sign in checks:
+        prog.psd(name, sign * E, margin)
+    Ti = np.linalg.inv(co.T1)
+    return prog, checks, Ti @ Ti.T
+
+
+def _to_paper(co, prog, x):
+    """Map the scaled point to the paper's coordinates (the congruence of lmi)."""
+    T1, t2, d2, su = co.T1, co.t2, co.d2, co.sigma_u
+    Ti = np.linalg.inv(T1)
+
+    def val(name):
+        return [prog.value(f"{name}{i}", x) if f"{name}{i}" in prog.vars else
+                np.zeros(prog.vars[f"{name}0"][0]) for i in (0, 1)]
+
+    X11 = tuple(0.5 * (T1 @ M @ T1.T + (T1 @ M @ T1.T).T) for M in val("X11"))
+    X21 = tuple(t2[:, None] * M @ T1.T for M in val("X21"))
+    X22 = tuple(t2[:, None] * M / d2[None, :] for M in val("X22"))
+    Y = tuple((su * M @ T1.T).reshape(-1) for M in val("Y"))
+    Z = Ti.T @ prog.value("Z", x) @ Ti
+    return X11, X21, X22, Y, 0.5 * (Z + Z.T)
+
+
+def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common", *,
+                      margin=DEFAULT_MARGIN, theorem1=None, n_nodes=N_DESIGN_NODES,
+                      n_certify=N_CERTIFY_INTERVALS, **solver_opts):
+    """Gain-scheduled robust LQ ``K(l)`` (module notes), certified like Theorem 1.
+
+    Parameters
+    ----------
+    params : CraneParameters
+    box : UncertaintyBox
+        A frozen box (all bounds degenerate) gives the single-point problem, whose answer is
+        the Riccati LQR (the scheduling terms vanish).
+    Q_diag, R : weights of eq. (31).
+    schedule : {"common", "pdlf"}
+    margin : float
+        Margin of every LMI in the solver's coordinates (as Theorem 1).
+    theorem1 : RobustLQResult, optional
+        Theorem 1 on the same box and weights (its ``X11`` sets the coordinates); solved
+        here when not given.
+    n_nodes : int >= 2
+        First design grid in ``l`` ("pdlf").
+    n_certify : int >= 1
+        Intervals of the dense certification grid.
+
+    Returns
+    -------
+    ScheduledLQResult
+        ``info`` is a :class:`jibcrane_core.lmi.SynthesisInfo`; its ``margins`` hold every
+        block at the design nodes and ``"interval[ld=..,ldd=..]"``, the certified margin of
+        (5) over the whole ``l`` range per ``(l', l'')`` corner.
+
+    Raises
+    ------
+    ValueError
+        Bad weights, ``schedule``, ``margin`` or counts (before any solve).
+    LMISolverError
+        No certified point (solver status, attempts and margins recorded).
+    """
+    q, r = validate_weights(Q_diag, R)
+    schedule = check_choice("schedule", schedule, SCHEDULES)
+    margin = check_positive("margin", margin)
+    n_nodes = check_count("n_nodes", n_nodes)
+    n_certify = check_count("n_certify", n_certify)
+    if n_nodes < 2:
+        raise ValueError(f"n_nodes must be >= 2, got {n_nodes}")
+    t_start = time.perf_counter()
+    l_lo, l_hi = box.l_bounds
+    frozen = len(box.vertices) == 1
+    if frozen:
+        P0 = lmi.frozen_lqr(params, box.vertices[0], q, r)[1]
+        source = "riccati"
+    else:
+        theorem1 = lmi.robust_lq_gain(params, box, q, r) if theorem1 is None else theorem1
+        P0, source = np.linalg.inv(theorem1.X11), "theorem1 X11"
+    settings = {**_CLARABEL_DEFAULTS, **(_CLARABEL_TIGHT if frozen else {}), **solver_opts}
+    tol = max(settings["tol_feas"], settings["tol_gap_abs"])
+    certify_tol = max(margin / 10.0, 10.0 * tol)
+    co = _coordinates(params, box, P0, source)
+    co.affine = descriptor_affine_terms(params)
+    if schedule == "common" or frozen or l_hi == l_lo:
+        l_nodes = np.array(sorted(set(box.l_bounds)))
+    else:
+        l_nodes = np.linspace(l_lo, l_hi, n_nodes)
+    l_cert = np.linspace(l_lo, l_hi, n_certify + 1) if l_hi > l_lo else np.array([l_lo])
+    attempts = []
+    for n_pass in range(_MAX_REFINE + 1):
+        t0 = time.perf_counter()
+        prog, checks, W = _program(co, q, r, margin, l_nodes, box, schedule, frozen)
+        Wn = W / np.trace(W)
+        obj = _trace_expr(prog, Wn)
+        if frozen:
+            obj = obj + FROZEN_TIEBREAK * _trace_expr(prog, np.eye(N_AUG)) / N_AUG
+        t_setup = time.perf_counter() - t0
+        status, x, _, iters, t_solve = _solve_clarabel(prog, obj, settings)
+        rec = {"coordinates": co.source, "l_nodes": l_nodes.tolist(), "status": status,
+               "iterations": iters, "time_s": t_setup + t_solve}
+        attempts.append(rec)
+        if status != "optimal":
+            break
+        t1 = time.perf_counter()
+        try:
+            scaled = certify_lmis({n: prog.evaluate(E, x) for n, E, _ in checks},
+                                  {n: s for n, _, s in checks}, tol=certify_tol,
+                                  status=status, context=f"scheduled {schedule} (scaled)")
+            point = _to_paper(co, prog, x)
+            pb, ps = scheduled_lmi_blocks(params, box, q, r, point, l_nodes, schedule)
+            margins = certify_lmis(pb, ps, tol=0.0, rel_tol=_PAPER_COORD_REL_TOL,
+                                   status=status, equilibrate=True,
+                                   context=f"scheduled {schedule} (paper coordinates)")
+        except LMICertificationError as exc:
+            rec.update(status=f"optimal but not certified: {exc}", margins=exc.margins)
+            break
+        intervals = _interval_margins(params, box, q, r, point, l_cert) \
+            if len(l_cert) > 1 else {}
+        failed = [(c, m, lw) for c, (m, lw, _) in intervals.items()
+                  if not m > _PAPER_COORD_REL_TOL]
+        rec["interval_margin_min"] = min((m for m, _, _ in intervals.values()), default=None)
+        if failed:
+            rec["status"] = f"optimal but not certified between the nodes: {failed}"
+            if schedule == "common" or n_pass == _MAX_REFINE:
+                break
+            l_nodes = np.unique(np.concatenate([l_nodes, [lw for _, _, lw in failed]]))
+            continue
+        for (ld, ldd), (m, _, _) in intervals.items():
+            margins[f"interval[ld={ld:.4g},ldd={ldd:.4g}]"] = m
+        X11 = point[0]
+        trace_inv = max(np.trace(np.linalg.inv(X11[0] + l * X11[1])) for l in l_cert)
+        bound = float(np.trace(point[4]))
+        info = SynthesisInfo(
+            solver="CLARABEL", settings=dict(settings), status=status, iterations=iters,
+            solve_time_s=float(t_solve), setup_time_s=float(t_setup), margins=margins,
+            scaled_margins=scaled, lmi_margin=float(-min(margins.values())),
+            design_margin=margin, trace_X11_inv=float(trace_inv),
+            bound_step1=float(_trace_expr(prog, Wn)[1:] @ x * np.trace(W)), refine_rel=0.0,
+            refined=bool(frozen), attempts=attempts,
+            phase_times_s={"total": time.perf_counter() - t_start,
+                           "certify": time.perf_counter() - t1})
+        return ScheduledLQResult(schedule, bound, *point, (float(l_lo), float(l_hi)),
+                                 l_nodes, info)
+    last = attempts[-1]
+    raise LMISolverError(str(last["status"]).split(":")[0], last.get("margins", {}),
+                         f"scheduled design {schedule!r} not solved: "
+                         + "; ".join(f"{a['coordinates']} nodes {len(a['l_nodes'])}: "
+                                     f"{str(a['status'])[:160]}" for a in attempts), attempts)
+
+
+def frozen_lqr_schedule(params, l_values, Q_diag=PAPER_Q_DIAG, R=1.0):
+    """Frozen Riccati LQR at each ``l`` (``l' = l'' = 0``): gains ``(n, 5)`` and costs.
+
+    The reference no robust design can beat: at a frozen point the LQR cost ``trace P(l)``
+    is the least cost of any gain, so ``max_l trace P(l)`` is a lower limit of every bound.
+    """
+    K, J = [], []
+    for l in np.atleast_1d(l_values):
+        k, P = lmi.frozen_lqr(params, (float(l), 0.0, 0.0), Q_diag, R)
+        K.append(k)
+        J.append(float(np.trace(P)))
+    return np.array(K), np.array(J)
+
+
+def gap_closed(bound, theorem1_bound, lqr_limit):
+    """Fraction of the gap ``theorem1_bound - lqr_limit`` that ``bound`` closes."""
+    gap = theorem1_bound - lqr_limit
+    return float((theorem1_bound - bound) / gap) if gap > 0 else float("nan")
