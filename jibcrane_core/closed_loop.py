@@ -89,6 +89,7 @@ def ltv_closed_loop_response(params, K, box, x0, t_final, n_out=2000):
 
     ``theta(t)`` from :func:`rope_sweep_profile`; integrated piecewise (``l''`` constant on
     each piece) with scipy's Radau method (the closed loop has a pole near -1e3).
+    ``K`` may be a callable ``l -> (5,)`` (a gain scheduled on the rope length).
 
     Returns
     -------
@@ -97,7 +98,8 @@ def ltv_closed_loop_response(params, K, box, x0, t_final, n_out=2000):
     """
     from scipy.integrate import solve_ivp
 
-    K = check_vector("K", K, N_AUG)
+    gain = K if callable(K) else None
+    K = None if gain else check_vector("K", K, N_AUG)
     x0 = check_vector("x0", x0, N_AUG)
     t_final = check_positive("t_final", t_final)
     t_out = np.linspace(0.0, t_final, n_out)
@@ -114,7 +116,8 @@ def ltv_closed_loop_response(params, K, box, x0, t_final, n_out=2000):
 
         def rhs_piece(t, x, ldd_piece=ldd_piece):
             l, ld, _ = (float(c) for c in rope_sweep_profile(box, t))
-            return closed_loop_matrix(params, (l, ld, ldd_piece), K) @ x
+            return closed_loop_matrix(params, (l, ld, ldd_piece),
+                                      gain(l) if gain else K) @ x
 
         sol = solve_ivp(rhs_piece, (a, b), x, method="Radau", rtol=1e-8, atol=1e-10,
                         dense_output=True)

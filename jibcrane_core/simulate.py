@@ -74,8 +74,10 @@ __all__ = [
     "check_plant",
     "check_gain_choice",
     "HoistProfile",
+    "GainSchedule",
     "MRACSetup",
     "mrac_setup",
+    "scheduled_mrac_setup",
     "Scenario",
     "SimulationResult",
     "BatchResult",
@@ -123,6 +125,13 @@ _I_GLIM = 29
 _I_AM = 30  # 3 x 25: A_m = A0 + l A_l + (1/l) A_p
 _I_PB = 105  # 2 x 5: P B_ad = PB0 + (1/l) PB_p
 _N_PAR = 115
+# Scheduled gain K(l) (appended; all zero for a constant gain, whose kernel path is unchanged):
+_I_SCHED = 115  # 1.0: u = -K(l) x~ from the table below
+_I_SCH_L = 116  # 3: l of the first node, node spacing, number of nodes
+_I_BS = 119  # 2 x 5: B(l) = B0 + (1/l) B_p of the reference model (scheduled MRAC)
+_I_KTAB = 129  # 5 x _MAX_NODES: K at the nodes, node-major
+_MAX_NODES = 257
+_N_PAR_SCHED = _I_KTAB + 5 * _MAX_NODES
 
 
 def check_plant(name, value):
@@ -175,6 +184,18 @@ def _profile(t, l0, l1, t0, T):
     return l, ld, ldd
 
 
+@numba.njit(cache=True, inline="always")
+def _gain_node(l, sp):
+    """Fractional node index of ``l`` in the gain table, clamped to its range."""
+    n = sp[_I_SCH_L + 2]
+    kb = (l - sp[_I_SCH_L]) / sp[_I_SCH_L + 1]
+    if kb <= 0.0:
+        return 0.0
+    if kb >= n - 1.0:
+        return n - 1.0
+    return kb
+
+
 _accelerations = numba.njit(cache=True, inline="always")(model.accelerations_affine_in_force)
 _sigma_law = numba.njit(cache=True, inline="always")(adaptive.sigma_modification_rate)
 
@@ -203,7 +224,20 @@ def _rhs(t, s, sp, mode, ds):
     xid = s[2]
     gd = s[3]
     z = s[4]
-    u = -(sp[0] * xi + sp[1] * gam + sp[2] * xid + sp[3] * gd + sp[4] * z)
+    sched = sp.size > _N_PAR and sp[_I_SCHED] > 0.0
+    w = 0.0
+    j0 = 0
+    if sched:
+        kb = _gain_node(l, sp)
+        w = kb - math.floor(kb)
+        j0 = int(kb - w)
+        u = 0.0
+        for i in range(5):
+            k0 = sp[_I_KTAB + 5 * j0 + i]
+            ki = k0 if w == 0.0 else k0 + w * (sp[_I_KTAB + 5 * (j0 + 1) + i] - k0)
+            u -= ki * s[i]
+    else:
+        u = -(sp[0] * xi + sp[1] * gam + sp[2] * xid + sp[3] * gd + sp[4] * z)
     mrac = sp[_I_MRAC] > 0.0
     u_ad = 0.0
     if mrac:
@@ -259,6 +293,16 @@ def _rhs(t, s, sp, mode, ds):
             if i == 4:
                 acc += sp[_I_R]  # B_r r
             ds[5 + i] = acc
+        if sched:
+            # scheduled reference model: A_m(l) = A_open(l) - B(l) K(l) (A_terms hold A_open)
+            kx = 0.0
+            for i in range(5):
+                k0 = sp[_I_KTAB + 5 * j0 + i]
+                ki = k0 if w == 0.0 else k0 + w * (sp[_I_KTAB + 5 * (j0 + 1) + i] - k0)
+                kx += ki * s[5 + i]
+            for i in range(5):
+                ds[5 + i] -= (sp[_I_BS + i] + p * sp[_I_BS + 5 + i]) * kx
+        for i in range(5):
             eTPB += (s[5 + i] - s[i]) * (sp[_I_PB + i] + p * sp[_I_PB + 5 + i])
         # eq. (14): W' = -gamma_s phi e^T P B - sigma W, phi = [xi, 0, xi', 0]
         gs = sp[_I_GS]
@@ -564,6 +608,74 @@ class HoistProfile:
                 "duration": self.duration}
 
 
+@dataclass(frozen=True, eq=False)
+class GainSchedule:
+    """Scheduled gain ``K(l)`` tabulated on uniform rope-length nodes (``u = -K(l) x~``).
+
+    Linear interpolation between the nodes, held at the end values outside
+    ``[l_start, l_end]``; the compiled kernel and :meth:`__call__` evaluate the same
+    formula. Build from a function with :meth:`from_function`.
+
+    Parameters
+    ----------
+    l_start, l_end : float
+        First and last node [m], ``0 < l_start < l_end``.
+    K_table : array_like (n, 5)
+        ``K`` at the ``n`` nodes, ``2 <= n <= 257``.
+    """
+
+    l_start: float
+    l_end: float
+    K_table: np.ndarray = field(repr=False)
+
+    def __post_init__(self):
+        l0 = check_positive("l_start", self.l_start)
+        l1 = check_positive("l_end", self.l_end)
+        if not l1 > l0:
+            raise ValueError(f"l_end must be > l_start, got {l0!r}, {l1!r}")
+        K = np.array(self.K_table, dtype=float)
+        if K.ndim != 2 or K.shape[1] != 5 or not 2 <= K.shape[0] <= _MAX_NODES:
+            raise ValueError(f"K_table must have shape (n, 5) with 2 <= n <= {_MAX_NODES}, "
+                             f"got {K.shape}")
+        if not np.all(np.isfinite(K)):
+            raise ValueError("K_table has non-finite entries")
+        K.setflags(write=False)
+        object.__setattr__(self, "l_start", l0)
+        object.__setattr__(self, "l_end", l1)
+        object.__setattr__(self, "K_table", K)
+
+    @classmethod
+    def from_function(cls, K_of_l, l_bounds, n=129):
+        """Sample ``K_of_l(l)`` (5,) on ``n`` uniform nodes of ``l_bounds``."""
+        l0, l1 = (float(v) for v in l_bounds)
+        nodes = np.linspace(l0, l1, int(n))
+        return cls(l0, l1, np.stack([check_vector("K(l)", K_of_l(l), 5) for l in nodes]))
+
+    @property
+    def l_nodes(self):
+        return np.linspace(self.l_start, self.l_end, self.K_table.shape[0])
+
+    def __call__(self, l):
+        """``K(l)`` (5,) by the kernel's interpolation."""
+        n = self.K_table.shape[0]
+        kb = min(max((float(l) - self.l_start) / ((self.l_end - self.l_start) / (n - 1)), 0.0),
+                 n - 1.0)
+        j0 = int(math.floor(kb))
+        w = kb - j0
+        if w == 0.0:
+            return self.K_table[j0].copy()
+        return self.K_table[j0] + w * (self.K_table[j0 + 1] - self.K_table[j0])
+
+    def interpolation_error(self, K_of_l, n_check=1001):
+        """Largest ``|K_table(l) - K_of_l(l)|`` over ``n_check`` points, relative to max|K|."""
+        ls = np.linspace(self.l_start, self.l_end, n_check)
+        err = max(np.abs(self(l) - K_of_l(l)).max() for l in ls)
+        return float(err / np.abs(self.K_table).max())
+
+    def as_dict(self):
+        return {"l_start": self.l_start, "l_end": self.l_end, "n_nodes": len(self.K_table)}
+
+
 @dataclass(frozen=True)
 class MRACSetup:
     """Everything the compiled kernel needs for the MRAC law of eqs. (12)-(14).
@@ -581,6 +693,10 @@ class MRACSetup:
     sigma: float = 5e-5
     K: np.ndarray = field(default=None, repr=False)
     error_model: str = adaptive.DEFAULT_ERROR_MODEL
+    #: Scheduled gain: then ``A_terms`` hold the open loop (``K = 0``) and the kernel adds
+    #: ``-B(l) K(l)`` with ``B(l) = B_terms[0] + (1/l) B_terms[1]`` (see scheduled_mrac_setup).
+    schedule: GainSchedule | None = field(default=None, repr=False)
+    B_terms: np.ndarray | None = field(default=None, repr=False)
 
     def error_signal(self, x, x_m, l):
         """``e^T P B(l)`` of the law (14) from recorded states (the scalar that drives ``W_hat``).
@@ -599,6 +715,17 @@ class MRACSetup:
         return replace(self, gamma_s=self.gamma_s if gamma_s is None else check_positive(
             "gamma_s", gamma_s), sigma=self.sigma if sigma is None else check_nonnegative(
             "sigma", sigma))
+
+
+def _affine_split(params, K):
+    """``A_m = A_0 + l A_l + (1/l) A_p`` and ``B_ad = B_0 + (1/l) B_p`` for a constant ``K``."""
+    K_x, K_I = K[:4], K[4]
+    A11, B11 = adaptive.closed_loop_matrices(params, K_x, K_I, 1.0, 1.0)
+    A21, _ = adaptive.closed_loop_matrices(params, K_x, K_I, 2.0, 1.0)
+    A12, B12 = adaptive.closed_loop_matrices(params, K_x, K_I, 1.0, 2.0)
+    A_l, A_p = A21 - A11, A12 - A11
+    B_p = (B12 - B11)[:, 0]
+    return A11 - A_l - A_p, A_l, A_p, B11[:, 0] - B_p, B_p
 
 
 def mrac_setup(params, K, P, gamma_s=5.5e-5, sigma=5e-5, error_model=adaptive.DEFAULT_ERROR_MODEL):
@@ -623,13 +750,7 @@ def mrac_setup(params, K, P, gamma_s=5.5e-5, sigma=5e-5, error_model=adaptive.DE
     gamma_s = check_positive("gamma_s", gamma_s)
     sigma = check_nonnegative("sigma", sigma)
     K_x, K_I = K[:4], K[4]
-    A11, B11 = adaptive.closed_loop_matrices(params, K_x, K_I, 1.0, 1.0)
-    A21, _ = adaptive.closed_loop_matrices(params, K_x, K_I, 2.0, 1.0)
-    A12, B12 = adaptive.closed_loop_matrices(params, K_x, K_I, 1.0, 2.0)
-    A_l, A_p = A21 - A11, A12 - A11
-    A_0 = A11 - A_l - A_p
-    B_p = (B12 - B11)[:, 0]
-    B_0 = B11[:, 0] - B_p
+    A_0, A_l, A_p, B_0, B_p = _affine_split(params, K)
     l_chk = 0.37
     ref = adaptive.reference_model(params, K_x, K_I, l_chk)
     err = np.abs(A_0 + l_chk * A_l + A_p / l_chk - ref.A_m).max()
@@ -641,6 +762,39 @@ def mrac_setup(params, K, P, gamma_s=5.5e-5, sigma=5e-5, error_model=adaptive.DE
     PB_terms[1, :n_e] = P @ B_p[:n_e]
     return MRACSetup(np.stack([A_0, A_l, A_p]), PB_terms, P.copy(), gamma_s, sigma, K.copy(),
                      error_model)
+
+
+def scheduled_mrac_setup(params, schedule, P, gamma_s=5.5e-5, sigma=5e-5,
+                         error_model=adaptive.DEFAULT_ERROR_MODEL):
+    """:class:`MRACSetup` for a scheduled gain: reference model ``A_m(l) = A(l) - B(l) K(l)``.
+
+    ``A_terms`` is the exact ``(l, 1/l)`` split of the open loop (``K = 0``, with the
+    integrator row), ``B_terms`` that of ``B_ad``; the kernel subtracts ``B(l) K(l) x_m``
+    with the schedule's interpolated ``K(l)``. ``P`` (eq. 15) must be common to ``A_m(l)``
+    on the rope range (e.g. :func:`jibcrane_core.scheduled.scheduled_lyapunov_P`).
+    """
+    if not isinstance(schedule, GainSchedule):
+        raise ValueError("schedule must be a GainSchedule")
+    n_e = adaptive.error_dimension(error_model)
+    P = np.asarray(P, dtype=float)
+    if P.shape != (n_e, n_e):
+        raise ValueError(f"P must be {n_e}x{n_e} for error_model={error_model!r}, got {P.shape}")
+    if np.linalg.eigvalsh(0.5 * (P + P.T))[0] <= 0:
+        raise ValueError("P must be positive definite (eq. 15)")
+    A_0, A_l, A_p, B_0, B_p = _affine_split(params, np.zeros(5))
+    l_chk = 0.37
+    K_chk = schedule(l_chk)
+    ref = adaptive.reference_model(params, K_chk[:4], K_chk[4], l_chk)
+    B_chk = B_0 + B_p / l_chk
+    err = np.abs(A_0 + l_chk * A_l + A_p / l_chk - np.outer(B_chk, K_chk) - ref.A_m).max()
+    if err > 1e-9 * (1 + np.abs(ref.A_m).max()):
+        raise RuntimeError(f"scheduled reference model mismatch {err}")
+    PB_terms = np.zeros((2, 5))
+    PB_terms[0, :n_e] = P @ B_0[:n_e]
+    PB_terms[1, :n_e] = P @ B_p[:n_e]
+    return MRACSetup(np.stack([A_0, A_l, A_p]), PB_terms, P.copy(),
+                     check_positive("gamma_s", gamma_s), check_nonnegative("sigma", sigma),
+                     None, error_model, schedule, np.stack([B_0, B_p]))
 
 
 @dataclass(frozen=True)
@@ -666,6 +820,9 @@ class Scenario:
     x0 : array_like (5,) or None
         Initial ``x~`` (default: at rest at the origin); the reference model starts equal
         to it and ``W_hat(0) = 0``.
+    schedule : GainSchedule or None
+        Scheduled gain ``u = -K(l(t)) x~`` (then ``K`` is not used by the kernel; an MRAC
+        must be built for the same schedule by :func:`scheduled_mrac_setup`).
     """
 
     K: np.ndarray
@@ -678,6 +835,7 @@ class Scenario:
     u_max: float | None = None
     v_eps: float = 1e-3
     x0: np.ndarray | None = None
+    schedule: GainSchedule | None = None
 
     def __post_init__(self):
         K = check_vector("K", self.K, 5)
@@ -689,9 +847,14 @@ class Scenario:
             raise ValueError("friction_params must be a FrictionParameters")
         if not isinstance(self.profile, HoistProfile):
             raise ValueError("profile must be a HoistProfile")
+        if self.schedule is not None and not isinstance(self.schedule, GainSchedule):
+            raise ValueError("schedule must be a GainSchedule or None")
         if self.mrac is not None:
             if not isinstance(self.mrac, MRACSetup):
                 raise ValueError("mrac must be an MRACSetup (see mrac_setup) or None")
+            if self.mrac.schedule is not self.schedule:
+                raise ValueError("mrac was built for another gain schedule than the scenario's "
+                                 "(constant K: mrac_setup; K(l): scheduled_mrac_setup)")
             if self.mrac.K is not None and not np.allclose(self.mrac.K, K, rtol=0, atol=0):
                 raise ValueError("mrac was built for another gain K than the scenario's K")
         if self.u_max is not None:
@@ -721,6 +884,15 @@ class Scenario:
             sp[_I_SIG] = self.mrac.sigma
             sp[_I_AM:_I_AM + 75] = self.mrac.A_terms.reshape(-1)
             sp[_I_PB:_I_PB + 10] = self.mrac.PB_terms.reshape(-1)
+        if self.schedule is not None:
+            tab = self.schedule.K_table
+            sp = np.concatenate([sp, np.zeros(_N_PAR_SCHED - _N_PAR)])
+            sp[_I_SCHED] = 1.0
+            sp[_I_SCH_L:_I_SCH_L + 3] = (self.schedule.l_start, (self.schedule.l_end
+                                         - self.schedule.l_start) / (len(tab) - 1), len(tab))
+            sp[_I_KTAB:_I_KTAB + tab.size] = tab.reshape(-1)
+            if self.mrac is not None:
+                sp[_I_BS:_I_BS + 10] = self.mrac.B_terms.reshape(-1)
         return sp
 
     def initial_state(self):
@@ -739,20 +911,24 @@ class Scenario:
                 "gamma_s": None if self.mrac is None else self.mrac.gamma_s,
                 "sigma": None if self.mrac is None else self.mrac.sigma,
                 "error_model": None if self.mrac is None else self.mrac.error_model,
-                "u_max": self.u_max}
+                "u_max": self.u_max,
+                "schedule": None if self.schedule is None else self.schedule.as_dict()}
 
 
 def closed_loop_is_stable(params, K, profile, n_l=7):
     """Whether ``A(l) - B(l) K`` is Hurwitz at ``n_l`` frozen lengths spanning the profile.
 
     Returns ``(stable, worst_real_part, l_worst)``. A necessary check only (frozen l).
+    ``K`` may be a :class:`GainSchedule` (then ``K(l)`` at each length).
     """
-    K = np.asarray(K, dtype=float).reshape(1, 5)
+    sched = K if isinstance(K, GainSchedule) else None
+    K = None if sched else np.asarray(K, dtype=float).reshape(1, 5)
     worst, l_worst = -np.inf, None
     for l in np.linspace(min(profile.l_start, profile.l_end),
                          max(profile.l_start, profile.l_end), n_l):
         A, B, _, _ = augmented_state_space(params, (l, 0.0, 0.0))
-        re = np.linalg.eigvals(A - B @ K).real.max()
+        Kl = sched(l).reshape(1, 5) if sched else K
+        re = np.linalg.eigvals(A - B @ Kl).real.max()
         if re > worst:
             worst, l_worst = re, l
     return bool(worst < 0.0), float(worst), l_worst
@@ -845,7 +1021,9 @@ def _prepare(params, scenarios, box, t_final, x_limit, gamma_limit):
         if not isinstance(sc, Scenario):
             raise ValueError(f"scenarios[{i}] must be a Scenario, got {type(sc).__name__}")
         sc.profile.check_in_box(box)
-    sp = np.stack([sc.pack(params, x_limit, gamma_limit) for sc in scenarios])
+    packed = [sc.pack(params, x_limit, gamma_limit) for sc in scenarios]
+    n = max(p.size for p in packed)
+    sp = np.stack([np.concatenate([p, np.zeros(n - p.size)]) for p in packed])
     x0 = np.stack([sc.initial_state() for sc in scenarios])
     return sp, x0
 
@@ -891,10 +1069,13 @@ def simulate(params, scenario, t_final=30.0, *, h=1e-3, dt_out=0.01, box=None,
     n_steps, rec_every, n_rec, t = _grid(t_final, h, dt_out)
     sp, x0 = _prepare(params, [scenario], box, t_final, x_limit, gamma_limit)
     if check_gain:
-        stable, worst, l_worst = closed_loop_is_stable(params, scenario.K, scenario.profile)
+        stable, worst, l_worst = closed_loop_is_stable(
+            params, scenario.K if scenario.schedule is None else scenario.schedule,
+            scenario.profile)
         if not stable:
             raise UnstableGainError(
-                f"K={np.round(scenario.K, 6).tolist()} does not stabilise the linear closed "
+                f"K={np.round(scenario.K, 6).tolist() if scenario.schedule is None else 'K(l)'}"
+                f" does not stabilise the linear closed "
                 f"loop at l={l_worst:.3g} (max real part {worst:.4g})")
     rec = np.zeros((1, len(CHANNELS), n_rec))
     diag = np.zeros((1, 5))
@@ -940,9 +1121,10 @@ def simulate_batch(params, scenarios, t_final=30.0, *, h=1e-3, dt_out=0.01, box=
     if check_gain:
         cache = {}
         for b, sc in enumerate(scenarios):
-            key = (tuple(sc.K), sc.profile.l_start, sc.profile.l_end)
+            key = (tuple(sc.K), id(sc.schedule), sc.profile.l_start, sc.profile.l_end)
             if key not in cache:
-                cache[key] = closed_loop_is_stable(params, sc.K, sc.profile)[0]
+                cache[key] = closed_loop_is_stable(
+                    params, sc.K if sc.schedule is None else sc.schedule, sc.profile)[0]
             if not cache[key]:
                 run[b] = False
                 diag[b, 0] = 3
