@@ -52,7 +52,7 @@ from .validation import check_choice, check_count, check_positive
 
 __all__ = ["SCHEDULES", "DESIGN_LABELS", "check_designs", "ScheduledLQResult",
            "scheduled_lq_gain", "scheduled_lmi_blocks", "frozen_lqr_schedule",
-           "gap_closed", "N_DESIGN_NODES", "N_CERTIFY_INTERVALS"]
+           "gap_closed", "scheduled_lyapunov_P", "pointwise_lyapunov_P", "N_DESIGN_NODES", "N_CERTIFY_INTERVALS"]
 
 #: The scheduled designs this module solves.
 SCHEDULES = ("common", "pdlf")
@@ -62,6 +62,9 @@ N_DESIGN_NODES = 5
 #: Intervals of the dense ``l`` grid on which every design is certified.
 N_CERTIFY_INTERVALS = 200
 _MAX_REFINE = 3
+_MAX_RECOORD = 2
+#: Tolerances of the last retry (a decade looser; the certificate still demands 10x them).
+_RETRY_TOLERANCES = {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7}
 
 
 def check_designs(name, value):
@@ -366,7 +369,8 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
         l_nodes = np.linspace(l_lo, l_hi, n_nodes)
     l_cert = np.linspace(l_lo, l_hi, n_certify + 1) if l_hi > l_lo else np.array([l_lo])
     attempts = []
-    for n_pass in range(_MAX_REFINE + 1):
+    n_recoord = 0
+    for n_pass in range(_MAX_REFINE + _MAX_RECOORD + 1):
         t0 = time.perf_counter()
         prog, checks, W = _program(co, q, r, margin, l_nodes, box, schedule, frozen)
         Wn = W / np.trace(W)
@@ -379,7 +383,26 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
                "iterations": iters, "time_s": t_setup + t_solve}
         attempts.append(rec)
         if status != "optimal":
-            break
+            # Retry in coordinates from this point's X11 at the mid length when it is > 0
+            # (Theorem 1's policy), at most _MAX_RECOORD times.
+            X_mid = None
+            if x is not None and n_recoord < _MAX_RECOORD:
+                l_mid = 0.5 * (l_lo + l_hi)
+                Xh = prog.value("X110", x) + (l_mid * prog.value("X111", x)
+                                              if "X111" in prog.vars else 0.0)
+                if np.all(np.isfinite(Xh)) and np.linalg.eigvalsh(0.5 * (Xh + Xh.T))[0] > 0:
+                    X_mid = co.T1 @ Xh @ co.T1.T
+            if X_mid is None:
+                break
+            n_recoord += 1
+            if n_recoord == _MAX_RECOORD:  # last retry: also the looser tolerances
+                settings = {**settings, **_RETRY_TOLERANCES}
+                certify_tol = max(margin / 10.0, 10.0 * max(settings["tol_feas"],
+                                                            settings["tol_gap_abs"]))
+            co = _coordinates(params, box, np.linalg.inv(0.5 * (X_mid + X_mid.T)),
+                              f"own point after pass {n_pass + 1}")
+            co.affine = descriptor_affine_terms(params)
+            continue
         t1 = time.perf_counter()
         try:
             scaled = certify_lmis({n: prog.evaluate(E, x) for n, E, _ in checks},
@@ -400,7 +423,7 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
         rec["interval_margin_min"] = min((m for m, _, _ in intervals.values()), default=None)
         if failed:
             rec["status"] = f"optimal but not certified between the nodes: {failed}"
-            if schedule == "common" or n_pass == _MAX_REFINE:
+            if schedule == "common" or len(l_nodes) >= n_nodes + _MAX_REFINE:
                 break
             l_nodes = np.unique(np.concatenate([l_nodes, [lw for _, _, lw in failed]]))
             continue
@@ -445,3 +468,65 @@ def gap_closed(bound, theorem1_bound, lqr_limit):
     """Fraction of the gap ``theorem1_bound - lqr_limit`` that ``bound`` closes."""
     gap = theorem1_bound - lqr_limit
     return float((theorem1_bound - bound) / gap) if gap > 0 else float("nan")
+
+
+def scheduled_lyapunov_P(params, K_of_l, l_bounds, error_model="paper", n_nodes=9,
+                         n_check=201):
+    """Common ``P`` of eq. (15) for the scheduled reference model ``A_m(l) = A_s - B_s K_x(l)``.
+
+    ``A_m(l)`` is no longer affine in ``(l, 1/l)`` for a rational ``K(l)``, so the LMI of
+    :func:`jibcrane_core.adaptive.lyapunov_P` (``A_m^T P + P A_m <= -I``, min ``trace P``)
+    is imposed on ``n_nodes`` lengths and checked with numpy on ``n_check`` (a grid check,
+    not a proof; the MRAC only needs a ``P`` for its law).
+
+    Returns
+    -------
+    P : ndarray
+    info : dict
+        Solver record and ``grid_margin`` (smallest ``-lambda_max(A_m^T P + P A_m)``).
+
+    Raises
+    ------
+    LMICertificationError
+        ``A_m^T P + P A_m`` is not negative definite at some grid point.
+    """
+    from .adaptive import _min_trace_common_P, error_dimension, error_matrices
+
+    n = error_dimension(error_model)
+    l_lo, l_hi = (float(v) for v in l_bounds)
+
+    def A_m(l):
+        K = K_of_l(l)
+        return error_matrices(params, K[:4], K[4], l, None, error_model)[0]
+
+    P, info = _min_trace_common_P([A_m(l) for l in np.linspace(l_lo, l_hi, n_nodes)],
+                                  np.eye(n), np.ones(n))
+    P = 0.5 * (P + P.T)
+    blocks = {f"eq15[l={l:.6g}]": A_m(l).T @ P + P @ A_m(l)
+              for l in np.linspace(l_lo, l_hi, n_check)}
+    blocks["P"] = P
+    margins = certify_lmis(blocks, {k: (1 if k == "P" else -1) for k in blocks}, tol=0.0,
+                           status=info.get("status", "optimal"),
+                           context="eq. (15) for the scheduled gain (grid)")
+    info = dict(info, grid_margin=float(min(v for k, v in margins.items() if k != "P")),
+                n_nodes=n_nodes, n_check=n_check)
+    return P, info
+
+
+def pointwise_lyapunov_P(params, K_of_l, error_model="paper"):
+    """``l -> P(l)`` solving eq. (15) at each frozen ``l``: ``A_m(l)^T P + P A_m(l) = -I``.
+
+    The normalisation of :func:`jibcrane_core.adaptive.lyapunov_P` (``Q = I``) applied
+    length by length, for a scheduled gain whose ``A_m(l)`` has no common ``P``.
+    """
+    from .adaptive import error_matrices
+
+    def P_of_l(l):
+        K = K_of_l(l)
+        A_m = error_matrices(params, K[:4], K[4], l, None, error_model)[0]
+        if np.linalg.eigvals(A_m).real.max() >= 0:
+            raise ValueError(f"gain: A_m is not Hurwitz at l={l:.4g}; eq. (15) has no P")
+        P = scipy.linalg.solve_continuous_lyapunov(A_m.T, -np.eye(A_m.shape[0]))
+        return 0.5 * (P + P.T)
+
+    return P_of_l

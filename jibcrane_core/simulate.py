@@ -131,7 +131,8 @@ _I_SCH_L = 116  # 3: l of the first node, node spacing, number of nodes
 _I_BS = 119  # 2 x 5: B(l) = B0 + (1/l) B_p of the reference model (scheduled MRAC)
 _I_KTAB = 129  # 5 x _MAX_NODES: K at the nodes, node-major
 _MAX_NODES = 257
-_N_PAR_SCHED = _I_KTAB + 5 * _MAX_NODES
+_I_PBTAB = _I_KTAB + 5 * _MAX_NODES  # 5 x _MAX_NODES: P(l) B(l) at the nodes (scheduled MRAC)
+_N_PAR_SCHED = _I_PBTAB + 5 * _MAX_NODES
 
 
 def check_plant(name, value):
@@ -303,7 +304,12 @@ def _rhs(t, s, sp, mode, ds):
             for i in range(5):
                 ds[5 + i] -= (sp[_I_BS + i] + p * sp[_I_BS + 5 + i]) * kx
         for i in range(5):
-            eTPB += (s[5 + i] - s[i]) * (sp[_I_PB + i] + p * sp[_I_PB + 5 + i])
+            if sched:  # P(l) B(l) tabulated on the gain's nodes
+                b0 = sp[_I_PBTAB + 5 * j0 + i]
+                pbi = b0 if w == 0.0 else b0 + w * (sp[_I_PBTAB + 5 * (j0 + 1) + i] - b0)
+                eTPB += (s[5 + i] - s[i]) * pbi
+            else:
+                eTPB += (s[5 + i] - s[i]) * (sp[_I_PB + i] + p * sp[_I_PB + 5 + i])
         # eq. (14): W' = -gamma_s phi e^T P B - sigma W, phi = [xi, 0, xi', 0]
         gs = sp[_I_GS]
         sig = sp[_I_SIG]
@@ -697,6 +703,8 @@ class MRACSetup:
     #: ``-B(l) K(l)`` with ``B(l) = B_terms[0] + (1/l) B_terms[1]`` (see scheduled_mrac_setup).
     schedule: GainSchedule | None = field(default=None, repr=False)
     B_terms: np.ndarray | None = field(default=None, repr=False)
+    #: Scheduled gain: ``P(l) B(l)`` at the schedule's nodes (interpolated like ``K(l)``).
+    PB_table: np.ndarray | None = field(default=None, repr=False)
 
     def error_signal(self, x, x_m, l):
         """``e^T P B(l)`` of the law (14) from recorded states (the scalar that drives ``W_hat``).
@@ -706,7 +714,12 @@ class MRACSetup:
         enter (the 5th entry of ``P B`` is 0).
         """
         l = np.asarray(l, dtype=float)
-        PB = self.PB_terms[0][:, None] + np.multiply.outer(self.PB_terms[1], 1.0 / np.ravel(l))
+        if self.PB_table is not None:  # scheduled: the kernel's interpolation in l
+            nodes = self.schedule.l_nodes
+            PB = np.stack([np.interp(np.ravel(l), nodes, c) for c in self.PB_table.T])
+        else:
+            PB = self.PB_terms[0][:, None] + np.multiply.outer(self.PB_terms[1],
+                                                               1.0 / np.ravel(l))
         e = (np.asarray(x_m, dtype=float) - np.asarray(x, dtype=float)).reshape(5, -1)
         return np.sum(e * PB, axis=0).reshape(np.shape(x)[1:])
 
@@ -770,18 +783,26 @@ def scheduled_mrac_setup(params, schedule, P, gamma_s=5.5e-5, sigma=5e-5,
 
     ``A_terms`` is the exact ``(l, 1/l)`` split of the open loop (``K = 0``, with the
     integrator row), ``B_terms`` that of ``B_ad``; the kernel subtracts ``B(l) K(l) x_m``
-    with the schedule's interpolated ``K(l)``. ``P`` (eq. 15) must be common to ``A_m(l)``
-    on the rope range (e.g. :func:`jibcrane_core.scheduled.scheduled_lyapunov_P`).
+    with the schedule's interpolated ``K(l)``. ``P`` of eq. (15) is a matrix common to
+    ``A_m(l)`` on the rope range (e.g. :func:`jibcrane_core.scheduled.scheduled_lyapunov_P`)
+    or a function ``l -> P(l)``; the law uses ``P(l) B(l)`` tabulated on the schedule's
+    nodes and interpolated like ``K(l)``.
     """
     if not isinstance(schedule, GainSchedule):
         raise ValueError("schedule must be a GainSchedule")
     n_e = adaptive.error_dimension(error_model)
-    P = np.asarray(P, dtype=float)
-    if P.shape != (n_e, n_e):
-        raise ValueError(f"P must be {n_e}x{n_e} for error_model={error_model!r}, got {P.shape}")
-    if np.linalg.eigvalsh(0.5 * (P + P.T))[0] <= 0:
-        raise ValueError("P must be positive definite (eq. 15)")
+    P_of_l = P if callable(P) else (lambda l, P=np.asarray(P, dtype=float): P)
     A_0, A_l, A_p, B_0, B_p = _affine_split(params, np.zeros(5))
+    PB_table = np.zeros((len(schedule.K_table), 5))
+    for j, l in enumerate(schedule.l_nodes):
+        Pl = np.asarray(P_of_l(l), dtype=float)
+        if Pl.shape != (n_e, n_e):
+            raise ValueError(f"P must be {n_e}x{n_e} for error_model={error_model!r}, "
+                             f"got {Pl.shape}")
+        if np.linalg.eigvalsh(0.5 * (Pl + Pl.T))[0] <= 0:
+            raise ValueError(f"P must be positive definite (eq. 15), not at l={l:.4g}")
+        PB_table[j, :n_e] = Pl @ (B_0 + B_p / l)[:n_e]
+    P = np.asarray(P_of_l(0.5 * (schedule.l_start + schedule.l_end)), dtype=float)
     l_chk = 0.37
     K_chk = schedule(l_chk)
     ref = adaptive.reference_model(params, K_chk[:4], K_chk[4], l_chk)
@@ -794,7 +815,7 @@ def scheduled_mrac_setup(params, schedule, P, gamma_s=5.5e-5, sigma=5e-5,
     PB_terms[1, :n_e] = P @ B_p[:n_e]
     return MRACSetup(np.stack([A_0, A_l, A_p]), PB_terms, P.copy(),
                      check_positive("gamma_s", gamma_s), check_nonnegative("sigma", sigma),
-                     None, error_model, schedule, np.stack([B_0, B_p]))
+                     None, error_model, schedule, np.stack([B_0, B_p]), PB_table)
 
 
 @dataclass(frozen=True)
@@ -893,6 +914,7 @@ class Scenario:
             sp[_I_KTAB:_I_KTAB + tab.size] = tab.reshape(-1)
             if self.mrac is not None:
                 sp[_I_BS:_I_BS + 10] = self.mrac.B_terms.reshape(-1)
+                sp[_I_PBTAB:_I_PBTAB + tab.size] = self.mrac.PB_table.reshape(-1)
         return sp
 
     def initial_state(self):

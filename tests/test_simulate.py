@@ -291,3 +291,133 @@ def test_error_signal_is_the_kernels_e_T_P_B(params, mrac_ingredients, mrac_pape
         ds, aux = closed_loop_rhs(params, sc, rng.uniform(0, 6), s)
         eTPB = -(ds[10] + 0.03 * s[10]) / (0.7 * s[0])
         assert_allclose(setup.error_signal(s[:5], s[5:10], aux["l"]), eTPB, rtol=1e-9)
+
+
+# ---------------------------------------------------------------- scheduled gain K(l(t))
+def _affine_schedule(K, n=65):
+    """K(l) = K (1 + 2 (l - 0.4)) : affine in l, exact under linear interpolation."""
+    from jibcrane_core.simulate import GainSchedule
+
+    fn = lambda l: K * (1.0 + 2.0 * (l - 0.4))  # noqa: E731
+    return fn, GainSchedule.from_function(fn, (0.1, 0.7), n)
+
+
+def test_constant_gain_packs_the_unchanged_layout(params, mrac_ingredients):
+    from jibcrane_core import simulate as sim
+
+    K, setup = mrac_ingredients
+    sp = Scenario(K, mrac=setup).pack(params)
+    assert sp.size == sim._N_PAR  # no scheduled entries for a constant gain
+    assert_allclose(sp[:5], K, rtol=0, atol=0)
+
+
+def test_constant_schedule_reproduces_the_constant_gain_run(params, mrac_ingredients):
+    from jibcrane_core.simulate import GainSchedule
+
+    K, _ = mrac_ingredients
+    sched = GainSchedule(0.1, 0.7, np.tile(K, (9, 1)))
+    for friction in ("none", "tanh"):
+        a = simulate(params, Scenario(K, friction=friction), 10.0)
+        b = simulate(params, Scenario(K, friction=friction, schedule=sched), 10.0)
+        # same gain, only the summation order of -K x differs (a few ulp)
+        assert_allclose(b.data, a.data, rtol=1e-9, atol=1e-12)
+
+
+def test_scheduled_gain_in_the_kernel_is_K_of_l_times_x(params, mrac_ingredients, rng):
+    K, _ = mrac_ingredients
+    fn, sched = _affine_schedule(K)
+    sc = Scenario(K, r=0.4, friction="none", schedule=sched)
+    for _ in range(6):
+        s = rng.normal(size=14) * 0.2
+        s[5:] = 0.0
+        t = rng.uniform(0, 6)
+        _, aux = closed_loop_rhs(params, sc, t, s)
+        assert_allclose(aux["u"], -fn(aux["l"]) @ s[:5], rtol=1e-12, atol=1e-14)
+        assert_allclose(sched(aux["l"]), fn(aux["l"]), rtol=1e-13)
+    assert sched.interpolation_error(fn) < 1e-13
+    # held at the end values outside the table
+    assert_allclose(sched(0.05), fn(0.1), rtol=1e-13)
+    assert_allclose(sched(0.9), fn(0.7), rtol=1e-13)
+
+
+def test_scheduled_linear_run_matches_frozen_matrix_exponential(params, mrac_ingredients):
+    """Constant rope: the scheduled loop is the LTI loop with K(l0) (closed form)."""
+    K, _ = mrac_ingredients
+    fn, sched = _affine_schedule(K)
+    l, r = 0.55, 0.3
+    x0 = np.array([0.05, 0.02, -0.1, 0.0, 0.01])
+    sc = Scenario(K, r=r, plant="linear", friction="none", profile=HoistProfile.constant(l),
+                  x0=x0, schedule=sched)
+    res = simulate(params, sc, 6.0, h=1e-3, dt_out=0.05)
+    A, B, B_r, _ = augmented_state_space(params, (l, 0.0, 0.0))
+    M = np.zeros((6, 6))
+    M[:5, :5] = A - B @ fn(l)[None]
+    M[:5, 5] = B_r[:, 0] * r
+    exact = np.array([(scipy.linalg.expm(M * t) @ np.r_[x0, 1.0])[:5] for t in res.t])
+    sim_x = np.stack([res[c] for c in ("xi", "gamma", "xi_d", "gamma_d", "z")], axis=1)
+    assert_allclose(sim_x, exact, rtol=0, atol=1e-6)
+
+
+def test_scheduled_mrac_reference_model_and_law(params, mrac_ingredients, rng):
+    from jibcrane_core.simulate import scheduled_mrac_setup
+
+    K, _ = mrac_ingredients
+    fn, sched = _affine_schedule(K, n=257)
+
+    def P_of_l(l):
+        A_m4 = adaptive.error_matrices(params, fn(l)[:4], fn(l)[4], l)[0]
+        return scipy.linalg.solve_continuous_lyapunov(A_m4.T, -np.eye(4))
+
+    setup = scheduled_mrac_setup(params, sched, P_of_l, 0.7, 0.03)
+    sc = Scenario(K, r=0.4, friction="none", mrac=setup, schedule=sched)
+    for _ in range(5):
+        s = rng.normal(size=14) * 0.2
+        ds, aux = closed_loop_rhs(params, sc, rng.uniform(0, 6), s)
+        l = aux["l"]
+        ref = adaptive.reference_model(params, fn(l)[:4], fn(l)[4], l)
+        x_s, x_m, W = s[:5], s[5:10], s[10:]
+        phi = adaptive.basis_phi(x_s)
+        assert_allclose(ds[5:10], adaptive.reference_model_rhs(ref, x_m, 0.4), rtol=1e-10,
+                        atol=1e-12)
+        # P(l) B(l) is interpolated on 257 nodes: error O(dl^2 |(PB)''|) / 8, measured
+        # below 2e-4 of |PB| (it curves like 1/l near l = 0.1)
+        PB = P_of_l(l) @ ref.B_ad[:4, 0]
+        rate = adaptive.adaptive_law_rate(W, phi, (x_m - x_s)[:4], PB, 0.7, 0.03)
+        e_PB = setup.error_signal(x_s[:, None], x_m[:, None], l)[0]
+        assert_allclose(e_PB, (x_m - x_s)[:4] @ PB, rtol=0,
+                        atol=1e-3 * np.abs(x_m - x_s).sum() * np.abs(PB).max())
+        # the kernel's law is eq. (14) with the same interpolated e^T P(l) B(l)
+        rate_k = adaptive.sigma_modification_rate(W, phi, e_PB, 0.7, 0.03)
+        assert_allclose(ds[10:], rate_k, rtol=1e-10, atol=1e-15)
+        assert_allclose(ds[10:], rate, rtol=0, atol=2e-3 * np.abs(rate).max() + 1e-15)
+    # an MRAC built for another gain is refused
+    with pytest.raises(ValueError, match="another gain schedule"):
+        Scenario(K, mrac=setup)
+    with pytest.raises(ValueError, match="another gain schedule"):
+        Scenario(K, mrac=mrac_ingredients[1], schedule=sched)
+
+
+def test_gain_schedule_rejects_bad_tables():
+    from jibcrane_core.simulate import GainSchedule
+
+    with pytest.raises(ValueError, match="K_table must have shape"):
+        GainSchedule(0.1, 0.7, np.zeros((1, 5)))
+    with pytest.raises(ValueError, match="K_table must have shape"):
+        GainSchedule(0.1, 0.7, np.zeros((3, 4)))
+    with pytest.raises(ValueError, match="l_end must be > l_start"):
+        GainSchedule(0.7, 0.1, np.zeros((3, 5)))
+    with pytest.raises(ValueError, match="non-finite"):
+        GainSchedule(0.1, 0.7, np.full((3, 5), np.nan))
+    with pytest.raises(ValueError, match="schedule must be a GainSchedule"):
+        Scenario(np.ones(5), schedule=np.ones((3, 5)))
+
+
+def test_unstable_schedule_is_refused_before_integrating(params, mrac_ingredients):
+    from jibcrane_core.simulate import GainSchedule
+
+    K, _ = mrac_ingredients
+    sched = GainSchedule(0.1, 0.7, np.stack([K, -K]))  # unstable near l = 0.7
+    with pytest.raises(UnstableGainError, match="K\\(l\\)"):
+        simulate(params, Scenario(K, schedule=sched), 5.0)
+    batch = simulate_batch(params, [Scenario(K), Scenario(K, schedule=sched)], 2.0)
+    assert batch.status_names == ["ok", "unstable_gain"]

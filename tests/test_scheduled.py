@@ -1,0 +1,175 @@
+"""Gain-scheduled robust LQ (jibcrane_core.scheduled): oracle = control.lqr at a frozen point,
+containment of Theorem 1's feasible set (bound not above), stability on a dense (l, l', l'')
+grid and in an LTV run at the box limits, the numpy certificate, bad input, and chapter 8's
+parameter validation through papermill."""
+
+import control
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from jibcrane_core import lmi, scheduled as sc
+from jibcrane_core.model import CraneParameters, UncertaintyBox, augmented_state_space
+
+CASES = {
+    "default": (CraneParameters(), UncertaintyBox(), lmi.PAPER_Q_DIAG, 1.0),
+    "other plant": (CraneParameters(5.0, 2.0, 40.0), UncertaintyBox((0.2, 0.9)),
+                    lmi.PAPER_Q_DIAG, 1.0),
+    "other weights": (CraneParameters(), UncertaintyBox((0.1, 0.7), (-0.1, 0.1), (-1.0, 1.0)),
+                      (10.0, 50.0, 1.0, 1.0, 30.0, 0.0, 0.0), 0.2),
+}
+
+
+@pytest.fixture(scope="module", params=list(CASES))
+def designs(request):
+    params, box, q, R = CASES[request.param]
+    th1 = lmi.robust_lq_gain(params, box, q, R)
+    return params, box, q, R, th1, {s: sc.scheduled_lq_gain(params, box, q, R, s, theorem1=th1)
+                                    for s in sc.SCHEDULES}
+
+
+def test_bound_not_above_theorem1_and_not_below_frozen_lqr(designs):
+    params, box, q, R, th1, res = designs
+    _, J_lqr = sc.frozen_lqr_schedule(params, np.linspace(*box.l_bounds, 25), q, R)
+    for name, r in res.items():
+        # Theorem 1's point is feasible for both (X_d1 = 0, Y1 = 0); the margin is the
+        # same, so only the solver tolerance (1e-8 relative) separates the optima.
+        assert r.cost_bound <= th1.cost_bound * (1 + 1e-6), name
+        # No gain beats the frozen Riccati cost at any frozen point of the box.
+        assert r.cost_bound >= J_lqr.max() * (1 - 1e-9), name
+    # The parameter-dependent X contains the common-X design (X_d1 = 0).
+    assert res["pdlf"].cost_bound <= res["common"].cost_bound * (1 + 1e-6)
+
+
+def test_certified_margins_recomputed_from_the_returned_point(designs):
+    params, box, q, R, _, res = designs
+    for name, r in res.items():
+        assert r.info.lmi_margin < 0, name
+        point = (r.X11, r.X21, r.X22, r.Y, r.Z)
+        blocks, signs = sc.scheduled_lmi_blocks(params, box, q, R, point, r.l_nodes, name)
+        margins = lmi.lmi_margins(blocks, signs)
+        for key, m in margins.items():
+            assert_allclose(m, r.info.margins[key], rtol=1e-9, atol=0)
+        intervals = [k for k in r.info.margins if k.startswith("interval")]
+        assert len(intervals) == len(sc._rates_corners(box))
+        assert min(r.info.margins[k] for k in intervals) > 0
+        assert_allclose(r.cost_bound, np.trace(r.Z), rtol=1e-12)
+        # K(l) = Y(l) X11(l)^-1 at an interior l
+        l = np.mean(box.l_bounds)
+        assert_allclose(r.K(l) @ r.X11_at(l), r.Y[0] + l * r.Y[1], rtol=1e-9, atol=1e-12)
+
+
+def test_stable_on_dense_grid_and_in_ltv_run(designs):
+    params, box, q, R, _, res = designs
+    grid = box.grid(12)  # 12^3 frozen points (l, l', l'')
+    for name, r in res.items():
+        worst = max(lmi.closed_loop_poles(params, [th], r.K(th[0])).real.max() for th in grid)
+        assert worst < 0, (name, worst)
+        # LTV at the box limits (bang-bang l''): V(l(t)) = x^T X11(l)^-1 x must not grow
+        # and the state decays.
+        t, x = lmi.ltv_closed_loop_response(params, r.K, box, [0.1, 0.05, 0.0, 0.0, 0.0],
+                                            20.0, n_out=800)
+        l_t = lmi.rope_sweep_profile(box, t)[0]
+        V = np.array([xi @ np.linalg.solve(r.X11_at(l), xi) for xi, l in zip(x, l_t)])
+        assert np.all(np.diff(V) <= 1e-9 * V[0]), name
+        assert V[-1] < 0.2 * V[0], name
+
+
+def test_frozen_point_equals_control_lqr():
+    """At l' = l'' = 0 and a frozen l the scheduled design is the Riccati LQR."""
+    for params, l, q, R in [(CraneParameters(), 0.1, lmi.PAPER_Q_DIAG, 1.0),
+                            (CraneParameters(), 0.55, lmi.PAPER_Q_DIAG, 1.0),
+                            (CraneParameters(5.0, 2.0, 40.0), 0.4,
+                             (10.0, 50.0, 1.0, 1.0, 30.0, 0.0, 0.0), 0.2)]:
+        A, B, _, _ = augmented_state_space(params, (l, 0.0, 0.0))
+        K_lqr, P_lqr, _ = control.lqr(A, B, np.diag(q[:5]), R)
+        K_lqr = np.ravel(K_lqr)
+        for s in sc.SCHEDULES:
+            r = sc.scheduled_lq_gain(params, UncertaintyBox.frozen(l), q, R, s)
+            # 1 % of the largest gain, as Theorem 1's oracle test; bound within 1 %.
+            assert_allclose(r.K(l), K_lqr, rtol=0, atol=1e-2 * np.abs(K_lqr).max())
+            assert_allclose(r.cost_bound, np.trace(P_lqr), rtol=1e-2)
+            assert r.cost_bound >= np.trace(P_lqr) * (1 - 1e-6)
+
+
+def test_rate_box_shrinks_the_bound_monotonically():
+    params = CraneParameters()
+    prev = np.inf
+    for s in (1.0, 0.5, 0.0):
+        box = UncertaintyBox((0.1, 0.7), (-0.2609 * s, 0.2609 * s), (-2.0218 * s, 2.0218 * s))
+        b = sc.scheduled_lq_gain(params, box, schedule="pdlf").cost_bound
+        # a smaller box has a larger feasible set: the bound cannot rise (solver tolerance)
+        assert b <= prev * (1 + 1e-6)
+        prev = b
+
+
+def test_scheduled_lyapunov_P_is_common_on_the_grid():
+    params, box = CraneParameters(), UncertaintyBox()
+    r = sc.scheduled_lq_gain(params, box, schedule="common")
+    P, info = sc.scheduled_lyapunov_P(params, r.K, box.l_bounds)
+    for l in np.linspace(0.1, 0.7, 37):
+        K = r.K(l)
+        from jibcrane_core.adaptive import error_matrices
+
+        A_m = error_matrices(params, K[:4], K[4], l)[0]
+        assert np.linalg.eigvalsh(A_m.T @ P + P @ A_m)[-1] < 0
+    assert info["grid_margin"] > 0
+
+
+def test_pointwise_lyapunov_P_solves_eq15_at_each_length():
+    params, box = CraneParameters(), UncertaintyBox()
+    r = sc.scheduled_lq_gain(params, box, schedule="pdlf")
+    P_of_l = sc.pointwise_lyapunov_P(params, r.K)
+    from jibcrane_core.adaptive import error_matrices
+
+    for l in (0.1, 0.33, 0.7):
+        K = r.K(l)
+        A_m = error_matrices(params, K[:4], K[4], l)[0]
+        P = P_of_l(l)
+        assert_allclose(A_m.T @ P + P @ A_m, -np.eye(4), atol=1e-9 * np.abs(P).max())
+        assert np.linalg.eigvalsh(P)[0] > 0
+
+
+def test_bad_input_raises_value_error_naming_it():
+    params, box = CraneParameters(), UncertaintyBox()
+    with pytest.raises(ValueError, match="schedule must be one of"):
+        sc.scheduled_lq_gain(params, box, schedule="lpv")
+    with pytest.raises(ValueError, match="R must be > 0"):
+        sc.scheduled_lq_gain(params, box, R=0.0)
+    with pytest.raises(ValueError, match="margin must be > 0"):
+        sc.scheduled_lq_gain(params, box, margin=-1.0)
+    with pytest.raises(ValueError, match="n_nodes must be >= 2"):
+        sc.scheduled_lq_gain(params, box, schedule="pdlf", n_nodes=1)
+    with pytest.raises(ValueError, match="designs must be one of"):
+        sc.check_designs("designs", ["common", "gs"])
+    with pytest.raises(ValueError, match="designs lists 'pdlf' twice"):
+        sc.check_designs("designs", ["pdlf", "pdlf"])
+    with pytest.raises(ValueError, match="designs must be a non-empty list"):
+        sc.check_designs("designs", [])
+    assert sc.check_designs("designs", "['pdlf', 'common']") == ["pdlf", "common"]
+
+
+def test_gap_closed():
+    assert sc.gap_closed(100.0, 100.0, 20.0) == 0.0
+    assert sc.gap_closed(20.0, 100.0, 20.0) == 1.0
+    assert_allclose(sc.gap_closed(60.0, 100.0, 20.0), 0.5)
+
+
+# ---------------------------------------------------------------- chapter 8 via papermill
+CHAPTER8_BAD = [
+    ({"designs": ["common", "lpv"]}, "designs must be one of"),
+    ({"R": 0.0}, "R must be > 0"),
+    ({"l_bounds": [0.7, 0.1]}, "l_bounds is reversed"),
+]
+
+
+@pytest.mark.parametrize("params, message", CHAPTER8_BAD,
+                         ids=[next(iter(p)) for p, _ in CHAPTER8_BAD])
+def test_chapter8_rejects_bad_parameters_before_any_work(tmp_path, params, message):
+    from . import test_notebooks as tn
+
+    stem = "08_gain_scheduling"
+    if not (tn.NOTEBOOKS / f"{stem}.ipynb").exists():
+        pytest.skip("chapter 8 notebook missing")
+    tn.test_bad_papermill_parameter_is_rejected_before_any_work(tmp_path, stem, params,
+                                                               message)
