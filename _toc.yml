@@ -11,6 +11,7 @@ parts:
       - file: notebooks/05_friction_simulation
       - file: notebooks/06_parameter_sweeps
       - file: notebooks/07_plant_recovery
+      - file: notebooks/08_gain_scheduling
   - caption: Reference
     chapters:
       - file: book/rerun

@@ -322,7 +322,7 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
         Margin of every LMI in the solver's coordinates (as Theorem 1).
     theorem1 : RobustLQResult, optional
         Theorem 1 on the same box and weights (its ``X11`` sets the coordinates); solved
-        here when not given.
+        here when not given (if that fails, Theorem 1's first coordinates are used).
     n_nodes : int >= 2
         First design grid in ``l`` ("pdlf").
     n_certify : int >= 1
@@ -356,8 +356,16 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
         P0 = lmi.frozen_lqr(params, box.vertices[0], q, r)[1]
         source = "riccati"
     else:
-        theorem1 = lmi.robust_lq_gain(params, box, q, r) if theorem1 is None else theorem1
-        P0, source = np.linalg.inv(theorem1.X11), "theorem1 X11"
+        if theorem1 is None:
+            try:
+                theorem1 = lmi.robust_lq_gain(params, box, q, r)
+            except LMISolverError:  # Theorem 1 unsolved: its own first coordinates
+                theorem1 = None
+        if theorem1 is not None:
+            P0, source = np.linalg.inv(theorem1.X11), "theorem1 X11"
+        else:
+            P_c = lmi.frozen_lqr(params, (float(np.mean(box.l_bounds)), 0.0, 0.0), q, r)[1]
+            P0, source = np.diag(np.diag(P_c)), "diag(riccati@centre)"
     settings = {**_CLARABEL_DEFAULTS, **(_CLARABEL_TIGHT if frozen else {}), **solver_opts}
     tol = max(settings["tol_feas"], settings["tol_gap_abs"])
     certify_tol = max(margin / 10.0, 10.0 * tol)
