@@ -36,6 +36,7 @@ is certified with numpy in the paper's coordinates (:func:`scheduled_lmi_blocks`
 
 from __future__ import annotations
 
+import ast
 import time
 from dataclasses import dataclass
 
@@ -44,15 +45,16 @@ import scipy.linalg
 
 from . import lmi
 from .certify import LMICertificationError, LMISolverError, certify_lmis
-from .lmi import (DEFAULT_MARGIN, FROZEN_TIEBREAK, PAPER_Q_DIAG, SynthesisInfo, _CLARABEL_DEFAULTS,
-                  _CLARABEL_TIGHT, _PAPER_COORD_REL_TOL, _coordinates, _he, _lmi5_numpy, _mul,
-                  _Program, _solve_clarabel, _trace_expr, validate_weights)
+from .lmi import (_CLARABEL_DEFAULTS, _CLARABEL_TIGHT, _PAPER_COORD_REL_TOL, DEFAULT_MARGIN,
+                  FROZEN_TIEBREAK, PAPER_Q_DIAG, SynthesisInfo, _coordinates, _he, _lmi5_numpy,
+                  _mul, _Program, _solve_clarabel, _trace_expr, validate_weights)
 from .model import N_AUG, N_DESC, descriptor_affine_terms
 from .validation import check_choice, check_count, check_positive
 
 __all__ = ["SCHEDULES", "DESIGN_LABELS", "check_designs", "ScheduledLQResult",
            "scheduled_lq_gain", "scheduled_lmi_blocks", "frozen_lqr_schedule",
-           "gap_closed", "scheduled_lyapunov_P", "pointwise_lyapunov_P", "N_DESIGN_NODES", "N_CERTIFY_INTERVALS"]
+           "gap_closed", "scheduled_lyapunov_P", "pointwise_lyapunov_P", "N_DESIGN_NODES",
+           "N_CERTIFY_INTERVALS"]
 
 #: The scheduled designs this module solves.
 SCHEDULES = ("common", "pdlf")
@@ -68,11 +70,15 @@ _RETRY_TOLERANCES = {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-7}
 
 
 def check_designs(name, value):
-    """Return ``value`` as a list of design names from :data:`SCHEDULES` (at least one)."""
-    if isinstance(value, str):
-        from .validation import _list_from_text  # noqa: F401 (text lists are for numbers)
+    """Return ``value`` as a list of design names from :data:`SCHEDULES` (at least one).
 
-        value = [v.strip(" '\"") for v in value.strip("[]() ").split(",") if v.strip()]
+    A list typed as text (papermill's ``-p designs "['pdlf']"``) is parsed first.
+    """
+    if isinstance(value, str):
+        try:
+            value = ast.literal_eval(value.strip())
+        except (ValueError, SyntaxError):
+            value = [value]
     if not isinstance(value, (list, tuple)) or not value:
         raise ValueError(f"{name} must be a non-empty list of {list(SCHEDULES)}, got {value!r}")
     out = []
@@ -104,6 +110,7 @@ class ScheduledLQResult:
     info: SynthesisInfo
 
     def X11_at(self, l):
+        """``X11(l) = X11_0 + l X11_1`` (the Lyapunov matrix is its inverse)."""
         return self.X11[0] + l * self.X11[1]
 
     def K(self, l):
@@ -225,7 +232,7 @@ def _interval_margins(params, box, Q_diag, R, point, l_grid, depth=12):
     return out
 
 
-def _program(co, q, r, margin, l_nodes, box, schedule, frozen):
+def _program(co, affine, q, r, margin, l_nodes, box, schedule, frozen):
     """Scaled program; returns ``(program, checks, W, variables of the l terms)``."""
     x_dep = schedule == "pdlf" and not frozen
     y_dep = not frozen
@@ -257,7 +264,7 @@ def _program(co, q, r, margin, l_nodes, box, schedule, frozen):
 
     T = scipy.linalg.block_diag(co.T1, np.diag(co.t2))
     D = scipy.linalg.block_diag(np.linalg.inv(co.T1), np.diag(co.d2))
-    _, A0, A_i, _ = co.affine
+    _, A0, A_i, _ = affine
     checks = []
     k = len(rows) + 1
     for l in sorted(set(box.l_bounds)):
@@ -370,7 +377,7 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
     tol = max(settings["tol_feas"], settings["tol_gap_abs"])
     certify_tol = max(margin / 10.0, 10.0 * tol)
     co = _coordinates(params, box, P0, source)
-    co.affine = descriptor_affine_terms(params)
+    affine = descriptor_affine_terms(params)
     if schedule == "common" or frozen or l_hi == l_lo:
         l_nodes = np.array(sorted(set(box.l_bounds)))
     else:
@@ -380,7 +387,7 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
     n_recoord = 0
     for n_pass in range(_MAX_REFINE + _MAX_RECOORD + 1):
         t0 = time.perf_counter()
-        prog, checks, W = _program(co, q, r, margin, l_nodes, box, schedule, frozen)
+        prog, checks, W = _program(co, affine, q, r, margin, l_nodes, box, schedule, frozen)
         Wn = W / np.trace(W)
         obj = _trace_expr(prog, Wn)
         if frozen:
@@ -409,7 +416,6 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
                                                             settings["tol_gap_abs"]))
             co = _coordinates(params, box, np.linalg.inv(0.5 * (X_mid + X_mid.T)),
                               f"own point after pass {n_pass + 1}")
-            co.affine = descriptor_affine_terms(params)
             continue
         t1 = time.perf_counter()
         try:
