@@ -439,29 +439,35 @@ def _min_trace_common_P(A_list, Q, trace_weights, solver_settings=None):
     Solved after the diagonal congruence ``P = T P_hat T`` with ``T^2`` the diagonal of the
     mean Lyapunov solution: same feasible set and optimum, but ``P_hat`` has ~unit diagonal
     (the common ``P`` spans ~3 decades with a fast loop pole, which Clarabel otherwise ends
-    "inaccurate"). The caller certifies the returned ``P``.
+    "inaccurate"). The cone program is handed to Clarabel directly (the builder of
+    :mod:`jibcrane_core.lmi`), without cvxpy. The caller certifies the returned ``P``.
     """
-    import cvxpy as cp
+    from . import lmi
 
     n = Q.shape[0]
     P_lyap = sum(scipy.linalg.solve_continuous_lyapunov(A.T, -Q) for A in A_list) / len(A_list)
     T = np.sqrt(np.diag(P_lyap))
     Tinv = 1.0 / T
-    P_hat = cp.Variable((n, n), symmetric=True)
     Q_hat = Tinv[:, None] * Q * Tinv[None, :]
-    cons = []
-    for A_m in A_list:
+    prog = lmi._Program()
+    prog.add_var("P_hat", (n, n), symmetric=True)
+    P_hat = prog.expr("P_hat")
+    for k, A_m in enumerate(A_list):
         A_hat = T[:, None] * A_m * Tinv[None, :]
-        M = A_hat.T @ P_hat + P_hat @ A_hat
-        cons.append(0.5 * (M + M.T) << -Q_hat)
+        # -Q_hat - (A_hat^T P_hat + P_hat A_hat) >= 0
+        prog.psd(f"eq15[{k}]", prog.const(-Q_hat) - lmi._he(lmi._mul(A_hat.T, P_hat)))
     w = np.asarray(trace_weights, dtype=float) * T ** 2
-    prob = cp.Problem(cp.Minimize(cp.sum(cp.multiply(w / w.max(), cp.diag(P_hat)))), cons)
+    objective = np.einsum("i,iin->n", w / w.max(), P_hat)
+    settings = dict(_P_SETTINGS, **(solver_settings or {}))
+    status, x, _, iterations, elapsed = lmi._solve_clarabel(prog, objective, settings)
     # Only the numpy certification of the returned P decides (the caller's): a point that
     # Clarabel ends one iteration short of its gap tolerance ("optimal_inaccurate") is
     # accepted as a candidate, its status kept in the info.
-    info = _solve_certified(prob, dict(_P_SETTINGS, **(solver_settings or {})),
-                            accept_inaccurate=True)
-    return T[:, None] * P_hat.value * T[None, :], info
+    if status not in ("optimal", "optimal_inaccurate") or x is None:
+        raise LMICertificationError(status, {}, "LMI solve not certified: status is not optimal")
+    info = {"solver": "CLARABEL", "settings": settings, "status": status,
+            "iterations": iterations, "solve_time_s": elapsed, "solver_time_s": elapsed}
+    return T[:, None] * prog.value("P_hat", x) * T[None, :], info
 
 
 def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
@@ -506,8 +512,6 @@ def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
     LMICertificationError
         Solver status other than optimal, or a numpy-evaluated margin below ``min_margin``.
     """
-    import cvxpy as cp
-
     K_x, K_I = _gains(K_x, K_I)
     n = error_dimension(error_model)
     points = l_cover_points(l_bounds, cover)
