@@ -299,7 +299,7 @@ def qr_scaling(Q_variants=None, R_values=None, *, client=None, chunk_size=5, pro
 
 # ------------------------------------------------------------------------------ closed loop
 
-def _pair_rows(point, groups, n_threads):
+def _pair_rows(point, groups, n_threads, h=STEP):
     """Simulate every group (LQ only + its MRAC runs) in one batch; one row per MRAC run.
 
     A group is ``(labels, scenario overrides, [(labels, MRACSetup), ...])``.
@@ -311,7 +311,7 @@ def _pair_rows(point, groups, n_threads):
         for run_labels, setup in mracs:
             scenarios.append(point.scenario(setup, **overrides))
             layout[-1][2].append((run_labels, len(scenarios) - 1))
-    batch = sim.simulate_batch(point.plant, scenarios, point.parameters["t_final"], h=STEP,
+    batch = sim.simulate_batch(point.plant, scenarios, point.parameters["t_final"], h=h,
                                dt_out=DT_OUT, box=point.box, n_threads=n_threads)
     met = batch.metrics()
     exits = sim.region_exit(batch.t, batch.channel("xi"), batch.channel("xi_d"),
@@ -335,10 +335,10 @@ def _pair_rows(point, groups, n_threads):
     return rows
 
 
-def _closed_loop(point, groups, *, client, chunk_size, progress, desc):
+def _closed_loop(point, groups, *, client, chunk_size, progress, desc, h=STEP):
     chunks = _chunks(groups, chunk_size)
     n_threads = None if client is None else 1
-    parts = _map(_pair_rows, [(point, c, n_threads) for c in chunks], client=client,
+    parts = _map(_pair_rows, [(point, c, n_threads, h) for c in chunks], client=client,
                  progress=progress, desc=desc, sizes=[len(c) for c in chunks])
     return _frame([row for part in parts for row in part])
 
@@ -442,7 +442,7 @@ def _draws(point, n, seed, spread, ranges):
 
 def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.3,
                          hoist_l_end_range=(0.3, 0.7), hoist_duration_range=(4.5, 8.0),
-                         chunk_size=50, progress=True, **parameters):
+                         chunk_size=50, progress=True, h=STEP, **parameters):
     """Monte Carlo over the friction of eq. (36) and the rope profile: LQ vs LQ + MRAC per draw.
 
     Each scenario draws ``f_v``, ``f_s`` and each of the three Coulomb levels independently,
@@ -464,6 +464,10 @@ def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.
         ``gamma_s``); one row per scenario and rate.
     chunk_size : int
         Scenarios per chunk (per Dask task).
+    h : float
+        RK4 step [s] (default chapter 5's); must divide the sampling interval
+        :data:`DT_OUT` and ``t_final``. A larger step is the reader's choice, to be checked
+        against the default on a subset (``benchmarks/bench_studies.py`` does).
     **parameters
         Chapter 5's parameters (:data:`CHAPTER5_DEFAULTS`).
 
@@ -486,8 +490,13 @@ def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.
         if lo > hi:
             raise ValueError(f"{name} must be [low, high] with low <= high, got {list(pair)}")
         ranges[name] = (lo, hi)
+    h = check_positive("h", h)
+    if abs(DT_OUT / h - round(DT_OUT / h)) > 1e-9 * DT_OUT / h:
+        raise ValueError(f"h must divide the sampling interval {DT_OUT} s, got {h!r}")
     point = chapter5_point(**_merged(parameters))
     p = point.parameters
+    if abs(p["t_final"] / h - round(p["t_final"] / h)) > 1e-9 * p["t_final"] / h:
+        raise ValueError(f"h must divide t_final = {p['t_final']} s, got {h!r}")
     gammas = _values("gamma_s_values", [p["gamma_s"]] if gamma_s_values is None
                      else gamma_s_values, check_positive)
     setup = point.mrac[p["error_model"]]
@@ -501,7 +510,7 @@ def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.
                        {"friction_params": friction, "profile": profile},
                        [({"gamma_s": gs}, setup.with_rates(gs)) for gs in gammas]))
     frame = _closed_loop(point, groups, client=client, chunk_size=chunk_size,
-                         progress=progress, desc="friction_monte_carlo") if groups else None
+                         progress=progress, desc="friction_monte_carlo", h=h) if groups else None
     if outside:
         import pandas as pd
 

@@ -7,13 +7,17 @@ and one LQ + MRAC run of 30 s per scenario, 2 x 30,000 RK4 steps):
    identical to the in-process one (seeded draws made before any task);
 3. baseline, measured in the same process: the same scenarios run one ``simulate`` call at a
    time on one thread (a loop a user would write), on the first ``BASELINE_SCENARIOS`` and
-   scaled per scenario; printed as a ratio.
+   scaled per scenario; printed as a ratio;
+4. the same study in-process with a 5x larger RK4 step (``h = 5 ms``; the book's design has
+   its fastest frozen pole near -24 rad/s), with the largest relative change of any metric
+   against the default step: what a reader gives up, or not, by choosing it.
 """
 
 import os
 import time
 
 import numba
+import numpy as np
 import pandas as pd
 
 from jibcrane_core import simulate as sim, studies
@@ -56,6 +60,15 @@ def main():
                                              chunk_size=100)
         t_there = time.perf_counter() - t0
     pd.testing.assert_frame_equal(here, there)
+    t0 = time.perf_counter()
+    coarse = studies.friction_monte_carlo(N, SEED, progress=False, chunk_size=100, h=5e-3)
+    t_coarse = time.perf_counter() - t0
+    iae_change = float(np.nanmax(np.abs(coarse[["lq_iae", "mrac_iae"]].to_numpy()
+                                        / here[["lq_iae", "mrac_iae"]].to_numpy() - 1)))
+    ess_change = float(np.nanmax(np.abs(
+        coarse[["lq_steady_state_error", "mrac_steady_state_error"]].to_numpy()
+        - here[["lq_steady_state_error", "mrac_steady_state_error"]].to_numpy())))
+    flips = int((coarse.supported != here.supported).sum())
     ok = int(((here.lq_status == "ok") & (here.mrac_status == "ok")).sum())
     print(f"friction Monte Carlo, {N} scenarios (chapter 5 defaults, 2 runs of 30 s each):")
     print(f"  baseline, one simulate() per run, 1 thread: {1e3 * per_base:.1f} ms/scenario "
@@ -68,6 +81,9 @@ def main():
     print(f"  2-worker LocalCluster: {t_there:.1f} s ({per_base * N / t_there:.2f}x the "
           f"baseline); DataFrame identical to in-process: yes; {ok} of {N} scenarios ran "
           f"without failure; claim supported in {int(here.supported.sum())}")
+    print(f"  in-process with h = 5 ms: {t_coarse:.1f} s; against h = 1 ms the IAE changes by "
+          f"at most {iae_change:.1e} (relative), the final error by {1e3 * ess_change:.3f} mm; "
+          f"'supported' changed in {flips} of {N}")
 
 
 if __name__ == "__main__":
