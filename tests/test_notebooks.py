@@ -46,6 +46,10 @@ BAD_PARAMETERS = {
         ({"gain": [-0.1127, -0.2957, -0.1228, -0.1327, 0.0236]}, "gain: K="),
         ({"extra_studies": "no"}, "extra_studies must be True or False"),
     ],
+    "06_parameter_sweeps": [
+        ({"mc_draws": 0}, "mc_draws must be an integer >= 2"),
+        ({"hoist_l_start": 0.05}, "hoist_l_start, hoist_l_end: rope profile leaves"),
+    ],
     "07_plant_recovery": [
         ({"Q_diag": [1, 2, 3, 4, 5, 6, "x"]}, "Q_diag[6] must be a real number"),
     ],
