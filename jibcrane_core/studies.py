@@ -43,6 +43,7 @@ from .validation import check_choice, check_count, check_nonnegative, check_posi
 
 __all__ = [
     "CHAPTER5_DEFAULTS",
+    "PLANT_AND_BOX",
     "PAPER_Q_VARIANTS",
     "q_variants",
     "R_DECADES",

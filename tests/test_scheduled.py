@@ -86,9 +86,10 @@ def test_frozen_point_equals_control_lqr():
         K_lqr = np.ravel(K_lqr)
         for s in sc.SCHEDULES:
             r = sc.scheduled_lq_gain(params, UncertaintyBox.frozen(l), q, R, s)
-            # 1 % of the largest gain, as Theorem 1's oracle test; bound within 1 %.
-            assert_allclose(r.K(l), K_lqr, rtol=0, atol=1e-2 * np.abs(K_lqr).max())
-            assert_allclose(r.cost_bound, np.trace(P_lqr), rtol=1e-2)
+            # 0.1 % of the largest gain and of the bound (measured: 1.4e-4 and 5e-5; the
+            # margin and the solver tolerance keep it from being exact)
+            assert_allclose(r.K(l), K_lqr, rtol=0, atol=1e-3 * np.abs(K_lqr).max())
+            assert_allclose(r.cost_bound, np.trace(P_lqr), rtol=1e-3)
             assert r.cost_bound >= np.trace(P_lqr) * (1 - 1e-6)
 
 
