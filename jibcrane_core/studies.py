@@ -36,7 +36,7 @@ import numpy as np
 from . import adaptive as ad
 from . import simulate as sim
 from .chapter import chapter_setup
-from .executor import run_tasks
+from .executor import progress_bar, run_tasks
 from .friction import FrictionParameters
 from .model import CraneParameters, UncertaintyBox
 from .validation import check_choice, check_count, check_nonnegative, check_positive
@@ -195,15 +195,9 @@ def chapter5_point(**parameters):
 
 # ------------------------------------------------------------------------------ execution
 
-def _progress(total, desc, enabled):
-    from tqdm.std import tqdm  # terminal bar on stderr (tqdm.auto wants ipywidgets)
-
-    return tqdm(total=total, desc=desc, unit="pt", disable=not enabled)
-
-
 def _map(fn, chunks, *, client, progress, desc, sizes):
     """``[fn(*chunk) for chunk in chunks]`` in order, here or as Dask tasks on ``client``."""
-    with _progress(sum(sizes), desc, progress) as bar:
+    with progress_bar(sum(sizes), desc, progress) as bar:
         return run_tasks(fn, chunks, client=client, name=desc,
                          on_result=lambda i, _: bar.update(sizes[i]))
 

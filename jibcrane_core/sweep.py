@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .executor import run_tasks
+from .executor import progress_bar, run_tasks
 from .results import to_jsonable, write_results
 from .validation import NOTEBOOK_PARAMETER_RULES, validate_parameters
 
@@ -547,12 +547,6 @@ def _tasks(spec, points, capture_kernel_stderr):
               "capture_kernel_stderr": capture_kernel_stderr},) for p in points]
 
 
-def _progress(total, desc, enabled):
-    from tqdm.std import tqdm  # a terminal bar on stderr (tqdm.auto wants ipywidgets in kernels)
-
-    return tqdm(total=total, desc=desc, unit="pt", disable=not enabled, file=sys.stderr)
-
-
 def _client(scheduler, workers, n_tasks):
     """A client of ``scheduler``, or of a new LocalCluster of worker processes; and its cluster."""
     from distributed import Client, LocalCluster
@@ -613,7 +607,7 @@ def run_sweep(spec, out_dir=None, *, workers=None, scheduler=None, limit=None, p
     if limit is not None:
         pending = pending[:max(int(limit), 0)]
     executed, to_run = [], []
-    with _progress(len(pending), spec.name, progress) as bar:
+    with progress_bar(len(pending), spec.name, progress) as bar:
         for point in pending:
             message = prevalidate(point.parameters)
             if message is None:
