@@ -8,6 +8,7 @@ from numpy.testing import assert_allclose
 
 from jibcrane_core.mathematics import model, reference
 from jibcrane_core.mathematics.simulate import layout
+from jibcrane_core.mathematics.simulate.layout import N_STATE
 from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox, augmented_state_space
 from jibcrane_core.mathematics.closed_loop import (
     check_frozen_stable, frozen_loop_is_hurwitz, spectral_abscissa,
@@ -116,12 +117,12 @@ def test_mrac_right_hand_side_is_the_adaptive_module_law(params, mrac_ingredient
     assert setup.error_model == error_model and setup.P.shape == (n, n)
     sc = Scenario(K, r=0.4, plant="nonlinear", friction="stick-slip", mrac=setup)
     for _ in range(5):
-        s = rng.normal(size=14) * 0.2
+        s = rng.normal(size=N_STATE) * 0.2
         t = rng.uniform(0, 6)
         ds, aux = closed_loop_rhs(params, sc, t, s, mode=1)
         l = aux["l"]
         ref = reference.reference_model(params, K[:4], K[4], l)
-        x_s, x_m, W = s[:5], s[5:10], s[10:]
+        x_s, x_m, W = s[:5], s[5:10], s[10:14]
         phi = reference.basis_phi(x_s)
         u_ad = reference.adaptive_input(W, phi)
         # eq. (14): e = x_m - x_s (paper, B_s) or [x_m - x_s; z_m - z] (augmented, [B_s; 0])
@@ -130,7 +131,7 @@ def test_mrac_right_hand_side_is_the_adaptive_module_law(params, mrac_ingredient
         assert_allclose(aux["u"], -K @ x_s - u_ad, rtol=1e-12)
         assert_allclose(ds[5:10], reference.reference_model_rhs(ref, x_m, 0.4), rtol=1e-10,
                         atol=1e-12)
-        assert_allclose(ds[10:], reference.adaptive_law_rate(W, phi, (x_m - x_s)[:n], PB, 0.7,
+        assert_allclose(ds[10:14], reference.adaptive_law_rate(W, phi, (x_m - x_s)[:n], PB, 0.7,
                                                             0.03), rtol=1e-10, atol=1e-15)
         # plant rows: Lagrange equations with the sliding friction
         Fn = aux["friction"]
@@ -226,7 +227,7 @@ def test_rope_profile_outside_the_box_is_rejected(params, mrac_ingredients):
 
 def test_saturation_limits_the_current(params, mrac_ingredients):
     K, _ = mrac_ingredients
-    res = simulate(params, Scenario(K, r=0.5, u_max=0.05), 10.0)
+    res = simulate(params, Scenario(K, r=0.5, i_max=0.05), 10.0)
     assert np.abs(res["u"]).max() <= 0.05
     free = simulate(params, Scenario(K, r=0.5), 10.0)
     assert np.abs(free["u"]).max() > 0.05
@@ -378,7 +379,7 @@ def test_error_signal_is_the_kernels_e_T_P_B(params, mrac_ingredients, mrac_pape
     setup = (setup if error_model == "augmented" else mrac_paper_setup).with_rates(0.7, 0.03)
     sc = Scenario(K, r=0.4, plant="linear", friction="none", mrac=setup)
     for _ in range(3):
-        s = rng.normal(size=14) * 0.2
+        s = rng.normal(size=N_STATE) * 0.2
         ds, aux = closed_loop_rhs(params, sc, rng.uniform(0, 6), s)
         eTPB = -(ds[10] + 0.03 * s[10]) / (0.7 * s[0])
         assert_allclose(setup.error_signal(s[:5], s[5:10], aux["l"]), eTPB, rtol=1e-9)
@@ -413,7 +414,7 @@ def test_scheduled_gain_in_the_kernel_is_K_of_l_times_x(params, mrac_ingredients
     fn, sched = _affine_schedule(K)
     sc = Scenario(K, r=0.4, friction="none", schedule=sched)
     for _ in range(6):
-        s = rng.normal(size=14) * 0.2
+        s = rng.normal(size=N_STATE) * 0.2
         s[5:] = 0.0
         t = rng.uniform(0, 6)
         _, aux = closed_loop_rhs(params, sc, t, s)
@@ -454,11 +455,11 @@ def test_scheduled_mrac_reference_model_and_law(params, mrac_ingredients, rng):
     setup = scheduled_mrac_setup(params, sched, P_of_l, 0.7, 0.03)
     sc = Scenario(K, r=0.4, friction="none", mrac=setup, schedule=sched)
     for _ in range(5):
-        s = rng.normal(size=14) * 0.2
+        s = rng.normal(size=N_STATE) * 0.2
         ds, aux = closed_loop_rhs(params, sc, rng.uniform(0, 6), s)
         l = aux["l"]
         ref = reference.reference_model(params, fn(l)[:4], fn(l)[4], l)
-        x_s, x_m, W = s[:5], s[5:10], s[10:]
+        x_s, x_m, W = s[:5], s[5:10], s[10:14]
         phi = reference.basis_phi(x_s)
         assert_allclose(ds[5:10], reference.reference_model_rhs(ref, x_m, 0.4), rtol=1e-10,
                         atol=1e-12)
@@ -471,8 +472,8 @@ def test_scheduled_mrac_reference_model_and_law(params, mrac_ingredients, rng):
                         atol=1e-3 * np.abs(x_m - x_s).sum() * np.abs(PB).max())
         # the kernel's law is eq. (14) with the same interpolated e^T P(l) B(l)
         rate_k = reference.sigma_modification_rate(W, phi, e_PB, 0.7, 0.03)
-        assert_allclose(ds[10:], rate_k, rtol=1e-10, atol=1e-15)
-        assert_allclose(ds[10:], rate, rtol=0, atol=2e-3 * np.abs(rate).max() + 1e-15)
+        assert_allclose(ds[10:14], rate_k, rtol=1e-10, atol=1e-15)
+        assert_allclose(ds[10:14], rate, rtol=0, atol=2e-3 * np.abs(rate).max() + 1e-15)
     # an MRAC built for another gain is refused
     with pytest.raises(ValueError, match="another gain schedule"):
         Scenario(K, mrac=setup)

@@ -42,7 +42,7 @@ and ``W_hat' = -gamma_s phi e^T P B(l) - sigma W_hat``; the error is ``e = x_m -
 4 plant states with ``B = B_s`` (``error_model="paper"``, eq. 14 as printed) or
 ``[x_m - x_s; z_m - z]`` with ``B = [B_s; 0]`` (``"augmented"``). The kernel evaluates both as
 ``(x_m - x~)^T (P B)`` over 5 entries, the 5th entry of ``P B`` being 0 for ``"paper"``. Optional
-saturation ``|u| <= u_max``. The reference model and ``P B_ad`` are taken from
+saturation ``|u| <= i_max``, current loop, sampled-data controller (see :class:`Scenario`). The reference model and ``P B_ad`` are taken from
 :mod:`jibcrane_core.mathematics.reference` (as exact affine functions of ``(l, 1/l)``); the kernel compiles
 ``reference.sigma_modification_rate`` (eq. 14) and ``model.accelerations_affine_in_force``
 (eq. 25 / Lagrange) themselves, so neither formula exists twice; ``tests/test_simulate.py``

@@ -44,10 +44,10 @@ import math
 import numba
 import numpy as np
 
-from .layout import DIAG_FIELDS, I_FMODEL, I_GLIM, I_PROF, I_XLIM, N_STATE
+from .layout import DIAG_FIELDS, I_FMODEL, I_GLIM, I_PROF, I_TS, I_XLIM, N_STATE
 from .rhs import (
     SOURCE_STAMP, check_compiled_stamp, illinois_next, illinois_update, mode_at_rest,
-    push_and_threshold, record, rhs,
+    push_and_threshold, record, rhs, sample_controller,
 )
 
 __all__ = ["H_MIN", "H_MAX", "H_START", "MAX_STEPS", "MAX_EVENTS_IN_A_ROW", "STATUS_STEP_LIMIT",
@@ -147,6 +147,10 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     scratch = ws[7]
     s = x0.copy()
     stick = sp[I_FMODEL] == 1.0
+    ts = sp[I_TS]  # sampled-data controller: every sample instant is a step end
+    k_next = 1
+    if ts > 0.0:
+        sample_controller(0.0, s, sp, 0)
     mode = 0
     if stick:
         if s[2] == 0.0:
@@ -186,6 +190,8 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
                 t_stop = c0
             elif t < c1 - eps_t and c1 < t_stop:
                 t_stop = c1
+        if ts > 0.0 and k_next * ts < t_stop:
+            t_stop = k_next * ts
         hit = t + h >= t_stop - eps_t
         h_try = t_stop - t if hit else h
         err = _bs32(t, s, f0, sp, mode, h_try, rtol, atol, y1, f1, k2, k3, tmp)
@@ -258,6 +264,16 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
         if status != 0:
             t_fail = t
             break
+        if ts > 0.0 and t >= k_next * ts - eps_t:
+            # a new command from this sample on (the value recorded here is the new one)
+            sample_controller(t, s, sp, k_next)
+            k_next += 1
+            if stick and mode == 0:  # the new push may break the trolley away
+                mode = mode_at_rest(t, s, sp, scratch)
+                if mode != 0:
+                    n_events += 1
+            rhs(t, s, sp, mode, f0)
+            n_rhs += 1
         while j < n_rec and j * dt_out <= t + eps_out:
             record(j * dt_out, s, sp, mode, scratch, rec, j)
             j += 1

@@ -12,10 +12,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .layout import DIAG_FIELDS, I_FMODEL, I_GLIM, I_XLIM, N_STATE
+from .layout import DIAG_FIELDS, I_FMODEL, I_GLIM, I_TS, I_XLIM, N_STATE
 from .rhs import (
     SOURCE_STAMP, check_compiled_stamp, illinois_next, illinois_update, mode_at_rest,
-    push_and_threshold, record, rhs,
+    push_and_threshold, record, rhs, sample_controller,
 )
 
 __all__ = ["MAX_EVENTS_PER_STEP", "run_batch", "run_serial"]
@@ -123,6 +123,10 @@ def _run_one(sp, x0, h, n_steps, rec_every, rec, diag):
     """Integrate one scenario with ``n_steps`` RK4 steps of ``h``; fills diag (DIAG_FIELDS)."""
     ws = np.empty((6, N_STATE))
     s = x0.copy()
+    # sampled-data controller: a sample every `every` steps (sample_time = every * h)
+    every = int(round(sp[I_TS] / h)) if sp[I_TS] > 0.0 else 0
+    if every > 0:
+        sample_controller(0.0, s, sp, 0)
     mode = 0
     if sp[I_FMODEL] == 1.0:
         if s[2] == 0.0:
@@ -154,6 +158,13 @@ def _run_one(sp, x0, h, n_steps, rec_every, rec, diag):
         if status != 0:
             t_fail = (n + 1) * h
             break
+        if every > 0 and (n + 1) % every == 0:
+            # a new command from this sample on (the value recorded here is the new one)
+            sample_controller((n + 1) * h, s, sp, (n + 1) // every)
+            if mode == 0 and sp[I_FMODEL] == 1.0:  # the new push may break the trolley away
+                mode = mode_at_rest((n + 1) * h, s, sp, ws[1])
+                if mode != 0:
+                    n_events += 1
         if (n + 1) % rec_every == 0 and j < n_rec:
             record((n + 1) * h, s, sp, mode, ws[1], rec, j)
             j += 1

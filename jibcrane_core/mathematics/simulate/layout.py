@@ -23,15 +23,19 @@ from ..friction import FrictionParameters
 __all__ = [
     "N_STATE", "CHANNELS", "CHANNEL_INDEX", "MAX_NODES", "FIELDS", "SCHEDULE_FIELDS",
     "field_offsets", "OFFSETS", "SIZES", "N_PAR", "N_PAR_SCHED", "STAMP", "put", "DIAG_FIELDS",
+    "I_CURRENT", "HOLD_FIELDS",
 ]
 
-#: Kernel state ``[xi, gamma, xi', gamma', z | x_m (5) | W_hat (4)]``.
-N_STATE = 14
+#: Kernel state ``[xi, gamma, xi', gamma', z | x_m (5) | W_hat (4) | i_loop]``; ``i_loop`` is
+#: the motor current of the first-order current loop (0 and constant without one).
+N_STATE = 15
+#: Index of the current-loop state in the kernel state.
+I_CURRENT = 14
 #: Recorded channels, in order, of ``SimulationResult.data`` / ``BatchResult.data``: the
 #: state, then the signals returned by the right-hand side, then the friction mode.
 CHANNELS = ("xi", "gamma", "xi_d", "gamma_d", "z",
             "xm_xi", "xm_gamma", "xm_xi_d", "xm_gamma_d", "xm_z",
-            "W1", "W2", "W3", "W4",
+            "W1", "W2", "W3", "W4", "i_loop",
             "u", "u_ad", "friction", "l", "l_d", "l_dd", "mode")
 CHANNEL_INDEX = {name: i for i, name in enumerate(CHANNELS)}
 #: Per-run diagnostics the compiled drivers write, in order (``diag[b, i]``): the status
@@ -61,7 +65,19 @@ FIELDS = (
     ("GLIM", 1),  # |gamma| bound of the admissible region
     ("AM", 75),  # 3 x 25: A_m = A_0 + l A_l + (1/l) A_p
     ("PB", 10),  # 2 x 5: P B_ad = PB_0 + (1/l) PB_p
+    ("CURBW", 1),  # bandwidth of the first-order current loop [rad/s] (0: none)
+    ("TS", 1),  # sample time of the sampled-data controller [s] (0: continuous law)
+    ("NOISE", 2),  # standard deviations of the noise on the measured xi [m], gamma [rad]
+    ("QUANT", 2),  # quantization steps of the measured xi [m], gamma [rad] (0: none)
+    ("SEED", 1),  # seed of the measurement noise
+    # Controller memory, written by the drivers at each sample instant (HOLD_FIELDS).
+    ("HOLD", 8),
 )
+#: Entries of the sampled controller's memory ``HOLD``: the held command current, its
+#: adaptive part, the held integrator input ``r - y_meas``, the held ``e^T P B`` and regressor
+#: entries ``phi = [xi_meas, xi'_est]`` of the law (14), the last measured ``xi``, ``gamma``.
+HOLD_FIELDS = ("u", "u_ad", "integrator_input", "eTPB", "phi_xi", "phi_xi_d", "xi_prev",
+               "gamma_prev")
 #: Fields appended for a scheduled gain ``K(l)`` (absent for a constant gain).
 SCHEDULE_FIELDS = (
     ("SCHED", 1),  # 1.0: u = -K(l) x~ from KTAB
@@ -108,6 +124,12 @@ I_XLIM = OFFSETS["XLIM"]
 I_GLIM = OFFSETS["GLIM"]
 I_AM = OFFSETS["AM"]
 I_PB = OFFSETS["PB"]
+I_CURBW = OFFSETS["CURBW"]
+I_TS = OFFSETS["TS"]
+I_NOISE = OFFSETS["NOISE"]
+I_QUANT = OFFSETS["QUANT"]
+I_SEED = OFFSETS["SEED"]
+I_HOLD = OFFSETS["HOLD"]
 I_SCHED = OFFSETS["SCHED"]
 I_SCH_L = OFFSETS["SCH_L"]
 I_BS = OFFSETS["BS"]
@@ -129,8 +151,10 @@ STAMP = (N_STATE, N_CHANNELS, N_PAR, N_PAR_SCHED,
          sum((i + 1) * OFFSETS[name] for i, (name, _) in enumerate(FIELDS + SCHEDULE_FIELDS)))
 
 if min(CH_U, CH_U_AD, CH_FRICTION, CH_L, CH_L_D, CH_L_DD, CH_MODE) != N_STATE \
-        or N_CHANNELS != N_STATE + 7:
+        or N_CHANNELS != N_STATE + 7 or CHANNEL_INDEX["i_loop"] != I_CURRENT:
     raise RuntimeError("recorded channels must be the N_STATE states, then 7 signals")
+if len(HOLD_FIELDS) != SIZES["HOLD"]:
+    raise RuntimeError("HOLD_FIELDS must name every entry of the HOLD field")
 
 
 def put(sp, name, values, prefix=False):

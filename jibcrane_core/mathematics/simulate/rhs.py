@@ -10,7 +10,10 @@ formula exists twice.
 
 Public: :func:`rhs` (the right-hand side in one friction mode), :func:`profile` (the hoist
 profile ``l(t)``), :func:`push_and_threshold` and :func:`mode_at_rest` (the stick-slip
-mode logic), and the single-point evaluators :func:`eval_profile`, :func:`eval_rhs`,
+mode logic), :func:`sample_controller` (the sampled-data controller with its sensors,
+:func:`measure`, :func:`standard_normal`), the control law's pieces shared by the
+continuous and the sampled law (:func:`feedback`, :func:`error_times_pb`), and the
+single-point evaluators :func:`eval_profile`, :func:`eval_rhs`,
 :func:`eval_acc` used by the Python API and the tests. :data:`SOURCE_STAMP` fingerprints
 the sources compiled into the drivers' caches (see :func:`check_compiled_stamp`).
 """
@@ -28,12 +31,15 @@ from .. import friction, model, reference
 from ..friction import kinetic_scalar, paper_scalar, tanh_scalar, threshold_scalar
 from . import layout
 from .layout import (
-    CH_FRICTION, CH_L, CH_L_D, CH_L_DD, CH_MODE, CH_U, CH_U_AD, I_AM, I_BS, I_FMODEL, I_FR,
-    I_GS, I_K, I_KTAB, I_MRAC, I_PAR, I_PB, I_PBTAB, I_PLANT, I_PROF, I_R, I_SCH_L, I_SCHED,
-    I_SIG, I_UMAX, I_VEPS, N_FR, N_PAR, N_STATE, STAMP,
+    CH_FRICTION, CH_L, CH_L_D, CH_L_DD, CH_MODE, CH_U, CH_U_AD, I_AM, I_BS, I_CURBW,
+    I_CURRENT, I_FMODEL, I_FR, I_GS, I_HOLD, I_K, I_KTAB, I_MRAC, I_NOISE, I_PAR, I_PB,
+    I_PBTAB, I_PLANT, I_PROF, I_QUANT, I_R, I_SCH_L, I_SCHED, I_SEED, I_SIG, I_TS, I_UMAX,
+    I_VEPS, N_FR, N_PAR, N_STATE, STAMP,
 )
 
-__all__ = ["profile", "gain_node", "acc_affine", "rhs", "push_and_threshold", "mode_at_rest",
+__all__ = ["profile", "gain_node", "gain_weights", "table_entry", "feedback", "error_times_pb",
+           "saturate", "acc_affine", "rhs", "standard_normal", "measure", "sample_controller",
+           "eval_normal", "eval_measure", "push_and_threshold", "mode_at_rest",
            "illinois_next", "illinois_update",
            "record", "eval_profile", "eval_rhs", "eval_acc", "SOURCE_STAMP",
            "check_compiled_stamp"]
@@ -121,44 +127,96 @@ def acc_affine(nonlinear, m_j, m_p, g, gam, gd, l, ld, ldd):
     return _accelerations(m_j, m_p, g, gam, 1.0, gd, l, ld, ldd, False)
 
 
+@numba.njit(cache=True, inline="always")
+def gain_weights(l, sp):
+    """``(scheduled, w, j0)``: whether ``K(l)`` is tabulated, and its node and weight at ``l``."""
+    if sp.size > N_PAR and sp[I_SCHED] > 0.0:
+        kb = gain_node(l, sp)
+        w = kb - math.floor(kb)
+        return True, w, int(kb - w)
+    return False, 0.0, 0
+
+
+@numba.njit(cache=True, inline="always")
+def table_entry(sp, at, w, j0, i):
+    """Entry ``i`` of a node-major table at offset ``at``, interpolated between nodes."""
+    v0 = sp[at + 5 * j0 + i]
+    return v0 if w == 0.0 else v0 + w * (sp[at + 5 * (j0 + 1) + i] - v0)
+
+
+@numba.njit(cache=True, inline="always")
+def feedback(sp, sched, w, j0, x0, x1, x2, x3, x4):
+    """``-K x~`` (eq. 11) with the constant gain or ``K(l)`` from the table."""
+    if sched:
+        u = 0.0
+        u -= table_entry(sp, I_KTAB, w, j0, 0) * x0
+        u -= table_entry(sp, I_KTAB, w, j0, 1) * x1
+        u -= table_entry(sp, I_KTAB, w, j0, 2) * x2
+        u -= table_entry(sp, I_KTAB, w, j0, 3) * x3
+        u -= table_entry(sp, I_KTAB, w, j0, 4) * x4
+        return u
+    return -(sp[I_K] * x0 + sp[I_K + 1] * x1 + sp[I_K + 2] * x2 + sp[I_K + 3] * x3
+             + sp[I_K + 4] * x4)
+
+
+@numba.njit(cache=True, inline="always")
+def error_times_pb(sp, sched, w, j0, p, s, x0, x1, x2, x3, x4):
+    """``e^T P B(l)`` of the law (14), ``e = x_m - x~`` (the 5th entry of ``P B`` is 0 for
+    the paper's error model)."""
+    acc = 0.0
+    for i in range(5):
+        xi_ = x0 if i == 0 else x1 if i == 1 else x2 if i == 2 else x3 if i == 3 else x4
+        if sched:  # P(l) B(l) tabulated on the gain's nodes
+            pbi = table_entry(sp, I_PBTAB, w, j0, i)
+        else:
+            pbi = sp[I_PB + i] + p * sp[I_PB + 5 + i]
+        acc += (s[5 + i] - xi_) * pbi
+    return acc
+
+
+@numba.njit(cache=True, inline="always")
+def saturate(u, umax):
+    if u > umax:
+        return umax
+    if u < -umax:
+        return -umax
+    return u
+
+
 @numba.njit(cache=True)
 def rhs(t, s, sp, mode, ds):
     """Closed-loop right-hand side; returns ``(u, u_ad, F_n, l, l', l'')``.
 
     ``mode`` matters for stick-slip only: 0 stuck (xi, xi' frozen, F_n = net push), +-1 sliding.
+    ``u`` is the motor current that makes the force (the current loop's state when there is
+    one). Sampled (``sp[I_TS] > 0``): the command, the integrator input and the law's
+    ``e^T P B`` and regressor are the values held at the last sample (:func:`sample_controller`).
     """
     l, ld, ldd = profile(t, sp[I_PROF], sp[I_PROF + 1], sp[I_PROF + 2], sp[I_PROF + 3])
     xi = s[0]
     gam = s[1]
     xid = s[2]
     gd = s[3]
-    z = s[4]
-    sched = sp.size > N_PAR and sp[I_SCHED] > 0.0
-    w = 0.0
-    j0 = 0
-    if sched:
-        kb = gain_node(l, sp)
-        w = kb - math.floor(kb)
-        j0 = int(kb - w)
-        u = 0.0
-        for i in range(5):
-            k0 = sp[I_KTAB + 5 * j0 + i]
-            ki = k0 if w == 0.0 else k0 + w * (sp[I_KTAB + 5 * (j0 + 1) + i] - k0)
-            u -= ki * s[i]
-    else:
-        u = -(sp[I_K] * xi + sp[I_K + 1] * gam + sp[I_K + 2] * xid + sp[I_K + 3] * gd
-              + sp[I_K + 4] * z)
+    sampled = sp[I_TS] > 0.0
+    sched, w, j0 = gain_weights(l, sp)
     mrac = sp[I_MRAC] > 0.0
-    u_ad = 0.0
-    if mrac:
-        # eq. (13) with phi = [xi, 0, xi', 0] (eq. 34)
-        u_ad = s[10] * xi + s[12] * xid
-        u -= u_ad
-    umax = sp[I_UMAX]
-    if u > umax:
-        u = umax
-    elif u < -umax:
-        u = -umax
+    if sampled:
+        u = sp[I_HOLD]
+        u_ad = sp[I_HOLD + 1]
+    else:
+        u = feedback(sp, sched, w, j0, xi, gam, xid, gd, s[4])
+        u_ad = 0.0
+        if mrac:
+            # eq. (13) with phi = [xi, 0, xi', 0] (eq. 34)
+            u_ad = s[10] * xi + s[12] * xid
+            u -= u_ad
+        u = saturate(u, sp[I_UMAX])
+    bandwidth = sp[I_CURBW]
+    if bandwidth > 0.0:  # first-order current loop: the command is its reference
+        ds[I_CURRENT] = bandwidth * (u - s[I_CURRENT])
+        u = saturate(s[I_CURRENT], sp[I_UMAX])  # the drive limits the current itself
+    else:
+        ds[I_CURRENT] = 0.0
     m_j = sp[I_PAR]
     m_p = sp[I_PAR + 1]
     k_t = sp[I_PAR + 2]
@@ -191,10 +249,9 @@ def rhs(t, s, sp, mode, ds):
         ds[2] = a_xi + b_xi * f
         ds[3] = a_g + b_g * f
     ds[1] = gd
-    ds[4] = sp[I_R] - (xi - l * gam)
+    ds[4] = sp[I_HOLD + 2] if sampled else sp[I_R] - (xi - l * gam)
     if mrac:
         p = 1.0 / l
-        eTPB = 0.0
         for i in range(5):
             acc = 0.0
             for j in range(5):
@@ -207,29 +264,96 @@ def rhs(t, s, sp, mode, ds):
             # scheduled reference model: A_m(l) = A_open(l) - B(l) K(l) (A_terms hold A_open)
             kx = 0.0
             for i in range(5):
-                k0 = sp[I_KTAB + 5 * j0 + i]
-                ki = k0 if w == 0.0 else k0 + w * (sp[I_KTAB + 5 * (j0 + 1) + i] - k0)
-                kx += ki * s[5 + i]
+                kx += table_entry(sp, I_KTAB, w, j0, i) * s[5 + i]
             for i in range(5):
                 ds[5 + i] -= (sp[I_BS + i] + p * sp[I_BS + 5 + i]) * kx
-        for i in range(5):
-            if sched:  # P(l) B(l) tabulated on the gain's nodes
-                b0 = sp[I_PBTAB + 5 * j0 + i]
-                pbi = b0 if w == 0.0 else b0 + w * (sp[I_PBTAB + 5 * (j0 + 1) + i] - b0)
-                eTPB += (s[5 + i] - s[i]) * pbi
-            else:
-                eTPB += (s[5 + i] - s[i]) * (sp[I_PB + i] + p * sp[I_PB + 5 + i])
+        if sampled:
+            eTPB = sp[I_HOLD + 3]
+            phi_xi = sp[I_HOLD + 4]
+            phi_xid = sp[I_HOLD + 5]
+        else:
+            eTPB = error_times_pb(sp, sched, w, j0, p, s, xi, gam, xid, gd, s[4])
+            phi_xi = xi
+            phi_xid = xid
         # eq. (14): W' = -gamma_s phi e^T P B - sigma W, phi = [xi, 0, xi', 0]
         gs = sp[I_GS]
         sig = sp[I_SIG]
-        ds[10] = _sigma_law(s[10], xi, eTPB, gs, sig)
+        ds[10] = _sigma_law(s[10], phi_xi, eTPB, gs, sig)
         ds[11] = _sigma_law(s[11], 0.0, eTPB, gs, sig)
-        ds[12] = _sigma_law(s[12], xid, eTPB, gs, sig)
+        ds[12] = _sigma_law(s[12], phi_xid, eTPB, gs, sig)
         ds[13] = _sigma_law(s[13], 0.0, eTPB, gs, sig)
     else:
-        for i in range(5, N_STATE):
+        for i in range(5, 14):
             ds[i] = 0.0
     return u, u_ad, Fn, l, ld, ldd
+
+
+@numba.njit(cache=True, inline="always")
+def _splitmix64(x):
+    """SplitMix64 finaliser of a 64-bit word (the counter-based noise generator)."""
+    z = x + np.uint64(0x9E3779B97F4A7C15)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@numba.njit(cache=True)
+def standard_normal(seed, k, channel):
+    """Standard normal number of sample ``k`` and sensor ``channel`` (0 xi, 1 gamma).
+
+    A function of ``(seed, k, channel)`` only (SplitMix64 of the counter, Box–Muller), so a
+    run's noise does not depend on the thread, chunk or machine it runs on.
+    """
+    a = _splitmix64(np.uint64(seed) ^ _splitmix64(np.uint64(2 * k + channel)))
+    b = _splitmix64(a)
+    u1 = (float(a >> np.uint64(11)) + 0.5) * 2.0 ** -53
+    u2 = float(b >> np.uint64(11)) * 2.0 ** -53
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+
+@numba.njit(cache=True, inline="always")
+def measure(value, std, step, seed, k, channel):
+    """Sensor reading: the value plus white noise, then quantized to ``step`` (0: none)."""
+    if std > 0.0:
+        value += std * standard_normal(seed, k, channel)
+    if step > 0.0:
+        value = step * math.floor(value / step + 0.5)
+    return value
+
+
+@numba.njit(cache=True)
+def sample_controller(t, s, sp, k):
+    """The sampled-data controller at its ``k``-th sample ``t = k T_s`` (zero-order hold).
+
+    Measures ``xi`` and ``gamma`` (:func:`measure`), estimates the velocities by backward
+    differences (0 at ``k = 0``), computes the command of eqs. (11)-(13) from the measured
+    ``x~`` (the integrator state ``z`` is the controller's own) and writes it, with the
+    integrator input ``r - y_meas`` and the law's ``e^T P B`` and regressor, into the held
+    values ``sp[I_HOLD:]`` that :func:`rhs` uses until the next sample.
+    """
+    l = profile(t, sp[I_PROF], sp[I_PROF + 1], sp[I_PROF + 2], sp[I_PROF + 3])[0]
+    seed = int(sp[I_SEED])
+    xi = measure(s[0], sp[I_NOISE], sp[I_QUANT], seed, k, 0)
+    gam = measure(s[1], sp[I_NOISE + 1], sp[I_QUANT + 1], seed, k, 1)
+    ts = sp[I_TS]
+    xid = 0.0 if k == 0 else (xi - sp[I_HOLD + 6]) / ts
+    gd = 0.0 if k == 0 else (gam - sp[I_HOLD + 7]) / ts
+    sched, w, j0 = gain_weights(l, sp)
+    u = feedback(sp, sched, w, j0, xi, gam, xid, gd, s[4])
+    u_ad = 0.0
+    eTPB = 0.0
+    if sp[I_MRAC] > 0.0:
+        u_ad = s[10] * xi + s[12] * xid
+        u -= u_ad
+        eTPB = error_times_pb(sp, sched, w, j0, 1.0 / l, s, xi, gam, xid, gd, s[4])
+    sp[I_HOLD] = saturate(u, sp[I_UMAX])
+    sp[I_HOLD + 1] = u_ad
+    sp[I_HOLD + 2] = sp[I_R] - (xi - l * gam)
+    sp[I_HOLD + 3] = eTPB
+    sp[I_HOLD + 4] = xi
+    sp[I_HOLD + 5] = xid
+    sp[I_HOLD + 6] = xi
+    sp[I_HOLD + 7] = gam
 
 
 @numba.njit(cache=True)
@@ -298,6 +422,18 @@ def record(t, s, sp, mode, scratch, rec, j):
 def eval_profile(t, l0, l1, t0, T, out):
     for i in range(t.size):
         out[0, i], out[1, i], out[2, i] = profile(t[i], l0, l1, t0, T)
+
+
+@numba.njit(cache=True)
+def eval_measure(values, std, step, seed, channel, out):
+    for i in range(values.size):
+        out[i] = measure(values[i], std, step, seed, i, channel)
+
+
+@numba.njit(cache=True)
+def eval_normal(seed, k, channel, out):
+    for i in range(k.size):
+        out[i] = standard_normal(seed, k[i], channel)
 
 
 @numba.njit(cache=True)

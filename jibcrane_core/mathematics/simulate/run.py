@@ -226,11 +226,16 @@ def _frozen_check(params, scenario):
     return frozen_loop_is_hurwitz(params, gain, scenario.profile.frozen_lengths(7))
 
 
-def _prepare(params, scenarios, box, t_final, x_limit, gamma_limit):
+def _prepare(params, scenarios, box, how, x_limit, gamma_limit):
     for i, sc in enumerate(scenarios):
         if not isinstance(sc, Scenario):
             raise ValueError(f"scenarios[{i}] must be a Scenario, got {type(sc).__name__}")
         sc.profile.check_in_box(box)
+        if how.h is not None and sc.sample_time is not None:
+            every = round(sc.sample_time / how.h)
+            if every < 1 or abs(every * how.h - sc.sample_time) > 1e-9 * sc.sample_time:
+                raise ValueError(f"sample_time={sc.sample_time} must be a positive multiple of "
+                                 f"the integration step h={how.h}")
     packed = [sc.pack(params, x_limit, gamma_limit) for sc in scenarios]
     n = max(p.size for p in packed)
     sp = np.stack([np.concatenate([p, np.zeros(n - p.size)]) for p in packed])
@@ -280,7 +285,7 @@ def simulate(params, scenario, t_final=30.0, *, h=None, rtol=None, atol=None, dt
     if not isinstance(params, CraneParameters):
         raise ValueError("params must be a CraneParameters")
     how = integration(t_final, dt_out, h, rtol, atol)
-    sp, x0 = _prepare(params, [scenario], box, t_final, x_limit, gamma_limit)
+    sp, x0 = _prepare(params, [scenario], box, how, x_limit, gamma_limit)
     if check_gain:
         stable, worst, l_worst = _frozen_check(params, scenario)
         if not stable:
@@ -324,7 +329,7 @@ def simulate_batch(params, scenarios, t_final=30.0, *, h=None, rtol=None, atol=N
     if not scenarios:
         raise ValueError("scenarios must not be empty")
     how = integration(t_final, dt_out, h, rtol, atol)
-    sp, x0 = _prepare(params, scenarios, box, t_final, x_limit, gamma_limit)
+    sp, x0 = _prepare(params, scenarios, box, how, x_limit, gamma_limit)
     B = len(scenarios)
     run = np.ones(B, dtype=np.bool_)
     diag = np.zeros((B, len(DIAG_FIELDS)))
@@ -355,7 +360,7 @@ def simulate_batch(params, scenarios, t_final=30.0, *, h=None, rtol=None, atol=N
 def closed_loop_rhs(params, scenario, t, state, mode=1):
     """The kernel's right-hand side at one point, for tests and explanations.
 
-    Returns ``(d state / dt (14,), {"u", "u_ad", "friction", "l", "l_d", "l_dd"})``.
+    Returns ``(d state / dt (N_STATE,), {"u", "u_ad", "friction", "l", "l_d", "l_dd"})``.
     """
     sp = scenario.pack(params)
     s = np.ascontiguousarray(np.asarray(state, dtype=float).reshape(N_STATE))

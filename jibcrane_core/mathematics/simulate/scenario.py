@@ -354,7 +354,8 @@ def scheduled_mrac_setup(params, schedule, P, gamma_s=PAPER_GAMMA_S, sigma=PAPER
 
 @dataclass(frozen=True)
 class Scenario:
-    """One closed-loop run: gain, reference, plant, friction, rope profile, MRAC, saturation.
+    """One closed-loop run: gain, reference, plant, friction, rope profile, MRAC, and the
+    actuator (saturation, current loop) and sensors (sampling, noise, quantization).
 
     Parameters
     ----------
@@ -368,8 +369,27 @@ class Scenario:
     profile : HoistProfile
     mrac : MRACSetup or None
         ``None``: LQ only. The MRAC's own ``K`` must equal ``K``.
-    u_max : float or None
-        Motor current limit [A] (saturation); ``None`` for none.
+    i_max : float or None
+        Motor current limit [A]: the command is saturated to ``|u| <= i_max``; ``None`` for
+        none.
+    current_bandwidth : float or None
+        Bandwidth [rad/s] of a first-order current loop between the (saturated) command and
+        the motor current, ``i' = current_bandwidth (u_cmd - i)``, ``i(0) = 0``; ``None``: the
+        current is the command.
+    sample_time : float or None
+        Sampled-data controller with zero-order hold [s]: at ``t = k sample_time`` the
+        sensors are read, the velocities estimated by backward differences and the command,
+        the integrator input and the adaptive law's inputs computed and held until the next
+        sample (:func:`jibcrane_core.mathematics.simulate.rhs.sample_controller`); ``None``:
+        the continuous law.
+    noise_std : array_like (2,)
+        Standard deviations of white noise on the measured ``xi`` [m] and ``gamma`` [rad],
+        one draw per sample (needs ``sample_time``).
+    quantization : array_like (2,)
+        Quantization steps of the measured ``xi`` [m] and ``gamma`` [rad], 0 for none
+        (needs ``sample_time``).
+    noise_seed : int
+        Seed of the noise; a sample's noise is a function of the seed and the sample index.
     v_eps : float
         Velocity scale of the ``"tanh"`` regularisation [m/s].
     x0 : array_like (5,) or None
@@ -387,10 +407,15 @@ class Scenario:
     friction_params: FrictionParameters = field(default_factory=FrictionParameters)
     profile: HoistProfile = field(default_factory=HoistProfile)
     mrac: MRACSetup | None = None
-    u_max: float | None = None
+    i_max: float | None = None
     v_eps: float = 1e-3
     x0: np.ndarray | None = None
     schedule: GainSchedule | None = None
+    current_bandwidth: float | None = None
+    sample_time: float | None = None
+    noise_std: tuple = (0.0, 0.0)
+    quantization: tuple = (0.0, 0.0)
+    noise_seed: int = 0
 
     def __post_init__(self):
         K = check_vector("K", self.K, 5)
@@ -412,8 +437,20 @@ class Scenario:
                                  "(constant K: mrac_setup; K(l): scheduled_mrac_setup)")
             if self.mrac.K is not None and not np.allclose(self.mrac.K, K, rtol=0, atol=0):
                 raise ValueError("mrac was built for another gain K than the scenario's K")
-        if self.u_max is not None:
-            object.__setattr__(self, "u_max", check_positive("u_max", self.u_max))
+        for name in ("i_max", "current_bandwidth", "sample_time"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+        for name in ("noise_std", "quantization"):
+            value = tuple(float(v) for v in check_vector(name, getattr(self, name), 2,
+                                                         nonnegative=True))
+            object.__setattr__(self, name, value)
+            if any(value) and self.sample_time is None:
+                raise ValueError(f"{name}={list(value)} acts on the sampled measurements: "
+                                 "give sample_time too")
+        seed = check_nonnegative("noise_seed", self.noise_seed)
+        if seed != int(seed) or seed >= 2.0 ** 53:
+            raise ValueError(f"noise_seed must be an integer in [0, 2**53), got {self.noise_seed!r}")
+        object.__setattr__(self, "noise_seed", int(seed))
         object.__setattr__(self, "v_eps", check_positive("v_eps", self.v_eps))
         if self.x0 is not None:
             object.__setattr__(self, "x0", check_vector("x0", self.x0, 5))
@@ -428,7 +465,12 @@ class Scenario:
         put(sp, "FMODEL", FRICTION_CODES[self.friction])
         put(sp, "VEPS", self.v_eps)
         put(sp, "PROF", (pr.l_start, pr.l_end, pr.t_start, pr.duration))
-        put(sp, "UMAX", np.inf if self.u_max is None else self.u_max)
+        put(sp, "UMAX", np.inf if self.i_max is None else self.i_max)
+        put(sp, "CURBW", 0.0 if self.current_bandwidth is None else self.current_bandwidth)
+        put(sp, "TS", 0.0 if self.sample_time is None else self.sample_time)
+        put(sp, "NOISE", self.noise_std)
+        put(sp, "QUANT", self.quantization)
+        put(sp, "SEED", float(self.noise_seed))
         put(sp, "PLANT", 1.0 if self.plant == "nonlinear" else 0.0)
         put(sp, "PAR", (params.m_j, params.m_p, params.k_t, params.g))
         put(sp, "XLIM", x_limit)
@@ -468,5 +510,7 @@ class Scenario:
                 "gamma_s": None if self.mrac is None else self.mrac.gamma_s,
                 "sigma": None if self.mrac is None else self.mrac.sigma,
                 "error_model": None if self.mrac is None else self.mrac.error_model,
-                "u_max": self.u_max,
+                "i_max": self.i_max, "current_bandwidth": self.current_bandwidth,
+                "sample_time": self.sample_time, "noise_std": list(self.noise_std),
+                "quantization": list(self.quantization), "noise_seed": self.noise_seed,
                 "schedule": None if self.schedule is None else self.schedule.as_dict()}
