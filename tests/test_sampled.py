@@ -12,7 +12,9 @@ import scipy.stats
 from numpy.testing import assert_allclose
 
 from jibcrane_core.mathematics.model import CraneParameters, augmented_state_space
-from jibcrane_core.mathematics.sampled import sampled_loop_matrices, sampled_spectral_radius
+from jibcrane_core.mathematics.sampled import (
+    largest_stable_sample_time, sampled_loop_matrices, sampled_spectral_radius,
+)
 from jibcrane_core.mathematics.simulate import (
     CHANNELS, GainSchedule, HoistProfile, Scenario, mrac_setup, simulate, simulate_batch,
 )
@@ -215,3 +217,11 @@ def test_bad_options_are_refused_by_name(K, kwargs, name):
 def test_sample_time_must_be_a_multiple_of_the_step(plant, K):
     with pytest.raises(ValueError, match="sample_time"):
         simulate(plant, Scenario(K, sample_time=1.5e-3), 1.0, h=1e-3)
+
+
+def test_largest_stable_sample_time_is_where_the_radius_crosses_one(plant, K):
+    T = largest_stable_sample_time(plant, K, [0.1, 0.4, 0.7])
+    assert sampled_spectral_radius(plant, K, [0.1, 0.4, 0.7], T) < 1.0
+    assert sampled_spectral_radius(plant, K, [0.1, 0.4, 0.7], T * 1.002) > 1.0
+    # a slower current loop costs stability margin: a shorter sample time
+    assert largest_stable_sample_time(plant, K, [0.4], current_bandwidth=300.0) < T

@@ -161,6 +161,14 @@ NOTEBOOK_PARAMETER_RULES = {
     "seed": check_count,
     # chapter 8: the scheduled designs
     "designs": check_designs,
+    # chapter 9's sensors and actuator
+    "noise_std": _nonnegative_vector(2),
+    "quantization": _nonnegative_vector(2),
+    "i_max": check_positive,
+    "current_bandwidth": check_positive,
+    "sample_time": check_positive,
+    "slow_sample_time": check_positive,
+    "noise_seeds": lambda n, v: check_count(n, v, minimum=1),
     # every chapter
     "results_path": _check_path,
 }

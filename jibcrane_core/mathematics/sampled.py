@@ -22,7 +22,7 @@ import scipy.linalg
 from .checks import check_positive, check_vector
 from .model import plant_state_space
 
-__all__ = ["sampled_loop_matrices", "sampled_spectral_radius"]
+__all__ = ["sampled_loop_matrices", "sampled_spectral_radius", "largest_stable_sample_time"]
 
 
 def _hold_discretisation(A, B, T):
@@ -106,3 +106,34 @@ def sampled_spectral_radius(params, K, l_values, sample_time, current_bandwidth=
     return float(max(np.abs(np.linalg.eigvals(
         sampled_loop_matrices(params, gain(float(l)), float(l), sample_time,
                               current_bandwidth)[0])).max() for l in np.atleast_1d(l_values)))
+
+
+def largest_stable_sample_time(params, K, l_values, current_bandwidth=None, upper=0.1,
+                               rtol=1e-3):
+    """Largest sample time below ``upper`` [s] up to which the sampled loop is stable at every
+    length of ``l_values`` (bisection on :func:`sampled_spectral_radius`, to ``rtol``).
+
+    Assumes stability is lost once as ``T_s`` grows (checked on a grid of 40 points: a
+    second stable interval raises ``RuntimeError``). Returns ``upper`` if stable there and 0
+    if unstable at ``upper * 1e-4``.
+    """
+    upper = check_positive("upper", upper)
+
+    def stable(T):
+        return sampled_spectral_radius(params, K, l_values, T, current_bandwidth) < 1.0
+
+    grid = upper * np.logspace(-4, 0, 40)
+    flags = np.array([stable(T) for T in grid])
+    if flags.all():
+        return upper
+    if not flags[0]:
+        return 0.0
+    first_bad = int(np.argmin(flags))
+    if flags[first_bad:].any():
+        raise RuntimeError("the sampled loop is stable again at a longer sample time: "
+                           f"{grid[first_bad:][flags[first_bad:]][0]:.3g} s")
+    lo, hi = grid[first_bad - 1], grid[first_bad]
+    while hi - lo > rtol * lo:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return float(lo)

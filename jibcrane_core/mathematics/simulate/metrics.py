@@ -13,6 +13,7 @@ import numpy as np
 from ..printed import PAPER_PHI1_BOUNDS, PAPER_PHI3_BOUNDS
 
 __all__ = [
+    "rms_current",
     "METRIC_NAMES", "step_metrics", "MATERIAL_IAE_GAIN", "INERT_TOLERANCE", "CLAIM_METRICS",
     "claim_ratios", "claim_support", "claim_verdict", "best_supported_rate", "region_exit",
     "supported_inside_box", "claim_count",
@@ -72,6 +73,16 @@ def step_metrics(t, y, gamma, u, r, band=0.02, tail=0.25):
     peak_u = np.max(np.abs(u), axis=-1)
     return {"settling_time": t_settle, "overshoot": overshoot, "steady_state_error": ess,
             "iae": iae, "peak_gamma": peak_gamma, "residual_swing": residual, "peak_u": peak_u}
+
+
+def rms_current(u):
+    """Root-mean-square of the motor current ``u`` [A] over uniform samples (last axis).
+
+    With measurement noise it is what the noise costs in current (the noise amplification of
+    a gain), beside the peak of :func:`step_metrics`.
+    """
+    u = np.asarray(u, dtype=float)
+    return np.sqrt(np.mean(u * u, axis=-1))
 
 
 #: Smallest relative IAE gain counted as an improvement in Figs. 3-4 (visible in Fig. 3).
