@@ -1,0 +1,496 @@
+"""The controllers the book compares (chapters 8 and 9), built once: gains, schedules, MRAC.
+
+Seven designs, each a :class:`Controller` (``u = -K(l) x~`` of eq. (11), package convention):
+
+* ``theorem1``: the robust LQ gain of Theorem 1 (eqs. 4-8) on the box (29) with the weights
+  of eq. (31) (:func:`jibcrane_core.mathematics.theorem1.robust_lq_gain`);
+* ``theorem1_mrac_printed``: the same gain with the paper's MRAC (eqs. 12-15, error model as
+  printed) at the given ``gamma_s``, ``sigma``; ``P`` of eq. (15) from
+  :func:`jibcrane_core.mathematics.lyapunov.lyapunov_P` on the rope range;
+* ``theorem1_mrac_best``: the same MRAC at the best supported rate of chapter 5's study
+  (:data:`jibcrane_core.book.chapter5_runs.GAMMA_GRID`, rule
+  :func:`jibcrane_core.mathematics.simulate.best_supported_rate`);
+* ``scheduled_common``, ``scheduled_pdlf``: chapter 8's gains scheduled on ``l``
+  (:func:`jibcrane_core.mathematics.scheduled.scheduled_lq_gain`), tabulated for the
+  simulator;
+* ``frozen_lqr``: the Riccati LQR of the frozen plant at 61 lengths, interpolated in ``l``
+  (no proof while ``l`` moves);
+* ``theorem1_reweighted``: Theorem 1 with the integral weight of eq. (31) multiplied by ``c``,
+  ``c`` searched so that the peak current under stick-slip friction equals the effort
+  reference design's (:func:`reweighted_theorem1`).
+
+:func:`build_controllers` builds the requested ones and a :class:`DesignRecord` of how (solver
+results, what was not solved, the MRAC rate scan, the re-weighting search);
+:func:`comparison_profile` is the rope profile of the step experiment of chapters 8 and 9.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+import numpy as np
+
+from ..mathematics import lq, lyapunov, scheduled, theorem1
+from ..mathematics import simulate as sim
+from ..mathematics.certify import LMICertificationError
+from ..mathematics.checks import check_choice, check_count, check_nonnegative, check_positive, \
+    check_real
+from ..mathematics.model import N_AUG, CraneParameters, UncertaintyBox
+from .chapter5 import DT_OUT
+from .chapter5_runs import GAMMA_GRID
+
+__all__ = [
+    "DESIGN_NAMES", "LABELS", "TEX_LABELS", "N_FROZEN_LENGTHS", "INTEGRAL_WEIGHT_INDEX",
+    "EFFORT_TOLERANCE", "MAX_REWEIGHT_SOLVES", "Controller", "DesignRecord",
+    "comparison_profile", "build_controllers", "reweighted_theorem1", "reweighted_q",
+    "with_pointwise_mrac",
+]
+
+DESIGN_NAMES = ("theorem1", "theorem1_mrac_printed", "theorem1_mrac_best",
+                "scheduled_common", "scheduled_pdlf", "frozen_lqr", "theorem1_reweighted")
+
+#: Book labels of the scheduled designs of chapter 8, by their ``scheduled`` name.
+TEX_LABELS = {"common": r"$K(l)$, common $X$", "pdlf": r"$K(l)$, $X(l)$"}
+#: Book label of every design (math in ``$...$``).
+LABELS = {
+    "theorem1": "Theorem 1",
+    "theorem1_mrac_printed": r"Theorem 1 + MRAC, printed $\gamma_s$",
+    "theorem1_mrac_best": r"Theorem 1 + MRAC, best $\gamma_s$",
+    "scheduled_common": TEX_LABELS["common"],
+    "scheduled_pdlf": TEX_LABELS["pdlf"],
+    "frozen_lqr": "frozen LQR",
+    "theorem1_reweighted": r"Theorem 1, integral weight $\times c$",
+}
+
+#: Rope lengths of the frozen LQR table (uniform on the ``l`` range).
+N_FROZEN_LENGTHS = 61
+#: Entry of the 7 ``Q_diag`` entries of eq. (31) that weights the integral state ``z``
+#: (descriptor state ``[xi, gamma, xi', gamma', z, xi'', gamma'']``).
+INTEGRAL_WEIGHT_INDEX = N_AUG - 1
+#: Relative tolerance on the peak current of the re-weighted design against its reference.
+EFFORT_TOLERANCE = 0.02
+#: Theorem 1 solves allowed to the re-weighting search.
+MAX_REWEIGHT_SOLVES = 8
+#: First step of the re-weighting search on ``log10 c`` (a decade).
+_REWEIGHT_STEP = 1.0
+#: How a frozen LQR design is obtained (table "obtained by").
+_RICCATI = "Riccati at each $l$"
+
+
+@dataclass(frozen=True, eq=False)
+class Controller:
+    """One design of the comparison: its gain ``K(l)`` and, if any, schedule and MRAC.
+
+    Attributes
+    ----------
+    name, label : str
+        Its name in :data:`DESIGN_NAMES` and its book label.
+    K : (5,) ndarray
+        The constant gain, or ``K`` at the first node for a schedule (what
+        :class:`jibcrane_core.mathematics.simulate.Scenario` is given).
+    schedule : GainSchedule or None
+        ``K(l)`` tabulated for the simulator (``None``: constant gain).
+    mrac : MRACSetup or None
+        The MRAC of eqs. (12)-(14) run on top (``None``: LQ only).
+    certified : bool
+        Whether an LMI certificate covers the box (29) (frozen LQR: no).
+    how : str
+        How it was obtained (solver status, or ``"Riccati at each $l$"``).
+    gain_of_l : callable
+        ``l -> K(l)`` (5,), the design's own gain (not the table).
+    """
+
+    name: str
+    label: str
+    K: np.ndarray = field(repr=False)
+    schedule: sim.GainSchedule | None = field(repr=False)
+    mrac: sim.MRACSetup | None = field(repr=False)
+    certified: bool
+    how: str
+    gain_of_l: Callable = field(repr=False)
+
+    def scenario(self, r, friction, profile, **options):
+        """The closed-loop run of this design (eq. 11, with eqs. 12-14 if it has an MRAC).
+
+        ``options`` go to :class:`jibcrane_core.mathematics.simulate.Scenario` unchanged
+        (``u_max``, ...).
+        """
+        return sim.Scenario(self.K, r=r, friction=friction, profile=profile,
+                            schedule=self.schedule, mrac=self.mrac, **options)
+
+
+@dataclass(frozen=True, eq=False)
+class DesignRecord:
+    """How :func:`build_controllers` obtained its controllers.
+
+    Attributes
+    ----------
+    theorem1 : RobustLQResult
+        Theorem 1 on the box and weights.
+    scheduled : dict
+        ``"common"``/``"pdlf"`` -> ScheduledLQResult, or ``"not solved (status; not a proof
+        of infeasibility)"``.
+    frozen_lqr : dict or None
+        ``l`` (lengths), ``K`` (gains, one row per length), ``J`` (``trace P(l)``).
+    mrac_scan : dict or None
+        Theorem 1 + MRAC over ``gamma_grid`` with stick-slip friction: ``metrics`` (per rate),
+        ``lq_metrics`` (LQ only), ``supported``, ``inside``, ``ok``, ``gamma_best`` (chapter
+        5's rule, NaN if no run is ok), ``best_metrics`` (``None`` if NaN).
+    reweighting : dict or None
+        The search of :func:`reweighted_theorem1`.
+    left_out : dict
+        Requested design -> why it is not among the controllers.
+    times_s : dict
+        Wall time of each step [s].
+    """
+
+    theorem1: theorem1.RobustLQResult
+    scheduled: dict
+    frozen_lqr: dict | None
+    mrac_scan: dict | None
+    reweighting: dict | None
+    left_out: dict
+    times_s: dict
+
+
+def comparison_profile(box):
+    """Rope profile of the step experiment: lower the load over 5/6 of the ``l`` range of eq. (29).
+
+    A minimum-jerk change from ``l_min`` to ``l_min + 5/6 (l_max - l_min)`` starting at 0.5 s,
+    lasting ``max(4 s, 1.01 x`` the shortest duration within the rate bounds ``)`` rounded up
+    to 0.1 s; a constant mean length when a rate bound is 0. Checked inside ``box``.
+    """
+    if not isinstance(box, UncertaintyBox):
+        raise ValueError(f"box must be an UncertaintyBox, got {box!r}")
+    dl = box.l_bounds[1] - box.l_bounds[0]
+    l_end = box.l_bounds[0] + 5 / 6 * dl
+    v_max = min(abs(b) for b in box.ld_bounds)
+    a_max = min(abs(b) for b in box.ldd_bounds)
+    if v_max > 0 and a_max > 0:  # 1 % inside the rate bounds, and not faster than 4 s
+        T_h = max(4.0, 1.01 * sim.HoistProfile.shortest_duration(box.l_bounds[0], l_end,
+                                                                  v_max, a_max))
+        profile = sim.HoistProfile(box.l_bounds[0], l_end, 0.5, float(np.ceil(T_h * 10) / 10))
+    else:
+        profile = sim.HoistProfile.constant(float(np.mean(box.l_bounds)))
+    return profile.check_in_box(box)
+
+
+def with_pointwise_mrac(params, controller, gamma_s, sigma):
+    """The controller with the paper's MRAC (eqs. 12-14) on a pointwise ``P(l)`` of eq. (15).
+
+    Chapter 8's rule for a scheduled gain: ``A_m(l) = A_s(l) - B_s(l) K_x(l)`` and ``P(l)``
+    solving ``A_m^T P + P A_m = -I`` at each length
+    (:func:`jibcrane_core.mathematics.scheduled.pointwise_lyapunov_P`), tabulated on the
+    schedule's nodes. The controller must have a schedule and no MRAC.
+    """
+    if not isinstance(controller, Controller) or controller.schedule is None:
+        raise ValueError("controller must be a scheduled Controller (with a GainSchedule)")
+    if controller.mrac is not None:
+        raise ValueError(f"controller {controller.name!r} already has an MRAC")
+    mrac = sim.scheduled_mrac_setup(params, controller.schedule,
+                                    scheduled.pointwise_lyapunov_P(params,
+                                                                   controller.gain_of_l),
+                                    gamma_s, sigma, error_model="paper")
+    return replace(controller, mrac=mrac)
+
+
+def _constant(name, K, how, mrac=None, certified=True):
+    K = np.array(K, dtype=float)
+    return Controller(name, LABELS[name], K, None, mrac, certified, how, lambda l: K.copy())
+
+
+def _batch(params, scenarios, t_final, box):
+    """Chapter 8's runs: error-controlled integration sampled at chapter 5's ``DT_OUT``."""
+    return sim.simulate_batch(params, scenarios, t_final, dt_out=DT_OUT, box=box)
+
+
+def _mrac_scan(params, box, th1, mrac_printed, sigma, r, t_final, profile, gamma_grid):
+    """Theorem 1 + MRAC at every rate of ``gamma_grid`` and its best run by chapter 5's rule."""
+    runs = _batch(params, [sim.Scenario(th1.K, r=r, friction="stick-slip", profile=profile)]
+                  + [sim.Scenario(th1.K, r=r, friction="stick-slip", profile=profile,
+                                  mrac=mrac_printed.with_rates(gs, sigma)) for gs in gamma_grid],
+                  t_final, box)
+    met_all = runs.metrics()
+    lq_met = {k: float(v[0]) for k, v in met_all.items()}
+    met = {k: np.asarray(v[1:]) for k, v in met_all.items()}
+    ok = np.asarray(runs.ok)[1:]
+    supported, _ = sim.claim_support(*sim.claim_ratios(lq_met, met), ok=ok)
+    inside = ~sim.region_exit(runs.t, runs.channel("xi"), runs.channel("xi_d"))["left"][1:]
+    gamma_best = sim.best_supported_rate(gamma_grid, met["iae"], supported, inside, ok)
+    i_best = (int(np.flatnonzero(gamma_grid == gamma_best)[0]) if np.isfinite(gamma_best)
+              else None)
+    return {"gamma_grid": np.asarray(gamma_grid, dtype=float), "metrics": met,
+            "lq_metrics": lq_met, "supported": np.asarray(supported, dtype=bool),
+            "inside": inside, "ok": ok, "gamma_best": gamma_best,
+            "any_supported": bool(np.any(supported)),
+            "best_metrics": (None if i_best is None else
+                             {k: float(v[i_best]) for k, v in met.items()})}
+
+
+def _friction_run(params, controller, r, t_final, profile, box):
+    """Peak current, IAE and status of one run with stick-slip friction (LQ only)."""
+    runs = _batch(params, [controller.scenario(r, "stick-slip", profile)], t_final, box)
+    met = runs.metrics()
+    return {"peak_current": float(met["peak_u"][0]), "iae": float(met["iae"][0]),
+            "status": runs.status_names[0]}
+
+
+def reweighted_theorem1(params, box, Q_diag, R, target_peak, r, t_final, profile, *,
+                        theorem1_result=None, tolerance=EFFORT_TOLERANCE,
+                        max_solves=MAX_REWEIGHT_SOLVES):
+    """Theorem 1 (eqs. 4-8) with the integral weight of eq. (31) times ``c``, at a given peak current.
+
+    What is matched: the peak motor current ``max |I_j|`` of the step run with stick-slip
+    friction (eqs. 24, 36; LQ only, the nonlinear plant, ``r``, ``profile``, ``t_final``,
+    the default error-controlled integration) equals ``target_peak`` within ``tolerance``
+    (relative). ``Q_diag[INTEGRAL_WEIGHT_INDEX]`` (the weight of ``z``) is multiplied by
+    ``c``; the other weights and ``R`` are kept. ``c = 1`` is Theorem 1 itself
+    (``theorem1_result`` if given, not counted as a solve). The search steps ``log10 c`` by a
+    decade toward the target until the target is bracketed, then bisects ``log10 c``, at most
+    ``max_solves`` Theorem 1 solves, each certified by
+    :func:`jibcrane_core.mathematics.theorem1.robust_lq_gain`. A solve that fails, or a run
+    that is not ``"ok"``, is recorded and taken as the side too far from ``c = 1``.
+
+    Returns
+    -------
+    result : RobustLQResult or None
+        The design whose peak current matches (``None`` if none did within the solves).
+    record : dict
+        ``target_peak_current``, ``tolerance``, ``tries`` (each ``c`` in order with its
+        ``status``, ``peak_current``, ``iae``, ``cost_bound``), ``c`` (chosen, or ``None``),
+        ``matched``, ``n_solves``.
+    """
+    q, R = lq.validate_weights(Q_diag, R)
+    target = check_positive("target_peak", target_peak)
+    tolerance = check_positive("tolerance", tolerance)
+    max_solves = check_count("max_solves", max_solves, 1)
+    if q[INTEGRAL_WEIGHT_INDEX] == 0:
+        raise ValueError("Q_diag must weight the integral state z (entry "
+                         f"{INTEGRAL_WEIGHT_INDEX}) to re-weight it, got 0")
+    tries, results = [], {}
+
+    def attempt(log_c, counted=True):
+        c = 10.0 ** log_c
+        qc = reweighted_q(q, c)
+        row = {"c": float(c), "log10_c": float(log_c), "Q_diag": qc.tolist()}
+        try:
+            th = (theorem1_result if not counted and theorem1_result is not None
+                  else theorem1.robust_lq_gain(params, box, qc, R))
+        except LMICertificationError as exc:  # recorded, never hidden
+            row.update(status=f"not solved ({exc.status}; not a proof of infeasibility)",
+                       peak_current=float("nan"), iae=float("nan"), cost_bound=float("nan"))
+            tries.append(row | {"counted": counted})
+            return None
+        run = _friction_run(params, _constant("theorem1", th.K, ""), r, t_final, profile, box)
+        row.update(status=f"solved ({th.info.status}); run {run['status']}",
+                   peak_current=run["peak_current"], iae=run["iae"],
+                   cost_bound=float(th.cost_bound), K=th.K.tolist())
+        tries.append(row | {"counted": counted})
+        if run["status"] != "ok":
+            return None
+        results[log_c] = th
+        return run["peak_current"] / target - 1.0
+
+    def done(log_c):
+        return {"target_peak_current": target, "tolerance": tolerance, "tries": tries,
+                "c": None if log_c is None else float(10.0 ** log_c),
+                "matched": log_c is not None, "n_solves": sum(t["counted"] for t in tries),
+                "integral_weight_index": INTEGRAL_WEIGHT_INDEX}
+
+    err0 = attempt(0.0, counted=False)
+    if err0 is None:
+        raise ValueError("Theorem 1 (c = 1) has no valid friction run to start the search from")
+    if abs(err0) <= tolerance:
+        return results[0.0], done(0.0)
+    direction = 1.0 if err0 < 0 else -1.0  # more integral weight for more current
+    near, far = 0.0, None  # log10 c on the side of c = 1 and beyond the target
+    n = 0
+    while n < max_solves:
+        log_c = near + direction * _REWEIGHT_STEP if far is None else 0.5 * (near + far)
+        n += 1
+        err = attempt(log_c)
+        if err is not None and abs(err) <= tolerance:
+            return results[log_c], done(log_c)
+        if err is not None and err * err0 > 0:  # still on the side of c = 1
+            near = log_c
+        else:  # beyond the target, or no valid design there
+            far = log_c
+    return None, done(None)
+
+
+def _check_names(names, effort_reference):
+    if isinstance(names, str):
+        raise ValueError(f"names must be a sequence of design names, got the string {names!r}")
+    names = tuple(names)
+    if not names:
+        raise ValueError("names must not be empty")
+    for n in names:
+        check_choice("names", n, DESIGN_NAMES)
+    if len(set(names)) != len(names):
+        raise ValueError(f"names must not repeat a design, got {names}")
+    if "theorem1_reweighted" in names:
+        check_choice("effort_reference", effort_reference,
+                     [n for n in names if n != "theorem1_reweighted"])
+    return names
+
+
+def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=DESIGN_NAMES,
+                      effort_reference="scheduled_common", theorem1_result=None, n_table=129,
+                      gamma_grid=GAMMA_GRID):
+    """Build the designs of :data:`DESIGN_NAMES` (module notes) on one box and weights (eqs. 29, 31).
+
+    Parameters
+    ----------
+    params : CraneParameters
+    box : UncertaintyBox
+        The box (29); its ``l`` range must not be degenerate.
+    Q_diag, R : weights of eq. (31).
+    gamma_s, sigma : float
+        The MRAC's rates of eq. (14) for ``theorem1_mrac_printed``.
+    r, t_final : float
+        Step reference [m] (non-zero) and horizon [s] of the runs that choose a design (the
+        MRAC rate scan, the re-weighting search), on :func:`comparison_profile`.
+    names : sequence of str
+        Designs to build, in the order of the returned dict.
+    effort_reference : str
+        The design whose peak current ``theorem1_reweighted`` matches (one of ``names``).
+    theorem1_result : RobustLQResult, optional
+        Theorem 1 already solved on this box and these weights (else solved here).
+    n_table : int
+        Nodes of the ``K(l)`` tables given to the simulator.
+    gamma_grid : array_like
+        Rates of the MRAC scan (chapter 5's study).
+
+    Returns
+    -------
+    controllers : dict
+        Name -> :class:`Controller`, for each built design (a design not built is in
+        ``record.left_out`` with the reason).
+    record : DesignRecord
+    """
+    names = _check_names(names, effort_reference)
+    if not isinstance(params, CraneParameters):
+        raise ValueError(f"params must be a CraneParameters, got {params!r}")
+    if not isinstance(box, UncertaintyBox):
+        raise ValueError(f"box must be an UncertaintyBox, got {box!r}")
+    if not box.l_bounds[1] > box.l_bounds[0]:
+        raise ValueError("box.l_bounds must span a range (a frozen l has nothing to schedule)")
+    q, R = lq.validate_weights(Q_diag, R)
+    gamma_s, sigma = check_positive("gamma_s", gamma_s), check_nonnegative("sigma", sigma)
+    if check_real("r", r) == 0:
+        raise ValueError("r must be non-zero (a step of the load position)")
+    t_final = check_positive("t_final", t_final)
+    n_table = check_count("n_table", n_table, 2)
+    gamma_grid = np.asarray(gamma_grid, dtype=float)
+    if gamma_grid.ndim != 1 or gamma_grid.size == 0 or not np.all(gamma_grid > 0):
+        raise ValueError("gamma_grid must be a non-empty list of rates > 0")
+    if "theorem1_reweighted" in names and q[INTEGRAL_WEIGHT_INDEX] == 0:
+        raise ValueError("Q_diag must weight the integral state z (entry "
+                         f"{INTEGRAL_WEIGHT_INDEX}) for theorem1_reweighted, got 0")
+    if theorem1_result is not None and not isinstance(theorem1_result, theorem1.RobustLQResult):
+        raise ValueError("theorem1_result must be a RobustLQResult or None")
+    profile = comparison_profile(box)
+
+    times, built, left_out = {}, {}, {}
+    t0 = time.perf_counter()
+    th1 = (theorem1_result if theorem1_result is not None
+           else theorem1.robust_lq_gain(params, box, q, R))
+    times["theorem1"] = time.perf_counter() - t0
+    built["theorem1"] = _constant("theorem1", th1.K, f"solved ({th1.info.status})")
+
+    res = {}
+    for d in (n[len("scheduled_"):] for n in names if n.startswith("scheduled_")):
+        t0 = time.perf_counter()
+        try:
+            r_ = scheduled.scheduled_lq_gain(params, box, q, R, d, theorem1=th1)
+        except LMICertificationError as exc:  # a row of the tables, never hidden
+            res[d] = f"not solved ({exc.status}; not a proof of infeasibility)"
+            left_out[f"scheduled_{d}"] = res[d]
+        else:
+            res[d] = r_
+            how = ("Theorem 1's point, not improved" if r_.info.step == "theorem1 fallback"
+                   else f"solved ({r_.info.status})")
+            sched = sim.GainSchedule.from_function(r_.K, box.l_bounds, n_table)
+            built[f"scheduled_{d}"] = Controller(f"scheduled_{d}", LABELS[f"scheduled_{d}"],
+                                                 r_.K(box.l_bounds[0]), sched, None, True, how,
+                                                 r_.K)
+        times[f"scheduled_{d}"] = time.perf_counter() - t0
+
+    frozen = None
+    if "frozen_lqr" in names:
+        t0 = time.perf_counter()
+        l_fine = np.linspace(*box.l_bounds, N_FROZEN_LENGTHS)
+        K_lqr, J_lqr = scheduled.frozen_lqr_schedule(params, l_fine, q, R)
+        frozen = {"l": l_fine, "K": K_lqr, "J": J_lqr}
+
+        def K_frozen(l):
+            return np.array([np.interp(l, l_fine, c) for c in K_lqr.T])
+
+        built["frozen_lqr"] = Controller(
+            "frozen_lqr", LABELS["frozen_lqr"], K_frozen(box.l_bounds[0]),
+            sim.GainSchedule.from_function(K_frozen, box.l_bounds, n_table), None, False,
+            _RICCATI, K_frozen)
+        times["frozen_lqr"] = time.perf_counter() - t0
+
+    scan = None
+    if "theorem1_mrac_printed" in names or "theorem1_mrac_best" in names:
+        t0 = time.perf_counter()
+        P = lyapunov.lyapunov_P(params, th1.K[:4], th1.K[4], l_bounds=box.l_bounds).P
+        mrac = sim.mrac_setup(params, th1.K, P, gamma_s, sigma, error_model="paper")
+        built["theorem1_mrac_printed"] = _constant(
+            "theorem1_mrac_printed", th1.K, f"solved ({th1.info.status}); MRAC at "
+            f"gamma_s = {gamma_s:.3g}", mrac)
+        if "theorem1_mrac_best" in names:
+            scan = _mrac_scan(params, box, th1, mrac, sigma, r, t_final, profile, gamma_grid)
+            if scan["any_supported"]:
+                gb = scan["gamma_best"]
+                built["theorem1_mrac_best"] = _constant(
+                    "theorem1_mrac_best", th1.K, f"solved ({th1.info.status}); MRAC at the "
+                    f"best supported gamma_s = {gb:.3g}", mrac.with_rates(gb, sigma))
+            else:
+                left_out["theorem1_mrac_best"] = (
+                    "no rate of the scan supports the claim (chapter 5's rule)")
+        times["theorem1_mrac"] = time.perf_counter() - t0
+
+    reweighting = None
+    if "theorem1_reweighted" in names:
+        t0 = time.perf_counter()
+        if effort_reference not in built:
+            left_out["theorem1_reweighted"] = (f"its effort reference {effort_reference} was "
+                                               f"not built ({left_out[effort_reference]})")
+        else:
+            ref = _friction_run(params, built[effort_reference], r, t_final, profile, box)
+            if ref["status"] != "ok":
+                left_out["theorem1_reweighted"] = (f"the friction run of {effort_reference} "
+                                                   f"is {ref['status']}")
+            else:
+                th_c, reweighting = reweighted_theorem1(params, box, q, R, ref["peak_current"],
+                                                        r, t_final, profile,
+                                                        theorem1_result=th1)
+                reweighting = reweighting | {"effort_reference": effort_reference,
+                                             "reference_iae": ref["iae"]}
+                if th_c is None:
+                    left_out["theorem1_reweighted"] = (
+                        f"no integral weight within {100 * EFFORT_TOLERANCE:g} % of "
+                        f"{effort_reference}'s peak current in {MAX_REWEIGHT_SOLVES} solves")
+                else:
+                    reweighting["result"] = th_c
+                    built["theorem1_reweighted"] = _constant(
+                        "theorem1_reweighted", th_c.K, f"solved ({th_c.info.status}); "
+                        f"integral weight x {reweighting['c']:.3g}")
+        times["theorem1_reweighted"] = time.perf_counter() - t0
+
+    controllers = {n: built[n] for n in names if n in built}
+    record = DesignRecord(th1, res, frozen, scan, reweighting,
+                          {n: v for n, v in left_out.items() if n in names}, times)
+    return controllers, record
+
+
+def reweighted_q(Q_diag, c):
+    """``Q_diag`` of eq. (31) with the integral weight (entry :data:`INTEGRAL_WEIGHT_INDEX`) times ``c``."""
+    q = np.array(Q_diag, dtype=float)
+    q[INTEGRAL_WEIGHT_INDEX] *= check_positive("c", c)
+    return q
+
