@@ -81,7 +81,7 @@ _RICCATI = "Riccati at each $l$"
 
 @dataclass(frozen=True, eq=False)
 class Controller:
-    """One design of the comparison: its gain ``K(l)`` and, if any, schedule and MRAC.
+    """One design of the comparison: the gain ``K(l)`` of ``u = -K(l) x~`` (eq. 11), its table and MRAC.
 
     Attributes
     ----------
@@ -330,9 +330,11 @@ def _check_names(names, effort_reference):
         check_choice("names", n, DESIGN_NAMES)
     if len(set(names)) != len(names):
         raise ValueError(f"names must not repeat a design, got {names}")
-    if "theorem1_reweighted" in names:
-        check_choice("effort_reference", effort_reference,
-                     [n for n in names if n != "theorem1_reweighted"])
+    check_choice("effort_reference", effort_reference,
+                 [n for n in DESIGN_NAMES if n != "theorem1_reweighted"])
+    if "theorem1_reweighted" in names and effort_reference not in names:
+        raise ValueError(f"effort_reference must be one of the designs built (names), got "
+                         f"{effort_reference!r}")
     return names
 
 
@@ -441,14 +443,14 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
         mrac = sim.mrac_setup(params, th1.K, P, gamma_s, sigma, error_model="paper")
         built["theorem1_mrac_printed"] = _constant(
             "theorem1_mrac_printed", th1.K, f"solved ({th1.info.status}); MRAC at "
-            f"gamma_s = {gamma_s:.3g}", mrac)
+            f"$\\gamma_s$ = {gamma_s:.3g}", mrac)
         if "theorem1_mrac_best" in names:
             scan = _mrac_scan(params, box, th1, mrac, sigma, r, t_final, profile, gamma_grid)
             if scan["any_supported"]:
                 gb = scan["gamma_best"]
                 built["theorem1_mrac_best"] = _constant(
                     "theorem1_mrac_best", th1.K, f"solved ({th1.info.status}); MRAC at the "
-                    f"best supported gamma_s = {gb:.3g}", mrac.with_rates(gb, sigma))
+                    f"best supported $\\gamma_s$ = {gb:.3g}", mrac.with_rates(gb, sigma))
             else:
                 left_out["theorem1_mrac_best"] = (
                     "no rate of the scan supports the claim (chapter 5's rule)")

@@ -1,0 +1,220 @@
+"""The designs compared in chapters 8 and 9 (jibcrane_core.book.designs), each against an
+independent route: chapter 8's rope-profile rule written out, a fresh Theorem 1 solve,
+control.lqr of the frozen plant, eq. (15) by lyapunov_P, a re-simulation of the re-weighted
+design and of its effort reference outside the module, and bad input refused by name before
+any solve."""
+
+import control
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from jibcrane_core.book import designs
+from jibcrane_core.mathematics import lyapunov, scheduled, theorem1
+from jibcrane_core.mathematics import simulate as sim
+from jibcrane_core.mathematics.certify import LMISolverError
+from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox, augmented_state_space
+from jibcrane_core.mathematics.printed import PAPER_Q_DIAG
+
+PARAMS, BOX = CraneParameters(), UncertaintyBox()
+GAMMA_S, SIGMA, R_STEP, T_FINAL = 5.5e-5, 5e-5, 0.5, 30.0
+
+
+def chapter8_profile(box):
+    """Chapter 8's rope profile rule as its notebook wrote it inline (the independent route)."""
+    dl = box.l_bounds[1] - box.l_bounds[0]
+    l_end = box.l_bounds[0] + 5 / 6 * dl
+    v_max = min(abs(b) for b in box.ld_bounds)
+    a_max = min(abs(b) for b in box.ldd_bounds)
+    if v_max > 0 and a_max > 0:
+        T_h = max(4.0, 1.01 * sim.HoistProfile.shortest_duration(box.l_bounds[0], l_end,
+                                                                  v_max, a_max))
+        return sim.HoistProfile(box.l_bounds[0], l_end, 0.5, float(np.ceil(T_h * 10) / 10))
+    return sim.HoistProfile.constant(float(np.mean(box.l_bounds)))
+
+
+@pytest.fixture(scope="module")
+def th1():
+    """Theorem 1 at the defaults, solved here (not by the module under test)."""
+    return theorem1.robust_lq_gain(PARAMS, BOX, PAPER_Q_DIAG, 1.0)
+
+
+@pytest.fixture(scope="module")
+def built():
+    """Theorem 1, its printed MRAC, the common-X schedule and the re-weighted Theorem 1."""
+    return designs.build_controllers(
+        PARAMS, BOX, PAPER_Q_DIAG, 1.0, GAMMA_S, SIGMA, R_STEP, T_FINAL,
+        names=("theorem1", "theorem1_mrac_printed", "scheduled_common", "theorem1_reweighted"))
+
+
+@pytest.mark.parametrize("box", [
+    BOX,
+    UncertaintyBox((0.2, 0.9), (-0.1, 0.1), (-0.5, 0.5)),  # slow rates: longer than 4 s
+    UncertaintyBox((0.2, 0.9), (0.0, 0.0), (-0.5, 0.5)),  # no rate: constant length
+], ids=["default", "slow rates", "no rate"])
+def test_comparison_profile_is_chapter8_rule(box):
+    got, want = designs.comparison_profile(box), chapter8_profile(box)
+    assert got == want  # the same rule gives the same floats
+    lo, hi = box.l_bounds
+    if box.ld_bounds[1] > 0:
+        assert got.l_start == lo and got.l_end == pytest.approx(lo + 5 / 6 * (hi - lo))
+        assert got.duration >= 4.0 and round(got.duration * 10, 9) % 1 == 0  # 0.1 s steps
+        ld, ldd = got.peak_rates  # 1 % inside the rate bounds (closed form of the quintic)
+        assert ld <= box.ld_bounds[1] / 1.01 + 1e-12 and ldd <= box.ldd_bounds[1] + 1e-12
+    else:
+        assert got.l_start == got.l_end == pytest.approx(0.5 * (lo + hi))
+    if box is not BOX:
+        assert got.duration > 4.0 or got.duration == 0.0
+
+
+def test_theorem1_controller_is_robust_lq_gain(built, th1):
+    ctrl, rec = built
+    c = ctrl["theorem1"]
+    # the same deterministic solve: equal to 1e-10 of the largest gain entry
+    assert_allclose(c.K, th1.K, rtol=0, atol=1e-10 * np.abs(th1.K).max())
+    assert_allclose(c.gain_of_l(0.37), th1.K, rtol=0, atol=1e-10 * np.abs(th1.K).max())
+    assert c.schedule is None and c.mrac is None and c.certified
+    assert rec.theorem1.cost_bound == pytest.approx(th1.cost_bound, rel=1e-10)
+    assert c.label == "Theorem 1" and c.how.startswith("solved")
+
+
+def test_printed_mrac_uses_eq15_P_and_the_given_rates(built, th1):
+    c = built[0]["theorem1_mrac_printed"]
+    P = lyapunov.lyapunov_P(PARAMS, th1.K[:4], th1.K[4], l_bounds=BOX.l_bounds).P
+    assert_allclose(c.mrac.P, P, rtol=1e-8, atol=1e-10 * np.abs(P).max())
+    assert (c.mrac.gamma_s, c.mrac.sigma, c.mrac.error_model) == (GAMMA_S, SIGMA, "paper")
+    sc_ = c.scenario(R_STEP, "stick-slip", designs.comparison_profile(BOX), u_max=0.3)
+    assert sc_.mrac is c.mrac and sc_.u_max == 0.3 and sc_.r == R_STEP  # options forwarded
+    with pytest.raises(TypeError):
+        c.scenario(R_STEP, "none", designs.comparison_profile(BOX), no_such_option=1)
+
+
+def test_scheduled_controller_tabulates_its_own_gain(built):
+    c = built[0]["scheduled_common"]
+    r_ = built[1].scheduled["common"]
+    assert isinstance(r_, scheduled.ScheduledLQResult)
+    nodes = c.schedule.l_nodes
+    assert len(nodes) == 129 and nodes[0] == BOX.l_bounds[0] and nodes[-1] == BOX.l_bounds[1]
+    for l in nodes[::16]:  # at a node the table is the gain itself
+        assert_allclose(c.schedule(l), r_.K(l), rtol=1e-12, atol=1e-12)
+    assert_allclose(c.K, r_.K(BOX.l_bounds[0]), rtol=1e-12)
+
+
+def test_frozen_lqr_at_a_node_is_control_lqr(monkeypatch, th1):
+    monkeypatch.setattr(designs, "N_FROZEN_LENGTHS", 7)  # nodes 0.1, 0.2, ..., 0.7
+    ctrl, rec = designs.build_controllers(PARAMS, BOX, PAPER_Q_DIAG, 1.0, GAMMA_S, SIGMA,
+                                          R_STEP, T_FINAL, names=("frozen_lqr",),
+                                          theorem1_result=th1, n_table=13)
+    c = ctrl["frozen_lqr"]
+    assert not c.certified and list(ctrl) == ["frozen_lqr"]
+    for l in (0.1, 0.4, 0.7):
+        A, B, _, _ = augmented_state_space(PARAMS, (l, 0.0, 0.0))
+        K_ref = np.ravel(control.lqr(A, B, np.diag(PAPER_Q_DIAG[:5]), 1.0)[0])
+        # two Riccati solvers (scipy, slycot): 1e-6 of the largest entry
+        tol = 1e-6 * np.abs(K_ref).max()
+        assert_allclose(c.gain_of_l(l), K_ref, rtol=0, atol=tol)
+        assert_allclose(c.schedule(l), K_ref, rtol=0, atol=tol)  # 0.1 m is a table node
+    assert_allclose(c.K, c.gain_of_l(0.1), rtol=1e-12)
+    assert rec.frozen_lqr["l"].size == 7
+
+
+def test_reweighted_matches_the_reference_peak_current_with_only_the_integral_weight(built):
+    ctrl, rec = built
+    rw = rec.reweighting
+    assert rw["matched"] and rw["effort_reference"] == "scheduled_common"
+    assert 1 <= rw["n_solves"] <= designs.MAX_REWEIGHT_SOLVES
+    profile = designs.comparison_profile(BOX)
+    ref, new = ctrl["scheduled_common"], ctrl["theorem1_reweighted"]
+    # re-simulated outside the module: the table of K(l) and the constant K
+    runs = sim.simulate_batch(PARAMS, [
+        sim.Scenario(ref.K, r=R_STEP, friction="stick-slip", profile=profile,
+                     schedule=sim.GainSchedule.from_function(rec.scheduled["common"].K,
+                                                             BOX.l_bounds, 129)),
+        sim.Scenario(new.K, r=R_STEP, friction="stick-slip", profile=profile),
+    ], T_FINAL, dt_out=0.01, box=BOX)
+    assert runs.status_names == ["ok", "ok"]
+    peak_ref, peak_new = runs.metrics()["peak_u"]
+    assert abs(peak_new / peak_ref - 1) <= designs.EFFORT_TOLERANCE
+    assert peak_ref == pytest.approx(rw["target_peak_current"], rel=1e-9)
+    # its Q differs from eq. (31) in the weight of z only, by the recorded c
+    chosen = [t for t in rw["tries"] if t["c"] == rw["c"] and t["status"].startswith("solved")]
+    q = np.array(chosen[0]["Q_diag"])
+    differ = np.flatnonzero(q != np.asarray(PAPER_Q_DIAG))
+    assert differ.tolist() == [designs.INTEGRAL_WEIGHT_INDEX] and rw["c"] != 1.0
+    assert q[4] == pytest.approx(PAPER_Q_DIAG[4] * rw["c"], rel=1e-12)
+    # the gain is Theorem 1's at that Q (a fresh solve)
+    K = theorem1.robust_lq_gain(PARAMS, BOX, q, 1.0).K
+    assert_allclose(new.K, K, rtol=0, atol=1e-10 * np.abs(K).max())
+    assert all({"c", "peak_current", "iae", "status"} <= set(t) for t in rw["tries"])
+
+
+def test_reweighting_records_a_failed_solve_and_goes_on(monkeypatch, th1):
+    real = theorem1.robust_lq_gain
+    calls = []
+
+    def flaky(params, box, q, R):
+        calls.append(q[4])
+        if q[4] > 50 * PAPER_Q_DIAG[4]:  # every c above 50 "fails"
+            raise LMISolverError("infeasible", {}, "planted failure")
+        return real(params, box, q, R)
+
+    monkeypatch.setattr(theorem1, "robust_lq_gain", flaky)
+    # a target above c = 10's peak: the search steps to c = 100, which fails, then bisects
+    _, rw = designs.reweighted_theorem1(PARAMS, BOX, PAPER_Q_DIAG, 1.0, 0.2, R_STEP,
+                                        T_FINAL, designs.comparison_profile(BOX),
+                                        theorem1_result=th1, max_solves=3)
+    status = [t["status"] for t in rw["tries"]]
+    assert status[2].startswith("not solved (infeasible")
+    assert len(rw["tries"]) == 4 and rw["n_solves"] == 3  # c = 1 is not a solve
+    # bisected back toward c = 10 (log10 c = 1.5), where it solves again
+    assert rw["tries"][3]["c"] == pytest.approx(10 ** 1.5) and status[3].startswith("solved")
+
+
+def test_mrac_best_rate_and_left_out_when_none_supported(th1):
+    ctrl, rec = designs.build_controllers(PARAMS, BOX, PAPER_Q_DIAG, 1.0, GAMMA_S, SIGMA,
+                                          R_STEP, T_FINAL, names=("theorem1_mrac_best",),
+                                          theorem1_result=th1, gamma_grid=[5.5e-5, 5.5])
+    scan = rec.mrac_scan
+    # chapter 8's measured default: the printed rate is inert, 5.5 cuts the IAE by ~half
+    assert scan["gamma_best"] == 5.5 and scan["supported"].tolist() == [False, True]
+    assert ctrl["theorem1_mrac_best"].mrac.gamma_s == 5.5
+    assert scan["best_metrics"]["iae"] < 0.95 * scan["lq_metrics"]["iae"]
+    ctrl, rec = designs.build_controllers(PARAMS, BOX, PAPER_Q_DIAG, 1.0, GAMMA_S, SIGMA,
+                                          R_STEP, T_FINAL, names=("theorem1_mrac_best",),
+                                          theorem1_result=th1, gamma_grid=[5.5e-6])
+    assert ctrl == {} and "supports" in rec.left_out["theorem1_mrac_best"]
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"names": ("theorem1", "theorem_1")}, "names"),
+    ({"names": "theorem1"}, "names"),
+    ({"names": ("theorem1", "theorem1")}, "names"),
+    ({"names": ("theorem1", "theorem1_reweighted")}, "effort_reference"),
+    ({"names": ("scheduled_common", "theorem1_reweighted"), "effort_reference": "x"},
+     "effort_reference"),
+    ({"names": ("theorem1",), "effort_reference": "theorem_1"}, "effort_reference"),
+    ({"Q_diag": (2000, 500, 100, 100, 0, 0, 0)}, "Q_diag"),
+    ({"R": 0.0}, "R"),
+    ({"r": 0.0}, "r"),
+    ({"t_final": -1.0}, "t_final"),
+    ({"gamma_s": 0.0}, "gamma_s"),
+    ({"sigma": -1.0}, "sigma"),
+    ({"n_table": 1}, "n_table"),
+    ({"box": UncertaintyBox.frozen(0.4)}, "l_bounds"),
+    ({"theorem1_result": "K"}, "theorem1_result"),
+])
+def test_bad_input_refused_by_name_before_any_solve(no_heavy_work, monkeypatch, kwargs, name):
+    def heavy(*args, **kw):
+        raise AssertionError("a scheduled solve started before the input was checked")
+
+    monkeypatch.setattr(scheduled, "scheduled_lq_gain", heavy)
+    args = {"params": PARAMS, "box": BOX, "Q_diag": PAPER_Q_DIAG, "R": 1.0,
+            "gamma_s": GAMMA_S, "sigma": SIGMA, "r": R_STEP, "t_final": T_FINAL} | kwargs
+    with pytest.raises(ValueError, match=name):
+        designs.build_controllers(**args)
+
+
+def test_labels_cover_every_design():
+    assert set(designs.LABELS) == set(designs.DESIGN_NAMES)
+    assert all(designs.LABELS[f"scheduled_{d}"] == designs.TEX_LABELS[d]
+               for d in scheduled.SCHEDULES)
