@@ -368,8 +368,12 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
     Returns
     -------
     controllers : dict
-        Name -> :class:`Controller`, for each built design (a design not built is in
-        ``record.left_out`` with the reason).
+        Name -> :class:`Controller`, for each built design. A design not built is in
+        ``record.left_out`` with the reason: a scheduled design the solver did not solve,
+        ``theorem1_mrac_best`` when no rate of the scan supports the claim (chapter 5's
+        rule; ``record.mrac_scan["gamma_best"]`` then falls back to the best ``ok`` run, as
+        chapter 5 and chapter 8 report it), ``theorem1_reweighted`` when its reference was
+        not built or no weight matched within the solves.
     record : DesignRecord
     """
     names = _check_names(names, effort_reference)
