@@ -71,10 +71,33 @@ def test_a_name_the_chapter_does_not_have_is_refused_before_any_work(tmp_path, s
     assert q.startswith("Q: not a parameter of this chapter (")
     names = CELLS[stem]
     assert ("did you mean gamma_s?" in gama) == ("gamma_s" in names)
-    assert ("(did you mean Q_diag?)" in q) == ("Q_diag" in names)
+    # Q_diag first among the names it starts (chapter 9: "Q_diag or quantization")
+    offers_q_diag = "(did you mean Q_diag?)" in q or "(did you mean Q_diag or " in q
+    assert offers_q_diag == ("Q_diag" in names)
     if "gamma_s" not in names:
         assert gama.endswith("(its parameters: " + ", ".join(names) + ")")
     # the validation cell, the first code cell after papermill's, refused it: nothing ran
+    injected = next(i for i, c in enumerate(nb.cells)
+                    if "injected-parameters" in c.metadata.get("tags", []))
+    assert index == next(i for i in range(injected + 1, len(nb.cells))
+                         if nb.cells[i].cell_type == "code")
+    assert not results.exists()
+
+
+@pytest.mark.parametrize("name, text, message", [
+    ("i_max", "0", "i_max must be > 0"),
+    ("sample_time", "-1", "sample_time must be > 0"),
+    ("noise_std", "[-1e-5, 0]", "noise_std[0] must be >= 0"),
+])
+def test_chapter9_refuses_a_bad_sensor_or_actuator_before_any_work(tmp_path, name, text,
+                                                                  message):
+    proc, nb, results = _papermill("09_design_comparison", tmp_path, "-p", name, text)
+    assert proc.returncode != 0, f"papermill ran chapter 9 with {name} = {text}"
+    errors = [(i, o) for i, c in enumerate(nb.cells) if c.cell_type == "code"
+              for o in c.get("outputs", []) if o.get("output_type") == "error"]
+    assert len(errors) == 1
+    index, error = errors[0]
+    assert error["ename"] == "ValueError" and error["evalue"].startswith(message), error["evalue"]
     injected = next(i for i, c in enumerate(nb.cells)
                     if "injected-parameters" in c.metadata.get("tags", []))
     assert index == next(i for i in range(injected + 1, len(nb.cells))
@@ -88,12 +111,17 @@ CHEAP = {  # the smallest run of each chapter that still goes through all of its
     "05_friction_simulation": {"t_final": 2.0, "extra_studies": False},
     "06_parameter_sweeps": {"mc_draws": 2, "live_workers": 1},
     "08_gain_scheduling": {"t_final": 2.0},
+    "09_design_comparison": {"t_final": 2.0, "noise_seeds": 1},
 }
 
 
 @pytest.mark.parametrize("stem, name, text, expected", [
     ("05_friction_simulation", "f_c_levels", "[2.0, 4.0, 3.0]", [2.0, 4.0, 3.0]),
     ("08_gain_scheduling", "designs", "[common]", ["common"]),
+    pytest.param("09_design_comparison", "quantization", "[1e-5, 1e-4]", [1e-5, 1e-4],
+                 marks=pytest.mark.xfail(strict=True, reason=(
+                     "chapter 9's glue cell reads quantization and noise_std as typed, not "
+                     "checked[...]: 1 / '[' (TypeError); remove this mark once it does"))),
 ])
 def test_a_list_typed_as_text_with_p_reaches_the_chapter(tmp_path, stem, name, text, expected):
     proc, _, results = _papermill(stem, tmp_path, "-p", name, text, *_yaml(CHEAP.get(stem)))
