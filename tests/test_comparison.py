@@ -6,7 +6,9 @@ summary against a pandas groupby, the recommendation rule against a hand-written
 its answer worked out by hand, and the same frame on a 2-worker Dask cluster.
 
 Two cheap designs (Theorem 1, one 0.4 s solve, and the frozen LQR, Riccati at 61 lengths:
-a stiff scheduled gain that the slow sample time breaks) on 3 s runs.
+a stiff scheduled gain that the slow sample time breaks) on 3 s runs. In 3 s Theorem 1's
+trolley does not break away from stick-slip friction; the frozen LQR's moves, so the rows
+re-simulated are mostly its.
 """
 
 import numpy as np
