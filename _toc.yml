@@ -12,6 +12,7 @@ parts:
       - file: notebooks/06_parameter_sweeps
       - file: notebooks/07_plant_recovery
       - file: notebooks/08_gain_scheduling
+      - file: notebooks/09_design_comparison
   - caption: Reference
     chapters:
       - file: book/rerun
