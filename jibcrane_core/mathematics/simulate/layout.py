@@ -71,13 +71,15 @@ FIELDS = (
     ("QUANT", 2),  # quantization steps of the measured xi [m], gamma [rad] (0: none)
     ("SEED", 1),  # seed of the measurement noise
     # Controller memory, written by the drivers at each sample instant (HOLD_FIELDS).
-    ("HOLD", 8),
+    ("HOLD", 10),
 )
 #: Entries of the sampled controller's memory ``HOLD``: the held command current, its
 #: adaptive part, the held integrator input ``r - y_meas``, the held ``e^T P B`` and regressor
-#: entries ``phi = [xi_meas, xi'_est]`` of the law (14), the last measured ``xi``, ``gamma``.
+#: entries ``phi = [xi_meas, xi'_est]`` of the law (14), the last measured ``xi``, ``gamma``,
+#: and the current-loop current at the last sample and that sample's time (between samples
+#: the current loop under the held command is solved in closed form).
 HOLD_FIELDS = ("u", "u_ad", "integrator_input", "eTPB", "phi_xi", "phi_xi_d", "xi_prev",
-               "gamma_prev")
+               "gamma_prev", "current_at_sample", "t_sample")
 #: Fields appended for a scheduled gain ``K(l)`` (absent for a constant gain).
 SCHEDULE_FIELDS = (
     ("SCHED", 1),  # 1.0: u = -K(l) x~ from KTAB

@@ -183,6 +183,14 @@ def saturate(u, umax):
     return u
 
 
+@numba.njit(cache=True, inline="always")
+def held_current(t, u, sp):
+    """Current of the first-order loop at ``t`` under the command ``u`` held since the last
+    sample: ``i = u + (i_k - u) exp(-w (t - t_k))`` (its exact solution)."""
+    i_k = sp[I_HOLD + 8]
+    return u + (i_k - u) * math.exp(-sp[I_CURBW] * (t - sp[I_HOLD + 9]))
+
+
 @numba.njit(cache=True)
 def rhs(t, s, sp, mode, ds):
     """Closed-loop right-hand side; returns ``(u, u_ad, F_n, l, l', l'')``.
@@ -212,11 +220,14 @@ def rhs(t, s, sp, mode, ds):
             u -= u_ad
         u = saturate(u, sp[I_UMAX])
     bandwidth = sp[I_CURBW]
+    ds[I_CURRENT] = 0.0
     if bandwidth > 0.0:  # first-order current loop: the command is its reference
-        ds[I_CURRENT] = bandwidth * (u - s[I_CURRENT])
-        u = saturate(s[I_CURRENT], sp[I_UMAX])  # the drive limits the current itself
-    else:
-        ds[I_CURRENT] = 0.0
+        if sampled:  # held command: i(t) in closed form from the last sample
+            u = held_current(t, u, sp)
+        else:
+            ds[I_CURRENT] = bandwidth * (u - s[I_CURRENT])
+            u = s[I_CURRENT]
+        u = saturate(u, sp[I_UMAX])  # the drive limits the current itself
     m_j = sp[I_PAR]
     m_p = sp[I_PAR + 1]
     k_t = sp[I_PAR + 2]
@@ -332,6 +343,10 @@ def sample_controller(t, s, sp, k):
     values ``sp[I_HOLD:]`` that :func:`rhs` uses until the next sample.
     """
     l = profile(t, sp[I_PROF], sp[I_PROF + 1], sp[I_PROF + 2], sp[I_PROF + 3])[0]
+    if sp[I_CURBW] > 0.0:  # the current loop's state at this sample, under the old command
+        s[I_CURRENT] = s[I_CURRENT] if k == 0 else held_current(t, sp[I_HOLD], sp)
+        sp[I_HOLD + 8] = s[I_CURRENT]
+        sp[I_HOLD + 9] = t
     seed = int(sp[I_SEED])
     xi = measure(s[0], sp[I_NOISE], sp[I_QUANT], seed, k, 0)
     gam = measure(s[1], sp[I_NOISE + 1], sp[I_QUANT + 1], seed, k, 1)
