@@ -10,7 +10,10 @@ point (or per scenario):
 * :func:`mrac_gains` -- LQ + MRAC over ``gamma_s`` x ``sigma`` x error model of eq. (14);
 * :func:`friction_level` -- LQ and LQ + MRAC with every coefficient of eq. (36) scaled;
 * :func:`friction_monte_carlo` -- seeded draws of the friction coefficients and of the rope
-  profile.
+  profile;
+* :func:`design_comparison` -- chapter 9's designs x sensor/actuator conditions x noise
+  seeds (its home is :mod:`jibcrane_core.book.comparison`, re-exported here with the other
+  studies).
 
 Summaries: :func:`claim_counts` (support counted inside the box of eq. (34),
 ``simulate.claim_count``), :func:`mrac_gains_summary`, :func:`friction_curve`.
@@ -45,6 +48,7 @@ from . import chapter5
 from .chapter import chapter_setup
 from .chapter5 import CHAPTER5_DEFAULTS, DT_OUT, STEP, hoist_profile
 from .chapter5 import merged as _merged
+from .comparison import design_comparison
 from .executor import progress_bar, run_tasks
 from ..mathematics.friction import FrictionParameters
 from ..mathematics.checks import (ERROR_MODEL_CHOICES, check_choice, check_count,
@@ -66,6 +70,7 @@ __all__ = [
     "mrac_gains",
     "friction_level",
     "friction_monte_carlo",
+    "design_comparison",
     "iae_change_percent",
     "rate_list",
     "claim_counts",
