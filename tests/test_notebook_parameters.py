@@ -118,10 +118,7 @@ CHEAP = {  # the smallest run of each chapter that still goes through all of its
 @pytest.mark.parametrize("stem, name, text, expected", [
     ("05_friction_simulation", "f_c_levels", "[2.0, 4.0, 3.0]", [2.0, 4.0, 3.0]),
     ("08_gain_scheduling", "designs", "[common]", ["common"]),
-    pytest.param("09_design_comparison", "quantization", "[1e-5, 1e-4]", [1e-5, 1e-4],
-                 marks=pytest.mark.xfail(strict=True, reason=(
-                     "chapter 9's glue cell reads quantization and noise_std as typed, not "
-                     "checked[...]: 1 / '[' (TypeError); remove this mark once it does"))),
+    ("09_design_comparison", "quantization", "[1e-5, 1e-4]", [1e-5, 1e-4]),
 ])
 def test_a_list_typed_as_text_with_p_reaches_the_chapter(tmp_path, stem, name, text, expected):
     proc, _, results = _papermill(stem, tmp_path, "-p", name, text, *_yaml(CHEAP.get(stem)))
