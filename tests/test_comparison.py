@@ -16,6 +16,7 @@ import pandas as pd
 import pytest
 from jupyter_core.utils import ensure_event_loop
 
+from jibcrane_core.book.chapter5 import DT_OUT
 from jibcrane_core.book import comparison, designs
 from jibcrane_core.mathematics import sampled
 from jibcrane_core.mathematics import simulate as sim
@@ -65,7 +66,7 @@ def _row(frame, design, condition, seed=None):
 def _direct(controller, profile, **options):
     """The run of one row outside the module: ``sim.simulate`` of the design's scenario."""
     res = sim.simulate(PARAMS, controller.scenario(R_STEP, "stick-slip", profile, **options),
-                       T_FINAL, dt_out=comparison.DT_OUT, box=BOX)
+                       T_FINAL, dt_out=DT_OUT, box=BOX)
     met = res.metrics()
     return res, {"iae": met["iae"], "steady_state_error": met["steady_state_error"],
                  "settling_time": met["settling_time"], "peak_swing": met["peak_gamma"],
@@ -316,3 +317,20 @@ def test_recommendation_with_no_stable_design():
     assert comparison.recommendation(table, "all") == {
         "condition": "all", "best": None, "unstable": ["theorem1", "A", "B", "D", "E", "F"],
         "pareto": [], "dominated": []}
+
+
+def test_an_unknown_option_of_a_condition_is_refused_before_any_run(controllers, profile,
+                                                                     monkeypatch):
+    monkeypatch.setattr(comparison.sim, "simulate_batch", lambda *a, **k: pytest.fail("ran"))
+    with pytest.raises(ValueError, match="sample_tim"):
+        comparison.design_comparison(PARAMS, BOX, controllers, {"sampled": {"sample_tim": 1e-3}},
+                                     r=0.5, t_final=1.0, profile=profile, progress=False)
+
+
+def test_summary_does_not_average_over_a_seed_that_left_the_region():
+    rows = [{"design": "A", "condition": "noise", "seed": s, "iae": v, "stable": ok,
+             "fastest_pole": -1.0, "sampled_radius": 0.5,
+             **{m: 1.0 for m in comparison.ROW_METRICS if m not in ("iae", "stable")}}
+            for s, v, ok in ((0, 4.0, True), (1, np.nan, False))]
+    out = comparison.summary(pd.DataFrame(rows)).iloc[0]
+    assert np.isnan(out["iae"]) and np.isnan(out["iae_spread"]) and not out["stable"]

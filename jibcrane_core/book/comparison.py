@@ -16,16 +16,18 @@ the seeds; :func:`recommendation` applies the chapter's rule.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 
 from ..mathematics import closed_loop, sampled, simulate as sim
 from ..mathematics.checks import check_count, check_positive, check_vector
+from .chapter5 import DT_OUT  # the metrics' samples, as chapters 5 and 8 record them
 from .executor import progress_bar, run_tasks
 
 __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "ROW_METRICS", "conditions",
-           "sampled_stability", "design_comparison", "summary", "recommendation",
-           "DT_OUT"]
+           "sampled_stability", "design_comparison", "summary", "recommendation"]
 
 CONDITION_NAMES = ("ideal", "noise", "saturation", "sampled", "sampled_slow", "all")
 CONDITION_LABELS = {"ideal": "ideal", "noise": "noise + quantization",
@@ -34,8 +36,6 @@ CONDITION_LABELS = {"ideal": "ideal", "noise": "noise + quantization",
 #: Columns of a comparison row besides design, condition and seed (JSON ``comparison``).
 ROW_METRICS = ("iae", "steady_state_error", "settling_time", "peak_swing", "residual_swing",
                "peak_current", "rms_current", "stable")
-#: Recording interval of the comparison runs [s] (the metrics' samples).
-DT_OUT = 0.01
 
 
 def conditions(noise_std, quantization, i_max, current_bandwidth, sample_time,
@@ -141,6 +141,13 @@ def design_comparison(params, box, controllers, condition_options, *, r, t_final
     if unknown:
         raise ValueError(f"condition_options has unknown conditions {unknown}; "
                          f"known: {CONDITION_NAMES}")
+    options = {f.name for f in dataclasses.fields(sim.Scenario)} - {
+        "K", "r", "friction", "profile", "schedule", "mrac", "noise_seed"}
+    for condition, opts in condition_options.items():
+        wrong = sorted(set(opts) - options)
+        if wrong:
+            raise ValueError(f"condition_options[{condition!r}] has unknown options {wrong}; "
+                             f"known: {sorted(options)}")
     seeds = [check_count(f"seeds[{i}]", s) for i, s in enumerate(seeds)]
     if not seeds:
         raise ValueError("seeds must hold at least one seed")
@@ -155,13 +162,14 @@ def design_comparison(params, box, controllers, condition_options, *, r, t_final
 
 
 def summary(frame):
-    """One row per design and condition: the metrics averaged over the seeds, ``stable`` only
-    if every seed's run is, and the seeds' spread of the IAE (``iae_spread``, max - min)."""
+    """One row per design and condition: the metrics averaged over the seeds (NaN if any
+    seed's run left the region: no average of the runs that stayed), ``stable`` only if every
+    seed's run is, and the seeds' spread of the IAE (``iae_spread``, max - min)."""
     metrics = [m for m in ROW_METRICS if m != "stable"]
     grouped = frame.groupby(["design", "condition"], sort=False)
-    out = grouped[metrics].mean()
+    out = grouped[metrics].agg(lambda v: v.mean(skipna=False))
     out["stable"] = grouped["stable"].all()
-    out["iae_spread"] = grouped["iae"].max() - grouped["iae"].min()
+    out["iae_spread"] = grouped["iae"].agg(lambda v: v.max(skipna=False) - v.min(skipna=False))
     out["n_seeds"] = grouped.size()
     out["fastest_pole"] = grouped["fastest_pole"].first()
     out["sampled_radius"] = grouped["sampled_radius"].first()
