@@ -145,3 +145,16 @@ def test_bad_integration_arguments_are_refused_by_name():
     assert (how.method, how.rtol, how.atol, how.n_rec) == ("bs32", DEFAULT_RTOL, DEFAULT_ATOL,
                                                            1001)
     assert_allclose(how.t, np.arange(1001) * 0.01, rtol=0, atol=1e-12)
+
+
+def test_a_break_crossing_is_located_so_tighter_tolerances_keep_converging(params):
+    """A trolley sliding across f_c's break at 0.2 m (2.2 -> 4.2 N) until it stops there:
+    the default run is within 1e-8 m of refined RK4 and rtol = 1e-8 within 1e-10 m (measured
+    3.0e-9 and 3.0e-11; with the jump of f_c inside a step both were 2.7e-7 to 2.8e-7)."""
+    sc = Scenario(K=[0, 0, 0, 0, -1.0], r=0.15, plant="nonlinear", friction="stick-slip",
+                  profile=HoistProfile.constant(0.4), x0=[0.15, 0, 0.1, 0, 3.0 / params.k_t])
+    ref = simulate(params, sc, 1.0, h=1e-5, check_gain=False)
+    for kw, bound in (({}, 1e-8), ({"rtol": 1e-8, "atol": 1e-10}, 1e-10)):
+        res = simulate(params, sc, 1.0, check_gain=False, **kw)
+        assert res.info["n_events"] == 2 == ref.info["n_events"]  # the break, then the stop
+        assert np.abs(res["xi"] - ref["xi"]).max() < bound, kw

@@ -67,13 +67,40 @@ def test_constant_push_below_threshold_stays_exactly_still_above_moves(params, x
     assert np.all(np.diff(moving["xi"]) >= 0)
 
 
-def test_push_between_fs_and_fc_does_not_chatter(params):
+@pytest.mark.parametrize("xi0", [0.4, 0.2, 0.6], ids=["inside", "lower break", "upper break"])
+def test_push_between_fs_and_fc_does_not_chatter(params, xi0):
     # f_s < push < f_c on the middle segment: the trolley would break free and be stopped
     # at once by the larger kinetic friction. The Filippov choice keeps it at rest, with
-    # no event cascade.
-    res = _push(params, 3.5, 0.4, t_final=1.0)
+    # no event cascade. On the breaks themselves the middle level holds (closed, as printed).
+    res = _push(params, 3.5, xi0, t_final=1.0)
     assert np.all(res["xi_d"] == 0.0)
     assert res.info["n_events"] == 0 and res.info["event_cap_hits"] == 0
+
+
+def test_just_past_the_upper_break_the_same_push_moves_the_trolley(params):
+    res = _push(params, 3.5, 0.6 + 1e-9, t_final=1.0)  # f_c = 3.2 N < 3.5 N there
+    assert res["xi"][-1] - 0.6 > 1e-3
+
+
+@pytest.mark.parametrize("friction, events", [("stick-slip", 2), ("tanh", 1)])
+def test_sliding_across_a_break_reports_it_and_switches_level_there(params, friction, events):
+    """Sliding from 0.15 m at 0.1 m/s under 3 N: the Coulomb level is 2.2 N up to the crossing
+    of 0.2 m and 4.2 N from it (an event, in n_events), then the stick-slip trolley stops
+    (4.2 N > 3 N: a second event) a few mm past the break; tanh's 1 mm/s scale makes
+    tanh(xi'/v_eps) = 1 to double precision while it slides at >= 0.04 m/s."""
+    sc = Scenario(K=[0, 0, 0, 0, -1.0], r=0.15, plant="nonlinear", friction=friction,
+                  profile=HoistProfile.constant(0.4), x0=[0.15, 0, 0.1, 0, 3.0 / params.k_t])
+    res = simulate(params, sc, 1.0, check_gain=False, dt_out=1e-3)
+    assert res.info["n_events"] == events and res.info["event_cap_hits"] == 0
+    xi, v = res["xi"], res["xi_d"]
+    fc = res["friction"] - FR.f_v * v  # the Coulomb part of the recorded friction
+    moving = v > 0.04
+    before, after = moving & (xi < 0.2), moving & (xi >= 0.2)
+    assert before.sum() > 100 and after.sum() > 5
+    assert_allclose(fc[before], 2.2, rtol=1e-12)
+    assert_allclose(fc[after], 4.2, rtol=1e-12)
+    if friction == "stick-slip":
+        assert res["mode"][-1] == 0 and 0.2 < xi[-1] < 0.21 and v[-1] == 0.0
 
 
 def test_literal_eq24_drift_is_first_order_in_the_step(params):

@@ -1,11 +1,13 @@
 """Fixed-step driver (:mod:`jibcrane_core.mathematics.simulate.kernel`): ``h=`` keeps RK4.
 
 The reference numbers below are the step metrics of four 30 s runs at h = 1 ms (stick-slip LQ,
-stick-slip + MRAC, eq. (24) literally on the linear plant, tanh) computed by the simulator
-before the error-controlled driver was added (one kernel module, RK4 only), written as hex
-floats: splitting the right-hand side into its own module must not change a bit of them.
+stick-slip + MRAC, eq. (24) literally on the linear plant, tanh) with the breaks of f_c(xi)
+moved outside the trolley's travel, computed by the RK4 kernel before the breaks were
+located as events, written as hex floats: on runs that cross no break the segment logic must
+not change a bit of them. Runs that cross breaks are checked for convergence instead.
 """
 
+import dataclasses
 import hashlib
 
 import control
@@ -14,22 +16,25 @@ import pytest
 import scipy.linalg
 from numpy.testing import assert_allclose
 
+from jibcrane_core.mathematics.friction import FrictionParameters
 from jibcrane_core.mathematics.model import CraneParameters, augmented_state_space
 from jibcrane_core.mathematics.simulate import (
     HoistProfile, Scenario, mrac_setup, simulate, simulate_batch,
 )
 
 REFERENCE_METRICS = {
-    'settling_time': [float.fromhex('0x1.20a3d70a3d70ap+4'), float.fromhex('0x1.1d47ae147ae14p+4'), float.fromhex('0x1.219999999999ap+4'), float.fromhex('0x1.2147ae147ae14p+4')],
-    'overshoot': [float.fromhex('0x0.0p+0'), float.fromhex('0x0.0p+0'), float.fromhex('0x0.0p+0'), float.fromhex('0x1.bad47b1b03f80p-4')],
-    'steady_state_error': [float.fromhex('0x1.f9db427ec1000p-11'), float.fromhex('0x1.96d6ada84b800p-11'), float.fromhex('0x1.6e68e65733200p-11'), float.fromhex('-0x1.1b69448c2b800p-11')],
-    'iae': [float.fromhex('0x1.c3124af554c6dp+1'), float.fromhex('0x1.c193d5837fca5p+1'), float.fromhex('0x1.432b20b021c5fp+1'), float.fromhex('0x1.42461e27fa869p+1')],
-    'peak_gamma': [float.fromhex('0x1.5f1ca046901acp-6'), float.fromhex('0x1.5f1c57fbb8e3fp-6'), float.fromhex('0x1.f5670e0585333p-7'), float.fromhex('0x1.f523d320ee393p-7')],
-    'residual_swing': [float.fromhex('0x1.2a11afc280412p-14'), float.fromhex('0x1.3ae90c3801305p-14'), float.fromhex('0x1.aa87a49506625p-15'), float.fromhex('0x1.926261dd95693p-15')],
-    'peak_u': [float.fromhex('0x1.8b23dfba00b00p-3'), float.fromhex('0x1.8b227cb0c75e8p-3'), float.fromhex('0x1.77c6f5d03e0c0p-3'), float.fromhex('0x1.77c6f05a75040p-3')],
+    'settling_time': [float.fromhex('0x1.211eb851eb852p+4'), float.fromhex('0x1.1deb851eb851fp+4'), float.fromhex('0x1.2147ae147ae14p+4'), float.fromhex('0x1.20f5c28f5c28fp+4')],
+    'overshoot': [float.fromhex('0x0.0p+0'), float.fromhex('0x0.0p+0'), float.fromhex('0x0.0p+0'), float.fromhex('0x1.678e4c8b26880p-5')],
+    'steady_state_error': [float.fromhex('0x1.fd9e202f36400p-11'), float.fromhex('0x1.85ab09c670400p-11'), float.fromhex('0x1.6c9c3da6eb600p-11'), float.fromhex('-0x1.cc3b434179000p-13')],
+    'iae': [float.fromhex('0x1.c3113daf78efbp+1'), float.fromhex('0x1.c1a3047e47570p+1'), float.fromhex('0x1.42a88f14f82b7p+1'), float.fromhex('0x1.41d968c561a8cp+1')],
+    'peak_gamma': [float.fromhex('0x1.5f19ecbafaa58p-6'), float.fromhex('0x1.5f1981f154b73p-6'), float.fromhex('0x1.f533727288923p-7'), float.fromhex('0x1.f4ec9b4509be9p-7')],
+    'residual_swing': [float.fromhex('0x1.2a9cd7b9b8f4ep-14'), float.fromhex('0x1.3b0d4c3c5cf8cp-14'), float.fromhex('0x1.aa56094810af4p-15'), float.fromhex('0x1.977f21f7255eap-15')],
+    'peak_u': [float.fromhex('0x1.57abf6bacc680p-3'), float.fromhex('0x1.57ab74e79a6f1p-3'), float.fromhex('0x1.405e0fdce9d80p-3'), float.fromhex('0x1.405c0591afb00p-3')],
 }
-REFERENCE_SHA256 = 'd9fe940af891d0ee5a49918cc1546bebb0ed731395659925fe2441dd26f6a963'
+REFERENCE_SHA256 = '2e4d87fac3b751f42495abb4cd6f0f3f8833b3a445bff4f2512165614f7dcd40'
 REFERENCE_EVENTS = [1, 1, 0, 0]
+#: Breaks of f_c(xi) outside the runs' travel, so no run crosses one.
+FAR_BREAKS = FrictionParameters(f_c_breaks=(-2.0, -1.0))
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +54,8 @@ def reference_scenarios():
 
 
 def test_fixed_step_reproduces_the_previous_kernel_to_the_last_bit(params, reference_scenarios):
-    b = simulate_batch(params, reference_scenarios, 30.0, h=1e-3, dt_out=0.01)
+    far = [dataclasses.replace(sc, friction_params=FAR_BREAKS) for sc in reference_scenarios]
+    b = simulate_batch(params, far, 30.0, h=1e-3, dt_out=0.01)
     assert b.info["method"] == "rk4" and list(b.info["n_events"]) == REFERENCE_EVENTS
     met = b.metrics()
     for name, values in REFERENCE_METRICS.items():
@@ -63,3 +69,36 @@ def test_fixed_step_counts_four_stages_per_step(params, reference_scenarios):
     res = simulate(params, reference_scenarios[0], 2.0, h=1e-3)
     assert res.info["n_steps"] == 2000 and res.info["n_rhs"] == 8000
     assert res.info["n_rejected"] == 0 and res.info["rtol"] is None
+
+
+def test_runs_crossing_breaks_count_them_and_match_the_refined_step(params, reference_scenarios):
+    """The same four runs with the printed breaks: every crossing is an event (stick-slip: one
+    stop and the breaks 0.2 m, 0.6 m; eq. (24) and tanh: 0.2 m), and the stick-slip runs at
+    1 ms agree with 0.1 ms to round-off level (measured: IAE 4e-14, e_ss 1.4e-11, residual
+    swing 6e-11 relative; with the jump of f_c inside a step, 3e-10, 2.5e-7, 1.5e-8)."""
+    coarse = simulate_batch(params, reference_scenarios, 30.0, h=1e-3, dt_out=0.01)
+    fine = simulate_batch(params, reference_scenarios, 30.0, h=1e-4, dt_out=0.01)
+    assert list(coarse.info["n_events"]) == [3, 3, 1, 1] == list(fine.info["n_events"])
+    a, b = coarse.metrics(), fine.metrics()
+    for name, rtol in (("iae", 1e-12), ("steady_state_error", 1e-9), ("residual_swing", 1e-9),
+                       ("peak_gamma", 1e-10)):
+        assert_allclose(a[name][:2], b[name][:2], rtol=rtol, atol=0, err_msg=name)
+
+
+def _sliding_push(params, h, force=3.0, xi0=0.15, v0=0.1, t_final=1.0):
+    """A constant motor force on a trolley sliding at ``v0`` from ``xi0``, fixed rope: it
+    crosses 0.2 m (f_c 2.2 -> 4.2 N > force) and comes to rest there (2 events)."""
+    sc = Scenario(K=[0, 0, 0, 0, -1.0], r=xi0, plant="nonlinear", friction="stick-slip",
+                  profile=HoistProfile.constant(0.4), x0=[xi0, 0, v0, 0, force / params.k_t])
+    return simulate(params, sc, t_final, check_gain=False, dt_out=0.04, h=h)
+
+
+def test_fixed_step_converges_at_fourth_order_across_a_break(params):
+    """Halving h divides the change of the final position by 2^4 (measured orders 4.01, 4.00;
+    with the jump inside a step it was 1.00)."""
+    runs = [_sliding_push(params, h) for h in (4e-3, 2e-3, 1e-3)]
+    assert all(r.info["n_events"] == 2 for r in runs)
+    assert all(0.2 <= r["xi"][-1] < 0.21 and r["mode"][-1] == 0 for r in runs)
+    x = np.array([r["xi"][-1] for r in runs])
+    order = np.log2(abs(x[0] - x[1]) / abs(x[1] - x[2]))
+    assert 3.7 < order < 4.3, order

@@ -37,6 +37,10 @@ segment (2.2 N) to ``xi < 0``.
 
 The scalar cores (``*_scalar``) are compiled with numba; the closed-loop kernel calls them
 per stage and the numpy-facing functions vectorise the same code, so each law is written once.
+The laws' cores take the Coulomb level ``f_c`` rather than ``xi``: the integrators hold the
+segment of eq. (36) fixed over a step (like the stick-slip mode) and locate the crossings of
+the breaks as events (:func:`segment_scalar`, :func:`segment_break`), so no stage of a step
+sees the jump of ``f_c(xi)``.
 """
 
 from __future__ import annotations
@@ -126,41 +130,61 @@ class FrictionParameters:
 # fr = FrictionParameters.as_array(): [f_v, f_s, c0, c1, c2, b0, b1]
 
 @numba.njit(cache=True, inline="always")
+def segment_scalar(fr, xi):
+    """Segment of eq. (36) holding ``xi``: 0 (``xi < b0``), 1 (``b0 <= xi <= b1``, the middle
+    closed as printed) or 2 (``b1 < xi``); its Coulomb level is ``fr[2 + segment]``."""
+    if xi < fr[5]:
+        return 0
+    if xi <= fr[6]:
+        return 1
+    return 2
+
+
+@numba.njit(cache=True, inline="always")
+def segment_break(fr, seg, seg_to):
+    """The break crossed leaving segment ``seg`` toward ``seg_to``: ``(position, direction)``.
+
+    The integrators locate the crossing as the root of ``direction * (position - xi)``,
+    positive on ``seg``'s side.
+    """
+    if seg_to > seg:
+        return fr[5 + seg], 1.0
+    return fr[4 + seg], -1.0
+
+
+@numba.njit(cache=True, inline="always")
 def coulomb_scalar(fr, xi):
     """``f_c(xi)`` of eq. (36) for one position (boundaries as printed: middle closed)."""
-    if xi < fr[5]:
-        return fr[2]
-    if xi <= fr[6]:
-        return fr[3]
-    return fr[4]
+    return fr[2 + segment_scalar(fr, xi)]
 
 
 @numba.njit(cache=True, inline="always")
-def kinetic_scalar(fr, xi, xid, direction):
-    """Sliding friction ``f_v xi' + f_c(xi) * direction`` (direction = sgn xi' = +-1)."""
-    return fr[0] * xid + direction * coulomb_scalar(fr, xi)
+def kinetic_scalar(fr, fc, xid, direction):
+    """Sliding friction ``f_v xi' + f_c * direction`` (direction = sgn xi' = +-1) at the
+    Coulomb level ``fc`` (the integrators hold the level of one segment over a step)."""
+    return fr[0] * xid + direction * fc
 
 
 @numba.njit(cache=True, inline="always")
-def paper_scalar(fr, xi, xid, current):
-    """Eq. (24) literally: ``sgn(I_j) f_s`` when ``xi'`` is exactly 0."""
+def paper_scalar(fr, fc, xid, current):
+    """Eq. (24) literally at the Coulomb level ``fc``: ``sgn(I_j) f_s`` when ``xi'`` is exactly 0."""
     if xid > 0.0:
-        return fr[0] * xid + coulomb_scalar(fr, xi)
+        return fr[0] * xid + fc
     if xid < 0.0:
-        return fr[0] * xid - coulomb_scalar(fr, xi)
+        return fr[0] * xid - fc
     return np.sign(current) * fr[1]
 
 
 @numba.njit(cache=True, inline="always")
-def tanh_scalar(fr, xi, xid, v_eps):
-    """Regularised ``f_v xi' + tanh(xi'/v_eps) f_c(xi)``."""
-    return fr[0] * xid + np.tanh(xid / v_eps) * coulomb_scalar(fr, xi)
+def tanh_scalar(fr, fc, xid, v_eps):
+    """Regularised ``f_v xi' + tanh(xi'/v_eps) f_c`` at the Coulomb level ``fc``."""
+    return fr[0] * xid + np.tanh(xid / v_eps) * fc
 
 
 @numba.njit(cache=True, inline="always")
-def threshold_scalar(fr, xi):
-    """Break-away threshold ``max(f_s, f_c(xi))`` of the stick-slip law (see module doc)."""
-    return max(fr[1], coulomb_scalar(fr, xi))
+def threshold_scalar(fr, fc):
+    """Break-away threshold ``max(f_s, f_c)`` of the stick-slip law (see module doc)."""
+    return max(fr[1], fc)
 
 
 @numba.njit(cache=True)
@@ -176,7 +200,7 @@ def _map_kinetic(fr, xi, xid):
     out = np.empty_like(xi)
     for i in range(xi.size):
         v = xid[i]
-        out[i] = kinetic_scalar(fr, xi[i], v, np.sign(v))
+        out[i] = kinetic_scalar(fr, coulomb_scalar(fr, xi[i]), v, np.sign(v))
     return out
 
 
@@ -184,7 +208,7 @@ def _map_kinetic(fr, xi, xid):
 def _map_paper(fr, xi, xid, cur):
     out = np.empty_like(xi)
     for i in range(xi.size):
-        out[i] = paper_scalar(fr, xi[i], xid[i], cur[i])
+        out[i] = paper_scalar(fr, coulomb_scalar(fr, xi[i]), xid[i], cur[i])
     return out
 
 
@@ -192,7 +216,7 @@ def _map_paper(fr, xi, xid, cur):
 def _map_tanh(fr, xi, xid, v_eps):
     out = np.empty_like(xi)
     for i in range(xi.size):
-        out[i] = tanh_scalar(fr, xi[i], xid[i], v_eps)
+        out[i] = tanh_scalar(fr, coulomb_scalar(fr, xi[i]), xid[i], v_eps)
     return out
 
 
@@ -200,7 +224,7 @@ def _map_tanh(fr, xi, xid, v_eps):
 def _map_threshold(fr, xi):
     out = np.empty_like(xi)
     for i in range(xi.size):
-        out[i] = threshold_scalar(fr, xi[i])
+        out[i] = threshold_scalar(fr, coulomb_scalar(fr, xi[i]))
     return out
 
 

@@ -29,8 +29,11 @@ the Zeno cascade stick/slip/stick that ``f_c > f_s`` would otherwise produce. A 
 up to ``kernel.MAX_EVENTS_PER_STEP`` events (adaptive: ``adaptive.MAX_EVENTS_IN_A_ROW``
 consecutive ones); beyond that the step is kept in the current mode and counted in
 ``info["event_cap_hits"]`` (never observed in the book's runs).
-The position breaks of ``f_c(xi)`` are not located (a jump of f_c inside one step costs
-O(h^2) locally; measured by the step-refinement test).
+The breaks of ``f_c(xi)`` (eq. (36), 0.2 m and 0.6 m) are events too, for every law with a
+Coulomb term: a step is integrated in one segment (its level held, like the mode), a step
+ending on the other side of a break is cut at the crossing (located the same way) and the
+segment switches there; the crossings are counted in ``info["n_events"]``. So no stage sees
+the jump, and fixed-step RK4 stays fourth order across a break (``tests/test_kernel.py``).
 
 Control (package convention)
 ----------------------------

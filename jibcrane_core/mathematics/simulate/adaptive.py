@@ -1,6 +1,6 @@
 """Error-controlled driver of the closed-loop simulator (the default): the embedded
-Bogacki–Shampine 3(2) pair with step-size control, stick-slip transitions and the hoist
-profile's corners as events, output on the sampling grid by cubic Hermite interpolation
+Bogacki–Shampine 3(2) pair with step-size control, stick-slip transitions, the crossings of
+the Coulomb breaks of eq. (36) and the hoist profile's corners as events, output on the sampling grid by cubic Hermite interpolation
 (numba, ``cache=True``).
 
 Method
@@ -25,9 +25,13 @@ are step ends, never stepped over. With stick-slip friction, an accepted step th
 a mode change (sliding: the velocity in the sliding direction has become <= 0; stuck: the
 net applied force exceeds the break-away threshold) is cut at the crossing, located by
 Illinois regula falsi on the step's Hermite interpolant (to 1e-13 of the step); the mode
-logic at the crossing is the fixed-step driver's (:mod:`.kernel`). More than
-:data:`MAX_EVENTS_IN_A_ROW` consecutive events without an event-free step are counted in
-``event_cap_hits`` and the step is kept in its mode.
+logic at the crossing is the fixed-step driver's (:mod:`.kernel`). Every law with a
+Coulomb term (stick-slip while sliding, eq. (24) literally, tanh) is integrated in one
+segment of eq. (36) at a time: a step (or the part of it before its mode change) that ends
+on the other side of a break is cut at the crossing, located the same way, and the segment
+switches there. More than :data:`MAX_EVENTS_IN_A_ROW` consecutive events without an
+event-free step are counted in ``event_cap_hits`` and the step is kept in its mode (a
+break crossed then switches the segment at the step's end, unlocated).
 
 Output
 ------
@@ -44,10 +48,11 @@ import math
 import numba
 import numpy as np
 
-from .layout import DIAG_FIELDS, I_FMODEL, I_GLIM, I_PROF, I_XLIM, N_STATE
+from ..friction import segment_break, segment_scalar
+from .layout import DIAG_FIELDS, I_FMODEL, I_FR, I_GLIM, I_PROF, I_XLIM, N_FR, N_STATE
 from .rhs import (
     SOURCE_STAMP, check_compiled_stamp, illinois_next, illinois_update, mode_at_rest,
-    push_and_threshold, record, rhs,
+    push_and_threshold, record, rhs, segment_at,
 )
 
 __all__ = ["H_MIN", "H_MAX", "H_START", "MAX_STEPS", "MAX_EVENTS_IN_A_ROW", "STATUS_STEP_LIMIT",
@@ -61,25 +66,26 @@ H_MAX = 0.05
 H_START = 1e-4
 #: Accepted plus rejected steps after which a run is abandoned (status ``"step_limit"``).
 MAX_STEPS = 20_000_000
-#: Consecutive stick-slip events after which a step is kept in its mode (counted).
+#: Consecutive events (stick-slip, Coulomb breaks) after which a step is kept in its mode
+#: (counted).
 MAX_EVENTS_IN_A_ROW = 8
 #: Status code of a run abandoned after :data:`MAX_STEPS` (``run.STATUS_NAMES``).
 STATUS_STEP_LIMIT = 4
 
 
 @numba.njit(cache=True)
-def _bs32(t, s, f0, sp, mode, h, rtol, atol, y1, f1, k2, k3, tmp):
+def _bs32(t, s, f0, sp, mode, seg, h, rtol, atol, y1, f1, k2, k3, tmp):
     """One Bogacki–Shampine step from ``(t, s)`` with ``f0 = rhs(t, s)``: ``y1``, ``f1`` at
     ``t + h``; returns the scaled max-norm of the local error estimate."""
     for i in range(N_STATE):
         tmp[i] = s[i] + 0.5 * h * f0[i]
-    rhs(t + 0.5 * h, tmp, sp, mode, k2)
+    rhs(t + 0.5 * h, tmp, sp, mode, seg, k2)
     for i in range(N_STATE):
         tmp[i] = s[i] + 0.75 * h * k2[i]
-    rhs(t + 0.75 * h, tmp, sp, mode, k3)
+    rhs(t + 0.75 * h, tmp, sp, mode, seg, k3)
     for i in range(N_STATE):
         y1[i] = s[i] + h * (2.0 / 9.0 * f0[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i])
-    rhs(t + h, y1, sp, mode, f1)
+    rhs(t + h, y1, sp, mode, seg, f1)
     err = 0.0
     for i in range(N_STATE):
         e = h * (-5.0 / 72.0 * f0[i] + 1.0 / 12.0 * k2[i] + 1.0 / 9.0 * k3[i] - 0.125 * f1[i])
@@ -106,27 +112,29 @@ def _hermite(theta, h, stuck, y0, f0, y1, f1, out):
 
 
 @numba.njit(cache=True)
-def _event_g(kind, theta, t, h, mode, y0, f0, y1, f1, sp, y, scratch):
+def _event_g(kind, theta, t, h, mode, seg, brk, y0, f0, y1, f1, sp, y, scratch):
     """Event function on the interpolant: sliding (kind 0) the velocity in the sliding
-    direction, stuck (kind 1) the margin to break-away."""
+    direction, stuck (kind 1) the margin to break-away, kind 2 the distance to the Coulomb
+    break ``brk = (position, direction)`` ahead."""
     _hermite(theta, h, kind == 1, y0, f0, y1, f1, y)
     if kind == 0:
         return mode * y[2]
-    N, thr = push_and_threshold(t + theta * h, y, sp, scratch)
+    if kind == 2:
+        return brk[1] * (brk[0] - y[0])
+    N, thr = push_and_threshold(t + theta * h, y, sp, seg, scratch)
     return thr - abs(N)
 
 
 @numba.njit(cache=True)
-def _locate(kind, t, h, mode, y0, f0, y1, f1, sp, g_a, g_b, y, scratch):
-    """Illinois regula falsi for g(theta) = 0 on (0, 1], g(0) >= 0 > g(1); returns the far end."""
+def _locate(kind, t, h, mode, seg, brk, y0, f0, y1, f1, sp, g_a, b, g_b, y, scratch):
+    """Illinois regula falsi for g(theta) = 0 on (0, b], g(0) >= 0 > g(b); returns the far end."""
     a = 0.0
-    b = 1.0
     side = 0
     for _ in range(80):
         if b - a <= 1e-13:
             break
         c = illinois_next(a, b, g_a, g_b)
-        g_c = _event_g(kind, c, t, h, mode, y0, f0, y1, f1, sp, y, scratch)
+        g_c = _event_g(kind, c, t, h, mode, seg, brk, y0, f0, y1, f1, sp, y, scratch)
         a, b, g_a, g_b, side, found = illinois_update(a, b, g_a, g_b, side, c, g_c)
         if found:
             break
@@ -137,6 +145,7 @@ def _locate(kind, t, h, mode, y0, f0, y1, f1, sp, g_a, g_b, y, scratch):
 def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     """Integrate one scenario to ``t_final`` under ``rtol``/``atol``; fills diag (DIAG_FIELDS)."""
     ws = np.empty((9, N_STATE))
+    brk = np.empty(2)
     f0 = ws[0]
     y1 = ws[1]
     f1 = ws[2]
@@ -147,13 +156,16 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     scratch = ws[7]
     s = x0.copy()
     stick = sp[I_FMODEL] == 1.0
+    fr = sp[I_FR:I_FR + N_FR]
+    seg = segment_at(s, sp)
+    breaks = sp[I_FMODEL] != 0.0  # the law uses f_c(xi): its breaks are events
     mode = 0
     if stick:
         if s[2] == 0.0:
-            mode = mode_at_rest(0.0, s, sp, scratch)
+            mode = mode_at_rest(0.0, s, sp, seg, scratch)
         else:
             mode = 1 if s[2] > 0.0 else -1
-    record(0.0, s, sp, mode, scratch, rec, 0)
+    record(0.0, s, sp, mode, seg, scratch, rec, 0)
     n_rec = rec.shape[1]
     j = 1
     c0 = sp[I_PROF + 2]
@@ -161,7 +173,7 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     has_corners = sp[I_PROF + 3] > 0.0
     eps_t = 1e-12 * max(t_final, 1.0)
     eps_out = 1e-9 * dt_out
-    rhs(0.0, s, sp, mode, f0)
+    rhs(0.0, s, sp, mode, seg, f0)
     n_rhs = 1
     t = 0.0
     h = H_START
@@ -188,7 +200,7 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
                 t_stop = c1
         hit = t + h >= t_stop - eps_t
         h_try = t_stop - t if hit else h
-        err = _bs32(t, s, f0, sp, mode, h_try, rtol, atol, y1, f1, k2, k3, tmp)
+        err = _bs32(t, s, f0, sp, mode, seg, h_try, rtol, atol, y1, f1, k2, k3, tmp)
         n_rhs += 3
         if not err <= 1.0 and h_try > H_MIN:
             n_rej += 1
@@ -210,43 +222,68 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
                     kind = 0
                     g_a = mode * s[2]
             else:
-                N, thr = push_and_threshold(t1, y1, sp, scratch)
+                N, thr = push_and_threshold(t1, y1, sp, seg, scratch)
                 if abs(N) > thr:
                     kind = 1
                     g_b = thr - abs(N)
-                    N0, thr0 = push_and_threshold(t, s, sp, scratch)
+                    N0, thr0 = push_and_threshold(t, s, sp, seg, scratch)
                     g_a = thr0 - abs(N0)
             if kind >= 0 and in_a_row >= MAX_EVENTS_IN_A_ROW:
                 caps += 1
                 in_a_row = 0
                 kind = -1
         t_end = t1
+        theta = 1.0
         if kind >= 0:
-            theta = _locate(kind, t, h_try, mode, s, f0, y1, f1, sp, g_a, g_b, ye, scratch)
+            theta = _locate(kind, t, h_try, mode, seg, brk, s, f0, y1, f1, sp, g_a, 1.0, g_b,
+                            ye, scratch)
             _hermite(theta, h_try, stick and mode == 0, s, f0, y1, f1, ye)
             if theta < 1.0:
                 t_end = t + theta * h_try
+        seg_late = -1
+        if breaks and not (stick and mode == 0):  # a Coulomb break crossed before the end
+            x_end = ye[0] if kind >= 0 else y1[0]
+            seg_to = segment_scalar(fr, x_end)
+            if seg_to != seg and in_a_row >= MAX_EVENTS_IN_A_ROW:
+                caps += 1  # kept, the segment switched at the step's end
+                in_a_row = 0
+                seg_late = seg_to
+            elif seg_to != seg:
+                brk[0], brk[1] = segment_break(fr, seg, seg_to)
+                g_b = brk[1] * (brk[0] - x_end)
+                if g_b < 0.0:  # else the step (or its event) ends on the break itself
+                    theta = _locate(2, t, h_try, mode, seg, brk, s, f0, y1, f1, sp,
+                                    brk[1] * (brk[0] - s[0]), theta, g_b, ye, scratch)
+                _hermite(theta, h_try, False, s, f0, y1, f1, ye)
+                t_end = t + theta * h_try if theta < 1.0 else t1
+                kind = 2
         while j < n_rec and j * dt_out < t_end - eps_out:
             _hermite((j * dt_out - t) / h_try, h_try, stick and mode == 0, s, f0, y1, f1, tmp)
-            record(j * dt_out, tmp, sp, mode, scratch, rec, j)
+            record(j * dt_out, tmp, sp, mode, seg, scratch, rec, j)
             j += 1
         if kind >= 0:
             s[:] = ye
             t = t_end
             if kind == 0:
                 s[2] = 0.0  # exactly at rest
-                mode = mode_at_rest(t, s, sp, scratch)
+                mode = mode_at_rest(t, s, sp, seg, scratch)
+            elif kind == 1:
+                mode = 1 if push_and_threshold(t, s, sp, seg, scratch)[0] > 0.0 else -1
             else:
-                mode = 1 if push_and_threshold(t, s, sp, scratch)[0] > 0.0 else -1
+                seg += 1 if brk[1] > 0.0 else -1
             n_events += 1
             in_a_row += 1
-            rhs(t, s, sp, mode, f0)
+            rhs(t, s, sp, mode, seg, f0)
             n_rhs += 1
         else:
             s[:] = y1
             f0[:] = f1
             t = t1
             in_a_row = 0
+            if seg_late >= 0:
+                seg = seg_late
+                rhs(t, s, sp, mode, seg, f0)
+                n_rhs += 1
         bad = False
         for i in range(N_STATE):
             if not np.isfinite(s[i]):
@@ -259,7 +296,7 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
             t_fail = t
             break
         while j < n_rec and j * dt_out <= t + eps_out:
-            record(j * dt_out, s, sp, mode, scratch, rec, j)
+            record(j * dt_out, s, sp, mode, seg, scratch, rec, j)
             j += 1
         fac = 5.0
         if err > 0.0:

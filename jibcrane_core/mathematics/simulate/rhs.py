@@ -10,7 +10,7 @@ formula exists twice.
 
 Public: :func:`rhs` (the right-hand side in one friction mode), :func:`profile` (the hoist
 profile ``l(t)``), :func:`push_and_threshold` and :func:`mode_at_rest` (the stick-slip
-mode logic), and the single-point evaluators :func:`eval_profile`, :func:`eval_rhs`,
+mode logic), :func:`segment_at` (the Coulomb segment of eq. (36) a run starts in), and the single-point evaluators :func:`eval_profile`, :func:`eval_rhs`,
 :func:`eval_acc` used by the Python API and the tests. :data:`SOURCE_STAMP` fingerprints
 the sources compiled into the drivers' caches (see :func:`check_compiled_stamp`).
 """
@@ -25,7 +25,9 @@ import numba
 import numpy as np
 
 from .. import friction, model, reference
-from ..friction import kinetic_scalar, paper_scalar, tanh_scalar, threshold_scalar
+from ..friction import (
+    kinetic_scalar, paper_scalar, segment_scalar, tanh_scalar, threshold_scalar,
+)
 from . import layout
 from .layout import (
     CH_FRICTION, CH_L, CH_L_D, CH_L_DD, CH_MODE, CH_U, CH_U_AD, I_AM, I_BS, I_FMODEL, I_FR,
@@ -33,7 +35,8 @@ from .layout import (
     I_SIG, I_UMAX, I_VEPS, N_FR, N_PAR, N_STATE, STAMP,
 )
 
-__all__ = ["profile", "gain_node", "acc_affine", "rhs", "push_and_threshold", "mode_at_rest",
+__all__ = ["profile", "gain_node", "acc_affine", "rhs", "push_and_threshold", "segment_at",
+           "mode_at_rest",
            "illinois_next", "illinois_update",
            "record", "eval_profile", "eval_rhs", "eval_acc", "SOURCE_STAMP",
            "check_compiled_stamp"]
@@ -122,10 +125,12 @@ def acc_affine(nonlinear, m_j, m_p, g, gam, gd, l, ld, ldd):
 
 
 @numba.njit(cache=True)
-def rhs(t, s, sp, mode, ds):
+def rhs(t, s, sp, mode, seg, ds):
     """Closed-loop right-hand side; returns ``(u, u_ad, F_n, l, l', l'')``.
 
     ``mode`` matters for stick-slip only: 0 stuck (xi, xi' frozen, F_n = net push), +-1 sliding.
+    ``seg`` is the segment of eq. (36) whose Coulomb level the friction uses
+    (``friction.segment_scalar``), held by the drivers between located break crossings.
     """
     l, ld, ldd = profile(t, sp[I_PROF], sp[I_PROF + 1], sp[I_PROF + 2], sp[I_PROF + 3])
     xi = s[0]
@@ -167,6 +172,7 @@ def rhs(t, s, sp, mode, ds):
     a_xi, a_g, b_xi, b_g = acc_affine(sp[I_PLANT] > 0.0, m_j, m_p, g, gam, gd, l, ld, ldd)
     fm = sp[I_FMODEL]
     fr = sp[I_FR:I_FR + N_FR]
+    fc = fr[2 + seg]  # the held segment's Coulomb level
     stuck = False
     if fm == 1.0:
         if mode == 0:
@@ -174,11 +180,11 @@ def rhs(t, s, sp, mode, ds):
             f_net = -a_xi / b_xi  # the net force that keeps xi'' = 0
             Fn = force - f_net
         else:
-            Fn = kinetic_scalar(fr, xi, xid, float(mode))
+            Fn = kinetic_scalar(fr, fc, xid, float(mode))
     elif fm == 2.0:
-        Fn = paper_scalar(fr, xi, xid, u)
+        Fn = paper_scalar(fr, fc, xid, u)
     elif fm == 3.0:
-        Fn = tanh_scalar(fr, xi, xid, sp[I_VEPS])
+        Fn = tanh_scalar(fr, fc, xid, sp[I_VEPS])
     else:
         Fn = 0.0
     if stuck:
@@ -233,15 +239,24 @@ def rhs(t, s, sp, mode, ds):
 
 
 @numba.njit(cache=True)
-def push_and_threshold(t, s, sp, scratch):
-    """Net applied force the stuck friction must cancel, and the break-away threshold."""
-    Fn = rhs(t, s, sp, 0, scratch)[2]
-    return Fn, threshold_scalar(sp[I_FR:I_FR + N_FR], s[0])
+def push_and_threshold(t, s, sp, seg, scratch):
+    """Net applied force the stuck friction must cancel, and the break-away threshold of
+    segment ``seg``."""
+    Fn = rhs(t, s, sp, 0, seg, scratch)[2]
+    return Fn, threshold_scalar(sp[I_FR:I_FR + N_FR], sp[I_FR + 2 + seg])
 
 
 @numba.njit(cache=True)
-def mode_at_rest(t, s, sp, scratch):
-    N, thr = push_and_threshold(t, s, sp, scratch)
+def segment_at(s, sp):
+    """Segment of eq. (36) holding the trolley position ``s[0]`` (printed boundaries)."""
+    return segment_scalar(sp[I_FR:I_FR + N_FR], s[0])
+
+
+@numba.njit(cache=True)
+def mode_at_rest(t, s, sp, seg, scratch):
+    """Stick-slip mode of a trolley at rest: 0 if the push is within the threshold, else the
+    direction it breaks away in."""
+    N, thr = push_and_threshold(t, s, sp, seg, scratch)
     if abs(N) <= thr:
         return 0
     return 1 if N > 0.0 else -1
@@ -251,7 +266,8 @@ def mode_at_rest(t, s, sp, scratch):
 def illinois_next(a, b, g_a, g_b):
     """Next trial point of the Illinois regula falsi on ``[a, b]`` (bisection if degenerate).
 
-    The stick-slip events of both drivers are located with it: ``g(a) > 0 > g(b)``.
+    The stick-slip and Coulomb-break events of both drivers are located with it:
+    ``g(a) > 0 > g(b)``.
     """
     if g_a == 0.0 or g_b == g_a:
         return 0.5 * (a + b)
@@ -280,9 +296,9 @@ def illinois_update(a, b, g_a, g_b, side, c, g_c):
 
 
 @numba.njit(cache=True)
-def record(t, s, sp, mode, scratch, rec, j):
+def record(t, s, sp, mode, seg, scratch, rec, j):
     """Write the state and the signals of the right-hand side at ``t`` into ``rec[:, j]``."""
-    u, u_ad, Fn, l, ld, ldd = rhs(t, s, sp, mode, scratch)
+    u, u_ad, Fn, l, ld, ldd = rhs(t, s, sp, mode, seg, scratch)
     for i in range(N_STATE):
         rec[i, j] = s[i]
     rec[CH_U, j] = u
@@ -302,7 +318,8 @@ def eval_profile(t, l0, l1, t0, T, out):
 
 @numba.njit(cache=True)
 def eval_rhs(t, s, sp, mode, ds):
-    return rhs(t, s, sp, mode, ds)
+    """:func:`rhs` at one point, the Coulomb segment taken from the position."""
+    return rhs(t, s, sp, mode, segment_at(s, sp), ds)
 
 
 @numba.njit(cache=True)
