@@ -100,9 +100,9 @@ class Integration:
     @property
     def label(self):
         if self.method == "rk4":
-            return "RK4 fixed step + stick-slip event location"
-        return ("Bogacki-Shampine 3(2) error-controlled + stick-slip and hoist-corner events, "
-                "Hermite output")
+            return "RK4 fixed step + stick-slip and Coulomb-break event location"
+        return ("Bogacki-Shampine 3(2) error-controlled + stick-slip, Coulomb-break and "
+                "hoist-corner events, Hermite output")
 
     def run(self, sp, x0, rec, diag, mask, parallel):
         """Call the compiled driver on packed scenarios (see :func:`simulate_batch`)."""
