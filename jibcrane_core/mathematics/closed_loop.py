@@ -77,13 +77,11 @@ def frozen_loop_is_hurwitz(params, K, l_values):
     l_values = np.atleast_1d(np.asarray(l_values, dtype=float))
     if l_values.size == 0:
         raise ValueError("l_values must hold at least one rope length")
-    worst, l_worst = -np.inf, None
-    for l in l_values:
-        re = float(spectral_abscissa(closed_loop_matrix(params, (l, 0.0, 0.0),
-                                                        gain(l) if gain else K)))
-        if re > worst:
-            worst, l_worst = re, float(l)
-    return bool(worst < 0.0), float(worst), l_worst
+    re = spectral_abscissa(np.stack([closed_loop_matrix(params, (l, 0.0, 0.0),
+                                                       gain(l) if gain else K)
+                                     for l in l_values]))
+    i = int(np.argmax(re))  # the first length reaching the largest real part
+    return bool(re[i] < 0.0), float(re[i]), float(l_values[i])
 
 
 def check_frozen_stable(name, params, K, l_values):

@@ -219,11 +219,26 @@ class BatchResult:
         return m
 
 
+#: Frozen checks of constant gains already made: ``(params, K, lengths) -> result``.
+_FROZEN_CHECKS = {}
+_FROZEN_CHECKS_MAX = 4096
+
+
 def _frozen_check(params, scenario):
     """:func:`~jibcrane_core.mathematics.closed_loop.frozen_loop_is_hurwitz` of the scenario's
-    gain (or schedule) on 7 lengths spanning its rope profile."""
-    gain = scenario.K if scenario.schedule is None else scenario.schedule
-    return frozen_loop_is_hurwitz(params, gain, scenario.profile.frozen_lengths(7))
+    gain (or schedule) on 7 lengths spanning its rope profile (a constant gain's result is
+    remembered for the same plant, gain and lengths)."""
+    lengths = scenario.profile.frozen_lengths(7)
+    if scenario.schedule is not None:
+        return frozen_loop_is_hurwitz(params, scenario.schedule, lengths)
+    key = (params, np.asarray(scenario.K, dtype=float).tobytes(), lengths.tobytes())
+    found = _FROZEN_CHECKS.get(key)
+    if found is None:
+        found = frozen_loop_is_hurwitz(params, scenario.K, lengths)
+        if len(_FROZEN_CHECKS) >= _FROZEN_CHECKS_MAX:
+            _FROZEN_CHECKS.clear()
+        _FROZEN_CHECKS[key] = found
+    return found
 
 
 def _prepare(params, scenarios, box, t_final, x_limit, gamma_limit):
