@@ -8,8 +8,11 @@ reference), for each candidate ``(rtol, atol)``, and with fixed h = 1 ms (chapte
 for scale. Printed per candidate: the largest relative change of each metric (a metric whose
 reference is below ``FLOOR`` of its column's largest value is compared relative to that
 floor), the supported/inert verdicts that changed, and the mean accepted steps and
-right-hand-side evaluations per run. The defaults (``simulate.DEFAULT_RTOL``,
-``DEFAULT_ATOL``) are the loosest candidate meeting 1e-4 with no verdict changed.
+right-hand-side evaluations per run; for a metric that misses the target, its worst row's
+reference value and absolute change (so a near-zero metric is told from an integration
+error, which shrinks tenfold per decade of ``rtol``). The loosest candidate meeting 1e-4 with
+no verdict changed is printed beside the defaults in use (``simulate.DEFAULT_RTOL``,
+``DEFAULT_ATOL``).
 
 ``--smoke`` (or ``BENCH_SMOKE=1``): 4 scenarios, 5 s runs.
 """
@@ -36,16 +39,20 @@ TARGET = 1e-4
 
 
 def worst_change(frame, ref):
-    """Largest relative change per metric (both runs of every row), and verdict flips."""
-    out = {}
+    """Largest relative change per metric (both runs of every row), the worst row's reference
+    value and absolute change per metric, and the verdict flips."""
+    out, rows = {}, {}
     for m in METRICS:
-        a = frame[[f"lq_{m}", f"mrac_{m}"]].to_numpy(float)
-        b = ref[[f"lq_{m}", f"mrac_{m}"]].to_numpy(float)
+        a = frame[[f"lq_{m}", f"mrac_{m}"]].to_numpy(float).ravel()
+        b = ref[[f"lq_{m}", f"mrac_{m}"]].to_numpy(float).ravel()
         scale = np.maximum(np.abs(b), FLOOR * np.nanmax(np.abs(b)))
         with np.errstate(invalid="ignore", divide="ignore"):
-            out[m] = float(np.nanmax(np.where(scale > 0, np.abs(a - b) / scale, 0.0)))
+            rel = np.where(scale > 0, np.abs(a - b) / scale, 0.0)
+        k = int(np.nanargmax(rel))
+        out[m] = float(rel[k])
+        rows[m] = (float(b[k]), float(abs(a[k] - b[k])))
     flips = int((frame.supported != ref.supported).sum() + (frame.inert != ref.inert).sum())
-    return out, flips
+    return out, rows, flips
 
 
 def run(**integration):
@@ -76,13 +83,17 @@ def main():
     chosen = None
     for label, integ in rows:
         frame, t = run(**integ)
-        change, flips = worst_change(frame, ref)
+        change, rows_at, flips = worst_change(frame, ref)
         steps, n_rhs = counts(**integ)
         meets = max(change.values()) <= TARGET and flips == 0
         print(f"  {label}: {t:.1f} s, {steps:.0f} steps and {n_rhs:.0f} RHS evaluations per run; "
               f"verdicts changed {flips}; largest relative change: "
               + ", ".join(f"{m} {v:.1e}" for m, v in change.items())
               + f" -> {'meets' if meets else 'misses'} {TARGET:g}")
+        for m, v in change.items():
+            if v > TARGET:
+                value, diff = rows_at[m]
+                print(f"    {m}: worst row's reference {value:.3e}, absolute change {diff:.1e}")
         if "rtol" in integ and meets and chosen is None:
             chosen = (integ["rtol"], integ["atol"])
     print(f"  loosest candidate meeting {TARGET:g}: {chosen}; defaults in use: rtol = "
