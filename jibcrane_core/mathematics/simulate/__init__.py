@@ -45,7 +45,7 @@ and ``W_hat' = -gamma_s phi e^T P B(l) - sigma W_hat``; the error is ``e = x_m -
 4 plant states with ``B = B_s`` (``error_model="paper"``, eq. 14 as printed) or
 ``[x_m - x_s; z_m - z]`` with ``B = [B_s; 0]`` (``"augmented"``). The kernel evaluates both as
 ``(x_m - x~)^T (P B)`` over 5 entries, the 5th entry of ``P B`` being 0 for ``"paper"``. Optional
-saturation ``|u| <= u_max``. The reference model and ``P B_ad`` are taken from
+saturation ``|u| <= i_max``, current loop, sampled-data controller (see :class:`Scenario`). The reference model and ``P B_ad`` are taken from
 :mod:`jibcrane_core.mathematics.reference` (as exact affine functions of ``(l, 1/l)``); the kernel compiles
 ``reference.sigma_modification_rate`` (eq. 14) and ``model.accelerations_affine_in_force``
 (eq. 25 / Lagrange) themselves, so neither formula exists twice; ``tests/test_simulate.py``
@@ -65,7 +65,7 @@ names: ``from jibcrane_core.mathematics import simulate as sim; sim.simulate_bat
 from .layout import CHANNELS, N_STATE
 from .metrics import (
     CLAIM_METRICS, INERT_TOLERANCE, MATERIAL_IAE_GAIN, METRIC_NAMES, best_supported_rate,
-    claim_count, claim_ratios, claim_support, claim_verdict, region_exit, step_metrics,
+    claim_count, claim_ratios, claim_support, claim_verdict, region_exit, rms_current, step_metrics,
     supported_inside_box,
 )
 from .run import (
@@ -84,7 +84,7 @@ __all__ = [
     "GainSchedule", "MRACSetup",
     "reference_model_affine_terms", "mrac_setup", "scheduled_mrac_setup", "Scenario",
     "SimulationResult", "BatchResult", "SimulationDivergedError", "UnstableGainError",
-    "simulate", "simulate_batch", "step_metrics", "METRIC_NAMES", "region_exit",
+    "simulate", "simulate_batch", "step_metrics", "rms_current", "METRIC_NAMES", "region_exit",
     "MATERIAL_IAE_GAIN", "INERT_TOLERANCE", "CLAIM_METRICS", "claim_ratios", "claim_support",
     "claim_verdict", "best_supported_rate", "supported_inside_box", "claim_count",
     "closed_loop_rhs", "plant_accelerations",

@@ -19,10 +19,10 @@ import numba
 import numpy as np
 
 from ..friction import segment_break, segment_scalar
-from .layout import DIAG_FIELDS, I_FMODEL, I_FR, I_GLIM, I_XLIM, N_FR, N_STATE
+from .layout import DIAG_FIELDS, I_FMODEL, I_FR, I_GLIM, I_TS, I_XLIM, N_FR, N_STATE
 from .rhs import (
     SOURCE_STAMP, check_compiled_stamp, illinois_next, illinois_update, mode_at_rest,
-    push_and_threshold, record, rhs, segment_at,
+    push_and_threshold, record, rhs, sample_controller, segment_at,
 )
 
 __all__ = ["MAX_EVENTS_PER_STEP", "run_batch", "run_serial"]
@@ -157,6 +157,10 @@ def _run_one(sp, x0, h, n_steps, rec_every, rec, diag):
     ws = np.empty((7, N_STATE))
     s = x0.copy()
     seg = segment_at(s, sp)
+    # sampled-data controller: a sample every `every` steps (sample_time = every * h)
+    every = int(round(sp[I_TS] / h)) if sp[I_TS] > 0.0 else 0
+    if every > 0:
+        sample_controller(0.0, s, sp, 0)
     mode = 0
     if sp[I_FMODEL] == 1.0:
         if s[2] == 0.0:
@@ -188,6 +192,13 @@ def _run_one(sp, x0, h, n_steps, rec_every, rec, diag):
         if status != 0:
             t_fail = (n + 1) * h
             break
+        if every > 0 and (n + 1) % every == 0:
+            # a new command from this sample on (the value recorded here is the new one)
+            sample_controller((n + 1) * h, s, sp, (n + 1) // every)
+            if mode == 0 and sp[I_FMODEL] == 1.0:  # the new push may break the trolley away
+                mode = mode_at_rest((n + 1) * h, s, sp, seg, ws[1])
+                if mode != 0:
+                    n_events += 1
         if (n + 1) % rec_every == 0 and j < n_rec:
             record((n + 1) * h, s, sp, mode, seg, ws[1], rec, j)
             j += 1
