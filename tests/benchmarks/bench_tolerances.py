@@ -48,6 +48,9 @@ def worst_change(frame, ref):
         scale = np.maximum(np.abs(b), FLOOR * np.nanmax(np.abs(b)))
         with np.errstate(invalid="ignore", divide="ignore"):
             rel = np.where(scale > 0, np.abs(a - b) / scale, 0.0)
+        if np.isnan(rel).all():  # e.g. never settled in a short run
+            out[m], rows[m] = float("nan"), (float("nan"), float("nan"))
+            continue
         k = int(np.nanargmax(rel))
         out[m] = float(rel[k])
         rows[m] = (float(b[k]), float(abs(a[k] - b[k])))
