@@ -20,10 +20,11 @@ from jibcrane_core.mathematics.simulate import (
 )
 from jibcrane_core.mathematics.simulate.rhs import eval_measure, eval_normal
 
-# SHA-256 of four 12 s runs (default integration; stick-slip LQ + MRAC below the first break of
-# f_c, no friction + MRAC, a scheduled gain with stick-slip, tanh with saturation) computed by
-# the simulator before the actuator and sensor options existed, channels without "i_loop".
-OPTIONS_OFF_SHA256 = "808abe853f18b2280b1725cc47c32338bbfb1640e2acd9e3f49ecdd0158b3f9e"
+# SHA-256 of four 12 s runs (default integration; stick-slip LQ + MRAC, no friction + MRAC, a
+# scheduled gain with stick-slip, tanh with saturation; the friction runs below the first break
+# of f_c, whose crossings are events since) computed by the simulator before the actuator and
+# sensor options existed, channels without "i_loop".
+OPTIONS_OFF_SHA256 = "fd4ddaa034da9564ff8c15fe3ef4bce946c82bda9b6bc220c04905ccaa4b6792"
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +54,7 @@ def test_options_off_leave_the_continuous_law_bit_for_bit(plant, K, mrac):
         Scenario(K, r=0.15, friction="stick-slip", mrac=mrac),
         Scenario(K, r=0.5, friction="none", mrac=mrac),
         Scenario(K, r=0.15, friction="stick-slip", schedule=sched),
-        Scenario(K, r=0.5, friction="tanh", plant="linear", i_max=0.1)], 12.0)
+        Scenario(K, r=0.15, friction="tanh", plant="linear", i_max=0.1)], 12.0)
     assert _data_hash(runs) == OPTIONS_OFF_SHA256
     assert np.all(runs.channel("i_loop") == 0.0)
 

@@ -10,7 +10,8 @@ formula exists twice.
 
 Public: :func:`rhs` (the right-hand side in one friction mode), :func:`profile` (the hoist
 profile ``l(t)``), :func:`push_and_threshold` and :func:`mode_at_rest` (the stick-slip
-mode logic), :func:`sample_controller` (the sampled-data controller with its sensors,
+mode logic), :func:`segment_at` (the Coulomb segment of eq. (36) a run starts in),
+:func:`sample_controller` (the sampled-data controller with its sensors,
 :func:`measure`, :func:`standard_normal`), the control law's pieces shared by the
 continuous and the sampled law (:func:`feedback`, :func:`error_times_pb`), and the
 single-point evaluators :func:`eval_profile`, :func:`eval_rhs`,
@@ -28,7 +29,9 @@ import numba
 import numpy as np
 
 from .. import friction, model, reference
-from ..friction import kinetic_scalar, paper_scalar, tanh_scalar, threshold_scalar
+from ..friction import (
+    kinetic_scalar, paper_scalar, segment_scalar, tanh_scalar, threshold_scalar,
+)
 from . import layout
 from .layout import (
     CH_FRICTION, CH_L, CH_L_D, CH_L_DD, CH_MODE, CH_U, CH_U_AD, I_AM, I_BS, I_CURBW,
@@ -39,7 +42,7 @@ from .layout import (
 
 __all__ = ["profile", "gain_node", "gain_weights", "table_entry", "feedback", "error_times_pb",
            "saturate", "acc_affine", "rhs", "standard_normal", "measure", "sample_controller",
-           "eval_normal", "eval_measure", "push_and_threshold", "mode_at_rest",
+           "eval_normal", "eval_measure", "push_and_threshold", "segment_at", "mode_at_rest",
            "illinois_next", "illinois_update",
            "record", "eval_profile", "eval_rhs", "eval_acc", "SOURCE_STAMP",
            "check_compiled_stamp"]
@@ -192,10 +195,12 @@ def held_current(t, u, sp):
 
 
 @numba.njit(cache=True)
-def rhs(t, s, sp, mode, ds):
+def rhs(t, s, sp, mode, seg, ds):
     """Closed-loop right-hand side; returns ``(u, u_ad, F_n, l, l', l'')``.
 
     ``mode`` matters for stick-slip only: 0 stuck (xi, xi' frozen, F_n = net push), +-1 sliding.
+    ``seg`` is the segment of eq. (36) whose Coulomb level the friction uses
+    (``friction.segment_scalar``), held by the drivers between located break crossings.
     ``u`` is the motor current that makes the force (the current loop's state when there is
     one). Sampled (``sp[I_TS] > 0``): the command, the integrator input and the law's
     ``e^T P B`` and regressor are the values held at the last sample (:func:`sample_controller`).
@@ -236,6 +241,7 @@ def rhs(t, s, sp, mode, ds):
     a_xi, a_g, b_xi, b_g = acc_affine(sp[I_PLANT] > 0.0, m_j, m_p, g, gam, gd, l, ld, ldd)
     fm = sp[I_FMODEL]
     fr = sp[I_FR:I_FR + N_FR]
+    fc = fr[2 + seg]  # the held segment's Coulomb level
     stuck = False
     if fm == 1.0:
         if mode == 0:
@@ -243,11 +249,11 @@ def rhs(t, s, sp, mode, ds):
             f_net = -a_xi / b_xi  # the net force that keeps xi'' = 0
             Fn = force - f_net
         else:
-            Fn = kinetic_scalar(fr, xi, xid, float(mode))
+            Fn = kinetic_scalar(fr, fc, xid, float(mode))
     elif fm == 2.0:
-        Fn = paper_scalar(fr, xi, xid, u)
+        Fn = paper_scalar(fr, fc, xid, u)
     elif fm == 3.0:
-        Fn = tanh_scalar(fr, xi, xid, sp[I_VEPS])
+        Fn = tanh_scalar(fr, fc, xid, sp[I_VEPS])
     else:
         Fn = 0.0
     if stuck:
@@ -372,15 +378,24 @@ def sample_controller(t, s, sp, k):
 
 
 @numba.njit(cache=True)
-def push_and_threshold(t, s, sp, scratch):
-    """Net applied force the stuck friction must cancel, and the break-away threshold."""
-    Fn = rhs(t, s, sp, 0, scratch)[2]
-    return Fn, threshold_scalar(sp[I_FR:I_FR + N_FR], s[0])
+def push_and_threshold(t, s, sp, seg, scratch):
+    """Net applied force the stuck friction must cancel, and the break-away threshold of
+    segment ``seg``."""
+    Fn = rhs(t, s, sp, 0, seg, scratch)[2]
+    return Fn, threshold_scalar(sp[I_FR:I_FR + N_FR], sp[I_FR + 2 + seg])
 
 
 @numba.njit(cache=True)
-def mode_at_rest(t, s, sp, scratch):
-    N, thr = push_and_threshold(t, s, sp, scratch)
+def segment_at(s, sp):
+    """Segment of eq. (36) holding the trolley position ``s[0]`` (printed boundaries)."""
+    return segment_scalar(sp[I_FR:I_FR + N_FR], s[0])
+
+
+@numba.njit(cache=True)
+def mode_at_rest(t, s, sp, seg, scratch):
+    """Stick-slip mode of a trolley at rest: 0 if the push is within the threshold, else the
+    direction it breaks away in."""
+    N, thr = push_and_threshold(t, s, sp, seg, scratch)
     if abs(N) <= thr:
         return 0
     return 1 if N > 0.0 else -1
@@ -390,7 +405,8 @@ def mode_at_rest(t, s, sp, scratch):
 def illinois_next(a, b, g_a, g_b):
     """Next trial point of the Illinois regula falsi on ``[a, b]`` (bisection if degenerate).
 
-    The stick-slip events of both drivers are located with it: ``g(a) > 0 > g(b)``.
+    The stick-slip and Coulomb-break events of both drivers are located with it:
+    ``g(a) > 0 > g(b)``.
     """
     if g_a == 0.0 or g_b == g_a:
         return 0.5 * (a + b)
@@ -419,9 +435,9 @@ def illinois_update(a, b, g_a, g_b, side, c, g_c):
 
 
 @numba.njit(cache=True)
-def record(t, s, sp, mode, scratch, rec, j):
+def record(t, s, sp, mode, seg, scratch, rec, j):
     """Write the state and the signals of the right-hand side at ``t`` into ``rec[:, j]``."""
-    u, u_ad, Fn, l, ld, ldd = rhs(t, s, sp, mode, scratch)
+    u, u_ad, Fn, l, ld, ldd = rhs(t, s, sp, mode, seg, scratch)
     for i in range(N_STATE):
         rec[i, j] = s[i]
     rec[CH_U, j] = u
@@ -453,7 +469,8 @@ def eval_normal(seed, k, channel, out):
 
 @numba.njit(cache=True)
 def eval_rhs(t, s, sp, mode, ds):
-    return rhs(t, s, sp, mode, ds)
+    """:func:`rhs` at one point, the Coulomb segment taken from the position."""
+    return rhs(t, s, sp, mode, segment_at(s, sp), ds)
 
 
 @numba.njit(cache=True)
