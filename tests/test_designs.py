@@ -83,8 +83,8 @@ def test_printed_mrac_uses_eq15_P_and_the_given_rates(built, th1):
     P = lyapunov.lyapunov_P(PARAMS, th1.K[:4], th1.K[4], l_bounds=BOX.l_bounds).P
     assert_allclose(c.mrac.P, P, rtol=1e-8, atol=1e-10 * np.abs(P).max())
     assert (c.mrac.gamma_s, c.mrac.sigma, c.mrac.error_model) == (GAMMA_S, SIGMA, "paper")
-    sc_ = c.scenario(R_STEP, "stick-slip", designs.comparison_profile(BOX), u_max=0.3)
-    assert sc_.mrac is c.mrac and sc_.u_max == 0.3 and sc_.r == R_STEP  # options forwarded
+    sc_ = c.scenario(R_STEP, "stick-slip", designs.comparison_profile(BOX), i_max=0.3)
+    assert sc_.mrac is c.mrac and sc_.i_max == 0.3 and sc_.r == R_STEP  # options forwarded
     with pytest.raises(TypeError):
         c.scenario(R_STEP, "none", designs.comparison_profile(BOX), no_such_option=1)
 

@@ -115,7 +115,7 @@ class Controller:
         """The closed-loop run of this design (eq. 11, with eqs. 12-14 if it has an MRAC).
 
         ``options`` go to :class:`jibcrane_core.mathematics.simulate.Scenario` unchanged
-        (``u_max``, ...).
+        (``i_max``, ``sample_time``, ...).
         """
         return sim.Scenario(self.K, r=r, friction=friction, profile=profile,
                             schedule=self.schedule, mrac=self.mrac, **options)

@@ -55,7 +55,7 @@ FIELDS = (
     ("FMODEL", 1),  # friction.FRICTION_CODES
     ("VEPS", 1),  # velocity scale of the tanh law
     ("PROF", 4),  # l_start, l_end, t_start, duration
-    ("UMAX", 1),  # saturation |u| <= u_max (inf: none)
+    ("UMAX", 1),  # saturation |u| <= i_max (inf: none)
     ("MRAC", 1),  # 1.0: MRAC on
     ("GS", 1),  # gamma_s
     ("SIG", 1),  # sigma
