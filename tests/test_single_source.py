@@ -244,9 +244,9 @@ def test_no_result_number_is_typed_into_the_narrative():
 def test_typed_numbers_are_found_and_references_constants_and_code_are_not():
     allowed = allowed_values()
     planted = ("The IAE falls from 7.70 m s to 6.1 m s (+0.1 %, i.e. 3\\,\\% less), over "
-               "0.52–1.00 of the range; it agrees to about $10^{-4}$ and to 1e-6, at $l=0.43$.")
+               "0.52–1.00 of the range; it agrees to about $10^{-7}$ and to 1e-6, at $l=0.43$.")
     kinds = [(k, t) for k, t, _ in typed_numbers(planted, allowed)]
-    assert kinds == [("range", "0.52–1.00"), ("scientific", "10^{-4}"), ("scientific", "1e-6"),
+    assert kinds == [("range", "0.52–1.00"), ("scientific", "10^{-7}"), ("scientific", "1e-6"),
                      ("percentage", "+0.1 %"), ("percentage", "3\\,\\%"),
                      ("with unit", "7.70 m s"), ("with unit", "6.1 m s"),
                      ("decimal", "0.43")], kinds
