@@ -176,7 +176,7 @@ NOTEBOOK_PARAMETER_RULES = {
 #: List-valued notebook parameters; papermill's ``-p`` passes them as text ("[0.2, 0.9]"),
 #: which their rules parse (``gain`` too, when it is a list).
 LIST_PARAMETERS = ("l_bounds", "ld_bounds", "ldd_bounds", "Q_diag", "phi1_bounds",
-                   "phi3_bounds", "f_c_levels", "designs")
+                   "phi3_bounds", "f_c_levels", "designs", "noise_std", "quantization")
 
 #: Path parameters whose rule depends on the working folder (a relative path is the
 #: notebook's, ``notebooks/``): checked in the notebook's kernel, not by a sweep's client.
