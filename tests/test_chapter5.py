@@ -175,6 +175,32 @@ def test_studies_build_chapter_5s_design():
         assert_allclose(sub.mrac_iae, study.metrics["iae"][k], rtol=1e-12)
 
 
+def test_literal_eq24_creep_is_the_steps_and_the_consistent_solution_holds(designs):
+    """`literal_creep`: the displacement under eq. (24) taken literally is first order in h; the
+    same push under the stick-slip law (the consistent solution) leaves the trolley exactly
+    still; `creep_text` states the measured numbers and the measured direction."""
+    d = designs[("synthesized", "paper")]
+    c = chapter5.literal_creep(d)
+    assert c.push < min(c.f_s, c.f_c)  # the Filippov solution of eq. (24) is rest
+    assert abs(c.displacement[0]) > 1e-4
+    assert_allclose(c.displacement[0] / c.displacement[1], 10.0, rtol=0.05)  # h ratio 10
+    assert_allclose(c.order, 1.0, atol=0.03)
+    held = sim.Scenario(K=[0, 0, 0, 0, -1.0], r=0.0, plant=d.parameters["plant"],
+                        friction="stick-slip", friction_params=d.friction_params,
+                        profile=sim.HoistProfile.constant(d.profile.l_start),
+                        x0=[0, 0, 0, 0, c.push / d.plant.k_t])
+    still = sim.simulate(d.plant, held, c.t_final, h=c.steps[0], check_gain=False)
+    assert np.all(still["xi"] == 0.0) and np.all(still["xi_d"] == 0.0)
+    text, numbers = chapter5.creep_text(c)
+    assert numbers["nb05-creep-mm-coarse"] == 1e3 * abs(c.displacement[0])
+    assert numbers["nb05-creep-mm-fine"] == 1e3 * abs(c.displacement[1])
+    assert f"by {1e3 * abs(c.displacement[0]):.2g} mm" in text and "first order" in text
+    assert numbers["nb05-creep-direction"] == ("forwards" if c.displacement[0] > 0
+                                               else "backwards")
+    above = replace(c, push=1.5 * c.f_c)
+    assert "even the consistent solution moves" in chapter5.creep_text(above)[0]
+
+
 def test_bad_input_is_refused_before_any_work(no_heavy_work):
     cases = [
         (dict(r=0.0), "r must be non-zero"),

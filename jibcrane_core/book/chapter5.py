@@ -12,7 +12,12 @@ One home for what chapter 5 and the studies of chapter 6 build before they simul
 * :func:`claim` -- the one comparison LQ + MRAC / LQ only of the book,
   :func:`jibcrane_core.mathematics.simulate.claim_support` on the ratios of the metrics;
   :func:`claim_parts` words which part of the claim (convergence, residual oscillation) a
-  pair supports and what it costs (transient swing, current), :func:`claim_label` its class.
+  pair supports and what it costs (transient swing, current), :func:`claim_label` its class;
+* :func:`literal_creep` -- eq. (24) taken literally on a trolley at rest pushed below ``f_s``
+  and ``f_c``: as printed the law has no stuck state (it is defined only by its value at
+  ``xi' = 0``), its consistent (Filippov) solution stays at rest (a sliding mode on
+  ``xi' = 0``), a fixed-step simulation moves it by an amount proportional to the step;
+  :func:`creep_text` words the measurement.
 
 The runs of chapter 5 are :mod:`jibcrane_core.book.chapter5_runs`, its figures and tables
 :mod:`jibcrane_core.book.chapter5_figures`.
@@ -30,13 +35,14 @@ from ..mathematics.checks import ERROR_MODEL_CHOICES
 from ..mathematics import printed
 from ..mathematics import simulate as sim
 from ..mathematics.certify import LMICertificationError
-from ..mathematics.friction import FrictionParameters
+from ..mathematics.friction import FrictionParameters, coulomb_coefficient
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from .chapter import chapter_setup
 
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
-           "claim_label"]
+           "claim_label", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS", "Creep", "literal_creep",
+           "creep_text"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
 CHAPTER5_DEFAULTS = {
@@ -346,3 +352,90 @@ def claim_label(supported, inert, ok=True):
     if not ok:
         return "run failed"
     return "supported" if supported else ("inert" if inert else "not supported")
+
+
+#: Eq. (24) taken literally: a resting trolley pushed with this fraction of f_s (below f_c too)
+#: for CREEP_T seconds, simulated at the fixed steps CREEP_STEPS [s].
+CREEP_PUSH = 0.5
+CREEP_T = 1.0
+CREEP_STEPS = (1e-3, 1e-4)
+
+
+@dataclass
+class Creep:
+    """How far eq. (24) taken literally moves a resting trolley pushed below ``f_s``."""
+
+    steps: tuple  # fixed RK4 steps h [s]
+    push: float  # constant motor force k_t u [N]
+    f_s: float  # static friction of the design [N]
+    f_c: float  # Coulomb level at the trolley's position [N]
+    t_final: float  # [s]
+    displacement: tuple  # xi(t_final) - xi(0) at each step [m] (negative: backwards)
+
+    @property
+    def order(self):
+        """Observed order in ``h`` of the displacement between the first two steps."""
+        d0, d1 = (abs(d) for d in self.displacement[:2])
+        return float(np.log(d0 / d1) / np.log(self.steps[0] / self.steps[1]))
+
+
+def literal_creep(design, steps=CREEP_STEPS, push_fraction=CREEP_PUSH, t_final=CREEP_T):
+    """Eq. (24) taken literally, fixed-step RK4: the displacement of a trolley at rest pushed below
+    ``f_s``.
+
+    A constant motor force ``push_fraction * f_s`` (``u = -K x~`` with ``K = [0, 0, 0, 0, -1]``,
+    ``z(0) = u0``, ``r = 0``: ``z`` stays at ``u0`` while the trolley rests), rope fixed at
+    the design's initial length, the design's plant and friction coefficients. The consistent
+    (Filippov) solution of eq. (24) stays at rest (a sliding mode on ``xi' = 0`` while the push
+    is below ``f_s`` and ``f_c``); the displacement is the fixed-step discretisation's.
+
+    Returns
+    -------
+    Creep
+    """
+    f_s = design.friction_params.f_s
+    push = push_fraction * f_s
+    u0 = push / design.plant.k_t
+    sc = sim.Scenario(K=[0, 0, 0, 0, -1.0], r=0.0, plant=design.parameters["plant"],
+                      friction="paper", friction_params=design.friction_params,
+                      profile=sim.HoistProfile.constant(design.profile.l_start),
+                      x0=[0, 0, 0, 0, u0])
+    disp = tuple(float(sim.simulate(design.plant, sc, t_final, h=h, dt_out=DT_OUT,
+                                    box=design.box, check_gain=False)["xi"][-1])
+                 for h in steps)
+    return Creep(tuple(steps), float(push), float(f_s),
+                 float(coulomb_coefficient(design.friction_params, 0.0)), float(t_final), disp)
+
+
+def creep_text(creep):
+    """The measured creep of :func:`literal_creep` in words (MyST) and the numbers it states.
+
+    Returns
+    -------
+    text, numbers
+        ``numbers`` are glue names (``nb05-creep-*``) -> values; the direction is a word.
+    """
+    (h0, h1), (x0, x1) = creep.steps[:2], creep.displacement[:2]
+    direction = ("forwards (with the push)" if x0 > 0 else "backwards (against the push)"
+                 if x0 < 0 else "not at all")
+    order = creep.order
+    order_words = ("first order in $h$" if abs(order - 1.0) < 0.1
+                   else f"order {order:.2f} in $h$")
+    if creep.push < creep.f_c:
+        held = (f"below $f_c$ = {creep.f_c:.3g} N too, so the consistent solution stays at "
+                "rest")
+    else:
+        held = (f"not below $f_c$ = {creep.f_c:.3g} N, so even the consistent solution "
+                "moves")
+    numbers = {"nb05-creep-push-pct": 100 * creep.push / creep.f_s, "nb05-creep-t": creep.t_final,
+               "nb05-creep-direction": direction.split(" (")[0],
+               "nb05-creep-mm-coarse": 1e3 * abs(x0), "nb05-creep-mm-fine": 1e3 * abs(x1),
+               "nb05-creep-h-coarse-ms": 1e3 * h0, "nb05-creep-h-fine-ms": 1e3 * h1,
+               "nb05-creep-order": order}
+    text = (f"Measured with fixed-step RK4 under eq. (24) taken literally: a trolley at rest "
+            f"pushed with {numbers['nb05-creep-push-pct']:.0f} % of $f_s$ "
+            f"({creep.push:.3g} N; {held}) moves {direction} by "
+            f"{numbers['nb05-creep-mm-coarse']:.2g} mm in {creep.t_final:g} s at $h$ = "
+            f"{1e3 * h0:g} ms and by {numbers['nb05-creep-mm-fine']:.2g} mm at $h$ = "
+            f"{1e3 * h1:g} ms: {order_words}, the discretisation's displacement, not the law's.")
+    return text, numbers

@@ -147,8 +147,15 @@ def figs34_figure(res):
     return fig
 
 
-def _metrics_frame(rows):
-    return metrics_frame(rows, labels=BOOK_METRIC_LABELS)
+#: Chapter 5 states every final error in mm (the book's metric labels otherwise).
+_LABELS_MM = {**BOOK_METRIC_LABELS, "steady_state_error": "final error $e_{ss}$ [mm]"}
+
+
+def _metrics_frame(rows, names=None):
+    """:func:`metrics_frame` of ``rows`` with the book's labels and the final error in mm."""
+    in_mm = {k: {**m, "steady_state_error": 1e3 * m["steady_state_error"]}
+             for k, m in rows.items()}
+    return metrics_frame(in_mm, names=names, labels=_LABELS_MM)
 
 
 def metrics_table(res):
@@ -316,9 +323,8 @@ def friction_laws_table(res):
     """Step metrics under both laws, and a line on the stick-slip run's stuck time and events."""
     runs, law_metrics, stuck = res.laws
     labels = {"stick-slip": "stick-slip law", "paper": "eq. (24) literally"}
-    frame = metrics_frame({labels[k]: v for k, v in law_metrics.items()},
-                          names=["settling_time", "steady_state_error", "iae", "residual_swing"],
-                          labels=BOOK_METRIC_LABELS)
+    frame = _metrics_frame({labels[k]: v for k, v in law_metrics.items()},
+                           names=["settling_time", "steady_state_error", "iae", "residual_swing"])
     frame.index.name = "friction law (LQ only)"
     return (book_table(frame, "LQ only under the stick-slip law and under eq. (24) taken "
                        "literally (same gain and plant).", "tbl-nb05-friction-laws"),
@@ -329,9 +335,8 @@ def friction_laws_table(res):
 def law_mrac_table(res):
     """Stick-slip and tanh law, LQ only and LQ + MRAC at the best rate, with the final x_p."""
     runs, metrics = res.laws_mrac
-    frame = metrics_frame({k.replace("γ_s", "$\\gamma_s$"): v for k, v in metrics.items()},
-                          names=["iae", "overshoot", "steady_state_error", "peak_u"],
-                          labels=BOOK_METRIC_LABELS)
+    frame = _metrics_frame({k.replace("γ_s", "$\\gamma_s$"): v for k, v in metrics.items()},
+                           names=["iae", "overshoot", "steady_state_error", "peak_u"])
     frame["$x_p(t_{final})$ [m]"] = np.round(runs.x_p[:, -1], 4)
     frame.index.name = "friction law, controller"
     return book_table(frame, "The stick-slip law against the regularised law "

@@ -10,6 +10,8 @@ that the notebook plots and tabulates (:mod:`jibcrane_core.book.chapter5_figures
 
 from __future__ import annotations
 
+import pprint
+import textwrap
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,7 +21,8 @@ from ..mathematics import simulate as sim
 from ..mathematics.printed import PAPER_GAMMA_S
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
 from .plots import tex_number
-from .chapter5 import CHAPTER5_DEFAULTS, DT_OUT, STEP, Design, claim, claim_parts
+from .chapter5 import (CHAPTER5_DEFAULTS, DT_OUT, STEP, Creep, Design, claim, claim_parts,
+                       literal_creep)
 
 __all__ = ["GAMMA_GRID", "LONG_FACTOR", "RUN_NAMES", "FIGURE_RUNS", "Experiment", "GammaStudy",
            "FigureRuns", "Chapter5", "experiment", "gamma_study", "figure_runs", "drift_runs",
@@ -30,6 +33,8 @@ __all__ = ["GAMMA_GRID", "LONG_FACTOR", "RUN_NAMES", "FIGURE_RUNS", "Experiment"
 GAMMA_GRID = 5.5e-5 * 10.0 ** np.arange(-1, 7)
 #: A run that has not settled is run this many times longer (slow or not converging).
 LONG_FACTOR = 4
+#: Width of the lines of the reproducibility printout.
+LOG_WIDTH = 90
 RUN_NAMES = ("lq", "lq_mrac", "lq_no_friction")  # the runs of Figs. 3-4
 FIGURE_RUNS = ("lq", "lq_mrac", "lq_mrac_best")  # per gain: LQ, printed and best rate
 
@@ -280,13 +285,15 @@ class Chapter5:
     laws_mrac: tuple | None = None  # (runs, metrics)
     normalisations: Normalisations | None = None
     long_runs: dict = field(default_factory=dict)
+    creep: Creep | None = None
 
 
 def run_chapter5(design, extra_studies=True):
     """Every run of chapter 5 for ``design``; without ``extra_studies`` Figs. 3-4 only."""
     exp = experiment(design)
+    creep = literal_creep(design)
     if not extra_studies:
-        return Chapter5(design, exp, figure_runs(design), False)
+        return Chapter5(design, exp, figure_runs(design), False, creep=creep)
     study = gamma_study(design)
     key = (design.gain_name, design.error_model)
     best = study.best[key]
@@ -295,7 +302,7 @@ def run_chapter5(design, extra_studies=True):
                     drift_runs(design), friction_law_runs(design), law_mrac_runs(design, best),
                     normalisations(design, best, exp.metrics["lq"],
                                    float(held.min()) if held.size else float("nan")),
-                    long_runs(design, exp.metrics))
+                    long_runs(design, exp.metrics), creep)
 
 
 def _settle_text(res, name):
@@ -316,30 +323,38 @@ def _gammas(values):
     return ", ".join(f"{g:.1e}" for g in values)
 
 
-def _names(parts, rows, label):
-    return [normalisation_label(r["normalisation"], tex=False)
+def _names(parts, rows, label, tex):
+    return [normalisation_label(r["normalisation"], tex=tex)
             for r, c in zip(rows, parts) if c["label"] == label]
 
 
-def normalisation_summary(norm):
+def normalisation_summary(norm, tex=False):
     """The claim at the printed rate under the other normalisations of ``P``, in words.
+
+    Parameters
+    ----------
+    norm : Normalisations
+    tex : bool
+        MyST text with math (for the chapter's own text) instead of plain text (for
+        ``{glue:text}``, which is not parsed: the introduction's ledger).
 
     Returns
     -------
     text, numbers
-        A plain-text sentence (it goes into the introduction's ledger too) and the numbers
-        it states: ``n_other`` (normalisations besides ours), ``n_supported`` and ``short``
-        (the sentence's first clause: where the claim is supported).
+        The sentence and the numbers it states: ``n_other`` (normalisations besides ours),
+        ``n_supported`` and ``short`` (the sentence's first clause: where the claim is
+        supported).
     """
     rows, parts = norm.rows[1:], norm.parts[1:]
-    groups = {lab: _names(parts, rows, lab)
+    groups = {lab: _names(parts, rows, lab, tex)
               for lab in ("supported", "not supported", "inert", "run failed")}
     n = len(rows)
+    P = "$P$" if tex else "P"
     if not groups["supported"]:
-        text = f"supported under none of the {n} other normalisations of P considered"
+        text = f"supported under none of the {n} other normalisations of {P} considered"
     else:
         text = (f"supported under {len(groups['supported'])} of the {n} other normalisations "
-                f"of P considered ({', '.join(groups['supported'])})")
+                f"of {P} considered ({', '.join(groups['supported'])})")
     short = text
     rest = [f"{lab} under {', '.join(v)}" for lab, v in groups.items()
             if v and lab != "supported"]
@@ -406,7 +421,7 @@ def verdict(res):
     lines.append(
         f"* Other normalisations of $P$ and other units (chapter 3, "
         f"{{numref}}`Table %s <tbl-nb03-normalisations>`), each simulated at {rate_words} "
-        f"({{numref}}`tbl-nb05-normalisation-runs`): {summary}.")
+        f"({{numref}}`tbl-nb05-normalisation-runs`): {normalisation_summary(norm, tex=True)[0]}.")
     if np.isfinite(res.gamma_best):
         if best["supported"]:
             costs = [f"{t} is larger ×{r:.3g}" for t, r in (
@@ -482,8 +497,20 @@ def reproducibility(res):
         for r, c in zip(res.normalisations.rows, res.normalisations.parts):
             lines.append(f"normalisation {r['normalisation']!r}: factor {r['factor']:.4g}, "
                          f"claim {c['label']}")
-    lines.append(f"parameters: { {n: d.parameters[n] for n in CHAPTER5_DEFAULTS} }")
-    print("\n".join(lines))
+    if res.creep is not None:
+        c = res.creep
+        lines.append(f"eq. (24) literally, trolley at rest pushed with {c.push:.4g} N "
+                     f"(f_s = {c.f_s:.4g} N) for {c.t_final:g} s: displacement "
+                     + ", ".join(f"{x:.3e} m at h = {h:g} s"
+                                 for h, x in zip(c.steps, c.displacement)))
+    indents = [line[:len(line) - len(line.lstrip())] for line in lines]
+    out = [textwrap.fill(line.lstrip(), LOG_WIDTH, initial_indent=ind,
+                         subsequent_indent=ind + " " * 4) for line, ind in zip(lines, indents)]
+    out.append("parameters:")
+    out.append(textwrap.indent(pprint.pformat(
+        {n: d.parameters[n] for n in CHAPTER5_DEFAULTS}, width=LOG_WIDTH - 2, sort_dicts=False),
+        "  "))
+    print("\n".join(out))
 
 
 def _study_record(st):

@@ -16,7 +16,12 @@ import re
 
 from IPython.display import Markdown
 
-__all__ = ["book_table", "table_markdown"]
+__all__ = ["book_table", "table_markdown", "GAIN_TEX", "GAIN_UNITS"]
+
+#: The entries of ``K`` in ``u = -K x~``, ``x~ = [xi, gamma, xi_d, gamma_d, z]``, as typeset
+#: labels, and their units (``u`` in A, ``z`` = integral of ``r - y`` in m s).
+GAIN_TEX = (r"$K_\xi$", r"$K_\gamma$", r"$K_{\dot\xi}$", r"$K_{\dot\gamma}$", r"$K_I$")
+GAIN_UNITS = ("A/m", "A/rad", "A s/m", "A s/rad", "A/(m s)")
 
 #: Labels of tables: ``tbl-`` then lower-case words joined by '-', e.g. ``tbl-nb05-verdict``.
 TABLE_NAME = re.compile(r"^tbl-[a-z0-9]+(-[a-z0-9]+)*$")
