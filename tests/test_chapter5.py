@@ -199,6 +199,9 @@ def test_literal_eq24_creep_is_the_steps_and_the_consistent_solution_holds(desig
                                                else "backwards")
     above = replace(c, push=1.5 * c.f_c)
     assert "even the consistent solution moves" in chapter5.creep_text(above)[0]
+    none = chapter5.literal_creep(chapter5.design(friction_scale=0.0, t_final=T_SHORT))
+    assert none.displacement == (0.0, 0.0) and np.isnan(none.order)
+    assert "no creep to measure" in chapter5.creep_text(none)[0]
 
 
 def test_bad_input_is_refused_before_any_work(no_heavy_work):

@@ -374,8 +374,11 @@ class Creep:
 
     @property
     def order(self):
-        """Observed order in ``h`` of the displacement between the first two steps."""
+        """Observed order in ``h`` of the displacement between the first two steps (NaN
+        without a displacement)."""
         d0, d1 = (abs(d) for d in self.displacement[:2])
+        if not (d0 > 0 and d1 > 0):
+            return float("nan")
         return float(np.log(d0 / d1) / np.log(self.steps[0] / self.steps[1]))
 
 
@@ -416,11 +419,19 @@ def creep_text(creep):
         ``numbers`` are glue names (``nb05-creep-*``) -> values; the direction is a word.
     """
     (h0, h1), (x0, x1) = creep.steps[:2], creep.displacement[:2]
+    if not creep.f_s > 0:
+        return ("Without static friction ($f_s$ = 0) eq. (24) has nothing to hold at rest: "
+                "there is no creep to measure.",
+                {"nb05-creep-push-pct": float("nan"), "nb05-creep-t": creep.t_final,
+                 "nb05-creep-direction": "–", "nb05-creep-mm-coarse": 1e3 * abs(x0),
+                 "nb05-creep-mm-fine": 1e3 * abs(x1), "nb05-creep-h-coarse-ms": 1e3 * h0,
+                 "nb05-creep-h-fine-ms": 1e3 * h1, "nb05-creep-order": float("nan")})
     direction = ("forwards (with the push)" if x0 > 0 else "backwards (against the push)"
                  if x0 < 0 else "not at all")
     order = creep.order
     order_words = ("first order in $h$" if abs(order - 1.0) < 0.1
-                   else f"order {order:.2f} in $h$")
+                   else f"order {order:.2f} in $h$" if np.isfinite(order)
+                   else "no order in $h$ measurable")
     if creep.push < creep.f_c:
         held = (f"below $f_c$ = {creep.f_c:.3g} N too, so the consistent solution stays at "
                 "rest")

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from ..mathematics.checks import ERROR_MODEL_CHOICES
+from ..mathematics.printed import PAPER_GAMMA_S
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
 from .chapter5 import claim_parts
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
@@ -185,9 +186,10 @@ def verdict_table(res):
     d = res.design
     fm = res.figures.metrics[d.gain_name]
     lq = res.experiment.metrics["lq"]
+    gs = d.parameters["gamma_s"]
+    which = "printed" if np.isclose(gs, PAPER_GAMMA_S, rtol=1e-12) else "this run's"
     rows = {"LQ only": lq,
-            f"LQ + MRAC, printed $\\gamma_s$ = {tex_number(d.parameters['gamma_s'])}":
-                res.experiment.metrics["lq_mrac"]}
+            f"LQ + MRAC, {which} $\\gamma_s$ = {tex_number(gs)}": res.experiment.metrics["lq_mrac"]}
     if res.extra_studies and np.isfinite(res.gamma_best):
         rows[f"LQ + MRAC, best $\\gamma_s$ = {tex_number(res.gamma_best)}"] = fm["lq_mrac_best"]
     table = pd.DataFrame({
