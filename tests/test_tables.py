@@ -3,7 +3,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from jibcrane_core.book.tables import book_table, table_markdown
+from collections import Counter
+
+from jibcrane_core.book.tables import GAIN_TEX, GAIN_UNITS, book_table, table_markdown
+from jibcrane_core.mathematics.model import CraneParameters, augmented_state_space
 
 
 def _rows(source):
@@ -58,3 +61,23 @@ def test_bad_arguments_are_refused_by_name(kwargs, message):
     args.update(kwargs)
     with pytest.raises(ValueError, match=message):
         table_markdown(pd.DataFrame({"x": [1.0]}), **args)
+
+
+def _exponents(unit):
+    """'A s/m' -> {A: 1, s: 1, m: -1}; 'A/(m s)' -> {A: 1, m: -1, s: -1}."""
+    num, _, den = unit.partition("/")
+    out = Counter(num.split())
+    out.subtract(den.strip("()").split())
+    return {k: v for k, v in out.items() if v}
+
+
+def test_gain_units_times_the_state_units_give_the_current():
+    # u = -K x~ in A; x~ = [xi [m], gamma [rad], xi' [m/s], gamma' [rad/s], z = int(r - y) dt [m s]]
+    state_units = ["m", "rad", "m/s", "rad/s", "m s"]
+    n = np.asarray(augmented_state_space(CraneParameters(), (0.4, 0.0, 0.0))[0]).shape[0]
+    assert len(GAIN_TEX) == len(GAIN_UNITS) == len(state_units) == n
+    for k_unit, x_unit in zip(GAIN_UNITS, state_units):
+        product = Counter(_exponents(k_unit))
+        product.update(_exponents(x_unit))
+        assert {k: v for k, v in product.items() if v} == {"A": 1}, (k_unit, x_unit)
+
