@@ -40,7 +40,7 @@ def test_default_run_matches_fixed_step_at_a_tenth_of_a_millisecond(setup):
         sc = Scenario(K, r=0.7, plant="nonlinear", friction="stick-slip", profile=prof, mrac=m)
         ref = simulate(params, sc, 12.0, h=1e-4)
         res = simulate(params, sc, 12.0)
-        assert res.info["method"] == "bs32" and res.info["rtol"] == DEFAULT_RTOL
+        assert res.info["method"] == "dp54" and res.info["rtol"] == DEFAULT_RTOL
         assert res.info["n_events"] > 0
         assert_allclose(res.x_p, ref.x_p, rtol=0, atol=2e-6)
         a, b = res.metrics(), ref.metrics()
@@ -142,7 +142,7 @@ def test_bad_integration_arguments_are_refused_by_name():
     with pytest.raises(ValueError, match="t_final=10.0 must be a multiple of the step h"):
         integration(10.0, 0.01, h=3e-3)
     how = integration(10.0, 0.01)
-    assert (how.method, how.rtol, how.atol, how.n_rec) == ("bs32", DEFAULT_RTOL, DEFAULT_ATOL,
+    assert (how.method, how.rtol, how.atol, how.n_rec) == ("dp54", DEFAULT_RTOL, DEFAULT_ATOL,
                                                            1001)
     assert_allclose(how.t, np.arange(1001) * 0.01, rtol=0, atol=1e-12)
 

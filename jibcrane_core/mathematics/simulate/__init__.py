@@ -4,14 +4,14 @@ with integral action (eq. 11) and optionally the MRAC law of eqs. (12)-(14).
 
 Integrator
 ----------
-By default error-controlled (:mod:`.adaptive`): the embedded Bogacki–Shampine 3(2) pair with
+By default error-controlled (:mod:`.adaptive`): the embedded Dormand–Prince 5(4) pair with
 step-size control on ``rtol``/``atol`` (defaults :data:`DEFAULT_RTOL`, :data:`DEFAULT_ATOL`,
 chosen by measurement in ``tests/benchmarks/bench_tolerances.py``), the stick-slip
-transitions and the hoist profile's corners as events, samples by the step's Hermite
-interpolant. Given ``h``, a fixed-step classical RK4 (:mod:`.kernel`, chapter 5's
+transitions, the Coulomb breaks of eq. (36) and the hoist profile's corners as events,
+samples by the step's fourth-order continuous extension. Given ``h``, a fixed-step classical RK4 (:mod:`.kernel`, chapter 5's
 ``h = 1 ms``). Both are compiled with numba, one scenario per thread (``prange``) in the
 batch entry point. The explicit steps are bounded by the fastest closed-loop pole (a
-pole near -450 rad/s allows about 5.6 ms to the pair, 6 ms to RK4); the adaptive step
+pole near -450 rad/s allows about 7.3 ms to the pair, 6.2 ms to RK4); the adaptive step
 follows it, so a stiff design needs no hand-picked step. ``info`` reports the accepted and
 rejected steps and the right-hand-side evaluations of every run.
 

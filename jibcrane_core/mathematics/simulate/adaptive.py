@@ -1,30 +1,33 @@
 """Error-controlled driver of the closed-loop simulator (the default): the embedded
-Bogacki–Shampine 3(2) pair with step-size control, stick-slip transitions, the crossings of
-the Coulomb breaks of eq. (36) and the hoist profile's corners as events, output on the sampling grid by cubic Hermite interpolation
-(numba, ``cache=True``).
+Dormand–Prince 5(4) pair with step-size control, stick-slip transitions, the crossings of
+the Coulomb breaks of eq. (36), the hoist profile's corners and the sampled controller's
+sample instants as events or step ends, output on the sampling grid by the pair's
+fourth-order continuous extension (numba, ``cache=True``).
 
 Method
 ------
-Each step of length ``h`` takes the third-order Bogacki–Shampine solution (three new
-right-hand sides; the fourth, at the step's end, is the next step's first, FSAL) and
-estimates its local error by the embedded second-order solution. The step is accepted when
+Each step of length ``h`` takes the fifth-order Dormand–Prince solution (six new
+right-hand sides; the seventh stage, at the step's end, is the next step's first, FSAL) and
+estimates its local error by the embedded fourth-order solution. The step is accepted when
 ``max_i |e_i| / (atol + rtol max(|y_i(t)|, |y_i(t+h)|)) <= 1`` and the next step is
-``h * min(5, max(0.2, 0.9 err^(-1/3)))`` (not grown after a rejection), between
+``h * min(MAX_FACTOR, max(MIN_FACTOR, SAFETY err^(-1/5)))`` (:data:`SAFETY`,
+:data:`MIN_FACTOR`, :data:`MAX_FACTOR`; not grown after a rejection), between
 :data:`H_MIN` and :data:`H_MAX`. A step that would be shorter than :data:`H_MIN` is accepted
 as it is (the discontinuous ``"paper"`` law at zero velocity); more than :data:`MAX_STEPS`
 steps end the run with status ``"step_limit"``.
 
 The stable step of the explicit pair is bounded by the fastest closed-loop pole
-(``h |lambda| <~ 2.5``), so a stiff design is integrated at the step its poles allow, with
-no step to choose by hand.
+(``h |lambda| <~ 3.3`` on the real axis), so a stiff design is integrated at the step its
+poles allow, with no step to choose by hand.
 
 Events
 ------
 The hoist profile's corners ``t_start`` and ``t_start + duration`` (where ``l'''`` jumps)
-are step ends, never stepped over. With stick-slip friction, an accepted step that ends past
+are step ends, never stepped over, and so is every sample instant of a sampled-data
+controller (the held command changes there). With stick-slip friction, an accepted step that ends past
 a mode change (sliding: the velocity in the sliding direction has become <= 0; stuck: the
 net applied force exceeds the break-away threshold) is cut at the crossing, located by
-Illinois regula falsi on the step's Hermite interpolant (to 1e-13 of the step); the mode
+Illinois regula falsi on the step's continuous extension (to 1e-13 of the step); the mode
 logic at the crossing is the fixed-step driver's (:mod:`.kernel`). Every law with a
 Coulomb term (stick-slip while sliding, eq. (24) literally, tanh) is integrated in one
 segment of eq. (36) at a time: a step (or the part of it before its mode change) that ends
@@ -35,9 +38,9 @@ break crossed then switches the segment at the step's end, unlocated).
 
 Output
 ------
-Samples at ``j dt_out`` are the step's cubic Hermite interpolant (the pair's own third-order
-dense output) in the step's mode, a sample at a step's end (or at an event) the state
-itself in the mode after the event. Entry points: :func:`run_batch` (one scenario per thread)
+Samples at ``j dt_out`` are the step's fourth-order continuous extension (Shampine's
+coefficients, as scipy's ``RK45``) in the step's mode (while stuck ``xi`` and ``xi'`` exactly the step's start), a sample
+at a step's end (or at an event) the state itself in the mode after the event. Entry points: :func:`run_batch` (one scenario per thread)
 and :func:`run_serial`; both fill ``diag`` with :data:`layout.DIAG_FIELDS`.
 """
 
@@ -69,54 +72,98 @@ MAX_STEPS = 20_000_000
 #: Consecutive events (stick-slip, Coulomb breaks) after which a step is kept in its mode
 #: (counted).
 MAX_EVENTS_IN_A_ROW = 8
+#: Safety factor of the step-size update.
+SAFETY = 0.9
+#: Bounds of the factor by which a step is shrunk or grown.
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
 #: Status code of a run abandoned after :data:`MAX_STEPS` (``run.STATUS_NAMES``).
 STATUS_STEP_LIMIT = 4
 
 
+# Dormand–Prince 5(4): nodes, stage weights, 5th-order weights, error weights (5th - 4th
+# order, seven stages with the FSAL one) and Shampine's 4th-order continuous extension
+# (rows: stages, columns: theta^1..theta^4), as in Dormand & Prince (1980), Shampine (1986).
+_C = np.array([0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0])
+_A = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0],
+    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0],
+    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0],
+    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0]])
+_B = np.array([35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0,
+               11.0 / 84.0])
+_E = np.array([-71.0 / 57600.0, 0.0, 71.0 / 16695.0, -71.0 / 1920.0, 17253.0 / 339200.0,
+               -22.0 / 525.0, 1.0 / 40.0])
+_P = np.array([
+    [1.0, -8048581381.0 / 2820520608.0, 8663915743.0 / 2820520608.0,
+     -12715105075.0 / 11282082432.0],
+    [0.0, 0.0, 0.0, 0.0],
+    [0.0, 131558114200.0 / 32700410799.0, -68118460800.0 / 10900136933.0,
+     87487479700.0 / 32700410799.0],
+    [0.0, -1754552775.0 / 470086768.0, 14199869525.0 / 1410260304.0,
+     -10690763975.0 / 1880347072.0],
+    [0.0, 127303824393.0 / 49829197408.0, -318862633887.0 / 49829197408.0,
+     701980252875.0 / 199316789632.0],
+    [0.0, -282668133.0 / 205662961.0, 2019193451.0 / 616988883.0,
+     -1453857185.0 / 822651844.0],
+    [0.0, 40617522.0 / 29380423.0, -110615467.0 / 29380423.0, 69997945.0 / 29380423.0]])
+
+
 @numba.njit(cache=True)
-def _bs32(t, s, f0, sp, mode, seg, h, rtol, atol, y1, f1, k2, k3, tmp):
-    """One Bogacki–Shampine step from ``(t, s)`` with ``f0 = rhs(t, s)``: ``y1``, ``f1`` at
-    ``t + h``; returns the scaled max-norm of the local error estimate."""
+def _dp54(t, s, K, sp, mode, seg, h, rtol, atol, y1, tmp):
+    """One Dormand–Prince 5(4) step from ``(t, s)`` with ``K[0] = rhs(t, s)``: ``y1`` and
+    ``K[6] = rhs(t + h, y1)`` (the next step's first stage); returns the scaled max-norm of
+    the local error estimate (5th- minus embedded 4th-order solution)."""
+    for st in range(1, 6):
+        for i in range(N_STATE):
+            acc = 0.0
+            for q in range(st):
+                acc += _A[st, q] * K[q, i]
+            tmp[i] = s[i] + h * acc
+        rhs(t + _C[st] * h, tmp, sp, mode, seg, K[st])
     for i in range(N_STATE):
-        tmp[i] = s[i] + 0.5 * h * f0[i]
-    rhs(t + 0.5 * h, tmp, sp, mode, seg, k2)
-    for i in range(N_STATE):
-        tmp[i] = s[i] + 0.75 * h * k2[i]
-    rhs(t + 0.75 * h, tmp, sp, mode, seg, k3)
-    for i in range(N_STATE):
-        y1[i] = s[i] + h * (2.0 / 9.0 * f0[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i])
-    rhs(t + h, y1, sp, mode, seg, f1)
+        acc = 0.0
+        for q in range(6):
+            acc += _B[q] * K[q, i]
+        y1[i] = s[i] + h * acc
+    rhs(t + h, y1, sp, mode, seg, K[6])
     err = 0.0
     for i in range(N_STATE):
-        e = h * (-5.0 / 72.0 * f0[i] + 1.0 / 12.0 * k2[i] + 1.0 / 9.0 * k3[i] - 0.125 * f1[i])
-        r = abs(e) / (atol + rtol * max(abs(s[i]), abs(y1[i])))
+        e = 0.0
+        for q in range(7):
+            e += _E[q] * K[q, i]
+        r = abs(h * e) / (atol + rtol * max(abs(s[i]), abs(y1[i])))
         if not r <= err:  # also propagates NaN
             err = r
     return err
 
 
 @numba.njit(cache=True)
-def _hermite(theta, h, stuck, y0, f0, y1, f1, out):
-    """Cubic Hermite interpolant of the step at ``t + theta h``; stuck, xi and xi' exact."""
+def _dense(theta, h, stuck, y0, K, out):
+    """Fourth-order continuous extension of the DP5 step at ``t + theta h`` (Shampine's
+    coefficients); stuck, xi and xi' exact."""
     t2 = theta * theta
     t3 = t2 * theta
-    h00 = 2.0 * t3 - 3.0 * t2 + 1.0
-    h10 = (t3 - 2.0 * t2 + theta) * h
-    h01 = -2.0 * t3 + 3.0 * t2
-    h11 = (t3 - t2) * h
+    t4 = t3 * theta
     for i in range(N_STATE):
-        out[i] = h00 * y0[i] + h10 * f0[i] + h01 * y1[i] + h11 * f1[i]
+        acc = 0.0
+        for q in range(7):
+            acc += K[q, i] * (_P[q, 0] * theta + _P[q, 1] * t2 + _P[q, 2] * t3
+                              + _P[q, 3] * t4)
+        out[i] = y0[i] + h * acc
     if stuck:
         out[0] = y0[0]
         out[2] = y0[2]
 
 
 @numba.njit(cache=True)
-def _event_g(kind, theta, t, h, mode, seg, brk, y0, f0, y1, f1, sp, y, scratch):
+def _event_g(kind, theta, t, h, mode, seg, brk, y0, K, sp, y, scratch):
     """Event function on the interpolant: sliding (kind 0) the velocity in the sliding
     direction, stuck (kind 1) the margin to break-away, kind 2 the distance to the Coulomb
     break ``brk = (position, direction)`` ahead."""
-    _hermite(theta, h, kind == 1, y0, f0, y1, f1, y)
+    _dense(theta, h, kind == 1, y0, K, y)
     if kind == 0:
         return mode * y[2]
     if kind == 2:
@@ -126,7 +173,7 @@ def _event_g(kind, theta, t, h, mode, seg, brk, y0, f0, y1, f1, sp, y, scratch):
 
 
 @numba.njit(cache=True)
-def _locate(kind, t, h, mode, seg, brk, y0, f0, y1, f1, sp, g_a, b, g_b, y, scratch):
+def _locate(kind, t, h, mode, seg, brk, y0, K, sp, g_a, b, g_b, y, scratch):
     """Illinois regula falsi for g(theta) = 0 on (0, b], g(0) >= 0 > g(b); returns the far end."""
     a = 0.0
     side = 0
@@ -134,7 +181,7 @@ def _locate(kind, t, h, mode, seg, brk, y0, f0, y1, f1, sp, g_a, b, g_b, y, scra
         if b - a <= 1e-13:
             break
         c = illinois_next(a, b, g_a, g_b)
-        g_c = _event_g(kind, c, t, h, mode, seg, brk, y0, f0, y1, f1, sp, y, scratch)
+        g_c = _event_g(kind, c, t, h, mode, seg, brk, y0, K, sp, y, scratch)
         a, b, g_a, g_b, side, found = illinois_update(a, b, g_a, g_b, side, c, g_c)
         if found:
             break
@@ -144,16 +191,15 @@ def _locate(kind, t, h, mode, seg, brk, y0, f0, y1, f1, sp, g_a, b, g_b, y, scra
 @numba.njit(cache=True)
 def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     """Integrate one scenario to ``t_final`` under ``rtol``/``atol``; fills diag (DIAG_FIELDS)."""
-    ws = np.empty((9, N_STATE))
+    K = np.empty((7, N_STATE))
+    ws = np.empty((4, N_STATE))
     brk = np.empty(2)
-    f0 = ws[0]
-    y1 = ws[1]
-    f1 = ws[2]
-    k2 = ws[3]
-    k3 = ws[4]
-    tmp = ws[5]
-    ye = ws[6]
-    scratch = ws[7]
+    f0 = K[0]
+    f1 = K[6]
+    y1 = ws[0]
+    tmp = ws[1]
+    ye = ws[2]
+    scratch = ws[3]
     s = x0.copy()
     stick = sp[I_FMODEL] == 1.0
     fr = sp[I_FR:I_FR + N_FR]
@@ -206,13 +252,13 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
             t_stop = k_next * ts
         hit = t + h >= t_stop - eps_t
         h_try = t_stop - t if hit else h
-        err = _bs32(t, s, f0, sp, mode, seg, h_try, rtol, atol, y1, f1, k2, k3, tmp)
-        n_rhs += 3
+        err = _dp54(t, s, K, sp, mode, seg, h_try, rtol, atol, y1, tmp)
+        n_rhs += 6
         if not err <= 1.0 and h_try > H_MIN:
             n_rej += 1
-            fac = 0.2
+            fac = MIN_FACTOR
             if err < math.inf:
-                fac = max(0.2, 0.9 * err ** (-1.0 / 3.0))
+                fac = max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0))
             h = max(H_MIN, h_try * min(1.0, fac))
             rejected = True
             continue
@@ -241,9 +287,9 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
         t_end = t1
         theta = 1.0
         if kind >= 0:
-            theta = _locate(kind, t, h_try, mode, seg, brk, s, f0, y1, f1, sp, g_a, 1.0, g_b,
+            theta = _locate(kind, t, h_try, mode, seg, brk, s, K, sp, g_a, 1.0, g_b,
                             ye, scratch)
-            _hermite(theta, h_try, stick and mode == 0, s, f0, y1, f1, ye)
+            _dense(theta, h_try, stick and mode == 0, s, K, ye)
             if theta < 1.0:
                 t_end = t + theta * h_try
         seg_late = -1
@@ -258,13 +304,13 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
                 brk[0], brk[1] = segment_break(fr, seg, seg_to)
                 g_b = brk[1] * (brk[0] - x_end)
                 if g_b < 0.0:  # else the step (or its event) ends on the break itself
-                    theta = _locate(2, t, h_try, mode, seg, brk, s, f0, y1, f1, sp,
+                    theta = _locate(2, t, h_try, mode, seg, brk, s, K, sp,
                                     brk[1] * (brk[0] - s[0]), theta, g_b, ye, scratch)
-                _hermite(theta, h_try, False, s, f0, y1, f1, ye)
+                _dense(theta, h_try, False, s, K, ye)
                 t_end = t + theta * h_try if theta < 1.0 else t1
                 kind = 2
         while j < n_rec and j * dt_out < t_end - eps_out:
-            _hermite((j * dt_out - t) / h_try, h_try, stick and mode == 0, s, f0, y1, f1, tmp)
+            _dense((j * dt_out - t) / h_try, h_try, stick and mode == 0, s, K, tmp)
             record(j * dt_out, tmp, sp, mode, seg, scratch, rec, j)
             j += 1
         if kind >= 0:
@@ -314,9 +360,9 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
         while j < n_rec and j * dt_out <= t + eps_out:
             record(j * dt_out, s, sp, mode, seg, scratch, rec, j)
             j += 1
-        fac = 5.0
+        fac = MAX_FACTOR
         if err > 0.0:
-            fac = min(5.0, max(0.2, 0.9 * err ** (-1.0 / 3.0)))
+            fac = min(MAX_FACTOR, max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0)))
         if rejected:
             fac = min(1.0, fac)
         rejected = False

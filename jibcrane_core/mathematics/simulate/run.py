@@ -77,7 +77,7 @@ def _tolerance(name, value):
 class Integration:
     """How a run is integrated and sampled (made by :func:`integration`).
 
-    ``method`` is ``"bs32"`` (error-controlled, ``rtol``/``atol``) or ``"rk4"`` (fixed
+    ``method`` is ``"dp54"`` (error-controlled, ``rtol``/``atol``) or ``"rk4"`` (fixed
     step ``h``, ``n_steps`` steps, a sample every ``rec_every`` steps); ``t`` the sampling
     grid (``n_rec`` samples every ``dt_out`` from 0).
     """
@@ -101,8 +101,8 @@ class Integration:
     def label(self):
         if self.method == "rk4":
             return "RK4 fixed step + stick-slip and Coulomb-break event location"
-        return ("Bogacki-Shampine 3(2) error-controlled + stick-slip, Coulomb-break and "
-                "hoist-corner events, Hermite output")
+        return ("Dormand-Prince 5(4) error-controlled + stick-slip, Coulomb-break and "
+                "hoist-corner events, 4th-order dense output")
 
     def run(self, sp, x0, rec, diag, mask, parallel):
         """Call the compiled driver on packed scenarios (see :func:`simulate_batch`)."""
@@ -139,7 +139,7 @@ def integration(t_final, dt_out, h=None, rtol=None, atol=None):
     rtol = _tolerance("rtol", DEFAULT_RTOL if rtol is None else rtol)
     atol = _tolerance("atol", DEFAULT_ATOL if atol is None else atol)
     n_rec = int(math.floor(t_final / dt_out + 1e-9)) + 1
-    return Integration("bs32", t_final, dt_out, None, rtol, atol, None, None, n_rec)
+    return Integration("dp54", t_final, dt_out, None, rtol, atol, None, None, n_rec)
 
 
 def _info(how, diag, elapsed, single):
