@@ -46,8 +46,11 @@ def test_default_run_matches_fixed_step_at_a_tenth_of_a_millisecond(setup):
         a, b = res.metrics(), ref.metrics()
         for name in METRIC_NAMES:
             assert_allclose(a[name], b[name], rtol=1e-5, atol=1e-9, err_msg=name)
-        # far fewer right-hand sides than the fixed step of chapter 5 (4 per 1 ms step)
-        assert res.info["n_rhs"] < 4 * 12_000 / 5
+        # far fewer right-hand sides than the fixed step of chapter 5 (4 per 1 ms step); this
+        # gain's pole at -449 1/s bounds the pair's step by stability (h |lambda| <~ 3.3,
+        # about 7.3 ms, 6 RHS per step: >= 9,800 for 12 s), so 3.5x fewer, not the
+        # chapter-5 design's 20x (measured 11,656 and 11,578)
+        assert res.info["n_rhs"] < 4 * 12_000 / 3.5
 
 
 def test_tighter_tolerance_converges_to_the_refined_reference(setup):
@@ -150,7 +153,7 @@ def test_bad_integration_arguments_are_refused_by_name():
 def test_a_break_crossing_is_located_so_tighter_tolerances_keep_converging(params):
     """A trolley sliding across f_c's break at 0.2 m (2.2 -> 4.2 N) until it stops there:
     the default run is within 1e-8 m of refined RK4 and rtol = 1e-8 within 1e-10 m (measured
-    3.0e-9 and 3.0e-11; with the jump of f_c inside a step both were 2.7e-7 to 2.8e-7)."""
+    9.6e-10 and 5.1e-12; with the jump of f_c inside a step both were 2.7e-7 to 2.8e-7)."""
     sc = Scenario(K=[0, 0, 0, 0, -1.0], r=0.15, plant="nonlinear", friction="stick-slip",
                   profile=HoistProfile.constant(0.4), x0=[0.15, 0, 0.1, 0, 3.0 / params.k_t])
     ref = simulate(params, sc, 1.0, h=1e-5, check_gain=False)

@@ -20,11 +20,15 @@ from jibcrane_core.mathematics.simulate import (
 )
 from jibcrane_core.mathematics.simulate.rhs import eval_measure, eval_normal
 
-# SHA-256 of four 12 s runs (default integration; stick-slip LQ + MRAC, no friction + MRAC, a
-# scheduled gain with stick-slip, tanh with saturation; the friction runs below the first break
-# of f_c, whose crossings are events since) computed by the simulator before the actuator and
-# sensor options existed, channels without "i_loop".
-OPTIONS_OFF_SHA256 = "fd4ddaa034da9564ff8c15fe3ef4bce946c82bda9b6bc220c04905ccaa4b6792"
+# SHA-256 of four 12 s runs (stick-slip LQ + MRAC, no friction + MRAC, a scheduled gain with
+# stick-slip, tanh with saturation; the friction runs below the first break of f_c, whose
+# crossings are events since), channels without "i_loop". Fixed-step RK4 at h = 1 ms: computed
+# by the simulator before the actuator and sensor options existed (an independent route).
+# Default (Dormand–Prince 5(4)) integration: computed with every option off (a pin).
+OPTIONS_OFF_SHA256 = {
+    "rk4": "a9f0408655df220652562bbf96a35d076cbb996b624c975e6600a4df248756df",
+    "default": "85f8975898dadfc08b8c8e4cb7a8c1cded3bba92c40f1749e3c7f5a5bd10bee2",
+}
 
 
 @pytest.fixture(scope="module")
@@ -50,13 +54,15 @@ def _data_hash(res):
 
 def test_options_off_leave_the_continuous_law_bit_for_bit(plant, K, mrac):
     sched = GainSchedule.from_function(lambda l: K * (1 + 0.2 * (l - 0.1)), (0.1, 0.7), 33)
-    runs = simulate_batch(plant, [
+    scenarios = [
         Scenario(K, r=0.15, friction="stick-slip", mrac=mrac),
         Scenario(K, r=0.5, friction="none", mrac=mrac),
         Scenario(K, r=0.15, friction="stick-slip", schedule=sched),
-        Scenario(K, r=0.15, friction="tanh", plant="linear", i_max=0.1)], 12.0)
-    assert _data_hash(runs) == OPTIONS_OFF_SHA256
-    assert np.all(runs.channel("i_loop") == 0.0)
+        Scenario(K, r=0.15, friction="tanh", plant="linear", i_max=0.1)]
+    for how, kw in (("rk4", {"h": 1e-3}), ("default", {})):
+        runs = simulate_batch(plant, scenarios, 12.0, **kw)
+        assert _data_hash(runs) == OPTIONS_OFF_SHA256[how], how
+        assert np.all(runs.channel("i_loop") == 0.0)
 
 
 def test_zero_noise_is_the_noiseless_sampled_run_bit_for_bit(plant, K, mrac):

@@ -10,7 +10,7 @@ reference is below ``FLOOR`` of its column's largest value is compared relative 
 floor), the supported/inert verdicts that changed, and the mean accepted steps and
 right-hand-side evaluations per run; for a metric that misses the target, its worst row's
 reference value and absolute change (so a near-zero metric is told from an integration
-error, which shrinks tenfold per decade of ``rtol``). The loosest candidate meeting 1e-4 with
+error, which shrinks with ``rtol``). The loosest candidate meeting 1e-4 with
 no verdict changed is printed beside the defaults in use (``simulate.DEFAULT_RTOL``,
 ``DEFAULT_ATOL``).
 

@@ -2,7 +2,8 @@
 :func:`simulate_batch` (many runs on numba threads, failures flagged), their results, and
 two introspection routines that evaluate the compiled right-hand side at one point.
 
-Integration: error-controlled by default (:mod:`.adaptive`, ``rtol``/``atol``, defaults
+Integration: error-controlled by default (:mod:`.adaptive`, the Dormand–Prince 5(4) pair,
+``rtol``/``atol``, defaults
 :data:`DEFAULT_RTOL`, :data:`DEFAULT_ATOL`); given ``h``, fixed-step RK4 (:mod:`.kernel`).
 :func:`integration` checks and describes the choice (:class:`Integration`).
 
@@ -40,7 +41,8 @@ if STATUS_NAMES[adaptive.STATUS_STEP_LIMIT] != "step_limit":
 
 #: Default relative and absolute tolerances of the error-controlled integration, chosen by
 #: measurement (``tests/benchmarks/bench_tolerances.py``: every step metric within 1e-4
-#: relative of fixed-step RK4 at h = 0.1 ms, every claim verdict unchanged).
+#: relative of fixed-step RK4 at h = 0.1 ms, every claim verdict unchanged; the loosest
+#: decade that does so with the Dormand–Prince 5(4) pair).
 DEFAULT_RTOL = 1e-6
 DEFAULT_ATOL = 1e-8
 
