@@ -2,7 +2,8 @@
 :func:`simulate_batch` (many runs on numba threads, failures flagged), their results, and
 two introspection routines that evaluate the compiled right-hand side at one point.
 
-Integration: error-controlled by default (:mod:`.adaptive`, ``rtol``/``atol``, defaults
+Integration: error-controlled by default (:mod:`.adaptive`, the Dormand–Prince 5(4) pair,
+``rtol``/``atol``, defaults
 :data:`DEFAULT_RTOL`, :data:`DEFAULT_ATOL`); given ``h``, fixed-step RK4 (:mod:`.kernel`).
 :func:`integration` checks and describes the choice (:class:`Integration`).
 
@@ -40,7 +41,8 @@ if STATUS_NAMES[adaptive.STATUS_STEP_LIMIT] != "step_limit":
 
 #: Default relative and absolute tolerances of the error-controlled integration, chosen by
 #: measurement (``tests/benchmarks/bench_tolerances.py``: every step metric within 1e-4
-#: relative of fixed-step RK4 at h = 0.1 ms, every claim verdict unchanged).
+#: relative of fixed-step RK4 at h = 0.1 ms, every claim verdict unchanged; the loosest
+#: decade that does so with the Dormand–Prince 5(4) pair).
 DEFAULT_RTOL = 1e-6
 DEFAULT_ATOL = 1e-8
 
@@ -77,7 +79,7 @@ def _tolerance(name, value):
 class Integration:
     """How a run is integrated and sampled (made by :func:`integration`).
 
-    ``method`` is ``"bs32"`` (error-controlled, ``rtol``/``atol``) or ``"rk4"`` (fixed
+    ``method`` is ``"dp54"`` (error-controlled, ``rtol``/``atol``) or ``"rk4"`` (fixed
     step ``h``, ``n_steps`` steps, a sample every ``rec_every`` steps); ``t`` the sampling
     grid (``n_rec`` samples every ``dt_out`` from 0).
     """
@@ -101,8 +103,8 @@ class Integration:
     def label(self):
         if self.method == "rk4":
             return "RK4 fixed step + stick-slip and Coulomb-break event location"
-        return ("Bogacki-Shampine 3(2) error-controlled + stick-slip, Coulomb-break and "
-                "hoist-corner events, Hermite output")
+        return ("Dormand-Prince 5(4) error-controlled + stick-slip, Coulomb-break and "
+                "hoist-corner events, 4th-order dense output")
 
     def run(self, sp, x0, rec, diag, mask, parallel):
         """Call the compiled driver on packed scenarios (see :func:`simulate_batch`)."""
@@ -139,7 +141,7 @@ def integration(t_final, dt_out, h=None, rtol=None, atol=None):
     rtol = _tolerance("rtol", DEFAULT_RTOL if rtol is None else rtol)
     atol = _tolerance("atol", DEFAULT_ATOL if atol is None else atol)
     n_rec = int(math.floor(t_final / dt_out + 1e-9)) + 1
-    return Integration("bs32", t_final, dt_out, None, rtol, atol, None, None, n_rec)
+    return Integration("dp54", t_final, dt_out, None, rtol, atol, None, None, n_rec)
 
 
 def _info(how, diag, elapsed, single):
