@@ -485,7 +485,7 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
                     reweighting["result"] = th_c
                     built["theorem1_reweighted"] = _constant(
                         "theorem1_reweighted", th_c.K, f"solved ({th_c.info.status}); "
-                        f"integral weight x {reweighting['c']:.3g}")
+                        f"integral weight × {reweighting['c']:.3g}")
         times["theorem1_reweighted"] = time.perf_counter() - t0
 
     controllers = {n: built[n] for n in names if n in built}
