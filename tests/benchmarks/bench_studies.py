@@ -3,7 +3,7 @@
 Figures (``BENCH_MC_SCENARIOS`` scenarios, default 10,000, chapter 5's defaults: one LQ-only
 and one LQ + MRAC run of 30 s per scenario), all with the default error-controlled
 integration unless said:
-1. one 30 s run (LQ + MRAC, stick-slip), median of 5: wall time (target <= 5 ms), accepted
+1. one 30 s run (LQ + MRAC, stick-slip), median of 31 after a first run: wall time (target <= 5 ms), accepted
    and rejected steps and right-hand-side evaluations against fixed-step RK4 at h = 1 ms
    (30,000 steps, 120,000 evaluations);
 2. baseline, measured in the same process: the study with fixed h = 1 ms on the first
@@ -39,6 +39,7 @@ SEED = 20261215
 TARGET_S = 40.0
 TARGET_RATIO = 5.0
 TARGET_RUN_S = 5e-3
+ONE_RUN_REPEATS = 5 if SMOKE else 31  # runs timed after a first one; their median is reported
 
 
 def load():
@@ -54,8 +55,9 @@ def one_run():
     point = studies.chapter5_point()
     sc = point.scenario(point.mrac[point.parameters["error_model"]])
     numba.set_num_threads(1)
+    sim.simulate(point.plant, sc, 30.0)  # first call: the gain's frozen check, then cached
     times = []
-    for _ in range(5):
+    for _ in range(ONE_RUN_REPEATS):
         t0 = time.perf_counter()
         res = sim.simulate(point.plant, sc, 30.0)
         times.append(time.perf_counter() - t0)
@@ -73,7 +75,7 @@ def main():
     t_run, info, info_fixed = one_run()
     print(f"friction Monte Carlo, {N} scenarios (chapter 5 defaults, 2 runs of 30 s each), "
           f"error-controlled (rtol = {sim.DEFAULT_RTOL:g}, atol = {sim.DEFAULT_ATOL:g}):")
-    print(f"  one 30 s LQ + MRAC run, 1 thread, median of 5: {1e3 * t_run:.2f} ms (target <= "
+    print(f"  one 30 s LQ + MRAC run, 1 thread, median of {ONE_RUN_REPEATS}: {1e3 * t_run:.2f} ms (target <= "
           f"{1e3 * TARGET_RUN_S:g} ms: {judged(t_run <= TARGET_RUN_S)}); {info['n_steps']} "
           f"steps ({info['n_rejected']} rejected), {info['n_rhs']} RHS evaluations, against "
           f"{info_fixed['n_steps']} steps and {info_fixed['n_rhs']} evaluations at h = 1 ms "

@@ -40,7 +40,7 @@ from .layout import (
     I_VEPS, N_FR, N_PAR, N_STATE, STAMP,
 )
 
-__all__ = ["profile", "gain_node", "gain_weights", "table_entry", "feedback", "error_times_pb",
+__all__ = ["signals", "profile", "gain_node", "gain_weights", "table_entry", "feedback", "error_times_pb",
            "saturate", "acc_affine", "rhs", "standard_normal", "measure", "sample_controller",
            "eval_normal", "eval_measure", "push_and_threshold", "segment_at", "mode_at_rest",
            "illinois_next", "illinois_update",
@@ -196,6 +196,20 @@ def held_current(t, u, sp):
 
 @numba.njit(cache=True)
 def rhs(t, s, sp, mode, seg, ds):
+    """Closed-loop right-hand side; returns ``(u, u_ad, F_n, l, l', l'')`` (see :func:`_closed_loop`)."""
+    return _closed_loop(t, s, sp, mode, seg, ds, True)
+
+
+@numba.njit(cache=True)
+def signals(t, s, sp, mode, seg, ds):
+    """``(u, u_ad, F_n, l, l', l'')`` of :func:`rhs` without the reference model's and the
+    law's derivatives (``ds[5:14]`` is not written): what the recording and the break-away
+    test need, from the same code."""
+    return _closed_loop(t, s, sp, mode, seg, ds, False)
+
+
+@numba.njit(cache=True, inline="always")
+def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
     """Closed-loop right-hand side; returns ``(u, u_ad, F_n, l, l', l'')``.
 
     ``mode`` matters for stick-slip only: 0 stuck (xi, xi' frozen, F_n = net push), +-1 sliding.
@@ -267,7 +281,9 @@ def rhs(t, s, sp, mode, seg, ds):
         ds[3] = a_g + b_g * f
     ds[1] = gd
     ds[4] = sp[I_HOLD + 2] if sampled else sp[I_R] - (xi - l * gam)
-    if mrac:
+    if not derivatives:
+        pass
+    elif mrac:
         p = 1.0 / l
         for i in range(5):
             acc = 0.0
@@ -381,7 +397,7 @@ def sample_controller(t, s, sp, k):
 def push_and_threshold(t, s, sp, seg, scratch):
     """Net applied force the stuck friction must cancel, and the break-away threshold of
     segment ``seg``."""
-    Fn = rhs(t, s, sp, 0, seg, scratch)[2]
+    Fn = signals(t, s, sp, 0, seg, scratch)[2]
     return Fn, threshold_scalar(sp[I_FR:I_FR + N_FR], sp[I_FR + 2 + seg])
 
 
@@ -437,7 +453,7 @@ def illinois_update(a, b, g_a, g_b, side, c, g_c):
 @numba.njit(cache=True)
 def record(t, s, sp, mode, seg, scratch, rec, j):
     """Write the state and the signals of the right-hand side at ``t`` into ``rec[:, j]``."""
-    u, u_ad, Fn, l, ld, ldd = rhs(t, s, sp, mode, seg, scratch)
+    u, u_ad, Fn, l, ld, ldd = signals(t, s, sp, mode, seg, scratch)
     for i in range(N_STATE):
         rec[i, j] = s[i]
     rec[CH_U, j] = u
