@@ -334,3 +334,33 @@ def test_summary_does_not_average_over_a_seed_that_left_the_region():
             for s, v, ok in ((0, 4.0, True), (1, np.nan, False))]
     out = comparison.summary(pd.DataFrame(rows)).iloc[0]
     assert np.isnan(out["iae"]) and np.isnan(out["iae_spread"]) and not out["stable"]
+
+
+def test_tables_of_a_summary_follow_its_rows_and_the_stability_verdict():
+    rows = [{"design": d, "condition": c, "iae": v, "rms_current": 0.1, "stable": ok,
+             "sampled_radius": rho, **{m: 1e-3 for m in comparison.ROW_METRICS
+                                       if m not in ("iae", "rms_current", "stable")}}
+            for d, c, v, ok, rho in (("A", "ideal", 2.0, True, np.nan),
+                                     ("A", "sampled", 3.0, False, 1.5),
+                                     ("B", "ideal", 4.0, False, np.nan),
+                                     ("B", "sampled", 5.0, True, 0.9))]
+    table = pd.DataFrame(rows)
+    pivot = comparison.pivot_frame(table, "iae", "{:.1f}", {"A": "a", "B": "b"})
+    assert pivot.loc["a", "ideal"] == "2.0" and pivot.loc["b", "sampled"] == "5.0"
+    assert pivot.loc["a", "sampled"] == "unstable (ρ = 1.50)"
+    assert pivot.loc["b", "ideal"] == "unstable (left the region)"
+    metrics = comparison.metrics_frame(table, "ideal", {"A": "a", "B": "b"})
+    assert metrics.loc["a", "final error [mm]"] == 1.0 and metrics.loc["b", "stable"] == "no"
+
+
+def test_results_of_another_chapter_are_used_only_with_the_same_parameters(tmp_path):
+    from jibcrane_core.book.results import results_with_parameters, write_results
+    path = tmp_path / "x.json"
+    write_results(path, {"parameters": {"R": 1.0, "Q_diag": [1.0, 2.0], "designs": ["common"]},
+                         "value": 3})
+    same = {"R": 1.0 + 1e-12, "Q_diag": [1.0, 2.0], "designs": ["common"]}
+    assert results_with_parameters(path, same, ("R", "Q_diag"))["value"] == 3
+    assert results_with_parameters(path, same | {"R": 2.0}, ("R",)) is None
+    assert results_with_parameters(path, same, ("designs",))["value"] == 3
+    assert results_with_parameters(path, same | {"designs": ["pdlf"]}, ("designs",)) is None
+    assert results_with_parameters(tmp_path / "missing.json", same, ("R",)) is None

@@ -27,7 +27,8 @@ from .chapter5 import DT_OUT  # the metrics' samples, as chapters 5 and 8 record
 from .executor import progress_bar, run_tasks
 
 __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "ROW_METRICS", "conditions",
-           "sampled_stability", "design_comparison", "summary", "recommendation"]
+           "sampled_stability", "design_comparison", "summary", "recommendation",
+           "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame"]
 
 CONDITION_NAMES = ("ideal", "noise", "saturation", "sampled", "sampled_slow", "all")
 CONDITION_LABELS = {"ideal": "ideal", "noise": "noise + quantization",
@@ -207,3 +208,59 @@ def recommendation(table, condition="all", baseline="theorem1"):
             "peak_current": float(stable.loc[best, "peak_current"]),
             "baseline_iae": None if base is None else float(base["iae"]),
             "dominated": dominated, "unstable": unstable, "pareto": pareto}
+
+
+def conditions_frame(condition_options):
+    """One row per condition: sample time [ms], noise and quantization of ``[xi, gamma]`` in
+    µm / mrad, current limit [A] and current-loop bandwidth [Hz]; NaN where there is none."""
+    def row(opts):
+        noise = opts.get("noise_std", (0.0, 0.0))
+        quant = opts.get("quantization", (0.0, 0.0))
+        return {"sample time [ms]": 1e3 * opts.get("sample_time", np.nan),
+                r"noise $\sigma_\xi$ [µm]": 1e6 * noise[0],
+                r"noise $\sigma_\gamma$ [mrad]": 1e3 * noise[1],
+                r"step $q_\xi$ [µm]": 1e6 * quant[0], r"step $q_\gamma$ [mrad]": 1e3 * quant[1],
+                "current limit [A]": opts.get("i_max", np.nan),
+                "current loop [Hz]": opts.get("current_bandwidth", np.nan) / (2 * np.pi)}
+    frame = pd.DataFrame({CONDITION_LABELS[c]: row(o) for c, o in condition_options.items()}).T
+    frame.index.name = "condition"
+    return frame
+
+
+def pivot_frame(table, column, fmt, labels):
+    """``column`` of a :func:`summary` table as design x condition text, ``fmt`` applied;
+    a design not stable under a condition reads "unstable (ρ = ...)" or "unstable (left the
+    region)"."""
+    cell = table.set_index(["design", "condition"])
+    out = {}
+    for n in dict.fromkeys(table["design"]):
+        out[labels[n]] = {}
+        for c in dict.fromkeys(table["condition"]):
+            row = cell.loc[(n, c)]
+            rho = row["sampled_radius"]
+            out[labels[n]][CONDITION_LABELS[c]] = (
+                fmt.format(row[column]) if row["stable"] else
+                "unstable" + (f" (ρ = {rho:.2f})" if rho >= 1 else " (left the region)"))
+    frame = pd.DataFrame(out).T
+    frame.index.name = "design"
+    return frame
+
+
+#: Book headers of the metrics of a comparison row, and their scale from SI (mm, mrad).
+METRIC_COLUMNS = {"iae": ("IAE [m s]", 1.0), "steady_state_error": ("final error [mm]", 1e3),
+                  "settling_time": ("settling [s]", 1.0),
+                  "peak_swing": ("peak swing [mrad]", 1e3),
+                  "residual_swing": ("residual swing [mrad]", 1e3),
+                  "peak_current": ("peak current [A]", 1.0),
+                  "rms_current": ("RMS current [A]", 1.0)}
+
+
+def metrics_frame(table, condition, labels):
+    """Every metric of :data:`METRIC_COLUMNS` per design under ``condition``, and "stable"."""
+    rows = table[table["condition"] == condition].set_index("design")
+    frame = pd.DataFrame({labels[n]: {header: row[m] * scale for m, (header, scale) in
+                                      METRIC_COLUMNS.items()}
+                          | {"stable": "yes" if row["stable"] else "no"}
+                          for n, row in rows.iterrows()}).T
+    frame.index.name = "design"
+    return frame

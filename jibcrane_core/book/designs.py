@@ -45,7 +45,7 @@ __all__ = [
     "DESIGN_NAMES", "LABELS", "TEX_LABELS", "N_FROZEN_LENGTHS", "INTEGRAL_WEIGHT_INDEX",
     "EFFORT_TOLERANCE", "MAX_REWEIGHT_SOLVES", "Controller", "DesignRecord",
     "comparison_profile", "build_controllers", "reweighted_theorem1", "reweighted_q",
-    "with_pointwise_mrac",
+    "with_pointwise_mrac", "PLAIN_LABELS", "label_list",
 ]
 
 DESIGN_NAMES = ("theorem1", "theorem1_mrac_printed", "theorem1_mrac_best",
@@ -63,6 +63,15 @@ LABELS = {
     "frozen_lqr": "frozen LQR",
     "theorem1_reweighted": r"Theorem 1, integral weight $\times c$",
 }
+#: The labels as plain text (for glue:text, which is not parsed as Markdown).
+PLAIN_LABELS = {n: label.replace("$", "").replace(r"\gamma_s", "γ_s").replace(r"\times", "×")
+                for n, label in LABELS.items()}
+
+
+def label_list(names, plain=False):
+    """The labels of ``names`` joined by "; " (a label may hold a comma), "none" if empty."""
+    labels = PLAIN_LABELS if plain else LABELS
+    return "; ".join(labels[n] for n in names) if len(names) else "none"
 
 #: Rope lengths of the frozen LQR table (uniform on the ``l`` range).
 N_FROZEN_LENGTHS = 61

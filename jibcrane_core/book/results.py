@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["to_jsonable", "write_results", "write_text_atomic", "check_writable",
+__all__ = ["results_with_parameters", "to_jsonable", "write_results", "write_text_atomic", "check_writable",
            "read_results"]
 
 
@@ -123,3 +123,23 @@ def read_results(path):
     """Read a results JSON written by :func:`write_results`."""
     with open(path) as fh:
         return json.load(fh)
+
+
+def results_with_parameters(path, parameters, keys):
+    """The results JSON at ``path`` if it was written with the same ``parameters`` on ``keys``
+    (numbers compared with ``numpy.allclose``), else ``None`` (also when it is missing or
+    unreadable): what another chapter may be compared with."""
+    try:
+        results = read_results(path)
+        other = results["parameters"]
+    except (OSError, ValueError, KeyError):
+        return None
+    for k in keys:
+        mine, theirs = parameters[k], other.get(k)
+        try:
+            same = bool(np.allclose(theirs, mine))
+        except (TypeError, ValueError):  # names, None, lists of another length
+            same = theirs == mine
+        if not same:
+            return None
+    return results
