@@ -27,7 +27,7 @@ from jibcrane_core.mathematics.simulate.rhs import eval_measure, eval_normal
 # Default (Dormand–Prince 5(4)) integration: computed with every option off (a pin).
 OPTIONS_OFF_SHA256 = {
     "rk4": "a9f0408655df220652562bbf96a35d076cbb996b624c975e6600a4df248756df",
-    "default": "85f8975898dadfc08b8c8e4cb7a8c1cded3bba92c40f1749e3c7f5a5bd10bee2",
+    "default": "4790ca4587a51495fda430e1301c49a36a01ddfad55c4b281ea7507ccb224d7e",
 }
 
 

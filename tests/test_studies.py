@@ -90,6 +90,9 @@ def test_monte_carlo_draws_are_seeded_within_their_ranges_and_outside_box_report
     a = studies.friction_monte_carlo(6, 7, progress=False, t_final=2.0, chunk_size=4)
     b = studies.friction_monte_carlo(6, 7, progress=False, t_final=2.0, chunk_size=1)
     pd.testing.assert_frame_equal(a, b)  # chunking does not change anything
+    # one chunk runs on every numba thread, several chunks on a thread each: the same frame
+    one = studies.friction_monte_carlo(6, 7, progress=False, t_final=2.0, chunk_size=6)
+    pd.testing.assert_frame_equal(a, one)
     c = studies.friction_monte_carlo(6, 8, progress=False, t_final=2.0)
     assert not np.allclose(a.f_v, c.f_v)
     nominal = studies.CHAPTER5_DEFAULTS

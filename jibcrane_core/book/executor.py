@@ -1,9 +1,11 @@
-"""One executor for the studies and the sweeps: a loop here, or tasks on a Dask cluster."""
+"""One executor for the studies and the sweeps: a loop or a thread pool here, or tasks on a Dask
+cluster."""
 
 from __future__ import annotations
 
-import uuid
+import concurrent.futures
 import sys
+import uuid
 
 from tqdm.std import tqdm
 
@@ -15,7 +17,8 @@ def progress_bar(total, desc, enabled=True):
     return tqdm(total=total, desc=desc, unit="pt", disable=not enabled, file=sys.stderr)
 
 
-def run_tasks(fn, arguments, *, client=None, name="task", on_result=None, progress=None):
+def run_tasks(fn, arguments, *, client=None, name="task", on_result=None, progress=None,
+              threads=1):
     """``[fn(*args) for args in arguments]``, in order, in this process or on ``client``.
 
     Parameters
@@ -32,6 +35,9 @@ def run_tasks(fn, arguments, *, client=None, name="task", on_result=None, progre
         ``on_result(i, result)`` as each call finishes (in completion order).
     progress : tqdm bar, optional
         Advanced by one per finished call.
+    threads : int
+        Without ``client``: calls run at once in this process (``fn`` must release the GIL
+        for most of its time to gain from more than one, as the compiled simulators do).
 
     Returns
     -------
@@ -49,9 +55,20 @@ def run_tasks(fn, arguments, *, client=None, name="task", on_result=None, progre
         if progress is not None:
             progress.update(1)
 
-    if client is None:
+    if client is None and threads <= 1:
         for i, args in enumerate(arguments):
             finished(i, fn(*args))
+        return out
+    if client is None:
+        with concurrent.futures.ThreadPoolExecutor(threads) as pool:
+            futures = {pool.submit(fn, *args): i for i, args in enumerate(arguments)}
+            try:
+                for fut in concurrent.futures.as_completed(futures):
+                    finished(futures[fut], fut.result())
+            except BaseException:
+                for fut in futures:
+                    fut.cancel()  # a failed call or Ctrl-C: stop what is queued
+                raise
         return out
     from distributed import as_completed
 

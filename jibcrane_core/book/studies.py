@@ -39,6 +39,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Iterable
 
+import numba
 import numpy as np
 import pandas as pd
 
@@ -107,10 +108,11 @@ def chapter5_point(**parameters):
 
 # ------------------------------------------------------------------------------ execution
 
-def _map(fn, chunks, *, client, progress, desc, sizes):
-    """``[fn(*chunk) for chunk in chunks]`` in order, here or as Dask tasks on ``client``."""
+def _map(fn, chunks, *, client, progress, desc, sizes, threads=1):
+    """``[fn(*chunk) for chunk in chunks]`` in order, here (on ``threads`` threads) or as Dask
+    tasks on ``client``."""
     with progress_bar(sum(sizes), desc, progress) as bar:
-        return run_tasks(fn, chunks, client=client, name=desc,
+        return run_tasks(fn, chunks, client=client, name=desc, threads=threads,
                          on_result=lambda i, _: bar.update(sizes[i]))
 
 
@@ -251,9 +253,14 @@ def _pair_rows(point, groups, n_threads, h=STEP, rtol=None, atol=None):
 def _closed_loop(point, groups, *, client, chunk_size, progress, desc, h=STEP, rtol=None,
                  atol=None):
     chunks = _chunks(groups, chunk_size)
-    n_threads = None if client is None else 1
+    # in this process: one chunk on every numba thread, or several chunks at once on one
+    # thread each (the compiled driver releases the GIL, so one chunk's Python work overlaps
+    # another's integration); on Dask: one thread per task
+    threads = numba.config.NUMBA_NUM_THREADS if client is None and len(chunks) > 1 else 1
+    n_threads = None if client is None and threads == 1 else 1
     parts = _map(_pair_rows, [(point, c, n_threads, h, rtol, atol) for c in chunks],
-                 client=client, progress=progress, desc=desc, sizes=[len(c) for c in chunks])
+                 client=client, progress=progress, desc=desc, sizes=[len(c) for c in chunks],
+                 threads=threads)
     return _frame([row for part in parts for row in part])
 
 

@@ -63,8 +63,10 @@ __all__ = ["H_MIN", "H_MAX", "H_START", "MAX_STEPS", "MAX_EVENTS_IN_A_ROW", "STA
 
 #: Shortest step [s]; a step this short is accepted whatever its error estimate.
 H_MIN = 1e-7
-#: Longest step [s].
-H_MAX = 0.05
+#: Longest step [s]: the tolerances, not this cap, set the steps of chapter 5's runs (LQ +
+#: MRAC, 30 s: 383 accepted steps with a cap of 0.25 s or 1 s, 633 with 0.05 s); a cap
+#: remains because events are detected at step ends.
+H_MAX = 0.25
 #: First trial step [s].
 H_START = 1e-4
 #: Accepted plus rejected steps after which a run is abandoned (status ``"step_limit"``).
@@ -159,6 +161,29 @@ def _dense(theta, h, stuck, y0, K, out):
 
 
 @numba.njit(cache=True)
+def _dense_coefficients(h, K, coef):
+    """Coefficients of :func:`_dense` in ``theta`` for one step: ``coef[k, i] = h sum_q
+    K[q, i] P[q, k]`` (the samples of a step then cost a Horner evaluation each)."""
+    for k in range(4):
+        for i in range(N_STATE):
+            acc = 0.0
+            for q in range(7):
+                acc += K[q, i] * _P[q, k]
+            coef[k, i] = h * acc
+
+
+@numba.njit(cache=True)
+def _dense_sample(theta, stuck, y0, coef, out):
+    """:func:`_dense` from :func:`_dense_coefficients` (equal to rounding)."""
+    for i in range(N_STATE):
+        out[i] = y0[i] + theta * (coef[0, i] + theta * (coef[1, i] + theta * (
+            coef[2, i] + theta * coef[3, i])))
+    if stuck:
+        out[0] = y0[0]
+        out[2] = y0[2]
+
+
+@numba.njit(cache=True)
 def _event_g(kind, theta, t, h, mode, seg, brk, y0, K, sp, y, scratch):
     """Event function on the interpolant: sliding (kind 0) the velocity in the sliding
     direction, stuck (kind 1) the margin to break-away, kind 2 the distance to the Coulomb
@@ -194,6 +219,7 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     K = np.empty((7, N_STATE))
     ws = np.empty((4, N_STATE))
     brk = np.empty(2)
+    coef = np.empty((4, N_STATE))
     f0 = K[0]
     f1 = K[6]
     y1 = ws[0]
@@ -309,10 +335,12 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
                 _dense(theta, h_try, False, s, K, ye)
                 t_end = t + theta * h_try if theta < 1.0 else t1
                 kind = 2
-        while j < n_rec and j * dt_out < t_end - eps_out:
-            _dense((j * dt_out - t) / h_try, h_try, stick and mode == 0, s, K, tmp)
-            record(j * dt_out, tmp, sp, mode, seg, scratch, rec, j)
-            j += 1
+        if j < n_rec and j * dt_out < t_end - eps_out:
+            _dense_coefficients(h_try, K, coef)
+            while j < n_rec and j * dt_out < t_end - eps_out:
+                _dense_sample((j * dt_out - t) / h_try, stick and mode == 0, s, coef, tmp)
+                record(j * dt_out, tmp, sp, mode, seg, scratch, rec, j)
+                j += 1
         if kind >= 0:
             s[:] = ye
             t = t_end
@@ -384,14 +412,14 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     diag[7] = n_rhs
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, parallel=True, nogil=True)
 def run_batch(sp_all, x0_all, t_final, dt_out, rtol, atol, rec_all, diag_all, run_mask):
     for b in numba.prange(sp_all.shape[0]):
         if run_mask[b]:
             _run_one(sp_all[b], x0_all[b], t_final, dt_out, rtol, atol, rec_all[b], diag_all[b])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def run_serial(sp_all, x0_all, t_final, dt_out, rtol, atol, rec_all, diag_all, run_mask):
     for b in range(sp_all.shape[0]):
         if run_mask[b]:

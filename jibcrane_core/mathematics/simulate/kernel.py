@@ -216,14 +216,14 @@ def _run_one(sp, x0, h, n_steps, rec_every, rec, diag):
     diag[7] = 4 * diag[5]
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, parallel=True, nogil=True)
 def run_batch(sp_all, x0_all, h, n_steps, rec_every, rec_all, diag_all, run_mask):
     for b in numba.prange(sp_all.shape[0]):
         if run_mask[b]:
             _run_one(sp_all[b], x0_all[b], h, n_steps, rec_every, rec_all[b], diag_all[b])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def run_serial(sp_all, x0_all, h, n_steps, rec_every, rec_all, diag_all, run_mask):
     for b in range(sp_all.shape[0]):
         if run_mask[b]:

@@ -202,9 +202,9 @@ def rhs(t, s, sp, mode, seg, ds):
 
 @numba.njit(cache=True)
 def signals(t, s, sp, mode, seg, ds):
-    """``(u, u_ad, F_n, l, l', l'')`` of :func:`rhs` without the reference model's and the
-    law's derivatives (``ds[5:14]`` is not written): what the recording and the break-away
-    test need, from the same code."""
+    """``(u, u_ad, F_n, l, l', l'')`` of :func:`rhs` without the derivatives (``ds`` is
+    scratch; the plant's accelerations are computed only while stuck, where ``F_n`` is the
+    net push): what the recording and the break-away test need, from the same code."""
     return _closed_loop(t, s, sp, mode, seg, ds, False)
 
 
@@ -252,25 +252,29 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
     k_t = sp[I_PAR + 2]
     g = sp[I_PAR + 3]
     force = k_t * u
-    a_xi, a_g, b_xi, b_g = acc_affine(sp[I_PLANT] > 0.0, m_j, m_p, g, gam, gd, l, ld, ldd)
     fm = sp[I_FMODEL]
     fr = sp[I_FR:I_FR + N_FR]
     fc = fr[2 + seg]  # the held segment's Coulomb level
-    stuck = False
-    if fm == 1.0:
-        if mode == 0:
-            stuck = True
-            f_net = -a_xi / b_xi  # the net force that keeps xi'' = 0
-            Fn = force - f_net
-        else:
-            Fn = kinetic_scalar(fr, fc, xid, float(mode))
+    stuck = fm == 1.0 and mode == 0
+    if not (derivatives or stuck):  # the signals need no acceleration
+        a_xi = a_g = b_xi = b_g = 0.0
+    else:
+        a_xi, a_g, b_xi, b_g = acc_affine(sp[I_PLANT] > 0.0, m_j, m_p, g, gam, gd, l, ld, ldd)
+    f_net = 0.0
+    if stuck:
+        f_net = -a_xi / b_xi  # the net force that keeps xi'' = 0
+        Fn = force - f_net
+    elif fm == 1.0:
+        Fn = kinetic_scalar(fr, fc, xid, float(mode))
     elif fm == 2.0:
         Fn = paper_scalar(fr, fc, xid, u)
     elif fm == 3.0:
         Fn = tanh_scalar(fr, fc, xid, sp[I_VEPS])
     else:
         Fn = 0.0
-    if stuck:
+    if not derivatives:  # signals only: ds is not written beyond the current loop's entry
+        pass
+    elif stuck:
         ds[0] = 0.0
         ds[2] = 0.0
         ds[3] = a_g + b_g * f_net
@@ -279,8 +283,9 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
         ds[0] = xid
         ds[2] = a_xi + b_xi * f
         ds[3] = a_g + b_g * f
-    ds[1] = gd
-    ds[4] = sp[I_HOLD + 2] if sampled else sp[I_R] - (xi - l * gam)
+    if derivatives:
+        ds[1] = gd
+        ds[4] = sp[I_HOLD + 2] if sampled else sp[I_R] - (xi - l * gam)
     if not derivatives:
         pass
     elif mrac:
@@ -453,7 +458,7 @@ def illinois_update(a, b, g_a, g_b, side, c, g_c):
 @numba.njit(cache=True)
 def record(t, s, sp, mode, seg, scratch, rec, j):
     """Write the state and the signals of the right-hand side at ``t`` into ``rec[:, j]``."""
-    u, u_ad, Fn, l, ld, ldd = signals(t, s, sp, mode, seg, scratch)
+    u, u_ad, Fn, l, ld, ldd = _closed_loop(t, s, sp, mode, seg, scratch, False)  # signals()
     for i in range(N_STATE):
         rec[i, j] = s[i]
     rec[CH_U, j] = u

@@ -365,7 +365,8 @@ def simulate_batch(params, scenarios, t_final=30.0, *, h=None, rtol=None, atol=N
         numba.set_num_threads(int(min(max(1, n_threads), numba.config.NUMBA_NUM_THREADS)))
     t0 = time.perf_counter()
     try:
-        how.run(sp, x0, rec, diag, run, parallel=True)
+        # one thread: the serial driver (it releases the GIL, so study chunks can overlap)
+        how.run(sp, x0, rec, diag, run, parallel=numba.get_num_threads() > 1)
     finally:
         used = numba.get_num_threads()
         numba.set_num_threads(old)
