@@ -27,9 +27,9 @@ profile. Every run is :func:`jibcrane_core.mathematics.simulate.simulate_batch` 
 5's step and sampling; the comparison LQ + MRAC / LQ only is
 :func:`jibcrane_core.book.chapter5.claim` (:func:`jibcrane_core.mathematics.simulate.claim_support`).
 
-Execution: in-process by default (one ``simulate_batch`` per chunk, all numba threads); given
-a ``dask.distributed`` ``Client``, the chunks are Dask tasks (one numba thread each by
-default). Every random draw is made before any chunk runs, so a study gives the same
+Execution: in-process by default (one ``simulate_batch`` per chunk: a lone chunk on all numba
+threads, several chunks at once on one thread each); given a ``dask.distributed``
+``Client``, the chunks are Dask tasks (one numba thread each). Every random draw is made before any chunk runs, so a study gives the same
 DataFrame in-process and on any cluster, and a worker lost during a study costs only the
 chunks it held, which the scheduler runs again.
 """
