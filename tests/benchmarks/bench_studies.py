@@ -9,7 +9,8 @@ integration unless said:
 2. baseline, measured in the same process: the study with fixed h = 1 ms on the first
    ``BASELINE_SCENARIOS`` scenarios, and the default on the same scenarios: the ratio
    (target >= 5x), with the largest relative change of the IAE and the verdicts changed;
-3. in-process on all cores (numba threads), target <= 40 s for 10,000 on 2 cores;
+3. in-process on all cores (chunks at once on one numba thread each), target <= 40 s for
+   10,000 on 2 cores;
 4. on a 2-worker ``LocalCluster`` (one thread each), target <= 40 s; the DataFrame must be
    identical to the in-process one (seeded draws made before any task).
 
@@ -100,7 +101,8 @@ def main():
     t0 = time.perf_counter()
     here = studies.friction_monte_carlo(N, SEED, progress=False, chunk_size=CHUNK)
     t_here = time.perf_counter() - t0
-    print(f"  in-process ({numba.config.NUMBA_NUM_THREADS} numba threads): {t_here:.1f} s "
+    print(f"  in-process ({numba.config.NUMBA_NUM_THREADS} chunks at once, one thread each): "
+          f"{t_here:.1f} s "
           f"({1e3 * t_here / N:.2f} ms/scenario); 10,000 scenarios "
           f"{'took' if N == 10_000 else 'would take'} {t_here * scale:.0f} s, target <= "
           f"{TARGET_S:g} s: {judged(t_here * scale <= TARGET_S)}; {load()}", flush=True)
