@@ -10,6 +10,7 @@ from numpy.testing import assert_allclose
 
 from jibcrane_core.mathematics import closed_loop as cl, lq, printed, theorem1
 from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox
+from jibcrane_core.mathematics.simulate import GainSchedule
 
 PLANTS = [(CraneParameters(), (0.1, 0.0, 0.0), printed.PAPER_Q_DIAG, 1.0),
           (CraneParameters(), (0.55, 0.2, -1.0), printed.PAPER_Q_DIAG, 1.0),
@@ -98,3 +99,44 @@ def test_swept_cost_equals_the_integral_along_the_simulated_response(th1):
 def test_bad_horizon_is_refused():
     with pytest.raises(ValueError, match="t_final must be > 0"):
         cl.ltv_lq_cost(CraneParameters(), np.ones(5), UncertaintyBox(), t_final=0.0)
+
+
+def _per_length(params, K, ls):
+    """The frozen check length by length: one closed loop and one eigenvalue call each."""
+    re = [np.linalg.eigvals(cl.closed_loop_matrix(params, (l, 0.0, 0.0),
+                                                  K(l) if callable(K) else K)).real.max()
+          for l in ls]
+    i = int(np.argmax(re))
+    return bool(re[i] < 0.0), float(re[i]), float(ls[i])
+
+
+def test_stacked_frozen_check_is_the_per_length_loop_bit_for_bit(th1, rng):
+    """:func:`frozen_loop_is_hurwitz` (one stack, one eigenvalue call) and
+    :func:`frozen_loops_are_hurwitz` (many sets at once) give exactly the per-length loop's
+    verdict, worst real part and length, for constant, unstable and scheduled gains."""
+    K0 = np.asarray(th1.K, dtype=float)
+    schedule = GainSchedule.from_function(lambda l: K0 * (1.0 + 0.8 * l), (0.1, 0.7), n=17)
+    cases = 0
+    for params in [p[0] for p in PLANTS]:
+        for trial in range(6):
+            K = K0 * rng.uniform(0.5, 1.5, 5) if trial else K0
+            ls = np.linspace(rng.uniform(0.05, 0.3), rng.uniform(0.3, 1.2), 7)
+            flip = lambda l, K=K: K if l < 0.5 else -K  # noqa: E731
+            for gain in (K, -K, flip, schedule):
+                want = _per_length(params, gain, ls)
+                got = cl.frozen_loop_is_hurwitz(params, gain, ls)
+                assert got == want and tuple(map(type, got)) == (bool, float, float)
+                cases += 1
+        sets = np.array([np.linspace(0.1, e, 7) for e in rng.uniform(0.2, 0.7, 12)])
+        gains = K0 * rng.uniform(0.2, 2.0, (12, 5))
+        stable, worst, l_worst = cl.frozen_loops_are_hurwitz(params, gains, sets)
+        for j in range(12):
+            assert (stable[j], worst[j], l_worst[j]) == _per_length(params, gains[j], sets[j])
+    assert cases == 72
+    with pytest.raises(ValueError, match=r"^K\[1, 2\] must be finite"):
+        cl.closed_loop_matrix(CraneParameters(), np.full((2, 3), 0.3),
+                              np.array([K0, np.r_[K0[:2], np.nan, K0[3:]]]))
+    with pytest.raises(ValueError, match=r"^l must be > 0"):
+        cl.frozen_loops_are_hurwitz(CraneParameters(), K0, [[0.2, 0.0]])
+    with pytest.raises(ValueError, match="one gain per set"):
+        cl.frozen_loops_are_hurwitz(CraneParameters(), np.stack([K0] * 3), sets[:2])

@@ -204,3 +204,32 @@ def test_planted_sign_flip_is_detected(monkeypatch, params, box, name, mutate, c
         "eigen": lambda: model.descriptor_eigenvalue_mismatch(params, theta, K=TEST_GAIN),
     }
     assert errors[check]() > 1e-3
+
+
+def test_stacked_theta_gives_the_single_theta_matrices_bit_for_bit(rng):
+    """Rows theta (N, 3): each matrix of the stack equals the one of its row alone (the
+    per-row loop), bit for bit, on several plants and rope states."""
+    plants = [CraneParameters(), CraneParameters(5.0, 2.0, 40.0), CraneParameters(3.1, 0.7, 18.0, 9.7)]
+    thetas = np.column_stack([rng.uniform(0.05, 1.2, 9), rng.uniform(-0.3, 0.3, 9),
+                              rng.uniform(-2.0, 2.0, 9)])
+    thetas[0, 1:] = 0.0  # a frozen rope too
+    for params in plants:
+        for name in ("mechanical_matrices", "plant_state_space", "augmented_state_space"):
+            stacked = getattr(model, name)(params, thetas)
+            for i, theta in enumerate(thetas):
+                single = getattr(model, name)(params, tuple(theta))
+                for s, m in zip(stacked, single):
+                    assert s.shape == (len(thetas),) + m.shape and m.ndim == 2
+                    assert np.array_equal(s[i], m)
+
+
+@pytest.mark.parametrize("theta, message", [
+    ([[0.3, 0.0, 0.0], [0.0, 0.1, 0.0]], "^l must be > 0, got 0.0"),
+    ([[0.3, 0.0, 0.0], [0.2, np.nan, 0.0]], "^l' must be finite, got nan"),
+    ([[0.3, 0.0, np.inf]], "^l'' must be finite, got inf"),
+    (np.zeros((2, 4)), "^theta must be"),
+    ((0.3, 0.0), "^theta must be"),
+])
+def test_bad_stacked_theta_names_the_entry(params, theta, message):
+    with pytest.raises(ValueError, match=message):
+        model.augmented_state_space(params, theta)

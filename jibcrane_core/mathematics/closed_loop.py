@@ -19,7 +19,7 @@ from .lq import reduced_lq_weights
 from .printed import PAPER_Q_DIAG
 
 __all__ = ["closed_loop_matrix", "closed_loop_poles", "spectral_abscissa",
-           "frozen_loop_is_hurwitz", "check_frozen_stable", "frozen_lq_cost",
+           "frozen_loop_is_hurwitz", "frozen_loops_are_hurwitz", "check_frozen_stable", "frozen_lq_cost",
            "rope_sweep_profile", "ltv_closed_loop_response", "ltv_lq_cost",
            "LTV_INITIAL_STATE"]
 
@@ -27,17 +27,40 @@ __all__ = ["closed_loop_matrix", "closed_loop_poles", "spectral_abscissa",
 LTV_INITIAL_STATE = (0.1, 0.05, 0.0, 0.0, 0.0)
 
 
+def _gains(K, n=None):
+    """``K`` (5,) checked as :func:`~jibcrane_core.mathematics.checks.check_vector` does, or
+    rows ``K`` (n, 5) checked at once (every entry finite; the message names ``K[i, j]``)."""
+    if not (isinstance(K, np.ndarray) and K.ndim == 2):
+        return check_vector("K", K, N_AUG)
+    K = K.astype(float, copy=False)
+    if K.shape[1] != N_AUG or (n is not None and K.shape[0] != n):
+        raise ValueError(f"K must have shape ({N_AUG},) or ({n if n is not None else 'N'}, "
+                         f"{N_AUG}) (one gain per theta), got {K.shape}")
+    finite = np.isfinite(K)
+    if not finite.all():
+        i, j = np.argwhere(~finite)[0]
+        raise ValueError(f"K[{i}, {j}] must be finite, got {float(K[i, j])!r}")
+    return K
+
+
 def closed_loop_matrix(params, theta, K):
-    """Frozen closed loop ``A(theta) - B(theta) K`` of the reduced 5-state model."""
-    K = check_vector("K", K, N_AUG)
+    """Frozen closed loop ``A(theta) - B(theta) K`` of the reduced 5-state model.
+
+    ``theta`` (3,) and ``K`` (5,) give one (5, 5) matrix; rows ``theta`` (N, 3) give the
+    N matrices stacked, (N, 5, 5), with one gain ``K`` (5,) for all or one per row (N, 5).
+    """
+    theta = np.asarray(theta, dtype=float)
+    K = _gains(K, theta.shape[0] if theta.ndim == 2 else None)
+    if K.ndim == 2 and theta.ndim != 2:
+        raise ValueError(f"K of shape {K.shape} needs rows theta (N, 3), got shape {theta.shape}")
     A, B, _, _ = augmented_state_space(params, theta)
-    return A - B @ K[None, :]
+    return A - B @ K[..., None, :]
 
 
 def closed_loop_poles(params, thetas, K):
     """Eigenvalues of the frozen closed loop at each row of ``thetas``; shape ``(N, 5)``."""
     thetas = np.atleast_2d(np.asarray(thetas, dtype=float))
-    return np.linalg.eigvals(np.stack([closed_loop_matrix(params, th, K) for th in thetas]))
+    return np.linalg.eigvals(closed_loop_matrix(params, thetas, K))
 
 
 def spectral_abscissa(A):
@@ -46,6 +69,51 @@ def spectral_abscissa(A):
     Vectorised over leading axes: ``A`` of shape ``(..., n, n)`` gives shape ``(...)``.
     """
     return np.linalg.eigvals(np.asarray(A, dtype=float)).real.max(axis=-1)
+
+
+def frozen_loops_are_hurwitz(params, K, l_values):
+    """:func:`frozen_loop_is_hurwitz` of several gains, each on its own rope lengths, at once.
+
+    One stack of frozen closed loops (:func:`closed_loop_matrix` at ``theta = (l, 0, 0)``)
+    and one eigenvalue call for all of them.
+
+    Parameters
+    ----------
+    params : CraneParameters
+    K : array_like (5,), (M, 5) or callable
+        One gain for every set of lengths, one gain per set, or a gain scheduled on the rope
+        length ``l -> K(l)`` (5,).
+    l_values : array_like (M, n)
+        ``M`` sets of ``n >= 1`` rope lengths [m].
+
+    Returns
+    -------
+    stable : (M,) bool ndarray
+    worst_real_part : (M,) ndarray
+        The largest real part over each set's lengths [1/s].
+    l_worst : (M,) ndarray
+        The first length of each set at which it is reached [m].
+    """
+    gain = K if callable(K) else None
+    K = None if gain else _gains(K)
+    l_values = np.asarray(l_values, dtype=float)
+    if l_values.ndim != 2 or l_values.size == 0:
+        raise ValueError(f"l_values must be sets of rope lengths (M, n) with M, n >= 1, got "
+                         f"shape {l_values.shape}")
+    m, n = l_values.shape
+    if K is not None and K.ndim == 2 and K.shape[0] != m:
+        raise ValueError(f"K must have one gain per set of lengths ({m}), got {K.shape[0]}")
+    flat = l_values.ravel()
+    thetas = np.zeros((flat.size, 3))
+    thetas[:, 0] = flat
+    if gain:
+        gains = np.stack([gain(l) for l in flat])
+    else:
+        gains = K if K.ndim == 1 else np.repeat(K, n, axis=0)
+    re = spectral_abscissa(closed_loop_matrix(params, thetas, gains)).reshape(m, n)
+    i = np.argmax(re, axis=1)  # the first length reaching the largest real part
+    worst = re[np.arange(m), i]
+    return worst < 0.0, worst, l_values[np.arange(m), i]
 
 
 def frozen_loop_is_hurwitz(params, K, l_values):
@@ -72,16 +140,12 @@ def frozen_loop_is_hurwitz(params, K, l_values):
     l_worst : float
         The first length at which it is reached [m].
     """
-    gain = K if callable(K) else None
-    K = None if gain else check_vector("K", K, N_AUG)
+    K = K if callable(K) else check_vector("K", K, N_AUG)
     l_values = np.atleast_1d(np.asarray(l_values, dtype=float))
     if l_values.size == 0:
         raise ValueError("l_values must hold at least one rope length")
-    re = spectral_abscissa(np.stack([closed_loop_matrix(params, (l, 0.0, 0.0),
-                                                       gain(l) if gain else K)
-                                     for l in l_values]))
-    i = int(np.argmax(re))  # the first length reaching the largest real part
-    return bool(re[i] < 0.0), float(re[i]), float(l_values[i])
+    stable, worst, l_worst = frozen_loops_are_hurwitz(params, K, l_values.reshape(1, -1))
+    return bool(stable[0]), float(worst[0]), float(l_worst[0])
 
 
 def check_frozen_stable(name, params, K, l_values):

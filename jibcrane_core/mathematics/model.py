@@ -24,7 +24,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import linear_sum_assignment
 
-from .checks import check_bounds, check_positive, check_real
+from .checks import check_bounds, check_positive
 from .printed import PAPER_L_BOUNDS, PAPER_LD_BOUNDS, PAPER_LDD_BOUNDS
 
 __all__ = [
@@ -151,27 +151,65 @@ class UncertaintyBox:
 
 
 def _theta(theta):
-    theta = np.asarray(theta, dtype=float).reshape(-1)
-    if theta.shape != (3,):
-        raise ValueError(f"theta must be (l, l', l''), got shape {theta.shape}")
-    l = check_real("l", theta[0])
-    if l <= 0:
-        raise ValueError(f"l must be > 0, got {l!r}")
-    return l, check_real("l'", theta[1]), check_real("l''", theta[2])
+    """One ``theta = (l, l', l'')`` as three floats, checked by :func:`_thetas`."""
+    l, ld, ldd, _ = _thetas(np.asarray(theta, dtype=float).reshape(-1))
+    return float(l[0]), float(ld[0]), float(ldd[0])
+
+
+_THETA_NAMES = ("l", "l'", "l''")
+
+
+def _thetas(theta):
+    """``(l, l', l'')`` columns of ``theta`` (3,) or (N, 3), checked at once; and if stacked.
+
+    The rules of :func:`_theta` on every row (each entry finite, ``l > 0``), the message
+    naming the first offending entry, before any matrix is built.
+    """
+    theta = np.asarray(theta, dtype=float)
+    stacked = theta.ndim == 2
+    if stacked:
+        if theta.shape[1] != 3 or theta.shape[0] == 0:
+            raise ValueError(f"theta must be (l, l', l'') or rows of them (N, 3), got shape "
+                             f"{theta.shape}")
+    else:
+        theta = theta.reshape(-1)
+        if theta.shape != (3,):
+            raise ValueError(f"theta must be (l, l', l''), got shape {theta.shape}")
+        theta = theta[None, :]
+    finite = np.isfinite(theta)
+    if not finite.all():
+        row, col = np.argwhere(~finite)[0]
+        raise ValueError(f"{_THETA_NAMES[col]} must be finite, got {float(theta[row, col])!r}")
+    bad = theta[:, 0] <= 0
+    if bad.any():
+        raise ValueError(f"l must be > 0, got {float(theta[np.argmax(bad), 0])!r}")
+    return theta[:, 0], theta[:, 1], theta[:, 2], stacked
 
 
 def mechanical_matrices(params, theta):
     """Matrices ``E(l), F(l'), G(l''), H`` of eq. (25).
 
-    ``E q'' + F q' + G q = H I_j - [F_n, 0]^T`` with ``q = [xi, gamma]``.
+    ``E q'' + F q' + G q = H I_j - [F_n, 0]^T`` with ``q = [xi, gamma]``. ``theta`` is one
+    ``(l, l', l'')`` (matrices (2, 2), (2, 2), (2, 2), (2, 1)) or rows of them, shape (N, 3)
+    (the same matrices stacked on a leading axis of length N).
     """
-    l, ld, ldd = _theta(theta)
+    l, ld, ldd, stacked = _thetas(theta)
     m_j, m_p, k_t, g = params.m_j, params.m_p, params.k_t, params.g
-    E = np.array([[m_j, -m_p * l], [-m_p, m_p * l]])
-    F = np.array([[0.0, -2.0 * m_p * ld], [0.0, 2.0 * m_p * ld]])
-    G = np.array([[0.0, -m_p * ldd], [0.0, m_p * g]])
-    H = np.array([[k_t], [0.0]])
-    return E, F, G, H
+    n = l.size
+    E = np.empty((n, 2, 2))
+    E[:, 0, 0] = m_j
+    E[:, 0, 1] = -m_p * l
+    E[:, 1, 0] = -m_p
+    E[:, 1, 1] = m_p * l
+    F = np.zeros((n, 2, 2))
+    F[:, 0, 1] = -2.0 * m_p * ld
+    F[:, 1, 1] = 2.0 * m_p * ld
+    G = np.zeros((n, 2, 2))
+    G[:, 0, 1] = -m_p * ldd
+    G[:, 1, 1] = m_p * g
+    H = np.zeros((n, 2, 1))
+    H[:, 0, 0] = k_t
+    return (E, F, G, H) if stacked else (E[0], F[0], G[0], H[0])
 
 
 def descriptor_affine_terms(params):
@@ -248,21 +286,26 @@ def plant_state_space(params, theta):
     """Plant ``x' = A_s x + B_s u`` with ``x = [xi, gamma, xi', gamma']``, eq. (33).
 
     At ``l' = l'' = 0`` this is eq. (33) with ``M = m_j - m_p``; for non-zero ``l'``,
-    ``l''`` it is ``E(l)^-1`` applied to eq. (25).
+    ``l''`` it is ``E(l)^-1`` applied to eq. (25). ``theta`` (3,) gives ``A_s`` (4, 4) and
+    ``B_s`` (4, 1); rows ``theta`` (N, 3) give them stacked, (N, 4, 4) and (N, 4, 1).
     """
     E, F, G, H = mechanical_matrices(params, theta)
     Einv = np.linalg.inv(E)
-    A = np.zeros((4, 4))
-    A[0:2, 2:4] = np.eye(2)
-    A[2:4, 0:2] = -Einv @ G
-    A[2:4, 2:4] = -Einv @ F
-    B = np.zeros((4, 1))
-    B[2:4] = Einv @ H
+    lead = E.shape[:-2]
+    A = np.zeros(lead + (4, 4))
+    A[..., 0:2, 2:4] = np.eye(2)
+    A[..., 2:4, 0:2] = -Einv @ G
+    A[..., 2:4, 2:4] = -Einv @ F
+    B = np.zeros(lead + (4, 1))
+    B[..., 2:4, :] = Einv @ H
     return A, B
 
 
 def augmented_state_space(params, theta):
     """Plant with the integrator ``z' = r - y`` appended (the 5-state reduced model).
+
+    ``theta`` (3,) gives the matrices below; rows ``theta`` (N, 3) give them stacked on a
+    leading axis of length N.
 
     Returns
     -------
@@ -274,15 +317,19 @@ def augmented_state_space(params, theta):
     C : (1, 5) ndarray
         Output ``y = xi - l gamma``.
     """
-    l = _theta(theta)[0]
+    l, _, _, stacked = _thetas(theta)
     A_s, B_s = plant_state_space(params, theta)
-    A = np.zeros((N_AUG, N_AUG))
-    A[:4, :4] = A_s
-    C = np.array([[1.0, -l, 0.0, 0.0, 0.0]])
-    A[4, :] = -C[0]
-    B = np.vstack([B_s, [[0.0]]])
-    B_r = np.zeros((N_AUG, 1))
-    B_r[4, 0] = 1.0
+    lead = A_s.shape[:-2]
+    A = np.zeros(lead + (N_AUG, N_AUG))
+    A[..., :4, :4] = A_s
+    C = np.zeros(lead + (1, N_AUG))
+    C[..., 0, 0] = 1.0
+    C[..., 0, 1] = -l if stacked else -l[0]
+    A[..., 4, :] = -C[..., 0, :]
+    B = np.zeros(lead + (N_AUG, 1))
+    B[..., :4, :] = B_s
+    B_r = np.zeros(lead + (N_AUG, 1))
+    B_r[..., 4, 0] = 1.0
     return A, B, B_r, C
 
 
@@ -358,7 +405,11 @@ def accelerations_affine_in_force(m_j, m_p, g, sin_g, cos_g, gd, l, ld, ldd, cen
 
 def load_position(xi, gamma, l):
     """Horizontal load position ``x_p = xi - l sin(gamma)`` (the output of Fig. 3)."""
-    return np.asarray(xi) - np.asarray(l) * np.sin(gamma)
+    xi, l, s = np.asarray(xi), np.asarray(l), np.sin(gamma)
+    if (isinstance(s, np.ndarray) and np.result_type(xi, l, s) == np.float64
+            and s.shape == np.broadcast_shapes(xi.shape, l.shape, s.shape)):
+        return np.subtract(xi, np.multiply(l, s, out=s), out=s)  # in sin's array
+    return xi - l * s
 
 
 def pendulum_frequency(params, l):

@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 from ..checks import check_positive
-from ..closed_loop import frozen_loop_is_hurwitz
+from ..closed_loop import frozen_loop_is_hurwitz, frozen_loops_are_hurwitz
 from ..model import CraneParameters, UncertaintyBox, load_position
 from . import adaptive, kernel
 from .layout import CHANNEL_INDEX, CHANNELS, DIAG_FIELDS, N_STATE
@@ -226,21 +226,40 @@ _FROZEN_CHECKS = {}
 _FROZEN_CHECKS_MAX = 4096
 
 
-def _frozen_check(params, scenario):
-    """:func:`~jibcrane_core.mathematics.closed_loop.frozen_loop_is_hurwitz` of the scenario's
-    gain (or schedule) on 7 lengths spanning its rope profile (a constant gain's result is
-    remembered for the same plant, gain and lengths)."""
-    lengths = scenario.profile.frozen_lengths(7)
-    if scenario.schedule is not None:
-        return frozen_loop_is_hurwitz(params, scenario.schedule, lengths)
-    key = (params, np.asarray(scenario.K, dtype=float).tobytes(), lengths.tobytes())
-    found = _FROZEN_CHECKS.get(key)
-    if found is None:
-        found = frozen_loop_is_hurwitz(params, scenario.K, lengths)
-        if len(_FROZEN_CHECKS) >= _FROZEN_CHECKS_MAX:
+def _frozen_checks(params, scenarios):
+    """:func:`~jibcrane_core.mathematics.closed_loop.frozen_loop_is_hurwitz` of each scenario's
+    gain (or schedule) on 7 lengths spanning its rope profile, as ``(stable, worst real part,
+    l_worst)`` per scenario.
+
+    Scenarios sharing gain and rope range are checked once; the constant gains not yet
+    checked (for the same plant, gain and lengths: remembered) in one stacked call
+    (:func:`~jibcrane_core.mathematics.closed_loop.frozen_loops_are_hurwitz`).
+    """
+    found, pending, keys = {}, {}, []
+    for sc in scenarios:
+        key = (np.asarray(sc.K, dtype=float).tobytes(), id(sc.schedule), sc.profile.l_start,
+               sc.profile.l_end)
+        keys.append(key)
+        if key in found or key in pending:
+            continue
+        lengths = sc.profile.frozen_lengths(7)
+        if sc.schedule is not None:
+            found[key] = frozen_loop_is_hurwitz(params, sc.schedule, lengths)
+            continue
+        known = _FROZEN_CHECKS.get((params, key[0], lengths.tobytes()))
+        if known is None:
+            pending[key] = (sc.K, lengths)
+        else:
+            found[key] = known
+    if pending:
+        gains, lengths = (np.stack(v) for v in zip(*pending.values()))
+        stable, worst, l_worst = frozen_loops_are_hurwitz(params, gains, lengths)
+        if len(_FROZEN_CHECKS) + len(pending) > _FROZEN_CHECKS_MAX:
             _FROZEN_CHECKS.clear()
-        _FROZEN_CHECKS[key] = found
-    return found
+        for j, key in enumerate(pending):
+            found[key] = (bool(stable[j]), float(worst[j]), float(l_worst[j]))
+            _FROZEN_CHECKS[(params, key[0], lengths[j].tobytes())] = found[key]
+    return [found[key] for key in keys]
 
 
 def _prepare(params, scenarios, box, how, x_limit, gamma_limit):
@@ -304,7 +323,7 @@ def simulate(params, scenario, t_final=30.0, *, h=None, rtol=None, atol=None, dt
     how = integration(t_final, dt_out, h, rtol, atol)
     sp, x0 = _prepare(params, [scenario], box, how, x_limit, gamma_limit)
     if check_gain:
-        stable, worst, l_worst = _frozen_check(params, scenario)
+        stable, worst, l_worst = _frozen_checks(params, [scenario])[0]
         if not stable:
             raise UnstableGainError(
                 f"K={np.round(scenario.K, 6).tolist() if scenario.schedule is None else 'K(l)'}"
@@ -351,12 +370,8 @@ def simulate_batch(params, scenarios, t_final=30.0, *, h=None, rtol=None, atol=N
     run = np.ones(B, dtype=np.bool_)
     diag = np.zeros((B, len(DIAG_FIELDS)))
     if check_gain:
-        cache = {}
-        for b, sc in enumerate(scenarios):
-            key = (tuple(sc.K), id(sc.schedule), sc.profile.l_start, sc.profile.l_end)
-            if key not in cache:
-                cache[key] = _frozen_check(params, sc)[0]
-            if not cache[key]:
+        for b, (stable, _, _) in enumerate(_frozen_checks(params, scenarios)):
+            if not stable:
                 run[b] = False
                 diag[b, 0] = 3
     rec = np.zeros((B, len(CHANNELS), how.n_rec))
