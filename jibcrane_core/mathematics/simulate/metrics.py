@@ -55,24 +55,53 @@ def step_metrics(t, y, gamma, u, r, band=0.02, tail=0.25):
     if np.any(r == 0):
         raise ValueError("r must be non-zero for step metrics")
     r_ = r[..., None]
-    err = r_ - y
-    outside = np.abs(err) > band * np.abs(r_)
     n = t.size
+    # two scratch arrays of the signals' shape, reused (the arithmetic is unchanged)
+    work = np.subtract(r_, y)  # the error r - y
+    spare = np.empty_like(work)
+    ess = work[..., -1].copy()
+    abs_err = np.abs(work, out=work)
+    outside = abs_err > band * np.abs(r_)
     # index of the last sample outside the band (-1 if none)
     last_out = np.where(outside.any(axis=-1), n - 1 - np.argmax(outside[..., ::-1], axis=-1), -1)
     settled = last_out < n - 1
     idx = np.clip(last_out + 1, 0, n - 1)
     t_settle = np.where(settled, t[idx], np.inf)
-    overshoot = 100.0 * np.maximum(0.0, np.max((y - r_) * np.sign(r_), axis=-1)) / np.abs(r)
-    ess = err[..., -1]
-    iae = np.trapezoid(np.abs(err), t, axis=-1)
-    peak_gamma = np.max(np.abs(gamma), axis=-1)
+    iae = _trapezoid(abs_err, t, spare[..., :-1])
+    over = np.multiply(np.subtract(y, r_, out=_into(work, y)), np.sign(r_), out=work)
+    overshoot = 100.0 * np.maximum(0.0, np.max(over, axis=-1)) / np.abs(r)
+    abs_gamma = np.abs(gamma, out=_into(spare, gamma))
+    peak_gamma = np.max(abs_gamma, axis=-1)
     t_from = np.where(settled, t_settle, t[-1] * (1.0 - tail))
     after = t >= t_from[..., None]
-    residual = np.max(np.where(after, np.abs(gamma), 0.0), axis=-1)
-    peak_u = np.max(np.abs(u), axis=-1)
+    # max of |gamma| where `after`, 0 elsewhere (the same maximum: |gamma| >= 0)
+    residual = np.max(np.broadcast_to(abs_gamma, np.broadcast_shapes(abs_gamma.shape,
+                                                                      after.shape)),
+                      axis=-1, where=after, initial=0.0)
+    peak_u = np.max(np.abs(u, out=_into(work, u)), axis=-1)
     return {"settling_time": t_settle, "overshoot": overshoot, "steady_state_error": ess,
             "iae": iae, "peak_gamma": peak_gamma, "residual_swing": residual, "peak_u": peak_u}
+
+
+def _max_abs(x):
+    """``np.abs(x).max(axis=-1)`` without the array of ``|x|``: the larger of ``max x`` and
+    ``-min x`` (+ 0.0 makes a zero positive, as ``|x|``; NaN propagates as there)."""
+    return np.maximum(x.max(axis=-1), -x.min(axis=-1)) + 0.0
+
+
+def _into(work, a):
+    """``work`` as the output of an element-wise function of ``a`` if the shapes agree, else
+    None (a new array)."""
+    return work if a.shape == work.shape else None
+
+
+def _trapezoid(f, t, out):
+    """``numpy.trapezoid(f, t, axis=-1)`` (the same operations in the same order), its
+    temporary in ``out`` (shape of ``f`` less one sample on the last axis)."""
+    s = np.add(f[..., 1:], f[..., :-1], out=out)
+    np.multiply(np.diff(t), s, out=s)
+    np.divide(s, 2.0, out=s)
+    return s.sum(axis=-1)
 
 
 def rms_current(u):
@@ -237,5 +266,5 @@ def region_exit(t, xi, xi_d, phi1_bounds=PAPER_PHI1_BOUNDS,
     first = np.argmax(outside, axis=-1)
     dt = float(t[1] - t[0]) if t.size > 1 else 0.0
     return {"left": left, "t_exit": np.where(left, t[first], np.nan),
-            "time_outside": outside.sum(axis=-1) * dt,
-            "max_abs_xi": np.abs(xi).max(axis=-1), "max_abs_xi_d": np.abs(xi_d).max(axis=-1)}
+            "time_outside": np.count_nonzero(outside, axis=-1) * dt,
+            "max_abs_xi": _max_abs(xi), "max_abs_xi_d": _max_abs(xi_d)}
