@@ -76,9 +76,11 @@ def test_batch_metrics_are_the_plain_formulas_bit_for_bit(batch):
     # one run, a non-default band and tail, NaN samples
     _identical(step_metrics(batch.t, x_p[1], gamma[1], u[1], r[1], band=0.05, tail=0.5),
                _plain_step_metrics(batch.t, x_p[1], gamma[1], u[1], r[1], band=0.05, tail=0.5))
-    y = x_p.copy()
+    y, g, v = x_p.copy(), gamma.copy(), u.copy()
     y[2, 500:] = np.nan
-    _identical(step_metrics(batch.t, y, gamma, u, r), _plain_step_metrics(batch.t, y, gamma, u, r))
+    g[3, 2900], g[4, 10], v[5, 7] = np.nan, np.nan, np.nan  # after and before settling
+    g[6], v[6] = 0.0, -0.0  # no swing at all, signed zeros
+    _identical(step_metrics(batch.t, y, g, v, r), _plain_step_metrics(batch.t, y, g, v, r))
     # one input shared by every run (broadcast)
     _identical(step_metrics(batch.t, x_p, gamma[0], u[0], 0.5),
                _plain_step_metrics(batch.t, x_p, gamma[0], u[0], 0.5))

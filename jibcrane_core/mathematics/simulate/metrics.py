@@ -70,15 +70,15 @@ def step_metrics(t, y, gamma, u, r, band=0.02, tail=0.25):
     iae = _trapezoid(abs_err, t, spare[..., :-1])
     over = np.multiply(np.subtract(y, r_, out=_into(work, y)), np.sign(r_), out=work)
     overshoot = 100.0 * np.maximum(0.0, np.max(over, axis=-1)) / np.abs(r)
-    abs_gamma = np.abs(gamma, out=_into(spare, gamma))
-    peak_gamma = np.max(abs_gamma, axis=-1)
+    peak_gamma = _max_abs(gamma)
     t_from = np.where(settled, t_settle, t[-1] * (1.0 - tail))
-    after = t >= t_from[..., None]
-    # max of |gamma| where `after`, 0 elsewhere (the same maximum: |gamma| >= 0)
-    residual = np.max(np.broadcast_to(abs_gamma, np.broadcast_shapes(abs_gamma.shape,
-                                                                      after.shape)),
-                      axis=-1, where=after, initial=0.0)
-    peak_u = np.max(np.abs(u, out=_into(work, u)), axis=-1)
+    after = np.broadcast_to(t >= t_from[..., None], np.broadcast_shapes(gamma.shape,
+                                                                         t_from.shape + (n,)))
+    gamma = np.broadcast_to(gamma, after.shape)
+    # max |gamma| where `after`, 0 elsewhere: the larger of the masked max and -min, and 0
+    residual = np.maximum(np.max(gamma, axis=-1, where=after, initial=0.0),
+                          -np.min(gamma, axis=-1, where=after, initial=0.0)) + 0.0
+    peak_u = _max_abs(u)
     return {"settling_time": t_settle, "overshoot": overshoot, "steady_state_error": ess,
             "iae": iae, "peak_gamma": peak_gamma, "residual_swing": residual, "peak_u": peak_u}
 
