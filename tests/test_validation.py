@@ -16,7 +16,7 @@ from jibcrane_core.book.parameters import (LIST_PARAMETERS, NOTEBOOK_PARAMETER_R
                                            closest_names, validate_parameters)
 from jibcrane_core.book.results import (check_writable, read_results, write_results,
                                         write_text_atomic)
-from jibcrane_core.mathematics.checks import check_count, list_from_text
+from jibcrane_core.mathematics.checks import check_count, check_real, check_vector, list_from_text
 
 
 def test_valid_parameters_are_converted():
@@ -329,3 +329,24 @@ def test_study_list_arguments_typed_as_text_are_parsed(no_heavy_work):
     # the text reaches the work (which the fixture stops), i.e. it passed every check
     with pytest.raises(AssertionError, match="work started"):
         studies.mrac_gains("[5.5e-5, 5.5e-4]", "[0.0]", error_models="[paper]", progress=False)
+
+
+def test_real_and_vector_checks_of_arrays_and_lists_agree():
+    """The float and float-array shortcuts give what the entry-by-entry rules give."""
+    K = np.array([0.1, -0.2, 0.0, -0.0, 3.0])
+    for given in (K, list(K), tuple(K.tolist())):
+        out = check_vector("K", given, 5)
+        assert out.dtype == np.float64 and np.array_equal(out, K)
+        assert np.array_equal(np.signbit(out), np.signbit(K)) and out is not given
+    assert check_real("r", np.float64(0.5)) == 0.5 and type(check_real("r", np.float64(1))) is float
+    for bad in (np.array([0.1, np.nan, 0.0, 0.0, 0.0]), [0.1, float("nan"), 0.0, 0.0, 0.0]):
+        with pytest.raises(ValueError, match=r"^K\[1\] must be finite, got nan$"):
+            check_vector("K", bad, 5)
+    with pytest.raises(ValueError, match=r"^noise_std\[1\] must be >= 0, got -0.1$"):
+        check_vector("noise_std", np.array([0.0, -0.1]), 2, nonnegative=True)
+    with pytest.raises(ValueError, match=r"^K must have exactly 5 values, got 4$"):
+        check_vector("K", K[:4], 5)
+    with pytest.raises(ValueError, match=r"^r must be finite, got inf$"):
+        check_real("r", np.float64("inf"))
+    with pytest.raises(ValueError, match=r"^r must be a real number"):
+        check_real("r", True)

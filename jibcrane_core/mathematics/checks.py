@@ -35,6 +35,10 @@ __all__ = [
 
 def check_real(name, value):
     """Return ``value`` as a finite float or raise ``ValueError`` naming ``name``."""
+    if type(value) is float or type(value) is np.float64:  # the common case, checked first
+        if not math.isfinite(value):
+            raise ValueError(f"{name} must be finite, got {float(value)!r}")
+        return float(value)
     if isinstance(value, bool) or not isinstance(value, (Real, np.floating, np.integer)):
         raise ValueError(f"{name} must be a real number, got {value!r}")
     value = float(value)
@@ -115,6 +119,9 @@ def check_count(name, value, minimum=0):
 
 def check_vector(name, values, length, *, nonnegative=False):
     """Return ``values`` as a float array of ``length`` finite entries."""
+    if (type(values) is np.ndarray and values.dtype == np.float64 and values.shape == (length,)
+            and np.isfinite(values).all() and (not nonnegative or (values >= 0.0).all())):
+        return values.copy()  # what the entry-by-entry checks below return for it
     if isinstance(values, (str, bytes)):
         raise ValueError(f"{name} must be {length} numbers, got a string {values!r}")
     try:
