@@ -399,6 +399,30 @@ def test_constant_gain_packs_the_unchanged_layout(params, mrac_ingredients):
     assert_allclose(sp[:5], K, rtol=0, atol=0)
 
 
+def test_pack_writes_every_field_where_the_layout_says(params, mrac_ingredients):
+    K, setup = mrac_ingredients
+    prof = HoistProfile(0.6, 0.2, 1.0, 5.0)
+    sc = Scenario(K, r=-0.3, plant="linear", friction="tanh", mrac=setup, i_max=2.0,
+                  current_bandwidth=300.0, sample_time=1e-3, noise_std=(1e-4, 2e-3),
+                  quantization=(1e-5, 0.0), noise_seed=7, v_eps=2e-3, profile=prof)
+    sp = sc.pack(params, 50.0, 1.0)
+
+    def field(name):
+        return sp[layout.OFFSETS[name]:layout.OFFSETS[name] + layout.SIZES[name]].tolist()
+
+    want = {"K": K.tolist(), "R": [-0.3], "FR": sc.friction_params.as_array().tolist(),
+            "FMODEL": [3.0], "VEPS": [2e-3], "PROF": [0.6, 0.2, 1.0, 5.0], "UMAX": [2.0],
+            "CURBW": [300.0], "TS": [1e-3], "NOISE": [1e-4, 2e-3], "QUANT": [1e-5, 0.0],
+            "SEED": [7.0], "PLANT": [0.0], "PAR": [params.m_j, params.m_p, params.k_t, params.g],
+            "XLIM": [50.0], "GLIM": [1.0], "MRAC": [1.0], "GS": [setup.gamma_s],
+            "SIG": [setup.sigma], "AM": setup.A_terms.ravel().tolist(),
+            "PB": setup.PB_terms.ravel().tolist(), "HOLD": [0.0] * layout.SIZES["HOLD"]}
+    assert set(want) == {name for name, _ in layout.FIELDS}
+    for name, values in want.items():
+        assert field(name) == values, name
+    assert field("UMAX") == [2.0] and Scenario(K).pack(params)[layout.I_UMAX] == np.inf
+
+
 def test_constant_schedule_reproduces_the_constant_gain_run(params, mrac_ingredients):
     K, _ = mrac_ingredients
     sched = GainSchedule(0.1, 0.7, np.tile(K, (9, 1)))
