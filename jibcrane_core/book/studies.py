@@ -226,25 +226,29 @@ def _pair_rows(point, groups, n_threads, h=STEP, rtol=None, atol=None):
                                rtol=rtol, atol=atol, dt_out=DT_OUT, box=point.box,
                                n_threads=n_threads)
     met = batch.metrics()
-    exits = sim.region_exit(batch.t, batch.channel("xi"), batch.channel("xi_d"),
+    pairs = [(labels, run_labels, i_lq, i) for labels, i_lq, runs in layout
+             for run_labels, i in runs]
+    i_lq = np.array([pair[2] for pair in pairs], dtype=int)
+    i_mrac = np.array([pair[3] for pair in pairs], dtype=int)
+    # the region exit of the MRAC runs, the claim of every pair at once (element-wise rules)
+    exits = sim.region_exit(batch.t, batch.channel("xi")[i_mrac], batch.channel("xi_d")[i_mrac],
                             point.parameters["phi1_bounds"], point.parameters["phi3_bounds"])
+    c = chapter5.claim({m: met[m][i_mrac] for m in METRICS}, {m: met[m][i_lq] for m in METRICS},
+                       ok=batch.ok[i_mrac] & batch.ok[i_lq])
+    inside = sim.supported_inside_box(c["supported"], exits["left"])
+    status = batch.status_names
+    values = {m: met[m].tolist() for m in METRICS}  # Python floats, as float() of each
+    claims = {k: np.asarray(c[k]).tolist() for k in ("iae_ratio", "ess_ratio", "swing_ratio",
+                                                     "supported", "inert")}
+    left, t_exit, inside = exits["left"].tolist(), exits["t_exit"].tolist(), inside.tolist()
     rows = []
-    for labels, i_lq, runs in layout:
-        for run_labels, i in runs:
-            row = {**labels, **run_labels, "lq_status": batch.status_names[i_lq],
-                   "mrac_status": batch.status_names[i]}
-            row.update({f"lq_{m}": float(met[m][i_lq]) for m in METRICS})
-            row.update({f"mrac_{m}": float(met[m][i]) for m in METRICS})
-            c = chapter5.claim({m: met[m][i] for m in METRICS},
-                               {m: met[m][i_lq] for m in METRICS},
-                               ok=bool(batch.ok[i] and batch.ok[i_lq]))
-            row.update(iae_ratio=float(c["iae_ratio"]), ess_ratio=float(c["ess_ratio"]),
-                       swing_ratio=float(c["swing_ratio"]), supported=bool(c["supported"]),
-                       inert=bool(c["inert"]), left_box=bool(exits["left"][i]),
-                       t_exit=float(exits["t_exit"][i]))
-            row["supported_inside_box"] = bool(sim.supported_inside_box(c["supported"],
-                                                                        row["left_box"]))
-            rows.append(row)
+    for j, (labels, run_labels, a, b) in enumerate(pairs):
+        row = {**labels, **run_labels, "lq_status": status[a], "mrac_status": status[b]}
+        row.update({f"lq_{m}": values[m][a] for m in METRICS})
+        row.update({f"mrac_{m}": values[m][b] for m in METRICS})
+        row.update({k: v[j] for k, v in claims.items()})
+        row.update(left_box=left[j], t_exit=t_exit[j], supported_inside_box=inside[j])
+        rows.append(row)
     return rows
 
 
