@@ -72,7 +72,9 @@ def test_batch_metrics_are_the_plain_formulas_bit_for_bit(batch):
     r = np.array([sc.r for sc in batch.scenarios])
     want = _plain_step_metrics(batch.t, x_p, gamma, u, r)
     _identical(step_metrics(batch.t, x_p, gamma, u, r), want)
-    _identical(batch.metrics(), {k: np.where(batch.ok, v, np.nan) for k, v in want.items()})
+    for rows in (32, 5, 1):  # the batch's metrics are computed on that many runs at a time
+        batch.METRIC_ROWS = rows
+        _identical(batch.metrics(), {k: np.where(batch.ok, v, np.nan) for k, v in want.items()})
     # one run, a non-default band and tail, NaN samples
     _identical(step_metrics(batch.t, x_p[1], gamma[1], u[1], r[1], band=0.05, tail=0.5),
                _plain_step_metrics(batch.t, x_p[1], gamma[1], u[1], r[1], band=0.05, tail=0.5))

@@ -212,13 +212,23 @@ class BatchResult:
     def x_p(self):
         return load_position(self.channel("xi"), self.channel("gamma"), self.channel("l"))
 
+    #: Runs whose metrics are computed together (their arrays stay in the cache).
+    METRIC_ROWS = 32
+
     def metrics(self, **kw):
-        """:func:`step_metrics` per scenario (dict of arrays); NaN for flagged runs."""
+        """:func:`step_metrics` per scenario (dict of arrays); NaN for flagged runs.
+
+        Computed on :attr:`METRIC_ROWS` runs at a time (the metrics of a run depend on its
+        samples only).
+        """
         r = np.array([sc.r for sc in self.scenarios])
-        m = step_metrics(self.t, self.x_p, self.channel("gamma"), self.channel("u"), r, **kw)
-        for k in m:
-            m[k] = np.where(self.ok, m[k], np.nan)
-        return m
+        xi, gamma, l, u = (self.channel(c) for c in ("xi", "gamma", "l", "u"))
+        parts = [step_metrics(self.t, load_position(xi[b], gamma[b], l[b]), gamma[b], u[b],
+                              r[b], **kw)
+                 for b in (slice(a, a + self.METRIC_ROWS)
+                           for a in range(0, len(r), self.METRIC_ROWS))]
+        return {k: np.where(self.ok, np.concatenate([p[k] for p in parts]), np.nan)
+                for k in parts[0]}
 
 
 #: Frozen checks of constant gains already made: ``(params, K, lengths) -> result``.
