@@ -209,7 +209,8 @@ def test_planted_sign_flip_is_detected(monkeypatch, params, box, name, mutate, c
 def test_stacked_theta_gives_the_single_theta_matrices_bit_for_bit(rng):
     """Rows theta (N, 3): each matrix of the stack equals the one of its row alone (the
     per-row loop), bit for bit, on several plants and rope states."""
-    plants = [CraneParameters(), CraneParameters(5.0, 2.0, 40.0), CraneParameters(3.1, 0.7, 18.0, 9.7)]
+    plants = [CraneParameters(), CraneParameters(5.0, 2.0, 40.0),
+              CraneParameters(3.1, 0.7, 18.0, 9.7)]
     thetas = np.column_stack([rng.uniform(0.05, 1.2, 9), rng.uniform(-0.3, 0.3, 9),
                               rng.uniform(-2.0, 2.0, 9)])
     thetas[0, 1:] = 0.0  # a frozen rope too

@@ -19,7 +19,8 @@ from .lq import reduced_lq_weights
 from .printed import PAPER_Q_DIAG
 
 __all__ = ["closed_loop_matrix", "closed_loop_poles", "spectral_abscissa",
-           "frozen_loop_is_hurwitz", "frozen_loops_are_hurwitz", "check_frozen_stable", "frozen_lq_cost",
+           "frozen_loop_is_hurwitz", "frozen_loops_are_hurwitz", "check_frozen_stable",
+           "frozen_lq_cost",
            "rope_sweep_profile", "ltv_closed_loop_response", "ltv_lq_cost",
            "LTV_INITIAL_STATE"]
 

@@ -162,8 +162,8 @@ _THETA_NAMES = ("l", "l'", "l''")
 def _thetas(theta):
     """``(l, l', l'')`` columns of ``theta`` (3,) or (N, 3), checked at once; and if stacked.
 
-    The rules of :func:`_theta` on every row (each entry finite, ``l > 0``), the message
-    naming the first offending entry, before any matrix is built.
+    Every entry finite and every ``l > 0`` (the model's domain); the message names the first
+    offending entry, before any matrix is built.
     """
     theta = np.asarray(theta, dtype=float)
     stacked = theta.ndim == 2
