@@ -283,8 +283,9 @@ def _prepare(params, scenarios, box, how, x_limit, gamma_limit):
                 raise ValueError(f"sample_time={sc.sample_time} must be a positive multiple of "
                                  f"the integration step h={how.h}")
     packed = [sc.pack(params, x_limit, gamma_limit) for sc in scenarios]
-    n = max(p.size for p in packed)
-    sp = np.stack([np.concatenate([p, np.zeros(n - p.size)]) for p in packed])
+    sp = np.zeros((len(packed), max(p.size for p in packed)))  # zero-padded to the longest
+    for i, p in enumerate(packed):
+        sp[i, :p.size] = p
     x0 = np.stack([sc.initial_state() for sc in scenarios])
     return sp, x0
 
