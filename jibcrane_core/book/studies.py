@@ -9,8 +9,7 @@ point (or per scenario):
   at each ``(Q_diag, R)``;
 * :func:`mrac_gains` -- LQ + MRAC over ``gamma_s`` x ``sigma`` x error model of eq. (14);
 * :func:`friction_level` -- LQ and LQ + MRAC with every coefficient of eq. (36) scaled;
-* :func:`friction_monte_carlo` -- seeded draws of the friction coefficients and of the rope
-  profile;
+* :func:`friction_monte_carlo` -- seeded draws of the friction and of the rope profile;
 * :func:`design_comparison` -- chapter 9's designs x sensor/actuator conditions x noise
   seeds (its home is :mod:`jibcrane_core.book.comparison`, re-exported here with the other
   studies).
@@ -109,8 +108,7 @@ def chapter5_point(**parameters):
 # ------------------------------------------------------------------------------ execution
 
 def _map(fn, chunks, *, client, progress, desc, sizes, threads=1):
-    """``[fn(*chunk) for chunk in chunks]`` in order, here (on ``threads`` threads) or as Dask
-    tasks on ``client``."""
+    """``[fn(*chunk) for chunk in chunks]`` in order, here (``threads`` at once) or on Dask."""
     with progress_bar(sum(sizes), desc, progress) as bar:
         return run_tasks(fn, chunks, client=client, name=desc, threads=threads,
                          on_result=lambda i, _: bar.update(sizes[i]))
@@ -230,8 +228,7 @@ def _pair_rows(point, groups, n_threads, h=STEP, rtol=None, atol=None):
     met = batch.metrics()
     pairs = [(labels, run_labels, i_lq, i) for labels, i_lq, runs in layout
              for run_labels, i in runs]
-    i_lq = np.array([pair[2] for pair in pairs], dtype=int)
-    i_mrac = np.array([pair[3] for pair in pairs], dtype=int)
+    i_lq, i_mrac = (np.array([pair[k] for pair in pairs], dtype=int) for k in (2, 3))
     # the region exit of the MRAC runs, the claim of every pair at once (element-wise rules)
     exits = sim.region_exit(batch.t, batch.channel("xi")[i_mrac], batch.channel("xi_d")[i_mrac],
                             point.parameters["phi1_bounds"], point.parameters["phi3_bounds"])
@@ -257,9 +254,8 @@ def _pair_rows(point, groups, n_threads, h=STEP, rtol=None, atol=None):
 def _closed_loop(point, groups, *, client, chunk_size, progress, desc, h=STEP, rtol=None,
                  atol=None):
     chunks = _chunks(groups, chunk_size)
-    # in this process: one chunk on every numba thread, or several chunks at once on one
-    # thread each (the compiled driver releases the GIL, so one chunk's Python work overlaps
-    # another's integration); on Dask: one thread per task
+    # here: a lone chunk on every numba thread, else chunks at once on one thread each (the
+    # driver releases the GIL: one chunk's Python overlaps another's integration)
     threads = numba.config.NUMBA_NUM_THREADS if client is None and len(chunks) > 1 else 1
     n_threads = None if client is None and threads == 1 else 1
     parts = _map(_pair_rows, [(point, c, n_threads, h, rtol, atol) for c in chunks],
