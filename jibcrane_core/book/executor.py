@@ -4,6 +4,7 @@ cluster."""
 from __future__ import annotations
 
 import concurrent.futures
+import functools
 import sys
 import uuid
 
@@ -73,8 +74,9 @@ def run_tasks(fn, arguments, *, client=None, name="task", on_result=None, progre
     from distributed import as_completed
 
     token = uuid.uuid4().hex[:8]
-    futures = [client.submit(fn, *args, key=f"{name}-{token}-{i}", pure=False)
-               for i, args in enumerate(arguments)]
+    # the call as one opaque object: Dask would otherwise walk every nested argument
+    futures = [client.submit(functools.partial(fn, *args), key=f"{name}-{token}-{i}",
+                             pure=False) for i, args in enumerate(arguments)]
     index = {f.key: i for i, f in enumerate(futures)}
     try:
         for fut in as_completed(futures, loop=client.loop):

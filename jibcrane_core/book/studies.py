@@ -441,6 +441,7 @@ def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.
     gammas = _values("gamma_s_values", [p["gamma_s"]] if gamma_s_values is None
                      else gamma_s_values, check_positive)
     setup = point.mrac[p["error_model"]]
+    mracs = [({"gamma_s": gs}, setup.with_rates(gs)) for gs in gammas]  # shared by every draw
     groups, outside = [], []
     for labels, friction, profile, error in _draws(point, n, seed, spread, ranges):
         if profile is None:
@@ -448,8 +449,7 @@ def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.
                         for gs in gammas]
             continue
         groups.append((dict(labels, status="simulated"),
-                       {"friction_params": friction, "profile": profile},
-                       [({"gamma_s": gs}, setup.with_rates(gs)) for gs in gammas]))
+                       {"friction_params": friction, "profile": profile}, mracs))
     frame = _closed_loop(point, groups, client=client, chunk_size=chunk_size,
                          progress=progress, desc="friction_monte_carlo", h=h, rtol=rtol,
                          atol=atol) if groups else None
