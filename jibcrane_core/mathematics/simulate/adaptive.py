@@ -52,7 +52,10 @@ import numba
 import numpy as np
 
 from ..friction import segment_break, segment_scalar
-from .layout import DIAG_FIELDS, I_FMODEL, I_FR, I_GLIM, I_PROF, I_TS, I_XLIM, N_FR, N_STATE
+from .layout import (
+    DIAG_FIELDS, I_CURBW, I_CURRENT, I_FMODEL, I_FR, I_GLIM, I_MRAC, I_PROF, I_TS, I_XLIM, N_FR,
+    N_LOOP, N_STATE,
+)
 from .rhs import (
     SOURCE_STAMP, check_compiled_stamp, illinois_next, illinois_update, mode_at_rest,
     push_and_threshold, record, rhs, sample_controller, segment_at,
@@ -114,25 +117,36 @@ _P = np.array([
 
 
 @numba.njit(cache=True)
-def _dp54(t, s, K, sp, mode, seg, h, rtol, atol, y1, tmp):
+def _moving_states(sp):
+    """How many leading kernel states can move: the loop's without MRAC or current loop, up
+    to the law's estimates with MRAC, all with a current loop. The others have zero
+    derivatives, so the steps, their error estimates and samples skip them."""
+    if sp[I_CURBW] > 0.0:
+        return N_STATE
+    return I_CURRENT if sp[I_MRAC] > 0.0 else N_LOOP
+
+
+@numba.njit(cache=True)
+def _dp54(t, s, K, sp, mode, seg, h, rtol, atol, y1, tmp, n):
     """One Dormand–Prince 5(4) step from ``(t, s)`` with ``K[0] = rhs(t, s)``: ``y1`` and
     ``K[6] = rhs(t + h, y1)`` (the next step's first stage); returns the scaled max-norm of
-    the local error estimate (5th- minus embedded 4th-order solution)."""
+    the local error estimate (5th- minus embedded 4th-order solution). Only the first ``n``
+    states move (:func:`_moving_states`); the others keep their values in ``y1`` and ``tmp``."""
     for st in range(1, 6):
-        for i in range(N_STATE):
+        for i in range(n):
             acc = 0.0
             for q in range(st):
                 acc += _A[st, q] * K[q, i]
             tmp[i] = s[i] + h * acc
         rhs(t + _C[st] * h, tmp, sp, mode, seg, K[st])
-    for i in range(N_STATE):
+    for i in range(n):
         acc = 0.0
         for q in range(6):
             acc += _B[q] * K[q, i]
         y1[i] = s[i] + h * acc
     rhs(t + h, y1, sp, mode, seg, K[6])
     err = 0.0
-    for i in range(N_STATE):
+    for i in range(n):
         e = 0.0
         for q in range(7):
             e += _E[q] * K[q, i]
@@ -143,13 +157,13 @@ def _dp54(t, s, K, sp, mode, seg, h, rtol, atol, y1, tmp):
 
 
 @numba.njit(cache=True)
-def _dense(theta, h, stuck, y0, K, out):
+def _dense(theta, h, stuck, y0, K, out, n):
     """Fourth-order continuous extension of the DP5 step at ``t + theta h`` (Shampine's
     coefficients); stuck, xi and xi' exact."""
     t2 = theta * theta
     t3 = t2 * theta
     t4 = t3 * theta
-    for i in range(N_STATE):
+    for i in range(n):
         acc = 0.0
         for q in range(7):
             acc += K[q, i] * (_P[q, 0] * theta + _P[q, 1] * t2 + _P[q, 2] * t3
@@ -161,11 +175,11 @@ def _dense(theta, h, stuck, y0, K, out):
 
 
 @numba.njit(cache=True)
-def _dense_coefficients(h, K, coef):
+def _dense_coefficients(h, K, coef, n):
     """Coefficients of :func:`_dense` in ``theta`` for one step: ``coef[k, i] = h sum_q
     K[q, i] P[q, k]`` (the samples of a step then cost a Horner evaluation each)."""
     for k in range(4):
-        for i in range(N_STATE):
+        for i in range(n):
             acc = 0.0
             for q in range(7):
                 acc += K[q, i] * _P[q, k]
@@ -173,9 +187,9 @@ def _dense_coefficients(h, K, coef):
 
 
 @numba.njit(cache=True)
-def _dense_sample(theta, stuck, y0, coef, out):
+def _dense_sample(theta, stuck, y0, coef, out, n):
     """:func:`_dense` from :func:`_dense_coefficients` (equal to rounding)."""
-    for i in range(N_STATE):
+    for i in range(n):
         out[i] = y0[i] + theta * (coef[0, i] + theta * (coef[1, i] + theta * (
             coef[2, i] + theta * coef[3, i])))
     if stuck:
@@ -184,11 +198,11 @@ def _dense_sample(theta, stuck, y0, coef, out):
 
 
 @numba.njit(cache=True)
-def _event_g(kind, theta, t, h, mode, seg, brk, y0, K, sp, y, scratch):
+def _event_g(kind, theta, t, h, mode, seg, brk, y0, K, sp, y, scratch, n):
     """Event function on the interpolant: sliding (kind 0) the velocity in the sliding
     direction, stuck (kind 1) the margin to break-away, kind 2 the distance to the Coulomb
     break ``brk = (position, direction)`` ahead."""
-    _dense(theta, h, kind == 1, y0, K, y)
+    _dense(theta, h, kind == 1, y0, K, y, n)
     if kind == 0:
         return mode * y[2]
     if kind == 2:
@@ -198,7 +212,7 @@ def _event_g(kind, theta, t, h, mode, seg, brk, y0, K, sp, y, scratch):
 
 
 @numba.njit(cache=True)
-def _locate(kind, t, h, mode, seg, brk, y0, K, sp, g_a, b, g_b, y, scratch):
+def _locate(kind, t, h, mode, seg, brk, y0, K, sp, g_a, b, g_b, y, scratch, n):
     """Illinois regula falsi for g(theta) = 0 on (0, b], g(0) >= 0 > g(b); returns the far end."""
     a = 0.0
     side = 0
@@ -206,7 +220,7 @@ def _locate(kind, t, h, mode, seg, brk, y0, K, sp, g_a, b, g_b, y, scratch):
         if b - a <= 1e-13:
             break
         c = illinois_next(a, b, g_a, g_b)
-        g_c = _event_g(kind, c, t, h, mode, seg, brk, y0, K, sp, y, scratch)
+        g_c = _event_g(kind, c, t, h, mode, seg, brk, y0, K, sp, y, scratch, n)
         a, b, g_a, g_b, side, found = illinois_update(a, b, g_a, g_b, side, c, g_c)
         if found:
             break
@@ -235,6 +249,9 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     k_next = 1
     if ts > 0.0:
         sample_controller(0.0, s, sp, 0)
+    n = _moving_states(sp)
+    for row in range(3):  # y1, tmp, ye: the states that do not move keep their values
+        ws[row, :] = s
     mode = 0
     if stick:
         if s[2] == 0.0:
@@ -278,7 +295,7 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
             t_stop = k_next * ts
         hit = t + h >= t_stop - eps_t
         h_try = t_stop - t if hit else h
-        err = _dp54(t, s, K, sp, mode, seg, h_try, rtol, atol, y1, tmp)
+        err = _dp54(t, s, K, sp, mode, seg, h_try, rtol, atol, y1, tmp, n)
         n_rhs += 6
         if not err <= 1.0 and h_try > H_MIN:
             n_rej += 1
@@ -314,8 +331,8 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
         theta = 1.0
         if kind >= 0:
             theta = _locate(kind, t, h_try, mode, seg, brk, s, K, sp, g_a, 1.0, g_b,
-                            ye, scratch)
-            _dense(theta, h_try, stick and mode == 0, s, K, ye)
+                            ye, scratch, n)
+            _dense(theta, h_try, stick and mode == 0, s, K, ye, n)
             if theta < 1.0:
                 t_end = t + theta * h_try
         seg_late = -1
@@ -331,14 +348,14 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
                 g_b = brk[1] * (brk[0] - x_end)
                 if g_b < 0.0:  # else the step (or its event) ends on the break itself
                     theta = _locate(2, t, h_try, mode, seg, brk, s, K, sp,
-                                    brk[1] * (brk[0] - s[0]), theta, g_b, ye, scratch)
-                _dense(theta, h_try, False, s, K, ye)
+                                    brk[1] * (brk[0] - s[0]), theta, g_b, ye, scratch, n)
+                _dense(theta, h_try, False, s, K, ye, n)
                 t_end = t + theta * h_try if theta < 1.0 else t1
                 kind = 2
         if j < n_rec and j * dt_out < t_end - eps_out:
-            _dense_coefficients(h_try, K, coef)
+            _dense_coefficients(h_try, K, coef, n)
             while j < n_rec and j * dt_out < t_end - eps_out:
-                _dense_sample((j * dt_out - t) / h_try, stick and mode == 0, s, coef, tmp)
+                _dense_sample((j * dt_out - t) / h_try, stick and mode == 0, s, coef, tmp, n)
                 record(j * dt_out, tmp, sp, mode, seg, scratch, rec, j)
                 j += 1
         if kind >= 0:

@@ -23,7 +23,7 @@ from ..friction import FrictionParameters
 __all__ = [
     "N_STATE", "CHANNELS", "CHANNEL_INDEX", "MAX_NODES", "FIELDS", "SCHEDULE_FIELDS",
     "field_offsets", "OFFSETS", "SIZES", "N_PAR", "N_PAR_SCHED", "STAMP", "put", "DIAG_FIELDS",
-    "I_CURRENT", "HOLD_FIELDS",
+    "I_CURRENT", "N_LOOP", "HOLD_FIELDS",
 ]
 
 #: Kernel state ``[xi, gamma, xi', gamma', z | x_m (5) | W_hat (4) | i_loop]``; ``i_loop`` is
@@ -31,6 +31,9 @@ __all__ = [
 N_STATE = 15
 #: Index of the current-loop state in the kernel state.
 I_CURRENT = 14
+#: States of the loop itself (plant and integrator), the first of the kernel state; the
+#: reference model's and the law's follow, up to :data:`I_CURRENT`.
+N_LOOP = 5
 #: Recorded channels, in order, of ``SimulationResult.data`` / ``BatchResult.data``: the
 #: state, then the signals returned by the right-hand side, then the friction mode.
 CHANNELS = ("xi", "gamma", "xi_d", "gamma_d", "z",
