@@ -27,10 +27,10 @@ profile. Every run is :func:`jibcrane_core.mathematics.simulate.simulate_batch` 
 :func:`jibcrane_core.book.chapter5.claim` (:func:`jibcrane_core.mathematics.simulate.claim_support`).
 
 Execution: in-process by default (one ``simulate_batch`` per chunk: a lone chunk on all numba
-threads, several chunks at once on one thread each); given a ``dask.distributed``
-``Client``, the chunks are Dask tasks (one numba thread each). Every random draw is made before any chunk runs, so a study gives the same
-DataFrame in-process and on any cluster, and a worker lost during a study costs only the
-chunks it held, which the scheduler runs again.
+threads, several at once on one thread each); on a ``dask.distributed`` ``Client`` the chunks
+are Dask tasks (one numba thread each). Every random draw is made before any chunk runs, so a
+study gives the same DataFrame in-process and on any cluster, and a worker lost during a study
+costs only the chunks it held, which the scheduler runs again.
 """
 
 from __future__ import annotations
