@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["results_with_parameters", "to_jsonable", "write_results", "write_text_atomic", "check_writable",
-           "read_results"]
+__all__ = ["results_with_parameters", "to_jsonable", "write_results", "write_text_atomic",
+           "check_writable", "read_results"]
 
 
 def to_jsonable(obj):

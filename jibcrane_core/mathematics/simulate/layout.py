@@ -22,7 +22,7 @@ from ..friction import FrictionParameters
 
 __all__ = [
     "N_STATE", "CHANNELS", "CHANNEL_INDEX", "MAX_NODES", "FIELDS", "SCHEDULE_FIELDS",
-    "field_offsets", "OFFSETS", "SIZES", "N_PAR", "N_PAR_SCHED", "STAMP", "put", "DIAG_FIELDS",
+    "field_offsets", "OFFSETS", "SIZES", "N_PAR", "N_PAR_SCHED", "STAMP", "put", "put_fields", "DIAG_FIELDS",
     "I_CURRENT", "N_LOOP", "HOLD_FIELDS",
 ]
 
@@ -162,6 +162,12 @@ if len(HOLD_FIELDS) != SIZES["HOLD"]:
     raise RuntimeError("HOLD_FIELDS must name every entry of the HOLD field")
 
 
+def _check_size(name, n, prefix=False):
+    size = SIZES[name]
+    if not (n <= size if prefix else n == size):
+        raise ValueError(f"layout field {name!r} has size {size}, got {n}")
+
+
 def put(sp, name, values, prefix=False):
     """Write field ``name`` of the parameter vector ``sp`` in place and return ``sp``.
 
@@ -169,9 +175,31 @@ def put(sp, name, values, prefix=False):
     table of fewer than :data:`MAX_NODES` nodes).
     """
     values = np.ravel(np.asarray(values, dtype=float))
-    size = SIZES[name]
-    if not (values.size <= size if prefix else values.size == size):
-        raise ValueError(f"layout field {name!r} has size {size}, got {values.size}")
+    _check_size(name, values.size, prefix)
     at = OFFSETS[name]
     sp[at:at + values.size] = values
+    return sp
+
+
+#: Entries of the parameter vector of each tuple of field names :func:`put_fields` wrote.
+_FIELD_ENTRIES = {}
+
+
+def put_fields(sp, fields):
+    """:func:`put` of every field of the dict ``fields`` (name -> a float or a list or tuple
+    of floats) in one assignment, each field's size checked as there; returns ``sp``."""
+    names = tuple(fields)
+    at = _FIELD_ENTRIES.get(names)
+    if at is None:
+        at = _FIELD_ENTRIES[names] = np.concatenate(
+            [np.arange(OFFSETS[n], OFFSETS[n] + SIZES[n]) for n in names])
+    flat = []
+    for name, value in fields.items():
+        if isinstance(value, (list, tuple)):
+            _check_size(name, len(value))
+            flat.extend(value)
+        else:
+            _check_size(name, 1)
+            flat.append(value)
+    sp[at] = flat
     return sp

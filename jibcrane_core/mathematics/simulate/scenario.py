@@ -25,7 +25,7 @@ from ..checks import (GAIN_CHOICES, PLANT_CHOICES, check_choice, check_nonnegati
 from ..friction import FRICTION_CODES, FrictionParameters, check_friction_model
 from ..printed import PAPER_GAMMA_S, PAPER_SIGMA
 from .rhs import eval_profile
-from .layout import MAX_NODES, N_PAR, N_PAR_SCHED, N_STATE, OFFSETS, SIZES, put
+from .layout import MAX_NODES, N_PAR, N_PAR_SCHED, N_STATE, put, put_fields
 
 __all__ = [
     "PLANTS", "GAIN_CHOICES", "check_plant", "check_gain_choice", "HoistProfile",
@@ -352,30 +352,6 @@ def scheduled_mrac_setup(params, schedule, P, gamma_s=PAPER_GAMMA_S, sigma=PAPER
                      None, error_model, schedule, np.stack([B_0, B_p]), PB_table)
 
 
-#: The fields every packed scenario writes, and their entries in the parameter vector.
-_COMMON_FIELDS = ("K", "R", "FR", "FMODEL", "VEPS", "PROF", "UMAX", "CURBW", "TS", "NOISE",
-                  "QUANT", "SEED", "PLANT", "PAR", "XLIM", "GLIM")
-_COMMON_AT = np.concatenate([np.arange(OFFSETS[n], OFFSETS[n] + SIZES[n])
-                             for n in _COMMON_FIELDS])
-
-
-def _put_fields(sp, names, values):
-    """:func:`~.layout.put` of the fields ``names`` in one assignment (each field's size
-    checked as there); ``values`` are floats and sequences of floats."""
-    flat = []
-    for name, v in zip(names, values, strict=True):
-        if isinstance(v, (list, tuple)):
-            if len(v) != SIZES[name]:
-                raise ValueError(f"layout field {name!r} has size {SIZES[name]}, got {len(v)}")
-            flat.extend(v)
-        elif SIZES[name] != 1:
-            raise ValueError(f"layout field {name!r} has size {SIZES[name]}, got 1")
-        else:
-            flat.append(v)
-    sp[_COMMON_AT] = flat
-    return sp
-
-
 @dataclass(frozen=True)
 class Scenario:
     """One closed-loop run: gain, reference, plant, friction, rope profile, MRAC, and the
@@ -483,16 +459,17 @@ class Scenario:
         """Parameter vector read by the compiled kernel (fields of :mod:`.layout`)."""
         pr = self.profile
         sp = np.zeros(N_PAR)
-        values = [self.K.tolist(), self.r, self.friction_params.as_array().tolist(),
-                  FRICTION_CODES[self.friction],
-                  self.v_eps, (pr.l_start, pr.l_end, pr.t_start, pr.duration),
-                  np.inf if self.i_max is None else self.i_max,
-                  0.0 if self.current_bandwidth is None else self.current_bandwidth,
-                  0.0 if self.sample_time is None else self.sample_time, self.noise_std,
-                  self.quantization, float(self.noise_seed),
-                  1.0 if self.plant == "nonlinear" else 0.0,
-                  (params.m_j, params.m_p, params.k_t, params.g), x_limit, gamma_limit]
-        _put_fields(sp, _COMMON_FIELDS, values)
+        put_fields(sp, {
+            "K": self.K.tolist(), "R": self.r, "FR": self.friction_params.as_array().tolist(),
+            "FMODEL": FRICTION_CODES[self.friction], "VEPS": self.v_eps,
+            "PROF": (pr.l_start, pr.l_end, pr.t_start, pr.duration),
+            "UMAX": np.inf if self.i_max is None else self.i_max,
+            "CURBW": 0.0 if self.current_bandwidth is None else self.current_bandwidth,
+            "TS": 0.0 if self.sample_time is None else self.sample_time,
+            "NOISE": self.noise_std, "QUANT": self.quantization, "SEED": float(self.noise_seed),
+            "PLANT": 1.0 if self.plant == "nonlinear" else 0.0,
+            "PAR": (params.m_j, params.m_p, params.k_t, params.g), "XLIM": x_limit,
+            "GLIM": gamma_limit})
         if self.mrac is not None:
             put(sp, "MRAC", 1.0)
             put(sp, "GS", self.mrac.gamma_s)
