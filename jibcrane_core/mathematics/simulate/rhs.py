@@ -40,8 +40,8 @@ from .layout import (
     I_VEPS, N_FR, N_PAR, N_STATE, STAMP,
 )
 
-__all__ = ["signals", "profile", "gain_node", "gain_weights", "table_entry", "feedback", "error_times_pb",
-           "saturate", "acc_affine", "rhs", "standard_normal", "measure", "sample_controller",
+__all__ = ["signals", "profile", "gain_node", "gain_weights", "table_entry", "feedback",
+           "error_times_pb", "saturate", "acc_affine", "rhs", "standard_normal", "measure", "sample_controller",
            "eval_normal", "eval_measure", "push_and_threshold", "segment_at", "mode_at_rest",
            "illinois_next", "illinois_update",
            "record", "eval_profile", "eval_rhs", "eval_acc", "SOURCE_STAMP",
@@ -196,7 +196,8 @@ def held_current(t, u, sp):
 
 @numba.njit(cache=True)
 def rhs(t, s, sp, mode, seg, ds):
-    """Closed-loop right-hand side; returns ``(u, u_ad, F_n, l, l', l'')`` (see :func:`_closed_loop`)."""
+    """Closed-loop right-hand side into ``ds``; returns ``(u, u_ad, F_n, l, l', l'')``
+    (see :func:`_closed_loop`)."""
     return _closed_loop(t, s, sp, mode, seg, ds, True)
 
 
@@ -273,8 +274,8 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
     else:
         Fn = 0.0
     if not derivatives:  # signals only: ds is not written beyond the current loop's entry
-        pass
-    elif stuck:
+        return u, u_ad, Fn, l, ld, ldd
+    if stuck:
         ds[0] = 0.0
         ds[2] = 0.0
         ds[3] = a_g + b_g * f_net
@@ -283,12 +284,9 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
         ds[0] = xid
         ds[2] = a_xi + b_xi * f
         ds[3] = a_g + b_g * f
-    if derivatives:
-        ds[1] = gd
-        ds[4] = sp[I_HOLD + 2] if sampled else sp[I_R] - (xi - l * gam)
-    if not derivatives:
-        pass
-    elif mrac:
+    ds[1] = gd
+    ds[4] = sp[I_HOLD + 2] if sampled else sp[I_R] - (xi - l * gam)
+    if mrac:
         p = 1.0 / l
         for i in range(5):
             acc = 0.0
@@ -458,7 +456,7 @@ def illinois_update(a, b, g_a, g_b, side, c, g_c):
 @numba.njit(cache=True)
 def record(t, s, sp, mode, seg, scratch, rec, j):
     """Write the state and the signals of the right-hand side at ``t`` into ``rec[:, j]``."""
-    u, u_ad, Fn, l, ld, ldd = _closed_loop(t, s, sp, mode, seg, scratch, False)  # signals()
+    u, u_ad, Fn, l, ld, ldd = _closed_loop(t, s, sp, mode, seg, scratch, False)  # signals(), inlined
     for i in range(N_STATE):
         rec[i, j] = s[i]
     rec[CH_U, j] = u
