@@ -1,0 +1,165 @@
+"""Numbers and comparisons in words: the one home of the rules every generated sentence follows.
+
+A chapter's generated text must stay true under any valid parameters, so the sentence
+functions of the chapters build on these primitives, each with an explicit case for every
+outcome it can meet:
+
+- a number is printed with significant digits (never a fixed count of decimals, which
+  turns 3e-4 into "0.00"), in decimal or "× 10ⁿ" form (never e-notation), with a Unicode
+  minus and without negative zeros; a non-finite value is named in words;
+- two numbers are compared only if they differ *as printed*: values that print alike are
+  "unchanged", and a comparison with an infinite or undefined value says so instead of
+  quoting a change;
+- a margin is called certified only when it is positive;
+- a choice among candidates is made only among those that meet the stated criterion, and
+  is ``None`` ("none") when none does.
+"""
+
+import math
+
+__all__ = ["number", "quantity", "factor", "percent", "change", "count_phrase", "join",
+           "margin_phrase", "best_of"]
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+#: Words for values that are not finite numbers.
+NOT_FINITE = {"inf": "unbounded", "-inf": "unbounded below", "nan": "undefined"}
+
+
+def number(x, digits=3):
+    """``x`` with ``digits`` significant digits in words' notation, e.g. "0.0236", "2.4 × 10⁻¹¹".
+
+    Plain decimals for 10⁻³ <= |x| < 10⁵, "m × 10ⁿ" otherwise; trailing zeros dropped, a
+    Unicode minus, no negative zero ("−0.00" becomes "0"). Infinite and NaN values are
+    returned in words (:data:`NOT_FINITE`).
+    """
+    x = float(x)
+    if math.isnan(x):
+        return NOT_FINITE["nan"]
+    if math.isinf(x):
+        return NOT_FINITE["inf" if x > 0 else "-inf"]
+    if digits < 1:
+        raise ValueError(f"digits must be >= 1, got {digits}")
+    rounded = float(f"{x:.{digits - 1}e}")  # to the printed precision (so -1e-20 -> -1e-20)
+    if rounded == 0.0:
+        return "0"
+    if 1e-3 <= abs(rounded) < 1e5:
+        decimals = max(0, digits - 1 - math.floor(math.log10(abs(rounded))))
+        text = f"{rounded:.{decimals}f}"
+        if "." in text:
+            text = text.rstrip("0").rstrip(".")
+    else:
+        mantissa, exponent = f"{rounded:.{digits - 1}e}".split("e")
+        if "." in mantissa:
+            mantissa = mantissa.rstrip("0").rstrip(".")
+        text = f"{mantissa} × 10{str(int(exponent)).translate(_SUPERSCRIPT)}"
+    return text.replace("-", "−")
+
+
+def quantity(x, unit="", digits=3):
+    """:func:`number` followed by its unit ("0.3 A", "4.09 m s"); a non-finite value in words
+    without the unit ("unbounded")."""
+    text = number(x, digits)
+    if not unit or not math.isfinite(float(x)):
+        return text
+    return f"{text} {unit}"
+
+
+def factor(ratio, digits=3):
+    """A ratio as a factor, e.g. "×2.13"; a ratio that is not finite in words."""
+    ratio = float(ratio)
+    return f"×{number(ratio, digits)}" if math.isfinite(ratio) else number(ratio)
+
+
+def percent(before, after, digits=2):
+    """The relative change from ``before`` to ``after`` in per cent, e.g. "−47 %"; ``None``
+    when it is not a number (``before`` zero or either value not finite). Changes below
+    0.05 % print as "0 %" (significant digits of a rounding error say nothing)."""
+    before, after = float(before), float(after)
+    if not (math.isfinite(before) and math.isfinite(after)) or before == 0.0:
+        return None
+    value = 100.0 * (after - before) / abs(before)
+    text = "0" if abs(value) < 0.05 else number(value, digits)
+    return f"{'+' if value > 0 and text != '0' else ''}{text} %"
+
+
+def change(what, before, after, unit="", digits=3):
+    """A sentence fragment saying how ``what`` changed from ``before`` to ``after``.
+
+    Cases: both undefined; equal as printed ("stays at 0.3 A"); one or both not finite
+    ("goes from 4.1 m s to unbounded"); a change of sign ("goes from 2 to −1 (changes
+    sign)"); otherwise the two values and the relative change ("falls from 15 m s to 4.09
+    m s (−73 %)").
+    """
+    a, b = quantity(before, unit, digits), quantity(after, unit, digits)
+    before, after = float(before), float(after)
+    if math.isnan(before) and math.isnan(after):
+        return f"{what} is undefined in both cases"
+    if a == b:
+        return f"{what} stays at {a}"
+    if not (math.isfinite(before) and math.isfinite(after)):
+        return f"{what} goes from {a} to {b}"
+    if before * after < 0:
+        return f"{what} goes from {a} to {b} (changes sign)"
+    verb = "rises" if abs(after) > abs(before) else "falls"
+    pct = percent(before, after)
+    return f"{what} {verb} from {a} to {b}" + (f" ({pct})" if pct else "")
+
+
+def count_phrase(k, n, what):
+    """"all 8 vertices", "none of the 8 vertices", "3 of 8 vertices" (``what`` plural)."""
+    k, n = int(k), int(n)
+    if not 0 <= k <= n:
+        raise ValueError(f"count_phrase needs 0 <= k <= n, got k={k}, n={n}")
+    if n == 0:
+        return f"no {what} (there are none)"
+    if k == n:
+        return f"the only one of the {what}" if n == 1 else f"all {n} {what}"
+    if k == 0:
+        return f"none of the {n} {what}"
+    return f"{k} of {n} {what}"
+
+
+def join(items, conjunction="and"):
+    """"a", "a and b", "a, b and c"; "none" for no items."""
+    items = [str(i) for i in items]
+    if not items:
+        return "none"
+    if len(items) == 1:
+        return items[0]
+    return f"{', '.join(items[:-1])} {conjunction} {items[-1]}"
+
+
+def margin_phrase(margin, what="the LMIs"):
+    """Whether ``what`` hold strictly at the returned point, from the smallest margin
+    re-evaluated in numpy: certified only for a positive margin."""
+    margin = float(margin)
+    if math.isnan(margin):
+        return f"{what} were not evaluated (no margin)"
+    if margin > 0:
+        return (f"{what} hold strictly (smallest margin {number(margin)}, "
+                "positive means strictly satisfied): certified")
+    return (f"{what} are violated at the returned point (smallest margin {number(margin)}, "
+            "not positive): not certified")
+
+
+def best_of(scores, qualifies=None, lower_is_better=True):
+    """The name with the best finite score among those that qualify, or ``None``.
+
+    Parameters
+    ----------
+    scores : mapping
+        Name -> score (NaN and infinite scores never win).
+    qualifies : mapping or None
+        Name -> bool, the chapter's criterion; a name without an entry does not qualify.
+        ``None``: every name qualifies.
+    lower_is_better : bool
+        Whether a smaller score is better.
+    """
+    candidates = {name: float(s) for name, s in scores.items()
+                  if (qualifies is None or bool(qualifies.get(name, False)))
+                  and math.isfinite(float(s))}
+    if not candidates:
+        return None
+    pick = min if lower_is_better else max
+    return pick(candidates, key=candidates.get)

@@ -1,0 +1,100 @@
+"""The sentence primitives of jibcrane_core.book.wording, one test per case they name."""
+
+import math
+import re
+
+import pytest
+
+from jibcrane_core.book import wording as w
+
+
+@pytest.mark.parametrize("x, digits, text", [
+    (0.0236, 3, "0.0236"),
+    (3.2e-4, 2, "3.2 × 10⁻⁴"),
+    (-2.4e-11, 2, "−2.4 × 10⁻¹¹"),
+    (23039.0, 5, "23039"),
+    (2.397e4, 4, "23970"),
+    (1.2e5, 3, "1.2 × 10⁵"),
+    (0.3, 3, "0.3"),
+    (15.0, 4, "15"),
+    (-0.0, 3, "0"),
+    (-1e-300 * 1e-300, 3, "0"),   # underflows to -0.0
+    (4.7270, 4, "4.727"),
+    (math.inf, 3, "unbounded"),
+    (-math.inf, 3, "unbounded below"),
+    (math.nan, 3, "undefined"),
+])
+def test_number_uses_significant_digits_and_words(x, digits, text):
+    assert w.number(x, digits) == text
+    assert not re.search(r"\de", w.number(x, digits))  # no e-notation
+
+
+def test_number_refuses_zero_digits():
+    with pytest.raises(ValueError, match="digits"):
+        w.number(1.0, 0)
+
+
+def test_quantity_drops_the_unit_of_a_value_in_words():
+    assert w.quantity(0.3, "A") == "0.3 A"
+    assert w.quantity(math.inf, "s") == "unbounded"
+
+
+def test_factor_and_percent():
+    assert w.factor(2.1349) == "×2.13"
+    assert w.factor(math.nan) == "undefined"
+    assert w.percent(15.0, 4.09) == "−73 %"
+    assert w.percent(1.0, 1.5) == "+50 %"
+    assert w.percent(0.0, 1.0) is None
+    assert w.percent(1.0, math.inf) is None
+    assert w.percent(1.0, 1.0000001) == "0 %"
+
+
+@pytest.mark.parametrize("before, after, text", [
+    (15.0, 15.0, "IAE stays at 15 m s"),
+    (15.0, 15.0004, "IAE stays at 15 m s"),           # equal as printed
+    (15.0, 4.09, "IAE falls from 15 m s to 4.09 m s (−73 %)"),
+    (4.09, 15.0, "IAE rises from 4.09 m s to 15 m s (+270 %)"),
+    (4.09, math.inf, "IAE goes from 4.09 m s to unbounded"),
+    (math.inf, math.inf, "IAE stays at unbounded"),
+    (math.nan, math.nan, "IAE is undefined in both cases"),
+    (2.0, -1.0, "IAE goes from 2 m s to −1 m s (changes sign)"),
+])
+def test_change_has_a_case_for_each_outcome(before, after, text):
+    assert w.change("IAE", before, after, "m s") == text
+
+
+@pytest.mark.parametrize("k, n, text", [
+    (8, 8, "all 8 vertices"), (0, 8, "none of the 8 vertices"), (3, 8, "3 of 8 vertices"),
+    (1, 1, "the only one of the vertices"), (0, 0, "no vertices (there are none)"),
+])
+def test_count_phrase(k, n, text):
+    assert w.count_phrase(k, n, "vertices") == text
+
+
+def test_count_phrase_refuses_impossible_counts():
+    with pytest.raises(ValueError, match="k <= n"):
+        w.count_phrase(9, 8, "vertices")
+
+
+def test_join():
+    assert w.join([]) == "none"
+    assert w.join(["a"]) == "a"
+    assert w.join(["a", "b"]) == "a and b"
+    assert w.join(["a", "b", "c"], "or") == "a, b or c"
+
+
+def test_margin_phrase_calls_only_a_positive_margin_certified():
+    assert w.margin_phrase(3.2e-6).endswith(": certified")
+    assert "not certified" in w.margin_phrase(-2.4e-11)
+    assert "−2.4 × 10⁻¹¹" in w.margin_phrase(-2.4e-11)
+    assert "not certified" in w.margin_phrase(0.0)
+    assert "not evaluated" in w.margin_phrase(math.nan)
+
+
+def test_best_of_chooses_only_among_qualifying_finite_scores():
+    scores = {"a": 1.0, "b": 0.5, "c": math.nan, "d": -math.inf}
+    assert w.best_of(scores) == "b"
+    assert w.best_of(scores, {"a": True, "b": False}) == "a"
+    assert w.best_of(scores, {"b": False}) is None
+    assert w.best_of(scores, lower_is_better=False) == "a"
+    assert w.best_of({}) is None
