@@ -122,7 +122,13 @@ def test_reweighted_matches_the_reference_peak_current_with_only_the_integral_we
     ctrl, rec = built
     rw = rec.reweighting
     assert rw["matched"] and rw["effort_reference"] == "scheduled_common"
-    assert 1 <= rw["n_solves"] <= designs.MAX_REWEIGHT_SOLVES
+    assert rw["effort_measure"] == "peak_current"
+    # the whole grid is solved (c = 1 is Theorem 1's own solve), then at most the bisection
+    assert rw["n_grid"] == len(designs.REWEIGHT_GRID) - 1
+    assert rw["n_solves"] == rw["n_grid"] + rw["n_bisection"]
+    assert rw["n_bisection"] <= designs.MAX_REWEIGHT_SOLVES
+    grid = [t for t in rw["tries"] if t["stage"] == "grid"]
+    assert [t["c"] for t in grid] == pytest.approx(sorted(designs.REWEIGHT_GRID))
     profile = designs.comparison_profile(BOX)
     ref, new = ctrl["scheduled_common"], ctrl["theorem1_reweighted"]
     # re-simulated outside the module: the table of K(l) and the constant K
@@ -136,6 +142,11 @@ def test_reweighted_matches_the_reference_peak_current_with_only_the_integral_we
     peak_ref, peak_new = runs.metrics()["peak_u"]
     assert abs(peak_new / peak_ref - 1) <= designs.EFFORT_TOLERANCE
     assert peak_ref == pytest.approx(rw["target_peak_current"], rel=1e-9)
+    # the RMS current is recorded beside the matched peak (both reported), as re-simulated
+    rms_ref, rms_new = np.sqrt(np.mean(runs.channel("u") ** 2, axis=-1))
+    assert rw["reference_rms_current"] == pytest.approx(rms_ref, rel=1e-9)
+    chosen_row = min(rw["tries"], key=lambda t: abs(t["c"] - rw["c"]))
+    assert chosen_row["rms_current"] == pytest.approx(rms_new, rel=1e-9)
     # its Q differs from eq. (31) in the weight of z only, by the recorded c
     chosen = [t for t in rw["tries"] if t["c"] == rw["c"] and t["status"].startswith("solved")]
     q = np.array(chosen[0]["Q_diag"])
@@ -145,29 +156,37 @@ def test_reweighted_matches_the_reference_peak_current_with_only_the_integral_we
     # the gain is Theorem 1's at that Q (a fresh solve)
     K = theorem1.robust_lq_gain(PARAMS, BOX, q, 1.0).K
     assert_allclose(new.K, K, rtol=0, atol=1e-10 * np.abs(K).max())
-    assert all({"c", "peak_current", "iae", "status"} <= set(t) for t in rw["tries"])
+    assert all({"c", "peak_current", "rms_current", "iae", "overshoot", "final_error",
+                "settling_time", "status", "stage"} <= set(t) for t in rw["tries"])
 
 
-def test_reweighting_records_a_failed_solve_and_goes_on(monkeypatch, th1):
+def test_reweighting_records_a_failed_solve_and_bisects_the_nearest_bracket(monkeypatch, th1):
     real = theorem1.robust_lq_gain
-    calls = []
 
     def flaky(params, box, q, R):
-        calls.append(q[4])
         if q[4] > 50 * PAPER_Q_DIAG[4]:  # every c above 50 "fails"
             raise LMISolverError("infeasible", {}, "planted failure")
         return real(params, box, q, R)
 
     monkeypatch.setattr(theorem1, "robust_lq_gain", flaky)
-    # a target above c = 10's peak: the search steps to c = 100, which fails, then bisects
-    _, rw = designs.reweighted_theorem1(PARAMS, BOX, PAPER_Q_DIAG, 1.0, 0.2, R_STEP,
+    grid = (0.1, 1.0, 10.0, 100.0)
+    # a target between c = 1's and c = 10's peak current (0.182 A and 0.195 A, measured):
+    # the grid brackets it there; c = 100 fails and bounds nothing
+    _, rw = designs.reweighted_theorem1(PARAMS, BOX, PAPER_Q_DIAG, 1.0, 0.19, R_STEP,
                                         T_FINAL, designs.comparison_profile(BOX),
-                                        theorem1_result=th1, max_solves=3)
-    status = [t["status"] for t in rw["tries"]]
-    assert status[2].startswith("not solved (infeasible")
-    assert len(rw["tries"]) == 4 and rw["n_solves"] == 3  # c = 1 is not a solve
-    # bisected back toward c = 10 (log10 c = 1.5), where it solves again
-    assert rw["tries"][3]["c"] == pytest.approx(10 ** 1.5) and status[3].startswith("solved")
+                                        theorem1_result=th1, max_solves=3, grid=grid)
+    by_c = {round(t["c"], 9): t for t in rw["tries"] if t["stage"] == "grid"}
+    assert by_c[100.0]["status"].startswith("not solved (infeasible")
+    assert np.isnan(by_c[100.0]["peak_current"])
+    assert rw["n_grid"] == 3  # 0.1, 10 and 100: c = 1 is Theorem 1's solve
+    bis = [t for t in rw["tries"] if t["stage"] == "bisection"]
+    assert bis and bis[0]["c"] == pytest.approx(10 ** 0.5)  # the middle of [1, 10] in log c
+    assert all(1.0 < t["c"] < 10.0 for t in bis)
+    peaks = [t["peak_current"] for t in bis]
+    if rw["matched"]:
+        assert abs(peaks[-1] / 0.19 - 1) <= designs.EFFORT_TOLERANCE
+    else:
+        assert len(bis) == 3
 
 
 def test_mrac_best_rate_and_left_out_when_none_supported(th1):

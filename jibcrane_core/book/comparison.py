@@ -1,42 +1,78 @@
 """Chapter 9's comparison: every design of :mod:`jibcrane_core.book.designs` under every
-condition of a real sensor and actuator, with stick-slip friction.
+condition of a real sensor and actuator, with stick-slip friction, in both hoist directions.
 
 Conditions (:func:`conditions`) are sets of :class:`~jibcrane_core.mathematics.simulate.Scenario`
 options: ``ideal`` (chapters 5 and 8: the continuous law, exact states), ``noise`` (the
 sampled controller at ``sample_time`` reading noisy, quantized positions), ``saturation``
 (current limit and first-order current loop), ``sampled`` (at ``sample_time``),
 ``sampled_slow`` (at ``slow_sample_time``) and ``all`` (noise, quantization, saturation,
-current loop, sampled at ``sample_time``). A condition with noise runs once per seed.
+current loop, sampled at ``sample_time``). A condition with noise runs once per seed. Each
+runs on every rope profile given (:data:`DIRECTIONS`: lowering the load, ``l`` growing, and
+hauling it up, ``l`` shrinking).
 
-:func:`design_comparison` returns one row per design, condition and seed
+:func:`design_comparison` returns one row per design, direction, condition and seed
 (:data:`ROW_METRICS`), in this process or as one Dask task per design; every seed is fixed
-before any task runs, so the frame does not depend on where it ran. :func:`summary` averages
-the seeds; :func:`recommendation` applies the chapter's rule.
+before any task runs, so the frame does not depend on where it ran. What "stable" means is
+split into the three things checked (each row's ``stability``): the frozen linear loop of the
+condition (:func:`linear_loop_check`), the adaptive loop's certificate
+(:func:`adaptive_certificate`) and the run's outcome (:func:`run_outcome`). :func:`summary`
+averages the seeds; :func:`recommendation` applies the chapter's rule (:data:`OVERSHOOT_LIMIT`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
+from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
 
-from ..mathematics import closed_loop, sampled, simulate as sim
+from ..mathematics import closed_loop, sampled, theorem2, simulate as sim
+from ..mathematics.certify import LMICertificationError
 from ..mathematics.checks import check_count, check_positive, check_vector
+from ..mathematics.model import CraneParameters, UncertaintyBox, augmented_state_space
 from .chapter5 import DT_OUT  # the metrics' samples, as chapters 5 and 8 record them
+from .designs import Controller
 from .executor import progress_bar, run_tasks
+from .wording import best_of
 
-__all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "ROW_METRICS", "conditions",
-           "sampled_stability", "design_comparison", "summary", "recommendation",
-           "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame"]
+__all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABELS",
+           "ROW_METRICS", "SETTLING_BAND", "TAIL_FRACTION", "CYCLE_SMOOTHING_S", "OVERSHOOT_LIMIT", "OUTCOMES",
+           "conditions", "direction_of", "sampled_stability", "linear_loop_check",
+           "adaptive_certificate", "run_outcome", "design_comparison", "summary",
+           "qualifies", "recommendation", "worse_direction", "conditions_frame", "pivot_frame", "METRIC_COLUMNS",
+           "metrics_frame"]
 
 CONDITION_NAMES = ("ideal", "noise", "saturation", "sampled", "sampled_slow", "all")
 CONDITION_LABELS = {"ideal": "ideal", "noise": "noise + quantization",
                     "saturation": "saturation + current loop", "sampled": "sampled",
                     "sampled_slow": "sampled, slow", "all": "all together"}
-#: Columns of a comparison row besides design, condition and seed (JSON ``comparison``).
-ROW_METRICS = ("iae", "steady_state_error", "settling_time", "peak_swing", "residual_swing",
-               "peak_current", "rms_current", "stable")
+#: Hoist directions: lowering the load (``l`` grows) and hauling it up (``l`` shrinks).
+DIRECTIONS = ("lowering", "hauling_up")
+DIRECTION_LABELS = {"lowering": "lowering", "hauling_up": "hauling up",
+                    "constant": "constant rope"}
+#: Columns of a comparison row besides design, direction, condition and seed (JSON
+#: ``comparison``): the step metrics, ``settled`` (run outcome), ``loop_stable`` (the
+#: frozen linear loop of the condition), ``adaptive_certified`` (None: no adaptive loop).
+ROW_METRICS = ("iae", "final_error", "overshoot", "settling_time", "peak_swing",
+               "residual_swing", "peak_current", "rms_current", "settled", "loop_stable",
+               "adaptive_certified")
+#: Settling band as a fraction of ``|r|`` (the 2 % of :func:`~jibcrane_core.mathematics.
+#: simulate.step_metrics`).
+SETTLING_BAND = 0.02
+#: Fraction of the horizon at its end in which a run that has not settled is examined
+#: (a limit cycle, a current still moving).
+TAIL_FRACTION = 0.2
+#: Averaging window [s] of the load position before a limit cycle is looked for.
+CYCLE_SMOOTHING_S = 0.1
+#: Largest overshoot [% of |r|] the recommendation accepts.
+OVERSHOOT_LIMIT = 10.0
+#: Run outcomes, from best to worst.
+OUTCOMES = ("settled", "not settled", "limit cycle", "left the region")
+_NUMERIC = ("iae", "final_error", "overshoot", "settling_time", "peak_swing",
+            "residual_swing", "peak_current", "rms_current", "cycle_amplitude",
+            "current_change", "tail_s")
 
 
 def conditions(noise_std, quantization, i_max, current_bandwidth, sample_time,
@@ -58,6 +94,13 @@ def conditions(noise_std, quantization, i_max, current_bandwidth, sample_time,
             "all": {"sample_time": sample_time, **sensors, **actuator}}
 
 
+def direction_of(profile):
+    """``"lowering"`` (``l`` grows), ``"hauling_up"`` (``l`` shrinks) or ``"constant"``."""
+    if profile.l_end > profile.l_start:
+        return "lowering"
+    return "hauling_up" if profile.l_end < profile.l_start else "constant"
+
+
 def _noisy(options):
     return any(options.get("noise_std", (0.0, 0.0))) or any(options.get("quantization",
                                                                          (0.0, 0.0)))
@@ -74,43 +117,209 @@ def sampled_stability(params, controller, options, l_values):
                                            options.get("current_bandwidth"))
 
 
-def _design_rows(params, box, controller, cases, r, t_final, profile):
-    """Rows of one design: ``cases`` is a list of ``(condition, options, seed)``."""
-    lengths = profile.frozen_lengths(7)
-    scenarios = [controller.scenario(r, "stick-slip", profile, noise_seed=seed or 0, **opts)
-                 for _, opts, seed in cases]
+def linear_loop_check(params, controller, options, l_values):
+    """The frozen linear loop of a condition: what is checked and its verdict.
+
+    Continuous law: the largest real part of the poles of ``A(l) - B(l) K(l)`` (the
+    5-state model with its integrator, no friction, no MRAC), with the first-order current
+    loop ``i' = w (u - i)`` appended when the condition has one; stable if negative at every
+    length of ``l_values``. Sampled law: the spectral radius of
+    :func:`sampled_stability` (hold, backward differences, current loop if any); stable
+    below 1.
+
+    Returns
+    -------
+    dict
+        ``kind`` ("continuous" or "sampled"), ``sample_time`` (NaN if continuous),
+        ``current_loop`` (bool), ``measure`` ("abscissa" [1/s] or "radius"), ``value``,
+        ``stable``, ``n_lengths``.
+    """
+    w = options.get("current_bandwidth")
+    base = {"current_loop": w is not None, "n_lengths": int(np.size(l_values))}
+    if options.get("sample_time") is not None:
+        rho = sampled_stability(params, controller, options, l_values)
+        return base | {"kind": "sampled", "sample_time": float(options["sample_time"]),
+                       "measure": "radius", "value": rho, "stable": bool(rho < 1.0)}
+    worst = -math.inf
+    for l in np.atleast_1d(l_values):
+        A, B, _, _ = augmented_state_space(params, (float(l), 0.0, 0.0))
+        K = np.asarray(controller.gain_of_l(float(l)), dtype=float)
+        if w is None:
+            M = A - B @ K[None, :]
+        else:  # states [x~, i]: the plant sees the current i, the loop drives i to u
+            M = np.zeros((6, 6))
+            M[:5, :5] = A
+            M[:5, 5] = B[:, 0]
+            M[5, :5] = -w * K
+            M[5, 5] = -w
+        worst = max(worst, float(closed_loop.spectral_abscissa(M)))
+    return base | {"kind": "continuous", "sample_time": float("nan"), "measure": "abscissa",
+                   "value": worst, "stable": bool(worst < 0.0)}
+
+
+def adaptive_certificate(params, box, controller):
+    """Theorem 2 (eqs. 19-23, 35) at the rates the design's MRAC uses, or ``None`` (no MRAC).
+
+    The vertex LMI of :func:`~jibcrane_core.mathematics.theorem2.theorem2_vertex_lmi` on the
+    basis box of eq. (34) and the ``l`` range of ``box``, re-evaluated in numpy there.
+    A scheduled gain with an MRAC (a ``P(l)``) has no such certificate.
+
+    Returns
+    -------
+    dict or None
+        ``gamma_s``, ``sigma``, ``certified`` (bool), ``margin`` (NaN if not solved),
+        ``status``.
+    """
+    mrac = controller.mrac
+    if mrac is None:
+        return None
+    out = {"gamma_s": float(mrac.gamma_s), "sigma": float(mrac.sigma)}
+    if controller.schedule is not None or mrac.K is None:
+        return out | {"certified": False, "margin": float("nan"),
+                      "status": "no certificate for a scheduled gain"}
+    K = np.asarray(mrac.K, dtype=float)
+    try:
+        res = theorem2.theorem2_vertex_lmi(params, K[:4], K[4], mrac.P, mrac.gamma_s,
+                                           mrac.sigma, l_bounds=box.l_bounds,
+                                           error_model=mrac.error_model)
+    except LMICertificationError as exc:  # reported, never hidden
+        return out | {"certified": False, "margin": float("nan"),
+                      "status": f"not solved ({exc.status})"}
+    return out | {"certified": bool(res.margin > 0), "margin": float(res.margin),
+                  "status": "solved"}
+
+
+def run_outcome(t, x_p, u, r, ok, settling_time, band=SETTLING_BAND, tail=TAIL_FRACTION):
+    """What a run did: settled, not settled (current still moving or at rest), a limit
+    cycle, or left the region.
+
+    Settled: the last sample is within ``band |r|`` of ``r`` and stays (a finite
+    ``settling_time`` of :func:`~jibcrane_core.mathematics.simulate.step_metrics`). Otherwise
+    the last ``tail`` of the horizon is examined: the load position about its mean, averaged
+    over :data:`CYCLE_SMOOTHING_S` (so the jitter a noisy control gives is not taken for a
+    cycle), oscillates with amplitude ``A`` (half its peak-to-peak) and crosses its mean at
+    least four times (two periods), at most once per two averaging windows, with ``A`` above
+    ``band |r| / 4``: a limit cycle. The
+    current is "still moving" when its mean over the second half of that window differs from
+    its mean over the first half by more than 1 % of the run's peak current (a noisy current
+    is averaged, not differenced).
+
+    Returns
+    -------
+    dict
+        ``outcome`` (:data:`OUTCOMES`), ``settled``, ``cycle_amplitude`` [m] (NaN unless a
+        limit cycle), ``current_moving`` (bool; False when settled), ``current_change`` [A]
+        (the difference of the two means), ``tail_s`` [s].
+    """
+    t = np.asarray(t, dtype=float)
+    nan = float("nan")
+    tail_s = float(tail * (t[-1] - t[0]))
+    if not ok:
+        return {"outcome": "left the region", "settled": False, "cycle_amplitude": nan,
+                "current_moving": False, "current_change": nan, "tail_s": tail_s}
+    x_p, u = np.asarray(x_p, dtype=float), np.asarray(u, dtype=float)
+    window = t >= t[-1] - tail_s
+    tw, xw, uw = t[window], x_p[window], u[window]
+    half = tw.size // 2
+    change = float(np.mean(uw[half:]) - np.mean(uw[:half])) if half else 0.0
+    if math.isfinite(settling_time):
+        return {"outcome": "settled", "settled": True, "cycle_amplitude": nan,
+                "current_moving": False, "current_change": change, "tail_s": tail_s}
+    moving = bool(abs(change) > 0.01 * float(np.max(np.abs(u))))
+    # the load position about its mean, averaged over CYCLE_SMOOTHING_S (a jitter of the
+    # noisy control is no cycle): a cycle crosses its mean 4 times or more, at most once in
+    # two averaging windows (a period of 4 windows or longer)
+    k = max(1, int(round(CYCLE_SMOOTHING_S / float(t[1] - t[0])))) if t.size > 1 else 1
+    wave = np.convolve(xw - np.mean(xw), np.ones(k) / k, mode="valid") if xw.size >= k \
+        else np.zeros(0)
+    amplitude = 0.5 * float(np.ptp(wave)) if wave.size else 0.0
+    crossings = int(np.count_nonzero(np.diff(np.signbit(wave))))
+    if 4 <= crossings <= wave.size / (2 * k) and amplitude > band * abs(r) / 4:
+        return {"outcome": "limit cycle", "settled": False, "cycle_amplitude": amplitude,
+                "current_moving": moving, "current_change": change, "tail_s": tail_s}
+    return {"outcome": "not settled", "settled": False, "cycle_amplitude": nan,
+            "current_moving": moving, "current_change": change, "tail_s": tail_s}
+
+
+def _design_rows(params, box, controller, cases, r, t_final):
+    """Rows of one design: ``cases`` is a list of ``(direction, profile, condition, options,
+    seed)``."""
+    scenarios = [controller.scenario(r, "stick-slip", prof, noise_seed=seed or 0, **opts)
+                 for _, prof, _, opts, seed in cases]
     runs = sim.simulate_batch(params, scenarios, t_final, dt_out=DT_OUT, box=box)
     met = runs.metrics()
-    rms = sim.rms_current(runs.channel("u"))
-    poles = np.concatenate([closed_loop.closed_loop_poles(
-        params, [(l, 0.0, 0.0)], controller.gain_of_l(l))[0] for l in lengths])
-    radius = {}
+    u = runs.channel("u")
+    rms = sim.rms_current(u)
+    x_p = runs.x_p
+    exits = sim.region_exit(runs.t, runs.channel("xi"), runs.channel("xi_d"))
+    certificate = adaptive_certificate(params, box, controller)
+    linear, poles = {}, {}
     rows = []
-    for i, (condition, opts, seed) in enumerate(cases):
-        if condition not in radius:
-            radius[condition] = sampled_stability(params, controller, opts, lengths)
-        rho = radius[condition]
+    for i, (direction, prof, condition, opts, seed) in enumerate(cases):
+        lengths = prof.frozen_lengths(7)
+        key = (direction, condition)
+        if key not in linear:
+            linear[key] = linear_loop_check(params, controller, opts, lengths)
+        if direction not in poles:
+            poles[direction] = float(np.concatenate([closed_loop.closed_loop_poles(
+                params, [(l, 0.0, 0.0)], controller.gain_of_l(l))[0]
+                for l in lengths]).real.min())
+        check = linear[key]
         ok = bool(runs.ok[i])
+        settle = float(met["settling_time"][i])
+        outcome = run_outcome(runs.t, x_p[i], u[i], r, ok, settle)
         rows.append({
-            "design": controller.name, "condition": condition, "seed": seed,
+            "design": controller.name, "direction": direction, "condition": condition,
+            "seed": seed,
             "iae": float(met["iae"][i]),
-            "steady_state_error": float(met["steady_state_error"][i]),
-            "settling_time": float(met["settling_time"][i]),
+            "final_error": float(met["steady_state_error"][i]),
+            "overshoot": float(met["overshoot"][i]),
+            "settling_time": settle,
             "peak_swing": float(met["peak_gamma"][i]),
             "residual_swing": float(met["residual_swing"][i]),
             "peak_current": float(met["peak_u"][i]),
             "rms_current": float(rms[i]) if ok else float("nan"),
-            "stable": ok and not rho >= 1.0,
-            "status": runs.status_names[i], "sampled_radius": rho,
-            "fastest_pole": float(poles.real.min()),
+            "settled": outcome["settled"],
+            "loop_stable": check["stable"],
+            "adaptive_certified": None if certificate is None else certificate["certified"],
+            "outcome": outcome["outcome"], "cycle_amplitude": outcome["cycle_amplitude"],
+            "current_moving": outcome["current_moving"],
+            "current_change": outcome["current_change"], "tail_s": outcome["tail_s"],
+            "inside_basis_box": bool(ok and not exits["left"][i]),
+            "status": runs.status_names[i],
+            "sampled_radius": check["value"] if check["kind"] == "sampled" else float("nan"),
+            "loop_check": check, "certificate": certificate,
+            "fastest_pole": poles[direction],
             "n_steps": int(runs.info["n_steps"][i]),
         })
     return rows
 
 
+def _check_profiles(profile, box):
+    if isinstance(profile, sim.HoistProfile):
+        profiles = {direction_of(profile): profile}
+    elif isinstance(profile, Mapping) and profile:
+        profiles = dict(profile)
+    else:
+        raise ValueError("profile must be a HoistProfile or a non-empty mapping direction -> "
+                         f"HoistProfile, got {profile!r}")
+    for d, p in profiles.items():
+        if not isinstance(p, sim.HoistProfile):
+            raise ValueError(f"profile[{d!r}] must be a HoistProfile, got {p!r}")
+        if d != direction_of(p):
+            raise ValueError(f"profile[{d!r}] goes {direction_of(p)} ({p.l_start} -> "
+                             f"{p.l_end} m)")
+        try:
+            p.check_in_box(box)
+        except ValueError as exc:
+            raise ValueError(f"profile[{d!r}]: {exc}") from None
+    return profiles
+
+
 def design_comparison(params, box, controllers, condition_options, *, r, t_final, profile,
                       seeds=(0,), client=None, progress=True):
-    """Every design under every condition with stick-slip friction: one row per run.
+    """Every design under every condition and direction with stick-slip friction: one row
+    per run.
 
     Parameters
     ----------
@@ -120,7 +329,9 @@ def design_comparison(params, box, controllers, condition_options, *, r, t_final
     condition_options : mapping condition -> Scenario options (:func:`conditions`)
     r, t_final : float
         Step of the load position [m] and horizon [s].
-    profile : HoistProfile
+    profile : HoistProfile or mapping direction -> HoistProfile
+        The rope profile(s), each inside ``box``; a mapping's keys must name each profile's
+        direction (:func:`direction_of`).
     seeds : sequence of int
         Noise seeds; a condition with noise or quantization runs once per seed, the others
         once (seed ``None``).
@@ -130,14 +341,27 @@ def design_comparison(params, box, controllers, condition_options, *, r, t_final
     Returns
     -------
     pandas.DataFrame
-        Columns ``design, condition, seed`` and :data:`ROW_METRICS` plus ``status``,
-        ``sampled_radius`` (the linear sampled loop's spectral radius, NaN when continuous),
+        Columns ``design, direction, condition, seed``, :data:`ROW_METRICS`, ``outcome``,
+        ``cycle_amplitude``, ``current_moving``, ``current_change`` (:func:`run_outcome`),
+        ``inside_basis_box`` (the run stayed in the basis box of eq. (34)), ``status``,
+        ``sampled_radius`` (NaN when continuous), ``loop_check``
+        (:func:`linear_loop_check`), ``certificate`` (:func:`adaptive_certificate`),
         ``fastest_pole`` (of the continuous frozen loop over the profile's lengths [1/s]) and
-        ``n_steps``. ``stable``: the run stayed finite inside the region and, when sampled,
-        the radius is below 1. Metrics of a run that left the region are NaN.
+        ``n_steps``. Metrics of a run that left the region are NaN.
     """
-    if not controllers:
-        raise ValueError("controllers must not be empty")
+    if not isinstance(params, CraneParameters):
+        raise ValueError(f"params must be a CraneParameters, got {params!r}")
+    if not isinstance(box, UncertaintyBox):
+        raise ValueError(f"box must be an UncertaintyBox, got {box!r}")
+    if not isinstance(controllers, Mapping) or not controllers:
+        raise ValueError("controllers must be a non-empty mapping name -> Controller, got "
+                         f"{controllers!r}")
+    for name, ctrl in controllers.items():
+        if not isinstance(ctrl, Controller):
+            raise ValueError(f"controllers[{name!r}] must be a designs.Controller, got "
+                             f"{ctrl!r}")
+    if not isinstance(condition_options, Mapping):
+        raise ValueError(f"condition_options must be a mapping, got {condition_options!r}")
     unknown = [c for c in condition_options if c not in CONDITION_NAMES]
     if unknown:
         raise ValueError(f"condition_options has unknown conditions {unknown}; "
@@ -145,69 +369,137 @@ def design_comparison(params, box, controllers, condition_options, *, r, t_final
     options = {f.name for f in dataclasses.fields(sim.Scenario)} - {
         "K", "r", "friction", "profile", "schedule", "mrac", "noise_seed"}
     for condition, opts in condition_options.items():
+        if not isinstance(opts, Mapping):
+            raise ValueError(f"condition_options[{condition!r}] must be a mapping of Scenario "
+                             f"options, got {opts!r}")
         wrong = sorted(set(opts) - options)
         if wrong:
             raise ValueError(f"condition_options[{condition!r}] has unknown options {wrong}; "
                              f"known: {sorted(options)}")
+    profiles = _check_profiles(profile, box)
+    if isinstance(seeds, (str, bytes)) or not hasattr(seeds, "__iter__"):
+        raise ValueError(f"seeds must be a sequence of seeds (e.g. range({seeds!r})), got "
+                         f"{seeds!r}")
     seeds = [check_count(f"seeds[{i}]", s) for i, s in enumerate(seeds)]
     if not seeds:
         raise ValueError("seeds must hold at least one seed")
     if client is not None and not callable(getattr(client, "submit", None)):
         raise ValueError(f"client must be None or a dask.distributed Client, got {client!r}")
-    cases = [(c, opts, seed) for c, opts in condition_options.items()
+    cases = [(d, prof, c, opts, seed) for d, prof in profiles.items()
+             for c, opts in condition_options.items()
              for seed in (seeds if _noisy(opts) else [None])]
-    args = [(params, box, ctrl, cases, r, t_final, profile) for ctrl in controllers.values()]
+    args = [(params, box, ctrl, cases, r, t_final) for ctrl in controllers.values()]
     with progress_bar(len(args), "designs", progress) as bar:
         parts = run_tasks(_design_rows, args, client=client, name="comparison", progress=bar)
     return pd.DataFrame([row for part in parts for row in part])
 
 
+def _worst_seed(group):
+    """Index of the seed that speaks for the group: the worst outcome, then the largest
+    |final error|."""
+    rank = group["outcome"].map(OUTCOMES.index) if "outcome" in group else 0 * group["iae"]
+    err = group["final_error"].abs().fillna(np.inf) if "final_error" in group else rank
+    return (pd.DataFrame({"rank": rank, "err": err})
+            .sort_values(["rank", "err"], ascending=False, kind="stable").index[0])
+
+
 def summary(frame):
-    """One row per design and condition: the metrics averaged over the seeds (NaN if any
-    seed's run left the region: no average of the runs that stayed), ``stable`` only if every
-    seed's run is, and the seeds' spread of the IAE (``iae_spread``, max - min)."""
-    metrics = [m for m in ROW_METRICS if m != "stable"]
-    grouped = frame.groupby(["design", "condition"], sort=False)
-    out = grouped[metrics].agg(lambda v: v.mean(skipna=False))
-    out["stable"] = grouped["stable"].all()
+    """One row per design, direction and condition: the metrics averaged over the seeds (NaN
+    if any seed's run left the region: no average of the runs that stayed), ``settled``,
+    ``loop_stable`` and ``inside_basis_box`` only if every seed's run is, the outcome and
+    checks of the worst seed (:func:`_worst_seed`), and the seeds' spread of the IAE
+    (``iae_spread``, max - min)."""
+    keys = [k for k in ("design", "direction", "condition") if k in frame]
+    grouped = frame.groupby(keys, sort=False)
+    numeric = [m for m in _NUMERIC if m in frame]
+    out = grouped[numeric].agg(lambda v: v.mean(skipna=False))
+    for flag in ("settled", "loop_stable", "inside_basis_box", "current_moving"):
+        if flag in frame:
+            out[flag] = grouped[flag].all() if flag != "current_moving" else grouped[flag].any()
     out["iae_spread"] = grouped["iae"].agg(lambda v: v.max(skipna=False) - v.min(skipna=False))
     out["n_seeds"] = grouped.size()
-    out["fastest_pole"] = grouped["fastest_pole"].first()
-    out["sampled_radius"] = grouped["sampled_radius"].first()
+    worst = grouped.apply(_worst_seed, include_groups=False)
+    for col in ("outcome", "adaptive_certified", "loop_check", "certificate", "status",
+                "fastest_pole", "sampled_radius"):
+        if col in frame:
+            out[col] = [frame.at[worst[k], col] for k in out.index]
+    if "outcome" in frame:  # the amplitude of the worst seed's cycle, not a mean with NaNs
+        out["cycle_amplitude"] = [frame.at[worst[k], "cycle_amplitude"] for k in out.index]
     return out.reset_index()
 
 
-def recommendation(table, condition="all", baseline="theorem1"):
-    """The chapter's rule: among the designs stable under ``condition``, the lowest friction
-    IAE; with the designs it beats on both IAE and RMS current (Pareto) and its price.
+def qualifies(row, overshoot_limit=OVERSHOOT_LIMIT):
+    """The chapter's criterion on one row of :func:`summary`: the frozen linear loop of the
+    condition is stable, the run settled to within :data:`SETTLING_BAND` of the step (so its
+    final error is inside the band) and it overshoots by at most ``overshoot_limit`` % of
+    the step."""
+    return bool(row["loop_stable"] and row["settled"] and math.isfinite(row["iae"])
+                and row["overshoot"] <= overshoot_limit)
 
-    Returns a dict: ``best`` (design name or None), ``iae``, ``rms_current``,
-    ``peak_current``, ``baseline_iae``, ``dominated`` (designs with a larger IAE and a larger
-    RMS current), ``unstable`` (designs not stable under ``condition``), ``pareto`` (designs
-    no other stable design beats on both).
+
+def recommendation(table, condition="all", baseline="theorem1", overshoot_limit=OVERSHOOT_LIMIT):
+    """The chapter's rule under ``condition``: among the designs that :func:`qualifies` in
+    every direction of ``table``, the lowest worst-direction friction IAE.
+
+    Returns a dict: ``best`` (design name or None), ``iae`` (its worst-direction IAE),
+    ``rms_current``, ``peak_current`` (its largest over the directions), ``baseline_iae``
+    (``baseline``'s worst-direction IAE, None if absent), ``qualified`` (designs that
+    qualify), ``failed`` (design -> the reasons it does not, per direction),
+    ``lower_iae_not_qualified`` (designs with a lower worst-direction IAE than ``best``, or
+    any finite IAE when no design qualifies, that fail the criterion, with the reasons),
+    ``pareto`` (qualified designs no other qualified one beats on both worst IAE and largest
+    RMS current), ``dominated`` (qualified designs ``best`` beats on both), ``directions``.
     """
-    rows = table[table["condition"] == condition].set_index("design")
-    stable = rows[rows["stable"] & np.isfinite(rows["iae"])]
-    unstable = [d for d in rows.index if d not in stable.index]
-    if stable.empty:
-        return {"condition": condition, "best": None, "unstable": unstable, "pareto": [],
-                "dominated": []}
-    best = stable["iae"].idxmin()
-    pareto = [d for d in stable.index if not any(
-        (stable.loc[o, "iae"] <= stable.loc[d, "iae"]) and
-        (stable.loc[o, "rms_current"] <= stable.loc[d, "rms_current"]) and
-        ((stable.loc[o, "iae"] < stable.loc[d, "iae"]) or
-         (stable.loc[o, "rms_current"] < stable.loc[d, "rms_current"]))
-        for o in stable.index if o != d)]
-    dominated = [d for d in stable.index if d != best
-                 and stable.loc[d, "iae"] > stable.loc[best, "iae"]
-                 and stable.loc[d, "rms_current"] > stable.loc[best, "rms_current"]]
-    base = rows.loc[baseline] if baseline in rows.index else None
-    return {"condition": condition, "best": best, "iae": float(stable.loc[best, "iae"]),
-            "rms_current": float(stable.loc[best, "rms_current"]),
-            "peak_current": float(stable.loc[best, "peak_current"]),
-            "baseline_iae": None if base is None else float(base["iae"]),
-            "dominated": dominated, "unstable": unstable, "pareto": pareto}
+    rows = table[table["condition"] == condition]
+    directions = list(dict.fromkeys(rows["direction"])) if "direction" in rows else [None]
+    designs = list(dict.fromkeys(rows["design"]))
+    worst_iae, rms, peak, failed = {}, {}, {}, {}
+    for d in designs:
+        sub = rows[rows["design"] == d]
+        worst_iae[d] = float(sub["iae"].max(skipna=False))
+        rms[d] = float(sub["rms_current"].max(skipna=False))
+        peak[d] = float(sub["peak_current"].max(skipna=False))
+        reasons = {}
+        for _, row in sub.iterrows():
+            why = []
+            if not row["loop_stable"]:
+                why.append("linear loop unstable")
+            if not row["settled"]:
+                why.append(row.get("outcome", "not settled"))
+            elif row["overshoot"] > overshoot_limit:
+                why.append(f"overshoot {row['overshoot']:.3g} %")
+            if why:
+                reasons[row.get("direction")] = why
+        if reasons:
+            failed[d] = reasons
+    qualified = [d for d in designs if d not in failed and math.isfinite(worst_iae[d])]
+    best = best_of({d: worst_iae[d] for d in qualified})
+    base = worst_iae.get(baseline)
+    lower = {d: failed[d] for d in designs if d in failed and math.isfinite(worst_iae[d])
+             and (best is None or worst_iae[d] < worst_iae[best])}
+    pareto = [d for d in qualified if not any(
+        worst_iae[o] <= worst_iae[d] and rms[o] <= rms[d]
+        and (worst_iae[o] < worst_iae[d] or rms[o] < rms[d]) for o in qualified if o != d)]
+    dominated = [] if best is None else [
+        d for d in qualified if d != best and worst_iae[d] > worst_iae[best]
+        and rms[d] > rms[best]]
+    out = {"condition": condition, "directions": directions, "best": best,
+           "baseline_iae": base, "qualified": qualified, "failed": failed,
+           "lower_iae_not_qualified": lower, "pareto": pareto, "dominated": dominated,
+           "overshoot_limit": overshoot_limit}
+    if best is not None:
+        least = min(qualified, key=rms.get)
+        sub = rows[rows["design"] == best]
+        left = ([r["direction"] for _, r in sub.iterrows() if not r["inside_basis_box"]]
+                if "inside_basis_box" in sub and _has_adaptive_loop(sub) else [])
+        out |= {"iae": worst_iae[best], "rms_current": rms[best], "peak_current": peak[best],
+                "least_rms": least, "least_rms_current": rms[least], "left_basis_box": left}
+    return out
+
+
+def _has_adaptive_loop(rows):
+    """Whether the rows are of a design with an adaptive loop (``adaptive_certified`` set)."""
+    return "adaptive_certified" in rows and rows["adaptive_certified"].notna().any()
 
 
 def conditions_frame(condition_options):
@@ -227,27 +519,44 @@ def conditions_frame(condition_options):
     return frame
 
 
+def _cell(row, column, fmt):
+    """One table cell: the value, marked when the run left the region or the linear loop
+    of the condition is unstable."""
+    if row.get("outcome") == "left the region" or not math.isfinite(row[column]):
+        return "left the region" if row.get("outcome") == "left the region" else "–"
+    text = fmt.format(row[column])
+    if not row["loop_stable"]:
+        check = row.get("loop_check") or {}
+        mark = (f"ρ = {check['value']:.2f}" if check.get("measure") == "radius" else
+                "unstable poles")
+        text += f" ({mark})"
+    return text
+
+
 def pivot_frame(table, column, fmt, labels):
-    """``column`` of a :func:`summary` table as design x condition text, ``fmt`` applied;
-    a design not stable under a condition reads "unstable (ρ = ...)" or "unstable (left the
-    region)"."""
-    cell = table.set_index(["design", "condition"])
+    """``column`` of a :func:`summary` table as design x condition text, ``fmt`` applied,
+    one cell "lowering / hauling up" when the table has both directions; a run that left the
+    region reads "left the region", a value whose linear loop is unstable carries
+    "(ρ = ...)" or "(unstable poles)"."""
+    keys = ["design", "direction", "condition"] if "direction" in table else [
+        "design", "condition"]
+    cell = table.set_index(keys)
+    directions = list(dict.fromkeys(table["direction"])) if "direction" in table else [None]
     out = {}
     for n in dict.fromkeys(table["design"]):
         out[labels[n]] = {}
         for c in dict.fromkeys(table["condition"]):
-            row = cell.loc[(n, c)]
-            rho = row["sampled_radius"]
-            out[labels[n]][CONDITION_LABELS[c]] = (
-                fmt.format(row[column]) if row["stable"] else
-                "unstable" + (f" (ρ = {rho:.2f})" if rho >= 1 else " (left the region)"))
+            parts = [_cell(cell.loc[(n, d, c) if d is not None else (n, c)], column, fmt)
+                     for d in directions]
+            out[labels[n]][CONDITION_LABELS[c]] = " / ".join(parts)
     frame = pd.DataFrame(out).T
     frame.index.name = "design"
     return frame
 
 
 #: Book headers of the metrics of a comparison row, and their scale from SI (mm, mrad).
-METRIC_COLUMNS = {"iae": ("IAE [m s]", 1.0), "steady_state_error": ("final error [mm]", 1e3),
+METRIC_COLUMNS = {"iae": ("IAE [m s]", 1.0), "final_error": ("final error [mm]", 1e3),
+                  "overshoot": ("overshoot [%]", 1.0),
                   "settling_time": ("settling [s]", 1.0),
                   "peak_swing": ("peak swing [mrad]", 1e3),
                   "residual_swing": ("residual swing [mrad]", 1e3),
@@ -255,12 +564,33 @@ METRIC_COLUMNS = {"iae": ("IAE [m s]", 1.0), "steady_state_error": ("final error
                   "rms_current": ("RMS current [A]", 1.0)}
 
 
-def metrics_frame(table, condition, labels):
-    """Every metric of :data:`METRIC_COLUMNS` per design under ``condition``, and "stable"."""
-    rows = table[table["condition"] == condition].set_index("design")
-    frame = pd.DataFrame({labels[n]: {header: row[m] * scale for m, (header, scale) in
-                                      METRIC_COLUMNS.items()}
-                          | {"stable": "yes" if row["stable"] else "no"}
-                          for n, row in rows.iterrows()}).T
-    frame.index.name = "design"
+def metrics_frame(table, condition, labels, t_final=None):
+    """Every metric of :data:`METRIC_COLUMNS` per design (and direction) under ``condition``,
+    the run's outcome and whether the linear loop is stable. A settling time that is not
+    finite reads "not settled in ``t_final`` s"."""
+    rows = table[table["condition"] == condition]
+    records = {}
+    for _, row in rows.iterrows():
+        key = (labels[row["design"]], DIRECTION_LABELS[row["direction"]]) \
+            if "direction" in row else labels[row["design"]]
+        rec = {header: row[m] * scale for m, (header, scale) in METRIC_COLUMNS.items()}
+        if not math.isfinite(row["settling_time"]) and row.get("outcome") != "left the region":
+            rec["settling [s]"] = ("not settled" + (f" in {t_final:g} s" if t_final else ""))
+        rec["run"] = row.get("outcome", "")
+        rec["linear loop stable"] = "yes" if row["loop_stable"] else "no"
+        records[key] = rec
+    frame = pd.DataFrame(records).T
+    frame.index.names = ["design", "direction"] if "direction" in rows else ["design"]
     return frame
+
+
+def worse_direction(table, condition):
+    """Per design, the :func:`summary` row under ``condition`` of the direction with the
+    larger friction IAE (a run that left the region counts as the worse): design -> row."""
+    rows = table[table["condition"] == condition]
+    out = {}
+    for d in dict.fromkeys(rows["design"]):
+        sub = rows[rows["design"] == d]
+        key = sub["iae"].fillna(np.inf)
+        out[d] = sub.loc[key.idxmax()]
+    return out

@@ -16,12 +16,13 @@ Seven designs, each a :class:`Controller` (``u = -K(l) x~`` of eq. (11), package
 * ``frozen_lqr``: the Riccati LQR of the frozen plant at 61 lengths, interpolated in ``l``
   (no proof while ``l`` moves);
 * ``theorem1_reweighted``: Theorem 1 with the integral weight of eq. (31) multiplied by ``c``,
-  ``c`` searched so that the peak current under stick-slip friction equals the effort
-  reference design's (:func:`reweighted_theorem1`).
+  ``c`` searched on a grid and by bisection so that the peak current under stick-slip
+  friction equals the effort reference design's (:func:`reweighted_theorem1`).
 
 :func:`build_controllers` builds the requested ones and a :class:`DesignRecord` of how (solver
 results, what was not solved, the MRAC rate scan, the re-weighting search);
-:func:`comparison_profile` is the rope profile of the step experiment of chapters 8 and 9.
+:func:`comparison_profile` is the rope profile of the step experiment of chapters 8 and 9
+(lowering the load), :func:`comparison_profiles` both hoist directions of it.
 """
 
 from __future__ import annotations
@@ -43,8 +44,8 @@ from .chapter5_runs import GAMMA_GRID
 
 __all__ = [
     "DESIGN_NAMES", "LABELS", "TEX_LABELS", "N_FROZEN_LENGTHS", "INTEGRAL_WEIGHT_INDEX",
-    "EFFORT_TOLERANCE", "MAX_REWEIGHT_SOLVES", "Controller", "DesignRecord",
-    "comparison_profile", "build_controllers", "reweighted_theorem1", "reweighted_q",
+    "EFFORT_TOLERANCE", "MAX_REWEIGHT_SOLVES", "REWEIGHT_GRID", "EFFORT_MEASURE", "Controller", "DesignRecord",
+    "comparison_profile", "comparison_profiles", "build_controllers", "reweighted_theorem1", "reweighted_q",
     "with_pointwise_mrac", "PLAIN_LABELS", "label_list",
 ]
 
@@ -80,10 +81,14 @@ N_FROZEN_LENGTHS = 61
 INTEGRAL_WEIGHT_INDEX = N_AUG - 1
 #: Relative tolerance on the peak current of the re-weighted design against its reference.
 EFFORT_TOLERANCE = 0.02
-#: Theorem 1 solves allowed to the re-weighting search.
+#: Theorem 1 solves allowed to the bisection of the re-weighting search (after its grid).
 MAX_REWEIGHT_SOLVES = 8
-#: First step of the re-weighting search on ``log10 c`` (a decade).
-_REWEIGHT_STEP = 1.0
+#: Factors ``c`` of the integral weight solved first (half decades from 0.1 to 1000).
+REWEIGHT_GRID = tuple(float(c) for c in 10.0 ** np.arange(-1.0, 3.001, 0.5))
+#: The effort the re-weighted design matches (its RMS current is reported beside it).
+EFFORT_MEASURE = "peak_current"
+_RUN_KEYS = ("peak_current", "rms_current", "iae", "overshoot", "final_error",
+             "settling_time")
 #: How a frozen LQR design is obtained (table "obtained by").
 _RICCATI = "Riccati at each $l$"
 
@@ -186,6 +191,19 @@ def comparison_profile(box):
     return profile.check_in_box(box)
 
 
+def comparison_profiles(box):
+    """Both hoist directions of the step experiment: ``"lowering"``
+    (:func:`comparison_profile`) and ``"hauling_up"``, the same change reversed with the same
+    timing (``l`` from the end length back to ``l_min``); a constant rope has one entry,
+    ``"constant"``."""
+    lowering = comparison_profile(box)
+    if lowering.l_start == lowering.l_end:
+        return {"constant": lowering}
+    hauling = sim.HoistProfile(lowering.l_end, lowering.l_start, lowering.t_start,
+                               lowering.duration).check_in_box(box)
+    return {"lowering": lowering, "hauling_up": hauling}
+
+
 def with_pointwise_mrac(params, controller, gamma_s, sigma):
     """The controller with the paper's MRAC (eqs. 12-14) on a pointwise ``P(l)`` of eq. (15).
 
@@ -238,94 +256,127 @@ def _mrac_scan(params, box, th1, mrac_printed, sigma, r, t_final, profile, gamma
                              {k: float(v[i_best]) for k, v in met.items()})}
 
 
-def _friction_run(params, controller, r, t_final, profile, box):
-    """Peak current, IAE and status of one run with stick-slip friction (LQ only)."""
-    runs = _batch(params, [controller.scenario(r, "stick-slip", profile)], t_final, box)
+def _friction_runs(params, controllers, r, t_final, profile, box):
+    """Peak and RMS current, IAE, overshoot, final error, settling and status of each
+    controller's run with stick-slip friction (LQ only), in one batch."""
+    runs = _batch(params, [c.scenario(r, "stick-slip", profile) for c in controllers],
+                  t_final, box)
     met = runs.metrics()
-    return {"peak_current": float(met["peak_u"][0]), "iae": float(met["iae"][0]),
-            "status": runs.status_names[0]}
+    rms = sim.rms_current(runs.channel("u"))
+    return [{"peak_current": float(met["peak_u"][i]), "rms_current": float(rms[i]),
+             "iae": float(met["iae"][i]), "overshoot": float(met["overshoot"][i]),
+             "final_error": float(met["steady_state_error"][i]),
+             "settling_time": float(met["settling_time"][i]),
+             "status": runs.status_names[i]} for i in range(len(controllers))]
+
+
+def _friction_run(params, controller, r, t_final, profile, box):
+    """:func:`_friction_runs` of one controller."""
+    return _friction_runs(params, [controller], r, t_final, profile, box)[0]
 
 
 def reweighted_theorem1(params, box, Q_diag, R, target_peak, r, t_final, profile, *,
                         theorem1_result=None, tolerance=EFFORT_TOLERANCE,
-                        max_solves=MAX_REWEIGHT_SOLVES):
+                        max_solves=MAX_REWEIGHT_SOLVES, grid=REWEIGHT_GRID):
     """Theorem 1 (eqs. 4-8) with the integral weight of eq. (31) times ``c``, at a given peak current.
 
-    What is matched: the peak motor current ``max |I_j|`` of the step run with stick-slip
-    friction (eqs. 24, 36; LQ only, the nonlinear plant, ``r``, ``profile``, ``t_final``,
-    the default error-controlled integration) equals ``target_peak`` within ``tolerance``
-    (relative). ``Q_diag[INTEGRAL_WEIGHT_INDEX]`` (the weight of ``z``) is multiplied by
-    ``c``; the other weights and ``R`` are kept. ``c = 1`` is Theorem 1 itself
-    (``theorem1_result`` if given, not counted as a solve). The search steps ``log10 c`` by a
-    decade toward the target until the target is bracketed, then bisects ``log10 c``, at most
-    ``max_solves`` Theorem 1 solves, each certified by
+    What is matched (:data:`EFFORT_MEASURE`): the peak motor current ``max |I_j|`` of the
+    step run with stick-slip friction (eqs. 24, 36; LQ only, the nonlinear plant, ``r``,
+    ``profile``, ``t_final``, the default error-controlled integration) equals
+    ``target_peak`` within ``tolerance`` (relative); the RMS current of every run is
+    recorded beside it. ``Q_diag[INTEGRAL_WEIGHT_INDEX]`` (the weight of ``z``) is
+    multiplied by ``c``; the other weights and ``R`` are kept. ``c = 1`` is Theorem 1 itself
+    (``theorem1_result`` if given, not counted as a solve).
+
+    The search solves Theorem 1 at every ``c`` of ``grid`` (so the reader sees how peak and
+    RMS current, IAE, overshoot and final error move with ``c``), then bisects ``log10 c``
+    in the grid interval nearest ``c = 1`` where the peak current crosses the target, at most
+    ``max_solves`` further solves, each certified by
     :func:`jibcrane_core.mathematics.theorem1.robust_lq_gain`. A solve that fails, or a run
-    that is not ``"ok"``, is recorded and taken as the side too far from ``c = 1``.
+    that is not ``"ok"``, is recorded and bounds no interval.
 
     Returns
     -------
     result : RobustLQResult or None
-        The design whose peak current matches (``None`` if none did within the solves).
+        The design whose peak current matches (``None`` if none did).
     record : dict
-        ``target_peak_current``, ``tolerance``, ``tries`` (each ``c`` in order with its
-        ``status``, ``peak_current``, ``iae``, ``cost_bound``), ``c`` (chosen, or ``None``),
-        ``matched``, ``n_solves``.
+        ``target_peak_current``, ``tolerance``, ``effort_measure``, ``tries`` (each ``c`` in
+        order with its ``status``, ``peak_current``, ``rms_current``, ``iae``,
+        ``overshoot``, ``final_error``, ``settling_time``, ``cost_bound``, ``counted``,
+        ``stage`` "grid" or "bisection"), ``c`` (chosen, or ``None``), ``matched``,
+        ``n_solves``, ``n_grid``, ``n_bisection``.
     """
     q, R = lq.validate_weights(Q_diag, R)
     target = check_positive("target_peak", target_peak)
     tolerance = check_positive("tolerance", tolerance)
-    max_solves = check_count("max_solves", max_solves, 1)
+    max_solves = check_count("max_solves", max_solves, 0)
+    grid = np.asarray(grid, dtype=float)
+    if grid.ndim != 1 or grid.size == 0 or not np.all(np.isfinite(grid) & (grid > 0)):
+        raise ValueError(f"grid must be a non-empty list of factors c > 0, got {grid!r}")
     if q[INTEGRAL_WEIGHT_INDEX] == 0:
         raise ValueError("Q_diag must weight the integral state z (entry "
                          f"{INTEGRAL_WEIGHT_INDEX}) to re-weight it, got 0")
     tries, results = [], {}
 
-    def attempt(log_c, counted=True):
-        c = 10.0 ** log_c
-        qc = reweighted_q(q, c)
-        row = {"c": float(c), "log10_c": float(log_c), "Q_diag": qc.tolist()}
-        try:
-            th = (theorem1_result if not counted and theorem1_result is not None
-                  else theorem1.robust_lq_gain(params, box, qc, R))
-        except LMICertificationError as exc:  # recorded, never hidden
-            row.update(status=f"not solved ({exc.status}; not a proof of infeasibility)",
-                       peak_current=float("nan"), iae=float("nan"), cost_bound=float("nan"))
-            tries.append(row | {"counted": counted})
-            return None
-        run = _friction_run(params, _constant("theorem1", th.K, ""), r, t_final, profile, box)
-        row.update(status=f"solved ({th.info.status}); run {run['status']}",
-                   peak_current=run["peak_current"], iae=run["iae"],
-                   cost_bound=float(th.cost_bound), K=th.K.tolist())
-        tries.append(row | {"counted": counted})
-        if run["status"] != "ok":
-            return None
-        results[log_c] = th
-        return run["peak_current"] / target - 1.0
+    def evaluate(log_cs, stage):
+        """Solve at each log10 c, run the solved designs in one batch; the errors."""
+        solved = []
+        for log_c in log_cs:
+            c = 10.0 ** log_c
+            counted = not (log_c == 0.0 and theorem1_result is not None)
+            row = {"c": float(c), "log10_c": float(log_c), "Q_diag": reweighted_q(q, c).tolist(),
+                   "counted": counted, "stage": stage}
+            try:
+                th = theorem1_result if not counted else theorem1.robust_lq_gain(
+                    params, box, reweighted_q(q, c), R)
+            except LMICertificationError as exc:  # recorded, never hidden
+                row.update(status=f"not solved ({exc.status}; not a proof of infeasibility)",
+                           cost_bound=float("nan"),
+                           **dict.fromkeys(_RUN_KEYS, float("nan")))
+                tries.append(row)
+                continue
+            row.update(cost_bound=float(th.cost_bound), K=th.K.tolist())
+            tries.append(row)
+            solved.append((log_c, th, row))
+        runs = _friction_runs(params, [_constant("theorem1", th.K, "") for _, th, _ in solved],
+                              r, t_final, profile, box) if solved else []
+        errors = {}
+        for (log_c, th, row), run in zip(solved, runs):
+            row.update(status=f"solved ({th.info.status}); run {run['status']}",
+                       **{k: run[k] for k in _RUN_KEYS})
+            if run["status"] == "ok":
+                results[log_c] = th
+                errors[log_c] = run["peak_current"] / target - 1.0
+        return errors
 
     def done(log_c):
-        return {"target_peak_current": target, "tolerance": tolerance, "tries": tries,
+        return {"target_peak_current": target, "tolerance": tolerance,
+                "effort_measure": EFFORT_MEASURE, "tries": tries,
                 "c": None if log_c is None else float(10.0 ** log_c),
                 "matched": log_c is not None, "n_solves": sum(t["counted"] for t in tries),
+                "n_grid": sum(t["stage"] == "grid" and t["counted"] for t in tries),
+                "n_bisection": sum(t["stage"] == "bisection" for t in tries),
                 "integral_weight_index": INTEGRAL_WEIGHT_INDEX}
 
-    err0 = attempt(0.0, counted=False)
-    if err0 is None:
-        raise ValueError("Theorem 1 (c = 1) has no valid friction run to start the search from")
-    if abs(err0) <= tolerance:
-        return results[0.0], done(0.0)
-    direction = 1.0 if err0 < 0 else -1.0  # more integral weight for more current
-    near, far = 0.0, None  # log10 c on the side of c = 1 and beyond the target
-    n = 0
-    while n < max_solves:
-        log_c = near + direction * _REWEIGHT_STEP if far is None else 0.5 * (near + far)
-        n += 1
-        err = attempt(log_c)
-        if err is not None and abs(err) <= tolerance:
-            return results[log_c], done(log_c)
-        if err is not None and err * err0 > 0:  # still on the side of c = 1
-            near = log_c
-        else:  # beyond the target, or no valid design there
-            far = log_c
+    log_grid = sorted(set(np.round(np.log10(grid), 12).tolist()) | {0.0})
+    errors = evaluate(log_grid, "grid")
+    good = sorted(errors)
+    matched = [lc for lc in good if abs(errors[lc]) <= tolerance]
+    if matched:
+        return results[min(matched, key=abs)], done(min(matched, key=abs))
+    brackets = [(a, b) for a, b in zip(good, good[1:]) if errors[a] * errors[b] < 0]
+    if not brackets:
+        return None, done(None)
+    lo, hi = min(brackets, key=lambda ab: min(abs(ab[0]), abs(ab[1])))
+    for _ in range(max_solves):
+        mid = 0.5 * (lo + hi)
+        err = evaluate([mid], "bisection").get(mid)
+        if err is None:
+            break
+        if abs(err) <= tolerance:
+            return results[mid], done(mid)
+        lo, hi = (mid, hi) if err * errors[lo] > 0 else (lo, mid)
+        errors[mid] = err
     return None, done(None)
 
 
@@ -485,11 +536,14 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
                                                         r, t_final, profile,
                                                         theorem1_result=th1)
                 reweighting = reweighting | {"effort_reference": effort_reference,
-                                             "reference_iae": ref["iae"]}
+                                             "reference_iae": ref["iae"],
+                                             "reference_rms_current": ref["rms_current"],
+                                             "reference_peak_current": ref["peak_current"]}
                 if th_c is None:
                     left_out["theorem1_reweighted"] = (
                         f"no integral weight within {100 * EFFORT_TOLERANCE:g} % of "
-                        f"{effort_reference}'s peak current in {MAX_REWEIGHT_SOLVES} solves")
+                        f"{effort_reference}'s peak current in {reweighting['n_solves']} "
+                        "solves")
                 else:
                     reweighting["result"] = th_c
                     built["theorem1_reweighted"] = _constant(

@@ -1,0 +1,399 @@
+"""Chapter 9's generated sentences, each with an explicit case for every outcome it can meet.
+
+Built on :mod:`jibcrane_core.book.wording` (numbers, changes, counts, lists); the rows they
+read are those of :func:`jibcrane_core.book.comparison.summary`, the records those of
+:func:`jibcrane_core.book.designs.reweighted_theorem1` and
+:func:`jibcrane_core.book.comparison.recommendation`.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .comparison import CONDITION_LABELS, DIRECTION_LABELS, SETTLING_BAND
+from .wording import change, count_phrase, factor, join, number, percent, quantity
+
+__all__ = ["linear_loop_phrase", "adaptive_phrase", "outcome_phrase", "stability_entries",
+           "equal_effort_text", "saturation_text", "unsettled_text", "recommendation_bullet",
+           "recommendation_text", "rule_text", "mrac_change_text", "reproduction_text", "noise_text",
+           "equal_effort_verdict", "with_stability", "ledger_text", "RULE_TEXT"]
+
+#: The recommendation rule in words (:func:`jibcrane_core.book.comparison.qualifies`).
+RULE_TEXT = ("a design qualifies under a condition if, in both hoist directions, the frozen "
+             "linear loop of that condition is stable, the run settles to within "
+             f"{100 * SETTLING_BAND:g} % of the step (so its final error is inside that band) "
+             "and it overshoots by at most {limit} % of the step; among the designs that "
+             "qualify, the lowest friction IAE of the worse direction wins")
+
+
+def _mm(x):
+    return quantity(1e3 * x, "mm")
+
+
+def _radius(rho):
+    """The spectral radius with enough digits not to print 1 for a value on either side."""
+    for digits in range(3, 9):
+        text = number(rho, digits)
+        if text != "1" or rho == 1.0:
+            return text
+    return text
+
+
+def _names(labels, designs):
+    """Design labels joined by "; " (a label may hold a comma), "none" for no design."""
+    designs = list(designs)
+    return "; ".join(labels[d] for d in designs) if designs else "none"
+
+
+def rule_text(overshoot_limit):
+    """The recommendation rule in words (:func:`jibcrane_core.book.comparison.qualifies`)."""
+    return RULE_TEXT.format(limit=number(overshoot_limit))
+
+
+def linear_loop_phrase(check):
+    """What the frozen linear loop check of a condition looked at, and its verdict."""
+    loop = " with the current loop" if check["current_loop"] else ""
+    where = f"at {check['n_lengths']} frozen lengths"
+    if check["kind"] == "sampled":
+        what = (f"sampled linear loop (T_s = {quantity(1e3 * check['sample_time'], 'ms')})"
+                f"{loop}, spectral radius {where}")
+        value = _radius(check["value"])
+        verdict = (f"stable (ρ = {value} < 1)" if check["stable"] else
+                   f"unstable (ρ = {value} ≥ 1)")
+    else:
+        what = f"continuous frozen linear loop{loop}, slowest pole {where}"
+        value = quantity(check["value"], "1/s")
+        verdict = (f"stable (real part {value})" if check["stable"] else
+                   f"unstable (real part {value})")
+    return what, verdict
+
+
+def adaptive_phrase(certificate, inside_basis_box):
+    """What was checked of the adaptive loop (Theorem 2 at the rate used) and its verdict."""
+    if certificate is None:
+        return "adaptive loop", "none (no MRAC)"
+    what = (f"adaptive loop, Theorem 2 at γ_s = {number(certificate['gamma_s'])}, "
+            f"σ = {number(certificate['sigma'])}")
+    if not certificate["certified"]:
+        return what, f"not certified ({certificate['status']})"
+    where = ("the run stays inside the basis box of eq. (34)" if inside_basis_box else
+             "but the run leaves the basis box of eq. (34), where the certificate says nothing")
+    return what, f"certified for the continuous law (margin {number(certificate['margin'])}); {where}"
+
+
+def outcome_phrase(row, t_final):
+    """The run's outcome in words: settled, not settled (final error, current moving or at
+    rest), a limit cycle (amplitude) or left the region."""
+    outcome = row["outcome"]
+    if outcome == "left the region":
+        return f"left the admissible region ({row.get('status', 'not ok')})"
+    if outcome == "settled":
+        return (f"settled to within {100 * SETTLING_BAND:g} % of the step in "
+                f"{quantity(row['settling_time'], 's')}")
+    text = f"not settled in {number(t_final)} s: final error {_mm(row['final_error'])}"
+    if outcome == "limit cycle":
+        return text + f", in a limit cycle of amplitude {_mm(row['cycle_amplitude'])}"
+    if row.get("current_moving"):
+        return text + (", the current still moving (its mean changes by "
+                       f"{quantity(1e3 * row['current_change'], 'mA')} over the last "
+                       f"{number(row['tail_s'] / 2)} s)")
+    return text + ", the current at rest"
+
+
+def stability_entries(row, t_final):
+    """A row's ``stability`` dict: what was checked -> result, for the frozen linear loop,
+    the adaptive loop and the run."""
+    lin_what, lin = linear_loop_phrase(row["loop_check"])
+    ad_what, ad = adaptive_phrase(row["certificate"], row.get("inside_basis_box", True))
+    return {lin_what: lin, ad_what: ad, "run": outcome_phrase(row, t_final)}
+
+
+def equal_effort_text(rw, reference_label, built):
+    """The equal-effort baseline's search in words (grid, bisection, what it matched).
+
+    Cases: not attempted (``rw`` None); matched at ``c = 1``; matched at another ``c``;
+    no ``c`` matched (left out). The RMS current is reported beside the matched peak.
+    """
+    if rw is None:
+        return "The equal-effort baseline was not built."
+    tries = [t for t in rw["tries"] if math.isfinite(t["peak_current"])]
+    grid = [t for t in tries if t["stage"] == "grid"]
+    on_grid = [t for t in rw["tries"] if t["stage"] == "grid"]
+    reused = len(on_grid) - rw["n_grid"]
+    search = (f"Theorem 1 was solved on a grid of {len(on_grid)} factors $c$ from "
+              f"{number(min(t['c'] for t in on_grid))} to "
+              f"{number(max(t['c'] for t in on_grid))}"
+              + (" ($c$ = 1 is Theorem 1 itself, already solved)" if reused else "")
+              + (f", then {rw['n_bisection']} bisection solves" if rw["n_bisection"] else "")
+              + f": {rw['n_solves']} solves in all.")
+    settled = [t for t in grid if math.isfinite(t["settling_time"])]
+    rms_max = max(grid, key=lambda t: t["rms_current"]) if grid else None
+    settle_text = ("No factor on the grid lets the run settle to within "
+                   f"{100 * SETTLING_BAND:g} % of the step: the smallest final error is "
+                   f"{_mm(min((abs(t['final_error']) for t in grid), default=math.nan))}."
+                   if grid and not settled else
+                   f"{count_phrase(len(settled), len(grid), 'factors on the grid')} let the "
+                   f"run settle to within {100 * SETTLING_BAND:g} % of the step.")
+    ref_rms = rw.get("reference_rms_current", math.nan)
+    rms_text = ("" if rms_max is None else
+                f" Its RMS current cannot be matched: over the grid it is at most "
+                f"{quantity(rms_max['rms_current'], 'A')} (at $c$ = {number(rms_max['c'])}), "
+                f"below the reference's {quantity(ref_rms, 'A')}."
+                if rms_max["rms_current"] < ref_rms else
+                f" Over the grid its RMS current reaches {quantity(rms_max['rms_current'], 'A')}"
+                f" (reference {quantity(ref_rms, 'A')}).")
+    target = quantity(rw["target_peak_current"], "A")
+    if not built:
+        peaks = [t["peak_current"] for t in tries]
+        return (f"**Equal effort.** {search} No factor matches the {reference_label} design's "
+                f"peak current of {target} within {number(100 * rw['tolerance'])} %: the peak "
+                f"current stays between {quantity(min(peaks), 'A')} and "
+                f"{quantity(max(peaks), 'A')}. The baseline is left out of the comparison."
+                + rms_text + " " + settle_text)
+    chosen = min(rw["tries"], key=lambda t: abs(t["c"] - rw["c"]))
+    which = ("Theorem 1 itself ($c$ = 1) already matches" if rw["c"] == 1.0 else
+             f"$c$ = {number(rw['c'])} matches")
+    return (f"**Equal effort** is matched on the peak motor current. {search} {which} the "
+            f"{reference_label} design's peak current of {target} within "
+            f"{number(100 * rw['tolerance'])} %: {quantity(chosen['peak_current'], 'A')}, at an "
+            f"RMS current of {quantity(chosen['rms_current'], 'A')} against the reference's "
+            f"{quantity(ref_rms, 'A')}." + rms_text + " " + settle_text)
+
+
+def saturation_text(peaks, i_max, labels):
+    """Who reaches the current limit under saturation: every design, none, or some.
+
+    ``peaks``: design -> peak current [A] under the limit (NaN: the run left the region).
+    """
+    finite = {d: p for d, p in peaks.items() if math.isfinite(p)}
+    if not finite:
+        return "Under the current limit no design's run stays in the admissible region."
+    at = [d for d, p in finite.items() if p >= i_max * (1 - 1e-6)]
+    below = {d: p for d, p in finite.items() if d not in at}
+    limit = quantity(i_max, "A")
+    if not below:
+        return (f"Under the current limit every design reaches the same largest current, "
+                f"{limit}: there the IAE cannot be bought with current.")
+    lo, hi = min(below.values()), max(below.values())
+    spread = (f"at {quantity(lo, 'A')}" if number(lo) == number(hi) else
+              f"between {quantity(lo, 'A')} and {quantity(hi, 'A')}")
+    if not at:
+        return (f"No design reaches the current limit of {limit}: each peaks {spread}, so "
+                "the limit does not bind.")
+    return (f"{count_phrase(len(at), len(finite), 'designs')} reach the current limit of "
+            f"{limit} ({_names(labels, at)}); "
+            + (f"the other peaks {spread}." if len(below) == 1 else f"the others peak {spread}."))
+
+
+def unsettled_text(rows, condition_label, t_final, labels):
+    """The designs whose runs do not settle under a condition, with what they do instead.
+
+    ``rows``: ``(design, direction) -> row`` of :func:`~jibcrane_core.book.comparison.summary`.
+    """
+    out = [(d, direction, row) for (d, direction), row in rows.items()
+           if row["outcome"] != "settled"]
+    if not out:
+        return (f"{condition_label.capitalize()}, every design's run settles to within "
+                f"{100 * SETTLING_BAND:g} % of the step in both directions.")
+    parts = [f"{labels[d]} ({DIRECTION_LABELS[direction]}) {outcome_phrase(row, t_final)}"
+             for d, direction, row in out]
+    return f"{condition_label.capitalize()}: " + "; ".join(parts) + "."
+
+
+def _failed_words(reasons):
+    return "; ".join(f"{DIRECTION_LABELS.get(d, d)}: {', '.join(r)}"
+                     for d, r in reasons.items())
+
+
+def recommendation_bullet(rc, labels):
+    """One condition's verdict under the chapter's rule (a Markdown bullet)."""
+    cond = CONDITION_LABELS[rc["condition"]]
+    if rc["best"] is None:
+        lower = rc["lower_iae_not_qualified"]
+        return (f"* **{cond}**: no design qualifies"
+                + (" (" + "; ".join(f"{labels[d]}: {_failed_words(r)}"
+                                    for d, r in lower.items()) + ")" if lower else "") + ".")
+    text = (f"* **{cond}**: {labels[rc['best']]}, friction IAE {quantity(rc['iae'], 'm s')} "
+            f"(worse direction) at {quantity(rc['rms_current'], 'A')} RMS and "
+            f"{quantity(rc['peak_current'], 'A')} peak current.")
+    others = [d for d in rc["pareto"] if d != rc["best"]]
+    text += (f" Qualifying designs no other beats on both IAE and RMS current: "
+             f"{_names(labels, [rc['best'], *others])}." if others else
+             " No other qualifying design uses less RMS current.")
+    least = rc.get("least_rms")
+    if least and least != rc["best"] and rc["rms_current"] > 2 * rc["least_rms_current"]:
+        text += (f" That is {factor(rc['rms_current'] / rc['least_rms_current'])} the RMS "
+                 f"current of {labels[least]}, the qualifying design with the least.")
+    if rc["lower_iae_not_qualified"]:
+        text += (" Lower IAE but not qualified: " + "; ".join(
+            f"{labels[d]} ({_failed_words(r)})"
+            for d, r in rc["lower_iae_not_qualified"].items()) + ".")
+    return text
+
+
+def recommendation_text(rec, rec_ideal, labels, baseline="theorem1"):
+    """The chapter's recommendation: the best qualifying design with everything together,
+    against ``baseline``, and whether it carries over from the ideal world.
+
+    Cases: no design qualifies (with the designs of lower IAE that fail and why); the best
+    beside the baseline (:func:`~jibcrane_core.book.wording.change`, which handles equal and
+    infinite values); the ideal world's best the same, another, or none; designs that win on
+    IAE by overshooting.
+    """
+    words = ["**Recommendation.**", "By the rule above,"]
+    if rec["best"] is None:
+        words.append("with everything together no design qualifies, so none is recommended "
+                     "for this sensor and actuator.")
+    else:
+        base = rec["baseline_iae"]
+        cmp = ("" if base is None else
+               "; against " + labels[baseline] + " alone the "
+               + change("friction IAE", base, rec["iae"], "m s"))
+        words.append(f"with the sensor and actuator of this chapter {labels[rec['best']]} is "
+                     f"recommended: friction IAE {quantity(rec['iae'], 'm s')} in the worse "
+                     f"direction{cmp}.")
+        outside = rec.get("left_basis_box") or []
+        if outside:
+            words.append("Its adaptive loop is certified by Theorem 2 only on the basis box "
+                         "of eq. (34), which its run leaves ("
+                         + join(DIRECTION_LABELS.get(d, d) for d in outside)
+                         + "): there the certificate says nothing.")
+    best_ideal = rec_ideal["best"]
+    if best_ideal is None:
+        words.append("In the ideal world no design qualifies either.")
+    elif best_ideal == rec["best"]:
+        words.append(f"It is also the best in the ideal world ({quantity(rec_ideal['iae'], 'm s')}).")
+    else:
+        words.append(f"In the ideal world the best is {labels[best_ideal]} "
+                     f"({quantity(rec_ideal['iae'], 'm s')})"
+                     + ("; it does not carry over." if rec["best"] is not None else "."))
+    over = {}
+    for r in (rec_ideal, rec):
+        for d, reasons in r["lower_iae_not_qualified"].items():
+            if any(w.startswith("overshoot") for ws in reasons.values() for w in ws):
+                over.setdefault(d, []).append(CONDITION_LABELS[r["condition"]])
+    if over:
+        words.append("Winning on IAE by overshooting: " + "; ".join(
+            f"{labels[d]} ({join(c)})" for d, c in over.items())
+            + f" has a lower IAE but overshoots by more than {number(rec['overshoot_limit'])} %.")
+    return " ".join(words)
+
+
+def mrac_change_text(iae_lq, iae_mrac, rate_words):
+    """How the paper's MRAC changes the IAE of Theorem 1, per condition.
+
+    ``iae_lq``, ``iae_mrac``: a condition's phrase ("in the ideal world") -> IAE [m s].
+    Cases per condition: unchanged as printed, a relative change, or no comparison (a run
+    that left the region).
+    """
+    parts = []
+    for cond, before in iae_lq.items():
+        pct = percent(before, iae_mrac[cond])
+        if pct is None:
+            parts.append(f"cannot be compared {cond} ({quantity(before, 'm s')} against "
+                         f"{quantity(iae_mrac[cond], 'm s')})")
+        elif pct == "0 %":
+            parts.append(f"changes by less than 0.05 % {cond}")
+        else:
+            parts.append(f"changes by {pct} {cond}")
+    return f"With the paper's MRAC {rate_words} the friction IAE of Theorem 1 " + \
+        join(parts) + "."
+
+
+def reproduction_text(worst):
+    """The agreement of the ideal rows with the chapters they reproduce.
+
+    ``worst``: chapter number -> largest relative IAE difference (NaN: not compared).
+    """
+    said = [f"{number(v, 2)} from chapter {ch}" for ch, v in worst.items() if math.isfinite(v)]
+    if not said:
+        return ("Without those chapters' results with these parameters there is nothing to "
+                "compare with: run chapters 5 and 8 with the same parameters first.")
+    return "The largest relative difference is " + join(said) + "."
+
+
+def noise_text(rms_noise, rms_sampled, peak_noise, labels, q_gamma, sample_time):
+    """What noise and quantization do to the RMS current over the noiseless sampled run.
+
+    ``rms_noise``, ``rms_sampled``, ``peak_noise``: design -> value [A] in the worse
+    direction (NaN: the run left the region). Cases: no design runs in both conditions; every
+    factor the same as printed; a range with the design that amplifies most.
+    """
+    factors = {d: rms_noise[d] / rms_sampled[d] for d in rms_noise
+               if math.isfinite(rms_noise[d]) and math.isfinite(rms_sampled.get(d, math.nan))
+               and rms_sampled[d] > 0}
+    if not factors:
+        return ("No design's runs stay in the admissible region both with and without the "
+                "sensor noise, so what the noise costs in current is not measured here.")
+    step = (f" The backward difference turns one quantization step of the rope angle into a "
+            f"step of {quantity(q_gamma / sample_time, 'rad/s')} in the estimated "
+            "$\\dot\\gamma$, which each gain multiplies." if q_gamma > 0 else "")
+    lo, hi = min(factors.values()), max(factors.values())
+    if number(lo) == number(hi):
+        return (f"Noise and quantization change the RMS current of every design by the same "
+                f"factor, ×{number(lo)}, over the noiseless sampled run." + step)
+    worst = max(factors, key=factors.get)
+    return (f"Noise and quantization change the RMS current by a factor between ×{number(lo)} "
+            f"and ×{number(hi)} over the noiseless sampled run; the most for "
+            f"{labels[worst]}, whose peak current reaches "
+            f"{quantity(peak_noise[worst], 'A')}." + step)
+
+
+def equal_effort_verdict(rw_row, ref_row, rw_label, ref_label):
+    """The re-weighted Theorem 1 against its effort reference in the ideal world.
+
+    Rows of :func:`~jibcrane_core.book.comparison.summary` (the worse direction) or None
+    (not built). Cases: not built; the reference has the lower IAE; the re-weighted design
+    has the lower or an equal IAE, settled or not (then it wins on IAE without reaching the
+    target), or it overshoots beyond the rule's limit.
+    """
+    if rw_row is None or ref_row is None:
+        return ""
+    a, b = rw_row["iae"], ref_row["iae"]
+    head = (f"At equal peak current {rw_label} reaches a friction IAE of "
+            f"{quantity(a, 'm s')} in the ideal world against {quantity(b, 'm s')} for "
+            f"{ref_label}")
+    if not (math.isfinite(a) and math.isfinite(b)):
+        return head + "; one of the two runs left the admissible region, so there is no comparison."
+    tail = (f" (it overshoots by {number(rw_row['overshoot'])} % and ends "
+            f"{_mm(abs(rw_row['final_error']))} from the target)")
+    if number(a) == number(b):
+        return head + ": the same as printed" + tail + "."
+    if b < a:
+        return head + tail + ", so scheduling does more than spend current."
+    if not rw_row["settled"]:
+        return (head + tail + ": a lower IAE, but it does not settle, so it is not the better "
+                "design by this chapter's rule.")
+    return head + tail + ": re-weighting alone does as well as scheduling at that effort."
+
+
+def with_stability(table, t_final):
+    """``table`` (:func:`~jibcrane_core.book.comparison.summary`) with its ``stability``
+    column: :func:`stability_entries` of each row."""
+    out = table.copy()
+    out["stability"] = [stability_entries(row, t_final) for _, row in table.iterrows()]
+    return out
+
+
+def ledger_text(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels):
+    """The intro's plain-text line on chapter 9 (``labels`` without math markup).
+
+    Cases: a recommended design or none with everything together; the ideal world's best
+    or none; the designs that do not qualify, or none.
+    """
+    t1 = quantity(theorem1_iae, "m s")
+    mrac = quantity(mrac_printed_iae, "m s")
+    if rec["best"] is None:
+        head = (f"with everything together no design qualifies (Theorem 1 alone {t1}, with "
+                f"the paper's MRAC at the printed rate {mrac})")
+    else:
+        head = (f"with everything together the rule recommends {labels[rec['best']]}, friction "
+                f"IAE {quantity(rec['iae'], 'm s')} in the worse hoist direction (Theorem 1 "
+                f"alone {t1}, with the paper's MRAC at the printed rate {mrac})")
+    ideal = ("in the ideal world no design qualifies" if rec_ideal["best"] is None else
+             f"in the ideal world the best is {labels[rec_ideal['best']]} "
+             f"({quantity(rec_ideal['iae'], 'm s')})")
+    failed = list(rec["failed"])
+    out = ("every design qualifies with everything together" if not failed else
+           "not qualifying with everything together: " + "; ".join(labels[d] for d in failed))
+    return f"{head}; {ideal}; {out}"

@@ -1,0 +1,368 @@
+"""Chapter 9's sentences (jibcrane_core.book.comparison_text), one test per function and case:
+the numbers each sentence quotes are worked out here from the inputs, and no sentence
+compares values that print alike, calls a negative margin certified, quotes "inf" or "nan",
+or names a design that does not meet the criterion it states."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from jibcrane_core.book import comparison, comparison_text as say
+
+LABELS = {"theorem1": "Theorem 1", "A": "design A", "B": "design B, slow", "C": "design C",
+          "theorem1_reweighted": "re-weighted", "scheduled_common": "common X"}
+NAN = float("nan")
+
+
+def _clean(text):
+    assert "nan" not in text.lower().replace("nanometre", "") and "inf" not in text.split()
+    return text
+
+
+# ------------------------------------------------------------------ checks in words
+
+@pytest.mark.parametrize("check, what, verdict", [
+    ({"kind": "sampled", "sample_time": 1e-3, "current_loop": True, "n_lengths": 7,
+      "measure": "radius", "value": 0.99962, "stable": True},
+     "sampled linear loop (T_s = 1 ms) with the current loop, spectral radius at 7 frozen "
+     "lengths", "stable (ρ = 0.9996 < 1)"),
+    ({"kind": "sampled", "sample_time": 5e-3, "current_loop": False, "n_lengths": 7,
+      "measure": "radius", "value": 11.36, "stable": False},
+     "sampled linear loop (T_s = 5 ms), spectral radius at 7 frozen lengths",
+     "unstable (ρ = 11.4 ≥ 1)"),
+    ({"kind": "continuous", "sample_time": NAN, "current_loop": False, "n_lengths": 7,
+      "measure": "abscissa", "value": -0.41, "stable": True},
+     "continuous frozen linear loop, slowest pole at 7 frozen lengths",
+     "stable (real part −0.41 1/s)"),
+    ({"kind": "continuous", "sample_time": NAN, "current_loop": True, "n_lengths": 3,
+      "measure": "abscissa", "value": 2.5, "stable": False},
+     "continuous frozen linear loop with the current loop, slowest pole at 3 frozen lengths",
+     "unstable (real part 2.5 1/s)"),
+], ids=["sampled stable near 1", "sampled unstable", "continuous stable",
+        "continuous unstable"])
+def test_linear_loop_phrase(check, what, verdict):
+    assert say.linear_loop_phrase(check) == (what, verdict)
+
+
+def test_a_radius_just_above_one_is_not_printed_as_one():
+    check = {"kind": "sampled", "sample_time": 1e-3, "current_loop": False, "n_lengths": 7,
+             "measure": "radius", "value": 1.00004, "stable": False}
+    assert say.linear_loop_phrase(check)[1] == "unstable (ρ = 1.00004 ≥ 1)"
+
+
+@pytest.mark.parametrize("cert, inside, want", [
+    (None, True, ("adaptive loop", "none (no MRAC)")),
+    ({"gamma_s": 5.5, "sigma": 5e-5, "certified": True, "margin": 3.2e-5, "status": "solved"},
+     True, ("adaptive loop, Theorem 2 at γ_s = 5.5, σ = 5 × 10⁻⁵",
+            "certified for the continuous law (margin 3.2 × 10⁻⁵); the run stays inside the "
+            "basis box of eq. (34)")),
+    ({"gamma_s": 5.5, "sigma": 5e-5, "certified": True, "margin": 3.2e-5, "status": "solved"},
+     False, ("adaptive loop, Theorem 2 at γ_s = 5.5, σ = 5 × 10⁻⁵",
+             "certified for the continuous law (margin 3.2 × 10⁻⁵); but the run leaves the "
+             "basis box of eq. (34), where the certificate says nothing")),
+    ({"gamma_s": 5.5, "sigma": 0.0, "certified": False, "margin": NAN,
+      "status": "not solved (infeasible)"}, True,
+     ("adaptive loop, Theorem 2 at γ_s = 5.5, σ = 0", "not certified (not solved (infeasible))")),
+], ids=["no mrac", "certified inside", "certified but left", "not certified"])
+def test_adaptive_phrase(cert, inside, want):
+    assert say.adaptive_phrase(cert, inside) == want
+
+
+def _outcome_row(outcome, **kw):
+    row = {"outcome": outcome, "settling_time": 13.3, "final_error": -0.0249,
+           "cycle_amplitude": NAN, "current_moving": False, "current_change": 0.0,
+           "tail_s": 6.0, "status": "diverged"}
+    return row | kw
+
+
+@pytest.mark.parametrize("row, want", [
+    (_outcome_row("settled"), "settled to within 2 % of the step in 13.3 s"),
+    (_outcome_row("not settled", current_moving=True, current_change=-6.6e-4),
+     "not settled in 30 s: final error −24.9 mm, the current still moving (its mean changes "
+     "by −0.66 mA over the last 3 s)"),
+    (_outcome_row("not settled"), "not settled in 30 s: final error −24.9 mm, the current at rest"),
+    (_outcome_row("limit cycle", cycle_amplitude=3.6e-3),
+     "not settled in 30 s: final error −24.9 mm, in a limit cycle of amplitude 3.6 mm"),
+    (_outcome_row("left the region"), "left the admissible region (diverged)"),
+], ids=["settled", "moving", "at rest", "cycle", "left"])
+def test_outcome_phrase(row, want):
+    assert _clean(say.outcome_phrase(row, 30.0)) == want
+
+
+def test_stability_entries_name_each_check():
+    row = _outcome_row("settled") | {
+        "loop_check": {"kind": "continuous", "sample_time": NAN, "current_loop": False,
+                       "n_lengths": 7, "measure": "abscissa", "value": -1.0, "stable": True},
+        "certificate": None, "inside_basis_box": True}
+    got = say.stability_entries(row, 30.0)
+    assert list(got.values()) == ["stable (real part −1 1/s)", "none (no MRAC)",
+                                  "settled to within 2 % of the step in 13.3 s"]
+    table = say.with_stability(pd.DataFrame([row]), 30.0)
+    assert table["stability"].iloc[0] == got
+
+
+# ------------------------------------------------------------------ equal effort
+
+def _rw(c, matched=True, n_bisection=0, **kw):
+    grid = [{"c": 0.1, "peak_current": 0.127, "rms_current": 0.079, "final_error": 0.30,
+             "settling_time": math.inf, "stage": "grid"},
+            {"c": 1.0, "peak_current": 0.182, "rms_current": 0.143, "final_error": -0.0157,
+             "settling_time": math.inf, "stage": "grid"},
+            {"c": 10.0, "peak_current": 0.195, "rms_current": 0.146, "final_error": -0.039,
+             "settling_time": math.inf, "stage": "grid"}]
+    rw = {"tries": grid, "n_grid": 2, "n_bisection": n_bisection,
+          "n_solves": 2 + n_bisection, "c": c if matched else None, "matched": matched,
+          "target_peak_current": 0.198, "tolerance": 0.02, "reference_rms_current": 0.166}
+    return rw | kw
+
+
+def test_equal_effort_not_built():
+    assert say.equal_effort_text(None, "common X", False) == \
+        "The equal-effort baseline was not built."
+
+
+def test_equal_effort_matched_reports_both_effort_measures_and_the_grid():
+    text = _clean(say.equal_effort_text(_rw(10.0), "common X", True))
+    assert ("grid of 3 factors $c$ from 0.1 to 10 ($c$ = 1 is Theorem 1 itself, already "
+            "solved): 2 solves in all") in text
+    assert "$c$ = 10 matches the common X design's peak current of 0.198 A within 2 %: 0.195 A" \
+        in text
+    assert "RMS current of 0.146 A against the reference's 0.166 A" in text
+    assert "at most 0.146 A (at $c$ = 10), below the reference's 0.166 A" in text
+    assert "No factor on the grid lets the run settle" in text and "15.7 mm" in text
+
+
+def test_equal_effort_matched_at_one_and_with_bisection():
+    text = say.equal_effort_text(_rw(1.0, n_bisection=3), "common X", True)
+    assert "Theorem 1 itself ($c$ = 1) already matches" in text
+    assert "then 3 bisection solves: 5 solves in all" in text
+
+
+def test_equal_effort_reachable_rms_and_settled_factors():
+    rw = _rw(10.0, reference_rms_current=0.1)
+    rw["tries"][2]["settling_time"] = 12.0
+    text = say.equal_effort_text(rw, "common X", True)
+    assert "Over the grid its RMS current reaches 0.146 A (reference 0.1 A)" in text
+    assert "1 of 3 factors on the grid let the run settle" in text
+
+
+def test_equal_effort_not_matched_is_left_out():
+    text = _clean(say.equal_effort_text(_rw(None, matched=False), "common X", False))
+    assert "No factor matches the common X design's peak current of 0.198 A within 2 %" in text
+    assert "between 0.127 A and 0.195 A" in text and "left out of the comparison" in text
+
+
+# ------------------------------------------------------------------ saturation
+
+@pytest.mark.parametrize("peaks, i_max, want", [
+    ({"A": 0.18, "B": 0.18}, 0.18, "Under the current limit every design reaches the same "
+     "largest current, 0.18 A: there the IAE cannot be bought with current."),
+    ({"A": 0.182, "B": 0.268}, 0.3, "No design reaches the current limit of 0.3 A: each peaks "
+     "between 0.182 A and 0.268 A, so the limit does not bind."),
+    ({"A": 0.2, "B": 0.2}, 0.3, "No design reaches the current limit of 0.3 A: each peaks at "
+     "0.2 A, so the limit does not bind."),
+    ({"A": 0.3, "B": 0.25, "C": NAN}, 0.3, "1 of 2 designs reach the current limit of 0.3 A "
+     "(design A); the other peaks at 0.25 A."),
+    ({"A": 0.3, "B": 0.25, "C": 0.2}, 0.3, "1 of 3 designs reach the current limit of 0.3 A "
+     "(design A); the others peak between 0.2 A and 0.25 A."),
+    ({"A": NAN}, 0.3, "Under the current limit no design's run stays in the admissible "
+     "region."),
+], ids=["all at the limit", "none binds", "none binds, equal", "one other", "others",
+        "none ok"])
+def test_saturation_text(peaks, i_max, want):
+    assert say.saturation_text(peaks, i_max, LABELS) == want
+
+
+def test_the_old_false_sentence_is_gone_when_the_limit_does_not_bind():
+    """Issue 32: under i_max 0.3 the peaks were 0.18–0.27 A, and the text said every design
+    had the same largest current, 0.3 A."""
+    text = say.saturation_text({"A": 0.18, "B": 0.27}, 0.3, LABELS)
+    assert "same largest current" not in text and "0.18 A and 0.27 A" in text
+
+
+# ------------------------------------------------------------------ unsettled / noise
+
+def test_unsettled_text_every_design_settles():
+    rows = {("A", "lowering"): _outcome_row("settled")}
+    assert say.unsettled_text(rows, "with everything together", 30.0, LABELS) == (
+        "With everything together, every design's run settles to within 2 % of the step in "
+        "both directions.")
+
+
+def test_unsettled_text_names_each_run_that_does_not_settle():
+    rows = {("A", "lowering"): _outcome_row("settled"),
+            ("B", "hauling_up"): _outcome_row("limit cycle", cycle_amplitude=0.004)}
+    assert say.unsettled_text(rows, "with everything together", 30.0, LABELS) == (
+        "With everything together: design B, slow (hauling up) not settled in 30 s: final "
+        "error −24.9 mm, in a limit cycle of amplitude 4 mm.")
+
+
+@pytest.mark.parametrize("case", ["range", "same", "none", "no quantization"])
+def test_noise_text(case):
+    noise = {"A": 0.3, "B": 0.15}
+    plain = {"A": 0.15, "B": 0.15}
+    peak = {"A": 1.2, "B": 0.2}
+    q = 3.835e-4
+    if case == "same":
+        noise = {"A": 0.3, "B": 0.3}
+    if case == "none":
+        noise = {"A": NAN, "B": NAN}
+    if case == "no quantization":
+        q = 0.0
+    text = _clean(say.noise_text(noise, plain, peak, LABELS, q, 1e-3))
+    if case == "range":
+        assert text.startswith("Noise and quantization change the RMS current by a factor "
+                               "between ×1 and ×2 over the noiseless sampled run; the most "
+                               "for design A, whose peak current reaches 1.2 A.")
+        assert "0.384 rad/s" in text
+    elif case == "same":
+        assert "of every design by the same factor, ×2" in text
+    elif case == "none":
+        assert text.startswith("No design's runs stay in the admissible region")
+    else:
+        assert "rad/s" not in text
+
+
+# ------------------------------------------------------------------ recommendation
+
+def _rc(condition="all", best="A", **kw):
+    rc = {"condition": condition, "directions": ["lowering", "hauling_up"], "best": best,
+          "baseline_iae": 8.54, "qualified": ["A", "B"] if best else [], "failed": {},
+          "lower_iae_not_qualified": {}, "pareto": [best, "B"] if best else [],
+          "dominated": [], "overshoot_limit": 10.0}
+    if best:
+        rc |= {"iae": 4.48, "rms_current": 0.151, "peak_current": 0.18, "least_rms": "B",
+               "least_rms_current": 0.14, "left_basis_box": []}
+    return rc | kw
+
+
+def test_bullet_names_the_best_first_in_its_pareto_set_with_labels_holding_commas():
+    text = say.recommendation_bullet(_rc(), LABELS)
+    assert text == ("* **all together**: design A, friction IAE 4.48 m s (worse direction) at "
+                    "0.151 A RMS and 0.18 A peak current. Qualifying designs no other beats on "
+                    "both IAE and RMS current: design A; design B, slow.")
+
+
+def test_bullet_when_the_best_is_alone_and_others_fail_with_a_lower_iae():
+    rc = _rc(pareto=["A"], lower_iae_not_qualified={
+        "C": {"hauling_up": ["not settled"], "lowering": ["overshoot 15 %"]}})
+    text = say.recommendation_bullet(rc, LABELS)
+    assert "No other qualifying design uses less RMS current." in text
+    assert "Lower IAE but not qualified: design C (hauling up: not settled; lowering: " \
+        "overshoot 15 %)." in text
+
+
+def test_bullet_flags_a_best_that_spends_far_more_current():
+    rc = _rc(rms_current=3.4, least_rms="B", least_rms_current=0.152)
+    assert "That is ×22.4 the RMS current of design B, slow, the qualifying design with the " \
+        "least." in say.recommendation_bullet(rc, LABELS)
+
+
+def test_bullet_when_no_design_qualifies():
+    """Issue 32 (i_max 0.05): every design at IAE 15.00, the load never moves."""
+    rc = _rc(best=None, lower_iae_not_qualified={"A": {"lowering": ["not settled"]}})
+    assert say.recommendation_bullet(rc, LABELS) == (
+        "* **all together**: no design qualifies (design A: lowering: not settled).")
+    assert say.recommendation_bullet(_rc(best=None), LABELS) == \
+        "* **all together**: no design qualifies."
+
+
+def test_recommendation_when_none_qualifies_never_compares_equal_values():
+    rec = _rc(best=None, baseline_iae=15.0)
+    text = say.recommendation_text(rec, _rc("ideal", best=None), LABELS)
+    assert "no design qualifies, so none is recommended" in text
+    assert "In the ideal world no design qualifies either." in text
+    assert "15" not in text and "removes" not in text
+
+
+def test_recommendation_best_against_the_baseline_and_the_ideal_world():
+    text = say.recommendation_text(_rc(), _rc("ideal", best="B", iae=2.52), LABELS)
+    assert ("design A is recommended: friction IAE 4.48 m s in the worse direction; against "
+            "Theorem 1 alone the friction IAE falls from 8.54 m s to 4.48 m s (−48 %)") in text
+    assert "In the ideal world the best is design B, slow (2.52 m s); it does not carry over." \
+        in text
+    same = say.recommendation_text(_rc(), _rc("ideal", iae=2.0), LABELS)
+    assert "It is also the best in the ideal world (2 m s)." in same
+
+
+def test_recommendation_equal_to_the_baseline_says_so():
+    text = say.recommendation_text(_rc(baseline_iae=4.48), _rc("ideal"), LABELS)
+    assert "the friction IAE stays at 4.48 m s" in text and "falls" not in text
+
+
+def test_recommendation_says_who_wins_on_iae_by_overshooting_and_a_left_basis_box():
+    rec = _rc(left_basis_box=["lowering"],
+              lower_iae_not_qualified={"C": {"lowering": ["overshoot 15 %"]}})
+    text = say.recommendation_text(rec, _rc("ideal"), LABELS)
+    assert "Winning on IAE by overshooting: design C (all together) has a lower IAE but " \
+        "overshoots by more than 10 %." in text
+    assert "which its run leaves (lowering): there the certificate says nothing" in text
+
+
+@pytest.mark.parametrize("rw_iae, ref_iae, settled, want", [
+    (3.99, 2.52, False, "so scheduling does more than spend current."),
+    (2.0, 2.52, False, "a lower IAE, but it does not settle"),
+    (2.0, 2.52, True, "re-weighting alone does as well as scheduling at that effort."),
+    (2.52, 2.52, True, ": the same as printed"),
+    (NAN, 2.52, True, "one of the two runs left the admissible region"),
+], ids=["reference better", "lower but unsettled", "lower and settled", "equal", "left"])
+def test_equal_effort_verdict(rw_iae, ref_iae, settled, want):
+    rw_row = {"iae": rw_iae, "overshoot": 7.87, "final_error": -0.0391, "settled": settled}
+    text = say.equal_effort_verdict(rw_row, {"iae": ref_iae}, "re-weighted", "common X")
+    assert want in text and "nan" not in text
+    assert say.equal_effort_verdict(None, {"iae": 1.0}, "re-weighted", "common X") == ""
+
+
+@pytest.mark.parametrize("lq, mrac, want", [
+    (7.70, 7.6935, "changes by −0.084 % in the ideal world"),
+    (8.5377, 8.5375, "changes by less than 0.05 % in the ideal world"),
+    (7.70, NAN, "cannot be compared in the ideal world (7.7 m s against undefined)"),
+], ids=["change", "unchanged", "left"])
+def test_mrac_change_text(lq, mrac, want):
+    text = say.mrac_change_text({"in the ideal world": lq}, {"in the ideal world": mrac},
+                                "at the printed rate")
+    assert text.startswith("With the paper's MRAC at the printed rate the friction IAE of "
+                           "Theorem 1 ") and want in text
+
+
+@pytest.mark.parametrize("worst, want", [
+    ({8: 0.0, 5: 6.6e-9}, "The largest relative difference is 0 from chapter 8 and "
+     "6.6 × 10⁻⁹ from chapter 5."),
+    ({8: NAN, 5: 1e-3}, "The largest relative difference is 0.001 from chapter 5."),
+    ({8: NAN, 5: NAN}, None),
+], ids=["both", "one", "none"])
+def test_reproduction_text(worst, want):
+    text = say.reproduction_text(worst)
+    assert text == want if want else text.startswith("Without those chapters' results")
+
+
+def test_rule_text_states_every_criterion():
+    text = say.rule_text(comparison.OVERSHOOT_LIMIT)
+    assert "both hoist directions" in text and "2 %" in text and "10 %" in text
+    assert "frozen linear loop" in text and "worse direction" in text
+
+
+def test_worse_direction_picks_the_larger_iae_and_a_run_that_left():
+    table = pd.DataFrame([
+        {"design": "A", "direction": "lowering", "condition": "all", "iae": 2.0},
+        {"design": "A", "direction": "hauling_up", "condition": "all", "iae": 3.0},
+        {"design": "B", "direction": "lowering", "condition": "all", "iae": np.nan},
+        {"design": "B", "direction": "hauling_up", "condition": "all", "iae": 1.0}])
+    got = comparison.worse_direction(table, "all")
+    assert got["A"]["direction"] == "hauling_up" and got["B"]["direction"] == "lowering"
+
+
+def test_ledger_text_with_and_without_a_recommendation():
+    text = say.ledger_text(_rc(failed={"C": {}}), _rc("ideal", best="B", iae=2.52), 8.54, 8.54,
+                           LABELS)
+    assert text == ("with everything together the rule recommends design A, friction IAE "
+                    "4.48 m s in the worse hoist direction (Theorem 1 alone 8.54 m s, with the "
+                    "paper's MRAC at the printed rate 8.54 m s); in the ideal world the best is "
+                    "design B, slow (2.52 m s); not qualifying with everything together: "
+                    "design C")
+    none = say.ledger_text(_rc(best=None), _rc("ideal", best=None), 15.0, 15.0, LABELS)
+    assert none.startswith("with everything together no design qualifies (Theorem 1 alone "
+                           "15 m s") and "in the ideal world no design qualifies" in none
+    assert "nan" not in none
