@@ -17,7 +17,7 @@ import pytest
 from jupyter_core.utils import ensure_event_loop
 
 from jibcrane_core.book.chapter5 import DT_OUT
-from jibcrane_core.book import comparison, designs
+from jibcrane_core.book import comparison, designs, stability_checks
 from jibcrane_core.mathematics import sampled
 from jibcrane_core.mathematics import simulate as sim
 from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox, augmented_state_space
@@ -245,8 +245,8 @@ def test_continuous_current_loop_check_against_its_limits(controllers, profile):
     eigenvalues of the 6-state loop written out with np.block."""
     ctrl = controllers["theorem1"]
     lengths = profile.frozen_lengths(7)
-    plain = comparison.linear_loop_check(PARAMS, ctrl, {}, lengths)
-    fast = comparison.linear_loop_check(PARAMS, ctrl, {"current_bandwidth": 1e7}, lengths)
+    plain = stability_checks.linear_loop_check(PARAMS, ctrl, {}, lengths)
+    fast = stability_checks.linear_loop_check(PARAMS, ctrl, {"current_bandwidth": 1e7}, lengths)
     assert plain["kind"] == "continuous" and not plain["current_loop"]
     assert fast["current_loop"] and fast["value"] == pytest.approx(plain["value"], rel=1e-4)
     want = max(np.linalg.eigvals(_frozen_matrix(ctrl.gain_of_l(l), l)).real.max()
@@ -256,7 +256,7 @@ def test_continuous_current_loop_check_against_its_limits(controllers, profile):
     A, B, _, _ = augmented_state_space(PARAMS, (lengths[0], 0.0, 0.0))
     K = ctrl.gain_of_l(lengths[0])
     M = np.block([[A, B], [-w * np.atleast_2d(K), -w * np.ones((1, 1))]])
-    slow = comparison.linear_loop_check(PARAMS, ctrl, {"current_bandwidth": w}, lengths[:1])
+    slow = stability_checks.linear_loop_check(PARAMS, ctrl, {"current_bandwidth": w}, lengths[:1])
     assert slow["value"] == pytest.approx(np.linalg.eigvals(M).real.max(), rel=1e-12)
 
 
@@ -354,6 +354,7 @@ def test_summary_averages_the_seeds_and_a_flag_needs_every_seed():
     # the worst seed speaks for the group: b's seed 1 (not settled), its checks with it
     assert got.loc[("b", "noise"), "outcome"] == "not settled"
     assert got.loc[("b", "noise"), "loop_check"] == {"k": 5}
+    assert got.loc[("b", "noise"), "outcome_final_error"] == small.loc[5, "final_error"]
     assert got["iae_spread"].to_dict() == {("a", "ideal"): 0.0, ("a", "noise"): 2.0,
                                            ("b", "ideal"): 0.0, ("b", "noise"): 4.0}
     assert got["n_seeds"].to_dict() == {("a", "ideal"): 1, ("a", "noise"): 2,
@@ -404,7 +405,7 @@ def test_run_outcome_on_signals_worked_by_hand(case):
         x = x + 1e-3 * np.random.default_rng(0).standard_normal(T.size)
     if case == "left":
         ok = False
-    got = comparison.run_outcome(T, x, u, r, ok, settle)
+    got = stability_checks.run_outcome(T, x, u, r, ok, settle)
     want = {"settled": "settled", "moving": "not settled", "at rest": "not settled",
             "cycle": "limit cycle", "left": "left the region", "noise": "not settled"}[case]
     assert got["outcome"] == want and got["settled"] == (case == "settled")
@@ -424,12 +425,12 @@ def test_run_outcome_on_signals_worked_by_hand(case):
 
 def test_adaptive_certificate_is_theorem2_at_the_rates_used(controllers):
     from jibcrane_core.mathematics import lyapunov, theorem2
-    assert comparison.adaptive_certificate(PARAMS, BOX, controllers["theorem1"]) is None
+    assert stability_checks.adaptive_certificate(PARAMS, BOX, controllers["theorem1"]) is None
     th1 = controllers["theorem1"]
     P = lyapunov.lyapunov_P(PARAMS, th1.K[:4], th1.K[4], l_bounds=BOX.l_bounds).P
     mrac = sim.mrac_setup(PARAMS, th1.K, P, 5.5, 5e-5, error_model="paper")
     ctrl = designs.Controller("theorem1_mrac_best", "x", th1.K, None, mrac, True, "", th1.gain_of_l)
-    got = comparison.adaptive_certificate(PARAMS, BOX, ctrl)
+    got = stability_checks.adaptive_certificate(PARAMS, BOX, ctrl)
     assert got["gamma_s"] == 5.5 and got["sigma"] == 5e-5 and got["certified"]
     # the independent route: the closed form X = diag(P, I / gamma_s) of the notes
     res = theorem2.theorem2_vertex_lmi(PARAMS, th1.K[:4], th1.K[4], P, 5.5, 5e-5,
@@ -550,3 +551,21 @@ def test_results_of_another_chapter_are_used_only_with_the_same_parameters(tmp_p
     assert results_with_parameters(path, same, ("designs",))["value"] == 3
     assert results_with_parameters(path, same | {"designs": ["pdlf"]}, ("designs",)) is None
     assert results_with_parameters(tmp_path / "missing.json", same, ("R",)) is None
+
+
+def test_no_friction_runs_and_the_share_of_the_degradation_removed(controllers, profiles):
+    got = comparison.no_friction_runs(PARAMS, BOX, controllers["theorem1"], profiles, R_STEP,
+                                      T_FINAL)
+    assert list(got) == ["lowering", "hauling_up"]
+    for d, prof in profiles.items():  # the direct run without friction
+        res = sim.simulate(PARAMS, controllers["theorem1"].scenario(R_STEP, "none", prof),
+                           T_FINAL, dt_out=DT_OUT, box=BOX)
+        assert got[d]["iae"] == pytest.approx(res.metrics()["iae"], rel=1e-12)
+    table = pd.DataFrame([
+        {"design": n, "direction": d, "condition": "ideal", "iae": v}
+        for n, d, v in (("theorem1", "lowering", 7.0), ("theorem1", "hauling_up", 6.0),
+                        ("A", "lowering", 4.5), ("A", "hauling_up", np.nan))])
+    floor = {"lowering": {"iae": 2.0}, "hauling_up": {"iae": 2.0}}
+    frame = comparison.removed_frame(table, floor, {"theorem1": "T1", "A": "a"})
+    # (7 - 4.5) / (7 - 2) = 50 %; Theorem 1 itself removes none; a run that left: "–"
+    assert frame.loc["a", "ideal"] == "50 / –" and frame.loc["T1", "ideal"] == "0 / 0"

@@ -199,6 +199,15 @@ def test_unsettled_text_names_each_run_that_does_not_settle():
         "error −24.9 mm, in a limit cycle of amplitude 4 mm.")
 
 
+def test_unsettled_text_when_no_load_moves_says_it_once():
+    """Issue 32 (i_max 0.05): every run ends where it started."""
+    row = _outcome_row("not settled", final_error=0.5)
+    rows = {(d, dr): row for d in ("A", "B") for dr in ("lowering", "hauling_up")}
+    assert say.unsettled_text(rows, "with everything together", 30.0, LABELS) == (
+        "With everything together, every design's run in every direction is not settled in "
+        "30 s: final error 500 mm, the current at rest.")
+
+
 @pytest.mark.parametrize("case", ["range", "same", "none", "no quantization"])
 def test_noise_text(case):
     noise = {"A": 0.3, "B": 0.15}
@@ -267,6 +276,11 @@ def test_bullet_when_no_design_qualifies():
         "* **all together**: no design qualifies (design A: lowering: not settled).")
     assert say.recommendation_bullet(_rc(best=None), LABELS) == \
         "* **all together**: no design qualifies."
+    same = {"lowering": ["not settled"], "hauling_up": ["not settled"]}
+    rc = _rc(best=None, lower_iae_not_qualified={"A": same, "B": same})
+    assert say.recommendation_bullet(rc, LABELS) == (
+        "* **all together**: no design qualifies (every design with a finite IAE: lowering: "
+        "not settled; hauling up: not settled).")
 
 
 def test_recommendation_when_none_qualifies_never_compares_equal_values():
@@ -366,3 +380,33 @@ def test_ledger_text_with_and_without_a_recommendation():
     assert none.startswith("with everything together no design qualifies (Theorem 1 alone "
                            "15 m s") and "in the ideal world no design qualifies" in none
     assert "nan" not in none
+
+
+@pytest.mark.parametrize("iae, want", [
+    (4.09, "68.2 % of the friction degradation"),  # (7.70 - 4.09) / (7.70 - 2.41) = 0.6824
+    (2.41, "all of the friction degradation"),
+    (2.0, "more than all of the friction degradation (108 %: below the friction-free run)"),
+    (7.70, "none of the friction degradation"),
+    (8.5, "none of the friction degradation (it adds 15.1 % to it)"),
+], ids=["part", "all", "more", "none", "worse"])
+def test_degradation_phrase(iae, want):
+    assert say.degradation_phrase(comparison.degradation_removed(iae, 7.70, 2.41)) == want
+
+
+def test_degradation_phrase_without_a_degradation():
+    frac = comparison.degradation_removed(2.0, 2.41, 2.41)
+    assert np.isnan(frac) and say.degradation_phrase(frac).startswith("no friction degradation")
+    assert np.isnan(comparison.degradation_removed(NAN, 7.7, 2.41))
+
+
+def test_recommendation_of_a_design_without_a_certificate_says_so():
+    text = say.recommendation_text(_rc(), _rc("ideal"), LABELS, certified={"A": False})
+    assert "No certificate covers its loop while the rope moves" in text
+    assert "No certificate" not in say.recommendation_text(_rc(), _rc("ideal"), LABELS,
+                                                           certified={"A": True})
+
+
+def test_outcome_phrase_quotes_the_worst_seeds_final_error_not_the_mean():
+    """A mean final error inside the band beside "not settled" read as a contradiction."""
+    row = _outcome_row("not settled", final_error=-0.00956, outcome_final_error=-0.0121)
+    assert "final error −12.1 mm" in say.outcome_phrase(row, 30.0)

@@ -13,9 +13,8 @@ hauling it up, ``l`` shrinking).
 :func:`design_comparison` returns one row per design, direction, condition and seed
 (:data:`ROW_METRICS`), in this process or as one Dask task per design; every seed is fixed
 before any task runs, so the frame does not depend on where it ran. What "stable" means is
-split into the three things checked (each row's ``stability``): the frozen linear loop of the
-condition (:func:`linear_loop_check`), the adaptive loop's certificate
-(:func:`adaptive_certificate`) and the run's outcome (:func:`run_outcome`). :func:`summary`
+split into the three things checked (:mod:`jibcrane_core.book.stability_checks`): the frozen
+linear loop of the condition, the adaptive loop's certificate and the run's outcome. :func:`summary`
 averages the seeds; :func:`recommendation` applies the chapter's rule (:data:`OVERSHOOT_LIMIT`).
 """
 
@@ -28,21 +27,20 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
-from ..mathematics import closed_loop, sampled, theorem2, simulate as sim
-from ..mathematics.certify import LMICertificationError
+from ..mathematics import closed_loop, simulate as sim
 from ..mathematics.checks import check_count, check_positive, check_vector
-from ..mathematics.model import CraneParameters, UncertaintyBox, augmented_state_space
+from ..mathematics.model import CraneParameters, UncertaintyBox
 from .chapter5 import DT_OUT  # the metrics' samples, as chapters 5 and 8 record them
 from .designs import Controller
 from .executor import progress_bar, run_tasks
+from .stability_checks import OUTCOMES, adaptive_certificate, linear_loop_check, run_outcome
 from .wording import best_of
 
 __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABELS",
-           "ROW_METRICS", "SETTLING_BAND", "TAIL_FRACTION", "CYCLE_SMOOTHING_S", "OVERSHOOT_LIMIT", "OUTCOMES",
-           "conditions", "direction_of", "sampled_stability", "linear_loop_check",
-           "adaptive_certificate", "run_outcome", "design_comparison", "summary",
-           "qualifies", "recommendation", "worse_direction", "conditions_frame", "pivot_frame", "METRIC_COLUMNS",
-           "metrics_frame"]
+           "ROW_METRICS", "OVERSHOOT_LIMIT", "conditions", "direction_of",
+           "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
+           "no_friction_runs", "degradation_removed", "degradation_column", "removed_frame",
+           "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame"]
 
 CONDITION_NAMES = ("ideal", "noise", "saturation", "sampled", "sampled_slow", "all")
 CONDITION_LABELS = {"ideal": "ideal", "noise": "noise + quantization",
@@ -58,18 +56,8 @@ DIRECTION_LABELS = {"lowering": "lowering", "hauling_up": "hauling up",
 ROW_METRICS = ("iae", "final_error", "overshoot", "settling_time", "peak_swing",
                "residual_swing", "peak_current", "rms_current", "settled", "loop_stable",
                "adaptive_certified")
-#: Settling band as a fraction of ``|r|`` (the 2 % of :func:`~jibcrane_core.mathematics.
-#: simulate.step_metrics`).
-SETTLING_BAND = 0.02
-#: Fraction of the horizon at its end in which a run that has not settled is examined
-#: (a limit cycle, a current still moving).
-TAIL_FRACTION = 0.2
-#: Averaging window [s] of the load position before a limit cycle is looked for.
-CYCLE_SMOOTHING_S = 0.1
 #: Largest overshoot [% of |r|] the recommendation accepts.
 OVERSHOOT_LIMIT = 10.0
-#: Run outcomes, from best to worst.
-OUTCOMES = ("settled", "not settled", "limit cycle", "left the region")
 _NUMERIC = ("iae", "final_error", "overshoot", "settling_time", "peak_swing",
             "residual_swing", "peak_current", "rms_current", "cycle_amplitude",
             "current_change", "tail_s")
@@ -104,141 +92,6 @@ def direction_of(profile):
 def _noisy(options):
     return any(options.get("noise_std", (0.0, 0.0))) or any(options.get("quantization",
                                                                          (0.0, 0.0)))
-
-
-def sampled_stability(params, controller, options, l_values):
-    """Spectral radius of the sampled loop's linear part (no MRAC, no friction, frozen ``l``)
-    at the worst length of ``l_values`` (:func:`~jibcrane_core.mathematics.sampled.
-    sampled_spectral_radius`); NaN for a continuous condition."""
-    if options.get("sample_time") is None:
-        return float("nan")
-    return sampled.sampled_spectral_radius(params, controller.gain_of_l, l_values,
-                                           options["sample_time"],
-                                           options.get("current_bandwidth"))
-
-
-def linear_loop_check(params, controller, options, l_values):
-    """The frozen linear loop of a condition: what is checked and its verdict.
-
-    Continuous law: the largest real part of the poles of ``A(l) - B(l) K(l)`` (the
-    5-state model with its integrator, no friction, no MRAC), with the first-order current
-    loop ``i' = w (u - i)`` appended when the condition has one; stable if negative at every
-    length of ``l_values``. Sampled law: the spectral radius of
-    :func:`sampled_stability` (hold, backward differences, current loop if any); stable
-    below 1.
-
-    Returns
-    -------
-    dict
-        ``kind`` ("continuous" or "sampled"), ``sample_time`` (NaN if continuous),
-        ``current_loop`` (bool), ``measure`` ("abscissa" [1/s] or "radius"), ``value``,
-        ``stable``, ``n_lengths``.
-    """
-    w = options.get("current_bandwidth")
-    base = {"current_loop": w is not None, "n_lengths": int(np.size(l_values))}
-    if options.get("sample_time") is not None:
-        rho = sampled_stability(params, controller, options, l_values)
-        return base | {"kind": "sampled", "sample_time": float(options["sample_time"]),
-                       "measure": "radius", "value": rho, "stable": bool(rho < 1.0)}
-    worst = -math.inf
-    for l in np.atleast_1d(l_values):
-        A, B, _, _ = augmented_state_space(params, (float(l), 0.0, 0.0))
-        K = np.asarray(controller.gain_of_l(float(l)), dtype=float)
-        if w is None:
-            M = A - B @ K[None, :]
-        else:  # states [x~, i]: the plant sees the current i, the loop drives i to u
-            M = np.zeros((6, 6))
-            M[:5, :5] = A
-            M[:5, 5] = B[:, 0]
-            M[5, :5] = -w * K
-            M[5, 5] = -w
-        worst = max(worst, float(closed_loop.spectral_abscissa(M)))
-    return base | {"kind": "continuous", "sample_time": float("nan"), "measure": "abscissa",
-                   "value": worst, "stable": bool(worst < 0.0)}
-
-
-def adaptive_certificate(params, box, controller):
-    """Theorem 2 (eqs. 19-23, 35) at the rates the design's MRAC uses, or ``None`` (no MRAC).
-
-    The vertex LMI of :func:`~jibcrane_core.mathematics.theorem2.theorem2_vertex_lmi` on the
-    basis box of eq. (34) and the ``l`` range of ``box``, re-evaluated in numpy there.
-    A scheduled gain with an MRAC (a ``P(l)``) has no such certificate.
-
-    Returns
-    -------
-    dict or None
-        ``gamma_s``, ``sigma``, ``certified`` (bool), ``margin`` (NaN if not solved),
-        ``status``.
-    """
-    mrac = controller.mrac
-    if mrac is None:
-        return None
-    out = {"gamma_s": float(mrac.gamma_s), "sigma": float(mrac.sigma)}
-    if controller.schedule is not None or mrac.K is None:
-        return out | {"certified": False, "margin": float("nan"),
-                      "status": "no certificate for a scheduled gain"}
-    K = np.asarray(mrac.K, dtype=float)
-    try:
-        res = theorem2.theorem2_vertex_lmi(params, K[:4], K[4], mrac.P, mrac.gamma_s,
-                                           mrac.sigma, l_bounds=box.l_bounds,
-                                           error_model=mrac.error_model)
-    except LMICertificationError as exc:  # reported, never hidden
-        return out | {"certified": False, "margin": float("nan"),
-                      "status": f"not solved ({exc.status})"}
-    return out | {"certified": bool(res.margin > 0), "margin": float(res.margin),
-                  "status": "solved"}
-
-
-def run_outcome(t, x_p, u, r, ok, settling_time, band=SETTLING_BAND, tail=TAIL_FRACTION):
-    """What a run did: settled, not settled (current still moving or at rest), a limit
-    cycle, or left the region.
-
-    Settled: the last sample is within ``band |r|`` of ``r`` and stays (a finite
-    ``settling_time`` of :func:`~jibcrane_core.mathematics.simulate.step_metrics`). Otherwise
-    the last ``tail`` of the horizon is examined: the load position about its mean, averaged
-    over :data:`CYCLE_SMOOTHING_S` (so the jitter a noisy control gives is not taken for a
-    cycle), oscillates with amplitude ``A`` (half its peak-to-peak) and crosses its mean at
-    least four times (two periods), at most once per two averaging windows, with ``A`` above
-    ``band |r| / 4``: a limit cycle. The
-    current is "still moving" when its mean over the second half of that window differs from
-    its mean over the first half by more than 1 % of the run's peak current (a noisy current
-    is averaged, not differenced).
-
-    Returns
-    -------
-    dict
-        ``outcome`` (:data:`OUTCOMES`), ``settled``, ``cycle_amplitude`` [m] (NaN unless a
-        limit cycle), ``current_moving`` (bool; False when settled), ``current_change`` [A]
-        (the difference of the two means), ``tail_s`` [s].
-    """
-    t = np.asarray(t, dtype=float)
-    nan = float("nan")
-    tail_s = float(tail * (t[-1] - t[0]))
-    if not ok:
-        return {"outcome": "left the region", "settled": False, "cycle_amplitude": nan,
-                "current_moving": False, "current_change": nan, "tail_s": tail_s}
-    x_p, u = np.asarray(x_p, dtype=float), np.asarray(u, dtype=float)
-    window = t >= t[-1] - tail_s
-    tw, xw, uw = t[window], x_p[window], u[window]
-    half = tw.size // 2
-    change = float(np.mean(uw[half:]) - np.mean(uw[:half])) if half else 0.0
-    if math.isfinite(settling_time):
-        return {"outcome": "settled", "settled": True, "cycle_amplitude": nan,
-                "current_moving": False, "current_change": change, "tail_s": tail_s}
-    moving = bool(abs(change) > 0.01 * float(np.max(np.abs(u))))
-    # the load position about its mean, averaged over CYCLE_SMOOTHING_S (a jitter of the
-    # noisy control is no cycle): a cycle crosses its mean 4 times or more, at most once in
-    # two averaging windows (a period of 4 windows or longer)
-    k = max(1, int(round(CYCLE_SMOOTHING_S / float(t[1] - t[0])))) if t.size > 1 else 1
-    wave = np.convolve(xw - np.mean(xw), np.ones(k) / k, mode="valid") if xw.size >= k \
-        else np.zeros(0)
-    amplitude = 0.5 * float(np.ptp(wave)) if wave.size else 0.0
-    crossings = int(np.count_nonzero(np.diff(np.signbit(wave))))
-    if 4 <= crossings <= wave.size / (2 * k) and amplitude > band * abs(r) / 4:
-        return {"outcome": "limit cycle", "settled": False, "cycle_amplitude": amplitude,
-                "current_moving": moving, "current_change": change, "tail_s": tail_s}
-    return {"outcome": "not settled", "settled": False, "cycle_amplitude": nan,
-            "current_moving": moving, "current_change": change, "tail_s": tail_s}
 
 
 def _design_rows(params, box, controller, cases, r, t_final):
@@ -407,7 +260,8 @@ def summary(frame):
     """One row per design, direction and condition: the metrics averaged over the seeds (NaN
     if any seed's run left the region: no average of the runs that stayed), ``settled``,
     ``loop_stable`` and ``inside_basis_box`` only if every seed's run is, the outcome and
-    checks of the worst seed (:func:`_worst_seed`), and the seeds' spread of the IAE
+    checks of the worst seed (:func:`_worst_seed`) with its own final error and settling time
+    (``outcome_final_error``, ``outcome_settling_time``), and the seeds' spread of the IAE
     (``iae_spread``, max - min)."""
     keys = [k for k in ("design", "direction", "condition") if k in frame]
     grouped = frame.groupby(keys, sort=False)
@@ -423,14 +277,18 @@ def summary(frame):
                 "fastest_pole", "sampled_radius"):
         if col in frame:
             out[col] = [frame.at[worst[k], col] for k in out.index]
-    if "outcome" in frame:  # the amplitude of the worst seed's cycle, not a mean with NaNs
-        out["cycle_amplitude"] = [frame.at[worst[k], "cycle_amplitude"] for k in out.index]
+    if "outcome" in frame:  # what the worst seed's run did, in its own numbers (not means)
+        for col, src in (("cycle_amplitude", "cycle_amplitude"),
+                         ("current_change", "current_change"),
+                         ("outcome_final_error", "final_error"),
+                         ("outcome_settling_time", "settling_time")):
+            out[col] = [frame.at[worst[k], src] for k in out.index]
     return out.reset_index()
 
 
 def qualifies(row, overshoot_limit=OVERSHOOT_LIMIT):
     """The chapter's criterion on one row of :func:`summary`: the frozen linear loop of the
-    condition is stable, the run settled to within :data:`SETTLING_BAND` of the step (so its
+    condition is stable, the run settled to within :data:`~jibcrane_core.book.stability_checks.SETTLING_BAND` of the step (so its
     final error is inside the band) and it overshoots by at most ``overshoot_limit`` % of
     the step."""
     return bool(row["loop_stable"] and row["settled"] and math.isfinite(row["iae"])
@@ -594,3 +452,61 @@ def worse_direction(table, condition):
         key = sub["iae"].fillna(np.inf)
         out[d] = sub.loc[key.idxmax()]
     return out
+
+
+def no_friction_runs(params, box, controller, profiles, r, t_final):
+    """The design's step without friction in the ideal condition, per direction (chapter 5's
+    ``lq_no_friction`` run for Theorem 1): the floor against which the friction degradation is
+    measured. Returns direction -> ``{"iae", "final_error", "settling_time", "peak_current",
+    "status"}``."""
+    profiles = _check_profiles(profiles, box)
+    runs = sim.simulate_batch(params, [controller.scenario(r, "none", p)
+                                       for p in profiles.values()], t_final, dt_out=DT_OUT,
+                              box=box)
+    met = runs.metrics()
+    return {d: {"iae": float(met["iae"][i]), "final_error": float(met["steady_state_error"][i]),
+                "settling_time": float(met["settling_time"][i]),
+                "peak_current": float(met["peak_u"][i]), "status": runs.status_names[i]}
+            for i, d in enumerate(profiles)}
+
+
+def degradation_removed(iae, iae_friction, iae_no_friction):
+    """Fraction of the friction degradation ``iae_friction - iae_no_friction`` (of Theorem 1)
+    that a design with friction IAE ``iae`` removes: 1 brings it to the friction-free run, 0
+    to Theorem 1 with friction, above 1 beyond the friction-free run; NaN when there is no
+    degradation to remove (or a value is not finite)."""
+    gap = iae_friction - iae_no_friction
+    if not (math.isfinite(iae) and math.isfinite(gap)) or gap <= 0:
+        return float("nan")
+    return (iae_friction - iae) / gap
+
+
+def degradation_column(table, no_friction, baseline="theorem1"):
+    """:func:`degradation_removed` of every row of a :func:`summary` table: the ceiling is
+    ``baseline``'s run under the row's condition and direction, the floor
+    ``no_friction[direction]["iae"]`` (:func:`no_friction_runs`)."""
+    cell = table.set_index(["design", "direction", "condition"])["iae"]
+    return pd.Series([degradation_removed(float(row["iae"]),
+                                          float(cell.loc[(baseline, row["direction"],
+                                                          row["condition"])]),
+                                          float(no_friction[row["direction"]]["iae"]))
+                      for _, row in table.iterrows()], index=table.index, dtype=float)
+
+
+def removed_frame(table, no_friction, labels, baseline="theorem1"):
+    """Per design and condition, the share [%] of ``baseline``'s friction degradation each
+    design removes (:func:`degradation_column`), "lowering / hauling up"; "–": nothing to
+    measure (a run that left the region, or no degradation)."""
+    share = table.assign(share=degradation_column(table, no_friction, baseline)).set_index(
+        ["design", "direction", "condition"])["share"]
+    directions = list(dict.fromkeys(table["direction"]))
+    out = {}
+    for n in dict.fromkeys(table["design"]):
+        out[labels[n]] = {}
+        for c in dict.fromkeys(table["condition"]):
+            parts = [f"{100 * share.loc[(n, d, c)]:.0f}" if math.isfinite(share.loc[(n, d, c)])
+                     else "–" for d in directions]
+            out[labels[n]][CONDITION_LABELS[c]] = " / ".join(parts)
+    frame = pd.DataFrame(out).T
+    frame.index.name = "design"
+    return frame

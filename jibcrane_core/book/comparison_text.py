@@ -10,13 +10,15 @@ from __future__ import annotations
 
 import math
 
-from .comparison import CONDITION_LABELS, DIRECTION_LABELS, SETTLING_BAND
+from .comparison import CONDITION_LABELS, DIRECTION_LABELS
+from .stability_checks import SETTLING_BAND
 from .wording import change, count_phrase, factor, join, number, percent, quantity
 
 __all__ = ["linear_loop_phrase", "adaptive_phrase", "outcome_phrase", "stability_entries",
            "equal_effort_text", "saturation_text", "unsettled_text", "recommendation_bullet",
            "recommendation_text", "rule_text", "mrac_change_text", "reproduction_text", "noise_text",
-           "equal_effort_verdict", "with_stability", "ledger_text", "RULE_TEXT"]
+           "equal_effort_verdict", "with_stability", "ledger_text", "degradation_phrase",
+           "RULE_TEXT"]
 
 #: The recommendation rule in words (:func:`jibcrane_core.book.comparison.qualifies`).
 RULE_TEXT = ("a design qualifies under a condition if, in both hoist directions, the frozen "
@@ -83,14 +85,18 @@ def adaptive_phrase(certificate, inside_basis_box):
 
 def outcome_phrase(row, t_final):
     """The run's outcome in words: settled, not settled (final error, current moving or at
-    rest), a limit cycle (amplitude) or left the region."""
+    rest), a limit cycle (amplitude) or left the region; of a :func:`~jibcrane_core.book.
+    comparison.summary` row, the numbers of the worst seed (``outcome_final_error``,
+    ``outcome_settling_time``), which the outcome is."""
     outcome = row["outcome"]
+    final_error = row.get("outcome_final_error", row["final_error"])  # the worst seed's
+    settling = row.get("outcome_settling_time", row["settling_time"])
     if outcome == "left the region":
         return f"left the admissible region ({row.get('status', 'not ok')})"
     if outcome == "settled":
         return (f"settled to within {100 * SETTLING_BAND:g} % of the step in "
-                f"{quantity(row['settling_time'], 's')}")
-    text = f"not settled in {number(t_final)} s: final error {_mm(row['final_error'])}"
+                f"{quantity(settling, 's')}")
+    text = f"not settled in {number(t_final)} s: final error {_mm(final_error)}"
     if outcome == "limit cycle":
         return text + f", in a limit cycle of amplitude {_mm(row['cycle_amplitude'])}"
     if row.get("current_moving"):
@@ -195,8 +201,12 @@ def unsettled_text(rows, condition_label, t_final, labels):
     if not out:
         return (f"{condition_label.capitalize()}, every design's run settles to within "
                 f"{100 * SETTLING_BAND:g} % of the step in both directions.")
-    parts = [f"{labels[d]} ({DIRECTION_LABELS[direction]}) {outcome_phrase(row, t_final)}"
-             for d, direction, row in out]
+    phrases = {(d, direction): outcome_phrase(row, t_final) for d, direction, row in out}
+    if len(out) == len(rows) and len(set(phrases.values())) == 1:
+        return (f"{condition_label.capitalize()}, every design's run in every direction is "
+                f"{next(iter(phrases.values()))}.")
+    parts = [f"{labels[d]} ({DIRECTION_LABELS[direction]}) {text}"
+             for (d, direction), text in phrases.items()]
     return f"{condition_label.capitalize()}: " + "; ".join(parts) + "."
 
 
@@ -210,9 +220,13 @@ def recommendation_bullet(rc, labels):
     cond = CONDITION_LABELS[rc["condition"]]
     if rc["best"] is None:
         lower = rc["lower_iae_not_qualified"]
+        words = {d: _failed_words(r) for d, r in lower.items()}
+        if len(lower) > 1 and len(set(words.values())) == 1:
+            return (f"* **{cond}**: no design qualifies (every design with a finite IAE: "
+                    f"{next(iter(words.values()))}).")
         return (f"* **{cond}**: no design qualifies"
-                + (" (" + "; ".join(f"{labels[d]}: {_failed_words(r)}"
-                                    for d, r in lower.items()) + ")" if lower else "") + ".")
+                + (" (" + "; ".join(f"{labels[d]}: {w}" for d, w in words.items()) + ")"
+                   if lower else "") + ".")
     text = (f"* **{cond}**: {labels[rc['best']]}, friction IAE {quantity(rc['iae'], 'm s')} "
             f"(worse direction) at {quantity(rc['rms_current'], 'A')} RMS and "
             f"{quantity(rc['peak_current'], 'A')} peak current.")
@@ -231,14 +245,15 @@ def recommendation_bullet(rc, labels):
     return text
 
 
-def recommendation_text(rec, rec_ideal, labels, baseline="theorem1"):
+def recommendation_text(rec, rec_ideal, labels, baseline="theorem1", certified=None):
     """The chapter's recommendation: the best qualifying design with everything together,
     against ``baseline``, and whether it carries over from the ideal world.
 
     Cases: no design qualifies (with the designs of lower IAE that fail and why); the best
     beside the baseline (:func:`~jibcrane_core.book.wording.change`, which handles equal and
     infinite values); the ideal world's best the same, another, or none; designs that win on
-    IAE by overshooting.
+    IAE by overshooting. ``certified``: design -> whether an LMI certificate covers the box
+    (29); a recommended design without one is said to have none.
     """
     words = ["**Recommendation.**", "By the rule above,"]
     if rec["best"] is None:
@@ -252,6 +267,9 @@ def recommendation_text(rec, rec_ideal, labels, baseline="theorem1"):
         words.append(f"with the sensor and actuator of this chapter {labels[rec['best']]} is "
                      f"recommended: friction IAE {quantity(rec['iae'], 'm s')} in the worse "
                      f"direction{cmp}.")
+        if certified is not None and not certified.get(rec["best"], True):
+            words.append("No certificate covers its loop while the rope moves (its gain is "
+                         "only stable at each frozen length).")
         outside = rec.get("left_basis_box") or []
         if outside:
             words.append("Its adaptive loop is certified by Theorem 2 only on the basis box "
@@ -397,3 +415,22 @@ def ledger_text(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels):
     out = ("every design qualifies with everything together" if not failed else
            "not qualifying with everything together: " + "; ".join(labels[d] for d in failed))
     return f"{head}; {ideal}; {out}"
+
+
+def degradation_phrase(fraction):
+    """How much of Theorem 1's friction degradation a design removes, in words.
+
+    Cases: no degradation to measure (NaN); none or less (fraction <= 0, "adds to it");
+    part of it; all of it as printed; more than all (below the friction-free run)."""
+    if not math.isfinite(fraction):
+        return "no friction degradation to remove (Theorem 1 with friction is not worse than without)"
+    pct = number(100 * fraction)
+    if pct == "100":
+        return "all of the friction degradation"
+    if fraction > 1:
+        return f"more than all of the friction degradation ({pct} %: below the friction-free run)"
+    if fraction > 0 and pct != "0":
+        return f"{pct} % of the friction degradation"
+    if pct == "0":
+        return "none of the friction degradation"
+    return f"none of the friction degradation (it adds {number(-100 * fraction)} % to it)"
