@@ -52,6 +52,7 @@ class Tree:
     def __init__(self, root):
         self.root = Path(root)
         self.modules = {}  # dotted name -> (path, ast tree, source lines)
+        self.dynamic = []  # (module, call node) of imports whose name is computed
         for path in sorted((self.root / PACKAGE).rglob("*.py")):
             text = path.read_text(encoding="utf-8")
             self.modules[self.name(path)] = (path, ast.parse(text, filename=str(path)),
@@ -66,9 +67,11 @@ class Tree:
             for node, base, name, _, _ in imports:
                 if not self.inside(base):
                     continue
-                target = f"{base}.{name}" if name and f"{base}.{name}" in self.modules \
+                target = f"{base}.{name}" if name and self.is_module(f"{base}.{name}") \
                     else base
-                if target in self.modules and target != PACKAGE:
+                # a layer or subpackage imported whole (``from .. import book``,
+                # ``import jibcrane_core.book``) is an edge to that package
+                if self.is_module(target) and target != PACKAGE:
                     self.edges[module].append((target, node))
 
     def name(self, path):
@@ -96,11 +99,24 @@ class Tree:
         return f"{package}.{node.module}" if node.module else package
 
     def _imports(self, module):
-        """(node, module imported from, name or None, alias, enclosing def or None)."""
+        """(node, module imported from, name or None, alias, enclosing def or None).
+
+        ``importlib.import_module("x")`` and ``__import__("x")`` with a constant name count
+        as ``import x`` (a relative name resolved against the module's package); with a
+        name computed at run time they are recorded as :attr:`dynamic`, which the layer
+        check reports, because no static reading can say where they point.
+        """
         out = []
 
         def visit(node, scope):
             for child in ast.iter_child_nodes(node):
+                if isinstance(child, ast.Call) and _is_import_call(child):
+                    first = child.args[0] if child.args else None
+                    if isinstance(first, ast.Constant) and isinstance(first.value, str):
+                        out.append((child, self._absolute(module, first.value), None, None,
+                                    scope))
+                    else:
+                        self.dynamic.append((module, child))
                 if isinstance(child, ast.Import):
                     out.extend((child, a.name, None, a.asname, scope) for a in child.names)
                 elif isinstance(child, ast.ImportFrom):
@@ -111,6 +127,21 @@ class Tree:
 
         visit(self.modules[module][1], None)
         return out
+
+    def _absolute(self, module, dotted):
+        """``dotted`` as an absolute module name (``..book.x`` seen from ``module``)."""
+        level = len(dotted) - len(dotted.lstrip("."))
+        if not level:
+            return dotted
+        node = ast.ImportFrom(module=dotted[level:] or None, names=[], level=level)
+        return self._base(module, node)
+
+
+def _is_import_call(call):
+    """``importlib.import_module(...)``, ``import_module(...)`` or ``__import__(...)``."""
+    f = call.func
+    name = f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", None)
+    return name in ("import_module", "__import__")
 
 
 def _layer(module):
@@ -140,6 +171,9 @@ def upward_imports(tree):
             if here and there and rank[there] > rank[here]:
                 out.append(f"{tree.where(module, node)}: {here} module {module} imports "
                            f"{target} ({there}); layers {' < '.join(LAYERS)}")
+    for module, node in tree.dynamic:
+        out.append(f"{tree.where(module, node)}: {module} imports a module whose name is "
+                   "computed at run time; the layers cannot be checked (name it literally)")
     return out
 
 
@@ -357,6 +391,12 @@ PLANTED = {
     "stray.py": "",
     "mathematics/a.py": "from . import b\n",
     "mathematics/up.py": "from ..book import e\n",
+    # the layer imported whole, through the package, and by importlib (constant and computed)
+    "mathematics/whole.py": ("from .. import book\nimport jibcrane_core.workflow\n"
+                             "import importlib\n\n"
+                             "e = importlib.import_module('..book.e', __package__)\n"
+                             "d = __import__('jibcrane_core.workflow.d')\n"
+                             "f = importlib.import_module(name)\n"),
     "book/e.py": "",
     "mathematics/b.py": ("import numpy as np\n\n\ndef f():\n    from . import a\n"
                          "    import cvxpy\n    return a._hidden, cvxpy, np\n"),
@@ -387,9 +427,21 @@ def test_each_check_catches_a_planted_defect(tmp_path):
     bad = _plant(tmp_path / "bad", PLANTED)
     assert stray_modules(bad) == [
         f"jibcrane_core/stray.py:1: jibcrane_core.stray is in none of the layers {LAYERS}"]
-    assert upward_imports(bad) == [
+    layers = "layers mathematics < book < workflow"
+    whole = "jibcrane_core/mathematics/whole.py"
+    assert sorted(upward_imports(bad)) == sorted([
         "jibcrane_core/mathematics/up.py:1: mathematics module jibcrane_core.mathematics.up "
-        "imports jibcrane_core.book.e (book); layers mathematics < book < workflow"]
+        f"imports jibcrane_core.book.e (book); {layers}",
+        f"{whole}:1: mathematics module jibcrane_core.mathematics.whole imports "
+        f"jibcrane_core.book (book); {layers}",
+        f"{whole}:2: mathematics module jibcrane_core.mathematics.whole imports "
+        f"jibcrane_core.workflow (workflow); {layers}",
+        f"{whole}:5: mathematics module jibcrane_core.mathematics.whole imports "
+        f"jibcrane_core.book.e (book); {layers}",
+        f"{whole}:6: mathematics module jibcrane_core.mathematics.whole imports "
+        f"jibcrane_core.workflow.d (workflow); {layers}",
+        f"{whole}:7: jibcrane_core.mathematics.whole imports a module whose name is computed "
+        "at run time; the layers cannot be checked (name it literally)"])
     assert import_cycles(bad) == [
         "import cycle among ['jibcrane_core.mathematics.a', 'jibcrane_core.mathematics.b']:\n"
         "    jibcrane_core/mathematics/a.py:1: jibcrane_core.mathematics.a imports "
@@ -410,7 +462,7 @@ def test_each_check_catches_a_planted_defect(tmp_path):
     assert deferred_imports(bad) == ["jibcrane_core/mathematics/b.py:5: import of . inside f",
                                      "jibcrane_core/workflow/d.py:6: import of yaml inside g"]
     assert stale_layout(bad, README) == [
-        "README.md: the Layout block's mathematics/ misses ['b', 'up']",
+        "README.md: the Layout block's mathematics/ misses ['b', 'up', 'whole']",
         "README.md: the Layout block's mathematics/ lists ['sub/'], which "
         "jibcrane_core/mathematics/ does not have",
         "README.md: the Layout block's book/ misses ['e']",
