@@ -173,81 +173,144 @@ def fit_plant(K_target=PAPER_K, box=None, Q_diag=PAPER_Q_DIAG, R=1.0, *, bounds=
                            failure_residual=failure_residual,
                            max_evaluations=max_evaluations, refine_rel=refine_rel,
                            shared_cache=shared_cache)
-    bounds = dict(DEFAULT_BOUNDS if bounds is None else bounds)
+    bounds = _search_bounds(obj, DEFAULT_BOUNDS if bounds is None else bounds)
     names = obj.free_names
+    lo, hi = _log_bounds(bounds, names)
+    z_starts_extra = [] if x0 is None else [_start_from(x0, names, lo, hi)]
+    if n_sobol == 0 and not z_starts_extra:
+        raise ValueError("n_sobol must be > 0 unless x0 is given")
+
+    t_start = time.perf_counter()
+    samples, exhausted = _global_stage(obj, lo, hi, n_sobol, seed)
+    starts = _local_starts(samples, z_starts_extra, n_local, lo, hi)
+    local_runs = []
+    for z0 in starts:
+        if exhausted:
+            break
+        run, exhausted = _local_run(obj, z0, lo, hi, local_max_evaluations, diff_step)
+        local_runs.append(run)
+
+    cost, rec = _best_certified(obj)
+    m_j, m_p, k_t = rec["params"]
+    K_fit = np.asarray(rec["K"])
+    z_fit = np.log([m_p, k_t] if obj.fixed_m_j is not None else [m_j, m_p, k_t])
+    return PlantFitResult(
+        params_fit={"m_j": m_j, "m_p": m_p, "k_t": k_t, "g": CraneParameters().g},
+        K_fit=K_fit, K_target=obj.K_target.copy(),
+        rel_error=(K_fit - obj.K_target) / np.abs(obj.K_target), cost=cost,
+        evaluations=obj.n_syntheses, failures=obj.n_failures, rejected=obj.n_rejected,
+        wall_time_s=time.perf_counter() - t_start, synthesis_time_s=obj.synthesis_time_s,
+        budget_exhausted=exhausted, free_names=tuple(names), z_fit=z_fit,
+        settings=_settings(obj, bounds, n_sobol=n_sobol, n_local=n_local,
+                           local_max_evaluations=local_max_evaluations,
+                           max_evaluations=max_evaluations, seed=seed, diff_step=diff_step),
+        unrefined=obj.n_unrefined, samples=samples,
+        local_runs=local_runs, history=obj.history,
+    )
+
+
+def _settings(obj, bounds, **stages):
+    """The record of what the fit was asked (search box, objective, stages)."""
+    return {
+        "bounds": {k: list(v) for k, v in bounds.items()},
+        "fixed_m_j": obj.fixed_m_j,
+        "convention": obj.convention.as_dict(),
+        "gain_weights": obj.gain_weights.tolist(),
+        "Q_diag": list(obj.Q_diag),
+        "Q_design": list(obj.Q_design),
+        "R": obj.R,
+        "box": obj.box.as_dict(),
+        **stages,
+        "failure_residual": obj.failure_residual,
+        "refine_rel": obj.refine_rel,
+    }
+
+
+def _search_bounds(obj, bounds):
+    """The search box: ``bounds`` with ``m_p`` kept below a held ``m_j`` (there ``m_p <
+    m_j`` is a bound, not a rejection)."""
+    bounds = dict(bounds)
     if obj.fixed_m_j is not None and "m_p" in bounds:
-        # m_p < m_j is a bound, not a rejection, when m_j is held
         b = check_bounds("bounds['m_p']", bounds["m_p"], allow_degenerate=False)
         if b[0] >= obj.fixed_m_j:
             raise ValueError(f"bounds['m_p'] lower {b[0]!r} must be < fixed_m_j "
                              f"{obj.fixed_m_j!r} (m_p < m_j)")
         bounds["m_p"] = (b[0], min(b[1], (1.0 - 1e-3) * obj.fixed_m_j))
-    lo, hi = _log_bounds(bounds, names)
-    z_starts_extra = []
-    if x0 is not None:
-        missing = [n for n in names if n not in x0]
-        if missing:
-            raise ValueError(f"x0 must give {', '.join(names)}; missing {missing}")
-        z = np.array([math.log(check_positive(f"x0[{n!r}]", x0[n])) for n in names])
-        if np.any(z < lo) or np.any(z > hi):
-            raise ValueError(f"x0 must lie inside bounds, got {x0!r}")
-        z_starts_extra.append(z)
-    if n_sobol == 0 and not z_starts_extra:
-        raise ValueError("n_sobol must be > 0 unless x0 is given")
+    return bounds
 
-    t_start = time.perf_counter()
-    exhausted = False
+
+def _start_from(x0, names, lo, hi):
+    """The log-parameter point of the extra start ``x0``, checked against the box."""
+    missing = [n for n in names if n not in x0]
+    if missing:
+        raise ValueError(f"x0 must give {', '.join(names)}; missing {missing}")
+    z = np.array([math.log(check_positive(f"x0[{n!r}]", x0[n])) for n in names])
+    if np.any(z < lo) or np.any(z > hi):
+        raise ValueError(f"x0 must lie inside bounds, got {x0!r}")
+    return z
+
+
+def _global_stage(obj, lo, hi, n_sobol, seed):
+    """The scrambled-Sobol samples (records with point, plant, cost, status, gain) and
+    whether the evaluation budget ran out on the way."""
     samples = []
+    if n_sobol == 0:
+        return samples, False
+    sobol = qmc.Sobol(d=len(lo), scramble=True, seed=seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # balance warning for non-powers of 2
+        u = sobol.random(n_sobol)
     try:
-        if n_sobol > 0:
-            sobol = qmc.Sobol(d=len(names), scramble=True, seed=seed)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # balance warning for non-powers of 2
-                u = sobol.random(n_sobol)
-            for z in lo + u * (hi - lo):
-                cost = obj.cost(z)
-                _, rec = obj.gains(*obj.plant_values(z))
-                samples.append({"z": z.tolist(), "params": rec["params"], "cost": cost,
-                                "status": rec["status"], "K": rec["K"]})
+        for z in lo + u * (hi - lo):
+            cost = obj.cost(z)
+            _, rec = obj.gains(*obj.plant_values(z))
+            samples.append({"z": z.tolist(), "params": rec["params"], "cost": cost,
+                            "status": rec["status"], "K": rec["K"]})
     except EvaluationBudgetExhausted:
-        exhausted = True
+        return samples, True
+    return samples, False
 
-    # Local starts: x0 first, then the best distinct samples (at least 5 % of the box
-    # apart in every direction, so that two starts do not repeat the same descent).
-    starts = list(z_starts_extra)
+
+def _local_starts(samples, extra, n_local, lo, hi):
+    """``extra`` first, then the best certified samples at least 5 % of the box apart in
+    every direction (so that two starts do not repeat the same descent)."""
+    starts = list(extra)
     for s in sorted(samples, key=lambda s: s["cost"]):
-        if len(starts) >= n_local + len(z_starts_extra):
+        if len(starts) >= n_local + len(extra):
             break
         z = np.array(s["z"])
         if s["status"] != "ok":
             continue  # a failed or rejected sample is no start
         if all(np.max(np.abs(z - z0) / (hi - lo)) > 0.05 for z0 in starts):
             starts.append(z)
+    return starts
 
-    local_runs = []
-    for z0 in starts:
-        if exhausted:
-            break
-        n_before = obj.n_syntheses
-        budget = obj.n_syntheses + local_max_evaluations
-        saved_budget = obj.max_evaluations
-        obj.max_evaluations = budget if saved_budget is None else min(budget, saved_budget)
-        run = {"z0": np.asarray(z0).tolist()}
-        try:
-            sol = least_squares(obj.residuals, z0, bounds=(lo, hi), method="trf",
-                                diff_step=diff_step, x_scale=1.0, xtol=1e-5, ftol=1e-8,
-                                gtol=1e-8, max_nfev=10 * local_max_evaluations)
-            run.update(z=sol.x.tolist(), cost=float(2 * sol.cost), status=int(sol.status),
-                       message=str(sol.message))
-        except EvaluationBudgetExhausted:
-            run.update(status="budget", message="local evaluation budget used up")
-            if saved_budget is not None and obj.n_syntheses >= saved_budget:
-                exhausted = True
-        obj.max_evaluations = saved_budget
-        run["evaluations"] = obj.n_syntheses - n_before
-        local_runs.append(run)
 
-    # Best certified point over everything evaluated (global samples, local iterates).
+def _local_run(obj, z0, lo, hi, local_max_evaluations, diff_step):
+    """One bounded trust-region least-squares run from ``z0`` within its own budget of
+    syntheses; its record, and whether the whole fit's budget is used up."""
+    n_before = obj.n_syntheses
+    budget = obj.n_syntheses + local_max_evaluations
+    saved_budget = obj.max_evaluations
+    obj.max_evaluations = budget if saved_budget is None else min(budget, saved_budget)
+    run, exhausted = {"z0": np.asarray(z0).tolist()}, False
+    try:
+        sol = least_squares(obj.residuals, z0, bounds=(lo, hi), method="trf",
+                            diff_step=diff_step, x_scale=1.0, xtol=1e-5, ftol=1e-8,
+                            gtol=1e-8, max_nfev=10 * local_max_evaluations)
+        run.update(z=sol.x.tolist(), cost=float(2 * sol.cost), status=int(sol.status),
+                   message=str(sol.message))
+    except EvaluationBudgetExhausted:
+        run.update(status="budget", message="local evaluation budget used up")
+        exhausted = saved_budget is not None and obj.n_syntheses >= saved_budget
+    obj.max_evaluations = saved_budget
+    run["evaluations"] = obj.n_syntheses - n_before
+    return run, exhausted
+
+
+def _best_certified(obj):
+    """(cost, record) of the best certified point of everything evaluated (global samples
+    and local iterates)."""
     best = None
     for rec in obj.history:
         if rec["K"] is None:
@@ -260,37 +323,7 @@ def fit_plant(K_target=PAPER_K, box=None, Q_diag=PAPER_Q_DIAG, R=1.0, *, bounds=
         raise RuntimeError(f"fit_plant: none of the {obj.n_syntheses} syntheses produced a "
                            f"certified K ({obj.n_failures} failures, {obj.n_rejected} "
                            "rejected samples); widen the bounds or check the box")
-    cost, rec = best
-    m_j, m_p, k_t = rec["params"]
-    K_fit = np.asarray(rec["K"])
-    z_fit = np.log([m_p, k_t] if obj.fixed_m_j is not None else [m_j, m_p, k_t])
-    settings = {
-        "bounds": {k: list(v) for k, v in bounds.items()},
-        "fixed_m_j": obj.fixed_m_j,
-        "convention": obj.convention.as_dict(),
-        "gain_weights": obj.gain_weights.tolist(),
-        "Q_diag": list(obj.Q_diag),
-        "Q_design": list(obj.Q_design),
-        "R": obj.R,
-        "box": obj.box.as_dict(),
-        "n_sobol": n_sobol,
-        "n_local": n_local,
-        "local_max_evaluations": local_max_evaluations,
-        "max_evaluations": max_evaluations,
-        "seed": seed,
-        "diff_step": diff_step,
-        "failure_residual": obj.failure_residual,
-        "refine_rel": obj.refine_rel,
-    }
-    return PlantFitResult(
-        params_fit={"m_j": m_j, "m_p": m_p, "k_t": k_t, "g": CraneParameters().g},
-        K_fit=K_fit, K_target=obj.K_target.copy(),
-        rel_error=(K_fit - obj.K_target) / np.abs(obj.K_target), cost=cost,
-        evaluations=obj.n_syntheses, failures=obj.n_failures, rejected=obj.n_rejected,
-        wall_time_s=time.perf_counter() - t_start, synthesis_time_s=obj.synthesis_time_s,
-        budget_exhausted=exhausted, free_names=tuple(names), z_fit=z_fit,
-        settings=settings, unrefined=obj.n_unrefined, samples=samples, local_runs=local_runs, history=obj.history,
-    )
+    return best
 
 
 # --------------------------------------------------------------------------------------
