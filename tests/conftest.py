@@ -12,6 +12,13 @@ error, so that the list cannot rot.
 """
 
 import ast
+import contextlib
+import fcntl
+import hashlib
+import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +36,6 @@ NOTEBOOK_TESTS = {
         "test_every_papermill_example_runs_as_printed",
         "test_infeasible_box_stops_chapter_2_with_its_certificate",
     ],
-    "test_scheduled.py": ["test_chapter8_rejects_bad_parameters_before_any_work"],
     "test_sweep.py": [
         "test_local_and_dask_give_identical_summaries_and_bad_points_fail_named",
         "test_rerun_skips_done_points_and_redoes_failed_ones",
@@ -153,3 +159,198 @@ def P_results():
 def P_result(P_results):
     """The 5x5 P of the augmented error model (the tests that use x_m - x~ whole)."""
     return P_results["augmented"]
+
+
+# ------------------------------------------------------------ chapters, executed once per session
+
+NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
+#: Kernels draw inline (the stored PNGs, the book's figures) whatever the caller's backend is.
+KERNEL_ENV = {"MPLBACKEND": "module://matplotlib_inline.backend_inline"}
+
+
+class ChapterRun:
+    """One execution of a chapter: what papermill left, read-only (the run is shared).
+
+    Attributes: ``stem``, ``parameters`` (what was passed, ``results_path`` aside), ``cli``
+    (extra papermill arguments, e.g. ``("-p", "designs", "[common]")``), ``returncode``,
+    ``stderr``, ``notebook`` (the executed notebook, nbformat), ``results`` (the JSON it wrote
+    to ``results_path``, or None), ``results_path`` and ``folder`` (where the run's files are).
+    """
+
+    def __init__(self, stem, parameters, cli, returncode, stderr, notebook, results_path):
+        self.stem, self.parameters, self.cli = stem, parameters, cli
+        self.returncode, self.stderr, self.notebook = returncode, stderr, notebook
+        self.results_path, self.folder = results_path, results_path.parent
+        self.results = (json.loads(results_path.read_text()) if results_path.exists()
+                        else None)
+
+    @property
+    def errors(self):
+        """``[(cell index, error output)]`` of every code cell that raised."""
+        return [(i, o) for i, c in enumerate(self.notebook.cells) if c.cell_type == "code"
+                for o in c.get("outputs", []) if o.get("output_type") == "error"]
+
+    def __repr__(self):
+        return f"ChapterRun({self.stem!r}, {self.parameters!r}, cli={self.cli!r})"
+
+
+def validation_cell_index(notebook):
+    """Index of the first code cell after papermill's injected cell: the validation cell."""
+    injected = next(i for i, c in enumerate(notebook.cells)
+                    if "injected-parameters" in c.metadata.get("tags", []))
+    return next(i for i in range(injected + 1, len(notebook.cells))
+                if notebook.cells[i].cell_type == "code")
+
+
+def _shared_folder(tmp_path_factory):
+    """A folder every pytest-xdist worker of this session sees (the session's own without
+    xdist), so that one worker executes a (chapter, parameters) and the others read it."""
+    base = tmp_path_factory.getbasetemp()
+    return (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "chapter-runs"
+
+
+@pytest.fixture(scope="session")
+def run_chapter(tmp_path_factory):
+    """``run_chapter(stem, *cli, **parameters)``: chapter ``stem`` executed once per session.
+
+    Runs papermill's command line in a subprocess, as a reader would (papermill in-process
+    patches asyncio for the rest of the pytest process), from ``notebooks/`` with kernel
+    ``python3`` and an inline backend; ``parameters`` go in as YAML (``-y``), ``cli`` are
+    further arguments as typed (``"-p", "designs", "[common]"``: the text route), and
+    ``results_path`` is set to the run's own folder. A failing chapter is a result, not an
+    error: the test reads ``returncode``, ``errors`` and ``stderr``. Every test that asks
+    for the same (stem, cli, parameters) gets the same :class:`ChapterRun`, also across
+    pytest-xdist workers (the first executes it, the others wait for it and read it), so a
+    new test should reuse an execution another test already makes where it can: e.g.::
+
+        def test_chapter5_on_the_linear_plant(run_chapter):
+            run = run_chapter("05_friction_simulation", plant="linear", t_final=2.0,
+                              extra_studies=False)
+            assert run.returncode == 0, run.stderr[-3000:]
+            assert run.results["parameters"]["plant"] == "linear"
+
+    Treat the run as read-only: copy what you change.
+    """
+    import nbformat
+    import yaml
+
+    root = _shared_folder(tmp_path_factory)
+    root.mkdir(parents=True, exist_ok=True)
+    memo = {}
+
+    def run(stem, *cli, **parameters):
+        key = json.dumps([stem, list(cli), parameters], sort_keys=True)
+        if key in memo:
+            return memo[key]
+        folder = root / f"{stem}-{hashlib.sha256(key.encode()).hexdigest()[:16]}"
+        folder.mkdir(exist_ok=True)
+        out, results, done = folder / f"{stem}.ipynb", folder / "results.json", folder / "run.json"
+        with open(folder / ".lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)  # another worker running it: wait, then read
+            if not done.exists():
+                cmd = [sys.executable, "-m", "papermill", str(NOTEBOOKS / f"{stem}.ipynb"),
+                       str(out), "--cwd", str(NOTEBOOKS), "-k", "python3", "--no-progress-bar",
+                       *(["-y", yaml.safe_dump(parameters)] if parameters else []), *cli,
+                       "-p", "results_path", str(results)]
+                proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1200,
+                                      env=dict(os.environ, **KERNEL_ENV))
+                done.write_text(json.dumps({"returncode": proc.returncode,
+                                            "stderr": proc.stderr, "key": key}))
+            record = json.loads(done.read_text())
+        memo[key] = ChapterRun(stem, parameters, cli, record["returncode"], record["stderr"],
+                               nbformat.read(out, as_version=4), results)
+        return memo[key]
+
+    return run
+
+
+class ValidationRun:
+    """What :func:`validate_chapter` saw: the cells run, the exception, where it was raised."""
+
+    def __init__(self, notebook, error, failing_index, results_path):
+        self.notebook, self.error, self.failing_index = notebook, error, failing_index
+        self.results_path = results_path
+        self.validation_index = validation_cell_index(notebook)
+
+
+@contextlib.contextmanager
+def _shell():
+    """A fresh in-process IPython shell (history in memory), the process restored after."""
+    from IPython.core.interactiveshell import InteractiveShell
+    from traitlets.config import Config
+
+    saved = sys.displayhook, sys.excepthook, sys.modules.get("__main__"), os.getcwd()
+    config = Config()
+    config.HistoryManager.hist_file = ":memory:"
+    config.InteractiveShell.colors = "nocolor"  # the traceback pytest shows, plain
+    InteractiveShell.clear_instance()
+    shell = InteractiveShell.instance(config=config)
+    try:
+        yield shell
+    finally:
+        shell.history_manager.end_session()
+        InteractiveShell.clear_instance()
+        sys.displayhook, sys.excepthook = saved[0], saved[1]
+        if saved[2] is not None:
+            sys.modules["__main__"] = saved[2]
+        os.chdir(saved[3])
+
+
+def validate_chapter(stem, parameters, results_path):
+    """Start chapter ``stem`` as papermill would, in this process and without a kernel.
+
+    The notebook gets papermill's own injected cell (``parameterize_notebook``, the
+    ``-y``/``-p`` values as papermill's CLI resolves them), then its code cells run in order
+    in an IPython shell from ``notebooks/`` (the history is what ``chapter_setup`` reads to
+    refuse a mistyped name) up to the first that raises, and no further than the validation
+    cell (the first code cell after the injected one): if that passes, nothing heavy runs.
+
+    Returns
+    -------
+    ValidationRun
+        ``error`` (the exception, or None), ``failing_index`` (its cell, or None),
+        ``validation_index``, ``notebook`` (the parameterized notebook).
+    """
+    import nbformat
+    from papermill.parameterize import parameterize_notebook
+
+    nb = nbformat.read(NOTEBOOKS / f"{stem}.ipynb", as_version=4)
+    nb = parameterize_notebook(nb, dict(parameters, results_path=str(results_path)),
+                               kernel_name="python3", language="python")
+    last = validation_cell_index(nb)
+    with _shell() as shell:
+        os.chdir(NOTEBOOKS)
+        for i, cell in enumerate(nb.cells[:last + 1]):
+            if cell.cell_type != "code":
+                continue
+            result = shell.run_cell(cell.source, store_history=True)
+            error = result.error_before_exec or result.error_in_exec
+            if error is not None:
+                return ValidationRun(nb, error, i, results_path)
+    return ValidationRun(nb, None, None, results_path)
+
+
+def assert_refused_at_validation(run, message, ename="ValueError"):
+    """The chapter raised ``ename`` with a message starting ``message``, in its validation
+    cell (the first code cell after papermill's), and wrote no results: nothing heavy ran.
+
+    ``run`` is a :class:`ChapterRun` (papermill, a kernel) or a :class:`ValidationRun`
+    (in process); ``message`` may be a callable that checks the message itself.
+    """
+    if isinstance(run, ChapterRun):
+        assert run.returncode != 0, f"papermill ran {run.stem} with {run.parameters} {run.cli}"
+        assert len(run.errors) == 1, run.errors
+        index, error = run.errors[0]
+        name, text = error["ename"], error["evalue"]
+        expected_index = validation_cell_index(run.notebook)
+    else:
+        assert run.error is not None, "the validation cell accepted a bad parameter"
+        index, name, text = run.failing_index, type(run.error).__name__, str(run.error)
+        expected_index = run.validation_index
+    assert name == ename, (name, text)
+    if callable(message):
+        message(text)
+    else:
+        assert text.startswith(message), text
+    assert index == expected_index, (index, expected_index)
+    assert not Path(run.results_path).exists()

@@ -1,29 +1,26 @@
 """Every chapter through papermill: mistyped names refused, lists typed as text parsed, every
 documented choice run (issue 19 items 3, 4, 5).
 
-Each case runs papermill's command line in a subprocess (as a reader would) at the smallest
-cost that still exercises the choice: chapter 5 and 8 at ``t_final 2`` (chapter 5 without its
-extra studies, unless the case is ``extra_studies``), chapter 6 with 2 Monte Carlo draws and
-one live-sweep worker, chapter 7's search writing its cache to the test's folder.
+The refusals run in process (papermill's injected cell and the chapter's first cells in an
+IPython shell, tests/conftest.py ``validate_chapter``), one of them also through papermill.
+Each run runs papermill's command line in a subprocess (as a reader would; the session's
+``run_chapter``, one execution per chapter and parameters) at the smallest cost that still
+exercises the choice: chapter 5 and 8 at ``t_final 2`` (chapter 5 without its extra studies,
+unless the case is ``extra_studies``), chapter 6 with 2 Monte Carlo draws and one live-sweep
+worker, chapter 7's search writing its cache to the test's folder.
 """
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
-import nbformat
 import pytest
-import yaml
 
 from jibcrane_core.mathematics.checks import (ERROR_MODEL_CHOICES, FRICTION_CHOICES,
                                               GAIN_CHOICES, PLANT_CHOICES)
 from jibcrane_core.workflow.spec import notebook_parameter_names
 
-pytestmark = pytest.mark.notebook
+from .conftest import NOTEBOOKS, assert_refused_at_validation, validate_chapter
 
-NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
 STEMS = sorted(p.stem for p in NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
 
 
@@ -40,69 +37,57 @@ def _cell(stem):
 CELLS = {stem: _cell(stem) for stem in STEMS}
 
 
-def _papermill(stem, tmp_path, *args):
-    """Run chapter ``stem`` with papermill's CLI ``args``; return (process, notebook, JSON path)."""
-    out, results = tmp_path / f"{stem}.ipynb", tmp_path / f"{stem}.json"
-    env = dict(os.environ, MPLBACKEND="module://matplotlib_inline.backend_inline")
-    cmd = [sys.executable, "-m", "papermill", str(NOTEBOOKS / f"{stem}.ipynb"), str(out),
-           "--cwd", str(NOTEBOOKS), "-k", "python3", "--no-progress-bar", *args,
-           "-p", "results_path", str(results)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1200, env=env)
-    return proc, nbformat.read(out, as_version=4), results
-
-
-def _yaml(params):
-    return ["-y", yaml.safe_dump(params)] if params else []
-
-
 # ------------------------------------------------------------- item 3: mistyped names
+
+def _refuses_the_mistyped_names(stem):
+    """A check of the message for ``-p gama_s 5.5 -p Q 3`` in chapter ``stem``."""
+    names = CELLS[stem]
+
+    def check(message):
+        gama, q = message.split("; ")
+        assert gama.startswith("gama_s: not a parameter of this chapter (")
+        assert q.startswith("Q: not a parameter of this chapter (")
+        assert ("did you mean gamma_s?" in gama) == ("gamma_s" in names)
+        # Q_diag first among the names it starts (chapter 9: "Q_diag or quantization")
+        offers_q_diag = "(did you mean Q_diag?)" in q or "(did you mean Q_diag or " in q
+        assert offers_q_diag == ("Q_diag" in names)
+        if "gamma_s" not in names:
+            assert gama.endswith("(its parameters: " + ", ".join(names) + ")")
+
+    return check
+
+
+#: ``-p gama_s 5.5 -p Q 3`` as papermill's command line resolves it (a float, an int).
+MISTYPED = {"gama_s": 5.5, "Q": 3}
+
 
 @pytest.mark.parametrize("stem", STEMS)
 def test_a_name_the_chapter_does_not_have_is_refused_before_any_work(tmp_path, stem):
-    proc, nb, results = _papermill(stem, tmp_path, "-p", "gama_s", "5.5", "-p", "Q", "3")
-    assert proc.returncode != 0, "papermill ran a chapter with a mistyped name"
-    errors = [(i, o) for i, c in enumerate(nb.cells) if c.cell_type == "code"
-              for o in c.get("outputs", []) if o.get("output_type") == "error"]
-    assert len(errors) == 1
-    index, error = errors[0]
-    assert error["ename"] == "ValueError"
-    gama, q = error["evalue"].split("; ")
-    assert gama.startswith("gama_s: not a parameter of this chapter (")
-    assert q.startswith("Q: not a parameter of this chapter (")
-    names = CELLS[stem]
-    assert ("did you mean gamma_s?" in gama) == ("gamma_s" in names)
-    # Q_diag first among the names it starts (chapter 9: "Q_diag or quantization")
-    offers_q_diag = "(did you mean Q_diag?)" in q or "(did you mean Q_diag or " in q
-    assert offers_q_diag == ("Q_diag" in names)
-    if "gamma_s" not in names:
-        assert gama.endswith("(its parameters: " + ", ".join(names) + ")")
-    # the validation cell, the first code cell after papermill's, refused it: nothing ran
-    injected = next(i for i, c in enumerate(nb.cells)
-                    if "injected-parameters" in c.metadata.get("tags", []))
-    assert index == next(i for i in range(injected + 1, len(nb.cells))
-                         if nb.cells[i].cell_type == "code")
-    assert not results.exists()
+    """In process (tests/conftest.py validate_chapter): the validation cell, the first code
+    cell after papermill's, refuses both names with the closest one; nothing ran."""
+    run = validate_chapter(stem, MISTYPED, tmp_path / f"{stem}.json")
+    assert_refused_at_validation(run, _refuses_the_mistyped_names(stem))
 
 
-@pytest.mark.parametrize("name, text, message", [
-    ("i_max", "0", "i_max must be > 0"),
-    ("sample_time", "-1", "sample_time must be > 0"),
-    ("noise_std", "[-1e-5, 0]", "noise_std[0] must be >= 0"),
+@pytest.mark.notebook
+def test_a_mistyped_name_is_refused_through_papermill(run_chapter):
+    """The same refusal through papermill's command line (``-p``) and a kernel: chapter 5,
+    whose message README.md and book/rerun.md quote."""
+    stem = "05_friction_simulation"
+    run = run_chapter(stem, "-p", "gama_s", "5.5", "-p", "Q", "3")
+    assert_refused_at_validation(run, _refuses_the_mistyped_names(stem))
+
+
+@pytest.mark.parametrize("name, value, message", [
+    ("i_max", 0, "i_max must be > 0"),  # -p i_max 0
+    ("sample_time", -1, "sample_time must be > 0"),  # -p sample_time -1
+    ("noise_std", "[-1e-5, 0]", "noise_std[0] must be >= 0"),  # -p noise_std "[-1e-5, 0]"
 ])
-def test_chapter9_refuses_a_bad_sensor_or_actuator_before_any_work(tmp_path, name, text,
+def test_chapter9_refuses_a_bad_sensor_or_actuator_before_any_work(tmp_path, name, value,
                                                                   message):
-    proc, nb, results = _papermill("09_design_comparison", tmp_path, "-p", name, text)
-    assert proc.returncode != 0, f"papermill ran chapter 9 with {name} = {text}"
-    errors = [(i, o) for i, c in enumerate(nb.cells) if c.cell_type == "code"
-              for o in c.get("outputs", []) if o.get("output_type") == "error"]
-    assert len(errors) == 1
-    index, error = errors[0]
-    assert error["ename"] == "ValueError" and error["evalue"].startswith(message), error["evalue"]
-    injected = next(i for i, c in enumerate(nb.cells)
-                    if "injected-parameters" in c.metadata.get("tags", []))
-    assert index == next(i for i in range(injected + 1, len(nb.cells))
-                         if nb.cells[i].cell_type == "code")
-    assert not results.exists()
+    """In process, with the values papermill's ``-p`` gives (an int, or the text)."""
+    run = validate_chapter("09_design_comparison", {name: value}, tmp_path / "09.json")
+    assert_refused_at_validation(run, message)
 
 
 # ------------------------------------------------------- item 5: lists typed as text
@@ -115,15 +100,17 @@ CHEAP = {  # the smallest run of each chapter that still goes through all of its
 }
 
 
+@pytest.mark.notebook
 @pytest.mark.parametrize("stem, name, text, expected", [
     ("05_friction_simulation", "f_c_levels", "[2.0, 4.0, 3.0]", [2.0, 4.0, 3.0]),
     ("08_gain_scheduling", "designs", "[common]", ["common"]),
     ("09_design_comparison", "quantization", "[1e-5, 1e-4]", [1e-5, 1e-4]),
 ])
-def test_a_list_typed_as_text_with_p_reaches_the_chapter(tmp_path, stem, name, text, expected):
-    proc, _, results = _papermill(stem, tmp_path, "-p", name, text, *_yaml(CHEAP.get(stem)))
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    data = json.loads(results.read_text())
+def test_a_list_typed_as_text_with_p_reaches_the_chapter(run_chapter, stem, name, text,
+                                                        expected):
+    run = run_chapter(stem, "-p", name, text, **CHEAP.get(stem, {}))
+    assert run.returncode == 0, run.stderr[-3000:]
+    data = run.results
     assert data.get("parameters", data)[name] == expected
 
 
@@ -158,22 +145,31 @@ def test_every_choice_parameter_is_in_the_table():
 BASE = {stem: {**CELLS[stem], **CHEAP.get(stem, {})} for stem in STEMS}
 CASES = [(stem, name, choice) for stem in STEMS for name in CHOICES if name in CELLS[stem]
          for choice in CHOICES[name] if choice != BASE[stem][name]]
+#: Choices whose run is the list-as-text run above (the same parameters, typed with ``-p``):
+#: that run is shared, and its JSON is checked here as for every choice.
+AS_TEXT = {("08_gain_scheduling", "designs", json.dumps(["common"])): "[common]"}
 
 
+@pytest.mark.notebook
 @pytest.mark.parametrize("stem, name, choice", CASES,
                          ids=[f"{s}-{n}-{json.dumps(c)}" for s, n, c in CASES])
-def test_every_documented_choice_runs(tmp_path, stem, name, choice):
+def test_every_documented_choice_runs(run_chapter, tmp_path_factory, stem, name, choice):
     params = {**CHEAP.get(stem, {}), name: choice}
     if stem == "07_plant_recovery":  # its search (rerun_search True) writes the cache
-        params["cache_path"] = str(tmp_path / "07_cache.json")
-    proc, nb, results = _papermill(stem, tmp_path, *_yaml(params))
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    data = json.loads(results.read_text())
+        params["cache_path"] = str(tmp_path_factory.mktemp("07") / "07_cache.json")
+    text = AS_TEXT.get((stem, name, json.dumps(choice)))
+    if text is not None:
+        del params[name]
+        run = run_chapter(stem, "-p", name, text, **params)
+    else:
+        run = run_chapter(stem, **params)
+    assert run.returncode == 0, run.stderr[-3000:]
+    data = run.results
     assert data
     if name == "gain" and isinstance(choice, list):  # the chapter ran with the given K
         K = data["K"] if "K" in data else [*data["K_x"], data["K_I"]]
         assert K == pytest.approx(choice, rel=1e-12)
     elif name == "rerun_search":  # the search ran and wrote its cache where it was told
-        assert choice and (tmp_path / "07_cache.json").exists()
+        assert choice and Path(params["cache_path"]).exists()
     else:
         assert data.get("parameters", data)[name] == choice

@@ -3,18 +3,13 @@
 nbval (make nbval) re-executes every notebook with its defaults; these tests check the
 other half of the contract: a bad value passed as a papermill parameter is rejected by the
 core with an error naming the parameter, in the cell right after the parameters cell,
-i.e. before any heavy work.
+i.e. before any heavy work. Every case runs in process (papermill's injected cell and the
+chapter's first cells in an IPython shell, no kernel); one also runs through papermill.
 """
-
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
-yaml = pytest.importorskip("yaml")
-
-NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
+from .conftest import NOTEBOOKS, assert_refused_at_validation, validate_chapter
 
 # notebook stem -> list of (parameter overrides, expected start of the error message)
 BAD_PARAMETERS = {
@@ -57,45 +52,26 @@ BAD_PARAMETERS = {
 
 CASES = [(stem, params, message) for stem, cases in BAD_PARAMETERS.items()
          for params, message in cases if (NOTEBOOKS / f"{stem}.ipynb").exists()]
+#: The case also run through papermill's command line and a kernel (one per kind of refusal;
+#: tests/test_notebook_parameters.py runs the mistyped name).
+THROUGH_PAPERMILL = ("01_descriptor_model", {"m_p": -1.0}, "m_p must be > 0")
 
 
-def _parameters_cell_index(nb):
-    for i, cell in enumerate(nb.cells):
-        if "parameters" in cell.metadata.get("tags", []):
-            return i
-    raise AssertionError("no parameters cell")
+@pytest.mark.parametrize("stem, params, message", CASES,
+                         ids=[f"{s}-{'-'.join(p)}" for s, p, _ in CASES])
+def test_bad_parameter_is_rejected_in_the_validation_cell(tmp_path, stem, params, message):
+    """In process (the cells papermill would run first, tests/conftest.py validate_chapter):
+    the validation cell raises ValueError naming the parameter, nothing after it runs."""
+    run = validate_chapter(stem, params, tmp_path / "results.json")
+    assert_refused_at_validation(run, message)
 
 
 @pytest.mark.notebook
-@pytest.mark.parametrize("stem, params, message", CASES,
-                         ids=[f"{s}-{'-'.join(p)}" for s, p, _ in CASES])
-def test_bad_papermill_parameter_is_rejected_before_any_work(tmp_path, stem, params, message):
-    out = tmp_path / f"{stem}.ipynb"
-    params = {**params, "results_path": str(tmp_path / "results.json")}
-    # papermill's CLI in a subprocess: in-process runs patch asyncio for the rest of the
-    # pytest process, which then breaks the threaded dask LocalCluster of test_sweep.py.
-    cmd = [sys.executable, "-m", "papermill", str(NOTEBOOKS / f"{stem}.ipynb"), str(out),
-           "--cwd", str(NOTEBOOKS), "-k", "python3", "--no-progress-bar",
-           "-y", yaml.safe_dump(params)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    assert proc.returncode != 0, "papermill accepted a bad parameter"
-    import nbformat
-
-    nb = nbformat.read(out, as_version=4)
-    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
-              if o.get("output_type") == "error"]
-    assert len(errors) == 1
-    assert errors[0]["ename"] == "ValueError"
-    assert errors[0]["evalue"].startswith(message), errors[0]["evalue"]
-    # The failing cell is the first code cell after the injected parameters (papermill
-    # inserts "injected-parameters" right after the tagged cell): nothing heavy ran before.
-    failing = [i for i, c in enumerate(nb.cells)
-               if c.cell_type == "code" and any(o.get("output_type") == "error" for o in c.get("outputs", []))]
-    injected = next(i for i, c in enumerate(nb.cells)
-                    if "injected-parameters" in c.metadata.get("tags", []))
-    next_code = next(i for i in range(injected + 1, len(nb.cells)) if nb.cells[i].cell_type == "code")
-    assert failing == [next_code]
-    assert not (tmp_path / "results.json").exists()
+def test_bad_papermill_parameter_is_rejected_before_any_work(run_chapter):
+    """The same refusal through papermill's command line and a kernel: the notebook holds one
+    error, in the first code cell after papermill's injected one, and no results."""
+    stem, params, message = THROUGH_PAPERMILL
+    assert_refused_at_validation(run_chapter(stem, **params), message)
 
 
 def test_no_visible_code_cell_holds_plumbing():

@@ -187,13 +187,11 @@ CHAPTER8_BAD = [
 @pytest.mark.parametrize("params, message", CHAPTER8_BAD,
                          ids=[next(iter(p)) for p, _ in CHAPTER8_BAD])
 def test_chapter8_rejects_bad_parameters_before_any_work(tmp_path, params, message):
-    from . import test_notebooks as tn
+    """In process (tests/conftest.py validate_chapter): chapter 8's validation cell."""
+    from .conftest import assert_refused_at_validation, validate_chapter
 
-    stem = "08_gain_scheduling"
-    if not (tn.NOTEBOOKS / f"{stem}.ipynb").exists():
-        pytest.skip("chapter 8 notebook missing")
-    tn.test_bad_papermill_parameter_is_rejected_before_any_work(tmp_path, stem, params,
-                                                               message)
+    run = validate_chapter("08_gain_scheduling", params, tmp_path / "08.json")
+    assert_refused_at_validation(run, message)
 
 
 # ---------------------------------------------------------------- Theorem 1 as the fallback
@@ -240,19 +238,11 @@ def test_degenerate_rate_boxes_are_solved_not_above_theorem1(bounds):
 # ---------------------------------------------------------------- chapter 8 re-runs (issue 19)
 @pytest.mark.notebook
 @pytest.mark.parametrize("params", [{"k_t": 100.0}, {"R": 0.01}], ids=["k_t=100", "R=0.01"])
-def test_chapter8_rerun_writes_every_design_certified_or_reported(tmp_path, params):
+def test_chapter8_rerun_writes_every_design_certified_or_reported(run_chapter, params):
     """`-p k_t 100` and `-p R 0.01` stopped with LMISolverError before any JSON."""
-    import json
-
-    import papermill as pm
-
-    from . import test_notebooks as tn
-
-    out_json = tmp_path / "08.json"
-    pm.execute_notebook(str(tn.NOTEBOOKS / "08_gain_scheduling.ipynb"),
-                        str(tmp_path / "08.ipynb"), cwd=str(tn.NOTEBOOKS), kernel_name="python3",
-                        parameters=dict(params, results_path=str(out_json)), progress_bar=False)
-    data = json.loads(out_json.read_text())
+    run = run_chapter("08_gain_scheduling", **params)
+    assert run.returncode == 0, run.stderr[-3000:]
+    data = run.results
     assert data["parameters"]["designs"] == ["common", "pdlf"]
     for d in data["parameters"]["designs"]:
         syn = data["synthesis"][d]
