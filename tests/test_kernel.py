@@ -3,12 +3,16 @@
 The reference numbers below are the step metrics of four 30 s runs at h = 1 ms (stick-slip LQ,
 stick-slip + MRAC, eq. (24) literally on the linear plant, tanh) with the breaks of f_c(xi)
 moved outside the trolley's travel, computed by the RK4 kernel before the breaks were
-located as events, written as hex floats: on runs that cross no break the segment logic must
-not change a bit of them. Runs that cross breaks are checked for convergence instead.
+located as events, written as hex floats; ``tests/data/reference_runs.npz`` holds the same
+runs' samples (every 20th, written by ``tests/data/reference_runs.py`` only when this
+machine reproduced that kernel's samples bit for bit). On runs that cross no break the
+segment logic must not change them: compared within :data:`REFERENCE_RTOL`, and bit for bit
+against the same runs with the segments laid out otherwise (one process). Runs that cross
+breaks are checked for convergence instead.
 """
 
 import dataclasses
-import hashlib
+from pathlib import Path
 
 import control
 import numpy as np
@@ -18,9 +22,8 @@ from numpy.testing import assert_allclose
 
 from jibcrane_core.mathematics.friction import FrictionParameters
 from jibcrane_core.mathematics.model import CraneParameters, augmented_state_space
-from jibcrane_core.mathematics.simulate.layout import CHANNEL_INDEX
 from jibcrane_core.mathematics.simulate import (
-    HoistProfile, Scenario, mrac_setup, simulate, simulate_batch,
+    CHANNELS, HoistProfile, Scenario, mrac_setup, simulate, simulate_batch,
 )
 
 REFERENCE_METRICS = {
@@ -32,15 +35,22 @@ REFERENCE_METRICS = {
     'residual_swing': [float.fromhex('0x1.2a9cd7b9b8f4ep-14'), float.fromhex('0x1.3b0d4c3c5cf8cp-14'), float.fromhex('0x1.aa56094810af4p-15'), float.fromhex('0x1.977f21f7255eap-15')],
     'peak_u': [float.fromhex('0x1.57abf6bacc680p-3'), float.fromhex('0x1.57ab74e79a6f1p-3'), float.fromhex('0x1.405e0fdce9d80p-3'), float.fromhex('0x1.405c0591afb00p-3')],
 }
-REFERENCE_SHA256 = '2e4d87fac3b751f42495abb4cd6f0f3f8833b3a445bff4f2512165614f7dcd40'
+#: Tolerance of the comparison with the reference, relative to each metric and to the largest
+#: magnitude of each run's channel. The runs depend on the machine through the LQR gain and P
+#: (LAPACK): with OPENBLAS_CORETYPE unset, Haswell and Prescott on an AVX-512 x86-64 they
+#: differ by up to 5.3e-12 (metrics) and 4.3e-12 (samples, W1 and u_ad); with
+#: NUMBA_CPU_NAME=generic not at all. 1e-10 leaves a factor of 20; a change of the law is
+#: orders of magnitude larger.
+REFERENCE_RTOL = 1e-10
+REFERENCE_EVERY = 20  # the stored samples: every 20th (0.2 s)
+REFERENCE_RUNS = Path(__file__).resolve().parent / "data" / "reference_runs.npz"
 REFERENCE_EVENTS = [1, 1, 0, 0]
 #: Breaks of f_c(xi) outside the runs' travel, so no run crosses one.
 FAR_BREAKS = FrictionParameters(f_c_breaks=(-2.0, -1.0))
 
 
-@pytest.fixture(scope="module")
-def reference_scenarios():
-    params = CraneParameters()
+def reference_scenario_list(params):
+    """The four reference runs' scenarios, the printed breaks of f_c (see the docstring)."""
     Q5 = np.diag([2000.0, 500.0, 100.0, 100.0, 100.0])
     A, B, _, _ = augmented_state_space(params, (0.4, 0.0, 0.0))
     K = control.lqr(A, B, Q5, 1.0)[0][0]
@@ -54,19 +64,46 @@ def reference_scenarios():
             Scenario(K, r=0.5, plant="nonlinear", friction="tanh", profile=prof)]
 
 
-def test_fixed_step_reproduces_the_previous_kernel_to_the_last_bit(params, reference_scenarios):
-    far = [dataclasses.replace(sc, friction_params=FAR_BREAKS) for sc in reference_scenarios]
-    b = simulate_batch(params, far, 30.0, h=1e-3, dt_out=0.01)
+def run_far_from_breaks(params, friction=FAR_BREAKS, scenarios=None):
+    """The reference runs with ``friction`` (default: the breaks outside the travel)."""
+    scenarios = reference_scenario_list(params) if scenarios is None else scenarios
+    far = [dataclasses.replace(sc, friction_params=friction) for sc in scenarios]
+    return simulate_batch(params, far, 30.0, h=1e-3, dt_out=0.01)
+
+
+@pytest.fixture(scope="module")
+def reference_scenarios():
+    return reference_scenario_list(CraneParameters())
+
+
+def test_fixed_step_reproduces_the_previous_kernel(params, reference_scenarios):
+    b = run_far_from_breaks(params, scenarios=reference_scenarios)
     assert b.info["method"] == "rk4" and list(b.info["n_events"]) == REFERENCE_EVENTS
     met = b.metrics()
     for name, values in REFERENCE_METRICS.items():
-        assert_allclose(met[name], values, rtol=1e-14, atol=0, err_msg=name)
-    # on the machine the reference was computed on, every recorded sample is identical
-    # (the current-loop channel, added since, is left out: constant 0 without a current loop)
-    old = np.delete(b.data, CHANNEL_INDEX["i_loop"], axis=1)
+        assert_allclose(met[name], values, rtol=REFERENCE_RTOL, atol=0, err_msg=name)
+    # the samples too (the current-loop channel, added since, is left out: constant 0
+    # without a current loop)
     assert not b.channel("i_loop").any()
-    if hashlib.sha256(np.ascontiguousarray(old).tobytes()).hexdigest() != REFERENCE_SHA256:
-        pytest.skip("samples differ in the last bits on this CPU (metrics agree)")
+    stored = np.load(REFERENCE_RUNS)
+    keep = [CHANNELS.index(c) for c in stored["channels"]]
+    got, want = b.data[:, keep, ::REFERENCE_EVERY], stored["kernel"]
+    assert got.shape == want.shape
+    scale = np.abs(want).max(axis=-1, keepdims=True)
+    worst = (np.abs(got - want) / np.where(scale > 0, scale, 1.0)).max(axis=(0, 2))
+    assert worst.max() <= REFERENCE_RTOL, dict(zip(stored["channels"], worst))
+
+
+def test_segments_not_crossed_do_not_change_a_bit(params, reference_scenarios):
+    """In one process: the same Coulomb level over the whole travel, reached through the last
+    segment (breaks below the travel) or the first (breaks above it), gives the same bits."""
+    below = run_far_from_breaks(params, scenarios=reference_scenarios)
+    levels = FAR_BREAKS.f_c_levels
+    above = FrictionParameters(f_c_levels=(levels[2], levels[0], levels[1]),
+                               f_c_breaks=(5.0, 6.0))
+    b = run_far_from_breaks(params, above, scenarios=reference_scenarios)
+    assert list(b.info["n_events"]) == list(below.info["n_events"])
+    assert np.array_equal(b.data, below.data)
 
 
 def test_fixed_step_counts_four_stages_per_step(params, reference_scenarios):

@@ -3,7 +3,7 @@ controller with zero-order hold, measurement noise, quantization) against closed
 (:mod:`jibcrane_core.mathematics.sampled`), invariances and limits.
 """
 
-import hashlib
+from pathlib import Path
 
 import control
 import numpy as np
@@ -20,15 +20,22 @@ from jibcrane_core.mathematics.simulate import (
 )
 from jibcrane_core.mathematics.simulate.rhs import eval_measure, eval_normal
 
-# SHA-256 of four 12 s runs (stick-slip LQ + MRAC, no friction + MRAC, a scheduled gain with
-# stick-slip, tanh with saturation; the friction runs below the first break of f_c, whose
-# crossings are events since), channels without "i_loop". Fixed-step RK4 at h = 1 ms: computed
-# by the simulator before the actuator and sensor options existed (an independent route).
-# Default (Dormand–Prince 5(4)) integration: computed with every option off (a pin).
-OPTIONS_OFF_SHA256 = {
-    "rk4": "a9f0408655df220652562bbf96a35d076cbb996b624c975e6600a4df248756df",
-    "default": "4790ca4587a51495fda430e1301c49a36a01ddfad55c4b281ea7507ccb224d7e",
-}
+# Four 12 s runs with every option off (stick-slip LQ + MRAC, no friction + MRAC, a scheduled
+# gain with stick-slip, tanh with saturation; the friction runs below the first break of f_c,
+# whose crossings are events since), channels without "i_loop", stored in
+# tests/data/reference_runs.npz (every tenth sample; tests/data/reference_runs.py). Fixed-step
+# RK4 at h = 1 ms: the simulator's runs before the actuator and sensor options existed (an
+# independent route; the script checked that this machine reproduced them bit for bit).
+# Default (Dormand-Prince 5(4)) integration: computed with every option off (a pin).
+REFERENCE_RUNS = Path(__file__).resolve().parent / "data" / "reference_runs.npz"
+REFERENCE_EVERY = 10  # every tenth sample (0.1 s)
+#: Tolerance relative to the largest magnitude of each run's channel. The runs depend on the
+#: machine through the LQR gain (LAPACK): with OPENBLAS_CORETYPE unset, Haswell and Prescott
+#: on an AVX-512 x86-64, RK4 differs by up to 1.4e-10 (u_ad; W1 8e-11, the plant 4e-13) and
+#: the error-controlled driver, whose steps follow the error estimate, by up to 2.1e-6 (u;
+#: the plant 6e-7); with NUMBA_CPU_NAME=generic not at all. The tolerances leave a factor of
+#: 50 to 70; a saturation, hold or current loop left on changes u by 1e-3 of its range or more.
+OPTIONS_OFF_RTOL = {"rk4": 1e-8, "default": 1e-4}
 
 
 @pytest.fixture(scope="module")
@@ -36,33 +43,62 @@ def plant():
     return CraneParameters()
 
 
-@pytest.fixture(scope="module")
-def K(plant):
+def lqr_gain(plant):
     A, B, _, _ = augmented_state_space(plant, (0.4, 0.0, 0.0))
     return control.lqr(A, B, np.diag([2000.0, 500.0, 100.0, 100.0, 100.0]), 1.0)[0][0]
 
 
-@pytest.fixture(scope="module")
-def mrac(plant, K):
+def paper_mrac(plant, K):
     return mrac_setup(plant, K, np.diag([4.0, 2.0, 1.0, 0.5]), 5.5, 5e-5, error_model="paper")
 
 
-def _data_hash(res):
-    keep = [i for i, c in enumerate(CHANNELS) if c != "i_loop"]
-    return hashlib.sha256(np.ascontiguousarray(res.data[:, keep, :]).tobytes()).hexdigest()
+@pytest.fixture(scope="module")
+def K(plant):
+    return lqr_gain(plant)
 
 
-def test_options_off_leave_the_continuous_law_bit_for_bit(plant, K, mrac):
+@pytest.fixture(scope="module")
+def mrac(plant, K):
+    return paper_mrac(plant, K)
+
+
+def options_off_scenarios(K, mrac, **options):
+    """The four reference runs' scenarios, with ``options`` (default: none)."""
     sched = GainSchedule.from_function(lambda l: K * (1 + 0.2 * (l - 0.1)), (0.1, 0.7), 33)
-    scenarios = [
-        Scenario(K, r=0.15, friction="stick-slip", mrac=mrac),
-        Scenario(K, r=0.5, friction="none", mrac=mrac),
-        Scenario(K, r=0.15, friction="stick-slip", schedule=sched),
-        Scenario(K, r=0.15, friction="tanh", plant="linear", i_max=0.1)]
-    for how, kw in (("rk4", {"h": 1e-3}), ("default", {})):
-        runs = simulate_batch(plant, scenarios, 12.0, **kw)
-        assert _data_hash(runs) == OPTIONS_OFF_SHA256[how], how
-        assert np.all(runs.channel("i_loop") == 0.0)
+    return [Scenario(K, r=0.15, friction="stick-slip", mrac=mrac, **options),
+            Scenario(K, r=0.5, friction="none", mrac=mrac, **options),
+            Scenario(K, r=0.15, friction="stick-slip", schedule=sched, **options),
+            Scenario(K, r=0.15, friction="tanh", plant="linear", **{"i_max": 0.1, **options})]
+
+
+DRIVERS = {"rk4": {"h": 1e-3}, "default": {}}
+
+
+def run_options_off(plant, K=None, mrac=None, **options):
+    """driver name -> the batch of :func:`options_off_scenarios` (12 s)."""
+    K = lqr_gain(plant) if K is None else K
+    mrac = paper_mrac(plant, K) if mrac is None else mrac
+    return {how: simulate_batch(plant, options_off_scenarios(K, mrac, **options), 12.0, **kw)
+            for how, kw in DRIVERS.items()}
+
+
+def test_options_off_leave_the_continuous_law(plant, K, mrac):
+    stored = np.load(REFERENCE_RUNS)
+    keep = [CHANNELS.index(c) for c in stored["channels"]]
+    runs = run_options_off(plant, K, mrac)
+    for how, batch in runs.items():
+        assert np.all(batch.channel("i_loop") == 0.0)
+        got, want = batch.data[:, keep, ::REFERENCE_EVERY], stored[f"options_off_{how}"]
+        assert got.shape == want.shape, how
+        scale = np.abs(want).max(axis=-1, keepdims=True)
+        worst = (np.abs(got - want) / np.where(scale > 0, scale, 1.0)).max(axis=(0, 2))
+        assert worst.max() <= OPTIONS_OFF_RTOL[how], (how, dict(zip(stored["channels"], worst)))
+    # in one process, bit for bit: the options given their neutral values (no noise, no
+    # quantization, a noise seed; the tanh run's own saturation kept) change nothing
+    neutral = run_options_off(plant, K, mrac, noise_std=(0.0, 0.0), quantization=(0.0, 0.0),
+                              noise_seed=7)
+    for how, batch in runs.items():
+        assert np.array_equal(neutral[how].data, batch.data), how
 
 
 def test_zero_noise_is_the_noiseless_sampled_run_bit_for_bit(plant, K, mrac):
