@@ -10,21 +10,135 @@ the normalisations with :func:`normalisation_label` too.
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
+from ..mathematics import lyapunov, reference
+from ..mathematics.certify import LMICertificationError
 from .plots import tex_number
 from .tables import book_table
+from .wording import join
 
 __all__ = ["GAIN_LABELS", "ERROR_MODEL_LABELS", "normalisation_label", "latex_matrix",
-           "eigenvalue_table", "interior_table", "normalisation_frame", "normalisation_table"]
+           "eigenvalue_table", "interior_table", "normalisation_frame", "normalisation_table",
+           "GainWithP", "gain_with_common_P", "gain_sentence"]
 
 #: The gains in words (tables and generated text).
 GAIN_LABELS = {"paper": "eq. (32)", "synthesized": "Theorem 1", "given": "given"}
 #: The error models in words.
 ERROR_MODEL_LABELS = {"paper": "paper's 4-state error", "augmented": "augmented 5-state error"}
 _UNITS = {"10": "dm", "100": "cm", "1000": "mm"}
+
+
+#: The named gains tried, in order, after the reader's when it admits no common P of eq. (15).
+FALLBACK_GAINS = ("synthesized", "paper")
+
+
+@dataclass
+class GainWithP:
+    """The gain chapters 3 and 4 use and its common ``P`` of eq. (15), with what was tried.
+
+    ``requested`` is the reader's ``gain`` ("paper", "synthesized" or "given"), ``used`` the
+    gain the chapter carries on with (``None``: no gain tried has a certified common ``P``),
+    ``K_x``, ``K_I``, ``note`` those of :func:`jibcrane_core.mathematics.reference.select_gain`
+    for ``used`` (for the requested gain when none has a ``P``, if it has a gain at all),
+    ``P_res`` the :func:`jibcrane_core.mathematics.lyapunov.lyapunov_P` result (or ``None``),
+    and ``failures`` gain name -> why it was not used (the error's status and message).
+    """
+
+    requested: str
+    used: str | None
+    K_x: np.ndarray | None
+    K_I: float | None
+    note: str
+    P_res: object | None
+    failures: dict = field(default_factory=dict)
+
+    @property
+    def status(self):
+        """"requested" (the reader's gain has a P), "fallback" or "none"."""
+        if self.used is None:
+            return "none"
+        return "requested" if self.used == self.requested else "fallback"
+
+    def as_dict(self):
+        """The JSON record: requested and used gain, status and each failure."""
+        return {"requested": self.requested, "used": self.used, "status": self.status,
+                "failures": self.failures}
+
+
+def gain_with_common_P(gain, plant, box, Q_diag, R, error_model, l_bounds):
+    """The reader's ``gain`` if eq. (15) has a certified common ``P`` for it, else the next.
+
+    An outcome, not an error: a named gain ("paper" or "synthesized") designed for another
+    plant may leave the reference model without a common ``P`` at the rope-length ends (or
+    its synthesis may fail), so the chapter says so and carries on with the first gain of
+    :data:`FALLBACK_GAINS` that has one. A gain of five numbers given by the reader is used
+    as given: when it is not stabilising ``select_gain`` refuses it (``ValueError`` naming
+    ``gain``), and when it has no common ``P`` the result says so with ``used=None``.
+    """
+    requested = gain if isinstance(gain, str) else "given"
+    tries = [requested] + ([g for g in FALLBACK_GAINS if g != requested]
+                           if isinstance(gain, str) else [])
+    failures, first = {}, None
+    for name in tries:
+        try:
+            K_x, K_I, note = reference.select_gain(gain if name == requested else name, plant,
+                                                   box, Q_diag, R, error_model=error_model)
+        except ValueError as err:  # a named gain that does not stabilise this plant
+            if name == "given":
+                raise
+            failures[name] = f"not stabilising: {err}"
+            continue
+        except LMICertificationError as err:  # Theorem 1 not certified for this plant
+            failures[name] = f"not certified ({err.status}): {err}"
+            continue
+        first = first or (K_x, K_I, note)
+        try:
+            P_res = lyapunov.lyapunov_P(plant, K_x, K_I, l_bounds, error_model=error_model)
+        except LMICertificationError as err:
+            failures[name] = f"no common P of eq. (15) ({err.status}): {err}"
+            continue
+        return GainWithP(requested, name, K_x, K_I, note, P_res, failures)
+    K_x, K_I, note = first or (None, None, "no gain")
+    return GainWithP(requested, None, K_x, K_I, note, None, failures)
+
+
+def gain_sentence(choice, error_model):
+    """What the chapter does with the gain: one sentence per outcome of :func:`gain_with_common_P`.
+
+    Cases: the requested gain has a common ``P`` (no sentence needed, "" is returned); it has
+    none and another gain is used; no gain tried has one.
+    """
+    model = ERROR_MODEL_LABELS[error_model]
+    req = GAIN_LABELS.get(choice.requested, choice.requested)
+    why = {"not stabilising": "does not stabilise this plant's loop on the whole rope range",
+           "not certified": "has no certified Theorem 1 synthesis for this plant",
+           "no common P": "leaves eq. (15) without a certified common $P$ at the two ends of "
+                          "the rope range (the solver found none; that is not a proof that "
+                          "none exists)"}
+
+    def reason(name):
+        text = choice.failures[name]
+        return next((v for k, v in why.items() if text.startswith(k)), text)
+
+    if choice.status == "requested":
+        return ""
+    head = (f"**The gain of {req} (parameter `gain`) {reason(choice.requested)}** "
+            f"({model}; the solver's record is in the reproducibility details and the "
+            "results).")
+    if choice.status == "fallback":
+        others = [GAIN_LABELS.get(n, n) for n in choice.failures if n != choice.requested]
+        return (head + (f" The gain of {join(others)} has none either." if others else "")
+                + f" This chapter therefore carries on with the gain of "
+                f"{GAIN_LABELS[choice.used]}, which has one: every $P$ and margin below is "
+                f"that gain's. Set `gain` to choose another.")
+    tried = join(GAIN_LABELS.get(n, n) for n in choice.failures)
+    return (head + f" No gain tried ({tried}) has a certified common $P$, so this chapter "
+            "shows what needs no $P$ and writes its results with that status. Set `gain` "
+            "to five numbers of a gain designed for this plant.")
 
 
 def normalisation_label(name, tex=True):
