@@ -24,8 +24,10 @@ from ..mathematics.plant_fit import (fit_plant, gain_sensitivity, joint_scaling_
                                      tie_break_spread)
 from ..mathematics.printed import PAPER_K, PAPER_Q_DIAG
 from .results import to_jsonable, write_results
+from .wording import margin_phrase, number
 
 __all__ = [
+    "confirmation_sentence",
     "COMMAND",
     "STUDY_BOUNDS",
     "run_plant_recovery_study",
@@ -195,3 +197,22 @@ def _main(argv=None):
 if __name__ == "__main__":
     _main()
 
+
+
+def confirmation_sentence(worst_margin, K_check, K_cached):
+    """Chapter 7's sentence on re-synthesising the cached best plant.
+
+    ``worst_margin`` is the smallest LMI margin of the re-synthesis re-evaluated in numpy
+    (positive = strictly satisfied): certified only when positive
+    (:func:`jibcrane_core.book.wording.margin_phrase`). Cases for the agreement with the cached
+    gain: identical, equal to a relative difference, or not finite.
+    """
+    K_check, K_cached = np.asarray(K_check, float), np.asarray(K_cached, float)
+    rel = float(np.abs(K_check - K_cached).max() / np.abs(K_cached).max())
+    if rel == 0.0:
+        agree = "reproduces the cached $K$ exactly"
+    elif math.isfinite(rel):
+        agree = f"reproduces the cached $K$ to a relative {number(rel, 2)}"
+    else:
+        agree = "does not give a finite $K$ to compare with the cached one"
+    return f"At the re-synthesis {margin_phrase(worst_margin)}; it {agree}."

@@ -1,0 +1,401 @@
+"""Chapter 8's generated sentences: what robustness costs and what scheduling on ``l`` recovers.
+
+Every sentence the chapter prints about its numbers is built here, on the primitives of
+:mod:`jibcrane_core.book.wording`, with a case for each outcome a re-run can meet: a gap that
+is undefined (Theorem 1 already at the frozen LQR limit), closed, not closed or widened; bounds
+equal as printed (a degenerate box); a frozen pole in the right half-plane; a peak current or a
+settling time that is zero or unbounded; an MRAC that changes little, lowers or raises the
+friction IAE; no certified design. Nothing is computed here: the numbers come from the
+chapter's calls into :mod:`jibcrane_core.mathematics.scheduled` and
+:mod:`jibcrane_core.book.designs`.
+
+Arguments named ``by_design`` are mappings design name -> value over the names of
+:data:`jibcrane_core.book.designs.LABELS` (``"frozen_lqr"``, ``"theorem1"``,
+``"scheduled_common"``, ``"scheduled_pdlf"``).
+"""
+
+from __future__ import annotations
+
+import math
+
+from .designs import LABELS
+from .wording import best_of, change, count_phrase, join, number, percent, quantity
+
+__all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "gap_phrase", "pole_phrase", "bound_ratio_phrase",
+           "signed_pole", "costs_paragraph", "design_bullet", "settling_bullet", "mrac_bullet",
+           "best_mrac_bullet", "recommend", "recommendation", "reading_paragraph",
+           "dense_grid_sentence", "ltv_sentence", "rate_box_sentence"]
+
+#: A relative change of the friction IAE below this is "little" (5 %).
+LITTLE_CHANGE = 0.05
+#: Significant digits of a cost bound in the text; two bounds are "equal" when they agree to
+#: one digit less (the solver pins a bound to about 1e-7, a rounding boundary must not split it).
+BOUND_DIGITS = 5
+
+
+def _bound(x):
+    return number(x, BOUND_DIGITS)
+
+
+def _same(a, b):
+    """Two costs equal to the digits the text can vouch for."""
+    return number(a, BOUND_DIGITS - 1) == number(b, BOUND_DIGITS - 1)
+
+
+def gap_phrase(fraction):
+    """How much of the gap from Theorem 1 to the frozen LQR limit a design closes, in words.
+
+    Cases: undefined (no gap: Theorem 1 is at the limit, or a value is not finite); none
+    (below 0.5 %); a negative fraction (the design is further from the limit than Theorem
+    1: "widens the gap by 108 %"); all (the limit reached); nearly all, with the digits that
+    keep it below 100 % ("99.98 %"); otherwise "closes 17.3 % of the gap".
+    """
+    f = float(fraction)
+    if not math.isfinite(f):
+        return "closes an undefined share of the gap (there is no gap to close)"
+    if 100 * abs(f) < 0.5:  # below half a per cent: nothing a reader could see
+        return "closes none of the gap"
+    digits = 3
+    while number(100 * abs(f), digits) == "100" and abs(f) != 1.0 and digits < 6:
+        digits += 1  # 99.98 %, not "100 %" for a bound still above the limit
+    pct = number(100 * abs(f), digits)
+    if f < 0:
+        return f"widens the gap by {pct} % of it"
+    if f >= 1.0:
+        return "closes all of the gap"
+    return f"closes {pct} % of the gap"
+
+
+def pole_phrase(value, what="slowest frozen pole"):
+    """A clause on a design's pole with its meaning: "its slowest frozen pole is −0.275 1/s"
+    or, when it is not negative, "it has a frozen pole in the right half-plane (real part
+    4.73 1/s)"; undefined in words."""
+    v = float(value)
+    if not math.isfinite(v):
+        return f"its {what} is undefined"
+    if v >= 0:
+        where = "on the imaginary axis" if v == 0 else "in the right half-plane"
+        return f"it has a frozen pole {where} (real part {quantity(v, '1/s')})"
+    return f"its {what} is {quantity(v, '1/s')}"
+
+
+def signed_pole(value):
+    """A pole's real part for a comparison in brackets: "−0.275", "23 (unstable)"."""
+    v = float(value)
+    return number(v) + (" (unstable)" if math.isfinite(v) and v >= 0 else "")
+
+
+def bound_ratio_phrase(lo, hi):
+    """"2.1 to 3.6 times" or, when both print alike, "3.6 times"."""
+    a, b = number(lo, 2), number(hi, 2)
+    return f"{a} times" if a == b else f"{a} to {b} times"
+
+
+def costs_paragraph(labels, bounds, certified, cost_max, bound_over_cost, cost_over_lqr,
+                    gap, gap_cost, cost_frozen_max, cost_ltv, th1_over_lqr):
+    """The paragraph after the table of bounds: bounds against actual costs, then per design.
+
+    ``labels`` the scheduled design names in order; the other arguments by design. Cases: a
+    certified design whose actual cost exceeds its bound (a wrong certificate, said so);
+    Theorem 1's bound more or less conservative than its cost of robustness; a scheduled
+    design whose worst frozen actual cost is above Theorem 1's, equal to it, or below.
+    """
+    cert = [n for n in bounds if certified.get(n)]
+    over = [LABELS[n] for n in cert if cost_max[n] > bounds[n]]
+    ratios = [bound_over_cost[n] for n in cert if math.isfinite(bound_over_cost[n])]
+    if over:
+        s = f"The actual cost exceeds the bound for {join(over)}: a wrong certificate. "
+    elif ratios:
+        s = ("No certified design's actual cost exceeds its bound: the bounds are "
+             f"{bound_ratio_phrase(min(ratios), max(ratios))} the largest actual cost. ")
+    else:
+        s = "No design is certified, so no bound is compared with an actual cost. "
+    b, c = bound_over_cost.get("theorem1", math.nan), cost_over_lqr["theorem1"]
+    head = f"Theorem 1's bound is {number(th1_over_lqr, 2)} times the frozen LQR limit"
+    if math.isfinite(b) and number(b, 3) != number(c, 3) and b > c:
+        s += (f"{head}, but its actual cost is at most {number(c, 3)} times the frozen LQR cost "
+              f"at the same length and the bound {number(b, 3)} times its largest actual "
+              "cost: the larger factor is the conservatism of the bound, the smaller the cost "
+              "of robustness.")
+    else:
+        s += (f"{head} and its actual cost up to {number(c, 3)} times the frozen LQR cost at "
+              "the same length: most of the first ratio is the cost of robustness.")
+    w1 = cost_frozen_max["theorem1"]
+    for n in labels:
+        w = cost_frozen_max[n]
+        s += f" {LABELS[n]} {gap_phrase(gap[n])} in the bound"
+        if _same(w, w1):
+            s += (f"; at the worst frozen length its actual cost equals Theorem 1's "
+                  f"({_bound(w)})")
+        elif w > w1:
+            s += (f" and none in the actual cost at the worst frozen length, where its cost "
+                  f"({_bound(w)}) is above Theorem 1's ({_bound(w1)})")
+        else:
+            s += f" and {gap_phrase(gap_cost[n]).removeprefix('closes ')} in the actual cost"
+            s += " at the worst frozen length"
+        a, a1 = _bound(cost_ltv[n]), _bound(cost_ltv["theorem1"])
+        s += (f"; along the sweep its cost is {a} against Theorem 1's {a1}."
+              if not _same(cost_ltv[n], cost_ltv["theorem1"]) else
+              f"; along the sweep its cost equals Theorem 1's ({a}).")
+    return s
+
+
+def design_bullet(name, th1_bound, lqr_limit, bound, gap, cost_max, cost_max_th1, slowest,
+                  fastest, gain_peak, gain_unit, iae, peak_u):
+    """One bullet per scheduled design: its gap, bound, costs, poles, gain and friction run.
+
+    ``slowest``, ``fastest``, ``iae`` and ``peak_u`` are by design (the design's own, Theorem
+    1's and frozen LQR's are quoted); the rest are the design's values.
+    """
+    return (
+        f"* **{LABELS[name]}** {gap_phrase(gap)} between Theorem 1's bound "
+        f"({_bound(th1_bound)}) and the frozen LQR limit ({_bound(lqr_limit)}): bound "
+        f"{_bound(bound)}, actual cost at most {_bound(cost_max)} at a frozen length (Theorem "
+        f"1 {_bound(cost_max_th1)}). On the grid of the box "
+        f"{pole_phrase(slowest[name])} (Theorem 1 {signed_pole(slowest['theorem1'])}, frozen "
+        f"LQR {signed_pole(slowest['frozen_lqr'])}), its fastest {quantity(fastest[name], '1/s')} (frozen LQR "
+        f"{quantity(fastest['frozen_lqr'], '1/s')}), its largest gain entry "
+        f"{quantity(gain_peak, gain_unit)}. With friction the IAE is "
+        f"{quantity(iae[name], 'm s')} (Theorem 1 {quantity(iae['theorem1'], 'm s')}) at a "
+        f"peak current of {quantity(peak_u[name], 'A')} (Theorem 1 "
+        f"{quantity(peak_u['theorem1'], 'A')}).")
+
+
+def settling_bullet(labels, settling, bounds):
+    """Settling times without friction and the relative changes of bound and settling time.
+
+    Cases: a settling time that is unbounded (the load never settles in the horizon); a
+    change that rounds to zero; otherwise signed per cent.
+    """
+    def ts(n):
+        v = settling[n]
+        return quantity(v, "s") if math.isfinite(v) else "never (within the horizon)"
+
+    parts = [f"{ts(n)} with {LABELS[n]}" for n in labels]
+    s = (f"* Without friction the load settles at {ts('theorem1')} with Theorem 1, "
+         + ", ".join(parts) + f" and {ts('frozen_lqr')} with frozen LQR.")
+    rel = []
+    for n in labels:
+        pb = percent(bounds["theorem1"], bounds[n]) or "an undefined amount"
+        pt = percent(settling["theorem1"], settling[n])
+        rel.append(f"{LABELS[n]} changes the bound by {pb} and "
+                   + (f"this settling time by {pt}" if pt is not None else
+                      "this settling time from " + ts("theorem1") + " to " + ts(n)))
+    return s + (" Relative to Theorem 1, " + "; ".join(rel) + "." if rel else "")
+
+
+def mrac_bullet(mrac_change):
+    """The MRAC's relative change of the friction IAE per design (negative: lower).
+
+    Cases: no design changes (every change prints as 0 %); otherwise signed per cent per
+    design, an undefined change in words.
+    """
+    texts = {n: (percent(1.0, 1.0 + v) if math.isfinite(v) else None)
+             for n, v in mrac_change.items()}
+    if texts and all(t == "0 %" for t in texts.values()):
+        return ("* The MRAC at the notebook's rate leaves the friction IAE of every design "
+                "unchanged (below 0.05 %).")
+    parts = [f"{t if t is not None else 'an undefined amount'} ({LABELS[n]})"
+             for n, t in texts.items()]
+    return ("* The MRAC at the notebook's rate changes the friction IAE by " + ", ".join(parts)
+            + " (negative: lower with the MRAC).")
+
+
+def best_mrac_bullet(gamma_best, iae_best, peak_best, iae_by_design, labels):
+    """Theorem 1 with the MRAC at chapter 5's best rate against the scheduled gains alone.
+
+    Cases: every, some or none of the scheduled gains beats it (a lower IAE as printed).
+    """
+    beat = [n for n in labels if number(iae_by_design[n]) != number(iae_best)
+            and iae_by_design[n] < iae_best]
+    s = (f"* Theorem 1 with the MRAC at its best rate of chapter 5's study ($\\gamma_s$ = "
+         f"{number(gamma_best, 2)}) reaches a friction IAE of {quantity(iae_best, 'm s')} at a "
+         f"peak current of {quantity(peak_best, 'A')}. ")
+    if not beat:
+        s += "No scheduled gain alone does better."
+    else:
+        who = "The scheduled gains" if len(beat) == len(labels) else "Of the scheduled gains,"
+        s += (f"{who} alone, without any adaptation, do better: "
+              + join(f"{quantity(iae_by_design[n], 'm s')} with {LABELS[n]}" for n in beat)
+              + ".")
+    return s + (" Chapter 9 compares them at equal peak current and with a sampled "
+                "controller, encoders and a current-limited drive.")
+
+
+def recommend(bounds, certified):
+    """The design to put on the crane with the LQ layer alone, or ``None``.
+
+    The chapter's criterion: a certified bound over the box; the lowest wins. A scheduled
+    design whose bound prints as Theorem 1's does not beat it (Theorem 1 is the simpler
+    gain), so Theorem 1 is chosen then.
+    """
+    best = best_of(bounds, {n: bool(certified.get(n)) for n in bounds})
+    if (best not in (None, "theorem1") and certified.get("theorem1")
+            and _same(bounds[best], bounds["theorem1"])):
+        return "theorem1"
+    return best
+
+
+def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak,
+                   gain_unit, mrac_change):
+    """The closing paragraph: which design on the crane, and what the MRAC would cost.
+
+    ``best`` from :func:`recommend` (``None``: no certified design, said so). ``has_P`` by
+    scheduled design: a common ``P`` of eq. (15) on the grid. Cases: none certified; Theorem
+    1 best (no scheduled design lowers the bound); a scheduled design whose fastest pole is
+    faster than frozen LQR's (the current loop must be faster) or not; without a common ``P``
+    another design that has one, with its price only where there is one (a faster pole, a
+    larger gain, a worst actual cost above Theorem 1's); the MRAC changing the friction IAE
+    little, lowering it or raising it.
+    """
+    if best is None:
+        return ("**On the crane**: no design here is certified over the box, so none is "
+                "recommended; the bounds and runs above are reported without a proof.")
+    if best == "theorem1":
+        s = (f"**On the crane**, with the LQ layer alone, we would put **{LABELS[best]}**: no "
+             f"scheduled design has a lower certified bound ({_bound(bounds[best])}), and one "
+             "constant gain is the simpler controller.")
+    else:
+        s = (f"**On the crane**, with the LQ layer alone, we would put **{LABELS[best]}**: the "
+             f"lowest certified bound ({_bound(bounds[best])}; it {gap_phrase(gap[best])}) and "
+             f"an actual cost at most {_bound(cost_frozen_max[best])}")
+        fb, fl = fastest[best], fastest["frozen_lqr"]
+        if fb >= fl or number(fb) == number(fl):  # both negative: no faster than frozen LQR
+            s += (f"; its fastest pole ({quantity(fb, '1/s')}) is no faster than frozen LQR's "
+                  f"({quantity(fl, '1/s')}).")
+        else:
+            s += (f"; its fastest pole ({quantity(fb, '1/s')}) is {number(fb / fl, 2)} times "
+                  f"frozen LQR's ({quantity(fl, '1/s')}), so the motor's current loop must be "
+                  "faster than that, to be checked first.")
+        if not has_P.get(best, False):
+            with_P = [n for n in has_P if has_P[n] and n != best]
+            s += (" With the paper's MRAC on top it loses a certificate: no common $P$ of "
+                  "eq. (15) was found for its $A_m(l)$, so Theorem 2 (chapter 4) does not carry "
+                  "over and its MRAC runs on a pointwise $P(l)$ without a proof. ")
+            if with_P:
+                o = min(with_P, key=lambda n: bounds[n])
+                prices = []
+                if fastest[o] < fastest["frozen_lqr"] and number(fastest[o]) != number(
+                        fastest["frozen_lqr"]):
+                    prices.append(f"a fastest pole of {quantity(fastest[o], '1/s')}, faster "
+                                  "than frozen LQR's")
+                if gain_peak[o] > gain_peak[best]:
+                    prices.append(f"gain entries up to {quantity(gain_peak[o], gain_unit[o])}")
+                if (cost_frozen_max[o] > cost_frozen_max["theorem1"]
+                        and not _same(cost_frozen_max[o], cost_frozen_max["theorem1"])):
+                    prices.append(f"a worst frozen actual cost ({_bound(cost_frozen_max[o])}) "
+                                  f"above Theorem 1's ({_bound(cost_frozen_max['theorem1'])})")
+                s += (f"{LABELS[o]} keeps a common $P$ on the grid (bound {_bound(bounds[o])}, "
+                      f"fastest pole {quantity(fastest[o], '1/s')}): the choice if the MRAC is "
+                      "kept" + (f", at the price of {join(prices)}." if prices else
+                                ", at the price of a higher bound only."))
+            else:
+                s += ("No scheduled design here keeps a common $P$: with the MRAC, Theorem 1's "
+                      "gain is the only one with both certificates.")
+        else:
+            s += " Its $A_m(l)$ has a common $P$ of eq. (15) on the grid, so the MRAC keeps it."
+    finite = {n: v for n, v in mrac_change.items() if math.isfinite(v)}
+    if not finite:
+        return s + " The MRAC's effect on the friction IAE is undefined here."
+    low = min(finite, key=finite.get)
+    largest = max(abs(v) for v in finite.values())
+    if largest < LITTLE_CHANGE:
+        s += (f" At the notebook's rate the MRAC changes the friction IAE by at most "
+              f"{number(100 * largest, 2)} %, so, there, the certificate it would lose buys "
+              "little.")
+    elif finite[low] <= -LITTLE_CHANGE:
+        s += (f" At the notebook's rate the MRAC lowers the friction IAE by up to "
+              f"{number(-100 * finite[low], 2)} % ({LABELS[low]}): what it buys there must be "
+              "weighed against the certificate it would lose.")
+    else:
+        high = max(finite, key=finite.get)
+        s += (f" At the notebook's rate the MRAC raises the friction IAE (by up to "
+              f"{number(100 * finite[high], 2)} %, {LABELS[high]}): it buys nothing there.")
+    return s
+
+
+def reading_paragraph(gap, gap_cost, rate_columns):
+    """The "Reading" paragraph: what scheduling K and X closes, and the bound against the box.
+
+    ``gap``/``gap_cost`` by scheduled design; ``rate_columns`` scheduled design -> ``(bound at
+    |l'| box x 0, bound at the full box, zero_width)``. Cases: both designs present and the
+    common Lyapunov function the main cost (X(l) closes more than twice the gain alone) or
+    not; a gap undefined; a bound unchanged as the box grows, or a box of zero width.
+    """
+    parts = ["**Reading.**"]
+    if "scheduled_common" in gap and "scheduled_pdlf" in gap:
+        gc, gp = gap["scheduled_common"], gap["scheduled_pdlf"]
+        text = (f"Scheduling the gain with one Lyapunov matrix "
+                f"{gap_phrase(gc)}; scheduling $X(l)$ too {gap_phrase(gp)} (in the actual cost "
+                f"at the worst frozen length: {gap_phrase(gap_cost['scheduled_common'])} and "
+                f"{gap_phrase(gap_cost['scheduled_pdlf'])}).")
+        if math.isfinite(gc) and math.isfinite(gp) and gp > 2 * max(gc, 0.0) and gp > 0.005:
+            text += (" The common Lyapunov function, more than the constant gain, is what the "
+                     "bound pays for here.")
+        parts.append(text)
+    for n, (at_zero, full, zero_width) in rate_columns.items():
+        parts.append(rate_box_sentence(LABELS[n], at_zero, full, zero_width))
+    parts.append(
+        "No design reaches frozen LQR, in the bound or in the actual cost, and none can: at a "
+        "frozen point no gain beats the Riccati cost. Frozen LQR itself carries no proof while "
+        "$l$ moves; each certified design carries one over the box (29).")
+    return " ".join(p for p in parts if p)
+
+
+def rate_box_sentence(label, at_zero, full, zero_width):
+    """How a design's bound moves as the |l'| box grows from zero to its full size.
+
+    Cases: a box of zero width (nothing to grow); a bound not solved (undefined); unchanged
+    as printed; otherwise "rises from A to B (+77 %)".
+    """
+    if zero_width:
+        return (f"The $|\\dot l|$ box has zero width here, so the bound of {label} cannot "
+                f"depend on it ({_bound(full)}).")
+    if not (math.isfinite(at_zero) and math.isfinite(full)):
+        return (f"The bound of {label} against the $|\\dot l|$ box is not known: a solve of "
+                "{numref}`tbl-nb08-rates` failed.")
+    if _same(at_zero, full):
+        return (f"The bound of {label} stays at {_bound(full)} as the $|\\dot l|$ box grows "
+                "from 0 to its full size ({numref}`tbl-nb08-rates`).")
+    return (change(f"The bound of {label}", at_zero, full, digits=BOUND_DIGITS)
+            + " as the $|\\dot l|$ box grows from 0 to its full size ({numref}`tbl-nb08-rates`).")
+
+
+def dense_grid_sentence(slowest, certified, n_grid, ld_zero_width):
+    """Which certified designs have every frozen pole of the grid in the left half-plane.
+
+    Cases: all; some (named, with the reason a frozen point with l' != 0 is outside what a
+    parameter-dependent certificate covers); none; no certified design.
+    """
+    cert = [n for n in slowest if certified.get(n)]
+    if not cert:
+        return "No design is certified, so none is checked on the grid."
+    stable = [n for n in cert if slowest[n] < 0]
+    if len(stable) == len(cert):
+        return (f"Every certified design is stable at every one of the {n_grid} frozen points of "
+                "the grid.")
+    unstable = [n for n in cert if n not in stable]
+    s = (f"{count_phrase(len(stable), len(cert), 'certified designs').capitalize()} "
+         f"{'is' if len(stable) == 1 else 'are'} stable at every frozen point of the grid; "
+         + join(f"for {LABELS[n]} {pole_phrase(slowest[n])}" for n in unstable) + ". ")
+    if any(n == "scheduled_pdlf" for n in unstable) and not ld_zero_width:
+        s += ("That does not contradict its certificate: with $X(l)$ the Lyapunov function "
+              "changes with $l$, and its proof holds for $l$ moving at the rate $\\dot l$ of the "
+              "point, not for a frozen point with $\\dot l\\ne0$.")
+    else:
+        s += "A certified design unstable at a frozen point of its box is a wrong certificate."
+    return s
+
+
+def ltv_sentence(max_rise):
+    """Whether each design's Lyapunov function increased along the time-varying run.
+
+    ``max_rise`` by design: the largest rise of ``V`` over one output step relative to
+    ``V(0)``. Cases: none rises (beyond 10⁻⁹ of ``V(0)``, integration error); some rise.
+    """
+    rising = [n for n, v in max_rise.items() if v > 1e-9]
+    if not rising:
+        return "Along the time-varying run each design's Lyapunov function never increases."
+    return ("Along the time-varying run the Lyapunov function increases for "
+            + join(f"{LABELS[n]} (by up to {number(max_rise[n], 2)} of its initial value)"
+                   for n in rising) + ".")

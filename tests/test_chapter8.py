@@ -1,0 +1,256 @@
+"""Chapter 8's sentence functions (jibcrane_core.book.chapter8), one test per case they name."""
+
+import math
+import re
+
+import pytest
+
+from jibcrane_core.book import chapter8 as c8
+
+INF, NAN = math.inf, math.nan
+SCHED = ["scheduled_common", "scheduled_pdlf"]
+
+
+def _clean(text):
+    """Rules every generated sentence meets: no nan/inf, no e-notation, no "from A to A"."""
+    assert "nan" not in text.lower().split() and " inf" not in text
+    assert not re.search(r"\d\.?\d*e[-+]?\d", text), text
+    for a, b in re.findall(r"from ([−\d.,]+) (?:\S+ )?to ([−\d.,]+)", text):
+        assert a != b, text
+
+
+@pytest.mark.parametrize("fraction, words", [
+    (NAN, "undefined share"), (0.001, "none of the gap"), (-1.08, "widens the gap by 108 %"),
+    (1.0, "all of the gap"), (0.9998, "closes 99.98 % of the gap"),
+    (0.173, "closes 17.3 % of the gap"), (INF, "undefined share"),
+])
+def test_gap_phrase_cases(fraction, words):
+    assert words in c8.gap_phrase(fraction)
+
+
+@pytest.mark.parametrize("value, words", [
+    (-0.275, "its slowest frozen pole is −0.275 1/s"),
+    (4.727, "it has a frozen pole in the right half-plane (real part 4.73 1/s)"),
+    (0.0, "on the imaginary axis"),
+    (NAN, "undefined"),
+])
+def test_pole_phrase_names_a_pole_that_is_not_negative(value, words):
+    assert words in c8.pole_phrase(value)
+
+
+def test_signed_pole_marks_an_unstable_one():
+    assert c8.signed_pole(-0.275) == "−0.275" and c8.signed_pole(23.04) == "23 (unstable)"
+
+
+def test_bound_ratio_phrase_equal_and_range():
+    assert c8.bound_ratio_phrase(2.11, 3.63) == "2.1 to 3.6 times"
+    assert c8.bound_ratio_phrase(3.61, 3.63) == "3.6 times"
+
+
+def _designs(**over):
+    base = dict(
+        bounds={"frozen_lqr": 2785.0, "theorem1": 23970.0, "scheduled_common": 20447.0,
+                "scheduled_pdlf": 7717.0},
+        certified={"frozen_lqr": False, "theorem1": True, "scheduled_common": True,
+                   "scheduled_pdlf": True},
+        cost_max={"frozen_lqr": 2785.0, "theorem1": 6599.0, "scheduled_common": 6679.0,
+                  "scheduled_pdlf": 3664.0},
+        bound_over_cost={"frozen_lqr": NAN, "theorem1": 3.63, "scheduled_common": 3.06,
+                         "scheduled_pdlf": 2.11},
+        cost_over_lqr={"frozen_lqr": 1.0, "theorem1": 2.74, "scheduled_common": 2.4,
+                       "scheduled_pdlf": 1.32},
+        gap={"frozen_lqr": 1.0, "theorem1": 0.0, "scheduled_common": 0.17,
+             "scheduled_pdlf": 0.77},
+        gap_cost={"frozen_lqr": 1.0, "theorem1": 0.0, "scheduled_common": -0.02,
+                  "scheduled_pdlf": 0.77},
+        cost_frozen_max={"frozen_lqr": 2785.0, "theorem1": 6599.0, "scheduled_common": 6679.0,
+                         "scheduled_pdlf": 3664.0},
+        cost_ltv={"frozen_lqr": 2691.0, "theorem1": 5670.0, "scheduled_common": 4402.0,
+                  "scheduled_pdlf": 3243.0},
+        th1_over_lqr=8.6)
+    base.update(over)
+    return base
+
+
+def test_costs_paragraph_default_case():
+    text = c8.costs_paragraph(SCHED, **_designs())
+    _clean(text)
+    assert "2.1 to 3.6 times" in text and "conservatism of the bound" in text
+    assert "none in the actual cost at the worst frozen length, where its cost (6679)" in text
+    assert "closes 77 % of the gap in the bound and 77 % of the gap in the actual cost" in text
+
+
+def test_costs_paragraph_equal_costs_and_a_wrong_certificate():
+    d = _designs()
+    d["cost_frozen_max"] = dict(d["cost_frozen_max"], scheduled_common=6599.0)
+    d["cost_ltv"] = dict(d["cost_ltv"], scheduled_common=5670.0)
+    text = c8.costs_paragraph(SCHED, **d)
+    assert "equals Theorem 1's (6599)" in text and "equals Theorem 1's (5670)" in text
+    d["cost_max"] = dict(d["cost_max"], scheduled_pdlf=9e9)
+    assert "a wrong certificate" in c8.costs_paragraph(SCHED, **d)
+
+
+def test_costs_paragraph_bound_less_conservative_than_robustness():
+    d = _designs(bound_over_cost=dict(_designs()["bound_over_cost"], theorem1=1.5))
+    assert "most of the first ratio is the cost of robustness" in c8.costs_paragraph(SCHED, **d)
+
+
+def test_costs_paragraph_no_certified_design():
+    d = _designs(certified={k: False for k in _designs()["certified"]})
+    assert "No design is certified" in c8.costs_paragraph(SCHED, **d)
+
+
+def test_design_bullet_significant_digits_and_unstable_pole():
+    slowest = {"frozen_lqr": 23.039, "theorem1": -0.275, "scheduled_pdlf": 4.727}
+    fastest = {"frozen_lqr": -1679.0, "scheduled_pdlf": -139.0}
+    text = c8.design_bullet("scheduled_pdlf", 23970.0, 2785.0, 7717.0, 0.77, 3664.0, 6599.0,
+                            slowest, fastest, 7.49e-4, "A/rad",
+                            {"scheduled_pdlf": 2.3, "theorem1": 7.7},
+                            {"scheduled_pdlf": 3.1e-4, "theorem1": 2.2e-4})
+    _clean(text)
+    assert "0.00 A" not in text and "3.1 × 10⁻⁴ A" in text and "2.2 × 10⁻⁴ A" in text
+    assert "it has a frozen pole in the right half-plane (real part 4.73 1/s)" in text
+    assert "frozen LQR 23 (unstable)" in text and "7.49 × 10⁻⁴ A/rad" in text
+
+
+def test_settling_bullet_unbounded_and_zero_change():
+    ts = {"theorem1": 15.34, "scheduled_common": INF, "scheduled_pdlf": 15.34,
+          "frozen_lqr": 18.0}
+    bounds = {"theorem1": 11512.0, "scheduled_common": 11512.0, "scheduled_pdlf": 5519.0}
+    text = c8.settling_bullet(SCHED, ts, bounds)
+    _clean(text)
+    assert "never (within the horizon) with $K(l)$, common $X$" in text
+    assert "changes the bound by 0 %" in text and "this settling time by 0 %" in text
+    assert "from 15.3 s to never" in text
+
+
+def test_mrac_bullet_signs_and_undefined():
+    text = c8.mrac_bullet({"theorem1": -0.469, "frozen_lqr": 0.0, "scheduled_common": NAN})
+    _clean(text)
+    assert "−47 % (Theorem 1)" in text and "0 % (frozen LQR)" in text
+    assert "an undefined amount" in text
+    assert "unchanged (below 0.05 %)" in c8.mrac_bullet({"theorem1": 1e-7, "frozen_lqr": 0.0})
+
+
+@pytest.mark.parametrize("iaes, words", [
+    ({"scheduled_common": 2.08, "scheduled_pdlf": 2.3}, "The scheduled gains alone"),
+    ({"scheduled_common": 2.08, "scheduled_pdlf": 5.0}, "Of the scheduled gains,"),
+    ({"scheduled_common": 4.09, "scheduled_pdlf": 5.0}, "No scheduled gain alone does better"),
+])
+def test_best_mrac_bullet_all_some_none(iaes, words):
+    text = c8.best_mrac_bullet(5.5, 4.088, 0.27, iaes, SCHED)
+    _clean(text)
+    assert words in text
+
+
+def test_recommend_only_certified_and_theorem1_on_a_tie():
+    bounds = {"theorem1": 11512.0, "scheduled_common": 11511.9, "scheduled_pdlf": 5519.0}
+    cert = {"theorem1": True, "scheduled_common": True, "scheduled_pdlf": False}
+    assert c8.recommend(bounds, cert) == "theorem1"  # equal as printed: the simpler gain
+    assert c8.recommend(bounds, dict(cert, scheduled_pdlf=True)) == "scheduled_pdlf"
+    assert c8.recommend(bounds, {k: False for k in cert}) is None
+
+
+def _reco(best="scheduled_pdlf", has_P=None, fastest=None, mrac=None, gain_peak=None):
+    d = _designs()
+    fastest = fastest or {"frozen_lqr": -1679.0, "theorem1": -30.0, "scheduled_common": -5318.0,
+                          "scheduled_pdlf": -139.0}
+    return c8.recommendation(
+        best, d["bounds"], d["gap"], d["cost_frozen_max"], fastest,
+        has_P if has_P is not None else {"scheduled_common": True, "scheduled_pdlf": False},
+        gain_peak or {"frozen_lqr": 71.9, "theorem1": 0.2, "scheduled_common": 429.0,
+                      "scheduled_pdlf": 7.49},
+        {n: "A/rad" for n in d["bounds"]},
+        mrac if mrac is not None else {"theorem1": -0.001, "scheduled_pdlf": 0.0})
+
+
+def test_recommendation_default_prices_named():
+    text = _reco()
+    _clean(text)
+    assert "**$K(l)$, $X(l)$**" in text and "no faster than frozen LQR's" in text
+    assert "faster than frozen LQR's, gain entries up to 429 A/rad" in text
+    assert "buys little" in text
+
+
+def test_recommendation_slower_pole_is_no_price():
+    # chapter 8 with R 0.01: the design that keeps P has a slower pole than frozen LQR
+    text = _reco(fastest={"frozen_lqr": -16753.0, "theorem1": -30.0, "scheduled_common": -30.0,
+                          "scheduled_pdlf": -139.0},
+                 gain_peak={"theorem1": 0.2, "scheduled_common": 0.3, "scheduled_pdlf": 7.49})
+    assert "price of that pole" not in text and "faster than frozen LQR's" not in text.split(
+        "keeps a common")[1]
+    assert "at the price of a worst frozen actual cost (6679) above Theorem 1's (6599)" in text
+
+
+@pytest.mark.parametrize("mrac, words", [
+    ({"theorem1": -0.474}, "lowers the friction IAE by up to 47 % (Theorem 1): what it buys"),
+    ({"theorem1": 0.2}, "raises the friction IAE (by up to 20 %, Theorem 1): it buys nothing"),
+    ({"theorem1": 0.01}, "by at most 1 %, so, there, the certificate it would lose buys little"),
+    ({"theorem1": NAN}, "undefined here"),
+])
+def test_recommendation_mrac_cases(mrac, words):
+    text = _reco(mrac=mrac)
+    assert words in text
+    if "47" in words:
+        assert "buys little" not in text
+
+
+def test_recommendation_none_and_theorem1():
+    assert "none is recommended" in _reco(best=None)
+    text = _reco(best="theorem1")
+    _clean(text)
+    assert "no scheduled design has a lower certified bound (23970)" in text
+
+
+def test_recommendation_no_design_keeps_P():
+    text = _reco(has_P={"scheduled_common": False, "scheduled_pdlf": False})
+    assert "Theorem 1's gain is the only one with both certificates" in text
+
+
+@pytest.mark.parametrize("at_zero, full, zero_width, words", [
+    (11511.6, 11512.3, False, "stays at 11512"),
+    (11512.0, 11512.0, True, "zero width"),
+    (NAN, 20447.0, False, "not known"),
+    (11511.0, 20447.0, False, "rises from 11511 to 20447 (+78 %)"),
+])
+def test_rate_box_sentence_cases(at_zero, full, zero_width, words):
+    text = c8.rate_box_sentence("X", at_zero, full, zero_width)
+    _clean(text)
+    assert words in text
+
+
+def test_reading_paragraph_cases():
+    gap = {"scheduled_common": 0.17, "scheduled_pdlf": 0.77}
+    cost = {"scheduled_common": -1.08, "scheduled_pdlf": 0.77}
+    cols = {"scheduled_common": (11511.0, 20447.0, False)}
+    text = c8.reading_paragraph(gap, cost, cols)
+    _clean(text)
+    assert "what the bound pays for" in text and "widens the gap by 108 %" in text
+    flat = c8.reading_paragraph({"scheduled_common": 0.0, "scheduled_pdlf": 0.0},
+                                {"scheduled_common": 0.0, "scheduled_pdlf": 0.0}, {})
+    assert "closes none of the gap" in flat and "pays for" not in flat
+    undefined = c8.reading_paragraph({"scheduled_common": NAN, "scheduled_pdlf": NAN},
+                                     {"scheduled_common": NAN, "scheduled_pdlf": NAN}, {})
+    assert "undefined share" in undefined and "pays for" not in undefined
+
+
+def test_dense_grid_sentence_cases():
+    cert = {"frozen_lqr": False, "theorem1": True, "scheduled_pdlf": True}
+    ok = c8.dense_grid_sentence({"frozen_lqr": 1.0, "theorem1": -0.2, "scheduled_pdlf": -0.1},
+                                cert, 1728, False)
+    assert ok.startswith("Every certified design is stable")
+    some = c8.dense_grid_sentence({"frozen_lqr": 1.0, "theorem1": -0.2, "scheduled_pdlf": 4.727},
+                                  cert, 1728, False)
+    _clean(some)
+    assert "1 of 2 certified designs is stable" in some and "does not contradict" in some
+    assert "for $K(l)$, $X(l)$ it has a frozen pole in the right half-plane" in some
+    wrong = c8.dense_grid_sentence({"theorem1": 0.3}, {"theorem1": True}, 8, False)
+    assert "wrong certificate" in wrong
+    assert "No design is certified" in c8.dense_grid_sentence({"theorem1": 1.0}, {}, 8, False)
+
+
+def test_ltv_sentence_cases():
+    assert "never increases" in c8.ltv_sentence({"theorem1": 0.0, "scheduled_pdlf": 1e-12})
+    text = c8.ltv_sentence({"theorem1": 0.0, "scheduled_pdlf": 3e-3})
+    _clean(text)
+    assert "increases for $K(l)$, $X(l)$ (by up to 0.003" in text
