@@ -119,10 +119,10 @@ def test_claim_parts_words_the_ratios_and_agree_with_the_rule():
     assert_allclose([c["peak_swing_ratio"], c["peak_current_ratio"], c["iae_change_pct"]],
                     [2.0, 1.0, -50.0])
     assert c["converges"] and c["residual_suppressed"]
-    assert "transient swing larger ×2.00" in c["text"] and "peak current unchanged" in c["text"]
-    assert c["text"].startswith("IAE −50.0 %")
+    assert "transient swing larger ×2" in c["text"] and "peak current unchanged" in c["text"]
+    assert c["text"].startswith("IAE −50 %")
     worse = chapter5.claim_parts({**mrac, "residual_swing": 2e-3}, lq)
-    assert worse["label"] == "not supported" and "residual swing larger ×2.00" in worse["text"]
+    assert worse["label"] == "not supported" and "residual swing larger ×2" in worse["text"]
     assert chapter5.claim_parts(mrac, lq, ok=False)["label"] == "run failed"
 
 

@@ -21,13 +21,17 @@ from ..mathematics import simulate as sim
 from ..mathematics.printed import PAPER_GAMMA_S
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
 from .plots import tex_number
-from .chapter5 import (CHAPTER5_DEFAULTS, DT_OUT, STEP, Creep, Design, claim, claim_parts,
-                       literal_creep)
+from . import wording
+from .chapter5 import (CHAPTER5_DEFAULTS, DIRECTION_RATES, DIRECTION_WORDS, DIRECTIONS, DT_OUT,
+                       FRICTION_WORDS, PLANT_WORDS, STEP, profile_direction, rope_words, Creep, Design, claim, claim_parts,
+                       direction_claims_sentence, direction_metrics_sentence, direction_profiles,
+                       direction_run_sentence, literal_creep)
 
 __all__ = ["GAMMA_GRID", "LONG_FACTOR", "RUN_NAMES", "FIGURE_RUNS", "Experiment", "GammaStudy",
            "FigureRuns", "Chapter5", "experiment", "gamma_study", "figure_runs", "drift_runs",
            "friction_law_runs", "law_mrac_runs", "long_runs", "normalisations",
-           "Normalisations", "normalisation_summary", "run_chapter5", "reproducibility", "verdict", "record"]
+           "Normalisations", "normalisation_summary", "direction_runs", "run_chapter5",
+           "reproducibility", "verdict", "direction_verdict", "record"]
 
 #: The gamma_s study: eight rates over seven decades, 5.5e-6 ... 55.
 GAMMA_GRID = 5.5e-5 * 10.0 ** np.arange(-1, 7)
@@ -270,6 +274,70 @@ def normalisations(design, gamma_best, lq_metrics=None, gamma_min=float("nan")):
                           rows[int(np.nanargmin(off))]["normalisation"], runs_, parts)
 
 
+def direction_runs(design, gamma_best=None):
+    """Figs. 3-4 in both hoist directions: LQ only and LQ + MRAC at the printed and best rate.
+
+    The chapter's rope profile and its reverse (:func:`chapter5.direction_profiles`: same
+    timing, ``l_end -> l_start``), the chapter's gain and error model, one batch. A reversed
+    profile outside the box of eq. (29) is not run (its reason kept).
+
+    Parameters
+    ----------
+    design : Design
+    gamma_best : float or None
+        The best supported rate of the gamma_s study (found on the chapter's profile and used
+        in both directions); None or NaN: the printed rate only.
+
+    Returns
+    -------
+    dict
+        Direction (:data:`chapter5.DIRECTIONS`) -> ``direction``, ``profile``
+        (``HoistProfile``), ``outside_box`` (reason or None), ``lq`` (step metrics, ``ok``,
+        ``status``, ``left_theorem2_box``) and ``lq_mrac``: ``"printed"`` / ``"best"`` ->
+        metrics, ``gamma_s``, ``ok``, ``status``, ``left_theorem2_box`` and the
+        :func:`chapter5.claim_parts` fields against LQ only (``"best"`` None without a rate).
+    """
+    rates = {"printed": design.setup.gamma_s}
+    if gamma_best is not None and np.isfinite(gamma_best):
+        rates["best"] = float(gamma_best)
+    profiles = direction_profiles(design.profile)
+    out, scenarios, index = {}, [], {}
+    for name in DIRECTIONS:
+        prof = profiles[name]
+        out[name] = {"direction": name, "profile": prof, "outside_box": None, "lq": None,
+                     "lq_mrac": {key: None for key in DIRECTION_RATES}}
+        try:
+            prof.check_in_box(design.box)
+        except ValueError as err:
+            out[name]["outside_box"] = f"outside the box of eq. (29): {err}"
+            continue
+        index[name] = len(scenarios)
+        scenarios.append(design.scenario(profile=prof))
+        scenarios += [design.scenario(design.setup.with_rates(gs), profile=prof)
+                      for gs in rates.values()]
+    if scenarios:
+        batch = _batch(design, scenarios)
+        met, ex, status = batch.metrics(), _exits(design, batch), batch.status_names
+    for name, i0 in index.items():
+        def run(i):
+            return {**{m: float(v[i]) for m, v in met.items()}, "ok": bool(batch.ok[i]),
+                    "status": status[i], "left_theorem2_box": bool(ex["left"][i])}
+        lq = out[name]["lq"] = run(i0)
+        for j, (key, gs) in enumerate(rates.items()):
+            mrac = run(i0 + 1 + j)
+            parts = claim_parts(mrac, lq, ok=mrac["ok"] and lq["ok"])
+            out[name]["lq_mrac"][key] = {**mrac, "gamma_s": gs, **parts}
+    for name, entry in out.items():  # not run: the same record shape, flagged
+        if entry["lq"] is None:
+            entry["lq"] = {"ok": False, "status": entry["outside_box"]}
+            entry["lq_mrac"] = {key: None if key not in rates else
+                                {"ok": False, "status": entry["outside_box"], "gamma_s": gs,
+                                 "label": "run failed", "text": "not run",
+                                 "left_theorem2_box": False}
+                                for key, gs in [(k, rates.get(k)) for k in DIRECTION_RATES]}
+    return out
+
+
 @dataclass
 class Chapter5:
     """Everything chapter 5 shows and writes (None / empty: skipped by ``extra_studies``)."""
@@ -286,6 +354,7 @@ class Chapter5:
     normalisations: Normalisations | None = None
     long_runs: dict = field(default_factory=dict)
     creep: Creep | None = None
+    directions: dict = field(default_factory=dict)  # chapter5_runs.direction_runs
 
 
 def run_chapter5(design, extra_studies=True):
@@ -293,7 +362,8 @@ def run_chapter5(design, extra_studies=True):
     exp = experiment(design)
     creep = literal_creep(design)
     if not extra_studies:
-        return Chapter5(design, exp, figure_runs(design), False, creep=creep)
+        return Chapter5(design, exp, figure_runs(design), False, creep=creep,
+                        directions=direction_runs(design))
     study = gamma_study(design)
     key = (design.gain_name, design.error_model)
     best = study.best[key]
@@ -302,21 +372,22 @@ def run_chapter5(design, extra_studies=True):
                     drift_runs(design), friction_law_runs(design), law_mrac_runs(design, best),
                     normalisations(design, best, exp.metrics["lq"],
                                    float(held.min()) if held.size else float("nan")),
-                    long_runs(design, exp.metrics), creep)
+                    long_runs(design, exp.metrics), creep, direction_runs(design, best))
 
 
 def _settle_text(res, name):
     m, t_final = res.experiment.metrics[name], res.design.parameters["t_final"]
+    q = wording.quantity
     if np.isfinite(m["settling_time"]):
-        return f"settles into the 2 % band at {m['settling_time']:.1f} s"
+        return f"settles into the 2 % band at {q(m['settling_time'], 's')}"
     lr_ = res.long_runs.get(name)
     tail = "" if lr_ is None else (
-        f"; run for {lr_['t_final']:.0f} s it "
-        + (f"settles at {lr_['settling_time']:.1f} s" if lr_["converged"]
+        f"; run for {q(lr_['t_final'], 's')} it "
+        + (f"settles at {q(lr_['settling_time'], 's')}" if lr_["converged"]
            else "still has not settled")
-        + f" (final error {1e3 * lr_['steady_state_error']:.1f} mm)")
-    return (f"has not settled at {t_final:.0f} s (final error "
-            f"{1e3 * m['steady_state_error']:.1f} mm){tail}")
+        + f" (final error {q(1e3 * lr_['steady_state_error'], 'mm')})")
+    return (f"has not settled at {q(t_final, 's')} (final error "
+            f"{q(1e3 * m['steady_state_error'], 'mm')}){tail}")
 
 
 def _gammas(values):
@@ -363,41 +434,138 @@ def normalisation_summary(norm, tex=False):
     return text, {"n_other": n, "n_supported": len(groups["supported"]), "short": short}
 
 
-def verdict(res):
-    """The verdict of chapter 5 (MyST lines) and the numbers glued into other pages.
-
-    The verdict at the printed rate is :func:`chapter5.claim` (via
-    :func:`chapter5.claim_parts`, which also says which part of the claim holds); every
-    comparison in the text is generated from the numbers it states.
-    """
-    d, p, exp = res.design, res.design.parameters, res.experiment
-    a, b, region = exp.metrics["lq_mrac"], exp.metrics["lq"], exp.region
-    printed = claim_parts(a, b)
-    holds = "holds" if exp.claim["supported"] else "does not hold"
-    # the run's own rate is the printed one only at the paper's gamma_s
+def _rate_words(p):
+    """"the printed rate" at the paper's gamma_s, else "this run's rate"."""
     at_printed = bool(np.isclose(p["gamma_s"], PAPER_GAMMA_S, rtol=1e-12))
-    rate_words = "the printed rate" if at_printed else "this run's rate"
+    return "the printed rate" if at_printed else "this run's rate"
+
+
+def _verdict_header(res, printed):
+    """The verdict's first line: the design run and the claim at its rate."""
+    d, p = res.design, res.design.parameters
+    holds = "holds" if res.experiment.claim["supported"] else "does not hold"
+    return (f"**Verdict for this run** ($K$ of {GAIN_LABELS.get(d.gain_name, d.gain_name)}, "
+            f"{ERROR_MODEL_LABELS[d.error_model]}, $\\gamma_s$ = {tex_number(p['gamma_s'])}, "
+            f"$\\sigma$ = {tex_number(p['sigma'])}, {PLANT_WORDS[p['plant']]}, "
+            f"{FRICTION_WORDS[p['friction']]}, rope {_rope(d.profile)}): at "
+            f"{_rate_words(p)} the claim **{holds}** ({printed['label']} under our "
+            f"normalisation of $P$: {printed['text']}).")
+
+
+def _rope(profile):
+    """The chapter's rope motion: its direction and lengths."""
+    return f"{DIRECTION_WORDS[profile_direction(profile)]}, {rope_words(profile)}"
+
+
+def _run_lines(res):
+    """LQ only and LQ + MRAC of Figs. 3-4: IAE, settling, swing, current; the box exits."""
+    exp = res.experiment
+    a, b, region = exp.metrics["lq_mrac"], exp.metrics["lq"], exp.region
+    q = wording.quantity
     lines = [
-        f"**Verdict for this run** ($K$ of {GAIN_LABELS.get(d.gain_name, d.gain_name)}, "
-        f"{ERROR_MODEL_LABELS[d.error_model]}, $\\gamma_s$ = {tex_number(p['gamma_s'])}, "
-        f"$\\sigma$ = {tex_number(p['sigma'])}, {p['plant']} plant, {p['friction']} friction): at "
-        f"{rate_words} the claim **{holds}** ({printed['label']} under our normalisation "
-        f"of $P$: {printed['text']}).",
-        f"* LQ only: IAE {b['iae']:.2f} m s, {_settle_text(res, 'lq')}, residual swing "
-        f"{b['residual_swing']:.4f} rad; without friction IAE "
-        f"{exp.metrics['lq_no_friction']['iae']:.2f} m s.",
-        f"* LQ + MRAC: IAE {a['iae']:.2f} m s, {_settle_text(res, 'lq_mrac')}, residual swing "
-        f"{a['residual_swing']:.4f} rad, overshoot {a['overshoot']:.0f} %, peak current "
-        f"{a['peak_u']:.2f} A (LQ only {b['peak_u']:.2f} A).",
+        f"* LQ only: IAE {q(b['iae'], 'm s')}, {_settle_text(res, 'lq')}, residual swing "
+        f"{q(b['residual_swing'], 'rad')}; without friction IAE "
+        f"{q(exp.metrics['lq_no_friction']['iae'], 'm s')}.",
+        f"* LQ + MRAC: IAE {q(a['iae'], 'm s')}, {_settle_text(res, 'lq_mrac')}, residual "
+        f"swing {q(a['residual_swing'], 'rad')}, overshoot {q(a['overshoot'], '%', 2)}, peak "
+        f"current {q(a['peak_u'], 'A')} (LQ only {q(b['peak_u'], 'A')}).",
     ]
     for n in ("lq", "lq_mrac"):
         if region[n]["left"]:
             lines.append(
                 f"* {'LQ only' if n == 'lq' else 'LQ + MRAC'} leaves the Theorem 2 box at t = "
-                f"{region[n]['t_exit']:.2f} s (max $|\\xi|$ {region[n]['max_abs_xi']:.2f} m, "
-                f"max $|\\dot\\xi|$ {region[n]['max_abs_xi_d']:.2f} m/s).")
+                f"{q(region[n]['t_exit'], 's')} (max $|\\xi|$ "
+                f"{q(region[n]['max_abs_xi'], 'm')}, max $|\\dot\\xi|$ "
+                f"{q(region[n]['max_abs_xi_d'], 'm/s')}).")
+    return lines
+
+
+def _best_lines(res, rate_words):
+    """The gamma_s study's lines: other normalisations, the supported rates, the best rate."""
+    d = res.design
+    st, k = res.study, res.study.row((d.gain_name, d.error_model))
+    fb = res.figures.metrics[d.gain_name]["lq_mrac_best"]
+    norm = res.normalisations
+    best = claim_parts(fb, res.figures.metrics[d.gain_name]["lq"])
+    held = _gammas(st.gamma_s[st.supported_inside[k]]) or "no value of it"
+    lines = [
+        f"* Other normalisations of $P$ and other units (chapter 3, "
+        f"{{numref}}`Table %s <tbl-nb03-normalisations>`), each simulated at {rate_words} "
+        f"({{numref}}`tbl-nb05-normalisation-runs`): {normalisation_summary(norm, tex=True)[0]}."]
+    if np.isfinite(res.gamma_best):
+        if best["supported"]:
+            costs = [f"{t} is larger {wording.factor(r)}" for t, r in (
+                ("the transient swing", best["peak_swing_ratio"]),
+                ("the peak current", best["peak_current_ratio"])) if r > 1 + sim.INERT_TOLERANCE]
+            which = ("the load converges and the residual oscillation is suppressed"
+                     + (", but " + " and ".join(costs) if costs else ""))
+        else:
+            which = f"the claim is {best['label']} there"
+        lines.append(
+            f"* Over seven decades of $\\gamma_s$ ({{numref}}`tbl-nb05-support`) the claim is "
+            f"supported at {held} for this gain and error model (inert at "
+            f"{_gammas(st.gamma_s[st.inert[k]]) or 'none'}). At the best rate "
+            f"{tex_number(res.gamma_best)}, a factor {tex_number(norm.needed)} above "
+            f"{rate_words} under our normalisation ({{numref}}`tbl-nb05-verdict`), "
+            f"{_rope(d.profile)}: {which}; against LQ only: {best['text']}.")
+    models, _, drift = res.drift
+    for em in models:
+        dm = drift[em]
+        lines.append(
+            f"* {ERROR_MODEL_LABELS[em]} at the notebook's $\\gamma_s$: IAE "
+            f"{wording.quantity(dm['iae'], 'm s')}, final error "
+            f"{wording.quantity(1e3 * dm['steady_state_error'], 'mm')}, overshoot "
+            f"{wording.quantity(dm['overshoot'], '%', 2)} ({{numref}}`fig-nb05-drift`).")
+    return lines, best
+
+
+def direction_verdict(res):
+    """The verdict in both hoist directions (MyST lines) and its glue numbers.
+
+    One line per direction (:func:`chapter5.direction_run_sentence`), then per rate whether
+    the claim is the same in both directions (:func:`chapter5.direction_claims_sentence`)
+    and which metrics move the same way (:func:`chapter5.direction_metrics_sentence`).
+
+    Returns
+    -------
+    lines, numbers
+        ``numbers``: ``nb05-dir-...`` glue names (texts and counts).
+    """
+    dirs = res.directions
+    lines = [f"* {direction_run_sentence(dirs[n])}" for n in DIRECTIONS]
+    numbers = {}
+    for key in DIRECTION_RATES:
+        claims, case = direction_claims_sentence(dirs, key)
+        metrics, parts = direction_metrics_sentence(dirs, key)
+        lines.append(f"* {claims} {metrics}")
+        numbers.update({f"nb05-dir-{key}-claims": claims, f"nb05-dir-{key}-case": case,
+                        f"nb05-dir-{key}-same": parts["same_text"],
+                        f"nb05-dir-{key}-depends": parts["depends_text"],
+                        f"nb05-dir-{key}-metrics": metrics})
+        for n in DIRECTIONS:
+            mrac = dirs[n]["lq_mrac"].get(key)
+            numbers[f"nb05-dir-{key}-{n.replace('_', '-')}-claim"] = (
+                "not run" if mrac is None else mrac["label"])
+    return lines, numbers
+
+
+def verdict(res):
+    """The verdict of chapter 5 (MyST lines) and the numbers glued into other pages.
+
+    The verdict at the printed rate is :func:`chapter5.claim` (via
+    :func:`chapter5.claim_parts`, which also says which part of the claim holds); then the
+    runs (:func:`_run_lines`), the gamma_s study (:func:`_best_lines`) and both hoist
+    directions (:func:`direction_verdict`); every comparison in the text is generated from
+    the numbers it states.
+    """
+    d, p, exp = res.design, res.design.parameters, res.experiment
+    a, b = exp.metrics["lq_mrac"], exp.metrics["lq"]
+    printed = claim_parts(a, b)
+    rate_words = _rate_words(p)
+    lines = [_verdict_header(res, printed), *_run_lines(res)]
     numbers = {
-        "nb05-verdict": holds, "nb05-iae-lq": b["iae"], "nb05-iae-mrac": a["iae"],
+        "nb05-verdict": "holds" if exp.claim["supported"] else "does not hold",
+        "nb05-iae-lq": b["iae"], "nb05-iae-mrac": a["iae"],
         "nb05-iae-change-printed-pct": printed["iae_change_pct"],
         "nb05-claim-printed": printed["label"],
         "nb05-iae-no-friction": exp.metrics["lq_no_friction"]["iae"],
@@ -410,41 +578,20 @@ def verdict(res):
         "nb05-gain": d.gain_name, "nb05-plant": p["plant"], "nb05-friction": p["friction"],
         "nb05-peak-u-lq": b["peak_u"], "nb05-peak-gamma-lq": b["peak_gamma"],
     }
+    if res.directions:
+        dir_lines, dir_numbers = direction_verdict(res)
+        numbers.update(dir_numbers)
+    else:
+        dir_lines = []
     if not res.extra_studies:
-        return "\n".join(lines), numbers
-    st, k = res.study, res.study.row((d.gain_name, d.error_model))
+        return "\n".join(lines + dir_lines), numbers
+    best_lines, best = _best_lines(res, rate_words)
+    lines += best_lines + dir_lines
     fb = res.figures.metrics[d.gain_name]["lq_mrac_best"]
     norm = res.normalisations
-    best = claim_parts(fb, res.figures.metrics[d.gain_name]["lq"])
+    st, k = res.study, res.study.row((d.gain_name, d.error_model))
     held = _gammas(st.gamma_s[st.supported_inside[k]]) or "no value of it"
     summary, sn = normalisation_summary(norm)
-    lines.append(
-        f"* Other normalisations of $P$ and other units (chapter 3, "
-        f"{{numref}}`Table %s <tbl-nb03-normalisations>`), each simulated at {rate_words} "
-        f"({{numref}}`tbl-nb05-normalisation-runs`): {normalisation_summary(norm, tex=True)[0]}.")
-    if np.isfinite(res.gamma_best):
-        if best["supported"]:
-            costs = [f"{t} is larger ×{r:.3g}" for t, r in (
-                ("the transient swing", best["peak_swing_ratio"]),
-                ("the peak current", best["peak_current_ratio"])) if r > 1 + sim.INERT_TOLERANCE]
-            which = ("the load converges and the residual oscillation is suppressed"
-                     + (", but " + " and ".join(costs) if costs else ""))
-        else:
-            which = f"the claim is {best['label']} there"
-        lines.append(
-            f"* Over seven decades of $\\gamma_s$ ({{numref}}`tbl-nb05-support`) the claim is "
-            f"supported at {held} for this gain and error model (inert at "
-            f"{_gammas(st.gamma_s[st.inert[k]]) or 'none'}). At the best rate "
-            f"{tex_number(res.gamma_best)}, a factor {tex_number(norm.needed)} above {rate_words} under "
-            f"our normalisation ({{numref}}`tbl-nb05-verdict`): {which}; against LQ only: "
-            f"{best['text']}.")
-    models, _, drift = res.drift
-    for em in models:
-        dm = drift[em]
-        lines.append(
-            f"* {ERROR_MODEL_LABELS[em]} at the notebook's $\\gamma_s$: IAE {dm['iae']:.2f} m s, "
-            f"final error {1e3 * dm['steady_state_error']:.1f} mm, overshoot "
-            f"{dm['overshoot']:.0f} % ({{numref}}`fig-nb05-drift`).")
     numbers.update({
         "nb05-gamma-best": res.gamma_best, "nb05-iae-best": fb["iae"],
         "nb05-ess-best-mm": 1e3 * abs(fb["steady_state_error"]), "nb05-peak-u-best": fb["peak_u"],
@@ -456,10 +603,12 @@ def verdict(res):
         "nb05-normalisation-summary": summary,
         "nb05-normalisation-summary-short": sn["short"], "nb05-best-swing": best["swing_text"],
         "nb05-factor-xi-dm": next((r["factor"] for r in norm.rows
-                                   if r["normalisation"] == "xi in 1/10 m"), float("nan")), "nb05-normalisations-n": sn["n_other"],
+                                   if r["normalisation"] == "xi in 1/10 m"), float("nan")),
+        "nb05-normalisations-n": sn["n_other"],
         "nb05-normalisations-supported-n": sn["n_supported"],
     })
     other = {"paper": "augmented", "augmented": "paper"}[d.error_model]
+    models, _, drift = res.drift
     if other in drift:
         da = drift[other]
         numbers.update({"nb05-iae-other-model": da["iae"],
@@ -555,5 +704,8 @@ def record(res):
         "error_model_comparison": {} if res.drift is None else res.drift[2],
         "friction_law_comparison": None if res.laws is None else res.laws[1],
         "friction_law_comparison_with_mrac": None if res.laws_mrac is None else res.laws_mrac[1],
+        "directions": {name: {**{k: v for k, v in run.items() if k != "profile"},
+                              "profile": run["profile"].as_dict()}
+                       for name, run in res.directions.items()},
     }
 

@@ -17,8 +17,8 @@ outcome it can meet:
 
 import math
 
-__all__ = ["number", "quantity", "factor", "percent", "change", "count_phrase", "join",
-           "margin_phrase", "best_of"]
+__all__ = ["number", "quantity", "factor", "percent", "trend", "change", "count_phrase",
+           "join", "margin_phrase", "best_of"]
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
@@ -92,18 +92,36 @@ def change(what, before, after, unit="", digits=3):
     m s (−73 %)").
     """
     a, b = quantity(before, unit, digits), quantity(after, unit, digits)
+    how = trend(before, after, digits)
+    if how == "undefined":
+        return f"{what} is undefined in both cases"
+    if how == "unchanged":
+        return f"{what} stays at {a}"
+    if how == "not comparable":
+        return f"{what} goes from {a} to {b}"
+    if how == "changes sign":
+        return f"{what} goes from {a} to {b} (changes sign)"
+    pct = percent(before, after)
+    return f"{what} {how} from {a} to {b}" + (f" ({pct})" if pct else "")
+
+
+def trend(before, after, digits=3):
+    """How a value moves from ``before`` to ``after``, in one word of its case.
+
+    "undefined" (both NaN), "unchanged" (equal as printed with ``digits``), "not comparable"
+    (one or both not finite), "changes sign", else "rises" or "falls" (in magnitude). The
+    one rule :func:`change` words and chapters compare several changes by.
+    """
     before, after = float(before), float(after)
     if math.isnan(before) and math.isnan(after):
-        return f"{what} is undefined in both cases"
-    if a == b:
-        return f"{what} stays at {a}"
+        return "undefined"
+    if number(before, digits) == number(after, digits):
+        return "unchanged"
     if not (math.isfinite(before) and math.isfinite(after)):
-        return f"{what} goes from {a} to {b}"
+        return "not comparable"
     if before * after < 0:
-        return f"{what} goes from {a} to {b} (changes sign)"
-    verb = "rises" if abs(after) > abs(before) else "falls"
-    pct = percent(before, after)
-    return f"{what} {verb} from {a} to {b}" + (f" ({pct})" if pct else "")
+        return "changes sign"
+    return "rises" if abs(after) > abs(before) else "falls"
 
 
 def count_phrase(k, n, what):
