@@ -15,6 +15,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from jibcrane_core.mathematics import simulate as sim
+from jibcrane_core.mathematics.model import CraneParameters
 from jibcrane_core.book import chapter5, studies
 
 REPO = Path(__file__).resolve().parent.parent
@@ -80,6 +81,30 @@ def test_bad_input_is_refused_before_any_work(no_heavy_work):
          "hoist_duration \\(too short"),
         (lambda: studies.qr_scaling(R_values=[0.0]), "R must be > 0"),
         (lambda: studies.qr_scaling(gamma_s=1.0), "gamma_s is not a parameter of qr_scaling"),
+        # issue 32 item 4: every public function of the module names its bad argument
+        (lambda: studies.qr_scaling(progress="x"), "progress must be True or False"),
+        (lambda: studies.mrac_gains([1.0], [0.0], progress="x"), "progress must be"),
+        (lambda: studies.friction_monte_carlo(3, 1, progress=1), "progress must be"),
+        (lambda: studies.friction_monte_carlo(3, 1, plant_spread=1.0),
+         "plant_spread must be < 1"),
+        (lambda: studies.friction_monte_carlo(3, 1, plant_spread="x"), "plant_spread must be"),
+        (lambda: studies.claim_counts("x"), "frame must be a study's pandas DataFrame"),
+        (lambda: studies.claim_counts(pd.DataFrame({"a": [1]}), by="zz"), "by must be a column"),
+        (lambda: studies.mrac_gains_summary("x", 1.0, 1.0), "frame must be"),
+        (lambda: studies.mrac_gains_summary(pd.DataFrame({"a": [1]}), 1.0, 1.0),
+         "frame has no column 'error_model'"),
+        (lambda: studies.mrac_gains_sentence("paper", "x"), "summary must be"),
+        (lambda: studies.friction_curve("x", "linear", 1.0, "iae"), "frame must be"),
+        (lambda: studies.friction_curve(pd.DataFrame(
+            {"plant": ["linear"], "gamma_s": [1.0], "friction_scale": [1.0]}), "stiff", 1.0,
+            "gamma_s"), "plant must be one of"),
+        (lambda: studies.friction_curve(pd.DataFrame(
+            {"plant": ["linear"], "gamma_s": [1.0], "friction_scale": [1.0]}), "linear", 1.0,
+            "zz"), "column must be a column"),
+        (lambda: studies.iae_change_percent("x"), "iae_ratio must be"),
+        (lambda: studies.rate_list(5), "values must be a list"),
+        (lambda: studies.q_variants(5), "Q_diag"),
+        (lambda: studies.mismatch_bins([]), "mismatch must be"),
     ]
     for call, message in cases:
         with pytest.raises(ValueError, match=message):
@@ -107,6 +132,57 @@ def test_monte_carlo_draws_are_seeded_within_their_ranges_and_outside_box_report
                                      hoist_l_end_range=(0.7, 0.7))
     assert (d.status == "outside box").all() and d.error.str.contains("hoist_").all()
     assert "mrac_iae" not in d and len(d) == 3
+
+
+def test_monte_carlo_draws_half_each_direction_and_cranes_within_the_spread():
+    """Directions half each; m_j, m_p, k_t within +-plant_spread, m_j > m_p; the profile
+    goes the drawn way between hoist_l_start and the far length; plant_spread 0: the design."""
+    mc = studies.friction_monte_carlo(7, 11, progress=False, t_final=1.0, plant_spread=0.3)
+    assert (mc.direction == "hauling_up").sum() == 3 and (mc.direction == "lowering").sum() == 4
+    design = np.array([2.5, 1.0, 25.0])
+    cranes = mc[["m_j", "m_p", "k_t"]].to_numpy()
+    assert np.all(np.abs(cranes / design - 1) <= 0.3) and (mc.m_j > mc.m_p).all()
+    assert_allclose(mc.mismatch, np.max(np.abs(cranes / design - 1), axis=1), rtol=1e-12)
+    up = mc.direction == "hauling_up"
+    assert (mc.l_start[up] > mc.l_end[up]).all() and (mc.l_start[~up] < mc.l_end[~up]).all()
+    assert_allclose(np.maximum(mc.l_start, mc.l_end), mc.hoist_l_end)
+    assert np.allclose(np.minimum(mc.l_start, mc.l_end), 0.1)
+    # the friction and profile draws do not depend on the crane draws after them
+    same = studies.friction_monte_carlo(7, 11, progress=False, t_final=1.0, plant_spread=0.0)
+    assert_allclose(same[["f_v", "f_s", "hoist_l_end"]], mc[["f_v", "f_s", "hoist_l_end"]])
+    assert (same.m_j == 2.5).all() and (same.k_t == 25.0).all() and (same.mismatch == 0).all()
+    # a light trolley: cranes with m_j <= m_p are drawn again, never kept
+    light = studies.friction_monte_carlo(20, 2, progress=False, t_final=1.0, plant_spread=0.5,
+                                         m_j=1.5, m_p=1.0)
+    assert (light.m_j > light.m_p).all() and light.m_j.min() < 1.0 * 1.5 - 0.3  # redrawn
+
+
+def test_mismatch_bins_and_the_monte_carlo_sentence_cases():
+    labels, order = studies.mismatch_bins([0.0, 0.1, 0.2, 0.3, 0.1])
+    assert order == ["0–10 %", "10–20 %", "20–30 %"] and labels[0] == "0–10 %"
+    assert labels[-1] == "10–20 %" and labels[3] == "20–30 %"
+    assert studies.mismatch_bins([0.0, 0.0]) == (["0 %", "0 %"], ["0 %"])
+
+    def counts(keys, support, n, left=0, failed=0):
+        return pd.DataFrame([{"gamma_s": 5.5, "key": k, "n": n, "failed": failed,
+                              "supported_inside_theorem2_box": s_, "left_theorem2_box": left}
+                             for k, s_ in zip(keys, support)]).set_index(["gamma_s", "key"])
+
+    dirs = counts(["lowering", "hauling_up"], [2, 4], 4)
+    text, parts = studies.monte_carlo_sentence(dirs, counts(["a", "b"], [4, 1], 4), 5.5,
+                                               ["a", "b"])
+    assert parts["trend"] == "falls" and "2 of 4 scenarios lowering" in text
+    assert "all 4 scenarios hauling it up" in text
+    assert studies.monte_carlo_sentence(dirs, counts(["a", "b"], [1, 1], 4), 5.5,
+                                        ["a", "b"])[1]["trend"] == "does not change"
+    assert studies.monte_carlo_sentence(dirs, counts(["a", "b", "c"], [1, 3, 2], 4), 5.5,
+                                        ["a", "b", "c"])[1]["trend"] == "is not monotonic"
+    one = studies.monte_carlo_sentence(dirs, counts(["a"], [1], 4), 5.5, ["a", "b"])
+    assert one[1]["trend"] == "not measured" and one[1]["b"] == "no scenario"
+    boxed = studies.monte_carlo_sentence(counts(["lowering"], [0], 3, left=2, failed=1),
+                                         counts(["a", "b"], [0, 0], 3), 5.5, ["a", "b"])[0]
+    assert "none of the 4 scenarios (2 left the box and 1 failed) lowering" in boxed
+    assert "no scenario hauling it up" in boxed
 
 
 def test_claim_count_counts_support_only_inside_the_box():
@@ -137,9 +213,10 @@ def test_monte_carlo_counts_equal_an_independent_count_with_runs_leaving_the_box
     for _, row in mc.iterrows():
         friction = type(base)(row.f_v, row.f_s, (row.f_c_0, row.f_c_1, row.f_c_2),
                               base.f_c_breaks)
-        profile = studies.hoist_profile(0.1, row.hoist_l_end, 0.5, row.hoist_duration,
+        profile = studies.hoist_profile(row.l_start, row.l_end, 0.5, row.hoist_duration,
                                         point.box)
-        run = sim.simulate(point.plant, point.scenario(
+        crane = CraneParameters(row.m_j, row.m_p, row.k_t, point.plant.g)  # the drawn crane,
+        run = sim.simulate(crane, point.scenario(  # the design's gain and MRAC
             point.mrac["paper"].with_rates(row.gamma_s), friction_params=friction,
             profile=profile), 10.0, box=point.box)
         left.append(bool(np.any(np.abs(run["xi"]) > 1.1) or np.any(np.abs(run["xi_d"]) > 0.3)))

@@ -50,9 +50,11 @@ from .chapter5 import CHAPTER5_DEFAULTS, DT_OUT, STEP, hoist_profile
 from .chapter5 import merged as _merged
 from .comparison import design_comparison
 from .executor import progress_bar, run_tasks
+from .wording import count_phrase, join, number
 from ..mathematics.friction import FrictionParameters
-from ..mathematics.checks import (ERROR_MODEL_CHOICES, check_choice, check_count,
-                                  check_nonnegative, check_positive, check_vector,
+from ..mathematics.model import CraneParameters
+from ..mathematics.checks import (ERROR_MODEL_CHOICES, check_choice, check_count, check_flag,
+                                  check_nonnegative, check_positive, check_real, check_vector,
                                   list_from_text)
 
 __all__ = [
@@ -70,6 +72,9 @@ __all__ = [
     "mrac_gains",
     "friction_level",
     "friction_monte_carlo",
+    "CRANE_DRAWN",
+    "mismatch_bins",
+    "monte_carlo_sentence",
     "design_comparison",
     "iae_change_percent",
     "rate_list",
@@ -84,6 +89,7 @@ PLANT_AND_BOX = ("m_j", "m_p", "k_t", "g", "l_bounds", "ld_bounds", "ldd_bounds"
 
 def q_variants(Q_diag):
     """``Q_diag`` and six variants: its weight on xi, gamma or z multiplied by 0.1 or 10."""
+    Q_diag = check_vector("Q_diag", Q_diag, 7, nonnegative=True)
     return tuple(tuple(float(q) * (f if i == j else 1.0) for i, q in enumerate(Q_diag))
                  for j, f in [(0, 1.0), (0, 0.1), (0, 10.0), (1, 0.1), (1, 10.0), (4, 0.1),
                               (4, 10.0)])
@@ -118,13 +124,35 @@ def _at_least_one(name, value):
     return check_count(name, value, minimum=1)
 
 
-def _execution(client, chunk_size):
-    """Check a study's ``client`` (None, or a ``dask.distributed`` Client: it has ``submit``)
-    and ``chunk_size`` (an integer >= 1) before any work; return ``chunk_size``."""
+def _execution(client, chunk_size, progress=True):
+    """Check a study's ``client`` (None, or a ``dask.distributed`` Client: it has ``submit``),
+    ``chunk_size`` (an integer >= 1) and ``progress`` (a bool) before any work; return
+    ``chunk_size``."""
     if client is not None and not callable(getattr(client, "submit", None)):
         raise ValueError(f"client must be None (run in this process) or a dask.distributed "
                          f"Client, got {client!r}")
+    check_flag("progress", progress)
     return _at_least_one("chunk_size", chunk_size)
+
+
+def _study_frame(frame, columns=(), name="frame"):
+    """Check that ``frame`` is a study's DataFrame with ``columns`` (ValueError naming it)."""
+    if not isinstance(frame, pd.DataFrame):
+        raise ValueError(f"{name} must be a study's pandas DataFrame, got "
+                         f"{type(frame).__name__}")
+    missing = [c for c in columns if c not in frame]
+    if missing:
+        raise ValueError(f"{name} has no column {missing[0]!r}: give the frame of the study "
+                         "it summarises")
+    return frame
+
+
+def _relative_half_width(name, value):
+    """A relative half-width in [0, 1) (ValueError naming ``name``)."""
+    value = check_nonnegative(name, value)
+    if value >= 1:
+        raise ValueError(f"{name} must be < 1 (a relative half-width), got {value!r}")
+    return value
 
 
 def _chunks(items, chunk_size):
@@ -198,7 +226,7 @@ def qr_scaling(Q_variants=None, R_values=None, *, client=None, chunk_size=5, pro
     extra = sorted(set(parameters) - set(PLANT_AND_BOX))
     if extra:
         raise ValueError(f"{extra[0]} is not a parameter of qr_scaling (plant and box only)")
-    chunk_size = _execution(client, chunk_size)
+    chunk_size = _execution(client, chunk_size, progress)
     _, plant, box = chapter_setup(**{n: v for n, v in _merged(parameters).items()
                                      if n in PLANT_AND_BOX})
     cases = _weight_cases(Q_variants, R_values)
@@ -210,32 +238,63 @@ def qr_scaling(Q_variants=None, R_values=None, *, client=None, chunk_size=5, pro
 
 # ------------------------------------------------------------------------------ closed loop
 
-def _pair_rows(point, groups, n_threads, h=STEP, rtol=None, atol=None):
-    """Simulate every group (LQ only + its MRAC runs) in one batch; one row per MRAC run.
+def _simulate_per_crane(point, scenarios, cranes, n_threads, h, rtol, atol):
+    """The step metrics, finish flags, statuses and box exits of ``scenarios``, each simulated
+    on its crane (``None``: the design's), one ``simulate_batch`` per crane, in order.
 
-    A group is ``(labels, scenario overrides, [(labels, MRACSetup), ...])``.
+    The controller and the MRAC of each scenario are whatever it was built with (the
+    design's): only the simulated plant differs.
     """
-    scenarios, layout = [], []
+    n = len(scenarios)
+    met = {m: np.full(n, np.nan) for m in METRICS}
+    ok, status = np.zeros(n, dtype=bool), [""] * n
+    left, t_exit = np.zeros(n, dtype=bool), np.full(n, np.nan)
+    p = point.parameters
+    for crane in dict.fromkeys(cranes):
+        idx = [i for i, c in enumerate(cranes) if c == crane]
+        batch = sim.simulate_batch(point.plant if crane is None else crane,
+                                   [scenarios[i] for i in idx], p["t_final"], h=h, rtol=rtol,
+                                   atol=atol, dt_out=DT_OUT, box=point.box, n_threads=n_threads)
+        bm = batch.metrics()
+        ex = sim.region_exit(batch.t, batch.channel("xi"), batch.channel("xi_d"),
+                             p["phi1_bounds"], p["phi3_bounds"])
+        for j, i in enumerate(idx):
+            for m in METRICS:
+                met[m][i] = bm[m][j]
+            ok[i], status[i] = bool(batch.ok[j]), batch.status_names[j]
+            left[i], t_exit[i] = bool(ex["left"][j]), ex["t_exit"][j]
+    return met, ok, status, {"left": left, "t_exit": t_exit}
+
+
+def _pair_rows(point, groups, n_threads, h=STEP, rtol=None, atol=None):
+    """Simulate every group (LQ only + its MRAC runs); one row per MRAC run.
+
+    A group is ``(labels, scenario overrides, [(labels, MRACSetup), ...])``; the overrides
+    may hold ``crane``, the :class:`~jibcrane_core.mathematics.model.CraneParameters`
+    simulated in place of the design's (the gain and the MRAC stay the design's). Groups on
+    the design's crane run in one batch.
+    """
+    scenarios, cranes, layout = [], [], []
     for labels, overrides, mracs in groups:
+        overrides = dict(overrides)
+        crane = overrides.pop("crane", None)
         scenarios.append(point.scenario(None, **overrides))
+        cranes.append(crane)
         layout.append((labels, len(scenarios) - 1, []))
         for run_labels, setup in mracs:
             scenarios.append(point.scenario(setup, **overrides))
+            cranes.append(crane)
             layout[-1][2].append((run_labels, len(scenarios) - 1))
-    batch = sim.simulate_batch(point.plant, scenarios, point.parameters["t_final"], h=h,
-                               rtol=rtol, atol=atol, dt_out=DT_OUT, box=point.box,
-                               n_threads=n_threads)
-    met = batch.metrics()
+    met, ok, status, all_exits = _simulate_per_crane(point, scenarios, cranes, n_threads, h,
+                                                     rtol, atol)
     pairs = [(labels, run_labels, i_lq, i) for labels, i_lq, runs in layout
              for run_labels, i in runs]
     i_lq, i_mrac = (np.array([pair[k] for pair in pairs], dtype=int) for k in (2, 3))
     # the region exit of the MRAC runs, the claim of every pair at once (element-wise rules)
-    exits = sim.region_exit(batch.t, batch.channel("xi")[i_mrac], batch.channel("xi_d")[i_mrac],
-                            point.parameters["phi1_bounds"], point.parameters["phi3_bounds"])
+    exits = {k: v[i_mrac] for k, v in all_exits.items()}
     c = chapter5.claim({m: met[m][i_mrac] for m in METRICS}, {m: met[m][i_lq] for m in METRICS},
-                       ok=batch.ok[i_mrac] & batch.ok[i_lq])
+                       ok=ok[i_mrac] & ok[i_lq])
     inside = sim.supported_inside_box(c["supported"], exits["left"])
-    status = batch.status_names
     values = {m: met[m].tolist() for m in METRICS}  # Python floats, as float() of each
     claims = {k: np.asarray(c[k]).tolist() for k in ("iae_ratio", "ess_ratio", "swing_ratio",
                                                      "supported", "inert")}
@@ -304,7 +363,7 @@ def mrac_gains(gamma_s_values, sigma_values, error_models=ERROR_MODEL_CHOICES, *
     sigmas = _values("sigma_values", sigma_values, check_nonnegative)
     models = _values("error_models", error_models,
                      lambda n, v: check_choice(n, v, ERROR_MODEL_CHOICES), of="names")
-    chunk_size = _execution(client, chunk_size)
+    chunk_size = _execution(client, chunk_size, progress)
     point = chapter5_point(**_merged(parameters, ("gamma_s", "sigma", "error_model")))
     models = [em for em in models if em in point.mrac]  # the others: frame.attrs["refused"]
     mracs = [({"error_model": em, "gamma_s": gs, "sigma": s},
@@ -337,7 +396,7 @@ def friction_level(scales, plants=("nonlinear",), gamma_s_values=None, *, client
     """
     scales = _values("scales", scales, check_nonnegative)
     plants = _values("plants", plants, lambda n, v: check_choice(n, v, sim.PLANTS), of="names")
-    chunk_size = _execution(client, chunk_size)
+    chunk_size = _execution(client, chunk_size, progress)
     if gamma_s_values is not None:
         gamma_s_values = _values("gamma_s_values", gamma_s_values, check_positive)
     point = chapter5_point(**_merged(parameters, ("friction_scale",)))
@@ -352,41 +411,84 @@ def friction_level(scales, plants=("nonlinear",), gamma_s_values=None, *, client
                         progress=progress, desc="friction_level")
 
 
-def _draws(point, n, seed, spread, ranges):
-    """The Monte Carlo scenarios: ``(labels, friction, profile or None, error)`` per draw."""
+#: The crane's parameters a Monte Carlo draws around the design's.
+CRANE_DRAWN = ("m_j", "m_p", "k_t")
+#: Attempts at redrawing a crane with ``m_j <= m_p`` before the study gives up.
+MAX_CRANE_REDRAWS = 1000
+
+
+def _draw_cranes(rng, nominal, n, plant_spread):
+    """``(n, 3)`` draws of ``m_j, m_p, k_t`` uniform within ``+-plant_spread`` of ``nominal``,
+    each crane with ``m_j <= m_p`` drawn again (in order, from the same generator)."""
+    cranes = nominal * rng.uniform(1 - plant_spread, 1 + plant_spread, size=(n, 3))
+    for _ in range(MAX_CRANE_REDRAWS):
+        bad = cranes[:, 0] <= cranes[:, 1]
+        if not bad.any():
+            return cranes
+        cranes[bad] = nominal * rng.uniform(1 - plant_spread, 1 + plant_spread,
+                                            size=(int(bad.sum()), 3))
+    raise ValueError(f"plant_spread={plant_spread!r}: no crane with m_j > m_p drawn in "
+                     f"{MAX_CRANE_REDRAWS} attempts; give a smaller plant_spread")
+
+
+def _draws(point, n, seed, spread, ranges, plant_spread=0.0):
+    """The Monte Carlo scenarios: ``(labels, friction, profile or None, crane, error)`` per draw.
+
+    Drawn in this order from one generator: the friction coefficients, the far rope length
+    and the hoisting time (so that these do not depend on the draws after them), then the
+    directions (exactly ``n // 2`` hauling up, shuffled) and the
+    cranes (:func:`_draw_cranes`).
+    """
     p, base = point.parameters, point.friction_params
     rng = np.random.default_rng(int(seed))
     nominal = np.array([base.f_v, base.f_s, *base.f_c_levels])
     coeffs = nominal * rng.uniform(1 - spread, 1 + spread, size=(n, 5))
     l_end = rng.uniform(*ranges["hoist_l_end_range"], size=n)
     duration = rng.uniform(*ranges["hoist_duration_range"], size=n)
+    hauling = rng.permutation(n) < n // 2
+    design_crane = np.array([getattr(point.plant, c) for c in CRANE_DRAWN])
+    cranes = _draw_cranes(rng, design_crane, n, plant_spread)
     out = []
     for k in range(n):
+        near, far = sorted((p["hoist_l_start"], float(l_end[k])))
+        l_from, l_to = (far, near) if hauling[k] else (near, far)
+        crane = CraneParameters(*cranes[k], point.plant.g)
         labels = {"scenario": k, "f_v": coeffs[k, 0], "f_s": coeffs[k, 1],
                   **{f"f_c_{j}": coeffs[k, 2 + j] for j in range(3)},
-                  "hoist_l_end": l_end[k], "hoist_duration": duration[k]}
+                  "hoist_l_end": l_end[k], "hoist_duration": duration[k],
+                  "direction": "hauling_up" if hauling[k] else "lowering",
+                  "l_start": l_from, "l_end": l_to,
+                  **{c: float(cranes[k, j]) for j, c in enumerate(CRANE_DRAWN)},
+                  "mismatch": float(np.max(np.abs(cranes[k] / design_crane - 1.0)))}
         friction = FrictionParameters(coeffs[k, 0], coeffs[k, 1], tuple(coeffs[k, 2:]),
                                       base.f_c_breaks)
         try:
-            profile = hoist_profile(p["hoist_l_start"], l_end[k], p["hoist_t_start"],
-                                    duration[k], point.box)
+            profile = hoist_profile(l_from, l_to, p["hoist_t_start"], duration[k], point.box)
         except ValueError as err:
-            out.append((labels, friction, None, str(err)))
+            out.append((labels, friction, None, crane, str(err)))
         else:
-            out.append((labels, friction, profile, ""))
+            out.append((labels, friction, profile, crane, ""))
     return out
 
 
 def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.3,
-                         hoist_l_end_range=(0.3, 0.7), hoist_duration_range=(4.5, 8.0),
+                         plant_spread=0.3, hoist_l_end_range=(0.3, 0.7),
+                         hoist_duration_range=(4.5, 8.0),
                          chunk_size=50, progress=True, h=None, rtol=None, atol=None,
                          **parameters):
-    """Monte Carlo over the friction of eq. (36) and the rope profile: LQ vs LQ + MRAC per draw.
+    """Monte Carlo over the friction of eq. (36), the rope profile, its direction and the crane:
+    LQ vs LQ + MRAC per draw.
 
     Each scenario draws ``f_v``, ``f_s`` and each of the three Coulomb levels independently,
-    uniform within ``+-spread`` (relative) of chapter 5's values, the final rope length
-    uniform in ``hoist_l_end_range`` and the hoisting time uniform in
-    ``hoist_duration_range`` (from ``hoist_l_start`` at ``hoist_t_start``). All draws come from
+    uniform within ``+-spread`` (relative) of chapter 5's values, the far rope length
+    uniform in ``hoist_l_end_range``, the hoisting time uniform in ``hoist_duration_range``
+    (starting at ``hoist_t_start``), the direction (half the scenarios lower the load from
+    the shorter of ``hoist_l_start`` and the far length to the longer, half haul it up the
+    other way) and the simulated crane: ``m_j``, ``m_p``, ``k_t`` each uniform within
+    ``+-plant_spread`` of the design's, ``m_j > m_p`` kept. The controller and the MRAC stay
+    designed for the design's crane (the mismatch the adaptive layer is meant to absorb);
+    a nominal gain that does not stabilise a drawn crane's frozen loop is flagged
+    ``"unstable_gain"`` (a failed run). All draws come from
     ``numpy.random.default_rng(seed)`` before anything runs. A drawn profile outside the box of
     eq. (29) is reported (``status = "outside box"``) and not simulated.
 
@@ -400,6 +502,8 @@ def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.
     gamma_s_values : sequence of float, optional
         Adaptation rates compared with LQ only in every scenario (default chapter 5's
         ``gamma_s``); one row per scenario and rate.
+    spread, plant_spread : float in [0, 1)
+        Relative half-widths of the friction and of the crane draws (0: the design's).
     chunk_size : int
         Scenarios per chunk (per Dask task).
     h, rtol, atol : float, optional
@@ -414,17 +518,19 @@ def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.
     -------
     pandas.DataFrame
         ``scenario``, the drawn ``f_v``, ``f_s``, ``f_c_0`` ... ``f_c_2``, ``hoist_l_end``,
-        ``hoist_duration``, ``gamma_s``, ``status`` and the columns of :func:`mrac_gains`.
+        ``hoist_duration``, ``direction`` ("lowering" or "hauling_up"), ``l_start`` and
+        ``l_end`` of the run's profile, the simulated crane's ``m_j``, ``m_p``, ``k_t`` and
+        ``mismatch`` (its largest relative deviation from the design's), ``gamma_s``,
+        ``status`` and the columns of :func:`mrac_gains`.
     """
     n = _at_least_one("n", n)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
-    chunk_size = _execution(client, chunk_size)
+    chunk_size = _execution(client, chunk_size, progress)
     if gamma_s_values is not None:
         gamma_s_values = _values("gamma_s_values", gamma_s_values, check_positive)
-    spread = check_nonnegative("spread", spread)
-    if spread >= 1:
-        raise ValueError(f"spread must be < 1 (a relative half-width), got {spread!r}")
+    spread, plant_spread = (_relative_half_width(name, v) for name, v in
+                            (("spread", spread), ("plant_spread", plant_spread)))
     ranges = {}
     for name, pair in (("hoist_l_end_range", hoist_l_end_range),
                        ("hoist_duration_range", hoist_duration_range)):
@@ -443,13 +549,15 @@ def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.
     setup = point.mrac[p["error_model"]]
     mracs = [({"gamma_s": gs}, setup.with_rates(gs)) for gs in gammas]  # shared by every draw
     groups, outside = [], []
-    for labels, friction, profile, error in _draws(point, n, seed, spread, ranges):
+    for labels, friction, profile, crane, error in _draws(point, n, seed, spread, ranges,
+                                                        plant_spread):
         if profile is None:
             outside += [dict(labels, gamma_s=gs, status="outside box", error=error)
                         for gs in gammas]
             continue
         groups.append((dict(labels, status="simulated"),
-                       {"friction_params": friction, "profile": profile}, mracs))
+                       {"friction_params": friction, "profile": profile, "crane": crane},
+                       mracs))
     frame = _closed_loop(point, groups, client=client, chunk_size=chunk_size,
                          progress=progress, desc="friction_monte_carlo", h=h, rtol=rtol,
                          atol=atol) if groups else None
@@ -470,7 +578,7 @@ def closed_loop_performance(Q_variants=None, R_values=None, gamma_s_values=None,
         ``Q_xi``, ``Q_gamma``, ``Q_z``, ``Q_diag``, ``R``, ``gamma_s``, ``status``,
         ``error_name``, ``error`` and the columns of :func:`mrac_gains`.
     """
-    chunk_size = _execution(client, chunk_size)
+    chunk_size = _execution(client, chunk_size, progress)
     checked = chapter5.validate(parameters, ("Q_diag", "R", "gain")).parameters
     cases = _weight_cases(Q_variants, R_values)
     gammas = _values("gamma_s_values", [checked["gamma_s"]] if gamma_s_values is None
@@ -507,12 +615,20 @@ def iae_change_percent(iae_ratio):
     ``iae_ratio`` as :func:`jibcrane_core.book.chapter5.claim` (the ratio the claim rule
     judges); negative: the MRAC lowers the IAE.
     """
-    return 100.0 * (np.asarray(iae_ratio, dtype=float) - 1.0)[()]
+    try:
+        ratio = np.asarray(iae_ratio, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"iae_ratio must be a number or an array of numbers, got "
+                         f"{iae_ratio!r}") from None
+    return 100.0 * (ratio - 1.0)[()]
 
 
 def rate_list(values):
     """Rates as the text quotes them (``"5.5e-01, 5.5e+00"``; ``"none"`` if empty)."""
-    return ", ".join(f"{float(v):.1e}" for v in values) or "none"
+    if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
+        raise ValueError(f"values must be a list of rates, got {values!r}")
+    return ", ".join(f"{check_real(f'values[{i}]', v):.1e}" for i, v in enumerate(values)) \
+        or "none"
 
 
 def _ok(frame):
@@ -529,22 +645,120 @@ def claim_counts(frame, by="gamma_s"):
     :func:`jibcrane_core.mathematics.simulate.claim_count` (support counted only inside the
     box of eq. (34), the runs that left it apart) over the simulated pairs whose runs both
     finished; ``failed`` counts the others. With the IAE ratio's median, minimum, maximum
-    and :func:`iae_change_percent` of the median. Index ``by``, one row per value.
+    and :func:`iae_change_percent` of the median. ``by`` is a column name (index ``by``, one
+    row per value) or a list of them (a MultiIndex, one row per combination present).
     """
-    if by not in frame:
-        raise ValueError(f"by must be a column of the frame, got {by!r}")
+    _study_frame(frame)
+    columns = [by] if isinstance(by, str) else (list(by) if isinstance(by, (list, tuple))
+                                                else None)
+    if not columns or any(not isinstance(c, str) or c not in frame for c in columns):
+        raise ValueError(f"by must be a column of the frame or a list of them, got {by!r}")
     ok, rows = _ok(frame), []
     simulated = frame[frame.status == "simulated"] if "status" in frame else frame
-    for value in sorted(set(frame[by])):
-        sub = ok[ok[by] == value]
+
+    def where(f, key):
+        return np.logical_and.reduce([f[c].to_numpy() == v for c, v in zip(columns, key)])
+
+    for key in sorted(set(zip(*(frame[c] for c in columns)))):
+        sub = ok[where(ok, key)] if len(ok) else ok
         ratio = sub.iae_ratio.to_numpy(dtype=float) if len(sub) else np.array([np.nan])
-        rows.append({by: value, **sim.claim_count(sub.supported.to_numpy(dtype=bool),
-                                                  sub.left_box.to_numpy(dtype=bool)),
-                     "failed": int((simulated[by] == value).sum()) - len(sub),
+        rows.append({**dict(zip(columns, key)),
+                     **sim.claim_count(sub.supported.to_numpy(dtype=bool),
+                                       sub.left_box.to_numpy(dtype=bool)),
+                     "failed": int(where(simulated, key).sum()) - len(sub),
                      "median_iae_ratio": float(np.median(ratio)),
                      "min_iae_ratio": float(np.min(ratio)), "max_iae_ratio": float(np.max(ratio)),
                      "median_iae_change_percent": float(iae_change_percent(np.median(ratio)))})
-    return pd.DataFrame(rows).set_index(by)
+    return pd.DataFrame(rows).set_index(by if isinstance(by, str) else columns)
+
+
+def mismatch_bins(mismatch, n_bins=3):
+    """Equal-count bins of the crane mismatch (largest relative deviation of ``m_j``, ``m_p``,
+    ``k_t`` from the design's): the label of each value, e.g. "14–22 %", and the labels in
+    order from the smallest mismatch to the largest.
+
+    The edges are the quantiles of the distinct values (a scenario counted once however
+    many rates it was run at); equal values (no mismatch drawn) make one bin.
+    """
+    n_bins = check_count("n_bins", n_bins, minimum=1)
+    values = np.asarray(mismatch, dtype=float).ravel()
+    if values.size == 0 or not np.all(np.isfinite(values)):
+        raise ValueError("mismatch must be a non-empty array of finite numbers")
+    edges = np.unique(np.quantile(np.unique(values), np.linspace(0, 1, n_bins + 1)))
+    if edges.size == 1:
+        label = f"{number(100 * edges[0], 2)} %"
+        return [label] * values.size, [label]
+    order = [f"{number(100 * a, 2)}–{number(100 * b, 2)} %" for a, b in zip(edges[:-1], edges[1:])]
+    k = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, len(order) - 1)
+    return [order[i] for i in k], order
+
+
+def _support_phrase(row):
+    """"12 of 23 scenarios (3 left the box, 1 failed)" of one claim_counts row."""
+    n = int(row["n"]) + int(row["failed"])
+    if n == 0:
+        return "no scenario"
+    extra = [f"{int(row[k])} {w}" for k, w in (("left_theorem2_box", "left the box"), ("failed", "failed"))
+             if int(row[k])]
+    return (count_phrase(int(row["supported_inside_theorem2_box"]), n, "scenarios")
+            + (f" ({join(extra)})" if extra else ""))
+
+
+def monte_carlo_sentence(by_direction, by_mismatch, gamma_s, order):
+    """The Monte Carlo's verdict at one rate, per direction and per crane mismatch (MyST).
+
+    Parameters
+    ----------
+    by_direction, by_mismatch : pandas.DataFrame
+        :func:`claim_counts` by ``["gamma_s", "direction"]`` and ``["gamma_s",
+        "mismatch_bin"]``.
+    gamma_s : float
+        The rate worded (a value of the frames' ``gamma_s``).
+    order : sequence of str
+        The mismatch bins from the smallest to the largest (:func:`mismatch_bins`).
+
+    Returns
+    -------
+    text, parts
+        ``parts``: ``lowering``, ``hauling_up`` and per bin the support phrase, ``trend``
+        (how the supported share moves with the mismatch: "falls", "rises", "does not
+        change", "is not monotonic", or "not measured" with fewer than two bins holding
+        scenarios).
+    """
+    def row(frame, key):
+        try:
+            return frame.loc[(gamma_s, key)]
+        except KeyError:
+            return {"n": 0, "failed": 0, "supported_inside_theorem2_box": 0,
+                    "left_theorem2_box": 0}
+
+    parts = {d: _support_phrase(row(by_direction, d)) for d in ("lowering", "hauling_up")}
+    bins = [(b, row(by_mismatch, b)) for b in order]
+    shares = [int(r["supported_inside_theorem2_box"]) / (int(r["n"]) + int(r["failed"]))
+              for _, r in bins if int(r["n"]) + int(r["failed"])]
+    if len(shares) < 2:
+        trend = "not measured"
+    elif all(a == shares[0] for a in shares):
+        trend = "does not change"
+    elif all(a >= b for a, b in zip(shares, shares[1:])):
+        trend = "falls"
+    elif all(a <= b for a, b in zip(shares, shares[1:])):
+        trend = "rises"
+    else:
+        trend = "is not monotonic"
+    parts.update({b: _support_phrase(r) for b, r in bins}, trend=trend)
+    trend_words = {"falls": "falls as the mismatch grows",
+                   "rises": "rises as the mismatch grows",
+                   "does not change": "does not change with the mismatch",
+                   "is not monotonic": "does not move monotonically with the mismatch",
+                   "not measured": "cannot be followed over the mismatch (one bin only)"}[trend]
+    text = (f"At $\\gamma_s$ = {number(gamma_s, 2)} the claim is supported inside the Theorem 2 "
+            f"box in {parts['lowering']} lowering the load and in {parts['hauling_up']} "
+            f"hauling it up. By the crane's mismatch (largest relative deviation of $m_j$, "
+            f"$m_p$, $k_t$ from the design's): "
+            + "; ".join(f"{b}: {parts[b]}" for b, _ in bins)
+            + f"; the supported share {trend_words}.")
+    return text, parts
 
 
 def mrac_gains_summary(frame, gamma_s, sigma):
@@ -556,6 +770,8 @@ def mrac_gains_summary(frame, gamma_s, sigma):
     ``largest_log10_iae_change_along_sigma``, ``best_rate`` (``best_supported_rate`` at
     ``sigma``).
     """
+    _study_frame(frame, ("error_model", "gamma_s", "sigma", "iae_ratio", "supported_inside_box"))
+    gamma_s, sigma = check_positive("gamma_s", gamma_s), check_nonnegative("sigma", sigma)
     out = {}
     for em in dict.fromkeys(frame.error_model):
         sub = frame[frame.error_model == em]
@@ -582,6 +798,11 @@ def mrac_gains_summary(frame, gamma_s, sigma):
 
 def mrac_gains_sentence(error_model, summary):
     """The generated sentence of one error model of :func:`mrac_gains_summary` (MyST text)."""
+    keys = ("ratio_at_chapter_point", "gamma_s_supported_for_every_sigma",
+            "iae_change_percent_at_chapter_point", "supported_cells", "cells", "left_box_cells")
+    if not isinstance(summary, dict) or any(k not in summary for k in keys):
+        raise ValueError("summary must be one error model's entry of mrac_gains_summary, got "
+                         f"{type(summary).__name__}")
     r, every = summary["ratio_at_chapter_point"], summary["gamma_s_supported_for_every_sigma"]
     return (f"With the {error_model} error model, at the chapter's point, LQ + MRAC changes the "
             f"IAE by {summary['iae_change_percent_at_chapter_point']:+.1f} %, the final error by "
@@ -595,6 +816,10 @@ def mrac_gains_sentence(error_model, summary):
 
 def friction_curve(frame, plant, gamma_s, column):
     """One curve of a :func:`friction_level` frame: friction scales and ``|column|``, sorted."""
+    _study_frame(frame, ("plant", "gamma_s", "friction_scale"))
+    check_choice("plant", plant, sim.PLANTS)
+    if not isinstance(column, str) or column not in frame:
+        raise ValueError(f"column must be a column of the frame, got {column!r}")
     sel = frame[(frame.plant == plant) & (frame.gamma_s == gamma_s)]
     sel = sel.sort_values("friction_scale")
     return sel.friction_scale.to_numpy(), sel[column].abs().to_numpy()
