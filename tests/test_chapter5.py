@@ -216,3 +216,172 @@ def test_bad_input_is_refused_before_any_work(no_heavy_work):
     for params, message in cases:
         with pytest.raises(ValueError, match=message):
             chapter5.design(**params)
+
+
+# ----------------------------------------------------------------- both hoist directions
+
+def _run(direction, l_start, l_end, labels, lq=None, mrac=None, ok=True):
+    """A hand-made entry of chapter5_runs.direction_runs (metrics as given)."""
+    lq = lq or {"iae": 2.0, "peak_gamma": 0.03, "residual_swing": 1e-3, "peak_u": 0.2}
+    mrac = mrac or {"iae": 1.0, "peak_gamma": 0.06, "residual_swing": 1e-4, "peak_u": 0.3}
+    rates = {}
+    for key, label in labels.items():
+        rates[key] = None if label is None else {
+            **mrac, "gamma_s": 5.5, "ok": ok, "status": "ok" if ok else "diverged",
+            "left_theorem2_box": False, "label": label, "text": "…"}
+    return {"direction": direction, "profile": sim.HoistProfile(l_start, l_end, 0.5, 4.0),
+            "outside_box": None, "lq": {**lq, "ok": True, "status": "ok"}, "lq_mrac": rates}
+
+
+def test_direction_profiles_are_the_profile_and_its_reverse():
+    p = sim.HoistProfile(0.1, 0.6, 0.5, 4.0)
+    dirs = chapter5.direction_profiles(p)
+    assert dirs["lowering"] is p and chapter5.profile_direction(dirs["hauling_up"]) == "hauling_up"
+    assert (dirs["hauling_up"].l_start, dirs["hauling_up"].l_end) == (0.6, 0.1)
+    assert chapter5.direction_profiles(dirs["hauling_up"])["hauling_up"] is dirs["hauling_up"]
+    fixed = sim.HoistProfile.constant(0.4)
+    assert chapter5.profile_direction(fixed) == "none"
+    assert chapter5.rope_words(fixed) == "l fixed at 0.4 m"
+    assert chapter5.rope_words(p) == "l 0.1 → 0.6 m during 0.5–4.5 s"
+
+
+def test_direction_sentences_have_a_case_for_each_outcome():
+    both = {"printed": "not supported", "best": "supported"}
+    dirs = {"lowering": _run("lowering", 0.1, 0.6, both),
+            "hauling_up": _run("hauling_up", 0.6, 0.1, both,
+                               mrac={"iae": 1.0, "peak_gamma": 0.01, "residual_swing": 1e-4,
+                                     "peak_u": 0.2})}
+    text, case = chapter5.direction_claims_sentence(dirs, "best")
+    assert case == "same" and "supported in both directions" in text
+    text, case = chapter5.direction_claims_sentence(dirs, "printed")
+    assert case == "same" and "supported in neither direction" in text
+    text, parts = chapter5.direction_metrics_sentence(dirs, "best")
+    # IAE and residual swing lower in both; peak swing higher lowering (×2) but lower
+    # hauling up (×0.333); peak current higher (×1.5) lowering, unchanged hauling up
+    assert parts["case"] == "some depend" and parts["same"] == ["iae", "residual_swing"]
+    assert parts["same_text"] == "IAE lower and residual swing lower"
+    assert "peak swing higher lowering (×2) but lower hauling up (×0.333)" in text
+    assert "peak current higher lowering (×1.5) but unchanged hauling up (×1)" in text
+    split = dict(dirs, hauling_up=_run("hauling_up", 0.6, 0.1, {"printed": "inert",
+                                                                "best": "not supported"}))
+    text, case = chapter5.direction_claims_sentence(split, "best")
+    assert case == "depends" and "supported lowering but not supported hauling up" in text
+    assert chapter5.direction_metrics_sentence(split, "best")[1]["case"] == "same"
+    none = {n: _run(n, 0.1, 0.6, {"printed": "inert", "best": None}) for n in dirs}
+    assert chapter5.direction_claims_sentence(none, "best")[1] == "not run"
+    assert chapter5.direction_metrics_sentence(none, "best")[1]["case"] == "not run"
+    assert "nothing to compare" in chapter5.direction_run_sentence(none["lowering"])
+    failed = dict(dirs, hauling_up=_run("hauling_up", 0.6, 0.1, both, ok=False))
+    text, case = chapter5.direction_claims_sentence(failed, "best")
+    assert case == "run failed" and "(hauling up)" in text
+    assert "a run did not finish" in chapter5.direction_run_sentence(failed["hauling_up"])
+    fixed = {n: _run(n, 0.4, 0.4, both) for n in dirs}
+    text, case = chapter5.direction_claims_sentence(fixed, "best")
+    assert case == "fixed rope" and "same run" in text
+    assert chapter5.direction_metrics_sentence(fixed, "best")[1]["case"] == "fixed rope"
+    assert chapter5.ratio_trend(float("nan")) == "not comparable"
+    assert chapter5.ratio_trend(1.005) == "unchanged" and chapter5.ratio_trend(0.5) == "lower"
+    assert chapter5.ratio_phrase(float("inf"), "x") == "x larger (zero with LQ only)"
+
+
+def test_direction_runs_are_the_figure_runs_and_direct_runs_backwards(designs):
+    """The chapter's direction is the run of Figs. 3-4 at both rates; the other direction is
+    `simulate.simulate` of the reversed profile, run alone."""
+    d = designs[("synthesized", "paper")]
+    res = runs.run_chapter5(d, True)
+    given = res.directions["lowering"]
+    fm = res.figures.metrics["synthesized"]
+    for m in chapter5.DIRECTION_METRICS:
+        assert_allclose(given["lq"][m], fm["lq"][m], rtol=1e-12)
+        assert_allclose(given["lq_mrac"]["printed"][m], fm["lq_mrac"][m], rtol=1e-12)
+        assert_allclose(given["lq_mrac"]["best"][m], fm["lq_mrac_best"][m], rtol=1e-12)
+    back = res.directions["hauling_up"]
+    prof = back["profile"]
+    assert (prof.l_start, prof.l_end, prof.t_start, prof.duration) == (
+        d.profile.l_end, d.profile.l_start, d.profile.t_start, d.profile.duration)
+    alone = sim.simulate(d.plant, d.scenario(d.setup.with_rates(res.gamma_best), profile=prof),
+                         T_SHORT, h=chapter5.STEP).metrics()
+    for m in chapter5.DIRECTION_METRICS:
+        assert_allclose(back["lq_mrac"]["best"][m], alone[m], rtol=1e-12)
+    rec = runs.record(res)["directions"]
+    assert set(rec) == {"lowering", "hauling_up"}
+    assert rec["hauling_up"]["profile"]["l_start"] == d.profile.l_end
+    assert set(rec["hauling_up"]["lq_mrac"]) == {"printed", "best"}
+    # without the study: the printed rate only
+    short = runs.run_chapter5(d, False)
+    assert short.directions["hauling_up"]["lq_mrac"]["best"] is None
+    text, numbers = runs.verdict(short)
+    assert "nothing to compare" in text and numbers["nb05-dir-best-case"] == "not run"
+
+
+def test_a_reversed_profile_outside_the_box_is_reported_not_run():
+    d = chapter5.design(t_final=T_SHORT, ld_bounds=[0.0, 0.2609], all_gains=False)
+    dirs = runs.direction_runs(d)
+    assert dirs["hauling_up"]["outside_box"] and not dirs["hauling_up"]["lq"]["ok"]
+    assert dirs["lowering"]["lq"]["ok"]
+    words = chapter5.direction_run_sentence(dirs["hauling_up"])
+    assert "not run (rope profile leaves the box" in words
+    assert chapter5.direction_claims_sentence(dirs, "printed")[1] == "outside box"
+
+
+@pytest.mark.notebook
+def test_chapter5_hauling_up_text_agrees_with_its_json(tmp_path):
+    """Chapter 5 re-run hauling the load up (papermill): its verdict states, per direction and
+    rate, the claim and the numbers of its JSON, and the cross-direction sentences follow."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from jibcrane_core.book import wording
+
+    repo = Path(__file__).resolve().parent.parent
+    out, results = tmp_path / "05.ipynb", tmp_path / "05.json"
+    subprocess.run([sys.executable, "-m", "papermill", "--cwd", str(repo / "notebooks"), "-k",
+                    "python3", str(repo / "notebooks" / "05_friction_simulation.ipynb"),
+                    str(out), "-p", "hoist_l_start", "0.6", "-p", "hoist_l_end", "0.1", "-p",
+                    "results_path", str(results)], check=True, capture_output=True,
+                   env={**__import__("os").environ,
+                        "MPLBACKEND": "module://matplotlib_inline.backend_inline"})
+    rec = json.loads(results.read_text())
+    nb = json.loads(out.read_text())
+    text = next("".join(o["data"]["text/markdown"]) for c in nb["cells"]
+                if c["cell_type"] == "code" and "verdict(res)" in "".join(c["source"])
+                for o in c.get("outputs", []) if "text/markdown" in o.get("data", {}))
+    dirs = rec["directions"]
+    assert (dirs["hauling_up"]["profile"]["l_start"], dirs["hauling_up"]["profile"]["l_end"]) \
+        == (0.6, 0.1)
+    assert (dirs["lowering"]["profile"]["l_start"], dirs["lowering"]["profile"]["l_end"]) \
+        == (0.1, 0.6)
+    assert "hauling the load up, l 0.6 → 0.1 m" in text.split("\n")[0]
+    lines = {n: next(line for line in text.split("\n")
+                     if line.startswith(f"* {chapter5.DIRECTION_WORDS[n].capitalize()} ("))
+             for n in chapter5.DIRECTIONS}
+    q = wording.quantity
+    for n, run in dirs.items():
+        lq = run["lq"]
+        for m, unit in (("iae", "m s"), ("peak_gamma", "rad"), ("peak_u", "A")):
+            assert q(lq[m], unit) in lines[n], (n, m)
+        for key, where in chapter5.DIRECTION_RATES.items():
+            mrac = run["lq_mrac"][key]
+            assert f"at {where} ({wording.number(mrac['gamma_s'])}) the claim is " \
+                   f"{mrac['label']}" in lines[n]
+            parts = chapter5.claim_parts(mrac, lq)
+            assert parts["label"] == mrac["label"] and parts["text"] in lines[n]
+    for key, where in chapter5.DIRECTION_RATES.items():
+        labels = {n: dirs[n]["lq_mrac"][key]["label"] for n in dirs}
+        if labels["lowering"] == labels["hauling_up"]:
+            assert (f"At {where} the claim is supported in neither direction" in text
+                    if labels["lowering"] == "not supported"
+                    else f"At {where} the claim is {labels['lowering']} in both" in text)
+        else:
+            assert f"At {where} the claim is {labels['lowering']} lowering but" in text
+        for m, name in chapter5.DIRECTION_METRICS.items():
+            moves = {n: chapter5.ratio_trend(abs(dirs[n]["lq_mrac"][key][m])
+                                             / abs(dirs[n]["lq"][m])) for n in dirs}
+            if moves["lowering"] == moves["hauling_up"]:
+                assert f"{name} {moves['lowering']}" in text, (key, m)
+            else:
+                assert f"{name} {moves['lowering']} lowering" in text, (key, m)
+                assert f"but {moves['hauling_up']} hauling up" in text, (key, m)
+    assert "nan" not in text and "none friction" not in text

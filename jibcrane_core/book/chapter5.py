@@ -42,11 +42,12 @@ from . import wording
 
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
-           "claim_label", "ratio_trend", "ratio_phrase", "PLANT_WORDS", "FRICTION_WORDS", "DIRECTIONS",
-           "DIRECTION_WORDS", "profile_direction", "reversed_profile", "direction_profiles",
-           "rope_words", "direction_run_sentence", "direction_claims_sentence",
-           "direction_metrics_sentence", "DIRECTION_METRICS", "CREEP_PUSH", "CREEP_T",
-           "CREEP_STEPS", "Creep", "literal_creep", "creep_text"]
+           "claim_label", "ratio_trend", "ratio_phrase", "PLANT_WORDS", "FRICTION_WORDS",
+           "DIRECTIONS", "DIRECTION_WORDS", "DIRECTION_PHRASES", "DIRECTION_METRICS",
+           "DIRECTION_RATES", "profile_direction", "reversed_profile", "direction_profiles",
+           "rope_words", "motion_words", "direction_run_sentence", "direction_claims_sentence",
+           "direction_metrics_sentence", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS", "Creep",
+           "literal_creep", "creep_text"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
 CHAPTER5_DEFAULTS = {
@@ -367,7 +368,8 @@ def claim_parts(mrac, lq, ok=True):
             f"{ratio_phrase(c['swing_ratio'], 'residual swing')}; "
             f"{ratio_phrase(peak, 'transient swing')}, {ratio_phrase(current, 'peak current')}")
     swing_text = (f"{ratio_phrase(c['swing_ratio'], 'residual swing')}, "
-                  f"{ratio_phrase(peak, 'transient swing')}, {ratio_phrase(current, 'peak current')}")
+                  f"{ratio_phrase(peak, 'transient swing')}, "
+                  f"{ratio_phrase(current, 'peak current')}")
     if not ok:
         text = swing_text = "the run did not finish"
     c.update(swing_text=swing_text, peak_swing_ratio=peak, peak_current_ratio=current,
@@ -393,6 +395,9 @@ FRICTION_WORDS = {"stick-slip": "stick-slip friction", "paper": "eq. (24) taken 
 #: The hoist directions of a rope profile, by the sign of l' (lowering: the rope is paid out).
 DIRECTIONS = ("lowering", "hauling_up")
 DIRECTION_WORDS = {"lowering": "lowering", "hauling_up": "hauling up", "none": "rope fixed"}
+#: The same as a phrase about the load (a fixed rope: none).
+DIRECTION_PHRASES = {"lowering": "lowering the load", "hauling_up": "hauling the load up",
+                     "none": ""}
 #: The metrics compared in both directions: step metric -> its name in the text.
 DIRECTION_METRICS = {"iae": "IAE", "peak_gamma": "peak swing", "residual_swing": "residual swing",
                      "peak_u": "peak current"}
@@ -432,6 +437,13 @@ def rope_words(profile):
             f"{wording.quantity(profile.t_start + profile.duration, 's')}")
 
 
+def motion_words(profile):
+    """The rope's motion with its direction, e.g. "lowering the load, l 0.1 → 0.6 m during
+    0.5–4.5 s" or "l fixed at 0.4 m"."""
+    phrase = DIRECTION_PHRASES[profile_direction(profile)]
+    return f"{phrase}, {rope_words(profile)}" if phrase else rope_words(profile)
+
+
 def _lq_words(lq):
     if not lq["ok"]:
         return f"LQ only did not finish ({lq['status']})"
@@ -462,8 +474,11 @@ def direction_run_sentence(run):
     -> metrics, ``ok``, ``gamma_s``, ``left_theorem2_box`` and the :func:`claim_parts` fields
     ``label``, ``text``; None when that rate was not run).
     """
-    head = (f"{DIRECTION_WORDS[profile_direction(run['profile'])].capitalize()} "
-            f"({rope_words(run['profile'])}): {_lq_words(run['lq'])}")
+    head = f"{DIRECTION_WORDS[profile_direction(run['profile'])].capitalize()} " \
+        f"({rope_words(run['profile'])}): "
+    if run.get("outside_box"):
+        return head + f"not run ({run['outside_box']})."
+    head += _lq_words(run["lq"])
     if not run["lq"]["ok"]:
         return head + "; no comparison."
     return head + "; " + "; ".join(_rate_words(run, k) for k in DIRECTION_RATES) + "."
@@ -482,15 +497,21 @@ def _finished(directions, key):
 def direction_claims_sentence(directions, key):
     """Whether the claim at the rate ``key`` ("printed", "best") is the same in both directions.
 
-    Cases: a fixed rope (one run, no direction); the rate not run; a run failed; the same
+    Cases: a direction outside the box of eq. (29); a fixed rope (one run, no direction);
+    the rate not run; a run failed; the same
     label in both directions; different labels (the verdict depends on the direction).
 
     Returns
     -------
     text, case
-        ``case`` is "fixed rope", "not run", "run failed", "same" or "depends".
+        ``case`` is "outside box" (a reversed profile outside the box of eq. (29)), "fixed
+        rope", "not run", "run failed", "same" or "depends".
     """
     where = DIRECTION_RATES[key]
+    outside = [DIRECTION_WORDS[n] for n, d in directions.items() if d.get("outside_box")]
+    if outside:
+        return (f"At {where} the directions are not compared: {wording.join(outside)} was not "
+                "run (its profile leaves the box of eq. (29)).", "outside box")
     if any(d["lq_mrac"].get(key) is None for d in directions.values()):
         return f"At {where} there is no run to compare (no supported rate).", "not run"
     if not _finished(directions, key):
@@ -533,7 +554,8 @@ def direction_metrics_sentence(directions, key):
     """
     where = DIRECTION_RATES[key]
     if not _finished(directions, key):
-        text = f"At {where} the metrics are not compared (a run is missing or did not finish)."
+        text = (f"At {where} the metrics are not compared (a direction was not run or did not "
+                "finish).")
         return text, {"same": [], "depends": [], "same_text": "none", "depends_text": "none",
                       "case": "not run"}
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -15,7 +15,8 @@ import pandas as pd
 from ..mathematics.checks import ERROR_MODEL_CHOICES
 from ..mathematics.printed import PAPER_GAMMA_S
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import claim_parts
+from .chapter5 import (DIRECTION_METRICS, DIRECTION_WORDS, DIRECTIONS, claim_parts,
+                       rope_words)
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
 from .plots import (BOOK_DPI, BOOK_METRIC_LABELS, COLUMN_WIDTH_IN, column_figure, metrics_frame,
                     tex_number)
@@ -23,7 +24,8 @@ from .tables import book_table
 
 __all__ = ["gains_table", "gamma_study_figure", "support_table", "figs34_figure",
            "metrics_table", "verdict_table", "detail_figure", "normalisation_runs_table",
-           "drift_figure", "friction_laws_figure", "friction_laws_table", "law_mrac_table"]
+           "drift_figure", "friction_laws_figure", "friction_laws_table", "law_mrac_table",
+           "directions_table"]
 
 _RATIO_TITLES = {"iae": "IAE", "steady_state_error": "final error $|e_{ss}|$",
                  "residual_swing": "residual swing"}
@@ -344,3 +346,32 @@ def law_mrac_table(res):
     return book_table(frame, "The stick-slip law against the regularised law "
                       "$f_c\\tanh(\\dot\\xi/v_\\varepsilon)$ for LQ only and LQ + MRAC at the "
                       "best rate of the study (same gain and error model).", "tbl-nb05-law-mrac")
+
+
+def directions_table(res):
+    """Figs. 3-4 in both hoist directions: LQ only, LQ + MRAC at the printed and best rate."""
+    rows = {}
+    units = {"iae": "IAE [m s]", "peak_gamma": "peak swing [rad]",
+             "residual_swing": "residual swing [rad]", "peak_u": "peak current [A]"}
+    for name in DIRECTIONS:
+        run = res.directions[name]
+        head = f"{DIRECTION_WORDS[name]} ({rope_words(run['profile'])})"
+        runs = [("LQ only", run["lq"])] + [
+            (f"LQ + MRAC, {key} $\\gamma_s$ = {tex_number(m['gamma_s'])}", m)
+            for key, m in run["lq_mrac"].items() if m is not None]
+        for label, m in runs:
+            rows[(head, label)] = {
+                **{units[k]: m.get(k, np.nan) if m["ok"] else np.nan for k in DIRECTION_METRICS},
+                "claim (against LQ only)": ("–" if label == "LQ only" else m["label"])
+                if m["ok"] or label != "LQ only" else m["status"]}
+    table = pd.DataFrame(rows).T
+    table.index = [f"{d}: {c}" for d, c in table.index]
+    table.index.name = "direction: controller"
+    return book_table(
+        table, "Figs. 3–4 with the chapter's rope profile and with the same profile run "
+        "backwards (same timing): lowering the load (rope paid out) and hauling it up (rope "
+        "reeled in); the best rate is the one the $\\gamma_s$ study found on the chapter's "
+        "profile, used in both directions; the last column is the claim by the rule of the "
+        "$\\gamma_s$ study.", "tbl-nb05-directions",
+        formats={"IAE [m s]": "{:.3f}", "peak swing [rad]": "{:.4f}",
+                 "residual swing [rad]": "{:.5f}", "peak current [A]": "{:.3f}"})

@@ -22,10 +22,11 @@ from ..mathematics.printed import PAPER_GAMMA_S
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
 from .plots import tex_number
 from . import wording
-from .chapter5 import (CHAPTER5_DEFAULTS, DIRECTION_RATES, DIRECTION_WORDS, DIRECTIONS, DT_OUT,
-                       FRICTION_WORDS, PLANT_WORDS, STEP, profile_direction, rope_words, Creep, Design, claim, claim_parts,
-                       direction_claims_sentence, direction_metrics_sentence, direction_profiles,
-                       direction_run_sentence, literal_creep)
+from .chapter5 import (CHAPTER5_DEFAULTS, DIRECTION_METRICS, DIRECTION_RATES, DIRECTIONS,
+                       DT_OUT, FRICTION_WORDS, PLANT_WORDS, STEP, Creep, Design, claim,
+                       claim_parts, direction_claims_sentence, direction_metrics_sentence,
+                       direction_profiles, direction_run_sentence, literal_creep, motion_words,
+                       profile_direction)
 
 __all__ = ["GAMMA_GRID", "LONG_FACTOR", "RUN_NAMES", "FIGURE_RUNS", "Experiment", "GammaStudy",
            "FigureRuns", "Chapter5", "experiment", "gamma_study", "figure_runs", "drift_runs",
@@ -309,7 +310,7 @@ def direction_runs(design, gamma_best=None):
         try:
             prof.check_in_box(design.box)
         except ValueError as err:
-            out[name]["outside_box"] = f"outside the box of eq. (29): {err}"
+            out[name]["outside_box"] = str(err)
             continue
         index[name] = len(scenarios)
         scenarios.append(design.scenario(profile=prof))
@@ -447,14 +448,12 @@ def _verdict_header(res, printed):
     return (f"**Verdict for this run** ($K$ of {GAIN_LABELS.get(d.gain_name, d.gain_name)}, "
             f"{ERROR_MODEL_LABELS[d.error_model]}, $\\gamma_s$ = {tex_number(p['gamma_s'])}, "
             f"$\\sigma$ = {tex_number(p['sigma'])}, {PLANT_WORDS[p['plant']]}, "
-            f"{FRICTION_WORDS[p['friction']]}, rope {_rope(d.profile)}): at "
+            f"{FRICTION_WORDS[p['friction']]}, {motion_words(d.profile)}): at "
             f"{_rate_words(p)} the claim **{holds}** ({printed['label']} under our "
             f"normalisation of $P$: {printed['text']}).")
 
 
-def _rope(profile):
-    """The chapter's rope motion: its direction and lengths."""
-    return f"{DIRECTION_WORDS[profile_direction(profile)]}, {rope_words(profile)}"
+
 
 
 def _run_lines(res):
@@ -507,7 +506,7 @@ def _best_lines(res, rate_words):
             f"{_gammas(st.gamma_s[st.inert[k]]) or 'none'}). At the best rate "
             f"{tex_number(res.gamma_best)}, a factor {tex_number(norm.needed)} above "
             f"{rate_words} under our normalisation ({{numref}}`tbl-nb05-verdict`), "
-            f"{_rope(d.profile)}: {which}; against LQ only: {best['text']}.")
+            f"{motion_words(d.profile)}: {which}; against LQ only: {best['text']}.")
     models, _, drift = res.drift
     for em in models:
         dm = drift[em]
@@ -532,7 +531,8 @@ def direction_verdict(res):
         ``numbers``: ``nb05-dir-...`` glue names (texts and counts).
     """
     dirs = res.directions
-    lines = [f"* {direction_run_sentence(dirs[n])}" for n in DIRECTIONS]
+    fixed = profile_direction(dirs["lowering"]["profile"]) == "none"
+    lines = [f"* {direction_run_sentence(dirs[n])}" for n in DIRECTIONS[:1 if fixed else 2]]
     numbers = {}
     for key in DIRECTION_RATES:
         claims, case = direction_claims_sentence(dirs, key)
@@ -546,6 +546,13 @@ def direction_verdict(res):
             mrac = dirs[n]["lq_mrac"].get(key)
             numbers[f"nb05-dir-{key}-{n.replace('_', '-')}-claim"] = (
                 "not run" if mrac is None else mrac["label"])
+    for n in DIRECTIONS:  # the metrics of every run (NaN: not run or not finished)
+        runs_ = {"lq": dirs[n]["lq"], **dirs[n]["lq_mrac"]}
+        for run_name, m in runs_.items():
+            for metric in DIRECTION_METRICS:
+                value = m[metric] if m is not None and m["ok"] else float("nan")
+                numbers[f"nb05-dir-{n.replace('_', '-')}-{run_name}-"
+                        f"{metric.replace('_', '-').replace('gamma', 'swing')}"] = value
     return lines, numbers
 
 

@@ -688,7 +688,8 @@ def mismatch_bins(mismatch, n_bins=3):
     if edges.size == 1:
         label = f"{number(100 * edges[0], 2)} %"
         return [label] * values.size, [label]
-    order = [f"{number(100 * a, 2)}–{number(100 * b, 2)} %" for a, b in zip(edges[:-1], edges[1:])]
+    order = [f"{number(100 * a, 2)}–{number(100 * b, 2)} %"
+             for a, b in zip(edges[:-1], edges[1:])]
     k = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, len(order) - 1)
     return [order[i] for i in k], order
 
@@ -698,7 +699,8 @@ def _support_phrase(row):
     n = int(row["n"]) + int(row["failed"])
     if n == 0:
         return "no scenario"
-    extra = [f"{int(row[k])} {w}" for k, w in (("left_theorem2_box", "left the box"), ("failed", "failed"))
+    extra = [f"{int(row[k])} {w}"
+             for k, w in (("left_theorem2_box", "left the box"), ("failed", "failed"))
              if int(row[k])]
     return (count_phrase(int(row["supported_inside_theorem2_box"]), n, "scenarios")
             + (f" ({join(extra)})" if extra else ""))
