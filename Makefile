@@ -13,6 +13,13 @@ PIP := $(BIN)/python -m pip --disable-pip-version-check
 # Selection of the two halves of the tests (tests/conftest.py says which test is where).
 UNIT_MARKS := not notebook and not slow
 NOTEBOOK_MARKS := notebook or slow
+# Both halves print their slowest 15 tests, so the next slow test is seen when it is added.
+DURATIONS := --durations=15
+# The notebook half and nbval on both cores (pytest-xdist): each test where it is idle, the
+# tests of one xdist_group (a shared cluster or chapter run) on one worker, nbval's cells of one
+# notebook on one worker in order (loadscope, as nbval's README says). PYTEST_WORKERS=0: serial.
+PYTEST_WORKERS ?= 2
+XDIST := -n $(PYTEST_WORKERS)
 
 .PHONY: venv book check-book test unit notebook-tests nbval bench bench-smoke notebooks \
 	sweep clean
@@ -50,16 +57,18 @@ test: unit notebook-tests
 
 # The package in-process (no papermill, kernel, browser or process cluster): under a minute.
 unit: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m pytest tests -q -p no:nbval -m "$(UNIT_MARKS)"
+	MPLBACKEND=Agg $(BIN)/python -m pytest tests -q -p no:nbval -m "$(UNIT_MARKS)" $(DURATIONS)
 
 # The papermill/jupyter/chromium/cluster tests, then nbval on every notebook.
 notebook-tests: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m pytest tests -q -m "$(NOTEBOOK_MARKS)"
+	MPLBACKEND=Agg $(BIN)/python -m pytest tests -q -p no:nbval -m "$(NOTEBOOK_MARKS)" \
+	  $(XDIST) --dist loadgroup $(DURATIONS)
 	$(MAKE) --no-print-directory nbval
 
 # Re-executes each stored notebook and compares the cells marked # NBVAL_CHECK_OUTPUT.
 nbval: $(STAMP)
-	$(NB_ENV) $(BIN)/python -m pytest --nbval-lax --nbval-current-env -q -p no:cacheprovider $(NOTEBOOKS)
+	$(NB_ENV) $(BIN)/python -m pytest --nbval-lax --nbval-current-env -q -p no:cacheprovider \
+	  $(XDIST) --dist loadscope $(NOTEBOOKS)
 
 # Refresh the stored outputs of the notebooks (run after editing one).
 notebooks: $(STAMP)

@@ -9,6 +9,15 @@ of the second half marks itself (``pytestmark``) or its tests (``@pytest.mark.no
 the tests of other files are listed here by file and function name, and a listed file
 that does not exist, or a listed name that its (collected) file does not define, is an
 error, so that the list cannot rot.
+
+Two helpers for tests of the chapters (bottom of this file): the session fixture
+``run_chapter(stem, *cli, **parameters)`` executes a chapter through papermill once per
+session and shares the run (its notebook and JSON) with every test that asks for the same
+parameters, also across pytest-xdist workers (``make notebook-tests`` runs on two); and
+``validate_chapter(stem, parameters, results_path)`` runs papermill's injected cell and the
+chapter's first cells up to its validation cell in this process, without a kernel, for the
+checks that bad input is refused before any work (``assert_refused_at_validation`` checks
+either kind of run). Such in-process checks belong to ``make unit``.
 """
 
 import ast

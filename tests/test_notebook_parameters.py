@@ -100,10 +100,14 @@ CHEAP = {  # the smallest run of each chapter that still goes through all of its
 }
 
 
+#: The tests that share one chapter run go to one pytest-xdist worker (one waits for none).
+SHARED_RUN = pytest.mark.xdist_group("08-designs-common")
+
+
 @pytest.mark.notebook
 @pytest.mark.parametrize("stem, name, text, expected", [
     ("05_friction_simulation", "f_c_levels", "[2.0, 4.0, 3.0]", [2.0, 4.0, 3.0]),
-    ("08_gain_scheduling", "designs", "[common]", ["common"]),
+    pytest.param("08_gain_scheduling", "designs", "[common]", ["common"], marks=SHARED_RUN),
     ("09_design_comparison", "quantization", "[1e-5, 1e-4]", [1e-5, 1e-4]),
 ])
 def test_a_list_typed_as_text_with_p_reaches_the_chapter(run_chapter, stem, name, text,
@@ -151,8 +155,9 @@ AS_TEXT = {("08_gain_scheduling", "designs", json.dumps(["common"])): "[common]"
 
 
 @pytest.mark.notebook
-@pytest.mark.parametrize("stem, name, choice", CASES,
-                         ids=[f"{s}-{n}-{json.dumps(c)}" for s, n, c in CASES])
+@pytest.mark.parametrize("stem, name, choice", [
+    pytest.param(*case, marks=[SHARED_RUN] if (case[0], case[1], json.dumps(case[2])) in AS_TEXT
+                 else [], id=f"{case[0]}-{case[1]}-{json.dumps(case[2])}") for case in CASES])
 def test_every_documented_choice_runs(run_chapter, tmp_path_factory, stem, name, choice):
     params = {**CHEAP.get(stem, {}), name: choice}
     if stem == "07_plant_recovery":  # its search (rerun_search True) writes the cache

@@ -3,8 +3,9 @@ text and unwritable ``results_path`` values are handled by the validation cell.
 
 Each fenced ``bash`` block that calls papermill is executed with bash from the repository
 root, ``.venv/bin`` first on ``PATH``. Two substitutions keep the run fast and isolated:
-``/tmp/`` becomes this test's temporary folder, and chapter 5's ``-p t_final 30`` becomes
-``-p t_final 2`` (the only chapter with a simulation horizon). A ``text`` block right after a
+``/tmp/`` becomes this test's temporary folder, and every papermill command of a chapter with
+a simulation horizon (a ``t_final`` parameter: chapters 5, 8, 9) runs 2 s of it (its
+``-p t_final`` value becomes 2, or ``-p t_final 2`` is added when it gives none). A ``text`` block right after a
 ``bash`` block is the output the page promises: the numbers the block prints must be those.
 
 The keys that book/rerun.md lists for each chapter's JSON are those the notebook writes: read
@@ -25,9 +26,13 @@ from pathlib import Path
 import pytest
 
 from jibcrane_core.book.parameters import validate_parameters
+from jibcrane_core.workflow.spec import notebook_parameter_names
 
 REPO = Path(__file__).resolve().parent.parent
-SHORTER = {"-p t_final 30": "-p t_final 2"}
+#: The horizon [s] of every example run of a chapter with a ``t_final`` parameter.
+QUICK_T_FINAL = "2"
+HORIZON_CHAPTERS = {nb.stem for nb in (REPO / "notebooks").glob("[0-9][0-9]_*.ipynb")
+                    if "t_final" in notebook_parameter_names(nb.read_text())}
 
 
 def _bash_blocks(path, section=None):
@@ -55,9 +60,20 @@ def _same_numbers(printed, promised, rel=2e-3, abs_=2e-4):
                                     for x, y in zip(a, b))
 
 
+def _shorter(command):
+    """``command`` (one shell command) with a horizon of :data:`QUICK_T_FINAL` seconds when it
+    runs a chapter of :data:`HORIZON_CHAPTERS` with papermill."""
+    chapter = re.search(r"(\d\d_\w+)\.ipynb", command)
+    if "papermill" not in command or chapter is None or chapter[1] not in HORIZON_CHAPTERS:
+        return command
+    if re.search(r"-p\s+t_final\s", command):
+        return re.sub(r"(-p\s+t_final\s+)\S+", rf"\g<1>{QUICK_T_FINAL}", command)
+    return re.sub(r"papermill\b", f"papermill -p t_final {QUICK_T_FINAL}", command, count=1)
+
+
 def _run(block, tmp):
-    for old, new in SHORTER.items():
-        block = block.replace(old, new)
+    # one command per line that does not end with a backslash
+    block = "\n".join(_shorter(c) for c in re.split(r"(?<!\\)\n", block))
     block = block.replace("/tmp/", f"{tmp}/")
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
                MPLBACKEND="module://matplotlib_inline.backend_inline")

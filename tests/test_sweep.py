@@ -158,6 +158,7 @@ def _grid_spec():
                               {"scale": "abc"}])
 
 
+@pytest.mark.xdist_group("sweep-scheduler")  # one cluster for both
 def test_local_and_dask_give_identical_summaries_and_bad_points_fail_named(tmp_path, scheduler):
     spec = load_spec(_grid_spec())
     assert len(spec.points) == 7
@@ -196,6 +197,7 @@ def test_local_and_dask_give_identical_summaries_and_bad_points_fail_named(tmp_p
     assert (folder / "notebook.ipynb").is_file() and not (folder / "results.json").exists()
 
 
+@pytest.mark.xdist_group("sweep-scheduler")  # one cluster for both
 def test_rerun_skips_done_points_and_redoes_failed_ones(tmp_path, scheduler):
     counter = tmp_path / "executions.jsonl"
     spec = _tiny_spec(fixed={"counter_path": str(counter)},
