@@ -197,7 +197,10 @@ def test_jointly_scaled_weights_give_the_same_gain_and_a_scaled_bound(box, c):
     ref = robust_lq_gain(params, box, q, 2.0)
     res = robust_lq_gain(params, box, c * q, c * 2.0)
     _assert_certified_and_stable(res, params, box)
-    assert_allclose(res.K, ref.K, rtol=0, atol=1e-6 * np.abs(ref.K).max())
+    # K agrees to the solver's accuracy, which depends on the BLAS kernel: measured up to
+    # 3.7e-7 of max|K| (frozen box) with OPENBLAS_CORETYPE unset or Haswell, 2.3e-6 with
+    # Prescott (the robust box 3.5e-9); the bound to 2e-10 relative
+    assert_allclose(res.K, ref.K, rtol=0, atol=1e-5 * np.abs(ref.K).max())
     assert_allclose(res.cost_bound, c * ref.cost_bound, rtol=1e-6)
 
 

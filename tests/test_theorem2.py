@@ -105,12 +105,15 @@ def _literal_theorem2_t(params, P, vertices, error_model, gamma_s, sigma):
 def test_theorem2_builder_matches_literal_cvxpy_formulation(P_results, params, error_model):
     # the package's numpy->Clarabel program (scaled coordinates) against cvxpy's
     # canonicalisation of the same LMI in the paper's coordinates: the optimal t agree to the
-    # solvers' 1e-10 tolerance (measured 4e-11 paper, 1.1e-10 augmented; t ~ 1e-5 / 2e-6)
+    # solvers' accuracy (t ~ 1e-5 / 2e-6), which depends on the BLAS kernel: measured 4e-11
+    # paper, 6e-11 augmented with OPENBLAS_CORETYPE unset, 2.2e-10 with Haswell, and 2.1e-9
+    # with Prescott, where the literal program stops 1e-3 relative below the package's
+    # optimum (which moves by 7e-5 relative); the certified margin is never below it
     P = P_results[error_model].P
     res = theorem2.theorem2_vertex_lmi(params, K_X, K_I, P, error_model=error_model)
     t_cvx = _literal_theorem2_t(params, P, res.vertices, error_model, printed.PAPER_GAMMA_S,
                                 printed.PAPER_SIGMA)
-    assert_allclose(res.info["solver_t"], t_cvx, rtol=0, atol=3e-10)
+    assert_allclose(res.info["solver_t"], t_cvx, rtol=0, atol=1e-8)
     assert res.margin >= t_cvx - 3e-10  # the certified margin is the optimum, not below it
     assert res.info["step"] == "default: first" and res.info["attempts"][0]["status"] == "optimal"
 
