@@ -584,6 +584,7 @@ def verdict(res):
         "nb05-t-start": d.profile.t_start, "nb05-t-end": d.profile.t_start + d.profile.duration,
         "nb05-gain": d.gain_name, "nb05-plant": p["plant"], "nb05-friction": p["friction"],
         "nb05-peak-u-lq": b["peak_u"], "nb05-peak-gamma-lq": b["peak_gamma"],
+        "nb05-direction": motion_words(d.profile),
     }
     if res.directions:
         dir_lines, dir_numbers = direction_verdict(res)

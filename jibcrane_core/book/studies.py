@@ -74,6 +74,7 @@ __all__ = [
     "friction_monte_carlo",
     "CRANE_DRAWN",
     "mismatch_bins",
+    "monte_carlo_breakdown",
     "monte_carlo_sentence",
     "design_comparison",
     "iae_change_percent",
@@ -694,6 +695,47 @@ def mismatch_bins(mismatch, n_bins=3):
     return [order[i] for i in k], order
 
 
+def monte_carlo_breakdown(frame, n_bins=3):
+    """A :func:`friction_monte_carlo` frame counted per rate and direction and per rate and
+    crane mismatch (:func:`claim_counts`, :func:`mismatch_bins`).
+
+    Returns
+    -------
+    dict
+        ``by_direction`` and ``by_mismatch`` (:func:`claim_counts` frames indexed by
+        ``(gamma_s, direction)`` and ``(gamma_s, mismatch_bin)``), ``order`` (the mismatch bins
+        from the smallest to the largest) and ``table``: one row per rate and condition
+        (direction words, then the bins in order) with ``simulated``,
+        ``supported_inside_theorem2_box``, ``left_theorem2_box``, ``failed`` and
+        ``median_iae_ratio``.
+    """
+    _study_frame(frame, ("gamma_s", "direction", "mismatch", "status"))
+    frame = frame.assign(mismatch_bin=mismatch_bins(frame.mismatch, n_bins)[0])
+    order = mismatch_bins(frame.mismatch, n_bins)[1]
+    by_direction = claim_counts(frame, ["gamma_s", "direction"])
+    by_mismatch = claim_counts(frame, ["gamma_s", "mismatch_bin"])
+    rows = {}
+    for gs in sorted(set(frame.gamma_s)):
+        for counts, keys, words in (
+                (by_direction, ("lowering", "hauling_up"),
+                 {"lowering": "lowering the load", "hauling_up": "hauling the load up"}),
+                (by_mismatch, order, {b: f"crane mismatch {b}" for b in order})):
+            for key in keys:
+                if (gs, key) not in counts.index:
+                    continue
+                r = counts.loc[(gs, key)]
+                rows[(gs, words[key])] = {
+                    "simulated": int(r["n"]) + int(r["failed"]),
+                    "supported_inside_theorem2_box": int(r["supported_inside_theorem2_box"]),
+                    "left_theorem2_box": int(r["left_theorem2_box"]),
+                    "failed": int(r["failed"]), "median_iae_ratio": float(r["median_iae_ratio"])}
+    table = pd.DataFrame.from_dict(rows, orient="index")
+    if len(table):
+        table.index = pd.MultiIndex.from_tuples(table.index, names=["gamma_s", "condition"])
+    return {"by_direction": by_direction, "by_mismatch": by_mismatch, "order": order,
+            "table": table}
+
+
 def _support_phrase(row):
     """"12 of 23 scenarios (3 left the box, 1 failed)" of one claim_counts row."""
     n = int(row["n"]) + int(row["failed"])
@@ -748,12 +790,12 @@ def monte_carlo_sentence(by_direction, by_mismatch, gamma_s, order):
         trend = "rises"
     else:
         trend = "is not monotonic"
-    parts.update({b: _support_phrase(r) for b, r in bins}, trend=trend)
     trend_words = {"falls": "falls as the mismatch grows",
                    "rises": "rises as the mismatch grows",
                    "does not change": "does not change with the mismatch",
                    "is not monotonic": "does not move monotonically with the mismatch",
                    "not measured": "cannot be followed over the mismatch (one bin only)"}[trend]
+    parts.update({b: _support_phrase(r) for b, r in bins}, trend=trend, trend_text=trend_words)
     text = (f"At $\\gamma_s$ = {number(gamma_s, 2)} the claim is supported inside the Theorem 2 "
             f"box in {parts['lowering']} lowering the load and in {parts['hauling_up']} "
             f"hauling it up. By the crane's mismatch (largest relative deviation of $m_j$, "
