@@ -325,28 +325,16 @@ def test_a_reversed_profile_outside_the_box_is_reported_not_run():
 
 
 @pytest.mark.notebook
-def test_chapter5_hauling_up_text_agrees_with_its_json(tmp_path):
+def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
     """Chapter 5 re-run hauling the load up (papermill): its verdict states, per direction and
     rate, the claim and the numbers of its JSON, and the cross-direction sentences follow."""
-    import json
-    import subprocess
-    import sys
-    from pathlib import Path
-
     from jibcrane_core.book import wording
 
-    repo = Path(__file__).resolve().parent.parent
-    out, results = tmp_path / "05.ipynb", tmp_path / "05.json"
-    subprocess.run([sys.executable, "-m", "papermill", "--cwd", str(repo / "notebooks"), "-k",
-                    "python3", str(repo / "notebooks" / "05_friction_simulation.ipynb"),
-                    str(out), "-p", "hoist_l_start", "0.6", "-p", "hoist_l_end", "0.1", "-p",
-                    "results_path", str(results)], check=True, capture_output=True,
-                   env={**__import__("os").environ,
-                        "MPLBACKEND": "module://matplotlib_inline.backend_inline"})
-    rec = json.loads(results.read_text())
-    nb = json.loads(out.read_text())
-    text = next("".join(o["data"]["text/markdown"]) for c in nb["cells"]
-                if c["cell_type"] == "code" and "verdict(res)" in "".join(c["source"])
+    run = run_chapter("05_friction_simulation", hoist_l_start=0.6, hoist_l_end=0.1)
+    assert run.returncode == 0, run.stderr[-3000:]
+    rec = run.results
+    text = next("".join(o["data"]["text/markdown"]) for c in run.notebook.cells
+                if c.cell_type == "code" and "verdict(res)" in c.source
                 for o in c.get("outputs", []) if "text/markdown" in o.get("data", {}))
     dirs = rec["directions"]
     assert (dirs["hauling_up"]["profile"]["l_start"], dirs["hauling_up"]["profile"]["l_end"]) \
