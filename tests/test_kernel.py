@@ -18,7 +18,7 @@ from numpy.testing import assert_allclose
 
 from jibcrane_core.mathematics.friction import FrictionParameters
 from jibcrane_core.mathematics.model import CraneParameters, augmented_state_space
-from jibcrane_core.mathematics.simulate.layout import CHANNEL_INDEX
+from jibcrane_core.mathematics.simulate.layout import CHANNEL_INDEX, OBSERVER_CHANNELS
 from jibcrane_core.mathematics.simulate import (
     HoistProfile, Scenario, mrac_setup, simulate, simulate_batch,
 )
@@ -63,7 +63,7 @@ def test_fixed_step_reproduces_the_previous_kernel_to_the_last_bit(params, refer
         assert_allclose(met[name], values, rtol=1e-14, atol=0, err_msg=name)
     # on the machine the reference was computed on, every recorded sample is identical
     # (the current-loop channel, added since, is left out: constant 0 without a current loop)
-    old = np.delete(b.data, CHANNEL_INDEX["i_loop"], axis=1)
+    old = np.delete(b.data, [CHANNEL_INDEX[c] for c in ("i_loop",) + OBSERVER_CHANNELS], axis=1)
     assert not b.channel("i_loop").any()
     if hashlib.sha256(np.ascontiguousarray(old).tobytes()).hexdigest() != REFERENCE_SHA256:
         pytest.skip("samples differ in the last bits on this CPU (metrics agree)")

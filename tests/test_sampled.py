@@ -19,6 +19,7 @@ from jibcrane_core.mathematics.simulate import (
     CHANNELS, GainSchedule, HoistProfile, Scenario, mrac_setup, simulate, simulate_batch,
 )
 from jibcrane_core.mathematics.simulate.rhs import eval_measure, eval_normal
+from jibcrane_core.mathematics.simulate.layout import OBSERVER_CHANNELS
 
 # SHA-256 of four 12 s runs (stick-slip LQ + MRAC, no friction + MRAC, a scheduled gain with
 # stick-slip, tanh with saturation; the friction runs below the first break of f_c, whose
@@ -48,7 +49,7 @@ def mrac(plant, K):
 
 
 def _data_hash(res):
-    keep = [i for i, c in enumerate(CHANNELS) if c != "i_loop"]
+    keep = [i for i, c in enumerate(CHANNELS) if c not in ("i_loop",) + OBSERVER_CHANNELS]
     return hashlib.sha256(np.ascontiguousarray(res.data[:, keep, :]).tobytes()).hexdigest()
 
 

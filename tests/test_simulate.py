@@ -404,7 +404,8 @@ def test_pack_writes_every_field_where_the_layout_says(params, mrac_ingredients)
     prof = HoistProfile(0.6, 0.2, 1.0, 5.0)
     sc = Scenario(K, r=-0.3, plant="linear", friction="tanh", mrac=setup, i_max=2.0,
                   current_bandwidth=300.0, sample_time=1e-3, noise_std=(1e-4, 2e-3),
-                  quantization=(1e-5, 0.0), noise_seed=7, v_eps=2e-3, profile=prof)
+                  quantization=(1e-5, 0.0), noise_seed=7, v_eps=2e-3, profile=prof,
+                  dob_bandwidth=25.0, coulomb_ff_level=3.2)
     sp = sc.pack(params, 50.0, 1.0)
 
     def field(name):
@@ -416,7 +417,8 @@ def test_pack_writes_every_field_where_the_layout_says(params, mrac_ingredients)
             "SEED": [7.0], "PLANT": [0.0], "PAR": [params.m_j, params.m_p, params.k_t, params.g],
             "XLIM": [50.0], "GLIM": [1.0], "MRAC": [1.0], "GS": [setup.gamma_s],
             "SIG": [setup.sigma], "AM": setup.A_terms.ravel().tolist(),
-            "PB": setup.PB_terms.ravel().tolist(), "HOLD": [0.0] * layout.SIZES["HOLD"]}
+            "PB": setup.PB_terms.ravel().tolist(), "HOLD": [0.0] * layout.SIZES["HOLD"],
+            "DOB": [25.0], "FFC": [3.2], "DOBHOLD": [0.0] * layout.SIZES["DOBHOLD"]}
     assert set(want) == {name for name, _ in layout.FIELDS}
     for name, values in want.items():
         assert field(name) == values, name

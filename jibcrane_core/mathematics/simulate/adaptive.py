@@ -53,7 +53,7 @@ import numpy as np
 
 from ..friction import segment_break, segment_scalar
 from .layout import (
-    DIAG_FIELDS, I_CURBW, I_CURRENT, I_FMODEL, I_FR, I_GLIM, I_MRAC, I_PROF, I_TS, I_XLIM, N_FR,
+    DIAG_FIELDS, I_CURBW, I_CURRENT, I_DOB, I_FMODEL, I_FR, I_GLIM, I_MRAC, I_PROF, I_TS, I_XLIM, N_FR,
     N_LOOP, N_STATE,
 )
 from .rhs import (
@@ -119,10 +119,13 @@ _P = np.array([
 @numba.njit(cache=True)
 def _moving_states(sp):
     """How many leading kernel states can move: the loop's without MRAC or current loop, up
-    to the law's estimates with MRAC, all with a current loop. The others have zero
-    derivatives, so the steps, their error estimates and samples skip them."""
-    if sp[I_CURBW] > 0.0:
+    to the law's estimates with MRAC, up to the current with a current loop, all with a
+    continuous disturbance observer. The others have zero derivatives, so the steps, their
+    error estimates and samples skip them."""
+    if sp[I_DOB] > 0.0 and sp[I_TS] == 0.0:
         return N_STATE
+    if sp[I_CURBW] > 0.0:
+        return I_CURRENT + 1
     return I_CURRENT if sp[I_MRAC] > 0.0 else N_LOOP
 
 

@@ -23,14 +23,19 @@ from ..friction import FrictionParameters
 __all__ = [
     "N_STATE", "CHANNELS", "CHANNEL_INDEX", "MAX_NODES", "FIELDS", "SCHEDULE_FIELDS",
     "field_offsets", "OFFSETS", "SIZES", "N_PAR", "N_PAR_SCHED", "STAMP", "put", "put_fields", "DIAG_FIELDS",
-    "I_CURRENT", "N_LOOP", "HOLD_FIELDS",
+    "I_CURRENT", "I_OBSERVER", "N_LOOP", "HOLD_FIELDS", "OBSERVER_HOLD_FIELDS",
+    "OBSERVER_CHANNELS",
 ]
 
-#: Kernel state ``[xi, gamma, xi', gamma', z | x_m (5) | W_hat (4) | i_loop]``; ``i_loop`` is
-#: the motor current of the first-order current loop (0 and constant without one).
-N_STATE = 15
+#: Kernel state ``[xi, gamma, xi', gamma', z | x_m (5) | W_hat (4) | i_loop | eta]``; ``i_loop``
+#: is the motor current of the first-order current loop (0 and constant without one), ``eta``
+#: the continuous disturbance observer's state (:mod:`..disturbance_observer`; 0 and constant
+#: without one, and with a sampled controller, whose observer lives in ``DOBHOLD``).
+N_STATE = 16
 #: Index of the current-loop state in the kernel state.
 I_CURRENT = 14
+#: Index of the continuous disturbance observer's state ``eta`` in the kernel state.
+I_OBSERVER = 15
 #: States of the loop itself (plant and integrator), the first of the kernel state; the
 #: reference model's and the law's follow, up to :data:`I_CURRENT`.
 N_LOOP = 5
@@ -38,8 +43,10 @@ N_LOOP = 5
 #: state, then the signals returned by the right-hand side, then the friction mode.
 CHANNELS = ("xi", "gamma", "xi_d", "gamma_d", "z",
             "xm_xi", "xm_gamma", "xm_xi_d", "xm_gamma_d", "xm_z",
-            "W1", "W2", "W3", "W4", "i_loop",
-            "u", "u_ad", "friction", "l", "l_d", "l_dd", "mode")
+            "W1", "W2", "W3", "W4", "i_loop", "dob_state",
+            "u", "u_ad", "friction", "l", "l_d", "l_dd", "d_hat", "mode")
+#: Channels of the disturbance observer: its state and its estimate ``d^`` [N] (0 without one).
+OBSERVER_CHANNELS = ("dob_state", "d_hat")
 CHANNEL_INDEX = {name: i for i, name in enumerate(CHANNELS)}
 #: Per-run diagnostics the compiled drivers write, in order (``diag[b, i]``): the status
 #: code (``run.STATUS_NAMES``), the failure time, the stick-slip events located, the steps
@@ -75,6 +82,10 @@ FIELDS = (
     ("SEED", 1),  # seed of the measurement noise
     # Controller memory, written by the drivers at each sample instant (HOLD_FIELDS).
     ("HOLD", 10),
+    ("DOB", 1),  # bandwidth of the disturbance observer [rad/s] (0: none)
+    ("FFC", 1),  # level of the Coulomb feed-forward [N] (0: none)
+    # The sampled observer's memory, written at each sample instant (OBSERVER_HOLD_FIELDS).
+    ("DOBHOLD", 4),
 )
 #: Entries of the sampled controller's memory ``HOLD``: the held command current, its
 #: adaptive part, the held integrator input ``r - y_meas``, the held ``e^T P B`` and regressor
@@ -83,6 +94,9 @@ FIELDS = (
 #: the current loop under the held command is solved in closed form).
 HOLD_FIELDS = ("u", "u_ad", "integrator_input", "eTPB", "phi_xi", "phi_xi_d", "xi_prev",
                "gamma_prev", "current_at_sample", "t_sample")
+#: Entries of the sampled disturbance observer's memory ``DOBHOLD``: its estimate ``d^_k``, the
+#: measured ``xi`` two samples back and the commands held over the last two intervals.
+OBSERVER_HOLD_FIELDS = ("d_hat", "xi_prev2", "u_prev", "u_prev2")
 #: Fields appended for a scheduled gain ``K(l)`` (absent for a constant gain).
 SCHEDULE_FIELDS = (
     ("SCHED", 1),  # 1.0: u = -K(l) x~ from KTAB
@@ -135,6 +149,9 @@ I_NOISE = OFFSETS["NOISE"]
 I_QUANT = OFFSETS["QUANT"]
 I_SEED = OFFSETS["SEED"]
 I_HOLD = OFFSETS["HOLD"]
+I_DOB = OFFSETS["DOB"]
+I_FFC = OFFSETS["FFC"]
+I_DOBHOLD = OFFSETS["DOBHOLD"]
 I_SCHED = OFFSETS["SCHED"]
 I_SCH_L = OFFSETS["SCH_L"]
 I_BS = OFFSETS["BS"]
@@ -148,6 +165,7 @@ CH_FRICTION = CHANNEL_INDEX["friction"]
 CH_L = CHANNEL_INDEX["l"]
 CH_L_D = CHANNEL_INDEX["l_d"]
 CH_L_DD = CHANNEL_INDEX["l_dd"]
+CH_D_HAT = CHANNEL_INDEX["d_hat"]
 CH_MODE = CHANNEL_INDEX["mode"]
 N_CHANNELS = len(CHANNELS)
 
@@ -155,11 +173,14 @@ N_CHANNELS = len(CHANNELS)
 STAMP = (N_STATE, N_CHANNELS, N_PAR, N_PAR_SCHED,
          sum((i + 1) * OFFSETS[name] for i, (name, _) in enumerate(FIELDS + SCHEDULE_FIELDS)))
 
-if min(CH_U, CH_U_AD, CH_FRICTION, CH_L, CH_L_D, CH_L_DD, CH_MODE) != N_STATE \
-        or N_CHANNELS != N_STATE + 7 or CHANNEL_INDEX["i_loop"] != I_CURRENT:
-    raise RuntimeError("recorded channels must be the N_STATE states, then 7 signals")
-if len(HOLD_FIELDS) != SIZES["HOLD"]:
-    raise RuntimeError("HOLD_FIELDS must name every entry of the HOLD field")
+if min(CH_U, CH_U_AD, CH_FRICTION, CH_L, CH_L_D, CH_L_DD, CH_D_HAT, CH_MODE) != N_STATE \
+        or N_CHANNELS != N_STATE + 8 or CHANNEL_INDEX["i_loop"] != I_CURRENT \
+        or CHANNEL_INDEX["dob_state"] != I_OBSERVER or I_OBSERVER != N_STATE - 1 \
+        or I_CURRENT != I_OBSERVER - 1:
+    raise RuntimeError("recorded channels must be the N_STATE states, then 8 signals")
+if len(HOLD_FIELDS) != SIZES["HOLD"] or len(OBSERVER_HOLD_FIELDS) != SIZES["DOBHOLD"]:
+    raise RuntimeError("HOLD_FIELDS and OBSERVER_HOLD_FIELDS must name every entry of their "
+                       "fields")
 
 
 def _check_size(name, n, prefix=False):

@@ -28,16 +28,16 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from .. import friction, model, reference
+from .. import disturbance_observer, friction, model, reference
 from ..friction import (
     kinetic_scalar, paper_scalar, segment_scalar, tanh_scalar, threshold_scalar,
 )
 from . import layout
 from .layout import (
-    CH_FRICTION, CH_L, CH_L_D, CH_L_DD, CH_MODE, CH_U, CH_U_AD, I_AM, I_BS, I_CURBW,
-    I_CURRENT, I_FMODEL, I_FR, I_GS, I_HOLD, I_K, I_KTAB, I_MRAC, I_NOISE, I_PAR, I_PB,
-    I_PBTAB, I_PLANT, I_PROF, I_QUANT, I_R, I_SCH_L, I_SCHED, I_SEED, I_SIG, I_TS, I_UMAX,
-    I_VEPS, N_FR, N_PAR, N_STATE, STAMP,
+    CH_D_HAT, CH_FRICTION, CH_L, CH_L_D, CH_L_DD, CH_MODE, CH_U, CH_U_AD, I_AM, I_BS,
+    I_CURBW, I_CURRENT, I_DOB, I_DOBHOLD, I_FFC, I_FMODEL, I_FR, I_GS, I_HOLD, I_K, I_KTAB,
+    I_MRAC, I_NOISE, I_OBSERVER, I_PAR, I_PB, I_PBTAB, I_PLANT, I_PROF, I_QUANT, I_R, I_SCH_L,
+    I_SCHED, I_SEED, I_SIG, I_TS, I_UMAX, I_VEPS, N_FR, N_PAR, N_STATE, STAMP,
 )
 
 __all__ = ["signals", "profile", "gain_node", "gain_weights", "table_entry", "feedback",
@@ -52,11 +52,12 @@ def _source_stamp():
     """Layout stamp and a hash of every source inlined into the compiled drivers.
 
     numba caches a function against its own file only; the drivers compile this module,
-    the friction laws, the plant and the law (14) into their machine code, so a change in
+    the friction laws, the plant, the law (14) and the disturbance observer into their
+    machine code, so a change in
     any of them must invalidate their caches.
     """
     digest = hashlib.sha256(repr(STAMP).encode())
-    for mod in (layout, friction, model, reference):
+    for mod in (layout, friction, model, reference, disturbance_observer):
         digest.update(Path(mod.__file__).read_bytes())
     digest.update(Path(__file__).read_bytes())
     return int(digest.hexdigest()[:15], 16)
@@ -116,6 +117,12 @@ def gain_node(l, sp):
 
 _accelerations = numba.njit(cache=True, inline="always")(model.accelerations_affine_in_force)
 _sigma_law = numba.njit(cache=True, inline="always")(reference.sigma_modification_rate)
+_observer_rate = numba.njit(cache=True, inline="always")(disturbance_observer.observer_rate)
+_observer_estimate = numba.njit(cache=True, inline="always")(
+    disturbance_observer.observer_estimate)
+_observer_update = numba.njit(cache=True, inline="always")(
+    disturbance_observer.sampled_observer_update)
+_feedforward = numba.njit(cache=True, inline="always")(disturbance_observer.coulomb_feedforward)
 
 
 @numba.njit(cache=True, inline="always")
@@ -196,14 +203,14 @@ def held_current(t, u, sp):
 
 @numba.njit(cache=True)
 def rhs(t, s, sp, mode, seg, ds):
-    """Closed-loop right-hand side into ``ds``; returns ``(u, u_ad, F_n, l, l', l'')``
+    """Closed-loop right-hand side into ``ds``; returns ``(u, u_ad, F_n, l, l', l'', d^)``
     (see :func:`_closed_loop`)."""
     return _closed_loop(t, s, sp, mode, seg, ds, True)
 
 
 @numba.njit(cache=True)
 def signals(t, s, sp, mode, seg, ds):
-    """``(u, u_ad, F_n, l, l', l'')`` of :func:`rhs` without the derivatives (``ds`` is
+    """``(u, u_ad, F_n, l, l', l'', d^)`` of :func:`rhs` without the derivatives (``ds`` is
     scratch; the plant's accelerations are computed only while stuck, where ``F_n`` is the
     net push): what the recording and the break-away test need, from the same code."""
     return _closed_loop(t, s, sp, mode, seg, ds, False)
@@ -211,7 +218,7 @@ def signals(t, s, sp, mode, seg, ds):
 
 @numba.njit(cache=True, inline="always")
 def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
-    """Closed-loop right-hand side; returns ``(u, u_ad, F_n, l, l', l'')``.
+    """Closed-loop right-hand side; returns ``(u, u_ad, F_n, l, l', l'', d^)``.
 
     ``mode`` matters for stick-slip only: 0 stuck (xi, xi' frozen, F_n = net push), +-1 sliding.
     ``seg`` is the segment of eq. (36) whose Coulomb level the friction uses
@@ -219,6 +226,9 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
     ``u`` is the motor current that makes the force (the current loop's state when there is
     one). Sampled (``sp[I_TS] > 0``): the command, the integrator input and the law's
     ``e^T P B`` and regressor are the values held at the last sample (:func:`sample_controller`).
+    Continuous, the disturbance observer (``sp[I_DOB] > 0``) compensates ``-d^ / k_t`` from its
+    state ``s[I_OBSERVER]`` and the Coulomb feed-forward (``sp[I_FFC] > 0``) adds
+    ``f^_c sgn(xi') / k_t``, the sign the stick-slip mode's (0 stuck) with that law.
     """
     l, ld, ldd = profile(t, sp[I_PROF], sp[I_PROF + 1], sp[I_PROF + 2], sp[I_PROF + 3])
     xi = s[0]
@@ -228,9 +238,16 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
     sampled = sp[I_TS] > 0.0
     sched, w, j0 = gain_weights(l, sp)
     mrac = sp[I_MRAC] > 0.0
+    omega = sp[I_DOB]
+    fm = sp[I_FMODEL]
+    m_j = sp[I_PAR]
+    m_p = sp[I_PAR + 1]
+    k_t = sp[I_PAR + 2]
+    g = sp[I_PAR + 3]
     if sampled:
         u = sp[I_HOLD]
         u_ad = sp[I_HOLD + 1]
+        d_hat = sp[I_DOBHOLD]
     else:
         u = feedback(sp, sched, w, j0, xi, gam, xid, gd, s[4])
         u_ad = 0.0
@@ -238,7 +255,14 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
             # eq. (13) with phi = [xi, 0, xi', 0] (eq. 34)
             u_ad = s[10] * xi + s[12] * xid
             u -= u_ad
+        d_hat = 0.0
+        if omega > 0.0:  # I = u_nom - d^ / k_t
+            d_hat = _observer_estimate(s[I_OBSERVER], omega, m_j - m_p, xid)
+            u -= d_hat / k_t
+        if sp[I_FFC] > 0.0:  # I = u_nom + f^_c sgn(xi') / k_t
+            u += _feedforward(sp[I_FFC], float(mode) if fm == 1.0 else xid, k_t)
         u = saturate(u, sp[I_UMAX])
+    command = u
     bandwidth = sp[I_CURBW]
     ds[I_CURRENT] = 0.0
     if bandwidth > 0.0:  # first-order current loop: the command is its reference
@@ -248,12 +272,7 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
             ds[I_CURRENT] = bandwidth * (u - s[I_CURRENT])
             u = s[I_CURRENT]
         u = saturate(u, sp[I_UMAX])  # the drive limits the current itself
-    m_j = sp[I_PAR]
-    m_p = sp[I_PAR + 1]
-    k_t = sp[I_PAR + 2]
-    g = sp[I_PAR + 3]
     force = k_t * u
-    fm = sp[I_FMODEL]
     fr = sp[I_FR:I_FR + N_FR]
     fc = fr[2 + seg]  # the held segment's Coulomb level
     stuck = fm == 1.0 and mode == 0
@@ -274,7 +293,7 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
     else:
         Fn = 0.0
     if not derivatives:  # signals only: ds is not written beyond the current loop's entry
-        return u, u_ad, Fn, l, ld, ldd
+        return u, u_ad, Fn, l, ld, ldd, d_hat
     if stuck:
         ds[0] = 0.0
         ds[2] = 0.0
@@ -286,6 +305,10 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
         ds[3] = a_g + b_g * f
     ds[1] = gd
     ds[4] = sp[I_HOLD + 2] if sampled else sp[I_R] - (xi - l * gam)
+    ds[I_OBSERVER] = 0.0
+    if omega > 0.0 and not sampled:  # the momentum observer, fed the command
+        ds[I_OBSERVER] = _observer_rate(s[I_OBSERVER], omega, m_j - m_p, k_t, m_p, g, ldd, gam,
+                                        xid, command)
     if mrac:
         p = 1.0 / l
         for i in range(5):
@@ -321,7 +344,7 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
     else:
         for i in range(5, 14):
             ds[i] = 0.0
-    return u, u_ad, Fn, l, ld, ldd
+    return u, u_ad, Fn, l, ld, ldd, d_hat
 
 
 @numba.njit(cache=True, inline="always")
@@ -365,7 +388,10 @@ def sample_controller(t, s, sp, k):
     differences (0 at ``k = 0``), computes the command of eqs. (11)-(13) from the measured
     ``x~`` (the integrator state ``z`` is the controller's own) and writes it, with the
     integrator input ``r - y_meas`` and the law's ``e^T P B`` and regressor, into the held
-    values ``sp[I_HOLD:]`` that :func:`rhs` uses until the next sample.
+    values ``sp[I_HOLD:]`` that :func:`rhs` uses until the next sample. With the disturbance
+    observer (``sp[I_DOB] > 0``) it updates ``d^_k`` from the same measurements
+    (``disturbance_observer.sampled_observer_update``, from ``k = 2``) and subtracts
+    ``d^_k / k_t``; with the Coulomb feed-forward it adds ``f^_c sgn(xi'_est) / k_t``.
     """
     l = profile(t, sp[I_PROF], sp[I_PROF + 1], sp[I_PROF + 2], sp[I_PROF + 3])[0]
     if sp[I_CURBW] > 0.0:  # the current loop's state at this sample, under the old command
@@ -386,7 +412,27 @@ def sample_controller(t, s, sp, k):
         u_ad = s[10] * xi + s[12] * xid
         u -= u_ad
         eTPB = error_times_pb(sp, sched, w, j0, 1.0 / l, s, xi, gam, xid, gd, s[4])
-    sp[I_HOLD] = saturate(u, sp[I_UMAX])
+    omega = sp[I_DOB]
+    if omega > 0.0:
+        d_hat = 0.0
+        if k >= 2:
+            m_p = sp[I_PAR + 1]
+            ldd_1 = profile(t - ts, sp[I_PROF], sp[I_PROF + 1], sp[I_PROF + 2],
+                            sp[I_PROF + 3])[2]
+            d_hat = _observer_update(sp[I_DOBHOLD], math.exp(-omega * ts), sp[I_PAR] - m_p,
+                                     sp[I_PAR + 2], m_p, sp[I_PAR + 3], ts, xi, sp[I_HOLD + 6],
+                                     sp[I_DOBHOLD + 1], sp[I_DOBHOLD + 2], sp[I_DOBHOLD + 3],
+                                     ldd_1, sp[I_HOLD + 7])
+        sp[I_DOBHOLD] = d_hat
+        u -= d_hat / sp[I_PAR + 2]
+    if sp[I_FFC] > 0.0:
+        u += _feedforward(sp[I_FFC], xid, sp[I_PAR + 2])
+    u = saturate(u, sp[I_UMAX])
+    if omega > 0.0:  # the observer's memory: xi_{k-1} and the commands, shifted
+        sp[I_DOBHOLD + 1] = sp[I_HOLD + 6]
+        sp[I_DOBHOLD + 3] = sp[I_DOBHOLD + 2]
+        sp[I_DOBHOLD + 2] = u
+    sp[I_HOLD] = u
     sp[I_HOLD + 1] = u_ad
     sp[I_HOLD + 2] = sp[I_R] - (xi - l * gam)
     sp[I_HOLD + 3] = eTPB
@@ -456,7 +502,7 @@ def illinois_update(a, b, g_a, g_b, side, c, g_c):
 @numba.njit(cache=True)
 def record(t, s, sp, mode, seg, scratch, rec, j):
     """Write the state and the signals of the right-hand side at ``t`` into ``rec[:, j]``."""
-    u, u_ad, Fn, l, ld, ldd = _closed_loop(t, s, sp, mode, seg, scratch, False)  # signals(), inlined
+    u, u_ad, Fn, l, ld, ldd, d_hat = _closed_loop(t, s, sp, mode, seg, scratch, False)  # signals()
     for i in range(N_STATE):
         rec[i, j] = s[i]
     rec[CH_U, j] = u
@@ -465,6 +511,7 @@ def record(t, s, sp, mode, seg, scratch, rec, j):
     rec[CH_L, j] = l
     rec[CH_L_D, j] = ld
     rec[CH_L_DD, j] = ldd
+    rec[CH_D_HAT, j] = d_hat
     rec[CH_MODE, j] = mode
 
 

@@ -286,7 +286,7 @@ def _prepare(params, scenarios, box, how, x_limit, gamma_limit):
     sp = np.zeros((len(packed), max(p.size for p in packed)))  # zero-padded to the longest
     for i, p in enumerate(packed):
         sp[i, :p.size] = p
-    x0 = np.stack([sc.initial_state() for sc in scenarios])
+    x0 = np.stack([sc.initial_state(params) for sc in scenarios])
     return sp, x0
 
 
@@ -404,13 +404,15 @@ def simulate_batch(params, scenarios, t_final=30.0, *, h=None, rtol=None, atol=N
 def closed_loop_rhs(params, scenario, t, state, mode=1):
     """The kernel's right-hand side at one point, for tests and explanations.
 
-    Returns ``(d state / dt (N_STATE,), {"u", "u_ad", "friction", "l", "l_d", "l_dd"})``.
+    Returns ``(d state / dt (N_STATE,), {"u", "u_ad", "friction", "l", "l_d", "l_dd",
+    "d_hat"})``.
     """
     sp = scenario.pack(params)
     s = np.ascontiguousarray(np.asarray(state, dtype=float).reshape(N_STATE))
     ds = np.zeros(N_STATE)
-    u, u_ad, Fn, l, ld, ldd = eval_rhs(float(t), s, sp, int(mode), ds)
-    return ds, {"u": u, "u_ad": u_ad, "friction": Fn, "l": l, "l_d": ld, "l_dd": ldd}
+    u, u_ad, Fn, l, ld, ldd, d_hat = eval_rhs(float(t), s, sp, int(mode), ds)
+    return ds, {"u": u, "u_ad": u_ad, "friction": Fn, "l": l, "l_d": ld, "l_dd": ldd,
+                "d_hat": d_hat}
 
 
 def plant_accelerations(params, plant, q, qd, theta, force):

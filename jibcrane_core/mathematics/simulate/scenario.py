@@ -20,12 +20,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .. import reference
+from ..disturbance_observer import check_coulomb_ff_level, check_dob_bandwidth
 from ..checks import (GAIN_CHOICES, PLANT_CHOICES, check_choice, check_nonnegative,
                       check_positive, check_real, check_vector)
 from ..friction import FRICTION_CODES, FrictionParameters, check_friction_model
 from ..printed import PAPER_GAMMA_S, PAPER_SIGMA
 from .rhs import eval_profile
-from .layout import MAX_NODES, N_PAR, N_PAR_SCHED, N_STATE, put, put_fields
+from .layout import I_OBSERVER, MAX_NODES, N_PAR, N_PAR_SCHED, N_STATE, put, put_fields
 
 __all__ = [
     "PLANTS", "GAIN_CHOICES", "check_plant", "check_gain_choice", "HoistProfile",
@@ -354,8 +355,9 @@ def scheduled_mrac_setup(params, schedule, P, gamma_s=PAPER_GAMMA_S, sigma=PAPER
 
 @dataclass(frozen=True)
 class Scenario:
-    """One closed-loop run: gain, reference, plant, friction, rope profile, MRAC, and the
-    actuator (saturation, current loop) and sensors (sampling, noise, quantization).
+    """One closed-loop run: gain, reference, plant, friction, rope profile, MRAC or friction
+    compensation, and the actuator (saturation, current loop) and sensors (sampling, noise,
+    quantization).
 
     Parameters
     ----------
@@ -398,6 +400,14 @@ class Scenario:
     schedule : GainSchedule or None
         Scheduled gain ``u = -K(l(t)) x~`` (then ``K`` is not used by the kernel; an MRAC
         must be built for the same schedule by :func:`scheduled_mrac_setup`).
+    dob_bandwidth : float or None
+        Bandwidth ``omega`` [rad/s] of the momentum observer of the lumped trolley force ``d``
+        (:mod:`jibcrane_core.mathematics.disturbance_observer`); the command is
+        ``I = u_nom - d^ / k_t`` (before saturation). Sampled, the observer runs at the sample
+        rate on the same measurements. ``None``: none.
+    coulomb_ff_level : float or None
+        Coulomb feed-forward ``I = u_nom + f^_c sgn(xi') / k_t`` with this level ``f^_c`` [N]
+        (``sgn(0) = 0``; ``xi'`` the backward difference when sampled). ``None``: none.
     """
 
     K: np.ndarray
@@ -416,6 +426,8 @@ class Scenario:
     noise_std: tuple = (0.0, 0.0)
     quantization: tuple = (0.0, 0.0)
     noise_seed: int = 0
+    dob_bandwidth: float | None = None
+    coulomb_ff_level: float | None = None
 
     def __post_init__(self):
         K = check_vector("K", self.K, 5)
@@ -437,6 +449,12 @@ class Scenario:
                                  "(constant K: mrac_setup; K(l): scheduled_mrac_setup)")
             if self.mrac.K is not None and not np.array_equal(self.mrac.K, K):
                 raise ValueError("mrac was built for another gain K than the scenario's K")
+        if self.dob_bandwidth is not None:
+            object.__setattr__(self, "dob_bandwidth",
+                               check_dob_bandwidth("dob_bandwidth", self.dob_bandwidth))
+        if self.coulomb_ff_level is not None:
+            object.__setattr__(self, "coulomb_ff_level",
+                               check_coulomb_ff_level("coulomb_ff_level", self.coulomb_ff_level))
         for name in ("i_max", "current_bandwidth", "sample_time"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, check_positive(name, getattr(self, name)))
@@ -467,6 +485,8 @@ class Scenario:
             "CURBW": 0.0 if self.current_bandwidth is None else self.current_bandwidth,
             "TS": 0.0 if self.sample_time is None else self.sample_time,
             "NOISE": self.noise_std, "QUANT": self.quantization, "SEED": float(self.noise_seed),
+            "DOB": 0.0 if self.dob_bandwidth is None else self.dob_bandwidth,
+            "FFC": 0.0 if self.coulomb_ff_level is None else self.coulomb_ff_level,
             "PLANT": 1.0 if self.plant == "nonlinear" else 0.0,
             "PAR": (params.m_j, params.m_p, params.k_t, params.g), "XLIM": x_limit,
             "GLIM": gamma_limit})
@@ -489,12 +509,21 @@ class Scenario:
                 put(sp, "PBTAB", self.mrac.PB_table, prefix=True)
         return sp
 
-    def initial_state(self):
-        """Kernel state at t = 0: ``[x~ | x_m = x~ | W_hat = 0]``."""
+    def initial_state(self, params=None):
+        """Kernel state at t = 0: ``[x~ | x_m = x~ | W_hat = 0 | i = 0 | eta]``.
+
+        The continuous observer starts at ``d^(0) = 0``: ``eta(0) = -omega M xi'(0)``, which
+        needs ``params`` (CraneParameters) when ``xi'(0) != 0``.
+        """
         s = np.zeros(N_STATE)
         if self.x0 is not None:
             s[:5] = self.x0
             s[5:10] = self.x0
+        if self.dob_bandwidth is not None and self.sample_time is None and s[2] != 0.0:
+            if params is None:
+                raise ValueError("initial_state needs params: the observer's state depends on "
+                                 "the trolley mass when xi'(0) != 0")
+            s[I_OBSERVER] = -self.dob_bandwidth * params.trolley_mass * s[2]
         return s
 
     def describe(self):
@@ -508,4 +537,5 @@ class Scenario:
                 "i_max": self.i_max, "current_bandwidth": self.current_bandwidth,
                 "sample_time": self.sample_time, "noise_std": list(self.noise_std),
                 "quantization": list(self.quantization), "noise_seed": self.noise_seed,
+                "dob_bandwidth": self.dob_bandwidth, "coulomb_ff_level": self.coulomb_ff_level,
                 "schedule": None if self.schedule is None else self.schedule.as_dict()}

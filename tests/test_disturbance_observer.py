@@ -1,0 +1,139 @@
+"""The disturbance observer and the Coulomb feed-forward (:mod:`jibcrane_core.mathematics.
+disturbance_observer`) in the simulator, against closed forms and invariances."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from jibcrane_core.mathematics import disturbance_observer as dob
+from jibcrane_core.mathematics.friction import FrictionParameters
+from jibcrane_core.mathematics.model import CraneParameters
+from jibcrane_core.mathematics.printed import PAPER_K
+from jibcrane_core.mathematics.simulate import (
+    HoistProfile, Scenario, closed_loop_rhs, simulate, simulate_batch,
+)
+from jibcrane_core.mathematics.simulate.layout import N_STATE
+
+#: One Coulomb level on every segment and no viscous or static part: while the trolley slides
+#: forward, the friction is the constant force F_n = 3 N, so d = -F_n = -3 N (linear plant).
+CONSTANT_COULOMB = FrictionParameters(f_v=0.0, f_s=0.0, f_c_levels=(3.0, 3.0, 3.0))
+SLIDING_START = np.array([0.0, 0.0, 0.3, 0.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def params():
+    return CraneParameters()
+
+
+@pytest.fixture(scope="module")
+def K():
+    return np.asarray(PAPER_K, dtype=float)
+
+
+def _sliding(K, **options):
+    return Scenario(K, r=0.5, plant="linear", friction="stick-slip",
+                    friction_params=CONSTANT_COULOMB, profile=HoistProfile.constant(0.4),
+                    x0=SLIDING_START, **options)
+
+
+@pytest.mark.parametrize("how, tolerance", [({"h": 1e-4}, 1e-9), ({}, 1e-5)])
+def test_continuous_observer_has_the_first_order_step_response(params, K, how, tolerance):
+    """A constant d = -3 N (the trolley slides forward all along): d^(t) = d (1 - e^(-w t))
+    whatever the loop does, to the integration's accuracy."""
+    omega = 15.0
+    res = simulate(params, _sliding(K, dob_bandwidth=omega), 0.6, dt_out=1e-3, **how)
+    assert np.all(res["mode"] == 1) and res["xi_d"].min() > 0.0  # d is constant
+    assert_allclose(res["d_hat"], dob.observer_step_response(-3.0, omega, res.t), rtol=0,
+                    atol=tolerance * 3.0)
+
+
+def test_sampled_observer_has_the_discrete_step_response(params, K):
+    """Sampled at T = 1 ms on noiseless measurements: d^_k = d (1 - a^(k-1)), a = e^(-w T),
+    up to the gamma term's O(T^2) (a relative 1e-4 here)."""
+    omega, T = 15.0, 1e-3
+    res = simulate(params, _sliding(K, dob_bandwidth=omega, sample_time=T), 0.6, dt_out=T,
+                   h=1e-4)
+    assert np.all(res["mode"] == 1)
+    k = np.arange(len(res.t))
+    assert_allclose(res["d_hat"], dob.sampled_step_response(-3.0, omega, T, k), rtol=0,
+                    atol=1e-4 * 3.0)
+    # ... and it is the continuous response one sample late
+    assert_allclose(res["d_hat"][1:], dob.observer_step_response(-3.0, omega, res.t[1:] - T),
+                    rtol=0, atol=1e-4 * 3.0)
+
+
+def test_the_observer_of_an_exact_model_without_disturbance_changes_nothing(params, K):
+    """Linear plant of eq. (25), no friction, a moving rope: there is nothing to estimate
+    (d = 0 at every (l, l', l'')), so the run with the observer is the run without it."""
+    base = dict(r=0.5, plant="linear", friction="none")
+    runs = simulate_batch(params, [Scenario(K, **base), Scenario(K, dob_bandwidth=30.0, **base)],
+                          12.0, rtol=1e-10, atol=1e-12)
+    for c in ("xi", "gamma", "u", "z"):
+        scale = np.abs(runs.channel(c)[0]).max()
+        assert np.abs(runs.channel(c)[1] - runs.channel(c)[0]).max() < 1e-7 * scale, c
+    assert np.abs(runs.channel("d_hat")[1]).max() < 1e-7 * 25.0 * np.abs(runs.channel("u")).max()
+
+
+@pytest.mark.parametrize("options", [{}, {"sample_time": 1e-3, "noise_std": (1e-5, 1e-4),
+                                          "i_max": 0.3, "current_bandwidth": 300.0}])
+def test_compensation_off_is_the_theorem1_run_bit_for_bit(params, K, options):
+    """Every way of saying "no compensation" runs the Theorem 1 path unchanged, in one batch:
+    the default Scenario, both options given as None, and a feed-forward level of 0."""
+    runs = simulate_batch(params, [
+        Scenario(K, r=0.5, **options),
+        Scenario(K, r=0.5, dob_bandwidth=None, coulomb_ff_level=None, **options),
+        Scenario(K, r=0.5, coulomb_ff_level=0.0, **options)], 10.0)
+    assert np.array_equal(runs.data[0], runs.data[1])
+    assert np.array_equal(runs.data[0], runs.data[2])
+    assert not runs.channel("d_hat").any() and not runs.channel("dob_state").any()
+    with_dob = simulate_batch(params, [Scenario(K, r=0.5, dob_bandwidth=20.0, **options)], 10.0)
+    assert not np.array_equal(with_dob.data[0], runs.data[0])
+
+
+def test_compensation_enters_the_command_with_its_sign(params, K):
+    """At one state: the observer subtracts d^ / k_t, the feed-forward adds f^_c sgn(xi') / k_t
+    (the sliding mode's sign; none while stuck)."""
+    rng = np.random.default_rng(3)
+    s = rng.normal(size=N_STATE) * 0.1
+    s[2] = 0.2
+    s[14] = 0.0
+    _, off = closed_loop_rhs(params, Scenario(K, friction="stick-slip"), 1.0, s, mode=1)
+    omega = 12.0
+    _, on = closed_loop_rhs(params, Scenario(K, friction="stick-slip", dob_bandwidth=omega),
+                            1.0, s, mode=1)
+    d_hat = s[15] + omega * params.trolley_mass * s[2]
+    assert on["d_hat"] == pytest.approx(d_hat, rel=1e-14)
+    assert on["u"] - off["u"] == pytest.approx(-d_hat / params.k_t, rel=1e-12)
+    ff = Scenario(K, friction="stick-slip", coulomb_ff_level=3.2)
+    for mode, sign in ((1, 1.0), (-1, -1.0), (0, 0.0)):
+        _, base = closed_loop_rhs(params, Scenario(K, friction="stick-slip"), 1.0, s, mode=mode)
+        _, with_ff = closed_loop_rhs(params, ff, 1.0, s, mode=mode)
+        assert with_ff["u"] - base["u"] == pytest.approx(sign * 3.2 / params.k_t, abs=1e-15)
+
+
+def test_observer_rate_is_the_momentum_balance(params):
+    """eta' + omega M xi'' = omega (d - d^): the realisation without xi'' is the filter."""
+    rng = np.random.default_rng(0)
+    M, k_t, m_p, g = params.trolley_mass, params.k_t, params.m_p, params.g
+    for _ in range(20):
+        eta, gam, xid, cur, ldd, xidd, omega = rng.normal(size=7)
+        omega = abs(omega) + 0.1
+        d = M * xidd - k_t * cur - m_p * (ldd - g) * gam  # the lumped force of eq. (25)'s sum
+        d_hat = dob.observer_estimate(eta, omega, M, xid)
+        rate = dob.observer_rate(eta, omega, M, k_t, m_p, g, ldd, gam, xid, cur) \
+            + omega * M * xidd
+        assert rate == pytest.approx(omega * (d - d_hat), rel=1e-12, abs=1e-12)
+
+
+@pytest.mark.parametrize("value", [0.0, -5.0, math.nan, math.inf, "fast"])
+def test_bad_bandwidth_is_refused_by_name(K, value):
+    with pytest.raises(ValueError, match="dob_bandwidth"):
+        Scenario(K, dob_bandwidth=value)
+
+
+@pytest.mark.parametrize("value", [-0.1, math.nan, "3.2 N"])
+def test_bad_feedforward_level_is_refused_by_name(K, value):
+    with pytest.raises(ValueError, match="coulomb_ff_level"):
+        Scenario(K, coulomb_ff_level=value)
