@@ -137,3 +137,95 @@ def test_bad_bandwidth_is_refused_by_name(K, value):
 def test_bad_feedforward_level_is_refused_by_name(K, value):
     with pytest.raises(ValueError, match="coulomb_ff_level"):
         Scenario(K, coulomb_ff_level=value)
+
+
+# ------------------------------------------------------------------ the frozen loops
+
+def test_frozen_loop_is_theorem1_and_the_observer_pole(params, K):
+    """Without current loop or viscous friction the estimation error decouples (e' = -w e): the
+    eigenvalues are those of A - B K and -w, at any (l, l', l'')."""
+    from jibcrane_core.mathematics.closed_loop import closed_loop_matrix
+    omega = 17.0
+    for theta in ((0.1, 0.0, 0.0), (0.7, 0.26, -2.0), (0.4, -0.2, 1.5)):
+        got = np.sort_complex(np.linalg.eigvals(dob.frozen_dob_loop_matrix(params, K, theta,
+                                                                           omega)))
+        want = np.sort_complex(np.concatenate([
+            np.linalg.eigvals(closed_loop_matrix(params, theta, K)), [-omega]]))
+        assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("current_bandwidth, f_v", [(None, 6.2), (400.0, 6.2), (400.0, 0.0)])
+def test_frozen_loop_matrix_is_the_simulated_linear_loop(params, K, current_bandwidth, f_v):
+    """The assembled matrix against the simulator (an independent implementation): linear
+    plant, fixed rope, viscous friction f_v only (tanh law with no Coulomb part), r = 0; the
+    run is expm(A_cl t) w(0), w = [x~, (i), eta]."""
+    import scipy.linalg
+    l, omega = 0.35, 25.0
+    x0 = np.array([0.05, 0.02, 0.1, 0.0, 0.01])
+    fr = FrictionParameters(f_v=f_v, f_s=0.0, f_c_levels=(0.0, 0.0, 0.0))
+    sc = Scenario(K, r=0.0, plant="linear", friction="tanh", friction_params=fr,
+                  profile=HoistProfile.constant(l), x0=x0, dob_bandwidth=omega,
+                  current_bandwidth=current_bandwidth)
+    res = simulate(params, sc, 4.0, dt_out=0.05, rtol=1e-11, atol=1e-13)
+    A_cl = dob.frozen_dob_loop_matrix(params, K, (l, 0.0, 0.0), omega, current_bandwidth, f_v)
+    names = ["xi", "gamma", "xi_d", "gamma_d", "z"] + (["i_loop"] if current_bandwidth else []) \
+        + ["dob_state"]
+    w0 = np.stack([res[c][0] for c in names])
+    pred = np.stack([scipy.linalg.expm(A_cl * t) @ w0 for t in res.t], axis=1)
+    got = np.stack([res[c] for c in names])
+    # agreement to about 1e-12 of the largest state (a 1 % error in f_v shows as 1e-3)
+    assert np.abs(got - pred).max() < 1e-9 * np.abs(pred).max()
+
+
+@pytest.mark.parametrize("current_bandwidth", [None, 2000.0])
+def test_sampled_loop_with_the_observer_is_the_simulated_run(params, K, current_bandwidth):
+    """The sampled loop's zeta_{k+1} = M zeta_k + N r with the observer against the simulated
+    run at the sample instants (tight tolerances), from k = 2 (the simulator's observer starts
+    there; zeta_2 is read off the run)."""
+    from jibcrane_core.mathematics.sampled import sampled_loop_matrices
+    T, l, r, omega = 4e-3, 0.4, 0.3, 30.0
+    x0 = np.array([0.05, 0.02, 0.0, 0.0, 0.01])
+    sc = Scenario(K, r=r, plant="linear", friction="none", profile=HoistProfile.constant(l),
+                  x0=x0, sample_time=T, current_bandwidth=current_bandwidth,
+                  dob_bandwidth=omega)
+    res = simulate(params, sc, 3.0, dt_out=T, rtol=1e-11, atol=1e-13)
+    M, N = sampled_loop_matrices(params, K, l, T, current_bandwidth, omega)
+    xi, gam, z = res["xi"], res["gamma"], res["z"]
+
+    def command(k):  # u_k = -K x^_k - d^_k / k_t (d^_0 = d^_1 = 0), backward differences
+        v = 0.0 if k == 0 else (xi[k] - xi[k - 1]) / T
+        w = 0.0 if k == 0 else (gam[k] - gam[k - 1]) / T
+        return -K @ np.array([xi[k], gam[k], v, w, z[k]])
+
+    plant = [res[c][2] for c in ("xi", "gamma", "xi_d", "gamma_d")]
+    loop = [res["i_loop"][2]] if current_bandwidth else []
+    zeta = np.array(plant + loop + [z[2], xi[1], gam[1], xi[0], command(1), command(0), 0.0])
+    n_w = 4 + len(loop)
+    pred = [np.concatenate([zeta[:n_w + 1], [zeta[-1]]])]
+    for _ in range(len(res.t) - 3):
+        zeta = M @ zeta + N * r
+        pred.append(np.concatenate([zeta[:n_w + 1], [zeta[-1]]]))
+    pred = np.array(pred).T  # rows: plant, (i), z, d^_{k-1}
+    names = ["xi", "gamma", "xi_d", "gamma_d"] + (["i_loop"] if current_bandwidth else []) \
+        + ["z"]
+    got = np.stack([res[c][2:] for c in names])
+    scale = np.abs(got).max(axis=1, keepdims=True)
+    assert np.all(np.abs(got - pred[:-1]).max(axis=1) < 1e-7 * scale.max())
+    d_hat = res["d_hat"][1:-1]  # d^_{k-1}
+    assert np.abs(d_hat - pred[-1]).max() < 1e-7 * max(np.abs(d_hat).max(), 1e-3)
+
+
+def test_largest_stable_sample_time_with_the_observer_brackets_radius_one(params, K):
+    from jibcrane_core.mathematics.sampled import (largest_stable_sample_time,
+                                                   sampled_spectral_radius)
+    lengths = np.linspace(0.1, 0.7, 7)
+    record = {}
+    T = largest_stable_sample_time(params, K, lengths, 3000.0, dob_bandwidth=20.0,
+                                   record=record)
+    lo, hi = record["bracket"]
+    assert lo == T and hi - lo <= 1e-3 * lo
+    assert record["evaluations"] == record["grid_points"] + record["bisection_steps"]
+    assert sampled_spectral_radius(params, K, lengths, lo, 3000.0, 20.0) < 1.0
+    assert sampled_spectral_radius(params, K, lengths, hi, 3000.0, 20.0) >= 1.0
+    with pytest.raises(ValueError, match="dob_bandwidth"):
+        largest_stable_sample_time(params, K, lengths, dob_bandwidth=-1.0)
