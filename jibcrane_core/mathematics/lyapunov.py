@@ -26,6 +26,7 @@ from .reference import (DEFAULT_ERROR_MODEL, check_gains, error_dimension, error
 
 __all__ = [
     "LyapunovPResult",
+    "common_lyapunov_P",
     "lyapunov_P",
     "lyapunov_margins",
     "min_trace_common_P",
@@ -57,9 +58,10 @@ class LyapunovPResult:
     Attributes
     ----------
     P : (n, n) ndarray
-        4x4 for ``error_model="paper"``, 5x5 for ``"augmented"``.
-    points : (n, 2) ndarray
-        The ``(l, p)`` points imposed (see :func:`l_cover_points`).
+        The crane: 4x4 for ``error_model="paper"``, 5x5 for ``"augmented"``.
+    points : ndarray
+        The crane: the ``(l, p)`` points imposed (see :func:`l_cover_points`); a list of
+        matrices (:func:`common_lyapunov_P`): their indices.
     margins : ndarray
         ``-lambda_max(A_m^T P + P A_m)`` at each point (numpy, after the solve).
     p_margin : float
@@ -177,6 +179,83 @@ def min_trace_common_P(A_list, Q, trace_weights, solver_settings=None, certify=N
     return P_of(values), info
 
 
+def common_lyapunov_P(A_list, Q=None, *, min_margin=EQ15_MIN_MARGIN, solver_settings=None,
+                      names=None, context="eq. (15) common P"):
+    """Common ``P > 0`` with ``A^T P + P A < 0`` for every ``A`` of ``A_list``: eq. (15).
+
+    Normalised as ``A^T P + P A <= -Q`` for every ``A``, minimise ``trace(P)``
+    (:func:`min_trace_common_P`), solved by the package's one solve policy and certified in
+    numpy: ``lambda_min(P)`` and every ``-lambda_max(A^T P + P A)`` must exceed
+    ``min_margin``. For one ``A`` the minimiser is the Lyapunov solution of
+    ``A^T P + P A = -Q``.
+
+    Parameters
+    ----------
+    A_list : (n, n) array_like or sequence of them
+        The matrices (e.g. ``A_m = A_s - B_s K_x`` at the vertices of a box).
+    Q : (n, n) array_like, optional
+        Symmetric positive-definite decay weight; default ``I``.
+    min_margin : float
+    solver_settings : dict, optional
+        Overrides of the Clarabel settings.
+    names : sequence of str, optional
+        Names of the inequalities (default ``eq15[i]``).
+    context : str
+        Name of the problem in messages.
+
+    Returns
+    -------
+    LyapunovPResult
+        ``points`` the indices of ``A_list``; ``margins`` per matrix.
+
+    Raises
+    ------
+    ValueError
+        ``A_list`` empty, not square of one size, not finite, or a matrix not Hurwitz (named
+        ``A_list[i]``); ``Q`` not symmetric positive definite.
+    LMICertificationError
+        No step of the solve policy gave a certified ``P``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from jibcrane_core.mathematics.lyapunov import common_lyapunov_P
+    >>> A1 = np.array([[0.0, 1.0], [-1.0, -1.0]]); A2 = np.array([[0.0, 1.0], [-2.0, -1.0]])
+    >>> res = common_lyapunov_P([A1, A2])
+    >>> bool(res.p_margin > 0), res.P.shape
+    (True, (2, 2))
+    """
+    A_arr = np.asarray(A_list, dtype=float)
+    A_arr = A_arr[None] if A_arr.ndim == 2 else A_arr
+    if A_arr.ndim != 3 or A_arr.shape[0] == 0 or A_arr.shape[1] != A_arr.shape[2]:
+        raise ValueError(f"A_list must be one or more square matrices of one size, got shape "
+                         f"{A_arr.shape}")
+    if not np.isfinite(A_arr).all():
+        raise ValueError("A_list must be finite")
+    n = A_arr.shape[1]
+    for i, A in enumerate(A_arr):
+        if spectral_abscissa(A) >= 0:
+            raise ValueError(f"A_list[{i}] is not Hurwitz (largest real part "
+                             f"{spectral_abscissa(A):.6g}); eq. (15) has no solution")
+    min_margin = check_positive("min_margin", min_margin)
+    Q = np.eye(n) if Q is None else np.asarray(Q, dtype=float)
+    if Q.shape != (n, n) or not np.allclose(Q, Q.T) or _min_eig(Q) <= 0:
+        raise ValueError(f"Q must be a symmetric positive-definite {n}x{n} matrix, got {Q!r}")
+    names = [f"eq15[{i}]" for i in range(len(A_arr))] if names is None else list(names)
+    A_list = list(A_arr)
+    P, info = min_trace_common_P(A_list, Q, np.ones(n), solver_settings,
+                                 _eq15_certifier(A_list, names, min_margin, context), context)
+    P_val = 0.5 * (P + P.T)
+    cert = info["margins"]
+    margins = np.array([cert[k] for k in names])
+    info.update(normalisation="A_m^T P + P A_m <= -Q, minimise trace(P)",
+                normalisation_residual=min(_min_eig(-(A.T @ P_val + P_val @ A) - Q)
+                                           for A in A_list),
+                worst_margin=float(min(cert.values())))
+    return LyapunovPResult(P=P_val, points=np.arange(len(A_list)), margins=margins,
+                           p_margin=float(margins.min()), info=info)
+
+
 def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
                min_margin=EQ15_MIN_MARGIN, solver_settings=None, error_model=DEFAULT_ERROR_MODEL):
     """Common ``P > 0`` of eq. (15) for ``A_m(l)`` at the rope-length vertices, by an LMI.
@@ -223,9 +302,7 @@ def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
     K_x, K_I = check_gains(K_x, K_I)
     n = error_dimension(error_model)
     points = l_cover_points(l_bounds, cover)
-    min_margin = check_positive("min_margin", min_margin)
-    Q = np.eye(n) if Q is None else np.asarray(Q, dtype=float)
-    if Q.shape != (n, n) or not np.allclose(Q, Q.T) or _min_eig(Q) <= 0:
+    if Q is not None and np.shape(Q) != (n, n):
         raise ValueError(f"Q must be a symmetric positive-definite {n}x{n} matrix "
                          f"(error_model={error_model!r}), got {Q!r}")
     A_list = [error_matrices(params, K_x, K_I, l, p, error_model)[0] for l, p in points]
@@ -234,21 +311,12 @@ def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
             raise ValueError(f"gain: A_m ({error_model} error model) is not Hurwitz at "
                              f"(l, p)=({l:.6g}, {p:.6g}); the gain does not stabilise the "
                              "reference model there and eq. (15) has no solution")
-    names = [f"eq15[l={l:.6g},p={p:.6g}]" for l, p in points]
-    context = f"eq. (15) common P ({error_model} error model)"
-    P, info = min_trace_common_P(A_list, Q, np.ones(n), solver_settings,
-                                 _eq15_certifier(A_list, names, min_margin, context), context)
-    P_val = 0.5 * (P + P.T)
-    cert = info["margins"]
-    margins = np.array([cert[k] for k in names])
-    info.update(normalisation="A_m^T P + P A_m <= -Q, minimise trace(P)", cover=cover,
-                error_model=error_model,
-                points=points.tolist(),
-                normalisation_residual=min(_min_eig(-(A.T @ P_val + P_val @ A) - Q)
-                                           for A in A_list),
-                worst_margin=float(min(cert.values())))
-    return LyapunovPResult(P=P_val, points=points, margins=margins,
-                           p_margin=float(margins.min()), info=info)
+    res = common_lyapunov_P(A_list, Q, min_margin=min_margin, solver_settings=solver_settings,
+                            names=[f"eq15[l={l:.6g},p={p:.6g}]" for l, p in points],
+                            context=f"eq. (15) common P ({error_model} error model)")
+    res.info.update(cover=cover, error_model=error_model, points=points.tolist())
+    return LyapunovPResult(P=res.P, points=points, margins=res.margins, p_margin=res.p_margin,
+                           info=res.info)
 
 
 def adaptation_rate_normalisations(params, K_x, K_I, l_bounds=(0.1, 0.7), gamma_s=PAPER_GAMMA_S,

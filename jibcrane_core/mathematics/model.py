@@ -25,12 +25,15 @@ import scipy.linalg as sla
 from scipy.optimize import linear_sum_assignment
 
 from .checks import check_bounds, check_positive
+from .descriptor import AffineDescriptorSystem, redundant_descriptor_form
 from .printed import PAPER_L_BOUNDS, PAPER_LD_BOUNDS, PAPER_LDD_BOUNDS
 
 __all__ = [
     "CraneParameters",
     "UncertaintyBox",
     "mechanical_matrices",
+    "crane_system",
+    "check_theta",
     "descriptor_matrices",
     "descriptor_affine_terms",
     "plant_state_space",
@@ -159,6 +162,11 @@ def _theta(theta):
 _THETA_NAMES = ("l", "l'", "l''")
 
 
+def check_theta(theta):
+    """One ``theta = (l, l', l'')`` as three floats: finite, ``l > 0``, else raise naming it."""
+    return _theta(theta)
+
+
 def _thetas(theta):
     """``(l, l', l'')`` columns of ``theta`` (3,) or (N, 3), checked at once; and if stacked.
 
@@ -212,8 +220,43 @@ def mechanical_matrices(params, theta):
     return (E, F, G, H) if stacked else (E[0], F[0], G[0], H[0])
 
 
+def crane_system(params, box=None):
+    """The crane of eq. (26) as an :class:`AffineDescriptorSystem` of eq. (1) over the box (29).
+
+    ``x = [xi, gamma, xi', gamma']``, ``delta = (l, l', l'')`` (named ``l``, ``ld``, ``ldd``):
+    ``E(l) = diag(I, E_25(l))``, ``A = [[0, I], [-G(l''), -F(l')]]``, ``B = [0, 0, k_t, 0]^T``,
+    ``C = [1, -l, 0, 0]``; its redundant form
+    (:func:`jibcrane_core.mathematics.descriptor.redundant_descriptor_form`) is eq. (28).
+
+    Parameters
+    ----------
+    params : CraneParameters
+    box : UncertaintyBox, optional
+        Default: the paper's box (29).
+    """
+    box = UncertaintyBox() if box is None else box
+    m_j, m_p, k_t, g = params.m_j, params.m_p, params.k_t, params.g
+    E, A = np.zeros((4, 4, 4)), np.zeros((4, 4, 4))  # terms [1, l, l', l'']
+    E[0, :2, :2] = np.eye(2)
+    E[0, 2:, 2] = [m_j, -m_p]
+    E[1, 2:, 3] = [-m_p, m_p]
+    A[0, 0, 2] = A[0, 1, 3] = 1.0
+    A[0, 3, 1] = -m_p * g
+    A[2, 2:, 3] = [2.0 * m_p, -2.0 * m_p]
+    A[3, 2, 1] = m_p
+    B = np.zeros((4, 1))
+    B[2, 0] = k_t
+    C = np.zeros((4, 1, 4))
+    C[0, 0, 0], C[1, 0, 1] = 1.0, -1.0
+    return AffineDescriptorSystem(E, A, B, C, box.bounds, names=("l", "ld", "ldd"))
+
+
 def descriptor_affine_terms(params):
     """Affine split ``A~_d(theta) = A~_d0 + sum_i theta_i A~_di`` of eq. (30).
+
+    The redundant descriptor form
+    (:func:`jibcrane_core.mathematics.descriptor.redundant_descriptor_form`) of
+    :func:`crane_system`.
 
     Returns
     -------
@@ -231,29 +274,8 @@ def descriptor_affine_terms(params):
     Row 3 carries its 1 in column 6 (``d/dt xi' = xi''``); the paper prints rows 3 and 4
     identically (both in column 7), a typo. Rows 6-7 are ``0 = -(E q'' + F q' + G q) + H u``.
     """
-    m_j, m_p, k_t, g = params.m_j, params.m_p, params.k_t, params.g
-    E_d = np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0])
-    A0 = np.zeros((N_DESC, N_DESC))
-    A0[0, 2] = 1.0  # xi'  = xi'
-    A0[1, 3] = 1.0  # gamma' = gamma'
-    A0[2, 5] = 1.0  # d/dt xi' = xi''   (typo fixed: column 6)
-    A0[3, 6] = 1.0  # d/dt gamma' = gamma''
-    A0[4, 0] = -1.0  # z' = -(xi - l gamma)  (+ r)
-    A0[5, 5] = -m_j
-    A0[6, 1] = -m_p * g
-    A0[6, 5] = m_p
-    A_l = np.zeros((N_DESC, N_DESC))
-    A_l[4, 1] = 1.0
-    A_l[5, 6] = m_p
-    A_l[6, 6] = -m_p
-    A_ld = np.zeros((N_DESC, N_DESC))
-    A_ld[5, 3] = 2.0 * m_p
-    A_ld[6, 3] = -2.0 * m_p
-    A_ldd = np.zeros((N_DESC, N_DESC))
-    A_ldd[5, 1] = m_p
-    B_d = np.zeros((N_DESC, 1))
-    B_d[5, 0] = k_t
-    return E_d, A0, np.stack([A_l, A_ld, A_ldd]), B_d
+    form = redundant_descriptor_form(crane_system(params))
+    return form.E_d, form.A_terms[0], form.A_terms[1:], form.B_d
 
 
 def descriptor_matrices(params, theta):

@@ -1,12 +1,13 @@
 """Theorem 1: robust LQ state feedback in the redundant descriptor form, eqs. (5)-(7).
 
-Convention: ``u = -K x~``, ``x~ = [xi, gamma, xi', gamma', z]``, ``z' = r - y``,
-``y = xi - l gamma``, ``K = [K_x | K_I]`` (a negative ``K_I`` adds ``|K_I| int(r - y)``,
-eq. 11). With ``He[A] = A^T + A``, LMI (5) ``[[He[A_v X_d - B Y_d], X_d^T Q^1/2,
-Y_d^T R^1/2], [Q^1/2 X_d, -I, 0], [R^1/2 Y_d, 0, -1]] < 0`` holds at every vertex ``A_v`` of
-the box (29), ``X_d = [[X11, 0], [X21, X22]]``, ``Y_d = [Y, 0]`` (6), ``[[Z, I], [I, X11]] > 0``
-and ``min trace Z`` (7); ``K = Y X11^-1``. Then ``J <= x~(0)^T X11^-1 x~(0)`` for every motion
-of ``(l, l', l'')`` inside the box, and ``trace Z`` bounds the cost for ``x~(0) ~ N(0, I)``.
+For any system of eq. (1) (:mod:`jibcrane_core.mathematics.descriptor`; the crane's is
+eq. 28). Convention: ``u = -K x~``, ``x~ = [x, z]``, ``z' = r - y`` (the crane: ``x = [xi,
+gamma, xi', gamma']``, ``y = xi - l gamma``), ``K = [K_x | K_I]`` (a negative ``K_I`` adds
+``|K_I| int(r - y)``, eq. 11). LMI (5) ``[[He[A_v X_d - B Y_d], X_d^T Q^1/2, Y_d^T R^1/2],
+[Q^1/2 X_d, -I, 0], [R^1/2 Y_d, 0, -1]] < 0`` at every vertex ``A_v`` of the box, ``X_d =
+[[X11, 0], [X21, X22]]``, ``Y_d = [Y, 0]`` (6), ``[[Z, I], [I, X11]] > 0``, ``min trace Z``
+(7); ``K = Y X11^-1``. Then ``J <= x~(0)^T X11^-1 x~(0)`` for every motion of ``delta``
+in the box, and ``trace Z`` bounds the cost for ``x~(0) ~ N(0, I)``.
 
 How it is solved
 ----------------
@@ -32,14 +33,13 @@ How it is solved
   A point Clarabel ends ``optimal_inaccurate`` but numpy certifies is a valid answer
   (``info.inaccurate_certified``), taken when no step ends ``optimal`` (degenerate boxes:
   ``l' = 0`` or ``l'' = 0`` or a fixed ``l``).
-* Tie-breaks: a frozen box minimises ``trace Z + trace(Z^)/5`` (lossless: both share the
-  Riccati minimiser; pins ``K``); a robust box returns the ``min trace Z`` point, and
-  ``refine_rel > 0`` adds a step minimising ``trace Z^`` within ``(1 + refine_rel)`` of it.
+* Tie-breaks: a frozen box minimises ``trace Z + trace(Z^)/(n+1)`` (lossless, pins ``K``);
+  a robust box the ``min trace Z`` point, ``refine_rel > 0`` adds a step minimising
+  ``trace Z^`` within ``(1 + refine_rel)`` of it.
 
-Every returned point is certified with numpy: the blocks the solver saw (margin beyond its
-tolerance) and, in the paper's coordinates, the literal 15x15 LMI (5) at every vertex, (7)
-and ``X11 > 0`` (strict sign), see :func:`jibcrane_core.mathematics.certify.certify_lmis`.
-The frozen-point LQR oracle and the reduced weights are in :mod:`jibcrane_core.mathematics.lq`.
+Every returned point is certified with numpy (:func:`~jibcrane_core.mathematics.certify.certify_lmis`):
+the blocks the solver saw, and the literal LMIs (5) at every vertex, (7), ``X11 > 0`` in the
+paper's coordinates. The Riccati oracle is :func:`jibcrane_core.mathematics.lq.frozen_lqr`.
 """
 
 from __future__ import annotations
@@ -52,23 +52,22 @@ import scipy.linalg
 
 from .certify import LMIInfeasibleError, certify_lmis, margin_summary
 from .checks import check_nonnegative, check_positive
-from .lq import frozen_lqr, validate_weights
-from .model import N_AUG, N_DESC, descriptor_affine_terms, descriptor_matrices
+from .descriptor import AffineDescriptorSystem, RedundantDescriptorForm
+from .lq import descriptor_form_of, frozen_lqr, validate_weights
+from .model import UncertaintyBox, crane_system
 from .printed import PAPER_Q_DIAG
 from .sdp import PAPER_REL_TOL, CLARABEL_SETTINGS, Certified, LMIProblem, Program, \
     clarabel_solve, he, mul, solve_certified, svec_index
 
-__all__ = [
-    "DEFAULT_MARGIN", "TIEBREAK_REFINE_REL", "FROZEN_TIEBREAK", "INFEASIBILITY_TOL",
-    "SynthesisInfo", "RobustLQResult", "Coordinates", "solver_coordinates", "lmi5_block",
-    "theorem1_lmi_blocks", "robust_lq_gain",
-]
+__all__ = ["DEFAULT_MARGIN", "TIEBREAK_REFINE_REL", "FROZEN_TIEBREAK", "INFEASIBILITY_TOL",
+           "SynthesisInfo", "RobustLQResult", "Coordinates", "solver_coordinates",
+           "lmi5_block", "theorem1_lmi_blocks", "robust_lq_gain"]
 
 #: Margin required of (5) and (7) in the solver's coordinates (see module notes).
 DEFAULT_MARGIN = 1e-5
 #: Relative slack of the optional tie-break step of a robust box (``refine_rel``).
 TIEBREAK_REFINE_REL = 1e-4
-#: Weight of the balanced trace(Z^)/5 beside trace Z for a frozen box (lossless there).
+#: Weight of the balanced trace(Z^)/(n+1) beside trace Z for a frozen box (lossless there).
 FROZEN_TIEBREAK = 1.0
 #: "Infeasible" is claimed when a numpy-checked dual certificate bounds the margin of the
 #: stabilisation LMI by this fraction of the point's size: ten times below the smallest
@@ -141,13 +140,13 @@ class RobustLQResult:
 
     @property
     def K_x(self):
-        """State-feedback part ``[K_xi, K_gamma, K_xi', K_gamma']`` of eq. (8)."""
-        return self.K[:4].copy()
+        """State-feedback part of eq. (8) (the crane's ``[K_xi, K_gamma, K_xi', K_gamma']``)."""
+        return self.K[:-1].copy()
 
     @property
     def K_I(self):
         """Integral gain of eq. (8) (``u`` contains ``-K_I z``, ``z' = r - y``)."""
-        return float(self.K[4])
+        return float(self.K[-1])
 
     @property
     def P(self):
@@ -158,11 +157,13 @@ class RobustLQResult:
 # --------------------------------------------------------------------------------------
 # Theorem 1 in the paper's coordinates (numpy)
 # --------------------------------------------------------------------------------------
-def _box_vertices_A(params, box):
-    """``A~_d`` at every vertex, built from the affine split (30)."""
-    _, A0, A_i, B_d = descriptor_affine_terms(params)
-    verts = np.asarray(box.vertices, dtype=float)
-    return A0[None] + np.einsum("vi,ijk->vjk", verts, A_i), B_d, verts
+def _form_and_args(plant, args):
+    """``(form, rest of args)`` of ``f(system, ...)`` or the crane's ``f(params, box, ...)``."""
+    if isinstance(plant, (AffineDescriptorSystem, RedundantDescriptorForm)):
+        return descriptor_form_of(plant), args
+    if not args or not isinstance(args[0], UncertaintyBox):
+        raise ValueError("box: the crane's call is f(params, box, ...) with an UncertaintyBox")
+    return descriptor_form_of(crane_system(plant, args[0])), args[1:]
 
 
 def lmi5_block(A, B, Xd, Yd, q_sqrt, r_sqrt):
@@ -173,30 +174,36 @@ def lmi5_block(A, B, Xd, Yd, q_sqrt, r_sqrt):
                      [RY, np.zeros((1, n)), -np.ones((1, 1))]])
 
 
-def theorem1_lmi_blocks(params, box, Q_diag, R, X11, X21, X22, Y, Z):
-    """Left-hand sides of LMIs (5) (every vertex, literal 15x15), (7) and ``X11`` at a point.
+def theorem1_lmi_blocks(plant, *args):
+    """Left-hand sides of LMIs (5) (every vertex, literal), (7) and ``X11`` at a point.
 
-    Evaluated with numpy in the paper's coordinates; for :func:`certify_lmis`. LMI (7) is
-    evaluated through its Schur complement ``Z - X11^-1`` (equivalent when ``X11 > 0``,
-    itself a block), which keeps a resolvable relative margin.
+    Called as ``theorem1_lmi_blocks(system, Q_diag, R, X11, X21, X22, Y, Z)`` or, for the
+    crane, ``theorem1_lmi_blocks(params, box, Q_diag, R, X11, X21, X22, Y, Z)``. Evaluated
+    with numpy in the paper's coordinates; for :func:`certify_lmis`. LMI (7) is evaluated
+    through its Schur complement ``Z - X11^-1`` (equivalent when ``X11 > 0``, itself a
+    block), which keeps a resolvable relative margin.
 
     Returns
     -------
     blocks : dict[str, ndarray]
-        ``"lmi5[l=..,ld=..,ldd=..]"`` per vertex (``< 0``), ``"lmi7"`` and ``"X11"`` (``> 0``).
+        ``"lmi5[l=..,ld=..,ldd=..]"`` per vertex (``< 0``; the names of the system's
+        parameters), ``"lmi7"`` and ``"X11"`` (``> 0``).
     required_sign : dict[str, int]
     """
-    q, r = validate_weights(Q_diag, R)
-    A_v, B_d, verts = _box_vertices_A(params, box)
-    Xd = np.block([[X11, np.zeros((N_AUG, 2))], [X21, X22]])
-    Yd = np.hstack([np.atleast_2d(Y), np.zeros((1, 2))])
+    form, (Q_diag, R, X11, X21, X22, Y, Z) = _form_and_args(plant, args)
+    q, r = validate_weights(Q_diag, R, form)
+    A_v, B_d, verts = form.vertex_matrices()
+    m, n_alg = form.n_aug, form.n_desc - form.n_aug
+    Xd = np.block([[X11, np.zeros((m, n_alg))],
+                   [np.reshape(X21, (n_alg, m)), np.reshape(X22, (n_alg, n_alg))]])
+    Yd = np.hstack([np.atleast_2d(Y), np.zeros((1, n_alg))])
     blocks, sign = {}, {}
     for A, th in zip(A_v, verts):
-        name = f"lmi5[l={th[0]:.4g},ld={th[1]:.4g},ldd={th[2]:.4g}]"
+        name = f"lmi5[{form.vertex_label(th)}]"
         blocks[name], sign[name] = lmi5_block(A, B_d, Xd, Yd, np.sqrt(q), np.sqrt(r)), -1
     X11 = np.asarray(X11, dtype=float)
     try:
-        X11_inv = scipy.linalg.cho_solve(scipy.linalg.cho_factor(X11), np.eye(N_AUG))
+        X11_inv = scipy.linalg.cho_solve(scipy.linalg.cho_factor(X11), np.eye(m))
     except np.linalg.LinAlgError:  # X11 not positive definite: its own block fails
         X11_inv = np.linalg.pinv(X11)
     blocks["lmi7"], sign["lmi7"] = np.asarray(Z, float) - 0.5 * (X11_inv + X11_inv.T), 1
@@ -209,8 +216,7 @@ def theorem1_lmi_blocks(params, box, Q_diag, R, X11, X21, X22, Y, Z):
 # --------------------------------------------------------------------------------------
 @dataclass
 class Coordinates:
-    """Congruence of the solver (module notes) and the scaled vertex matrices; ``source``
-    names where its ``P`` came from."""
+    """Congruence of the solver (module notes), scaled vertex matrices, ``P``'s ``source``."""
 
     T1: np.ndarray
     t2: np.ndarray
@@ -221,23 +227,30 @@ class Coordinates:
     source: str
 
 
-def solver_coordinates(params, box, P, source):
+def solver_coordinates(plant, *args):
     """Congruence that makes ``P`` the identity, the algebraic rows and the input unit.
+
+    Called as ``solver_coordinates(system, P, source)`` or, for the crane,
+    ``solver_coordinates(params, box, P, source)``; the algebraic rows are balanced at the
+    box's centre.
 
     Returns
     -------
     Coordinates
     """
-    A_v, B_d, _ = _box_vertices_A(params, box)
+    form, (P, source) = _form_and_args(plant, args)
+    A_v, B_d, _ = form.vertex_matrices()
     w, V = np.linalg.eigh(0.5 * (P + P.T))
     T1 = (V / np.sqrt(w)[None, :]) @ V.T  # P^-1/2
-    _, A_c, _ = descriptor_matrices(params, (box.bounds[0].mean(), 0.0, 0.0))
-    A22 = A_c[N_AUG:, N_AUG:]
+    A_c, m = form.A_at(form.system.centre), form.n_aug
+    A22 = A_c[m:, m:]
     # d2: unit columns of T1^-1 A12 A22^-1 (what the margin on the algebraic block costs);
     # t2: then A^22 = D2 A22 T2 of unit size.
-    d2 = np.linalg.norm(np.linalg.solve(T1, A_c[:N_AUG, N_AUG:]) @ np.linalg.inv(A22), axis=0)
-    d2 = np.maximum(d2, 1e-300)
-    t2 = 1.0 / np.abs(d2[:, None] * A22).max(axis=0)
+    d2, t2 = np.ones(0), np.ones(0)
+    if A22.size:
+        d2 = np.linalg.norm(np.linalg.solve(T1, A_c[:m, m:]) @ np.linalg.inv(A22), axis=0)
+        d2 = np.maximum(d2, 1e-300)
+        t2 = 1.0 / np.abs(d2[:, None] * A22).max(axis=0)
     T = scipy.linalg.block_diag(T1, np.diag(t2))
     D = scipy.linalg.block_diag(np.linalg.inv(T1), np.diag(d2))
     sigma_u = 1.0 / np.linalg.norm(D @ B_d)
@@ -248,11 +261,19 @@ def solver_coordinates(params, box, P, source):
 def _structure(prog):
     """``X_d``, ``Y_d`` of eq. (6) as expressions of the program's variables."""
     X11, X21, X22, Y = (prog.expr(k) for k in ("X11", "X21", "X22", "Y"))
-    m, n1 = N_AUG, 1 + prog.n
-    Xd = np.concatenate([np.concatenate([X11, np.zeros((m, 2, n1))], axis=1),
+    m, n_alg, n1 = X11.shape[0], X22.shape[0], 1 + prog.n
+    Xd = np.concatenate([np.concatenate([X11, np.zeros((m, n_alg, n1))], axis=1),
                          np.concatenate([X21, X22], axis=1)], axis=0)
-    Yd = np.concatenate([Y, np.zeros((1, 2, n1))], axis=1)
+    Yd = np.concatenate([Y, np.zeros((1, n_alg, n1))], axis=1)
     return Xd, Yd
+
+
+def _declare(prog, co, extra):
+    """Variables ``X11, X21, X22, Y`` of eq. (6) sized by the coordinates, then ``extra``."""
+    m, n_alg = co.T1.shape[0], co.t2.shape[0]
+    for name, shape, sym in (("X11", (m, m), True), ("X21", (n_alg, m), False),
+                             ("X22", (n_alg, n_alg), False), ("Y", (1, m), False)) + extra:
+        prog.add_var(name, shape, sym)
 
 
 def _theorem1_program(co, q, r, margin):
@@ -262,12 +283,10 @@ def _theorem1_program(co, q, r, margin):
     required sign) for the scaled certificate; ``W = T1^-1 T1^-T`` gives ``trace Z``.
     """
     rows = [int(i) for i in np.flatnonzero(q > 0)]
-    s_cols = N_AUG if max(rows) < N_AUG else N_DESC
+    m, n_desc = co.T1.shape[0], co.A_hat.shape[1]
+    s_cols = m if max(rows) < m else n_desc
     prog = Program()
-    for name, shape, sym in (("X11", (5, 5), True), ("X21", (2, 5), False),
-                             ("X22", (2, 2), False), ("Y", (1, 5), False),
-                             ("Z", (5, 5), True), ("S", (s_cols, s_cols), True)):
-        prog.add_var(name, shape, sym)
+    _declare(prog, co, (("Z", (m, m), True), ("S", (s_cols, s_cols), True)))
     Xd, Yd = _structure(prog)
     T = scipy.linalg.block_diag(co.T1, np.diag(co.t2))
     C = np.concatenate([np.sqrt(q)[rows, None, None] * mul(T, Xd)[rows, :s_cols],
@@ -277,11 +296,11 @@ def _theorem1_program(co, q, r, margin):
     lifted = np.concatenate([np.concatenate([S, C.transpose(1, 0, 2)], axis=1),
                              np.concatenate([C, prog.const(np.eye(k))], axis=1)], axis=0)
     checks = [("lifted_cost", lifted, 1)]
-    S_full = np.zeros((N_DESC, N_DESC, 1 + prog.n))
+    S_full = np.zeros((n_desc, n_desc, 1 + prog.n))
     S_full[:s_cols, :s_cols] = S
     for v, A in enumerate(co.A_hat):
         checks.append((f"lmi5_lifted[v{v}]", he(mul(A, Xd) - mul(co.B_hat, Yd)) + S_full, -1))
-    X11, Z, I5 = prog.expr("X11"), prog.expr("Z"), prog.const(np.eye(N_AUG))
+    X11, Z, I5 = prog.expr("X11"), prog.expr("Z"), prog.const(np.eye(m))
     checks.append(("lmi7", np.concatenate([np.concatenate([Z, I5], axis=1),
                                            np.concatenate([I5, X11], axis=1)], axis=0), 1))
     for name, E, sign in checks:
@@ -307,11 +326,9 @@ def _stabilisation_test(co, settings):
         ``g`` being their adjoint, with ``||g||_1 <= INFEASIBILITY_TOL``.
     """
     prog = Program()
-    for name, shape, sym in (("X11", (5, 5), True), ("X21", (2, 5), False),
-                             ("X22", (2, 2), False), ("Y", (1, 5), False), ("s", (1, 1), False)):
-        prog.add_var(name, shape, sym)
+    _declare(prog, co, (("s", (1, 1), False),))
     Xd, Yd = _structure(prog)
-    s_I = prog.expr("s")[0, 0][None, None, :] * np.eye(N_DESC)[:, :, None]
+    s_I = prog.expr("s")[0, 0][None, None, :] * np.eye(co.A_hat.shape[1])[:, :, None]
     L = [-he(mul(A, Xd) - mul(co.B_hat, Yd)) for A in co.A_hat] + [prog.expr("X11")]
     for v, Lv in enumerate(L):
         prog.psd(f"block{v}", Lv - s_I[:Lv.shape[0], :Lv.shape[0]])
@@ -358,7 +375,8 @@ def _stabilisation_test(co, settings):
         w = psd_part(w - F_pinv @ (F.T @ w))
     rec["min_eig_W"] = float(min(eigs[:len(L)]))
     g = F.T @ w
-    rec.update(residual_l1=float(np.abs(g).sum()), trace_V=float(tr[-15:] @ w[-15:]))
+    n_v = len(svecs[-1][0])  # the multiplier of X11 >= s I
+    rec.update(residual_l1=float(np.abs(g).sum()), trace_V=float(tr[-n_v:] @ w[-n_v:]))
     if rec["residual_l1"] <= INFEASIBILITY_TOL:
         raise LMIInfeasibleError(rec, (
             f"no robust LQ controller for this box: Theorem 1 is infeasible. No X_d, Y_d of "
@@ -371,8 +389,6 @@ def _stabilisation_test(co, settings):
     return None, rec
 
 
-
-
 # --------------------------------------------------------------------------------------
 # Theorem 1
 # --------------------------------------------------------------------------------------
@@ -382,22 +398,20 @@ class _Theorem1(LMIProblem):
     has_coordinates = True
     context = "Theorem 1"
 
-    def __init__(self, params, box, q, r, margin, refine_rel, tiebreak, settings,
+    def __init__(self, form, q, r, margin, refine_rel, tiebreak, settings,
                  certify_tol, retry_unrefined):
-        self.params, self.box, self.q, self.r, self.margin = params, box, q, r, margin
+        self.form, self.q, self.r, self.margin = form, q, r, margin
         self.refine_rel, self.tiebreak, self.settings = refine_rel, tiebreak, settings
         self.certify_tol, self.retry_unrefined = certify_tol, retry_unrefined
-        self.frozen = len(box.vertices) == 1
+        self.frozen = len(form.system.vertices) == 1
         self.tight_first = self.frozen
-        theta0 = (box.bounds[0].mean(), 0.0, 0.0)
-        self.P0 = frozen_lqr(params, theta0, q, r)[1]
+        self.P0 = frozen_lqr(form, form.system.centre, q, r)[1]
         self.n_built = 0
 
     def initial(self):
         if self.frozen:
-            return solver_coordinates(self.params, self.box, self.P0, "riccati@centre")
-        return solver_coordinates(self.params, self.box, np.diag(np.diag(self.P0)),
-                                  "diag(riccati@centre)")
+            return solver_coordinates(self.form, self.P0, "riccati@centre")
+        return solver_coordinates(self.form, np.diag(np.diag(self.P0)), "diag(riccati@centre)")
 
     def is_pilot(self, co):
         # Accepted: coordinates balanced by a Theorem 1 point (exact Riccati when frozen).
@@ -407,7 +421,7 @@ class _Theorem1(LMIProblem):
         self.n_built += 1
         prog, checks, W = _theorem1_program(co, self.q, self.r, self.margin)
         Wn = W / np.trace(W)
-        obj = prog.trace("Z", Wn) + self.tiebreak * prog.trace("Z") / N_AUG
+        obj = prog.trace("Z", Wn) + self.tiebreak * prog.trace("Z") / self.form.n_aug
         return prog, obj, {"checks": checks, "W": W, "Wn": Wn, "coords": co}
 
     def second_stage(self, prog, x, aux, co):
@@ -416,7 +430,7 @@ class _Theorem1(LMIProblem):
             return None
         prog.nonneg("bound cap", (aux["gamma1"] * (1 + self.refine_rel) * np.eye(1 + prog.n)[0]
                                   - prog.trace("Z", aux["Wn"]))[None, :])
-        return prog.trace("Z") / N_AUG
+        return prog.trace("Z") / self.form.n_aug
 
     def certify(self, prog, x, status, settings, aux, refined):
         tol = max(settings["tol_feas"], settings["tol_gap_abs"])
@@ -427,7 +441,7 @@ class _Theorem1(LMIProblem):
         scaled = certify_lmis(blocks, {name: s for name, _, s in checks}, tol=certify_tol,
                               status=status, context="Theorem 1 (scaled coordinates)")
         X11, X21, X22, Y, Z = _to_paper(aux["coords"], prog, x)
-        pb, ps = theorem1_lmi_blocks(self.params, self.box, self.q, self.r, X11, X21, X22, Y, Z)
+        pb, ps = theorem1_lmi_blocks(self.form, self.q, self.r, X11, X21, X22, Y, Z)
         margins = certify_lmis(pb, ps, tol=0.0, rel_tol=PAPER_REL_TOL, status=status,
                                context="Theorem 1 (paper coordinates)", equilibrate=True)
         gamma1 = aux.get("gamma1", float(prog.trace("Z", aux["Wn"])[1:] @ x))
@@ -451,8 +465,8 @@ class _Theorem1(LMIProblem):
             source = f"stabilising point after pass {self.n_built}"
             if X11_next is None:
                 return None, rec
-        return solver_coordinates(self.params, self.box,
-                                  np.linalg.inv(0.5 * (X11_next + X11_next.T)), source), rec
+        return solver_coordinates(self.form, np.linalg.inv(0.5 * (X11_next + X11_next.T)),
+                                  source), rec
 
 
 def _to_paper(co, prog, x):
@@ -469,19 +483,25 @@ def _to_paper(co, prog, x):
     return X11, X21, X22, Y, 0.5 * (Z + Z.T)
 
 
-def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL",
+def robust_lq_gain(plant, box=None, Q_diag=None, R=1.0, *, solver="CLARABEL",
                    margin=DEFAULT_MARGIN, refine_rel=None, certify_tol=None,
                    retry_unrefined=False, **solver_opts):
-    """Robust LQ gain of Theorem 1, eqs. (5)-(7), over the vertices of the box (29).
+    """Robust LQ gain of Theorem 1, eqs. (5)-(7), over the vertices of the box of ``delta``.
+
+    ``robust_lq_gain(system, Q_diag, R)`` for any affine descriptor system (eq. 1, with its
+    box), ``robust_lq_gain(params, box, Q_diag, R)`` for the crane (eqs. 28-30, box (29)), as
+    ``control.lqr`` takes a system or its matrices; the LMIs are those of the redundant form
+    (:func:`~jibcrane_core.mathematics.descriptor.redundant_descriptor_form`).
 
     Parameters
     ----------
-    params : CraneParameters
+    plant : AffineDescriptorSystem or CraneParameters
     box : UncertaintyBox
-        Box of ``(l, l', l'')``; a frozen box (``UncertaintyBox.frozen``) gives the
-        single-vertex problem (the Riccati oracle). Degenerate intervals are allowed.
-    Q_diag : sequence of 7 floats >= 0
-        Diagonal of ``Q`` over ``[xi, gamma, xi', gamma', z, xi'', gamma'']`` (eq. 31).
+        The crane's box of ``(l, l', l'')`` (not given with a system). A box of one vertex
+        (``UncertaintyBox.frozen``) is the Riccati problem; degenerate intervals are allowed.
+    Q_diag : sequence of floats >= 0
+        Diagonal of ``Q`` over ``x~_d`` (the crane: ``[xi, gamma, xi', gamma', z, xi'',
+        gamma'']``, default eq. (31)); for a system also one weight per ``[x, z]``.
     R : float > 0
     solver : {"CLARABEL"}
     margin : float
@@ -504,8 +524,8 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
     Returns
     -------
     RobustLQResult
-        ``K`` with ``u = -K x~``; ``cost_bound = trace Z``; ``info`` with solver, settings,
-        status, iterations, times, the certified margins and every attempt.
+        ``K`` with ``u = -K x~``, ``x~ = [x, z]``; ``cost_bound = trace Z``; ``info`` with
+        solver, settings, status, iterations, times, certified margins and every attempt.
 
     Raises
     ------
@@ -515,26 +535,51 @@ def robust_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, *, solver="CLARABEL"
         No solution exists, with a dual certificate checked in numpy.
     LMISolverError
         Every step of the policy failed (status, attempts, margins); nothing is claimed.
+
+    Examples
+    --------
+    Two masses, spring ``k in [0.5, 2]``, output the position of mass 2:
+
+    >>> import numpy as np
+    >>> from jibcrane_core.mathematics.descriptor import AffineDescriptorSystem
+    >>> from jibcrane_core.mathematics.theorem1 import robust_lq_gain
+    >>> A0 = np.zeros((4, 4)); A0[0, 2] = A0[1, 3] = 1.0
+    >>> Ak = np.zeros((4, 4)); Ak[2, :2] = [-1.0, 1.0]; Ak[3, :2] = [1.0, -1.0]
+    >>> system = AffineDescriptorSystem(np.eye(4), [A0, Ak], [[0], [0], [1], [0]],
+    ...                                 [[0, 1, 0, 0]], [(0.5, 2.0)], names=["k"])
+    >>> res = robust_lq_gain(system, np.ones(5), 1.0)   # Q = I on [x1, x2, v1, v2, z]
+    >>> res.K.shape, res.info.status
+    ((5,), 'optimal')
     """
-    q, r = validate_weights(Q_diag, R)
+    if isinstance(plant, (AffineDescriptorSystem, RedundantDescriptorForm)):
+        if isinstance(box, UncertaintyBox):
+            raise ValueError("box: a descriptor system carries its own box (its bounds)")
+        if box is not None:  # robust_lq_gain(system, Q_diag, R)
+            Q_diag, R = box, (R if Q_diag is None else Q_diag)
+        if Q_diag is None:
+            raise ValueError("Q_diag is required for a descriptor system (no default weights)")
+        form = descriptor_form_of(plant)
+    else:
+        form, _ = _form_and_args(plant, (box,))
+        Q_diag = PAPER_Q_DIAG if Q_diag is None else Q_diag
+    q, r = validate_weights(Q_diag, R, form)
     margin = check_positive("margin", margin)
     if str(solver).upper() != "CLARABEL":
         raise ValueError(f"solver must be 'CLARABEL', got {solver!r}")
-    frozen = len(box.vertices) == 1
+    frozen = len(form.system.vertices) == 1
     refine_rel = check_nonnegative("refine_rel", TIEBREAK_REFINE_REL if frozen and
                                    refine_rel is None else (refine_rel or 0.0))
     if certify_tol is not None:
         certify_tol = check_positive("certify_tol", certify_tol)
     tiebreak = FROZEN_TIEBREAK if frozen and refine_rel > 0 else 0.0
     t_start = time.perf_counter()
-    problem = _Theorem1(params, box, q, r, margin, refine_rel, tiebreak,
+    problem = _Theorem1(form, q, r, margin, refine_rel, tiebreak,
                         {**CLARABEL_SETTINGS, **solver_opts}, certify_tol, bool(retry_unrefined))
     (X11, X21, X22, Y, Z), si = solve_certified(problem)
     d = si.extra
     K = np.linalg.solve(X11, Y)
-    summary = margin_summary(*theorem1_lmi_blocks(params, box, q, r, X11, X21, X22, Y, Z))
-    at_gain = margin_summary(*theorem1_lmi_blocks(params, box, q, r, X11, X21, X22,
-                                                  K @ X11, Z))
+    summary = margin_summary(*theorem1_lmi_blocks(form, q, r, X11, X21, X22, Y, Z))
+    at_gain = margin_summary(*theorem1_lmi_blocks(form, q, r, X11, X21, X22, K @ X11, Z))
     worst = min(summary, key=lambda k: summary[k]["margin"])
     info = SynthesisInfo(
         solver=si.solver, settings=si.settings, status=si.status, iterations=si.iterations,

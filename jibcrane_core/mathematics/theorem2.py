@@ -10,6 +10,7 @@ certificate ``diag(P, I / gamma_s)`` of eqs. (19), (23) built from the ``P`` of 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,6 +18,7 @@ import numpy as np
 from .certify import certify_lmis, margin_summary
 from .checks import check_bounds, check_nonnegative, check_positive
 from .printed import PAPER_GAMMA_S, PAPER_PHI1_BOUNDS, PAPER_PHI3_BOUNDS, PAPER_SIGMA
+from .descriptor import box_vertices
 from .sdp import Program, he, mul, solve_certified
 from .reference import (N_BASIS, check_gains, error_matrices, error_model_of,
                         error_system_matrix, l_cover_points)
@@ -26,6 +28,7 @@ __all__ = [
     "closed_form_certificate",
     "theorem2_margins",
     "Theorem2Result",
+    "theorem2_lmi",
     "theorem2_vertex_lmi",
     "PAPER_COORDINATES_REL_TOL",
 ]
@@ -52,15 +55,6 @@ def theorem2_vertices(phi1_bounds=PAPER_PHI1_BOUNDS, phi3_bounds=PAPER_PHI3_BOUN
     pts = l_cover_points(l_bounds, cover)
     rows = [(a, b, l, p) for l, p in pts for a in sorted(set(f1)) for b in sorted(set(f3))]
     return np.array(rows, dtype=float)
-
-
-def _vertex_matrices(params, K_x, K_I, P, vertices, gamma_s, sigma, scaled, error_model):
-    mats = []
-    for phi1, phi3, l, p in vertices:
-        A_m, B_ad = error_matrices(params, K_x, K_I, l, p, error_model)
-        phi = np.array([phi1, 0.0, phi3, 0.0])
-        mats.append(error_system_matrix(A_m, B_ad, P, phi, gamma_s, sigma, scaled=scaled))
-    return mats
 
 
 def closed_form_certificate(P, gamma_s=PAPER_GAMMA_S, n_basis=N_BASIS, scaled=False):
@@ -172,16 +166,91 @@ def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=PAPER_GAMMA_S, sigma=PAPER_
         policy gave an ``X_s`` whose numpy-evaluated margin exceeds ``min_margin`` at every
         vertex (and whose ``X`` has the strict sign in the paper's coordinates).
     """
-    gamma_s = check_positive("gamma_s", gamma_s)
-    sigma = check_nonnegative("sigma", sigma)
     vertices = theorem2_vertices(phi1_bounds, phi3_bounds, l_bounds, cover)
     K_x, K_I = check_gains(K_x, K_I)
-    min_margin = check_positive("min_margin", min_margin)
     P = np.asarray(P, dtype=float)
     error_model = error_model_of(P, error_model)
-    n_e = P.shape[0]
-    mats = _vertex_matrices(params, K_x, K_I, P, vertices, gamma_s, sigma, True, error_model)
-    mats_orig = _vertex_matrices(params, K_x, K_I, P, vertices, gamma_s, sigma, False, error_model)
+    plants = [error_matrices(params, K_x, K_I, l, p, error_model)
+              for l, p in l_cover_points(l_bounds, cover)]
+    phi_bounds = [phi1_bounds, (0.0, 0.0), phi3_bounds, (0.0, 0.0)]  # eq. (34)
+    res = theorem2_lmi([A for A, _ in plants], [B for _, B in plants], P, phi_bounds,
+                       gamma_s, sigma, min_margin=min_margin, solver_settings=solver_settings)
+    res.info.update(cover=cover, error_model=error_model)
+    return dataclasses.replace(res, vertices=vertices)
+
+
+def theorem2_lmi(A_m, B_s, P, phi_bounds, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIGMA, *,
+                 min_margin=1e-8, solver_settings=None):
+    """Quadratic stability of eq. (22), the LMI (23) of Theorem 2, at the vertices of a box of ``phi``.
+
+    ``A_bar(rho)`` of eq. (18) (:func:`error_system_matrix`) for the error dynamics
+    ``e' = A_m e + B_s W~^T phi`` of each given ``(A_m, B_s)`` (e.g. at the vertices of the
+    plant's box) and every vertex ``rho`` of the box ``phi_bounds`` of the basis (20)-(21);
+    the normalisation, coordinates and certification are those of
+    :func:`theorem2_vertex_lmi` (which calls this for the crane).
+
+    Parameters
+    ----------
+    A_m : (n, n) array_like or sequence of them
+        Hurwitz error matrices (``A_s - B_s K_x``), one per plant vertex.
+    B_s : (n, 1) array_like or sequence of them
+        Matched input of each ``A_m`` (one for all, or one each).
+    P : (n, n) array_like
+        The ``P`` of eq. (15) used in the law (14).
+    phi_bounds : (n_basis, 2) array_like
+        ``(lower, upper)`` of every basis function; ``(0, 0)`` for an unused one.
+    gamma_s : float, > 0
+    sigma : float, >= 0
+    min_margin : float
+    solver_settings : dict, optional
+
+    Returns
+    -------
+    Theorem2Result
+        ``vertices`` rows ``[index of (A_m, B_s), phi_1, ..., phi_n_basis]``.
+
+    Raises
+    ------
+    ValueError
+        Bad shapes (named), ``gamma_s <= 0``, ``sigma < 0``, a reversed ``phi_bounds`` row.
+    LMICertificationError
+        No step of the solve policy gave a certified ``X``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from jibcrane_core.mathematics.theorem2 import theorem2_lmi
+    >>> A_m = np.array([[0.0, 1.0], [-2.0, -3.0]]); B_s = np.array([[0.0], [1.0]])
+    >>> P = np.array([[1.25, 0.25], [0.25, 0.25]])   # A_m^T P + P A_m = -I
+    >>> res = theorem2_lmi(A_m, B_s, P, [(-1.0, 1.0)], gamma_s=10.0, sigma=0.1)
+    >>> bool(res.margin > 0), len(res.vertices)
+    (True, 2)
+    """
+    gamma_s = check_positive("gamma_s", gamma_s)
+    sigma = check_nonnegative("sigma", sigma)
+    min_margin = check_positive("min_margin", min_margin)
+    A_list = np.asarray(A_m, dtype=float)
+    A_list = A_list[None] if A_list.ndim == 2 else A_list
+    if A_list.ndim != 3 or A_list.shape[0] == 0 or A_list.shape[1] != A_list.shape[2]:
+        raise ValueError(f"A_m must be one or more square matrices, got shape {A_list.shape}")
+    n_e = A_list.shape[1]
+    B_list = np.asarray(B_s, dtype=float)
+    B_list = np.broadcast_to(B_list, (len(A_list),) + B_list.shape) if B_list.ndim == 2 \
+        else B_list
+    if B_list.shape != (len(A_list), n_e, 1):
+        raise ValueError(f"B_s must be one ({n_e}, 1) matrix or one per A_m, got shape "
+                         f"{np.shape(B_s)}")
+    P = np.asarray(P, dtype=float)
+    if P.shape != (n_e, n_e):
+        raise ValueError(f"P must be {n_e}x{n_e} (the size of A_m), got shape {P.shape}")
+    raw = np.asarray(phi_bounds, dtype=float)
+    if raw.ndim != 2 or raw.shape[1] != 2 or raw.shape[0] == 0:
+        raise ValueError(f"phi_bounds must be pairs (lower, upper), got shape {raw.shape}")
+    phis = box_vertices([check_bounds(f"phi_bounds[{i}]", b) for i, b in enumerate(raw)])
+    vertices = np.array([np.r_[i, phi] for i in range(len(A_list)) for phi in phis])
+    mats, mats_orig = ([error_system_matrix(A, B, P, phi, gamma_s, sigma, scaled=scaled)
+                        for A, B in zip(A_list, B_list) for phi in phis]
+                       for scaled in (True, False))
     n = mats[0].shape[0]
     D = np.diag(np.r_[np.ones(n_e), np.full(n - n_e, gamma_s ** -0.5)])
     prog = Program()
@@ -226,8 +295,8 @@ def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=PAPER_GAMMA_S, sigma=PAPER_
     X_cf = closed_form_certificate(P, gamma_s, n - n_e, scaled=True)
     X_cf *= n / np.trace(X_cf)
     cf_margin = float(min(np.linalg.eigvalsh(X_cf)[0], theorem2_margins(X_cf, mats).min()))
-    info.update(closed_form_margin=cf_margin, solver_t=float(values["t"][0, 0]), cover=cover,
-                n_vertices=len(vertices), error_model=error_model,
+    info.update(closed_form_margin=cf_margin, solver_t=float(values["t"][0, 0]),
+                n_vertices=len(vertices),
                 normalisation=f"coordinates [e; W~/sqrt(gamma_s)], trace(X_s) = {n}, maximise t")
     scaled, orig = blocks_of(X_s)
     cert = certify_lmis(scaled, {k: (1 if k == "X_s" else -1) for k in scaled}, tol=min_margin,
