@@ -13,6 +13,10 @@ parts:
       - file: notebooks/07_plant_recovery
       - file: notebooks/08_gain_scheduling
       - file: notebooks/09_design_comparison
+  - caption: Beyond the paper
+    numbered: true
+    chapters:
+      - file: notebooks/10_two_mass_benchmark
   - caption: Reference
     chapters:
       - file: book/rerun

@@ -85,7 +85,7 @@ CELLS = {path.stem: _parameters_cell(path) for path in NOTEBOOKS}
 
 
 def test_every_parameter_of_every_notebook_has_its_rule():
-    assert len(CELLS) == 9
+    assert len(CELLS) == 10
     missing = sorted({f"{stem}:{n}" for stem, cell in CELLS.items() for n in cell
                       if n not in NOTEBOOK_PARAMETER_RULES})
     assert not missing

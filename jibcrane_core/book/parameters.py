@@ -169,6 +169,11 @@ NOTEBOOK_PARAMETER_RULES = {
     "sample_time": check_positive,
     "slow_sample_time": check_positive,
     "noise_seeds": lambda n, v: check_count(n, v, minimum=1),
+    # chapter 10: the two-mass benchmark (spring k in k_bounds, masses m_1, m_2)
+    "m_1": check_positive,
+    "m_2": check_positive,
+    "k_bounds": _numbers(lambda n, v: check_bounds(n, v, lower_min=0.0, strict_lower=True)),
+    "k_grid_points": lambda n, v: check_count(n, v, minimum=2),
     # every chapter
     "results_path": _check_path,
 }
@@ -176,7 +181,8 @@ NOTEBOOK_PARAMETER_RULES = {
 #: List-valued notebook parameters; papermill's ``-p`` passes them as text ("[0.2, 0.9]"),
 #: which their rules parse (``gain`` too, when it is a list).
 LIST_PARAMETERS = ("l_bounds", "ld_bounds", "ldd_bounds", "Q_diag", "phi1_bounds",
-                   "phi3_bounds", "f_c_levels", "designs", "noise_std", "quantization")
+                   "phi3_bounds", "f_c_levels", "designs", "noise_std", "quantization",
+                   "k_bounds")
 
 #: Path parameters whose rule depends on the working folder (a relative path is the
 #: notebook's, ``notebooks/``): checked in the notebook's kernel, not by a sweep's client.

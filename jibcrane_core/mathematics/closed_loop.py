@@ -168,11 +168,12 @@ def frozen_lq_cost(params, theta, K, Q_diag=None, R=1.0):
 
     Solves ``A_cl^T P + P A_cl + Q_K = 0`` with the reduced weights of
     :func:`jibcrane_core.mathematics.lq.reduced_lq_weights` and ``u = -K x~``; ``inf`` if ``A_cl`` is
-    not Hurwitz. ``Q_diag`` defaults to eq. (31).
+    not Hurwitz. ``Q_diag`` defaults to eq. (31). ``params`` may also be an
+    :class:`~jibcrane_core.mathematics.descriptor.AffineDescriptorSystem` (``theta`` its
+    ``delta``, ``Q_diag`` required).
     """
-    Q_diag = PAPER_Q_DIAG if Q_diag is None else Q_diag
-    K = check_vector("K", K, N_AUG)
     A, B, Qr, Rr, Nr = reduced_lq_weights(params, theta, Q_diag, R)
+    K = check_vector("K", K, B.shape[0])
     A_cl = A - B @ K[None, :]
     if spectral_abscissa(A_cl) >= 0:
         return float("inf")

@@ -52,7 +52,8 @@ def box_vertices(bounds):
     ``(n_vertices, k)``; a box of no parameter has the single empty vertex.
     """
     corners = [sorted(set(map(float, b))) for b in np.asarray(bounds, dtype=float)]
-    return np.array(list(itertools.product(*corners)), dtype=float).reshape(-1, len(corners))
+    rows = list(itertools.product(*corners))
+    return np.array(rows, dtype=float).reshape(len(rows), len(corners))
 
 
 def _terms(name, value, k, shape):
