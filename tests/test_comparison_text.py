@@ -410,3 +410,35 @@ def test_outcome_phrase_quotes_the_worst_seeds_final_error_not_the_mean():
     """A mean final error inside the band beside "not settled" read as a contradiction."""
     row = _outcome_row("not settled", final_error=-0.00956, outcome_final_error=-0.0121)
     assert "final error −12.1 mm" in say.outcome_phrase(row, 30.0)
+
+
+def test_dob_bullet_cases():
+    share = {"lowering": 0.98, "hauling_up": 1.0}
+    assert say.dob_bullet("ideal", share, {"lowering": 0.68, "hauling_up": 0.66}, "DOB",
+                          "MRAC") == (
+        "* **ideal**: DOB removes lowering: 98 % of the friction degradation; hauling up: all "
+        "of the friction degradation; MRAC removes lowering: 68 % of the friction degradation; "
+        "hauling up: 66 % of the friction degradation.")
+    assert say.dob_bullet("all", None, None, "DOB", "MRAC") == \
+        "* **all together**: the disturbance observer was not built."
+    assert say.dob_bullet("all", {"lowering": -0.2}, None, "DOB", "MRAC").endswith(
+        "(it adds 20 % to it) (the MRAC at a best supported rate was not built).")
+
+
+@pytest.mark.parametrize("chosen, used, want", [
+    (None, 20.0, "no bandwidth qualifies. The chapter runs the observer at its parameter, "
+     "20 rad/s."),
+    (20.0, 20.0, ": 20 rad/s, the bandwidth this chapter runs."),
+    (10.0, 20.0, ": 10 rad/s. This run uses the parameter dob_bandwidth = 20 rad/s instead."),
+], ids=["none", "same", "other"])
+def test_bandwidth_choice_text(chosen, used, want):
+    assert say.bandwidth_choice_text(chosen, used, "under noise").endswith(want)
+
+
+def test_ledger_text_with_the_observer():
+    text = say.ledger_text(_rc(failed={}), _rc("ideal"), 8.54, 8.54, LABELS,
+                           dob_share={"lowering": 0.8, "hauling_up": 0.7},
+                           mrac_share={"lowering": 0.6, "hauling_up": NAN})
+    assert text.endswith("with everything together the disturbance observer removes 70 % of "
+                         "the friction degradation in the worse direction (the MRAC at its "
+                         "best supported rate 60 % of the friction degradation)")

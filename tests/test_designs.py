@@ -237,3 +237,27 @@ def test_labels_cover_every_design():
     assert set(designs.LABELS) == set(designs.DESIGN_NAMES)
     assert all(designs.LABELS[f"scheduled_{d}"] == designs.TEX_LABELS[d]
                for d in scheduled.SCHEDULES)
+
+
+def test_dob_and_feedforward_designs_are_theorem1s_gain_with_their_options(th1):
+    ctrl, _ = designs.build_controllers(PARAMS, BOX, PAPER_Q_DIAG, 1.0, GAMMA_S, SIGMA, R_STEP,
+                                        T_FINAL, names=("theorem1", "theorem1_dob",
+                                                        "theorem1_coulomb_ff"),
+                                        theorem1_result=th1, dob_bandwidth=15.0,
+                                        coulomb_ff_level=3.2)
+    for name, opts in (("theorem1_dob", {"dob_bandwidth": 15.0}),
+                       ("theorem1_coulomb_ff", {"coulomb_ff_level": 3.2})):
+        c = ctrl[name]
+        assert_allclose(c.K, th1.K, rtol=0, atol=0) and c.mrac is None and c.schedule is None
+        assert c.options == opts and not c.certified  # the observer's loop is not covered
+        sc = c.scenario(R_STEP, "stick-slip", designs.comparison_profile(BOX), sample_time=1e-3)
+        assert all(getattr(sc, k) == v for k, v in opts.items()) and sc.sample_time == 1e-3
+    assert ctrl["theorem1"].options == {}
+
+
+@pytest.mark.parametrize("kwargs, name", [({"dob_bandwidth": 0.0}, "dob_bandwidth"),
+                                          ({"coulomb_ff_level": -1.0}, "coulomb_ff_level")])
+def test_bad_compensation_refused_by_name_before_any_solve(no_heavy_work, kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        designs.build_controllers(PARAMS, BOX, PAPER_Q_DIAG, 1.0, GAMMA_S, SIGMA, R_STEP,
+                                  T_FINAL, **kwargs)

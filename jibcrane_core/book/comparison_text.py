@@ -18,7 +18,7 @@ __all__ = ["linear_loop_phrase", "adaptive_phrase", "outcome_phrase", "stability
            "equal_effort_text", "saturation_text", "unsettled_text", "recommendation_bullet",
            "recommendation_text", "rule_text", "mrac_change_text", "reproduction_text", "noise_text",
            "equal_effort_verdict", "with_stability", "ledger_text", "degradation_phrase",
-           "RULE_TEXT"]
+           "dob_bullet", "bandwidth_choice_text", "RULE_TEXT"]
 
 #: The recommendation rule in words (:func:`jibcrane_core.book.comparison.qualifies`).
 RULE_TEXT = ("a design qualifies under a condition if, in both hoist directions, the frozen "
@@ -54,7 +54,9 @@ def rule_text(overshoot_limit):
 
 def linear_loop_phrase(check):
     """What the frozen linear loop check of a condition looked at, and its verdict."""
-    loop = " with the current loop" if check["current_loop"] else ""
+    loop = (" with the current loop" if check["current_loop"] else "") + (
+        " and the observer" if check.get("observer") and check["current_loop"] else
+        " with the observer" if check.get("observer") else "")
     where = f"at {check['n_lengths']} frozen lengths"
     if check["kind"] == "sampled":
         what = (f"sampled linear loop (T_s = {quantity(1e3 * check['sample_time'], 'ms')})"
@@ -393,11 +395,14 @@ def with_stability(table, t_final):
     return out
 
 
-def ledger_text(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels):
+def ledger_text(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels, dob_share=None,
+                mrac_share=None):
     """The intro's plain-text line on chapter 9 (``labels`` without math markup).
 
     Cases: a recommended design or none with everything together; the ideal world's best
-    or none; the designs that do not qualify, or none.
+    or none; the designs that do not qualify, or none; with ``dob_share`` (direction ->
+    fraction of the friction degradation removed), what the observer removes in the worse
+    direction, beside ``mrac_share`` if given.
     """
     t1 = quantity(theorem1_iae, "m s")
     mrac = quantity(mrac_printed_iae, "m s")
@@ -414,7 +419,15 @@ def ledger_text(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels):
     failed = list(rec["failed"])
     out = ("every design qualifies with everything together" if not failed else
            "not qualifying with everything together: " + "; ".join(labels[d] for d in failed))
-    return f"{head}; {ideal}; {out}"
+    text = f"{head}; {ideal}; {out}"
+    if dob_share is not None:
+        worst = min(dob_share.values(), key=lambda f: f if math.isfinite(f) else math.inf)
+        text += (f"; with everything together the disturbance observer removes "
+                 f"{degradation_phrase(worst)} in the worse direction")
+        if mrac_share is not None:
+            worst_m = min(mrac_share.values(), key=lambda f: f if math.isfinite(f) else math.inf)
+            text += f" (the MRAC at its best supported rate {degradation_phrase(worst_m)})"
+    return text
 
 
 def degradation_phrase(fraction):
@@ -434,3 +447,41 @@ def degradation_phrase(fraction):
     if pct == "0":
         return "none of the friction degradation"
     return f"none of the friction degradation (it adds {number(-100 * fraction)} % to it)"
+
+
+def _shares(share):
+    """direction -> fraction as "lowering 98 %, hauling up 97 %" (cases of degradation_phrase)."""
+    parts = []
+    for d, f in share.items():
+        parts.append(f"{DIRECTION_LABELS.get(d, d)}: {degradation_phrase(f)}")
+    return "; ".join(parts)
+
+
+def dob_bullet(condition, share_dob, share_mrac, dob_label, mrac_label):
+    """What the disturbance observer removes under one condition, beside the MRAC at its best
+    supported rate (a Markdown bullet). ``share_*``: direction -> fraction of Theorem 1's
+    friction degradation removed (:func:`~jibcrane_core.book.comparison.degradation_removed`),
+    or None when the design was not built."""
+    cond = CONDITION_LABELS[condition]
+    if share_dob is None:
+        return f"* **{cond}**: the disturbance observer was not built."
+    text = f"* **{cond}**: {dob_label} removes {_shares(share_dob)}"
+    if share_mrac is None:
+        return text + " (the MRAC at a best supported rate was not built)."
+    return text + f"; {mrac_label} removes {_shares(share_mrac)}."
+
+
+def bandwidth_choice_text(chosen, used, condition_label):
+    """The observer bandwidth the study's rule picks, and whether the chapter runs with it.
+
+    Cases: no bandwidth qualifies; the parameter is the pick; the parameter differs."""
+    rule = (f"Among the bandwidths whose runs settle with a stable linear loop in both "
+            f"directions {condition_label}, the rule takes the lowest IAE of the worse "
+            "direction (as printed), then the least RMS current")
+    if chosen is None:
+        return (rule + f": no bandwidth qualifies. The chapter runs the observer at its "
+                f"parameter, {quantity(used, 'rad/s')}.")
+    if number(chosen) == number(used):
+        return rule + f": {quantity(chosen, 'rad/s')}, the bandwidth this chapter runs."
+    return (rule + f": {quantity(chosen, 'rad/s')}. This run uses the parameter "
+            f"dob_bandwidth = {quantity(used, 'rad/s')} instead.")

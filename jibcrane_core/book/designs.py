@@ -1,6 +1,6 @@
 """The controllers the book compares (chapters 8 and 9), built once: gains, schedules, MRAC.
 
-Seven designs, each a :class:`Controller` (``u = -K(l) x~`` of eq. (11), package convention):
+Nine designs, each a :class:`Controller` (``u = -K(l) x~`` of eq. (11), package convention):
 
 * ``theorem1``: the robust LQ gain of Theorem 1 (eqs. 4-8) on the box (29) with the weights
   of eq. (31) (:func:`jibcrane_core.mathematics.theorem1.robust_lq_gain`);
@@ -15,6 +15,11 @@ Seven designs, each a :class:`Controller` (``u = -K(l) x~`` of eq. (11), package
   simulator;
 * ``frozen_lqr``: the Riccati LQR of the frozen plant at 61 lengths, interpolated in ``l``
   (no proof while ``l`` moves);
+* ``theorem1_dob``: Theorem 1's gain with a momentum observer of the lumped trolley force and
+  the compensation ``I = u_nom - d^/k_t`` (:mod:`jibcrane_core.mathematics.disturbance_observer`,
+  bandwidth ``dob_bandwidth``);
+* ``theorem1_coulomb_ff``: Theorem 1's gain with a Coulomb feed-forward of one nominal level
+  ``I = u_nom + f^_c sgn(xi')/k_t``;
 * ``theorem1_reweighted``: Theorem 1 with the integral weight of eq. (31) multiplied by ``c``,
   ``c`` searched on a grid and by bisection so that the peak current under stick-slip
   friction equals the effort reference design's (:func:`reweighted_theorem1`).
@@ -33,7 +38,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..mathematics import lq, lyapunov, scheduled, theorem1
+from ..mathematics import disturbance_observer as dob, lq, lyapunov, scheduled, theorem1
 from ..mathematics import simulate as sim
 from ..mathematics.certify import LMICertificationError
 from ..mathematics.checks import check_choice, check_count, check_nonnegative, check_positive, \
@@ -44,13 +49,15 @@ from .chapter5_runs import GAMMA_GRID
 
 __all__ = [
     "DESIGN_NAMES", "LABELS", "TEX_LABELS", "N_FROZEN_LENGTHS", "INTEGRAL_WEIGHT_INDEX",
-    "EFFORT_TOLERANCE", "MAX_REWEIGHT_SOLVES", "REWEIGHT_GRID", "EFFORT_MEASURE", "Controller", "DesignRecord",
+    "EFFORT_TOLERANCE", "MAX_REWEIGHT_SOLVES", "REWEIGHT_GRID", "EFFORT_MEASURE",
+    "DOB_BANDWIDTH", "COULOMB_FF_LEVEL", "Controller", "DesignRecord",
     "comparison_profile", "comparison_profiles", "build_controllers", "reweighted_theorem1", "reweighted_q",
     "with_pointwise_mrac", "PLAIN_LABELS", "label_list",
 ]
 
 DESIGN_NAMES = ("theorem1", "theorem1_mrac_printed", "theorem1_mrac_best",
-                "scheduled_common", "scheduled_pdlf", "frozen_lqr", "theorem1_reweighted")
+                "scheduled_common", "scheduled_pdlf", "frozen_lqr", "theorem1_reweighted",
+                "theorem1_dob", "theorem1_coulomb_ff")
 
 #: Book labels of the scheduled designs of chapter 8, by their ``scheduled`` name.
 TEX_LABELS = {"common": r"$K(l)$, common $X$", "pdlf": r"$K(l)$, $X(l)$"}
@@ -63,6 +70,8 @@ LABELS = {
     "scheduled_pdlf": TEX_LABELS["pdlf"],
     "frozen_lqr": "frozen LQR",
     "theorem1_reweighted": r"Theorem 1, integral weight $\times c$",
+    "theorem1_dob": "Theorem 1 + DOB",
+    "theorem1_coulomb_ff": "Theorem 1 + Coulomb feed-forward",
 }
 #: The labels as plain text (for glue:text, which is not parsed as Markdown).
 PLAIN_LABELS = {n: label.replace("$", "").replace(r"\gamma_s", "γ_s").replace(r"\times", "×")
@@ -89,6 +98,12 @@ REWEIGHT_GRID = tuple(float(c) for c in 10.0 ** np.arange(-1.0, 3.001, 0.5))
 EFFORT_MEASURE = "peak_current"
 _RUN_KEYS = ("peak_current", "rms_current", "iae", "overshoot", "final_error",
              "settling_time")
+#: Default bandwidth [rad/s] of the disturbance observer of ``theorem1_dob`` (chapter 9's
+#: study of IAE and RMS current against the bandwidth under noise and sampling).
+DOB_BANDWIDTH = 20.0
+#: The one Coulomb level [N] of ``theorem1_coulomb_ff``: eq. (36)'s last level, where it has
+#: three (2.2, 4.2, 3.2 N), so the feed-forward is deliberately wrong on two of them.
+COULOMB_FF_LEVEL = 3.2
 #: How a frozen LQR design is obtained (table "obtained by").
 _RICCATI = "Riccati at each $l$"
 
@@ -114,6 +129,9 @@ class Controller:
         How it was obtained (solver status, or ``"Riccati at each $l$"``).
     gain_of_l : callable
         ``l -> K(l)`` (5,), the design's own gain (not the table).
+    options : dict
+        Scenario options of the design's friction compensation (``dob_bandwidth``,
+        ``coulomb_ff_level``); empty for none.
     """
 
     name: str
@@ -124,15 +142,17 @@ class Controller:
     certified: bool
     how: str
     gain_of_l: Callable = field(repr=False)
+    options: dict = field(default_factory=dict)
 
     def scenario(self, r, friction, profile, **options):
-        """The closed-loop run of this design (eq. 11, with eqs. 12-14 if it has an MRAC).
+        """The closed-loop run of this design (eq. 11, with eqs. 12-14 if it has an MRAC, and
+        its friction compensation if it has one).
 
         ``options`` go to :class:`jibcrane_core.mathematics.simulate.Scenario` unchanged
-        (``i_max``, ``sample_time``, ...).
+        (``i_max``, ``sample_time``, ...), beside the design's own :attr:`options`.
         """
         return sim.Scenario(self.K, r=r, friction=friction, profile=profile,
-                            schedule=self.schedule, mrac=self.mrac, **options)
+                            schedule=self.schedule, mrac=self.mrac, **self.options, **options)
 
 
 @dataclass(frozen=True, eq=False)
@@ -400,7 +420,8 @@ def _check_names(names, effort_reference):
 
 def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=DESIGN_NAMES,
                       effort_reference="scheduled_common", theorem1_result=None, n_table=129,
-                      gamma_grid=GAMMA_GRID):
+                      gamma_grid=GAMMA_GRID, dob_bandwidth=DOB_BANDWIDTH,
+                      coulomb_ff_level=COULOMB_FF_LEVEL):
     """Build the designs of :data:`DESIGN_NAMES` (module notes) on one box and weights (eqs. 29, 31).
 
     Parameters
@@ -424,6 +445,11 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
         Nodes of the ``K(l)`` tables given to the simulator.
     gamma_grid : array_like
         Rates of the MRAC scan (chapter 5's study).
+    dob_bandwidth : float
+        Bandwidth [rad/s] of ``theorem1_dob``'s momentum observer
+        (:mod:`jibcrane_core.mathematics.disturbance_observer`).
+    coulomb_ff_level : float
+        The single Coulomb level [N] of ``theorem1_coulomb_ff`` (eq. (36) has three).
 
     Returns
     -------
@@ -445,6 +471,8 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
         raise ValueError("box.l_bounds must span a range (a frozen l has nothing to schedule)")
     q, R = lq.validate_weights(Q_diag, R)
     gamma_s, sigma = check_positive("gamma_s", gamma_s), check_nonnegative("sigma", sigma)
+    dob_bandwidth = dob.check_dob_bandwidth("dob_bandwidth", dob_bandwidth)
+    coulomb_ff_level = dob.check_coulomb_ff_level("coulomb_ff_level", coulomb_ff_level)
     if check_real("r", r) == 0:
         raise ValueError("r must be non-zero (a step of the load position)")
     t_final = check_positive("t_final", t_final)
@@ -550,6 +578,19 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
                         "theorem1_reweighted", th_c.K, f"solved ({th_c.info.status}); "
                         f"integral weight × {reweighting['c']:.3g}")
         times["theorem1_reweighted"] = time.perf_counter() - t0
+
+    if "theorem1_dob" in names:  # Theorem 1's K unchanged; the observer's loop is not certified
+        built["theorem1_dob"] = replace(
+            _constant("theorem1_dob", th1.K, f"Theorem 1's K ({th1.info.status}) + momentum "
+                      f"observer at {dob_bandwidth:.3g} rad/s; the observer's loop is not "
+                      "covered by Theorem 1's certificate", certified=False),
+            options={"dob_bandwidth": dob_bandwidth})
+    if "theorem1_coulomb_ff" in names:
+        built["theorem1_coulomb_ff"] = replace(
+            _constant("theorem1_coulomb_ff", th1.K, f"Theorem 1's K ({th1.info.status}) + "
+                      f"Coulomb feed-forward of one level, {coulomb_ff_level:.3g} N",
+                      certified=False),
+            options={"coulomb_ff_level": coulomb_ff_level})
 
     controllers = {n: built[n] for n in names if n in built}
     record = DesignRecord(th1, res, frozen, scan, reweighting,

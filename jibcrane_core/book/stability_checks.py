@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from ..mathematics import closed_loop, sampled, theorem2
+from ..mathematics import closed_loop, disturbance_observer as dob, sampled, theorem2
 from ..mathematics.certify import LMICertificationError
 from ..mathematics.model import augmented_state_space
 
@@ -35,14 +35,15 @@ CYCLE_SMOOTHING_S = 0.1
 OUTCOMES = ("settled", "not settled", "limit cycle", "left the region")
 
 def sampled_stability(params, controller, options, l_values):
-    """Spectral radius of the sampled loop's linear part (no MRAC, no friction, frozen ``l``)
-    at the worst length of ``l_values`` (:func:`~jibcrane_core.mathematics.sampled.
+    """Spectral radius of the sampled loop's linear part (no MRAC, no friction, frozen ``l``;
+    the design's disturbance observer if it has one) at the worst length of ``l_values`` (:func:`~jibcrane_core.mathematics.sampled.
     sampled_spectral_radius`); NaN for a continuous condition."""
     if options.get("sample_time") is None:
         return float("nan")
     return sampled.sampled_spectral_radius(params, controller.gain_of_l, l_values,
                                            options["sample_time"],
-                                           options.get("current_bandwidth"))
+                                           options.get("current_bandwidth"),
+                                           controller.options.get("dob_bandwidth"))
 
 
 def linear_loop_check(params, controller, options, l_values):
@@ -50,24 +51,34 @@ def linear_loop_check(params, controller, options, l_values):
 
     Continuous law: the largest real part of the poles of ``A(l) - B(l) K(l)`` (the
     5-state model with its integrator, no friction, no MRAC), with the first-order current
-    loop ``i' = w (u - i)`` appended when the condition has one; stable if negative at every
-    length of ``l_values``. Sampled law: the spectral radius of
-    :func:`sampled_stability` (hold, backward differences, current loop if any); stable
-    below 1.
+    loop ``i' = w (u - i)`` appended when the condition has one and the disturbance
+    observer's state when the design has one
+    (:func:`~jibcrane_core.mathematics.disturbance_observer.frozen_dob_spectral_abscissa`);
+    stable if negative at every length of ``l_values``. Sampled law: the spectral radius of
+    :func:`sampled_stability` (hold, backward differences, current loop and observer if any);
+    stable below 1. A Coulomb feed-forward is not linear: its design's linear loop is its
+    gain's.
 
     Returns
     -------
     dict
         ``kind`` ("continuous" or "sampled"), ``sample_time`` (NaN if continuous),
-        ``current_loop`` (bool), ``measure`` ("abscissa" [1/s] or "radius"), ``value``,
+        ``current_loop``, ``observer`` (bool), ``measure`` ("abscissa" [1/s] or "radius"), ``value``,
         ``stable``, ``n_lengths``.
     """
     w = options.get("current_bandwidth")
-    base = {"current_loop": w is not None, "n_lengths": int(np.size(l_values))}
+    omega = controller.options.get("dob_bandwidth")
+    base = {"current_loop": w is not None, "n_lengths": int(np.size(l_values)),
+            "observer": omega is not None}
     if options.get("sample_time") is not None:
         rho = sampled_stability(params, controller, options, l_values)
         return base | {"kind": "sampled", "sample_time": float(options["sample_time"]),
                        "measure": "radius", "value": rho, "stable": bool(rho < 1.0)}
+    if omega is not None:  # the observer's state appended (its own module assembles it)
+        worst, _ = dob.frozen_dob_spectral_abscissa(params, controller.gain_of_l, l_values,
+                                                    omega, w)
+        return base | {"kind": "continuous", "sample_time": float("nan"),
+                       "measure": "abscissa", "value": worst, "stable": bool(worst < 0.0)}
     worst = -math.inf
     for l in np.atleast_1d(l_values):
         A, B, _, _ = augmented_state_space(params, (float(l), 0.0, 0.0))

@@ -1,0 +1,96 @@
+"""Chapter 9's choice of the disturbance observer's bandwidth: IAE and RMS current against
+``dob_bandwidth`` under noise and sampling (issue 34).
+
+:func:`bandwidth_study` runs ``theorem1_dob`` (:mod:`jibcrane_core.book.designs`) at each
+bandwidth of a grid through :func:`jibcrane_core.book.comparison.design_comparison` (both hoist
+directions, the given conditions, the same seeds), with each bandwidth's largest stable sample
+time; :func:`chosen_bandwidth` applies the rule: among the bandwidths whose runs settle with a
+stable linear loop in every direction, the lowest worse-direction IAE as printed, then the
+least RMS current (noise amplified by a fast observer costs current, not IAE).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pandas as pd
+
+from ..mathematics import sampled
+from ..mathematics.checks import check_vector
+from .comparison import design_comparison, summary
+from .designs import Controller
+from .wording import number
+
+__all__ = ["BANDWIDTH_GRID", "bandwidth_study", "chosen_bandwidth", "study_frame"]
+
+#: Bandwidths [rad/s] of the study (a decade and a half either side of the default).
+BANDWIDTH_GRID = (5.0, 10.0, 20.0, 50.0, 100.0, 200.0)
+
+
+def bandwidth_study(params, box, controller, condition_options, *, r, t_final, profile,
+                    bandwidths=BANDWIDTH_GRID, seeds=(0,)):
+    """``controller`` (a design with ``dob_bandwidth`` in its options) at every bandwidth.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The :func:`~jibcrane_core.book.comparison.summary` rows (``design`` is the design's
+        name) with a ``bandwidth`` column [rad/s] and ``largest_stable_sample_time`` [s] (the
+        sampled linear loop with the observer, at the profile's frozen lengths).
+    """
+    if not isinstance(controller, Controller) or "dob_bandwidth" not in controller.options:
+        raise ValueError("controller must be a Controller with a disturbance observer "
+                         "(options['dob_bandwidth'])")
+    bandwidths = check_vector("bandwidths", bandwidths, len(np.atleast_1d(bandwidths)))
+    if not np.all(bandwidths > 0):
+        raise ValueError(f"bandwidths must be > 0, got {bandwidths.tolist()}")
+    variants = {f"{controller.name}@{w:g}": replace(
+        controller, name=f"{controller.name}@{w:g}",
+        options=controller.options | {"dob_bandwidth": float(w)}) for w in bandwidths}
+    frame = design_comparison(params, box, variants, condition_options, r=r, t_final=t_final,
+                              profile=profile, seeds=seeds, progress=False)
+    table = summary(frame)
+    first = next(iter(profile.values())) if isinstance(profile, dict) else profile
+    lengths = first.frozen_lengths(7)
+    stable_T = {key: sampled.largest_stable_sample_time(params, c.gain_of_l, lengths,
+                                                        dob_bandwidth=c.options["dob_bandwidth"])
+                for key, c in variants.items()}
+    table["bandwidth"] = [variants[k].options["dob_bandwidth"] for k in table["design"]]
+    table["largest_stable_sample_time"] = [stable_T[k] for k in table["design"]]
+    table["design"] = controller.name
+    return table
+
+
+def chosen_bandwidth(study, condition="noise"):
+    """The rule of the module notes under ``condition``: the bandwidth, or ``None`` when no
+    bandwidth's runs settle with a stable linear loop in every direction."""
+    rows = study[study["condition"] == condition]
+    good = {}
+    for w, sub in rows.groupby("bandwidth"):
+        if sub["settled"].all() and sub["loop_stable"].all() and sub["iae"].notna().all():
+            good[float(w)] = (float(sub["iae"].max()), float(sub["rms_current"].max()))
+    if not good:
+        return None
+    lowest = min(v[0] for v in good.values())
+    tied = {w: v for w, v in good.items() if number(v[0]) == number(lowest)}
+    return min(tied, key=lambda w: (tied[w][1], w))
+
+
+def study_frame(study, condition_labels):
+    """The study as a table: per bandwidth, worse-direction IAE and RMS current under each
+    condition and the largest stable sample time."""
+    out = {}
+    for w, sub in study.groupby("bandwidth"):
+        row = {}
+        for c in dict.fromkeys(sub["condition"]):
+            s = sub[sub["condition"] == c]
+            row[f"IAE, {condition_labels[c]} [m s]"] = float(s["iae"].max(skipna=False))
+            row[f"RMS current, {condition_labels[c]} [A]"] = float(
+                s["rms_current"].max(skipna=False))
+            row[f"settled, {condition_labels[c]}"] = bool(s["settled"].all())
+        row["largest stable $T_s$ [ms]"] = 1e3 * float(sub["largest_stable_sample_time"].iloc[0])
+        out[float(w)] = row
+    frame = pd.DataFrame(out).T
+    frame.index.name = "bandwidth [rad/s]"
+    return frame
