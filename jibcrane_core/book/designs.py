@@ -98,11 +98,9 @@ REWEIGHT_GRID = tuple(float(c) for c in 10.0 ** np.arange(-1.0, 3.001, 0.5))
 EFFORT_MEASURE = "peak_current"
 _RUN_KEYS = ("peak_current", "rms_current", "iae", "overshoot", "final_error",
              "settling_time")
-#: Default bandwidth [rad/s] of the disturbance observer of ``theorem1_dob`` (chapter 9's
-#: study of IAE and RMS current against the bandwidth under noise and sampling).
+#: Default observer bandwidth [rad/s] of ``theorem1_dob`` (chapter 9's study, dob_study).
 DOB_BANDWIDTH = 20.0
-#: The one Coulomb level [N] of ``theorem1_coulomb_ff``: eq. (36)'s last level, where it has
-#: three (2.2, 4.2, 3.2 N), so the feed-forward is deliberately wrong on two of them.
+#: ``theorem1_coulomb_ff``'s one level [N]: eq. (36)'s last, wrong on its other two.
 COULOMB_FF_LEVEL = 3.2
 #: How a frozen LQR design is obtained (table "obtained by").
 _RICCATI = "Riccati at each $l$"
@@ -579,18 +577,14 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
                         f"integral weight × {reweighting['c']:.3g}")
         times["theorem1_reweighted"] = time.perf_counter() - t0
 
-    if "theorem1_dob" in names:  # Theorem 1's K unchanged; the observer's loop is not certified
-        built["theorem1_dob"] = replace(
-            _constant("theorem1_dob", th1.K, f"Theorem 1's K ({th1.info.status}) + momentum "
-                      f"observer at {dob_bandwidth:.3g} rad/s; the observer's loop is not "
-                      "covered by Theorem 1's certificate", certified=False),
-            options={"dob_bandwidth": dob_bandwidth})
-    if "theorem1_coulomb_ff" in names:
-        built["theorem1_coulomb_ff"] = replace(
-            _constant("theorem1_coulomb_ff", th1.K, f"Theorem 1's K ({th1.info.status}) + "
-                      f"Coulomb feed-forward of one level, {coulomb_ff_level:.3g} N",
-                      certified=False),
-            options={"coulomb_ff_level": coulomb_ff_level})
+    for name, how, opts in (  # Theorem 1's K unchanged; its certificate does not cover these
+            ("theorem1_dob", f"momentum observer at {dob_bandwidth:.3g} rad/s; the observer's "
+             "loop is not covered by Theorem 1's certificate", {"dob_bandwidth": dob_bandwidth}),
+            ("theorem1_coulomb_ff", f"Coulomb feed-forward of one level, {coulomb_ff_level:.3g} "
+             "N", {"coulomb_ff_level": coulomb_ff_level})):
+        if name in names:
+            built[name] = replace(_constant(name, th1.K, f"Theorem 1's K ({th1.info.status}) + "
+                                            + how, certified=False), options=opts)
 
     controllers = {n: built[n] for n in names if n in built}
     record = DesignRecord(th1, res, frozen, scan, reweighting,
