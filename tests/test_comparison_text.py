@@ -281,6 +281,11 @@ def test_bullet_when_no_design_qualifies():
     assert say.recommendation_bullet(rc, LABELS) == (
         "* **all together**: no design qualifies (every design with a finite IAE: lowering: "
         "not settled; hauling up: not settled).")
+    other = {"lowering": ["linear loop unstable"]}
+    rc = _rc(best=None, lower_iae_not_qualified={"A": same, "B": same, "C": other})
+    assert say.recommendation_bullet(rc, LABELS) == (
+        "* **all together**: no design qualifies. design A; design B, slow — lowering: not "
+        "settled; hauling up: not settled. design C — lowering: linear loop unstable.")
 
 
 def test_recommendation_when_none_qualifies_never_compares_equal_values():
@@ -395,13 +400,16 @@ def test_degradation_phrase(iae, want):
 
 def test_degradation_phrase_without_a_degradation():
     frac = comparison.degradation_removed(2.0, 2.41, 2.41)
-    assert np.isnan(frac) and say.degradation_phrase(frac).startswith("no friction degradation")
+    assert np.isnan(frac) and say.degradation_phrase(frac).startswith("nothing to measure")
     assert np.isnan(comparison.degradation_removed(NAN, 7.7, 2.41))
 
 
 def test_recommendation_of_a_design_without_a_certificate_says_so():
     text = say.recommendation_text(_rc(), _rc("ideal"), LABELS, certified={"A": False})
-    assert "No certificate covers its loop while the rope moves" in text
+    assert "No certificate covers its loop while the rope moves." in text
+    why = say.recommendation_text(_rc(), _rc("ideal"), LABELS, certified={"A": False},
+                                  uncertified={"A": "only its gain is certified"})
+    assert "while the rope moves (only its gain is certified)." in why
     assert "No certificate" not in say.recommendation_text(_rc(), _rc("ideal"), LABELS,
                                                            certified={"A": True})
 

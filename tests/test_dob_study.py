@@ -89,3 +89,21 @@ def test_linear_loop_check_with_the_observer_is_its_module_closed_form(dob_contr
                                              lengths)
     assert rho["value"] == pytest.approx(sampled.sampled_spectral_radius(
         PARAMS, dob_controller.K, lengths, 1e-3, dob_bandwidth=w), rel=1e-12)
+
+
+def test_largest_stable_sample_times_bisect_each_distinct_loop_once(dob_controller,
+                                                                    monkeypatch):
+    ctrl, _ = designs.build_controllers(PARAMS, BOX, PAPER_Q_DIAG, 1.0, 5.5e-5, 5e-5, R_STEP,
+                                        T_FINAL, names=("theorem1", "theorem1_mrac_printed",
+                                                        "theorem1_coulomb_ff", "theorem1_dob",
+                                                        "frozen_lqr"))
+    lengths = designs.comparison_profile(BOX).frozen_lengths(7)
+    want = {n: sampled.largest_stable_sample_time(PARAMS, c.gain_of_l, lengths, 3e3,
+                                                  dob_bandwidth=c.options.get("dob_bandwidth"))
+            for n, c in ctrl.items()}
+    calls = []
+    real = sampled.largest_stable_sample_time
+    monkeypatch.setattr(sampled, "largest_stable_sample_time",
+                        lambda *a, **k: calls.append(1) or real(*a, **k))
+    got = stability_checks.largest_stable_sample_times(PARAMS, ctrl, lengths, 3e3)
+    assert got == want and len(calls) == 3  # Theorem 1's loop once, the DOB's, frozen LQR's

@@ -226,6 +226,12 @@ def recommendation_bullet(rc, labels):
         if len(lower) > 1 and len(set(words.values())) == 1:
             return (f"* **{cond}**: no design qualifies (every design with a finite IAE: "
                     f"{next(iter(words.values()))}).")
+        groups = {}  # designs failing for the same reasons are named together
+        for d, w in words.items():
+            groups.setdefault(w, []).append(d)
+        if len(groups) > 1:
+            return (f"* **{cond}**: no design qualifies. " + " ".join(
+                f"{_names(labels, ds)} — {w}." for w, ds in groups.items()))
         return (f"* **{cond}**: no design qualifies"
                 + (" (" + "; ".join(f"{labels[d]}: {w}" for d, w in words.items()) + ")"
                    if lower else "") + ".")
@@ -247,7 +253,8 @@ def recommendation_bullet(rc, labels):
     return text
 
 
-def recommendation_text(rec, rec_ideal, labels, baseline="theorem1", certified=None):
+def recommendation_text(rec, rec_ideal, labels, baseline="theorem1", certified=None,
+                        uncertified=None):
     """The chapter's recommendation: the best qualifying design with everything together,
     against ``baseline``, and whether it carries over from the ideal world.
 
@@ -255,7 +262,8 @@ def recommendation_text(rec, rec_ideal, labels, baseline="theorem1", certified=N
     beside the baseline (:func:`~jibcrane_core.book.wording.change`, which handles equal and
     infinite values); the ideal world's best the same, another, or none; designs that win on
     IAE by overshooting. ``certified``: design -> whether an LMI certificate covers the box
-    (29); a recommended design without one is said to have none.
+    (29); a recommended design without one is said to have none, with ``uncertified``'s
+    reason (design -> words) if it has one.
     """
     words = ["**Recommendation.**", "By the rule above,"]
     if rec["best"] is None:
@@ -270,8 +278,9 @@ def recommendation_text(rec, rec_ideal, labels, baseline="theorem1", certified=N
                      f"recommended: friction IAE {quantity(rec['iae'], 'm s')} in the worse "
                      f"direction{cmp}.")
         if certified is not None and not certified.get(rec["best"], True):
-            words.append("No certificate covers its loop while the rope moves (its gain is "
-                         "only stable at each frozen length).")
+            why = (uncertified or {}).get(rec["best"])
+            words.append("No certificate covers its loop while the rope moves"
+                         + (f" ({why})." if why else "."))
         outside = rec.get("left_basis_box") or []
         if outside:
             words.append("Its adaptive loop is certified by Theorem 2 only on the basis box "
@@ -433,10 +442,11 @@ def ledger_text(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels, dob_shar
 def degradation_phrase(fraction):
     """How much of Theorem 1's friction degradation a design removes, in words.
 
-    Cases: no degradation to measure (NaN); none or less (fraction <= 0, "adds to it");
+    Cases: nothing to measure (NaN: a run left the region, or no degradation); none or less (fraction <= 0, "adds to it");
     part of it; all of it as printed; more than all (below the friction-free run)."""
     if not math.isfinite(fraction):
-        return "no friction degradation to remove (Theorem 1 with friction is not worse than without)"
+        return ("nothing to measure (a run left the admissible region, or Theorem 1 with "
+                "friction is not worse than without)")
     pct = number(100 * fraction)
     if pct == "100":
         return "all of the friction degradation"

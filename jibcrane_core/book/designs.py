@@ -50,7 +50,7 @@ from .chapter5_runs import GAMMA_GRID
 __all__ = [
     "DESIGN_NAMES", "LABELS", "TEX_LABELS", "N_FROZEN_LENGTHS", "INTEGRAL_WEIGHT_INDEX",
     "EFFORT_TOLERANCE", "MAX_REWEIGHT_SOLVES", "REWEIGHT_GRID", "EFFORT_MEASURE",
-    "DOB_BANDWIDTH", "COULOMB_FF_LEVEL", "Controller", "DesignRecord",
+    "DOB_BANDWIDTH", "COULOMB_FF_LEVEL", "UNCERTIFIED_BECAUSE", "Controller", "DesignRecord",
     "comparison_profile", "comparison_profiles", "build_controllers", "reweighted_theorem1", "reweighted_q",
     "with_pointwise_mrac", "PLAIN_LABELS", "label_list",
 ]
@@ -102,6 +102,10 @@ _RUN_KEYS = ("peak_current", "rms_current", "iae", "overshoot", "final_error",
 DOB_BANDWIDTH = 20.0
 #: ``theorem1_coulomb_ff``'s one level [N]: eq. (36)'s last, wrong on its other two.
 COULOMB_FF_LEVEL = 3.2
+#: Why a design is not certified for the moving rope (the recommendation's words).
+UNCERTIFIED_BECAUSE = {"frozen_lqr": "its gain is only stable at each frozen length"} | {
+    n: f"Theorem 1's certificate covers its gain, not the {what}"
+    for n, what in (("theorem1_dob", "observer's loop"), ("theorem1_coulomb_ff", "feed-forward"))}
 #: How a frozen LQR design is obtained (table "obtained by").
 _RICCATI = "Riccati at each $l$"
 
@@ -286,11 +290,6 @@ def _friction_runs(params, controllers, r, t_final, profile, box):
              "final_error": float(met["steady_state_error"][i]),
              "settling_time": float(met["settling_time"][i]),
              "status": runs.status_names[i]} for i in range(len(controllers))]
-
-
-def _friction_run(params, controller, r, t_final, profile, box):
-    """:func:`_friction_runs` of one controller."""
-    return _friction_runs(params, [controller], r, t_final, profile, box)[0]
 
 
 def reweighted_theorem1(params, box, Q_diag, R, target_peak, r, t_final, profile, *,
@@ -553,7 +552,8 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
             left_out["theorem1_reweighted"] = (f"its effort reference {effort_reference} was "
                                                f"not built ({left_out[effort_reference]})")
         else:
-            ref = _friction_run(params, built[effort_reference], r, t_final, profile, box)
+            ref = _friction_runs(params, [built[effort_reference]], r, t_final, profile,
+                                 box)[0]
             if ref["status"] != "ok":
                 left_out["theorem1_reweighted"] = (f"the friction run of {effort_reference} "
                                                    f"is {ref['status']}")

@@ -21,7 +21,8 @@ from ..mathematics.certify import LMICertificationError
 from ..mathematics.model import augmented_state_space
 
 __all__ = ["SETTLING_BAND", "TAIL_FRACTION", "CYCLE_SMOOTHING_S", "OUTCOMES",
-           "sampled_stability", "linear_loop_check", "adaptive_certificate", "run_outcome"]
+           "sampled_stability", "linear_loop_check", "adaptive_certificate", "run_outcome",
+           "largest_stable_sample_times"]
 
 #: Settling band as a fraction of ``|r|`` (the 2 % of :func:`~jibcrane_core.mathematics.
 #: simulate.step_metrics`).
@@ -178,3 +179,25 @@ def run_outcome(t, x_p, u, r, ok, settling_time, band=SETTLING_BAND, tail=TAIL_F
                 "current_moving": moving, "current_change": change, "tail_s": tail_s}
     return {"outcome": "not settled", "settled": False, "cycle_amplitude": nan,
             "current_moving": moving, "current_change": change, "tail_s": tail_s}
+
+
+def largest_stable_sample_times(params, controllers, l_values, current_bandwidth=None):
+    """:func:`~jibcrane_core.mathematics.sampled.largest_stable_sample_time` of every design
+    (with its observer, if any) at the frozen lengths ``l_values``: name -> seconds.
+
+    Designs whose linear loops are the same (a constant gain with the same entries and the
+    same observer: Theorem 1 with or without an MRAC or a feed-forward, neither of which is
+    linear) are bisected once.
+    """
+    out, seen = {}, {}
+    for name, c in controllers.items():
+        omega = c.options.get("dob_bandwidth")
+        key = (None if c.schedule is not None else (tuple(np.asarray(c.K, dtype=float)), omega))
+        if key is not None and key in seen:
+            out[name] = seen[key]
+            continue
+        out[name] = sampled.largest_stable_sample_time(params, c.gain_of_l, l_values,
+                                                       current_bandwidth, dob_bandwidth=omega)
+        if key is not None:
+            seen[key] = out[name]
+    return out
