@@ -194,7 +194,6 @@ CH6 = {"mc_draws": 2, "live_workers": 1}
 CH8 = {"t_final": 2.0}
 CH9 = {"t_final": 2.0, "noise_seeds": 1}
 XFAIL_H33 = "issue 32 (h33): chapter 5's text under this set is being rewritten"
-XFAIL_H34B = "issue 32 (h34b): chapter 9's i_max sentences are being rewritten"
 
 MATRIX = [
     ("01_descriptor_model", {}, None),
@@ -232,8 +231,8 @@ MATRIX = [
     ("08_gain_scheduling", {**CH8, "ld_bounds": [-5.0, 5.0]}, None),
     ("08_gain_scheduling", {**CH8, "k_t": 1e4}, None),
     ("09_design_comparison", CH9, None),
-    ("09_design_comparison", {**CH9, "i_max": 0.05}, XFAIL_H34B),
-    ("09_design_comparison", {**CH9, "i_max": 0.3}, XFAIL_H34B),
+    ("09_design_comparison", {**CH9, "i_max": 0.05}, None),
+    ("09_design_comparison", {**CH9, "i_max": 0.3}, None),
     ("09_design_comparison", {**CH9, **FAR_PLANT}, None),
 ]
 
