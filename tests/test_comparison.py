@@ -447,7 +447,8 @@ def _table():
     Pareto), F qualifies but B beats it on both (not Pareto; A does not beat it on RMS, so
     not dominated by the best), theorem1 qualifies and A beats it on both (dominated). D has
     the lowest IAE but its loop is unstable hauling up; G has a lower IAE than A but
-    overshoots by 15 %; H does not settle; E left the region."""
+    overshoots by 15 %; H does not settle and overshoots by 12 % (both said); E left the
+    region."""
     spec = {  # design: (iae low, iae up, rms, peak, loop_stable, settled, overshoot)
         "theorem1": (4.0, 3.5, 0.30, 0.5, True, True, 0.0),
         "A": (2.0, 2.5, 0.20, 0.4, True, True, 5.0),
@@ -456,7 +457,7 @@ def _table():
         "E": (np.nan, 2.0, np.nan, np.nan, True, False, np.nan),
         "F": (3.5, 3.2, 0.15, 0.3, True, True, 0.0),
         "G": (1.5, 1.8, 0.25, 0.6, True, True, 15.0),
-        "H": (1.9, 2.2, 0.21, 0.3, True, False, 0.0),
+        "H": (1.9, 2.2, 0.21, 0.3, True, False, 12.0),
     }
     rows = []
     for d, (lo, up, rms, peak, stable, settled, over) in spec.items():
@@ -485,7 +486,8 @@ def test_recommendation_on_a_table_worked_by_hand():
                                    "hauling_up": ["not settled"]},
                              "G": {"lowering": ["overshoot 15 %"],
                                    "hauling_up": ["overshoot 15 %"]},
-                             "H": {"lowering": ["not settled"], "hauling_up": ["not settled"]}}
+                             "H": {"lowering": ["not settled", "overshoot 12 %"],
+                                   "hauling_up": ["not settled", "overshoot 12 %"]}}
     assert list(got["lower_iae_not_qualified"]) == ["D", "G", "H"]  # E's worse IAE is NaN
     assert got["least_rms"] == "B" and got["least_rms_current"] == 0.10
     ideal = comparison.recommendation(_table(), "ideal")

@@ -324,7 +324,7 @@ def recommendation(table, condition="all", baseline="theorem1", overshoot_limit=
                 why.append("linear loop unstable")
             if not row["settled"]:
                 why.append(row.get("outcome", "not settled"))
-            elif row["overshoot"] > overshoot_limit:
+            if row["overshoot"] > overshoot_limit:  # said beside "not settled" too
                 why.append(f"overshoot {row['overshoot']:.3g} %")
             if why:
                 reasons[row.get("direction")] = why
