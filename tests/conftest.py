@@ -86,6 +86,20 @@ SLOW_TESTS = {
 }
 
 
+# file -> the notebook half's longest tests (over 60 s in its --durations on the 2-core
+# machine), started first so that the two pytest-xdist workers finish together.
+LONG_TESTS = {
+    "test_notebook_parameters.py": [
+        "test_every_documented_choice_runs[07_plant_recovery-rerun_search-true]",  # 200 s
+        'test_every_documented_choice_runs[06_parameter_sweeps-error_model-"augmented"]',
+    ],
+    "test_rerun_examples.py": ["test_every_papermill_example_runs_as_printed"],  # 14 runs
+    "test_scheduled.py": ["test_chapter8_rerun_writes_every_design_certified_or_reported"],
+    # (the two sweep tests of one cluster and the Chromium tests are xdist groups: sent first)
+    "test_sweep.py": ["test_killed_sweep_resumes_with_only_the_missing_points"],
+}
+
+
 def _test_functions(path):
     """Names of the module-level test functions defined in the file ``path``."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
@@ -94,7 +108,8 @@ def _test_functions(path):
 
 @pytest.hookimpl(tryfirst=True)  # before -m deselects by these marks
 def pytest_collection_modifyitems(config, items):
-    tables = {"notebook": NOTEBOOK_TESTS, "slow": SLOW_TESTS}
+    marks = {"notebook": NOTEBOOK_TESTS, "slow": SLOW_TESTS}
+    tables = {**marks, "long": LONG_TESTS}
     for mark, table in tables.items():  # a renamed or removed test file
         gone = sorted(f for f in table if not (Path(__file__).parent / f).is_file())
         if gone:
@@ -112,9 +127,15 @@ def pytest_collection_modifyitems(config, items):
                                         f"{missing}, which tests/{path.name} does not define")
     for item in items:
         names = {item.name, getattr(item, "originalname", item.name)}
-        for mark, table in tables.items():
+        for mark, table in marks.items():
             if names & set(table.get(item.path.name, ())):
                 item.add_marker(getattr(pytest.mark, mark))
+
+    def listed_long(item):
+        names = {item.name, getattr(item, "originalname", item.name)}
+        return bool(names & set(LONG_TESTS.get(item.path.name, ())))
+
+    items.sort(key=lambda item: not listed_long(item))  # stable: the rest keep their order
 
 
 @pytest.fixture

@@ -9,6 +9,10 @@ from pathlib import Path
 import pytest
 from PIL import Image
 
+# One pytest-xdist worker for the three Chromium tests: the module's fixture installs chromium
+# when it is missing, and two apt-get runs at once would fail on dpkg's lock.
+pytestmark = pytest.mark.xdist_group("chromium")
+
 ROOT = Path(__file__).resolve().parents[1]
 spec = importlib.util.spec_from_file_location("check_book", ROOT / "tools" / "check_book.py")
 check_book = importlib.util.module_from_spec(spec)
