@@ -201,3 +201,22 @@ def test_docstring_examples_of_the_generic_entry_points_run():
     for module in (descriptor, theorem1, lyapunov, theorem2):
         result = doctest.testmod(module)
         assert result.attempted > 0 and result.failed == 0, module.__name__
+
+
+def test_eq15_and_theorem2_refuse_bad_matrices_naming_the_argument():
+    A = np.array([[0.0, 1.0], [-2.0, -3.0]])
+    with pytest.raises(ValueError, match=r"A_list\[1\] is not Hurwitz"):
+        common_lyapunov_P([A, -A])
+    with pytest.raises(ValueError, match="A_list must be one or more square matrices"):
+        common_lyapunov_P(np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="Q must be a symmetric positive-definite 2x2"):
+        common_lyapunov_P(A, Q=-np.eye(2))
+    P = np.eye(2)
+    with pytest.raises(ValueError, match="A_m must be finite"):
+        theorem2_lmi(np.full((2, 2), np.nan), [[0.0], [1.0]], P, [(-1.0, 1.0)])
+    with pytest.raises(ValueError, match=r"B_s must be one \(2, 1\) matrix or one per A_m"):
+        theorem2_lmi([A, A], np.zeros((3, 2, 1)), P, [(-1.0, 1.0)])
+    with pytest.raises(ValueError, match=r"phi_bounds\[0\] is reversed"):
+        theorem2_lmi(A, [[0.0], [1.0]], P, [(1.0, -1.0)])
+    with pytest.raises(ValueError, match="P must be 2x2"):
+        theorem2_lmi(A, [[0.0], [1.0]], np.eye(3), [(-1.0, 1.0)])

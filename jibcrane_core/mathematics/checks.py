@@ -21,6 +21,7 @@ __all__ = [
     "check_nonnegative",
     "check_bounds",
     "check_vector",
+    "check_square_matrices",
     "check_count",
     "check_flag",
     "check_choice",
@@ -132,6 +133,21 @@ def check_vector(name, values, length, *, nonnegative=False):
         raise ValueError(f"{name} must have exactly {length} values, got {len(items)}")
     checker = check_nonnegative if nonnegative else check_real
     return np.array([checker(f"{name}[{i}]", v) for i, v in enumerate(items)], dtype=float)
+
+
+def check_square_matrices(name, value):
+    """One square matrix or a sequence of them, of one size and finite, as a ``(N, n, n)`` array."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be one or more square matrices of one size") from None
+    arr = arr[None] if arr.ndim == 2 else arr
+    if arr.ndim != 3 or arr.shape[0] == 0 or arr.shape[1] != arr.shape[2] or arr.shape[1] == 0:
+        raise ValueError(f"{name} must be one or more square matrices of one size, got shape "
+                         f"{np.shape(value)}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name} must be finite")
+    return arr
 
 
 def check_choice(name, value, choices):

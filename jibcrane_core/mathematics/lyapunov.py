@@ -17,7 +17,7 @@ import numpy as np
 import scipy.linalg
 
 from .certify import certify_lmis
-from .checks import check_bounds, check_positive
+from .checks import check_bounds, check_positive, check_square_matrices
 from .closed_loop import spectral_abscissa
 from .printed import PAPER_GAMMA_S
 from .sdp import Program, he, mul, solve_certified
@@ -225,13 +225,7 @@ def common_lyapunov_P(A_list, Q=None, *, min_margin=EQ15_MIN_MARGIN, solver_sett
     >>> bool(res.p_margin > 0), res.P.shape
     (True, (2, 2))
     """
-    A_arr = np.asarray(A_list, dtype=float)
-    A_arr = A_arr[None] if A_arr.ndim == 2 else A_arr
-    if A_arr.ndim != 3 or A_arr.shape[0] == 0 or A_arr.shape[1] != A_arr.shape[2]:
-        raise ValueError(f"A_list must be one or more square matrices of one size, got shape "
-                         f"{A_arr.shape}")
-    if not np.isfinite(A_arr).all():
-        raise ValueError("A_list must be finite")
+    A_arr = check_square_matrices("A_list", A_list)
     n = A_arr.shape[1]
     for i, A in enumerate(A_arr):
         if spectral_abscissa(A) >= 0:

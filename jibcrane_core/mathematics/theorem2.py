@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .certify import certify_lmis, margin_summary
-from .checks import check_bounds, check_nonnegative, check_positive
+from .checks import check_bounds, check_nonnegative, check_positive, check_square_matrices
 from .printed import PAPER_GAMMA_S, PAPER_PHI1_BOUNDS, PAPER_PHI3_BOUNDS, PAPER_SIGMA
 from .descriptor import box_vertices
 from .sdp import Program, he, mul, solve_certified
@@ -229,10 +229,7 @@ def theorem2_lmi(A_m, B_s, P, phi_bounds, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIG
     gamma_s = check_positive("gamma_s", gamma_s)
     sigma = check_nonnegative("sigma", sigma)
     min_margin = check_positive("min_margin", min_margin)
-    A_list = np.asarray(A_m, dtype=float)
-    A_list = A_list[None] if A_list.ndim == 2 else A_list
-    if A_list.ndim != 3 or A_list.shape[0] == 0 or A_list.shape[1] != A_list.shape[2]:
-        raise ValueError(f"A_m must be one or more square matrices, got shape {A_list.shape}")
+    A_list = check_square_matrices("A_m", A_m)
     n_e = A_list.shape[1]
     B_list = np.asarray(B_s, dtype=float)
     B_list = np.broadcast_to(B_list, (len(A_list),) + B_list.shape) if B_list.ndim == 2 \
