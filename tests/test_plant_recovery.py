@@ -20,3 +20,31 @@ def test_negative_margin_is_never_called_certified():
 def test_undefined_margin_and_gain():
     text = confirmation_sentence(math.nan, [math.nan, 1.0], [1.0, 2.0])
     assert "not evaluated" in text and "does not give a finite" in text
+
+
+def _summary(js=1.2e-8, sv=(3.0, 0.1, 1e-6)):
+    import numpy as np
+    sv = np.array(sv, dtype=float)
+    return {"max_rel_diff": js, "singular_values": sv,
+            "sv13": float(sv[0] / sv[2]) if sv[2] > 0 else math.inf,
+            "sv12": float(sv[0] / sv[1])}
+
+
+def test_identifiability_paragraph_default_case():
+    from jibcrane_core.book.plant_recovery import identifiability_paragraph
+    text = identifiability_paragraph({"default": _summary(), "best": _summary()}, 2.5, 0.18,
+                                     "0.5 and 2")
+    assert "change by at most 1.2 × 10⁻⁸" in text and "3 × 10⁶ times below" in text
+    assert "2.5 kg" in text and "barely depends on the load" in text
+
+
+def test_identifiability_paragraph_failed_checks_and_zero_singular_value():
+    from jibcrane_core.book.plant_recovery import identifiability_paragraph
+    nan = _summary(math.nan, (math.nan,) * 3)
+    text = identifiability_paragraph({"default": _summary(sv=(3.0, 1.0, 0.0)), "best": nan},
+                                     2.5, 0.18, "0.5 and 2")
+    assert "nan" not in text.lower().split() and "infinitely far below" in text
+    assert "could not be compared" in text and "could not be computed there" in text
+    strong = identifiability_paragraph({"default": nan, "best": _summary(sv=(3.0, 1.0, 1e-6))},
+                                       2.5, 0.18, "0.5 and 2")
+    assert "not measured here" in strong and "still depends on the load" in strong

@@ -38,12 +38,14 @@ from pathlib import Path
 import pytest
 
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
+CACHES = Path(__file__).resolve().parent / "data" / "rerun_matrix"  # chapter 7's other studies
 KERNEL_ENV = {"MPLBACKEND": "module://matplotlib_inline.backend_inline"}
 
 
 # ------------------------------------------------------------------------------------------
-# The runner. Delete this fixture once tests/conftest.py provides the session-scoped
-# run_chapter (issue 29): the tests below then share its executions, unchanged.
+# The runner, with the interface of the session-scoped run_chapter that issue 29 brings to
+# tests/conftest.py. Once it is there, drop `name="run_chapter"` below (one line): the tests
+# then use conftest's and share its executions with the other notebook tests, unchanged.
 class _Run:
     def __init__(self, stem, returncode, stderr, notebook, results_path):
         self.stem, self.returncode, self.stderr, self.notebook = (stem, returncode, stderr,
@@ -52,8 +54,8 @@ class _Run:
                         else None)
 
 
-@pytest.fixture(scope="session")
-def run_chapter(tmp_path_factory):
+@pytest.fixture(scope="session", name="run_chapter")
+def local_run_chapter(tmp_path_factory):
     import nbformat
     import yaml
 
@@ -223,9 +225,12 @@ MATRIX = [
     ("06_parameter_sweeps", {**CH6, "error_model": "augmented"}, None),
     ("06_parameter_sweeps", {**CH6, "R": 0.01}, None),
     ("07_plant_recovery", {}, None),
-    ("07_plant_recovery", {"rerun_search": True, "seed": 1}, None),
-    ("07_plant_recovery", {"rerun_search": True, "R": 0.5}, None),
-    ("07_plant_recovery", {"rerun_search": True, "fixed_m_j": 25.0}, None),
+    # chapter 7's search takes minutes: its other problems come as caches the study wrote
+    # (python -m jibcrane_core.book.plant_recovery), read as a reader's own cache would be
+    ("07_plant_recovery", {"cache_path": str(CACHES / "07_cache_seed1.json")}, None),
+    ("07_plant_recovery", {"R": 0.5, "cache_path": str(CACHES / "07_cache_R0.5.json")}, None),
+    ("07_plant_recovery", {"fixed_m_j": 25.0,
+                           "cache_path": str(CACHES / "07_cache_m_j25.json")}, None),
     ("08_gain_scheduling", CH8, None),
     ("08_gain_scheduling", {"R": 0.01}, None),  # tests/test_scheduled.py's run
     ("08_gain_scheduling", {**CH8, "ld_bounds": [0.0, 0.0]}, None),
@@ -239,8 +244,8 @@ MATRIX = [
 
 
 def _id(stem, params):
-    return stem[:2] + ("-" + ",".join(f"{k}={v}" for k, v in params.items()) if params
-                       else "-defaults")
+    return stem[:2] + ("-" + ",".join(f"{k}={Path(v).name if k.endswith('_path') else v}"
+                                      for k, v in params.items()) if params else "-defaults")
 
 
 @pytest.mark.notebook

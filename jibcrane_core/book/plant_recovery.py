@@ -24,10 +24,11 @@ from ..mathematics.plant_fit import (fit_plant, gain_sensitivity, joint_scaling_
                                      tie_break_spread)
 from ..mathematics.printed import PAPER_K, PAPER_Q_DIAG
 from .results import to_jsonable, write_results
-from .wording import margin_phrase, number
+from .wording import margin_phrase, number, quantity
 
 __all__ = [
     "confirmation_sentence",
+    "identifiability_paragraph",
     "COMMAND",
     "STUDY_BOUNDS",
     "run_plant_recovery_study",
@@ -216,3 +217,62 @@ def confirmation_sentence(worst_margin, K_check, K_cached):
     else:
         agree = "does not give a finite $K$ to compare with the cached one"
     return f"At the re-synthesis {margin_phrase(worst_margin)}; it {agree}."
+
+
+#: A direction this many times weaker than the strongest is one ``K`` "barely depends on".
+WEAK_DIRECTION_RATIO = 10.0
+
+
+def identifiability_paragraph(summaries, m_j, mu, scale_factors):
+    """Chapter 7's paragraph on what ``K`` identifies, from :func:`diagnostics_summary`.
+
+    ``summaries``: ``{"default": ..., "best": ...}``; ``m_j`` the held trolley mass [kg],
+    ``mu`` the best plant's ``m_p/m_j``, ``scale_factors`` the joint-scaling factors (words).
+    Cases per plant: a check that did not run to the end (NaN: no certified ``K`` at a scaled
+    or perturbed plant), said so instead of quoting a number; a third singular value of zero
+    (an exactly unidentifiable direction); the mass ratio weak (more than
+    :data:`WEAK_DIRECTION_RATIO` times below the actuator gain) or not.
+    """
+    d, b = summaries["default"], summaries["best"]
+
+    def js(x, where):
+        return (f"change by at most {number(x, 2)} (relative)" if math.isfinite(x) else
+                f"could not be compared (the joint-scaling check found no certified $K$ at a "
+                f"scaled {where})")
+
+    def below(ratio):
+        return ("one singular value zero, i.e. infinitely far below the largest"
+                if math.isinf(ratio) else
+                f"one singular value {number(ratio, 3)} times below the largest")
+
+    sv_ok = all(math.isfinite(v) for v in d["singular_values"])
+    s = (f"At the default plant the gains {js(d['max_rel_diff'], 'default plant')} when all "
+         f"three parameters are scaled together by {scale_factors}")
+    if sv_ok:
+        s += (f", and the Jacobian of the residuals in log-parameters has {below(d['sv13'])}, "
+              "with right singular vector $(1, 1, 1)/\\sqrt3$: **only two combinations are "
+              "identifiable**, e.g. $m_p/m_j$ and $k_t/(m_j - m_p)$ — the same two that define "
+              "the reduced model (33). The joint scale of the plant is not identifiable from $K$, "
+              f"and $m_j$ can be held (here at {quantity(m_j, 'kg')}) without loss. Of the two "
+              "remaining directions the actuator gain (largest singular value) is sharply "
+              "determined — it sets the size of all five gains — and the mass ratio "
+              f"{number(d['sv12'], 3)} times less.")
+    else:
+        s += (". The sensitivity of the residuals could not be computed at the default plant "
+              "(no certified $K$ at a perturbed plant), so the identifiable combinations are "
+              f"not measured here; $m_j$ is held at {quantity(m_j, 'kg')}.")
+    s += f"\n\nAt the best plant joint scaling {js(b['max_rel_diff'], 'best plant')}".replace(
+        "joint scaling change by", "joint scaling changes the gains by").replace(
+        "joint scaling could", "the gains could")
+    if all(math.isfinite(v) for v in b["singular_values"]):
+        sv = b["singular_values"]
+        s += (f", and the Jacobian has singular values {number(sv[0], 3)}, {number(sv[1], 2)} "
+              f"and {number(sv[2], 1)}, the smallest again along $(1, 1, 1)/\\sqrt3$. Its "
+              f"mass-ratio direction is {number(b['sv12'], 3)} times weaker than the actuator "
+              f"gain: with $m_p/m_j$ = {number(mu, 3)}, ")
+        s += ("$K$ barely depends on the load any more." if b["sv12"] > WEAK_DIRECTION_RATIO
+              else "$K$ still depends on the load.")
+    else:
+        s += ("; the sensitivity of the residuals could not be computed there (no certified "
+              "$K$ at a perturbed plant).")
+    return s
