@@ -195,6 +195,18 @@ def test_recommendation_mrac_cases(mrac, words):
         assert "buys little" not in text
 
 
+def test_recommendation_keeping_P_at_theorem1s_bound_gains_nothing():
+    d = _designs()
+    bounds = dict(d["bounds"], scheduled_common=d["bounds"]["theorem1"])
+    text = c8.recommendation("scheduled_pdlf", bounds, d["gap"], d["cost_frozen_max"],
+                             {"frozen_lqr": -16753.0, "scheduled_common": -30.1,
+                              "scheduled_pdlf": -641.0},
+                             {"scheduled_common": True, "scheduled_pdlf": False},
+                             {n: 1.0 for n in bounds}, {n: "A/rad" for n in bounds},
+                             {"theorem1": 0.0008})
+    assert "but its bound is Theorem 1's" in text and "at the price" not in text
+
+
 def test_recommendation_none_and_theorem1():
     assert "none is recommended" in _reco(best=None)
     text = _reco(best="theorem1")

@@ -181,12 +181,26 @@ def check_chapter8(run):
     assert f"we would put **{LABELS[best]}**" in text
 
 
+def check_chapter9(run):
+    """Chapter 9's criterion: a recommendation only among the designs stable under the
+    condition, and on its Pareto set; "best" is None when none is stable."""
+    data = run.results
+    for condition, rec in data["recommendation"].items():
+        rows = {r["design"]: r for r in data["comparison"] if r["condition"] == rec["condition"]}
+        if rec["best"] is None:
+            assert not any(r["stable"] for r in rows.values()), condition
+            continue
+        assert rows[rec["best"]]["stable"], f"{condition}: {rec['best']} is not stable"
+        assert rec["best"] in rec["pareto"], f"{condition}: the pick is not on its Pareto set"
+
+
 def check_chapter5_friction_none(run):
     assert "none friction" not in _markdown(run)
 
 
 CHECKS = {"02_robust_lq_synthesis": check_chapter2, "03_reference_model_and_P": check_gain_choice,
-          "04_theorem2_vertex_stability": check_gain_choice, "08_gain_scheduling": check_chapter8}
+          "04_theorem2_vertex_stability": check_gain_choice, "08_gain_scheduling": check_chapter8,
+          "09_design_comparison": check_chapter9}
 
 # ------------------------------------------------------------------------ the matrix
 FAR_PLANT = {"m_j": 2500.0, "m_p": 1000.0, "k_t": 25000.0}  # three decades: same ratios

@@ -285,10 +285,15 @@ def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak
                         and not _same(cost_frozen_max[o], cost_frozen_max["theorem1"])):
                     prices.append(f"a worst frozen actual cost ({_bound(cost_frozen_max[o])}) "
                                   f"above Theorem 1's ({_bound(cost_frozen_max['theorem1'])})")
-                s += (f"{LABELS[o]} keeps a common $P$ on the grid (bound {_bound(bounds[o])}, "
-                      f"fastest pole {quantity(fastest[o], '1/s')}): the choice if the MRAC is "
-                      "kept" + (f", at the price of {join(prices)}." if prices else
-                                ", at the price of a higher bound only."))
+                head = (f"{LABELS[o]} keeps a common $P$ on the grid (bound "
+                        f"{_bound(bounds[o])}, fastest pole {quantity(fastest[o], '1/s')})")
+                if _same(bounds[o], bounds["theorem1"]):
+                    s += (head + ", but its bound is Theorem 1's: with the MRAC, Theorem 1's "
+                          "constant gain does as well and is the simpler choice.")
+                else:
+                    s += (head + ": the choice if the MRAC is kept"
+                          + (f", at the price of {join(prices)}." if prices else
+                             ", at the price of a higher bound only."))
             else:
                 s += ("No scheduled design here keeps a common $P$: with the MRAC, Theorem 1's "
                       "gain is the only one with both certificates.")
