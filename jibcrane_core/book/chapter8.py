@@ -277,8 +277,7 @@ def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak
                 prices = []
                 if fastest[o] < fastest["frozen_lqr"] and number(fastest[o]) != number(
                         fastest["frozen_lqr"]):
-                    prices.append(f"a fastest pole of {quantity(fastest[o], '1/s')}, faster "
-                                  "than frozen LQR's")
+                    prices.append("a fastest pole faster than frozen LQR's")
                 if gain_peak[o] > gain_peak[best]:
                     prices.append(f"gain entries up to {quantity(gain_peak[o], gain_unit[o])}")
                 if (cost_frozen_max[o] > cost_frozen_max["theorem1"]
