@@ -15,6 +15,7 @@ import pytest  # noqa: E402
 from numpy.testing import assert_allclose  # noqa: E402
 
 from jibcrane_core.book import chapter5, chapter5_runs as runs  # noqa: E402
+from jibcrane_core.book import chapter5_directions as dirs5, chapter5_verdict  # noqa: E402
 from jibcrane_core.book import chapter5_figures as ch5fig  # noqa: E402
 from jibcrane_core.book import studies  # noqa: E402
 from jibcrane_core.mathematics import printed, simulate as sim  # noqa: E402
@@ -41,7 +42,7 @@ def test_every_documented_choice_runs(designs):
             d = replace(base, parameters={**base.parameters, "plant": plant,
                                           "friction": friction, "extra_studies": extra})
             res = runs.run_chapter5(d, extra)
-            text, numbers = runs.verdict(res)
+            text, numbers = chapter5_verdict.verdict(res)
             rec = runs.record(res)
             assert numbers["nb05-verdict"] in ("holds", "does not hold"), (g, em)
             assert rec["claim_holds_at_run_values"] == (numbers["nb05-verdict"] == "holds")
@@ -139,7 +140,7 @@ def test_normalisation_runs_against_direct_runs(designs):
                         T_SHORT).metrics()
     j = names.index("u in 1/1000 A")
     assert_allclose(norm.metrics[j]["iae"], slow["iae"], rtol=1e-9)
-    _, numbers = runs.verdict(res)
+    _, numbers = chapter5_verdict.verdict(res)
     lq, mrac = res.experiment.metrics["lq"], res.experiment.metrics["lq_mrac"]
     assert_allclose(numbers["nb05-iae-change-printed-pct"], 100 * (mrac["iae"] / lq["iae"] - 1),
                     rtol=1e-12)
@@ -235,14 +236,14 @@ def _run(direction, l_start, l_end, labels, lq=None, mrac=None, ok=True):
 
 def test_direction_profiles_are_the_profile_and_its_reverse():
     p = sim.HoistProfile(0.1, 0.6, 0.5, 4.0)
-    dirs = chapter5.direction_profiles(p)
-    assert dirs["lowering"] is p and chapter5.profile_direction(dirs["hauling_up"]) == "hauling_up"
+    dirs = dirs5.direction_profiles(p)
+    assert dirs["lowering"] is p and dirs5.profile_direction(dirs["hauling_up"]) == "hauling_up"
     assert (dirs["hauling_up"].l_start, dirs["hauling_up"].l_end) == (0.6, 0.1)
-    assert chapter5.direction_profiles(dirs["hauling_up"])["hauling_up"] is dirs["hauling_up"]
+    assert dirs5.direction_profiles(dirs["hauling_up"])["hauling_up"] is dirs["hauling_up"]
     fixed = sim.HoistProfile.constant(0.4)
-    assert chapter5.profile_direction(fixed) == "none"
-    assert chapter5.rope_words(fixed) == "l fixed at 0.4 m"
-    assert chapter5.rope_words(p) == "l 0.1 → 0.6 m during 0.5–4.5 s"
+    assert dirs5.profile_direction(fixed) == "none"
+    assert dirs5.rope_words(fixed) == "l fixed at 0.4 m"
+    assert dirs5.rope_words(p) == "l 0.1 → 0.6 m during 0.5–4.5 s"
 
 
 def test_direction_sentences_have_a_case_for_each_outcome():
@@ -251,11 +252,11 @@ def test_direction_sentences_have_a_case_for_each_outcome():
             "hauling_up": _run("hauling_up", 0.6, 0.1, both,
                                mrac={"iae": 1.0, "peak_gamma": 0.01, "residual_swing": 1e-4,
                                      "peak_u": 0.2})}
-    text, case = chapter5.direction_claims_sentence(dirs, "best")
+    text, case = dirs5.direction_claims_sentence(dirs, "best")
     assert case == "same" and "supported in both directions" in text
-    text, case = chapter5.direction_claims_sentence(dirs, "printed")
+    text, case = dirs5.direction_claims_sentence(dirs, "printed")
     assert case == "same" and "supported in neither direction" in text
-    text, parts = chapter5.direction_metrics_sentence(dirs, "best")
+    text, parts = dirs5.direction_metrics_sentence(dirs, "best")
     # IAE and residual swing lower in both; peak swing higher lowering (×2) but lower
     # hauling up (×0.333); peak current higher (×1.5) lowering, unchanged hauling up
     assert parts["case"] == "some depend" and parts["same"] == ["iae", "residual_swing"]
@@ -264,21 +265,21 @@ def test_direction_sentences_have_a_case_for_each_outcome():
     assert "peak current higher lowering (×1.5) but unchanged hauling up (×1)" in text
     split = dict(dirs, hauling_up=_run("hauling_up", 0.6, 0.1, {"printed": "inert",
                                                                 "best": "not supported"}))
-    text, case = chapter5.direction_claims_sentence(split, "best")
+    text, case = dirs5.direction_claims_sentence(split, "best")
     assert case == "depends" and "supported lowering but not supported hauling up" in text
-    assert chapter5.direction_metrics_sentence(split, "best")[1]["case"] == "same"
+    assert dirs5.direction_metrics_sentence(split, "best")[1]["case"] == "same"
     none = {n: _run(n, 0.1, 0.6, {"printed": "inert", "best": None}) for n in dirs}
-    assert chapter5.direction_claims_sentence(none, "best")[1] == "not run"
-    assert chapter5.direction_metrics_sentence(none, "best")[1]["case"] == "not run"
-    assert "nothing to compare" in chapter5.direction_run_sentence(none["lowering"])
+    assert dirs5.direction_claims_sentence(none, "best")[1] == "not run"
+    assert dirs5.direction_metrics_sentence(none, "best")[1]["case"] == "not run"
+    assert "nothing to compare" in dirs5.direction_run_sentence(none["lowering"])
     failed = dict(dirs, hauling_up=_run("hauling_up", 0.6, 0.1, both, ok=False))
-    text, case = chapter5.direction_claims_sentence(failed, "best")
+    text, case = dirs5.direction_claims_sentence(failed, "best")
     assert case == "run failed" and "(hauling up)" in text
-    assert "a run did not finish" in chapter5.direction_run_sentence(failed["hauling_up"])
+    assert "a run did not finish" in dirs5.direction_run_sentence(failed["hauling_up"])
     fixed = {n: _run(n, 0.4, 0.4, both) for n in dirs}
-    text, case = chapter5.direction_claims_sentence(fixed, "best")
+    text, case = dirs5.direction_claims_sentence(fixed, "best")
     assert case == "fixed rope" and "same run" in text
-    assert chapter5.direction_metrics_sentence(fixed, "best")[1]["case"] == "fixed rope"
+    assert dirs5.direction_metrics_sentence(fixed, "best")[1]["case"] == "fixed rope"
     assert chapter5.ratio_trend(float("nan")) == "not comparable"
     assert chapter5.ratio_trend(1.005) == "unchanged" and chapter5.ratio_trend(0.5) == "lower"
     assert chapter5.ratio_phrase(float("inf"), "x") == "x larger (zero with LQ only)"
@@ -291,7 +292,7 @@ def test_direction_runs_are_the_figure_runs_and_direct_runs_backwards(designs):
     res = runs.run_chapter5(d, True)
     given = res.directions["lowering"]
     fm = res.figures.metrics["synthesized"]
-    for m in chapter5.DIRECTION_METRICS:
+    for m in dirs5.DIRECTION_METRICS:
         assert_allclose(given["lq"][m], fm["lq"][m], rtol=1e-12)
         assert_allclose(given["lq_mrac"]["printed"][m], fm["lq_mrac"][m], rtol=1e-12)
         assert_allclose(given["lq_mrac"]["best"][m], fm["lq_mrac_best"][m], rtol=1e-12)
@@ -301,7 +302,7 @@ def test_direction_runs_are_the_figure_runs_and_direct_runs_backwards(designs):
         d.profile.l_end, d.profile.l_start, d.profile.t_start, d.profile.duration)
     alone = sim.simulate(d.plant, d.scenario(d.setup.with_rates(res.gamma_best), profile=prof),
                          T_SHORT, h=chapter5.STEP).metrics()
-    for m in chapter5.DIRECTION_METRICS:
+    for m in dirs5.DIRECTION_METRICS:
         assert_allclose(back["lq_mrac"]["best"][m], alone[m], rtol=1e-12)
     rec = runs.record(res)["directions"]
     assert set(rec) == {"lowering", "hauling_up"}
@@ -310,7 +311,7 @@ def test_direction_runs_are_the_figure_runs_and_direct_runs_backwards(designs):
     # without the study: the printed rate only
     short = runs.run_chapter5(d, False)
     assert short.directions["hauling_up"]["lq_mrac"]["best"] is None
-    text, numbers = runs.verdict(short)
+    text, numbers = chapter5_verdict.verdict(short)
     assert "nothing to compare" in text and numbers["nb05-dir-best-case"] == "not run"
 
 
@@ -319,9 +320,9 @@ def test_a_reversed_profile_outside_the_box_is_reported_not_run():
     dirs = runs.direction_runs(d)
     assert dirs["hauling_up"]["outside_box"] and not dirs["hauling_up"]["lq"]["ok"]
     assert dirs["lowering"]["lq"]["ok"]
-    words = chapter5.direction_run_sentence(dirs["hauling_up"])
+    words = dirs5.direction_run_sentence(dirs["hauling_up"])
     assert "not run (rope profile leaves the box" in words
-    assert chapter5.direction_claims_sentence(dirs, "printed")[1] == "outside box"
+    assert dirs5.direction_claims_sentence(dirs, "printed")[1] == "outside box"
 
 
 @pytest.mark.notebook
@@ -343,20 +344,20 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
         == (0.1, 0.6)
     assert "hauling the load up, l 0.6 → 0.1 m" in text.split("\n")[0]
     lines = {n: next(line for line in text.split("\n")
-                     if line.startswith(f"* {chapter5.DIRECTION_WORDS[n].capitalize()} ("))
-             for n in chapter5.DIRECTIONS}
+                     if line.startswith(f"* {dirs5.DIRECTION_WORDS[n].capitalize()} ("))
+             for n in dirs5.DIRECTIONS}
     q = wording.quantity
     for n, run in dirs.items():
         lq = run["lq"]
         for m, unit in (("iae", "m s"), ("peak_gamma", "rad"), ("peak_u", "A")):
             assert q(lq[m], unit) in lines[n], (n, m)
-        for key, where in chapter5.DIRECTION_RATES.items():
+        for key, where in dirs5.DIRECTION_RATES.items():
             mrac = run["lq_mrac"][key]
             assert f"at {where} ({wording.number(mrac['gamma_s'])}) the claim is " \
                    f"{mrac['label']}" in lines[n]
             parts = chapter5.claim_parts(mrac, lq)
             assert parts["label"] == mrac["label"] and parts["text"] in lines[n]
-    for key, where in chapter5.DIRECTION_RATES.items():
+    for key, where in dirs5.DIRECTION_RATES.items():
         labels = {n: dirs[n]["lq_mrac"][key]["label"] for n in dirs}
         if labels["lowering"] == labels["hauling_up"]:
             assert (f"At {where} the claim is supported in neither direction" in text
@@ -364,7 +365,7 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
                     else f"At {where} the claim is {labels['lowering']} in both" in text)
         else:
             assert f"At {where} the claim is {labels['lowering']} lowering but" in text
-        for m, name in chapter5.DIRECTION_METRICS.items():
+        for m, name in dirs5.DIRECTION_METRICS.items():
             moves = {n: chapter5.ratio_trend(abs(dirs[n]["lq_mrac"][key][m])
                                              / abs(dirs[n]["lq"][m])) for n in dirs}
             if moves["lowering"] == moves["hauling_up"]:

@@ -19,7 +19,9 @@ One home for what chapter 5 and the studies of chapter 6 build before they simul
   ``xi' = 0``), a fixed-step simulation moves it by an amount proportional to the step;
   :func:`creep_text` words the measurement.
 
-The runs of chapter 5 are :mod:`jibcrane_core.book.chapter5_runs`, its figures and tables
+The runs of chapter 5 are :mod:`jibcrane_core.book.chapter5_runs`, both hoist directions
+:mod:`jibcrane_core.book.chapter5_directions`, the verdict in words
+:mod:`jibcrane_core.book.chapter5_verdict`, its figures and tables
 :mod:`jibcrane_core.book.chapter5_figures`.
 """
 
@@ -42,12 +44,8 @@ from . import wording
 
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
-           "claim_label", "ratio_trend", "ratio_phrase", "PLANT_WORDS", "FRICTION_WORDS",
-           "DIRECTIONS", "DIRECTION_WORDS", "DIRECTION_PHRASES", "DIRECTION_METRICS",
-           "DIRECTION_RATES", "profile_direction", "reversed_profile", "direction_profiles",
-           "rope_words", "motion_words", "direction_run_sentence", "direction_claims_sentence",
-           "direction_metrics_sentence", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS", "Creep",
-           "literal_creep", "creep_text"]
+           "claim_label", "ratio_trend", "ratio_phrase", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
+           "Creep", "literal_creep", "creep_text"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
 CHAPTER5_DEFAULTS = {
@@ -385,207 +383,6 @@ def claim_label(supported, inert, ok=True):
     if not ok:
         return "run failed"
     return "supported" if supported else ("inert" if inert else "not supported")
-
-
-#: The plant models and friction laws in words (the verdict's header names them).
-PLANT_WORDS = {"nonlinear": "nonlinear crane", "linear": "linearised crane (eq. 25)"}
-FRICTION_WORDS = {"stick-slip": "stick-slip friction", "paper": "eq. (24) taken literally",
-                  "tanh": "tanh-regularised friction", "none": "no friction"}
-
-#: The hoist directions of a rope profile, by the sign of l' (lowering: the rope is paid out).
-DIRECTIONS = ("lowering", "hauling_up")
-DIRECTION_WORDS = {"lowering": "lowering", "hauling_up": "hauling up", "none": "rope fixed"}
-#: The same as a phrase about the load (a fixed rope: none).
-DIRECTION_PHRASES = {"lowering": "lowering the load", "hauling_up": "hauling the load up",
-                     "none": ""}
-#: The metrics compared in both directions: step metric -> its name in the text.
-DIRECTION_METRICS = {"iae": "IAE", "peak_gamma": "peak swing", "residual_swing": "residual swing",
-                     "peak_u": "peak current"}
-#: The rates at which both directions are run: key -> words.
-DIRECTION_RATES = {"printed": "the printed rate", "best": "the best supported rate"}
-
-
-def profile_direction(profile):
-    """``"lowering"`` (``l_end > l_start``: the rope is paid out, the load goes down),
-    ``"hauling_up"`` (the rope is reeled in) or ``"none"`` (a fixed rope)."""
-    if profile.l_end > profile.l_start:
-        return "lowering"
-    return "hauling_up" if profile.l_end < profile.l_start else "none"
-
-
-def reversed_profile(profile):
-    """The same minimum-jerk profile run backwards: ``l_end -> l_start``, same timing."""
-    return sim.HoistProfile(profile.l_end, profile.l_start, profile.t_start, profile.duration)
-
-
-def direction_profiles(profile):
-    """Direction -> profile: the chapter's profile and its reverse (:data:`DIRECTIONS`).
-
-    A fixed rope has no direction: both entries are the same profile.
-    """
-    if profile_direction(profile) == "hauling_up":
-        return {"lowering": reversed_profile(profile), "hauling_up": profile}
-    return {"lowering": profile, "hauling_up": reversed_profile(profile)}
-
-
-def rope_words(profile):
-    """The rope's motion in words, e.g. "l 0.1 → 0.6 m during 0.5–4.5 s"."""
-    if profile_direction(profile) == "none":
-        return f"l fixed at {wording.quantity(profile.l_start, 'm')}"
-    return (f"l {wording.number(profile.l_start)} → {wording.quantity(profile.l_end, 'm')} "
-            f"during {wording.number(profile.t_start)}–"
-            f"{wording.quantity(profile.t_start + profile.duration, 's')}")
-
-
-def motion_words(profile):
-    """The rope's motion with its direction, e.g. "lowering the load, l 0.1 → 0.6 m during
-    0.5–4.5 s" or "l fixed at 0.4 m"."""
-    phrase = DIRECTION_PHRASES[profile_direction(profile)]
-    return f"{phrase}, {rope_words(profile)}" if phrase else rope_words(profile)
-
-
-def _lq_words(lq):
-    if not lq["ok"]:
-        return f"LQ only did not finish ({lq['status']})"
-    return (f"LQ only has IAE {wording.quantity(lq['iae'], 'm s')}, peak swing "
-            f"{wording.quantity(lq['peak_gamma'], 'rad')}, residual swing "
-            f"{wording.quantity(lq['residual_swing'], 'rad')} and peak current "
-            f"{wording.quantity(lq['peak_u'], 'A')}")
-
-
-def _rate_words(run, key):
-    """One rate of one direction: its claim label and why."""
-    mrac = run["lq_mrac"].get(key)
-    where = DIRECTION_RATES[key]
-    if mrac is None:
-        return f"at {where} nothing to compare (the γ_s study was skipped or supports no rate)"
-    rate = f"{where} ({wording.number(mrac['gamma_s'])})"
-    if not (mrac["ok"] and run["lq"]["ok"]):
-        return f"at {rate} a run did not finish"
-    box = "; this run leaves the Theorem 2 box" if mrac["left_theorem2_box"] else ""
-    return f"at {rate} the claim is {mrac['label']} ({mrac['text']}{box})"
-
-
-def direction_run_sentence(run):
-    """One direction's runs in words: LQ only, then the claim at each rate (:func:`claim_parts`).
-
-    ``run`` is one entry of ``chapter5_runs.direction_runs``: ``direction``, ``profile``
-    (a ``HoistProfile``), ``lq`` (step metrics, ``ok``, ``status``) and ``lq_mrac`` (rate key
-    -> metrics, ``ok``, ``gamma_s``, ``left_theorem2_box`` and the :func:`claim_parts` fields
-    ``label``, ``text``; None when that rate was not run).
-    """
-    head = f"{DIRECTION_WORDS[profile_direction(run['profile'])].capitalize()} " \
-        f"({rope_words(run['profile'])}): "
-    if run.get("outside_box"):
-        return head + f"not run ({run['outside_box']})."
-    head += _lq_words(run["lq"])
-    if not run["lq"]["ok"]:
-        return head + "; no comparison."
-    return head + "; " + "; ".join(_rate_words(run, k) for k in DIRECTION_RATES) + "."
-
-
-def _fixed(directions):
-    return profile_direction(directions["lowering"]["profile"]) == "none"
-
-
-def _finished(directions, key):
-    """Whether every run of ``key`` in both directions exists and finished."""
-    return all(d["lq"]["ok"] and d["lq_mrac"].get(key) is not None and d["lq_mrac"][key]["ok"]
-               for d in directions.values())
-
-
-def direction_claims_sentence(directions, key):
-    """Whether the claim at the rate ``key`` ("printed", "best") is the same in both directions.
-
-    Cases: a direction outside the box of eq. (29); a fixed rope (one run, no direction);
-    the rate not run; a run failed; the same
-    label in both directions; different labels (the verdict depends on the direction).
-
-    Returns
-    -------
-    text, case
-        ``case`` is "outside box" (a reversed profile outside the box of eq. (29)), "fixed
-        rope", "not run", "run failed", "same" or "depends".
-    """
-    where = DIRECTION_RATES[key]
-    outside = [DIRECTION_WORDS[n] for n, d in directions.items() if d.get("outside_box")]
-    if outside:
-        return (f"At {where} the directions are not compared: {wording.join(outside)} was not "
-                "run (its profile leaves the box of eq. (29)).", "outside box")
-    if any(d["lq_mrac"].get(key) is None for d in directions.values()):
-        return f"At {where} there is no run to compare (no supported rate).", "not run"
-    if not _finished(directions, key):
-        failed = [DIRECTION_WORDS[n] for n, d in directions.items()
-                  if not (d["lq"]["ok"] and d["lq_mrac"][key]["ok"])]
-        return (f"At {where} a run did not finish ({wording.join(failed)}): the directions "
-                "are not compared there.", "run failed")
-    labels = {n: d["lq_mrac"][key]["label"] for n, d in directions.items()}
-    if _fixed(directions):
-        return (f"The rope does not move in this run, so both directions are the same run: at "
-                f"{where} the claim is {labels['lowering']}.", "fixed rope")
-    if labels["lowering"] == labels["hauling_up"]:
-        label = labels["lowering"]
-        both = ("in neither direction" if label == "not supported" else "in both directions")
-        label = "supported" if label == "not supported" else label
-        return f"At {where} the claim is {label} {both}.", "same"
-    return (f"At {where} the claim is {labels['lowering']} lowering but {labels['hauling_up']} "
-            "hauling up: the verdict depends on the hoist direction.", "depends")
-
-
-_TREND_WORDS = {"lower": "lower", "higher": "higher", "unchanged": "unchanged",
-                "not comparable": "not comparable"}
-
-
-def direction_metrics_sentence(directions, key):
-    """What the MRAC at the rate ``key`` does to each metric of :data:`DIRECTION_METRICS` in
-    each direction, grouped into what holds in both directions and what depends on it.
-
-    A metric's move is :func:`ratio_trend` of its ratio LQ + MRAC / LQ only (within the
-    claim rule's inert tolerance: unchanged). Cases: the rate not run or a run
-    failed; a fixed rope; every metric the same way in both directions; some depending on
-    the direction; all depending on it.
-
-    Returns
-    -------
-    text, parts
-        ``parts``: ``same`` (metric names that move the same way in both directions),
-        ``depends`` (the others), ``same_text`` and ``depends_text`` (short clauses for
-        other pages; "none" when empty) and ``case``.
-    """
-    where = DIRECTION_RATES[key]
-    if not _finished(directions, key):
-        text = (f"At {where} the metrics are not compared (a direction was not run or did not "
-                "finish).")
-        return text, {"same": [], "depends": [], "same_text": "none", "depends_text": "none",
-                      "case": "not run"}
-    with np.errstate(divide="ignore", invalid="ignore"):
-        raw = {n: {m: float(np.abs(np.float64(d["lq_mrac"][key][m]))
-                            / np.abs(np.float64(d["lq"][m]))) for m in DIRECTION_METRICS}
-               for n, d in directions.items()}
-    moves = {n: {m: ratio_trend(r) for m, r in rs.items()} for n, rs in raw.items()}
-    ratios = {n: {m: wording.factor(r) for m, r in rs.items()} for n, rs in raw.items()}
-    same = [m for m in DIRECTION_METRICS if moves["lowering"][m] == moves["hauling_up"][m]]
-    depends = [m for m in DIRECTION_METRICS if m not in same]
-    same_text = wording.join(
-        f"{DIRECTION_METRICS[m]} {_TREND_WORDS[moves['lowering'][m]]}" for m in same)
-    depends_text = wording.join(
-        f"{DIRECTION_METRICS[m]} {_TREND_WORDS[moves['lowering'][m]]} lowering "
-        f"({ratios['lowering'][m]}) but {_TREND_WORDS[moves['hauling_up'][m]]} hauling up "
-        f"({ratios['hauling_up'][m]})" for m in depends)
-    parts = {"same": same, "depends": depends, "same_text": same_text,
-             "depends_text": depends_text}
-    if _fixed(directions):
-        parts.update(depends=[], depends_text="none", case="fixed rope")
-        return (f"The rope does not move, so the directions cannot differ: with the MRAC at "
-                f"{where}, {same_text} than with LQ only.", parts)
-    if not depends:
-        parts["case"] = "same"
-        return (f"With the MRAC at {where}, against LQ only, in both directions: {same_text}.",
-                parts)
-    parts["case"] = "all depend" if not same else "some depend"
-    both = (f"in both directions {same_text}; " if same
-            else "no metric moves the same way in both directions; ")
-    return (f"With the MRAC at {where}, against LQ only: {both}{depends_text}.", parts)
 
 
 #: Eq. (24) taken literally: a resting trolley pushed with this fraction of f_s (below f_c too)

@@ -15,8 +15,8 @@ import pandas as pd
 from ..mathematics.checks import ERROR_MODEL_CHOICES
 from ..mathematics.printed import PAPER_GAMMA_S
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import (DIRECTION_METRICS, DIRECTION_WORDS, DIRECTIONS, claim_parts,
-                       rope_words)
+from .chapter5 import claim_parts
+from .chapter5_directions import DIRECTION_METRICS, DIRECTION_WORDS, DIRECTIONS, rope_words
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
 from .plots import (BOOK_DPI, BOOK_METRIC_LABELS, COLUMN_WIDTH_IN, column_figure, metrics_frame,
                     tex_number)

@@ -1,10 +1,12 @@
-"""Chapter 5's runs: Figs. 3-4, the gamma_s study, friction laws, long runs, verdict, JSON.
+"""Chapter 5's runs: Figs. 3-4, the gamma_s study, friction laws, long runs, both hoist
+directions, JSON.
 
 Every function takes a :class:`jibcrane_core.book.chapter5.Design` and runs
 :func:`jibcrane_core.mathematics.simulate.simulate_batch` with chapter 5's step and sampling;
 :func:`run_chapter5` runs them all in the chapter's order and returns a :class:`Chapter5`
 that the notebook plots and tabulates (:mod:`jibcrane_core.book.chapter5_figures`), words
-(:func:`verdict`) and writes (:func:`record`). The claim of Figs. 3-4 is judged by one rule,
+(:func:`jibcrane_core.book.chapter5_verdict.verdict`) and writes (:func:`record`). The claim
+of Figs. 3-4 is judged by one rule,
 :func:`jibcrane_core.book.chapter5.claim`, at the printed rate as in the gamma_s study.
 """
 
@@ -18,21 +20,14 @@ import numpy as np
 
 from ..mathematics import lyapunov
 from ..mathematics import simulate as sim
-from ..mathematics.printed import PAPER_GAMMA_S
-from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .plots import tex_number
-from . import wording
-from .chapter5 import (CHAPTER5_DEFAULTS, DIRECTION_METRICS, DIRECTION_RATES, DIRECTIONS,
-                       DT_OUT, FRICTION_WORDS, PLANT_WORDS, STEP, Creep, Design, claim,
-                       claim_parts, direction_claims_sentence, direction_metrics_sentence,
-                       direction_profiles, direction_run_sentence, literal_creep, motion_words,
-                       profile_direction)
+from .chapter5 import (CHAPTER5_DEFAULTS, DT_OUT, STEP, Creep, Design, claim, claim_parts,
+                       literal_creep)
+from .chapter5_directions import DIRECTION_RATES, DIRECTIONS, direction_profiles
 
 __all__ = ["GAMMA_GRID", "LONG_FACTOR", "RUN_NAMES", "FIGURE_RUNS", "Experiment", "GammaStudy",
            "FigureRuns", "Chapter5", "experiment", "gamma_study", "figure_runs", "drift_runs",
            "friction_law_runs", "law_mrac_runs", "long_runs", "normalisations",
-           "Normalisations", "normalisation_summary", "direction_runs", "run_chapter5",
-           "reproducibility", "verdict", "direction_verdict", "record"]
+           "Normalisations", "direction_runs", "run_chapter5", "reproducibility", "record"]
 
 #: The gamma_s study: eight rates over seven decades, 5.5e-6 ... 55.
 GAMMA_GRID = 5.5e-5 * 10.0 ** np.arange(-1, 7)
@@ -374,255 +369,6 @@ def run_chapter5(design, extra_studies=True):
                     normalisations(design, best, exp.metrics["lq"],
                                    float(held.min()) if held.size else float("nan")),
                     long_runs(design, exp.metrics), creep, direction_runs(design, best))
-
-
-def _settle_text(res, name):
-    m, t_final = res.experiment.metrics[name], res.design.parameters["t_final"]
-    q = wording.quantity
-    if np.isfinite(m["settling_time"]):
-        return f"settles into the 2 % band at {q(m['settling_time'], 's')}"
-    lr_ = res.long_runs.get(name)
-    tail = "" if lr_ is None else (
-        f"; run for {q(lr_['t_final'], 's')} it "
-        + (f"settles at {q(lr_['settling_time'], 's')}" if lr_["converged"]
-           else "still has not settled")
-        + f" (final error {q(1e3 * lr_['steady_state_error'], 'mm')})")
-    return (f"has not settled at {q(t_final, 's')} (final error "
-            f"{q(1e3 * m['steady_state_error'], 'mm')}){tail}")
-
-
-def _gammas(values):
-    return ", ".join(f"{g:.1e}" for g in values)
-
-
-def _names(parts, rows, label, tex):
-    return [normalisation_label(r["normalisation"], tex=tex)
-            for r, c in zip(rows, parts) if c["label"] == label]
-
-
-def normalisation_summary(norm, tex=False):
-    """The claim at the printed rate under the other normalisations of ``P``, in words.
-
-    Parameters
-    ----------
-    norm : Normalisations
-    tex : bool
-        MyST text with math (for the chapter's own text) instead of plain text (for
-        ``{glue:text}``, which is not parsed: the introduction's ledger).
-
-    Returns
-    -------
-    text, numbers
-        The sentence and the numbers it states: ``n_other`` (normalisations besides ours),
-        ``n_supported`` and ``short`` (the sentence's first clause: where the claim is
-        supported).
-    """
-    rows, parts = norm.rows[1:], norm.parts[1:]
-    groups = {lab: _names(parts, rows, lab, tex)
-              for lab in ("supported", "not supported", "inert", "run failed")}
-    n = len(rows)
-    P = "$P$" if tex else "P"
-    if not groups["supported"]:
-        text = f"supported under none of the {n} other normalisations of {P} considered"
-    else:
-        text = (f"supported under {len(groups['supported'])} of the {n} other normalisations "
-                f"of {P} considered ({', '.join(groups['supported'])})")
-    short = text
-    rest = [f"{lab} under {', '.join(v)}" for lab, v in groups.items()
-            if v and lab != "supported"]
-    if rest:
-        text += "; " + "; ".join(rest)
-    return text, {"n_other": n, "n_supported": len(groups["supported"]), "short": short}
-
-
-def _rate_words(p):
-    """"the printed rate" at the paper's gamma_s, else "this run's rate"."""
-    at_printed = bool(np.isclose(p["gamma_s"], PAPER_GAMMA_S, rtol=1e-12))
-    return "the printed rate" if at_printed else "this run's rate"
-
-
-def _verdict_header(res, printed):
-    """The verdict's first line: the design run and the claim at its rate."""
-    d, p = res.design, res.design.parameters
-    holds = "holds" if res.experiment.claim["supported"] else "does not hold"
-    return (f"**Verdict for this run** ($K$ of {GAIN_LABELS.get(d.gain_name, d.gain_name)}, "
-            f"{ERROR_MODEL_LABELS[d.error_model]}, $\\gamma_s$ = {tex_number(p['gamma_s'])}, "
-            f"$\\sigma$ = {tex_number(p['sigma'])}, {PLANT_WORDS[p['plant']]}, "
-            f"{FRICTION_WORDS[p['friction']]}, {motion_words(d.profile)}): at "
-            f"{_rate_words(p)} the claim **{holds}** ({printed['label']} under our "
-            f"normalisation of $P$: {printed['text']}).")
-
-
-
-
-
-def _run_lines(res):
-    """LQ only and LQ + MRAC of Figs. 3-4: IAE, settling, swing, current; the box exits."""
-    exp = res.experiment
-    a, b, region = exp.metrics["lq_mrac"], exp.metrics["lq"], exp.region
-    q = wording.quantity
-    lines = [
-        f"* LQ only: IAE {q(b['iae'], 'm s')}, {_settle_text(res, 'lq')}, residual swing "
-        f"{q(b['residual_swing'], 'rad')}; without friction IAE "
-        f"{q(exp.metrics['lq_no_friction']['iae'], 'm s')}.",
-        f"* LQ + MRAC: IAE {q(a['iae'], 'm s')}, {_settle_text(res, 'lq_mrac')}, residual "
-        f"swing {q(a['residual_swing'], 'rad')}, overshoot {q(a['overshoot'], '%', 2)}, peak "
-        f"current {q(a['peak_u'], 'A')} (LQ only {q(b['peak_u'], 'A')}).",
-    ]
-    for n in ("lq", "lq_mrac"):
-        if region[n]["left"]:
-            lines.append(
-                f"* {'LQ only' if n == 'lq' else 'LQ + MRAC'} leaves the Theorem 2 box at t = "
-                f"{q(region[n]['t_exit'], 's')} (max $|\\xi|$ "
-                f"{q(region[n]['max_abs_xi'], 'm')}, max $|\\dot\\xi|$ "
-                f"{q(region[n]['max_abs_xi_d'], 'm/s')}).")
-    return lines
-
-
-def _best_lines(res, rate_words):
-    """The gamma_s study's lines: other normalisations, the supported rates, the best rate."""
-    d = res.design
-    st, k = res.study, res.study.row((d.gain_name, d.error_model))
-    fb = res.figures.metrics[d.gain_name]["lq_mrac_best"]
-    norm = res.normalisations
-    best = claim_parts(fb, res.figures.metrics[d.gain_name]["lq"])
-    held = _gammas(st.gamma_s[st.supported_inside[k]]) or "no value of it"
-    lines = [
-        f"* Other normalisations of $P$ and other units (chapter 3, "
-        f"{{numref}}`Table %s <tbl-nb03-normalisations>`), each simulated at {rate_words} "
-        f"({{numref}}`tbl-nb05-normalisation-runs`): {normalisation_summary(norm, tex=True)[0]}."]
-    if np.isfinite(res.gamma_best):
-        if best["supported"]:
-            costs = [f"{t} is larger {wording.factor(r)}" for t, r in (
-                ("the transient swing", best["peak_swing_ratio"]),
-                ("the peak current", best["peak_current_ratio"])) if r > 1 + sim.INERT_TOLERANCE]
-            which = ("the load converges and the residual oscillation is suppressed"
-                     + (", but " + " and ".join(costs) if costs else ""))
-        else:
-            which = f"the claim is {best['label']} there"
-        lines.append(
-            f"* Over seven decades of $\\gamma_s$ ({{numref}}`tbl-nb05-support`) the claim is "
-            f"supported at {held} for this gain and error model (inert at "
-            f"{_gammas(st.gamma_s[st.inert[k]]) or 'none'}). At the best rate "
-            f"{tex_number(res.gamma_best)}, a factor {tex_number(norm.needed)} above "
-            f"{rate_words} under our normalisation ({{numref}}`tbl-nb05-verdict`), "
-            f"{motion_words(d.profile)}: {which}; against LQ only: {best['text']}.")
-    models, _, drift = res.drift
-    for em in models:
-        dm = drift[em]
-        lines.append(
-            f"* {ERROR_MODEL_LABELS[em]} at the notebook's $\\gamma_s$: IAE "
-            f"{wording.quantity(dm['iae'], 'm s')}, final error "
-            f"{wording.quantity(1e3 * dm['steady_state_error'], 'mm')}, overshoot "
-            f"{wording.quantity(dm['overshoot'], '%', 2)} ({{numref}}`fig-nb05-drift`).")
-    return lines, best
-
-
-def direction_verdict(res):
-    """The verdict in both hoist directions (MyST lines) and its glue numbers.
-
-    One line per direction (:func:`chapter5.direction_run_sentence`), then per rate whether
-    the claim is the same in both directions (:func:`chapter5.direction_claims_sentence`)
-    and which metrics move the same way (:func:`chapter5.direction_metrics_sentence`).
-
-    Returns
-    -------
-    lines, numbers
-        ``numbers``: ``nb05-dir-...`` glue names (texts and counts).
-    """
-    dirs = res.directions
-    fixed = profile_direction(dirs["lowering"]["profile"]) == "none"
-    lines = [f"* {direction_run_sentence(dirs[n])}" for n in DIRECTIONS[:1 if fixed else 2]]
-    numbers = {}
-    for key in DIRECTION_RATES:
-        claims, case = direction_claims_sentence(dirs, key)
-        metrics, parts = direction_metrics_sentence(dirs, key)
-        lines.append(f"* {claims} {metrics}")
-        numbers.update({f"nb05-dir-{key}-claims": claims, f"nb05-dir-{key}-case": case,
-                        f"nb05-dir-{key}-same": parts["same_text"],
-                        f"nb05-dir-{key}-depends": parts["depends_text"],
-                        f"nb05-dir-{key}-metrics": metrics})
-        for n in DIRECTIONS:
-            mrac = dirs[n]["lq_mrac"].get(key)
-            numbers[f"nb05-dir-{key}-{n.replace('_', '-')}-claim"] = (
-                "not run" if mrac is None else mrac["label"])
-    for n in DIRECTIONS:  # the metrics of every run (NaN: not run or not finished)
-        runs_ = {"lq": dirs[n]["lq"], **dirs[n]["lq_mrac"]}
-        for run_name, m in runs_.items():
-            for metric in DIRECTION_METRICS:
-                value = m[metric] if m is not None and m["ok"] else float("nan")
-                numbers[f"nb05-dir-{n.replace('_', '-')}-{run_name}-"
-                        f"{metric.replace('_', '-').replace('gamma', 'swing')}"] = value
-    return lines, numbers
-
-
-def verdict(res):
-    """The verdict of chapter 5 (MyST lines) and the numbers glued into other pages.
-
-    The verdict at the printed rate is :func:`chapter5.claim` (via
-    :func:`chapter5.claim_parts`, which also says which part of the claim holds); then the
-    runs (:func:`_run_lines`), the gamma_s study (:func:`_best_lines`) and both hoist
-    directions (:func:`direction_verdict`); every comparison in the text is generated from
-    the numbers it states.
-    """
-    d, p, exp = res.design, res.design.parameters, res.experiment
-    a, b = exp.metrics["lq_mrac"], exp.metrics["lq"]
-    printed = claim_parts(a, b)
-    rate_words = _rate_words(p)
-    lines = [_verdict_header(res, printed), *_run_lines(res)]
-    numbers = {
-        "nb05-verdict": "holds" if exp.claim["supported"] else "does not hold",
-        "nb05-iae-lq": b["iae"], "nb05-iae-mrac": a["iae"],
-        "nb05-iae-change-printed-pct": printed["iae_change_pct"],
-        "nb05-claim-printed": printed["label"],
-        "nb05-iae-no-friction": exp.metrics["lq_no_friction"]["iae"],
-        "nb05-ess-lq-mm": 1e3 * abs(b["steady_state_error"]),
-        "nb05-ess-mrac-mm": 1e3 * abs(a["steady_state_error"]),
-        "nb05-resid-swing-lq": b["residual_swing"], "nb05-resid-swing-mrac": a["residual_swing"],
-        "nb05-gamma-s": p["gamma_s"], "nb05-sigma": p["sigma"], "nb05-t-final": p["t_final"],
-        "nb05-r": p["r"], "nb05-l-start": d.profile.l_start, "nb05-l-end": d.profile.l_end,
-        "nb05-t-start": d.profile.t_start, "nb05-t-end": d.profile.t_start + d.profile.duration,
-        "nb05-gain": d.gain_name, "nb05-plant": p["plant"], "nb05-friction": p["friction"],
-        "nb05-peak-u-lq": b["peak_u"], "nb05-peak-gamma-lq": b["peak_gamma"],
-        "nb05-direction": motion_words(d.profile),
-    }
-    if res.directions:
-        dir_lines, dir_numbers = direction_verdict(res)
-        numbers.update(dir_numbers)
-    else:
-        dir_lines = []
-    if not res.extra_studies:
-        return "\n".join(lines + dir_lines), numbers
-    best_lines, best = _best_lines(res, rate_words)
-    lines += best_lines + dir_lines
-    fb = res.figures.metrics[d.gain_name]["lq_mrac_best"]
-    norm = res.normalisations
-    st, k = res.study, res.study.row((d.gain_name, d.error_model))
-    held = _gammas(st.gamma_s[st.supported_inside[k]]) or "no value of it"
-    summary, sn = normalisation_summary(norm)
-    numbers.update({
-        "nb05-gamma-best": res.gamma_best, "nb05-iae-best": fb["iae"],
-        "nb05-ess-best-mm": 1e3 * abs(fb["steady_state_error"]), "nb05-peak-u-best": fb["peak_u"],
-        "nb05-needed-factor": norm.needed, "nb05-needed-factor-min": norm.needed_min,
-        "nb05-gamma-min-supported": norm.needed_min * p["gamma_s"],
-        "nb05-supported-gammas": held, "nb05-peak-gamma-best": fb["peak_gamma"],
-        "nb05-resid-swing-best": fb["residual_swing"],
-        "nb05-best-parts": best["text"], "nb05-claim-best": best["label"],
-        "nb05-normalisation-summary": summary,
-        "nb05-normalisation-summary-short": sn["short"], "nb05-best-swing": best["swing_text"],
-        "nb05-factor-xi-dm": next((r["factor"] for r in norm.rows
-                                   if r["normalisation"] == "xi in 1/10 m"), float("nan")),
-        "nb05-normalisations-n": sn["n_other"],
-        "nb05-normalisations-supported-n": sn["n_supported"],
-    })
-    other = {"paper": "augmented", "augmented": "paper"}[d.error_model]
-    models, _, drift = res.drift
-    if other in drift:
-        da = drift[other]
-        numbers.update({"nb05-iae-other-model": da["iae"],
-                        "nb05-overshoot-other-model": da["overshoot"],
-                        "nb05-ess-other-model-mm": 1e3 * abs(da["steady_state_error"])})
-    return "\n".join(lines), numbers
 
 
 def reproducibility(res):

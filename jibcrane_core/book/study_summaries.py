@@ -1,0 +1,300 @@
+"""Summaries of chapter 6's study frames: counts of the claim, the Monte Carlo per direction
+and crane mismatch, the sentences and curves the chapter shows.
+
+Every function reads a DataFrame of :mod:`jibcrane_core.book.studies` (and refuses anything
+else with a ``ValueError`` naming the argument); nothing is simulated here.
+
+* :func:`claim_counts` -- the claim of Figs. 3-4 counted per value of one or more columns
+  (support counted inside the box of eq. (34), ``simulate.claim_count``);
+* :func:`mismatch_bins`, :func:`monte_carlo_breakdown`, :func:`monte_carlo_sentence` -- the
+  Monte Carlo per hoist direction and per crane mismatch, in numbers and in words;
+* :func:`mrac_gains_summary`, :func:`mrac_gains_sentence` -- the gamma_s x sigma study;
+* :func:`friction_curve`, :func:`iae_change_percent`, :func:`rate_list`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+import pandas as pd
+
+from ..mathematics import simulate as sim
+from ..mathematics.checks import (check_choice, check_count, check_nonnegative, check_positive,
+                                  check_real)
+from .wording import count_phrase, join, number
+
+__all__ = ["iae_change_percent", "rate_list", "claim_counts", "mismatch_bins",
+           "monte_carlo_breakdown", "monte_carlo_sentence", "mrac_gains_summary",
+           "mrac_gains_sentence", "friction_curve"]
+
+
+def _study_frame(frame, columns=(), name="frame"):
+    """Check that ``frame`` is a study's DataFrame with ``columns`` (ValueError naming it)."""
+    if not isinstance(frame, pd.DataFrame):
+        raise ValueError(f"{name} must be a study's pandas DataFrame, got "
+                         f"{type(frame).__name__}")
+    missing = [c for c in columns if c not in frame]
+    if missing:
+        raise ValueError(f"{name} has no column {missing[0]!r}: give the frame of the study "
+                         "it summarises")
+    return frame
+
+
+def iae_change_percent(iae_ratio):
+    """Signed relative IAE change of LQ + MRAC against LQ only [%]: ``100 (iae_ratio - 1)``.
+
+    ``iae_ratio`` as :func:`jibcrane_core.book.chapter5.claim` (the ratio the claim rule
+    judges); negative: the MRAC lowers the IAE.
+    """
+    try:
+        ratio = np.asarray(iae_ratio, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"iae_ratio must be a number or an array of numbers, got "
+                         f"{iae_ratio!r}") from None
+    return 100.0 * (ratio - 1.0)[()]
+
+
+def rate_list(values):
+    """Rates as the text quotes them (``"5.5e-01, 5.5e+00"``; ``"none"`` if empty)."""
+    if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
+        raise ValueError(f"values must be a list of rates, got {values!r}")
+    return ", ".join(f"{check_real(f'values[{i}]', v):.1e}" for i, v in enumerate(values)) \
+        or "none"
+
+
+def _ok(frame):
+    """The rows of a study frame whose LQ only and LQ + MRAC runs were simulated and finished."""
+    if "lq_status" not in frame:
+        return frame.iloc[:0]
+    keep = (frame.lq_status == "ok") & (frame.mrac_status == "ok")
+    return frame[keep & (frame.status == "simulated")] if "status" in frame else frame[keep]
+
+
+def claim_counts(frame, by="gamma_s"):
+    """The claim of Figs. 3-4 counted per value of ``by`` over a study's pairs of runs.
+
+    :func:`jibcrane_core.mathematics.simulate.claim_count` (support counted only inside the
+    box of eq. (34), the runs that left it apart) over the simulated pairs whose runs both
+    finished; ``failed`` counts the others. With the IAE ratio's median, minimum, maximum
+    and :func:`iae_change_percent` of the median. ``by`` is a column name (index ``by``, one
+    row per value) or a list of them (a MultiIndex, one row per combination present).
+    """
+    _study_frame(frame)
+    columns = [by] if isinstance(by, str) else (list(by) if isinstance(by, (list, tuple))
+                                                else None)
+    if not columns or any(not isinstance(c, str) or c not in frame for c in columns):
+        raise ValueError(f"by must be a column of the frame or a list of them, got {by!r}")
+    ok, rows = _ok(frame), []
+    simulated = frame[frame.status == "simulated"] if "status" in frame else frame
+
+    def where(f, key):
+        return np.logical_and.reduce([f[c].to_numpy() == v for c, v in zip(columns, key)])
+
+    for key in sorted(set(zip(*(frame[c] for c in columns)))):
+        sub = ok[where(ok, key)] if len(ok) else ok
+        ratio = sub.iae_ratio.to_numpy(dtype=float) if len(sub) else np.array([np.nan])
+        rows.append({**dict(zip(columns, key)),
+                     **sim.claim_count(sub.supported.to_numpy(dtype=bool),
+                                       sub.left_box.to_numpy(dtype=bool)),
+                     "failed": int(where(simulated, key).sum()) - len(sub),
+                     "median_iae_ratio": float(np.median(ratio)),
+                     "min_iae_ratio": float(np.min(ratio)), "max_iae_ratio": float(np.max(ratio)),
+                     "median_iae_change_percent": float(iae_change_percent(np.median(ratio)))})
+    return pd.DataFrame(rows).set_index(by if isinstance(by, str) else columns)
+
+
+def mismatch_bins(mismatch, n_bins=3):
+    """Equal-count bins of the crane mismatch (largest relative deviation of ``m_j``, ``m_p``,
+    ``k_t`` from the design's): the label of each value, e.g. "14–22 %", and the labels in
+    order from the smallest mismatch to the largest.
+
+    The edges are the quantiles of the distinct values (a scenario counted once however
+    many rates it was run at); equal values (no mismatch drawn) make one bin.
+    """
+    n_bins = check_count("n_bins", n_bins, minimum=1)
+    values = np.asarray(mismatch, dtype=float).ravel()
+    if values.size == 0 or not np.all(np.isfinite(values)):
+        raise ValueError("mismatch must be a non-empty array of finite numbers")
+    edges = np.unique(np.quantile(np.unique(values), np.linspace(0, 1, n_bins + 1)))
+    if edges.size == 1:
+        label = f"{number(100 * edges[0], 2)} %"
+        return [label] * values.size, [label]
+    order = [f"{number(100 * a, 2)}–{number(100 * b, 2)} %"
+             for a, b in zip(edges[:-1], edges[1:])]
+    k = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, len(order) - 1)
+    return [order[i] for i in k], order
+
+
+def monte_carlo_breakdown(frame, n_bins=3):
+    """A :func:`friction_monte_carlo` frame counted per rate and direction and per rate and
+    crane mismatch (:func:`claim_counts`, :func:`mismatch_bins`).
+
+    Returns
+    -------
+    dict
+        ``by_direction`` and ``by_mismatch`` (:func:`claim_counts` frames indexed by
+        ``(gamma_s, direction)`` and ``(gamma_s, mismatch_bin)``), ``order`` (the mismatch bins
+        from the smallest to the largest) and ``table``: one row per rate and condition
+        (direction words, then the bins in order) with ``simulated``,
+        ``supported_inside_theorem2_box``, ``left_theorem2_box``, ``failed`` and
+        ``median_iae_ratio``.
+    """
+    _study_frame(frame, ("gamma_s", "direction", "mismatch", "status"))
+    frame = frame.assign(mismatch_bin=mismatch_bins(frame.mismatch, n_bins)[0])
+    order = mismatch_bins(frame.mismatch, n_bins)[1]
+    by_direction = claim_counts(frame, ["gamma_s", "direction"])
+    by_mismatch = claim_counts(frame, ["gamma_s", "mismatch_bin"])
+    rows = {}
+    for gs in sorted(set(frame.gamma_s)):
+        for counts, keys, words in (
+                (by_direction, ("lowering", "hauling_up"),
+                 {"lowering": "lowering the load", "hauling_up": "hauling the load up"}),
+                (by_mismatch, order, {b: f"crane mismatch {b}" for b in order})):
+            for key in keys:
+                if (gs, key) not in counts.index:
+                    continue
+                r = counts.loc[(gs, key)]
+                rows[(gs, words[key])] = {
+                    "simulated": int(r["n"]) + int(r["failed"]),
+                    "supported_inside_theorem2_box": int(r["supported_inside_theorem2_box"]),
+                    "left_theorem2_box": int(r["left_theorem2_box"]),
+                    "failed": int(r["failed"]), "median_iae_ratio": float(r["median_iae_ratio"])}
+    table = pd.DataFrame.from_dict(rows, orient="index")
+    if len(table):
+        table.index = pd.MultiIndex.from_tuples(table.index, names=["gamma_s", "condition"])
+    return {"by_direction": by_direction, "by_mismatch": by_mismatch, "order": order,
+            "table": table}
+
+
+def _support_phrase(row):
+    """"12 of 23 scenarios (3 left the box, 1 failed)" of one claim_counts row."""
+    n = int(row["n"]) + int(row["failed"])
+    if n == 0:
+        return "no scenario"
+    extra = [f"{int(row[k])} {w}"
+             for k, w in (("left_theorem2_box", "left the box"), ("failed", "failed"))
+             if int(row[k])]
+    return (count_phrase(int(row["supported_inside_theorem2_box"]), n, "scenarios")
+            + (f" ({join(extra)})" if extra else ""))
+
+
+def monte_carlo_sentence(by_direction, by_mismatch, gamma_s, order):
+    """The Monte Carlo's verdict at one rate, per direction and per crane mismatch (MyST).
+
+    Parameters
+    ----------
+    by_direction, by_mismatch : pandas.DataFrame
+        :func:`claim_counts` by ``["gamma_s", "direction"]`` and ``["gamma_s",
+        "mismatch_bin"]``.
+    gamma_s : float
+        The rate worded (a value of the frames' ``gamma_s``).
+    order : sequence of str
+        The mismatch bins from the smallest to the largest (:func:`mismatch_bins`).
+
+    Returns
+    -------
+    text, parts
+        ``parts``: ``lowering``, ``hauling_up`` and per bin the support phrase, ``trend``
+        (how the supported share moves with the mismatch: "falls", "rises", "does not
+        change", "is not monotonic", or "not measured" with fewer than two bins holding
+        scenarios).
+    """
+    def row(frame, key):
+        try:
+            return frame.loc[(gamma_s, key)]
+        except KeyError:
+            return {"n": 0, "failed": 0, "supported_inside_theorem2_box": 0,
+                    "left_theorem2_box": 0}
+
+    parts = {d: _support_phrase(row(by_direction, d)) for d in ("lowering", "hauling_up")}
+    bins = [(b, row(by_mismatch, b)) for b in order]
+    shares = [int(r["supported_inside_theorem2_box"]) / (int(r["n"]) + int(r["failed"]))
+              for _, r in bins if int(r["n"]) + int(r["failed"])]
+    if len(shares) < 2:
+        trend = "not measured"
+    elif all(a == shares[0] for a in shares):
+        trend = "does not change"
+    elif all(a >= b for a, b in zip(shares, shares[1:])):
+        trend = "falls"
+    elif all(a <= b for a, b in zip(shares, shares[1:])):
+        trend = "rises"
+    else:
+        trend = "is not monotonic"
+    trend_words = {"falls": "falls as the mismatch grows",
+                   "rises": "rises as the mismatch grows",
+                   "does not change": "does not change with the mismatch",
+                   "is not monotonic": "does not move monotonically with the mismatch",
+                   "not measured": "cannot be followed over the mismatch (one bin only)"}[trend]
+    parts.update({b: _support_phrase(r) for b, r in bins}, trend=trend, trend_text=trend_words)
+    text = (f"At $\\gamma_s$ = {number(gamma_s, 2)} the claim is supported inside the Theorem 2 "
+            f"box in {parts['lowering']} lowering the load and in {parts['hauling_up']} "
+            f"hauling it up. By the crane's mismatch (largest relative deviation of $m_j$, "
+            f"$m_p$, $k_t$ from the design's): "
+            + "; ".join(f"{b}: {parts[b]}" for b, _ in bins)
+            + f"; the supported share {trend_words}.")
+    return text, parts
+
+
+def mrac_gains_summary(frame, gamma_s, sigma):
+    """Per error model of a :func:`mrac_gains` frame: the chapter's point and the support.
+
+    Error model -> ``ratio_at_chapter_point`` (the three ratios at ``(gamma_s, sigma)``),
+    ``iae_change_percent_at_chapter_point``, ``supported_cells`` (inside the box of
+    eq. (34)), ``left_box_cells``, ``cells``, ``gamma_s_supported_for_every_sigma``,
+    ``largest_log10_iae_change_along_sigma``, ``best_rate`` (``best_supported_rate`` at
+    ``sigma``).
+    """
+    _study_frame(frame, ("error_model", "gamma_s", "sigma", "iae_ratio", "supported_inside_box"))
+    gamma_s, sigma = check_positive("gamma_s", gamma_s), check_nonnegative("sigma", sigma)
+    out = {}
+    for em in dict.fromkeys(frame.error_model):
+        sub = frame[frame.error_model == em]
+        at_p = sub[(sub.gamma_s == gamma_s) & (sub.sigma == sigma)]
+        if at_p.empty:
+            raise ValueError(f"the frame has no row at gamma_s={gamma_s!r}, sigma={sigma!r}")
+        every_sigma = sub.groupby("gamma_s").supported_inside_box.all()
+        iae = sub.pivot_table(index="gamma_s", columns="sigma", values="iae_ratio").to_numpy()
+        at_s = _ok(sub[sub.sigma == sigma])
+        ratios = {c: float(at_p[c].iloc[0]) for c in ("iae_ratio", "ess_ratio", "swing_ratio")}
+        out[em] = {
+            "ratio_at_chapter_point": ratios,
+            "iae_change_percent_at_chapter_point": float(iae_change_percent(ratios["iae_ratio"])),
+            "supported_cells": int(sub.supported_inside_box.sum()),
+            "left_box_cells": int(sub.left_box.sum()), "cells": len(sub),
+            "gamma_s_supported_for_every_sigma": [
+                float(v) for v in every_sigma.index[every_sigma.to_numpy()]],
+            "largest_log10_iae_change_along_sigma": float(
+                np.nanmax(np.abs(np.log10(iae / iae[:, [0]])))),
+            "best_rate": sim.best_supported_rate(at_s.gamma_s, at_s.mrac_iae, at_s.supported,
+                                                 ~at_s.left_box, np.ones(len(at_s), bool))}
+    return out
+
+
+def mrac_gains_sentence(error_model, summary):
+    """The generated sentence of one error model of :func:`mrac_gains_summary` (MyST text)."""
+    keys = ("ratio_at_chapter_point", "gamma_s_supported_for_every_sigma",
+            "iae_change_percent_at_chapter_point", "supported_cells", "cells", "left_box_cells")
+    if not isinstance(summary, dict) or any(k not in summary for k in keys):
+        raise ValueError("summary must be one error model's entry of mrac_gains_summary, got "
+                         f"{type(summary).__name__}")
+    r, every = summary["ratio_at_chapter_point"], summary["gamma_s_supported_for_every_sigma"]
+    return (f"With the {error_model} error model, at the chapter's point, LQ + MRAC changes the "
+            f"IAE by {summary['iae_change_percent_at_chapter_point']:+.1f} %, the final error by "
+            f"a factor {r['ess_ratio']:.2f} and the residual swing by a factor "
+            f"{r['swing_ratio']:.2f}. Inside the Theorem 2 box the claim is supported for every "
+            + (f"$\\sigma$ at $\\gamma_s$ = {rate_list(every)} " if every
+               else "$\\sigma$ at no $\\gamma_s$ of the grid ")
+            + f"({summary['supported_cells']} of {summary['cells']} cells; "
+            f"{summary['left_box_cells']} runs left the box). ")
+
+
+def friction_curve(frame, plant, gamma_s, column):
+    """One curve of a :func:`friction_level` frame: friction scales and ``|column|``, sorted."""
+    _study_frame(frame, ("plant", "gamma_s", "friction_scale"))
+    check_choice("plant", plant, sim.PLANTS)
+    if not isinstance(column, str) or column not in frame:
+        raise ValueError(f"column must be a column of the frame, got {column!r}")
+    sel = frame[(frame.plant == plant) & (frame.gamma_s == gamma_s)]
+    sel = sel.sort_values("friction_scale")
+    return sel.friction_scale.to_numpy(), sel[column].abs().to_numpy()
