@@ -36,8 +36,9 @@ DIRECTION_PHRASES = {"lowering": "lowering the load", "hauling_up": "hauling the
 #: The metrics compared in both directions: step metric -> its name in the text.
 DIRECTION_METRICS = {"iae": "IAE", "peak_gamma": "peak swing", "residual_swing": "residual swing",
                      "peak_u": "peak current"}
-#: The rates at which both directions are run: key -> words.
-DIRECTION_RATES = {"printed": "the printed rate", "best": "the best supported rate"}
+#: The rates at which both directions are run: key -> words (the study's best rate is
+#: ``simulate.best_supported_rate``: the lowest IAE among the supported runs, else among all).
+DIRECTION_RATES = {"printed": "the printed rate", "best": "the study's best rate"}
 
 
 def profile_direction(profile):
