@@ -50,6 +50,9 @@ def test_every_documented_choice_runs(designs):
             assert rec["parameters"]["plant"] == numbers["nb05-plant"] == plant
             assert rec["parameters"]["friction"] == numbers["nb05-friction"] == friction
             assert text.startswith("**Verdict for this run**")
+            head = text.split("\n")[0]  # the plant and friction in words ("no friction")
+            assert chapter5_verdict.FRICTION_WORDS[friction] in head, head
+            assert chapter5_verdict.PLANT_WORDS[plant] in head and "none friction" not in head
             if extra:
                 assert set(rec["gamma_s_study"]["cases"]) == {f"{n}/{m}" for n, m in d.setups}
 
