@@ -64,7 +64,8 @@ def test_figures_and_tables_draw_for_extreme_choices(designs):
         base = designs[key]
         d = replace(base, parameters={**base.parameters, "plant": plant, "friction": friction})
         res = runs.run_chapter5(d, extra)
-        figures = [ch5fig.figs34_figure(res), ch5fig.detail_figure(res)]
+        figures = [ch5fig.figs34_figure(res), ch5fig.detail_figure(res),
+                   ch5fig.directions_figure(res)]
         tables = [ch5fig.gains_table(d), ch5fig.metrics_table(res), ch5fig.verdict_table(res)]
         if extra:
             figures += [ch5fig.gamma_study_figure(res), ch5fig.drift_figure(res),
@@ -303,11 +304,16 @@ def test_direction_runs_are_the_figure_runs_and_direct_runs_backwards(designs):
     prof = back["profile"]
     assert (prof.l_start, prof.l_end, prof.t_start, prof.duration) == (
         d.profile.l_end, d.profile.l_start, d.profile.t_start, d.profile.duration)
-    alone = sim.simulate(d.plant, d.scenario(d.setup.with_rates(res.gamma_best), profile=prof),
-                         T_SHORT, h=chapter5.STEP).metrics()
+    run_alone = sim.simulate(d.plant, d.scenario(d.setup.with_rates(res.gamma_best),
+                                                 profile=prof), T_SHORT, h=chapter5.STEP)
+    alone = run_alone.metrics()
     for m in dirs5.DIRECTION_METRICS:
         assert_allclose(back["lq_mrac"]["best"][m], alone[m], rtol=1e-12)
+    batch = res.direction_batch  # the figure's curves are the runs of the records
+    assert_allclose(batch.channel("gamma")[back["rows"]["best"]], run_alone["gamma"],
+                    rtol=1e-12)
     rec = runs.record(res)["directions"]
+    assert "rows" not in rec["lowering"]
     assert set(rec) == {"lowering", "hauling_up"}
     assert rec["hauling_up"]["profile"]["l_start"] == d.profile.l_end
     assert set(rec["hauling_up"]["lq_mrac"]) == {"printed", "best"}
@@ -320,7 +326,8 @@ def test_direction_runs_are_the_figure_runs_and_direct_runs_backwards(designs):
 
 def test_a_reversed_profile_outside_the_box_is_reported_not_run():
     d = chapter5.design(t_final=T_SHORT, ld_bounds=[0.0, 0.2609], all_gains=False)
-    dirs = runs.direction_runs(d)
+    dirs, batch = runs.direction_runs(d)
+    assert batch.ok.size == 2 and dirs["hauling_up"]["rows"] == {}  # lowering: LQ, printed
     assert dirs["hauling_up"]["outside_box"] and not dirs["hauling_up"]["lq"]["ok"]
     assert dirs["lowering"]["lq"]["ok"]
     words = dirs5.direction_run_sentence(dirs["hauling_up"])

@@ -25,7 +25,7 @@ from .tables import book_table
 __all__ = ["gains_table", "gamma_study_figure", "support_table", "figs34_figure",
            "metrics_table", "verdict_table", "detail_figure", "normalisation_runs_table",
            "drift_figure", "friction_laws_figure", "friction_laws_table", "law_mrac_table",
-           "directions_table"]
+           "directions_table", "directions_figure"]
 
 _RATIO_TITLES = {"iae": "IAE", "steady_state_error": "final error $|e_{ss}|$",
                  "residual_swing": "residual swing"}
@@ -375,3 +375,38 @@ def directions_table(res):
         "$\\gamma_s$ study.", "tbl-nb05-directions",
         formats={"IAE [m s]": "{:.3f}", "peak swing [rad]": "{:.4f}",
                  "residual swing [rad]": "{:.5f}", "peak current [A]": "{:.3f}"})
+
+
+def directions_figure(res):
+    """Figs. 3 (load position) and 4 (swing) in both hoist directions: LQ only, LQ + MRAC at
+    the printed and at the study's best rate (one column per direction)."""
+    runs, p = res.direction_batch, res.design.parameters
+    fig, ax = column_figure(2, 2, height=5.2, sharex=True, squeeze=False)
+    styles = {"lq": (":", "k", 1.6, "LQ only"),
+              "printed": ("-", "C0", 1.2, rf"LQ + MRAC, printed $\gamma_s$ = "
+                          rf"{tex_number(p['gamma_s'])}"),
+              "best": ("-.", "C2", 1.4, r"LQ + MRAC, best $\gamma_s$ of the study")}
+    for col, name in enumerate(DIRECTIONS):
+        run = res.directions[name]
+        for row, (chan, label) in enumerate((("x_p", "$x_p$ [m]"),
+                                             ("gamma", r"$\gamma$ [rad]"))):
+            a = ax[row, col]
+            a.set_title(f"{'Fig. 3' if row == 0 else 'Fig. 4'}, {DIRECTION_WORDS[name]}: "
+                        f"{rope_words(run['profile'])}", fontsize=9)
+            a.set(ylabel=label)
+            a.grid(alpha=0.3)
+            if not run["rows"]:
+                a.text(0.5, 0.5, "not run (profile outside the box of eq. (29))",
+                       transform=a.transAxes, ha="center", va="center", fontsize=8)
+                continue
+            data = runs.x_p if chan == "x_p" else runs.channel("gamma")
+            for key, i in run["rows"].items():
+                ls, color, lw, lab = styles[key]
+                a.plot(runs.t, data[i], ls, color=color, lw=lw, label=lab)
+            if chan == "x_p":
+                a.axhline(p["r"], color="0.6", lw=0.8)
+        ax[1, col].set(xlabel="time [s]")
+    handles = next((a.get_legend_handles_labels() for a in ax.flat
+                    if a.get_legend_handles_labels()[0]), ([], []))
+    fig.legend(*handles, loc="outside upper center", ncol=2, fontsize=9, frameon=False)
+    return fig

@@ -286,12 +286,14 @@ def direction_runs(design, gamma_best=None):
 
     Returns
     -------
-    dict
-        Direction (:data:`chapter5.DIRECTIONS`) -> ``direction``, ``profile``
-        (``HoistProfile``), ``outside_box`` (reason or None), ``lq`` (step metrics, ``ok``,
-        ``status``, ``left_theorem2_box``) and ``lq_mrac``: ``"printed"`` / ``"best"`` ->
-        metrics, ``gamma_s``, ``ok``, ``status``, ``left_theorem2_box`` and the
-        :func:`chapter5.claim_parts` fields against LQ only (``"best"`` None without a rate).
+    directions, batch
+        ``directions``: direction (:data:`chapter5_directions.DIRECTIONS`) -> ``direction``,
+        ``profile`` (``HoistProfile``), ``outside_box`` (reason or None), ``lq`` (step
+        metrics, ``ok``, ``status``, ``left_theorem2_box``), ``lq_mrac``: ``"printed"`` /
+        ``"best"`` -> metrics, ``gamma_s``, ``ok``, ``status``, ``left_theorem2_box`` and the
+        :func:`chapter5.claim_parts` fields against LQ only (``"best"`` None without a
+        rate), and ``rows``: run (``"lq"``, ``"printed"``, ``"best"``) -> its index in
+        ``batch`` (the ``BatchResult`` of every run; None if no direction could be run).
     """
     rates = {"printed": design.setup.gamma_s}
     if gamma_best is not None and np.isfinite(gamma_best):
@@ -311,6 +313,7 @@ def direction_runs(design, gamma_best=None):
         scenarios.append(design.scenario(profile=prof))
         scenarios += [design.scenario(design.setup.with_rates(gs), profile=prof)
                       for gs in rates.values()]
+    batch = None
     if scenarios:
         batch = _batch(design, scenarios)
         met, ex, status = batch.metrics(), _exits(design, batch), batch.status_names
@@ -319,19 +322,21 @@ def direction_runs(design, gamma_best=None):
             return {**{m: float(v[i]) for m, v in met.items()}, "ok": bool(batch.ok[i]),
                     "status": status[i], "left_theorem2_box": bool(ex["left"][i])}
         lq = out[name]["lq"] = run(i0)
+        out[name]["rows"] = {"lq": i0, **{key: i0 + 1 + j for j, key in enumerate(rates)}}
         for j, (key, gs) in enumerate(rates.items()):
             mrac = run(i0 + 1 + j)
             parts = claim_parts(mrac, lq, ok=mrac["ok"] and lq["ok"])
             out[name]["lq_mrac"][key] = {**mrac, "gamma_s": gs, **parts}
     for name, entry in out.items():  # not run: the same record shape, flagged
         if entry["lq"] is None:
+            entry["rows"] = {}
             entry["lq"] = {"ok": False, "status": entry["outside_box"]}
             entry["lq_mrac"] = {key: None if key not in rates else
                                 {"ok": False, "status": entry["outside_box"], "gamma_s": gs,
                                  "label": "run failed", "text": "not run",
                                  "left_theorem2_box": False}
                                 for key, gs in [(k, rates.get(k)) for k in DIRECTION_RATES]}
-    return out
+    return out, batch
 
 
 @dataclass
@@ -350,7 +355,8 @@ class Chapter5:
     normalisations: Normalisations | None = None
     long_runs: dict = field(default_factory=dict)
     creep: Creep | None = None
-    directions: dict = field(default_factory=dict)  # chapter5_runs.direction_runs
+    directions: dict = field(default_factory=dict)  # direction_runs: the runs' records
+    direction_batch: sim.BatchResult | None = None  # direction_runs: the runs themselves
 
 
 def run_chapter5(design, extra_studies=True):
@@ -358,8 +364,9 @@ def run_chapter5(design, extra_studies=True):
     exp = experiment(design)
     creep = literal_creep(design)
     if not extra_studies:
-        return Chapter5(design, exp, figure_runs(design), False, creep=creep,
-                        directions=direction_runs(design))
+        dirs, dir_batch = direction_runs(design)
+        return Chapter5(design, exp, figure_runs(design), False, creep=creep, directions=dirs,
+                        direction_batch=dir_batch)
     study = gamma_study(design)
     key = (design.gain_name, design.error_model)
     best = study.best[key]
@@ -368,7 +375,7 @@ def run_chapter5(design, extra_studies=True):
                     drift_runs(design), friction_law_runs(design), law_mrac_runs(design, best),
                     normalisations(design, best, exp.metrics["lq"],
                                    float(held.min()) if held.size else float("nan")),
-                    long_runs(design, exp.metrics), creep, direction_runs(design, best))
+                    long_runs(design, exp.metrics), creep, *direction_runs(design, best))
 
 
 def reproducibility(res):
@@ -458,7 +465,8 @@ def record(res):
         "error_model_comparison": {} if res.drift is None else res.drift[2],
         "friction_law_comparison": None if res.laws is None else res.laws[1],
         "friction_law_comparison_with_mrac": None if res.laws_mrac is None else res.laws_mrac[1],
-        "directions": {name: {**{k: v for k, v in run.items() if k != "profile"},
+        "directions": {name: {**{k: v for k, v in run.items()
+                                 if k not in ("profile", "rows")},
                               "profile": run["profile"].as_dict()}
                        for name, run in res.directions.items()},
     }
