@@ -24,6 +24,7 @@ from ..mathematics.checks import (ERROR_MODEL_CHOICES, FRICTION_CHOICES, PLANT_C
                                   check_bounds, check_choice, check_count, check_flag,
                                   check_gain, check_nonnegative, check_positive, check_real,
                                   check_vector, list_from_text)
+from ..mathematics.disturbance_observer import check_coulomb_ff_level, check_dob_bandwidth
 from ..mathematics.scheduled import SCHEDULES
 from .results import check_writable
 
@@ -169,6 +170,9 @@ NOTEBOOK_PARAMETER_RULES = {
     "sample_time": check_positive,
     "slow_sample_time": check_positive,
     "noise_seeds": lambda n, v: check_count(n, v, minimum=1),
+    # chapter 9's friction compensation: observer bandwidth [rad/s], feed-forward level [N]
+    "dob_bandwidth": check_dob_bandwidth,
+    "coulomb_ff_level": check_coulomb_ff_level,
     # every chapter
     "results_path": _check_path,
 }

@@ -60,11 +60,10 @@ Theorem 1's certificate covers ``x~`` only: the observer's loop is not part of i
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .checks import check_nonnegative, check_positive, check_vector
+from .closed_loop import spectral_abscissa
 from .model import N_AUG, augmented_state_space
 
 __all__ = ["check_dob_bandwidth", "check_coulomb_ff_level", "observer_rate",
@@ -208,11 +207,8 @@ def frozen_dob_spectral_abscissa(params, K, thetas, dob_bandwidth, current_bandw
     if thetas.ndim != 2 or thetas.shape[1] != 3 or len(thetas) == 0:
         raise ValueError(f"thetas must be rope lengths (n,) or rows (n, 3), got {thetas.shape}")
     gain = K if callable(K) else (lambda l, K=check_vector("K", K, N_AUG): K)
-    worst, at = -math.inf, None
-    for th in thetas:
-        re = np.linalg.eigvals(frozen_dob_loop_matrix(
-            params, gain(float(th[0])), th, dob_bandwidth, current_bandwidth,
-            viscous_friction)).real.max()
-        if re > worst:
-            worst, at = float(re), th.copy()
-    return worst, at
+    re = spectral_abscissa(np.stack([frozen_dob_loop_matrix(
+        params, gain(float(th[0])), th, dob_bandwidth, current_bandwidth, viscous_friction)
+        for th in thetas]))
+    i = int(np.argmax(re))  # the first theta reaching the largest real part
+    return float(re[i]), thetas[i].copy()
