@@ -55,7 +55,13 @@ with the integrator, the observer state, optionally the current loop and the vis
 ``f_v`` of eq. (36)); without current loop and viscous friction its eigenvalues are Theorem 1's
 and ``-omega`` (the estimation error decouples). The sampled loop with the observer is
 :func:`jibcrane_core.mathematics.sampled.sampled_loop_matrices` with ``dob_bandwidth``.
-Theorem 1's certificate covers ``x~`` only: the observer's loop is not part of it.
+Theorem 1's certificate covers ``x~`` only: the observer's loop is not part of it. (For eq. (25)
+with the synthesis' ``m_j, m_p, k_t``, no friction, the continuous law and no current loop, the
+loop is Theorem 1's driven by ``e`` with ``e' = -omega e``: a cascade, exponentially stable for
+any rope motion in the box if Theorem 1's common Lyapunov function holds there. That is an
+argument, not a computed certificate; the current loop, the sampling, the friction (``d``
+depends on ``xi'``), the nonlinear plant and an observer with another trolley mass than the
+plant's are outside it.)
 """
 
 from __future__ import annotations
