@@ -55,16 +55,21 @@ with the integrator, the observer state, optionally the current loop and the vis
 ``f_v`` of eq. (36)); without current loop and viscous friction its eigenvalues are Theorem 1's
 and ``-omega`` (the estimation error decouples). The sampled loop with the observer is
 :func:`jibcrane_core.mathematics.sampled.sampled_loop_matrices` with ``dob_bandwidth``.
-Theorem 1's certificate covers ``x~`` only: the observer's loop is not part of it.
+Theorem 1's certificate covers ``x~`` only: the observer's loop is not part of it. (For eq. (25)
+with the synthesis' ``m_j, m_p, k_t``, no friction, the continuous law and no current loop, the
+loop is Theorem 1's driven by ``e`` with ``e' = -omega e``: a cascade, exponentially stable for
+any rope motion in the box if Theorem 1's common Lyapunov function holds there. That is an
+argument, not a computed certificate; the current loop, the sampling, the friction (``d``
+depends on ``xi'``), the nonlinear plant and an observer with another trolley mass than the
+plant's are outside it.)
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .checks import check_nonnegative, check_positive, check_vector
+from .closed_loop import spectral_abscissa
 from .model import N_AUG, augmented_state_space
 
 __all__ = ["check_dob_bandwidth", "check_coulomb_ff_level", "observer_rate",
@@ -208,11 +213,8 @@ def frozen_dob_spectral_abscissa(params, K, thetas, dob_bandwidth, current_bandw
     if thetas.ndim != 2 or thetas.shape[1] != 3 or len(thetas) == 0:
         raise ValueError(f"thetas must be rope lengths (n,) or rows (n, 3), got {thetas.shape}")
     gain = K if callable(K) else (lambda l, K=check_vector("K", K, N_AUG): K)
-    worst, at = -math.inf, None
-    for th in thetas:
-        re = np.linalg.eigvals(frozen_dob_loop_matrix(
-            params, gain(float(th[0])), th, dob_bandwidth, current_bandwidth,
-            viscous_friction)).real.max()
-        if re > worst:
-            worst, at = float(re), th.copy()
-    return worst, at
+    re = spectral_abscissa(np.stack([frozen_dob_loop_matrix(
+        params, gain(float(th[0])), th, dob_bandwidth, current_bandwidth, viscous_friction)
+        for th in thetas]))
+    i = int(np.argmax(re))  # the first theta reaching the largest real part
+    return float(re[i]), thetas[i].copy()
