@@ -8,6 +8,7 @@ from jibcrane_core.mathematics.friction import (
     FrictionParameters, breakaway_threshold, check_friction_model, coulomb_coefficient,
     kinetic_friction, paper_friction, tanh_friction,
 )
+from jibcrane_core.mathematics.printed import PAPER_F_C_LEVELS
 from jibcrane_core.mathematics.simulate import HoistProfile, Scenario, simulate
 
 from .test_simulate import mrac_ingredients  # noqa: F401  (shared fixture)
@@ -16,6 +17,7 @@ FR = FrictionParameters()
 
 
 def test_coulomb_profile_is_eq36_with_negative_extension():
+    assert tuple(FR.f_c_levels) == PAPER_F_C_LEVELS  # the default is eq. (36) as printed
     xi = np.array([-0.5, 0.0, 0.1999, 0.2, 0.4, 0.6, 0.6001, 2.0])
     assert_allclose(coulomb_coefficient(FR, xi), [2.2, 2.2, 2.2, 4.2, 4.2, 4.2, 3.2, 3.2],
                     rtol=0, atol=0)

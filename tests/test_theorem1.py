@@ -11,7 +11,7 @@ from jibcrane_core.mathematics import sdp, theorem1
 from jibcrane_core.mathematics.certify import LMICertificationError, LMIInfeasibleError, LMISolverError, certify_lmis, lmi_margins
 from jibcrane_core.mathematics.closed_loop import closed_loop_poles, frozen_lq_cost, ltv_closed_loop_response
 from jibcrane_core.mathematics.theorem1 import robust_lq_gain, theorem1_lmi_blocks
-from jibcrane_core.mathematics.printed import PAPER_K, PAPER_Q_DIAG
+from jibcrane_core.mathematics.printed import PAPER_K, PAPER_Q_DIAG, PAPER_R
 from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox, augmented_state_space
 
 from .literal_theorem1 import literal_program
@@ -49,10 +49,10 @@ def robust_default():
 @pytest.mark.parametrize(
     "plant, l, q_diag, R",
     [
-        ((2.5, 1.0, 25.0), 0.1, PAPER_Q_DIAG, 1.0),
-        ((2.5, 1.0, 25.0), 0.4, PAPER_Q_DIAG, 1.0),
-        ((2.5, 1.0, 25.0), 0.7, PAPER_Q_DIAG, 1.0),
-        ((4.0, 0.5, 10.0), 0.5, PAPER_Q_DIAG, 1.0),
+        ((2.5, 1.0, 25.0), 0.1, PAPER_Q_DIAG, PAPER_R),
+        ((2.5, 1.0, 25.0), 0.4, PAPER_Q_DIAG, PAPER_R),
+        ((2.5, 1.0, 25.0), 0.7, PAPER_Q_DIAG, PAPER_R),
+        ((4.0, 0.5, 10.0), 0.5, PAPER_Q_DIAG, PAPER_R),
         ((2.5, 1.0, 25.0), 0.6, (1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0), 10.0),
         ((3.0, 1.5, 30.0), 0.3, (500.0, 2000.0, 10.0, 50.0, 300.0, 0.0, 0.0), 0.5),
         # Failed (K off 13.8 %) while the scaling was fitted to eq. (31) weights only.
