@@ -229,3 +229,18 @@ def test_largest_stable_sample_time_with_the_observer_brackets_radius_one(params
     assert sampled_spectral_radius(params, K, lengths, hi, 3000.0, 20.0) >= 1.0
     with pytest.raises(ValueError, match="dob_bandwidth"):
         largest_stable_sample_time(params, K, lengths, dob_bandwidth=-1.0)
+
+
+def test_a_wrong_observer_model_couples_the_loop_but_its_scale_does_not(params, K):
+    """The compensation d^ / k_t is invariant when the observer's masses and k_t are scaled
+    together (the eigenvalues stay); a wrong trolley mass alone moves them off Theorem 1's."""
+    theta, omega = (0.5, 0.0, 0.0), 20.0
+    exact = np.sort_complex(np.linalg.eigvals(dob.frozen_dob_loop_matrix(
+        params, K, theta, omega, 500.0)))
+    scaled = CraneParameters(3 * params.m_j, 3 * params.m_p, 3 * params.k_t, params.g)
+    assert_allclose(np.sort_complex(np.linalg.eigvals(dob.frozen_dob_loop_matrix(
+        params, K, theta, omega, 500.0, observer_params=scaled))), exact, rtol=1e-9, atol=1e-9)
+    heavy = CraneParameters(params.m_j + 0.5, params.m_p, params.k_t, params.g)
+    moved = np.sort_complex(np.linalg.eigvals(dob.frozen_dob_loop_matrix(
+        params, K, theta, omega, 500.0, observer_params=heavy)))
+    assert np.abs(moved - exact).max() > 1e-3

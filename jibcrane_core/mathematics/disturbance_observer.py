@@ -140,7 +140,7 @@ def sampled_step_response(d, bandwidth, sample_time, k):
 # ------------------------------------------------------------------ frozen linear loops
 
 def frozen_dob_loop_matrix(params, K, theta, dob_bandwidth, current_bandwidth=None,
-                           viscous_friction=0.0):
+                           viscous_friction=0.0, observer_params=None):
     """Frozen linear loop of ``u_nom = -K x~`` with the momentum observer, ``w' = A_cl w``.
 
     The reduced model of eq. (33) with its integrator (:func:`~jibcrane_core.mathematics.model.
@@ -160,6 +160,10 @@ def frozen_dob_loop_matrix(params, K, theta, dob_bandwidth, current_bandwidth=No
         (the observer uses the command ``I``).
     viscous_friction : float
         ``f_v`` [N s/m] of the plant (the linear part of eq. (36)), 0 for none.
+    observer_params : CraneParameters, optional
+        The masses, force constant and ``g`` the observer and its compensation assume
+        (default ``params``: the simulator's case); another trolley mass or ``k_t`` shows what
+        a wrong model costs the frozen loop.
 
     Returns
     -------
@@ -172,7 +176,8 @@ def frozen_dob_loop_matrix(params, K, theta, dob_bandwidth, current_bandwidth=No
     theta = check_vector("theta", theta, 3)
     A, B, _, _ = augmented_state_space(params, theta)
     B = B[:, 0]
-    M, k_t, m_p, g = params.trolley_mass, params.k_t, params.m_p, params.g
+    model = params if observer_params is None else observer_params
+    M, k_t, m_p, g = model.trolley_mass, model.k_t, model.m_p, model.g
     loop = current_bandwidth is not None
     n = N_AUG + 1 + loop
     i_eta = n - 1
@@ -183,7 +188,7 @@ def frozen_dob_loop_matrix(params, K, theta, dob_bandwidth, current_bandwidth=No
     c[i_eta] = -1.0 / k_t
     A_cl = np.zeros((n, n))
     A_cl[:N_AUG, :N_AUG] = A
-    A_cl[:N_AUG, 2] -= B * f_v / k_t  # the friction -f_v xi' enters as the current -f_v xi'/k_t
+    A_cl[:N_AUG, 2] -= B * f_v / params.k_t  # friction -f_v xi': the current -f_v xi' / k_t
     if loop:
         w_c = check_positive("current_bandwidth", current_bandwidth)
         A_cl[:N_AUG, N_AUG] += B  # the plant is driven by the motor current i
@@ -200,7 +205,7 @@ def frozen_dob_loop_matrix(params, K, theta, dob_bandwidth, current_bandwidth=No
 
 
 def frozen_dob_spectral_abscissa(params, K, thetas, dob_bandwidth, current_bandwidth=None,
-                                 viscous_friction=0.0):
+                                 viscous_friction=0.0, observer_params=None):
     """Largest real part of :func:`frozen_dob_loop_matrix` over the rows of ``thetas`` (or
     the rope lengths ``thetas`` (n,), ``l' = l'' = 0``); ``K`` (5,) or ``l -> K(l)``.
 
@@ -214,7 +219,7 @@ def frozen_dob_spectral_abscissa(params, K, thetas, dob_bandwidth, current_bandw
         raise ValueError(f"thetas must be rope lengths (n,) or rows (n, 3), got {thetas.shape}")
     gain = K if callable(K) else (lambda l, K=check_vector("K", K, N_AUG): K)
     re = spectral_abscissa(np.stack([frozen_dob_loop_matrix(
-        params, gain(float(th[0])), th, dob_bandwidth, current_bandwidth, viscous_friction)
-        for th in thetas]))
+        params, gain(float(th[0])), th, dob_bandwidth, current_bandwidth, viscous_friction,
+        observer_params) for th in thetas]))
     i = int(np.argmax(re))  # the first theta reaching the largest real part
     return float(re[i]), thetas[i].copy()
