@@ -91,6 +91,8 @@ def test_bibtex_entry_and_archive_links():
     assert entry.startswith("@misc{jibcrane_book,") and entry.endswith("}")
     assert "version = {abc1234-dirty}" in entry and info["commit"] in entry
     assert "year    = {2026}" in entry and "title   = {{A book}}" in entry
+    assert "howpublished = {Jupyter Book (HTML) with its source archive" in entry  # findable
+    assert bp.SOURCE_ARCHIVE in entry.split("howpublished")[1].split("}")[0]
     assert max(map(len, entry.splitlines())) <= 80  # fits the book's column
     assert bp._archive_uri("book/intro") == "../" + bp.SOURCE_ARCHIVE
     assert bp._archive_uri("genindex") == bp.SOURCE_ARCHIVE

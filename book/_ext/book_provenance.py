@@ -130,6 +130,8 @@ def bibtex_entry(info, title, author):
             f"  author  = {{{{{author}}}}},\n"
             f"  year    = {{{info['date'][:4]}}},\n"
             f"  version = {{{info['version']}}},\n"
+            f"  howpublished = {{Jupyter Book (HTML) with its source archive\n"
+            f"             {SOURCE_ARCHIVE}}},\n"
             f"  note    = {{Version {info['version']} (commit\n"
             f"             {info['commit']}), built {info['date']};\n"
             f"             source: {SOURCE_ARCHIVE}, shipped with the HTML}}\n"
