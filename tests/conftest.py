@@ -236,7 +236,11 @@ def _shared_folder(tmp_path_factory):
     """A folder every pytest-xdist worker of this session sees (the session's own without
     xdist), so that one worker executes a (chapter, parameters) and the others read it."""
     base = tmp_path_factory.getbasetemp()
-    return (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "chapter-runs"
+    if not os.environ.get("PYTEST_XDIST_WORKER"):
+        return base / "chapter-runs"
+    # the workers' folders are popen-gw0, popen-gw1, ... of one parent; the run's id keeps a
+    # later session with the same --basetemp from reading this one's runs
+    return base.parent / f"chapter-runs-{os.environ['PYTEST_XDIST_TESTRUNUID']}"
 
 
 @pytest.fixture(scope="session")
