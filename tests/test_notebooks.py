@@ -48,6 +48,12 @@ BAD_PARAMETERS = {
     "07_plant_recovery": [
         ({"Q_diag": [1, 2, 3, 4, 5, 6, "x"]}, "Q_diag[6] must be a real number"),
     ],
+    "10_two_mass_benchmark": [
+        ({"k_bounds": [2.0, 0.5]}, "k_bounds is reversed"),
+        ({"k_bounds": [-1.0, 2.0]}, "k_bounds lower bound must be > 0"),
+        ({"m_1": 0.0}, "m_1 must be > 0"),
+        ({"k_grid_points": 1}, "k_grid_points must be an integer >= 2"),
+    ],
 }
 
 CASES = [(stem, params, message) for stem, cases in BAD_PARAMETERS.items()
