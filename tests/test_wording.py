@@ -98,3 +98,16 @@ def test_best_of_chooses_only_among_qualifying_finite_scores():
     assert w.best_of(scores, {"b": False}) is None
     assert w.best_of(scores, lower_is_better=False) == "a"
     assert w.best_of({}) is None
+
+
+def test_trend_has_a_word_for_each_case():
+    """`trend` is the case `change` words: undefined, unchanged as printed, not comparable,
+    a change of sign, rises or falls (in magnitude)."""
+    nan, inf = float("nan"), float("inf")
+    assert w.trend(nan, nan) == "undefined"
+    assert w.trend(7.704, 7.698) == "unchanged"  # equal with 3 significant digits
+    assert w.trend(7.704, 7.698, digits=4) == "falls"
+    assert w.trend(1.0, inf) == "not comparable" and w.trend(nan, 1.0) == \
+        "not comparable"
+    assert w.trend(2.0, -1.0) == "changes sign"
+    assert w.trend(-1.0, -3.0) == "rises" and w.trend(3.0, 1.0) == "falls"
