@@ -24,6 +24,7 @@ from ..mathematics.checks import (ERROR_MODEL_CHOICES, FRICTION_CHOICES, PLANT_C
                                   check_bounds, check_choice, check_count, check_flag,
                                   check_gain, check_nonnegative, check_positive, check_real,
                                   check_vector, list_from_text)
+from ..mathematics.disturbance_observer import check_coulomb_ff_level, check_dob_bandwidth
 from ..mathematics.scheduled import SCHEDULES
 from .results import check_writable
 
@@ -169,6 +170,14 @@ NOTEBOOK_PARAMETER_RULES = {
     "sample_time": check_positive,
     "slow_sample_time": check_positive,
     "noise_seeds": lambda n, v: check_count(n, v, minimum=1),
+    # chapter 10: the two-mass benchmark (spring k in k_bounds, masses m_1, m_2)
+    "m_1": check_positive,
+    "m_2": check_positive,
+    "k_bounds": _numbers(lambda n, v: check_bounds(n, v, lower_min=0.0, strict_lower=True)),
+    "k_grid_points": lambda n, v: check_count(n, v, minimum=2),
+    # chapter 9's friction compensation: observer bandwidth [rad/s], feed-forward level [N]
+    "dob_bandwidth": check_dob_bandwidth,
+    "coulomb_ff_level": check_coulomb_ff_level,
     # every chapter
     "results_path": _check_path,
 }
@@ -176,7 +185,8 @@ NOTEBOOK_PARAMETER_RULES = {
 #: List-valued notebook parameters; papermill's ``-p`` passes them as text ("[0.2, 0.9]"),
 #: which their rules parse (``gain`` too, when it is a list).
 LIST_PARAMETERS = ("l_bounds", "ld_bounds", "ldd_bounds", "Q_diag", "phi1_bounds",
-                   "phi3_bounds", "f_c_levels", "designs", "noise_std", "quantization")
+                   "phi3_bounds", "f_c_levels", "designs", "noise_std", "quantization",
+                   "k_bounds")
 
 #: Path parameters whose rule depends on the working folder (a relative path is the
 #: notebook's, ``notebooks/``): checked in the notebook's kernel, not by a sweep's client.
