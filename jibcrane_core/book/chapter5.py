@@ -19,7 +19,9 @@ One home for what chapter 5 and the studies of chapter 6 build before they simul
   ``xi' = 0``), a fixed-step simulation moves it by an amount proportional to the step;
   :func:`creep_text` words the measurement.
 
-The runs of chapter 5 are :mod:`jibcrane_core.book.chapter5_runs`, its figures and tables
+The runs of chapter 5 are :mod:`jibcrane_core.book.chapter5_runs`, both hoist directions
+:mod:`jibcrane_core.book.chapter5_directions`, the verdict in words
+:mod:`jibcrane_core.book.chapter5_verdict`, its figures and tables
 :mod:`jibcrane_core.book.chapter5_figures`.
 """
 
@@ -38,11 +40,12 @@ from ..mathematics.certify import LMICertificationError
 from ..mathematics.friction import FrictionParameters, coulomb_coefficient
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from .chapter import chapter_setup
+from . import wording
 
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
-           "claim_label", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS", "Creep", "literal_creep",
-           "creep_text"]
+           "claim_label", "ratio_trend", "ratio_phrase", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
+           "Creep", "literal_creep", "creep_text"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
 CHAPTER5_DEFAULTS = {
@@ -290,13 +293,38 @@ def claim(mrac, lq, ok=True):
             "supported": supported, "inert": inert}
 
 
-def _change(ratio, what):
-    """``what`` with its change as a factor, e.g. "transient swing larger ×2.13"."""
-    if not np.isfinite(ratio):
-        return f"{what} not comparable (zero in both runs)"
+def ratio_trend(ratio):
+    """How a metric moves with the MRAC, from its ratio MRAC / LQ only, in one word.
+
+    "not comparable" (NaN: zero in both runs), "higher" (infinite: zero with LQ only alone),
+    "unchanged" (within the claim rule's inert tolerance of 1), "lower" or "higher". The one
+    rule by which the chapter says a metric moved.
+    """
+    ratio = float(ratio)
+    if np.isnan(ratio):
+        return "not comparable"
+    if np.isinf(ratio):
+        return "higher"
     if abs(ratio - 1) < sim.INERT_TOLERANCE:
-        return f"{what} unchanged (×{ratio:#.3g})"
-    return f"{what} {'smaller' if ratio < 1 else 'larger'} ×{ratio:#.3g}"
+        return "unchanged"
+    return "lower" if ratio < 1 else "higher"
+
+
+_RATIO_WORDS = {"lower": "smaller", "higher": "larger", "unchanged": "unchanged",
+                "not comparable": "not comparable"}
+
+
+def ratio_phrase(ratio, what):
+    """``what`` with its change as a factor MRAC / LQ, e.g. "transient swing larger ×2.13"
+    (:func:`ratio_trend`'s cases)."""
+    how = ratio_trend(ratio)
+    if how == "not comparable":
+        return f"{what} not comparable (zero in both runs)"
+    if np.isinf(float(ratio)):
+        return f"{what} larger (zero with LQ only)"
+    if how == "unchanged":
+        return f"{what} unchanged ({wording.factor(ratio)})"
+    return f"{what} {_RATIO_WORDS[how]} {wording.factor(ratio)}"
 
 
 def claim_parts(mrac, lq, ok=True):
@@ -332,17 +360,20 @@ def claim_parts(mrac, lq, ok=True):
                          for m in ("peak_gamma", "peak_u"))
     iae = c["iae_ratio"]
     converges = bool(iae < 1 - sim.MATERIAL_IAE_GAIN and c["ess_ratio"] < 1 and ok)
-    text = (f"IAE {100 * (iae - 1):+.1f} %, {_change(c['ess_ratio'], 'final error')}, "
-            f"{_change(c['swing_ratio'], 'residual swing')}; "
-            f"{_change(peak, 'transient swing')}, {_change(current, 'peak current')}")
-    swing_text = (f"{_change(c['swing_ratio'], 'residual swing')}, "
-                  f"{_change(peak, 'transient swing')}, {_change(current, 'peak current')}")
+    iae_words = (f"IAE {wording.percent(1.0, iae)}" if np.isfinite(iae)
+                 else "IAE not comparable")
+    text = (f"{iae_words}, {ratio_phrase(c['ess_ratio'], 'final error')}, "
+            f"{ratio_phrase(c['swing_ratio'], 'residual swing')}; "
+            f"{ratio_phrase(peak, 'transient swing')}, {ratio_phrase(current, 'peak current')}")
+    swing_text = (f"{ratio_phrase(c['swing_ratio'], 'residual swing')}, "
+                  f"{ratio_phrase(peak, 'transient swing')}, "
+                  f"{ratio_phrase(current, 'peak current')}")
     if not ok:
         text = swing_text = "the run did not finish"
     c.update(swing_text=swing_text, peak_swing_ratio=peak, peak_current_ratio=current,
              iae_change_pct=100.0 * (iae - 1.0), converges=converges,
              residual_suppressed=bool(c["swing_ratio"] <= 1 and ok),
-             label=claim_label(c["supported"], c["inert"], ok), text=text.replace("-", "−"))
+             label=claim_label(c["supported"], c["inert"], ok), text=text)
     return c
 
 

@@ -1,42 +1,66 @@
 """Chapter 9's comparison: every design of :mod:`jibcrane_core.book.designs` under every
-condition of a real sensor and actuator, with stick-slip friction.
+condition of a real sensor and actuator, with stick-slip friction, in both hoist directions.
 
 Conditions (:func:`conditions`) are sets of :class:`~jibcrane_core.mathematics.simulate.Scenario`
 options: ``ideal`` (chapters 5 and 8: the continuous law, exact states), ``noise`` (the
 sampled controller at ``sample_time`` reading noisy, quantized positions), ``saturation``
 (current limit and first-order current loop), ``sampled`` (at ``sample_time``),
 ``sampled_slow`` (at ``slow_sample_time``) and ``all`` (noise, quantization, saturation,
-current loop, sampled at ``sample_time``). A condition with noise runs once per seed.
+current loop, sampled at ``sample_time``). A condition with noise runs once per seed. Each
+runs on every rope profile given (:data:`DIRECTIONS`: lowering the load, ``l`` growing, and
+hauling it up, ``l`` shrinking).
 
-:func:`design_comparison` returns one row per design, condition and seed
+:func:`design_comparison` returns one row per design, direction, condition and seed
 (:data:`ROW_METRICS`), in this process or as one Dask task per design; every seed is fixed
-before any task runs, so the frame does not depend on where it ran. :func:`summary` averages
-the seeds; :func:`recommendation` applies the chapter's rule.
+before any task runs, so the frame does not depend on where it ran. What "stable" means is
+split into the three things checked (:mod:`jibcrane_core.book.stability_checks`): the frozen
+linear loop of the condition, the adaptive loop's certificate and the run's outcome. :func:`summary`
+averages the seeds; :func:`recommendation` applies the chapter's rule (:data:`OVERSHOOT_LIMIT`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
+from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
 
-from ..mathematics import closed_loop, sampled, simulate as sim
+from ..mathematics import closed_loop, simulate as sim
 from ..mathematics.checks import check_count, check_positive, check_vector
+from ..mathematics.model import CraneParameters, UncertaintyBox
 from .chapter5 import DT_OUT  # the metrics' samples, as chapters 5 and 8 record them
+from .designs import Controller
 from .executor import progress_bar, run_tasks
+from .stability_checks import OUTCOMES, adaptive_certificate, linear_loop_check, run_outcome
+from .wording import best_of
 
-__all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "ROW_METRICS", "conditions",
-           "sampled_stability", "design_comparison", "summary", "recommendation",
+__all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABELS",
+           "ROW_METRICS", "OVERSHOOT_LIMIT", "conditions", "direction_of",
+           "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
+           "no_friction_runs", "degradation_removed", "degradation_column", "removed_frame",
            "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame"]
 
 CONDITION_NAMES = ("ideal", "noise", "saturation", "sampled", "sampled_slow", "all")
 CONDITION_LABELS = {"ideal": "ideal", "noise": "noise + quantization",
                     "saturation": "saturation + current loop", "sampled": "sampled",
                     "sampled_slow": "sampled, slow", "all": "all together"}
-#: Columns of a comparison row besides design, condition and seed (JSON ``comparison``).
-ROW_METRICS = ("iae", "steady_state_error", "settling_time", "peak_swing", "residual_swing",
-               "peak_current", "rms_current", "stable")
+#: Hoist directions: lowering the load (``l`` grows) and hauling it up (``l`` shrinks).
+DIRECTIONS = ("lowering", "hauling_up")
+DIRECTION_LABELS = {"lowering": "lowering", "hauling_up": "hauling up",
+                    "constant": "constant rope"}
+#: Columns of a comparison row besides design, direction, condition and seed (JSON
+#: ``comparison``): the step metrics, ``settled`` (run outcome), ``loop_stable`` (the
+#: frozen linear loop of the condition), ``adaptive_certified`` (None: no adaptive loop).
+ROW_METRICS = ("iae", "final_error", "overshoot", "settling_time", "peak_swing",
+               "residual_swing", "peak_current", "rms_current", "settled", "loop_stable",
+               "adaptive_certified")
+#: Largest overshoot [% of |r|] the recommendation accepts.
+OVERSHOOT_LIMIT = 10.0
+_NUMERIC = ("iae", "final_error", "overshoot", "settling_time", "peak_swing",
+            "residual_swing", "peak_current", "rms_current", "cycle_amplitude",
+            "current_change", "tail_s")
 
 
 def conditions(noise_std, quantization, i_max, current_bandwidth, sample_time,
@@ -58,59 +82,97 @@ def conditions(noise_std, quantization, i_max, current_bandwidth, sample_time,
             "all": {"sample_time": sample_time, **sensors, **actuator}}
 
 
+def direction_of(profile):
+    """``"lowering"`` (``l`` grows), ``"hauling_up"`` (``l`` shrinks) or ``"constant"``."""
+    if profile.l_end > profile.l_start:
+        return "lowering"
+    return "hauling_up" if profile.l_end < profile.l_start else "constant"
+
+
 def _noisy(options):
     return any(options.get("noise_std", (0.0, 0.0))) or any(options.get("quantization",
                                                                          (0.0, 0.0)))
 
 
-def sampled_stability(params, controller, options, l_values):
-    """Spectral radius of the sampled loop's linear part (no MRAC, no friction, frozen ``l``)
-    at the worst length of ``l_values`` (:func:`~jibcrane_core.mathematics.sampled.
-    sampled_spectral_radius`); NaN for a continuous condition."""
-    if options.get("sample_time") is None:
-        return float("nan")
-    return sampled.sampled_spectral_radius(params, controller.gain_of_l, l_values,
-                                           options["sample_time"],
-                                           options.get("current_bandwidth"))
-
-
-def _design_rows(params, box, controller, cases, r, t_final, profile):
-    """Rows of one design: ``cases`` is a list of ``(condition, options, seed)``."""
-    lengths = profile.frozen_lengths(7)
-    scenarios = [controller.scenario(r, "stick-slip", profile, noise_seed=seed or 0, **opts)
-                 for _, opts, seed in cases]
+def _design_rows(params, box, controller, cases, r, t_final):
+    """Rows of one design: ``cases`` is a list of ``(direction, profile, condition, options,
+    seed)``."""
+    scenarios = [controller.scenario(r, "stick-slip", prof, noise_seed=seed or 0, **opts)
+                 for _, prof, _, opts, seed in cases]
     runs = sim.simulate_batch(params, scenarios, t_final, dt_out=DT_OUT, box=box)
     met = runs.metrics()
-    rms = sim.rms_current(runs.channel("u"))
-    poles = np.concatenate([closed_loop.closed_loop_poles(
-        params, [(l, 0.0, 0.0)], controller.gain_of_l(l))[0] for l in lengths])
-    radius = {}
+    u = runs.channel("u")
+    rms = sim.rms_current(u)
+    x_p = runs.x_p
+    exits = sim.region_exit(runs.t, runs.channel("xi"), runs.channel("xi_d"))
+    certificate = adaptive_certificate(params, box, controller)
+    linear, poles = {}, {}
     rows = []
-    for i, (condition, opts, seed) in enumerate(cases):
-        if condition not in radius:
-            radius[condition] = sampled_stability(params, controller, opts, lengths)
-        rho = radius[condition]
+    for i, (direction, prof, condition, opts, seed) in enumerate(cases):
+        lengths = prof.frozen_lengths(7)
+        key = (direction, condition)
+        if key not in linear:
+            linear[key] = linear_loop_check(params, controller, opts, lengths)
+        if direction not in poles:
+            poles[direction] = float(np.concatenate([closed_loop.closed_loop_poles(
+                params, [(l, 0.0, 0.0)], controller.gain_of_l(l))[0]
+                for l in lengths]).real.min())
+        check = linear[key]
         ok = bool(runs.ok[i])
+        settle = float(met["settling_time"][i])
+        outcome = run_outcome(runs.t, x_p[i], u[i], r, ok, settle)
         rows.append({
-            "design": controller.name, "condition": condition, "seed": seed,
+            "design": controller.name, "direction": direction, "condition": condition,
+            "seed": seed,
             "iae": float(met["iae"][i]),
-            "steady_state_error": float(met["steady_state_error"][i]),
-            "settling_time": float(met["settling_time"][i]),
+            "final_error": float(met["steady_state_error"][i]),
+            "overshoot": float(met["overshoot"][i]),
+            "settling_time": settle,
             "peak_swing": float(met["peak_gamma"][i]),
             "residual_swing": float(met["residual_swing"][i]),
             "peak_current": float(met["peak_u"][i]),
             "rms_current": float(rms[i]) if ok else float("nan"),
-            "stable": ok and not rho >= 1.0,
-            "status": runs.status_names[i], "sampled_radius": rho,
-            "fastest_pole": float(poles.real.min()),
+            "settled": outcome["settled"],
+            "loop_stable": check["stable"],
+            "adaptive_certified": None if certificate is None else certificate["certified"],
+            "outcome": outcome["outcome"], "cycle_amplitude": outcome["cycle_amplitude"],
+            "current_moving": outcome["current_moving"],
+            "current_change": outcome["current_change"], "tail_s": outcome["tail_s"],
+            "inside_basis_box": bool(ok and not exits["left"][i]),
+            "status": runs.status_names[i],
+            "sampled_radius": check["value"] if check["kind"] == "sampled" else float("nan"),
+            "loop_check": check, "certificate": certificate,
+            "fastest_pole": poles[direction],
             "n_steps": int(runs.info["n_steps"][i]),
         })
     return rows
 
 
+def _check_profiles(profile, box):
+    if isinstance(profile, sim.HoistProfile):
+        profiles = {direction_of(profile): profile}
+    elif isinstance(profile, Mapping) and profile:
+        profiles = dict(profile)
+    else:
+        raise ValueError("profile must be a HoistProfile or a non-empty mapping direction -> "
+                         f"HoistProfile, got {profile!r}")
+    for d, p in profiles.items():
+        if not isinstance(p, sim.HoistProfile):
+            raise ValueError(f"profile[{d!r}] must be a HoistProfile, got {p!r}")
+        if d != direction_of(p):
+            raise ValueError(f"profile[{d!r}] goes {direction_of(p)} ({p.l_start} -> "
+                             f"{p.l_end} m)")
+        try:
+            p.check_in_box(box)
+        except ValueError as exc:
+            raise ValueError(f"profile[{d!r}]: {exc}") from None
+    return profiles
+
+
 def design_comparison(params, box, controllers, condition_options, *, r, t_final, profile,
                       seeds=(0,), client=None, progress=True):
-    """Every design under every condition with stick-slip friction: one row per run.
+    """Every design under every condition and direction with stick-slip friction: one row
+    per run.
 
     Parameters
     ----------
@@ -120,7 +182,9 @@ def design_comparison(params, box, controllers, condition_options, *, r, t_final
     condition_options : mapping condition -> Scenario options (:func:`conditions`)
     r, t_final : float
         Step of the load position [m] and horizon [s].
-    profile : HoistProfile
+    profile : HoistProfile or mapping direction -> HoistProfile
+        The rope profile(s), each inside ``box``; a mapping's keys must name each profile's
+        direction (:func:`direction_of`).
     seeds : sequence of int
         Noise seeds; a condition with noise or quantization runs once per seed, the others
         once (seed ``None``).
@@ -130,14 +194,27 @@ def design_comparison(params, box, controllers, condition_options, *, r, t_final
     Returns
     -------
     pandas.DataFrame
-        Columns ``design, condition, seed`` and :data:`ROW_METRICS` plus ``status``,
-        ``sampled_radius`` (the linear sampled loop's spectral radius, NaN when continuous),
+        Columns ``design, direction, condition, seed``, :data:`ROW_METRICS`, ``outcome``,
+        ``cycle_amplitude``, ``current_moving``, ``current_change`` (:func:`run_outcome`),
+        ``inside_basis_box`` (the run stayed in the basis box of eq. (34)), ``status``,
+        ``sampled_radius`` (NaN when continuous), ``loop_check``
+        (:func:`linear_loop_check`), ``certificate`` (:func:`adaptive_certificate`),
         ``fastest_pole`` (of the continuous frozen loop over the profile's lengths [1/s]) and
-        ``n_steps``. ``stable``: the run stayed finite inside the region and, when sampled,
-        the radius is below 1. Metrics of a run that left the region are NaN.
+        ``n_steps``. Metrics of a run that left the region are NaN.
     """
-    if not controllers:
-        raise ValueError("controllers must not be empty")
+    if not isinstance(params, CraneParameters):
+        raise ValueError(f"params must be a CraneParameters, got {params!r}")
+    if not isinstance(box, UncertaintyBox):
+        raise ValueError(f"box must be an UncertaintyBox, got {box!r}")
+    if not isinstance(controllers, Mapping) or not controllers:
+        raise ValueError("controllers must be a non-empty mapping name -> Controller, got "
+                         f"{controllers!r}")
+    for name, ctrl in controllers.items():
+        if not isinstance(ctrl, Controller):
+            raise ValueError(f"controllers[{name!r}] must be a designs.Controller, got "
+                             f"{ctrl!r}")
+    if not isinstance(condition_options, Mapping):
+        raise ValueError(f"condition_options must be a mapping, got {condition_options!r}")
     unknown = [c for c in condition_options if c not in CONDITION_NAMES]
     if unknown:
         raise ValueError(f"condition_options has unknown conditions {unknown}; "
@@ -145,69 +222,142 @@ def design_comparison(params, box, controllers, condition_options, *, r, t_final
     options = {f.name for f in dataclasses.fields(sim.Scenario)} - {
         "K", "r", "friction", "profile", "schedule", "mrac", "noise_seed"}
     for condition, opts in condition_options.items():
+        if not isinstance(opts, Mapping):
+            raise ValueError(f"condition_options[{condition!r}] must be a mapping of Scenario "
+                             f"options, got {opts!r}")
         wrong = sorted(set(opts) - options)
         if wrong:
             raise ValueError(f"condition_options[{condition!r}] has unknown options {wrong}; "
                              f"known: {sorted(options)}")
+    profiles = _check_profiles(profile, box)
+    if isinstance(seeds, (str, bytes)) or not hasattr(seeds, "__iter__"):
+        raise ValueError(f"seeds must be a sequence of seeds (e.g. range({seeds!r})), got "
+                         f"{seeds!r}")
     seeds = [check_count(f"seeds[{i}]", s) for i, s in enumerate(seeds)]
     if not seeds:
         raise ValueError("seeds must hold at least one seed")
     if client is not None and not callable(getattr(client, "submit", None)):
         raise ValueError(f"client must be None or a dask.distributed Client, got {client!r}")
-    cases = [(c, opts, seed) for c, opts in condition_options.items()
+    cases = [(d, prof, c, opts, seed) for d, prof in profiles.items()
+             for c, opts in condition_options.items()
              for seed in (seeds if _noisy(opts) else [None])]
-    args = [(params, box, ctrl, cases, r, t_final, profile) for ctrl in controllers.values()]
+    args = [(params, box, ctrl, cases, r, t_final) for ctrl in controllers.values()]
     with progress_bar(len(args), "designs", progress) as bar:
         parts = run_tasks(_design_rows, args, client=client, name="comparison", progress=bar)
     return pd.DataFrame([row for part in parts for row in part])
 
 
+def _worst_seed(group):
+    """Index of the seed that speaks for the group: the worst outcome, then the largest
+    |final error|."""
+    rank = group["outcome"].map(OUTCOMES.index) if "outcome" in group else 0 * group["iae"]
+    err = group["final_error"].abs().fillna(np.inf) if "final_error" in group else rank
+    return (pd.DataFrame({"rank": rank, "err": err})
+            .sort_values(["rank", "err"], ascending=False, kind="stable").index[0])
+
+
 def summary(frame):
-    """One row per design and condition: the metrics averaged over the seeds (NaN if any
-    seed's run left the region: no average of the runs that stayed), ``stable`` only if every
-    seed's run is, and the seeds' spread of the IAE (``iae_spread``, max - min)."""
-    metrics = [m for m in ROW_METRICS if m != "stable"]
-    grouped = frame.groupby(["design", "condition"], sort=False)
-    out = grouped[metrics].agg(lambda v: v.mean(skipna=False))
-    out["stable"] = grouped["stable"].all()
+    """One row per design, direction and condition: the metrics averaged over the seeds (NaN
+    if any seed's run left the region: no average of the runs that stayed), ``settled``,
+    ``loop_stable`` and ``inside_basis_box`` only if every seed's run is, the outcome and
+    checks of the worst seed (:func:`_worst_seed`) with its own final error and settling time
+    (``outcome_final_error``, ``outcome_settling_time``), and the seeds' spread of the IAE
+    (``iae_spread``, max - min)."""
+    keys = [k for k in ("design", "direction", "condition") if k in frame]
+    grouped = frame.groupby(keys, sort=False)
+    numeric = [m for m in _NUMERIC if m in frame]
+    out = grouped[numeric].agg(lambda v: v.mean(skipna=False))
+    for flag in ("settled", "loop_stable", "inside_basis_box", "current_moving"):
+        if flag in frame:
+            out[flag] = grouped[flag].all() if flag != "current_moving" else grouped[flag].any()
     out["iae_spread"] = grouped["iae"].agg(lambda v: v.max(skipna=False) - v.min(skipna=False))
     out["n_seeds"] = grouped.size()
-    out["fastest_pole"] = grouped["fastest_pole"].first()
-    out["sampled_radius"] = grouped["sampled_radius"].first()
+    worst = grouped.apply(_worst_seed, include_groups=False)
+    for col in ("outcome", "adaptive_certified", "loop_check", "certificate", "status",
+                "fastest_pole", "sampled_radius"):
+        if col in frame:
+            out[col] = [frame.at[worst[k], col] for k in out.index]
+    if "outcome" in frame:  # what the worst seed's run did, in its own numbers (not means)
+        for col, src in (("cycle_amplitude", "cycle_amplitude"),
+                         ("current_change", "current_change"),
+                         ("outcome_final_error", "final_error"),
+                         ("outcome_settling_time", "settling_time")):
+            out[col] = [frame.at[worst[k], src] for k in out.index]
     return out.reset_index()
 
 
-def recommendation(table, condition="all", baseline="theorem1"):
-    """The chapter's rule: among the designs stable under ``condition``, the lowest friction
-    IAE; with the designs it beats on both IAE and RMS current (Pareto) and its price.
+def qualifies(row, overshoot_limit=OVERSHOOT_LIMIT):
+    """The chapter's criterion on one row of :func:`summary`: the frozen linear loop of the
+    condition is stable, the run settled to within :data:`~jibcrane_core.book.stability_checks.SETTLING_BAND` of the step (so its
+    final error is inside the band) and it overshoots by at most ``overshoot_limit`` % of
+    the step."""
+    return bool(row["loop_stable"] and row["settled"] and math.isfinite(row["iae"])
+                and row["overshoot"] <= overshoot_limit)
 
-    Returns a dict: ``best`` (design name or None), ``iae``, ``rms_current``,
-    ``peak_current``, ``baseline_iae``, ``dominated`` (designs with a larger IAE and a larger
-    RMS current), ``unstable`` (designs not stable under ``condition``), ``pareto`` (designs
-    no other stable design beats on both).
+
+def recommendation(table, condition="all", baseline="theorem1", overshoot_limit=OVERSHOOT_LIMIT):
+    """The chapter's rule under ``condition``: among the designs that :func:`qualifies` in
+    every direction of ``table``, the lowest worst-direction friction IAE.
+
+    Returns a dict: ``best`` (design name or None), ``iae`` (its worst-direction IAE),
+    ``rms_current``, ``peak_current`` (its largest over the directions), ``baseline_iae``
+    (``baseline``'s worst-direction IAE, None if absent), ``qualified`` (designs that
+    qualify), ``failed`` (design -> the reasons it does not, per direction),
+    ``lower_iae_not_qualified`` (designs with a lower worst-direction IAE than ``best``, or
+    any finite IAE when no design qualifies, that fail the criterion, with the reasons),
+    ``pareto`` (qualified designs no other qualified one beats on both worst IAE and largest
+    RMS current), ``dominated`` (qualified designs ``best`` beats on both), ``directions``.
     """
-    rows = table[table["condition"] == condition].set_index("design")
-    stable = rows[rows["stable"] & np.isfinite(rows["iae"])]
-    unstable = [d for d in rows.index if d not in stable.index]
-    if stable.empty:
-        return {"condition": condition, "best": None, "unstable": unstable, "pareto": [],
-                "dominated": []}
-    best = stable["iae"].idxmin()
-    pareto = [d for d in stable.index if not any(
-        (stable.loc[o, "iae"] <= stable.loc[d, "iae"]) and
-        (stable.loc[o, "rms_current"] <= stable.loc[d, "rms_current"]) and
-        ((stable.loc[o, "iae"] < stable.loc[d, "iae"]) or
-         (stable.loc[o, "rms_current"] < stable.loc[d, "rms_current"]))
-        for o in stable.index if o != d)]
-    dominated = [d for d in stable.index if d != best
-                 and stable.loc[d, "iae"] > stable.loc[best, "iae"]
-                 and stable.loc[d, "rms_current"] > stable.loc[best, "rms_current"]]
-    base = rows.loc[baseline] if baseline in rows.index else None
-    return {"condition": condition, "best": best, "iae": float(stable.loc[best, "iae"]),
-            "rms_current": float(stable.loc[best, "rms_current"]),
-            "peak_current": float(stable.loc[best, "peak_current"]),
-            "baseline_iae": None if base is None else float(base["iae"]),
-            "dominated": dominated, "unstable": unstable, "pareto": pareto}
+    rows = table[table["condition"] == condition]
+    directions = list(dict.fromkeys(rows["direction"])) if "direction" in rows else [None]
+    designs = list(dict.fromkeys(rows["design"]))
+    worst_iae, rms, peak, failed = {}, {}, {}, {}
+    for d in designs:
+        sub = rows[rows["design"] == d]
+        worst_iae[d] = float(sub["iae"].max(skipna=False))
+        rms[d] = float(sub["rms_current"].max(skipna=False))
+        peak[d] = float(sub["peak_current"].max(skipna=False))
+        reasons = {}
+        for _, row in sub.iterrows():
+            why = []
+            if not row["loop_stable"]:
+                why.append("linear loop unstable")
+            if not row["settled"]:
+                why.append(row.get("outcome", "not settled"))
+            elif row["overshoot"] > overshoot_limit:
+                why.append(f"overshoot {row['overshoot']:.3g} %")
+            if why:
+                reasons[row.get("direction")] = why
+        if reasons:
+            failed[d] = reasons
+    qualified = [d for d in designs if d not in failed and math.isfinite(worst_iae[d])]
+    best = best_of({d: worst_iae[d] for d in qualified})
+    base = worst_iae.get(baseline)
+    lower = {d: failed[d] for d in designs if d in failed and math.isfinite(worst_iae[d])
+             and (best is None or worst_iae[d] < worst_iae[best])}
+    pareto = [d for d in qualified if not any(
+        worst_iae[o] <= worst_iae[d] and rms[o] <= rms[d]
+        and (worst_iae[o] < worst_iae[d] or rms[o] < rms[d]) for o in qualified if o != d)]
+    dominated = [] if best is None else [
+        d for d in qualified if d != best and worst_iae[d] > worst_iae[best]
+        and rms[d] > rms[best]]
+    out = {"condition": condition, "directions": directions, "best": best,
+           "baseline_iae": base, "qualified": qualified, "failed": failed,
+           "lower_iae_not_qualified": lower, "pareto": pareto, "dominated": dominated,
+           "overshoot_limit": overshoot_limit}
+    if best is not None:
+        least = min(qualified, key=rms.get)
+        sub = rows[rows["design"] == best]
+        left = ([r["direction"] for _, r in sub.iterrows() if not r["inside_basis_box"]]
+                if "inside_basis_box" in sub and _has_adaptive_loop(sub) else [])
+        out |= {"iae": worst_iae[best], "rms_current": rms[best], "peak_current": peak[best],
+                "least_rms": least, "least_rms_current": rms[least], "left_basis_box": left}
+    return out
+
+
+def _has_adaptive_loop(rows):
+    """Whether the rows are of a design with an adaptive loop (``adaptive_certified`` set)."""
+    return "adaptive_certified" in rows and rows["adaptive_certified"].notna().any()
 
 
 def conditions_frame(condition_options):
@@ -227,27 +377,44 @@ def conditions_frame(condition_options):
     return frame
 
 
+def _cell(row, column, fmt):
+    """One table cell: the value, marked when the run left the region or the linear loop
+    of the condition is unstable."""
+    if row.get("outcome") == "left the region" or not math.isfinite(row[column]):
+        return "left the region" if row.get("outcome") == "left the region" else "–"
+    text = fmt.format(row[column])
+    if not row["loop_stable"]:
+        check = row.get("loop_check") or {}
+        mark = (f"ρ = {check['value']:.2f}" if check.get("measure") == "radius" else
+                "unstable poles")
+        text += f" ({mark})"
+    return text
+
+
 def pivot_frame(table, column, fmt, labels):
-    """``column`` of a :func:`summary` table as design x condition text, ``fmt`` applied;
-    a design not stable under a condition reads "unstable (ρ = ...)" or "unstable (left the
-    region)"."""
-    cell = table.set_index(["design", "condition"])
+    """``column`` of a :func:`summary` table as design x condition text, ``fmt`` applied,
+    one cell "lowering / hauling up" when the table has both directions; a run that left the
+    region reads "left the region", a value whose linear loop is unstable carries
+    "(ρ = ...)" or "(unstable poles)"."""
+    keys = ["design", "direction", "condition"] if "direction" in table else [
+        "design", "condition"]
+    cell = table.set_index(keys)
+    directions = list(dict.fromkeys(table["direction"])) if "direction" in table else [None]
     out = {}
     for n in dict.fromkeys(table["design"]):
         out[labels[n]] = {}
         for c in dict.fromkeys(table["condition"]):
-            row = cell.loc[(n, c)]
-            rho = row["sampled_radius"]
-            out[labels[n]][CONDITION_LABELS[c]] = (
-                fmt.format(row[column]) if row["stable"] else
-                "unstable" + (f" (ρ = {rho:.2f})" if rho >= 1 else " (left the region)"))
+            parts = [_cell(cell.loc[(n, d, c) if d is not None else (n, c)], column, fmt)
+                     for d in directions]
+            out[labels[n]][CONDITION_LABELS[c]] = " / ".join(parts)
     frame = pd.DataFrame(out).T
     frame.index.name = "design"
     return frame
 
 
 #: Book headers of the metrics of a comparison row, and their scale from SI (mm, mrad).
-METRIC_COLUMNS = {"iae": ("IAE [m s]", 1.0), "steady_state_error": ("final error [mm]", 1e3),
+METRIC_COLUMNS = {"iae": ("IAE [m s]", 1.0), "final_error": ("final error [mm]", 1e3),
+                  "overshoot": ("overshoot [%]", 1.0),
                   "settling_time": ("settling [s]", 1.0),
                   "peak_swing": ("peak swing [mrad]", 1e3),
                   "residual_swing": ("residual swing [mrad]", 1e3),
@@ -255,12 +422,91 @@ METRIC_COLUMNS = {"iae": ("IAE [m s]", 1.0), "steady_state_error": ("final error
                   "rms_current": ("RMS current [A]", 1.0)}
 
 
-def metrics_frame(table, condition, labels):
-    """Every metric of :data:`METRIC_COLUMNS` per design under ``condition``, and "stable"."""
-    rows = table[table["condition"] == condition].set_index("design")
-    frame = pd.DataFrame({labels[n]: {header: row[m] * scale for m, (header, scale) in
-                                      METRIC_COLUMNS.items()}
-                          | {"stable": "yes" if row["stable"] else "no"}
-                          for n, row in rows.iterrows()}).T
+def metrics_frame(table, condition, labels, t_final=None):
+    """Every metric of :data:`METRIC_COLUMNS` per design (and direction) under ``condition``,
+    the run's outcome and whether the linear loop is stable. A settling time that is not
+    finite reads "not settled in ``t_final`` s"."""
+    rows = table[table["condition"] == condition]
+    records = {}
+    for _, row in rows.iterrows():
+        key = (labels[row["design"]], DIRECTION_LABELS[row["direction"]]) \
+            if "direction" in row else labels[row["design"]]
+        rec = {header: row[m] * scale for m, (header, scale) in METRIC_COLUMNS.items()}
+        if not math.isfinite(row["settling_time"]) and row.get("outcome") != "left the region":
+            rec["settling [s]"] = ("not settled" + (f" in {t_final:g} s" if t_final else ""))
+        rec["run"] = row.get("outcome", "")
+        rec["linear loop stable"] = "yes" if row["loop_stable"] else "no"
+        records[key] = rec
+    frame = pd.DataFrame(records).T
+    frame.index.names = ["design", "direction"] if "direction" in rows else ["design"]
+    return frame
+
+
+def worse_direction(table, condition):
+    """Per design, the :func:`summary` row under ``condition`` of the direction with the
+    larger friction IAE (a run that left the region counts as the worse): design -> row."""
+    rows = table[table["condition"] == condition]
+    out = {}
+    for d in dict.fromkeys(rows["design"]):
+        sub = rows[rows["design"] == d]
+        key = sub["iae"].fillna(np.inf)
+        out[d] = sub.loc[key.idxmax()]
+    return out
+
+
+def no_friction_runs(params, box, controller, profiles, r, t_final):
+    """The design's step without friction in the ideal condition, per direction (chapter 5's
+    ``lq_no_friction`` run for Theorem 1): the floor against which the friction degradation is
+    measured. Returns direction -> ``{"iae", "final_error", "settling_time", "peak_current",
+    "status"}``."""
+    profiles = _check_profiles(profiles, box)
+    runs = sim.simulate_batch(params, [controller.scenario(r, "none", p)
+                                       for p in profiles.values()], t_final, dt_out=DT_OUT,
+                              box=box)
+    met = runs.metrics()
+    return {d: {"iae": float(met["iae"][i]), "final_error": float(met["steady_state_error"][i]),
+                "settling_time": float(met["settling_time"][i]),
+                "peak_current": float(met["peak_u"][i]), "status": runs.status_names[i]}
+            for i, d in enumerate(profiles)}
+
+
+def degradation_removed(iae, iae_friction, iae_no_friction):
+    """Fraction of the friction degradation ``iae_friction - iae_no_friction`` (of Theorem 1)
+    that a design with friction IAE ``iae`` removes: 1 brings it to the friction-free run, 0
+    to Theorem 1 with friction, above 1 beyond the friction-free run; NaN when there is no
+    degradation to remove (or a value is not finite)."""
+    gap = iae_friction - iae_no_friction
+    if not (math.isfinite(iae) and math.isfinite(gap)) or gap <= 0:
+        return float("nan")
+    return (iae_friction - iae) / gap
+
+
+def degradation_column(table, no_friction, baseline="theorem1"):
+    """:func:`degradation_removed` of every row of a :func:`summary` table: the ceiling is
+    ``baseline``'s run under the row's condition and direction, the floor
+    ``no_friction[direction]["iae"]`` (:func:`no_friction_runs`)."""
+    cell = table.set_index(["design", "direction", "condition"])["iae"]
+    return pd.Series([degradation_removed(float(row["iae"]),
+                                          float(cell.loc[(baseline, row["direction"],
+                                                          row["condition"])]),
+                                          float(no_friction[row["direction"]]["iae"]))
+                      for _, row in table.iterrows()], index=table.index, dtype=float)
+
+
+def removed_frame(table, no_friction, labels, baseline="theorem1"):
+    """Per design and condition, the share [%] of ``baseline``'s friction degradation each
+    design removes (:func:`degradation_column`), "lowering / hauling up"; "–": nothing to
+    measure (a run that left the region, or no degradation)."""
+    share = table.assign(share=degradation_column(table, no_friction, baseline)).set_index(
+        ["design", "direction", "condition"])["share"]
+    directions = list(dict.fromkeys(table["direction"]))
+    out = {}
+    for n in dict.fromkeys(table["design"]):
+        out[labels[n]] = {}
+        for c in dict.fromkeys(table["condition"]):
+            parts = [f"{100 * share.loc[(n, d, c)]:.0f}" if math.isfinite(share.loc[(n, d, c)])
+                     else "–" for d in directions]
+            out[labels[n]][CONDITION_LABELS[c]] = " / ".join(parts)
+    frame = pd.DataFrame(out).T
     frame.index.name = "design"
     return frame
