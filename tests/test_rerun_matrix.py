@@ -1,10 +1,11 @@
 """Every chapter re-run off its defaults: it runs, writes its JSON, and what it says stays true.
 
-Each chapter is executed (papermill, as a reader would) on its defaults and on at least three
-parameter sets chosen to change its outcome: another plant three decades away, a degenerate
-box, a very wide box, a tight actuator, no friction, the paper's gain. Short horizons
-(``t_final``) and small studies where the chapter has them; the sets that other tests also run
-are spelled exactly as they spell them, so one execution serves both.
+Each chapter is executed (papermill, as a reader would, through the session's ``run_chapter``
+of tests/conftest.py) on at least three parameter sets chosen to change its outcome: another plant three decades away, a degenerate box, a very wide box, a tight
+actuator, no friction, the paper's gain. Short horizons (``t_final``) and small studies where
+the chapter has them; the sets that other tests also run are spelled exactly as they spell
+them, so one execution serves both. Its defaults are the committed, executed notebook (nbval
+re-executes it): its text is checked with the same rules, without a second execution.
 
 Each run must exit 0 and write a non-empty JSON, and the text a reader sees -- the markdown
 and plain-text outputs of the cells the book shows, and the glued values the markdown cites
@@ -27,59 +28,14 @@ because of their text is marked ``xfail`` with the sentence and the issue, to be
 the merge.
 """
 
-import hashlib
 import json
-import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
 CACHES = Path(__file__).resolve().parent / "data" / "rerun_matrix"  # chapter 7's other studies
-KERNEL_ENV = {"MPLBACKEND": "module://matplotlib_inline.backend_inline"}
-
-
-# ------------------------------------------------------------------------------------------
-# The runner, with the interface of the session-scoped run_chapter that issue 29 brings to
-# tests/conftest.py. Once it is there, drop `name="run_chapter"` below (one line): the tests
-# then use conftest's and share its executions with the other notebook tests, unchanged.
-class _Run:
-    def __init__(self, stem, returncode, stderr, notebook, results_path):
-        self.stem, self.returncode, self.stderr, self.notebook = (stem, returncode, stderr,
-                                                                  notebook)
-        self.results = (json.loads(results_path.read_text()) if results_path.exists()
-                        else None)
-
-
-@pytest.fixture(scope="session", name="run_chapter")
-def local_run_chapter(tmp_path_factory):
-    import nbformat
-    import yaml
-
-    root, memo = tmp_path_factory.mktemp("rerun-matrix"), {}
-
-    def run(stem, *cli, **parameters):
-        key = json.dumps([stem, list(cli), parameters], sort_keys=True)
-        if key not in memo:
-            folder = root / f"{stem}-{hashlib.sha256(key.encode()).hexdigest()[:12]}"
-            folder.mkdir()
-            out, results = folder / f"{stem}.ipynb", folder / "results.json"
-            cmd = [sys.executable, "-m", "papermill", str(NOTEBOOKS / f"{stem}.ipynb"),
-                   str(out), "--cwd", str(NOTEBOOKS), "-k", "python3", "--no-progress-bar",
-                   *(["-y", yaml.safe_dump(parameters)] if parameters else []), *cli,
-                   "-p", "results_path", str(results)]
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1200,
-                                  env=dict(os.environ, **KERNEL_ENV))
-            memo[key] = _Run(stem, proc.returncode, proc.stderr,
-                             nbformat.read(out, as_version=4) if out.exists() else None,
-                             results)
-        return memo[key]
-
-    return run
-# ------------------------------------------------------------------------------------------
 
 
 # What the reader sees of an executed notebook.
@@ -182,15 +138,14 @@ def check_chapter8(run):
 
 
 def check_chapter9(run):
-    """Chapter 9's criterion: a recommendation only among the designs stable under the
-    condition, and on its Pareto set; "best" is None when none is stable."""
-    data = run.results
-    for condition, rec in data["recommendation"].items():
-        rows = {r["design"]: r for r in data["comparison"] if r["condition"] == rec["condition"]}
+    """Chapter 9's criterion (comparison.recommendation): a pick only among the designs that
+    qualify in every direction, on their Pareto set, and none when none qualifies."""
+    for condition in ("all", "ideal"):
+        rec = run.results["recommendation"][condition]
         if rec["best"] is None:
-            assert not any(r["stable"] for r in rows.values()), condition
+            assert not rec["qualified"], f"{condition}: designs qualify but none is picked"
             continue
-        assert rows[rec["best"]]["stable"], f"{condition}: {rec['best']} is not stable"
+        assert rec["best"] in rec["qualified"], f"{condition}: {rec['best']} does not qualify"
         assert rec["best"] in rec["pareto"], f"{condition}: the pick is not on its Pareto set"
 
 
@@ -209,51 +164,49 @@ CH5 = {"t_final": 2.0, "extra_studies": False}  # tests/test_notebook_parameters
 CH6 = {"mc_draws": 2, "live_workers": 1}
 CH8 = {"t_final": 2.0}
 CH9 = {"t_final": 2.0, "noise_seeds": 1}
-XFAIL_H33 = "issue 32 (h33): chapter 5's text under this set is being rewritten"
+CH10 = {"t_final": 5.0}
 XFAIL_H34B = "issue 32 (h34b): chapter 9's i_max sentences are being rewritten"
 
+# Non-default sets only: the defaults are the committed notebooks, which nbval re-executes
+# (their text is checked below without a second execution). "shared" marks a set another
+# test runs with the same parameters (one execution serves both).
 MATRIX = [
-    ("01_descriptor_model", {}, None),
     ("01_descriptor_model", FAR_PLANT, None),
     ("01_descriptor_model", {"ld_bounds": [0.0, 0.0], "ldd_bounds": [0.0, 0.0]}, None),
     ("01_descriptor_model", {"l_bounds": [0.05, 5.0]}, None),
-    ("02_robust_lq_synthesis", {}, None),
-    ("02_robust_lq_synthesis", {"m_j": 50.0, "m_p": 20.0}, None),
+    ("02_robust_lq_synthesis", {"m_j": 50.0, "m_p": 20.0}, None),  # eq. (32) unstable
     ("02_robust_lq_synthesis", {"k_t": 1e4}, None),
     ("02_robust_lq_synthesis", {"ld_bounds": [0.0, 0.0]}, None),
-    ("03_reference_model_and_P", {}, None),
     ("03_reference_model_and_P", OTHER_CRANE, None),
-    ("03_reference_model_and_P", {"gain": "synthesized", "error_model": "augmented"}, None),
+    ("03_reference_model_and_P", {"error_model": "augmented"}, None),  # shared: every choice
     ("03_reference_model_and_P", FAR_PLANT, None),
-    ("04_theorem2_vertex_stability", {}, None),
     ("04_theorem2_vertex_stability", OTHER_CRANE, None),
     ("04_theorem2_vertex_stability", {"error_model": "augmented", "sigma": 0.0}, None),
     ("04_theorem2_vertex_stability", {"phi1_bounds": [-10.0, 10.0],
                                       "phi3_bounds": [-3.0, 3.0]}, None),
-    ("05_friction_simulation", CH5, None),
-    ("05_friction_simulation", {**CH5, "friction": "none"}, XFAIL_H33),
+    ("05_friction_simulation", {**CH5, "friction": "none"}, None),  # shared: every choice
     ("05_friction_simulation", {**CH5, **FAR_PLANT}, None),
-    ("05_friction_simulation", {**CH5, "gain": "paper"}, None),
-    ("06_parameter_sweeps", CH6, None),
+    ("05_friction_simulation", {**CH5, "gain": "paper"}, None),  # shared: every choice
     ("06_parameter_sweeps", {**CH6, **FAR_PLANT}, None),
-    ("06_parameter_sweeps", {**CH6, "error_model": "augmented"}, None),
+    ("06_parameter_sweeps", {**CH6, "error_model": "augmented"}, None),  # shared: every choice
     ("06_parameter_sweeps", {**CH6, "R": 0.01}, None),
-    ("07_plant_recovery", {}, None),
     # chapter 7's search takes minutes: its other problems come as caches the study wrote
     # (python -m jibcrane_core.book.plant_recovery), read as a reader's own cache would be
     ("07_plant_recovery", {"cache_path": str(CACHES / "07_cache_seed1.json")}, None),
     ("07_plant_recovery", {"R": 0.5, "cache_path": str(CACHES / "07_cache_R0.5.json")}, None),
     ("07_plant_recovery", {"fixed_m_j": 25.0,
                            "cache_path": str(CACHES / "07_cache_m_j25.json")}, None),
-    ("08_gain_scheduling", CH8, None),
-    ("08_gain_scheduling", {"R": 0.01}, None),  # tests/test_scheduled.py's run
+    # (-p k_t 1e4 takes three minutes of stiff simulation: its sentences are unit-tested in
+    # tests/test_chapter8.py)
+    ("08_gain_scheduling", {"R": 0.01}, None),  # shared: tests/test_scheduled.py
     ("08_gain_scheduling", {**CH8, "ld_bounds": [0.0, 0.0]}, None),
     ("08_gain_scheduling", {**CH8, "ld_bounds": [-5.0, 5.0]}, None),
-    ("08_gain_scheduling", {**CH8, "k_t": 1e4}, None),
-    ("09_design_comparison", CH9, None),
     ("09_design_comparison", {**CH9, "i_max": 0.05}, XFAIL_H34B),
     ("09_design_comparison", {**CH9, "i_max": 0.3}, XFAIL_H34B),
     ("09_design_comparison", {**CH9, **FAR_PLANT}, None),
+    ("10_two_mass_benchmark", {**CH10, "k_bounds": [1.0, 1.0]}, None),
+    ("10_two_mass_benchmark", {**CH10, "k_bounds": [0.01, 100.0]}, None),
+    ("10_two_mass_benchmark", {**CH10, "m_1": 1000.0, "m_2": 1000.0}, None),
 ]
 
 
@@ -278,11 +231,24 @@ def test_rerun_runs_writes_json_and_says_only_what_is_true(run_chapter, stem, pa
         check_chapter5_friction_none(run)
 
 
-def test_every_chapter_is_in_the_matrix_four_times_or_more():
-    stems = sorted(p.stem for p in NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
-    counts = {s: sum(m[0] == s for m in MATRIX) for s in stems}
-    assert all(n >= 4 for n in counts.values()), counts
-    assert all(sum(m[0] == s and not m[1] for m in MATRIX) <= 1 for s in stems)
+STEMS = sorted(p.stem for p in NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
+
+
+@pytest.mark.parametrize("stem", STEMS)
+def test_the_committed_default_run_says_only_what_is_true(stem):
+    """The defaults: the stored outputs of the committed notebook (the run nbval repeats)."""
+    import nbformat
+    nb = nbformat.read(NOTEBOOKS / f"{stem}.ipynb", as_version=4)
+    assert any(c.get("outputs") for c in nb.cells if c.cell_type == "code"), "not executed"
+    shown = reader_outputs(nb)
+    assert shown, "no text to check"
+    bad = text_violations(shown)
+    assert not bad, "\n".join(f"cell {i}: {rule}: {excerpt}" for i, rule, excerpt in bad)
+
+
+def test_every_chapter_is_in_the_matrix_three_times_or_more():
+    counts = {s: sum(m[0] == s and bool(m[1]) for m in MATRIX) for s in STEMS}
+    assert all(n >= 3 for n in counts.values()), counts
 
 
 @pytest.mark.parametrize("text, rule", [
