@@ -165,7 +165,6 @@ CH6 = {"mc_draws": 2, "live_workers": 1}
 CH8 = {"t_final": 2.0}
 CH9 = {"t_final": 2.0, "noise_seeds": 1}
 CH10 = {"t_final": 5.0}
-XFAIL_H34B = "issue 32 (h34b): chapter 9's i_max sentences are being rewritten"
 
 # Non-default sets only: the defaults are the committed notebooks, which nbval re-executes
 # (their text is checked below without a second execution). "shared" marks a set another
@@ -201,8 +200,8 @@ MATRIX = [
     ("08_gain_scheduling", {"R": 0.01}, None),  # shared: tests/test_scheduled.py
     ("08_gain_scheduling", {**CH8, "ld_bounds": [0.0, 0.0]}, None),
     ("08_gain_scheduling", {**CH8, "ld_bounds": [-5.0, 5.0]}, None),
-    ("09_design_comparison", {**CH9, "i_max": 0.05}, XFAIL_H34B),
-    ("09_design_comparison", {**CH9, "i_max": 0.3}, XFAIL_H34B),
+    ("09_design_comparison", {**CH9, "i_max": 0.05}, None),
+    ("09_design_comparison", {**CH9, "i_max": 0.3}, None),
     ("09_design_comparison", {**CH9, **FAR_PLANT}, None),
     ("10_two_mass_benchmark", {**CH10, "k_bounds": [1.0, 1.0]}, None),
     ("10_two_mass_benchmark", {**CH10, "k_bounds": [0.01, 100.0]}, None),
