@@ -40,7 +40,8 @@ import numpy as np
 
 from .certify import LMICertificationError
 from .lq import validate_weights
-from .theorem1 import TIEBREAK_REFINE_REL, robust_lq_gain
+from .config import TIEBREAK_REFINE_REL
+from .theorem1 import robust_lq_gain
 from .printed import PAPER_K, PAPER_Q_DIAG
 from .model import CraneParameters, UncertaintyBox
 from .checks import check_count, check_nonnegative, check_positive, check_vector

@@ -19,6 +19,7 @@ import scipy.linalg
 from .certify import certify_lmis
 from .checks import check_bounds, check_positive, check_square_matrices
 from .closed_loop import spectral_abscissa
+from .config import EQ15_MIN_MARGIN, EQ15_SETTINGS
 from .printed import PAPER_GAMMA_S
 from .sdp import Program, he, mul, solve_certified
 from .reference import (DEFAULT_ERROR_MODEL, check_gains, error_dimension, error_matrices,
@@ -34,15 +35,6 @@ __all__ = [
     "EQ15_MIN_MARGIN",
 ]
 
-#: Margin every inequality of eq. (15) must exceed, re-evaluated in numpy, before P is handed on.
-EQ15_MIN_MARGIN = 1e-8
-
-# Clarabel tolerances. Eq. (15) is normalised so its margin is ~1 and only feasibility is
-# certified, so a 1e-7 duality gap and a 3e-7 feasibility tolerance are ample (tighter
-# ones stall at "optimal_inaccurate" one iteration short, the dual residual at ~1e-8: with
-# tol_feas 1e-8, 17 of 74 robust gains of the Q/R sweeps failed on the triangle cover and
-# 1 on the endpoints, with 3e-7 none).
-_P_SETTINGS = {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 3e-7, "max_iter": 200}
 
 
 def _min_eig(S):
@@ -169,7 +161,7 @@ def min_trace_common_P(A_list, Q, trace_weights, solver_settings=None, certify=N
         return 0.5 * (P + P.T)
 
     values, sol = solve_certified(prog, objective=objective,
-                                  settings=dict(_P_SETTINGS, **(solver_settings or {})),
+                                  settings=dict(EQ15_SETTINGS, **(solver_settings or {})),
                                   certify=lambda values: certify(P_of(values)), context=context)
     info = {"solver": sol.solver, "settings": sol.settings, "status": sol.status,
             "step": sol.step, "iterations": sol.iterations,

@@ -56,9 +56,10 @@ from .reference import error_dimension, error_matrices
 from .scheduled_lmis import interval_margins, scheduled_lmi_blocks, scheduled_program, \
     scheduled_to_paper
 from .simulate import GainSchedule
-from .sdp import CLARABEL_SETTINGS, PAPER_REL_TOL, Certified, LMIProblem, solve_certified
-from .theorem1 import DEFAULT_MARGIN, FROZEN_TIEBREAK, SynthesisInfo, robust_lq_gain, \
-    solver_coordinates
+from .config import CLARABEL_SETTINGS, DEFAULT_MARGIN, FROZEN_TIEBREAK, PAPER_REL_TOL, \
+    scaled_certify_tol
+from .sdp import Certified, LMIProblem, solve_certified
+from .theorem1 import SynthesisInfo, robust_lq_gain, solver_coordinates
 
 __all__ = ["SCHEDULES", "DESIGN_LABELS", "ScheduledLQResult",
            "scheduled_lq_gain", "frozen_lqr_schedule",
@@ -153,8 +154,7 @@ class _Scheduled(LMIProblem):
         return {"l_nodes": self.l_nodes.tolist()}
 
     def certify(self, prog, x, status, settings, aux, refined):
-        certify_tol = max(self.margin / 10.0, 10.0 * max(settings["tol_feas"],
-                                                         settings["tol_gap_abs"]))
+        certify_tol = scaled_certify_tol(self.margin, settings)
         checks, s = aux["checks"], self.schedule
         scaled = certify_lmis({n: prog.evaluate(E, x) for n, E, _ in checks},
                               {n: sg for n, _, sg in checks}, tol=certify_tol,

@@ -11,7 +11,8 @@ import scipy.linalg
 
 from .lq import validate_weights
 from .model import N_AUG, N_DESC, descriptor_affine_terms
-from .sdp import PAPER_REL_TOL, Program, he, mul
+from .config import PAPER_REL_TOL
+from .sdp import Program, he, mul
 from .theorem1 import lmi5_block
 
 __all__ = ["rate_corners", "scheduled_lmi_blocks", "interval_margins", "scheduled_program",

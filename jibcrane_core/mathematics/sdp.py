@@ -69,30 +69,13 @@ import numpy as np
 import scipy.sparse as sp
 
 from .certify import LMICertificationError, LMISolverError
+from .config import CLARABEL_SETTINGS, PAPER_REL_TOL, TOLERANCE_STEPS
 
 __all__ = ["CLARABEL_SETTINGS", "TOLERANCE_STEPS", "SolveStep", "SOLVE_POLICY", "PAPER_REL_TOL",
            "Program", "mul", "he", "svec_index", "clarabel_solve", "step_settings",
            "constraint_margins", "LMIProblem",
            "Certified", "SolveInfo", "solve_certified"]
 
-#: Clarabel settings of a first attempt (a problem may override any of them).
-CLARABEL_SETTINGS = {
-    # 1e-8: two decades below the certified scaled margin of Theorem 1 (DEFAULT_MARGIN / 10).
-    "tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8, "tol_feas": 1e-8, "tol_ktratio": 1e-7,
-    "max_iter": 200,
-    # Single-threaded QDLDL: faster than faer for KKT systems of a few hundred rows.
-    "direct_solve_method": "qdldl",
-}
-#: Tolerances of a step, as factors ``(gap, feasibility)`` on the problem's settings
-#: (``tol_gap_abs``/``tol_gap_rel`` and ``tol_feas``).
-TOLERANCE_STEPS = {
-    "default": (1.0, 1.0),
-    "tight": (0.1, 0.1),  # a problem's first step when it asks for it (a frozen box)
-    "tight feasibility": (1.0, 0.1),
-    "looser": (10.0, 1.0),
-}
-#: Relative margin of the strict sign required in the paper's coordinates.
-PAPER_REL_TOL = 100 * np.finfo(float).eps
 
 
 @dataclass(frozen=True)

@@ -56,23 +56,15 @@ from .descriptor import AffineDescriptorSystem, RedundantDescriptorForm
 from .lq import descriptor_form_of, frozen_lqr, validate_weights
 from .model import UncertaintyBox, crane_system
 from .printed import PAPER_Q_DIAG
-from .sdp import PAPER_REL_TOL, CLARABEL_SETTINGS, Certified, LMIProblem, Program, \
-    clarabel_solve, he, mul, solve_certified, svec_index
+from .config import CLARABEL_SETTINGS, DEFAULT_MARGIN, FROZEN_TIEBREAK, INFEASIBILITY_TOL, \
+    PAPER_REL_TOL, TIEBREAK_REFINE_REL, scaled_certify_tol
+from .sdp import Certified, LMIProblem, Program, clarabel_solve, he, mul, solve_certified, \
+    svec_index
 
 __all__ = ["DEFAULT_MARGIN", "TIEBREAK_REFINE_REL", "FROZEN_TIEBREAK", "INFEASIBILITY_TOL",
            "SynthesisInfo", "RobustLQResult", "Coordinates", "solver_coordinates",
            "lmi5_block", "theorem1_lmi_blocks", "robust_lq_gain"]
 
-#: Margin required of (5) and (7) in the solver's coordinates (see module notes).
-DEFAULT_MARGIN = 1e-5
-#: Relative slack of the optional tie-break step of a robust box (``refine_rel``).
-TIEBREAK_REFINE_REL = 1e-4
-#: Weight of the balanced trace(Z^)/(n+1) beside trace Z for a frozen box (lossless there).
-FROZEN_TIEBREAK = 1.0
-#: "Infeasible" is claimed when a numpy-checked dual certificate bounds the margin of the
-#: stabilisation LMI by this fraction of the point's size: ten times below the smallest
-#: relative margin the certification of a solution accepts.
-INFEASIBILITY_TOL = 1e-7
 
 
 # --------------------------------------------------------------------------------------
@@ -433,8 +425,7 @@ class _Theorem1(LMIProblem):
         return prog.trace("Z") / self.form.n_aug
 
     def certify(self, prog, x, status, settings, aux, refined):
-        tol = max(settings["tol_feas"], settings["tol_gap_abs"])
-        certify_tol = max(self.margin / 10.0, 10.0 * tol) if self.certify_tol is None \
+        certify_tol = scaled_certify_tol(self.margin, settings) if self.certify_tol is None \
             else self.certify_tol
         checks = aux["checks"]
         blocks = {name: prog.evaluate(E, x) for name, E, _ in checks}

@@ -17,6 +17,7 @@ import numpy as np
 
 from .certify import certify_lmis, margin_summary
 from .checks import check_bounds, check_nonnegative, check_positive, check_square_matrices
+from .config import PAPER_COORDINATES_REL_TOL, THEOREM2_MIN_MARGIN, THEOREM2_SETTINGS
 from .printed import PAPER_GAMMA_S, PAPER_PHI1_BOUNDS, PAPER_PHI3_BOUNDS, PAPER_SIGMA
 from .descriptor import box_vertices
 from .sdp import Program, he, mul, solve_certified
@@ -33,14 +34,6 @@ __all__ = [
     "PAPER_COORDINATES_REL_TOL",
 ]
 
-#: Relative margin (``margin / ||block||_2``) the certificate must show in the paper's
-#: coordinates: strict sign beyond the floating-point error of the evaluation.
-PAPER_COORDINATES_REL_TOL = 1e-12
-
-# Clarabel tolerances: the Theorem 2 margin is O(sigma) ~ 1e-6 after normalisation, so the
-# solve needs 1e-10 to keep several digits.
-_THEOREM2_SETTINGS = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10,
-                      "max_iter": 200}
 
 
 def theorem2_vertices(phi1_bounds=PAPER_PHI1_BOUNDS, phi3_bounds=PAPER_PHI3_BOUNDS,
@@ -118,7 +111,7 @@ class Theorem2Result:
 
 def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIGMA,
                         phi1_bounds=PAPER_PHI1_BOUNDS, phi3_bounds=PAPER_PHI3_BOUNDS,
-                        l_bounds=(0.1, 0.7), cover="endpoints", min_margin=1e-8,
+                        l_bounds=(0.1, 0.7), cover="endpoints", min_margin=THEOREM2_MIN_MARGIN,
                         solver_settings=None, error_model=None):
     """Quadratic stability of eq. (22) at the vertices of eq. (35): the LMI (23) of Theorem 2.
 
@@ -180,7 +173,7 @@ def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=PAPER_GAMMA_S, sigma=PAPER_
 
 
 def theorem2_lmi(A_m, B_s, P, phi_bounds, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIGMA, *,
-                 min_margin=1e-8, solver_settings=None):
+                 min_margin=THEOREM2_MIN_MARGIN, solver_settings=None):
     """Quadratic stability of eq. (22), the LMI (23) of Theorem 2, at the vertices of a box of ``phi``.
 
     ``A_bar(rho)`` of eq. (18) (:func:`error_system_matrix`) for the error dynamics
@@ -281,7 +274,7 @@ def theorem2_lmi(A_m, B_s, P, phi_bounds, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIG
         return cert
 
     values, sol = solve_certified(prog, objective=-prog.expr("t")[0, 0],
-                                  settings=dict(_THEOREM2_SETTINGS, **(solver_settings or {})),
+                                  settings=dict(THEOREM2_SETTINGS, **(solver_settings or {})),
                                   certify=certify, context="Theorem 2")
     info = {"solver": sol.solver, "settings": sol.settings, "status": sol.status,
             "step": sol.step, "iterations": sol.iterations,
