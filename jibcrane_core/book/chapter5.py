@@ -33,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..mathematics import lyapunov, reference, theorem1
-from ..mathematics.checks import ERROR_MODEL_CHOICES
+from ..mathematics.checks import ERROR_MODEL_CHOICES, check_reference_step
 from ..mathematics import printed
 from ..mathematics import simulate as sim
 from ..mathematics.certify import LMICertificationError
@@ -125,8 +125,7 @@ def validate(parameters, varied=()):
     own = {n: parameters[n] for n in ("extra_studies", "results_path") if n in parameters}
     given = {n: v for n, v in parameters.items() if n not in own}
     checked, plant, box = chapter_setup(**merged(given, varied), **own)
-    if checked["r"] == 0:
-        raise ValueError("r must be non-zero (a step of the load position)")
+    check_reference_step("r", checked["r"])
     n = round(checked["t_final"] / STEP)
     if abs(n * STEP - checked["t_final"]) > 1e-9 * checked["t_final"]:
         raise ValueError(f"t_final must be a multiple of the step {STEP} s, "

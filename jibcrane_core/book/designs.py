@@ -37,7 +37,7 @@ from ..mathematics import lq, lyapunov, scheduled, theorem1
 from ..mathematics import simulate as sim
 from ..mathematics.certify import LMICertificationError
 from ..mathematics.checks import check_choice, check_count, check_nonnegative, check_positive, \
-    check_real
+    check_reference_step
 from ..mathematics.model import N_AUG, CraneParameters, UncertaintyBox
 from .chapter5 import DT_OUT
 from .chapter5_runs import GAMMA_GRID
@@ -445,8 +445,7 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
         raise ValueError("box.l_bounds must span a range (a frozen l has nothing to schedule)")
     q, R = lq.validate_weights(Q_diag, R)
     gamma_s, sigma = check_positive("gamma_s", gamma_s), check_nonnegative("sigma", sigma)
-    if check_real("r", r) == 0:
-        raise ValueError("r must be non-zero (a step of the load position)")
+    check_reference_step("r", r)
     t_final = check_positive("t_final", t_final)
     n_table = check_count("n_table", n_table, 2)
     gamma_grid = np.asarray(gamma_grid, dtype=float)

@@ -25,6 +25,7 @@ from ..mathematics.checks import (ERROR_MODEL_CHOICES, FRICTION_CHOICES, PLANT_C
                                   check_gain, check_nonnegative, check_positive, check_real,
                                   check_vector, list_from_text)
 from ..mathematics.disturbance_observer import check_coulomb_ff_level, check_dob_bandwidth
+from ..mathematics.model import check_mass_order
 from ..mathematics.scheduled import SCHEDULES
 from .results import check_writable
 
@@ -209,11 +210,8 @@ def validate_parameters(**params):
     for name, value in params.items():
         rule = NOTEBOOK_PARAMETER_RULES.get(name)
         out[name] = rule(name, value) if rule is not None else value
-    if "m_j" in out and "m_p" in out and out["m_j"] <= out["m_p"]:
-        raise ValueError(
-            f"m_j must be > m_p (m_j is trolley + load, m_j - m_p the trolley mass), "
-            f"got m_j={out['m_j']!r}, m_p={out['m_p']!r}"
-        )
+    if "m_j" in out and "m_p" in out:
+        check_mass_order(out["m_j"], out["m_p"])
     return out
 
 

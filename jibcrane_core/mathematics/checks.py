@@ -23,6 +23,7 @@ __all__ = [
     "check_vector",
     "check_square_matrices",
     "check_count",
+    "check_reference_step",
     "check_flag",
     "check_choice",
     "GAIN_CHOICES",
@@ -53,6 +54,14 @@ def check_positive(name, value):
     value = check_real(name, value)
     if value <= 0.0:
         raise ValueError(f"{name} must be > 0, got {value!r}")
+    return value
+
+
+def check_reference_step(name, value):
+    """Return the step of the load position ``value`` as a float: finite and non-zero."""
+    value = check_real(name, value)
+    if value == 0:
+        raise ValueError(f"{name} must be non-zero (a step of the load position)")
     return value
 
 

@@ -18,7 +18,7 @@ from .checks import check_positive, check_vector
 from .lq import reduced_lq_weights
 from .printed import PAPER_Q_DIAG
 
-__all__ = ["closed_loop_matrix", "closed_loop_poles", "spectral_abscissa",
+__all__ = ["closed_loop_matrix", "closed_loop_poles", "spectral_abscissa", "check_hurwitz",
            "frozen_loop_is_hurwitz", "frozen_loops_are_hurwitz", "check_frozen_stable",
            "frozen_lq_cost",
            "rope_sweep_profile", "ltv_closed_loop_response", "ltv_lq_cost",
@@ -70,6 +70,20 @@ def spectral_abscissa(A):
     Vectorised over leading axes: ``A`` of shape ``(..., n, n)`` gives shape ``(...)``.
     """
     return np.linalg.eigvals(np.asarray(A, dtype=float)).real.max(axis=-1)
+
+
+def check_hurwitz(A, message):
+    """Return the spectral abscissae of the matrices ``A`` if all are Hurwitz, else raise.
+
+    The one test of matrices given (``A`` of shape ``(n, n)`` or ``(N, n, n)``): every
+    largest real part must be ``< 0``. ``message(i, worst)`` words the ``ValueError`` for the
+    first matrix ``i`` that fails, ``worst`` its largest real part.
+    """
+    worst = np.atleast_1d(spectral_abscissa(A))
+    bad = np.flatnonzero(~(worst < 0))
+    if bad.size:
+        raise ValueError(message(int(bad[0]), float(worst[bad[0]])))
+    return worst
 
 
 def frozen_loops_are_hurwitz(params, K, l_values):

@@ -18,7 +18,7 @@ import scipy.linalg
 
 from .certify import certify_lmis
 from .checks import check_bounds, check_positive, check_square_matrices
-from .closed_loop import spectral_abscissa
+from .closed_loop import check_hurwitz
 from .config import EQ15_MIN_MARGIN, EQ15_SETTINGS
 from .printed import PAPER_GAMMA_S
 from .sdp import Program, he, mul, solve_certified
@@ -218,17 +218,26 @@ def common_lyapunov_P(A_list, Q=None, *, min_margin=EQ15_MIN_MARGIN, solver_sett
     (True, (2, 2))
     """
     A_arr = check_square_matrices("A_list", A_list)
-    n = A_arr.shape[1]
-    for i, A in enumerate(A_arr):
-        if spectral_abscissa(A) >= 0:
-            raise ValueError(f"A_list[{i}] is not Hurwitz (largest real part "
-                             f"{spectral_abscissa(A):.6g}); eq. (15) has no solution")
+    check_hurwitz(A_arr, lambda i, worst: f"A_list[{i}] is not Hurwitz (largest real part "
+                  f"{worst:.6g}); eq. (15) has no solution")
     min_margin = check_positive("min_margin", min_margin)
+    Q = _decay_weight(Q, A_arr.shape[1])
+    names = [f"eq15[{i}]" for i in range(len(A_arr))] if names is None else list(names)
+    return _common_P(list(A_arr), Q, min_margin, solver_settings, names, context)
+
+
+def _decay_weight(Q, n, model=""):
+    """``Q`` (default ``I``) checked symmetric positive definite ``n x n``."""
     Q = np.eye(n) if Q is None else np.asarray(Q, dtype=float)
     if Q.shape != (n, n) or not np.allclose(Q, Q.T) or _min_eig(Q) <= 0:
-        raise ValueError(f"Q must be a symmetric positive-definite {n}x{n} matrix, got {Q!r}")
-    names = [f"eq15[{i}]" for i in range(len(A_arr))] if names is None else list(names)
-    A_list = list(A_arr)
+        raise ValueError(f"Q must be a symmetric positive-definite {n}x{n} matrix{model}, "
+                         f"got {Q!r}")
+    return Q
+
+
+def _common_P(A_list, Q, min_margin, solver_settings, names, context):
+    """:func:`common_lyapunov_P` on checked arguments (Hurwitz ``A_list``, ``Q > 0``)."""
+    n = Q.shape[0]
     P, info = min_trace_common_P(A_list, Q, np.ones(n), solver_settings,
                                  _eq15_certifier(A_list, names, min_margin, context), context)
     P_val = 0.5 * (P + P.T)
@@ -288,18 +297,16 @@ def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
     K_x, K_I = check_gains(K_x, K_I)
     n = error_dimension(error_model)
     points = l_cover_points(l_bounds, cover)
-    if Q is not None and np.shape(Q) != (n, n):
-        raise ValueError(f"Q must be a symmetric positive-definite {n}x{n} matrix "
-                         f"(error_model={error_model!r}), got {Q!r}")
+    Q = _decay_weight(Q, n, f" (error_model={error_model!r})")
+    min_margin = check_positive("min_margin", min_margin)
     A_list = [error_matrices(params, K_x, K_I, l, p, error_model)[0] for l, p in points]
-    for (l, p), A_m in zip(points, A_list):
-        if spectral_abscissa(A_m) >= 0:
-            raise ValueError(f"gain: A_m ({error_model} error model) is not Hurwitz at "
-                             f"(l, p)=({l:.6g}, {p:.6g}); the gain does not stabilise the "
-                             "reference model there and eq. (15) has no solution")
-    res = common_lyapunov_P(A_list, Q, min_margin=min_margin, solver_settings=solver_settings,
-                            names=[f"eq15[l={l:.6g},p={p:.6g}]" for l, p in points],
-                            context=f"eq. (15) common P ({error_model} error model)")
+    check_hurwitz(np.stack(A_list), lambda i, worst: (
+        f"gain: A_m ({error_model} error model) is not Hurwitz at (l, p)=({points[i][0]:.6g}, "
+        f"{points[i][1]:.6g}); the gain does not stabilise the reference model there and "
+        "eq. (15) has no solution"))
+    res = _common_P(A_list, Q, min_margin, solver_settings,
+                    [f"eq15[l={l:.6g},p={p:.6g}]" for l, p in points],
+                    f"eq. (15) common P ({error_model} error model)")
     res.info.update(cover=cover, error_model=error_model, points=points.tolist())
     return LyapunovPResult(P=res.P, points=points, margins=res.margins, p_margin=res.p_margin,
                            info=res.info)

@@ -29,6 +29,7 @@ from .descriptor import AffineDescriptorSystem, redundant_descriptor_form
 from .printed import PAPER_L_BOUNDS, PAPER_LD_BOUNDS, PAPER_LDD_BOUNDS
 
 __all__ = [
+    "check_mass_order",
     "CraneParameters",
     "UncertaintyBox",
     "mechanical_matrices",
@@ -49,6 +50,13 @@ __all__ = [
 
 N_AUG = 5  # [xi, gamma, xi', gamma', z]
 N_DESC = 7  # N_AUG + [xi'', gamma'']
+
+
+def check_mass_order(m_j, m_p):
+    """Raise ``ValueError`` unless ``m_j > m_p``: ``m_j`` is trolley + load, ``m_p`` the load."""
+    if m_j <= m_p:
+        raise ValueError(f"m_j must be > m_p (m_j is trolley + load), got m_j={m_j!r}, "
+                         f"m_p={m_p!r}")
 
 
 @dataclass(frozen=True)
@@ -79,10 +87,7 @@ class CraneParameters:
     def __post_init__(self):
         for name in ("m_j", "m_p", "k_t", "g"):
             object.__setattr__(self, name, check_positive(name, getattr(self, name)))
-        if self.m_j <= self.m_p:
-            raise ValueError(
-                f"m_j must be > m_p (m_j is trolley + load), got m_j={self.m_j!r}, m_p={self.m_p!r}"
-            )
+        check_mass_order(self.m_j, self.m_p)
 
     @property
     def trolley_mass(self):

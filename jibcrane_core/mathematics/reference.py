@@ -54,7 +54,7 @@ import numpy as np
 
 from .checks import (ERROR_MODEL_CHOICES, check_bounds, check_choice, check_gain,
                      check_nonnegative, check_positive, check_real, check_vector)
-from .closed_loop import check_frozen_stable, spectral_abscissa
+from .closed_loop import check_frozen_stable, check_hurwitz
 from .model import augmented_state_space, plant_state_space
 from .printed import PAPER_GAMMA_S, PAPER_K, PAPER_Q_DIAG, PAPER_SIGMA
 from .theorem1 import robust_lq_gain
@@ -396,12 +396,10 @@ def select_gain(gain, params, box, Q_diag=None, R=1.0, error_model=None):
     l_grid = np.unique(np.linspace(l0, l1, 25))
     check_frozen_stable("gain", params, K, l_grid)
     if error_model is not None:
-        for l in l_grid:
-            A_m = error_matrices(params, K[:4], K[4], l, None, error_model)[0]
-            worst = spectral_abscissa(A_m)
-            if worst >= 0:
-                raise ValueError(f"gain: K={np.round(K, 6).tolist()} leaves the {error_model} "
-                                 f"error matrix A_m unstable at l={l:.4g} m (largest real part "
-                                 f"{worst:.4g} 1/s), so eq. (15) has no solution")
+        check_hurwitz(np.stack([error_matrices(params, K[:4], K[4], l, None, error_model)[0]
+                                for l in l_grid]),
+                      lambda i, worst: f"gain: K={np.round(K, 6).tolist()} leaves the "
+                      f"{error_model} error matrix A_m unstable at l={l_grid[i]:.4g} m "
+                      f"(largest real part {worst:.4g} 1/s), so eq. (15) has no solution")
     return K[:4].copy(), float(K[4]), note
 

@@ -47,7 +47,7 @@ import scipy.linalg
 
 from .certify import LMICertificationError, LMISolverError, certify_lmis
 from .checks import check_choice, check_count, check_positive
-from .closed_loop import spectral_abscissa
+from .closed_loop import check_hurwitz
 from .lq import frozen_lqr, validate_weights
 from .lyapunov import min_trace_common_P
 from .model import N_AUG, descriptor_affine_terms
@@ -448,8 +448,8 @@ def pointwise_lyapunov_P(params, K_of_l, error_model="paper"):
     def P_of_l(l):
         K = K_of_l(l)
         A_m = error_matrices(params, K[:4], K[4], l, None, error_model)[0]
-        if spectral_abscissa(A_m) >= 0:
-            raise ValueError(f"gain: A_m is not Hurwitz at l={l:.4g}; eq. (15) has no P")
+        check_hurwitz(A_m, lambda i, worst: f"gain: A_m is not Hurwitz at l={l:.4g}; eq. (15) "
+                      "has no P")
         P = scipy.linalg.solve_continuous_lyapunov(A_m.T, -np.eye(A_m.shape[0]))
         return 0.5 * (P + P.T)
 
