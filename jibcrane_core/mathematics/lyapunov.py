@@ -21,7 +21,7 @@ from .checks import check_bounds, check_positive, check_square_matrices
 from .closed_loop import check_hurwitz
 from .config import EQ15_MIN_MARGIN, EQ15_SETTINGS
 from .printed import PAPER_GAMMA_S
-from .sdp import Program, he, mul, solve_certified
+from .sdp import Program, SolveInfo, he, mul, solve_certified
 from .reference import (DEFAULT_ERROR_MODEL, check_gains, error_dimension, error_matrices,
                         error_model_of, l_cover_points)
 
@@ -58,16 +58,19 @@ class LyapunovPResult:
         ``-lambda_max(A_m^T P + P A_m)`` at each point (numpy, after the solve).
     p_margin : float
         Worst of ``margins`` -- the certified strict-inequality margin of eq. (15).
-    info : dict
-        solver, settings, status, iterations, solve_time_s, margins, worst_margin,
-        normalisation, normalisation_residual, error_model.
+    info : SolveInfo
+        The package's one solve record (:class:`jibcrane_core.mathematics.sdp.SolveInfo`:
+        solver, settings, status, iterations, solve_time_s, margins, worst_margin, ...) with
+        the entries ``normalisation``, ``normalisation_residual``, and from
+        :func:`lyapunov_P` ``cover``, ``error_model``, ``points``; read as ``info.x`` or
+        ``info["x"]``.
     """
 
     P: np.ndarray
     points: np.ndarray
     margins: np.ndarray
     p_margin: float
-    info: dict = field(repr=False)
+    info: SolveInfo = field(repr=False)
 
 
 def lyapunov_margins(params, K_x, K_I, P, l_values, p_values=None, error_model=None):
@@ -128,9 +131,8 @@ def min_trace_common_P(A_list, Q, trace_weights, solver_settings=None, certify=N
     -------
     P : (n, n) ndarray
         Symmetric.
-    info : dict
-        ``solver``, ``settings``, ``status``, ``step``, ``iterations``, ``solve_time_s``,
-        ``attempts``, ``inaccurate_certified``, ``note``, ``margins`` (of ``certify``).
+    info : SolveInfo
+        The solve's record; ``margins`` are those of ``certify``.
 
     Raises
     ------
@@ -163,12 +165,7 @@ def min_trace_common_P(A_list, Q, trace_weights, solver_settings=None, certify=N
     values, sol = solve_certified(prog, objective=objective,
                                   settings=dict(EQ15_SETTINGS, **(solver_settings or {})),
                                   certify=lambda values: certify(P_of(values)), context=context)
-    info = {"solver": sol.solver, "settings": sol.settings, "status": sol.status,
-            "step": sol.step, "iterations": sol.iterations,
-            "solve_time_s": sol.extra["solve_time_s"], "attempts": sol.attempts,
-            "inaccurate_certified": sol.inaccurate_certified, "note": sol.note,
-            "margins": dict(sol.margins)}
-    return P_of(values), info
+    return P_of(values), sol
 
 
 def common_lyapunov_P(A_list, Q=None, *, min_margin=EQ15_MIN_MARGIN, solver_settings=None,
@@ -241,12 +238,10 @@ def _common_P(A_list, Q, min_margin, solver_settings, names, context):
     P, info = min_trace_common_P(A_list, Q, np.ones(n), solver_settings,
                                  _eq15_certifier(A_list, names, min_margin, context), context)
     P_val = 0.5 * (P + P.T)
-    cert = info["margins"]
-    margins = np.array([cert[k] for k in names])
+    margins = np.array([info.margins[k] for k in names])
     info.update(normalisation="A_m^T P + P A_m <= -Q, minimise trace(P)",
                 normalisation_residual=min(_min_eig(-(A.T @ P_val + P_val @ A) - Q)
-                                           for A in A_list),
-                worst_margin=float(min(cert.values())))
+                                           for A in A_list))
     return LyapunovPResult(P=P_val, points=np.arange(len(A_list)), margins=margins,
                            p_margin=float(margins.min()), info=info)
 

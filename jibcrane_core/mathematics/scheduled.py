@@ -39,6 +39,7 @@ certified point is returned (it is feasible for every design), with a note in th
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -58,8 +59,8 @@ from .scheduled_lmis import interval_margins, scheduled_lmi_blocks, scheduled_pr
 from .simulate import GainSchedule
 from .config import CLARABEL_SETTINGS, DEFAULT_MARGIN, FROZEN_TIEBREAK, PAPER_REL_TOL, \
     scaled_certify_tol
-from .sdp import Certified, LMIProblem, solve_certified
-from .theorem1 import SynthesisInfo, robust_lq_gain, solver_coordinates
+from .sdp import Certified, LMIProblem, SolveInfo, solve_certified
+from .theorem1 import robust_lq_gain, solver_coordinates
 
 __all__ = ["SCHEDULES", "DESIGN_LABELS", "ScheduledLQResult",
            "scheduled_lq_gain", "frozen_lqr_schedule",
@@ -93,7 +94,7 @@ class ScheduledLQResult:
     Z: np.ndarray
     l_bounds: tuple
     l_nodes: np.ndarray
-    info: SynthesisInfo
+    info: SolveInfo
 
     def X11_at(self, l):
         """``X11(l) = X11_0 + l X11_1`` (the Lyapunov matrix is its inverse)."""
@@ -225,6 +226,33 @@ def _theorem1_point(theorem1):
             (np.asarray(theorem1.Y).reshape(-1), np.zeros(N_AUG)), theorem1.Z)
 
 
+def _theorem1_fallback(params, box, q, r, theorem1, l_cert, schedule, failure, attempts):
+    """Theorem 1's point certified in the scheduled LMIs: ``(point, l_nodes, SolveInfo)``.
+
+    Raises
+    ------
+    LMISolverError
+        ``failure``'s, when Theorem 1's point is not certified between the nodes either.
+    """
+    point = _theorem1_point(theorem1)
+    l_nodes = np.array(sorted(set(box.l_bounds)))
+    margins, _ = _certify_point(params, box, q, r, point, l_nodes, l_cert, schedule,
+                                theorem1.info.status)
+    if isinstance(margins, list):
+        raise LMISolverError(failure.status, failure.margins,
+                             f"{failure}; Theorem 1's point not certified between the "
+                             f"nodes: {margins}", attempts)
+    note = (f"not improved: Theorem 1's certified point (X_d1 = 0, Y_1 = 0), the "
+            f"scheduled solve ended {failure.status!r} after {len(attempts)} attempt(s)")
+    info = SolveInfo(solver="CLARABEL", settings=dict(theorem1.info.settings),
+                     status=theorem1.info.status, step="theorem1 fallback", iterations=None,
+                     margins=margins, attempts=[], time_s=0.0,
+                     worst_margin=float(min(margins.values())),
+                     inaccurate_certified=bool(theorem1.info.inaccurate_certified), note=note,
+                     extra={"scaled_margins": {}, "bound_step1": theorem1.cost_bound})
+    return point, l_nodes, info
+
+
 def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common", *,
                       margin=DEFAULT_MARGIN, theorem1=None, n_nodes=N_DESIGN_NODES,
                       n_certify=N_CERTIFY_INTERVALS, **solver_opts):
@@ -258,7 +286,7 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
     Returns
     -------
     ScheduledLQResult
-        ``info`` is a :class:`jibcrane_core.mathematics.theorem1.SynthesisInfo`; its
+        ``info`` is a :class:`jibcrane_core.mathematics.sdp.SolveInfo` (Theorem 1's entries); its
         ``margins`` hold every block at the design nodes and ``"interval[ld=..,ldd=..]"``,
         the certified margin of (5) over the whole ``l`` range per ``(l', l'')`` corner.
 
@@ -320,42 +348,22 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
             attempts += exc.attempts
             failure = exc
         break
-    if point is not None:
-        attempts += si.attempts
-        d, margins, status = si.extra, si.margins, si.status
-        note = "; ".join(n for n in (note, si.note) if n)
-        step, inaccurate, settings_used, iters = si.step, si.inaccurate_certified, si.settings, \
-            si.iterations
-    else:
+    if point is None:
         if theorem1 is None:
             failure.attempts[:] = attempts
             raise failure
-        point = _theorem1_point(theorem1)
-        l_nodes = np.array(sorted(set(box.l_bounds)))
-        margins, _ = _certify_point(params, box, q, r, point, l_nodes, l_cert, schedule,
-                                    theorem1.info.status)
-        if isinstance(margins, list):
-            raise LMISolverError(failure.status, failure.margins,
-                                 f"{failure}; Theorem 1's point not certified between the "
-                                 f"nodes: {margins}", attempts)
-        note = (f"not improved: Theorem 1's certified point (X_d1 = 0, Y_1 = 0), the "
-                f"scheduled solve ended {failure.status!r} after {len(attempts)} attempt(s)")
-        d = {"scaled_margins": {}, "bound_step1": theorem1.cost_bound, "solve_time_s": 0.0,
-             "setup_time_s": 0.0, "certify_s": 0.0}
-        status, step, inaccurate = theorem1.info.status, "theorem1 fallback", \
-            theorem1.info.inaccurate_certified
-        settings_used, iters = theorem1.info.settings, None
+        point, l_nodes, si = _theorem1_fallback(params, box, q, r, theorem1, l_cert, schedule,
+                                                failure, attempts)
+    attempts += si.attempts
     X11 = point[0]
     trace_inv = max(np.trace(np.linalg.inv(X11[0] + l * X11[1])) for l in l_cert)
-    info = SynthesisInfo(
-        solver="CLARABEL", settings=dict(settings_used), status=status, iterations=iters,
-        solve_time_s=float(d["solve_time_s"]), setup_time_s=float(d["setup_time_s"]),
-        margins=margins, scaled_margins=d["scaled_margins"],
-        worst_margin=float(min(margins.values())), design_margin=margin,
-        trace_X11_inv=float(trace_inv), bound_step1=float(d["bound_step1"]), refine_rel=0.0,
-        refined=bool(frozen), attempts=attempts,
-        phase_times_s={"total": time.perf_counter() - t_start, "certify": d["certify_s"]},
-        step=step, inaccurate_certified=bool(inaccurate), note=note)
+    info = dataclasses.replace(
+        si, attempts=attempts, note="; ".join(n for n in (note, si.note) if n),
+        extra=dict(si.extra, design_margin=margin, trace_X11_inv=float(trace_inv),
+                   bound_step1=float(si.bound_step1), refine_rel=0.0, refined=bool(frozen),
+                   acceptance_rel_tol=PAPER_REL_TOL,
+                   phase_times_s={"total": time.perf_counter() - t_start,
+                                  "certify": si.certify_time_s}))
     return ScheduledLQResult(schedule, float(np.trace(point[4])), *point,
                              (float(l_lo), float(l_hi)), l_nodes, info)
 
@@ -408,8 +416,9 @@ def scheduled_lyapunov_P(params, K_of_l, l_bounds, error_model="paper", n_nodes=
     Returns
     -------
     P : ndarray
-    info : dict
-        Solver record and ``grid_margin`` (smallest ``-lambda_max(A_m^T P + P A_m)``).
+    info : SolveInfo
+        The solve's record with the entries ``grid_margin`` (smallest
+        ``-lambda_max(A_m^T P + P A_m)``), ``n_nodes``, ``n_check``.
 
     Raises
     ------
@@ -431,9 +440,8 @@ def scheduled_lyapunov_P(params, K_of_l, l_bounds, error_model="paper", n_nodes=
               for l in np.linspace(l_lo, l_hi, n_check)}
     blocks["P"] = P
     margins = certify_lmis(blocks, {k: (1 if k == "P" else -1) for k in blocks}, tol=0.0,
-                           status=info.get("status", "optimal"),
-                           context="eq. (15) for the scheduled gain (grid)")
-    info = dict(info, grid_margin=float(min(v for k, v in margins.items() if k != "P")),
+                           status=info.status, context="eq. (15) for the scheduled gain (grid)")
+    info.update(grid_margin=float(min(v for k, v in margins.items() if k != "P")),
                 n_nodes=n_nodes, n_check=n_check)
     return P, info
 

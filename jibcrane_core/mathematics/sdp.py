@@ -52,11 +52,10 @@ Example: a generic LMI program (eq. (15): ``A_i^T P + P A_i <= -Q`` for every ``
 
 ``prog.psd(name, E, shift)`` imposes ``E(x) >= shift I``; equalities are ``prog.eq``, linear
 inequalities ``prog.nonneg``. By default every ``psd`` block is re-checked at the returned
-point as posed (:func:`constraint_margins`); pass ``certify=fn(values) -> margins`` (built
-on :func:`jibcrane_core.mathematics.certify.certify_lmis`) to certify the strict LMIs the
-program stands for, e.g. ``A_i^T P + P A_i < 0`` and ``P > 0`` in the original
-coordinates -- what eq. (15) and Theorem 2 need. ``info.status``, ``info.attempts`` (one record per Clarabel call: step,
-settings, status, iterations, time) and ``info.inaccurate_certified`` say what was tried.
+point as posed (:func:`constraint_margins`); ``certify=fn(values) -> margins`` (built on
+:func:`jibcrane_core.mathematics.certify.certify_lmis`) certifies the strict LMIs the
+program stands for instead (eq. (15), Theorem 2). ``info`` (:class:`SolveInfo`, the one
+record of every solve) says what was tried. Settings and margins: :mod:`.config`.
 """
 
 from __future__ import annotations
@@ -341,11 +340,11 @@ class _FixedProgram(LMIProblem):
 
     def certify(self, program, x, status, settings, aux, refined):
         values = program.values(x)
-        if self.certify_fn is not None:
-            margins = self.certify_fn(values)
-        else:
-            margins = constraint_margins(program, x, settings, status, self.context)
-        return Certified(values, dict(margins))
+        if self.certify_fn is None:
+            return Certified(values, constraint_margins(program, x, settings, status,
+                                                        self.context))
+        out = self.certify_fn(values)
+        return out if isinstance(out, Certified) else Certified(values, dict(out))
 
 
 def constraint_margins(program, x, settings, status="optimal", context="LMI"):
@@ -382,12 +381,22 @@ def constraint_margins(program, x, settings, status="optimal", context="LMI"):
 
 @dataclass(frozen=True)
 class SolveInfo:
-    """How :func:`solve_certified` obtained its point.
+    """How an LMI solve obtained its point and how well numpy certifies it.
 
-    ``attempts``: one record per step tried (step name, coordinates, settings, status,
-    iterations, time, certification outcome). ``status`` and ``settings`` are those of the
-    accepted step; ``inaccurate_certified`` when its status was ``"optimal_inaccurate"``
-    but numpy certified the point; ``note`` says why a fallback was accepted.
+    The one info record of every synthesis of the package (Theorem 1, the scheduled
+    designs, eq. (15), Theorem 2), built by :func:`solve_certified`. ``attempts``: one
+    record per step tried (step name, coordinates, settings, status, iterations, times,
+    certification outcome). ``status``, ``step``, ``settings``, ``iterations`` and the
+    times ``setup_time_s``, ``solve_time_s``, ``certify_time_s`` are those of the accepted
+    step, ``time_s`` the whole policy's; ``margins`` the certified margins (positive =
+    satisfied) and ``worst_margin`` their minimum; ``inaccurate_certified`` when the
+    accepted status was ``"optimal_inaccurate"`` but numpy certified the point; ``note``
+    says why a fallback was accepted (empty otherwise).
+
+    ``extra`` holds what a problem adds (Theorem 1: ``scaled_margins``, ``worst_block``,
+    ...; eq. (15): ``normalisation``, ...; Theorem 2: ``relative_margin``, ...); its entries
+    read like the fields, as attributes or keys: ``info.normalisation``,
+    ``info["normalisation"]``, ``info["status"]``. :meth:`update` adds entries.
     """
 
     solver: str
@@ -398,10 +407,131 @@ class SolveInfo:
     margins: dict
     attempts: list
     time_s: float
+    setup_time_s: float = 0.0
+    solve_time_s: float = 0.0
+    certify_time_s: float = 0.0
+    worst_margin: float = float("nan")
     inaccurate_certified: bool = False
     complete: bool = True
     note: str = ""
     extra: dict = field(default_factory=dict)
+
+    def __getattr__(self, name):
+        # only called when ``name`` is not a field: the entries a problem added
+        extra = self.__dict__.get("extra", {})
+        if name in extra:
+            return extra[name]
+        raise AttributeError(f"{type(self).__name__} has no field or entry {name!r}")
+
+    def __getitem__(self, key):
+        return getattr(self, key) if key in self.__dataclass_fields__ else self.extra[key]
+
+    def __contains__(self, key):
+        return key in self.__dataclass_fields__ or key in self.extra
+
+    def get(self, key, default=None):
+        """``self[key]``, or ``default`` when there is no such field or entry."""
+        return self[key] if key in self else default
+
+    def update(self, **entries):
+        """Add (or replace) entries of :attr:`extra`."""
+        self.extra.update(entries)
+
+
+def _attempt(problem, step, coords, settings_k):
+    """One step of the policy: build, solve, tie-break; ``(record, program, x, aux, refined)``."""
+    t0 = time.perf_counter()
+    prog, obj, aux = problem.build(coords)
+    t_setup = time.perf_counter() - t0
+    status, x, _, iters, t_solve = clarabel_solve(prog, obj, settings_k)
+    rec = {"step": step.name, "coordinates": getattr(coords, "source", coords),
+           "settings": dict(settings_k), "status": status, "iterations": iters,
+           "time_s": t_setup + t_solve, "setup_time_s": t_setup, "solve_time_s": t_solve,
+           **problem.record(aux)}
+    refined = False
+    if status == "optimal":
+        obj2 = problem.second_stage(prog, x, aux, coords)
+        if obj2 is not None:
+            s2, x2, _, it2, t2 = clarabel_solve(prog, obj2, settings_k)
+            rec.update(refine_status=s2, time_s=rec["time_s"] + t2)
+            if s2 == "optimal":
+                x, refined, rec["iterations"] = x2, True, iters + it2
+    return rec, prog, x, aux, refined
+
+
+def _certified(problem, rec, prog, x, settings_k, aux, refined):
+    """``problem.certify`` at ``x``, recorded in ``rec``; ``None`` when numpy refuses it."""
+    t1 = time.perf_counter()
+    try:
+        cert = problem.certify(prog, x, rec["status"], settings_k, aux, refined)
+    except LMICertificationError as exc:
+        rec.update(status=f"{rec['status']} but not certified: {exc}", margins=exc.margins)
+        return None
+    rec.update(certify_s=time.perf_counter() - t1,
+               margins_min=float(min(cert.margins.values())), refined=refined, **cert.record)
+    return cert
+
+
+def _not_solved(context, attempts):
+    """The :class:`LMISolverError` of a policy without a certified point."""
+    last = attempts[-1] if attempts else {"status": "no attempt"}
+    tried = "; ".join(f"{a['step']} [{a['coordinates']}]: {str(a['status'])[:120]}"
+                      + (f" (stabilisation test: {a['stabilisation_test']})"
+                         if "stabilisation_test" in a else "") for a in attempts)
+    return LMISolverError(
+        str(last["status"]).split(" ")[0], last.get("margins", {}),
+        f"{context} not solved: {len(attempts)} attempt(s), last status "
+        f"{str(last['status'])[:200]!r}; no point is handed on and no infeasibility "
+        f"is claimed. Attempts: {tried}", attempts)
+
+
+def _run_policy(problem, policy, attempts):
+    """The steps of ``policy`` (module notes); ``(accepted, fallback, candidates)``.
+
+    ``accepted``/``fallback``: ``(step, settings, record, Certified)`` of the first complete
+    certified ``optimal`` point and of the first incomplete one; ``candidates``: the
+    ``optimal_inaccurate`` points, ``(step, settings, record, program, x, aux)``.
+    """
+    fallback, candidates = None, []
+    coords, last, round_open, first = None, None, False, True
+    for step in policy:
+        settings_k = step_settings(problem.settings, "tight" if first and problem.tight_first
+                                   else step.tolerances)
+        if step.coordinates == "initial":
+            coords, round_open = problem.initial(), True
+        elif not (problem.has_coordinates and round_open):
+            continue
+        else:
+            prog_l, x_l, cert_l = last
+            coords, rec_c = problem.recoordinate(prog_l, x_l, coords, cert_l, settings_k)
+            attempts[-1].update(rec_c)
+            if coords is None:
+                round_open = False
+                continue
+        first = False
+        rec, prog, x, aux, refined = _attempt(problem, step, coords, settings_k)
+        attempts.append(rec)
+        last = (prog, None if rec["status"] not in ("optimal", "optimal_inaccurate") else x,
+                None)
+        counts = not (problem.is_pilot(coords) and not step.accept_pilot)
+        if rec["status"] == "optimal_inaccurate" and counts:
+            # a candidate, certified only when no step ends "optimal"
+            candidates.append((step, settings_k, rec, prog, x, aux))
+            rec["kept_as_candidate"] = True
+        if rec["status"] != "optimal":
+            continue
+        cert = _certified(problem, rec, prog, x, settings_k, aux, refined)
+        if cert is None:
+            continue
+        last = (prog, x, cert)
+        if not counts:
+            continue
+        if cert.complete:
+            return (step, settings_k, rec, cert), fallback, candidates
+        rec["kept_as_fallback"] = True
+        fallback = fallback or (step, settings_k, rec, cert)
+        round_open = False  # a certified point: re-coordinating from it repeats it
+    return None, fallback, candidates
 
 
 def solve_certified(problem, *, objective=None, settings=None, certify=None, policy=SOLVE_POLICY,
@@ -415,8 +545,9 @@ def solve_certified(problem, *, objective=None, settings=None, certify=None, pol
         and ``certify``; an :class:`LMIProblem` brings its own.
     objective, settings, certify :
         For a :class:`Program`: the objective, Clarabel settings over
-        :data:`CLARABEL_SETTINGS`, and ``certify(values) -> margins`` (raise
-        :class:`LMICertificationError` to refuse; default: every PSD block strictly).
+        :data:`CLARABEL_SETTINGS`, and ``certify(values) -> margins`` or a
+        :class:`Certified` (raise :class:`LMICertificationError` to refuse; default: every
+        PSD block strictly).
     policy : tuple of SolveStep
         Default :data:`SOLVE_POLICY`.
     context : str
@@ -441,107 +572,29 @@ def solve_certified(problem, *, objective=None, settings=None, certify=None, pol
             raise ValueError("objective is required to solve a Program")
         problem = _FixedProgram(problem, np.asarray(objective, float), settings, certify,
                                 context)
-    context = problem.context
-    t_start = time.perf_counter()
-    attempts, fallback, accepted, candidates = [], None, None, []
-    coords, last, round_open, first = None, None, False, True
-    for step in policy:
-        tol = "tight" if first and problem.tight_first else step.tolerances
-        settings_k = step_settings(problem.settings, tol)
-        if step.coordinates == "initial":
-            coords, round_open = problem.initial(), True
-        elif not (problem.has_coordinates and round_open):
-            continue
-        else:
-            prog_l, x_l, cert_l = last
-            coords, rec_c = problem.recoordinate(prog_l, x_l, coords, cert_l, settings_k)
-            attempts[-1].update(rec_c)
-            if coords is None:
-                round_open = False
-                continue
-        first = False
-        t0 = time.perf_counter()
-        prog, obj, aux = problem.build(coords)
-        t_setup = time.perf_counter() - t0
-        status, x, _, iters, t_solve = clarabel_solve(prog, obj, settings_k)
-        rec = {"step": step.name, "coordinates": getattr(coords, "source", coords),
-               "settings": dict(settings_k), "status": status, "iterations": iters,
-               "time_s": t_setup + t_solve, "setup_time_s": t_setup, "solve_time_s": t_solve,
-               **problem.record(aux)}
-        attempts.append(rec)
-        if status not in ("optimal", "optimal_inaccurate"):
-            last = (prog, None, None)
-            continue
-        if status == "optimal_inaccurate":
-            # a candidate, certified only when no step ends "optimal" (below)
-            if not (problem.is_pilot(coords) and not step.accept_pilot):
-                candidates.append((step, status, settings_k, rec, prog, x, aux))
-                rec["kept_as_candidate"] = True
-            last = (prog, x, None)
-            continue
-        refined = False
-        if status == "optimal":
-            obj2 = problem.second_stage(prog, x, aux, coords)
-            if obj2 is not None:
-                s2, x2, _, it2, t2 = clarabel_solve(prog, obj2, settings_k)
-                rec.update(refine_status=s2, time_s=rec["time_s"] + t2)
-                if s2 == "optimal":
-                    x, refined, rec["iterations"] = x2, True, iters + it2
-        t1 = time.perf_counter()
-        try:
-            cert = problem.certify(prog, x, status, settings_k, aux, refined)
-        except LMICertificationError as exc:
-            rec.update(status=f"{status} but not certified: {exc}", margins=exc.margins)
-            last = (prog, x, None)
-            continue
-        rec.update(certify_s=time.perf_counter() - t1,
-                   margins_min=float(min(cert.margins.values())), refined=refined, **cert.record)
-        last = (prog, x, cert)
-        if problem.is_pilot(coords) and not step.accept_pilot:
-            continue
-        entry = (step, status, settings_k, rec, cert)
-        if cert.complete:
-            accepted = entry
-            break
-        rec["kept_as_fallback"] = True
-        fallback = fallback or entry
-        round_open = False  # a certified point: re-coordinating from it repeats it
+    t_start, attempts = time.perf_counter(), []
+    accepted, fallback, candidates = _run_policy(problem, policy, attempts)
     note = ""
     if accepted is None and fallback is not None:
         accepted = fallback
         note = (f"accepted the point of step {fallback[0].name!r}: numpy certifies it; the "
                 "requested second stage failed")
-    for step, status, settings_k, rec, prog, x, aux in candidates:
-        if accepted is not None:
+    for step, settings_k, rec, prog, x, aux in candidates if accepted is None else ():
+        cert = _certified(problem, rec, prog, x, settings_k, aux, False)
+        if cert is not None:
+            accepted = (step, settings_k, rec, cert)
+            note = (f"accepted the 'optimal_inaccurate' point of step {step.name!r}: numpy "
+                    "certifies it (no step ended 'optimal')")
             break
-        t1 = time.perf_counter()
-        try:
-            cert = problem.certify(prog, x, status, settings_k, aux, False)
-        except LMICertificationError as exc:
-            rec.update(status=f"{status} but not certified: {exc}", margins=exc.margins)
-            continue
-        rec.update(certify_s=time.perf_counter() - t1, refined=False,
-                   margins_min=float(min(cert.margins.values())), **cert.record)
-        accepted = (step, status, settings_k, rec, cert)
-        note = (f"accepted the 'optimal_inaccurate' point of step {step.name!r}: numpy "
-                "certifies it (no step ended 'optimal')")
     if accepted is None:
-        last_rec = attempts[-1] if attempts else {"status": "no attempt"}
-        raise LMISolverError(
-            str(last_rec["status"]).split(" ")[0], last_rec.get("margins", {}),
-            f"{context} not solved: {len(attempts)} attempt(s), last status "
-            f"{str(last_rec['status'])[:200]!r}; no point is handed on and no infeasibility "
-            "is claimed. Attempts: " + "; ".join(
-                f"{a['step']} [{a['coordinates']}]: {str(a['status'])[:120]}"
-                + (f" (stabilisation test: {a['stabilisation_test']})"
-                   if "stabilisation_test" in a else "") for a in attempts), attempts)
-    step, status, settings_k, rec, cert = accepted
-    info = SolveInfo(solver="CLARABEL", settings=dict(settings_k), status=status,
-                     step=step.name, iterations=rec["iterations"], margins=cert.margins,
-                     attempts=attempts, time_s=time.perf_counter() - t_start,
-                     inaccurate_certified=status == "optimal_inaccurate",
-                     complete=cert.complete, note=note,
-                     extra=dict(cert.extra, setup_time_s=rec["setup_time_s"],
-                                solve_time_s=rec["solve_time_s"],
-                                certify_s=rec["certify_s"], refined=rec["refined"]))
-    return cert.point, info
+        raise _not_solved(problem.context, attempts)
+    step, settings_k, rec, cert = accepted
+    status = rec["status"]
+    return cert.point, SolveInfo(
+        solver="CLARABEL", settings=dict(settings_k), status=status, step=step.name,
+        iterations=rec["iterations"], margins=cert.margins, attempts=attempts,
+        time_s=time.perf_counter() - t_start, setup_time_s=rec["setup_time_s"],
+        solve_time_s=rec["solve_time_s"], certify_time_s=rec["certify_s"],
+        worst_margin=float(min(cert.margins.values())),
+        inaccurate_certified=status == "optimal_inaccurate", complete=cert.complete,
+        note=note, extra=dict(cert.extra, refined=rec["refined"]))

@@ -44,8 +44,9 @@ paper's coordinates. The Riccati oracle is :func:`jibcrane_core.mathematics.lq.f
 
 from __future__ import annotations
 
+import dataclasses
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
@@ -58,8 +59,8 @@ from .model import UncertaintyBox, crane_system
 from .printed import PAPER_Q_DIAG
 from .config import CLARABEL_SETTINGS, DEFAULT_MARGIN, FROZEN_TIEBREAK, INFEASIBILITY_TOL, \
     PAPER_REL_TOL, TIEBREAK_REFINE_REL, scaled_certify_tol
-from .sdp import Certified, LMIProblem, Program, clarabel_solve, he, mul, solve_certified, \
-    svec_index
+from .sdp import Certified, LMIProblem, Program, SolveInfo, clarabel_solve, he, mul, \
+    solve_certified, svec_index
 
 __all__ = ["DEFAULT_MARGIN", "TIEBREAK_REFINE_REL", "FROZEN_TIEBREAK", "INFEASIBILITY_TOL",
            "SynthesisInfo", "RobustLQResult", "Coordinates", "solver_coordinates",
@@ -70,51 +71,18 @@ __all__ = ["DEFAULT_MARGIN", "TIEBREAK_REFINE_REL", "FROZEN_TIEBREAK", "INFEASIB
 # --------------------------------------------------------------------------------------
 # Result records
 # --------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class SynthesisInfo:
-    """How a Theorem 1 solution was obtained and how well it is certified.
-
-    ``margins`` are signed (positive = strict) per block in the paper's coordinates,
-    ``scaled_margins`` the blocks the solver saw. In the package's one convention
-    (positive = satisfied,
-    :func:`jibcrane_core.mathematics.certify.margin_summary`), over the blocks of
-    :func:`theorem1_lmi_blocks`: ``worst_margin = min(margins)``, ``worst_block`` its
-    block, ``worst_relative_margin`` the smallest ``margin / ||block||_2``,
-    ``worst_equilibrated_margin`` the smallest margin after equilibration (what the
-    certification tests, against ``acceptance_rel_tol``), and ``gain_relative_margin`` the
-    worst relative margin with ``Y`` replaced by ``K X11`` for the returned ``K`` (the
-    gain as stored, rounding included). ``attempts`` records every solver pass (coordinates, status,
-    iterations, time; see :func:`jibcrane_core.mathematics.sdp.solve_certified`);
-    ``phase_times_s`` the time of assembly, solve, certification; ``step`` the accepted
-    step of :data:`jibcrane_core.mathematics.sdp.SOLVE_POLICY`; ``inaccurate_certified``
-    when Clarabel ended that step ``optimal_inaccurate`` and numpy certified the point;
-    ``note`` why a fallback was accepted (empty otherwise).
-    """
-
-    solver: str
-    settings: dict
-    status: str
-    iterations: int | None
-    solve_time_s: float
-    setup_time_s: float
-    margins: dict
-    scaled_margins: dict
-    design_margin: float
-    trace_X11_inv: float
-    bound_step1: float
-    refine_rel: float
-    refined: bool
-    attempts: list = field(default_factory=list)
-    phase_times_s: dict = field(default_factory=dict)
-    step: str = ""
-    inaccurate_certified: bool = False
-    note: str = ""
-    worst_margin: float = float("nan")
-    worst_block: str = ""
-    worst_relative_margin: float = float("nan")
-    worst_equilibrated_margin: float = float("nan")
-    gain_relative_margin: float = float("nan")
-    acceptance_rel_tol: float = PAPER_REL_TOL
+#: The info record of a Theorem 1 solve: the package's one record
+#: (:class:`jibcrane_core.mathematics.sdp.SolveInfo`). Its ``extra`` entries, read as
+#: attributes: ``scaled_margins`` (the blocks the solver saw), ``design_margin``,
+#: ``trace_X11_inv``, ``bound_step1``, ``refine_rel``, ``refined``, ``phase_times_s``
+#: (``total``, ``certify``) and, in the package's one convention (positive = satisfied,
+#: :func:`jibcrane_core.mathematics.certify.margin_summary`) over the blocks of
+#: :func:`theorem1_lmi_blocks` in the paper's coordinates: ``worst_block`` (the block of
+#: ``worst_margin``), ``worst_relative_margin`` (smallest ``margin / ||block||_2``),
+#: ``worst_equilibrated_margin`` (after equilibration: what the certification tests,
+#: against ``acceptance_rel_tol``) and ``gain_relative_margin`` (``Y`` replaced by
+#: ``K X11`` for the returned ``K``: the gain as stored, rounding included).
+SynthesisInfo = SolveInfo
 
 
 @dataclass(frozen=True)
@@ -567,24 +535,19 @@ def robust_lq_gain(plant, box=None, Q_diag=None, R=1.0, *, solver="CLARABEL",
     problem = _Theorem1(form, q, r, margin, refine_rel, tiebreak,
                         {**CLARABEL_SETTINGS, **solver_opts}, certify_tol, bool(retry_unrefined))
     (X11, X21, X22, Y, Z), si = solve_certified(problem)
-    d = si.extra
     K = np.linalg.solve(X11, Y)
     summary = margin_summary(*theorem1_lmi_blocks(form, q, r, X11, X21, X22, Y, Z))
     at_gain = margin_summary(*theorem1_lmi_blocks(form, q, r, X11, X21, X22, K @ X11, Z))
     worst = min(summary, key=lambda k: summary[k]["margin"])
-    info = SynthesisInfo(
-        solver=si.solver, settings=si.settings, status=si.status, iterations=si.iterations,
-        solve_time_s=float(d["solve_time_s"]), setup_time_s=float(d["setup_time_s"]),
-        margins=si.margins, scaled_margins=d["scaled_margins"],
-        design_margin=margin,
-        trace_X11_inv=float(np.trace(np.linalg.inv(X11))),
-        bound_step1=float(d["bound_step1"]), refine_rel=refine_rel,
-        refined=bool(d["refined"] or tiebreak > 0), attempts=si.attempts,
-        phase_times_s={"total": time.perf_counter() - t_start, "certify": d["certify_s"]},
-        step=si.step, inaccurate_certified=si.inaccurate_certified, note=si.note,
-        worst_margin=summary[worst]["margin"], worst_block=worst,
+    info = dataclasses.replace(si, worst_margin=summary[worst]["margin"], extra=dict(
+        si.extra, design_margin=margin, trace_X11_inv=float(np.trace(np.linalg.inv(X11))),
+        bound_step1=float(si.bound_step1), refine_rel=refine_rel,
+        refined=bool(si.refined or tiebreak > 0),
+        phase_times_s={"total": time.perf_counter() - t_start, "certify": si.certify_time_s},
+        worst_block=worst,
         worst_relative_margin=min(v["relative"] for v in summary.values()),
         worst_equilibrated_margin=min(v["equilibrated"] for v in summary.values()),
-        gain_relative_margin=min(v["relative"] for v in at_gain.values()))
+        gain_relative_margin=min(v["relative"] for v in at_gain.values()),
+        acceptance_rel_tol=PAPER_REL_TOL))
     return RobustLQResult(K=K, cost_bound=float(np.trace(Z)), X11=X11,
                           X21=X21, X22=X22, Y=Y, Z=Z, info=info)

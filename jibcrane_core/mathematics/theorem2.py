@@ -20,7 +20,7 @@ from .checks import check_bounds, check_nonnegative, check_positive, check_squar
 from .config import PAPER_COORDINATES_REL_TOL, THEOREM2_MIN_MARGIN, THEOREM2_SETTINGS
 from .printed import PAPER_GAMMA_S, PAPER_PHI1_BOUNDS, PAPER_PHI3_BOUNDS, PAPER_SIGMA
 from .descriptor import box_vertices
-from .sdp import Program, he, mul, solve_certified
+from .sdp import Certified, Program, SolveInfo, he, mul, solve_certified
 from .reference import (N_BASIS, check_gains, error_matrices, error_model_of,
                         error_system_matrix, l_cover_points)
 
@@ -92,8 +92,10 @@ class Theorem2Result:
         Certified worst-vertex margin, ``min(lambda_min(X_s), min(vertex_margins))``.
     closed_form_margin : float
         The same quantity for ``diag(P, I)`` normalised to the same trace.
-    info : dict
-        Solver record; ``relative_margin`` is the package's convention (positive =
+    info : SolveInfo
+        The package's one solve record (:class:`jibcrane_core.mathematics.sdp.SolveInfo`,
+        read as ``info.x`` or ``info["x"]``); ``margins`` those of the scaled coordinates,
+        ``margins_original`` of the paper's; ``relative_margin`` is the package's convention (positive =
         satisfied, :func:`jibcrane_core.mathematics.certify.margin_summary`): the smallest
         ``margin / ||block||_2`` over ``X`` and the vertex blocks in the paper's
         coordinates (accepted above ``acceptance_rel_tol``); ``worst_margin`` the smallest margin.
@@ -106,7 +108,7 @@ class Theorem2Result:
     vertex_margins_original: np.ndarray
     margin: float
     closed_form_margin: float
-    info: dict = field(repr=False)
+    info: SolveInfo = field(repr=False)
 
 
 def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIGMA,
@@ -222,6 +224,38 @@ def theorem2_lmi(A_m, B_s, P, phi_bounds, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIG
     gamma_s = check_positive("gamma_s", gamma_s)
     sigma = check_nonnegative("sigma", sigma)
     min_margin = check_positive("min_margin", min_margin)
+    A_list, B_list, P, phis = _checked_plants(A_m, B_s, P, phi_bounds)
+    n_e = A_list.shape[1]
+    vertices = np.array([np.r_[i, phi] for i in range(len(A_list)) for phi in phis])
+    mats, mats_orig = ([error_system_matrix(A, B, P, phi, gamma_s, sigma, scaled=scaled)
+                        for A, B in zip(A_list, B_list) for phi in phis]
+                       for scaled in (True, False))
+    n = mats[0].shape[0]
+    D = np.diag(np.r_[np.ones(n_e), np.full(n - n_e, gamma_s ** -0.5)])
+    prog, t = _eq23_program(mats)
+    values, info = solve_certified(
+        prog, objective=-t,
+        settings=dict(THEOREM2_SETTINGS, **(solver_settings or {})),
+        certify=lambda values: _eq23_certified(values, mats, mats_orig, D, min_margin),
+        context="Theorem 2")
+    X_s = 0.5 * (values["X_s"] + values["X_s"].T)
+    X_cf = closed_form_certificate(P, gamma_s, n - n_e, scaled=True)
+    X_cf *= n / np.trace(X_cf)
+    cf_margin = float(min(np.linalg.eigvalsh(X_cf)[0], theorem2_margins(X_cf, mats).min()))
+    info.update(closed_form_margin=cf_margin, solver_t=float(values["t"][0, 0]),
+                n_vertices=len(vertices),
+                normalisation=f"coordinates [e; W~/sqrt(gamma_s)], trace(X_s) = {n}, maximise t",
+                acceptance_rel_tol=PAPER_COORDINATES_REL_TOL)
+    vertex = [f"eq23[v{i}]" for i in range(len(mats))]
+    return Theorem2Result(X=D @ X_s @ D, X_scaled=X_s, vertices=vertices,
+                          vertex_margins=np.array([info.margins[k] for k in vertex]),
+                          vertex_margins_original=np.array(
+                              [info.margins_original[k] for k in vertex]),
+                          margin=info.worst_margin, closed_form_margin=cf_margin, info=info)
+
+
+def _checked_plants(A_m, B_s, P, phi_bounds):
+    """:func:`theorem2_lmi`'s ``(A_m, B_s, P, vertices of phi_bounds)`` checked, as arrays."""
     A_list = check_square_matrices("A_m", A_m)
     n_e = A_list.shape[1]
     B_list = np.asarray(B_s, dtype=float)
@@ -237,12 +271,12 @@ def theorem2_lmi(A_m, B_s, P, phi_bounds, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIG
     if raw.ndim != 2 or raw.shape[1] != 2 or raw.shape[0] == 0:
         raise ValueError(f"phi_bounds must be pairs (lower, upper), got shape {raw.shape}")
     phis = box_vertices([check_bounds(f"phi_bounds[{i}]", b) for i, b in enumerate(raw)])
-    vertices = np.array([np.r_[i, phi] for i in range(len(A_list)) for phi in phis])
-    mats, mats_orig = ([error_system_matrix(A, B, P, phi, gamma_s, sigma, scaled=scaled)
-                        for A, B in zip(A_list, B_list) for phi in phis]
-                       for scaled in (True, False))
+    return A_list, B_list, P, phis
+
+
+def _eq23_program(mats):
+    """``(program, t)`` of ``max t``: ``X_s >= t I``, ``A^T X_s + X_s A <= -t I`` per matrix, ``trace X_s = n``."""
     n = mats[0].shape[0]
-    D = np.diag(np.r_[np.ones(n_e), np.full(n - n_e, gamma_s ** -0.5)])
     prog = Program()
     prog.add_var("X_s", (n, n), symmetric=True)
     prog.add_var("t", (1, 1))
@@ -254,54 +288,27 @@ def theorem2_lmi(A_m, B_s, P, phi_bounds, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIG
     trace = prog.trace("X_s")
     trace[0] -= n
     prog.eq("trace(X_s) = dim(zeta)", trace)
+    return prog, prog.expr("t")[0, 0]
 
-    def blocks_of(X_s):
-        """The LMI (23) at ``X_s``, in the scaled and in the paper's coordinates."""
-        X_o = D @ X_s @ D
-        return ({"X_s": X_s, **{f"eq23[v{i}]": A.T @ X_s + X_s @ A for i, A in enumerate(mats)}},
-                {"X": X_o, **{f"eq23[v{i}]": A.T @ X_o + X_o @ A
-                              for i, A in enumerate(mats_orig)}})
 
-    def certify(values):
-        X_s = 0.5 * (values["X_s"] + values["X_s"].T)
-        scaled, orig = blocks_of(X_s)
-        # scaled coordinates: margin beyond the solver tolerance
-        cert = certify_lmis(scaled, {k: (1 if k == "X_s" else -1) for k in scaled},
-                            tol=min_margin, context="Theorem 2 (scaled coordinates)")
-        # paper coordinates zeta = [e; W~]: strict sign beyond floating-point evaluation error
-        certify_lmis(orig, {k: (1 if k == "X" else -1) for k in orig}, tol=0.0,
-                     rel_tol=PAPER_COORDINATES_REL_TOL, context="Theorem 2 (paper coordinates)")
-        return cert
+def _eq23_certified(values, mats, mats_orig, D, min_margin):
+    """The one certification of a Theorem 2 point: the LMI (23) at ``X_s`` with numpy.
 
-    values, sol = solve_certified(prog, objective=-prog.expr("t")[0, 0],
-                                  settings=dict(THEOREM2_SETTINGS, **(solver_settings or {})),
-                                  certify=certify, context="Theorem 2")
-    info = {"solver": sol.solver, "settings": sol.settings, "status": sol.status,
-            "step": sol.step, "iterations": sol.iterations,
-            "solve_time_s": sol.extra["solve_time_s"], "attempts": sol.attempts,
-            "inaccurate_certified": sol.inaccurate_certified, "note": sol.note}
+    In the scaled coordinates beyond ``min_margin`` (the margins); in the paper's
+    coordinates ``zeta = [e; W~]`` (``X = D X_s D``) with the strict sign beyond
+    floating-point evaluation error (``margins_original``, and the relative margins).
+    """
     X_s = 0.5 * (values["X_s"] + values["X_s"].T)
-    X_orig = D @ X_s @ D
-    X_cf = closed_form_certificate(P, gamma_s, n - n_e, scaled=True)
-    X_cf *= n / np.trace(X_cf)
-    cf_margin = float(min(np.linalg.eigvalsh(X_cf)[0], theorem2_margins(X_cf, mats).min()))
-    info.update(closed_form_margin=cf_margin, solver_t=float(values["t"][0, 0]),
-                n_vertices=len(vertices),
-                normalisation=f"coordinates [e; W~/sqrt(gamma_s)], trace(X_s) = {n}, maximise t")
-    scaled, orig = blocks_of(X_s)
-    cert = certify_lmis(scaled, {k: (1 if k == "X_s" else -1) for k in scaled}, tol=min_margin,
-                        context="Theorem 2 (scaled coordinates)")
-    cert_o = certify_lmis(orig, {k: (1 if k == "X" else -1) for k in orig}, tol=0.0,
-                          rel_tol=PAPER_COORDINATES_REL_TOL, context="Theorem 2 (paper coordinates)")
-    vm = np.array([cert[f"eq23[v{i}]"] for i in range(len(mats))])
-    vm_orig = np.array([cert_o[f"eq23[v{i}]"] for i in range(len(mats))])
-    margin = float(min(cert.values()))
-    summary = margin_summary(orig, {k: (1 if k == "X" else -1) for k in orig})
-    info.update(margins=cert, margins_original=cert_o, worst_margin=margin,
-                relative_margin=min(v["relative"] for v in summary.values()),
-                relative_margins_original={k: v["relative"] for k, v in summary.items()},
-                acceptance_rel_tol=PAPER_COORDINATES_REL_TOL)
-    return Theorem2Result(X=X_orig, X_scaled=X_s, vertices=vertices, vertex_margins=vm,
-                          vertex_margins_original=vm_orig, margin=margin,
-                          closed_form_margin=cf_margin, info=info)
-
+    X_o = D @ X_s @ D
+    scaled = {"X_s": X_s, **{f"eq23[v{i}]": A.T @ X_s + X_s @ A for i, A in enumerate(mats)}}
+    orig = {"X": X_o, **{f"eq23[v{i}]": A.T @ X_o + X_o @ A for i, A in enumerate(mats_orig)}}
+    cert = certify_lmis(scaled, {k: (1 if k == "X_s" else -1) for k in scaled},
+                        tol=min_margin, context="Theorem 2 (scaled coordinates)")
+    sign_o = {k: (1 if k == "X" else -1) for k in orig}
+    cert_o = certify_lmis(orig, sign_o, tol=0.0, rel_tol=PAPER_COORDINATES_REL_TOL,
+                          context="Theorem 2 (paper coordinates)")
+    summary = margin_summary(orig, sign_o)
+    return Certified(values, cert, extra={
+        "margins_original": cert_o,
+        "relative_margin": min(v["relative"] for v in summary.values()),
+        "relative_margins_original": {k: v["relative"] for k, v in summary.items()}})
