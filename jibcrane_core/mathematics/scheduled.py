@@ -226,6 +226,32 @@ def _theorem1_point(theorem1):
             (np.asarray(theorem1.Y).reshape(-1), np.zeros(N_AUG)), theorem1.Z)
 
 
+def _first_coordinates(params, box, q, r, theorem1, frozen):
+    """``(coordinates, theorem1, note)``: the solver's first coordinates (module notes).
+
+    A robust box solves Theorem 1 when it is not given; when that fails, ``theorem1`` is
+    ``None`` and ``note`` says so.
+    """
+    note = ""
+    if frozen:
+        P0 = frozen_lqr(params, box.vertices[0], q, r)[1]
+        source = "riccati"
+    else:
+        if theorem1 is None:
+            try:
+                theorem1 = robust_lq_gain(params, box, q, r)
+            except LMISolverError as exc:
+                theorem1 = None
+                note = (f"Theorem 1 not solved ({exc.status}): its first coordinates are used "
+                        "and there is no Theorem 1 point to fall back on")
+        if theorem1 is not None:
+            P0, source = np.linalg.inv(theorem1.X11), "theorem1 X11"
+        else:
+            P_c = frozen_lqr(params, (float(np.mean(box.l_bounds)), 0.0, 0.0), q, r)[1]
+            P0, source = np.diag(np.diag(P_c)), "diag(riccati@centre)"
+    return solver_coordinates(params, box, P0, source), theorem1, note
+
+
 def _theorem1_fallback(params, box, q, r, theorem1, l_cert, schedule, failure, attempts):
     """Theorem 1's point certified in the scheduled LMIs: ``(point, l_nodes, SolveInfo)``.
 
@@ -258,11 +284,9 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
                       n_certify=N_CERTIFY_INTERVALS, **solver_opts):
     """Gain-scheduled robust LQ ``K(l)`` (module notes), certified like Theorem 1.
 
-    Solved by the package's solve policy
-    (:func:`jibcrane_core.mathematics.sdp.solve_certified`). Theorem 1's point
-    (``X_d1 = 0``, ``Y_1 = 0``) is feasible for every design: when no step of the policy
-    gives a certified scheduled point, Theorem 1's certified point is returned, certified
-    again in the scheduled LMIs, with ``info.note`` saying that it was not improved.
+    Theorem 1's point (``X_d1 = 0``, ``Y_1 = 0``) is feasible for every design: when no
+    step of the solve policy gives a certified scheduled point, it is returned, certified in
+    the scheduled LMIs, with ``info.note`` saying that it was not improved.
 
     Parameters
     ----------
@@ -275,9 +299,8 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
     margin : float
         Margin of every LMI in the solver's coordinates (as Theorem 1).
     theorem1 : RobustLQResult, optional
-        Theorem 1 on the same box and weights (its ``X11`` sets the coordinates and its
-        point is the fallback); solved here when not given (if that fails, Theorem 1's
-        first coordinates are used and there is no fallback, as ``info.note`` says).
+        Theorem 1 on the same box and weights (its ``X11`` sets the coordinates, its point
+        is the fallback); solved here when not given.
     n_nodes : int >= 2
         First design grid in ``l`` ("pdlf").
     n_certify : int >= 1
@@ -295,8 +318,8 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
     ValueError
         Bad weights, ``schedule``, ``margin`` or counts (before any solve).
     LMISolverError
-        No certified point and no Theorem 1 point to fall back on (solver status,
-        attempts and margins recorded); not a proof of infeasibility.
+        No certified point and no Theorem 1 point to fall back on; not a proof of
+        infeasibility.
     """
     q, r = validate_weights(Q_diag, R)
     schedule = check_choice("schedule", schedule, SCHEDULES)
@@ -308,62 +331,39 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
     t_start = time.perf_counter()
     l_lo, l_hi = box.l_bounds
     frozen = len(box.vertices) == 1
-    note = ""
-    if frozen:
-        P0 = frozen_lqr(params, box.vertices[0], q, r)[1]
-        source = "riccati"
-    else:
-        if theorem1 is None:
-            try:
-                theorem1 = robust_lq_gain(params, box, q, r)
-            except LMISolverError as exc:
-                theorem1 = None
-                note = (f"Theorem 1 not solved ({exc.status}): its first coordinates are used "
-                        "and there is no Theorem 1 point to fall back on")
-        if theorem1 is not None:
-            P0, source = np.linalg.inv(theorem1.X11), "theorem1 X11"
-        else:
-            P_c = frozen_lqr(params, (float(np.mean(box.l_bounds)), 0.0, 0.0), q, r)[1]
-            P0, source = np.diag(np.diag(P_c)), "diag(riccati@centre)"
-    settings = {**CLARABEL_SETTINGS, **solver_opts}
-    co0 = solver_coordinates(params, box, P0, source)
+    co0, theorem1, note = _first_coordinates(params, box, q, r, theorem1, frozen)
     if schedule == "common" or frozen or l_hi == l_lo:
         l_nodes = np.array(sorted(set(box.l_bounds)))
     else:
         l_nodes = np.linspace(l_lo, l_hi, n_nodes)
     l_cert = np.linspace(l_lo, l_hi, n_certify + 1) if l_hi > l_lo else np.array([l_lo])
-    attempts = []
-    point = None
-    while True:
-        can_refine = schedule == "pdlf" and len(l_nodes) < n_nodes + _MAX_REFINE
+    attempts, point, failure = [], None, None
+    max_nodes = n_nodes + _MAX_REFINE if schedule == "pdlf" else 0
+    while point is None and failure is None:
         problem = _Scheduled(params, box, q, r, margin, schedule, frozen, l_nodes, l_cert,
-                             settings, co0, can_refine)
+                             {**CLARABEL_SETTINGS, **solver_opts}, co0, len(l_nodes) < max_nodes)
         try:
             point, si = solve_certified(problem)
-        except _MoreNodes as more:
+        except _MoreNodes as more:  # certified at the nodes only: solve on more nodes
             attempts.append(more.record)
             l_nodes = more.nodes
-            continue
         except LMISolverError as exc:
             attempts += exc.attempts
             failure = exc
-        break
     if point is None:
         if theorem1 is None:
             failure.attempts[:] = attempts
             raise failure
         point, l_nodes, si = _theorem1_fallback(params, box, q, r, theorem1, l_cert, schedule,
                                                 failure, attempts)
-    attempts += si.attempts
     X11 = point[0]
     trace_inv = max(np.trace(np.linalg.inv(X11[0] + l * X11[1])) for l in l_cert)
     info = dataclasses.replace(
-        si, attempts=attempts, note="; ".join(n for n in (note, si.note) if n),
+        si, attempts=attempts + si.attempts, note="; ".join(n for n in (note, si.note) if n),
         extra=dict(si.extra, design_margin=margin, trace_X11_inv=float(trace_inv),
                    bound_step1=float(si.bound_step1), refine_rel=0.0, refined=bool(frozen),
-                   acceptance_rel_tol=PAPER_REL_TOL,
-                   phase_times_s={"total": time.perf_counter() - t_start,
-                                  "certify": si.certify_time_s}))
+                   acceptance_rel_tol=PAPER_REL_TOL, phase_times_s={
+                       "total": time.perf_counter() - t_start, "certify": si.certify_time_s}))
     return ScheduledLQResult(schedule, float(np.trace(point[4])), *point,
                              (float(l_lo), float(l_hi)), l_nodes, info)
 

@@ -151,7 +151,11 @@ def theorem1_lmi_blocks(plant, *args):
     required_sign : dict[str, int]
     """
     form, (Q_diag, R, X11, X21, X22, Y, Z) = _form_and_args(plant, args)
-    q, r = validate_weights(Q_diag, R, form)
+    return _paper_blocks(form, *validate_weights(Q_diag, R, form), X11, X21, X22, Y, Z)
+
+
+def _paper_blocks(form, q, r, X11, X21, X22, Y, Z):
+    """:func:`theorem1_lmi_blocks` of checked weights ``q``, ``r`` on ``form``."""
     A_v, B_d, verts = form.vertex_matrices()
     m, n_alg = form.n_aug, form.n_desc - form.n_aug
     Xd = np.block([[X11, np.zeros((m, n_alg))],
@@ -400,7 +404,7 @@ class _Theorem1(LMIProblem):
         scaled = certify_lmis(blocks, {name: s for name, _, s in checks}, tol=certify_tol,
                               status=status, context="Theorem 1 (scaled coordinates)")
         X11, X21, X22, Y, Z = _to_paper(aux["coords"], prog, x)
-        pb, ps = theorem1_lmi_blocks(self.form, self.q, self.r, X11, X21, X22, Y, Z)
+        pb, ps = _paper_blocks(self.form, self.q, self.r, X11, X21, X22, Y, Z)
         margins = certify_lmis(pb, ps, tol=0.0, rel_tol=PAPER_REL_TOL, status=status,
                                context="Theorem 1 (paper coordinates)", equilibrate=True)
         gamma1 = aux.get("gamma1", float(prog.trace("Z", aux["Wn"])[1:] @ x))
@@ -442,6 +446,42 @@ def _to_paper(co, prog, x):
     return X11, X21, X22, Y, 0.5 * (Z + Z.T)
 
 
+def _plant_and_weights(plant, box, Q_diag, R):
+    """``(form, q, r)`` of :func:`robust_lq_gain`'s two calls, the weights checked."""
+    if isinstance(plant, (AffineDescriptorSystem, RedundantDescriptorForm)):
+        if isinstance(box, UncertaintyBox):
+            raise ValueError("box: a descriptor system carries its own box (its bounds)")
+        if box is not None:  # robust_lq_gain(system, Q_diag, R)
+            Q_diag, R = box, (R if Q_diag is None else Q_diag)
+        if Q_diag is None:
+            raise ValueError("Q_diag is required for a descriptor system (no default weights)")
+        form = descriptor_form_of(plant)
+    else:
+        form, _ = _form_and_args(plant, (box,))
+        Q_diag = PAPER_Q_DIAG if Q_diag is None else Q_diag
+    return (form,) + validate_weights(Q_diag, R, form)
+
+
+def _synthesis_info(si, problem, point, K, t_start):
+    """The solve's record with Theorem 1's entries (:data:`SynthesisInfo`)."""
+    form, q, r = problem.form, problem.q, problem.r
+    X11, X21, X22, Y, Z = point
+    summary = margin_summary(*_paper_blocks(form, q, r, X11, X21, X22, Y, Z))
+    at_gain = margin_summary(*_paper_blocks(form, q, r, X11, X21, X22, K @ X11, Z))
+    worst = min(summary, key=lambda k: summary[k]["margin"])
+    return dataclasses.replace(si, worst_margin=summary[worst]["margin"], extra=dict(
+        si.extra, design_margin=problem.margin,
+        trace_X11_inv=float(np.trace(np.linalg.inv(X11))),
+        bound_step1=float(si.bound_step1), refine_rel=problem.refine_rel,
+        refined=bool(si.refined or problem.tiebreak > 0),
+        phase_times_s={"total": time.perf_counter() - t_start, "certify": si.certify_time_s},
+        worst_block=worst,
+        worst_relative_margin=min(v["relative"] for v in summary.values()),
+        worst_equilibrated_margin=min(v["equilibrated"] for v in summary.values()),
+        gain_relative_margin=min(v["relative"] for v in at_gain.values()),
+        acceptance_rel_tol=PAPER_REL_TOL))
+
+
 def robust_lq_gain(plant, box=None, Q_diag=None, R=1.0, *, solver="CLARABEL",
                    margin=DEFAULT_MARGIN, refine_rel=None, certify_tol=None,
                    retry_unrefined=False, **solver_opts):
@@ -464,7 +504,7 @@ def robust_lq_gain(plant, box=None, Q_diag=None, R=1.0, *, solver="CLARABEL",
     R : float > 0
     solver : {"CLARABEL"}
     margin : float
-        Margin required of (5) and (7) in the solver's coordinates.
+        Margin required of (5) and (7) in the solver's coordinates (:mod:`.config`).
     refine_rel : float, optional
         Robust box: ``> 0`` adds the tie-break step (bound may rise by this relative
         amount); default and ``0``: the ``min trace Z`` point. Frozen box: ``> 0`` and the
@@ -473,18 +513,16 @@ def robust_lq_gain(plant, box=None, Q_diag=None, R=1.0, *, solver="CLARABEL",
         Margin the numpy check demands of every scaled block; default
         ``max(margin / 10, 10 * solver tolerance)`` of each step.
     retry_unrefined : bool
-        A certified point whose tie-break step failed ends its round of the solve policy
-        and is kept as a fallback (``info.refined`` False) while the next rounds look for
-        a refined one; default: it is accepted at once.
+        Keep a certified point whose tie-break step failed as a fallback (``info.refined``
+        False) while the next rounds look for a refined one; default: accept it at once.
     **solver_opts
-        Clarabel settings overriding the package's (``tol_gap_abs``, ``tol_feas``, ...);
-        the steps of the solve policy scale the tolerances from these.
+        Clarabel settings over the package's; the policy's steps scale these tolerances.
 
     Returns
     -------
     RobustLQResult
-        ``K`` with ``u = -K x~``, ``x~ = [x, z]``; ``cost_bound = trace Z``; ``info`` with
-        solver, settings, status, iterations, times, certified margins and every attempt.
+        ``K`` (``u = -K x~``, ``x~ = [x, z]``), ``cost_bound = trace Z``, ``info``
+        (:data:`SynthesisInfo`: status, settings, margins, times, every attempt).
 
     Raises
     ------
@@ -510,18 +548,7 @@ def robust_lq_gain(plant, box=None, Q_diag=None, R=1.0, *, solver="CLARABEL",
     >>> res.K.shape, res.info.status
     ((5,), 'optimal')
     """
-    if isinstance(plant, (AffineDescriptorSystem, RedundantDescriptorForm)):
-        if isinstance(box, UncertaintyBox):
-            raise ValueError("box: a descriptor system carries its own box (its bounds)")
-        if box is not None:  # robust_lq_gain(system, Q_diag, R)
-            Q_diag, R = box, (R if Q_diag is None else Q_diag)
-        if Q_diag is None:
-            raise ValueError("Q_diag is required for a descriptor system (no default weights)")
-        form = descriptor_form_of(plant)
-    else:
-        form, _ = _form_and_args(plant, (box,))
-        Q_diag = PAPER_Q_DIAG if Q_diag is None else Q_diag
-    q, r = validate_weights(Q_diag, R, form)
+    form, q, r = _plant_and_weights(plant, box, Q_diag, R)
     margin = check_positive("margin", margin)
     if str(solver).upper() != "CLARABEL":
         raise ValueError(f"solver must be 'CLARABEL', got {solver!r}")
@@ -536,18 +563,6 @@ def robust_lq_gain(plant, box=None, Q_diag=None, R=1.0, *, solver="CLARABEL",
                         {**CLARABEL_SETTINGS, **solver_opts}, certify_tol, bool(retry_unrefined))
     (X11, X21, X22, Y, Z), si = solve_certified(problem)
     K = np.linalg.solve(X11, Y)
-    summary = margin_summary(*theorem1_lmi_blocks(form, q, r, X11, X21, X22, Y, Z))
-    at_gain = margin_summary(*theorem1_lmi_blocks(form, q, r, X11, X21, X22, K @ X11, Z))
-    worst = min(summary, key=lambda k: summary[k]["margin"])
-    info = dataclasses.replace(si, worst_margin=summary[worst]["margin"], extra=dict(
-        si.extra, design_margin=margin, trace_X11_inv=float(np.trace(np.linalg.inv(X11))),
-        bound_step1=float(si.bound_step1), refine_rel=refine_rel,
-        refined=bool(si.refined or tiebreak > 0),
-        phase_times_s={"total": time.perf_counter() - t_start, "certify": si.certify_time_s},
-        worst_block=worst,
-        worst_relative_margin=min(v["relative"] for v in summary.values()),
-        worst_equilibrated_margin=min(v["equilibrated"] for v in summary.values()),
-        gain_relative_margin=min(v["relative"] for v in at_gain.values()),
-        acceptance_rel_tol=PAPER_REL_TOL))
+    info = _synthesis_info(si, problem, (X11, X21, X22, Y, Z), K, t_start)
     return RobustLQResult(K=K, cost_bound=float(np.trace(Z)), X11=X11,
                           X21=X21, X22=X22, Y=Y, Z=Z, info=info)
