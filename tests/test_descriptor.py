@@ -194,11 +194,12 @@ def test_weights_and_box_arguments_are_checked_before_any_solve():
         robust_lq_gain(system)
 
 
-def test_docstring_examples_of_the_generic_entry_points_run():
+def test_docstring_examples_of_the_public_entry_points_run():
     import doctest
 
-    from jibcrane_core.mathematics import descriptor, lyapunov, theorem1, theorem2
-    for module in (descriptor, theorem1, lyapunov, theorem2):
+    from jibcrane_core.mathematics import descriptor, lyapunov, scheduled, theorem1, theorem2
+    from jibcrane_core.mathematics.simulate import run
+    for module in (descriptor, theorem1, lyapunov, theorem2, scheduled, run):
         result = doctest.testmod(module)
         assert result.attempted > 0 and result.failed == 0, module.__name__
 

@@ -320,6 +320,17 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
     LMISolverError
         No certified point and no Theorem 1 point to fall back on; not a proof of
         infeasibility.
+
+    Examples
+    --------
+    >>> from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox
+    >>> from jibcrane_core.mathematics.scheduled import scheduled_lq_gain
+    >>> from jibcrane_core.mathematics.theorem1 import robust_lq_gain
+    >>> params, box = CraneParameters(), UncertaintyBox()       # eqs. (29), (31)
+    >>> th1 = robust_lq_gain(params, box)
+    >>> res = scheduled_lq_gain(params, box, schedule="common", theorem1=th1)
+    >>> bool(res.cost_bound <= th1.cost_bound), res.K(0.4).shape   # K(l) at l = 0.4 m
+    (True, (5,))
     """
     q, r = validate_weights(Q_diag, R)
     schedule = check_choice("schedule", schedule, SCHEDULES)

@@ -370,6 +370,18 @@ def simulate_batch(params, scenarios, t_final=30.0, *, h=None, rtol=None, atol=N
     Returns
     -------
     BatchResult
+
+    Examples
+    --------
+    The printed gain of eq. (32) without and with the stick-slip friction of eq. (36):
+
+    >>> from jibcrane_core.mathematics.model import CraneParameters
+    >>> from jibcrane_core.mathematics.printed import PAPER_K
+    >>> from jibcrane_core.mathematics.simulate import Scenario, simulate_batch
+    >>> runs = simulate_batch(CraneParameters(), [Scenario(PAPER_K, r=0.5),
+    ...                       Scenario(PAPER_K, r=0.5, friction="stick-slip")], t_final=5.0)
+    >>> runs.status_names, float(runs.t[-1]), runs.channel("xi").shape
+    (['ok', 'ok'], 5.0, (2, 501))
     """
     box = UncertaintyBox() if box is None else box
     scenarios = list(scenarios)
