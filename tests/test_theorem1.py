@@ -451,7 +451,7 @@ def test_solve_certified_generic_program_matches_lyapunov_solution():
     P = prog.expr("P")
     prog.psd("lyap", prog.const(-np.eye(n)) - sdp.he(sdp.mul(A.T, P)))
     prog.psd("P", P, 1e-9)
-    values, info = sdp.solve_certified(prog, objective=prog.trace("P"))
+    values, info = sdp.solve_program(prog, prog.trace("P"))
     strict = {}
 
     def certify(v):  # the strict LMIs the program stands for, as eq. (15) would
@@ -459,7 +459,7 @@ def test_solve_certified_generic_program_matches_lyapunov_solution():
                                    {"A'P+PA": -1, "P": 1}, tol=0.0))
         return strict
 
-    values2, info2 = sdp.solve_certified(prog, objective=prog.trace("P"), certify=certify)
+    values2, info2 = sdp.solve_program(prog, prog.trace("P"), certify=certify)
     assert_allclose(values2["P"], values["P"], rtol=0, atol=1e-12)
     assert strict["A'P+PA"] > 0.5 and info2.margins == strict
     P_ref = scipy.linalg.solve_continuous_lyapunov(A.T, -np.eye(n))
@@ -481,6 +481,6 @@ def test_solve_certified_refuses_a_point_its_certificate_rejects():
         raise LMICertificationError("optimal", {"p": -1.0}, "planted refusal")
 
     with pytest.raises(LMISolverError) as err:
-        sdp.solve_certified(prog, objective=prog.trace("p"), certify=refuse)
+        sdp.solve_program(prog, prog.trace("p"), certify=refuse)
     assert len(err.value.attempts) == 3  # no coordinates: the three rounds' first steps
     assert all("not certified" in a["status"] for a in err.value.attempts)

@@ -21,7 +21,7 @@ from .checks import check_bounds, check_positive, check_square_matrices
 from .closed_loop import check_hurwitz
 from .config import EQ15_MIN_MARGIN, EQ15_SETTINGS
 from .printed import PAPER_GAMMA_S
-from .sdp import Program, SolveInfo, he, mul, solve_certified
+from .sdp import Program, SolveInfo, he, mul, solve_program
 from .reference import (DEFAULT_ERROR_MODEL, check_gains, error_dimension, error_matrices,
                         error_model_of, l_cover_points)
 
@@ -162,9 +162,9 @@ def min_trace_common_P(A_list, Q, trace_weights, solver_settings=None, certify=N
         P = T[:, None] * values["P_hat"] * T[None, :]
         return 0.5 * (P + P.T)
 
-    values, sol = solve_certified(prog, objective=objective,
-                                  settings=dict(EQ15_SETTINGS, **(solver_settings or {})),
-                                  certify=lambda values: certify(P_of(values)), context=context)
+    values, sol = solve_program(prog, objective,
+                                settings=dict(EQ15_SETTINGS, **(solver_settings or {})),
+                                certify=lambda values: certify(P_of(values)), context=context)
     return P_of(values), sol
 
 

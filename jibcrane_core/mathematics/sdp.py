@@ -46,8 +46,7 @@ Example: a generic LMI program (eq. (15): ``A_i^T P + P A_i <= -Q`` for every ``
     P = prog.expr("P")
     for i, A in enumerate(A_list):
         prog.psd(f"eq15[{i}]", prog.const(-Q) - he(mul(A.T, P)))
-    values, info = solve_certified(prog, objective=prog.trace("P"),
-                                   settings={"tol_feas": 3e-7})
+    values, info = solve_program(prog, prog.trace("P"), settings={"tol_feas": 3e-7})
     P_value = values["P"]          # certified: every block > 0 re-checked with numpy
 
 ``prog.psd(name, E, shift)`` imposes ``E(x) >= shift I``; equalities are ``prog.eq``, linear
@@ -73,7 +72,7 @@ from .config import CLARABEL_SETTINGS, PAPER_REL_TOL, TOLERANCE_STEPS
 __all__ = ["CLARABEL_SETTINGS", "TOLERANCE_STEPS", "SolveStep", "SOLVE_POLICY", "PAPER_REL_TOL",
            "Program", "mul", "he", "svec_index", "clarabel_solve", "step_settings",
            "constraint_margins", "LMIProblem",
-           "Certified", "SolveInfo", "solve_certified"]
+           "Certified", "SolveInfo", "solve_certified", "solve_program"]
 
 
 
@@ -534,29 +533,34 @@ def _run_policy(problem, policy, attempts):
     return None, fallback, candidates
 
 
-def solve_certified(problem, *, objective=None, settings=None, certify=None, policy=SOLVE_POLICY,
-                    context="LMI"):
+def solve_program(program, objective, *, settings=None, certify=None, context="LMI",
+                  policy=SOLVE_POLICY):
+    """:func:`solve_certified` of a built :class:`Program` and its objective row ``(1 + n,)``.
+
+    ``settings``: Clarabel settings over :data:`CLARABEL_SETTINGS`; ``certify(values)``
+    returns the margins or a :class:`Certified` (raise :class:`LMICertificationError` to
+    refuse; default: every PSD block as posed, :func:`constraint_margins`). Returns
+    ``({name: value}, SolveInfo)``.
+    """
+    return solve_certified(_FixedProgram(program, np.asarray(objective, float), settings,
+                                         certify, context), policy)
+
+
+def solve_certified(problem, policy=SOLVE_POLICY):
     """Build, solve with Clarabel, certify with numpy and retry by ``policy``.
 
     Parameters
     ----------
-    problem : LMIProblem or Program
-        A :class:`Program` is solved with ``objective`` (row ``(1 + n,)``), ``settings``
-        and ``certify``; an :class:`LMIProblem` brings its own.
-    objective, settings, certify :
-        For a :class:`Program`: the objective, Clarabel settings over
-        :data:`CLARABEL_SETTINGS`, and ``certify(values) -> margins`` or a
-        :class:`Certified` (raise :class:`LMICertificationError` to refuse; default: every
-        PSD block strictly).
+    problem : LMIProblem
+        Its program, coordinates and certification (a built :class:`Program`:
+        :func:`solve_program`).
     policy : tuple of SolveStep
         Default :data:`SOLVE_POLICY`.
-    context : str
-        Name of the problem in messages.
 
     Returns
     -------
     point
-        The certified point (``{name: value}`` for a :class:`Program`).
+        The certified point.
     SolveInfo
 
     Raises
@@ -567,11 +571,6 @@ def solve_certified(problem, *, objective=None, settings=None, certify=None, pol
     LMIInfeasibleError
         Raised by a problem's own numpy-checked dual certificate.
     """
-    if isinstance(problem, Program):
-        if objective is None:
-            raise ValueError("objective is required to solve a Program")
-        problem = _FixedProgram(problem, np.asarray(objective, float), settings, certify,
-                                context)
     t_start, attempts = time.perf_counter(), []
     accepted, fallback, candidates = _run_policy(problem, policy, attempts)
     note = ""

@@ -20,7 +20,7 @@ from .checks import check_bounds, check_nonnegative, check_positive, check_squar
 from .config import PAPER_COORDINATES_REL_TOL, THEOREM2_MIN_MARGIN, THEOREM2_SETTINGS
 from .printed import PAPER_GAMMA_S, PAPER_PHI1_BOUNDS, PAPER_PHI3_BOUNDS, PAPER_SIGMA
 from .descriptor import box_vertices
-from .sdp import Certified, Program, SolveInfo, he, mul, solve_certified
+from .sdp import Certified, Program, SolveInfo, he, mul, solve_program
 from .reference import (N_BASIS, check_gains, error_matrices, error_model_of,
                         error_system_matrix, l_cover_points)
 
@@ -233,8 +233,8 @@ def theorem2_lmi(A_m, B_s, P, phi_bounds, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIG
     n = mats[0].shape[0]
     D = np.diag(np.r_[np.ones(n_e), np.full(n - n_e, gamma_s ** -0.5)])
     prog, t = _eq23_program(mats)
-    values, info = solve_certified(
-        prog, objective=-t,
+    values, info = solve_program(
+        prog, -t,
         settings=dict(THEOREM2_SETTINGS, **(solver_settings or {})),
         certify=lambda values: _eq23_certified(values, mats, mats_orig, D, min_margin),
         context="Theorem 2")
