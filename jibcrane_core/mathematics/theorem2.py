@@ -213,6 +213,8 @@ def theorem2_lmi(A_m, B_s, P, phi_bounds, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIG
 
     Examples
     --------
+    One second-order error model and one basis function in ``[-1, 1]`` (two vertices):
+
     >>> import numpy as np
     >>> from jibcrane_core.mathematics.theorem2 import theorem2_lmi
     >>> A_m = np.array([[0.0, 1.0], [-2.0, -3.0]]); B_s = np.array([[0.0], [1.0]])
