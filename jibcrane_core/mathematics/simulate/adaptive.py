@@ -41,7 +41,7 @@ Output
 Samples at ``j dt_out`` are the step's fourth-order continuous extension (Shampine's
 coefficients, as scipy's ``RK45``) in the step's mode (while stuck ``xi`` and ``xi'`` exactly the step's start), a sample
 at a step's end (or at an event) the state itself in the mode after the event. Entry points: :func:`run_batch` (one scenario per thread)
-and :func:`run_serial`; both fill ``diag`` with :data:`layout.DIAG_FIELDS`.
+and :func:`run_serial`; both fill ``diag`` with :data:`layout.DIAG_FIELDS` (:func:`loop.finish`).
 """
 
 from __future__ import annotations
@@ -51,14 +51,13 @@ import math
 import numba
 import numpy as np
 
-from ..friction import segment_break, segment_scalar
 from .layout import (
-    DIAG_FIELDS, I_CURBW, I_CURRENT, I_DOB, I_FMODEL, I_FR, I_GLIM, I_MRAC, I_PROF, I_TS, I_XLIM, N_FR,
-    N_LOOP, N_STATE,
+    I_CURBW, I_CURRENT, I_DOB, I_FMODEL, I_MRAC, I_PROF, I_TS, N_LOOP, N_STATE,
 )
+from .loop import after_event, break_crossed, finish, mode_change, run_status, start, take_sample
 from .rhs import (
-    SOURCE_STAMP, check_compiled_stamp, illinois_next, illinois_update, mode_at_rest,
-    push_and_threshold, record, rhs, sample_controller, segment_at,
+    SOURCE_STAMP, check_compiled_stamp, illinois_next, illinois_update, push_and_threshold, record,
+    rhs,
 )
 
 __all__ = ["H_MIN", "H_MAX", "H_START", "MAX_STEPS", "MAX_EVENTS_IN_A_ROW", "STATUS_STEP_LIMIT",
@@ -231,205 +230,199 @@ def _locate(kind, t, h, mode, seg, brk, y0, K, sp, g_a, b, g_b, y, scratch, n):
 
 
 @numba.njit(cache=True)
+def _step_end(t, t_final, sp, k_next, eps_t):
+    """Where a step from ``t`` ends at the latest: the run's end, the hoist profile's next
+    corner or the sampled controller's next sample instant (``k_next T_s``)."""
+    t_stop = t_final
+    c0 = sp[I_PROF + 2]
+    c1 = c0 + sp[I_PROF + 3]
+    if sp[I_PROF + 3] > 0.0:
+        if t < c0 - eps_t and c0 < t_stop:
+            t_stop = c0
+        elif t < c1 - eps_t and c1 < t_stop:
+            t_stop = c1
+    ts = sp[I_TS]
+    if ts > 0.0 and k_next * ts < t_stop:
+        t_stop = k_next * ts
+    return t_stop
+
+
+@numba.njit(cache=True)
+def _shrunk_step(err, h_try):
+    """The step to retry after rejecting ``h_try`` with error ``err > 1`` (or not finite)."""
+    fac = MIN_FACTOR
+    if err < math.inf:
+        fac = max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0))
+    return max(H_MIN, h_try * min(1.0, fac))
+
+
+@numba.njit(cache=True)
+def _next_step(err, rejected, h_try, h, landed):
+    """The step after accepting ``h_try`` with error ``err``: not grown after a rejection,
+    and not shorter than the trial ``h`` when ``h_try`` was shortened to land on a step end
+    (``landed``)."""
+    fac = MAX_FACTOR
+    if err > 0.0:
+        fac = min(MAX_FACTOR, max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0)))
+    if rejected:
+        fac = min(1.0, fac)
+    h_new = h_try * fac
+    if landed:
+        h_new = max(h_new, h)
+    return min(H_MAX, max(H_MIN, h_new))
+
+
+@numba.njit(cache=True)
+def _find_event(t, t1, h_try, s, K, y1, ye, sp, mode, seg, brk, in_a_row, scratch, n):
+    """The first event in the accepted step from ``(t, s)`` to ``(t1, y1)``: a stick-slip
+    mode change, then a Coulomb break crossed before it, located on the continuous extension
+    (the state there in ``ye``). Returns ``(kind, t_end, seg_late, caps, in_a_row)``: kind -1
+    none, 0/1 a mode change (:func:`loop.mode_change`), 2 a break; ``t_end`` where the step
+    ends; ``seg_late >= 0`` the segment to switch to at the step's end when an event past
+    :data:`MAX_EVENTS_IN_A_ROW` was kept in its step (counted in ``caps``)."""
+    stick = sp[I_FMODEL] == 1.0
+    kind = -1
+    caps = 0
+    g_a = g_b = 0.0
+    if stick:
+        kind, g_a, g_b = mode_change(t, s, t1, y1, sp, mode, seg, scratch)
+        if kind >= 0 and in_a_row >= MAX_EVENTS_IN_A_ROW:
+            caps += 1
+            in_a_row = 0
+            kind = -1
+    t_end = t1
+    theta = 1.0
+    if kind >= 0:
+        theta = _locate(kind, t, h_try, mode, seg, brk, s, K, sp, g_a, 1.0, g_b, ye,
+                        scratch, n)
+        _dense(theta, h_try, stick and mode == 0, s, K, ye, n)
+        if theta < 1.0:
+            t_end = t + theta * h_try
+    seg_late = -1
+    if sp[I_FMODEL] != 0.0 and not (stick and mode == 0):  # the law uses f_c(xi)
+        seg_to, g_a, g_b = break_crossed(sp, seg, s[0], ye[0] if kind >= 0 else y1[0], brk)
+        if seg_to != seg and in_a_row >= MAX_EVENTS_IN_A_ROW:
+            caps += 1  # kept, the segment switched at the step's end
+            in_a_row = 0
+            seg_late = seg_to
+        elif seg_to != seg:
+            if g_b < 0.0:  # else the step (or its event) ends on the break itself
+                theta = _locate(2, t, h_try, mode, seg, brk, s, K, sp, g_a, theta, g_b, ye,
+                                scratch, n)
+            _dense(theta, h_try, False, s, K, ye, n)
+            t_end = t + theta * h_try if theta < 1.0 else t1
+            kind = 2
+    return kind, t_end, seg_late, caps, in_a_row
+
+
+@numba.njit(cache=True)
+def _record_inside(t, h_try, t_end, s, K, coef, y, sp, mode, seg, scratch, rec, j, dt_out,
+                   eps_out, n):
+    """Record the samples ``j dt_out`` before ``t_end`` on the step's continuous extension
+    (in the step's mode); returns the next sample's index."""
+    if j < rec.shape[1] and j * dt_out < t_end - eps_out:
+        _dense_coefficients(h_try, K, coef, n)
+        stuck = sp[I_FMODEL] == 1.0 and mode == 0
+        while j < rec.shape[1] and j * dt_out < t_end - eps_out:
+            _dense_sample((j * dt_out - t) / h_try, stuck, s, coef, y, n)
+            record(j * dt_out, y, sp, mode, seg, scratch, rec, j)
+            j += 1
+    return j
+
+
+@numba.njit(cache=True)
+def _advance(kind, t_end, t1, s, K, y1, ye, sp, mode, seg, seg_late, brk, scratch):
+    """Move ``s`` to the event at ``t_end`` (the state ``ye``, the mode after it) or to the
+    step's end ``t1`` (``y1``), with ``K[0]`` the right-hand side there; returns ``(t, mode,
+    seg, right-hand sides evaluated)``."""
+    if kind >= 0:
+        s[:] = ye
+        mode, seg = after_event(kind, t_end, s, sp, mode, seg, brk, scratch)
+        rhs(t_end, s, sp, mode, seg, K[0])
+        return t_end, mode, seg, 1
+    s[:] = y1
+    K[0, :] = K[6, :]  # FSAL
+    if seg_late >= 0:
+        rhs(t1, s, sp, mode, seg_late, K[0])
+        return t1, mode, seg_late, 1
+    return t1, mode, seg, 0
+
+
+@numba.njit(cache=True)
 def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     """Integrate one scenario to ``t_final`` under ``rtol``/``atol``; fills diag (DIAG_FIELDS)."""
     K = np.empty((7, N_STATE))
     ws = np.empty((4, N_STATE))
     brk = np.empty(2)
     coef = np.empty((4, N_STATE))
-    f0 = K[0]
-    f1 = K[6]
     y1 = ws[0]
     tmp = ws[1]
     ye = ws[2]
     scratch = ws[3]
     s = x0.copy()
-    stick = sp[I_FMODEL] == 1.0
-    fr = sp[I_FR:I_FR + N_FR]
-    seg = segment_at(s, sp)
-    breaks = sp[I_FMODEL] != 0.0  # the law uses f_c(xi): its breaks are events
-    ts = sp[I_TS]  # sampled-data controller: every sample instant is a step end
-    k_next = 1
-    if ts > 0.0:
-        sample_controller(0.0, s, sp, 0)
+    mode, seg = start(s, sp, scratch, rec)
     n = _moving_states(sp)
     for row in range(3):  # y1, tmp, ye: the states that do not move keep their values
         ws[row, :] = s
-    mode = 0
-    if stick:
-        if s[2] == 0.0:
-            mode = mode_at_rest(0.0, s, sp, seg, scratch)
-        else:
-            mode = 1 if s[2] > 0.0 else -1
-    record(0.0, s, sp, mode, seg, scratch, rec, 0)
-    n_rec = rec.shape[1]
-    j = 1
-    c0 = sp[I_PROF + 2]
-    c1 = c0 + sp[I_PROF + 3]
-    has_corners = sp[I_PROF + 3] > 0.0
+    ts = sp[I_TS]
     eps_t = 1e-12 * max(t_final, 1.0)
     eps_out = 1e-9 * dt_out
-    rhs(0.0, s, sp, mode, seg, f0)
+    rhs(0.0, s, sp, mode, seg, K[0])
     n_rhs = 1
     t = 0.0
     h = H_START
-    n_steps = 0
-    n_rej = 0
-    n_events = 0
-    caps = 0
-    in_a_row = 0
+    k_next = 1  # the sampled controller's next sample
+    j = 1  # the next record
+    n_steps = n_rej = n_events = caps = in_a_row = 0
     rejected = False
     status = 0
     t_fail = np.nan
-    xlim = sp[I_XLIM]
-    glim = sp[I_GLIM]
     while t_final - t > eps_t:
         if n_steps + n_rej >= MAX_STEPS:
             status = STATUS_STEP_LIMIT
             t_fail = t
             break
-        t_stop = t_final
-        if has_corners:
-            if t < c0 - eps_t and c0 < t_stop:
-                t_stop = c0
-            elif t < c1 - eps_t and c1 < t_stop:
-                t_stop = c1
-        if ts > 0.0 and k_next * ts < t_stop:
-            t_stop = k_next * ts
+        t_stop = _step_end(t, t_final, sp, k_next, eps_t)
         hit = t + h >= t_stop - eps_t
         h_try = t_stop - t if hit else h
         err = _dp54(t, s, K, sp, mode, seg, h_try, rtol, atol, y1, tmp, n)
         n_rhs += 6
         if not err <= 1.0 and h_try > H_MIN:
             n_rej += 1
-            fac = MIN_FACTOR
-            if err < math.inf:
-                fac = max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0))
-            h = max(H_MIN, h_try * min(1.0, fac))
+            h = _shrunk_step(err, h_try)
             rejected = True
             continue
         n_steps += 1
         t1 = t_stop if hit else t + h_try
-        kind = -1
-        g_a = 0.0
-        g_b = 0.0
-        if stick:
-            if mode != 0:
-                g_b = mode * y1[2]
-                if g_b <= 0.0:
-                    kind = 0
-                    g_a = mode * s[2]
-            else:
-                N, thr = push_and_threshold(t1, y1, sp, seg, scratch)
-                if abs(N) > thr:
-                    kind = 1
-                    g_b = thr - abs(N)
-                    N0, thr0 = push_and_threshold(t, s, sp, seg, scratch)
-                    g_a = thr0 - abs(N0)
-            if kind >= 0 and in_a_row >= MAX_EVENTS_IN_A_ROW:
-                caps += 1
-                in_a_row = 0
-                kind = -1
-        t_end = t1
-        theta = 1.0
+        kind, t_end, seg_late, capped, in_a_row = _find_event(
+            t, t1, h_try, s, K, y1, ye, sp, mode, seg, brk, in_a_row, scratch, n)
+        caps += capped
+        j = _record_inside(t, h_try, t_end, s, K, coef, tmp, sp, mode, seg, scratch, rec, j,
+                           dt_out, eps_out, n)
+        t, mode, seg, calls = _advance(kind, t_end, t1, s, K, y1, ye, sp, mode, seg, seg_late,
+                                       brk, scratch)
+        n_rhs += calls
         if kind >= 0:
-            theta = _locate(kind, t, h_try, mode, seg, brk, s, K, sp, g_a, 1.0, g_b,
-                            ye, scratch, n)
-            _dense(theta, h_try, stick and mode == 0, s, K, ye, n)
-            if theta < 1.0:
-                t_end = t + theta * h_try
-        seg_late = -1
-        if breaks and not (stick and mode == 0):  # a Coulomb break crossed before the end
-            x_end = ye[0] if kind >= 0 else y1[0]
-            seg_to = segment_scalar(fr, x_end)
-            if seg_to != seg and in_a_row >= MAX_EVENTS_IN_A_ROW:
-                caps += 1  # kept, the segment switched at the step's end
-                in_a_row = 0
-                seg_late = seg_to
-            elif seg_to != seg:
-                brk[0], brk[1] = segment_break(fr, seg, seg_to)
-                g_b = brk[1] * (brk[0] - x_end)
-                if g_b < 0.0:  # else the step (or its event) ends on the break itself
-                    theta = _locate(2, t, h_try, mode, seg, brk, s, K, sp,
-                                    brk[1] * (brk[0] - s[0]), theta, g_b, ye, scratch, n)
-                _dense(theta, h_try, False, s, K, ye, n)
-                t_end = t + theta * h_try if theta < 1.0 else t1
-                kind = 2
-        if j < n_rec and j * dt_out < t_end - eps_out:
-            _dense_coefficients(h_try, K, coef, n)
-            while j < n_rec and j * dt_out < t_end - eps_out:
-                _dense_sample((j * dt_out - t) / h_try, stick and mode == 0, s, coef, tmp, n)
-                record(j * dt_out, tmp, sp, mode, seg, scratch, rec, j)
-                j += 1
-        if kind >= 0:
-            s[:] = ye
-            t = t_end
-            if kind == 0:
-                s[2] = 0.0  # exactly at rest
-                mode = mode_at_rest(t, s, sp, seg, scratch)
-            elif kind == 1:
-                mode = 1 if push_and_threshold(t, s, sp, seg, scratch)[0] > 0.0 else -1
-            else:
-                seg += 1 if brk[1] > 0.0 else -1
             n_events += 1
             in_a_row += 1
-            rhs(t, s, sp, mode, seg, f0)
-            n_rhs += 1
         else:
-            s[:] = y1
-            f0[:] = f1
-            t = t1
             in_a_row = 0
-            if seg_late >= 0:
-                seg = seg_late
-                rhs(t, s, sp, mode, seg, f0)
-                n_rhs += 1
-        bad = False
-        for i in range(N_STATE):
-            if not np.isfinite(s[i]):
-                bad = True
-        if bad:
-            status = 2
-        elif abs(s[0]) > xlim or abs(s[1]) > glim:
-            status = 1
+        status = run_status(s, sp)
         if status != 0:
             t_fail = t
             break
         if ts > 0.0 and t >= k_next * ts - eps_t:
-            # a new command from this sample on (the value recorded here is the new one)
-            sample_controller(t, s, sp, k_next)
+            mode, broke_away = take_sample(t, s, sp, k_next, mode, seg, scratch)
             k_next += 1
-            if stick and mode == 0:  # the new push may break the trolley away
-                mode = mode_at_rest(t, s, sp, seg, scratch)
-                if mode != 0:
-                    n_events += 1
-            rhs(t, s, sp, mode, seg, f0)
+            n_events += broke_away
+            rhs(t, s, sp, mode, seg, K[0])
             n_rhs += 1
-        while j < n_rec and j * dt_out <= t + eps_out:
+        while j < rec.shape[1] and j * dt_out <= t + eps_out:
             record(j * dt_out, s, sp, mode, seg, scratch, rec, j)
             j += 1
-        fac = MAX_FACTOR
-        if err > 0.0:
-            fac = min(MAX_FACTOR, max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0)))
-        if rejected:
-            fac = min(1.0, fac)
+        h = _next_step(err, rejected, h_try, h, hit and kind < 0)
         rejected = False
-        h_new = h_try * fac
-        if hit and kind < 0:  # a step shortened to land on a corner or the end
-            h_new = max(h_new, h)
-        h = min(H_MAX, max(H_MIN, h_new))
-    n_valid = j
-    for jj in range(j, n_rec):  # hold the last valid sample (flagged by status)
-        for i in range(rec.shape[0]):
-            rec[i, jj] = rec[i, j - 1]
-    diag[0] = status
-    diag[1] = t_fail
-    diag[2] = n_events
-    diag[3] = caps
-    diag[4] = n_valid
-    diag[5] = n_steps
-    diag[6] = n_rej
-    diag[7] = n_rhs
+    finish(rec, j, diag, status, t_fail, n_events, caps, n_steps, n_rej, n_rhs)
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
@@ -448,10 +441,8 @@ def run_serial(sp_all, x0_all, t_final, dt_out, rtol, atol, rec_all, diag_all, r
 
 @numba.njit(cache=True)
 def _compiled_stamp():
-    """:data:`rhs.SOURCE_STAMP` as compiled into this module's cached machine code."""
+    """:data:`rhs.SOURCE_STAMP` as compiled into the error-controlled driver's cached machine code."""
     return SOURCE_STAMP
 
 
 check_compiled_stamp(_compiled_stamp, __file__)
-if len(DIAG_FIELDS) != 8:
-    raise RuntimeError("the driver writes 8 diagnostics (layout.DIAG_FIELDS)")

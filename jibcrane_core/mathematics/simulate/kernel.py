@@ -10,7 +10,7 @@ mode or segment. A step that crosses neither is the plain RK4 step.
 The right-hand side is :func:`jibcrane_core.mathematics.simulate.rhs.rhs`; the
 error-controlled driver (the default) is :mod:`jibcrane_core.mathematics.simulate.adaptive`.
 Entry points (all others are private): :func:`run_batch` (one scenario per thread) and
-:func:`run_serial`; both fill ``diag`` with :data:`DIAG_FIELDS`.
+:func:`run_serial`; both fill ``diag`` with :data:`layout.DIAG_FIELDS` (:func:`loop.finish`).
 """
 
 from __future__ import annotations
@@ -18,11 +18,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..friction import segment_break, segment_scalar
-from .layout import DIAG_FIELDS, I_FMODEL, I_FR, I_GLIM, I_TS, I_XLIM, N_FR, N_STATE
+from .layout import I_FMODEL, I_TS, N_STATE
+from .loop import after_event, break_crossed, finish, mode_change, run_status, start, take_sample
 from .rhs import (
-    SOURCE_STAMP, check_compiled_stamp, illinois_next, illinois_update, mode_at_rest,
-    push_and_threshold, record, rhs, sample_controller, segment_at,
+    SOURCE_STAMP, check_compiled_stamp, illinois_next, illinois_update, push_and_threshold, record,
+    rhs, segment_at,
 )
 
 __all__ = ["MAX_EVENTS_PER_STEP", "run_batch", "run_serial"]
@@ -94,7 +94,6 @@ def _step(t, s, sp, mode, seg, h, ws):
         _rk4(t, s, sp, mode, seg, h, out, k1, k2, k3, k4, tmp)
         s[:] = out
         return mode, seg, 0, 0
-    fr = sp[I_FR:I_FR + N_FR]
     rem = h
     tl = t
     events = 0
@@ -103,49 +102,30 @@ def _step(t, s, sp, mode, seg, h, ws):
         if events >= MAX_EVENTS_PER_STEP:
             s[:] = out
             if fm != 1.0 or mode != 0:  # the segment the step ended in, unlocated
-                seg = segment_scalar(fr, s[0])
+                seg = segment_at(s, sp)
             return mode, seg, events, 1
         kind = -1
         tau = rem
-        if fm == 1.0 and mode != 0:
-            g_end = mode * out[2]
-            if g_end <= 0.0:
-                g0 = mode * s[2]
-                tau = _locate(0, tl, s, sp, mode, seg, brk, g0, rem, g_end,
+        if fm == 1.0:
+            kind, g0, g_end = mode_change(tl, s, tl + rem, out, sp, mode, seg, k1)
+            if kind >= 0:
+                tau = _locate(kind, tl, s, sp, mode, seg, brk, g0, rem, g_end,
                               out, k1, k2, k3, k4, tmp)
                 _rk4(tl, s, sp, mode, seg, tau, out, k1, k2, k3, k4, tmp)
-                kind = 0
-        elif fm == 1.0:
-            N, thr = push_and_threshold(tl + rem, out, sp, seg, k1)
-            if abs(N) > thr:
-                N0, thr0 = push_and_threshold(tl, s, sp, seg, k1)
-                tau = _locate(1, tl, s, sp, 0, seg, brk, thr0 - abs(N0), rem, thr - abs(N),
-                              out, k1, k2, k3, k4, tmp)
-                _rk4(tl, s, sp, 0, seg, tau, out, k1, k2, k3, k4, tmp)
-                kind = 1
-        seg_to = segment_scalar(fr, out[0])
-        if seg_to != seg and (fm != 1.0 or mode != 0):  # a break crossed (the first one)
-            brk[0], brk[1] = segment_break(fr, seg, seg_to)
-            g_end = brk[1] * (brk[0] - out[0])
-            if g_end < 0.0:  # else the (sub)step ends on the break itself
-                tau = _locate(2, tl, s, sp, mode, seg, brk, brk[1] * (brk[0] - s[0]), tau,
-                              g_end, out, k1, k2, k3, k4, tmp)
-                _rk4(tl, s, sp, mode, seg, tau, out, k1, k2, k3, k4, tmp)
-            kind = 2
-        if kind < 0:
-            s[:] = out
-            return mode, seg, events, 0
+        if fm != 1.0 or mode != 0:
+            seg_to, g0, g_end = break_crossed(sp, seg, s[0], out[0], brk)
+            if seg_to != seg:  # a break crossed (the first one)
+                if g_end < 0.0:  # else the (sub)step ends on the break itself
+                    tau = _locate(2, tl, s, sp, mode, seg, brk, g0, tau, g_end,
+                                  out, k1, k2, k3, k4, tmp)
+                    _rk4(tl, s, sp, mode, seg, tau, out, k1, k2, k3, k4, tmp)
+                kind = 2
         s[:] = out
+        if kind < 0:
+            return mode, seg, events, 0
         tl += tau
         rem -= tau
-        if kind == 0:
-            s[2] = 0.0  # exactly at rest
-            mode = mode_at_rest(tl, s, sp, seg, k1)
-        elif kind == 1:
-            N1 = push_and_threshold(tl, s, sp, seg, k1)[0]
-            mode = 1 if N1 > 0.0 else -1
-        else:
-            seg += 1 if brk[1] > 0.0 else -1
+        mode, seg = after_event(kind, tl, s, sp, mode, seg, brk, k1)
         events += 1
         if rem <= 1e-15 * h:
             return mode, seg, events, 0
@@ -156,64 +136,31 @@ def _run_one(sp, x0, h, n_steps, rec_every, rec, diag):
     """Integrate one scenario with ``n_steps`` RK4 steps of ``h``; fills diag (DIAG_FIELDS)."""
     ws = np.empty((7, N_STATE))
     s = x0.copy()
-    seg = segment_at(s, sp)
+    mode, seg = start(s, sp, ws[1], rec)
     # sampled-data controller: a sample every `every` steps (sample_time = every * h)
     every = int(round(sp[I_TS] / h)) if sp[I_TS] > 0.0 else 0
-    if every > 0:
-        sample_controller(0.0, s, sp, 0)
-    mode = 0
-    if sp[I_FMODEL] == 1.0:
-        if s[2] == 0.0:
-            mode = mode_at_rest(0.0, s, sp, seg, ws[1])
-        else:
-            mode = 1 if s[2] > 0.0 else -1
-    record(0.0, s, sp, mode, seg, ws[1], rec, 0)
-    n_rec = rec.shape[1]
     j = 1
     n_events = 0
     caps = 0
     status = 0
     t_fail = np.nan
-    xlim = sp[I_XLIM]
-    glim = sp[I_GLIM]
     for n in range(n_steps):
-        t = n * h
-        mode, seg, ev, cap = _step(t, s, sp, mode, seg, h, ws)
+        mode, seg, ev, cap = _step(n * h, s, sp, mode, seg, h, ws)
         n_events += ev
         caps += cap
-        bad = False
-        for i in range(N_STATE):
-            if not np.isfinite(s[i]):
-                bad = True
-        if bad:
-            status = 2
-        elif abs(s[0]) > xlim or abs(s[1]) > glim:
-            status = 1
+        t = (n + 1) * h
+        status = run_status(s, sp)
         if status != 0:
-            t_fail = (n + 1) * h
+            t_fail = t
             break
         if every > 0 and (n + 1) % every == 0:
-            # a new command from this sample on (the value recorded here is the new one)
-            sample_controller((n + 1) * h, s, sp, (n + 1) // every)
-            if mode == 0 and sp[I_FMODEL] == 1.0:  # the new push may break the trolley away
-                mode = mode_at_rest((n + 1) * h, s, sp, seg, ws[1])
-                if mode != 0:
-                    n_events += 1
-        if (n + 1) % rec_every == 0 and j < n_rec:
-            record((n + 1) * h, s, sp, mode, seg, ws[1], rec, j)
+            mode, broke_away = take_sample(t, s, sp, (n + 1) // every, mode, seg, ws[1])
+            n_events += broke_away
+        if (n + 1) % rec_every == 0 and j < rec.shape[1]:
+            record(t, s, sp, mode, seg, ws[1], rec, j)
             j += 1
-    n_valid = j
-    for jj in range(j, n_rec):  # hold the last valid sample (flagged by status)
-        for i in range(rec.shape[0]):
-            rec[i, jj] = rec[i, j - 1]
-    diag[0] = status
-    diag[1] = t_fail
-    diag[2] = n_events
-    diag[3] = caps
-    diag[4] = n_valid
-    diag[5] = n_steps if status == 0 else int(round(t_fail / h))
-    diag[6] = 0
-    diag[7] = 4 * diag[5]
+    steps = n_steps if status == 0 else int(round(t_fail / h))
+    finish(rec, j, diag, status, t_fail, n_events, caps, steps, 0, 4 * steps)
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
@@ -232,10 +179,8 @@ def run_serial(sp_all, x0_all, h, n_steps, rec_every, rec_all, diag_all, run_mas
 
 @numba.njit(cache=True)
 def _compiled_stamp():
-    """:data:`rhs.SOURCE_STAMP` as compiled into this module's cached machine code."""
+    """:data:`rhs.SOURCE_STAMP` as compiled into the fixed-step driver's cached machine code."""
     return SOURCE_STAMP
 
 
 check_compiled_stamp(_compiled_stamp, __file__)
-if len(DIAG_FIELDS) != 8:
-    raise RuntimeError("the driver writes 8 diagnostics (layout.DIAG_FIELDS)")

@@ -52,14 +52,15 @@ def _source_stamp():
     """Layout stamp and a hash of every source inlined into the compiled drivers.
 
     numba caches a function against its own file only; the drivers compile this module,
-    the friction laws, the plant, the law (14) and the disturbance observer into their
-    machine code, so a change in
+    the friction laws, the plant, the law (14), the disturbance observer and the run loop's
+    shared parts (:mod:`.loop`) into their machine code, so a change in
     any of them must invalidate their caches.
     """
     digest = hashlib.sha256(repr(STAMP).encode())
     for mod in (layout, friction, model, reference, disturbance_observer):
         digest.update(Path(mod.__file__).read_bytes())
     digest.update(Path(__file__).read_bytes())
+    digest.update(Path(__file__).with_name("loop.py").read_bytes())  # imports this module
     return int(digest.hexdigest()[:15], 16)
 
 
