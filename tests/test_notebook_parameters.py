@@ -13,6 +13,7 @@ worker, chapter 7's search writing its cache to the test's folder.
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from jibcrane_core.mathematics.checks import (ERROR_MODEL_CHOICES, FRICTION_CHOICES,
@@ -178,3 +179,35 @@ def test_every_documented_choice_runs(run_chapter, tmp_path_factory, stem, name,
         assert choice and Path(params["cache_path"]).exists()
     else:
         assert data.get("parameters", data)[name] == choice
+
+
+# ------------------------------------------- the paper's numbers and the assumed plant, once
+
+#: Parameter name -> the name of jibcrane_core.mathematics.printed holding the paper's value.
+PRINTED = {"l_bounds": "PAPER_L_BOUNDS", "ld_bounds": "PAPER_LD_BOUNDS",
+           "ldd_bounds": "PAPER_LDD_BOUNDS", "Q_diag": "PAPER_Q_DIAG", "R": "PAPER_R",
+           "phi1_bounds": "PAPER_PHI1_BOUNDS", "phi3_bounds": "PAPER_PHI3_BOUNDS",
+           "gamma_s": "PAPER_GAMMA_S", "sigma": "PAPER_SIGMA", "f_v": "PAPER_F_V",
+           "f_s": "PAPER_F_S", "f_c_levels": "PAPER_F_C_LEVELS",
+           "f_c_breaks": "PAPER_F_C_BREAKS"}
+#: Chapters whose plant is not the crane (their Q_diag, R are another problem's weights).
+OTHER_PLANT = {"10_two_mass_benchmark"}
+
+
+@pytest.mark.parametrize("stem", STEMS)
+def test_parameters_cell_types_the_papers_numbers_as_printed_py_holds_them(stem):
+    """A default that is the paper's number equals jibcrane_core.mathematics.printed's, and
+    the crane's m_j, m_p, k_t, g are the book's assumption (CraneParameters): the typed
+    literals a papermill reader sees are checked copies of the one home, never drift."""
+    from jibcrane_core.mathematics import printed
+    from jibcrane_core.mathematics.model import CraneParameters
+
+    if stem in OTHER_PLANT:
+        pytest.skip("another plant: no paper's number applies")
+    cell, plant = CELLS[stem], CraneParameters()
+    for name, value in cell.items():
+        if name in PRINTED:
+            want = getattr(printed, PRINTED[name])
+            assert list(np.ravel(value)) == list(np.ravel(want)), (stem, name, value, want)
+        if name in ("m_j", "m_p", "k_t", "g"):
+            assert value == getattr(plant, name), (stem, name, value)
