@@ -42,7 +42,7 @@ from ..mathematics import disturbance_observer as dob, lq, lyapunov, scheduled, 
 from ..mathematics import simulate as sim
 from ..mathematics.certify import LMICertificationError
 from ..mathematics.checks import check_choice, check_count, check_nonnegative, check_positive, \
-    check_real
+    check_reference_step
 from ..mathematics.model import N_AUG, CraneParameters, UncertaintyBox
 from .chapter5 import DT_OUT
 from .chapter5_runs import GAMMA_GRID
@@ -470,8 +470,7 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
     gamma_s, sigma = check_positive("gamma_s", gamma_s), check_nonnegative("sigma", sigma)
     dob_bandwidth = dob.check_dob_bandwidth("dob_bandwidth", dob_bandwidth)
     coulomb_ff_level = dob.check_coulomb_ff_level("coulomb_ff_level", coulomb_ff_level)
-    if check_real("r", r) == 0:
-        raise ValueError("r must be non-zero (a step of the load position)")
+    check_reference_step("r", r)
     t_final = check_positive("t_final", t_final)
     n_table = check_count("n_table", n_table, 2)
     gamma_grid = np.asarray(gamma_grid, dtype=float)

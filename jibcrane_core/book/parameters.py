@@ -24,6 +24,8 @@ from ..mathematics.checks import (ERROR_MODEL_CHOICES, FRICTION_CHOICES, PLANT_C
                                   check_bounds, check_choice, check_count, check_flag,
                                   check_gain, check_nonnegative, check_positive, check_real,
                                   check_vector, list_from_text)
+from ..mathematics.disturbance_observer import check_coulomb_ff_level, check_dob_bandwidth
+from ..mathematics.model import check_mass_order
 from ..mathematics.scheduled import SCHEDULES
 from .results import check_writable
 
@@ -174,6 +176,9 @@ NOTEBOOK_PARAMETER_RULES = {
     "m_2": check_positive,
     "k_bounds": _numbers(lambda n, v: check_bounds(n, v, lower_min=0.0, strict_lower=True)),
     "k_grid_points": lambda n, v: check_count(n, v, minimum=2),
+    # chapter 9's friction compensation: observer bandwidth [rad/s], feed-forward level [N]
+    "dob_bandwidth": check_dob_bandwidth,
+    "coulomb_ff_level": check_coulomb_ff_level,
     # every chapter
     "results_path": _check_path,
 }
@@ -205,11 +210,8 @@ def validate_parameters(**params):
     for name, value in params.items():
         rule = NOTEBOOK_PARAMETER_RULES.get(name)
         out[name] = rule(name, value) if rule is not None else value
-    if "m_j" in out and "m_p" in out and out["m_j"] <= out["m_p"]:
-        raise ValueError(
-            f"m_j must be > m_p (m_j is trolley + load, m_j - m_p the trolley mass), "
-            f"got m_j={out['m_j']!r}, m_p={out['m_p']!r}"
-        )
+    if "m_j" in out and "m_p" in out:
+        check_mass_order(out["m_j"], out["m_p"])
     return out
 
 

@@ -55,16 +55,21 @@ with the integrator, the observer state, optionally the current loop and the vis
 ``f_v`` of eq. (36)); without current loop and viscous friction its eigenvalues are Theorem 1's
 and ``-omega`` (the estimation error decouples). The sampled loop with the observer is
 :func:`jibcrane_core.mathematics.sampled.sampled_loop_matrices` with ``dob_bandwidth``.
-Theorem 1's certificate covers ``x~`` only: the observer's loop is not part of it.
+Theorem 1's certificate covers ``x~`` only: the observer's loop is not part of it. (For eq. (25)
+with the synthesis' ``m_j, m_p, k_t``, no friction, the continuous law and no current loop, the
+loop is Theorem 1's driven by ``e`` with ``e' = -omega e``: a cascade, exponentially stable for
+any rope motion in the box if Theorem 1's common Lyapunov function holds there. That is an
+argument, not a computed certificate; the current loop, the sampling, the friction (``d``
+depends on ``xi'``), the nonlinear plant and an observer with another trolley mass than the
+plant's are outside it.)
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .checks import check_nonnegative, check_positive, check_vector
+from .closed_loop import spectral_abscissa
 from .model import N_AUG, augmented_state_space
 
 __all__ = ["check_dob_bandwidth", "check_coulomb_ff_level", "observer_rate",
@@ -135,7 +140,7 @@ def sampled_step_response(d, bandwidth, sample_time, k):
 # ------------------------------------------------------------------ frozen linear loops
 
 def frozen_dob_loop_matrix(params, K, theta, dob_bandwidth, current_bandwidth=None,
-                           viscous_friction=0.0):
+                           viscous_friction=0.0, observer_params=None):
     """Frozen linear loop of ``u_nom = -K x~`` with the momentum observer, ``w' = A_cl w``.
 
     The reduced model of eq. (33) with its integrator (:func:`~jibcrane_core.mathematics.model.
@@ -155,6 +160,10 @@ def frozen_dob_loop_matrix(params, K, theta, dob_bandwidth, current_bandwidth=No
         (the observer uses the command ``I``).
     viscous_friction : float
         ``f_v`` [N s/m] of the plant (the linear part of eq. (36)), 0 for none.
+    observer_params : CraneParameters, optional
+        The masses, force constant and ``g`` the observer and its compensation assume
+        (default ``params``: the simulator's case); another trolley mass or ``k_t`` shows what
+        a wrong model costs the frozen loop.
 
     Returns
     -------
@@ -167,7 +176,8 @@ def frozen_dob_loop_matrix(params, K, theta, dob_bandwidth, current_bandwidth=No
     theta = check_vector("theta", theta, 3)
     A, B, _, _ = augmented_state_space(params, theta)
     B = B[:, 0]
-    M, k_t, m_p, g = params.trolley_mass, params.k_t, params.m_p, params.g
+    model = params if observer_params is None else observer_params
+    M, k_t, m_p, g = model.trolley_mass, model.k_t, model.m_p, model.g
     loop = current_bandwidth is not None
     n = N_AUG + 1 + loop
     i_eta = n - 1
@@ -178,7 +188,7 @@ def frozen_dob_loop_matrix(params, K, theta, dob_bandwidth, current_bandwidth=No
     c[i_eta] = -1.0 / k_t
     A_cl = np.zeros((n, n))
     A_cl[:N_AUG, :N_AUG] = A
-    A_cl[:N_AUG, 2] -= B * f_v / k_t  # the friction -f_v xi' enters as the current -f_v xi'/k_t
+    A_cl[:N_AUG, 2] -= B * f_v / params.k_t  # friction -f_v xi': the current -f_v xi' / k_t
     if loop:
         w_c = check_positive("current_bandwidth", current_bandwidth)
         A_cl[:N_AUG, N_AUG] += B  # the plant is driven by the motor current i
@@ -195,7 +205,7 @@ def frozen_dob_loop_matrix(params, K, theta, dob_bandwidth, current_bandwidth=No
 
 
 def frozen_dob_spectral_abscissa(params, K, thetas, dob_bandwidth, current_bandwidth=None,
-                                 viscous_friction=0.0):
+                                 viscous_friction=0.0, observer_params=None):
     """Largest real part of :func:`frozen_dob_loop_matrix` over the rows of ``thetas`` (or
     the rope lengths ``thetas`` (n,), ``l' = l'' = 0``); ``K`` (5,) or ``l -> K(l)``.
 
@@ -208,11 +218,8 @@ def frozen_dob_spectral_abscissa(params, K, thetas, dob_bandwidth, current_bandw
     if thetas.ndim != 2 or thetas.shape[1] != 3 or len(thetas) == 0:
         raise ValueError(f"thetas must be rope lengths (n,) or rows (n, 3), got {thetas.shape}")
     gain = K if callable(K) else (lambda l, K=check_vector("K", K, N_AUG): K)
-    worst, at = -math.inf, None
-    for th in thetas:
-        re = np.linalg.eigvals(frozen_dob_loop_matrix(
-            params, gain(float(th[0])), th, dob_bandwidth, current_bandwidth,
-            viscous_friction)).real.max()
-        if re > worst:
-            worst, at = float(re), th.copy()
-    return worst, at
+    re = spectral_abscissa(np.stack([frozen_dob_loop_matrix(
+        params, gain(float(th[0])), th, dob_bandwidth, current_bandwidth, viscous_friction,
+        observer_params) for th in thetas]))
+    i = int(np.argmax(re))  # the first theta reaching the largest real part
+    return float(re[i]), thetas[i].copy()

@@ -17,10 +17,11 @@ import numpy as np
 import scipy.linalg
 
 from .certify import certify_lmis
-from .checks import check_bounds, check_positive
-from .closed_loop import spectral_abscissa
+from .checks import check_bounds, check_positive, check_square_matrices
+from .closed_loop import check_hurwitz
+from .config import EQ15_MIN_MARGIN, EQ15_SETTINGS
 from .printed import PAPER_GAMMA_S
-from .sdp import Program, he, mul, solve_certified
+from .sdp import Program, SolveInfo, he, mul, solve_program
 from .reference import (DEFAULT_ERROR_MODEL, check_gains, error_dimension, error_matrices,
                         error_model_of, l_cover_points)
 
@@ -34,15 +35,6 @@ __all__ = [
     "EQ15_MIN_MARGIN",
 ]
 
-#: Margin every inequality of eq. (15) must exceed, re-evaluated in numpy, before P is handed on.
-EQ15_MIN_MARGIN = 1e-8
-
-# Clarabel tolerances. Eq. (15) is normalised so its margin is ~1 and only feasibility is
-# certified, so a 1e-7 duality gap and a 3e-7 feasibility tolerance are ample (tighter
-# ones stall at "optimal_inaccurate" one iteration short, the dual residual at ~1e-8: with
-# tol_feas 1e-8, 17 of 74 robust gains of the Q/R sweeps failed on the triangle cover and
-# 1 on the endpoints, with 3e-7 none).
-_P_SETTINGS = {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 3e-7, "max_iter": 200}
 
 
 def _min_eig(S):
@@ -66,16 +58,19 @@ class LyapunovPResult:
         ``-lambda_max(A_m^T P + P A_m)`` at each point (numpy, after the solve).
     p_margin : float
         Worst of ``margins`` -- the certified strict-inequality margin of eq. (15).
-    info : dict
-        solver, settings, status, iterations, solve_time_s, margins, worst_margin,
-        normalisation, normalisation_residual, error_model.
+    info : SolveInfo
+        The package's one solve record (:class:`jibcrane_core.mathematics.sdp.SolveInfo`:
+        solver, settings, status, iterations, solve_time_s, margins, worst_margin, ...) with
+        the entries ``normalisation``, ``normalisation_residual``, and from
+        :func:`lyapunov_P` ``cover``, ``error_model``, ``points``; read as ``info.x`` or
+        ``info["x"]``.
     """
 
     P: np.ndarray
     points: np.ndarray
     margins: np.ndarray
     p_margin: float
-    info: dict = field(repr=False)
+    info: SolveInfo = field(repr=False)
 
 
 def lyapunov_margins(params, K_x, K_I, P, l_values, p_values=None, error_model=None):
@@ -136,9 +131,8 @@ def min_trace_common_P(A_list, Q, trace_weights, solver_settings=None, certify=N
     -------
     P : (n, n) ndarray
         Symmetric.
-    info : dict
-        ``solver``, ``settings``, ``status``, ``step``, ``iterations``, ``solve_time_s``,
-        ``attempts``, ``inaccurate_certified``, ``note``, ``margins`` (of ``certify``).
+    info : SolveInfo
+        The solve's record; ``margins`` are those of ``certify``.
 
     Raises
     ------
@@ -168,15 +162,10 @@ def min_trace_common_P(A_list, Q, trace_weights, solver_settings=None, certify=N
         P = T[:, None] * values["P_hat"] * T[None, :]
         return 0.5 * (P + P.T)
 
-    values, sol = solve_certified(prog, objective=objective,
-                                  settings=dict(_P_SETTINGS, **(solver_settings or {})),
-                                  certify=lambda values: certify(P_of(values)), context=context)
-    info = {"solver": sol.solver, "settings": sol.settings, "status": sol.status,
-            "step": sol.step, "iterations": sol.iterations,
-            "solve_time_s": sol.extra["solve_time_s"], "attempts": sol.attempts,
-            "inaccurate_certified": sol.inaccurate_certified, "note": sol.note,
-            "margins": dict(sol.margins)}
-    return P_of(values), info
+    values, sol = solve_program(prog, objective,
+                                settings=dict(EQ15_SETTINGS, **(solver_settings or {})),
+                                certify=lambda values: certify(P_of(values)), context=context)
+    return P_of(values), sol
 
 
 def common_lyapunov_P(A_list, Q=None, *, min_margin=EQ15_MIN_MARGIN, solver_settings=None,
@@ -225,33 +214,34 @@ def common_lyapunov_P(A_list, Q=None, *, min_margin=EQ15_MIN_MARGIN, solver_sett
     >>> bool(res.p_margin > 0), res.P.shape
     (True, (2, 2))
     """
-    A_arr = np.asarray(A_list, dtype=float)
-    A_arr = A_arr[None] if A_arr.ndim == 2 else A_arr
-    if A_arr.ndim != 3 or A_arr.shape[0] == 0 or A_arr.shape[1] != A_arr.shape[2]:
-        raise ValueError(f"A_list must be one or more square matrices of one size, got shape "
-                         f"{A_arr.shape}")
-    if not np.isfinite(A_arr).all():
-        raise ValueError("A_list must be finite")
-    n = A_arr.shape[1]
-    for i, A in enumerate(A_arr):
-        if spectral_abscissa(A) >= 0:
-            raise ValueError(f"A_list[{i}] is not Hurwitz (largest real part "
-                             f"{spectral_abscissa(A):.6g}); eq. (15) has no solution")
+    A_arr = check_square_matrices("A_list", A_list)
+    check_hurwitz(A_arr, lambda i, worst: f"A_list[{i}] is not Hurwitz (largest real part "
+                  f"{worst:.6g}); eq. (15) has no solution")
     min_margin = check_positive("min_margin", min_margin)
+    Q = _decay_weight(Q, A_arr.shape[1])
+    names = [f"eq15[{i}]" for i in range(len(A_arr))] if names is None else list(names)
+    return _common_P(list(A_arr), Q, min_margin, solver_settings, names, context)
+
+
+def _decay_weight(Q, n, model=""):
+    """``Q`` (default ``I``) checked symmetric positive definite ``n x n``."""
     Q = np.eye(n) if Q is None else np.asarray(Q, dtype=float)
     if Q.shape != (n, n) or not np.allclose(Q, Q.T) or _min_eig(Q) <= 0:
-        raise ValueError(f"Q must be a symmetric positive-definite {n}x{n} matrix, got {Q!r}")
-    names = [f"eq15[{i}]" for i in range(len(A_arr))] if names is None else list(names)
-    A_list = list(A_arr)
+        raise ValueError(f"Q must be a symmetric positive-definite {n}x{n} matrix{model}, "
+                         f"got {Q!r}")
+    return Q
+
+
+def _common_P(A_list, Q, min_margin, solver_settings, names, context):
+    """:func:`common_lyapunov_P` on checked arguments (Hurwitz ``A_list``, ``Q > 0``)."""
+    n = Q.shape[0]
     P, info = min_trace_common_P(A_list, Q, np.ones(n), solver_settings,
                                  _eq15_certifier(A_list, names, min_margin, context), context)
     P_val = 0.5 * (P + P.T)
-    cert = info["margins"]
-    margins = np.array([cert[k] for k in names])
+    margins = np.array([info.margins[k] for k in names])
     info.update(normalisation="A_m^T P + P A_m <= -Q, minimise trace(P)",
                 normalisation_residual=min(_min_eig(-(A.T @ P_val + P_val @ A) - Q)
-                                           for A in A_list),
-                worst_margin=float(min(cert.values())))
+                                           for A in A_list))
     return LyapunovPResult(P=P_val, points=np.arange(len(A_list)), margins=margins,
                            p_margin=float(margins.min()), info=info)
 
@@ -302,18 +292,16 @@ def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
     K_x, K_I = check_gains(K_x, K_I)
     n = error_dimension(error_model)
     points = l_cover_points(l_bounds, cover)
-    if Q is not None and np.shape(Q) != (n, n):
-        raise ValueError(f"Q must be a symmetric positive-definite {n}x{n} matrix "
-                         f"(error_model={error_model!r}), got {Q!r}")
+    Q = _decay_weight(Q, n, f" (error_model={error_model!r})")
+    min_margin = check_positive("min_margin", min_margin)
     A_list = [error_matrices(params, K_x, K_I, l, p, error_model)[0] for l, p in points]
-    for (l, p), A_m in zip(points, A_list):
-        if spectral_abscissa(A_m) >= 0:
-            raise ValueError(f"gain: A_m ({error_model} error model) is not Hurwitz at "
-                             f"(l, p)=({l:.6g}, {p:.6g}); the gain does not stabilise the "
-                             "reference model there and eq. (15) has no solution")
-    res = common_lyapunov_P(A_list, Q, min_margin=min_margin, solver_settings=solver_settings,
-                            names=[f"eq15[l={l:.6g},p={p:.6g}]" for l, p in points],
-                            context=f"eq. (15) common P ({error_model} error model)")
+    check_hurwitz(np.stack(A_list), lambda i, worst: (
+        f"gain: A_m ({error_model} error model) is not Hurwitz at (l, p)=({points[i][0]:.6g}, "
+        f"{points[i][1]:.6g}); the gain does not stabilise the reference model there and "
+        "eq. (15) has no solution"))
+    res = _common_P(A_list, Q, min_margin, solver_settings,
+                    [f"eq15[l={l:.6g},p={p:.6g}]" for l, p in points],
+                    f"eq. (15) common P ({error_model} error model)")
     res.info.update(cover=cover, error_model=error_model, points=points.tolist())
     return LyapunovPResult(P=res.P, points=points, margins=res.margins, p_margin=res.p_margin,
                            info=res.info)

@@ -44,8 +44,9 @@ paper's coordinates. The Riccati oracle is :func:`jibcrane_core.mathematics.lq.f
 
 from __future__ import annotations
 
+import dataclasses
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
@@ -56,73 +57,32 @@ from .descriptor import AffineDescriptorSystem, RedundantDescriptorForm
 from .lq import descriptor_form_of, frozen_lqr, validate_weights
 from .model import UncertaintyBox, crane_system
 from .printed import PAPER_Q_DIAG
-from .sdp import PAPER_REL_TOL, CLARABEL_SETTINGS, Certified, LMIProblem, Program, \
-    clarabel_solve, he, mul, solve_certified, svec_index
+from .config import CLARABEL_SETTINGS, DEFAULT_MARGIN, FROZEN_TIEBREAK, INFEASIBILITY_TOL, \
+    PAPER_REL_TOL, TIEBREAK_REFINE_REL, scaled_certify_tol
+from .sdp import Certified, LMIProblem, Program, SolveInfo, clarabel_solve, he, mul, \
+    solve_certified, svec_index
 
 __all__ = ["DEFAULT_MARGIN", "TIEBREAK_REFINE_REL", "FROZEN_TIEBREAK", "INFEASIBILITY_TOL",
            "SynthesisInfo", "RobustLQResult", "Coordinates", "solver_coordinates",
            "lmi5_block", "theorem1_lmi_blocks", "robust_lq_gain"]
 
-#: Margin required of (5) and (7) in the solver's coordinates (see module notes).
-DEFAULT_MARGIN = 1e-5
-#: Relative slack of the optional tie-break step of a robust box (``refine_rel``).
-TIEBREAK_REFINE_REL = 1e-4
-#: Weight of the balanced trace(Z^)/(n+1) beside trace Z for a frozen box (lossless there).
-FROZEN_TIEBREAK = 1.0
-#: "Infeasible" is claimed when a numpy-checked dual certificate bounds the margin of the
-#: stabilisation LMI by this fraction of the point's size: ten times below the smallest
-#: relative margin the certification of a solution accepts.
-INFEASIBILITY_TOL = 1e-7
 
 
 # --------------------------------------------------------------------------------------
 # Result records
 # --------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class SynthesisInfo:
-    """How a Theorem 1 solution was obtained and how well it is certified.
-
-    ``margins`` are signed (positive = strict) per block in the paper's coordinates,
-    ``scaled_margins`` the blocks the solver saw. In the package's one convention
-    (positive = satisfied,
-    :func:`jibcrane_core.mathematics.certify.margin_summary`), over the blocks of
-    :func:`theorem1_lmi_blocks`: ``worst_margin = min(margins)``, ``worst_block`` its
-    block, ``worst_relative_margin`` the smallest ``margin / ||block||_2``,
-    ``worst_equilibrated_margin`` the smallest margin after equilibration (what the
-    certification tests, against ``acceptance_rel_tol``), and ``gain_relative_margin`` the
-    worst relative margin with ``Y`` replaced by ``K X11`` for the returned ``K`` (the
-    gain as stored, rounding included). ``attempts`` records every solver pass (coordinates, status,
-    iterations, time; see :func:`jibcrane_core.mathematics.sdp.solve_certified`);
-    ``phase_times_s`` the time of assembly, solve, certification; ``step`` the accepted
-    step of :data:`jibcrane_core.mathematics.sdp.SOLVE_POLICY`; ``inaccurate_certified``
-    when Clarabel ended that step ``optimal_inaccurate`` and numpy certified the point;
-    ``note`` why a fallback was accepted (empty otherwise).
-    """
-
-    solver: str
-    settings: dict
-    status: str
-    iterations: int | None
-    solve_time_s: float
-    setup_time_s: float
-    margins: dict
-    scaled_margins: dict
-    design_margin: float
-    trace_X11_inv: float
-    bound_step1: float
-    refine_rel: float
-    refined: bool
-    attempts: list = field(default_factory=list)
-    phase_times_s: dict = field(default_factory=dict)
-    step: str = ""
-    inaccurate_certified: bool = False
-    note: str = ""
-    worst_margin: float = float("nan")
-    worst_block: str = ""
-    worst_relative_margin: float = float("nan")
-    worst_equilibrated_margin: float = float("nan")
-    gain_relative_margin: float = float("nan")
-    acceptance_rel_tol: float = PAPER_REL_TOL
+#: The info record of a Theorem 1 solve: the package's one record
+#: (:class:`jibcrane_core.mathematics.sdp.SolveInfo`). Its ``extra`` entries, read as
+#: attributes: ``scaled_margins`` (the blocks the solver saw), ``design_margin``,
+#: ``trace_X11_inv``, ``bound_step1``, ``refine_rel``, ``refined``, ``phase_times_s``
+#: (``total``, ``certify``) and, in the package's one convention (positive = satisfied,
+#: :func:`jibcrane_core.mathematics.certify.margin_summary`) over the blocks of
+#: :func:`theorem1_lmi_blocks` in the paper's coordinates: ``worst_block`` (the block of
+#: ``worst_margin``), ``worst_relative_margin`` (smallest ``margin / ||block||_2``),
+#: ``worst_equilibrated_margin`` (after equilibration: what the certification tests,
+#: against ``acceptance_rel_tol``) and ``gain_relative_margin`` (``Y`` replaced by
+#: ``K X11`` for the returned ``K``: the gain as stored, rounding included).
+SynthesisInfo = SolveInfo
 
 
 @dataclass(frozen=True)
@@ -191,7 +151,11 @@ def theorem1_lmi_blocks(plant, *args):
     required_sign : dict[str, int]
     """
     form, (Q_diag, R, X11, X21, X22, Y, Z) = _form_and_args(plant, args)
-    q, r = validate_weights(Q_diag, R, form)
+    return _paper_blocks(form, *validate_weights(Q_diag, R, form), X11, X21, X22, Y, Z)
+
+
+def _paper_blocks(form, q, r, X11, X21, X22, Y, Z):
+    """:func:`theorem1_lmi_blocks` of checked weights ``q``, ``r`` on ``form``."""
     A_v, B_d, verts = form.vertex_matrices()
     m, n_alg = form.n_aug, form.n_desc - form.n_aug
     Xd = np.block([[X11, np.zeros((m, n_alg))],
@@ -433,15 +397,14 @@ class _Theorem1(LMIProblem):
         return prog.trace("Z") / self.form.n_aug
 
     def certify(self, prog, x, status, settings, aux, refined):
-        tol = max(settings["tol_feas"], settings["tol_gap_abs"])
-        certify_tol = max(self.margin / 10.0, 10.0 * tol) if self.certify_tol is None \
+        certify_tol = scaled_certify_tol(self.margin, settings) if self.certify_tol is None \
             else self.certify_tol
         checks = aux["checks"]
         blocks = {name: prog.evaluate(E, x) for name, E, _ in checks}
         scaled = certify_lmis(blocks, {name: s for name, _, s in checks}, tol=certify_tol,
                               status=status, context="Theorem 1 (scaled coordinates)")
         X11, X21, X22, Y, Z = _to_paper(aux["coords"], prog, x)
-        pb, ps = theorem1_lmi_blocks(self.form, self.q, self.r, X11, X21, X22, Y, Z)
+        pb, ps = _paper_blocks(self.form, self.q, self.r, X11, X21, X22, Y, Z)
         margins = certify_lmis(pb, ps, tol=0.0, rel_tol=PAPER_REL_TOL, status=status,
                                context="Theorem 1 (paper coordinates)", equilibrate=True)
         gamma1 = aux.get("gamma1", float(prog.trace("Z", aux["Wn"])[1:] @ x))
@@ -483,6 +446,42 @@ def _to_paper(co, prog, x):
     return X11, X21, X22, Y, 0.5 * (Z + Z.T)
 
 
+def _plant_and_weights(plant, box, Q_diag, R):
+    """``(form, q, r)`` of :func:`robust_lq_gain`'s two calls, the weights checked."""
+    if isinstance(plant, (AffineDescriptorSystem, RedundantDescriptorForm)):
+        if isinstance(box, UncertaintyBox):
+            raise ValueError("box: a descriptor system carries its own box (its bounds)")
+        if box is not None:  # robust_lq_gain(system, Q_diag, R)
+            Q_diag, R = box, (R if Q_diag is None else Q_diag)
+        if Q_diag is None:
+            raise ValueError("Q_diag is required for a descriptor system (no default weights)")
+        form = descriptor_form_of(plant)
+    else:
+        form, _ = _form_and_args(plant, (box,))
+        Q_diag = PAPER_Q_DIAG if Q_diag is None else Q_diag
+    return (form,) + validate_weights(Q_diag, R, form)
+
+
+def _synthesis_info(si, problem, point, K, t_start):
+    """The solve's record with Theorem 1's entries (:data:`SynthesisInfo`)."""
+    form, q, r = problem.form, problem.q, problem.r
+    X11, X21, X22, Y, Z = point
+    summary = margin_summary(*_paper_blocks(form, q, r, X11, X21, X22, Y, Z))
+    at_gain = margin_summary(*_paper_blocks(form, q, r, X11, X21, X22, K @ X11, Z))
+    worst = min(summary, key=lambda k: summary[k]["margin"])
+    return dataclasses.replace(si, worst_margin=summary[worst]["margin"], extra=dict(
+        si.extra, design_margin=problem.margin,
+        trace_X11_inv=float(np.trace(np.linalg.inv(X11))),
+        bound_step1=float(si.bound_step1), refine_rel=problem.refine_rel,
+        refined=bool(si.refined or problem.tiebreak > 0),
+        phase_times_s={"total": time.perf_counter() - t_start, "certify": si.certify_time_s},
+        worst_block=worst,
+        worst_relative_margin=min(v["relative"] for v in summary.values()),
+        worst_equilibrated_margin=min(v["equilibrated"] for v in summary.values()),
+        gain_relative_margin=min(v["relative"] for v in at_gain.values()),
+        acceptance_rel_tol=PAPER_REL_TOL))
+
+
 def robust_lq_gain(plant, box=None, Q_diag=None, R=1.0, *, solver="CLARABEL",
                    margin=DEFAULT_MARGIN, refine_rel=None, certify_tol=None,
                    retry_unrefined=False, **solver_opts):
@@ -505,7 +504,7 @@ def robust_lq_gain(plant, box=None, Q_diag=None, R=1.0, *, solver="CLARABEL",
     R : float > 0
     solver : {"CLARABEL"}
     margin : float
-        Margin required of (5) and (7) in the solver's coordinates.
+        Margin required of (5) and (7) in the solver's coordinates (:mod:`.config`).
     refine_rel : float, optional
         Robust box: ``> 0`` adds the tie-break step (bound may rise by this relative
         amount); default and ``0``: the ``min trace Z`` point. Frozen box: ``> 0`` and the
@@ -514,18 +513,16 @@ def robust_lq_gain(plant, box=None, Q_diag=None, R=1.0, *, solver="CLARABEL",
         Margin the numpy check demands of every scaled block; default
         ``max(margin / 10, 10 * solver tolerance)`` of each step.
     retry_unrefined : bool
-        A certified point whose tie-break step failed ends its round of the solve policy
-        and is kept as a fallback (``info.refined`` False) while the next rounds look for
-        a refined one; default: it is accepted at once.
+        Keep a certified point whose tie-break step failed as a fallback (``info.refined``
+        False) while the next rounds look for a refined one; default: accept it at once.
     **solver_opts
-        Clarabel settings overriding the package's (``tol_gap_abs``, ``tol_feas``, ...);
-        the steps of the solve policy scale the tolerances from these.
+        Clarabel settings over the package's; the policy's steps scale these tolerances.
 
     Returns
     -------
     RobustLQResult
-        ``K`` with ``u = -K x~``, ``x~ = [x, z]``; ``cost_bound = trace Z``; ``info`` with
-        solver, settings, status, iterations, times, certified margins and every attempt.
+        ``K`` (``u = -K x~``, ``x~ = [x, z]``), ``cost_bound = trace Z``, ``info``
+        (:data:`SynthesisInfo`: status, settings, margins, times, every attempt).
 
     Raises
     ------
@@ -551,18 +548,7 @@ def robust_lq_gain(plant, box=None, Q_diag=None, R=1.0, *, solver="CLARABEL",
     >>> res.K.shape, res.info.status
     ((5,), 'optimal')
     """
-    if isinstance(plant, (AffineDescriptorSystem, RedundantDescriptorForm)):
-        if isinstance(box, UncertaintyBox):
-            raise ValueError("box: a descriptor system carries its own box (its bounds)")
-        if box is not None:  # robust_lq_gain(system, Q_diag, R)
-            Q_diag, R = box, (R if Q_diag is None else Q_diag)
-        if Q_diag is None:
-            raise ValueError("Q_diag is required for a descriptor system (no default weights)")
-        form = descriptor_form_of(plant)
-    else:
-        form, _ = _form_and_args(plant, (box,))
-        Q_diag = PAPER_Q_DIAG if Q_diag is None else Q_diag
-    q, r = validate_weights(Q_diag, R, form)
+    form, q, r = _plant_and_weights(plant, box, Q_diag, R)
     margin = check_positive("margin", margin)
     if str(solver).upper() != "CLARABEL":
         raise ValueError(f"solver must be 'CLARABEL', got {solver!r}")
@@ -576,24 +562,7 @@ def robust_lq_gain(plant, box=None, Q_diag=None, R=1.0, *, solver="CLARABEL",
     problem = _Theorem1(form, q, r, margin, refine_rel, tiebreak,
                         {**CLARABEL_SETTINGS, **solver_opts}, certify_tol, bool(retry_unrefined))
     (X11, X21, X22, Y, Z), si = solve_certified(problem)
-    d = si.extra
     K = np.linalg.solve(X11, Y)
-    summary = margin_summary(*theorem1_lmi_blocks(form, q, r, X11, X21, X22, Y, Z))
-    at_gain = margin_summary(*theorem1_lmi_blocks(form, q, r, X11, X21, X22, K @ X11, Z))
-    worst = min(summary, key=lambda k: summary[k]["margin"])
-    info = SynthesisInfo(
-        solver=si.solver, settings=si.settings, status=si.status, iterations=si.iterations,
-        solve_time_s=float(d["solve_time_s"]), setup_time_s=float(d["setup_time_s"]),
-        margins=si.margins, scaled_margins=d["scaled_margins"],
-        design_margin=margin,
-        trace_X11_inv=float(np.trace(np.linalg.inv(X11))),
-        bound_step1=float(d["bound_step1"]), refine_rel=refine_rel,
-        refined=bool(d["refined"] or tiebreak > 0), attempts=si.attempts,
-        phase_times_s={"total": time.perf_counter() - t_start, "certify": d["certify_s"]},
-        step=si.step, inaccurate_certified=si.inaccurate_certified, note=si.note,
-        worst_margin=summary[worst]["margin"], worst_block=worst,
-        worst_relative_margin=min(v["relative"] for v in summary.values()),
-        worst_equilibrated_margin=min(v["equilibrated"] for v in summary.values()),
-        gain_relative_margin=min(v["relative"] for v in at_gain.values()))
+    info = _synthesis_info(si, problem, (X11, X21, X22, Y, Z), K, t_start)
     return RobustLQResult(K=K, cost_bound=float(np.trace(Z)), X11=X11,
                           X21=X21, X22=X22, Y=Y, Z=Z, info=info)
