@@ -119,9 +119,23 @@ def test_settling_bullet_unbounded_and_zero_change():
     bounds = {"theorem1": 11512.0, "scheduled_common": 11512.0, "scheduled_pdlf": 5519.0}
     text = c8.settling_bullet(SCHED, ts, bounds)
     _clean(text)
-    assert "never (within the horizon) with $K(l)$, common $X$" in text
-    assert "changes the bound by 0 %" in text and "this settling time by 0 %" in text
-    assert "from 15.3 s to never" in text
+    assert "it does not settle within the horizon with $K(l)$, common $X$" in text
+    assert "changes the bound by 0 % and does not settle where Theorem 1 does" in text
+    assert "this settling time by 0 %" in text and "never" not in text
+
+
+def test_settling_bullet_every_design_settles_and_none_does():
+    ts = {"theorem1": 15.34, "scheduled_common": 13.31, "scheduled_pdlf": 14.56,
+          "frozen_lqr": 17.97}
+    bounds = {"theorem1": 23970.0, "scheduled_common": 20447.0, "scheduled_pdlf": 7717.0}
+    assert c8.settling_bullet(SCHED, ts, bounds) == (
+        "* Without friction the load settles at 15.3 s with Theorem 1, 13.3 s with $K(l)$, "
+        "common $X$, 14.6 s with $K(l)$, $X(l)$ and 18 s with frozen LQR. Relative to Theorem "
+        "1, $K(l)$, common $X$ changes the bound by −15 % and this settling time by −13 %; "
+        "$K(l)$, $X(l)$ changes the bound by −68 % and this settling time by −5.1 %.")
+    none = c8.settling_bullet(SCHED, {k: INF for k in ts}, bounds)
+    assert none.startswith("* Without friction no design settles within the horizon.")
+    assert "from" not in none and "settling time" not in none
 
 
 def test_mrac_bullet_signs_and_undefined():

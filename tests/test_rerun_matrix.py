@@ -23,9 +23,9 @@ and plain-text outputs of the cells the book shows, and the glued values the mar
 and with the chapter's own statements against its JSON (chapter 2's count of stable
 vertices, chapters 3 and 4 naming ``gain`` whenever they did not use it).
 
-Chapters 5, 6 and 9 are being rewritten by other hands (issue 32); a set that fails today
-because of their text is marked ``xfail`` with the sentence and the issue, to be flipped after
-the merge.
+A set that fails because of a chapter another change is rewriting is marked ``xfail`` (third
+entry of :data:`MATRIX`) with the sentence and the issue, to be flipped after the merge; none
+is today.
 """
 
 import json
@@ -165,7 +165,6 @@ CH6 = {"mc_draws": 2, "live_workers": 1}
 CH8 = {"t_final": 2.0}
 CH9 = {"t_final": 2.0, "noise_seeds": 1}
 CH10 = {"t_final": 5.0}
-XFAIL_H34B = "issue 32 (h34b): chapter 9's i_max sentences are being rewritten"
 
 # Non-default sets only: the defaults are the committed notebooks, which nbval re-executes
 # (their text is checked below without a second execution). "shared" marks a set another
@@ -201,8 +200,8 @@ MATRIX = [
     ("08_gain_scheduling", {"R": 0.01}, None),  # shared: tests/test_scheduled.py
     ("08_gain_scheduling", {**CH8, "ld_bounds": [0.0, 0.0]}, None),
     ("08_gain_scheduling", {**CH8, "ld_bounds": [-5.0, 5.0]}, None),
-    ("09_design_comparison", {**CH9, "i_max": 0.05}, XFAIL_H34B),
-    ("09_design_comparison", {**CH9, "i_max": 0.3}, XFAIL_H34B),
+    ("09_design_comparison", {**CH9, "i_max": 0.05}, None),  # the load never moves
+    ("09_design_comparison", {**CH9, "i_max": 0.3}, None),
     ("09_design_comparison", {**CH9, **FAR_PLANT}, None),
     ("10_two_mass_benchmark", {**CH10, "k_bounds": [1.0, 1.0]}, None),
     ("10_two_mass_benchmark", {**CH10, "k_bounds": [0.01, 100.0]}, None),

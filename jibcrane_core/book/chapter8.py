@@ -164,23 +164,34 @@ def design_bullet(name, th1_bound, lqr_limit, bound, gap, cost_max, cost_max_th1
 def settling_bullet(labels, settling, bounds):
     """Settling times without friction and the relative changes of bound and settling time.
 
-    Cases: a settling time that is unbounded (the load never settles in the horizon); a
-    change that rounds to zero; otherwise signed per cent.
+    Cases: every design settles (the times, then the changes in per cent); some do not within
+    the horizon (named apart, and a change of settling time only between two that settle);
+    none does (said once); a change that rounds to zero.
     """
-    def ts(n):
-        v = settling[n]
-        return quantity(v, "s") if math.isfinite(v) else "never (within the horizon)"
-
-    parts = [f"{ts(n)} with {LABELS[n]}" for n in labels]
-    s = (f"* Without friction the load settles at {ts('theorem1')} with Theorem 1, "
-         + ", ".join(parts) + f" and {ts('frozen_lqr')} with frozen LQR.")
+    order = ["theorem1", *labels, "frozen_lqr"]
+    names = {"theorem1": "Theorem 1", "frozen_lqr": "frozen LQR"} | {n: LABELS[n] for n in labels}
+    settled = [n for n in order if math.isfinite(settling[n])]
+    never = [n for n in order if n not in settled]
+    if not settled:
+        s = "* Without friction no design settles within the horizon."
+    else:
+        s = ("* Without friction the load settles at "
+             + join(f"{quantity(settling[n], 's')} with {names[n]}" for n in settled)
+             + (f"; it does not settle within the horizon with {join(names[n] for n in never)}"
+                if never else "") + ".")
     rel = []
     for n in labels:
         pb = percent(bounds["theorem1"], bounds[n]) or "an undefined amount"
-        pt = percent(settling["theorem1"], settling[n])
-        rel.append(f"{LABELS[n]} changes the bound by {pb} and "
-                   + (f"this settling time by {pt}" if pt is not None else
-                      "this settling time from " + ts("theorem1") + " to " + ts(n)))
+        a, b = settling["theorem1"], settling[n]
+        if math.isfinite(a) and math.isfinite(b):
+            what = f" and this settling time by {percent(a, b) or 'an undefined amount'}"
+        elif math.isfinite(b):
+            what = " and settles where Theorem 1 does not"
+        elif math.isfinite(a):
+            what = " and does not settle where Theorem 1 does"
+        else:
+            what = ""
+        rel.append(f"{LABELS[n]} changes the bound by {pb}{what}")
     return s + (" Relative to Theorem 1, " + "; ".join(rel) + "." if rel else "")
 
 
