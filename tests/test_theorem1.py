@@ -11,7 +11,7 @@ from jibcrane_core.mathematics import sdp, theorem1
 from jibcrane_core.mathematics.certify import LMICertificationError, LMIInfeasibleError, LMISolverError, certify_lmis, lmi_margins
 from jibcrane_core.mathematics.closed_loop import closed_loop_poles, frozen_lq_cost, ltv_closed_loop_response
 from jibcrane_core.mathematics.theorem1 import robust_lq_gain, theorem1_lmi_blocks
-from jibcrane_core.mathematics.printed import PAPER_K, PAPER_Q_DIAG
+from jibcrane_core.mathematics.printed import PAPER_K, PAPER_Q_DIAG, PAPER_R
 from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox, augmented_state_space
 
 from .literal_theorem1 import literal_program
@@ -49,10 +49,10 @@ def robust_default():
 @pytest.mark.parametrize(
     "plant, l, q_diag, R",
     [
-        ((2.5, 1.0, 25.0), 0.1, PAPER_Q_DIAG, 1.0),
-        ((2.5, 1.0, 25.0), 0.4, PAPER_Q_DIAG, 1.0),
-        ((2.5, 1.0, 25.0), 0.7, PAPER_Q_DIAG, 1.0),
-        ((4.0, 0.5, 10.0), 0.5, PAPER_Q_DIAG, 1.0),
+        ((2.5, 1.0, 25.0), 0.1, PAPER_Q_DIAG, PAPER_R),
+        ((2.5, 1.0, 25.0), 0.4, PAPER_Q_DIAG, PAPER_R),
+        ((2.5, 1.0, 25.0), 0.7, PAPER_Q_DIAG, PAPER_R),
+        ((4.0, 0.5, 10.0), 0.5, PAPER_Q_DIAG, PAPER_R),
         ((2.5, 1.0, 25.0), 0.6, (1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0), 10.0),
         ((3.0, 1.5, 30.0), 0.3, (500.0, 2000.0, 10.0, 50.0, 300.0, 0.0, 0.0), 0.5),
         # Failed (K off 13.8 %) while the scaling was fitted to eq. (31) weights only.
@@ -451,7 +451,7 @@ def test_solve_certified_generic_program_matches_lyapunov_solution():
     P = prog.expr("P")
     prog.psd("lyap", prog.const(-np.eye(n)) - sdp.he(sdp.mul(A.T, P)))
     prog.psd("P", P, 1e-9)
-    values, info = sdp.solve_certified(prog, objective=prog.trace("P"))
+    values, info = sdp.solve_program(prog, prog.trace("P"))
     strict = {}
 
     def certify(v):  # the strict LMIs the program stands for, as eq. (15) would
@@ -459,7 +459,7 @@ def test_solve_certified_generic_program_matches_lyapunov_solution():
                                    {"A'P+PA": -1, "P": 1}, tol=0.0))
         return strict
 
-    values2, info2 = sdp.solve_certified(prog, objective=prog.trace("P"), certify=certify)
+    values2, info2 = sdp.solve_program(prog, prog.trace("P"), certify=certify)
     assert_allclose(values2["P"], values["P"], rtol=0, atol=1e-12)
     assert strict["A'P+PA"] > 0.5 and info2.margins == strict
     P_ref = scipy.linalg.solve_continuous_lyapunov(A.T, -np.eye(n))
@@ -481,6 +481,6 @@ def test_solve_certified_refuses_a_point_its_certificate_rejects():
         raise LMICertificationError("optimal", {"p": -1.0}, "planted refusal")
 
     with pytest.raises(LMISolverError) as err:
-        sdp.solve_certified(prog, objective=prog.trace("p"), certify=refuse)
+        sdp.solve_program(prog, prog.trace("p"), certify=refuse)
     assert len(err.value.attempts) == 3  # no coordinates: the three rounds' first steps
     assert all("not certified" in a["status"] for a in err.value.attempts)

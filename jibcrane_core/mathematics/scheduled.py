@@ -39,6 +39,7 @@ certified point is returned (it is feasible for every design), with a note in th
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -47,7 +48,7 @@ import scipy.linalg
 
 from .certify import LMICertificationError, LMISolverError, certify_lmis
 from .checks import check_choice, check_count, check_positive
-from .closed_loop import spectral_abscissa
+from .closed_loop import check_hurwitz
 from .lq import frozen_lqr, validate_weights
 from .lyapunov import min_trace_common_P
 from .model import N_AUG, descriptor_affine_terms
@@ -56,9 +57,10 @@ from .reference import error_dimension, error_matrices
 from .scheduled_lmis import interval_margins, scheduled_lmi_blocks, scheduled_program, \
     scheduled_to_paper
 from .simulate import GainSchedule
-from .sdp import CLARABEL_SETTINGS, PAPER_REL_TOL, Certified, LMIProblem, solve_certified
-from .theorem1 import DEFAULT_MARGIN, FROZEN_TIEBREAK, SynthesisInfo, robust_lq_gain, \
-    solver_coordinates
+from .config import CLARABEL_SETTINGS, DEFAULT_MARGIN, FROZEN_TIEBREAK, PAPER_REL_TOL, \
+    scaled_certify_tol
+from .sdp import Certified, LMIProblem, SolveInfo, solve_certified
+from .theorem1 import robust_lq_gain, solver_coordinates
 
 __all__ = ["SCHEDULES", "DESIGN_LABELS", "ScheduledLQResult",
            "scheduled_lq_gain", "frozen_lqr_schedule",
@@ -92,7 +94,7 @@ class ScheduledLQResult:
     Z: np.ndarray
     l_bounds: tuple
     l_nodes: np.ndarray
-    info: SynthesisInfo
+    info: SolveInfo
 
     def X11_at(self, l):
         """``X11(l) = X11_0 + l X11_1`` (the Lyapunov matrix is its inverse)."""
@@ -153,8 +155,7 @@ class _Scheduled(LMIProblem):
         return {"l_nodes": self.l_nodes.tolist()}
 
     def certify(self, prog, x, status, settings, aux, refined):
-        certify_tol = max(self.margin / 10.0, 10.0 * max(settings["tol_feas"],
-                                                         settings["tol_gap_abs"]))
+        certify_tol = scaled_certify_tol(self.margin, settings)
         checks, s = aux["checks"], self.schedule
         scaled = certify_lmis({n: prog.evaluate(E, x) for n, E, _ in checks},
                               {n: sg for n, _, sg in checks}, tol=certify_tol,
@@ -225,61 +226,12 @@ def _theorem1_point(theorem1):
             (np.asarray(theorem1.Y).reshape(-1), np.zeros(N_AUG)), theorem1.Z)
 
 
-def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common", *,
-                      margin=DEFAULT_MARGIN, theorem1=None, n_nodes=N_DESIGN_NODES,
-                      n_certify=N_CERTIFY_INTERVALS, **solver_opts):
-    """Gain-scheduled robust LQ ``K(l)`` (module notes), certified like Theorem 1.
+def _first_coordinates(params, box, q, r, theorem1, frozen):
+    """``(coordinates, theorem1, note)``: the solver's first coordinates (module notes).
 
-    Solved by the package's solve policy
-    (:func:`jibcrane_core.mathematics.sdp.solve_certified`). Theorem 1's point
-    (``X_d1 = 0``, ``Y_1 = 0``) is feasible for every design: when no step of the policy
-    gives a certified scheduled point, Theorem 1's certified point is returned, certified
-    again in the scheduled LMIs, with ``info.note`` saying that it was not improved.
-
-    Parameters
-    ----------
-    params : CraneParameters
-    box : UncertaintyBox
-        A frozen box (all bounds degenerate) gives the single-point problem, whose answer is
-        the Riccati LQR (the scheduling terms vanish).
-    Q_diag, R : weights of eq. (31).
-    schedule : {"common", "pdlf"}
-    margin : float
-        Margin of every LMI in the solver's coordinates (as Theorem 1).
-    theorem1 : RobustLQResult, optional
-        Theorem 1 on the same box and weights (its ``X11`` sets the coordinates and its
-        point is the fallback); solved here when not given (if that fails, Theorem 1's
-        first coordinates are used and there is no fallback, as ``info.note`` says).
-    n_nodes : int >= 2
-        First design grid in ``l`` ("pdlf").
-    n_certify : int >= 1
-        Intervals of the dense certification grid.
-
-    Returns
-    -------
-    ScheduledLQResult
-        ``info`` is a :class:`jibcrane_core.mathematics.theorem1.SynthesisInfo`; its
-        ``margins`` hold every block at the design nodes and ``"interval[ld=..,ldd=..]"``,
-        the certified margin of (5) over the whole ``l`` range per ``(l', l'')`` corner.
-
-    Raises
-    ------
-    ValueError
-        Bad weights, ``schedule``, ``margin`` or counts (before any solve).
-    LMISolverError
-        No certified point and no Theorem 1 point to fall back on (solver status,
-        attempts and margins recorded); not a proof of infeasibility.
+    A robust box solves Theorem 1 when it is not given; when that fails, ``theorem1`` is
+    ``None`` and ``note`` says so.
     """
-    q, r = validate_weights(Q_diag, R)
-    schedule = check_choice("schedule", schedule, SCHEDULES)
-    margin = check_positive("margin", margin)
-    n_nodes = check_count("n_nodes", n_nodes)
-    n_certify = check_count("n_certify", n_certify)
-    if n_nodes < 2:
-        raise ValueError(f"n_nodes must be >= 2, got {n_nodes}")
-    t_start = time.perf_counter()
-    l_lo, l_hi = box.l_bounds
-    frozen = len(box.vertices) == 1
     note = ""
     if frozen:
         P0 = frozen_lqr(params, box.vertices[0], q, r)[1]
@@ -297,65 +249,132 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
         else:
             P_c = frozen_lqr(params, (float(np.mean(box.l_bounds)), 0.0, 0.0), q, r)[1]
             P0, source = np.diag(np.diag(P_c)), "diag(riccati@centre)"
-    settings = {**CLARABEL_SETTINGS, **solver_opts}
-    co0 = solver_coordinates(params, box, P0, source)
+    return solver_coordinates(params, box, P0, source), theorem1, note
+
+
+def _theorem1_fallback(params, box, q, r, theorem1, l_cert, schedule, failure, attempts):
+    """Theorem 1's point certified in the scheduled LMIs: ``(point, l_nodes, SolveInfo)``.
+
+    Raises
+    ------
+    LMISolverError
+        ``failure``'s, when Theorem 1's point is not certified between the nodes either.
+    """
+    point = _theorem1_point(theorem1)
+    l_nodes = np.array(sorted(set(box.l_bounds)))
+    margins, _ = _certify_point(params, box, q, r, point, l_nodes, l_cert, schedule,
+                                theorem1.info.status)
+    if isinstance(margins, list):
+        raise LMISolverError(failure.status, failure.margins,
+                             f"{failure}; Theorem 1's point not certified between the "
+                             f"nodes: {margins}", attempts)
+    note = (f"not improved: Theorem 1's certified point (X_d1 = 0, Y_1 = 0), the "
+            f"scheduled solve ended {failure.status!r} after {len(attempts)} attempt(s)")
+    info = SolveInfo(solver="CLARABEL", settings=dict(theorem1.info.settings),
+                     status=theorem1.info.status, step="theorem1 fallback", iterations=None,
+                     margins=margins, attempts=[], time_s=0.0,
+                     worst_margin=float(min(margins.values())),
+                     inaccurate_certified=bool(theorem1.info.inaccurate_certified), note=note,
+                     extra={"scaled_margins": {}, "bound_step1": theorem1.cost_bound})
+    return point, l_nodes, info
+
+
+def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common", *,
+                      margin=DEFAULT_MARGIN, theorem1=None, n_nodes=N_DESIGN_NODES,
+                      n_certify=N_CERTIFY_INTERVALS, **solver_opts):
+    """Gain-scheduled robust LQ ``K(l)`` (module notes), certified like Theorem 1.
+
+    Theorem 1's point (``X_d1 = 0``, ``Y_1 = 0``) is feasible for every design: when no
+    step of the solve policy gives a certified scheduled point, it is returned, certified in
+    the scheduled LMIs, with ``info.note`` saying that it was not improved.
+
+    Parameters
+    ----------
+    params : CraneParameters
+    box : UncertaintyBox
+        A frozen box (all bounds degenerate) gives the single-point problem, whose answer is
+        the Riccati LQR (the scheduling terms vanish).
+    Q_diag, R : weights of eq. (31).
+    schedule : {"common", "pdlf"}
+    margin : float
+        Margin of every LMI in the solver's coordinates (as Theorem 1).
+    theorem1 : RobustLQResult, optional
+        Theorem 1 on the same box and weights (its ``X11`` sets the coordinates, its point
+        is the fallback); solved here when not given.
+    n_nodes : int >= 2
+        First design grid in ``l`` ("pdlf").
+    n_certify : int >= 1
+        Intervals of the dense certification grid.
+
+    Returns
+    -------
+    ScheduledLQResult
+        ``info`` is a :class:`jibcrane_core.mathematics.sdp.SolveInfo` (Theorem 1's entries); its
+        ``margins`` hold every block at the design nodes and ``"interval[ld=..,ldd=..]"``,
+        the certified margin of (5) over the whole ``l`` range per ``(l', l'')`` corner.
+
+    Raises
+    ------
+    ValueError
+        Bad weights, ``schedule``, ``margin`` or counts (before any solve).
+    LMISolverError
+        No certified point and no Theorem 1 point to fall back on; not a proof of
+        infeasibility.
+
+    Examples
+    --------
+    >>> from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox
+    >>> from jibcrane_core.mathematics.scheduled import scheduled_lq_gain
+    >>> from jibcrane_core.mathematics.theorem1 import robust_lq_gain
+    >>> params, box = CraneParameters(), UncertaintyBox()       # eqs. (29), (31)
+    >>> th1 = robust_lq_gain(params, box)
+    >>> res = scheduled_lq_gain(params, box, schedule="common", theorem1=th1)
+    >>> bool(res.cost_bound <= th1.cost_bound), res.K(0.4).shape   # K(l) at l = 0.4 m
+    (True, (5,))
+    """
+    q, r = validate_weights(Q_diag, R)
+    schedule = check_choice("schedule", schedule, SCHEDULES)
+    margin = check_positive("margin", margin)
+    n_nodes = check_count("n_nodes", n_nodes)
+    n_certify = check_count("n_certify", n_certify)
+    if n_nodes < 2:
+        raise ValueError(f"n_nodes must be >= 2, got {n_nodes}")
+    t_start = time.perf_counter()
+    l_lo, l_hi = box.l_bounds
+    frozen = len(box.vertices) == 1
+    co0, theorem1, note = _first_coordinates(params, box, q, r, theorem1, frozen)
     if schedule == "common" or frozen or l_hi == l_lo:
         l_nodes = np.array(sorted(set(box.l_bounds)))
     else:
         l_nodes = np.linspace(l_lo, l_hi, n_nodes)
     l_cert = np.linspace(l_lo, l_hi, n_certify + 1) if l_hi > l_lo else np.array([l_lo])
-    attempts = []
-    point = None
-    while True:
-        can_refine = schedule == "pdlf" and len(l_nodes) < n_nodes + _MAX_REFINE
+    attempts, point, failure = [], None, None
+    max_nodes = n_nodes + _MAX_REFINE if schedule == "pdlf" else 0
+    while point is None and failure is None:
         problem = _Scheduled(params, box, q, r, margin, schedule, frozen, l_nodes, l_cert,
-                             settings, co0, can_refine)
+                             {**CLARABEL_SETTINGS, **solver_opts}, co0, len(l_nodes) < max_nodes)
         try:
             point, si = solve_certified(problem)
-        except _MoreNodes as more:
+        except _MoreNodes as more:  # certified at the nodes only: solve on more nodes
             attempts.append(more.record)
             l_nodes = more.nodes
-            continue
         except LMISolverError as exc:
             attempts += exc.attempts
             failure = exc
-        break
-    if point is not None:
-        attempts += si.attempts
-        d, margins, status = si.extra, si.margins, si.status
-        note = "; ".join(n for n in (note, si.note) if n)
-        step, inaccurate, settings_used, iters = si.step, si.inaccurate_certified, si.settings, \
-            si.iterations
-    else:
+    if point is None:
         if theorem1 is None:
             failure.attempts[:] = attempts
             raise failure
-        point = _theorem1_point(theorem1)
-        l_nodes = np.array(sorted(set(box.l_bounds)))
-        margins, _ = _certify_point(params, box, q, r, point, l_nodes, l_cert, schedule,
-                                    theorem1.info.status)
-        if isinstance(margins, list):
-            raise LMISolverError(failure.status, failure.margins,
-                                 f"{failure}; Theorem 1's point not certified between the "
-                                 f"nodes: {margins}", attempts)
-        note = (f"not improved: Theorem 1's certified point (X_d1 = 0, Y_1 = 0), the "
-                f"scheduled solve ended {failure.status!r} after {len(attempts)} attempt(s)")
-        d = {"scaled_margins": {}, "bound_step1": theorem1.cost_bound, "solve_time_s": 0.0,
-             "setup_time_s": 0.0, "certify_s": 0.0}
-        status, step, inaccurate = theorem1.info.status, "theorem1 fallback", \
-            theorem1.info.inaccurate_certified
-        settings_used, iters = theorem1.info.settings, None
+        point, l_nodes, si = _theorem1_fallback(params, box, q, r, theorem1, l_cert, schedule,
+                                                failure, attempts)
     X11 = point[0]
     trace_inv = max(np.trace(np.linalg.inv(X11[0] + l * X11[1])) for l in l_cert)
-    info = SynthesisInfo(
-        solver="CLARABEL", settings=dict(settings_used), status=status, iterations=iters,
-        solve_time_s=float(d["solve_time_s"]), setup_time_s=float(d["setup_time_s"]),
-        margins=margins, scaled_margins=d["scaled_margins"],
-        worst_margin=float(min(margins.values())), design_margin=margin,
-        trace_X11_inv=float(trace_inv), bound_step1=float(d["bound_step1"]), refine_rel=0.0,
-        refined=bool(frozen), attempts=attempts,
-        phase_times_s={"total": time.perf_counter() - t_start, "certify": d["certify_s"]},
-        step=step, inaccurate_certified=bool(inaccurate), note=note)
+    info = dataclasses.replace(
+        si, attempts=attempts + si.attempts, note="; ".join(n for n in (note, si.note) if n),
+        extra=dict(si.extra, design_margin=margin, trace_X11_inv=float(trace_inv),
+                   bound_step1=float(si.bound_step1), refine_rel=0.0, refined=bool(frozen),
+                   acceptance_rel_tol=PAPER_REL_TOL, phase_times_s={
+                       "total": time.perf_counter() - t_start, "certify": si.certify_time_s}))
     return ScheduledLQResult(schedule, float(np.trace(point[4])), *point,
                              (float(l_lo), float(l_hi)), l_nodes, info)
 
@@ -408,8 +427,9 @@ def scheduled_lyapunov_P(params, K_of_l, l_bounds, error_model="paper", n_nodes=
     Returns
     -------
     P : ndarray
-    info : dict
-        Solver record and ``grid_margin`` (smallest ``-lambda_max(A_m^T P + P A_m)``).
+    info : SolveInfo
+        The solve's record with the entries ``grid_margin`` (smallest
+        ``-lambda_max(A_m^T P + P A_m)``), ``n_nodes``, ``n_check``.
 
     Raises
     ------
@@ -431,9 +451,8 @@ def scheduled_lyapunov_P(params, K_of_l, l_bounds, error_model="paper", n_nodes=
               for l in np.linspace(l_lo, l_hi, n_check)}
     blocks["P"] = P
     margins = certify_lmis(blocks, {k: (1 if k == "P" else -1) for k in blocks}, tol=0.0,
-                           status=info.get("status", "optimal"),
-                           context="eq. (15) for the scheduled gain (grid)")
-    info = dict(info, grid_margin=float(min(v for k, v in margins.items() if k != "P")),
+                           status=info.status, context="eq. (15) for the scheduled gain (grid)")
+    info.update(grid_margin=float(min(v for k, v in margins.items() if k != "P")),
                 n_nodes=n_nodes, n_check=n_check)
     return P, info
 
@@ -448,8 +467,8 @@ def pointwise_lyapunov_P(params, K_of_l, error_model="paper"):
     def P_of_l(l):
         K = K_of_l(l)
         A_m = error_matrices(params, K[:4], K[4], l, None, error_model)[0]
-        if spectral_abscissa(A_m) >= 0:
-            raise ValueError(f"gain: A_m is not Hurwitz at l={l:.4g}; eq. (15) has no P")
+        check_hurwitz(A_m, lambda i, worst: f"gain: A_m is not Hurwitz at l={l:.4g}; eq. (15) "
+                      "has no P")
         P = scipy.linalg.solve_continuous_lyapunov(A_m.T, -np.eye(A_m.shape[0]))
         return 0.5 * (P + P.T)
 
