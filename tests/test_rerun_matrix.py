@@ -23,9 +23,9 @@ and plain-text outputs of the cells the book shows, and the glued values the mar
 and with the chapter's own statements against its JSON (chapter 2's count of stable
 vertices, chapters 3 and 4 naming ``gain`` whenever they did not use it).
 
-Chapters 5, 6 and 9 are being rewritten by other hands (issue 32); a set that fails today
-because of their text is marked ``xfail`` with the sentence and the issue, to be flipped after
-the merge.
+A set that fails because of a chapter another change is rewriting is marked ``xfail`` (third
+entry of :data:`MATRIX`) with the sentence and the issue, to be flipped after the merge; none
+is today.
 """
 
 import json
@@ -200,7 +200,7 @@ MATRIX = [
     ("08_gain_scheduling", {"R": 0.01}, None),  # shared: tests/test_scheduled.py
     ("08_gain_scheduling", {**CH8, "ld_bounds": [0.0, 0.0]}, None),
     ("08_gain_scheduling", {**CH8, "ld_bounds": [-5.0, 5.0]}, None),
-    ("09_design_comparison", {**CH9, "i_max": 0.05}, None),
+    ("09_design_comparison", {**CH9, "i_max": 0.05}, None),  # the load never moves
     ("09_design_comparison", {**CH9, "i_max": 0.3}, None),
     ("09_design_comparison", {**CH9, **FAR_PLANT}, None),
     ("10_two_mass_benchmark", {**CH10, "k_bounds": [1.0, 1.0]}, None),
