@@ -1,0 +1,87 @@
+"""No typed section number anywhere a reader sees: the book's own sections, figures, tables
+and equations are referred to by label ({ref}, {numref}, {eq}), the paper's sections in words
+("Section 2.2 of the paper"), so that "§" followed by a number never appears.
+
+Looked for in every book page (book/*.md), every notebook (markdown cells, and the text its
+code cells display or print: generated sentences and tables), and every string of the package
+that a chapter can generate. The last test plants each kind of defect.
+"""
+
+import ast
+import json
+import re
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+TYPED_SECTION = re.compile(r"§\s?\d")
+
+
+def notebook_texts(path):
+    """(where, text) of a notebook's markdown cells and displayed or printed outputs."""
+    for i, cell in enumerate(json.loads(Path(path).read_text())["cells"]):
+        if cell["cell_type"] == "markdown":
+            yield f"cell {i}", "".join(cell["source"])
+        for out in cell.get("outputs", []):
+            data = out.get("data") or {}
+            for text in (out.get("text", ""), data.get("text/markdown", ""),
+                         data.get("text/plain", ""), data.get("text/html", "")):
+                yield f"cell {i} output", "".join(text)
+
+
+def package_strings(path):
+    """(line, text) of the string constants of a module (its docstrings left out: they are
+    read in the source, not generated into a page)."""
+    tree = ast.parse(Path(path).read_text())
+    docstrings = {id(node.body[0].value) for node in ast.walk(tree)
+                  if isinstance(node, (ast.Module, ast.FunctionDef, ast.ClassDef,
+                                       ast.AsyncFunctionDef))
+                  and node.body and isinstance(node.body[0], ast.Expr)
+                  and isinstance(node.body[0].value, ast.Constant)}
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Constant) and isinstance(node.value, str)
+                and id(node) not in docstrings):
+            yield node.lineno, node.value
+
+
+def typed_sections(root=REPO):
+    """Every place under ``root`` where a typed section number is left."""
+    root = Path(root)
+    found = []
+    for page in sorted((root / "book").glob("*.md")):
+        for n, line in enumerate(page.read_text().splitlines(), 1):
+            if TYPED_SECTION.search(line):
+                found.append(f"{page.relative_to(root)}:{n}: {line.strip()[:80]}")
+    for nb in sorted((root / "notebooks").glob("[0-9][0-9]_*.ipynb")):
+        for where, text in notebook_texts(nb):
+            for m in TYPED_SECTION.finditer(text):
+                found.append(f"{nb.relative_to(root)} ({where}): "
+                             f"{text[max(0, m.start() - 40):m.end() + 20]!r}")
+    for module in sorted((root / "jibcrane_core").rglob("*.py")):
+        for line, text in package_strings(module):
+            if TYPED_SECTION.search(text):
+                found.append(f"{module.relative_to(root)}:{line}: {text[:80]!r}")
+    return found
+
+
+def test_no_typed_section_number_is_left():
+    assert not (found := typed_sections()), "\n".join(found)
+
+
+def test_a_typed_section_number_is_found_in_each_kind_of_place(tmp_path):
+    (tmp_path / "book").mkdir()
+    (tmp_path / "book" / "page.md").write_text("See §2.3 for the oracle.\n"
+                                               "Section 2.2 of the paper; {ref}`nb02-oracle`.\n")
+    (tmp_path / "notebooks").mkdir()
+    cells = [{"cell_type": "markdown", "source": ["As in § 4, "], "metadata": {}},
+             {"cell_type": "code", "source": [], "metadata": {}, "outputs": [
+                 {"output_type": "display_data", "data": {"text/markdown": "see §5.1"}}]}]
+    (tmp_path / "notebooks" / "01_x.ipynb").write_text(json.dumps({"cells": cells}))
+    (tmp_path / "jibcrane_core").mkdir()
+    (tmp_path / "jibcrane_core" / "m.py").write_text(
+        '"""A docstring may cite §3 of a source file."""\n\n\ndef f():\n'
+        '    """Nor here: §1."""\n    return f"chapter 2 §2.{1}"\n')
+    found = typed_sections(tmp_path)
+    assert [f.split(":")[0].split(" (")[0] for f in found] == [
+        "book/page.md", "notebooks/01_x.ipynb", "notebooks/01_x.ipynb", "jibcrane_core/m.py"]
+    assert found[0].startswith("book/page.md:1:")
+    assert found[3].startswith("jibcrane_core/m.py:6:")
