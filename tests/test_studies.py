@@ -16,7 +16,7 @@ from numpy.testing import assert_allclose
 
 from jibcrane_core.mathematics import simulate as sim
 from jibcrane_core.mathematics.model import CraneParameters
-from jibcrane_core.book import chapter5, studies
+from jibcrane_core.book import chapter5, studies, study_summaries
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -253,9 +253,11 @@ def test_mrac_gains_summary_and_friction_curve_read_their_frames():
     with pytest.raises(ValueError, match="no row at"):
         studies.mrac_gains_summary(mg, 1.0, 5e-5)
     assert studies.rate_list([]) == "none"
-    assert studies.rate_list([5.5, 0.55]) == "5.5e+00, 5.5e-01"
+    assert studies.rate_list([5.5, 0.55]) == "5.5, 0.55"
+    assert studies.rate_list([5.5e-5]) == "5.5 × 10⁻⁵"
     sentence = studies.mrac_gains_sentence("paper", summary)
-    assert f"{summary['iae_change_percent_at_chapter_point']:+.1f} %" in sentence
+    assert study_summaries.signed_percent(summary["iae_change_percent_at_chapter_point"]) in sentence
+    assert "e-0" not in sentence and "e+0" not in sentence
     fl = pd.DataFrame({"plant": ["linear", "nonlinear", "nonlinear"], "gamma_s": [1.0] * 3,
                        "friction_scale": [0.0, 2.0, 1.0], "x": [1.0, -3.0, 2.0]})
     scales, values = studies.friction_curve(fl, "nonlinear", 1.0, "x")

@@ -9,7 +9,8 @@ else with a ``ValueError`` naming the argument); nothing is simulated here.
 * :func:`mismatch_bins`, :func:`monte_carlo_breakdown`, :func:`monte_carlo_sentence` -- the
   Monte Carlo per hoist direction and per crane mismatch, in numbers and in words;
 * :func:`mrac_gains_summary`, :func:`mrac_gains_sentence` -- the gamma_s x sigma study;
-* :func:`friction_curve`, :func:`iae_change_percent`, :func:`rate_list`.
+* :func:`friction_curve`, :func:`iae_change_percent`, :func:`rate_list`,
+  :func:`signed_percent`.
 """
 
 from __future__ import annotations
@@ -22,11 +23,11 @@ import pandas as pd
 from ..mathematics import simulate as sim
 from ..mathematics.checks import (check_choice, check_count, check_nonnegative, check_positive,
                                   check_real)
-from .wording import count_phrase, join, number
+from .wording import count_phrase, join, number, percent
 
 __all__ = ["iae_change_percent", "rate_list", "claim_counts", "mismatch_bins",
            "monte_carlo_breakdown", "monte_carlo_sentence", "mrac_gains_summary",
-           "mrac_gains_sentence", "friction_curve"]
+           "mrac_gains_sentence", "friction_curve", "signed_percent"]
 
 
 def _study_frame(frame, columns=(), name="frame"):
@@ -56,11 +57,18 @@ def iae_change_percent(iae_ratio):
 
 
 def rate_list(values):
-    """Rates as the text quotes them (``"5.5e-01, 5.5e+00"``; ``"none"`` if empty)."""
+    """Rates as the text quotes them (``"0.55, 5.5"``, ``"5.5 × 10⁻⁵"``; ``"none"`` if
+    empty), two significant digits by :func:`.wording.number`."""
     if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
         raise ValueError(f"values must be a list of rates, got {values!r}")
-    return ", ".join(f"{check_real(f'values[{i}]', v):.1e}" for i, v in enumerate(values)) \
+    return ", ".join(number(check_real(f"values[{i}]", v), 2) for i, v in enumerate(values)) \
         or "none"
+
+
+def signed_percent(value, digits=2):
+    """A relative change already in per cent as text: "+1.2 %", "−0.11 %", "0 %" (below
+    0.05 %), by :func:`.wording.percent`'s rule; a value that is not finite in words."""
+    return percent(100.0, 100.0 + float(value), digits) or number(value)
 
 
 def _ok(frame):
@@ -280,9 +288,9 @@ def mrac_gains_sentence(error_model, summary):
                          f"{type(summary).__name__}")
     r, every = summary["ratio_at_chapter_point"], summary["gamma_s_supported_for_every_sigma"]
     return (f"With the {error_model} error model, at the chapter's point, LQ + MRAC changes the "
-            f"IAE by {summary['iae_change_percent_at_chapter_point']:+.1f} %, the final error by "
-            f"a factor {r['ess_ratio']:.2f} and the residual swing by a factor "
-            f"{r['swing_ratio']:.2f}. Inside the Theorem 2 box the claim is supported for every "
+            f"IAE by {signed_percent(summary['iae_change_percent_at_chapter_point'])}, the final "
+            f"error by a factor {number(r['ess_ratio'])} and the residual swing by a factor "
+            f"{number(r['swing_ratio'])}. Inside the Theorem 2 box the claim is supported for every "
             + (f"$\\sigma$ at $\\gamma_s$ = {rate_list(every)} " if every
                else "$\\sigma$ at no $\\gamma_s$ of the grid ")
             + f"({summary['supported_cells']} of {summary['cells']} cells; "

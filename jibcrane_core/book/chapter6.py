@@ -1,0 +1,497 @@
+"""Chapter 6's study inputs, tables and sentences: the book side of :mod:`.studies`.
+
+The notebook shows the calls into :mod:`jibcrane_core.book.studies` on the page; what it
+does with their frames (the tables, the generated sentences, the numbers it glues and writes
+to JSON) lives here, one function per section:
+
+* :func:`study_inputs` -- the design of chapter 5 by its parameter names and the grids and
+  ranges of the studies, from the validated parameters;
+* :func:`weights_summary`, :func:`performance_summary`, :func:`gains_table`,
+  :func:`friction_summary`, :func:`monte_carlo_summary`, :func:`summary_text` -- a section's
+  table(s) and text;
+* :func:`live_sweep_check`, :func:`results_record` -- the reproducibility demo and the JSON.
+
+Numbers in the text go through :mod:`.wording` (significant digits, "× 10ⁿ", no negative
+zero); numbers in the tables through :func:`numbers`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from ..mathematics import lq, simulate as sim
+from ..mathematics.printed import PAPER_SIGMA
+from .chapter5 import CHAPTER5_DEFAULTS, hoist_profile
+from .chapter5_runs import GAMMA_GRID
+from .studies import PLANT_AND_BOX, R_DECADES, friction_level, q_variants
+from .study_summaries import (claim_counts, friction_curve, iae_change_percent,
+                              monte_carlo_breakdown, monte_carlo_sentence, rate_list,
+                              signed_percent)
+from .tables import book_table
+from .wording import count_phrase, join, number
+
+__all__ = ["FRICTION_SCALES", "MC_SPREAD", "MC_PLANT_SPREAD", "StudyInputs", "study_inputs",
+           "numbers", "q_label", "rate_label", "compared_rates",
+           "weights_summary", "performance_summary", "gains_table", "friction_summary",
+           "simulated_runs", "monte_carlo_draws_text", "monte_carlo_summary", "summary_text", "live_sweep_check",
+           "live_sweep_table", "wall_time_table", "results_record"]
+
+#: Friction levels of the friction study (1 = eq. (36)).
+FRICTION_SCALES = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
+#: Relative half-width of the Monte Carlo's friction draws and of its crane draws.
+MC_SPREAD = 0.3
+MC_PLANT_SPREAD = 0.3
+_DESIGN = PLANT_AND_BOX + ("Q_diag", "R")
+_PROFILE = ("hoist_l_start", "hoist_l_end", "hoist_duration")
+_Q_HEADER = r"$Q_\xi/Q_\gamma/Q_z$"
+
+
+def numbers(frame, digits=4):
+    """``frame`` with every numeric cell as :func:`.wording.number` text (significant digits,
+    "× 10ⁿ", no negative zero, "unbounded" for an infinite value); NaN stays missing ("–")."""
+    def cell(v):
+        if v is None or v is pd.NA:
+            return np.nan
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number)):
+            return v
+        return np.nan if math.isnan(float(v)) else number(v, digits)
+    return frame.apply(lambda col: col.map(cell)).astype(object)
+
+
+def _capital(text):
+    return text[:1].upper() + text[1:]
+
+
+def q_label(Q_xi, Q_gamma, Q_z):
+    """The label of a weight variant in figures and tables, "2000/500/100"."""
+    return f"{Q_xi:g}/{Q_gamma:g}/{Q_z:g}"
+
+
+def rate_label(gamma_s):
+    r"""``$\gamma_s$ = 5.5 × 10⁻⁵``, for text, legends and table headers."""
+    return r"$\gamma_s$ = " + number(gamma_s, 2)
+
+
+@dataclass
+class StudyInputs:
+    """The chapter's design by chapter 5's parameter names, and the studies' grids.
+
+    ``design``: crane, box, weights and rope profile; ``plant_and_box`` and
+    ``closed_loop`` its parts that :func:`.studies.qr_scaling` and
+    :func:`.studies.closed_loop_performance` take; ``q_variants``, ``r_values``;
+    ``gamma_grid`` (chapter 5's :data:`.chapter5_runs.GAMMA_GRID` with the chapter's rate),
+    ``sigma_grid``; the Monte Carlo's ranges of the far rope length and hoisting time.
+    """
+
+    design: dict
+    q_variants: list
+    r_values: np.ndarray
+    gamma_grid: np.ndarray
+    sigma_grid: np.ndarray
+    mc_l_end_range: tuple
+    mc_duration_range: tuple
+    glued: dict = field(default_factory=dict)
+
+    @property
+    def plant_and_box(self):
+        return {n: self.design[n] for n in PLANT_AND_BOX}
+
+    @property
+    def closed_loop(self):
+        return {n: v for n, v in self.design.items() if n not in ("Q_diag", "R")}
+
+
+def study_inputs(checked, box):
+    """The :class:`StudyInputs` of validated parameters ``checked`` (``chapter_setup``).
+
+    Raises ``ValueError`` naming ``hoist_l_start, hoist_l_end`` if the rope profile leaves
+    ``box`` (eq. (29)), before any study runs.
+    """
+    hoist_profile(checked["hoist_l_start"], checked["hoist_l_end"],
+                  CHAPTER5_DEFAULTS["hoist_t_start"], checked["hoist_duration"], box)
+    design = {n: checked[n] for n in _DESIGN + _PROFILE}
+    design["Q_diag"] = list(design["Q_diag"])
+    l_start, l_hi, duration = checked["hoist_l_start"], checked["l_bounds"][1], checked["hoist_duration"]
+    gamma_grid = np.union1d(GAMMA_GRID, checked["gamma_s"])
+    glued = {"nb06-rule-iae-pct": number(100 * sim.MATERIAL_IAE_GAIN),
+             "nb06-gamma-grid-min": number(GAMMA_GRID[0], 2),
+             "nb06-scale-min": number(min(FRICTION_SCALES)),
+             "nb06-scale-max": number(max(FRICTION_SCALES)),
+             "nb06-gamma-s": number(checked["gamma_s"], 2)}
+    return StudyInputs(
+        design=design, q_variants=q_variants(checked["Q_diag"]),
+        r_values=checked["R"] * np.array(R_DECADES), gamma_grid=gamma_grid,
+        sigma_grid=np.union1d(PAPER_SIGMA * 10.0 ** np.arange(-2, 3), checked["sigma"]),
+        mc_l_end_range=(l_start + (l_hi - l_start) / 3, l_hi),
+        mc_duration_range=(1.125 * duration, 2.0 * duration), glued=glued)
+
+
+def monte_carlo_draws_text(checked, inputs):
+    """What the Monte Carlo draws, as a Markdown list, from the validated parameters."""
+    lo, hi = inputs.mc_l_end_range
+    d_lo, d_hi = inputs.mc_duration_range
+    return (
+        "* $f_v$, $f_s$ and each of the three Coulomb levels of eq. (36) independently, "
+        f"uniform within ±{number(100 * MC_SPREAD)} % of their chapter 5 values;\n"
+        f"* a far rope length uniform from {number(lo)} m to {number(hi)} m (from a third of the "
+        "way to the longest rope of the box to the longest) and a hoisting time uniform from "
+        f"{number(d_lo)} s to {number(d_hi)} s (1.125 to 2 times the chapter's hoisting time of "
+        f"{number(checked['hoist_duration'])} s), starting at "
+        f"{number(CHAPTER5_DEFAULTS['hoist_t_start'])} s;\n"
+        "* the direction: half the scenarios lower the load (the rope paid out from "
+        f"{number(checked['hoist_l_start'])} m to the far length), half haul it up (the same "
+        "profile backwards); a drawn profile outside the box of eq. (29) is reported and not "
+        "simulated;\n"
+        "* the simulated crane: $m_j$, $m_p$ and $k_t$ independently, uniform within "
+        f"±{number(100 * MC_PLANT_SPREAD)} % of the design's ({number(checked['m_j'])} kg, "
+        f"{number(checked['m_p'])} kg, {number(checked['k_t'])} N/A), a crane with "
+        "$m_j \\le m_p$ drawn again; a design gain that does not stabilise the frozen loop of a "
+        "drawn crane is a failed run.")
+
+
+def compared_rates(gains_summary, gamma_s):
+    """The chapter's rate and the best-supported one of :func:`.studies.mrac_gains_summary`'s
+    entry ``gains_summary`` (only the chapter's if none is supported), sorted."""
+    best = gains_summary["best_rate"]
+    rates = {float(gamma_s)}
+    if best is not None and math.isfinite(float(best)):
+        rates.add(float(best))
+    return sorted(rates)
+
+
+def _with_q(frame):
+    return frame.assign(Q=[q_label(a, b, c) for a, b, c in
+                           zip(frame.Q_xi, frame.Q_gamma, frame.Q_z)])
+
+
+def weights_summary(qr, plant, Q_diag, q_variants_, l_bounds):
+    """Theorem 1 over the weights: the frozen-``l`` contrast table, the numbers and the text.
+
+    The Riccati gain of the reduced model frozen at the middle rope length
+    (:func:`.lq.frozen_lqr`) for the chapter's ``Q_diag`` at each ``R`` is the independent
+    contrast to the robust ``K_1`` of ``qr`` (:func:`.studies.qr_scaling`).
+    """
+    qr = _with_q(qr)
+    ok, refused = qr[qr.certified], qr[~qr.certified]
+    l_mid = float(np.mean(l_bounds))
+    base = q_label(*np.asarray(q_variants_[0])[[0, 1, 4]])
+    ref = ok[ok.Q == base].sort_values("R")
+    gains = [f"K_{j + 1}" for j in range(5)]
+    frozen = pd.DataFrame({
+        "R": ref.R, "robust": ref.K_1,
+        "frozen": [float(lq.frozen_lqr(plant, (l_mid, 0.0, 0.0), Q_diag, r)[0][0]) for r in ref.R],
+        "cost": ref.cost_bound}).set_index("R")
+    K_ref = ref[gains].to_numpy()
+    has = len(ref) > 0
+    K_spread = np.ptp(K_ref, axis=0) / np.abs(K_ref).max(axis=0) if has else np.full(5, np.nan)
+    cost_spread = float(np.ptp(ref.cost_bound) / ref.cost_bound.min()) if has else np.nan
+    R_mid = ref.R.iloc[len(ref) // 2] if has else np.nan
+    at_mid = ok[ok.R == R_mid].set_index("Q")[gains]
+    q_effect = (float(np.abs(at_mid / at_mid.loc[base] - 1).drop(index=base).to_numpy().max())
+                if base in at_mid.index and len(at_mid) > 1 else np.nan)
+    fold = float(frozen.frozen.iloc[0] / frozen.frozen.iloc[-1]) if has else np.nan
+    over = float(frozen.frozen.loc[R_mid] / abs(frozen.robust.loc[R_mid])) if has else np.nan
+    table = book_table(
+        numbers(frozen).rename_axis("$R$ [–]").rename(columns={
+            "robust": "robust $K_1$ (Theorem 1) [A/m]",
+            "frozen": f"frozen-$l$ Riccati $K_1$ ($l$ = {number(l_mid)} m) [A/m]",
+            "cost": r"cost bound $\mathrm{tr}\,Z$ [–]"}),
+        f"Robust and frozen-$l$ gain $K_1$ and the guaranteed cost against $R$ for "
+        f"{_Q_HEADER} = {base}.", "tbl-nb06-frozen-gain", index_format="{:g}")
+    r_lo, r_hi = number(qr.R.min()), number(qr.R.max())
+    text = (f"**What the weights do.** {_capital(count_phrase(int(qr.certified.sum()), len(qr), 'points'))} "
+            f"give a certified gain. Over four decades of $R$ ({r_lo} … {r_hi}) the certified "
+            f"robust gain for $Q$ = {base} moves by at most {number(100 * np.nanmax(K_spread), 2)} % "
+            f"per entry and the guaranteed cost by {number(100 * cost_spread, 2)} %, while the "
+            f"frozen-$l$ Riccati gain of the same weights changes by a factor "
+            f"{number(fold, 2)} over that range and is {number(over, 2)} times the robust one at "
+            f"$R$ = {number(R_mid)} ({{numref}}`tbl-nb06-frozen-gain`). The ratios inside $Q$ "
+            f"matter {'more' if q_effect > np.nanmax(K_spread) else 'less'}: the other variants "
+            f"change the gains at $R$ = {number(R_mid)} by up to {number(100 * q_effect, 2)} %."
+            + ("" if refused.empty else " Refused: " + "; ".join(
+                f"{q} at $R$ = {number(r)} ({e})"
+                for q, r, e in zip(refused.Q, refused.R, refused.error_name)) + "."))
+    return {"table": table, "text": text, "base_Q": base, "R_mid": R_mid,
+            "K_spread": K_spread, "cost_spread": cost_spread, "q_effect": q_effect,
+            "record": {"points": len(qr), "certified": int(qr.certified.sum()),
+                       "K_relative_spread_over_R": K_spread.tolist() if has else None,
+                       "cost_bound_relative_spread": cost_spread if has else None}}
+
+
+def _simulated(frame):
+    return frame[(frame.status == "simulated") & (frame.lq_status == "ok")
+                 & (frame.mrac_status == "ok")]
+
+
+def performance_summary(qp, base_Q, R_mid, gamma_s):
+    """Chapter 5's experiment at every weight point: the middle-``R`` table, numbers, text."""
+    ok = _simulated(_with_q(qp))
+    at_R = ok[ok.R == R_mid].set_index("Q")
+    table = book_table(
+        numbers(pd.DataFrame({
+            "IAE, LQ only [m s]": at_R.lq_iae, "IAE, LQ + MRAC [m s]": at_R.mrac_iae,
+            "$|e_{ss}|$, LQ only [mm]": 1e3 * at_R.lq_steady_state_error.abs(),
+            "peak $|u|$, LQ only [A]": at_R.lq_peak_u}).rename_axis(_Q_HEADER)).assign(**{
+            "IAE change by the MRAC": [signed_percent(v) for v in iae_change_percent(at_R.iae_ratio)]}),
+        f"Chapter 5's experiment with the gain of each $Q$ variant at $R$ = {number(R_mid)}, "
+        f"LQ + MRAC at {rate_label(gamma_s)}.", "tbl-nb06-qr-performance")
+    paper_q = ok[ok.Q == base_Q]
+    spread = float(np.ptp(paper_q.lq_iae) / paper_q.lq_iae.min()) if len(paper_q) else np.nan
+    change = iae_change_percent(ok.iae_ratio.to_numpy())
+    count = sim.claim_count(ok.supported, ok.left_box)
+    text = (f"**Performance against the weights.** With $Q$ = {base_Q} the IAE of the LQ loop "
+            f"changes by {number(100 * spread, 2)} % over four decades of $R$. At "
+            f"{rate_label(gamma_s)} the MRAC law changes the IAE by "
+            f"{signed_percent(np.min(change)) if len(ok) else 'undefined'} to "
+            f"{signed_percent(np.max(change)) if len(ok) else 'undefined'} over the {len(ok)} "
+            f"certified points, and supports the claim of Figs. 3–4 inside the Theorem 2 box at "
+            f"{count['supported_inside_theorem2_box']} of them ({count['left_theorem2_box']} "
+            f"runs left the box).")
+    return {"table": table, "text": text, "simulated": ok,
+            "record": {"points": len(ok), **count,
+                       "iae_ratio_range": [float(ok.iae_ratio.min()), float(ok.iae_ratio.max())]}}
+
+
+def gains_table(summary, gamma_s, sigma, refused=None):
+    """The table of :func:`.studies.mrac_gains_summary` per error model, and the notes on
+    error models without a certified ``P`` of eq. (15) (``mrac_gains(...).attrs["refused"]``)."""
+    rows = {
+        em: {"IAE change at the chapter's point": signed_percent(s["iae_change_percent_at_chapter_point"]),
+             "final-error ratio at the chapter's point [–]": number(s["ratio_at_chapter_point"]["ess_ratio"]),
+             "residual-swing ratio at the chapter's point [–]": number(s["ratio_at_chapter_point"]["swing_ratio"]),
+             "cells supported inside the Theorem 2 box": f"{s['supported_cells']} of {s['cells']}",
+             "cells whose run left the box": str(s["left_box_cells"]),
+             r"$\gamma_s$ supported for every $\sigma$": rate_list(s["gamma_s_supported_for_every_sigma"])}
+        for em, s in summary.items()}
+    table = book_table(
+        pd.DataFrame(rows).rename_axis("error model"),
+        f"LQ + MRAC against LQ only over the $(\\gamma_s, \\sigma)$ grid of the maps above, per "
+        f"error model; the chapter's point is {rate_label(gamma_s)}, $\\sigma$ = "
+        f"{number(sigma, 2)}.", "tbl-nb06-mrac-gains")
+    notes = " ".join(f"The {em} error model has no certified $P$ of eq. (15) for this gain "
+                     f"({why[:120]})." for em, why in (refused or {}).items())
+    return table, notes
+
+
+def _scales(values):
+    values = list(values)
+    if not values:
+        return "no friction scale"
+    return f"friction scale{'s' if len(values) > 1 else ''} {join([number(v) for v in values])}"
+
+
+def friction_summary(fl, rates):
+    """The friction study on the nonlinear crane: its table, numbers and text."""
+    non = fl[fl.plant == "nonlinear"]
+    base = non[non.gamma_s == rates[0]].set_index("friction_scale").sort_index()
+    lq_iae = base.lq_iae
+    shown = pd.DataFrame({("LQ only", "IAE [m s]"): lq_iae.map(number)})
+    per_rate = {}
+    for gs in rates:
+        sub = non[non.gamma_s == gs].set_index("friction_scale").sort_index()
+        per_rate[gs] = sub
+        head = rate_label(gs)
+        shown[(head, "IAE ratio [–]")] = sub.iae_ratio.map(number)
+        shown[(head, "claim")] = np.where(sub.supported_inside_box, "supported",
+                                          np.where(sub.left_box, "left the box", "no"))
+    shown.index = [f"{s:g}" for s in shown.index]
+    table = book_table(
+        shown.rename_axis("friction scale [–]"),
+        "LQ only and LQ + MRAC on the nonlinear crane against the friction level (all "
+        "coefficients of eq. (36) scaled together); IAE ratio: LQ + MRAC / LQ only, per rate "
+        "$\\gamma_s$ of the MRAC; claim: "
+        "supported inside the Theorem 2 box, or the MRAC run left that box.",
+        "tbl-nb06-friction-level")
+    lin_vs_nonlin = max(float(np.max(np.abs(
+        friction_curve(fl, "linear", gs, "mrac_iae")[1]
+        / friction_curve(fl, "nonlinear", gs, "mrac_iae")[1] - 1))) for gs in rates)
+    low, high = per_rate[rates[0]], per_rate[rates[-1]]
+    low_change = iae_change_percent(low.iae_ratio)
+    helped = high[high.supported_inside_box.astype(bool)]
+    left = high.index[high.left_box.astype(bool)]
+    scales = list(lq_iae.index)
+    text = (f"**What friction does.** The IAE of the LQ loop goes from "
+            f"{number(lq_iae.iloc[0])} m s without friction to {number(lq_iae.iloc[-1])} m s "
+            f"with the friction of eq. (36) scaled by {number(scales[-1])} "
+            f"({{numref}}`tbl-nb06-friction-level`). At {rate_label(rates[0])} the adaptive law "
+            f"changes it by {signed_percent(np.min(low_change))} to "
+            f"{signed_percent(np.max(low_change))}; at {rate_label(rates[-1])} it supports the "
+            f"claim inside the Theorem 2 box at {_scales(helped.index)}"
+            + (f" (IAE ratio {number(helped.iae_ratio.min())} … "
+               f"{number(helped.iae_ratio.max())} there)" if len(helped) else "")
+            + (f"; its run leaves the box at {_scales(left)}"
+               if len(left) else "; its runs stay inside the box")
+            + f". The linearised and the nonlinear crane differ by at most "
+            f"{number(100 * lin_vs_nonlin, 2)} % in IAE.")
+    record = {"gamma_s": list(rates), "scales": scales, "lq_iae": lq_iae.tolist(),
+              "supported_inside_theorem2_box": {
+                  f"{gs:.6g}": per_rate[gs].supported_inside_box.tolist() for gs in rates},
+              "linear_vs_nonlinear_max_rel": lin_vs_nonlin}
+    return {"table": table, "text": text, "lq_iae": lq_iae, "per_rate": per_rate,
+            "record": record}
+
+
+def simulated_runs(mc):
+    """``mc`` with the closed-loop columns even if no profile was simulated, and its rows
+    simulated without failure."""
+    if "lq_status" not in mc:  # every drawn profile outside the box: nothing simulated
+        mc = mc.assign(lq_status="", mrac_status="", supported=False, supported_inside_box=False,
+                       iae_ratio=np.nan, ess_ratio=np.nan, swing_ratio=np.nan, left_box=False)
+    return mc, _simulated(mc)
+
+
+_MC_COLUMNS = {"n": "scenarios simulated",
+               "supported_inside_theorem2_box": "claim supported inside the Theorem 2 box",
+               "left_theorem2_box": "runs that left the box",
+               "supported_left_box": "of those, supported by the metrics alone",
+               "failed": "failed runs", "median_iae_ratio": "median IAE ratio [–]",
+               "min_iae_ratio": "smallest IAE ratio [–]", "max_iae_ratio": "largest IAE ratio [–]"}
+_COUNTS = ("n", "supported_inside_theorem2_box", "left_theorem2_box", "supported_left_box",
+           "failed")
+
+
+def _plural(k, word="run"):
+    return f"{k} {word}{'s' if k != 1 else ''}"
+
+
+def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
+    """The Monte Carlo's two tables, glued numbers, text and JSON record."""
+    mc, ok = simulated_runs(mc)
+    counts = claim_counts(mc)
+    parts = monte_carlo_breakdown(mc)
+    shown = numbers(counts[list(_MC_COLUMNS)], 3).rename(columns=_MC_COLUMNS)
+    shown.index = [rate_label(gs) for gs in shown.index]
+    table = book_table(
+        shown.T.rename_axis("scenarios"),
+        f"Monte Carlo over {mc_draws} seeded draws (seed {mc_seed}): the claim of Figs. 3–4 "
+        "counted by chapter 5's rule (a run that left the box of eq. (34) is never counted as "
+        "support); IAE ratio: LQ + MRAC / LQ only.", "tbl-nb06-monte-carlo")
+    cond = numbers(parts["table"], 3).set_axis(
+        [_MC_COLUMNS[c] for c in ("n", "supported_inside_theorem2_box", "left_theorem2_box",
+                                  "failed", "median_iae_ratio")], axis=1)
+    cond.index = pd.MultiIndex.from_tuples(
+        [(number(g, 2) if isinstance(g, float) else g, c) for g, c in cond.index],
+        names=[r"$\gamma_s$", "scenarios"])
+    conditions = book_table(
+        cond, "The Monte Carlo of the table above per hoist direction and per crane mismatch "
+        "(largest relative deviation of $m_j$, $m_p$, $k_t$ from the design's, three bins of "
+        "equal counts); the gain and the MRAC are the design's in every scenario.",
+        "tbl-nb06-monte-carlo-conditions")
+    lo, hi = counts.loc[rates[0]], counts.loc[rates[-1]]
+    lo_change = iae_change_percent(ok[ok.gamma_s == rates[0]].iae_ratio)
+    sentence, sentence_parts = monte_carlo_sentence(parts["by_direction"], parts["by_mismatch"],
+                                                    rates[-1], parts["order"])
+    n_out = int((mc.status == "outside box").sum()) // len(rates)
+    hi_left = int(hi.left_theorem2_box)
+    change = (f"{signed_percent(np.min(lo_change))} … {signed_percent(np.max(lo_change))}"
+              if len(lo_change) else "an undefined amount")
+    text = (f"**Monte Carlo.** Over {mc_draws} scenarios ({int(hi.n)} simulated without "
+            f"failure; {{numref}}`tbl-nb06-monte-carlo`), the adaptive law at "
+            f"{rate_label(rates[0])} changes the IAE by {change} and supports the claim inside "
+            f"the Theorem 2 box in {int(lo.supported_inside_theorem2_box)} of {int(lo.n)} "
+            f"({_plural(int(lo.left_theorem2_box))} left the box); at {rate_label(rates[-1])} it "
+            f"supports it inside the box in {int(hi.supported_inside_theorem2_box)} of "
+            f"{int(hi.n)} (median IAE ratio {number(hi.median_iae_ratio)})"
+            + (f", while {_plural(hi_left)} left the box, {int(hi.supported_left_box)} of which "
+               "the metrics alone would count as support: Theorem 2 says nothing about them."
+               if hi_left else "; no run left the box.")
+            + (f" {n_out} drawn profiles left the box of eq. (29) and were not simulated."
+               if n_out else "") + f" {sentence}")
+    glued = {f"nb06-mc-{k}-{key}": int(row[c]) for key, row in (("low", lo), ("high", hi))
+             for k, c in (("supported", "supported_inside_theorem2_box"),
+                          ("left-box", "left_theorem2_box"))}
+    glued.update({
+        "nb06-mc-draws": mc_draws, "nb06-mc-simulated-high": int(hi.n) + int(hi.failed),
+        "nb06-mc-failed-high": int(hi.failed), "nb06-mc-gamma-high": float(rates[-1]),
+        "nb06-mc-plant-spread-pct": 100 * MC_PLANT_SPREAD,
+        "nb06-mc-friction-spread-pct": 100 * MC_SPREAD,
+        "nb06-mc-high-lowering": sentence_parts["lowering"],
+        "nb06-mc-high-hauling-up": sentence_parts["hauling_up"],
+        "nb06-mc-high-mismatch-trend": sentence_parts["trend_text"],
+        "nb06-mc-high-by-mismatch": "; ".join(f"{b}: {sentence_parts[b]}" for b in parts["order"])})
+    rows = mc[["scenario", "gamma_s", "status", "direction", "l_start", "l_end", "m_j", "m_p",
+               "k_t", "mismatch"] + [c for c in ("lq_status", "mrac_status", "iae_ratio",
+                                                 "supported", "left_box", "supported_inside_box")
+                                     if c in mc]]
+    record = {
+        "monte_carlo": [{"gamma_s": float(gs), **{k: int(v) if k in _COUNTS else float(v)
+                                                  for k, v in counts.loc[gs].items()}}
+                        for gs in rates],
+        "monte_carlo_spread": MC_SPREAD, "monte_carlo_plant_spread": MC_PLANT_SPREAD,
+        "monte_carlo_by_condition": [
+            {"gamma_s": float(gs), "condition": c, **r}
+            for (gs, c), r in parts["table"].to_dict(orient="index").items()],
+        "monte_carlo_sentence_parts": {f"{rates[-1]:.6g}": sentence_parts},
+        "monte_carlo_rows": rows.to_dict(orient="records")}
+    return {"tables": (table, conditions), "text": text, "glued": glued, "counts": counts,
+            "parts": sentence_parts, "frame": mc, "simulated": ok, "record": record}
+
+
+def summary_text(weights, qr, gains, error_model, rates, monte_carlo):
+    """The chapter's summary: three bullets, from the sections' summaries (MyST)."""
+    s = gains[error_model]
+    counts, parts = monte_carlo["counts"], monte_carlo["parts"]
+    lo, hi = counts.loc[rates[0]], counts.loc[rates[-1]]
+    every = s["gamma_s_supported_for_every_sigma"]
+    return "\n".join([
+        f"* **Weights.** {_capital(count_phrase(int(qr.certified.sum()), len(qr), 'weight points'))} give "
+        f"a certified robust gain; over four decades of $R$ its entries move by at most "
+        f"{number(100 * np.nanmax(weights['K_spread']), 2)} %, with the ratios inside $Q$ by up "
+        f"to {number(100 * weights['q_effect'], 2)} % ({{numref}}`fig-nb06-qr-scaling`).",
+        f"* **Adaptive gains.** With the {error_model} error model the MRAC law changes the IAE "
+        f"by {signed_percent(s['iae_change_percent_at_chapter_point'])} at the chapter's "
+        "$(\\gamma_s, \\sigma)$; inside the Theorem 2 box the claim of Figs. 3–4 "
+        + (f"is supported for every $\\sigma$ at $\\gamma_s$ = {rate_list(every)} " if every
+           else "is supported for every $\\sigma$ at no $\\gamma_s$ of the grid ")
+        + "({numref}`tbl-nb06-mrac-gains`).",
+        f"* **Friction and Monte Carlo.** At {rate_label(rates[-1])} the claim is supported "
+        f"inside the Theorem 2 box in {int(hi.supported_inside_theorem2_box)} of {int(hi.n)} "
+        f"random scenarios ({int(hi.left_theorem2_box)} left the box), at "
+        f"{rate_label(rates[0])} in {int(lo.supported_inside_theorem2_box)} of {int(lo.n)} "
+        f"({{numref}}`tbl-nb06-monte-carlo`); at the higher rate, per direction: "
+        f"{parts['lowering']} lowering the load, {parts['hauling_up']} hauling it up, with the "
+        f"gain and the MRAC designed for the chapter's crane and the simulated crane within "
+        f"±{number(100 * MC_PLANT_SPREAD)} % of it ({{numref}}`tbl-nb06-monte-carlo-conditions`)."])
+
+
+def live_sweep_check(live, gamma_s):
+    """Largest relative IAE difference between the done points of a papermill sweep's
+    summary ``live`` and :func:`.studies.friction_level` at the same friction scales and
+    rate ``gamma_s`` (chapter 5's defaults otherwise): the two routes must agree."""
+    good = live[live.status == "done"].sort_values("param.friction_scale")
+    in_process = friction_level(good["param.friction_scale"].tolist(), progress=False,
+                                gamma_s_values=[gamma_s])
+    return float(np.max(np.abs(good["result.metrics.lq_mrac.iae"].to_numpy()
+                               / in_process.mrac_iae.to_numpy() - 1)))
+
+
+def live_sweep_table(live):
+    """The points of the live papermill sweep's summary as a book table."""
+    cols = {"status": "status", "param.friction_scale": "friction scale [–]", "param.R": "$R$ [–]",
+            "error_parameter": "parameter named", "result.metrics.lq.iae": "IAE, LQ only [m s]",
+            "result.metrics.lq_mrac.iae": "IAE, LQ + MRAC [m s]"}
+    return book_table(
+        numbers(live[list(cols)].set_axis(list(cols.values()), axis=1).set_index("status")),
+        "The points of the papermill sweep *book_small.yaml* of chapter 5 after the second "
+        "call (a failed point names its parameter; –: not set, chapter 5's default).",
+        "tbl-nb06-live-sweep")
+
+
+def wall_time_table(wall):
+    """The wall times ``{study: (seconds, rows)}`` as a book table."""
+    return book_table(
+        pd.DataFrame({"rows": [str(n) for _, n in wall.values()],
+                      "wall time [s]": [number(t, 2) for t, _ in wall.values()]},
+                     index=pd.Index([f"`studies.{k}`" for k in wall], name="study (in-process)")),
+        "Wall times of the studies of this chapter in this build (in-process, on all cores).",
+        "tbl-nb06-wall-times")
+
+
+def results_record(parameters, weights, performance, gains, friction, monte_carlo, live):
+    """The chapter's JSON (the keys book/rerun.md lists) from the sections' summaries."""
+    return {"parameters": parameters, "qr_scaling": weights["record"],
+            "qr_performance": performance["record"], "mrac_gains": gains,
+            "friction_level": friction["record"], **monte_carlo["record"], "live_sweep": live}

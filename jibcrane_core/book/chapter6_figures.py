@@ -1,0 +1,208 @@
+"""Chapter 6's figures, drawn for the book's column from the frames of :mod:`.studies`.
+
+Each function takes a study's DataFrame and returns a checked figure
+(:func:`.plots.column_figure`, :func:`.plots.check_column_figure`):
+
+* :func:`qr_scaling_figure` -- the entries of ``K`` and the cost bound against ``R``;
+* :func:`performance_figure` -- chapter 5's metrics against ``R``;
+* :func:`mrac_gains_figure` -- log-ratio maps over ``(gamma_s, sigma)`` on one shared scale;
+* :func:`friction_level_figure` -- the IAE and the three ratios against the friction level;
+* :func:`monte_carlo_figure` -- every scenario's ratio as a strip per rate, with its range.
+"""
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.colors import Normalize
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+from ..mathematics import printed
+from .chapter6 import q_label, rate_label
+from .plots import check_column_figure, column_figure
+from .tables import GAIN_UNITS
+from .wording import number
+
+__all__ = ["RATIOS", "qr_scaling_figure", "performance_figure", "mrac_gains_figure",
+           "friction_level_figure", "monte_carlo_figure"]
+
+#: The ratios LQ + MRAC / LQ only the maps and the Monte Carlo show, and their titles.
+RATIOS = {"iae_ratio": "IAE", "ess_ratio": "final error $|e_{ss}|$",
+          "swing_ratio": "residual swing"}
+_Q_HEADER = r"$Q_\xi/Q_\gamma/Q_z$"
+_FONT = 9
+
+
+def _style(ax, xlabel=None, ylabel=None):
+    if xlabel:
+        ax.set_xlabel(xlabel, fontsize=_FONT)
+    if ylabel:
+        ax.set_ylabel(ylabel, fontsize=_FONT)
+    ax.tick_params(labelsize=8)
+    ax.grid(alpha=0.3)
+
+
+def _by_q(frame):
+    frame = frame.assign(Q=[q_label(a, b, c) for a, b, c in
+                            zip(frame.Q_xi, frame.Q_gamma, frame.Q_z)])
+    return [(q, g.sort_values("R")) for q, g in frame.groupby("Q", sort=False)]
+
+
+def qr_scaling_figure(qr):
+    """Fig. 6.1: the five entries of ``K`` and the cost bound tr Z against ``R`` per ``Q``."""
+    ok, refused = qr[qr.certified], qr[~qr.certified]
+    fig, axes = column_figure(2, 3, height=5.6)
+    for j, ax in enumerate(axes.flat[:5]):
+        for n, (label, grp) in enumerate(_by_q(ok)):
+            ax.semilogx(grp.R, grp[f"K_{j + 1}"], "o-", ms=4, color=f"C{n}", label=label)
+        ax.axhline(printed.PAPER_K[j], color="k", ls=":", lw=1, label="eq. (32)")
+        _style(ax, ylabel=f"$K_{j + 1}$ [{GAIN_UNITS[j]}]")
+    ax = axes.flat[5]
+    for n, (_, grp) in enumerate(_by_q(ok)):
+        ax.loglog(grp.R, grp.cost_bound, "o-", ms=4, color=f"C{n}")
+    if len(refused):
+        y0 = ok.cost_bound.min() if len(ok) else 1.0
+        ax.plot(refused.R, np.full(len(refused), y0), "x", color="C3", ms=7, label="refused")
+    ax.set_ylabel(r"cost bound $\mathrm{tr}\,Z$ [–]", fontsize=_FONT)
+    for ax in axes.flat:
+        _style(ax, xlabel="$R$ [–]")
+    fig.legend(*axes.flat[0].get_legend_handles_labels(), loc="outside lower center", ncol=4,
+               fontsize=8, title=_Q_HEADER + " (dotted: eq. (32))", title_fontsize=8)
+    check_column_figure(fig)
+    return fig
+
+
+def performance_figure(qp_simulated):
+    """Fig. 6.2: IAE, final error, residual swing and peak current against ``R`` per ``Q``;
+    LQ + MRAC as a thin line with dots over a wide pale band of LQ only."""
+    metrics = [("iae", "IAE [m s]", 1.0), ("steady_state_error", "$|e_{ss}|$ [mm]", 1e3),
+               ("residual_swing", "residual swing [rad]", 1.0), ("peak_u", "peak $|u|$ [A]", 1.0)]
+    fig, axes = column_figure(2, 2, height=5.0)
+    for ax, (m, label, scale) in zip(axes.flat, metrics):
+        for n, (q, grp) in enumerate(_by_q(qp_simulated)):
+            ax.semilogx(grp.R, scale * grp[f"lq_{m}"].abs(), "-", lw=5, alpha=0.3,
+                        color=f"C{n}", solid_capstyle="butt")
+            ax.semilogx(grp.R, scale * grp[f"mrac_{m}"].abs(), "o-", lw=1, ms=3,
+                        color=f"C{n}", label=q)
+        _style(ax, "$R$ [–]", label)
+    fig.legend(*axes.flat[0].get_legend_handles_labels(), loc="outside lower center", ncol=4,
+               fontsize=8, title=_Q_HEADER + " (thin line with dots: LQ + MRAC; wide pale band: "
+               "LQ only)", title_fontsize=8)
+    check_column_figure(fig)
+    return fig
+
+
+def _every_other(values):
+    return [number(v, 2) if i % 2 == 0 else "" for i, v in enumerate(values)]
+
+
+def _decimal_log_axis(axis):
+    """Ticks of a log axis at 1, 2, 5 × 10ⁿ (every digit on an axis narrower than a decade),
+    labelled in decimal or × 10ⁿ form."""
+    lo, hi = sorted(axis.get_view_interval())
+    narrow = lo > 0 and hi / lo < 10
+    axis.set_major_locator(LogLocator(subs=np.arange(1.0, 10.0) if narrow else (1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FuncFormatter(lambda v, _: number(v, 2)))
+    axis.set_minor_formatter(NullFormatter())
+
+
+def mrac_gains_figure(mg, gamma_grid, sigma_grid, gamma_s, sigma):
+    """Fig. 6.3: log10 of the ratios LQ + MRAC / LQ only over ``(gamma_s, sigma)``, a row per
+    error model, on one colour scale shared by every panel (one colour bar)."""
+    ems = list(dict.fromkeys(mg.error_model))
+    grid = {em: {c: mg[mg.error_model == em].pivot_table(index="gamma_s", columns="sigma",
+                                                         values=c)
+                 for c in (*RATIOS, "supported_inside_box", "supported", "left_box")}
+            for em in ems}
+    logs = [np.log10(grid[em][c].to_numpy()) for em in ems for c in RATIOS]
+    lim = max(max(float(np.nanmax(np.abs(v))) if np.isfinite(v).any() else 0.0 for v in logs),
+              0.05)
+    norm = Normalize(-lim, lim)
+    i_p = int(np.flatnonzero(np.asarray(gamma_grid) == gamma_s)[0])
+    j_p = int(np.flatnonzero(np.asarray(sigma_grid) == sigma)[0])
+    fig, axes = column_figure(len(ems), 3, height=2.5 * len(ems) + 0.9, sharex=True,
+                              sharey=True, squeeze=False)
+    for row, em in enumerate(ems):
+        for col, (c, label) in enumerate(RATIOS.items()):
+            ax, g = axes[row, col], grid[em]
+            im = ax.imshow(np.ma.masked_invalid(np.log10(g[c].to_numpy())), origin="lower",
+                           cmap="RdBu_r", norm=norm, aspect="auto")
+            ax.set_facecolor("0.7")
+            sy, sx = np.nonzero(g["supported_inside_box"].to_numpy() > 0)
+            ax.plot(sx, sy, ".", color="k", ms=4)
+            sy, sx = np.nonzero((g["supported"].to_numpy() > 0) & (g["left_box"].to_numpy() > 0))
+            ax.plot(sx, sy, "x", color="k", ms=4)
+            ax.plot(j_p, i_p, "o", mfc="none", mec="k", ms=10)
+            ax.set_xticks(range(len(sigma_grid)), _every_other(sigma_grid), fontsize=8,
+                          rotation=35, ha="right")
+            ax.set_yticks(range(len(gamma_grid)), _every_other(gamma_grid), fontsize=8)
+            if row == len(ems) - 1:
+                ax.set_xlabel(r"$\sigma$ [1/s]", fontsize=_FONT)
+            if col == 0:
+                ax.set_ylabel(f"{em} error model\n" + r"$\gamma_s$ [SI units]", fontsize=_FONT)
+            if row == 0:
+                ax.set_title(label, fontsize=10)
+    cb = fig.colorbar(im, ax=axes, location="right", shrink=0.8)
+    cb.ax.tick_params(labelsize=8)
+    cb.set_label(r"$\log_{10}$ of the ratio LQ + MRAC / LQ only [–]", fontsize=_FONT)
+    check_column_figure(fig)
+    return fig
+
+
+def friction_level_figure(fl, rates):
+    """Fig. 6.4: the IAE, then the three ratios LQ + MRAC / LQ only, against the friction
+    level; nonlinear crane filled markers, linearised crane open markers on a dashed line,
+    LQ only black crosses drawn on top, so curves that coincide stay visible."""
+    non, lin = fl[fl.plant == "nonlinear"], fl[fl.plant == "linear"]
+    fig, axes = column_figure(2, 2, height=5.6, sharex=True)
+
+    def curve(frame, gs, column):
+        sel = frame[frame.gamma_s == gs].sort_values("friction_scale")
+        return sel.friction_scale.to_numpy(), sel[column].abs().to_numpy()
+
+    ax = axes[0, 0]
+    for n, gs in enumerate(rates):
+        ax.plot(*curve(non, gs, "mrac_iae"), "o-", ms=5, color=f"C{n}",
+                label=f"LQ + MRAC, {rate_label(gs)}")
+        ax.plot(*curve(lin, gs, "mrac_iae"), "s--", ms=8, mfc="none", lw=0.8, color=f"C{n}",
+                label=f"linearised crane, {rate_label(gs)}")
+    ax.plot(*curve(non, rates[0], "lq_iae"), "x:", ms=7, color="k", zorder=5, label="LQ only")
+    _style(ax, ylabel="IAE [m s]")
+    for ax, (c, label) in zip(axes.flat[1:], RATIOS.items()):
+        for n, gs in enumerate(rates):
+            ax.plot(*curve(non, gs, c), "o-", ms=5, color=f"C{n}")
+            ax.plot(*curve(lin, gs, c), "s--", ms=8, mfc="none", lw=0.8, color=f"C{n}")
+        ax.axhline(1.0, color="k", lw=0.8, ls=":")
+        ax.set_yscale("log")
+        _decimal_log_axis(ax.yaxis)
+        _style(ax, ylabel=f"{label} ratio [–]")
+    for ax in axes[1]:
+        ax.set_xlabel("friction scale [–] (1 = eq. (36))", fontsize=_FONT)
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncol=2,
+               fontsize=8)
+    check_column_figure(fig)
+    return fig
+
+
+def monte_carlo_figure(mc_simulated, rates, seed=0):
+    """Fig. 6.5: every scenario's ratio LQ + MRAC / LQ only as a dot, one strip per rate
+    (vertical jitter only), on a log axis; each strip's range (smallest … largest) is
+    written under its rate, so a strip packed onto the "no change" line still reads."""
+    rng = np.random.default_rng(seed)
+    fig, axes = column_figure(len(RATIOS), 1, height=1.7 * len(RATIOS) + 0.4)
+    for ax, (c, label) in zip(axes, RATIOS.items()):
+        ticks = []
+        for n, gs in enumerate(rates):
+            v = mc_simulated[mc_simulated.gamma_s == gs][c].to_numpy(dtype=float)
+            v = v[np.isfinite(v) & (v > 0)]
+            ax.plot(v, n + rng.uniform(-0.18, 0.18, len(v)), "o", ms=3, alpha=0.6,
+                    color=f"C{n}")
+            lo, hi = (number(x) for x in (v.min(), v.max())) if len(v) else ("", "")
+            ticks.append(rate_label(gs) + ("\nno run" if not len(v) else f"\nall {lo}"
+                                           if lo == hi else f"\n{lo} … {hi}"))
+        ax.axvline(1.0, color="k", lw=0.8)
+        ax.set_xscale("log")
+        _decimal_log_axis(ax.xaxis)
+        ax.set_yticks(range(len(rates)), ticks, fontsize=8)
+        ax.set_ylim(-0.6, len(rates) - 0.3)
+        _style(ax, f"{label} ratio LQ + MRAC / LQ only [–] (left of the line: the MRAC helps)")
+    check_column_figure(fig)
+    return fig

@@ -1,0 +1,148 @@
+"""Chapter 6's book modules: study inputs, tables and sentences (chapter6), figures
+(chapter6_figures), on small real studies of jibcrane_core.book.studies."""
+import re
+
+import control
+import matplotlib
+import numpy as np
+import pandas as pd
+import pytest
+
+matplotlib.use("Agg")
+
+from jibcrane_core.book import chapter6, chapter6_figures, studies  # noqa: E402
+from jibcrane_core.book.chapter import chapter_setup  # noqa: E402
+from jibcrane_core.book.chapter5 import CHAPTER5_DEFAULTS  # noqa: E402
+from jibcrane_core.book.chapter5_runs import GAMMA_GRID  # noqa: E402
+from jibcrane_core.book.wording import number  # noqa: E402
+from jibcrane_core.mathematics import lq  # noqa: E402
+
+#: e-notation as Python prints it ("5.5e-05", "1e+04"): never in generated text.
+E_NOTATION = re.compile(r"\d[eE][+-]?\d")
+NEGATIVE_ZERO = re.compile(r"[-−]0(\.0+)?(?![.\d])")
+PARAMS = dict(m_j=2.5, m_p=1.0, k_t=25.0, g=9.81, l_bounds=[0.1, 0.7],
+              ld_bounds=[-0.2609, 0.2609], ldd_bounds=[-2.0218, 2.0218],
+              Q_diag=[2000.0, 500.0, 100.0, 100.0, 100.0, 0.0, 0.0], R=1.0, gamma_s=5.5e-5,
+              sigma=5e-5, error_model="paper", hoist_l_start=0.1, hoist_l_end=0.6,
+              hoist_duration=4.0)
+
+
+def _clean(text):
+    assert not E_NOTATION.search(text), text
+    assert not NEGATIVE_ZERO.search(text), text
+    assert "inf" not in text.replace("info", ""), text
+    assert "§" not in text, text
+
+
+@pytest.fixture(scope="module")
+def setup():
+    checked, plant, box = chapter_setup(**PARAMS)
+    return checked, plant, chapter6.study_inputs(checked, box)
+
+
+def test_numbers_words_every_cell_without_negative_zero_or_inf():
+    frame = pd.DataFrame({"a": [-1e-9 * 0, -0.0, np.inf, np.nan], "b": ["x", True, None, 2.5e-7]})
+    out = chapter6.numbers(frame)
+    assert out.a.tolist()[:3] == ["0", "0", "unbounded"] and pd.isna(out.a.iloc[3])
+    assert out.b.tolist()[:2] == ["x", True] and pd.isna(out.b.iloc[2])
+    assert out.b.iloc[3] == "2.5 × 10⁻⁷"
+
+
+def test_study_inputs_take_chapter5_grid_and_refuse_a_profile_outside_the_box(setup):
+    checked, _, inputs = setup
+    assert set(GAMMA_GRID) <= set(inputs.gamma_grid) and 5.5e-5 in inputs.gamma_grid
+    assert checked["sigma"] in inputs.sigma_grid
+    assert inputs.mc_duration_range == (4.5, 8.0)
+    assert inputs.mc_l_end_range == pytest.approx((0.1 + 0.6 / 3, 0.7))
+    assert set(inputs.plant_and_box) == set(studies.PLANT_AND_BOX)
+    assert "Q_diag" not in inputs.closed_loop and "hoist_l_end" in inputs.closed_loop
+    for text in inputs.glued.values():
+        _clean(str(text))
+    checked_bad, _, box = chapter_setup(**{**PARAMS, "hoist_l_start": 0.05})
+    with pytest.raises(ValueError, match="hoist_l_start, hoist_l_end"):
+        chapter6.study_inputs(checked_bad, box)
+
+
+def test_compared_rates_drop_a_missing_best_rate():
+    assert chapter6.compared_rates({"best_rate": np.nan}, 5.5e-5) == [5.5e-5]
+    assert chapter6.compared_rates({"best_rate": None}, 5.5e-5) == [5.5e-5]
+    assert chapter6.compared_rates({"best_rate": 5.5}, 5.5e-5) == [5.5e-5, 5.5]
+
+
+def test_weights_summary_against_control_lqr(setup):
+    checked, plant, inputs = setup
+    qv = inputs.q_variants[:2]
+    qr = studies.qr_scaling(qv, [0.1, 1.0, 10.0], progress=False, **inputs.plant_and_box)
+    w = chapter6.weights_summary(qr, plant, checked["Q_diag"], qv, checked["l_bounds"])
+    _clean(w["text"])
+    assert w["R_mid"] == 1.0 and w["record"]["points"] == 6
+    # the frozen-l contrast against control.lqr on the same frozen model (another solver)
+    A, B, Qr, Rr, Nr = lq.reduced_lq_weights(plant, (0.4, 0.0, 0.0), checked["Q_diag"], 1.0)
+    K_ref = np.ravel(control.lqr(A, B, Qr, Rr, Nr)[0])
+    np.testing.assert_allclose(lq.frozen_lqr(plant, (0.4, 0.0, 0.0), checked["Q_diag"], 1.0)[0],
+                               K_ref, rtol=1e-6)
+    assert chapter6.numbers(pd.DataFrame({"k": [K_ref[0]]})).k.iloc[0] in w["table"].data
+    ok = qr[qr.certified & (qr.Q_xi == qv[0][0]) & (qr.Q_gamma == qv[0][1])]
+    spread = np.ptp(ok.K_1) / np.abs(ok.K_1).max()
+    assert w["K_spread"][0] == pytest.approx(spread)
+    fig = chapter6_figures.qr_scaling_figure(qr)
+    _tick_labels_clean(fig)
+
+
+def _tick_labels_clean(fig):
+    fig.canvas.draw()
+    for ax in fig.axes:
+        for label in ax.get_xticklabels() + ax.get_yticklabels():
+            assert not E_NOTATION.search(label.get_text()), label.get_text()
+    matplotlib.pyplot.close(fig)
+
+
+@pytest.fixture(scope="module")
+def friction(setup):
+    checked, _, inputs = setup
+    rates = [5.5e-5, 5.5]
+    fl = studies.friction_level([0.0, 1.0], ["linear", "nonlinear"], rates, progress=False,
+                                sigma=checked["sigma"], error_model="paper", **inputs.design)
+    return rates, fl
+
+
+def test_friction_summary_and_figure(friction):
+    rates, fl = friction
+    s = chapter6.friction_summary(fl, rates)
+    _clean(s["text"])
+    non = fl[(fl.plant == "nonlinear") & (fl.gamma_s == rates[0])].sort_values("friction_scale")
+    np.testing.assert_allclose(s["lq_iae"].to_numpy(), non.lq_iae.to_numpy())
+    assert s["record"]["scales"] == [0.0, 1.0]
+    assert f"from {number(s['lq_iae'].iloc[0])} m s without friction" in s["text"]
+    fig = chapter6_figures.friction_level_figure(fl, rates)
+    # every curve drawn: 2 rates x 2 cranes + LQ only in the first panel
+    assert len(fig.axes[0].lines) == 5
+    _tick_labels_clean(fig)
+
+
+def test_monte_carlo_summary_keeps_the_glue_names_and_json_keys(setup):
+    checked, _, inputs = setup
+    rates = [5.5e-5, 5.5]
+    mc = studies.friction_monte_carlo(2, 1, gamma_s_values=rates, progress=False,
+                                      hoist_l_end_range=inputs.mc_l_end_range,
+                                      hoist_duration_range=inputs.mc_duration_range,
+                                      sigma=checked["sigma"], **inputs.design)
+    m = chapter6.monte_carlo_summary(mc, rates, 2, 1)
+    _clean(m["text"])
+    for table in m["tables"]:
+        _clean(table.data)
+    for name in ("nb06-mc-draws", "nb06-mc-failed-high", "nb06-mc-friction-spread-pct",
+                 "nb06-mc-gamma-high", "nb06-mc-high-hauling-up", "nb06-mc-high-lowering",
+                 "nb06-mc-high-mismatch-trend", "nb06-mc-left-box-high",
+                 "nb06-mc-plant-spread-pct", "nb06-mc-simulated-high", "nb06-mc-supported-high",
+                 "nb06-mc-supported-low"):
+        assert name in m["glued"]
+    assert set(m["record"]) == {"monte_carlo", "monte_carlo_spread", "monte_carlo_plant_spread",
+                                "monte_carlo_by_condition", "monte_carlo_sentence_parts",
+                                "monte_carlo_rows"}
+    assert len(m["record"]["monte_carlo_rows"]) == 4
+    fig = chapter6_figures.monte_carlo_figure(m["simulated"], rates)
+    # one dot per simulated scenario in each strip
+    assert sum(len(line.get_xdata()) for line in fig.axes[0].lines[:2]) == len(m["simulated"])
+    _tick_labels_clean(fig)
+    _clean(chapter6.monte_carlo_draws_text(checked, inputs))
