@@ -33,8 +33,8 @@ from .study_summaries import (claim_counts, friction_curve, iae_change_percent,
 from .tables import book_table
 from .wording import count_phrase, join, number
 
-__all__ = ["FRICTION_SCALES", "MC_SPREAD", "MC_PLANT_SPREAD", "StudyInputs", "study_inputs",
-           "numbers", "q_label", "rate_label", "compared_rates",
+__all__ = ["FRICTION_SCALES", "Q_HEADER", "MC_SPREAD", "MC_PLANT_SPREAD", "StudyInputs", "study_inputs",
+           "numbers", "q_label", "with_q_labels", "rate_label", "compared_rates",
            "weights_summary", "performance_summary", "gains_table", "friction_summary",
            "simulated_runs", "monte_carlo_draws_text", "monte_carlo_summary", "summary_text", "live_sweep_check",
            "live_sweep_table", "wall_time_table", "results_record"]
@@ -46,7 +46,8 @@ MC_SPREAD = 0.3
 MC_PLANT_SPREAD = 0.3
 _DESIGN = PLANT_AND_BOX + ("Q_diag", "R")
 _PROFILE = ("hoist_l_start", "hoist_l_end", "hoist_duration")
-_Q_HEADER = r"$Q_\xi/Q_\gamma/Q_z$"
+#: The header of a weight variant ``Q_xi/Q_gamma/Q_z`` in tables and legends.
+Q_HEADER = r"$Q_\xi/Q_\gamma/Q_z$"
 
 
 def numbers(frame, digits=4):
@@ -162,7 +163,8 @@ def compared_rates(gains_summary, gamma_s):
     return sorted(rates)
 
 
-def _with_q(frame):
+def with_q_labels(frame):
+    """``frame`` (a weight study) with a column ``Q`` holding :func:`q_label` of each row."""
     return frame.assign(Q=[q_label(a, b, c) for a, b, c in
                            zip(frame.Q_xi, frame.Q_gamma, frame.Q_z)])
 
@@ -174,7 +176,7 @@ def weights_summary(qr, plant, Q_diag, q_variants_, l_bounds):
     (:func:`.lq.frozen_lqr`) for the chapter's ``Q_diag`` at each ``R`` is the independent
     contrast to the robust ``K_1`` of ``qr`` (:func:`.studies.qr_scaling`).
     """
-    qr = _with_q(qr)
+    qr = with_q_labels(qr)
     ok, refused = qr[qr.certified], qr[~qr.certified]
     l_mid = float(np.mean(l_bounds))
     base = q_label(*np.asarray(q_variants_[0])[[0, 1, 4]])
@@ -200,7 +202,7 @@ def weights_summary(qr, plant, Q_diag, q_variants_, l_bounds):
             "frozen": f"frozen-$l$ Riccati $K_1$ ($l$ = {number(l_mid)} m) [A/m]",
             "cost": r"cost bound $\mathrm{tr}\,Z$ [–]"}),
         f"Robust and frozen-$l$ gain $K_1$ and the guaranteed cost against $R$ for "
-        f"{_Q_HEADER} = {base}.", "tbl-nb06-frozen-gain", index_format="{:g}")
+        f"{Q_HEADER} = {base}.", "tbl-nb06-frozen-gain", index_format="{:g}")
     r_lo, r_hi = number(qr.R.min()), number(qr.R.max())
     text = (f"**What the weights do.** {_capital(count_phrase(int(qr.certified.sum()), len(qr), 'points'))} "
             f"give a certified gain. Over four decades of $R$ ({r_lo} … {r_hi}) the certified "
@@ -228,13 +230,13 @@ def _simulated(frame):
 
 def performance_summary(qp, base_Q, R_mid, gamma_s):
     """Chapter 5's experiment at every weight point: the middle-``R`` table, numbers, text."""
-    ok = _simulated(_with_q(qp))
+    ok = _simulated(with_q_labels(qp))
     at_R = ok[ok.R == R_mid].set_index("Q")
     table = book_table(
         numbers(pd.DataFrame({
             "IAE, LQ only [m s]": at_R.lq_iae, "IAE, LQ + MRAC [m s]": at_R.mrac_iae,
             "$|e_{ss}|$, LQ only [mm]": 1e3 * at_R.lq_steady_state_error.abs(),
-            "peak $|u|$, LQ only [A]": at_R.lq_peak_u}).rename_axis(_Q_HEADER)).assign(**{
+            "peak $|u|$, LQ only [A]": at_R.lq_peak_u}).rename_axis(Q_HEADER)).assign(**{
             "IAE change by the MRAC": [signed_percent(v) for v in iae_change_percent(at_R.iae_ratio)]}),
         f"Chapter 5's experiment with the gain of each $Q$ variant at $R$ = {number(R_mid)}, "
         f"LQ + MRAC at {rate_label(gamma_s)}.", "tbl-nb06-qr-performance")
@@ -370,15 +372,16 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
         "counted by chapter 5's rule (a run that left the box of eq. (34) is never counted as "
         "support); IAE ratio: LQ + MRAC / LQ only.", "tbl-nb06-monte-carlo")
     cond = numbers(parts["table"], 3).set_axis(
-        [_MC_COLUMNS[c] for c in ("n", "supported_inside_theorem2_box", "left_theorem2_box",
-                                  "failed", "median_iae_ratio")], axis=1)
+        ["simulated", "supported", "left the box", "failed", "median IAE ratio [–]"], axis=1)
     cond.index = pd.MultiIndex.from_tuples(
         [(number(g, 2) if isinstance(g, float) else g, c) for g, c in cond.index],
         names=[r"$\gamma_s$", "scenarios"])
     conditions = book_table(
         cond, "The Monte Carlo of the table above per hoist direction and per crane mismatch "
         "(largest relative deviation of $m_j$, $m_p$, $k_t$ from the design's, three bins of "
-        "equal counts); the gain and the MRAC are the design's in every scenario.",
+        "equal counts): scenarios simulated, the claim supported inside the Theorem 2 box, runs "
+        "that left the box, failed runs; the gain and the MRAC are the design's in every "
+        "scenario.",
         "tbl-nb06-monte-carlo-conditions")
     lo, hi = counts.loc[rates[0]], counts.loc[rates[-1]]
     lo_change = iae_change_percent(ok[ok.gamma_s == rates[0]].iae_ratio)

@@ -16,7 +16,8 @@ from matplotlib.colors import Normalize
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from ..mathematics import printed
-from .chapter6 import q_label, rate_label
+from .chapter6 import Q_HEADER, rate_label, with_q_labels
+from .study_summaries import friction_curve
 from .plots import check_column_figure, column_figure
 from .tables import GAIN_UNITS
 from .wording import number
@@ -27,7 +28,6 @@ __all__ = ["RATIOS", "qr_scaling_figure", "performance_figure", "mrac_gains_figu
 #: The ratios LQ + MRAC / LQ only the maps and the Monte Carlo show, and their titles.
 RATIOS = {"iae_ratio": "IAE", "ess_ratio": "final error $|e_{ss}|$",
           "swing_ratio": "residual swing"}
-_Q_HEADER = r"$Q_\xi/Q_\gamma/Q_z$"
 _FONT = 9
 
 
@@ -41,8 +41,7 @@ def _style(ax, xlabel=None, ylabel=None):
 
 
 def _by_q(frame):
-    frame = frame.assign(Q=[q_label(a, b, c) for a, b, c in
-                            zip(frame.Q_xi, frame.Q_gamma, frame.Q_z)])
+    frame = with_q_labels(frame)
     return [(q, g.sort_values("R")) for q, g in frame.groupby("Q", sort=False)]
 
 
@@ -65,7 +64,7 @@ def qr_scaling_figure(qr):
     for ax in axes.flat:
         _style(ax, xlabel="$R$ [–]")
     fig.legend(*axes.flat[0].get_legend_handles_labels(), loc="outside lower center", ncol=4,
-               fontsize=8, title=_Q_HEADER + " (dotted: eq. (32))", title_fontsize=8)
+               fontsize=8, title=Q_HEADER + " (dotted: eq. (32))", title_fontsize=8)
     check_column_figure(fig)
     return fig
 
@@ -84,7 +83,7 @@ def performance_figure(qp_simulated):
                         color=f"C{n}", label=q)
         _style(ax, "$R$ [–]", label)
     fig.legend(*axes.flat[0].get_legend_handles_labels(), loc="outside lower center", ncol=4,
-               fontsize=8, title=_Q_HEADER + " (thin line with dots: LQ + MRAC; wide pale band: "
+               fontsize=8, title=Q_HEADER + " (thin line with dots: LQ + MRAC; wide pale band: "
                "LQ only)", title_fontsize=8)
     check_column_figure(fig)
     return fig
@@ -151,25 +150,23 @@ def friction_level_figure(fl, rates):
     """Fig. 6.4: the IAE, then the three ratios LQ + MRAC / LQ only, against the friction
     level; nonlinear crane filled markers, linearised crane open markers on a dashed line,
     LQ only black crosses drawn on top, so curves that coincide stay visible."""
-    non, lin = fl[fl.plant == "nonlinear"], fl[fl.plant == "linear"]
     fig, axes = column_figure(2, 2, height=5.6, sharex=True)
 
-    def curve(frame, gs, column):
-        sel = frame[frame.gamma_s == gs].sort_values("friction_scale")
-        return sel.friction_scale.to_numpy(), sel[column].abs().to_numpy()
+    def curve(plant, gs, column):
+        return friction_curve(fl, plant, gs, column)
 
     ax = axes[0, 0]
     for n, gs in enumerate(rates):
-        ax.plot(*curve(non, gs, "mrac_iae"), "o-", ms=5, color=f"C{n}",
+        ax.plot(*curve("nonlinear", gs, "mrac_iae"), "o-", ms=5, color=f"C{n}",
                 label=f"LQ + MRAC, {rate_label(gs)}")
-        ax.plot(*curve(lin, gs, "mrac_iae"), "s--", ms=8, mfc="none", lw=0.8, color=f"C{n}",
+        ax.plot(*curve("linear", gs, "mrac_iae"), "s--", ms=8, mfc="none", lw=0.8, color=f"C{n}",
                 label=f"linearised crane, {rate_label(gs)}")
-    ax.plot(*curve(non, rates[0], "lq_iae"), "x:", ms=7, color="k", zorder=5, label="LQ only")
+    ax.plot(*curve("nonlinear", rates[0], "lq_iae"), "x:", ms=7, color="k", zorder=5, label="LQ only")
     _style(ax, ylabel="IAE [m s]")
     for ax, (c, label) in zip(axes.flat[1:], RATIOS.items()):
         for n, gs in enumerate(rates):
-            ax.plot(*curve(non, gs, c), "o-", ms=5, color=f"C{n}")
-            ax.plot(*curve(lin, gs, c), "s--", ms=8, mfc="none", lw=0.8, color=f"C{n}")
+            ax.plot(*curve("nonlinear", gs, c), "o-", ms=5, color=f"C{n}")
+            ax.plot(*curve("linear", gs, c), "s--", ms=8, mfc="none", lw=0.8, color=f"C{n}")
         ax.axhline(1.0, color="k", lw=0.8, ls=":")
         ax.set_yscale("log")
         _decimal_log_axis(ax.yaxis)
