@@ -95,7 +95,8 @@ def test_chapter9_refuses_a_bad_sensor_or_actuator_before_any_work(tmp_path, nam
 
 CHEAP = {  # the smallest run of each chapter that still goes through all of its cells
     "05_friction_simulation": {"t_final": 2.0, "extra_studies": False},
-    "06_parameter_sweeps": {"mc_draws": 2, "live_workers": 1},
+    "06_parameter_sweeps": {"mc_draws": 2, "live_workers": 1,  # one chapter-5 kernel live
+                            "live_spec": "../tests/data/sweep_one_point.yaml"},
     "08_gain_scheduling": {"t_final": 2.0},
     "09_design_comparison": {"t_final": 2.0, "noise_seeds": 1},
 }

@@ -471,14 +471,14 @@ def live_sweep_check(live, gamma_s):
                                / in_process.mrac_iae.to_numpy() - 1)))
 
 
-def live_sweep_table(live):
-    """The points of the live papermill sweep's summary as a book table."""
+def live_sweep_table(live, name="book_small"):
+    """The points of the live papermill sweep ``name``'s summary as a book table."""
     cols = {"status": "status", "param.friction_scale": "friction scale [–]", "param.R": "$R$ [–]",
             "error_parameter": "parameter named", "result.metrics.lq.iae": "IAE, LQ only [m s]",
             "result.metrics.lq_mrac.iae": "IAE, LQ + MRAC [m s]"}
     return book_table(
         numbers(live[list(cols)].set_axis(list(cols.values()), axis=1).set_index("status")),
-        "The points of the papermill sweep *book_small.yaml* of chapter 5 after the second "
+        f"The points of the papermill sweep *{name}.yaml* of chapter 5 after the second "
         "call (a failed point names its parameter; –: not set, chapter 5's default).",
         "tbl-nb06-live-sweep")
 
