@@ -16,7 +16,7 @@ from jibcrane_core.mathematics.closed_loop import (
 from jibcrane_core.mathematics.simulate import (
     MATERIAL_IAE_GAIN, GainSchedule, HoistProfile, Scenario, SimulationDivergedError,
     UnstableGainError, best_supported_rate, check_gain_choice, check_plant, claim_ratios,
-    claim_support, claim_verdict, closed_loop_rhs, mrac_setup, plant_accelerations,
+    claim_support, closed_loop_rhs, mrac_setup, plant_accelerations,
     reference_model_affine_terms, region_exit, scheduled_mrac_setup, simulate, simulate_batch,
     step_metrics,
 )
@@ -296,14 +296,12 @@ def test_claim_rule_on_one_pair_is_the_rule_on_arrays():
         ({"iae": 2.01, "steady_state_error": -1.005e-3, "residual_swing": 0.00999}, False, True),
     ]
     for mrac, want_supported, want_inert in cases:
-        v = claim_verdict(lq, mrac)
-        assert (v["supported"], v["inert"]) == (want_supported, want_inert), mrac
-        assert type(v["supported"]) is bool and type(v["iae_ratio"]) is float
-        assert v["iae_ratio"] == mrac["iae"] / lq["iae"]
-        assert v["ess_ratio"] == abs(mrac["steady_state_error"]) / 1e-3
-        s, i = claim_support(v["iae_ratio"], v["ess_ratio"], v["swing_ratio"])
-        assert np.ndim(s) == 0 and bool(s) == want_supported and bool(i) == want_inert
-        assert not claim_verdict(lq, mrac, ok=False)["supported"]
+        ratios = claim_ratios(lq, mrac)
+        assert ratios[0] == mrac["iae"] / lq["iae"]
+        assert ratios[1] == abs(mrac["steady_state_error"]) / 1e-3
+        s, i = claim_support(*ratios)
+        assert np.ndim(s) == 0 and bool(s) == want_supported and bool(i) == want_inert, mrac
+        assert not claim_support(*ratios, ok=False)[0]
     # the same pairs as arrays give the same verdicts
     arr = {m: np.array([c[0][m] for c in cases]) for m in lq}
     s, i = claim_support(*claim_ratios(lq, arr))
@@ -311,8 +309,9 @@ def test_claim_rule_on_one_pair_is_the_rule_on_arrays():
     # no swing in either run: 0/0 is NaN, neither supported nor inert, no warning
     z = dict(lq, residual_swing=0.0)
     with np.errstate(all="raise"):
-        v = claim_verdict(z, dict(z, iae=1.0))
-    assert np.isnan(v["swing_ratio"]) and not v["supported"] and not v["inert"]
+        ratios = claim_ratios(z, dict(z, iae=1.0))
+        s, i = claim_support(*ratios)
+    assert np.isnan(ratios[2]) and not s and not i
 
 
 def test_frozen_hurwitz_check_matches_an_independent_eigenvalue_route(params, mrac_ingredients):

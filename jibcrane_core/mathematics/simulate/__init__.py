@@ -65,7 +65,7 @@ names: ``from jibcrane_core.mathematics import simulate as sim; sim.simulate_bat
 from .layout import CHANNELS, N_STATE
 from .metrics import (
     CLAIM_METRICS, INERT_TOLERANCE, MATERIAL_IAE_GAIN, METRIC_NAMES, best_supported_rate,
-    claim_count, claim_ratios, claim_support, claim_verdict, region_exit, rms_current, step_metrics,
+    claim_count, claim_ratios, claim_support, region_exit, rms_current, step_metrics,
     supported_inside_box,
 )
 from .run import (
@@ -86,6 +86,6 @@ __all__ = [
     "SimulationResult", "BatchResult", "SimulationDivergedError", "UnstableGainError",
     "simulate", "simulate_batch", "step_metrics", "rms_current", "METRIC_NAMES", "region_exit",
     "MATERIAL_IAE_GAIN", "INERT_TOLERANCE", "CLAIM_METRICS", "claim_ratios", "claim_support",
-    "claim_verdict", "best_supported_rate", "supported_inside_box", "claim_count",
+    "best_supported_rate", "supported_inside_box", "claim_count",
     "closed_loop_rhs", "plant_accelerations",
 ]

@@ -15,7 +15,7 @@ from ..printed import PAPER_PHI1_BOUNDS, PAPER_PHI3_BOUNDS
 __all__ = [
     "rms_current",
     "METRIC_NAMES", "step_metrics", "MATERIAL_IAE_GAIN", "INERT_TOLERANCE", "CLAIM_METRICS",
-    "claim_ratios", "claim_support", "claim_verdict", "best_supported_rate", "region_exit",
+    "claim_ratios", "claim_support", "best_supported_rate", "region_exit",
     "supported_inside_box", "claim_count",
 ]
 
@@ -173,25 +173,6 @@ def claim_support(iae_ratio, ess_ratio, swing_ratio, ok=True,
     inert = ((np.abs(iae - 1) < INERT_TOLERANCE) & (np.abs(ess - 1) < INERT_TOLERANCE)
              & (np.abs(swing - 1) < INERT_TOLERANCE) & ok)
     return supported[()], inert[()]
-
-
-def claim_verdict(lq, mrac, ok=True, material_iae_gain=MATERIAL_IAE_GAIN):
-    """:func:`claim_support` of one LQ only / LQ + MRAC pair (or arrays of pairs) from their metrics.
-
-    ``lq``, ``mrac``: mappings of :func:`step_metrics` (or table rows) with
-    :data:`CLAIM_METRICS`.
-
-    Returns
-    -------
-    dict
-        ``iae_ratio``, ``ess_ratio``, ``swing_ratio`` (:func:`claim_ratios`), ``supported``,
-        ``inert`` (:func:`claim_support`); plain ``float``/``bool`` for scalar inputs.
-    """
-    ratios = claim_ratios(lq, mrac)
-    supported, inert = claim_support(*ratios, ok=ok, material_iae_gain=material_iae_gain)
-    out = dict(zip(("iae_ratio", "ess_ratio", "swing_ratio"), ratios))
-    out.update(supported=supported, inert=inert)
-    return {k: v.item() if np.ndim(v) == 0 else v for k, v in out.items()}
 
 
 def best_supported_rate(rates, iae, supported, inside, ok):

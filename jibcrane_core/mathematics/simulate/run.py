@@ -402,7 +402,12 @@ def simulate_batch(params, scenarios, t_final=30.0, *, h=None, rtol=None, atol=N
 
 
 def closed_loop_rhs(params, scenario, t, state, mode=1):
-    """The kernel's right-hand side at one point, for tests and explanations.
+    """The compiled kernel's right-hand side at one point (``rhs.eval_rhs``).
+
+    The route by which tests/test_simulate.py (the law (14), ``e^T P B``, the scheduled
+    gain and reference model) and tests/test_disturbance_observer.py (the observer and the
+    Coulomb feed-forward) check the numba kernel against the numpy homes of those equations
+    (``reference``, ``disturbance_observer``), point by point.
 
     Returns ``(d state / dt (N_STATE,), {"u", "u_ad", "friction", "l", "l_d", "l_dd",
     "d_hat"})``.
@@ -416,7 +421,12 @@ def closed_loop_rhs(params, scenario, t, state, mode=1):
 
 
 def plant_accelerations(params, plant, q, qd, theta, force):
-    """``q''`` of the kernel's plant (``"linear"`` eq. (25) or ``"nonlinear"``), vectorised."""
+    """``q''`` of the compiled kernel's plant (``"linear"`` eq. (25) or ``"nonlinear"``),
+    vectorised (``rhs.eval_acc``).
+
+    The route by which tests/test_simulate.py::test_kernel_plants_match_model_routines checks
+    the numba plant against ``model.nonlinear_accelerations`` and ``model.plant_state_space``.
+    """
     check_plant("plant", plant)
     gam, gd, l, ld, ldd, f = (np.ascontiguousarray(np.ravel(a), dtype=float) for a in
                               np.broadcast_arrays(q[1], qd[1], *theta, force))
