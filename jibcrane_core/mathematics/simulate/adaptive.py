@@ -27,8 +27,9 @@ are step ends, never stepped over, and so is every sample instant of a sampled-d
 controller (the held command changes there). With stick-slip friction, an accepted step that ends past
 a mode change (sliding: the velocity in the sliding direction has become <= 0; stuck: the
 net applied force exceeds the break-away threshold) is cut at the crossing, located by
-Illinois regula falsi on the step's continuous extension (to 1e-13 of the step); the mode
-logic at the crossing is the fixed-step driver's (:mod:`.kernel`). Every law with a
+Illinois regula falsi on the step's continuous extension (to 1e-13 of the step); the tests
+at a step's end and the mode logic at the crossing are the fixed-step driver's (both in
+:mod:`.loop`). Every law with a
 Coulomb term (stick-slip while sliding, eq. (24) literally, tanh) is integrated in one
 segment of eq. (36) at a time: a step (or the part of it before its mode change) that ends
 on the other side of a break is cut at the crossing, located the same way, and the segment
@@ -39,9 +40,12 @@ break crossed then switches the segment at the step's end, unlocated).
 Output
 ------
 Samples at ``j dt_out`` are the step's fourth-order continuous extension (Shampine's
-coefficients, as scipy's ``RK45``) in the step's mode (while stuck ``xi`` and ``xi'`` exactly the step's start), a sample
-at a step's end (or at an event) the state itself in the mode after the event. Entry points: :func:`run_batch` (one scenario per thread)
-and :func:`run_serial`; both fill ``diag`` with :data:`layout.DIAG_FIELDS` (:func:`loop.finish`).
+coefficients, as scipy's ``RK45``; the same interpolant that locates the events) in the
+step's mode (while stuck ``xi`` and ``xi'`` exactly the step's start), a sample at a step's
+end (or at an event) the state itself in the mode after the event. Entry points:
+:func:`run_batch` (one scenario per thread) and :func:`run_serial`; both fill ``diag`` with
+:data:`layout.DIAG_FIELDS` (:func:`loop.finish`). How a run starts and ends, the sample
+instants and the divergence test are :mod:`.loop`'s, shared with :mod:`.kernel`.
 """
 
 from __future__ import annotations
@@ -160,40 +164,20 @@ def _dp54(t, s, K, sp, mode, seg, h, rtol, atol, y1, tmp, n):
 
 @numba.njit(cache=True)
 def _dense(theta, h, stuck, y0, K, out, n):
-    """Fourth-order continuous extension of the DP5 step at ``t + theta h`` (Shampine's
-    coefficients); stuck, xi and xi' exact."""
+    """Fourth-order continuous extension of the DP5 step at ``t + theta h``: ``y0 + h sum_q
+    b_q(theta) K[q]`` with Shampine's ``b_q(theta) = sum_k P[q, k] theta^(k+1)``; stuck, xi
+    and xi' exact. The one interpolant of the driver: its samples and its event location."""
     t2 = theta * theta
     t3 = t2 * theta
     t4 = t3 * theta
     for i in range(n):
-        acc = 0.0
-        for q in range(7):
-            acc += K[q, i] * (_P[q, 0] * theta + _P[q, 1] * t2 + _P[q, 2] * t3
-                              + _P[q, 3] * t4)
-        out[i] = y0[i] + h * acc
-    if stuck:
-        out[0] = y0[0]
-        out[2] = y0[2]
-
-
-@numba.njit(cache=True)
-def _dense_coefficients(h, K, coef, n):
-    """Coefficients of :func:`_dense` in ``theta`` for one step: ``coef[k, i] = h sum_q
-    K[q, i] P[q, k]`` (the samples of a step then cost a Horner evaluation each)."""
-    for k in range(4):
+        out[i] = 0.0
+    for q in range(7):
+        b_q = _P[q, 0] * theta + _P[q, 1] * t2 + _P[q, 2] * t3 + _P[q, 3] * t4
         for i in range(n):
-            acc = 0.0
-            for q in range(7):
-                acc += K[q, i] * _P[q, k]
-            coef[k, i] = h * acc
-
-
-@numba.njit(cache=True)
-def _dense_sample(theta, stuck, y0, coef, out, n):
-    """:func:`_dense` from :func:`_dense_coefficients` (equal to rounding)."""
+            out[i] += K[q, i] * b_q
     for i in range(n):
-        out[i] = y0[i] + theta * (coef[0, i] + theta * (coef[1, i] + theta * (
-            coef[2, i] + theta * coef[3, i])))
+        out[i] = y0[i] + h * out[i]
     if stuck:
         out[0] = y0[0]
         out[2] = y0[2]
@@ -229,7 +213,7 @@ def _locate(kind, t, h, mode, seg, brk, y0, K, sp, g_a, b, g_b, y, scratch, n):
     return b
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _step_end(t, t_final, sp, k_next, eps_t):
     """Where a step from ``t`` ends at the latest: the run's end, the hoist profile's next
     corner or the sampled controller's next sample instant (``k_next T_s``)."""
@@ -247,7 +231,7 @@ def _step_end(t, t_final, sp, k_next, eps_t):
     return t_stop
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _shrunk_step(err, h_try):
     """The step to retry after rejecting ``h_try`` with error ``err > 1`` (or not finite)."""
     fac = MIN_FACTOR
@@ -256,7 +240,7 @@ def _shrunk_step(err, h_try):
     return max(H_MIN, h_try * min(1.0, fac))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _next_step(err, rejected, h_try, h, landed):
     """The step after accepting ``h_try`` with error ``err``: not grown after a rejection,
     and not shorter than the trial ``h`` when ``h_try`` was shortened to land on a step end
@@ -272,7 +256,7 @@ def _next_step(err, rejected, h_try, h, landed):
     return min(H_MAX, max(H_MIN, h_new))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _find_event(t, t1, h_try, s, K, y1, ye, sp, mode, seg, brk, in_a_row, scratch, n):
     """The first event in the accepted step from ``(t, s)`` to ``(t1, y1)``: a stick-slip
     mode change, then a Coulomb break crossed before it, located on the continuous extension
@@ -315,22 +299,20 @@ def _find_event(t, t1, h_try, s, K, y1, ye, sp, mode, seg, brk, in_a_row, scratc
     return kind, t_end, seg_late, caps, in_a_row
 
 
-@numba.njit(cache=True)
-def _record_inside(t, h_try, t_end, s, K, coef, y, sp, mode, seg, scratch, rec, j, dt_out,
+@numba.njit(cache=True, inline="always")
+def _record_inside(t, h_try, t_end, s, K, y, sp, mode, seg, scratch, rec, j, dt_out,
                    eps_out, n):
     """Record the samples ``j dt_out`` before ``t_end`` on the step's continuous extension
     (in the step's mode); returns the next sample's index."""
-    if j < rec.shape[1] and j * dt_out < t_end - eps_out:
-        _dense_coefficients(h_try, K, coef, n)
-        stuck = sp[I_FMODEL] == 1.0 and mode == 0
-        while j < rec.shape[1] and j * dt_out < t_end - eps_out:
-            _dense_sample((j * dt_out - t) / h_try, stuck, s, coef, y, n)
-            record(j * dt_out, y, sp, mode, seg, scratch, rec, j)
-            j += 1
+    stuck = sp[I_FMODEL] == 1.0 and mode == 0
+    while j < rec.shape[1] and j * dt_out < t_end - eps_out:
+        _dense((j * dt_out - t) / h_try, h_try, stuck, s, K, y, n)
+        record(j * dt_out, y, sp, mode, seg, scratch, rec, j)
+        j += 1
     return j
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _advance(kind, t_end, t1, s, K, y1, ye, sp, mode, seg, seg_late, brk, scratch):
     """Move ``s`` to the event at ``t_end`` (the state ``ye``, the mode after it) or to the
     step's end ``t1`` (``y1``), with ``K[0]`` the right-hand side there; returns ``(t, mode,
@@ -354,7 +336,6 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     K = np.empty((7, N_STATE))
     ws = np.empty((4, N_STATE))
     brk = np.empty(2)
-    coef = np.empty((4, N_STATE))
     y1 = ws[0]
     tmp = ws[1]
     ye = ws[2]
@@ -397,7 +378,7 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
         kind, t_end, seg_late, capped, in_a_row = _find_event(
             t, t1, h_try, s, K, y1, ye, sp, mode, seg, brk, in_a_row, scratch, n)
         caps += capped
-        j = _record_inside(t, h_try, t_end, s, K, coef, tmp, sp, mode, seg, scratch, rec, j,
+        j = _record_inside(t, h_try, t_end, s, K, tmp, sp, mode, seg, scratch, rec, j,
                            dt_out, eps_out, n)
         t, mode, seg, calls = _advance(kind, t_end, t1, s, K, y1, ye, sp, mode, seg, seg_late,
                                        brk, scratch)

@@ -5,7 +5,9 @@ stick-slip events and of the crossings of the Coulomb breaks of eq. (36), and th
 A step is integrated in one stick-slip mode and one Coulomb segment (``friction.segment_scalar``);
 a step that ends past a mode change or on the other side of a break is cut at the crossing,
 located by Illinois regula falsi on the RK4 step length, and continued from there in the new
-mode or segment. A step that crosses neither is the plain RK4 step.
+mode or segment. A step that crosses neither is the plain RK4 step. The tests at a step's
+end, the mode after an event, the sample instants, the divergence test and how a run starts
+and ends are :mod:`.loop`'s, shared with the error-controlled driver.
 
 The right-hand side is :func:`jibcrane_core.mathematics.simulate.rhs.rhs`; the
 error-controlled driver (the default) is :mod:`jibcrane_core.mathematics.simulate.adaptive`.

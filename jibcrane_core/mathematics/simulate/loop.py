@@ -21,7 +21,7 @@ __all__ = ["start", "mode_change", "break_crossed", "after_event", "take_sample"
            "finish"]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def start(s, sp, scratch, rec):
     """Start a run at ``t = 0`` from ``s``: the Coulomb segment holding ``xi``, the sampled
     controller's first sample, the stick-slip mode (a trolley at rest is stuck unless its
@@ -39,7 +39,7 @@ def start(s, sp, scratch, rec):
     return mode, seg
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def mode_change(t0, s0, t1, s1, sp, mode, seg, scratch):
     """Has a stick-slip step from ``(t0, s0)`` to ``(t1, s1)`` changed its mode? Returns
     ``(kind, g(start), g(end))``: kind 0 sliding and the velocity in the sliding direction
@@ -57,7 +57,7 @@ def mode_change(t0, s0, t1, s1, sp, mode, seg, scratch):
     return -1, 0.0, 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def break_crossed(sp, seg, x0, x1, brk):
     """The Coulomb segment of eq. (36) holding ``x1`` and, if it is not ``seg``, the first
     break crossed from ``x0``, written into ``brk = (position, direction)``, with the
@@ -70,7 +70,7 @@ def break_crossed(sp, seg, x0, x1, brk):
     return seg_to, brk[1] * (brk[0] - x0), brk[1] * (brk[0] - x1)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def after_event(kind, t, s, sp, mode, seg, brk, scratch):
     """Mode and segment after an event of ``kind`` (:func:`mode_change`, 2 the break ``brk``)
     located at ``(t, s)``; a trolley that stopped is set exactly at rest. Returns
@@ -85,7 +85,7 @@ def after_event(kind, t, s, sp, mode, seg, brk, scratch):
     return mode, seg
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def take_sample(t, s, sp, k, mode, seg, scratch):
     """The sampled controller's ``k``-th sample at ``t``: a new command from here on (the
     value recorded at ``t`` is the new one), which may break a stuck trolley away. Returns
@@ -98,7 +98,7 @@ def take_sample(t, s, sp, k, mode, seg, scratch):
     return mode, 0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def run_status(s, sp):
     """0 while the state is finite and inside the limits, 2 non-finite, 1 diverged."""
     for i in range(N_STATE):
@@ -109,7 +109,7 @@ def run_status(s, sp):
     return 0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def finish(rec, j, diag, status, t_fail, n_events, caps, n_steps, n_rejected, n_rhs):
     """End a run with ``j`` valid samples: the later ones hold the last valid sample (flagged
     by ``status``), and ``diag`` gets :data:`layout.DIAG_FIELDS`."""
