@@ -27,9 +27,8 @@ are step ends, never stepped over, and so is every sample instant of a sampled-d
 controller (the held command changes there). With stick-slip friction, an accepted step that ends past
 a mode change (sliding: the velocity in the sliding direction has become <= 0; stuck: the
 net applied force exceeds the break-away threshold) is cut at the crossing, located by
-Illinois regula falsi on the step's continuous extension (to 1e-13 of the step); the tests
-at a step's end and the mode logic at the crossing are the fixed-step driver's (both in
-:mod:`.loop`). Every law with a
+Illinois regula falsi on the step's continuous extension (to 1e-13 of the step); the mode
+logic at the crossing is the fixed-step driver's (:mod:`.kernel`). Every law with a
 Coulomb term (stick-slip while sliding, eq. (24) literally, tanh) is integrated in one
 segment of eq. (36) at a time: a step (or the part of it before its mode change) that ends
 on the other side of a break is cut at the crossing, located the same way, and the segment
@@ -40,11 +39,9 @@ break crossed then switches the segment at the step's end, unlocated).
 Output
 ------
 Samples at ``j dt_out`` are the step's fourth-order continuous extension (Shampine's
-coefficients, as scipy's ``RK45``; the same interpolant that locates the events) in the
-step's mode (while stuck ``xi`` and ``xi'`` exactly the step's start), a sample at a step's
-end (or at an event) the state itself in the mode after the event. Entry points:
-:func:`run_batch` (one scenario per thread) and :func:`run_serial`; both fill ``diag`` with
-:data:`layout.DIAG_FIELDS` (:func:`loop.finish`). How a run starts and ends, the sample
+coefficients, as scipy's ``RK45``) in the step's mode (while stuck ``xi`` and ``xi'`` exactly the step's start), a sample
+at a step's end (or at an event) the state itself in the mode after the event. Entry points: :func:`run_batch` (one scenario per thread)
+and :func:`run_serial`; both fill ``diag`` with :data:`layout.DIAG_FIELDS`. How a run starts and ends, the sample
 instants and the divergence test are :mod:`.loop`'s, shared with :mod:`.kernel`.
 """
 
@@ -55,13 +52,14 @@ import math
 import numba
 import numpy as np
 
+from ..friction import segment_break, segment_scalar
 from .layout import (
-    I_CURBW, I_CURRENT, I_DOB, I_FMODEL, I_MRAC, I_PROF, I_TS, N_LOOP, N_STATE,
+    I_CURBW, I_CURRENT, I_DOB, I_FMODEL, I_FR, I_MRAC, I_PROF, I_TS, N_FR, N_LOOP, N_STATE,
 )
-from .loop import after_event, break_crossed, finish, mode_change, run_status, start, take_sample
+from .loop import finish, run_status, start, take_sample
 from .rhs import (
-    SOURCE_STAMP, check_compiled_stamp, illinois_next, illinois_update, push_and_threshold, record,
-    rhs,
+    SOURCE_STAMP, check_compiled_stamp, illinois_next, illinois_update, mode_at_rest,
+    push_and_threshold, record, rhs,
 )
 
 __all__ = ["H_MIN", "H_MAX", "H_START", "MAX_STEPS", "MAX_EVENTS_IN_A_ROW", "STATUS_STEP_LIMIT",
@@ -164,20 +162,40 @@ def _dp54(t, s, K, sp, mode, seg, h, rtol, atol, y1, tmp, n):
 
 @numba.njit(cache=True)
 def _dense(theta, h, stuck, y0, K, out, n):
-    """Fourth-order continuous extension of the DP5 step at ``t + theta h``: ``y0 + h sum_q
-    b_q(theta) K[q]`` with Shampine's ``b_q(theta) = sum_k P[q, k] theta^(k+1)``; stuck, xi
-    and xi' exact. The one interpolant of the driver: its samples and its event location."""
+    """Fourth-order continuous extension of the DP5 step at ``t + theta h`` (Shampine's
+    coefficients); stuck, xi and xi' exact."""
     t2 = theta * theta
     t3 = t2 * theta
     t4 = t3 * theta
     for i in range(n):
-        out[i] = 0.0
-    for q in range(7):
-        b_q = _P[q, 0] * theta + _P[q, 1] * t2 + _P[q, 2] * t3 + _P[q, 3] * t4
+        acc = 0.0
+        for q in range(7):
+            acc += K[q, i] * (_P[q, 0] * theta + _P[q, 1] * t2 + _P[q, 2] * t3
+                              + _P[q, 3] * t4)
+        out[i] = y0[i] + h * acc
+    if stuck:
+        out[0] = y0[0]
+        out[2] = y0[2]
+
+
+@numba.njit(cache=True)
+def _dense_coefficients(h, K, coef, n):
+    """Coefficients of :func:`_dense` in ``theta`` for one step: ``coef[k, i] = h sum_q
+    K[q, i] P[q, k]`` (the samples of a step then cost a Horner evaluation each)."""
+    for k in range(4):
         for i in range(n):
-            out[i] += K[q, i] * b_q
+            acc = 0.0
+            for q in range(7):
+                acc += K[q, i] * _P[q, k]
+            coef[k, i] = h * acc
+
+
+@numba.njit(cache=True)
+def _dense_sample(theta, stuck, y0, coef, out, n):
+    """:func:`_dense` from :func:`_dense_coefficients` (equal to rounding)."""
     for i in range(n):
-        out[i] = y0[i] + h * out[i]
+        out[i] = y0[i] + theta * (coef[0, i] + theta * (coef[1, i] + theta * (
+            coef[2, i] + theta * coef[3, i])))
     if stuck:
         out[0] = y0[0]
         out[2] = y0[2]
@@ -213,148 +231,45 @@ def _locate(kind, t, h, mode, seg, brk, y0, K, sp, g_a, b, g_b, y, scratch, n):
     return b
 
 
-@numba.njit(cache=True, inline="always")
-def _step_end(t, t_final, sp, k_next, eps_t):
-    """Where a step from ``t`` ends at the latest: the run's end, the hoist profile's next
-    corner or the sampled controller's next sample instant (``k_next T_s``)."""
-    t_stop = t_final
-    c0 = sp[I_PROF + 2]
-    c1 = c0 + sp[I_PROF + 3]
-    if sp[I_PROF + 3] > 0.0:
-        if t < c0 - eps_t and c0 < t_stop:
-            t_stop = c0
-        elif t < c1 - eps_t and c1 < t_stop:
-            t_stop = c1
-    ts = sp[I_TS]
-    if ts > 0.0 and k_next * ts < t_stop:
-        t_stop = k_next * ts
-    return t_stop
-
-
-@numba.njit(cache=True, inline="always")
-def _shrunk_step(err, h_try):
-    """The step to retry after rejecting ``h_try`` with error ``err > 1`` (or not finite)."""
-    fac = MIN_FACTOR
-    if err < math.inf:
-        fac = max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0))
-    return max(H_MIN, h_try * min(1.0, fac))
-
-
-@numba.njit(cache=True, inline="always")
-def _next_step(err, rejected, h_try, h, landed):
-    """The step after accepting ``h_try`` with error ``err``: not grown after a rejection,
-    and not shorter than the trial ``h`` when ``h_try`` was shortened to land on a step end
-    (``landed``)."""
-    fac = MAX_FACTOR
-    if err > 0.0:
-        fac = min(MAX_FACTOR, max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0)))
-    if rejected:
-        fac = min(1.0, fac)
-    h_new = h_try * fac
-    if landed:
-        h_new = max(h_new, h)
-    return min(H_MAX, max(H_MIN, h_new))
-
-
-@numba.njit(cache=True, inline="always")
-def _find_event(t, t1, h_try, s, K, y1, ye, sp, mode, seg, brk, in_a_row, scratch, n):
-    """The first event in the accepted step from ``(t, s)`` to ``(t1, y1)``: a stick-slip
-    mode change, then a Coulomb break crossed before it, located on the continuous extension
-    (the state there in ``ye``). Returns ``(kind, t_end, seg_late, caps, in_a_row)``: kind -1
-    none, 0/1 a mode change (:func:`loop.mode_change`), 2 a break; ``t_end`` where the step
-    ends; ``seg_late >= 0`` the segment to switch to at the step's end when an event past
-    :data:`MAX_EVENTS_IN_A_ROW` was kept in its step (counted in ``caps``)."""
-    stick = sp[I_FMODEL] == 1.0
-    kind = -1
-    caps = 0
-    g_a = g_b = 0.0
-    if stick:
-        kind, g_a, g_b = mode_change(t, s, t1, y1, sp, mode, seg, scratch)
-        if kind >= 0 and in_a_row >= MAX_EVENTS_IN_A_ROW:
-            caps += 1
-            in_a_row = 0
-            kind = -1
-    t_end = t1
-    theta = 1.0
-    if kind >= 0:
-        theta = _locate(kind, t, h_try, mode, seg, brk, s, K, sp, g_a, 1.0, g_b, ye,
-                        scratch, n)
-        _dense(theta, h_try, stick and mode == 0, s, K, ye, n)
-        if theta < 1.0:
-            t_end = t + theta * h_try
-    seg_late = -1
-    if sp[I_FMODEL] != 0.0 and not (stick and mode == 0):  # the law uses f_c(xi)
-        seg_to, g_a, g_b = break_crossed(sp, seg, s[0], ye[0] if kind >= 0 else y1[0], brk)
-        if seg_to != seg and in_a_row >= MAX_EVENTS_IN_A_ROW:
-            caps += 1  # kept, the segment switched at the step's end
-            in_a_row = 0
-            seg_late = seg_to
-        elif seg_to != seg:
-            if g_b < 0.0:  # else the step (or its event) ends on the break itself
-                theta = _locate(2, t, h_try, mode, seg, brk, s, K, sp, g_a, theta, g_b, ye,
-                                scratch, n)
-            _dense(theta, h_try, False, s, K, ye, n)
-            t_end = t + theta * h_try if theta < 1.0 else t1
-            kind = 2
-    return kind, t_end, seg_late, caps, in_a_row
-
-
-@numba.njit(cache=True, inline="always")
-def _record_inside(t, h_try, t_end, s, K, y, sp, mode, seg, scratch, rec, j, dt_out,
-                   eps_out, n):
-    """Record the samples ``j dt_out`` before ``t_end`` on the step's continuous extension
-    (in the step's mode); returns the next sample's index."""
-    stuck = sp[I_FMODEL] == 1.0 and mode == 0
-    while j < rec.shape[1] and j * dt_out < t_end - eps_out:
-        _dense((j * dt_out - t) / h_try, h_try, stuck, s, K, y, n)
-        record(j * dt_out, y, sp, mode, seg, scratch, rec, j)
-        j += 1
-    return j
-
-
-@numba.njit(cache=True, inline="always")
-def _advance(kind, t_end, t1, s, K, y1, ye, sp, mode, seg, seg_late, brk, scratch):
-    """Move ``s`` to the event at ``t_end`` (the state ``ye``, the mode after it) or to the
-    step's end ``t1`` (``y1``), with ``K[0]`` the right-hand side there; returns ``(t, mode,
-    seg, right-hand sides evaluated)``."""
-    if kind >= 0:
-        s[:] = ye
-        mode, seg = after_event(kind, t_end, s, sp, mode, seg, brk, scratch)
-        rhs(t_end, s, sp, mode, seg, K[0])
-        return t_end, mode, seg, 1
-    s[:] = y1
-    K[0, :] = K[6, :]  # FSAL
-    if seg_late >= 0:
-        rhs(t1, s, sp, mode, seg_late, K[0])
-        return t1, mode, seg_late, 1
-    return t1, mode, seg, 0
-
-
 @numba.njit(cache=True)
 def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     """Integrate one scenario to ``t_final`` under ``rtol``/``atol``; fills diag (DIAG_FIELDS)."""
     K = np.empty((7, N_STATE))
     ws = np.empty((4, N_STATE))
     brk = np.empty(2)
+    coef = np.empty((4, N_STATE))
+    f0 = K[0]
+    f1 = K[6]
     y1 = ws[0]
     tmp = ws[1]
     ye = ws[2]
     scratch = ws[3]
     s = x0.copy()
+    stick = sp[I_FMODEL] == 1.0
+    fr = sp[I_FR:I_FR + N_FR]
+    breaks = sp[I_FMODEL] != 0.0  # the law uses f_c(xi): its breaks are events
+    ts = sp[I_TS]  # sampled-data controller: every sample instant is a step end
+    k_next = 1
     mode, seg = start(s, sp, scratch, rec)
     n = _moving_states(sp)
     for row in range(3):  # y1, tmp, ye: the states that do not move keep their values
         ws[row, :] = s
-    ts = sp[I_TS]
+    n_rec = rec.shape[1]
+    j = 1
+    c0 = sp[I_PROF + 2]
+    c1 = c0 + sp[I_PROF + 3]
+    has_corners = sp[I_PROF + 3] > 0.0
     eps_t = 1e-12 * max(t_final, 1.0)
     eps_out = 1e-9 * dt_out
-    rhs(0.0, s, sp, mode, seg, K[0])
+    rhs(0.0, s, sp, mode, seg, f0)
     n_rhs = 1
     t = 0.0
     h = H_START
-    k_next = 1  # the sampled controller's next sample
-    j = 1  # the next record
-    n_steps = n_rej = n_events = caps = in_a_row = 0
+    n_steps = 0
+    n_rej = 0
+    n_events = 0
+    caps = 0
+    in_a_row = 0
     rejected = False
     status = 0
     t_fail = np.nan
@@ -363,31 +278,102 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
             status = STATUS_STEP_LIMIT
             t_fail = t
             break
-        t_stop = _step_end(t, t_final, sp, k_next, eps_t)
+        t_stop = t_final
+        if has_corners:
+            if t < c0 - eps_t and c0 < t_stop:
+                t_stop = c0
+            elif t < c1 - eps_t and c1 < t_stop:
+                t_stop = c1
+        if ts > 0.0 and k_next * ts < t_stop:
+            t_stop = k_next * ts
         hit = t + h >= t_stop - eps_t
         h_try = t_stop - t if hit else h
         err = _dp54(t, s, K, sp, mode, seg, h_try, rtol, atol, y1, tmp, n)
         n_rhs += 6
         if not err <= 1.0 and h_try > H_MIN:
             n_rej += 1
-            h = _shrunk_step(err, h_try)
+            fac = MIN_FACTOR
+            if err < math.inf:
+                fac = max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0))
+            h = max(H_MIN, h_try * min(1.0, fac))
             rejected = True
             continue
         n_steps += 1
         t1 = t_stop if hit else t + h_try
-        kind, t_end, seg_late, capped, in_a_row = _find_event(
-            t, t1, h_try, s, K, y1, ye, sp, mode, seg, brk, in_a_row, scratch, n)
-        caps += capped
-        j = _record_inside(t, h_try, t_end, s, K, tmp, sp, mode, seg, scratch, rec, j,
-                           dt_out, eps_out, n)
-        t, mode, seg, calls = _advance(kind, t_end, t1, s, K, y1, ye, sp, mode, seg, seg_late,
-                                       brk, scratch)
-        n_rhs += calls
+        kind = -1
+        g_a = 0.0
+        g_b = 0.0
+        if stick:
+            if mode != 0:
+                g_b = mode * y1[2]
+                if g_b <= 0.0:
+                    kind = 0
+                    g_a = mode * s[2]
+            else:
+                N, thr = push_and_threshold(t1, y1, sp, seg, scratch)
+                if abs(N) > thr:
+                    kind = 1
+                    g_b = thr - abs(N)
+                    N0, thr0 = push_and_threshold(t, s, sp, seg, scratch)
+                    g_a = thr0 - abs(N0)
+            if kind >= 0 and in_a_row >= MAX_EVENTS_IN_A_ROW:
+                caps += 1
+                in_a_row = 0
+                kind = -1
+        t_end = t1
+        theta = 1.0
         if kind >= 0:
+            theta = _locate(kind, t, h_try, mode, seg, brk, s, K, sp, g_a, 1.0, g_b,
+                            ye, scratch, n)
+            _dense(theta, h_try, stick and mode == 0, s, K, ye, n)
+            if theta < 1.0:
+                t_end = t + theta * h_try
+        seg_late = -1
+        if breaks and not (stick and mode == 0):  # a Coulomb break crossed before the end
+            x_end = ye[0] if kind >= 0 else y1[0]
+            seg_to = segment_scalar(fr, x_end)
+            if seg_to != seg and in_a_row >= MAX_EVENTS_IN_A_ROW:
+                caps += 1  # kept, the segment switched at the step's end
+                in_a_row = 0
+                seg_late = seg_to
+            elif seg_to != seg:
+                brk[0], brk[1] = segment_break(fr, seg, seg_to)
+                g_b = brk[1] * (brk[0] - x_end)
+                if g_b < 0.0:  # else the step (or its event) ends on the break itself
+                    theta = _locate(2, t, h_try, mode, seg, brk, s, K, sp,
+                                    brk[1] * (brk[0] - s[0]), theta, g_b, ye, scratch, n)
+                _dense(theta, h_try, False, s, K, ye, n)
+                t_end = t + theta * h_try if theta < 1.0 else t1
+                kind = 2
+        if j < n_rec and j * dt_out < t_end - eps_out:
+            _dense_coefficients(h_try, K, coef, n)
+            while j < n_rec and j * dt_out < t_end - eps_out:
+                _dense_sample((j * dt_out - t) / h_try, stick and mode == 0, s, coef, tmp, n)
+                record(j * dt_out, tmp, sp, mode, seg, scratch, rec, j)
+                j += 1
+        if kind >= 0:
+            s[:] = ye
+            t = t_end
+            if kind == 0:
+                s[2] = 0.0  # exactly at rest
+                mode = mode_at_rest(t, s, sp, seg, scratch)
+            elif kind == 1:
+                mode = 1 if push_and_threshold(t, s, sp, seg, scratch)[0] > 0.0 else -1
+            else:
+                seg += 1 if brk[1] > 0.0 else -1
             n_events += 1
             in_a_row += 1
+            rhs(t, s, sp, mode, seg, f0)
+            n_rhs += 1
         else:
+            s[:] = y1
+            f0[:] = f1
+            t = t1
             in_a_row = 0
+            if seg_late >= 0:
+                seg = seg_late
+                rhs(t, s, sp, mode, seg, f0)
+                n_rhs += 1
         status = run_status(s, sp)
         if status != 0:
             t_fail = t
@@ -396,13 +382,21 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
             mode, broke_away = take_sample(t, s, sp, k_next, mode, seg, scratch)
             k_next += 1
             n_events += broke_away
-            rhs(t, s, sp, mode, seg, K[0])
+            rhs(t, s, sp, mode, seg, f0)
             n_rhs += 1
-        while j < rec.shape[1] and j * dt_out <= t + eps_out:
+        while j < n_rec and j * dt_out <= t + eps_out:
             record(j * dt_out, s, sp, mode, seg, scratch, rec, j)
             j += 1
-        h = _next_step(err, rejected, h_try, h, hit and kind < 0)
+        fac = MAX_FACTOR
+        if err > 0.0:
+            fac = min(MAX_FACTOR, max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0)))
+        if rejected:
+            fac = min(1.0, fac)
         rejected = False
+        h_new = h_try * fac
+        if hit and kind < 0:  # a step shortened to land on a corner or the end
+            h_new = max(h_new, h)
+        h = min(H_MAX, max(H_MIN, h_new))
     finish(rec, j, diag, status, t_fail, n_events, caps, n_steps, n_rej, n_rhs)
 
 

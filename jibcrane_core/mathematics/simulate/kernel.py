@@ -5,9 +5,7 @@ stick-slip events and of the crossings of the Coulomb breaks of eq. (36), and th
 A step is integrated in one stick-slip mode and one Coulomb segment (``friction.segment_scalar``);
 a step that ends past a mode change or on the other side of a break is cut at the crossing,
 located by Illinois regula falsi on the RK4 step length, and continued from there in the new
-mode or segment. A step that crosses neither is the plain RK4 step. The tests at a step's
-end, the mode after an event, the sample instants, the divergence test and how a run starts
-and ends are :mod:`.loop`'s, shared with the error-controlled driver.
+mode or segment. A step that crosses neither is the plain RK4 step.
 
 The right-hand side is :func:`jibcrane_core.mathematics.simulate.rhs.rhs`; the
 error-controlled driver (the default) is :mod:`jibcrane_core.mathematics.simulate.adaptive`.
@@ -20,11 +18,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .layout import I_FMODEL, I_TS, N_STATE
-from .loop import after_event, break_crossed, finish, mode_change, run_status, start, take_sample
+from ..friction import segment_break, segment_scalar
+from .layout import I_FMODEL, I_FR, I_TS, N_FR, N_STATE
+from .loop import finish, run_status, start, take_sample
 from .rhs import (
     SOURCE_STAMP, check_compiled_stamp, illinois_next, illinois_update, push_and_threshold, record,
-    rhs, segment_at,
+    mode_at_rest, rhs,
 )
 
 __all__ = ["MAX_EVENTS_PER_STEP", "run_batch", "run_serial"]
@@ -84,18 +83,13 @@ def _locate(kind, t, s, sp, mode, seg, brk, g_a, b, g_b, out, k1, k2, k3, k4, tm
 def _step(t, s, sp, mode, seg, h, ws):
     """One step of length h with stick-slip and Coulomb-break events; updates s, returns
     (mode, seg, events, capped)."""
-    out = ws[0]
-    k1 = ws[1]
-    k2 = ws[2]
-    k3 = ws[3]
-    k4 = ws[4]
-    tmp = ws[5]
-    brk = ws[6]
+    out, k1, k2, k3, k4, tmp, brk = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6]
     fm = sp[I_FMODEL]
     if fm == 0.0:
         _rk4(t, s, sp, mode, seg, h, out, k1, k2, k3, k4, tmp)
         s[:] = out
         return mode, seg, 0, 0
+    fr = sp[I_FR:I_FR + N_FR]
     rem = h
     tl = t
     events = 0
@@ -104,30 +98,49 @@ def _step(t, s, sp, mode, seg, h, ws):
         if events >= MAX_EVENTS_PER_STEP:
             s[:] = out
             if fm != 1.0 or mode != 0:  # the segment the step ended in, unlocated
-                seg = segment_at(s, sp)
+                seg = segment_scalar(fr, s[0])
             return mode, seg, events, 1
         kind = -1
         tau = rem
-        if fm == 1.0:
-            kind, g0, g_end = mode_change(tl, s, tl + rem, out, sp, mode, seg, k1)
-            if kind >= 0:
-                tau = _locate(kind, tl, s, sp, mode, seg, brk, g0, rem, g_end,
+        if fm == 1.0 and mode != 0:
+            g_end = mode * out[2]
+            if g_end <= 0.0:
+                g0 = mode * s[2]
+                tau = _locate(0, tl, s, sp, mode, seg, brk, g0, rem, g_end,
                               out, k1, k2, k3, k4, tmp)
                 _rk4(tl, s, sp, mode, seg, tau, out, k1, k2, k3, k4, tmp)
-        if fm != 1.0 or mode != 0:
-            seg_to, g0, g_end = break_crossed(sp, seg, s[0], out[0], brk)
-            if seg_to != seg:  # a break crossed (the first one)
-                if g_end < 0.0:  # else the (sub)step ends on the break itself
-                    tau = _locate(2, tl, s, sp, mode, seg, brk, g0, tau, g_end,
-                                  out, k1, k2, k3, k4, tmp)
-                    _rk4(tl, s, sp, mode, seg, tau, out, k1, k2, k3, k4, tmp)
-                kind = 2
-        s[:] = out
+                kind = 0
+        elif fm == 1.0:
+            N, thr = push_and_threshold(tl + rem, out, sp, seg, k1)
+            if abs(N) > thr:
+                N0, thr0 = push_and_threshold(tl, s, sp, seg, k1)
+                tau = _locate(1, tl, s, sp, 0, seg, brk, thr0 - abs(N0), rem, thr - abs(N),
+                              out, k1, k2, k3, k4, tmp)
+                _rk4(tl, s, sp, 0, seg, tau, out, k1, k2, k3, k4, tmp)
+                kind = 1
+        seg_to = segment_scalar(fr, out[0])
+        if seg_to != seg and (fm != 1.0 or mode != 0):  # a break crossed (the first one)
+            brk[0], brk[1] = segment_break(fr, seg, seg_to)
+            g_end = brk[1] * (brk[0] - out[0])
+            if g_end < 0.0:  # else the (sub)step ends on the break itself
+                tau = _locate(2, tl, s, sp, mode, seg, brk, brk[1] * (brk[0] - s[0]), tau,
+                              g_end, out, k1, k2, k3, k4, tmp)
+                _rk4(tl, s, sp, mode, seg, tau, out, k1, k2, k3, k4, tmp)
+            kind = 2
         if kind < 0:
+            s[:] = out
             return mode, seg, events, 0
+        s[:] = out
         tl += tau
         rem -= tau
-        mode, seg = after_event(kind, tl, s, sp, mode, seg, brk, k1)
+        if kind == 0:
+            s[2] = 0.0  # exactly at rest
+            mode = mode_at_rest(tl, s, sp, seg, k1)
+        elif kind == 1:
+            N1 = push_and_threshold(tl, s, sp, seg, k1)[0]
+            mode = 1 if N1 > 0.0 else -1
+        else:
+            seg += 1 if brk[1] > 0.0 else -1
         events += 1
         if rem <= 1e-15 * h:
             return mode, seg, events, 0

@@ -218,104 +218,6 @@ def signals(t, s, sp, mode, seg, ds):
 
 
 @numba.njit(cache=True, inline="always")
-def _continuous_command(s, sp, mode, sched, w, j0):
-    """The continuous controller's command before saturation, eqs. (11)-(13): the state
-    feedback minus the adaptive input ``u_ad`` (MRAC), minus the disturbance observer's
-    ``d^ / k_t``, plus the Coulomb feed-forward; returns ``(u, u_ad, d^)``."""
-    xi = s[0]
-    xid = s[2]
-    k_t = sp[I_PAR + 2]
-    u = feedback(sp, sched, w, j0, xi, s[1], xid, s[3], s[4])
-    u_ad = 0.0
-    if sp[I_MRAC] > 0.0:
-        # eq. (13) with phi = [xi, 0, xi', 0] (eq. 34)
-        u_ad = s[10] * xi + s[12] * xid
-        u -= u_ad
-    d_hat = 0.0
-    if sp[I_DOB] > 0.0:  # I = u_nom - d^ / k_t
-        d_hat = _observer_estimate(s[I_OBSERVER], sp[I_DOB], sp[I_PAR] - sp[I_PAR + 1], xid)
-        u -= d_hat / k_t
-    if sp[I_FFC] > 0.0:  # I = u_nom + f^_c sgn(xi') / k_t
-        u += _feedforward(sp[I_FFC], float(mode) if sp[I_FMODEL] == 1.0 else xid, k_t)
-    return u, u_ad, d_hat
-
-
-@numba.njit(cache=True, inline="always")
-def _motor_current(t, s, sp, command, sampled, ds):
-    """The current that makes the force: the command itself, or with a current loop
-    (``sp[I_CURBW] > 0``) its first-order response (its rate into ``ds[I_CURRENT]``; held
-    command: in closed form from the last sample), limited by the drive."""
-    ds[I_CURRENT] = 0.0
-    bandwidth = sp[I_CURBW]
-    if bandwidth <= 0.0:
-        return command
-    if sampled:
-        u = held_current(t, command, sp)
-    else:
-        ds[I_CURRENT] = bandwidth * (command - s[I_CURRENT])
-        u = s[I_CURRENT]
-    return saturate(u, sp[I_UMAX])
-
-
-@numba.njit(cache=True, inline="always")
-def _friction_force(sp, mode, seg, xid, u, a_xi, b_xi, force):
-    """The friction force of the law ``sp[I_FMODEL]`` in segment ``seg``; stuck (stick-slip,
-    mode 0) the net push ``force - f_net``. Returns ``(F_n, f_net)`` with ``f_net`` the net
-    force that keeps ``xi'' = 0`` while stuck."""
-    fm = sp[I_FMODEL]
-    fr = sp[I_FR:I_FR + N_FR]
-    fc = fr[2 + seg]  # the held segment's Coulomb level
-    if fm == 1.0 and mode == 0:
-        f_net = -a_xi / b_xi
-        return force - f_net, f_net
-    if fm == 1.0:
-        return kinetic_scalar(fr, fc, xid, float(mode)), 0.0
-    if fm == 2.0:
-        return paper_scalar(fr, fc, xid, u), 0.0
-    if fm == 3.0:
-        return tanh_scalar(fr, fc, xid, sp[I_VEPS]), 0.0
-    return 0.0, 0.0
-
-
-@numba.njit(cache=True, inline="always")
-def _mrac_rates(s, sp, l, sched, w, j0, sampled, ds):
-    """Rates of the reference model (``ds[5:10]``, ``A_m(l) x_m + B_r r``, scheduled ``A_m(l)
-    = A_open(l) - B(l) K(l)``) and of the law (14) with sigma-modification (``ds[10:14]``);
-    sampled, the law's ``e^T P B`` and regressor are the values held at the last sample."""
-    p = 1.0 / l
-    for i in range(5):
-        acc = 0.0
-        for j in range(5):
-            k = 5 * i + j
-            acc += (sp[I_AM + k] + l * sp[I_AM + 25 + k] + p * sp[I_AM + 50 + k]) * s[5 + j]
-        if i == 4:
-            acc += sp[I_R]  # B_r r
-        ds[5 + i] = acc
-    if sched:
-        # scheduled reference model: A_m(l) = A_open(l) - B(l) K(l) (A_terms hold A_open)
-        kx = 0.0
-        for i in range(5):
-            kx += table_entry(sp, I_KTAB, w, j0, i) * s[5 + i]
-        for i in range(5):
-            ds[5 + i] -= (sp[I_BS + i] + p * sp[I_BS + 5 + i]) * kx
-    if sampled:
-        eTPB = sp[I_HOLD + 3]
-        phi_xi = sp[I_HOLD + 4]
-        phi_xid = sp[I_HOLD + 5]
-    else:
-        eTPB = error_times_pb(sp, sched, w, j0, p, s, s[0], s[1], s[2], s[3], s[4])
-        phi_xi = s[0]
-        phi_xid = s[2]
-    # eq. (14): W' = -gamma_s phi e^T P B - sigma W, phi = [xi, 0, xi', 0]
-    gs = sp[I_GS]
-    sig = sp[I_SIG]
-    ds[10] = _sigma_law(s[10], phi_xi, eTPB, gs, sig)
-    ds[11] = _sigma_law(s[11], 0.0, eTPB, gs, sig)
-    ds[12] = _sigma_law(s[12], phi_xid, eTPB, gs, sig)
-    ds[13] = _sigma_law(s[13], 0.0, eTPB, gs, sig)
-
-
-@numba.njit(cache=True, inline="always")
 def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
     """Closed-loop right-hand side; returns ``(u, u_ad, F_n, l, l', l'', d^)``.
 
@@ -336,7 +238,9 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
     gd = s[3]
     sampled = sp[I_TS] > 0.0
     sched, w, j0 = gain_weights(l, sp)
+    mrac = sp[I_MRAC] > 0.0
     omega = sp[I_DOB]
+    fm = sp[I_FMODEL]
     m_j = sp[I_PAR]
     m_p = sp[I_PAR + 1]
     k_t = sp[I_PAR + 2]
@@ -346,17 +250,49 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
         u_ad = sp[I_HOLD + 1]
         d_hat = sp[I_DOBHOLD]
     else:
-        u, u_ad, d_hat = _continuous_command(s, sp, mode, sched, w, j0)
+        u = feedback(sp, sched, w, j0, xi, gam, xid, gd, s[4])
+        u_ad = 0.0
+        if mrac:
+            # eq. (13) with phi = [xi, 0, xi', 0] (eq. 34)
+            u_ad = s[10] * xi + s[12] * xid
+            u -= u_ad
+        d_hat = 0.0
+        if omega > 0.0:  # I = u_nom - d^ / k_t
+            d_hat = _observer_estimate(s[I_OBSERVER], omega, m_j - m_p, xid)
+            u -= d_hat / k_t
+        if sp[I_FFC] > 0.0:  # I = u_nom + f^_c sgn(xi') / k_t
+            u += _feedforward(sp[I_FFC], float(mode) if fm == 1.0 else xid, k_t)
         u = saturate(u, sp[I_UMAX])
     command = u
-    u = _motor_current(t, s, sp, command, sampled, ds)
+    bandwidth = sp[I_CURBW]
+    ds[I_CURRENT] = 0.0
+    if bandwidth > 0.0:  # first-order current loop: the command is its reference
+        if sampled:  # held command: i(t) in closed form from the last sample
+            u = held_current(t, u, sp)
+        else:
+            ds[I_CURRENT] = bandwidth * (u - s[I_CURRENT])
+            u = s[I_CURRENT]
+        u = saturate(u, sp[I_UMAX])  # the drive limits the current itself
     force = k_t * u
-    stuck = sp[I_FMODEL] == 1.0 and mode == 0
+    fr = sp[I_FR:I_FR + N_FR]
+    fc = fr[2 + seg]  # the held segment's Coulomb level
+    stuck = fm == 1.0 and mode == 0
     if not (derivatives or stuck):  # the signals need no acceleration
         a_xi = a_g = b_xi = b_g = 0.0
     else:
         a_xi, a_g, b_xi, b_g = acc_affine(sp[I_PLANT] > 0.0, m_j, m_p, g, gam, gd, l, ld, ldd)
-    Fn, f_net = _friction_force(sp, mode, seg, xid, u, a_xi, b_xi, force)
+    f_net = 0.0
+    if stuck:
+        f_net = -a_xi / b_xi  # the net force that keeps xi'' = 0
+        Fn = force - f_net
+    elif fm == 1.0:
+        Fn = kinetic_scalar(fr, fc, xid, float(mode))
+    elif fm == 2.0:
+        Fn = paper_scalar(fr, fc, xid, u)
+    elif fm == 3.0:
+        Fn = tanh_scalar(fr, fc, xid, sp[I_VEPS])
+    else:
+        Fn = 0.0
     if not derivatives:  # signals only: ds is not written beyond the current loop's entry
         return u, u_ad, Fn, l, ld, ldd, d_hat
     if stuck:
@@ -374,8 +310,38 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
     if omega > 0.0 and not sampled:  # the momentum observer, fed the command
         ds[I_OBSERVER] = _observer_rate(s[I_OBSERVER], omega, m_j - m_p, k_t, m_p, g, ldd, gam,
                                         xid, command)
-    if sp[I_MRAC] > 0.0:
-        _mrac_rates(s, sp, l, sched, w, j0, sampled, ds)
+    if mrac:
+        p = 1.0 / l
+        for i in range(5):
+            acc = 0.0
+            for j in range(5):
+                k = 5 * i + j
+                acc += (sp[I_AM + k] + l * sp[I_AM + 25 + k] + p * sp[I_AM + 50 + k]) * s[5 + j]
+            if i == 4:
+                acc += sp[I_R]  # B_r r
+            ds[5 + i] = acc
+        if sched:
+            # scheduled reference model: A_m(l) = A_open(l) - B(l) K(l) (A_terms hold A_open)
+            kx = 0.0
+            for i in range(5):
+                kx += table_entry(sp, I_KTAB, w, j0, i) * s[5 + i]
+            for i in range(5):
+                ds[5 + i] -= (sp[I_BS + i] + p * sp[I_BS + 5 + i]) * kx
+        if sampled:
+            eTPB = sp[I_HOLD + 3]
+            phi_xi = sp[I_HOLD + 4]
+            phi_xid = sp[I_HOLD + 5]
+        else:
+            eTPB = error_times_pb(sp, sched, w, j0, p, s, xi, gam, xid, gd, s[4])
+            phi_xi = xi
+            phi_xid = xid
+        # eq. (14): W' = -gamma_s phi e^T P B - sigma W, phi = [xi, 0, xi', 0]
+        gs = sp[I_GS]
+        sig = sp[I_SIG]
+        ds[10] = _sigma_law(s[10], phi_xi, eTPB, gs, sig)
+        ds[11] = _sigma_law(s[11], 0.0, eTPB, gs, sig)
+        ds[12] = _sigma_law(s[12], phi_xid, eTPB, gs, sig)
+        ds[13] = _sigma_law(s[13], 0.0, eTPB, gs, sig)
     else:
         for i in range(5, 14):
             ds[i] = 0.0
