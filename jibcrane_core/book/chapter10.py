@@ -1,0 +1,177 @@
+"""Chapter 10's figures, table, sentence and record: Theorem 1 on the two-mass benchmark.
+
+The chapter's mathematics are the calls a reader makes for a plant of their own
+(:class:`~jibcrane_core.mathematics.descriptor.AffineDescriptorSystem`,
+:func:`~jibcrane_core.mathematics.theorem1.robust_lq_gain`,
+:func:`~jibcrane_core.mathematics.lq.frozen_lqr`,
+:func:`~jibcrane_core.mathematics.descriptor_loops.frozen_grid`,
+:func:`~jibcrane_core.mathematics.descriptor_loops.step_response`); this module draws and
+words what they return, for any one-parameter box (an interval or a single point).
+"""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from ..mathematics.descriptor_loops import step_response
+from . import wording
+from .plots import check_column_figure, column_figure
+from .tables import book_table
+
+__all__ = ["nominal_stiffness", "costs_figure", "steps_figure", "costs_text", "designs_table",
+           "record", "STEP_CLIP"]
+
+#: The step figure's vertical range [m]: an unstable loop's response is drawn at its edge.
+STEP_CLIP = (-2.0, 4.0)
+
+
+def nominal_stiffness(k_bounds):
+    """The nominal design's stiffness: the geometric centre ``sqrt(k_lo k_hi)`` of the box."""
+    k_lo, k_hi = (float(k) for k in k_bounds)
+    return float(np.sqrt(k_lo * k_hi))
+
+
+def costs_figure(grid, nominal, cost_bound, k_nominal):
+    """The frozen Riccati optimum, the robust and the nominal gain's cost and Theorem 1's bound
+    over the grid of ``k`` (``frozen_grid`` results); a log scale when they are decades apart.
+    """
+    k_grid = grid["delta"][:, 0]
+    fig, ax = column_figure(1, 1, height=3.0)
+    ax.plot(k_grid, grid["lqr_cost"], "k-", lw=1.2, label="Riccati optimum at each $k$")
+    ax.plot(k_grid, grid["actual_cost"], "C0-", lw=1.6, label="robust gain (Theorem 1)")
+    finite = np.isfinite(nominal["actual_cost"])
+    ax.plot(k_grid[finite], nominal["actual_cost"][finite], "C1--", lw=1.4,
+            label=f"LQR designed at $k$ = {wording.number(k_nominal)} N/m")
+    ax.axhline(cost_bound, color="C3", ls=":", lw=1.4, label="bound of Theorem 1")
+    if len(k_grid) == 1:  # one point: lines would not show
+        for line in ax.get_lines()[:3]:
+            line.set_marker("o")
+    shown = np.r_[grid["lqr_cost"], grid["actual_cost"], nominal["actual_cost"], cost_bound]
+    shown = shown[np.isfinite(shown)]
+    if shown.max() > 20 * shown.min():  # costs decades apart: a log scale shows them all
+        ax.set_yscale("log")
+    ax.set_xlabel("spring stiffness $k$ [N/m]")
+    ax.set_ylabel("LQ cost, $x(0) \\sim N(0, I)$")
+    ax.legend(fontsize=9, loc="best")
+    ax.grid(alpha=0.3)
+    check_column_figure(fig)
+    plt.close(fig)
+    return fig
+
+
+def steps_figure(system, gains, k_values, t_final):
+    """Unit steps of the reference for each gain (``{title: K}``, one panel each) at each
+    frozen ``k`` of ``k_values`` (clipped to :data:`STEP_CLIP`)."""
+    fig, axes = column_figure(1, len(gains), height=2.8, sharey=True)
+    axes = np.atleast_1d(axes)
+    for ax, (title, K) in zip(axes, gains.items()):
+        for i, k in enumerate(k_values):
+            t, y = step_response(system, K, [k], t_final)
+            ax.plot(t, np.clip(y, *STEP_CLIP), color=f"C{i}", lw=1.4,
+                    label=f"$k$ = {wording.number(k)} N/m")
+        ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("time [s]")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("position of mass 2, $y$ [m]")
+    axes[0].legend(fontsize=9)
+    check_column_figure(fig)
+    plt.close(fig)
+    return fig
+
+
+def _span(lo, hi):
+    num = wording.number
+    return f"is {num(lo)}" if num(lo) == num(hi) else f"lies between {num(lo)} and {num(hi)}"
+
+
+def costs_text(grid, nominal, cost_bound):
+    """The comparison of the bound, the frozen optimum and both gains' costs, in words.
+
+    Parameters
+    ----------
+    grid, nominal : dict
+        :func:`~jibcrane_core.mathematics.descriptor_loops.frozen_grid` of the robust and of
+        the nominal gain (the same grid).
+    cost_bound : float
+        Theorem 1's ``trace Z``.
+
+    Every comparison is made on the numbers as printed (values that print alike are called
+    equal, not ordered).
+    """
+    num = wording.number
+    k_grid, n_grid = grid["delta"][:, 0], len(grid["delta"])
+    n_stable, n_stable_nominal = int(grid["stable"].sum()), int(nominal["stable"].sum())
+    lqr = (float(grid["lqr_cost"].min()), float(grid["lqr_cost"].max()))
+    actual = (float(grid["actual_cost"].min()), float(grid["actual_cost"].max()))
+    n_cheaper = int(sum(num(a) != num(b) and a < b
+                        for a, b in zip(nominal["actual_cost"], grid["actual_cost"])))
+    where = (f"at the single value $k$ = {num(k_grid[0])} N/m" if n_grid == 1 else
+             f"at {wording.count_phrase(n_stable, n_grid, 'values of $k$')} on the grid")
+    bound = num(cost_bound)
+    if n_stable == n_grid:
+        above = bool(np.all(grid["actual_cost"] <= cost_bound))
+        relation = (f"equal to the bound {bound} to the digits shown" if num(actual[1]) == bound
+                    else ("below" if above else "not below") + f" the bound {bound}")
+        robust = f"The robust gain stabilises the loop {where}; its cost {_span(*actual)}, {relation}"
+    else:
+        robust = f"The robust gain stabilises the loop only {where}"
+    if bound == num(lqr[1]):
+        excess = ("the bound equals it to the digits shown (Theorem 1 at a single vertex is "
+                  "the Riccati problem)" if n_grid == 1 else
+                  "the bound equals its largest value to the digits shown")
+    else:
+        excess = (f"the bound is {num(cost_bound / lqr[1])} times its largest value"
+                  + (", the price of one gain for the whole interval" if n_grid > 1 else ""))
+    optimum = ("The Riccati optimum there is " + num(lqr[0]) if n_grid == 1 else
+               f"The Riccati optimum over the grid {_span(*lqr)}")
+    if n_grid == 1:
+        nominal_text = ("There the nominal LQR gain is designed for the same $k$: its cost is "
+                        f"{num(nominal['actual_cost'][0])}")
+    else:
+        nominal_text = (
+            "The nominal LQR gain stabilises the loop at "
+            f"{wording.count_phrase(n_stable_nominal, n_grid, 'values of $k$')}, and its actual "
+            "cost is below the robust gain's (as printed) at "
+            f"{wording.count_phrase(n_cheaper, n_grid, 'values of $k$')}")
+        if n_cheaper == n_grid:
+            nominal_text += ": on this plant the robust gain buys a certificate, not a lower cost"
+    return f"{robust}. {optimum}; {excess}. {nominal_text}."
+
+
+def designs_table(designs):
+    """Table of the designs (``{name: (K, frozen_grid result)}``): gains (four significant
+    digits, a true minus, no negative zero), largest cost on the grid (in words: "unbounded"
+    where a loop is unstable) and how many ``k`` each stabilises."""
+    frame = pd.DataFrame(
+        {**{f"$K_{i + 1}$": [wording.number(K[i], 4) for K, _ in designs.values()]
+            for i in range(5)},
+         "largest cost on the grid": [wording.number(g["actual_cost"].max(), 4)
+                                      for _, g in designs.values()],
+         "stable values of $k$": [f"{int(g['stable'].sum())} of {len(g['stable'])}"
+                                  for _, g in designs.values()]},
+        index=pd.Index(list(designs), name="design"))
+    return book_table(
+        frame, "Gains of the two designs ($u=-K\\tilde x$ on $[x_1,x_2,v_1,v_2,z]$), their "
+        "largest actual cost on the grid of $k$ and the number of values of $k$ they stabilise.",
+        "tbl-nb10-designs")
+
+
+def record(checked, res, grid, nominal, k_nominal, K_nominal, n_vertices):
+    """Chapter 10's JSON record (the keys ``book/rerun.md`` lists)."""
+    return {
+        "m_1": checked["m_1"], "m_2": checked["m_2"], "k_bounds": checked["k_bounds"],
+        "Q_diag": checked["Q_diag"], "R": checked["R"], "k_grid_points": len(grid["delta"]),
+        "K": res.K, "cost_bound": res.cost_bound, "status": res.info.status,
+        "worst_margin": res.info.worst_margin, "n_vertices": n_vertices,
+        "lqr_cost_range": [float(grid["lqr_cost"].min()), float(grid["lqr_cost"].max())],
+        "actual_cost_range": [float(grid["actual_cost"].min()),
+                              float(grid["actual_cost"].max())],
+        "stable_on_grid": bool(grid["stable"].all()), "k_nominal": k_nominal,
+        "K_nominal": K_nominal,
+        "nominal_actual_cost_range": [float(nominal["actual_cost"].min()),
+                                      float(nominal["actual_cost"].max())],
+        "nominal_stable_on_grid": bool(nominal["stable"].all()),
+    }

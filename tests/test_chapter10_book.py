@@ -1,0 +1,88 @@
+"""Chapter 10's figures, table, sentence and record (``jibcrane_core.book.chapter10``).
+
+Oracles: the sentence's numbers are those of the frozen grids it is given, and at a single
+vertex the robust gain is the Riccati LQR (``control.lqr`` via ``two_masses_lqr``), so the
+sentence says the bound equals the optimum; the figures draw the grid's own values; the
+table prints no ASCII minus and no negative zero; the record is JSON-ready with the keys the
+re-run page lists.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from jibcrane_core.book import chapter10
+from jibcrane_core.mathematics.descriptor_loops import frozen_grid
+from jibcrane_core.mathematics.lq import frozen_lqr
+from jibcrane_core.mathematics.theorem1 import robust_lq_gain
+from tests.test_descriptor import Q5, two_masses, two_masses_lqr
+
+RECORD_KEYS = {"m_1", "m_2", "k_bounds", "Q_diag", "R", "k_grid_points", "K", "cost_bound",
+               "status", "worst_margin", "n_vertices", "lqr_cost_range", "actual_cost_range",
+               "stable_on_grid", "k_nominal", "K_nominal", "nominal_actual_cost_range",
+               "nominal_stable_on_grid"}
+
+
+def _designs(k_bounds, n_points=7):
+    system = two_masses(k_bounds)
+    res = robust_lq_gain(system, Q5, 1.0)
+    k_nominal = chapter10.nominal_stiffness(k_bounds)
+    K_nominal, _ = frozen_lqr(system, [k_nominal], Q5, 1.0)
+    grid = frozen_grid(system, res.K, Q5, 1.0, n_points=n_points)
+    nominal = frozen_grid(system, K_nominal, Q5, 1.0, n_points=n_points)
+    return system, res, k_nominal, K_nominal, grid, nominal
+
+
+def test_nominal_stiffness_is_the_geometric_centre():
+    assert chapter10.nominal_stiffness([0.5, 2.0]) == pytest.approx(1.0, rel=1e-15)
+    assert chapter10.nominal_stiffness([3.0, 3.0]) == pytest.approx(3.0, rel=1e-15)
+
+
+def test_interval_sentence_states_the_grids_numbers():
+    system, res, k_nominal, K_nominal, grid, nominal = _designs((0.5, 2.0))
+    text = chapter10.costs_text(grid, nominal, res.cost_bound)
+    n = len(grid["delta"])
+    assert f"at all {n} values of $k$ on the grid" in text
+    assert chapter10.wording.number(res.cost_bound) in text
+    ratio = res.cost_bound / grid["lqr_cost"].max()
+    assert f"{chapter10.wording.number(ratio)} times its largest value" in text
+    assert ("below the bound" in text) == bool(np.all(grid["actual_cost"] <= res.cost_bound))
+    assert "e+" not in text and "e-0" not in text
+
+
+def test_single_vertex_sentence_says_the_bound_is_the_riccati_optimum():
+    _, res, _, _, grid, nominal = _designs((1.5, 1.5))
+    _, P = two_masses_lqr(1.5)
+    assert res.cost_bound == pytest.approx(np.trace(P), rel=2e-4)  # independent route
+    text = chapter10.costs_text(grid, nominal, res.cost_bound)
+    assert "at the single value $k$ = 1.5 N/m" in text
+    assert "Theorem 1 at a single vertex is the Riccati problem" in text
+
+
+def test_figures_draw_the_grid_values():
+    system, res, k_nominal, K_nominal, grid, nominal = _designs((0.5, 2.0))
+    fig = chapter10.costs_figure(grid, nominal, res.cost_bound, k_nominal)
+    lines = fig.axes[0].get_lines()
+    np.testing.assert_array_equal(lines[1].get_ydata(), grid["actual_cost"])
+    assert lines[3].get_ydata()[0] == res.cost_bound
+    steps = chapter10.steps_figure(system, {"robust": res.K, "nominal": K_nominal},
+                                   [0.5, 2.0], 5.0)
+    assert len(steps.axes) == 2 and all(len(ax.get_lines()) == 3 for ax in steps.axes)
+    lo, hi = chapter10.STEP_CLIP
+    assert all(lo <= y.min() and y.max() <= hi
+               for ax in steps.axes for y in (np.asarray(ln.get_ydata()) for ln in ax.get_lines()))
+
+
+def test_table_uses_words_notation_and_record_is_json():
+    system, res, k_nominal, K_nominal, grid, nominal = _designs((0.5, 2.0))
+    table = chapter10.designs_table({"robust": (res.K, grid), "nominal": (K_nominal, nominal)})
+    body = table.data
+    assert "tbl-nb10-designs" in body
+    assert "- -" not in body and "−0\n" not in body  # a true minus, no negative zero
+    record = chapter10.record({"m_1": 1.0, "m_2": 1.0, "k_bounds": [0.5, 2.0], "Q_diag": list(Q5),
+                               "R": 1.0}, res, grid, nominal, k_nominal, K_nominal,
+                              len(system.vertices))
+    assert set(record) == RECORD_KEYS
+    json.dumps(record, default=lambda a: np.asarray(a).tolist())
+    assert record["stable_on_grid"] == bool(grid["stable"].all())
