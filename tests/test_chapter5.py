@@ -248,6 +248,11 @@ def test_direction_profiles_are_the_profile_and_its_reverse():
     assert dirs5.profile_direction(fixed) == "none"
     assert dirs5.rope_words(fixed) == "l fixed at 0.4 m"
     assert dirs5.rope_words(p) == "l 0.1 → 0.6 m during 0.5–4.5 s"
+    # the prose form names every quantity with its unit, in the direction's words
+    assert dirs5.rope_prose(p) == "the rope paid out from 0.1 m to 0.6 m between 0.5 s and 4.5 s"
+    assert dirs5.rope_prose(dirs["hauling_up"]).startswith("the rope reeled in from 0.6 m to 0.1 m")
+    assert dirs5.rope_prose(fixed) == "the rope fixed at 0.4 m"
+    assert dirs5.motion_words(p).startswith("lowering the load, the rope paid out")
 
 
 def test_direction_sentences_have_a_case_for_each_outcome():
@@ -352,7 +357,7 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
         == (0.6, 0.1)
     assert (dirs["lowering"]["profile"]["l_start"], dirs["lowering"]["profile"]["l_end"]) \
         == (0.1, 0.6)
-    assert "hauling the load up, l 0.6 → 0.1 m" in text.split("\n")[0]
+    assert "hauling the load up, the rope reeled in from 0.6 m to 0.1 m" in text.split("\n")[0]
     lines = {n: next(line for line in text.split("\n")
                      if line.startswith(f"* {dirs5.DIRECTION_WORDS[n].capitalize()} ("))
              for n in dirs5.DIRECTIONS}

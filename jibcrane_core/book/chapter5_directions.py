@@ -6,7 +6,7 @@ it up (``l' < 0``). Chapter 5 runs its profile and the same profile backwards
 
 * :func:`profile_direction`, :func:`reversed_profile`, :func:`direction_profiles` -- the
   direction of a profile, its reverse (same timing), both directions of a chapter;
-* :func:`rope_words`, :func:`motion_words` -- the rope's motion in words;
+* :func:`rope_words`, :func:`rope_prose`, :func:`motion_words` -- the rope's motion in words;
 * :func:`direction_run_sentence`, :func:`direction_claims_sentence`,
   :func:`direction_metrics_sentence` -- one direction's runs, whether the claim is the same
   in both directions, which metrics move the same way; each with an explicit case for every
@@ -24,7 +24,7 @@ from .chapter5 import ratio_trend
 
 __all__ = ["DIRECTIONS", "DIRECTION_WORDS", "DIRECTION_PHRASES", "DIRECTION_METRICS",
            "DIRECTION_RATES", "profile_direction", "reversed_profile", "direction_profiles",
-           "rope_words", "motion_words", "direction_run_sentence", "direction_claims_sentence",
+           "rope_words", "rope_prose", "ROPE_VERBS", "motion_words", "direction_run_sentence", "direction_claims_sentence",
            "direction_metrics_sentence"]
 
 #: The hoist directions of a rope profile, by the sign of l' (lowering: the rope is paid out).
@@ -73,11 +73,28 @@ def rope_words(profile):
             f"{wording.quantity(profile.t_start + profile.duration, 's')}")
 
 
+#: What the rope does in each direction, as a verb for :func:`rope_prose`.
+ROPE_VERBS = {"lowering": "paid out", "hauling_up": "reeled in"}
+
+
+def rope_prose(profile):
+    """The rope's motion in a sentence's words, e.g. "the rope paid out from 0.1 m to 0.6 m
+    between 0.5 s and 4.5 s" or "the rope fixed at 0.4 m" (:func:`rope_words` is the short
+    form of tables and figure titles)."""
+    direction = profile_direction(profile)
+    if direction == "none":
+        return f"the rope fixed at {wording.quantity(profile.l_start, 'm')}"
+    return (f"the rope {ROPE_VERBS[direction]} from {wording.quantity(profile.l_start, 'm')} "
+            f"to {wording.quantity(profile.l_end, 'm')} between "
+            f"{wording.quantity(profile.t_start, 's')} and "
+            f"{wording.quantity(profile.t_start + profile.duration, 's')}")
+
+
 def motion_words(profile):
-    """The rope's motion with its direction, e.g. "lowering the load, l 0.1 → 0.6 m during
-    0.5–4.5 s" or "l fixed at 0.4 m"."""
+    """The rope's motion with its direction, e.g. "lowering the load, the rope paid out from
+    0.1 m to 0.6 m between 0.5 s and 4.5 s" or "the rope fixed at 0.4 m"."""
     phrase = DIRECTION_PHRASES[profile_direction(profile)]
-    return f"{phrase}, {rope_words(profile)}" if phrase else rope_words(profile)
+    return f"{phrase}, {rope_prose(profile)}" if phrase else rope_prose(profile)
 
 
 def _lq_words(lq):
@@ -111,7 +128,7 @@ def direction_run_sentence(run):
     ``label``, ``text``; None when that rate was not run).
     """
     head = f"{DIRECTION_WORDS[profile_direction(run['profile'])].capitalize()} " \
-        f"({rope_words(run['profile'])}): "
+        f"({rope_prose(run['profile'])}): "
     if run.get("outside_box"):
         return head + f"not run ({run['outside_box']})."
     head += _lq_words(run["lq"])

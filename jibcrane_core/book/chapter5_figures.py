@@ -8,15 +8,19 @@ Nothing is simulated here.
 
 from __future__ import annotations
 
+import re
+
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
 from ..mathematics.checks import ERROR_MODEL_CHOICES
 from ..mathematics.printed import PAPER_GAMMA_S
+from . import animation, wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
 from .chapter5 import claim_parts
-from .chapter5_directions import DIRECTION_METRICS, DIRECTION_WORDS, DIRECTIONS, rope_words
+from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_WORDS,
+                                  DIRECTIONS, rope_words)
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
 from .plots import (BOOK_DPI, BOOK_METRIC_LABELS, COLUMN_WIDTH_IN, column_figure, metrics_frame,
                     tex_number)
@@ -25,7 +29,8 @@ from .tables import book_table
 __all__ = ["gains_table", "gamma_study_figure", "support_table", "figs34_figure",
            "metrics_table", "verdict_table", "detail_figure", "normalisation_runs_table",
            "drift_figure", "friction_laws_figure", "friction_laws_table", "law_mrac_table",
-           "directions_table", "directions_figure"]
+           "directions_table", "directions_figure", "crane_animation", "ANIMATION_FRAMES",
+           "ANIMATION_INTERVAL_MS", "ANIMATION_DPI", "crane_animation_text"]
 
 _RATIO_TITLES = {"iae": "IAE", "steady_state_error": "final error $|e_{ss}|$",
                  "residual_swing": "residual swing"}
@@ -43,9 +48,9 @@ def gains_table(design):
            for em in ERROR_MODEL_CHOICES}
         for name, K in design.gains.items()}).T
     frame.index.name = "gain ($u=-K\\tilde x$)"
-    return book_table(frame, "The gains compared in this chapter and the error models for "
-                      "which eq. (15) has a certified common $P$ (the gain is used with "
-                      "those).", "tbl-nb05-gains", formats="{:+.4f}")
+    return book_table(_in_words(frame), "The gains compared in this chapter and the error "
+                      "models for which eq. (15) has a certified common $P$ (the gain is used "
+                      "with those).", "tbl-nb05-gains")
 
 
 def gamma_study_figure(res):
@@ -77,7 +82,17 @@ def gamma_study_figure(res):
 
 
 def _rates(values):
-    return ", ".join(f"{g:.1e}" for g in values) or "none"
+    return ", ".join(wording.number(g, 2) for g in values) or "none"
+
+
+def _in_words(frame, digits=4):
+    """Every number of ``frame`` in words' notation (:func:`wording.number`: no e-notation, a
+    true minus, no negative zero; NaN "undefined"); text cells unchanged."""
+    def cell(v):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number)):
+            return v
+        return wording.number(v, digits)
+    return frame.map(cell)
 
 
 def support_table(res):
@@ -91,9 +106,9 @@ def support_table(res):
                 st.gamma_s[st.supported[k] & st.left_box[k]]),
             # the best rate is chosen among the runs supported inside the box when there are
             # any (simulate.best_supported_rate); otherwise it comes from runs outside the box
-            "best $\\gamma_s$": (f"{st.best[(name, em)]:.1e}" if st.supported_inside[k].any()
+            "best $\\gamma_s$": (_rates([st.best[(name, em)]]) if st.supported_inside[k].any()
                                  else f"none inside the box (outside it: "
-                                      f"{st.best[(name, em)]:.1e})"),
+                                      f"{_rates([st.best[(name, em)]])})"),
             "$\\gamma_s$ where inert": _rates(st.gamma_s[st.inert[k]]),
             "IAE ratio at best $\\gamma_s$ [–]": float(
                 st.ratio["iae"][k][list(st.gamma_s).index(st.best[(name, em)])])
@@ -101,11 +116,10 @@ def support_table(res):
             "runs leaving the Theorem 2 box (of 8)": int(st.left_box[k].sum()),
         } for k, (name, em) in enumerate(st.keys)}).T
     frame.index.name = "gain, error model"
-    return book_table(frame, "The $\\gamma_s$ study: rates (our normalisation of $P$) at which "
+    return book_table(_in_words(frame, 3), "The $\\gamma_s$ study: rates (our normalisation of $P$) at which "
                       "the claim is supported or the MRAC inert, the best rate and its IAE "
                       "ratio LQ + MRAC / LQ only, and how many of the eight runs leave the box "
-                      "on which Theorem 2 is certified.", "tbl-nb05-support",
-                      formats={"IAE ratio at best $\\gamma_s$ [–]": "{:.3f}"})
+                      "on which Theorem 2 is certified.", "tbl-nb05-support")
 
 
 def figs34_figure(res):
@@ -154,11 +168,13 @@ def figs34_figure(res):
 _LABELS_MM = {**BOOK_METRIC_LABELS, "steady_state_error": "final error $e_{ss}$ [mm]"}
 
 
-def _metrics_frame(rows, names=None):
-    """:func:`metrics_frame` of ``rows`` with the book's labels and the final error in mm."""
+def _metrics_frame(rows, t_final, names=None):
+    """:func:`metrics_frame` of ``rows`` with the book's labels and the final error in mm,
+    in words' notation, a run that has not settled saying within which horizon."""
     in_mm = {k: {**m, "steady_state_error": 1e3 * m["steady_state_error"]}
              for k, m in rows.items()}
-    return metrics_frame(in_mm, names=names, labels=_LABELS_MM)
+    frame = _in_words(metrics_frame(in_mm, names=names, labels=_LABELS_MM))
+    return frame.replace("not settled", f"not settled in {wording.quantity(t_final, 's')}")
 
 
 def metrics_table(res):
@@ -172,8 +188,8 @@ def metrics_table(res):
         best = res.figures.metrics[res.design.gain_name]
         rows[f"LQ + MRAC, $\\gamma_s$ = {tex_number(res.gamma_best)}"] = best[FIGURE_RUNS[2]]
         exit_times.append(best["t_left_theorem2_box"][FIGURE_RUNS[2]])
-    table = _metrics_frame(rows)
-    table["left the Theorem 2 box at [s]"] = ["no" if te is None else f"{te:.2f}"
+    table = _metrics_frame(rows, res.design.parameters["t_final"])
+    table["left the Theorem 2 box at [s]"] = ["no" if te is None else wording.number(te)
                                               for te in exit_times]
     return book_table(
         table, "Step metrics of the notebook's gain and error model: settling time into the "
@@ -203,12 +219,9 @@ def verdict_table(res):
         for label, m in rows.items()}).T
     table.index.name = "controller"
     return book_table(
-        table, "The numbers of the verdict: the transient (peak) and the residual swing "
+        _in_words(table), "The numbers of the verdict: the transient (peak) and the residual swing "
         "separately, with the peak current; the last column is the claim by the rule of the "
-        "$\\gamma_s$ study.", "tbl-nb05-verdict",
-        formats={"IAE [m s]": "{:.3f}", "$|e_{ss}|$ [mm]": "{:.2f}",
-                 "peak swing [rad]": "{:.4f}", "residual swing [rad]": "{:.5f}",
-                 "peak current [A]": "{:.3f}"})
+        "$\\gamma_s$ study.", "tbl-nb05-verdict")
 
 
 def detail_figure(res):
@@ -228,23 +241,27 @@ def detail_figure(res):
     a.set(ylabel="$F_n$ [N]", title="trolley friction force")
     a.legend(fontsize=9)
     viscous = -d.friction_params.f_v / d.plant.k_t
-    for key, chan, unit, title in (("W1", "W1", "[A/m]", r"$\hat W_1$ (weight on $\xi$)"),
-                                   ("W3", "W3", "[A s/m]",
+    for key, chan, unit, title in (("W1", "W1", "A/m", r"$\hat W_1$ (weight on $\xi$)"),
+                                   ("W3", "W3", "A s/m",
                                     r"$\hat W_3$ (weight on $\dot\xi$)")):
         a = ax[key]
         w = runs.channel(chan)[1]
-        a.plot(t, w, "-", color="C1" if key == "W1" else "C2", lw=1.4)
+        span = max(float(np.abs(w).max()), 1e-300)
+        # a power of ten in the axis label instead of matplotlib's offset text, which
+        # would sit on the panel's title
+        exponent = int(np.floor(np.log10(span))) if not 1e-2 <= span < 1e3 else 0
+        scale = 10.0 ** exponent
+        a.plot(t, w / scale, "-", color="C1" if key == "W1" else "C2", lw=1.4)
         a.axhline(0, color="k", lw=0.6)
-        a.set(ylabel=f"{title.split(' (')[0]} {unit}", title=title)
+        unit_text = unit if exponent == 0 else rf"$10^{{{exponent}}}$ {unit}"
+        a.set(ylabel=f"{title.split(' (')[0]} [{unit_text}]", title=title)
         if key == "W3":
-            span = max(float(np.abs(w).max()), 1e-12)
             if abs(viscous) <= 10 * span:
-                a.axhline(viscous, color="0.4", ls="--", lw=0.8, label=r"$-f_v/k_t$")
+                a.axhline(viscous / scale, color="0.4", ls="--", lw=0.8, label=r"$-f_v/k_t$")
                 a.legend(fontsize=9)
-            else:
-                a.text(0.98, 0.05, rf"$-f_v/k_t={viscous:.3f}$ A s/m (off scale)",
-                       transform=a.transAxes, ha="right", va="bottom", fontsize=9)
-        a.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3))
+            else:  # named in the title, off the curves
+                a.set_title(f"{title}\n" + rf"$-f_v/k_t$ = {wording.quantity(viscous, 'A s/m')}"
+                            " (off scale)")
     a = ax["l"]
     a.plot(t, runs.channel("l")[0], "k")
     a.set(ylabel="$l$ [m]", title="rope length")
@@ -268,16 +285,13 @@ def normalisation_runs_table(res):
         for r, c in zip(norm.rows, norm.parts)}).T
     frame.index.name = "normalisation of $P$"
     return book_table(
-        frame, f"LQ + MRAC at the printed $\\gamma_s$ = {tex_number(gs)} with the $P$ of each "
-        "normalisation of chapter 3 (the chapter's gain and error model), against LQ only: "
+        _in_words(frame, 3),
+        f"LQ + MRAC at the printed $\\gamma_s$ = {tex_number(gs)} with the $P$ of each normalisation "
+        "of chapter 3 (the chapter's gain and error model), against LQ only: "
         "the ratios LQ + MRAC / LQ only and the claim by the rule of the $\\gamma_s$ study. "
         "The effective $\\gamma_s$ is the rate under our "
         "normalisation that gives the same $\\gamma_s\\lVert PB\\rVert$ at $l_{min}$.",
-        "tbl-nb05-normalisation-runs",
-        formats={"factor vs ours [–]": "{:.3g}", "effective $\\gamma_s$ [SI]": "{:.3g}",
-                 "IAE change [%]": "{:+.1f}", "$|e_{ss}|$ ratio [–]": "{:.3g}",
-                 "residual swing ratio [–]": "{:.3g}", "peak swing ratio [–]": "{:.3g}",
-                 "peak current ratio [–]": "{:.3g}"})
+        "tbl-nb05-normalisation-runs")
 
 
 def drift_figure(res):
@@ -328,7 +342,7 @@ def friction_laws_table(res):
     runs, law_metrics, stuck = res.laws
     labels = {"stick-slip": "stick-slip law", "paper": "eq. (24) literally"}
     frame = _metrics_frame({labels[k]: v for k, v in law_metrics.items()},
-                           names=["settling_time", "steady_state_error", "iae", "residual_swing"])
+                           res.design.parameters["t_final"], names=["settling_time", "steady_state_error", "iae", "residual_swing"])
     frame.index.name = "friction law (LQ only)"
     return (book_table(frame, "LQ only under the stick-slip law and under eq. (24) taken "
                        "literally (same gain and plant).", "tbl-nb05-friction-laws"),
@@ -336,12 +350,19 @@ def friction_laws_table(res):
             f"{int(runs.info['n_events'][0])} located stick/slip events.")
 
 
+def _gamma_words(label):
+    """A run's label with its rate ("γ_s = 5.5e+00") in the book's notation ($\\gamma_s$ = 5.5)."""
+    return re.sub(r"γ_s = ([-+.0-9eE]+)",
+                  lambda m: f"$\\gamma_s$ = {wording.number(float(m.group(1)), 2)}", label)
+
+
 def law_mrac_table(res):
     """Stick-slip and tanh law, LQ only and LQ + MRAC at the best rate, with the final x_p."""
     runs, metrics = res.laws_mrac
-    frame = _metrics_frame({k.replace("γ_s", "$\\gamma_s$"): v for k, v in metrics.items()},
+    frame = _metrics_frame({_gamma_words(k): v for k, v in metrics.items()},
+                           res.design.parameters["t_final"],
                            names=["iae", "overshoot", "steady_state_error", "peak_u"])
-    frame["$x_p(t_{final})$ [m]"] = np.round(runs.x_p[:, -1], 4)
+    frame["$x_p$ at the horizon [m]"] = [wording.number(x, 4) for x in runs.x_p[:, -1]]
     frame.index.name = "friction law, controller"
     return book_table(frame, "The stick-slip law against the regularised law "
                       "$f_c\\tanh(\\dot\\xi/v_\\varepsilon)$ for LQ only and LQ + MRAC at the "
@@ -368,13 +389,11 @@ def directions_table(res):
     table.index = [f"{d}: {c}" for d, c in table.index]
     table.index.name = "direction: controller"
     return book_table(
-        table, "Figs. 3–4 with the chapter's rope profile and with the same profile run "
+        _in_words(table), "Figs. 3–4 with the chapter's rope profile and with the same profile run "
         "backwards (same timing): lowering the load (rope paid out) and hauling it up (rope "
         "reeled in); the best rate is the one the $\\gamma_s$ study found on the chapter's "
         "profile, used in both directions; the last column is the claim by the rule of the "
-        "$\\gamma_s$ study.", "tbl-nb05-directions",
-        formats={"IAE [m s]": "{:.3f}", "peak swing [rad]": "{:.4f}",
-                 "residual swing [rad]": "{:.5f}", "peak current [A]": "{:.3f}"})
+        "$\\gamma_s$ study.", "tbl-nb05-directions")
 
 
 def directions_figure(res):
@@ -410,3 +429,48 @@ def directions_figure(res):
                     if a.get_legend_handles_labels()[0]), ([], []))
     fig.legend(*handles, loc="outside upper center", ncol=2, fontsize=9, frameon=False)
     return fig
+
+
+#: Chapter 5's crane animation: frames, time between them [ms] (30 s of run in 10 s) and dpi.
+ANIMATION_FRAMES, ANIMATION_INTERVAL_MS, ANIMATION_DPI = 60, 1000 / 6, 72
+
+
+def crane_animation(res):
+    """The crane moving in the chapter's step, LQ only beside LQ + MRAC at the study's best
+    rate (the printed rate without the study), one row per hoist direction
+    (:func:`animation.crane_animation` of the direction runs)."""
+    runs, p = res.direction_batch, res.design.parameters
+    rate = "best" if res.extra_studies and np.isfinite(res.gamma_best) else "printed"
+    channels = [runs.channel(c) for c in ("xi", "gamma", "l")]
+    panels = {}
+    for name in DIRECTIONS:
+        rows = res.directions[name]["rows"] or {}
+        for key in ("lq", rate):
+            if key in rows:
+                gamma_s = res.directions[name]["lq_mrac"][rate]["gamma_s"]
+                label = ("LQ only" if key == "lq" else
+                         f"LQ + MRAC, $\\gamma_s$ = {wording.number(gamma_s, 2)}")
+                panels[f"{DIRECTION_WORDS[name]}: {label}"] = tuple(c[rows[key]] for c in channels)
+    return animation.crane_animation(runs.t, panels, reference=p["r"], n_frames=ANIMATION_FRAMES,
+                                     interval_ms=ANIMATION_INTERVAL_MS, dpi=ANIMATION_DPI)
+
+
+def crane_animation_text(res):
+    """What :func:`crane_animation` ends with, in words: the load position at the horizon in
+    each panel's run, against the reference."""
+    runs, p = res.direction_batch, res.design.parameters
+    rate = "best" if res.extra_studies and np.isfinite(res.gamma_best) else "printed"
+    parts = []
+    for name in DIRECTIONS:
+        rows = res.directions[name]["rows"] or {}
+        if "lq" in rows and rate in rows:
+            parts.append(f"{wording.quantity(runs.x_p[rows['lq'], -1], 'm')} with LQ only and "
+                         f"{wording.quantity(runs.x_p[rows[rate], -1], 'm')} with LQ + MRAC "
+                         f"{DIRECTION_PHRASES[name]}")
+    if not parts:
+        return "No direction could be run inside the box of eq. (29)."
+    playback = 1e-3 * ANIMATION_INTERVAL_MS * len(animation.frame_indices(len(runs.t),
+                                                                          ANIMATION_FRAMES))
+    return (f"The {wording.quantity(p['t_final'], 's')} of each run play in "
+            f"{wording.quantity(playback, 's', 2)}. At the end of the horizon the load is at "
+            f"{'; at '.join(parts)} (the reference is {wording.quantity(p['r'], 'm')}).")

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..mathematics import simulate as sim
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
@@ -47,7 +46,7 @@ def _settle_text(res, name):
 
 
 def _gammas(values):
-    return ", ".join(f"{g:.1e}" for g in values)
+    return ", ".join(wording.number(g, 2) for g in values)
 
 
 def _names(parts, rows, label, tex):
@@ -147,12 +146,8 @@ def _best_lines(res, rate_words):
         f"{{numref}}`Table %s <tbl-nb03-normalisations>`), each simulated at {rate_words} "
         f"({{numref}}`tbl-nb05-normalisation-runs`): {normalisation_summary(norm, tex=True)[0]}."]
     if np.isfinite(res.gamma_best):
-        if best["supported"]:
-            costs = [f"{t} is larger {wording.factor(r)}" for t, r in (
-                ("the transient swing", best["peak_swing_ratio"]),
-                ("the peak current", best["peak_current_ratio"])) if r > 1 + sim.INERT_TOLERANCE]
-            which = ("the load converges and the residual oscillation is suppressed"
-                     + (", but " + " and ".join(costs) if costs else ""))
+        if best["supported"]:  # what it costs (transient swing, current) is in best["text"]
+            which = "the load converges and the residual oscillation is suppressed"
         else:
             which = f"the claim is {best['label']} there"
         lines.append(
@@ -241,6 +236,8 @@ def verdict(res):
         "nb05-peak-u-lq": b["peak_u"], "nb05-peak-gamma-lq": b["peak_gamma"],
         "nb05-direction": motion_words(d.profile),
     }
+    numbers.update({f"{key}-text": wording.number(numbers[key]) for key in (
+        "nb05-r", "nb05-t-final", "nb05-l-start", "nb05-l-end", "nb05-t-start", "nb05-t-end")})
     if res.directions:
         dir_lines, dir_numbers = direction_verdict(res)
         numbers.update(dir_numbers)
@@ -270,6 +267,8 @@ def verdict(res):
         "nb05-normalisations-n": sn["n_other"],
         "nb05-normalisations-supported-n": sn["n_supported"],
     })
+    numbers.update({f"{key}-text": wording.number(numbers[key], 2) for key in (
+        "nb05-gamma-min-supported", "nb05-needed-factor-min", "nb05-factor-xi-dm")})
     other = {"paper": "augmented", "augmented": "paper"}[d.error_model]
     models, _, drift = res.drift
     if other in drift:
