@@ -1,0 +1,125 @@
+"""The crane drawn moving: trolley, rope and load of simulated runs, side by side.
+
+:func:`crane_animation` draws one panel per run (trolley at ``xi`` on the rail, the rope of
+length ``l`` at the swing angle ``gamma``, the load at ``(xi - l sin(gamma), -l cos(gamma))``,
+the position ``x_p`` of eq. (25)'s output up to the small-angle form) and returns a matplotlib
+``FuncAnimation``; :func:`animation_html` embeds it in a page without a server
+(``to_jshtml``: the frames as PNG inside the HTML, played by JavaScript).
+"""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.animation import FuncAnimation
+from matplotlib.patches import Rectangle
+
+from .plots import COLUMN_WIDTH_IN
+
+__all__ = ["load_position", "frame_indices", "crane_animation", "animation_html"]
+
+
+def load_position(xi, gamma, l):
+    """The load's coordinates ``(x, y)`` below the trolley: ``(xi - l sin(gamma), -l cos(gamma))``
+    (``y`` up, the rail at ``y = 0``)."""
+    xi, gamma, l = (np.asarray(v, dtype=float) for v in (xi, gamma, l))
+    return xi - l * np.sin(gamma), -l * np.cos(gamma)
+
+
+def frame_indices(n_samples, n_frames):
+    """``n_frames`` sample indices spread evenly over ``0 .. n_samples - 1`` (ends included)."""
+    if n_samples < 1 or n_frames < 1:
+        raise ValueError(f"n_samples and n_frames must be >= 1, got {n_samples}, {n_frames}")
+    return np.unique(np.linspace(0, n_samples - 1, min(n_frames, n_samples)).round().astype(int))
+
+
+class _Panel:
+    """One run's artists: rail, trolley, rope, load, the trace of the load and the reference."""
+
+    def __init__(self, ax, title, xi, gamma, l, reference, x_range, depth):
+        self.xi, self.gamma, self.l = xi, gamma, l
+        self.x_load, self.y_load = load_position(xi, gamma, l)
+        ax.set_title(title, fontsize=9)
+        ax.set_xlim(*x_range)
+        ax.set_ylim(-1.1 * depth, 0.15 * depth)
+        ax.axhline(0.0, color="0.3", lw=2.0)  # the rail
+        if reference is not None:
+            ax.axvline(reference, color="0.6", ls=":", lw=1.0)
+        ax.set_xlabel("position [m]", fontsize=8)
+        ax.tick_params(labelsize=8)
+        self.width = 0.08 * (x_range[1] - x_range[0])
+        self.trolley = Rectangle((0, 0), self.width, 0.06 * depth, color="C0")
+        ax.add_patch(self.trolley)
+        (self.trace,) = ax.plot([], [], "-", color="C1", lw=0.8, alpha=0.5)
+        (self.rope,) = ax.plot([], [], "-", color="k", lw=1.0)
+        (self.load,) = ax.plot([], [], "o", color="C3", ms=8)
+
+    def update(self, i):
+        self.trolley.set_xy((self.xi[i] - self.width / 2, 0.0))
+        self.rope.set_data([self.xi[i], self.x_load[i]], [0.0, self.y_load[i]])
+        self.load.set_data([self.x_load[i]], [self.y_load[i]])
+        self.trace.set_data(self.x_load[: i + 1], self.y_load[: i + 1])
+        return self.trolley, self.rope, self.load, self.trace
+
+
+def crane_animation(t, panels, *, reference=None, n_frames=80, interval_ms=None, ncols=2,
+                    dpi=60, height=None):
+    """The crane of each run moving, one panel per run, on one common scale.
+
+    Parameters
+    ----------
+    t : (N,) array_like
+        Sample times [s], common to the runs.
+    panels : dict
+        Title -> ``(xi, gamma, l)``: trolley position [m], swing angle [rad], rope length [m],
+        each ``(N,)``.
+    reference : float, optional
+        The reference of the load position, drawn as a dotted vertical line.
+    n_frames : int
+        Frames of the animation (:func:`frame_indices`); ``interval_ms`` between them (default:
+        real time).
+    ncols, dpi, height :
+        Layout: panels per row, resolution and figure height [in] (default from the rows).
+
+    Returns
+    -------
+    matplotlib.animation.FuncAnimation
+        ``.panels`` holds the panels' artists (for tests), ``.frames`` the sample indices.
+    """
+    t = np.asarray(t, dtype=float)
+    if not panels:
+        raise ValueError("panels must name at least one run")
+    runs = {k: tuple(np.asarray(v, dtype=float) for v in xgl) for k, xgl in panels.items()}
+    for title, xgl in runs.items():
+        if any(v.shape != t.shape for v in xgl):
+            raise ValueError(f"panels[{title!r}]: xi, gamma, l must each have the shape of t")
+    xs = np.concatenate([np.r_[x, load_position(x, g, l)[0]] for x, g, l in runs.values()]
+                        + ([np.array([reference])] if reference is not None else []))
+    pad = 0.1 * max(float(np.ptp(xs)), 0.1)
+    x_range = (float(xs.min()) - pad, float(xs.max()) + pad)
+    depth = max(float(np.max(l)) for _, _, l in runs.values())
+    nrows = -(-len(runs) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, squeeze=False, dpi=dpi, layout="constrained",
+                             figsize=(COLUMN_WIDTH_IN, height or 2.6 * nrows))
+    artists = [_Panel(ax, title, *xgl, reference, x_range, depth)
+               for ax, (title, xgl) in zip(axes.flat, runs.items())]
+    for ax in list(axes.flat)[len(runs):]:
+        ax.set_axis_off()
+    clock = fig.suptitle("", fontsize=9)
+    frames = frame_indices(len(t), n_frames)
+    if interval_ms is None:
+        interval_ms = 1e3 * (t[-1] - t[0]) / max(len(frames) - 1, 1) if len(t) > 1 else 100.0
+
+    def update(i):
+        clock.set_text(f"t = {t[i]:.1f} s")
+        return [a for p in artists for a in p.update(i)] + [clock]
+
+    anim = FuncAnimation(fig, update, frames=frames, interval=interval_ms, blit=False)
+    anim.panels, anim.frames, anim.update = artists, frames, update
+    plt.close(fig)
+    return anim
+
+
+def animation_html(anim):
+    """The animation as self-contained HTML (JavaScript player, frames as embedded PNG)."""
+    return anim.to_jshtml(default_mode="once")

@@ -1,0 +1,60 @@
+"""The crane animation (``jibcrane_core.book.animation``): geometry against its closed form,
+the frames drawn at the samples they name, bad input refused naming it, HTML without a server."""
+
+import numpy as np
+import pytest
+
+from jibcrane_core.book import animation
+
+# an animation only stepped by hand (not rendered) warns when it is collected, in any test
+pytestmark = pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
+
+
+def test_load_hangs_below_the_trolley_and_swings_back_with_positive_gamma():
+    x, y = animation.load_position([0.3, 0.3], [0.0, np.pi / 2], [0.5, 0.5])
+    np.testing.assert_allclose(x, [0.3, 0.3 - 0.5], atol=1e-15)
+    np.testing.assert_allclose(y, [-0.5, 0.0], atol=1e-15)
+
+
+def test_frame_indices_cover_the_run_end_to_end():
+    idx = animation.frame_indices(3001, 60)
+    assert idx[0] == 0 and idx[-1] == 3000 and len(idx) == 60 and np.all(np.diff(idx) > 0)
+    assert list(animation.frame_indices(3, 10)) == [0, 1, 2]
+    with pytest.raises(ValueError, match="n_frames"):
+        animation.frame_indices(10, 0)
+
+
+def _runs():
+    t = np.linspace(0.0, 3.0, 31)
+    xi, gamma, l = 0.5 * t / 3, 0.05 * np.sin(2 * t), 0.1 + 0.1 * t
+    return t, {"a": (xi, gamma, l), "b": (xi, -gamma, l[::-1])}
+
+
+def test_each_frame_draws_the_sample_it_names():
+    t, panels = _runs()
+    anim = animation.crane_animation(t, panels, reference=0.5, n_frames=7)
+    i = int(anim.frames[3])
+    anim.update(i)
+    for panel, (xi, gamma, l) in zip(anim.panels, panels.values()):
+        x_load, y_load = animation.load_position(xi[i], gamma[i], l[i])
+        rope_x, rope_y = panel.rope.get_data()
+        np.testing.assert_allclose(rope_x, [xi[i], x_load], rtol=1e-12)
+        np.testing.assert_allclose(rope_y, [0.0, y_load], rtol=1e-12)
+        trolley_x = panel.trolley.get_x() + panel.trolley.get_width() / 2
+        assert trolley_x == pytest.approx(xi[i], rel=1e-12)
+        assert len(panel.trace.get_data()[0]) == i + 1  # the load's path so far
+
+
+def test_bad_panels_are_refused_naming_them():
+    t, panels = _runs()
+    with pytest.raises(ValueError, match=r"panels\['a'\]"):
+        animation.crane_animation(t, {"a": (panels["a"][0][:-1], *panels["a"][1:])})
+    with pytest.raises(ValueError, match="panels"):
+        animation.crane_animation(t, {})
+
+
+def test_html_is_self_contained():
+    t, panels = _runs()
+    html = animation.animation_html(animation.crane_animation(t, panels, n_frames=3, dpi=30))
+    assert "<script" in html and "data:image/png;base64" in html
+    assert html.count("data:image/png;base64") == 3  # one embedded image per frame
