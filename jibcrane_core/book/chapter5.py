@@ -120,7 +120,8 @@ def validate(parameters, varied=()):
     Raises
     ------
     ValueError
-        Naming the parameter at fault.
+        Naming the parameter at fault (a ``gain`` given as numbers or ``"paper"`` that does
+        not stabilise the frozen loop or leaves ``A_m`` unstable included).
     """
     own = {n: parameters[n] for n in ("extra_studies", "results_path") if n in parameters}
     given = {n: v for n, v in parameters.items() if n not in own}
@@ -135,6 +136,10 @@ def validate(parameters, varied=()):
     friction = friction.scaled(checked["friction_scale"])
     profile = hoist_profile(checked["hoist_l_start"], checked["hoist_l_end"],
                             checked["hoist_t_start"], checked["hoist_duration"], box)
+    if not (isinstance(checked["gain"], str) and checked["gain"] == "synthesized"):
+        # a gain given as numbers (or eq. (32)) needs no synthesis: its frozen loop and A_m
+        # are checked here, with the other parameters, before any work
+        reference.select_gain(checked["gain"], plant, box, error_model=checked["error_model"])
     return Validated(checked, plant, box, friction, profile)
 
 
