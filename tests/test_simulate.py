@@ -444,6 +444,8 @@ def test_scheduled_gain_in_the_kernel_is_K_of_l_times_x(params, mrac_ingredients
         t = rng.uniform(0, 6)
         _, aux = closed_loop_rhs(params, sc, t, s)
         assert_allclose(aux["u"], -fn(aux["l"]) @ s[:5], rtol=1e-12, atol=1e-14)
+        # linear interpolation of an affine K(l) is exact up to a few roundings (no BLAS,
+        # no solver involved): 1e-13 is hundreds of ulps on any IEEE-754 machine
         assert_allclose(sched(aux["l"]), fn(aux["l"]), rtol=1e-13)
     assert sched.interpolation_error(fn) < 1e-13
     # held at the end values outside the table
