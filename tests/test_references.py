@@ -85,3 +85,58 @@ def test_a_typed_section_number_is_found_in_each_kind_of_place(tmp_path):
         "book/page.md", "notebooks/01_x.ipynb", "notebooks/01_x.ipynb", "jibcrane_core/m.py"]
     assert found[0].startswith("book/page.md:1:")
     assert found[3].startswith("jibcrane_core/m.py:6:")
+
+
+REFERENCE = re.compile(r"\{(?:ref|numref)\}`(?:[^`<]*<)?([A-Za-z0-9_.:-]+)>?`")
+DEFINED = (re.compile(r"^\(([A-Za-z0-9_.:-]+)\)=", re.M),       # (label)= before a heading
+           re.compile(r"^\s*:name:\s*([A-Za-z0-9_.:-]+)", re.M))  # a figure's, table's name
+
+
+def label_references(root=REPO):
+    """(where, label) of every {ref}/{numref} in the book's pages, the notebooks' markdown
+    cells and their stored outputs (generated text refers to labels too)."""
+    root = Path(root)
+    for page in sorted((root / "book").glob("*.md")):
+        for label in REFERENCE.findall(page.read_text()):
+            yield str(page.relative_to(root)), label
+    for nb in sorted((root / "notebooks").glob("[0-9][0-9]_*.ipynb")):
+        for where, text in notebook_texts(nb):
+            for label in REFERENCE.findall(text):
+                yield f"{nb.relative_to(root)} ({where})", label
+
+
+def defined_labels(root=REPO):
+    """Every label a page defines: targets and names in the pages and notebooks' markdown,
+    and in what the notebooks' cells display (the tables and figures the chapters glue or
+    show are named there)."""
+    root, out = Path(root), set()
+    texts = [p.read_text() for p in sorted((root / "book").glob("*.md"))]
+    for nb in sorted((root / "notebooks").glob("[0-9][0-9]_*.ipynb")):
+        texts += [text for _, text in notebook_texts(nb)]
+    for text in texts:
+        for pattern in DEFINED:
+            out |= set(pattern.findall(text))
+    return out
+
+
+def undefined_references(root=REPO):
+    defined = defined_labels(root)
+    return [f"{where}: {label}" for where, label in label_references(root)
+            if label not in defined]
+
+
+def test_every_label_referred_to_is_defined_in_what_the_book_shows():
+    """A reference to a table a chapter no longer displays (e.g. a table built inside a
+    branch and never shown) fails here, in make unit, instead of in make book's -W."""
+    assert not (found := undefined_references()), "\n".join(found)
+
+
+def test_an_undefined_reference_is_found(tmp_path):
+    (tmp_path / "book").mkdir()
+    (tmp_path / "book" / "page.md").write_text(
+        "(page-top)=\n# Page\nSee {numref}`Table %s <tbl-x>` and {ref}`page-top`.\n")
+    (tmp_path / "notebooks").mkdir()
+    cells = [{"cell_type": "code", "source": [], "metadata": {}, "outputs": [
+        {"output_type": "display_data", "data": {"text/markdown": "```{table} T\n:name: tbl-y\n"}}]}]
+    (tmp_path / "notebooks" / "01_x.ipynb").write_text(json.dumps({"cells": cells}))
+    assert undefined_references(tmp_path) == ["book/page.md: tbl-x"]
