@@ -389,3 +389,13 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
                 assert f"{name} {moves['lowering']} lowering" in text, (key, m)
                 assert f"but {moves['hauling_up']} hauling up" in text, (key, m)
     assert "nan" not in text and "none friction" not in text
+
+
+def test_claim_in_words_prints_significant_digits_and_names_an_undefined_ratio():
+    """No 'nan' reaches the reader: a ratio of two zeros (no residual swing in either run)
+    reads "undefined"; the verdict flags stay booleans."""
+    words = chapter5.claim_in_words({"iae_ratio": 0.9991623700312764, "ess_ratio": 1.0,
+                                     "swing_ratio": float("nan"), "supported": np.bool_(False),
+                                     "inert": True})
+    assert words == {"iae_ratio": "0.999", "ess_ratio": "1", "swing_ratio": "undefined",
+                     "supported": False, "inert": True}

@@ -272,6 +272,14 @@ def design(*, all_gains=True, **parameters):
     return build_design(validate(parameters), all_gains=all_gains)
 
 
+def claim_in_words(claim_result, digits=3):
+    """A :func:`claim` result as a reader reads it: each ratio with ``digits`` significant
+    digits (a ratio of two zeros, e.g. no residual swing in either run, is "undefined"), the
+    two flags as they are."""
+    return {k: (v if isinstance(v, (bool, np.bool_)) else wording.number(v, digits))
+            for k, v in claim_result.items()}
+
+
 def claim(mrac, lq, ok=True):
     """The claim of Figs. 3-4 for LQ + MRAC against LQ only (``simulate.claim_support``).
 
