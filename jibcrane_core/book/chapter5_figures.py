@@ -277,7 +277,7 @@ def normalisation_runs_table(res):
     norm, gs = res.normalisations, res.design.parameters["gamma_s"]
     frame = pd.DataFrame({
         normalisation_label(r["normalisation"]): {
-            "factor [–]": r["factor"], "effective $\\gamma_s$ [SI]": gs * r["factor"],
+            "factor [–]": r["factor"],
             "IAE change [%]": c["iae_change_pct"], "$|e_{ss}|$ ratio [–]": c["ess_ratio"],
             "residual swing ratio [–]": c["swing_ratio"],
             "peak swing ratio [–]": c["peak_swing_ratio"],
@@ -290,7 +290,7 @@ def normalisation_runs_table(res):
         "of chapter 3 (the chapter's gain and error model), against LQ only: "
         "the ratios LQ + MRAC / LQ only and the claim by the rule of the $\\gamma_s$ study; "
         "factor: the normalisation's rate over ours. "
-        "The effective $\\gamma_s$ is the rate under our "
+        "The effective rate, the factor times the printed $\\gamma_s$, is the rate under our "
         "normalisation that gives the same $\\gamma_s\\lVert PB\\rVert$ at $l_{min}$.",
         "tbl-nb05-normalisation-runs")
 
