@@ -454,6 +454,21 @@ def worse_direction(table, condition):
     return out
 
 
+def worse_direction_values(table, condition, column):
+    """Per design, ``column`` of its worse direction under ``condition``
+    (:func:`worse_direction`): design -> float."""
+    return {d: float(row[column]) for d, row in worse_direction(table, condition).items()}
+
+
+def degradation_shares(table, design, condition):
+    """The share of Theorem 1's friction degradation ``design`` removes under ``condition``,
+    per direction (direction -> float), or ``None`` when the table has no such design."""
+    rows = table[(table["design"] == design) & (table["condition"] == condition)]
+    if rows.empty:
+        return None
+    return {dr: float(v) for dr, v in zip(rows["direction"], rows["degradation_removed"])}
+
+
 def no_friction_runs(params, box, controller, profiles, r, t_final):
     """The design's step without friction in the ideal condition, per direction (chapter 5's
     ``lq_no_friction`` run for Theorem 1): the floor against which the friction degradation is
