@@ -571,3 +571,16 @@ def test_no_friction_runs_and_the_share_of_the_degradation_removed(controllers, 
     frame = comparison.removed_frame(table, floor, {"theorem1": "T1", "A": "a"})
     # (7 - 4.5) / (7 - 2) = 50 %; Theorem 1 itself removes none; a run that left: "–"
     assert frame.loc["a", "ideal"] == "50 / –" and frame.loc["T1", "ideal"] == "0 / 0"
+
+
+def test_worse_direction_values_and_degradation_shares_on_a_constructed_table():
+    table = pd.DataFrame({
+        "design": ["a", "a", "b", "b"], "condition": ["all"] * 4,
+        "direction": ["lowering", "hauling_up"] * 2,
+        "iae": [2.0, 3.0, 5.0, 4.0], "rms_current": [0.1, 0.2, 0.3, 0.4],
+        "degradation_removed": [0.7, 0.6, 1.0, 0.9]})
+    # the worse direction is the one with the larger IAE: a hauling up, b lowering
+    assert comparison.worse_direction_values(table, "all", "rms_current") == {"a": 0.2, "b": 0.3}
+    assert comparison.degradation_shares(table, "b", "all") == {"lowering": 1.0,
+                                                                "hauling_up": 0.9}
+    assert comparison.degradation_shares(table, "c", "all") is None
