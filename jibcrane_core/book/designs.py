@@ -52,7 +52,7 @@ __all__ = [
     "EFFORT_TOLERANCE", "MAX_REWEIGHT_SOLVES", "REWEIGHT_GRID", "EFFORT_MEASURE",
     "DOB_BANDWIDTH", "COULOMB_FF_LEVEL", "UNCERTIFIED_BECAUSE", "Controller", "DesignRecord",
     "comparison_profile", "comparison_profiles", "build_controllers", "reweighted_theorem1", "reweighted_q",
-    "with_pointwise_mrac", "PLAIN_LABELS", "label_list",
+    "with_pointwise_mrac", "PLAIN_LABELS", "label_list", "COLOURS", "MARKERS",
 ]
 
 DESIGN_NAMES = ("theorem1", "theorem1_mrac_printed", "theorem1_mrac_best",
@@ -73,6 +73,11 @@ LABELS = {
     "theorem1_dob": "Theorem 1 + DOB",
     "theorem1_coulomb_ff": "Theorem 1 + Coulomb feed-forward",
 }
+#: The one colour of every design in every figure of the book (matplotlib's tab10 cycle; black
+#: stays free for references and zero lines).
+COLOURS = dict(zip(DESIGN_NAMES, ("C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C9")))
+#: The one marker of every design, for scatter plots where colours alone would stack.
+MARKERS = dict(zip(DESIGN_NAMES, "osD^vP*XH"))
 #: The labels as plain text (for glue:text, which is not parsed as Markdown).
 PLAIN_LABELS = {n: label.replace("$", "").replace(r"\gamma_s", "γ_s").replace(r"\times", "×")
                 for n, label in LABELS.items()}
