@@ -58,3 +58,33 @@ def test_html_is_self_contained():
     html = animation.animation_html(animation.crane_animation(t, panels, n_frames=3, dpi=30))
     assert "<script" in html and "data:image/png;base64" in html
     assert html.count("data:image/png;base64") == 3  # one embedded image per frame
+
+
+def test_layout_kept_from_the_first_frame_draws_every_frame_as_a_fresh_layout_would():
+    """Two code paths, one process: the layout solved once (the default) and solved again at
+    every frame (the figure's ``set_layout_engine`` made a no-op, so the first draw cannot
+    switch the solver off) give the same PNG for every frame, to the byte."""
+    import re
+
+    t, panels = _runs()
+
+    def frames(keep_solving):
+        anim = animation.crane_animation(t, panels, reference=0.5, n_frames=5, dpi=30)
+        if keep_solving:
+            anim._fig.set_layout_engine = lambda *args, **kwargs: None
+        html = animation.animation_html(anim)
+        engine = anim._fig.get_layout_engine()
+        return re.findall(r"data:image/png;base64,([^\"']+)", html), engine
+
+    kept, engine_kept = frames(False)
+    solved, engine_solved = frames(True)
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+    assert not isinstance(engine_kept, ConstrainedLayoutEngine)  # the two paths did differ
+    assert isinstance(engine_solved, ConstrainedLayoutEngine)
+    assert len(kept) == 5 and kept == solved
+
+
+def test_chapter5_animation_draws_two_frames_per_second_of_the_run():
+    from jibcrane_core.book.chapter5_figures import animation_frames
+    assert animation_frames(30.0) == 60 and animation_frames(2.0) == 4
+    assert animation_frames(0.1) == 2  # a first and a last frame, however short the run

@@ -114,6 +114,9 @@ def crane_animation(t, panels, *, reference=None, n_frames=80, interval_ms=None,
         clock.set_text(f"t = {t[i]:.1f} s")
         return [a for p in artists for a in p.update(i)] + [clock]
 
+    # The layout is solved at the first frame's draw and kept: every frame has the same
+    # artists' extents, and the solver would otherwise redo it each frame (a third of the time).
+    fig.canvas.mpl_connect("draw_event", lambda event: fig.set_layout_engine("none"))
     anim = FuncAnimation(fig, update, frames=frames, interval=interval_ms, blit=False)
     anim.panels, anim.frames, anim.update = artists, frames, update
     plt.close(fig)

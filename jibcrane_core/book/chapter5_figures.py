@@ -29,8 +29,8 @@ from .tables import book_table
 __all__ = ["gains_table", "gamma_study_figure", "support_table", "figs34_figure",
            "metrics_table", "verdict_table", "detail_figure", "normalisation_runs_table",
            "drift_figure", "friction_laws_figure", "friction_laws_table", "law_mrac_table",
-           "directions_table", "directions_figure", "crane_animation", "ANIMATION_FRAMES",
-           "ANIMATION_INTERVAL_MS", "ANIMATION_DPI", "crane_animation_text"]
+           "directions_table", "directions_figure", "crane_animation", "ANIMATION_FRAMES_PER_S",
+           "animation_frames", "ANIMATION_INTERVAL_MS", "ANIMATION_DPI", "crane_animation_text"]
 
 _RATIO_TITLES = {"iae": "IAE", "steady_state_error": "final error $|e_{ss}|$",
                  "residual_swing": "residual swing"}
@@ -432,8 +432,14 @@ def directions_figure(res):
     return fig
 
 
-#: Chapter 5's crane animation: frames, time between them [ms] (30 s of run in 10 s) and dpi.
-ANIMATION_FRAMES, ANIMATION_INTERVAL_MS, ANIMATION_DPI = 60, 1000 / 6, 72
+#: Chapter 5's crane animation: frames per second of the run (60 frames for the horizon of 30 s,
+#: so a shorter run draws fewer), time between them [ms] (the run plays 3 times faster) and dpi.
+ANIMATION_FRAMES_PER_S, ANIMATION_INTERVAL_MS, ANIMATION_DPI = 2.0, 1000 / 6, 72
+
+
+def animation_frames(t_final):
+    """Frames of chapter 5's crane animation for a run of ``t_final`` seconds (at least 2)."""
+    return max(2, int(round(ANIMATION_FRAMES_PER_S * t_final)))
 
 
 def crane_animation(res):
@@ -452,7 +458,7 @@ def crane_animation(res):
                 label = ("LQ only" if key == "lq" else
                          f"LQ + MRAC, $\\gamma_s$ = {wording.number(gamma_s, 2)}")
                 panels[f"{DIRECTION_WORDS[name]}: {label}"] = tuple(c[rows[key]] for c in channels)
-    return animation.crane_animation(runs.t, panels, reference=p["r"], n_frames=ANIMATION_FRAMES,
+    return animation.crane_animation(runs.t, panels, reference=p["r"], n_frames=animation_frames(p["t_final"]),
                                      interval_ms=ANIMATION_INTERVAL_MS, dpi=ANIMATION_DPI)
 
 
@@ -470,8 +476,8 @@ def crane_animation_text(res):
                          f"{DIRECTION_PHRASES[name]}")
     if not parts:
         return "No direction could be run inside the box of eq. (29)."
-    playback = 1e-3 * ANIMATION_INTERVAL_MS * len(animation.frame_indices(len(runs.t),
-                                                                          ANIMATION_FRAMES))
+    frames = animation.frame_indices(len(runs.t), animation_frames(p["t_final"]))
+    playback = 1e-3 * ANIMATION_INTERVAL_MS * len(frames)
     return (f"The {wording.quantity(p['t_final'], 's')} of each run play in "
             f"{wording.quantity(playback, 's', 2)}. At the end of the horizon the load is at "
             f"{'; at '.join(parts)} (the reference is {wording.quantity(p['r'], 'm')}).")
