@@ -197,7 +197,7 @@ MATRIX = [
                            "cache_path": str(CACHES / "07_cache_m_j25.json")}, None),
     # (-p k_t 1e4 takes three minutes of stiff simulation: its sentences are unit-tested in
     # tests/test_chapter8.py)
-    ("08_gain_scheduling", {"R": 0.01}, None),  # shared: tests/test_scheduled.py
+    ("08_gain_scheduling", {"R": 0.01, **CH8}, None),  # shared: tests/test_scheduled.py
     ("08_gain_scheduling", {**CH8, "ld_bounds": [0.0, 0.0]}, None),
     ("08_gain_scheduling", {**CH8, "ld_bounds": [-5.0, 5.0]}, None),
     ("09_design_comparison", {**CH9, "i_max": 0.05}, None),  # the load never moves

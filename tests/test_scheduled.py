@@ -239,8 +239,9 @@ def test_degenerate_rate_boxes_are_solved_not_above_theorem1(bounds):
 @pytest.mark.notebook
 @pytest.mark.parametrize("params", [{"k_t": 100.0}, {"R": 0.01}], ids=["k_t=100", "R=0.01"])
 def test_chapter8_rerun_writes_every_design_certified_or_reported(run_chapter, params):
-    """`-p k_t 100` and `-p R 0.01` stopped with LMISolverError before any JSON."""
-    run = run_chapter("08_gain_scheduling", **params)
+    """`-p k_t 100` and `-p R 0.01` stopped with LMISolverError before any JSON (in the
+    synthesis: 2 s of the step suffice, the run tests/test_rerun_matrix.py reads too)."""
+    run = run_chapter("08_gain_scheduling", **params, t_final=2.0)
     assert run.returncode == 0, run.stderr[-3000:]
     data = run.results
     assert data["parameters"]["designs"] == ["common", "pdlf"]

@@ -460,13 +460,15 @@ def summary_text(weights, qr, gains, error_model, rates, monte_carlo):
         f"±{number(100 * MC_PLANT_SPREAD)} % of it ({{numref}}`tbl-nb06-monte-carlo-conditions`)."])
 
 
-def live_sweep_check(live, gamma_s):
+def live_sweep_check(live, gamma_s, t_final=None):
     """Largest relative IAE difference between the done points of a papermill sweep's
-    summary ``live`` and :func:`.studies.friction_level` at the same friction scales and
-    rate ``gamma_s`` (chapter 5's defaults otherwise): the two routes must agree."""
+    summary ``live`` and :func:`.studies.friction_level` at the same friction scales, rate
+    ``gamma_s`` and horizon ``t_final`` (chapter 5's defaults otherwise, its horizon when
+    None): the two routes must agree."""
     good = live[live.status == "done"].sort_values("param.friction_scale")
+    horizon = {} if t_final is None else {"t_final": t_final}
     in_process = friction_level(good["param.friction_scale"].tolist(), progress=False,
-                                gamma_s_values=[gamma_s])
+                                gamma_s_values=[gamma_s], **horizon)
     return float(np.max(np.abs(good["result.metrics.lq_mrac.iae"].to_numpy()
                                / in_process.mrac_iae.to_numpy() - 1)))
 
