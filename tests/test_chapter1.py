@@ -36,3 +36,75 @@ def test_swing_sentence_no_rope_speed_is_undamped_not_unstable():
 def test_swing_sentence_lowering_only():
     text = c1.swing_sentence([-0.1, -0.2], [3.0, 3.0], [0.2, 0.2], [1, 2])
     assert "stable at all 2 vertices: no vertex of this box hoists" in text
+
+
+# ---- the chapter's computations and tables ---------------------------------------------
+import re  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from jibcrane_core.mathematics import model  # noqa: E402
+from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox  # noqa: E402
+from jibcrane_core.mathematics.printed import PAPER_K  # noqa: E402
+
+BOX = UncertaintyBox((0.1, 0.7), (-0.2609, 0.2609), (-2.0218, 2.0218))
+NEGATIVE_ZERO = re.compile(r"[-−]0(?:\.0+)?(?![.\d])")
+
+
+def _table_text(table):
+    return table.data
+
+
+def test_check_points_are_the_vertices_then_points_of_the_box():
+    points, x0 = c1.check_points(BOX, n_random=50, seed=3)
+    assert points.shape == (58, 3) and x0.shape == (58, 4)
+    np.testing.assert_array_equal(points[:8], BOX.vertices)
+    assert all(BOX.contains(p) for p in points)
+    assert np.all(x0[:, [1, 3]] == 0.0) and np.all(x0[:, [0, 2]] != 0.0)
+    again, x0_again = c1.check_points(BOX, n_random=50, seed=3)
+    assert np.array_equal(points, again) and np.array_equal(x0, x0_again)
+
+
+def test_row3_poles_corrected_is_the_5_state_model_printed_is_not():
+    plant = CraneParameters()
+    theta = BOX.bounds.mean(axis=1)
+    poles = c1.row3_poles(plant, theta, PAPER_K)
+    # independent route: the 5-state model's own eigenvalues under u = -K x~
+    A, B, _, _ = model.augmented_state_space(plant, theta)
+    w = np.sort_complex(np.linalg.eigvals(A - B @ PAPER_K[None, :]))
+    np.testing.assert_allclose(poles.five_state, w, atol=1e-12)
+    assert poles.distance(poles.corrected) < 1e-9
+    assert poles.distance(poles.printed) > 1.0  # the typo moves the poles visibly
+    assert poles.n_printed_at_origin == 2  # the copied row makes xi' an algebraic state
+
+
+def test_swing_modes_picks_the_pair_of_largest_frequency():
+    poles = np.array([[0.0, -0.3 + 5j, -0.3 - 5j, -1 + 1j, -1 - 1j],
+                      [2 - 13j, 0.0, 2 + 13j, 1e-17, -2.0]])
+    real, imag, others = c1.swing_modes(poles)
+    np.testing.assert_allclose(real, [-0.3, 2.0])
+    np.testing.assert_allclose(imag, [5.0, 13.0])
+    np.testing.assert_allclose(others, [np.sqrt(2.0), 2.0])
+
+
+def test_tables_have_no_e_notation_and_no_negative_zero():
+    plant = CraneParameters()
+    theta = BOX.bounds.mean(axis=1)
+    poles = c1.row3_poles(plant, theta, PAPER_K)
+    w = np.linalg.eigvals(model.augmented_state_space(plant, BOX.vertices)[0])
+    texts = [_table_text(c1.row3_table(poles, theta)),
+             _table_text(c1.vertex_table(BOX.vertices, *c1.swing_modes(w))),
+             _table_text(c1.agreement_table({"affine": 0.0, "open": 9.6e-16,
+                                             "closed": -0.0, "elimination": 2.8e-14}, 208))]
+    for text in texts:
+        body = text.split("\n", 1)[1]  # the caption line may hold math
+        assert not re.search(r"\de[-+]?\d", body), body
+        assert not NEGATIVE_ZERO.search(body), body
+    assert "9.6 × 10⁻¹⁶" in texts[2] and "−2.0218" in texts[1]
+
+
+def test_chord_of_an_affine_entry_is_the_entry():
+    l = np.linspace(0.1, 0.7, 7)
+    np.testing.assert_allclose(c1.chord(l, 3.0 - 2.0 * l), 3.0 - 2.0 * l, rtol=1e-14)
+    a = 1.0 / l  # convex in l: the chord lies above
+    assert np.all(c1.chord(l, a)[1:-1] > a[1:-1])

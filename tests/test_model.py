@@ -35,6 +35,7 @@ def test_eliminating_algebraic_rows_gives_reduced_model(params, rng):
         A, B, _, _ = model.augmented_state_space(params, theta)
         assert_allclose(A5, A, rtol=1e-12, atol=1e-12)
         assert_allclose(B5, B, rtol=1e-12, atol=1e-12)
+        assert model.elimination_error(params, theta) <= 1e-12  # the same, as one number
 
 
 def test_affine_split_reconstructs_descriptor_exactly(params, rng):
@@ -193,6 +194,8 @@ def _neg_entry(i, j, which):
         ("descriptor_affine_terms", lambda E, A0, Ai, B: (E, A0, Ai * [[[1]], [[-1]], [[1]]], B), "affine"),
         # the output row of the descriptor form
         ("descriptor_matrices", _neg_entry(4, 1, 1), "eigen"),
+        # sign of 2 m_p l' in the first algebraic row: the eliminated form must differ
+        ("descriptor_matrices", _neg_entry(5, 3, 1), "elimination"),
     ],
 )
 def test_planted_sign_flip_is_detected(monkeypatch, params, box, name, mutate, check):
@@ -202,6 +205,7 @@ def test_planted_sign_flip_is_detected(monkeypatch, params, box, name, mutate, c
         "linearisation": lambda: model.linearisation_error(params, theta),
         "affine": lambda: model.affine_split_error(params, theta),
         "eigen": lambda: model.descriptor_eigenvalue_mismatch(params, theta, K=TEST_GAIN),
+        "elimination": lambda: model.elimination_error(params, theta),
     }
     assert errors[check]() > 1e-3
 

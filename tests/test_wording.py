@@ -111,3 +111,15 @@ def test_trend_has_a_word_for_each_case():
         "not comparable"
     assert w.trend(2.0, -1.0) == "changes sign"
     assert w.trend(-1.0, -3.0) == "rises" and w.trend(3.0, 1.0) == "falls"
+
+
+def test_complex_number_has_no_negative_zero_and_pairs():
+    assert w.complex_number(-3.3324 - 6.0801j, 4) == "−3.332 − 6.08j"
+    assert w.complex_number(-0.2642 + 0.0j) == "−0.264"
+    # rounding noise of a pole at the origin: zero, not "−0.0000 +0.0000j"
+    assert w.complex_number(-3e-17 + 2e-17j, zero=1e-9) == "0"
+    assert w.complex_number(complex(-0.0, -0.0)) == "0"
+    assert w.complex_number(-1e-12 + 2.0j, zero=1e-9) == "2j"
+    assert w.complex_number(0.0 - 2.0j) == "−2j"
+    assert w.complex_number(-11.617 + 7.56j, pair=True) == "−11.6 ± 7.56j"
+    assert "e" not in w.complex_number(2.4e-11 + 3e7j)

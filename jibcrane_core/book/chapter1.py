@@ -1,22 +1,179 @@
-"""Chapter 1's generated sentences: the descriptor model against the 5-state model.
+"""Chapter 1's computations and generated text: the descriptor model against the 5-state model.
 
-Built on :mod:`jibcrane_core.book.wording`, with a case for each outcome a re-run can meet:
-the swing pair unstable at exactly the hoisting vertices, at some or at none (a box without
-hoisting, where the frozen pendulum is undamped), the printed row 3 with or without poles at
-the origin. Nothing is computed here but the comparisons of the numbers given.
+The model forms and their checks live in :mod:`jibcrane_core.mathematics.model`; this module
+gathers what the chapter shows of them: the points of the box it checks (:func:`check_points`),
+the printed and the corrected row 3 of eq. (28) under a gain (:func:`row3_poles`), the swing
+pair of each vertex (:func:`swing_modes`), the chord of eq. (33)'s ``(4, 2)`` entry and its
+figure, and the chapter's tables (numbers through :mod:`jibcrane_core.book.wording`: no
+e-notation, no negative zero). The sentence functions build on
+:mod:`jibcrane_core.book.wording`, with a case for each outcome a re-run can meet: the swing
+pair unstable at exactly the hoisting vertices, at some or at none (a box without hoisting,
+where the frozen pendulum is undamped), the printed row 3 with or without poles at the origin.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+import pandas as pd
+import scipy.linalg
 
-from .wording import count_phrase, join, number, quantity
+from ..mathematics import model
+from .plots import column_figure
+from .tables import book_table
+from .wording import complex_number, count_phrase, join, number, quantity
 
-__all__ = ["SWING_TOL", "linearisation_sentence", "row3_sentence", "swing_sentence"]
+__all__ = ["SWING_TOL", "ORIGIN_TOL", "check_points", "Row3Poles", "row3_poles", "row3_table",
+           "swing_modes", "vertex_table", "agreement_table", "chord", "chord_figure",
+           "linearisation_sentence", "row3_sentence", "swing_sentence"]
 
 #: A swing pair counts as unstable when its real part exceeds this fraction of its frequency
 #: (the eigenvalue error of a frozen, undamped pendulum is far below it).
 SWING_TOL = 1e-9
+#: A pole is at the origin when its modulus is below this [1/s] (rounding of a zero pole).
+ORIGIN_TOL = 1e-6
+
+
+def check_points(box, n_random=200, seed=1):
+    """The points of ``box`` the model forms are compared at, and a trolley state for each.
+
+    Returns ``(points, x0)``: ``points`` the 8 vertices then ``n_random`` uniform random
+    points ``(l, l', l'')``; ``x0`` one state ``[xi, 0, xi', 0]`` per point with standard
+    normal trolley position and velocity (the linearisation about ``gamma = gamma' = 0``
+    must not depend on them). Both from one generator seeded ``seed``.
+    """
+    rng = np.random.default_rng(seed)
+    lo, hi = box.bounds.T
+    points = np.vstack([box.vertices, lo + (hi - lo) * rng.random((n_random, 3))])
+    xi, xi_d = rng.normal(size=(len(points), 2)).T
+    zero = np.zeros(len(points))
+    return points, np.column_stack([xi, zero, xi_d, zero])
+
+
+@dataclass(frozen=True)
+class Row3Poles:
+    """Closed-loop poles at one point: the descriptor pencil of eq. (28) with row 3 as printed
+    and corrected, and the 5-state model (finite poles, sorted)."""
+
+    printed: np.ndarray
+    corrected: np.ndarray
+    five_state: np.ndarray
+
+    def distance(self, poles):
+        """Largest distance from a pole of ``poles`` to the nearest 5-state pole [1/s]."""
+        return float(np.abs(poles[:, None] - self.five_state[None, :]).min(axis=1).max())
+
+    @property
+    def n_printed_at_origin(self):
+        """Poles of the printed pencil at the origin (modulus below :data:`ORIGIN_TOL`)."""
+        return int(np.sum(np.abs(self.printed) < ORIGIN_TOL))
+
+
+def row3_poles(params, theta, K):
+    """Poles under ``u = -K x~`` at ``theta`` of eq. (28) with row 3 as printed (a copy of row 4,
+    the 1 in column 7), of eq. (28) corrected (the 1 in column 6) and of the 5-state model."""
+    K = np.asarray(K, dtype=float)
+    K_d = np.concatenate([K, np.zeros(model.N_DESC - model.N_AUG)])[None, :]
+    E_d, A_fixed, B_d = model.descriptor_matrices(params, theta)
+    A_printed = A_fixed.copy()
+    A_printed[2] = A_printed[3]  # the paper's row 3: a copy of row 4
+    A5, B5, _, _ = model.augmented_state_space(params, theta)
+
+    def finite(w):
+        return np.sort_complex(w[np.isfinite(w)])
+    return Row3Poles(finite(scipy.linalg.eigvals(A_printed - B_d @ K_d, E_d)),
+                     finite(scipy.linalg.eigvals(A_fixed - B_d @ K_d, E_d)),
+                     finite(np.linalg.eigvals(A5 - B5 @ K[None, :])))
+
+
+def _pole_cells(poles, scale):
+    # 4 significant digits; parts below the rounding of the largest pole print as 0
+    return [complex_number(z, 4, zero=1e-9 * scale) for z in poles]
+
+
+def row3_table(poles, theta, name="tbl-nb01-row3"):
+    """:class:`Row3Poles` as the book's table (one row per pole, one column per model)."""
+    scale = max(1.0, float(np.abs(poles.five_state).max()))
+    columns = {"eq. (28), row 3 as printed": poles.printed,
+               "eq. (28), row 3 corrected": poles.corrected,
+               "5-state model": poles.five_state}
+    n = max(len(p) for p in columns.values())
+    frame = pd.DataFrame({k: _pole_cells(p, scale) + [None] * (n - len(p))
+                          for k, p in columns.items()},
+                         index=pd.RangeIndex(1, n + 1, name="pole"))
+    return book_table(frame, "Closed-loop poles [1/s] under the paper's gain of eq. (32) at "
+                      f"the box centre ($l$ = {quantity(theta[0], 'm')}, $\\dot l$ = "
+                      f"{quantity(theta[1], 'm/s')}, $\\ddot l$ = {quantity(theta[2], 'm/s²')}):"
+                      " the descriptor pencil with row 3 as printed and corrected, and the "
+                      "5-state model obtained by inverting $E(l)$.", name)
+
+
+def swing_modes(poles):
+    """Per vertex, the swing pair (the two poles of largest imaginary part) and the rest.
+
+    ``poles``: ``(n_vertices, 5)`` open-loop poles. Returns ``(real, imag, others)``: the
+    swing pair's real part, its ``|Im|`` and the largest modulus of the other three poles.
+    """
+    poles = np.atleast_2d(poles)
+    order = np.argsort(-np.abs(poles.imag), axis=1)
+    ranked = np.take_along_axis(poles, order, axis=1)
+    return ranked[:, 0].real, np.abs(ranked[:, 0].imag), np.abs(ranked[:, 2:]).max(axis=1)
+
+
+def vertex_table(vertices, real, imag, others, name="tbl-nb01-vertices"):
+    """The open-loop swing pair at each vertex of the box (29), as the book's table."""
+    def cells(values, digits=4):
+        return [number(v, digits) for v in values]
+    vertices = np.asarray(vertices, dtype=float)
+    frame = pd.DataFrame({"$l$ [m]": cells(vertices[:, 0], 5),
+                          r"$\dot l$ [m/s]": cells(vertices[:, 1], 5),
+                          r"$\ddot l$ [m/s²]": cells(vertices[:, 2], 5),
+                          "Re [1/s]": cells(real), "|Im| [rad/s]": cells(imag),
+                          "others [1/s]": cells(others)},
+                         index=pd.RangeIndex(1, len(vertices) + 1, name="vertex"))
+    return book_table(frame, f"Open-loop poles of the 5-state model at the {len(vertices)} "
+                      "vertices of the box (29): real part and frequency of the swing pair, "
+                      "and the largest modulus of the other three poles (the trolley's "
+                      "double integrator and the integrator $z$).", name)
+
+
+#: Rows of :func:`agreement_table`, by the keys of its ``errors``.
+AGREEMENT_ROWS = {"affine": "1. affine split (30) against eq. (28)",
+                  "open": "2. eigenvalues, open loop",
+                  "closed": "2. eigenvalues, closed loop (eq. 32)",
+                  "elimination": "3. descriptor form eliminated against 5-state model"}
+
+
+def agreement_table(errors, n_points, name="tbl-nb01-agreement"):
+    """The three checks of the model forms (largest difference of each) as the book's table."""
+    frame = pd.DataFrame({"largest difference": [number(errors[k], 2) for k in AGREEMENT_ROWS]},
+                         index=pd.Index(list(AGREEMENT_ROWS.values()), name="check"))
+    return book_table(frame, f"The three forms of the model compared at {n_points} points of "
+                      "the box (the 8 vertices and random points): largest difference of an "
+                      "entry, or of an eigenvalue relative to the largest eigenvalue.", name)
+
+
+def chord(l_grid, values):
+    """The chord joining ``values`` at the two ends of ``l_grid``, on ``l_grid``: what a convex
+    combination of the two vertex models gives for an entry affine in ``l``."""
+    return np.interp(l_grid, [l_grid[0], l_grid[-1]], [values[0], values[-1]])
+
+
+def chord_figure(l_grid, a42, omega):
+    """Fig. 1.1: eq. (33)'s ``(4, 2)`` entry against its chord, and the swing frequency."""
+    fig, (ax1, ax2) = column_figure(1, 2, height=2.8)
+    ax1.plot(l_grid, a42, label=r"$A_s[4,2]$")
+    ax1.plot(l_grid, chord(l_grid, a42), "--", label="chord")
+    ax1.set_xlabel("rope length $l$ [m]")
+    ax1.set_ylabel(r"$-m_jg/(Ml)$ [1/s$^2$]")
+    ax1.legend()
+    ax1.set_title("eq. (33) is not affine in $l$")
+    ax2.plot(l_grid, np.asarray(omega) / (2 * np.pi))
+    ax2.set_xlabel("rope length $l$ [m]")
+    ax2.set_ylabel(r"$\omega(l)/2\pi$ [Hz]")
+    ax2.set_title("open-loop swing frequency")
+    return fig
 
 
 def linearisation_sentence(n_points, error):

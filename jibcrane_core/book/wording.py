@@ -17,7 +17,7 @@ outcome it can meet:
 
 import math
 
-__all__ = ["number", "quantity", "factor", "percent", "trend", "change", "count_phrase",
+__all__ = ["number", "complex_number", "quantity", "factor", "percent", "trend", "change", "count_phrase",
            "join", "margin_phrase", "best_of"]
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -54,6 +54,26 @@ def number(x, digits=3):
             mantissa = mantissa.rstrip("0").rstrip(".")
         text = f"{mantissa} × 10{str(int(exponent)).translate(_SUPERSCRIPT)}"
     return text.replace("-", "−")
+
+
+def complex_number(z, digits=3, zero=0.0, pair=False):
+    """A complex value in :func:`number`'s notation: "−3.33 − 6.08j", "−0.264", "2j", "0".
+
+    Each part has ``digits`` significant digits; a part of magnitude at most ``zero`` (the
+    caller's rounding level, e.g. of an eigenvalue at the origin) is zero and left out, as is
+    an imaginary part that prints as 0, so no "−0.0000 + 0.0000j" appears. ``pair``: ``z``
+    stands for itself and its conjugate, printed "−11.6 ± 7.56j".
+    """
+    z = complex(z)
+    real = z.real if abs(z.real) > zero else 0.0
+    imag = z.imag if abs(z.imag) > zero else 0.0
+    real_text, imag_text = number(real, digits), number(abs(imag), digits)
+    if imag_text == "0":
+        return real_text
+    sign = "±" if pair else ("−" if imag < 0 else "+")
+    if real_text == "0":
+        return f"{'' if sign == '+' else sign}{imag_text}j"
+    return f"{real_text} {sign} {imag_text}j"
 
 
 def quantity(x, unit="", digits=3):

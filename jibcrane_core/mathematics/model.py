@@ -484,6 +484,15 @@ def affine_split_error(params, theta):
     return float(np.abs(A0 + np.tensordot(np.asarray(theta, float), A_i, axes=1) - A_d).max())
 
 
+def elimination_error(params, theta):
+    """Largest entry of the descriptor form (28) with its algebraic rows eliminated
+    (:func:`augmented_from_descriptor`) minus the 5-state model ``[A B]`` of
+    :func:`augmented_state_space`."""
+    eliminated = augmented_from_descriptor(*descriptor_matrices(params, theta))
+    return float(np.abs(np.hstack(eliminated)
+                        - np.hstack(augmented_state_space(params, theta)[:2])).max())
+
+
 def nonlinear_jacobian(params, theta, x0=None, step=1e-6):
     """Central-difference Jacobians ``(A, B)`` of the Lagrange equations about ``x0``.
 
