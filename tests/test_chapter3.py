@@ -43,3 +43,119 @@ def test_no_gain_with_a_P_is_said_so():
 def test_a_given_gain_that_does_not_stabilise_is_refused_naming_gain():
     with pytest.raises(ValueError, match="gain"):
         _choice(CraneParameters(2.5, 1.0, 25.0), gain=[0.0, 0.0, 0.0, 0.0, 0.0])
+
+
+# ---- the chapter's computations, tables and sentences ----------------------------------
+import re  # noqa: E402
+
+import matplotlib  # noqa: E402
+import numpy as np  # noqa: E402
+
+from jibcrane_core.mathematics import lyapunov, reference  # noqa: E402
+from jibcrane_core.mathematics.printed import PAPER_K  # noqa: E402
+
+matplotlib.use("Agg")
+E_NOTATION = re.compile(r"\de[-+]?\d")
+NEGATIVE_ZERO = re.compile(r"[-−]0(?:\.0+)?(?![.\d])")
+L_BOUNDS = (0.1, 0.7)
+
+
+def _body(table):
+    return table.data.split("\n", 1)[1]  # without the caption line
+
+
+@pytest.fixture(scope="module")
+def default_choice():
+    return _choice(CraneParameters(2.5, 1.0, 25.0))
+
+
+def test_conjugate_modes_lists_each_pair_once_sorted_by_real_part():
+    w = np.array([-0.3 - 0.8j, -11.6 + 7.5j, -0.26 + 1e-17j, -11.6 - 7.5j, -0.3 + 0.8j])
+    modes = c3.conjugate_modes(w, zero=1e-12)
+    assert modes == [(-11.6 + 7.5j, True), (-0.3 + 0.8j, True), (-0.26 + 0j, False)]
+
+
+def test_eigenvalue_table_pairs_without_e_notation_or_negative_zero(default_choice):
+    plant = CraneParameters(2.5, 1.0, 25.0)
+    refs = [reference.reference_model(plant, PAPER_K[:4], PAPER_K[4], l) for l in L_BOUNDS]
+    body = _body(c3.eigenvalue_table(refs))
+    assert "−11.6 ± 7.56j" in body and "−0.265" in body
+    assert not E_NOTATION.search(body) and not NEGATIVE_ZERO.search(body)
+    # 2 pairs for the 4-state matrix, 2 pairs and a real pole for the 5-state one
+    assert body.count("* - ") == 1 + 3
+
+
+def test_eigenvalue_figure_log_scale_only_when_every_mode_decays():
+    l = np.linspace(0.1, 0.7, 5)
+    stable = -np.ones((5, 2)) + 1j
+    fig = c3.eigenvalue_figure(l, stable, stable)
+    assert fig.axes[0].get_yscale() == "log"
+    fig = c3.eigenvalue_figure(l, stable + 2.0, stable)
+    assert fig.axes[0].get_yscale() == "linear"
+
+
+def test_interior_check_against_the_margins_recomputed(default_choice):
+    plant, ch = CraneParameters(2.5, 1.0, 25.0), default_choice
+    grid = np.linspace(*L_BOUNDS, 31)
+    rows, P_tri, notes = c3.interior_check(plant, ch.K_x, ch.K_I, L_BOUNDS, grid, ch.P_res,
+                                           "paper")
+    assert set(rows) == {"paper", "augmented"} and not notes
+    # independent route: eq. (15)'s margin of the chapter's P, evaluated directly
+    direct = [-np.linalg.eigvalsh(A.T @ ch.P_res.P + ch.P_res.P @ A)[-1] for A in
+              (reference.error_matrices(plant, ch.K_x, ch.K_I, l, None, "paper")[0]
+               for l in grid)]
+    assert rows["paper"]["grid_min"] == pytest.approx(min(direct), rel=1e-12)
+    assert rows["paper"]["corner_min"] > 0 and rows["paper"]["affine"]
+    assert P_tri.margins.min() > 0.999
+    assert c3.interior_check(plant, ch.K_x, ch.K_I, L_BOUNDS, grid, None, "paper") == \
+        ({}, None, [])
+    body = _body(c3.interior_table(rows))
+    assert not E_NOTATION.search(body) and not NEGATIVE_ZERO.search(body)
+
+
+def test_interior_sentence_cases():
+    rows = {"paper": {"corner_min": 0.99, "affine": True},
+            "augmented": {"corner_min": -0.2, "affine": False}}
+    text = c3.interior_sentence(rows)
+    assert "0.99 for the paper's 4-state error (guaranteed by convexity)" in text
+    assert "−0.2 for the augmented 5-state error, not positive" in text
+    assert c3.interior_sentence({}) == ""
+
+
+def test_normalisation_table_and_summary_without_e_notation(default_choice):
+    plant, ch = CraneParameters(2.5, 1.0, 25.0), default_choice
+    rates, notes = c3.normalisations_by_gain(plant, BOX, ch, L_BOUNDS, 5.5e-5, "paper",
+                                             PAPER_Q_DIAG, 1.0)
+    assert set(rates) == {"paper", "synthesized"} and not notes
+    # the first row is ours: its rate is gamma_s |P B| at l_min with the chapter's P
+    B = reference.error_matrices(plant, ch.K_x, ch.K_I, L_BOUNDS[0], None, "paper")[1][:, 0]
+    assert rates["paper"][0]["rate_l_min"] == pytest.approx(
+        5.5e-5 * np.linalg.norm(ch.P_res.P @ B), rel=1e-6)
+    body = _body(c3.normalisation_table(rates, L_BOUNDS, 5.5e-5, "paper"))
+    assert not E_NOTATION.search(body) and "9.09 × 10¹¹" in body
+    text = c3.summary_sentence(ch, "paper", rates)
+    assert "certified common P" in text and "$" not in text and not E_NOTATION.search(text)
+    assert c3.normalisations_by_gain(plant, BOX, c3.GainWithP("paper", None, None, None, "",
+                                                              None), L_BOUNDS, 5.5e-5,
+                                     "paper", PAPER_Q_DIAG, 1.0) == ({}, [])
+
+
+def test_summary_p_results_and_record_without_P():
+    choice = c3.GainWithP("paper", None, PAPER_K[:4], float(PAPER_K[4]), "eq. (32)", None,
+                          {"paper": "no common P of eq. (15) (infeasible): ..."})
+    assert c3.summary_sentence(choice, "paper", {}).startswith("No gain tried")
+    record = c3.p_results(choice, None, [], 5.5e-5)
+    assert record["P"] is None and record["p_solver"]["status"] == "not solved"
+    text = c3.reproducibility_text(choice, "paper", None, [], 5.5e-5, 0.0)
+    assert "no sigma leakage" in text and "not used" in text
+
+
+def test_gain_statement_says_what_the_printed_sign_does(default_choice):
+    assert "it is unstable" in c3.gain_statement(default_choice, "paper", 18.8)
+    assert "stable for this gain" in c3.gain_statement(default_choice, "paper", -0.5)
+    record = c3.p_results(default_choice, None, [], 5.5e-5)
+    np.testing.assert_allclose(record["P_eigenvalues"],
+                               np.linalg.eigvalsh(default_choice.P_res.P), rtol=1e-12)
+    assert lyapunov.lyapunov_margins(CraneParameters(2.5, 1.0, 25.0), default_choice.K_x,
+                                     default_choice.K_I, default_choice.P_res.P,
+                                     L_BOUNDS).min() > 0.999

@@ -1,15 +1,19 @@
-"""Chapter 3's tables: the reference-model spectra, ``P`` of eq. (15) typeset, the interior
-check and the adaptation rate under other normalisations of ``P``.
+"""Chapter 3's computations and tables: the reference-model spectra, ``P`` of eq. (15), the
+interior check and the adaptation rate under other normalisations of ``P``.
 
-Nothing is solved here: the numbers come from :mod:`jibcrane_core.mathematics.lyapunov`
-and :mod:`jibcrane_core.mathematics.reference`; these functions turn them into the book's
-tables (:func:`jibcrane_core.book.tables.book_table`) and typeset matrices. Chapter 5 names
-the normalisations with :func:`normalisation_label` too.
+The mathematics is in :mod:`jibcrane_core.mathematics.lyapunov` and
+:mod:`jibcrane_core.mathematics.reference`; this module chooses the gain that has a common
+``P`` (:func:`gain_with_common_P`), runs the chapter's studies on it (:func:`interior_check`,
+:func:`normalisations_by_gain`), and turns the numbers into the book's tables
+(:func:`jibcrane_core.book.tables.book_table`, numbers through
+:mod:`jibcrane_core.book.wording`: no e-notation, no negative zero), its figure and its
+sentences. Chapter 5 names the normalisations with :func:`normalisation_label` too.
 """
 
 from __future__ import annotations
 
 import re
+import textwrap
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,13 +21,16 @@ import pandas as pd
 
 from ..mathematics import lyapunov, reference
 from ..mathematics.certify import LMICertificationError
-from .plots import tex_number
+from .plots import column_figure, tex_number
 from .tables import book_table
-from .wording import join
+from .wording import complex_number, join, number, quantity
 
 __all__ = ["GAIN_LABELS", "ERROR_MODEL_LABELS", "normalisation_label", "latex_matrix",
-           "eigenvalue_table", "interior_table", "normalisation_frame", "normalisation_table",
-           "GainWithP", "gain_with_common_P", "gain_sentence"]
+           "conjugate_modes", "eigenvalue_table", "eigenvalue_figure", "interior_check",
+           "interior_table", "interior_sentence", "normalisations_by_gain",
+           "normalisation_frame", "normalisation_table", "GainWithP", "gain_with_common_P",
+           "gain_sentence", "gain_statement", "summary_sentence", "p_results",
+           "reproducibility_text"]
 
 #: The gains in words (tables and generated text).
 GAIN_LABELS = {"paper": "eq. (32)", "synthesized": "Theorem 1", "given": "given"}
@@ -182,62 +189,202 @@ def latex_matrix(M, digits=4):
     return "\\begin{bmatrix}" + " \\\\ ".join(rows) + "\\end{bmatrix}"
 
 
+def conjugate_modes(eigenvalues, zero=0.0):
+    """The modes of a real matrix's spectrum, sorted by real part: each complex pair once (its
+    member with positive imaginary part) and each real eigenvalue (``|Im| <= zero``).
+
+    Returns a list of ``(value, is_pair)``.
+    """
+    w = np.asarray(eigenvalues, dtype=complex)
+    modes = [(complex(z.real, 0.0), False) for z in w if abs(z.imag) <= zero]
+    modes += [(complex(z), True) for z in w if z.imag > zero]
+    return sorted(modes, key=lambda m: (m[0].real, m[0].imag))
+
+
+def _mode_cells(eigenvalues, digits=3):
+    scale = max(1.0, float(np.abs(eigenvalues).max()))
+    return [complex_number(z, digits, zero=1e-9 * scale, pair=pair)
+            for z, pair in conjugate_modes(eigenvalues, zero=1e-9 * scale)]
+
+
 def eigenvalue_table(refs, name="tbl-nb03-eigenvalues"):
     """Eigenvalues of the 4-state ``A_s - B_s K_x`` and the 5-state ``A_m`` at each end of ``l``.
 
-    ``refs``: ``reference.reference_model`` results at the rope-length ends.
+    ``refs``: ``reference.reference_model`` results at the rope-length ends. One column per
+    matrix and end, one row per mode (a complex pair printed once, "a ± bj").
     """
-    rows = {}
+    columns = {}
     for ref in refs:
-        for label, ev in (("4-state $A_s-B_sK_x$ (paper's error)",
-                           np.sort_complex(np.linalg.eigvals(ref.A_m_plant))),
-                          ("5-state $A_m$ (augmented error)", ref.eigenvalues)):
-            cells = [f"{z.real:.3f} {'+' if z.imag >= 0 else '−'} {abs(z.imag):.3f}j".replace(
-                "-", "−") for z in ev]
-            rows[(f"{ref.l:g}", label)] = cells + [None] * (5 - len(cells))
-    frame = pd.DataFrame.from_dict(rows, orient="index",
-                                   columns=[f"$\\lambda_{i + 1}$ [1/s]" for i in range(5)])
-    frame.index = pd.MultiIndex.from_tuples(frame.index, names=["$l$ [m]", "matrix"])
-    return book_table(frame, "Eigenvalues of the reference-model matrices at the two ends of "
-                      "the rope-length interval (sorted by real part).", name)
+        columns[f"4-state, $l$ = {number(ref.l)} m"] = _mode_cells(
+            np.linalg.eigvals(ref.A_m_plant))
+        columns[f"5-state, $l$ = {number(ref.l)} m"] = _mode_cells(ref.eigenvalues)
+    n = max(len(c) for c in columns.values())
+    frame = pd.DataFrame({k: c + [None] * (n - len(c)) for k, c in columns.items()},
+                         index=pd.RangeIndex(1, n + 1, name="mode"))
+    return book_table(frame, "Eigenvalues [1/s] of the reference-model matrices at the two "
+                      "ends of the rope-length interval: the paper's 4-state $A_s-B_sK_x$ "
+                      "(its error model) and the 5-state $A_m$ with the integrator (the "
+                      "augmented error), a complex pair printed once as $a\\pm bj$, sorted by "
+                      "real part.", name)
+
+
+def eigenvalue_figure(l_grid, eig_5, eig_4):
+    """Fig. 3.1: decay rates ``-Re lambda`` of both reference-model spectra against ``l`` (log
+    scale when all are positive), and the 5-state eigenvalues in the complex plane coloured
+    by ``l``.
+
+    The 5-state curves are drawn wide and pale, the 4-state ones thin and dashed on top, so
+    both stay visible where they coincide (the fast swing pair).
+    """
+    fig, ax = column_figure(1, 2, height=2.9)
+    for k in range(eig_5.shape[1]):
+        ax[0].plot(l_grid, -eig_5[:, k].real, lw=4.0, alpha=0.35, color="C0", zorder=2,
+                   solid_capstyle="butt", label="5-state $A_m$" if k == 0 else None)
+    for k in range(eig_4.shape[1]):
+        ax[0].plot(l_grid, -eig_4[:, k].real, "--", lw=1.3, color="C3", zorder=3,
+                   label="4-state $A_s-B_sK_x$" if k == 0 else None)
+    ax[0].set_xlabel("rope length $l$ [m]")
+    ax[0].set_ylabel(r"decay rate $-$Re $\lambda$ [1/s]")
+    if np.all(eig_5.real < 0) and np.all(eig_4.real < 0):  # a log scale shows slow and fast
+        ax[0].set_yscale("log")
+    else:
+        ax[0].axhline(0, color="k", lw=0.6)
+    ax[0].legend(fontsize=9)
+    sc = ax[1].scatter(eig_5.real.ravel(), eig_5.imag.ravel(),
+                       c=np.repeat(l_grid, eig_5.shape[1]), s=4)
+    ax[1].set_xlabel("Re [1/s]")
+    ax[1].set_ylabel("Im [1/s]")
+    fig.colorbar(sc, ax=ax[1], label="$l$ [m]")
+    return fig
+
+
+def interior_check(params, K_x, K_I, l_bounds, l_grid, P_res, error_model):
+    """The margin of eq. (15) inside the rope range for ``P`` imposed at the two ends, for the
+    chapter's error model and the other one.
+
+    For each model: its end-point ``P`` (``P_res`` for ``error_model``, a
+    :func:`lyapunov.lyapunov_P` solve for the other), the smallest margin on ``l_grid`` and at
+    the corners of the triangle cover of ``(l, 1/l)`` (positive there certifies every ``l``:
+    :func:`reference.l_cover_points`), and the ``P`` solved on the triangle cover itself.
+
+    Returns
+    -------
+    rows : dict
+        error model -> ``affine``, ``ends``, ``grid_n``, ``grid_min``, ``corner_min`` (the
+        rows of :func:`interior_table`); empty when ``P_res`` is ``None``.
+    P_tri : LyapunovPResult or None
+        The triangle-cover ``P`` of ``error_model`` (``None``: none certified).
+    notes : list of str
+        What could not be solved, in words (a model without a certified ``P``).
+    """
+    if P_res is None:
+        return {}, None, []
+    rows, P_tri, notes = {}, {}, []
+    corners = reference.l_cover_points(l_bounds, "triangle")
+    other = {"paper": "augmented", "augmented": "paper"}[error_model]
+    for em in (error_model, other):
+        try:
+            P_em = P_res if em == error_model else lyapunov.lyapunov_P(
+                params, K_x, K_I, l_bounds, error_model=em)
+        except (LMICertificationError, ValueError) as err:  # the other model may have none
+            notes.append(f"No certified $P$ for the {ERROR_MODEL_LABELS[em]}: {err}")
+            continue
+        try:  # the triangle cover asks more than the two ends: it may have no solution
+            P_tri[em] = lyapunov.lyapunov_P(params, K_x, K_I, l_bounds, cover="triangle",
+                                            error_model=em)
+        except LMICertificationError as err:
+            P_tri[em] = None
+            notes.append(f"No certified $P$ on the triangle cover for the "
+                         f"{ERROR_MODEL_LABELS[em]} ({err.status}).")
+        margins = lyapunov.lyapunov_margins(params, K_x, K_I, P_em.P, l_grid, error_model=em)
+        at_corners = lyapunov.lyapunov_margins(params, K_x, K_I, P_em.P, corners[:, 0],
+                                               corners[:, 1], error_model=em)
+        rows[em] = {"affine": em == "paper", "ends": P_em.margins, "grid_n": len(l_grid),
+                    "grid_min": float(margins.min()), "corner_min": float(at_corners.min())}
+    return rows, P_tri.get(error_model), notes
 
 
 def interior_table(rows, name="tbl-nb03-interior"):
     """The margin of eq. (15) inside the interval for the end-point ``P`` of each error model.
 
-    ``rows``: error model -> dict with ``ends`` (margins at the two ends), ``grid_min``
-    (smallest on the grid), ``grid_n``, ``corner_min`` (smallest at the triangle corners,
-    which certifies every ``l``) and ``affine`` (``A_m`` affine in ``1/l``).
+    ``rows``: the rows of :func:`interior_check`.
     """
+    def margin(v):
+        return number(v, 6)
     frame = pd.DataFrame({
         ERROR_MODEL_LABELS[em]: {
-            "$A_m$ affine in $1/l$": r["affine"],
-            "margin at $l_{min}$": r["ends"][0], "margin at $l_{max}$": r["ends"][1],
-            f"smallest margin on {r['grid_n']} points": r["grid_min"],
-            "smallest margin at the 3 triangle corners": r["corner_min"],
-            "certified for every $l$": r["corner_min"] > 0}
+            "affine in $1/l$": r["affine"],
+            "at $l_{min}$": margin(r["ends"][0]), "at $l_{max}$": margin(r["ends"][1]),
+            "grid": margin(r["grid_min"]), "corners": margin(r["corner_min"]),
+            "every $l$": r["corner_min"] > 0}
         for em, r in rows.items()}).T
     frame.index.name = "error model"
+    n = next(iter(rows.values()))["grid_n"] if rows else 0
     return book_table(frame, "Margin $-\\lambda_{max}(A_m(l)^TP+PA_m(l))$ of eq. (15) for $P$ "
-                      "imposed at the two ends only (the paper's procedure), inside the "
-                      "interval: on a grid and at the corners of the triangle cover, where a "
-                      "positive margin certifies every $l$ of the interval.", name,
-                      formats="{:.6f}")
+                      "imposed at the two ends only (the paper's procedure): at the two ends, "
+                      f"the smallest on a grid of {n} points, the smallest at the three "
+                      "corners of the triangle cover, and whether that certifies every $l$ of "
+                      "the interval (a positive margin at the corners does). The first column "
+                      "says whether $A_m$ is affine in $1/l$.", name)
+
+
+def interior_sentence(rows):
+    """What the interior check finds, one clause per error model (cases: certified by
+    convexity, certified by this gain, not certified; a model without a row is left out)."""
+    clauses = []
+    for em, r in rows.items():
+        m = number(r["corner_min"], 6)
+        if r["corner_min"] > 0:
+            why = ("guaranteed by convexity" if r["affine"] else "a property of this gain, "
+                   "not of the procedure: its $A_m(l)$ is not affine in $l$")
+            clauses.append(f"{m} for the {ERROR_MODEL_LABELS[em]} ({why})")
+        else:
+            clauses.append(f"{m} for the {ERROR_MODEL_LABELS[em]}, not positive: the two "
+                           "ends do not certify the interior for this model")
+    if not clauses:
+        return ""
+    return ("For the gain of this chapter the end-point $P$ keeps a margin of "
+            + join(clauses) + " at the corners of the triangle cover.")
+
+
+def normalisations_by_gain(params, box, choice, l_bounds, gamma_s, error_model, Q_diag, R):
+    """:func:`lyapunov.adaptation_rate_normalisations` for the chapter's gain and for the other
+    named gains chapter 5 uses ("paper", "synthesized"), where they have a certified ``P``.
+
+    ``choice``: the :class:`GainWithP` of the chapter. Returns ``(rows_by_gain, notes)``:
+    gain name -> rows, and why a gain was left out (in words); ``({}, [])`` without a ``P``.
+    """
+    if choice.P_res is None:
+        return {}, []
+    used = choice.used
+    rows = {used: lyapunov.adaptation_rate_normalisations(
+        params, choice.K_x, choice.K_I, l_bounds, gamma_s, error_model=error_model)}
+    notes = []
+    for other in ("paper", "synthesized"):
+        if other in rows:
+            continue
+        try:  # the other gains of chapter 5, if they have a certified P for this error model
+            K_x, K_I, _ = reference.select_gain(other, params, box, Q_diag, R,
+                                                error_model=error_model)
+            rows[other] = lyapunov.adaptation_rate_normalisations(
+                params, K_x, K_I, l_bounds, gamma_s, error_model=error_model)
+        except (LMICertificationError, ValueError) as err:
+            notes.append(f"The gain of {GAIN_LABELS[other]} is left out of "
+                         f"{{numref}}`tbl-nb03-normalisations`: {str(err)[:200]}")
+    return rows, notes
 
 
 def normalisation_frame(rows_by_gain, l_bounds):
-    """The adaptation rate ``gamma_s |P B|`` per normalisation (rows) and gain (columns).
+    """The adaptation rate ``gamma_s |P B|`` at ``l_min`` and its factor over ours, per
+    normalisation (rows) and gain (columns), as text (no e-notation).
 
     ``rows_by_gain``: gain name -> ``lyapunov.adaptation_rate_normalisations`` rows.
     """
-    l0, l1 = l_bounds
     columns = {}
     for gain, rows in rows_by_gain.items():
         g = GAIN_LABELS.get(gain, gain)
-        columns[f"$\\gamma_s\\lVert PB\\rVert$ at $l={l0:g}$ m, $K$ {g} [SI]"] = [
-            r["rate_l_min"] for r in rows]
-        columns[f"at $l={l1:g}$ m, $K$ {g} [SI]"] = [r["rate_l_max"] for r in rows]
-        columns[f"factor vs ours, $K$ {g}"] = [r["factor"] for r in rows]
+        columns[f"rate, $K$ {g}"] = [number(r["rate_l_min"]) for r in rows]
+        columns[f"factor, $K$ {g}"] = [number(r["factor"]) for r in rows]
     first = next(iter(rows_by_gain.values()))
     frame = pd.DataFrame(columns, index=[normalisation_label(r["normalisation"]) for r in first])
     frame.index.name = "normalisation of $P$"
@@ -247,12 +394,107 @@ def normalisation_frame(rows_by_gain, l_bounds):
 def normalisation_table(rows_by_gain, l_bounds, gamma_s, error_model,
                         name="tbl-nb03-normalisations"):
     """:func:`normalisation_frame` as the book's table (the one the book refers to)."""
-    gains = ", ".join(f"$K$ of {GAIN_LABELS.get(g, g)}" for g in rows_by_gain)
+    gains = join(f"$K$ of {GAIN_LABELS.get(g, g)}" for g in rows_by_gain)
     return book_table(
         normalisation_frame(rows_by_gain, l_bounds),
-        f"Adaptation rate $\\gamma_s\\lVert PB\\rVert$ of the law (14) at the printed "
-        f"$\\gamma_s$ = {tex_number(gamma_s)} under other normalisations of $P$ and other units "
-        f"(mapped back to SI), for {gains} ({ERROR_MODEL_LABELS[error_model]}); the factor "
-        f"multiplies "
-        f"the rate of our normalisation at $l_{{min}}$ for the same gain.", name,
-        formats="{:.3g}")
+        f"Adaptation rate $\\gamma_s\\lVert PB\\rVert$ of the law (14) at $l_{{min}}$ = "
+        f"{number(l_bounds[0])} m and the printed $\\gamma_s$ = {tex_number(gamma_s)} (rate, "
+        f"SI units), under other normalisations of $P$ and other units mapped back to SI, for "
+        f"{gains} ({ERROR_MODEL_LABELS[error_model]}); the factor multiplies the rate of our "
+        f"normalisation for the same gain.", name)
+
+
+def gain_statement(choice, error_model, printed_sign_max_re):
+    """The gain the chapter uses, and what the sign printed in eq. (33) does with it.
+
+    Cases: the requested gain or another one (:func:`gain_sentence` first); the printed sign
+    unstable or, for some gain, stable.
+    """
+    name = choice.used or choice.requested
+    head = gain_sentence(choice, error_model)
+    return ((head + "\n\n" if head else "") +
+            f"The gain is {GAIN_LABELS[name]}: $K_x$ = ${latex_matrix(choice.K_x[None, :])}$, "
+            f"$K_I$ = {number(choice.K_I, 4)}. With the sign printed in "
+            f"eq. (33), $A_s+B_sK_x$ at $l_{{min}}$ has an eigenvalue with real part "
+            f"{number(printed_sign_max_re)} 1/s: it is "
+            f"{'unstable' if printed_sign_max_re > 0 else 'stable for this gain'} "
+            "({numref}`tbl-nb03-eigenvalues` gives the spectra with the corrected sign).")
+
+
+def summary_sentence(choice, error_model, rows_by_gain):
+    """The chapter's result in one plain-text sentence (for ``glue:text``, no math).
+
+    Cases: a certified common ``P`` for the requested gain or for another one, with the range
+    of factors the other normalisations give the printed adaptive gain; no certified ``P``.
+    """
+    model = ERROR_MODEL_LABELS[error_model]
+    if choice.P_res is None:
+        return (f"No gain tried has a certified common P of eq. (15) for the {model}, so "
+                "this chapter shows only what needs no P.")
+    ev = np.linalg.eigvalsh(choice.P_res.P)
+    gain = GAIN_LABELS[choice.used]
+    text = (f"With the gain of {gain}{'' if choice.status == 'requested' else ' (not the one requested)'}"
+            f" and the {model}, eq. (15) has a certified common P at both ends of the rope "
+            f"range (smallest margin {number(choice.P_res.p_margin, 4)}, eigenvalues of P "
+            f"{_span(ev[0], ev[-1])})")
+    factors = [r["factor"] for r in rows_by_gain.get(choice.used, [])[1:]]
+    if not factors:
+        return text + "."
+    return (text + "; under the other normalisations of P and other units the same printed "
+            f"adaptive gain gives {_span(min(factors), max(factors))} times the adaptation "
+            "rate of ours.")
+
+
+def _span(low, high):
+    """"from 0.6 to 66.2", or "all 1" when both print alike."""
+    a, b = number(low), number(high)
+    return f"all {a}" if a == b else f"from {a} to {b}"
+
+
+def p_results(choice, P_tri, refs, gamma_s):
+    """The results-file entries of ``P`` (eq. 15): the matrix, its eigenvalues, the margins,
+    the solver's record, the triangle-cover margin and ``gamma_s P B`` at each end; ``None``
+    (and the gain choice's failures as the solver's record) without a certified ``P``."""
+    P_res = choice.P_res
+    if P_res is None:
+        return {"P": None, "P_eigenvalues": None, "p_margin": None, "p_margins_at_ends": None,
+                "p_normalisation": None, "p_solver": {"status": "not solved",
+                                                      "failures": choice.failures},
+                "p_margin_triangle_cover": None, "effective_gain_gamma_s_PB": None}
+    P, n = P_res.P, P_res.P.shape[0]
+    return {"P": P, "P_eigenvalues": np.linalg.eigvalsh(P), "p_margin": P_res.p_margin,
+            "p_margins_at_ends": P_res.margins,
+            "p_normalisation": P_res.info["normalisation"],
+            "p_solver": {k: P_res.info[k] for k in ("solver", "settings", "status",
+                                                    "iterations", "solve_time_s")},
+            "p_margin_triangle_cover": P_tri.margins.min() if P_tri is not None else None,
+            "effective_gain_gamma_s_PB": {f"{ref.l:.2f}": gamma_s * (P @ ref.B_ad[:n, 0])
+                                          for ref in refs}}
+
+
+def reproducibility_text(choice, error_model, P_tri, refs, gamma_s, sigma):
+    """The folded record of the chapter: the gain, the solver's record of eq. (15), the
+    triangle-cover solve and the vector ``gamma_s P B`` the law multiplies ``phi`` by."""
+    lines = [f"gain: {choice.note}",
+             f"K_x = {np.round(choice.K_x, 6)}  K_I = {round(float(choice.K_I), 6)}"]
+    lines += [f"gain {name!r} not used: {why}" for name, why in choice.failures.items()]
+    P_res = choice.P_res
+    if P_res is not None:
+        P, n = P_res.P, P_res.P.shape[0]
+        lines += [f"error model {error_model!r}: P is {n}x{n}; normalisation: "
+                  f"{P_res.info['normalisation']}",
+                  "solver: " + ", ".join(f"{k} = {P_res.info[k]}" for k in
+                                         ("solver", "status", "iterations")),
+                  *textwrap.wrap(f"settings: {P_res.info['settings']}", 88,
+                                 subsequent_indent="  ")]
+        if P_tri is not None:
+            lines += [f"triangle corners (l, p): {np.round(P_tri.points, 4).tolist()}",
+                      f"triangle-cover P margins: {np.round(P_tri.margins, 9)}",
+                      "relative difference |P_tri - P| / |P| = "
+                      f"{number(np.linalg.norm(P_tri.P - P) / np.linalg.norm(P))}"]
+        lines += [f"l = {ref.l:.2f} m: gamma_s P B = "
+                  f"{np.array2string(gamma_s * (P @ ref.B_ad[:n, 0]), precision=6)}"
+                  for ref in refs]
+    lines.append(f"sigma leakage time constant 1/sigma = {quantity(1 / sigma, 's', 4)}"
+                 if sigma > 0 else "no sigma leakage (sigma = 0)")
+    return "\n".join(lines)
