@@ -1,10 +1,23 @@
-"""Chapter 2's sentence functions (jibcrane_core.book.chapter2), one test per case they name."""
+"""Chapter 2's studies, tables and sentences (jibcrane_core.book.chapter2): one test per case
+they name, numbers against an independent route (python-control's LQR, constructed inputs)."""
 
 import math
+import re
+from types import SimpleNamespace
 
+import control
 import numpy as np
+import pytest
 
 from jibcrane_core.book import chapter2 as c2
+from jibcrane_core.book.plots import check_column_figure
+from jibcrane_core.mathematics import closed_loop as cl, lq, theorem1
+from jibcrane_core.mathematics.certify import LMISolverError, margin_summary
+from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox
+from jibcrane_core.mathematics.printed import PAPER_K, PAPER_Q_DIAG, PAPER_R
+
+#: e-notation as a reader would see it ("3.2e-07", "1E+04"), the form the book never prints
+E_NOTATION = re.compile(r"\d[eE][+-]?\d")
 
 INF = math.inf
 K_OURS = [0.158, -0.2012, 0.1673, 0.1576, -0.0327]
@@ -42,7 +55,7 @@ def test_vertex_sentence_some_stable_and_equal_costs():
 def test_paper_gain_summary_cases():
     text = c2.paper_gain_summary([True] * 8, True, [2.0] * 8, [1.0] * 8, K_PAPER, K_OURS)
     assert "all 8 vertices and on the whole grid" in text
-    assert "K_γ = 0.296 against our −0.201" in text
+    assert r"$K_\gamma$ = 0.296 against our −0.201" in text and "K_γ" not in text
     none = c2.paper_gain_summary([False] * 8, False, [INF] * 8, [1.0] * 8, K_PAPER, K_PAPER)
     assert "none of the 8 vertices" in none and "no cost is compared" in none
     assert "flat landscape" not in none
@@ -60,3 +73,150 @@ def test_invariance_sentence_within_and_beyond_tolerance():
     assert "not a failure of the invariance" in text
     rows["b"] = (1e-8, 1e-4, 3e-6, 1e-6)
     assert "the bound by a relative 3 × 10⁻⁶" in c2.invariance_sentence(rows)
+
+
+def _text(markdown):
+    """The source of a table (an IPython Markdown object) or a sentence."""
+    return getattr(markdown, "data", markdown)
+
+
+def test_gain_table_and_verdict_without_e_notation():
+    table = _text(c2.gain_table(K_OURS, K_PAPER))
+    assert ":name: tbl-nb02-gains" in table and not E_NOTATION.search(table)
+    assert "−168 %" not in table and "−170 %" in table and "+40 %" in table  # 2 digits
+    assert c2.gain_verdict(K_OURS, K_PAPER) == (
+        "the gain on γ of opposite sign, largest relative difference 170 %")
+    assert c2.gain_verdict(K_PAPER, K_PAPER).startswith("same signs")
+
+
+@pytest.fixture(scope="module")
+def default_solve():
+    params, box = CraneParameters(), UncertaintyBox()
+    return params, box, theorem1.robust_lq_gain(params, box)
+
+
+def test_margin_table_and_certificate_sentence_from_the_numpy_recheck(default_solve):
+    params, box, res = default_solve
+    blocks, signs = theorem1.theorem1_lmi_blocks(params, box, PAPER_Q_DIAG, PAPER_R, res.X11,
+                                                 res.X21, res.X22, res.Y, res.Z)
+    margins = margin_summary(blocks, signs)
+    table = _text(c2.margin_table(margins, signs))
+    assert not E_NOTATION.search(table)
+    assert table.count("(5), vertex") == len(box.vertices) == 8 and "(5), vertex 8" in table
+    # narrow: six columns, no vertex coordinates (the vertex table has them)
+    assert table.split("* - ")[1].count("  - ") == 5
+    text = c2.certificate_sentence(res.info, margins, res.cost_bound)
+    worst = min(margins, key=lambda k: margins[k]["margin"])
+    assert worst == res.info.worst_block  # the solver's record agrees with the recheck
+    assert not E_NOTATION.search(text) and "on LMI (5), vertex" in text
+
+
+def test_riccati_oracle_agrees_with_python_control(default_solve):
+    params, box, _ = default_solve
+    q = np.asarray(PAPER_Q_DIAG, float)
+    oracle = c2.riccati_oracle(params, box, q, PAPER_R)
+    assert [r["l"] for r in oracle.rows] == pytest.approx([0.1, 0.4, 0.7]) and not oracle.failed
+    for r in oracle.rows:
+        A, B, Qr, Rr, Nr = lq.reduced_lq_weights(params, (r["l"], 0, 0), q, 1.0)
+        K_ctrl, S, _ = control.lqr(A, B, Qr, Rr, Nr)
+        np.testing.assert_allclose(r["K_lqr"], K_ctrl.ravel(), rtol=1e-8)
+        assert r["trace_P"] == pytest.approx(np.trace(S), rel=1e-8)
+        # Theorem 1 on the frozen box: the Riccati gain to the margin's O(sqrt) accuracy
+        assert np.abs(r["K"] - K_ctrl).max() / np.abs(K_ctrl).max() < 1e-3
+        assert r["trace_P"] * (1 - 1e-9) <= r["cost_K"] <= r["bound"] * (1 + 1e-9)
+    assert oracle.max_gain_difference == max(
+        np.abs(r["K"] - r["K_lqr"]).max() / np.abs(r["K_lqr"]).max() for r in oracle.rows)
+    table = _text(c2.oracle_table(oracle))
+    assert "$l$ = 0.1 m" in table and "certified" in table and not E_NOTATION.search(table)
+
+
+def test_riccati_oracle_reports_a_solver_failure(monkeypatch):
+    def failing(*args, **kwargs):
+        raise LMISolverError("max_iterations", {}, "no certified point")
+    monkeypatch.setattr(c2.theorem1, "robust_lq_gain", failing)
+    params = CraneParameters()
+    oracle = c2.riccati_oracle(params, UncertaintyBox(), None, 1.0)
+    assert oracle.rows == [] and len(oracle.failed) == 3 and math.isnan(oracle.max_gain_difference)
+    assert oracle.failed[0]["status"] == "max_iterations"
+    K_lqr, _ = lq.frozen_lqr(params, (0.1, 0, 0))
+    fastest = np.abs(cl.closed_loop_poles(params, [(0.1, 0, 0)], K_lqr).real).max()
+    assert oracle.fastest_pole[0.1] == pytest.approx(fastest)
+    table = _text(c2.oracle_table(oracle))
+    assert "not solved (max_iterations)" in table and "fastest LQR pole" in table
+
+
+def test_vertex_table_says_unbounded_not_inf():
+    box = UncertaintyBox()
+    table = _text(c2.vertex_table(box, [-0.26] * 7 + [0.01], [6000.0] * 8, [12000.0] * 7 + [INF]))
+    assert "unbounded" in table and "inf" not in table.replace("unbounded", "")
+    assert "−0.2609" in table and "  - 12000\n" in table and not E_NOTATION.search(table)
+
+
+@pytest.mark.parametrize("V, expected", [
+    ([1.0, 0.5, 0.1], "falls to 0.1 of its initial value in 2 s; it decreases at every one of "
+                      "the 2 output steps, by at least 0.4 of $V(0)$"),
+    ([1.0, 0.5, 0.5 + 3.2e-7], "its largest increase over one output step is 3.2 × 10⁻⁷ of "
+                               "$V(0)$, a rounding error of the integration"),
+    ([1.0, 1.0, 1.0], "stays at its initial value over 2 s; it never increases"),
+    ([1.0, 1.5, 2.0], "rises to 2 times its initial value in 2 s; its largest increase over "
+                      "one output step is 0.5 of $V(0)$, more than the integration error"),
+])
+def test_lyapunov_sentence_true_for_either_sign(V, expected):
+    text = c2.lyapunov_sentence([0.0, 1.0, 2.0], V)
+    assert expected in text and not E_NOTATION.search(text)
+    assert "increase" not in text or "largest increase" in text or "never increases" in text
+
+
+def test_lyapunov_sentence_of_the_ltv_run(default_solve):
+    params, box, res = default_solve
+    t, x = cl.ltv_closed_loop_response(params, res.K, box, cl.LTV_INITIAL_STATE, 15.0, n_out=300)
+    V = np.einsum("ti,ij,tj->t", x, res.P, x)
+    assert "$V$ falls to" in c2.lyapunov_sentence(t, V)
+    check_column_figure(c2.ltv_figure(t, V, box))
+
+
+def _fake(K, bound, tol=1e-8):
+    return SimpleNamespace(K=np.asarray(K, float), cost_bound=bound,
+                           info=SimpleNamespace(settings={"tol_gap_rel": tol, "tol_feas": tol / 10}))
+
+
+def test_invariances_measure_the_expected_transformations():
+    K = np.array(K_OURS)
+    res = _fake(K, 100.0)
+    rows = c2.invariances(res, _fake(K * (1 + 1e-6), 100.0), _fake(K / 10, 100.0 * (1 + 2e-7)),
+                          _fake(K, 1e4))
+    assert list(rows) == list(c2.INVARIANCE_NAMES)
+    joint, motor, weights = rows.values()
+    assert joint[0] == pytest.approx(1e-6 * np.abs(K).max() / np.abs(K).max(), rel=1e-6)
+    assert motor[0] == pytest.approx(0.0, abs=1e-15) and motor[2] == pytest.approx(2e-7)
+    assert weights[2] == pytest.approx(0.0, abs=1e-15)
+    assert joint[1] == pytest.approx(1e-4) and joint[3] == pytest.approx(1e-6)
+    assert "to the solver's tolerance" in c2.invariance_sentence(rows)
+    table = _text(c2.invariance_table(rows))
+    assert "$K/10$, same bound" in table and not E_NOTATION.search(table)
+
+
+def test_tiebreak_study_measures_each_slack(monkeypatch):
+    res = _fake(K_OURS, 100.0)
+    solved = []
+
+    def solve(params, box, Q_diag, R, refine_rel):
+        solved.append(refine_rel)
+        out = _fake(np.array(K_OURS) * (1 + refine_rel), 100.0 * (1 + refine_rel / 2))
+        out.info.refined = True
+        return out
+    monkeypatch.setattr(c2.theorem1, "robust_lq_gain", solve)
+    study = c2.tiebreak_study(None, None, None, 1.0, res)
+    assert solved == list(c2.TIEBREAK_SLACKS)
+    for rho, v in study.items():
+        assert v["dK_rel"] == pytest.approx(rho) and v["bound_rel"] == pytest.approx(rho / 2)
+    table = _text(c2.tiebreak_table(study))
+    assert "yes" in table and not E_NOTATION.search(table)
+
+
+def test_pole_figure_fits_the_column(default_solve):
+    params, box, res = default_solve
+    grid = box.grid(3)
+    fig = c2.pole_figure(grid, cl.closed_loop_poles(params, grid, res.K),
+                         cl.closed_loop_poles(params, grid, PAPER_K))
+    check_column_figure(fig)

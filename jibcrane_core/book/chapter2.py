@@ -1,20 +1,60 @@
-"""Chapter 2's generated sentences: Theorem 1's gain beside the paper's, and its invariances.
+"""Chapter 2's studies, tables, figures and sentences around Theorem 1's gain.
 
-Built on :mod:`jibcrane_core.book.wording`, with a case for each outcome a re-run can meet:
-the paper's gain unstable at some or all vertices (its frozen cost is then unbounded there and
-is not compared), costs equal as printed, a gain entry of the other sign, an invariance that
-holds only to more than the solver's tolerance. Nothing is solved here.
+The chapter's visible calls do the mathematics (:func:`~jibcrane_core.mathematics.theorem1.
+robust_lq_gain`, the numpy re-check of its LMIs, the frozen loops); this module holds what the
+page builds from them, each with a case for every outcome a re-run can meet:
+
+* the studies that solve Theorem 1 again: :func:`riccati_oracle` (frozen boxes against the
+  Riccati LQR, a solver failure reported, never hidden), :func:`invariances` (the three exact
+  invariances against the solver's tolerance) and :func:`tiebreak_study` (the optional
+  tie-break step);
+* the tables (:func:`gain_table`, :func:`margin_table`, :func:`oracle_table`,
+  :func:`vertex_table`, :func:`invariance_table`, :func:`tiebreak_table`), narrow and without
+  e-notation, and the figures (:func:`pole_figure`, :func:`ltv_figure`);
+* the generated sentences (:func:`vertex_sentence`, :func:`paper_gain_summary`,
+  :func:`certificate_sentence`, :func:`lyapunov_sentence`, :func:`invariance_sentence`),
+  built on :mod:`jibcrane_core.book.wording`: the paper's gain unstable at some or all
+  vertices (its frozen cost is then unbounded there and is not compared), costs equal as
+  printed, a gain entry of the other sign, an invariance that holds only to more than the
+  solver's tolerance, a Lyapunov function that rises by a rounding error;
+* :func:`solver_log` and :func:`results_record`, the reproducibility printout and the JSON.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
+import pandas as pd
 
-from .wording import count_phrase, join, number
+from ..mathematics import closed_loop as cl, lq, theorem1
+from ..mathematics.certify import LMISolverError
+from ..mathematics.model import CraneParameters, UncertaintyBox
+from .plots import column_figure, tex_number
+from .tables import GAIN_TEX, GAIN_UNITS, book_table
+from .wording import count_phrase, join, number, percent, quantity, trend
 
-__all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sentence"]
+__all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sentence",
+           "gain_table", "gain_verdict", "margin_table", "certificate_sentence", "OracleComparison",
+           "riccati_oracle", "oracle_table", "vertex_table", "pole_figure", "ltv_figure",
+           "lyapunov_sentence", "LTV_STEP_TOL", "invariances", "invariance_table",
+           "tiebreak_study", "tiebreak_table", "TIEBREAK_SLACKS", "INVARIANCE_NAMES",
+           "solver_tolerance", "solver_log", "results_record"]
+
+#: Largest rise of ``V`` over one output step of the LTV run, relative to ``V(0)``, that is
+#: still a rounding error of the integration (its relative tolerance is 1e-8).
+LTV_STEP_TOL = 1e-6
+#: Slacks ``refine_rel`` of the optional tie-break step the chapter tries.
+TIEBREAK_SLACKS = (1e-5, 1e-4, 1e-3)
+#: Transformations of :func:`invariances`, in words (math), in the order solved.
+INVARIANCE_NAMES = ("$m_j,m_p,k_t$ × 10", "$k_t$ × 10 with $R$ × 100", "$Q,R$ × 100")
+
+
+def _relative_change(K, K_ref):
+    """``max |K - K_ref| / max |K_ref|``: the one measure of a gain's change in this chapter."""
+    K, K_ref = np.asarray(K, float), np.asarray(K_ref, float)
+    return float(np.abs(K - K_ref).max() / np.abs(K_ref).max())
 
 
 def gain_list(K, digits=2):
@@ -66,12 +106,12 @@ def vertex_sentence(stable_paper, cost_paper, cost_ours, bound, table="tbl-nb02-
 def paper_gain_summary(stable_paper, grid_stable, cost_paper, cost_ours, K_paper, K_ours):
     """The closing bullet of "why our numbers differ": stability, cost and sign of the gains.
 
-    Plain text (it is glued into a bullet). Cases as :func:`vertex_sentence`, plus the grid
-    stability and the gain entries of opposite sign (none, or named with both values).
+    Markdown (the gains as math). Cases as :func:`vertex_sentence`, plus the grid stability
+    and the gain entries of opposite sign (none, or named with both values).
     """
     stable_paper = np.asarray(stable_paper, bool)
     n, k = stable_paper.size, int(stable_paper.sum())
-    s = f"The paper's K stabilises our plant at {count_phrase(k, n, 'vertices')}"
+    s = f"The paper's $K$ stabilises our plant at {count_phrase(k, n, 'vertices')}"
     s += (" and on the whole grid" if grid_stable else
           (", but not on the whole grid" if k == n else ""))
     n_finite, n_dearer = _dearer(cost_paper, cost_ours)
@@ -80,9 +120,8 @@ def paper_gain_summary(stable_paper, grid_stable, cost_paper, cost_ours, K_paper
     else:
         s += (f"; its frozen LQ cost is higher than ours at {n_dearer} of the {n_finite} "
               "vertices where both are finite")
-    names = ("K_ξ", "K_γ", "K_ξ'", "K_γ'", "K_I")
     flipped = [f"{g} = {number(a, 3)} against our {number(b, 3)}"
-               for g, a, b in zip(names, K_paper, K_ours) if a * b < 0]
+               for g, a, b in zip(GAIN_TEX, K_paper, K_ours) if a * b < 0]
     if flipped:
         s += (f". With {join(flipped)} it is a different point of a flat landscape, not the "
               "optimum for our plant.")
@@ -100,8 +139,7 @@ def invariance_sentence(rows):
     within; some not (named, with the numbers: the solver pins the point only to its
     tolerance along the flat valley, so this is reported, not a failure of the invariance).
     """
-    off = [(name, dK, kt, db, bt) for name, (dK, kt, db, bt) in rows.items()
-           if not (dK <= kt and abs(db) <= bt)]
+    off = [(name, *row) for name, row in rows.items() if not _within(row)]
     if not off:
         return ("{numref}`tbl-nb02-invariances` shows the three invariances to the solver's "
                 "tolerance: each transformed problem gives the expected $K$ and bound.")
@@ -121,3 +159,388 @@ def invariance_sentence(rows):
             "its tolerance, and the gain, on the flat valley of this problem, only to about the "
             "square root of it: this is the accuracy of the solve, not a failure of the "
             "invariance.")
+
+
+# --------------------------------------------------------------------------------------
+# Our gain beside eq. (32)
+# --------------------------------------------------------------------------------------
+def _gain_rows():
+    return pd.Index([f"{n} [{u}]" for n, u in zip(GAIN_TEX, GAIN_UNITS)],
+                    name=r"gain ($u=-K\tilde x$)")
+
+
+def gain_table(K, K_paper, name="tbl-nb02-gains"):
+    """Table of Theorem 1's gain ``K`` beside eq. (32)'s ``K_paper``, with the relative
+    difference ``(ours - paper) / |paper|`` of each entry."""
+    K, K_paper = np.asarray(K, float), np.asarray(K_paper, float)
+    frame = pd.DataFrame({"ours (Theorem 1)": [number(k, 4) for k in K],
+                          "paper, eq. (32)": [number(k, 4) for k in K_paper],
+                          "(ours − paper) / |paper|": [percent(b, a) for a, b in zip(K, K_paper)]},
+                         index=_gain_rows())
+    return book_table(frame, "Our robust gain (Theorem 1, box (29)) beside the paper's eq. (32); "
+                      r"$u=-K\tilde x$.", name)
+
+
+def gain_verdict(K, K_paper):
+    """Plain text (the introduction's ledger): the entries of opposite sign, named by the state
+    they act on, and the largest relative difference, e.g. "the gain on γ of opposite sign,
+    largest relative difference 170 %"."""
+    K, K_paper = np.asarray(K, float), np.asarray(K_paper, float)
+    flipped = [f"the gain on {s}" for s, a, b in zip(("ξ", "γ", "ξ'", "γ'", "z"), K, K_paper)
+               if a * b < 0]
+    rel = np.abs((K - K_paper) / np.abs(K_paper)).max()
+    return ((f"{join(flipped)} of opposite sign" if flipped else "same signs")
+            + f", largest relative difference {number(100 * rel, 2)} %")
+
+
+# --------------------------------------------------------------------------------------
+# The certificate: LMIs (5)-(7) re-evaluated with numpy
+# --------------------------------------------------------------------------------------
+def _block_label(name, index):
+    """Words for a block of :func:`~jibcrane_core.mathematics.theorem1.theorem1_lmi_blocks`
+    (its (5) blocks come first, in the order of the box's vertices)."""
+    if name.startswith("lmi5"):
+        return f"(5), vertex {index + 1}"
+    return r"(7): $Z-X_{11}^{-1}$" if name == "lmi7" else r"$X_{11}$"
+
+
+def margin_table(margins, signs, name="tbl-nb02-margins"):
+    """Table of the margins of every block (``margins`` of
+    :func:`~jibcrane_core.mathematics.certify.margin_summary`, ``signs`` the required signs)."""
+    rows = [{"block": _block_label(k, i), "sign": "$<0$" if signs[k] < 0 else "$>0$",
+             "margin": tex_number(m["margin"], 3), "norm": number(m["norm"], 3),
+             "relative": tex_number(m["relative"], 3),
+             "equilibrated": tex_number(m["equilibrated"], 3)}
+            for i, (k, m) in enumerate(margins.items())]
+    return book_table(
+        pd.DataFrame(rows), "Margins of the LMIs (5)–(7) at the returned point, in the paper's "
+        "coordinates (positive: strictly satisfied). Vertices numbered as in the vertex table "
+        "(the same numbering in every chapter); norm: spectral norm of the block; relative: "
+        "margin / norm; equilibrated: margin of $DMD$, $D=|\\operatorname{diag}M|^{-1/2}$.", name)
+
+
+def certificate_sentence(info, margins, cost_bound):
+    """Why the smallest margin is a proof: its block, scale and the floating-point floor.
+
+    ``info`` is the solve's record (its worst block, margins and acceptance tolerance),
+    ``margins`` the re-evaluated :func:`~jibcrane_core.mathematics.certify.margin_summary`.
+    """
+    names = list(margins)
+    worst = info.worst_block
+    label = _block_label(worst, names.index(worst))
+    ratio = info.worst_relative_margin / info.acceptance_rel_tol
+    eps = np.finfo(float).eps
+    return (
+        f"The smallest margin is {number(info.worst_margin, 3)}, on LMI {label}, a block whose "
+        f"spectral norm is {number(margins[worst]['norm'], 3)}, so its relative margin is "
+        f"{number(info.worst_relative_margin, 3)}. It is not a margin on the bound "
+        f"$\\operatorname{{trace}}Z$ = {number(cost_bound, 4)}, which enters through (7): there "
+        f"the margin is {number(margins['lmi7']['margin'], 3)} (relative "
+        f"{number(margins['lmi7']['relative'], 2)}). Why {number(info.worst_margin, 2)} is a "
+        "proof: the eigenvalues of a symmetric matrix computed in double precision are exact "
+        "for a matrix within a few $n\\varepsilon\\lVert M\\rVert_2$ of the one evaluated "
+        f"($n=15$, $\\varepsilon$ = {number(eps, 2)}), and assembling $M$ from the stored "
+        "numbers errs by the same order. The certification therefore accepts a block only if "
+        f"its equilibrated margin exceeds $100\\varepsilon$ = {number(info.acceptance_rel_tol, 2)}; "
+        f"the smallest relative margin here is {number(ratio, 2)} times that, the smallest "
+        f"equilibrated margin {number(info.worst_equilibrated_margin, 2)}. With $Y$ replaced "
+        "by $KX_{11}$ for the stored $K$ the smallest relative margin is "
+        f"{number(info.gain_relative_margin, 3)}: the bound "
+        "$J\\le\\tilde x(0)^TX_{11}^{-1}\\tilde x(0)$ holds for that $K$ exactly. The margin "
+        "measures how far the point is from the boundary of the LMI, not how tight the bound is.")
+
+
+# --------------------------------------------------------------------------------------
+# The oracle: Theorem 1 on a frozen box against the Riccati LQR
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class OracleComparison:
+    """Result of :func:`riccati_oracle`.
+
+    ``rows``: per certified rope length ``l``, ``K`` (Theorem 1), ``K_lqr``, ``bound``,
+    ``trace_P`` (the Riccati cost), ``cost_K`` (frozen cost of Theorem 1's ``K``) and
+    ``design_margin``; ``failed``: per length the solver did not certify, ``l``, ``status``,
+    ``error``; ``fastest_pole``: length -> fastest pole of the frozen LQR loop [1/s] at the
+    failed lengths (a stiff loop is why a solve fails).
+    """
+
+    rows: list
+    failed: list
+    fastest_pole: dict = field(default_factory=dict)
+
+    @property
+    def max_gain_difference(self):
+        """Largest ``max |K - K_lqr| / max |K_lqr|`` over the certified lengths (NaN: none)."""
+        return max((_relative_change(r["K"], r["K_lqr"]) for r in self.rows), default=math.nan)
+
+
+def riccati_oracle(params, box, Q_diag, R):
+    """Theorem 1 on the frozen box ``l' = l'' = 0`` against the Riccati LQR, at the shortest,
+    middle and longest rope of ``box``.
+
+    Each length is solved by ``robust_lq_gain(params, UncertaintyBox.frozen(l), Q_diag, R)``
+    and compared with :func:`~jibcrane_core.mathematics.lq.frozen_lqr` and the frozen cost of
+    its ``K`` (:func:`~jibcrane_core.mathematics.closed_loop.frozen_lq_cost`). A solver
+    failure (``LMISolverError``) is recorded, never raised or hidden.
+    """
+    rows, failed, fastest = [], [], {}
+    for l in (box.l_bounds[0], box.bounds[0].mean(), box.l_bounds[1]):
+        theta = (l, 0.0, 0.0)
+        K_lqr, P_lqr = lq.frozen_lqr(params, theta, Q_diag, R)
+        try:
+            fr = theorem1.robust_lq_gain(params, UncertaintyBox.frozen(l), Q_diag, R)
+        except LMISolverError as exc:
+            failed.append({"l": l, "status": exc.status, "error": str(exc)})
+            fastest[l] = float(np.abs(cl.closed_loop_poles(params, [theta], K_lqr).real).max())
+            continue
+        rows.append({"l": l, "K": fr.K, "K_lqr": K_lqr, "bound": fr.cost_bound,
+                     "trace_P": float(np.trace(P_lqr)),
+                     "cost_K": cl.frozen_lq_cost(params, theta, fr.K, Q_diag, R),
+                     "design_margin": fr.info.design_margin})
+    return OracleComparison(rows, failed, fastest)
+
+
+def oracle_table(oracle, name="tbl-nb02-oracle"):
+    """Table of :func:`riccati_oracle`: one column per rope length, each gain as "Theorem 1 /
+    LQR", the gain's relative change and the bound against the Riccati cost."""
+    columns = {}
+    for r in oracle.rows:
+        col = {"Theorem 1": "certified"}
+        col |= {f"{n} [{u}]": f"{number(a, 5)} / {number(b, 5)}"
+                for n, u, a, b in zip(GAIN_TEX, GAIN_UNITS, r["K"], r["K_lqr"])}
+        col[r"$\Delta K$"] = tex_number(_relative_change(r["K"], r["K_lqr"]), 2)
+        col[r"$\Delta J$"] = tex_number(r["bound"] / r["trace_P"] - 1, 2)
+        columns[r["l"]] = col
+    for f in oracle.failed:
+        columns[f["l"]] = {"Theorem 1": f"not solved ({f['status']})",
+                           "fastest LQR pole [1/s]": number(oracle.fastest_pole[f["l"]], 2)}
+    columns = {f"$l$ = {number(l, 3)} m": columns[l] for l in sorted(columns)}
+    frame = pd.DataFrame(columns).fillna("–")
+    frame.index.name = r"frozen point ($\dot l=\ddot l=0$)"
+    return book_table(frame, "Theorem 1 on a frozen box against the Riccati LQR at three rope "
+                      "lengths; gains as Theorem 1 / LQR. $\\Delta K$: "
+                      "$\\max\\lvert K-K_{\\mathrm{LQR}}\\rvert/\\max\\lvert K_{\\mathrm{LQR}}\\rvert$; "
+                      "$\\Delta J$: bound / $\\operatorname{trace}P_{\\mathrm{LQR}}$ − 1.", name)
+
+
+# --------------------------------------------------------------------------------------
+# The paper's gain at the vertices, the grid and the LTV run
+# --------------------------------------------------------------------------------------
+def _cost(c):
+    """A frozen LQ cost to the unit (costs are thousands here), "unbounded" if infinite."""
+    return f"{c:.0f}" if math.isfinite(c) else number(c)
+
+
+def vertex_table(box, max_re_paper, cost_ours, cost_paper, name="tbl-nb02-vertices"):
+    """Table of the paper's gain and ours at the vertices of ``box``: the rightmost pole of the
+    paper's frozen loop and both frozen LQ costs (unbounded where the loop is unstable)."""
+    v = box.vertices
+    frame = pd.DataFrame(
+        {"$l$ [m]": [number(x, 3) for x in v[:, 0]],
+         r"$\dot l$ [m/s]": [number(x, 4) for x in v[:, 1]],
+         r"$\ddot l$ [m/s²]": [number(x, 5) for x in v[:, 2]],
+         "max Re pole [1/s]": [number(x, 4) for x in max_re_paper],
+         "$J$, ours": [_cost(c) for c in cost_ours],
+         "$J$, paper's": [_cost(c) for c in cost_paper],
+         "ratio": [number(c / o, 3) if math.isfinite(c) else "–"
+                   for c, o in zip(cost_paper, cost_ours)]},
+        index=pd.RangeIndex(1, len(v) + 1, name="vertex"))
+    return book_table(frame, "The paper's gain and ours at the vertices of the box (29). Max Re "
+                      "pole: rightmost pole of the frozen loop with the paper's $K$; $J$: frozen "
+                      "LQ cost (same weights, $\\tilde x(0)\\sim\\mathcal N(0,I)$; unbounded where "
+                      "the gain leaves the frozen loop unstable); ratio: paper's / ours.", name)
+
+
+def pole_figure(grid, poles, poles_paper):
+    """Closed-loop poles on the grid, ours (left) and the paper's (right), coloured by ``l``:
+    the plane to -6 1/s on top, the slowest poles (the grey strip) enlarged below."""
+    x_zoom = 4.0 * min(poles.real.max(), poles_paper.real.max())
+    in_zoom = np.concatenate([P.ravel()[P.real.ravel() > x_zoom] for P in (poles, poles_paper)])
+    y_zoom = 1.15 * max(np.abs(in_zoom.imag).max(), 0.1)
+    fig, ax = column_figure(2, 2, height=5.4, sharey="row")
+    for j, (P, title) in enumerate(((poles, "Theorem 1 (ours)"), (poles_paper, "eq. (32)"))):
+        for i, (xlim, ylim) in enumerate((((-6, 0.5), None),
+                                          ((x_zoom, 0.02 * abs(x_zoom)), (-y_zoom, y_zoom)))):
+            a = ax[i, j]
+            sc = a.scatter(P.real.ravel(), P.imag.ravel(), s=2 if i == 0 else 4,
+                           c=np.repeat(grid[:, 0], P.shape[1]), cmap="viridis")
+            a.axvline(0, color="k", lw=0.8)
+            a.set_xlim(*xlim)
+            if ylim is not None:
+                a.set_ylim(*ylim)
+            a.set_xlabel("Re $s$ [1/s]")
+            if j == 0:
+                a.set_ylabel("Im $s$ [1/s]")
+        ax[0, j].set_title(title, fontsize=10)
+        ax[0, j].axvspan(x_zoom, 0.02 * abs(x_zoom), color="0.85", zorder=0)
+    fig.colorbar(sc, ax=ax, label="rope length $l$ [m]")
+    return fig
+
+
+def ltv_figure(t, V, box):
+    """The rope profile at the box limits (left) and ``V(t)/V(0)`` of the LTV run (right)."""
+    l_t, ld_t, ldd_t = cl.rope_sweep_profile(box, t)
+    fig, ax = column_figure(1, 2, height=3.0)
+    ax[0].plot(t, l_t, label="$l$ [m]")
+    ax[0].plot(t, ld_t, label=r"$\dot l$ [m/s]")
+    ax[0].plot(t, ldd_t / 10, label=r"$\ddot l/10$ [m/s²]")
+    ax[0].set_xlabel("time $t$ [s]")
+    ax[0].set_ylabel("rope profile [m, m/s, m/s²]")
+    ax[0].legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.24), ncols=3,
+                 columnspacing=0.8, handlelength=1.2)
+    ax[1].semilogy(t, V / V[0])
+    ax[1].set_xlabel("time $t$ [s]")
+    ax[1].set_ylabel(r"Lyapunov function $V(t)/V(0)$ [–]")
+    return fig
+
+
+def lyapunov_sentence(t, V, figure="fig-nb02-ltv"):
+    """How ``V`` moved along the LTV run: overall (falls, rises or stays, :func:`trend`) and
+    per output step (decreasing at every step, or its largest rise relative to ``V(0)``,
+    called a rounding error of the integration when within :data:`LTV_STEP_TOL`)."""
+    t, V = np.asarray(t, float), np.asarray(V, float)
+    ratio, horizon = V[-1] / V[0], quantity(t[-1], "s", 3)
+    how = trend(1.0, ratio)
+    if how == "falls":
+        s = f"Along this motion $V$ falls to {number(ratio, 2)} of its initial value in {horizon}"
+    elif how == "rises":
+        s = f"Along this motion $V$ rises to {number(ratio, 3)} times its initial value in {horizon}"
+    else:
+        s = f"Along this motion $V$ stays at its initial value over {horizon}"
+    step = np.diff(V) / V[0]
+    largest = float(step.max())
+    if largest < 0:
+        s += (f"; it decreases at every one of the {step.size} output steps, by at least "
+              f"{number(-largest, 2)} of $V(0)$")
+    elif largest == 0:
+        s += "; it never increases from one output step to the next"
+    else:
+        s += (f"; its largest increase over one output step is {number(largest, 2)} of $V(0)$"
+              + (", a rounding error of the integration" if largest <= LTV_STEP_TOL else
+                 ", more than the integration error explains"))
+    return s + f" ({{numref}}`{figure}`)."
+
+
+# --------------------------------------------------------------------------------------
+# Invariances and the tie-break step (Theorem 1 solved again)
+# --------------------------------------------------------------------------------------
+def solver_tolerance(res):
+    """The solver's tolerance of a solve (the larger of its relative gap and feasibility
+    tolerances): the tolerances of the invariance and tie-break checks derive from it."""
+    return max(res.info.settings["tol_gap_rel"], res.info.settings["tol_feas"])
+
+
+def invariances(res, joint, motor, weights):
+    """The three invariances of Theorem 1, measured: ``name -> (dK, K_tol, dJ, J_tol)``.
+
+    ``joint``: the solve with ``m_j, m_p, k_t`` × 10 (same ``K``, same bound); ``motor``:
+    ``k_t`` × 10 with ``R`` × 100 (``K/10``, same bound); ``weights``: ``Q, R`` × 100 (same
+    ``K``, 100 times the bound), all on ``res``'s box. ``dK`` is the relative change of the
+    expected gain, ``dJ`` the relative deviation of the bound from the expected one. Each
+    transformed problem reaches the solver as the same scaled problem, so the bound agrees to
+    the solver's tolerance (``J_tol``: 100 times it) and ``K``, which an objective within
+    that tolerance of its optimum pins only to its square root along a flat valley, to
+    ``K_tol`` = the square root.
+    """
+    tol = solver_tolerance(res)
+    K_tol, J_tol = float(np.sqrt(tol)), 100.0 * tol
+    measured = ((joint.K, joint.cost_bound, 1.0), (10 * motor.K, motor.cost_bound, 1.0),
+                (weights.K, weights.cost_bound, 100.0))
+    return {name: (_relative_change(K, res.K), K_tol, J / (scale * res.cost_bound) - 1, J_tol)
+            for name, (K, J, scale) in zip(INVARIANCE_NAMES, measured)}
+
+
+def _within(row):
+    """Whether an invariance row ``(dK, K_tol, dJ, J_tol)`` agrees to its tolerances."""
+    dK, K_tol, dJ, J_tol = row
+    return bool(dK <= K_tol and abs(dJ) <= J_tol)
+
+
+def invariance_table(rows, name="tbl-nb02-invariances"):
+    """Table of :func:`invariances`: what each transformation should give and what it gave."""
+    expected = ("same $K$, same bound", "$K/10$, same bound", "same $K$, bound × 100")
+    frame = pd.DataFrame({"expected": expected,
+                          r"$\Delta K$": [tex_number(r[0], 2) for r in rows.values()],
+                          r"$\Delta J$": [tex_number(r[2], 2) for r in rows.values()]},
+                         index=pd.Index(list(rows), name="transformation"))
+    return book_table(frame, "The three invariances of Theorem 1, solved. $\\Delta K$: relative "
+                      "change of the solved $K$ from the expected one (for $k_t$ × 10 the "
+                      "comparison uses $10K$); $\\Delta J$: bound / expected bound − 1.", name)
+
+
+def tiebreak_study(params, box, Q_diag, R, res, slacks=TIEBREAK_SLACKS):
+    """The optional tie-break step at each slack ``refine_rel``: ``slack -> {"dK_rel",
+    "bound_rel", "refined"}``, the gain's relative change from ``res.K``, the bound's relative
+    rise and whether the step was done (if it fails, the step-1 point is returned)."""
+    out = {}
+    for rho in slacks:
+        tb = theorem1.robust_lq_gain(params, box, Q_diag, R, refine_rel=rho)
+        out[rho] = {"dK_rel": _relative_change(tb.K, res.K),
+                    "bound_rel": tb.cost_bound / res.cost_bound - 1, "refined": tb.info.refined}
+    return out
+
+
+def tiebreak_table(tiebreak, name="tbl-nb02-tiebreak"):
+    """Table of :func:`tiebreak_study`."""
+    frame = pd.DataFrame({r"slack $\rho$": [tex_number(r, 1) for r in tiebreak],
+                          r"$\Delta K$ [%]": [number(100 * v["dK_rel"], 2) for v in tiebreak.values()],
+                          r"$\Delta J$": [tex_number(v["bound_rel"], 2) for v in tiebreak.values()],
+                          "step done": [v["refined"] for v in tiebreak.values()]})
+    return book_table(frame, "The optional tie-break step on the robust box, against its slack "
+                      "$\\rho$. $\\Delta K$: relative change of $K$; $\\Delta J$: bound / bound at "
+                      "$\\rho=0$ − 1.", name)
+
+
+# --------------------------------------------------------------------------------------
+# Reproducibility: the solver's record and the chapter's JSON
+# --------------------------------------------------------------------------------------
+def solver_log(res, tiebreak, joint, motor):
+    """The printout of the reproducibility section: the main solve's record (status, passes,
+    margins, time), the tie-break steps and the gains of two invariance solves."""
+    info = res.info
+    return "\n".join([
+        f"status {info.status}, step {info.step!r}, refined {info.refined},",
+        f"  iterations {info.iterations}, solve {info.solve_time_s:.3f} s, "
+        f"design margin {info.design_margin:g}",
+        "passes: " + "; ".join(f"{a['coordinates']}: {a['status']}" for a in info.attempts),
+        f"cost bound trace Z = {res.cost_bound:.1f} (trace X11^-1 = {info.trace_X11_inv:.1f}, "
+        f"step-1 bound {info.bound_step1:.1f})",
+        f"worst margin (paper coordinates, > 0 = satisfied) {info.worst_margin:.2e} on "
+        f"{info.worst_block}",
+        f"  relative {info.worst_relative_margin:.2e}, equilibrated "
+        f"{info.worst_equilibrated_margin:.2e}, accepted above {info.acceptance_rel_tol:.1e}",
+        f"smallest margin the solver saw (scaled coordinates) "
+        f"{min(info.scaled_margins.values()):.2e}",
+        *(f"refine_rel {rho:g}: refined {v['refined']}" for rho, v in tiebreak.items()),
+        f"K (m_j, m_p, k_t)     : {gain_list(res.K, 4)} bound {res.cost_bound:.6g}",
+        f"K (10x m_j, m_p, k_t) : {gain_list(joint.K, 4)} bound {joint.cost_bound:.6g}",
+        f"10 K (10 k_t, 100 R)  : {gain_list(10 * motor.K, 4)} bound {motor.cost_bound:.6g}"])
+
+
+def results_record(params, box, res, K_paper, oracle, cost_ours, cost_paper, max_re_grid,
+                   max_re_grid_paper, invariance_rows, tiebreak):
+    """The chapter's results as a dict for ``write_results`` (keys listed in book/rerun.md)."""
+    info = res.info
+    dK = [r[0] for r in invariance_rows.values()]
+    first = next(iter(invariance_rows.values()))
+    return {
+        "K": res.K, "K_paper": K_paper, "cost_bound": res.cost_bound,
+        "worst_margin": info.worst_margin, "worst_relative_margin": info.worst_relative_margin,
+        "worst_equilibrated_margin": info.worst_equilibrated_margin,
+        "gain_relative_margin": info.gain_relative_margin,
+        "margin_acceptance_rel_tol": info.acceptance_rel_tol,
+        "status": info.status, "solve_time_s": info.solve_time_s,
+        "params": {**params.as_dict(), **box.as_dict()},
+        "relative_difference_to_paper": (res.K - np.asarray(K_paper)) / np.abs(K_paper),
+        "frozen_cost_vertices": cost_ours, "frozen_cost_vertices_paper_K": cost_paper,
+        "max_real_pole_grid": max_re_grid, "max_real_pole_grid_paper_K": max_re_grid_paper,
+        "oracle": [{k: r[k] for k in ("l", "K", "K_lqr", "bound", "trace_P", "cost_K")}
+                   for r in oracle.rows],
+        "row_scaling_dK_rel": dK[0], "input_scaling_dK_rel": dK[1],
+        "weight_scaling_dK_rel": dK[2],
+        "invariance_within_solver_tolerance": {k: _within(r) for k, r in invariance_rows.items()},
+        "invariance_tolerances": {"K_rel": first[1], "bound_rel": first[3]},
+        "passes": [a["coordinates"] for a in info.attempts],
+        "oracle_not_solved": oracle.failed,
+        "tiebreak": {str(k): v for k, v in tiebreak.items()},
+    }
