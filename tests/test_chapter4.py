@@ -1,8 +1,20 @@
-"""Chapter 4's sentence functions (jibcrane_core.book.chapter4), one test per case they name."""
+"""Chapter 4's support (jibcrane_core.book.chapter4): its sentence functions, one test per case
+they name, and its numpy checks, tables and figure against independent routes (the block
+structure of the closed-form certificate, a second solve)."""
 
 import re
 
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+import scipy.linalg
+from numpy.testing import assert_allclose
+
+from jibcrane_core.book import chapter3
 from jibcrane_core.book import chapter4 as c4
+from jibcrane_core.book.plots import check_column_figure
+from jibcrane_core.mathematics import printed, reference, theorem2
+from jibcrane_core.mathematics.certify import LMICertificationError
 
 
 def _no_e_notation(text):
@@ -49,3 +61,150 @@ def test_triangle_sentence_cases():
     other = c4.triangle_sentence(12, 1.0e-5, 1.2e-5, 8)
     assert "against 1.2 × 10⁻⁵ 1/s at the paper's 8 vertices" in other
     assert c4.triangle_sentence(12, 1.0e-5, None, 8).endswith("1/s.")
+
+
+# ---------------------------------------------------------- the chapter's checks and tables
+K_X, K_I = printed.PAPER_K[:4], printed.PAPER_K[4]
+G, S = printed.PAPER_GAMMA_S, printed.PAPER_SIGMA
+BOUNDS = (printed.PAPER_PHI1_BOUNDS, printed.PAPER_PHI3_BOUNDS, printed.PAPER_L_BOUNDS)
+
+
+def test_inverse_rate_is_the_one_number_of_the_page():
+    """1/gamma_s has one rounding: the same text in the closed-form sentence and the glue."""
+    assert c4.inverse_rate(G) == "18180"
+    assert f"= {c4.inverse_rate(G)}:" in c4.closed_form_sentence(8, G, S, 0.0, [-1.8] * 8,
+                                                                 [1.0] * 8)
+    assert c4.inverse_rate(5.5e-3) == "181.8"
+
+
+@pytest.mark.parametrize("error_model", ["paper", "augmented"])
+def test_closed_form_check_against_the_block_diagonal(P_results, params, error_model):
+    """Independent route: with X = diag(P, I/gamma_s), A_bar^T X + X A_bar is
+    diag(A_m^T P + P A_m, -2 sigma/gamma_s I) at every vertex (eq. 19), so each vertex margin
+    is min(-lambda_max(A_m^T P + P A_m), 2 sigma/gamma_s)."""
+    P = P_results[error_model].P
+    n_e = P.shape[0]
+    vertices = theorem2.theorem2_vertices(*BOUNDS)
+    check = c4.closed_form_check(params, K_X, K_I, P, G, S, vertices, error_model)
+    expected = []
+    for phi1, phi3, l, p in vertices:
+        A_m, _ = reference.error_matrices(params, K_X, K_I, l, p, error_model)
+        block = scipy.linalg.block_diag(A_m.T @ P + P @ A_m, -2 * S / G * np.eye(4))
+        expected.append(-np.linalg.eigvalsh(block)[-1])
+    assert_allclose(check.margins_original, expected, rtol=1e-9)
+    assert check.cross_term <= 1e-9 * np.abs(check.X).max()
+    assert_allclose(check.w_diag, -2 * S / G, rtol=1e-12)
+    # scaled coordinates: D A_bar D^-1 with D = diag(I, gamma_s^-1/2 I)
+    D = np.diag(np.r_[np.ones(n_e), np.full(4, G ** -0.5)])
+    A0 = c4.vertex_matrices(params, K_X, K_I, P, G, S, vertices[:1], error_model)[0]
+    assert_allclose(check.A_bars_scaled[0], D @ A0 @ np.linalg.inv(D), atol=1e-12)
+    assert_allclose(np.trace(check.X_scaled), n_e + 4, rtol=1e-12)
+    # the same measure as the solver's record of the closed form (a second code path)
+    res = theorem2.theorem2_vertex_lmi(params, K_X, K_I, P, G, S, *BOUNDS,
+                                       error_model=error_model)
+    assert_allclose(check.margin, res.closed_form_margin, rtol=1e-12)
+    assert c4.closed_form_check(params, K_X, K_I, None, G, S, vertices, error_model) is None
+
+
+def test_attempt_keeps_a_refusal_and_skips_what_is_not_set_up(P_results, params):
+    P = P_results["paper"].P
+    res, refusal = c4.attempt(theorem2.theorem2_vertex_lmi, params, K_X, K_I, P, G, S, *BOUNDS)
+    assert refusal is None and res.margin > 0
+    res0, refusal0 = c4.attempt(theorem2.theorem2_vertex_lmi, params, K_X, K_I, P, G, 0.0,
+                                *BOUNDS)
+    assert res0 is None and isinstance(refusal0, LMICertificationError)
+    best, n_opt, n_pass = c4.refusal_passes(refusal0)
+    assert abs(best) < 1e-8 and 0 <= n_opt <= n_pass and n_pass >= 1
+    assert c4.attempt(theorem2.theorem2_vertex_lmi, params, K_X, K_I, None, G, S) == (None, None)
+    with pytest.raises(ValueError, match="gamma_s"):  # bad input is not an outcome
+        c4.attempt(theorem2.theorem2_vertex_lmi, params, K_X, K_I, P, -1.0, S, *BOUNDS)
+
+
+def test_by_error_model_matches_each_solve_and_says_a_missing_P(P_results, params, monkeypatch):
+    by = c4.theorem2_by_error_model(params, K_X, K_I, G, S, *BOUNDS)
+    for em, rec in by.items():
+        res = theorem2.theorem2_vertex_lmi(params, K_X, K_I, P_results[em].P, G, S, *BOUNDS,
+                                           error_model=em)
+        assert_allclose(rec["margin"], res.margin, rtol=1e-6)
+        assert_allclose(rec["trace_P"], np.trace(P_results[em].P), rtol=1e-9)
+        assert rec["dim_zeta"] == P_results[em].P.shape[0] + 4 and rec["n_vertices"] == 8
+
+    def no_P(*args, **kwargs):
+        raise LMICertificationError("infeasible", {}, "planted: no P")
+    monkeypatch.setattr(c4.lyapunov, "lyapunov_P", no_P)
+    none = c4.theorem2_by_error_model(params, K_X, K_I, G, S, *BOUNDS)
+    assert all(r["status"] == "no common P of eq. (15)" and np.isnan(r["margin"])
+               for r in none.values())
+    table = c4.models_table(none).data
+    assert "nan" not in table and "–" in table
+
+
+def _cells(markdown):
+    return [line.split("- ", 1)[1] for line in markdown.splitlines()
+            if line.lstrip().startswith(("* -", "- "))]
+
+
+def test_tables_have_no_e_notation_and_keep_numbers_on_one_line(P_results, params):
+    res = theorem2.theorem2_vertex_lmi(params, K_X, K_I, P_results["paper"].P, G, S, *BOUNDS)
+    margins = c4.margins_table(res).data
+    _no_e_notation(margins)
+    assert "tbl-nb04-margins" in margins and "trace 8" in margins
+    cells = _cells(margins)
+    # 1.131 × 10⁻⁵ as inline math (never broken across a line), vertices with a Unicode minus
+    assert r"$1.131\times10^{-5}$" in cells and not any(" × 10" in c for c in cells)
+    assert "−1.1" in cells and "-1.1" not in cells
+    models = c4.models_table(c4.theorem2_by_error_model(params, K_X, K_I, G, S, *BOUNDS)).data
+    _no_e_notation(models)
+    header = models.split("* - ", 2)[1]
+    assert header.count("  - ") == 2  # quantity, then one column per error model: narrow
+    for label in chapter3.ERROR_MODEL_LABELS.values():
+        assert label in header
+
+
+def test_vertex_spectra_figure_marks_each_vertex_margin(P_results, params):
+    """The large markers sit at the numpy margins of each certificate (an independent route:
+    theorem2_margins), and the figure fits the column."""
+    vertices = theorem2.theorem2_vertices(*BOUNDS)
+    check = c4.closed_form_check(params, K_X, K_I, P_results["paper"].P, G, S, vertices, "paper")
+    res = theorem2.theorem2_vertex_lmi(params, K_X, K_I, P_results["paper"].P, G, S, *BOUNDS)
+    fig = c4.vertex_spectra_figure(check, res, S)
+    check_column_figure(fig)
+    ax = fig.axes[0]
+    big = [c for c in ax.collections if c.get_label() and not c.get_label().startswith("_")]
+    assert len(big) == 2
+    for coll, X in zip(big, (res.X_scaled, check.X_scaled)):
+        expected = np.clip(theorem2.theorem2_margins(X, check.A_bars_scaled), c4.SPECTRUM_FLOOR,
+                           None)
+        assert_allclose(coll.get_offsets()[:, 1], expected, rtol=1e-9)
+    plt.close(fig)
+    assert not any("floor" in t.get_text() for t in ax.texts)
+    check0 = c4.closed_form_check(params, K_X, K_I, P_results["paper"].P, G, 0.0, vertices,
+                                  "paper")
+    fig0 = c4.vertex_spectra_figure(check0, None, 0.0)  # sigma = 0, no solver certificate
+    ax0 = fig0.axes[0]
+    assert len([c for c in ax0.collections if not c.get_label().startswith("_")]) == 1
+    assert any("floor" in t.get_text() for t in ax0.texts)  # margins of zero, said so
+    assert not any("sigma" in t.get_text() for t in ax0.texts)  # no 2 sigma line at sigma = 0
+    check_column_figure(fig0)
+    plt.close(fig0)
+
+
+def test_summary_sentence_cases(P_results, params):
+    choice = chapter3.GainWithP("paper", "paper", K_X, K_I, "", P_results["paper"])
+    vertices = theorem2.theorem2_vertices(*BOUNDS)
+    check = c4.closed_form_check(params, K_X, K_I, P_results["paper"].P, G, S, vertices, "paper")
+    res = theorem2.theorem2_vertex_lmi(params, K_X, K_I, P_results["paper"].P, G, S, *BOUNDS)
+    text = c4.summary_sentence(choice, "paper", 8, check, res, S)
+    _no_e_notation(text)
+    assert "holds at all 8 vertices" in text and "adds nothing to eq. (15)" in text
+    assert "no strict certificate exists" in c4.summary_sentence(choice, "paper", 8, check,
+                                                                 None, 0.0)
+    assert "solver failed" in c4.summary_sentence(choice, "paper", 8, check, None, S)
+    given = chapter3.GainWithP("given", "given", K_X, K_I, "", P_results["paper"])
+    assert "With the given gain and" in c4.summary_sentence(given, "paper", 8, check, res, S)
+    check0 = c4.closed_form_check(params, K_X, K_I, P_results["paper"].P, G, 0.0, vertices,
+                                  "paper")
+    assert "its weight block is zero" in c4.summary_sentence(choice, "paper", 8, check0, None,
+                                                             0.0)
+    no_P = chapter3.GainWithP("paper", None, K_X, K_I, "", None)
+    assert "cannot be set up" in c4.summary_sentence(no_P, "paper", 8, None, None, S)
