@@ -48,3 +48,220 @@ def test_identifiability_paragraph_failed_checks_and_zero_singular_value():
     strong = identifiability_paragraph({"default": nan, "best": _summary(sv=(3.0, 1.0, 1e-6))},
                                        2.5, 0.18, "0.5 and 2")
     assert "not measured here" in strong and "still depends on the load" in strong
+
+
+# --------------------------------------------------------------------------------------
+# The study's shared syntheses, read back from a recorded history
+# --------------------------------------------------------------------------------------
+import re
+
+import numpy as np
+import pytest
+
+from jibcrane_core.book import plant_recovery as recovery
+from jibcrane_core.mathematics.gain_fit import (CONVENTIONS, GAIN_NAMES,
+                                                EvaluationBudgetExhausted, GainFitObjective)
+from jibcrane_core.mathematics.model import UncertaintyBox
+from jibcrane_core.mathematics.printed import PAPER_K, PAPER_Q_DIAG
+
+SETTINGS = {"Q_design": list(PAPER_Q_DIAG), "R": 1.0, "refine_rel": 1e-4}
+
+
+def test_recorded_syntheses_are_found_by_a_later_objective_without_solving():
+    """A certified and a failed record are reused (no synthesis), a rejected one is left out;
+    under another reading the reused SI gain is converted to that reading's units."""
+    box = UncertaintyBox()
+    K_si = [0.1, -0.2, 0.3, 0.4, -0.05]
+    history = [{"params": [2.5, 1.0, 25.0], "K": K_si, "status": "ok"},
+               {"params": [2.5, 2.0, 30.0], "K": None, "status": "infeasible"},
+               {"params": [1.0, 2.0, 30.0], "K": None, "status": "rejected"}]
+    cache = recovery.recorded_syntheses(history, SETTINGS, box)
+    assert len(cache) == 2
+    obj = GainFitObjective(PAPER_K, box, PAPER_Q_DIAG, 1.0, refine_rel=1e-4, shared_cache=cache)
+    K, rec = obj.gains(2.5, 1.0, 25.0)
+    assert K.tolist() == K_si and rec["reused"]
+    assert obj.gains(2.5, 2.0, 30.0)[0] is None
+    assert obj.n_syntheses == 0 and obj.n_failures == 0
+    # another slack is another synthesis: not found (the budget of 0 proves no solve ran)
+    other = GainFitObjective(PAPER_K, box, PAPER_Q_DIAG, 1.0, refine_rel=1e-3,
+                             shared_cache=cache, max_evaluations=0)
+    with pytest.raises(EvaluationBudgetExhausted):
+        other.gains(2.5, 1.0, 25.0)
+    # eq. (31) read with gamma in degrees but the same SI weights only when Q_design agrees
+    conv = CONVENTIONS["gamma_in_degrees"]
+    deg = GainFitObjective(PAPER_K, box, PAPER_Q_DIAG, 1.0, refine_rel=1e-4, convention=conv,
+                           shared_cache=recovery.recorded_syntheses(
+                               history, {**SETTINGS, "Q_design": list(conv.design_q_diag(
+                                   PAPER_Q_DIAG))}, box))
+    K_deg, _ = deg.gains(2.5, 1.0, 25.0)
+    np.testing.assert_allclose(K_deg, np.array(K_si) / conv.state_scale[:5], rtol=1e-15)
+
+
+# --------------------------------------------------------------------------------------
+# Numbers, sentences and tables of the chapter, on constructed records
+# --------------------------------------------------------------------------------------
+PAPER = np.array(PAPER_K)
+
+
+def _sample(K, status="ok", params=(2.5, 0.1, 20.0), cost=1.0):
+    return {"params": list(params), "K": None if K is None else list(K), "status": status,
+            "cost": cost}
+
+
+def test_fit_numbers_against_hand_computed_ratios():
+    K_fit = PAPER * np.array([1.05, 0.25, 1.04, 1.02, 1.06])
+    samples = [_sample(PAPER * [1, 0.1, 1, 1, 1]), _sample(PAPER * [1, 0.3, 1, 1, 2]),
+               _sample(None, "infeasible")]
+    n = recovery.fit_numbers({"m_j": 2.5, "m_p": 0.5, "k_t": 40.0}, K_fit, samples)
+    assert n["mu"] == pytest.approx(0.2) and n["b"] == pytest.approx(40.0 / 2.0)
+    assert n["err-kg"] == pytest.approx(-75.0)
+    assert n["max-err-4"] == pytest.approx(6.0)
+    ratio_paper = PAPER_K[1] / abs(PAPER_K[4])
+    assert n["r-g-paper"] == pytest.approx(ratio_paper)
+    # the second sample's K_I doubles, so its shape is 0.3 / 2 of the paper's (the largest)
+    assert n["r-g-max"] == pytest.approx(0.15 * ratio_paper)
+    assert np.isnan(recovery.fit_numbers({"m_j": 2.5, "m_p": 0.5, "k_t": 40.0}, K_fit,
+                                         [_sample(None, "infeasible")])["r-g-max"])
+
+
+BOUNDS = {"m_p": [0.025, 2.45], "k_t": [2.0, 200.0]}
+
+
+def test_fit_paragraph_cases():
+    plant = {"m_j": 2.5, "m_p": 0.5, "k_t": 40.0}
+    every = recovery.fit_paragraph(plant, PAPER * 1.02, BOUNDS)
+    assert "All five gains are matched within 10 %" in every and "bound" not in every
+    some = recovery.fit_paragraph(plant, PAPER * [1.05, 0.25, 1.04, 1.02, 1.06], BOUNDS)
+    assert "Four of the five gains" in some and "matched within 6 %" in some
+    assert "$K_\\gamma$ is off by −75 %" in some and "4 times the fit's" in some
+    assert "None of the five gains" in recovery.fit_paragraph(plant, PAPER * 3, BOUNDS)
+    flipped = recovery.fit_paragraph({**plant, "m_p": 0.025, "k_t": 200.0},
+                                     PAPER * [-1, 1, 1, 1, 1], BOUNDS)
+    assert "Four of the five gains" in flipped and "$K_\\xi$ has the opposite sign" in flipped
+    assert "lower bound of the searched $m_p$ and upper bound of the searched $k_t$" in flipped
+    assert "symptom" in flipped and "e+" not in flipped and "e-0" not in flipped
+
+
+def test_shape_paragraph_cases():
+    close = recovery.shape_paragraph(PAPER * [1.0, 0.25, 1.0, 1.0, 1.0], 2.9)
+    assert "close to" in close and "evidence" in close and "reaches only 2.9" in close
+    far = recovery.shape_paragraph(PAPER * [2.0, 1.0, 1.0, 1.0, 1.0], 20.0)
+    assert "far from" in far and "evidence" not in far and "beyond the paper's 12.5" in far
+    none = recovery.shape_paragraph(PAPER, float("nan"))
+    assert "No sample" in none and "nan" not in none
+
+
+def _study(spreads=((0.03, 0.07, 0.02, 0.001, 0.04),) * 2, errors=None):
+    """A study record with the fields the chapter's text reads."""
+    rel = dict(zip(GAIN_NAMES, [0.05, -0.75, 0.04, 0.03, -0.06]))
+    fit = {"params_fit": {"m_j": 2.5, "m_p": 0.025, "k_t": 45.0, "g": 9.81}, "rel_error": rel,
+           "cost": 0.57, "K_fit": list(PAPER * [1.05, 0.25, 1.04, 1.03, 1.06])}
+    diag = {}
+    for label, sp in zip(("default", "best"), spreads):
+        tb = ({"error": "no certified K"} if sp is None else
+              {"slacks": [0.0, 1e-4, 1e-3], "K": [list(PAPER)] * 3, "refined": [False, True, True],
+               "cost_bound": [23970.3, 23972.7, 23994.3], "spread": list(sp)})
+        diag[label] = {"tie_break": tb,
+                       "joint_scaling": {"factors": [1.0, 0.1, 10.0], "K": [list(PAPER)] * 3,
+                                         "max_rel_diff": 1e-8},
+                       "sensitivity": {"singular_values": [4.0, 1.0, 1e-3],
+                                       "right_singular_vectors": np.eye(3)[::-1].tolist()}}
+    conventions = {"Q_is_sqrt": {**fit, "cost": 0.9},
+                   "gamma_in_degrees": errors or {**fit, "cost": 0.3}}
+    return {"main_fit": {**fit, "evaluations": 54, "failures": 2, "unrefined": 8, "rejected": 0,
+                         "wall_time_s": 21.0},
+            "four_gain_fit": {"params_fit": fit["params_fit"], "rel_error": rel},
+            "conventions": conventions, "diagnostics": diag, "total_evaluations": 151,
+            "total_wall_time_s": 49.4}
+
+
+def test_tie_break_paragraph_cases():
+    rel = np.array([0.05, -0.75, 0.04, 0.03, -0.06])
+    text = recovery.tie_break_paragraph(_study(), rel)
+    assert "moves $K_\\gamma$ by 7 %" in text and "far below" in text
+    assert "0.01 % to 0.1 %" in text and "not a solver artefact" in text
+    big = recovery.tie_break_paragraph(_study(((0.03, 0.9, 0.02, 0.0, 0.04), None)), rel)
+    assert "not below" in big and "could not be measured" in big
+    assert "artefact" not in big
+
+
+def test_readings_paragraph_picks_the_lowest_cost_and_names_a_failed_reading():
+    text = recovery.readings_paragraph(_study())
+    assert "lowest fit cost (sum of squared relative errors) is “γ in degrees”" in text
+    failed = recovery.readings_paragraph(_study(errors={"error": "none", "evaluations": 0}))
+    assert "is “SI units, as printed”" in failed
+    assert "“γ in degrees” no plant gave a certified $K$" in failed
+
+
+def test_verdict_and_implications():
+    summaries = {"default": recovery.diagnostics_summary(_study(), "default")}
+    assert recovery.verdict(np.full(5, 0.05)) == "matches all five gains within 10 %"
+    rel = np.array([0.05, -0.75, 0.04, 0.03, -0.06])
+    assert recovery.verdict(rel) == "does not match all five gains within 10 %"
+    text = recovery.implications_text(rel, summaries)
+    assert "four of the five gains" in text and "but not $K_\\gamma$" in text
+    assert "Only two plant combinations" in text and "mismatch of $K_\\gamma$" in text
+    every = recovery.implications_text(np.full(5, 0.05), summaries)
+    assert "all five gains" in every and "mismatch" not in every
+    none = recovery.implications_text(np.full(5, 0.5), summaries, ["upper bound of $k_t$"])
+    assert "reproduces none of the five gains of eq. (32) within 10 % at the best plant." in none
+    assert "but not" not in none and "caveat: the fit lies on the upper bound of $k_t$" in none
+    assert "caveat" not in text
+
+
+E_NOTATION = re.compile(r"\d[eE][+-]?\d")
+
+
+@pytest.mark.parametrize("tables", [
+    lambda s: recovery.identifiability_tables(s, 1e-4),
+    lambda s: recovery.tie_break_tables(s),
+    lambda s: (recovery.readings_table(s),),
+    lambda s: (recovery.fit_table(s["main_fit"]["K_fit"], 1e-4),)])
+def test_tables_have_no_e_notation_nan_or_negative_zero(tables):
+    for table in tables(_study(((0.03, 0.07, 0.02, 1e-9, 0.04), None))):
+        text = table.data
+        assert not E_NOTATION.search(text), text
+        assert "nan" not in text.lower().split() and "−0 " not in text and "-0.0" not in text
+
+
+def test_table_captions_say_the_gains_are_tie_break_points():
+    scaling, _ = recovery.identifiability_tables(_study(), 1e-4)
+    assert "tie-break points at slack ρ = 1 × 10⁻⁴" in scaling.data
+    assert "tie-break point of Theorem 1 at slack ρ = 1 × 10⁻⁴" in recovery.fit_table(
+        PAPER, 1e-4).data
+
+
+def test_search_figure_shows_the_shape_relative_to_the_paper():
+    """A sample with the paper's gain sits on the dashed line 1; a failed one is a cross."""
+    samples = [_sample(PAPER), _sample(PAPER * [1, 0.5, 1, 1, 1], params=(2.5, 0.5, 50.0)),
+               _sample(None, "infeasible", params=(2.5, 2.0, 3.0))]
+    fig = recovery.search_figure(samples, {"m_j": 2.5, "m_p": 0.1, "k_t": 20.0})
+    try:
+        from jibcrane_core.book.plots import check_column_figure
+        check_column_figure(fig)
+        lower = fig.axes[1]
+        gamma = lower.collections[1].get_offsets()[:, 1]
+        np.testing.assert_allclose(gamma, [1.0, 0.5])
+        labels = [t.get_text() for t in lower.get_legend().get_texts()]
+        assert len(labels) == len(set(labels)) == 5  # one entry per gain and the paper's line
+    finally:
+        import matplotlib.pyplot as plt
+        plt.close(fig)
+
+
+def test_results_record_has_the_keys_the_rerun_page_lists():
+    from pathlib import Path
+    from jibcrane_core.book.parameters import validate_parameters
+    rerun = (Path(__file__).resolve().parents[1] / "book" / "rerun.md").read_text()
+    line = next(x for x in rerun.splitlines() if "07_plant_recovery.json" in x)
+    listed = set(re.findall(r"`([A-Za-z_0-9]+)`", line.split(":", 1)[1]))
+    checked = validate_parameters(Q_diag=list(PAPER_Q_DIAG), R=1.0)
+    record = recovery.results_record(_study(), PAPER, checked, UncertaintyBox())
+    assert set(record) == listed
+    assert record["all_within_10_percent"] is False
+    assert record["rel_error"]["K_gamma"] == pytest.approx(-0.75)
+
+
+def test_study_cost_text_is_words_and_numbers():
+    text = recovery.study_cost_text(_study())
+    assert "151 syntheses" in text and "49.4 s" in text and "2 could not be certified" in text

@@ -1,9 +1,16 @@
-"""The plant-recovery study of chapter 7: the cached search, its checks and its command line.
+"""The plant-recovery study of chapter 7: the cached search, its checks, its command line, and
+the chapter's tables, figures and generated text.
 
 :func:`run_plant_recovery_study` runs the fits and diagnostics of
-:mod:`jibcrane_core.mathematics.plant_fit` and writes their JSON record, the cache
+:mod:`jibcrane_core.mathematics.plant_fit` (after the main fit, which the notebook may run
+itself with :data:`SEARCH`) and writes their JSON record, the cache
 ``notebooks/data/07_plant_fit_cache.json`` that notebook 07 reads (``rerun_search=False``);
-:func:`check_study_matches` refuses a cache computed for another problem. Command line::
+:func:`read_study` reads it and :func:`check_study_matches` refuses a cache computed for
+another problem. The rest builds the chapter's page from that record: tables
+(:func:`fit_table`, :func:`identifiability_tables`, :func:`tie_break_tables`,
+:func:`readings_table`), figures (:func:`search_figure`, :func:`errors_figure`), sentences with
+a case for every outcome (:func:`fit_paragraph`, :func:`shape_paragraph`, ...) and the results
+JSON (:func:`results_record`). Command line::
 
     python -m jibcrane_core.book.plant_recovery --out notebooks/data/07_plant_fit_cache.json
 """
@@ -17,14 +24,16 @@ import time
 
 import numpy as np
 
-from ..mathematics.gain_fit import CONVENTIONS, PARAM_NAMES
+from ..mathematics.gain_fit import (CONVENTIONS, GAIN_NAMES, PARAM_NAMES, relative_gain_error,
+                                    synthesis_key)
 from ..mathematics.lq import validate_weights
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from ..mathematics.plant_fit import (fit_plant, gain_sensitivity, joint_scaling_check,
                                      tie_break_spread)
 from ..mathematics.printed import PAPER_K, PAPER_Q_DIAG
-from .results import to_jsonable, write_results
-from .wording import margin_phrase, number, quantity
+from .results import read_results, to_jsonable, write_results
+from .tables import GAIN_TEX, book_table
+from .wording import best_of, join, margin_phrase, number, quantity
 
 __all__ = [
     "confirmation_sentence",
@@ -37,6 +46,30 @@ __all__ = [
     "diagnostics_summary",
     "reading_gain_error",
     "GAIN_MATCH_TOLERANCE",
+    "SEARCH",
+    "PLANT_LABELS",
+    "recorded_syntheses",
+    "read_study",
+    "gain_shape",
+    "fit_numbers",
+    "fit_table",
+    "fit_paragraph",
+    "search_edges",
+    "shape_paragraph",
+    "search_figure",
+    "errors_figure",
+    "four_gain_sentence",
+    "identifiability_tables",
+    "tie_break_tables",
+    "tie_break_paragraph",
+    "readings_table",
+    "readings_paragraph",
+    "verdict",
+    "implications_text",
+    "study_cost_text",
+    "fit_printout",
+    "readings_printout",
+    "results_record",
 ]
 
 #: Relative error within which a fitted gain counts as matching eq. (32).
@@ -53,23 +86,30 @@ COMMAND = "python -m jibcrane_core.book.plant_recovery --out notebooks/data/07_p
 #: ``m_p / m_j`` from 0.01 to 0.98 and ``k_t / (m_j - m_p)`` from ~0.8 to ~8000 1/s^2.
 STUDY_BOUNDS = {"m_j": (2.5, 2.5), "m_p": (0.025, 2.45), "k_t": (2.0, 200.0)}
 
+#: The search of the study's main fit (arguments of ``fit_plant`` besides the problem): its
+#: box, the Sobol samples of the global stage, the local runs and each run's syntheses.
+SEARCH = {"bounds": STUDY_BOUNDS, "n_sobol": 24, "n_local": 2, "local_max_evaluations": 25}
 
-def run_plant_recovery_study(cache_path=None, *, box=None, Q_diag=PAPER_Q_DIAG, R=1.0,
-                             fixed_m_j=2.5, bounds=None, n_sobol=24, n_local=2,
-                             local_max_evaluations=25, convention_n_sobol=8,
-                             convention_local_max_evaluations=15, seed=0):
+
+def run_plant_recovery_study(cache_path=None, main_fit=None, *, box=None, Q_diag=PAPER_Q_DIAG,
+                             R=1.0, fixed_m_j=2.5, bounds=None, n_sobol=SEARCH["n_sobol"],
+                             n_local=SEARCH["n_local"],
+                             local_max_evaluations=SEARCH["local_max_evaluations"],
+                             convention_n_sobol=8, convention_local_max_evaluations=15, seed=0):
     """Run the plant-recovery study of notebook 07 and optionally write its cache (JSON).
 
     Steps: (1) the fit of all five gains in SI
     (:func:`jibcrane_core.mathematics.plant_fit.fit_plant`, Sobol + least squares, ``m_j``
-    fixed); (2) the same fit without ``K_gamma`` from the best point (which gains can be
-    matched together); (3) one cheaper fit per alternative
+    fixed), or ``main_fit``, that fit already run (the notebook shows the call); (2) the
+    same fit without ``K_gamma`` from the best point (which gains can be matched together);
+    (3) one cheaper fit per alternative
     :data:`jibcrane_core.mathematics.gain_fit.CONVENTIONS` reading; (4)
     :func:`~jibcrane_core.mathematics.plant_fit.gain_sensitivity` and (5)
     :func:`~jibcrane_core.mathematics.plant_fit.joint_scaling_check` and (6)
     :func:`~jibcrane_core.mathematics.plant_fit.tie_break_spread` (how sharply Theorem 1
     itself determines ``K``) at the best plant and at the package default plant.
-    Syntheses are shared between steps with the same SI weights.
+    Syntheses are shared between steps with the same SI weights (those of step 1 through
+    :func:`recorded_syntheses`).
 
     Returns
     -------
@@ -79,11 +119,17 @@ def run_plant_recovery_study(cache_path=None, *, box=None, Q_diag=PAPER_Q_DIAG, 
     t0 = time.perf_counter()
     box = UncertaintyBox() if box is None else box
     bounds = dict(STUDY_BOUNDS if bounds is None else bounds)
-    shared = {}
+    if main_fit is None:
+        main = fit_plant(PAPER_K, box, Q_diag, R, bounds=bounds, fixed_m_j=fixed_m_j, seed=seed,
+                         n_sobol=n_sobol, n_local=n_local,
+                         local_max_evaluations=local_max_evaluations)
+        main_time = 0.0  # inside this call's wall time
+    else:
+        main, main_time = main_fit, main_fit.wall_time_s
+        fixed_m_j = main.settings["fixed_m_j"]
+    shared = recorded_syntheses(main.history, main.settings, box)
     common = dict(box=box, Q_diag=Q_diag, R=R, bounds=bounds, fixed_m_j=fixed_m_j,
                   seed=seed, shared_cache=shared)
-    main = fit_plant(PAPER_K, n_sobol=n_sobol, n_local=n_local,
-                     local_max_evaluations=local_max_evaluations, **common)
     four = fit_plant(PAPER_K, gain_weights=[1.0, 0.0, 1.0, 1.0, 1.0], n_sobol=0, n_local=0,
                      x0={"m_p": main.params_fit["m_p"], "k_t": main.params_fit["k_t"]},
                      local_max_evaluations=local_max_evaluations, **common)
@@ -124,12 +170,36 @@ def run_plant_recovery_study(cache_path=None, *, box=None, Q_diag=PAPER_Q_DIAG, 
                                  + sum(c.get("evaluations", 0) for c in conventions.values())
                                  + sum(v["evaluations"] for d in diagnostics.values()
                                        for k, v in d.items() if k != "params")),
-        "total_wall_time_s": time.perf_counter() - t0,
+        "total_wall_time_s": time.perf_counter() - t0 + main_time,
     }
     record = to_jsonable(record)
     if cache_path is not None:
         write_results(cache_path, record)
     return record
+
+
+def recorded_syntheses(history, settings, box):
+    """A ``shared_cache`` of :class:`~jibcrane_core.mathematics.gain_fit.GainFitObjective`
+    holding the certified and failed syntheses of a fit's ``history`` (its ``settings``
+    give the SI weights and the tie-break slack), so later fits with the same weights reuse
+    them instead of solving again; rejected samples (no solve) are left out."""
+    cache = {}
+    for rec in history:
+        if rec["status"] == "rejected":
+            continue
+        key = synthesis_key(rec["params"], settings["Q_design"], settings["R"], box,
+                            settings["refine_rel"])
+        K_si = None if rec["K"] is None else np.asarray(rec["K"], dtype=float)
+        cache[key] = (K_si, dict(rec))
+    return cache
+
+
+def read_study(cache_path, Q_diag, R, box, fixed_m_j):
+    """The study of a cache, refused (``ValueError``) if it was computed for another problem
+    (:func:`check_study_matches`)."""
+    study = read_results(cache_path)
+    check_study_matches(study, Q_diag, R, box, fixed_m_j)
+    return study
 
 
 def check_study_matches(study, Q_diag, R, box, fixed_m_j):
@@ -193,10 +263,6 @@ def _main(argv=None):
                                                       "evaluations")}, indent=1))
     print(f"total evaluations {rec['total_evaluations']}, "
           f"wall time {rec['total_wall_time_s']:.1f} s")
-
-
-if __name__ == "__main__":
-    _main()
 
 
 
@@ -276,3 +342,476 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
         s += ("; the sensitivity of the residuals could not be computed there (no certified "
               "$K$ at a perturbed plant).")
     return s
+
+
+# --------------------------------------------------------------------------------------
+# Chapter 7's tables, figures and generated text (from the study record)
+# --------------------------------------------------------------------------------------
+#: Index of ``K_gamma`` in ``K`` (the gain the shape comparison singles out).
+K_GAMMA = GAIN_NAMES.index("K_gamma")
+
+
+def _pct(x, digits=2):
+    """A relative error as signed per cent in words ("−75 %", "+4.3 %")."""
+    x = 100.0 * float(x)
+    text = number(x, digits)
+    return f"{'+' if x > 0 and text != '0' else ''}{text} %"
+
+
+def _of_five(k):
+    """"all five gains", "none of the five gains", "four of the five gains"."""
+    if k == 5:
+        return "all five gains"
+    return ("none of" if k == 0 else ("one", "two", "three", "four")[k - 1] + " of") + \
+        " the five gains"
+
+
+def _slack(rho):
+    """A tie-break slack in words ("0", "1 × 10⁻⁴")."""
+    return number(rho, 2)
+
+
+def gain_shape(K):
+    """The gain shape ``K_i / |K_I|`` (rows of ``K``: one gain per row, ``K_I`` last)."""
+    K = np.atleast_2d(np.asarray(K, dtype=float))
+    return K / np.abs(K[:, 4:5])
+
+
+def fit_numbers(params_fit, K_fit, samples, K_paper=PAPER_K):
+    """The numbers chapter 7 quotes about its best fit (glue names without ``nb07-``).
+
+    ``m-j``, ``m-p``, ``k-t`` [kg, kg, N/A], ``mu = m_p/m_j``, ``b = k_t/(m_j - m_p)``,
+    ``max-err-4`` (largest ``|r_i|`` [%] of the gains other than ``K_gamma``), ``err-kg``
+    (``r_gamma`` [%]), ``r-g-paper`` and ``r-g-max`` (the paper's ``K_gamma/|K_I|`` and the
+    largest over the certified ``samples``; NaN without one).
+    """
+    rel = relative_gain_error(K_fit, K_paper)
+    shapes = [gain_shape(s["K"])[0] for s in samples if s["status"] == "ok" and s["K"]]
+    m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
+    return {"m-j": m_j, "m-p": m_p, "k-t": k_t, "mu": m_p / m_j, "b": k_t / (m_j - m_p),
+            "max-err-4": 100 * float(np.max(np.abs(np.delete(rel, K_GAMMA)))),
+            "err-kg": 100 * float(rel[K_GAMMA]),
+            "r-g-paper": float(gain_shape(K_paper)[0, K_GAMMA]),
+            "r-g-max": float(max(s[K_GAMMA] for s in shapes)) if shapes else float("nan")}
+
+
+def fit_table(K_fit, refine_rel, K_paper=PAPER_K):
+    """Table of eq. (32) beside the best fit's gain and their relative errors [%]."""
+    import pandas as pd
+    rel = relative_gain_error(K_fit, K_paper)
+    df = pd.DataFrame({"paper, eq. (32)": [number(v, 4) for v in K_paper],
+                       "best fit": [number(v, 4) for v in K_fit],
+                       "relative error": [_pct(v) for v in rel]}, index=list(GAIN_TEX))
+    df.index.name = r"gain ($u=-K\tilde x$)"
+    return book_table(df, "The paper's gain, eq. (32), and the gain of Theorem 1 at the "
+                      "best-fitting plant. Like every gain of the search, the fit's is the "
+                      f"tie-break point of Theorem 1 at slack ρ = {_slack(refine_rel)} (the "
+                      "bound may rise by that fraction): the optimum is flat in K, and the "
+                      "tie-break makes K a smooth function of the plant.", "tbl-nb07-fit")
+
+
+def _at_bound(value, bounds):
+    """"lower", "upper" or None: whether ``value`` lies on a search bound (within 0.1 %)."""
+    lo, hi = (float(b) for b in bounds)
+    if abs(math.log(value / lo)) < 1e-3:
+        return "lower"
+    if abs(math.log(value / hi)) < 1e-3:
+        return "upper"
+    return None
+
+
+def search_edges(params_fit, bounds):
+    """The bounds of the searched box the fit lies on, in words ("lower bound of the searched
+    $m_p$"); empty if it lies inside."""
+    return [f"{where} bound of the searched {name}" for name, key in
+            (("$m_p$", "m_p"), ("$k_t$", "k_t"))
+            for where in [_at_bound(float(params_fit[key]), bounds[key])] if where]
+
+
+def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_paper=PAPER_K):
+    """Chapter 7's paragraph on the best plant and which gains it matches.
+
+    Cases: every gain, none or some within ``tolerance``; a missed gain of the opposite
+    sign; the fit on a bound of the searched ``m_p`` or ``k_t`` (``bounds``, the search box
+    of the fit's settings), said to be a symptom of the mismatch rather than an estimate.
+    """
+    K_fit, K_paper = np.asarray(K_fit, dtype=float), np.asarray(K_paper, dtype=float)
+    rel = relative_gain_error(K_fit, K_paper)
+    m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
+    s = (f"The best plant is $m_j$ = {quantity(m_j, 'kg')} (held), $m_p$ = "
+         f"{quantity(m_p, 'kg')}, $k_t$ = {quantity(k_t, 'N/A')}, i.e. $m_p/m_j$ = "
+         f"{number(m_p / m_j)} and $k_t/(m_j - m_p)$ = {quantity(k_t / (m_j - m_p), 'N/(A kg)')}. ")
+    within = np.abs(rel) < tolerance
+    tol = f"{number(100 * tolerance)} %"
+    if within.all():
+        s += (f"All five gains are matched within {tol} (the largest error is "
+              f"{_pct(max(rel, key=abs))}).")
+    elif not within.any():
+        s += f"None of the five gains is matched within {tol}."
+    else:
+        names = [GAIN_TEX[i] for i in np.flatnonzero(within)]
+        s += (f"{_of_five(len(names)).capitalize()} — {join(names)} — "
+              f"{'is' if len(names) == 1 else 'are'} matched within "
+              f"{number(100 * np.max(np.abs(rel[within])), 2)} %")
+        missed = []
+        for i in np.flatnonzero(~within):
+            if K_fit[i] * K_paper[i] < 0:
+                missed.append(f"{GAIN_TEX[i]} has the opposite sign")
+            else:
+                missed.append(f"{GAIN_TEX[i]} is off by {_pct(rel[i])} (the paper's "
+                              f"{number(K_paper[i], 4)} is {number(K_paper[i] / K_fit[i], 2)} "
+                              "times the fit's)")
+        s += "; " + join(missed) + "."
+    edges = search_edges(params_fit, bounds)
+    if edges:
+        s += (f" The fit lies on the {join(edges)}: the search would go further if allowed, "
+              "so the fitted plant is a symptom of the mismatch rather than an estimate.")
+    return s
+
+
+def shape_paragraph(K_fit, r_g_max, tolerance=GAIN_MATCH_TOLERANCE, K_paper=PAPER_K):
+    """Chapter 7's sentences comparing the gain shape ``K_i/|K_I|`` with the paper's.
+
+    Cases: ``K_xi`` and ``K_xi'`` shapes within ``tolerance`` of the paper's or not; the
+    paper's ``K_gamma/|K_I|`` above the largest of the certified samples (``r_g_max``,
+    NaN: none certified) or not.
+    """
+    fit, paper = gain_shape(K_fit)[0], gain_shape(K_paper)[0]
+    close = all(abs(fit[i] / paper[i] - 1) < tolerance for i in (0, 2))
+    s = (f"The ratios $K_\\xi/|K_I|$ = {number(fit[0])} and $K_{{\\dot\\xi}}/|K_I|$ = "
+         f"{number(fit[2])} of the best fit are {'close to' if close else 'far from'} the "
+         f"paper's {number(paper[0])} and {number(paper[2])}")
+    s += (" — evidence that the paper's $K$ is a Theorem 1 design with the weights of eq. (31)."
+          if close else ".")
+    if not math.isfinite(r_g_max):
+        return s + " No sample of the search gave a certified gain to compare $K_\\gamma$ with."
+    if paper[K_GAMMA] > r_g_max:
+        return s + (f" But $K_\\gamma/|K_I|$ reaches only {number(r_g_max)} over all certified "
+                    f"samples, while the paper's is {number(paper[K_GAMMA])}.")
+    return s + (f" $K_\\gamma/|K_I|$ reaches {number(r_g_max)} over the certified samples, "
+                f"beyond the paper's {number(paper[K_GAMMA])}.")
+
+
+def search_figure(samples, params_fit, K_paper=PAPER_K):
+    """Fig. 7.1: the global stage in (mass ratio, actuator gain) coloured by the fit cost,
+    and the gain shape of every certified sample relative to the paper's."""
+    from .plots import column_figure
+    P = np.array([s["params"] for s in samples], dtype=float)
+    ok = np.array([s["status"] == "ok" and s["K"] is not None for s in samples])
+    cost = np.array([s["cost"] for s in samples], dtype=float)
+    mu_s, b_s = P[:, 1] / P[:, 0], P[:, 2] / (P[:, 0] - P[:, 1])
+    m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
+    fig, (ax, ax2) = column_figure(2, 1, height=6.4)
+    sc = ax.scatter(mu_s[ok], b_s[ok], c=np.log10(cost[ok]), cmap="viridis", s=30)
+    ax.scatter(mu_s[~ok], b_s[~ok], marker="x", color="tab:red", label="no certified $K$")
+    ax.scatter([m_p / m_j], [k_t / (m_j - m_p)], marker="*", s=200, color="k", label="best fit")
+    ax.set(xscale="log", yscale="log", xlabel="mass ratio $m_p/m_j$ [–]",
+           ylabel="$k_t/(m_j-m_p)$ [N/(A kg)]")
+    fig.colorbar(sc, ax=ax, label=r"fit cost $\log_{10}\sum_i r_i^2$ [–]")
+    ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=2, frameon=False)
+    if ok.any():
+        rel_shape = gain_shape([samples[i]["K"] for i in np.flatnonzero(ok)]) / gain_shape(K_paper)
+        for j, (mk, size) in enumerate(zip("osD^", (60, 40, 22, 40))):  # open, nested
+            ax2.scatter(mu_s[ok], rel_shape[:, j], marker=mk, s=size, facecolors="none",
+                        edgecolors=f"C{j}", linewidths=1.3, label=GAIN_TEX[j], zorder=3)
+    ax2.axhline(1.0, color="k", ls="--", lw=1, label="eq. (32)")
+    ax2.set(xscale="log", xlabel="mass ratio $m_p/m_j$ [–]",
+            ylabel="$K_i/|K_I|$ over the paper's [–]")
+    ax2.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=5, frameon=False,
+               fontsize="large", handletextpad=0.3, columnspacing=1.2)
+    return fig
+
+
+def errors_figure(rel_error, rel_error_four, tolerance=GAIN_MATCH_TOLERANCE):
+    """Fig. 7.2: each gain's relative error [%] when all five are fitted and without
+    ``K_gamma``, the match tolerance dotted."""
+    from .plots import column_figure
+    fig, ax = column_figure(height=2.6)
+    x = np.arange(5)
+    ax.bar(x - 0.2, 100 * np.asarray(rel_error), 0.4, label="fit of all 5 gains")
+    ax.bar(x + 0.2, 100 * np.asarray(rel_error_four), 0.4, label=r"fit without $K_\gamma$")
+    for y in (100 * tolerance, -100 * tolerance):
+        ax.axhline(y, color="k", ls=":", lw=1)
+    ax.axhline(0, color="k", lw=0.6)
+    ax.set_xticks(x, GAIN_TEX)
+    ax.set(xlabel="gain", ylabel="relative error [%]")
+    ax.legend(loc="lower right")
+    return fig
+
+
+def four_gain_sentence(study, figure="", tolerance=GAIN_MATCH_TOLERANCE):
+    """Chapter 7's sentence on the fit that leaves ``K_gamma`` out, beside the main fit
+    (``figure``: a reference to the figure of both fits' errors, put after the subject)."""
+    four, main = study["four_gain_fit"], study["main_fit"]["params_fit"]
+    rel4 = np.array([four["rel_error"][n] for n in GAIN_NAMES])
+    worst = 100 * float(np.max(np.abs(np.delete(rel4, K_GAMMA))))
+    moved = max(abs(math.log(four["params_fit"][k] / main[k])) for k in ("m_p", "k_t"))
+    s = (f"Leaving $K_\\gamma$ out of the fit{' (' + figure + ')' if figure else ''} gives $m_p$ = "
+         f"{quantity(four['params_fit']['m_p'], 'kg')} and $k_t$ = "
+         f"{quantity(four['params_fit']['k_t'], 'N/A')}, with the four fitted gains within "
+         f"{number(worst, 2)} %")
+    s += ": it barely moves the plant" if moved < 0.05 else (
+        f": it moves the plant (by up to {number(100 * (math.exp(moved) - 1), 2)} % in $m_p$ "
+        "or $k_t$)")
+    if worst < 100 * tolerance:
+        return s + (". The other four gains are matched together; $K_\\gamma$ is the one the "
+                    "paper's $K$ cannot share with them under our reading of Theorem 1.")
+    return s + (". Even without $K_\\gamma$ the four gains are not matched within "
+                f"{number(100 * tolerance)} %.")
+
+
+PLANT_LABELS = {"default": "default plant", "best": "best fit"}
+
+
+def identifiability_tables(study, refine_rel):
+    """Tables 7.2-7.3: ``K`` under joint scaling of ``(m_j, m_p, k_t)`` and the singular
+    values of the residuals' Jacobian with its weakest direction, at both plants; a check
+    that did not run to the end leaves its rows out."""
+    import pandas as pd
+    scaling, sens_rows = {}, {}
+    for label in ("default", "best"):
+        js, sens = (study["diagnostics"][label][k] for k in ("joint_scaling", "sensitivity"))
+        if "error" not in js:
+            for s_, K_s in zip(js["factors"], js["K"]):
+                scaling[(PLANT_LABELS[label], number(s_))] = [number(v, 5) for v in K_s]
+        if "error" not in sens:
+            sv = np.array(sens["singular_values"])
+            weak = np.array(sens["right_singular_vectors"])[-1]
+            weak = weak * (np.sign(weak.sum()) or 1.0)
+            sens_rows[PLANT_LABELS[label]] = [number(v) for v in (*sv, *weak)]
+    scaling = pd.DataFrame.from_dict(scaling, orient="index", columns=list(GAIN_TEX))
+    scaling.index = pd.MultiIndex.from_tuples(scaling.index, names=["plant", "scale $s$"])
+    sens = pd.DataFrame.from_dict(sens_rows, orient="index", columns=[
+        "$s_1$", "$s_2$", "$s_3$", r"$v_3$: $\log m_j$", r"$\log m_p$", r"$\log k_t$"])
+    sens.index.name = "plant"
+    return (book_table(scaling, "Theorem 1's gain when $(m_j, m_p, k_t)$ are scaled together "
+                       f"by $s$. The gains shown are the tie-break points at slack ρ = "
+                       f"{_slack(refine_rel)}, those the search compares (the optimum of "
+                       "Theorem 1 is flat in K, so its step-1 point alone would not show the "
+                       "invariance as sharply).", "tbl-nb07-scaling"),
+            book_table(sens, "Singular values $s_i$ of the Jacobian $\\partial r/\\partial"
+                       "\\log(m_j, m_p, k_t)$ of the relative gain errors, and its weakest right "
+                       "singular vector $v_3$ (tie-break gains as in the search).",
+                       "tbl-nb07-sensitivity"))
+
+
+def tie_break_tables(study):
+    """Tables 7.4-7.5: Theorem 1's gain at each tie-break slack and each gain's spread over
+    the slacks [%], at both plants."""
+    import pandas as pd
+    rows, spread = {}, {}
+    for label in ("default", "best"):
+        tb = study["diagnostics"][label]["tie_break"]
+        if "error" in tb:
+            continue
+        for rho, K_r, ref, cb in zip(tb["slacks"], tb["K"], tb["refined"], tb["cost_bound"]):
+            gains = [number(v, 5) for v in K_r] if K_r is not None else [None] * 5
+            rows[(PLANT_LABELS[label], _slack(rho))] = [*gains, ref,
+                                                        None if cb is None else number(cb, 6)]
+        if tb["spread"] is not None:
+            spread[PLANT_LABELS[label]] = [number(100 * v, 2) for v in tb["spread"]]
+    df = pd.DataFrame.from_dict(rows, orient="index",
+                                columns=[*GAIN_TEX, "tie-break done",
+                                         r"bound $\operatorname{trace}Z$"])
+    df.index = pd.MultiIndex.from_tuples(df.index, names=["plant", r"slack $\rho$"])
+    sp = pd.DataFrame.from_dict(spread, orient="index", columns=[f"{g} [%]" for g in GAIN_TEX])
+    sp.index.name = "plant"
+    return (book_table(df, "Theorem 1's gain with the tie-break step at slack $\\rho$ (the "
+                       "bound may rise by the fraction $\\rho$; slack 0 is the step-1 optimum)."
+                       , "tbl-nb07-tiebreak"),
+            book_table(sp, "Spread of each gain over the slacks $\\rho$ of the tie-break step "
+                       "[% of the gain at the search's slack].", "tbl-nb07-spread"))
+
+
+def tie_break_paragraph(study, rel_error):
+    """Chapter 7's paragraph on how flat Theorem 1's optimum is in ``K``, compared with the
+    fit's largest gain error ``rel_error``.
+
+    Cases per plant: the spread measured or not (a slack without a certified ``K``); the
+    largest spread far below (under a third of), below, or not below the largest error.
+    """
+    rel_error = np.asarray(rel_error, dtype=float)
+    worst = int(np.argmax(np.abs(rel_error)))
+    parts, spreads = [], []
+    for label in ("default", "best"):
+        tb = study["diagnostics"][label]["tie_break"]
+        where = "At the default plant" if label == "default" else "At the best plant"
+        if "error" in tb or tb["spread"] is None:
+            parts.append(f"{where} the spread could not be measured (no certified $K$ at "
+                         "two slacks or more).")
+            continue
+        sp = 100 * np.asarray(tb["spread"], dtype=float)
+        spreads.append(float(sp.max()))
+        slacks = [r for r in tb["slacks"] if r > 0]
+        parts.append(f"{where} a bound {number(100 * min(slacks), 2)} % to "
+                     f"{number(100 * max(slacks), 2)} % above the optimum moves $K_\\gamma$ by "
+                     f"{number(sp[K_GAMMA], 2)} % and the other gains by up to "
+                     f"{number(np.max(np.delete(sp, K_GAMMA)), 2)} %.")
+    s = " ".join(parts)
+    if spreads:
+        s += (" The optimum is flat in $K$: the paper's four-digit $K$ pins the plant only as "
+              "tightly as the paper's (unknown) solver pinned its optimum, and recovering a "
+              "plant to better than the spread from eq. (32) is not meaningful.")
+        err = 100 * abs(rel_error[worst])
+        how = ("far below" if max(spreads) < err / 3 else "below" if max(spreads) < err
+               else "not below")
+        s += (f" The spread is {how} the fit's largest error ({GAIN_TEX[worst]}, "
+              f"{number(err, 2)} %)")
+        s += (", which therefore is not a solver artefact." if how != "not below" else
+              ": the mismatch may be no more than where the solver stops.")
+    return s
+
+
+def readings_table(study):
+    """Table 7.6: the best fit under each reading of eqs. (31)-(32): plant, relative gain
+    errors [%] and fit cost."""
+    import pandas as pd
+    rows = {}
+    for name, c in {"SI": study["main_fit"], **study["conventions"]}.items():
+        label = READING_LABELS.get(name, name)
+        if "error" in c:
+            rows[label] = ["no certified $K$"] + [None] * 7
+            continue
+        rows[label] = [number(c["params_fit"]["m_p"]), number(c["params_fit"]["k_t"]),
+                       *[number(100 * c["rel_error"][n], 2) for n in GAIN_NAMES],
+                       number(c["cost"])]
+    df = pd.DataFrame.from_dict(rows, orient="index", columns=[
+        "$m_p$ [kg]", "$k_t$ [N/A]", *[f"{g} [%]" for g in GAIN_TEX], r"cost $\sum_i r_i^2$"])
+    df.index.name = "reading"
+    return book_table(df, "Best fit under each reading of eqs. (31)–(32): plant, relative gain "
+                      "errors $r_i$ and fit cost.", "tbl-nb07-readings")
+
+
+def readings_paragraph(study):
+    """Chapter 7's paragraph on the readings of eqs. (31)-(32): the one with the lowest fit
+    cost (:func:`jibcrane_core.book.wording.best_of`; none if no reading was certified), and
+    for each other reading its ``K_gamma`` error and the largest error of the other gains."""
+    readings = {"SI": study["main_fit"], **study["conventions"]}
+    costs = {n: c["cost"] for n, c in readings.items() if "error" not in c}
+    best = best_of(costs)
+    if best is None:
+        return "No reading gave a certified $K$."
+    s = (f"The reading with the lowest fit cost (sum of squared relative errors) is "
+         f"“{READING_LABELS.get(best, best)}” (fit costs: "
+         + "; ".join(f"{READING_LABELS.get(n, n)}, {number(v)}" for n, v in costs.items()) + ").")
+    for name, c in readings.items():
+        if name == "SI":
+            continue
+        label = READING_LABELS.get(name, name)
+        if "error" in c:
+            s += f" With the reading “{label}” no plant gave a certified $K$."
+            continue
+        others = {n: reading_gain_error(c, n) for n in GAIN_NAMES if n != "K_gamma"}
+        worst = max(others, key=others.get)
+        kg = number(reading_gain_error(c, "K_gamma"), 3)
+        s += (f" With the reading “{label}” the $K_\\gamma$ error is {kg} "
+              f"% and the other gains are off by up to {number(others[worst], 3)} % "
+              f"({GAIN_TEX[GAIN_NAMES.index(worst)]}).")
+    return s
+
+
+def verdict(rel_error, tolerance=GAIN_MATCH_TOLERANCE):
+    """Whether the best fit matches all five gains within ``tolerance``, in words (the phrase
+    the introduction quotes)."""
+    tol = f"{number(100 * tolerance)} %"
+    return (f"matches all five gains within {tol}" if np.all(np.abs(rel_error) < tolerance)
+            else f"does not match all five gains within {tol}")
+
+
+def implications_text(rel_error, summaries, edges=(), tolerance=GAIN_MATCH_TOLERANCE):
+    """Chapter 7's closing bullets: what the fit implies, from its errors, the
+    identifiability summaries (:func:`diagnostics_summary`) and the bounds of the searched
+    box the fit lies on (``edges``, :func:`search_edges`)."""
+    rel_error = np.asarray(rel_error, dtype=float)
+    within = np.abs(rel_error) < tolerance
+    missed = [GAIN_TEX[i] for i in np.flatnonzero(~within)]
+    d = CraneParameters()
+    default = (f"$m_j$ = {quantity(d.m_j, 'kg')}, $m_p$ = {quantity(d.m_p, 'kg')}, $k_t$ = "
+               f"{quantity(d.k_t, 'N/A')}")
+    tol = f"{number(100 * tolerance)} %"
+    first = (f"* Our Theorem 1 reproduces {_of_five(int(within.sum()))} of eq. (32) within "
+             f"{tol} at the best plant"
+             + (f", but not {join(missed)}" if missed and within.any() else "")
+             + ". The best fit "
+             f"{verdict(rel_error, tolerance)}; the package keeps its default plant ({default}), "
+             "which is an assumption, not a recovered value.")
+    sv = summaries["default"]["sv13"]
+    second = ("* Only two plant combinations are identifiable from $K$ (mass ratio and actuator "
+              "gain); the joint scale of $(m_j, m_p, k_t)$ is not." if math.isfinite(
+                  summaries["default"]["singular_values"][0]) and sv > 100 else
+              "* Which plant combinations $K$ identifies was not settled at the default plant "
+              "(see the identifiability section).")
+    caveat = (f" (with a caveat: the fit lies on the {join(edges)}, so plants beyond it were "
+              "not tried)" if edges else "")
+    third = ("* The mismatch of " + join(missed) + " points to a difference in the formulation "
+             f"rather than in the plant{caveat}: a different objective (e.g. maximising "
+             "$\\operatorname{tr} X_{11}$), a different weight, or a typo in the printed gain."
+             if missed else "")
+    return "\n".join(x for x in (first, second, third) if x)
+
+
+def study_cost_text(study):
+    """The cost of the study in words (its reproducibility details): syntheses of Theorem 1
+    in all and in the main fit, the uncertified ones, and the wall time when it ran."""
+    main = study["main_fit"]
+    return (f"The search and its diagnostics took {study['total_evaluations']} syntheses of "
+            f"Theorem 1, {number(study['total_wall_time_s'], 3)} s of wall time when the "
+            f"cache was written; the main fit took {main['evaluations']} of them "
+            f"({number(main['wall_time_s'], 3)} s), of which {main['failures']} could not be "
+            f"certified, {main['unrefined']} had no tie-break point and {main['rejected']} "
+            "samples were rejected ($m_p \\geq m_j$).")
+
+
+def fit_printout(params_fit, K_fit, K_paper=PAPER_K):
+    """The rounded best plant and gains (the stable printout the notebook tests check)."""
+    m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
+    lines = [f"best plant: m_j = {m_j:.3f} kg (held), m_p = {m_p:.3f} kg, k_t = {k_t:.2f} N/A",
+             f"  m_p/m_j = {m_p / m_j:.3f},  k_t/(m_j - m_p) = {k_t / (m_j - m_p):.2f} N/(A kg)",
+             f"{'gain':>12} {'paper':>9} {'fit':>9} {'rel. error':>11}"]
+    for name, kp, kf, e in zip(GAIN_NAMES, K_paper, K_fit, relative_gain_error(K_fit, K_paper)):
+        lines.append(f"{name:>12} {kp:9.4f} {kf:9.4f} {100 * e:10.1f} %")
+    return "\n".join(lines)
+
+
+def readings_printout(study):
+    """The rounded fit of each reading (the stable printout the notebook tests check)."""
+    lines = [f"{'reading':>20} {'m_p':>6} {'k_t':>6} "
+             + " ".join(f"{n[2:]:>9}" for n in GAIN_NAMES)]
+    for name, c in {"SI": study["main_fit"], **study["conventions"]}.items():
+        if "error" in c:
+            lines.append(f"{name:>20}  no certified K")
+            continue
+        e = [c["rel_error"][n] for n in GAIN_NAMES]
+        lines.append(f"{name:>20} {c['params_fit']['m_p']:6.3f} {c['params_fit']['k_t']:6.2f} "
+                     + " ".join(f"{100 * v:8.0f}%" for v in e))
+    return "\n".join(lines)
+
+
+def results_record(study, K_resynthesised, checked, box):
+    """Chapter 7's results JSON: the best fit, its re-synthesis, the study's counts and
+    diagnostics at the default plant, the other fits, and the problem (``checked``: the
+    validated parameters)."""
+    main, four = study["main_fit"], study["four_gain_fit"]
+    default = study["diagnostics"]["default"]
+    rel = relative_gain_error(main["K_fit"], PAPER_K)
+    return {
+        "params_fit": {**{k: main["params_fit"][k] for k in PARAM_NAMES},
+                       "g": main["params_fit"]["g"]},
+        "K_fit": np.array(main["K_fit"]), "K_paper": PAPER_K,
+        "K_resynthesised": np.asarray(K_resynthesised),
+        "rel_error": dict(zip(GAIN_NAMES, rel)),
+        "evaluations": main["evaluations"], "evaluations_total": study["total_evaluations"],
+        "failures": main["failures"], "wall_time_s": study["total_wall_time_s"],
+        "singular_values_default_plant": diagnostics_summary(study, "default")["singular_values"],
+        "joint_scaling_max_rel_diff_default_plant": default["joint_scaling"]["max_rel_diff"],
+        "tie_break_spread_default_plant": dict(zip(GAIN_NAMES,
+                                                   np.array(default["tie_break"]["spread"]))),
+        "four_gain_fit": {"params_fit": four["params_fit"], "rel_error": four["rel_error"]},
+        "conventions": {k: v.get("rel_error") for k, v in study["conventions"].items()},
+        "all_within_10_percent": bool(np.all(np.abs(rel) < GAIN_MATCH_TOLERANCE)),
+        "Q_diag": checked["Q_diag"], "R": checked["R"], **box.as_dict(),
+    }
+
+
+if __name__ == "__main__":
+    _main()

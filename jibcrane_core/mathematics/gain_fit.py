@@ -56,6 +56,7 @@ __all__ = [
     "relative_gain_error",
     "EvaluationBudgetExhausted",
     "GainFitObjective",
+    "synthesis_key",
 ]
 
 GAIN_NAMES = ("K_xi", "K_gamma", "K_xi_dot", "K_gamma_dot", "K_I")
@@ -147,6 +148,17 @@ def relative_gain_error(K, K_target=PAPER_K):
 # --------------------------------------------------------------------------------------
 # The objective
 # --------------------------------------------------------------------------------------
+def synthesis_key(params, Q_design, R, box, refine_rel, require_refined=False):
+    """Key of one synthesis in a ``shared_cache`` of :class:`GainFitObjective`.
+
+    ``params`` is ``(m_j, m_p, k_t)``, ``Q_design`` the SI weights, ``box`` the
+    :class:`UncertaintyBox`; with ``refine_rel`` and ``require_refined`` these fix the
+    solve, so a cache filled from a recorded search (chapter 7's replay) finds its solves.
+    """
+    return (tuple(float(v) for v in params), tuple(float(q) for q in Q_design), float(R), box,
+            float(refine_rel), bool(require_refined))
+
+
 class EvaluationBudgetExhausted(Exception):
     """Raised by :meth:`GainFitObjective.gains` when ``max_evaluations`` syntheses are used up."""
 
@@ -263,7 +275,8 @@ class GainFitObjective:
             self._memo[key] = out
             self.history.append(rec)
             return out
-        skey = (key, self.Q_design, self.R, self.box, self.refine_rel, self.require_refined)
+        skey = synthesis_key(key, self.Q_design, self.R, self.box, self.refine_rel,
+                             self.require_refined)
         if self._shared is not None and skey in self._shared:
             K_si, rec_si = self._shared[skey]
             rec = dict(rec_si, reused=True, time_s=0.0)
