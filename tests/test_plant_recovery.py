@@ -1,8 +1,12 @@
-"""Chapter 7's sentence on the re-synthesis of the cached best plant, one test per case."""
+"""Chapter 7's page from the plant-recovery study: its sentences (one test per case), tables,
+figures and results record on constructed study records, and the study's shared syntheses.
+
+Modules: book.chapter7, book.plant_recovery (the study itself: tests/test_plant_fit.py).
+"""
 
 import math
 
-from jibcrane_core.book.plant_recovery import confirmation_sentence
+from jibcrane_core.book.chapter7 import confirmation_sentence
 
 
 def test_positive_margin_is_certified_and_identical_gain_exact():
@@ -31,7 +35,7 @@ def _summary(js=1.2e-8, sv=(3.0, 0.1, 1e-6)):
 
 
 def test_identifiability_paragraph_default_case():
-    from jibcrane_core.book.plant_recovery import identifiability_paragraph
+    from jibcrane_core.book.chapter7 import identifiability_paragraph
     text = identifiability_paragraph({"default": _summary(), "best": _summary()}, 2.5, 0.18,
                                      "0.5 and 2")
     assert "change by at most 1.2 × 10⁻⁸" in text and "3 × 10⁶ times below" in text
@@ -39,7 +43,7 @@ def test_identifiability_paragraph_default_case():
 
 
 def test_identifiability_paragraph_failed_checks_and_zero_singular_value():
-    from jibcrane_core.book.plant_recovery import identifiability_paragraph
+    from jibcrane_core.book.chapter7 import identifiability_paragraph
     nan = _summary(math.nan, (math.nan,) * 3)
     text = identifiability_paragraph({"default": _summary(sv=(3.0, 1.0, 0.0)), "best": nan},
                                      2.5, 0.18, "0.5 and 2")
@@ -58,7 +62,7 @@ import re
 import numpy as np
 import pytest
 
-from jibcrane_core.book import plant_recovery as recovery
+from jibcrane_core.book import chapter7, plant_recovery as recovery
 from jibcrane_core.mathematics.gain_fit import (CONVENTIONS, GAIN_NAMES,
                                                 EvaluationBudgetExhausted, GainFitObjective)
 from jibcrane_core.mathematics.model import UncertaintyBox
@@ -112,7 +116,7 @@ def test_fit_numbers_against_hand_computed_ratios():
     K_fit = PAPER * np.array([1.05, 0.25, 1.04, 1.02, 1.06])
     samples = [_sample(PAPER * [1, 0.1, 1, 1, 1]), _sample(PAPER * [1, 0.3, 1, 1, 2]),
                _sample(None, "infeasible")]
-    n = recovery.fit_numbers({"m_j": 2.5, "m_p": 0.5, "k_t": 40.0}, K_fit, samples)
+    n = chapter7.fit_numbers({"m_j": 2.5, "m_p": 0.5, "k_t": 40.0}, K_fit, samples)
     assert n["mu"] == pytest.approx(0.2) and n["b"] == pytest.approx(40.0 / 2.0)
     assert n["err-kg"] == pytest.approx(-75.0)
     assert n["max-err-4"] == pytest.approx(6.0)
@@ -120,7 +124,7 @@ def test_fit_numbers_against_hand_computed_ratios():
     assert n["r-g-paper"] == pytest.approx(ratio_paper)
     # the second sample's K_I doubles, so its shape is 0.3 / 2 of the paper's (the largest)
     assert n["r-g-max"] == pytest.approx(0.15 * ratio_paper)
-    assert np.isnan(recovery.fit_numbers({"m_j": 2.5, "m_p": 0.5, "k_t": 40.0}, K_fit,
+    assert np.isnan(chapter7.fit_numbers({"m_j": 2.5, "m_p": 0.5, "k_t": 40.0}, K_fit,
                                          [_sample(None, "infeasible")])["r-g-max"])
 
 
@@ -129,13 +133,13 @@ BOUNDS = {"m_p": [0.025, 2.45], "k_t": [2.0, 200.0]}
 
 def test_fit_paragraph_cases():
     plant = {"m_j": 2.5, "m_p": 0.5, "k_t": 40.0}
-    every = recovery.fit_paragraph(plant, PAPER * 1.02, BOUNDS)
+    every = chapter7.fit_paragraph(plant, PAPER * 1.02, BOUNDS)
     assert "All five gains are matched within 10 %" in every and "bound" not in every
-    some = recovery.fit_paragraph(plant, PAPER * [1.05, 0.25, 1.04, 1.02, 1.06], BOUNDS)
+    some = chapter7.fit_paragraph(plant, PAPER * [1.05, 0.25, 1.04, 1.02, 1.06], BOUNDS)
     assert "Four of the five gains" in some and "matched within 6 %" in some
     assert "$K_\\gamma$ is off by −75 %" in some and "4 times the fit's" in some
-    assert "None of the five gains" in recovery.fit_paragraph(plant, PAPER * 3, BOUNDS)
-    flipped = recovery.fit_paragraph({**plant, "m_p": 0.025, "k_t": 200.0},
+    assert "None of the five gains" in chapter7.fit_paragraph(plant, PAPER * 3, BOUNDS)
+    flipped = chapter7.fit_paragraph({**plant, "m_p": 0.025, "k_t": 200.0},
                                      PAPER * [-1, 1, 1, 1, 1], BOUNDS)
     assert "Four of the five gains" in flipped and "$K_\\xi$ has the opposite sign" in flipped
     assert "lower bound of the searched $m_p$ and upper bound of the searched $k_t$" in flipped
@@ -143,11 +147,11 @@ def test_fit_paragraph_cases():
 
 
 def test_shape_paragraph_cases():
-    close = recovery.shape_paragraph(PAPER * [1.0, 0.25, 1.0, 1.0, 1.0], 2.9)
+    close = chapter7.shape_paragraph(PAPER * [1.0, 0.25, 1.0, 1.0, 1.0], 2.9)
     assert "close to" in close and "evidence" in close and "reaches only 2.9" in close
-    far = recovery.shape_paragraph(PAPER * [2.0, 1.0, 1.0, 1.0, 1.0], 20.0)
+    far = chapter7.shape_paragraph(PAPER * [2.0, 1.0, 1.0, 1.0, 1.0], 20.0)
     assert "far from" in far and "evidence" not in far and "beyond the paper's 12.5" in far
-    none = recovery.shape_paragraph(PAPER, float("nan"))
+    none = chapter7.shape_paragraph(PAPER, float("nan"))
     assert "No sample" in none and "nan" not in none
 
 
@@ -177,33 +181,33 @@ def _study(spreads=((0.03, 0.07, 0.02, 0.001, 0.04),) * 2, errors=None):
 
 def test_tie_break_paragraph_cases():
     rel = np.array([0.05, -0.75, 0.04, 0.03, -0.06])
-    text = recovery.tie_break_paragraph(_study(), rel)
+    text = chapter7.tie_break_paragraph(_study(), rel)
     assert "moves $K_\\gamma$ by 7 %" in text and "far below" in text
     assert "0.01 % to 0.1 %" in text and "not a solver artefact" in text
-    big = recovery.tie_break_paragraph(_study(((0.03, 0.9, 0.02, 0.0, 0.04), None)), rel)
+    big = chapter7.tie_break_paragraph(_study(((0.03, 0.9, 0.02, 0.0, 0.04), None)), rel)
     assert "not below" in big and "could not be measured" in big
     assert "artefact" not in big
 
 
 def test_readings_paragraph_picks_the_lowest_cost_and_names_a_failed_reading():
-    text = recovery.readings_paragraph(_study())
+    text = chapter7.readings_paragraph(_study())
     assert "lowest fit cost (sum of squared relative errors) is “γ in degrees”" in text
-    failed = recovery.readings_paragraph(_study(errors={"error": "none", "evaluations": 0}))
+    failed = chapter7.readings_paragraph(_study(errors={"error": "none", "evaluations": 0}))
     assert "is “SI units, as printed”" in failed
     assert "“γ in degrees” no plant gave a certified $K$" in failed
 
 
 def test_verdict_and_implications():
     summaries = {"default": recovery.diagnostics_summary(_study(), "default")}
-    assert recovery.verdict(np.full(5, 0.05)) == "matches all five gains within 10 %"
+    assert chapter7.verdict(np.full(5, 0.05)) == "matches all five gains within 10 %"
     rel = np.array([0.05, -0.75, 0.04, 0.03, -0.06])
-    assert recovery.verdict(rel) == "does not match all five gains within 10 %"
-    text = recovery.implications_text(rel, summaries)
+    assert chapter7.verdict(rel) == "does not match all five gains within 10 %"
+    text = chapter7.implications_text(rel, summaries)
     assert "four of the five gains" in text and "but not $K_\\gamma$" in text
     assert "Only two plant combinations" in text and "mismatch of $K_\\gamma$" in text
-    every = recovery.implications_text(np.full(5, 0.05), summaries)
+    every = chapter7.implications_text(np.full(5, 0.05), summaries)
     assert "all five gains" in every and "mismatch" not in every
-    none = recovery.implications_text(np.full(5, 0.5), summaries, ["upper bound of $k_t$"])
+    none = chapter7.implications_text(np.full(5, 0.5), summaries, ["upper bound of $k_t$"])
     assert "reproduces none of the five gains of eq. (32) within 10 % at the best plant." in none
     assert "but not" not in none and "caveat: the fit lies on the upper bound of $k_t$" in none
     assert "caveat" not in text
@@ -213,10 +217,10 @@ E_NOTATION = re.compile(r"\d[eE][+-]?\d")
 
 
 @pytest.mark.parametrize("tables", [
-    lambda s: recovery.identifiability_tables(s, 1e-4),
-    lambda s: recovery.tie_break_tables(s),
-    lambda s: (recovery.readings_table(s),),
-    lambda s: (recovery.fit_table(s["main_fit"]["K_fit"], 1e-4),)])
+    lambda s: chapter7.identifiability_tables(s, 1e-4),
+    lambda s: chapter7.tie_break_tables(s),
+    lambda s: (chapter7.readings_table(s),),
+    lambda s: (chapter7.fit_table(s["main_fit"]["K_fit"], 1e-4),)])
 def test_tables_have_no_e_notation_nan_or_negative_zero(tables):
     for table in tables(_study(((0.03, 0.07, 0.02, 1e-9, 0.04), None))):
         text = table.data
@@ -225,9 +229,9 @@ def test_tables_have_no_e_notation_nan_or_negative_zero(tables):
 
 
 def test_table_captions_say_the_gains_are_tie_break_points():
-    scaling, _ = recovery.identifiability_tables(_study(), 1e-4)
+    scaling, _ = chapter7.identifiability_tables(_study(), 1e-4)
     assert "tie-break points at slack ρ = 1 × 10⁻⁴" in scaling.data
-    assert "tie-break point of Theorem 1 at slack ρ = 1 × 10⁻⁴" in recovery.fit_table(
+    assert "tie-break point of Theorem 1 at slack ρ = 1 × 10⁻⁴" in chapter7.fit_table(
         PAPER, 1e-4).data
 
 
@@ -235,7 +239,7 @@ def test_search_figure_shows_the_shape_relative_to_the_paper():
     """A sample with the paper's gain sits on the dashed line 1; a failed one is a cross."""
     samples = [_sample(PAPER), _sample(PAPER * [1, 0.5, 1, 1, 1], params=(2.5, 0.5, 50.0)),
                _sample(None, "infeasible", params=(2.5, 2.0, 3.0))]
-    fig = recovery.search_figure(samples, {"m_j": 2.5, "m_p": 0.1, "k_t": 20.0})
+    fig = chapter7.search_figure(samples, {"m_j": 2.5, "m_p": 0.1, "k_t": 20.0})
     try:
         from jibcrane_core.book.plots import check_column_figure
         check_column_figure(fig)
@@ -256,12 +260,12 @@ def test_results_record_has_the_keys_the_rerun_page_lists():
     line = next(x for x in rerun.splitlines() if "07_plant_recovery.json" in x)
     listed = set(re.findall(r"`([A-Za-z_0-9]+)`", line.split(":", 1)[1]))
     checked = validate_parameters(Q_diag=list(PAPER_Q_DIAG), R=1.0)
-    record = recovery.results_record(_study(), PAPER, checked, UncertaintyBox())
+    record = chapter7.results_record(_study(), PAPER, checked, UncertaintyBox())
     assert set(record) == listed
     assert record["all_within_10_percent"] is False
     assert record["rel_error"]["K_gamma"] == pytest.approx(-0.75)
 
 
 def test_study_cost_text_is_words_and_numbers():
-    text = recovery.study_cost_text(_study())
+    text = chapter7.study_cost_text(_study())
     assert "151 syntheses" in text and "49.4 s" in text and "2 could not be certified" in text

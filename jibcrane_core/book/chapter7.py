@@ -1,0 +1,577 @@
+"""Chapter 7's page from the plant-recovery study: its tables, figures and generated text.
+
+Everything here reads the study record of :mod:`jibcrane_core.book.plant_recovery` (the cache
+notebook 07 reads or rewrites): the best fit beside eq. (32) (:func:`fit_table`,
+:func:`fit_paragraph`, :func:`shape_paragraph`, :func:`search_figure`,
+:func:`errors_figure`, :func:`four_gain_sentence`), what ``K`` identifies
+(:func:`identifiability_tables`, :func:`identifiability_paragraph`), how flat Theorem 1's
+optimum is (:func:`tie_break_tables`, :func:`tie_break_paragraph`), the other readings of
+eqs. (31)-(32) (:func:`readings_table`, :func:`readings_paragraph`), the closing bullets
+(:func:`implications_text`), the reproducibility details and the results JSON
+(:func:`results_record`). Every sentence has a case for each outcome it can meet (a gain
+matched or not, the fit on a bound of the searched box, a diagnostic that did not run to
+the end), so the page stays true for any cache.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from ..mathematics.gain_fit import GAIN_NAMES, PARAM_NAMES, relative_gain_error
+from ..mathematics.model import CraneParameters
+from ..mathematics.printed import PAPER_K
+from .plant_recovery import (GAIN_MATCH_TOLERANCE, READING_LABELS, diagnostics_summary,
+                             reading_gain_error)
+from .plots import column_figure
+from .tables import GAIN_TEX, book_table
+from .wording import best_of, join, margin_phrase, number, quantity
+
+__all__ = [
+    "confirmation_sentence", "identifiability_paragraph", "WEAK_DIRECTION_RATIO", "K_GAMMA",
+    "PLANT_LABELS", "gain_shape", "fit_numbers", "fit_table", "search_edges", "fit_paragraph",
+    "shape_paragraph", "search_figure", "errors_figure", "four_gain_sentence",
+    "identifiability_tables", "tie_break_tables", "tie_break_paragraph", "readings_table",
+    "readings_paragraph", "verdict", "implications_text", "study_cost_text", "fit_printout",
+    "readings_printout", "results_record",
+]
+
+
+def confirmation_sentence(worst_margin, K_check, K_cached):
+    """Chapter 7's sentence on re-synthesising the cached best plant.
+
+    ``worst_margin`` is the smallest LMI margin of the re-synthesis re-evaluated in numpy
+    (positive = strictly satisfied): certified only when positive
+    (:func:`jibcrane_core.book.wording.margin_phrase`). Cases for the agreement with the cached
+    gain: identical, equal to a relative difference, or not finite.
+    """
+    K_check, K_cached = np.asarray(K_check, float), np.asarray(K_cached, float)
+    rel = float(np.abs(K_check - K_cached).max() / np.abs(K_cached).max())
+    if rel == 0.0:
+        agree = "reproduces the cached $K$ exactly"
+    elif math.isfinite(rel):
+        agree = f"reproduces the cached $K$ to a relative {number(rel, 2)}"
+    else:
+        agree = "does not give a finite $K$ to compare with the cached one"
+    return f"At the re-synthesis {margin_phrase(worst_margin)}; it {agree}."
+
+
+#: A direction this many times weaker than the strongest is one ``K`` "barely depends on".
+WEAK_DIRECTION_RATIO = 10.0
+
+
+def identifiability_paragraph(summaries, m_j, mu, scale_factors):
+    """Chapter 7's paragraph on what ``K`` identifies, from :func:`diagnostics_summary`.
+
+    ``summaries``: ``{"default": ..., "best": ...}``; ``m_j`` the held trolley mass [kg],
+    ``mu`` the best plant's ``m_p/m_j``, ``scale_factors`` the joint-scaling factors (words).
+    Cases per plant: a check that did not run to the end (NaN: no certified ``K`` at a scaled
+    or perturbed plant), said so instead of quoting a number; a third singular value of zero
+    (an exactly unidentifiable direction); the mass ratio weak (more than
+    :data:`WEAK_DIRECTION_RATIO` times below the actuator gain) or not.
+    """
+    d, b = summaries["default"], summaries["best"]
+
+    def js(x, where):
+        return (f"change by at most {number(x, 2)} (relative)" if math.isfinite(x) else
+                f"could not be compared (the joint-scaling check found no certified $K$ at a "
+                f"scaled {where})")
+
+    def below(ratio):
+        return ("one singular value zero, i.e. infinitely far below the largest"
+                if math.isinf(ratio) else
+                f"one singular value {number(ratio, 3)} times below the largest")
+
+    sv_ok = all(math.isfinite(v) for v in d["singular_values"])
+    s = (f"At the default plant the gains {js(d['max_rel_diff'], 'default plant')} when all "
+         f"three parameters are scaled together by {scale_factors}")
+    if sv_ok:
+        s += (f", and the Jacobian of the residuals in log-parameters has {below(d['sv13'])}, "
+              "with right singular vector $(1, 1, 1)/\\sqrt3$: **only two combinations are "
+              "identifiable**, e.g. $m_p/m_j$ and $k_t/(m_j - m_p)$ — the same two that define "
+              "the reduced model (33). The joint scale of the plant is not identifiable from $K$, "
+              f"and $m_j$ can be held (here at {quantity(m_j, 'kg')}) without loss. Of the two "
+              "remaining directions the actuator gain (largest singular value) is sharply "
+              "determined — it sets the size of all five gains — and the mass ratio "
+              f"{number(d['sv12'], 3)} times less.")
+    else:
+        s += (". The sensitivity of the residuals could not be computed at the default plant "
+              "(no certified $K$ at a perturbed plant), so the identifiable combinations are "
+              f"not measured here; $m_j$ is held at {quantity(m_j, 'kg')}.")
+    s += f"\n\nAt the best plant joint scaling {js(b['max_rel_diff'], 'best plant')}".replace(
+        "joint scaling change by", "joint scaling changes the gains by").replace(
+        "joint scaling could", "the gains could")
+    if all(math.isfinite(v) for v in b["singular_values"]):
+        sv = b["singular_values"]
+        s += (f", and the Jacobian has singular values {number(sv[0], 3)}, {number(sv[1], 2)} "
+              f"and {number(sv[2], 1)}, the smallest again along $(1, 1, 1)/\\sqrt3$. Its "
+              f"mass-ratio direction is {number(b['sv12'], 3)} times weaker than the actuator "
+              f"gain: with $m_p/m_j$ = {number(mu, 3)}, ")
+        s += ("$K$ barely depends on the load any more." if b["sv12"] > WEAK_DIRECTION_RATIO
+              else "$K$ still depends on the load.")
+    else:
+        s += ("; the sensitivity of the residuals could not be computed there (no certified "
+              "$K$ at a perturbed plant).")
+    return s
+
+
+#: Index of ``K_gamma`` in ``K`` (the gain the shape comparison singles out).
+K_GAMMA = GAIN_NAMES.index("K_gamma")
+
+
+def _pct(x, digits=2):
+    """A relative error as signed per cent in words ("−75 %", "+4.3 %")."""
+    x = 100.0 * float(x)
+    text = number(x, digits)
+    return f"{'+' if x > 0 and text != '0' else ''}{text} %"
+
+
+def _of_five(k):
+    """"all five gains", "none of the five gains", "four of the five gains"."""
+    if k == 5:
+        return "all five gains"
+    return ("none of" if k == 0 else ("one", "two", "three", "four")[k - 1] + " of") + \
+        " the five gains"
+
+
+def _slack(rho):
+    """A tie-break slack in words ("0", "1 × 10⁻⁴")."""
+    return number(rho, 2)
+
+
+def gain_shape(K):
+    """The gain shape ``K_i / |K_I|`` (rows of ``K``: one gain per row, ``K_I`` last)."""
+    K = np.atleast_2d(np.asarray(K, dtype=float))
+    return K / np.abs(K[:, 4:5])
+
+
+def fit_numbers(params_fit, K_fit, samples, K_paper=PAPER_K):
+    """The numbers chapter 7 quotes about its best fit (glue names without ``nb07-``).
+
+    ``m-j``, ``m-p``, ``k-t`` [kg, kg, N/A], ``mu = m_p/m_j``, ``b = k_t/(m_j - m_p)``,
+    ``max-err-4`` (largest ``|r_i|`` [%] of the gains other than ``K_gamma``), ``err-kg``
+    (``r_gamma`` [%]), ``r-g-paper`` and ``r-g-max`` (the paper's ``K_gamma/|K_I|`` and the
+    largest over the certified ``samples``; NaN without one).
+    """
+    rel = relative_gain_error(K_fit, K_paper)
+    shapes = [gain_shape(s["K"])[0] for s in samples if s["status"] == "ok" and s["K"]]
+    m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
+    return {"m-j": m_j, "m-p": m_p, "k-t": k_t, "mu": m_p / m_j, "b": k_t / (m_j - m_p),
+            "max-err-4": 100 * float(np.max(np.abs(np.delete(rel, K_GAMMA)))),
+            "err-kg": 100 * float(rel[K_GAMMA]),
+            "r-g-paper": float(gain_shape(K_paper)[0, K_GAMMA]),
+            "r-g-max": float(max(s[K_GAMMA] for s in shapes)) if shapes else float("nan")}
+
+
+def fit_table(K_fit, refine_rel, K_paper=PAPER_K):
+    """Table of eq. (32) beside the best fit's gain and their relative errors [%]."""
+    rel = relative_gain_error(K_fit, K_paper)
+    df = pd.DataFrame({"paper, eq. (32)": [number(v, 4) for v in K_paper],
+                       "best fit": [number(v, 4) for v in K_fit],
+                       "relative error": [_pct(v) for v in rel]}, index=list(GAIN_TEX))
+    df.index.name = r"gain ($u=-K\tilde x$)"
+    return book_table(df, "The paper's gain, eq. (32), and the gain of Theorem 1 at the "
+                      "best-fitting plant. Like every gain of the search, the fit's is the "
+                      f"tie-break point of Theorem 1 at slack ρ = {_slack(refine_rel)} (the "
+                      "bound may rise by that fraction): the optimum is flat in K, and the "
+                      "tie-break makes K a smooth function of the plant.", "tbl-nb07-fit")
+
+
+def _at_bound(value, bounds):
+    """"lower", "upper" or None: whether ``value`` lies on a search bound (within 0.1 %)."""
+    lo, hi = (float(b) for b in bounds)
+    if abs(math.log(value / lo)) < 1e-3:
+        return "lower"
+    if abs(math.log(value / hi)) < 1e-3:
+        return "upper"
+    return None
+
+
+def search_edges(params_fit, bounds):
+    """The bounds of the searched box the fit lies on, in words ("lower bound of the searched
+    $m_p$"); empty if it lies inside."""
+    return [f"{where} bound of the searched {name}" for name, key in
+            (("$m_p$", "m_p"), ("$k_t$", "k_t"))
+            for where in [_at_bound(float(params_fit[key]), bounds[key])] if where]
+
+
+def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_paper=PAPER_K):
+    """Chapter 7's paragraph on the best plant and which gains it matches.
+
+    Cases: every gain, none or some within ``tolerance``; a missed gain of the opposite
+    sign; the fit on a bound of the searched ``m_p`` or ``k_t`` (``bounds``, the search box
+    of the fit's settings), said to be a symptom of the mismatch rather than an estimate.
+    """
+    K_fit, K_paper = np.asarray(K_fit, dtype=float), np.asarray(K_paper, dtype=float)
+    rel = relative_gain_error(K_fit, K_paper)
+    m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
+    s = (f"The best plant is $m_j$ = {quantity(m_j, 'kg')} (held), $m_p$ = "
+         f"{quantity(m_p, 'kg')}, $k_t$ = {quantity(k_t, 'N/A')}, i.e. $m_p/m_j$ = "
+         f"{number(m_p / m_j)} and $k_t/(m_j - m_p)$ = {quantity(k_t / (m_j - m_p), 'N/(A kg)')}. ")
+    within = np.abs(rel) < tolerance
+    tol = f"{number(100 * tolerance)} %"
+    if within.all():
+        s += (f"All five gains are matched within {tol} (the largest error is "
+              f"{_pct(max(rel, key=abs))}).")
+    elif not within.any():
+        s += f"None of the five gains is matched within {tol}."
+    else:
+        names = [GAIN_TEX[i] for i in np.flatnonzero(within)]
+        s += (f"{_of_five(len(names)).capitalize()} — {join(names)} — "
+              f"{'is' if len(names) == 1 else 'are'} matched within "
+              f"{number(100 * np.max(np.abs(rel[within])), 2)} %")
+        missed = []
+        for i in np.flatnonzero(~within):
+            if K_fit[i] * K_paper[i] < 0:
+                missed.append(f"{GAIN_TEX[i]} has the opposite sign")
+            else:
+                missed.append(f"{GAIN_TEX[i]} is off by {_pct(rel[i])} (the paper's "
+                              f"{number(K_paper[i], 4)} is {number(K_paper[i] / K_fit[i], 2)} "
+                              "times the fit's)")
+        s += "; " + join(missed) + "."
+    edges = search_edges(params_fit, bounds)
+    if edges:
+        s += (f" The fit lies on the {join(edges)}: the search would go further if allowed, "
+              "so the fitted plant is a symptom of the mismatch rather than an estimate.")
+    return s
+
+
+def shape_paragraph(K_fit, r_g_max, tolerance=GAIN_MATCH_TOLERANCE, K_paper=PAPER_K):
+    """Chapter 7's sentences comparing the gain shape ``K_i/|K_I|`` with the paper's.
+
+    Cases: ``K_xi`` and ``K_xi'`` shapes within ``tolerance`` of the paper's or not; the
+    paper's ``K_gamma/|K_I|`` above the largest of the certified samples (``r_g_max``,
+    NaN: none certified) or not.
+    """
+    fit, paper = gain_shape(K_fit)[0], gain_shape(K_paper)[0]
+    close = all(abs(fit[i] / paper[i] - 1) < tolerance for i in (0, 2))
+    s = (f"The ratios $K_\\xi/|K_I|$ = {number(fit[0])} and $K_{{\\dot\\xi}}/|K_I|$ = "
+         f"{number(fit[2])} of the best fit are {'close to' if close else 'far from'} the "
+         f"paper's {number(paper[0])} and {number(paper[2])}")
+    s += (" — evidence that the paper's $K$ is a Theorem 1 design with the weights of eq. (31)."
+          if close else ".")
+    if not math.isfinite(r_g_max):
+        return s + " No sample of the search gave a certified gain to compare $K_\\gamma$ with."
+    if paper[K_GAMMA] > r_g_max:
+        return s + (f" But $K_\\gamma/|K_I|$ reaches only {number(r_g_max)} over all certified "
+                    f"samples, while the paper's is {number(paper[K_GAMMA])}.")
+    return s + (f" $K_\\gamma/|K_I|$ reaches {number(r_g_max)} over the certified samples, "
+                f"beyond the paper's {number(paper[K_GAMMA])}.")
+
+
+def search_figure(samples, params_fit, K_paper=PAPER_K):
+    """Fig. 7.1: the global stage in (mass ratio, actuator gain) coloured by the fit cost,
+    and the gain shape of every certified sample relative to the paper's."""
+    P = np.array([s["params"] for s in samples], dtype=float)
+    ok = np.array([s["status"] == "ok" and s["K"] is not None for s in samples])
+    cost = np.array([s["cost"] for s in samples], dtype=float)
+    mu_s, b_s = P[:, 1] / P[:, 0], P[:, 2] / (P[:, 0] - P[:, 1])
+    m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
+    fig, (ax, ax2) = column_figure(2, 1, height=6.4)
+    sc = ax.scatter(mu_s[ok], b_s[ok], c=np.log10(cost[ok]), cmap="viridis", s=30)
+    ax.scatter(mu_s[~ok], b_s[~ok], marker="x", color="tab:red", label="no certified $K$")
+    ax.scatter([m_p / m_j], [k_t / (m_j - m_p)], marker="*", s=200, color="k", label="best fit")
+    ax.set(xscale="log", yscale="log", xlabel="mass ratio $m_p/m_j$ [–]",
+           ylabel="$k_t/(m_j-m_p)$ [N/(A kg)]")
+    fig.colorbar(sc, ax=ax, label=r"fit cost $\log_{10}\sum_i r_i^2$ [–]")
+    ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=2, frameon=False)
+    if ok.any():
+        rel_shape = gain_shape([samples[i]["K"] for i in np.flatnonzero(ok)]) / gain_shape(K_paper)
+        for j, (mk, size) in enumerate(zip("osD^", (60, 40, 22, 40))):  # open, nested
+            ax2.scatter(mu_s[ok], rel_shape[:, j], marker=mk, s=size, facecolors="none",
+                        edgecolors=f"C{j}", linewidths=1.3, label=GAIN_TEX[j], zorder=3)
+    ax2.axhline(1.0, color="k", ls="--", lw=1, label="eq. (32)")
+    ax2.set(xscale="log", xlabel="mass ratio $m_p/m_j$ [–]",
+            ylabel="$K_i/|K_I|$ over the paper's [–]")
+    ax2.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=5, frameon=False,
+               fontsize="large", handletextpad=0.3, columnspacing=1.2)
+    return fig
+
+
+def errors_figure(rel_error, rel_error_four, tolerance=GAIN_MATCH_TOLERANCE):
+    """Fig. 7.2: each gain's relative error [%] when all five are fitted and without
+    ``K_gamma``, the match tolerance dotted."""
+    fig, ax = column_figure(height=2.6)
+    x = np.arange(5)
+    ax.bar(x - 0.2, 100 * np.asarray(rel_error), 0.4, label="fit of all 5 gains")
+    ax.bar(x + 0.2, 100 * np.asarray(rel_error_four), 0.4, label=r"fit without $K_\gamma$")
+    for y in (100 * tolerance, -100 * tolerance):
+        ax.axhline(y, color="k", ls=":", lw=1)
+    ax.axhline(0, color="k", lw=0.6)
+    ax.set_xticks(x, GAIN_TEX)
+    ax.set(xlabel="gain", ylabel="relative error [%]")
+    ax.legend(loc="lower right")
+    return fig
+
+
+def four_gain_sentence(study, figure="", tolerance=GAIN_MATCH_TOLERANCE):
+    """Chapter 7's sentence on the fit that leaves ``K_gamma`` out, beside the main fit
+    (``figure``: a reference to the figure of both fits' errors, put after the subject)."""
+    four, main = study["four_gain_fit"], study["main_fit"]["params_fit"]
+    rel4 = np.array([four["rel_error"][n] for n in GAIN_NAMES])
+    worst = 100 * float(np.max(np.abs(np.delete(rel4, K_GAMMA))))
+    moved = max(abs(math.log(four["params_fit"][k] / main[k])) for k in ("m_p", "k_t"))
+    s = (f"Leaving $K_\\gamma$ out of the fit{' (' + figure + ')' if figure else ''} gives $m_p$ = "
+         f"{quantity(four['params_fit']['m_p'], 'kg')} and $k_t$ = "
+         f"{quantity(four['params_fit']['k_t'], 'N/A')}, with the four fitted gains within "
+         f"{number(worst, 2)} %")
+    s += ": it barely moves the plant" if moved < 0.05 else (
+        f": it moves the plant (by up to {number(100 * (math.exp(moved) - 1), 2)} % in $m_p$ "
+        "or $k_t$)")
+    if worst < 100 * tolerance:
+        return s + (". The other four gains are matched together; $K_\\gamma$ is the one the "
+                    "paper's $K$ cannot share with them under our reading of Theorem 1.")
+    return s + (". Even without $K_\\gamma$ the four gains are not matched within "
+                f"{number(100 * tolerance)} %.")
+
+
+PLANT_LABELS = {"default": "default plant", "best": "best fit"}
+
+
+def identifiability_tables(study, refine_rel):
+    """Tables 7.2-7.3: ``K`` under joint scaling of ``(m_j, m_p, k_t)`` and the singular
+    values of the residuals' Jacobian with its weakest direction, at both plants; a check
+    that did not run to the end leaves its rows out."""
+    scaling, sens_rows = {}, {}
+    for label in ("default", "best"):
+        js, sens = (study["diagnostics"][label][k] for k in ("joint_scaling", "sensitivity"))
+        if "error" not in js:
+            for s_, K_s in zip(js["factors"], js["K"]):
+                scaling[(PLANT_LABELS[label], number(s_))] = [number(v, 5) for v in K_s]
+        if "error" not in sens:
+            sv = np.array(sens["singular_values"])
+            weak = np.array(sens["right_singular_vectors"])[-1]
+            weak = weak * (np.sign(weak.sum()) or 1.0)
+            sens_rows[PLANT_LABELS[label]] = [number(v) for v in (*sv, *weak)]
+    scaling = pd.DataFrame.from_dict(scaling, orient="index", columns=list(GAIN_TEX))
+    scaling.index = pd.MultiIndex.from_tuples(scaling.index, names=["plant", "scale $s$"])
+    sens = pd.DataFrame.from_dict(sens_rows, orient="index", columns=[
+        "$s_1$", "$s_2$", "$s_3$", r"$v_3$: $\log m_j$", r"$\log m_p$", r"$\log k_t$"])
+    sens.index.name = "plant"
+    return (book_table(scaling, "Theorem 1's gain when $(m_j, m_p, k_t)$ are scaled together "
+                       f"by $s$. The gains shown are the tie-break points at slack ρ = "
+                       f"{_slack(refine_rel)}, those the search compares (the optimum of "
+                       "Theorem 1 is flat in K, so its step-1 point alone would not show the "
+                       "invariance as sharply).", "tbl-nb07-scaling"),
+            book_table(sens, "Singular values $s_i$ of the Jacobian $\\partial r/\\partial"
+                       "\\log(m_j, m_p, k_t)$ of the relative gain errors, and its weakest right "
+                       "singular vector $v_3$ (tie-break gains as in the search).",
+                       "tbl-nb07-sensitivity"))
+
+
+def tie_break_tables(study):
+    """Tables 7.4-7.5: Theorem 1's gain at each tie-break slack and each gain's spread over
+    the slacks [%], at both plants."""
+    rows, spread = {}, {}
+    for label in ("default", "best"):
+        tb = study["diagnostics"][label]["tie_break"]
+        if "error" in tb:
+            continue
+        for rho, K_r, ref, cb in zip(tb["slacks"], tb["K"], tb["refined"], tb["cost_bound"]):
+            gains = [number(v, 5) for v in K_r] if K_r is not None else [None] * 5
+            rows[(PLANT_LABELS[label], _slack(rho))] = [*gains, ref,
+                                                        None if cb is None else number(cb, 6)]
+        if tb["spread"] is not None:
+            spread[PLANT_LABELS[label]] = [number(100 * v, 2) for v in tb["spread"]]
+    df = pd.DataFrame.from_dict(rows, orient="index",
+                                columns=[*GAIN_TEX, "tie-break done",
+                                         r"bound $\operatorname{trace}Z$"])
+    df.index = pd.MultiIndex.from_tuples(df.index, names=["plant", r"slack $\rho$"])
+    sp = pd.DataFrame.from_dict(spread, orient="index", columns=[f"{g} [%]" for g in GAIN_TEX])
+    sp.index.name = "plant"
+    return (book_table(df, "Theorem 1's gain with the tie-break step at slack $\\rho$ (the "
+                       "bound may rise by the fraction $\\rho$; slack 0 is the step-1 optimum)."
+                       , "tbl-nb07-tiebreak"),
+            book_table(sp, "Spread of each gain over the slacks $\\rho$ of the tie-break step "
+                       "[% of the gain at the search's slack].", "tbl-nb07-spread"))
+
+
+def tie_break_paragraph(study, rel_error):
+    """Chapter 7's paragraph on how flat Theorem 1's optimum is in ``K``, compared with the
+    fit's largest gain error ``rel_error``.
+
+    Cases per plant: the spread measured or not (a slack without a certified ``K``); the
+    largest spread far below (under a third of), below, or not below the largest error.
+    """
+    rel_error = np.asarray(rel_error, dtype=float)
+    worst = int(np.argmax(np.abs(rel_error)))
+    parts, spreads = [], []
+    for label in ("default", "best"):
+        tb = study["diagnostics"][label]["tie_break"]
+        where = "At the default plant" if label == "default" else "At the best plant"
+        if "error" in tb or tb["spread"] is None:
+            parts.append(f"{where} the spread could not be measured (no certified $K$ at "
+                         "two slacks or more).")
+            continue
+        sp = 100 * np.asarray(tb["spread"], dtype=float)
+        spreads.append(float(sp.max()))
+        slacks = [r for r in tb["slacks"] if r > 0]
+        parts.append(f"{where} a bound {number(100 * min(slacks), 2)} % to "
+                     f"{number(100 * max(slacks), 2)} % above the optimum moves $K_\\gamma$ by "
+                     f"{number(sp[K_GAMMA], 2)} % and the other gains by up to "
+                     f"{number(np.max(np.delete(sp, K_GAMMA)), 2)} %.")
+    s = " ".join(parts)
+    if spreads:
+        s += (" The optimum is flat in $K$: the paper's four-digit $K$ pins the plant only as "
+              "tightly as the paper's (unknown) solver pinned its optimum, and recovering a "
+              "plant to better than the spread from eq. (32) is not meaningful.")
+        err = 100 * abs(rel_error[worst])
+        how = ("far below" if max(spreads) < err / 3 else "below" if max(spreads) < err
+               else "not below")
+        s += (f" The spread is {how} the fit's largest error ({GAIN_TEX[worst]}, "
+              f"{number(err, 2)} %)")
+        s += (", which therefore is not a solver artefact." if how != "not below" else
+              ": the mismatch may be no more than where the solver stops.")
+    return s
+
+
+def readings_table(study):
+    """Table 7.6: the best fit under each reading of eqs. (31)-(32): plant, relative gain
+    errors [%] and fit cost."""
+    rows = {}
+    for name, c in {"SI": study["main_fit"], **study["conventions"]}.items():
+        label = READING_LABELS.get(name, name)
+        if "error" in c:
+            rows[label] = ["no certified $K$"] + [None] * 7
+            continue
+        rows[label] = [number(c["params_fit"]["m_p"]), number(c["params_fit"]["k_t"]),
+                       *[number(100 * c["rel_error"][n], 2) for n in GAIN_NAMES],
+                       number(c["cost"])]
+    df = pd.DataFrame.from_dict(rows, orient="index", columns=[
+        "$m_p$ [kg]", "$k_t$ [N/A]", *[f"{g} [%]" for g in GAIN_TEX], r"cost $\sum_i r_i^2$"])
+    df.index.name = "reading"
+    return book_table(df, "Best fit under each reading of eqs. (31)–(32): plant, relative gain "
+                      "errors $r_i$ and fit cost.", "tbl-nb07-readings")
+
+
+def readings_paragraph(study):
+    """Chapter 7's paragraph on the readings of eqs. (31)-(32): the one with the lowest fit
+    cost (:func:`jibcrane_core.book.wording.best_of`; none if no reading was certified), and
+    for each other reading its ``K_gamma`` error and the largest error of the other gains."""
+    readings = {"SI": study["main_fit"], **study["conventions"]}
+    costs = {n: c["cost"] for n, c in readings.items() if "error" not in c}
+    best = best_of(costs)
+    if best is None:
+        return "No reading gave a certified $K$."
+    s = (f"The reading with the lowest fit cost (sum of squared relative errors) is "
+         f"“{READING_LABELS.get(best, best)}” (fit costs: "
+         + "; ".join(f"{READING_LABELS.get(n, n)}, {number(v)}" for n, v in costs.items()) + ").")
+    for name, c in readings.items():
+        if name == "SI":
+            continue
+        label = READING_LABELS.get(name, name)
+        if "error" in c:
+            s += f" With the reading “{label}” no plant gave a certified $K$."
+            continue
+        others = {n: reading_gain_error(c, n) for n in GAIN_NAMES if n != "K_gamma"}
+        worst = max(others, key=others.get)
+        kg = number(reading_gain_error(c, "K_gamma"), 3)
+        s += (f" With the reading “{label}” the $K_\\gamma$ error is {kg} "
+              f"% and the other gains are off by up to {number(others[worst], 3)} % "
+              f"({GAIN_TEX[GAIN_NAMES.index(worst)]}).")
+    return s
+
+
+def verdict(rel_error, tolerance=GAIN_MATCH_TOLERANCE):
+    """Whether the best fit matches all five gains within ``tolerance``, in words (the phrase
+    the introduction quotes)."""
+    tol = f"{number(100 * tolerance)} %"
+    return (f"matches all five gains within {tol}" if np.all(np.abs(rel_error) < tolerance)
+            else f"does not match all five gains within {tol}")
+
+
+def implications_text(rel_error, summaries, edges=(), tolerance=GAIN_MATCH_TOLERANCE):
+    """Chapter 7's closing bullets: what the fit implies, from its errors, the
+    identifiability summaries (:func:`diagnostics_summary`) and the bounds of the searched
+    box the fit lies on (``edges``, :func:`search_edges`)."""
+    rel_error = np.asarray(rel_error, dtype=float)
+    within = np.abs(rel_error) < tolerance
+    missed = [GAIN_TEX[i] for i in np.flatnonzero(~within)]
+    d = CraneParameters()
+    default = (f"$m_j$ = {quantity(d.m_j, 'kg')}, $m_p$ = {quantity(d.m_p, 'kg')}, $k_t$ = "
+               f"{quantity(d.k_t, 'N/A')}")
+    tol = f"{number(100 * tolerance)} %"
+    first = (f"* Our Theorem 1 reproduces {_of_five(int(within.sum()))} of eq. (32) within "
+             f"{tol} at the best plant"
+             + (f", but not {join(missed)}" if missed and within.any() else "")
+             + ". The best fit "
+             f"{verdict(rel_error, tolerance)}; the package keeps its default plant ({default}), "
+             "which is an assumption, not a recovered value.")
+    sv = summaries["default"]["sv13"]
+    second = ("* Only two plant combinations are identifiable from $K$ (mass ratio and actuator "
+              "gain); the joint scale of $(m_j, m_p, k_t)$ is not." if math.isfinite(
+                  summaries["default"]["singular_values"][0]) and sv > 100 else
+              "* Which plant combinations $K$ identifies was not settled at the default plant "
+              "(see the identifiability section).")
+    caveat = (f" (with a caveat: the fit lies on the {join(edges)}, so plants beyond it were "
+              "not tried)" if edges else "")
+    third = ("* The mismatch of " + join(missed) + " points to a difference in the formulation "
+             f"rather than in the plant{caveat}: a different objective (e.g. maximising "
+             "$\\operatorname{tr} X_{11}$), a different weight, or a typo in the printed gain."
+             if missed else "")
+    return "\n".join(x for x in (first, second, third) if x)
+
+
+def study_cost_text(study):
+    """The cost of the study in words (its reproducibility details): syntheses of Theorem 1
+    in all and in the main fit, the uncertified ones, and the wall time when it ran."""
+    main = study["main_fit"]
+    return (f"The search and its diagnostics took {study['total_evaluations']} syntheses of "
+            f"Theorem 1, {number(study['total_wall_time_s'], 3)} s of wall time when the "
+            f"cache was written; the main fit took {main['evaluations']} of them "
+            f"({number(main['wall_time_s'], 3)} s), of which {main['failures']} could not be "
+            f"certified, {main['unrefined']} had no tie-break point and {main['rejected']} "
+            "samples were rejected ($m_p \\geq m_j$).")
+
+
+def fit_printout(params_fit, K_fit, K_paper=PAPER_K):
+    """The rounded best plant and gains (the stable printout the notebook tests check)."""
+    m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
+    lines = [f"best plant: m_j = {m_j:.3f} kg (held), m_p = {m_p:.3f} kg, k_t = {k_t:.2f} N/A",
+             f"  m_p/m_j = {m_p / m_j:.3f},  k_t/(m_j - m_p) = {k_t / (m_j - m_p):.2f} N/(A kg)",
+             f"{'gain':>12} {'paper':>9} {'fit':>9} {'rel. error':>11}"]
+    for name, kp, kf, e in zip(GAIN_NAMES, K_paper, K_fit, relative_gain_error(K_fit, K_paper)):
+        lines.append(f"{name:>12} {kp:9.4f} {kf:9.4f} {100 * e:10.1f} %")
+    return "\n".join(lines)
+
+
+def readings_printout(study):
+    """The rounded fit of each reading (the stable printout the notebook tests check)."""
+    lines = [f"{'reading':>20} {'m_p':>6} {'k_t':>6} "
+             + " ".join(f"{n[2:]:>9}" for n in GAIN_NAMES)]
+    for name, c in {"SI": study["main_fit"], **study["conventions"]}.items():
+        if "error" in c:
+            lines.append(f"{name:>20}  no certified K")
+            continue
+        e = [c["rel_error"][n] for n in GAIN_NAMES]
+        lines.append(f"{name:>20} {c['params_fit']['m_p']:6.3f} {c['params_fit']['k_t']:6.2f} "
+                     + " ".join(f"{100 * v:8.0f}%" for v in e))
+    return "\n".join(lines)
+
+
+def results_record(study, K_resynthesised, checked, box):
+    """Chapter 7's results JSON: the best fit, its re-synthesis, the study's counts and
+    diagnostics at the default plant, the other fits, and the problem (``checked``: the
+    validated parameters)."""
+    main, four = study["main_fit"], study["four_gain_fit"]
+    default = study["diagnostics"]["default"]
+    rel = relative_gain_error(main["K_fit"], PAPER_K)
+    return {
+        "params_fit": {**{k: main["params_fit"][k] for k in PARAM_NAMES},
+                       "g": main["params_fit"]["g"]},
+        "K_fit": np.array(main["K_fit"]), "K_paper": PAPER_K,
+        "K_resynthesised": np.asarray(K_resynthesised),
+        "rel_error": dict(zip(GAIN_NAMES, rel)),
+        "evaluations": main["evaluations"], "evaluations_total": study["total_evaluations"],
+        "failures": main["failures"], "wall_time_s": study["total_wall_time_s"],
+        "singular_values_default_plant": diagnostics_summary(study, "default")["singular_values"],
+        "joint_scaling_max_rel_diff_default_plant": default["joint_scaling"]["max_rel_diff"],
+        "tie_break_spread_default_plant": dict(zip(GAIN_NAMES,
+                                                   np.array(default["tie_break"]["spread"]))),
+        "four_gain_fit": {"params_fit": four["params_fit"], "rel_error": four["rel_error"]},
+        "conventions": {k: v.get("rel_error") for k, v in study["conventions"].items()},
+        "all_within_10_percent": bool(np.all(np.abs(rel) < GAIN_MATCH_TOLERANCE)),
+        "Q_diag": checked["Q_diag"], "R": checked["R"], **box.as_dict(),
+    }
