@@ -1,9 +1,12 @@
 """The plant-recovery study of chapter 7: the cached search, its checks and its command line.
 
 :func:`run_plant_recovery_study` runs the fits and diagnostics of
-:mod:`jibcrane_core.mathematics.plant_fit` and writes their JSON record, the cache
+:mod:`jibcrane_core.mathematics.plant_fit` (after the main fit, which the notebook may run
+itself with :data:`SEARCH`) and writes their JSON record, the cache
 ``notebooks/data/07_plant_fit_cache.json`` that notebook 07 reads (``rerun_search=False``);
-:func:`check_study_matches` refuses a cache computed for another problem. Command line::
+:func:`read_study` reads it and :func:`check_study_matches` refuses a cache computed for
+another problem. The chapter's tables, figures and sentences built from that record are in
+:mod:`jibcrane_core.book.chapter7`. Command line::
 
     python -m jibcrane_core.book.plant_recovery --out notebooks/data/07_plant_fit_cache.json
 """
@@ -17,21 +20,21 @@ import time
 
 import numpy as np
 
-from ..mathematics.gain_fit import CONVENTIONS, PARAM_NAMES
+from ..mathematics.gain_fit import CONVENTIONS, PARAM_NAMES, synthesis_key
 from ..mathematics.lq import validate_weights
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from ..mathematics.plant_fit import (fit_plant, gain_sensitivity, joint_scaling_check,
                                      tie_break_spread)
 from ..mathematics.printed import PAPER_K, PAPER_Q_DIAG
-from .results import to_jsonable, write_results
-from .wording import margin_phrase, number, quantity
+from .results import read_results, to_jsonable, write_results
 
 __all__ = [
-    "confirmation_sentence",
-    "identifiability_paragraph",
     "COMMAND",
     "STUDY_BOUNDS",
+    "SEARCH",
     "run_plant_recovery_study",
+    "recorded_syntheses",
+    "read_study",
     "check_study_matches",
     "READING_LABELS",
     "diagnostics_summary",
@@ -53,23 +56,30 @@ COMMAND = "python -m jibcrane_core.book.plant_recovery --out notebooks/data/07_p
 #: ``m_p / m_j`` from 0.01 to 0.98 and ``k_t / (m_j - m_p)`` from ~0.8 to ~8000 1/s^2.
 STUDY_BOUNDS = {"m_j": (2.5, 2.5), "m_p": (0.025, 2.45), "k_t": (2.0, 200.0)}
 
+#: The search of the study's main fit (arguments of ``fit_plant`` besides the problem): its
+#: box, the Sobol samples of the global stage, the local runs and each run's syntheses.
+SEARCH = {"bounds": STUDY_BOUNDS, "n_sobol": 24, "n_local": 2, "local_max_evaluations": 25}
 
-def run_plant_recovery_study(cache_path=None, *, box=None, Q_diag=PAPER_Q_DIAG, R=1.0,
-                             fixed_m_j=2.5, bounds=None, n_sobol=24, n_local=2,
-                             local_max_evaluations=25, convention_n_sobol=8,
-                             convention_local_max_evaluations=15, seed=0):
+
+def run_plant_recovery_study(cache_path=None, main_fit=None, *, box=None, Q_diag=PAPER_Q_DIAG,
+                             R=1.0, fixed_m_j=2.5, bounds=None, n_sobol=SEARCH["n_sobol"],
+                             n_local=SEARCH["n_local"],
+                             local_max_evaluations=SEARCH["local_max_evaluations"],
+                             convention_n_sobol=8, convention_local_max_evaluations=15, seed=0):
     """Run the plant-recovery study of notebook 07 and optionally write its cache (JSON).
 
     Steps: (1) the fit of all five gains in SI
     (:func:`jibcrane_core.mathematics.plant_fit.fit_plant`, Sobol + least squares, ``m_j``
-    fixed); (2) the same fit without ``K_gamma`` from the best point (which gains can be
-    matched together); (3) one cheaper fit per alternative
+    fixed), or ``main_fit``, that fit already run (the notebook shows the call); (2) the
+    same fit without ``K_gamma`` from the best point (which gains can be matched together);
+    (3) one cheaper fit per alternative
     :data:`jibcrane_core.mathematics.gain_fit.CONVENTIONS` reading; (4)
     :func:`~jibcrane_core.mathematics.plant_fit.gain_sensitivity` and (5)
     :func:`~jibcrane_core.mathematics.plant_fit.joint_scaling_check` and (6)
     :func:`~jibcrane_core.mathematics.plant_fit.tie_break_spread` (how sharply Theorem 1
     itself determines ``K``) at the best plant and at the package default plant.
-    Syntheses are shared between steps with the same SI weights.
+    Syntheses are shared between steps with the same SI weights (those of step 1 through
+    :func:`recorded_syntheses`).
 
     Returns
     -------
@@ -79,11 +89,17 @@ def run_plant_recovery_study(cache_path=None, *, box=None, Q_diag=PAPER_Q_DIAG, 
     t0 = time.perf_counter()
     box = UncertaintyBox() if box is None else box
     bounds = dict(STUDY_BOUNDS if bounds is None else bounds)
-    shared = {}
+    if main_fit is None:
+        main = fit_plant(PAPER_K, box, Q_diag, R, bounds=bounds, fixed_m_j=fixed_m_j, seed=seed,
+                         n_sobol=n_sobol, n_local=n_local,
+                         local_max_evaluations=local_max_evaluations)
+        main_time = 0.0  # inside this call's wall time
+    else:
+        main, main_time = main_fit, main_fit.wall_time_s
+        fixed_m_j = main.settings["fixed_m_j"]
+    shared = recorded_syntheses(main.history, main.settings, box)
     common = dict(box=box, Q_diag=Q_diag, R=R, bounds=bounds, fixed_m_j=fixed_m_j,
                   seed=seed, shared_cache=shared)
-    main = fit_plant(PAPER_K, n_sobol=n_sobol, n_local=n_local,
-                     local_max_evaluations=local_max_evaluations, **common)
     four = fit_plant(PAPER_K, gain_weights=[1.0, 0.0, 1.0, 1.0, 1.0], n_sobol=0, n_local=0,
                      x0={"m_p": main.params_fit["m_p"], "k_t": main.params_fit["k_t"]},
                      local_max_evaluations=local_max_evaluations, **common)
@@ -124,12 +140,36 @@ def run_plant_recovery_study(cache_path=None, *, box=None, Q_diag=PAPER_Q_DIAG, 
                                  + sum(c.get("evaluations", 0) for c in conventions.values())
                                  + sum(v["evaluations"] for d in diagnostics.values()
                                        for k, v in d.items() if k != "params")),
-        "total_wall_time_s": time.perf_counter() - t0,
+        "total_wall_time_s": time.perf_counter() - t0 + main_time,
     }
     record = to_jsonable(record)
     if cache_path is not None:
         write_results(cache_path, record)
     return record
+
+
+def recorded_syntheses(history, settings, box):
+    """A ``shared_cache`` of :class:`~jibcrane_core.mathematics.gain_fit.GainFitObjective`
+    holding the certified and failed syntheses of a fit's ``history`` (its ``settings``
+    give the SI weights and the tie-break slack), so later fits with the same weights reuse
+    them instead of solving again; rejected samples (no solve) are left out."""
+    cache = {}
+    for rec in history:
+        if rec["status"] == "rejected":
+            continue
+        key = synthesis_key(rec["params"], settings["Q_design"], settings["R"], box,
+                            settings["refine_rel"])
+        K_si = None if rec["K"] is None else np.asarray(rec["K"], dtype=float)
+        cache[key] = (K_si, dict(rec))
+    return cache
+
+
+def read_study(cache_path, Q_diag, R, box, fixed_m_j):
+    """The study of a cache, refused (``ValueError``) if it was computed for another problem
+    (:func:`check_study_matches`)."""
+    study = read_results(cache_path)
+    check_study_matches(study, Q_diag, R, box, fixed_m_j)
+    return study
 
 
 def check_study_matches(study, Q_diag, R, box, fixed_m_j):
@@ -197,82 +237,3 @@ def _main(argv=None):
 
 if __name__ == "__main__":
     _main()
-
-
-
-def confirmation_sentence(worst_margin, K_check, K_cached):
-    """Chapter 7's sentence on re-synthesising the cached best plant.
-
-    ``worst_margin`` is the smallest LMI margin of the re-synthesis re-evaluated in numpy
-    (positive = strictly satisfied): certified only when positive
-    (:func:`jibcrane_core.book.wording.margin_phrase`). Cases for the agreement with the cached
-    gain: identical, equal to a relative difference, or not finite.
-    """
-    K_check, K_cached = np.asarray(K_check, float), np.asarray(K_cached, float)
-    rel = float(np.abs(K_check - K_cached).max() / np.abs(K_cached).max())
-    if rel == 0.0:
-        agree = "reproduces the cached $K$ exactly"
-    elif math.isfinite(rel):
-        agree = f"reproduces the cached $K$ to a relative {number(rel, 2)}"
-    else:
-        agree = "does not give a finite $K$ to compare with the cached one"
-    return f"At the re-synthesis {margin_phrase(worst_margin)}; it {agree}."
-
-
-#: A direction this many times weaker than the strongest is one ``K`` "barely depends on".
-WEAK_DIRECTION_RATIO = 10.0
-
-
-def identifiability_paragraph(summaries, m_j, mu, scale_factors):
-    """Chapter 7's paragraph on what ``K`` identifies, from :func:`diagnostics_summary`.
-
-    ``summaries``: ``{"default": ..., "best": ...}``; ``m_j`` the held trolley mass [kg],
-    ``mu`` the best plant's ``m_p/m_j``, ``scale_factors`` the joint-scaling factors (words).
-    Cases per plant: a check that did not run to the end (NaN: no certified ``K`` at a scaled
-    or perturbed plant), said so instead of quoting a number; a third singular value of zero
-    (an exactly unidentifiable direction); the mass ratio weak (more than
-    :data:`WEAK_DIRECTION_RATIO` times below the actuator gain) or not.
-    """
-    d, b = summaries["default"], summaries["best"]
-
-    def js(x, where):
-        return (f"change by at most {number(x, 2)} (relative)" if math.isfinite(x) else
-                f"could not be compared (the joint-scaling check found no certified $K$ at a "
-                f"scaled {where})")
-
-    def below(ratio):
-        return ("one singular value zero, i.e. infinitely far below the largest"
-                if math.isinf(ratio) else
-                f"one singular value {number(ratio, 3)} times below the largest")
-
-    sv_ok = all(math.isfinite(v) for v in d["singular_values"])
-    s = (f"At the default plant the gains {js(d['max_rel_diff'], 'default plant')} when all "
-         f"three parameters are scaled together by {scale_factors}")
-    if sv_ok:
-        s += (f", and the Jacobian of the residuals in log-parameters has {below(d['sv13'])}, "
-              "with right singular vector $(1, 1, 1)/\\sqrt3$: **only two combinations are "
-              "identifiable**, e.g. $m_p/m_j$ and $k_t/(m_j - m_p)$ — the same two that define "
-              "the reduced model (33). The joint scale of the plant is not identifiable from $K$, "
-              f"and $m_j$ can be held (here at {quantity(m_j, 'kg')}) without loss. Of the two "
-              "remaining directions the actuator gain (largest singular value) is sharply "
-              "determined — it sets the size of all five gains — and the mass ratio "
-              f"{number(d['sv12'], 3)} times less.")
-    else:
-        s += (". The sensitivity of the residuals could not be computed at the default plant "
-              "(no certified $K$ at a perturbed plant), so the identifiable combinations are "
-              f"not measured here; $m_j$ is held at {quantity(m_j, 'kg')}.")
-    s += f"\n\nAt the best plant joint scaling {js(b['max_rel_diff'], 'best plant')}".replace(
-        "joint scaling change by", "joint scaling changes the gains by").replace(
-        "joint scaling could", "the gains could")
-    if all(math.isfinite(v) for v in b["singular_values"]):
-        sv = b["singular_values"]
-        s += (f", and the Jacobian has singular values {number(sv[0], 3)}, {number(sv[1], 2)} "
-              f"and {number(sv[2], 1)}, the smallest again along $(1, 1, 1)/\\sqrt3$. Its "
-              f"mass-ratio direction is {number(b['sv12'], 3)} times weaker than the actuator "
-              f"gain: with $m_p/m_j$ = {number(mu, 3)}, ")
-        s += ("$K$ barely depends on the load any more." if b["sv12"] > WEAK_DIRECTION_RATIO
-              else "$K$ still depends on the load.")
-    else:
-        s += ("; the sensitivity of the residuals could not be computed there (no certified "
-              "$K$ at a perturbed plant).")
-    return s
