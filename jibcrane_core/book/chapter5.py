@@ -247,7 +247,8 @@ def build_design(validated, *, all_gains=True):
     for name, K in gains.items():
         for em in ERROR_MODEL_CHOICES:
             try:
-                reference.select_gain(K.tolist(), plant, box, error_model=em)  # A_m of em Hurwitz
+                if (name, em) != (gain_name, checked["error_model"]):  # that one: by _gains
+                    reference.select_gain(K.tolist(), plant, box, error_model=em)  # A_m Hurwitz
                 P = lyapunov.lyapunov_P(plant, K[:4], K[4], l_bounds=checked["l_bounds"],
                                   error_model=em).P
             except LMICertificationError as err:

@@ -58,7 +58,18 @@ def check_positive(name, value):
 
 
 def check_reference_step(name, value):
-    """Return the step of the load position ``value`` as a float: finite and non-zero."""
+    """Return the step of the load position ``value``: finite and non-zero.
+
+    A number is returned as a float; an array (one step per run of a batch) as a float
+    array of its shape, every entry under the same rule.
+    """
+    if isinstance(value, np.ndarray):
+        steps = value.astype(float)
+        if not np.isfinite(steps).all():
+            raise ValueError(f"{name} must be finite, got {value!r}")
+        if not steps.all():
+            raise ValueError(f"{name} must be non-zero (a step of the load position)")
+        return steps
     value = check_real(name, value)
     if value == 0:
         raise ValueError(f"{name} must be non-zero (a step of the load position)")

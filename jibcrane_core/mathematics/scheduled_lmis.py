@@ -9,7 +9,6 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from .lq import validate_weights
 from .model import N_AUG, N_DESC, descriptor_affine_terms
 from .config import PAPER_REL_TOL
 from .sdp import Program, he, mul
@@ -30,8 +29,13 @@ def _Xd(X11, X21, X22):
     return np.block([[X11, np.zeros((N_AUG, 2))], [X21, X22]])
 
 
-def scheduled_lmi_blocks(params, box, Q_diag, R, point, l_values, schedule):
+def scheduled_lmi_blocks(params, box, q, r, point, l_values, schedule):
     """Left-hand sides of the scheduled LMIs in the paper's coordinates (numpy).
+
+    ``q``, ``r`` are the weights as :func:`jibcrane_core.mathematics.lq.validate_weights`
+    returns them, checked once where they enter (the design,
+    :func:`~jibcrane_core.mathematics.scheduled.scheduled_lq_gain`) and trusted here, as
+    :func:`scheduled_program` trusts its own.
 
     ``"lmi5[l=..,ld=..,ldd=..]"`` (the literal 15x15 block above, ``< 0``) at every
     ``l`` of ``l_values`` and every ``(l', l'')`` corner of ``box``; ``"lmi7[l=..]"`` (its
@@ -42,7 +46,6 @@ def scheduled_lmi_blocks(params, box, Q_diag, R, point, l_values, schedule):
     -------
     blocks, required_sign : dict
     """
-    q, r = validate_weights(Q_diag, R)
     _, A0, A_i, B_d = descriptor_affine_terms(params)
     X11, X21, X22, Y, Z = point
     blocks, sign = {}, {}
@@ -67,7 +70,7 @@ def scheduled_lmi_blocks(params, box, Q_diag, R, point, l_values, schedule):
     return blocks, sign
 
 
-def interval_margins(params, box, Q_diag, R, point, l_grid, depth=12):
+def interval_margins(params, box, q, r, point, l_grid, depth=12):
     """Certified margin of the quadratic-in-``l`` LMI (5) on ``[l_grid[0], l_grid[-1]]``.
 
     Per interval ``[l_a, l_b]`` and ``(l', l'')`` corner: ``-(max(lambda_max D F(l_a) D,
@@ -75,9 +78,9 @@ def interval_margins(params, box, Q_diag, R, point, l_grid, depth=12):
     equilibrating diagonal of ``F(l_a)`` (one congruence for the interval) and
     ``F2 = He[A_l X_d1]``; an interval whose bound is not negative is bisected (up to
     ``depth`` times). Returns per corner ``(margin, l where it is smallest, violated)``;
-    ``violated`` when a bisection point itself breaks the LMI.
+    ``violated`` when a bisection point itself breaks the LMI. ``q``, ``r`` as
+    :func:`scheduled_lmi_blocks` takes them (checked by the design).
     """
-    q, r = validate_weights(Q_diag, R)
     _, A0, A_i, B_d = descriptor_affine_terms(params)
     X11, X21, X22, Y, _ = point
     Xd1 = _Xd(X11[1], X21[1], X22[1])

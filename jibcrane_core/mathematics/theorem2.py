@@ -162,14 +162,17 @@ def theorem2_vertex_lmi(params, K_x, K_I, P, gamma_s=PAPER_GAMMA_S, sigma=PAPER_
         vertex (and whose ``X`` has the strict sign in the paper's coordinates).
     """
     vertices = theorem2_vertices(phi1_bounds, phi3_bounds, l_bounds, cover)
+    gamma_s, sigma, min_margin = _checked_rates(gamma_s, sigma, min_margin)
     K_x, K_I = check_gains(K_x, K_I)
     P = np.asarray(P, dtype=float)
     error_model = error_model_of(P, error_model)
     plants = [error_matrices(params, K_x, K_I, l, p, error_model)
               for l, p in l_cover_points(l_bounds, cover)]
-    phi_bounds = [phi1_bounds, (0.0, 0.0), phi3_bounds, (0.0, 0.0)]  # eq. (34)
-    res = theorem2_lmi([A for A, _ in plants], [B for _, B in plants], P, phi_bounds,
-                       gamma_s, sigma, min_margin=min_margin, solver_settings=solver_settings)
+    # eq. (34): phi = [xi, 0, xi', 0]; the bounds were checked by theorem2_vertices
+    phis = box_vertices([tuple(map(float, phi1_bounds)), (0.0, 0.0),
+                         tuple(map(float, phi3_bounds)), (0.0, 0.0)])
+    res = _solve_eq23(np.stack([A for A, _ in plants]), np.stack([B for _, B in plants]), P,
+                      phis, gamma_s, sigma, min_margin, solver_settings)
     res.info.update(cover=cover, error_model=error_model)
     return dataclasses.replace(res, vertices=vertices)
 
@@ -182,7 +185,7 @@ def theorem2_lmi(A_m, B_s, P, phi_bounds, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIG
     ``e' = A_m e + B_s W~^T phi`` of each given ``(A_m, B_s)`` (e.g. at the vertices of the
     plant's box) and every vertex ``rho`` of the box ``phi_bounds`` of the basis (20)-(21);
     the normalisation, coordinates and certification are those of
-    :func:`theorem2_vertex_lmi` (which calls this for the crane).
+    :func:`theorem2_vertex_lmi` (the crane's case, which shares this solve).
 
     Parameters
     ----------
@@ -223,10 +226,20 @@ def theorem2_lmi(A_m, B_s, P, phi_bounds, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIG
     >>> bool(res.margin > 0), len(res.vertices)
     (True, 2)
     """
-    gamma_s = check_positive("gamma_s", gamma_s)
-    sigma = check_nonnegative("sigma", sigma)
-    min_margin = check_positive("min_margin", min_margin)
+    gamma_s, sigma, min_margin = _checked_rates(gamma_s, sigma, min_margin)
     A_list, B_list, P, phis = _checked_plants(A_m, B_s, P, phi_bounds)
+    return _solve_eq23(A_list, B_list, P, phis, gamma_s, sigma, min_margin, solver_settings)
+
+
+def _checked_rates(gamma_s, sigma, min_margin):
+    """``(gamma_s, sigma, min_margin)`` of both Theorem 2 entries checked, as floats."""
+    return (check_positive("gamma_s", gamma_s), check_nonnegative("sigma", sigma),
+            check_positive("min_margin", min_margin))
+
+
+def _solve_eq23(A_list, B_list, P, phis, gamma_s, sigma, min_margin, solver_settings):
+    """:func:`theorem2_lmi` on checked arguments: ``(N, n, n)`` ``A_list``, ``(N, n, 1)``
+    ``B_list``, ``P``, the vertices ``phis`` of the basis box; solved and certified once."""
     n_e = A_list.shape[1]
     vertices = np.array([np.r_[i, phi] for i in range(len(A_list)) for phi in phis])
     mats, mats_orig = ([error_system_matrix(A, B, P, phi, gamma_s, sigma, scaled=scaled)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..checks import check_reference_step
 from ..printed import PAPER_PHI1_BOUNDS, PAPER_PHI3_BOUNDS
 
 __all__ = [
@@ -51,9 +52,7 @@ def step_metrics(t, y, gamma, u, r, band=0.02, tail=0.25):
     y = np.asarray(y, dtype=float)
     gamma = np.asarray(gamma, dtype=float)
     u = np.asarray(u, dtype=float)
-    r = np.asarray(r, dtype=float)
-    if np.any(r == 0):
-        raise ValueError("r must be non-zero for step metrics")
+    r = check_reference_step("r", np.asarray(r, dtype=float))
     r_ = r[..., None]
     n = t.size
     # two scratch arrays of the signals' shape, reused (the arithmetic is unchanged)
