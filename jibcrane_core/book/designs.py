@@ -335,71 +335,103 @@ def reweighted_theorem1(params, box, Q_diag, R, target_peak, r, t_final, profile
     grid = np.asarray(grid, dtype=float)
     if grid.ndim != 1 or grid.size == 0 or not np.all(np.isfinite(grid) & (grid > 0)):
         raise ValueError(f"grid must be a non-empty list of factors c > 0, got {grid!r}")
+    _check_integral_weight(q, "to re-weight it")
+    return _Reweighting(params, box, q, R, target, tolerance, r, t_final, profile,
+                        theorem1_result).search(grid, max_solves)
+
+
+def _check_integral_weight(q, purpose):
+    """The re-weighting's rule: ``q`` weights the integral state ``z`` (else raise, for ``purpose``)."""
     if q[INTEGRAL_WEIGHT_INDEX] == 0:
         raise ValueError("Q_diag must weight the integral state z (entry "
-                         f"{INTEGRAL_WEIGHT_INDEX}) to re-weight it, got 0")
-    tries, results = [], {}
+                         f"{INTEGRAL_WEIGHT_INDEX}) {purpose}, got 0")
 
-    def evaluate(log_cs, stage):
-        """Solve at each log10 c, run the solved designs in one batch; the errors."""
+
+class _Reweighting:
+    """The search of :func:`reweighted_theorem1` on its checked arguments: the tries so far,
+    the designs whose run is ok (by ``log10 c``), and its steps."""
+
+    def __init__(self, params, box, q, R, target, tolerance, r, t_final, profile,
+                 theorem1_result):
+        self.params, self.box, self.q, self.R = params, box, q, R
+        self.target, self.tolerance = target, tolerance
+        self.run = (r, t_final, profile)
+        self.theorem1_result = theorem1_result
+        self.tries, self.results = [], {}
+
+    def _solve(self, log_c, stage):
+        """Theorem 1 at ``c = 10^log_c`` (``theorem1_result`` at ``c = 1``, not counted) and
+        its row of the tries; ``None`` for a solve that failed (recorded, never hidden)."""
+        c = 10.0 ** log_c
+        counted = not (log_c == 0.0 and self.theorem1_result is not None)
+        row = {"c": float(c), "log10_c": float(log_c),
+               "Q_diag": reweighted_q(self.q, c).tolist(), "counted": counted, "stage": stage}
+        self.tries.append(row)
+        try:
+            th = self.theorem1_result if not counted else theorem1.robust_lq_gain(
+                self.params, self.box, reweighted_q(self.q, c), self.R)
+        except LMICertificationError as exc:
+            row.update(status=f"not solved ({exc.status}; not a proof of infeasibility)",
+                       cost_bound=float("nan"), **dict.fromkeys(_RUN_KEYS, float("nan")))
+            return None
+        row.update(cost_bound=float(th.cost_bound), K=th.K.tolist())
+        return th
+
+    def evaluate(self, log_cs, stage):
+        """Solve at each ``log10 c``, run the solved designs in one batch; the relative
+        errors of their peak currents against the target (ok runs only)."""
         solved = []
         for log_c in log_cs:
-            c = 10.0 ** log_c
-            counted = not (log_c == 0.0 and theorem1_result is not None)
-            row = {"c": float(c), "log10_c": float(log_c), "Q_diag": reweighted_q(q, c).tolist(),
-                   "counted": counted, "stage": stage}
-            try:
-                th = theorem1_result if not counted else theorem1.robust_lq_gain(
-                    params, box, reweighted_q(q, c), R)
-            except LMICertificationError as exc:  # recorded, never hidden
-                row.update(status=f"not solved ({exc.status}; not a proof of infeasibility)",
-                           cost_bound=float("nan"),
-                           **dict.fromkeys(_RUN_KEYS, float("nan")))
-                tries.append(row)
-                continue
-            row.update(cost_bound=float(th.cost_bound), K=th.K.tolist())
-            tries.append(row)
-            solved.append((log_c, th, row))
-        runs = _friction_runs(params, [_constant("theorem1", th.K, "") for _, th, _ in solved],
-                              r, t_final, profile, box) if solved else []
+            th = self._solve(log_c, stage)
+            if th is not None:
+                solved.append((log_c, th, self.tries[-1]))
+        runs = _friction_runs(self.params, [_constant("theorem1", th.K, "")
+                                            for _, th, _ in solved],
+                              *self.run, self.box) if solved else []
         errors = {}
         for (log_c, th, row), run in zip(solved, runs):
             row.update(status=f"solved ({th.info.status}); run {run['status']}",
                        **{k: run[k] for k in _RUN_KEYS})
             if run["status"] == "ok":
-                results[log_c] = th
-                errors[log_c] = run["peak_current"] / target - 1.0
+                self.results[log_c] = th
+                errors[log_c] = run["peak_current"] / self.target - 1.0
         return errors
 
-    def done(log_c):
-        return {"target_peak_current": target, "tolerance": tolerance,
-                "effort_measure": EFFORT_MEASURE, "tries": tries,
-                "c": None if log_c is None else float(10.0 ** log_c),
-                "matched": log_c is not None, "n_solves": sum(t["counted"] for t in tries),
-                "n_grid": sum(t["stage"] == "grid" and t["counted"] for t in tries),
-                "n_bisection": sum(t["stage"] == "bisection" for t in tries),
-                "integral_weight_index": INTEGRAL_WEIGHT_INDEX}
+    def done(self, log_c):
+        """``(design, record)`` of the search ended at ``log_c`` (``None``: not matched)."""
+        tries = self.tries
+        return (None if log_c is None else self.results[log_c]), {
+            "target_peak_current": self.target, "tolerance": self.tolerance,
+            "effort_measure": EFFORT_MEASURE, "tries": tries,
+            "c": None if log_c is None else float(10.0 ** log_c),
+            "matched": log_c is not None, "n_solves": sum(t["counted"] for t in tries),
+            "n_grid": sum(t["stage"] == "grid" and t["counted"] for t in tries),
+            "n_bisection": sum(t["stage"] == "bisection" for t in tries),
+            "integral_weight_index": INTEGRAL_WEIGHT_INDEX}
 
-    log_grid = sorted(set(np.round(np.log10(grid), 12).tolist()) | {0.0})
-    errors = evaluate(log_grid, "grid")
-    good = sorted(errors)
-    matched = [lc for lc in good if abs(errors[lc]) <= tolerance]
-    if matched:
-        return results[min(matched, key=abs)], done(min(matched, key=abs))
-    brackets = [(a, b) for a, b in zip(good, good[1:]) if errors[a] * errors[b] < 0]
-    if not brackets:
-        return None, done(None)
-    lo, hi = min(brackets, key=lambda ab: min(abs(ab[0]), abs(ab[1])))
-    for _ in range(max_solves):
-        mid = 0.5 * (lo + hi)
-        err = evaluate([mid], "bisection").get(mid)
-        if err is None:
-            break
-        if abs(err) <= tolerance:
-            return results[mid], done(mid)
-        lo, hi = (mid, hi) if err * errors[lo] > 0 else (lo, mid)
-        errors[mid] = err
-    return None, done(None)
+    def search(self, grid, max_solves):
+        """The grid (with ``c = 1``), then at most ``max_solves`` bisection steps of
+        ``log10 c`` in the crossing interval nearest ``c = 1``."""
+        log_grid = sorted(set(np.round(np.log10(grid), 12).tolist()) | {0.0})
+        errors = self.evaluate(log_grid, "grid")
+        good = sorted(errors)
+        matched = [lc for lc in good if abs(errors[lc]) <= self.tolerance]
+        if matched:
+            return self.done(min(matched, key=abs))
+        brackets = [(a, b) for a, b in zip(good, good[1:]) if errors[a] * errors[b] < 0]
+        if not brackets:
+            return self.done(None)
+        lo, hi = min(brackets, key=lambda ab: min(abs(ab[0]), abs(ab[1])))
+        for _ in range(max_solves):
+            mid = 0.5 * (lo + hi)
+            err = self.evaluate([mid], "bisection").get(mid)
+            if err is None:
+                break
+            if abs(err) <= self.tolerance:
+                return self.done(mid)
+            lo, hi = (mid, hi) if err * errors[lo] > 0 else (lo, mid)
+            errors[mid] = err
+        return self.done(None)
 
 
 def _check_names(names, effort_reference):
@@ -481,119 +513,166 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
     gamma_grid = np.asarray(gamma_grid, dtype=float)
     if gamma_grid.ndim != 1 or gamma_grid.size == 0 or not np.all(gamma_grid > 0):
         raise ValueError("gamma_grid must be a non-empty list of rates > 0")
-    if "theorem1_reweighted" in names and q[INTEGRAL_WEIGHT_INDEX] == 0:
-        raise ValueError("Q_diag must weight the integral state z (entry "
-                         f"{INTEGRAL_WEIGHT_INDEX}) for theorem1_reweighted, got 0")
+    if "theorem1_reweighted" in names:
+        _check_integral_weight(q, "for theorem1_reweighted")
     if theorem1_result is not None and not isinstance(theorem1_result, theorem1.RobustLQResult):
         raise ValueError("theorem1_result must be a RobustLQResult or None")
-    profile = comparison_profile(box)
+    b = _Builder(params, box, q, R, r, t_final, n_table, names)
+    b.theorem1(theorem1_result)
+    b.scheduled()
+    b.frozen_lqr()
+    b.mrac(gamma_s, sigma, gamma_grid)
+    b.reweighted(effort_reference)
+    b.compensated(dob_bandwidth, coulomb_ff_level)
+    return b.result()
 
-    times, built, left_out = {}, {}, {}
-    t0 = time.perf_counter()
-    th1 = (theorem1_result if theorem1_result is not None
-           else theorem1.robust_lq_gain(params, box, q, R))
-    times["theorem1"] = time.perf_counter() - t0
-    built["theorem1"] = _constant("theorem1", th1.K, f"solved ({th1.info.status})")
 
-    res = {}
-    for d in (n[len("scheduled_"):] for n in names if n.startswith("scheduled_")):
+class _Builder:
+    """:func:`build_controllers` on its checked arguments: one method per family of designs,
+    each adding what it built to ``built``, what it could not to ``left_out``, its wall time
+    to ``times``."""
+
+    def __init__(self, params, box, q, R, r, t_final, n_table, names):
+        self.params, self.box, self.q, self.R = params, box, q, R
+        self.r, self.t_final, self.n_table, self.names = r, t_final, n_table, names
+        self.profile = comparison_profile(box)
+        self.times, self.built, self.left_out = {}, {}, {}
+        self.th1 = self.res = self.frozen = self.scan = self.reweighting = None
+
+    def theorem1(self, theorem1_result):
+        """Theorem 1 on the box and weights (``theorem1_result`` when given)."""
         t0 = time.perf_counter()
-        try:
-            r_ = scheduled.scheduled_lq_gain(params, box, q, R, d, theorem1=th1)
-        except LMICertificationError as exc:  # a row of the tables, never hidden
-            res[d] = f"not solved ({exc.status}; not a proof of infeasibility)"
-            left_out[f"scheduled_{d}"] = res[d]
-        else:
-            res[d] = r_
-            how = ("Theorem 1's point, not improved" if r_.info.step == "theorem1 fallback"
-                   else f"solved ({r_.info.status})")
-            sched = sim.GainSchedule.from_function(r_.K, box.l_bounds, n_table)
-            built[f"scheduled_{d}"] = Controller(f"scheduled_{d}", LABELS[f"scheduled_{d}"],
-                                                 r_.K(box.l_bounds[0]), sched, None, True, how,
-                                                 r_.K)
-        times[f"scheduled_{d}"] = time.perf_counter() - t0
+        th1 = (theorem1_result if theorem1_result is not None
+               else theorem1.robust_lq_gain(self.params, self.box, self.q, self.R))
+        self.times["theorem1"] = time.perf_counter() - t0
+        self.built["theorem1"] = _constant("theorem1", th1.K, f"solved ({th1.info.status})")
+        self.th1 = th1
 
-    frozen = None
-    if "frozen_lqr" in names:
+    def scheduled(self):
+        """The scheduled designs named, tabulated for the simulator; a failed solve is a row
+        of the tables (left out), never hidden."""
+        self.res = {}
+        for d in (n[len("scheduled_"):] for n in self.names if n.startswith("scheduled_")):
+            t0 = time.perf_counter()
+            try:
+                r_ = scheduled.scheduled_lq_gain(self.params, self.box, self.q, self.R, d,
+                                                 theorem1=self.th1)
+            except LMICertificationError as exc:
+                self.res[d] = f"not solved ({exc.status}; not a proof of infeasibility)"
+                self.left_out[f"scheduled_{d}"] = self.res[d]
+            else:
+                self.res[d] = r_
+                how = ("Theorem 1's point, not improved" if r_.info.step == "theorem1 fallback"
+                       else f"solved ({r_.info.status})")
+                sched = sim.GainSchedule.from_function(r_.K, self.box.l_bounds, self.n_table)
+                self.built[f"scheduled_{d}"] = Controller(
+                    f"scheduled_{d}", LABELS[f"scheduled_{d}"], r_.K(self.box.l_bounds[0]),
+                    sched, None, True, how, r_.K)
+            self.times[f"scheduled_{d}"] = time.perf_counter() - t0
+
+    def frozen_lqr(self):
+        """The Riccati LQR at :data:`N_FROZEN_LENGTHS` lengths, interpolated in ``l``."""
+        if "frozen_lqr" not in self.names:
+            return
         t0 = time.perf_counter()
-        l_fine = np.linspace(*box.l_bounds, N_FROZEN_LENGTHS)
-        K_lqr, J_lqr = scheduled.frozen_lqr_schedule(params, l_fine, q, R)
-        frozen = {"l": l_fine, "K": K_lqr, "J": J_lqr}
+        l_fine = np.linspace(*self.box.l_bounds, N_FROZEN_LENGTHS)
+        K_lqr, J_lqr = scheduled.frozen_lqr_schedule(self.params, l_fine, self.q, self.R)
+        self.frozen = {"l": l_fine, "K": K_lqr, "J": J_lqr}
 
         def K_frozen(l):
             return np.array([np.interp(l, l_fine, c) for c in K_lqr.T])
 
-        built["frozen_lqr"] = Controller(
-            "frozen_lqr", LABELS["frozen_lqr"], K_frozen(box.l_bounds[0]),
-            sim.GainSchedule.from_function(K_frozen, box.l_bounds, n_table), None, False,
-            _RICCATI, K_frozen)
-        times["frozen_lqr"] = time.perf_counter() - t0
+        self.built["frozen_lqr"] = Controller(
+            "frozen_lqr", LABELS["frozen_lqr"], K_frozen(self.box.l_bounds[0]),
+            sim.GainSchedule.from_function(K_frozen, self.box.l_bounds, self.n_table), None,
+            False, _RICCATI, K_frozen)
+        self.times["frozen_lqr"] = time.perf_counter() - t0
 
-    scan = None
-    if "theorem1_mrac_printed" in names or "theorem1_mrac_best" in names:
-        t0 = time.perf_counter()
-        P = lyapunov.lyapunov_P(params, th1.K[:4], th1.K[4], l_bounds=box.l_bounds).P
-        mrac = sim.mrac_setup(params, th1.K, P, gamma_s, sigma, error_model="paper")
-        built["theorem1_mrac_printed"] = _constant(
+    def mrac(self, gamma_s, sigma, gamma_grid):
+        """Theorem 1 + MRAC at the printed rate, and at the best supported rate of the scan."""
+        if not ("theorem1_mrac_printed" in self.names or "theorem1_mrac_best" in self.names):
+            return
+        t0, th1 = time.perf_counter(), self.th1
+        P = lyapunov.lyapunov_P(self.params, th1.K[:4], th1.K[4], l_bounds=self.box.l_bounds).P
+        mrac = sim.mrac_setup(self.params, th1.K, P, gamma_s, sigma, error_model="paper")
+        self.built["theorem1_mrac_printed"] = _constant(
             "theorem1_mrac_printed", th1.K, f"solved ({th1.info.status}); MRAC at "
             f"$\\gamma_s$ = {gamma_s:.3g}", mrac)
-        if "theorem1_mrac_best" in names:
-            scan = _mrac_scan(params, box, th1, mrac, sigma, r, t_final, profile, gamma_grid)
-            if scan["any_supported"]:
-                gb = scan["gamma_best"]
-                built["theorem1_mrac_best"] = _constant(
+        if "theorem1_mrac_best" in self.names:
+            self.scan = _mrac_scan(self.params, self.box, th1, mrac, sigma, self.r,
+                                   self.t_final, self.profile, gamma_grid)
+            if self.scan["any_supported"]:
+                gb = self.scan["gamma_best"]
+                self.built["theorem1_mrac_best"] = _constant(
                     "theorem1_mrac_best", th1.K, f"solved ({th1.info.status}); MRAC at the "
                     f"best supported $\\gamma_s$ = {gb:.3g}", mrac.with_rates(gb, sigma))
             else:
-                left_out["theorem1_mrac_best"] = (
+                self.left_out["theorem1_mrac_best"] = (
                     "no rate of the scan supports the claim (chapter 5's rule)")
-        times["theorem1_mrac"] = time.perf_counter() - t0
+        self.times["theorem1_mrac"] = time.perf_counter() - t0
 
-    reweighting = None
-    if "theorem1_reweighted" in names:
+    def reweighted(self, effort_reference):
+        """Theorem 1 re-weighted to ``effort_reference``'s peak current, when that was built
+        and its friction run is ok."""
+        if "theorem1_reweighted" not in self.names:
+            return
         t0 = time.perf_counter()
-        if effort_reference not in built:
-            left_out["theorem1_reweighted"] = (f"its effort reference {effort_reference} was "
-                                               f"not built ({left_out[effort_reference]})")
+        if effort_reference not in self.built:
+            self.left_out["theorem1_reweighted"] = (
+                f"its effort reference {effort_reference} was not built "
+                f"({self.left_out[effort_reference]})")
         else:
-            ref = _friction_runs(params, [built[effort_reference]], r, t_final, profile,
-                                 box)[0]
+            ref = _friction_runs(self.params, [self.built[effort_reference]], self.r,
+                                 self.t_final, self.profile, self.box)[0]
             if ref["status"] != "ok":
-                left_out["theorem1_reweighted"] = (f"the friction run of {effort_reference} "
-                                                   f"is {ref['status']}")
+                self.left_out["theorem1_reweighted"] = (f"the friction run of {effort_reference} "
+                                                        f"is {ref['status']}")
             else:
-                th_c, reweighting = reweighted_theorem1(params, box, q, R, ref["peak_current"],
-                                                        r, t_final, profile,
-                                                        theorem1_result=th1)
-                reweighting = reweighting | {"effort_reference": effort_reference,
-                                             "reference_iae": ref["iae"],
-                                             "reference_rms_current": ref["rms_current"],
-                                             "reference_peak_current": ref["peak_current"]}
-                if th_c is None:
-                    left_out["theorem1_reweighted"] = (
-                        f"no integral weight within {100 * EFFORT_TOLERANCE:g} % of "
-                        f"{effort_reference}'s peak current in {reweighting['n_solves']} "
-                        "solves")
-                else:
-                    reweighting["result"] = th_c
-                    built["theorem1_reweighted"] = _constant(
-                        "theorem1_reweighted", th_c.K, f"solved ({th_c.info.status}); "
-                        f"integral weight × {reweighting['c']:.3g}")
-        times["theorem1_reweighted"] = time.perf_counter() - t0
+                self._reweight(effort_reference, ref)
+        self.times["theorem1_reweighted"] = time.perf_counter() - t0
 
-    for name, how, opts in (  # Theorem 1's K unchanged; its certificate does not cover these
-            ("theorem1_dob", f"momentum observer at {dob_bandwidth:.3g} rad/s; the observer's "
-             "loop is not covered by Theorem 1's certificate", {"dob_bandwidth": dob_bandwidth}),
-            ("theorem1_coulomb_ff", f"Coulomb feed-forward of one level, {coulomb_ff_level:.3g} "
-             "N", {"coulomb_ff_level": coulomb_ff_level})):
-        if name in names:
-            built[name] = replace(_constant(name, th1.K, f"Theorem 1's K ({th1.info.status}) + "
-                                            + how, certified=False), options=opts)
+    def _reweight(self, effort_reference, ref):
+        """:func:`reweighted_theorem1`'s search on the checked weights, to ``ref``'s peak."""
+        th_c, rw = _Reweighting(self.params, self.box, self.q, self.R, ref["peak_current"],
+                                EFFORT_TOLERANCE, self.r, self.t_final, self.profile,
+                                self.th1).search(np.asarray(REWEIGHT_GRID, dtype=float),
+                                                 MAX_REWEIGHT_SOLVES)
+        self.reweighting = rw = rw | {"effort_reference": effort_reference,
+                                      "reference_iae": ref["iae"],
+                                      "reference_rms_current": ref["rms_current"],
+                                      "reference_peak_current": ref["peak_current"]}
+        if th_c is None:
+            self.left_out["theorem1_reweighted"] = (
+                f"no integral weight within {100 * EFFORT_TOLERANCE:g} % of "
+                f"{effort_reference}'s peak current in {rw['n_solves']} solves")
+        else:
+            rw["result"] = th_c
+            self.built["theorem1_reweighted"] = _constant(
+                "theorem1_reweighted", th_c.K, f"solved ({th_c.info.status}); "
+                f"integral weight × {rw['c']:.3g}")
 
-    controllers = {n: built[n] for n in names if n in built}
-    record = DesignRecord(th1, res, frozen, scan, reweighting,
-                          {n: v for n, v in left_out.items() if n in names}, times)
-    return controllers, record
+    def compensated(self, dob_bandwidth, coulomb_ff_level):
+        """Theorem 1's K unchanged with an observer or a feed-forward (not covered by its
+        certificate)."""
+        th1 = self.th1
+        for name, how, opts in (
+                ("theorem1_dob", f"momentum observer at {dob_bandwidth:.3g} rad/s; the "
+                 "observer's loop is not covered by Theorem 1's certificate",
+                 {"dob_bandwidth": dob_bandwidth}),
+                ("theorem1_coulomb_ff", f"Coulomb feed-forward of one level, "
+                 f"{coulomb_ff_level:.3g} N", {"coulomb_ff_level": coulomb_ff_level})):
+            if name in self.names:
+                self.built[name] = replace(_constant(
+                    name, th1.K, f"Theorem 1's K ({th1.info.status}) + " + how,
+                    certified=False), options=opts)
+
+    def result(self):
+        """``(controllers in the order of names, DesignRecord)``."""
+        controllers = {n: self.built[n] for n in self.names if n in self.built}
+        record = DesignRecord(self.th1, self.res, self.frozen, self.scan, self.reweighting,
+                              {n: v for n, v in self.left_out.items() if n in self.names},
+                              self.times)
+        return controllers, record
 
 
 def reweighted_q(Q_diag, c):

@@ -149,7 +149,7 @@ def _relative_half_width(name, value):
 
 
 def _chunks(items, chunk_size):
-    chunk_size = _at_least_one("chunk_size", chunk_size)
+    """``items`` in chunks of ``chunk_size`` (checked by :func:`_execution` where it entered)."""
     return [items[i:i + chunk_size] for i in range(0, len(items), chunk_size)]
 
 
@@ -393,8 +393,7 @@ def friction_level(scales, plants=("nonlinear",), gamma_s_values=None, *, client
     if gamma_s_values is not None:
         gamma_s_values = _values("gamma_s_values", gamma_s_values, check_positive)
     point = chapter5_point(**_merged(parameters, ("friction_scale",)))
-    gammas = _values("gamma_s_values", [point.parameters["gamma_s"]] if gamma_s_values is None
-                     else gamma_s_values, check_positive)
+    gammas = gamma_s_values or [point.parameters["gamma_s"]]  # each checked where it entered
     setup = point.mrac[point.parameters["error_model"]]
     groups = [({"friction_scale": s, "plant": pl},
                {"friction_params": point.friction_params.scaled(s), "plant": pl},
@@ -524,26 +523,41 @@ def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.
         gamma_s_values = _values("gamma_s_values", gamma_s_values, check_positive)
     spread, plant_spread = (_relative_half_width(name, v) for name, v in
                             (("spread", spread), ("plant_spread", plant_spread)))
-    ranges = {}
-    for name, pair in (("hoist_l_end_range", hoist_l_end_range),
-                       ("hoist_duration_range", hoist_duration_range)):
-        pair = _values(name, pair, check_positive)
-        if len(pair) != 2:
-            raise ValueError(f"{name} must be [low, high], got {pair}")
-        lo, hi = pair
-        if lo > hi:
-            raise ValueError(f"{name} must be [low, high] with low <= high, got {list(pair)}")
-        ranges[name] = (lo, hi)
+    ranges = {name: _range(name, pair) for name, pair in
+              (("hoist_l_end_range", hoist_l_end_range),
+               ("hoist_duration_range", hoist_duration_range))}
     point = chapter5_point(**_merged(parameters))
     p = point.parameters
     sim.integration(p["t_final"], DT_OUT, h, rtol, atol)
-    gammas = _values("gamma_s_values", [p["gamma_s"]] if gamma_s_values is None
-                     else gamma_s_values, check_positive)
-    setup = point.mrac[p["error_model"]]
+    gammas = gamma_s_values or [p["gamma_s"]]  # each checked where it entered
+    groups, outside = _monte_carlo_groups(point, gammas, _draws(point, n, seed, spread, ranges,
+                                                                plant_spread))
+    frame = _closed_loop(point, groups, client=client, chunk_size=chunk_size,
+                         progress=progress, desc="friction_monte_carlo", h=h, rtol=rtol,
+                         atol=atol) if groups else None
+    if outside:
+        frame = pd.concat([f for f in (frame, _frame(outside)) if f is not None])
+    return frame.sort_values(["scenario", "gamma_s"], kind="stable").reset_index(drop=True)
+
+
+def _range(name, pair):
+    """A Monte Carlo range ``[low, high]`` of positive numbers, ``low <= high``, as a tuple."""
+    pair = _values(name, pair, check_positive)
+    if len(pair) != 2:
+        raise ValueError(f"{name} must be [low, high], got {pair}")
+    lo, hi = pair
+    if lo > hi:
+        raise ValueError(f"{name} must be [low, high] with low <= high, got {list(pair)}")
+    return (lo, hi)
+
+
+def _monte_carlo_groups(point, gammas, draws):
+    """The simulated groups of :func:`friction_monte_carlo` (one per draw inside the box, with
+    every rate's MRAC) and the rows of the draws outside it (not simulated)."""
+    setup = point.mrac[point.parameters["error_model"]]
     mracs = [({"gamma_s": gs}, setup.with_rates(gs)) for gs in gammas]  # shared by every draw
     groups, outside = [], []
-    for labels, friction, profile, crane, error in _draws(point, n, seed, spread, ranges,
-                                                        plant_spread):
+    for labels, friction, profile, crane, error in draws:
         if profile is None:
             outside += [dict(labels, gamma_s=gs, status="outside box", error=error)
                         for gs in gammas]
@@ -551,12 +565,7 @@ def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.
         groups.append((dict(labels, status="simulated"),
                        {"friction_params": friction, "profile": profile, "crane": crane},
                        mracs))
-    frame = _closed_loop(point, groups, client=client, chunk_size=chunk_size,
-                         progress=progress, desc="friction_monte_carlo", h=h, rtol=rtol,
-                         atol=atol) if groups else None
-    if outside:
-        frame = pd.concat([f for f in (frame, _frame(outside)) if f is not None])
-    return frame.sort_values(["scenario", "gamma_s"], kind="stable").reset_index(drop=True)
+    return groups, outside
 
 
 def closed_loop_performance(Q_variants=None, R_values=None, gamma_s_values=None, *,
