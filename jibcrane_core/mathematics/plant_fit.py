@@ -181,6 +181,18 @@ def fit_plant(K_target=PAPER_K, box=None, Q_diag=PAPER_Q_DIAG, R=1.0, *, bounds=
         raise ValueError("n_sobol must be > 0 unless x0 is given")
 
     t_start = time.perf_counter()
+    samples, local_runs, exhausted = _search(obj, lo, hi, z_starts_extra, n_sobol, seed,
+                                             n_local, local_max_evaluations, diff_step)
+    return _fit_result(obj, samples, local_runs, exhausted, t_start, _settings(
+        obj, bounds, n_sobol=n_sobol, n_local=n_local,
+        local_max_evaluations=local_max_evaluations, max_evaluations=max_evaluations,
+        seed=seed, diff_step=diff_step))
+
+
+def _search(obj, lo, hi, z_starts_extra, n_sobol, seed, n_local, local_max_evaluations,
+            diff_step):
+    """The fit's two stages: the Sobol sample, then the local runs from its best points and
+    the extra starts, until the budget is exhausted. ``(samples, local_runs, exhausted)``."""
     samples, exhausted = _global_stage(obj, lo, hi, n_sobol, seed)
     starts = _local_starts(samples, z_starts_extra, n_local, lo, hi)
     local_runs = []
@@ -189,7 +201,11 @@ def fit_plant(K_target=PAPER_K, box=None, Q_diag=PAPER_Q_DIAG, R=1.0, *, bounds=
             break
         run, exhausted = _local_run(obj, z0, lo, hi, local_max_evaluations, diff_step)
         local_runs.append(run)
+    return samples, local_runs, exhausted
 
+
+def _fit_result(obj, samples, local_runs, exhausted, t_start, settings):
+    """The :class:`PlantFitResult` of the best certified plant the objective evaluated."""
     cost, rec = _best_certified(obj)
     m_j, m_p, k_t = rec["params"]
     K_fit = np.asarray(rec["K"])
@@ -200,11 +216,8 @@ def fit_plant(K_target=PAPER_K, box=None, Q_diag=PAPER_Q_DIAG, R=1.0, *, bounds=
         rel_error=(K_fit - obj.K_target) / np.abs(obj.K_target), cost=cost,
         evaluations=obj.n_syntheses, failures=obj.n_failures, rejected=obj.n_rejected,
         wall_time_s=time.perf_counter() - t_start, synthesis_time_s=obj.synthesis_time_s,
-        budget_exhausted=exhausted, free_names=tuple(names), z_fit=z_fit,
-        settings=_settings(obj, bounds, n_sobol=n_sobol, n_local=n_local,
-                           local_max_evaluations=local_max_evaluations,
-                           max_evaluations=max_evaluations, seed=seed, diff_step=diff_step),
-        unrefined=obj.n_unrefined, samples=samples,
+        budget_exhausted=exhausted, free_names=tuple(obj.free_names), z_fit=z_fit,
+        settings=settings, unrefined=obj.n_unrefined, samples=samples,
         local_runs=local_runs, history=obj.history,
     )
 

@@ -343,18 +343,59 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
     l_lo, l_hi = box.l_bounds
     frozen = len(box.vertices) == 1
     co0, theorem1, note = _first_coordinates(params, box, q, r, theorem1, frozen)
-    if schedule == "common" or frozen or l_hi == l_lo:
-        l_nodes = np.array(sorted(set(box.l_bounds)))
+    l_nodes, l_cert = _grids(box.l_bounds, schedule == "common" or frozen, n_nodes, n_certify)
+    max_nodes = n_nodes + _MAX_REFINE if schedule == "pdlf" else 0
+    def problem_on(nodes):
+        return _Scheduled(params, box, q, r, margin, schedule, frozen, nodes, l_cert,
+                          {**CLARABEL_SETTINGS, **solver_opts}, co0, len(nodes) < max_nodes)
+
+    def fallback(failure, attempts):
+        return _theorem1_fallback(params, box, q, r, theorem1, l_cert, schedule, failure,
+                                  attempts)
+
+    point, l_nodes, si, attempts = _solve_on_nodes(problem_on, l_nodes,
+                                                   None if theorem1 is None else fallback)
+    info = _scheduled_info(si, attempts, note, margin, point[0], l_cert, frozen, t_start)
+    return ScheduledLQResult(schedule, float(np.trace(point[4])), *point,
+                             (float(l_lo), float(l_hi)), l_nodes, info)
+
+
+def _grids(l_bounds, ends_only, n_nodes, n_certify):
+    """``(design nodes, certification grid)`` in ``l``: the ends (``ends_only`` or a frozen
+    ``l``) or ``n_nodes`` uniform nodes, and ``n_certify`` uniform intervals."""
+    l_lo, l_hi = l_bounds
+    if ends_only or l_hi == l_lo:
+        l_nodes = np.array(sorted(set(l_bounds)))
     else:
         l_nodes = np.linspace(l_lo, l_hi, n_nodes)
     l_cert = np.linspace(l_lo, l_hi, n_certify + 1) if l_hi > l_lo else np.array([l_lo])
+    return l_nodes, l_cert
+
+
+def _scheduled_info(si, attempts, note, margin, X11, l_cert, frozen, t_start):
+    """The solve's record with every attempt and Theorem 1's entries (design margin, the
+    largest ``trace X11(l)^-1`` on the certification grid, phase times)."""
+    trace_inv = max(np.trace(np.linalg.inv(X11[0] + l * X11[1])) for l in l_cert)
+    return dataclasses.replace(
+        si, attempts=attempts + si.attempts, note="; ".join(n for n in (note, si.note) if n),
+        extra=dict(si.extra, design_margin=margin, trace_X11_inv=float(trace_inv),
+                   bound_step1=float(si.bound_step1), refine_rel=0.0, refined=bool(frozen),
+                   acceptance_rel_tol=PAPER_REL_TOL, phase_times_s={
+                       "total": time.perf_counter() - t_start, "certify": si.certify_time_s}))
+
+
+def _solve_on_nodes(problem_on, l_nodes, fallback):
+    """The solve of :func:`scheduled_lq_gain`, on more nodes while one certified only at its
+    nodes asks for them: ``(point, l_nodes, SolveInfo, attempts)``.
+
+    ``problem_on(nodes)`` is the :class:`_Scheduled` problem on ``nodes``; when the policy
+    gives no certified point, ``fallback(failure, attempts)`` gives Theorem 1's
+    ``(point, l_nodes, SolveInfo)``; with no fallback (``None``) the failure is raised.
+    """
     attempts, point, failure = [], None, None
-    max_nodes = n_nodes + _MAX_REFINE if schedule == "pdlf" else 0
     while point is None and failure is None:
-        problem = _Scheduled(params, box, q, r, margin, schedule, frozen, l_nodes, l_cert,
-                             {**CLARABEL_SETTINGS, **solver_opts}, co0, len(l_nodes) < max_nodes)
         try:
-            point, si = solve_certified(problem)
+            point, si = solve_certified(problem_on(l_nodes))
         except _MoreNodes as more:  # certified at the nodes only: solve on more nodes
             attempts.append(more.record)
             l_nodes = more.nodes
@@ -362,21 +403,11 @@ def scheduled_lq_gain(params, box, Q_diag=PAPER_Q_DIAG, R=1.0, schedule="common"
             attempts += exc.attempts
             failure = exc
     if point is None:
-        if theorem1 is None:
+        if fallback is None:
             failure.attempts[:] = attempts
             raise failure
-        point, l_nodes, si = _theorem1_fallback(params, box, q, r, theorem1, l_cert, schedule,
-                                                failure, attempts)
-    X11 = point[0]
-    trace_inv = max(np.trace(np.linalg.inv(X11[0] + l * X11[1])) for l in l_cert)
-    info = dataclasses.replace(
-        si, attempts=attempts + si.attempts, note="; ".join(n for n in (note, si.note) if n),
-        extra=dict(si.extra, design_margin=margin, trace_X11_inv=float(trace_inv),
-                   bound_step1=float(si.bound_step1), refine_rel=0.0, refined=bool(frozen),
-                   acceptance_rel_tol=PAPER_REL_TOL, phase_times_s={
-                       "total": time.perf_counter() - t_start, "certify": si.certify_time_s}))
-    return ScheduledLQResult(schedule, float(np.trace(point[4])), *point,
-                             (float(l_lo), float(l_hi)), l_nodes, info)
+        point, l_nodes, si = fallback(failure, attempts)
+    return point, l_nodes, si, attempts
 
 
 def frozen_lqr_schedule(params, l_values, Q_diag=PAPER_Q_DIAG, R=1.0):

@@ -446,6 +446,21 @@ def _to_paper(co, prog, x):
     return X11, X21, X22, Y, 0.5 * (Z + Z.T)
 
 
+def _solve_options(form, solver, margin, refine_rel, certify_tol):
+    """:func:`robust_lq_gain`'s ``(margin, refine_rel, tiebreak, certify_tol)`` checked, with
+    the defaults of a frozen box (one vertex: the balanced-trace tie-break)."""
+    margin = check_positive("margin", margin)
+    if str(solver).upper() != "CLARABEL":
+        raise ValueError(f"solver must be 'CLARABEL', got {solver!r}")
+    frozen = len(form.system.vertices) == 1
+    refine_rel = check_nonnegative("refine_rel", TIEBREAK_REFINE_REL if frozen and
+                                   refine_rel is None else (refine_rel or 0.0))
+    if certify_tol is not None:
+        certify_tol = check_positive("certify_tol", certify_tol)
+    tiebreak = FROZEN_TIEBREAK if frozen and refine_rel > 0 else 0.0
+    return margin, refine_rel, tiebreak, certify_tol
+
+
 def _plant_and_weights(plant, box, Q_diag, R):
     """``(form, q, r)`` of :func:`robust_lq_gain`'s two calls, the weights checked."""
     if isinstance(plant, (AffineDescriptorSystem, RedundantDescriptorForm)):
@@ -549,15 +564,8 @@ def robust_lq_gain(plant, box=None, Q_diag=None, R=1.0, *, solver="CLARABEL",
     ((5,), 'optimal')
     """
     form, q, r = _plant_and_weights(plant, box, Q_diag, R)
-    margin = check_positive("margin", margin)
-    if str(solver).upper() != "CLARABEL":
-        raise ValueError(f"solver must be 'CLARABEL', got {solver!r}")
-    frozen = len(form.system.vertices) == 1
-    refine_rel = check_nonnegative("refine_rel", TIEBREAK_REFINE_REL if frozen and
-                                   refine_rel is None else (refine_rel or 0.0))
-    if certify_tol is not None:
-        certify_tol = check_positive("certify_tol", certify_tol)
-    tiebreak = FROZEN_TIEBREAK if frozen and refine_rel > 0 else 0.0
+    margin, refine_rel, tiebreak, certify_tol = _solve_options(form, solver, margin,
+                                                               refine_rel, certify_tol)
     t_start = time.perf_counter()
     problem = _Theorem1(form, q, r, margin, refine_rel, tiebreak,
                         {**CLARABEL_SETTINGS, **solver_opts}, certify_tol, bool(retry_unrefined))

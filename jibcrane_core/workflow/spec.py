@@ -182,20 +182,10 @@ def load_spec(spec, *, spec_path=None):
     SweepSpecError
         Malformed spec, unknown notebook, unknown parameter name, no points.
     """
-    spec_dir = None
     if not isinstance(spec, dict):
         spec_path = Path(spec)
-        if not spec_path.is_file():
-            raise SweepSpecError(f"sweep spec {str(spec_path)!r} not found")
-        try:
-            with open(spec_path) as fh:
-                spec = yaml.safe_load(fh)
-        except yaml.YAMLError as exc:
-            raise SweepSpecError(f"sweep spec {str(spec_path)!r} is not valid YAML: {exc}") from None
-        if not isinstance(spec, dict):
-            raise SweepSpecError(f"sweep spec {str(spec_path)!r} must be a YAML mapping")
-    if spec_path is not None:
-        spec_dir = Path(spec_path).resolve().parent
+        spec = _read_spec(spec_path)
+    spec_dir = None if spec_path is None else Path(spec_path).resolve().parent
     unknown_keys = set(spec) - SPEC_KEYS
     if unknown_keys:
         raise SweepSpecError(f"sweep spec has unknown keys {sorted(unknown_keys)}; "
@@ -213,7 +203,40 @@ def load_spec(spec, *, spec_path=None):
     except json.JSONDecodeError as exc:
         raise SweepSpecError(f"notebook {str(notebook)!r} is not valid JSON: {exc}") from None
     nb_hash = notebook_code_hash(source)
+    fixed, sets = _point_sets(spec)
+    _check_used_names(set(fixed) | {n for s in sets for n in s}, accepted, notebook)
+    timeout = spec.get("timeout_s", 600.0)
+    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or timeout <= 0:
+        raise SweepSpecError(f"timeout_s must be a number > 0, got {timeout!r}")
+    seen = {}
+    for s in sets:
+        merged = {**fixed, **s}
+        key = point_key(nb_hash, merged)
+        seen.setdefault(key, SweepPoint(key, merged))  # duplicates run once
+    return SweepSpec(name=name, notebook=notebook, notebook_source=source,
+                     notebook_hash=nb_hash, accepted_parameters=accepted,
+                     points=list(seen.values()), timeout_s=float(timeout),
+                     description=str(spec.get("description", "")),
+                     spec_path=Path(spec_path).resolve() if spec_path is not None else None)
 
+
+def _read_spec(spec_path):
+    """The mapping of the YAML file ``spec_path`` (a :class:`SweepSpecError` if it is not one)."""
+    if not spec_path.is_file():
+        raise SweepSpecError(f"sweep spec {str(spec_path)!r} not found")
+    try:
+        with open(spec_path) as fh:
+            spec = yaml.safe_load(fh)
+    except yaml.YAMLError as exc:
+        raise SweepSpecError(f"sweep spec {str(spec_path)!r} is not valid YAML: {exc}") from None
+    if not isinstance(spec, dict):
+        raise SweepSpecError(f"sweep spec {str(spec_path)!r} must be a YAML mapping")
+    return spec
+
+
+def _point_sets(spec):
+    """``(fixed, sets)`` of a spec: its fixed values and its points, the grid's combinations
+    (in order) first, then the listed ``points``; at least one."""
     fixed = _check_mapping("fixed", spec.get("fixed"))
     grid = _check_mapping("grid", spec.get("grid"))
     for gname, values in grid.items():
@@ -229,8 +252,11 @@ def load_spec(spec, *, spec_path=None):
     sets += [dict(p) for p in points]
     if not sets:
         raise SweepSpecError("sweep spec gives no points: add a grid or points")
+    return fixed, sets
 
-    used = set(fixed) | set(grid) | {n for s in sets for n in s}
+
+def _check_used_names(used, accepted, notebook):
+    """Every parameter name ``used`` by the spec is one of the notebook's, and none is reserved."""
     reserved = sorted(used & set(RESERVED_PARAMETERS))
     if reserved:
         raise SweepSpecError(f"parameter(s) {reserved} are set by the sweep itself (each point "
@@ -239,18 +265,3 @@ def load_spec(spec, *, spec_path=None):
         check_parameter_names(sorted(used), accepted, where=notebook.name)
     except ValueError as exc:
         raise SweepSpecError(str(exc)) from None
-
-    timeout = spec.get("timeout_s", 600.0)
-    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or timeout <= 0:
-        raise SweepSpecError(f"timeout_s must be a number > 0, got {timeout!r}")
-
-    seen = {}
-    for s in sets:
-        merged = {**fixed, **s}
-        key = point_key(nb_hash, merged)
-        seen.setdefault(key, SweepPoint(key, merged))  # duplicates run once
-    return SweepSpec(name=name, notebook=notebook, notebook_source=source,
-                     notebook_hash=nb_hash, accepted_parameters=accepted,
-                     points=list(seen.values()), timeout_s=float(timeout),
-                     description=str(spec.get("description", "")),
-                     spec_path=Path(spec_path).resolve() if spec_path is not None else None)
