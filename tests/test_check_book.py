@@ -68,6 +68,14 @@ PAGES = {
                         "<tr><td>1</td></tr></table>", "table-uncaptioned"),
     "foldedtable.html": ('<details class="hide above-output"><summary>Show</summary><div class="cell_output">'
                          "<table><tr><td>1</td></tr></table></div></details>", "table-uncaptioned"),
+    # Layout: a numbered table wider than the 700 px column (a long unbreakable cell), and a
+    # number that a narrow table breaks across two lines.
+    "widetable.html": (CAPTIONED.format(cell="x" * 150), "overflow"),
+    "brokennumber.html": (CAPTIONED.replace('class="table"', 'class="table" style="width:50px;'
+                                            'table-layout:fixed"').format(cell="7.86 × 10⁻⁵"),
+                          "number-broken"),
+    # A prose rule, reported from the page's HTML alongside the browser's measurements.
+    "enotation.html": ("<p>The rate is 5.5e-05 here.</p>", "e-notation"),
 }
 CLEAN = ('<h1 id="top">Clean</h1><p class="tex2jax_ignore mathjax_ignore">Inline <span class="math">\\(a+b\\)</span>'
          ' and a display <span class="math">\\[E = mc^2\\]</span>.</p>'
@@ -165,3 +173,100 @@ def test_folded_cells_are_not_visible(chromium, tmp_path):
     (tmp_path / "index.html").write_text(PAGE.format(head="", body=body.replace("<details ", "<details open ")))
     (d,) = check_book.check_site(tmp_path, width=1000, install=False)["pages"]["index.html"]
     assert d["kind"] == "code-overflow"
+
+
+
+# --- The prose rules read the built HTML's text: planted defects, no browser needed. ---------
+
+def _page(body):
+    return PAGE.format(head="", body=body)
+
+
+PLANTED_PROSE = {
+    "e-notation in prose": ("<p>The rate γₛ = 5.5e-05 is small.</p>", "e-notation", "5.5e-05"),
+    "e-notation, plus sign": ("<p>It grows 1e+04 times.</p>", "e-notation", "1e+04"),
+    "e-notation, capital E, end of sentence": ("<p>A bound of 2.397E4.</p>", "e-notation", "2.397E4"),
+    "e-notation in a table": (CAPTIONED.format(cell="1.2e-07"), "e-notation", "1.2e-07"),
+    "e-notation in generated Markdown": ('<div class="cell_output"><div class="output text_markdown">'
+                                         "<p>margin 9e-08</p></div></div>", "e-notation", "9e-08"),
+    "Python name": ("<p>The horizon t_final is long.</p>", "snake-case", "t_final"),
+    "Python name, three parts": ("<p>the rope moves during hoist_l_start.</p>", "snake-case",
+                                 "hoist_l_start"),
+    "file name in prose": ("<p>see 05_friction_simulation.ipynb</p>", "snake-case",
+                           "05_friction_simulation"),
+    "Python name in a heading": ("<h2>The results_path</h2>", "snake-case", "results_path"),
+    "Python name in a table that is not of parameters": (
+        CAPTIONED.format(cell="cost_bound"), "snake-case", "cost_bound"),
+    "typed subscript, Greek base": ("<p>the best γ_s here</p>", "subscript", "γ_s"),
+    "typed subscript, Greek subscript": ("<p>legend K_γ dotted</p>", "subscript", "K_γ"),
+    "typed subscript, Latin": ("<p>the mass m_j = 2.5 kg</p>", "subscript", "m_j"),
+    "typed subscript in a caption": ('<figure><figcaption>λ_min(P) = 1</figcaption></figure>',
+                                     "subscript", "λ_min"),
+    "section number": ("<p>as shown in §2.3, the oracle</p>", "section-number", "§2"),
+    "section number with a space": ("<p>see § 4</p>", "section-number", "§ 4"),
+    "negative zero in a table": (CAPTIONED.format(cell="−0.00 %"), "negative-zero", "−0.00"),
+    "negative zero, ASCII minus": (CAPTIONED.format(cell="-0.0000"), "negative-zero", "-0.0000"),
+    "negative zero of a complex number": (CAPTIONED.format(cell="-0.0000 +0.0000j"),
+                                          "negative-zero", "-0.0000"),
+    "negative zero in prose": ("<p>the offset is −0 mm</p>", "negative-zero", "−0"),
+    "inf as a table value": (CAPTIONED.format(cell="inf"), "table-value", "inf"),
+    "Inf with a sign": (CAPTIONED.format(cell="-Inf"), "table-value", "-Inf"),
+    "nan as a table value": (CAPTIONED.format(cell="NaN"), "table-value", "NaN"),
+}
+
+# Everything here is legitimate and must pass: names in code, subscripts in math, decimals
+# and "× 10ⁿ", small negative numbers, words that contain "inf", a URL with underscores,
+# Unicode subscripts, the paper's sections in words, printed output and code cells, a table
+# of parameters whose first column holds the names, and the theme's chrome outside <article>.
+CLEAN_PROSE = (
+    '<p>Set <code>t_final</code> to 40 and <code>results_path</code> to a file; the rate '
+    '<span class="math notranslate nohighlight">\\(\\gamma_s\\)</span> = 5.5 × 10⁻⁵ and '
+    '<span class="math">\\(K_\\gamma\\)</span> = −0.0236, a change of −0.05 % and −0.0001 m; '
+    "the information is infinite in no sense; γₛ and Kγ typed with Unicode; Section 2.3 of "
+    'the paper; see <a href="https://example.invalid/a_b/c_d.html">https://example.invalid/a_b</a>; '
+    "1_000 is a number; 10–0.5 m is a range; e.g. 2e is not a number.</p>"
+    '<div class="cell_input"><div class="highlight"><pre>gamma_s = 5.5e-05  # §2</pre></div></div>'
+    '<div class="cell_output"><div class="output stream"><pre>margin 1.2e-07 -0.0000 inf t_final</pre>'
+    "</div></div>"
+    '<table class="table"><caption><span class="caption-number">Table 6.1 </span>Parameters'
+    "</caption><thead><tr><th>parameter</th><th>meaning</th></tr></thead><tbody>"
+    "<tr><td>gamma_s</td><td>adaptation rate</td></tr><tr><td>hoist_duration</td>"
+    "<td>time of the hoist [s]</td></tr></tbody></table>"
+    '<script>var x_y = 1e-5;</script>'
+)
+
+
+@pytest.mark.parametrize("case", PLANTED_PROSE)
+def test_each_planted_prose_defect_is_caught(case):
+    body, kind, quoted = PLANTED_PROSE[case]
+    (defect,) = check_book.prose_defects(_page(body))
+    assert defect["kind"] == kind, defect
+    assert repr(quoted) in defect["detail"], defect
+
+
+def test_legitimate_text_passes_the_prose_rules():
+    assert check_book.prose_defects(_page(CLEAN_PROSE)) == []
+    # The theme's navigation (outside the article) is not the page's prose.
+    page = _page("<p>clean</p>").replace("<main>", '<nav><a href="x.html">t_final 1e-05</a></nav><main>')
+    assert check_book.prose_defects(page) == []
+
+
+def test_prose_defects_say_where_the_text_is():
+    (generated,) = check_book.prose_defects(_page(
+        '<div class="cell_output"><div class="output text_markdown"><p>γ_s</p></div></div>'))
+    assert generated["detail"].startswith("generated:")
+    (cell,) = check_book.prose_defects(_page(CAPTIONED.format(cell="inf")))
+    assert cell["detail"].startswith("text table:")
+    # A Python name in the header of a table of parameters is still a defect: only the cells
+    # under a "parameter"/"key"/"name" header hold names as content.
+    header = ('<table><thead><tr><th>parameter</th><th>default_value</th></tr></thead><tbody>'
+              "<tr><td>a_b_c</td><td>1</td></tr></tbody></table>")
+    (head,) = check_book.prose_defects(_page(header))
+    assert head["kind"] == "snake-case" and head["detail"].startswith("text table header:")
+
+
+def test_a_table_of_parameters_allows_names_only_in_its_name_column():
+    table = ('<table><thead><tr><th>key</th><th>meaning</th></tr></thead><tbody>'
+             "<tr><td>iae_lq</td><td>the IAE of LQ, cf. iae_mrac</td></tr></tbody></table>")
+    (defect,) = check_book.prose_defects(_page(table))
+    assert defect["kind"] == "snake-case" and "'iae_mrac'" in defect["detail"]

@@ -35,6 +35,37 @@ page, a measurement script runs inside it and reports these defects:
 ``broken-link``
     a relative link (``a href``, ``img src``) to a file that is not in the build, or to an
     anchor that the target page does not define.
+``number-broken``
+    a number in a table cell that the browser broke across two lines ("−0.02" / "36", "2.4 ×"
+    / "10⁻¹¹"): the table is too narrow for its content (fewer or abbreviated columns).
+
+The prose rules read the text of the built HTML itself (:func:`prose_defects`, no browser):
+every text of the page's article except code (``code``, ``pre``, ``kbd``, code cells, printed
+output), math (``.math``, MathJax) and scripts — the book's prose, captions, headings, table
+cells and the Markdown and tables a cell displays, folded or not. They report
+
+``e-notation``
+    a number in e-notation ("5.5e-05", "1e+04", "2.397E4"): write decimals or "× 10ⁿ"
+    (``jibcrane_core.book.wording.number``).
+``snake-case``
+    a Python name written as a word ("t_final", "hoist_duration", "results_path", a file name
+    such as "05_friction_simulation.ipynb"): a token of letters and digits joined by ``_``
+    that is not a subscript (below). A Python name the reader must type goes in ``code``;
+    a quantity is said in words. Tokens inside a URL pass; so do the cells of a *table of
+    parameters*, the column whose header is "parameter", "key", "name", "option" or
+    "argument" (singular or plural), where the names are the content.
+``subscript``
+    a subscript typed with an underscore ("γ_s", "K_γ", "m_j"): a single letter, ``_``, and a
+    subscript of at most three letters or digits. Write it as math (``$\\gamma_s$``) or, in
+    text a cell generates as plain text, with a Unicode subscript ("γₛ").
+``section-number``
+    a hand-typed section number ("§2.3", "§ 4"): refer by label ({ref}), the paper's sections
+    in words.
+``negative-zero``
+    a zero printed with a minus ("-0", "−0.00", "-0.0000 +0.0000j"), in prose or tables.
+``table-value``
+    "inf", "infinity" or "nan" as a value in a table cell: say what it means ("not settled in
+    30 s", "undefined").
 
 Exit status 0 when no page has a defect, 1 otherwise (the list is printed per page), 2 when
 Chromium is missing and cannot be installed. Chromium is Debian's ``chromium`` package;
@@ -47,6 +78,7 @@ import base64
 import collections
 import contextlib
 import functools
+import html.parser
 import http.server
 import json
 import os
@@ -70,8 +102,10 @@ CHROMIUM_FLAGS = [
     "--hide-scrollbars", "--mute-audio", "--disable-extensions",
 ]
 FIGURE_MIN_RATIO = 0.75
+PROSE_KINDS = ("e-notation", "snake-case", "subscript", "section-number", "negative-zero",
+               "table-value")
 KINDS = ("mathjax", "raw-math", "raw-tex", "table-uncaptioned", "overflow", "code-overflow",
-         "figure-shrunk", "broken-link")
+         "figure-shrunk", "broken-link", "number-broken", *PROSE_KINDS)
 
 # Runs inside the page once MathJax is done; returns {"defects": [...], "ids": [...], "links": [...]}.
 MEASURE_JS = r"""
@@ -204,6 +238,25 @@ async (minRatio, mathjaxTimeoutMs) => {
       add("overflow", `table ${Math.round(w)} px > ${Math.round(colWidth)} px: ${snippet(t.textContent, 50)}`);
   }
 
+  // A number in a table cell broken across lines: its characters lie on more than one line.
+  const numberRe = /[-+\u2212]?\d[\d.,]*(?:\s?%|\s?\u00d7\s?10[\u207b\u2070-\u2079\u00b9\u00b2\u00b3]+)?/g;
+  for (const cell of article.querySelectorAll("td, th")) {
+    if (!visible(cell)) continue;
+    const texts = document.createTreeWalker(cell, NodeFilter.SHOW_TEXT);
+    for (let n = texts.nextNode(); n; n = texts.nextNode()) {
+      if (n.parentElement.closest("mjx-container, .MathJax")) continue;
+      for (const m of n.nodeValue.matchAll(numberRe)) {
+        if (m[0].length < 2) continue;
+        const range = document.createRange();
+        range.setStart(n, m.index);
+        range.setEnd(n, m.index + m[0].length);
+        const tops = new Set([...range.getClientRects()].filter(r => r.width > 0).map(r => Math.round(r.top)));
+        if (tops.size > 1)
+          add("number-broken", `table cell: "${snippet(m[0], 30)}" over ${tops.size} lines in "${snippet(cell.textContent, 50)}"`);
+      }
+    }
+  }
+
   // --- Figures shown below minRatio of their natural width.
   for (const img of article.querySelectorAll("img")) {
     if (!visible(img) || !img.naturalWidth) continue;
@@ -223,6 +276,146 @@ async (minRatio, mathjaxTimeoutMs) => {
 }
 """
 
+
+# --- Prose rules, on the text of the built HTML (no browser needed) ----------------------------
+
+E_NOTATION = re.compile(r"(?<![\w.])[-+−]?\d+(?:\.\d+)?[eE][-+−]?\d+(?!\w)(?!\.\d)")
+TYPED_SECTION = re.compile(r"§\s?\d")
+NEGATIVE_ZERO = re.compile(r"(?<![\w.])[-−]0(?:\.0+)?(?![\d.])")
+NOT_FINITE = re.compile(r"(?<![\w.])[-+−]?(?:inf|infinity|nan)(?!\w)", re.IGNORECASE)
+# Letters and digits joined by underscores, e.g. t_final, K_γ, 05_friction_simulation.
+IDENTIFIER = re.compile(r"(?<![\w\\])[^\W_]+(?:_[^\W_]+)+(?!\w)")
+# One letter, one underscore, a short subscript: γ_s, K_γ, m_j, A_m, K_I.
+TYPED_SUBSCRIPT = re.compile(r"[^\W\d_]_[^\W_]{1,3}")
+PARAMETER_HEADER = re.compile(r"(parameter|key|name|option|argument)s?", re.IGNORECASE)
+# Text of these elements is code, math or machinery, not prose.
+SKIP_TAGS = frozenset({"code", "pre", "kbd", "samp", "script", "style", "textarea", "svg",
+                       "math", "head", "mjx-container", "template", "button"})
+SKIP_CLASSES = frozenset({"math", "highlight", "cell_input", "MathJax", "headerlink"})
+VOID_TAGS = frozenset({"area", "base", "br", "col", "embed", "hr", "img", "input", "link",
+                       "meta", "param", "source", "track", "wbr"})
+
+
+def _text_defects(text: str, where: str, *, in_table: bool, names_allowed: bool) -> list[dict]:
+    """The prose rules applied to one piece of visible text (see the module docstring)."""
+    found = []
+
+    def add(kind, m):
+        a, b = max(0, m.start() - 30), m.end() + 30
+        quote = re.sub(r"\s+", " ", text[a:b]).strip()
+        found.append({"kind": kind, "detail": f"{where}: {m.group(0)!r} in “{quote}”"})
+
+    for m in E_NOTATION.finditer(text):
+        add("e-notation", m)
+    for m in TYPED_SECTION.finditer(text):
+        add("section-number", m)
+    for m in NEGATIVE_ZERO.finditer(text):
+        add("negative-zero", m)
+    if in_table:
+        for m in NOT_FINITE.finditer(text):
+            add("table-value", m)
+    if not names_allowed:
+        for chunk in re.finditer(r"\S*_\S*", text):
+            if "://" in chunk.group(0) or chunk.group(0).startswith("www."):
+                continue  # a URL is an address, not a name
+            for m in IDENTIFIER.finditer(text, chunk.start(), chunk.end()):
+                if not any(c.isalpha() for c in m.group(0)):
+                    continue  # 1_000 is a number
+                add("subscript" if TYPED_SUBSCRIPT.fullmatch(m.group(0)) else "snake-case", m)
+    return found
+
+
+class _ProseParser(html.parser.HTMLParser):
+    """Walks a page's article and applies :func:`_text_defects` to each run of prose text."""
+
+    BLOCKS = frozenset({"p", "li", "td", "th", "caption", "div", "dt", "dd", "h1", "h2", "h3",
+                        "h4", "h5", "h6", "tr", "table", "br", "figcaption", "blockquote",
+                        "section", "article", "details", "summary"})
+
+    def __init__(self, scoped: bool):
+        super().__init__(convert_charrefs=True)
+        self.scoped = scoped      # only text inside <article> counts (the theme's chrome does not)
+        self.stack: list[tuple[str, bool, bool]] = []   # (tag, skipped, a cell's output)
+        self.tables: list[dict] = []
+        self.defects: list[dict] = []
+        self.buffer: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        classes = set((attrs.get("class") or "").split())
+        if tag in self.BLOCKS:
+            self._flush()
+        if tag == "table":
+            self.tables.append({"headers": {}, "col": 0, "head": False, "cell": None})
+        elif self.tables:
+            t = self.tables[-1]
+            if tag == "thead":
+                t["head"] = True
+            elif tag == "tbody":
+                t["head"] = False
+            elif tag == "tr":
+                t["col"] = 0
+            elif tag in ("td", "th"):
+                # A header cell: in <thead>, or a <th> of a table that has no header row yet.
+                head = t["head"] or (tag == "th" and not t["headers"])
+                t["cell"] = {"col": t["col"], "head": head, "text": []}
+                t["col"] += int(attrs.get("colspan") or 1)
+        if tag not in VOID_TAGS:
+            self.stack.append((tag, tag in SKIP_TAGS or bool(classes & SKIP_CLASSES),
+                               "cell_output" in classes))
+
+    def handle_endtag(self, tag):
+        if tag in VOID_TAGS or not any(t == tag for t, _, _ in self.stack):
+            return
+        self._flush()
+        while self.stack and self.stack.pop()[0] != tag:
+            pass
+        if self.tables:
+            t = self.tables[-1]
+            if tag in ("td", "th") and t["cell"] is not None:
+                if t["cell"]["head"]:
+                    t["headers"][t["cell"]["col"]] = "".join(t["cell"]["text"]).strip()
+                t["cell"] = None
+            elif tag == "table":
+                self.tables.pop()
+
+    def handle_data(self, data):
+        if any(skipped for _, skipped, _ in self.stack):
+            return
+        if self.scoped and not any(t == "article" for t, _, _ in self.stack):
+            return
+        self.buffer.append(data)
+        if self.tables and self.tables[-1]["cell"] is not None:
+            self.tables[-1]["cell"]["text"].append(data)
+
+    def _flush(self):
+        text, self.buffer = "".join(self.buffer), []
+        if not text.strip():
+            return
+        where = "generated" if any(out for _, _, out in self.stack) else "text"
+        in_table = bool(self.tables) and self.tables[-1]["cell"] is not None
+        names_allowed = False
+        if in_table:
+            cell = self.tables[-1]["cell"]
+            where += " table header" if cell["head"] else " table"
+            header = self.tables[-1]["headers"].get(cell["col"], "")
+            names_allowed = not cell["head"] and bool(PARAMETER_HEADER.fullmatch(header))
+        self.defects += _text_defects(text, where, in_table=in_table, names_allowed=names_allowed)
+
+
+def prose_defects(page_html: str) -> list[dict]:
+    """The prose rules (``e-notation``, ``snake-case``, ``subscript``, ``section-number``,
+    ``negative-zero``, ``table-value``) on the text of one built HTML page.
+
+    Only the page's ``<article>`` is read when it has one (the theme's navigation repeats
+    other pages' titles); code, math and scripts are skipped (see the module docstring).
+    Returns ``[{"kind", "detail"}, ...]`` in page order, the detail quoting the text.
+    """
+    parser = _ProseParser(scoped="<article" in page_html)
+    parser.feed(page_html)
+    parser.close()
+    parser._flush()
+    return parser.defects
 
 def ensure_chromium(install: bool = True) -> str | None:
     """Return the path of Debian's chromium, installing it with apt-get when missing."""
@@ -418,7 +611,7 @@ def check_site(root: str | os.PathLike, *, width: int = 1366, install: bool = Tr
                 except RuntimeError as exc:
                     report[page] = [{"kind": "mathjax", "detail": f"page could not be measured: {exc}"}]
                     continue
-                report[page] = res["defects"]
+                report[page] = res["defects"] + prose_defects((root / page).read_text(errors="replace"))
                 if screenshots is not None:
                     shot = browser.screenshot()
                     out = Path(screenshots) / (page.replace("/", "__")[:-5] + ".png")
