@@ -66,9 +66,16 @@ def test_change_has_a_case_for_each_outcome(before, after, text):
 @pytest.mark.parametrize("k, n, text", [
     (8, 8, "all 8 vertices"), (0, 8, "none of the 8 vertices"), (3, 8, "3 of 8 vertices"),
     (1, 1, "the only one of the vertices"), (0, 0, "no vertices (there are none)"),
+    (0, 1, "none of the vertices (there is only one)"), (1, 2, "1 of 2 vertices"),
 ])
 def test_count_phrase(k, n, text):
     assert w.count_phrase(k, n, "vertices") == text
+
+
+@pytest.mark.parametrize("n", range(0, 4))
+def test_count_phrase_never_counts_one_item_as_a_plural(n):
+    for k in range(n + 1):
+        assert "1 vertices" not in w.count_phrase(k, n, "vertices")
 
 
 def test_count_phrase_refuses_impossible_counts():

@@ -125,7 +125,11 @@ def trend(before, after, digits=3):
 
 
 def count_phrase(k, n, what):
-    """"all 8 vertices", "none of the 8 vertices", "3 of 8 vertices" (``what`` plural)."""
+    """"all 8 vertices", "none of the 8 vertices", "3 of 8 vertices" (``what`` plural).
+
+    A single item is never counted as a plural number ("none of the 1 vertices"): it is
+    "the only one of the vertices" or "none of the vertices (there is only one)".
+    """
     k, n = int(k), int(n)
     if not 0 <= k <= n:
         raise ValueError(f"count_phrase needs 0 <= k <= n, got k={k}, n={n}")
@@ -134,7 +138,7 @@ def count_phrase(k, n, what):
     if k == n:
         return f"the only one of the {what}" if n == 1 else f"all {n} {what}"
     if k == 0:
-        return f"none of the {n} {what}"
+        return f"none of the {what} (there is only one)" if n == 1 else f"none of the {n} {what}"
     return f"{k} of {n} {what}"
 
 
