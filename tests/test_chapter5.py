@@ -2,6 +2,7 @@
 every documented choice runs, the runs agree with each other and with direct runs, one claim
 rule, bad input refused before any work."""
 
+import re
 import itertools
 from dataclasses import replace
 
@@ -17,7 +18,7 @@ from numpy.testing import assert_allclose  # noqa: E402
 from jibcrane_core.book import chapter5, chapter5_runs as runs  # noqa: E402
 from jibcrane_core.book import chapter5_directions as dirs5, chapter5_verdict  # noqa: E402
 from jibcrane_core.book import chapter5_figures as ch5fig  # noqa: E402
-from jibcrane_core.book import studies  # noqa: E402
+from jibcrane_core.book import studies, wording  # noqa: E402
 from jibcrane_core.mathematics import printed, simulate as sim  # noqa: E402
 from jibcrane_core.mathematics.checks import (ERROR_MODEL_CHOICES, FRICTION_CHOICES,  # noqa: E402
                                               PLANT_CHOICES)
@@ -199,7 +200,10 @@ def test_literal_eq24_creep_is_the_steps_and_the_consistent_solution_holds(desig
     text, numbers = chapter5.creep_text(c)
     assert numbers["nb05-creep-mm-coarse"] == 1e3 * abs(c.displacement[0])
     assert numbers["nb05-creep-mm-fine"] == 1e3 * abs(c.displacement[1])
-    assert f"by {1e3 * abs(c.displacement[0]):.2g} mm" in text and "first order" in text
+    assert f"by {wording.number(1e3 * abs(c.displacement[0]), 2)} mm" in text and "first order" in text
+    assert numbers["nb05-creep-mm-fine-text"] == wording.number(1e3 * abs(c.displacement[1]), 2)
+    assert numbers["nb05-creep-h-fine-ms-text"] == wording.number(1e3 * c.steps[1])
+    assert not re.search(r"\de[-+]\d", text)  # decimals or × 10ⁿ, never e-notation
     assert numbers["nb05-creep-direction"] == ("forwards" if c.displacement[0] > 0
                                                else "backwards")
     above = replace(c, push=1.5 * c.f_c)

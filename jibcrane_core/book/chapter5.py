@@ -463,12 +463,12 @@ def creep_text(creep):
     """
     (h0, h1), (x0, x1) = creep.steps[:2], creep.displacement[:2]
     if not creep.f_s > 0:
+        numbers = {"nb05-creep-push-pct": float("nan"), "nb05-creep-t": creep.t_final,
+                   "nb05-creep-direction": "–", "nb05-creep-mm-coarse": 1e3 * abs(x0),
+                   "nb05-creep-mm-fine": 1e3 * abs(x1), "nb05-creep-h-coarse-ms": 1e3 * h0,
+                   "nb05-creep-h-fine-ms": 1e3 * h1, "nb05-creep-order": float("nan")}
         return ("Without static friction ($f_s$ = 0) eq. (24) has nothing to hold at rest: "
-                "there is no creep to measure.",
-                {"nb05-creep-push-pct": float("nan"), "nb05-creep-t": creep.t_final,
-                 "nb05-creep-direction": "–", "nb05-creep-mm-coarse": 1e3 * abs(x0),
-                 "nb05-creep-mm-fine": 1e3 * abs(x1), "nb05-creep-h-coarse-ms": 1e3 * h0,
-                 "nb05-creep-h-fine-ms": 1e3 * h1, "nb05-creep-order": float("nan")})
+                "there is no creep to measure.", {**numbers, **_creep_number_words(numbers)})
     direction = ("forwards (with the push)" if x0 > 0 else "backwards (against the push)"
                  if x0 < 0 else "not at all")
     order = creep.order
@@ -476,20 +476,30 @@ def creep_text(creep):
                    else f"order {order:.2f} in $h$" if np.isfinite(order)
                    else "no order in $h$ measurable")
     if creep.push < creep.f_c:
-        held = (f"below $f_c$ = {creep.f_c:.3g} N too, so the consistent solution stays at "
-                "rest")
+        held = (f"below $f_c$ = {wording.quantity(creep.f_c, 'N')} too, so the consistent "
+                "solution stays at rest")
     else:
-        held = (f"not below $f_c$ = {creep.f_c:.3g} N, so even the consistent solution "
-                "moves")
+        held = (f"not below $f_c$ = {wording.quantity(creep.f_c, 'N')}, so even the consistent "
+                "solution moves")
     numbers = {"nb05-creep-push-pct": 100 * creep.push / creep.f_s, "nb05-creep-t": creep.t_final,
                "nb05-creep-direction": direction.split(" (")[0],
                "nb05-creep-mm-coarse": 1e3 * abs(x0), "nb05-creep-mm-fine": 1e3 * abs(x1),
                "nb05-creep-h-coarse-ms": 1e3 * h0, "nb05-creep-h-fine-ms": 1e3 * h1,
                "nb05-creep-order": order}
+    numbers.update(_creep_number_words(numbers))
     text = (f"Measured with fixed-step RK4 under eq. (24) taken literally: a trolley at rest "
             f"pushed with {numbers['nb05-creep-push-pct']:.0f} % of $f_s$ "
-            f"({creep.push:.3g} N; {held}) moves {direction} by "
-            f"{numbers['nb05-creep-mm-coarse']:.2g} mm in {creep.t_final:g} s at $h$ = "
-            f"{1e3 * h0:g} ms and by {numbers['nb05-creep-mm-fine']:.2g} mm at $h$ = "
-            f"{1e3 * h1:g} ms: {order_words}, the discretisation's displacement, not the law's.")
+            f"({wording.quantity(creep.push, 'N')}; {held}) moves {direction} by "
+            f"{numbers['nb05-creep-mm-coarse-text']} mm in {numbers['nb05-creep-t-text']} s at "
+            f"$h$ = {numbers['nb05-creep-h-coarse-ms-text']} ms and by "
+            f"{numbers['nb05-creep-mm-fine-text']} mm at $h$ = "
+            f"{numbers['nb05-creep-h-fine-ms-text']} ms: {order_words}, the discretisation's "
+            "displacement, not the law's.")
     return text, numbers
+
+
+def _creep_number_words(numbers):
+    """The creep's numbers as the narrative prints them (``<key>-text``, decimal or × 10ⁿ)."""
+    digits = {"nb05-creep-mm-coarse": 2, "nb05-creep-mm-fine": 2, "nb05-creep-t": 3,
+              "nb05-creep-h-coarse-ms": 3, "nb05-creep-h-fine-ms": 3}
+    return {f"{key}-text": wording.number(numbers[key], d) for key, d in digits.items()}

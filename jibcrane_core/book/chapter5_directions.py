@@ -111,7 +111,7 @@ def _rate_words(run, key):
     mrac = run["lq_mrac"].get(key)
     where = DIRECTION_RATES[key]
     if mrac is None:
-        return f"at {where} nothing to compare (the γ_s study was skipped or supports no rate)"
+        return f"at {where} nothing to compare (the study of the adaptation rate was skipped or supports no rate)"
     rate = f"{where} ({wording.number(mrac['gamma_s'])})"
     if not (mrac["ok"] and run["lq"]["ok"]):
         return f"at {rate} a run did not finish"

@@ -237,7 +237,8 @@ def verdict(res):
         "nb05-direction": motion_words(d.profile),
     }
     numbers.update({f"{key}-text": wording.number(numbers[key]) for key in (
-        "nb05-r", "nb05-t-final", "nb05-l-start", "nb05-l-end", "nb05-t-start", "nb05-t-end")})
+        "nb05-r", "nb05-t-final", "nb05-l-start", "nb05-l-end", "nb05-t-start", "nb05-t-end",
+        "nb05-gamma-s", "nb05-sigma")})
     if res.directions:
         dir_lines, dir_numbers = direction_verdict(res)
         numbers.update(dir_numbers)
@@ -268,7 +269,8 @@ def verdict(res):
         "nb05-normalisations-supported-n": sn["n_supported"],
     })
     numbers.update({f"{key}-text": wording.number(numbers[key], 2) for key in (
-        "nb05-gamma-min-supported", "nb05-needed-factor-min", "nb05-factor-xi-dm")})
+        "nb05-gamma-min-supported", "nb05-needed-factor-min", "nb05-factor-xi-dm",
+        "nb05-gamma-best")})
     other = {"paper": "augmented", "augmented": "paper"}[d.error_model]
     models, _, drift = res.drift
     if other in drift:

@@ -415,6 +415,8 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
         "nb06-mc-high-hauling-up": sentence_parts["hauling_up"],
         "nb06-mc-high-mismatch-trend": sentence_parts["trend_text"],
         "nb06-mc-high-by-mismatch": "; ".join(f"{b}: {sentence_parts[b]}" for b in parts["order"])})
+    glued.update({f"{key}-text": number(glued[key]) for key in (
+        "nb06-mc-gamma-high", "nb06-mc-plant-spread-pct", "nb06-mc-friction-spread-pct")})
     rows = mc[["scenario", "gamma_s", "status", "direction", "l_start", "l_end", "m_j", "m_p",
                "k_t", "mismatch"] + [c for c in ("lq_status", "mrac_status", "iae_ratio",
                                                  "supported", "left_box", "supported_inside_box")
