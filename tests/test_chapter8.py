@@ -3,6 +3,7 @@
 import math
 import re
 
+import numpy as np
 import pytest
 
 from jibcrane_core.book import chapter8 as c8
@@ -76,8 +77,12 @@ def test_costs_paragraph_default_case():
     text = c8.costs_paragraph(SCHED, **_designs())
     _clean(text)
     assert "2.1 to 3.6 times" in text and "conservatism of the bound" in text
-    assert "none in the actual cost at the worst frozen length, where its cost (6679)" in text
-    assert "closes 77 % of the gap in the bound and 77 % of the gap in the actual cost" in text
+    # the sign of the table's column "gap closed, actual cost": a negative one widens the gap
+    assert ("$K(l)$, common $X$ closes 17 % of the gap in the bound and widens the gap by 2 % "
+            "of it in the actual cost at the worst frozen length (its cost there 6679, "
+            "Theorem 1's 6599)") in text
+    assert ("$K(l)$, $X(l)$ closes 77 % of the gap in the bound and closes 77 % of the gap in "
+            "the actual cost") in text
 
 
 def test_costs_paragraph_equal_costs_and_a_wrong_certificate():
@@ -252,6 +257,10 @@ def test_reading_paragraph_cases():
     text = c8.reading_paragraph(gap, cost, cols)
     _clean(text)
     assert "what the bound pays for" in text and "widens the gap by 108 %" in text
+    # each design's gaps follow its own name (the widened one is the common X design's)
+    common, pdlf = text.split("($K(l)$, $X(l)$)")
+    assert "($K(l)$, common $X$) closes 17 % of the gap in the bound and widens" in common
+    assert "widens" not in pdlf.split(".")[0] and "closes 77 % of the gap in the bound" in pdlf
     flat = c8.reading_paragraph({"scheduled_common": 0.0, "scheduled_pdlf": 0.0},
                                 {"scheduled_common": 0.0, "scheduled_pdlf": 0.0}, {})
     assert "closes none of the gap" in flat and "pays for" not in flat
@@ -280,3 +289,67 @@ def test_ltv_sentence_cases():
     text = c8.ltv_sentence({"theorem1": 0.0, "scheduled_pdlf": 3e-3})
     _clean(text)
     assert "increases for $K(l)$, $X(l)$ (by up to 0.003" in text
+
+
+# ------------------------------------------------------------- the chapter's computation
+
+def test_frozen_poles_on_grid_is_the_loop_it_replaces():
+    """The stacked grid call against the chapter's former loop (one ``closed_loop_poles`` per
+    point): same verdict at every point, the same eigenvalues to 1e-9 of the largest modulus
+    (one LAPACK call per matrix either way), for a constant and a scheduled gain, and for a
+    gain that is unstable on part of the grid."""
+    from jibcrane_core.mathematics import closed_loop as cl, lq
+    from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox
+
+    params, box = CraneParameters(), UncertaintyBox()
+    grid = box.grid(6)
+    K_lo = lq.frozen_lqr(params, (box.l_bounds[0], 0.0, 0.0))[0]
+    K_hi = lq.frozen_lqr(params, (box.l_bounds[1], 0.0, 0.0))[0]
+
+    def scheduled(l):
+        s = (l - box.l_bounds[0]) / (box.l_bounds[1] - box.l_bounds[0])
+        return (1 - s) * K_lo + s * K_hi
+
+    def flipped(l):  # a destabilising sign on the swing gain at the long rope only
+        K = scheduled(l).copy()
+        K[1] *= -1.0 if l > 0.5 else 1.0
+        return K
+
+    for gain in (K_lo, scheduled, flipped):
+        poles, stable = cl.frozen_poles_on_grid(params, gain, grid)
+        loop = np.concatenate([cl.closed_loop_poles(params, [th], gain(th[0]) if callable(gain)
+                                                    else gain) for th in grid])
+        assert poles.shape == loop.shape == (len(grid), 5)
+        np.testing.assert_array_equal(poles.real.max(axis=1) < 0, loop.real.max(axis=1) < 0)
+        assert stable == bool(np.all(loop.real < 0))
+        scale = np.abs(loop).max()
+        np.testing.assert_allclose(np.sort_complex(poles), np.sort_complex(loop), rtol=0,
+                                   atol=1e-9 * scale)
+    assert not cl.frozen_poles_on_grid(params, flipped, grid)[1]
+    assert cl.frozen_poles_on_grid(params, K_lo, grid)[1] == bool(
+        np.all(cl.closed_loop_poles(params, grid, K_lo).real < 0))
+    with pytest.raises(ValueError, match="thetas must be frozen points"):
+        cl.frozen_poles_on_grid(params, K_lo, grid[:, :2])
+
+
+@pytest.mark.parametrize("t_final, expected", [(30.0, (25.0, 15.0)), (2.0, (2.0, 2.0)),
+                                               (20.0, (20.0, 15.0))])
+def test_cost_horizon_never_exceeds_the_chapters_horizon(t_final, expected):
+    assert c8.cost_horizon(t_final) == expected
+
+
+def test_plain_cells_have_no_negative_zero():
+    assert str(c8._plain(-0.004, 2)) == "0.0" and c8._plain(-2.07, 0) == -2.0
+    assert math.isnan(c8._plain(NAN, 1))
+
+
+def test_steps_table_says_not_settled_with_the_horizon():
+    m = {"settling_time": INF, "iae": 1.0, "peak_u": 0.1}
+    ok = {"settling_time": 13.31, "iae": 0.95, "peak_u": 0.12}
+    steps = c8.Steps(runs={}, status={}, metrics={"theorem1": [m, m, m],
+                                                  "scheduled_common": [ok, ok, ok]},
+                     h_used={}, mrac_change={"theorem1": -0.0004, "scheduled_common": 0.0},
+                     common_P={}, scan={"best_metrics": None, "gamma_best": NAN}, profile=None)
+    text = c8.steps_table(steps, 30.0).data
+    assert "not settled in 30 s" in text and "13.31" in text
+    assert "inf" not in text.replace("$\\tilde", "") and "-0.0" not in text and "+0.0" in text

@@ -19,7 +19,8 @@ from .lq import reduced_lq_weights
 from .printed import PAPER_Q_DIAG
 
 __all__ = ["closed_loop_matrix", "closed_loop_poles", "spectral_abscissa", "check_hurwitz",
-           "frozen_loop_is_hurwitz", "frozen_loops_are_hurwitz", "check_frozen_stable",
+           "frozen_loop_is_hurwitz", "frozen_loops_are_hurwitz", "frozen_poles_on_grid",
+           "check_frozen_stable",
            "frozen_lq_cost",
            "rope_sweep_profile", "ltv_closed_loop_response", "ltv_lq_cost",
            "LTV_INITIAL_STATE"]
@@ -129,6 +130,42 @@ def frozen_loops_are_hurwitz(params, K, l_values):
     i = np.argmax(re, axis=1)  # the first length reaching the largest real part
     worst = re[np.arange(m), i]
     return worst < 0.0, worst, l_values[np.arange(m), i]
+
+
+def frozen_poles_on_grid(params, K, thetas):
+    """Poles of the frozen closed loops ``A(theta) - B(theta) K(l)`` at every point of a grid, at once.
+
+    The stacked form of a loop of :func:`closed_loop_poles` over the rows of ``thetas``: the
+    gain is evaluated once per distinct rope length of the grid (a box grid repeats each
+    ``l`` for every ``(l', l'')``), then one stack of closed loops (:func:`closed_loop_matrix`)
+    and one eigenvalue call.
+
+    Parameters
+    ----------
+    params : CraneParameters
+    K : array_like (5,) or callable
+        ``u = -K x~``, or a gain scheduled on the rope length ``l -> K(l)`` (5,).
+    thetas : array_like (N, 3)
+        Frozen points ``(l, l', l'')`` (e.g. :meth:`UncertaintyBox.grid`).
+
+    Returns
+    -------
+    poles : (N, 5) complex ndarray
+        The eigenvalues at each point (in :func:`numpy.linalg.eigvals` order).
+    stable : bool
+        Every real part ``< 0`` at every point.
+    """
+    thetas = np.asarray(thetas, dtype=float)
+    if thetas.ndim != 2 or thetas.shape[1] != 3 or thetas.shape[0] == 0:
+        raise ValueError(f"thetas must be frozen points (N, 3) with N >= 1, got shape "
+                         f"{thetas.shape}")
+    if callable(K):
+        lengths, where = np.unique(thetas[:, 0], return_inverse=True)
+        gains = np.stack([check_vector("K(l)", K(l), N_AUG) for l in lengths])[where.ravel()]
+    else:
+        gains = np.broadcast_to(check_vector("K", K, N_AUG), (thetas.shape[0], N_AUG)).copy()
+    poles = np.linalg.eigvals(closed_loop_matrix(params, thetas, gains))
+    return poles, bool(np.all(poles.real < 0.0))
 
 
 def frozen_loop_is_hurwitz(params, K, l_values):
