@@ -1,4 +1,6 @@
-"""Chapter 8's sentence functions (jibcrane_core.book.chapter8), one test per case they name."""
+"""Chapter 8: its sentence functions (jibcrane_core.book.chapter8), one test per case they name;
+its computation (chapter8_study, closed_loop.frozen_poles_on_grid) against independent routes;
+its tables (chapter8_figures) without "inf" or negative zeros."""
 
 import math
 import re
@@ -6,7 +8,7 @@ import re
 import numpy as np
 import pytest
 
-from jibcrane_core.book import chapter8 as c8
+from jibcrane_core.book import chapter8 as c8, chapter8_figures as figures, chapter8_study as study
 
 INF, NAN = math.inf, math.nan
 SCHED = ["scheduled_common", "scheduled_pdlf"]
@@ -335,21 +337,67 @@ def test_frozen_poles_on_grid_is_the_loop_it_replaces():
 @pytest.mark.parametrize("t_final, expected", [(30.0, (25.0, 15.0)), (2.0, (2.0, 2.0)),
                                                (20.0, (20.0, 15.0))])
 def test_cost_horizon_never_exceeds_the_chapters_horizon(t_final, expected):
-    assert c8.cost_horizon(t_final) == expected
+    assert study.cost_horizon(t_final) == expected
 
 
-def test_plain_cells_have_no_negative_zero():
-    assert str(c8._plain(-0.004, 2)) == "0.0" and c8._plain(-2.07, 0) == -2.0
-    assert math.isnan(c8._plain(NAN, 1))
+def test_cell_values_have_no_negative_zero():
+    assert str(figures.cell_value(-0.004, 2)) == "0.0" and figures.cell_value(-2.07, 0) == -2.0
+    assert math.isnan(figures.cell_value(NAN, 1))
 
 
 def test_steps_table_says_not_settled_with_the_horizon():
     m = {"settling_time": INF, "iae": 1.0, "peak_u": 0.1}
     ok = {"settling_time": 13.31, "iae": 0.95, "peak_u": 0.12}
-    steps = c8.Steps(runs={}, status={}, metrics={"theorem1": [m, m, m],
+    steps = study.Steps(runs={}, status={}, metrics={"theorem1": [m, m, m],
                                                   "scheduled_common": [ok, ok, ok]},
                      h_used={}, mrac_change={"theorem1": -0.0004, "scheduled_common": 0.0},
                      common_P={}, scan={"best_metrics": None, "gamma_best": NAN}, profile=None)
-    text = c8.steps_table(steps, 30.0).data
+    text = figures.steps_table(steps, 30.0).data
     assert "not settled in 30 s" in text and "13.31" in text
     assert "inf" not in text.replace("$\\tilde", "") and "-0.0" not in text and "+0.0" in text
+
+
+@pytest.fixture(scope="module")
+def small_study():
+    """Theorem 1 and frozen LQR on the paper's box, their costs over a 1 s sweep, their grid."""
+    from jibcrane_core.book import designs
+    from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox
+    from jibcrane_core.mathematics.printed import PAPER_Q_DIAG
+
+    params, box = CraneParameters(), UncertaintyBox()
+    controllers, record = designs.build_controllers(
+        params, box, PAPER_Q_DIAG, 1.0, 5.5e-5, 5e-5, 0.5, 1.0, names=("theorem1", "frozen_lqr"))
+    costs = study.actual_costs(params, box, PAPER_Q_DIAG, 1.0, controllers, record, 1.0)
+    study.frozen_grid(params, box, costs, n=4)
+    return params, box, costs
+
+
+def test_actual_costs_against_riccati_and_the_lyapunov_bound(small_study):
+    """Frozen LQR's frozen cost is control.lqr's trace P at each length; Theorem 1's swept
+    cost on [0, T] plus its tail bound stays below its bound (V decreases by at least the
+    cost rate along any motion in the box)."""
+    import control
+    from jibcrane_core.mathematics import lq
+    from jibcrane_core.mathematics.printed import PAPER_Q_DIAG
+
+    params, box, costs = small_study
+    for x in costs.l[::20]:
+        A, B, Qr, Rr, Nr = lq.reduced_lq_weights(params, (x, 0.0, 0.0), PAPER_Q_DIAG, 1.0)
+        P = control.lqr(A, B, Qr, Rr, Nr)[1]
+        i = int(np.argmin(abs(costs.l - x)))
+        np.testing.assert_allclose(costs.cost_frozen["frozen_lqr"][i], np.trace(P), rtol=1e-6)
+    assert costs.cost_ltv["theorem1"] + costs.cost_tail["theorem1"] <= costs.bounds["theorem1"]
+    assert costs.cost_ok and costs.t_cost == 1.0
+    assert all(costs.cost_over_lqr[n] >= 1 - 1e-6 for n in costs.names)
+
+
+def test_frozen_grid_slowest_pole_is_the_loops(small_study):
+    from jibcrane_core.mathematics import closed_loop as cl
+
+    params, box, costs = small_study
+    grid = box.grid(4)
+    for n in costs.names:
+        fn = costs.gain_of_l[n]
+        loop = max(cl.closed_loop_poles(params, [th], fn(th[0])).real.max() for th in grid)
+        assert costs.slowest[n] == pytest.approx(loop, rel=1e-9, abs=1e-12)
+    assert costs.n_grid == len(grid)

@@ -1,0 +1,361 @@
+"""Chapter 8's tables, figures, glued values and results record, from its computation.
+
+Each takes the results of :mod:`jibcrane_core.book.chapter8_study` (``Costs``, ``Steps``, the
+time-varying runs, the rate-box rows). A table has no negative zero and no "inf" (a run that
+has not settled reads "not settled in N s", N the horizon); numbers in its text come from
+:mod:`jibcrane_core.book.wording`; every design keeps its colour of
+:data:`jibcrane_core.book.designs.COLOURS`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib.ticker as mticker
+import numpy as np
+import pandas as pd
+
+from ..mathematics import closed_loop as cl, scheduled as sc
+from .chapter8 import scheduling_verdict
+from .chapter8_study import N_TABLE, RATE_SCALES
+from .designs import COLOURS, LABELS
+from .plots import column_figure
+from .tables import GAIN_TEX, GAIN_UNITS, book_table
+from .wording import number, quantity
+
+__all__ = ["cell_value", "bounds_table", "poles_table", "toward_lqr_table", "rate_table", "steps_table",
+           "OFF_SCALE", "ltv_figure", "gains_figure", "steps_figure", "glue_numbers", "results",
+           "reproducibility"]
+
+def cell_value(x, decimals):
+    """``x`` rounded to ``decimals`` for a table cell, without a negative zero (NaN kept: "–")."""
+    x = float(x)
+    return round(x, decimals) + 0.0 if math.isfinite(x) else x
+
+
+def bounds_table(costs):
+    """Table 8.1: bounds beside the actual LQ costs, and the gaps closed (per cent)."""
+    c = costs
+    rows = {LABELS[n]: {
+        r"bound $\operatorname{trace}Z$": cell_value(c.bounds[n], 0) if c.certified[n] else math.nan,
+        "actual cost, frozen $l$ (least–largest)":
+            f"{number(c.cost_frozen[n].min(), 4)}–{number(c.cost_frozen[n].max(), 4)}",
+        "actual cost, $l$ swept": cell_value(c.cost_ltv[n], 0),
+        "bound / largest actual cost": cell_value(c.bound_over_cost[n], 2),
+        "actual / frozen LQR cost, worst $l$": cell_value(c.cost_over_lqr[n], 2),
+        "gap closed, bound [%]": cell_value(100 * c.gap[n], 0) if c.certified[n] else math.nan,
+        "gap closed, actual cost [%]": cell_value(100 * c.gap_cost[n], 0),
+        "certified": "yes" if c.certified[n] else "no (frozen only)",
+    } for n in c.bounds} | {LABELS[f"scheduled_{d}"]: {"certified": why}
+                            for d, why in c.not_solved.items()}
+    frame = pd.DataFrame(rows).T
+    frame.index.name = "design"
+    return book_table(
+        frame, "Bounds and actual LQ costs, in the bound's units (expected cost for "
+        r"$\tilde x(0)\sim N(0,I)$). The frozen LQR row holds the frozen Riccati costs; it has "
+        "no bound while $l$ moves.", "tbl-nb08-bounds",
+        {r"bound $\operatorname{trace}Z$": "{:.0f}", "actual cost, $l$ swept": "{:.0f}",
+         "bound / largest actual cost": "{:.2f}", "actual / frozen LQR cost, worst $l$": "{:.2f}",
+         "gap closed, bound [%]": "{:.0f}", "gap closed, actual cost [%]": "{:.0f}"})
+
+
+def poles_table(costs):
+    """Table 8.2: frozen poles on the grid, the largest gain entry, how each was obtained."""
+    c = costs
+    rows = {LABELS[n]: {
+        "slowest frozen pole [1/s]": number(c.slowest[n], 3),
+        "fastest frozen pole [1/s]": number(c.fastest[n], 3),
+        "largest gain entry over $l$": f"{quantity(c.gain_peak[n][0], GAIN_UNITS[c.gain_peak[n][1]])}"
+                                       f" ({GAIN_TEX[c.gain_peak[n][1]]})",
+        "obtained by": c.how[n]} for n in c.bounds} | {
+        LABELS[f"scheduled_{d}"]: {"obtained by": why} for d, why in c.not_solved.items()}
+    frame = pd.DataFrame(rows).T
+    frame.index.name = "design"
+    return book_table(frame, "Frozen closed-loop poles on the grid of the box, the largest gain "
+                      "entry and how each design was obtained.", "tbl-nb08-poles")
+
+
+def toward_lqr_table(toward):
+    """Table 8.3: per gain entry, the fraction of the way to LQR and the distance ratio."""
+    frame = pd.DataFrame(
+        {(LABELS[n], col): vals for n, (frac, dist) in toward.items()
+         for col, vals in (("fraction of the way to LQR", frac),
+                           ("distance to LQR / Theorem 1's", dist))},
+        index=pd.Index([f"{g} [{u}]" for g, u in zip(GAIN_TEX, GAIN_UNITS)], name="gain entry"))
+    return book_table(
+        frame.map(lambda v: cell_value(v, 2)),
+        "How far each scheduled gain entry moves from Theorem 1's constant gain toward the "
+        "frozen LQR gain over the rope range: the fraction of the way (0 at Theorem 1, 1 at LQR) "
+        "and the RMS distance to LQR relative to Theorem 1's.", "tbl-nb08-toward-lqr", "{:.2f}")
+
+
+def rate_table(rows, schedules, lqr_limit):
+    """Table 8.4: the bounds with the ``l'``, ``l''`` bounds scaled."""
+    frame = pd.DataFrame(rows).T.rename(columns={sc.DESIGN_LABELS[d]: LABELS[f"scheduled_{d}"]
+                                                 for d in schedules})
+    frame["frozen LQR limit"] = lqr_limit
+    frame = frame.map(lambda v: cell_value(v, 0))
+    frame.index = pd.MultiIndex.from_tuples(RATE_SCALES[:len(frame)],
+                                            names=[r"$\dot l$ bounds ×", r"$\ddot l$ bounds ×"])
+    return book_table(frame, "Bounds $\\operatorname{trace}Z$ with the bounds of $\\dot l$ and "
+                      "$\\ddot l$ scaled (the $l$ range kept).", "tbl-nb08-rates", "{:.0f}",
+                      index_format="{:g}")
+
+
+def steps_table(steps, t_final):
+    """Table 8.5: settling (a run still outside the band: "not settled in N s"), IAE, change."""
+    unsettled = f"not settled in {number(t_final)} s"
+
+    def settle(v):
+        return cell_value(v, 2) if math.isfinite(v) else unsettled
+
+    rows = {LABELS[n]: {
+        "settling, no friction [s]": settle(m[0]["settling_time"]),
+        "IAE, no friction [m s]": cell_value(m[0]["iae"], 2),
+        "settling, friction [s]": settle(m[1]["settling_time"]),
+        "IAE, friction [m s]": cell_value(m[1]["iae"], 2),
+        "IAE, friction + MRAC [m s]": cell_value(m[2]["iae"], 2),
+        "change of IAE by the MRAC [%]": cell_value(100 * steps.mrac_change[n], 1),
+        "peak current, friction [A]": cell_value(m[1]["peak_u"], 2),
+    } for n, m in steps.metrics.items()}
+    best, gb = steps.scan["best_metrics"], steps.scan["gamma_best"]
+    if best is not None:
+        lq_th1 = steps.metrics["theorem1"][1]
+        rows[f"Theorem 1 + MRAC, $\\gamma_s$ = {number(gb, 2)}"] = {
+            "settling, friction [s]": settle(best["settling_time"]),
+            "IAE, friction + MRAC [m s]": cell_value(best["iae"], 2),
+            "change of IAE by the MRAC [%]": cell_value(100 * (best["iae"] / lq_th1["iae"] - 1), 1),
+            "peak current, friction [A]": cell_value(best["peak_u"], 2)}
+    frame = pd.DataFrame(rows).T
+    frame.index.name = "design"
+    return book_table(
+        frame, "Step of the load position while the rope is lowered: settling time (2 % band), "
+        "IAE, the MRAC's change of the friction IAE (at the notebook's $\\gamma_s$, and for "
+        "Theorem 1 at chapter 5's best rate) and the peak motor current.", "tbl-nb08-steps",
+        {c: "{:.2f}" for c in frame.columns} | {"change of IAE by the MRAC [%]": "{:+.1f}"})
+
+
+def ltv_figure(ltv):
+    """Fig. 8.1: each design's Lyapunov function and the trolley along the time-varying run."""
+    fig, ax = column_figure(1, 2, height=2.6)
+    for n, v in ltv.items():
+        ax[0].semilogy(v["t"], v["V"] / v["V"][0], label=LABELS[n], color=COLOURS[n])
+        ax[1].plot(v["t"], v["xi"], label=LABELS[n], color=COLOURS[n])
+    ax[0].set(xlabel="time $t$ [s]", ylabel="$V(t)/V(0)$ [–]")
+    ax[1].set(xlabel="time $t$ [s]", ylabel=r"trolley position $\xi$ [m]")
+    ax[0].legend(fontsize=9, loc="lower left")
+    for a in ax:
+        a.grid(alpha=0.3)
+    return fig
+
+
+#: A design whose gain leaves the range of the others by more than this factor of their span
+#: is drawn clipped in the gains figure (its size is in the table of poles and gains).
+OFF_SCALE = 3.0
+
+
+def gains_figure(costs, toward):
+    """Fig. 8.2: the gain entries against ``l`` on the scale of frozen LQR and Theorem 1, and
+    each scheduled design's distance to LQR relative to Theorem 1's (the last panel).
+
+    A design whose entry spans more than :data:`OFF_SCALE` times the range of frozen LQR and
+    Theorem 1 is clipped at the panel's edges (dashed), so the others keep their scale.
+    """
+    fig, axes = column_figure(3, 2, height=7.4)
+    K = {n: np.stack([costs.gain_of_l[n](x) for x in costs.l]) for n in costs.names}
+    for j, a in enumerate(axes.ravel()[:5]):
+        ref = np.concatenate([K["frozen_lqr"][:, j], K["theorem1"][:, j]])
+        lo, hi = ref.min(), ref.max()
+        span = max(hi - lo, 1e-12 * max(abs(hi), 1.0))
+        keep = [n for n in costs.names
+                if np.ptp(np.append(K[n][:, j], (lo, hi))) <= OFF_SCALE * span]
+        shown = np.concatenate([K[n][:, j] for n in keep])
+        pad = 0.08 * max(np.ptp(shown), span)
+        for n in costs.names:
+            a.plot(costs.l, K[n][:, j], color=COLOURS[n], label=LABELS[n],
+                   ls="-" if n in keep else "--")
+        a.set_ylim(shown.min() - pad, shown.max() + pad)
+        a.set(xlabel="rope length $l$ [m]", ylabel=f"{GAIN_TEX[j]} [{GAIN_UNITS[j]}]")
+        a.grid(alpha=0.3)
+    bar = axes.ravel()[5]
+    width = 0.8 / max(len(toward), 1)
+    for i, (n, (_, dist)) in enumerate(toward.items()):
+        bar.bar(np.arange(5) + (i - (len(toward) - 1) / 2) * width, dist, width,
+                color=COLOURS[n], label=LABELS[n])
+    bar.axhline(1.0, color="k", lw=0.8)
+    bar.set_xticks(range(5), GAIN_TEX)
+    bar.set_yscale("log")  # plain tick labels (1, 2, 5), never "10⁰" or e-notation
+    bar.yaxis.set_major_locator(mticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+    bar.yaxis.set_major_formatter(mticker.FuncFormatter(lambda v, _: number(v, 2)))
+    bar.yaxis.set_minor_formatter(mticker.NullFormatter())
+    bar.set(ylabel="ratio [–]")
+    bar.set_title("distance to LQR / Theorem 1's", fontsize=10)
+    bar.grid(alpha=0.3, axis="y")
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="lower center", ncol=2,
+               fontsize=9, bbox_to_anchor=(0.5, 1.0))
+    return fig
+
+
+def steps_figure(steps, r):
+    """Fig. 8.3: the load position after the step, without and with friction, LQ only."""
+    fig, ax = column_figure(1, 2, height=2.8, sharey=True)
+    for n, b in steps.runs.items():
+        for k in (0, 1):
+            ax[k].plot(b.t, b.x_p[k], label=LABELS[n], color=COLOURS[n])
+    for a, title in zip(ax, ("no friction", "stick-slip friction")):
+        a.axhline(r, color="k", lw=0.6)
+        a.set(xlabel="time $t$ [s]", title=title)
+        a.title.set_fontsize(10)
+        a.grid(alpha=0.3)
+    ax[0].set_ylabel("load position $x_p$ [m]")
+    ax[1].legend(fontsize=8, loc="lower right")
+    return fig
+
+
+def glue_numbers(costs, ltv, steps, rates, schedules):
+    """The values the chapter's text and the introduction glue, by glue name."""
+    c, s = costs, steps
+    out = {}
+    for n in c.bounds:
+        k = n.replace("_", "-")
+        out |= {f"nb08-bound-{k}": float(c.bounds[n]), f"nb08-gap-{k}": 100 * c.gap[n],
+                f"nb08-gap-cost-{k}": 100 * c.gap_cost[n], f"nb08-slowest-{k}": c.slowest[n],
+                f"nb08-fastest-{k}": c.fastest[n],
+                f"nb08-cost-frozen-max-{k}": float(c.cost_frozen[n].max()),
+                f"nb08-cost-ltv-{k}": c.cost_ltv[n], f"nb08-cost-over-lqr-{k}": c.cost_over_lqr[n],
+                f"nb08-max-gain-{k}": c.gain_peak[n][0],
+                f"nb08-max-gain-unit-{k}": GAIN_UNITS[c.gain_peak[n][1]],
+                f"nb08-iae-friction-{k}": s.metrics[n][1]["iae"],
+                f"nb08-peak-u-{k}": s.metrics[n][1]["peak_u"]}
+        if c.certified[n]:
+            out[f"nb08-bound-over-cost-{k}"] = float(c.bound_over_cost[n])
+    tail = max(c.cost_tail[n] for n in c.names if c.certified[n])
+    out |= {"nb08-lqr-min": float(c.J_lqr.min()), "nb08-lqr-max": c.lqr_limit,
+            "nb08-th1-over-lqr": float(c.bounds["theorem1"] / c.lqr_limit),
+            "nb08-n-intervals": sc.N_CERTIFY_INTERVALS, "nb08-n-grid": c.n_grid,
+            "nb08-n-lengths": len(c.l), "nb08-t-cost": c.t_cost, "nb08-cost-tail-max": tail,
+            "nb08-cost-tail-max-text": number(tail, 2), "nb08-n-table": N_TABLE,
+            "nb08-t-ltv": float(next(iter(ltv.values()))["t"][-1]) if ltv else 0.0,
+            "nb08-ltv-xi0": cl.LTV_INITIAL_STATE[0], "nb08-ltv-gamma0": cl.LTV_INITIAL_STATE[1],
+            "nb08-hoist-l0": s.profile.l_start, "nb08-hoist-l1": s.profile.l_end,
+            "nb08-hoist-T": s.profile.duration,
+            "nb08-mrac-change-theorem1": 100 * s.mrac_change["theorem1"],
+            "nb08-commonP": "; ".join(f"{sc.DESIGN_LABELS[d]}: {t}"
+                                      for d, t in s.common_P.items()),
+            "nb08-dense-verdict": ("stable at every grid point"
+                                   if all(c.slowest[n] < 0 for n in c.names if c.certified[n])
+                                   else "not stable at every grid point"),
+            "nb08-ltv-verdict": ("never increases" if all(v["max_rise_of_V"] <= 1e-9
+                                                          for v in ltv.values())
+                                 else "increases somewhere")}
+    zero = rates["l' x 0, l'' x 0"]
+    last = sc.DESIGN_LABELS[schedules[-1]]
+    out |= {f"nb08-rate0-{k}": float(v) for k, v in zero.items()} | {
+        "nb08-rate0-th1": float(zero["Theorem 1"]), "nb08-rate0-last": float(zero[last]),
+        "nb08-rate0-last-name": last,
+        "nb08-rate0-th1-over-lqr": float(zero["Theorem 1"] / c.lqr_limit)}
+    best = s.scan["best_metrics"]
+    if best is not None:
+        out |= {"nb08-iae-mrac-best": best["iae"], "nb08-gamma-best": s.scan["gamma_best"],
+                "nb08-scheduling-verdict": scheduling_verdict(
+                    {n: s.metrics[n][1]["iae"] for n in c.scheduled}, best["iae"],
+                    c.scheduled)}
+    return out
+
+
+def results(checked, schedules, record, costs, ltv, toward, rates, steps, text):
+    """The chapter's results JSON (chapter 9 reads it; keys listed in book/rerun.md).
+
+    ``text``: the generated passages by name (``costs``, ``choice``, ``dense_grid``, ``ltv``)
+    and ``recommended``, the design :func:`runs_text` recommends.
+    """
+    c, s = costs, steps
+    res = {d: v for d, v in record.scheduled.items() if not isinstance(v, str)}
+    K_of_l = {n: np.column_stack([c.l[::6], np.stack([c.gain_of_l[n](x) for x in c.l[::6]])])
+              for n in c.names}
+    best = text["recommended"]
+    designs = {n: {
+        "cost_bound": c.bounds[n], "certified": c.certified[n],
+        "slowest_frozen_pole": c.slowest[n], "fastest_frozen_pole": c.fastest[n],
+        "settling_time_no_friction": s.metrics[n][0]["settling_time"],
+        "iae_friction": s.metrics[n][1]["iae"], "iae_friction_mrac": s.metrics[n][2]["iae"],
+        "gap_closed": c.gap[n], "worst_margin": c.margins.get(n),
+        "interval_margin": c.interval.get(n), "simulation_step_h": s.h_used[n],
+        "actual_cost_frozen": [float(c.cost_frozen[n].min()), float(c.cost_frozen[n].max())],
+        "actual_cost_ltv": c.cost_ltv[n], "actual_cost_ltv_tail": c.cost_tail[n],
+        "actual_cost_over_frozen_lqr": c.cost_over_lqr[n],
+        "bound_over_actual_cost": c.bound_over_cost[n] if c.certified[n] else None,
+        "gap_closed_actual_cost": c.gap_cost[n], "iae_change_by_mrac": s.mrac_change[n],
+        "peak_current_friction": s.metrics[n][1]["peak_u"],
+        "largest_gain_entry": c.gain_peak[n][0]} for n in c.bounds}
+    best_mrac = s.scan["best_metrics"]
+    return {
+        "parameters": {k: checked[k] for k in ("m_j", "m_p", "k_t", "g", "l_bounds", "ld_bounds",
+                                               "ldd_bounds", "Q_diag", "R")}
+                      | {"designs": list(schedules)}
+                      | {k: checked[k] for k in ("gamma_s", "sigma", "r", "t_final")},
+        "designs": designs,
+        "actual_cost_definition": (
+            "E[J] of eq. (4) for x~(0) ~ N(0, I): frozen = trace P of the frozen Lyapunov "
+            f"equation at {len(c.l)} lengths; ltv = trace int_0^T Phi^T Q_K Phi dt along the "
+            f"rope sweep of the box from rest at l_min, T = {c.t_cost} s (ltv_tail: bound on "
+            "the cost after T)"),
+        "theorem1_mrac_best": (None if best_mrac is None else
+                               {"gamma_s": s.scan["gamma_best"], "iae_friction_mrac":
+                                best_mrac["iae"], "peak_current": best_mrac["peak_u"]}),
+        "toward_lqr": {n: {"fraction_of_the_way": f, "distance_ratio": d}
+                       for n, (f, d) in toward.items()},
+        "common_P_of_eq15": s.common_P,
+        "recommended": best,
+        "recommendation_criterion": "lowest certified bound (Theorem 1 when no scheduled design "
+                                    "lowers it as printed); null when no design is certified",
+        "stable_on_dense_grid": {n: bool(c.slowest[n] < 0) for n in c.bounds},
+        "lyapunov_never_rises": {n: bool(v["max_rise_of_V"] <= 1e-9) for n, v in ltv.items()},
+        "simulation_status": s.status,
+        "text": {"costs": text["costs"], "choice": text["choice"],
+                 "dense_grid": text["dense_grid"], "ltv": text["ltv"]},
+        "K_of_l": K_of_l[best] if best is not None else None,
+        "K_of_l_by_design": K_of_l,
+        "frozen_lqr_cost_range": [float(c.J_lqr.min()), c.lqr_limit],
+        "rate_box_bounds": rates,
+        "ltv": {n: {k: v[k] for k in ("V_end_over_V0", "max_rise_of_V")}
+                for n, v in ltv.items()},
+        "profile": s.profile.as_dict(),
+        "synthesis": {d: {"status": r_.info.status, "l_nodes": r_.l_nodes,
+                          "attempts": r_.info.attempts, "solve_time_s": r_.info.solve_time_s,
+                          "note": r_.info.note} for d, r_ in res.items()} | {
+            d: {"status": why, "certified": False} for d, why in c.not_solved.items()},
+    }
+
+
+def reproducibility(record, controllers, costs, steps, rate_notes):
+    """The folded section's printout: solver records, margins, table errors, steps, tails."""
+    res = {d: v for d, v in record.scheduled.items() if not isinstance(v, str)}
+    out = []
+    for d, r_ in res.items():
+        err = controllers[f"scheduled_{d}"].schedule.interpolation_error(r_.K)
+        out += [f"{d}: status {r_.info.status}, {len(r_.l_nodes)} l nodes "
+                f"{np.round(r_.l_nodes, 3).tolist()},\n    worst margin "
+                f"{r_.info.worst_margin:.1e}, passes "
+                f"{[a['status'][:24] for a in r_.info.attempts]}"
+                + (f"; {r_.info.note}" if r_.info.note else ""),
+                f"    table error of K(l) in the simulator {err:.1e}"]
+    out += [f"{d}: {why}" for d, why in costs.not_solved.items()]
+    out.append("worst LMI margins (paper coordinates; positive = satisfied):")
+    out += [f"  {n}: {m:.1e}" + (f"; smallest interval margin over l {costs.interval[n]:.1e}"
+                                 if n in costs.interval else "")
+            for n, m in costs.margins.items()]
+    out.append(f"rate box solves: {rate_notes or 'all solved and improved'}")
+    out += ["common P of eq. (15) on a grid:"] + [f"  {d}: {t}"
+                                                  for d, t in steps.common_P.items()]
+    out += ["mean step of the error-controlled integration [s]:"] + [
+        f"  {n}: {h:.1e}" for n, h in steps.h_used.items()]
+    out.append(f"swept-l cost: T = {costs.t_cost} s; cost after T (bound; frozen LQR: frozen "
+               "estimate):")
+    out += [f"  {n}: {v:.1e}" for n, v in costs.cost_tail.items()]
+    scan = steps.scan
+    out.append(f"Theorem 1 + MRAC over chapter 5's rates (IAE [m s]; best "
+               f"{scan['gamma_best']:g}):")
+    out += [f"  gamma_s = {gs:.2g}: {iae:.3f}"
+            for gs, iae in zip(scan["gamma_grid"], scan["metrics"]["iae"])]
+    return "\n".join(out)

@@ -1,0 +1,289 @@
+"""Chapter 8's computation: what robustness costs, and what scheduling on ``l`` recovers.
+
+The short calls the chapter's notebook shows, on the designs of
+:func:`jibcrane_core.book.designs.build_controllers` (:func:`design_names`): the actual LQ
+costs beside the bounds (:func:`actual_costs`), the frozen poles on the dense grid of the box
+in one stacked call per design (:func:`frozen_grid`, on
+:func:`jibcrane_core.mathematics.closed_loop.frozen_poles_on_grid`), each certified design's
+Lyapunov function along the time-varying run (:func:`lyapunov_along_sweep`), how far a
+scheduled gain moves toward frozen LQR (:func:`toward_lqr_by_design`), the rate-box study
+(:func:`rate_box_bounds`) and chapter 5's step for each design (:func:`step_runs`).
+
+The horizons of the swept-``l`` cost and of the time-varying run are the chapter's horizon
+``t_final``, at most :data:`T_COST_MAX` and :data:`T_LTV_MAX` (:func:`cost_horizon`), so a
+short run costs what it asks.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..mathematics import closed_loop as cl, lq, scheduled as sc, simulate as sim, theorem1
+from ..mathematics.certify import LMICertificationError, LMISolverError
+from ..mathematics.checks import check_reference_step
+from ..mathematics.model import UncertaintyBox
+from . import designs as book_designs
+from .chapter import chapter_setup
+from .chapter5 import DT_OUT
+
+__all__ = ["N_TABLE", "N_GRID", "T_COST_MAX", "T_LTV_MAX", "RATE_SCALES", "validate",
+           "design_names", "cost_horizon", "Costs", "actual_costs", "frozen_grid",
+           "lyapunov_along_sweep", "toward_lqr_by_design", "rate_box_bounds", "Steps",
+           "step_runs"]
+
+#: Nodes of the ``K(l)`` tables the simulator interpolates.
+N_TABLE = 129
+#: Points per axis of the dense grid of frozen ``(l, l', l'')`` (12³ points).
+N_GRID = 12
+#: Longest horizon [s] of the actual LQ cost along the rope sweep; a run asks for at most its
+#: ``t_final`` (:func:`cost_horizon`). The cost after it is bounded and reported.
+T_COST_MAX = 25.0
+#: Longest horizon [s] of the time-varying run whose Lyapunov function is checked.
+T_LTV_MAX = 15.0
+#: Scalings of the ``l'`` and ``l''`` bounds of the rate-box study (the ``l`` range kept).
+RATE_SCALES = ((1.0, 1.0), (0.5, 1.0), (0.0, 1.0), (1.0, 0.0), (0.0, 0.0))
+#: Every design of the chapter, in the order of its tables.
+BASE_DESIGNS = ("theorem1", "theorem1_mrac_printed", "theorem1_mrac_best")
+
+
+def validate(**parameters):
+    """Chapter 8's parameters checked at once, before any solve (``ValueError`` names the one).
+
+    :func:`jibcrane_core.book.chapter.chapter_setup`'s rules, then a non-zero step ``r``, a
+    horizon ``t_final`` on the 1 ms grid of the runs' output and an ``l`` range that spans (a
+    frozen ``l`` has nothing to schedule). Returns ``(checked, params, box, Q_diag, R)``.
+    """
+    checked, params, box = chapter_setup(**parameters)
+    q, R = lq.validate_weights(checked["Q_diag"], checked["R"])
+    check_reference_step("r", checked["r"])
+    t_final = checked["t_final"]
+    if abs(round(t_final / 1e-3) * 1e-3 - t_final) > 1e-9 * t_final:
+        raise ValueError(f"t_final must be a multiple of 1 ms, got {t_final}")
+    if box.l_bounds[1] == box.l_bounds[0]:
+        raise ValueError("l_bounds must span a range (a frozen l has nothing to schedule)")
+    return checked, params, box, q, R
+
+
+def design_names(schedules):
+    """The names :func:`jibcrane_core.book.designs.build_controllers` builds for the chapter."""
+    return (*BASE_DESIGNS, *[f"scheduled_{d}" for d in schedules], "frozen_lqr")
+
+
+def cost_horizon(t_final):
+    """Horizons ``(T_cost, T_ltv)`` [s] of the swept-``l`` cost and run: the chapter's horizon
+    ``t_final``, at most :data:`T_COST_MAX` and :data:`T_LTV_MAX`."""
+    return min(T_COST_MAX, float(t_final)), min(T_LTV_MAX, float(t_final))
+
+
+@dataclass
+class Costs:
+    """Bounds, certificates, actual LQ costs and frozen poles of every LQ design (by name)."""
+
+    names: list
+    scheduled: list
+    gain_of_l: dict
+    bounds: dict
+    certified: dict
+    how: dict
+    X11_of: dict
+    gap: dict
+    margins: dict
+    interval: dict
+    l: np.ndarray
+    K_lqr: np.ndarray
+    J_lqr: np.ndarray
+    lqr_limit: float
+    cost_frozen: dict
+    cost_ltv: dict
+    cost_tail: dict
+    cost_max: dict
+    cost_over_lqr: dict
+    bound_over_cost: dict
+    gap_cost: dict
+    cost_ok: bool
+    gain_peak: dict
+    t_cost: float
+    not_solved: dict = field(default_factory=dict)
+    poles: dict = field(default_factory=dict)
+    slowest: dict = field(default_factory=dict)
+    fastest: dict = field(default_factory=dict)
+    n_grid: int = 0
+
+
+def actual_costs(params, box, Q_diag, R, controllers, record, t_cost):
+    """Each design's bound beside its actual LQ cost, in the bound's units (eq. (4), ``x~(0) ~ N(0, I)``).
+
+    Frozen: ``trace P`` of the frozen loop at each length of ``record.frozen_lqr``
+    (:func:`~jibcrane_core.mathematics.closed_loop.frozen_lq_cost`); swept: ``E[J]`` on
+    ``[0, t_cost]`` along the rope sweep at the box's limits
+    (:func:`~jibcrane_core.mathematics.closed_loop.ltv_lq_cost`), plus a bound of the cost after
+    it (``trace Phi^T X11(l_T)^-1 Phi`` for a certified design, the frozen Riccati cost-to-go
+    for frozen LQR).
+    """
+    th1 = record.theorem1
+    res = {d: v for d, v in record.scheduled.items() if not isinstance(v, str)}
+    sched = [f"scheduled_{d}" for d in res]
+    names = ["frozen_lqr", "theorem1", *sched]
+    fn = {n: controllers[n].gain_of_l for n in names}
+    l, K_lqr, J_lqr = (record.frozen_lqr[k] for k in ("l", "K", "J"))
+    lqr_limit = float(J_lqr.max())
+    bounds = {"frozen_lqr": lqr_limit, "theorem1": th1.cost_bound} | {
+        f"scheduled_{d}": r_.cost_bound for d, r_ in res.items()}
+    certified = {n: controllers[n].certified for n in names}
+    X11_of = {"theorem1": lambda _l: th1.X11} | {f"scheduled_{d}": r_.X11_at
+                                                  for d, r_ in res.items()}
+    cost_frozen = {n: np.array([cl.frozen_lq_cost(params, (x, 0.0, 0.0), fn[n](x), Q_diag, R)
+                                for x in l]) for n in names}
+    cost_ltv, cost_tail = {}, {}
+    for n in names:
+        J_T, Phi_T, l_T = cl.ltv_lq_cost(params, fn[n], box, Q_diag, R, t_cost)
+        P_T = (np.linalg.inv(X11_of[n](l_T)) if n in X11_of
+               else lq.frozen_lqr(params, (l_T, 0.0, 0.0), Q_diag, R)[1])
+        cost_ltv[n], cost_tail[n] = J_T, float(np.trace(Phi_T.T @ P_T @ Phi_T))
+    worst = {n: float(cost_frozen[n].max()) for n in names}
+    cost_max = {n: max(worst[n], cost_ltv[n] + cost_tail[n]) for n in names}
+    gains = {n: np.abs(np.stack([fn[n](x) for x in l])) for n in names}
+    return Costs(
+        names=names, scheduled=sched, gain_of_l=fn, bounds=bounds, certified=certified,
+        how={n: controllers[n].how for n in names}, X11_of=X11_of,
+        gap={n: sc.gap_closed(b, th1.cost_bound, lqr_limit) for n, b in bounds.items()},
+        margins={"theorem1": th1.info.worst_margin} | {
+            f"scheduled_{d}": r_.info.worst_margin for d, r_ in res.items()},
+        interval={f"scheduled_{d}": min(v for k, v in r_.info.margins.items()
+                                        if k.startswith("interval")) for d, r_ in res.items()},
+        l=l, K_lqr=K_lqr, J_lqr=J_lqr, lqr_limit=lqr_limit, cost_frozen=cost_frozen,
+        cost_ltv=cost_ltv, cost_tail=cost_tail, cost_max=cost_max,
+        cost_over_lqr={n: float(np.max(cost_frozen[n] / J_lqr)) for n in names},
+        bound_over_cost={n: bounds[n] / cost_max[n] if certified[n] else math.nan
+                         for n in names},
+        gap_cost={n: sc.gap_closed(worst[n], worst["theorem1"], lqr_limit) for n in names},
+        cost_ok=all(cost_max[n] <= bounds[n] for n in names if certified[n]),
+        gain_peak={n: (float(g.max()), int(np.unravel_index(np.argmax(g), g.shape)[1]))
+                   for n, g in gains.items()},
+        t_cost=float(t_cost),
+        not_solved={d: v for d, v in record.scheduled.items() if isinstance(v, str)})
+
+
+def frozen_grid(params, box, costs, n=N_GRID):
+    """Frozen closed-loop poles of every design on the ``n``³ grid of the box, into ``costs``.
+
+    One stacked call per design (:func:`~jibcrane_core.mathematics.closed_loop.frozen_poles_on_grid`);
+    fills ``costs.poles``, ``slowest`` and ``fastest`` (largest and least real part [1/s]) and
+    ``n_grid``. Returns the slowest real part by design.
+    """
+    grid = box.grid(n)
+    for name in costs.names:
+        P = cl.frozen_poles_on_grid(params, costs.gain_of_l[name], grid)[0]
+        costs.poles[name] = P
+        costs.slowest[name], costs.fastest[name] = float(P.real.max()), float(P.real.min())
+    costs.n_grid = len(grid)
+    return dict(costs.slowest)
+
+
+def lyapunov_along_sweep(params, box, costs, t_ltv, n_out=600):
+    """Each certified design's own Lyapunov function along the time-varying run of the box.
+
+    ``V = x~^T X11(l)^-1 x~`` on :func:`~jibcrane_core.mathematics.closed_loop.ltv_closed_loop_response`
+    from :data:`~jibcrane_core.mathematics.closed_loop.LTV_INITIAL_STATE` on ``[0, t_ltv]``.
+    Returns design -> ``{"t", "V", "xi", "V_end_over_V0", "max_rise_of_V"}`` (the largest
+    rise of ``V`` over one output step, relative to ``V(0)``).
+    """
+    out = {}
+    for n in ["theorem1", *costs.scheduled]:
+        t, x = cl.ltv_closed_loop_response(params, costs.gain_of_l[n], box,
+                                           cl.LTV_INITIAL_STATE, t_ltv, n_out=n_out)
+        l_t = cl.rope_sweep_profile(box, t)[0]
+        V = np.array([v @ np.linalg.solve(costs.X11_of[n](ll), v) for v, ll in zip(x, l_t)])
+        out[n] = {"t": t, "V": V, "xi": x[:, 0], "V_end_over_V0": float(V[-1] / V[0]),
+                  "max_rise_of_V": float(max(np.diff(V).max(initial=0.0), 0.0) / V[0])}
+    return out
+
+
+def toward_lqr_by_design(costs, K_theorem1):
+    """Per scheduled design :func:`~jibcrane_core.mathematics.scheduled.toward_lqr` over the
+    frozen LQR lengths: design -> ``(fraction of the way, distance ratio)`` (5,) each."""
+    return {n: sc.toward_lqr(np.stack([costs.gain_of_l[n](x) for x in costs.l]), K_theorem1,
+                             costs.K_lqr) for n in costs.scheduled}
+
+
+def rate_box_bounds(params, box, Q_diag, R, schedules, scales=RATE_SCALES):
+    """Bounds of Theorem 1 and each scheduled design with the ``l'``, ``l''`` bounds scaled.
+
+    Returns ``(rows, notes)``: rows keyed ``"l' x s1, l'' x s2"`` -> ``{"Theorem 1": bound,
+    DESIGN_LABELS[d]: bound}`` (NaN: not solved, never a proof of infeasibility) and the
+    notes of solves that failed or fell back to Theorem 1's point.
+    """
+    rows, notes = {}, []
+    for s_ld, s_ldd in scales:
+        sub = UncertaintyBox(box.l_bounds, tuple(s_ld * np.array(box.ld_bounds)),
+                             tuple(s_ldd * np.array(box.ldd_bounds)))
+        try:
+            t1 = theorem1.robust_lq_gain(params, sub, Q_diag, R)
+            row = {"Theorem 1": t1.cost_bound}
+        except LMISolverError as exc:  # reported, never hidden
+            t1, row = None, {"Theorem 1": math.nan}
+            notes.append(f"Theorem 1 not solved for ({s_ld}, {s_ldd}): {exc.status}")
+        for d in schedules:
+            try:
+                r_sub = sc.scheduled_lq_gain(params, sub, Q_diag, R, d, theorem1=t1)
+                row[sc.DESIGN_LABELS[d]] = r_sub.cost_bound
+                if r_sub.info.step == "theorem1 fallback":
+                    notes.append(f"({s_ld}, {s_ldd}) {d}: Theorem 1's point, not improved")
+            except LMISolverError as exc:  # reported, never hidden
+                row[sc.DESIGN_LABELS[d]] = math.nan
+                notes.append(f"not solved ({s_ld}, {s_ldd}) {d}: {exc.status} "
+                             "(not a proof of infeasibility)")
+        rows[f"l' x {s_ld:g}, l'' x {s_ldd:g}"] = row
+    return rows, notes
+
+
+@dataclass
+class Steps:
+    """Chapter 5's step for each LQ design: no friction, stick-slip, stick-slip + MRAC."""
+
+    runs: dict
+    status: dict
+    metrics: dict
+    h_used: dict
+    mrac_change: dict
+    common_P: dict
+    scan: dict
+    profile: object
+
+
+def step_runs(params, box, controllers, record, costs, r, t_final, gamma_s, sigma):
+    """Chapter 5's step while the rope is lowered, three runs per design (module notes).
+
+    A scheduled gain's MRAC runs on a pointwise ``P(l)`` (:func:`jibcrane_core.book.designs.with_pointwise_mrac`);
+    ``common_P`` says per scheduled design whether a common ``P`` of eq. (15) was found on a
+    grid (:func:`~jibcrane_core.mathematics.scheduled.scheduled_lyapunov_P`). ``mrac_change``:
+    chapter 5's ratio of the friction IAE with and without the MRAC, minus 1.
+    """
+    profile = book_designs.comparison_profile(box)
+    common_P = {}
+    for d, r_ in record.scheduled.items():
+        if isinstance(r_, str):
+            continue
+        try:
+            common_P[d] = "found (grid margin {:.2g})".format(
+                sc.scheduled_lyapunov_P(params, r_.K, box.l_bounds)[1]["grid_margin"])
+        except LMICertificationError as exc:
+            common_P[d] = f"not found (Clarabel status {exc.status}, not a certificate)"
+    runs, status, met, h_used = {}, {}, {}, {}
+    for n in costs.names:
+        c = controllers[n]
+        c_mrac = (controllers["theorem1_mrac_printed"] if n == "theorem1"
+                  else book_designs.with_pointwise_mrac(params, c, gamma_s, sigma))
+        b = sim.simulate_batch(params, [
+            c.scenario(r, "none", profile), c.scenario(r, "stick-slip", profile),
+            c_mrac.scenario(r, "stick-slip", profile)], t_final, dt_out=DT_OUT, box=box)
+        # error-controlled integration: its step follows each design's fastest pole
+        h_used[n] = float(t_final / np.mean(b.info["n_steps"]))
+        m = b.metrics()
+        runs[n], status[n] = b, b.status_names
+        met[n] = [{k: float(v[i]) for k, v in m.items()} for i in range(3)]
+    mrac_change = {n: float(sim.claim_ratios(m[1], m[2])[0]) - 1 for n, m in met.items()}
+    return Steps(runs, status, met, h_used, mrac_change, common_P, record.mrac_scan, profile)
