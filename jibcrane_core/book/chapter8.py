@@ -5,9 +5,11 @@ Every sentence the chapter prints about its numbers is built here, on the primit
 is undefined (Theorem 1 already at the frozen LQR limit), closed, not closed or widened; bounds
 equal as printed (a degenerate box); a frozen pole in the right half-plane; a peak current or a
 settling time that is zero or unbounded; an MRAC that changes little, lowers or raises the
-friction IAE; no certified design. Nothing is computed here: the numbers come from the
-chapter's calls into :mod:`jibcrane_core.mathematics.scheduled` and
-:mod:`jibcrane_core.book.designs`.
+friction IAE; no certified design.
+Nothing is computed here: the numbers come from the chapter's calls into
+:mod:`jibcrane_core.book.chapter8_study`; the passages built from its results (``costs_text``,
+``runs_text``, ...) take its :class:`~jibcrane_core.book.chapter8_study.Costs` and
+:class:`~jibcrane_core.book.chapter8_study.Steps`.
 
 Arguments named ``by_design`` are mappings design name -> value over the names of
 :data:`jibcrane_core.book.designs.LABELS` (``"frozen_lqr"``, ``"theorem1"``,
@@ -18,13 +20,19 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from ..mathematics import scheduled as sc
 from .designs import LABELS
+from .tables import GAIN_TEX, GAIN_UNITS
 from .wording import best_of, change, count_phrase, join, number, percent, quantity
 
-__all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "gap_phrase", "pole_phrase", "bound_ratio_phrase",
-           "signed_pole", "costs_paragraph", "design_bullet", "settling_bullet", "mrac_bullet",
-           "best_mrac_bullet", "recommend", "recommendation", "reading_paragraph",
-           "dense_grid_sentence", "ltv_sentence", "rate_box_sentence"]
+__all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "gap_phrase", "gap_in_both", "pole_phrase",
+           "bound_ratio_phrase", "signed_pole", "costs_paragraph", "design_bullet",
+           "settling_bullet", "mrac_bullet", "best_mrac_bullet", "recommend", "recommendation",
+           "reading_paragraph", "dense_grid_sentence", "ltv_sentence", "rate_box_sentence",
+           "WAYS", "toward_lqr_lines", "costs_text", "checks_text", "runs_text", "reading_text",
+           "certificates", "scheduling_verdict"]
 
 #: A relative change of the friction IAE below this is "little" (5 %).
 LITTLE_CHANGE = 0.05
@@ -64,6 +72,14 @@ def gap_phrase(fraction):
     if f >= 1.0:
         return "closes all of the gap"
     return f"closes {pct} % of the gap"
+
+
+def gap_in_both(gap, gap_cost):
+    """A design's gap in the bound and in the actual cost at the worst frozen length, in words
+    (the two columns of the table of bounds): "closes 16.6 % of the gap in the bound and
+    widens the gap by 2.07 % of it in the actual cost at the worst frozen length"."""
+    return (f"{gap_phrase(gap)} in the bound and {gap_phrase(gap_cost)} in the actual cost at "
+            "the worst frozen length")
 
 
 def pole_phrase(value, what="slowest frozen pole"):
@@ -123,16 +139,12 @@ def costs_paragraph(labels, bounds, certified, cost_max, bound_over_cost, cost_o
     w1 = cost_frozen_max["theorem1"]
     for n in labels:
         w = cost_frozen_max[n]
-        s += f" {LABELS[n]} {gap_phrase(gap[n])} in the bound"
         if _same(w, w1):
-            s += (f"; at the worst frozen length its actual cost equals Theorem 1's "
-                  f"({_bound(w)})")
-        elif w > w1:
-            s += (f" and none in the actual cost at the worst frozen length, where its cost "
-                  f"({_bound(w)}) is above Theorem 1's ({_bound(w1)})")
+            s += (f" {LABELS[n]} {gap_phrase(gap[n])} in the bound; at the worst frozen length "
+                  f"its actual cost equals Theorem 1's ({_bound(w)})")
         else:
-            s += f" and {gap_phrase(gap_cost[n]).removeprefix('closes ')} in the actual cost"
-            s += " at the worst frozen length"
+            s += (f" {LABELS[n]} {gap_in_both(gap[n], gap_cost[n])} (its cost there "
+                  f"{_bound(w)}, Theorem 1's {_bound(w1)})")
         a, a1 = _bound(cost_ltv[n]), _bound(cost_ltv["theorem1"])
         s += (f"; along the sweep its cost is {a} against Theorem 1's {a1}."
               if not _same(cost_ltv[n], cost_ltv["theorem1"]) else
@@ -340,10 +352,9 @@ def reading_paragraph(gap, gap_cost, rate_columns):
     parts = ["**Reading.**"]
     if "scheduled_common" in gap and "scheduled_pdlf" in gap:
         gc, gp = gap["scheduled_common"], gap["scheduled_pdlf"]
-        text = (f"Scheduling the gain with one Lyapunov matrix "
-                f"{gap_phrase(gc)}; scheduling $X(l)$ too {gap_phrase(gp)} (in the actual cost "
-                f"at the worst frozen length: {gap_phrase(gap_cost['scheduled_common'])} and "
-                f"{gap_phrase(gap_cost['scheduled_pdlf'])}).")
+        text = (f"Scheduling the gain with one Lyapunov matrix ({LABELS['scheduled_common']}) "
+                f"{gap_in_both(gc, gap_cost['scheduled_common'])}; scheduling $X(l)$ too "
+                f"({LABELS['scheduled_pdlf']}) {gap_in_both(gp, gap_cost['scheduled_pdlf'])}.")
         if math.isfinite(gc) and math.isfinite(gp) and gp > 2 * max(gc, 0.0) and gp > 0.005:
             text += (" The common Lyapunov function, more than the constant gain, is what the "
                      "bound pays for here.")
@@ -414,3 +425,100 @@ def ltv_sentence(max_rise):
     return ("Along the time-varying run the Lyapunov function increases for "
             + join(f"{LABELS[n]} (by up to {number(max_rise[n], 2)} of its initial value)"
                    for n in rising) + ".")
+
+
+#: Words for a fraction f of the way to LQR: f < 0, f < 0.9, f <= 1.1, beyond.
+WAYS = ("moves away from LQR", "goes part of the way", "goes about all the way",
+        "goes beyond LQR")
+
+
+def toward_lqr_lines(toward):
+    """One bullet per scheduled design: which gain entries go how far toward LQR."""
+    lines = []
+    for n, (frac, dist) in toward.items():
+        way = [WAYS[int(np.searchsorted([0.0, 0.9], f, side="right")) if f <= 1.1 else 3]
+               for f in frac]
+        groups = {w: [f"{GAIN_TEX[j]} ({number(frac[j], 2)})" for j in range(5) if way[j] == w]
+                  for w in WAYS}
+        parts = [f"{w} in {join(e)}" for w, e in groups.items() if e]
+        lines.append(f"* **{LABELS[n]}** " + "; ".join(parts) + ". It ends closer to the LQR "
+                     f"gain than Theorem 1 in {int((dist < 1).sum())} of the 5 entries.")
+    return "Per gain entry (fractions in brackets):\n\n" + "\n".join(lines)
+
+
+def costs_text(costs):
+    """The paragraph after the table of bounds (:func:`costs_paragraph` on ``costs``)."""
+    c = costs
+    return costs_paragraph(c.scheduled, c.bounds, c.certified, c.cost_max, c.bound_over_cost,
+                           c.cost_over_lqr, c.gap, c.gap_cost,
+                           {n: float(v.max()) for n, v in c.cost_frozen.items()}, c.cost_ltv,
+                           c.bounds["theorem1"] / c.lqr_limit)
+
+
+def checks_text(costs, ltv, box):
+    """The dense-grid and time-varying verdicts, as two sentences: ``(dense_grid, ltv)``."""
+    return (dense_grid_sentence(costs.slowest, costs.certified, costs.n_grid,
+                                box.ld_bounds[0] == box.ld_bounds[1]),
+            ltv_sentence({n: v["max_rise_of_V"] for n, v in ltv.items()}))
+
+
+def runs_text(costs, steps):
+    """The bullets of the friction runs and the recommendation: ``(bullets, choice, best)``."""
+    c, s = costs, steps
+    sched, th1 = c.scheduled, c.bounds["theorem1"]
+    worst = {n: float(v.max()) for n, v in c.cost_frozen.items()}
+    iae = {n: m[1]["iae"] for n, m in s.metrics.items()}
+    peak = {n: m[1]["peak_u"] for n, m in s.metrics.items()}
+    gain_peak = {n: v[0] for n, v in c.gain_peak.items()}
+    gain_unit = {n: GAIN_UNITS[v[1]] for n, v in c.gain_peak.items()}
+    best = recommend({n: c.bounds[n] for n in ["theorem1", *sched]}, c.certified)
+    lines = [design_bullet(n, th1, c.lqr_limit, c.bounds[n], c.gap[n], worst[n],
+                           worst["theorem1"], c.slowest, c.fastest, gain_peak[n],
+                           gain_unit[n], iae, peak) for n in sched]
+    lines.append(settling_bullet(sched, {n: m[0]["settling_time"]
+                                         for n, m in s.metrics.items()}, c.bounds))
+    lines.append(mrac_bullet(s.mrac_change))
+    if s.scan["best_metrics"] is not None:
+        lines.append(best_mrac_bullet(s.scan["gamma_best"], s.scan["best_metrics"]["iae"],
+                                      s.scan["best_metrics"]["peak_u"], iae, sched))
+    not_ok = {n: st for n, st in s.status.items() if st != ["ok"] * 3}
+    if not_ok:  # reported, never asserted
+        lines.append("* Runs that did not end normally: " + "; ".join(
+            f"{LABELS[n]} {', '.join(st)}" for n, st in not_ok.items()) + ".")
+    has_P = {n: s.common_P.get(n[len("scheduled_"):], "").startswith("found") for n in sched}
+    choice = recommendation(best, c.bounds, c.gap, worst, c.fastest, has_P, gain_peak,
+                            gain_unit, s.mrac_change)
+    return "\n".join(lines), choice, best
+
+
+def reading_text(costs, rates, box, schedules):
+    """The "Reading" paragraph (:func:`reading_paragraph`) from the gaps and the rate boxes."""
+    ld_zero = box.ld_bounds[0] == box.ld_bounds[1]
+    rate_columns = {f"scheduled_{d}": (rates["l' x 0, l'' x 1"][sc.DESIGN_LABELS[d]],
+                                       rates["l' x 1, l'' x 1"][sc.DESIGN_LABELS[d]], ld_zero)
+                    for d in schedules if f"scheduled_{d}" in costs.scheduled}
+    return reading_paragraph({n: costs.gap[n] for n in costs.scheduled},
+                             {n: costs.gap_cost[n] for n in costs.scheduled}, rate_columns)
+
+
+def certificates(record):
+    """Each scheduled design's bound and certificate in words: the smallest margin of its LMIs
+    re-evaluated with numpy at the returned point (positive: met) and of its intervals."""
+    out = {}
+    for d, r_ in record.scheduled.items():
+        if isinstance(r_, str):
+            out[sc.DESIGN_LABELS[d]] = r_
+            continue
+        interval = min(v for k, v in r_.info.margins.items() if k.startswith("interval"))
+        out[sc.DESIGN_LABELS[d]] = {"bound trace Z": number(r_.cost_bound, 5),
+                                    "smallest LMI margin": number(r_.info.worst_margin, 2),
+                                    "smallest interval margin": number(interval, 2)}
+    return out
+
+
+def scheduling_verdict(iae_by_design, iae_best, labels):
+    """The introduction's verdict: whether the scheduled gains alone beat the best MRAC run."""
+    beat = [n for n in labels if iae_by_design[n] < iae_best]
+    return ("scheduled gains alone beat the best MRAC run" if beat and len(beat) == len(labels)
+            else "some scheduled gains alone beat the best MRAC run" if beat
+            else "no scheduled gain alone beats the best MRAC run")
