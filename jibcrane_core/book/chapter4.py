@@ -25,7 +25,7 @@ from ..mathematics import checks, lyapunov, reference, theorem2
 from ..mathematics.certify import LMICertificationError
 from ..mathematics.config import THEOREM2_MIN_MARGIN
 from . import chapter3
-from .plots import column_figure
+from .plots import column_figure, tex_number
 from .tables import book_table
 from .wording import number, quantity
 
@@ -46,7 +46,6 @@ INVERSE_RATE_DIGITS = 4
 #: Eigenvalues of a vertex block at or below this [1/s] are drawn on the figure's floor
 #: (``sigma = 0`` leaves some at zero, which a log axis cannot show).
 SPECTRUM_FLOOR = 1e-12
-_FROM_SUPERSCRIPT = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
 
 
 def inverse_rate(gamma_s):
@@ -207,13 +206,9 @@ def theorem2_by_error_model(plant, K_x, K_I, gamma_s, sigma, phi1_bounds, phi3_b
 
 
 def _cell(x, digits=4):
-    """:func:`number` for a table cell: "m × 10ⁿ" as inline math, which never breaks."""
+    """:func:`number` for a table cell; its "m × 10ⁿ" form as inline math, which never breaks."""
     text = number(x, digits)
-    if " × 10" not in text:
-        return text
-    mantissa, exponent = text.split(" × 10")
-    exponent = exponent.translate(_FROM_SUPERSCRIPT)
-    return f"${mantissa.replace('−', '-')}\\times10^{{{exponent}}}$"
+    return tex_number(x, digits) if "×" in text else text
 
 
 def margins_table(t2):
