@@ -269,3 +269,13 @@ def test_results_record_has_the_keys_the_rerun_page_lists():
 def test_study_cost_text_is_words_and_numbers():
     text = chapter7.study_cost_text(_study())
     assert "151 syntheses" in text and "49.4 s" in text and "2 could not be certified" in text
+
+
+def test_tie_break_table_says_where_the_tie_break_failed_and_keeps_numbers_whole():
+    study = _study()
+    study["diagnostics"]["best"]["tie_break"]["refined"] = [False, True, False]
+    table, _ = chapter7.tie_break_tables(study)
+    assert table.data.count("(tie-break failed)") == 1  # slack 0 is step 1, not a failure
+    assert "1×10⁻⁴" in table.data and "1 × 10⁻⁴" not in table.data.split("\n", 1)[1]
+    text = chapter7.study_cost_text(study)
+    assert "no sample was rejected" in text

@@ -141,6 +141,12 @@ def _slack(rho):
     return number(rho, 2)
 
 
+def _cell(x, digits=3):
+    """A number for a table cell: :func:`number` written without spaces ("1×10⁻⁴"), so that
+    it never breaks across lines (the table's cells collapse every kind of space)."""
+    return number(x, digits).replace(" × ", "×")
+
+
 def gain_shape(K):
     """The gain shape ``K_i / |K_I|`` (rows of ``K``: one gain per row, ``K_I`` last)."""
     K = np.atleast_2d(np.asarray(K, dtype=float))
@@ -168,9 +174,10 @@ def fit_numbers(params_fit, K_fit, samples, K_paper=PAPER_K):
 def fit_table(K_fit, refine_rel, K_paper=PAPER_K):
     """Table of eq. (32) beside the best fit's gain and their relative errors [%]."""
     rel = relative_gain_error(K_fit, K_paper)
-    df = pd.DataFrame({"paper, eq. (32)": [number(v, 4) for v in K_paper],
-                       "best fit": [number(v, 4) for v in K_fit],
-                       "relative error": [_pct(v) for v in rel]}, index=list(GAIN_TEX))
+    df = pd.DataFrame({"paper, eq. (32)": [_cell(v, 4) for v in K_paper],
+                       "best fit": [_cell(v, 4) for v in K_fit],
+                       "relative error [%]": [_pct(v)[:-2] for v in rel]},
+                      index=list(GAIN_TEX))
     df.index.name = r"gain ($u=-K\tilde x$)"
     return book_table(df, "The paper's gain, eq. (32), and the gain of Theorem 1 at the "
                       "best-fitting plant. Like every gain of the search, the fit's is the "
@@ -339,12 +346,12 @@ def identifiability_tables(study, refine_rel):
         js, sens = (study["diagnostics"][label][k] for k in ("joint_scaling", "sensitivity"))
         if "error" not in js:
             for s_, K_s in zip(js["factors"], js["K"]):
-                scaling[(PLANT_LABELS[label], number(s_))] = [number(v, 5) for v in K_s]
+                scaling[(PLANT_LABELS[label], _cell(s_))] = [_cell(v, 5) for v in K_s]
         if "error" not in sens:
             sv = np.array(sens["singular_values"])
             weak = np.array(sens["right_singular_vectors"])[-1]
             weak = weak * (np.sign(weak.sum()) or 1.0)
-            sens_rows[PLANT_LABELS[label]] = [number(v) for v in (*sv, *weak)]
+            sens_rows[PLANT_LABELS[label]] = [_cell(v) for v in (*sv, *weak)]
     scaling = pd.DataFrame.from_dict(scaling, orient="index", columns=list(GAIN_TEX))
     scaling.index = pd.MultiIndex.from_tuples(scaling.index, names=["plant", "scale $s$"])
     sens = pd.DataFrame.from_dict(sens_rows, orient="index", columns=[
@@ -352,9 +359,10 @@ def identifiability_tables(study, refine_rel):
     sens.index.name = "plant"
     return (book_table(scaling, "Theorem 1's gain when $(m_j, m_p, k_t)$ are scaled together "
                        f"by $s$. The gains shown are the tie-break points at slack ρ = "
-                       f"{_slack(refine_rel)}, those the search compares (the optimum of "
-                       "Theorem 1 is flat in K, so its step-1 point alone would not show the "
-                       "invariance as sharply).", "tbl-nb07-scaling"),
+                       f"{_slack(refine_rel)}, the kind of gain the search compares with eq. "
+                       "(32): the optimum of Theorem 1 is flat in K (see the next section), "
+                       "and the tie-break picks one point of it.",
+                       "tbl-nb07-scaling"),
             book_table(sens, "Singular values $s_i$ of the Jacobian $\\partial r/\\partial"
                        "\\log(m_j, m_p, k_t)$ of the relative gain errors, and its weakest right "
                        "singular vector $v_3$ (tie-break gains as in the search).",
@@ -370,20 +378,20 @@ def tie_break_tables(study):
         if "error" in tb:
             continue
         for rho, K_r, ref, cb in zip(tb["slacks"], tb["K"], tb["refined"], tb["cost_bound"]):
-            gains = [number(v, 5) for v in K_r] if K_r is not None else [None] * 5
-            rows[(PLANT_LABELS[label], _slack(rho))] = [*gains, ref,
-                                                        None if cb is None else number(cb, 6)]
+            gains = [_cell(v, 5) for v in K_r] if K_r is not None else [None] * 5
+            slack = _cell(rho, 2) + (" (tie-break failed)" if rho > 0 and not ref else "")
+            rows[(PLANT_LABELS[label], slack)] = [*gains, None if cb is None else _cell(cb, 6)]
         if tb["spread"] is not None:
-            spread[PLANT_LABELS[label]] = [number(100 * v, 2) for v in tb["spread"]]
+            spread[PLANT_LABELS[label]] = [_cell(100 * v, 2) for v in tb["spread"]]
     df = pd.DataFrame.from_dict(rows, orient="index",
-                                columns=[*GAIN_TEX, "tie-break done",
-                                         r"bound $\operatorname{trace}Z$"])
+                                columns=[*GAIN_TEX, r"bound $\operatorname{trace}Z$"])
     df.index = pd.MultiIndex.from_tuples(df.index, names=["plant", r"slack $\rho$"])
     sp = pd.DataFrame.from_dict(spread, orient="index", columns=[f"{g} [%]" for g in GAIN_TEX])
     sp.index.name = "plant"
     return (book_table(df, "Theorem 1's gain with the tie-break step at slack $\\rho$ (the "
-                       "bound may rise by the fraction $\\rho$; slack 0 is the step-1 optimum)."
-                       , "tbl-nb07-tiebreak"),
+                       "bound may rise by the fraction $\\rho$; slack 0 is the step-1 "
+                       "optimum, and a positive slack whose tie-break step failed says so).",
+                       "tbl-nb07-tiebreak"),
             book_table(sp, "Spread of each gain over the slacks $\\rho$ of the tie-break step "
                        "[% of the gain at the search's slack].", "tbl-nb07-spread"))
 
@@ -436,9 +444,9 @@ def readings_table(study):
         if "error" in c:
             rows[label] = ["no certified $K$"] + [None] * 7
             continue
-        rows[label] = [number(c["params_fit"]["m_p"]), number(c["params_fit"]["k_t"]),
-                       *[number(100 * c["rel_error"][n], 2) for n in GAIN_NAMES],
-                       number(c["cost"])]
+        rows[label] = [_cell(c["params_fit"]["m_p"]), _cell(c["params_fit"]["k_t"]),
+                       *[_cell(100 * c["rel_error"][n]) for n in GAIN_NAMES],
+                       _cell(c["cost"])]
     df = pd.DataFrame.from_dict(rows, orient="index", columns=[
         "$m_p$ [kg]", "$k_t$ [N/A]", *[f"{g} [%]" for g in GAIN_TEX], r"cost $\sum_i r_i^2$"])
     df.index.name = "reading"
@@ -522,8 +530,9 @@ def study_cost_text(study):
             f"Theorem 1, {number(study['total_wall_time_s'], 3)} s of wall time when the "
             f"cache was written; the main fit took {main['evaluations']} of them "
             f"({number(main['wall_time_s'], 3)} s), of which {main['failures']} could not be "
-            f"certified, {main['unrefined']} had no tie-break point and {main['rejected']} "
-            "samples were rejected ($m_p \\geq m_j$).")
+            f"certified and {main['unrefined']} had no tie-break point; "
+            + (f"{main['rejected']} samples were rejected" if main["rejected"] else
+               "no sample was rejected") + " (rejected: $m_p \\geq m_j$, no synthesis).")
 
 
 def fit_printout(params_fit, K_fit, K_paper=PAPER_K):
