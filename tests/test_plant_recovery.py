@@ -279,3 +279,14 @@ def test_tie_break_table_says_where_the_tie_break_failed_and_keeps_numbers_whole
     assert "1×10⁻⁴" in table.data and "1 × 10⁻⁴" not in table.data.split("\n", 1)[1]
     text = chapter7.study_cost_text(study)
     assert "no sample was rejected" in text
+
+
+def test_four_gain_sentence_cases():
+    study = _study()
+    text = chapter7.four_gain_sentence(study, "{numref}`fig`")
+    assert "out of the fit ({numref}`fig`) gives" in text and "off by at most 6 %" in text
+    assert "barely moves the plant" in text and "cannot share with them" in text
+    study["four_gain_fit"] = {"params_fit": {**study["main_fit"]["params_fit"], "k_t": 90.0},
+                              "rel_error": dict(zip(GAIN_NAMES, [1.2, -0.7, 0.1, 0.1, 0.1]))}
+    moved = chapter7.four_gain_sentence(study)
+    assert "it moves the plant (by up to 100 %" in moved and "not matched within 10 %" in moved

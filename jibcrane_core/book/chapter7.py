@@ -322,8 +322,8 @@ def four_gain_sentence(study, figure="", tolerance=GAIN_MATCH_TOLERANCE):
     moved = max(abs(math.log(four["params_fit"][k] / main[k])) for k in ("m_p", "k_t"))
     s = (f"Leaving $K_\\gamma$ out of the fit{' (' + figure + ')' if figure else ''} gives $m_p$ = "
          f"{quantity(four['params_fit']['m_p'], 'kg')} and $k_t$ = "
-         f"{quantity(four['params_fit']['k_t'], 'N/A')}, with the four fitted gains within "
-         f"{number(worst, 2)} %")
+         f"{quantity(four['params_fit']['k_t'], 'N/A')}; the four fitted gains are off by at "
+         f"most {number(worst, 2)} %")
     s += ": it barely moves the plant" if moved < 0.05 else (
         f": it moves the plant (by up to {number(100 * (math.exp(moved) - 1), 2)} % in $m_p$ "
         "or $k_t$)")
