@@ -322,11 +322,11 @@ def four_gain_sentence(study, figure="", tolerance=GAIN_MATCH_TOLERANCE):
     moved = max(abs(math.log(four["params_fit"][k] / main[k])) for k in ("m_p", "k_t"))
     s = (f"Leaving $K_\\gamma$ out of the fit{' (' + figure + ')' if figure else ''} gives $m_p$ = "
          f"{quantity(four['params_fit']['m_p'], 'kg')} and $k_t$ = "
-         f"{quantity(four['params_fit']['k_t'], 'N/A')}; the four fitted gains are off by at "
-         f"most {number(worst, 2)} %")
+         f"{quantity(four['params_fit']['k_t'], 'N/A')}")
     s += ": it barely moves the plant" if moved < 0.05 else (
         f": it moves the plant (by up to {number(100 * (math.exp(moved) - 1), 2)} % in $m_p$ "
         "or $k_t$)")
+    s += f", and the four fitted gains are off by at most {number(worst, 2)} %"
     if worst < 100 * tolerance:
         return s + (". The other four gains are matched together; $K_\\gamma$ is the one the "
                     "paper's $K$ cannot share with them under our reading of Theorem 1.")
