@@ -142,7 +142,13 @@ def test_riccati_oracle_reports_a_solver_failure(monkeypatch):
     fastest = np.abs(cl.closed_loop_poles(params, [(0.1, 0, 0)], K_lqr).real).max()
     assert oracle.fastest_pole[0.1] == pytest.approx(fastest)
     table = _text(c2.oracle_table(oracle))
-    assert "not solved (max_iterations)" in table and "fastest LQR pole" in table
+    assert "not certified (solver status max_iterations)" in table and "fastest LQR pole" in table
+
+
+def test_table_numbers_do_not_break_across_lines():
+    # k_t x 10^4: gains of order 10^-4 print in the "× 10ⁿ" form, without breakable spaces
+    table = _text(c2.gain_table(np.array(K_OURS) / 2.5e3, K_PAPER))
+    assert "6.32×10⁻⁵" in table and " × " not in table
 
 
 def test_vertex_table_says_unbounded_not_inf():
@@ -220,3 +226,18 @@ def test_pole_figure_fits_the_column(default_solve):
     fig = c2.pole_figure(grid, cl.closed_loop_poles(params, grid, res.K),
                          cl.closed_loop_poles(params, grid, PAPER_K))
     check_column_figure(fig)
+
+
+def test_certificate_sentence_when_the_bound_block_is_the_worst():
+    margins = {"lmi5[a]": {"margin": 1e-3, "norm": 1.0, "relative": 1e-3, "equilibrated": 1e-2},
+               "lmi7": {"margin": 2.66e-9, "norm": 0.4, "relative": 6.65e-9, "equilibrated": 1e-7},
+               "X11": {"margin": 4e-5, "norm": 0.01, "relative": 4e-3, "equilibrated": 3e-2}}
+    info = SimpleNamespace(worst_block="lmi7", worst_margin=2.66e-9, worst_relative_margin=6.65e-9,
+                           acceptance_rel_tol=2.2e-14, worst_equilibrated_margin=1e-7,
+                           gain_relative_margin=6e-9)
+    text = c2.certificate_sentence(info, margins, 23970.3)
+    assert "on LMI (7): $Z-X_{11}^{-1}$" in text and "It is not a margin on the bound" not in text
+    assert "3 × 10⁵ times that" in text  # 6.65e-9 / 2.2e-14, two digits
+    info.worst_block = "lmi5[a]"
+    assert "trace}Z$ = 23970, which enters through (7)" in c2.certificate_sentence(
+        info, margins, 23970.3)

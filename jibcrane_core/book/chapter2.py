@@ -31,7 +31,7 @@ import pandas as pd
 from ..mathematics import closed_loop as cl, lq, theorem1
 from ..mathematics.certify import LMISolverError
 from ..mathematics.model import CraneParameters, UncertaintyBox
-from .plots import column_figure, tex_number
+from .plots import column_figure
 from .tables import GAIN_TEX, GAIN_UNITS, book_table
 from .wording import count_phrase, join, number, percent, quantity, trend
 
@@ -49,6 +49,12 @@ LTV_STEP_TOL = 1e-6
 TIEBREAK_SLACKS = (1e-5, 1e-4, 1e-3)
 #: Transformations of :func:`invariances`, in words (math), in the order solved.
 INVARIANCE_NAMES = ("$m_j,m_p,k_t$ × 10", "$k_t$ × 10 with $R$ × 100", "$Q,R$ × 100")
+
+
+def _cell(x, digits=3):
+    """:func:`~jibcrane_core.book.wording.number` for a table cell: "2.66×10⁻⁹" without the
+    spaces, so that a narrow column cannot break the number across lines."""
+    return number(x, digits).replace(" × ", "×")
 
 
 def _relative_change(K, K_ref):
@@ -173,8 +179,8 @@ def gain_table(K, K_paper, name="tbl-nb02-gains"):
     """Table of Theorem 1's gain ``K`` beside eq. (32)'s ``K_paper``, with the relative
     difference ``(ours - paper) / |paper|`` of each entry."""
     K, K_paper = np.asarray(K, float), np.asarray(K_paper, float)
-    frame = pd.DataFrame({"ours (Theorem 1)": [number(k, 4) for k in K],
-                          "paper, eq. (32)": [number(k, 4) for k in K_paper],
+    frame = pd.DataFrame({"ours (Theorem 1)": [_cell(k, 4) for k in K],
+                          "paper, eq. (32)": [_cell(k, 4) for k in K_paper],
                           "(ours − paper) / |paper|": [percent(b, a) for a, b in zip(K, K_paper)]},
                          index=_gain_rows())
     return book_table(frame, "Our robust gain (Theorem 1, box (29)) beside the paper's eq. (32); "
@@ -208,9 +214,9 @@ def margin_table(margins, signs, name="tbl-nb02-margins"):
     """Table of the margins of every block (``margins`` of
     :func:`~jibcrane_core.mathematics.certify.margin_summary`, ``signs`` the required signs)."""
     rows = [{"block": _block_label(k, i), "sign": "$<0$" if signs[k] < 0 else "$>0$",
-             "margin": tex_number(m["margin"], 3), "norm": number(m["norm"], 3),
-             "relative": tex_number(m["relative"], 3),
-             "equilibrated": tex_number(m["equilibrated"], 3)}
+             "margin": _cell(m["margin"], 3), "norm": _cell(m["norm"], 3),
+             "relative": _cell(m["relative"], 3),
+             "equilibrated": _cell(m["equilibrated"], 3)}
             for i, (k, m) in enumerate(margins.items())]
     return book_table(
         pd.DataFrame(rows), "Margins of the LMIs (5)–(7) at the returned point, in the paper's "
@@ -233,11 +239,14 @@ def certificate_sentence(info, margins, cost_bound):
     return (
         f"The smallest margin is {number(info.worst_margin, 3)}, on LMI {label}, a block whose "
         f"spectral norm is {number(margins[worst]['norm'], 3)}, so its relative margin is "
-        f"{number(info.worst_relative_margin, 3)}. It is not a margin on the bound "
-        f"$\\operatorname{{trace}}Z$ = {number(cost_bound, 4)}, which enters through (7): there "
-        f"the margin is {number(margins['lmi7']['margin'], 3)} (relative "
-        f"{number(margins['lmi7']['relative'], 2)}). Why {number(info.worst_margin, 2)} is a "
-        "proof: the eigenvalues of a symmetric matrix computed in double precision are exact "
+        f"{number(info.worst_relative_margin, 3)}. "
+        + ("" if worst == "lmi7" else
+           "It is not a margin on the bound $\\operatorname{trace}Z$ = "
+           f"{number(cost_bound, 5)}, which enters through (7): there the margin is "
+           f"{number(margins['lmi7']['margin'], 3)} (relative "
+           f"{number(margins['lmi7']['relative'], 2)}). ")
+        + "Why it is a proof: the "
+        "eigenvalues of a symmetric matrix computed in double precision are exact "
         "for a matrix within a few $n\\varepsilon\\lVert M\\rVert_2$ of the one evaluated "
         f"($n=15$, $\\varepsilon$ = {number(eps, 2)}), and assembling $M$ from the stored "
         "numbers errs by the same order. The certification therefore accepts a block only if "
@@ -306,14 +315,14 @@ def oracle_table(oracle, name="tbl-nb02-oracle"):
     columns = {}
     for r in oracle.rows:
         col = {"Theorem 1": "certified"}
-        col |= {f"{n} [{u}]": f"{number(a, 5)} / {number(b, 5)}"
+        col |= {f"{n} [{u}]": f"{_cell(a, 5)} / {_cell(b, 5)}"
                 for n, u, a, b in zip(GAIN_TEX, GAIN_UNITS, r["K"], r["K_lqr"])}
-        col[r"$\Delta K$"] = tex_number(_relative_change(r["K"], r["K_lqr"]), 2)
-        col[r"$\Delta J$"] = tex_number(r["bound"] / r["trace_P"] - 1, 2)
+        col[r"$\Delta K$"] = _cell(_relative_change(r["K"], r["K_lqr"]), 2)
+        col[r"$\Delta J$"] = _cell(r["bound"] / r["trace_P"] - 1, 2)
         columns[r["l"]] = col
     for f in oracle.failed:
-        columns[f["l"]] = {"Theorem 1": f"not solved ({f['status']})",
-                           "fastest LQR pole [1/s]": number(oracle.fastest_pole[f["l"]], 2)}
+        columns[f["l"]] = {"Theorem 1": f"not certified (solver status {f['status']})",
+                           "fastest LQR pole [1/s]": _cell(oracle.fastest_pole[f["l"]], 2)}
     columns = {f"$l$ = {number(l, 3)} m": columns[l] for l in sorted(columns)}
     frame = pd.DataFrame(columns).fillna("–")
     frame.index.name = r"frozen point ($\dot l=\ddot l=0$)"
@@ -336,13 +345,13 @@ def vertex_table(box, max_re_paper, cost_ours, cost_paper, name="tbl-nb02-vertic
     paper's frozen loop and both frozen LQ costs (unbounded where the loop is unstable)."""
     v = box.vertices
     frame = pd.DataFrame(
-        {"$l$ [m]": [number(x, 3) for x in v[:, 0]],
-         r"$\dot l$ [m/s]": [number(x, 4) for x in v[:, 1]],
-         r"$\ddot l$ [m/s²]": [number(x, 5) for x in v[:, 2]],
-         "max Re pole [1/s]": [number(x, 4) for x in max_re_paper],
+        {"$l$ [m]": [_cell(x, 3) for x in v[:, 0]],
+         r"$\dot l$ [m/s]": [_cell(x, 4) for x in v[:, 1]],
+         r"$\ddot l$ [m/s²]": [_cell(x, 5) for x in v[:, 2]],
+         "max Re pole [1/s]": [_cell(x, 4) for x in max_re_paper],
          "$J$, ours": [_cost(c) for c in cost_ours],
          "$J$, paper's": [_cost(c) for c in cost_paper],
-         "ratio": [number(c / o, 3) if math.isfinite(c) else "–"
+         "ratio": [_cell(c / o, 3) if math.isfinite(c) else "–"
                    for c, o in zip(cost_paper, cost_ours)]},
         index=pd.RangeIndex(1, len(v) + 1, name="vertex"))
     return book_table(frame, "The paper's gain and ours at the vertices of the box (29). Max Re "
@@ -460,8 +469,8 @@ def invariance_table(rows, name="tbl-nb02-invariances"):
     """Table of :func:`invariances`: what each transformation should give and what it gave."""
     expected = ("same $K$, same bound", "$K/10$, same bound", "same $K$, bound × 100")
     frame = pd.DataFrame({"expected": expected,
-                          r"$\Delta K$": [tex_number(r[0], 2) for r in rows.values()],
-                          r"$\Delta J$": [tex_number(r[2], 2) for r in rows.values()]},
+                          r"$\Delta K$": [_cell(r[0], 2) for r in rows.values()],
+                          r"$\Delta J$": [_cell(r[2], 2) for r in rows.values()]},
                          index=pd.Index(list(rows), name="transformation"))
     return book_table(frame, "The three invariances of Theorem 1, solved. $\\Delta K$: relative "
                       "change of the solved $K$ from the expected one (for $k_t$ × 10 the "
@@ -482,9 +491,9 @@ def tiebreak_study(params, box, Q_diag, R, res, slacks=TIEBREAK_SLACKS):
 
 def tiebreak_table(tiebreak, name="tbl-nb02-tiebreak"):
     """Table of :func:`tiebreak_study`."""
-    frame = pd.DataFrame({r"slack $\rho$": [tex_number(r, 1) for r in tiebreak],
-                          r"$\Delta K$ [%]": [number(100 * v["dK_rel"], 2) for v in tiebreak.values()],
-                          r"$\Delta J$": [tex_number(v["bound_rel"], 2) for v in tiebreak.values()],
+    frame = pd.DataFrame({r"slack $\rho$": [_cell(r, 1) for r in tiebreak],
+                          r"$\Delta K$ [%]": [_cell(100 * v["dK_rel"], 2) for v in tiebreak.values()],
+                          r"$\Delta J$": [_cell(v["bound_rel"], 2) for v in tiebreak.values()],
                           "step done": [v["refined"] for v in tiebreak.values()]})
     return book_table(frame, "The optional tie-break step on the robust box, against its slack "
                       "$\\rho$. $\\Delta K$: relative change of $K$; $\\Delta J$: bound / bound at "
