@@ -136,7 +136,7 @@ def test_riccati_oracle_reports_a_solver_failure(monkeypatch):
     monkeypatch.setattr(c2.theorem1, "robust_lq_gain", failing)
     params = CraneParameters()
     oracle = c2.riccati_oracle(params, UncertaintyBox(), None, 1.0)
-    assert oracle.rows == [] and len(oracle.failed) == 3 and math.isnan(oracle.max_gain_difference)
+    assert oracle.rows == [] and len(oracle.failed) == 3 and oracle.max_gain_difference is None
     assert oracle.failed[0]["status"] == "max_iterations"
     K_lqr, _ = lq.frozen_lqr(params, (0.1, 0, 0))
     fastest = np.abs(cl.closed_loop_poles(params, [(0.1, 0, 0)], K_lqr).real).max()
@@ -241,3 +241,11 @@ def test_certificate_sentence_when_the_bound_block_is_the_worst():
     info.worst_block = "lmi5[a]"
     assert "trace}Z$ = 23970, which enters through (7)" in c2.certificate_sentence(
         info, margins, 23970.3)
+
+
+def test_gain_scale_sentence_ratios_of_the_largest_entries():
+    text = c2.gain_scale_sentence(K_OURS, [50.2, 53.9, 26.1, 0.49, -10.0], K_PAPER)
+    assert "middle rope length is 270 times ours" in text  # 53.9 / 0.2012
+    assert "largest of eq. (32) is 1.5 times ours" in text  # 0.2957 / 0.2012
+    same = c2.gain_scale_sentence([1.0, -2.0], [2.001, 0.0], [-2.0, 1.0])
+    assert "is as large as ours, and the largest of eq. (32) is as large as ours" in same

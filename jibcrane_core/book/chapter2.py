@@ -36,7 +36,7 @@ from .tables import GAIN_TEX, GAIN_UNITS, book_table
 from .wording import count_phrase, join, number, percent, quantity, trend
 
 __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sentence",
-           "gain_table", "gain_verdict", "margin_table", "certificate_sentence", "OracleComparison",
+           "gain_table", "gain_verdict", "gain_scale_sentence", "margin_table", "certificate_sentence", "OracleComparison",
            "riccati_oracle", "oracle_table", "vertex_table", "pole_figure", "ltv_figure",
            "lyapunov_sentence", "LTV_STEP_TOL", "invariances", "invariance_table",
            "tiebreak_study", "tiebreak_table", "TIEBREAK_SLACKS", "INVARIANCE_NAMES",
@@ -279,8 +279,9 @@ class OracleComparison:
 
     @property
     def max_gain_difference(self):
-        """Largest ``max |K - K_lqr| / max |K_lqr|`` over the certified lengths (NaN: none)."""
-        return max((_relative_change(r["K"], r["K_lqr"]) for r in self.rows), default=math.nan)
+        """Largest ``max |K - K_lqr| / max |K_lqr|`` over the certified lengths; None when no
+        length was certified (nothing to compare)."""
+        return max((_relative_change(r["K"], r["K_lqr"]) for r in self.rows), default=None)
 
 
 def riccati_oracle(params, box, Q_diag, R):
@@ -307,6 +308,19 @@ def riccati_oracle(params, box, Q_diag, R):
                      "cost_K": cl.frozen_lq_cost(params, theta, fr.K, Q_diag, R),
                      "design_margin": fr.info.design_margin})
     return OracleComparison(rows, failed, fastest)
+
+
+def gain_scale_sentence(K, K_lqr, K_paper):
+    """How large the robust gain is against the frozen LQR's ``K_lqr`` and eq. (32)'s: the
+    ratios of their largest entries, in words (a ratio that prints as 1 says "as large as")."""
+    top = np.abs(np.asarray(K, float)).max()
+
+    def times(other, whose):
+        r = np.abs(np.asarray(other, float)).max() / top
+        return f"as large as {whose}" if number(r, 2) == "1" else f"{number(r, 2)} times {whose}"
+    return (f"The robust design over the $(\\dot l,\\ddot l)$ box is a different matter: the "
+            f"largest entry of the frozen LQR's gain at the middle rope length is "
+            f"{times(K_lqr, 'ours')}, and the largest of eq. (32) is {times(K_paper, 'ours')}.")
 
 
 def oracle_table(oracle, name="tbl-nb02-oracle"):
