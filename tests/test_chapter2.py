@@ -39,7 +39,7 @@ def test_vertex_sentence_all_stable_all_dearer():
 def test_vertex_sentence_all_unstable_compares_no_infinite_cost():
     # chapter 2 with m_j 50, m_p 20: the paper's K is unstable everywhere, every cost infinite
     text = c2.vertex_sentence([False] * 8, [INF] * 8, [1.0] * 8, 5e4)
-    assert "stable at none of the 8 vertices" in text and "unbounded" in text
+    assert "stable at none of the 8 vertices (so its frozen cost is unbounded at every one)" in text
     assert "not compared" in text and "costs more" not in text
 
 

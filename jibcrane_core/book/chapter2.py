@@ -93,7 +93,9 @@ def vertex_sentence(stable_paper, cost_paper, cost_ours, bound, table="tbl-nb02-
     n_finite, n_dearer = _dearer(cost_paper, cost_ours)
     s = (f"In {{numref}}`{table}` the paper's $K$ is stable at "
          f"{count_phrase(k, n, 'vertices')}")
-    if k < n:
+    if k == 0:
+        s += " (so its frozen cost is unbounded at every one)"
+    elif k < n:
         s += " (where it is not, its frozen cost is unbounded)"
     if n_finite == 0:
         s += "; at no vertex are both costs finite, so they are not compared"
