@@ -39,7 +39,7 @@ def test_vertex_sentence_all_stable_all_dearer():
 def test_vertex_sentence_all_unstable_compares_no_infinite_cost():
     # chapter 2 with m_j 50, m_p 20: the paper's K is unstable everywhere, every cost infinite
     text = c2.vertex_sentence([False] * 8, [INF] * 8, [1.0] * 8, 5e4)
-    assert "stable at none of the 8 vertices" in text and "unbounded" in text
+    assert "stable at none of the 8 vertices (so its frozen cost is unbounded at every one)" in text
     assert "not compared" in text and "costs more" not in text
 
 
@@ -136,13 +136,19 @@ def test_riccati_oracle_reports_a_solver_failure(monkeypatch):
     monkeypatch.setattr(c2.theorem1, "robust_lq_gain", failing)
     params = CraneParameters()
     oracle = c2.riccati_oracle(params, UncertaintyBox(), None, 1.0)
-    assert oracle.rows == [] and len(oracle.failed) == 3 and math.isnan(oracle.max_gain_difference)
+    assert oracle.rows == [] and len(oracle.failed) == 3 and oracle.max_gain_difference is None
     assert oracle.failed[0]["status"] == "max_iterations"
     K_lqr, _ = lq.frozen_lqr(params, (0.1, 0, 0))
     fastest = np.abs(cl.closed_loop_poles(params, [(0.1, 0, 0)], K_lqr).real).max()
     assert oracle.fastest_pole[0.1] == pytest.approx(fastest)
     table = _text(c2.oracle_table(oracle))
-    assert "not solved (max_iterations)" in table and "fastest LQR pole" in table
+    assert "not certified (solver status max_iterations)" in table and "fastest LQR pole" in table
+
+
+def test_table_numbers_do_not_break_across_lines():
+    # k_t x 10^4: gains of order 10^-4 print in the "× 10ⁿ" form, without breakable spaces
+    table = _text(c2.gain_table(np.array(K_OURS) / 2.5e3, K_PAPER))
+    assert "6.32×10⁻⁵" in table and " × " not in table
 
 
 def test_vertex_table_says_unbounded_not_inf():
@@ -220,3 +226,26 @@ def test_pole_figure_fits_the_column(default_solve):
     fig = c2.pole_figure(grid, cl.closed_loop_poles(params, grid, res.K),
                          cl.closed_loop_poles(params, grid, PAPER_K))
     check_column_figure(fig)
+
+
+def test_certificate_sentence_when_the_bound_block_is_the_worst():
+    margins = {"lmi5[a]": {"margin": 1e-3, "norm": 1.0, "relative": 1e-3, "equilibrated": 1e-2},
+               "lmi7": {"margin": 2.66e-9, "norm": 0.4, "relative": 6.65e-9, "equilibrated": 1e-7},
+               "X11": {"margin": 4e-5, "norm": 0.01, "relative": 4e-3, "equilibrated": 3e-2}}
+    info = SimpleNamespace(worst_block="lmi7", worst_margin=2.66e-9, worst_relative_margin=6.65e-9,
+                           acceptance_rel_tol=2.2e-14, worst_equilibrated_margin=1e-7,
+                           gain_relative_margin=6e-9)
+    text = c2.certificate_sentence(info, margins, 23970.3)
+    assert "on LMI (7): $Z-X_{11}^{-1}$" in text and "It is not a margin on the bound" not in text
+    assert "3 × 10⁵ times that" in text  # 6.65e-9 / 2.2e-14, two digits
+    info.worst_block = "lmi5[a]"
+    assert "trace}Z$ = 23970, which enters through (7)" in c2.certificate_sentence(
+        info, margins, 23970.3)
+
+
+def test_gain_scale_sentence_ratios_of_the_largest_entries():
+    text = c2.gain_scale_sentence(K_OURS, [50.2, 53.9, 26.1, 0.49, -10.0], K_PAPER)
+    assert "middle rope length is 270 times ours" in text  # 53.9 / 0.2012
+    assert "largest of eq. (32) is 1.5 times ours" in text  # 0.2957 / 0.2012
+    same = c2.gain_scale_sentence([1.0, -2.0], [2.001, 0.0], [-2.0, 1.0])
+    assert "is as large as ours, and the largest of eq. (32) is as large as ours" in same
