@@ -159,3 +159,14 @@ def test_gain_statement_says_what_the_printed_sign_does(default_choice):
     assert lyapunov.lyapunov_margins(CraneParameters(2.5, 1.0, 25.0), default_choice.K_x,
                                      default_choice.K_I, default_choice.P_res.P,
                                      L_BOUNDS).min() > 0.999
+
+
+def test_a_gain_without_P_is_left_out_of_the_normalisations_in_words():
+    # issue 32's crane: eq. (32)'s K has no certified common P there; Theorem 1's has one
+    plant = CraneParameters(5.0, 2.0, 40.0)
+    ch = _choice(plant)
+    rates, notes = c3.normalisations_by_gain(plant, BOX, ch, L_BOUNDS, 5.5e-5, "paper",
+                                             PAPER_Q_DIAG, 1.0)
+    assert set(rates) == {"synthesized"} and len(notes) == 1
+    assert "The gain of eq. (32) is left out" in notes[0] and "solver status" in notes[0]
+    assert "[infeasible]" not in notes[0]  # the solver's message stays in the record

@@ -121,5 +121,7 @@ def test_latex_matrix_typesets_the_numbers():
     assert latex_matrix([[2.5, -0.7], [0.0, 1e-3]]) == (
         r"\begin{bmatrix}2.5 & -0.7 \\ 0 & 0.001\end{bmatrix}")
     assert latex_matrix([25.0, 0.0]) == r"\begin{bmatrix}25 \\ 0\end{bmatrix}"
+    # no e-notation in typeset math: a plant three decades away has entries 2.5e+04
+    assert latex_matrix([25000.0, -1e-5]) == r"\begin{bmatrix}2.5\times10^{4} \\ -1\times10^{-5}\end{bmatrix}"
     with pytest.raises(ValueError, match="vector or a matrix"):
         latex_matrix(np.zeros((2, 2, 2)))

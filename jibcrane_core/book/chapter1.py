@@ -211,7 +211,7 @@ def swing_sentence(swing_real, swing_imag, ld, vertex_numbers):
     unstable = swing_real > SWING_TOL * np.maximum(swing_imag, 1.0)
     hoisting = ld < 0
     n = unstable.size
-    why = ("hoisting ($\\dot l<0$) pumps energy into the swing, lowering (paying out, "
+    why = ("hoisting ($\\dot l<0$) pumps energy into the swing and lowering (paying out, "
            "$\\dot l>0$) damps it, which is why Theorem 1 must cover $\\dot l$")
     if unstable.any() and (unstable == hoisting).all():
         which = join(str(v) for v, u in zip(vertex_numbers, unstable) if u)
@@ -222,7 +222,7 @@ def swing_sentence(swing_real, swing_imag, ld, vertex_numbers):
         if not hoisting.any() and not (ld > 0).any():
             return (f"The swing pair is stable or undamped at {count_phrase(n, n, 'vertices')}: "
                     "this box has no rope speed ($\\dot l=0$), and a frozen pendulum neither "
-                    "gains nor loses energy. With hoisting, " + why + ".")
+                    "gains nor loses energy. In a box with a rope speed, " + why + ".")
         return (f"The swing pair is stable at {count_phrase(n, n, 'vertices')}: no vertex of "
                 "this box hoists the load ($\\dot l<0$). In general " + why + ".")
     return (f"The swing pair is unstable at {count_phrase(int(unstable.sum()), n, 'vertices')}; "

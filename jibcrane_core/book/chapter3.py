@@ -21,6 +21,7 @@ import pandas as pd
 
 from ..mathematics import lyapunov, reference
 from ..mathematics.certify import LMICertificationError
+from . import plots
 from .plots import column_figure, tex_number
 from .tables import book_table
 from .wording import complex_number, join, number, quantity
@@ -175,18 +176,9 @@ def normalisation_label(name, tex=True):
 
 
 def latex_matrix(M, digits=4):
-    """``M`` as a display-math ``bmatrix`` with ``digits`` significant digits (MyST ``$$``)."""
-    M = np.atleast_2d(np.asarray(M, dtype=float))
-
-    def cell(v):
-        text = f"{v:.{digits}g}"
-        if "e" in text:
-            mant, exp = text.split("e")
-            text = f"{mant}\\times10^{{{int(exp)}}}"
-        return text
-
-    rows = [" & ".join(cell(v) for v in row) for row in M]
-    return "\\begin{bmatrix}" + " \\\\ ".join(rows) + "\\end{bmatrix}"
+    """``M`` as a display-math ``bmatrix`` with ``digits`` significant digits (a vector is a
+    row): :func:`jibcrane_core.book.plots.latex_matrix`."""
+    return plots.latex_matrix(np.atleast_2d(np.asarray(M, dtype=float)), f"{{:.{digits}g}}")
 
 
 def conjugate_modes(eigenvalues, zero=0.0):
@@ -368,9 +360,15 @@ def normalisations_by_gain(params, box, choice, l_bounds, gamma_s, error_model, 
                                                 error_model=error_model)
             rows[other] = lyapunov.adaptation_rate_normalisations(
                 params, K_x, K_I, l_bounds, gamma_s, error_model=error_model)
-        except (LMICertificationError, ValueError) as err:
+        except LMICertificationError as err:
             notes.append(f"The gain of {GAIN_LABELS[other]} is left out of "
-                         f"{{numref}}`tbl-nb03-normalisations`: {str(err)[:200]}")
+                         f"{{numref}}`tbl-nb03-normalisations`: for the "
+                         f"{ERROR_MODEL_LABELS[error_model]} it has no certified common $P$ "
+                         f"or no certified synthesis (solver status {err.status}).")
+        except ValueError:
+            notes.append(f"The gain of {GAIN_LABELS[other]} is left out of "
+                         f"{{numref}}`tbl-nb03-normalisations`: it does not stabilise this "
+                         "plant's loop on the whole rope range.")
     return rows, notes
 
 

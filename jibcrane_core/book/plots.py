@@ -303,12 +303,19 @@ def latex_matrix(M, fmt="{:.4g}"):
     """LaTeX ``bmatrix`` of the numbers of ``M`` (a vector is a column), for ``$$...$$``.
 
     Exact zeros print as ``0`` and the minus sign as in typeset math; ``fmt`` formats the
-    other entries.
+    other entries, and an exponent it writes ("2.5e+04") is typeset as ``2.5\\times10^{4}``.
     """
     M = np.asarray(M, dtype=float)
     if M.ndim == 1:
         M = M[:, None]
     if M.ndim != 2:
         raise ValueError(f"latex_matrix needs a vector or a matrix, got shape {M.shape}")
-    rows = [" & ".join("0" if v == 0 else fmt.format(v) for v in row) for row in M]
+
+    def entry(v):
+        text = fmt.format(v)
+        if "e" in text:
+            mantissa, exponent = text.split("e")
+            text = f"{mantissa}\\times10^{{{int(exponent)}}}"
+        return text
+    rows = [" & ".join("0" if v == 0 else entry(v) for v in row) for row in M]
     return r"\begin{bmatrix}" + r" \\ ".join(rows) + r"\end{bmatrix}"
