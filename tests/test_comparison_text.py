@@ -148,6 +148,13 @@ def test_equal_effort_reachable_rms_and_settled_factors():
     assert "1 of 3 factors on the grid let the run settle" in text
 
 
+def test_equal_effort_rms_that_prints_like_the_reference_is_not_called_below_it():
+    """Seen under i_max 0.05: "at most 0.16 A ..., below the reference's 0.16 A"."""
+    text = say.equal_effort_text(_rw(10.0, reference_rms_current=0.14603), "common X", True)
+    assert "below the reference" not in text
+    assert "reaches at most 0.146 A (at $c$ = 10), the reference's 0.146 A as printed" in text
+
+
 def test_equal_effort_not_matched_is_left_out():
     text = _clean(say.equal_effort_text(_rw(None, matched=False), "common X", False))
     assert "No factor matches the common X design's peak current of 0.198 A within 2 %" in text
@@ -184,26 +191,60 @@ def test_the_old_false_sentence_is_gone_when_the_limit_does_not_bind():
 
 # ------------------------------------------------------------------ unsettled / noise
 
-def test_unsettled_text_every_design_settles():
+def test_outcome_summary_every_design_settles():
     rows = {("A", "lowering"): _outcome_row("settled")}
-    assert say.unsettled_text(rows, "with everything together", 30.0, LABELS) == (
+    assert say.outcome_summary(rows, "with everything together", 30.0, LABELS) == (
         "With everything together, every design's run settles to within 2 % of the step in "
         "both directions.")
 
 
-def test_unsettled_text_names_each_run_that_does_not_settle():
+def test_outcome_summary_counts_and_ranges_instead_of_naming_each_run():
+    """The summary of the table of the three checks: who settles, the range of the others'
+    final errors (the worst seed's, ``outcome_final_error``) with what they end in, and the
+    farthest; not one clause per run."""
     rows = {("A", "lowering"): _outcome_row("settled"),
-            ("B", "hauling_up"): _outcome_row("limit cycle", cycle_amplitude=0.004)}
-    assert say.unsettled_text(rows, "with everything together", 30.0, LABELS) == (
-        "With everything together: design B, slow (hauling up) not settled in 30 s: final "
-        "error −24.9 mm, in a limit cycle of amplitude 4 mm.")
+            ("A", "hauling_up"): _outcome_row("settled"),
+            ("B", "lowering"): _outcome_row("settled"),
+            ("B", "hauling_up"): _outcome_row("limit cycle", cycle_amplitude=0.004,
+                                              outcome_final_error=-0.257),
+            ("C", "lowering"): _outcome_row("not settled", current_moving=True,
+                                            outcome_final_error=0.0144),
+            ("C", "hauling_up"): _outcome_row("left the region")}
+    assert say.outcome_summary(rows, "with everything together", 30.0, LABELS) == (
+        "With everything together, 3 of 6 runs settle to within 2 % of the step: design A in "
+        "both directions; design B, slow (lowering). 2 of the others end outside the band at 30 "
+        "s, "
+        "between 14.4 mm and 257 mm from the target (1 in a limit cycle and 1 with the current "
+        "still moving), and 1 left the admissible region; the farthest is design B, slow "
+        "(hauling up).")
 
 
-def test_unsettled_text_when_no_load_moves_says_it_once():
+def test_outcome_summary_when_none_settles_and_one_ends_outside():
+    rows = {("A", "lowering"): _outcome_row("left the region"),
+            ("B", "lowering"): _outcome_row("not settled")}
+    assert _clean(say.outcome_summary(rows, "with everything together", 30.0, LABELS)) == (
+        "With everything together, no run settles to within 2 % of the step. 1 of the 2 ends "
+        "outside the band at 30 s, 24.9 mm from the target (1 with the current at rest), and 1 "
+        "left the admissible region.")
+
+
+def test_outcome_summary_when_no_run_settles_and_all_end_alike_in_number():
+    """Issue 32's i_max 0.05: every load stays where it was (500 mm from the target), some with
+    the current still moving: one distance, no "between 500 mm and 500 mm", no farthest."""
+    rows = {("A", "lowering"): _outcome_row("not settled", final_error=0.5),
+            ("B", "lowering"): _outcome_row("not settled", final_error=0.5,
+                                            current_moving=True)}
+    assert say.outcome_summary(rows, "with everything together", 10.0, LABELS) == (
+        "With everything together, no run settles to within 2 % of the step. They end outside "
+        "the band at 10 s, 500 mm from the target (1 with the current still moving and 1 with "
+        "the current at rest).")
+
+
+def test_outcome_summary_when_no_load_moves_says_it_once():
     """Issue 32 (i_max 0.05): every run ends where it started."""
     row = _outcome_row("not settled", final_error=0.5)
     rows = {(d, dr): row for d in ("A", "B") for dr in ("lowering", "hauling_up")}
-    assert say.unsettled_text(rows, "with everything together", 30.0, LABELS) == (
+    assert say.outcome_summary(rows, "with everything together", 30.0, LABELS) == (
         "With everything together, every design's run in every direction is not settled in "
         "30 s: final error 500 mm, the current at rest.")
 
@@ -437,7 +478,8 @@ def test_dob_bullet_cases():
     (None, 20.0, "no bandwidth qualifies. The chapter runs the observer at its parameter, "
      "20 rad/s."),
     (20.0, 20.0, ": 20 rad/s, the bandwidth this chapter runs."),
-    (10.0, 20.0, ": 10 rad/s. This run uses the parameter dob_bandwidth = 20 rad/s instead."),
+    (10.0, 20.0, ": 10 rad/s. This run uses the observer bandwidth of its parameters, "
+                 "20 rad/s, instead."),
 ], ids=["none", "same", "other"])
 def test_bandwidth_choice_text(chosen, used, want):
     assert say.bandwidth_choice_text(chosen, used, "under noise").endswith(want)

@@ -34,10 +34,11 @@ from .chapter5 import DT_OUT  # the metrics' samples, as chapters 5 and 8 record
 from .designs import Controller
 from .executor import progress_bar, run_tasks
 from .stability_checks import OUTCOMES, adaptive_certificate, linear_loop_check, run_outcome
-from .wording import best_of
+from .wording import best_of, number
 
 __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABELS",
-           "ROW_METRICS", "OVERSHOOT_LIMIT", "conditions", "direction_of",
+           "ROW_METRICS", "OVERSHOOT_LIMIT", "conditions", "direction_of", "noisy",
+           "fastest_frozen_pole",
            "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
            "no_friction_runs", "degradation_removed", "degradation_column", "removed_frame",
            "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame"]
@@ -89,9 +90,18 @@ def direction_of(profile):
     return "hauling_up" if profile.l_end < profile.l_start else "constant"
 
 
-def _noisy(options):
+def noisy(options):
+    """Whether a condition's options carry sensor noise or quantization (it runs once per
+    seed)."""
     return any(options.get("noise_std", (0.0, 0.0))) or any(options.get("quantization",
                                                                          (0.0, 0.0)))
+
+
+def fastest_frozen_pole(params, controller, lengths):
+    """The real part [1/s] of the fastest pole of the design's continuous frozen loop (eq. (33)
+    with ``u = -K(l) x~``, ``l' = l'' = 0``) over ``lengths``."""
+    return float(np.concatenate([closed_loop.closed_loop_poles(
+        params, [(l, 0.0, 0.0)], controller.gain_of_l(l))[0] for l in lengths]).real.min())
 
 
 def _design_rows(params, box, controller, cases, r, t_final):
@@ -114,9 +124,7 @@ def _design_rows(params, box, controller, cases, r, t_final):
         if key not in linear:
             linear[key] = linear_loop_check(params, controller, opts, lengths)
         if direction not in poles:
-            poles[direction] = float(np.concatenate([closed_loop.closed_loop_poles(
-                params, [(l, 0.0, 0.0)], controller.gain_of_l(l))[0]
-                for l in lengths]).real.min())
+            poles[direction] = fastest_frozen_pole(params, controller, lengths)
         check = linear[key]
         ok = bool(runs.ok[i])
         settle = float(met["settling_time"][i])
@@ -240,7 +248,7 @@ def design_comparison(params, box, controllers, condition_options, *, r, t_final
         raise ValueError(f"client must be None or a dask.distributed Client, got {client!r}")
     cases = [(d, prof, c, opts, seed) for d, prof in profiles.items()
              for c, opts in condition_options.items()
-             for seed in (seeds if _noisy(opts) else [None])]
+             for seed in (seeds if noisy(opts) else [None])]
     args = [(params, box, ctrl, cases, r, t_final) for ctrl in controllers.values()]
     with progress_bar(len(args), "designs", progress) as bar:
         parts = run_tasks(_design_rows, args, client=client, name="comparison", progress=bar)
@@ -385,7 +393,7 @@ def _cell(row, column, fmt):
     text = fmt.format(row[column])
     if not row["loop_stable"]:
         check = row.get("loop_check") or {}
-        mark = (f"ρ = {check['value']:.2f}" if check.get("measure") == "radius" else
+        mark = (f"ρ = {number(check['value'])}" if check.get("measure") == "radius" else
                 "unstable poles")
         text += f" ({mark})"
     return text
@@ -519,8 +527,8 @@ def removed_frame(table, no_friction, labels, baseline="theorem1"):
     for n in dict.fromkeys(table["design"]):
         out[labels[n]] = {}
         for c in dict.fromkeys(table["condition"]):
-            parts = [f"{100 * share.loc[(n, d, c)]:.0f}" if math.isfinite(share.loc[(n, d, c)])
-                     else "–" for d in directions]
+            parts = [f"{100 * share.loc[(n, d, c)]:z.0f}"
+                     if math.isfinite(share.loc[(n, d, c)]) else "–" for d in directions]
             out[labels[n]][CONDITION_LABELS[c]] = " / ".join(parts)
     frame = pd.DataFrame(out).T
     frame.index.name = "design"

@@ -15,8 +15,9 @@ from .stability_checks import SETTLING_BAND
 from .wording import change, count_phrase, factor, join, number, percent, quantity
 
 __all__ = ["linear_loop_phrase", "adaptive_phrase", "outcome_phrase", "stability_entries",
-           "equal_effort_text", "saturation_text", "unsettled_text", "recommendation_bullet",
-           "recommendation_text", "rule_text", "mrac_change_text", "reproduction_text", "noise_text",
+           "equal_effort_text", "saturation_text", "outcome_summary", "recommendation_bullet",
+           "recommendation_text", "rule_text", "mrac_change_text", "reproduction_text",
+           "noise_text",
            "equal_effort_verdict", "with_stability", "ledger_text", "degradation_phrase",
            "dob_bullet", "bandwidth_choice_text", "RULE_TEXT"]
 
@@ -144,6 +145,10 @@ def equal_effort_text(rw, reference_label, built):
                    f"run settle to within {100 * SETTLING_BAND:g} % of the step.")
     ref_rms = rw.get("reference_rms_current", math.nan)
     rms_text = ("" if rms_max is None else
+                f" Over the grid its RMS current reaches at most "
+                f"{quantity(rms_max['rms_current'], 'A')} (at $c$ = {number(rms_max['c'])}), the "
+                f"reference's {quantity(ref_rms, 'A')} as printed."
+                if number(rms_max["rms_current"]) == number(ref_rms) else
                 f" Its RMS current cannot be matched: over the grid it is at most "
                 f"{quantity(rms_max['rms_current'], 'A')} (at $c$ = {number(rms_max['c'])}), "
                 f"below the reference's {quantity(ref_rms, 'A')}."
@@ -193,23 +198,60 @@ def saturation_text(peaks, i_max, labels):
             + (f"the other peaks {spread}." if len(below) == 1 else f"the others peak {spread}."))
 
 
-def unsettled_text(rows, condition_label, t_final, labels):
-    """The designs whose runs do not settle under a condition, with what they do instead.
+def outcome_summary(rows, condition_label, t_final, labels):
+    """What the runs under a condition end in, summarised (the table of the three checks lists
+    each run): how many settle and whose, the range of the others' final errors with what they
+    end in, and the farthest from the target.
 
-    ``rows``: ``(design, direction) -> row`` of :func:`~jibcrane_core.book.comparison.summary`.
+    ``rows``: ``(design, direction) -> row`` of :func:`~jibcrane_core.book.comparison.summary`
+    (the outcome and final error are the worst seed's). Cases: every run settles; every run
+    ends alike (said once); some settle (or none), the others in a range, some left the region.
     """
-    out = [(d, direction, row) for (d, direction), row in rows.items()
-           if row["outcome"] != "settled"]
+    cond = condition_label.capitalize()
+    out = {key: row for key, row in rows.items() if row["outcome"] != "settled"}
     if not out:
-        return (f"{condition_label.capitalize()}, every design's run settles to within "
-                f"{100 * SETTLING_BAND:g} % of the step in both directions.")
-    phrases = {(d, direction): outcome_phrase(row, t_final) for d, direction, row in out}
+        return (f"{cond}, every design's run settles to within {100 * SETTLING_BAND:g} % of the "
+                "step in both directions.")
+    phrases = {key: outcome_phrase(row, t_final) for key, row in out.items()}
     if len(out) == len(rows) and len(set(phrases.values())) == 1:
-        return (f"{condition_label.capitalize()}, every design's run in every direction is "
-                f"{next(iter(phrases.values()))}.")
-    parts = [f"{labels[d]} ({DIRECTION_LABELS[direction]}) {text}"
-             for (d, direction), text in phrases.items()]
-    return f"{condition_label.capitalize()}: " + "; ".join(parts) + "."
+        return f"{cond}, every design's run in every direction is {next(iter(phrases.values()))}."
+    settled = {}
+    for (d, direction) in rows:
+        if (d, direction) not in out:
+            settled.setdefault(d, []).append(DIRECTION_LABELS.get(direction, direction))
+    n_dir = len(dict.fromkeys(direction for _, direction in rows))
+    whose = "; ".join(f"{labels[d]} " + ("in both directions" if len(ds) == n_dir > 1 else
+                                         f"({join(ds)})") for d, ds in settled.items())
+    band = f"within {100 * SETTLING_BAND:g} % of the step"
+    head = (f"{cond}, no run settles to {band}." if not settled else
+            f"{cond}, {count_phrase(len(rows) - len(out), len(rows), 'runs')} settle to {band}: "
+            f"{whose}.")
+    ended = {key: row for key, row in out.items() if row["outcome"] != "left the region"}
+    left = len(out) - len(ended)
+    if not ended:
+        return head + (f" The other {len(out)} left the admissible region." if settled else
+                       " Every run left the admissible region.")
+    err = {key: abs(row.get("outcome_final_error", row["final_error"]))
+           for key, row in ended.items()}
+    kinds = {"in a limit cycle": sum(r["outcome"] == "limit cycle" for r in ended.values()),
+             "with the current still moving": sum(r["outcome"] == "not settled"
+                                                  and bool(r.get("current_moving"))
+                                                  for r in ended.values())}
+    kinds["with the current at rest"] = len(ended) - sum(kinds.values())
+    far = max(err, key=err.get)
+    alike = number(1e3 * min(err.values())) == number(1e3 * max(err.values()))
+    spread = (f"{_mm(max(err.values()))} from the target" if alike else
+              f"between {_mm(min(err.values()))} and {_mm(max(err.values()))} from the target")
+    n = len(ended)
+    who = (("The other run" if n == 1 else f"The other {n}") if settled and not left else
+           f"{n} of the others" if settled else f"{n} of the {len(rows)}" if left else
+           ("It" if n == 1 else "They"))
+    return (head + f" {who} {'ends' if n == 1 else 'end'} outside the band at "
+            f"{number(t_final)} s, {spread} ("
+            + join(f"{k} {w}" for w, k in kinds.items() if k) + ")"
+            + (f", and {left} left the admissible region" if left else "")
+            + ("." if alike else f"; the farthest is {labels[far[0]]} "
+               f"({DIRECTION_LABELS.get(far[1], far[1])})."))
 
 
 def _failed_words(reasons):
@@ -493,5 +535,5 @@ def bandwidth_choice_text(chosen, used, condition_label):
                 f"parameter, {quantity(used, 'rad/s')}.")
     if number(chosen) == number(used):
         return rule + f": {quantity(chosen, 'rad/s')}, the bandwidth this chapter runs."
-    return (rule + f": {quantity(chosen, 'rad/s')}. This run uses the parameter "
-            f"dob_bandwidth = {quantity(used, 'rad/s')} instead.")
+    return (rule + f": {quantity(chosen, 'rad/s')}. This run uses the observer bandwidth of "
+            f"its parameters, {quantity(used, 'rad/s')}, instead.")

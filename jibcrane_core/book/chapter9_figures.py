@@ -1,0 +1,417 @@
+"""Chapter 9's tables, figures and generated paragraphs, from the records of :mod:`chapter9`.
+
+Every table is a :func:`~jibcrane_core.book.tables.book_table` whose caption says what its
+rows are (the mean over the noise seeds, or the worst seed); every figure draws each design
+in its colour and marker of :data:`~jibcrane_core.book.designs.COLOURS` and
+:data:`~jibcrane_core.book.designs.MARKERS`. Numbers in text go through
+:mod:`~jibcrane_core.book.wording` (no e-notation, no negative zero, "not settled in N s"
+for a run that did not settle).
+"""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib as mpl
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.lines import Line2D
+
+from ..mathematics.friction import FrictionParameters
+from ..mathematics.printed import PAPER_GAMMA_S, PAPER_SIGMA
+from . import comparison, comparison_text as say, dob_study
+from .chapter9 import EFFORT_REFERENCE, N_LENGTHS, mrac_best_rate
+from .chapter5 import DT_OUT
+from .designs import COLOURS, LABELS, MARKERS, PLAIN_LABELS, UNCERTIFIED_BECAUSE, label_list
+from .plots import column_figure
+from .stability_checks import SETTLING_BAND
+from .tables import GAIN_TEX, GAIN_UNITS, book_table
+from .wording import number, quantity
+
+__all__ = ["designs_table", "reweighting_table", "conditions_table", "observer_table",
+           "observer_choice_text",
+           "reproduced_table", "iae_table", "rms_table", "removed_table", "metrics_table",
+           "stability_table", "pareto_figure", "steps_figure", "MEAN_WINDOW_S",
+           "equal_effort_paragraph", "sensor_paragraph", "recommendation_paragraph",
+           "observer_bullets", "glue_values"]
+
+COND, DIR = comparison.CONDITION_LABELS, comparison.DIRECTION_LABELS
+#: Window [s] of the trailing mean of the drawn motor current (the noisy current is a band).
+MEAN_WINDOW_S = 0.2
+_METRIC_FORMATS = {"IAE [m s]": "{:z.2f}", "final error [mm]": "{:+z.1f}",
+                   "overshoot [%]": "{:z.1f}", "settling [s]": "{:z.1f}",
+                   "peak swing [mrad]": "{:z.1f}", "residual swing [mrad]": "{:z.2f}",
+                   "peak current [A]": "{:z.3f}", "RMS current [A]": "{:z.3f}"}
+
+
+def designs_table(designs):
+    """Table of the designs: certified or not, fastest frozen pole, largest gain entry and the
+    longest stable sample time without / with the current loop."""
+    rows = {}
+    for n, c in designs.controllers.items():
+        gain, i = designs.largest_gain[n]
+        rows[LABELS[n]] = {
+            "certified": "yes" if c.certified else "no",
+            "fastest pole [1/s]": designs.fastest_pole[n],
+            "largest gain": f"{number(gain)} {GAIN_UNITS[i]} ({GAIN_TEX[i]})",
+            "longest stable $T_s$ [ms]": f"{number(1e3 * designs.stable_T[n])} / "
+                                         f"{number(1e3 * designs.stable_T_loop[n])}"}
+    frame = pd.DataFrame(rows).T
+    frame.index.name = "design"
+    return book_table(
+        frame, "The designs compared: certified (an LMI certificate covers the box of eq. (29) "
+        "while the rope moves), the fastest pole of the frozen closed loop and the largest "
+        "gain entry over the lengths of this chapter's rope profile (chapter 8 takes both "
+        "over the whole box, hence its larger values), and the longest sample time at which "
+        "the sampled linear loop is stable at every frozen length, without / with the "
+        "current loop.", "tbl-nb09-designs", {"fastest pole [1/s]": "{:z.0f}"})
+
+
+def reweighting_table(designs, t_final):
+    """The re-weighting search of the equal-effort baseline, one row per solve (None when it
+    was not run)."""
+    rw = designs.record.reweighting
+    if not rw:
+        return None
+    frame = pd.DataFrame([{
+        "$c$": number(t["c"]), "stage": t["stage"], "peak current [A]": t["peak_current"],
+        "RMS current [A]": t["rms_current"], "IAE [m s]": t["iae"],
+        "overshoot [%]": t["overshoot"], "final error [mm]": 1e3 * t["final_error"],
+        "settling [s]": (t["settling_time"] if math.isfinite(t["settling_time"]) else
+                         f"not settled in {number(t_final)} s")} for t in rw["tries"]])
+    return book_table(
+        frame.set_index("$c$"), "The re-weighting search: Theorem 1 with its integral weight "
+        "times $c$, each solve's friction run lowering the load in the ideal world (the run "
+        "that matches the peak current is the baseline; settling: into the "
+        f"{number(100 * SETTLING_BAND)} % band of the step and staying).",
+        "tbl-nb09-reweighting",
+        {"peak current [A]": "{:z.4f}", "RMS current [A]": "{:z.4f}", "IAE [m s]": "{:z.3f}",
+         "overshoot [%]": "{:z.1f}", "final error [mm]": "{:+z.1f}", "settling [s]": "{:z.1f}"})
+
+
+def conditions_table(setup):
+    """The conditions: sampling, noise and quantization, current limit and current loop."""
+    frame = comparison.conditions_frame(setup.conditions)
+    text = frame.apply(lambda col: [number(v) if math.isfinite(v) else "–" for v in col])
+    return book_table(
+        text, "The conditions: sampling of the controller, noise and quantization of the "
+        "measured trolley position and rope angle, current limit and current-loop bandwidth "
+        "(–: none; a continuous law, no limit).", "tbl-nb09-conditions")
+
+
+def observer_table(study):
+    """The observer's bandwidth study: worse-direction IAE and RMS current, settled, the
+    longest stable sample time."""
+    frame = dob_study.study_frame(study.table, COND)
+    frame["largest stable $T_s$ [ms]"] = frame["largest stable $T_s$ [ms]"].map(number)
+    frame.index = pd.Index([number(w) for w in frame.index], name=frame.index.name)
+    formats = {c: "{:z.3f}" for c in frame.columns if c.startswith(("IAE", "RMS"))}
+    return book_table(
+        frame, f"Theorem 1 + DOB against the observer's bandwidth under "
+        f"{COND[study.condition]} (the first seed): friction IAE and RMS motor current in the "
+        "worse hoist direction, whether both directions settle to within "
+        f"{number(100 * SETTLING_BAND)} % of the step, and the longest sample time at which "
+        "the sampled linear loop with the observer is stable at every frozen length.",
+        "tbl-nb09-dob-study", formats)
+
+
+def observer_choice_text(setup, study):
+    """The bandwidth the study's rule picks, and whether the chapter runs with it."""
+    return say.bandwidth_choice_text(study.chosen, setup.dob_bandwidth,
+                                     "under " + COND[study.condition].replace(" + ", " and "))
+
+
+def reproduced_table(repro):
+    """The ideal rows, lowering the load, beside chapters 8 and 5
+    (:func:`~jibcrane_core.book.chapter9.reproduction`)."""
+    rows = {}
+    for name, row in repro["rows"].items():
+        label = "Theorem 1, no friction" if name == "theorem1_no_friction" else LABELS[name]
+        rows[label] = {"IAE here [m s]": row["here"],
+                       "IAE, chapter 8 [m s]": row.get(8, "–"),
+                       "IAE, chapter 5 [m s]": row.get(5, "–")}
+    frame = pd.DataFrame(rows).T
+    frame.index.name = "design"
+    return book_table(
+        frame, "Friction IAE of the ideal rows (lowering the load) beside chapters 8 and 5 (–: "
+        "that chapter has no such run, or ran with other parameters).", "tbl-nb09-reproduced",
+        {c: "{:z.4f}" for c in frame.columns})
+
+
+def iae_table(res):
+    """Friction IAE per design and condition, lowering / hauling up."""
+    return book_table(
+        comparison.pivot_frame(res.table, "iae", "{:z.2f}", LABELS),
+        "Friction IAE [m s] of the step per design and condition, lowering / hauling up, the "
+        "noisy conditions averaged over the seeds (ρ: the sampled linear loop's spectral "
+        "radius when it is 1 or more; unstable poles: the continuous linear loop is unstable; "
+        "the value is still the run's; left the region: the run left the admissible region).",
+        "tbl-nb09-iae")
+
+
+def rms_table(res):
+    """RMS motor current per design and condition, lowering / hauling up."""
+    return book_table(
+        comparison.pivot_frame(res.table, "rms_current", "{:z.3f}", LABELS),
+        "RMS motor current [A] over the run per design and condition, lowering / hauling "
+        "up (seeds and marks as in the IAE table).", "tbl-nb09-rms")
+
+
+def removed_table(res):
+    """The share of Theorem 1's friction degradation each design removes."""
+    return book_table(
+        comparison.removed_frame(res.table, res.no_friction, LABELS),
+        "Share [%] of Theorem 1's friction degradation each design removes, per condition, "
+        "lowering / hauling up: 100 brings the friction IAE down to Theorem 1's without "
+        "friction in the ideal world (the last row of the table of reproductions, per "
+        "direction), 0 leaves it at Theorem 1's under the same condition, a negative share "
+        "adds to it (–: a run that left the region).", "tbl-nb09-removed")
+
+
+def metrics_table(setup, res, condition):
+    """Every metric of the step under ``condition``, per design and direction (the mean over
+    the seeds under a noisy condition, as the caption says)."""
+    frame = comparison.metrics_frame(res.table, condition, LABELS, setup.t_final).drop(
+        columns=["run", "linear loop stable"])  # both are in the table of the three checks
+    noisy = comparison.noisy(setup.conditions[condition])
+    seeds = (f" Each value is the mean over the {len(setup.seeds)} noise seeds; the table of "
+             "the three checks below gives the outcome of the worst seed, in that seed's own "
+             "numbers." if noisy and len(setup.seeds) > 1 else "")
+    return book_table(
+        frame, f"Every metric of the step with friction, {COND[condition]}, per hoist "
+        "direction (final error $r - x_p(t_{\\mathrm{final}})$; overshoot beyond $r$ in % of "
+        f"the step; settling: into the {number(100 * SETTLING_BAND)} % band of the step and "
+        f"staying).{seeds}", f"tbl-nb09-metrics-{condition}", _METRIC_FORMATS)
+
+
+def stability_table(setup, res, condition="all"):
+    """The three checks of every design and direction under ``condition``: the frozen linear
+    loop, the adaptive loop and the run (the worst seed's outcome, in its own numbers)."""
+    checks = {}
+    rows = res.table[res.table["condition"] == condition]
+    for _, row in rows.iterrows():
+        (_, loop), (_, adaptive), (_, run) = row["stability"].items()
+        checks[(LABELS[row["design"]], DIR[row["direction"]])] = {
+            "frozen linear loop": loop, "adaptive loop": adaptive, "run": run}
+    frame = pd.DataFrame(checks).T
+    frame.index.names = ["design", "direction"]
+    n = len(setup.seeds)
+    worst = (f" The run is the worst of the {n} noise seeds (the worst outcome, then the "
+             "largest final error), in that seed's own numbers; the table of every metric "
+             "above gives the mean over the seeds, so their final errors differ."
+             if comparison.noisy(setup.conditions[condition]) and n > 1 else "")
+    return book_table(
+        frame, f"What was checked, {COND[condition]}, per design and hoist direction: the "
+        f"frozen linear loop of the condition (at {N_LENGTHS} "
+        "frozen lengths of the profile; sampled: its spectral radius, stable below 1), the "
+        "adaptive loop (Theorem 2 at the design's rates, on the basis box of eq. (34)), and "
+        f"the run (settled to within {number(100 * SETTLING_BAND)} % of the step, else its "
+        "final error and whether its current still moves over the last part of the run, or "
+        f"a limit cycle and its amplitude).{worst}", "tbl-nb09-stability")
+
+
+def _nested_sizes(ax, points, base=11.0, step=2.5, smallest=5.0, near=(0.03, 0.045)):
+    """Marker sizes that keep every marker visible where several fall on one spot: each
+    point drawn after ``k`` others within ``near`` (axes fractions) is ``k`` steps smaller,
+    so coinciding markers nest. ``points``: (x, y) in data units, in drawing order."""
+    xy = (ax.transScale + ax.transLimits).transform(np.asarray(points, dtype=float))
+    sizes = []
+    for i, (x, y) in enumerate(xy):
+        k = int(np.sum((np.abs(xy[:i, 0] - x) < near[0]) & (np.abs(xy[:i, 1] - y) < near[1])))
+        sizes.append(max(smallest, base - step * k))
+    return sizes
+
+
+def pareto_figure(setup, res):
+    """Friction IAE against RMS current, one panel per condition, one marker per design and
+    direction (open: lowering, filled: hauling up); coinciding markers are drawn nested."""
+    names = list(dict.fromkeys(res.table["design"]))
+    directions = list(setup.profiles)
+    fig, axes = column_figure(3, 2, height=8.6)
+    for a, c in zip(axes.ravel(), setup.conditions):
+        runs = [(n, dr, res.cell(n, dr, c)) for n in names for dr in directions]
+        gone = sum(row["outcome"] == "left the region" for _, _, row in runs)
+        runs = [(n, dr, row) for n, dr, row in runs if row["outcome"] != "left the region"]
+        xs = [row["rms_current"] for *_, row in runs]
+        ys = [row["iae"] for *_, row in runs]
+        if xs and max(xs) > 5 * min(xs):  # a noise-amplifying design: log axis
+            a.set_xscale("log")
+            a.xaxis.set_major_locator(mpl.ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+            a.xaxis.set_major_formatter(plt.FuncFormatter(lambda v, _: number(v)))
+            a.xaxis.set_minor_formatter(plt.NullFormatter())
+        a.plot(xs, ys, ls="none")  # the data limits, before the sizes are measured
+        a.margins(0.1)
+        a.autoscale_view()
+        sizes = _nested_sizes(a, list(zip(xs, ys))) if runs else []
+        for (n, dr, row), size in zip(runs, sizes):
+            face = "none" if dr == directions[0] else mpl.colors.to_rgba(COLOURS[n], 0.35)
+            a.plot(row["rms_current"], row["iae"], MARKERS[n], color=COLOURS[n], mfc=face,
+                   mew=1.4, ms=size, zorder=3 + 11 - size)
+        a.set(xlabel="RMS current [A]", ylabel="friction IAE [m s]")
+        a.set_title(COND[c] + (f" ({gone} runs left the region)" if gone else ""), fontsize=10)
+        a.grid(alpha=0.3)
+    handles = [Line2D([], [], ls="none", marker=MARKERS[n], color=COLOURS[n], mfc="none",
+                      mew=1.4, ms=8, label=LABELS[n]) for n in names]
+    handles += [Line2D([], [], ls="none", marker="o", color="0.35", mfc=face, mew=1.4, ms=8,
+                       label=DIR[dr].capitalize())
+                for dr, face in zip(directions, ("none", mpl.colors.to_rgba("0.35", 0.35)))]
+    fig.legend(handles=handles, loc="outside lower center", ncol=2, fontsize=9)
+    return fig
+
+
+def steps_figure(setup, res, leaders, runs):
+    """The leading designs' step (:func:`chapter9.leader_runs`), lowering (top) and hauling
+    up (middle), and the trailing mean of the current while lowering (bottom), in the ideal
+    world (left) and with everything together (right)."""
+    directions = list(setup.profiles)
+    n_mean = max(1, int(round(MEAN_WINDOW_S / DT_OUT)))
+    fig, axes = column_figure(3, 2, height=7.8, sharex=True)
+    for j, c in enumerate(("ideal", "all")):
+        batch = runs[c]
+        for k, dr in enumerate(directions):
+            for i, d in enumerate(leaders):
+                idx = k * len(leaders) + i
+                if not batch.ok[idx]:
+                    continue
+                style = dict(color=COLOURS[d],
+                             ls="-" if res.cell(d, dr, c)["loop_stable"] else "--")
+                axes[k, j].plot(batch.t, batch.x_p[idx], label=LABELS[d], **style)
+                if k == 0:  # the noisy current drawn as its trailing moving mean
+                    mean_u = np.convolve(batch.channel("u")[idx], np.ones(n_mean) / n_mean,
+                                         mode="valid")
+                    axes[2, j].plot(batch.t[n_mean - 1:], mean_u, lw=1.0, **style)
+            axes[k, j].axhline(setup.r, color="k", lw=0.6)
+            axes[k, j].set_title(f"{COND[c]}, {DIR[dr]}", fontsize=10)
+        axes[2, j].set(xlabel="time $t$ [s]")
+        for a in axes[:, j]:
+            a.grid(alpha=0.3)
+    for k in range(len(directions)):
+        axes[k, 0].set_ylabel("load position $x_p$ [m]")
+    axes[2, 0].set_ylabel("mean current $I_j$ [A]")
+    for a in axes[len(directions):2, :].ravel():
+        a.set_visible(False)
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncol=2,
+               fontsize=9)
+    return fig
+
+
+def equal_effort_paragraph(designs):
+    """The equal-effort baseline's search in words (:func:`comparison_text.equal_effort_text`)."""
+    return say.equal_effort_text(designs.record.reweighting, LABELS[EFFORT_REFERENCE],
+                                 "theorem1_reweighted" in designs.controllers)
+
+
+def sensor_paragraph(setup, res, condition="all"):
+    """What noise and the current limit do, and a summary of the runs' outcomes under
+    ``condition`` (the table of the three checks lists each)."""
+    table, worse = res.table, comparison.worse_direction_values
+    names = list(dict.fromkeys(table["design"]))
+    peaks = {d: max(float(res.cell(d, dr, "saturation")["peak_current"])
+                    for dr in setup.profiles) for d in names}
+    q_gamma = setup.checked["quantization"][1]
+    return " ".join([
+        say.noise_text(worse(table, "noise", "rms_current"),
+                       worse(table, "sampled", "rms_current"),
+                       worse(table, "noise", "peak_current"), LABELS, q_gamma,
+                       setup.sample_time),
+        say.saturation_text(peaks, setup.i_max, LABELS),
+        say.outcome_summary({(d, dr): res.cell(d, dr, condition) for d in names
+                             for dr in setup.profiles}, "with everything together",
+                            setup.t_final, LABELS)])
+
+
+def _rate_words(setup):
+    if np.isclose(setup.gamma_s, PAPER_GAMMA_S) and np.isclose(setup.sigma, PAPER_SIGMA):
+        return "at the printed rate"
+    return (f"at this run's rates ($\\gamma_s$ = {number(setup.gamma_s, 2)}, $\\sigma$ = "
+            f"{number(setup.sigma, 2)})")
+
+
+def recommendation_paragraph(setup, designs, res):
+    """The rule, its verdict under each condition (bullets) and the recommendation with the
+    equal-effort verdict and what the paper's MRAC changes (Markdown)."""
+    table, recs = res.table, res.recommendations
+    rule = ("The rule: " + say.rule_text(comparison.OVERSHOOT_LIMIT) + ". The IAE alone "
+            "would reward a design that overshoots, or that ends short of the target with its "
+            "integrator still winding. The qualifying designs no other qualifying design "
+            "beats on both the IAE and the RMS current (both taken in the worse direction) "
+            "form the Pareto set.")
+    bullets = "\n".join(say.recommendation_bullet(rc, LABELS) for rc in recs.values())
+    ideal = comparison.worse_direction(table, "ideal")
+    in_words = {"ideal": "in the ideal world", "all": "with everything together"}
+    worse_iae = {c: comparison.worse_direction_values(table, c, "iae") for c in in_words}
+    words = [say.recommendation_text(
+                 recs["all"], recs["ideal"], LABELS,
+                 certified={n: c.certified for n, c in designs.controllers.items()},
+                 uncertified=UNCERTIFIED_BECAUSE),
+             say.equal_effort_verdict(ideal.get("theorem1_reweighted"),
+                                      ideal.get(EFFORT_REFERENCE),
+                                      LABELS["theorem1_reweighted"], LABELS[EFFORT_REFERENCE]),
+             say.mrac_change_text({w: worse_iae[c]["theorem1"] for c, w in in_words.items()},
+                                  {w: worse_iae[c]["theorem1_mrac_printed"]
+                                   for c, w in in_words.items()}, _rate_words(setup))]
+    return "\n\n".join([rule, bullets, " ".join(w for w in words if w)])
+
+
+def observer_bullets(res):
+    """What the observer removes under each condition, beside the MRAC at its best rate."""
+    shares = comparison.degradation_shares
+    return "\n".join(
+        say.dob_bullet(c, shares(res.table, "theorem1_dob", c),
+                       shares(res.table, "theorem1_mrac_best", c), LABELS["theorem1_dob"],
+                       LABELS["theorem1_mrac_best"])
+        for c in dict.fromkeys(res.table["condition"]))
+
+
+def glue_values(setup, designs, study, res, repro):
+    """Every number and phrase the chapter's text glues (key -> value), the intro's
+    ``nb09-ledger``, ``nb09-recommendation`` and ``nb09-band-pct`` among them. Numbers that
+    prose shows are glued as text (:func:`~jibcrane_core.book.wording.number`)."""
+    rw, c = designs.record.reweighting, setup.checked
+    rec, rec_ideal = res.recommendations["all"], res.recommendations["ideal"]
+    all_worse = comparison.worse_direction_values(res.table, "all", "iae")
+    friction = FrictionParameters()
+    q_xi, q_gamma = c["quantization"]
+    sd_xi, sd_gamma = c["noise_std"]
+    sensor = [f"a trolley encoder of {1 / q_xi:,.0f} counts per metre" if q_xi else
+              "the trolley position unquantized",
+              f"a rope-angle encoder of {2 * np.pi / q_gamma:,.0f} counts per revolution"
+              if q_gamma else "the rope angle unquantized"]
+    noise = (f"; both readings carry white noise of {quantity(1e6 * sd_xi, 'µm')} and "
+             f"{quantity(1e3 * sd_gamma, 'mrad')} (standard deviation, one draw per sample)"
+             if sd_xi or sd_gamma else "; no noise")
+    shares = comparison.degradation_shares
+    return {
+        "nb09-gamma-printed": number(c["gamma_s"], 2),
+        "nb09-gamma-best": number(mrac_best_rate(designs), 2),
+        "nb09-dob-bandwidth": number(c["dob_bandwidth"]),
+        "nb09-ff-level": number(c["coulomb_ff_level"]),
+        "nb09-reweight-c": float(rw["c"]) if rw and rw["c"] else float("nan"),
+        "nb09-effort-reference": PLAIN_LABELS[EFFORT_REFERENCE],
+        "nb09-effort-target": float(rw["target_peak_current"]) if rw else float("nan"),
+        "nb09-hoist-l0": number(setup.profile.l_start), "nb09-hoist-l1":
+            number(setup.profile.l_end),
+        "nb09-ts-ms": number(1e3 * c["sample_time"]),
+        "nb09-ts-slow-ms": number(1e3 * c["slow_sample_time"]),
+        "nb09-i-max": number(c["i_max"]), "nb09-force-max": number(c["k_t"] * c["i_max"]),
+        "nb09-fc-max": number(max(friction.f_c_levels + (friction.f_s,))),
+        "nb09-bw-hz": number(c["current_bandwidth"] / (2 * np.pi)),
+        "nb09-n-seeds": len(setup.seeds), "nb09-band-pct": 100 * SETTLING_BAND,
+        "nb09-sensor-text": " and ".join(sensor) + noise,
+        "nb09-repro-8": repro["worst"][8], "nb09-repro-5": repro["worst"][5],
+        "nb09-mean-window": number(MEAN_WINDOW_S),
+        "nb09-recommendation": PLAIN_LABELS[rec["best"]] if rec["best"] else
+            "no design qualifies",
+        "nb09-all-best-iae": float(rec["iae"]) if rec["best"] else float("nan"),
+        "nb09-all-theorem1-iae": all_worse["theorem1"],
+        "nb09-all-mrac-printed-iae": all_worse["theorem1_mrac_printed"],
+        "nb09-ideal-best": PLAIN_LABELS[rec_ideal["best"]] if rec_ideal["best"] else
+            "no design qualifies",
+        "nb09-ideal-best-iae": float(rec_ideal["iae"]) if rec_ideal["best"] else float("nan"),
+        "nb09-all-not-qualified": label_list(list(rec["failed"]), plain=True),
+        "nb09-ledger": say.ledger_text(rec, rec_ideal, all_worse["theorem1"],
+                                       all_worse["theorem1_mrac_printed"], PLAIN_LABELS,
+                                       shares(res.table, "theorem1_dob", "all"),
+                                       shares(res.table, "theorem1_mrac_best", "all")),
+    }

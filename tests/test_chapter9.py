@@ -1,0 +1,234 @@
+"""Chapter 9's workflow and presentation (jibcrane_core.book.chapter9, chapter9_figures)
+against independent routes: the validation rules by the parameter each names, the largest
+gain entry and fastest pole against numpy on the closed-loop matrix written out, the
+reproduction of chapters 5 and 8 against JSON files written here with the differences worked
+out by hand, the invariants on a consistent and on planted-defect records, and the tables and
+figure helpers on constructed tables (no e-notation, no negative zero, no "inf", seeds said).
+
+No design is solved and no run simulated here: the chapter's whole path runs in the notebook
+tests; the study itself is tested in tests/test_comparison.py.
+"""
+
+import json
+import math
+from types import SimpleNamespace
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import pytest  # noqa: E402
+
+from jibcrane_core.book import chapter9, chapter9_figures as ch9fig, comparison  # noqa: E402
+from jibcrane_core.book.designs import Controller  # noqa: E402
+from jibcrane_core.book.plots import column_figure  # noqa: E402
+from jibcrane_core.mathematics.model import CraneParameters, augmented_state_space  # noqa: E402
+
+DEFAULTS = dict(m_j=2.5, m_p=1.0, k_t=25.0, g=9.81, l_bounds=[0.1, 0.7],
+                ld_bounds=[-0.2609, 0.2609], ldd_bounds=[-2.0218, 2.0218],
+                Q_diag=[2000.0, 500.0, 100.0, 100.0, 100.0, 0.0, 0.0], R=1.0, gamma_s=5.5e-5,
+                sigma=5e-5, r=0.5, t_final=30.0, noise_std=[5e-6, 1e-4],
+                quantization=[2.5e-5, 3.835e-4], i_max=0.18, current_bandwidth=3000.0,
+                sample_time=1e-3, slow_sample_time=5e-3, noise_seeds=3, seed=0,
+                dob_bandwidth=20.0, coulomb_ff_level=3.2,
+                results_path="results/09_design_comparison.json")
+
+
+# ------------------------------------------------------------------------- validation
+
+def test_validate_builds_the_conditions_seeds_and_both_directions():
+    setup = chapter9.validate(DEFAULTS)
+    assert list(setup.conditions) == list(comparison.CONDITION_NAMES)
+    assert setup.seeds == [0, 1, 2]
+    assert list(setup.profiles) == ["lowering", "hauling_up"]
+    assert setup.profile.l_end > setup.profile.l_start  # the lowering profile
+    assert setup.t_final == 30.0 and setup.R == 1.0 and setup.q_diag[0] == 2000.0
+    with pytest.raises(AttributeError):
+        setup.no_such_parameter  # noqa: B018
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"r": 0.0}, "r must be non-zero"),
+    ({"l_bounds": [0.4, 0.4]}, "l_bounds must span a range"),
+    ({"slow_sample_time": 1e-3}, "slow_sample_time must be longer than sample_time"),
+    ({"t_final": 0.04}, "t_final must span at least 10 samples"),
+    ({"i_max": 0.0}, "i_max must be > 0"),
+])
+def test_validate_names_the_bad_parameter(change, message):
+    with pytest.raises(ValueError, match=message):
+        chapter9.validate(DEFAULTS | change)
+
+
+# ------------------------------------------------------------- gains and frozen poles
+
+def _constant(name, K):
+    K = np.asarray(K, dtype=float)
+    return Controller(name=name, label=name, K=K, schedule=None, mrac=None, certified=True,
+                      how="given", gain_of_l=lambda l: K)
+
+
+def test_largest_gain_entry_is_the_largest_magnitude_over_the_lengths():
+    ctrl = _constant("c", [0.1, -0.3, 0.2, 0.1, -0.02])
+    assert chapter9.largest_gain_entry(ctrl, [0.1, 0.5]) == (0.3, 1)
+    growing = Controller(name="s", label="s", K=np.zeros(5), schedule=None, mrac=None,
+                         certified=False, how="given",
+                         gain_of_l=lambda l: np.array([0.1, 0.2, -2.0 * l, 0.0, 0.0]))
+    assert chapter9.largest_gain_entry(growing, [0.1, 0.4, 0.7]) == (pytest.approx(1.4), 2)
+
+
+def test_fastest_frozen_pole_against_the_closed_loop_written_out():
+    params = CraneParameters()
+    K = np.array([0.1127, 0.2957, 0.1228, 0.1327, -0.0236])
+    lengths = [0.1, 0.4, 0.7]
+    want = min(np.linalg.eigvals(A - B @ K[None, :]).real.min() for A, B in
+               (augmented_state_space(params, [l, 0.0, 0.0])[:2] for l in lengths))
+    got = comparison.fastest_frozen_pole(params, _constant("c", K), lengths)
+    assert got == pytest.approx(want, rel=1e-12)
+
+
+# ------------------------------------------------------------------ reproduction
+
+def _table(iae_by_design, direction="lowering"):
+    return pd.DataFrame([{"design": d, "direction": direction, "condition": "ideal", "iae": v}
+                         for d, v in iae_by_design.items()])
+
+
+def _results(tmp_path, name, body, **parameters):
+    path = tmp_path / name
+    path.write_text(json.dumps({"parameters": DEFAULTS | parameters, **body}))
+    return str(path)
+
+
+def test_reproduction_sets_the_ideal_rows_beside_chapters_8_and_5(tmp_path):
+    setup = chapter9.validate(DEFAULTS)
+    res = SimpleNamespace(table=_table({"theorem1": 2.0, "theorem1_mrac_printed": 3.0,
+                                        "frozen_lqr": 1.0}),
+                          no_friction={"lowering": {"iae": 0.5}})
+    ch8 = _results(tmp_path, "08.json", {"designs": {"theorem1": {"iae_friction": 2.0},
+                                                     "frozen_lqr": {"iae_friction": 1.1}}})
+    ch5 = _results(tmp_path, "05.json", {"gain_name": "synthesized", "metrics": {
+        "lq": {"iae": 2.02}, "lq_mrac": {"iae": 3.0}, "lq_no_friction": {"iae": 0.4}}})
+    repro = chapter9.reproduction(setup, res, chapter5_path=ch5, chapter8_path=ch8)
+    assert repro["rows"]["theorem1"] == {"here": 2.0, 8: 2.0, 5: 2.02}
+    assert repro["rows"]["frozen_lqr"] == {"here": 1.0, 8: 1.1}
+    assert repro["rows"]["theorem1_no_friction"] == {"here": 0.5, 5: 0.4}
+    assert repro["worst"][8] == pytest.approx(abs(1.0 / 1.1 - 1))
+    assert repro["worst"][5] == pytest.approx(0.25)  # 0.5 / 0.4 - 1
+    assert repro["difference"][("theorem1", 5)] == pytest.approx(abs(2.0 / 2.02 - 1))
+
+
+def test_reproduction_leaves_out_a_chapter_run_with_other_parameters(tmp_path):
+    setup = chapter9.validate(DEFAULTS)
+    res = SimpleNamespace(table=_table({"theorem1": 2.0}),
+                          no_friction={"lowering": {"iae": 0.5}})
+    ch8 = _results(tmp_path, "08.json", {"designs": {"theorem1": {"iae_friction": 2.0}}},
+                   t_final=10.0)
+    ch5 = _results(tmp_path, "05.json", {"gain_name": "paper", "metrics": {}})
+    repro = chapter9.reproduction(setup, res, chapter5_path=ch5, chapter8_path=ch8)
+    assert repro["rows"]["theorem1"] == {"here": 2.0}
+    assert all(math.isnan(v) for v in repro["worst"].values())
+    table = ch9fig.reproduced_table(repro).data
+    assert "–" in table and "nan" not in table.lower()
+
+
+# ------------------------------------------------------------------ invariants
+
+def _consistent():
+    setup = chapter9.validate(DEFAULTS | {"noise_seeds": 1})
+    rows = [{"design": "d", "direction": dr, "condition": c, "status": "ok",
+             "peak_current": 0.1, "settled": True, "outcome": "settled",
+             "sampled_radius": 0.5 if c == "sampled" else (2.0 if c == "sampled_slow" else
+                                                           float("nan"))}
+            for dr in setup.profiles for c in setup.conditions]
+    frame = pd.DataFrame(rows)
+    designs = SimpleNamespace(names=["d"], stable_T={"d": 2e-3})
+    recs = {c: {"best": "d", "qualified": ["d"], "pareto": ["d"]} for c in setup.conditions}
+    res = chapter9.ComparisonRun(frame, frame.copy(), {}, recs, 0.0)
+    return setup, designs, res, {"difference": {("theorem1", 8): 0.0}}
+
+
+def test_check_invariants_passes_a_consistent_record():
+    chapter9.check_invariants(*_consistent())
+
+
+@pytest.mark.parametrize("plant, message", [
+    (lambda s, d, r, p: r.frame.loc.__setitem__((0, "peak_current"), 0.5), "current limit"),
+    (lambda s, d, r, p: r.table.loc.__setitem__((0, "settled"), False), "settled flag"),
+    (lambda s, d, r, p: p["difference"].__setitem__(("theorem1", 8), 1e-3), "reproduce"),
+    (lambda s, d, r, p: d.stable_T.__setitem__("d", 1e-4), "longest stable sample time"),
+    (lambda s, d, r, p: r.recommendations["all"].__setitem__("qualified", []),
+     "without qualifying"),
+], ids=["limit", "settled", "chapter 8", "sample time", "recommendation"])
+def test_check_invariants_catches_each_planted_defect(plant, message):
+    setup, designs, res, repro = _consistent()
+    if message == "current limit":  # a run of a condition with a current limit
+        res.frame.loc[0, "condition"] = "saturation"
+    plant(setup, designs, res, repro)
+    with pytest.raises(AssertionError, match=message):
+        chapter9.check_invariants(setup, designs, res, repro)
+
+
+# ------------------------------------------------------------------ tables, figures
+
+def test_nested_sizes_shrink_markers_on_one_spot_only():
+    fig, ax = column_figure()
+    ax.set(xlim=(0, 1), ylim=(0, 1))
+    sizes = ch9fig._nested_sizes(ax, [(0.5, 0.5), (0.5, 0.5), (0.505, 0.5), (0.9, 0.1)])
+    assert sizes == [11.0, 8.5, 6.0, 11.0]
+
+
+def test_reweighting_table_has_no_e_notation_and_says_not_settled():
+    tries = [{"c": c, "stage": "grid", "peak_current": 0.18, "rms_current": 0.14, "iae": 7.7,
+              "overshoot": 0.0, "final_error": -1e-5, "settling_time": s}
+             for c, s in ((1.0, 13.2), (1000.0, float("inf")))]
+    designs = SimpleNamespace(record=SimpleNamespace(reweighting={"tries": tries}))
+    text = ch9fig.reweighting_table(designs, 30.0).data
+    assert "* - 1000\n" in text and "e+" not in text
+    assert "not settled in 30 s" in text and "inf" not in text.split()
+    assert "-0.0" not in text and "+0.0" in text  # the final error of -0.01 mm
+    assert ch9fig.reweighting_table(SimpleNamespace(
+        record=SimpleNamespace(reweighting=None)), 30.0) is None
+
+
+def _summary_rows(conditions=("ideal", "all")):
+    out = []
+    for d in ("theorem1", "frozen_lqr"):
+        for dr in ("lowering", "hauling_up"):
+            for c in conditions:
+                out.append({"design": d, "direction": dr, "condition": c, "iae": 2.0,
+                            "final_error": -2e-5, "overshoot": 0.0, "settling_time": math.inf,
+                            "peak_swing": 0.01, "residual_swing": 1e-3, "peak_current": 0.18,
+                            "rms_current": 0.14, "outcome": "not settled",
+                            "loop_stable": True, "loop_check": {},
+                            "stability": {"loop": "stable (ρ = 0.9 < 1)", "adaptive": "none",
+                                          "run": "not settled in 30 s"}})
+    return pd.DataFrame(out)
+
+
+def test_metrics_and_stability_captions_say_which_seeds_they_show():
+    setup = chapter9.validate(DEFAULTS)
+    res = SimpleNamespace(table=_summary_rows())
+    every = ch9fig.metrics_table(setup, res, "all").data
+    checks = ch9fig.stability_table(setup, res).data
+    assert "mean over the 3 noise seeds" in every and "worst seed" in every
+    assert "worst of the 3 noise seeds" in checks and "mean over the seeds" in checks
+    ideal = ch9fig.metrics_table(setup, res, "ideal").data
+    assert "seed" not in ideal  # no noise, one run
+    assert "not settled in 30 s" in every and "inf" not in every.split()
+    assert "-0.0" not in every  # a final error of -0.02 mm prints +0.0
+    one = chapter9.validate(DEFAULTS | {"noise_seeds": 1})
+    assert "seed" not in ch9fig.stability_table(one, res).data
+
+
+def test_designs_table_is_narrow_and_has_no_negative_zero():
+    ctrl = _constant("theorem1", [0.1, -0.2, 0.1, 0.1, -0.02])
+    designs = SimpleNamespace(controllers={"theorem1": ctrl}, largest_gain={"theorem1": (0.2, 1)},
+                              fastest_pole={"theorem1": -0.3},
+                              stable_T={"theorem1": 0.0579}, stable_T_loop={"theorem1": 0.0574})
+    text = ch9fig.designs_table(designs).data
+    header = text.split("\n* - ")[1]
+    assert header.count("\n  - ") == 4  # design + four columns
+    assert "57.9 / 57.4" in text and "0.2 A/rad" in text
+    assert "-0" not in text.replace("tbl-nb09", "")
