@@ -16,8 +16,8 @@ import numpy as np
 import pandas as pd
 
 from ..mathematics import closed_loop as cl, scheduled as sc
-from .chapter8 import scheduling_verdict
-from .chapter8_study import N_TABLE, RATE_SCALES
+from .chapter8 import gap_in_both, scheduling_verdict
+from .chapter8_study import N_TABLE, RATE_SCALES, T_COST_MAX, T_LTV_MAX
 from .designs import COLOURS, LABELS
 from .plots import column_figure
 from .tables import GAIN_TEX, GAIN_UNITS, book_table
@@ -229,11 +229,14 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
                 f"nb08-peak-u-{k}": s.metrics[n][1]["peak_u"]}
         if c.certified[n]:
             out[f"nb08-bound-over-cost-{k}"] = float(c.bound_over_cost[n])
+        if n in c.scheduled:  # both gaps in words, with their signs (for the introduction)
+            out[f"nb08-gap-words-{k}"] = gap_in_both(c.gap[n], c.gap_cost[n])
     tail = max(c.cost_tail[n] for n in c.names if c.certified[n])
     out |= {"nb08-lqr-min": float(c.J_lqr.min()), "nb08-lqr-max": c.lqr_limit,
             "nb08-th1-over-lqr": float(c.bounds["theorem1"] / c.lqr_limit),
             "nb08-n-intervals": sc.N_CERTIFY_INTERVALS, "nb08-n-grid": c.n_grid,
-            "nb08-n-lengths": len(c.l), "nb08-t-cost": c.t_cost, "nb08-cost-tail-max": tail,
+            "nb08-n-lengths": len(c.l), "nb08-t-cost": c.t_cost, "nb08-t-cost-max": T_COST_MAX,
+            "nb08-t-ltv-max": T_LTV_MAX, "nb08-cost-tail-max": tail,
             "nb08-cost-tail-max-text": number(tail, 2), "nb08-n-table": N_TABLE,
             "nb08-t-ltv": float(next(iter(ltv.values()))["t"][-1]) if ltv else 0.0,
             "nb08-ltv-xi0": cl.LTV_INITIAL_STATE[0], "nb08-ltv-gamma0": cl.LTV_INITIAL_STATE[1],
