@@ -442,7 +442,7 @@ def toward_lqr_lines(toward):
                   for w in WAYS}
         parts = [f"{w} in {join(e)}" for w, e in groups.items() if e]
         lines.append(f"* **{LABELS[n]}** " + "; ".join(parts) + ". It ends closer to the LQR "
-                     f"gain than Theorem 1 in {int((dist < 1).sum())} of the 5 entries.")
+                     f"gain than Theorem 1 in {count_phrase(int((dist < 1).sum()), 5, 'entries')}.")
     return "Per gain entry (fractions in brackets):\n\n" + "\n".join(lines)
 
 
