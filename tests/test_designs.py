@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from jibcrane_core.book import designs
+from jibcrane_core.book import designs, reweighting
 from jibcrane_core.mathematics import lyapunov, scheduled, theorem1
 from jibcrane_core.mathematics import simulate as sim
 from jibcrane_core.mathematics.certify import LMISolverError
@@ -124,11 +124,11 @@ def test_reweighted_matches_the_reference_peak_current_with_only_the_integral_we
     assert rw["matched"] and rw["effort_reference"] == "scheduled_common"
     assert rw["effort_measure"] == "peak_current"
     # the whole grid is solved (c = 1 is Theorem 1's own solve), then at most the bisection
-    assert rw["n_grid"] == len(designs.REWEIGHT_GRID) - 1
+    assert rw["n_grid"] == len(reweighting.REWEIGHT_GRID) - 1
     assert rw["n_solves"] == rw["n_grid"] + rw["n_bisection"]
-    assert rw["n_bisection"] <= designs.MAX_REWEIGHT_SOLVES
+    assert rw["n_bisection"] <= reweighting.MAX_REWEIGHT_SOLVES
     grid = [t for t in rw["tries"] if t["stage"] == "grid"]
-    assert [t["c"] for t in grid] == pytest.approx(sorted(designs.REWEIGHT_GRID))
+    assert [t["c"] for t in grid] == pytest.approx(sorted(reweighting.REWEIGHT_GRID))
     profile = designs.comparison_profile(BOX)
     ref, new = ctrl["scheduled_common"], ctrl["theorem1_reweighted"]
     # re-simulated outside the module: the table of K(l) and the constant K
@@ -140,7 +140,7 @@ def test_reweighted_matches_the_reference_peak_current_with_only_the_integral_we
     ], T_FINAL, dt_out=0.01, box=BOX)
     assert runs.status_names == ["ok", "ok"]
     peak_ref, peak_new = runs.metrics()["peak_u"]
-    assert abs(peak_new / peak_ref - 1) <= designs.EFFORT_TOLERANCE
+    assert abs(peak_new / peak_ref - 1) <= reweighting.EFFORT_TOLERANCE
     assert peak_ref == pytest.approx(rw["target_peak_current"], rel=1e-9)
     # the RMS current is recorded beside the matched peak (both reported), as re-simulated
     rms_ref, rms_new = np.sqrt(np.mean(runs.channel("u") ** 2, axis=-1))
@@ -151,7 +151,7 @@ def test_reweighted_matches_the_reference_peak_current_with_only_the_integral_we
     chosen = [t for t in rw["tries"] if t["c"] == rw["c"] and t["status"].startswith("solved")]
     q = np.array(chosen[0]["Q_diag"])
     differ = np.flatnonzero(q != np.asarray(PAPER_Q_DIAG))
-    assert differ.tolist() == [designs.INTEGRAL_WEIGHT_INDEX] and rw["c"] != 1.0
+    assert differ.tolist() == [reweighting.INTEGRAL_WEIGHT_INDEX] and rw["c"] != 1.0
     assert q[4] == pytest.approx(PAPER_Q_DIAG[4] * rw["c"], rel=1e-12)
     # the gain is Theorem 1's at that Q (a fresh solve)
     K = theorem1.robust_lq_gain(PARAMS, BOX, q, 1.0).K
@@ -172,9 +172,9 @@ def test_reweighting_records_a_failed_solve_and_bisects_the_nearest_bracket(monk
     grid = (0.1, 1.0, 10.0, 100.0)
     # a target between c = 1's and c = 10's peak current (0.182 A and 0.195 A, measured):
     # the grid brackets it there; c = 100 fails and bounds nothing
-    _, rw = designs.reweighted_theorem1(PARAMS, BOX, PAPER_Q_DIAG, 1.0, 0.19, R_STEP,
-                                        T_FINAL, designs.comparison_profile(BOX),
-                                        theorem1_result=th1, max_solves=3, grid=grid)
+    _, rw = reweighting.reweighted_theorem1(PARAMS, BOX, PAPER_Q_DIAG, 1.0, 0.19, R_STEP,
+                                            T_FINAL, designs.comparison_profile(BOX),
+                                            theorem1_result=th1, max_solves=3, grid=grid)
     by_c = {round(t["c"], 9): t for t in rw["tries"] if t["stage"] == "grid"}
     assert by_c[100.0]["status"].startswith("not solved (infeasible")
     assert np.isnan(by_c[100.0]["peak_current"])
@@ -184,7 +184,7 @@ def test_reweighting_records_a_failed_solve_and_bisects_the_nearest_bracket(monk
     assert all(1.0 < t["c"] < 10.0 for t in bis)
     peaks = [t["peak_current"] for t in bis]
     if rw["matched"]:
-        assert abs(peaks[-1] / 0.19 - 1) <= designs.EFFORT_TOLERANCE
+        assert abs(peaks[-1] / 0.19 - 1) <= reweighting.EFFORT_TOLERANCE
     else:
         assert len(bis) == 3
 

@@ -116,6 +116,14 @@ def test_theorem2_builder_matches_literal_cvxpy_formulation(P_results, params, e
     assert_allclose(res.info["solver_t"], t_cvx, rtol=0, atol=1e-8)
     assert res.margin >= t_cvx - 3e-10  # the certified margin is the optimum, not below it
     assert res.info["step"] == "default: first" and res.info["attempts"][0]["status"] == "optimal"
+    # the crane's entry is the generic LMI (23) on the crane's error matrices at the ends of
+    # l and the basis box of eq. (34): the same program, the same bits (one process)
+    plants = [reference.error_matrices(params, K_X, K_I, l, p, error_model)
+              for l, p in reference.l_cover_points((0.1, 0.7))]
+    generic = theorem2.theorem2_lmi([A for A, _ in plants], [B for _, B in plants], P,
+                                    [printed.PAPER_PHI1_BOUNDS, (0.0, 0.0),
+                                     printed.PAPER_PHI3_BOUNDS, (0.0, 0.0)])
+    assert np.array_equal(generic.X, res.X) and generic.margin == res.margin
 
 
 def test_theorem2_fails_without_sigma(P_result, params):

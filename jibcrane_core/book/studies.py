@@ -148,8 +148,7 @@ def _relative_half_width(name, value):
     return value
 
 
-def _chunks(items, chunk_size):
-    """``items`` in chunks of ``chunk_size`` (checked by :func:`_execution` where it entered)."""
+def _chunks(items, chunk_size):  # chunk_size checked by _execution, where it entered
     return [items[i:i + chunk_size] for i in range(0, len(items), chunk_size)]
 
 
@@ -523,15 +522,13 @@ def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.
         gamma_s_values = _values("gamma_s_values", gamma_s_values, check_positive)
     spread, plant_spread = (_relative_half_width(name, v) for name, v in
                             (("spread", spread), ("plant_spread", plant_spread)))
-    ranges = {name: _range(name, pair) for name, pair in
-              (("hoist_l_end_range", hoist_l_end_range),
-               ("hoist_duration_range", hoist_duration_range))}
+    ranges = {"hoist_l_end_range": _range("hoist_l_end_range", hoist_l_end_range),
+              "hoist_duration_range": _range("hoist_duration_range", hoist_duration_range)}
     point = chapter5_point(**_merged(parameters))
-    p = point.parameters
-    sim.integration(p["t_final"], DT_OUT, h, rtol, atol)
-    gammas = gamma_s_values or [p["gamma_s"]]  # each checked where it entered
-    groups, outside = _monte_carlo_groups(point, gammas, _draws(point, n, seed, spread, ranges,
-                                                                plant_spread))
+    sim.integration(point.parameters["t_final"], DT_OUT, h, rtol, atol)
+    gammas = gamma_s_values or [point.parameters["gamma_s"]]  # each checked where it entered
+    draws = list(_draws(point, n, seed, spread, ranges, plant_spread))
+    groups, outside = _monte_carlo_groups(point, gammas, draws)
     frame = _closed_loop(point, groups, client=client, chunk_size=chunk_size,
                          progress=progress, desc="friction_monte_carlo", h=h, rtol=rtol,
                          atol=atol) if groups else None
@@ -543,12 +540,10 @@ def friction_monte_carlo(n, seed, client=None, *, gamma_s_values=None, spread=0.
 def _range(name, pair):
     """A Monte Carlo range ``[low, high]`` of positive numbers, ``low <= high``, as a tuple."""
     pair = _values(name, pair, check_positive)
-    if len(pair) != 2:
-        raise ValueError(f"{name} must be [low, high], got {pair}")
-    lo, hi = pair
-    if lo > hi:
-        raise ValueError(f"{name} must be [low, high] with low <= high, got {list(pair)}")
-    return (lo, hi)
+    if len(pair) != 2 or pair[0] > pair[1]:
+        order = "" if len(pair) != 2 else " with low <= high"
+        raise ValueError(f"{name} must be [low, high]{order}, got {pair}")
+    return tuple(pair)
 
 
 def _monte_carlo_groups(point, gammas, draws):
@@ -556,15 +551,11 @@ def _monte_carlo_groups(point, gammas, draws):
     every rate's MRAC) and the rows of the draws outside it (not simulated)."""
     setup = point.mrac[point.parameters["error_model"]]
     mracs = [({"gamma_s": gs}, setup.with_rates(gs)) for gs in gammas]  # shared by every draw
-    groups, outside = [], []
-    for labels, friction, profile, crane, error in draws:
-        if profile is None:
-            outside += [dict(labels, gamma_s=gs, status="outside box", error=error)
-                        for gs in gammas]
-            continue
-        groups.append((dict(labels, status="simulated"),
-                       {"friction_params": friction, "profile": profile, "crane": crane},
-                       mracs))
+    groups = [(dict(labels, status="simulated"),
+               {"friction_params": friction, "profile": profile, "crane": crane}, mracs)
+              for labels, friction, profile, crane, _ in draws if profile is not None]
+    outside = [dict(labels, gamma_s=gs, status="outside box", error=error)
+               for labels, _, profile, _, error in draws if profile is None for gs in gammas]
     return groups, outside
 
 
