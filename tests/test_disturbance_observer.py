@@ -11,10 +11,10 @@ from jibcrane_core.mathematics import disturbance_observer as dob
 from jibcrane_core.mathematics.friction import FrictionParameters
 from jibcrane_core.mathematics.model import CraneParameters
 from jibcrane_core.mathematics.printed import PAPER_K
-from jibcrane_core.mathematics.simulate import (
-    HoistProfile, Scenario, closed_loop_rhs, simulate, simulate_batch,
-)
+from jibcrane_core.mathematics.simulate import HoistProfile, Scenario, simulate, simulate_batch
 from jibcrane_core.mathematics.simulate.layout import N_STATE
+
+from .kernel_probe import closed_loop_rhs
 
 #: One Coulomb level on every segment and no viscous or static part: while the trolley slides
 #: forward, the friction is the constant force F_n = 3 N, so d = -F_n = -3 N (linear plant).

@@ -6,7 +6,7 @@ from numpy.testing import assert_allclose
 
 from jibcrane_core.mathematics.friction import (
     FrictionParameters, breakaway_threshold, check_friction_model, coulomb_coefficient,
-    kinetic_friction, paper_friction, tanh_friction,
+    coulomb_scalar, kinetic_friction, paper_friction, tanh_scalar,
 )
 from jibcrane_core.mathematics.printed import PAPER_F_C_LEVELS
 from jibcrane_core.mathematics.simulate import HoistProfile, Scenario, simulate
@@ -33,7 +33,9 @@ def test_sliding_and_literal_laws_match_hand_formulas():
     assert_allclose(paper_friction(FR, xi, v, -0.01), np.r_[6.2 * v[:3] + np.sign(v[:3]) * fc[:3],
                                                            -2.3], rtol=1e-15)
     assert paper_friction(FR, 0.3, 0.0, 0.0) == 0.0
-    assert_allclose(tanh_friction(FR, xi, v, 1e-3), 6.2 * v + np.tanh(v / 1e-3) * fc, rtol=1e-15)
+    fr = FR.as_array()  # the kernel's regularised law, point by point
+    tanh_law = [tanh_scalar(fr, coulomb_scalar(fr, x), u, 1e-3) for x, u in zip(xi, v)]
+    assert_allclose(tanh_law, 6.2 * v + np.tanh(v / 1e-3) * fc, rtol=1e-15)
     assert_allclose(breakaway_threshold(FR, [0.1, 0.3, 0.7]), [2.3, 4.2, 3.2], rtol=0)
 
 

@@ -16,10 +16,11 @@ from jibcrane_core.mathematics.closed_loop import (
 from jibcrane_core.mathematics.simulate import (
     MATERIAL_IAE_GAIN, GainSchedule, HoistProfile, Scenario, SimulationDivergedError,
     UnstableGainError, best_supported_rate, check_gain_choice, check_plant, claim_ratios,
-    claim_support, closed_loop_rhs, mrac_setup, plant_accelerations,
-    reference_model_affine_terms, region_exit, scheduled_mrac_setup, simulate, simulate_batch,
-    step_metrics,
+    claim_support, mrac_setup, reference_model_affine_terms, region_exit, scheduled_mrac_setup,
+    simulate, simulate_batch, step_metrics,
 )
+
+from .kernel_probe import closed_loop_rhs, plant_accelerations
 
 Q5 = np.diag([2000.0, 500.0, 100.0, 100.0, 100.0])  # eq. (31), first five entries
 

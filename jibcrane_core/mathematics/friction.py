@@ -50,7 +50,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .checks import FRICTION_CHOICES, check_choice, check_nonnegative, check_positive, check_vector
+from .checks import FRICTION_CHOICES, check_choice, check_nonnegative, check_vector
 from .printed import PAPER_F_C_BREAKS, PAPER_F_C_LEVELS, PAPER_F_S, PAPER_F_V
 
 __all__ = [
@@ -60,7 +60,6 @@ __all__ = [
     "coulomb_coefficient",
     "kinetic_friction",
     "paper_friction",
-    "tanh_friction",
     "breakaway_threshold",
 ]
 
@@ -213,14 +212,6 @@ def _map_paper(fr, xi, xid, cur):
 
 
 @numba.njit(cache=True)
-def _map_tanh(fr, xi, xid, v_eps):
-    out = np.empty_like(xi)
-    for i in range(xi.size):
-        out[i] = tanh_scalar(fr, coulomb_scalar(fr, xi[i]), xid[i], v_eps)
-    return out
-
-
-@numba.njit(cache=True)
 def _map_threshold(fr, xi):
     out = np.empty_like(xi)
     for i in range(xi.size):
@@ -254,6 +245,8 @@ def kinetic_friction(friction, xi, xid):
     """Sliding friction ``f_v xi' + sgn(xi') f_c(xi)`` of eq. (24), first branch (vectorised).
 
     At ``xi' = 0`` it returns 0 (the sliding law is undefined there; see the stick-slip law).
+    The function of eq. (24) in the book's equation map (``book/equations.md``), with
+    :func:`paper_friction`: the numpy face of the kernel's ``kinetic_scalar``.
     """
     (xi_a, xid_a), shape = _arrays(xi, xid)
     out = _map_kinetic(friction.as_array(), xi_a, xid_a)
@@ -261,17 +254,13 @@ def kinetic_friction(friction, xi, xid):
 
 
 def paper_friction(friction, xi, xid, current):
-    """Eq. (24) taken literally, both branches (vectorised over ``xi, xi', I_j``)."""
+    """Eq. (24) taken literally, both branches (vectorised over ``xi, xi', I_j``).
+
+    The function of eq. (24) in the book's equation map (``book/equations.md``), with
+    :func:`kinetic_friction`: the numpy face of the kernel's ``paper_scalar``.
+    """
     (xi_a, xid_a, cur_a), shape = _arrays(xi, xid, current)
     out = _map_paper(friction.as_array(), xi_a, xid_a, cur_a)
-    return _finish(out, shape)
-
-
-def tanh_friction(friction, xi, xid, v_eps):
-    """Regularised friction ``f_v xi' + tanh(xi'/v_eps) f_c(xi)`` (vectorised)."""
-    v_eps = check_positive("v_eps", v_eps)
-    (xi_a, xid_a), shape = _arrays(xi, xid)
-    out = _map_tanh(friction.as_array(), xi_a, xid_a, v_eps)
     return _finish(out, shape)
 
 

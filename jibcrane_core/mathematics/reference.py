@@ -197,6 +197,7 @@ def reference_model_rhs(model, x_m, r):
     """Right-hand side ``x_m' = A_m x_m + B_r r`` of the reference model, eq. (12).
 
     Vectorised: ``x_m`` has shape ``(5,)`` or ``(5, N)`` and ``r`` is a scalar or ``(N,)``.
+    The function of eq. (12) in the book's equation map (``book/equations.md``).
     """
     x_m = np.asarray(x_m, dtype=float)
     return model.A_m @ x_m + np.multiply.outer(model.B_r[:, 0], np.asarray(r, dtype=float))
@@ -291,12 +292,17 @@ def adaptive_input(W_hat, phi):
     """Adaptive signal ``u_ad = W_hat^T phi`` of eq. (13); ``u = u_nom - u_ad`` (eq. 10).
 
     ``W_hat`` and ``phi`` have shape ``(4, ...)`` (broadcasting); returns shape ``(...)``.
+    The function of eqs. (10) and (13) in the book's equation map (``book/equations.md``),
+    against which the simulator's compiled law is tested.
     """
     return np.sum(np.asarray(W_hat, dtype=float) * np.asarray(phi, dtype=float), axis=0)
 
 
 def adaptive_law_rate(W_hat, phi, e, PB, gamma_s=PAPER_GAMMA_S, sigma=PAPER_SIGMA):
     """Sigma-modification law of eq. (14): ``W_hat' = -gamma_s phi (e^T P B) - sigma W_hat``.
+
+    The function of eqs. (14) and (17) in the book's equation map (``book/equations.md``):
+    the validated face of :func:`sigma_modification_rate`, which the kernel compiles.
 
     Parameters
     ----------

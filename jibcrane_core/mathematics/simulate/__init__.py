@@ -70,8 +70,8 @@ from .metrics import (
 )
 from .run import (
     DEFAULT_ATOL, DEFAULT_RTOL, STATUS_NAMES, BatchResult, Integration,
-    SimulationDivergedError, SimulationResult, UnstableGainError, closed_loop_rhs, integration,
-    plant_accelerations, simulate, simulate_batch,
+    SimulationDivergedError, SimulationResult, UnstableGainError, integration, simulate,
+    simulate_batch,
 )
 from .scenario import (
     GAIN_CHOICES, PLANTS, GainSchedule, HoistProfile, MRACSetup, Scenario, check_gain_choice,
@@ -87,5 +87,4 @@ __all__ = [
     "simulate", "simulate_batch", "step_metrics", "rms_current", "METRIC_NAMES", "region_exit",
     "MATERIAL_IAE_GAIN", "INERT_TOLERANCE", "CLAIM_METRICS", "claim_ratios", "claim_support",
     "best_supported_rate", "supported_inside_box", "claim_count",
-    "closed_loop_rhs", "plant_accelerations",
 ]

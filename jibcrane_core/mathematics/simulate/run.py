@@ -25,14 +25,13 @@ from ..closed_loop import frozen_loop_is_hurwitz, frozen_loops_are_hurwitz
 from ..model import CraneParameters, UncertaintyBox, load_position
 from . import adaptive, kernel
 from .layout import CHANNEL_INDEX, CHANNELS, DIAG_FIELDS, N_STATE
-from .rhs import eval_acc, eval_rhs
 from .metrics import step_metrics
-from .scenario import Scenario, check_plant
+from .scenario import Scenario
 
 __all__ = [
     "DEFAULT_RTOL", "DEFAULT_ATOL", "Integration", "integration", "STATUS_NAMES",
     "SimulationDivergedError", "UnstableGainError", "SimulationResult", "BatchResult",
-    "simulate", "simulate_batch", "closed_loop_rhs", "plant_accelerations",
+    "simulate", "simulate_batch",
 ]
 
 STATUS_NAMES = ("ok", "diverged", "non_finite", "unstable_gain", "step_limit")
@@ -411,38 +410,3 @@ def simulate_batch(params, scenarios, t_final=30.0, *, h=None, rtol=None, atol=N
     elapsed = time.perf_counter() - t0
     info = _info(how, diag, elapsed, False) | {"threads": used}
     return BatchResult(how.t, rec, diag[:, 0].astype(int), diag[:, 1], scenarios, info)
-
-
-def closed_loop_rhs(params, scenario, t, state, mode=1):
-    """The compiled kernel's right-hand side at one point (``rhs.eval_rhs``).
-
-    The route by which tests/test_simulate.py (the law (14), ``e^T P B``, the scheduled
-    gain and reference model) and tests/test_disturbance_observer.py (the observer and the
-    Coulomb feed-forward) check the numba kernel against the numpy homes of those equations
-    (``reference``, ``disturbance_observer``), point by point.
-
-    Returns ``(d state / dt (N_STATE,), {"u", "u_ad", "friction", "l", "l_d", "l_dd",
-    "d_hat"})``.
-    """
-    sp = scenario.pack(params)
-    s = np.ascontiguousarray(np.asarray(state, dtype=float).reshape(N_STATE))
-    ds = np.zeros(N_STATE)
-    u, u_ad, Fn, l, ld, ldd, d_hat = eval_rhs(float(t), s, sp, int(mode), ds)
-    return ds, {"u": u, "u_ad": u_ad, "friction": Fn, "l": l, "l_d": ld, "l_dd": ldd,
-                "d_hat": d_hat}
-
-
-def plant_accelerations(params, plant, q, qd, theta, force):
-    """``q''`` of the compiled kernel's plant (``"linear"`` eq. (25) or ``"nonlinear"``),
-    vectorised (``rhs.eval_acc``).
-
-    The route by which tests/test_simulate.py::test_kernel_plants_match_model_routines checks
-    the numba plant against ``model.nonlinear_accelerations`` and ``model.plant_state_space``.
-    """
-    check_plant("plant", plant)
-    gam, gd, l, ld, ldd, f = (np.ascontiguousarray(np.ravel(a), dtype=float) for a in
-                              np.broadcast_arrays(q[1], qd[1], *theta, force))
-    out = np.empty((2, gam.size))
-    eval_acc(plant == "nonlinear", params.m_j, params.m_p, params.g, gam, gd, l, ld, ldd, f,
-              out)
-    return out
