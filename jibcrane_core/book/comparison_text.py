@@ -2,7 +2,7 @@
 
 Built on :mod:`jibcrane_core.book.wording` (numbers, changes, counts, lists); the rows they
 read are those of :func:`jibcrane_core.book.comparison.summary`, the records those of
-:func:`jibcrane_core.book.designs.reweighted_theorem1` and
+:func:`jibcrane_core.book.reweighting.reweighted_theorem1` and
 :func:`jibcrane_core.book.comparison.recommendation`.
 """
 
