@@ -1,6 +1,7 @@
 """The crane animation (``jibcrane_core.book.animation``): geometry against its closed form,
 the frames drawn at the samples they name, bad input refused naming it, HTML without a server."""
 
+import matplotlib.colors
 import numpy as np
 import pytest
 
@@ -58,3 +59,12 @@ def test_html_is_self_contained():
     html = animation.animation_html(animation.crane_animation(t, panels, n_frames=3, dpi=30))
     assert "<script" in html and "data:image/png;base64" in html
     assert html.count("data:image/png;base64") == 3  # one embedded image per frame
+
+
+def test_each_run_has_its_colour():
+    t, panels = _runs()
+    first, second = panels
+    anim = animation.crane_animation(t, panels, n_frames=3, colours={first: "C2"})
+    colours = [matplotlib.colors.to_hex(p.trolley.get_facecolor()) for p in anim.panels]
+    assert colours == [matplotlib.colors.to_hex("C2"), matplotlib.colors.to_hex("C0")]
+    assert matplotlib.colors.to_hex(anim.panels[0].trace.get_color()) == colours[0]

@@ -123,3 +123,23 @@ def test_latex_matrix_typesets_the_numbers():
     assert latex_matrix([25.0, 0.0]) == r"\begin{bmatrix}25 \\ 0\end{bmatrix}"
     with pytest.raises(ValueError, match="vector or a matrix"):
         latex_matrix(np.zeros((2, 2, 2)))
+
+
+@pytest.mark.parametrize("lo, hi, expected", [
+    (0.45, 2.1, ["0.5", "1", "2"]),                    # a decade or so: 1, 2, 5 × 10ⁿ
+    (0.75, 1.9, ["0.8", "0.9", "1"]),                  # under half a decade: every digit
+    (1e-4, 1e2, ["1 × 10⁻⁴", "0.001", "0.01", "0.1", "1", "10"]),  # wide: powers of ten
+    (1e-7, 1e-5, ["1 × 10⁻⁷", "2 × 10⁻⁷", "5 × 10⁻⁷", "1 × 10⁻⁶"]),
+])
+def test_decimal_log_axis_labels_in_decimals_or_powers_of_ten(lo, hi, expected):
+    fig, ax = plt.subplots()
+    ax.loglog([1.0, 2.0], [lo, hi])
+    ax.set_ylim(lo, hi)
+    plots.decimal_log_axis(ax.yaxis)
+    fig.canvas.draw()
+    labels = [t.get_text() for t in ax.get_yticklabels() if t.get_text()
+              and lo <= t.get_position()[1] <= hi]
+    minor = [t.get_text() for t in ax.yaxis.get_minorticklabels() if t.get_text()]
+    plt.close(fig)
+    assert labels[:len(expected)] == expected and not minor
+    assert not any("e" in label or "^" in label for label in labels)

@@ -36,7 +36,7 @@ def frame_indices(n_samples, n_frames):
 class _Panel:
     """One run's artists: rail, trolley, rope, load, the trace of the load and the reference."""
 
-    def __init__(self, ax, title, xi, gamma, l, reference, x_range, depth):
+    def __init__(self, ax, title, xi, gamma, l, reference, x_range, depth, colour="C0"):
         self.xi, self.gamma, self.l = xi, gamma, l
         self.x_load, self.y_load = load_position(xi, gamma, l)
         ax.set_title(title, fontsize=9)
@@ -48,9 +48,9 @@ class _Panel:
         ax.set_xlabel("position [m]", fontsize=8)
         ax.tick_params(labelsize=8)
         self.width = 0.08 * (x_range[1] - x_range[0])
-        self.trolley = Rectangle((0, 0), self.width, 0.06 * depth, color="C0")
+        self.trolley = Rectangle((0, 0), self.width, 0.06 * depth, color=colour)
         ax.add_patch(self.trolley)
-        (self.trace,) = ax.plot([], [], "-", color="C1", lw=0.8, alpha=0.5)
+        (self.trace,) = ax.plot([], [], "-", color=colour, lw=0.8, alpha=0.5)
         (self.rope,) = ax.plot([], [], "-", color="k", lw=1.0)
         (self.load,) = ax.plot([], [], "o", color="C3", ms=8)
 
@@ -63,7 +63,7 @@ class _Panel:
 
 
 def crane_animation(t, panels, *, reference=None, n_frames=80, interval_ms=None, ncols=2,
-                    dpi=60, height=None):
+                    dpi=60, height=None, colours=None):
     """The crane of each run moving, one panel per run, on one common scale.
 
     Parameters
@@ -80,6 +80,9 @@ def crane_animation(t, panels, *, reference=None, n_frames=80, interval_ms=None,
         real time).
     ncols, dpi, height :
         Layout: panels per row, resolution and figure height [in] (default from the rows).
+    colours : dict, optional
+        Title -> colour of that run's trolley and load trace (its design's colour,
+        :data:`jibcrane_core.book.designs.COLOURS`); "C0" for a title not in it.
 
     Returns
     -------
@@ -101,7 +104,8 @@ def crane_animation(t, panels, *, reference=None, n_frames=80, interval_ms=None,
     nrows = -(-len(runs) // ncols)
     fig, axes = plt.subplots(nrows, ncols, squeeze=False, dpi=dpi, layout="constrained",
                              figsize=(COLUMN_WIDTH_IN, height or 2.6 * nrows))
-    artists = [_Panel(ax, title, *xgl, reference, x_range, depth)
+    colours = colours or {}
+    artists = [_Panel(ax, title, *xgl, reference, x_range, depth, colours.get(title, "C0"))
                for ax, (title, xgl) in zip(axes.flat, runs.items())]
     for ax in list(axes.flat)[len(runs):]:
         ax.set_axis_off()

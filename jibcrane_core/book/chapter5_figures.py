@@ -22,8 +22,9 @@ from .chapter5 import claim_parts
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_WORDS,
                                   DIRECTIONS, rope_words)
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
-from .plots import (BOOK_DPI, BOOK_METRIC_LABELS, COLUMN_WIDTH_IN, column_figure, metrics_frame,
-                    tex_number)
+from .designs import COLOURS
+from .plots import (BOOK_DPI, BOOK_METRIC_LABELS, COLUMN_WIDTH_IN, column_figure,
+                    decimal_log_axis, metrics_frame, tex_number)
 from .tables import book_table
 
 __all__ = ["gains_table", "gamma_study_figure", "support_table", "figs34_figure",
@@ -31,6 +32,11 @@ __all__ = ["gains_table", "gamma_study_figure", "support_table", "figs34_figure"
            "drift_figure", "friction_laws_figure", "friction_laws_table", "law_mrac_table",
            "directions_table", "directions_figure", "crane_animation", "ANIMATION_FRAMES",
            "ANIMATION_INTERVAL_MS", "ANIMATION_DPI", "crane_animation_text"]
+
+#: The colour of each of the chapter's controllers: the design it is in chapter 9's palette
+#: (LQ only is Theorem 1's gain alone; LQ + MRAC at the printed and at the best rate).
+RUN_COLOURS = {"lq": COLOURS["theorem1"], "printed": COLOURS["theorem1_mrac_printed"],
+               "best": COLOURS["theorem1_mrac_best"]}
 
 _RATIO_TITLES = {"iae": "IAE", "steady_state_error": "final error $|e_{ss}|$",
                  "residual_swing": "residual swing"}
@@ -70,6 +76,7 @@ def gamma_study_figure(res):
         ax.set_xlabel(r"$\gamma_s$ (our normalisation of $P$) [SI]")
         ax.set_ylabel("LQ + MRAC / LQ only [–]")
         ax.xaxis.set_tick_params(labelbottom=True)
+        decimal_log_axis(ax.yaxis)
         ax.grid(alpha=0.3)
     legend_ax = axes[1, 1]
     legend_ax.axis("off")
@@ -142,17 +149,18 @@ def figs34_figure(res):
                 ("gamma", r"$\gamma$ [rad]", 1e3, r"$\Delta\gamma$ [mrad]"))):
             data = runs.x_p if chan == "x_p" else runs.channel("gamma")
             a, b = ax[2 * k, col], ax[2 * k + 1, col]
-            a.plot(runs.t, data[i0], ":", color="k", lw=1.6, label="LQ only")
-            a.plot(runs.t, data[i0 + 1], "-", color="C0", lw=1.2,
+            a.plot(runs.t, data[i0], ":", color=RUN_COLOURS["lq"], lw=1.6, label="LQ only")
+            a.plot(runs.t, data[i0 + 1], "-", color=RUN_COLOURS["printed"], lw=1.2,
                    label=rf"LQ + MRAC, printed $\gamma_s$ = {gs_p}")
-            a.plot(runs.t, data[i0 + 2], "-.", color="C2", lw=1.4,
+            a.plot(runs.t, data[i0 + 2], "-.", color=RUN_COLOURS["best"], lw=1.4,
                    label=r"LQ + MRAC, best $\gamma_s$ of the study")
             if chan == "x_p":
                 a.axhline(p["r"], color="0.6", lw=0.8)
             a.set(ylabel=label)
             a.set_title(f"{'Fig. 3' if col == 0 else 'Fig. 4'}: {_gain(key[0])}, best "
                         rf"$\gamma_s$ = {best}", fontsize=10)
-            b.plot(runs.t, scale * (data[i0 + 1] - data[i0]), "-", color="C0", lw=1.2)
+            b.plot(runs.t, scale * (data[i0 + 1] - data[i0]), "-", color=RUN_COLOURS["printed"],
+                   lw=1.2)
             b.axhline(0, color="k", lw=0.6)
             b.set(xlabel="time [s]", ylabel=dlabel)
             b.set_title("printed-rate MRAC minus LQ only", fontsize=9)
@@ -231,13 +239,15 @@ def detail_figure(res):
     fig, ax = plt.subplot_mosaic([["u", "F"], ["W1", "W3"], ["l", "l"]], layout="constrained",
                                  figsize=(COLUMN_WIDTH_IN, 6.6), dpi=BOOK_DPI)
     a = ax["u"]
-    a.plot(t, runs.channel("u")[0], ":", color="k", lw=1.6, label="LQ only")
-    a.plot(t, runs.channel("u")[1], "-", color="C0", lw=1.1, label="LQ + MRAC")
+    a.plot(t, runs.channel("u")[0], ":", color=RUN_COLOURS["lq"], lw=1.6, label="LQ only")
+    a.plot(t, runs.channel("u")[1], "-", color=RUN_COLOURS["printed"], lw=1.1,
+           label="LQ + MRAC")
     a.set(ylabel="$u = I_j$ [A]", title="motor current")
     a.legend(fontsize=9)
     a = ax["F"]
-    a.plot(t, runs.channel("friction")[0], ":", color="k", lw=1.6, label="LQ only")
-    a.plot(t, runs.channel("friction")[1], "-", color="C0", lw=1.1, label="LQ + MRAC")
+    a.plot(t, runs.channel("friction")[0], ":", color=RUN_COLOURS["lq"], lw=1.6, label="LQ only")
+    a.plot(t, runs.channel("friction")[1], "-", color=RUN_COLOURS["printed"], lw=1.1,
+           label="LQ + MRAC")
     a.set(ylabel="$F_n$ [N]", title="trolley friction force")
     a.legend(fontsize=9)
     viscous = -d.friction_params.f_v / d.plant.k_t
@@ -251,7 +261,7 @@ def detail_figure(res):
         # would sit on the panel's title
         exponent = int(np.floor(np.log10(span))) if not 1e-2 <= span < 1e3 else 0
         scale = 10.0 ** exponent
-        a.plot(t, w / scale, "-", color="C1" if key == "W1" else "C2", lw=1.4)
+        a.plot(t, w / scale, "-", color=RUN_COLOURS["printed"], lw=1.4)  # the printed-rate run
         a.axhline(0, color="k", lw=0.6)
         unit_text = unit if exponent == 0 else rf"$10^{{{exponent}}}$ {unit}"
         a.set(ylabel=f"{title.split(' (')[0]} [{unit_text}]", title=title)
@@ -402,10 +412,10 @@ def directions_figure(res):
     the printed and at the study's best rate (one column per direction)."""
     runs, p = res.direction_batch, res.design.parameters
     fig, ax = column_figure(2, 2, height=5.2, sharex=True, squeeze=False)
-    styles = {"lq": (":", "k", 1.6, "LQ only"),
-              "printed": ("-", "C0", 1.2, rf"LQ + MRAC, printed $\gamma_s$ = "
+    styles = {"lq": (":", RUN_COLOURS["lq"], 1.6, "LQ only"),
+              "printed": ("-", RUN_COLOURS["printed"], 1.2, rf"LQ + MRAC, printed $\gamma_s$ = "
                           rf"{tex_number(p['gamma_s'])}"),
-              "best": ("-.", "C2", 1.4, r"LQ + MRAC, best $\gamma_s$ of the study")}
+              "best": ("-.", RUN_COLOURS["best"], 1.4, r"LQ + MRAC, best $\gamma_s$ of the study")}
     for col, name in enumerate(DIRECTIONS):
         run = res.directions[name]
         for row, (chan, label) in enumerate((("x_p", "$x_p$ [m]"),
@@ -443,7 +453,7 @@ def crane_animation(res):
     runs, p = res.direction_batch, res.design.parameters
     rate = "best" if res.extra_studies and np.isfinite(res.gamma_best) else "printed"
     channels = [runs.channel(c) for c in ("xi", "gamma", "l")]
-    panels = {}
+    panels, colours = {}, {}
     for name in DIRECTIONS:
         rows = res.directions[name]["rows"] or {}
         for key in ("lq", rate):
@@ -451,9 +461,12 @@ def crane_animation(res):
                 gamma_s = res.directions[name]["lq_mrac"][rate]["gamma_s"]
                 label = ("LQ only" if key == "lq" else
                          f"LQ + MRAC, $\\gamma_s$ = {wording.number(gamma_s, 2)}")
-                panels[f"{DIRECTION_WORDS[name]}: {label}"] = tuple(c[rows[key]] for c in channels)
+                title = f"{DIRECTION_WORDS[name]}: {label}"
+                panels[title] = tuple(c[rows[key]] for c in channels)
+                colours[title] = RUN_COLOURS[key]
     return animation.crane_animation(runs.t, panels, reference=p["r"], n_frames=ANIMATION_FRAMES,
-                                     interval_ms=ANIMATION_INTERVAL_MS, dpi=ANIMATION_DPI)
+                                     interval_ms=ANIMATION_INTERVAL_MS, dpi=ANIMATION_DPI,
+                                     colours=colours)
 
 
 def crane_animation_text(res):

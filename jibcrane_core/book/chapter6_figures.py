@@ -13,12 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 from matplotlib.colors import Normalize
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from ..mathematics import printed
 from .chapter6 import Q_HEADER, rate_label, with_q_labels
 from .study_summaries import friction_curve
-from .plots import check_column_figure, column_figure
+from .plots import check_column_figure, column_figure, decimal_log_axis
 from .tables import GAIN_UNITS
 from .wording import number
 
@@ -93,16 +92,6 @@ def _every_other(values):
     return [number(v, 2) if i % 2 == 0 else "" for i, v in enumerate(values)]
 
 
-def _decimal_log_axis(axis):
-    """Ticks of a log axis at 1, 2, 5 × 10ⁿ (every digit on an axis narrower than a decade),
-    labelled in decimal or × 10ⁿ form."""
-    lo, hi = sorted(axis.get_view_interval())
-    narrow = lo > 0 and hi / lo < 10
-    axis.set_major_locator(LogLocator(subs=np.arange(1.0, 10.0) if narrow else (1.0, 2.0, 5.0)))
-    axis.set_major_formatter(FuncFormatter(lambda v, _: number(v, 2)))
-    axis.set_minor_formatter(NullFormatter())
-
-
 def mrac_gains_figure(mg, gamma_grid, sigma_grid, gamma_s, sigma):
     """Fig. 6.3: log10 of the ratios LQ + MRAC / LQ only over ``(gamma_s, sigma)``, a row per
     error model, on one colour scale shared by every panel (one colour bar)."""
@@ -169,7 +158,7 @@ def friction_level_figure(fl, rates):
             ax.plot(*curve("linear", gs, c), "s--", ms=8, mfc="none", lw=0.8, color=f"C{n}")
         ax.axhline(1.0, color="k", lw=0.8, ls=":")
         ax.set_yscale("log")
-        _decimal_log_axis(ax.yaxis)
+        decimal_log_axis(ax.yaxis)
         _style(ax, ylabel=f"{label} ratio [–]")
     for ax in axes[1]:
         ax.set_xlabel("friction scale [–] (1 = eq. (36))", fontsize=_FONT)
@@ -197,7 +186,7 @@ def monte_carlo_figure(mc_simulated, rates, seed=0):
                                            if lo == hi else f"\n{lo} … {hi}"))
         ax.axvline(1.0, color="k", lw=0.8)
         ax.set_xscale("log")
-        _decimal_log_axis(ax.xaxis)
+        decimal_log_axis(ax.xaxis)
         ax.set_yticks(range(len(rates)), ticks, fontsize=8)
         ax.set_ylim(-0.6, len(rates) - 0.3)
         _style(ax, f"{label} ratio LQ + MRAC / LQ only [–] (left of the line: the MRAC helps)")

@@ -19,11 +19,14 @@ import io
 import matplotlib.pyplot as plt
 import pandas as pd
 from matplotlib.text import Text
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 import numpy as np
+
+from .wording import number
 
 __all__ = ["paper_pair", "metrics_table", "metrics_frame", "METRIC_LABELS", "BOOK_METRIC_LABELS",
            "tex_number", "column_figure", "figure_metrics", "check_column_figure", "glue_figure",
-           "latex_matrix", "BOOK_DPI", "COLUMN_WIDTH_IN", "COLUMN_PX", "MIN_FONT_PX"]
+           "latex_matrix", "decimal_log_axis", "BOOK_DPI", "COLUMN_WIDTH_IN", "COLUMN_PX", "MIN_FONT_PX"]
 
 #: Resolution of the PNGs the notebooks store (matplotlib's and the inline backend's default).
 BOOK_DPI = 100
@@ -65,6 +68,22 @@ def tex_number(x, digits=2):
         return "–"
     mant, exp = f"{x:.{digits - 1}e}".split("e")
     return f"${mant}$" if int(exp) == 0 else f"${mant}\\times10^{{{int(exp)}}}$"
+
+
+def decimal_log_axis(axis):
+    """Label a log axis (``ax.xaxis`` / ``ax.yaxis``, after plotting) in decimals or × 10ⁿ.
+
+    Ticks at every digit of an axis that spans less than half a decade, at 1, 2, 5 × 10ⁿ up
+    to two decades, at the powers of ten beyond; labels by :func:`wording.number` (never
+    matplotlib's "6 × 10⁻¹" minor labels or e-notation); minor ticks unlabelled.
+    """
+    lo, hi = sorted(axis.get_view_interval())
+    decades = np.log10(hi / lo) if lo > 0 else np.inf
+    subs = (np.arange(1.0, 10.0) if decades < 0.5 else (1.0, 2.0, 5.0) if decades <= 2.0
+            else (1.0,))
+    axis.set_major_locator(LogLocator(subs=subs))
+    axis.set_major_formatter(FuncFormatter(lambda v, _: number(v, 2)))
+    axis.set_minor_formatter(NullFormatter())
 
 
 def paper_pair(ax, t, with_mrac, lq_only, ylabel, title=None, reference=None,
