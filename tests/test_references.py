@@ -8,12 +8,17 @@ that a chapter can generate. The last test plants each kind of defect.
 """
 
 import ast
+import importlib.util
 import json
 import re
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-TYPED_SECTION = re.compile(r"§\s?\d")
+# The rule's one home is the checker of the rendered book, which applies it to the HTML.
+_spec = importlib.util.spec_from_file_location("check_book", REPO / "tools" / "check_book.py")
+_check_book = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_check_book)
+TYPED_SECTION = _check_book.TYPED_SECTION
 
 
 def notebook_texts(path):
