@@ -143,3 +143,11 @@ def test_decimal_log_axis_labels_in_decimals_or_powers_of_ten(lo, hi, expected):
     plt.close(fig)
     assert labels[:len(expected)] == expected and not minor
     assert not any("e" in label or "^" in label for label in labels)
+
+
+@pytest.mark.parametrize("x, tex", [
+    (5.5e-5, r"$5.5\times10^{-5}$"), (55.0, "$55$"), (5.5, "$5.5$"), (-0.0236, "$-0.024$"),
+    (2.4e6, r"$2.4\times10^{6}$"), (1e-4, r"$1\times10^{-4}$"), (float("inf"), "–"),
+])
+def test_tex_number_typesets_the_words_form(x, tex):
+    assert plots.tex_number(x) == tex

@@ -149,7 +149,7 @@ def figs34_figure(res):
                 ("gamma", r"$\gamma$ [rad]", 1e3, r"$\Delta\gamma$ [mrad]"))):
             data = runs.x_p if chan == "x_p" else runs.channel("gamma")
             a, b = ax[2 * k, col], ax[2 * k + 1, col]
-            a.plot(runs.t, data[i0], ":", color=RUN_COLOURS["lq"], lw=1.6, label="LQ only")
+            a.plot(runs.t, data[i0], ":", color=RUN_COLOURS["lq"], lw=1.6, label="LQ only", zorder=3)
             a.plot(runs.t, data[i0 + 1], "-", color=RUN_COLOURS["printed"], lw=1.2,
                    label=rf"LQ + MRAC, printed $\gamma_s$ = {gs_p}")
             a.plot(runs.t, data[i0 + 2], "-.", color=RUN_COLOURS["best"], lw=1.4,
@@ -239,13 +239,15 @@ def detail_figure(res):
     fig, ax = plt.subplot_mosaic([["u", "F"], ["W1", "W3"], ["l", "l"]], layout="constrained",
                                  figsize=(COLUMN_WIDTH_IN, 6.6), dpi=BOOK_DPI)
     a = ax["u"]
-    a.plot(t, runs.channel("u")[0], ":", color=RUN_COLOURS["lq"], lw=1.6, label="LQ only")
+    a.plot(t, runs.channel("u")[0], ":", color=RUN_COLOURS["lq"], lw=1.6, label="LQ only",
+           zorder=3)
     a.plot(t, runs.channel("u")[1], "-", color=RUN_COLOURS["printed"], lw=1.1,
            label="LQ + MRAC")
     a.set(ylabel="$u = I_j$ [A]", title="motor current")
     a.legend(fontsize=9)
     a = ax["F"]
-    a.plot(t, runs.channel("friction")[0], ":", color=RUN_COLOURS["lq"], lw=1.6, label="LQ only")
+    a.plot(t, runs.channel("friction")[0], ":", color=RUN_COLOURS["lq"], lw=1.6,
+           label="LQ only", zorder=3)
     a.plot(t, runs.channel("friction")[1], "-", color=RUN_COLOURS["printed"], lw=1.1,
            label="LQ + MRAC")
     a.set(ylabel="$F_n$ [N]", title="trolley friction force")
@@ -432,7 +434,8 @@ def directions_figure(res):
             data = runs.x_p if chan == "x_p" else runs.channel("gamma")
             for key, i in run["rows"].items():
                 ls, color, lw, lab = styles[key]
-                a.plot(runs.t, data[i], ls, color=color, lw=lw, label=lab)
+                # LQ only on top: the printed-rate MRAC often lies on it, dots over the line
+                a.plot(runs.t, data[i], ls, color=color, lw=lw, label=lab, zorder=3 if key == "lq" else 2)
             if chan == "x_p":
                 a.axhline(p["r"], color="0.6", lw=0.8)
         ax[1, col].set(xlabel="time [s]")

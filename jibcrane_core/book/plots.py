@@ -62,12 +62,19 @@ BOOK_METRIC_LABELS = {
 }
 
 
+_PLAIN_DIGITS = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹−", "-0123456789-")
+
+
 def tex_number(x, digits=2):
-    """``x`` as MyST/matplotlib math with ``digits`` significant digits, e.g. ``$5.5\\times10^{-5}$``."""
+    """``x`` as MyST/matplotlib math with ``digits`` significant digits, e.g. ``$5.5\\times10^{-5}$``,
+    ``$55$``: :func:`wording.number`'s choice of decimal or × 10ⁿ form, typeset."""
     if not np.isfinite(x):
         return "–"
-    mant, exp = f"{x:.{digits - 1}e}".split("e")
-    return f"${mant}$" if int(exp) == 0 else f"${mant}\\times10^{{{int(exp)}}}$"
+    text = number(x, digits)
+    if " × 10" not in text:
+        return f"${text.translate(_PLAIN_DIGITS)}$"
+    mantissa, exponent = text.split(" × 10")
+    return f"${mantissa.translate(_PLAIN_DIGITS)}\\times10^{{{exponent.translate(_PLAIN_DIGITS)}}}$"
 
 
 def decimal_log_axis(axis):
