@@ -609,7 +609,9 @@ def check_site(root: str | os.PathLike, *, width: int = 1366, install: bool = Tr
                     browser.goto(base + urllib.parse.quote(page))
                     res = browser.evaluate(f"({MEASURE_JS})({FIGURE_MIN_RATIO}, {mathjax_timeout_ms})")
                 except RuntimeError as exc:
-                    report[page] = [{"kind": "mathjax", "detail": f"page could not be measured: {exc}"}]
+                    # The prose rules need no browser: they are reported all the same.
+                    report[page] = [{"kind": "mathjax", "detail": f"page could not be measured: {exc}"}
+                                    ] + prose_defects((root / page).read_text(errors="replace"))
                     continue
                 report[page] = res["defects"] + prose_defects((root / page).read_text(errors="replace"))
                 if screenshots is not None:
