@@ -81,3 +81,10 @@ def test_gain_units_times_the_state_units_give_the_current():
         product.update(_exponents(x_unit))
         assert {k: v for k, v in product.items() if v} == {"A": 1}, (k_unit, x_unit)
 
+
+
+def test_a_number_in_a_cell_is_not_broken_across_lines():
+    df = pd.DataFrame({"settling time (2 %) [s]": ["2.4 × 10⁻¹¹", "−0.5 %", "a × b"]})
+    md = table_markdown(df, "Caption.", "tbl-x")
+    assert "2.4\u00a0×\u00a010⁻¹¹" in md and "−0.5\u00a0%" in md and "(2\u00a0%)" in md
+    assert "a × b" in md  # only spaces inside a number are bound

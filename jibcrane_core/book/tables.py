@@ -46,9 +46,15 @@ def _cell(value, fmt):
     return str(value)
 
 
+#: Spaces inside a number as :mod:`wording` prints it ("2.4 × 10⁻¹¹", "5 %") that a table
+#: cell must not break at: they become no-break spaces.
+_NUMBER_SPACES = re.compile(r"(?<=\d) (?=× 10)|(?<=\d ×) (?=10)|(?<=\d) (?=%)")
+
+
 def _cells(text):
-    # one line per cell: a newline would end the list item of the list-table
-    return " ".join(str(text).split()) or " "
+    # one line per cell: a newline would end the list item of the list-table; a number is
+    # never broken across two lines of a narrow column
+    return _NUMBER_SPACES.sub("\u00a0", " ".join(str(text).split())) or " "
 
 
 def _header(label):
