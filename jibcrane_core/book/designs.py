@@ -78,8 +78,7 @@ LABELS = {
 COLOURS = dict(zip(DESIGN_NAMES, ("C0", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C9")))
 #: The one marker of every design, for scatter plots where colours alone would stack.
 MARKERS = dict(zip(DESIGN_NAMES, "osD^vP*XH"))
-#: The labels as plain text (for glue:text, which is not parsed as Markdown); a subscript as
-#: a Unicode subscript ("γₛ"), never typed with an underscore.
+#: The labels as plain text (glue:text is not parsed as Markdown), a subscript in Unicode: "γₛ".
 PLAIN_LABELS = {n: label.replace("$", "").replace(r"\gamma_s", "γₛ").replace(r"\times", "×")
                 for n, label in LABELS.items()}
 
