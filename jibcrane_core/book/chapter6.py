@@ -480,7 +480,7 @@ def live_sweep_table(live, name="book_small"):
             "result.metrics.lq_mrac.iae": "IAE, LQ + MRAC [m s]"}
     return book_table(
         numbers(live[list(cols)].set_axis(list(cols.values()), axis=1).set_index("status")),
-        f"The points of the papermill sweep `{name}.yaml` of chapter 5 after the second "
+        "The points of the live papermill sweep of chapter 5 after the second "
         "call (a failed point names its parameter; –: not set, chapter 5's default).",
         "tbl-nb06-live-sweep")
 
