@@ -1,6 +1,7 @@
 """The crane animation (``jibcrane_core.book.animation``): geometry against its closed form,
 the frames drawn at the samples they name, bad input refused naming it, HTML without a server."""
 
+import matplotlib.colors
 import numpy as np
 import pytest
 
@@ -88,3 +89,12 @@ def test_chapter5_animation_draws_two_frames_per_second_of_the_run():
     from jibcrane_core.book.chapter5_figures import animation_frames
     assert animation_frames(30.0) == 60 and animation_frames(2.0) == 4
     assert animation_frames(0.1) == 2  # a first and a last frame, however short the run
+
+
+def test_each_run_has_its_colour():
+    t, panels = _runs()
+    first, second = panels
+    anim = animation.crane_animation(t, panels, n_frames=3, colours={first: "C2"})
+    colours = [matplotlib.colors.to_hex(p.trolley.get_facecolor()) for p in anim.panels]
+    assert colours == [matplotlib.colors.to_hex("C2"), matplotlib.colors.to_hex("C0")]
+    assert matplotlib.colors.to_hex(anim.panels[0].trace.get_color()) == colours[0]
