@@ -52,7 +52,8 @@ NEGATIVE_ZERO = re.compile(r"[-−]0(?:\.0+)?(?![.\d])")
 
 
 def _table_text(table):
-    return table.data
+    """The table's source, its cells' no-break spaces (numbers kept whole) as spaces."""
+    return table.data.replace("\xa0", " ")
 
 
 def test_check_points_are_the_vertices_then_points_of_the_box():

@@ -76,8 +76,9 @@ def test_invariance_sentence_within_and_beyond_tolerance():
 
 
 def _text(markdown):
-    """The source of a table (an IPython Markdown object) or a sentence."""
-    return getattr(markdown, "data", markdown)
+    """The source of a table (an IPython Markdown object) or a sentence, its no-break spaces
+    (numbers kept whole in table cells) as spaces."""
+    return getattr(markdown, "data", markdown).replace("\xa0", " ")
 
 
 def test_gain_table_and_verdict_without_e_notation():

@@ -132,7 +132,8 @@ def test_normalisation_table_and_summary_without_e_notation(default_choice):
     assert rates["paper"][0]["rate_l_min"] == pytest.approx(
         5.5e-5 * np.linalg.norm(ch.P_res.P @ B), rel=1e-6)
     body = _body(c3.normalisation_table(rates, L_BOUNDS, 5.5e-5, "paper"))
-    assert not E_NOTATION.search(body) and "9.09 × 10¹¹" in body
+    # (the table's cells hold their numbers together with no-break spaces)
+    assert not E_NOTATION.search(body) and "9.09 × 10¹¹" in body.replace("\xa0", " ")
     text = c3.summary_sentence(ch, "paper", rates)
     assert "certified common P" in text and "$" not in text and not E_NOTATION.search(text)
     assert c3.normalisations_by_gain(plant, BOX, c3.GainWithP("paper", None, None, None, "",

@@ -55,16 +55,16 @@ def test_a_radius_just_above_one_is_not_printed_as_one():
 @pytest.mark.parametrize("cert, inside, want", [
     (None, True, ("adaptive loop", "none (no MRAC)")),
     ({"gamma_s": 5.5, "sigma": 5e-5, "certified": True, "margin": 3.2e-5, "status": "solved"},
-     True, ("adaptive loop, Theorem 2 at γ_s = 5.5, σ = 5 × 10⁻⁵",
+     True, ("adaptive loop, Theorem 2 at γₛ = 5.5, σ = 5 × 10⁻⁵",
             "certified for the continuous law (margin 3.2 × 10⁻⁵); the run stays inside the "
             "basis box of eq. (34)")),
     ({"gamma_s": 5.5, "sigma": 5e-5, "certified": True, "margin": 3.2e-5, "status": "solved"},
-     False, ("adaptive loop, Theorem 2 at γ_s = 5.5, σ = 5 × 10⁻⁵",
+     False, ("adaptive loop, Theorem 2 at γₛ = 5.5, σ = 5 × 10⁻⁵",
              "certified for the continuous law (margin 3.2 × 10⁻⁵); but the run leaves the "
              "basis box of eq. (34), where the certificate says nothing")),
     ({"gamma_s": 5.5, "sigma": 0.0, "certified": False, "margin": NAN,
       "status": "not solved (infeasible)"}, True,
-     ("adaptive loop, Theorem 2 at γ_s = 5.5, σ = 0", "not certified (not solved (infeasible))")),
+     ("adaptive loop, Theorem 2 at γₛ = 5.5, σ = 0", "not certified (not solved (infeasible))")),
 ], ids=["no mrac", "certified inside", "certified but left", "not certified"])
 def test_adaptive_phrase(cert, inside, want):
     assert say.adaptive_phrase(cert, inside) == want

@@ -230,9 +230,10 @@ def test_tables_have_no_e_notation_nan_or_negative_zero(tables):
 
 def test_table_captions_say_the_gains_are_tie_break_points():
     scaling, _ = chapter7.identifiability_tables(_study(), 1e-4)
-    assert "tie-break points at slack ρ = 1 × 10⁻⁴" in scaling.data
+    # (no-break spaces keep a number whole in tables: read as spaces)
+    assert "tie-break points at slack ρ = 1 × 10⁻⁴" in scaling.data.replace("\xa0", " ")
     assert "tie-break point of Theorem 1 at slack ρ = 1 × 10⁻⁴" in chapter7.fit_table(
-        PAPER, 1e-4).data
+        PAPER, 1e-4).data.replace("\xa0", " ")
 
 
 def test_search_figure_shows_the_shape_relative_to_the_paper():

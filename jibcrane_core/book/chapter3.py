@@ -171,7 +171,7 @@ def normalisation_label(name, tex=True):
         return ("ours: $A_m^TP+PA_m\\preceq-I$ at both ends, min trace" if tex
                 else "ours (A_mᵀP + PA_m ≤ −I, min trace)")
     if name.startswith("P >= I"):
-        return "ours scaled to $\\lambda_{min}(P)=1$" if tex else "ours scaled to λ_min(P) = 1"
+        return "ours scaled to $\\lambda_{min}(P)=1$" if tex else "ours scaled to λₘᵢₙ(P) = 1"
     return name
 
 

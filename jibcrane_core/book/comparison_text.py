@@ -77,7 +77,7 @@ def adaptive_phrase(certificate, inside_basis_box):
     """What was checked of the adaptive loop (Theorem 2 at the rate used) and its verdict."""
     if certificate is None:
         return "adaptive loop", "none (no MRAC)"
-    what = (f"adaptive loop, Theorem 2 at γ_s = {number(certificate['gamma_s'])}, "
+    what = (f"adaptive loop, Theorem 2 at γₛ = {number(certificate['gamma_s'])}, "
             f"σ = {number(certificate['sigma'])}")
     if not certificate["certified"]:
         return what, f"not certified ({certificate['status']})"
