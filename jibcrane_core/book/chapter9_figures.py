@@ -106,14 +106,16 @@ def observer_table(study):
     frame = dob_study.study_frame(study.table, COND)
     frame["largest stable $T_s$ [ms]"] = frame["largest stable $T_s$ [ms]"].map(number)
     frame.index = pd.Index([number(w) for w in frame.index], name=frame.index.name)
-    formats = {c: "{:z.3f}" for c in frame.columns if c.startswith(("IAE", "RMS"))}
+    for c in frame.columns:  # printed as the rule compares them (observer_choice_text)
+        if c.startswith(("IAE", "RMS")):
+            frame[c] = frame[c].map(number)
     return book_table(
         frame, f"Theorem 1 + DOB against the observer's bandwidth under "
         f"{COND[study.condition]} (the first seed): friction IAE and RMS motor current in the "
         "worse hoist direction, whether both directions settle to within "
         f"{number(100 * SETTLING_BAND)} % of the step, and the longest sample time at which "
         "the sampled linear loop with the observer is stable at every frozen length.",
-        "tbl-nb09-dob-study", formats)
+        "tbl-nb09-dob-study")
 
 
 def observer_choice_text(setup, study):
