@@ -130,3 +130,10 @@ def test_complex_number_has_no_negative_zero_and_pairs():
     assert w.complex_number(0.0 - 2.0j) == "−2j"
     assert w.complex_number(-11.617 + 7.56j, pair=True) == "−11.6 ± 7.56j"
     assert "e" not in w.complex_number(2.4e-11 + 3e7j)
+
+
+def test_whole_numbers_joins_a_number_as_number_prints_it_and_nothing_else():
+    text = f"margin {w.number(2.6e-9, 2)}, share 66.1 %, and 3 × 4 boxes"
+    out = w.whole_numbers(text)
+    assert "2.6\u00a0×\u00a010⁻⁹" in out and "66.1\u00a0%" in out
+    assert "3 × 4 boxes" in out and out.replace("\u00a0", " ") == text  # only those spaces

@@ -27,7 +27,7 @@ from .designs import COLOURS, LABELS, MARKERS, PLAIN_LABELS, UNCERTIFIED_BECAUSE
 from .plots import column_figure
 from .stability_checks import SETTLING_BAND
 from .tables import GAIN_TEX, GAIN_UNITS, book_table
-from .wording import number, quantity
+from .wording import number, quantity, whole_numbers
 
 __all__ = ["designs_table", "reweighting_table", "conditions_table", "observer_table",
            "observer_choice_text",
@@ -412,8 +412,8 @@ def glue_values(setup, designs, study, res, repro):
             "no design qualifies",
         "nb09-ideal-best-iae": float(rec_ideal["iae"]) if rec_ideal["best"] else float("nan"),
         "nb09-all-not-qualified": label_list(list(rec["failed"]), plain=True),
-        "nb09-ledger": say.ledger_text(rec, rec_ideal, all_worse["theorem1"],
-                                       all_worse["theorem1_mrac_printed"], PLAIN_LABELS,
-                                       shares(res.table, "theorem1_dob", "all"),
-                                       shares(res.table, "theorem1_mrac_best", "all")),
+        "nb09-ledger": whole_numbers(say.ledger_text(  # quoted in the introduction's table
+            rec, rec_ideal, all_worse["theorem1"], all_worse["theorem1_mrac_printed"],
+            PLAIN_LABELS, shares(res.table, "theorem1_dob", "all"),
+            shares(res.table, "theorem1_mrac_best", "all"))),
     }

@@ -16,6 +16,8 @@ import re
 
 from IPython.display import Markdown
 
+from .wording import whole_numbers
+
 __all__ = ["book_table", "table_markdown", "GAIN_TEX", "GAIN_UNITS"]
 
 #: The entries of ``K`` in ``u = -K x~``, ``x~ = [xi, gamma, xi_d, gamma_d, z]``, as typeset
@@ -46,15 +48,12 @@ def _cell(value, fmt):
     return str(value)
 
 
-#: Spaces inside a number as :mod:`wording` prints it ("2.4 × 10⁻¹¹", "5 %") that a table
-#: cell must not break at: they become no-break spaces.
-_NUMBER_SPACES = re.compile(r"(?<=\d) (?=× 10)|(?<=\d ×) (?=10)|(?<=\d) (?=%)")
 
 
 def _cells(text):
     # one line per cell: a newline would end the list item of the list-table; a number is
     # never broken across two lines of a narrow column
-    return _NUMBER_SPACES.sub("\u00a0", " ".join(str(text).split())) or " "
+    return whole_numbers(" ".join(str(text).split())) or " "
 
 
 def _header(label):

@@ -16,9 +16,10 @@ outcome it can meet:
 """
 
 import math
+import re
 
 __all__ = ["number", "complex_number", "quantity", "factor", "percent", "trend", "change", "count_phrase",
-           "join", "margin_phrase", "best_of"]
+           "join", "margin_phrase", "best_of", "whole_numbers"]
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
@@ -205,3 +206,14 @@ def best_of(scores, qualifies=None, lower_is_better=True):
         return None
     pick = min if lower_is_better else max
     return pick(candidates, key=candidates.get)
+
+
+#: Spaces inside a number as :func:`number` and :func:`quantity` print it ("2.4 × 10⁻¹¹",
+#: "5 %") at which a line must not break (a table cell, a narrow column).
+_NUMBER_SPACES = re.compile(r"(?<=\d) (?=× 10)|(?<=\d ×) (?=10)|(?<=\d) (?=%)")
+
+
+def whole_numbers(text):
+    """``text`` with no-break spaces inside every number as :func:`number` prints it and
+    before a per cent sign, so that no line breaks a number ("2.6 × 10⁻⁹", "66.1 %")."""
+    return _NUMBER_SPACES.sub("\u00a0", str(text))
