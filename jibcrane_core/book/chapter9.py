@@ -15,6 +15,8 @@ are :mod:`jibcrane_core.book.chapter9_figures`.
 
 from __future__ import annotations
 
+import textwrap
+
 import time
 from dataclasses import dataclass
 
@@ -375,7 +377,8 @@ def reproducibility(setup, designs, study, res):
              f"{res.seconds:.1f} s, the observer study in {study.seconds:.1f} s; noise seeds "
              f"{setup.seeds}", f"left out: {designs.record.left_out or 'none'}",
              "how each design was obtained:"]
-    lines += [f"  {n}: {c.how}" for n, c in designs.controllers.items()]
+    lines += [textwrap.fill(f"{n}: {c.how}", 92, initial_indent="  ", subsequent_indent="    ")
+              for n, c in designs.controllers.items()]  # within the book's code column
     if rw:
         lines.append(f"re-weighting: integral weight entry {rw['integral_weight_index']} x c, "
                      f"target peak current {rw['target_peak_current']:.4f} A,\n  "
