@@ -42,7 +42,8 @@ import numpy as np
 from ..mathematics import disturbance_observer as dob, lq, lyapunov, scheduled, theorem1
 from ..mathematics import simulate as sim
 from ..mathematics.certify import LMICertificationError
-from ..mathematics.checks import check_choice, check_count, check_nonnegative, check_positive, \
+from ..mathematics.checks import check_choice, check_count, check_coulomb_ff_level, \
+    check_dob_bandwidth, check_nonnegative, check_positive, \
     check_reference_step
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from .chapter5 import DT_OUT
@@ -343,8 +344,8 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
         raise ValueError("box.l_bounds must span a range (a frozen l has nothing to schedule)")
     q, R = lq.validate_weights(Q_diag, R)
     gamma_s, sigma = check_positive("gamma_s", gamma_s), check_nonnegative("sigma", sigma)
-    dob_bandwidth = dob.check_dob_bandwidth("dob_bandwidth", dob_bandwidth)
-    coulomb_ff_level = dob.check_coulomb_ff_level("coulomb_ff_level", coulomb_ff_level)
+    dob_bandwidth = check_dob_bandwidth("dob_bandwidth", dob_bandwidth)
+    coulomb_ff_level = check_coulomb_ff_level("coulomb_ff_level", coulomb_ff_level)
     check_reference_step("r", r)
     t_final = check_positive("t_final", t_final)
     n_table = check_count("n_table", n_table, 2)

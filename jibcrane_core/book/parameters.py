@@ -21,12 +21,11 @@ import os
 from pathlib import Path
 
 from ..mathematics.checks import (ERROR_MODEL_CHOICES, FRICTION_CHOICES, PLANT_CHOICES,
-                                  check_bounds, check_choice, check_count, check_flag,
+                                  SCHEDULE_CHOICES, check_bounds, check_coulomb_ff_level,
+                                  check_dob_bandwidth, check_choice, check_count, check_flag,
                                   check_gain, check_nonnegative, check_positive, check_real,
                                   check_vector, list_from_text)
-from ..mathematics.disturbance_observer import check_coulomb_ff_level, check_dob_bandwidth
 from ..mathematics.model import check_mass_order
-from ..mathematics.scheduled import SCHEDULES
 from .results import check_writable
 
 __all__ = ["validate_parameters", "NOTEBOOK_PARAMETER_RULES", "LIST_PARAMETERS",
@@ -88,16 +87,16 @@ def check_workers(name, value):
 
 def check_designs(name, value):
     """Return ``value`` as a list of scheduled design names of
-    :data:`jibcrane_core.mathematics.scheduled.SCHEDULES` (at least one, none twice).
+    :data:`jibcrane_core.mathematics.checks.SCHEDULE_CHOICES` (at least one, none twice).
 
     A list typed as text is parsed first (``"[common, pdlf]"``, ``"['pdlf']"``, ``"common"``).
     """
     value = list_from_text(name, value, of="names")
     if not isinstance(value, (list, tuple)) or not value:
-        raise ValueError(f"{name} must be a non-empty list of {list(SCHEDULES)}, got {value!r}")
+        raise ValueError(f"{name} must be a non-empty list of {list(SCHEDULE_CHOICES)}, got {value!r}")
     out = []
     for v in value:
-        check_choice(name, v, SCHEDULES)
+        check_choice(name, v, SCHEDULE_CHOICES)
         if v in out:
             raise ValueError(f"{name} lists {v!r} twice")
         out.append(v)

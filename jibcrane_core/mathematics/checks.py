@@ -31,6 +31,9 @@ __all__ = [
     "check_gain",
     "PLANT_CHOICES",
     "FRICTION_CHOICES",
+    "SCHEDULE_CHOICES",
+    "check_dob_bandwidth",
+    "check_coulomb_ff_level",
     "list_from_text",
 ]
 
@@ -184,6 +187,8 @@ GAIN_CHOICES = ("synthesized", "paper")  # Theorem 1 solve, or eq. (32) as print
 ERROR_MODEL_CHOICES = ("paper", "augmented")
 PLANT_CHOICES = ("linear", "nonlinear")  # eq. (25), or the Lagrange equations
 FRICTION_CHOICES = ("stick-slip", "paper", "tanh", "none")  # see jibcrane_core.mathematics.friction
+#: The gain-scheduled designs of :mod:`jibcrane_core.mathematics.scheduled` (its ``SCHEDULES``).
+SCHEDULE_CHOICES = ("common", "pdlf")
 
 
 def check_gain(name, value):
@@ -266,3 +271,14 @@ def list_from_text(name, value, *, of="numbers"):
         raise ValueError(f"{name} must be a list of numbers, e.g. \"[0.2, 0.9]\", got the "
                          f"text {value!r}")
     return list(parsed)
+
+
+def check_dob_bandwidth(name, value):
+    """Return ``value`` as a float: a disturbance-observer bandwidth [rad/s], finite and > 0
+    (:mod:`jibcrane_core.mathematics.disturbance_observer`)."""
+    return check_positive(name, value)
+
+
+def check_coulomb_ff_level(name, value):
+    """Return ``value`` as a float: a Coulomb feed-forward level [N], finite and >= 0."""
+    return check_nonnegative(name, value)

@@ -68,24 +68,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .checks import check_nonnegative, check_positive, check_vector
+from .checks import check_dob_bandwidth, check_nonnegative, check_positive, check_vector
 from .closed_loop import spectral_abscissa
 from .model import N_AUG, augmented_state_space
 
-__all__ = ["check_dob_bandwidth", "check_coulomb_ff_level", "observer_rate",
-           "observer_estimate", "sampled_observer_update", "coulomb_feedforward",
+__all__ = ["observer_rate", "observer_estimate", "sampled_observer_update", "coulomb_feedforward",
            "observer_step_response", "sampled_step_response", "frozen_dob_loop_matrix",
            "frozen_dob_spectral_abscissa"]
-
-
-def check_dob_bandwidth(name, value):
-    """Return ``value`` as a float: an observer bandwidth [rad/s], finite and > 0."""
-    return check_positive(name, value)
-
-
-def check_coulomb_ff_level(name, value):
-    """Return ``value`` as a float: a Coulomb feed-forward level [N], finite and >= 0."""
-    return check_nonnegative(name, value)
 
 
 # ------------------------------------------------------- the laws (compiled by the simulator)

@@ -28,8 +28,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from .checks import check_positive, check_vector
-from .disturbance_observer import check_dob_bandwidth
+from .checks import check_dob_bandwidth, check_positive, check_vector
 from .model import plant_state_space
 
 __all__ = ["sampled_loop_matrices", "sampled_spectral_radius", "largest_stable_sample_time"]

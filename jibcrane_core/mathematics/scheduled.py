@@ -47,7 +47,7 @@ import numpy as np
 import scipy.linalg
 
 from .certify import LMICertificationError, LMISolverError, certify_lmis
-from .checks import check_choice, check_count, check_positive
+from .checks import SCHEDULE_CHOICES, check_choice, check_count, check_positive
 from .closed_loop import check_hurwitz
 from .lq import frozen_lqr, validate_weights
 from .lyapunov import min_trace_common_P
@@ -68,7 +68,7 @@ __all__ = ["SCHEDULES", "DESIGN_LABELS", "ScheduledLQResult",
            "N_CERTIFY_INTERVALS"]
 
 #: The scheduled designs this module solves.
-SCHEDULES = ("common", "pdlf")
+SCHEDULES = SCHEDULE_CHOICES
 DESIGN_LABELS = {"common": "K(l), common X", "pdlf": "K(l), X(l)"}
 #: ``l`` nodes of the first "pdlf" solve (refined where the certificate needs it).
 N_DESIGN_NODES = 5

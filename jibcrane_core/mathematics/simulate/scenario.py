@@ -20,8 +20,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .. import reference
-from ..disturbance_observer import check_coulomb_ff_level, check_dob_bandwidth
-from ..checks import (GAIN_CHOICES, PLANT_CHOICES, check_choice, check_nonnegative,
+from ..checks import (GAIN_CHOICES, PLANT_CHOICES, check_choice, check_coulomb_ff_level,
+                      check_dob_bandwidth, check_nonnegative,
                       check_positive, check_real, check_vector)
 from ..friction import FRICTION_CODES, FrictionParameters, check_friction_model
 from ..printed import PAPER_GAMMA_S, PAPER_SIGMA
