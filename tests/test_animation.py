@@ -86,9 +86,62 @@ def test_layout_kept_from_the_first_frame_draws_every_frame_as_a_fresh_layout_wo
 
 
 def test_chapter5_animation_draws_two_frames_per_second_of_the_run():
-    from jibcrane_core.book.chapter5_figures import animation_frames
+    from jibcrane_core.book.chapter5_figures import ANIMATION_MAX_FRAMES, animation_frames
     assert animation_frames(30.0) == 60 and animation_frames(2.0) == 4
     assert animation_frames(0.1) == 2  # a first and a last frame, however short the run
+    assert animation_frames(3600.0) == ANIMATION_MAX_FRAMES  # a long horizon: sparser frames
+
+
+def test_frames_keep_their_pixels_in_a_palette():
+    """The palette re-encoding (:func:`animation.animation_html`) keeps each frame's size and
+    its picture: against the true-colour PNG of the same frame, no pixel moves by more than
+    a shade, and the frame is stored with at most PALETTE_COLOURS colours."""
+    import base64
+    import io
+    import re
+
+    from PIL import Image
+
+    t, panels = _runs()
+    anim = animation.crane_animation(t, panels, reference=0.5, n_frames=2, dpi=40)
+    true_colour = re.findall(r"data:image/png;base64,([^\"']+)", anim.to_jshtml())
+    palette = re.findall(r"data:image/png;base64,([^\"']+)", animation.animation_html(anim))
+
+    def image(data):
+        return Image.open(io.BytesIO(base64.b64decode(data.replace("\\\n", ""))))
+
+    for a, b in zip(true_colour, palette):
+        a, b = image(a), image(b)
+        assert b.size == a.size and b.mode == "P"
+        assert len(b.getcolors()) <= animation.PALETTE_COLOURS
+        diff = np.abs(np.asarray(a.convert("RGB"), float) - np.asarray(b.convert("RGB"), float))
+        assert np.percentile(diff, 99) <= 32 and np.median(diff) <= 2
+
+
+def test_chapter5_embedded_animation_is_column_wide_and_below_3_mb():
+    """What the book embeds (the executed chapter 5): below 3 MB, frames at the book's column
+    width (shown unscaled: plots.COLUMN_PX), one frame per sample the chapter names."""
+    import base64
+    import io
+    import json
+    import re
+    from pathlib import Path
+
+    from PIL import Image
+
+    from jibcrane_core.book.plots import COLUMN_PX
+
+    nb = json.loads((Path(__file__).resolve().parent.parent / "notebooks"
+                     / "05_friction_simulation.ipynb").read_text())
+    htmls = ["".join(o["data"]["text/html"]) for c in nb["cells"] if c["cell_type"] == "code"
+             for o in c.get("outputs", []) if "anim-slider" in "".join(o.get("data", {})
+                                                                       .get("text/html", ""))]
+    assert len(htmls) == 1
+    html = htmls[0]
+    assert len(html.encode()) <= 3e6
+    frames = re.findall(r"data:image/png;base64,([^\"']+)", html)
+    width = Image.open(io.BytesIO(base64.b64decode(frames[0].replace("\\\n", "")))).width
+    assert 0.8 * COLUMN_PX <= width <= COLUMN_PX
 
 
 def test_each_run_has_its_colour():

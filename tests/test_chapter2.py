@@ -47,9 +47,15 @@ def test_vertex_sentence_some_stable_and_equal_costs():
     text = c2.vertex_sentence([True, True, False, False], [2.0, 1.00001, INF, INF],
                               [1.0, 1.0, 1.0, 1.0], 10.0)
     assert "2 of 4 vertices" in text
-    assert "costs more than ours at 1 of the 2 vertices where both costs are finite" in text
+    assert "costs more than ours at 1 of 2 vertices where both costs are finite" in text
     cheaper = c2.vertex_sentence([True] * 2, [1.0, 1.0], [1.0, 2.0], 10.0)
-    assert "costs no more than ours at any of the 2 vertices" in cheaper
+    assert "costs no more than ours at all 2 vertices where both costs are finite" in cheaper
+    # every count through wording.count_phrase: never "n of the n", never "the 1 vertices"
+    one = c2.vertex_sentence([True, False], [2.0, INF], [1.0, 1.0], 10.0)
+    assert "at the only one of the vertices where it is stable" in one
+    dearer = c2.paper_gain_summary([True] * 8, True, [2.0] * 8, [1.0] * 8, K_PAPER, K_OURS)
+    assert "higher than ours at all 8 vertices where both are finite" in dearer
+    assert "8 of the 8" not in dearer
 
 
 def test_paper_gain_summary_cases():
@@ -160,8 +166,8 @@ def test_vertex_table_says_unbounded_not_inf():
 
 
 @pytest.mark.parametrize("V, expected", [
-    ([1.0, 0.5, 0.1], "falls to 0.1 of its initial value in 2 s; it decreases at every one of "
-                      "the 2 output steps, by at least 0.4 of $V(0)$"),
+    ([1.0, 0.5, 0.1], "falls to 0.1 of its initial value in 2 s; it decreases at all 2 output "
+                      "steps, by at least 0.4 of $V(0)$"),
     ([1.0, 0.5, 0.5 + 3.2e-7], "its largest increase over one output step is 3.2 × 10⁻⁷ of "
                                "$V(0)$, a rounding error of the integration"),
     ([1.0, 1.0, 1.0], "stays at its initial value over 2 s; it never increases"),

@@ -51,7 +51,11 @@ def test_no_certificate_sentence_sigma_zero_and_not():
 def test_sigma_zero_sentence():
     text = c4.sigma_zero_sentence(8, 8, 3, 3, -4.6e-13, 1e-8)
     _no_e_notation(text)
-    assert "−4.6 × 10⁻¹³ 1/s" in text and "1 × 10⁻⁸" in text and "3 of its 3 passes" in text
+    assert "−4.6 × 10⁻¹³ 1/s" in text and "1 × 10⁻⁸" in text and "in all three passes, at" in text
+    some = c4.sigma_zero_sentence(8, 8, 2, 3, -4.6e-13, 1e-8)
+    assert "in two of the three passes, at" in some and "margin of its point is" in some
+    none = c4.sigma_zero_sentence(8, 8, 0, 3, -4.6e-13, 1e-8)
+    assert "in none of the three passes: re-evaluated" in none and "t\\approx0" not in none
 
 
 def test_triangle_sentence_cases():

@@ -152,6 +152,12 @@ def test_normalisation_runs_against_direct_runs(designs):
     assert numbers["nb05-normalisations-n"] == len(names) - 1
     n_sup = sum(c["label"] == "supported" for c in norm.parts[1:])
     assert numbers["nb05-normalisations-supported-n"] == n_sup
+    # one rounding for the factor of xi in dm: the text's glue reads as the table's cell
+    table = ch5fig.normalisation_runs_table(res)
+    dm = numbers["nb05-factor-xi-dm"]
+    assert dm == norm.rows[names.index("xi in 1/10 m")]["factor"]
+    assert numbers["nb05-factor-xi-dm-text"] == wording.number(dm, chapter5.FACTOR_DIGITS)
+    assert f"  - {numbers['nb05-factor-xi-dm-text']}\n" in table.data
 
 
 def test_chapter_verdict_follows_the_study_rule_at_the_printed_rate(designs):

@@ -72,6 +72,23 @@ def test_count_phrase(k, n, text):
     assert w.count_phrase(k, n, "vertices") == text
 
 
+@pytest.mark.parametrize("k, n, text", [
+    (3, 3, "all three passes"), (0, 5, "none of the five passes"),
+    (4, 5, "four of the five passes"), (12, 12, "all 12 passes"), (3, 12, "three of the 12 passes"),
+    (1, 1, "the only one of the passes"),
+])
+def test_count_phrase_spelled(k, n, text):
+    assert w.count_phrase(k, n, "passes", spell=True) == text
+
+
+def test_count_phrase_never_says_n_of_the_n():
+    """"8 of the 8" is "all 8", spelled or not, for every count."""
+    for n in range(1, 15):
+        for spell in (False, True):
+            phrase = w.count_phrase(n, n, "vertices", spell=spell)
+            assert phrase.startswith(("all ", "the only one")) and " of the " + str(n) not in phrase
+
+
 @pytest.mark.parametrize("n", range(0, 4))
 def test_count_phrase_never_counts_one_item_as_a_plural(n):
     for k in range(n + 1):

@@ -4,19 +4,31 @@
 length ``l`` at the swing angle ``gamma``, the load at ``(xi - l sin(gamma), -l cos(gamma))``,
 the position ``x_p`` of eq. (25)'s output up to the small-angle form) and returns a matplotlib
 ``FuncAnimation``; :func:`animation_html` embeds it in a page without a server
-(``to_jshtml``: the frames as PNG inside the HTML, played by JavaScript).
+(``to_jshtml``: the frames as PNG inside the HTML, played by JavaScript), each frame stored
+with a palette of :data:`PALETTE_COLOURS` colours (line art: a third of the bytes of a
+true-colour PNG, so a column-wide animation stays small).
 """
 
 from __future__ import annotations
+
+import base64
+import io
+import re
 
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.animation import FuncAnimation
 from matplotlib.patches import Rectangle
+from PIL import Image
 
-from .plots import COLUMN_WIDTH_IN
+from .plots import BOOK_DPI, COLUMN_WIDTH_IN
 
-__all__ = ["load_position", "frame_indices", "crane_animation", "animation_html"]
+__all__ = ["load_position", "frame_indices", "crane_animation", "animation_html",
+           "TITLE_PT", "LABEL_PT", "PALETTE_COLOURS"]
+
+#: Font sizes of the panels' titles and of their axis labels and ticks [pt]: at
+#: :data:`plots.BOOK_DPI` 13.9 px and 12.5 px, matplotlib's defaults in the book's other figures.
+TITLE_PT, LABEL_PT = 10, 9
 
 
 def load_position(xi, gamma, l):
@@ -39,14 +51,18 @@ class _Panel:
     def __init__(self, ax, title, xi, gamma, l, reference, x_range, depth, colour="C0"):
         self.xi, self.gamma, self.l = xi, gamma, l
         self.x_load, self.y_load = load_position(xi, gamma, l)
-        ax.set_title(title, fontsize=9)
+        ax.set_title(title, fontsize=TITLE_PT)
         ax.set_xlim(*x_range)
         ax.set_ylim(-1.1 * depth, 0.15 * depth)
         ax.axhline(0.0, color="0.3", lw=2.0)  # the rail
         if reference is not None:
-            ax.axvline(reference, color="0.6", ls=":", lw=1.0)
-        ax.set_xlabel("position [m]", fontsize=8)
-        ax.tick_params(labelsize=8)
+            ax.axvline(reference, color="0.6", ls=":", lw=1.2)
+        # the axes are shared: only the outer panels label them
+        if ax.get_subplotspec().is_last_row():
+            ax.set_xlabel("position [m]", fontsize=LABEL_PT)
+        if ax.get_subplotspec().is_first_col():
+            ax.set_ylabel("height [m]", fontsize=LABEL_PT)
+        ax.tick_params(labelsize=LABEL_PT)
         self.width = 0.08 * (x_range[1] - x_range[0])
         self.trolley = Rectangle((0, 0), self.width, 0.06 * depth, color=colour)
         ax.add_patch(self.trolley)
@@ -63,7 +79,7 @@ class _Panel:
 
 
 def crane_animation(t, panels, *, reference=None, n_frames=80, interval_ms=None, ncols=2,
-                    dpi=60, height=None, colours=None):
+                    dpi=BOOK_DPI, height=None, colours=None):
     """The crane of each run moving, one panel per run, on one common scale.
 
     Parameters
@@ -79,7 +95,10 @@ def crane_animation(t, panels, *, reference=None, n_frames=80, interval_ms=None,
         Frames of the animation (:func:`frame_indices`); ``interval_ms`` between them (default:
         real time).
     ncols, dpi, height :
-        Layout: panels per row, resolution and figure height [in] (default from the rows).
+        Layout: panels per row, resolution (default :data:`plots.BOOK_DPI`: the
+        :data:`plots.COLUMN_WIDTH_IN` wide figure then fits the book's column unscaled, its
+        texts at :data:`TITLE_PT`, :data:`LABEL_PT` as legible as the other figures') and figure
+        height [in] (default 2.1 in per row).
     colours : dict, optional
         Title -> colour of that run's trolley and load trace (its design's colour,
         :data:`jibcrane_core.book.designs.COLOURS`); "C0" for a title not in it.
@@ -103,13 +122,14 @@ def crane_animation(t, panels, *, reference=None, n_frames=80, interval_ms=None,
     depth = max(float(np.max(l)) for _, _, l in runs.values())
     nrows = -(-len(runs) // ncols)
     fig, axes = plt.subplots(nrows, ncols, squeeze=False, dpi=dpi, layout="constrained",
-                             figsize=(COLUMN_WIDTH_IN, height or 2.6 * nrows))
+                             sharex=True, sharey=True,
+                             figsize=(COLUMN_WIDTH_IN, height or 2.1 * nrows))
     colours = colours or {}
     artists = [_Panel(ax, title, *xgl, reference, x_range, depth, colours.get(title, "C0"))
                for ax, (title, xgl) in zip(axes.flat, runs.items())]
     for ax in list(axes.flat)[len(runs):]:
         ax.set_axis_off()
-    clock = fig.suptitle("", fontsize=9)
+    clock = fig.suptitle("", fontsize=TITLE_PT)
     frames = frame_indices(len(t), n_frames)
     if interval_ms is None:
         interval_ms = 1e3 * (t[-1] - t[0]) / max(len(frames) - 1, 1) if len(t) > 1 else 100.0
@@ -127,6 +147,24 @@ def crane_animation(t, panels, *, reference=None, n_frames=80, interval_ms=None,
     return anim
 
 
+#: Colours of each embedded frame's palette: a few colours of lines and patches and the
+#: antialiased shades between them and the white background.
+PALETTE_COLOURS = 64
+
+#: An embedded frame of ``to_jshtml``: base64 with a backslash-newline every 76 characters.
+_FRAME = re.compile(r'(data:image/png;base64,)([A-Za-z0-9+/=\\\n]+)(")')
+
+
+def _palette_png(data):
+    """A base64 PNG re-encoded with an adaptive palette of :data:`PALETTE_COLOURS` colours."""
+    image = Image.open(io.BytesIO(base64.b64decode(data.replace("\\\n", ""))))
+    out = io.BytesIO()
+    image.convert("RGB").quantize(PALETTE_COLOURS).save(out, format="png", optimize=True)
+    return base64.b64encode(out.getvalue()).decode("ascii")
+
+
 def animation_html(anim):
-    """The animation as self-contained HTML (JavaScript player, frames as embedded PNG)."""
-    return anim.to_jshtml(default_mode="once")
+    """The animation as self-contained HTML (JavaScript player, frames as embedded PNG with a
+    palette of :data:`PALETTE_COLOURS` colours)."""
+    html = anim.to_jshtml(default_mode="once")
+    return _FRAME.sub(lambda m: m.group(1) + _palette_png(m.group(2)) + m.group(3), html)

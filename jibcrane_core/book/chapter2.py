@@ -100,14 +100,14 @@ def vertex_sentence(stable_paper, cost_paper, cost_ours, bound, table="tbl-nb02-
     if n_finite == 0:
         s += "; at no vertex are both costs finite, so they are not compared"
     elif n_dearer == n_finite:
-        s += (f" and costs more than ours at "
-              f"{'every one of them' if n_finite == n else f'each of the {n_finite} where it is stable'}")
+        s += (" and costs more than ours at " + ("every one of them" if n_finite == n else
+              count_phrase(n_finite, n_finite, "vertices where it is stable")))
     elif n_dearer == 0:
-        s += (f" and costs no more than ours at any of the {n_finite} vertices where both costs "
-              "are finite")
+        s += (" and costs no more than ours at "
+              + count_phrase(n_finite, n_finite, "vertices where both costs are finite"))
     else:
-        s += (f" and costs more than ours at {n_dearer} of the {n_finite} vertices where both "
-              "costs are finite")
+        s += (" and costs more than ours at "
+              + count_phrase(n_dearer, n_finite, "vertices where both costs are finite"))
     return s + f"; our bound is {number(bound, 5)}."
 
 
@@ -126,8 +126,8 @@ def paper_gain_summary(stable_paper, grid_stable, cost_paper, cost_ours, K_paper
     if n_finite == 0:
         s += "; its frozen LQ cost is unbounded wherever it is unstable, so no cost is compared"
     else:
-        s += (f"; its frozen LQ cost is higher than ours at {n_dearer} of the {n_finite} "
-              "vertices where both are finite")
+        s += ("; its frozen LQ cost is higher than ours at "
+              + count_phrase(n_dearer, n_finite, "vertices where both are finite"))
     flipped = [f"{g} = {number(a, 3)} against our {number(b, 3)}"
                for g, a, b in zip(GAIN_TEX, K_paper, K_ours) if a * b < 0]
     if flipped:
@@ -435,7 +435,7 @@ def lyapunov_sentence(t, V, figure="fig-nb02-ltv"):
     step = np.diff(V) / V[0]
     largest = float(step.max())
     if largest < 0:
-        s += (f"; it decreases at every one of the {step.size} output steps, by at least "
+        s += (f"; it decreases at {count_phrase(step.size, step.size, 'output steps')}, by at least "
               f"{number(-largest, 2)} of $V(0)$")
     elif largest == 0:
         s += "; it never increases from one output step to the next"

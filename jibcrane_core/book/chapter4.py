@@ -27,7 +27,7 @@ from ..mathematics.config import THEOREM2_MIN_MARGIN
 from . import chapter3
 from .plots import column_figure, tex_number
 from .tables import book_table
-from .wording import number, quantity
+from .wording import count_phrase, number, quantity
 
 __all__ = ["PARAMETERS", "INVERSE_RATE_DIGITS", "SPECTRUM_FLOOR", "MODEL_ROWS", "inverse_rate",
            "choose_gain",
@@ -400,9 +400,10 @@ def sigma_zero_sentence(n_vertices, trace, n_optimal, n_passes, best_margin,
     return (f"**The case $\\sigma=0$, computed.** The same program — maximise $t$ with "
             f"$X_s\\succeq tI$ and (23) $\\preceq -tI$ at the {n_vertices} vertices, "
             f"$\\operatorname{{trace}}X_s$ = {trace} — is solved with $\\sigma=0$. The solver "
-            f"reaches its optimum in {n_optimal} of its {n_passes} passes, at $t\\approx0$: "
-            f"re-evaluated with numpy, the best vertex margin of its point is "
-            f"{quantity(best_margin, '1/s', 2)}, zero to rounding and below the required "
+            f"reaches its optimum in {count_phrase(n_optimal, n_passes, 'passes', spell=True)}"
+            + (", at $t\\approx0$: re-evaluated with numpy, the best vertex margin of its point is "
+               if n_optimal else ": re-evaluated with numpy, the best vertex margin of its points is ")
+            + f"{quantity(best_margin, '1/s', 2)}, zero to rounding and below the required "
             f"{number(min_margin, 1)}. That is the non-strict solution $t=0$ the argument above "
             "predicts (the weight directions orthogonal to $\\phi$ have $\\dot{\\tilde W}=0$), "
             "so no certificate is handed on. The package reports this as *not certified*, not "

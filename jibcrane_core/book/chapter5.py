@@ -45,7 +45,7 @@ from . import wording
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
            "claim_label", "ratio_trend", "ratio_phrase", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
-           "Creep", "literal_creep", "creep_text"]
+           "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
 CHAPTER5_DEFAULTS = {
@@ -64,6 +64,11 @@ CHAPTER5_DEFAULTS = {
 STEP, DT_OUT = 1e-3, 0.01  # chapter 5's RK4 step and sampling [s]
 #: The gains chapter 5 compares: Theorem 1 and eq. (32) (and a given one, named "given").
 GAIN_NAMES = ("synthesized", "paper")
+
+#: Significant digits of a factor between two adaptation rates (a normalisation's rate over
+#: ours, the best or lowest supported rate over the notebook's): one rounding for the same
+#: number in the chapter's text, its glued values and its tables.
+FACTOR_DIGITS = 3
 
 
 def hoist_profile(hoist_l_start, hoist_l_end, hoist_t_start, hoist_duration, box):

@@ -18,7 +18,7 @@ from ..mathematics.checks import ERROR_MODEL_CHOICES
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import animation, wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import claim_parts
+from .chapter5 import FACTOR_DIGITS, claim_parts
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_WORDS,
                                   DIRECTIONS, rope_words)
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
@@ -31,7 +31,8 @@ __all__ = ["gains_table", "gamma_study_figure", "support_table", "figs34_figure"
            "metrics_table", "verdict_table", "detail_figure", "normalisation_runs_table",
            "drift_figure", "friction_laws_figure", "friction_laws_table", "law_mrac_table",
            "directions_table", "directions_figure", "crane_animation", "ANIMATION_FRAMES_PER_S",
-           "animation_frames", "ANIMATION_INTERVAL_MS", "ANIMATION_DPI", "crane_animation_text"]
+           "animation_frames", "ANIMATION_INTERVAL_MS", "ANIMATION_DPI", "ANIMATION_MAX_FRAMES",
+           "crane_animation_text"]
 
 #: The colour of each of the chapter's controllers: the design it is in chapter 9's palette
 #: (LQ only is Theorem 1's gain alone; LQ + MRAC at the printed and at the best rate).
@@ -289,7 +290,7 @@ def normalisation_runs_table(res):
     norm, gs = res.normalisations, res.design.parameters["gamma_s"]
     frame = pd.DataFrame({
         normalisation_label(r["normalisation"]): {
-            "factor [–]": r["factor"],
+            "factor [–]": wording.number(r["factor"], FACTOR_DIGITS),
             "IAE change [%]": c["iae_change_pct"], "$|e_{ss}|$ ratio [–]": c["ess_ratio"],
             "residual swing ratio [–]": c["swing_ratio"],
             "peak swing ratio [–]": c["peak_swing_ratio"],
@@ -446,13 +447,18 @@ def directions_figure(res):
 
 
 #: Chapter 5's crane animation: frames per second of the run (60 frames for the horizon of 30 s,
-#: so a shorter run draws fewer), time between them [ms] (the run plays 3 times faster) and dpi.
-ANIMATION_FRAMES_PER_S, ANIMATION_INTERVAL_MS, ANIMATION_DPI = 2.0, 1000 / 6, 72
+#: so a shorter run draws fewer), time between them [ms] (the run plays 3 times faster) and dpi
+#: (the book's: the column-wide frames are shown unscaled, their texts as legible as a figure's).
+ANIMATION_FRAMES_PER_S, ANIMATION_INTERVAL_MS, ANIMATION_DPI = 2.0, 1000 / 6, BOOK_DPI
+#: At most this many frames (a longer horizon is drawn more sparsely): about 14 kB each as
+#: embedded, so the page's animation stays well below 3 MB whatever the horizon.
+ANIMATION_MAX_FRAMES = 120
 
 
 def animation_frames(t_final):
-    """Frames of chapter 5's crane animation for a run of ``t_final`` seconds (at least 2)."""
-    return max(2, int(round(ANIMATION_FRAMES_PER_S * t_final)))
+    """Frames of chapter 5's crane animation for a run of ``t_final`` seconds: two per second
+    of the run, at least 2 and at most :data:`ANIMATION_MAX_FRAMES`."""
+    return min(ANIMATION_MAX_FRAMES, max(2, int(round(ANIMATION_FRAMES_PER_S * t_final))))
 
 
 def crane_animation(res):

@@ -16,7 +16,7 @@ import numpy as np
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import claim_parts
+from .chapter5 import FACTOR_DIGITS, claim_parts
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_RATES, DIRECTIONS,
                                   direction_claims_sentence, direction_metrics_sentence,
                                   direction_run_sentence, motion_words, profile_direction)
@@ -76,11 +76,10 @@ def normalisation_summary(norm, tex=False):
               for lab in ("supported", "not supported", "inert", "run failed")}
     n = len(rows)
     P = "$P$" if tex else "P"
-    if not groups["supported"]:
-        text = f"supported under none of the {n} other normalisations of {P} considered"
-    else:
-        text = (f"supported under {len(groups['supported'])} of the {n} other normalisations "
-                f"of {P} considered ({', '.join(groups['supported'])})")
+    text = (f"supported under "
+            f"{wording.count_phrase(len(groups['supported']), n, f'other normalisations of {P} considered')}")
+    if groups["supported"]:
+        text += f" ({', '.join(groups['supported'])})"
     short = text
     rest = [f"{lab} under {', '.join(v)}" for lab, v in groups.items()
             if v and lab != "supported"]
@@ -154,7 +153,7 @@ def _best_lines(res, rate_words):
             f"* Over seven decades of $\\gamma_s$ ({{numref}}`tbl-nb05-support`) the claim is "
             f"supported at {held} for this gain and error model (inert at "
             f"{_gammas(st.gamma_s[st.inert[k]]) or 'none'}). At the best rate "
-            f"{tex_number(res.gamma_best)}, a factor {tex_number(norm.needed)} above "
+            f"{tex_number(res.gamma_best)}, a factor {tex_number(norm.needed, FACTOR_DIGITS)} above "
             f"{rate_words} under our normalisation ({{numref}}`tbl-nb05-verdict`), "
             f"{motion_words(d.profile)}: {which}; against LQ only: {best['text']}.")
     models, _, drift = res.drift
@@ -269,8 +268,9 @@ def verdict(res):
         "nb05-normalisations-supported-n": sn["n_supported"],
     })
     numbers.update({f"{key}-text": wording.number(numbers[key], 2) for key in (
-        "nb05-gamma-min-supported", "nb05-needed-factor-min", "nb05-factor-xi-dm",
-        "nb05-gamma-best")})
+        "nb05-gamma-min-supported", "nb05-gamma-best")})
+    numbers.update({f"{key}-text": wording.number(numbers[key], FACTOR_DIGITS) for key in (
+        "nb05-needed-factor-min", "nb05-factor-xi-dm")})
     other = {"paper": "augmented", "augmented": "paper"}[d.error_model]
     models, _, drift = res.drift
     if other in drift:

@@ -27,7 +27,7 @@ from .plant_recovery import (GAIN_MATCH_TOLERANCE, READING_LABELS, diagnostics_s
                              reading_gain_error)
 from .plots import column_figure
 from .tables import GAIN_TEX, book_table
-from .wording import best_of, join, margin_phrase, number, quantity
+from .wording import best_of, count_phrase, join, margin_phrase, number, quantity
 
 __all__ = [
     "confirmation_sentence", "identifiability_paragraph", "WEAK_DIRECTION_RATIO", "K_GAMMA",
@@ -129,11 +129,9 @@ def _pct(x, digits=2):
 
 
 def _of_five(k):
-    """"all five gains", "none of the five gains", "four of the five gains"."""
-    if k == 5:
-        return "all five gains"
-    return ("none of" if k == 0 else ("one", "two", "three", "four")[k - 1] + " of") + \
-        " the five gains"
+    """"all five gains", "none of the five gains", "four of the five gains"
+    (:func:`wording.count_phrase` spelled)."""
+    return count_phrase(k, 5, "gains", spell=True)
 
 
 def _slack(rho):

@@ -19,7 +19,7 @@ import math
 import re
 
 __all__ = ["number", "complex_number", "quantity", "factor", "percent", "trend", "change", "count_phrase",
-           "join", "margin_phrase", "best_of", "whole_numbers"]
+           "NUMBER_WORDS", "join", "margin_phrase", "best_of", "whole_numbers"]
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
@@ -145,22 +145,35 @@ def trend(before, after, digits=3):
     return "rises" if abs(after) > abs(before) else "falls"
 
 
-def count_phrase(k, n, what):
+#: Numbers written as words in a count (:func:`count_phrase` with ``spell``).
+NUMBER_WORDS = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine",
+                "ten")
+
+
+def count_phrase(k, n, what, spell=False):
     """"all 8 vertices", "none of the 8 vertices", "3 of 8 vertices" (``what`` plural).
 
-    A single item is never counted as a plural number ("none of the 1 vertices"): it is
-    "the only one of the vertices" or "none of the vertices (there is only one)".
+    The one home of a count of ``k`` out of ``n`` in words: every count reads "all n" when
+    ``k == n``, never "8 of the 8". A single item is never counted as a plural number ("none
+    of the 1 vertices"): it is "the only one of the vertices" or "none of the vertices (there
+    is only one)". ``spell``: numbers up to ten in words, as in running text ("all three
+    passes", "none of the five gains", "four of the five gains"); larger ones in digits.
     """
     k, n = int(k), int(n)
     if not 0 <= k <= n:
         raise ValueError(f"count_phrase needs 0 <= k <= n, got k={k}, n={n}")
+
+    def num(i):
+        return NUMBER_WORDS[i] if spell and i < len(NUMBER_WORDS) else str(i)
+
     if n == 0:
         return f"no {what} (there are none)"
     if k == n:
-        return f"the only one of the {what}" if n == 1 else f"all {n} {what}"
+        return f"the only one of the {what}" if n == 1 else f"all {num(n)} {what}"
     if k == 0:
-        return f"none of the {what} (there is only one)" if n == 1 else f"none of the {n} {what}"
-    return f"{k} of {n} {what}"
+        return (f"none of the {what} (there is only one)" if n == 1
+                else f"none of the {num(n)} {what}")
+    return f"{num(k)} of the {num(n)} {what}" if spell else f"{k} of {n} {what}"
 
 
 def join(items, conjunction="and"):
