@@ -44,7 +44,16 @@ def test_interval_sentence_states_the_grids_numbers():
     text = chapter10.costs_text(grid, nominal, res.cost_bound)
     n = len(grid["delta"])
     assert f"at all {n} values of $k$ on the grid" in text
-    assert chapter10.wording.number(res.cost_bound) in text
+    # one rounding of the bound and the costs: the sentence's, the printout's and the table's
+    bound = chapter10.wording.number(res.cost_bound, chapter10.COST_DIGITS)
+    assert f"the bound {bound}." in text
+    line = chapter10.grid_line(grid, res.cost_bound)
+    assert line == (f"All {n} frozen loops are stable; largest actual cost "
+                    f"{chapter10.wording.number(grid['actual_cost'].max(), 4)}, bound {bound}")
+    largest = chapter10.wording.number(grid["actual_cost"].max(), chapter10.COST_DIGITS)
+    assert f"and {largest}, below" in text
+    table = chapter10.designs_table({"robust": (res.K, grid), "nominal": (K_nominal, nominal)})
+    assert f"  - {largest}\n" in table.data
     ratio = res.cost_bound / grid["lqr_cost"].max()
     assert f"{chapter10.wording.number(ratio)} times its largest value" in text
     assert ("below the bound" in text) == bool(np.all(grid["actual_cost"] <= res.cost_bound))
@@ -66,12 +75,28 @@ def test_figures_draw_the_grid_values():
     lines = fig.axes[0].get_lines()
     np.testing.assert_array_equal(lines[1].get_ydata(), grid["actual_cost"])
     assert lines[3].get_ydata()[0] == res.cost_bound
-    steps = chapter10.steps_figure(system, {"robust": res.K, "nominal": K_nominal},
-                                   [0.5, 2.0], 5.0)
+    runs = chapter10.step_runs(system, {"robust": res.K, "nominal": K_nominal}, [0.5, 2.0], 5.0)
+    steps = chapter10.steps_figure(runs)
     assert len(steps.axes) == 2 and all(len(ax.get_lines()) == 3 for ax in steps.axes)
     lo, hi = chapter10.STEP_CLIP
     assert all(lo <= y.min() and y.max() <= hi
                for ax in steps.axes for y in (np.asarray(ln.get_ydata()) for ln in ax.get_lines()))
+
+
+def test_clip_text_names_the_drawn_range_and_the_steps_that_leave_it():
+    """The caption's clause from STEP_CLIP: the range in words, and the clipped steps by name
+    (an unbounded step built by hand, a bounded one inside the range)."""
+    lo, hi = chapter10.STEP_CLIP
+    t = np.linspace(0.0, 5.0, 11)
+    inside = {"a": [(0.5, t, np.full_like(t, 0.5 * (lo + hi)))]}
+    drawn = (f"{chapter10.wording.quantity(lo, 'm')} to "
+             f"{chapter10.wording.quantity(hi, 'm')}")
+    assert chapter10.clip_text(inside) == f"every step stays inside the drawn range, {drawn}"
+    out = {**inside, "b": [(2.0, t, np.exp(t) * hi)]}
+    text = chapter10.clip_text(out)
+    assert f"leaves the drawn range, {drawn}, is drawn at its edge: b at $k$ = 2 N/m" == \
+        text.removeprefix("a step that ")
+    assert "−2 m to 4 m" in text or (lo, hi) != (-2.0, 4.0)
 
 
 def test_table_uses_words_notation_and_record_is_json():

@@ -195,6 +195,23 @@ def test_readings_paragraph_picks_the_lowest_cost_and_names_a_failed_reading():
     failed = chapter7.readings_paragraph(_study(errors={"error": "none", "evaluations": 0}))
     assert "is “SI units, as printed”" in failed
     assert "“γ in degrees” no plant gave a certified $K$" in failed
+    # the K_gamma error with its sign, as Table 7.6 prints it (the record's -0.75: below)
+    assert "“eq. (31) lists √Q” $K_\\gamma$ is 75 % below the paper's" in text
+    assert "off by up to −6 % ($K_I$)" in text
+
+
+def test_relative_words_keep_the_sign_of_the_error():
+    """Below or above the paper's as the signed error says, for positive and negative gains;
+    a gain of the other sign is named so, not as a percentage below."""
+    g = "$K_\\gamma$"
+    assert chapter7.relative_words(-0.03, 0.2957, g) == f"{g} is 3 % below the paper's"
+    assert chapter7.relative_words(0.053, 0.1127, g) == f"{g} is 5.3 % above the paper's"
+    # K_I < 0: -5.7 % is a more negative gain, below the paper's in value
+    assert chapter7.relative_words(-0.057, -0.0236, g) == f"{g} is 5.7 % below the paper's"
+    assert chapter7.relative_words(-1.04, 0.2957, g) == \
+        f"{g} has the opposite sign to the paper's (−104 %)"
+    assert chapter7.relative_words(1.5, -0.0236, g).startswith(f"{g} has the opposite sign")
+    assert chapter7.relative_words(1e-6, 0.2957, g).endswith("equals the paper's to the digits shown")
 
 
 def test_verdict_and_implications():

@@ -20,11 +20,19 @@ from . import wording
 from .plots import check_column_figure, column_figure
 from .tables import book_table
 
-__all__ = ["nominal_stiffness", "costs_figure", "steps_figure", "costs_text", "designs_table",
-           "record", "STEP_CLIP"]
+__all__ = ["nominal_stiffness", "costs_figure", "step_runs", "steps_figure", "clip_text",
+           "costs_text", "grid_line", "designs_table", "record", "STEP_CLIP", "COST_DIGITS"]
 
 #: The step figure's vertical range [m]: an unstable loop's response is drawn at its edge.
 STEP_CLIP = (-2.0, 4.0)
+
+#: Significant digits of an LQ cost and of Theorem 1's bound, wherever the chapter prints one
+#: (its sentences, glued values, printouts and table): one rounding for the same number.
+COST_DIGITS = 4
+
+
+def _cost(x):
+    return wording.number(x, COST_DIGITS)
 
 
 def nominal_stiffness(k_bounds):
@@ -61,14 +69,19 @@ def costs_figure(grid, nominal, cost_bound, k_nominal):
     return fig
 
 
-def steps_figure(system, gains, k_values, t_final):
-    """Unit steps of the reference for each gain (``{title: K}``, one panel each) at each
-    frozen ``k`` of ``k_values`` (clipped to :data:`STEP_CLIP`)."""
-    fig, axes = column_figure(1, len(gains), height=2.8, sharey=True)
+def step_runs(system, gains, k_values, t_final):
+    """Unit steps of the reference for each gain (``{title: K}``) at each frozen ``k`` of
+    ``k_values``: ``{title: [(k, t, y), ...]}`` (:func:`descriptor_loops.step_response`)."""
+    return {title: [(float(k), *step_response(system, K, [k], t_final)) for k in k_values]
+            for title, K in gains.items()}
+
+
+def steps_figure(runs):
+    """The steps of :func:`step_runs`, one panel per gain, clipped to :data:`STEP_CLIP`."""
+    fig, axes = column_figure(1, len(runs), height=2.8, sharey=True)
     axes = np.atleast_1d(axes)
-    for ax, (title, K) in zip(axes, gains.items()):
-        for i, k in enumerate(k_values):
-            t, y = step_response(system, K, [k], t_final)
+    for ax, (title, curves) in zip(axes, runs.items()):
+        for i, (k, t, y) in enumerate(curves):
             ax.plot(t, np.clip(y, *STEP_CLIP), color=f"C{i}", lw=1.4,
                     label=f"$k$ = {wording.number(k)} N/m")
         ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
@@ -82,8 +95,20 @@ def steps_figure(system, gains, k_values, t_final):
     return fig
 
 
-def _span(lo, hi):
-    num = wording.number
+def clip_text(runs):
+    """What :func:`steps_figure` clips, for its caption: the drawn range (:data:`STEP_CLIP`)
+    and the steps that leave it, drawn at its edge (or that none does)."""
+    lo, hi = STEP_CLIP
+    drawn = f"{wording.quantity(lo, 'm')} to {wording.quantity(hi, 'm')}"
+    out = [f"{title} at $k$ = {wording.number(k)} N/m" for title, curves in runs.items()
+           for k, _, y in curves if np.any(y < lo) or np.any(y > hi)]
+    if not out:
+        return f"every step stays inside the drawn range, {drawn}"
+    return (f"a step that leaves the drawn range, {drawn}, is drawn at its edge: "
+            f"{wording.join(out)}")
+
+
+def _span(lo, hi, num=_cost):
     return f"is {num(lo)}" if num(lo) == num(hi) else f"lies between {num(lo)} and {num(hi)}"
 
 
@@ -99,9 +124,9 @@ def costs_text(grid, nominal, cost_bound):
         Theorem 1's ``trace Z``.
 
     Every comparison is made on the numbers as printed (values that print alike are called
-    equal, not ordered).
+    equal, not ordered); costs and the bound with :data:`COST_DIGITS` digits.
     """
-    num = wording.number
+    num = _cost
     k_grid, n_grid = grid["delta"][:, 0], len(grid["delta"])
     n_stable, n_stable_nominal = int(grid["stable"].sum()), int(nominal["stable"].sum())
     lqr = (float(grid["lqr_cost"].min()), float(grid["lqr_cost"].max()))
@@ -123,7 +148,7 @@ def costs_text(grid, nominal, cost_bound):
                   "the Riccati problem)" if n_grid == 1 else
                   "the bound equals its largest value to the digits shown")
     else:
-        excess = (f"the bound is {num(cost_bound / lqr[1])} times its largest value"
+        excess = (f"the bound is {wording.number(cost_bound / lqr[1])} times its largest value"
                   + (", the price of one gain for the whole interval" if n_grid > 1 else ""))
     optimum = ("The Riccati optimum there is " + num(lqr[0]) if n_grid == 1 else
                f"The Riccati optimum over the grid {_span(*lqr)}")
@@ -141,6 +166,16 @@ def costs_text(grid, nominal, cost_bound):
     return f"{robust}. {optimum}; {excess}. {nominal_text}."
 
 
+def grid_line(grid, cost_bound):
+    """The frozen grid of the robust gain in one line: how many loops are stable
+    (:func:`wording.count_phrase`), its largest actual cost and the bound (:data:`COST_DIGITS`)."""
+    n, n_stable = len(grid["stable"]), int(grid["stable"].sum())
+    stable = wording.count_phrase(n_stable, n, "frozen loops")
+    verb = "is" if n_stable == 1 == n else "are"
+    return (f"{stable[0].upper()}{stable[1:]} {verb} stable; largest actual cost "
+            f"{_cost(grid['actual_cost'].max())}, bound {_cost(cost_bound)}")
+
+
 def designs_table(designs):
     """Table of the designs (``{name: (K, frozen_grid result)}``): gains (four significant
     digits, a true minus, no negative zero), largest cost on the grid (in words: "unbounded"
@@ -148,7 +183,7 @@ def designs_table(designs):
     frame = pd.DataFrame(
         {**{f"$K_{i + 1}$": [wording.number(K[i], 4) for K, _ in designs.values()]
             for i in range(5)},
-         "largest cost on the grid": [wording.number(g["actual_cost"].max(), 4)
+         "largest cost on the grid": [_cost(g["actual_cost"].max())
                                       for _, g in designs.values()],
          "stable values of $k$": [f"{int(g['stable'].sum())} of {len(g['stable'])}"
                                   for _, g in designs.values()]},

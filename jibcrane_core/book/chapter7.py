@@ -27,15 +27,15 @@ from .plant_recovery import (GAIN_MATCH_TOLERANCE, READING_LABELS, diagnostics_s
                              reading_gain_error)
 from .plots import column_figure
 from .tables import GAIN_TEX, book_table
-from .wording import best_of, count_phrase, join, margin_phrase, number, quantity
+from .wording import best_of, count_phrase, join, margin_phrase, number, percent, quantity
 
 __all__ = [
     "confirmation_sentence", "identifiability_paragraph", "WEAK_DIRECTION_RATIO", "K_GAMMA",
     "PLANT_LABELS", "gain_shape", "fit_numbers", "fit_table", "search_edges", "fit_paragraph",
     "shape_paragraph", "search_figure", "errors_figure", "four_gain_sentence",
     "identifiability_tables", "tie_break_tables", "tie_break_paragraph", "readings_table",
-    "readings_paragraph", "verdict", "implications_text", "study_cost_text", "fit_printout",
-    "readings_printout", "results_record",
+    "readings_paragraph", "relative_words", "verdict", "implications_text", "study_cost_text",
+    "fit_printout",    "readings_printout", "results_record",
 ]
 
 
@@ -473,11 +473,26 @@ def readings_paragraph(study):
             continue
         others = {n: reading_gain_error(c, n) for n in GAIN_NAMES if n != "K_gamma"}
         worst = max(others, key=others.get)
-        kg = number(reading_gain_error(c, "K_gamma"), 3)
-        s += (f" With the reading “{label}” the $K_\\gamma$ error is {kg} "
-              f"% and the other gains are off by up to {number(others[worst], 3)} % "
+        kg = GAIN_NAMES.index("K_gamma")
+        s += (f" With the reading “{label}” "
+              f"{relative_words(c['rel_error']['K_gamma'], PAPER_K[kg], GAIN_TEX[kg])} and "
+              f"the other gains are off by up to {_pct(c['rel_error'][worst], 3)} "
               f"({GAIN_TEX[GAIN_NAMES.index(worst)]}).")
     return s
+
+
+def relative_words(rel, paper, what):
+    """A gain's signed relative error ``rel = (K - K_paper) / |K_paper|`` in words, against
+    the paper's value ``paper``: "$K_\\gamma$ is 66.5 % below the paper's" (signed: below means
+    a smaller value), "... equals the paper's to the digits shown", or, when the gain and the
+    paper's have opposite signs, "... has the opposite sign to the paper's (−104 %)"."""
+    rel, sign = float(rel), float(np.sign(paper))
+    if rel * sign < -1:
+        return f"{what} has the opposite sign to the paper's ({_pct(rel, 3)})"
+    text = percent(1.0, 1.0 + rel, 3)  # 100 rel to three digits, "0 %" below 0.05 %
+    if text == "0 %":
+        return f"{what} equals the paper's to the digits shown"
+    return f"{what} is {text.lstrip('+−')} {'below' if rel < 0 else 'above'} the paper's"
 
 
 def verdict(rel_error, tolerance=GAIN_MATCH_TOLERANCE):
