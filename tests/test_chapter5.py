@@ -125,10 +125,18 @@ def test_claim_parts_words_the_ratios_and_agree_with_the_rule():
     assert_allclose([c["peak_swing_ratio"], c["peak_current_ratio"], c["iae_change_pct"]],
                     [2.0, 1.0, -50.0])
     assert c["converges"] and c["residual_suppressed"]
-    assert "transient swing larger ×2" in c["text"] and "peak current unchanged" in c["text"]
-    assert c["text"].startswith("IAE −50 %")
+    # a person's clause: the IAE in per cent, the factors grouped, no "×" and no "(×1)"
+    assert c["text"] == ("IAE 50 % lower, final error 0.05 times and residual swing 0.1 times "
+                         "LQ only's; transient swing 2 times LQ only's, peak current unchanged")
+    assert c["swing_text"] == ("residual swing 0.1 times and transient swing 2 times LQ only's, "
+                               "peak current unchanged")
     worse = chapter5.claim_parts({**mrac, "residual_swing": 2e-3}, lq)
-    assert worse["label"] == "not supported" and "residual swing larger ×2" in worse["text"]
+    assert worse["label"] == "not supported" and "residual swing 2 times" in worse["text"]
+    same = chapter5.claim_parts(lq, lq)
+    assert same["text"] == ("IAE unchanged, final error and residual swing unchanged; "
+                            "transient swing and peak current unchanged")
+    assert chapter5.iae_words(1.031) == "IAE 3.1 % higher"
+    assert chapter5.iae_words(float("nan")) == "IAE not comparable"
     assert chapter5.claim_parts(mrac, lq, ok=False)["label"] == "run failed"
 
 
@@ -378,7 +386,7 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
             assert q(lq[m], unit) in lines[n], (n, m)
         for key, where in dirs5.DIRECTION_RATES.items():
             mrac = run["lq_mrac"][key]
-            assert f"at {where} ({wording.number(mrac['gamma_s'])}) the claim is " \
+            assert f"At {where} ({wording.number(mrac['gamma_s'])}) the claim is " \
                    f"{mrac['label']}" in lines[n]
             parts = chapter5.claim_parts(mrac, lq)
             assert parts["label"] == mrac["label"] and parts["text"] in lines[n]

@@ -44,7 +44,7 @@ from . import wording
 
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
-           "claim_label", "ratio_trend", "ratio_phrase", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
+           "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_words", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
            "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
@@ -333,16 +333,50 @@ _RATIO_WORDS = {"lower": "smaller", "higher": "larger", "unchanged": "unchanged"
 
 
 def ratio_phrase(ratio, what):
-    """``what`` with its change as a factor MRAC / LQ, e.g. "transient swing larger ×2.13"
-    (:func:`ratio_trend`'s cases)."""
+    """``what`` against LQ only, from its ratio MRAC / LQ, as a person writes it: "transient
+    swing 2.13 times LQ only's", "final error unchanged" (:func:`ratio_trend`'s cases; zero in
+    one or both runs in words)."""
     how = ratio_trend(ratio)
     if how == "not comparable":
         return f"{what} not comparable (zero in both runs)"
     if np.isinf(float(ratio)):
         return f"{what} larger (zero with LQ only)"
     if how == "unchanged":
-        return f"{what} unchanged ({wording.factor(ratio)})"
-    return f"{what} {_RATIO_WORDS[how]} {wording.factor(ratio)}"
+        return f"{what} unchanged"
+    return f"{what} {wording.number(ratio)} times LQ only's"
+
+
+def ratios_clause(items):
+    """Several metrics against LQ only in one clause, the factors grouped: "final error
+    0.0108 times and residual swing 0.0621 times LQ only's, peak current unchanged".
+
+    ``items``: ``[(what, ratio MRAC / LQ), ...]``; each metric as :func:`ratio_phrase`
+    words it, those with a factor sharing one "LQ only's", the unchanged ones one verb.
+    """
+    factors, unchanged, other = [], [], []
+    for what, ratio in items:
+        how = ratio_trend(ratio)
+        if how in ("lower", "higher") and np.isfinite(float(ratio)):
+            factors.append(f"{what} {wording.number(ratio)} times")
+        elif how == "unchanged":
+            unchanged.append(what)
+        else:
+            other.append(ratio_phrase(ratio, what))
+    parts = ([f"{wording.join(factors)} LQ only's"] if factors else []) + other
+    if unchanged:
+        parts.append(f"{wording.join(unchanged)} unchanged")
+    return ", ".join(parts)
+
+
+def iae_words(iae_ratio):
+    """The IAE against LQ only in words: "IAE 47 % lower", "IAE 3.1 % higher", "IAE
+    unchanged" (a change below 0.05 %), "IAE not comparable"."""
+    pct = wording.percent(1.0, iae_ratio) if np.isfinite(float(iae_ratio)) else None
+    if pct is None:
+        return "IAE not comparable"
+    if pct == "0 %":
+        return "IAE unchanged"
+    return f"IAE {pct.lstrip('+−')} {'lower' if float(iae_ratio) < 1 else 'higher'}"
 
 
 def claim_parts(mrac, lq, ok=True):
@@ -367,9 +401,9 @@ def claim_parts(mrac, lq, ok=True):
         ``peak_current_ratio``, ``iae_change_pct`` (signed, negative: MRAC lower),
         ``converges`` (bool: the convergence part holds), ``residual_suppressed`` (bool:
         residual swing no larger), ``label`` (:func:`claim_label`), ``swing_text`` (the
-        residual and transient swing and the current in words) and ``text``: one line,
-        e.g. "IAE −47 %, final error smaller ×0.0108, residual swing smaller ×0.0621;
-        transient swing larger ×2.13, peak current larger ×1.47".
+        residual and transient swing and the current in words) and ``text``: one clause,
+        e.g. "IAE 47 % lower, final error 0.0108 times and residual swing 0.0621 times LQ
+        only's; transient swing 2.13 times and peak current 1.47 times LQ only's".
     """
     c = {k: (float(v) if k.endswith("ratio") else bool(v))
          for k, v in claim(mrac, lq, ok).items()}
@@ -378,14 +412,11 @@ def claim_parts(mrac, lq, ok=True):
                          for m in ("peak_gamma", "peak_u"))
     iae = c["iae_ratio"]
     converges = bool(iae < 1 - sim.MATERIAL_IAE_GAIN and c["ess_ratio"] < 1 and ok)
-    iae_words = (f"IAE {wording.percent(1.0, iae)}" if np.isfinite(iae)
-                 else "IAE not comparable")
-    text = (f"{iae_words}, {ratio_phrase(c['ess_ratio'], 'final error')}, "
-            f"{ratio_phrase(c['swing_ratio'], 'residual swing')}; "
-            f"{ratio_phrase(peak, 'transient swing')}, {ratio_phrase(current, 'peak current')}")
-    swing_text = (f"{ratio_phrase(c['swing_ratio'], 'residual swing')}, "
-                  f"{ratio_phrase(peak, 'transient swing')}, "
-                  f"{ratio_phrase(current, 'peak current')}")
+    text = (f"{iae_words(iae)}, "
+            f"{ratios_clause([('final error', c['ess_ratio']), ('residual swing', c['swing_ratio'])])}; "
+            f"{ratios_clause([('transient swing', peak), ('peak current', current)])}")
+    swing_text = ratios_clause([("residual swing", c["swing_ratio"]), ("transient swing", peak),
+                                ("peak current", current)])
     if not ok:
         text = swing_text = "the run did not finish"
     c.update(swing_text=swing_text, peak_swing_ratio=peak, peak_current_ratio=current,

@@ -111,12 +111,13 @@ def _rate_words(run, key):
     mrac = run["lq_mrac"].get(key)
     where = DIRECTION_RATES[key]
     if mrac is None:
-        return f"at {where} nothing to compare (the study of the adaptation rate was skipped or supports no rate)"
+        return (f"At {where} there is nothing to compare (the study of the adaptation rate was "
+                "skipped or supports no rate).")
     rate = f"{where} ({wording.number(mrac['gamma_s'])})"
     if not (mrac["ok"] and run["lq"]["ok"]):
-        return f"at {rate} a run did not finish"
-    box = "; this run leaves the Theorem 2 box" if mrac["left_theorem2_box"] else ""
-    return f"at {rate} the claim is {mrac['label']} ({mrac['text']}{box})"
+        return f"At {rate} a run did not finish."
+    box = " This run leaves the Theorem 2 box." if mrac["left_theorem2_box"] else ""
+    return f"At {rate} the claim is {mrac['label']}: {mrac['text']}.{box}"
 
 
 def direction_run_sentence(run):
@@ -134,7 +135,7 @@ def direction_run_sentence(run):
     head += _lq_words(run["lq"])
     if not run["lq"]["ok"]:
         return head + "; no comparison."
-    return head + "; " + "; ".join(_rate_words(run, k) for k in DIRECTION_RATES) + "."
+    return head + ". " + " ".join(_rate_words(run, k) for k in DIRECTION_RATES)
 
 
 def _fixed(directions):

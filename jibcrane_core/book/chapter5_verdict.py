@@ -79,12 +79,14 @@ def normalisation_summary(norm, tex=False):
     text = (f"supported under "
             f"{wording.count_phrase(len(groups['supported']), n, f'other normalisations of {P} considered')}")
     if groups["supported"]:
-        text += f" ({', '.join(groups['supported'])})"
+        text += f" ({wording.join(groups['supported'])})"
     short = text
-    rest = [f"{lab} under {', '.join(v)}" for lab, v in groups.items()
+    verbs = {"not supported": "not supported under", "inert": "inert under",
+             "run failed": "not run to the end under"}
+    rest = [f"{verbs[lab]} {len(v)} ({wording.join(v)})" for lab, v in groups.items()
             if v and lab != "supported"]
     if rest:
-        text += "; " + "; ".join(rest)
+        text += ", " + wording.join(rest)
     return text, {"n_other": n, "n_supported": len(groups["supported"]), "short": short}
 
 
@@ -102,8 +104,8 @@ def _verdict_header(res, printed):
             f"{ERROR_MODEL_LABELS[d.error_model]}, $\\gamma_s$ = {tex_number(p['gamma_s'])}, "
             f"$\\sigma$ = {tex_number(p['sigma'])}, {PLANT_WORDS[p['plant']]}, "
             f"{FRICTION_WORDS[p['friction']]}, {motion_words(d.profile)}): at "
-            f"{_rate_words(p)} the claim **{holds}** ({printed['label']} under our "
-            f"normalisation of $P$: {printed['text']}).")
+            f"{_rate_words(p)} the claim **{holds}** under our normalisation of $P$ (by the "
+            f"rule of the study: {printed['label']}). With the MRAC: {printed['text']}.")
 
 
 
@@ -141,26 +143,29 @@ def _best_lines(res, rate_words):
     best = claim_parts(fb, res.figures.metrics[d.gain_name]["lq"])
     held = _gammas(st.gamma_s[st.supported_inside[k]]) or "no value of it"
     lines = [
-        f"* Other normalisations of $P$ and other units (chapter 3, "
+        f"* Under the other normalisations of $P$ and other units (chapter 3, "
         f"{{numref}}`Table %s <tbl-nb03-normalisations>`), each simulated at {rate_words} "
-        f"({{numref}}`tbl-nb05-normalisation-runs`): {normalisation_summary(norm, tex=True)[0]}."]
+        f"({{numref}}`tbl-nb05-normalisation-runs`), the claim is "
+        f"{normalisation_summary(norm, tex=True)[0]}."]
     if np.isfinite(res.gamma_best):
         if best["supported"]:  # what it costs (transient swing, current) is in best["text"]
             which = "the load converges and the residual oscillation is suppressed"
         else:
             which = f"the claim is {best['label']} there"
+        inert = _gammas(st.gamma_s[st.inert[k]])
         lines.append(
             f"* Over seven decades of $\\gamma_s$ ({{numref}}`tbl-nb05-support`) the claim is "
-            f"supported at {held} for this gain and error model (inert at "
-            f"{_gammas(st.gamma_s[st.inert[k]]) or 'none'}). At the best rate "
-            f"{tex_number(res.gamma_best)}, a factor {tex_number(norm.needed, FACTOR_DIGITS)} above "
-            f"{rate_words} under our normalisation ({{numref}}`tbl-nb05-verdict`), "
-            f"{motion_words(d.profile)}: {which}; against LQ only: {best['text']}.")
+            f"supported at {held} for this gain and error model"
+            + (f"; the MRAC is inert at {inert}. " if inert else ". ")
+            + f"The best rate is {tex_number(res.gamma_best)}, "
+            f"{tex_number(norm.needed, FACTOR_DIGITS)} times {rate_words} under our "
+            f"normalisation ({{numref}}`tbl-nb05-verdict`). There {which}. With the MRAC at "
+            f"this rate: {best['text']}.")
     models, _, drift = res.drift
     for em in models:
         dm = drift[em]
         lines.append(
-            f"* {ERROR_MODEL_LABELS[em]} at the notebook's $\\gamma_s$: IAE "
+            f"* With the {ERROR_MODEL_LABELS[em]} at the notebook's $\\gamma_s$: IAE "
             f"{wording.quantity(dm['iae'], 'm s')}, final error "
             f"{wording.quantity(1e3 * dm['steady_state_error'], 'mm')}, overshoot "
             f"{wording.quantity(dm['overshoot'], '%', 2)} ({{numref}}`fig-nb05-drift`).")
