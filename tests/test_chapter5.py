@@ -287,9 +287,10 @@ def test_direction_sentences_have_a_case_for_each_outcome():
     # IAE and residual swing lower in both; peak swing higher lowering (×2) but lower
     # hauling up (×0.333); peak current higher (×1.5) lowering, unchanged hauling up
     assert parts["case"] == "some depend" and parts["same"] == ["iae", "residual_swing"]
-    assert parts["same_text"] == "IAE lower and residual swing lower"
-    assert "peak swing higher lowering (×2) but lower hauling up (×0.333)" in text
-    assert "peak current higher lowering (×1.5) but unchanged hauling up (×1)" in text
+    assert parts["same_text"] == "IAE and residual swing lower"
+    assert ("peak swing higher lowering (2 times LQ only's) but lower hauling up (0.333 times)"
+            in text)
+    assert "peak current higher lowering (1.5 times LQ only's) but unchanged hauling up." in text
     split = dict(dirs, hauling_up=_run("hauling_up", 0.6, 0.1, {"printed": "inert",
                                                                 "best": "not supported"}))
     text, case = dirs5.direction_claims_sentence(split, "best")
@@ -401,8 +402,9 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
         for m, name in dirs5.DIRECTION_METRICS.items():
             moves = {n: chapter5.ratio_trend(abs(dirs[n]["lq_mrac"][key][m])
                                              / abs(dirs[n]["lq"][m])) for n in dirs}
-            if moves["lowering"] == moves["hauling_up"]:
-                assert f"{name} {moves['lowering']}" in text, (key, m)
+            if moves["lowering"] == moves["hauling_up"]:  # named in the group of its move
+                assert re.search(rf"{re.escape(name)}(?:,? (?:and )?[\w ]+?)* {moves['lowering']}",
+                                 text), (key, m)
             else:
                 assert f"{name} {moves['lowering']} lowering" in text, (key, m)
                 assert f"but {moves['hauling_up']} hauling up" in text, (key, m)

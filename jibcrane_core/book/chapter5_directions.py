@@ -217,15 +217,23 @@ def direction_metrics_sentence(directions, key):
                             / np.abs(np.float64(d["lq"][m]))) for m in DIRECTION_METRICS}
                for n, d in directions.items()}
     moves = {n: {m: ratio_trend(r) for m, r in rs.items()} for n, rs in raw.items()}
-    ratios = {n: {m: wording.factor(r) for m, r in rs.items()} for n, rs in raw.items()}
+    ratios = {n: {m: wording.number(r) for m, r in rs.items()} for n, rs in raw.items()}
     same = [m for m in DIRECTION_METRICS if moves["lowering"][m] == moves["hauling_up"][m]]
     depends = [m for m in DIRECTION_METRICS if m not in same]
-    same_text = wording.join(
-        f"{DIRECTION_METRICS[m]} {_TREND_WORDS[moves['lowering'][m]]}" for m in same)
+    by_trend = {}  # the metrics that move alike, named once per move: "IAE and residual swing lower"
+    for m in same:
+        by_trend.setdefault(_TREND_WORDS[moves["lowering"][m]], []).append(DIRECTION_METRICS[m])
+    same_text = ", ".join(f"{wording.join(names)} {how}" for how, names in by_trend.items()) \
+        if same else "none"
+    def moved(n, m, of=""):  # "higher lowering (2.13 times LQ only's)", "unchanged hauling up"
+        how, where = _TREND_WORDS[moves[n][m]], DIRECTION_WORDS[n]
+        ratio = f" ({ratios[n][m]} times{of})" if how in ("lower", "higher") else ""
+        return f"{how} {where}{ratio}"
+
+    of_lq = " LQ only's"
     depends_text = wording.join(
-        f"{DIRECTION_METRICS[m]} {_TREND_WORDS[moves['lowering'][m]]} lowering "
-        f"({ratios['lowering'][m]}) but {_TREND_WORDS[moves['hauling_up'][m]]} hauling up "
-        f"({ratios['hauling_up'][m]})" for m in depends)
+        f"{DIRECTION_METRICS[m]} {moved('lowering', m, of_lq)} but {moved('hauling_up', m)}"
+        for m in depends)
     parts = {"same": same, "depends": depends, "same_text": same_text,
              "depends_text": depends_text}
     if _fixed(directions):

@@ -46,7 +46,7 @@ def _settle_text(res, name):
 
 
 def _gammas(values):
-    return ", ".join(wording.number(g, 2) for g in values)
+    return wording.join(wording.number(g, 2) for g in values) if len(values) else ""
 
 
 def _names(parts, rows, label, tex):
