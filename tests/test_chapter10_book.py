@@ -66,6 +66,7 @@ def test_single_vertex_sentence_says_the_bound_is_the_riccati_optimum():
     assert res.cost_bound == pytest.approx(np.trace(P), rel=2e-4)  # independent route
     text = chapter10.costs_text(grid, nominal, res.cost_bound)
     assert "at the single value $k$ = 1.5 N/m" in text
+    assert chapter10.grid_line(grid, res.cost_bound).startswith("The frozen loop is stable; ")
     assert "Theorem 1 at a single vertex is the Riccati problem" in text
 
 

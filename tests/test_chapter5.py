@@ -297,6 +297,8 @@ def test_direction_sentences_have_a_case_for_each_outcome():
     assert case == "depends" and "supported lowering but not supported hauling up" in text
     assert dirs5.direction_metrics_sentence(split, "best")[1]["case"] == "same"
     none = {n: _run(n, 0.1, 0.6, {"printed": "inert", "best": None}) for n in dirs}
+    assert dirs5.direction_claims_sentence(none, "printed")[0] == \
+        "At the printed rate the MRAC is inert in both directions."
     assert dirs5.direction_claims_sentence(none, "best")[1] == "not run"
     assert dirs5.direction_metrics_sentence(none, "best")[1]["case"] == "not run"
     assert "nothing to compare" in dirs5.direction_run_sentence(none["lowering"])
@@ -387,8 +389,9 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
             assert q(lq[m], unit) in lines[n], (n, m)
         for key, where in dirs5.DIRECTION_RATES.items():
             mrac = run["lq_mrac"][key]
-            assert f"At {where} ({wording.number(mrac['gamma_s'])}) the claim is " \
-                   f"{mrac['label']}" in lines[n]
+            said = ("the MRAC is inert" if mrac["label"] == "inert"
+                    else f"the claim is {mrac['label']}")
+            assert f"At {where} ({wording.number(mrac['gamma_s'])}) {said}" in lines[n]
             parts = chapter5.claim_parts(mrac, lq)
             assert parts["label"] == mrac["label"] and parts["text"] in lines[n]
     for key, where in dirs5.DIRECTION_RATES.items():
@@ -396,6 +399,8 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
         if labels["lowering"] == labels["hauling_up"]:
             assert (f"At {where} the claim is supported in neither direction" in text
                     if labels["lowering"] == "not supported"
+                    else f"At {where} the MRAC is inert in both" in text
+                    if labels["lowering"] == "inert"
                     else f"At {where} the claim is {labels['lowering']} in both" in text)
         else:
             assert f"At {where} the claim is {labels['lowering']} lowering but" in text

@@ -170,10 +170,13 @@ def grid_line(grid, cost_bound):
     """The frozen grid of the robust gain in one line: how many loops are stable
     (:func:`wording.count_phrase`), its largest actual cost and the bound (:data:`COST_DIGITS`)."""
     n, n_stable = len(grid["stable"]), int(grid["stable"].sum())
-    stable = wording.count_phrase(n_stable, n, "frozen loops")
-    verb = "is" if n_stable == 1 == n else "are"
-    return (f"{stable[0].upper()}{stable[1:]} {verb} stable; largest actual cost "
-            f"{_cost(grid['actual_cost'].max())}, bound {_cost(cost_bound)}")
+    if n == 1:  # a degenerate interval: one frozen loop
+        stable = f"The frozen loop is {'stable' if n_stable else 'unstable'}"
+    else:
+        stable = wording.count_phrase(n_stable, n, "frozen loops")
+        stable = f"{stable[0].upper()}{stable[1:]} are stable"
+    return (f"{stable}; largest actual cost {_cost(grid['actual_cost'].max())}, bound "
+            f"{_cost(cost_bound)}")
 
 
 def designs_table(designs):

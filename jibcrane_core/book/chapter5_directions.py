@@ -117,7 +117,9 @@ def _rate_words(run, key):
     if not (mrac["ok"] and run["lq"]["ok"]):
         return f"At {rate} a run did not finish."
     box = " This run leaves the Theorem 2 box." if mrac["left_theorem2_box"] else ""
-    return f"At {rate} the claim is {mrac['label']}: {mrac['text']}.{box}"
+    claim = ("the MRAC is inert (within the rule's tolerance of LQ only)"
+             if mrac["label"] == "inert" else f"the claim is {mrac['label']}")
+    return f"At {rate} {claim}: {mrac['text']}.{box}"
 
 
 def direction_run_sentence(run):
@@ -167,7 +169,8 @@ def direction_claims_sentence(directions, key):
         return (f"At {where} the directions are not compared: {wording.join(outside)} was not "
                 "run (its profile leaves the box of eq. (29)).", "outside box")
     if any(d["lq_mrac"].get(key) is None for d in directions.values()):
-        return f"At {where} there is no run to compare (no supported rate).", "not run"
+        return (f"At {where} there is no run to compare (the study of the adaptation rate was "
+                "skipped or supports no rate).", "not run")
     if not _finished(directions, key):
         failed = [DIRECTION_WORDS[n] for n, d in directions.items()
                   if not (d["lq"]["ok"] and d["lq_mrac"][key]["ok"])]
@@ -179,6 +182,8 @@ def direction_claims_sentence(directions, key):
                 f"{where} the claim is {labels['lowering']}.", "fixed rope")
     if labels["lowering"] == labels["hauling_up"]:
         label = labels["lowering"]
+        if label == "inert":
+            return f"At {where} the MRAC is inert in both directions.", "same"
         both = ("in neither direction" if label == "not supported" else "in both directions")
         label = "supported" if label == "not supported" else label
         return f"At {where} the claim is {label} {both}.", "same"

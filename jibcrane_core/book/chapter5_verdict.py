@@ -191,7 +191,8 @@ def direction_verdict(res):
     for key in DIRECTION_RATES:
         claims, case = direction_claims_sentence(dirs, key)
         metrics, parts = direction_metrics_sentence(dirs, key)
-        lines.append(f"* {claims} {metrics}")
+        # no run at this rate: the claims sentence already says so and why
+        lines.append(f"* {claims}" if case == "not run" else f"* {claims} {metrics}")
         numbers.update({f"nb05-dir-{key}-claims": claims, f"nb05-dir-{key}-case": case,
                         f"nb05-dir-{key}-same": parts["same_text"],
                         f"nb05-dir-{key}-depends": parts["depends_text"],
