@@ -158,6 +158,12 @@ def test_normalisation_runs_against_direct_runs(designs):
     assert_allclose(numbers["nb05-iae-change-printed-pct"], 100 * (mrac["iae"] / lq["iae"] - 1),
                     rtol=1e-12)
     assert numbers["nb05-normalisations-n"] == len(names) - 1
+    if np.isfinite(res.gamma_best):  # the short sentence other pages quote: the best rate's
+        best = chapter5.claim_parts(res.figures.metrics[d.gain_name]["lq_mrac_best"],
+                                    res.figures.metrics[d.gain_name]["lq"])
+        assert numbers["nb05-best-sentence"] == (
+            f"At the study's best rate ({wording.number(res.gamma_best, 2)}) the claim is "
+            f"{best['label']}: {best['text']}.")
     n_sup = sum(c["label"] == "supported" for c in norm.parts[1:])
     assert numbers["nb05-normalisations-supported-n"] == n_sup
     # one rounding for the factor of xi in dm: the text's glue reads as the table's cell

@@ -266,6 +266,9 @@ def verdict(res):
         "nb05-supported-gammas": held, "nb05-peak-gamma-best": fb["peak_gamma"],
         "nb05-resid-swing-best": fb["residual_swing"],
         "nb05-best-parts": best["text"], "nb05-claim-best": best["label"],
+        # the best rate in one short sentence, for other pages (plain text: no math)
+        "nb05-best-sentence": (f"At the study's best rate ({wording.number(res.gamma_best, 2)}) "
+                               f"the claim is {best['label']}: {best['text']}."),
         "nb05-normalisation-summary": summary,
         "nb05-normalisation-summary-short": sn["short"], "nb05-best-swing": best["swing_text"],
         "nb05-factor-xi-dm": next((r["factor"] for r in norm.rows
