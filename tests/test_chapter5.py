@@ -125,10 +125,18 @@ def test_claim_parts_words_the_ratios_and_agree_with_the_rule():
     assert_allclose([c["peak_swing_ratio"], c["peak_current_ratio"], c["iae_change_pct"]],
                     [2.0, 1.0, -50.0])
     assert c["converges"] and c["residual_suppressed"]
-    assert "transient swing larger ×2" in c["text"] and "peak current unchanged" in c["text"]
-    assert c["text"].startswith("IAE −50 %")
+    # a person's clause: the IAE in per cent, the factors grouped, no "×" and no "(×1)"
+    assert c["text"] == ("IAE 50 % lower, final error 0.05 times and residual swing 0.1 times "
+                         "LQ only's; transient swing 2 times LQ only's, peak current unchanged")
+    assert c["swing_text"] == ("residual swing 0.1 times and transient swing 2 times LQ only's, "
+                               "peak current unchanged")
     worse = chapter5.claim_parts({**mrac, "residual_swing": 2e-3}, lq)
-    assert worse["label"] == "not supported" and "residual swing larger ×2" in worse["text"]
+    assert worse["label"] == "not supported" and "residual swing 2 times" in worse["text"]
+    same = chapter5.claim_parts(lq, lq)
+    assert same["text"] == ("IAE unchanged, final error and residual swing unchanged; "
+                            "transient swing and peak current unchanged")
+    assert chapter5.iae_words(1.031) == "IAE 3.1 % higher"
+    assert chapter5.iae_words(float("nan")) == "IAE not comparable"
     assert chapter5.claim_parts(mrac, lq, ok=False)["label"] == "run failed"
 
 
@@ -150,8 +158,20 @@ def test_normalisation_runs_against_direct_runs(designs):
     assert_allclose(numbers["nb05-iae-change-printed-pct"], 100 * (mrac["iae"] / lq["iae"] - 1),
                     rtol=1e-12)
     assert numbers["nb05-normalisations-n"] == len(names) - 1
+    if np.isfinite(res.gamma_best):  # the short sentence other pages quote: the best rate's
+        best = chapter5.claim_parts(res.figures.metrics[d.gain_name]["lq_mrac_best"],
+                                    res.figures.metrics[d.gain_name]["lq"])
+        assert numbers["nb05-best-sentence"] == (
+            f"At the study's best rate ({wording.number(res.gamma_best, 2)}) the claim is "
+            f"{best['label']}: {best['text']}.")
     n_sup = sum(c["label"] == "supported" for c in norm.parts[1:])
     assert numbers["nb05-normalisations-supported-n"] == n_sup
+    # one rounding for the factor of xi in dm: the text's glue reads as the table's cell
+    table = ch5fig.normalisation_runs_table(res)
+    dm = numbers["nb05-factor-xi-dm"]
+    assert dm == norm.rows[names.index("xi in 1/10 m")]["factor"]
+    assert numbers["nb05-factor-xi-dm-text"] == wording.number(dm, chapter5.FACTOR_DIGITS)
+    assert f"  - {numbers['nb05-factor-xi-dm-text']}\n" in table.data
 
 
 def test_chapter_verdict_follows_the_study_rule_at_the_printed_rate(designs):
@@ -273,15 +293,18 @@ def test_direction_sentences_have_a_case_for_each_outcome():
     # IAE and residual swing lower in both; peak swing higher lowering (×2) but lower
     # hauling up (×0.333); peak current higher (×1.5) lowering, unchanged hauling up
     assert parts["case"] == "some depend" and parts["same"] == ["iae", "residual_swing"]
-    assert parts["same_text"] == "IAE lower and residual swing lower"
-    assert "peak swing higher lowering (×2) but lower hauling up (×0.333)" in text
-    assert "peak current higher lowering (×1.5) but unchanged hauling up (×1)" in text
+    assert parts["same_text"] == "IAE and residual swing lower"
+    assert ("peak swing higher lowering (2 times LQ only's) but lower hauling up (0.333 times)"
+            in text)
+    assert "peak current higher lowering (1.5 times LQ only's) but unchanged hauling up." in text
     split = dict(dirs, hauling_up=_run("hauling_up", 0.6, 0.1, {"printed": "inert",
                                                                 "best": "not supported"}))
     text, case = dirs5.direction_claims_sentence(split, "best")
     assert case == "depends" and "supported lowering but not supported hauling up" in text
     assert dirs5.direction_metrics_sentence(split, "best")[1]["case"] == "same"
     none = {n: _run(n, 0.1, 0.6, {"printed": "inert", "best": None}) for n in dirs}
+    assert dirs5.direction_claims_sentence(none, "printed")[0] == \
+        "At the printed rate the MRAC is inert in both directions."
     assert dirs5.direction_claims_sentence(none, "best")[1] == "not run"
     assert dirs5.direction_metrics_sentence(none, "best")[1]["case"] == "not run"
     assert "nothing to compare" in dirs5.direction_run_sentence(none["lowering"])
@@ -372,8 +395,9 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
             assert q(lq[m], unit) in lines[n], (n, m)
         for key, where in dirs5.DIRECTION_RATES.items():
             mrac = run["lq_mrac"][key]
-            assert f"at {where} ({wording.number(mrac['gamma_s'])}) the claim is " \
-                   f"{mrac['label']}" in lines[n]
+            said = ("the MRAC is inert" if mrac["label"] == "inert"
+                    else f"the claim is {mrac['label']}")
+            assert f"At {where} ({wording.number(mrac['gamma_s'])}) {said}" in lines[n]
             parts = chapter5.claim_parts(mrac, lq)
             assert parts["label"] == mrac["label"] and parts["text"] in lines[n]
     for key, where in dirs5.DIRECTION_RATES.items():
@@ -381,14 +405,17 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
         if labels["lowering"] == labels["hauling_up"]:
             assert (f"At {where} the claim is supported in neither direction" in text
                     if labels["lowering"] == "not supported"
+                    else f"At {where} the MRAC is inert in both" in text
+                    if labels["lowering"] == "inert"
                     else f"At {where} the claim is {labels['lowering']} in both" in text)
         else:
             assert f"At {where} the claim is {labels['lowering']} lowering but" in text
         for m, name in dirs5.DIRECTION_METRICS.items():
             moves = {n: chapter5.ratio_trend(abs(dirs[n]["lq_mrac"][key][m])
                                              / abs(dirs[n]["lq"][m])) for n in dirs}
-            if moves["lowering"] == moves["hauling_up"]:
-                assert f"{name} {moves['lowering']}" in text, (key, m)
+            if moves["lowering"] == moves["hauling_up"]:  # named in the group of its move
+                assert re.search(rf"{re.escape(name)}(?:,? (?:and )?[\w ]+?)* {moves['lowering']}",
+                                 text), (key, m)
             else:
                 assert f"{name} {moves['lowering']} lowering" in text, (key, m)
                 assert f"but {moves['hauling_up']} hauling up" in text, (key, m)

@@ -111,12 +111,15 @@ def _rate_words(run, key):
     mrac = run["lq_mrac"].get(key)
     where = DIRECTION_RATES[key]
     if mrac is None:
-        return f"at {where} nothing to compare (the study of the adaptation rate was skipped or supports no rate)"
+        return (f"At {where} there is nothing to compare (the study of the adaptation rate was "
+                "skipped or supports no rate).")
     rate = f"{where} ({wording.number(mrac['gamma_s'])})"
     if not (mrac["ok"] and run["lq"]["ok"]):
-        return f"at {rate} a run did not finish"
-    box = "; this run leaves the Theorem 2 box" if mrac["left_theorem2_box"] else ""
-    return f"at {rate} the claim is {mrac['label']} ({mrac['text']}{box})"
+        return f"At {rate} a run did not finish."
+    box = " This run leaves the Theorem 2 box." if mrac["left_theorem2_box"] else ""
+    claim = ("the MRAC is inert (within the rule's tolerance of LQ only)"
+             if mrac["label"] == "inert" else f"the claim is {mrac['label']}")
+    return f"At {rate} {claim}: {mrac['text']}.{box}"
 
 
 def direction_run_sentence(run):
@@ -134,7 +137,7 @@ def direction_run_sentence(run):
     head += _lq_words(run["lq"])
     if not run["lq"]["ok"]:
         return head + "; no comparison."
-    return head + "; " + "; ".join(_rate_words(run, k) for k in DIRECTION_RATES) + "."
+    return head + ". " + " ".join(_rate_words(run, k) for k in DIRECTION_RATES)
 
 
 def _fixed(directions):
@@ -166,7 +169,8 @@ def direction_claims_sentence(directions, key):
         return (f"At {where} the directions are not compared: {wording.join(outside)} was not "
                 "run (its profile leaves the box of eq. (29)).", "outside box")
     if any(d["lq_mrac"].get(key) is None for d in directions.values()):
-        return f"At {where} there is no run to compare (no supported rate).", "not run"
+        return (f"At {where} there is no run to compare (the study of the adaptation rate was "
+                "skipped or supports no rate).", "not run")
     if not _finished(directions, key):
         failed = [DIRECTION_WORDS[n] for n, d in directions.items()
                   if not (d["lq"]["ok"] and d["lq_mrac"][key]["ok"])]
@@ -178,6 +182,8 @@ def direction_claims_sentence(directions, key):
                 f"{where} the claim is {labels['lowering']}.", "fixed rope")
     if labels["lowering"] == labels["hauling_up"]:
         label = labels["lowering"]
+        if label == "inert":
+            return f"At {where} the MRAC is inert in both directions.", "same"
         both = ("in neither direction" if label == "not supported" else "in both directions")
         label = "supported" if label == "not supported" else label
         return f"At {where} the claim is {label} {both}.", "same"
@@ -216,15 +222,23 @@ def direction_metrics_sentence(directions, key):
                             / np.abs(np.float64(d["lq"][m]))) for m in DIRECTION_METRICS}
                for n, d in directions.items()}
     moves = {n: {m: ratio_trend(r) for m, r in rs.items()} for n, rs in raw.items()}
-    ratios = {n: {m: wording.factor(r) for m, r in rs.items()} for n, rs in raw.items()}
+    ratios = {n: {m: wording.number(r) for m, r in rs.items()} for n, rs in raw.items()}
     same = [m for m in DIRECTION_METRICS if moves["lowering"][m] == moves["hauling_up"][m]]
     depends = [m for m in DIRECTION_METRICS if m not in same]
-    same_text = wording.join(
-        f"{DIRECTION_METRICS[m]} {_TREND_WORDS[moves['lowering'][m]]}" for m in same)
+    by_trend = {}  # the metrics that move alike, named once per move: "IAE and residual swing lower"
+    for m in same:
+        by_trend.setdefault(_TREND_WORDS[moves["lowering"][m]], []).append(DIRECTION_METRICS[m])
+    same_text = ", ".join(f"{wording.join(names)} {how}" for how, names in by_trend.items()) \
+        if same else "none"
+    def moved(n, m, of=""):  # "higher lowering (2.13 times LQ only's)", "unchanged hauling up"
+        how, where = _TREND_WORDS[moves[n][m]], DIRECTION_WORDS[n]
+        ratio = f" ({ratios[n][m]} times{of})" if how in ("lower", "higher") else ""
+        return f"{how} {where}{ratio}"
+
+    of_lq = " LQ only's"
     depends_text = wording.join(
-        f"{DIRECTION_METRICS[m]} {_TREND_WORDS[moves['lowering'][m]]} lowering "
-        f"({ratios['lowering'][m]}) but {_TREND_WORDS[moves['hauling_up'][m]]} hauling up "
-        f"({ratios['hauling_up'][m]})" for m in depends)
+        f"{DIRECTION_METRICS[m]} {moved('lowering', m, of_lq)} but {moved('hauling_up', m)}"
+        for m in depends)
     parts = {"same": same, "depends": depends, "same_text": same_text,
              "depends_text": depends_text}
     if _fixed(directions):

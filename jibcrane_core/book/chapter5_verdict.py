@@ -16,7 +16,7 @@ import numpy as np
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import claim_parts
+from .chapter5 import FACTOR_DIGITS, claim_parts
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_RATES, DIRECTIONS,
                                   direction_claims_sentence, direction_metrics_sentence,
                                   direction_run_sentence, motion_words, profile_direction)
@@ -46,7 +46,7 @@ def _settle_text(res, name):
 
 
 def _gammas(values):
-    return ", ".join(wording.number(g, 2) for g in values)
+    return wording.join(wording.number(g, 2) for g in values) if len(values) else ""
 
 
 def _names(parts, rows, label, tex):
@@ -76,16 +76,17 @@ def normalisation_summary(norm, tex=False):
               for lab in ("supported", "not supported", "inert", "run failed")}
     n = len(rows)
     P = "$P$" if tex else "P"
-    if not groups["supported"]:
-        text = f"supported under none of the {n} other normalisations of {P} considered"
-    else:
-        text = (f"supported under {len(groups['supported'])} of the {n} other normalisations "
-                f"of {P} considered ({', '.join(groups['supported'])})")
+    text = (f"supported under "
+            f"{wording.count_phrase(len(groups['supported']), n, f'other normalisations of {P} considered')}")
+    if groups["supported"]:
+        text += f" ({wording.join(groups['supported'])})"
     short = text
-    rest = [f"{lab} under {', '.join(v)}" for lab, v in groups.items()
+    verbs = {"not supported": "not supported under", "inert": "inert under",
+             "run failed": "not run to the end under"}
+    rest = [f"{verbs[lab]} {len(v)} ({wording.join(v)})" for lab, v in groups.items()
             if v and lab != "supported"]
     if rest:
-        text += "; " + "; ".join(rest)
+        text += ", " + wording.join(rest)
     return text, {"n_other": n, "n_supported": len(groups["supported"]), "short": short}
 
 
@@ -103,8 +104,8 @@ def _verdict_header(res, printed):
             f"{ERROR_MODEL_LABELS[d.error_model]}, $\\gamma_s$ = {tex_number(p['gamma_s'])}, "
             f"$\\sigma$ = {tex_number(p['sigma'])}, {PLANT_WORDS[p['plant']]}, "
             f"{FRICTION_WORDS[p['friction']]}, {motion_words(d.profile)}): at "
-            f"{_rate_words(p)} the claim **{holds}** ({printed['label']} under our "
-            f"normalisation of $P$: {printed['text']}).")
+            f"{_rate_words(p)} the claim **{holds}** under our normalisation of $P$ (by the "
+            f"rule of the study: {printed['label']}). With the MRAC: {printed['text']}.")
 
 
 
@@ -142,26 +143,29 @@ def _best_lines(res, rate_words):
     best = claim_parts(fb, res.figures.metrics[d.gain_name]["lq"])
     held = _gammas(st.gamma_s[st.supported_inside[k]]) or "no value of it"
     lines = [
-        f"* Other normalisations of $P$ and other units (chapter 3, "
+        f"* Under the other normalisations of $P$ and other units (chapter 3, "
         f"{{numref}}`Table %s <tbl-nb03-normalisations>`), each simulated at {rate_words} "
-        f"({{numref}}`tbl-nb05-normalisation-runs`): {normalisation_summary(norm, tex=True)[0]}."]
+        f"({{numref}}`tbl-nb05-normalisation-runs`), the claim is "
+        f"{normalisation_summary(norm, tex=True)[0]}."]
     if np.isfinite(res.gamma_best):
         if best["supported"]:  # what it costs (transient swing, current) is in best["text"]
             which = "the load converges and the residual oscillation is suppressed"
         else:
             which = f"the claim is {best['label']} there"
+        inert = _gammas(st.gamma_s[st.inert[k]])
         lines.append(
             f"* Over seven decades of $\\gamma_s$ ({{numref}}`tbl-nb05-support`) the claim is "
-            f"supported at {held} for this gain and error model (inert at "
-            f"{_gammas(st.gamma_s[st.inert[k]]) or 'none'}). At the best rate "
-            f"{tex_number(res.gamma_best)}, a factor {tex_number(norm.needed)} above "
-            f"{rate_words} under our normalisation ({{numref}}`tbl-nb05-verdict`), "
-            f"{motion_words(d.profile)}: {which}; against LQ only: {best['text']}.")
+            f"supported at {held} for this gain and error model"
+            + (f"; the MRAC is inert at {inert}. " if inert else ". ")
+            + f"The best rate is {tex_number(res.gamma_best)}, "
+            f"{tex_number(norm.needed, FACTOR_DIGITS)} times {rate_words} under our "
+            f"normalisation ({{numref}}`tbl-nb05-verdict`). There {which}. With the MRAC at "
+            f"this rate: {best['text']}.")
     models, _, drift = res.drift
     for em in models:
         dm = drift[em]
         lines.append(
-            f"* {ERROR_MODEL_LABELS[em]} at the notebook's $\\gamma_s$: IAE "
+            f"* With the {ERROR_MODEL_LABELS[em]} at the notebook's $\\gamma_s$: IAE "
             f"{wording.quantity(dm['iae'], 'm s')}, final error "
             f"{wording.quantity(1e3 * dm['steady_state_error'], 'mm')}, overshoot "
             f"{wording.quantity(dm['overshoot'], '%', 2)} ({{numref}}`fig-nb05-drift`).")
@@ -187,7 +191,8 @@ def direction_verdict(res):
     for key in DIRECTION_RATES:
         claims, case = direction_claims_sentence(dirs, key)
         metrics, parts = direction_metrics_sentence(dirs, key)
-        lines.append(f"* {claims} {metrics}")
+        # no run at this rate: the claims sentence already says so and why
+        lines.append(f"* {claims}" if case == "not run" else f"* {claims} {metrics}")
         numbers.update({f"nb05-dir-{key}-claims": claims, f"nb05-dir-{key}-case": case,
                         f"nb05-dir-{key}-same": parts["same_text"],
                         f"nb05-dir-{key}-depends": parts["depends_text"],
@@ -261,6 +266,9 @@ def verdict(res):
         "nb05-supported-gammas": held, "nb05-peak-gamma-best": fb["peak_gamma"],
         "nb05-resid-swing-best": fb["residual_swing"],
         "nb05-best-parts": best["text"], "nb05-claim-best": best["label"],
+        # the best rate in one short sentence, for other pages (plain text: no math)
+        "nb05-best-sentence": (f"At the study's best rate ({wording.number(res.gamma_best, 2)}) "
+                               f"the claim is {best['label']}: {best['text']}."),
         "nb05-normalisation-summary": summary,
         "nb05-normalisation-summary-short": sn["short"], "nb05-best-swing": best["swing_text"],
         "nb05-factor-xi-dm": next((r["factor"] for r in norm.rows
@@ -269,8 +277,9 @@ def verdict(res):
         "nb05-normalisations-supported-n": sn["n_supported"],
     })
     numbers.update({f"{key}-text": wording.number(numbers[key], 2) for key in (
-        "nb05-gamma-min-supported", "nb05-needed-factor-min", "nb05-factor-xi-dm",
-        "nb05-gamma-best")})
+        "nb05-gamma-min-supported", "nb05-gamma-best")})
+    numbers.update({f"{key}-text": wording.number(numbers[key], FACTOR_DIGITS) for key in (
+        "nb05-needed-factor-min", "nb05-factor-xi-dm")})
     other = {"paper": "augmented", "augmented": "paper"}[d.error_model]
     models, _, drift = res.drift
     if other in drift:
