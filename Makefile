@@ -20,6 +20,15 @@ DURATIONS := --durations=15
 # notebook on one worker in order (loadscope, as nbval's README says). PYTEST_WORKERS=0: serial.
 PYTEST_WORKERS ?= 2
 XDIST := -n $(PYTEST_WORKERS)
+# The tests and the kernels they start: one BLAS thread per process, and numba's OpenMP
+# threads sleep instead of spinning while they wait. The package's matrices are small (at most
+# 20 x 20) and two workers share two cores, so a second BLAS thread, or an OpenMP thread
+# spinning, only burns the core the other worker needs (measured under load, paired runs:
+# chapter 9's designs in 0.47 of the CPU time with one BLAS thread, three unit-test files in
+# 0.73 of the wall time; OMP_WAIT_POLICY=PASSIVE 0.82 of the wall time on the simulator's
+# tests). simulate_batch still runs its threads. Results agree to rounding, which is all a
+# test compares across runs (bits only between two code paths in one process).
+TEST_ENV := OPENBLAS_NUM_THREADS=1 OMP_WAIT_POLICY=PASSIVE MPLBACKEND=Agg
 
 .PHONY: venv book check-book test unit notebook-tests nbval bench bench-smoke notebooks \
 	sweep clean
@@ -57,17 +66,17 @@ test: unit notebook-tests
 
 # The package in-process (no papermill, kernel, browser or process cluster): under a minute.
 unit: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m pytest tests -q -p no:nbval -m "$(UNIT_MARKS)" $(DURATIONS)
+	$(TEST_ENV) $(BIN)/python -m pytest tests -q -p no:nbval -m "$(UNIT_MARKS)" $(DURATIONS)
 
 # The papermill/jupyter/chromium/cluster tests, then nbval on every notebook.
 notebook-tests: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m pytest tests -q -p no:nbval -m "$(NOTEBOOK_MARKS)" \
+	$(TEST_ENV) $(BIN)/python -m pytest tests -q -p no:nbval -m "$(NOTEBOOK_MARKS)" \
 	  $(XDIST) --dist loadgroup $(DURATIONS)
 	$(MAKE) --no-print-directory nbval
 
 # Re-executes each stored notebook and compares the cells marked # NBVAL_CHECK_OUTPUT.
 nbval: $(STAMP)
-	$(NB_ENV) $(BIN)/python -m pytest --nbval-lax --nbval-current-env -q -p no:cacheprovider \
+	$(TEST_ENV) $(NB_ENV) $(BIN)/python -m pytest --nbval-lax --nbval-current-env -q -p no:cacheprovider \
 	  $(XDIST) --dist loadscope $(NOTEBOOKS)
 
 # Refresh the stored outputs of the notebooks (run after editing one).
