@@ -109,3 +109,14 @@ def test_chord_of_an_affine_entry_is_the_entry():
     np.testing.assert_allclose(c1.chord(l, 3.0 - 2.0 * l), 3.0 - 2.0 * l, rtol=1e-14)
     a = 1.0 / l  # convex in l: the chord lies above
     assert np.all(c1.chord(l, a)[1:-1] > a[1:-1])
+
+
+def test_vertex_table_caption_counts_the_vertices_it_shows():
+    """A degenerate box has one vertex: the caption says so instead of "the 1 vertices"."""
+    plant = CraneParameters()
+    point = UncertaintyBox(l_bounds=(0.5, 0.5), ld_bounds=(0.0, 0.0), ldd_bounds=(0.0, 0.0))
+    for box, phrase in ((BOX, f"the {len(BOX.vertices)} vertices of the box"),
+                        (point, "the single vertex of the box")):
+        w = np.linalg.eigvals(model.augmented_state_space(plant, box.vertices)[0])
+        caption = _table_text(c1.vertex_table(box.vertices, *c1.swing_modes(w))).split("\n")[0]
+        assert phrase in caption and "1 vertices" not in caption, caption

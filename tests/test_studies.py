@@ -258,6 +258,10 @@ def test_mrac_gains_summary_and_friction_curve_read_their_frames():
     sentence = studies.mrac_gains_sentence("paper", summary)
     assert study_summaries.signed_percent(summary["iae_change_percent_at_chapter_point"]) in sentence
     assert "e-0" not in sentence and "e+0" not in sentence
+    from jibcrane_core.book.wording import count_phrase  # the one home of "k of n" in words
+
+    assert count_phrase(summary["supported_cells"], summary["cells"], "cells of the grid") \
+        in sentence and f"{summary['cells']} cells;" not in sentence
     fl = pd.DataFrame({"plant": ["linear", "nonlinear", "nonlinear"], "gamma_s": [1.0] * 3,
                        "friction_scale": [0.0, 2.0, 1.0], "x": [1.0, -3.0, 2.0]})
     scales, values = studies.friction_curve(fl, "nonlinear", 1.0, "x")

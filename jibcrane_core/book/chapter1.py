@@ -132,10 +132,12 @@ def vertex_table(vertices, real, imag, others, name="tbl-nb01-vertices"):
                           "Re [1/s]": cells(real), "|Im| [rad/s]": cells(imag),
                           "others [1/s]": cells(others)},
                          index=pd.RangeIndex(1, len(vertices) + 1, name="vertex"))
-    return book_table(frame, f"Open-loop poles of the 5-state model at the {len(vertices)} "
-                      "vertices of the box (29): real part and frequency of the swing pair, "
-                      "and the largest modulus of the other three poles (the trolley's "
-                      "double integrator and the integrator $z$).", name)
+    where = ("the single vertex of the box (29), a degenerate box" if len(vertices) == 1
+             else f"the {len(vertices)} vertices of the box (29)")
+    return book_table(frame, f"Open-loop poles of the 5-state model at {where}: real part "
+                      "and frequency of the swing pair, and the largest modulus of the other "
+                      "three poles (the trolley's double integrator and the integrator $z$).",
+                      name)
 
 
 #: Rows of :func:`agreement_table`, by the keys of its ``errors``.

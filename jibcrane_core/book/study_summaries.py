@@ -293,8 +293,10 @@ def mrac_gains_sentence(error_model, summary):
             f"{number(r['swing_ratio'])}. Inside the Theorem 2 box the claim is supported for every "
             + (f"$\\sigma$ at $\\gamma_s$ = {rate_list(every)} " if every
                else "$\\sigma$ at no $\\gamma_s$ of the grid ")
-            + f"({summary['supported_cells']} of {summary['cells']} cells; "
-            f"{summary['left_box_cells']} runs left the box). ")
+            + f"(the claim holds inside the box in "
+            f"{count_phrase(summary['supported_cells'], summary['cells'], 'cells of the grid')}; "
+            f"{count_phrase(summary['left_box_cells'], summary['cells'], 'runs')} left the box "
+            "of eq. (34)). ")
 
 
 def friction_curve(frame, plant, gamma_s, column):
