@@ -77,9 +77,21 @@ def test_P_triangle_cover_certifies_interior(params):
 
 
 @pytest.mark.parametrize("error_model", ERROR_MODELS)
-def test_P_refuses_unstable_gain(params, error_model):
-    with pytest.raises(ValueError, match="gain: .*Hurwitz"):
+def test_P_refuses_unstable_gain(params, error_model, monkeypatch):
+    """A non-Hurwitz ``A_m`` is refused by name (``gain``) before any solve: the first point
+    of the cover, whose largest real part numpy finds positive."""
+    A_m = reference.error_matrices(params, -K_X, K_I, L_BOUNDS[0], None, error_model)[0]
+    assert np.linalg.eigvals(A_m).real.max() > 0
+
+    def no_solve(*args, **kwargs):
+        raise AssertionError("eq. (15) solved for a non-Hurwitz A_m")
+
+    monkeypatch.setattr(lyapunov, "min_trace_common_P", no_solve)
+    with pytest.raises(ValueError, match=rf"^gain: A_m \({error_model} error model\) is not "
+                       rf"Hurwitz at \(l, p\)=\(0\.1, 10\); .* eq\. \(15\) has no solution$"):
         lyapunov.lyapunov_P(params, -K_X, K_I, L_BOUNDS, error_model=error_model)
+    with pytest.raises(ValueError, match=r"^A_list\[1\] is not Hurwitz \(largest real part "):
+        lyapunov.common_lyapunov_P([-np.eye(len(A_m)), A_m])
 
 
 def test_P_shape_must_match_error_model(params, P_results):

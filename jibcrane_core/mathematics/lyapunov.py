@@ -215,12 +215,12 @@ def common_lyapunov_P(A_list, Q=None, *, min_margin=EQ15_MIN_MARGIN, solver_sett
     (True, (2, 2))
     """
     A_arr = check_square_matrices("A_list", A_list)
-    check_hurwitz(A_arr, lambda i, worst: f"A_list[{i}] is not Hurwitz (largest real part "
-                  f"{worst:.6g}); eq. (15) has no solution")
     min_margin = check_positive("min_margin", min_margin)
     Q = _decay_weight(Q, A_arr.shape[1])
     names = [f"eq15[{i}]" for i in range(len(A_arr))] if names is None else list(names)
-    return _common_P(list(A_arr), Q, min_margin, solver_settings, names, context)
+    return _common_P(A_arr, Q, min_margin, solver_settings, names, context,
+                     lambda i, worst: f"A_list[{i}] is not Hurwitz (largest real part "
+                     f"{worst:.6g}); eq. (15) has no solution")
 
 
 def _decay_weight(Q, n, model=""):
@@ -232,8 +232,12 @@ def _decay_weight(Q, n, model=""):
     return Q
 
 
-def _common_P(A_list, Q, min_margin, solver_settings, names, context):
-    """:func:`common_lyapunov_P` on checked arguments (Hurwitz ``A_list``, ``Q > 0``)."""
+def _common_P(A_arr, Q, min_margin, solver_settings, names, context, not_hurwitz):
+    """:func:`common_lyapunov_P` on checked ``Q > 0`` and ``min_margin``, after the one check
+    that every matrix of ``A_arr`` (stacked) is Hurwitz (else eq. (15) has no solution):
+    ``not_hurwitz(i, worst)`` words its ``ValueError`` for the caller's parameter."""
+    check_hurwitz(A_arr, not_hurwitz)
+    A_list = list(A_arr)
     n = Q.shape[0]
     P, info = min_trace_common_P(A_list, Q, np.ones(n), solver_settings,
                                  _eq15_certifier(A_list, names, min_margin, context), context)
@@ -294,14 +298,13 @@ def lyapunov_P(params, K_x, K_I, l_bounds=(0.1, 0.7), Q=None, cover="endpoints",
     points = l_cover_points(l_bounds, cover)
     Q = _decay_weight(Q, n, f" (error_model={error_model!r})")
     min_margin = check_positive("min_margin", min_margin)
-    A_list = [error_matrices(params, K_x, K_I, l, p, error_model)[0] for l, p in points]
-    check_hurwitz(np.stack(A_list), lambda i, worst: (
-        f"gain: A_m ({error_model} error model) is not Hurwitz at (l, p)=({points[i][0]:.6g}, "
-        f"{points[i][1]:.6g}); the gain does not stabilise the reference model there and "
-        "eq. (15) has no solution"))
-    res = _common_P(A_list, Q, min_margin, solver_settings,
+    A_m = np.stack([error_matrices(params, K_x, K_I, l, p, error_model)[0] for l, p in points])
+    res = _common_P(A_m, Q, min_margin, solver_settings,
                     [f"eq15[l={l:.6g},p={p:.6g}]" for l, p in points],
-                    f"eq. (15) common P ({error_model} error model)")
+                    f"eq. (15) common P ({error_model} error model)", lambda i, worst: (
+                        f"gain: A_m ({error_model} error model) is not Hurwitz at (l, p)="
+                        f"({points[i][0]:.6g}, {points[i][1]:.6g}); the gain does not stabilise "
+                        "the reference model there and eq. (15) has no solution"))
     res.info.update(cover=cover, error_model=error_model, points=points.tolist())
     return LyapunovPResult(P=res.P, points=points, margins=res.margins, p_margin=res.p_margin,
                            info=res.info)
