@@ -162,40 +162,21 @@ def _dp54(t, s, K, sp, mode, seg, h, rtol, atol, y1, tmp, n):
 
 @numba.njit(cache=True)
 def _dense(theta, h, stuck, y0, K, out, n):
-    """Fourth-order continuous extension of the DP5 step at ``t + theta h`` (Shampine's
-    coefficients); stuck, xi and xi' exact."""
+    """Fourth-order continuous extension of the DP5 step at ``t + theta h`` into ``out``
+    (Shampine's coefficients: each stage's weight ``sum_k P[q, k] theta^(k+1)`` once per
+    point); stuck, xi and xi' exact. The one continuous extension: the samples inside a step
+    and the event functions read it."""
     t2 = theta * theta
     t3 = t2 * theta
     t4 = t3 * theta
     for i in range(n):
-        acc = 0.0
-        for q in range(7):
-            acc += K[q, i] * (_P[q, 0] * theta + _P[q, 1] * t2 + _P[q, 2] * t3
-                              + _P[q, 3] * t4)
-        out[i] = y0[i] + h * acc
-    if stuck:
-        out[0] = y0[0]
-        out[2] = y0[2]
-
-
-@numba.njit(cache=True)
-def _dense_coefficients(h, K, coef, n):
-    """Coefficients of :func:`_dense` in ``theta`` for one step: ``coef[k, i] = h sum_q
-    K[q, i] P[q, k]`` (the samples of a step then cost a Horner evaluation each)."""
-    for k in range(4):
+        out[i] = 0.0
+    for q in range(7):
+        b_q = _P[q, 0] * theta + _P[q, 1] * t2 + _P[q, 2] * t3 + _P[q, 3] * t4
         for i in range(n):
-            acc = 0.0
-            for q in range(7):
-                acc += K[q, i] * _P[q, k]
-            coef[k, i] = h * acc
-
-
-@numba.njit(cache=True)
-def _dense_sample(theta, stuck, y0, coef, out, n):
-    """:func:`_dense` from :func:`_dense_coefficients` (equal to rounding)."""
+            out[i] += K[q, i] * b_q
     for i in range(n):
-        out[i] = y0[i] + theta * (coef[0, i] + theta * (coef[1, i] + theta * (
-            coef[2, i] + theta * coef[3, i])))
+        out[i] = y0[i] + h * out[i]
     if stuck:
         out[0] = y0[0]
         out[2] = y0[2]
@@ -237,7 +218,6 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     K = np.empty((7, N_STATE))
     ws = np.empty((4, N_STATE))
     brk = np.empty(2)
-    coef = np.empty((4, N_STATE))
     f0 = K[0]
     f1 = K[6]
     y1 = ws[0]
@@ -345,12 +325,10 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
                 _dense(theta, h_try, False, s, K, ye, n)
                 t_end = t + theta * h_try if theta < 1.0 else t1
                 kind = 2
-        if j < n_rec and j * dt_out < t_end - eps_out:
-            _dense_coefficients(h_try, K, coef, n)
-            while j < n_rec and j * dt_out < t_end - eps_out:
-                _dense_sample((j * dt_out - t) / h_try, stick and mode == 0, s, coef, tmp, n)
-                record(j * dt_out, tmp, sp, mode, seg, scratch, rec, j)
-                j += 1
+        while j < n_rec and j * dt_out < t_end - eps_out:  # samples inside the step
+            _dense((j * dt_out - t) / h_try, h_try, stick and mode == 0, s, K, tmp, n)
+            record(j * dt_out, tmp, sp, mode, seg, scratch, rec, j)
+            j += 1
         if kind >= 0:
             s[:] = ye
             t = t_end
