@@ -212,6 +212,49 @@ def _locate(kind, t, h, mode, seg, brk, y0, K, sp, g_a, b, g_b, y, scratch, n):
     return b
 
 
+@numba.njit(cache=True, inline="always")
+def _step_end(t, t_final, sp, k_next, eps_t):
+    """Where a step from ``t`` ends at the latest: the run's end, the hoist profile's next
+    corner (where the jerk jumps) or the sampled controller's next sample ``k_next T_s``."""
+    t_stop = t_final
+    c0 = sp[I_PROF + 2]
+    c1 = c0 + sp[I_PROF + 3]
+    if sp[I_PROF + 3] > 0.0:
+        if t < c0 - eps_t and c0 < t_stop:
+            t_stop = c0
+        elif t < c1 - eps_t and c1 < t_stop:
+            t_stop = c1
+    ts = sp[I_TS]
+    if ts > 0.0 and k_next * ts < t_stop:
+        t_stop = k_next * ts
+    return t_stop
+
+
+@numba.njit(cache=True, inline="always")
+def _shrunk_step(err, h_try):
+    """The step to retry after rejecting ``h_try`` with error ``err > 1`` (or not finite)."""
+    fac = MIN_FACTOR
+    if err < math.inf:
+        fac = max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0))
+    return max(H_MIN, h_try * min(1.0, fac))
+
+
+@numba.njit(cache=True, inline="always")
+def _next_step(err, rejected, h_try, h, landed):
+    """The step after accepting ``h_try`` with error ``err``: not grown after a rejection,
+    and not shorter than the trial ``h`` when ``h_try`` was shortened to land on a step end
+    (``landed``)."""
+    fac = MAX_FACTOR
+    if err > 0.0:
+        fac = min(MAX_FACTOR, max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0)))
+    if rejected:
+        fac = min(1.0, fac)
+    h_new = h_try * fac
+    if landed:
+        h_new = max(h_new, h)
+    return min(H_MAX, max(H_MIN, h_new))
+
+
 @numba.njit(cache=True)
 def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     """Integrate one scenario to ``t_final`` under ``rtol``/``atol``; fills diag (DIAG_FIELDS)."""
@@ -236,9 +279,6 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
         ws[row, :] = s
     n_rec = rec.shape[1]
     j = 1
-    c0 = sp[I_PROF + 2]
-    c1 = c0 + sp[I_PROF + 3]
-    has_corners = sp[I_PROF + 3] > 0.0
     eps_t = 1e-12 * max(t_final, 1.0)
     eps_out = 1e-9 * dt_out
     rhs(0.0, s, sp, mode, seg, f0)
@@ -258,24 +298,14 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
             status = STATUS_STEP_LIMIT
             t_fail = t
             break
-        t_stop = t_final
-        if has_corners:
-            if t < c0 - eps_t and c0 < t_stop:
-                t_stop = c0
-            elif t < c1 - eps_t and c1 < t_stop:
-                t_stop = c1
-        if ts > 0.0 and k_next * ts < t_stop:
-            t_stop = k_next * ts
+        t_stop = _step_end(t, t_final, sp, k_next, eps_t)
         hit = t + h >= t_stop - eps_t
         h_try = t_stop - t if hit else h
         err = _dp54(t, s, K, sp, mode, seg, h_try, rtol, atol, y1, tmp, n)
         n_rhs += 6
         if not err <= 1.0 and h_try > H_MIN:
             n_rej += 1
-            fac = MIN_FACTOR
-            if err < math.inf:
-                fac = max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0))
-            h = max(H_MIN, h_try * min(1.0, fac))
+            h = _shrunk_step(err, h_try)
             rejected = True
             continue
         n_steps += 1
@@ -365,16 +395,8 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
         while j < n_rec and j * dt_out <= t + eps_out:
             record(j * dt_out, s, sp, mode, seg, scratch, rec, j)
             j += 1
-        fac = MAX_FACTOR
-        if err > 0.0:
-            fac = min(MAX_FACTOR, max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0)))
-        if rejected:
-            fac = min(1.0, fac)
+        h = _next_step(err, rejected, h_try, h, hit and kind < 0)
         rejected = False
-        h_new = h_try * fac
-        if hit and kind < 0:  # a step shortened to land on a corner or the end
-            h_new = max(h_new, h)
-        h = min(H_MAX, max(H_MIN, h_new))
     finish(rec, j, diag, status, t_fail, n_events, caps, n_steps, n_rej, n_rhs)
 
 
