@@ -162,40 +162,21 @@ def _dp54(t, s, K, sp, mode, seg, h, rtol, atol, y1, tmp, n):
 
 @numba.njit(cache=True)
 def _dense(theta, h, stuck, y0, K, out, n):
-    """Fourth-order continuous extension of the DP5 step at ``t + theta h`` (Shampine's
-    coefficients); stuck, xi and xi' exact."""
+    """Fourth-order continuous extension of the DP5 step at ``t + theta h`` into ``out``
+    (Shampine's coefficients: each stage's weight ``sum_k P[q, k] theta^(k+1)`` once per
+    point); stuck, xi and xi' exact. The one continuous extension: the samples inside a step
+    and the event functions read it."""
     t2 = theta * theta
     t3 = t2 * theta
     t4 = t3 * theta
     for i in range(n):
-        acc = 0.0
-        for q in range(7):
-            acc += K[q, i] * (_P[q, 0] * theta + _P[q, 1] * t2 + _P[q, 2] * t3
-                              + _P[q, 3] * t4)
-        out[i] = y0[i] + h * acc
-    if stuck:
-        out[0] = y0[0]
-        out[2] = y0[2]
-
-
-@numba.njit(cache=True)
-def _dense_coefficients(h, K, coef, n):
-    """Coefficients of :func:`_dense` in ``theta`` for one step: ``coef[k, i] = h sum_q
-    K[q, i] P[q, k]`` (the samples of a step then cost a Horner evaluation each)."""
-    for k in range(4):
+        out[i] = 0.0
+    for q in range(7):
+        b_q = _P[q, 0] * theta + _P[q, 1] * t2 + _P[q, 2] * t3 + _P[q, 3] * t4
         for i in range(n):
-            acc = 0.0
-            for q in range(7):
-                acc += K[q, i] * _P[q, k]
-            coef[k, i] = h * acc
-
-
-@numba.njit(cache=True)
-def _dense_sample(theta, stuck, y0, coef, out, n):
-    """:func:`_dense` from :func:`_dense_coefficients` (equal to rounding)."""
+            out[i] += K[q, i] * b_q
     for i in range(n):
-        out[i] = y0[i] + theta * (coef[0, i] + theta * (coef[1, i] + theta * (
-            coef[2, i] + theta * coef[3, i])))
+        out[i] = y0[i] + h * out[i]
     if stuck:
         out[0] = y0[0]
         out[2] = y0[2]
@@ -231,13 +212,55 @@ def _locate(kind, t, h, mode, seg, brk, y0, K, sp, g_a, b, g_b, y, scratch, n):
     return b
 
 
+@numba.njit(cache=True, inline="always")
+def _step_end(t, t_final, sp, k_next, eps_t):
+    """Where a step from ``t`` ends at the latest: the run's end, the hoist profile's next
+    corner (where the jerk jumps) or the sampled controller's next sample ``k_next T_s``."""
+    t_stop = t_final
+    c0 = sp[I_PROF + 2]
+    c1 = c0 + sp[I_PROF + 3]
+    if sp[I_PROF + 3] > 0.0:
+        if t < c0 - eps_t and c0 < t_stop:
+            t_stop = c0
+        elif t < c1 - eps_t and c1 < t_stop:
+            t_stop = c1
+    ts = sp[I_TS]
+    if ts > 0.0 and k_next * ts < t_stop:
+        t_stop = k_next * ts
+    return t_stop
+
+
+@numba.njit(cache=True, inline="always")
+def _shrunk_step(err, h_try):
+    """The step to retry after rejecting ``h_try`` with error ``err > 1`` (or not finite)."""
+    fac = MIN_FACTOR
+    if err < math.inf:
+        fac = max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0))
+    return max(H_MIN, h_try * min(1.0, fac))
+
+
+@numba.njit(cache=True, inline="always")
+def _next_step(err, rejected, h_try, h, landed):
+    """The step after accepting ``h_try`` with error ``err``: not grown after a rejection,
+    and not shorter than the trial ``h`` when ``h_try`` was shortened to land on a step end
+    (``landed``)."""
+    fac = MAX_FACTOR
+    if err > 0.0:
+        fac = min(MAX_FACTOR, max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0)))
+    if rejected:
+        fac = min(1.0, fac)
+    h_new = h_try * fac
+    if landed:
+        h_new = max(h_new, h)
+    return min(H_MAX, max(H_MIN, h_new))
+
+
 @numba.njit(cache=True)
 def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
     """Integrate one scenario to ``t_final`` under ``rtol``/``atol``; fills diag (DIAG_FIELDS)."""
     K = np.empty((7, N_STATE))
     ws = np.empty((4, N_STATE))
     brk = np.empty(2)
-    coef = np.empty((4, N_STATE))
     f0 = K[0]
     f1 = K[6]
     y1 = ws[0]
@@ -256,9 +279,6 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
         ws[row, :] = s
     n_rec = rec.shape[1]
     j = 1
-    c0 = sp[I_PROF + 2]
-    c1 = c0 + sp[I_PROF + 3]
-    has_corners = sp[I_PROF + 3] > 0.0
     eps_t = 1e-12 * max(t_final, 1.0)
     eps_out = 1e-9 * dt_out
     rhs(0.0, s, sp, mode, seg, f0)
@@ -278,24 +298,14 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
             status = STATUS_STEP_LIMIT
             t_fail = t
             break
-        t_stop = t_final
-        if has_corners:
-            if t < c0 - eps_t and c0 < t_stop:
-                t_stop = c0
-            elif t < c1 - eps_t and c1 < t_stop:
-                t_stop = c1
-        if ts > 0.0 and k_next * ts < t_stop:
-            t_stop = k_next * ts
+        t_stop = _step_end(t, t_final, sp, k_next, eps_t)
         hit = t + h >= t_stop - eps_t
         h_try = t_stop - t if hit else h
         err = _dp54(t, s, K, sp, mode, seg, h_try, rtol, atol, y1, tmp, n)
         n_rhs += 6
         if not err <= 1.0 and h_try > H_MIN:
             n_rej += 1
-            fac = MIN_FACTOR
-            if err < math.inf:
-                fac = max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0))
-            h = max(H_MIN, h_try * min(1.0, fac))
+            h = _shrunk_step(err, h_try)
             rejected = True
             continue
         n_steps += 1
@@ -345,12 +355,10 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
                 _dense(theta, h_try, False, s, K, ye, n)
                 t_end = t + theta * h_try if theta < 1.0 else t1
                 kind = 2
-        if j < n_rec and j * dt_out < t_end - eps_out:
-            _dense_coefficients(h_try, K, coef, n)
-            while j < n_rec and j * dt_out < t_end - eps_out:
-                _dense_sample((j * dt_out - t) / h_try, stick and mode == 0, s, coef, tmp, n)
-                record(j * dt_out, tmp, sp, mode, seg, scratch, rec, j)
-                j += 1
+        while j < n_rec and j * dt_out < t_end - eps_out:  # samples inside the step
+            _dense((j * dt_out - t) / h_try, h_try, stick and mode == 0, s, K, tmp, n)
+            record(j * dt_out, tmp, sp, mode, seg, scratch, rec, j)
+            j += 1
         if kind >= 0:
             s[:] = ye
             t = t_end
@@ -387,16 +395,8 @@ def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
         while j < n_rec and j * dt_out <= t + eps_out:
             record(j * dt_out, s, sp, mode, seg, scratch, rec, j)
             j += 1
-        fac = MAX_FACTOR
-        if err > 0.0:
-            fac = min(MAX_FACTOR, max(MIN_FACTOR, SAFETY * err ** (-1.0 / 5.0)))
-        if rejected:
-            fac = min(1.0, fac)
+        h = _next_step(err, rejected, h_try, h, hit and kind < 0)
         rejected = False
-        h_new = h_try * fac
-        if hit and kind < 0:  # a step shortened to land on a corner or the end
-            h_new = max(h_new, h)
-        h = min(H_MAX, max(H_MIN, h_new))
     finish(rec, j, diag, status, t_fail, n_events, caps, n_steps, n_rej, n_rhs)
 
 
