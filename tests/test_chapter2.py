@@ -147,9 +147,10 @@ def test_riccati_oracle_reports_a_solver_failure(monkeypatch):
 
 
 def test_table_numbers_do_not_break_across_lines():
-    # k_t x 10^4: gains of order 10^-4 print in the "× 10ⁿ" form, without breakable spaces
-    table = _text(c2.gain_table(np.array(K_OURS) / 2.5e3, K_PAPER))
-    assert "6.32×10⁻⁵" in table and " × " not in table
+    # k_t x 10^4: gains of order 10^-4 print in prose's "× 10ⁿ" form, with no-break spaces
+    # (jibcrane_core.book.tables, the one home of a cell's notation)
+    table = c2.gain_table(np.array(K_OURS) / 2.5e3, K_PAPER).data
+    assert "6.32\u00a0×\u00a010⁻⁵" in table and " × " not in table
 
 
 def test_vertex_table_says_unbounded_not_inf():

@@ -212,6 +212,11 @@ PLANTED_PROSE = {
     "inf as a table value": (CAPTIONED.format(cell="inf"), "table-value", "inf"),
     "Inf with a sign": (CAPTIONED.format(cell="-Inf"), "table-value", "-Inf"),
     "nan as a table value": (CAPTIONED.format(cell="NaN"), "table-value", "NaN"),
+    "hyphen-minus in a table": (CAPTIONED.format(cell="-0.5"), "hyphen-minus", "-0.5"),
+    "hyphen-minus after a bracket": (CAPTIONED.format(cell="[-0.2609, 0.2609]"), "hyphen-minus",
+                                     "-0.2609"),
+    "hyphen-minus in a pair of cells' text": (CAPTIONED.format(cell="4.1 / -15.7"),
+                                              "hyphen-minus", "-15.7"),
 }
 
 # Everything here is legitimate and must pass: names in code, subscripts in math, decimals
@@ -244,8 +249,13 @@ def test_each_planted_prose_defect_is_caught(case):
     assert repr(quoted) in defect["detail"], defect
 
 
+# A table cell's hyphens that are not the sign of a number: a range, a date, labels.
+CLEAN_TABLE = CAPTIONED.format(cell="−0.5, 0.1-0.6 m, 10–20, 2026-12-24, tbl-nb05, K-1, a - b")
+
+
 def test_legitimate_text_passes_the_prose_rules():
     assert check_book.prose_defects(_page(CLEAN_PROSE)) == []
+    assert check_book.prose_defects(_page(CLEAN_TABLE)) == []
     # The theme's navigation (outside the article) is not the page's prose.
     page = _page("<p>clean</p>").replace("<main>", '<nav><a href="x.html">t_final 1e-05</a></nav><main>')
     assert check_book.prose_defects(page) == []

@@ -277,7 +277,8 @@ def test_tie_break_table_says_where_the_tie_break_failed_and_keeps_numbers_whole
     study["diagnostics"]["best"]["tie_break"]["refined"] = [False, True, False]
     table, _ = chapter7.tie_break_tables(study)
     assert table.data.count("(tie-break failed)") == 1  # slack 0 is step 1, not a failure
-    assert "1×10⁻⁴" in table.data and "1 × 10⁻⁴" not in table.data.split("\n", 1)[1]
+    # prose's "× 10ⁿ" form with no-break spaces (jibcrane_core.book.tables)
+    assert "1\u00a0×\u00a010⁻⁴" in table.data and "1 × 10⁻⁴" not in table.data.split("\n", 1)[1]
     text = chapter7.study_cost_text(study)
     assert "no sample was rejected" in text
 

@@ -5,7 +5,7 @@ import pytest
 
 from collections import Counter
 
-from jibcrane_core.book.tables import GAIN_TEX, GAIN_UNITS, book_table, table_markdown
+from jibcrane_core.book.tables import GAIN_TEX, GAIN_UNITS, book_table, in_book_notation, table_markdown
 from jibcrane_core.mathematics.model import CraneParameters, augmented_state_space
 
 
@@ -27,11 +27,35 @@ def test_cells_are_formatted_per_column_with_missing_values_and_index():
                          {"K [1]": "{:.3f}", "error [%]": "{:+.1f}"}, index_format="{:.0e}")
     assert src.splitlines()[:3] == ["```{list-table} Gains and errors.", ":name: tbl-test-a",
                                     ":header-rows: 1"]
-    assert _rows(src) == [["slack", "K [1]", "error [%]"], ["1e-04", "0.123", "+5.2"],
-                          ["1e-03", "-2.000", "–"]]
+    # e-notation of a format becomes wording.number's form (decimal from 10⁻³, else "× 10ⁿ"
+    # with no-break spaces), a hyphen-minus a minus sign
+    assert _rows(src) == [["slack", "K [1]", "error [%]"], ["1\u00a0×\u00a010⁻⁴", "0.123", "+5.2"],
+                          ["0.001", "−2.000", "–"]]
     # default: 4 significant digits, no index column for a default RangeIndex
     assert _rows(table_markdown(df.reset_index(drop=True)[["K [1]"]], "c", "tbl-x")) == [
-        ["K [1]"], ["0.1235"], ["-2"]]
+        ["K [1]"], ["0.1235"], ["−2"]]
+
+
+@pytest.mark.parametrize("text, shown", [
+    ("-0.5", "−0.5"), ("[-0.2609, 0.2609]", "[−0.2609, 0.2609]"), ("-11 / -30", "−11 / −30"),
+    ("+0.0", "0.0"), ("-0.00", "0.00"), ("+0.0 %", "0.0 %"), ("−0", "0"),  # no signed zero
+    ("+12.3", "+12.3"), ("−4", "−4"),  # a deliberate plus, a minus sign already
+    ("1e-04", "1 × 10⁻⁴"), ("-1.25e-07", "−1.25 × 10⁻⁷"), ("2.5E+03", "2500"),
+    ("2.66×10⁻⁹", "2.66 × 10⁻⁹"),  # prose's form of a power of ten
+    ("0.1-0.6 m", "0.1-0.6 m"), ("2026-12-24", "2026-12-24"), ("tbl-nb05", "tbl-nb05"),
+    ("K-1", "K-1"), ("$-0.5$ and -3", "$-0.5$ and −3"), ("no run", "no run"),
+])
+def test_cell_text_is_in_book_notation(text, shown):
+    assert in_book_notation(text) == shown
+
+
+def test_every_cell_of_a_table_follows_the_notation_whatever_its_format():
+    # a signed format, e-notation, a prepared text column and an index: each in the one form
+    df = pd.DataFrame({"change [%]": [-0.04, 0.04, -12.0], "note": ["-3 / +0.0", "ok", "1e-3"]},
+                      index=pd.Index([-1.0, 0.0, 2e-5], name="x"))
+    rows = _rows(table_markdown(df, "c", "tbl-x", {"change [%]": "{:+.1f}"}, "{:g}"))
+    assert rows[1:] == [["−1", "0.0", "−3 / 0.0"], ["0", "0.0", "ok"],
+                        ["2\u00a0×\u00a010⁻⁵", "−12.0", "0.001"]]
 
 
 def test_integer_columns_keep_an_integer_format_beside_float_columns():

@@ -66,6 +66,10 @@ cells and the Markdown and tables a cell displays, folded or not. They report
 ``table-value``
     "inf", "infinity" or "nan" as a value in a table cell: say what it means ("not settled in
     30 s", "undefined").
+``hyphen-minus``
+    a number in a table cell signed with the hyphen-minus "-" ("-0.5", "[-2, 2]"), where the
+    book prints a minus sign "−" (``jibcrane_core.book.tables`` does for every book table).
+    A hyphen between digits or letters (a range "0.1-0.6", a date, a label) passes.
 
 Exit status 0 when no page has a defect, 1 otherwise (the list is printed per page), 2 when
 Chromium is missing and cannot be installed. Chromium is Debian's ``chromium`` package;
@@ -282,6 +286,8 @@ async (minRatio, mathjaxTimeoutMs) => {
 E_NOTATION = re.compile(r"(?<![\w.])[-+−]?\d+(?:\.\d+)?[eE][-+−]?\d+(?!\w)(?!\.\d)")
 TYPED_SECTION = re.compile(r"§\s?\d")
 NEGATIVE_ZERO = re.compile(r"(?<![\w.])[-−]0(?:\.0+)?(?![\d.])")
+# A hyphen-minus as the sign of a number: not after a letter, digit, point or another dash.
+HYPHEN_MINUS = re.compile(r"(?<![\w.\-–−])-\.?\d[\d.]*")
 NOT_FINITE = re.compile(r"(?<![\w.])[-+−]?(?:inf|infinity|nan)(?!\w)", re.IGNORECASE)
 # Letters and digits joined by underscores, e.g. t_final, K_γ, 05_friction_simulation.
 IDENTIFIER = re.compile(r"(?<![\w\\])[^\W_]+(?:_[^\W_]+)+(?!\w)")
@@ -314,6 +320,10 @@ def _text_defects(text: str, where: str, *, in_table: bool, names_allowed: bool)
     if in_table:
         for m in NOT_FINITE.finditer(text):
             add("table-value", m)
+        zeros = {m.start() for m in NEGATIVE_ZERO.finditer(text)}  # reported as negative zeros
+        for m in HYPHEN_MINUS.finditer(text):
+            if m.start() not in zeros:
+                add("hyphen-minus", m)
     if not names_allowed:
         for chunk in re.finditer(r"\S*_\S*", text):
             if "://" in chunk.group(0) or chunk.group(0).startswith("www."):
@@ -405,7 +415,7 @@ class _ProseParser(html.parser.HTMLParser):
 
 def prose_defects(page_html: str) -> list[dict]:
     """The prose rules (``e-notation``, ``snake-case``, ``subscript``, ``section-number``,
-    ``negative-zero``, ``table-value``) on the text of one built HTML page.
+    ``negative-zero``, ``table-value``, ``hyphen-minus``) on the text of one built HTML page.
 
     Only the page's ``<article>`` is read when it has one (the theme's navigation repeats
     other pages' titles); code, math and scripts are skipped (see the module docstring).

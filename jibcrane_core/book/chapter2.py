@@ -52,9 +52,9 @@ INVARIANCE_NAMES = ("$m_j,m_p,k_t$ × 10", "$k_t$ × 10 with $R$ × 100", "$Q,R$
 
 
 def _cell(x, digits=3):
-    """:func:`~jibcrane_core.book.wording.number` for a table cell: "2.66×10⁻⁹" without the
-    spaces, so that a narrow column cannot break the number across lines."""
-    return number(x, digits).replace(" × ", "×")
+    """:func:`~jibcrane_core.book.wording.number` for a table cell ("2.66 × 10⁻⁹"; the table
+    keeps the number on one line, :mod:`jibcrane_core.book.tables`)."""
+    return number(x, digits)
 
 
 def _relative_change(K, K_ref):

@@ -142,9 +142,9 @@ def _slack(rho):
 
 
 def _cell(x, digits=3):
-    """A number for a table cell: :func:`number` written without spaces ("1×10⁻⁴"), so that
-    it never breaks across lines (the table's cells collapse every kind of space)."""
-    return number(x, digits).replace(" × ", "×")
+    """A number for a table cell: :func:`number` ("1 × 10⁻⁴"; the table keeps it on one
+    line, :mod:`jibcrane_core.book.tables`)."""
+    return number(x, digits)
 
 
 def gain_shape(K):

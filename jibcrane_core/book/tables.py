@@ -16,9 +16,9 @@ import re
 
 from IPython.display import Markdown
 
-from .wording import whole_numbers
+from .wording import number, whole_numbers
 
-__all__ = ["book_table", "table_markdown", "GAIN_TEX", "GAIN_UNITS"]
+__all__ = ["book_table", "table_markdown", "in_book_notation", "GAIN_TEX", "GAIN_UNITS"]
 
 #: The entries of ``K`` in ``u = -K x~``, ``x~ = [xi, gamma, xi_d, gamma_d, z]``, as typeset
 #: labels, and their units (``u`` in A, ``z`` = integral of ``r - y`` in m s).
@@ -44,10 +44,47 @@ def _cell(value, fmt):
     if isinstance(value, (bool,)) or type(value).__name__ == "bool_":
         return "yes" if value else "no"
     if fmt is not None and isinstance(value, numbers.Number):
-        return fmt.format(value)
-    return str(value)
+        return in_book_notation(fmt.format(value))
+    return in_book_notation(str(value))
 
 
+#: A number in e-notation as Python's formats print it ("1e-04", "2.5E+03").
+_E_NOTATION = re.compile(r"(?<![\w.])([-+−]?)(\d+(?:\.(\d*))?)[eE]([-+]?\d+)(?![\w.])")
+#: The sign of a number ("-0.5", "+0.0", "[-2"): not after a letter, a digit or a point.
+_SIGNED = re.compile(r"(?<![\w.])([-+−])(?=\.?\d)(\d*(?:\.\d*)?)(?![\d.])")
+#: "2.66×10⁻⁹" (a product written without spaces) in :func:`wording.number`'s form.
+_TIGHT_TIMES = re.compile(r"(?<=\d)\s*×\s*(?=10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹])")
+_MATH = re.compile(r"(\$[^$]*\$)")
+
+
+def _signed(match):
+    sign, digits = match.groups()
+    if not digits.strip("0."):  # a signed zero ("+0.0", "-0.00") is zero
+        return digits
+    return ("−" if sign in "-−" else "+") + digits
+
+
+def _e_notation(match):
+    sign, mantissa, decimals, exponent = match.groups()
+    digits = len(mantissa.replace(".", "").lstrip("0")) or 1
+    return number(float(f"{'-' if sign in '-−' and sign else ''}{mantissa}e{exponent}"), digits)
+
+
+def in_book_notation(text):
+    """The numbers of a table cell's text as the book prints them, outside ``$...$`` math.
+
+    The one rule of every book table's cells, whatever format made them: a minus sign "−",
+    never the hyphen-minus; no signed zero ("+0.0" and "-0.00" are "0.0" and "0.00"); "× 10ⁿ"
+    instead of e-notation ("1e-04" is "1 × 10⁻⁴", with the significant digits printed) and
+    with spaces around "×" as in prose ("2.66×10⁻⁹" is "2.66 × 10⁻⁹"; the cell keeps them
+    from breaking). A hyphen between digits or letters (a range, a label) is kept.
+    """
+    parts = _MATH.split(str(text))
+    for i in range(0, len(parts), 2):  # the even parts are outside math
+        part = _E_NOTATION.sub(_e_notation, parts[i])
+        part = _TIGHT_TIMES.sub(" × ", part)
+        parts[i] = _SIGNED.sub(_signed, part)
+    return "".join(parts)
 
 
 def _cells(text):
