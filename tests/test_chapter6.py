@@ -14,6 +14,7 @@ from jibcrane_core.book import chapter6, chapter6_figures, studies  # noqa: E402
 from jibcrane_core.book.chapter import chapter_setup  # noqa: E402
 from jibcrane_core.book.chapter5 import CHAPTER5_DEFAULTS  # noqa: E402
 from jibcrane_core.book.chapter5_runs import GAMMA_GRID  # noqa: E402
+from jibcrane_core.book.designs import COLOURS  # noqa: E402
 from jibcrane_core.book.wording import number  # noqa: E402
 from jibcrane_core.mathematics import lq  # noqa: E402
 
@@ -114,10 +115,50 @@ def test_friction_summary_and_figure(friction):
     np.testing.assert_allclose(s["lq_iae"].to_numpy(), non.lq_iae.to_numpy())
     assert s["record"]["scales"] == [0.0, 1.0]
     assert f"from {number(s['lq_iae'].iloc[0])} m s without friction" in s["text"]
-    fig = chapter6_figures.friction_level_figure(fl, rates)
+    fig = chapter6_figures.friction_level_figure(fl, rates, gamma_s=rates[0])
     # every curve drawn: 2 rates x 2 cranes + LQ only in the first panel
-    assert len(fig.axes[0].lines) == 5
+    lines = fig.axes[0].lines
+    assert len(lines) == 5
+    # LQ only is Theorem 1's wide band under every LQ + MRAC curve, each in its design's colour
+    band, *mrac = lines
+    assert band.get_label() == "LQ only" and band.get_color() == COLOURS["theorem1"]
+    assert band.get_linewidth() > 3 * max(m.get_linewidth() for m in mrac)
+    assert band.get_zorder() < min(m.get_zorder() for m in mrac)
+    assert {m.get_color() for m in mrac} == {COLOURS["theorem1_mrac_printed"],
+                                             COLOURS["theorem1_mrac_best"]}
     _tick_labels_clean(fig)
+
+
+def test_rate_colour_is_the_designs_whatever_the_order_of_the_rates():
+    assert chapter6_figures.rate_colour(5.5e-5, 5.5e-5) == COLOURS["theorem1_mrac_printed"]
+    assert chapter6_figures.rate_colour(5.5, 5.5e-5) == COLOURS["theorem1_mrac_best"]
+    # the chapter's rate above the best: still the printed-rate design's colour
+    assert chapter6_figures.rate_colour(50.0, 50.0) == COLOURS["theorem1_mrac_printed"]
+    assert chapter6_figures.rate_colour(0.55, 50.0) == COLOURS["theorem1_mrac_best"]
+
+
+def _friction_frame(lq, mrac_by_rate):
+    rows = []
+    for gs, mrac in mrac_by_rate.items():
+        for plant in ("linear", "nonlinear"):
+            for scale, a, b in zip(range(len(lq)), lq, mrac):
+                rows.append({"friction_scale": float(scale), "plant": plant, "gamma_s": gs,
+                             "lq_iae": a, "mrac_iae": b})
+    return pd.DataFrame(rows)
+
+
+def test_coinciding_rates_measure_the_gap_against_the_panels_height():
+    lq = np.array([2.0, 6.0, 10.0])  # the panel spans 2 ... 10 m s (with the other curve)
+    fl = _friction_frame(lq, {1e-4: lq * (1 + 1e-3), 1.0: lq * 0.5})
+    close = chapter6_figures.coinciding_rates(fl, [1e-4, 1.0])
+    # 0.1 % of 10 m s = 0.01 m s, far below 1 % of the 9 m s height: one line
+    assert list(close) == [1e-4] and close[1e-4] == pytest.approx(1e-3)
+    note = chapter6_figures.friction_level_note(fl, [1e-4, 1.0])
+    assert "1 × 10⁻⁴" in note and "0.1 %" in note and "lies on the LQ-only band" in note
+    # a gap of 2 % of the height is visible: no note of a coinciding curve
+    fl = _friction_frame(lq, {1e-4: lq + 0.02 * 8.0, 1.0: lq * 0.5})
+    assert chapter6_figures.coinciding_rates(fl, [1e-4, 1.0]) == {}
+    assert "stands apart" in chapter6_figures.friction_level_note(fl, [1e-4, 1.0])
 
 
 def test_monte_carlo_summary_keeps_the_glue_names_and_json_keys(setup):
@@ -141,7 +182,7 @@ def test_monte_carlo_summary_keeps_the_glue_names_and_json_keys(setup):
                                 "monte_carlo_by_condition", "monte_carlo_sentence_parts",
                                 "monte_carlo_rows"}
     assert len(m["record"]["monte_carlo_rows"]) == 4
-    fig = chapter6_figures.monte_carlo_figure(m["simulated"], rates)
+    fig = chapter6_figures.monte_carlo_figure(m["simulated"], rates, gamma_s=rates[0])
     # one dot per simulated scenario in each strip
     assert sum(len(line.get_xdata()) for line in fig.axes[0].lines[:2]) == len(m["simulated"])
     _tick_labels_clean(fig)

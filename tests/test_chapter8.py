@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from jibcrane_core.book import chapter8 as c8, chapter8_figures as figures, chapter8_study as study
+from jibcrane_core.book.designs import LABELS
 
 INF, NAN = math.inf, math.nan
 SCHED = ["scheduled_common", "scheduled_pdlf"]
@@ -413,3 +414,39 @@ def test_toward_lqr_lines_group_the_entries_and_count_in_words():
     assert "goes beyond LQR in $K_\\xi$ (1.9)" in text and "in none of the 5 entries" in text
     assert "moves away from LQR in $K_{\\dot\\xi}$ (−0.1)" in text and "in all 5 entries" in text
     assert "in none;" not in text and "goes about all the way in $K_{\\dot\\gamma}$ (1)" in text
+
+
+def test_off_scale_notes_say_how_far_a_curve_leaves_the_panel():
+    assert figures.off_scale_notes([1.0, 2.0], 0.0, 3.0, "A/m") == []
+    assert figures.off_scale_notes([1.0, 414.0, 5.0], 0.0, 80.0, "A/rad") == [
+        ("above", 1, "off scale: up to 414 A/rad")]
+    assert figures.off_scale_notes([-41.9, 90.0], -10.5, 60.0, "A/(m s)") == [
+        ("above", 1, "off scale: up to 90 A/(m s)"), ("below", 0, "off scale: down to −41.9 A/(m s)")]
+
+
+def test_gains_figure_keeps_an_off_scale_design_visible_at_the_edge():
+    from types import SimpleNamespace
+
+    import matplotlib
+    matplotlib.use("Agg")
+    l = np.linspace(0.1, 0.7, 13)
+    lqr = lambda x: np.array([50.0, 70.0 - 40 * x, 25.0, 7.0 - 15 * x, -10.0])
+    th1 = lambda x: np.array([0.16, -0.2, 0.17, 0.16, -0.03])
+    # far above the others in K_xi and K_gamma (entirely), far below in K_I
+    far = lambda x: np.array([20.0 + 200 * x, 120.0 + 400 * x, 1.0, 0.5, -4.0 - 50 * x])
+    costs = SimpleNamespace(l=l, names=["frozen_lqr", "theorem1", "scheduled_common"],
+                            gain_of_l={"frozen_lqr": lqr, "theorem1": th1,
+                                       "scheduled_common": far})
+    fig = figures.gains_figure(costs, {"scheduled_common": (np.zeros(5), np.ones(5))})
+    notes = {}
+    for j, a in enumerate(fig.axes[:5]):
+        bottom, top = a.get_ylim()
+        (line,) = [ln for ln in a.lines if ln.get_label() == LABELS["scheduled_common"]]
+        y = line.get_ydata()
+        assert np.all((y > bottom) & (y < top))  # held inside the panel: visible
+        notes[j] = sorted(t.get_text() for t in a.texts)
+    assert notes[0] == ["off scale: up to 160 A/m"] and notes[1] == ["off scale: up to 400 A/rad"]
+    assert notes[2] == notes[3] == []  # in scale: drawn solid, no note
+    assert notes[4] == ["off scale: down to −39 A/(m s)"]
+    assert fig.axes[2].lines[2].get_linestyle() == "-"
+    matplotlib.pyplot.close(fig)

@@ -16,13 +16,15 @@ from matplotlib.colors import Normalize
 
 from ..mathematics import printed
 from .chapter6 import Q_HEADER, rate_label, with_q_labels
+from .designs import COLOURS
 from .study_summaries import friction_curve
 from .plots import check_column_figure, column_figure, decimal_log_axis
 from .tables import GAIN_UNITS
-from .wording import number
+from .wording import join, number
 
-__all__ = ["RATIOS", "qr_scaling_figure", "performance_figure", "mrac_gains_figure",
-           "friction_level_figure", "monte_carlo_figure"]
+__all__ = ["RATIOS", "PLOT_RESOLUTION", "rate_colour", "qr_scaling_figure",
+           "performance_figure", "mrac_gains_figure", "friction_level_figure",
+           "coinciding_rates", "friction_level_note", "monte_carlo_figure"]
 
 #: The ratios LQ + MRAC / LQ only the maps and the Monte Carlo show, and their titles.
 RATIOS = {"iae_ratio": "IAE", "ess_ratio": "final error $|e_{ss}|$",
@@ -135,27 +137,70 @@ def mrac_gains_figure(mg, gamma_grid, sigma_grid, gamma_s, sigma):
     return fig
 
 
-def friction_level_figure(fl, rates):
+#: Two curves of a panel closer than this fraction of its height print as one line.
+PLOT_RESOLUTION = 0.01
+
+
+def rate_colour(rate, gamma_s):
+    """The colour of LQ + MRAC at ``rate``: the design's of :data:`.designs.COLOURS`, the
+    printed-rate design's at the chapter's ``gamma_s``, the best-rate design's otherwise."""
+    return COLOURS["theorem1_mrac_printed" if float(rate) == float(gamma_s)
+                   else "theorem1_mrac_best"]
+
+
+def coinciding_rates(fl, rates):
+    """The rates whose LQ + MRAC IAE curve (nonlinear crane) lies on LQ only's in the first
+    panel of :func:`friction_level_figure`: rate -> the largest difference of the two IAEs
+    relative to LQ only's, for the curves closer than :data:`PLOT_RESOLUTION` of the
+    panel's height everywhere."""
+    _, lq = friction_curve(fl, "nonlinear", rates[0], "lq_iae")
+    curves = {gs: friction_curve(fl, "nonlinear", gs, "mrac_iae")[1] for gs in rates}
+    drawn = np.concatenate([lq, *curves.values()])
+    height = float(np.nanmax(drawn) - np.nanmin(drawn)) or 1.0
+    return {gs: float(np.nanmax(np.abs(iae - lq) / np.abs(lq))) for gs, iae in curves.items()
+            if np.nanmax(np.abs(iae - lq)) < PLOT_RESOLUTION * height}
+
+
+def friction_level_note(fl, rates):
+    """The sentence of Fig. 6.4's caption that says which LQ + MRAC curve lies on LQ only's
+    band (and by how little they differ), from :func:`coinciding_rates`; plain text (a
+    caption's ``glue:text`` is not parsed as Markdown), the rate as "γₛ"."""
+    close = coinciding_rates(fl, rates)
+    if not close:
+        return "Every LQ + MRAC curve of the first panel stands apart from the LQ-only band."
+    parts = [f"γₛ = {number(gs, 2)} (the two IAEs at most {number(100 * d, 2)} % apart)"
+             for gs, d in close.items()]
+    return (f"In the first panel LQ + MRAC at {join(parts)} lies on the LQ-only band, closer "
+            "to it than a line's width.")
+
+
+def friction_level_figure(fl, rates, gamma_s):
     """Fig. 6.4: the IAE, then the three ratios LQ + MRAC / LQ only, against the friction
-    level; nonlinear crane filled markers, linearised crane open markers on a dashed line,
-    LQ only black crosses drawn on top, so curves that coincide stay visible."""
+    level; LQ only a wide pale band in Theorem 1's colour drawn first, LQ + MRAC on top in
+    its design's colour (:func:`rate_colour`, the chapter's rate ``gamma_s`` or the best),
+    the nonlinear crane filled circles, the linearised crane open squares on a dashed line,
+    so that curves which coincide stay visible."""
     fig, axes = column_figure(2, 2, height=5.6, sharex=True)
 
     def curve(plant, gs, column):
         return friction_curve(fl, plant, gs, column)
 
     ax = axes[0, 0]
-    for n, gs in enumerate(rates):
-        ax.plot(*curve("nonlinear", gs, "mrac_iae"), "o-", ms=5, color=f"C{n}",
+    ax.plot(*curve("nonlinear", rates[0], "lq_iae"), "-", lw=7, alpha=0.35,
+            color=COLOURS["theorem1"], solid_capstyle="butt", zorder=1, label="LQ only")
+    for gs in rates:
+        colour = rate_colour(gs, gamma_s)
+        ax.plot(*curve("nonlinear", gs, "mrac_iae"), "o-", ms=5, color=colour, zorder=3,
                 label=f"LQ + MRAC, {rate_label(gs)}")
-        ax.plot(*curve("linear", gs, "mrac_iae"), "s--", ms=8, mfc="none", lw=0.8, color=f"C{n}",
-                label=f"linearised crane, {rate_label(gs)}")
-    ax.plot(*curve("nonlinear", rates[0], "lq_iae"), "x:", ms=7, color="k", zorder=5, label="LQ only")
+        ax.plot(*curve("linear", gs, "mrac_iae"), "s--", ms=8, mfc="none", lw=0.8,
+                color=colour, zorder=2, label=f"linearised crane, {rate_label(gs)}")
     _style(ax, ylabel="IAE [m s]")
     for ax, (c, label) in zip(axes.flat[1:], RATIOS.items()):
-        for n, gs in enumerate(rates):
-            ax.plot(*curve("nonlinear", gs, c), "o-", ms=5, color=f"C{n}")
-            ax.plot(*curve("linear", gs, c), "s--", ms=8, mfc="none", lw=0.8, color=f"C{n}")
+        for gs in rates:
+            colour = rate_colour(gs, gamma_s)
+            ax.plot(*curve("nonlinear", gs, c), "o-", ms=5, color=colour, zorder=3)
+            ax.plot(*curve("linear", gs, c), "s--", ms=8, mfc="none", lw=0.8, color=colour,
+                    zorder=2)
         ax.axhline(1.0, color="k", lw=0.8, ls=":")
         ax.set_yscale("log")
         decimal_log_axis(ax.yaxis)
@@ -168,10 +213,11 @@ def friction_level_figure(fl, rates):
     return fig
 
 
-def monte_carlo_figure(mc_simulated, rates, seed=0):
+def monte_carlo_figure(mc_simulated, rates, gamma_s, seed=0):
     """Fig. 6.5: every scenario's ratio LQ + MRAC / LQ only as a dot, one strip per rate
-    (vertical jitter only), on a log axis; each strip's range (smallest … largest) is
-    written under its rate, so a strip packed onto the "no change" line still reads."""
+    (vertical jitter only; the colour of :func:`rate_colour`, ``gamma_s`` the chapter's
+    rate), on a log axis; each strip's range (smallest … largest) is written under its
+    rate, so a strip packed onto the "no change" line still reads."""
     rng = np.random.default_rng(seed)
     fig, axes = column_figure(len(RATIOS), 1, height=1.7 * len(RATIOS) + 0.4)
     for ax, (c, label) in zip(axes, RATIOS.items()):
@@ -180,7 +226,7 @@ def monte_carlo_figure(mc_simulated, rates, seed=0):
             v = mc_simulated[mc_simulated.gamma_s == gs][c].to_numpy(dtype=float)
             v = v[np.isfinite(v) & (v > 0)]
             ax.plot(v, n + rng.uniform(-0.18, 0.18, len(v)), "o", ms=3, alpha=0.6,
-                    color=f"C{n}")
+                    color=rate_colour(gs, gamma_s))
             lo, hi = (number(x) for x in (v.min(), v.max())) if len(v) else ("", "")
             ticks.append(rate_label(gs) + ("\nno run" if not len(v) else f"\nall {lo}"
                                            if lo == hi else f"\n{lo} … {hi}"))

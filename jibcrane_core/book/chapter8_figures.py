@@ -24,7 +24,7 @@ from .tables import GAIN_TEX, GAIN_UNITS, book_table
 from .wording import number, quantity
 
 __all__ = ["cell_value", "bounds_table", "poles_table", "toward_lqr_table", "rate_table", "steps_table",
-           "OFF_SCALE", "ltv_figure", "gains_figure", "steps_figure", "glue_numbers", "results",
+           "OFF_SCALE", "off_scale_notes", "ltv_figure", "gains_figure", "steps_figure", "glue_numbers", "results",
            "reproducibility"]
 
 def cell_value(x, decimals):
@@ -154,12 +154,28 @@ def ltv_figure(ltv):
 OFF_SCALE = 3.0
 
 
+def off_scale_notes(values, low, high, unit):
+    """Where a curve leaves the panel ``[low, high]`` of :func:`gains_figure`: a list of
+    ``(side, index, text)``, ``side`` "above" or "below", ``index`` the point farthest out,
+    ``text`` how far it goes ("off scale: up to 414 A/rad", "off scale: down to −41.9
+    A/(m s)"); empty when the curve stays inside."""
+    values = np.asarray(values, dtype=float)
+    notes = []
+    if values.max() > high:
+        notes.append(("above", int(values.argmax()), f"off scale: up to {quantity(values.max(), unit)}"))
+    if values.min() < low:
+        notes.append(("below", int(values.argmin()), f"off scale: down to {quantity(values.min(), unit)}"))
+    return notes
+
+
 def gains_figure(costs, toward):
     """Fig. 8.2: the gain entries against ``l`` on the scale of frozen LQR and Theorem 1, and
     each scheduled design's distance to LQR relative to Theorem 1's (the last panel).
 
     A design whose entry spans more than :data:`OFF_SCALE` times the range of frozen LQR and
-    Theorem 1 is clipped at the panel's edges (dashed), so the others keep their scale.
+    Theorem 1 is drawn dashed and held at the panel's edge where it leaves it, with an arrow
+    to the edge saying how far it goes (:func:`off_scale_notes`), so the others keep their
+    scale and no curve is lost.
     """
     fig, axes = column_figure(3, 2, height=7.4)
     K = {n: np.stack([costs.gain_of_l[n](x) for x in costs.l]) for n in costs.names}
@@ -171,10 +187,27 @@ def gains_figure(costs, toward):
                 if np.ptp(np.append(K[n][:, j], (lo, hi))) <= OFF_SCALE * span]
         shown = np.concatenate([K[n][:, j] for n in keep])
         pad = 0.08 * max(np.ptp(shown), span)
+        bottom, top = shown.min() - pad, shown.max() + pad
+        # the edge of the panel, a little inside so that the held curve is not cut in half
+        inner = (bottom + 0.01 * (top - bottom), top - 0.01 * (top - bottom))
+        notes = 0
         for n in costs.names:
-            a.plot(costs.l, K[n][:, j], color=COLOURS[n], label=LABELS[n],
-                   ls="-" if n in keep else "--")
-        a.set_ylim(shown.min() - pad, shown.max() + pad)
+            y = K[n][:, j]
+            if n in keep:
+                a.plot(costs.l, y, color=COLOURS[n], label=LABELS[n])
+                continue
+            a.plot(costs.l, np.clip(y, *inner), color=COLOURS[n], label=LABELS[n], ls="--",
+                   lw=1.8)
+            for side, i, text in off_scale_notes(y, bottom, top, GAIN_UNITS[j]):
+                edge = inner[1] if side == "above" else inner[0]
+                a.annotate(text, xy=(costs.l[i], edge), xycoords="data",
+                           xytext=(0.5, (0.8 if side == "above" else 0.2) - 0.14 * notes),
+                           textcoords="axes fraction", ha="center", va="center", fontsize=8,
+                           color=COLOURS[n], bbox=dict(boxstyle="round,pad=0.2", fc="white",
+                                                       ec=COLOURS[n], lw=0.6, alpha=0.9),
+                           arrowprops=dict(arrowstyle="->", color=COLOURS[n], lw=0.9))
+                notes += 1
+        a.set_ylim(bottom, top)
         a.set(xlabel="rope length $l$ [m]", ylabel=f"{GAIN_TEX[j]} [{GAIN_UNITS[j]}]")
         a.grid(alpha=0.3)
     bar = axes.ravel()[5]
@@ -221,6 +254,7 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
         out |= {f"nb08-bound-{k}": float(c.bounds[n]), f"nb08-gap-{k}": 100 * c.gap[n],
                 f"nb08-gap-cost-{k}": 100 * c.gap_cost[n], f"nb08-slowest-{k}": c.slowest[n],
                 f"nb08-fastest-{k}": c.fastest[n],
+                f"nb08-fastest-{k}-text": number(c.fastest[n]),  # with a minus sign
                 f"nb08-cost-frozen-max-{k}": float(c.cost_frozen[n].max()),
                 f"nb08-cost-ltv-{k}": c.cost_ltv[n], f"nb08-cost-over-lqr-{k}": c.cost_over_lqr[n],
                 f"nb08-max-gain-{k}": c.gain_peak[n][0],
