@@ -174,7 +174,7 @@ def test_monte_carlo_summary_keeps_the_glue_names_and_json_keys(setup):
         _clean(table.data)
     for name in ("nb06-mc-draws", "nb06-mc-failed-high", "nb06-mc-friction-spread-pct",
                  "nb06-mc-gamma-high", "nb06-mc-high-hauling-up", "nb06-mc-high-lowering",
-                 "nb06-mc-high-mismatch-trend", "nb06-mc-left-box-high",
+                 "nb06-mc-high-mismatch-trend", "nb06-mc-left-box-high", "nb06-mc-high-support",
                  "nb06-mc-plant-spread-pct", "nb06-mc-simulated-high", "nb06-mc-supported-high",
                  "nb06-mc-supported-low"):
         assert name in m["glued"]

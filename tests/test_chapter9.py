@@ -218,7 +218,7 @@ def test_metrics_and_stability_captions_say_which_seeds_they_show():
     ideal = ch9fig.metrics_table(setup, res, "ideal").data
     assert "seed" not in ideal  # no noise, one run
     assert "not settled in 30 s" in every and "inf" not in every.split()
-    assert "-0.0" not in every  # a final error of -0.02 mm prints +0.0
+    assert "-0.0" not in every and "+0.0" not in every  # a final error of -0.02 mm: 0.0
     one = chapter9.validate(DEFAULTS | {"noise_seeds": 1})
     assert "seed" not in ch9fig.stability_table(one, res).data
 
@@ -233,3 +233,91 @@ def test_designs_table_is_narrow_and_has_no_negative_zero():
     assert header.count("\n  - ") == 4  # design + four columns
     assert "57.9 / 57.4" in text and "0.2 A/rad" in text
     assert "-0" not in text.replace("tbl-nb09", "")
+
+
+# ------------------------------------------------------------------ Pareto and steps figures
+
+def test_touching_groups_link_markers_that_touch_in_both_directions():
+    f = [(0.90, 0.10), (0.93, 0.15), (0.97, 0.20), (0.10, 0.90), (0.12, 0.50), (0.9, 0.8)]
+    # 0-1-2 chain within (0.06, 0.09); 3 and 4 share x but are far apart in y; 5 alone
+    assert ch9fig.touching_groups(f) == [[0, 1, 2]]
+    assert ch9fig.touching_groups(f, touching=(0.01, 0.01)) == []
+    assert ch9fig.touching_groups([(0.5, 0.5)] * 2 + [(0.1, 0.1)] * 3) == [[2, 3, 4], [0, 1]]
+
+
+def _pareto_res(points, outcome=None, loop_stable=None):
+    """A comparison result with ``points``: design -> (rms, iae) in every condition and
+    direction; ``outcome`` / ``loop_stable``: (design, direction, condition) -> value."""
+    rows = []
+    for c in comparison.CONDITION_NAMES:
+        for d, (rms, iae) in points.items():
+            for dr in ("lowering", "hauling_up"):
+                rows.append({"design": d, "direction": dr, "condition": c, "rms_current": rms,
+                             "iae": iae, "outcome": (outcome or {}).get((d, dr, c), "settled"),
+                             "loop_stable": (loop_stable or {}).get((d, dr, c), True)})
+    table = pd.DataFrame(rows)
+
+    def cell(d, dr, c):
+        return table[(table.design == d) & (table.direction == dr)
+                     & (table.condition == c)].iloc[0]
+    return SimpleNamespace(table=table, cell=cell)
+
+
+#: Four designs on one spot (as chapter 9's scheduled gains, frozen LQR and DOB are), two apart.
+CLUSTERED = {"theorem1": (0.143, 7.7), "theorem1_mrac_best": (0.153, 4.1),
+             "scheduled_common": (0.1656, 2.08), "scheduled_pdlf": (0.1647, 2.3),
+             "frozen_lqr": (0.1655, 2.51), "theorem1_dob": (0.1646, 2.41)}
+
+
+def test_pareto_zooms_find_the_designs_on_one_spot_and_the_caption_says_where():
+    setup = chapter9.validate(DEFAULTS)
+    res = _pareto_res(CLUSTERED)
+    zooms = ch9fig.pareto_zooms(setup, res)
+    assert set(zooms) == set(setup.conditions)
+    assert sorted(zooms["ideal"]) == sorted(["scheduled_common", "scheduled_pdlf", "frozen_lqr",
+                                             "theorem1_dob"])
+    note = ch9fig.pareto_zoom_note(setup, res)
+    assert "the panels ideal, noise + quantization" in note and "an inset enlarges" in note
+    # a run that left the region is not drawn, so it does not make a group
+    gone = {(d, dr, "ideal"): "left the region" for d in ("scheduled_common", "frozen_lqr")
+            for dr in ("lowering", "hauling_up")}
+    assert "ideal" not in ch9fig.pareto_zooms(setup, _pareto_res(CLUSTERED, outcome=gone))
+    apart = {d: (0.1 + 0.02 * k, 2.0 + 1.5 * k) for k, d in enumerate(CLUSTERED)}
+    assert ch9fig.pareto_zooms(setup, _pareto_res(apart)) == {}
+    assert "none has an inset" in ch9fig.pareto_zoom_note(setup, _pareto_res(apart))
+
+
+def test_pareto_figure_insets_hold_every_marker_of_the_group_and_cover_no_marker():
+    setup = chapter9.validate(DEFAULTS)
+    fig = ch9fig.pareto_figure(setup, _pareto_res(CLUSTERED))
+    panel = fig.axes[0]
+    (inset,) = panel.child_axes
+    x0, x1 = inset.get_xlim()
+    y0, y1 = inset.get_ylim()
+    for d in ("scheduled_common", "scheduled_pdlf", "frozen_lqr", "theorem1_dob"):
+        rms, iae = CLUSTERED[d]
+        assert x0 < rms < x1 and y0 < iae < y1, d
+    # the inset lies over no marker of its panel (its place in display units)
+    box = inset.get_window_extent()
+    for line in panel.lines[1:]:
+        (x,), (y,) = line.get_xdata(), line.get_ydata()
+        if not (x0 <= x <= x1 and y0 <= y <= y1):  # markers of the group lie under its frame
+            px, py = panel.transData.transform((x, y))
+            assert not box.contains(px, py), (x, y)
+    matplotlib.pyplot.close(fig)
+
+
+def test_steps_note_names_the_dashed_curves_or_says_every_curve_is_solid():
+    setup = chapter9.validate(DEFAULTS)
+    leaders = ["theorem1_dob", "theorem1"]
+    ok = {c: SimpleNamespace(ok=np.ones(4, bool)) for c in ("ideal", "all")}
+    res = _pareto_res(CLUSTERED)
+    assert ch9fig.steps_note(setup, res, leaders, ok).startswith("Every curve is solid")
+    unstable = {("theorem1_dob", "hauling_up", "all"): False,
+                ("theorem1_dob", "lowering", "all"): False}
+    runs = {"ideal": SimpleNamespace(ok=np.array([True, True, True, False])),
+            "all": SimpleNamespace(ok=np.ones(4, bool))}
+    note = ch9fig.steps_note(setup, _pareto_res(CLUSTERED, loop_stable=unstable), leaders, runs)
+    assert note.startswith("Dashed: Theorem 1 + DOB (all together, lowering and hauling up), "
+                           "whose frozen linear loop is unstable")
+    assert note.endswith("Not drawn, the run having failed: Theorem 1 (ideal, hauling up).")

@@ -463,15 +463,26 @@ def test_outcome_phrase_quotes_the_worst_seeds_final_error_not_the_mean():
 
 def test_dob_bullet_cases():
     share = {"lowering": 0.98, "hauling_up": 1.0}
+    # the friction degradation named once, then "it"; the load named once per design
     assert say.dob_bullet("ideal", share, {"lowering": 0.68, "hauling_up": 0.66}, "DOB",
                           "MRAC") == (
-        "* **ideal**: DOB removes lowering: 98 % of the friction degradation; hauling up: all "
-        "of the friction degradation; MRAC removes lowering: 68 % of the friction degradation; "
-        "hauling up: 66 % of the friction degradation.")
+        "* **ideal**: DOB removes 98 % of the friction degradation while the load is lowered "
+        "and all of it while it is hauled up. MRAC removes 68 % of it while the load is "
+        "lowered and 66 % while it is hauled up.")
+    # the same share both ways is said once; a share after "all" keeps its "of it"
+    assert say.dob_bullet("sampled", {"lowering": 1.0, "hauling_up": 1.0},
+                          {"lowering": 1.0, "hauling_up": 0.5}, "DOB", "MRAC") == (
+        "* **sampled**: DOB removes all of the friction degradation in both directions. MRAC "
+        "removes all of it while the load is lowered and 50 % of it while it is hauled up.")
     assert say.dob_bullet("all", None, None, "DOB", "MRAC") == \
         "* **all together**: the disturbance observer was not built."
-    assert say.dob_bullet("all", {"lowering": -0.2}, None, "DOB", "MRAC").endswith(
-        "(it adds 20 % to it) (the MRAC at a best supported rate was not built).")
+    assert say.dob_bullet("all", {"lowering": -0.2}, None, "DOB", "MRAC") == (
+        "* **all together**: DOB removes none of the friction degradation (it adds 20 % to it) "
+        "while the load is lowered. The MRAC at a best supported rate was not built.")
+    unmeasured = say.dob_bullet("noise", {"lowering": NAN, "hauling_up": 1.2}, None, "DOB", "M")
+    assert "DOB removes a share that cannot be measured (a run left the admissible region" in \
+        unmeasured and "and more than all of it (120 %: below the friction-free run) while it " \
+        "is hauled up." in unmeasured
 
 
 @pytest.mark.parametrize("chosen, used, want", [

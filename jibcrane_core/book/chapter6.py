@@ -29,6 +29,7 @@ from .chapter5_runs import GAMMA_GRID
 from .studies import PLANT_AND_BOX, R_DECADES, friction_level, q_variants
 from .study_summaries import (claim_counts, friction_curve, iae_change_percent,
                               monte_carlo_breakdown, monte_carlo_sentence, rate_list,
+                              support_phrase,
                               signed_percent)
 from .tables import book_table
 from .wording import count_phrase, join, number
@@ -250,8 +251,7 @@ def performance_summary(qp, base_Q, R_mid, gamma_s):
             f"{signed_percent(np.min(change)) if len(ok) else 'undefined'} to "
             f"{signed_percent(np.max(change)) if len(ok) else 'undefined'} over the {len(ok)} "
             f"certified points, and supports the claim of Figs. 3–4 inside the Theorem 2 box at "
-            f"{count['supported_inside_theorem2_box']} of them ({count['left_theorem2_box']} "
-            f"runs left the box).")
+            f"{support_phrase({'n': len(ok), 'failed': 0, **count}, 'points')}.")
     return {"table": table, "text": text, "simulated": ok,
             "record": {"points": len(ok), **count,
                        "iae_ratio_range": [float(ok.iae_ratio.min()), float(ok.iae_ratio.max())]}}
@@ -394,8 +394,7 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
     text = (f"**Monte Carlo.** Over {mc_draws} scenarios ({int(hi.n)} simulated without "
             f"failure; {{numref}}`tbl-nb06-monte-carlo`), the adaptive law at "
             f"{rate_label(rates[0])} changes the IAE by {change} and supports the claim inside "
-            f"the Theorem 2 box in {int(lo.supported_inside_theorem2_box)} of {int(lo.n)} "
-            f"({_plural(int(lo.left_theorem2_box))} left the box); at {rate_label(rates[-1])} it "
+            f"the Theorem 2 box in {support_phrase(lo)}; at {rate_label(rates[-1])} it "
             f"supports it inside the box in {int(hi.supported_inside_theorem2_box)} of "
             f"{int(hi.n)} (median IAE ratio {number(hi.median_iae_ratio)})"
             + (f", while {_plural(hi_left)} left the box, {int(hi.supported_left_box)} of which "
@@ -412,6 +411,7 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
         "nb06-mc-plant-spread-pct": 100 * MC_PLANT_SPREAD,
         "nb06-mc-friction-spread-pct": 100 * MC_SPREAD,
         "nb06-mc-high-lowering": sentence_parts["lowering"],
+        "nb06-mc-high-support": support_phrase(hi),  # the introduction's
         "nb06-mc-high-hauling-up": sentence_parts["hauling_up"],
         "nb06-mc-high-mismatch-trend": sentence_parts["trend_text"],
         "nb06-mc-high-by-mismatch": "; ".join(f"{b}: {sentence_parts[b]}" for b in parts["order"])})
@@ -453,9 +453,8 @@ def summary_text(weights, qr, gains, error_model, rates, monte_carlo):
            else "is supported for every $\\sigma$ at no $\\gamma_s$ of the grid ")
         + "({numref}`tbl-nb06-mrac-gains`).",
         f"* **Friction and Monte Carlo.** At {rate_label(rates[-1])} the claim is supported "
-        f"inside the Theorem 2 box in {int(hi.supported_inside_theorem2_box)} of {int(hi.n)} "
-        f"random scenarios ({int(hi.left_theorem2_box)} left the box), at "
-        f"{rate_label(rates[0])} in {int(lo.supported_inside_theorem2_box)} of {int(lo.n)} "
+        f"inside the Theorem 2 box in {support_phrase(hi, 'random scenarios')}, at "
+        f"{rate_label(rates[0])} in {support_phrase(lo, 'random scenarios')} "
         f"({{numref}}`tbl-nb06-monte-carlo`); at the higher rate, per direction: "
         f"{parts['lowering']} lowering the load, {parts['hauling_up']} hauling it up, with the "
         f"gain and the MRAC designed for the chapter's crane and the simulated crane within "

@@ -27,12 +27,13 @@ from .designs import COLOURS, LABELS, MARKERS, PLAIN_LABELS, UNCERTIFIED_BECAUSE
 from .plots import column_figure
 from .stability_checks import SETTLING_BAND
 from .tables import GAIN_TEX, GAIN_UNITS, book_table
-from .wording import number, quantity, whole_numbers
+from .wording import join, number, quantity, whole_numbers
 
 __all__ = ["designs_table", "reweighting_table", "conditions_table", "observer_table",
            "observer_choice_text",
            "reproduced_table", "iae_table", "rms_table", "removed_table", "metrics_table",
-           "stability_table", "pareto_figure", "steps_figure", "MEAN_WINDOW_S",
+           "stability_table", "pareto_figure", "pareto_zooms", "pareto_zoom_note",
+           "touching_groups", "steps_figure", "steps_note", "MEAN_WINDOW_S",
            "equal_effort_paragraph", "sensor_paragraph", "recommendation_paragraph",
            "observer_bullets", "glue_values"]
 
@@ -225,19 +226,161 @@ def _nested_sizes(ax, points, base=11.0, step=2.5, smallest=5.0, near=(0.03, 0.0
     return sizes
 
 
+#: Markers closer than this (axes fractions, x and y) touch; a group of them holding
+#: :data:`ZOOM_DESIGNS` designs or more is enlarged in an inset of the Pareto figure.
+TOUCHING = (0.06, 0.09)
+ZOOM_DESIGNS = 3
+#: Sizes of the inset tried (axes fractions), and its frame's padding around the group (of
+#: the group's span).
+INSET_SIZES, INSET_PAD = (0.5, 0.45, 0.4, 0.35), 0.25
+
+
+def _pareto_panel(setup, res, condition):
+    """One panel's runs ``[(design, direction, row)]`` without those that left the region,
+    how many left it, and whether its current axis is logarithmic (a noise-amplifying
+    design: the largest RMS current above 5 times the smallest)."""
+    names = list(dict.fromkeys(res.table["design"]))
+    runs = [(n, dr, res.cell(n, dr, condition)) for n in names for dr in setup.profiles]
+    kept = [(n, dr, row) for n, dr, row in runs if row["outcome"] != "left the region"]
+    xs = [row["rms_current"] for *_, row in kept]
+    return kept, len(runs) - len(kept), bool(xs) and max(xs) > 5 * min(xs)
+
+
+def _axes_fractions(xs, ys, log):
+    """Points as fractions of a panel autoscaled with 10 % margins (matplotlib's margins(0.1)),
+    on a log current axis when ``log``."""
+    xs = np.log10(np.asarray(xs, dtype=float)) if log else np.asarray(xs, dtype=float)
+    out = []
+    for v in (xs, np.asarray(ys, dtype=float)):
+        span = float(np.ptp(v)) or 1.0
+        out.append((v - (v.min() - 0.1 * span)) / (1.2 * span))
+    return np.column_stack(out)
+
+
+def touching_groups(fractions, touching=TOUCHING):
+    """Indices of the points that touch (single linkage: within ``touching`` of one another
+    in x and in y, axes fractions), one sorted list per group of two or more, largest first."""
+    f = np.asarray(fractions, dtype=float).reshape(-1, 2)
+    group = list(range(len(f)))
+
+    def root(i):
+        while group[i] != i:
+            i = group[i]
+        return i
+    for a in range(len(f)):
+        for b in range(a + 1, len(f)):
+            if abs(f[a, 0] - f[b, 0]) < touching[0] and abs(f[a, 1] - f[b, 1]) < touching[1]:
+                group[root(b)] = root(a)
+    members = {}
+    for i in range(len(f)):
+        members.setdefault(root(i), []).append(i)
+    return sorted((m for m in members.values() if len(m) > 1), key=lambda m: (-len(m), m))
+
+
+def pareto_zooms(setup, res):
+    """The panels of :func:`pareto_figure` with an inset: condition -> the designs of its
+    largest group of touching markers, when it holds :data:`ZOOM_DESIGNS` designs or more."""
+    zooms = {}
+    for c in setup.conditions:
+        runs, _, log = _pareto_panel(setup, res, c)
+        if not runs:
+            continue
+        f = _axes_fractions([r["rms_current"] for *_, r in runs], [r["iae"] for *_, r in runs],
+                            log)
+        groups = touching_groups(f)
+        designs = list(dict.fromkeys(runs[i][0] for i in groups[0])) if groups else []
+        if len(designs) >= ZOOM_DESIGNS:
+            zooms[c] = designs
+    return zooms
+
+
+def pareto_zoom_note(setup, res):
+    """The caption's sentence on the insets of :func:`pareto_figure` (plain text)."""
+    zooms = pareto_zooms(setup, res)
+    if not zooms:
+        return "No panel has markers of several designs on one spot, so none has an inset."
+    return (f"Where {ZOOM_DESIGNS} or more designs fall on one spot (the panels "
+            + join(COND[c] for c in zooms) + "), an inset enlarges the region its grey "
+            "frame marks, its ranges of current and IAE written in its corner.")
+
+
+def _inset_place(fractions, box):
+    """Where an inset goes in its panel: ``(x0, y0, size)`` in axes fractions, the largest of
+    :data:`INSET_SIZES` that covers no marker (nor the zoomed ``box``, x0, y0, x1, y1), at
+    the free position nearest the panel's corners; the one covering the fewest markers if
+    none is free."""
+    best = None
+    for size in INSET_SIZES:
+        steps = np.linspace(0.02, 0.98 - size, 9)
+        for x0 in steps:
+            for y0 in steps:
+                covered = int(np.sum((fractions[:, 0] > x0 - 0.04)
+                                     & (fractions[:, 0] < x0 + size + 0.04)
+                                     & (fractions[:, 1] > y0 - 0.05)
+                                     & (fractions[:, 1] < y0 + size + 0.05)))
+                overlaps = not (box[2] < x0 or box[0] > x0 + size or box[3] < y0
+                                or box[1] > y0 + size)
+                corner = min(abs(x0 - 0.02), abs(x0 + size - 0.98)) + \
+                    min(abs(y0 - 0.02), abs(y0 + size - 0.98))
+                key = (covered + 100 * overlaps, corner)
+                if best is None or key < best[0]:
+                    best = (key, (float(x0), float(y0), size))
+        if best[0][0] == 0:
+            break
+    return best[1]
+
+
+def _draw_runs(a, runs, directions, **sizes):
+    sizes = _nested_sizes(a, [(row["rms_current"], row["iae"]) for *_, row in runs], **sizes)
+    for (n, dr, row), size in zip(runs, sizes):
+        face = "none" if dr == directions[0] else mpl.colors.to_rgba(COLOURS[n], 0.35)
+        a.plot(row["rms_current"], row["iae"], MARKERS[n], color=COLOURS[n], mfc=face,
+               mew=1.4, ms=size, zorder=3 + 11 - size)
+
+
+def _zoom(a, runs, log, directions):
+    """The inset of one panel: its largest group of touching markers, enlarged, without tick
+    labels (they would cover the panel's), its ranges written inside it; a grey frame marks
+    the region on the panel."""
+    xs = [row["rms_current"] for *_, row in runs]
+    ys = [row["iae"] for *_, row in runs]
+    f = _axes_fractions(xs, ys, log)
+    group = touching_groups(f)[0]
+    x0, y0, size = _inset_place(f, (*f[group].min(axis=0), *f[group].max(axis=0)))
+    inset = a.inset_axes([x0, y0, size, size])
+    if log:
+        inset.set_xscale("log")
+    limits = []
+    for set_lim, v, whole in ((inset.set_xlim, [xs[i] for i in group], xs),
+                              (inset.set_ylim, [ys[i] for i in group], ys)):
+        pad = max(INSET_PAD * float(np.ptp(v)), 0.02 * float(np.ptp(whole)))
+        top = max(v) + (2.5 if set_lim == inset.set_ylim else 1.0) * pad  # room for the ranges
+        set_lim(min(v) - pad, top)
+        limits.append((min(v) - pad, top))
+    _draw_runs(inset, runs, directions, base=8.0, step=2.0, smallest=4.0)
+    inset.set_xticks([])
+    inset.set_yticks([])
+    (xa, xb), (ya, yb) = limits
+    inset.text(0.03, 0.97, f"{number(xa)}–{number(xb)} A\n{number(ya, 2)}–{number(yb, 2)} m s",
+               transform=inset.transAxes, ha="left", va="top", fontsize=6.5, color="0.3",
+               linespacing=1.1)
+    a.indicate_inset_zoom(inset, edgecolor="0.45")
+
+
 def pareto_figure(setup, res):
     """Friction IAE against RMS current, one panel per condition, one marker per design and
-    direction (open: lowering, filled: hauling up); coinciding markers are drawn nested."""
+    direction (open: lowering, filled: hauling up); coinciding markers are drawn nested, and
+    a group of touching markers of several designs is enlarged in an inset
+    (:func:`pareto_zooms`)."""
     names = list(dict.fromkeys(res.table["design"]))
     directions = list(setup.profiles)
+    zooms = pareto_zooms(setup, res)
     fig, axes = column_figure(3, 2, height=8.6)
     for a, c in zip(axes.ravel(), setup.conditions):
-        runs = [(n, dr, res.cell(n, dr, c)) for n in names for dr in directions]
-        gone = sum(row["outcome"] == "left the region" for _, _, row in runs)
-        runs = [(n, dr, row) for n, dr, row in runs if row["outcome"] != "left the region"]
+        runs, gone, log = _pareto_panel(setup, res, c)
         xs = [row["rms_current"] for *_, row in runs]
         ys = [row["iae"] for *_, row in runs]
-        if xs and max(xs) > 5 * min(xs):  # a noise-amplifying design: log axis
+        if log:
             a.set_xscale("log")
             a.xaxis.set_major_locator(mpl.ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
             a.xaxis.set_major_formatter(plt.FuncFormatter(lambda v, _: number(v)))
@@ -245,11 +388,10 @@ def pareto_figure(setup, res):
         a.plot(xs, ys, ls="none")  # the data limits, before the sizes are measured
         a.margins(0.1)
         a.autoscale_view()
-        sizes = _nested_sizes(a, list(zip(xs, ys))) if runs else []
-        for (n, dr, row), size in zip(runs, sizes):
-            face = "none" if dr == directions[0] else mpl.colors.to_rgba(COLOURS[n], 0.35)
-            a.plot(row["rms_current"], row["iae"], MARKERS[n], color=COLOURS[n], mfc=face,
-                   mew=1.4, ms=size, zorder=3 + 11 - size)
+        if runs:
+            _draw_runs(a, runs, directions)
+        if c in zooms:
+            _zoom(a, runs, log, directions)
         a.set(xlabel="RMS current [A]", ylabel="friction IAE [m s]")
         a.set_title(COND[c] + (f" ({gone} runs left the region)" if gone else ""), fontsize=10)
         a.grid(alpha=0.3)
@@ -296,6 +438,31 @@ def steps_figure(setup, res, leaders, runs):
     fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncol=2,
                fontsize=9)
     return fig
+
+
+def steps_note(setup, res, leaders, runs):
+    """The sentence of the steps figure's caption on its line styles, from what it draws
+    (:func:`steps_figure`): which curves are dashed (a design whose frozen linear loop is
+    unstable under that condition) and which runs failed and are not drawn; plain text."""
+    dashed, failed = {}, {}
+    for c in ("ideal", "all"):
+        for k, dr in enumerate(setup.profiles):
+            for i, d in enumerate(leaders):
+                key = (PLAIN_LABELS[d], COND[c])
+                if not runs[c].ok[k * len(leaders) + i]:
+                    failed.setdefault(key, []).append(DIR[dr])
+                elif not res.cell(d, dr, c)["loop_stable"]:
+                    dashed.setdefault(key, []).append(DIR[dr])
+
+    def listed(found):
+        return "; ".join(f"{d} ({c}, {join(dirs)})" for (d, c), dirs in found.items())
+    text = (f"Dashed: {listed(dashed)}, whose frozen linear loop is unstable under that "
+            "condition (the table of the three checks says what its run did)." if dashed else
+            "Every curve is solid: the frozen linear loop of each design drawn is stable under "
+            "both conditions.")
+    if failed:
+        text += f" Not drawn, the run having failed: {listed(failed)}."
+    return text
 
 
 def equal_effort_paragraph(designs):
@@ -403,6 +570,7 @@ def glue_values(setup, designs, study, res, repro):
         "nb09-sensor-text": " and ".join(sensor) + noise,
         "nb09-repro-8": repro["worst"][8], "nb09-repro-5": repro["worst"][5],
         "nb09-mean-window": number(MEAN_WINDOW_S),
+        "nb09-pareto-zoom": pareto_zoom_note(setup, res),
         "nb09-recommendation": PLAIN_LABELS[rec["best"]] if rec["best"] else
             "no design qualifies",
         "nb09-all-best-iae": float(rec["iae"]) if rec["best"] else float("nan"),

@@ -501,26 +501,56 @@ def degradation_phrase(fraction):
     return f"none of the friction degradation (it adds {number(-100 * fraction)} % to it)"
 
 
-def _shares(share):
-    """direction -> fraction as "lowering 98 %, hauling up 97 %" (cases of degradation_phrase)."""
+#: The hoist directions as a clause, the load named once ("while the load is lowered and 66 %
+#: while it is hauled up").
+_WHILE = {"lowering": ("while the load is lowered", "while it is lowered"),
+          "hauling_up": ("while the load is hauled up", "while it is hauled up")}
+_NOUN = " of the friction degradation"
+
+
+def _removed(share, named):
+    """What one design removes, to follow "removes": "all of the friction degradation in both
+    directions", "98 % of it while the load is lowered and 97 % while it is hauled up".
+
+    ``named``: the friction degradation was named before (the phrase then says "it"). The
+    cases are :func:`degradation_phrase`'s; a share that cannot be measured says why."""
+    def phrase(f):
+        if not math.isfinite(f):
+            return ("a share that cannot be measured (a run left the admissible region, or "
+                    "Theorem 1 with friction is not worse than without)")
+        return degradation_phrase(f)
+    phrases = {d: phrase(f) for d, f in share.items()}
+    first = next(iter(phrases.values()))
+    if named:
+        first = first.replace(_NOUN, " of it")
+    if len(phrases) > 1 and len(set(phrases.values())) == 1:
+        return f"{first} in both directions"
     parts = []
-    for d, f in share.items():
-        parts.append(f"{DIRECTION_LABELS.get(d, d)}: {degradation_phrase(f)}")
-    return "; ".join(parts)
+    share_first = first.endswith("%" + _NOUN) or first.endswith("% of it")
+    for k, (d, text) in enumerate(phrases.items()):
+        when = _WHILE.get(d, (DIRECTION_LABELS.get(d, d),) * 2)[min(k, 1)]
+        if k == 0:
+            parts.append(f"{first} {when}")
+        elif share_first and text.endswith("%" + _NOUN):  # "66.3 %" after "68.3 % of it"
+            parts.append(f"{text.replace(_NOUN, '')} {when}")
+        else:  # "all of it", "50 % of it"
+            parts.append(f"{text.replace(_NOUN, ' of it')} {when}")
+    return join(parts)
 
 
 def dob_bullet(condition, share_dob, share_mrac, dob_label, mrac_label):
     """What the disturbance observer removes under one condition, beside the MRAC at its best
-    supported rate (a Markdown bullet). ``share_*``: direction -> fraction of Theorem 1's
-    friction degradation removed (:func:`~jibcrane_core.book.comparison.degradation_removed`),
-    or None when the design was not built."""
+    supported rate (a Markdown bullet of one or two sentences). ``share_*``: direction ->
+    fraction of Theorem 1's friction degradation removed
+    (:func:`~jibcrane_core.book.comparison.degradation_removed`), or None when the design was
+    not built."""
     cond = CONDITION_LABELS[condition]
     if share_dob is None:
         return f"* **{cond}**: the disturbance observer was not built."
-    text = f"* **{cond}**: {dob_label} removes {_shares(share_dob)}"
+    text = f"* **{cond}**: {dob_label} removes {_removed(share_dob, named=False)}."
     if share_mrac is None:
-        return text + " (the MRAC at a best supported rate was not built)."
-    return text + f"; {mrac_label} removes {_shares(share_mrac)}."
+        return text + " The MRAC at a best supported rate was not built."
+    return text + f" {mrac_label} removes {_removed(share_mrac, named=True)}."
 
 
 def bandwidth_choice_text(chosen, used, condition_label):

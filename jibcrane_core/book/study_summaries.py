@@ -27,7 +27,7 @@ from .wording import count_phrase, join, number, percent
 
 __all__ = ["iae_change_percent", "rate_list", "claim_counts", "mismatch_bins",
            "monte_carlo_breakdown", "monte_carlo_sentence", "mrac_gains_summary",
-           "mrac_gains_sentence", "friction_curve", "signed_percent"]
+           "mrac_gains_sentence", "friction_curve", "signed_percent", "support_phrase"]
 
 
 def _study_frame(frame, columns=(), name="frame"):
@@ -175,16 +175,27 @@ def monte_carlo_breakdown(frame, n_bins=3):
             "table": table}
 
 
-def _support_phrase(row):
-    """"12 of 23 scenarios (3 left the box, 1 failed)" of one claim_counts row."""
+def support_phrase(row, what="scenarios"):
+    """"9 of 23 scenarios (the other 14 left the box)", "12 of 23 scenarios (of the other
+    11, 3 left the box and 1 failed)" of one claim_counts row: the scenarios (``what``,
+    plural) that support the claim inside the Theorem 2 box, and how many of the others
+    left the box or failed."""
     n = int(row["n"]) + int(row["failed"])
     if n == 0:
-        return "no scenario"
-    extra = [f"{int(row[k])} {w}"
-             for k, w in (("left_theorem2_box", "left the box"), ("failed", "failed"))
-             if int(row[k])]
-    return (count_phrase(int(row["supported_inside_theorem2_box"]), n, "scenarios")
-            + (f" ({join(extra)})" if extra else ""))
+        return f"no {what.removesuffix('s')}"
+    supported = int(row["supported_inside_theorem2_box"])
+    counts = [(int(row[k]), w) for k, w in (("left_theorem2_box", "left the box"),
+                                             ("failed", "failed")) if int(row[k])]
+    text = count_phrase(supported, n, what)
+    if not counts:
+        return text
+    others = n - supported
+    if len(counts) == 1 and counts[0][0] == others:  # every other run left the box (failed)
+        who = ("the other one" if others == 1 else f"the other {others}") if supported else \
+            ("it" if others == 1 else f"all {others}")
+        return f"{text} ({who} {counts[0][1]})"
+    what = join(f"{k} {w}" for k, w in counts)
+    return f"{text} ({'of these' if not supported else f'of the other {others}'}, {what})"
 
 
 def monte_carlo_sentence(by_direction, by_mismatch, gamma_s, order):
@@ -215,7 +226,7 @@ def monte_carlo_sentence(by_direction, by_mismatch, gamma_s, order):
             return {"n": 0, "failed": 0, "supported_inside_theorem2_box": 0,
                     "left_theorem2_box": 0}
 
-    parts = {d: _support_phrase(row(by_direction, d)) for d in ("lowering", "hauling_up")}
+    parts = {d: support_phrase(row(by_direction, d)) for d in ("lowering", "hauling_up")}
     bins = [(b, row(by_mismatch, b)) for b in order]
     shares = [int(r["supported_inside_theorem2_box"]) / (int(r["n"]) + int(r["failed"]))
               for _, r in bins if int(r["n"]) + int(r["failed"])]
@@ -234,7 +245,7 @@ def monte_carlo_sentence(by_direction, by_mismatch, gamma_s, order):
                    "does not change": "does not change with the mismatch",
                    "is not monotonic": "does not move monotonically with the mismatch",
                    "not measured": "cannot be followed over the mismatch (one bin only)"}[trend]
-    parts.update({b: _support_phrase(r) for b, r in bins}, trend=trend, trend_text=trend_words)
+    parts.update({b: support_phrase(r) for b, r in bins}, trend=trend, trend_text=trend_words)
     text = (f"At $\\gamma_s$ = {number(gamma_s, 2)} the claim is supported inside the Theorem 2 "
             f"box in {parts['lowering']} lowering the load and in {parts['hauling_up']} "
             f"hauling it up. By the crane's mismatch (largest relative deviation of $m_j$, "
