@@ -414,18 +414,24 @@ def test_worse_direction_picks_the_larger_iae_and_a_run_that_left():
     assert got["A"]["direction"] == "hauling_up" and got["B"]["direction"] == "lowering"
 
 
-def test_ledger_text_with_and_without_a_recommendation():
-    text = say.ledger_text(_rc(failed={"C": {}}), _rc("ideal", best="B", iae=2.52), 8.54, 8.54,
-                           LABELS)
-    assert text == ("with everything together the rule recommends design A, friction IAE "
-                    "4.48 m s in the worse hoist direction (Theorem 1 alone 8.54 m s, with the "
-                    "paper's MRAC at the printed rate 8.54 m s); in the ideal world the best is "
-                    "design B, slow (2.52 m s); not qualifying with everything together: "
-                    "design C")
-    none = say.ledger_text(_rc(best=None), _rc("ideal", best=None), 15.0, 15.0, LABELS)
-    assert none.startswith("with everything together no design qualifies (Theorem 1 alone "
-                           "15 m s") and "in the ideal world no design qualifies" in none
-    assert "nan" not in none
+def test_ledger_sentences_with_and_without_a_recommendation():
+    text = say.ledger_sentences(_rc(failed={"C": {}}), _rc("ideal", best="B", iae=2.52), 8.54,
+                                8.54, LABELS)
+    assert text == ["With everything together the rule recommends design A.",
+                    "Its friction IAE is 4.48 m s in the worse hoist direction, against "
+                    "8.54 m s for Theorem 1 alone and 8.54 m s with the paper's MRAC at the "
+                    "printed rate.", "In the ideal world the best is design B, slow (2.52 m s).",
+                    "Of the 3 designs, design C does not qualify with everything together."]
+    several = say.ledger_sentences(_rc(failed={"C": {}, "D": {}}), _rc("ideal"), 8.54, 8.54,
+                                   LABELS | {"D": "design D"})
+    assert several[-1] == "Of the 4 designs, 2 do not qualify with everything together."
+    every = say.ledger_sentences(_rc(), _rc("ideal"), 8.54, 8.54, LABELS)
+    assert every[-1] == "Every design qualifies with everything together."
+    none = say.ledger_sentences(_rc(best=None), _rc("ideal", best=None), 15.0, 15.0, LABELS)
+    assert none == ["With everything together no design qualifies.",
+                    "Theorem 1 alone reaches a friction IAE of 15 m s in the worse hoist "
+                    "direction, 15 m s with the paper's MRAC at the printed rate.",
+                    "In the ideal world no design qualifies."]
 
 
 @pytest.mark.parametrize("iae, want", [
@@ -496,10 +502,14 @@ def test_bandwidth_choice_text(chosen, used, want):
     assert say.bandwidth_choice_text(chosen, used, "under noise").endswith(want)
 
 
-def test_ledger_text_with_the_observer():
-    text = say.ledger_text(_rc(failed={}), _rc("ideal"), 8.54, 8.54, LABELS,
-                           dob_share={"lowering": 0.8, "hauling_up": 0.7},
-                           mrac_share={"lowering": 0.6, "hauling_up": NAN})
-    assert text.endswith("with everything together the disturbance observer removes 70 % of "
-                         "the friction degradation in the worse direction (the MRAC at its "
-                         "best supported rate 60 % of the friction degradation)")
+def test_ledger_sentences_with_the_observer():
+    text = say.ledger_sentences(_rc(failed={}), _rc("ideal"), 8.54, 8.54, LABELS,
+                                dob_share={"lowering": 0.8, "hauling_up": 0.7},
+                                mrac_share={"lowering": 0.6, "hauling_up": NAN})
+    assert text[-1] == ("With everything together the disturbance observer removes 70 % of "
+                        "the friction degradation in the worse direction, the MRAC at its "
+                        "best supported rate 60 % of it.")
+    unmeasured = say.ledger_sentences(_rc(failed={}), _rc("ideal"), 8.54, 8.54, LABELS,
+                                      dob_share={"lowering": NAN, "hauling_up": NAN})
+    assert unmeasured[-1].startswith("What the disturbance observer removes with everything "
+                                     "together cannot be measured (a run left")

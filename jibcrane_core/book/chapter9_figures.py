@@ -535,7 +535,8 @@ def observer_bullets(res):
 
 def glue_values(setup, designs, study, res, repro):
     """Every number and phrase the chapter's text glues (key -> value), the intro's
-    ``nb09-ledger``, ``nb09-recommendation`` and ``nb09-band-pct`` among them. Numbers that
+    ``nb09-ledger``, ``nb09-ledger-verdict``, ``nb09-recommendation`` and ``nb09-band-pct``
+    among them. Numbers that
     prose shows are glued as text (:func:`~jibcrane_core.book.wording.number`)."""
     rw, c = designs.record.reweighting, setup.checked
     rec, rec_ideal = res.recommendations["all"], res.recommendations["ideal"]
@@ -551,6 +552,9 @@ def glue_values(setup, designs, study, res, repro):
              f"{quantity(1e3 * sd_gamma, 'mrad')} (standard deviation, one draw per sample)"
              if sd_xi or sd_gamma else "; no noise")
     shares = comparison.degradation_shares
+    ledger = say.ledger_sentences(
+        rec, rec_ideal, all_worse["theorem1"], all_worse["theorem1_mrac_printed"], PLAIN_LABELS,
+        shares(res.table, "theorem1_dob", "all"), shares(res.table, "theorem1_mrac_best", "all"))
     return {
         "nb09-gamma-printed": number(c["gamma_s"], 2),
         "nb09-gamma-best": number(mrac_best_rate(designs), 2),
@@ -580,8 +584,7 @@ def glue_values(setup, designs, study, res, repro):
             "no design qualifies",
         "nb09-ideal-best-iae": float(rec_ideal["iae"]) if rec_ideal["best"] else float("nan"),
         "nb09-all-not-qualified": label_list(list(rec["failed"]), plain=True),
-        "nb09-ledger": whole_numbers(say.ledger_text(  # quoted in the introduction's table
-            rec, rec_ideal, all_worse["theorem1"], all_worse["theorem1_mrac_printed"],
-            PLAIN_LABELS, shares(res.table, "theorem1_dob", "all"),
-            shares(res.table, "theorem1_mrac_best", "all"))),
+        # the introduction's sentences: all of them, and the first two in its claims table
+        "nb09-ledger": whole_numbers(" ".join(ledger)),
+        "nb09-ledger-verdict": whole_numbers(" ".join(ledger[:2])),
     }

@@ -18,7 +18,7 @@ __all__ = ["linear_loop_phrase", "adaptive_phrase", "outcome_phrase", "stability
            "equal_effort_text", "saturation_text", "outcome_summary", "recommendation_bullet",
            "recommendation_text", "rule_text", "mrac_change_text", "reproduction_text",
            "noise_text",
-           "equal_effort_verdict", "with_stability", "ledger_text", "degradation_phrase",
+           "equal_effort_verdict", "with_stability", "ledger_sentences", "degradation_phrase",
            "dob_bullet", "bandwidth_choice_text", "RULE_TEXT"]
 
 #: The recommendation rule in words (:func:`jibcrane_core.book.comparison.qualifies`).
@@ -446,39 +446,53 @@ def with_stability(table, t_final):
     return out
 
 
-def ledger_text(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels, dob_share=None,
-                mrac_share=None):
-    """The intro's plain-text line on chapter 9 (``labels`` without math markup).
+def ledger_sentences(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels, dob_share=None,
+                     mrac_share=None):
+    """The introduction's short sentences on chapter 9 (``labels`` without math markup):
+    the recommendation and its IAE first (the claims table quotes those two), then the ideal
+    world's best, how many designs do not qualify, and what the observer removes.
 
     Cases: a recommended design or none with everything together; the ideal world's best
-    or none; the designs that do not qualify, or none; with ``dob_share`` (direction ->
-    fraction of the friction degradation removed), what the observer removes in the worse
-    direction, beside ``mrac_share`` if given.
+    or none; every design qualifies, one does not (named) or several (counted); with
+    ``dob_share`` (direction -> fraction of the friction degradation removed), what the
+    observer removes in the worse direction (or that it cannot be measured), beside
+    ``mrac_share`` if given.
     """
     t1 = quantity(theorem1_iae, "m s")
     mrac = quantity(mrac_printed_iae, "m s")
     if rec["best"] is None:
-        head = (f"with everything together no design qualifies (Theorem 1 alone {t1}, with "
-                f"the paper's MRAC at the printed rate {mrac})")
+        out = ["With everything together no design qualifies.",
+               f"Theorem 1 alone reaches a friction IAE of {t1} in the worse hoist direction, "
+               f"{mrac} with the paper's MRAC at the printed rate."]
     else:
-        head = (f"with everything together the rule recommends {labels[rec['best']]}, friction "
-                f"IAE {quantity(rec['iae'], 'm s')} in the worse hoist direction (Theorem 1 "
-                f"alone {t1}, with the paper's MRAC at the printed rate {mrac})")
-    ideal = ("in the ideal world no design qualifies" if rec_ideal["best"] is None else
-             f"in the ideal world the best is {labels[rec_ideal['best']]} "
-             f"({quantity(rec_ideal['iae'], 'm s')})")
-    failed = list(rec["failed"])
-    out = ("every design qualifies with everything together" if not failed else
-           "not qualifying with everything together: " + "; ".join(labels[d] for d in failed))
-    text = f"{head}; {ideal}; {out}"
+        out = [f"With everything together the rule recommends {labels[rec['best']]}.",
+               f"Its friction IAE is {quantity(rec['iae'], 'm s')} in the worse hoist "
+               f"direction, against {t1} for Theorem 1 alone and {mrac} with the paper's MRAC "
+               "at the printed rate."]
+    out.append("In the ideal world no design qualifies." if rec_ideal["best"] is None else
+               f"In the ideal world the best is {labels[rec_ideal['best']]} "
+               f"({quantity(rec_ideal['iae'], 'm s')}).")
+    failed, n = list(rec["failed"]), len(rec["qualified"]) + len(rec["failed"])
+    if rec["best"] is not None:
+        out.append("Every design qualifies with everything together." if not failed else
+                   f"Of the {n} designs, {labels[failed[0]]} does not qualify with everything "
+                   "together." if len(failed) == 1 else
+                   f"Of the {n} designs, {len(failed)} do not qualify with everything together.")
     if dob_share is not None:
         worst = min(dob_share.values(), key=lambda f: f if math.isfinite(f) else math.inf)
-        text += (f"; with everything together the disturbance observer removes "
-                 f"{degradation_phrase(worst)} in the worse direction")
-        if mrac_share is not None:
-            worst_m = min(mrac_share.values(), key=lambda f: f if math.isfinite(f) else math.inf)
-            text += f" (the MRAC at its best supported rate {degradation_phrase(worst_m)})"
-    return text
+        if not math.isfinite(worst):
+            out.append("What the disturbance observer removes with everything together cannot "
+                       "be measured (a run left the admissible region, or Theorem 1 with "
+                       "friction is not worse than without).")
+        else:
+            text = (f"With everything together the disturbance observer removes "
+                    f"{degradation_phrase(worst)} in the worse direction")
+            if mrac_share is not None:
+                worst_m = min(mrac_share.values(),
+                              key=lambda f: f if math.isfinite(f) else math.inf)
+                text += f", the MRAC at its best supported rate {_removed({'': worst_m}, True)}"
+            out.append(text + ".")
+    return out
 
 
 def degradation_phrase(fraction):
@@ -530,7 +544,7 @@ def _removed(share, named):
     for k, (d, text) in enumerate(phrases.items()):
         when = _WHILE.get(d, (DIRECTION_LABELS.get(d, d),) * 2)[min(k, 1)]
         if k == 0:
-            parts.append(f"{first} {when}")
+            parts.append(f"{first} {when}".rstrip())
         elif share_first and text.endswith("%" + _NOUN):  # "66.3 %" after "68.3 % of it"
             parts.append(f"{text.replace(_NOUN, '')} {when}")
         else:  # "all of it", "50 % of it"
