@@ -277,7 +277,7 @@ def test_pareto_zooms_find_the_designs_on_one_spot_and_the_caption_says_where():
     assert sorted(zooms["ideal"]) == sorted(["scheduled_common", "scheduled_pdlf", "frozen_lqr",
                                              "theorem1_dob"])
     note = ch9fig.pareto_zoom_note(setup, res)
-    assert "the panels ideal, noise + quantization" in note and "an inset enlarges" in note
+    assert "the panels “ideal”, “noise + quantization”" in note and "an inset enlarges" in note
     # a run that left the region is not drawn, so it does not make a group
     gone = {(d, dr, "ideal"): "left the region" for d in ("scheduled_common", "frozen_lqr")
             for dr in ("lowering", "hauling_up")}

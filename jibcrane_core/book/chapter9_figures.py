@@ -299,9 +299,10 @@ def pareto_zoom_note(setup, res):
     zooms = pareto_zooms(setup, res)
     if not zooms:
         return "No panel has markers of several designs on one spot, so none has an inset."
-    return (f"Where {ZOOM_DESIGNS} or more designs fall on one spot (the panels "
-            + join(COND[c] for c in zooms) + "), an inset enlarges the region its grey "
-            "frame marks, its ranges of current and IAE written in its corner.")
+    panels = join(f"“{COND[c]}”" for c in zooms)
+    return (f"Where {ZOOM_DESIGNS} or more designs fall on one spot (the "
+            f"{'panel' if len(zooms) == 1 else 'panels'} {panels}), an inset enlarges the "
+            "region its grey frame marks, its ranges of current and IAE written in its corner.")
 
 
 def _inset_place(fractions, box):
@@ -362,7 +363,7 @@ def _zoom(a, runs, log, directions):
     inset.set_yticks([])
     (xa, xb), (ya, yb) = limits
     inset.text(0.03, 0.97, f"{number(xa)}–{number(xb)} A\n{number(ya, 2)}–{number(yb, 2)} m s",
-               transform=inset.transAxes, ha="left", va="top", fontsize=6.5, color="0.3",
+               transform=inset.transAxes, ha="left", va="top", fontsize=7, color="0.3",
                linespacing=1.1)
     a.indicate_inset_zoom(inset, edgecolor="0.45")
 
