@@ -200,6 +200,17 @@ def test_support_phrase_says_what_the_other_scenarios_did(supported, left, faile
     assert study_summaries.support_phrase(row) == want
 
 
+@pytest.mark.parametrize("supported, left, failed, want", [
+    (0, 1, 0, "none of the scenarios (there is only one, and it left the box)"),
+    (0, 0, 1, "none of the scenarios (there is only one, and it failed)"),
+    (1, 0, 0, "the only one of the scenarios"),
+])
+def test_support_phrase_of_a_single_scenario(supported, left, failed, want):
+    row = {"n": 1 - failed, "failed": failed, "supported_inside_theorem2_box": supported,
+           "left_theorem2_box": left}
+    assert study_summaries.support_phrase(row) == want
+
+
 def test_claim_count_counts_support_only_inside_the_box():
     """Hand-made pairs: one supported and inside, one supported but out of the box, ..."""
     supported = [True, True, False, False, True]

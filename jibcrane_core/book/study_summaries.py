@@ -190,6 +190,8 @@ def support_phrase(row, what="scenarios"):
     if not counts:
         return text
     others = n - supported
+    if n == 1:  # "none of the scenarios (there is only one, and it left the box)"
+        return f"{text[:-1]}, and it {counts[0][1]})"
     if len(counts) == 1 and counts[0][0] == others:  # every other run left the box (failed)
         who = ("the other one" if others == 1 else f"the other {others}") if supported else \
             ("it" if others == 1 else f"all {others}")
