@@ -158,7 +158,8 @@ def test_coinciding_rates_measure_the_gap_against_the_panels_height():
     # a gap of 2 % of the height is visible: no note of a coinciding curve
     fl = _friction_frame(lq, {1e-4: lq + 0.02 * 8.0, 1.0: lq * 0.5})
     assert chapter6_figures.coinciding_rates(fl, [1e-4, 1.0]) == {}
-    assert "stands apart" in chapter6_figures.friction_level_note(fl, [1e-4, 1.0])
+    assert chapter6_figures.friction_level_note(fl, [1e-4, 1.0]).startswith(
+        "No LQ + MRAC curve of the first panel lies on the LQ-only band")
 
 
 def test_monte_carlo_summary_keeps_the_glue_names_and_json_keys(setup):

@@ -204,9 +204,11 @@ def test_support_phrase_says_what_the_other_scenarios_did(supported, left, faile
     (0, 1, 0, "none of the scenarios (there is only one, and it left the box)"),
     (0, 0, 1, "none of the scenarios (there is only one, and it failed)"),
     (1, 0, 0, "the only one of the scenarios"),
+    (None, 2, 0, "none of the 2 scenarios (both left the box)"),
 ])
-def test_support_phrase_of_a_single_scenario(supported, left, failed, want):
-    row = {"n": 1 - failed, "failed": failed, "supported_inside_theorem2_box": supported,
+def test_support_phrase_of_one_or_two_scenarios(supported, left, failed, want):
+    n = 2 if supported is None else 1  # and of two that both left
+    row = {"n": n - failed, "failed": failed, "supported_inside_theorem2_box": supported or 0,
            "left_theorem2_box": left}
     assert study_summaries.support_phrase(row) == want
 

@@ -167,7 +167,8 @@ def friction_level_note(fl, rates):
     caption's ``glue:text`` is not parsed as Markdown), the rate as "γₛ"."""
     close = coinciding_rates(fl, rates)
     if not close:
-        return "Every LQ + MRAC curve of the first panel stands apart from the LQ-only band."
+        return ("No LQ + MRAC curve of the first panel lies on the LQ-only band at every "
+                "friction level.")
     parts = [f"γₛ = {number(gs, 2)} (the two IAEs at most {number(100 * d, 2)} % apart)"
              for gs, d in close.items()]
     return (f"In the first panel LQ + MRAC at {join(parts)} lies on the LQ-only band, closer "

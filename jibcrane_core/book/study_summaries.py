@@ -194,7 +194,7 @@ def support_phrase(row, what="scenarios"):
         return f"{text[:-1]}, and it {counts[0][1]})"
     if len(counts) == 1 and counts[0][0] == others:  # every other run left the box (failed)
         who = ("the other one" if others == 1 else f"the other {others}") if supported else \
-            ("it" if others == 1 else f"all {others}")
+            ("it" if others == 1 else "both" if others == 2 else f"all {others}")
         return f"{text} ({who} {counts[0][1]})"
     what = join(f"{k} {w}" for k, w in counts)
     return f"{text} ({'of these' if not supported else f'of the other {others}'}, {what})"
