@@ -156,7 +156,8 @@ def test_mrac_bullet_signs_and_undefined():
 
 @pytest.mark.parametrize("iaes, words", [
     ({"scheduled_common": 2.08, "scheduled_pdlf": 2.3}, "The scheduled gains alone"),
-    ({"scheduled_common": 2.08, "scheduled_pdlf": 5.0}, "Of the scheduled gains,"),
+    ({"scheduled_common": 2.08, "scheduled_pdlf": 5.0},
+     "$K(l)$, common $X$ alone, without any adaptation, does better: 2.08 m s with $K(l)$"),
     ({"scheduled_common": 4.09, "scheduled_pdlf": 5.0}, "No scheduled gain alone does better"),
 ])
 def test_best_mrac_bullet_all_some_none(iaes, words):

@@ -237,8 +237,11 @@ def best_mrac_bullet(gamma_best, iae_best, peak_best, iae_by_design, labels):
     if not beat:
         s += "No scheduled gain alone does better."
     else:
-        who = "The scheduled gains" if len(beat) == len(labels) else "Of the scheduled gains,"
-        s += (f"{who} alone, without any adaptation, do better: "
+        who = ("The scheduled gains alone, without any adaptation, do better"
+               if len(beat) == len(labels) else
+               f"{join(LABELS[n] for n in beat)} alone, without any adaptation, "
+               f"{'does' if len(beat) == 1 else 'do'} better")
+        s += (f"{who}: "
               + join(f"{quantity(iae_by_design[n], 'm s')} with {LABELS[n]}" for n in beat)
               + ".")
     return s + (" Chapter 9 compares them at equal peak current and with a sampled "
