@@ -282,9 +282,13 @@ def test_pareto_zooms_find_the_designs_on_one_spot_and_the_caption_says_where():
     gone = {(d, dr, "ideal"): "left the region" for d in ("scheduled_common", "frozen_lqr")
             for dr in ("lowering", "hauling_up")}
     assert "ideal" not in ch9fig.pareto_zooms(setup, _pareto_res(CLUSTERED, outcome=gone))
+    # designs on exactly one spot: an inset would not set them apart (they stay nested)
+    same = CLUSTERED | {d: (0.1656, 2.08) for d in ("scheduled_pdlf", "frozen_lqr",
+                                                     "theorem1_dob")}
+    assert ch9fig.pareto_zooms(setup, _pareto_res(same)) == {}
     apart = {d: (0.1 + 0.02 * k, 2.0 + 1.5 * k) for k, d in enumerate(CLUSTERED)}
     assert ch9fig.pareto_zooms(setup, _pareto_res(apart)) == {}
-    assert "none has an inset" in ch9fig.pareto_zoom_note(setup, _pareto_res(apart))
+    assert ch9fig.pareto_zoom_note(setup, _pareto_res(apart)).startswith("No panel has an inset")
 
 
 def test_pareto_figure_insets_hold_every_marker_of_the_group_and_cover_no_marker():

@@ -277,9 +277,22 @@ def touching_groups(fractions, touching=TOUCHING):
     return sorted((m for m in members.values() if len(m) > 1), key=lambda m: (-len(m), m))
 
 
+def _in_inset(fractions):
+    """Panel fractions of a group's points as :func:`_zoom` places them in the largest inset
+    (its padding as there): where they would lie, as fractions of the panel."""
+    f = np.asarray(fractions, dtype=float)
+    out = []
+    for k, top_pad in ((0, 1.0), (1, 2.5)):
+        lo, hi = f[:, k].min(), f[:, k].max()
+        pad = max(INSET_PAD * (hi - lo), 0.02 * 1.2)  # 2 % of the data span, in fractions
+        out.append((f[:, k] - (lo - pad)) / (hi + top_pad * pad - (lo - pad)) * INSET_SIZES[0])
+    return np.column_stack(out)
+
+
 def pareto_zooms(setup, res):
     """The panels of :func:`pareto_figure` with an inset: condition -> the designs of its
-    largest group of touching markers, when it holds :data:`ZOOM_DESIGNS` designs or more."""
+    largest group of touching markers, when it holds :data:`ZOOM_DESIGNS` designs or more
+    and the inset would set some of them apart (markers on one spot stay nested, unzoomed)."""
     zooms = {}
     for c in setup.conditions:
         runs, _, log = _pareto_panel(setup, res, c)
@@ -289,7 +302,11 @@ def pareto_zooms(setup, res):
                             log)
         groups = touching_groups(f)
         designs = list(dict.fromkeys(runs[i][0] for i in groups[0])) if groups else []
-        if len(designs) >= ZOOM_DESIGNS:
+        if len(designs) < ZOOM_DESIGNS:
+            continue
+        still = touching_groups(_in_inset(f[groups[0]]))
+        together = {runs[groups[0][i]][0] for i in still[0]} if still else set()
+        if len(together) < len(designs):
             zooms[c] = designs
     return zooms
 
@@ -298,7 +315,7 @@ def pareto_zoom_note(setup, res):
     """The caption's sentence on the insets of :func:`pareto_figure` (plain text)."""
     zooms = pareto_zooms(setup, res)
     if not zooms:
-        return "No panel has markers of several designs on one spot, so none has an inset."
+        return "No panel has an inset: no enlargement would set apart markers that touch."
     panels = join(f"“{COND[c]}”" for c in zooms)
     return (f"Where {ZOOM_DESIGNS} or more designs fall on one spot (the "
             f"{'panel' if len(zooms) == 1 else 'panels'} {panels}), an inset enlarges the "
@@ -359,8 +376,9 @@ def _zoom(a, runs, log, directions):
         set_lim(min(v) - pad, top)
         limits.append((min(v) - pad, top))
     _draw_runs(inset, runs, directions, base=8.0, step=2.0, smallest=4.0)
-    inset.set_xticks([])
-    inset.set_yticks([])
+    for axis in (inset.xaxis, inset.yaxis):  # no tick, major or minor (a log axis has both)
+        axis.set_major_locator(mpl.ticker.NullLocator())
+        axis.set_minor_locator(mpl.ticker.NullLocator())
     (xa, xb), (ya, yb) = limits
     inset.text(0.03, 0.97, f"{number(xa)}–{number(xb)} A\n{number(ya, 2)}–{number(yb, 2)} m s",
                transform=inset.transAxes, ha="left", va="top", fontsize=7, color="0.3",
