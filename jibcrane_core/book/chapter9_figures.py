@@ -10,6 +10,7 @@ for a run that did not settle).
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import matplotlib as mpl
@@ -230,9 +231,9 @@ def _nested_sizes(ax, points, base=11.0, step=2.5, smallest=5.0, near=(0.03, 0.0
 #: :data:`ZOOM_DESIGNS` designs or more is enlarged in an inset of the Pareto figure.
 TOUCHING = (0.06, 0.09)
 ZOOM_DESIGNS = 3
-#: Sizes of the inset tried (axes fractions), and its frame's padding around the group (of
-#: the group's span).
-INSET_SIZES, INSET_PAD = (0.5, 0.45, 0.4, 0.35), 0.25
+#: Sizes of the inset tried (axes fractions), its padding around the group (of the group's
+#: span) and how much more of it above, x and y (room for the ranges written in it).
+INSET_SIZES, INSET_PAD, INSET_TOP = (0.5, 0.45, 0.4, 0.35), 0.25, (1.0, 2.5)
 
 
 def _pareto_panel(setup, res, condition):
@@ -261,31 +262,30 @@ def touching_groups(fractions, touching=TOUCHING):
     """Indices of the points that touch (single linkage: within ``touching`` of one another
     in x and in y, axes fractions), one sorted list per group of two or more, largest first."""
     f = np.asarray(fractions, dtype=float).reshape(-1, 2)
+    near = np.all(np.abs(f[:, None, :] - f[None, :, :]) < np.asarray(touching), axis=2)
     group = list(range(len(f)))
-
-    def root(i):
-        while group[i] != i:
-            i = group[i]
-        return i
-    for a in range(len(f)):
-        for b in range(a + 1, len(f)):
-            if abs(f[a, 0] - f[b, 0]) < touching[0] and abs(f[a, 1] - f[b, 1]) < touching[1]:
-                group[root(b)] = root(a)
-    members = {}
-    for i in range(len(f)):
-        members.setdefault(root(i), []).append(i)
+    for a, b in zip(*np.nonzero(np.triu(near, 1))):
+        ra, rb = group[a], group[b]  # merge b's group into a's
+        group = [ra if g == rb else g for g in group]
+    members = {g: [i for i in range(len(f)) if group[i] == g] for g in set(group)}
     return sorted((m for m in members.values() if len(m) > 1), key=lambda m: (-len(m), m))
+
+
+def _inset_range(values, whole_span, top):
+    """The range an inset shows of ``values`` on one axis: padded by :data:`INSET_PAD` of their
+    span, at least 2 % of the panel's span ``whole_span``, ``top`` times that above."""
+    lo, hi = min(values), max(values)
+    pad = max(INSET_PAD * (hi - lo), 0.02 * whole_span)
+    return lo - pad, hi + top * pad
 
 
 def _in_inset(fractions):
     """Panel fractions of a group's points as :func:`_zoom` places them in the largest inset
     (its padding as there): where they would lie, as fractions of the panel."""
-    f = np.asarray(fractions, dtype=float)
-    out = []
-    for k, top_pad in ((0, 1.0), (1, 2.5)):
-        lo, hi = f[:, k].min(), f[:, k].max()
-        pad = max(INSET_PAD * (hi - lo), 0.02 * 1.2)  # 2 % of the data span, in fractions
-        out.append((f[:, k] - (lo - pad)) / (hi + top_pad * pad - (lo - pad)) * INSET_SIZES[0])
+    f, out = np.asarray(fractions, dtype=float), []
+    for k in (0, 1):  # the data span is 1 / 1.2 of the panel (its 10 % margins)
+        a, b = _inset_range(f[:, k], 1 / 1.2, INSET_TOP[k])
+        out.append((f[:, k] - a) / (b - a) * INSET_SIZES[0])
     return np.column_stack(out)
 
 
@@ -329,20 +329,14 @@ def _inset_place(fractions, box):
     none is free."""
     best = None
     for size in INSET_SIZES:
-        steps = np.linspace(0.02, 0.98 - size, 9)
-        for x0 in steps:
-            for y0 in steps:
-                covered = int(np.sum((fractions[:, 0] > x0 - 0.04)
-                                     & (fractions[:, 0] < x0 + size + 0.04)
-                                     & (fractions[:, 1] > y0 - 0.05)
-                                     & (fractions[:, 1] < y0 + size + 0.05)))
-                overlaps = not (box[2] < x0 or box[0] > x0 + size or box[3] < y0
-                                or box[1] > y0 + size)
-                corner = min(abs(x0 - 0.02), abs(x0 + size - 0.98)) + \
-                    min(abs(y0 - 0.02), abs(y0 + size - 0.98))
-                key = (covered + 100 * overlaps, corner)
-                if best is None or key < best[0]:
-                    best = (key, (float(x0), float(y0), size))
+        for x0, y0 in itertools.product(np.linspace(0.02, 0.98 - size, 9), repeat=2):
+            covered = np.sum((np.abs(fractions[:, 0] - x0 - size / 2) < size / 2 + 0.04)
+                             & (np.abs(fractions[:, 1] - y0 - size / 2) < size / 2 + 0.05))
+            overlaps = not (box[2] < x0 or box[0] > x0 + size or box[3] < y0 or box[1] > y0 + size)
+            corner = min(x0 - 0.02, 0.98 - x0 - size) + min(y0 - 0.02, 0.98 - y0 - size)
+            key = (int(covered) + 100 * overlaps, corner)
+            if best is None or key < best[0]:
+                best = (key, (float(x0), float(y0), size))
         if best[0][0] == 0:
             break
     return best[1]
@@ -368,13 +362,9 @@ def _zoom(a, runs, log, directions):
     inset = a.inset_axes([x0, y0, size, size])
     if log:
         inset.set_xscale("log")
-    limits = []
-    for set_lim, v, whole in ((inset.set_xlim, [xs[i] for i in group], xs),
-                              (inset.set_ylim, [ys[i] for i in group], ys)):
-        pad = max(INSET_PAD * float(np.ptp(v)), 0.02 * float(np.ptp(whole)))
-        top = max(v) + (2.5 if set_lim == inset.set_ylim else 1.0) * pad  # room for the ranges
-        set_lim(min(v) - pad, top)
-        limits.append((min(v) - pad, top))
+    limits = [_inset_range([v[i] for i in group], float(np.ptp(v)), top)
+              for v, top in zip((xs, ys), INSET_TOP)]
+    inset.set(xlim=limits[0], ylim=limits[1])
     _draw_runs(inset, runs, directions, base=8.0, step=2.0, smallest=4.0)
     for axis in (inset.xaxis, inset.yaxis):  # no tick, major or minor (a log axis has both)
         axis.set_major_locator(mpl.ticker.NullLocator())
