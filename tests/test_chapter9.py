@@ -325,3 +325,19 @@ def test_steps_note_names_the_dashed_curves_or_says_every_curve_is_solid():
     assert note.startswith("Dashed: Theorem 1 + DOB (all together, lowering and hauling up), "
                            "whose frozen linear loop is unstable")
     assert note.endswith("Not drawn, the run having failed: Theorem 1 (ideal, hauling up).")
+
+
+def test_pareto_inset_on_a_log_current_axis_is_padded_in_decades():
+    setup = chapter9.validate(DEFAULTS)
+    # frozen LQR's noisy current, a decade and more above the rest: the current axis is log
+    points = {"theorem1": (0.143, 7.7), "theorem1_mrac_best": (0.153, 4.1),
+              "scheduled_common": (0.150, 2.4), "scheduled_pdlf": (0.156, 2.4),
+              "frozen_lqr": (0.162, 2.4), "theorem1_dob": (0.168, 2.4),
+              "theorem1_reweighted": (3.0, 5.0)}
+    fig = ch9fig.pareto_figure(setup, _pareto_res(points))
+    panel = fig.axes[0]
+    assert panel.get_xscale() == "log"
+    (inset,) = panel.child_axes
+    x0, x1 = inset.get_xlim()
+    assert 0.1 < x0 < 0.150 and 0.168 < x1 < 0.25  # around the group, never below zero
+    matplotlib.pyplot.close(fig)

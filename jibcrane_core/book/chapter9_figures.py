@@ -360,10 +360,12 @@ def _zoom(a, runs, log, directions):
     group = touching_groups(f)[0]
     x0, y0, size = _inset_place(f, (*f[group].min(axis=0), *f[group].max(axis=0)))
     inset = a.inset_axes([x0, y0, size, size])
-    if log:
-        inset.set_xscale("log")
-    limits = [_inset_range([v[i] for i in group], float(np.ptp(v)), top)
-              for v, top in zip((xs, ys), INSET_TOP)]
+    inset.set_xscale("log" if log else "linear")
+    limits = []
+    for k, (v, top) in enumerate(zip((xs, ys), INSET_TOP)):  # a log axis padded in decades
+        w = np.log10(v) if log and k == 0 else np.asarray(v, dtype=float)
+        lo, hi = _inset_range(w[group], float(np.ptp(w)), top)
+        limits.append((10 ** lo, 10 ** hi) if log and k == 0 else (lo, hi))
     inset.set(xlim=limits[0], ylim=limits[1])
     _draw_runs(inset, runs, directions, base=8.0, step=2.0, smallest=4.0)
     for axis in (inset.xaxis, inset.yaxis):  # no tick, major or minor (a log axis has both)
@@ -371,8 +373,7 @@ def _zoom(a, runs, log, directions):
         axis.set_minor_locator(mpl.ticker.NullLocator())
     (xa, xb), (ya, yb) = limits
     inset.text(0.03, 0.97, f"{number(xa)}–{number(xb)} A\n{number(ya, 2)}–{number(yb, 2)} m s",
-               transform=inset.transAxes, ha="left", va="top", fontsize=7, color="0.3",
-               linespacing=1.1)
+               transform=inset.transAxes, va="top", fontsize=7, color="0.3", linespacing=1.1)
     a.indicate_inset_zoom(inset, edgecolor="0.45")
 
 
