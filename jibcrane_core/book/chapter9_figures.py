@@ -228,9 +228,8 @@ def _nested_sizes(ax, points, base=11.0, step=2.5, smallest=5.0, near=(0.03, 0.0
 
 
 #: Markers closer than this (axes fractions, x and y) touch; a group of them holding
-#: :data:`ZOOM_DESIGNS` designs or more is enlarged in an inset of the Pareto figure.
-TOUCHING = (0.06, 0.09)
-ZOOM_DESIGNS = 3
+#: ``ZOOM_DESIGNS`` designs or more is enlarged in an inset of the Pareto figure.
+TOUCHING, ZOOM_DESIGNS = (0.06, 0.09), 3
 #: Sizes of the inset tried (axes fractions), its padding around the group (of the group's
 #: span) and how much more of it above, x and y (room for the ranges written in it).
 INSET_SIZES, INSET_PAD, INSET_TOP = (0.5, 0.45, 0.4, 0.35), 0.25, (1.0, 2.5)
@@ -323,10 +322,9 @@ def pareto_zoom_note(setup, res):
 
 
 def _inset_place(fractions, box):
-    """Where an inset goes in its panel: ``(x0, y0, size)`` in axes fractions, the largest of
-    :data:`INSET_SIZES` that covers no marker (nor the zoomed ``box``, x0, y0, x1, y1), at
-    the free position nearest the panel's corners; the one covering the fewest markers if
-    none is free."""
+    """Where an inset goes in its panel, ``(x0, y0, size)`` in axes fractions: the largest of
+    :data:`INSET_SIZES` covering no marker nor the zoomed ``box`` (x0, y0, x1, y1), nearest
+    the panel's corners (if none is free, the one covering the fewest markers)."""
     best = None
     for size in INSET_SIZES:
         for x0, y0 in itertools.product(np.linspace(0.02, 0.98 - size, 9), repeat=2):
@@ -395,6 +393,8 @@ def pareto_figure(setup, res):
             a.xaxis.set_major_locator(mpl.ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
             a.xaxis.set_major_formatter(plt.FuncFormatter(lambda v, _: number(v)))
             a.xaxis.set_minor_formatter(plt.NullFormatter())
+        else:  # a few ticks: small currents print wide ("0.0055")
+            a.xaxis.set_major_locator(mpl.ticker.MaxNLocator(4))
         a.plot(xs, ys, ls="none")  # the data limits, before the sizes are measured
         a.margins(0.1)
         a.autoscale_view()
