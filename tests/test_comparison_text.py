@@ -414,18 +414,24 @@ def test_worse_direction_picks_the_larger_iae_and_a_run_that_left():
     assert got["A"]["direction"] == "hauling_up" and got["B"]["direction"] == "lowering"
 
 
-def test_ledger_text_with_and_without_a_recommendation():
-    text = say.ledger_text(_rc(failed={"C": {}}), _rc("ideal", best="B", iae=2.52), 8.54, 8.54,
-                           LABELS)
-    assert text == ("with everything together the rule recommends design A, friction IAE "
-                    "4.48 m s in the worse hoist direction (Theorem 1 alone 8.54 m s, with the "
-                    "paper's MRAC at the printed rate 8.54 m s); in the ideal world the best is "
-                    "design B, slow (2.52 m s); not qualifying with everything together: "
-                    "design C")
-    none = say.ledger_text(_rc(best=None), _rc("ideal", best=None), 15.0, 15.0, LABELS)
-    assert none.startswith("with everything together no design qualifies (Theorem 1 alone "
-                           "15 m s") and "in the ideal world no design qualifies" in none
-    assert "nan" not in none
+def test_ledger_sentences_with_and_without_a_recommendation():
+    text = say.ledger_sentences(_rc(failed={"C": {}}), _rc("ideal", best="B", iae=2.52), 8.54,
+                                8.54, LABELS)
+    assert text == ["With everything together the rule recommends design A.",
+                    "Its friction IAE is 4.48 m s in the worse hoist direction, against "
+                    "8.54 m s for Theorem 1 alone and 8.54 m s with the paper's MRAC at the "
+                    "printed rate.", "In the ideal world the best is design B, slow (2.52 m s).",
+                    "Of the 3 designs, design C does not qualify with everything together."]
+    several = say.ledger_sentences(_rc(failed={"C": {}, "D": {}}), _rc("ideal"), 8.54, 8.54,
+                                   LABELS | {"D": "design D"})
+    assert several[-1] == "Of the 4 designs, 2 do not qualify with everything together."
+    every = say.ledger_sentences(_rc(), _rc("ideal"), 8.54, 8.54, LABELS)
+    assert every[-1] == "Every design qualifies with everything together."
+    none = say.ledger_sentences(_rc(best=None), _rc("ideal", best=None), 15.0, 15.0, LABELS)
+    assert none == ["With everything together no design qualifies.",
+                    "Theorem 1 alone reaches a friction IAE of 15 m s in the worse hoist "
+                    "direction, 15 m s with the paper's MRAC at the printed rate.",
+                    "In the ideal world no design qualifies."]
 
 
 @pytest.mark.parametrize("iae, want", [
@@ -463,15 +469,26 @@ def test_outcome_phrase_quotes_the_worst_seeds_final_error_not_the_mean():
 
 def test_dob_bullet_cases():
     share = {"lowering": 0.98, "hauling_up": 1.0}
+    # the friction degradation named once, then "it"; the load named once per design
     assert say.dob_bullet("ideal", share, {"lowering": 0.68, "hauling_up": 0.66}, "DOB",
                           "MRAC") == (
-        "* **ideal**: DOB removes lowering: 98 % of the friction degradation; hauling up: all "
-        "of the friction degradation; MRAC removes lowering: 68 % of the friction degradation; "
-        "hauling up: 66 % of the friction degradation.")
+        "* **ideal**: DOB removes 98 % of the friction degradation while the load is lowered "
+        "and all of it while it is hauled up. MRAC removes 68 % of it while the load is "
+        "lowered and 66 % while it is hauled up.")
+    # the same share both ways is said once; a share after "all" keeps its "of it"
+    assert say.dob_bullet("sampled", {"lowering": 1.0, "hauling_up": 1.0},
+                          {"lowering": 1.0, "hauling_up": 0.5}, "DOB", "MRAC") == (
+        "* **sampled**: DOB removes all of the friction degradation in both directions. MRAC "
+        "removes all of it while the load is lowered and 50 % of it while it is hauled up.")
     assert say.dob_bullet("all", None, None, "DOB", "MRAC") == \
         "* **all together**: the disturbance observer was not built."
-    assert say.dob_bullet("all", {"lowering": -0.2}, None, "DOB", "MRAC").endswith(
-        "(it adds 20 % to it) (the MRAC at a best supported rate was not built).")
+    assert say.dob_bullet("all", {"lowering": -0.2}, None, "DOB", "MRAC") == (
+        "* **all together**: DOB removes none of the friction degradation (it adds 20 % to it) "
+        "while the load is lowered. The MRAC at a best supported rate was not built.")
+    unmeasured = say.dob_bullet("noise", {"lowering": NAN, "hauling_up": 1.2}, None, "DOB", "M")
+    assert "DOB removes a share that cannot be measured (a run left the admissible region" in \
+        unmeasured and "and more than all of it (120 %: below the friction-free run) while it " \
+        "is hauled up." in unmeasured
 
 
 @pytest.mark.parametrize("chosen, used, want", [
@@ -485,10 +502,14 @@ def test_bandwidth_choice_text(chosen, used, want):
     assert say.bandwidth_choice_text(chosen, used, "under noise").endswith(want)
 
 
-def test_ledger_text_with_the_observer():
-    text = say.ledger_text(_rc(failed={}), _rc("ideal"), 8.54, 8.54, LABELS,
-                           dob_share={"lowering": 0.8, "hauling_up": 0.7},
-                           mrac_share={"lowering": 0.6, "hauling_up": NAN})
-    assert text.endswith("with everything together the disturbance observer removes 70 % of "
-                         "the friction degradation in the worse direction (the MRAC at its "
-                         "best supported rate 60 % of the friction degradation)")
+def test_ledger_sentences_with_the_observer():
+    text = say.ledger_sentences(_rc(failed={}), _rc("ideal"), 8.54, 8.54, LABELS,
+                                dob_share={"lowering": 0.8, "hauling_up": 0.7},
+                                mrac_share={"lowering": 0.6, "hauling_up": NAN})
+    assert text[-1] == ("With everything together the disturbance observer removes 70 % of "
+                        "the friction degradation in the worse direction, the MRAC at its "
+                        "best supported rate 60 % of it.")
+    unmeasured = say.ledger_sentences(_rc(failed={}), _rc("ideal"), 8.54, 8.54, LABELS,
+                                      dob_share={"lowering": NAN, "hauling_up": NAN})
+    assert unmeasured[-1].startswith("What the disturbance observer removes with everything "
+                                     "together cannot be measured (a run left")
