@@ -216,9 +216,10 @@ def test_relative_words_keep_the_sign_of_the_error():
 
 def test_verdict_and_implications():
     summaries = {"default": recovery.diagnostics_summary(_study(), "default")}
-    assert chapter7.verdict(np.full(5, 0.05)) == "matches all five gains within 10 %"
+    # a no-break space holds "10 %" together where the introduction quotes it in a table cell
+    assert chapter7.verdict(np.full(5, 0.05)) == "matches all five gains within 10\u00a0%"
     rel = np.array([0.05, -0.75, 0.04, 0.03, -0.06])
-    assert chapter7.verdict(rel) == "does not match all five gains within 10 %"
+    assert chapter7.verdict(rel) == "does not match all five gains within 10\u00a0%"
     text = chapter7.implications_text(rel, summaries)
     assert "four of the five gains" in text and "but not $K_\\gamma$" in text
     assert "Only two plant combinations" in text and "mismatch of $K_\\gamma$" in text

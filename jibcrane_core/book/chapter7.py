@@ -27,7 +27,8 @@ from .plant_recovery import (GAIN_MATCH_TOLERANCE, READING_LABELS, diagnostics_s
                              reading_gain_error)
 from .plots import column_figure
 from .tables import GAIN_TEX, book_table
-from .wording import best_of, count_phrase, join, margin_phrase, number, percent, quantity
+from .wording import (best_of, count_phrase, join, margin_phrase, number, percent, quantity,
+                      whole_numbers)
 
 __all__ = [
     "confirmation_sentence", "identifiability_paragraph", "WEAK_DIRECTION_RATIO", "K_GAMMA",
@@ -498,7 +499,7 @@ def relative_words(rel, paper, what):
 def verdict(rel_error, tolerance=GAIN_MATCH_TOLERANCE):
     """Whether the best fit matches all five gains within ``tolerance``, in words (the phrase
     the introduction quotes)."""
-    tol = f"{number(100 * tolerance)} %"
+    tol = whole_numbers(f"{number(100 * tolerance)} %")  # quoted in a table cell too
     return (f"matches all five gains within {tol}" if np.all(np.abs(rel_error) < tolerance)
             else f"does not match all five gains within {tol}")
 
