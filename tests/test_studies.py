@@ -162,6 +162,10 @@ def test_mismatch_bins_and_the_monte_carlo_sentence_cases():
     assert order == ["0–10 %", "10–20 %", "20–30 %"] and labels[0] == "0–10 %"
     assert labels[-1] == "10–20 %" and labels[3] == "20–30 %"
     assert studies.mismatch_bins([0.0, 0.0]) == (["0 %", "0 %"], ["0 %"])
+    # two close draws (a 2-scenario re-run): edges that round alike get more digits
+    labels, order = studies.mismatch_bins([0.166, 0.174], n_bins=3)
+    assert len(set(order)) == len(order) and all(a != b for a, b in (
+        o.removesuffix(" %").split("–") for o in order)), order
 
     def counts(keys, support, n, left=0, failed=0):
         return pd.DataFrame([{"gamma_s": 5.5, "key": k, "n": n, "failed": failed,

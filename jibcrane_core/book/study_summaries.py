@@ -128,7 +128,11 @@ def mismatch_bins(mismatch, n_bins=3):
     if edges.size == 1:
         label = f"{number(100 * edges[0], 2)} %"
         return [label] * values.size, [label]
-    order = [f"{number(100 * a, 2)}–{number(100 * b, 2)} %"
+    # two significant digits unless two edges then print alike ("17–17 %"): the fewest
+    # digits that tell every edge apart
+    digits = next((d for d in range(2, 7)
+                   if len({number(100 * e, d) for e in edges}) == edges.size), 7)
+    order = [f"{number(100 * a, digits)}–{number(100 * b, digits)} %"
              for a, b in zip(edges[:-1], edges[1:])]
     k = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, len(order) - 1)
     return [order[i] for i in k], order
