@@ -257,7 +257,13 @@ def _next_step(err, rejected, h_try, h, landed):
 
 @numba.njit(cache=True)
 def _run_one(sp, x0, t_final, dt_out, rtol, atol, rec, diag):
-    """Integrate one scenario to ``t_final`` under ``rtol``/``atol``; fills diag (DIAG_FIELDS)."""
+    """Integrate one scenario to ``t_final`` under ``rtol``/``atol``; fills diag (DIAG_FIELDS).
+
+    One function on purpose: split into numba-inlined helpers (the event search, the samples
+    inside a step, the advance to the step's end) the same runs took 1.20 times as long
+    (paired runs in one process, bit-identical results), so only the step-size arithmetic is
+    factored out (:func:`_step_end`, :func:`_shrunk_step`, :func:`_next_step`).
+    """
     K = np.empty((7, N_STATE))
     ws = np.empty((4, N_STATE))
     brk = np.empty(2)

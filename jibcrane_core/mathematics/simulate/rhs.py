@@ -230,6 +230,9 @@ def _closed_loop(t, s, sp, mode, seg, ds, derivatives):
     Continuous, the disturbance observer (``sp[I_DOB] > 0``) compensates ``-d^ / k_t`` from its
     state ``s[I_OBSERVER]`` and the Coulomb feed-forward (``sp[I_FFC] > 0``) adds
     ``f^_c sgn(xi') / k_t``, the sign the stick-slip mode's (0 stuck) with that law.
+
+    One function on purpose: split into four numba helpers (inlined or not) both drivers
+    took 1.4 to 1.9 times as long (paired runs in one process, bit-identical results).
     """
     l, ld, ldd = profile(t, sp[I_PROF], sp[I_PROF + 1], sp[I_PROF + 2], sp[I_PROF + 3])
     xi = s[0]
