@@ -370,10 +370,13 @@ def test_a_reversed_profile_outside_the_box_is_reported_not_run():
 @pytest.mark.notebook
 def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
     """Chapter 5 re-run hauling the load up (papermill): its verdict states, per direction and
-    rate, the claim and the numbers of its JSON, and the cross-direction sentences follow."""
+    rate, the claim and the numbers of its JSON, and the cross-direction sentences follow.
+    A horizon of 10 s holds the rope change (0.5 s to 4.5 s) and the step's settling; the
+    agreement of text and JSON does not depend on it, and every study still runs."""
     from jibcrane_core.book import wording
 
-    run = run_chapter("05_friction_simulation", hoist_l_start=0.6, hoist_l_end=0.1)
+    run = run_chapter("05_friction_simulation", hoist_l_start=0.6, hoist_l_end=0.1,
+                      t_final=10.0)
     assert run.returncode == 0, run.stderr[-3000:]
     rec = run.results
     text = next("".join(o["data"]["text/markdown"]) for c in run.notebook.cells

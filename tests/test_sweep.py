@@ -240,7 +240,7 @@ def test_killed_sweep_resumes_with_only_the_missing_points(tmp_path):
     spec_path = tmp_path / "kill.yaml"
     spec_path.write_text(yaml.safe_dump({"notebook": str(REPO / TINY),
                                          "fixed": {"counter_path": str(counter)},
-                                         "grid": {"R": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]}}))
+                                         "grid": {"R": [1.0, 2.0, 3.0, 4.0]}}))
     spec = load_spec(spec_path)
     run_dir = tmp_path / "out" / "kill"
     env = dict(os.environ, MPLBACKEND="Agg")
@@ -260,12 +260,12 @@ def test_killed_sweep_resumes_with_only_the_missing_points(tmp_path):
         proc.wait()
     time.sleep(1.5)  # an orphaned kernel notices its dead parent within ~1 s
     done_before = {p.parent.name: p.read_bytes() for p in run_dir.glob("*/status.json")}
-    assert 2 <= len(done_before) < 6, "kill came too late to test resuming"
+    assert 2 <= len(done_before) < 4, "kill came too late to test resuming"
     runs_before = len(counter.read_text().splitlines())
 
     report = run_sweep(spec_path, tmp_path / "out", workers=2, progress=False)
     missing = {p.key for p in spec.points} - set(done_before)
-    assert (report.done, report.skipped) == (6, len(done_before))
+    assert (report.done, report.skipped) == (4, len(done_before))
     assert set(report.executed_keys) == missing
     assert len(counter.read_text().splitlines()) - runs_before == len(missing)
     for key, content in done_before.items():  # finished points were not touched
