@@ -186,7 +186,7 @@ def test_reweighting_table_has_no_e_notation_and_says_not_settled():
     designs = SimpleNamespace(record=SimpleNamespace(reweighting={"tries": tries}))
     text = ch9fig.reweighting_table(designs, 30.0).data
     assert "* - 1000\n" in text and "e+" not in text
-    assert "not settled in 30 s" in text and "inf" not in text.split()
+    assert "not settled in 30\u00a0s" in text and "inf" not in text.split()
     # the final error of -0.01 mm: 0.0, without a sign (no signed zero)
     assert "-0.0" not in text and "+0.0" not in text and "−0.0" not in text
     assert ch9fig.reweighting_table(SimpleNamespace(
@@ -217,7 +217,7 @@ def test_metrics_and_stability_captions_say_which_seeds_they_show():
     assert "worst of the 3 noise seeds" in checks and "mean over the seeds" in checks
     ideal = ch9fig.metrics_table(setup, res, "ideal").data
     assert "seed" not in ideal  # no noise, one run
-    assert "not settled in 30 s" in every and "inf" not in every.split()
+    assert "not settled in 30\u00a0s" in every and "inf" not in every.split()
     assert "-0.0" not in every and "+0.0" not in every  # a final error of -0.02 mm: 0.0
     one = chapter9.validate(DEFAULTS | {"noise_seeds": 1})
     assert "seed" not in ch9fig.stability_table(one, res).data
@@ -231,7 +231,7 @@ def test_designs_table_is_narrow_and_has_no_negative_zero():
     text = ch9fig.designs_table(designs).data
     header = text.split("\n* - ")[1]
     assert header.count("\n  - ") == 4  # design + four columns
-    assert "57.9 / 57.4" in text and "0.2 A/rad" in text
+    assert "57.9 / 57.4" in text and "0.2\u00a0A/rad" in text
     assert "-0" not in text.replace("tbl-nb09", "")
 
 
@@ -341,3 +341,20 @@ def test_pareto_inset_on_a_log_current_axis_is_padded_in_decades():
     x0, x1 = inset.get_xlim()
     assert 0.1 < x0 < 0.150 and 0.168 < x1 < 0.25  # around the group, never below zero
     matplotlib.pyplot.close(fig)
+
+
+def test_reproduction_compares_the_best_rate_with_chapter5_at_the_same_rate(tmp_path):
+    """Chapter 5's best-rate run lowering the load is the row of theorem1_mrac_best when the
+    rates agree (Table 5.3's value, no longer "–"), and left out when they do not."""
+    setup = chapter9.validate(DEFAULTS)
+    res = SimpleNamespace(table=_table({"theorem1": 2.0, "theorem1_mrac_best": 4.0}),
+                          no_friction={"lowering": {"iae": 0.5}})
+    ch5 = _results(tmp_path, "05.json", {"gain_name": "synthesized", "metrics": {
+        "lq": {"iae": 2.0}, "lq_mrac": {"iae": 3.0}, "lq_no_friction": {"iae": 0.5}},
+        "directions": {"lowering": {"lq_mrac": {"best": {"gamma_s": 5.5, "iae": 4.1}}}}})
+    ch8 = tmp_path / "none.json"
+    for rate, expected in ((5.5, {"here": 4.0, 5: 4.1}), (0.55, {"here": 4.0})):
+        designs = SimpleNamespace(record=SimpleNamespace(mrac_scan={"gamma_best": rate}))
+        repro = chapter9.reproduction(setup, res, designs, chapter5_path=ch5,
+                                      chapter8_path=ch8)
+        assert repro["rows"]["theorem1_mrac_best"] == expected, rate

@@ -118,7 +118,7 @@ def test_fit_numbers_against_hand_computed_ratios():
                _sample(None, "infeasible")]
     n = chapter7.fit_numbers({"m_j": 2.5, "m_p": 0.5, "k_t": 40.0}, K_fit, samples)
     assert n["mu"] == pytest.approx(0.2) and n["b"] == pytest.approx(40.0 / 2.0)
-    assert n["err-kg"] == pytest.approx(-75.0)
+    assert n["err-kg"] == pytest.approx(-75.0) and n["err-kg-text"] == "−75\u00a0%"
     assert n["max-err-4"] == pytest.approx(6.0)
     ratio_paper = PAPER_K[1] / abs(PAPER_K[4])
     assert n["r-g-paper"] == pytest.approx(ratio_paper)

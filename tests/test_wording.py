@@ -154,3 +154,6 @@ def test_whole_numbers_joins_a_number_as_number_prints_it_and_nothing_else():
     out = w.whole_numbers(text)
     assert "2.6\u00a0×\u00a010⁻⁹" in out and "66.1\u00a0%" in out
     assert "3 × 4 boxes" in out and out.replace("\u00a0", " ") == text  # only those spaces
+    units = w.whole_numbers("not settled in 30 s, 0.18 A, 2.4 m s and 7 m/s; 3 scenarios, 2 more")
+    assert "30\u00a0s," in units and "0.18\u00a0A" in units and "2.4\u00a0m s" in units
+    assert "7\u00a0m/s" in units and "3 scenarios" in units and "2 more" in units

@@ -102,9 +102,10 @@ def clip_text(runs):
     drawn = f"{wording.quantity(lo, 'm')} to {wording.quantity(hi, 'm')}"
     out = [f"{title} at $k$ = {wording.number(k)} N/m" for title, curves in runs.items()
            for k, _, y in curves if np.any(y < lo) or np.any(y > hi)]
-    if not out:
-        return f"every step stays inside the drawn range, {drawn}"
-    return (f"a step that leaves the drawn range, {drawn}, is drawn at its edge: "
+    if not out:  # the axes then fit the steps themselves
+        return (f"every step stays between {drawn}, so none is clipped (a step beyond that "
+                "range would be drawn at its edge)")
+    return (f"a step that leaves {drawn} is drawn at that edge of the panel: "
             f"{wording.join(out)}")
 
 

@@ -157,15 +157,15 @@ def fit_numbers(params_fit, K_fit, samples, K_paper=PAPER_K):
 
     ``m-j``, ``m-p``, ``k-t`` [kg, kg, N/A], ``mu = m_p/m_j``, ``b = k_t/(m_j - m_p)``,
     ``max-err-4`` (largest ``|r_i|`` [%] of the gains other than ``K_gamma``), ``err-kg``
-    (``r_gamma`` [%]), ``r-g-paper`` and ``r-g-max`` (the paper's ``K_gamma/|K_I|`` and the
-    largest over the certified ``samples``; NaN without one).
+    (``r_gamma`` [%]; ``err-kg-text`` in words, "−75 %"), ``r-g-paper`` and ``r-g-max`` (the
+    paper's ``K_gamma/|K_I|`` and the largest over the certified ``samples``; NaN without one).
     """
     rel = relative_gain_error(K_fit, K_paper)
     shapes = [gain_shape(s["K"])[0] for s in samples if s["status"] == "ok" and s["K"]]
     m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
     return {"m-j": m_j, "m-p": m_p, "k-t": k_t, "mu": m_p / m_j, "b": k_t / (m_j - m_p),
             "max-err-4": 100 * float(np.max(np.abs(np.delete(rel, K_GAMMA)))),
-            "err-kg": 100 * float(rel[K_GAMMA]),
+            "err-kg": 100 * float(rel[K_GAMMA]), "err-kg-text": whole_numbers(_pct(rel[K_GAMMA])),
             "r-g-paper": float(gain_shape(K_paper)[0, K_GAMMA]),
             "r-g-max": float(max(s[K_GAMMA] for s in shapes)) if shapes else float("nan")}
 
@@ -428,7 +428,7 @@ def tie_break_paragraph(study, rel_error):
         how = ("far below" if max(spreads) < err / 3 else "below" if max(spreads) < err
                else "not below")
         s += (f" The spread is {how} the fit's largest error ({GAIN_TEX[worst]}, "
-              f"{number(err, 2)} %)")
+              f"{_pct(rel_error[worst])})")
         s += (", which therefore is not a solver artefact." if how != "not below" else
               ": the mismatch may be no more than where the solver stops.")
     return s

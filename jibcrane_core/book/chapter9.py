@@ -6,7 +6,7 @@ The chapter makes these calls, each short enough to copy::
     designs = chapter9.build_designs(setup)           # the nine controllers and their loops
     study = chapter9.observer_study(setup, designs)   # the observer's bandwidth
     res = chapter9.run_comparison(setup, designs)     # every design x condition x direction
-    repro = chapter9.reproduction(setup, res)         # the ideal rows beside chapters 5 and 8
+    repro = chapter9.reproduction(setup, res, designs)  # the ideal rows beside chapters 5, 8
     write_results(path, chapter9.record(setup, designs, study, res, repro))
 
 The study itself is :mod:`jibcrane_core.book.comparison`; its tables, figures and paragraphs
@@ -15,6 +15,7 @@ are :mod:`jibcrane_core.book.chapter9_figures`.
 
 from __future__ import annotations
 
+import math
 import textwrap
 
 import time
@@ -231,10 +232,12 @@ def run_comparison(setup, designs):
     return ComparisonRun(frame, table, no_friction, recs, seconds)
 
 
-def reproduction(setup, res, chapter5_path=CHAPTER5_RESULTS, chapter8_path=CHAPTER8_RESULTS):
+def reproduction(setup, res, designs=None, chapter5_path=CHAPTER5_RESULTS,
+                 chapter8_path=CHAPTER8_RESULTS):
     """The ideal rows, lowering the load, beside the friction IAE chapters 8 and 5 wrote when
     they ran with this chapter's :data:`COMMON` parameters (a chapter that ran with others,
-    or has no such run, is left out).
+    or has no such run, is left out). With ``designs``, the best-rate MRAC is compared too
+    when chapter 5's best rate lowering the load is this chapter's (:func:`mrac_best_rate`).
 
     Returns a dict: ``rows`` (design, or ``"theorem1_no_friction"`` -> ``{"here", 8, 5}``,
     a chapter's value present only when compared), ``difference`` ((design, chapter) ->
@@ -257,6 +260,10 @@ def reproduction(setup, res, chapter5_path=CHAPTER5_RESULTS, chapter8_path=CHAPT
         five = {"theorem1": "lq", "theorem1_mrac_printed": "lq_mrac"}.get(name)
         if ch5 is not None and five:
             compare(name, float(here), 5, ch5["metrics"][five]["iae"])
+        best5 = (ch5 or {}).get("directions", {}).get(first, {}).get("lq_mrac", {}).get("best")
+        if (name == "theorem1_mrac_best" and designs is not None and best5
+                and math.isclose(best5["gamma_s"], mrac_best_rate(designs), rel_tol=1e-12)):
+            compare(name, float(here), 5, best5["iae"])
     here = res.no_friction[first]["iae"]
     rows["theorem1_no_friction"] = {"here": here}
     if ch5 is not None:

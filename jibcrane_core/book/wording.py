@@ -222,11 +222,13 @@ def best_of(scores, qualifies=None, lower_is_better=True):
 
 
 #: Spaces inside a number as :func:`number` and :func:`quantity` print it ("2.4 × 10⁻¹¹",
-#: "5 %") at which a line must not break (a table cell, a narrow column).
-_NUMBER_SPACES = re.compile(r"(?<=\d) (?=× 10)|(?<=\d ×) (?=10)|(?<=\d) (?=%)")
+#: "5 %", "30 s", "0.18 A") at which a line must not break (a table cell, a narrow column).
+_NUMBER_SPACES = re.compile(r"(?<=\d) (?=× 10)|(?<=\d ×) (?=10)|(?<=\d) (?=%)"
+                            r"|(?<=\d) (?=(?:m s|m/s|1/s|A/rad|rad|kg|Hz|s|m|A|N)(?![\w/]))")
 
 
 def whole_numbers(text):
-    """``text`` with no-break spaces inside every number as :func:`number` prints it and
-    before a per cent sign, so that no line breaks a number ("2.6 × 10⁻⁹", "66.1 %")."""
+    """``text`` with no-break spaces inside every number as :func:`number` prints it, before
+    a per cent sign and before the book's units, so that no line breaks a number or parts it
+    from its unit ("2.6 × 10⁻⁹", "66.1 %", "not settled in 30 s")."""
     return _NUMBER_SPACES.sub("\u00a0", str(text))
