@@ -252,6 +252,11 @@ def reproduction(setup, res, designs=None, chapter5_path=CHAPTER5_RESULTS,
         rows[name][chapter] = theirs
         diff[(name, chapter)] = abs(here / theirs - 1)
 
+    # chapter 5's best-rate run lowering the load, when its rate is this chapter's
+    best5 = (ch5 or {}).get("directions", {}).get(first, {}).get("lq_mrac", {}).get("best") or None
+    if best5 is not None and not (designs is not None and math.isclose(
+            best5["gamma_s"], mrac_best_rate(designs), rel_tol=1e-12)):
+        best5 = None
     ideal = res.table[(res.table["condition"] == "ideal") & (res.table["direction"] == first)]
     for name, here in zip(ideal["design"], ideal["iae"]):
         rows[name] = {"here": float(here)}
@@ -260,9 +265,7 @@ def reproduction(setup, res, designs=None, chapter5_path=CHAPTER5_RESULTS,
         five = {"theorem1": "lq", "theorem1_mrac_printed": "lq_mrac"}.get(name)
         if ch5 is not None and five:
             compare(name, float(here), 5, ch5["metrics"][five]["iae"])
-        best5 = (ch5 or {}).get("directions", {}).get(first, {}).get("lq_mrac", {}).get("best")
-        if (name == "theorem1_mrac_best" and designs is not None and best5
-                and math.isclose(best5["gamma_s"], mrac_best_rate(designs), rel_tol=1e-12)):
+        if name == "theorem1_mrac_best" and best5 is not None:
             compare(name, float(here), 5, best5["iae"])
     here = res.no_friction[first]["iae"]
     rows["theorem1_no_friction"] = {"here": here}
