@@ -15,6 +15,7 @@ from jibcrane_core.book.chapter import chapter_setup  # noqa: E402
 from jibcrane_core.book.chapter5 import CHAPTER5_DEFAULTS  # noqa: E402
 from jibcrane_core.book.chapter5_runs import GAMMA_GRID  # noqa: E402
 from jibcrane_core.book.designs import COLOURS  # noqa: E402
+from jibcrane_core.book.plots import check_column_figure  # noqa: E402
 from jibcrane_core.book.wording import number  # noqa: E402
 from jibcrane_core.mathematics import lq  # noqa: E402
 
@@ -87,6 +88,7 @@ def test_weights_summary_against_control_lqr(setup):
     spread = np.ptp(ok.K_1) / np.abs(ok.K_1).max()
     assert w["K_spread"][0] == pytest.approx(spread)
     fig = chapter6_figures.qr_scaling_figure(qr)
+    check_column_figure(fig)  # what glue_figure checks in the notebook
     _tick_labels_clean(fig)
 
 
@@ -116,6 +118,7 @@ def test_friction_summary_and_figure(friction):
     assert s["record"]["scales"] == [0.0, 1.0]
     assert f"from {number(s['lq_iae'].iloc[0])} m s without friction" in s["text"]
     fig = chapter6_figures.friction_level_figure(fl, rates, gamma_s=rates[0])
+    check_column_figure(fig)  # what glue_figure checks in the notebook
     # every curve drawn: 2 rates x 2 cranes + LQ only in the first panel
     lines = fig.axes[0].lines
     assert len(lines) == 5
@@ -184,6 +187,7 @@ def test_monte_carlo_summary_keeps_the_glue_names_and_json_keys(setup):
                                 "monte_carlo_rows"}
     assert len(m["record"]["monte_carlo_rows"]) == 4
     fig = chapter6_figures.monte_carlo_figure(m["simulated"], rates, gamma_s=rates[0])
+    check_column_figure(fig)  # what glue_figure checks in the notebook
     # one dot per simulated scenario in each strip
     assert sum(len(line.get_xdata()) for line in fig.axes[0].lines[:2]) == len(m["simulated"])
     _tick_labels_clean(fig)

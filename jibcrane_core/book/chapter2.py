@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
 
 from ..mathematics import closed_loop as cl, lq, theorem1
 from ..mathematics.certify import LMISolverError
@@ -383,12 +385,18 @@ def pole_figure(grid, poles, poles_paper):
     in_zoom = np.concatenate([P.ravel()[P.real.ravel() > x_zoom] for P in (poles, poles_paper)])
     y_zoom = 1.15 * max(np.abs(in_zoom.imag).max(), 0.1)
     fig, ax = column_figure(2, 2, height=5.4, sharey="row")
+    lengths = grid[:, 0]
+    colours = ScalarMappable(Normalize(lengths.min(), lengths.max()), "viridis")
     for j, (P, title) in enumerate(((poles, "Theorem 1 (ours)"), (poles_paper, "eq. (32)"))):
         for i, (xlim, ylim) in enumerate((((-6, 0.5), None),
                                           ((x_zoom, 0.02 * abs(x_zoom)), (-y_zoom, y_zoom)))):
             a = ax[i, j]
-            sc = a.scatter(P.real.ravel(), P.imag.ravel(), s=2 if i == 0 else 4,
-                           c=np.repeat(grid[:, 0], P.shape[1]), cmap="viridis")
+            # One marker line per rope length instead of one scatter of every pole: Agg
+            # stamps a line's marker once, 4-5x faster for the 20^3 x 5 poles of a panel.
+            for l in np.unique(lengths):
+                p = P[lengths == l].ravel()
+                a.plot(p.real, p.imag, ls="none", marker="o", ms=math.sqrt(2 if i == 0 else 4),
+                       color=colours.to_rgba(l))
             a.axvline(0, color="k", lw=0.8)
             a.set_xlim(*xlim)
             if ylim is not None:
@@ -398,7 +406,7 @@ def pole_figure(grid, poles, poles_paper):
                 a.set_ylabel("Im $s$ [1/s]")
         ax[0, j].set_title(title, fontsize=10)
         ax[0, j].axvspan(x_zoom, 0.02 * abs(x_zoom), color="0.85", zorder=0)
-    fig.colorbar(sc, ax=ax, label="rope length $l$ [m]")
+    fig.colorbar(colours, ax=ax, label="rope length $l$ [m]")
     return fig
 
 

@@ -1,7 +1,8 @@
 """Chapter 6's figures, drawn for the book's column from the frames of :mod:`.studies`.
 
-Each function takes a study's DataFrame and returns a checked figure
-(:func:`.plots.column_figure`, :func:`.plots.check_column_figure`):
+Each function takes a study's DataFrame and returns a figure drawn for the column
+(:func:`.plots.column_figure`); the notebook glues it with :func:`.plots.glue_figure`, which
+checks its width and fonts on the PNG it stores (one layout, not a second one here):
 
 * :func:`qr_scaling_figure` -- the entries of ``K`` and the cost bound against ``R``;
 * :func:`performance_figure` -- chapter 5's metrics against ``R``;
@@ -18,7 +19,7 @@ from ..mathematics import printed
 from .chapter6 import Q_HEADER, rate_label, with_q_labels
 from .designs import COLOURS
 from .study_summaries import friction_curve
-from .plots import check_column_figure, column_figure, decimal_log_axis
+from .plots import column_figure, decimal_log_axis
 from .tables import GAIN_UNITS
 from .wording import join, number
 
@@ -66,7 +67,6 @@ def qr_scaling_figure(qr):
         _style(ax, xlabel="$R$ [–]")
     fig.legend(*axes.flat[0].get_legend_handles_labels(), loc="outside lower center", ncol=4,
                fontsize=8, title=Q_HEADER + " (dotted: eq. (32))", title_fontsize=8)
-    check_column_figure(fig)
     return fig
 
 
@@ -86,7 +86,6 @@ def performance_figure(qp_simulated):
     fig.legend(*axes.flat[0].get_legend_handles_labels(), loc="outside lower center", ncol=4,
                fontsize=8, title=Q_HEADER + " (thin line with dots: LQ + MRAC; wide pale band: "
                "LQ only)", title_fontsize=8)
-    check_column_figure(fig)
     return fig
 
 
@@ -133,7 +132,6 @@ def mrac_gains_figure(mg, gamma_grid, sigma_grid, gamma_s, sigma):
     cb = fig.colorbar(im, ax=axes, location="right", shrink=0.8)
     cb.ax.tick_params(labelsize=8)
     cb.set_label(r"$\log_{10}$ of the ratio LQ + MRAC / LQ only [–]", fontsize=_FONT)
-    check_column_figure(fig)
     return fig
 
 
@@ -210,7 +208,6 @@ def friction_level_figure(fl, rates, gamma_s):
         ax.set_xlabel("friction scale [–] (1 = eq. (36))", fontsize=_FONT)
     fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncol=2,
                fontsize=8)
-    check_column_figure(fig)
     return fig
 
 
@@ -237,5 +234,4 @@ def monte_carlo_figure(mc_simulated, rates, gamma_s, seed=0):
         ax.set_yticks(range(len(rates)), ticks, fontsize=8)
         ax.set_ylim(-0.6, len(rates) - 0.3)
         _style(ax, f"{label} ratio LQ + MRAC / LQ only [–] (left of the line: the MRAC helps)")
-    check_column_figure(fig)
     return fig
