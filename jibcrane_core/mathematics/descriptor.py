@@ -31,6 +31,7 @@ this is eq. (28) entry for entry (with the printed typo of row 3 fixed).
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass
 
@@ -181,7 +182,7 @@ class AffineDescriptorSystem:
         d = np.r_[1.0, np.asarray(delta, dtype=float).reshape(self.k)]
         return tuple(np.tensordot(d, M, axes=1) for M in (self.E, self.A, self.B, self.C))
 
-    @property
+    @functools.cached_property  # the frozen system's arrays: found once, not at every point
     def kinematic(self):
         """States whose derivative is a ``delta``-free combination, ``x_i' = A_0[i] x + B_0[i] u``.
 
@@ -201,7 +202,8 @@ class AffineDescriptorSystem:
         inverted.
         """
         E, A, B, C = self.at(delta)
-        J = [j for j in range(self.n) if j not in self.kinematic]
+        kinematic = self.kinematic
+        J = [j for j in range(self.n) if j not in kinematic]
         A_s, B_s = A.copy(), B.copy()
         if J:
             E_inv = np.linalg.inv(E[np.ix_(J, J)])
