@@ -61,7 +61,7 @@ def test_vertex_sentence_some_stable_and_equal_costs():
 def test_paper_gain_summary_cases():
     text = c2.paper_gain_summary([True] * 8, True, [2.0] * 8, [1.0] * 8, K_PAPER, K_OURS)
     assert "all 8 vertices and on the whole grid" in text
-    assert r"$K_\gamma$ = 0.296 against our −0.201" in text and "K_γ" not in text
+    assert r"$K_\gamma$ = 0.2957 against our −0.2012" in text and "K_γ" not in text
     none = c2.paper_gain_summary([False] * 8, False, [INF] * 8, [1.0] * 8, K_PAPER, K_PAPER)
     assert "none of the 8 vertices" in none and "no cost is compared" in none
     assert "flat landscape" not in none
@@ -135,6 +135,17 @@ def test_riccati_oracle_agrees_with_python_control(default_solve):
         np.abs(r["K"] - r["K_lqr"]).max() / np.abs(r["K_lqr"]).max() for r in oracle.rows)
     table = _text(c2.oracle_table(oracle))
     assert "$l$ = 0.1 m" in table and "certified" in table and not E_NOTATION.search(table)
+    # one count of decimals for every gain (issue 35: "29.1 / 29.095", "7.187 / 7.1862")
+    d = c2.oracle_decimals(oracle)
+    largest = max(np.abs(np.r_[r["K"], r["K_lqr"]]).max() for r in oracle.rows)
+    assert len(f"{largest:.{d}f}".replace(".", "").lstrip("0")) == c2.ORACLE_GAIN_DIGITS
+    for r in oracle.rows:
+        for a, b in zip(r["K"], r["K_lqr"]):
+            cell = f"{a:.{d}f} / {b:.{d}f}".replace("-", "−")
+            assert cell in table
+    # the visible printout and the glued text use the table's digits
+    dK = c2.number(oracle.max_gain_difference, c2.DELTA_DIGITS)
+    assert dK in table
 
 
 def test_riccati_oracle_reports_a_solver_failure(monkeypatch):
@@ -150,6 +161,19 @@ def test_riccati_oracle_reports_a_solver_failure(monkeypatch):
     assert oracle.fastest_pole[0.1] == pytest.approx(fastest)
     table = _text(c2.oracle_table(oracle))
     assert "not certified (solver status max_iterations)" in table and "fastest LQR pole" in table
+
+
+def test_gain_summary_has_the_digits_of_table_and_sentences(default_solve):
+    _, _, res = default_solve
+    text = c2.gain_summary(res)
+    table = _text(c2.gain_table(res.K, K_PAPER))
+    for k in res.K:
+        assert c2.number(k, c2.GAIN_DIGITS) in text and c2.number(k, c2.GAIN_DIGITS) in table
+    bound = c2.number(res.cost_bound, c2.BOUND_DIGITS)
+    assert f"bound trace Z = {bound}" in text
+    assert f"our bound is {bound}." in c2.vertex_sentence(np.ones(8, bool), np.ones(8),
+                                                          np.ones(8), res.cost_bound)
+    assert "e+" not in text and "e-" not in text
 
 
 def test_table_numbers_do_not_break_across_lines():

@@ -171,3 +171,25 @@ def test_a_gain_without_P_is_left_out_of_the_normalisations_in_words():
     assert set(rates) == {"synthesized"} and len(notes) == 1
     assert "The gain of eq. (32) is left out" in notes[0] and "solver status" in notes[0]
     assert "[infeasible]" not in notes[0]  # the solver's message stays in the record
+
+
+def test_P_eigenvalues_have_one_rounding_in_sentence_summary_and_check_line(default_choice):
+    """The rounding rule: the eigenvalues of P print with P_EIGENVALUE_DIGITS everywhere
+    (issue 35: 0.5979 in the sentence beside 0.598 in the check line)."""
+    import numpy as np
+    from jibcrane_core.book.wording import number
+    from jibcrane_core.mathematics import lyapunov
+    ev = np.linalg.eigvalsh(default_choice.P_res.P)
+    low, high = (number(v, c3.P_EIGENVALUE_DIGITS) for v in (ev[0], ev[-1]))
+    margins = lyapunov.lyapunov_margins(CraneParameters(2.5, 1.0, 25.0), default_choice.K_x,
+                                        default_choice.K_I, default_choice.P_res.P, (0.1, 0.7))
+    sentence = c3.p_sentence(default_choice, "paper", margins, (0.1, 0.7))
+    line = c3.p_check_line(default_choice.P_res)
+    summary = c3.summary_sentence(default_choice, "paper", {})
+    for text in (sentence, line, summary):
+        assert low in text and high in text, text
+    assert low == "0.598" and high == "66.2"
+    # margins that print alike are said once
+    assert "is 1 at both ends ($l$ = 0.1 and 0.7 m)" in sentence
+    assert "is 1 and 1.5 at $l$" in c3.p_sentence(default_choice, "paper", [1.0, 1.5],
+                                                  (0.1, 0.7))

@@ -12,7 +12,8 @@ from numpy.testing import assert_allclose
 
 from jibcrane_core.book import chapter3
 from jibcrane_core.book import chapter4 as c4
-from jibcrane_core.book.plots import check_column_figure
+from jibcrane_core.book.plots import check_column_figure, tex_number
+from jibcrane_core.book.wording import number
 from jibcrane_core.mathematics import printed, reference, theorem2
 from jibcrane_core.mathematics.certify import LMICertificationError
 
@@ -38,7 +39,7 @@ def test_closed_form_sentence_positive_and_not():
 def test_margins_sentence_at_least_and_below_the_closed_form():
     text = c4.margins_sentence(1.1308e-5, 1.073e-5, 1.16e-7, 1e-12)
     _no_e_notation(text)
-    assert "1.1308 × 10⁻⁵ 1/s" in text and "ratio 1.054" in text and "below" not in text
+    assert "1.131 × 10⁻⁵ 1/s" in text and "ratio 1.05" in text and "below" not in text
     assert "should at least reach" in c4.margins_sentence(1e-5, 2e-5, 1e-7, 1e-12)
 
 
@@ -61,7 +62,7 @@ def test_sigma_zero_sentence():
 def test_triangle_sentence_cases():
     assert "no certificate is found either" in c4.triangle_sentence(None, None, 1e-5, 8)
     same = c4.triangle_sentence(12, 1.13081e-5, 1.13079e-5, 8)
-    assert "the same as at the paper's 8 vertices to four digits" in same
+    assert "the same as at the paper's 8 vertices to the four digits shown" in same
     other = c4.triangle_sentence(12, 1.0e-5, 1.2e-5, 8)
     assert "against 1.2 × 10⁻⁵ 1/s at the paper's 8 vertices" in other
     assert c4.triangle_sentence(12, 1.0e-5, None, 8).endswith("1/s.")
@@ -163,6 +164,27 @@ def test_tables_have_no_e_notation_and_keep_numbers_on_one_line(P_results, param
     assert header.count("  - ") == 2  # quantity, then one column per error model: narrow
     for label in chapter3.ERROR_MODEL_LABELS.values():
         assert label in header
+
+
+def test_a_margin_has_the_same_digits_in_the_tables_and_the_sentences(P_results, params):
+    """The rounding rule: Table 4.1, Table 4.2 and the sentences quote the worst margin with
+    the digits of MARGIN_DIGITS (the table's inline math and the prose's "× 10ⁿ" agree)."""
+    res = theorem2.theorem2_vertex_lmi(params, K_X, K_I, P_results["paper"].P, G, S, *BOUNDS)
+    in_words = number(res.margin, c4.MARGIN_DIGITS)
+    mantissa = in_words.split(" ")[0]
+    as_math = tex_number(res.margin, c4.MARGIN_DIGITS)
+    assert as_math in _cells(c4.margins_table(res).data)
+    models = c4.models_table(c4.theorem2_by_error_model(params, K_X, K_I, G, S, *BOUNDS)).data
+    assert as_math in _cells(models)
+    relative = number(res.info["relative_margin"], c4.RELATIVE_MARGIN_DIGITS)
+    sentence = c4.margins_sentence(res.margin, res.closed_form_margin,
+                                   res.info["relative_margin"], 1e-12)
+    assert in_words in sentence and relative in sentence and mantissa in as_math
+    assert in_words in c4.triangle_sentence(12, res.margin, res.margin, 8)
+    choice = chapter3.GainWithP("paper", "paper", K_X, K_I, "", P_results["paper"])
+    vertices = theorem2.theorem2_vertices(*BOUNDS)
+    check = c4.closed_form_check(params, K_X, K_I, P_results["paper"].P, G, S, vertices, "paper")
+    assert in_words in c4.summary_sentence(choice, "paper", 8, check, res, S)
 
 
 def test_vertex_spectra_figure_marks_each_vertex_margin(P_results, params):

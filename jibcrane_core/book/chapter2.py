@@ -32,7 +32,7 @@ from ..mathematics import closed_loop as cl, lq, theorem1
 from ..mathematics.certify import LMISolverError
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from .plots import column_figure
-from .tables import GAIN_TEX, GAIN_UNITS, book_table
+from .tables import GAIN_TEX, GAIN_UNITS, book_table, in_book_notation
 from .wording import count_phrase, join, number, percent, quantity, trend
 
 __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sentence",
@@ -40,7 +40,18 @@ __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sen
            "riccati_oracle", "oracle_table", "vertex_table", "pole_figure", "ltv_figure",
            "lyapunov_sentence", "LTV_STEP_TOL", "invariances", "invariance_table",
            "tiebreak_study", "tiebreak_table", "TIEBREAK_SLACKS", "INVARIANCE_NAMES",
-           "solver_tolerance", "solver_log", "results_record"]
+           "solver_tolerance", "solver_log", "results_record", "GAIN_DIGITS", "BOUND_DIGITS",
+           "DELTA_DIGITS", "ORACLE_GAIN_DIGITS", "oracle_decimals", "gain_summary"]
+
+#: Significant digits of a gain entry (Table 2.1 and the visible printout of the gain).
+GAIN_DIGITS = 4
+#: Significant digits of the cost bound trace Z (the sentences and the visible printout).
+BOUND_DIGITS = 5
+#: Significant digits of the oracle's relative differences (Table 2.4 and its glued text).
+DELTA_DIGITS = 2
+#: Significant digits of the largest gain of Table 2.4; every other gain there gets the same
+#: decimals (:func:`oracle_decimals`), so the table's numbers read alike.
+ORACLE_GAIN_DIGITS = 5
 
 #: Largest rise of ``V`` over one output step of the LTV run, relative to ``V(0)``, that is
 #: still a rounding error of the integration (its relative tolerance is 1e-8).
@@ -108,7 +119,7 @@ def vertex_sentence(stable_paper, cost_paper, cost_ours, bound, table="tbl-nb02-
     else:
         s += (" and costs more than ours at "
               + count_phrase(n_dearer, n_finite, "vertices where both costs are finite"))
-    return s + f"; our bound is {number(bound, 5)}."
+    return s + f"; our bound is {number(bound, BOUND_DIGITS)}."
 
 
 def paper_gain_summary(stable_paper, grid_stable, cost_paper, cost_ours, K_paper, K_ours):
@@ -128,7 +139,7 @@ def paper_gain_summary(stable_paper, grid_stable, cost_paper, cost_ours, K_paper
     else:
         s += ("; its frozen LQ cost is higher than ours at "
               + count_phrase(n_dearer, n_finite, "vertices where both are finite"))
-    flipped = [f"{g} = {number(a, 3)} against our {number(b, 3)}"
+    flipped = [f"{g} = {number(a, GAIN_DIGITS)} against our {number(b, GAIN_DIGITS)}"
                for g, a, b in zip(GAIN_TEX, K_paper, K_ours) if a * b < 0]
     if flipped:
         s += (f". With {join(flipped)} it is a different point of a flat landscape, not the "
@@ -181,12 +192,19 @@ def gain_table(K, K_paper, name="tbl-nb02-gains"):
     """Table of Theorem 1's gain ``K`` beside eq. (32)'s ``K_paper``, with the relative
     difference ``(ours - paper) / |paper|`` of each entry."""
     K, K_paper = np.asarray(K, float), np.asarray(K_paper, float)
-    frame = pd.DataFrame({"ours (Theorem 1)": [_cell(k, 4) for k in K],
-                          "paper, eq. (32)": [_cell(k, 4) for k in K_paper],
+    frame = pd.DataFrame({"ours (Theorem 1)": [_cell(k, GAIN_DIGITS) for k in K],
+                          "paper, eq. (32)": [_cell(k, GAIN_DIGITS) for k in K_paper],
                           "(ours − paper) / |paper|": [percent(b, a) for a, b in zip(K, K_paper)]},
                          index=_gain_rows())
     return book_table(frame, "Our robust gain (Theorem 1, box (29)) beside the paper's eq. (32); "
                       r"$u=-K\tilde x$.", name)
+
+
+def gain_summary(res):
+    """The gain and the cost bound of a Theorem 1 result as printed in the book (the digits of
+    Table 2.1 and of the sentences), e.g. "K = [0.158, −0.2012, ...], bound trace Z = 23970"."""
+    return (f"K = [{', '.join(number(k, GAIN_DIGITS) for k in res.K)}] (u = −K x̃), "
+            f"bound trace Z = {number(res.cost_bound, BOUND_DIGITS)}")
 
 
 def gain_verdict(K, K_paper):
@@ -244,7 +262,7 @@ def certificate_sentence(info, margins, cost_bound):
         f"{number(info.worst_relative_margin, 3)}. "
         + ("" if worst == "lmi7" else
            "It is not a margin on the bound $\\operatorname{trace}Z$ = "
-           f"{number(cost_bound, 5)}, which enters through (7): there the margin is "
+           f"{number(cost_bound, BOUND_DIGITS)}, which enters through (7): there the margin is "
            f"{number(margins['lmi7']['margin'], 3)} (relative "
            f"{number(margins['lmi7']['relative'], 2)}). ")
         + "Why it is a proof: the "
@@ -325,16 +343,28 @@ def gain_scale_sentence(K, K_lqr, K_paper):
             f"{times(K_lqr, 'ours')}, and the largest of eq. (32) is {times(K_paper, 'ours')}.")
 
 
+def oracle_decimals(oracle):
+    """The decimals of every gain in Table 2.4: :data:`ORACLE_GAIN_DIGITS` significant digits
+    for the table's largest gain, the same decimals for all (one column of numbers reads
+    alike, and a reader's ``K.round(oracle_decimals(oracle))`` prints the table's digits)."""
+    gains = [abs(float(k)) for r in oracle.rows for k in np.r_[r["K"], r["K_lqr"]]]
+    largest = max(gains, default=0.0)
+    if not largest > 0:
+        return ORACLE_GAIN_DIGITS - 1
+    return max(0, ORACLE_GAIN_DIGITS - 1 - math.floor(math.log10(largest)))
+
+
 def oracle_table(oracle, name="tbl-nb02-oracle"):
     """Table of :func:`riccati_oracle`: one column per rope length, each gain as "Theorem 1 /
     LQR", the gain's relative change and the bound against the Riccati cost."""
     columns = {}
+    d = oracle_decimals(oracle)
     for r in oracle.rows:
         col = {"Theorem 1": "certified"}
-        col |= {f"{n} [{u}]": f"{_cell(a, 5)} / {_cell(b, 5)}"
+        col |= {f"{n} [{u}]": in_book_notation(f"{a:.{d}f} / {b:.{d}f}")
                 for n, u, a, b in zip(GAIN_TEX, GAIN_UNITS, r["K"], r["K_lqr"])}
-        col[r"$\Delta K$"] = _cell(_relative_change(r["K"], r["K_lqr"]), 2)
-        col[r"$\Delta J$"] = _cell(r["bound"] / r["trace_P"] - 1, 2)
+        col[r"$\Delta K$"] = _cell(_relative_change(r["K"], r["K_lqr"]), DELTA_DIGITS)
+        col[r"$\Delta J$"] = _cell(r["bound"] / r["trace_P"] - 1, DELTA_DIGITS)
         columns[r["l"]] = col
     for f in oracle.failed:
         columns[f["l"]] = {"Theorem 1": f"not certified (solver status {f['status']})",

@@ -31,13 +31,19 @@ __all__ = ["GAIN_LABELS", "ERROR_MODEL_LABELS", "normalisation_label", "latex_ma
            "interior_table", "interior_sentence", "normalisations_by_gain",
            "normalisation_frame", "normalisation_table", "GainWithP", "gain_with_common_P",
            "gain_sentence", "gain_statement", "summary_sentence", "p_results",
-           "reproducibility_text"]
+           "reproducibility_text", "P_EIGENVALUE_DIGITS", "P_MARGIN_DIGITS", "p_sentence",
+           "p_check_line"]
 
 #: The gains in words (tables and generated text).
 GAIN_LABELS = {"paper": "eq. (32)", "synthesized": "Theorem 1", "given": "given"}
 #: The error models in words.
 ERROR_MODEL_LABELS = {"paper": "paper's 4-state error", "augmented": "augmented 5-state error"}
 _UNITS = {"10": "dm", "100": "cm", "1000": "mm"}
+#: Significant digits of the eigenvalues of ``P`` (eq. 15) wherever the book prints them
+#: (chapter 3's sentence, summary and check line, chapter 4's record).
+P_EIGENVALUE_DIGITS = 3
+#: Significant digits of a margin of eq. (15) wherever the book prints one.
+P_MARGIN_DIGITS = 4
 
 
 #: The named gains tried, in order, after the reader's when it admits no common P of eq. (15).
@@ -433,8 +439,8 @@ def summary_sentence(choice, error_model, rows_by_gain):
     gain = GAIN_LABELS[choice.used]
     text = (f"With the gain of {gain}{'' if choice.status == 'requested' else ' (not the one requested)'}"
             f" and the {model}, eq. (15) has a certified common P at both ends of the rope "
-            f"range (smallest margin {number(choice.P_res.p_margin, 4)}, eigenvalues of P "
-            f"{_span(ev[0], ev[-1])})")
+            f"range (smallest margin {number(choice.P_res.p_margin, P_MARGIN_DIGITS)}, "
+            f"eigenvalues of P {_span(ev[0], ev[-1], P_EIGENVALUE_DIGITS)})")
     factors = [r["factor"] for r in rows_by_gain.get(choice.used, [])[1:]]
     if not factors:
         return text + "."
@@ -443,10 +449,37 @@ def summary_sentence(choice, error_model, rows_by_gain):
             "rate of ours.")
 
 
-def _span(low, high):
+def _span(low, high, digits=3):
     """"from 0.6 to 66.2", or "all 1" when both print alike."""
-    a, b = number(low), number(high)
+    a, b = number(low, digits), number(high, digits)
     return f"all {a}" if a == b else f"from {a} to {b}"
+
+
+def p_sentence(choice, error_model, margins, l_bounds):
+    """``P`` of eq. (15) as a displayed matrix, its eigenvalues and its margin at the two ends.
+
+    The eigenvalues with :data:`P_EIGENVALUE_DIGITS`, the margins with
+    :data:`P_MARGIN_DIGITS`; margins that print alike are said once ("is 1 at both ends").
+    """
+    P = choice.P_res.P
+    ends = join(number(l, 4) for l in l_bounds)
+    printed = [number(m, P_MARGIN_DIGITS) for m in margins]
+    at_ends = (f"is {printed[0]} at both ends ($l$ = {ends} m)" if len(set(printed)) == 1
+               else f"is {join(printed)} at $l$ = {ends} m")
+    return (f"For the {ERROR_MODEL_LABELS[error_model]} and the gain of "
+            f"{GAIN_LABELS[choice.used]}, $P$ ({len(P)}$\\times${len(P)}) is\n\n"
+            f"$$P = {latex_matrix(P)},$$\n\n"
+            f"with eigenvalues "
+            f"{join(number(v, P_EIGENVALUE_DIGITS) for v in np.linalg.eigvalsh(P))}; the "
+            f"margin $-\\lambda_{{max}}(A_m^TP+PA_m)$ {at_ends}; the "
+            "normalisation asks for at least 1.")
+
+
+def p_check_line(P_res):
+    """The stable, rounded printout of ``P`` checked by the notebook tests (nbval)."""
+    ev = np.linalg.eigvalsh(P_res.P)
+    return (f"smallest margin of eq. (15): {number(P_res.p_margin, P_MARGIN_DIGITS)}; "
+            f"eigenvalues of P {_span(ev[0], ev[-1], P_EIGENVALUE_DIGITS)}")
 
 
 def p_results(choice, P_tri, refs, gamma_s):

@@ -27,9 +27,10 @@ from ..mathematics.config import THEOREM2_MIN_MARGIN
 from . import chapter3
 from .plots import column_figure, tex_number
 from .tables import book_table
-from .wording import count_phrase, number, quantity
+from .wording import NUMBER_WORDS, count_phrase, number, quantity
 
-__all__ = ["PARAMETERS", "INVERSE_RATE_DIGITS", "SPECTRUM_FLOOR", "MODEL_ROWS", "inverse_rate",
+__all__ = ["PARAMETERS", "INVERSE_RATE_DIGITS", "MARGIN_DIGITS", "RELATIVE_MARGIN_DIGITS", "RATIO_DIGITS",
+           "SPECTRUM_FLOOR", "MODEL_ROWS", "inverse_rate",
            "choose_gain",
            "vertex_matrices", "closed_form_blocks", "ClosedFormCheck", "closed_form_check",
            "attempt", "refusal_passes", "theorem2_by_error_model", "margins_table",
@@ -43,6 +44,13 @@ PARAMETERS = ("m_j", "m_p", "k_t", "g", "l_bounds", "ld_bounds", "ldd_bounds", "
               "results_path")
 #: Significant digits of ``1/gamma_s`` wherever the chapter prints it (one number on the page).
 INVERSE_RATE_DIGITS = 4
+#: Significant digits of a Theorem 2 margin [1/s] wherever the chapter prints one (Tables 4.1
+#: and 4.2 and the sentences quote the same digits).
+MARGIN_DIGITS = 4
+#: Significant digits of a margin relative to its block's norm (tables and sentences).
+RELATIVE_MARGIN_DIGITS = 3
+#: Significant digits of the solver's margin over the closed form's (sentence and check line).
+RATIO_DIGITS = 3
 #: Eigenvalues of a vertex block at or below this [1/s] are drawn on the figure's floor
 #: (``sigma = 0`` leaves some at zero, which a log axis cannot show).
 SPECTRUM_FLOOR = 1e-12
@@ -224,9 +232,9 @@ def margins_table(t2):
         {r"$\xi$ [m]": [_cell(x, 3) for x in v[:, 0]],
          r"$\dot\xi$ [m/s]": [_cell(x, 3) for x in v[:, 1]],
          "$l$ [m]": [_cell(x, 3) for x in v[:, 2]],
-         "$t_v$ [1/s]": [_cell(x) for x in t2.vertex_margins],
-         "$t_v^{o}$ [1/s]": [_cell(x) for x in t2.vertex_margins_original],
-         "$t_v^{o}$ relative": [_cell(x, 3) for x in rel]},
+         "$t_v$ [1/s]": [_cell(x, MARGIN_DIGITS) for x in t2.vertex_margins],
+         "$t_v^{o}$ [1/s]": [_cell(x, MARGIN_DIGITS) for x in t2.vertex_margins_original],
+         "$t_v^{o}$ relative": [_cell(x, RELATIVE_MARGIN_DIGITS) for x in rel]},
         index=pd.RangeIndex(1, len(v) + 1, name="vertex"))
     return book_table(
         frame, r"Margins of the LMI (23) at the vertices (35), $\phi_1=\xi$ and "
@@ -252,7 +260,8 @@ def models_table(by_model):
             return value
         if key in ("dim_zeta", "n_vertices"):
             return str(int(value))
-        return "–" if not np.isfinite(value) else _cell(value, 4 if key == "trace_P" else 3)
+        digits = {"trace_P": 4, "relative_margin": RELATIVE_MARGIN_DIGITS}.get(key, MARGIN_DIGITS)
+        return "–" if not np.isfinite(value) else _cell(value, digits)
     frame = pd.DataFrame(
         {chapter3.ERROR_MODEL_LABELS[em]: [cell(k, rec[k]) for k in MODEL_ROWS]
          for em, rec in by_model.items()},
@@ -280,11 +289,12 @@ def vertex_spectra_figure(check, t2, sigma):
         spectra = [np.clip(-np.linalg.eigvalsh(A.T @ X + X @ A), SPECTRUM_FLOOR, None)
                    for A in check.A_bars_scaled]
         for k, lam in enumerate(spectra):
-            ax.scatter(np.full(lam.size, idx[k] + dx), lam, s=8, marker=marker, color=colour,
-                       alpha=0.5, linewidths=0)
+            # dots of about 6 px at the book's width (8 pt² gave 2 px)
+            ax.scatter(np.full(lam.size, idx[k] + dx), lam, s=22, marker=marker, color=colour,
+                       alpha=0.55, linewidths=0)
         lowest += [lam.min() for lam in spectra]
-        ax.scatter(idx + dx, lowest[-len(spectra):], s=40, marker=marker,
-                   color=colour, label=f"{label}: margin (lowest)")
+        ax.scatter(idx + dx, lowest[-len(spectra):], s=70, marker=marker, color=colour,
+                   edgecolors="k", linewidths=0.6, label=f"{label}: margin (lowest)")
     if min(lowest) <= SPECTRUM_FLOOR:  # a margin of zero or below
         ax.annotate("at or below zero (drawn on the floor)", (0.55, SPECTRUM_FLOOR),
                     xytext=(0, 9), textcoords="offset points", va="bottom", fontsize=10)
@@ -370,13 +380,15 @@ def margins_sentence(margin, closed_form_margin, relative_margin, acceptance_rel
     should reach the closed form's margin).
     """
     ratio = margin / closed_form_margin if closed_form_margin > 0 else float("nan")
-    compare = (f"ratio {number(ratio, 4)}" if ratio >= 1 - 1e-6 else
-               f"ratio {number(ratio, 4)}: below the closed form, which the solver should "
-               "at least reach")
+    compare = (f"ratio {number(ratio, RATIO_DIGITS)}" if ratio >= 1 - 1e-6 else
+               f"ratio {number(ratio, RATIO_DIGITS)}: below the closed form, which the solver "
+               "should at least reach")
     return (f"Every vertex margin in {{numref}}`tbl-nb04-margins` is positive: the worst is "
-            f"{quantity(margin, '1/s', 5)} against {quantity(closed_form_margin, '1/s', 5)} for "
-            f"the closed-form certificate ({compare}). Relative to the spectral norm of its "
-            f"block, in the paper's coordinates, the worst margin is {number(relative_margin)}; "
+            f"{quantity(margin, '1/s', MARGIN_DIGITS)} against "
+            f"{quantity(closed_form_margin, '1/s', MARGIN_DIGITS)} for the closed-form "
+            f"certificate ({compare}). Relative to the spectral norm of its block, in the "
+            f"paper's coordinates, the worst margin is "
+            f"{number(relative_margin, RELATIVE_MARGIN_DIGITS)}; "
             f"a block is accepted above {number(acceptance_rel_tol, 1)}, far above the "
             "floating-point error of its eigenvalues.")
 
@@ -420,13 +432,14 @@ def triangle_sentence(n_corners, margin_triangle, margin_vertices, n_vertices):
     if margin_triangle is None:
         return "With the triangle cover no certificate is found either."
     s = (f"With the triangle cover ({n_corners} vertices) the worst margin is "
-         f"{quantity(margin_triangle, '1/s', 5)}")
+         f"{quantity(margin_triangle, '1/s', MARGIN_DIGITS)}")
     if margin_vertices is None:
         return s + "."
-    if number(margin_triangle, 4) == number(margin_vertices, 4):
-        return s + f", the same as at the paper's {n_vertices} vertices to four digits."
-    return s + (f" against {quantity(margin_vertices, '1/s', 5)} at the paper's {n_vertices} "
-                "vertices.")
+    if number(margin_triangle, MARGIN_DIGITS) == number(margin_vertices, MARGIN_DIGITS):
+        return s + (f", the same as at the paper's {n_vertices} vertices to the "
+                    f"{NUMBER_WORDS[MARGIN_DIGITS]} digits shown.")
+    return s + (f" against {quantity(margin_vertices, '1/s', MARGIN_DIGITS)} at the paper's "
+                f"{n_vertices} vertices.")
 
 
 def summary_sentence(choice, error_model, n_vertices, check, t2, sigma):
@@ -452,7 +465,7 @@ def summary_sentence(choice, error_model, n_vertices, check, t2, sigma):
     if t2 is not None:
         return (head + f"Theorem 2 holds at all {n_vertices} vertices: the solver's "
                 f"certificate, re-evaluated with numpy, has a worst margin of "
-                f"{quantity(t2.margin, '1/s', 5)}." + closed)
+                f"{quantity(t2.margin, '1/s', MARGIN_DIGITS)}." + closed)
     why = ("with $\\sigma$ = 0 no strict certificate exists" if sigma == 0 else
            "the solver failed, which is not a proof that none exists")
     return head + f"no certificate of Theorem 2 is handed on: {why}." + closed
@@ -465,8 +478,7 @@ def solver_report(choice, error_model, t2, t2_refusal, zero_refusal):
              f"error model {error_model!r}: e has {n_e} states, P is {n_e}x{n_e}"]
     lines += [f"gain {name!r} not used: {why}" for name, why in choice.failures.items()]
     if choice.P_res is not None:
-        lines += [f"P of eq. (15) (<= -I, min trace): p_margin = {choice.P_res.p_margin:.6f}",
-                  f"eig(P) = {np.round(np.linalg.eigvalsh(choice.P_res.P), 3)}"]
+        lines += [chapter3.p_check_line(choice.P_res) + " (P normalised to <= -I, min trace)"]
     if t2 is not None:
         lines += [f"main solve: status {t2.info['status']}, iterations "
                   f"{t2.info['iterations']}, solve {t2.info['solve_time_s'] * 1e3:.0f} ms, "
