@@ -58,6 +58,13 @@ def test_interval_sentence_states_the_grids_numbers():
     assert f"{chapter10.wording.number(ratio)} times its largest value" in text
     assert ("below the bound" in text) == bool(np.all(grid["actual_cost"] <= res.cost_bound))
     assert "e+" not in text and "e-0" not in text
+    # the visible printout of the result: the table's gains and the sentence's bound, no raw
+    # float (issue 35: "201.51889292384726")
+    result = chapter10.result_line(res)
+    assert result.endswith(f"bound trace Z = {bound}")
+    for k in res.K:
+        entry = chapter10.wording.number(k, chapter10.GAIN_DIGITS)
+        assert entry in result and f"  - {entry}\n" in table.data
 
 
 def test_single_vertex_sentence_says_the_bound_is_the_riccati_optimum():

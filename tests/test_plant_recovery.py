@@ -267,9 +267,35 @@ def test_search_figure_shows_the_shape_relative_to_the_paper():
         np.testing.assert_allclose(gamma, [1.0, 0.5])
         labels = [t.get_text() for t in lower.get_legend().get_texts()]
         assert len(labels) == len(set(labels)) == 5  # one entry per gain and the paper's line
+        # every marker of both legends at least LEGEND_MARKER_SIZE (issue 35: small markers)
+        for ax in fig.axes[:2]:
+            sizes = [h.get_sizes().min() for h in ax.get_legend().legend_handles
+                     if hasattr(h, "get_sizes")]
+            assert sizes and min(sizes) >= chapter7.LEGEND_MARKER_SIZE
     finally:
         import matplotlib.pyplot as plt
         plt.close(fig)
+
+
+def test_singular_values_and_plant_have_one_rounding_in_tables_and_prose():
+    """The rounding rule (issue 35: 0.022 in prose beside 0.0223 in Table 7.3; k_t 45 in
+    prose beside 45.03 printed): one count of digits per quantity."""
+    from jibcrane_core.book.wording import number
+    study = _study()
+    _, sens = chapter7.identifiability_tables(study, 1e-4)
+    best = _summary(sv=(2.994, 0.02234, 2.04e-7))
+    text = chapter7.identifiability_paragraph({"default": _summary(), "best": best}, 2.5, 0.01,
+                                              "0.1 and 10")
+    for v in best["singular_values"]:
+        assert number(v, chapter7.SINGULAR_VALUE_DIGITS) in text
+    assert "0.0223" in text and "2.04 × 10⁻⁷" in text
+    sv = study["diagnostics"]["best"]["sensitivity"]["singular_values"]
+    cells = sens.data.replace("\xa0", " ")
+    assert all(number(v, chapter7.SINGULAR_VALUE_DIGITS) in cells for v in sv)
+    plant = {"m_j": 2.5, "m_p": 0.025, "k_t": 45.0312}
+    assert chapter7.plant_line(plant) == "m_j = 2.5 kg, m_p = 0.025 kg, k_t = 45.03 N/A"
+    paragraph = chapter7.fit_paragraph(plant, PAPER * 1.02, BOUNDS)
+    assert "$k_t$ = 45.03 N/A" in paragraph and "45.03" in chapter7.fit_printout(plant, PAPER)
 
 
 def test_results_record_has_the_keys_the_rerun_page_lists():

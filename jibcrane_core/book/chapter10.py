@@ -16,12 +16,13 @@ import numpy as np
 import pandas as pd
 
 from ..mathematics.descriptor_loops import step_response
-from . import wording
+from . import chapter2, wording
 from .plots import check_column_figure, column_figure
 from .tables import book_table
 
 __all__ = ["nominal_stiffness", "costs_figure", "step_runs", "steps_figure", "clip_text",
-           "costs_text", "grid_line", "designs_table", "record", "STEP_CLIP", "COST_DIGITS"]
+           "costs_text", "grid_line", "designs_table", "record", "STEP_CLIP", "COST_DIGITS",
+           "GAIN_DIGITS", "result_line"]
 
 #: The step figure's vertical range [m]: an unstable loop's response is drawn at its edge.
 STEP_CLIP = (-2.0, 4.0)
@@ -31,8 +32,19 @@ STEP_CLIP = (-2.0, 4.0)
 COST_DIGITS = 4
 
 
+#: Significant digits of a gain entry (Table 10.1 and the visible printout of the gain).
+GAIN_DIGITS = 4
+
+
 def _cost(x):
     return wording.number(x, COST_DIGITS)
+
+
+def result_line(res):
+    """Theorem 1's gain and bound as this chapter prints them (:data:`GAIN_DIGITS`,
+    :data:`COST_DIGITS`), for the visible call: chapter 2's
+    :func:`~jibcrane_core.book.chapter2.gain_summary` with this chapter's digits."""
+    return chapter2.gain_summary(res, GAIN_DIGITS, COST_DIGITS)
 
 
 def nominal_stiffness(k_bounds):
@@ -185,7 +197,7 @@ def designs_table(designs):
     digits, a true minus, no negative zero), largest cost on the grid (in words: "unbounded"
     where a loop is unstable) and how many ``k`` each stabilises."""
     frame = pd.DataFrame(
-        {**{f"$K_{i + 1}$": [wording.number(K[i], 4) for K, _ in designs.values()]
+        {**{f"$K_{i + 1}$": [wording.number(K[i], GAIN_DIGITS) for K, _ in designs.values()]
             for i in range(5)},
          "largest cost on the grid": [_cost(g["actual_cost"].max())
                                       for _, g in designs.values()],

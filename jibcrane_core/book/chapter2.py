@@ -200,11 +200,12 @@ def gain_table(K, K_paper, name="tbl-nb02-gains"):
                       r"$u=-K\tilde x$.", name)
 
 
-def gain_summary(res):
-    """The gain and the cost bound of a Theorem 1 result as printed in the book (the digits of
-    Table 2.1 and of the sentences), e.g. "K = [0.158, −0.2012, ...], bound trace Z = 23970"."""
-    return (f"K = [{', '.join(number(k, GAIN_DIGITS) for k in res.K)}] (u = −K x̃), "
-            f"bound trace Z = {number(res.cost_bound, BOUND_DIGITS)}")
+def gain_summary(res, gain_digits=GAIN_DIGITS, bound_digits=BOUND_DIGITS):
+    """The gain and the cost bound of a Theorem 1 result as the book prints them (by default
+    the digits of Table 2.1 and of chapter 2's sentences), e.g. "K = [0.158, −0.2012, ...]
+    (u = −K x̃), bound trace Z = 23970"; another chapter passes its own digits."""
+    return (f"K = [{', '.join(number(k, gain_digits) for k in res.K)}] (u = −K x̃), "
+            f"bound trace Z = {number(res.cost_bound, bound_digits)}")
 
 
 def gain_verdict(K, K_paper):

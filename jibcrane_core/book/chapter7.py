@@ -36,7 +36,9 @@ __all__ = [
     "shape_paragraph", "search_figure", "errors_figure", "four_gain_sentence",
     "identifiability_tables", "tie_break_tables", "tie_break_paragraph", "readings_table",
     "readings_paragraph", "relative_words", "verdict", "implications_text", "study_cost_text",
-    "fit_printout",    "readings_printout", "results_record",
+    "fit_printout", "readings_printout", "results_record", "PLANT_DIGITS", "COMBINATION_DIGITS",
+    "SINGULAR_VALUE_DIGITS", "GAIN_DIGITS", "LEGEND_MARKER_SIZE", "plant_line",
+    "gain_errors_line",
 ]
 
 
@@ -61,6 +63,15 @@ def confirmation_sentence(worst_margin, K_check, K_cached):
 
 #: A direction this many times weaker than the strongest is one ``K`` "barely depends on".
 WEAK_DIRECTION_RATIO = 10.0
+#: Significant digits of a plant parameter (m_j, m_p, k_t) wherever the chapter prints one:
+#: the visible printout, the sentences and the checked printout.
+PLANT_DIGITS = 4
+#: Significant digits of the two identifiable combinations m_p/m_j and k_t/(m_j - m_p).
+COMBINATION_DIGITS = 3
+#: Significant digits of a singular value of the residuals' Jacobian (Table 7.3 and prose).
+SINGULAR_VALUE_DIGITS = 3
+#: Significant digits of a gain of the fit (Table 7.1 and the printouts).
+GAIN_DIGITS = 4
 
 
 def identifiability_paragraph(summaries, m_j, mu, scale_factors):
@@ -106,10 +117,10 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
         "joint scaling could", "the gains could")
     if all(math.isfinite(v) for v in b["singular_values"]):
         sv = b["singular_values"]
-        s += (f", and the Jacobian has singular values {number(sv[0], 3)}, {number(sv[1], 2)} "
-              f"and {number(sv[2], 1)}, the smallest again along $(1, 1, 1)/\\sqrt3$. Its "
-              f"mass-ratio direction is {number(b['sv12'], 3)} times weaker than the actuator "
-              f"gain: with $m_p/m_j$ = {number(mu, 3)}, ")
+        s += (f", and the Jacobian has singular values "
+              f"{join(number(v, SINGULAR_VALUE_DIGITS) for v in sv)}, the smallest again along "
+              f"$(1, 1, 1)/\\sqrt3$. Its mass-ratio direction is {number(b['sv12'], 3)} times "
+              f"weaker than the actuator gain: with $m_p/m_j$ = {number(mu, COMBINATION_DIGITS)}, ")
         s += ("$K$ barely depends on the load any more." if b["sv12"] > WEAK_DIRECTION_RATIO
               else "$K$ still depends on the load.")
     else:
@@ -173,8 +184,8 @@ def fit_numbers(params_fit, K_fit, samples, K_paper=PAPER_K):
 def fit_table(K_fit, refine_rel, K_paper=PAPER_K):
     """Table of eq. (32) beside the best fit's gain and their relative errors [%]."""
     rel = relative_gain_error(K_fit, K_paper)
-    df = pd.DataFrame({"paper, eq. (32)": [_cell(v, 4) for v in K_paper],
-                       "best fit": [_cell(v, 4) for v in K_fit],
+    df = pd.DataFrame({"paper, eq. (32)": [_cell(v, GAIN_DIGITS) for v in K_paper],
+                       "best fit": [_cell(v, GAIN_DIGITS) for v in K_fit],
                        "relative error [%]": [_pct(v)[:-2] for v in rel]},
                       index=list(GAIN_TEX))
     df.index.name = r"gain ($u=-K\tilde x$)"
@@ -213,9 +224,10 @@ def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_p
     K_fit, K_paper = np.asarray(K_fit, dtype=float), np.asarray(K_paper, dtype=float)
     rel = relative_gain_error(K_fit, K_paper)
     m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
-    s = (f"The best plant is $m_j$ = {quantity(m_j, 'kg')} (held), $m_p$ = "
-         f"{quantity(m_p, 'kg')}, $k_t$ = {quantity(k_t, 'N/A')}, i.e. $m_p/m_j$ = "
-         f"{number(m_p / m_j)} and $k_t/(m_j - m_p)$ = {quantity(k_t / (m_j - m_p), 'N/(A kg)')}. ")
+    s = (f"The best plant is $m_j$ = {quantity(m_j, 'kg', PLANT_DIGITS)} (held), $m_p$ = "
+         f"{quantity(m_p, 'kg', PLANT_DIGITS)}, $k_t$ = {quantity(k_t, 'N/A', PLANT_DIGITS)}, "
+         f"i.e. $m_p/m_j$ = {number(m_p / m_j, COMBINATION_DIGITS)} and $k_t/(m_j - m_p)$ = "
+         f"{quantity(k_t / (m_j - m_p), 'N/(A kg)', COMBINATION_DIGITS)}. ")
     within = np.abs(rel) < tolerance
     tol = f"{number(100 * tolerance)} %"
     if within.all():
@@ -282,7 +294,8 @@ def search_figure(samples, params_fit, K_paper=PAPER_K):
     ax.set(xscale="log", yscale="log", xlabel="mass ratio $m_p/m_j$ [–]",
            ylabel="$k_t/(m_j-m_p)$ [N/(A kg)]")
     fig.colorbar(sc, ax=ax, label=r"fit cost $\log_{10}\sum_i r_i^2$ [–]")
-    ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=2, frameon=False)
+    _large_legend_markers(ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=2,
+                                    frameon=False))
     if ok.any():
         rel_shape = gain_shape([samples[i]["K"] for i in np.flatnonzero(ok)]) / gain_shape(K_paper)
         for j, (mk, size) in enumerate(zip("osD^", (60, 40, 22, 40))):  # open, nested
@@ -291,9 +304,24 @@ def search_figure(samples, params_fit, K_paper=PAPER_K):
     ax2.axhline(1.0, color="k", ls="--", lw=1, label="eq. (32)")
     ax2.set(xscale="log", xlabel="mass ratio $m_p/m_j$ [–]",
             ylabel="$K_i/|K_I|$ over the paper's [–]")
-    ax2.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=5, frameon=False,
-               fontsize="large", handletextpad=0.3, columnspacing=1.2)
+    _large_legend_markers(ax2.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=5,
+                                     frameon=False, fontsize="large", handletextpad=0.3,
+                                     columnspacing=1.2))
     return fig
+
+
+#: Marker area [pt²] of every scatter entry in Fig. 7.1's legends: one size, large enough to
+#: tell the open markers apart at the book's width (the plot's nested sizes are 22-60).
+LEGEND_MARKER_SIZE = 90
+
+
+def _large_legend_markers(legend):
+    """Draw every scatter handle of ``legend`` at least at :data:`LEGEND_MARKER_SIZE` (a
+    larger one, the best fit's star, and lines keep theirs)."""
+    for handle in legend.legend_handles:
+        if hasattr(handle, "set_sizes"):
+            handle.set_sizes([max(LEGEND_MARKER_SIZE, *handle.get_sizes())])
+    return legend
 
 
 def errors_figure(rel_error, rel_error_four, tolerance=GAIN_MATCH_TOLERANCE):
@@ -320,8 +348,8 @@ def four_gain_sentence(study, figure="", tolerance=GAIN_MATCH_TOLERANCE):
     worst = 100 * float(np.max(np.abs(np.delete(rel4, K_GAMMA))))
     moved = max(abs(math.log(four["params_fit"][k] / main[k])) for k in ("m_p", "k_t"))
     s = (f"Leaving $K_\\gamma$ out of the fit{' (' + figure + ')' if figure else ''} gives $m_p$ = "
-         f"{quantity(four['params_fit']['m_p'], 'kg')} and $k_t$ = "
-         f"{quantity(four['params_fit']['k_t'], 'N/A')}")
+         f"{quantity(four['params_fit']['m_p'], 'kg', PLANT_DIGITS)} and $k_t$ = "
+         f"{quantity(four['params_fit']['k_t'], 'N/A', PLANT_DIGITS)}")
     s += ": it barely moves the plant" if moved < 0.05 else (
         f": it moves the plant (by up to {number(100 * (math.exp(moved) - 1), 2)} % in $m_p$ "
         "or $k_t$)")
@@ -350,7 +378,8 @@ def identifiability_tables(study, refine_rel):
             sv = np.array(sens["singular_values"])
             weak = np.array(sens["right_singular_vectors"])[-1]
             weak = weak * (np.sign(weak.sum()) or 1.0)
-            sens_rows[PLANT_LABELS[label]] = [_cell(v) for v in (*sv, *weak)]
+            sens_rows[PLANT_LABELS[label]] = ([_cell(v, SINGULAR_VALUE_DIGITS) for v in sv]
+                                              + [_cell(v) for v in weak])
     scaling = pd.DataFrame.from_dict(scaling, orient="index", columns=list(GAIN_TEX))
     scaling.index = pd.MultiIndex.from_tuples(scaling.index, names=["plant", "scale $s$"])
     sens = pd.DataFrame.from_dict(sens_rows, orient="index", columns=[
@@ -549,11 +578,26 @@ def study_cost_text(study):
                "no sample was rejected") + " (rejected: $m_p \\geq m_j$, no synthesis).")
 
 
+def plant_line(params):
+    """A plant's m_j, m_p, k_t with units and :data:`PLANT_DIGITS`, e.g. "m_j = 2.5 kg, m_p =
+    0.025 kg, k_t = 45.03 N/A" (``params``: a CraneParameters or a mapping)."""
+    get = params.get if isinstance(params, dict) else lambda k: getattr(params, k)
+    return ", ".join(f"{k} = {quantity(float(get(k)), unit, PLANT_DIGITS)}"
+                     for k, unit in zip(PARAM_NAMES, ("kg", "kg", "N/A")))
+
+
+def gain_errors_line(K, rel_error):
+    """A gain and its relative errors against eq. (32) as Table 7.1 prints them."""
+    return (f"K = [{', '.join(number(k, GAIN_DIGITS) for k in K)}]\n"
+            f"relative errors: {', '.join(_pct(e) for e in rel_error)}")
+
+
 def fit_printout(params_fit, K_fit, K_paper=PAPER_K):
     """The rounded best plant and gains (the stable printout the notebook tests check)."""
     m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
-    lines = [f"best plant: m_j = {m_j:.3f} kg (held), m_p = {m_p:.3f} kg, k_t = {k_t:.2f} N/A",
-             f"  m_p/m_j = {m_p / m_j:.3f},  k_t/(m_j - m_p) = {k_t / (m_j - m_p):.2f} N/(A kg)",
+    lines = [f"best plant: {plant_line(params_fit)} (m_j held)",
+             f"  m_p/m_j = {number(m_p / m_j, COMBINATION_DIGITS)},  k_t/(m_j - m_p) = "
+             f"{number(k_t / (m_j - m_p), COMBINATION_DIGITS)} N/(A kg)",
              f"{'gain':>12} {'paper':>9} {'fit':>9} {'rel. error':>11}"]
     for name, kp, kf, e in zip(GAIN_NAMES, K_paper, K_fit, relative_gain_error(K_fit, K_paper)):
         lines.append(f"{name:>12} {kp:9.4f} {kf:9.4f} {100 * e:10.1f} %")
