@@ -52,7 +52,11 @@ sphinx:
       section: "Section %s"
     math_numfig: true
     math_eqref_format: "({number})"
-    bibtex_reference_style: author_year
+    # Numbered citations, the same label in the text and in the bibliography: "[1]" and
+    # "Watanabe et al. [9]" in the text, "[1]" before each entry (the paper names no author,
+    # so an author-year label would read "Title [n.d.]" beside an alphabetic "[Jib]").
+    bibtex_default_style: plain
+    bibtex_reference_style: label
     suppress_warnings: ["mystnb.unknown_mime_type"]
     nb_merge_streams: true
     # Text the chapters generate (display(Markdown(...)), book tables) is parsed as MyST like

@@ -145,3 +145,38 @@ def test_an_undefined_reference_is_found(tmp_path):
         {"output_type": "display_data", "data": {"text/markdown": "```{table} T\n:name: tbl-y\n"}}]}]
     (tmp_path / "notebooks" / "01_x.ipynb").write_text(json.dumps({"cells": cells}))
     assert undefined_references(tmp_path) == ["book/page.md: tbl-x"]
+
+
+# ------------------------------------------------------------------ citations (issue 35)
+CITE = re.compile(r"\{cite:([tp])\}`([^`]+)`")
+BIB_KEY = re.compile(r"^@\w+\{([^,\s]+),", re.M)
+
+
+def citations(root=REPO):
+    """(where, role, key) of every {cite:t}/{cite:p} of the book's pages and notebooks."""
+    for page in sorted((root / "book").glob("*.md")):
+        for role, keys in CITE.findall(page.read_text()):
+            yield from ((page.name, role, k.strip()) for k in keys.split(","))
+    for nb in sorted((root / "notebooks").glob("[0-9][0-9]_*.ipynb")):
+        for where, text in notebook_texts(nb):
+            for role, keys in CITE.findall(text):
+                yield from ((f"{nb.name} {where}", role, k.strip()) for k in keys.split(","))
+
+
+def test_citations_are_numbered_alike_in_text_and_bibliography_and_resolve():
+    """One labelling scheme: numbered labels in the bibliography ("plain") and the same
+    labels in the text ("label": "[1]", "Watanabe et al. [9]"). With author-year text the
+    anonymous paper read "Title [n.d.]" beside an alphabetic "[Jib]" in the list."""
+    import yaml
+    config = yaml.safe_load((REPO / "_config.yml").read_text())["sphinx"]["config"]
+    assert config["bibtex_default_style"] == "plain"
+    assert config["bibtex_reference_style"] == "label"
+    keys = set(BIB_KEY.findall((REPO / "book" / "references.bib").read_text()))
+    found = list(citations())
+    assert found and not [f"{w}: {k}" for w, _, k in found if k not in keys]
+    # the paper has no author, so a textual citation puts its title where a name goes: the
+    # pages say "the paper [1]"; only the introduction's first sentence introduces it by
+    # title ("the paper Adaptive Control for Jib Crane ... [1]")
+    textual_paper = [w for w, role, k in found if k == "paper" and role == "t"
+                     and w != "intro.md"]
+    assert not textual_paper, textual_paper

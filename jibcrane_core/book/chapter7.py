@@ -37,7 +37,7 @@ __all__ = [
     "identifiability_tables", "tie_break_tables", "tie_break_paragraph", "readings_table",
     "readings_paragraph", "relative_words", "verdict", "implications_text", "study_cost_text",
     "fit_printout", "readings_printout", "results_record", "PLANT_DIGITS", "COMBINATION_DIGITS",
-    "SINGULAR_VALUE_DIGITS", "GAIN_DIGITS", "LEGEND_MARKER_SIZE", "plant_line",
+    "SINGULAR_VALUE_DIGITS", "JOINT_SCALING_DIGITS", "GAIN_DIGITS", "LEGEND_MARKER_SIZE", "plant_line",
     "gain_errors_line",
 ]
 
@@ -70,6 +70,9 @@ PLANT_DIGITS = 4
 COMBINATION_DIGITS = 3
 #: Significant digits of a singular value of the residuals' Jacobian (Table 7.3 and prose).
 SINGULAR_VALUE_DIGITS = 3
+#: Significant digits of the gains' largest relative change under joint scaling (the
+#: identifiability paragraph and the errata's glued text).
+JOINT_SCALING_DIGITS = 2
 #: Significant digits of a gain of the fit (Table 7.1 and the printouts).
 GAIN_DIGITS = 4
 
@@ -87,7 +90,8 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
     d, b = summaries["default"], summaries["best"]
 
     def js(x, where):
-        return (f"change by at most {number(x, 2)} (relative)" if math.isfinite(x) else
+        return (f"change by at most {number(x, JOINT_SCALING_DIGITS)} (relative)"
+                if math.isfinite(x) else
                 f"could not be compared (the joint-scaling check found no certified $K$ at a "
                 f"scaled {where})")
 
