@@ -57,6 +57,9 @@ sphinx:
     # so an author-year label would read "Title [n.d.]" beside an alphabetic "[Jib]").
     bibtex_default_style: plain
     bibtex_reference_style: label
+    # No general index: the theme links it nowhere a reader navigates, and with no index
+    # entries it was an empty page (issue 35); the search box finds a term on every page.
+    html_use_index: false
     suppress_warnings: ["mystnb.unknown_mime_type"]
     nb_merge_streams: true
     # Text the chapters generate (display(Markdown(...)), book tables) is parsed as MyST like

@@ -180,3 +180,15 @@ def test_citations_are_numbered_alike_in_text_and_bibliography_and_resolve():
     textual_paper = [w for w, role, k in found if k == "paper" and role == "t"
                      and w != "intro.md"]
     assert not textual_paper, textual_paper
+
+
+def test_no_empty_general_index_is_built():
+    """The book has no {index} entries, so Sphinx's general index would be an empty page
+    (issue 35): it is not built. A book that adds index entries must turn it back on."""
+    import yaml
+    config = yaml.safe_load((REPO / "_config.yml").read_text())["sphinx"]["config"]
+    pages = [p.read_text() for p in sorted((REPO / "book").glob("*.md"))]
+    pages += [text for nb in sorted((REPO / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+              for _, text in notebook_texts(nb)]
+    has_entries = any("{index}" in t for t in pages)  # the role and the directive
+    assert config.get("html_use_index", True) is has_entries
