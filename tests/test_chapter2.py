@@ -116,6 +116,11 @@ def test_margin_table_and_certificate_sentence_from_the_numpy_recheck(default_so
     worst = min(margins, key=lambda k: margins[k]["margin"])
     assert worst == res.info.worst_block  # the solver's record agrees with the recheck
     assert not E_NOTATION.search(text) and "on LMI (5), vertex" in text
+    # one rounding: the bound block's margin and relative margin as Table 2.3 prints them
+    # (issue 35: "relative 0.0038" in the sentence beside 0.00378 in the table)
+    for key in ("margin", "relative"):
+        printed = c2.number(margins["lmi7"][key], c2.MARGIN_DIGITS)
+        assert printed in text and printed in table
 
 
 def test_riccati_oracle_agrees_with_python_control(default_solve):

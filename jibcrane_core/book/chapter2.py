@@ -41,12 +41,14 @@ __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sen
            "lyapunov_sentence", "LTV_STEP_TOL", "invariances", "invariance_table",
            "tiebreak_study", "tiebreak_table", "TIEBREAK_SLACKS", "INVARIANCE_NAMES",
            "solver_tolerance", "solver_log", "results_record", "GAIN_DIGITS", "BOUND_DIGITS",
-           "DELTA_DIGITS", "ORACLE_GAIN_DIGITS", "oracle_decimals", "gain_summary"]
+           "DELTA_DIGITS", "MARGIN_DIGITS", "ORACLE_GAIN_DIGITS", "oracle_decimals", "gain_summary"]
 
 #: Significant digits of a gain entry (Table 2.1 and the visible printout of the gain).
 GAIN_DIGITS = 4
 #: Significant digits of the cost bound trace Z (the sentences and the visible printout).
 BOUND_DIGITS = 5
+#: Significant digits of an LMI margin, norm or relative margin (Table 2.3 and the sentence).
+MARGIN_DIGITS = 3
 #: Significant digits of the oracle's relative differences (Table 2.4 and its glued text).
 DELTA_DIGITS = 2
 #: Significant digits of the largest gain of Table 2.4; every other gain there gets the same
@@ -235,9 +237,9 @@ def margin_table(margins, signs, name="tbl-nb02-margins"):
     """Table of the margins of every block (``margins`` of
     :func:`~jibcrane_core.mathematics.certify.margin_summary`, ``signs`` the required signs)."""
     rows = [{"block": _block_label(k, i), "sign": "$<0$" if signs[k] < 0 else "$>0$",
-             "margin": _cell(m["margin"], 3), "norm": _cell(m["norm"], 3),
-             "relative": _cell(m["relative"], 3),
-             "equilibrated": _cell(m["equilibrated"], 3)}
+             "margin": _cell(m["margin"], MARGIN_DIGITS), "norm": _cell(m["norm"], MARGIN_DIGITS),
+             "relative": _cell(m["relative"], MARGIN_DIGITS),
+             "equilibrated": _cell(m["equilibrated"], MARGIN_DIGITS)}
             for i, (k, m) in enumerate(margins.items())]
     return book_table(
         pd.DataFrame(rows), "Margins of the LMIs (5)–(7) at the returned point, in the paper's "
@@ -258,14 +260,14 @@ def certificate_sentence(info, margins, cost_bound):
     ratio = info.worst_relative_margin / info.acceptance_rel_tol
     eps = np.finfo(float).eps
     return (
-        f"The smallest margin is {number(info.worst_margin, 3)}, on LMI {label}, a block whose "
-        f"spectral norm is {number(margins[worst]['norm'], 3)}, so its relative margin is "
-        f"{number(info.worst_relative_margin, 3)}. "
+        f"The smallest margin is {number(info.worst_margin, MARGIN_DIGITS)}, on LMI {label}, a "
+        f"block whose spectral norm is {number(margins[worst]['norm'], MARGIN_DIGITS)}, so its "
+        f"relative margin is {number(info.worst_relative_margin, MARGIN_DIGITS)}. "
         + ("" if worst == "lmi7" else
            "It is not a margin on the bound $\\operatorname{trace}Z$ = "
            f"{number(cost_bound, BOUND_DIGITS)}, which enters through (7): there the margin is "
-           f"{number(margins['lmi7']['margin'], 3)} (relative "
-           f"{number(margins['lmi7']['relative'], 2)}). ")
+           f"{number(margins['lmi7']['margin'], MARGIN_DIGITS)} (relative "
+           f"{number(margins['lmi7']['relative'], MARGIN_DIGITS)}). ")
         + "Why it is a proof: the "
         "eigenvalues of a symmetric matrix computed in double precision are exact "
         "for a matrix within a few $n\\varepsilon\\lVert M\\rVert_2$ of the one evaluated "
@@ -273,9 +275,9 @@ def certificate_sentence(info, margins, cost_bound):
         "numbers errs by the same order. The certification therefore accepts a block only if "
         f"its equilibrated margin exceeds $100\\varepsilon$ = {number(info.acceptance_rel_tol, 2)}; "
         f"the smallest relative margin here is {number(ratio, 2)} times that, the smallest "
-        f"equilibrated margin {number(info.worst_equilibrated_margin, 2)}. With $Y$ replaced "
-        "by $KX_{11}$ for the stored $K$ the smallest relative margin is "
-        f"{number(info.gain_relative_margin, 3)}: the bound "
+        f"equilibrated margin {number(info.worst_equilibrated_margin, MARGIN_DIGITS)}. With $Y$ "
+        "replaced by $KX_{11}$ for the stored $K$ the smallest relative margin is "
+        f"{number(info.gain_relative_margin, MARGIN_DIGITS)}: the bound "
         "$J\\le\\tilde x(0)^TX_{11}^{-1}\\tilde x(0)$ holds for that $K$ exactly. The margin "
         "measures how far the point is from the boundary of the LMI, not how tight the bound is.")
 
