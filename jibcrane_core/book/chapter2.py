@@ -561,18 +561,21 @@ def solver_log(res, tiebreak, joint, motor):
         f"  iterations {info.iterations}, solve {info.solve_time_s:.3f} s, "
         f"design margin {info.design_margin:g}",
         "passes: " + "; ".join(f"{a['coordinates']}: {a['status']}" for a in info.attempts),
-        f"cost bound trace Z = {res.cost_bound:.1f} (trace X11^-1 = {info.trace_X11_inv:.1f}, "
-        f"step-1 bound {info.bound_step1:.1f})",
-        f"worst margin (paper coordinates, > 0 = satisfied) {info.worst_margin:.2e} on "
-        f"{info.worst_block}",
-        f"  relative {info.worst_relative_margin:.2e}, equilibrated "
-        f"{info.worst_equilibrated_margin:.2e}, accepted above {info.acceptance_rel_tol:.1e}",
+        f"cost bound trace Z = {number(res.cost_bound, BOUND_DIGITS)} (trace X11^-1 = "
+        f"{number(info.trace_X11_inv, BOUND_DIGITS)}, step-1 bound "
+        f"{number(info.bound_step1, BOUND_DIGITS)})",
+        f"worst margin (paper coordinates, > 0 = satisfied) "
+        f"{number(info.worst_margin, MARGIN_DIGITS)} on {info.worst_block}",
+        f"  relative {number(info.worst_relative_margin, MARGIN_DIGITS)}, equilibrated "
+        f"{number(info.worst_equilibrated_margin, MARGIN_DIGITS)}, accepted above "
+        f"{number(info.acceptance_rel_tol, 2)}",
         f"smallest margin the solver saw (scaled coordinates) "
-        f"{min(info.scaled_margins.values()):.2e}",
+        f"{number(min(info.scaled_margins.values()), MARGIN_DIGITS)}",
         *(f"refine_rel {rho:g}: refined {v['refined']}" for rho, v in tiebreak.items()),
-        f"K (m_j, m_p, k_t)     : {gain_list(res.K, 4)} bound {res.cost_bound:.6g}",
-        f"K (10x m_j, m_p, k_t) : {gain_list(joint.K, 4)} bound {joint.cost_bound:.6g}",
-        f"10 K (10 k_t, 100 R)  : {gain_list(10 * motor.K, 4)} bound {motor.cost_bound:.6g}"])
+        *(f"{what}: {gain_list(K, GAIN_DIGITS)} bound {number(bound, BOUND_DIGITS)}"
+          for what, K, bound in (("K (m_j, m_p, k_t)    ", res.K, res.cost_bound),
+                                 ("K (10x m_j, m_p, k_t)", joint.K, joint.cost_bound),
+                                 ("10 K (10 k_t, 100 R) ", 10 * motor.K, motor.cost_bound)))])
 
 
 def results_record(params, box, res, K_paper, oracle, cost_ours, cost_paper, max_re_grid,

@@ -37,7 +37,7 @@ __all__ = [
     "identifiability_tables", "tie_break_tables", "tie_break_paragraph", "readings_table",
     "readings_paragraph", "relative_words", "verdict", "implications_text", "study_cost_text",
     "fit_printout", "readings_printout", "results_record", "PLANT_DIGITS", "COMBINATION_DIGITS",
-    "SINGULAR_VALUE_DIGITS", "JOINT_SCALING_DIGITS", "GAIN_DIGITS", "LEGEND_MARKER_SIZE", "plant_line",
+    "SINGULAR_VALUE_DIGITS", "JOINT_SCALING_DIGITS", "ERROR_DIGITS", "GAIN_DIGITS", "LEGEND_MARKER_SIZE", "plant_line",
     "gain_errors_line",
 ]
 
@@ -73,6 +73,9 @@ SINGULAR_VALUE_DIGITS = 3
 #: Significant digits of the gains' largest relative change under joint scaling (the
 #: identifiability paragraph and the errata's glued text).
 JOINT_SCALING_DIGITS = 2
+#: Significant digits of a relative gain error in per cent, wherever the chapter prints one
+#: (Tables 7.1 and 7.6, every sentence and the printouts).
+ERROR_DIGITS = 3
 #: Significant digits of a gain of the fit (Table 7.1 and the printouts).
 GAIN_DIGITS = 4
 
@@ -137,10 +140,10 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
 K_GAMMA = GAIN_NAMES.index("K_gamma")
 
 
-def _pct(x, digits=2):
+def _pct(x, digits=None):
     """A relative error as signed per cent in words ("−75 %", "+4.3 %")."""
     x = 100.0 * float(x)
-    text = number(x, digits)
+    text = number(x, ERROR_DIGITS if digits is None else digits)
     return f"{'+' if x > 0 and text != '0' else ''}{text} %"
 
 
@@ -243,7 +246,7 @@ def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_p
         names = [GAIN_TEX[i] for i in np.flatnonzero(within)]
         s += (f"{_of_five(len(names)).capitalize()} — {join(names)} — "
               f"{'is' if len(names) == 1 else 'are'} matched within "
-              f"{number(100 * np.max(np.abs(rel[within])), 2)} %")
+              f"{number(100 * np.max(np.abs(rel[within])), ERROR_DIGITS)} %")
         missed = []
         for i in np.flatnonzero(~within):
             if K_fit[i] * K_paper[i] < 0:
@@ -357,7 +360,7 @@ def four_gain_sentence(study, figure="", tolerance=GAIN_MATCH_TOLERANCE):
     s += ": it barely moves the plant" if moved < 0.05 else (
         f": it moves the plant (by up to {number(100 * (math.exp(moved) - 1), 2)} % in $m_p$ "
         "or $k_t$)")
-    s += f", and the four fitted gains are off by at most {number(worst, 2)} %"
+    s += f", and the four fitted gains are off by at most {number(worst, ERROR_DIGITS)} %"
     if worst < 100 * tolerance:
         return s + (". The other four gains are matched together; $K_\\gamma$ is the one the "
                     "paper's $K$ cannot share with them under our reading of Theorem 1.")
@@ -476,8 +479,9 @@ def readings_table(study):
         if "error" in c:
             rows[label] = ["no certified $K$"] + [None] * 7
             continue
-        rows[label] = [_cell(c["params_fit"]["m_p"]), _cell(c["params_fit"]["k_t"]),
-                       *[_cell(100 * c["rel_error"][n]) for n in GAIN_NAMES],
+        rows[label] = [_cell(c["params_fit"]["m_p"], PLANT_DIGITS),
+                       _cell(c["params_fit"]["k_t"], PLANT_DIGITS),
+                       *[_cell(100 * c["rel_error"][n], ERROR_DIGITS) for n in GAIN_NAMES],
                        _cell(c["cost"])]
     df = pd.DataFrame.from_dict(rows, orient="index", columns=[
         "$m_p$ [kg]", "$k_t$ [N/A]", *[f"{g} [%]" for g in GAIN_TEX], r"cost $\sum_i r_i^2$"])
@@ -510,7 +514,7 @@ def readings_paragraph(study):
         kg = GAIN_NAMES.index("K_gamma")
         s += (f" With the reading “{label}” "
               f"{relative_words(c['rel_error']['K_gamma'], PAPER_K[kg], GAIN_TEX[kg])} and "
-              f"the other gains are off by up to {_pct(c['rel_error'][worst], 3)} "
+              f"the other gains are off by up to {_pct(c['rel_error'][worst])} "
               f"({GAIN_TEX[GAIN_NAMES.index(worst)]}).")
     return s
 
@@ -522,8 +526,8 @@ def relative_words(rel, paper, what):
     paper's have opposite signs, "... has the opposite sign to the paper's (−104 %)"."""
     rel, sign = float(rel), float(np.sign(paper))
     if rel * sign < -1:
-        return f"{what} has the opposite sign to the paper's ({_pct(rel, 3)})"
-    text = percent(1.0, 1.0 + rel, 3)  # 100 rel to three digits, "0 %" below 0.05 %
+        return f"{what} has the opposite sign to the paper's ({_pct(rel)})"
+    text = percent(1.0, 1.0 + rel, ERROR_DIGITS)  # "0 %" when it rounds to zero
     if text == "0 %":
         return f"{what} equals the paper's to the digits shown"
     return f"{what} is {text.lstrip('+−')} {'below' if rel < 0 else 'above'} the paper's"
@@ -604,7 +608,8 @@ def fit_printout(params_fit, K_fit, K_paper=PAPER_K):
              f"{number(k_t / (m_j - m_p), COMBINATION_DIGITS)} N/(A kg)",
              f"{'gain':>12} {'paper':>9} {'fit':>9} {'rel. error':>11}"]
     for name, kp, kf, e in zip(GAIN_NAMES, K_paper, K_fit, relative_gain_error(K_fit, K_paper)):
-        lines.append(f"{name:>12} {kp:9.4f} {kf:9.4f} {100 * e:10.1f} %")
+        lines.append(f"{name:>12} {number(kp, GAIN_DIGITS):>9} {number(kf, GAIN_DIGITS):>9} "
+                     f"{_pct(e):>11}")
     return "\n".join(lines)
 
 
@@ -617,8 +622,9 @@ def readings_printout(study):
             lines.append(f"{name:>20}  no certified K")
             continue
         e = [c["rel_error"][n] for n in GAIN_NAMES]
-        lines.append(f"{name:>20} {c['params_fit']['m_p']:6.3f} {c['params_fit']['k_t']:6.2f} "
-                     + " ".join(f"{100 * v:8.0f}%" for v in e))
+        lines.append(f"{name:>20} {number(c['params_fit']['m_p'], PLANT_DIGITS):>6} "
+                     f"{number(c['params_fit']['k_t'], PLANT_DIGITS):>6} "
+                     + " ".join(f"{_pct(v):>9}" for v in e))
     return "\n".join(lines)
 
 
