@@ -75,6 +75,14 @@ def test_single_vertex_sentence_says_the_bound_is_the_riccati_optimum():
     assert "at the single value $k$ = 1.5 N/m" in text
     assert chapter10.grid_line(grid, res.cost_bound).startswith("The frozen loop is stable; ")
     assert "Theorem 1 at a single vertex is the Riccati problem" in text
+    assert "1 times" not in text
+    # a bound above the optimum in the fourth digit only (m_1 = 2): a relative excess, not
+    # "1 times its largest value" (issue 35, chapter 10 off its defaults)
+    import copy
+    lower = copy.deepcopy(grid)
+    lower["lqr_cost"] = grid["lqr_cost"] / (1 + 2.3e-4)
+    text = chapter10.costs_text(lower, nominal, float(lower["lqr_cost"].max()) * (1 + 2.3e-4))
+    assert "exceeds it by a relative 2.3 × 10⁻⁴" in text and "1 times" not in text
 
 
 def test_figures_draw_the_grid_values():

@@ -149,6 +149,10 @@ def test_fit_paragraph_cases():
 def test_shape_paragraph_cases():
     close = chapter7.shape_paragraph(PAPER * [1.0, 0.25, 1.0, 1.0, 1.0], 2.9)
     assert "close to" in close and "evidence" in close and "reaches only 2.9" in close
+    assert "But $K_\\gamma" in close
+    far_short = chapter7.shape_paragraph(PAPER * [2.0, 1.0, 1.0, 1.0, 1.0], 2.9)
+    # after "far from" a second shortfall is no contrast (issue 35: "far from ... But")
+    assert "far from" in far_short and "And $K_\\gamma" in far_short and "But" not in far_short
     far = chapter7.shape_paragraph(PAPER * [2.0, 1.0, 1.0, 1.0, 1.0], 20.0)
     assert "far from" in far and "evidence" not in far and "beyond the paper's 12.5" in far
     none = chapter7.shape_paragraph(PAPER, float("nan"))
@@ -313,7 +317,12 @@ def test_results_record_has_the_keys_the_rerun_page_lists():
 
 def test_study_cost_text_is_words_and_numbers():
     text = chapter7.study_cost_text(_study())
-    assert "151 syntheses" in text and "49.4 s" in text and "2 could not be certified" in text
+    assert "151 syntheses" in text and "49.4 s" in text
+    assert "2 of them could not be certified" in text
+    study = _study()
+    study["main_fit"]["failures"] = study["main_fit"]["unrefined"] = 0
+    text = chapter7.study_cost_text(study)  # issue 35: "of which 0 could not be certified"
+    assert "all were certified and each had its tie-break point" in text and " 0 " not in text
 
 
 def test_tie_break_table_says_where_the_tie_break_failed_and_keeps_numbers_whole():

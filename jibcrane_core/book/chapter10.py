@@ -160,6 +160,11 @@ def costs_text(grid, nominal, cost_bound):
         excess = ("the bound equals it to the digits shown (Theorem 1 at a single vertex is "
                   "the Riccati problem)" if n_grid == 1 else
                   "the bound equals its largest value to the digits shown")
+    elif wording.number(cost_bound / lqr[1]) == "1":  # not "1 times": the relative excess
+        excess = (f"the bound exceeds {'it' if n_grid == 1 else 'its largest value'} by a "
+                  f"relative {wording.number(cost_bound / lqr[1] - 1, 2)}"
+                  + (" (Theorem 1 at a single vertex is the Riccati problem, solved with a "
+                     "small margin inside the LMIs)" if n_grid == 1 else ""))
     else:
         excess = (f"the bound is {wording.number(cost_bound / lqr[1])} times its largest value"
                   + (", the price of one gain for the whole interval" if n_grid > 1 else ""))

@@ -280,8 +280,9 @@ def shape_paragraph(K_fit, r_g_max, tolerance=GAIN_MATCH_TOLERANCE, K_paper=PAPE
     if not math.isfinite(r_g_max):
         return s + " No sample of the search gave a certified gain to compare $K_\\gamma$ with."
     if paper[K_GAMMA] > r_g_max:
-        return s + (f" But $K_\\gamma/|K_I|$ reaches only {number(r_g_max)} over all certified "
-                    f"samples, while the paper's is {number(paper[K_GAMMA])}.")
+        return s + (f" {'But' if close else 'And'} $K_\\gamma/|K_I|$ reaches only "
+                    f"{number(r_g_max)} over all certified samples, while the paper's is "
+                    f"{number(paper[K_GAMMA])}.")
     return s + (f" $K_\\gamma/|K_I|$ reaches {number(r_g_max)} over the certified samples, "
                 f"beyond the paper's {number(paper[K_GAMMA])}.")
 
@@ -573,6 +574,11 @@ def implications_text(rel_error, summaries, edges=(), tolerance=GAIN_MATCH_TOLER
     return "\n".join(x for x in (first, second, third) if x)
 
 
+def _of_them(k, what, if_none):
+    """"2 of them could not be certified", or ``if_none`` when ``k`` is zero (not "0 of")."""
+    return if_none if int(k) == 0 else f"{int(k)} of them {what}"
+
+
 def study_cost_text(study):
     """The cost of the study in words (its reproducibility details): syntheses of Theorem 1
     in all and in the main fit, the uncertified ones, and the wall time when it ran."""
@@ -580,8 +586,10 @@ def study_cost_text(study):
     return (f"The search and its diagnostics took {study['total_evaluations']} syntheses of "
             f"Theorem 1, {number(study['total_wall_time_s'], 3)} s of wall time when the "
             f"cache was written; the main fit took {main['evaluations']} of them "
-            f"({number(main['wall_time_s'], 3)} s), of which {main['failures']} could not be "
-            f"certified and {main['unrefined']} had no tie-break point; "
+            f"({number(main['wall_time_s'], 3)} s); "
+            + _of_them(main["failures"], "could not be certified", "all were certified")
+            + " and " + _of_them(main["unrefined"], "had no tie-break point",
+                                 "each had its tie-break point") + "; "
             + (f"{main['rejected']} samples were rejected" if main["rejected"] else
                "no sample was rejected") + " (rejected: $m_p \\geq m_j$, no synthesis).")
 
