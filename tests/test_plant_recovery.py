@@ -1,7 +1,7 @@
 """Chapter 7's page from the plant-recovery study: its sentences (one test per case), tables,
 figures and results record on constructed study records, and the study's shared syntheses.
 
-Modules: book.chapter7, book.plant_recovery (the study itself: tests/test_plant_fit.py).
+Modules: book.chapter7, book.chapter7_figures, book.plant_recovery (the study itself: tests/test_plant_fit.py).
 """
 
 import math
@@ -62,7 +62,7 @@ import re
 import numpy as np
 import pytest
 
-from jibcrane_core.book import chapter7, plant_recovery as recovery
+from jibcrane_core.book import chapter7, chapter7_figures, plant_recovery as recovery
 from jibcrane_core.mathematics.gain_fit import (CONVENTIONS, GAIN_NAMES,
                                                 EvaluationBudgetExhausted, GainFitObjective)
 from jibcrane_core.mathematics.model import UncertaintyBox
@@ -262,7 +262,7 @@ def test_search_figure_shows_the_shape_relative_to_the_paper():
     """A sample with the paper's gain sits on the dashed line 1; a failed one is a cross."""
     samples = [_sample(PAPER), _sample(PAPER * [1, 0.5, 1, 1, 1], params=(2.5, 0.5, 50.0)),
                _sample(None, "infeasible", params=(2.5, 2.0, 3.0))]
-    fig = chapter7.search_figure(samples, {"m_j": 2.5, "m_p": 0.1, "k_t": 20.0})
+    fig = chapter7_figures.search_figure(samples, {"m_j": 2.5, "m_p": 0.1, "k_t": 20.0})
     try:
         from jibcrane_core.book.plots import check_column_figure
         check_column_figure(fig)
@@ -275,7 +275,7 @@ def test_search_figure_shows_the_shape_relative_to_the_paper():
         for ax in fig.axes[:2]:
             sizes = [h.get_sizes().min() for h in ax.get_legend().legend_handles
                      if hasattr(h, "get_sizes")]
-            assert sizes and min(sizes) >= chapter7.LEGEND_MARKER_SIZE
+            assert sizes and min(sizes) >= chapter7_figures.LEGEND_MARKER_SIZE
     finally:
         import matplotlib.pyplot as plt
         plt.close(fig)

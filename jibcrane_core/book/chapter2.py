@@ -43,17 +43,10 @@ __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sen
            "solver_tolerance", "solver_log", "results_record", "GAIN_DIGITS", "BOUND_DIGITS",
            "DELTA_DIGITS", "MARGIN_DIGITS", "ORACLE_GAIN_DIGITS", "oracle_decimals", "gain_summary"]
 
-#: Significant digits of a gain entry (Table 2.1 and the visible printout of the gain).
-GAIN_DIGITS = 4
-#: Significant digits of the cost bound trace Z (the sentences and the visible printout).
-BOUND_DIGITS = 5
-#: Significant digits of an LMI margin, norm or relative margin (Table 2.3 and the sentence).
-MARGIN_DIGITS = 3
-#: Significant digits of the oracle's relative differences (Table 2.4 and its glued text).
-DELTA_DIGITS = 2
-#: Significant digits of the largest gain of Table 2.4; every other gain there gets the same
-#: decimals (:func:`oracle_decimals`), so the table's numbers read alike.
-ORACLE_GAIN_DIGITS = 5
+#: Significant digits of what the chapter prints, one home each: a gain (Table 2.1, printouts),
+#: the bound trace Z, an LMI margin (Table 2.3 and its sentence), the oracle's relative
+#: differences (Table 2.4, glued) and the largest gain of Table 2.4 (:func:`oracle_decimals`).
+GAIN_DIGITS, BOUND_DIGITS, MARGIN_DIGITS, DELTA_DIGITS, ORACLE_GAIN_DIGITS = 4, 5, 3, 2, 5
 
 #: Largest rise of ``V`` over one output step of the LTV run, relative to ``V(0)``, that is
 #: still a rounding error of the integration (its relative tolerance is 1e-8).
@@ -203,9 +196,8 @@ def gain_table(K, K_paper, name="tbl-nb02-gains"):
 
 
 def gain_summary(res, gain_digits=GAIN_DIGITS, bound_digits=BOUND_DIGITS):
-    """The gain and the cost bound of a Theorem 1 result as the book prints them (by default
-    the digits of Table 2.1 and of chapter 2's sentences), e.g. "K = [0.158, −0.2012, ...]
-    (u = −K x̃), bound trace Z = 23970"; another chapter passes its own digits."""
+    """A Theorem 1 result's gain and bound as printed (by default chapter 2's digits), e.g.
+    "K = [0.158, −0.2012, ...] (u = −K x̃), bound trace Z = 23970"."""
     return (f"K = [{', '.join(number(k, gain_digits) for k in res.K)}] (u = −K x̃), "
             f"bound trace Z = {number(res.cost_bound, bound_digits)}")
 
@@ -347,9 +339,8 @@ def gain_scale_sentence(K, K_lqr, K_paper):
 
 
 def oracle_decimals(oracle):
-    """The decimals of every gain in Table 2.4: :data:`ORACLE_GAIN_DIGITS` significant digits
-    for the table's largest gain, the same decimals for all (one column of numbers reads
-    alike, and a reader's ``K.round(oracle_decimals(oracle))`` prints the table's digits)."""
+    """The decimals of every gain in Table 2.4 (those giving its largest gain
+    :data:`ORACLE_GAIN_DIGITS` digits), so ``K.round(oracle_decimals(oracle))`` prints alike."""
     gains = [abs(float(k)) for r in oracle.rows for k in np.r_[r["K"], r["K_lqr"]]]
     largest = max(gains, default=0.0)
     if not largest > 0:

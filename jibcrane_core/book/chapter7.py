@@ -1,9 +1,9 @@
-"""Chapter 7's page from the plant-recovery study: its tables, figures and generated text.
+"""Chapter 7's page from the plant-recovery study: its tables and generated text (its figures
+are in :mod:`jibcrane_core.book.chapter7_figures`).
 
 Everything here reads the study record of :mod:`jibcrane_core.book.plant_recovery` (the cache
 notebook 07 reads or rewrites): the best fit beside eq. (32) (:func:`fit_table`,
-:func:`fit_paragraph`, :func:`shape_paragraph`, :func:`search_figure`,
-:func:`errors_figure`, :func:`four_gain_sentence`), what ``K`` identifies
+:func:`fit_paragraph`, :func:`shape_paragraph`, :func:`four_gain_sentence`), what ``K`` identifies
 (:func:`identifiability_tables`, :func:`identifiability_paragraph`), how flat Theorem 1's
 optimum is (:func:`tie_break_tables`, :func:`tie_break_paragraph`), the other readings of
 eqs. (31)-(32) (:func:`readings_table`, :func:`readings_paragraph`), the closing bullets
@@ -25,7 +25,6 @@ from ..mathematics.model import CraneParameters
 from ..mathematics.printed import PAPER_K
 from .plant_recovery import (GAIN_MATCH_TOLERANCE, READING_LABELS, diagnostics_summary,
                              reading_gain_error)
-from .plots import column_figure
 from .tables import GAIN_TEX, book_table
 from .wording import (best_of, count_phrase, join, margin_phrase, number, percent, quantity,
                       whole_numbers)
@@ -33,11 +32,11 @@ from .wording import (best_of, count_phrase, join, margin_phrase, number, percen
 __all__ = [
     "confirmation_sentence", "identifiability_paragraph", "WEAK_DIRECTION_RATIO", "K_GAMMA",
     "PLANT_LABELS", "gain_shape", "fit_numbers", "fit_table", "search_edges", "fit_paragraph",
-    "shape_paragraph", "search_figure", "errors_figure", "four_gain_sentence",
+    "shape_paragraph", "four_gain_sentence",
     "identifiability_tables", "tie_break_tables", "tie_break_paragraph", "readings_table",
     "readings_paragraph", "relative_words", "verdict", "implications_text", "study_cost_text",
     "fit_printout", "readings_printout", "results_record", "PLANT_DIGITS", "COMBINATION_DIGITS",
-    "SINGULAR_VALUE_DIGITS", "JOINT_SCALING_DIGITS", "ERROR_DIGITS", "GAIN_DIGITS", "LEGEND_MARKER_SIZE", "plant_line",
+    "SINGULAR_VALUE_DIGITS", "JOINT_SCALING_DIGITS", "ERROR_DIGITS", "GAIN_DIGITS", "plant_line",
     "gain_errors_line",
 ]
 
@@ -63,21 +62,12 @@ def confirmation_sentence(worst_margin, K_check, K_cached):
 
 #: A direction this many times weaker than the strongest is one ``K`` "barely depends on".
 WEAK_DIRECTION_RATIO = 10.0
-#: Significant digits of a plant parameter (m_j, m_p, k_t) wherever the chapter prints one:
-#: the visible printout, the sentences and the checked printout.
-PLANT_DIGITS = 4
-#: Significant digits of the two identifiable combinations m_p/m_j and k_t/(m_j - m_p).
-COMBINATION_DIGITS = 3
-#: Significant digits of a singular value of the residuals' Jacobian (Table 7.3 and prose).
-SINGULAR_VALUE_DIGITS = 3
-#: Significant digits of the gains' largest relative change under joint scaling (the
-#: identifiability paragraph and the errata's glued text).
-JOINT_SCALING_DIGITS = 2
-#: Significant digits of a relative gain error in per cent, wherever the chapter prints one
-#: (Tables 7.1 and 7.6, every sentence and the printouts).
-ERROR_DIGITS = 3
-#: Significant digits of a gain of the fit (Table 7.1 and the printouts).
-GAIN_DIGITS = 4
+#: Significant digits of what the chapter prints, one home each (tables, sentences, printouts):
+#: a plant parameter (m_j, m_p, k_t), the combinations m_p/m_j and k_t/(m_j - m_p), a singular
+#: value of the residuals' Jacobian, the gains' largest change under joint scaling, a relative
+#: gain error in per cent, and a gain.
+(PLANT_DIGITS, COMBINATION_DIGITS, SINGULAR_VALUE_DIGITS, JOINT_SCALING_DIGITS, ERROR_DIGITS,
+ GAIN_DIGITS) = 4, 3, 3, 2, 3, 4
 
 
 def identifiability_paragraph(summaries, m_j, mu, scale_factors):
@@ -285,67 +275,6 @@ def shape_paragraph(K_fit, r_g_max, tolerance=GAIN_MATCH_TOLERANCE, K_paper=PAPE
                     f"{number(paper[K_GAMMA])}.")
     return s + (f" $K_\\gamma/|K_I|$ reaches {number(r_g_max)} over the certified samples, "
                 f"beyond the paper's {number(paper[K_GAMMA])}.")
-
-
-def search_figure(samples, params_fit, K_paper=PAPER_K):
-    """Fig. 7.1: the global stage in (mass ratio, actuator gain) coloured by the fit cost,
-    and the gain shape of every certified sample relative to the paper's."""
-    P = np.array([s["params"] for s in samples], dtype=float)
-    ok = np.array([s["status"] == "ok" and s["K"] is not None for s in samples])
-    cost = np.array([s["cost"] for s in samples], dtype=float)
-    mu_s, b_s = P[:, 1] / P[:, 0], P[:, 2] / (P[:, 0] - P[:, 1])
-    m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
-    fig, (ax, ax2) = column_figure(2, 1, height=6.4)
-    sc = ax.scatter(mu_s[ok], b_s[ok], c=np.log10(cost[ok]), cmap="viridis", s=30)
-    ax.scatter(mu_s[~ok], b_s[~ok], marker="x", color="tab:red", label="no certified $K$")
-    ax.scatter([m_p / m_j], [k_t / (m_j - m_p)], marker="*", s=200, color="k", label="best fit")
-    ax.set(xscale="log", yscale="log", xlabel="mass ratio $m_p/m_j$ [–]",
-           ylabel="$k_t/(m_j-m_p)$ [N/(A kg)]")
-    fig.colorbar(sc, ax=ax, label=r"fit cost $\log_{10}\sum_i r_i^2$ [–]")
-    _large_legend_markers(ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=2,
-                                    frameon=False))
-    if ok.any():
-        rel_shape = gain_shape([samples[i]["K"] for i in np.flatnonzero(ok)]) / gain_shape(K_paper)
-        for j, (mk, size) in enumerate(zip("osD^", (60, 40, 22, 40))):  # open, nested
-            ax2.scatter(mu_s[ok], rel_shape[:, j], marker=mk, s=size, facecolors="none",
-                        edgecolors=f"C{j}", linewidths=1.3, label=GAIN_TEX[j], zorder=3)
-    ax2.axhline(1.0, color="k", ls="--", lw=1, label="eq. (32)")
-    ax2.set(xscale="log", xlabel="mass ratio $m_p/m_j$ [–]",
-            ylabel="$K_i/|K_I|$ over the paper's [–]")
-    _large_legend_markers(ax2.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=5,
-                                     frameon=False, fontsize="large", handletextpad=0.3,
-                                     columnspacing=1.2))
-    return fig
-
-
-#: Marker area [pt²] of every scatter entry in Fig. 7.1's legends: one size, large enough to
-#: tell the open markers apart at the book's width (the plot's nested sizes are 22-60).
-LEGEND_MARKER_SIZE = 90
-
-
-def _large_legend_markers(legend):
-    """Draw every scatter handle of ``legend`` at least at :data:`LEGEND_MARKER_SIZE` (a
-    larger one, the best fit's star, and lines keep theirs)."""
-    for handle in legend.legend_handles:
-        if hasattr(handle, "set_sizes"):
-            handle.set_sizes([max(LEGEND_MARKER_SIZE, *handle.get_sizes())])
-    return legend
-
-
-def errors_figure(rel_error, rel_error_four, tolerance=GAIN_MATCH_TOLERANCE):
-    """Fig. 7.2: each gain's relative error [%] when all five are fitted and without
-    ``K_gamma``, the match tolerance dotted."""
-    fig, ax = column_figure(height=2.6)
-    x = np.arange(5)
-    ax.bar(x - 0.2, 100 * np.asarray(rel_error), 0.4, label="fit of all 5 gains")
-    ax.bar(x + 0.2, 100 * np.asarray(rel_error_four), 0.4, label=r"fit without $K_\gamma$")
-    for y in (100 * tolerance, -100 * tolerance):
-        ax.axhline(y, color="k", ls=":", lw=1)
-    ax.axhline(0, color="k", lw=0.6)
-    ax.set_xticks(x, GAIN_TEX)
-    ax.set(xlabel="gain", ylabel="relative error [%]")
-    ax.legend(loc="lower right")
-    return fig
 
 
 def four_gain_sentence(study, figure="", tolerance=GAIN_MATCH_TOLERANCE):
