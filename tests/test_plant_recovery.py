@@ -1,7 +1,7 @@
 """Chapter 7's page from the plant-recovery study: its sentences (one test per case), tables,
 figures and results record on constructed study records, and the study's shared syntheses.
 
-Modules: book.chapter7, book.plant_recovery (the study itself: tests/test_plant_fit.py).
+Modules: book.chapter7, book.chapter7_figures, book.plant_recovery (the study itself: tests/test_plant_fit.py).
 """
 
 import math
@@ -62,7 +62,7 @@ import re
 import numpy as np
 import pytest
 
-from jibcrane_core.book import chapter7, plant_recovery as recovery
+from jibcrane_core.book import chapter7, chapter7_figures, plant_recovery as recovery
 from jibcrane_core.mathematics.gain_fit import (CONVENTIONS, GAIN_NAMES,
                                                 EvaluationBudgetExhausted, GainFitObjective)
 from jibcrane_core.mathematics.model import UncertaintyBox
@@ -149,6 +149,10 @@ def test_fit_paragraph_cases():
 def test_shape_paragraph_cases():
     close = chapter7.shape_paragraph(PAPER * [1.0, 0.25, 1.0, 1.0, 1.0], 2.9)
     assert "close to" in close and "evidence" in close and "reaches only 2.9" in close
+    assert "But $K_\\gamma" in close
+    far_short = chapter7.shape_paragraph(PAPER * [2.0, 1.0, 1.0, 1.0, 1.0], 2.9)
+    # after "far from" a second shortfall is no contrast (issue 35: "far from ... But")
+    assert "far from" in far_short and "And $K_\\gamma" in far_short and "But" not in far_short
     far = chapter7.shape_paragraph(PAPER * [2.0, 1.0, 1.0, 1.0, 1.0], 20.0)
     assert "far from" in far and "evidence" not in far and "beyond the paper's 12.5" in far
     none = chapter7.shape_paragraph(PAPER, float("nan"))
@@ -258,7 +262,7 @@ def test_search_figure_shows_the_shape_relative_to_the_paper():
     """A sample with the paper's gain sits on the dashed line 1; a failed one is a cross."""
     samples = [_sample(PAPER), _sample(PAPER * [1, 0.5, 1, 1, 1], params=(2.5, 0.5, 50.0)),
                _sample(None, "infeasible", params=(2.5, 2.0, 3.0))]
-    fig = chapter7.search_figure(samples, {"m_j": 2.5, "m_p": 0.1, "k_t": 20.0})
+    fig = chapter7_figures.search_figure(samples, {"m_j": 2.5, "m_p": 0.1, "k_t": 20.0})
     try:
         from jibcrane_core.book.plots import check_column_figure
         check_column_figure(fig)
@@ -267,9 +271,35 @@ def test_search_figure_shows_the_shape_relative_to_the_paper():
         np.testing.assert_allclose(gamma, [1.0, 0.5])
         labels = [t.get_text() for t in lower.get_legend().get_texts()]
         assert len(labels) == len(set(labels)) == 5  # one entry per gain and the paper's line
+        # every marker of both legends at least LEGEND_MARKER_SIZE (issue 35: small markers)
+        for ax in fig.axes[:2]:
+            sizes = [h.get_sizes().min() for h in ax.get_legend().legend_handles
+                     if hasattr(h, "get_sizes")]
+            assert sizes and min(sizes) >= chapter7_figures.LEGEND_MARKER_SIZE
     finally:
         import matplotlib.pyplot as plt
         plt.close(fig)
+
+
+def test_singular_values_and_plant_have_one_rounding_in_tables_and_prose():
+    """The rounding rule (issue 35: 0.022 in prose beside 0.0223 in Table 7.3; k_t 45 in
+    prose beside 45.03 printed): one count of digits per quantity."""
+    from jibcrane_core.book.wording import number
+    study = _study()
+    _, sens = chapter7.identifiability_tables(study, 1e-4)
+    best = _summary(sv=(2.994, 0.02234, 2.04e-7))
+    text = chapter7.identifiability_paragraph({"default": _summary(), "best": best}, 2.5, 0.01,
+                                              "0.1 and 10")
+    for v in best["singular_values"]:
+        assert number(v, chapter7.SINGULAR_VALUE_DIGITS) in text
+    assert "0.0223" in text and "2.04 × 10⁻⁷" in text
+    sv = study["diagnostics"]["best"]["sensitivity"]["singular_values"]
+    cells = sens.data.replace("\xa0", " ")
+    assert all(number(v, chapter7.SINGULAR_VALUE_DIGITS) in cells for v in sv)
+    plant = {"m_j": 2.5, "m_p": 0.025, "k_t": 45.0312}
+    assert chapter7.plant_line(plant) == "m_j = 2.5 kg, m_p = 0.025 kg, k_t = 45.03 N/A"
+    paragraph = chapter7.fit_paragraph(plant, PAPER * 1.02, BOUNDS)
+    assert "$k_t$ = 45.03 N/A" in paragraph and "45.03" in chapter7.fit_printout(plant, PAPER)
 
 
 def test_results_record_has_the_keys_the_rerun_page_lists():
@@ -287,7 +317,12 @@ def test_results_record_has_the_keys_the_rerun_page_lists():
 
 def test_study_cost_text_is_words_and_numbers():
     text = chapter7.study_cost_text(_study())
-    assert "151 syntheses" in text and "49.4 s" in text and "2 could not be certified" in text
+    assert "151 syntheses" in text and "49.4 s" in text
+    assert "2 of them could not be certified" in text
+    study = _study()
+    study["main_fit"]["failures"] = study["main_fit"]["unrefined"] = 0
+    text = chapter7.study_cost_text(study)  # issue 35: "of which 0 could not be certified"
+    assert "all were certified and each had its tie-break point" in text and " 0 " not in text
 
 
 def test_tie_break_table_says_where_the_tie_break_failed_and_keeps_numbers_whole():

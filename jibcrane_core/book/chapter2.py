@@ -34,7 +34,7 @@ from ..mathematics import closed_loop as cl, lq, theorem1
 from ..mathematics.certify import LMISolverError
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from .plots import column_figure
-from .tables import GAIN_TEX, GAIN_UNITS, book_table
+from .tables import GAIN_TEX, GAIN_UNITS, book_table, in_book_notation
 from .wording import count_phrase, join, number, percent, quantity, trend
 
 __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sentence",
@@ -42,7 +42,13 @@ __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sen
            "riccati_oracle", "oracle_table", "vertex_table", "pole_figure", "ltv_figure",
            "lyapunov_sentence", "LTV_STEP_TOL", "invariances", "invariance_table",
            "tiebreak_study", "tiebreak_table", "TIEBREAK_SLACKS", "INVARIANCE_NAMES",
-           "solver_tolerance", "solver_log", "results_record"]
+           "solver_tolerance", "solver_log", "results_record", "GAIN_DIGITS", "BOUND_DIGITS",
+           "DELTA_DIGITS", "MARGIN_DIGITS", "ORACLE_GAIN_DIGITS", "oracle_decimals", "gain_summary"]
+
+#: Significant digits of what the chapter prints, one home each: a gain (Table 2.1, printouts),
+#: the bound trace Z, an LMI margin (Table 2.3 and its sentence), the oracle's relative
+#: differences (Table 2.4, glued) and the largest gain of Table 2.4 (:func:`oracle_decimals`).
+GAIN_DIGITS, BOUND_DIGITS, MARGIN_DIGITS, DELTA_DIGITS, ORACLE_GAIN_DIGITS = 4, 5, 3, 2, 5
 
 #: Largest rise of ``V`` over one output step of the LTV run, relative to ``V(0)``, that is
 #: still a rounding error of the integration (its relative tolerance is 1e-8).
@@ -110,7 +116,7 @@ def vertex_sentence(stable_paper, cost_paper, cost_ours, bound, table="tbl-nb02-
     else:
         s += (" and costs more than ours at "
               + count_phrase(n_dearer, n_finite, "vertices where both costs are finite"))
-    return s + f"; our bound is {number(bound, 5)}."
+    return s + f"; our bound is {number(bound, BOUND_DIGITS)}."
 
 
 def paper_gain_summary(stable_paper, grid_stable, cost_paper, cost_ours, K_paper, K_ours):
@@ -130,7 +136,7 @@ def paper_gain_summary(stable_paper, grid_stable, cost_paper, cost_ours, K_paper
     else:
         s += ("; its frozen LQ cost is higher than ours at "
               + count_phrase(n_dearer, n_finite, "vertices where both are finite"))
-    flipped = [f"{g} = {number(a, 3)} against our {number(b, 3)}"
+    flipped = [f"{g} = {number(a, GAIN_DIGITS)} against our {number(b, GAIN_DIGITS)}"
                for g, a, b in zip(GAIN_TEX, K_paper, K_ours) if a * b < 0]
     if flipped:
         s += (f". With {join(flipped)} it is a different point of a flat landscape, not the "
@@ -183,12 +189,19 @@ def gain_table(K, K_paper, name="tbl-nb02-gains"):
     """Table of Theorem 1's gain ``K`` beside eq. (32)'s ``K_paper``, with the relative
     difference ``(ours - paper) / |paper|`` of each entry."""
     K, K_paper = np.asarray(K, float), np.asarray(K_paper, float)
-    frame = pd.DataFrame({"ours (Theorem 1)": [_cell(k, 4) for k in K],
-                          "paper, eq. (32)": [_cell(k, 4) for k in K_paper],
+    frame = pd.DataFrame({"ours (Theorem 1)": [_cell(k, GAIN_DIGITS) for k in K],
+                          "paper, eq. (32)": [_cell(k, GAIN_DIGITS) for k in K_paper],
                           "(ours − paper) / |paper|": [percent(b, a) for a, b in zip(K, K_paper)]},
                          index=_gain_rows())
     return book_table(frame, "Our robust gain (Theorem 1, box (29)) beside the paper's eq. (32); "
                       r"$u=-K\tilde x$.", name)
+
+
+def gain_summary(res, gain_digits=GAIN_DIGITS, bound_digits=BOUND_DIGITS):
+    """A Theorem 1 result's gain and bound as printed (by default chapter 2's digits), e.g.
+    "K = [0.158, −0.2012, ...] (u = −K x̃), bound trace Z = 23970"."""
+    return (f"K = [{', '.join(number(k, gain_digits) for k in res.K)}] (u = −K x̃), "
+            f"bound trace Z = {number(res.cost_bound, bound_digits)}")
 
 
 def gain_verdict(K, K_paper):
@@ -218,9 +231,9 @@ def margin_table(margins, signs, name="tbl-nb02-margins"):
     """Table of the margins of every block (``margins`` of
     :func:`~jibcrane_core.mathematics.certify.margin_summary`, ``signs`` the required signs)."""
     rows = [{"block": _block_label(k, i), "sign": "$<0$" if signs[k] < 0 else "$>0$",
-             "margin": _cell(m["margin"], 3), "norm": _cell(m["norm"], 3),
-             "relative": _cell(m["relative"], 3),
-             "equilibrated": _cell(m["equilibrated"], 3)}
+             "margin": _cell(m["margin"], MARGIN_DIGITS), "norm": _cell(m["norm"], MARGIN_DIGITS),
+             "relative": _cell(m["relative"], MARGIN_DIGITS),
+             "equilibrated": _cell(m["equilibrated"], MARGIN_DIGITS)}
             for i, (k, m) in enumerate(margins.items())]
     return book_table(
         pd.DataFrame(rows), "Margins of the LMIs (5)–(7) at the returned point, in the paper's "
@@ -241,14 +254,14 @@ def certificate_sentence(info, margins, cost_bound):
     ratio = info.worst_relative_margin / info.acceptance_rel_tol
     eps = np.finfo(float).eps
     return (
-        f"The smallest margin is {number(info.worst_margin, 3)}, on LMI {label}, a block whose "
-        f"spectral norm is {number(margins[worst]['norm'], 3)}, so its relative margin is "
-        f"{number(info.worst_relative_margin, 3)}. "
+        f"The smallest margin is {number(info.worst_margin, MARGIN_DIGITS)}, on LMI {label}, a "
+        f"block whose spectral norm is {number(margins[worst]['norm'], MARGIN_DIGITS)}, so its "
+        f"relative margin is {number(info.worst_relative_margin, MARGIN_DIGITS)}. "
         + ("" if worst == "lmi7" else
            "It is not a margin on the bound $\\operatorname{trace}Z$ = "
-           f"{number(cost_bound, 5)}, which enters through (7): there the margin is "
-           f"{number(margins['lmi7']['margin'], 3)} (relative "
-           f"{number(margins['lmi7']['relative'], 2)}). ")
+           f"{number(cost_bound, BOUND_DIGITS)}, which enters through (7): there the margin is "
+           f"{number(margins['lmi7']['margin'], MARGIN_DIGITS)} (relative "
+           f"{number(margins['lmi7']['relative'], MARGIN_DIGITS)}). ")
         + "Why it is a proof: the "
         "eigenvalues of a symmetric matrix computed in double precision are exact "
         "for a matrix within a few $n\\varepsilon\\lVert M\\rVert_2$ of the one evaluated "
@@ -256,9 +269,9 @@ def certificate_sentence(info, margins, cost_bound):
         "numbers errs by the same order. The certification therefore accepts a block only if "
         f"its equilibrated margin exceeds $100\\varepsilon$ = {number(info.acceptance_rel_tol, 2)}; "
         f"the smallest relative margin here is {number(ratio, 2)} times that, the smallest "
-        f"equilibrated margin {number(info.worst_equilibrated_margin, 2)}. With $Y$ replaced "
-        "by $KX_{11}$ for the stored $K$ the smallest relative margin is "
-        f"{number(info.gain_relative_margin, 3)}: the bound "
+        f"equilibrated margin {number(info.worst_equilibrated_margin, MARGIN_DIGITS)}. With $Y$ "
+        "replaced by $KX_{11}$ for the stored $K$ the smallest relative margin is "
+        f"{number(info.gain_relative_margin, MARGIN_DIGITS)}: the bound "
         "$J\\le\\tilde x(0)^TX_{11}^{-1}\\tilde x(0)$ holds for that $K$ exactly. The margin "
         "measures how far the point is from the boundary of the LMI, not how tight the bound is.")
 
@@ -327,16 +340,27 @@ def gain_scale_sentence(K, K_lqr, K_paper):
             f"{times(K_lqr, 'ours')}, and the largest of eq. (32) is {times(K_paper, 'ours')}.")
 
 
+def oracle_decimals(oracle):
+    """The decimals of every gain in Table 2.4 (those giving its largest gain
+    :data:`ORACLE_GAIN_DIGITS` digits), so ``K.round(oracle_decimals(oracle))`` prints alike."""
+    gains = [abs(float(k)) for r in oracle.rows for k in np.r_[r["K"], r["K_lqr"]]]
+    largest = max(gains, default=0.0)
+    if not largest > 0:
+        return ORACLE_GAIN_DIGITS - 1
+    return max(0, ORACLE_GAIN_DIGITS - 1 - math.floor(math.log10(largest)))
+
+
 def oracle_table(oracle, name="tbl-nb02-oracle"):
     """Table of :func:`riccati_oracle`: one column per rope length, each gain as "Theorem 1 /
     LQR", the gain's relative change and the bound against the Riccati cost."""
     columns = {}
+    d = oracle_decimals(oracle)
     for r in oracle.rows:
         col = {"Theorem 1": "certified"}
-        col |= {f"{n} [{u}]": f"{_cell(a, 5)} / {_cell(b, 5)}"
+        col |= {f"{n} [{u}]": in_book_notation(f"{a:.{d}f} / {b:.{d}f}")
                 for n, u, a, b in zip(GAIN_TEX, GAIN_UNITS, r["K"], r["K_lqr"])}
-        col[r"$\Delta K$"] = _cell(_relative_change(r["K"], r["K_lqr"]), 2)
-        col[r"$\Delta J$"] = _cell(r["bound"] / r["trace_P"] - 1, 2)
+        col[r"$\Delta K$"] = _cell(_relative_change(r["K"], r["K_lqr"]), DELTA_DIGITS)
+        col[r"$\Delta J$"] = _cell(r["bound"] / r["trace_P"] - 1, DELTA_DIGITS)
         columns[r["l"]] = col
     for f in oracle.failed:
         columns[f["l"]] = {"Theorem 1": f"not certified (solver status {f['status']})",
@@ -536,18 +560,21 @@ def solver_log(res, tiebreak, joint, motor):
         f"  iterations {info.iterations}, solve {info.solve_time_s:.3f} s, "
         f"design margin {info.design_margin:g}",
         "passes: " + "; ".join(f"{a['coordinates']}: {a['status']}" for a in info.attempts),
-        f"cost bound trace Z = {res.cost_bound:.1f} (trace X11^-1 = {info.trace_X11_inv:.1f}, "
-        f"step-1 bound {info.bound_step1:.1f})",
-        f"worst margin (paper coordinates, > 0 = satisfied) {info.worst_margin:.2e} on "
-        f"{info.worst_block}",
-        f"  relative {info.worst_relative_margin:.2e}, equilibrated "
-        f"{info.worst_equilibrated_margin:.2e}, accepted above {info.acceptance_rel_tol:.1e}",
+        f"cost bound trace Z = {number(res.cost_bound, BOUND_DIGITS)} (trace X11^-1 = "
+        f"{number(info.trace_X11_inv, BOUND_DIGITS)}, step-1 bound "
+        f"{number(info.bound_step1, BOUND_DIGITS)})",
+        f"worst margin (paper coordinates, > 0 = satisfied) "
+        f"{number(info.worst_margin, MARGIN_DIGITS)} on {info.worst_block}",
+        f"  relative {number(info.worst_relative_margin, MARGIN_DIGITS)}, equilibrated "
+        f"{number(info.worst_equilibrated_margin, MARGIN_DIGITS)}, accepted above "
+        f"{number(info.acceptance_rel_tol, 2)}",
         f"smallest margin the solver saw (scaled coordinates) "
-        f"{min(info.scaled_margins.values()):.2e}",
+        f"{number(min(info.scaled_margins.values()), MARGIN_DIGITS)}",
         *(f"refine_rel {rho:g}: refined {v['refined']}" for rho, v in tiebreak.items()),
-        f"K (m_j, m_p, k_t)     : {gain_list(res.K, 4)} bound {res.cost_bound:.6g}",
-        f"K (10x m_j, m_p, k_t) : {gain_list(joint.K, 4)} bound {joint.cost_bound:.6g}",
-        f"10 K (10 k_t, 100 R)  : {gain_list(10 * motor.K, 4)} bound {motor.cost_bound:.6g}"])
+        *(f"{what}: {gain_list(K, GAIN_DIGITS)} bound {number(bound, BOUND_DIGITS)}"
+          for what, K, bound in (("K (m_j, m_p, k_t)    ", res.K, res.cost_bound),
+                                 ("K (10x m_j, m_p, k_t)", joint.K, joint.cost_bound),
+                                 ("10 K (10 k_t, 100 R) ", 10 * motor.K, motor.cost_bound)))])
 
 
 def results_record(params, box, res, K_paper, oracle, cost_ours, cost_paper, max_re_grid,

@@ -1,9 +1,9 @@
-"""Chapter 7's page from the plant-recovery study: its tables, figures and generated text.
+"""Chapter 7's page from the plant-recovery study: its tables and generated text (its figures
+are in :mod:`jibcrane_core.book.chapter7_figures`).
 
 Everything here reads the study record of :mod:`jibcrane_core.book.plant_recovery` (the cache
 notebook 07 reads or rewrites): the best fit beside eq. (32) (:func:`fit_table`,
-:func:`fit_paragraph`, :func:`shape_paragraph`, :func:`search_figure`,
-:func:`errors_figure`, :func:`four_gain_sentence`), what ``K`` identifies
+:func:`fit_paragraph`, :func:`shape_paragraph`, :func:`four_gain_sentence`), what ``K`` identifies
 (:func:`identifiability_tables`, :func:`identifiability_paragraph`), how flat Theorem 1's
 optimum is (:func:`tie_break_tables`, :func:`tie_break_paragraph`), the other readings of
 eqs. (31)-(32) (:func:`readings_table`, :func:`readings_paragraph`), the closing bullets
@@ -25,7 +25,6 @@ from ..mathematics.model import CraneParameters
 from ..mathematics.printed import PAPER_K
 from .plant_recovery import (GAIN_MATCH_TOLERANCE, READING_LABELS, diagnostics_summary,
                              reading_gain_error)
-from .plots import column_figure
 from .tables import GAIN_TEX, book_table
 from .wording import (best_of, count_phrase, join, margin_phrase, number, percent, quantity,
                       whole_numbers)
@@ -33,10 +32,12 @@ from .wording import (best_of, count_phrase, join, margin_phrase, number, percen
 __all__ = [
     "confirmation_sentence", "identifiability_paragraph", "WEAK_DIRECTION_RATIO", "K_GAMMA",
     "PLANT_LABELS", "gain_shape", "fit_numbers", "fit_table", "search_edges", "fit_paragraph",
-    "shape_paragraph", "search_figure", "errors_figure", "four_gain_sentence",
+    "shape_paragraph", "four_gain_sentence",
     "identifiability_tables", "tie_break_tables", "tie_break_paragraph", "readings_table",
     "readings_paragraph", "relative_words", "verdict", "implications_text", "study_cost_text",
-    "fit_printout",    "readings_printout", "results_record",
+    "fit_printout", "readings_printout", "results_record", "PLANT_DIGITS", "COMBINATION_DIGITS",
+    "SINGULAR_VALUE_DIGITS", "JOINT_SCALING_DIGITS", "ERROR_DIGITS", "GAIN_DIGITS", "plant_line",
+    "gain_errors_line",
 ]
 
 
@@ -61,6 +62,12 @@ def confirmation_sentence(worst_margin, K_check, K_cached):
 
 #: A direction this many times weaker than the strongest is one ``K`` "barely depends on".
 WEAK_DIRECTION_RATIO = 10.0
+#: Significant digits of what the chapter prints, one home each (tables, sentences, printouts):
+#: a plant parameter (m_j, m_p, k_t), the combinations m_p/m_j and k_t/(m_j - m_p), a singular
+#: value of the residuals' Jacobian, the gains' largest change under joint scaling, a relative
+#: gain error in per cent, and a gain.
+(PLANT_DIGITS, COMBINATION_DIGITS, SINGULAR_VALUE_DIGITS, JOINT_SCALING_DIGITS, ERROR_DIGITS,
+ GAIN_DIGITS) = 4, 3, 3, 2, 3, 4
 
 
 def identifiability_paragraph(summaries, m_j, mu, scale_factors):
@@ -76,7 +83,8 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
     d, b = summaries["default"], summaries["best"]
 
     def js(x, where):
-        return (f"change by at most {number(x, 2)} (relative)" if math.isfinite(x) else
+        return (f"change by at most {number(x, JOINT_SCALING_DIGITS)} (relative)"
+                if math.isfinite(x) else
                 f"could not be compared (the joint-scaling check found no certified $K$ at a "
                 f"scaled {where})")
 
@@ -106,10 +114,10 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
         "joint scaling could", "the gains could")
     if all(math.isfinite(v) for v in b["singular_values"]):
         sv = b["singular_values"]
-        s += (f", and the Jacobian has singular values {number(sv[0], 3)}, {number(sv[1], 2)} "
-              f"and {number(sv[2], 1)}, the smallest again along $(1, 1, 1)/\\sqrt3$. Its "
-              f"mass-ratio direction is {number(b['sv12'], 3)} times weaker than the actuator "
-              f"gain: with $m_p/m_j$ = {number(mu, 3)}, ")
+        s += (f", and the Jacobian has singular values "
+              f"{join(number(v, SINGULAR_VALUE_DIGITS) for v in sv)}, the smallest again along "
+              f"$(1, 1, 1)/\\sqrt3$. Its mass-ratio direction is {number(b['sv12'], 3)} times "
+              f"weaker than the actuator gain: with $m_p/m_j$ = {number(mu, COMBINATION_DIGITS)}, ")
         s += ("$K$ barely depends on the load any more." if b["sv12"] > WEAK_DIRECTION_RATIO
               else "$K$ still depends on the load.")
     else:
@@ -122,10 +130,10 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
 K_GAMMA = GAIN_NAMES.index("K_gamma")
 
 
-def _pct(x, digits=2):
+def _pct(x, digits=None):
     """A relative error as signed per cent in words ("−75 %", "+4.3 %")."""
     x = 100.0 * float(x)
-    text = number(x, digits)
+    text = number(x, ERROR_DIGITS if digits is None else digits)
     return f"{'+' if x > 0 and text != '0' else ''}{text} %"
 
 
@@ -173,8 +181,8 @@ def fit_numbers(params_fit, K_fit, samples, K_paper=PAPER_K):
 def fit_table(K_fit, refine_rel, K_paper=PAPER_K):
     """Table of eq. (32) beside the best fit's gain and their relative errors [%]."""
     rel = relative_gain_error(K_fit, K_paper)
-    df = pd.DataFrame({"paper, eq. (32)": [_cell(v, 4) for v in K_paper],
-                       "best fit": [_cell(v, 4) for v in K_fit],
+    df = pd.DataFrame({"paper, eq. (32)": [_cell(v, GAIN_DIGITS) for v in K_paper],
+                       "best fit": [_cell(v, GAIN_DIGITS) for v in K_fit],
                        "relative error [%]": [_pct(v)[:-2] for v in rel]},
                       index=list(GAIN_TEX))
     df.index.name = r"gain ($u=-K\tilde x$)"
@@ -213,9 +221,10 @@ def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_p
     K_fit, K_paper = np.asarray(K_fit, dtype=float), np.asarray(K_paper, dtype=float)
     rel = relative_gain_error(K_fit, K_paper)
     m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
-    s = (f"The best plant is $m_j$ = {quantity(m_j, 'kg')} (held), $m_p$ = "
-         f"{quantity(m_p, 'kg')}, $k_t$ = {quantity(k_t, 'N/A')}, i.e. $m_p/m_j$ = "
-         f"{number(m_p / m_j)} and $k_t/(m_j - m_p)$ = {quantity(k_t / (m_j - m_p), 'N/(A kg)')}. ")
+    s = (f"The best plant is $m_j$ = {quantity(m_j, 'kg', PLANT_DIGITS)} (held), $m_p$ = "
+         f"{quantity(m_p, 'kg', PLANT_DIGITS)}, $k_t$ = {quantity(k_t, 'N/A', PLANT_DIGITS)}, "
+         f"i.e. $m_p/m_j$ = {number(m_p / m_j, COMBINATION_DIGITS)} and $k_t/(m_j - m_p)$ = "
+         f"{quantity(k_t / (m_j - m_p), 'N/(A kg)', COMBINATION_DIGITS)}. ")
     within = np.abs(rel) < tolerance
     tol = f"{number(100 * tolerance)} %"
     if within.all():
@@ -227,7 +236,7 @@ def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_p
         names = [GAIN_TEX[i] for i in np.flatnonzero(within)]
         s += (f"{_of_five(len(names)).capitalize()} — {join(names)} — "
               f"{'is' if len(names) == 1 else 'are'} matched within "
-              f"{number(100 * np.max(np.abs(rel[within])), 2)} %")
+              f"{number(100 * np.max(np.abs(rel[within])), ERROR_DIGITS)} %")
         missed = []
         for i in np.flatnonzero(~within):
             if K_fit[i] * K_paper[i] < 0:
@@ -261,55 +270,11 @@ def shape_paragraph(K_fit, r_g_max, tolerance=GAIN_MATCH_TOLERANCE, K_paper=PAPE
     if not math.isfinite(r_g_max):
         return s + " No sample of the search gave a certified gain to compare $K_\\gamma$ with."
     if paper[K_GAMMA] > r_g_max:
-        return s + (f" But $K_\\gamma/|K_I|$ reaches only {number(r_g_max)} over all certified "
-                    f"samples, while the paper's is {number(paper[K_GAMMA])}.")
+        return s + (f" {'But' if close else 'And'} $K_\\gamma/|K_I|$ reaches only "
+                    f"{number(r_g_max)} over all certified samples, while the paper's is "
+                    f"{number(paper[K_GAMMA])}.")
     return s + (f" $K_\\gamma/|K_I|$ reaches {number(r_g_max)} over the certified samples, "
                 f"beyond the paper's {number(paper[K_GAMMA])}.")
-
-
-def search_figure(samples, params_fit, K_paper=PAPER_K):
-    """Fig. 7.1: the global stage in (mass ratio, actuator gain) coloured by the fit cost,
-    and the gain shape of every certified sample relative to the paper's."""
-    P = np.array([s["params"] for s in samples], dtype=float)
-    ok = np.array([s["status"] == "ok" and s["K"] is not None for s in samples])
-    cost = np.array([s["cost"] for s in samples], dtype=float)
-    mu_s, b_s = P[:, 1] / P[:, 0], P[:, 2] / (P[:, 0] - P[:, 1])
-    m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
-    fig, (ax, ax2) = column_figure(2, 1, height=6.4)
-    sc = ax.scatter(mu_s[ok], b_s[ok], c=np.log10(cost[ok]), cmap="viridis", s=30)
-    ax.scatter(mu_s[~ok], b_s[~ok], marker="x", color="tab:red", label="no certified $K$")
-    ax.scatter([m_p / m_j], [k_t / (m_j - m_p)], marker="*", s=200, color="k", label="best fit")
-    ax.set(xscale="log", yscale="log", xlabel="mass ratio $m_p/m_j$ [–]",
-           ylabel="$k_t/(m_j-m_p)$ [N/(A kg)]")
-    fig.colorbar(sc, ax=ax, label=r"fit cost $\log_{10}\sum_i r_i^2$ [–]")
-    ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=2, frameon=False)
-    if ok.any():
-        rel_shape = gain_shape([samples[i]["K"] for i in np.flatnonzero(ok)]) / gain_shape(K_paper)
-        for j, (mk, size) in enumerate(zip("osD^", (60, 40, 22, 40))):  # open, nested
-            ax2.scatter(mu_s[ok], rel_shape[:, j], marker=mk, s=size, facecolors="none",
-                        edgecolors=f"C{j}", linewidths=1.3, label=GAIN_TEX[j], zorder=3)
-    ax2.axhline(1.0, color="k", ls="--", lw=1, label="eq. (32)")
-    ax2.set(xscale="log", xlabel="mass ratio $m_p/m_j$ [–]",
-            ylabel="$K_i/|K_I|$ over the paper's [–]")
-    ax2.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=5, frameon=False,
-               fontsize="large", handletextpad=0.3, columnspacing=1.2)
-    return fig
-
-
-def errors_figure(rel_error, rel_error_four, tolerance=GAIN_MATCH_TOLERANCE):
-    """Fig. 7.2: each gain's relative error [%] when all five are fitted and without
-    ``K_gamma``, the match tolerance dotted."""
-    fig, ax = column_figure(height=2.6)
-    x = np.arange(5)
-    ax.bar(x - 0.2, 100 * np.asarray(rel_error), 0.4, label="fit of all 5 gains")
-    ax.bar(x + 0.2, 100 * np.asarray(rel_error_four), 0.4, label=r"fit without $K_\gamma$")
-    for y in (100 * tolerance, -100 * tolerance):
-        ax.axhline(y, color="k", ls=":", lw=1)
-    ax.axhline(0, color="k", lw=0.6)
-    ax.set_xticks(x, GAIN_TEX)
-    ax.set(xlabel="gain", ylabel="relative error [%]")
-    ax.legend(loc="lower right")
-    return fig
 
 
 def four_gain_sentence(study, figure="", tolerance=GAIN_MATCH_TOLERANCE):
@@ -320,12 +285,12 @@ def four_gain_sentence(study, figure="", tolerance=GAIN_MATCH_TOLERANCE):
     worst = 100 * float(np.max(np.abs(np.delete(rel4, K_GAMMA))))
     moved = max(abs(math.log(four["params_fit"][k] / main[k])) for k in ("m_p", "k_t"))
     s = (f"Leaving $K_\\gamma$ out of the fit{' (' + figure + ')' if figure else ''} gives $m_p$ = "
-         f"{quantity(four['params_fit']['m_p'], 'kg')} and $k_t$ = "
-         f"{quantity(four['params_fit']['k_t'], 'N/A')}")
+         f"{quantity(four['params_fit']['m_p'], 'kg', PLANT_DIGITS)} and $k_t$ = "
+         f"{quantity(four['params_fit']['k_t'], 'N/A', PLANT_DIGITS)}")
     s += ": it barely moves the plant" if moved < 0.05 else (
         f": it moves the plant (by up to {number(100 * (math.exp(moved) - 1), 2)} % in $m_p$ "
         "or $k_t$)")
-    s += f", and the four fitted gains are off by at most {number(worst, 2)} %"
+    s += f", and the four fitted gains are off by at most {number(worst, ERROR_DIGITS)} %"
     if worst < 100 * tolerance:
         return s + (". The other four gains are matched together; $K_\\gamma$ is the one the "
                     "paper's $K$ cannot share with them under our reading of Theorem 1.")
@@ -350,7 +315,8 @@ def identifiability_tables(study, refine_rel):
             sv = np.array(sens["singular_values"])
             weak = np.array(sens["right_singular_vectors"])[-1]
             weak = weak * (np.sign(weak.sum()) or 1.0)
-            sens_rows[PLANT_LABELS[label]] = [_cell(v) for v in (*sv, *weak)]
+            sens_rows[PLANT_LABELS[label]] = ([_cell(v, SINGULAR_VALUE_DIGITS) for v in sv]
+                                              + [_cell(v) for v in weak])
     scaling = pd.DataFrame.from_dict(scaling, orient="index", columns=list(GAIN_TEX))
     scaling.index = pd.MultiIndex.from_tuples(scaling.index, names=["plant", "scale $s$"])
     sens = pd.DataFrame.from_dict(sens_rows, orient="index", columns=[
@@ -443,8 +409,9 @@ def readings_table(study):
         if "error" in c:
             rows[label] = ["no certified $K$"] + [None] * 7
             continue
-        rows[label] = [_cell(c["params_fit"]["m_p"]), _cell(c["params_fit"]["k_t"]),
-                       *[_cell(100 * c["rel_error"][n]) for n in GAIN_NAMES],
+        rows[label] = [_cell(c["params_fit"]["m_p"], PLANT_DIGITS),
+                       _cell(c["params_fit"]["k_t"], PLANT_DIGITS),
+                       *[_cell(100 * c["rel_error"][n], ERROR_DIGITS) for n in GAIN_NAMES],
                        _cell(c["cost"])]
     df = pd.DataFrame.from_dict(rows, orient="index", columns=[
         "$m_p$ [kg]", "$k_t$ [N/A]", *[f"{g} [%]" for g in GAIN_TEX], r"cost $\sum_i r_i^2$"])
@@ -477,7 +444,7 @@ def readings_paragraph(study):
         kg = GAIN_NAMES.index("K_gamma")
         s += (f" With the reading “{label}” "
               f"{relative_words(c['rel_error']['K_gamma'], PAPER_K[kg], GAIN_TEX[kg])} and "
-              f"the other gains are off by up to {_pct(c['rel_error'][worst], 3)} "
+              f"the other gains are off by up to {_pct(c['rel_error'][worst])} "
               f"({GAIN_TEX[GAIN_NAMES.index(worst)]}).")
     return s
 
@@ -489,8 +456,8 @@ def relative_words(rel, paper, what):
     paper's have opposite signs, "... has the opposite sign to the paper's (−104 %)"."""
     rel, sign = float(rel), float(np.sign(paper))
     if rel * sign < -1:
-        return f"{what} has the opposite sign to the paper's ({_pct(rel, 3)})"
-    text = percent(1.0, 1.0 + rel, 3)  # 100 rel to three digits, "0 %" below 0.05 %
+        return f"{what} has the opposite sign to the paper's ({_pct(rel)})"
+    text = percent(1.0, 1.0 + rel, ERROR_DIGITS)  # "0 %" when it rounds to zero
     if text == "0 %":
         return f"{what} equals the paper's to the digits shown"
     return f"{what} is {text.lstrip('+−')} {'below' if rel < 0 else 'above'} the paper's"
@@ -536,6 +503,11 @@ def implications_text(rel_error, summaries, edges=(), tolerance=GAIN_MATCH_TOLER
     return "\n".join(x for x in (first, second, third) if x)
 
 
+def _of_them(k, what, if_none):
+    """"2 of them could not be certified", or ``if_none`` when ``k`` is zero (not "0 of")."""
+    return if_none if int(k) == 0 else f"{int(k)} of them {what}"
+
+
 def study_cost_text(study):
     """The cost of the study in words (its reproducibility details): syntheses of Theorem 1
     in all and in the main fit, the uncertified ones, and the wall time when it ran."""
@@ -543,20 +515,38 @@ def study_cost_text(study):
     return (f"The search and its diagnostics took {study['total_evaluations']} syntheses of "
             f"Theorem 1, {number(study['total_wall_time_s'], 3)} s of wall time when the "
             f"cache was written; the main fit took {main['evaluations']} of them "
-            f"({number(main['wall_time_s'], 3)} s), of which {main['failures']} could not be "
-            f"certified and {main['unrefined']} had no tie-break point; "
+            f"({number(main['wall_time_s'], 3)} s); "
+            + _of_them(main["failures"], "could not be certified", "all were certified")
+            + " and " + _of_them(main["unrefined"], "had no tie-break point",
+                                 "each had its tie-break point") + "; "
             + (f"{main['rejected']} samples were rejected" if main["rejected"] else
                "no sample was rejected") + " (rejected: $m_p \\geq m_j$, no synthesis).")
+
+
+def plant_line(params):
+    """A plant's m_j, m_p, k_t with units and :data:`PLANT_DIGITS`, e.g. "m_j = 2.5 kg, m_p =
+    0.025 kg, k_t = 45.03 N/A" (``params``: a CraneParameters or a mapping)."""
+    get = params.get if isinstance(params, dict) else lambda k: getattr(params, k)
+    return ", ".join(f"{k} = {quantity(float(get(k)), unit, PLANT_DIGITS)}"
+                     for k, unit in zip(PARAM_NAMES, ("kg", "kg", "N/A")))
+
+
+def gain_errors_line(K, rel_error):
+    """A gain and its relative errors against eq. (32) as Table 7.1 prints them."""
+    return (f"K = [{', '.join(number(k, GAIN_DIGITS) for k in K)}]\n"
+            f"relative errors: {', '.join(_pct(e) for e in rel_error)}")
 
 
 def fit_printout(params_fit, K_fit, K_paper=PAPER_K):
     """The rounded best plant and gains (the stable printout the notebook tests check)."""
     m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
-    lines = [f"best plant: m_j = {m_j:.3f} kg (held), m_p = {m_p:.3f} kg, k_t = {k_t:.2f} N/A",
-             f"  m_p/m_j = {m_p / m_j:.3f},  k_t/(m_j - m_p) = {k_t / (m_j - m_p):.2f} N/(A kg)",
+    lines = [f"best plant: {plant_line(params_fit)} (m_j held)",
+             f"  m_p/m_j = {number(m_p / m_j, COMBINATION_DIGITS)},  k_t/(m_j - m_p) = "
+             f"{number(k_t / (m_j - m_p), COMBINATION_DIGITS)} N/(A kg)",
              f"{'gain':>12} {'paper':>9} {'fit':>9} {'rel. error':>11}"]
     for name, kp, kf, e in zip(GAIN_NAMES, K_paper, K_fit, relative_gain_error(K_fit, K_paper)):
-        lines.append(f"{name:>12} {kp:9.4f} {kf:9.4f} {100 * e:10.1f} %")
+        lines.append(f"{name:>12} {number(kp, GAIN_DIGITS):>9} {number(kf, GAIN_DIGITS):>9} "
+                     f"{_pct(e):>11}")
     return "\n".join(lines)
 
 
@@ -569,8 +559,9 @@ def readings_printout(study):
             lines.append(f"{name:>20}  no certified K")
             continue
         e = [c["rel_error"][n] for n in GAIN_NAMES]
-        lines.append(f"{name:>20} {c['params_fit']['m_p']:6.3f} {c['params_fit']['k_t']:6.2f} "
-                     + " ".join(f"{100 * v:8.0f}%" for v in e))
+        lines.append(f"{name:>20} {number(c['params_fit']['m_p'], PLANT_DIGITS):>6} "
+                     f"{number(c['params_fit']['k_t'], PLANT_DIGITS):>6} "
+                     + " ".join(f"{_pct(v):>9}" for v in e))
     return "\n".join(lines)
 
 
