@@ -45,7 +45,8 @@ from . import wording
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
            "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_words", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
-           "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS"]
+           "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS",
+           "PERCENT_STEP"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
 CHAPTER5_DEFAULTS = {
@@ -69,6 +70,12 @@ GAIN_NAMES = ("synthesized", "paper")
 #: ours, the best or lowest supported rate over the notebook's): one rounding for the same
 #: number in the chapter's text, its glued values and its tables.
 FACTOR_DIGITS = 3
+#: Significant digits of a step metric (IAE, final error, overshoot, swing, current): one
+#: rounding for the chapter's tables and the sentences that quote the same runs.
+METRIC_DIGITS = 4
+#: The finest step [%] at which a relative change of the IAE is quoted ("0.08 % lower", never
+#: "0.084 %" beside "0.08 %": a change is printed with two significant digits, to this step).
+PERCENT_STEP = 0.01
 
 
 def hoist_profile(hoist_l_start, hoist_l_end, hoist_t_start, hoist_duration, box):
@@ -369,14 +376,17 @@ def ratios_clause(items):
 
 
 def iae_words(iae_ratio):
-    """The IAE against LQ only in words: "IAE 47 % lower", "IAE 3.1 % higher", "IAE
-    unchanged" (a change below 0.05 %), "IAE not comparable"."""
+    """The IAE against LQ only in words: "IAE 47 % lower", "IAE 3.1 % higher", "IAE 0.08 %
+    lower" (two significant digits, to :data:`PERCENT_STEP`), "IAE unchanged" (a change below
+    0.05 %), "IAE not comparable"."""
     pct = wording.percent(1.0, iae_ratio) if np.isfinite(float(iae_ratio)) else None
     if pct is None:
         return "IAE not comparable"
     if pct == "0 %":
         return "IAE unchanged"
-    return f"IAE {pct.lstrip('+−')} {'lower' if float(iae_ratio) < 1 else 'higher'}"
+    # two significant digits, but no finer than PERCENT_STEP: one rounding for every change
+    size = round(abs(100.0 * (float(iae_ratio) - 1.0)) / PERCENT_STEP) * PERCENT_STEP
+    return f"IAE {wording.number(size, 2)} % {'lower' if float(iae_ratio) < 1 else 'higher'}"
 
 
 def claim_parts(mrac, lq, ok=True):

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..mathematics import simulate as sim
 from . import wording
-from .chapter5 import ratio_trend
+from .chapter5 import METRIC_DIGITS, ratio_trend
 
 __all__ = ["DIRECTIONS", "DIRECTION_WORDS", "DIRECTION_PHRASES", "DIRECTION_METRICS",
            "DIRECTION_RATES", "profile_direction", "reversed_profile", "direction_profiles",
@@ -100,10 +100,11 @@ def motion_words(profile):
 def _lq_words(lq):
     if not lq["ok"]:
         return f"LQ only did not finish ({lq['status']})"
-    return (f"LQ only has IAE {wording.quantity(lq['iae'], 'm s')}, peak swing "
-            f"{wording.quantity(lq['peak_gamma'], 'rad')}, residual swing "
-            f"{wording.quantity(lq['residual_swing'], 'rad')} and peak current "
-            f"{wording.quantity(lq['peak_u'], 'A')}")
+    def q(x, unit):  # the digits of the chapter's tables
+        return wording.quantity(x, unit, METRIC_DIGITS)
+    return (f"LQ only has IAE {q(lq['iae'], 'm s')}, peak swing {q(lq['peak_gamma'], 'rad')}, "
+            f"residual swing {q(lq['residual_swing'], 'rad')} and peak current "
+            f"{q(lq['peak_u'], 'A')}")
 
 
 def _rate_words(run, key):
@@ -222,7 +223,6 @@ def direction_metrics_sentence(directions, key):
                             / np.abs(np.float64(d["lq"][m]))) for m in DIRECTION_METRICS}
                for n, d in directions.items()}
     moves = {n: {m: ratio_trend(r) for m, r in rs.items()} for n, rs in raw.items()}
-    ratios = {n: {m: wording.number(r) for m, r in rs.items()} for n, rs in raw.items()}
     same = [m for m in DIRECTION_METRICS if moves["lowering"][m] == moves["hauling_up"][m]]
     depends = [m for m in DIRECTION_METRICS if m not in same]
     by_trend = {}  # the metrics that move alike, named once per move: "IAE and residual swing lower"
@@ -230,14 +230,12 @@ def direction_metrics_sentence(directions, key):
         by_trend.setdefault(_TREND_WORDS[moves["lowering"][m]], []).append(DIRECTION_METRICS[m])
     same_text = ", ".join(f"{wording.join(names)} {how}" for how, names in by_trend.items()) \
         if same else "none"
-    def moved(n, m, of=""):  # "higher lowering (2.13 times LQ only's)", "unchanged hauling up"
-        how, where = _TREND_WORDS[moves[n][m]], DIRECTION_WORDS[n]
-        ratio = f" ({ratios[n][m]} times{of})" if how in ("lower", "higher") else ""
-        return f"{how} {where}{ratio}"
+    def moved(n, m):  # "higher lowering", "unchanged hauling up": the ratios themselves are
+        # in each direction's sentence (direction_run_sentence), said once
+        return f"{_TREND_WORDS[moves[n][m]]} {DIRECTION_WORDS[n]}"
 
-    of_lq = " LQ only's"
     depends_text = wording.join(
-        f"{DIRECTION_METRICS[m]} {moved('lowering', m, of_lq)} but {moved('hauling_up', m)}"
+        f"{DIRECTION_METRICS[m]} {moved('lowering', m)} but {moved('hauling_up', m)}"
         for m in depends)
     parts = {"same": same, "depends": depends, "same_text": same_text,
              "depends_text": depends_text}

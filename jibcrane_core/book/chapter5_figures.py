@@ -18,7 +18,7 @@ from ..mathematics.checks import ERROR_MODEL_CHOICES
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import animation, wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import FACTOR_DIGITS, claim_parts
+from .chapter5 import FACTOR_DIGITS, METRIC_DIGITS, claim_parts
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_WORDS,
                                   DIRECTIONS, rope_words)
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
@@ -93,7 +93,7 @@ def _rates(values):
     return ", ".join(wording.number(g, 2) for g in values) or "none"
 
 
-def _in_words(frame, digits=4):
+def _in_words(frame, digits=METRIC_DIGITS):
     """Every number of ``frame`` in words' notation (:func:`wording.number`: no e-notation, a
     true minus, no negative zero; NaN "undefined"); text cells unchanged."""
     def cell(v):
@@ -198,7 +198,8 @@ def metrics_table(res):
         rows[f"LQ + MRAC, $\\gamma_s$ = {tex_number(res.gamma_best)}"] = best[FIGURE_RUNS[2]]
         exit_times.append(best["t_left_theorem2_box"][FIGURE_RUNS[2]])
     table = _metrics_frame(rows, res.design.parameters["t_final"])
-    table["left the Theorem 2 box at [s]"] = ["no" if te is None else wording.number(te)
+    table["left the Theorem 2 box at [s]"] = ["no" if te is None
+                                              else wording.number(te, METRIC_DIGITS)
                                               for te in exit_times]
     return book_table(
         table, "Step metrics of the notebook's gain and error model: settling time into the "

@@ -16,8 +16,8 @@ import numpy as np
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import FACTOR_DIGITS, claim_parts
-from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_RATES, DIRECTIONS,
+from .chapter5 import FACTOR_DIGITS, METRIC_DIGITS, claim_parts
+from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_RATES, DIRECTIONS,
                                   direction_claims_sentence, direction_metrics_sentence,
                                   direction_run_sentence, motion_words, profile_direction)
 from .plots import tex_number
@@ -30,9 +30,14 @@ PLANT_WORDS = {"nonlinear": "nonlinear crane", "linear": "linearised crane (eq. 
 FRICTION_WORDS = {"stick-slip": "stick-slip friction", "paper": "eq. (24) taken literally",
                   "tanh": "tanh-regularised friction", "none": "no friction"}
 
+def _q(x, unit=""):
+    """A step metric with its unit, in the digits of the chapter's tables."""
+    return wording.quantity(x, unit, METRIC_DIGITS)
+
+
 def _settle_text(res, name):
     m, t_final = res.experiment.metrics[name], res.design.parameters["t_final"]
-    q = wording.quantity
+    q = _q
     if np.isfinite(m["settling_time"]):
         return f"settles into the 2 % band at {q(m['settling_time'], 's')}"
     lr_ = res.long_runs.get(name)
@@ -115,13 +120,13 @@ def _run_lines(res):
     """LQ only and LQ + MRAC of Figs. 3-4: IAE, settling, swing, current; the box exits."""
     exp = res.experiment
     a, b, region = exp.metrics["lq_mrac"], exp.metrics["lq"], exp.region
-    q = wording.quantity
+    q = _q
     lines = [
         f"* LQ only: IAE {q(b['iae'], 'm s')}, {_settle_text(res, 'lq')}, residual swing "
         f"{q(b['residual_swing'], 'rad')}; without friction IAE "
         f"{q(exp.metrics['lq_no_friction']['iae'], 'm s')}.",
         f"* LQ + MRAC: IAE {q(a['iae'], 'm s')}, {_settle_text(res, 'lq_mrac')}, residual "
-        f"swing {q(a['residual_swing'], 'rad')}, overshoot {q(a['overshoot'], '%', 2)}, peak "
+        f"swing {q(a['residual_swing'], 'rad')}, overshoot {q(a['overshoot'], '%')}, peak "
         f"current {q(a['peak_u'], 'A')} (LQ only {q(b['peak_u'], 'A')}).",
     ]
     for n in ("lq", "lq_mrac"):
@@ -162,14 +167,35 @@ def _best_lines(res, rate_words):
             f"normalisation ({{numref}}`tbl-nb05-verdict`). There {which}. With the MRAC at "
             f"this rate: {best['text']}.")
     models, _, drift = res.drift
-    for em in models:
+    for em in models:  # the notebook's error model is the LQ + MRAC line above
+        if em == d.error_model:
+            continue
         dm = drift[em]
         lines.append(
-            f"* With the {ERROR_MODEL_LABELS[em]} at the notebook's $\\gamma_s$: IAE "
-            f"{wording.quantity(dm['iae'], 'm s')}, final error "
-            f"{wording.quantity(1e3 * dm['steady_state_error'], 'mm')}, overshoot "
-            f"{wording.quantity(dm['overshoot'], '%', 2)} ({{numref}}`fig-nb05-drift`).")
+            f"* With the {ERROR_MODEL_LABELS[em]} instead, at the notebook's $\\gamma_s$: IAE "
+            f"{_q(dm['iae'], 'm s')}, final error {_q(1e3 * dm['steady_state_error'], 'mm')}, "
+            f"overshoot {_q(dm['overshoot'], '%')} ({{numref}}`fig-nb05-drift`).")
     return lines, best
+
+
+def _said_above(res):
+    """A pointer to the verdict's own lines when the chapter's direction runs are the runs the
+    verdict has already stated (the same claims in the same words), else ``None``: each ratio
+    is said once."""
+    d, exp = res.design, res.experiment
+    own = res.directions.get(profile_direction(d.profile))
+    if own is None or own.get("outside_box") or not own["lq"]["ok"]:
+        return None
+    fm = res.figures.metrics.get(d.gain_name, {}) if res.extra_studies else {}
+    stated = {"printed": claim_parts(exp.metrics["lq_mrac"], exp.metrics["lq"])["text"]}
+    if "lq_mrac_best" in fm and np.isfinite(res.gamma_best):
+        stated["best"] = claim_parts(fm["lq_mrac_best"], fm["lq"])["text"]
+    runs_ = own["lq_mrac"]
+    if any(runs_.get(k) is not None and (k not in stated or runs_[k]["text"] != stated[k])
+           for k in runs_) or any(runs_.get(k) is None for k in stated):
+        return None
+    return (f"{DIRECTION_PHRASES[profile_direction(d.profile)].capitalize()} is the chapter's "
+            "profile: its runs are the ones above ({numref}`tbl-nb05-verdict`).")
 
 
 def direction_verdict(res):
@@ -186,7 +212,9 @@ def direction_verdict(res):
     """
     dirs = res.directions
     fixed = profile_direction(dirs["lowering"]["profile"]) == "none"
-    lines = [f"* {direction_run_sentence(dirs[n])}" for n in DIRECTIONS[:1 if fixed else 2]]
+    said = _said_above(res)
+    lines = [f"* {said}" if n == profile_direction(res.design.profile) and said
+             else f"* {direction_run_sentence(dirs[n])}" for n in DIRECTIONS[:1 if fixed else 2]]
     numbers = {}
     for key in DIRECTION_RATES:
         claims, case = direction_claims_sentence(dirs, key)
