@@ -45,7 +45,7 @@ from . import wording
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
            "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_words", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
-           "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS",
+           "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS", "GAIN_DECIMALS",
            "PERCENT_STEP"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
@@ -73,6 +73,8 @@ FACTOR_DIGITS = 3
 #: Significant digits of a step metric (IAE, final error, overshoot, swing, current): one
 #: rounding for the chapter's tables and the sentences that quote the same runs.
 METRIC_DIGITS = 4
+#: Decimals of a gain entry (SI units) in the chapter's table of gains and in its printout.
+GAIN_DECIMALS = 4
 #: The finest step [%] at which a relative change of the IAE is quoted ("0.08 % lower", never
 #: "0.084 %" beside "0.08 %": a change is printed with two significant digits, to this step).
 PERCENT_STEP = 0.01

@@ -18,7 +18,7 @@ from ..mathematics.checks import ERROR_MODEL_CHOICES
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import animation, wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import FACTOR_DIGITS, METRIC_DIGITS, claim_parts
+from .chapter5 import FACTOR_DIGITS, GAIN_DECIMALS, METRIC_DIGITS, claim_parts
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_WORDS,
                                   DIRECTIONS, rope_words)
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
@@ -50,12 +50,13 @@ def _gain(name):
 def gains_table(design):
     """The gains compared (``K_1 ... K_5``, ``u = -K x~``) and the error models with a ``P``."""
     frame = pd.DataFrame({
-        _gain(name): {f"$K_{j + 1}$": K[j] for j in range(5)}
+        # the printout's decimals (K.round(GAIN_DECIMALS)), every digit of them shown
+        _gain(name): {f"$K_{j + 1}$": round(float(K[j]), GAIN_DECIMALS) for j in range(5)}
         | {f"$P$ for the {ERROR_MODEL_LABELS[em]}": (name, em) in design.setups
            for em in ERROR_MODEL_CHOICES}
         for name, K in design.gains.items()}).T
     frame.index.name = "gain ($u=-K\\tilde x$)"
-    return book_table(_in_words(frame), "The gains compared in this chapter and the error "
+    return book_table(_in_words(frame, 15), "The gains compared in this chapter and the error "
                       "models for which eq. (15) has a certified common $P$ (the gain is used "
                       "with those).", "tbl-nb05-gains")
 
