@@ -47,8 +47,9 @@ def test_signed_pole_marks_an_unstable_one():
 
 
 def test_bound_ratio_phrase_equal_and_range():
-    assert c8.bound_ratio_phrase(2.11, 3.63) == "2.1 to 3.6 times"
-    assert c8.bound_ratio_phrase(3.61, 3.63) == "3.6 times"
+    # the digits of the table of bounds (RATIO_DIGITS)
+    assert c8.bound_ratio_phrase(2.11, 3.63) == "2.11 to 3.63 times"
+    assert c8.bound_ratio_phrase(3.631, 3.632) == "3.63 times"
 
 
 def _designs(**over):
@@ -79,7 +80,7 @@ def _designs(**over):
 def test_costs_paragraph_default_case():
     text = c8.costs_paragraph(SCHED, **_designs())
     _clean(text)
-    assert "2.1 to 3.6 times" in text and "conservatism of the bound" in text
+    assert "2.11 to 3.63 times" in text and "conservatism of the bound" in text
     # the sign of the table's column "gap closed, actual cost": a negative one widens the gap
     assert ("$K(l)$, common $X$ closes 17 % of the gap in the bound and widens the gap by 2 % "
             "of it in the actual cost at the worst frozen length (its cost there 6679, "
@@ -118,7 +119,7 @@ def test_design_bullet_significant_digits_and_unstable_pole():
     _clean(text)
     assert "0.00 A" not in text and "3.1 × 10⁻⁴ A" in text and "2.2 × 10⁻⁴ A" in text
     assert "it has a frozen pole in the right half-plane (real part 4.73 1/s)" in text
-    assert "frozen LQR 23 (unstable)" in text and "7.49 × 10⁻⁴ A/rad" in text
+    assert "frozen LQR's poles reach from 23 1/s (unstable)" in text and "7.49 × 10⁻⁴ A/rad" in text
 
 
 def test_settling_bullet_unbounded_and_zero_change():
@@ -149,8 +150,9 @@ def test_settling_bullet_every_design_settles_and_none_does():
 def test_mrac_bullet_signs_and_undefined():
     text = c8.mrac_bullet({"theorem1": -0.469, "frozen_lqr": 0.0, "scheduled_common": NAN})
     _clean(text)
-    assert "−47 % (Theorem 1)" in text and "0 % (frozen LQR)" in text
-    assert "an undefined amount" in text
+    assert "by −47 % for Theorem 1." in text
+    assert "less than 0.05 % for frozen LQR" in text
+    assert "undefined for $K(l)$, common $X$" in text
     assert "unchanged (below 0.05 %)" in c8.mrac_bullet({"theorem1": 1e-7, "frozen_lqr": 0.0})
 
 
@@ -202,13 +204,13 @@ def test_recommendation_slower_pole_is_no_price():
                  gain_peak={"theorem1": 0.2, "scheduled_common": 0.3, "scheduled_pdlf": 7.49})
     assert "price of that pole" not in text and "faster than frozen LQR's" not in text.split(
         "keeps a common")[1]
-    assert "at the price of a worst frozen actual cost (6679) above Theorem 1's (6599)" in text
+    assert "at the price of a worst frozen actual cost of 6679, above Theorem 1's 6599" in text
 
 
 @pytest.mark.parametrize("mrac, words", [
-    ({"theorem1": -0.474}, "lowers the friction IAE by up to 47 % (Theorem 1): what it buys"),
-    ({"theorem1": 0.2}, "raises the friction IAE (by up to 20 %, Theorem 1): it buys nothing"),
-    ({"theorem1": 0.01}, "by at most 1 %, so, there, the certificate it would lose buys little"),
+    ({"theorem1": -0.474}, "lowers the friction IAE by up to 47 %, for Theorem 1. What it buys"),
+    ({"theorem1": 0.2}, "raises the friction IAE, by up to 20 % for Theorem 1: it buys nothing"),
+    ({"theorem1": 0.01}, "by at most 1 %. There, the certificate it would lose buys little"),
     ({"theorem1": NAN}, "undefined here"),
 ])
 def test_recommendation_mrac_cases(mrac, words):
@@ -227,14 +229,14 @@ def test_recommendation_keeping_P_at_theorem1s_bound_gains_nothing():
                              {"scheduled_common": True, "scheduled_pdlf": False},
                              {n: 1.0 for n in bounds}, {n: "A/rad" for n in bounds},
                              {"theorem1": 0.0008})
-    assert "but its bound is Theorem 1's" in text and "at the price" not in text
+    assert "Its bound is Theorem 1's, though" in text and "at the price" not in text
 
 
 def test_recommendation_none_and_theorem1():
     assert "none is recommended" in _reco(best=None)
     text = _reco(best="theorem1")
     _clean(text)
-    assert "no scheduled design has a lower certified bound (23970)" in text
+    assert "No scheduled design has a lower certified bound than its 23970" in text
 
 
 def test_recommendation_no_design_keeps_P():
@@ -243,10 +245,10 @@ def test_recommendation_no_design_keeps_P():
 
 
 @pytest.mark.parametrize("at_zero, full, zero_width, words", [
-    (11511.6, 11512.3, False, "stays at 11512"),
+    (11511.6, 11512.3, False, "stays at 11510"),
     (11512.0, 11512.0, True, "zero width"),
     (NAN, 20447.0, False, "not known"),
-    (11511.0, 20447.0, False, "rises from 11511 to 20447 (+78 %)"),
+    (11511.0, 20447.0, False, "rises from 11510 to 20450 (+78 %)"),
 ])
 def test_rate_box_sentence_cases(at_zero, full, zero_width, words):
     text = c8.rate_box_sentence("X", at_zero, full, zero_width)
@@ -342,9 +344,14 @@ def test_cost_horizon_never_exceeds_the_chapters_horizon(t_final, expected):
     assert study.cost_horizon(t_final) == expected
 
 
-def test_cell_values_have_no_negative_zero():
-    assert str(figures.cell_value(-0.004, 2)) == "0.0" and figures.cell_value(-2.07, 0) == -2.0
-    assert math.isnan(figures.cell_value(NAN, 1))
+def test_table_cells_quote_the_texts_digits_without_negative_zero():
+    """Issue 35's rounding rule: a gap closed and the MRAC's change show in the tables what
+    the sentences say (the same function), with a true minus and no negative zero."""
+    assert figures._gap_cell(-0.0207) == "−2.07" and figures._gap_cell(0.166) == "16.6"
+    assert figures._gap_cell(0.0) == "0" and math.isnan(figures._gap_cell(NAN))
+    assert "widens the gap by 2.07 % of it" == c8.gap_phrase(-0.0207)
+    assert c8.mrac_change_text(-0.00084) == "−0.084 %" and c8.mrac_change_text(0.0) == "0 %"
+    assert c8.mrac_change_text(NAN) is None
 
 
 def test_steps_table_says_not_settled_with_the_horizon():
@@ -355,7 +362,7 @@ def test_steps_table_says_not_settled_with_the_horizon():
                      h_used={}, mrac_change={"theorem1": -0.0004, "scheduled_common": 0.0},
                      common_P={}, scan={"best_metrics": None, "gamma_best": NAN}, profile=None)
     text = figures.steps_table(steps, 30.0).data
-    assert "not settled in 30\u00a0s" in text and "13.31" in text
+    assert "not settled in 30\u00a0s" in text and "13.3" in text and "13.31" not in text  # the text's digits
     # the change of -0.04 % prints as 0.0, without a sign (no signed zero), and no hyphen-minus
     assert "inf" not in text.replace("$\\tilde", "") and "-0.0" not in text and "+0.0" not in text
     assert "  - 0.0\n" in text and not re.search(r"(?<![\w.])-\d", text)
@@ -451,3 +458,29 @@ def test_gains_figure_keeps_an_off_scale_design_visible_at_the_edge():
     assert notes[4] == ["off scale: down to −39 A/(m s)"]
     assert fig.axes[2].lines[2].get_linestyle() == "-"
     matplotlib.pyplot.close(fig)
+
+
+def test_recommendation_says_when_the_recommended_frozen_loop_is_unstable():
+    """Issue 35: with a wide l' box the recommended K(l), X(l) is unstable at frozen points
+    with l' != 0. Not a contradiction, and the paragraph says so only when it happens; a
+    frozen instability its certificate covers (a common X, or l' = 0) is a wrong one."""
+    d = _designs()
+    args = (d["bounds"], d["gap"], d["cost_frozen_max"],
+            {"frozen_lqr": -1679.0, "theorem1": -30.0, "scheduled_common": -5318.0,
+             "scheduled_pdlf": -139.0},
+            {"scheduled_common": True, "scheduled_pdlf": False},
+            {"frozen_lqr": 71.9, "theorem1": 0.2, "scheduled_common": 429.0, "scheduled_pdlf": 7.49},
+            {n: "A/rad" for n in d["bounds"]}, {"theorem1": -0.001, "scheduled_pdlf": 0.0})
+    quiet = c8.recommendation("scheduled_pdlf", *args)
+    assert "unstable" not in quiet
+    assert quiet == c8.recommendation("scheduled_pdlf", *args, {"scheduled_pdlf": (0, 1728, True)})
+    text = c8.recommendation("scheduled_pdlf", *args, {"scheduled_pdlf": (96, 1728, True)})
+    _clean(text)
+    assert "unstable at 96 of 1728 points of the grid of the box, each with $\\dot l\\ne0$" in text
+    assert "does not contradict its certificate" in text and "wrong" not in text
+    assert text.replace(" " + c8.frozen_unstable_sentence("scheduled_pdlf", 96, 1728, True),
+                        "") == quiet
+    at_rest = c8.frozen_unstable_sentence("scheduled_pdlf", 3, 1728, False)
+    assert "a wrong certificate" in at_rest and "does not contradict" not in at_rest
+    assert "a wrong certificate" in c8.frozen_unstable_sentence("scheduled_common", 3, 1728, True)
+    assert c8.frozen_unstable_sentence("scheduled_pdlf", 0, 1728, True) == ""

@@ -144,7 +144,7 @@ def test_equal_effort_reachable_rms_and_settled_factors():
     rw = _rw(10.0, reference_rms_current=0.1)
     rw["tries"][2]["settling_time"] = 12.0
     text = say.equal_effort_text(rw, "common X", True)
-    assert "Over the grid its RMS current reaches 0.146 A (reference 0.1 A)" in text
+    assert "Over the grid its RMS current reaches 0.146 A (reference 0.100 A)" in text
     assert "1 of 3 factors on the grid let the run settle" in text
 
 
@@ -165,15 +165,15 @@ def test_equal_effort_not_matched_is_left_out():
 
 @pytest.mark.parametrize("peaks, i_max, want", [
     ({"A": 0.18, "B": 0.18}, 0.18, "Under the current limit every design reaches the same "
-     "largest current, 0.18 A: there the IAE cannot be bought with current."),
+     "largest current, 0.180 A: there the IAE cannot be bought with current."),
     ({"A": 0.182, "B": 0.268}, 0.3, "No design reaches the current limit of 0.3 A: each peaks "
      "between 0.182 A and 0.268 A, so the limit does not bind."),
     ({"A": 0.2, "B": 0.2}, 0.3, "No design reaches the current limit of 0.3 A: each peaks at "
-     "0.2 A, so the limit does not bind."),
+     "0.200 A, so the limit does not bind."),
     ({"A": 0.3, "B": 0.25, "C": NAN}, 0.3, "1 of 2 designs reach the current limit of 0.3 A "
-     "(design A); the other peaks at 0.25 A."),
+     "(design A); the other peaks at 0.250 A."),
     ({"A": 0.3, "B": 0.25, "C": 0.2}, 0.3, "1 of 3 designs reach the current limit of 0.3 A "
-     "(design A); the others peak between 0.2 A and 0.25 A."),
+     "(design A); the others peak between 0.200 A and 0.250 A."),
     ({"A": NAN}, 0.3, "Under the current limit no design's run stays in the admissible "
      "region."),
 ], ids=["all at the limit", "none binds", "none binds, equal", "one other", "others",
@@ -186,7 +186,7 @@ def test_the_old_false_sentence_is_gone_when_the_limit_does_not_bind():
     """Issue 32: under i_max 0.3 the peaks were 0.18–0.27 A, and the text said every design
     had the same largest current, 0.3 A."""
     text = say.saturation_text({"A": 0.18, "B": 0.27}, 0.3, LABELS)
-    assert "same largest current" not in text and "0.18 A and 0.27 A" in text
+    assert "same largest current" not in text and "0.180 A and 0.270 A" in text
 
 
 # ------------------------------------------------------------------ unsettled / noise
@@ -214,7 +214,7 @@ def test_outcome_summary_counts_and_ranges_instead_of_naming_each_run():
         "With everything together, 3 of 6 runs settle to within 2 % of the step: design A in "
         "both directions; design B, slow (lowering). 2 of the others end outside the band at 30 "
         "s, "
-        "between 14.4 mm and 257 mm from the target (1 in a limit cycle and 1 with the current "
+        "between 14.4 mm and 257.0 mm from the target (1 in a limit cycle and 1 with the current "
         "still moving), and 1 left the admissible region; the farthest is design B, slow "
         "(hauling up).")
 
@@ -236,7 +236,7 @@ def test_outcome_summary_when_no_run_settles_and_all_end_alike_in_number():
                                             current_moving=True)}
     assert say.outcome_summary(rows, "with everything together", 10.0, LABELS) == (
         "With everything together, no run settles to within 2 % of the step. They end outside "
-        "the band at 10 s, 500 mm from the target (1 with the current still moving and 1 with "
+        "the band at 10 s, 500.0 mm from the target (1 with the current still moving and 1 with "
         "the current at rest).")
 
 
@@ -246,7 +246,7 @@ def test_outcome_summary_when_no_load_moves_says_it_once():
     rows = {(d, dr): row for d in ("A", "B") for dr in ("lowering", "hauling_up")}
     assert say.outcome_summary(rows, "with everything together", 30.0, LABELS) == (
         "With everything together, every design's run in every direction is not settled in "
-        "30 s: final error 500 mm, the current at rest.")
+        "30 s: final error 500.0 mm, the current at rest.")
 
 
 @pytest.mark.parametrize("case", ["range", "same", "none", "no quantization"])
@@ -265,7 +265,7 @@ def test_noise_text(case):
     if case == "range":
         assert text.startswith("Noise and quantization change the RMS current by a factor "
                                "between ×1 and ×2 over the noiseless sampled run; the most "
-                               "for design A, whose peak current reaches 1.2 A.")
+                               "for design A, whose peak current reaches 1.200 A.")
         assert "0.384 rad/s" in text
     elif case == "same":
         assert "of every design by the same factor, ×2" in text
@@ -291,7 +291,7 @@ def _rc(condition="all", best="A", **kw):
 def test_bullet_names_the_best_first_in_its_pareto_set_with_labels_holding_commas():
     text = say.recommendation_bullet(_rc(), LABELS)
     assert text == ("* **all together**: design A, friction IAE 4.48 m s (worse direction) at "
-                    "0.151 A RMS and 0.18 A peak current. Qualifying designs no other beats on "
+                    "0.151 A RMS and 0.180 A peak current. Qualifying designs no other beats on "
                     "both IAE and RMS current: design A; design B, slow.")
 
 
@@ -344,7 +344,7 @@ def test_recommendation_best_against_the_baseline_and_the_ideal_world():
     assert "In the ideal world the best is design B, slow (2.52 m s); it does not carry over." \
         in text
     same = say.recommendation_text(_rc(), _rc("ideal", iae=2.0), LABELS)
-    assert "It is also the best in the ideal world (2 m s)." in same
+    assert "It is also the best in the ideal world (2.00 m s)." in same
 
 
 def test_recommendation_equal_to_the_baseline_says_so():
@@ -378,7 +378,7 @@ def test_equal_effort_verdict(rw_iae, ref_iae, settled, want):
 @pytest.mark.parametrize("lq, mrac, want", [
     (7.70, 7.6935, "changes by −0.084 % in the ideal world"),
     (8.5377, 8.5375, "changes by less than 0.05 % in the ideal world"),
-    (7.70, NAN, "cannot be compared in the ideal world (7.7 m s against undefined)"),
+    (7.70, NAN, "cannot be compared in the ideal world (7.70 m s against undefined)"),
 ], ids=["change", "unchanged", "left"])
 def test_mrac_change_text(lq, mrac, want):
     text = say.mrac_change_text({"in the ideal world": lq}, {"in the ideal world": mrac},
@@ -429,17 +429,17 @@ def test_ledger_sentences_with_and_without_a_recommendation():
     assert every[-1] == "Every design qualifies with everything together."
     none = say.ledger_sentences(_rc(best=None), _rc("ideal", best=None), 15.0, 15.0, LABELS)
     assert none == ["With everything together no design qualifies.",
-                    "Theorem 1 alone reaches a friction IAE of 15 m s in the worse hoist "
-                    "direction, 15 m s with the paper's MRAC at the printed rate.",
+                    "Theorem 1 alone reaches a friction IAE of 15.00 m s in the worse hoist "
+                    "direction, 15.00 m s with the paper's MRAC at the printed rate.",
                     "In the ideal world no design qualifies."]
 
 
 @pytest.mark.parametrize("iae, want", [
-    (4.09, "68.2 % of the friction degradation"),  # (7.70 - 4.09) / (7.70 - 2.41) = 0.6824
+    (4.09, "68 % of the friction degradation"),  # (7.70 - 4.09) / (7.70 - 2.41) = 0.6824
     (2.41, "all of the friction degradation"),
     (2.0, "more than all of the friction degradation (108 %: below the friction-free run)"),
     (7.70, "none of the friction degradation"),
-    (8.5, "none of the friction degradation (it adds 15.1 % to it)"),
+    (8.5, "none of the friction degradation (it adds 15 % to it)"),
 ], ids=["part", "all", "more", "none", "worse"])
 def test_degradation_phrase(iae, want):
     assert say.degradation_phrase(comparison.degradation_removed(iae, 7.70, 2.41)) == want
@@ -513,3 +513,19 @@ def test_ledger_sentences_with_the_observer():
                                       dob_share={"lowering": NAN, "hauling_up": NAN})
     assert unmeasured[-1].startswith("What the disturbance observer removes with everything "
                                      "together cannot be measured (a run left")
+
+
+def test_sentences_quote_the_digits_of_the_tables():
+    """Issue 35's rounding rule: a sentence shows a metric with its table's digits (a peak of
+    0.18996 A is "0.190 A" as in the table, not "0.19 A" beside a table's "0.189"; an
+    overshoot of 7.87 % is "7.9 %"), through the one format of each metric."""
+    assert say.metric_format("peak_current") == "{:z.3f}"
+    assert "{:z.3f}".format(0.18996) == "0.190"
+    assert say.metric_text("peak_current", 0.18996) == "0.190 A"
+    assert say.metric_text("overshoot", 7.87) == "7.9 %"
+    assert say.metric_text("final_error", -0.0391) == "−39.1 mm"  # shown in mm, a true minus
+    assert say.metric_text("iae", float("inf")) == "unbounded"
+    rw_row = {"iae": 3.991, "overshoot": 7.87, "final_error": -0.0391, "settled": False}
+    ref_row = {"iae": 2.52, "overshoot": 1.0, "final_error": 0.0, "settled": True}
+    text = say.equal_effort_verdict(rw_row, ref_row, "A", "B")
+    assert "3.99 m s" in text and "overshoots by 7.9 % and ends 39.1 mm" in text

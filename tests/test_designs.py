@@ -261,3 +261,17 @@ def test_bad_compensation_refused_by_name_before_any_solve(no_heavy_work, kwargs
     with pytest.raises(ValueError, match=name):
         designs.build_controllers(PARAMS, BOX, PAPER_Q_DIAG, 1.0, GAMMA_S, SIGMA, R_STEP,
                                   T_FINAL, **kwargs)
+
+
+def test_in_book_names_replaces_every_design_name_by_its_book_name():
+    """A printout of the chapter shows the designs' book names, never their internal names."""
+    from jibcrane_core.book.designs import DESIGN_NAMES, PLAIN_LABELS, in_book_names
+
+    values = {n: float(k) for k, n in enumerate(DESIGN_NAMES)}
+    named = in_book_names(values)
+    assert list(named) == [PLAIN_LABELS[n] for n in DESIGN_NAMES]
+    assert list(named.values()) == list(values.values())
+    assert not any("_" in name for name in named)  # no theorem1_mrac_best
+    assert in_book_names("theorem1_mrac_best") == "Theorem 1 + MRAC, best γₛ"
+    assert in_book_names(["frozen_lqr", "theorem1"]) == ["frozen LQR", "Theorem 1"]
+    assert in_book_names(None) is None

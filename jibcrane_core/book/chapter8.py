@@ -27,27 +27,60 @@ from .designs import LABELS
 from .tables import GAIN_TEX, GAIN_UNITS
 from .wording import best_of, change, count_phrase, join, number, percent, quantity
 
-__all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "gap_phrase", "gap_in_both", "pole_phrase",
+__all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "RATIO_DIGITS", "FRACTION_DIGITS", "STEP_DIGITS",
+           "bound_text", "gap_percent", "step_text", "mrac_change_text", "gap_phrase", "gap_in_both", "pole_phrase",
            "bound_ratio_phrase", "signed_pole", "costs_paragraph", "design_bullet",
            "settling_bullet", "mrac_bullet", "best_mrac_bullet", "recommend", "recommendation",
            "reading_paragraph", "dense_grid_sentence", "ltv_sentence", "rate_box_sentence",
            "WAYS", "toward_lqr_lines", "costs_text", "checks_text", "runs_text", "reading_text",
-           "certificates", "scheduling_verdict"]
+           "certificates", "scheduling_verdict", "frozen_unstable_sentence"]
 
 #: A relative change of the friction IAE below this is "little" (5 %).
 LITTLE_CHANGE = 0.05
-#: Significant digits of a cost bound in the text; two bounds are "equal" when they agree to
-#: one digit less (the solver pins a bound to about 1e-7, a rounding boundary must not split it).
-BOUND_DIGITS = 5
+#: Significant digits of a cost bound or an actual LQ cost, in the chapter's tables and text
+#: alike (one rounding of each number on the page).
+BOUND_DIGITS = 4
+#: Two costs are "equal" when they agree to this many digits (the solver pins a bound to about
+#: 1e-7, a rounding boundary must not split it).
+_SAME_DIGITS = 4
+#: Significant digits of a ratio of costs (a bound over an actual cost, a cost over the frozen
+#: LQR cost), of a gain entry's fraction of the way to LQR, and of a step metric (settling
+#: time, IAE, peak current): in the tables and in the sentences that quote them.
+RATIO_DIGITS = 3
+FRACTION_DIGITS = 2
+STEP_DIGITS = 3
 
 
-def _bound(x):
+def bound_text(x):
+    """A bound or an actual cost as the chapter prints it (:data:`BOUND_DIGITS`), e.g. "7717"."""
     return number(x, BOUND_DIGITS)
+
+
+
+def step_text(x, unit=""):
+    """A step metric as Table 8.5 and the text print it (:data:`STEP_DIGITS`), e.g. "2.08 m s"."""
+    return quantity(x, unit, STEP_DIGITS)
+
+
+def mrac_change_text(change_):
+    """The MRAC's relative change of the friction IAE (a fraction) in per cent, as the table
+    and the text print it: "−0.084 %", "0 %" (below 0.05 %), ``None`` when undefined."""
+    return percent(1.0, 1.0 + float(change_)) if math.isfinite(float(change_)) else None
 
 
 def _same(a, b):
     """Two costs equal to the digits the text can vouch for."""
-    return number(a, BOUND_DIGITS - 1) == number(b, BOUND_DIGITS - 1)
+    return number(a, _SAME_DIGITS) == number(b, _SAME_DIGITS)
+
+
+def gap_percent(fraction):
+    """The size of a gap fraction in per cent, as the text and the table of bounds print it:
+    three significant digits, more near 100 so that a bound still above the limit never
+    prints as "100" ("99.98")."""
+    f, digits = float(fraction), 3
+    while number(100 * abs(f), digits) == "100" and abs(f) != 1.0 and digits < 6:
+        digits += 1
+    return number(100 * abs(f), digits)
 
 
 def gap_phrase(fraction):
@@ -63,10 +96,7 @@ def gap_phrase(fraction):
         return "closes an undefined share of the gap (there is no gap to close)"
     if 100 * abs(f) < 0.5:  # below half a per cent: nothing a reader could see
         return "closes none of the gap"
-    digits = 3
-    while number(100 * abs(f), digits) == "100" and abs(f) != 1.0 and digits < 6:
-        digits += 1  # 99.98 %, not "100 %" for a bound still above the limit
-    pct = number(100 * abs(f), digits)
+    pct = gap_percent(f)
     if f < 0:
         return f"widens the gap by {pct} % of it"
     if f >= 1.0:
@@ -101,9 +131,16 @@ def signed_pole(value):
     return number(v) + (" (unstable)" if math.isfinite(v) and v >= 0 else "")
 
 
+def _pole(value):
+    """A pole's real part with its unit, "−0.275 1/s", marked when it is not stable."""
+    v = float(value)
+    return quantity(v, "1/s") + (" (unstable)" if math.isfinite(v) and v >= 0 else "")
+
+
 def bound_ratio_phrase(lo, hi):
-    """"2.1 to 3.6 times" or, when both print alike, "3.6 times"."""
-    a, b = number(lo, 2), number(hi, 2)
+    """"2.11 to 3.63 times" or, when both print alike, "3.63 times" (:data:`RATIO_DIGITS`,
+    the digits of the table of bounds)."""
+    a, b = number(lo, RATIO_DIGITS), number(hi, RATIO_DIGITS)
     return f"{a} times" if a == b else f"{a} to {b} times"
 
 
@@ -128,24 +165,25 @@ def costs_paragraph(labels, bounds, certified, cost_max, bound_over_cost, cost_o
         s = "No design is certified, so no bound is compared with an actual cost. "
     b, c = bound_over_cost.get("theorem1", math.nan), cost_over_lqr["theorem1"]
     head = f"Theorem 1's bound is {number(th1_over_lqr, 2)} times the frozen LQR limit"
-    if math.isfinite(b) and number(b, 3) != number(c, 3) and b > c:
-        s += (f"{head}, but its actual cost is at most {number(c, 3)} times the frozen LQR cost "
-              f"at the same length and the bound {number(b, 3)} times its largest actual "
+    if math.isfinite(b) and number(b, RATIO_DIGITS) != number(c, RATIO_DIGITS) and b > c:
+        s += (f"{head}, but its actual cost is at most {number(c, RATIO_DIGITS)} times the "
+              f"frozen LQR cost at the same length and the bound {number(b, RATIO_DIGITS)} "
+              "times its largest actual "
               "cost: the larger factor is the conservatism of the bound, the smaller the cost "
               "of robustness.")
     else:
-        s += (f"{head} and its actual cost up to {number(c, 3)} times the frozen LQR cost at "
+        s += (f"{head} and its actual cost up to {number(c, RATIO_DIGITS)} times the frozen LQR cost at "
               "the same length: most of the first ratio is the cost of robustness.")
     w1 = cost_frozen_max["theorem1"]
     for n in labels:
         w = cost_frozen_max[n]
         if _same(w, w1):
             s += (f" {LABELS[n]} {gap_phrase(gap[n])} in the bound; at the worst frozen length "
-                  f"its actual cost equals Theorem 1's ({_bound(w)})")
+                  f"its actual cost equals Theorem 1's ({bound_text(w)})")
         else:
             s += (f" {LABELS[n]} {gap_in_both(gap[n], gap_cost[n])} (its cost there "
-                  f"{_bound(w)}, Theorem 1's {_bound(w1)})")
-        a, a1 = _bound(cost_ltv[n]), _bound(cost_ltv["theorem1"])
+                  f"{bound_text(w)}, Theorem 1's {bound_text(w1)})")
+        a, a1 = bound_text(cost_ltv[n]), bound_text(cost_ltv["theorem1"])
         s += (f"; along the sweep its cost is {a} against Theorem 1's {a1}."
               if not _same(cost_ltv[n], cost_ltv["theorem1"]) else
               f"; along the sweep its cost equals Theorem 1's ({a}).")
@@ -154,23 +192,27 @@ def costs_paragraph(labels, bounds, certified, cost_max, bound_over_cost, cost_o
 
 def design_bullet(name, th1_bound, lqr_limit, bound, gap, cost_max, cost_max_th1, slowest,
                   fastest, gain_peak, gain_unit, iae, peak_u):
-    """One bullet per scheduled design: its gap, bound, costs, poles, gain and friction run.
+    """One bullet per scheduled design, in short sentences: its gap and bound, its worst
+    frozen cost, its poles, its largest gain and its friction run, each beside Theorem 1's
+    (and frozen LQR's poles).
 
     ``slowest``, ``fastest``, ``iae`` and ``peak_u`` are by design (the design's own, Theorem
     1's and frozen LQR's are quoted); the rest are the design's values.
     """
+    label = LABELS[name]
     return (
-        f"* **{LABELS[name]}** {gap_phrase(gap)} between Theorem 1's bound "
-        f"({_bound(th1_bound)}) and the frozen LQR limit ({_bound(lqr_limit)}): bound "
-        f"{_bound(bound)}, actual cost at most {_bound(cost_max)} at a frozen length (Theorem "
-        f"1 {_bound(cost_max_th1)}). On the grid of the box "
-        f"{pole_phrase(slowest[name])} (Theorem 1 {signed_pole(slowest['theorem1'])}, frozen "
-        f"LQR {signed_pole(slowest['frozen_lqr'])}), its fastest {quantity(fastest[name], '1/s')} (frozen LQR "
-        f"{quantity(fastest['frozen_lqr'], '1/s')}), its largest gain entry "
-        f"{quantity(gain_peak, gain_unit)}. With friction the IAE is "
-        f"{quantity(iae[name], 'm s')} (Theorem 1 {quantity(iae['theorem1'], 'm s')}) at a "
-        f"peak current of {quantity(peak_u[name], 'A')} (Theorem 1 "
-        f"{quantity(peak_u['theorem1'], 'A')}).")
+        f"* **{label}** {gap_phrase(gap)} between Theorem 1's bound and the frozen LQR "
+        f"limit. Its bound is {bound_text(bound)}, against {bound_text(th1_bound)} for Theorem 1 "
+        f"and a limit of {bound_text(lqr_limit)}. At a frozen length its actual cost is at most "
+        f"{bound_text(cost_max)}, Theorem 1's at most {bound_text(cost_max_th1)}. On the grid of "
+        f"the box {pole_phrase(slowest[name])} and its fastest is "
+        f"{quantity(fastest[name], '1/s')}; Theorem 1's slowest is "
+        f"{_pole(slowest['theorem1'])}, and frozen LQR's poles reach from "
+        f"{_pole(slowest['frozen_lqr'])} to {quantity(fastest['frozen_lqr'], '1/s')}. "
+        f"Its largest gain entry is {quantity(gain_peak, gain_unit)}. With friction its IAE is "
+        f"{step_text(iae[name], 'm s')} at a peak current of {step_text(peak_u[name], 'A')}; "
+        f"Theorem 1 reaches {step_text(iae['theorem1'], 'm s')} at "
+        f"{step_text(peak_u['theorem1'], 'A')}.")
 
 
 def settling_bullet(labels, settling, bounds):
@@ -188,7 +230,7 @@ def settling_bullet(labels, settling, bounds):
         s = "* Without friction no design settles within the horizon."
     else:
         s = ("* Without friction the load settles at "
-             + join(f"{quantity(settling[n], 's')} with {names[n]}" for n in settled)
+             + join(f"{step_text(settling[n], 's')} with {names[n]}" for n in settled)
              + (f"; it does not settle within the horizon with {join(names[n] for n in never)}"
                 if never else "") + ".")
     rel = []
@@ -210,18 +252,22 @@ def settling_bullet(labels, settling, bounds):
 def mrac_bullet(mrac_change):
     """The MRAC's relative change of the friction IAE per design (negative: lower).
 
-    Cases: no design changes (every change prints as 0 %); otherwise signed per cent per
-    design, an undefined change in words.
+    Cases: no design changes (every change prints as 0 %); otherwise the signed per cent of
+    each design that changes, the designs below 0.05 % and those undefined named together.
     """
-    texts = {n: (percent(1.0, 1.0 + v) if math.isfinite(v) else None)
-             for n, v in mrac_change.items()}
+    texts = {n: mrac_change_text(v) for n, v in mrac_change.items()}
     if texts and all(t == "0 %" for t in texts.values()):
         return ("* The MRAC at the notebook's rate leaves the friction IAE of every design "
                 "unchanged (below 0.05 %).")
-    parts = [f"{t if t is not None else 'an undefined amount'} ({LABELS[n]})"
-             for n, t in texts.items()]
-    return ("* The MRAC at the notebook's rate changes the friction IAE by " + ", ".join(parts)
-            + " (negative: lower with the MRAC).")
+    moved = [f"{t} for {LABELS[n]}" for n, t in texts.items() if t not in (None, "0 %")]
+    still = [LABELS[n] for n, t in texts.items() if t == "0 %"]
+    unknown = [LABELS[n] for n, t in texts.items() if t is None]
+    s = "* The MRAC at the notebook's rate changes the friction IAE by " + join(moved) + "."
+    if still:
+        s += f" It changes it by less than 0.05 % for {join(still)}."
+    if unknown:
+        s += f" The change is undefined for {join(unknown)}."
+    return s + " A negative change is a lower IAE with the MRAC."
 
 
 def best_mrac_bullet(gamma_best, iae_best, peak_best, iae_by_design, labels):
@@ -229,11 +275,11 @@ def best_mrac_bullet(gamma_best, iae_best, peak_best, iae_by_design, labels):
 
     Cases: every, some or none of the scheduled gains beats it (a lower IAE as printed).
     """
-    beat = [n for n in labels if number(iae_by_design[n]) != number(iae_best)
+    beat = [n for n in labels if step_text(iae_by_design[n]) != step_text(iae_best)
             and iae_by_design[n] < iae_best]
     s = (f"* Theorem 1 with the MRAC at its best rate of chapter 5's study ($\\gamma_s$ = "
-         f"{number(gamma_best, 2)}) reaches a friction IAE of {quantity(iae_best, 'm s')} at a "
-         f"peak current of {quantity(peak_best, 'A')}. ")
+         f"{number(gamma_best, 2)}) reaches a friction IAE of {step_text(iae_best, 'm s')} at a "
+         f"peak current of {step_text(peak_best, 'A')}. ")
     if not beat:
         s += "No scheduled gain alone does better."
     else:
@@ -242,7 +288,7 @@ def best_mrac_bullet(gamma_best, iae_best, peak_best, iae_by_design, labels):
                f"{join(LABELS[n] for n in beat)} alone, without any adaptation, "
                f"{'does' if len(beat) == 1 else 'do'} better")
         s += (f"{who}: "
-              + join(f"{quantity(iae_by_design[n], 'm s')} with {LABELS[n]}" for n in beat)
+              + join(f"{step_text(iae_by_design[n], 'm s')} with {LABELS[n]}" for n in beat)
               + ".")
     return s + (" Chapter 9 compares them at equal peak current and with a sampled "
                 "controller, encoders and a current-limited drive.")
@@ -262,42 +308,70 @@ def recommend(bounds, certified):
     return best
 
 
+def frozen_unstable_sentence(name, n_unstable, n_grid, all_moving):
+    """What it means that a certified design's frozen loop is unstable at some grid points.
+
+    ``n_unstable`` of the ``n_grid`` points of the box; ``all_moving``: every one of them has
+    ``l' != 0``. Cases: none (no sentence); with ``X(l)`` and only at ``l' != 0`` (no
+    contradiction: the parameter-dependent certificate covers the rope moving at the rate
+    ``l'``, not a loop frozen at that rate); otherwise a wrong certificate (a common ``X``
+    certifies every frozen point of the box, and ``X(l)`` every one at rest).
+    """
+    if n_unstable == 0:
+        return ""
+    where = count_phrase(n_unstable, n_grid, "points of the grid of the box")
+    if name == "scheduled_pdlf" and all_moving:
+        return (f"Its frozen loop is unstable at {where}, each with $\\dot l\\ne0$. That does "
+                "not contradict its certificate: with $X(l)$ the Lyapunov function changes "
+                "with $l$, so the proof covers the rope moving at the rate $\\dot l$, not a "
+                "linear loop frozen at a point with $\\dot l\\ne0$.")
+    return (f"Its frozen loop is unstable at {where}, which its certificate covers: a wrong "
+            "certificate, to be checked before anything else.")
+
+
 def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak,
-                   gain_unit, mrac_change):
+                   gain_unit, mrac_change, frozen_unstable=None):
     """The closing paragraph: which design on the crane, and what the MRAC would cost.
 
     ``best`` from :func:`recommend` (``None``: no certified design, said so). ``has_P`` by
-    scheduled design: a common ``P`` of eq. (15) on the grid. Cases: none certified; Theorem
-    1 best (no scheduled design lowers the bound); a scheduled design whose fastest pole is
-    faster than frozen LQR's (the current loop must be faster) or not; without a common ``P``
-    another design that has one, with its price only where there is one (a faster pole, a
-    larger gain, a worst actual cost above Theorem 1's); the MRAC changing the friction IAE
-    little, lowering it or raising it.
+    scheduled design: a common ``P`` of eq. (15) on the grid. ``frozen_unstable``: design ->
+    ``(points where its frozen loop is unstable, points of the grid, all with l' != 0)``
+    (:func:`frozen_unstable_sentence`, said only when there are such points). Cases: none
+    certified; Theorem 1 best (no scheduled design lowers the bound); a scheduled design
+    whose fastest pole is faster than frozen LQR's (the current loop must be faster) or not;
+    its frozen loop unstable somewhere on the grid; without a common ``P`` another design
+    that has one, with its price only where there is one (a faster pole, a larger gain, a
+    worst actual cost above Theorem 1's); the MRAC changing the friction IAE little,
+    lowering it or raising it. Short sentences, each number with what it is.
     """
     if best is None:
         return ("**On the crane**: no design here is certified over the box, so none is "
                 "recommended; the bounds and runs above are reported without a proof.")
+    unstable = frozen_unstable_sentence(best, *(frozen_unstable or {}).get(best, (0, 0, True)))
     if best == "theorem1":
-        s = (f"**On the crane**, with the LQ layer alone, we would put **{LABELS[best]}**: no "
-             f"scheduled design has a lower certified bound ({_bound(bounds[best])}), and one "
-             "constant gain is the simpler controller.")
+        s = (f"**On the crane**, with the LQ layer alone, we would put **{LABELS[best]}**. No "
+             f"scheduled design has a lower certified bound than its {bound_text(bounds[best])}, "
+             "and one constant gain is the simpler controller." + (f" {unstable}" if unstable else ""))
     else:
-        s = (f"**On the crane**, with the LQ layer alone, we would put **{LABELS[best]}**: the "
-             f"lowest certified bound ({_bound(bounds[best])}; it {gap_phrase(gap[best])}) and "
-             f"an actual cost at most {_bound(cost_frozen_max[best])}")
+        s = (f"**On the crane**, with the LQ layer alone, we would put **{LABELS[best]}**. It "
+             f"has the lowest certified bound, {bound_text(bounds[best])}, and "
+             f"{gap_phrase(gap[best])}. Its actual cost is at most "
+             f"{bound_text(cost_frozen_max[best])}.")
         fb, fl = fastest[best], fastest["frozen_lqr"]
         if fb >= fl or number(fb) == number(fl):  # both negative: no faster than frozen LQR
-            s += (f"; its fastest pole ({quantity(fb, '1/s')}) is no faster than frozen LQR's "
-                  f"({quantity(fl, '1/s')}).")
+            s += (f" Its fastest pole, {quantity(fb, '1/s')}, is no faster than frozen LQR's, "
+                  f"{quantity(fl, '1/s')}.")
         else:
-            s += (f"; its fastest pole ({quantity(fb, '1/s')}) is {number(fb / fl, 2)} times "
-                  f"frozen LQR's ({quantity(fl, '1/s')}), so the motor's current loop must be "
+            s += (f" Its fastest pole, {quantity(fb, '1/s')}, is {number(fb / fl, 2)} times "
+                  f"frozen LQR's, {quantity(fl, '1/s')}: the motor's current loop must be "
                   "faster than that, to be checked first.")
+        if unstable:
+            s += f" {unstable}"
         if not has_P.get(best, False):
             with_P = [n for n in has_P if has_P[n] and n != best]
-            s += (" With the paper's MRAC on top it loses a certificate: no common $P$ of "
+            s += (" With the paper's MRAC on top it loses a certificate. No common $P$ of "
                   "eq. (15) was found for its $A_m(l)$, so Theorem 2 (chapter 4) does not carry "
-                  "over and its MRAC runs on a pointwise $P(l)$ without a proof. ")
+                  "over; its MRAC runs on a pointwise $P(l)$ without a proof.")
             if with_P:
                 o = min(with_P, key=lambda n: bounds[n])
                 prices = []
@@ -308,19 +382,18 @@ def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak
                     prices.append(f"gain entries up to {quantity(gain_peak[o], gain_unit[o])}")
                 if (cost_frozen_max[o] > cost_frozen_max["theorem1"]
                         and not _same(cost_frozen_max[o], cost_frozen_max["theorem1"])):
-                    prices.append(f"a worst frozen actual cost ({_bound(cost_frozen_max[o])}) "
-                                  f"above Theorem 1's ({_bound(cost_frozen_max['theorem1'])})")
-                head = (f"{LABELS[o]} keeps a common $P$ on the grid (bound "
-                        f"{_bound(bounds[o])}, fastest pole {quantity(fastest[o], '1/s')})")
+                    prices.append(f"a worst frozen actual cost of {bound_text(cost_frozen_max[o])}, "
+                                  f"above Theorem 1's {bound_text(cost_frozen_max['theorem1'])}")
+                s += (f" {LABELS[o]} keeps a common $P$ on the grid, with a bound of "
+                      f"{bound_text(bounds[o])} and a fastest pole of {quantity(fastest[o], '1/s')}.")
                 if _same(bounds[o], bounds["theorem1"]):
-                    s += (head + ", but its bound is Theorem 1's: with the MRAC, Theorem 1's "
+                    s += (" Its bound is Theorem 1's, though: with the MRAC, Theorem 1's "
                           "constant gain does as well and is the simpler choice.")
                 else:
-                    s += (head + ": the choice if the MRAC is kept"
-                          + (f", at the price of {join(prices)}." if prices else
-                             ", at the price of a higher bound only."))
+                    s += (" It is the choice if the MRAC is kept, at the price of "
+                          + (f"{join(prices)}." if prices else "a higher bound only."))
             else:
-                s += ("No scheduled design here keeps a common $P$: with the MRAC, Theorem 1's "
+                s += (" No scheduled design here keeps a common $P$: with the MRAC, Theorem 1's "
                       "gain is the only one with both certificates.")
         else:
             s += " Its $A_m(l)$ has a common $P$ of eq. (15) on the grid, so the MRAC keeps it."
@@ -331,16 +404,15 @@ def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak
     largest = max(abs(v) for v in finite.values())
     if largest < LITTLE_CHANGE:
         s += (f" At the notebook's rate the MRAC changes the friction IAE by at most "
-              f"{number(100 * largest, 2)} %, so, there, the certificate it would lose buys "
-              "little.")
+              f"{number(100 * largest, 2)} %. There, the certificate it would lose buys little.")
     elif finite[low] <= -LITTLE_CHANGE:
         s += (f" At the notebook's rate the MRAC lowers the friction IAE by up to "
-              f"{number(-100 * finite[low], 2)} % ({LABELS[low]}): what it buys there must be "
-              "weighed against the certificate it would lose.")
+              f"{number(-100 * finite[low], 2)} %, for {LABELS[low]}. What it buys there must "
+              "be weighed against the certificate it would lose.")
     else:
         high = max(finite, key=finite.get)
-        s += (f" At the notebook's rate the MRAC raises the friction IAE (by up to "
-              f"{number(100 * finite[high], 2)} %, {LABELS[high]}): it buys nothing there.")
+        s += (f" At the notebook's rate the MRAC raises the friction IAE, by up to "
+              f"{number(100 * finite[high], 2)} % for {LABELS[high]}: it buys nothing there.")
     return s
 
 
@@ -379,12 +451,12 @@ def rate_box_sentence(label, at_zero, full, zero_width):
     """
     if zero_width:
         return (f"The $|\\dot l|$ box has zero width here, so the bound of {label} cannot "
-                f"depend on it ({_bound(full)}).")
+                f"depend on it ({bound_text(full)}).")
     if not (math.isfinite(at_zero) and math.isfinite(full)):
         return (f"The bound of {label} against the $|\\dot l|$ box is not known: a solve of "
                 "{numref}`tbl-nb08-rates` failed.")
     if _same(at_zero, full):
-        return (f"The bound of {label} stays at {_bound(full)} as the $|\\dot l|$ box grows "
+        return (f"The bound of {label} stays at {bound_text(full)} as the $|\\dot l|$ box grows "
                 "from 0 to its full size ({numref}`tbl-nb08-rates`).")
     return (change(f"The bound of {label}", at_zero, full, digits=BOUND_DIGITS)
             + " as the $|\\dot l|$ box grows from 0 to its full size ({numref}`tbl-nb08-rates`).")
@@ -441,7 +513,8 @@ def toward_lqr_lines(toward):
     for n, (frac, dist) in toward.items():
         way = [WAYS[int(np.searchsorted([0.0, 0.9], f, side="right")) if f <= 1.1 else 3]
                for f in frac]
-        groups = {w: [f"{GAIN_TEX[j]} ({number(frac[j], 2)})" for j in range(5) if way[j] == w]
+        groups = {w: [f"{GAIN_TEX[j]} ({number(frac[j], FRACTION_DIGITS)})" for j in range(5)
+                      if way[j] == w]
                   for w in WAYS}
         parts = [f"{w} in {join(e)}" for w, e in groups.items() if e]
         lines.append(f"* **{LABELS[n]}** " + "; ".join(parts) + ". It ends closer to the LQR "
@@ -489,8 +562,10 @@ def runs_text(costs, steps):
         lines.append("* Runs that did not end normally: " + "; ".join(
             f"{LABELS[n]} {', '.join(st)}" for n, st in not_ok.items()) + ".")
     has_P = {n: s.common_P.get(n[len("scheduled_"):], "").startswith("found") for n in sched}
+    unstable = {n: (len(pts), c.n_grid, bool(np.all(pts[:, 1] != 0)))
+                for n, pts in c.unstable_points.items()}
     choice = recommendation(best, c.bounds, c.gap, worst, c.fastest, has_P, gain_peak,
-                            gain_unit, s.mrac_change)
+                            gain_unit, s.mrac_change, unstable)
     return "\n".join(lines), choice, best
 
 
@@ -513,7 +588,7 @@ def certificates(record):
             out[sc.DESIGN_LABELS[d]] = r_
             continue
         interval = min(v for k, v in r_.info.margins.items() if k.startswith("interval"))
-        out[sc.DESIGN_LABELS[d]] = {"bound trace Z": number(r_.cost_bound, 5),
+        out[sc.DESIGN_LABELS[d]] = {"bound trace Z": bound_text(r_.cost_bound),
                                     "smallest LMI margin": number(r_.info.worst_margin, 2),
                                     "smallest interval margin": number(interval, 2)}
     return out

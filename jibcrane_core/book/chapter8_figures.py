@@ -16,35 +16,43 @@ import numpy as np
 import pandas as pd
 
 from ..mathematics import closed_loop as cl, scheduled as sc
-from .chapter8 import gap_in_both, scheduling_verdict
+from .chapter8 import (FRACTION_DIGITS, RATIO_DIGITS, bound_text, gap_in_both, gap_percent,
+                       mrac_change_text, scheduling_verdict, step_text)
 from .chapter8_study import N_TABLE, RATE_SCALES, T_COST_MAX, T_LTV_MAX
 from .designs import COLOURS, LABELS
 from .plots import column_figure
 from .tables import GAIN_TEX, GAIN_UNITS, book_table
 from .wording import number, quantity
 
-__all__ = ["cell_value", "bounds_table", "poles_table", "toward_lqr_table", "rate_table", "steps_table",
+__all__ = ["bounds_table", "poles_table", "toward_lqr_table", "rate_table", "steps_table",
            "OFF_SCALE", "off_scale_notes", "ltv_figure", "gains_figure", "steps_figure", "glue_numbers", "results",
            "reproducibility"]
 
-def cell_value(x, decimals):
-    """``x`` rounded to ``decimals`` for a table cell, without a negative zero (NaN kept: "–")."""
-    x = float(x)
-    return round(x, decimals) + 0.0 if math.isfinite(x) else x
+def _gap_cell(fraction):
+    """A gap closed [%] as the text says it (:func:`chapter8.gap_percent`), with its sign."""
+    f = float(fraction)
+    if not math.isfinite(f):
+        return math.nan
+    return ("−" if f < 0 and gap_percent(f) != "0" else "") + gap_percent(f)
+
+
+def _ratio(x):
+    return number(x, RATIO_DIGITS) if math.isfinite(float(x)) else math.nan
 
 
 def bounds_table(costs):
-    """Table 8.1: bounds beside the actual LQ costs, and the gaps closed (per cent)."""
+    """Table 8.1: bounds beside the actual LQ costs, and the gaps closed (per cent), each
+    number with the digits the chapter's sentences quote it with."""
     c = costs
     rows = {LABELS[n]: {
-        r"bound $\operatorname{trace}Z$": cell_value(c.bounds[n], 0) if c.certified[n] else math.nan,
+        r"bound $\operatorname{trace}Z$": bound_text(c.bounds[n]) if c.certified[n] else math.nan,
         "actual cost, frozen $l$ (least–largest)":
-            f"{number(c.cost_frozen[n].min(), 4)}–{number(c.cost_frozen[n].max(), 4)}",
-        "actual cost, $l$ swept": cell_value(c.cost_ltv[n], 0),
-        "bound / largest actual cost": cell_value(c.bound_over_cost[n], 2),
-        "actual / frozen LQR cost, worst $l$": cell_value(c.cost_over_lqr[n], 2),
-        "gap closed, bound [%]": cell_value(100 * c.gap[n], 0) if c.certified[n] else math.nan,
-        "gap closed, actual cost [%]": cell_value(100 * c.gap_cost[n], 0),
+            f"{bound_text(c.cost_frozen[n].min())}–{bound_text(c.cost_frozen[n].max())}",
+        "actual cost, $l$ swept": bound_text(c.cost_ltv[n]),
+        "bound / largest actual cost": _ratio(c.bound_over_cost[n]),
+        "actual / frozen LQR cost, worst $l$": _ratio(c.cost_over_lqr[n]),
+        "gap closed, bound [%]": _gap_cell(c.gap[n]) if c.certified[n] else math.nan,
+        "gap closed, actual cost [%]": _gap_cell(c.gap_cost[n]),
         "certified": "yes" if c.certified[n] else "no (frozen only)",
     } for n in c.bounds} | {LABELS[f"scheduled_{d}"]: {"certified": why}
                             for d, why in c.not_solved.items()}
@@ -53,10 +61,7 @@ def bounds_table(costs):
     return book_table(
         frame, "Bounds and actual LQ costs, in the bound's units (expected cost for "
         r"$\tilde x(0)\sim N(0,I)$). The frozen LQR row holds the frozen Riccati costs; it has "
-        "no bound while $l$ moves.", "tbl-nb08-bounds",
-        {r"bound $\operatorname{trace}Z$": "{:.0f}", "actual cost, $l$ swept": "{:.0f}",
-         "bound / largest actual cost": "{:.2f}", "actual / frozen LQR cost, worst $l$": "{:.2f}",
-         "gap closed, bound [%]": "{:.0f}", "gap closed, actual cost [%]": "{:.0f}"})
+        "no bound while $l$ moves.", "tbl-nb08-bounds")
 
 
 def poles_table(costs):
@@ -83,10 +88,10 @@ def toward_lqr_table(toward):
                            ("distance to LQR / Theorem 1's", dist))},
         index=pd.Index([f"{g} [{u}]" for g, u in zip(GAIN_TEX, GAIN_UNITS)], name="gain entry"))
     return book_table(
-        frame.map(lambda v: cell_value(v, 2)),
+        frame.map(lambda v: number(v, FRACTION_DIGITS)),
         "How far each scheduled gain entry moves from Theorem 1's constant gain toward the "
         "frozen LQR gain over the rope range: the fraction of the way (0 at Theorem 1, 1 at LQR) "
-        "and the RMS distance to LQR relative to Theorem 1's.", "tbl-nb08-toward-lqr", "{:.2f}")
+        "and the RMS distance to LQR relative to Theorem 1's.", "tbl-nb08-toward-lqr")
 
 
 def rate_table(rows, schedules, lqr_limit):
@@ -94,11 +99,11 @@ def rate_table(rows, schedules, lqr_limit):
     frame = pd.DataFrame(rows).T.rename(columns={sc.DESIGN_LABELS[d]: LABELS[f"scheduled_{d}"]
                                                  for d in schedules})
     frame["frozen LQR limit"] = lqr_limit
-    frame = frame.map(lambda v: cell_value(v, 0))
+    frame = frame.map(lambda v: bound_text(v) if math.isfinite(v) else math.nan)
     frame.index = pd.MultiIndex.from_tuples(RATE_SCALES[:len(frame)],
                                             names=[r"$\dot l$ bounds ×", r"$\ddot l$ bounds ×"])
     return book_table(frame, "Bounds $\\operatorname{trace}Z$ with the bounds of $\\dot l$ and "
-                      "$\\ddot l$ scaled (the $l$ range kept).", "tbl-nb08-rates", "{:.0f}",
+                      "$\\ddot l$ scaled (the $l$ range kept).", "tbl-nb08-rates",
                       index_format="{:g}")
 
 
@@ -107,32 +112,38 @@ def steps_table(steps, t_final):
     unsettled = f"not settled in {number(t_final)} s"
 
     def settle(v):
-        return cell_value(v, 2) if math.isfinite(v) else unsettled
+        return step_text(v) if math.isfinite(v) else unsettled
+
+    def step(v):  # the digits of the text (chapter8.STEP_DIGITS)
+        return step_text(v) if math.isfinite(float(v)) else math.nan
+
+    def change(v):  # the MRAC's change [%] as the text says it
+        text = mrac_change_text(v)
+        return math.nan if text is None else text.removesuffix(" %")
 
     rows = {LABELS[n]: {
         "settling, no friction [s]": settle(m[0]["settling_time"]),
-        "IAE, no friction [m s]": cell_value(m[0]["iae"], 2),
+        "IAE, no friction [m s]": step(m[0]["iae"]),
         "settling, friction [s]": settle(m[1]["settling_time"]),
-        "IAE, friction [m s]": cell_value(m[1]["iae"], 2),
-        "IAE, friction + MRAC [m s]": cell_value(m[2]["iae"], 2),
-        "change of IAE by the MRAC [%]": cell_value(100 * steps.mrac_change[n], 1),
-        "peak current, friction [A]": cell_value(m[1]["peak_u"], 2),
+        "IAE, friction [m s]": step(m[1]["iae"]),
+        "IAE, friction + MRAC [m s]": step(m[2]["iae"]),
+        "change of IAE by the MRAC [%]": change(steps.mrac_change[n]),
+        "peak current, friction [A]": step(m[1]["peak_u"]),
     } for n, m in steps.metrics.items()}
     best, gb = steps.scan["best_metrics"], steps.scan["gamma_best"]
     if best is not None:
         lq_th1 = steps.metrics["theorem1"][1]
         rows[f"Theorem 1 + MRAC, $\\gamma_s$ = {number(gb, 2)}"] = {
             "settling, friction [s]": settle(best["settling_time"]),
-            "IAE, friction + MRAC [m s]": cell_value(best["iae"], 2),
-            "change of IAE by the MRAC [%]": cell_value(100 * (best["iae"] / lq_th1["iae"] - 1), 1),
-            "peak current, friction [A]": cell_value(best["peak_u"], 2)}
+            "IAE, friction + MRAC [m s]": step(best["iae"]),
+            "change of IAE by the MRAC [%]": change(best["iae"] / lq_th1["iae"] - 1),
+            "peak current, friction [A]": step(best["peak_u"])}
     frame = pd.DataFrame(rows).T
     frame.index.name = "design"
     return book_table(
         frame, "Step of the load position while the rope is lowered: settling time (2 % band), "
         "IAE, the MRAC's change of the friction IAE (at the notebook's $\\gamma_s$, and for "
-        "Theorem 1 at chapter 5's best rate) and the peak motor current.", "tbl-nb08-steps",
-        {c: "{:.2f}" for c in frame.columns} | {"change of IAE by the MRAC [%]": "{:+.1f}"})
+        "Theorem 1 at chapter 5's best rate) and the peak motor current.", "tbl-nb08-steps")
 
 
 def ltv_figure(ltv):

@@ -111,6 +111,8 @@ class Costs:
     slowest: dict = field(default_factory=dict)
     fastest: dict = field(default_factory=dict)
     n_grid: int = 0
+    #: design -> the grid points ``(l, l', l'')`` (k, 3) at which its frozen loop is not Hurwitz
+    unstable_points: dict = field(default_factory=dict)
 
 
 def actual_costs(params, box, Q_diag, R, controllers, record, t_cost):
@@ -171,14 +173,16 @@ def frozen_grid(params, box, costs, n=N_GRID):
     """Frozen closed-loop poles of every design on the ``n``³ grid of the box, into ``costs``.
 
     One stacked call per design (:func:`~jibcrane_core.mathematics.closed_loop.frozen_poles_on_grid`);
-    fills ``costs.poles``, ``slowest`` and ``fastest`` (largest and least real part [1/s]) and
-    ``n_grid``. Returns the slowest real part by design.
+    fills ``costs.poles``, ``slowest`` and ``fastest`` (largest and least real part [1/s]),
+    ``unstable_points`` (the points with a pole of real part >= 0) and ``n_grid``. Returns the
+    slowest real part by design.
     """
     grid = box.grid(n)
     for name in costs.names:
         P = cl.frozen_poles_on_grid(params, costs.gain_of_l[name], grid)[0]
         costs.poles[name] = P
         costs.slowest[name], costs.fastest[name] = float(P.real.max()), float(P.real.min())
+        costs.unstable_points[name] = grid[P.real.max(axis=1) >= 0]
     costs.n_grid = len(grid)
     return dict(costs.slowest)
 

@@ -16,7 +16,6 @@ are :mod:`jibcrane_core.book.chapter9_figures`.
 from __future__ import annotations
 
 import math
-import textwrap
 
 import time
 from dataclasses import dataclass
@@ -34,7 +33,8 @@ __all__ = ["PARAMETER_NAMES", "COMMON", "DOB_STUDY_CONDITION", "EFFORT_REFERENCE
            "CHAPTER5_RESULTS", "CHAPTER8_RESULTS", "Setup", "Designs", "ObserverStudy",
            "ComparisonRun", "validate", "largest_gain_entry", "build_designs",
            "observer_study", "run_comparison", "reproduction", "leader_runs", "record",
-           "mrac_best_rate", "check_invariants", "reproducibility"]
+           "mrac_best_rate", "check_invariants", "reproducibility", "REPRODUCTION_DECIMALS",
+           "SOURCE_WORDS", "reproduced_iae"]
 
 #: The names of chapter 9's parameters cell (validated together by :func:`validate`).
 PARAMETER_NAMES = ("m_j", "m_p", "k_t", "g", "l_bounds", "ld_bounds", "ldd_bounds", "Q_diag",
@@ -232,6 +232,21 @@ def run_comparison(setup, designs):
     return ComparisonRun(frame, table, no_friction, recs, seconds)
 
 
+#: Decimals of a friction IAE [m s] set beside chapters 8 and 5 (table and printout alike:
+#: chapter 5's fixed step shows in the fourth).
+REPRODUCTION_DECIMALS = 4
+#: The sources of :func:`reproduction`'s rows in words.
+SOURCE_WORDS = {"here": "this chapter", 8: "chapter 8", 5: "chapter 5"}
+
+
+def reproduced_iae(repro, design):
+    """One row of :func:`reproduction`: source in words -> friction IAE [m s], to
+    :data:`REPRODUCTION_DECIMALS` decimals, e.g. ``{"this chapter": 7.7041, "chapter 8":
+    7.7041, "chapter 5": 7.7041}``."""
+    return {SOURCE_WORDS[k]: round(float(v), REPRODUCTION_DECIMALS)
+            for k, v in repro["rows"][design].items()}
+
+
 def reproduction(setup, res, designs=None, chapter5_path=CHAPTER5_RESULTS,
                  chapter8_path=CHAPTER8_RESULTS):
     """The ideal rows, lowering the load, beside the friction IAE chapters 8 and 5 wrote when
@@ -380,26 +395,32 @@ def check_invariants(setup, designs, res, repro):
 
 
 def reproducibility(setup, designs, study, res):
-    """What the folded "Reproducibility details" print: wall times, seeds, the designs left
-    out, the re-weighting search's solves, the integrator's work and the runs not ok."""
+    """What the folded "Reproducibility details" show (Markdown bullets, the designs by their
+    book names): wall times, seeds, the designs left out, how each was obtained, the
+    re-weighting search's solves, the integrator's work and the runs not ok."""
     rw, frame = designs.record.reweighting, res.frame
-    lines = [f"designs built in {designs.build_s:.1f} s, {len(frame)} runs in "
+    label = book_designs.LABELS
+    cond, dirs = comparison.CONDITION_LABELS, comparison.DIRECTION_LABELS
+    left = designs.record.left_out
+    lines = [f"* Designs built in {designs.build_s:.1f} s, {len(frame)} runs in "
              f"{res.seconds:.1f} s, the observer study in {study.seconds:.1f} s; noise seeds "
-             f"{setup.seeds}", f"left out: {designs.record.left_out or 'none'}",
-             "how each design was obtained:"]
-    lines += [textwrap.fill(f"{n}: {c.how}", 92, initial_indent="  ", subsequent_indent="    ")
-              for n, c in designs.controllers.items()]  # within the book's code column
+             f"{say.join(setup.seeds)}.",
+             "* Left out: " + ("none." if not left else
+                               "; ".join(f"{label[n]} ({why})" for n, why in left.items()) + "."),
+             "* How each design was obtained:"]
+    lines += [f"  * {label[n]}: {c.how}" for n, c in designs.controllers.items()]
     if rw:
-        lines.append(f"re-weighting: integral weight entry {rw['integral_weight_index']} x c, "
-                     f"target peak current {rw['target_peak_current']:.4f} A,\n  "
+        lines.append(f"* Re-weighting: integral weight entry {rw['integral_weight_index']} "
+                     f"× $c$, target peak current "
+                     f"{say.metric_text('peak_current', rw['target_peak_current'])}, "
                      f"{rw['n_solves']} solves ({rw['n_grid']} on the grid, "
-                     f"{rw['n_bisection']} bisecting)")
-    lines.append("median accepted steps per run:")
-    lines += [f"  {c}: {int(v)}" for c, v in frame.groupby("condition")["n_steps"].median()
-              .items()]
+                     f"{rw['n_bisection']} bisecting).")
+    steps = frame.groupby("condition")["n_steps"].median()
+    lines.append("* Median accepted steps per run: " + "; ".join(
+        f"{cond[c]} {int(steps[c])}" for c in comparison.CONDITION_NAMES if c in steps) + ".")
     failed = frame.loc[frame["status"] != "ok", ["design", "direction", "condition",
                                                  "status"]].drop_duplicates()
-    lines.append("runs not ok: " + ("none" if failed.empty else ""))
-    lines += [f"  {f['design']}, {f['direction']}, {f['condition']}: {f['status']}"
-              for _, f in failed.iterrows()]
+    lines.append("* Runs not ok: " + ("none." if failed.empty else ""))
+    lines += [f"  * {label[f['design']]}, {dirs[f['direction']]}, {cond[f['condition']]}: "
+              f"{f['status']}" for _, f in failed.iterrows()]
     return "\n".join(lines)

@@ -22,7 +22,7 @@ from matplotlib.lines import Line2D
 from ..mathematics.friction import FrictionParameters
 from ..mathematics.printed import PAPER_GAMMA_S, PAPER_SIGMA
 from . import comparison, comparison_text as say, dob_study
-from .chapter9 import EFFORT_REFERENCE, N_LENGTHS, mrac_best_rate
+from .chapter9 import EFFORT_REFERENCE, N_LENGTHS, REPRODUCTION_DECIMALS, mrac_best_rate
 from .chapter5 import DT_OUT
 from .designs import COLOURS, LABELS, MARKERS, PLAIN_LABELS, UNCERTIFIED_BECAUSE, label_list
 from .plots import column_figure
@@ -41,10 +41,10 @@ __all__ = ["designs_table", "reweighting_table", "conditions_table", "observer_t
 COND, DIR = comparison.CONDITION_LABELS, comparison.DIRECTION_LABELS
 #: Window [s] of the trailing mean of the drawn motor current (the noisy current is a band).
 MEAN_WINDOW_S = 0.2
-_METRIC_FORMATS = {"IAE [m s]": "{:z.2f}", "final error [mm]": "{:+z.1f}",
-                   "overshoot [%]": "{:z.1f}", "settling [s]": "{:z.1f}",
-                   "peak swing [mrad]": "{:z.1f}", "residual swing [mrad]": "{:z.2f}",
-                   "peak current [A]": "{:z.3f}", "RMS current [A]": "{:z.3f}"}
+#: Table column -> format: the digits of :data:`comparison_text.METRIC_DECIMALS`, the ones the
+#: sentences quote (a final error with its sign).
+_METRIC_FORMATS = {header: say.metric_format(m, signed=m == "final_error")
+                   for m, (header, _) in comparison.METRIC_COLUMNS.items()}
 
 
 def designs_table(designs):
@@ -88,8 +88,7 @@ def reweighting_table(designs, t_final):
         "that matches the peak current is the baseline; settling: into the "
         f"{number(100 * SETTLING_BAND)} % band of the step and staying).",
         "tbl-nb09-reweighting",
-        {"peak current [A]": "{:z.4f}", "RMS current [A]": "{:z.4f}", "IAE [m s]": "{:z.3f}",
-         "overshoot [%]": "{:z.1f}", "final error [mm]": "{:+z.1f}", "settling [s]": "{:z.1f}"})
+        {c: f for c, f in _METRIC_FORMATS.items() if c in frame.columns})
 
 
 def conditions_table(setup):
@@ -140,13 +139,13 @@ def reproduced_table(repro):
     return book_table(
         frame, "Friction IAE of the ideal rows (lowering the load) beside chapters 8 and 5 (–: "
         "that chapter has no such run, or ran with other parameters).", "tbl-nb09-reproduced",
-        {c: "{:z.4f}" for c in frame.columns})
+        {c: f"{{:z.{REPRODUCTION_DECIMALS}f}}" for c in frame.columns})
 
 
 def iae_table(res):
     """Friction IAE per design and condition, lowering / hauling up."""
     return book_table(
-        comparison.pivot_frame(res.table, "iae", "{:z.2f}", LABELS),
+        comparison.pivot_frame(res.table, "iae", say.metric_format("iae"), LABELS),
         "Friction IAE [m s] of the step per design and condition, lowering / hauling up, the "
         "noisy conditions averaged over the seeds (ρ: the sampled linear loop's spectral "
         "radius when it is 1 or more; unstable poles: the continuous linear loop is unstable; "
@@ -157,7 +156,7 @@ def iae_table(res):
 def rms_table(res):
     """RMS motor current per design and condition, lowering / hauling up."""
     return book_table(
-        comparison.pivot_frame(res.table, "rms_current", "{:z.3f}", LABELS),
+        comparison.pivot_frame(res.table, "rms_current", say.metric_format("rms_current"), LABELS),
         "RMS motor current [A] over the run per design and condition, lowering / hauling "
         "up (seeds and marks as in the IAE table).", "tbl-nb09-rms")
 
@@ -231,8 +230,8 @@ def _nested_sizes(ax, points, base=11.0, step=2.5, smallest=5.0, near=(0.03, 0.0
 #: ``ZOOM_DESIGNS`` designs or more is enlarged in an inset of the Pareto figure.
 TOUCHING, ZOOM_DESIGNS = (0.06, 0.09), 3
 #: Sizes of the inset tried (axes fractions), its padding around the group (of the group's
-#: span) and how much more of it above, x and y (room for the ranges written in it).
-INSET_SIZES, INSET_PAD, INSET_TOP = (0.5, 0.45, 0.4, 0.35), 0.25, (1.0, 2.5)
+#: span) and how much more of it above, x and y.
+INSET_SIZES, INSET_PAD, INSET_TOP = (0.5, 0.45, 0.4, 0.35), 0.25, (1.0, 1.0)
 
 
 def _pareto_panel(setup, res, condition):
@@ -318,7 +317,7 @@ def pareto_zoom_note(setup, res):
     panels = join(f"“{COND[c]}”" for c in zooms)
     return (f"Where {ZOOM_DESIGNS} or more designs fall on one spot (the "
             f"{'panel' if len(zooms) == 1 else 'panels'} {panels}), an inset enlarges the "
-            "region its grey frame marks, its ranges of current and IAE written in its corner.")
+            "region its grey frame marks; its ranges of current and IAE are in the panel's title.")
 
 
 def _inset_place(fractions, box):
@@ -350,8 +349,8 @@ def _draw_runs(a, runs, directions, **sizes):
 
 def _zoom(a, runs, log, directions):
     """The inset of one panel: its largest group of touching markers, enlarged, without tick
-    labels (they would cover the panel's), its ranges written inside it; a grey frame marks
-    the region on the panel."""
+    labels (they would cover the panel's); a grey frame marks the region on the panel.
+    Returns its ranges in words, for the panel's title."""
     xs = [row["rms_current"] for *_, row in runs]
     ys = [row["iae"] for *_, row in runs]
     f = _axes_fractions(xs, ys, log)
@@ -369,10 +368,9 @@ def _zoom(a, runs, log, directions):
     for axis in (inset.xaxis, inset.yaxis):  # no tick, major or minor (a log axis has both)
         axis.set_major_locator(mpl.ticker.NullLocator())
         axis.set_minor_locator(mpl.ticker.NullLocator())
-    (xa, xb), (ya, yb) = limits
-    inset.text(0.03, 0.97, f"{number(xa)}–{number(xb)} A\n{number(ya, 2)}–{number(yb, 2)} m s",
-               transform=inset.transAxes, va="top", fontsize=7, color="0.3", linespacing=1.1)
     a.indicate_inset_zoom(inset, edgecolor="0.45")
+    (xa, xb), (ya, yb) = limits  # written in the panel's title: legible, over no marker
+    return f"inset: {number(xa)}–{number(xb)} A, {number(ya, 2)}–{number(yb, 2)} m s"
 
 
 def pareto_figure(setup, res):
@@ -400,10 +398,10 @@ def pareto_figure(setup, res):
         a.autoscale_view()
         if runs:
             _draw_runs(a, runs, directions)
-        if c in zooms:
-            _zoom(a, runs, log, directions)
+        ranges = _zoom(a, runs, log, directions) if c in zooms else None
         a.set(xlabel="RMS current [A]", ylabel="friction IAE [m s]")
-        a.set_title(COND[c] + (f" ({gone} runs left the region)" if gone else ""), fontsize=10)
+        a.set_title(COND[c] + (f" ({gone} runs left the region)" if gone else "")
+                    + (f"\n{ranges}" if ranges else ""), fontsize=10)
         a.grid(alpha=0.3)
     handles = [Line2D([], [], ls="none", marker=MARKERS[n], color=COLOURS[n], mfc="none",
                       mew=1.4, ms=8, label=LABELS[n]) for n in names]

@@ -41,7 +41,7 @@ __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABEL
            "fastest_frozen_pole",
            "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
            "no_friction_runs", "degradation_removed", "degradation_column", "removed_frame",
-           "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame"]
+           "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame", "SHARE_DECIMALS"]
 
 CONDITION_NAMES = ("ideal", "noise", "saturation", "sampled", "sampled_slow", "all")
 CONDITION_LABELS = {"ideal": "ideal", "noise": "noise + quantization",
@@ -516,6 +516,10 @@ def degradation_column(table, no_friction, baseline="theorem1"):
                       for _, row in table.iterrows()], index=table.index, dtype=float)
 
 
+#: Decimals of a share [%] of the friction degradation removed, in its table and in words.
+SHARE_DECIMALS = 0
+
+
 def removed_frame(table, no_friction, labels, baseline="theorem1"):
     """Per design and condition, the share [%] of ``baseline``'s friction degradation each
     design removes (:func:`degradation_column`), "lowering / hauling up"; "–": nothing to
@@ -527,7 +531,7 @@ def removed_frame(table, no_friction, labels, baseline="theorem1"):
     for n in dict.fromkeys(table["design"]):
         out[labels[n]] = {}
         for c in dict.fromkeys(table["condition"]):
-            parts = [f"{100 * share.loc[(n, d, c)]:z.0f}"
+            parts = [f"{100 * share.loc[(n, d, c)]:z.{SHARE_DECIMALS}f}"
                      if math.isfinite(share.loc[(n, d, c)]) else "–" for d in directions]
             out[labels[n]][CONDITION_LABELS[c]] = " / ".join(parts)
     frame = pd.DataFrame(out).T

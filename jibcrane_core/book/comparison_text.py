@@ -10,16 +10,42 @@ from __future__ import annotations
 
 import math
 
-from .comparison import CONDITION_LABELS, DIRECTION_LABELS
+from .comparison import CONDITION_LABELS, DIRECTION_LABELS, METRIC_COLUMNS, SHARE_DECIMALS
 from .stability_checks import SETTLING_BAND
-from .wording import change, count_phrase, factor, join, number, percent, quantity
+from .tables import in_book_notation
+from .wording import change, count_phrase, factor, join, number, percent, quantity, trend
 
 __all__ = ["linear_loop_phrase", "adaptive_phrase", "outcome_phrase", "stability_entries",
            "equal_effort_text", "saturation_text", "outcome_summary", "recommendation_bullet",
            "recommendation_text", "rule_text", "mrac_change_text", "reproduction_text",
            "noise_text",
            "equal_effort_verdict", "with_stability", "ledger_sentences", "degradation_phrase",
-           "dob_bullet", "bandwidth_choice_text", "RULE_TEXT"]
+           "dob_bullet", "bandwidth_choice_text", "RULE_TEXT", "METRIC_DECIMALS",
+           "metric_format", "metric_text"]
+
+#: Decimals of each metric of the comparison in the unit of its table column
+#: (:data:`~jibcrane_core.book.comparison.METRIC_COLUMNS`: final error in mm, swing in mrad):
+#: the one rounding of the chapter's tables and of the sentences that quote them.
+METRIC_DECIMALS = {"iae": 2, "final_error": 1, "overshoot": 1, "settling_time": 1,
+                   "peak_swing": 1, "residual_swing": 2, "peak_current": 3, "rms_current": 3}
+
+
+def metric_format(metric, signed=False, decimals=None):
+    """The table format of ``metric`` (:data:`METRIC_DECIMALS`, or ``decimals``), e.g.
+    "{:z.2f}"; ``signed``: with a "+" on positive values (a final error)."""
+    places = METRIC_DECIMALS[metric] if decimals is None else decimals
+    return "{:" + ("+" if signed else "") + f"z.{places}f}}"
+
+
+def metric_text(metric, value, decimals=None):
+    """``value`` of ``metric`` (SI) as the chapter's tables print it, with the column's unit:
+    "2.41 m s", "0.190 A", "39.1 mm"; a value that is not finite in words."""
+    header, scale = METRIC_COLUMNS[metric]
+    x = float(value) * scale
+    if not math.isfinite(x):
+        return number(x)
+    unit = header[header.index("[") + 1:header.index("]")]
+    return f"{in_book_notation(metric_format(metric, decimals=decimals).format(x))} {unit}"
 
 #: The recommendation rule in words (:func:`jibcrane_core.book.comparison.qualifies`).
 RULE_TEXT = ("a design qualifies under a condition if, in both hoist directions, the frozen "
@@ -30,7 +56,16 @@ RULE_TEXT = ("a design qualifies under a condition if, in both hoist directions,
 
 
 def _mm(x):
-    return quantity(1e3 * x, "mm")
+    """A final error (or an amplitude) [m] in mm, as the tables print a final error."""
+    return metric_text("final_error", x)
+
+
+def _iae(x):
+    return metric_text("iae", x)
+
+
+def _amps(metric, x):
+    return metric_text(metric, x)
 
 
 def _radius(rho):
@@ -98,7 +133,7 @@ def outcome_phrase(row, t_final):
         return f"left the admissible region ({row.get('status', 'not ok')})"
     if outcome == "settled":
         return (f"settled to within {100 * SETTLING_BAND:g} % of the step in "
-                f"{quantity(settling, 's')}")
+                f"{metric_text('settling_time', settling)}")
     text = f"not settled in {number(t_final)} s: final error {_mm(final_error)}"
     if outcome == "limit cycle":
         return text + f", in a limit cycle of amplitude {_mm(row['cycle_amplitude'])}"
@@ -146,31 +181,31 @@ def equal_effort_text(rw, reference_label, built):
     ref_rms = rw.get("reference_rms_current", math.nan)
     rms_text = ("" if rms_max is None else
                 f" Over the grid its RMS current reaches at most "
-                f"{quantity(rms_max['rms_current'], 'A')} (at $c$ = {number(rms_max['c'])}), the "
-                f"reference's {quantity(ref_rms, 'A')} as printed."
-                if number(rms_max["rms_current"]) == number(ref_rms) else
+                f"{_amps('rms_current', rms_max['rms_current'])} (at $c$ = {number(rms_max['c'])}), the "
+                f"reference's {_amps('rms_current', ref_rms)} as printed."
+                if _amps("rms_current", rms_max["rms_current"]) == _amps("rms_current", ref_rms) else
                 f" Its RMS current cannot be matched: over the grid it is at most "
-                f"{quantity(rms_max['rms_current'], 'A')} (at $c$ = {number(rms_max['c'])}), "
-                f"below the reference's {quantity(ref_rms, 'A')}."
+                f"{_amps('rms_current', rms_max['rms_current'])} (at $c$ = {number(rms_max['c'])}), "
+                f"below the reference's {_amps('rms_current', ref_rms)}."
                 if rms_max["rms_current"] < ref_rms else
-                f" Over the grid its RMS current reaches {quantity(rms_max['rms_current'], 'A')}"
-                f" (reference {quantity(ref_rms, 'A')}).")
-    target = quantity(rw["target_peak_current"], "A")
+                f" Over the grid its RMS current reaches {_amps('rms_current', rms_max['rms_current'])}"
+                f" (reference {_amps('rms_current', ref_rms)}).")
+    target = _amps("peak_current", rw["target_peak_current"])
     if not built:
         peaks = [t["peak_current"] for t in tries]
         return (f"**Equal effort.** {search} No factor matches the {reference_label} design's "
                 f"peak current of {target} within {number(100 * rw['tolerance'])} %: the peak "
-                f"current stays between {quantity(min(peaks), 'A')} and "
-                f"{quantity(max(peaks), 'A')}. The baseline is left out of the comparison."
+                f"current stays between {_amps('peak_current', min(peaks))} and "
+                f"{_amps('peak_current', max(peaks))}. The baseline is left out of the comparison."
                 + rms_text + " " + settle_text)
     chosen = min(rw["tries"], key=lambda t: abs(t["c"] - rw["c"]))
     which = ("Theorem 1 itself ($c$ = 1) already matches" if rw["c"] == 1.0 else
              f"$c$ = {number(rw['c'])} matches")
     return (f"**Equal effort** is matched on the peak motor current. {search} {which} the "
             f"{reference_label} design's peak current of {target} within "
-            f"{number(100 * rw['tolerance'])} %: {quantity(chosen['peak_current'], 'A')}, at an "
-            f"RMS current of {quantity(chosen['rms_current'], 'A')} against the reference's "
-            f"{quantity(ref_rms, 'A')}." + rms_text + " " + settle_text)
+            f"{number(100 * rw['tolerance'])} %: {_amps('peak_current', chosen['peak_current'])}, at an "
+            f"RMS current of {_amps('rms_current', chosen['rms_current'])} against the reference's "
+            f"{_amps('rms_current', ref_rms)}." + rms_text + " " + settle_text)
 
 
 def saturation_text(peaks, i_max, labels):
@@ -186,10 +221,11 @@ def saturation_text(peaks, i_max, labels):
     limit = quantity(i_max, "A")
     if not below:
         return (f"Under the current limit every design reaches the same largest current, "
-                f"{limit}: there the IAE cannot be bought with current.")
+                f"{_amps('peak_current', max(finite.values()))}: there the IAE cannot be "
+                "bought with current.")
     lo, hi = min(below.values()), max(below.values())
-    spread = (f"at {quantity(lo, 'A')}" if number(lo) == number(hi) else
-              f"between {quantity(lo, 'A')} and {quantity(hi, 'A')}")
+    low, high = _amps("peak_current", lo), _amps("peak_current", hi)
+    spread = f"at {low}" if low == high else f"between {low} and {high}"
     if not at:
         return (f"No design reaches the current limit of {limit}: each peaks {spread}, so "
                 "the limit does not bind.")
@@ -239,7 +275,7 @@ def outcome_summary(rows, condition_label, t_final, labels):
                                                   for r in ended.values())}
     kinds["with the current at rest"] = len(ended) - sum(kinds.values())
     far = max(err, key=err.get)
-    alike = number(1e3 * min(err.values())) == number(1e3 * max(err.values()))
+    alike = _mm(min(err.values())) == _mm(max(err.values()))
     spread = (f"{_mm(max(err.values()))} from the target" if alike else
               f"between {_mm(min(err.values()))} and {_mm(max(err.values()))} from the target")
     n = len(ended)
@@ -277,9 +313,9 @@ def recommendation_bullet(rc, labels):
         return (f"* **{cond}**: no design qualifies"
                 + (" (" + "; ".join(f"{labels[d]}: {w}" for d, w in words.items()) + ")"
                    if lower else "") + ".")
-    text = (f"* **{cond}**: {labels[rc['best']]}, friction IAE {quantity(rc['iae'], 'm s')} "
-            f"(worse direction) at {quantity(rc['rms_current'], 'A')} RMS and "
-            f"{quantity(rc['peak_current'], 'A')} peak current.")
+    text = (f"* **{cond}**: {labels[rc['best']]}, friction IAE {_iae(rc['iae'])} "
+            f"(worse direction) at {_amps('rms_current', rc['rms_current'])} RMS and "
+            f"{_amps('peak_current', rc['peak_current'])} peak current.")
     others = [d for d in rc["pareto"] if d != rc["best"]]
     text += (f" Qualifying designs no other beats on both IAE and RMS current: "
              f"{_names(labels, [rc['best'], *others])}." if others else
@@ -293,6 +329,18 @@ def recommendation_bullet(rc, labels):
             f"{labels[d]} ({_failed_words(r)})"
             for d, r in rc["lower_iae_not_qualified"].items()) + ".")
     return text
+
+
+def _iae_change(before, after):
+    """How the friction IAE moves from ``before`` to ``after``, its values in the tables'
+    digits: "friction IAE falls from 8.54 m s to 4.48 m s (−47 %)" (the cases of
+    :func:`wording.change` when they are not a plain rise or fall)."""
+    how = trend(before, after)
+    if how not in ("rises", "falls") or _iae(before) == _iae(after):
+        return change("friction IAE", before, after, "m s")
+    pct = percent(before, after)
+    return (f"friction IAE {how} from {_iae(before)} to {_iae(after)}"
+            + (f" ({pct})" if pct else ""))
 
 
 def recommendation_text(rec, rec_ideal, labels, baseline="theorem1", certified=None,
@@ -314,10 +362,9 @@ def recommendation_text(rec, rec_ideal, labels, baseline="theorem1", certified=N
     else:
         base = rec["baseline_iae"]
         cmp = ("" if base is None else
-               "; against " + labels[baseline] + " alone the "
-               + change("friction IAE", base, rec["iae"], "m s"))
+               "; against " + labels[baseline] + " alone the " + _iae_change(base, rec["iae"]))
         words.append(f"with the sensor and actuator of this chapter {labels[rec['best']]} is "
-                     f"recommended: friction IAE {quantity(rec['iae'], 'm s')} in the worse "
+                     f"recommended: friction IAE {_iae(rec['iae'])} in the worse "
                      f"direction{cmp}.")
         if certified is not None and not certified.get(rec["best"], True):
             why = (uncertified or {}).get(rec["best"])
@@ -333,10 +380,10 @@ def recommendation_text(rec, rec_ideal, labels, baseline="theorem1", certified=N
     if best_ideal is None:
         words.append("In the ideal world no design qualifies either.")
     elif best_ideal == rec["best"]:
-        words.append(f"It is also the best in the ideal world ({quantity(rec_ideal['iae'], 'm s')}).")
+        words.append(f"It is also the best in the ideal world ({_iae(rec_ideal['iae'])}).")
     else:
         words.append(f"In the ideal world the best is {labels[best_ideal]} "
-                     f"({quantity(rec_ideal['iae'], 'm s')})"
+                     f"({_iae(rec_ideal['iae'])})"
                      + ("; it does not carry over." if rec["best"] is not None else "."))
     over = {}
     for r in (rec_ideal, rec):
@@ -361,8 +408,8 @@ def mrac_change_text(iae_lq, iae_mrac, rate_words):
     for cond, before in iae_lq.items():
         pct = percent(before, iae_mrac[cond])
         if pct is None:
-            parts.append(f"cannot be compared {cond} ({quantity(before, 'm s')} against "
-                         f"{quantity(iae_mrac[cond], 'm s')})")
+            parts.append(f"cannot be compared {cond} ({_iae(before)} against "
+                         f"{_iae(iae_mrac[cond])})")
         elif pct == "0 %":
             parts.append(f"changes by less than 0.05 % {cond}")
         else:
@@ -407,7 +454,7 @@ def noise_text(rms_noise, rms_sampled, peak_noise, labels, q_gamma, sample_time)
     return (f"Noise and quantization change the RMS current by a factor between ×{number(lo)} "
             f"and ×{number(hi)} over the noiseless sampled run; the most for "
             f"{labels[worst]}, whose peak current reaches "
-            f"{quantity(peak_noise[worst], 'A')}." + step)
+            f"{_amps('peak_current', peak_noise[worst])}." + step)
 
 
 def equal_effort_verdict(rw_row, ref_row, rw_label, ref_label):
@@ -422,13 +469,12 @@ def equal_effort_verdict(rw_row, ref_row, rw_label, ref_label):
         return ""
     a, b = rw_row["iae"], ref_row["iae"]
     head = (f"At equal peak current {rw_label} reaches a friction IAE of "
-            f"{quantity(a, 'm s')} in the ideal world against {quantity(b, 'm s')} for "
-            f"{ref_label}")
+            f"{_iae(a)} in the ideal world against {_iae(b)} for {ref_label}")
     if not (math.isfinite(a) and math.isfinite(b)):
         return head + "; one of the two runs left the admissible region, so there is no comparison."
-    tail = (f" (it overshoots by {number(rw_row['overshoot'])} % and ends "
+    tail = (f" (it overshoots by {metric_text('overshoot', rw_row['overshoot'])} and ends "
             f"{_mm(abs(rw_row['final_error']))} from the target)")
-    if number(a) == number(b):
+    if _iae(a) == _iae(b):
         return head + ": the same as printed" + tail + "."
     if b < a:
         return head + tail + ", so scheduling does more than spend current."
@@ -458,20 +504,19 @@ def ledger_sentences(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels, dob
     observer removes in the worse direction (or that it cannot be measured), beside
     ``mrac_share`` if given.
     """
-    t1 = quantity(theorem1_iae, "m s")
-    mrac = quantity(mrac_printed_iae, "m s")
+    t1, mrac = _iae(theorem1_iae), _iae(mrac_printed_iae)
     if rec["best"] is None:
         out = ["With everything together no design qualifies.",
                f"Theorem 1 alone reaches a friction IAE of {t1} in the worse hoist direction, "
                f"{mrac} with the paper's MRAC at the printed rate."]
     else:
         out = [f"With everything together the rule recommends {labels[rec['best']]}.",
-               f"Its friction IAE is {quantity(rec['iae'], 'm s')} in the worse hoist "
+               f"Its friction IAE is {_iae(rec['iae'])} in the worse hoist "
                f"direction, against {t1} for Theorem 1 alone and {mrac} with the paper's MRAC "
                "at the printed rate."]
     out.append("In the ideal world no design qualifies." if rec_ideal["best"] is None else
                f"In the ideal world the best is {labels[rec_ideal['best']]} "
-               f"({quantity(rec_ideal['iae'], 'm s')}).")
+               f"({_iae(rec_ideal['iae'])}).")
     failed, n = list(rec["failed"]), len(rec["qualified"]) + len(rec["failed"])
     if rec["best"] is not None:
         out.append("Every design qualifies with everything together." if not failed else
@@ -503,7 +548,9 @@ def degradation_phrase(fraction):
     if not math.isfinite(fraction):
         return ("nothing to measure (a run left the admissible region, or Theorem 1 with "
                 "friction is not worse than without)")
-    pct = number(100 * fraction)
+    def share(x):  # as the table of shares prints it
+        return in_book_notation(f"{x:z.{SHARE_DECIMALS}f}")
+    pct = share(100 * fraction)
     if pct == "100":
         return "all of the friction degradation"
     if fraction > 1:
@@ -512,7 +559,7 @@ def degradation_phrase(fraction):
         return f"{pct} % of the friction degradation"
     if pct == "0":
         return "none of the friction degradation"
-    return f"none of the friction degradation (it adds {number(-100 * fraction)} % to it)"
+    return f"none of the friction degradation (it adds {share(-100 * fraction)} % to it)"
 
 
 #: The hoist directions as a clause, the load named once ("while the load is lowered and 66 %

@@ -50,12 +50,13 @@ from .chapter5 import DT_OUT
 from .chapter5_runs import GAMMA_GRID
 from .reweighting import (EFFORT_TOLERANCE, check_integral_weight, friction_runs,
                           reweighted_theorem1)
+from .wording import number
 
 __all__ = [
     "DESIGN_NAMES", "LABELS", "TEX_LABELS", "N_FROZEN_LENGTHS",
     "DOB_BANDWIDTH", "COULOMB_FF_LEVEL", "UNCERTIFIED_BECAUSE", "Controller", "DesignRecord",
     "comparison_profile", "comparison_profiles", "build_controllers",
-    "with_pointwise_mrac", "PLAIN_LABELS", "label_list", "COLOURS", "MARKERS",
+    "with_pointwise_mrac", "PLAIN_LABELS", "label_list", "in_book_names", "COLOURS", "MARKERS",
 ]
 
 DESIGN_NAMES = ("theorem1", "theorem1_mrac_printed", "theorem1_mrac_best",
@@ -90,6 +91,20 @@ def label_list(names, plain=False):
     """The labels of ``names`` joined by "; " (a label may hold a comma), "none" if empty."""
     labels = PLAIN_LABELS if plain else LABELS
     return "; ".join(labels[n] for n in names) if len(names) else "none"
+
+
+def in_book_names(designs):
+    """``designs`` with each design name replaced by its book name in plain text
+    (:data:`PLAIN_LABELS`), for a printout: a name, ``None``, a list of names, or a mapping
+    keyed by names (its values kept), e.g. ``{"Theorem 1": 8.54, ...}``."""
+    if designs is None:
+        return None
+    if isinstance(designs, str):
+        return PLAIN_LABELS[designs]
+    if isinstance(designs, dict):
+        return {PLAIN_LABELS[n]: v for n, v in designs.items()}
+    return [PLAIN_LABELS[n] for n in designs]
+
 
 #: Rope lengths of the frozen LQR table (uniform on the ``l`` range).
 N_FROZEN_LENGTHS = 61
@@ -436,7 +451,7 @@ class _Builder:
         mrac = sim.mrac_setup(self.params, th1.K, P, gamma_s, sigma, error_model="paper")
         self.built["theorem1_mrac_printed"] = _constant(
             "theorem1_mrac_printed", th1.K, f"solved ({th1.info.status}); MRAC at "
-            f"$\\gamma_s$ = {gamma_s:.3g}", mrac)
+            f"$\\gamma_s$ = {number(gamma_s)}", mrac)
         if "theorem1_mrac_best" in self.names:
             self.scan = _mrac_scan(self.params, self.box, th1, mrac, sigma, self.r,
                                    self.t_final, self.profile, gamma_grid)
@@ -444,7 +459,7 @@ class _Builder:
                 gb = self.scan["gamma_best"]
                 self.built["theorem1_mrac_best"] = _constant(
                     "theorem1_mrac_best", th1.K, f"solved ({th1.info.status}); MRAC at the "
-                    f"best supported $\\gamma_s$ = {gb:.3g}", mrac.with_rates(gb, sigma))
+                    f"best supported $\\gamma_s$ = {number(gb)}", mrac.with_rates(gb, sigma))
             else:
                 self.left_out["theorem1_mrac_best"] = (
                     "no rate of the scan supports the claim (chapter 5's rule)")
@@ -487,18 +502,18 @@ class _Builder:
             rw["result"] = th_c
             self.built["theorem1_reweighted"] = _constant(
                 "theorem1_reweighted", th_c.K, f"solved ({th_c.info.status}); "
-                f"integral weight × {rw['c']:.3g}")
+                f"integral weight × {number(rw['c'])}")
 
     def compensated(self, dob_bandwidth, coulomb_ff_level):
         """Theorem 1's K unchanged with an observer or a feed-forward (not covered by its
         certificate)."""
         th1 = self.th1
         for name, how, opts in (
-                ("theorem1_dob", f"momentum observer at {dob_bandwidth:.3g} rad/s; the "
+                ("theorem1_dob", f"momentum observer at {number(dob_bandwidth)} rad/s; the "
                  "observer's loop is not covered by Theorem 1's certificate",
                  {"dob_bandwidth": dob_bandwidth}),
                 ("theorem1_coulomb_ff", f"Coulomb feed-forward of one level, "
-                 f"{coulomb_ff_level:.3g} N", {"coulomb_ff_level": coulomb_ff_level})):
+                 f"{number(coulomb_ff_level)} N", {"coulomb_ff_level": coulomb_ff_level})):
             if name in self.names:
                 self.built[name] = replace(_constant(
                     name, th1.K, f"Theorem 1's K ({th1.info.status}) + " + how,
