@@ -363,9 +363,10 @@ def test_steps_table_says_not_settled_with_the_horizon():
                      common_P={}, scan={"best_metrics": None, "gamma_best": NAN}, profile=None)
     text = figures.steps_table(steps, 30.0).data
     assert "not settled in 30\u00a0s" in text and "13.3" in text and "13.31" not in text  # the text's digits
-    # the change of -0.04 % prints as 0.0, without a sign (no signed zero), and no hyphen-minus
-    assert "inf" not in text.replace("$\\tilde", "") and "-0.0" not in text and "+0.0" not in text
-    assert "  - 0.0\n" in text and not re.search(r"(?<![\w.])-\d", text)
+    # the change of -0.04 % prints as 0 (below 0.05 %, as the text says it), without a sign
+    # (no signed zero), and no hyphen-minus
+    assert "inf" not in text.replace("$\\tilde", "") and "-0" not in text and "+0" not in text
+    assert "  - 0\n" in text and not re.search(r"(?<![\w.])-\d", text)
 
 
 @pytest.fixture(scope="module")

@@ -185,17 +185,25 @@ def test_mismatch_bins_and_the_monte_carlo_sentence_cases():
     assert one[1]["trend"] == "not measured" and one[1]["b"] == "no scenario"
     boxed = studies.monte_carlo_sentence(counts(["lowering"], [0], 3, left=2, failed=1),
                                          counts(["a", "b"], [0, 0], 3), 5.5, ["a", "b"])[0]
-    assert "none of the 4 scenarios (of these, 2 left the box and 1 failed) lowering" in boxed
+    assert ("none of the 4 scenarios (of these, 2 left the box, 1 failed and 1 stayed inside "
+            "it without supporting the claim) lowering") in boxed
     assert "no scenario hauling it up" in boxed
 
 
 @pytest.mark.parametrize("supported, left, failed, want", [
     (9, 14, 0, "9 of 23 scenarios (the other 14 left the box)"),
     (22, 1, 0, "22 of 23 scenarios (the other one left the box)"),
-    (12, 3, 1, "12 of 23 scenarios (of the other 11, 3 left the box and 1 failed)"),
+    (12, 3, 1, "12 of 23 scenarios (of the other 11, 3 left the box, 1 failed and 7 stayed "
+               "inside it without supporting the claim)"),
+    (8, 14, 0, "8 of 23 scenarios (of the other 15, 14 left the box and 1 stayed inside it "
+               "without supporting the claim)"),  # issue 35: every run accounted for
+    (12, 0, 1, "12 of 23 scenarios (of the other 11, 1 failed and 10 stayed inside the box "
+               "without supporting the claim)"),
+    (9, 0, 0, "9 of 23 scenarios"),
     (20, 0, 3, "20 of 23 scenarios (the other 3 failed)"),
     (0, 23, 0, "none of the 23 scenarios (all 23 left the box)"),
-    (0, 5, 0, "none of the 23 scenarios (of these, 5 left the box)"),
+    (0, 5, 0, "none of the 23 scenarios (of these, 5 left the box and 18 stayed inside it "
+              "without supporting the claim)"),
     (23, 0, 0, "all 23 scenarios"),
 ])
 def test_support_phrase_says_what_the_other_scenarios_did(supported, left, failed, want):

@@ -30,6 +30,9 @@ __all__ = ["RATIOS", "PLOT_RESOLUTION", "rate_colour", "qr_scaling_figure",
 RATIOS = {"iae_ratio": "IAE", "ess_ratio": "final error $|e_{ss}|$",
           "swing_ratio": "residual swing"}
 _FONT = 9
+#: Tick labels of the maps of Fig. 6.3 [pt]: matplotlib's default size, legible at the book's
+#: width (the maps' "× 10ⁿ" labels were unreadable at 8 pt).
+_TICK_FONT = 10
 
 
 def _style(ax, xlabel=None, ylabel=None):
@@ -121,9 +124,9 @@ def mrac_gains_figure(mg, gamma_grid, sigma_grid, gamma_s, sigma):
             sy, sx = np.nonzero((g["supported"].to_numpy() > 0) & (g["left_box"].to_numpy() > 0))
             ax.plot(sx, sy, "x", color="k", ms=4)
             ax.plot(j_p, i_p, "o", mfc="none", mec="k", ms=10)
-            ax.set_xticks(range(len(sigma_grid)), _every_other(sigma_grid), fontsize=8,
+            ax.set_xticks(range(len(sigma_grid)), _every_other(sigma_grid), fontsize=_TICK_FONT,
                           rotation=35, ha="right")
-            ax.set_yticks(range(len(gamma_grid)), _every_other(gamma_grid), fontsize=8)
+            ax.set_yticks(range(len(gamma_grid)), _every_other(gamma_grid), fontsize=_TICK_FONT)
             if row == len(ems) - 1:
                 ax.set_xlabel(r"$\sigma$ [1/s]", fontsize=_FONT)
             if col == 0:
@@ -131,7 +134,7 @@ def mrac_gains_figure(mg, gamma_grid, sigma_grid, gamma_s, sigma):
             if row == 0:
                 ax.set_title(label, fontsize=10)
     cb = fig.colorbar(im, ax=axes, location="right", shrink=0.8)
-    cb.ax.tick_params(labelsize=8)
+    cb.ax.tick_params(labelsize=_TICK_FONT)
     cb.set_label(r"$\log_{10}$ of the ratio LQ + MRAC / LQ only [–]", fontsize=_FONT)
     check_column_figure(fig)
     return fig

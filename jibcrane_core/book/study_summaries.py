@@ -181,22 +181,28 @@ def monte_carlo_breakdown(frame, n_bins=3):
 
 def support_phrase(row, what="scenarios"):
     """"9 of 23 scenarios (the other 14 left the box)", "12 of 23 scenarios (of the other
-    11, 3 left the box and 1 failed)" of one claim_counts row: the scenarios (``what``,
-    plural) that support the claim inside the Theorem 2 box, and how many of the others
-    left the box or failed."""
+    11, 3 left the box, 1 failed and 7 stayed inside it without supporting the claim)" of one
+    claim_counts row: the scenarios (``what``, plural) that support the claim inside the
+    Theorem 2 box, and what every other one did: left the box, failed, or stayed inside the
+    box without supporting the claim (the counts add up to the others). A phrase whose other
+    scenarios all stayed inside the box says only the count ("9 of 23 scenarios")."""
     n = int(row["n"]) + int(row["failed"])
     if n == 0:
         return f"no {what.removesuffix('s')}"
     supported = int(row["supported_inside_theorem2_box"])
-    counts = [(int(row[k]), w) for k, w in (("left_theorem2_box", "left the box"),
-                                             ("failed", "failed")) if int(row[k])]
-    text = count_phrase(supported, n, what)
-    if not counts:
-        return text
+    left, failed = int(row["left_theorem2_box"]), int(row["failed"])
     others = n - supported
+    inside = others - left - failed  # finished inside the box, claim not supported
+    text = count_phrase(supported, n, what)
+    counts = [(k, w) for k, w in ((left, "left the box"), (failed, "failed"),
+                                  (inside, "stayed inside it without supporting the claim"
+                                   if left else "stayed inside the box without supporting "
+                                   "the claim")) if k]
+    if not (left or failed):
+        return text
     if n == 1:  # "none of the scenarios (there is only one, and it left the box)"
         return f"{text[:-1]}, and it {counts[0][1]})"
-    if len(counts) == 1 and counts[0][0] == others:  # every other run left the box (failed)
+    if len(counts) == 1:  # every other run left the box (failed)
         who = ("the other one" if others == 1 else f"the other {others}") if supported else \
             ("it" if others == 1 else "both" if others == 2 else f"all {others}")
         return f"{text} ({who} {counts[0][1]})"
