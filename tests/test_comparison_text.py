@@ -529,3 +529,12 @@ def test_sentences_quote_the_digits_of_the_tables():
     ref_row = {"iae": 2.52, "overshoot": 1.0, "final_error": 0.0, "settled": True}
     text = say.equal_effort_verdict(rw_row, ref_row, "A", "B")
     assert "3.99 m s" in text and "overshoots by 7.9 % and ends 39.1 mm" in text
+
+
+def test_ledger_short_is_one_sentence_with_a_case_for_no_design():
+    """Issue 35: the introduction's claims-table cell on chapter 9 is one sentence."""
+    assert say.ledger_short(_rc(), 8.54) == (
+        "With everything together its friction IAE is 4.48 m s in the worse hoist direction, "
+        "against 8.54 m s for Theorem 1 alone.")
+    none = say.ledger_short(_rc(best=None), 15.0)
+    assert none.startswith("No design qualifies") and "15.00 m s" in none and none.count(".") == 2

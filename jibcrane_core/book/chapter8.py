@@ -403,8 +403,10 @@ def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak
     low = min(finite, key=finite.get)
     largest = max(abs(v) for v in finite.values())
     if largest < LITTLE_CHANGE:
-        s += (f" At the notebook's rate the MRAC changes the friction IAE by at most "
-              f"{number(100 * largest, 2)} %. There, the certificate it would lose buys little.")
+        at_most = mrac_change_text(largest)  # the digits of the bullet and the table
+        s += (" At the notebook's rate the MRAC changes the friction IAE by "
+              + ("less than 0.05 %" if at_most == "0 %" else f"at most {at_most.lstrip('+')}")
+              + ". There, the certificate it would lose buys little.")
     elif finite[low] <= -LITTLE_CHANGE:
         s += (f" At the notebook's rate the MRAC lowers the friction IAE by up to "
               f"{number(-100 * finite[low], 2)} %, for {LABELS[low]}. What it buys there must "

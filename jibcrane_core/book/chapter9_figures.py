@@ -543,7 +543,7 @@ def observer_bullets(res):
 
 def glue_values(setup, designs, study, res, repro):
     """Every number and phrase the chapter's text glues (key -> value), the intro's
-    ``nb09-ledger``, ``nb09-ledger-verdict``, ``nb09-recommendation`` and ``nb09-band-pct``
+    ``nb09-ledger``, ``nb09-ledger-short``, ``nb09-recommendation`` and ``nb09-band-pct``
     among them. Numbers that
     prose shows are glued as text (:func:`~jibcrane_core.book.wording.number`)."""
     rw, c = designs.record.reweighting, setup.checked
@@ -594,5 +594,6 @@ def glue_values(setup, designs, study, res, repro):
         "nb09-all-not-qualified": label_list(list(rec["failed"]), plain=True),
         # the introduction's sentences: all of them, and the first two in its claims table
         "nb09-ledger": whole_numbers(" ".join(ledger)),
-        "nb09-ledger-verdict": whole_numbers(" ".join(ledger[:2])),
+        # the claims table's cell: one sentence (the design is in its verdict column)
+        "nb09-ledger-short": whole_numbers(say.ledger_short(rec, all_worse["theorem1"])),
     }

@@ -19,7 +19,8 @@ __all__ = ["linear_loop_phrase", "adaptive_phrase", "outcome_phrase", "stability
            "equal_effort_text", "saturation_text", "outcome_summary", "recommendation_bullet",
            "recommendation_text", "rule_text", "mrac_change_text", "reproduction_text",
            "noise_text",
-           "equal_effort_verdict", "with_stability", "ledger_sentences", "degradation_phrase",
+           "equal_effort_verdict", "with_stability", "ledger_sentences", "ledger_short",
+           "degradation_phrase",
            "dob_bullet", "bandwidth_choice_text", "RULE_TEXT", "METRIC_DECIMALS",
            "metric_format", "metric_text"]
 
@@ -538,6 +539,20 @@ def ledger_sentences(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels, dob
                 text += f", the MRAC at its best supported rate {_removed({'': worst_m}, True)}"
             out.append(text + ".")
     return out
+
+
+def ledger_short(rec, theorem1_iae):
+    """The introduction's claims-table cell on chapter 9, one sentence: the recommended
+    design's friction IAE against Theorem 1's with everything together (the design is named
+    in the verdict column), or that no design qualifies.
+
+    Cases: a recommended design; none (Theorem 1's IAE alone)."""
+    t1 = _iae(theorem1_iae)
+    if rec["best"] is None:
+        return (f"No design qualifies with everything together; Theorem 1 alone reaches a "
+                f"friction IAE of {t1} in the worse hoist direction.")
+    return (f"With everything together its friction IAE is {_iae(rec['iae'])} in the worse "
+            f"hoist direction, against {t1} for Theorem 1 alone.")
 
 
 def degradation_phrase(fraction):
