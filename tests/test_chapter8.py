@@ -485,3 +485,13 @@ def test_recommendation_says_when_the_recommended_frozen_loop_is_unstable():
     assert "a wrong certificate" in at_rest and "does not contradict" not in at_rest
     assert "a wrong certificate" in c8.frozen_unstable_sentence("scheduled_common", 3, 1728, True)
     assert c8.frozen_unstable_sentence("scheduled_pdlf", 0, 1728, True) == ""
+
+
+def test_recommendation_speaks_of_a_lost_certificate_only_when_one_is_lost():
+    """A recommended design whose A_m(l) keeps a common P loses nothing under the MRAC."""
+    keeps = _reco(has_P={"scheduled_common": True, "scheduled_pdlf": True})
+    assert "so the MRAC keeps it" in keeps and "would lose" not in keeps
+    assert "it buys little there" in keeps
+    assert "the certificate it would lose buys little" in _reco()
+    lowers = _reco(has_P={"scheduled_pdlf": True}, mrac={"theorem1": -0.474})
+    assert "by up to 47 %, for Theorem 1." in lowers and "would lose" not in lowers

@@ -397,6 +397,8 @@ def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak
                       "gain is the only one with both certificates.")
         else:
             s += " Its $A_m(l)$ has a common $P$ of eq. (15) on the grid, so the MRAC keeps it."
+    # only a scheduled design without a common P loses Theorem 2 under the MRAC
+    loses = best != "theorem1" and not has_P.get(best, False)
     finite = {n: v for n, v in mrac_change.items() if math.isfinite(v)}
     if not finite:
         return s + " The MRAC's effect on the friction IAE is undefined here."
@@ -406,11 +408,13 @@ def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak
         at_most = mrac_change_text(largest)  # the digits of the bullet and the table
         s += (" At the notebook's rate the MRAC changes the friction IAE by "
               + ("less than 0.05 %" if at_most == "0 %" else f"at most {at_most.lstrip('+')}")
-              + ". There, the certificate it would lose buys little.")
+              + (". There, the certificate it would lose buys little." if loses else
+                 ": it buys little there."))
     elif finite[low] <= -LITTLE_CHANGE:
         s += (f" At the notebook's rate the MRAC lowers the friction IAE by up to "
-              f"{number(-100 * finite[low], 2)} %, for {LABELS[low]}. What it buys there must "
-              "be weighed against the certificate it would lose.")
+              f"{number(-100 * finite[low], 2)} %, for {LABELS[low]}."
+              + (" What it buys there must be weighed against the certificate it would lose."
+                 if loses else ""))
     else:
         high = max(finite, key=finite.get)
         s += (f" At the notebook's rate the MRAC raises the friction IAE, by up to "
