@@ -256,7 +256,8 @@ def _run(direction, l_start, l_end, labels, lq=None, mrac=None, ok=True):
     rates = {}
     for key, label in labels.items():
         rates[key] = None if label is None else {
-            **mrac, "gamma_s": 5.5, "ok": ok, "status": "ok" if ok else "diverged",
+            **mrac, "gamma_s": 5.5e-5 if key == "printed" else 5.5, "ok": ok,
+            "status": "ok" if ok else "diverged",
             "left_theorem2_box": False, "label": label, "text": "…"}
     return {"direction": direction, "profile": sim.HoistProfile(l_start, l_end, 0.5, 4.0),
             "outside_box": None, "lq": {**lq, "ok": True, "status": "ok"}, "lq_mrac": rates}
@@ -434,3 +435,26 @@ def test_claim_in_words_prints_significant_digits_and_names_an_undefined_ratio()
                                      "inert": True})
     assert words == {"iae_ratio": "0.999", "ess_ratio": "1", "swing_ratio": "undefined",
                      "supported": False, "inert": True}
+
+
+def test_iae_by_run_names_the_runs_as_the_tables_do():
+    """The visible printout of Figs. 3-4's IAE: the tables' run names and digits."""
+    exp = runs.Experiment.__new__(runs.Experiment)
+    exp.metrics = {"lq": {"iae": 7.70411}, "lq_mrac": {"iae": 7.69766},
+                   "lq_no_friction": {"iae": 2.41290}}
+    assert runs.iae_by_run(exp) == {"LQ only": "7.704 m s", "LQ + MRAC": "7.698 m s",
+                                    "LQ, no friction": "2.413 m s"}
+
+
+def test_a_run_off_the_printed_rate_is_not_called_printed():
+    """A re-run at another gamma_s: its direction sentences say "this run's rate"."""
+    both = {"printed": "inert", "best": "supported"}
+    dirs = {n: _run(n, *((0.1, 0.6) if n == "lowering" else (0.6, 0.1)), both)
+            for n in ("lowering", "hauling_up")}
+    assert dirs5.direction_claims_sentence(dirs, "printed")[0].startswith("At the printed rate")
+    for d in dirs.values():
+        d["lq_mrac"]["printed"]["gamma_s"] = 0.0055
+    text, _ = dirs5.direction_claims_sentence(dirs, "printed")
+    assert text.startswith("At this run's rate") and "printed" not in text
+    assert "At this run's rate (0.0055)" in dirs5.direction_run_sentence(dirs["lowering"])
+    assert "printed" not in dirs5.direction_metrics_sentence(dirs, "printed")[0]

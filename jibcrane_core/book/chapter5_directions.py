@@ -19,12 +19,13 @@ from __future__ import annotations
 import numpy as np
 
 from ..mathematics import simulate as sim
+from ..mathematics.printed import PAPER_GAMMA_S
 from . import wording
 from .chapter5 import METRIC_DIGITS, ratio_trend
 
 __all__ = ["DIRECTIONS", "DIRECTION_WORDS", "DIRECTION_PHRASES", "DIRECTION_METRICS",
            "DIRECTION_RATES", "profile_direction", "reversed_profile", "direction_profiles",
-           "rope_words", "rope_prose", "ROPE_VERBS", "motion_words", "direction_run_sentence", "direction_claims_sentence",
+           "rope_words", "rope_prose", "ROPE_VERBS", "rate_words", "motion_words", "direction_run_sentence", "direction_claims_sentence",
            "direction_metrics_sentence"]
 
 #: The hoist directions of a rope profile, by the sign of l' (lowering: the rope is paid out).
@@ -39,6 +40,20 @@ DIRECTION_METRICS = {"iae": "IAE", "peak_gamma": "peak swing", "residual_swing":
 #: The rates at which both directions are run: key -> words (the study's best rate is
 #: ``simulate.best_supported_rate``: the lowest IAE among the supported runs, else among all).
 DIRECTION_RATES = {"printed": "the printed rate", "best": "the study's best rate"}
+
+
+def rate_words(key, directions_or_run):
+    """The words of the rate ``key`` of :data:`DIRECTION_RATES` for these runs: "the printed
+    rate" only at the paper's gamma_s, else "this run's rate" (a run at another gamma_s
+    must not be called printed); "the study's best rate"."""
+    if key != "printed":
+        return DIRECTION_RATES[key]
+    runs = [directions_or_run] if "profile" in directions_or_run else list(
+        directions_or_run.values())
+    rates = [r["lq_mrac"]["printed"]["gamma_s"] for r in runs
+             if (r.get("lq_mrac") or {}).get("printed") is not None]
+    at_paper = all(np.isclose(g, PAPER_GAMMA_S, rtol=1e-12) for g in rates)
+    return DIRECTION_RATES[key] if at_paper else "this run's rate"
 
 
 def profile_direction(profile):
@@ -110,7 +125,7 @@ def _lq_words(lq):
 def _rate_words(run, key):
     """One rate of one direction: its claim label and why."""
     mrac = run["lq_mrac"].get(key)
-    where = DIRECTION_RATES[key]
+    where = rate_words(key, run)
     if mrac is None:
         return (f"At {where} there is nothing to compare (the study of the adaptation rate was "
                 "skipped or supports no rate).")
@@ -164,7 +179,7 @@ def direction_claims_sentence(directions, key):
         ``case`` is "outside box" (a reversed profile outside the box of eq. (29)), "fixed
         rope", "not run", "run failed", "same" or "depends".
     """
-    where = DIRECTION_RATES[key]
+    where = rate_words(key, directions)
     outside = [DIRECTION_WORDS[n] for n, d in directions.items() if d.get("outside_box")]
     if outside:
         return (f"At {where} the directions are not compared: {wording.join(outside)} was not "
@@ -212,7 +227,7 @@ def direction_metrics_sentence(directions, key):
         ``depends`` (the others), ``same_text`` and ``depends_text`` (short clauses for
         other pages; "none" when empty) and ``case``.
     """
-    where = DIRECTION_RATES[key]
+    where = rate_words(key, directions)
     if not _finished(directions, key):
         text = (f"At {where} the metrics are not compared (a direction was not run or did not "
                 "finish).")

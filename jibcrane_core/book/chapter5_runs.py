@@ -20,11 +20,12 @@ import numpy as np
 
 from ..mathematics import lyapunov
 from ..mathematics import simulate as sim
-from .chapter5 import (CHAPTER5_DEFAULTS, DT_OUT, STEP, Creep, Design, claim, claim_parts,
-                       literal_creep)
+from . import wording
+from .chapter5 import (CHAPTER5_DEFAULTS, DT_OUT, METRIC_DIGITS, STEP, Creep, Design, claim,
+                       claim_parts, literal_creep)
 from .chapter5_directions import DIRECTION_RATES, DIRECTIONS, direction_profiles
 
-__all__ = ["GAMMA_GRID", "LONG_FACTOR", "RUN_NAMES", "FIGURE_RUNS", "Experiment", "GammaStudy",
+__all__ = ["GAMMA_GRID", "LONG_FACTOR", "RUN_NAMES", "RUN_LABELS", "iae_by_run", "FIGURE_RUNS", "Experiment", "GammaStudy",
            "FigureRuns", "Chapter5", "experiment", "gamma_study", "figure_runs", "drift_runs",
            "friction_law_runs", "law_mrac_runs", "long_runs", "normalisations",
            "Normalisations", "direction_runs", "run_chapter5", "reproducibility", "record"]
@@ -36,6 +37,8 @@ LONG_FACTOR = 4
 #: Width of the lines of the reproducibility printout.
 LOG_WIDTH = 90
 RUN_NAMES = ("lq", "lq_mrac", "lq_no_friction")  # the runs of Figs. 3-4
+#: The runs of :data:`RUN_NAMES` as the chapter's tables name them.
+RUN_LABELS = {"lq": "LQ only", "lq_mrac": "LQ + MRAC", "lq_no_friction": "LQ, no friction"}
 FIGURE_RUNS = ("lq", "lq_mrac", "lq_mrac_best")  # per gain: LQ, printed and best rate
 
 
@@ -471,3 +474,9 @@ def record(res):
                        for name, run in res.directions.items()},
     }
 
+
+def iae_by_run(experiment):
+    """The IAE of each run of Figs. 3-4 by its name in the tables, as they print it
+    (:data:`chapter5.METRIC_DIGITS`), e.g. ``{"LQ only": "7.704 m s", ...}``."""
+    return {RUN_LABELS[n]: wording.quantity(m["iae"], "m s", METRIC_DIGITS)
+            for n, m in experiment.metrics.items()}

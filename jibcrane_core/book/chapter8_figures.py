@@ -377,33 +377,39 @@ def results(checked, schedules, record, costs, ltv, toward, rates, steps, text):
 
 
 def reproducibility(record, controllers, costs, steps, rate_notes):
-    """The folded section's printout: solver records, margins, table errors, steps, tails."""
+    """The folded section (Markdown bullets, the designs by their book names, numbers in
+    words' notation): solver records, margins, table errors, steps, the swept cost's tails."""
     res = {d: v for d, v in record.scheduled.items() if not isinstance(v, str)}
+
+    def sched(d):
+        return LABELS[f"scheduled_{d}"]
+
     out = []
     for d, r_ in res.items():
         err = controllers[f"scheduled_{d}"].schedule.interpolation_error(r_.K)
-        out += [f"{d}: status {r_.info.status}, {len(r_.l_nodes)} l nodes "
-                f"{np.round(r_.l_nodes, 3).tolist()},\n    worst margin "
-                f"{r_.info.worst_margin:.1e}, passes "
-                f"{[a['status'][:24] for a in r_.info.attempts]}"
-                + (f"; {r_.info.note}" if r_.info.note else ""),
-                f"    table error of K(l) in the simulator {err:.1e}"]
-    out += [f"{d}: {why}" for d, why in costs.not_solved.items()]
-    out.append("worst LMI margins (paper coordinates; positive = satisfied):")
-    out += [f"  {n}: {m:.1e}" + (f"; smallest interval margin over l {costs.interval[n]:.1e}"
-                                 if n in costs.interval else "")
-            for n, m in costs.margins.items()]
-    out.append(f"rate box solves: {rate_notes or 'all solved and improved'}")
-    out += ["common P of eq. (15) on a grid:"] + [f"  {d}: {t}"
-                                                  for d, t in steps.common_P.items()]
-    out += ["mean step of the error-controlled integration [s]:"] + [
-        f"  {n}: {h:.1e}" for n, h in steps.h_used.items()]
-    out.append(f"swept-l cost: T = {costs.t_cost} s; cost after T (bound; frozen LQR: frozen "
-               "estimate):")
-    out += [f"  {n}: {v:.1e}" for n, v in costs.cost_tail.items()]
+        out += [f"* {sched(d)}: status {r_.info.status}, {len(r_.l_nodes)} nodes of $l$ "
+                f"({', '.join(number(x) for x in r_.l_nodes)} m), worst margin "
+                f"{number(r_.info.worst_margin, 2)}, passes "
+                f"{', '.join(a['status'][:24] for a in r_.info.attempts)}"
+                + (f"; {r_.info.note}" if r_.info.note else "")
+                + f"; table error of $K(l)$ in the simulator {number(err, 2)}."]
+    out += [f"* {sched(d)}: {why}." for d, why in costs.not_solved.items()]
+    out.append("* Worst LMI margins (paper coordinates; positive = satisfied): " + "; ".join(
+        f"{LABELS[n]} {number(m, 2)}" + (f", smallest interval margin over $l$ "
+                                         f"{number(costs.interval[n], 2)}"
+                                         if n in costs.interval else "")
+        for n, m in costs.margins.items()) + ".")
+    out.append(f"* Rate box solves: {rate_notes or 'all solved and improved'}.")
+    out.append("* Common $P$ of eq. (15) on a grid: " + "; ".join(
+        f"{sched(d)} {t}" for d, t in steps.common_P.items()) + ".")
+    out.append("* Mean step of the error-controlled integration: " + "; ".join(
+        f"{LABELS[n]} {quantity(h, 's', 2)}" for n, h in steps.h_used.items()) + ".")
+    out.append(f"* Swept-$l$ cost over $T$ = {quantity(costs.t_cost, 's')}; the cost after $T$ "
+               "(a bound; frozen LQR: a frozen estimate): " + "; ".join(
+                   f"{LABELS[n]} {number(v, 2)}" for n, v in costs.cost_tail.items()) + ".")
     scan = steps.scan
-    out.append(f"Theorem 1 + MRAC over chapter 5's rates (IAE [m s]; best "
-               f"{scan['gamma_best']:g}):")
-    out += [f"  gamma_s = {gs:.2g}: {iae:.3f}"
-            for gs, iae in zip(scan["gamma_grid"], scan["metrics"]["iae"])]
+    out.append(f"* Theorem 1 + MRAC over chapter 5's rates, friction IAE (best "
+               f"$\\gamma_s$ = {number(scan['gamma_best'], 2)}): " + "; ".join(
+                   f"$\\gamma_s$ = {number(gs, 2)}: {step_text(iae, 'm s')}"
+                   for gs, iae in zip(scan["gamma_grid"], scan["metrics"]["iae"])) + ".")
     return "\n".join(out)
