@@ -150,7 +150,7 @@ def test_riccati_oracle_agrees_with_python_control(default_solve):
             assert cell in table
     # the visible printout and the glued text use the table's digits
     dK = c2.number(oracle.max_gain_difference, c2.DELTA_DIGITS)
-    assert dK in table
+    assert dK in table and c2.oracle_difference(oracle) == dK
 
 
 def test_riccati_oracle_reports_a_solver_failure(monkeypatch):
@@ -160,6 +160,9 @@ def test_riccati_oracle_reports_a_solver_failure(monkeypatch):
     params = CraneParameters()
     oracle = c2.riccati_oracle(params, UncertaintyBox(), None, 1.0)
     assert oracle.rows == [] and len(oracle.failed) == 3 and oracle.max_gain_difference is None
+    # the visible line of the oracle says so in words (k_t = 10⁴ crashed number(None))
+    assert c2.oracle_difference(oracle) == "none certified"
+    assert c2.oracle_decimals(oracle) == c2.ORACLE_GAIN_DIGITS - 1
     assert oracle.failed[0]["status"] == "max_iterations"
     K_lqr, _ = lq.frozen_lqr(params, (0.1, 0, 0))
     fastest = np.abs(cl.closed_loop_poles(params, [(0.1, 0, 0)], K_lqr).real).max()

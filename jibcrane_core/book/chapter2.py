@@ -36,18 +36,18 @@ from .tables import GAIN_TEX, GAIN_UNITS, book_table, in_book_notation
 from .wording import count_phrase, join, number, percent, quantity, trend
 
 __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sentence",
-           "gain_table", "gain_verdict", "gain_scale_sentence", "margin_table", "certificate_sentence", "OracleComparison",
-           "riccati_oracle", "oracle_table", "vertex_table", "pole_figure", "ltv_figure",
-           "lyapunov_sentence", "LTV_STEP_TOL", "invariances", "invariance_table",
-           "tiebreak_study", "tiebreak_table", "TIEBREAK_SLACKS", "INVARIANCE_NAMES",
-           "solver_tolerance", "solver_log", "results_record", "GAIN_DIGITS", "BOUND_DIGITS",
-           "DELTA_DIGITS", "MARGIN_DIGITS", "ORACLE_GAIN_DIGITS", "oracle_decimals", "gain_summary"]
+           "gain_table", "gain_verdict", "gain_scale_sentence", "margin_table",
+           "certificate_sentence", "OracleComparison", "riccati_oracle", "oracle_table",
+           "vertex_table", "pole_figure", "ltv_figure", "lyapunov_sentence", "LTV_STEP_TOL",
+           "invariances", "invariance_table", "tiebreak_study", "tiebreak_table",
+           "TIEBREAK_SLACKS", "INVARIANCE_NAMES", "solver_tolerance", "solver_log",
+           "results_record", "GAIN_DIGITS", "BOUND_DIGITS", "DELTA_DIGITS", "MARGIN_DIGITS",
+           "ORACLE_GAIN_DIGITS", "oracle_decimals", "oracle_difference", "gain_summary"]
 
 #: Significant digits of what the chapter prints, one home each: a gain (Table 2.1, printouts),
 #: the bound trace Z, an LMI margin (Table 2.3 and its sentence), the oracle's relative
 #: differences (Table 2.4, glued) and the largest gain of Table 2.4 (:func:`oracle_decimals`).
 GAIN_DIGITS, BOUND_DIGITS, MARGIN_DIGITS, DELTA_DIGITS, ORACLE_GAIN_DIGITS = 4, 5, 3, 2, 5
-
 #: Largest rise of ``V`` over one output step of the LTV run, relative to ``V(0)``, that is
 #: still a rounding error of the integration (its relative tolerance is 1e-8).
 LTV_STEP_TOL = 1e-6
@@ -341,11 +341,15 @@ def gain_scale_sentence(K, K_lqr, K_paper):
 def oracle_decimals(oracle):
     """The decimals of every gain in Table 2.4 (those giving its largest gain
     :data:`ORACLE_GAIN_DIGITS` digits), so ``K.round(oracle_decimals(oracle))`` prints alike."""
-    gains = [abs(float(k)) for r in oracle.rows for k in np.r_[r["K"], r["K_lqr"]]]
-    largest = max(gains, default=0.0)
-    if not largest > 0:
-        return ORACLE_GAIN_DIGITS - 1
-    return max(0, ORACLE_GAIN_DIGITS - 1 - math.floor(math.log10(largest)))
+    largest = max((abs(float(k)) for r in oracle.rows for k in np.r_[r["K"], r["K_lqr"]]),
+                  default=0.0)
+    return max(0, ORACLE_GAIN_DIGITS - 1 - (math.floor(math.log10(largest)) if largest else 0))
+
+
+def oracle_difference(oracle):
+    """Table 2.4's largest relative gain difference as printed, or "none certified"."""
+    d = oracle.max_gain_difference
+    return "none certified" if d is None else number(d, DELTA_DIGITS)
 
 
 def oracle_table(oracle, name="tbl-nb02-oracle"):
@@ -547,26 +551,24 @@ def solver_log(res, tiebreak, joint, motor):
     """The printout of the reproducibility section: the main solve's record (status, passes,
     margins, time), the tie-break steps and the gains of two invariance solves."""
     info = res.info
+    bound, margin = (lambda x: number(x, BOUND_DIGITS)), (lambda x: number(x, MARGIN_DIGITS))
     return "\n".join([
         f"status {info.status}, step {info.step!r}, refined {info.refined},",
         f"  iterations {info.iterations}, solve {info.solve_time_s:.3f} s, "
         f"design margin {info.design_margin:g}",
         "passes: " + "; ".join(f"{a['coordinates']}: {a['status']}" for a in info.attempts),
-        f"cost bound trace Z = {number(res.cost_bound, BOUND_DIGITS)} (trace X11^-1 = "
-        f"{number(info.trace_X11_inv, BOUND_DIGITS)}, step-1 bound "
-        f"{number(info.bound_step1, BOUND_DIGITS)})",
-        f"worst margin (paper coordinates, > 0 = satisfied) "
-        f"{number(info.worst_margin, MARGIN_DIGITS)} on {info.worst_block}",
-        f"  relative {number(info.worst_relative_margin, MARGIN_DIGITS)}, equilibrated "
-        f"{number(info.worst_equilibrated_margin, MARGIN_DIGITS)}, accepted above "
-        f"{number(info.acceptance_rel_tol, 2)}",
-        f"smallest margin the solver saw (scaled coordinates) "
-        f"{number(min(info.scaled_margins.values()), MARGIN_DIGITS)}",
+        f"cost bound trace Z = {bound(res.cost_bound)} (trace X11^-1 = "
+        f"{bound(info.trace_X11_inv)}, step-1 bound {bound(info.bound_step1)})",
+        f"worst margin (paper coordinates, > 0 = satisfied) {margin(info.worst_margin)} on "
+        f"{info.worst_block}",
+        f"  relative {margin(info.worst_relative_margin)}, equilibrated "
+        f"{margin(info.worst_equilibrated_margin)}, accepted above {margin(info.acceptance_rel_tol)}",
+        f"smallest margin the solver saw (scaled) {margin(min(info.scaled_margins.values()))}",
         *(f"refine_rel {rho:g}: refined {v['refined']}" for rho, v in tiebreak.items()),
-        *(f"{what}: {gain_list(K, GAIN_DIGITS)} bound {number(bound, BOUND_DIGITS)}"
-          for what, K, bound in (("K (m_j, m_p, k_t)    ", res.K, res.cost_bound),
-                                 ("K (10x m_j, m_p, k_t)", joint.K, joint.cost_bound),
-                                 ("10 K (10 k_t, 100 R) ", 10 * motor.K, motor.cost_bound)))])
+        *(f"{what}: {gain_list(K, GAIN_DIGITS)} bound {bound(J)}" for what, K, J in (
+            ("K (m_j, m_p, k_t)    ", res.K, res.cost_bound),
+            ("K (10x m_j, m_p, k_t)", joint.K, joint.cost_bound),
+            ("10 K (10 k_t, 100 R) ", 10 * motor.K, motor.cost_bound)))])
 
 
 def results_record(params, box, res, K_paper, oracle, cost_ours, cost_paper, max_re_grid,
