@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from jibcrane_core.book import chapter2 as c2
+from jibcrane_core.book import chapter2_figures
 from jibcrane_core.book.plots import check_column_figure
 from jibcrane_core.mathematics import closed_loop as cl, lq, theorem1
 from jibcrane_core.mathematics.certify import LMISolverError, margin_summary
@@ -218,7 +219,7 @@ def test_lyapunov_sentence_of_the_ltv_run(default_solve):
     t, x = cl.ltv_closed_loop_response(params, res.K, box, cl.LTV_INITIAL_STATE, 15.0, n_out=300)
     V = np.einsum("ti,ij,tj->t", x, res.P, x)
     assert "$V$ falls to" in c2.lyapunov_sentence(t, V)
-    check_column_figure(c2.ltv_figure(t, V, box))
+    check_column_figure(chapter2_figures.ltv_figure(t, V, box))
 
 
 def _fake(K, bound, tol=1e-8):
@@ -263,7 +264,7 @@ def test_tiebreak_study_measures_each_slack(monkeypatch):
 def test_pole_figure_fits_the_column(default_solve):
     params, box, res = default_solve
     grid = box.grid(3)
-    fig = c2.pole_figure(grid, cl.closed_loop_poles(params, grid, res.K),
+    fig = chapter2_figures.pole_figure(grid, cl.closed_loop_poles(params, grid, res.K),
                          cl.closed_loop_poles(params, grid, PAPER_K))
     check_column_figure(fig)
 

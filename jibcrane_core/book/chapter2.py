@@ -1,4 +1,4 @@
-"""Chapter 2's studies, tables, figures and sentences around Theorem 1's gain.
+"""Chapter 2's studies, tables and sentences around Theorem 1's gain.
 
 The chapter's visible calls do the mathematics (:func:`~jibcrane_core.mathematics.theorem1.
 robust_lq_gain`, the numpy re-check of its LMIs, the frozen loops); this module holds what the
@@ -10,7 +10,7 @@ page builds from them, each with a case for every outcome a re-run can meet:
   tie-break step);
 * the tables (:func:`gain_table`, :func:`margin_table`, :func:`oracle_table`,
   :func:`vertex_table`, :func:`invariance_table`, :func:`tiebreak_table`), narrow and without
-  e-notation, and the figures (:func:`pole_figure`, :func:`ltv_figure`);
+  e-notation (the figures are in :mod:`jibcrane_core.book.chapter2_figures`);
 * the generated sentences (:func:`vertex_sentence`, :func:`paper_gain_summary`,
   :func:`certificate_sentence`, :func:`lyapunov_sentence`, :func:`invariance_sentence`),
   built on :mod:`jibcrane_core.book.wording`: the paper's gain unstable at some or all
@@ -27,20 +27,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from matplotlib.cm import ScalarMappable
-from matplotlib.colors import Normalize
 
 from ..mathematics import closed_loop as cl, lq, theorem1
 from ..mathematics.certify import LMISolverError
 from ..mathematics.model import CraneParameters, UncertaintyBox
-from .plots import column_figure
 from .tables import GAIN_TEX, GAIN_UNITS, book_table, in_book_notation
 from .wording import count_phrase, join, number, percent, quantity, trend
 
 __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sentence",
            "gain_table", "gain_verdict", "gain_scale_sentence", "margin_table",
            "certificate_sentence", "OracleComparison", "riccati_oracle", "oracle_table",
-           "vertex_table", "pole_figure", "ltv_figure", "lyapunov_sentence", "LTV_STEP_TOL",
+           "vertex_table", "lyapunov_sentence", "LTV_STEP_TOL",
            "invariances", "invariance_table", "tiebreak_study", "tiebreak_table",
            "TIEBREAK_SLACKS", "INVARIANCE_NAMES", "solver_tolerance", "solver_log",
            "results_record", "GAIN_DIGITS", "BOUND_DIGITS", "DELTA_DIGITS", "MARGIN_DIGITS",
@@ -404,55 +401,6 @@ def vertex_table(box, max_re_paper, cost_ours, cost_paper, name="tbl-nb02-vertic
                       "pole: rightmost pole of the frozen loop with the paper's $K$; $J$: frozen "
                       "LQ cost (same weights, $\\tilde x(0)\\sim\\mathcal N(0,I)$; unbounded where "
                       "the gain leaves the frozen loop unstable); ratio: paper's / ours.", name)
-
-
-def pole_figure(grid, poles, poles_paper):
-    """Closed-loop poles on the grid, ours (left) and the paper's (right), coloured by ``l``:
-    the plane to -6 1/s on top, the slowest poles (the grey strip) enlarged below."""
-    x_zoom = 4.0 * min(poles.real.max(), poles_paper.real.max())
-    in_zoom = np.concatenate([P.ravel()[P.real.ravel() > x_zoom] for P in (poles, poles_paper)])
-    y_zoom = 1.15 * max(np.abs(in_zoom.imag).max(), 0.1)
-    fig, ax = column_figure(2, 2, height=5.4, sharey="row")
-    lengths = grid[:, 0]
-    colours = ScalarMappable(Normalize(lengths.min(), lengths.max()), "viridis")
-    for j, (P, title) in enumerate(((poles, "Theorem 1 (ours)"), (poles_paper, "eq. (32)"))):
-        for i, (xlim, ylim) in enumerate((((-6, 0.5), None),
-                                          ((x_zoom, 0.02 * abs(x_zoom)), (-y_zoom, y_zoom)))):
-            a = ax[i, j]
-            # One marker line per rope length instead of one scatter of every pole: Agg
-            # stamps a line's marker once, 4-5x faster for the 20^3 x 5 poles of a panel.
-            for l in np.unique(lengths):
-                p = P[lengths == l].ravel()
-                a.plot(p.real, p.imag, ls="none", marker="o", ms=math.sqrt(2 if i == 0 else 4),
-                       color=colours.to_rgba(l))
-            a.axvline(0, color="k", lw=0.8)
-            a.set_xlim(*xlim)
-            if ylim is not None:
-                a.set_ylim(*ylim)
-            a.set_xlabel("Re $s$ [1/s]")
-            if j == 0:
-                a.set_ylabel("Im $s$ [1/s]")
-        ax[0, j].set_title(title, fontsize=10)
-        ax[0, j].axvspan(x_zoom, 0.02 * abs(x_zoom), color="0.85", zorder=0)
-    fig.colorbar(colours, ax=ax, label="rope length $l$ [m]")
-    return fig
-
-
-def ltv_figure(t, V, box):
-    """The rope profile at the box limits (left) and ``V(t)/V(0)`` of the LTV run (right)."""
-    l_t, ld_t, ldd_t = cl.rope_sweep_profile(box, t)
-    fig, ax = column_figure(1, 2, height=3.0)
-    ax[0].plot(t, l_t, label="$l$ [m]")
-    ax[0].plot(t, ld_t, label=r"$\dot l$ [m/s]")
-    ax[0].plot(t, ldd_t / 10, label=r"$\ddot l/10$ [m/s²]")
-    ax[0].set_xlabel("time $t$ [s]")
-    ax[0].set_ylabel("rope profile [m, m/s, m/s²]")
-    ax[0].legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.24), ncols=3,
-                 columnspacing=0.8, handlelength=1.2)
-    ax[1].semilogy(t, V / V[0])
-    ax[1].set_xlabel("time $t$ [s]")
-    ax[1].set_ylabel(r"Lyapunov function $V(t)/V(0)$ [–]")
-    return fig
 
 
 def lyapunov_sentence(t, V, figure="fig-nb02-ltv"):
