@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from jibcrane_core.book import chapter10
+from jibcrane_core.book.plots import check_column_figure
 from jibcrane_core.mathematics.descriptor_loops import frozen_grid
 from jibcrane_core.mathematics.lq import frozen_lqr
 from jibcrane_core.mathematics.theorem1 import robust_lq_gain
@@ -88,11 +89,13 @@ def test_single_vertex_sentence_says_the_bound_is_the_riccati_optimum():
 def test_figures_draw_the_grid_values():
     system, res, k_nominal, K_nominal, grid, nominal = _designs((0.5, 2.0))
     fig = chapter10.costs_figure(grid, nominal, res.cost_bound, k_nominal)
+    check_column_figure(fig)  # what glue_figure checks in the notebook
     lines = fig.axes[0].get_lines()
     np.testing.assert_array_equal(lines[1].get_ydata(), grid["actual_cost"])
     assert lines[3].get_ydata()[0] == res.cost_bound
     runs = chapter10.step_runs(system, {"robust": res.K, "nominal": K_nominal}, [0.5, 2.0], 5.0)
     steps = chapter10.steps_figure(runs)
+    check_column_figure(steps)
     assert len(steps.axes) == 2 and all(len(ax.get_lines()) == 3 for ax in steps.axes)
     lo, hi = chapter10.STEP_CLIP
     assert all(lo <= y.min() and y.max() <= hi

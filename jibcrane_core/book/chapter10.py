@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..mathematics.descriptor_loops import step_response
 from . import chapter2, wording
-from .plots import check_column_figure, column_figure
+from .plots import column_figure
 from .tables import book_table
 
 __all__ = ["nominal_stiffness", "costs_figure", "step_runs", "steps_figure", "clip_text",
@@ -76,7 +76,6 @@ def costs_figure(grid, nominal, cost_bound, k_nominal):
     ax.set_ylabel("LQ cost, $x(0) \\sim N(0, I)$")
     ax.legend(fontsize=9, loc="best")
     ax.grid(alpha=0.3)
-    check_column_figure(fig)
     plt.close(fig)
     return fig
 
@@ -102,7 +101,6 @@ def steps_figure(runs):
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("position of mass 2, $y$ [m]")
     axes[0].legend(fontsize=9)
-    check_column_figure(fig)
     plt.close(fig)
     return fig
 

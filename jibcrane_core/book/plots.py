@@ -18,6 +18,7 @@ import io
 
 import matplotlib.pyplot as plt
 import pandas as pd
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.text import Text
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 import numpy as np
@@ -202,6 +203,8 @@ def figure_metrics(fig, dpi=BOOK_DPI):
     dict
         ``width_px``, ``height_px``, ``min_font_px`` and ``smallest_text`` (that text).
     """
+    if not hasattr(fig.canvas, "get_renderer"):  # a closed pyplot figure keeps a bare canvas
+        FigureCanvasAgg(fig)
     fig.draw_without_rendering()  # runs the layout engine, as saving does
     renderer = fig.canvas.get_renderer()
     bbox = fig.get_tightbbox(renderer)
