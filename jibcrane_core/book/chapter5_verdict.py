@@ -156,7 +156,7 @@ def _best_lines(res, rate_words):
         if best["supported"]:  # what it costs (transient swing, current) is in best["text"]
             which = "the load converges and the residual oscillation is suppressed"
         else:
-            which = f"the claim is {best['label']} there"
+            which = f"the claim is {best['label']}"
         inert = _gammas(st.gamma_s[st.inert[k]])
         lines.append(
             f"* Over seven decades of $\\gamma_s$ ({{numref}}`tbl-nb05-support`) the claim is "
