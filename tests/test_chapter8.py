@@ -43,7 +43,8 @@ def test_pole_phrase_names_a_pole_that_is_not_negative(value, words):
 
 
 def test_signed_pole_marks_an_unstable_one():
-    assert c8.signed_pole(-0.275) == "−0.275" and c8.signed_pole(23.04) == "23 (unstable)"
+    assert c8.signed_pole(-0.275) == "−0.275 1/s"
+    assert c8.signed_pole(23.04) == "23 1/s (unstable)"
 
 
 def test_bound_ratio_phrase_equal_and_range():

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from jibcrane_core.book import comparison, comparison_text as say
+from jibcrane_core.book import comparison, comparison_text as say, dob_study
 
 LABELS = {"theorem1": "Theorem 1", "A": "design A", "B": "design B, slow", "C": "design C",
           "theorem1_reweighted": "re-weighted", "scheduled_common": "common X"}
@@ -499,7 +499,7 @@ def test_dob_bullet_cases():
                  "20 rad/s, instead."),
 ], ids=["none", "same", "other"])
 def test_bandwidth_choice_text(chosen, used, want):
-    assert say.bandwidth_choice_text(chosen, used, "under noise").endswith(want)
+    assert dob_study.bandwidth_choice_text(chosen, used, "under noise").endswith(want)
 
 
 def test_ledger_sentences_with_the_observer():
@@ -519,12 +519,12 @@ def test_sentences_quote_the_digits_of_the_tables():
     """Issue 35's rounding rule: a sentence shows a metric with its table's digits (a peak of
     0.18996 A is "0.190 A" as in the table, not "0.19 A" beside a table's "0.189"; an
     overshoot of 7.87 % is "7.9 %"), through the one format of each metric."""
-    assert say.metric_format("peak_current") == "{:z.3f}"
+    assert comparison.metric_format("peak_current") == "{:z.3f}"
     assert "{:z.3f}".format(0.18996) == "0.190"
-    assert say.metric_text("peak_current", 0.18996) == "0.190 A"
-    assert say.metric_text("overshoot", 7.87) == "7.9 %"
-    assert say.metric_text("final_error", -0.0391) == "−39.1 mm"  # shown in mm, a true minus
-    assert say.metric_text("iae", float("inf")) == "unbounded"
+    assert comparison.metric_text("peak_current", 0.18996) == "0.190 A"
+    assert comparison.metric_text("overshoot", 7.87) == "7.9 %"
+    assert comparison.metric_text("final_error", -0.0391) == "−39.1 mm"  # shown in mm, a true minus
+    assert comparison.metric_text("iae", float("inf")) == "unbounded"
     rw_row = {"iae": 3.991, "overshoot": 7.87, "final_error": -0.0391, "settled": False}
     ref_row = {"iae": 2.52, "overshoot": 1.0, "final_error": 0.0, "settled": True}
     text = say.equal_effort_verdict(rw_row, ref_row, "A", "B")
@@ -534,7 +534,7 @@ def test_sentences_quote_the_digits_of_the_tables():
 def test_ledger_short_is_one_sentence_with_a_case_for_no_design():
     """Issue 35: the introduction's claims-table cell on chapter 9 is one sentence."""
     assert say.ledger_short(_rc(), 8.54) == (
-        "With everything together its friction IAE is 4.48 m s in the worse hoist direction, "
-        "against 8.54 m s for Theorem 1 alone.")
+        "With everything together the recommended design reaches a friction IAE of 4.48 m s "
+        "in the worse hoist direction, against 8.54 m s for Theorem 1 alone.")
     none = say.ledger_short(_rc(best=None), 15.0)
     assert none.startswith("No design qualifies") and "15.00 m s" in none and none.count(".") == 2

@@ -37,12 +37,9 @@ __all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "RATIO_DIGITS", "FRACTION_DIGITS", "
 
 #: A relative change of the friction IAE below this is "little" (5 %).
 LITTLE_CHANGE = 0.05
-#: Significant digits of a cost bound or an actual LQ cost, in the chapter's tables and text
-#: alike (one rounding of each number on the page).
-BOUND_DIGITS = 4
-#: Two costs are "equal" when they agree to this many digits (the solver pins a bound to about
-#: 1e-7, a rounding boundary must not split it).
-_SAME_DIGITS = 4
+#: Significant digits of a cost bound or an actual LQ cost, in the tables and text alike; two
+#: costs are "equal" when they agree to as many (the solver pins a bound to about 1e-7).
+BOUND_DIGITS = _SAME_DIGITS = 4
 #: Significant digits of a ratio of costs (a bound over an actual cost, a cost over the frozen
 #: LQR cost), of a gain entry's fraction of the way to LQR, and of a step metric (settling
 #: time, IAE, peak current): in the tables and in the sentences that quote them.
@@ -126,13 +123,7 @@ def pole_phrase(value, what="slowest frozen pole"):
 
 
 def signed_pole(value):
-    """A pole's real part for a comparison in brackets: "−0.275", "23 (unstable)"."""
-    v = float(value)
-    return number(v) + (" (unstable)" if math.isfinite(v) and v >= 0 else "")
-
-
-def _pole(value):
-    """A pole's real part with its unit, "−0.275 1/s", marked when it is not stable."""
+    """A pole's real part with its unit, "−0.275 1/s", marked "23 1/s (unstable)"."""
     v = float(value)
     return quantity(v, "1/s") + (" (unstable)" if math.isfinite(v) and v >= 0 else "")
 
@@ -207,8 +198,8 @@ def design_bullet(name, th1_bound, lqr_limit, bound, gap, cost_max, cost_max_th1
         f"{bound_text(cost_max)}, Theorem 1's at most {bound_text(cost_max_th1)}. On the grid of "
         f"the box {pole_phrase(slowest[name])} and its fastest is "
         f"{quantity(fastest[name], '1/s')}; Theorem 1's slowest is "
-        f"{_pole(slowest['theorem1'])}, and frozen LQR's poles reach from "
-        f"{_pole(slowest['frozen_lqr'])} to {quantity(fastest['frozen_lqr'], '1/s')}. "
+        f"{signed_pole(slowest['theorem1'])}, and frozen LQR's poles reach from "
+        f"{signed_pole(slowest['frozen_lqr'])} to {quantity(fastest['frozen_lqr'], '1/s')}. "
         f"Its largest gain entry is {quantity(gain_peak, gain_unit)}. With friction its IAE is "
         f"{step_text(iae[name], 'm s')} at a peak current of {step_text(peak_u[name], 'A')}; "
         f"Theorem 1 reaches {step_text(iae['theorem1'], 'm s')} at "

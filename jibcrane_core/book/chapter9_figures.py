@@ -41,9 +41,9 @@ __all__ = ["designs_table", "reweighting_table", "conditions_table", "observer_t
 COND, DIR = comparison.CONDITION_LABELS, comparison.DIRECTION_LABELS
 #: Window [s] of the trailing mean of the drawn motor current (the noisy current is a band).
 MEAN_WINDOW_S = 0.2
-#: Table column -> format: the digits of :data:`comparison_text.METRIC_DECIMALS`, the ones the
+#: Table column -> format: the digits of :data:`comparison.METRIC_DECIMALS`, the ones the
 #: sentences quote (a final error with its sign).
-_METRIC_FORMATS = {header: say.metric_format(m, signed=m == "final_error")
+_METRIC_FORMATS = {header: comparison.metric_format(m, signed=m == "final_error")
                    for m, (header, _) in comparison.METRIC_COLUMNS.items()}
 
 
@@ -121,7 +121,7 @@ def observer_table(study):
 
 def observer_choice_text(setup, study):
     """The bandwidth the study's rule picks, and whether the chapter runs with it."""
-    return say.bandwidth_choice_text(study.chosen, setup.dob_bandwidth,
+    return dob_study.bandwidth_choice_text(study.chosen, setup.dob_bandwidth,
                                      "under " + COND[study.condition].replace(" + ", " and "))
 
 
@@ -145,7 +145,7 @@ def reproduced_table(repro):
 def iae_table(res):
     """Friction IAE per design and condition, lowering / hauling up."""
     return book_table(
-        comparison.pivot_frame(res.table, "iae", say.metric_format("iae"), LABELS),
+        comparison.pivot_frame(res.table, "iae", comparison.metric_format("iae"), LABELS),
         "Friction IAE [m s] of the step per design and condition, lowering / hauling up, the "
         "noisy conditions averaged over the seeds (ρ: the sampled linear loop's spectral "
         "radius when it is 1 or more; unstable poles: the continuous linear loop is unstable; "
@@ -156,7 +156,7 @@ def iae_table(res):
 def rms_table(res):
     """RMS motor current per design and condition, lowering / hauling up."""
     return book_table(
-        comparison.pivot_frame(res.table, "rms_current", say.metric_format("rms_current"), LABELS),
+        comparison.pivot_frame(res.table, "rms_current", comparison.metric_format("rms_current"), LABELS),
         "RMS motor current [A] over the run per design and condition, lowering / hauling "
         "up (seeds and marks as in the IAE table).", "tbl-nb09-rms")
 

@@ -34,6 +34,7 @@ from .chapter5 import DT_OUT  # the metrics' samples, as chapters 5 and 8 record
 from .designs import Controller
 from .executor import progress_bar, run_tasks
 from .stability_checks import OUTCOMES, adaptive_certificate, linear_loop_check, run_outcome
+from .tables import in_book_notation
 from .wording import best_of, number
 
 __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABELS",
@@ -41,7 +42,8 @@ __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABEL
            "fastest_frozen_pole",
            "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
            "no_friction_runs", "degradation_removed", "degradation_column", "removed_frame",
-           "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame", "SHARE_DECIMALS"]
+           "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame", "SHARE_DECIMALS",
+           "METRIC_DECIMALS", "metric_format", "metric_text"]
 
 CONDITION_NAMES = ("ideal", "noise", "saturation", "sampled", "sampled_slow", "all")
 CONDITION_LABELS = {"ideal": "ideal", "noise": "noise + quantization",
@@ -428,6 +430,29 @@ METRIC_COLUMNS = {"iae": ("IAE [m s]", 1.0), "final_error": ("final error [mm]",
                   "residual_swing": ("residual swing [mrad]", 1e3),
                   "peak_current": ("peak current [A]", 1.0),
                   "rms_current": ("RMS current [A]", 1.0)}
+
+#: Decimals of each metric of the comparison in the unit of its table column
+#: (:data:`METRIC_COLUMNS`: final error in mm, swing in mrad):
+#: the one rounding of the chapter's tables and of the sentences that quote them.
+METRIC_DECIMALS = {"iae": 2, "final_error": 1, "overshoot": 1, "settling_time": 1,
+                   "peak_swing": 1, "residual_swing": 2, "peak_current": 3, "rms_current": 3}
+
+
+def metric_format(metric, signed=False):
+    """The table format of ``metric`` (:data:`METRIC_DECIMALS`), e.g. "{:z.2f}"; ``signed``:
+    with a "+" on positive values (a final error)."""
+    return "{:" + ("+" if signed else "") + f"z.{METRIC_DECIMALS[metric]}f}}"
+
+
+def metric_text(metric, value):
+    """``value`` of ``metric`` (SI) as the chapter's tables print it, with the column's unit:
+    "2.41 m s", "0.190 A", "39.1 mm"; a value that is not finite in words."""
+    header, scale = METRIC_COLUMNS[metric]
+    x = float(value) * scale
+    if not math.isfinite(x):
+        return number(x)
+    unit = header[header.index("[") + 1:header.index("]")]
+    return f"{in_book_notation(metric_format(metric).format(x))} {unit}"
 
 
 def metrics_frame(table, condition, labels, t_final=None):

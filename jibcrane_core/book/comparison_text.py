@@ -10,43 +10,16 @@ from __future__ import annotations
 
 import math
 
-from .comparison import CONDITION_LABELS, DIRECTION_LABELS, METRIC_COLUMNS, SHARE_DECIMALS
+from .comparison import CONDITION_LABELS, DIRECTION_LABELS, SHARE_DECIMALS, metric_text
 from .stability_checks import SETTLING_BAND
 from .tables import in_book_notation
 from .wording import change, count_phrase, factor, join, number, percent, quantity, trend
 
 __all__ = ["linear_loop_phrase", "adaptive_phrase", "outcome_phrase", "stability_entries",
            "equal_effort_text", "saturation_text", "outcome_summary", "recommendation_bullet",
-           "recommendation_text", "rule_text", "mrac_change_text", "reproduction_text",
-           "noise_text",
+           "recommendation_text", "rule_text", "mrac_change_text", "reproduction_text", "noise_text",
            "equal_effort_verdict", "with_stability", "ledger_sentences", "ledger_short",
-           "degradation_phrase",
-           "dob_bullet", "bandwidth_choice_text", "RULE_TEXT", "METRIC_DECIMALS",
-           "metric_format", "metric_text"]
-
-#: Decimals of each metric of the comparison in the unit of its table column
-#: (:data:`~jibcrane_core.book.comparison.METRIC_COLUMNS`: final error in mm, swing in mrad):
-#: the one rounding of the chapter's tables and of the sentences that quote them.
-METRIC_DECIMALS = {"iae": 2, "final_error": 1, "overshoot": 1, "settling_time": 1,
-                   "peak_swing": 1, "residual_swing": 2, "peak_current": 3, "rms_current": 3}
-
-
-def metric_format(metric, signed=False, decimals=None):
-    """The table format of ``metric`` (:data:`METRIC_DECIMALS`, or ``decimals``), e.g.
-    "{:z.2f}"; ``signed``: with a "+" on positive values (a final error)."""
-    places = METRIC_DECIMALS[metric] if decimals is None else decimals
-    return "{:" + ("+" if signed else "") + f"z.{places}f}}"
-
-
-def metric_text(metric, value, decimals=None):
-    """``value`` of ``metric`` (SI) as the chapter's tables print it, with the column's unit:
-    "2.41 m s", "0.190 A", "39.1 mm"; a value that is not finite in words."""
-    header, scale = METRIC_COLUMNS[metric]
-    x = float(value) * scale
-    if not math.isfinite(x):
-        return number(x)
-    unit = header[header.index("[") + 1:header.index("]")]
-    return f"{in_book_notation(metric_format(metric, decimals=decimals).format(x))} {unit}"
+           "degradation_phrase", "dob_bullet", "RULE_TEXT"]
 
 #: The recommendation rule in words (:func:`jibcrane_core.book.comparison.qualifies`).
 RULE_TEXT = ("a design qualifies under a condition if, in both hoist directions, the frozen "
@@ -56,17 +29,13 @@ RULE_TEXT = ("a design qualifies under a condition if, in both hoist directions,
              "qualify, the lowest friction IAE of the worse direction wins")
 
 
-def _mm(x):
-    """A final error (or an amplitude) [m] in mm, as the tables print a final error."""
+def _mm(x):  # a final error or an amplitude [m] in mm, as the tables print a final error
     return metric_text("final_error", x)
 
 
 def _iae(x):
     return metric_text("iae", x)
 
-
-def _amps(metric, x):
-    return metric_text(metric, x)
 
 
 def _radius(rho):
@@ -182,31 +151,31 @@ def equal_effort_text(rw, reference_label, built):
     ref_rms = rw.get("reference_rms_current", math.nan)
     rms_text = ("" if rms_max is None else
                 f" Over the grid its RMS current reaches at most "
-                f"{_amps('rms_current', rms_max['rms_current'])} (at $c$ = {number(rms_max['c'])}), the "
-                f"reference's {_amps('rms_current', ref_rms)} as printed."
-                if _amps("rms_current", rms_max["rms_current"]) == _amps("rms_current", ref_rms) else
+                f"{metric_text('rms_current', rms_max['rms_current'])} (at $c$ = {number(rms_max['c'])}), the "
+                f"reference's {metric_text('rms_current', ref_rms)} as printed."
+                if metric_text("rms_current", rms_max["rms_current"]) == metric_text("rms_current", ref_rms) else
                 f" Its RMS current cannot be matched: over the grid it is at most "
-                f"{_amps('rms_current', rms_max['rms_current'])} (at $c$ = {number(rms_max['c'])}), "
-                f"below the reference's {_amps('rms_current', ref_rms)}."
+                f"{metric_text('rms_current', rms_max['rms_current'])} (at $c$ = {number(rms_max['c'])}), "
+                f"below the reference's {metric_text('rms_current', ref_rms)}."
                 if rms_max["rms_current"] < ref_rms else
-                f" Over the grid its RMS current reaches {_amps('rms_current', rms_max['rms_current'])}"
-                f" (reference {_amps('rms_current', ref_rms)}).")
-    target = _amps("peak_current", rw["target_peak_current"])
+                f" Over the grid its RMS current reaches {metric_text('rms_current', rms_max['rms_current'])}"
+                f" (reference {metric_text('rms_current', ref_rms)}).")
+    target = metric_text("peak_current", rw["target_peak_current"])
     if not built:
         peaks = [t["peak_current"] for t in tries]
         return (f"**Equal effort.** {search} No factor matches the {reference_label} design's "
                 f"peak current of {target} within {number(100 * rw['tolerance'])} %: the peak "
-                f"current stays between {_amps('peak_current', min(peaks))} and "
-                f"{_amps('peak_current', max(peaks))}. The baseline is left out of the comparison."
+                f"current stays between {metric_text('peak_current', min(peaks))} and "
+                f"{metric_text('peak_current', max(peaks))}. The baseline is left out of the comparison."
                 + rms_text + " " + settle_text)
     chosen = min(rw["tries"], key=lambda t: abs(t["c"] - rw["c"]))
     which = ("Theorem 1 itself ($c$ = 1) already matches" if rw["c"] == 1.0 else
              f"$c$ = {number(rw['c'])} matches")
     return (f"**Equal effort** is matched on the peak motor current. {search} {which} the "
             f"{reference_label} design's peak current of {target} within "
-            f"{number(100 * rw['tolerance'])} %: {_amps('peak_current', chosen['peak_current'])}, at an "
-            f"RMS current of {_amps('rms_current', chosen['rms_current'])} against the reference's "
-            f"{_amps('rms_current', ref_rms)}." + rms_text + " " + settle_text)
+            f"{number(100 * rw['tolerance'])} %: {metric_text('peak_current', chosen['peak_current'])}, at an "
+            f"RMS current of {metric_text('rms_current', chosen['rms_current'])} against the reference's "
+            f"{metric_text('rms_current', ref_rms)}." + rms_text + " " + settle_text)
 
 
 def saturation_text(peaks, i_max, labels):
@@ -222,10 +191,10 @@ def saturation_text(peaks, i_max, labels):
     limit = quantity(i_max, "A")
     if not below:
         return (f"Under the current limit every design reaches the same largest current, "
-                f"{_amps('peak_current', max(finite.values()))}: there the IAE cannot be "
+                f"{metric_text('peak_current', max(finite.values()))}: there the IAE cannot be "
                 "bought with current.")
     lo, hi = min(below.values()), max(below.values())
-    low, high = _amps("peak_current", lo), _amps("peak_current", hi)
+    low, high = metric_text("peak_current", lo), metric_text("peak_current", hi)
     spread = f"at {low}" if low == high else f"between {low} and {high}"
     if not at:
         return (f"No design reaches the current limit of {limit}: each peaks {spread}, so "
@@ -315,8 +284,8 @@ def recommendation_bullet(rc, labels):
                 + (" (" + "; ".join(f"{labels[d]}: {w}" for d, w in words.items()) + ")"
                    if lower else "") + ".")
     text = (f"* **{cond}**: {labels[rc['best']]}, friction IAE {_iae(rc['iae'])} "
-            f"(worse direction) at {_amps('rms_current', rc['rms_current'])} RMS and "
-            f"{_amps('peak_current', rc['peak_current'])} peak current.")
+            f"(worse direction) at {metric_text('rms_current', rc['rms_current'])} RMS and "
+            f"{metric_text('peak_current', rc['peak_current'])} peak current.")
     others = [d for d in rc["pareto"] if d != rc["best"]]
     text += (f" Qualifying designs no other beats on both IAE and RMS current: "
              f"{_names(labels, [rc['best'], *others])}." if others else
@@ -333,9 +302,8 @@ def recommendation_bullet(rc, labels):
 
 
 def _iae_change(before, after):
-    """How the friction IAE moves from ``before`` to ``after``, its values in the tables'
-    digits: "friction IAE falls from 8.54 m s to 4.48 m s (−47 %)" (the cases of
-    :func:`wording.change` when they are not a plain rise or fall)."""
+    """"friction IAE falls from 8.54 m s to 4.48 m s (−47 %)", in the tables' digits (the
+    other cases are :func:`wording.change`'s)."""
     how = trend(before, after)
     if how not in ("rises", "falls") or _iae(before) == _iae(after):
         return change("friction IAE", before, after, "m s")
@@ -455,7 +423,7 @@ def noise_text(rms_noise, rms_sampled, peak_noise, labels, q_gamma, sample_time)
     return (f"Noise and quantization change the RMS current by a factor between ×{number(lo)} "
             f"and ×{number(hi)} over the noiseless sampled run; the most for "
             f"{labels[worst]}, whose peak current reaches "
-            f"{_amps('peak_current', peak_noise[worst])}." + step)
+            f"{metric_text('peak_current', peak_noise[worst])}." + step)
 
 
 def equal_effort_verdict(rw_row, ref_row, rw_label, ref_label):
@@ -543,16 +511,15 @@ def ledger_sentences(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels, dob
 
 def ledger_short(rec, theorem1_iae):
     """The introduction's claims-table cell on chapter 9, one sentence: the recommended
-    design's friction IAE against Theorem 1's with everything together (the design is named
-    in the verdict column), or that no design qualifies.
-
-    Cases: a recommended design; none (Theorem 1's IAE alone)."""
+    design's friction IAE against Theorem 1's with everything together, or that none
+    qualifies (Theorem 1's IAE alone)."""
     t1 = _iae(theorem1_iae)
     if rec["best"] is None:
         return (f"No design qualifies with everything together; Theorem 1 alone reaches a "
                 f"friction IAE of {t1} in the worse hoist direction.")
-    return (f"With everything together its friction IAE is {_iae(rec['iae'])} in the worse "
-            f"hoist direction, against {t1} for Theorem 1 alone.")
+    return (f"With everything together the recommended design reaches a friction IAE of "
+            f"{_iae(rec['iae'])} in the worse hoist direction, against {t1} for Theorem 1 "
+            "alone.")
 
 
 def degradation_phrase(fraction):
@@ -565,6 +532,7 @@ def degradation_phrase(fraction):
                 "friction is not worse than without)")
     def share(x):  # as the table of shares prints it
         return in_book_notation(f"{x:z.{SHARE_DECIMALS}f}")
+
     pct = share(100 * fraction)
     if pct == "100":
         return "all of the friction degradation"
@@ -627,19 +595,3 @@ def dob_bullet(condition, share_dob, share_mrac, dob_label, mrac_label):
     if share_mrac is None:
         return text + " The MRAC at a best supported rate was not built."
     return text + f" {mrac_label} removes {_removed(share_mrac, named=True)}."
-
-
-def bandwidth_choice_text(chosen, used, condition_label):
-    """The observer bandwidth the study's rule picks, and whether the chapter runs with it.
-
-    Cases: no bandwidth qualifies; the parameter is the pick; the parameter differs."""
-    rule = (f"Among the bandwidths whose runs settle with a stable linear loop in both "
-            f"directions {condition_label}, the rule takes the lowest IAE of the worse "
-            "direction (as printed), then the least RMS current")
-    if chosen is None:
-        return (rule + f": no bandwidth qualifies. The chapter runs the observer at its "
-                f"parameter, {quantity(used, 'rad/s')}.")
-    if number(chosen) == number(used):
-        return rule + f": {quantity(chosen, 'rad/s')}, the bandwidth this chapter runs."
-    return (rule + f": {quantity(chosen, 'rad/s')}. This run uses the observer bandwidth of "
-            f"its parameters, {quantity(used, 'rad/s')}, instead.")

@@ -20,9 +20,10 @@ from ..mathematics import sampled
 from ..mathematics.checks import check_vector
 from .comparison import design_comparison, summary
 from .designs import Controller
-from .wording import number
+from .wording import number, quantity
 
-__all__ = ["BANDWIDTH_GRID", "bandwidth_study", "chosen_bandwidth", "study_frame"]
+__all__ = ["BANDWIDTH_GRID", "bandwidth_study", "chosen_bandwidth", "study_frame",
+           "bandwidth_choice_text"]
 
 #: Bandwidths [rad/s] of the study (a decade and a half either side of the default).
 BANDWIDTH_GRID = (5.0, 10.0, 20.0, 50.0, 100.0, 200.0)
@@ -94,3 +95,19 @@ def study_frame(study, condition_labels):
     frame = pd.DataFrame(out).T
     frame.index.name = "bandwidth [rad/s]"
     return frame
+
+
+def bandwidth_choice_text(chosen, used, condition_label):
+    """The observer bandwidth the study's rule picks, and whether the chapter runs with it.
+
+    Cases: no bandwidth qualifies; the parameter is the pick; the parameter differs."""
+    rule = (f"Among the bandwidths whose runs settle with a stable linear loop in both "
+            f"directions {condition_label}, the rule takes the lowest IAE of the worse "
+            "direction (as printed), then the least RMS current")
+    if chosen is None:
+        return (rule + f": no bandwidth qualifies. The chapter runs the observer at its "
+                f"parameter, {quantity(used, 'rad/s')}.")
+    if number(chosen) == number(used):
+        return rule + f": {quantity(chosen, 'rad/s')}, the bandwidth this chapter runs."
+    return (rule + f": {quantity(chosen, 'rad/s')}. This run uses the observer bandwidth of "
+            f"its parameters, {quantity(used, 'rad/s')}, instead.")
