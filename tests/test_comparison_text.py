@@ -170,9 +170,9 @@ def test_equal_effort_not_matched_is_left_out():
      "between 0.182 A and 0.268 A, so the limit does not bind."),
     ({"A": 0.2, "B": 0.2}, 0.3, "No design reaches the current limit of 0.3 A: each peaks at "
      "0.200 A, so the limit does not bind."),
-    ({"A": 0.3, "B": 0.25, "C": NAN}, 0.3, "1 of 2 designs reach the current limit of 0.3 A "
+    ({"A": 0.3, "B": 0.25, "C": NAN}, 0.3, "1 of 2 designs reaches the current limit of 0.3 A "
      "(design A); the other peaks at 0.250 A."),
-    ({"A": 0.3, "B": 0.25, "C": 0.2}, 0.3, "1 of 3 designs reach the current limit of 0.3 A "
+    ({"A": 0.3, "B": 0.25, "C": 0.2}, 0.3, "1 of 3 designs reaches the current limit of 0.3 A "
      "(design A); the others peak between 0.200 A and 0.250 A."),
     ({"A": NAN}, 0.3, "Under the current limit no design's run stays in the admissible "
      "region."),
@@ -538,3 +538,11 @@ def test_ledger_short_is_one_sentence_with_a_case_for_no_design():
         "in the worse hoist direction, against 8.54 m s for Theorem 1 alone.")
     none = say.ledger_short(_rc(best=None), 15.0)
     assert none.startswith("No design qualifies") and "15.00 m s" in none and none.count(".") == 2
+
+
+def test_equal_effort_verdict_without_overshoot_says_so():
+    rw_row = {"iae": 3.18, "overshoot": 0.0, "final_error": -0.0527, "settled": False}
+    ref_row = {"iae": 2.31, "overshoot": 1.0, "final_error": 0.0, "settled": True}
+    text = say.equal_effort_verdict(rw_row, ref_row, "A", "B")
+    assert "(it does not overshoot and ends 52.7 mm from the target)" in text
+    assert "0.0 %" not in text

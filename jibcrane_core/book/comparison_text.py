@@ -199,7 +199,8 @@ def saturation_text(peaks, i_max, labels):
     if not at:
         return (f"No design reaches the current limit of {limit}: each peaks {spread}, so "
                 "the limit does not bind.")
-    return (f"{count_phrase(len(at), len(finite), 'designs')} reach the current limit of "
+    return (f"{count_phrase(len(at), len(finite), 'designs')} "
+            f"{'reaches' if len(at) == 1 else 'reach'} the current limit of "
             f"{limit} ({_names(labels, at)}); "
             + (f"the other peaks {spread}." if len(below) == 1 else f"the others peak {spread}."))
 
@@ -441,8 +442,10 @@ def equal_effort_verdict(rw_row, ref_row, rw_label, ref_label):
             f"{_iae(a)} in the ideal world against {_iae(b)} for {ref_label}")
     if not (math.isfinite(a) and math.isfinite(b)):
         return head + "; one of the two runs left the admissible region, so there is no comparison."
-    tail = (f" (it overshoots by {metric_text('overshoot', rw_row['overshoot'])} and ends "
-            f"{_mm(abs(rw_row['final_error']))} from the target)")
+    over = metric_text("overshoot", rw_row["overshoot"])  # "0.0 %": no overshoot as printed
+    tail = ((" (it does not overshoot" if over == metric_text("overshoot", 0.0) else
+             f" (it overshoots by {over}") + f" and ends {_mm(abs(rw_row['final_error']))} "
+            "from the target)")
     if _iae(a) == _iae(b):
         return head + ": the same as printed" + tail + "."
     if b < a:
