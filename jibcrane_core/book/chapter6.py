@@ -395,8 +395,9 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
             f"failure; {{numref}}`tbl-nb06-monte-carlo`), the adaptive law at "
             f"{rate_label(rates[0])} changes the IAE by {change} and supports the claim inside "
             f"the Theorem 2 box in {support_phrase(lo)}; at {rate_label(rates[-1])} it "
-            f"supports it inside the box in {int(hi.supported_inside_theorem2_box)} of "
-            f"{int(hi.n)} (median IAE ratio {number(hi.median_iae_ratio)})"
+            f"supports it inside the box in "
+            f"{count_phrase(int(hi.supported_inside_theorem2_box), int(hi.n), 'scenarios')} "
+            f"(median IAE ratio {number(hi.median_iae_ratio)})"
             + (f", while {_plural(hi_left)} left the box, {int(hi.supported_left_box)} of which "
                "the metrics alone would count as support: Theorem 2 says nothing about them."
                if hi_left else "; no run left the box.")
