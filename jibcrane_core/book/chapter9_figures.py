@@ -121,8 +121,8 @@ def observer_table(study):
 
 def observer_choice_text(setup, study):
     """The bandwidth the study's rule picks, and whether the chapter runs with it."""
-    return dob_study.bandwidth_choice_text(study.chosen, setup.dob_bandwidth,
-                                     "under " + COND[study.condition].replace(" + ", " and "))
+    return dob_study.bandwidth_choice_text(
+        study.chosen, setup.dob_bandwidth, "under " + COND[study.condition].replace(" + ", " and "))
 
 
 def reproduced_table(repro):
