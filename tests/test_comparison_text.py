@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from jibcrane_core.book import comparison, comparison_text as say
+from jibcrane_core.book import comparison, comparison_text as say, dob_study
 
 LABELS = {"theorem1": "Theorem 1", "A": "design A", "B": "design B, slow", "C": "design C",
           "theorem1_reweighted": "re-weighted", "scheduled_common": "common X"}
@@ -170,9 +170,9 @@ def test_equal_effort_not_matched_is_left_out():
      "between 0.182 A and 0.268 A, so the limit does not bind."),
     ({"A": 0.2, "B": 0.2}, 0.3, "No design reaches the current limit of 0.3 A: each peaks at "
      "0.200 A, so the limit does not bind."),
-    ({"A": 0.3, "B": 0.25, "C": NAN}, 0.3, "1 of 2 designs reach the current limit of 0.3 A "
+    ({"A": 0.3, "B": 0.25, "C": NAN}, 0.3, "1 of 2 designs reaches the current limit of 0.3 A "
      "(design A); the other peaks at 0.250 A."),
-    ({"A": 0.3, "B": 0.25, "C": 0.2}, 0.3, "1 of 3 designs reach the current limit of 0.3 A "
+    ({"A": 0.3, "B": 0.25, "C": 0.2}, 0.3, "1 of 3 designs reaches the current limit of 0.3 A "
      "(design A); the others peak between 0.200 A and 0.250 A."),
     ({"A": NAN}, 0.3, "Under the current limit no design's run stays in the admissible "
      "region."),
@@ -499,7 +499,7 @@ def test_dob_bullet_cases():
                  "20 rad/s, instead."),
 ], ids=["none", "same", "other"])
 def test_bandwidth_choice_text(chosen, used, want):
-    assert say.bandwidth_choice_text(chosen, used, "under noise").endswith(want)
+    assert dob_study.bandwidth_choice_text(chosen, used, "under noise").endswith(want)
 
 
 def test_ledger_sentences_with_the_observer():
@@ -519,12 +519,12 @@ def test_sentences_quote_the_digits_of_the_tables():
     """Issue 35's rounding rule: a sentence shows a metric with its table's digits (a peak of
     0.18996 A is "0.190 A" as in the table, not "0.19 A" beside a table's "0.189"; an
     overshoot of 7.87 % is "7.9 %"), through the one format of each metric."""
-    assert say.metric_format("peak_current") == "{:z.3f}"
+    assert comparison.metric_format("peak_current") == "{:z.3f}"
     assert "{:z.3f}".format(0.18996) == "0.190"
-    assert say.metric_text("peak_current", 0.18996) == "0.190 A"
-    assert say.metric_text("overshoot", 7.87) == "7.9 %"
-    assert say.metric_text("final_error", -0.0391) == "−39.1 mm"  # shown in mm, a true minus
-    assert say.metric_text("iae", float("inf")) == "unbounded"
+    assert comparison.metric_text("peak_current", 0.18996) == "0.190 A"
+    assert comparison.metric_text("overshoot", 7.87) == "7.9 %"
+    assert comparison.metric_text("final_error", -0.0391) == "−39.1 mm"  # shown in mm, a true minus
+    assert comparison.metric_text("iae", float("inf")) == "unbounded"
     rw_row = {"iae": 3.991, "overshoot": 7.87, "final_error": -0.0391, "settled": False}
     ref_row = {"iae": 2.52, "overshoot": 1.0, "final_error": 0.0, "settled": True}
     text = say.equal_effort_verdict(rw_row, ref_row, "A", "B")
@@ -534,7 +534,15 @@ def test_sentences_quote_the_digits_of_the_tables():
 def test_ledger_short_is_one_sentence_with_a_case_for_no_design():
     """Issue 35: the introduction's claims-table cell on chapter 9 is one sentence."""
     assert say.ledger_short(_rc(), 8.54) == (
-        "With everything together its friction IAE is 4.48 m s in the worse hoist direction, "
-        "against 8.54 m s for Theorem 1 alone.")
+        "With everything together the recommended design reaches a friction IAE of 4.48 m s "
+        "in the worse hoist direction, against 8.54 m s for Theorem 1 alone.")
     none = say.ledger_short(_rc(best=None), 15.0)
     assert none.startswith("No design qualifies") and "15.00 m s" in none and none.count(".") == 2
+
+
+def test_equal_effort_verdict_without_overshoot_says_so():
+    rw_row = {"iae": 3.18, "overshoot": 0.0, "final_error": -0.0527, "settled": False}
+    ref_row = {"iae": 2.31, "overshoot": 1.0, "final_error": 0.0, "settled": True}
+    text = say.equal_effort_verdict(rw_row, ref_row, "A", "B")
+    assert "(it does not overshoot and ends 52.7 mm from the target)" in text
+    assert "0.0 %" not in text
