@@ -174,11 +174,9 @@ def test_citations_are_numbered_alike_in_text_and_bibliography_and_resolve():
     keys = set(BIB_KEY.findall((REPO / "book" / "references.bib").read_text()))
     found = list(citations())
     assert found and not [f"{w}: {k}" for w, _, k in found if k not in keys]
-    # the paper has no author, so a textual citation puts its title where a name goes: the
-    # pages say "the paper [1]"; only the introduction's first sentence introduces it by
-    # title ("the paper Adaptive Control for Jib Crane ... [1]")
-    textual_paper = [w for w, role, k in found if k == "paper" and role == "t"
-                     and w != "intro.md"]
+    # the paper has no author, so a textual citation would put its title where a name goes:
+    # the pages say "the paper [1]", the introduction writes the title in italics before [1]
+    textual_paper = [w for w, role, k in found if k == "paper" and role == "t"]
     assert not textual_paper, textual_paper
 
 
