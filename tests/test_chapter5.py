@@ -390,21 +390,40 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
     assert (dirs["lowering"]["profile"]["l_start"], dirs["lowering"]["profile"]["l_end"]) \
         == (0.1, 0.6)
     assert "hauling the load up, the rope reeled in from 0.6 m to 0.1 m" in text.split("\n")[0]
-    lines = {n: next(line for line in text.split("\n")
-                     if line.startswith(f"* {dirs5.DIRECTION_WORDS[n].capitalize()} ("))
-             for n in dirs5.DIRECTIONS}
-    q = wording.quantity
-    for n, run in dirs.items():
-        lq = run["lq"]
+    # the chapter's own direction points at the runs above it (each ratio said once); the
+    # reverse direction has its own bullet with its numbers
+    # the chapter's own direction points at the runs above when they are its runs (each ratio
+    # said once); otherwise, and for the reverse direction, a bullet with its own numbers
+    bullets = text.split("\n")
+
+    def q(x, unit):  # as the chapter prints a step metric
+        return wording.quantity(x, unit, chapter5.METRIC_DIGITS)
+
+    for n in dirs5.DIRECTIONS:
+        lq = dirs[n]["lq"]
+        pointer = (f"* {dirs5.DIRECTION_PHRASES[n].capitalize()} is the chapter's profile: its "
+                   "runs are the ones above")
+        if n == "hauling_up" and pointer in text:
+            assert q(lq["iae"], "m s") in next(b for b in bullets if b.startswith("* LQ only: "))
+            assert f"(LQ only {q(lq['peak_u'], 'A')})" in next(
+                b for b in bullets if b.startswith("* LQ + MRAC: "))
+            for key in dirs5.DIRECTION_RATES:
+                parts = chapter5.claim_parts(dirs[n]["lq_mrac"][key], lq)
+                assert parts["label"] == dirs[n]["lq_mrac"][key]["label"]
+                assert parts["text"] in text
+            continue
+        assert pointer not in text
+        line = next(b for b in bullets
+                    if b.startswith(f"* {dirs5.DIRECTION_WORDS[n].capitalize()} ("))
         for m, unit in (("iae", "m s"), ("peak_gamma", "rad"), ("peak_u", "A")):
-            assert q(lq[m], unit) in lines[n], (n, m)
+            assert q(lq[m], unit) in line, (n, m)
         for key, where in dirs5.DIRECTION_RATES.items():
-            mrac = run["lq_mrac"][key]
+            mrac = dirs[n]["lq_mrac"][key]
             said = ("the MRAC is inert" if mrac["label"] == "inert"
                     else f"the claim is {mrac['label']}")
-            assert f"At {where} ({wording.number(mrac['gamma_s'])}) {said}" in lines[n]
+            assert f"At {where} ({wording.number(mrac['gamma_s'])}) {said}" in line
             parts = chapter5.claim_parts(mrac, lq)
-            assert parts["label"] == mrac["label"] and parts["text"] in lines[n]
+            assert parts["label"] == mrac["label"] and parts["text"] in line
     for key, where in dirs5.DIRECTION_RATES.items():
         labels = {n: dirs[n]["lq_mrac"][key]["label"] for n in dirs}
         if labels["lowering"] == labels["hauling_up"]:
