@@ -90,7 +90,7 @@ SLOW_TESTS = {
 # machine), started first so that the two pytest-xdist workers finish together.
 LONG_TESTS = {
     "test_notebook_parameters.py": [
-        "test_every_documented_choice_runs[07_plant_recovery-rerun_search-true]",  # 200 s
+        "test_every_documented_choice_runs[07_plant_recovery-rerun_search-true]",  # 66 s
         'test_every_documented_choice_runs[06_parameter_sweeps-error_model-"augmented"]',
     ],
     "test_rerun_examples.py": ["test_every_papermill_example_runs_as_printed"],  # 14 runs
