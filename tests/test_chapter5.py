@@ -136,6 +136,10 @@ def test_claim_parts_words_the_ratios_and_agree_with_the_rule():
     assert same["text"] == ("IAE unchanged, final error and residual swing unchanged; "
                             "transient swing and peak current unchanged")
     assert chapter5.iae_words(1.031) == "IAE 3.1 % higher"
+    # the table of normalisations quotes the change as the sentence does (one rounding)
+    assert chapter5.iae_words(1 - 8.38e-4) == "IAE 0.08 % lower"
+    assert chapter5.iae_change(1 - 8.38e-4) == "−0.08" and chapter5.iae_change(1.031) == "+3.1"
+    assert chapter5.iae_change(1.0002) == "0" and chapter5.iae_change(float("nan")) is None
     assert chapter5.iae_words(float("nan")) == "IAE not comparable"
     assert chapter5.claim_parts(mrac, lq, ok=False)["label"] == "run failed"
 

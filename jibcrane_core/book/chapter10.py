@@ -113,8 +113,8 @@ def clip_text(runs):
     out = [f"{title} at $k$ = {wording.number(k)} N/m" for title, curves in runs.items()
            for k, _, y in curves if np.any(y < lo) or np.any(y > hi)]
     if not out:  # the axes then fit the steps themselves
-        return (f"every step stays between {drawn}, so none is clipped (a step beyond that "
-                "range would be drawn at its edge)")
+        return (f"every step stays inside the clip range of {drawn}, so none is clipped and "
+                "the axes fit the steps (a step beyond that range would be drawn at its edge)")
     return (f"a step that leaves {drawn} is drawn at that edge of the panel: "
             f"{wording.join(out)}")
 

@@ -44,7 +44,7 @@ from . import wording
 
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
-           "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_words", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
+           "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_change", "iae_words", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
            "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS", "GAIN_DECIMALS",
            "PERCENT_STEP"]
 
@@ -377,18 +377,30 @@ def ratios_clause(items):
     return ", ".join(parts)
 
 
-def iae_words(iae_ratio):
-    """The IAE against LQ only in words: "IAE 47 % lower", "IAE 3.1 % higher", "IAE 0.08 %
-    lower" (two significant digits, to :data:`PERCENT_STEP`), "IAE unchanged" (a change below
-    0.05 %), "IAE not comparable"."""
+def iae_change(iae_ratio):
+    """The signed change of the IAE against LQ only [%] as the chapter quotes it, in the
+    sentences and the tables alike: two significant digits, to :data:`PERCENT_STEP` ("−0.08",
+    "+3.1", "−47"), "0" below 0.05 %, ``None`` when the ratio is not a number."""
     pct = wording.percent(1.0, iae_ratio) if np.isfinite(float(iae_ratio)) else None
     if pct is None:
-        return "IAE not comparable"
+        return None
     if pct == "0 %":
-        return "IAE unchanged"
+        return "0"
     # two significant digits, but no finer than PERCENT_STEP: one rounding for every change
     size = round(abs(100.0 * (float(iae_ratio) - 1.0)) / PERCENT_STEP) * PERCENT_STEP
-    return f"IAE {wording.number(size, 2)} % {'lower' if float(iae_ratio) < 1 else 'higher'}"
+    return f"{'−' if float(iae_ratio) < 1 else '+'}{wording.number(size, 2)}"
+
+
+def iae_words(iae_ratio):
+    """The IAE against LQ only in words: "IAE 47 % lower", "IAE 3.1 % higher", "IAE 0.08 %
+    lower" (:func:`iae_change`), "IAE unchanged" (a change below 0.05 %), "IAE not
+    comparable"."""
+    change = iae_change(iae_ratio)
+    if change is None:
+        return "IAE not comparable"
+    if change == "0":
+        return "IAE unchanged"
+    return f"IAE {change[1:]} % {'lower' if change[0] == '−' else 'higher'}"
 
 
 def claim_parts(mrac, lq, ok=True):

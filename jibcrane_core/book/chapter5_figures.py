@@ -18,7 +18,7 @@ from ..mathematics.checks import ERROR_MODEL_CHOICES
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import animation, wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import FACTOR_DIGITS, GAIN_DECIMALS, METRIC_DIGITS, claim_parts
+from .chapter5 import FACTOR_DIGITS, GAIN_DECIMALS, METRIC_DIGITS, claim_parts, iae_change
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_WORDS,
                                   DIRECTIONS, rope_words)
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
@@ -293,7 +293,7 @@ def normalisation_runs_table(res):
     frame = pd.DataFrame({
         normalisation_label(r["normalisation"]): {
             "factor [–]": wording.number(r["factor"], FACTOR_DIGITS),
-            "IAE change [%]": c["iae_change_pct"], "$|e_{ss}|$ ratio [–]": c["ess_ratio"],
+            "IAE change [%]": iae_change(c["iae_ratio"]) or "–", "$|e_{ss}|$ ratio [–]": c["ess_ratio"],
             "residual swing ratio [–]": c["swing_ratio"],
             "peak swing ratio [–]": c["peak_swing_ratio"],
             "peak current ratio [–]": c["peak_current_ratio"], "claim": c["label"]}

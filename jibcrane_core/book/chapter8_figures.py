@@ -272,13 +272,16 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
                 f"nb08-max-gain-unit-{k}": GAIN_UNITS[c.gain_peak[n][1]],
                 f"nb08-iae-friction-{k}": s.metrics[n][1]["iae"],
                 f"nb08-peak-u-{k}": s.metrics[n][1]["peak_u"]}
+        out[f"nb08-cost-over-lqr-{k}-text"] = number(c.cost_over_lqr[n], RATIO_DIGITS)
         if c.certified[n]:
             out[f"nb08-bound-over-cost-{k}"] = float(c.bound_over_cost[n])
+            out[f"nb08-bound-over-cost-{k}-text"] = number(c.bound_over_cost[n], RATIO_DIGITS)
         if n in c.scheduled:  # both gaps in words, with their signs (for the introduction)
             out[f"nb08-gap-words-{k}"] = gap_in_both(c.gap[n], c.gap_cost[n])
     tail = max(c.cost_tail[n] for n in c.names if c.certified[n])
     out |= {"nb08-lqr-min": float(c.J_lqr.min()), "nb08-lqr-max": c.lqr_limit,
             "nb08-th1-over-lqr": float(c.bounds["theorem1"] / c.lqr_limit),
+            "nb08-th1-over-lqr-text": number(c.bounds["theorem1"] / c.lqr_limit, RATIO_DIGITS),
             "nb08-n-intervals": sc.N_CERTIFY_INTERVALS, "nb08-n-grid": c.n_grid,
             "nb08-n-lengths": len(c.l), "nb08-t-cost": c.t_cost, "nb08-t-cost-max": T_COST_MAX,
             "nb08-t-ltv-max": T_LTV_MAX, "nb08-cost-tail-max": tail,
@@ -300,8 +303,10 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
     last = sc.DESIGN_LABELS[schedules[-1]]
     out |= {f"nb08-rate0-{k}": float(v) for k, v in zero.items()} | {
         "nb08-rate0-th1": float(zero["Theorem 1"]), "nb08-rate0-last": float(zero[last]),
-        "nb08-rate0-last-name": last,
-        "nb08-rate0-th1-over-lqr": float(zero["Theorem 1"] / c.lqr_limit)}
+        "nb08-rate0-th1-text": bound_text(zero["Theorem 1"]),
+        "nb08-rate0-last-text": bound_text(zero[last]), "nb08-rate0-last-name": last,
+        "nb08-rate0-th1-over-lqr": float(zero["Theorem 1"] / c.lqr_limit),
+        "nb08-rate0-th1-over-lqr-text": number(zero["Theorem 1"] / c.lqr_limit, RATIO_DIGITS)}
     best = s.scan["best_metrics"]
     if best is not None:
         out |= {"nb08-iae-mrac-best": best["iae"], "nb08-gamma-best": s.scan["gamma_best"],
