@@ -155,7 +155,7 @@ def costs_paragraph(labels, bounds, certified, cost_max, bound_over_cost, cost_o
     else:
         s = "No design is certified, so no bound is compared with an actual cost. "
     b, c = bound_over_cost.get("theorem1", math.nan), cost_over_lqr["theorem1"]
-    head = f"Theorem 1's bound is {number(th1_over_lqr, 2)} times the frozen LQR limit"
+    head = f"Theorem 1's bound is {number(th1_over_lqr, RATIO_DIGITS)} times the frozen LQR limit"
     if math.isfinite(b) and number(b, RATIO_DIGITS) != number(c, RATIO_DIGITS) and b > c:
         s += (f"{head}, but its actual cost is at most {number(c, RATIO_DIGITS)} times the "
               f"frozen LQR cost at the same length and the bound {number(b, RATIO_DIGITS)} "
