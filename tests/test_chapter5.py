@@ -398,11 +398,7 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
     # reverse direction has its own bullet with its numbers
     # the chapter's own direction points at the runs above when they are its runs (each ratio
     # said once); otherwise, and for the reverse direction, a bullet with its own numbers
-    bullets = text.split("\n")
-
-    def q(x, unit):  # as the chapter prints a step metric
-        return wording.quantity(x, unit, chapter5.METRIC_DIGITS)
-
+    bullets, q = text.split("\n"), chapter5.metric_quantity  # as the chapter prints a metric
     for n in dirs5.DIRECTIONS:
         lq = dirs[n]["lq"]
         pointer = (f"* {dirs5.DIRECTION_PHRASES[n].capitalize()} is the chapter's profile: its "

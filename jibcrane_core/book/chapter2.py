@@ -515,8 +515,8 @@ def solver_log(res, tiebreak, joint, motor):
         "passes: " + "; ".join(f"{a['coordinates']}: {a['status']}" for a in info.attempts),
         f"cost bound trace Z = {bound(res.cost_bound)} (trace X11^-1 = "
         f"{bound(info.trace_X11_inv)}, step-1 bound {bound(info.bound_step1)})",
-        f"worst margin (paper coordinates, > 0 = satisfied) {margin(info.worst_margin)} on "
-        f"{info.worst_block}",
+        f"worst margin (paper coordinates, > 0 = satisfied) {margin(info.worst_margin)}",
+        f"  on {info.worst_block},",
         f"  relative {margin(info.worst_relative_margin)}, equilibrated "
         f"{margin(info.worst_equilibrated_margin)}, accepted above {margin(info.acceptance_rel_tol)}",
         f"smallest margin the solver saw (scaled) {margin(min(info.scaled_margins.values()))}",

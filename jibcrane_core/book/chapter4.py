@@ -478,7 +478,7 @@ def solver_report(choice, error_model, t2, t2_refusal, zero_refusal):
              f"error model {error_model!r}: e has {n_e} states, P is {n_e}x{n_e}"]
     lines += [f"gain {name!r} not used: {why}" for name, why in choice.failures.items()]
     if choice.P_res is not None:
-        lines += [chapter3.p_check_line(choice.P_res) + " (P normalised to <= -I, min trace)"]
+        lines += [chapter3.p_check_line(choice.P_res), "  (P normalised to <= -I, min trace)"]
     if t2 is not None:
         lines += [f"main solve: status {t2.info['status']}, iterations "
                   f"{t2.info['iterations']}, solve {t2.info['solve_time_s'] * 1e3:.0f} ms, "

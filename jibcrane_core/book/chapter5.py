@@ -46,7 +46,7 @@ __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
            "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_change", "iae_words", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
            "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS", "GAIN_DECIMALS",
-           "PERCENT_STEP"]
+           "PERCENT_STEP", "metric_quantity"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
 CHAPTER5_DEFAULTS = {
@@ -78,6 +78,12 @@ GAIN_DECIMALS = 4
 #: The finest step [%] at which a relative change of the IAE is quoted ("0.08 % lower", never
 #: "0.084 %" beside "0.08 %": a change is printed with two significant digits, to this step).
 PERCENT_STEP = 0.01
+
+
+def metric_quantity(x, unit=""):
+    """A step metric with its unit as the chapter's tables and sentences print it
+    (:data:`METRIC_DIGITS`), e.g. "7.704 m s"."""
+    return wording.quantity(x, unit, METRIC_DIGITS)
 
 
 def hoist_profile(hoist_l_start, hoist_l_end, hoist_t_start, hoist_duration, box):

@@ -21,7 +21,7 @@ import numpy as np
 from ..mathematics import simulate as sim
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import wording
-from .chapter5 import METRIC_DIGITS, ratio_trend
+from .chapter5 import metric_quantity, ratio_trend
 
 __all__ = ["DIRECTIONS", "DIRECTION_WORDS", "DIRECTION_PHRASES", "DIRECTION_METRICS",
            "DIRECTION_RATES", "profile_direction", "reversed_profile", "direction_profiles",
@@ -115,8 +115,7 @@ def motion_words(profile):
 def _lq_words(lq):
     if not lq["ok"]:
         return f"LQ only did not finish ({lq['status']})"
-    def q(x, unit):  # the digits of the chapter's tables
-        return wording.quantity(x, unit, METRIC_DIGITS)
+    q = metric_quantity
     return (f"LQ only has IAE {q(lq['iae'], 'm s')}, peak swing {q(lq['peak_gamma'], 'rad')}, "
             f"residual swing {q(lq['residual_swing'], 'rad')} and peak current "
             f"{q(lq['peak_u'], 'A')}")

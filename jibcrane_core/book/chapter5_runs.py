@@ -20,9 +20,8 @@ import numpy as np
 
 from ..mathematics import lyapunov
 from ..mathematics import simulate as sim
-from . import wording
-from .chapter5 import (CHAPTER5_DEFAULTS, DT_OUT, METRIC_DIGITS, STEP, Creep, Design, claim,
-                       claim_parts, literal_creep)
+from .chapter5 import (CHAPTER5_DEFAULTS, DT_OUT, STEP, Creep, Design, claim, claim_parts,
+                       literal_creep, metric_quantity)
 from .chapter5_directions import DIRECTION_RATES, DIRECTIONS, direction_profiles
 
 __all__ = ["GAMMA_GRID", "LONG_FACTOR", "RUN_NAMES", "RUN_LABELS", "iae_by_run", "FIGURE_RUNS", "Experiment", "GammaStudy",
@@ -477,6 +476,6 @@ def record(res):
 
 def iae_by_run(experiment):
     """The IAE of each run of Figs. 3-4 by its name in the tables, as they print it
-    (:data:`chapter5.METRIC_DIGITS`), e.g. ``{"LQ only": "7.704 m s", ...}``."""
-    return {RUN_LABELS[n]: wording.quantity(m["iae"], "m s", METRIC_DIGITS)
+    (:func:`chapter5.metric_quantity`), e.g. ``{"LQ only": "7.704 m s", ...}``."""
+    return {RUN_LABELS[n]: metric_quantity(m["iae"], "m s")
             for n, m in experiment.metrics.items()}

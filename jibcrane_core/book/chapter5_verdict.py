@@ -16,7 +16,7 @@ import numpy as np
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import FACTOR_DIGITS, METRIC_DIGITS, claim_parts
+from .chapter5 import FACTOR_DIGITS, claim_parts, metric_quantity
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_RATES, DIRECTIONS,
                                   direction_claims_sentence, direction_metrics_sentence,
                                   direction_run_sentence, motion_words, profile_direction)
@@ -30,14 +30,9 @@ PLANT_WORDS = {"nonlinear": "nonlinear crane", "linear": "linearised crane (eq. 
 FRICTION_WORDS = {"stick-slip": "stick-slip friction", "paper": "eq. (24) taken literally",
                   "tanh": "tanh-regularised friction", "none": "no friction"}
 
-def _q(x, unit=""):
-    """A step metric with its unit, in the digits of the chapter's tables."""
-    return wording.quantity(x, unit, METRIC_DIGITS)
-
-
 def _settle_text(res, name):
     m, t_final = res.experiment.metrics[name], res.design.parameters["t_final"]
-    q = _q
+    q = metric_quantity
     if np.isfinite(m["settling_time"]):
         return f"settles into the 2 % band at {q(m['settling_time'], 's')}"
     lr_ = res.long_runs.get(name)
@@ -120,7 +115,7 @@ def _run_lines(res):
     """LQ only and LQ + MRAC of Figs. 3-4: IAE, settling, swing, current; the box exits."""
     exp = res.experiment
     a, b, region = exp.metrics["lq_mrac"], exp.metrics["lq"], exp.region
-    q = _q
+    q = metric_quantity
     lines = [
         f"* LQ only: IAE {q(b['iae'], 'm s')}, {_settle_text(res, 'lq')}, residual swing "
         f"{q(b['residual_swing'], 'rad')}; without friction IAE "
@@ -173,8 +168,8 @@ def _best_lines(res, rate_words):
         dm = drift[em]
         lines.append(
             f"* With the {ERROR_MODEL_LABELS[em]} instead, at the notebook's $\\gamma_s$: IAE "
-            f"{_q(dm['iae'], 'm s')}, final error {_q(1e3 * dm['steady_state_error'], 'mm')}, "
-            f"overshoot {_q(dm['overshoot'], '%')} ({{numref}}`fig-nb05-drift`).")
+            f"{metric_quantity(dm['iae'], 'm s')}, final error {metric_quantity(1e3 * dm['steady_state_error'], 'mm')}, "
+            f"overshoot {metric_quantity(dm['overshoot'], '%')} ({{numref}}`fig-nb05-drift`).")
     return lines, best
 
 

@@ -39,7 +39,7 @@ __all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "RATIO_DIGITS", "FRACTION_DIGITS", "
 LITTLE_CHANGE = 0.05
 #: Significant digits of a cost bound or an actual LQ cost, in the tables and text alike; two
 #: costs are "equal" when they agree to as many (the solver pins a bound to about 1e-7).
-BOUND_DIGITS = _SAME_DIGITS = 4
+BOUND_DIGITS = 4
 #: Significant digits of a ratio of costs (a bound over an actual cost, a cost over the frozen
 #: LQR cost), of a gain entry's fraction of the way to LQR, and of a step metric (settling
 #: time, IAE, peak current): in the tables and in the sentences that quote them.
@@ -51,7 +51,6 @@ STEP_DIGITS = 3
 def bound_text(x):
     """A bound or an actual cost as the chapter prints it (:data:`BOUND_DIGITS`), e.g. "7717"."""
     return number(x, BOUND_DIGITS)
-
 
 
 def step_text(x, unit=""):
@@ -66,8 +65,8 @@ def mrac_change_text(change_):
 
 
 def _same(a, b):
-    """Two costs equal to the digits the text can vouch for."""
-    return number(a, _SAME_DIGITS) == number(b, _SAME_DIGITS)
+    """Two costs equal as the text prints them (:func:`bound_text`)."""
+    return bound_text(a) == bound_text(b)
 
 
 def gap_percent(fraction):

@@ -42,7 +42,7 @@ __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABEL
            "fastest_frozen_pole",
            "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
            "no_friction_runs", "degradation_removed", "degradation_column", "removed_frame",
-           "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame", "SHARE_DECIMALS",
+           "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame", "SHARE_DECIMALS", "share_text",
            "METRIC_DECIMALS", "metric_format", "metric_text"]
 
 CONDITION_NAMES = ("ideal", "noise", "saturation", "sampled", "sampled_slow", "all")
@@ -545,6 +545,12 @@ def degradation_column(table, no_friction, baseline="theorem1"):
 SHARE_DECIMALS = 0
 
 
+def share_text(fraction):
+    """A share of the friction degradation (a fraction) in per cent as its table and the
+    sentences print it (:data:`SHARE_DECIMALS`), e.g. "72", "−5"."""
+    return in_book_notation(f"{100 * fraction:z.{SHARE_DECIMALS}f}")
+
+
 def removed_frame(table, no_friction, labels, baseline="theorem1"):
     """Per design and condition, the share [%] of ``baseline``'s friction degradation each
     design removes (:func:`degradation_column`), "lowering / hauling up"; "–": nothing to
@@ -556,7 +562,7 @@ def removed_frame(table, no_friction, labels, baseline="theorem1"):
     for n in dict.fromkeys(table["design"]):
         out[labels[n]] = {}
         for c in dict.fromkeys(table["condition"]):
-            parts = [f"{100 * share.loc[(n, d, c)]:z.{SHARE_DECIMALS}f}"
+            parts = [share_text(share.loc[(n, d, c)])
                      if math.isfinite(share.loc[(n, d, c)]) else "–" for d in directions]
             out[labels[n]][CONDITION_LABELS[c]] = " / ".join(parts)
     frame = pd.DataFrame(out).T

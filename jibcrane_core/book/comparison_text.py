@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import math
 
-from .comparison import CONDITION_LABELS, DIRECTION_LABELS, SHARE_DECIMALS, metric_text
+from .comparison import CONDITION_LABELS, DIRECTION_LABELS, metric_text, share_text
 from .stability_checks import SETTLING_BAND
-from .tables import in_book_notation
 from .wording import change, count_phrase, factor, join, number, percent, quantity, trend
 
 __all__ = ["linear_loop_phrase", "adaptive_phrase", "outcome_phrase", "stability_entries",
@@ -533,10 +532,7 @@ def degradation_phrase(fraction):
     if not math.isfinite(fraction):
         return ("nothing to measure (a run left the admissible region, or Theorem 1 with "
                 "friction is not worse than without)")
-    def share(x):  # as the table of shares prints it
-        return in_book_notation(f"{x:z.{SHARE_DECIMALS}f}")
-
-    pct = share(100 * fraction)
+    pct = share_text(fraction)  # as the table of shares prints it
     if pct == "100":
         return "all of the friction degradation"
     if fraction > 1:
@@ -545,7 +541,7 @@ def degradation_phrase(fraction):
         return f"{pct} % of the friction degradation"
     if pct == "0":
         return "none of the friction degradation"
-    return f"none of the friction degradation (it adds {share(-100 * fraction)} % to it)"
+    return f"none of the friction degradation (it adds {share_text(-fraction)} % to it)"
 
 
 #: The hoist directions as a clause, the load named once ("while the load is lowered and 66 %
