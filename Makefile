@@ -38,6 +38,8 @@ venv: $(STAMP)
 # The pins first, then the package itself in editable mode (pyproject.toml), built with the
 # venv's own setuptools and wheel (pinned in environment.txt): no download, no .pth by hand.
 # The notebooks' kernel (run in notebooks/) and the tests import the working tree.
+# Last, the simulator's numba kernels are compiled into numba's cache beside the sources
+# (about a minute of CPU, once per clone), so the first chapter or test does not pay it.
 $(STAMP): environment.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(PIP) install --quiet -r environment.txt
@@ -45,6 +47,7 @@ $(STAMP): environment.txt pyproject.toml
 	$(PIP) check
 	rm -f $$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/jibcrane_repo.pth
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 > /dev/null
+	$(BIN)/python -c 'from jibcrane_core.mathematics.simulate import compile_kernels; compile_kernels()'
 	touch $(STAMP)
 
 # Executes every notebook (jupyter-book, execute_notebooks: force) and builds _build/html;

@@ -548,3 +548,18 @@ def test_shortest_hoist_duration_meets_the_binding_rate_bound_exactly():
     assert HoistProfile.shortest_duration(0.3, 0.3, 0.0, 0.0) == 0.0
     with pytest.raises(ValueError, match="ld_max must be > 0"):
         HoistProfile.shortest_duration(0.1, 0.6, 0.0, 1.0)
+
+
+def test_compile_kernels_reaches_every_driver_and_evaluator_python_calls():
+    """``make venv``'s warm-up: each kernel Python calls (the four drivers, every ``eval_*`` of
+    the kernel's module, every numpy face ``_map_*`` of the friction laws) is compiled by it,
+    so a kernel added without a warm-up call fails here."""
+    from jibcrane_core.mathematics import friction
+    from jibcrane_core.mathematics.simulate import compile_kernels, rhs
+
+    reached = set(compile_kernels())
+    expected = {"adaptive.run_serial", "adaptive.run_batch", "kernel.run_serial",
+                "kernel.run_batch"}
+    expected |= {f"rhs.{n}" for n in vars(rhs) if n.startswith("eval_")}
+    expected |= {f"friction.{n}" for n in vars(friction) if n.startswith("_map_")}
+    assert len(expected) == 4 + 5 + 4 and expected <= reached

@@ -70,8 +70,8 @@ from .metrics import (
 )
 from .run import (
     DEFAULT_ATOL, DEFAULT_RTOL, STATUS_NAMES, BatchResult, Integration,
-    SimulationDivergedError, SimulationResult, UnstableGainError, integration, simulate,
-    simulate_batch,
+    SimulationDivergedError, SimulationResult, UnstableGainError, compile_kernels, integration,
+    simulate, simulate_batch,
 )
 from .scenario import (
     GAIN_CHOICES, PLANTS, GainSchedule, HoistProfile, MRACSetup, Scenario, check_gain_choice,
@@ -84,7 +84,8 @@ __all__ = [
     "GainSchedule", "MRACSetup",
     "reference_model_affine_terms", "mrac_setup", "scheduled_mrac_setup", "Scenario",
     "SimulationResult", "BatchResult", "SimulationDivergedError", "UnstableGainError",
-    "simulate", "simulate_batch", "step_metrics", "rms_current", "METRIC_NAMES", "region_exit",
+    "simulate", "simulate_batch", "compile_kernels", "step_metrics", "rms_current", "METRIC_NAMES",
+    "region_exit",
     "MATERIAL_IAE_GAIN", "INERT_TOLERANCE", "CLAIM_METRICS", "claim_ratios", "claim_support",
     "best_supported_rate", "supported_inside_box", "claim_count",
 ]

@@ -31,7 +31,7 @@ from .scenario import Scenario
 __all__ = [
     "DEFAULT_RTOL", "DEFAULT_ATOL", "Integration", "integration", "STATUS_NAMES",
     "SimulationDivergedError", "UnstableGainError", "SimulationResult", "BatchResult",
-    "simulate", "simulate_batch",
+    "simulate", "simulate_batch", "compile_kernels",
 ]
 
 STATUS_NAMES = ("ok", "diverged", "non_finite", "unstable_gain", "step_limit")
@@ -410,3 +410,46 @@ def simulate_batch(params, scenarios, t_final=30.0, *, h=None, rtol=None, atol=N
     elapsed = time.perf_counter() - t0
     info = _info(how, diag, elapsed, False) | {"threads": used}
     return BatchResult(how.t, rec, diag[:, 0].astype(int), diag[:, 1], scenarios, info)
+
+
+def compile_kernels():
+    """Compile every numba kernel of the simulator and the friction laws, or load it from cache.
+
+    numba compiles a kernel at its first call and stores it (``cache=True``) beside the
+    package's sources, so only the first process pays: about a minute of CPU on two cores.
+    ``make venv`` calls this once, so no chapter, test or sweep pays it. A short run of each
+    driver (error-controlled and fixed-step RK4, serial and batch) and a call of each
+    evaluator that Python calls (the friction laws' numpy faces and scalars, the rope profile,
+    the sensor model, the kernel's right-hand side and plant) reach every kernel; what a run
+    does (law, plant, MRAC, sampling) is data of the compiled code, not another compilation.
+
+    Returns
+    -------
+    list of str
+        ``module.function`` of each kernel the calls reached from Python (the kernels they
+        call are compiled into them).
+    """
+    from .. import friction as fr
+    from ..printed import PAPER_K
+    from . import rhs
+    from .scenario import HoistProfile
+
+    params = CraneParameters()
+    profile = HoistProfile(0.1, 0.6, 0.0, 4.0)
+    scenario = Scenario(PAPER_K, r=0.5, friction="stick-slip", profile=profile)
+    for h in (None, 1e-3):
+        simulate(params, scenario, 0.02, h=h, check_gain=False)
+        simulate_batch(params, [scenario, scenario], 0.02, h=h, n_threads=2, check_gain=False)
+    law, x = fr.FrictionParameters(), np.array([0.1, 0.4])
+    fr.coulomb_coefficient(law, x), fr.kinetic_friction(law, x, x)
+    fr.paper_friction(law, x, x, x), fr.breakaway_threshold(law, x)
+    fr.tanh_scalar(law.as_array(), fr.coulomb_scalar(law.as_array(), 0.1), 0.1, 1e-3)
+    profile.evaluate(x)
+    out = np.zeros(2)
+    rhs.eval_measure(x, 0.0, 0.0, 0, 0, out)
+    rhs.eval_normal(0, np.arange(2), 0, out)
+    rhs.eval_rhs(0.0, np.zeros(N_STATE), scenario.pack(params), 1, np.zeros(N_STATE))
+    rhs.eval_acc(True, params.m_j, params.m_p, params.g, x, x, x, x, x, x, np.zeros((2, 2)))
+    return sorted(f"{obj.py_func.__module__.rsplit('.', 1)[-1]}.{name}"
+                  for m in (adaptive, kernel, rhs, fr) for name, obj in vars(m).items()
+                  if getattr(obj, "signatures", None) and obj.py_func.__module__ == m.__name__)
