@@ -20,13 +20,15 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from .. import friction as fr
 from ..checks import check_positive
 from ..closed_loop import frozen_loop_is_hurwitz, frozen_loops_are_hurwitz
 from ..model import CraneParameters, UncertaintyBox, load_position
-from . import adaptive, kernel
+from ..printed import PAPER_K
+from . import adaptive, kernel, rhs
 from .layout import CHANNEL_INDEX, CHANNELS, DIAG_FIELDS, N_STATE
 from .metrics import step_metrics
-from .scenario import Scenario
+from .scenario import HoistProfile, Scenario
 
 __all__ = [
     "DEFAULT_RTOL", "DEFAULT_ATOL", "Integration", "integration", "STATUS_NAMES",
@@ -429,11 +431,6 @@ def compile_kernels():
         ``module.function`` of each kernel the calls reached from Python (the kernels they
         call are compiled into them).
     """
-    from .. import friction as fr
-    from ..printed import PAPER_K
-    from . import rhs
-    from .scenario import HoistProfile
-
     params = CraneParameters()
     profile = HoistProfile(0.1, 0.6, 0.0, 4.0)
     scenario = Scenario(PAPER_K, r=0.5, friction="stick-slip", profile=profile)
