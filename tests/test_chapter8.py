@@ -8,7 +8,7 @@ import re
 import numpy as np
 import pytest
 
-from jibcrane_core.book import chapter8 as c8, chapter8_figures as figures, chapter8_study as study
+from jibcrane_core.book import chapter5 as c5, chapter8 as c8, chapter8_figures as figures, chapter8_study as study
 from jibcrane_core.book.designs import LABELS
 
 INF, NAN = math.inf, math.nan
@@ -130,8 +130,8 @@ def test_settling_bullet_unbounded_and_zero_change():
     text = c8.settling_bullet(SCHED, ts, bounds)
     _clean(text)
     assert "it does not settle within the horizon with $K(l)$, common $X$" in text
-    assert "changes the bound by 0 % and does not settle where Theorem 1 does" in text
-    assert "this settling time by 0 %" in text and "never" not in text
+    assert "leaves the bound unchanged and does not settle where Theorem 1 does" in text
+    assert "leaves the settling time unchanged" in text and "never" not in text
 
 
 def test_settling_bullet_every_design_settles_and_none_does():
@@ -141,8 +141,12 @@ def test_settling_bullet_every_design_settles_and_none_does():
     assert c8.settling_bullet(SCHED, ts, bounds) == (
         "* Without friction the load settles at 15.3 s with Theorem 1, 13.3 s with $K(l)$, "
         "common $X$, 14.6 s with $K(l)$, $X(l)$ and 18 s with frozen LQR. Relative to Theorem "
-        "1, $K(l)$, common $X$ changes the bound by −15 % and this settling time by −13 %; "
-        "$K(l)$, $X(l)$ changes the bound by −68 % and this settling time by −5.1 %.")
+        "1, $K(l)$, common $X$ lowers the bound by 15 % and shortens the settling time by 13 %; "
+        "$K(l)$, $X(l)$ lowers the bound by 68 % and shortens the settling time by 5.1 %.")
+    slower = c8.settling_bullet(SCHED, dict(ts, scheduled_pdlf=17.0),
+                                dict(bounds, scheduled_pdlf=float("nan")))
+    assert ("$K(l)$, $X(l)$ changes the bound by an undefined amount and lengthens the "
+            "settling time by 11 %.") in slower
     none = c8.settling_bullet(SCHED, {k: INF for k in ts}, bounds)
     assert none.startswith("* Without friction no design settles within the horizon.")
     assert "from" not in none and "settling time" not in none
@@ -195,7 +199,7 @@ def test_recommendation_default_prices_named():
     _clean(text)
     assert "**$K(l)$, $X(l)$**" in text and "no faster than frozen LQR's" in text
     assert "faster than frozen LQR's, gain entries up to 429 A/rad" in text
-    assert "buys little" in text
+    assert "we would leave the MRAC off" in text
 
 
 def test_recommendation_slower_pole_is_no_price():
@@ -209,9 +213,11 @@ def test_recommendation_slower_pole_is_no_price():
 
 
 @pytest.mark.parametrize("mrac, words", [
-    ({"theorem1": -0.474}, "lowers the friction IAE by up to 47 %, for Theorem 1. What it buys"),
+    ({"theorem1": -0.474}, "lowers the friction IAE by up to 47 %, for Theorem 1. Keeping it on"),
     ({"theorem1": 0.2}, "raises the friction IAE, by up to 20 % for Theorem 1: it buys nothing"),
-    ({"theorem1": 0.01}, "by at most 1 %. There, the certificate it would lose buys little"),
+    ({"theorem1": 0.01, "scheduled_pdlf": 0.0}, "by at most 1 % for any design. Keeping it on $K(l)$, $X(l)$ would "
+     "give up the certificate of Theorem 2 for a change below 0.05 % in that design's friction "
+     "IAE: we would leave the MRAC off."),
     ({"theorem1": NAN}, "undefined here"),
 ])
 def test_recommendation_mrac_cases(mrac, words):
@@ -351,7 +357,10 @@ def test_table_cells_quote_the_texts_digits_without_negative_zero():
     assert figures._gap_cell(-0.0207) == "−2.07" and figures._gap_cell(0.166) == "16.6"
     assert figures._gap_cell(0.0) == "0" and math.isnan(figures._gap_cell(NAN))
     assert "widens the gap by 2.07 % of it" == c8.gap_phrase(-0.0207)
-    assert c8.mrac_change_text(-0.00084) == "−0.084 %" and c8.mrac_change_text(0.0) == "0 %"
+    assert c8.mrac_change_text(-0.00084) == "−0.08 %" and c8.mrac_change_text(0.0) == "0 %"
+    # one rule for one quantity: chapter 5's digits of the MRAC's change of the IAE
+    for v in (-0.00084, 0.0123, -0.469, 0.0004):
+        assert c8.mrac_change_text(v) == f"{c5.iae_change(1.0 + v)} %"
     assert c8.mrac_change_text(NAN) is None
 
 
@@ -493,6 +502,10 @@ def test_recommendation_speaks_of_a_lost_certificate_only_when_one_is_lost():
     keeps = _reco(has_P={"scheduled_common": True, "scheduled_pdlf": True})
     assert "so the MRAC keeps it" in keeps and "would lose" not in keeps
     assert "it buys little there" in keeps
-    assert "the certificate it would lose buys little" in _reco()
+    assert "would give up the certificate of Theorem 2" in _reco()
+    trade = _reco(mrac={"theorem1": -0.474, "scheduled_pdlf": -0.2})
+    assert ("Keeping it on $K(l)$, $X(l)$ would give up the certificate of Theorem 2 for a "
+            "change of −20 % in that design's friction IAE: a lower IAE against a proof") in trade
+    assert "leave the MRAC off" in _reco(mrac={"theorem1": -0.474, "scheduled_pdlf": 0.01})
     lowers = _reco(has_P={"scheduled_pdlf": True}, mrac={"theorem1": -0.474})
     assert "by up to 47 %, for Theorem 1." in lowers and "would lose" not in lowers

@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from ..mathematics import scheduled as sc
+from .chapter5 import iae_change
 from .designs import LABELS
 from .tables import GAIN_TEX, GAIN_UNITS
 from .wording import best_of, change, count_phrase, join, number, percent, quantity
@@ -60,8 +61,22 @@ def step_text(x, unit=""):
 
 def mrac_change_text(change_):
     """The MRAC's relative change of the friction IAE (a fraction) in per cent, as the table
-    and the text print it: "−0.084 %", "0 %" (below 0.05 %), ``None`` when undefined."""
-    return percent(1.0, 1.0 + float(change_)) if math.isfinite(float(change_)) else None
+    and the text print it, in chapter 5's digits for the same quantity
+    (:func:`jibcrane_core.book.chapter5.iae_change`): "−0.08 %", "0 %" (below 0.05 %),
+    ``None`` when undefined."""
+    text = iae_change(1.0 + float(change_))
+    return None if text is None else f"{text} %"
+
+
+def _moves(pct, what, down, up):
+    """A signed change of ``what`` from :func:`~jibcrane_core.book.wording.percent` as a
+    verb: "lowers the bound by 15 %" (``down`` for "−15 %", ``up`` for "+15 %"), "leaves the
+    bound unchanged" ("0 %"), "changes the bound by an undefined amount" (``None``)."""
+    if pct is None:
+        return f"changes {what} by an undefined amount"
+    if pct == "0 %":
+        return f"leaves {what} unchanged"
+    return f"{down if pct.startswith('−') else up} {what} by {pct.lstrip('+−')}"
 
 
 def _same(a, b):
@@ -225,17 +240,17 @@ def settling_bullet(labels, settling, bounds):
                 if never else "") + ".")
     rel = []
     for n in labels:
-        pb = percent(bounds["theorem1"], bounds[n]) or "an undefined amount"
+        bound = _moves(percent(bounds["theorem1"], bounds[n]), "the bound", "lowers", "raises")
         a, b = settling["theorem1"], settling[n]
         if math.isfinite(a) and math.isfinite(b):
-            what = f" and this settling time by {percent(a, b) or 'an undefined amount'}"
+            what = " and " + _moves(percent(a, b), "the settling time", "shortens", "lengthens")
         elif math.isfinite(b):
             what = " and settles where Theorem 1 does not"
         elif math.isfinite(a):
             what = " and does not settle where Theorem 1 does"
         else:
             what = ""
-        rel.append(f"{LABELS[n]} changes the bound by {pb}{what}")
+        rel.append(f"{LABELS[n]} {bound}{what}")
     return s + (" Relative to Theorem 1, " + "; ".join(rel) + "." if rel else "")
 
 
@@ -332,7 +347,9 @@ def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak
     its frozen loop unstable somewhere on the grid; without a common ``P`` another design
     that has one, with its price only where there is one (a faster pole, a larger gain, a
     worst actual cost above Theorem 1's); the MRAC changing the friction IAE little,
-    lowering it or raising it. Short sentences, each number with what it is.
+    lowering it or raising it; when the recommended design would lose Theorem 2 under the
+    MRAC, what it gives up (the certificate) against what it gains there (its own change of
+    the friction IAE). Short sentences, each number with what it is.
     """
     if best is None:
         return ("**On the crane**: no design here is certified over the box, so none is "
@@ -394,21 +411,28 @@ def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak
         return s + " The MRAC's effect on the friction IAE is undefined here."
     low = min(finite, key=finite.get)
     largest = max(abs(v) for v in finite.values())
+    # what keeping the MRAC on the recommended design gives up and what it gains there
+    own = mrac_change_text(finite[best]) if best in finite else None
+    gains = best in finite and finite[best] <= -LITTLE_CHANGE  # more than a little lower
+    trade = (f" Keeping it on {LABELS[best]} would give up the certificate of Theorem 2 for "
+             + {None: "a change the runs leave undefined", "0 %": "a change below 0.05 %"}.get(
+                 own, f"a change of {own}") + " in that design's friction IAE"
+             + (": a lower IAE against a proof, to be weighed." if gains else
+                ": we would leave the MRAC off."))
     if largest < LITTLE_CHANGE:
         at_most = mrac_change_text(largest)  # the digits of the bullet and the table
         s += (" At the notebook's rate the MRAC changes the friction IAE by "
               + ("less than 0.05 %" if at_most == "0 %" else f"at most {at_most.lstrip('+')}")
-              + (". There, the certificate it would lose buys little." if loses else
-                 ": it buys little there."))
+              + (f" for any design.{trade}" if loses else ": it buys little there."))
     elif finite[low] <= -LITTLE_CHANGE:
         s += (f" At the notebook's rate the MRAC lowers the friction IAE by up to "
-              f"{number(-100 * finite[low], 2)} %, for {LABELS[low]}."
-              + (" What it buys there must be weighed against the certificate it would lose."
-                 if loses else ""))
+              f"{mrac_change_text(finite[low]).lstrip('−')}, for {LABELS[low]}."
+              + (trade if loses else ""))
     else:
         high = max(finite, key=finite.get)
         s += (f" At the notebook's rate the MRAC raises the friction IAE, by up to "
-              f"{number(100 * finite[high], 2)} % for {LABELS[high]}: it buys nothing there.")
+              f"{mrac_change_text(finite[high]).lstrip('+')} for {LABELS[high]}: it buys "
+              "nothing there.")
     return s
 
 

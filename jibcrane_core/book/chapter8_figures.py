@@ -14,6 +14,7 @@ import math
 import matplotlib.ticker as mticker
 import numpy as np
 import pandas as pd
+from IPython.display import Markdown
 
 from ..mathematics import closed_loop as cl, scheduled as sc
 from .chapter8 import (FRACTION_DIGITS, RATIO_DIGITS, bound_text, gap_in_both, gap_percent,
@@ -257,7 +258,8 @@ def steps_figure(steps, r):
 
 
 def glue_numbers(costs, ltv, steps, rates, schedules):
-    """The values the chapter's text and the introduction glue, by glue name."""
+    """The values the chapter's text and the introduction glue, by glue name (a design's name
+    in a passage as Markdown, for ``{glue:md}`key:myst```, so that it reads as in the text)."""
     c, s = costs, steps
     out = {}
     for n in c.bounds:
@@ -291,8 +293,9 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
             "nb08-hoist-l0": s.profile.l_start, "nb08-hoist-l1": s.profile.l_end,
             "nb08-hoist-T": s.profile.duration,
             "nb08-mrac-change-theorem1": 100 * s.mrac_change["theorem1"],
-            "nb08-commonP": "; ".join(f"{sc.DESIGN_LABELS[d]}: {t}"
-                                      for d, t in s.common_P.items()),
+            # Markdown: the design names as the text writes them ({glue:md}`...:myst`)
+            "nb08-commonP": Markdown("; ".join(f"{LABELS[f'scheduled_{d}']}: {t}"
+                                               for d, t in s.common_P.items())),
             "nb08-dense-verdict": ("stable at every grid point"
                                    if all(c.slowest[n] < 0 for n in c.names if c.certified[n])
                                    else "not stable at every grid point"),
@@ -304,7 +307,8 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
     out |= {f"nb08-rate0-{k}": float(v) for k, v in zero.items()} | {
         "nb08-rate0-th1": float(zero["Theorem 1"]), "nb08-rate0-last": float(zero[last]),
         "nb08-rate0-th1-text": bound_text(zero["Theorem 1"]),
-        "nb08-rate0-last-text": bound_text(zero[last]), "nb08-rate0-last-name": last,
+        "nb08-rate0-last-text": bound_text(zero[last]),
+        "nb08-rate0-last-name": Markdown(LABELS[f"scheduled_{schedules[-1]}"]),
         "nb08-rate0-th1-over-lqr": float(zero["Theorem 1"] / c.lqr_limit),
         "nb08-rate0-th1-over-lqr-text": number(zero["Theorem 1"] / c.lqr_limit, RATIO_DIGITS)}
     best = s.scan["best_metrics"]
