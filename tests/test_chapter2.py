@@ -241,6 +241,10 @@ def test_invariances_measure_the_expected_transformations():
     assert "to the solver's tolerance" in c2.invariance_sentence(rows)
     table = _text(c2.invariance_table(rows))
     assert "$K/10$, same bound" in table and not E_NOTATION.search(table)
+    assert "10K" not in table  # the caption's expected gain is the column's, K/10
+    # K/10 is the reference: a motor gain off it by 1e-3 of K/10 measures 1e-3
+    off = c2.invariances(res, _fake(K, 100.0), _fake(K / 10 * (1 + 1e-3), 100.0), _fake(K, 1e4))
+    assert off[c2.INVARIANCE_NAMES[1]][0] == pytest.approx(1e-3, rel=1e-9)
 
 
 def test_tiebreak_study_measures_each_slack(monkeypatch):

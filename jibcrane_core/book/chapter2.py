@@ -453,10 +453,13 @@ def invariances(res, joint, motor, weights):
     """
     tol = solver_tolerance(res)
     K_tol, J_tol = float(np.sqrt(tol)), 100.0 * tol
-    measured = ((joint.K, joint.cost_bound, 1.0), (10 * motor.K, motor.cost_bound, 1.0),
-                (weights.K, weights.cost_bound, 100.0))
-    return {name: (_relative_change(K, res.K), K_tol, J / (scale * res.cost_bound) - 1, J_tol)
-            for name, (K, J, scale) in zip(INVARIANCE_NAMES, measured)}
+    # (solved K, expected K, solved bound, expected bound over res's)
+    measured = ((joint.K, res.K, joint.cost_bound, 1.0),
+                (motor.K, res.K / 10, motor.cost_bound, 1.0),
+                (weights.K, res.K, weights.cost_bound, 100.0))
+    return {name: (_relative_change(K, K_expected), K_tol, J / (scale * res.cost_bound) - 1,
+                   J_tol)
+            for name, (K, K_expected, J, scale) in zip(INVARIANCE_NAMES, measured)}
 
 
 def _within(row):
@@ -473,8 +476,9 @@ def invariance_table(rows, name="tbl-nb02-invariances"):
                           r"$\Delta J$": [_cell(r[2], 2) for r in rows.values()]},
                          index=pd.Index(list(rows), name="transformation"))
     return book_table(frame, "The three invariances of Theorem 1, solved. $\\Delta K$: relative "
-                      "change of the solved $K$ from the expected one (for $k_t$ × 10 the "
-                      "comparison uses $10K$); $\\Delta J$: bound / expected bound − 1.", name)
+                      "change of the solved $K$ from the expected one (the column \"expected\", "
+                      "$K$ the original solve's gain); $\\Delta J$: bound / expected bound − 1.",
+                      name)
 
 
 def tiebreak_study(params, box, Q_diag, R, res, slacks=TIEBREAK_SLACKS):

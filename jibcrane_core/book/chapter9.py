@@ -410,8 +410,8 @@ def reproducibility(setup, designs, study, res):
              "* How each design was obtained:"]
     lines += [f"  * {label[n]}: {c.how}" for n, c in designs.controllers.items()]
     if rw:
-        lines.append(f"* Re-weighting: integral weight entry {rw['integral_weight_index']} "
-                     f"× $c$, target peak current "
+        lines.append("* Re-weighting: the integral state's weight of eq. (31) multiplied by "
+                     "$c$, target peak current "
                      f"{say.metric_text('peak_current', rw['target_peak_current'])}, "
                      f"{rw['n_solves']} solves ({rw['n_grid']} on the grid, "
                      f"{rw['n_bisection']} bisecting).")

@@ -28,7 +28,7 @@ from .designs import COLOURS, LABELS, MARKERS, PLAIN_LABELS, UNCERTIFIED_BECAUSE
 from .plots import column_figure
 from .stability_checks import SETTLING_BAND
 from .tables import GAIN_TEX, GAIN_UNITS, book_table
-from .wording import join, number, quantity, whole_numbers
+from .wording import join, number, percent, quantity, whole_numbers
 
 __all__ = ["designs_table", "reweighting_table", "conditions_table", "observer_table",
            "observer_choice_text",
@@ -36,7 +36,10 @@ __all__ = ["designs_table", "reweighting_table", "conditions_table", "observer_t
            "stability_table", "pareto_figure", "pareto_zooms", "pareto_zoom_note",
            "touching_groups", "steps_figure", "steps_note", "MEAN_WINDOW_S",
            "equal_effort_paragraph", "sensor_paragraph", "recommendation_paragraph",
-           "observer_bullets", "glue_values"]
+           "observer_bullets", "observer_floor_text", "REPRODUCTION_FORMAT", "glue_values"]
+
+#: How the table of reproductions prints a friction IAE [m s] (and the text that quotes it).
+REPRODUCTION_FORMAT = f"{{:z.{REPRODUCTION_DECIMALS}f}}"
 
 COND, DIR = comparison.CONDITION_LABELS, comparison.DIRECTION_LABELS
 #: Window [s] of the trailing mean of the drawn motor current (the noisy current is a band).
@@ -139,7 +142,7 @@ def reproduced_table(repro):
     return book_table(
         frame, "Friction IAE of the ideal rows (lowering the load) beside chapters 8 and 5 (–: "
         "that chapter has no such run, or ran with other parameters).", "tbl-nb09-reproduced",
-        {c: f"{{:z.{REPRODUCTION_DECIMALS}f}}" for c in frame.columns})
+        {c: REPRODUCTION_FORMAT for c in frame.columns})
 
 
 def iae_table(res):
@@ -539,6 +542,30 @@ def observer_bullets(res):
                        shares(res.table, "theorem1_mrac_best", c), LABELS["theorem1_dob"],
                        LABELS["theorem1_mrac_best"])
         for c in dict.fromkeys(res.table["condition"]))
+
+
+def observer_floor_text(setup, repro):
+    """Why Theorem 1 + DOB ends at Theorem 1's friction-free IAE in the ideal world (lowering
+    the load, the rows of the table of reproductions, in its digits).
+
+    Cases: no observer built (nothing to say); the two IAEs equal as the table prints them;
+    otherwise both and their relative difference. The reason holds in every case: the
+    observer cancels the lumped force on the trolley, friction included, up to its lag."""
+    rows = repro["rows"]
+    if "theorem1_dob" not in rows or "theorem1_no_friction" not in rows:
+        return ""
+    dob, free = rows["theorem1_dob"]["here"], rows["theorem1_no_friction"]["here"]
+    a, b = REPRODUCTION_FORMAT.format(dob), REPRODUCTION_FORMAT.format(free)
+    head = (f"In the ideal world, lowering the load, {LABELS['theorem1_dob']} reaches a friction "
+            + (f"IAE of {a} m s, the IAE of Theorem 1 without friction to the "
+               f"{REPRODUCTION_DECIMALS} decimals of {{numref}}`tbl-nb09-reproduced`" if a == b
+               else f"IAE of {a} m s against {b} m s for Theorem 1 without friction "
+                    f"({percent(free, dob) or 'not comparable'})"))
+    return (head + ". That is what the observer is for: it estimates the whole lumped force "
+            "$d$ on the trolley, friction included, and the command $-\\hat d/k_t$ "
+            "subtracts it, so Theorem 1's gain acts on the plant without friction but for "
+            "what the observer's lag of about $1/\\omega$ = "
+            f"{quantity(1e3 / setup.dob_bandwidth, 'ms')} lets through.")
 
 
 def glue_values(setup, designs, study, res, repro):
