@@ -428,7 +428,7 @@ def test_frozen_grid_slowest_pole_is_the_loops(small_study):
 def test_toward_lqr_lines_group_the_entries_and_count_in_words():
     toward = {"scheduled_common": (np.array([1.95, 4.5, 3.0, 1.6, 2.3]), np.full(5, 2.0)),
               "scheduled_pdlf": (np.array([0.07, 0.09, -0.1, 1.0, 0.08]), np.full(5, 0.9))}
-    text = c8.toward_lqr_lines(toward)
+    text = figures.toward_lqr_lines(toward)
     _clean(text)
     assert "goes beyond LQR in $K_\\xi$ (1.9)" in text and "in none of the 5 entries" in text
     assert "moves away from LQR in $K_{\\dot\\xi}$ (−0.1)" in text and "in all 5 entries" in text

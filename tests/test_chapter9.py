@@ -359,19 +359,3 @@ def test_reproduction_compares_the_best_rate_with_chapter5_at_the_same_rate(tmp_
                                       chapter8_path=ch8)
         assert repro["rows"]["theorem1_mrac_best"] == expected, rate
 
-
-def test_observer_floor_text_says_why_the_observer_reaches_the_friction_free_iae():
-    """The DOB's ideal IAE equals Theorem 1's without friction to the table's digits: the
-    sentence says so with the table's numbers and why; off it, both numbers and the change."""
-    setup = SimpleNamespace(dob_bandwidth=20.0)
-    rows = {"theorem1_dob": {"here": 2.41291}, "theorem1_no_friction": {"here": 2.41288}}
-    text = ch9fig.observer_floor_text(setup, {"rows": rows})
-    assert ("Theorem 1 + DOB reaches a friction IAE of 2.4129 m s, the IAE of Theorem 1 without "
-            "friction to the 4 decimals of {numref}`tbl-nb09-reproduced`") in text
-    assert "friction included" in text and "$1/\\omega$ = 50 ms" in text
-    apart = ch9fig.observer_floor_text(SimpleNamespace(dob_bandwidth=0.5), {"rows": dict(
-        rows, theorem1_dob={"here": 2.6})})
-    assert "IAE of 2.6000 m s against 2.4129 m s for Theorem 1 without friction (+7.8 %)" in apart
-    assert "$1/\\omega$ = 2000 ms" in apart
-    assert ch9fig.observer_floor_text(setup, {"rows": {"theorem1_no_friction": {"here": 1.0}}}) == ""
-

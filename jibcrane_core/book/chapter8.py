@@ -25,7 +25,7 @@ import numpy as np
 from ..mathematics import scheduled as sc
 from .chapter5 import iae_change
 from .designs import LABELS
-from .tables import GAIN_TEX, GAIN_UNITS
+from .tables import GAIN_UNITS
 from .wording import best_of, change, count_phrase, join, number, percent, quantity
 
 __all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "RATIO_DIGITS", "FRACTION_DIGITS", "STEP_DIGITS",
@@ -33,8 +33,8 @@ __all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "RATIO_DIGITS", "FRACTION_DIGITS", "
            "bound_ratio_phrase", "signed_pole", "costs_paragraph", "design_bullet",
            "settling_bullet", "mrac_bullet", "best_mrac_bullet", "recommend", "recommendation",
            "reading_paragraph", "dense_grid_sentence", "ltv_sentence", "rate_box_sentence",
-           "WAYS", "toward_lqr_lines", "costs_text", "checks_text", "runs_text", "reading_text",
-           "certificates", "scheduling_verdict", "frozen_unstable_sentence"]
+           "costs_text", "checks_text", "runs_text", "reading_text",
+           "certificates", "frozen_unstable_sentence"]
 
 #: A relative change of the friction IAE below this is "little" (5 %).
 LITTLE_CHANGE = 0.05
@@ -69,13 +69,11 @@ def mrac_change_text(change_):
 
 
 def _moves(pct, what, down, up):
-    """A signed change of ``what`` from :func:`~jibcrane_core.book.wording.percent` as a
-    verb: "lowers the bound by 15 %" (``down`` for "−15 %", ``up`` for "+15 %"), "leaves the
-    bound unchanged" ("0 %"), "changes the bound by an undefined amount" (``None``)."""
-    if pct is None:
-        return f"changes {what} by an undefined amount"
-    if pct == "0 %":
-        return f"leaves {what} unchanged"
+    """A change in per cent (:func:`~jibcrane_core.book.wording.percent`) as a verb: "lowers
+    the bound by 15 %" (``down``; ``up`` for "+15 %"), "leaves the bound unchanged" ("0 %")."""
+    if pct in (None, "0 %"):
+        return f"{'changes' if pct is None else 'leaves'} {what} " + (
+            "by an undefined amount" if pct is None else "unchanged")
     return f"{down if pct.startswith('−') else up} {what} by {pct.lstrip('+−')}"
 
 
@@ -522,26 +520,6 @@ def ltv_sentence(max_rise):
                    for n in rising) + ".")
 
 
-#: Words for a fraction f of the way to LQR: f < 0, f < 0.9, f <= 1.1, beyond.
-WAYS = ("moves away from LQR", "goes part of the way", "goes about all the way",
-        "goes beyond LQR")
-
-
-def toward_lqr_lines(toward):
-    """One bullet per scheduled design: which gain entries go how far toward LQR."""
-    lines = []
-    for n, (frac, dist) in toward.items():
-        way = [WAYS[int(np.searchsorted([0.0, 0.9], f, side="right")) if f <= 1.1 else 3]
-               for f in frac]
-        groups = {w: [f"{GAIN_TEX[j]} ({number(frac[j], FRACTION_DIGITS)})" for j in range(5)
-                      if way[j] == w]
-                  for w in WAYS}
-        parts = [f"{w} in {join(e)}" for w, e in groups.items() if e]
-        lines.append(f"* **{LABELS[n]}** " + "; ".join(parts) + ". It ends closer to the LQR "
-                     f"gain than Theorem 1 in {count_phrase(int((dist < 1).sum()), 5, 'entries')}.")
-    return "Per gain entry (fractions in brackets):\n\n" + "\n".join(lines)
-
-
 def costs_text(costs):
     """The paragraph after the table of bounds (:func:`costs_paragraph` on ``costs``)."""
     c = costs
@@ -613,10 +591,3 @@ def certificates(record):
                                     "smallest interval margin": number(interval, 2)}
     return out
 
-
-def scheduling_verdict(iae_by_design, iae_best, labels):
-    """The introduction's verdict: whether the scheduled gains alone beat the best MRAC run."""
-    beat = [n for n in labels if iae_by_design[n] < iae_best]
-    return ("scheduled gains alone beat the best MRAC run" if beat and len(beat) == len(labels)
-            else "some scheduled gains alone beat the best MRAC run" if beat
-            else "no scheduled gain alone beats the best MRAC run")

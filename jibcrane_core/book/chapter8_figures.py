@@ -18,15 +18,16 @@ from IPython.display import Markdown
 
 from ..mathematics import closed_loop as cl, scheduled as sc
 from .chapter8 import (FRACTION_DIGITS, RATIO_DIGITS, bound_text, gap_in_both, gap_percent,
-                       mrac_change_text, scheduling_verdict, step_text)
+                       mrac_change_text, step_text)
 from .chapter8_study import N_TABLE, RATE_SCALES, T_COST_MAX, T_LTV_MAX
 from .designs import COLOURS, LABELS
 from .plots import column_figure
 from .tables import GAIN_TEX, GAIN_UNITS, book_table
-from .wording import number, quantity
+from .wording import count_phrase, join, number, quantity
 
-__all__ = ["bounds_table", "poles_table", "toward_lqr_table", "rate_table", "steps_table",
-           "OFF_SCALE", "off_scale_notes", "ltv_figure", "gains_figure", "steps_figure", "glue_numbers", "results",
+__all__ = ["bounds_table", "poles_table", "toward_lqr_table", "WAYS", "toward_lqr_lines",
+           "rate_table", "steps_table", "OFF_SCALE", "off_scale_notes", "ltv_figure",
+           "gains_figure", "steps_figure", "scheduling_verdict", "glue_numbers", "results",
            "reproducibility"]
 
 def _gap_cell(fraction):
@@ -94,6 +95,25 @@ def toward_lqr_table(toward):
         "frozen LQR gain over the rope range: the fraction of the way (0 at Theorem 1, 1 at LQR) "
         "and the RMS distance to LQR relative to Theorem 1's.", "tbl-nb08-toward-lqr")
 
+
+#: Words for a fraction f of the way to LQR: f < 0, f < 0.9, f <= 1.1, beyond.
+WAYS = ("moves away from LQR", "goes part of the way", "goes about all the way",
+        "goes beyond LQR")
+
+
+def toward_lqr_lines(toward):
+    """One bullet per scheduled design: which gain entries go how far toward LQR."""
+    lines = []
+    for n, (frac, dist) in toward.items():
+        way = [WAYS[int(np.searchsorted([0.0, 0.9], f, side="right")) if f <= 1.1 else 3]
+               for f in frac]
+        groups = {w: [f"{GAIN_TEX[j]} ({number(frac[j], FRACTION_DIGITS)})" for j in range(5)
+                      if way[j] == w]
+                  for w in WAYS}
+        parts = [f"{w} in {join(e)}" for w, e in groups.items() if e]
+        lines.append(f"* **{LABELS[n]}** " + "; ".join(parts) + ". It ends closer to the LQR "
+                     f"gain than Theorem 1 in {count_phrase(int((dist < 1).sum()), 5, 'entries')}.")
+    return "Per gain entry (fractions in brackets):\n\n" + "\n".join(lines)
 
 def rate_table(rows, schedules, lqr_limit):
     """Table 8.4: the bounds with the ``l'``, ``l''`` bounds scaled."""
@@ -255,6 +275,14 @@ def steps_figure(steps, r):
     ax[0].set_ylabel("load position $x_p$ [m]")
     ax[1].legend(fontsize=8, loc="lower right")
     return fig
+
+
+def scheduling_verdict(iae_by_design, iae_best, labels):
+    """The introduction's verdict: whether the scheduled gains alone beat the best MRAC run."""
+    beat = [n for n in labels if iae_by_design[n] < iae_best]
+    return ("scheduled gains alone beat the best MRAC run" if beat and len(beat) == len(labels)
+            else "some scheduled gains alone beat the best MRAC run" if beat
+            else "no scheduled gain alone beats the best MRAC run")
 
 
 def glue_numbers(costs, ltv, steps, rates, schedules):

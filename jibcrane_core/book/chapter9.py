@@ -33,7 +33,7 @@ __all__ = ["PARAMETER_NAMES", "COMMON", "DOB_STUDY_CONDITION", "EFFORT_REFERENCE
            "CHAPTER5_RESULTS", "CHAPTER8_RESULTS", "Setup", "Designs", "ObserverStudy",
            "ComparisonRun", "validate", "largest_gain_entry", "build_designs",
            "observer_study", "run_comparison", "reproduction", "leader_runs", "record",
-           "mrac_best_rate", "check_invariants", "reproducibility", "REPRODUCTION_DECIMALS",
+           "mrac_best_rate", "check_invariants", "reproducibility", "REPRODUCTION_DECIMALS", "REPRODUCTION_FORMAT",
            "SOURCE_WORDS", "reproduced_iae"]
 
 #: The names of chapter 9's parameters cell (validated together by :func:`validate`).
@@ -235,6 +235,8 @@ def run_comparison(setup, designs):
 #: Decimals of a friction IAE [m s] set beside chapters 8 and 5 (table and printout alike:
 #: chapter 5's fixed step shows in the fourth).
 REPRODUCTION_DECIMALS = 4
+#: The format of such an IAE, in the table of reproductions and the text that quotes it.
+REPRODUCTION_FORMAT = f"{{:z.{REPRODUCTION_DECIMALS}f}}"
 #: The sources of :func:`reproduction`'s rows in words.
 SOURCE_WORDS = {"here": "this chapter", 8: "chapter 8", 5: "chapter 5"}
 

@@ -1,11 +1,10 @@
 """Chapter 9's tables, figures and generated paragraphs, from the records of :mod:`chapter9`.
 
 Every table is a :func:`~jibcrane_core.book.tables.book_table` whose caption says what its
-rows are (the mean over the noise seeds, or the worst seed); every figure draws each design
-in its colour and marker of :data:`~jibcrane_core.book.designs.COLOURS` and
-:data:`~jibcrane_core.book.designs.MARKERS`. Numbers in text go through
-:mod:`~jibcrane_core.book.wording` (no e-notation, no negative zero, "not settled in N s"
-for a run that did not settle).
+rows are (the mean over the noise seeds, or the worst seed); every figure draws each design in
+its colour and marker of :data:`~jibcrane_core.book.designs.COLOURS` and ``MARKERS``. Numbers
+in text go through :mod:`~jibcrane_core.book.wording` (no e-notation, no negative zero, "not
+settled in N s" for a run that did not settle).
 """
 
 from __future__ import annotations
@@ -22,13 +21,13 @@ from matplotlib.lines import Line2D
 from ..mathematics.friction import FrictionParameters
 from ..mathematics.printed import PAPER_GAMMA_S, PAPER_SIGMA
 from . import comparison, comparison_text as say, dob_study
-from .chapter9 import EFFORT_REFERENCE, N_LENGTHS, REPRODUCTION_DECIMALS, mrac_best_rate
+from .chapter9 import EFFORT_REFERENCE, N_LENGTHS, REPRODUCTION_FORMAT, mrac_best_rate
 from .chapter5 import DT_OUT
 from .designs import COLOURS, LABELS, MARKERS, PLAIN_LABELS, UNCERTIFIED_BECAUSE, label_list
 from .plots import column_figure
 from .stability_checks import SETTLING_BAND
 from .tables import GAIN_TEX, GAIN_UNITS, book_table
-from .wording import join, number, percent, quantity, whole_numbers
+from .wording import join, number, quantity, whole_numbers
 
 __all__ = ["designs_table", "reweighting_table", "conditions_table", "observer_table",
            "observer_choice_text",
@@ -36,10 +35,7 @@ __all__ = ["designs_table", "reweighting_table", "conditions_table", "observer_t
            "stability_table", "pareto_figure", "pareto_zooms", "pareto_zoom_note",
            "touching_groups", "steps_figure", "steps_note", "MEAN_WINDOW_S",
            "equal_effort_paragraph", "sensor_paragraph", "recommendation_paragraph",
-           "observer_bullets", "observer_floor_text", "REPRODUCTION_FORMAT", "glue_values"]
-
-#: How the table of reproductions prints a friction IAE [m s] (and the text that quotes it).
-REPRODUCTION_FORMAT = f"{{:z.{REPRODUCTION_DECIMALS}f}}"
+           "observer_bullets", "glue_values"]
 
 COND, DIR = comparison.CONDITION_LABELS, comparison.DIRECTION_LABELS
 #: Window [s] of the trailing mean of the drawn motor current (the noisy current is a band).
@@ -534,45 +530,23 @@ def recommendation_paragraph(setup, designs, res):
     return "\n\n".join([rule, bullets, " ".join(w for w in words if w)])
 
 
-def observer_bullets(res):
-    """What the observer removes under each condition, beside the MRAC at its best rate."""
-    shares = comparison.degradation_shares
-    return "\n".join(
-        say.dob_bullet(c, shares(res.table, "theorem1_dob", c),
-                       shares(res.table, "theorem1_mrac_best", c), LABELS["theorem1_dob"],
-                       LABELS["theorem1_mrac_best"])
-        for c in dict.fromkeys(res.table["condition"]))
-
-
-def observer_floor_text(setup, repro):
-    """Why Theorem 1 + DOB ends at Theorem 1's friction-free IAE in the ideal world (lowering
-    the load, the rows of the table of reproductions, in its digits).
-
-    Cases: no observer built (nothing to say); the two IAEs equal as the table prints them;
-    otherwise both and their relative difference. The reason holds in every case: the
-    observer cancels the lumped force on the trolley, friction included, up to its lag."""
-    rows = repro["rows"]
-    if "theorem1_dob" not in rows or "theorem1_no_friction" not in rows:
-        return ""
-    dob, free = rows["theorem1_dob"]["here"], rows["theorem1_no_friction"]["here"]
-    a, b = REPRODUCTION_FORMAT.format(dob), REPRODUCTION_FORMAT.format(free)
-    head = (f"In the ideal world, lowering the load, {LABELS['theorem1_dob']} reaches a friction "
-            + (f"IAE of {a} m s, the IAE of Theorem 1 without friction to the "
-               f"{REPRODUCTION_DECIMALS} decimals of {{numref}}`tbl-nb09-reproduced`" if a == b
-               else f"IAE of {a} m s against {b} m s for Theorem 1 without friction "
-                    f"({percent(free, dob) or 'not comparable'})"))
-    return (head + ". That is what the observer is for: it estimates the whole lumped force "
-            "$d$ on the trolley, friction included, and the command $-\\hat d/k_t$ "
-            "subtracts it, so Theorem 1's gain acts on the plant without friction but for "
-            "what the observer's lag of about $1/\\omega$ = "
-            f"{quantity(1e3 / setup.dob_bandwidth, 'ms')} lets through.")
+def observer_bullets(res, setup, repro):
+    """What the observer removes under each condition, beside the MRAC at its best rate, and
+    why it reaches the friction-free IAE (:func:`~jibcrane_core.book.dob_study.floor_text`)."""
+    shares, rows, dob, best = (comparison.degradation_shares, repro["rows"],
+                               LABELS["theorem1_dob"], LABELS["theorem1_mrac_best"])
+    return "\n".join(say.dob_bullet(c, shares(res.table, "theorem1_dob", c),
+                                    shares(res.table, "theorem1_mrac_best", c), dob, best)
+                      for c in dict.fromkeys(res.table["condition"])) + (
+        "\n\n" + dob_study.floor_text(rows["theorem1_dob"]["here"],
+                                      rows["theorem1_no_friction"]["here"], setup.dob_bandwidth,
+                                      REPRODUCTION_FORMAT, dob) if "theorem1_dob" in rows else "")
 
 
 def glue_values(setup, designs, study, res, repro):
     """Every number and phrase the chapter's text glues (key -> value), the intro's
     ``nb09-ledger``, ``nb09-ledger-short``, ``nb09-recommendation`` and ``nb09-band-pct``
-    among them. Numbers that
-    prose shows are glued as text (:func:`~jibcrane_core.book.wording.number`)."""
+    among them; numbers that prose shows as text (:func:`~jibcrane_core.book.wording.number`)."""
     rw, c = designs.record.reweighting, setup.checked
     rec, rec_ideal = res.recommendations["all"], res.recommendations["ideal"]
     all_worse = comparison.worse_direction_values(res.table, "all", "iae")

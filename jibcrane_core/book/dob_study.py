@@ -20,10 +20,10 @@ from ..mathematics import sampled
 from ..mathematics.checks import check_vector
 from .comparison import design_comparison, summary
 from .designs import Controller
-from .wording import number, quantity
+from .wording import number, percent, quantity
 
 __all__ = ["BANDWIDTH_GRID", "bandwidth_study", "chosen_bandwidth", "study_frame",
-           "bandwidth_choice_text"]
+           "bandwidth_choice_text", "floor_text"]
 
 #: Bandwidths [rad/s] of the study (a decade and a half either side of the default).
 BANDWIDTH_GRID = (5.0, 10.0, 20.0, 50.0, 100.0, 200.0)
@@ -111,3 +111,21 @@ def bandwidth_choice_text(chosen, used, condition_label):
         return rule + f": {quantity(chosen, 'rad/s')}, the bandwidth this chapter runs."
     return (rule + f": {quantity(chosen, 'rad/s')}. This run uses the observer bandwidth of "
             f"its parameters, {quantity(used, 'rad/s')}, instead.")
+
+
+def floor_text(dob_iae, free_iae, bandwidth, iae_format, label):
+    """Why the observer's friction IAE is the IAE without friction: the lumped force it
+    cancels holds the friction. ``dob_iae``, ``free_iae`` [m s]: in the ideal world, lowering
+    the load, with the observer and without friction; ``iae_format`` how the table of
+    reproductions prints them. Cases: equal as printed; otherwise both and the change."""
+    a, b = iae_format.format(dob_iae), iae_format.format(free_iae)
+    head = (f"In the ideal world, lowering the load, {label} reaches a friction IAE of {a} m s"
+            + (", the IAE of Theorem 1 without friction as {numref}`tbl-nb09-reproduced` "
+               "prints it" if a == b else
+               f" against {b} m s for Theorem 1 without friction "
+               f"({percent(free_iae, dob_iae) or 'not comparable'})"))
+    return (head + ". That is what the observer is for: it estimates the whole lumped force "
+            "$d$ on the trolley, friction included, and the command $-\\hat d/k_t$ "
+            "subtracts it, so Theorem 1's gain acts on the plant without friction but for "
+            "what the observer's lag of about $1/\\omega$ = "
+            f"{quantity(1e3 / bandwidth, 'ms')} lets through.")
