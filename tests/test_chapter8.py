@@ -147,6 +147,9 @@ def test_settling_bullet_every_design_settles_and_none_does():
                                 dict(bounds, scheduled_pdlf=float("nan")))
     assert ("$K(l)$, $X(l)$ changes the bound by an undefined amount and lengthens the "
             "settling time by 11 %.") in slower
+    # a bound 4950 times lower is not "lowered by 100 %" (chapter 8 with a wide l' box)
+    wide = c8.settling_bullet(SCHED, ts, dict(bounds, scheduled_pdlf=1.872e5, theorem1=9.264e8))
+    assert "$K(l)$, $X(l)$ lowers the bound by 99.98 %" in wide
     none = c8.settling_bullet(SCHED, {k: INF for k in ts}, bounds)
     assert none.startswith("* Without friction no design settles within the horizon.")
     assert "from" not in none and "settling time" not in none

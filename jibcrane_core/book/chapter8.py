@@ -68,12 +68,19 @@ def mrac_change_text(change_):
     return None if text is None else f"{text} %"
 
 
+def _percent(before, after):
+    """``wording.percent`` with the digits that print a fall short of zero as "−99.98 %"."""
+    digits = 2
+    while percent(before, after, digits) == "−100 %" and float(after) != 0 and digits < 6:
+        digits += 1
+    return percent(before, after, digits)
+
+
 def _moves(pct, what, down, up):
     """A change in per cent (:func:`~jibcrane_core.book.wording.percent`) as a verb: "lowers
     the bound by 15 %" (``down``; ``up`` for "+15 %"), "leaves the bound unchanged" ("0 %")."""
     if pct in (None, "0 %"):
-        return f"{'changes' if pct is None else 'leaves'} {what} " + (
-            "by an undefined amount" if pct is None else "unchanged")
+        return f"changes {what} by an undefined amount" if pct is None else f"leaves {what} unchanged"
     return f"{down if pct.startswith('−') else up} {what} by {pct.lstrip('+−')}"
 
 
@@ -238,10 +245,10 @@ def settling_bullet(labels, settling, bounds):
                 if never else "") + ".")
     rel = []
     for n in labels:
-        bound = _moves(percent(bounds["theorem1"], bounds[n]), "the bound", "lowers", "raises")
+        bound = _moves(_percent(bounds["theorem1"], bounds[n]), "the bound", "lowers", "raises")
         a, b = settling["theorem1"], settling[n]
         if math.isfinite(a) and math.isfinite(b):
-            what = " and " + _moves(percent(a, b), "the settling time", "shortens", "lengthens")
+            what = " and " + _moves(_percent(a, b), "the settling time", "shortens", "lengthens")
         elif math.isfinite(b):
             what = " and settles where Theorem 1 does not"
         elif math.isfinite(a):
