@@ -150,6 +150,8 @@ def test_settling_bullet_every_design_settles_and_none_does():
     # a bound 4950 times lower is not "lowered by 100 %" (chapter 8 with a wide l' box)
     wide = c8.settling_bullet(SCHED, ts, dict(bounds, scheduled_pdlf=1.872e5, theorem1=9.264e8))
     assert "$K(l)$, $X(l)$ lowers the bound by 99.98 %" in wide
+    same = c8.settling_bullet(SCHED, dict(ts, scheduled_common=15.34), dict(bounds, scheduled_common=23970.0))
+    assert "$K(l)$, common $X$ leaves the bound and the settling time unchanged;" in same
     none = c8.settling_bullet(SCHED, {k: INF for k in ts}, bounds)
     assert none.startswith("* Without friction no design settles within the horizon.")
     assert "from" not in none and "settling time" not in none

@@ -1,19 +1,16 @@
 """Chapter 8's generated sentences: what robustness costs and what scheduling on ``l`` recovers.
 
-Every sentence the chapter prints about its numbers is built here, on the primitives of
-:mod:`jibcrane_core.book.wording`, with a case for each outcome a re-run can meet: a gap that
+The chapter's sentences about its numbers (but the gain-entry bullets and the introduction's
+verdict, beside their table and glue in :mod:`~jibcrane_core.book.chapter8_figures`), built on
+:mod:`jibcrane_core.book.wording` with a case for each outcome a re-run can meet: a gap that
 is undefined (Theorem 1 already at the frozen LQR limit), closed, not closed or widened; bounds
 equal as printed (a degenerate box); a frozen pole in the right half-plane; a peak current or a
 settling time that is zero or unbounded; an MRAC that changes little, lowers or raises the
-friction IAE; no certified design.
-Nothing is computed here: the numbers come from the chapter's calls into
-:mod:`jibcrane_core.book.chapter8_study`; the passages built from its results (``costs_text``,
-``runs_text``, ...) take its :class:`~jibcrane_core.book.chapter8_study.Costs` and
-:class:`~jibcrane_core.book.chapter8_study.Steps`.
-
-Arguments named ``by_design`` are mappings design name -> value over the names of
-:data:`jibcrane_core.book.designs.LABELS` (``"frozen_lqr"``, ``"theorem1"``,
-``"scheduled_common"``, ``"scheduled_pdlf"``).
+friction IAE; no certified design. Nothing is computed here: the numbers come from
+:mod:`jibcrane_core.book.chapter8_study`, whose :class:`~jibcrane_core.book.chapter8_study.Costs`
+and :class:`~jibcrane_core.book.chapter8_study.Steps` the passages (``costs_text``, ...) take.
+Arguments named ``by_design`` map the names of :data:`jibcrane_core.book.designs.LABELS`
+(``"frozen_lqr"``, ``"theorem1"``, ``"scheduled_common"``, ``"scheduled_pdlf"``) to values.
 """
 
 from __future__ import annotations
@@ -77,10 +74,12 @@ def _percent(before, after):
 
 
 def _moves(pct, what, down, up):
-    """A change in per cent (:func:`~jibcrane_core.book.wording.percent`) as a verb: "lowers
-    the bound by 15 %" (``down``; ``up`` for "+15 %"), "leaves the bound unchanged" ("0 %")."""
-    if pct in (None, "0 %"):
-        return f"changes {what} by an undefined amount" if pct is None else f"leaves {what} unchanged"
+    """A change in per cent (:func:`_percent`) as a verb: "lowers the bound by 15 %" (``down``;
+    ``up`` for "+15 %"), "leaves the bound unchanged" ("0 %"), undefined (``None``)."""
+    if pct is None:
+        return f"changes {what} by an undefined amount"
+    if pct == "0 %":
+        return f"leaves {what} unchanged"
     return f"{down if pct.startswith('−') else up} {what} by {pct.lstrip('+−')}"
 
 
@@ -255,7 +254,8 @@ def settling_bullet(labels, settling, bounds):
             what = " and does not settle where Theorem 1 does"
         else:
             what = ""
-        rel.append(f"{LABELS[n]} {bound}{what}")
+        rel.append(f"{LABELS[n]} {bound}{what}".replace(  # one verb for two unchanged
+            "the bound unchanged and leaves the settling time", "the bound and the settling time"))
     return s + (" Relative to Theorem 1, " + "; ".join(rel) + "." if rel else "")
 
 
