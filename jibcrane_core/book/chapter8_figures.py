@@ -427,7 +427,7 @@ def reproducibility(record, controllers, costs, steps, rate_notes):
         out += [f"* {sched(d)}: status {r_.info.status}, {len(r_.l_nodes)} nodes of $l$ "
                 f"({', '.join(number(x) for x in r_.l_nodes)} m), worst margin "
                 f"{number(r_.info.worst_margin, 2)}, passes "
-                f"{', '.join(a['status'].split(':')[0] for a in r_.info.attempts)}"
+                f"{', '.join(a['status'].split(':')[0].replace('_', ' ') for a in r_.info.attempts)}"
                 + (f"; {r_.info.note}" if r_.info.note else "")
                 + f"; table error of $K(l)$ in the simulator {number(err, 2)}."]
     out += [f"* {sched(d)}: {why}." for d, why in costs.not_solved.items()]
