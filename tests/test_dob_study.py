@@ -120,4 +120,6 @@ def test_floor_text_says_why_the_observer_reaches_the_friction_free_iae():
     assert "friction included" in text and "$1/\\omega$ = 50 ms lets through" in text
     apart = dob_study.floor_text(2.6, 2.41288, 0.5, fmt, "Theorem 1 + DOB")
     assert "IAE of 2.6000 m s against 2.4129 m s for Theorem 1 without friction (+7.8 %)" in apart
-    assert "$1/\\omega$ = 2000 ms" in apart
+    assert "the difference is what its lag of about $1/\\omega$ = 2000 ms lets through" in apart
+    close = dob_study.floor_text(0.94762, 0.94751, 20.0, fmt, "Theorem 1 + DOB")
+    assert "against 0.9475 m s for Theorem 1 without friction (within 0.05 %)" in close

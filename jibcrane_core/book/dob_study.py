@@ -114,18 +114,22 @@ def bandwidth_choice_text(chosen, used, condition_label):
 
 
 def floor_text(dob_iae, free_iae, bandwidth, iae_format, label):
-    """Why the observer's friction IAE is the IAE without friction: the lumped force it
-    cancels holds the friction. ``dob_iae``, ``free_iae`` [m s]: in the ideal world, lowering
-    the load, with the observer and without friction; ``iae_format`` how the table of
-    reproductions prints them. Cases: equal as printed; otherwise both and the change."""
+    """Why the observer's friction IAE is (nearly) the IAE without friction: the lumped force
+    it cancels holds the friction, up to its lag. ``dob_iae``, ``free_iae`` [m s]: in the
+    ideal world, lowering the load, with the observer and without friction; ``iae_format`` how
+    the table of reproductions prints them. Cases: equal as printed; otherwise both, and the
+    change (within 0.05 % said so)."""
     a, b = iae_format.format(dob_iae), iae_format.format(free_iae)
-    head = (f"In the ideal world, lowering the load, {label} reaches a friction IAE of {a} m s"
-            + (", the IAE of Theorem 1 without friction as {numref}`tbl-nb09-reproduced` "
-               "prints it" if a == b else
-               f" against {b} m s for Theorem 1 without friction "
-               f"({percent(free_iae, dob_iae) or 'not comparable'})"))
-    return (head + ". That is what the observer is for: it estimates the whole lumped force "
-            "$d$ on the trolley, friction included, and the command $-\\hat d/k_t$ "
-            "subtracts it, so Theorem 1's gain acts on the plant without friction but for "
-            "what the observer's lag of about $1/\\omega$ = "
-            f"{quantity(1e3 / bandwidth, 'ms')} lets through.")
+    cancel = ("estimates the whole lumped force $d$ on the trolley, friction included, and the "
+              "command $-\\hat d/k_t$ subtracts it")
+    lag = f"lag of about $1/\\omega$ = {quantity(1e3 / bandwidth, 'ms')}"
+    head = f"In the ideal world, lowering the load, {label} reaches a friction IAE of {a} m s"
+    if a == b:
+        return (f"{head}, the IAE of Theorem 1 without friction as {{numref}}`tbl-nb09-reproduced` "
+                f"prints it. That is what the observer is for: it {cancel}, so Theorem 1's gain "
+                f"acts on the plant without friction but for what the observer's {lag} lets "
+                "through.")
+    pct = percent(free_iae, dob_iae)
+    return (f"{head} against {b} m s for Theorem 1 without friction ("
+            + ("within 0.05 %" if pct == "0 %" else pct or "not comparable")
+            + f"). The observer {cancel}; the difference is what its {lag} lets through.")
