@@ -453,13 +453,11 @@ def invariances(res, joint, motor, weights):
     """
     tol = solver_tolerance(res)
     K_tol, J_tol = float(np.sqrt(tol)), 100.0 * tol
-    # (solved K, expected K, solved bound, expected bound over res's)
-    measured = ((joint.K, res.K, joint.cost_bound, 1.0),
-                (motor.K, res.K / 10, motor.cost_bound, 1.0),
-                (weights.K, res.K, weights.cost_bound, 100.0))
-    return {name: (_relative_change(K, K_expected), K_tol, J / (scale * res.cost_bound) - 1,
-                   J_tol)
-            for name, (K, K_expected, J, scale) in zip(INVARIANCE_NAMES, measured)}
+    # the relative change of the k_t x 10 gain from K/10 is that of 10 times it from K
+    measured = ((joint.K, joint.cost_bound, 1.0), (10 * motor.K, motor.cost_bound, 1.0),
+                (weights.K, weights.cost_bound, 100.0))
+    return {name: (_relative_change(K, res.K), K_tol, J / (scale * res.cost_bound) - 1, J_tol)
+            for name, (K, J, scale) in zip(INVARIANCE_NAMES, measured)}
 
 
 def _within(row):
