@@ -8,7 +8,7 @@ import re
 import numpy as np
 import pytest
 
-from jibcrane_core.book import chapter8 as c8, chapter8_figures as figures, chapter8_study as study
+from jibcrane_core.book import chapter5 as c5, chapter8 as c8, chapter8_figures as figures, chapter8_study as study
 from jibcrane_core.book.designs import LABELS
 
 INF, NAN = math.inf, math.nan
@@ -130,8 +130,8 @@ def test_settling_bullet_unbounded_and_zero_change():
     text = c8.settling_bullet(SCHED, ts, bounds)
     _clean(text)
     assert "it does not settle within the horizon with $K(l)$, common $X$" in text
-    assert "changes the bound by 0 % and does not settle where Theorem 1 does" in text
-    assert "this settling time by 0 %" in text and "never" not in text
+    assert "leaves the bound unchanged and does not settle where Theorem 1 does" in text
+    assert "leaves the settling time unchanged" in text and "never" not in text
 
 
 def test_settling_bullet_every_design_settles_and_none_does():
@@ -141,8 +141,17 @@ def test_settling_bullet_every_design_settles_and_none_does():
     assert c8.settling_bullet(SCHED, ts, bounds) == (
         "* Without friction the load settles at 15.3 s with Theorem 1, 13.3 s with $K(l)$, "
         "common $X$, 14.6 s with $K(l)$, $X(l)$ and 18 s with frozen LQR. Relative to Theorem "
-        "1, $K(l)$, common $X$ changes the bound by −15 % and this settling time by −13 %; "
-        "$K(l)$, $X(l)$ changes the bound by −68 % and this settling time by −5.1 %.")
+        "1, $K(l)$, common $X$ lowers the bound by 15 % and shortens the settling time by 13 %; "
+        "$K(l)$, $X(l)$ lowers the bound by 68 % and shortens the settling time by 5.1 %.")
+    slower = c8.settling_bullet(SCHED, dict(ts, scheduled_pdlf=17.0),
+                                dict(bounds, scheduled_pdlf=float("nan")))
+    assert ("$K(l)$, $X(l)$ changes the bound by an undefined amount and lengthens the "
+            "settling time by 11 %.") in slower
+    # a bound 4950 times lower is not "lowered by 100 %" (chapter 8 with a wide l' box)
+    wide = c8.settling_bullet(SCHED, ts, dict(bounds, scheduled_pdlf=1.872e5, theorem1=9.264e8))
+    assert "$K(l)$, $X(l)$ lowers the bound by 99.98 %" in wide
+    same = c8.settling_bullet(SCHED, dict(ts, scheduled_common=15.34), dict(bounds, scheduled_common=23970.0))
+    assert "$K(l)$, common $X$ leaves the bound and the settling time unchanged;" in same
     none = c8.settling_bullet(SCHED, {k: INF for k in ts}, bounds)
     assert none.startswith("* Without friction no design settles within the horizon.")
     assert "from" not in none and "settling time" not in none
@@ -195,7 +204,7 @@ def test_recommendation_default_prices_named():
     _clean(text)
     assert "**$K(l)$, $X(l)$**" in text and "no faster than frozen LQR's" in text
     assert "faster than frozen LQR's, gain entries up to 429 A/rad" in text
-    assert "buys little" in text
+    assert "we would leave the MRAC off" in text
 
 
 def test_recommendation_slower_pole_is_no_price():
@@ -209,9 +218,11 @@ def test_recommendation_slower_pole_is_no_price():
 
 
 @pytest.mark.parametrize("mrac, words", [
-    ({"theorem1": -0.474}, "lowers the friction IAE by up to 47 %, for Theorem 1. What it buys"),
+    ({"theorem1": -0.474}, "lowers the friction IAE by up to 47 %, for Theorem 1. Keeping it on"),
     ({"theorem1": 0.2}, "raises the friction IAE, by up to 20 % for Theorem 1: it buys nothing"),
-    ({"theorem1": 0.01}, "by at most 1 %. There, the certificate it would lose buys little"),
+    ({"theorem1": 0.01, "scheduled_pdlf": 0.0}, "by at most 1 % for any design. Keeping it on $K(l)$, $X(l)$ would "
+     "give up the certificate of Theorem 2 for a change below 0.05 % in that design's friction "
+     "IAE: we would leave the MRAC off."),
     ({"theorem1": NAN}, "undefined here"),
 ])
 def test_recommendation_mrac_cases(mrac, words):
@@ -351,7 +362,10 @@ def test_table_cells_quote_the_texts_digits_without_negative_zero():
     assert figures._gap_cell(-0.0207) == "−2.07" and figures._gap_cell(0.166) == "16.6"
     assert figures._gap_cell(0.0) == "0" and math.isnan(figures._gap_cell(NAN))
     assert "widens the gap by 2.07 % of it" == c8.gap_phrase(-0.0207)
-    assert c8.mrac_change_text(-0.00084) == "−0.084 %" and c8.mrac_change_text(0.0) == "0 %"
+    assert c8.mrac_change_text(-0.00084) == "−0.08 %" and c8.mrac_change_text(0.0) == "0 %"
+    # one rule for one quantity: chapter 5's digits of the MRAC's change of the IAE
+    for v in (-0.00084, 0.0123, -0.469, 0.0004):
+        assert c8.mrac_change_text(v) == f"{c5.iae_change(1.0 + v)} %"
     assert c8.mrac_change_text(NAN) is None
 
 
@@ -419,7 +433,7 @@ def test_frozen_grid_slowest_pole_is_the_loops(small_study):
 def test_toward_lqr_lines_group_the_entries_and_count_in_words():
     toward = {"scheduled_common": (np.array([1.95, 4.5, 3.0, 1.6, 2.3]), np.full(5, 2.0)),
               "scheduled_pdlf": (np.array([0.07, 0.09, -0.1, 1.0, 0.08]), np.full(5, 0.9))}
-    text = c8.toward_lqr_lines(toward)
+    text = figures.toward_lqr_lines(toward)
     _clean(text)
     assert "goes beyond LQR in $K_\\xi$ (1.9)" in text and "in none of the 5 entries" in text
     assert "moves away from LQR in $K_{\\dot\\xi}$ (−0.1)" in text and "in all 5 entries" in text
@@ -493,6 +507,10 @@ def test_recommendation_speaks_of_a_lost_certificate_only_when_one_is_lost():
     keeps = _reco(has_P={"scheduled_common": True, "scheduled_pdlf": True})
     assert "so the MRAC keeps it" in keeps and "would lose" not in keeps
     assert "it buys little there" in keeps
-    assert "the certificate it would lose buys little" in _reco()
+    assert "would give up the certificate of Theorem 2" in _reco()
+    trade = _reco(mrac={"theorem1": -0.474, "scheduled_pdlf": -0.2})
+    assert ("Keeping it on $K(l)$, $X(l)$ would give up the certificate of Theorem 2 for a "
+            "change of −20 % in that design's friction IAE: a lower IAE against a proof") in trade
+    assert "leave the MRAC off" in _reco(mrac={"theorem1": -0.474, "scheduled_pdlf": 0.01})
     lowers = _reco(has_P={"scheduled_pdlf": True}, mrac={"theorem1": -0.474})
     assert "by up to 47 %, for Theorem 1." in lowers and "would lose" not in lowers

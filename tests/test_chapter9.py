@@ -358,3 +358,4 @@ def test_reproduction_compares_the_best_rate_with_chapter5_at_the_same_rate(tmp_
         repro = chapter9.reproduction(setup, res, designs, chapter5_path=ch5,
                                       chapter8_path=ch8)
         assert repro["rows"]["theorem1_mrac_best"] == expected, rate
+

@@ -453,6 +453,7 @@ def invariances(res, joint, motor, weights):
     """
     tol = solver_tolerance(res)
     K_tol, J_tol = float(np.sqrt(tol)), 100.0 * tol
+    # the relative change of the k_t x 10 gain from K/10 is that of 10 times it from K
     measured = ((joint.K, joint.cost_bound, 1.0), (10 * motor.K, motor.cost_bound, 1.0),
                 (weights.K, weights.cost_bound, 100.0))
     return {name: (_relative_change(K, res.K), K_tol, J / (scale * res.cost_bound) - 1, J_tol)
@@ -473,8 +474,9 @@ def invariance_table(rows, name="tbl-nb02-invariances"):
                           r"$\Delta J$": [_cell(r[2], 2) for r in rows.values()]},
                          index=pd.Index(list(rows), name="transformation"))
     return book_table(frame, "The three invariances of Theorem 1, solved. $\\Delta K$: relative "
-                      "change of the solved $K$ from the expected one (for $k_t$ × 10 the "
-                      "comparison uses $10K$); $\\Delta J$: bound / expected bound − 1.", name)
+                      "change of the solved $K$ from the expected one (the column \"expected\", "
+                      "$K$ the original solve's gain); $\\Delta J$: bound / expected bound − 1.",
+                      name)
 
 
 def tiebreak_study(params, box, Q_diag, R, res, slacks=TIEBREAK_SLACKS):

@@ -1,19 +1,16 @@
 """Chapter 8's generated sentences: what robustness costs and what scheduling on ``l`` recovers.
 
-Every sentence the chapter prints about its numbers is built here, on the primitives of
-:mod:`jibcrane_core.book.wording`, with a case for each outcome a re-run can meet: a gap that
+The chapter's sentences about its numbers (but the gain-entry bullets and the introduction's
+verdict, beside their table and glue in :mod:`~jibcrane_core.book.chapter8_figures`), built on
+:mod:`jibcrane_core.book.wording` with a case for each outcome a re-run can meet: a gap that
 is undefined (Theorem 1 already at the frozen LQR limit), closed, not closed or widened; bounds
 equal as printed (a degenerate box); a frozen pole in the right half-plane; a peak current or a
 settling time that is zero or unbounded; an MRAC that changes little, lowers or raises the
-friction IAE; no certified design.
-Nothing is computed here: the numbers come from the chapter's calls into
-:mod:`jibcrane_core.book.chapter8_study`; the passages built from its results (``costs_text``,
-``runs_text``, ...) take its :class:`~jibcrane_core.book.chapter8_study.Costs` and
-:class:`~jibcrane_core.book.chapter8_study.Steps`.
-
-Arguments named ``by_design`` are mappings design name -> value over the names of
-:data:`jibcrane_core.book.designs.LABELS` (``"frozen_lqr"``, ``"theorem1"``,
-``"scheduled_common"``, ``"scheduled_pdlf"``).
+friction IAE; no certified design. Nothing is computed here: the numbers come from
+:mod:`jibcrane_core.book.chapter8_study`, whose :class:`~jibcrane_core.book.chapter8_study.Costs`
+and :class:`~jibcrane_core.book.chapter8_study.Steps` the passages (``costs_text``, ...) take.
+Arguments named ``by_design`` map the names of :data:`jibcrane_core.book.designs.LABELS`
+(``"frozen_lqr"``, ``"theorem1"``, ``"scheduled_common"``, ``"scheduled_pdlf"``) to values.
 """
 
 from __future__ import annotations
@@ -23,8 +20,9 @@ import math
 import numpy as np
 
 from ..mathematics import scheduled as sc
+from .chapter5 import iae_change
 from .designs import LABELS
-from .tables import GAIN_TEX, GAIN_UNITS
+from .tables import GAIN_UNITS
 from .wording import best_of, change, count_phrase, join, number, percent, quantity
 
 __all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "RATIO_DIGITS", "FRACTION_DIGITS", "STEP_DIGITS",
@@ -32,8 +30,8 @@ __all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "RATIO_DIGITS", "FRACTION_DIGITS", "
            "bound_ratio_phrase", "signed_pole", "costs_paragraph", "design_bullet",
            "settling_bullet", "mrac_bullet", "best_mrac_bullet", "recommend", "recommendation",
            "reading_paragraph", "dense_grid_sentence", "ltv_sentence", "rate_box_sentence",
-           "WAYS", "toward_lqr_lines", "costs_text", "checks_text", "runs_text", "reading_text",
-           "certificates", "scheduling_verdict", "frozen_unstable_sentence"]
+           "costs_text", "checks_text", "runs_text", "reading_text",
+           "certificates", "frozen_unstable_sentence"]
 
 #: A relative change of the friction IAE below this is "little" (5 %).
 LITTLE_CHANGE = 0.05
@@ -60,8 +58,29 @@ def step_text(x, unit=""):
 
 def mrac_change_text(change_):
     """The MRAC's relative change of the friction IAE (a fraction) in per cent, as the table
-    and the text print it: "−0.084 %", "0 %" (below 0.05 %), ``None`` when undefined."""
-    return percent(1.0, 1.0 + float(change_)) if math.isfinite(float(change_)) else None
+    and the text print it, in chapter 5's digits for the same quantity
+    (:func:`jibcrane_core.book.chapter5.iae_change`): "−0.08 %", "0 %" (below 0.05 %),
+    ``None`` when undefined."""
+    text = iae_change(1.0 + float(change_))
+    return None if text is None else f"{text} %"
+
+
+def _percent(before, after):
+    """``wording.percent`` with the digits that print a fall short of zero as "−99.98 %"."""
+    digits = 2
+    while percent(before, after, digits) == "−100 %" and float(after) != 0 and digits < 6:
+        digits += 1
+    return percent(before, after, digits)
+
+
+def _moves(pct, what, down, up):
+    """A change in per cent (:func:`_percent`) as a verb: "lowers the bound by 15 %" (``down``;
+    ``up`` for "+15 %"), "leaves the bound unchanged" ("0 %"), undefined (``None``)."""
+    if pct is None:
+        return f"changes {what} by an undefined amount"
+    if pct == "0 %":
+        return f"leaves {what} unchanged"
+    return f"{down if pct.startswith('−') else up} {what} by {pct.lstrip('+−')}"
 
 
 def _same(a, b):
@@ -225,17 +244,18 @@ def settling_bullet(labels, settling, bounds):
                 if never else "") + ".")
     rel = []
     for n in labels:
-        pb = percent(bounds["theorem1"], bounds[n]) or "an undefined amount"
+        bound = _moves(_percent(bounds["theorem1"], bounds[n]), "the bound", "lowers", "raises")
         a, b = settling["theorem1"], settling[n]
         if math.isfinite(a) and math.isfinite(b):
-            what = f" and this settling time by {percent(a, b) or 'an undefined amount'}"
+            what = " and " + _moves(_percent(a, b), "the settling time", "shortens", "lengthens")
         elif math.isfinite(b):
             what = " and settles where Theorem 1 does not"
         elif math.isfinite(a):
             what = " and does not settle where Theorem 1 does"
         else:
             what = ""
-        rel.append(f"{LABELS[n]} changes the bound by {pb}{what}")
+        rel.append(f"{LABELS[n]} {bound}{what}".replace(  # one verb for two unchanged
+            "the bound unchanged and leaves the settling time", "the bound and the settling time"))
     return s + (" Relative to Theorem 1, " + "; ".join(rel) + "." if rel else "")
 
 
@@ -332,7 +352,9 @@ def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak
     its frozen loop unstable somewhere on the grid; without a common ``P`` another design
     that has one, with its price only where there is one (a faster pole, a larger gain, a
     worst actual cost above Theorem 1's); the MRAC changing the friction IAE little,
-    lowering it or raising it. Short sentences, each number with what it is.
+    lowering it or raising it; when the recommended design would lose Theorem 2 under the
+    MRAC, what it gives up (the certificate) against what it gains there (its own change of
+    the friction IAE). Short sentences, each number with what it is.
     """
     if best is None:
         return ("**On the crane**: no design here is certified over the box, so none is "
@@ -394,21 +416,28 @@ def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak
         return s + " The MRAC's effect on the friction IAE is undefined here."
     low = min(finite, key=finite.get)
     largest = max(abs(v) for v in finite.values())
+    # what keeping the MRAC on the recommended design gives up and what it gains there
+    own = mrac_change_text(finite[best]) if best in finite else None
+    gains = best in finite and finite[best] <= -LITTLE_CHANGE  # more than a little lower
+    trade = (f" Keeping it on {LABELS[best]} would give up the certificate of Theorem 2 for "
+             + {None: "a change the runs leave undefined", "0 %": "a change below 0.05 %"}.get(
+                 own, f"a change of {own}") + " in that design's friction IAE"
+             + (": a lower IAE against a proof, to be weighed." if gains else
+                ": we would leave the MRAC off."))
     if largest < LITTLE_CHANGE:
         at_most = mrac_change_text(largest)  # the digits of the bullet and the table
         s += (" At the notebook's rate the MRAC changes the friction IAE by "
               + ("less than 0.05 %" if at_most == "0 %" else f"at most {at_most.lstrip('+')}")
-              + (". There, the certificate it would lose buys little." if loses else
-                 ": it buys little there."))
+              + (f" for any design.{trade}" if loses else ": it buys little there."))
     elif finite[low] <= -LITTLE_CHANGE:
         s += (f" At the notebook's rate the MRAC lowers the friction IAE by up to "
-              f"{number(-100 * finite[low], 2)} %, for {LABELS[low]}."
-              + (" What it buys there must be weighed against the certificate it would lose."
-                 if loses else ""))
+              f"{mrac_change_text(finite[low]).lstrip('−')}, for {LABELS[low]}."
+              + (trade if loses else ""))
     else:
         high = max(finite, key=finite.get)
         s += (f" At the notebook's rate the MRAC raises the friction IAE, by up to "
-              f"{number(100 * finite[high], 2)} % for {LABELS[high]}: it buys nothing there.")
+              f"{mrac_change_text(finite[high]).lstrip('+')} for {LABELS[high]}: it buys "
+              "nothing there.")
     return s
 
 
@@ -498,26 +527,6 @@ def ltv_sentence(max_rise):
                    for n in rising) + ".")
 
 
-#: Words for a fraction f of the way to LQR: f < 0, f < 0.9, f <= 1.1, beyond.
-WAYS = ("moves away from LQR", "goes part of the way", "goes about all the way",
-        "goes beyond LQR")
-
-
-def toward_lqr_lines(toward):
-    """One bullet per scheduled design: which gain entries go how far toward LQR."""
-    lines = []
-    for n, (frac, dist) in toward.items():
-        way = [WAYS[int(np.searchsorted([0.0, 0.9], f, side="right")) if f <= 1.1 else 3]
-               for f in frac]
-        groups = {w: [f"{GAIN_TEX[j]} ({number(frac[j], FRACTION_DIGITS)})" for j in range(5)
-                      if way[j] == w]
-                  for w in WAYS}
-        parts = [f"{w} in {join(e)}" for w, e in groups.items() if e]
-        lines.append(f"* **{LABELS[n]}** " + "; ".join(parts) + ". It ends closer to the LQR "
-                     f"gain than Theorem 1 in {count_phrase(int((dist < 1).sum()), 5, 'entries')}.")
-    return "Per gain entry (fractions in brackets):\n\n" + "\n".join(lines)
-
-
 def costs_text(costs):
     """The paragraph after the table of bounds (:func:`costs_paragraph` on ``costs``)."""
     c = costs
@@ -589,10 +598,3 @@ def certificates(record):
                                     "smallest interval margin": number(interval, 2)}
     return out
 
-
-def scheduling_verdict(iae_by_design, iae_best, labels):
-    """The introduction's verdict: whether the scheduled gains alone beat the best MRAC run."""
-    beat = [n for n in labels if iae_by_design[n] < iae_best]
-    return ("scheduled gains alone beat the best MRAC run" if beat and len(beat) == len(labels)
-            else "some scheduled gains alone beat the best MRAC run" if beat
-            else "no scheduled gain alone beats the best MRAC run")

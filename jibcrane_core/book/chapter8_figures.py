@@ -14,18 +14,20 @@ import math
 import matplotlib.ticker as mticker
 import numpy as np
 import pandas as pd
+from IPython.display import Markdown
 
 from ..mathematics import closed_loop as cl, scheduled as sc
 from .chapter8 import (FRACTION_DIGITS, RATIO_DIGITS, bound_text, gap_in_both, gap_percent,
-                       mrac_change_text, scheduling_verdict, step_text)
+                       mrac_change_text, step_text)
 from .chapter8_study import N_TABLE, RATE_SCALES, T_COST_MAX, T_LTV_MAX
 from .designs import COLOURS, LABELS
 from .plots import column_figure
 from .tables import GAIN_TEX, GAIN_UNITS, book_table
-from .wording import number, quantity
+from .wording import count_phrase, join, number, quantity
 
-__all__ = ["bounds_table", "poles_table", "toward_lqr_table", "rate_table", "steps_table",
-           "OFF_SCALE", "off_scale_notes", "ltv_figure", "gains_figure", "steps_figure", "glue_numbers", "results",
+__all__ = ["bounds_table", "poles_table", "toward_lqr_table", "WAYS", "toward_lqr_lines",
+           "rate_table", "steps_table", "OFF_SCALE", "off_scale_notes", "ltv_figure",
+           "gains_figure", "steps_figure", "scheduling_verdict", "glue_numbers", "results",
            "reproducibility"]
 
 def _gap_cell(fraction):
@@ -93,6 +95,25 @@ def toward_lqr_table(toward):
         "frozen LQR gain over the rope range: the fraction of the way (0 at Theorem 1, 1 at LQR) "
         "and the RMS distance to LQR relative to Theorem 1's.", "tbl-nb08-toward-lqr")
 
+
+#: Words for a fraction f of the way to LQR: f < 0, f < 0.9, f <= 1.1, beyond.
+WAYS = ("moves away from LQR", "goes part of the way", "goes about all the way",
+        "goes beyond LQR")
+
+
+def toward_lqr_lines(toward):
+    """One bullet per scheduled design: which gain entries go how far toward LQR."""
+    lines = []
+    for n, (frac, dist) in toward.items():
+        way = [WAYS[int(np.searchsorted([0.0, 0.9], f, side="right")) if f <= 1.1 else 3]
+               for f in frac]
+        groups = {w: [f"{GAIN_TEX[j]} ({number(frac[j], FRACTION_DIGITS)})" for j in range(5)
+                      if way[j] == w]
+                  for w in WAYS}
+        parts = [f"{w} in {join(e)}" for w, e in groups.items() if e]
+        lines.append(f"* **{LABELS[n]}** " + "; ".join(parts) + ". It ends closer to the LQR "
+                     f"gain than Theorem 1 in {count_phrase(int((dist < 1).sum()), 5, 'entries')}.")
+    return "Per gain entry (fractions in brackets):\n\n" + "\n".join(lines)
 
 def rate_table(rows, schedules, lqr_limit):
     """Table 8.4: the bounds with the ``l'``, ``l''`` bounds scaled."""
@@ -256,8 +277,17 @@ def steps_figure(steps, r):
     return fig
 
 
+def scheduling_verdict(iae_by_design, iae_best, labels):
+    """The introduction's verdict: whether the scheduled gains alone beat the best MRAC run."""
+    beat = [n for n in labels if iae_by_design[n] < iae_best]
+    return ("scheduled gains alone beat the best MRAC run" if beat and len(beat) == len(labels)
+            else "some scheduled gains alone beat the best MRAC run" if beat
+            else "no scheduled gain alone beats the best MRAC run")
+
+
 def glue_numbers(costs, ltv, steps, rates, schedules):
-    """The values the chapter's text and the introduction glue, by glue name."""
+    """The values the chapter's text and the introduction glue, by glue name (a design's name
+    in a passage as Markdown, for ``{glue:md}`key:myst```, so that it reads as in the text)."""
     c, s = costs, steps
     out = {}
     for n in c.bounds:
@@ -291,8 +321,9 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
             "nb08-hoist-l0": s.profile.l_start, "nb08-hoist-l1": s.profile.l_end,
             "nb08-hoist-T": s.profile.duration,
             "nb08-mrac-change-theorem1": 100 * s.mrac_change["theorem1"],
-            "nb08-commonP": "; ".join(f"{sc.DESIGN_LABELS[d]}: {t}"
-                                      for d, t in s.common_P.items()),
+            # Markdown: the design names as the text writes them ({glue:md}`...:myst`)
+            "nb08-commonP": Markdown("; ".join(f"{LABELS[f'scheduled_{d}']}: {t}"
+                                               for d, t in s.common_P.items())),
             "nb08-dense-verdict": ("stable at every grid point"
                                    if all(c.slowest[n] < 0 for n in c.names if c.certified[n])
                                    else "not stable at every grid point"),
@@ -304,7 +335,8 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
     out |= {f"nb08-rate0-{k}": float(v) for k, v in zero.items()} | {
         "nb08-rate0-th1": float(zero["Theorem 1"]), "nb08-rate0-last": float(zero[last]),
         "nb08-rate0-th1-text": bound_text(zero["Theorem 1"]),
-        "nb08-rate0-last-text": bound_text(zero[last]), "nb08-rate0-last-name": last,
+        "nb08-rate0-last-text": bound_text(zero[last]),
+        "nb08-rate0-last-name": Markdown(LABELS[f"scheduled_{schedules[-1]}"]),
         "nb08-rate0-th1-over-lqr": float(zero["Theorem 1"] / c.lqr_limit),
         "nb08-rate0-th1-over-lqr-text": number(zero["Theorem 1"] / c.lqr_limit, RATIO_DIGITS)}
     best = s.scan["best_metrics"]
@@ -395,7 +427,7 @@ def reproducibility(record, controllers, costs, steps, rate_notes):
         out += [f"* {sched(d)}: status {r_.info.status}, {len(r_.l_nodes)} nodes of $l$ "
                 f"({', '.join(number(x) for x in r_.l_nodes)} m), worst margin "
                 f"{number(r_.info.worst_margin, 2)}, passes "
-                f"{', '.join(a['status'][:24] for a in r_.info.attempts)}"
+                f"{', '.join(a['status'].split(':')[0].replace('_', ' ') for a in r_.info.attempts)}"
                 + (f"; {r_.info.note}" if r_.info.note else "")
                 + f"; table error of $K(l)$ in the simulator {number(err, 2)}."]
     out += [f"* {sched(d)}: {why}." for d, why in costs.not_solved.items()]

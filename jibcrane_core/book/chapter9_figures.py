@@ -1,11 +1,10 @@
 """Chapter 9's tables, figures and generated paragraphs, from the records of :mod:`chapter9`.
 
 Every table is a :func:`~jibcrane_core.book.tables.book_table` whose caption says what its
-rows are (the mean over the noise seeds, or the worst seed); every figure draws each design
-in its colour and marker of :data:`~jibcrane_core.book.designs.COLOURS` and
-:data:`~jibcrane_core.book.designs.MARKERS`. Numbers in text go through
-:mod:`~jibcrane_core.book.wording` (no e-notation, no negative zero, "not settled in N s"
-for a run that did not settle).
+rows are (the mean over the noise seeds, or the worst seed); every figure draws each design in
+its colour and marker of :data:`~jibcrane_core.book.designs.COLOURS` and ``MARKERS``. Numbers
+in text go through :mod:`~jibcrane_core.book.wording` (no e-notation, no negative zero, "not
+settled in N s" for a run that did not settle).
 """
 
 from __future__ import annotations
@@ -22,7 +21,7 @@ from matplotlib.lines import Line2D
 from ..mathematics.friction import FrictionParameters
 from ..mathematics.printed import PAPER_GAMMA_S, PAPER_SIGMA
 from . import comparison, comparison_text as say, dob_study
-from .chapter9 import EFFORT_REFERENCE, N_LENGTHS, REPRODUCTION_DECIMALS, mrac_best_rate
+from .chapter9 import EFFORT_REFERENCE, N_LENGTHS, REPRODUCTION_FORMAT, mrac_best_rate
 from .chapter5 import DT_OUT
 from .designs import COLOURS, LABELS, MARKERS, PLAIN_LABELS, UNCERTIFIED_BECAUSE, label_list
 from .plots import column_figure
@@ -139,7 +138,7 @@ def reproduced_table(repro):
     return book_table(
         frame, "Friction IAE of the ideal rows (lowering the load) beside chapters 8 and 5 (–: "
         "that chapter has no such run, or ran with other parameters).", "tbl-nb09-reproduced",
-        {c: f"{{:z.{REPRODUCTION_DECIMALS}f}}" for c in frame.columns})
+        {c: REPRODUCTION_FORMAT for c in frame.columns})
 
 
 def iae_table(res):
@@ -531,21 +530,23 @@ def recommendation_paragraph(setup, designs, res):
     return "\n\n".join([rule, bullets, " ".join(w for w in words if w)])
 
 
-def observer_bullets(res):
-    """What the observer removes under each condition, beside the MRAC at its best rate."""
-    shares = comparison.degradation_shares
-    return "\n".join(
-        say.dob_bullet(c, shares(res.table, "theorem1_dob", c),
-                       shares(res.table, "theorem1_mrac_best", c), LABELS["theorem1_dob"],
-                       LABELS["theorem1_mrac_best"])
-        for c in dict.fromkeys(res.table["condition"]))
+def observer_bullets(res, setup, repro):
+    """What the observer removes under each condition, beside the MRAC at its best rate, and
+    why it reaches the friction-free IAE (:func:`~jibcrane_core.book.dob_study.floor_text`)."""
+    shares, rows, dob, best = (comparison.degradation_shares, repro["rows"],
+                               LABELS["theorem1_dob"], LABELS["theorem1_mrac_best"])
+    return "\n".join(say.dob_bullet(c, shares(res.table, "theorem1_dob", c),
+                                    shares(res.table, "theorem1_mrac_best", c), dob, best)
+                      for c in dict.fromkeys(res.table["condition"])) + (
+        "\n\n" + dob_study.floor_text(rows["theorem1_dob"]["here"],
+                                      rows["theorem1_no_friction"]["here"], setup.dob_bandwidth,
+                                      REPRODUCTION_FORMAT, dob) if "theorem1_dob" in rows else "")
 
 
 def glue_values(setup, designs, study, res, repro):
     """Every number and phrase the chapter's text glues (key -> value), the intro's
     ``nb09-ledger``, ``nb09-ledger-short``, ``nb09-recommendation`` and ``nb09-band-pct``
-    among them. Numbers that
-    prose shows are glued as text (:func:`~jibcrane_core.book.wording.number`)."""
+    among them; numbers that prose shows as text (:func:`~jibcrane_core.book.wording.number`)."""
     rw, c = designs.record.reweighting, setup.checked
     rec, rec_ideal = res.recommendations["all"], res.recommendations["ideal"]
     all_worse = comparison.worse_direction_values(res.table, "all", "iae")
