@@ -42,6 +42,7 @@ def test_swing_sentence_lowering_only():
 import re  # noqa: E402
 
 import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 from jibcrane_core.mathematics import model  # noqa: E402
 from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox  # noqa: E402
@@ -111,6 +112,15 @@ def test_chord_of_an_affine_entry_is_the_entry():
     assert np.all(c1.chord(l, a)[1:-1] > a[1:-1])
 
 
+def test_chord_at_a_length_off_the_grid():
+    # issue 35: the chapter quotes the chord at the middle of the range, 0.4 m exactly, not
+    # at the grid point 0.4016 m; at the middle the chord is the mean of its two ends
+    l = np.linspace(0.1, 0.7, 200)
+    a = -2.5 * 9.81 / (1.5 * l)  # eq. (33)'s (4, 2) entry, -m_j g / (M l)
+    assert float(c1.chord(l, a, at=0.4)) == pytest.approx(0.5 * (a[0] + a[-1]), rel=1e-14)
+    np.testing.assert_allclose(c1.chord(l, a, at=[0.1, 0.7]), [a[0], a[-1]], rtol=1e-14)
+
+
 def test_vertex_table_caption_counts_the_vertices_it_shows():
     """A degenerate box has one vertex: the caption says so instead of "the 1 vertices"."""
     plant = CraneParameters()
@@ -120,3 +130,19 @@ def test_vertex_table_caption_counts_the_vertices_it_shows():
         w = np.linalg.eigvals(model.augmented_state_space(plant, box.vertices)[0])
         caption = _table_text(c1.vertex_table(box.vertices, *c1.swing_modes(w))).split("\n")[0]
         assert phrase in caption and "1 vertices" not in caption, caption
+
+
+@pytest.mark.parametrize("plant, l_bounds", [
+    (CraneParameters(2.5, 1.0, 25.0), (0.1, 0.7)),
+    (CraneParameters(2500.0, 1000.0, 25000.0), (0.05, 5.0)),
+])
+def test_middle_chord_against_the_closed_form(plant, l_bounds):
+    # eq. (33)'s (4, 2) entry is -m_j g / (M l), M = m_j - m_p: at the exact middle of the
+    # range, and its chord is the mean of the entry at the two ends
+    def entry(l):
+        return -plant.m_j * plant.g / ((plant.m_j - plant.m_p) * l)
+    l_mid, a42, chord = c1.middle_chord(plant, l_bounds)
+    assert l_mid == 0.5 * (l_bounds[0] + l_bounds[1])
+    assert a42 == pytest.approx(entry(l_mid), rel=1e-12)
+    assert chord == pytest.approx(0.5 * (entry(l_bounds[0]) + entry(l_bounds[1])), rel=1e-12)
+    assert chord < a42  # the entry is concave in l (negative 1/l): the chord lies below it

@@ -193,3 +193,21 @@ def test_P_eigenvalues_have_one_rounding_in_sentence_summary_and_check_line(defa
     assert "is 1 at both ends ($l$ = 0.1 and 0.7 m)" in sentence
     assert "is 1 and 1.5 at $l$" in c3.p_sentence(default_choice, "paper", [1.0, 1.5],
                                                   (0.1, 0.7))
+
+
+def test_normalisation_table_has_one_notation_per_column(default_choice):
+    # issue 35: Table 3.3 set "9.91 × 10⁻⁴" and "0.00118" in one column; the rates span
+    # decades, so every cell of a column is "m × 10ⁿ" (or every one a decimal)
+    plant, ch = CraneParameters(2.5, 1.0, 25.0), default_choice
+    rates, _ = c3.normalisations_by_gain(plant, BOX, ch, L_BOUNDS, 5.5e-5, "paper",
+                                         PAPER_Q_DIAG, 1.0)
+    frame = c3.normalisation_frame(rates, L_BOUNDS)
+    for column in frame.columns:
+        powers = {"× 10" in cell for cell in frame[column] if cell not in ("0", "undefined")}
+        assert len(powers) == 1, (column, frame[column].tolist())
+    # the digits are number's: the rate of our normalisation for eq. (32)'s K
+    first = frame.iloc[0, 0]
+    mantissa, power = first.split(" × 10")
+    exponent = int(power.translate(str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")))
+    assert float(mantissa) * 10.0 ** exponent == pytest.approx(rates["paper"][0]["rate_l_min"],
+                                                               rel=5e-3)

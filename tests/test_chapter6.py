@@ -192,3 +192,27 @@ def test_monte_carlo_summary_keeps_the_glue_names_and_json_keys(setup):
     assert sum(len(line.get_xdata()) for line in fig.axes[0].lines[:2]) == len(m["simulated"])
     _tick_labels_clean(fig)
     _clean(chapter6.monte_carlo_draws_text(checked, inputs))
+
+
+@pytest.mark.parametrize("n_left, n_supported, text", [
+    (14, 14, ", while 14 runs left the box: by the metrics alone all 14 runs outside the box "
+             "would count as support, but Theorem 2 says nothing about them."),
+    (14, 3, ", while 14 runs left the box: by the metrics alone 3 of 14 runs outside the box "
+            "would count as support, but Theorem 2 says nothing about them."),
+    (1, 1, ", while 1 run left the box: by the metrics alone the only one of the runs outside "
+           "the box would count as support, but Theorem 2 says nothing about them."),
+    (2, 0, ", while 2 runs left the box, where Theorem 2 says nothing; the metrics alone "
+           "would not count any of them as support."),
+    (0, 0, "; no run left the box."),
+])
+def test_left_box_clause_counts_in_words(n_left, n_supported, text):
+    # issue 35: "14 runs left the box, 14 of which ..." reads "all 14" when all of them do
+    assert chapter6.left_box_clause(n_left, n_supported) == text
+    assert "of which" not in text
+
+
+def test_iae_change_range_has_one_resolution():
+    # a +0.03 % change beside −0.13 %: never "0 %" next to the finer end (Table 6.2's rule)
+    assert chapter6._iae_change_range([1 - 0.0013, 1.0003, 1.0]) == ("−0.13 %", "+0.03 %")
+    assert chapter6._iae_change_range([1 - 1e-6, 1 + 1e-6]) == ("0 %", "0 %")
+    assert chapter6._iae_change_range([np.nan]) == ("undefined", "undefined")

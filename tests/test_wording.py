@@ -157,3 +157,34 @@ def test_whole_numbers_joins_a_number_as_number_prints_it_and_nothing_else():
     units = w.whole_numbers("not settled in 30 s, 0.18 A, 2.4 m s and 7 m/s; 3 scenarios, 2 more")
     assert "30\u00a0s," in units and "0.18\u00a0A" in units and "2.4\u00a0m s" in units
     assert "7\u00a0m/s" in units and "3 scenarios" in units and "2 more" in units
+
+
+def test_number_column_prints_one_notation_for_every_value():
+    # issue 35 (Table 3.3): never "0.00118" beside "9.91 × 10⁻⁴" in one column
+    assert w.number_column([0.00118, 9.91e-4, 2.5e6]) == ["1.18 × 10⁻³", "9.91 × 10⁻⁴",
+                                                           "2.5 × 10⁶"]
+    # every value a decimal: number's own text, unchanged
+    values = [0.0276, 1.0, 251.0, -0.00654]
+    assert w.number_column(values) == [w.number(v) for v in values]
+    # zero and values that are not finite keep their words in either notation
+    assert w.number_column([1e-4, 0.0, math.inf, math.nan]) == ["1 × 10⁻⁴", "0", "unbounded",
+                                                                "undefined"]
+    # the same digits as number: only the notation is shared (mantissa × 10ⁿ = value)
+    for v, text in zip([0.036, 9090.0, 1e-6], w.number_column([0.036, 9090.0, 1e-6], 3)):
+        mantissa, power = text.split(" × 10")
+        exponent = int(power.translate(str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")))
+        assert float(mantissa) * 10.0 ** exponent == pytest.approx(v, rel=1e-12)
+
+
+def test_percent_column_prints_every_change_at_one_resolution():
+    # issue 35 (Table 6.2): +0.03 % is not "0 %" beside "+0.054 %"
+    before = [1.0] * 4
+    assert w.percent_column(before, [0.99916, 1.0003, 1.00054, 1.0]) == [
+        "−0.084 %", "+0.030 %", "+0.054 %", "0.000 %"]
+    # the resolution follows the largest change; a change below it is 0 without a sign
+    assert w.percent_column([1.0, 1.0], [1.3, 0.999]) == ["+30 %", "0 %"]
+    # percent's rule when even the largest change is below 0.05 %; None as percent's
+    assert w.percent_column([1.0, 1.0, 0.0], [1.0003, 0.9999, 1.0]) == ["0 %", "0 %", None]
+    # one change alone prints as percent prints it
+    for b, a in [(15.0, 4.09), (1.0, 1.5), (2.0, 2.2)]:
+        assert w.percent_column([b], [a]) == [w.percent(b, a)]

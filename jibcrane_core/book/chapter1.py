@@ -25,7 +25,7 @@ from .tables import book_table
 from .wording import complex_number, count_phrase, join, number, quantity
 
 __all__ = ["SWING_TOL", "ORIGIN_TOL", "check_points", "Row3Poles", "row3_poles", "row3_table",
-           "swing_modes", "vertex_table", "agreement_table", "chord", "chord_figure",
+           "swing_modes", "vertex_table", "agreement_table", "chord", "middle_chord", "chord_figure",
            "linearisation_sentence", "row3_sentence", "swing_sentence"]
 
 #: A swing pair counts as unstable when its real part exceeds this fraction of its frequency
@@ -156,10 +156,22 @@ def agreement_table(errors, n_points, name="tbl-nb01-agreement"):
                       "entry, or of an eigenvalue relative to the largest eigenvalue.", name)
 
 
-def chord(l_grid, values):
-    """The chord joining ``values`` at the two ends of ``l_grid``, on ``l_grid``: what a convex
-    combination of the two vertex models gives for an entry affine in ``l``."""
-    return np.interp(l_grid, [l_grid[0], l_grid[-1]], [values[0], values[-1]])
+def chord(l_grid, values, at=None):
+    """The chord joining ``values`` at the two ends of ``l_grid``, on ``l_grid`` (or at the
+    rope lengths ``at``): what a convex combination of the two vertex models gives for an
+    entry affine in ``l``."""
+    return np.interp(l_grid if at is None else at, [l_grid[0], l_grid[-1]],
+                     [values[0], values[-1]])
+
+
+def middle_chord(plant, l_bounds):
+    """Eq. (33)'s ``(4, 2)`` entry ``-m_j g/(M l)`` and its chord at the middle of the rope
+    range, ``l = (l_min + l_max)/2`` exactly: ``(l_mid, entry, chord)`` [m, 1/s², 1/s²]."""
+    l_min, l_max = (float(v) for v in l_bounds)
+    l_mid = 0.5 * (l_min + l_max)
+    A_s = model.plant_state_space(plant, [(l, 0.0, 0.0) for l in (l_min, l_mid, l_max)])[0]
+    ends = np.array([l_min, l_max])
+    return l_mid, float(A_s[1, 3, 1]), float(chord(ends, A_s[[0, 2], 3, 1], at=l_mid))
 
 
 def chord_figure(l_grid, a42, omega):

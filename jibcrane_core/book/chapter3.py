@@ -24,7 +24,7 @@ from ..mathematics.certify import LMICertificationError
 from . import plots
 from .plots import column_figure, tex_number
 from .tables import book_table
-from .wording import complex_number, join, number, quantity
+from .wording import complex_number, join, number, number_column, quantity
 
 __all__ = ["GAIN_LABELS", "ERROR_MODEL_LABELS", "normalisation_label", "latex_matrix",
            "conjugate_modes", "eigenvalue_table", "eigenvalue_figure", "interior_check",
@@ -387,8 +387,9 @@ def normalisation_frame(rows_by_gain, l_bounds):
     columns = {}
     for gain, rows in rows_by_gain.items():
         g = GAIN_LABELS.get(gain, gain)
-        columns[f"rate, $K$ {g}"] = [number(r["rate_l_min"]) for r in rows]
-        columns[f"factor, $K$ {g}"] = [number(r["factor"]) for r in rows]
+        # one notation per column (the rates span decades: "× 10ⁿ" for every row)
+        columns[f"rate, $K$ {g}"] = number_column([r["rate_l_min"] for r in rows])
+        columns[f"factor, $K$ {g}"] = number_column([r["factor"] for r in rows])
     first = next(iter(rows_by_gain.values()))
     frame = pd.DataFrame(columns, index=[normalisation_label(r["normalisation"]) for r in first])
     frame.index.name = "normalisation of $P$"

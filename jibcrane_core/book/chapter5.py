@@ -46,6 +46,7 @@ __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
            "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_change", "iae_words", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
            "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS", "GAIN_DECIMALS",
+           "MRAD_PER_RAD", "RESIDUAL_SWING_HEADER", "residual_swing_quantity",
            "PERCENT_STEP", "metric_quantity"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
@@ -80,10 +81,23 @@ GAIN_DECIMALS = 4
 PERCENT_STEP = 0.01
 
 
+#: Chapter 5 states a residual swing in mrad (as a final error in mm): in rad its values,
+#: 10⁻⁵ … 10⁻³, would set "0.001282 rad" beside "5.235 × 10⁻⁴ rad" on one page.
+MRAD_PER_RAD = 1e3
+#: The header of a residual swing column of the chapter's tables (values times MRAD_PER_RAD).
+RESIDUAL_SWING_HEADER = "residual swing [mrad]"
+
+
 def metric_quantity(x, unit=""):
     """A step metric with its unit as the chapter's tables and sentences print it
     (:data:`METRIC_DIGITS`), e.g. "7.704 m s"."""
     return wording.quantity(x, unit, METRIC_DIGITS)
+
+
+def residual_swing_quantity(swing):
+    """A residual swing [rad] as the chapter prints it: in mrad, with :data:`METRIC_DIGITS`
+    (e.g. 0.0012820 rad is "1.282 mrad")."""
+    return metric_quantity(MRAD_PER_RAD * swing, "mrad")
 
 
 def hoist_profile(hoist_l_start, hoist_l_end, hoist_t_start, hoist_duration, box):

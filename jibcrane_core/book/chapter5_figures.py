@@ -18,7 +18,8 @@ from ..mathematics.checks import ERROR_MODEL_CHOICES
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import animation, wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import FACTOR_DIGITS, GAIN_DECIMALS, METRIC_DIGITS, claim_parts, iae_change
+from .chapter5 import (FACTOR_DIGITS, GAIN_DECIMALS, METRIC_DIGITS, MRAD_PER_RAD,
+                       RESIDUAL_SWING_HEADER, claim_parts, iae_change)
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_WORDS,
                                   DIRECTIONS, rope_words)
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
@@ -96,12 +97,16 @@ def _rates(values):
 
 def _in_words(frame, digits=METRIC_DIGITS):
     """Every number of ``frame`` in words' notation (:func:`wording.number`: no e-notation, a
-    true minus, no negative zero; NaN "undefined"); text cells unchanged."""
-    def cell(v):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number)):
-            return v
-        return wording.number(v, digits)
-    return frame.map(cell)
+    true minus, no negative zero; NaN "undefined"), one notation per column
+    (:func:`wording.number_column`); text cells unchanged."""
+    def is_number(v):
+        return isinstance(v, (int, float, np.number)) and not isinstance(v, (bool, np.bool_))
+
+    def column(values):
+        numeric = [v for v in values if is_number(v)]
+        texts = iter(wording.number_column(numeric, digits))
+        return [next(texts) if is_number(v) else v for v in values]
+    return frame.apply(lambda col: pd.Series(column(list(col)), index=col.index, dtype=object))
 
 
 def support_table(res):
@@ -174,14 +179,17 @@ def figs34_figure(res):
     return fig
 
 
-#: Chapter 5 states every final error in mm (the book's metric labels otherwise).
-_LABELS_MM = {**BOOK_METRIC_LABELS, "steady_state_error": "final error $e_{ss}$ [mm]"}
+#: Chapter 5 states every final error in mm and every residual swing in mrad (the book's
+#: metric labels otherwise).
+_LABELS_MM = {**BOOK_METRIC_LABELS, "steady_state_error": "final error $e_{ss}$ [mm]",
+              "residual_swing": RESIDUAL_SWING_HEADER}
 
 
 def _metrics_frame(rows, t_final, names=None):
     """:func:`metrics_frame` of ``rows`` with the book's labels and the final error in mm,
     in words' notation, a run that has not settled saying within which horizon."""
-    in_mm = {k: {**m, "steady_state_error": 1e3 * m["steady_state_error"]}
+    in_mm = {k: {**m, "steady_state_error": 1e3 * m["steady_state_error"],
+                 "residual_swing": MRAD_PER_RAD * m["residual_swing"]}
              for k, m in rows.items()}
     frame = _in_words(metrics_frame(in_mm, names=names, labels=_LABELS_MM))
     return frame.replace("not settled", f"not settled in {wording.quantity(t_final, 's')}")
@@ -223,7 +231,8 @@ def verdict_table(res):
         rows[f"LQ + MRAC, best $\\gamma_s$ = {tex_number(res.gamma_best)}"] = fm["lq_mrac_best"]
     table = pd.DataFrame({
         label: {"IAE [m s]": m["iae"], "$|e_{ss}|$ [mm]": 1e3 * abs(m["steady_state_error"]),
-                "peak swing [rad]": m["peak_gamma"], "residual swing [rad]": m["residual_swing"],
+                "peak swing [rad]": m["peak_gamma"],
+                RESIDUAL_SWING_HEADER: MRAD_PER_RAD * m["residual_swing"],
                 "peak current [A]": m["peak_u"],
                 "claim (against LQ only)": "–" if label == "LQ only"
                 else claim_parts(m, lq)["label"]}
@@ -389,7 +398,8 @@ def directions_table(res):
     """Figs. 3-4 in both hoist directions: LQ only, LQ + MRAC at the printed and best rate."""
     rows = {}
     units = {"iae": "IAE [m s]", "peak_gamma": "peak swing [rad]",
-             "residual_swing": "residual swing [rad]", "peak_u": "peak current [A]"}
+             "residual_swing": RESIDUAL_SWING_HEADER, "peak_u": "peak current [A]"}
+    scale = {"residual_swing": MRAD_PER_RAD}  # as the chapter's sentences
     for name in DIRECTIONS:
         run = res.directions[name]
         head = f"{DIRECTION_WORDS[name]} ({rope_words(run['profile'])})"
@@ -398,7 +408,8 @@ def directions_table(res):
             for key, m in run["lq_mrac"].items() if m is not None]
         for label, m in runs:
             rows[(head, label)] = {
-                **{units[k]: m.get(k, np.nan) if m["ok"] else np.nan for k in DIRECTION_METRICS},
+                **{units[k]: scale.get(k, 1.0) * m.get(k, np.nan) if m["ok"] else np.nan
+                   for k in DIRECTION_METRICS},
                 "claim (against LQ only)": ("–" if label == "LQ only" else m["label"])
                 if m["ok"] or label != "LQ only" else m["status"]}
     table = pd.DataFrame(rows).T

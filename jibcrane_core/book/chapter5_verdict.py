@@ -16,7 +16,7 @@ import numpy as np
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import FACTOR_DIGITS, claim_parts, metric_quantity
+from .chapter5 import FACTOR_DIGITS, claim_parts, metric_quantity, residual_swing_quantity
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_RATES, DIRECTIONS,
                                   direction_claims_sentence, direction_metrics_sentence,
                                   direction_run_sentence, motion_words, profile_direction)
@@ -68,19 +68,19 @@ def normalisation_summary(norm, tex=False):
     -------
     text, numbers
         The sentence and the numbers it states: ``n_other`` (normalisations besides ours),
-        ``n_supported`` and ``short`` (the sentence's first clause: where the claim is
-        supported).
+        ``n_supported`` and ``short`` (where the claim is supported, for a page whose own
+        words name $P$ as math: "supported under 2 of 7 other normalisations considered
+        (ξ in dm and ξ in cm)").
     """
     rows, parts = norm.rows[1:], norm.parts[1:]
     groups = {lab: _names(parts, rows, lab, tex)
               for lab in ("supported", "not supported", "inert", "run failed")}
-    n = len(rows)
+    n, k = len(rows), len(groups["supported"])
     P = "$P$" if tex else "P"
+    names = f" ({wording.join(groups['supported'])})" if groups["supported"] else ""
     text = (f"supported under "
-            f"{wording.count_phrase(len(groups['supported']), n, f'other normalisations of {P} considered')}")
-    if groups["supported"]:
-        text += f" ({wording.join(groups['supported'])})"
-    short = text
+            f"{wording.count_phrase(k, n, f'other normalisations of {P} considered')}{names}")
+    short = f"supported under {wording.count_phrase(k, n, 'other normalisations considered')}{names}"
     verbs = {"not supported": "not supported under", "inert": "inert under",
              "run failed": "not run to the end under"}
     rest = [f"{verbs[lab]} {len(v)} ({wording.join(v)})" for lab, v in groups.items()
@@ -118,10 +118,10 @@ def _run_lines(res):
     q = metric_quantity
     lines = [
         f"* LQ only: IAE {q(b['iae'], 'm s')}, {_settle_text(res, 'lq')}, residual swing "
-        f"{q(b['residual_swing'], 'rad')}; without friction IAE "
+        f"{residual_swing_quantity(b['residual_swing'])}; without friction IAE "
         f"{q(exp.metrics['lq_no_friction']['iae'], 'm s')}.",
         f"* LQ + MRAC: IAE {q(a['iae'], 'm s')}, {_settle_text(res, 'lq_mrac')}, residual "
-        f"swing {q(a['residual_swing'], 'rad')}, overshoot {q(a['overshoot'], '%')}, peak "
+        f"swing {residual_swing_quantity(a['residual_swing'])}, overshoot {q(a['overshoot'], '%')}, peak "
         f"current {q(a['peak_u'], 'A')} (LQ only {q(b['peak_u'], 'A')}).",
     ]
     for n in ("lq", "lq_mrac"):

@@ -27,17 +27,18 @@ from ..mathematics.printed import PAPER_SIGMA
 from .chapter5 import CHAPTER5_DEFAULTS, hoist_profile
 from .chapter5_runs import GAMMA_GRID
 from .studies import PLANT_AND_BOX, R_DECADES, friction_level, q_variants
-from .study_summaries import (claim_counts, friction_curve, iae_change_percent,
+from .study_summaries import (claim_counts, friction_curve,
                               monte_carlo_breakdown, monte_carlo_sentence, rate_list,
                               support_phrase,
                               signed_percent)
 from .tables import book_table
-from .wording import count_phrase, join, number
+from .wording import count_phrase, join, number, percent_column
 
 __all__ = ["FRICTION_SCALES", "Q_HEADER", "MC_SPREAD", "MC_PLANT_SPREAD", "StudyInputs", "study_inputs",
            "numbers", "q_label", "with_q_labels", "rate_label", "compared_rates",
            "weights_summary", "performance_summary", "gains_table", "friction_summary",
-           "simulated_runs", "monte_carlo_draws_text", "monte_carlo_summary", "summary_text", "live_sweep_check",
+           "simulated_runs", "monte_carlo_draws_text", "left_box_clause", "monte_carlo_summary",
+           "summary_text", "live_sweep_check",
            "live_sweep_table", "wall_time_table", "results_record"]
 
 #: Friction levels of the friction study (1 = eq. (36)).
@@ -229,6 +230,18 @@ def _simulated(frame):
                  & (frame.mrac_status == "ok")]
 
 
+def _iae_change_range(iae_ratio):
+    """The smallest and the largest IAE change of LQ + MRAC against LQ only in per cent, at
+    one resolution (:func:`.wording.percent_column`: never "0 %" for +0.03 % beside
+    "−0.13 %"); ``("undefined", "undefined")`` for no ratio."""
+    ratios = np.asarray(iae_ratio, dtype=float)
+    ratios = ratios[np.isfinite(ratios)]
+    if not len(ratios):
+        return "undefined", "undefined"
+    ends = percent_column([1.0, 1.0], [ratios.min(), ratios.max()])
+    return ends[0], ends[1]
+
+
 def performance_summary(qp, base_Q, R_mid, gamma_s):
     """Chapter 5's experiment at every weight point: the middle-``R`` table, numbers, text."""
     ok = _simulated(with_q_labels(qp))
@@ -238,18 +251,18 @@ def performance_summary(qp, base_Q, R_mid, gamma_s):
             "IAE, LQ only [m s]": at_R.lq_iae, "IAE, LQ + MRAC [m s]": at_R.mrac_iae,
             "$|e_{ss}|$, LQ only [mm]": 1e3 * at_R.lq_steady_state_error.abs(),
             "peak $|u|$, LQ only [A]": at_R.lq_peak_u}).rename_axis(Q_HEADER)).assign(**{
-            "IAE change by the MRAC": [signed_percent(v) for v in iae_change_percent(at_R.iae_ratio)]}),
+            # one resolution for the column: never "0 %" for +0.03 % beside "+0.054 %"
+            "IAE change by the MRAC": percent_column(np.ones(len(at_R)), at_R.iae_ratio)}),
         f"Chapter 5's experiment with the gain of each $Q$ variant at $R$ = {number(R_mid)}, "
         f"LQ + MRAC at {rate_label(gamma_s)}.", "tbl-nb06-qr-performance")
     paper_q = ok[ok.Q == base_Q]
     spread = float(np.ptp(paper_q.lq_iae) / paper_q.lq_iae.min()) if len(paper_q) else np.nan
-    change = iae_change_percent(ok.iae_ratio.to_numpy())
+    ends = _iae_change_range(ok.iae_ratio)
     count = sim.claim_count(ok.supported, ok.left_box)
     text = (f"**Performance against the weights.** With $Q$ = {base_Q} the IAE of the LQ loop "
             f"changes by {number(100 * spread, 2)} % over four decades of $R$. At "
             f"{rate_label(gamma_s)} the MRAC law changes the IAE by "
-            f"{signed_percent(np.min(change)) if len(ok) else 'undefined'} to "
-            f"{signed_percent(np.max(change)) if len(ok) else 'undefined'} over the {len(ok)} "
+            f"{ends[0]} to {ends[1]} over the {len(ok)} "
             f"certified points, and supports the claim of Figs. 3–4 inside the Theorem 2 box at "
             f"{support_phrase({'n': len(ok), 'failed': 0, **count}, 'points')}.")
     return {"table": table, "text": text, "simulated": ok,
@@ -311,7 +324,7 @@ def friction_summary(fl, rates):
         friction_curve(fl, "linear", gs, "mrac_iae")[1]
         / friction_curve(fl, "nonlinear", gs, "mrac_iae")[1] - 1))) for gs in rates)
     low, high = per_rate[rates[0]], per_rate[rates[-1]]
-    low_change = iae_change_percent(low.iae_ratio)
+    low_change = _iae_change_range(low.iae_ratio)
     helped = high[high.supported_inside_box.astype(bool)]
     left = high.index[high.left_box.astype(bool)]
     scales = list(lq_iae.index)
@@ -319,8 +332,7 @@ def friction_summary(fl, rates):
             f"{number(lq_iae.iloc[0])} m s without friction to {number(lq_iae.iloc[-1])} m s "
             f"with the friction of eq. (36) scaled by {number(scales[-1])} "
             f"({{numref}}`tbl-nb06-friction-level`). At {rate_label(rates[0])} the adaptive law "
-            f"changes it by {signed_percent(np.min(low_change))} to "
-            f"{signed_percent(np.max(low_change))}; at {rate_label(rates[-1])} it supports the "
+            f"changes it by {low_change[0]} to {low_change[1]}; at {rate_label(rates[-1])} it supports the "
             f"claim inside the Theorem 2 box at {_scales(helped.index)}"
             + (f" (IAE ratio {number(helped.iae_ratio.min())} … "
                f"{number(helped.iae_ratio.max())} there)" if len(helped) else "")
@@ -359,6 +371,24 @@ def _plural(k, word="run"):
     return f"{k} {word}{'s' if k != 1 else ''}"
 
 
+def left_box_clause(n_left, n_supported):
+    """The end of the Monte Carlo's sentence on the runs that left the Theorem 2 box, of
+    which ``n_supported`` the metrics alone would count as support, counted in words by
+    :func:`.wording.count_phrase` ("all 14 runs outside the box", never "14 of which" of 14).
+
+    >>> left_box_clause(0, 0)
+    '; no run left the box.'
+    """
+    if not n_left:
+        return "; no run left the box."
+    if not n_supported:
+        return (f", while {_plural(n_left)} left the box, where Theorem 2 says nothing; the "
+                "metrics alone would not count any of them as support.")
+    return (f", while {_plural(n_left)} left the box: by the metrics alone "
+            f"{count_phrase(n_supported, n_left, 'runs outside the box')} would count as "
+            "support, but Theorem 2 says nothing about them.")
+
+
 def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
     """The Monte Carlo's two tables, glued numbers, text and JSON record."""
     mc, ok = simulated_runs(mc)
@@ -384,13 +414,13 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
         "scenario.",
         "tbl-nb06-monte-carlo-conditions")
     lo, hi = counts.loc[rates[0]], counts.loc[rates[-1]]
-    lo_change = iae_change_percent(ok[ok.gamma_s == rates[0]].iae_ratio)
+    lo_change = ok[ok.gamma_s == rates[0]].iae_ratio
     sentence, sentence_parts = monte_carlo_sentence(parts["by_direction"], parts["by_mismatch"],
                                                     rates[-1], parts["order"])
     n_out = int((mc.status == "outside box").sum()) // len(rates)
     hi_left = int(hi.left_theorem2_box)
-    change = (f"{signed_percent(np.min(lo_change))} … {signed_percent(np.max(lo_change))}"
-              if len(lo_change) else "an undefined amount")
+    change = (" … ".join(_iae_change_range(lo_change)) if len(lo_change)
+              else "an undefined amount")
     text = (f"**Monte Carlo.** Over {mc_draws} scenarios ({int(hi.n)} simulated without "
             f"failure; {{numref}}`tbl-nb06-monte-carlo`), the adaptive law at "
             f"{rate_label(rates[0])} changes the IAE by {change} and supports the claim inside "
@@ -398,9 +428,7 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
             f"supports it inside the box in "
             f"{count_phrase(int(hi.supported_inside_theorem2_box), int(hi.n), 'scenarios')} "
             f"(median IAE ratio {number(hi.median_iae_ratio)})"
-            + (f", while {_plural(hi_left)} left the box, {int(hi.supported_left_box)} of which "
-               "the metrics alone would count as support: Theorem 2 says nothing about them."
-               if hi_left else "; no run left the box.")
+            + left_box_clause(hi_left, int(hi.supported_left_box))
             + (f" {n_out} drawn profiles left the box of eq. (29) and were not simulated."
                if n_out else "") + f" {sentence}")
     glued = {f"nb06-mc-{k}-{key}": int(row[c]) for key, row in (("low", lo), ("high", hi))

@@ -18,7 +18,8 @@ outcome it can meet:
 import math
 import re
 
-__all__ = ["number", "complex_number", "quantity", "factor", "percent", "trend", "change", "count_phrase",
+__all__ = ["number", "number_column", "complex_number", "quantity", "factor", "percent",
+           "percent_column", "trend", "change", "count_phrase",
            "NUMBER_WORDS", "join", "margin_phrase", "best_of", "whole_numbers"]
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -44,17 +45,45 @@ def number(x, digits=3):
     rounded = float(f"{x:.{digits - 1}e}")  # to the printed precision (so -1e-20 -> -1e-20)
     if rounded == 0.0:
         return "0"
-    if 1e-3 <= abs(rounded) < 1e5:
+    if _is_decimal(rounded):
         decimals = max(0, digits - 1 - math.floor(math.log10(abs(rounded))))
         text = f"{rounded:.{decimals}f}"
         if "." in text:
             text = text.rstrip("0").rstrip(".")
-    else:
-        mantissa, exponent = f"{rounded:.{digits - 1}e}".split("e")
-        if "." in mantissa:
-            mantissa = mantissa.rstrip("0").rstrip(".")
-        text = f"{mantissa} × 10{str(int(exponent)).translate(_SUPERSCRIPT)}"
-    return text.replace("-", "−")
+        return text.replace("-", "−")
+    return _power_of_ten(rounded, digits)
+
+
+def _is_decimal(rounded):
+    """Whether :func:`number` prints a value (already rounded, nonzero) as a plain decimal."""
+    return 1e-3 <= abs(rounded) < 1e5
+
+
+def _power_of_ten(x, digits):
+    """``x`` as "m × 10ⁿ" with ``digits`` significant digits, trailing zeros dropped."""
+    mantissa, exponent = f"{float(x):.{digits - 1}e}".split("e")
+    if "." in mantissa:
+        mantissa = mantissa.rstrip("0").rstrip(".")
+    return f"{mantissa} × 10{str(int(exponent)).translate(_SUPERSCRIPT)}".replace("-", "−")
+
+
+def number_column(values, digits=3):
+    """``values`` as :func:`number` prints them, all in one notation (a table's column).
+
+    Plain decimals when every nonzero finite value prints as a decimal, otherwise "m × 10ⁿ"
+    for every one of them, so a column never sets "0.00118" beside "9.91 × 10⁻⁴". Zero is
+    "0" and a value that is not finite is in words, in either notation.
+
+    >>> number_column([0.00118, 9.91e-4])
+    ['1.18 × 10⁻³', '9.91 × 10⁻⁴']
+    """
+    texts = [number(v, digits) for v in values]  # validates digits, words for non-finite
+    finite = [float(v) for v in values if math.isfinite(float(v))]
+    rounded = [float(f"{v:.{digits - 1}e}") for v in finite]
+    if all(_is_decimal(r) for r in rounded if r != 0.0):
+        return texts
+    return [_power_of_ten(v, digits) if math.isfinite(float(v)) and t != "0" else t
+            for v, t in zip(values, texts)]
 
 
 def complex_number(z, digits=3, zero=0.0, pair=False):
@@ -102,6 +131,38 @@ def percent(before, after, digits=2):
     value = 100.0 * (after - before) / abs(before)
     text = "0" if abs(value) < 0.05 else number(value, digits)
     return f"{'+' if value > 0 and text != '0' else ''}{text} %"
+
+
+def percent_column(before, after, digits=2):
+    """The relative changes from each ``before`` to its ``after`` in per cent, at one
+    resolution for all of them (a table's column), e.g. ["−0.084 %", "+0.030 %", "0.000 %"].
+
+    :func:`percent` alone prints each change with its own significant digits and a change
+    below 0.05 % as "0 %", so a column would set "0 %" for +0.03 % beside "+0.054 %". Here
+    the largest change has ``digits`` significant digits and every other change is printed
+    with the same number of decimals (its trailing zeros kept: they are that resolution);
+    when even the largest is below 0.05 %, :func:`percent`'s rule makes every change "0 %".
+    An entry that is not a number is ``None``, as in :func:`percent`.
+    """
+    values = []
+    for b, a in zip(before, after):
+        b, a = float(b), float(a)
+        ok = math.isfinite(b) and math.isfinite(a) and b != 0.0
+        values.append(100.0 * (a - b) / abs(b) if ok else None)
+    finite = [abs(v) for v in values if v is not None]
+    if not finite or max(finite) < 0.05:
+        return [None if v is None else "0 %" for v in values]
+    largest = float(f"{max(finite):.{digits - 1}e}")
+    decimals = max(0, digits - 1 - math.floor(math.log10(largest)))
+    texts = []
+    for v in values:
+        if v is None:
+            texts.append(None)
+            continue
+        text = f"{abs(v):.{decimals}f}"
+        sign = "" if float(text) == 0.0 else ("+" if v > 0 else "−")
+        texts.append(f"{sign}{text} %")
+    return texts
 
 
 def change(what, before, after, unit="", digits=3):
