@@ -174,8 +174,11 @@ def test_normalisation_runs_against_direct_runs(designs):
     table = ch5fig.normalisation_runs_table(res)
     dm = numbers["nb05-factor-xi-dm"]
     assert dm == norm.rows[names.index("xi in 1/10 m")]["factor"]
-    assert numbers["nb05-factor-xi-dm-text"] == wording.number(dm, chapter5.FACTOR_DIGITS)
-    assert f"  - {numbers['nb05-factor-xi-dm-text']}\n" in table.data
+    # the column in one notation (issue 35): the factors span decades, "m × 10ⁿ" for each
+    assert numbers["nb05-factor-xi-dm-text"] == chapter5.factor_texts(norm.rows)["xi in 1/10 m"]
+    assert wording.number_column([r["factor"] for r in norm.rows], chapter5.FACTOR_DIGITS)[
+        names.index("xi in 1/10 m")] == numbers["nb05-factor-xi-dm-text"]
+    assert f"  - {numbers['nb05-factor-xi-dm-text']}\n" in table.data.replace("\xa0", " ")
 
 
 def test_chapter_verdict_follows_the_study_rule_at_the_printed_rate(designs):

@@ -46,7 +46,7 @@ __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
            "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_change", "iae_words", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
            "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS", "GAIN_DECIMALS",
-           "MRAD_PER_RAD", "RESIDUAL_SWING_HEADER", "residual_swing_quantity",
+           "MRAD_PER_RAD", "RESIDUAL_SWING_HEADER", "residual_swing_quantity", "factor_texts",
            "PERCENT_STEP", "metric_quantity"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
@@ -92,6 +92,15 @@ def metric_quantity(x, unit=""):
     """A step metric with its unit as the chapter's tables and sentences print it
     (:data:`METRIC_DIGITS`), e.g. "7.704 m s"."""
     return wording.quantity(x, unit, METRIC_DIGITS)
+
+
+def factor_texts(rows):
+    """The factor of each normalisation's rate over ours (``rows`` of
+    ``lyapunov.adaptation_rate_normalisations``) as the chapter prints it: :data:`FACTOR_DIGITS`
+    and one notation for all (:func:`.wording.number_column`), the column of its table and
+    the text that quotes one of them. Returns normalisation name -> text."""
+    texts = wording.number_column([r["factor"] for r in rows], FACTOR_DIGITS)
+    return {r["normalisation"]: t for r, t in zip(rows, texts)}
 
 
 def residual_swing_quantity(swing):

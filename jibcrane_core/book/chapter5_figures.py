@@ -18,8 +18,8 @@ from ..mathematics.checks import ERROR_MODEL_CHOICES
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import animation, wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import (FACTOR_DIGITS, GAIN_DECIMALS, METRIC_DIGITS, MRAD_PER_RAD,
-                       RESIDUAL_SWING_HEADER, claim_parts, iae_change)
+from .chapter5 import (GAIN_DECIMALS, METRIC_DIGITS, MRAD_PER_RAD,
+                       RESIDUAL_SWING_HEADER, claim_parts, factor_texts, iae_change)
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_WORDS,
                                   DIRECTIONS, rope_words)
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
@@ -299,9 +299,10 @@ def detail_figure(res):
 def normalisation_runs_table(res):
     """LQ + MRAC at the printed rate with the ``P`` of each normalisation, against LQ only."""
     norm, gs = res.normalisations, res.design.parameters["gamma_s"]
+    factors = factor_texts(norm.rows)
     frame = pd.DataFrame({
         normalisation_label(r["normalisation"]): {
-            "factor [–]": wording.number(r["factor"], FACTOR_DIGITS),
+            "factor [–]": factors[r["normalisation"]],
             "IAE change [%]": iae_change(c["iae_ratio"]) or "–", "$|e_{ss}|$ ratio [–]": c["ess_ratio"],
             "residual swing ratio [–]": c["swing_ratio"],
             "peak swing ratio [–]": c["peak_swing_ratio"],

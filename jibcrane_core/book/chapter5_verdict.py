@@ -16,7 +16,8 @@ import numpy as np
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import FACTOR_DIGITS, claim_parts, metric_quantity, residual_swing_quantity
+from .chapter5 import (FACTOR_DIGITS, claim_parts, factor_texts, metric_quantity,
+                       residual_swing_quantity)
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_RATES, DIRECTIONS,
                                   direction_claims_sentence, direction_metrics_sentence,
                                   direction_run_sentence, motion_words, profile_direction)
@@ -301,8 +302,9 @@ def verdict(res):
     })
     numbers.update({f"{key}-text": wording.number(numbers[key], 2) for key in (
         "nb05-gamma-min-supported", "nb05-gamma-best")})
-    numbers.update({f"{key}-text": wording.number(numbers[key], FACTOR_DIGITS) for key in (
-        "nb05-needed-factor-min", "nb05-factor-xi-dm")})
+    numbers["nb05-needed-factor-min-text"] = wording.number(norm.needed_min, FACTOR_DIGITS)
+    # the very text of the factor column of the normalisation runs' table
+    numbers["nb05-factor-xi-dm-text"] = factor_texts(norm.rows).get("xi in 1/10 m", "undefined")
     other = {"paper": "augmented", "augmented": "paper"}[d.error_model]
     models, _, drift = res.drift
     if other in drift:
