@@ -418,8 +418,12 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
         assert pointer not in text
         line = next(b for b in bullets
                     if b.startswith(f"* {dirs5.DIRECTION_WORDS[n].capitalize()} ("))
-        for m, unit in (("iae", "m s"), ("peak_gamma", "rad"), ("peak_u", "A")):
+        for m, unit in (("iae", "m s"), ("peak_u", "A")):
             assert q(lq[m], unit) in line, (n, m)
+        # the swings in mrad (chapter5.swing_quantity), the JSON in rad
+        for m in ("peak_gamma", "residual_swing"):
+            assert q(1e3 * lq[m], "mrad") == chapter5.swing_quantity(lq[m])
+            assert chapter5.swing_quantity(lq[m]) in line, (n, m)
         for key, where in dirs5.DIRECTION_RATES.items():
             mrac = dirs[n]["lq_mrac"][key]
             said = ("the MRAC is inert" if mrac["label"] == "inert"

@@ -46,7 +46,8 @@ __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
            "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_change", "iae_words", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
            "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS", "GAIN_DECIMALS",
-           "MRAD_PER_RAD", "RESIDUAL_SWING_HEADER", "residual_swing_quantity", "factor_texts",
+           "MRAD_PER_RAD", "PEAK_SWING_HEADER", "RESIDUAL_SWING_HEADER", "swing_quantity",
+           "factor_texts",
            "PERCENT_STEP", "metric_quantity"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
@@ -81,10 +82,11 @@ GAIN_DECIMALS = 4
 PERCENT_STEP = 0.01
 
 
-#: Chapter 5 states a residual swing in mrad (as a final error in mm): in rad its values,
-#: 10⁻⁵ … 10⁻³, would set "0.001282 rad" beside "5.235 × 10⁻⁴ rad" on one page.
+#: Chapter 5 states a swing angle (peak or residual) in mrad, as a final error in mm: in rad
+#: the residual swings, 10⁻⁵ … 10⁻³, would set "0.001282 rad" beside "5.235 × 10⁻⁴ rad".
 MRAD_PER_RAD = 1e3
-#: The header of a residual swing column of the chapter's tables (values times MRAD_PER_RAD).
+#: The headers of the swing columns of the chapter's tables (values times MRAD_PER_RAD).
+PEAK_SWING_HEADER = "peak swing [mrad]"
 RESIDUAL_SWING_HEADER = "residual swing [mrad]"
 
 
@@ -103,9 +105,9 @@ def factor_texts(rows):
     return {r["normalisation"]: t for r, t in zip(rows, texts)}
 
 
-def residual_swing_quantity(swing):
-    """A residual swing [rad] as the chapter prints it: in mrad, with :data:`METRIC_DIGITS`
-    (e.g. 0.0012820 rad is "1.282 mrad")."""
+def swing_quantity(swing):
+    """A swing angle [rad] (peak or residual) as the chapter prints it: in mrad, with
+    :data:`METRIC_DIGITS` (e.g. 0.0012820 rad is "1.282 mrad")."""
     return metric_quantity(MRAD_PER_RAD * swing, "mrad")
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from ..mathematics import simulate as sim
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import wording
-from .chapter5 import metric_quantity, ratio_trend, residual_swing_quantity
+from .chapter5 import metric_quantity, ratio_trend, swing_quantity
 
 __all__ = ["DIRECTIONS", "DIRECTION_WORDS", "DIRECTION_PHRASES", "DIRECTION_METRICS",
            "DIRECTION_RATES", "profile_direction", "reversed_profile", "direction_profiles",
@@ -116,8 +116,9 @@ def _lq_words(lq):
     if not lq["ok"]:
         return f"LQ only did not finish ({lq['status']})"
     q = metric_quantity
-    return (f"LQ only has IAE {q(lq['iae'], 'm s')}, peak swing {q(lq['peak_gamma'], 'rad')}, "
-            f"residual swing {residual_swing_quantity(lq['residual_swing'])} and peak current "
+    return (f"LQ only has IAE {q(lq['iae'], 'm s')}, "
+            f"peak swing {swing_quantity(lq['peak_gamma'])}, "
+            f"residual swing {swing_quantity(lq['residual_swing'])} and peak current "
             f"{q(lq['peak_u'], 'A')}")
 
 

@@ -19,7 +19,8 @@ from ..mathematics.printed import PAPER_GAMMA_S
 from . import animation, wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
 from .chapter5 import (GAIN_DECIMALS, METRIC_DIGITS, MRAD_PER_RAD,
-                       RESIDUAL_SWING_HEADER, claim_parts, factor_texts, iae_change)
+                       PEAK_SWING_HEADER, RESIDUAL_SWING_HEADER, claim_parts, factor_texts,
+                       iae_change)
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_WORDS,
                                   DIRECTIONS, rope_words)
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
@@ -179,16 +180,17 @@ def figs34_figure(res):
     return fig
 
 
-#: Chapter 5 states every final error in mm and every residual swing in mrad (the book's
-#: metric labels otherwise).
+#: Chapter 5 states every final error in mm and every swing in mrad (the book's metric
+#: labels otherwise).
 _LABELS_MM = {**BOOK_METRIC_LABELS, "steady_state_error": "final error $e_{ss}$ [mm]",
-              "residual_swing": RESIDUAL_SWING_HEADER}
+              "peak_gamma": PEAK_SWING_HEADER, "residual_swing": RESIDUAL_SWING_HEADER}
 
 
 def _metrics_frame(rows, t_final, names=None):
     """:func:`metrics_frame` of ``rows`` with the book's labels and the final error in mm,
     in words' notation, a run that has not settled saying within which horizon."""
     in_mm = {k: {**m, "steady_state_error": 1e3 * m["steady_state_error"],
+                 "peak_gamma": MRAD_PER_RAD * m["peak_gamma"],
                  "residual_swing": MRAD_PER_RAD * m["residual_swing"]}
              for k, m in rows.items()}
     frame = _in_words(metrics_frame(in_mm, names=names, labels=_LABELS_MM))
@@ -231,7 +233,7 @@ def verdict_table(res):
         rows[f"LQ + MRAC, best $\\gamma_s$ = {tex_number(res.gamma_best)}"] = fm["lq_mrac_best"]
     table = pd.DataFrame({
         label: {"IAE [m s]": m["iae"], "$|e_{ss}|$ [mm]": 1e3 * abs(m["steady_state_error"]),
-                "peak swing [rad]": m["peak_gamma"],
+                PEAK_SWING_HEADER: MRAD_PER_RAD * m["peak_gamma"],
                 RESIDUAL_SWING_HEADER: MRAD_PER_RAD * m["residual_swing"],
                 "peak current [A]": m["peak_u"],
                 "claim (against LQ only)": "–" if label == "LQ only"
@@ -398,9 +400,9 @@ def law_mrac_table(res):
 def directions_table(res):
     """Figs. 3-4 in both hoist directions: LQ only, LQ + MRAC at the printed and best rate."""
     rows = {}
-    units = {"iae": "IAE [m s]", "peak_gamma": "peak swing [rad]",
+    units = {"iae": "IAE [m s]", "peak_gamma": PEAK_SWING_HEADER,
              "residual_swing": RESIDUAL_SWING_HEADER, "peak_u": "peak current [A]"}
-    scale = {"residual_swing": MRAD_PER_RAD}  # as the chapter's sentences
+    scale = {"peak_gamma": MRAD_PER_RAD, "residual_swing": MRAD_PER_RAD}  # as the sentences
     for name in DIRECTIONS:
         run = res.directions[name]
         head = f"{DIRECTION_WORDS[name]} ({rope_words(run['profile'])})"

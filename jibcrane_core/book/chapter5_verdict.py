@@ -17,7 +17,7 @@ from ..mathematics.printed import PAPER_GAMMA_S
 from . import wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
 from .chapter5 import (FACTOR_DIGITS, claim_parts, factor_texts, metric_quantity,
-                       residual_swing_quantity)
+                       swing_quantity)
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_RATES, DIRECTIONS,
                                   direction_claims_sentence, direction_metrics_sentence,
                                   direction_run_sentence, motion_words, profile_direction)
@@ -119,10 +119,10 @@ def _run_lines(res):
     q = metric_quantity
     lines = [
         f"* LQ only: IAE {q(b['iae'], 'm s')}, {_settle_text(res, 'lq')}, residual swing "
-        f"{residual_swing_quantity(b['residual_swing'])}; without friction IAE "
+        f"{swing_quantity(b['residual_swing'])}; without friction IAE "
         f"{q(exp.metrics['lq_no_friction']['iae'], 'm s')}.",
         f"* LQ + MRAC: IAE {q(a['iae'], 'm s')}, {_settle_text(res, 'lq_mrac')}, residual "
-        f"swing {residual_swing_quantity(a['residual_swing'])}, overshoot {q(a['overshoot'], '%')}, peak "
+        f"swing {swing_quantity(a['residual_swing'])}, overshoot {q(a['overshoot'], '%')}, peak "
         f"current {q(a['peak_u'], 'A')} (LQ only {q(b['peak_u'], 'A')}).",
     ]
     for n in ("lq", "lq_mrac"):
