@@ -136,6 +136,9 @@ def test_normalisation_table_and_summary_without_e_notation(default_choice):
     assert not E_NOTATION.search(body) and "9.09 × 10¹¹" in body.replace("\xa0", " ")
     text = c3.summary_sentence(ch, "paper", rates)
     assert "certified common P" in text and "$" not in text and not E_NOTATION.search(text)
+    # the chapter's opening (glue:md): the same sentence with P as math (issue 35)
+    tex = c3.summary_sentence(ch, "paper", rates, tex=True)
+    assert tex.replace("$P$", "P") == text and tex.count("$P$") == 3
     assert c3.normalisations_by_gain(plant, BOX, c3.GainWithP("paper", None, None, None, "",
                                                               None), L_BOUNDS, 5.5e-5,
                                      "paper", PAPER_Q_DIAG, 1.0) == ({}, [])

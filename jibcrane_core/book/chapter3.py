@@ -426,26 +426,27 @@ def gain_statement(choice, error_model, printed_sign_max_re):
             "({numref}`tbl-nb03-eigenvalues` gives the spectra with the corrected sign).")
 
 
-def summary_sentence(choice, error_model, rows_by_gain):
-    """The chapter's result in one plain-text sentence (for ``glue:text``, no math).
+def summary_sentence(choice, error_model, rows_by_gain, tex=False):
+    """The chapter's result in one sentence: plain text (for ``glue:text``, no math), or with
+    ``tex`` MyST text with ``$P$`` as math (for ``glue:md``, the chapter's own opening).
 
     Cases: a certified common ``P`` for the requested gain or for another one, with the range
     of factors the other normalisations give the printed adaptive gain; no certified ``P``.
     """
-    model = ERROR_MODEL_LABELS[error_model]
+    model, P = ERROR_MODEL_LABELS[error_model], "$P$" if tex else "P"
     if choice.P_res is None:
-        return (f"No gain tried has a certified common P of eq. (15) for the {model}, so "
-                "this chapter shows only what needs no P.")
+        return (f"No gain tried has a certified common {P} of eq. (15) for the {model}, so "
+                f"this chapter shows only what needs no {P}.")
     ev = np.linalg.eigvalsh(choice.P_res.P)
     gain = GAIN_LABELS[choice.used]
     text = (f"With the gain of {gain}{'' if choice.status == 'requested' else ' (not the one requested)'}"
-            f" and the {model}, eq. (15) has a certified common P at both ends of the rope "
+            f" and the {model}, eq. (15) has a certified common {P} at both ends of the rope "
             f"range (smallest margin {number(choice.P_res.p_margin, P_MARGIN_DIGITS)}, "
-            f"eigenvalues of P {_span(ev[0], ev[-1], P_EIGENVALUE_DIGITS)})")
+            f"eigenvalues of {P} {_span(ev[0], ev[-1], P_EIGENVALUE_DIGITS)})")
     factors = [r["factor"] for r in rows_by_gain.get(choice.used, [])[1:]]
     if not factors:
         return text + "."
-    return (text + "; under the other normalisations of P and other units the same printed "
+    return (text + f"; under the other normalisations of {P} and other units the same printed "
             f"adaptive gain gives {_span(min(factors), max(factors))} times the adaptation "
             "rate of ours.")
 
