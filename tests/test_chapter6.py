@@ -199,8 +199,10 @@ def test_monte_carlo_summary_keeps_the_glue_names_and_json_keys(setup):
              "would count as support, but Theorem 2 says nothing about them."),
     (14, 3, ", while 14 runs left the box: by the metrics alone 3 of 14 runs outside the box "
             "would count as support, but Theorem 2 says nothing about them."),
-    (1, 1, ", while 1 run left the box: by the metrics alone the only one of the runs outside "
-           "the box would count as support, but Theorem 2 says nothing about them."),
+    (1, 1, ", while 1 run left the box: the metrics alone would count it as support, but "
+           "Theorem 2 says nothing about it."),
+    (1, 0, ", while 1 run left the box: Theorem 2 says nothing about it, and the metrics "
+           "alone would not count it as support either."),
     (2, 0, ", while 2 runs left the box, where Theorem 2 says nothing; the metrics alone "
            "would not count any of them as support."),
     (0, 0, "; no run left the box."),
@@ -211,8 +213,11 @@ def test_left_box_clause_counts_in_words(n_left, n_supported, text):
     assert "of which" not in text
 
 
-def test_iae_change_range_has_one_resolution():
+def test_iae_change_range_has_one_resolution_and_a_case_for_each_outcome():
     # a +0.03 % change beside −0.13 %: never "0 %" next to the finer end (Table 6.2's rule)
-    assert chapter6._iae_change_range([1 - 0.0013, 1.0003, 1.0]) == ("−0.13 %", "+0.03 %")
-    assert chapter6._iae_change_range([1 - 1e-6, 1 + 1e-6]) == ("0 %", "0 %")
-    assert chapter6._iae_change_range([np.nan]) == ("undefined", "undefined")
+    assert chapter6.iae_change_range([1 - 0.0013, 1.0003, 1.0]) == "−0.13 % to +0.03 %"
+    assert chapter6.iae_change_range([1 - 0.0013, 1.0], " … ") == "−0.13 % … 0.00 %"
+    # never "0 % to 0 %": every change below the floor, said once
+    assert chapter6.iae_change_range([1 - 1e-6, 1 + 1e-6]) == "less than 0.05 % either way"
+    assert chapter6.iae_change_range([0.979, 0.979]) == "−2.1 %"
+    assert chapter6.iae_change_range([np.nan]) == "an undefined amount"

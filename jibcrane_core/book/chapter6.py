@@ -32,12 +32,13 @@ from .study_summaries import (claim_counts, friction_curve,
                               support_phrase,
                               signed_percent)
 from .tables import book_table
-from .wording import count_phrase, join, number, percent_column
+from .wording import PERCENT_FLOOR, count_phrase, join, number, percent_column
 
 __all__ = ["FRICTION_SCALES", "Q_HEADER", "MC_SPREAD", "MC_PLANT_SPREAD", "StudyInputs", "study_inputs",
            "numbers", "q_label", "with_q_labels", "rate_label", "compared_rates",
            "weights_summary", "performance_summary", "gains_table", "friction_summary",
-           "simulated_runs", "monte_carlo_draws_text", "left_box_clause", "monte_carlo_summary",
+           "simulated_runs", "monte_carlo_draws_text", "iae_change_range", "left_box_clause",
+           "monte_carlo_summary",
            "summary_text", "live_sweep_check",
            "live_sweep_table", "wall_time_table", "results_record"]
 
@@ -230,16 +231,22 @@ def _simulated(frame):
                  & (frame.mrac_status == "ok")]
 
 
-def _iae_change_range(iae_ratio):
-    """The smallest and the largest IAE change of LQ + MRAC against LQ only in per cent, at
-    one resolution (:func:`.wording.percent_column`: never "0 %" for +0.03 % beside
-    "−0.13 %"); ``("undefined", "undefined")`` for no ratio."""
+def iae_change_range(iae_ratio, joiner=" to "):
+    """The range of the IAE change of LQ + MRAC against LQ only, as the text after "by".
+
+    Its two ends at one resolution (:func:`.wording.percent_column`: never "0 %" for +0.03 %
+    beside "−0.13 %"), e.g. "−0.13 % to 0.00 %"; one value when both ends print alike;
+    "less than 0.05 % either way" when every change is below :data:`.wording.PERCENT_FLOOR`;
+    "an undefined amount" for no finite ratio.
+    """
     ratios = np.asarray(iae_ratio, dtype=float)
     ratios = ratios[np.isfinite(ratios)]
     if not len(ratios):
-        return "undefined", "undefined"
-    ends = percent_column([1.0, 1.0], [ratios.min(), ratios.max()])
-    return ends[0], ends[1]
+        return "an undefined amount"
+    low, high = percent_column([1.0, 1.0], [ratios.min(), ratios.max()])
+    if low == high == "0 %":
+        return f"less than {number(PERCENT_FLOOR)} % either way"
+    return low if low == high else f"{low}{joiner}{high}"
 
 
 def performance_summary(qp, base_Q, R_mid, gamma_s):
@@ -257,12 +264,12 @@ def performance_summary(qp, base_Q, R_mid, gamma_s):
         f"LQ + MRAC at {rate_label(gamma_s)}.", "tbl-nb06-qr-performance")
     paper_q = ok[ok.Q == base_Q]
     spread = float(np.ptp(paper_q.lq_iae) / paper_q.lq_iae.min()) if len(paper_q) else np.nan
-    ends = _iae_change_range(ok.iae_ratio)
+    ends = iae_change_range(ok.iae_ratio)
     count = sim.claim_count(ok.supported, ok.left_box)
     text = (f"**Performance against the weights.** With $Q$ = {base_Q} the IAE of the LQ loop "
             f"changes by {number(100 * spread, 2)} % over four decades of $R$. At "
             f"{rate_label(gamma_s)} the MRAC law changes the IAE by "
-            f"{ends[0]} to {ends[1]} over the {len(ok)} "
+            f"{ends} over the {len(ok)} "
             f"certified points, and supports the claim of Figs. 3–4 inside the Theorem 2 box at "
             f"{support_phrase({'n': len(ok), 'failed': 0, **count}, 'points')}.")
     return {"table": table, "text": text, "simulated": ok,
@@ -324,7 +331,7 @@ def friction_summary(fl, rates):
         friction_curve(fl, "linear", gs, "mrac_iae")[1]
         / friction_curve(fl, "nonlinear", gs, "mrac_iae")[1] - 1))) for gs in rates)
     low, high = per_rate[rates[0]], per_rate[rates[-1]]
-    low_change = _iae_change_range(low.iae_ratio)
+    low_change = iae_change_range(low.iae_ratio)
     helped = high[high.supported_inside_box.astype(bool)]
     left = high.index[high.left_box.astype(bool)]
     scales = list(lq_iae.index)
@@ -332,7 +339,7 @@ def friction_summary(fl, rates):
             f"{number(lq_iae.iloc[0])} m s without friction to {number(lq_iae.iloc[-1])} m s "
             f"with the friction of eq. (36) scaled by {number(scales[-1])} "
             f"({{numref}}`tbl-nb06-friction-level`). At {rate_label(rates[0])} the adaptive law "
-            f"changes it by {low_change[0]} to {low_change[1]}; at {rate_label(rates[-1])} it supports the "
+            f"changes it by {low_change}; at {rate_label(rates[-1])} it supports the "
             f"claim inside the Theorem 2 box at {_scales(helped.index)}"
             + (f" (IAE ratio {number(helped.iae_ratio.min())} … "
                f"{number(helped.iae_ratio.max())} there)" if len(helped) else "")
@@ -381,6 +388,11 @@ def left_box_clause(n_left, n_supported):
     """
     if not n_left:
         return "; no run left the box."
+    if n_left == 1:
+        return (", while 1 run left the box: " + (
+            "the metrics alone would count it as support, but Theorem 2 says nothing about it."
+            if n_supported else "Theorem 2 says nothing about it, and the metrics alone "
+            "would not count it as support either."))
     if not n_supported:
         return (f", while {_plural(n_left)} left the box, where Theorem 2 says nothing; the "
                 "metrics alone would not count any of them as support.")
@@ -419,8 +431,7 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
                                                     rates[-1], parts["order"])
     n_out = int((mc.status == "outside box").sum()) // len(rates)
     hi_left = int(hi.left_theorem2_box)
-    change = (" … ".join(_iae_change_range(lo_change)) if len(lo_change)
-              else "an undefined amount")
+    change = iae_change_range(lo_change, " … ")
     text = (f"**Monte Carlo.** Over {mc_draws} scenarios ({int(hi.n)} simulated without "
             f"failure; {{numref}}`tbl-nb06-monte-carlo`), the adaptive law at "
             f"{rate_label(rates[0])} changes the IAE by {change} and supports the claim inside "

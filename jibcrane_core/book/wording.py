@@ -19,7 +19,7 @@ import math
 import re
 
 __all__ = ["number", "number_column", "complex_number", "quantity", "factor", "percent",
-           "percent_column", "trend", "change", "count_phrase",
+           "percent_column", "PERCENT_FLOOR", "trend", "change", "count_phrase",
            "NUMBER_WORDS", "join", "margin_phrase", "best_of", "whole_numbers"]
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -121,6 +121,11 @@ def factor(ratio, digits=3):
     return f"×{number(ratio, digits)}" if math.isfinite(ratio) else number(ratio)
 
 
+#: The smallest relative change [%] that :func:`percent` and :func:`percent_column` print as a
+#: number; a smaller one is "0 %".
+PERCENT_FLOOR = 0.05
+
+
 def percent(before, after, digits=2):
     """The relative change from ``before`` to ``after`` in per cent, e.g. "−47 %"; ``None``
     when it is not a number (``before`` zero or either value not finite). Changes below
@@ -129,7 +134,7 @@ def percent(before, after, digits=2):
     if not (math.isfinite(before) and math.isfinite(after)) or before == 0.0:
         return None
     value = 100.0 * (after - before) / abs(before)
-    text = "0" if abs(value) < 0.05 else number(value, digits)
+    text = "0" if abs(value) < PERCENT_FLOOR else number(value, digits)
     return f"{'+' if value > 0 and text != '0' else ''}{text} %"
 
 
@@ -150,7 +155,7 @@ def percent_column(before, after, digits=2):
         ok = math.isfinite(b) and math.isfinite(a) and b != 0.0
         values.append(100.0 * (a - b) / abs(b) if ok else None)
     finite = [abs(v) for v in values if v is not None]
-    if not finite or max(finite) < 0.05:
+    if not finite or max(finite) < PERCENT_FLOOR:
         return [None if v is None else "0 %" for v in values]
     largest = float(f"{max(finite):.{digits - 1}e}")
     decimals = max(0, digits - 1 - math.floor(math.log10(largest)))
