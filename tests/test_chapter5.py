@@ -174,8 +174,11 @@ def test_normalisation_runs_against_direct_runs(designs):
     table = ch5fig.normalisation_runs_table(res)
     dm = numbers["nb05-factor-xi-dm"]
     assert dm == norm.rows[names.index("xi in 1/10 m")]["factor"]
-    assert numbers["nb05-factor-xi-dm-text"] == wording.number(dm, chapter5.FACTOR_DIGITS)
-    assert f"  - {numbers['nb05-factor-xi-dm-text']}\n" in table.data
+    # the column in one notation (issue 35): the factors span decades, "m × 10ⁿ" for each
+    assert numbers["nb05-factor-xi-dm-text"] == chapter5.factor_texts(norm.rows)["xi in 1/10 m"]
+    assert wording.number_column([r["factor"] for r in norm.rows], chapter5.FACTOR_DIGITS)[
+        names.index("xi in 1/10 m")] == numbers["nb05-factor-xi-dm-text"]
+    assert f"  - {numbers['nb05-factor-xi-dm-text']}\n" in table.data.replace("\xa0", " ")
 
 
 def test_chapter_verdict_follows_the_study_rule_at_the_printed_rate(designs):
@@ -415,8 +418,12 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
         assert pointer not in text
         line = next(b for b in bullets
                     if b.startswith(f"* {dirs5.DIRECTION_WORDS[n].capitalize()} ("))
-        for m, unit in (("iae", "m s"), ("peak_gamma", "rad"), ("peak_u", "A")):
+        for m, unit in (("iae", "m s"), ("peak_u", "A")):
             assert q(lq[m], unit) in line, (n, m)
+        # the swings in mrad (chapter5.swing_quantity), the JSON in rad
+        for m in ("peak_gamma", "residual_swing"):
+            assert q(1e3 * lq[m], "mrad") == chapter5.swing_quantity(lq[m])
+            assert chapter5.swing_quantity(lq[m]) in line, (n, m)
         for key, where in dirs5.DIRECTION_RATES.items():
             mrac = dirs[n]["lq_mrac"][key]
             said = ("the MRAC is inert" if mrac["label"] == "inert"

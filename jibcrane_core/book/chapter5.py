@@ -46,6 +46,8 @@ __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
            "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_change", "iae_words", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
            "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS", "GAIN_DECIMALS",
+           "MRAD_PER_RAD", "PEAK_SWING_HEADER", "RESIDUAL_SWING_HEADER", "swing_quantity",
+           "factor_texts",
            "PERCENT_STEP", "metric_quantity"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
@@ -80,10 +82,33 @@ GAIN_DECIMALS = 4
 PERCENT_STEP = 0.01
 
 
+#: Chapter 5 states a swing angle (peak or residual) in mrad, as a final error in mm: in rad
+#: the residual swings, 10⁻⁵ … 10⁻³, would set "0.001282 rad" beside "5.235 × 10⁻⁴ rad".
+MRAD_PER_RAD = 1e3
+#: The headers of the swing columns of the chapter's tables (values times MRAD_PER_RAD).
+PEAK_SWING_HEADER = "peak swing [mrad]"
+RESIDUAL_SWING_HEADER = "residual swing [mrad]"
+
+
 def metric_quantity(x, unit=""):
     """A step metric with its unit as the chapter's tables and sentences print it
     (:data:`METRIC_DIGITS`), e.g. "7.704 m s"."""
     return wording.quantity(x, unit, METRIC_DIGITS)
+
+
+def factor_texts(rows):
+    """The factor of each normalisation's rate over ours (``rows`` of
+    ``lyapunov.adaptation_rate_normalisations``) as the chapter prints it: :data:`FACTOR_DIGITS`
+    and one notation for all (:func:`.wording.number_column`), the column of its table and
+    the text that quotes one of them. Returns normalisation name -> text."""
+    texts = wording.number_column([r["factor"] for r in rows], FACTOR_DIGITS)
+    return {r["normalisation"]: t for r, t in zip(rows, texts)}
+
+
+def swing_quantity(swing):
+    """A swing angle [rad] (peak or residual) as the chapter prints it: in mrad, with
+    :data:`METRIC_DIGITS` (e.g. 0.0012820 rad is "1.282 mrad")."""
+    return metric_quantity(MRAD_PER_RAD * swing, "mrad")
 
 
 def hoist_profile(hoist_l_start, hoist_l_end, hoist_t_start, hoist_duration, box):
