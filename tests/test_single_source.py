@@ -109,6 +109,20 @@ def test_every_glue_reference_names_a_glue_of_its_notebook():
     assert not missing, "\n".join(missing)
 
 
+GLUE_MD_ROLE = re.compile(r"\{glue:md\}`([^`]+)`")
+
+
+def test_every_glue_md_role_parses_its_markdown_as_myst():
+    """``{glue:md}`key``` pastes the glued Markdown as CommonMark, without the book's math:
+    a "$P$" in it reaches the reader as "$P$" (tools/check_book.py's raw-tex found one). The
+    role must name the ``:myst`` format, ``{glue:md}`key:myst```."""
+    roles = [(where, m.group(1)) for where, _, text in narrative()
+             for m in GLUE_MD_ROLE.finditer(text)]
+    assert roles  # the chapters use the role
+    plain = [f"{where}: {{glue:md}}`{key}`" for where, key in roles if not key.endswith(":myst")]
+    assert not plain, "\n".join(plain)
+
+
 def test_each_glue_name_is_defined_by_one_notebook_the_one_it_names():
     where = defaultdict(list)
     for nb in NOTEBOOKS:
