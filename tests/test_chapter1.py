@@ -146,3 +146,17 @@ def test_middle_chord_against_the_closed_form(plant, l_bounds):
     assert a42 == pytest.approx(entry(l_mid), rel=1e-12)
     assert chord == pytest.approx(0.5 * (entry(l_bounds[0]) + entry(l_bounds[1])), rel=1e-12)
     assert chord < a42  # the entry is concave in l (negative 1/l): the chord lies below it
+
+
+def test_a_point_of_the_box_and_its_matrices_share_their_digits():
+    """The rounding rule: G's entry equal to l'' (-m_p l'') shows l'''s digits (issue 35)."""
+    import numpy as np
+    from jibcrane_core.book.plots import latex_matrix
+    from jibcrane_core.book.wording import number
+    from jibcrane_core.mathematics import model
+    params = model.CraneParameters(2.5, 1.0, 25.0)
+    theta = (0.7, 0.2609, 2.0218)
+    E, F, G, H = model.mechanical_matrices(params, theta)
+    assert np.isclose(abs(G[0, 1]), theta[2])
+    assert number(theta[2], c1.BOX_DIGITS) == "2.0218"
+    assert "-2.0218" in latex_matrix(G, c1.BOX_FORMAT)

@@ -214,3 +214,32 @@ def test_normalisation_table_has_one_notation_per_column(default_choice):
     exponent = int(power.translate(str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")))
     assert float(mantissa) * 10.0 ** exponent == pytest.approx(rates["paper"][0]["rate_l_min"],
                                                                rel=5e-3)
+
+
+def test_integral_sign_readings_against_the_frozen_closed_loop_and_the_determinant():
+    """The book's u = -K x~ against eq. (11) read literally, by an independent route (the
+    frozen closed loop A - B K of the 5-state model) and by the determinant's sign flip."""
+    import numpy as np
+    from jibcrane_core.mathematics import closed_loop, reference
+    from jibcrane_core.mathematics.printed import PAPER_K
+    plant = CraneParameters(2.5, 1.0, 25.0)
+    for l in (0.1, 0.4, 0.7):
+        readings = c3.integral_sign_readings(plant, PAPER_K[:4], PAPER_K[4], l)
+        flipped = np.append(PAPER_K[:4], -PAPER_K[4])
+        for name, K in (("book", PAPER_K), ("literal", flipped)):
+            poles = closed_loop.closed_loop_poles(plant, [(l, 0.0, 0.0)], K)[0]
+            assert abs(readings[name] - poles.real.max()) < 1e-9
+        assert readings["book"] < 0 < readings["literal"]  # the paper's K, the default plant
+        dets = [np.linalg.det(reference.reference_model(plant, PAPER_K[:4], k, l).A_m)
+                for k in (PAPER_K[4], -PAPER_K[4])]
+        assert dets[0] < 0 and abs(dets[0] + dets[1]) < 1e-9 * abs(dets[0])
+
+
+def test_integral_sign_sentence_cases():
+    text = c3.integral_sign_sentence({"book": -0.2642, "literal": 0.1713}, 0.4)
+    assert "−0.264 1/s with $u=-K\\tilde x$ (stable)" in text and "0.171 1/s" in text
+    assert "only the book's reading stabilises" in text and "0.4 m" in text
+    other = c3.integral_sign_sentence({"book": 0.1713, "literal": -0.2642}, 0.4)
+    assert "eq. (11) read literally that stabilises" in other
+    neither = c3.integral_sign_sentence({"book": 0.1, "literal": 0.2}, 0.4)
+    assert "neither reading stabilises" in neither

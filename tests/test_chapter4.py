@@ -30,7 +30,7 @@ def test_span_phrase_equal_and_spread():
 def test_closed_form_sentence_positive_and_not():
     text = c4.closed_form_sentence(8, 5.5e-5, 5e-5, 2.8e-14, [-1.818] * 8, [1.0] * 8)
     _no_e_notation(text)
-    assert "18180" in text and "2.8 × 10⁻¹⁴" in text and "equals 1 at every vertex" in text
+    assert "18182" in text and "2.8 × 10⁻¹⁴" in text and "equals 1 at every vertex" in text
     assert "certifies nothing" not in text
     zero = c4.closed_form_sentence(8, 5.5e-5, 0.0, 1e-14, [0.0] * 8, [0.0] * 8)
     assert "certifies nothing" in zero
@@ -40,6 +40,9 @@ def test_margins_sentence_at_least_and_below_the_closed_form():
     text = c4.margins_sentence(1.1308e-5, 1.073e-5, 1.16e-7, 1e-12)
     _no_e_notation(text)
     assert "1.131 × 10⁻⁵ 1/s" in text and "ratio 1.05" in text and "below" not in text
+    # the two acceptance tests, each named with its quantity (relative vs scaled, in 1/s)
+    assert "relative margin exceeds 1 × 10⁻¹²" in text
+    assert "scaled coordinates exceeds 1 × 10⁻⁸ 1/s" in text
     assert "should at least reach" in c4.margins_sentence(1e-5, 2e-5, 1e-7, 1e-12)
 
 
@@ -52,7 +55,7 @@ def test_no_certificate_sentence_sigma_zero_and_not():
 def test_sigma_zero_sentence():
     text = c4.sigma_zero_sentence(8, 8, 3, 3, -4.6e-13, 1e-8)
     _no_e_notation(text)
-    assert "−4.6 × 10⁻¹³ 1/s" in text and "1 × 10⁻⁸" in text and "in all three passes, at" in text
+    assert "−4.6 × 10⁻¹³ 1/s" in text and "1 × 10⁻⁸ 1/s a certificate must show in the scaled" in text and "in all three passes, at" in text
     some = c4.sigma_zero_sentence(8, 8, 2, 3, -4.6e-13, 1e-8)
     assert "in two of the three passes, at" in some and "margin of its point is" in some
     none = c4.sigma_zero_sentence(8, 8, 0, 3, -4.6e-13, 1e-8)
@@ -76,10 +79,10 @@ BOUNDS = (printed.PAPER_PHI1_BOUNDS, printed.PAPER_PHI3_BOUNDS, printed.PAPER_L_
 
 def test_inverse_rate_is_the_one_number_of_the_page():
     """1/gamma_s has one rounding: the same text in the closed-form sentence and the glue."""
-    assert c4.inverse_rate(G) == "18180"
+    assert c4.inverse_rate(G) == "18182"  # 1/5.5e-5 = 18181.8, not a rounded-off "18180"
     assert f"= {c4.inverse_rate(G)}:" in c4.closed_form_sentence(8, G, S, 0.0, [-1.8] * 8,
                                                                  [1.0] * 8)
-    assert c4.inverse_rate(5.5e-3) == "181.8"
+    assert c4.inverse_rate(5.5e-3) == "181.82"
 
 
 @pytest.mark.parametrize("error_model", ["paper", "augmented"])
@@ -141,7 +144,9 @@ def test_by_error_model_matches_each_solve_and_says_a_missing_P(P_results, param
     assert all(r["status"] == "no common P of eq. (15)" and np.isnan(r["margin"])
                for r in none.values())
     table = c4.models_table(none).data
-    assert "nan" not in table and "–" in table
+    assert "nan" not in table and "–" in table and "– : not solved" in table
+    solved = c4.models_table(by).data
+    assert "–" not in solved and "not solved" not in solved  # the key only when a cell uses it
 
 
 def _cells(markdown):

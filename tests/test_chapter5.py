@@ -301,10 +301,11 @@ def test_direction_sentences_have_a_case_for_each_outcome():
     # IAE and residual swing lower in both; peak swing higher lowering (×2) but lower
     # hauling up (×0.333); peak current higher (×1.5) lowering, unchanged hauling up
     assert parts["case"] == "some depend" and parts["same"] == ["iae", "residual_swing"]
-    assert parts["same_text"] == "IAE and residual swing lower"
+    assert parts["same_text"] == "IAE and residual swing are lower"
     # the ratios are each direction's sentence's: here only how each metric moves
-    assert "peak swing higher lowering but lower hauling up" in text
-    assert "peak current higher lowering but unchanged hauling up." in text
+    assert ("the peak swing is higher when the load is lowered but lower when it is hauled up"
+            in text)
+    assert "the peak current is higher when the load is lowered but unchanged when it is" in text
     assert "times" not in text
     split = dict(dirs, hauling_up=_run("hauling_up", 0.6, 0.1, {"printed": "inert",
                                                                 "best": "not supported"}))

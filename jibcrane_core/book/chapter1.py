@@ -24,7 +24,7 @@ from .plots import column_figure
 from .tables import book_table
 from .wording import complex_number, count_phrase, join, number, quantity
 
-__all__ = ["SWING_TOL", "ORIGIN_TOL", "check_points", "Row3Poles", "row3_poles", "row3_table",
+__all__ = ["SWING_TOL", "ORIGIN_TOL", "BOX_DIGITS", "BOX_FORMAT", "check_points", "Row3Poles", "row3_poles", "row3_table",
            "swing_modes", "vertex_table", "agreement_table", "chord", "middle_chord", "chord_figure",
            "linearisation_sentence", "row3_sentence", "swing_sentence"]
 
@@ -33,6 +33,11 @@ __all__ = ["SWING_TOL", "ORIGIN_TOL", "check_points", "Row3Poles", "row3_poles",
 SWING_TOL = 1e-9
 #: A pole is at the origin when its modulus is below this [1/s] (rounding of a zero pole).
 ORIGIN_TOL = 1e-6
+#: Significant digits of a point ``(l, l', l'')`` of the box (29) and of the matrices of eq. (25)
+#: at it, so that an entry equal to ``l''`` (in ``G``) shows the digits of ``l''`` itself.
+BOX_DIGITS = 5
+#: :data:`BOX_DIGITS` as the format of :func:`jibcrane_core.book.plots.latex_matrix`.
+BOX_FORMAT = f"{{:.{BOX_DIGITS}g}}"
 
 
 def check_points(box, n_random=200, seed=1):
@@ -126,9 +131,9 @@ def vertex_table(vertices, real, imag, others, name="tbl-nb01-vertices"):
     def cells(values, digits=4):
         return [number(v, digits) for v in values]
     vertices = np.asarray(vertices, dtype=float)
-    frame = pd.DataFrame({"$l$ [m]": cells(vertices[:, 0], 5),
-                          r"$\dot l$ [m/s]": cells(vertices[:, 1], 5),
-                          r"$\ddot l$ [m/s²]": cells(vertices[:, 2], 5),
+    frame = pd.DataFrame({"$l$ [m]": cells(vertices[:, 0], BOX_DIGITS),
+                          r"$\dot l$ [m/s]": cells(vertices[:, 1], BOX_DIGITS),
+                          r"$\ddot l$ [m/s²]": cells(vertices[:, 2], BOX_DIGITS),
                           "Re [1/s]": cells(real), "|Im| [rad/s]": cells(imag),
                           "others [1/s]": cells(others)},
                          index=pd.RangeIndex(1, len(vertices) + 1, name="vertex"))

@@ -30,7 +30,7 @@ __all__ = ["GAIN_LABELS", "ERROR_MODEL_LABELS", "normalisation_label", "latex_ma
            "conjugate_modes", "eigenvalue_table", "eigenvalue_figure", "interior_check",
            "interior_table", "interior_sentence", "normalisations_by_gain",
            "normalisation_frame", "normalisation_table", "GainWithP", "gain_with_common_P",
-           "gain_sentence", "gain_statement", "summary_sentence", "p_results",
+           "gain_sentence", "gain_statement", "integral_sign_readings", "integral_sign_sentence", "summary_sentence", "p_results",
            "reproducibility_text", "P_EIGENVALUE_DIGITS", "P_MARGIN_DIGITS", "p_sentence",
            "p_check_line"]
 
@@ -424,6 +424,40 @@ def gain_statement(choice, error_model, printed_sign_max_re):
             f"{number(printed_sign_max_re)} 1/s: it is "
             f"{'unstable' if printed_sign_max_re > 0 else 'stable for this gain'} "
             "({numref}`tbl-nb03-eigenvalues` gives the spectra with the corrected sign).")
+
+
+def integral_sign_readings(params, K_x, K_I, l):
+    """Largest real part [1/s] of the frozen closed loop at rope length ``l`` under the two
+    readings of the integral term: the book's ``u = -K_x x_s - K_I z`` (``u = -K x~``,
+    ``z' = r - y``) and eq. (11) read literally, ``u = -K_x x_s + K_I z``.
+
+    Both are the 5-state ``A_m`` of eq. (12) (:func:`jibcrane_core.mathematics.reference.reference_model`),
+    the literal one with ``K_I`` of the opposite sign. Returns ``{"book": ..., "literal": ...}``.
+    """
+    return {reading: float(reference.reference_model(params, K_x, k_I, l).eigenvalues.real.max())
+            for reading, k_I in (("book", K_I), ("literal", -K_I))}
+
+
+def integral_sign_sentence(readings, l):
+    """The two readings of eq. (11)'s integral term (:func:`integral_sign_readings`) in words.
+
+    Cases, by which reading is stable at ``l``: only the book's (it is the one the book takes),
+    only the literal one, both, or neither.
+    """
+    def verdict(max_re):
+        return "stable" if max_re < 0 else "unstable"
+    book, literal = readings["book"], readings["literal"]
+    text = (f"At $l$ = {quantity(l, 'm', 4)} the largest real part of the closed loop is "
+            f"{quantity(book, '1/s')} with $u=-K\\tilde x$ ({verdict(book)}) and "
+            f"{quantity(literal, '1/s')} with eq. (11) read literally ({verdict(literal)})")
+    if book < 0 <= literal:
+        return text + ": only the book's reading stabilises the loop with this gain."
+    if literal < 0 <= book:
+        return (text + ": with this gain it is eq. (11) read literally that stabilises the "
+                "loop, and the book's reading that does not.")
+    if book < 0 and literal < 0:
+        return text + ": with this gain both readings stabilise the loop at this rope length."
+    return text + ": with this gain neither reading stabilises the loop at this rope length."
 
 
 def summary_sentence(choice, error_model, rows_by_gain, tex=False):

@@ -42,8 +42,9 @@ __all__ = ["PARAMETERS", "INVERSE_RATE_DIGITS", "MARGIN_DIGITS", "RELATIVE_MARGI
 PARAMETERS = ("m_j", "m_p", "k_t", "g", "l_bounds", "ld_bounds", "ldd_bounds", "Q_diag", "R",
               "gamma_s", "sigma", "phi1_bounds", "phi3_bounds", "gain", "error_model",
               "results_path")
-#: Significant digits of ``1/gamma_s`` wherever the chapter prints it (one number on the page).
-INVERSE_RATE_DIGITS = 4
+#: Significant digits of ``1/gamma_s`` wherever the chapter prints it (one number on the page):
+#: five, so that the printed rate's 18181.8 reads 18182, not a rounded-off "18180".
+INVERSE_RATE_DIGITS = 5
 #: Significant digits of a Theorem 2 margin [1/s] wherever the chapter prints one (Tables 4.1
 #: and 4.2 and the sentences quote the same digits).
 MARGIN_DIGITS = 4
@@ -57,7 +58,7 @@ SPECTRUM_FLOOR = 1e-12
 
 
 def inverse_rate(gamma_s):
-    """``1/gamma_s`` in words with :data:`INVERSE_RATE_DIGITS` digits, e.g. "18180"."""
+    """``1/gamma_s`` in words with :data:`INVERSE_RATE_DIGITS` digits, e.g. "18182"."""
     return number(1.0 / gamma_s, INVERSE_RATE_DIGITS)
 
 
@@ -245,6 +246,8 @@ def margins_table(t2):
 
 
 #: Table 4.2's rows: key of :func:`theorem2_by_error_model` -> label (units in brackets).
+#: Table 4.2's cell for a quantity of a solve that found no certificate (its key in the caption).
+NOT_SOLVED = "–"
 MODEL_ROWS = {"dim_zeta": r"$\dim\zeta$", "n_vertices": "vertices", "status": "solver status",
               "margin": "margin $t$, scaled [1/s]",
               "closed_form_margin": "closed-form margin, scaled [1/s]",
@@ -261,15 +264,16 @@ def models_table(by_model):
         if key in ("dim_zeta", "n_vertices"):
             return str(int(value))
         digits = {"trace_P": 4, "relative_margin": RELATIVE_MARGIN_DIGITS}.get(key, MARGIN_DIGITS)
-        return "–" if not np.isfinite(value) else _cell(value, digits)
+        return NOT_SOLVED if not np.isfinite(value) else _cell(value, digits)
     frame = pd.DataFrame(
         {chapter3.ERROR_MODEL_LABELS[em]: [cell(k, rec[k]) for k in MODEL_ROWS]
          for em, rec in by_model.items()},
         index=pd.Index(list(MODEL_ROWS.values()), name="quantity"))
+    key = f"; {NOT_SOLVED} : not solved" if (frame == NOT_SOLVED).any().any() else ""
     return book_table(
         frame, "Theorem 2 for the two error models ($e=x_m-x_s$, and with $z_m-z$ appended), "
         "each with its own $P$ of eq. (15); margins positive = strictly satisfied, "
-        "$t_v^{o}$ in the paper's coordinates; – : not solved.", "tbl-nb04-models")
+        f"$t_v^{{o}}$ in the paper's coordinates{key}.", "tbl-nb04-models")
 
 
 def vertex_spectra_figure(check, t2, sigma):
@@ -373,11 +377,14 @@ def closed_form_sentence(n_vertices, gamma_s, sigma, cross_term, w_diag, cf_marg
     return s
 
 
-def margins_sentence(margin, closed_form_margin, relative_margin, acceptance_rel_tol):
-    """The solver's certificate against the closed-form one.
+def margins_sentence(margin, closed_form_margin, relative_margin, acceptance_rel_tol,
+                     min_margin=THEOREM2_MIN_MARGIN):
+    """The solver's certificate against the closed-form one, and the two acceptance tests.
 
     Cases: at least as good as the closed form (the ratio), or worse (said so: the solver
-    should reach the closed form's margin).
+    should reach the closed form's margin). ``acceptance_rel_tol`` is the relative margin a
+    block must exceed in the paper's coordinates, ``min_margin`` [1/s] the margin it must
+    exceed in the scaled coordinates (the package's, by default).
     """
     ratio = margin / closed_form_margin if closed_form_margin > 0 else float("nan")
     compare = (f"ratio {number(ratio, RATIO_DIGITS)}" if ratio >= 1 - 1e-6 else
@@ -388,9 +395,10 @@ def margins_sentence(margin, closed_form_margin, relative_margin, acceptance_rel
             f"{quantity(closed_form_margin, '1/s', MARGIN_DIGITS)} for the closed-form "
             f"certificate ({compare}). Relative to the spectral norm of its block, in the "
             f"paper's coordinates, the worst margin is "
-            f"{number(relative_margin, RELATIVE_MARGIN_DIGITS)}; "
-            f"a block is accepted above {number(acceptance_rel_tol, 1)}, far above the "
-            "floating-point error of its eigenvalues.")
+            f"{number(relative_margin, RELATIVE_MARGIN_DIGITS)}. A vertex is accepted only if "
+            f"this relative margin exceeds {number(acceptance_rel_tol, 1)}, far above the "
+            "floating-point error of its eigenvalues, and its margin in the scaled coordinates "
+            f"exceeds {quantity(min_margin, '1/s', 1)}.")
 
 
 def no_certificate_sentence(sigma, n_passes):
@@ -415,8 +423,8 @@ def sigma_zero_sentence(n_vertices, trace, n_optimal, n_passes, best_margin,
             f"reaches its optimum in {count_phrase(n_optimal, n_passes, 'passes', spell=True)}"
             + (", at $t\\approx0$: re-evaluated with numpy, the best vertex margin of its point is "
                if n_optimal else ": re-evaluated with numpy, the best vertex margin of its points is ")
-            + f"{quantity(best_margin, '1/s', 2)}, zero to rounding and below the required "
-            f"{number(min_margin, 1)}. That is the non-strict solution $t=0$ the argument above "
+            + f"{quantity(best_margin, '1/s', 2)}, zero to rounding and below the "
+            f"{quantity(min_margin, '1/s', 1)} a certificate must show in the scaled coordinates. That is the non-strict solution $t=0$ the argument above "
             "predicts (the weight directions orthogonal to $\\phi$ have $\\dot{\\tilde W}=0$), "
             "so no certificate is handed on. The package reports this as *not certified*, not "
             "as *infeasible*: the non-strict LMI does hold, and only the strict one of Theorem "

@@ -207,6 +207,8 @@ def direction_claims_sentence(directions, key):
             "hauling up: the verdict depends on the hoist direction.", "depends")
 
 
+#: A metric's move in a direction, as a clause: "higher when the load is lowered".
+_WHEN = {"lowering": "when the load is lowered", "hauling_up": "when it is hauled up"}
 _TREND_WORDS = {"lower": "lower", "higher": "higher", "unchanged": "unchanged",
                 "not comparable": "not comparable"}
 
@@ -243,14 +245,14 @@ def direction_metrics_sentence(directions, key):
     by_trend = {}  # the metrics that move alike, named once per move: "IAE and residual swing lower"
     for m in same:
         by_trend.setdefault(_TREND_WORDS[moves["lowering"][m]], []).append(DIRECTION_METRICS[m])
-    same_text = ", ".join(f"{wording.join(names)} {how}" for how, names in by_trend.items()) \
-        if same else "none"
-    def moved(n, m):  # "higher lowering", "unchanged hauling up": the ratios themselves are
+    same_text = ", ".join(f"{wording.join(names)} {'is' if len(names) == 1 else 'are'} {how}"
+                          for how, names in by_trend.items()) if same else "none"
+    def moved(n, m):  # "higher when the load is lowered": the ratios themselves are
         # in each direction's sentence (direction_run_sentence), said once
-        return f"{_TREND_WORDS[moves[n][m]]} {DIRECTION_WORDS[n]}"
+        return f"{_TREND_WORDS[moves[n][m]]} {_WHEN[n]}"
 
     depends_text = wording.join(
-        f"{DIRECTION_METRICS[m]} {moved('lowering', m)} but {moved('hauling_up', m)}"
+        f"the {DIRECTION_METRICS[m]} is {moved('lowering', m)} but {moved('hauling_up', m)}"
         for m in depends)
     parts = {"same": same, "depends": depends, "same_text": same_text,
              "depends_text": depends_text}
@@ -263,6 +265,6 @@ def direction_metrics_sentence(directions, key):
         return (f"With the MRAC at {where}, against LQ only, in both directions: {same_text}.",
                 parts)
     parts["case"] = "all depend" if not same else "some depend"
-    both = (f"in both directions {same_text}; " if same
+    both = (f"{same_text} in both directions; " if same
             else "no metric moves the same way in both directions; ")
-    return (f"With the MRAC at {where}, against LQ only: {both}{depends_text}.", parts)
+    return (f"With the MRAC at {where}, against LQ only, {both}{depends_text}.", parts)
