@@ -34,7 +34,7 @@ SWING_TOL = 1e-9
 #: A pole is at the origin when its modulus is below this [1/s] (rounding of a zero pole).
 ORIGIN_TOL = 1e-6
 #: Significant digits of a point ``(l, l', l'')`` of the box (29) and of the matrices of eq. (25)
-#: at it, so that an entry equal to ``l''`` (in ``G``) shows the digits of ``l''`` itself.
+#: at it, so that ``G``'s entry ``-m_p l''`` shows the digits of ``l''`` itself.
 BOX_DIGITS = 5
 #: :data:`BOX_DIGITS` as the format of :func:`jibcrane_core.book.plots.latex_matrix`.
 BOX_FORMAT = f"{{:.{BOX_DIGITS}g}}"
