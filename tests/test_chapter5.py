@@ -449,8 +449,9 @@ def test_chapter5_hauling_up_text_agrees_with_its_json(run_chapter):
                 assert re.search(rf"{re.escape(name)}(?:,? (?:and )?[\w ]+?)* {moves['lowering']}",
                                  text), (key, m)
             else:
-                assert f"{name} {moves['lowering']} lowering" in text, (key, m)
-                assert f"but {moves['hauling_up']} hauling up" in text, (key, m)
+                assert f"the {name} is {moves['lowering']} when the load is lowered" in text, \
+                    (key, m)
+                assert f"but {moves['hauling_up']} when it is hauled up" in text, (key, m)
     assert "nan" not in text and "none friction" not in text
 
 
