@@ -110,9 +110,8 @@ def test_clip_text_names_the_drawn_range_and_the_steps_that_leave_it():
     inside = {"a": [(0.5, t, np.full_like(t, 0.5 * (lo + hi)))]}
     drawn = (f"{chapter10.wording.quantity(lo, 'm')} to "
              f"{chapter10.wording.quantity(hi, 'm')}")
-    # the clip range is not the axes' range (they fit the steps): the caption says which
-    assert chapter10.clip_text(inside).startswith(
-        f"every step stays inside the clip range of {drawn}, so none is clipped")
+    # nothing clipped: the caption says only that (no plotting internals)
+    assert chapter10.clip_text(inside) == "every step is drawn in full"
     out = {**inside, "b": [(2.0, t, np.exp(t) * hi)]}
     text = chapter10.clip_text(out)
     assert f"leaves {drawn} is drawn at that edge of the panel: b at $k$ = 2 N/m" == \

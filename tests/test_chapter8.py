@@ -378,10 +378,27 @@ def test_steps_table_says_not_settled_with_the_horizon():
                      common_P={}, scan={"best_metrics": None, "gamma_best": NAN}, profile=None)
     text = figures.steps_table(steps, 30.0).data
     assert "not settled in 30\u00a0s" in text and "13.3" in text and "13.31" not in text  # the text's digits
-    # the change of -0.04 % prints as 0 (below 0.05 %, as the text says it), without a sign
-    # (no signed zero), and no hyphen-minus
+    # the change of -0.04 % prints as "within ±0.05" (below 0.05 %, as the text says
+    # "less than 0.05 %"), not as a bare 0, and no hyphen-minus
     assert "inf" not in text.replace("$\\tilde", "") and "-0" not in text and "+0" not in text
-    assert "  - 0\n" in text and not re.search(r"(?<![\w.])-\d", text)
+    assert "  - within ±0.05\n" in text and "  - 0\n" not in text
+    assert not re.search(r"(?<![\w.])-\d", text)
+
+
+@pytest.mark.parametrize("t_final, cost, ltv", [
+    (30.0, "25 s (the chapter's horizon is 30 s; the swept cost is integrated over "
+     "at most 25 s)", "15 s (the chapter's horizon is 30 s; this check runs for "
+     "at most 15 s)"),
+    (12.5, "12.5 s (the chapter's horizon)", "12.5 s (the chapter's horizon)")])
+def test_horizon_text_says_which_horizon_and_why(t_final, cost, ltv):
+    assert study.horizon_text(t_final, "cost") == cost
+    assert study.horizon_text(t_final, "ltv") == ltv
+
+
+def test_solver_passes_in_words():
+    assert figures._passes([{"status": "optimal"}]) == "solved in one pass (optimal)"
+    assert figures._passes([{"status": "optimal_inaccurate: x"}, {"status": "optimal"}]) == (
+        "solved in two passes (optimal inaccurate, optimal)")
 
 
 @pytest.fixture(scope="module")

@@ -370,9 +370,12 @@ def test_recommendation_says_who_wins_on_iae_by_overshooting_and_a_left_basis_bo
 ], ids=["reference better", "lower but unsettled", "lower and settled", "equal", "left"])
 def test_equal_effort_verdict(rw_iae, ref_iae, settled, want):
     rw_row = {"iae": rw_iae, "overshoot": 7.87, "final_error": -0.0391, "settled": settled}
-    text = say.equal_effort_verdict(rw_row, {"iae": ref_iae}, "re-weighted", "common X")
+    text = say.equal_effort_verdict(rw_row, {"iae": ref_iae}, "re-weighted", "common X",
+                                   "hauling_up")
     assert want in text and "nan" not in text
-    assert say.equal_effort_verdict(None, {"iae": 1.0}, "re-weighted", "common X") == ""
+    assert "(matched on the hauling up run in the ideal world)" in text
+    assert say.equal_effort_verdict(None, {"iae": 1.0}, "re-weighted", "common X",
+                                   "lowering") == ""
 
 
 @pytest.mark.parametrize("lq, mrac, want", [
@@ -527,7 +530,7 @@ def test_sentences_quote_the_digits_of_the_tables():
     assert comparison.metric_text("iae", float("inf")) == "unbounded"
     rw_row = {"iae": 3.991, "overshoot": 7.87, "final_error": -0.0391, "settled": False}
     ref_row = {"iae": 2.52, "overshoot": 1.0, "final_error": 0.0, "settled": True}
-    text = say.equal_effort_verdict(rw_row, ref_row, "A", "B")
+    text = say.equal_effort_verdict(rw_row, ref_row, "A", "B", "lowering")
     assert "3.99 m s" in text and "overshoots by 7.9 % and ends 39.1 mm" in text
 
 
@@ -543,6 +546,6 @@ def test_ledger_short_is_one_sentence_with_a_case_for_no_design():
 def test_equal_effort_verdict_without_overshoot_says_so():
     rw_row = {"iae": 3.18, "overshoot": 0.0, "final_error": -0.0527, "settled": False}
     ref_row = {"iae": 2.31, "overshoot": 1.0, "final_error": 0.0, "settled": True}
-    text = say.equal_effort_verdict(rw_row, ref_row, "A", "B")
+    text = say.equal_effort_verdict(rw_row, ref_row, "A", "B", "lowering")
     assert "(it does not overshoot and ends 52.7 mm from the target)" in text
     assert "0.0 %" not in text

@@ -117,7 +117,10 @@ def test_floor_text_says_why_the_observer_reaches_the_friction_free_iae():
     text = dob_study.floor_text(2.41291, 2.41288, 20.0, fmt, "Theorem 1 + DOB")
     assert ("Theorem 1 + DOB reaches a friction IAE of 2.4129 m s, the IAE of Theorem 1 without "
             "friction as {numref}`tbl-nb09-reproduced` prints it") in text
-    assert "friction included" in text and "$1/\\omega$ = 50 ms lets through" in text
+    assert "friction included" in text and ("at 20 rad/s the observer's lag of about "
+                                            "$1/\\omega$ = 50 ms leaves no trace in the IAE "
+                                            "to the table's digits") in text
+    assert "lets through" not in text
     apart = dob_study.floor_text(2.6, 2.41288, 0.5, fmt, "Theorem 1 + DOB")
     assert "IAE of 2.6000 m s against 2.4129 m s for Theorem 1 without friction (+7.8 %)" in apart
     assert "the difference is what its lag of about $1/\\omega$ = 2000 ms lets through" in apart

@@ -122,10 +122,15 @@ def test_fit_numbers_against_hand_computed_ratios():
     assert n["max-err-4"] == pytest.approx(6.0)
     ratio_paper = PAPER_K[1] / abs(PAPER_K[4])
     assert n["r-g-paper"] == pytest.approx(ratio_paper)
-    # the second sample's K_I doubles, so its shape is 0.3 / 2 of the paper's (the largest)
-    assert n["r-g-max"] == pytest.approx(0.15 * ratio_paper)
-    assert np.isnan(chapter7.fit_numbers({"m_j": 2.5, "m_p": 0.5, "k_t": 40.0}, K_fit,
-                                         [_sample(None, "infeasible")])["r-g-max"])
+    # the best fit counts too: its shape is 0.25 / 1.06 of the paper's, above the samples'
+    # largest (the second's K_I doubles: 0.3 / 2)
+    assert n["r-g-max"] == pytest.approx(0.25 / 1.06 * ratio_paper)
+    wide = chapter7.fit_numbers({"m_j": 2.5, "m_p": 0.5, "k_t": 40.0}, K_fit,
+                                samples + [_sample(PAPER * [1, 0.5, 1, 1, 1])])
+    assert wide["r-g-max"] == pytest.approx(0.5 * ratio_paper)
+    assert chapter7.fit_numbers({"m_j": 2.5, "m_p": 0.5, "k_t": 40.0}, K_fit,
+                                [_sample(None, "infeasible")])["r-g-max"] == pytest.approx(
+        0.25 / 1.06 * ratio_paper)
 
 
 BOUNDS = {"m_p": [0.025, 2.45], "k_t": [2.0, 200.0]}
@@ -187,7 +192,12 @@ def test_tie_break_paragraph_cases():
     rel = np.array([0.05, -0.75, 0.04, 0.03, -0.06])
     text = chapter7.tie_break_paragraph(_study(), rel)
     assert "moves $K_\\gamma$ by 7 %" in text and "far below" in text
-    assert "0.01 % to 0.1 %" in text and "not a solver artefact" in text
+    # the spread runs over the certified slacks: from the optimum (rho = 0) to 0.1 %
+    assert "letting the bound rise from the optimum to 0.1 % above it" in text
+    assert "not a solver artefact" in text
+    study = _study()
+    study["diagnostics"]["default"]["tie_break"]["K"][0] = None
+    assert "rise from 0.01 % to 0.1 % above the optimum" in chapter7.tie_break_paragraph(study, rel)
     big = chapter7.tie_break_paragraph(_study(((0.03, 0.9, 0.02, 0.0, 0.04), None)), rel)
     assert "not below" in big and "could not be measured" in big
     assert "artefact" not in big

@@ -106,15 +106,14 @@ def steps_figure(runs):
 
 
 def clip_text(runs):
-    """What :func:`steps_figure` clips, for its caption: the drawn range (:data:`STEP_CLIP`)
-    and the steps that leave it, drawn at its edge (or that none does)."""
+    """What :func:`steps_figure` clips, for its caption: the steps that leave the drawn range
+    (:data:`STEP_CLIP`), drawn at its edge, or that every step is drawn in full."""
     lo, hi = STEP_CLIP
     drawn = f"{wording.quantity(lo, 'm')} to {wording.quantity(hi, 'm')}"
     out = [f"{title} at $k$ = {wording.number(k)} N/m" for title, curves in runs.items()
            for k, _, y in curves if np.any(y < lo) or np.any(y > hi)]
-    if not out:  # the axes then fit the steps themselves
-        return (f"every step stays inside the clip range of {drawn}, so none is clipped and "
-                "the axes fit the steps (a step beyond that range would be drawn at its edge)")
+    if not out:  # the axes then fit the steps themselves: nothing to explain
+        return "every step is drawn in full"
     return (f"a step that leaves {drawn} is drawn at that edge of the panel: "
             f"{wording.join(out)}")
 

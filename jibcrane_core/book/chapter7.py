@@ -166,16 +166,18 @@ def fit_numbers(params_fit, K_fit, samples, K_paper=PAPER_K):
     ``m-j``, ``m-p``, ``k-t`` [kg, kg, N/A], ``mu = m_p/m_j``, ``b = k_t/(m_j - m_p)``,
     ``max-err-4`` (largest ``|r_i|`` [%] of the gains other than ``K_gamma``), ``err-kg``
     (``r_gamma`` [%]; ``err-kg-text`` in words, "−75 %"), ``r-g-paper`` and ``r-g-max`` (the
-    paper's ``K_gamma/|K_I|`` and the largest over the certified ``samples``; NaN without one).
+    paper's ``K_gamma/|K_I|`` and the largest over the certified ``samples`` of the global
+    stage and the best fit ``K_fit``).
     """
     rel = relative_gain_error(K_fit, K_paper)
     shapes = [gain_shape(s["K"])[0] for s in samples if s["status"] == "ok" and s["K"]]
+    shapes.append(gain_shape(K_fit)[0])
     m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
     return {"m-j": m_j, "m-p": m_p, "k-t": k_t, "mu": m_p / m_j, "b": k_t / (m_j - m_p),
             "max-err-4": 100 * float(np.max(np.abs(np.delete(rel, K_GAMMA)))),
             "err-kg": 100 * float(rel[K_GAMMA]), "err-kg-text": whole_numbers(_pct(rel[K_GAMMA])),
             "r-g-paper": float(gain_shape(K_paper)[0, K_GAMMA]),
-            "r-g-max": float(max(s[K_GAMMA] for s in shapes)) if shapes else float("nan")}
+            "r-g-max": float(max(s[K_GAMMA] for s in shapes))}
 
 
 def fit_table(K_fit, refine_rel, K_paper=PAPER_K):
@@ -257,8 +259,8 @@ def shape_paragraph(K_fit, r_g_max, tolerance=GAIN_MATCH_TOLERANCE, K_paper=PAPE
     """Chapter 7's sentences comparing the gain shape ``K_i/|K_I|`` with the paper's.
 
     Cases: ``K_xi`` and ``K_xi'`` shapes within ``tolerance`` of the paper's or not; the
-    paper's ``K_gamma/|K_I|`` above the largest of the certified samples (``r_g_max``,
-    NaN: none certified) or not.
+    paper's ``K_gamma/|K_I|`` above the largest over the certified Sobol samples and the best
+    fit (``r_g_max``, :func:`fit_numbers`; NaN: none) or not.
     """
     fit, paper = gain_shape(K_fit)[0], gain_shape(K_paper)[0]
     close = all(abs(fit[i] / paper[i] - 1) < tolerance for i in (0, 2))
@@ -271,9 +273,11 @@ def shape_paragraph(K_fit, r_g_max, tolerance=GAIN_MATCH_TOLERANCE, K_paper=PAPE
         return s + " No sample of the search gave a certified gain to compare $K_\\gamma$ with."
     if paper[K_GAMMA] > r_g_max:
         return s + (f" {'But' if close else 'And'} $K_\\gamma/|K_I|$ reaches only "
-                    f"{number(r_g_max)} over all certified samples, while the paper's is "
+                    f"{number(r_g_max)} over the search's certified Sobol samples and the best "
+                    "fit, while the paper's is "
                     f"{number(paper[K_GAMMA])}.")
-    return s + (f" $K_\\gamma/|K_I|$ reaches {number(r_g_max)} over the certified samples, "
+    return s + (f" $K_\\gamma/|K_I|$ reaches {number(r_g_max)} over the search's certified "
+                "Sobol samples and the best fit, "
                 f"beyond the paper's {number(paper[K_GAMMA])}.")
 
 
@@ -380,9 +384,11 @@ def tie_break_paragraph(study, rel_error):
             continue
         sp = 100 * np.asarray(tb["spread"], dtype=float)
         spreads.append(float(sp.max()))
-        slacks = [r for r in tb["slacks"] if r > 0]
-        parts.append(f"{where} a bound {number(100 * min(slacks), 2)} % to "
-                     f"{number(100 * max(slacks), 2)} % above the optimum moves $K_\\gamma$ by "
+        slacks = [r for r, K in zip(tb["slacks"], tb["K"]) if K is not None]  # the spread's
+        lo, hi = (number(100 * f(slacks), 2) for f in (min, max))
+        span = (f"from the optimum to {hi} % above it" if min(slacks) == 0 else
+                f"from {lo} % to {hi} % above the optimum")
+        parts.append(f"{where} letting the bound rise {span} moves $K_\\gamma$ by "
                      f"{number(sp[K_GAMMA], 2)} % and the other gains by up to "
                      f"{number(np.max(np.delete(sp, K_GAMMA)), 2)} %.")
     s = " ".join(parts)

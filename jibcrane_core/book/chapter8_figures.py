@@ -23,7 +23,7 @@ from .chapter8_study import N_TABLE, RATE_SCALES, T_COST_MAX, T_LTV_MAX
 from .designs import COLOURS, LABELS
 from .plots import column_figure
 from .tables import GAIN_TEX, GAIN_UNITS, book_table
-from .wording import count_phrase, join, number, quantity
+from .wording import NUMBER_WORDS, PERCENT_FLOOR, count_phrase, join, number, quantity
 
 __all__ = ["bounds_table", "poles_table", "toward_lqr_table", "WAYS", "toward_lqr_lines",
            "rate_table", "steps_table", "OFF_SCALE", "off_scale_notes", "ltv_figure",
@@ -138,9 +138,10 @@ def steps_table(steps, t_final):
     def step(v):  # the digits of the text (chapter8.STEP_DIGITS)
         return step_text(v) if math.isfinite(float(v)) else math.nan
 
-    def change(v):  # the MRAC's change [%] as the text says it
+    def change(v):  # the MRAC's change [%] as the text says it ("less than 0.05 %")
         text = mrac_change_text(v)
-        return math.nan if text is None else text.removesuffix(" %")
+        return (math.nan if text is None else f"within ±{number(PERCENT_FLOOR)}"
+                if text == "0 %" else text.removesuffix(" %"))
 
     rows = {LABELS[n]: {
         "settling, no friction [s]": settle(m[0]["settling_time"]),
@@ -164,7 +165,9 @@ def steps_table(steps, t_final):
     return book_table(
         frame, "Step of the load position while the rope is lowered: settling time (2 % band), "
         "IAE, the MRAC's change of the friction IAE (at the notebook's $\\gamma_s$, and for "
-        "Theorem 1 at chapter 5's best rate) and the peak motor current.", "tbl-nb08-steps")
+        "Theorem 1 at chapter 5's best rate; within ±" + number(PERCENT_FLOOR) + ": a change "
+        "of less than " + number(PERCENT_FLOOR) + " % either way) and the peak motor current.",
+        "tbl-nb08-steps")
 
 
 def ltv_figure(ltv):
@@ -413,6 +416,14 @@ def results(checked, schedules, record, costs, ltv, toward, rates, steps, text):
     }
 
 
+def _passes(attempts):
+    """The solver's passes in words, e.g. "solved in one pass (optimal)"."""
+    n = len(attempts)
+    statuses = ", ".join(a["status"].split(":")[0].replace("_", " ") for a in attempts)
+    return (f"solved in {NUMBER_WORDS[n] if n < len(NUMBER_WORDS) else n} "
+            f"pass{'' if n == 1 else 'es'} ({statuses})")
+
+
 def reproducibility(record, controllers, costs, steps, rate_notes):
     """The folded section (Markdown bullets, the designs by their book names, numbers in
     words' notation): solver records, margins, table errors, steps, the swept cost's tails."""
@@ -426,8 +437,7 @@ def reproducibility(record, controllers, costs, steps, rate_notes):
         err = controllers[f"scheduled_{d}"].schedule.interpolation_error(r_.K)
         out += [f"* {sched(d)}: status {r_.info.status}, {len(r_.l_nodes)} nodes of $l$ "
                 f"({', '.join(number(x) for x in r_.l_nodes)} m), worst margin "
-                f"{number(r_.info.worst_margin, 2)}, passes "
-                f"{', '.join(a['status'].split(':')[0].replace('_', ' ') for a in r_.info.attempts)}"
+                f"{number(r_.info.worst_margin, 2)}, {_passes(r_.info.attempts)}"
                 + (f"; {r_.info.note}" if r_.info.note else "")
                 + f"; table error of $K(l)$ in the simulator {number(err, 2)}."]
     out += [f"* {sched(d)}: {why}." for d, why in costs.not_solved.items()]

@@ -28,9 +28,10 @@ from ..mathematics.model import UncertaintyBox
 from . import designs as book_designs
 from .chapter import chapter_setup
 from .chapter5 import DT_OUT
+from .wording import quantity
 
 __all__ = ["N_TABLE", "N_GRID", "T_COST_MAX", "T_LTV_MAX", "RATE_SCALES", "validate",
-           "design_names", "cost_horizon", "Costs", "actual_costs", "frozen_grid",
+           "design_names", "cost_horizon", "horizon_text", "Costs", "actual_costs", "frozen_grid",
            "lyapunov_along_sweep", "toward_lqr_by_design", "rate_box_bounds", "Steps",
            "step_runs"]
 
@@ -76,6 +77,19 @@ def cost_horizon(t_final):
     """Horizons ``(T_cost, T_ltv)`` [s] of the swept-``l`` cost and run: the chapter's horizon
     ``t_final``, at most :data:`T_COST_MAX` and :data:`T_LTV_MAX`."""
     return min(T_COST_MAX, float(t_final)), min(T_LTV_MAX, float(t_final))
+
+
+def horizon_text(t_final, which):
+    """The horizon of :func:`cost_horizon` (``which``: ``"cost"`` or ``"ltv"``) in words, with
+    why it is that long: the chapter's horizon, or the cap when that is shorter, e.g. "25 s
+    (the chapter's horizon is 30 s; the swept cost is integrated over at most 25 s)"."""
+    T = cost_horizon(t_final)[("cost", "ltv").index(which)]
+    if T >= float(t_final):
+        return f"{quantity(T, 's')} (the chapter's horizon)"
+    what = ("the swept cost is integrated over at most" if which == "cost" else
+            "this check runs for at most")
+    return (f"{quantity(T, 's')} (the chapter's horizon is {quantity(t_final, 's')}; "
+            f"{what} {quantity(T, 's')})")
 
 
 @dataclass

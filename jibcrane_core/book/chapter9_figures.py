@@ -55,7 +55,7 @@ def designs_table(designs):
         rows[LABELS[n]] = {
             "certified": "yes" if c.certified else "no",
             "fastest pole [1/s]": designs.fastest_pole[n],
-            "largest gain": f"{number(gain)} {GAIN_UNITS[i]} ({GAIN_TEX[i]})",
+            "largest gain": f"{GAIN_TEX[i]} = {number(gain)} {GAIN_UNITS[i]}",  # no lone ")"
             "longest stable $T_s$ [ms]": f"{number(1e3 * designs.stable_T[n])} / "
                                          f"{number(1e3 * designs.stable_T_loop[n])}"}
     frame = pd.DataFrame(rows).T
@@ -514,7 +514,9 @@ def recommendation_paragraph(setup, designs, res):
             "beats on both the IAE and the RMS current (both taken in the worse direction) "
             "form the Pareto set.")
     bullets = "\n".join(say.recommendation_bullet(rc, LABELS) for rc in recs.values())
-    ideal = comparison.worse_direction(table, "ideal")
+    matched = next(iter(setup.profiles))  # the direction the re-weighting matches peak current in
+    ideal = {row["design"]: row for _, row in table[(table["condition"] == "ideal")
+                                                    & (table["direction"] == matched)].iterrows()}
     in_words = {"ideal": "in the ideal world", "all": "with everything together"}
     worse_iae = {c: comparison.worse_direction_values(table, c, "iae") for c in in_words}
     words = [say.recommendation_text(
@@ -523,7 +525,8 @@ def recommendation_paragraph(setup, designs, res):
                  uncertified=UNCERTIFIED_BECAUSE),
              say.equal_effort_verdict(ideal.get("theorem1_reweighted"),
                                       ideal.get(EFFORT_REFERENCE),
-                                      LABELS["theorem1_reweighted"], LABELS[EFFORT_REFERENCE]),
+                                      LABELS["theorem1_reweighted"], LABELS[EFFORT_REFERENCE],
+                                      matched),
              say.mrac_change_text({w: worse_iae[c]["theorem1"] for c, w in in_words.items()},
                                   {w: worse_iae[c]["theorem1_mrac_printed"]
                                    for c, w in in_words.items()}, _rate_words(setup))]

@@ -426,19 +426,22 @@ def noise_text(rms_noise, rms_sampled, peak_noise, labels, q_gamma, sample_time)
             f"{metric_text('peak_current', peak_noise[worst])}." + step)
 
 
-def equal_effort_verdict(rw_row, ref_row, rw_label, ref_label):
-    """The re-weighted Theorem 1 against its effort reference in the ideal world.
+def equal_effort_verdict(rw_row, ref_row, rw_label, ref_label, direction):
+    """The re-weighted Theorem 1 against its effort reference in the ideal world, in the
+    direction whose run the peak currents are matched on.
 
-    Rows of :func:`~jibcrane_core.book.comparison.summary` (the worse direction) or None
-    (not built). Cases: not built; the reference has the lower IAE; the re-weighted design
-    has the lower or an equal IAE, settled or not (then it wins on IAE without reaching the
-    target), or it overshoots beyond the rule's limit.
+    Rows of :func:`~jibcrane_core.book.comparison.summary` in ``direction`` (a key of
+    :data:`~jibcrane_core.book.comparison.DIRECTION_LABELS`) or None (not built). Cases: not
+    built; the reference has the lower IAE; the re-weighted design has the lower or an equal
+    IAE, settled or not (then it wins on IAE without reaching the target), or it overshoots
+    beyond the rule's limit.
     """
     if rw_row is None or ref_row is None:
         return ""
     a, b = rw_row["iae"], ref_row["iae"]
-    head = (f"At equal peak current {rw_label} reaches a friction IAE of "
-            f"{_iae(a)} in the ideal world against {_iae(b)} for {ref_label}")
+    head = (f"At equal peak current (matched on the {DIRECTION_LABELS[direction]} run in the "
+            f"ideal world) {rw_label} reaches a friction IAE of {_iae(a)} in that run against "
+            f"{_iae(b)} for {ref_label}")
     if not (math.isfinite(a) and math.isfinite(b)):
         return head + "; one of the two runs left the admissible region, so there is no comparison."
     over = metric_text("overshoot", rw_row["overshoot"])  # "0.0 %": no overshoot as printed

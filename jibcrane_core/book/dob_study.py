@@ -127,8 +127,8 @@ def floor_text(dob_iae, free_iae, bandwidth, iae_format, label):
     if a == b:
         return (f"{head}, the IAE of Theorem 1 without friction as {{numref}}`tbl-nb09-reproduced` "
                 f"prints it. That is what the observer is for: it {cancel}, so Theorem 1's gain "
-                f"acts on the plant without friction but for what the observer's {lag} lets "
-                "through.")
+                f"acts on the plant as if it had no friction; at {quantity(bandwidth, 'rad/s')} the "
+                f"observer's {lag} leaves no trace in the IAE to the table's digits.")
     pct = percent(free_iae, dob_iae)
     return (f"{head} against {b} m s for Theorem 1 without friction ("
             + ("within 0.05 %" if pct == "0 %" else pct or "not comparable")
