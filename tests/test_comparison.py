@@ -588,3 +588,7 @@ def test_worse_direction_values_and_degradation_shares_on_a_constructed_table():
     assert comparison.degradation_shares(table, "b", "all") == {"lowering": 1.0,
                                                                 "hauling_up": 0.9}
     assert comparison.degradation_shares(table, "c", "all") is None
+    # one direction's rows, whichever is worse (the equal-effort verdict compares lowering)
+    rows = comparison.direction_rows(table, "all", "lowering")
+    assert {d: r["iae"] for d, r in rows.items()} == {"a": 2.0, "b": 5.0}
+    assert comparison.direction_rows(table, "ideal", "lowering") == {}

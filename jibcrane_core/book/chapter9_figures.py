@@ -514,19 +514,16 @@ def recommendation_paragraph(setup, designs, res):
             "beats on both the IAE and the RMS current (both taken in the worse direction) "
             "form the Pareto set.")
     bullets = "\n".join(say.recommendation_bullet(rc, LABELS) for rc in recs.values())
-    matched = next(iter(setup.profiles))  # the direction the re-weighting matches peak current in
-    ideal = {row["design"]: row for _, row in table[(table["condition"] == "ideal")
-                                                    & (table["direction"] == matched)].iterrows()}
+    matched = next(iter(setup.profiles))  # the direction the peak current is matched in
+    ideal = comparison.direction_rows(table, "ideal", matched)
     in_words = {"ideal": "in the ideal world", "all": "with everything together"}
     worse_iae = {c: comparison.worse_direction_values(table, c, "iae") for c in in_words}
     words = [say.recommendation_text(
                  recs["all"], recs["ideal"], LABELS,
                  certified={n: c.certified for n, c in designs.controllers.items()},
                  uncertified=UNCERTIFIED_BECAUSE),
-             say.equal_effort_verdict(ideal.get("theorem1_reweighted"),
-                                      ideal.get(EFFORT_REFERENCE),
-                                      LABELS["theorem1_reweighted"], LABELS[EFFORT_REFERENCE],
-                                      matched),
+             say.equal_effort_verdict(ideal.get("theorem1_reweighted"), ideal.get(EFFORT_REFERENCE),
+                                      LABELS["theorem1_reweighted"], LABELS[EFFORT_REFERENCE], matched),
              say.mrac_change_text({w: worse_iae[c]["theorem1"] for c, w in in_words.items()},
                                   {w: worse_iae[c]["theorem1_mrac_printed"]
                                    for c, w in in_words.items()}, _rate_words(setup))]

@@ -487,6 +487,12 @@ def worse_direction(table, condition):
     return out
 
 
+def direction_rows(table, condition, direction):
+    """Per design, its :func:`summary` row under ``condition`` in ``direction``: design -> row."""
+    rows = table[(table["condition"] == condition) & (table["direction"] == direction)]
+    return {row["design"]: row for _, row in rows.iterrows()}
+
+
 def worse_direction_values(table, condition, column):
     """Per design, ``column`` of its worse direction under ``condition``
     (:func:`worse_direction`): design -> float."""
