@@ -55,7 +55,7 @@ def designs_table(designs):
         rows[LABELS[n]] = {
             "certified": "yes" if c.certified else "no",
             "fastest pole [1/s]": designs.fastest_pole[n],
-            "largest gain": f"{number(gain)} {GAIN_UNITS[i]} ({GAIN_TEX[i]})",
+            "largest gain": f"{GAIN_TEX[i]} = {number(gain)} {GAIN_UNITS[i]}",  # no lone ")"
             "longest stable $T_s$ [ms]": f"{number(1e3 * designs.stable_T[n])} / "
                                          f"{number(1e3 * designs.stable_T_loop[n])}"}
     frame = pd.DataFrame(rows).T
@@ -514,16 +514,16 @@ def recommendation_paragraph(setup, designs, res):
             "beats on both the IAE and the RMS current (both taken in the worse direction) "
             "form the Pareto set.")
     bullets = "\n".join(say.recommendation_bullet(rc, LABELS) for rc in recs.values())
-    ideal = comparison.worse_direction(table, "ideal")
+    matched = next(iter(setup.profiles))  # the direction the peak current is matched in
+    ideal = comparison.direction_rows(table, "ideal", matched)
     in_words = {"ideal": "in the ideal world", "all": "with everything together"}
     worse_iae = {c: comparison.worse_direction_values(table, c, "iae") for c in in_words}
     words = [say.recommendation_text(
                  recs["all"], recs["ideal"], LABELS,
                  certified={n: c.certified for n, c in designs.controllers.items()},
                  uncertified=UNCERTIFIED_BECAUSE),
-             say.equal_effort_verdict(ideal.get("theorem1_reweighted"),
-                                      ideal.get(EFFORT_REFERENCE),
-                                      LABELS["theorem1_reweighted"], LABELS[EFFORT_REFERENCE]),
+             say.equal_effort_verdict(ideal.get("theorem1_reweighted"), ideal.get(EFFORT_REFERENCE),
+                                      LABELS["theorem1_reweighted"], LABELS[EFFORT_REFERENCE], matched),
              say.mrac_change_text({w: worse_iae[c]["theorem1"] for c, w in in_words.items()},
                                   {w: worse_iae[c]["theorem1_mrac_printed"]
                                    for c, w in in_words.items()}, _rate_words(setup))]
