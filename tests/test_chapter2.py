@@ -50,12 +50,16 @@ def test_vertex_sentence_some_stable_and_equal_costs():
     assert "2 of 4 vertices" in text
     assert "costs more than ours at 1 of 2 vertices where both costs are finite" in text
     cheaper = c2.vertex_sentence([True] * 2, [1.0, 1.0], [1.0, 2.0], 10.0)
-    assert "costs no more than ours at all 2 vertices where both costs are finite" in cheaper
+    assert "costs no more than ours at all 2 vertices;" in cheaper  # all finite: no hedge
     # every count through wording.count_phrase: never "n of the n", never "the 1 vertices"
     one = c2.vertex_sentence([True, False], [2.0, INF], [1.0, 1.0], 10.0)
     assert "at the only one of the vertices where it is stable" in one
     dearer = c2.paper_gain_summary([True] * 8, True, [2.0] * 8, [1.0] * 8, K_PAPER, K_OURS)
-    assert "higher than ours at all 8 vertices where both are finite" in dearer
+    # the hedge "where both are finite" only when some cost is unbounded
+    assert "higher than ours at all 8 vertices." in dearer and "finite" not in dearer
+    hedged = c2.paper_gain_summary([True] * 7 + [False], False, [2.0] * 7 + [INF], [1.0] * 8,
+                                   K_PAPER, K_OURS)
+    assert "at all 7 vertices where both are finite" in hedged
     assert "8 of the 8" not in dearer
 
 
@@ -120,7 +124,8 @@ def test_margin_table_and_certificate_sentence_from_the_numpy_recheck(default_so
     # one rounding: the bound block's margin and relative margin as Table 2.3 prints them
     # (issue 35: "relative 0.0038" in the sentence beside 0.00378 in the table)
     for key in ("margin", "relative"):
-        printed = c2.number(margins["lmi7"][key], c2.MARGIN_DIGITS)
+        column = c2.number_column([m[key] for m in margins.values()], c2.MARGIN_DIGITS)
+        printed = column[list(margins).index("lmi7")]
         assert printed in text and printed in table
 
 

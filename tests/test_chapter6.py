@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 
 from jibcrane_core.book import chapter6, chapter6_figures, studies  # noqa: E402
 from jibcrane_core.book.chapter import chapter_setup  # noqa: E402
-from jibcrane_core.book.chapter5 import CHAPTER5_DEFAULTS  # noqa: E402
+from jibcrane_core.book.chapter5 import CHAPTER5_DEFAULTS, METRIC_DIGITS  # noqa: E402
 from jibcrane_core.book.chapter5_runs import GAMMA_GRID  # noqa: E402
 from jibcrane_core.book.designs import COLOURS  # noqa: E402
 from jibcrane_core.book.plots import check_column_figure  # noqa: E402
@@ -116,7 +116,7 @@ def test_friction_summary_and_figure(friction):
     non = fl[(fl.plant == "nonlinear") & (fl.gamma_s == rates[0])].sort_values("friction_scale")
     np.testing.assert_allclose(s["lq_iae"].to_numpy(), non.lq_iae.to_numpy())
     assert s["record"]["scales"] == [0.0, 1.0]
-    assert f"from {number(s['lq_iae'].iloc[0])} m s without friction" in s["text"]
+    assert f"from {number(s['lq_iae'].iloc[0], METRIC_DIGITS)} m s without friction" in s["text"]
     fig = chapter6_figures.friction_level_figure(fl, rates, gamma_s=rates[0])
     check_column_figure(fig)  # what glue_figure checks in the notebook
     # every curve drawn: 2 rates x 2 cranes + LQ only in the first panel
@@ -216,7 +216,9 @@ def test_left_box_clause_counts_in_words(n_left, n_supported, text):
 def test_iae_change_range_has_one_resolution_and_a_case_for_each_outcome():
     # a +0.03 % change beside −0.13 %: never "0 %" next to the finer end (Table 6.2's rule)
     assert chapter6.iae_change_range([1 - 0.0013, 1.0003, 1.0]) == "−0.13 % to +0.03 %"
-    assert chapter6.iae_change_range([1 - 0.0013, 1.0], " … ") == "−0.13 % … 0.00 %"
+    # an end that rounds to zero at the other's resolution: exact zero, or its own digits
+    assert chapter6.iae_change_range([1 - 0.0013, 1.0], " … ") == "−0.13 % … 0 %"
+    assert chapter6.iae_change_range([1 - 0.0013, 1 + 2.1e-5]) == "−0.13 % to +0.0021 %"
     # never "0 % to 0 %": every change below the floor, said once
     assert chapter6.iae_change_range([1 - 1e-6, 1 + 1e-6]) == "less than 0.05 % either way"
     assert chapter6.iae_change_range([0.979, 0.979]) == "−2.1 %"

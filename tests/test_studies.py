@@ -175,8 +175,9 @@ def test_mismatch_bins_and_the_monte_carlo_sentence_cases():
     dirs = counts(["lowering", "hauling_up"], [2, 4], 4)
     text, parts = studies.monte_carlo_sentence(dirs, counts(["a", "b"], [4, 1], 4), 5.5,
                                                ["a", "b"])
-    assert parts["trend"] == "falls" and "2 of 4 scenarios lowering" in text
-    assert "all 4 scenarios hauling it up" in text
+    assert parts["trend"] == "falls"
+    assert "lowered, the claim is supported inside the Theorem 2 box in 2 of 4 scenarios;" in text
+    assert "hauled up, in all 4 scenarios." in text
     assert studies.monte_carlo_sentence(dirs, counts(["a", "b"], [1, 1], 4), 5.5,
                                         ["a", "b"])[1]["trend"] == "does not change"
     assert studies.monte_carlo_sentence(dirs, counts(["a", "b", "c"], [1, 3, 2], 4), 5.5,
@@ -186,8 +187,8 @@ def test_mismatch_bins_and_the_monte_carlo_sentence_cases():
     boxed = studies.monte_carlo_sentence(counts(["lowering"], [0], 3, left=2, failed=1),
                                          counts(["a", "b"], [0, 0], 3), 5.5, ["a", "b"])[0]
     assert ("none of the 4 scenarios (of these, 2 left the box, 1 failed and 1 stayed inside "
-            "it without supporting the claim) lowering") in boxed
-    assert "no scenario hauling it up" in boxed
+            "it without supporting the claim);") in boxed
+    assert "hauled up, in no scenario." in boxed
 
 
 @pytest.mark.parametrize("supported, left, failed, want", [

@@ -32,11 +32,11 @@ from ..mathematics import closed_loop as cl, lq, theorem1
 from ..mathematics.certify import LMISolverError
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from .tables import GAIN_TEX, GAIN_UNITS, book_table, in_book_notation
-from .wording import count_phrase, join, number, percent, quantity, trend
+from .wording import count_phrase, join, number, number_column, percent, quantity, trend
 
 __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sentence",
            "gain_table", "gain_verdict", "gain_scale_sentence", "margin_table",
-           "certificate_sentence", "OracleComparison", "riccati_oracle", "oracle_table",
+           "margin_texts", "certificate_sentence", "OracleComparison", "riccati_oracle", "oracle_table",
            "vertex_table", "lyapunov_sentence", "LTV_STEP_TOL",
            "invariances", "invariance_table", "tiebreak_study", "tiebreak_table",
            "TIEBREAK_SLACKS", "INVARIANCE_NAMES", "solver_tolerance", "solver_log",
@@ -107,12 +107,10 @@ def vertex_sentence(stable_paper, cost_paper, cost_ours, bound, table="tbl-nb02-
     elif n_dearer == n_finite:
         s += (" and costs more than ours at " + ("every one of them" if n_finite == n else
               count_phrase(n_finite, n_finite, "vertices where it is stable")))
-    elif n_dearer == 0:
-        s += (" and costs no more than ours at "
-              + count_phrase(n_finite, n_finite, "vertices where both costs are finite"))
-    else:
-        s += (" and costs more than ours at "
-              + count_phrase(n_dearer, n_finite, "vertices where both costs are finite"))
+    else:  # the hedge only when some vertex has an unbounded cost
+        where = "vertices" if n_finite == n else "vertices where both costs are finite"
+        s += (f" and costs {'no ' if n_dearer == 0 else ''}more than ours at "
+              + count_phrase(n_dearer or n_finite, n_finite, where))
     return s + f"; our bound is {number(bound, BOUND_DIGITS)}."
 
 
@@ -131,8 +129,9 @@ def paper_gain_summary(stable_paper, grid_stable, cost_paper, cost_ours, K_paper
     if n_finite == 0:
         s += "; its frozen LQ cost is unbounded wherever it is unstable, so no cost is compared"
     else:
-        s += ("; its frozen LQ cost is higher than ours at "
-              + count_phrase(n_dearer, n_finite, "vertices where both are finite"))
+        # the hedge only when some vertex has an unbounded cost
+        where = "vertices" if n_finite == n else "vertices where both are finite"
+        s += "; its frozen LQ cost is higher than ours at " + count_phrase(n_dearer, n_finite, where)
     flipped = [f"{g} = {number(a, GAIN_DIGITS)} against our {number(b, GAIN_DIGITS)}"
                for g, a, b in zip(GAIN_TEX, K_paper, K_ours) if a * b < 0]
     if flipped:
@@ -224,16 +223,23 @@ def _block_label(name, index):
     return r"(7): $Z-X_{11}^{-1}$" if name == "lmi7" else r"$X_{11}$"
 
 
+def margin_texts(margins):
+    """The cells of :func:`margin_table` by column and block: :data:`MARGIN_DIGITS` significant
+    digits, one notation per column (never "0.0016" beside "4.72 × 10⁻⁵")."""
+    return {col: dict(zip(margins, number_column([m[col] for m in margins.values()],
+                                                 MARGIN_DIGITS)))
+            for col in ("margin", "norm", "relative", "equilibrated")}
+
+
 def margin_table(margins, signs, name="tbl-nb02-margins"):
     """Table of the margins of every block (``margins`` of
     :func:`~jibcrane_core.mathematics.certify.margin_summary`, ``signs`` the required signs)."""
-    rows = [{"block": _block_label(k, i), "sign": "$<0$" if signs[k] < 0 else "$>0$",
-             "margin": _cell(m["margin"], MARGIN_DIGITS), "norm": _cell(m["norm"], MARGIN_DIGITS),
-             "relative": _cell(m["relative"], MARGIN_DIGITS),
-             "equilibrated": _cell(m["equilibrated"], MARGIN_DIGITS)}
-            for i, (k, m) in enumerate(margins.items())]
+    frame = pd.DataFrame({
+        "block": [_block_label(k, i) for i, k in enumerate(margins)],
+        "sign": ["$<0$" if signs[k] < 0 else "$>0$" for k in margins]}
+        | {col: list(texts.values()) for col, texts in margin_texts(margins).items()})
     return book_table(
-        pd.DataFrame(rows), "Margins of the LMIs (5)–(7) at the returned point, in the paper's "
+        frame, "Margins of the LMIs (5)–(7) at the returned point, in the paper's "
         "coordinates (positive: strictly satisfied). Vertices numbered as in the vertex table "
         "(the same numbering in every chapter); norm: spectral norm of the block; relative: "
         "margin / norm; equilibrated: margin of $DMD$, $D=|\\operatorname{diag}M|^{-1/2}$.", name)
@@ -246,19 +252,19 @@ def certificate_sentence(info, margins, cost_bound):
     ``margins`` the re-evaluated :func:`~jibcrane_core.mathematics.certify.margin_summary`.
     """
     names = list(margins)
+    texts = margin_texts(margins)  # the table's cells: one rounding and notation
     worst = info.worst_block
     label = _block_label(worst, names.index(worst))
     ratio = info.worst_relative_margin / info.acceptance_rel_tol
     eps = np.finfo(float).eps
     return (
         f"The smallest margin is {number(info.worst_margin, MARGIN_DIGITS)}, on LMI {label}, a "
-        f"block whose spectral norm is {number(margins[worst]['norm'], MARGIN_DIGITS)}, so its "
+        f"block whose spectral norm is {texts['norm'][worst]}, so its "
         f"relative margin is {number(info.worst_relative_margin, MARGIN_DIGITS)}. "
         + ("" if worst == "lmi7" else
            "It is not a margin on the bound $\\operatorname{trace}Z$ = "
            f"{number(cost_bound, BOUND_DIGITS)}, which enters through (7): there the margin is "
-           f"{number(margins['lmi7']['margin'], MARGIN_DIGITS)} (relative "
-           f"{number(margins['lmi7']['relative'], MARGIN_DIGITS)}). ")
+           f"{texts['margin']['lmi7']} (relative {texts['relative']['lmi7']}). ")
         + "Why it is a proof: the "
         "eigenvalues of a symmetric matrix computed in double precision are exact "
         "for a matrix within a few $n\\varepsilon\\lVert M\\rVert_2$ of the one evaluated "
@@ -493,9 +499,11 @@ def tiebreak_study(params, box, Q_diag, R, res, slacks=TIEBREAK_SLACKS):
 
 def tiebreak_table(tiebreak, name="tbl-nb02-tiebreak"):
     """Table of :func:`tiebreak_study`."""
-    frame = pd.DataFrame({r"slack $\rho$": [_cell(r, 1) for r in tiebreak],
-                          r"$\Delta K$ [%]": [_cell(100 * v["dK_rel"], 2) for v in tiebreak.values()],
-                          r"$\Delta J$": [_cell(v["bound_rel"], 2) for v in tiebreak.values()],
+    frame = pd.DataFrame({r"slack $\rho$": number_column(list(tiebreak), 1),
+                          r"$\Delta K$ [%]": number_column(
+                              [100 * v["dK_rel"] for v in tiebreak.values()], 2),
+                          r"$\Delta J$": number_column(
+                              [v["bound_rel"] for v in tiebreak.values()], 2),
                           "step done": [v["refined"] for v in tiebreak.values()]})
     return book_table(frame, "The optional tie-break step on the robust box, against its slack "
                       "$\\rho$. $\\Delta K$: relative change of $K$; $\\Delta J$: bound / bound at "

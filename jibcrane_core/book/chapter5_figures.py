@@ -20,7 +20,7 @@ from . import animation, wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
 from .chapter5 import (GAIN_DECIMALS, METRIC_DIGITS, MRAD_PER_RAD,
                        PEAK_SWING_HEADER, RESIDUAL_SWING_HEADER, claim_parts, factor_texts,
-                       iae_change)
+                       iae_change, metric_quantity)
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_WORDS,
                                   DIRECTIONS, rope_words)
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
@@ -214,7 +214,8 @@ def metrics_table(res):
                                               for te in exit_times]
     return book_table(
         table, "Step metrics of the notebook's gain and error model: settling time into the "
-        "2 % band, overshoot, final error $e_{ss}=r-x_p(t_{final})$, IAE $\\int|r-x_p|\\,dt$, "
+        "2 % band, overshoot, final error $e_{ss}=r-x_p(T)$ at the horizon $T$, the IAE "
+        "(as defined for the $\\gamma_s$ study), "
         "peak and residual swing, peak current, and when the run first left the box "
         "$|\\xi|\\le1.1$ m, $|\\dot\\xi|\\le0.3$ m/s on which Theorem 2 is certified.",
         "tbl-nb05-metrics")
@@ -302,21 +303,25 @@ def normalisation_runs_table(res):
     """LQ + MRAC at the printed rate with the ``P`` of each normalisation, against LQ only."""
     norm, gs = res.normalisations, res.design.parameters["gamma_s"]
     factors = factor_texts(norm.rows)
-    frame = pd.DataFrame({
-        normalisation_label(r["normalisation"]): {
-            "factor [–]": factors[r["normalisation"]],
-            "IAE change [%]": iae_change(c["iae_ratio"]) or "–", "$|e_{ss}|$ ratio [–]": c["ess_ratio"],
-            "residual swing ratio [–]": c["swing_ratio"],
-            "peak swing ratio [–]": c["peak_swing_ratio"],
-            "peak current ratio [–]": c["peak_current_ratio"], "claim": c["label"]}
-        for r, c in zip(norm.rows, norm.parts)}).T
+    def row(r, c):
+        cells = {"IAE change [%]": iae_change(c["iae_ratio"]) or "–",
+                 "$|e_{ss}|$ ratio [–]": c["ess_ratio"],
+                 "residual swing ratio [–]": c["swing_ratio"],
+                 "peak swing ratio [–]": c["peak_swing_ratio"],
+                 "peak current ratio [–]": c["peak_current_ratio"], "claim": c["label"]}
+        if c["label"] == "run failed":  # no numbers, in the verdict's words
+            cells = dict.fromkeys(cells, "–") | {"claim": "not run to the end"}
+        return {"factor [–]": factors[r["normalisation"]]} | cells
+    frame = pd.DataFrame({normalisation_label(r["normalisation"]): row(r, c)
+                          for r, c in zip(norm.rows, norm.parts)}).T
     frame.index.name = "normalisation of $P$"
     return book_table(
         _in_words(frame, 3),
         f"LQ + MRAC at the printed $\\gamma_s$ = {tex_number(gs)} with the $P$ of each normalisation "
         "of chapter 3 (the chapter's gain and error model), against LQ only: "
         "the ratios LQ + MRAC / LQ only and the claim by the rule of the $\\gamma_s$ study; "
-        "factor: the normalisation's rate over ours. "
+        "factor: the normalisation's rate over ours; an IAE change below "
+        f"{wording.number(wording.PERCENT_FLOOR, 2)} % is 0; a dash: not run to the end. "
         "The effective rate, the factor times the printed $\\gamma_s$, is the rate under our "
         "normalisation that gives the same $\\gamma_s\\lVert PB\\rVert$ at $l_{min}$.",
         "tbl-nb05-normalisation-runs")
@@ -390,7 +395,7 @@ def law_mrac_table(res):
     frame = _metrics_frame({_gamma_words(k): v for k, v in metrics.items()},
                            res.design.parameters["t_final"],
                            names=["iae", "overshoot", "steady_state_error", "peak_u"])
-    frame["$x_p$ at the horizon [m]"] = [wording.number(x, 4) for x in runs.x_p[:, -1]]
+    frame["$x_p$ at the horizon [m]"] = [wording.number(x, METRIC_DIGITS) for x in runs.x_p[:, -1]]
     frame.index.name = "friction law, controller"
     return book_table(frame, "The stick-slip law against the regularised law "
                       "$f_c\\tanh(\\dot\\xi/v_\\varepsilon)$ for LQ only and LQ + MRAC at the "
@@ -510,8 +515,8 @@ def crane_animation_text(res):
     for name in DIRECTIONS:
         rows = res.directions[name]["rows"] or {}
         if "lq" in rows and rate in rows:
-            parts.append(f"{wording.quantity(runs.x_p[rows['lq'], -1], 'm')} with LQ only and "
-                         f"{wording.quantity(runs.x_p[rows[rate], -1], 'm')} with LQ + MRAC "
+            parts.append(f"{metric_quantity(runs.x_p[rows['lq'], -1], 'm')} with LQ only and "
+                         f"{metric_quantity(runs.x_p[rows[rate], -1], 'm')} with LQ + MRAC "
                          f"{DIRECTION_PHRASES[name]}")
     if not parts:
         return "No direction could be run inside the box of eq. (29)."

@@ -21,7 +21,7 @@ import numpy as np
 from ..mathematics import lyapunov
 from ..mathematics import simulate as sim
 from .chapter5 import (CHAPTER5_DEFAULTS, DT_OUT, STEP, Creep, Design, claim, claim_parts,
-                       literal_creep, metric_quantity)
+                       Readout, literal_creep, metric_quantity)
 from .chapter5_directions import DIRECTION_RATES, DIRECTIONS, direction_profiles
 
 __all__ = ["GAMMA_GRID", "LONG_FACTOR", "RUN_NAMES", "RUN_LABELS", "iae_by_run", "FIGURE_RUNS", "Experiment", "GammaStudy",
@@ -477,5 +477,5 @@ def record(res):
 def iae_by_run(experiment):
     """The IAE of each run of Figs. 3-4 by its name in the tables, as they print it
     (:func:`chapter5.metric_quantity`), e.g. ``{"LQ only": "7.704 m s", ...}``."""
-    return {RUN_LABELS[n]: metric_quantity(m["iae"], "m s")
-            for n, m in experiment.metrics.items()}
+    return Readout({RUN_LABELS[n]: metric_quantity(m["iae"], "m s")
+                    for n, m in experiment.metrics.items()})

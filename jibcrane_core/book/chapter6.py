@@ -23,8 +23,8 @@ import numpy as np
 import pandas as pd
 
 from ..mathematics import lq, simulate as sim
-from ..mathematics.printed import PAPER_SIGMA
-from .chapter5 import CHAPTER5_DEFAULTS, hoist_profile
+from ..mathematics.printed import PAPER_K, PAPER_SIGMA
+from .chapter5 import CHAPTER5_DEFAULTS, METRIC_DIGITS, hoist_profile
 from .chapter5_runs import GAMMA_GRID
 from .studies import PLANT_AND_BOX, R_DECADES, friction_level, q_variants
 from .study_summaries import (claim_counts, friction_curve,
@@ -53,7 +53,7 @@ _PROFILE = ("hoist_l_start", "hoist_l_end", "hoist_duration")
 Q_HEADER = r"$Q_\xi/Q_\gamma/Q_z$"
 
 
-def numbers(frame, digits=4):
+def numbers(frame, digits=METRIC_DIGITS):
     """``frame`` with every numeric cell as :func:`.wording.number` text (significant digits,
     "× 10ⁿ", no negative zero, "unbounded" for an infinite value); NaN stays missing ("–")."""
     def cell(v):
@@ -172,6 +172,22 @@ def with_q_labels(frame):
                            zip(frame.Q_xi, frame.Q_gamma, frame.Q_z)])
 
 
+def _paper_sign_clause(ok):
+    """The entries of eq. (32)'s ``K`` (Fig. 6.1's dotted lines) whose sign no certified weight
+    point's gain shares, as a sentence ("" when there is none)."""
+    entries = []
+    for j, k_paper in enumerate(PAPER_K):
+        ours = ok[f"K_{j + 1}"].to_numpy(dtype=float)
+        if len(ours) and k_paper != 0 and np.all(np.sign(ours) == -np.sign(k_paper)):
+            entries.append(f"$K_{j + 1}$ ({'+' if k_paper > 0 else '−'}{number(abs(k_paper), 4)} "
+                           f"against {number(ours.min(), 2)} … {number(ours.max(), 2)})")
+    if not entries:
+        return ""
+    return (f" In {{numref}}`fig-nb06-qr-scaling` the gain of eq. (32) (dotted) has the opposite "
+            f"sign to every certified gain in {join(entries)}: the sign difference of the "
+            "paper's gain that chapter 2 discusses ({numref}`Section %s <nb02-why>`).")
+
+
 def weights_summary(qr, plant, Q_diag, q_variants_, l_bounds):
     """Theorem 1 over the weights: the frozen-``l`` contrast table, the numbers and the text.
 
@@ -216,6 +232,7 @@ def weights_summary(qr, plant, Q_diag, q_variants_, l_bounds):
             f"$R$ = {number(R_mid)} ({{numref}}`tbl-nb06-frozen-gain`). The ratios inside $Q$ "
             f"matter {'more' if q_effect > np.nanmax(K_spread) else 'less'}: the other variants "
             f"change the gains at $R$ = {number(R_mid)} by up to {number(100 * q_effect, 2)} %."
+            + _paper_sign_clause(ok)
             + ("" if refused.empty else " Refused: " + "; ".join(
                 f"{q} at $R$ = {number(r)} ({e})"
                 for q, r, e in zip(refused.Q, refused.R, refused.error_name)) + "."))
@@ -235,7 +252,8 @@ def iae_change_range(iae_ratio, joiner=" to "):
     """The range of the IAE change of LQ + MRAC against LQ only, as the text after "by".
 
     Its two ends at one resolution (:func:`.wording.percent_column`: never "0 %" for +0.03 %
-    beside "−0.13 %"), e.g. "−0.13 % to 0.00 %"; one value when both ends print alike;
+    beside "−0.13 %"), e.g. "−0.13 % to +0.03 %", an end that rounds to zero there with its
+    own two digits ("−0.13 % to +0.0021 %"); one value when both ends print alike;
     "less than 0.05 % either way" when every change is below :data:`.wording.PERCENT_FLOOR`;
     "an undefined amount" for no finite ratio.
     """
@@ -243,10 +261,21 @@ def iae_change_range(iae_ratio, joiner=" to "):
     ratios = ratios[np.isfinite(ratios)]
     if not len(ratios):
         return "an undefined amount"
-    low, high = percent_column([1.0, 1.0], [ratios.min(), ratios.max()])
+    ends = (ratios.min(), ratios.max())
+    low, high = percent_column([1.0, 1.0], ends)
     if low == high == "0 %":
         return f"less than {number(PERCENT_FLOOR)} % either way"
-    return low if low == high else f"{low}{joiner}{high}"
+    if low == high:
+        return low
+
+    def finer(text, ratio):
+        # an end that rounds to zero at the other end's resolution, with its own digits
+        # ("+0.0021 %"), never "0.00 %" (which reads as no change); an exact zero is "0 %"
+        if float(text.removesuffix(" %").replace("−", "-").replace("+", "")) != 0.0:
+            return text
+        pct = 100.0 * (float(ratio) - 1.0)
+        return "0 %" if pct == 0.0 else f"{'+' if pct > 0 else '−'}{number(abs(pct), 2)} %"
+    return f"{finer(low, ends[0])}{joiner}{finer(high, ends[1])}"
 
 
 def performance_summary(qp, base_Q, R_mid, gamma_s):
@@ -310,7 +339,8 @@ def friction_summary(fl, rates):
     non = fl[fl.plant == "nonlinear"]
     base = non[non.gamma_s == rates[0]].set_index("friction_scale").sort_index()
     lq_iae = base.lq_iae
-    shown = pd.DataFrame({("LQ only", "IAE [m s]"): lq_iae.map(number)})
+    # the IAE with chapter 5's digits, as in every table of the chapter
+    shown = pd.DataFrame({("LQ only", "IAE [m s]"): lq_iae.map(lambda v: number(v, METRIC_DIGITS))})
     per_rate = {}
     for gs in rates:
         sub = non[non.gamma_s == gs].set_index("friction_scale").sort_index()
@@ -336,7 +366,8 @@ def friction_summary(fl, rates):
     left = high.index[high.left_box.astype(bool)]
     scales = list(lq_iae.index)
     text = (f"**What friction does.** The IAE of the LQ loop goes from "
-            f"{number(lq_iae.iloc[0])} m s without friction to {number(lq_iae.iloc[-1])} m s "
+            f"{number(lq_iae.iloc[0], METRIC_DIGITS)} m s without friction to "
+            f"{number(lq_iae.iloc[-1], METRIC_DIGITS)} m s "
             f"with the friction of eq. (36) scaled by {number(scales[-1])} "
             f"({{numref}}`tbl-nb06-friction-level`). At {rate_label(rates[0])} the adaptive law "
             f"changes it by {low_change}; at {rate_label(rates[-1])} it supports the "
@@ -484,19 +515,21 @@ def summary_text(weights, qr, gains, error_model, rates, monte_carlo):
     return "\n".join([
         f"* **Weights.** {_capital(count_phrase(int(qr.certified.sum()), len(qr), 'weight points'))} give "
         f"a certified robust gain; over four decades of $R$ its entries move by at most "
-        f"{number(100 * np.nanmax(weights['K_spread']), 2)} %, with the ratios inside $Q$ by up "
-        f"to {number(100 * weights['q_effect'], 2)} % ({{numref}}`fig-nb06-qr-scaling`).",
+        f"{number(100 * np.nanmax(weights['K_spread']), 2)} %, while changing the ratios inside "
+        f"$Q$ moves them by up to {number(100 * weights['q_effect'], 2)} % "
+        "({numref}`fig-nb06-qr-scaling`).",
         f"* **Adaptive gains.** With the {error_model} error model the MRAC law changes the IAE "
         f"by {signed_percent(s['iae_change_percent_at_chapter_point'])} at the chapter's "
-        "$(\\gamma_s, \\sigma)$; inside the Theorem 2 box the claim of Figs. 3–4 "
-        + (f"is supported for every $\\sigma$ at $\\gamma_s$ = {rate_list(every)} " if every
-           else "is supported for every $\\sigma$ at no $\\gamma_s$ of the grid ")
+        "$(\\gamma_s, \\sigma)$; inside the Theorem 2 box "
+        + (f"the claim of Figs. 3–4 is supported for every $\\sigma$ at $\\gamma_s$ = "
+           f"{rate_list(every)} " if every
+           else "no $\\gamma_s$ of the grid supports the claim of Figs. 3–4 for every $\\sigma$ ")
         + "({numref}`tbl-nb06-mrac-gains`).",
         f"* **Friction and Monte Carlo.** At {rate_label(rates[-1])} the claim is supported "
         f"inside the Theorem 2 box in {support_phrase(hi, 'random scenarios')}, at "
         f"{rate_label(rates[0])} in {support_phrase(lo, 'random scenarios')} "
-        f"({{numref}}`tbl-nb06-monte-carlo`); at the higher rate, per direction: "
-        f"{parts['lowering']} lowering the load, {parts['hauling_up']} hauling it up, with the "
+        f"({{numref}}`tbl-nb06-monte-carlo`); at the higher rate, when the load is lowered, in "
+        f"{parts['lowering']}, and when it is hauled up, in {parts['hauling_up']}, with the "
         f"gain and the MRAC designed for the chapter's crane and the simulated crane within "
         f"±{number(100 * MC_PLANT_SPREAD)} % of it ({{numref}}`tbl-nb06-monte-carlo-conditions`)."])
 

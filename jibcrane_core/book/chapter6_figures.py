@@ -21,7 +21,7 @@ from .designs import COLOURS
 from .study_summaries import friction_curve
 from .plots import column_figure, decimal_log_axis
 from .tables import GAIN_UNITS
-from .wording import join, number
+from .wording import join, number, number_column
 
 __all__ = ["RATIOS", "PLOT_RESOLUTION", "rate_colour", "qr_scaling_figure",
            "performance_figure", "mrac_gains_figure", "friction_level_figure",
@@ -93,7 +93,9 @@ def performance_figure(qp_simulated):
 
 
 def _every_other(values):
-    return [number(v, 2) if i % 2 == 0 else "" for i, v in enumerate(values)]
+    """Every other tick label of a grid axis, the labelled ones in one notation."""
+    shown = iter(number_column(list(values)[::2], 2))
+    return [next(shown) if i % 2 == 0 else "" for i in range(len(values))]
 
 
 def mrac_gains_figure(mg, gamma_grid, sigma_grid, gamma_s, sigma):

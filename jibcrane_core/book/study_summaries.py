@@ -258,9 +258,9 @@ def monte_carlo_sentence(by_direction, by_mismatch, gamma_s, order):
                    "is not monotonic": "does not move monotonically with the mismatch",
                    "not measured": "cannot be followed over the mismatch (one bin only)"}[trend]
     parts.update({b: support_phrase(r) for b, r in bins}, trend=trend, trend_text=trend_words)
-    text = (f"At $\\gamma_s$ = {number(gamma_s, 2)} the claim is supported inside the Theorem 2 "
-            f"box in {parts['lowering']} lowering the load and in {parts['hauling_up']} "
-            f"hauling it up. By the crane's mismatch (largest relative deviation of $m_j$, "
+    text = (f"At $\\gamma_s$ = {number(gamma_s, 2)}, when the load is lowered, the claim is "
+            f"supported inside the Theorem 2 box in {parts['lowering']}; when it is hauled up, "
+            f"in {parts['hauling_up']}. By the crane's mismatch (largest relative deviation of $m_j$, "
             f"$m_p$, $k_t$ from the design's): "
             + "; ".join(f"{b}: {parts[b]}" for b, _ in bins)
             + f"; the supported share {trend_words}.")
@@ -310,12 +310,20 @@ def mrac_gains_sentence(error_model, summary):
         raise ValueError("summary must be one error model's entry of mrac_gains_summary, got "
                          f"{type(summary).__name__}")
     r, every = summary["ratio_at_chapter_point"], summary["gamma_s_supported_for_every_sigma"]
-    return (f"With the {error_model} error model, at the chapter's point, LQ + MRAC changes the "
-            f"IAE by {signed_percent(summary['iae_change_percent_at_chapter_point'])}, the final "
-            f"error by a factor {number(r['ess_ratio'])} and the residual swing by a factor "
-            f"{number(r['swing_ratio'])}. Inside the Theorem 2 box the claim is supported for every "
-            + (f"$\\sigma$ at $\\gamma_s$ = {rate_list(every)} " if every
-               else "$\\sigma$ at no $\\gamma_s$ of the grid ")
+    changed = [f"the IAE by {signed_percent(summary['iae_change_percent_at_chapter_point'])}"]
+    kept = []
+    for what, key in (("final error", "ess_ratio"), ("residual swing", "swing_ratio")):
+        factor = number(r[key])
+        # a factor that prints as 1 is said in words, never "by a factor 1"
+        (kept if factor == "1" else changed).append(
+            f"the {what}" + ("" if factor == "1" else f" by a factor {factor}"))
+    effect = f"changes {join(changed)}" + (
+        f" and leaves {join(kept)} unchanged to three digits" if kept else "")
+    return (f"With the {error_model} error model, at the chapter's point, LQ + MRAC {effect}. "
+            + (f"Inside the Theorem 2 box the claim is supported for every $\\sigma$ at "
+               f"$\\gamma_s$ = {rate_list(every)} " if every
+               else "Inside the Theorem 2 box no $\\gamma_s$ of the grid supports the claim for "
+               "every $\\sigma$ ")
             + f"(the claim holds inside the box in "
             f"{count_phrase(summary['supported_cells'], summary['cells'], 'cells of the grid')}; "
             f"{count_phrase(summary['left_box_cells'], summary['cells'], 'runs')} left the box "
