@@ -274,7 +274,11 @@ def iae_change_range(iae_ratio, joiner=" to "):
         if float(text.removesuffix(" %").replace("−", "-").replace("+", "")) != 0.0:
             return text
         pct = 100.0 * (float(ratio) - 1.0)
-        return "0 %" if pct == 0.0 else f"{'+' if pct > 0 else '−'}{number(abs(pct), 2)} %"
+        if pct == 0.0:
+            return "0 %"
+        digits = np.format_float_positional(abs(pct), precision=2, unique=False,
+                                            fractional=False, trim="-")  # never "2 × 10⁻⁴ %"
+        return f"{'+' if pct > 0 else '−'}{digits} %"
     return f"{finer(low, ends[0])}{joiner}{finer(high, ends[1])}"
 
 

@@ -318,7 +318,8 @@ def mrac_gains_sentence(error_model, summary):
         (kept if factor == "1" else changed).append(
             f"the {what}" + ("" if factor == "1" else f" by a factor {factor}"))
     effect = f"changes {join(changed)}" + (
-        f" and leaves {join(kept)} unchanged to three digits" if kept else "")
+        f"; {join(kept)} {'is' if len(kept) == 1 else 'are'} unchanged to three digits"
+        if kept else "")
     return (f"With the {error_model} error model, at the chapter's point, LQ + MRAC {effect}. "
             + (f"Inside the Theorem 2 box the claim is supported for every $\\sigma$ at "
                f"$\\gamma_s$ = {rate_list(every)} " if every
