@@ -48,7 +48,7 @@ __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile",
            "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS", "GAIN_DECIMALS",
            "MRAD_PER_RAD", "PEAK_SWING_HEADER", "RESIDUAL_SWING_HEADER", "swing_quantity",
            "factor_texts",
-           "PERCENT_STEP", "metric_quantity", "Readout"]
+           "PERCENT_STEP", "metric_quantity"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
 CHAPTER5_DEFAULTS = {
@@ -318,27 +318,12 @@ def design(*, all_gains=True, **parameters):
     return build_design(validate(parameters), all_gains=all_gains)
 
 
-class Readout(dict):
-    """A mapping a visible cell shows as one line per entry, "name: value" (a name's
-    underscores as spaces, a flag as "yes"/"no", an array as its entries in words'
-    notation), instead of Python's dict syntax; otherwise a ``dict``."""
-
-    def __repr__(self):
-        def text(v):
-            if isinstance(v, (bool, np.bool_)):
-                return "yes" if v else "no"
-            if isinstance(v, np.ndarray):
-                return ", ".join(wording.number(float(x), 15) for x in v.ravel())
-            return str(v)
-        return "\n".join(f"{str(k).replace('_', ' ')}: {text(v)}" for k, v in self.items())
-
-
 def claim_in_words(claim_result, digits=3):
-    """A :func:`claim` result as a reader reads it (a :class:`Readout`): each ratio with
+    """A :func:`claim` result as a reader reads it (a :class:`.wording.Readout`): each ratio with
     ``digits`` significant digits (a ratio of two zeros, e.g. no residual swing in either run,
     is "undefined"), the two flags as they are."""
-    return Readout({k: (v if isinstance(v, (bool, np.bool_)) else wording.number(v, digits))
-                    for k, v in claim_result.items()})
+    return wording.Readout({k: v if isinstance(v, (bool, np.bool_)) else wording.number(v, digits)
+                            for k, v in claim_result.items()})
 
 
 def claim(mrac, lq, ok=True):

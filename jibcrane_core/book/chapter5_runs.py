@@ -21,8 +21,9 @@ import numpy as np
 from ..mathematics import lyapunov
 from ..mathematics import simulate as sim
 from .chapter5 import (CHAPTER5_DEFAULTS, DT_OUT, STEP, Creep, Design, claim, claim_parts,
-                       Readout, literal_creep, metric_quantity)
+                       literal_creep, metric_quantity)
 from .chapter5_directions import DIRECTION_RATES, DIRECTIONS, direction_profiles
+from . import wording
 
 __all__ = ["GAMMA_GRID", "LONG_FACTOR", "RUN_NAMES", "RUN_LABELS", "iae_by_run", "FIGURE_RUNS", "Experiment", "GammaStudy",
            "FigureRuns", "Chapter5", "experiment", "gamma_study", "figure_runs", "drift_runs",
@@ -477,5 +478,5 @@ def record(res):
 def iae_by_run(experiment):
     """The IAE of each run of Figs. 3-4 by its name in the tables, as they print it
     (:func:`chapter5.metric_quantity`), e.g. ``{"LQ only": "7.704 m s", ...}``."""
-    return Readout({RUN_LABELS[n]: metric_quantity(m["iae"], "m s")
-                    for n, m in experiment.metrics.items()})
+    return wording.Readout({RUN_LABELS[n]: metric_quantity(m["iae"], "m s")
+                            for n, m in experiment.metrics.items()})

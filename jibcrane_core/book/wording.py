@@ -18,9 +18,11 @@ outcome it can meet:
 import math
 import re
 
+import numpy as np
+
 __all__ = ["number", "number_column", "complex_number", "quantity", "factor", "percent",
            "percent_column", "PERCENT_FLOOR", "trend", "change", "count_phrase",
-           "NUMBER_WORDS", "join", "margin_phrase", "best_of", "whole_numbers"]
+           "NUMBER_WORDS", "join", "margin_phrase", "best_of", "whole_numbers", "Readout"]
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
@@ -298,3 +300,18 @@ def whole_numbers(text):
     a per cent sign and before the book's units, so that no line breaks a number or parts it
     from its unit ("2.6 × 10⁻⁹", "66.1 %", "not settled in 30 s")."""
     return _NUMBER_SPACES.sub("\u00a0", str(text))
+
+
+class Readout(dict):
+    """A mapping a visible cell shows as one line per entry, "name: value" (a name's
+    underscores as spaces, a flag as "yes"/"no", an array as its entries in words'
+    notation), instead of Python's dict syntax; otherwise a ``dict``."""
+
+    def __repr__(self):
+        def text(v):
+            if isinstance(v, (bool, np.bool_)):
+                return "yes" if v else "no"
+            if isinstance(v, np.ndarray):
+                return ", ".join(number(float(x), 15) for x in v.ravel())
+            return str(v)
+        return "\n".join(f"{str(k).replace('_', ' ')}: {text(v)}" for k, v in self.items())
