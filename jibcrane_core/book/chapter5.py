@@ -319,11 +319,11 @@ def design(*, all_gains=True, **parameters):
 
 
 def claim_in_words(claim_result, digits=3):
-    """A :func:`claim` result as a reader reads it: each ratio with ``digits`` significant
-    digits (a ratio of two zeros, e.g. no residual swing in either run, is "undefined"), the
-    two flags as they are."""
-    return {k: (v if isinstance(v, (bool, np.bool_)) else wording.number(v, digits))
-            for k, v in claim_result.items()}
+    """A :func:`claim` result as a reader reads it (a :class:`.wording.Readout`): each ratio with
+    ``digits`` significant digits (a ratio of two zeros, e.g. no residual swing in either run,
+    is "undefined"), the two flags as they are."""
+    return wording.Readout({k: v if isinstance(v, (bool, np.bool_)) else wording.number(v, digits)
+                            for k, v in claim_result.items()})
 
 
 def claim(mrac, lq, ok=True):
