@@ -36,6 +36,15 @@ def test_cells_are_formatted_per_column_with_missing_values_and_index():
         ["K [1]"], ["0.1235"], ["−2"]]
 
 
+def test_pandas_na_of_a_string_column_is_missing_not_the_text_na():
+    """A text column read from a CSV (chapter 6's live-sweep summary) holds pandas' NA for an
+    empty cell: it is "–", as NaN is, never "<NA>"."""
+    df = pd.DataFrame({"status": ["done", "failed"],
+                       "parameter named": pd.array([pd.NA, "R"], dtype="string")})
+    assert _rows(table_markdown(df, "c", "tbl-x")) == [["status", "parameter named"],
+                                                       ["done", "–"], ["failed", "R"]]
+
+
 @pytest.mark.parametrize("text, shown", [
     ("-0.5", "−0.5"), ("[-0.2609, 0.2609]", "[−0.2609, 0.2609]"), ("-11 / -30", "−11 / −30"),
     ("+0.0", "0.0"), ("-0.00", "0.00"), ("+0.0 %", "0.0 %"), ("−0", "0"),  # no signed zero

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import numbers
 import re
+import sys
 
 from IPython.display import Markdown
 
@@ -32,8 +33,12 @@ MISSING = "–"
 
 
 def _is_missing(value):
+    # None, NaN and pandas' NA (a string column read from a CSV holds NA, printed "<NA>"); a
+    # value is NA only if pandas is loaded, so the light chapters need not import it
+    na = getattr(sys.modules.get("pandas"), "NA", None)
     try:
-        return value is None or (isinstance(value, float) and math.isnan(value))
+        return (value is None or (na is not None and value is na)
+                or (isinstance(value, float) and math.isnan(value)))
     except TypeError:
         return False
 
