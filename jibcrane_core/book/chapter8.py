@@ -244,18 +244,17 @@ def settling_bullet(labels, settling, bounds):
                 if never else "") + ".")
     rel = []
     for n in labels:
-        bound = _moves(_percent(bounds["theorem1"], bounds[n]), "the bound", "lowers", "raises")
-        a, b = settling["theorem1"], settling[n]
-        if math.isfinite(a) and math.isfinite(b):
+        pct, a, b = _percent(bounds["theorem1"], bounds[n]), settling["theorem1"], settling[n]
+        bound, what = _moves(pct, "the bound", "lowers", "raises"), ""
+        if math.isfinite(a) and math.isfinite(b) and pct == _percent(a, b) == "0 %":
+            bound, what = "leaves the bound and the settling time unchanged", ""  # one verb
+        elif math.isfinite(a) and math.isfinite(b):
             what = " and " + _moves(_percent(a, b), "the settling time", "shortens", "lengthens")
         elif math.isfinite(b):
             what = " and settles where Theorem 1 does not"
         elif math.isfinite(a):
             what = " and does not settle where Theorem 1 does"
-        else:
-            what = ""
-        rel.append(f"{LABELS[n]} {bound}{what}".replace(  # one verb for two unchanged
-            "the bound unchanged and leaves the settling time", "the bound and the settling time"))
+        rel.append(f"{LABELS[n]} {bound}{what}")
     return s + (" Relative to Theorem 1, " + "; ".join(rel) + "." if rel else "")
 
 
