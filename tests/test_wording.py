@@ -188,3 +188,28 @@ def test_percent_column_prints_every_change_at_one_resolution():
     # one change alone prints as percent prints it
     for b, a in [(15.0, 4.09), (1.0, 1.5), (2.0, 2.2)]:
         assert w.percent_column([b], [a]) == [w.percent(b, a)]
+
+
+@pytest.mark.parametrize("x, digits, text", [
+    (7.7, 3, "7.70"),
+    (0.15796, 4, "0.1580"),
+    (-16.3, 4, "−16.30"),
+    (15.0, 4, "15.00"),
+    (23039.0, 3, "23000"),        # no decimals to keep: a whole number stays whole
+    (2.0e-9, 3, "2.00 × 10⁻⁹"),
+    (0.0, 3, "0"),
+    (math.inf, 3, "unbounded"),
+])
+def test_number_keeps_trailing_zeros_of_a_result_when_asked(x, digits, text):
+    # the precision of a computed value is its digits, zeros included: only they differ
+    assert w.number(x, digits, zeros=True) == text
+    assert w.number(x, digits) == (text if "." not in text.split(" ×")[0]
+                                   else text.replace(text.split(" ×")[0],
+                                                     text.split(" ×")[0].rstrip("0").rstrip(".")))
+
+
+def test_number_column_keeps_the_zeros_of_every_value_alike():
+    assert w.number_column([0.15796, 0.2012, -0.032723], 4, zeros=True) == [
+        "0.1580", "0.2012", "−0.03272"]
+    assert w.number_column([2.0e-9, 3.48e-8], 3, zeros=True) == ["2.00 × 10⁻⁹", "3.48 × 10⁻⁸"]
+    assert w.quantity(7.7, "m s", 3, zeros=True) == "7.70 m s"

@@ -30,12 +30,19 @@ _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 NOT_FINITE = {"inf": "unbounded", "-inf": "unbounded below", "nan": "undefined"}
 
 
-def number(x, digits=3):
+def number(x, digits=3, zeros=False):
     """``x`` with ``digits`` significant digits in words' notation, e.g. "0.0236", "2.4 × 10⁻¹¹".
 
-    Plain decimals for 10⁻³ <= |x| < 10⁵, "m × 10ⁿ" otherwise; trailing zeros dropped, a
-    Unicode minus, no negative zero ("−0.00" becomes "0"). Infinite and NaN values are
-    returned in words (:data:`NOT_FINITE`).
+    Plain decimals for 10⁻³ <= |x| < 10⁵, "m × 10ⁿ" otherwise; a Unicode minus, no negative
+    zero ("−0.00" becomes "0"). Infinite and NaN values are returned in words
+    (:data:`NOT_FINITE`).
+
+    Trailing zeros are dropped unless ``zeros``: a parameter prints as a reader types it
+    ("0.1 m", not "0.100 m"), while a computed result keeps them, since they are its
+    precision and a table's column of results then reads "0.1580" beside "0.2012".
+
+    >>> number(0.15796, 3), number(0.15796, 3, zeros=True), number(7.7, 3, zeros=True)
+    ('0.158', '0.158', '7.70')
     """
     x = float(x)
     if math.isnan(x):
@@ -50,10 +57,10 @@ def number(x, digits=3):
     if _is_decimal(rounded):
         decimals = max(0, digits - 1 - math.floor(math.log10(abs(rounded))))
         text = f"{rounded:.{decimals}f}"
-        if "." in text:
+        if "." in text and not zeros:
             text = text.rstrip("0").rstrip(".")
         return text.replace("-", "−")
-    return _power_of_ten(rounded, digits)
+    return _power_of_ten(rounded, digits, zeros)
 
 
 def _is_decimal(rounded):
@@ -61,30 +68,34 @@ def _is_decimal(rounded):
     return 1e-3 <= abs(rounded) < 1e5
 
 
-def _power_of_ten(x, digits):
-    """``x`` as "m × 10ⁿ" with ``digits`` significant digits, trailing zeros dropped."""
+def _power_of_ten(x, digits, zeros=False):
+    """``x`` as "m × 10ⁿ" with ``digits`` significant digits, trailing zeros dropped unless
+    ``zeros``."""
     mantissa, exponent = f"{float(x):.{digits - 1}e}".split("e")
-    if "." in mantissa:
+    if "." in mantissa and not zeros:
         mantissa = mantissa.rstrip("0").rstrip(".")
     return f"{mantissa} × 10{str(int(exponent)).translate(_SUPERSCRIPT)}".replace("-", "−")
 
 
-def number_column(values, digits=3):
+def number_column(values, digits=3, zeros=False):
     """``values`` as :func:`number` prints them, all in one notation (a table's column).
 
     Plain decimals when every nonzero finite value prints as a decimal, otherwise "m × 10ⁿ"
     for every one of them, so a column never sets "0.00118" beside "9.91 × 10⁻⁴". Zero is
-    "0" and a value that is not finite is in words, in either notation.
+    "0" and a value that is not finite is in words, in either notation. ``zeros`` keeps the
+    trailing zeros, as in :func:`number` (a column of computed results).
 
     >>> number_column([0.00118, 9.91e-4])
     ['1.18 × 10⁻³', '9.91 × 10⁻⁴']
+    >>> number_column([0.15796, 0.2012], 4, zeros=True)
+    ['0.1580', '0.2012']
     """
-    texts = [number(v, digits) for v in values]  # validates digits, words for non-finite
+    texts = [number(v, digits, zeros) for v in values]  # validates digits, words for non-finite
     finite = [float(v) for v in values if math.isfinite(float(v))]
     rounded = [float(f"{v:.{digits - 1}e}") for v in finite]
     if all(_is_decimal(r) for r in rounded if r != 0.0):
         return texts
-    return [_power_of_ten(v, digits) if math.isfinite(float(v)) and t != "0" else t
+    return [_power_of_ten(v, digits, zeros) if math.isfinite(float(v)) and t != "0" else t
             for v, t in zip(values, texts)]
 
 
@@ -108,10 +119,10 @@ def complex_number(z, digits=3, zero=0.0, pair=False):
     return f"{real_text} {sign} {imag_text}j"
 
 
-def quantity(x, unit="", digits=3):
+def quantity(x, unit="", digits=3, zeros=False):
     """:func:`number` followed by its unit ("0.3 A", "4.09 m s"); a non-finite value in words
-    without the unit ("unbounded")."""
-    text = number(x, digits)
+    without the unit ("unbounded"). ``zeros`` as in :func:`number`."""
+    text = number(x, digits, zeros)
     if not unit or not math.isfinite(float(x)):
         return text
     return f"{text} {unit}"
