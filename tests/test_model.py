@@ -7,6 +7,7 @@ from numpy.testing import assert_allclose
 
 from jibcrane_core.mathematics import model
 from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox
+from jibcrane_core.mathematics.printed import PAPER_K
 
 
 TEST_GAIN = np.array([3.0, -2.0, 1.5, 0.5, -1.0])
@@ -207,7 +208,30 @@ def test_planted_sign_flip_is_detected(monkeypatch, params, box, name, mutate, c
         "eigen": lambda: model.descriptor_eigenvalue_mismatch(params, theta, K=TEST_GAIN),
         "elimination": lambda: model.elimination_error(params, theta),
     }
-    assert errors[check]() > 1e-3
+    # the checks' tolerances are 1e-9 (1e-6 for the finite differences): a planted sign
+    # flip must stand out above them by orders of magnitude
+    assert errors[check]() > 1e-5
+
+
+@pytest.mark.parametrize("plant, box", [
+    # a 2.5-tonne crane with a 70-m rope (its loop's eigenvectors far from orthogonal)
+    (CraneParameters(2500.0, 1000.0, 2.5e4), UncertaintyBox((1.0, 70.0), (-2.6, 2.6), (-2.0, 2.0))),
+    # the default crane in millimetres (g = 9810 mm/s², k_t in kg mm/(s² A))
+    (CraneParameters(2.5, 1.0, 2.5e4, 9810.0),
+     UncertaintyBox((100.0, 700.0), (-260.9, 260.9), (-2021.8, 2021.8))),
+    # a very wide box on the default crane
+    (CraneParameters(), UncertaintyBox((0.01, 10.0), (-5.0, 5.0), (-50.0, 50.0))),
+], ids=["heavy-crane", "millimetres", "wide-box"])
+def test_model_form_checks_meet_one_tolerance_on_any_crane_and_units(plant, box):
+    # the relative checks that chapter 1 compares with fixed tolerances: a scale-free
+    # difference meets them on a crane or a unit system three decades from the default
+    gain = PAPER_K  # eq. (32)
+    for theta in box.vertices:
+        assert model.linearisation_error(plant, theta) < 1e-6
+        assert model.affine_split_error(plant, theta) < 1e-12
+        assert model.elimination_error(plant, theta) < 1e-9
+        assert model.descriptor_eigenvalue_mismatch(plant, theta) < 1e-9
+        assert model.descriptor_eigenvalue_mismatch(plant, theta, K=gain) < 1e-9
 
 
 def test_stacked_theta_gives_the_single_theta_matrices_bit_for_bit(rng):

@@ -458,14 +458,25 @@ def _matched_max_distance(a, b):
     return float(cost[rows, cols].max())
 
 
+#: The largest eigenvector condition number :func:`descriptor_eigenvalue_mismatch` divides by:
+#: beyond it the loop is treated as defective, whose eigenvalues no check can resolve better.
+EIGENVECTOR_CONDITION_CAP = 1e8
+
+
 def descriptor_eigenvalue_mismatch(params, theta, K=None):
     """Distance between the finite generalised eigenvalues of (A~_d - B~_d [K 0], E~_d),
     eq. (28), and the eigenvalues of the 5-state reduced model ``A - B K``, relative to the
-    largest eigenvalue.
+    largest eigenvalue and to the eigenvalues' sensitivity.
 
     ``K`` (5 gains, ``u = -K x~``; default none) closes the loop: in open loop the
     integrator row never shows in the eigenvalues (``z`` has a zero column), under
     feedback it does. Returns ``inf`` unless the pencil has exactly 5 finite eigenvalues.
+
+    The distance is divided by ``max(1, |lambda|_max)`` and by the condition number of the
+    eigenvector matrix of ``A - B K`` (at most :data:`EIGENVECTOR_CONDITION_CAP`): by the
+    Bauer-Fike theorem rounding errors in the matrices move the eigenvalues by up to that
+    factor, so a heavy crane or other units (a loop whose eigenvectors are far from
+    orthogonal) meets the same tolerance as the default one, while a wrong entry still shows.
     """
     K = np.zeros(N_AUG) if K is None else np.asarray(K, dtype=float).reshape(N_AUG)
     E_d, A_d, B_d = descriptor_matrices(params, theta)
@@ -473,24 +484,34 @@ def descriptor_eigenvalue_mismatch(params, theta, K=None):
     w_desc = sla.eigvals(A_d - B_d @ K_d, E_d)
     w_desc = w_desc[np.isfinite(w_desc)]
     A, B, _, _ = augmented_state_space(params, theta)
-    w_red = np.linalg.eigvals(A - B @ K[None, :])
-    return _matched_max_distance(w_desc, w_red) / max(1.0, float(np.abs(w_red).max()))
+    w_red, V = np.linalg.eig(A - B @ K[None, :])
+    condition = min(float(np.linalg.cond(V)), EIGENVECTOR_CONDITION_CAP)
+    return (_matched_max_distance(w_desc, w_red) / max(1.0, float(np.abs(w_red).max()))
+            / max(1.0, condition))
+
+
+def _relative_difference(difference, reference):
+    """Largest entry of ``difference`` over ``max(1, largest entry of reference)``."""
+    return float(np.abs(difference).max()) / max(1.0, float(np.abs(reference).max()))
 
 
 def affine_split_error(params, theta):
-    """Largest entry of ``A~_d0 + sum theta_i A~_di - A~_d(theta)`` (eq. 30 vs eq. 28)."""
+    """Largest entry of ``A~_d0 + sum theta_i A~_di - A~_d(theta)`` (eq. 30 vs eq. 28),
+    relative to the largest entry of ``A~_d(theta)`` (when above 1): one tolerance for every
+    crane and unit system."""
     _, A0, A_i, _ = descriptor_affine_terms(params)
     _, A_d, _ = descriptor_matrices(params, theta)
-    return float(np.abs(A0 + np.tensordot(np.asarray(theta, float), A_i, axes=1) - A_d).max())
+    return _relative_difference(A0 + np.tensordot(np.asarray(theta, float), A_i, axes=1) - A_d,
+                                A_d)
 
 
 def elimination_error(params, theta):
     """Largest entry of the descriptor form (28) with its algebraic rows eliminated
     (:func:`augmented_from_descriptor`) minus the 5-state model ``[A B]`` of
-    :func:`augmented_state_space`."""
-    eliminated = augmented_from_descriptor(*descriptor_matrices(params, theta))
-    return float(np.abs(np.hstack(eliminated)
-                        - np.hstack(augmented_state_space(params, theta)[:2])).max())
+    :func:`augmented_state_space`, relative to the largest entry of ``[A B]`` (when above 1)."""
+    eliminated = np.hstack(augmented_from_descriptor(*descriptor_matrices(params, theta)))
+    reduced = np.hstack(augmented_state_space(params, theta)[:2])
+    return _relative_difference(eliminated - reduced, reduced)
 
 
 def nonlinear_jacobian(params, theta, x0=None, step=1e-6):
@@ -515,7 +536,8 @@ def nonlinear_jacobian(params, theta, x0=None, step=1e-6):
 
 
 def linearisation_error(params, theta, x0=None):
-    """Largest entry of (finite-difference Jacobian of the Lagrange EOM) - eq. (25) model."""
+    """Largest entry of (finite-difference Jacobian of the Lagrange EOM) - eq. (25) model,
+    relative to the largest entry of eq. (25)'s ``[A B]`` (when above 1)."""
     A_fd, B_fd = nonlinear_jacobian(params, theta, x0)
     A_s, B_s = plant_state_space(params, theta)
-    return float(max(np.abs(A_fd - A_s).max(), np.abs(B_fd - B_s).max()))
+    return _relative_difference(np.hstack([A_fd - A_s, B_fd - B_s]), np.hstack([A_s, B_s]))
