@@ -67,6 +67,7 @@ def test_change_has_a_case_for_each_outcome(before, after, text):
     (8, 8, "all 8 vertices"), (0, 8, "none of the 8 vertices"), (3, 8, "3 of 8 vertices"),
     (1, 1, "the only one of the vertices"), (0, 0, "no vertices (there are none)"),
     (0, 1, "none of the vertices (there is only one)"), (1, 2, "1 of 2 vertices"),
+    (2, 2, "both vertices"), (0, 2, "neither of the two vertices"),
 ])
 def test_count_phrase(k, n, text):
     assert w.count_phrase(k, n, "vertices") == text
@@ -86,7 +87,8 @@ def test_count_phrase_never_says_n_of_the_n():
     for n in range(1, 15):
         for spell in (False, True):
             phrase = w.count_phrase(n, n, "vertices", spell=spell)
-            assert phrase.startswith(("all ", "the only one")) and " of the " + str(n) not in phrase
+            assert phrase.startswith(("all ", "the only one", "both ")) and (
+                " of the " + str(n) not in phrase) and "all 2 " not in phrase
 
 
 @pytest.mark.parametrize("n", range(0, 4))

@@ -233,7 +233,8 @@ def count_phrase(k, n, what, spell=False):
     """"all 8 vertices", "none of the 8 vertices", "3 of 8 vertices" (``what`` plural).
 
     The one home of a count of ``k`` out of ``n`` in words: every count reads "all n" when
-    ``k == n``, never "8 of the 8". A single item is never counted as a plural number ("none
+    ``k == n``, never "8 of the 8"; two items are "both vertices" and "neither of the two
+    vertices", never "all 2". A single item is never counted as a plural number ("none
     of the 1 vertices"): it is "the only one of the vertices" or "none of the vertices (there
     is only one)". ``spell``: numbers up to ten in words, as in running text ("all three
     passes", "none of the five gains", "four of the five gains"); larger ones in digits.
@@ -248,10 +249,10 @@ def count_phrase(k, n, what, spell=False):
     if n == 0:
         return f"no {what} (there are none)"
     if k == n:
-        return f"the only one of the {what}" if n == 1 else f"all {num(n)} {what}"
+        return {1: f"the only one of the {what}", 2: f"both {what}"}.get(n, f"all {num(n)} {what}")
     if k == 0:
-        return (f"none of the {what} (there is only one)" if n == 1
-                else f"none of the {num(n)} {what}")
+        return {1: f"none of the {what} (there is only one)",
+                2: f"neither of the two {what}"}.get(n, f"none of the {num(n)} {what}")
     return f"{num(k)} of the {num(n)} {what}" if spell else f"{k} of {n} {what}"
 
 
