@@ -29,13 +29,13 @@ def test_swing_sentence_some_other_vertices():
 def test_swing_sentence_no_rope_speed_is_undamped_not_unstable():
     # ld_bounds [0, 0]: the eigenvalues of an undamped pendulum carry rounding only
     text = c1.swing_sentence([1e-15, -1e-15], [3.0, 3.0], [0.0, 0.0], [1, 2])
-    assert "stable or undamped at all 2 vertices" in text and "no rope speed" in text
+    assert "stable or undamped at both vertices" in text and "no rope speed" in text
     assert "exactly the 0" not in text
 
 
 def test_swing_sentence_lowering_only():
     text = c1.swing_sentence([-0.1, -0.2], [3.0, 3.0], [0.2, 0.2], [1, 2])
-    assert "stable at all 2 vertices: no vertex of this box hoists" in text
+    assert "stable at both vertices: no vertex of this box hoists" in text
 
 
 # ---- the chapter's computations and tables ---------------------------------------------

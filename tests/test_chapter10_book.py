@@ -46,12 +46,13 @@ def test_interval_sentence_states_the_grids_numbers():
     n = len(grid["delta"])
     assert f"at all {n} values of $k$ on the grid" in text
     # one rounding of the bound and the costs: the sentence's, the printout's and the table's
-    bound = chapter10.wording.number(res.cost_bound, chapter10.COST_DIGITS)
+    bound = chapter10.wording.number(res.cost_bound, chapter10.COST_DIGITS, zeros=True)
     assert f"the bound {bound}." in text
     line = chapter10.grid_line(grid, res.cost_bound)
     assert line == (f"All {n} frozen loops are stable; largest actual cost "
-                    f"{chapter10.wording.number(grid['actual_cost'].max(), 4)}, bound {bound}")
-    largest = chapter10.wording.number(grid["actual_cost"].max(), chapter10.COST_DIGITS)
+                    f"{chapter10.wording.number(grid['actual_cost'].max(), 4, zeros=True)}, bound {bound}")
+    largest = chapter10.wording.number(grid["actual_cost"].max(), chapter10.COST_DIGITS,
+                                         zeros=True)
     assert f"and {largest}, below" in text
     table = chapter10.designs_table({"robust": (res.K, grid), "nominal": (K_nominal, nominal)})
     assert f"  - {largest}\n" in table.data

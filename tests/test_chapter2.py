@@ -50,7 +50,7 @@ def test_vertex_sentence_some_stable_and_equal_costs():
     assert "2 of 4 vertices" in text
     assert "costs more than ours at 1 of 2 vertices where both costs are finite" in text
     cheaper = c2.vertex_sentence([True] * 2, [1.0, 1.0], [1.0, 2.0], 10.0)
-    assert "costs no more than ours at all 2 vertices;" in cheaper  # all finite: no hedge
+    assert "costs no more than ours at both vertices;" in cheaper  # all finite: no hedge
     # every count through wording.count_phrase: never "n of the n", never "the 1 vertices"
     one = c2.vertex_sentence([True, False], [2.0, INF], [1.0, 1.0], 10.0)
     assert "at the only one of the vertices where it is stable" in one
@@ -205,7 +205,7 @@ def test_vertex_table_says_unbounded_not_inf():
 
 
 @pytest.mark.parametrize("V, expected", [
-    ([1.0, 0.5, 0.1], "falls to 0.1 of its initial value in 2 s; it decreases at all 2 output "
+    ([1.0, 0.5, 0.1], "falls to 0.1 of its initial value in 2 s; it decreases at both output "
                       "steps, by at least 0.4 of $V(0)$"),
     ([1.0, 0.5, 0.5 + 3.2e-7], "its largest increase over one output step is 3.2 × 10⁻⁷ of "
                                "$V(0)$, a rounding error of the integration"),

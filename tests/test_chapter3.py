@@ -200,13 +200,16 @@ def test_P_eigenvalues_have_one_rounding_in_sentence_summary_and_check_line(defa
 
 def test_normalisation_table_has_one_notation_per_column(default_choice):
     # issue 35: Table 3.3 set "9.91 × 10⁻⁴" and "0.00118" in one column; the rates span
-    # decades, so every cell of a column is "m × 10ⁿ" (or every one a decimal)
+    # decades, so every cell of a column is "m × 10ⁿ" (or every one a decimal); a mantissa
+    # whose power would be 10⁰ stands alone ("1.67", never "1.67 × 10⁰")
     plant, ch = CraneParameters(2.5, 1.0, 25.0), default_choice
     rates, _ = c3.normalisations_by_gain(plant, BOX, ch, L_BOUNDS, 5.5e-5, "paper",
                                          PAPER_Q_DIAG, 1.0)
     frame = c3.normalisation_frame(rates, L_BOUNDS)
     for column in frame.columns:
-        powers = {"× 10" in cell for cell in frame[column] if cell not in ("0", "undefined")}
+        assert not any("× 10⁰" in cell for cell in frame[column]), column
+        powers = {"× 10" in cell for cell in frame[column] if cell not in ("0", "undefined")
+                  and ("× 10" in cell or not 1 <= abs(float(cell.replace("−", "-"))) < 10)}
         assert len(powers) == 1, (column, frame[column].tolist())
     # the digits are number's: the rate of our normalisation for eq. (32)'s K
     first = frame.iloc[0, 0]

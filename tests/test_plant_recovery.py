@@ -12,12 +12,12 @@ from jibcrane_core.book.chapter7 import confirmation_sentence
 def test_positive_margin_is_certified_and_identical_gain_exact():
     text = confirmation_sentence(2.4e-11, [1.0, 2.0], [1.0, 2.0])
     assert "certified" in text and "not certified" not in text
-    assert "2.4 × 10⁻¹¹" in text and "exactly" in text
+    assert "2.4\u00a0×\u00a010⁻¹¹" in text and "exactly" in text
 
 
 def test_negative_margin_is_never_called_certified():
     text = confirmation_sentence(-2.4e-11, [1.0, 2.0], [1.0, 2.0001])
-    assert "not certified" in text and "−2.4 × 10⁻¹¹" in text
+    assert "not certified" in text and "−2.4\u00a0×\u00a010⁻¹¹" in text
     assert "relative 5 × 10⁻⁵" in text
 
 

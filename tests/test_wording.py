@@ -67,6 +67,7 @@ def test_change_has_a_case_for_each_outcome(before, after, text):
     (8, 8, "all 8 vertices"), (0, 8, "none of the 8 vertices"), (3, 8, "3 of 8 vertices"),
     (1, 1, "the only one of the vertices"), (0, 0, "no vertices (there are none)"),
     (0, 1, "none of the vertices (there is only one)"), (1, 2, "1 of 2 vertices"),
+    (2, 2, "both vertices"),
 ])
 def test_count_phrase(k, n, text):
     assert w.count_phrase(k, n, "vertices") == text
@@ -86,7 +87,8 @@ def test_count_phrase_never_says_n_of_the_n():
     for n in range(1, 15):
         for spell in (False, True):
             phrase = w.count_phrase(n, n, "vertices", spell=spell)
-            assert phrase.startswith(("all ", "the only one")) and " of the " + str(n) not in phrase
+            assert phrase.startswith(("all ", "both ", "the only one")) and (
+                " of the " + str(n) not in phrase)
 
 
 @pytest.mark.parametrize("n", range(0, 4))
@@ -110,7 +112,7 @@ def test_join():
 def test_margin_phrase_calls_only_a_positive_margin_certified():
     assert w.margin_phrase(3.2e-6).endswith(": certified")
     assert "not certified" in w.margin_phrase(-2.4e-11)
-    assert "−2.4 × 10⁻¹¹" in w.margin_phrase(-2.4e-11)
+    assert "−2.4\u00a0×\u00a010⁻¹¹" in w.margin_phrase(-2.4e-11)
     assert "not certified" in w.margin_phrase(0.0)
     assert "not evaluated" in w.margin_phrase(math.nan)
 
@@ -174,6 +176,11 @@ def test_number_column_prints_one_notation_for_every_value():
         mantissa, power = text.split(" × 10")
         exponent = int(power.translate(str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")))
         assert float(mantissa) * 10.0 ** exponent == pytest.approx(v, rel=1e-12)
+    # issue 35 (Table 3.3): a mantissa whose power would be 10⁰ stands alone, at number's
+    # digits; 9.999 rounds to 10.0 and so keeps its power
+    assert w.number_column([1.0, 1.667, 9.09e7, 9.999, -5.5]) == [
+        "1", "1.67", "9.09 × 10⁷", "1 × 10¹", "−5.5"]
+    assert w.number_column([1.5, 1e6], 4, zeros=True) == ["1.500", "1.000 × 10⁶"]
 
 
 def test_percent_column_prints_every_change_at_one_resolution():

@@ -21,14 +21,15 @@ from .plots import column_figure
 from .tables import book_table
 
 __all__ = ["nominal_stiffness", "costs_figure", "step_runs", "steps_figure", "clip_text",
-           "costs_text", "grid_line", "designs_table", "record", "STEP_CLIP", "COST_DIGITS",
+           "costs_text", "cost_text", "grid_line", "designs_table", "record", "STEP_CLIP", "COST_DIGITS",
            "GAIN_DIGITS", "result_line"]
 
 #: The step figure's vertical range [m]: an unstable loop's response is drawn at its edge.
 STEP_CLIP = (-2.0, 4.0)
 
 #: Significant digits of an LQ cost and of Theorem 1's bound, wherever the chapter prints one
-#: (its sentences, glued values, printouts and table): one rounding for the same number.
+#: (its sentences, glued values, printouts and table): one rounding for the same number, its
+#: trailing zeros kept (a computed result: :func:`cost_text`).
 COST_DIGITS = 4
 
 
@@ -36,8 +37,10 @@ COST_DIGITS = 4
 GAIN_DIGITS = 4
 
 
-def _cost(x):
-    return wording.number(x, COST_DIGITS)
+def cost_text(x):
+    """An LQ cost or Theorem 1's bound as the chapter prints it (:data:`COST_DIGITS`, zeros
+    kept), e.g. "201.5"."""
+    return wording.number(x, COST_DIGITS, zeros=True)
 
 
 def result_line(res):
@@ -118,7 +121,7 @@ def clip_text(runs):
             f"{wording.join(out)}")
 
 
-def _span(lo, hi, num=_cost):
+def _span(lo, hi, num=cost_text):
     return f"is {num(lo)}" if num(lo) == num(hi) else f"lies between {num(lo)} and {num(hi)}"
 
 
@@ -136,14 +139,15 @@ def costs_text(grid, nominal, cost_bound):
     Every comparison is made on the numbers as printed (values that print alike are called
     equal, not ordered); costs and the bound with :data:`COST_DIGITS` digits.
     """
-    num = _cost
+    num = cost_text
     k_grid, n_grid = grid["delta"][:, 0], len(grid["delta"])
     n_stable, n_stable_nominal = int(grid["stable"].sum()), int(nominal["stable"].sum())
     lqr = (float(grid["lqr_cost"].min()), float(grid["lqr_cost"].max()))
     actual = (float(grid["actual_cost"].min()), float(grid["actual_cost"].max()))
     n_cheaper = int(sum(num(a) != num(b) and a < b
                         for a, b in zip(nominal["actual_cost"], grid["actual_cost"])))
-    where = (f"at the single value $k$ = {num(k_grid[0])} N/m" if n_grid == 1 else
+    where = (f"at the single value $k$ = {wording.number(k_grid[0])} N/m"
+             if n_grid == 1 else
              f"at {wording.count_phrase(n_stable, n_grid, 'values of $k$')} on the grid")
     bound = num(cost_bound)
     if n_stable == n_grid:
@@ -190,18 +194,18 @@ def grid_line(grid, cost_bound):
     else:
         stable = wording.count_phrase(n_stable, n, "frozen loops")
         stable = f"{stable[0].upper()}{stable[1:]} are stable"
-    return (f"{stable}; largest actual cost {_cost(grid['actual_cost'].max())}, bound "
-            f"{_cost(cost_bound)}")
+    return (f"{stable}; largest actual cost {cost_text(grid['actual_cost'].max())}, bound "
+            f"{cost_text(cost_bound)}")
 
 
 def designs_table(designs):
-    """Table of the designs (``{name: (K, frozen_grid result)}``): gains (four significant
-    digits, a true minus, no negative zero), largest cost on the grid (in words: "unbounded"
+    """Table of the designs (``{name: (K, frozen_grid result)}``): gains (:data:`GAIN_DIGITS`
+    significant digits, a true minus, no negative zero), largest cost on the grid (in words: "unbounded"
     where a loop is unstable) and how many ``k`` each stabilises."""
     frame = pd.DataFrame(
         {**{f"$K_{i + 1}$": [wording.number(K[i], GAIN_DIGITS) for K, _ in designs.values()]
             for i in range(5)},
-         "largest cost on the grid": [_cost(g["actual_cost"].max())
+         "largest cost on the grid": [cost_text(g["actual_cost"].max())
                                       for _, g in designs.values()],
          "stable values of $k$": [f"{int(g['stable'].sum())} of {len(g['stable'])}"
                                   for _, g in designs.values()]},

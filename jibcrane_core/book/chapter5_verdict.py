@@ -268,6 +268,13 @@ def verdict(res):
     numbers.update({f"{key}-text": wording.number(numbers[key]) for key in (
         "nb05-r", "nb05-t-final", "nb05-l-start", "nb05-l-end", "nb05-t-start", "nb05-t-end",
         "nb05-gamma-s", "nb05-sigma")})
+    # the step metrics as the chapter prints them (metric_quantity), for other pages
+    numbers.update({"nb05-iae-lq-text": metric_quantity(b["iae"], "m s"),
+                    "nb05-iae-mrac-text": metric_quantity(a["iae"], "m s"),
+                    "nb05-iae-no-friction-text": metric_quantity(
+                        exp.metrics["lq_no_friction"]["iae"], "m s"),
+                    "nb05-ess-lq-text": metric_quantity(1e3 * b["steady_state_error"], "mm"),
+                    "nb05-ess-mrac-text": metric_quantity(1e3 * a["steady_state_error"], "mm")})
     if res.directions:
         dir_lines, dir_numbers = direction_verdict(res)
         numbers.update(dir_numbers)
@@ -300,6 +307,16 @@ def verdict(res):
         "nb05-normalisations-n": sn["n_other"],
         "nb05-normalisations-supported-n": sn["n_supported"],
     })
+    fl = res.figures.metrics[d.gain_name]["lq"]  # the best run beside LQ only, as values
+    numbers["nb05-best-against-lq"] = (
+        f"the IAE is {metric_quantity(fb['iae'], 'm s')}, the final error "
+        f"{metric_quantity(1e3 * fb['steady_state_error'], 'mm')} and the residual swing "
+        f"{swing_quantity(fb['residual_swing'])}, against {metric_quantity(fl['iae'], 'm s')}, "
+        f"{metric_quantity(1e3 * fl['steady_state_error'], 'mm')} and "
+        f"{swing_quantity(fl['residual_swing'])} with LQ only; the peak swing is "
+        f"{swing_quantity(fb['peak_gamma'])} (LQ only {swing_quantity(fl['peak_gamma'])}) and "
+        f"the peak current {metric_quantity(fb['peak_u'], 'A')} (LQ only "
+        f"{metric_quantity(fl['peak_u'], 'A')})")
     numbers.update({f"{key}-text": wording.number(numbers[key], 2) for key in (
         "nb05-gamma-min-supported", "nb05-gamma-best")})
     numbers["nb05-needed-factor-min-text"] = wording.number(norm.needed_min, FACTOR_DIGITS)
@@ -311,5 +328,7 @@ def verdict(res):
         da = drift[other]
         numbers.update({"nb05-iae-other-model": da["iae"],
                         "nb05-overshoot-other-model": da["overshoot"],
-                        "nb05-ess-other-model-mm": 1e3 * abs(da["steady_state_error"])})
+                        "nb05-ess-other-model-mm": 1e3 * abs(da["steady_state_error"]),
+                        "nb05-iae-other-model-text": metric_quantity(da["iae"], "m s"),
+                        "nb05-overshoot-other-model-text": metric_quantity(da["overshoot"], "%")})
     return "\n".join(lines), numbers

@@ -167,17 +167,20 @@ def fit_numbers(params_fit, K_fit, samples, K_paper=PAPER_K):
     ``max-err-4`` (largest ``|r_i|`` [%] of the gains other than ``K_gamma``), ``err-kg``
     (``r_gamma`` [%]; ``err-kg-text`` in words, "−75 %"), ``r-g-paper`` and ``r-g-max`` (the
     paper's ``K_gamma/|K_I|`` and the largest over the certified ``samples`` of the global
-    stage and the best fit ``K_fit``).
+    stage and the best fit ``K_fit``); ``...-text``: as the chapter's sentences print them.
     """
     rel = relative_gain_error(K_fit, K_paper)
     shapes = [gain_shape(s["K"])[0] for s in samples if s["status"] == "ok" and s["K"]]
     shapes.append(gain_shape(K_fit)[0])
     m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
-    return {"m-j": m_j, "m-p": m_p, "k-t": k_t, "mu": m_p / m_j, "b": k_t / (m_j - m_p),
-            "max-err-4": 100 * float(np.max(np.abs(np.delete(rel, K_GAMMA)))),
+    err4 = 100 * float(np.max(np.abs(np.delete(rel, K_GAMMA))))
+    r_paper, r_max = float(gain_shape(K_paper)[0, K_GAMMA]), float(max(s[K_GAMMA] for s in shapes))
+    return {"m-j": m_j, "m-p": m_p, "m-p-text": quantity(m_p, "kg", PLANT_DIGITS), "k-t": k_t,
+            "mu": m_p / m_j, "mu-text": number(m_p / m_j, COMBINATION_DIGITS), "b": k_t / (m_j - m_p),
+            "max-err-4": err4, "max-err-4-text": number(err4, ERROR_DIGITS),
             "err-kg": 100 * float(rel[K_GAMMA]), "err-kg-text": whole_numbers(_pct(rel[K_GAMMA])),
-            "r-g-paper": float(gain_shape(K_paper)[0, K_GAMMA]),
-            "r-g-max": float(max(s[K_GAMMA] for s in shapes))}
+            "r-g-paper": r_paper, "r-g-paper-text": number(r_paper), "r-g-max": r_max,
+            "r-g-max-text": number(r_max)}
 
 
 def fit_table(K_fit, refine_rel, K_paper=PAPER_K):

@@ -304,6 +304,7 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
                 f"nb08-max-gain-{k}": c.gain_peak[n][0],
                 f"nb08-max-gain-unit-{k}": GAIN_UNITS[c.gain_peak[n][1]],
                 f"nb08-iae-friction-{k}": s.metrics[n][1]["iae"],
+                f"nb08-iae-friction-{k}-text": step_text(s.metrics[n][1]["iae"], "m s"),
                 f"nb08-peak-u-{k}": s.metrics[n][1]["peak_u"]}
         out[f"nb08-cost-over-lqr-{k}-text"] = number(c.cost_over_lqr[n], RATIO_DIGITS)
         if c.certified[n]:
@@ -345,6 +346,7 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
     best = s.scan["best_metrics"]
     if best is not None:
         out |= {"nb08-iae-mrac-best": best["iae"], "nb08-gamma-best": s.scan["gamma_best"],
+                "nb08-iae-mrac-best-text": step_text(best["iae"], "m s"),
                 "nb08-scheduling-verdict": scheduling_verdict(
                     {n: s.metrics[n][1]["iae"] for n in c.scheduled}, best["iae"],
                     c.scheduled)}

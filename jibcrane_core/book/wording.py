@@ -81,12 +81,15 @@ def number_column(values, digits=3, zeros=False):
     """``values`` as :func:`number` prints them, all in one notation (a table's column).
 
     Plain decimals when every nonzero finite value prints as a decimal, otherwise "m × 10ⁿ"
-    for every one of them, so a column never sets "0.00118" beside "9.91 × 10⁻⁴". Zero is
-    "0" and a value that is not finite is in words, in either notation. ``zeros`` keeps the
-    trailing zeros, as in :func:`number` (a column of computed results).
+    for every one of them, so a column never sets "0.00118" beside "9.91 × 10⁻⁴"; a mantissa
+    whose power would be 10⁰ stands alone ("1.67", never "1.67 × 10⁰"). Zero is "0" and a
+    value that is not finite is in words, in either notation. ``zeros`` keeps the trailing
+    zeros, as in :func:`number` (a column of computed results).
 
     >>> number_column([0.00118, 9.91e-4])
     ['1.18 × 10⁻³', '9.91 × 10⁻⁴']
+    >>> number_column([1.0, 1.667, 9.09e7])
+    ['1', '1.67', '9.09 × 10⁷']
     >>> number_column([0.15796, 0.2012], 4, zeros=True)
     ['0.1580', '0.2012']
     """
@@ -95,7 +98,8 @@ def number_column(values, digits=3, zeros=False):
     rounded = [float(f"{v:.{digits - 1}e}") for v in finite]
     if all(_is_decimal(r) for r in rounded if r != 0.0):
         return texts
-    return [_power_of_ten(v, digits, zeros) if math.isfinite(float(v)) and t != "0" else t
+    return [_power_of_ten(v, digits, zeros) if math.isfinite(float(v)) and t != "0"
+            and not 1 <= abs(float(f"{float(v):.{digits - 1}e}")) < 10 else t
             for v, t in zip(values, texts)]
 
 
@@ -233,7 +237,7 @@ def count_phrase(k, n, what, spell=False):
     """"all 8 vertices", "none of the 8 vertices", "3 of 8 vertices" (``what`` plural).
 
     The one home of a count of ``k`` out of ``n`` in words: every count reads "all n" when
-    ``k == n``, never "8 of the 8". A single item is never counted as a plural number ("none
+    ``k == n`` ("both" when n is 2), never "8 of the 8". A single item is never counted as a plural number ("none
     of the 1 vertices"): it is "the only one of the vertices" or "none of the vertices (there
     is only one)". ``spell``: numbers up to ten in words, as in running text ("all three
     passes", "none of the five gains", "four of the five gains"); larger ones in digits.
@@ -248,7 +252,8 @@ def count_phrase(k, n, what, spell=False):
     if n == 0:
         return f"no {what} (there are none)"
     if k == n:
-        return f"the only one of the {what}" if n == 1 else f"all {num(n)} {what}"
+        return ({1: f"the only one of the {what}", 2: f"both {what}"}.get(n)
+                or f"all {num(n)} {what}")
     if k == 0:
         return (f"none of the {what} (there is only one)" if n == 1
                 else f"none of the {num(n)} {what}")
@@ -272,10 +277,10 @@ def margin_phrase(margin, what="the LMIs"):
     if math.isnan(margin):
         return f"{what} were not evaluated (no margin)"
     if margin > 0:
-        return (f"{what} hold strictly (smallest margin {number(margin)}, "
+        return (f"{what} hold strictly (smallest margin {whole_numbers(number(margin))}, "
                 "positive means strictly satisfied): certified")
-    return (f"{what} are violated at the returned point (smallest margin {number(margin)}, "
-            "not positive): not certified")
+    return (f"{what} are violated at the returned point (smallest margin "
+            f"{whole_numbers(number(margin))}, not positive): not certified")
 
 
 def best_of(scores, qualifies=None, lower_is_better=True):
