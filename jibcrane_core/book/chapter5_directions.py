@@ -38,8 +38,10 @@ DIRECTION_PHRASES = {"lowering": "lowering the load", "hauling_up": "hauling the
 DIRECTION_METRICS = {"iae": "IAE", "peak_gamma": "peak swing", "residual_swing": "residual swing",
                      "peak_u": "peak current"}
 #: The rates at which both directions are run: key -> words (the study's best rate is
-#: ``simulate.best_supported_rate``: the lowest IAE among the supported runs, else among all).
-DIRECTION_RATES = {"printed": "the printed rate", "best": "the study's best rate"}
+#: ``simulate.best_supported_rate``: the lowest IAE among the supported runs, else among all;
+#: a typographic apostrophe, since other pages quote it through {glue:text}, which is not
+#: smart-quoted).
+DIRECTION_RATES = {"printed": "the printed rate", "best": "the study’s best rate"}
 
 
 def rate_words(key, directions_or_run):
