@@ -83,10 +83,10 @@ def test_costs_paragraph_default_case():
     _clean(text)
     assert "2.11 to 3.63 times" in text and "conservatism of the bound" in text
     # the sign of the table's column "gap closed, actual cost": a negative one widens the gap
-    assert ("$K(l)$, common $X$ closes 17 % of the gap in the bound and widens the gap by 2 % "
+    assert ("$K(l)$, common $X$ closes 17.0 % of the gap in the bound and widens the gap by 2.00 % "
             "of it in the actual cost at the worst frozen length (its cost there 6679, "
             "Theorem 1's 6599)") in text
-    assert ("$K(l)$, $X(l)$ closes 77 % of the gap in the bound and closes 77 % of the gap in "
+    assert ("$K(l)$, $X(l)$ closes 77.0 % of the gap in the bound and closes 77.0 % of the gap in "
             "the actual cost") in text
 
 
@@ -118,7 +118,7 @@ def test_design_bullet_significant_digits_and_unstable_pole():
                             {"scheduled_pdlf": 2.3, "theorem1": 7.7},
                             {"scheduled_pdlf": 3.1e-4, "theorem1": 2.2e-4})
     _clean(text)
-    assert "0.00 A" not in text and "3.1 × 10⁻⁴ A" in text and "2.2 × 10⁻⁴ A" in text
+    assert "0.00 A" not in text and "3.100 × 10⁻⁴ A" in text and "2.200 × 10⁻⁴ A" in text
     assert "it has a frozen pole in the right half-plane (real part 4.73 1/s)" in text
     assert "frozen LQR's poles reach from 23 1/s (unstable)" in text and "7.49 × 10⁻⁴ A/rad" in text
 
@@ -139,8 +139,8 @@ def test_settling_bullet_every_design_settles_and_none_does():
           "frozen_lqr": 17.97}
     bounds = {"theorem1": 23970.0, "scheduled_common": 20447.0, "scheduled_pdlf": 7717.0}
     assert c8.settling_bullet(SCHED, ts, bounds) == (
-        "* Without friction the load settles at 15.3 s with Theorem 1, 13.3 s with $K(l)$, "
-        "common $X$, 14.6 s with $K(l)$, $X(l)$ and 18 s with frozen LQR. Relative to Theorem "
+        "* Without friction the load settles at 15.34 s with Theorem 1, 13.31 s with $K(l)$, "
+        "common $X$, 14.56 s with $K(l)$, $X(l)$ and 17.97 s with frozen LQR. Relative to Theorem "
         "1, $K(l)$, common $X$ lowers the bound by 15 % and shortens the settling time by 13 %; "
         "$K(l)$, $X(l)$ lowers the bound by 68 % and shortens the settling time by 5.1 %.")
     slower = c8.settling_bullet(SCHED, dict(ts, scheduled_pdlf=17.0),
@@ -169,7 +169,7 @@ def test_mrac_bullet_signs_and_undefined():
 @pytest.mark.parametrize("iaes, words", [
     ({"scheduled_common": 2.08, "scheduled_pdlf": 2.3}, "The scheduled gains alone"),
     ({"scheduled_common": 2.08, "scheduled_pdlf": 5.0},
-     "$K(l)$, common $X$ alone, without any adaptation, does better: 2.08 m s with $K(l)$"),
+     "$K(l)$, common $X$ alone, without any adaptation, does better: 2.080 m s with $K(l)$"),
     ({"scheduled_common": 4.09, "scheduled_pdlf": 5.0}, "No scheduled gain alone does better"),
 ])
 def test_best_mrac_bullet_all_some_none(iaes, words):
@@ -277,8 +277,8 @@ def test_reading_paragraph_cases():
     assert "what the bound pays for" in text and "widens the gap by 108 %" in text
     # each design's gaps follow its own name (the widened one is the common X design's)
     common, pdlf = text.split("($K(l)$, $X(l)$)")
-    assert "($K(l)$, common $X$) closes 17 % of the gap in the bound and widens" in common
-    assert "widens" not in pdlf.split(".")[0] and "closes 77 % of the gap in the bound" in pdlf
+    assert "($K(l)$, common $X$) closes 17.0 % of the gap in the bound and widens" in common
+    assert "widens" not in pdlf.split(".")[0] and "closes 77.0 % of the gap in the bound" in pdlf
     flat = c8.reading_paragraph({"scheduled_common": 0.0, "scheduled_pdlf": 0.0},
                                 {"scheduled_common": 0.0, "scheduled_pdlf": 0.0}, {})
     assert "closes none of the gap" in flat and "pays for" not in flat
@@ -377,7 +377,7 @@ def test_steps_table_says_not_settled_with_the_horizon():
                      h_used={}, mrac_change={"theorem1": -0.0004, "scheduled_common": 0.0},
                      common_P={}, scan={"best_metrics": None, "gamma_best": NAN}, profile=None)
     text = figures.steps_table(steps, 30.0).data
-    assert "not settled in 30\u00a0s" in text and "13.3" in text and "13.31" not in text  # the text's digits
+    assert "not settled in 30\u00a0s" in text and "13.31" in text and "0.9500" in text  # chapter 5's digits
     # the change of -0.04 % prints as "within ±0.05" (below 0.05 %, as the text says
     # "less than 0.05 %"), not as a bare 0, and no hyphen-minus
     assert "inf" not in text.replace("$\\tilde", "") and "-0" not in text and "+0" not in text
@@ -386,10 +386,9 @@ def test_steps_table_says_not_settled_with_the_horizon():
 
 
 @pytest.mark.parametrize("t_final, cost, ltv", [
-    (30.0, "25 s (the chapter's horizon is 30 s; the swept cost is integrated over "
-     "at most 25 s)", "15 s (the chapter's horizon is 30 s; this check runs for "
-     "at most 15 s)"),
-    (12.5, "12.5 s (the chapter's horizon)", "12.5 s (the chapter's horizon)")])
+    (30.0, "25 s, a cap shorter than the chapter's horizon of 30 s",
+     "15 s, a cap shorter than the chapter's horizon of 30 s"),
+    (12.5, "12.5 s, the chapter's horizon", "12.5 s, the chapter's horizon")])
 def test_horizon_text_says_which_horizon_and_why(t_final, cost, ltv):
     assert study.horizon_text(t_final, "cost") == cost
     assert study.horizon_text(t_final, "ltv") == ltv
@@ -453,8 +452,8 @@ def test_toward_lqr_lines_group_the_entries_and_count_in_words():
     text = figures.toward_lqr_lines(toward)
     _clean(text)
     assert "goes beyond LQR in $K_\\xi$ (1.9)" in text and "in none of the 5 entries" in text
-    assert "moves away from LQR in $K_{\\dot\\xi}$ (−0.1)" in text and "in all 5 entries" in text
-    assert "in none;" not in text and "goes about all the way in $K_{\\dot\\gamma}$ (1)" in text
+    assert "moves away from LQR in $K_{\\dot\\xi}$ (−0.10)" in text and "in all 5 entries" in text
+    assert "in none;" not in text and "goes about all the way in $K_{\\dot\\gamma}$ (1.0)" in text
 
 
 def test_off_scale_notes_say_how_far_a_curve_leaves_the_panel():

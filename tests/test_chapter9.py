@@ -187,8 +187,9 @@ def test_reweighting_table_has_no_e_notation_and_says_not_settled():
     text = ch9fig.reweighting_table(designs, 30.0).data
     assert "* - 1000\n" in text and "e+" not in text
     assert "not settled in 30\u00a0s" in text and "inf" not in text.split()
-    # the final error of -0.01 mm: 0.0, without a sign (no signed zero)
-    assert "-0.0" not in text and "+0.0" not in text and "−0.0" not in text
+    # the final error of -0.01 mm with chapter 5's significant digits, a true minus, and an
+    # overshoot of 0 without a sign (no signed zero)
+    assert "  - −0.01000\n" in text and "-0" not in text and "−0\n" not in text
     assert ch9fig.reweighting_table(SimpleNamespace(
         record=SimpleNamespace(reweighting=None)), 30.0) is None
 

@@ -484,10 +484,10 @@ def test_recommendation_on_a_table_worked_by_hand():
     assert got["failed"] == {"D": {"hauling_up": ["linear loop unstable"]},
                              "E": {"lowering": ["left the region"],
                                    "hauling_up": ["not settled"]},
-                             "G": {"lowering": ["overshoot 15 %"],
-                                   "hauling_up": ["overshoot 15 %"]},
-                             "H": {"lowering": ["not settled", "overshoot 12 %"],
-                                   "hauling_up": ["not settled", "overshoot 12 %"]}}
+                             "G": {"lowering": ["overshoot 15.00 %"],
+                                   "hauling_up": ["overshoot 15.00 %"]},
+                             "H": {"lowering": ["not settled", "overshoot 12.00 %"],
+                                   "hauling_up": ["not settled", "overshoot 12.00 %"]}}
     assert list(got["lower_iae_not_qualified"]) == ["D", "G", "H"]  # E's worse IAE is NaN
     assert got["least_rms"] == "B" and got["least_rms_current"] == 0.10
     ideal = comparison.recommendation(_table(), "ideal")

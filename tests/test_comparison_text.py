@@ -78,13 +78,13 @@ def _outcome_row(outcome, **kw):
 
 
 @pytest.mark.parametrize("row, want", [
-    (_outcome_row("settled"), "settled to within 2 % of the step in 13.3 s"),
+    (_outcome_row("settled"), "settled to within 2 % of the step in 13.30 s"),
     (_outcome_row("not settled", current_moving=True, current_change=-6.6e-4),
-     "not settled in 30 s: final error −24.9 mm, the current still moving (its mean changes "
+     "not settled in 30 s: final error −24.90 mm, the current still moving (its mean changes "
      "by −0.66 mA over the last 3 s)"),
-    (_outcome_row("not settled"), "not settled in 30 s: final error −24.9 mm, the current at rest"),
+    (_outcome_row("not settled"), "not settled in 30 s: final error −24.90 mm, the current at rest"),
     (_outcome_row("limit cycle", cycle_amplitude=3.6e-3),
-     "not settled in 30 s: final error −24.9 mm, in a limit cycle of amplitude 3.6 mm"),
+     "not settled in 30 s: final error −24.90 mm, in a limit cycle of amplitude 3.600 mm"),
     (_outcome_row("left the region"), "left the admissible region (diverged)"),
 ], ids=["settled", "moving", "at rest", "cycle", "left"])
 def test_outcome_phrase(row, want):
@@ -98,7 +98,7 @@ def test_stability_entries_name_each_check():
         "certificate": None, "inside_basis_box": True}
     got = say.stability_entries(row, 30.0)
     assert list(got.values()) == ["stable (real part −1 1/s)", "none (no MRAC)",
-                                  "settled to within 2 % of the step in 13.3 s"]
+                                  "settled to within 2 % of the step in 13.30 s"]
     table = say.with_stability(pd.DataFrame([row]), 30.0)
     assert table["stability"].iloc[0] == got
 
@@ -127,11 +127,11 @@ def test_equal_effort_matched_reports_both_effort_measures_and_the_grid():
     text = _clean(say.equal_effort_text(_rw(10.0), "common X", True))
     assert ("grid of 3 factors $c$ from 0.1 to 10 ($c$ = 1 is Theorem 1 itself, already "
             "solved): 2 solves in all") in text
-    assert "$c$ = 10 matches the common X design's peak current of 0.198 A within 2 %: 0.195 A" \
+    assert "$c$ = 10 matches the common X design's peak current of 0.1980 A within 2 %: 0.1950 A" \
         in text
-    assert "RMS current of 0.146 A against the reference's 0.166 A" in text
-    assert "at most 0.146 A (at $c$ = 10), below the reference's 0.166 A" in text
-    assert "No factor on the grid lets the run settle" in text and "15.7 mm" in text
+    assert "RMS current of 0.1460 A against the reference's 0.1660 A" in text
+    assert "at most 0.1460 A (at $c$ = 10), below the reference's 0.1660 A" in text
+    assert "No factor on the grid lets the run settle" in text and "15.70 mm" in text
 
 
 def test_equal_effort_matched_at_one_and_with_bisection():
@@ -144,7 +144,7 @@ def test_equal_effort_reachable_rms_and_settled_factors():
     rw = _rw(10.0, reference_rms_current=0.1)
     rw["tries"][2]["settling_time"] = 12.0
     text = say.equal_effort_text(rw, "common X", True)
-    assert "Over the grid its RMS current reaches 0.146 A (reference 0.100 A)" in text
+    assert "Over the grid its RMS current reaches 0.1460 A (reference 0.1000 A)" in text
     assert "1 of 3 factors on the grid let the run settle" in text
 
 
@@ -152,28 +152,28 @@ def test_equal_effort_rms_that_prints_like_the_reference_is_not_called_below_it(
     """Seen under i_max 0.05: "at most 0.16 A ..., below the reference's 0.16 A"."""
     text = say.equal_effort_text(_rw(10.0, reference_rms_current=0.14603), "common X", True)
     assert "below the reference" not in text
-    assert "reaches at most 0.146 A (at $c$ = 10), the reference's 0.146 A as printed" in text
+    assert "reaches at most 0.1460 A (at $c$ = 10), the reference's 0.1460 A as printed" in text
 
 
 def test_equal_effort_not_matched_is_left_out():
     text = _clean(say.equal_effort_text(_rw(None, matched=False), "common X", False))
-    assert "No factor matches the common X design's peak current of 0.198 A within 2 %" in text
-    assert "between 0.127 A and 0.195 A" in text and "left out of the comparison" in text
+    assert "No factor matches the common X design's peak current of 0.1980 A within 2 %" in text
+    assert "between 0.1270 A and 0.1950 A" in text and "left out of the comparison" in text
 
 
 # ------------------------------------------------------------------ saturation
 
 @pytest.mark.parametrize("peaks, i_max, want", [
-    ({"A": 0.18, "B": 0.18}, 0.18, "Under the current limit every design reaches the same "
-     "largest current, 0.180 A: there the IAE cannot be bought with current."),
+    ({"A": 0.18, "B": 0.18}, 0.18, "Under the current limit every design's current reaches "
+     "the limit, 0.18 A: there the IAE cannot be bought with current."),
     ({"A": 0.182, "B": 0.268}, 0.3, "No design reaches the current limit of 0.3 A: each peaks "
-     "between 0.182 A and 0.268 A, so the limit does not bind."),
+     "between 0.1820 A and 0.2680 A, so the limit does not bind."),
     ({"A": 0.2, "B": 0.2}, 0.3, "No design reaches the current limit of 0.3 A: each peaks at "
-     "0.200 A, so the limit does not bind."),
+     "0.2000 A, so the limit does not bind."),
     ({"A": 0.3, "B": 0.25, "C": NAN}, 0.3, "1 of 2 designs reaches the current limit of 0.3 A "
-     "(design A); the other peaks at 0.250 A."),
+     "(design A); the other peaks at 0.2500 A."),
     ({"A": 0.3, "B": 0.25, "C": 0.2}, 0.3, "1 of 3 designs reaches the current limit of 0.3 A "
-     "(design A); the others peak between 0.200 A and 0.250 A."),
+     "(design A); the others peak between 0.2000 A and 0.2500 A."),
     ({"A": NAN}, 0.3, "Under the current limit no design's run stays in the admissible "
      "region."),
 ], ids=["all at the limit", "none binds", "none binds, equal", "one other", "others",
@@ -186,7 +186,7 @@ def test_the_old_false_sentence_is_gone_when_the_limit_does_not_bind():
     """Issue 32: under i_max 0.3 the peaks were 0.18–0.27 A, and the text said every design
     had the same largest current, 0.3 A."""
     text = say.saturation_text({"A": 0.18, "B": 0.27}, 0.3, LABELS)
-    assert "same largest current" not in text and "0.180 A and 0.270 A" in text
+    assert "same largest current" not in text and "0.1800 A and 0.2700 A" in text
 
 
 # ------------------------------------------------------------------ unsettled / noise
@@ -214,7 +214,7 @@ def test_outcome_summary_counts_and_ranges_instead_of_naming_each_run():
         "With everything together, 3 of 6 runs settle to within 2 % of the step: design A in "
         "both directions; design B, slow (lowering). 2 of the others end outside the band at 30 "
         "s, "
-        "between 14.4 mm and 257.0 mm from the target (1 in a limit cycle and 1 with the current "
+        "between 14.40 mm and 257.0 mm from the target (1 in a limit cycle and 1 with the current "
         "still moving), and 1 left the admissible region; the farthest is design B, slow "
         "(hauling up).")
 
@@ -224,7 +224,7 @@ def test_outcome_summary_when_none_settles_and_one_ends_outside():
             ("B", "lowering"): _outcome_row("not settled")}
     assert _clean(say.outcome_summary(rows, "with everything together", 30.0, LABELS)) == (
         "With everything together, no run settles to within 2 % of the step. 1 of the 2 ends "
-        "outside the band at 30 s, 24.9 mm from the target (1 with the current at rest), and 1 "
+        "outside the band at 30 s, 24.90 mm from the target (1 with the current at rest), and 1 "
         "left the admissible region.")
 
 
@@ -290,8 +290,8 @@ def _rc(condition="all", best="A", **kw):
 
 def test_bullet_names_the_best_first_in_its_pareto_set_with_labels_holding_commas():
     text = say.recommendation_bullet(_rc(), LABELS)
-    assert text == ("* **all together**: design A, friction IAE 4.48 m s (worse direction) at "
-                    "0.151 A RMS and 0.180 A peak current. Qualifying designs no other beats on "
+    assert text == ("* **all together**: design A, friction IAE 4.480 m s (worse direction) at "
+                    "0.1510 A RMS and 0.1800 A peak current. Qualifying designs no other beats on "
                     "both IAE and RMS current: design A; design B, slow.")
 
 
@@ -339,17 +339,17 @@ def test_recommendation_when_none_qualifies_never_compares_equal_values():
 
 def test_recommendation_best_against_the_baseline_and_the_ideal_world():
     text = say.recommendation_text(_rc(), _rc("ideal", best="B", iae=2.52), LABELS)
-    assert ("design A is recommended: friction IAE 4.48 m s in the worse direction; against "
-            "Theorem 1 alone the friction IAE falls from 8.54 m s to 4.48 m s (−48 %)") in text
-    assert "In the ideal world the best is design B, slow (2.52 m s); it does not carry over." \
+    assert ("design A is recommended: friction IAE 4.480 m s in the worse direction; against "
+            "Theorem 1 alone the friction IAE falls from 8.540 m s to 4.480 m s (−48 %)") in text
+    assert "In the ideal world the best is design B, slow (2.520 m s); it does not carry over." \
         in text
     same = say.recommendation_text(_rc(), _rc("ideal", iae=2.0), LABELS)
-    assert "It is also the best in the ideal world (2.00 m s)." in same
+    assert "It is also the best in the ideal world (2.000 m s)." in same
 
 
 def test_recommendation_equal_to_the_baseline_says_so():
     text = say.recommendation_text(_rc(baseline_iae=4.48), _rc("ideal"), LABELS)
-    assert "the friction IAE stays at 4.48 m s" in text and "falls" not in text
+    assert "the friction IAE stays at 4.480 m s" in text and "falls" not in text
 
 
 def test_recommendation_says_who_wins_on_iae_by_overshooting_and_a_left_basis_box():
@@ -379,9 +379,9 @@ def test_equal_effort_verdict(rw_iae, ref_iae, settled, want):
 
 
 @pytest.mark.parametrize("lq, mrac, want", [
-    (7.70, 7.6935, "changes by −0.084 % in the ideal world"),
+    (7.70, 7.6935, "changes by −0.08 % in the ideal world"),
     (8.5377, 8.5375, "changes by less than 0.05 % in the ideal world"),
-    (7.70, NAN, "cannot be compared in the ideal world (7.70 m s against undefined)"),
+    (7.70, NAN, "cannot be compared in the ideal world (7.700 m s against undefined)"),
 ], ids=["change", "unchanged", "left"])
 def test_mrac_change_text(lq, mrac, want):
     text = say.mrac_change_text({"in the ideal world": lq}, {"in the ideal world": mrac},
@@ -421,9 +421,9 @@ def test_ledger_sentences_with_and_without_a_recommendation():
     text = say.ledger_sentences(_rc(failed={"C": {}}), _rc("ideal", best="B", iae=2.52), 8.54,
                                 8.54, LABELS)
     assert text == ["With everything together the rule recommends design A.",
-                    "Its friction IAE is 4.48 m s in the worse hoist direction, against "
-                    "8.54 m s for Theorem 1 alone and 8.54 m s with the paper's MRAC at the "
-                    "printed rate.", "In the ideal world the best is design B, slow (2.52 m s).",
+                    "Its friction IAE is 4.480 m s in the worse hoist direction, against "
+                    "8.540 m s for Theorem 1 alone and 8.540 m s with the paper's MRAC at the "
+                    "printed rate.", "In the ideal world the best is design B, slow (2.520 m s).",
                     "Of the 3 designs, design C does not qualify with everything together."]
     several = say.ledger_sentences(_rc(failed={"C": {}, "D": {}}), _rc("ideal"), 8.54, 8.54,
                                    LABELS | {"D": "design D"})
@@ -467,7 +467,7 @@ def test_recommendation_of_a_design_without_a_certificate_says_so():
 def test_outcome_phrase_quotes_the_worst_seeds_final_error_not_the_mean():
     """A mean final error inside the band beside "not settled" read as a contradiction."""
     row = _outcome_row("not settled", final_error=-0.00956, outcome_final_error=-0.0121)
-    assert "final error −12.1 mm" in say.outcome_phrase(row, 30.0)
+    assert "final error −12.10 mm" in say.outcome_phrase(row, 30.0)
 
 
 def test_dob_bullet_cases():
@@ -519,26 +519,28 @@ def test_ledger_sentences_with_the_observer():
 
 
 def test_sentences_quote_the_digits_of_the_tables():
-    """Issue 35's rounding rule: a sentence shows a metric with its table's digits (a peak of
-    0.18996 A is "0.190 A" as in the table, not "0.19 A" beside a table's "0.189"; an
-    overshoot of 7.87 % is "7.9 %"), through the one format of each metric."""
-    assert comparison.metric_format("peak_current") == "{:z.3f}"
-    assert "{:z.3f}".format(0.18996) == "0.190"
-    assert comparison.metric_text("peak_current", 0.18996) == "0.190 A"
-    assert comparison.metric_text("overshoot", 7.87) == "7.9 %"
-    assert comparison.metric_text("final_error", -0.0391) == "−39.1 mm"  # shown in mm, a true minus
+    """Issue 35's rounding rule: a sentence shows a metric with its table's digits, and every
+    chapter shows a step metric with chapter 5's (a peak of 0.18996 A is "0.1900 A" as in the
+    table, its zeros kept; an overshoot of 7.87 % is "7.870 %"), through one function."""
+    from jibcrane_core.book import chapter5
+    assert comparison.metric_number("peak_current", 0.18996) == chapter5.metric_quantity(0.18996)
+    assert comparison.metric_text("peak_current", 0.18996) == "0.1900 A"
+    assert comparison.metric_text("overshoot", 7.87) == "7.870 %"
+    assert comparison.metric_text("final_error", -0.0391) == "−39.10 mm"  # in mm, a true minus
+    assert comparison.metric_number("final_error", 304.91, signed=True) == "+304.9"
+    assert comparison.metric_number("final_error", 0.0, signed=True) == "0"
     assert comparison.metric_text("iae", float("inf")) == "unbounded"
     rw_row = {"iae": 3.991, "overshoot": 7.87, "final_error": -0.0391, "settled": False}
     ref_row = {"iae": 2.52, "overshoot": 1.0, "final_error": 0.0, "settled": True}
     text = say.equal_effort_verdict(rw_row, ref_row, "A", "B", "lowering")
-    assert "3.99 m s" in text and "overshoots by 7.9 % and ends 39.1 mm" in text
+    assert "3.991 m s" in text and "overshoots by 7.870 % and ends 39.10 mm" in text
 
 
 def test_ledger_short_is_one_sentence_with_a_case_for_no_design():
     """Issue 35: the introduction's claims-table cell on chapter 9 is one sentence."""
     assert say.ledger_short(_rc(), 8.54) == (
-        "With everything together the recommended design reaches a friction IAE of 4.48 m s "
-        "in the worse hoist direction, against 8.54 m s for Theorem 1 alone.")
+        "With everything together the recommended design reaches a friction IAE of 4.480 m s "
+        "in the worse hoist direction, against 8.540 m s for Theorem 1 alone.")
     none = say.ledger_short(_rc(best=None), 15.0)
     assert none.startswith("No design qualifies") and "15.00 m s" in none and none.count(".") == 2
 
@@ -547,5 +549,5 @@ def test_equal_effort_verdict_without_overshoot_says_so():
     rw_row = {"iae": 3.18, "overshoot": 0.0, "final_error": -0.0527, "settled": False}
     ref_row = {"iae": 2.31, "overshoot": 1.0, "final_error": 0.0, "settled": True}
     text = say.equal_effort_verdict(rw_row, ref_row, "A", "B", "lowering")
-    assert "(it does not overshoot and ends 52.7 mm from the target)" in text
+    assert "(it does not overshoot and ends 52.70 mm from the target)" in text
     assert "0.0 %" not in text

@@ -10,7 +10,6 @@ import pytest
 
 from jibcrane_core.book import designs, dob_study, stability_checks
 from jibcrane_core.book.chapter5 import DT_OUT
-from jibcrane_core.book.chapter9 import REPRODUCTION_FORMAT
 from jibcrane_core.mathematics import disturbance_observer as dob, sampled
 from jibcrane_core.mathematics import simulate as sim
 from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox
@@ -113,16 +112,15 @@ def test_largest_stable_sample_times_bisect_each_distinct_loop_once(dob_controll
 def test_floor_text_says_why_the_observer_reaches_the_friction_free_iae():
     """The DOB's ideal IAE equals Theorem 1's without friction to the table's digits: the
     sentence says so and why; off it, both numbers and the change (issue 35)."""
-    fmt = REPRODUCTION_FORMAT  # 4 decimals
-    text = dob_study.floor_text(2.41291, 2.41288, 20.0, fmt, "Theorem 1 + DOB")
-    assert ("Theorem 1 + DOB reaches a friction IAE of 2.4129 m s, the IAE of Theorem 1 without "
+    text = dob_study.floor_text(2.41291, 2.41288, 20.0, "Theorem 1 + DOB")  # 4 digits
+    assert ("Theorem 1 + DOB reaches a friction IAE of 2.413 m s, the IAE of Theorem 1 without "
             "friction as {numref}`tbl-nb09-reproduced` prints it") in text
     assert "friction included" in text and ("at 20 rad/s the observer's lag of about "
                                             "$1/\\omega$ = 50 ms leaves no trace in the IAE "
                                             "to the table's digits") in text
     assert "lets through" not in text
-    apart = dob_study.floor_text(2.6, 2.41288, 0.5, fmt, "Theorem 1 + DOB")
-    assert "IAE of 2.6000 m s against 2.4129 m s for Theorem 1 without friction (+7.8 %)" in apart
+    apart = dob_study.floor_text(2.6, 2.41288, 0.5, "Theorem 1 + DOB")
+    assert "IAE of 2.600 m s against 2.413 m s for Theorem 1 without friction (+7.8 %)" in apart
     assert "the difference is what its lag of about $1/\\omega$ = 2000 ms lets through" in apart
-    close = dob_study.floor_text(0.94762, 0.94751, 20.0, fmt, "Theorem 1 + DOB")
-    assert "against 0.9475 m s for Theorem 1 without friction (within 0.05 %)" in close
+    close = dob_study.floor_text(0.94762, 0.94735, 20.0, "Theorem 1 + DOB")
+    assert "against 0.9474 m s for Theorem 1 without friction (within 0.05 %)" in close

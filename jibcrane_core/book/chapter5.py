@@ -92,8 +92,8 @@ RESIDUAL_SWING_HEADER = "residual swing [mrad]"
 
 def metric_quantity(x, unit=""):
     """A step metric with its unit as the chapter's tables and sentences print it
-    (:data:`METRIC_DIGITS`), e.g. "7.704 m s"."""
-    return wording.quantity(x, unit, METRIC_DIGITS)
+    (:data:`METRIC_DIGITS`, trailing zeros kept: a computed result), e.g. "7.704 m s"."""
+    return wording.quantity(x, unit, METRIC_DIGITS, zeros=True)
 
 
 def factor_texts(rows):

@@ -20,13 +20,13 @@ import math
 import numpy as np
 
 from ..mathematics import scheduled as sc
-from .chapter5 import iae_change
+from .chapter5 import iae_change, metric_quantity
 from .designs import LABELS
 from .tables import GAIN_UNITS
-from .wording import best_of, change, count_phrase, join, number, percent, quantity
+from .wording import Readout, best_of, change, count_phrase, join, number, percent, quantity
 
-__all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "RATIO_DIGITS", "FRACTION_DIGITS", "STEP_DIGITS",
-           "bound_text", "gap_percent", "step_text", "mrac_change_text", "gap_phrase", "gap_in_both", "pole_phrase",
+__all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "RATIO_DIGITS", "FRACTION_DIGITS", "ratio_text",
+           "bound_text", "gap_percent", "mrac_change_text", "gap_phrase", "gap_in_both", "pole_phrase",
            "bound_ratio_phrase", "signed_pole", "costs_paragraph", "design_bullet",
            "settling_bullet", "mrac_bullet", "best_mrac_bullet", "recommend", "recommendation",
            "reading_paragraph", "dense_grid_sentence", "ltv_sentence", "rate_box_sentence",
@@ -39,21 +39,20 @@ LITTLE_CHANGE = 0.05
 #: costs are "equal" when they agree to as many (the solver pins a bound to about 1e-7).
 BOUND_DIGITS = 4
 #: Significant digits of a ratio of costs (a bound over an actual cost, a cost over the frozen
-#: LQR cost), of a gain entry's fraction of the way to LQR, and of a step metric (settling
-#: time, IAE, peak current): in the tables and in the sentences that quote them.
+#: LQR cost) and of a gain entry's fraction of the way to LQR, in the tables and in the
+#: sentences that quote them (computed results: their trailing zeros kept, "2.40").
 RATIO_DIGITS = 3
 FRACTION_DIGITS = 2
-STEP_DIGITS = 3
 
 
 def bound_text(x):
     """A bound or an actual cost as the chapter prints it (:data:`BOUND_DIGITS`), e.g. "7717"."""
-    return number(x, BOUND_DIGITS)
+    return number(x, BOUND_DIGITS, zeros=True)
 
 
-def step_text(x, unit=""):
-    """A step metric as Table 8.5 and the text print it (:data:`STEP_DIGITS`), e.g. "2.08 m s"."""
-    return quantity(x, unit, STEP_DIGITS)
+def ratio_text(x):
+    """A ratio of costs as the chapter prints it (:data:`RATIO_DIGITS`), e.g. "2.40"."""
+    return number(x, RATIO_DIGITS, zeros=True)
 
 
 def mrac_change_text(change_):
@@ -95,7 +94,7 @@ def gap_percent(fraction):
     f, digits = float(fraction), 3
     while number(100 * abs(f), digits) == "100" and abs(f) != 1.0 and digits < 6:
         digits += 1
-    return number(100 * abs(f), digits)
+    return number(100 * abs(f), digits, zeros=digits == 3)  # extra digits: only to tell 100
 
 
 def gap_phrase(fraction):
@@ -149,7 +148,7 @@ def signed_pole(value):
 def bound_ratio_phrase(lo, hi):
     """"2.11 to 3.63 times" or, when both print alike, "3.63 times" (:data:`RATIO_DIGITS`,
     the digits of the table of bounds)."""
-    a, b = number(lo, RATIO_DIGITS), number(hi, RATIO_DIGITS)
+    a, b = ratio_text(lo), ratio_text(hi)
     return f"{a} times" if a == b else f"{a} to {b} times"
 
 
@@ -173,15 +172,15 @@ def costs_paragraph(labels, bounds, certified, cost_max, bound_over_cost, cost_o
     else:
         s = "No design is certified, so no bound is compared with an actual cost. "
     b, c = bound_over_cost.get("theorem1", math.nan), cost_over_lqr["theorem1"]
-    head = f"Theorem 1's bound is {number(th1_over_lqr, RATIO_DIGITS)} times the frozen LQR limit"
-    if math.isfinite(b) and number(b, RATIO_DIGITS) != number(c, RATIO_DIGITS) and b > c:
-        s += (f"{head}, but its actual cost is at most {number(c, RATIO_DIGITS)} times the "
-              f"frozen LQR cost at the same length and the bound {number(b, RATIO_DIGITS)} "
+    head = f"Theorem 1's bound is {ratio_text(th1_over_lqr)} times the frozen LQR limit"
+    if math.isfinite(b) and ratio_text(b) != ratio_text(c) and b > c:
+        s += (f"{head}, but its actual cost is at most {ratio_text(c)} times the "
+              f"frozen LQR cost at the same length and the bound {ratio_text(b)} "
               "times its largest actual "
               "cost: the larger factor is the conservatism of the bound, the smaller the cost "
               "of robustness.")
     else:
-        s += (f"{head} and its actual cost up to {number(c, RATIO_DIGITS)} times the frozen LQR cost at "
+        s += (f"{head} and its actual cost up to {ratio_text(c)} times the frozen LQR cost at "
               "the same length: most of the first ratio is the cost of robustness.")
     w1 = cost_frozen_max["theorem1"]
     for n in labels:
@@ -219,9 +218,9 @@ def design_bullet(name, th1_bound, lqr_limit, bound, gap, cost_max, cost_max_th1
         f"{signed_pole(slowest['theorem1'])}, and frozen LQR's poles reach from "
         f"{signed_pole(slowest['frozen_lqr'])} to {quantity(fastest['frozen_lqr'], '1/s')}. "
         f"Its largest gain entry is {quantity(gain_peak, gain_unit)}. With friction its IAE is "
-        f"{step_text(iae[name], 'm s')} at a peak current of {step_text(peak_u[name], 'A')}; "
-        f"Theorem 1 reaches {step_text(iae['theorem1'], 'm s')} at "
-        f"{step_text(peak_u['theorem1'], 'A')}.")
+        f"{metric_quantity(iae[name], 'm s')} at a peak current of "
+        f"{metric_quantity(peak_u[name], 'A')}; Theorem 1 reaches {metric_quantity(iae['theorem1'], 'm s')} at "
+        f"{metric_quantity(peak_u['theorem1'], 'A')}.")
 
 
 def settling_bullet(labels, settling, bounds):
@@ -239,7 +238,7 @@ def settling_bullet(labels, settling, bounds):
         s = "* Without friction no design settles within the horizon."
     else:
         s = ("* Without friction the load settles at "
-             + join(f"{step_text(settling[n], 's')} with {names[n]}" for n in settled)
+             + join(f"{metric_quantity(settling[n], 's')} with {names[n]}" for n in settled)
              + (f"; it does not settle within the horizon with {join(names[n] for n in never)}"
                 if never else "") + ".")
     rel = []
@@ -284,11 +283,12 @@ def best_mrac_bullet(gamma_best, iae_best, peak_best, iae_by_design, labels):
 
     Cases: every, some or none of the scheduled gains beats it (a lower IAE as printed).
     """
-    beat = [n for n in labels if step_text(iae_by_design[n]) != step_text(iae_best)
+    q = metric_quantity
+    beat = [n for n in labels if q(iae_by_design[n]) != q(iae_best)
             and iae_by_design[n] < iae_best]
     s = (f"* Theorem 1 with the MRAC at its best rate of chapter 5's study ($\\gamma_s$ = "
-         f"{number(gamma_best, 2)}) reaches a friction IAE of {step_text(iae_best, 'm s')} at a "
-         f"peak current of {step_text(peak_best, 'A')}. ")
+         f"{number(gamma_best, 2)}) reaches a friction IAE of {q(iae_best, 'm s')} at a "
+         f"peak current of {q(peak_best, 'A')}. ")
     if not beat:
         s += "No scheduled gain alone does better."
     else:
@@ -297,7 +297,7 @@ def best_mrac_bullet(gamma_best, iae_best, peak_best, iae_by_design, labels):
                f"{join(LABELS[n] for n in beat)} alone, without any adaptation, "
                f"{'does' if len(beat) == 1 else 'do'} better")
         s += (f"{who}: "
-              + join(f"{step_text(iae_by_design[n], 'm s')} with {LABELS[n]}" for n in beat)
+              + join(f"{q(iae_by_design[n], 'm s')} with {LABELS[n]}" for n in beat)
               + ".")
     return s + (" Chapter 9 compares them at equal peak current and with a sampled "
                 "controller, encoders and a current-limited drive.")
@@ -592,8 +592,8 @@ def certificates(record):
             out[sc.DESIGN_LABELS[d]] = r_
             continue
         interval = min(v for k, v in r_.info.margins.items() if k.startswith("interval"))
-        out[sc.DESIGN_LABELS[d]] = {"bound trace Z": bound_text(r_.cost_bound),
-                                    "smallest LMI margin": number(r_.info.worst_margin, 2),
-                                    "smallest interval margin": number(interval, 2)}
-    return out
+        out[sc.DESIGN_LABELS[d]] = (f"bound trace Z {bound_text(r_.cost_bound)}, smallest LMI "
+                                    f"margin {number(r_.info.worst_margin, 2)}, smallest "
+                                    f"interval margin {number(interval, 2)}")
+    return Readout(out)  # one line per design, as a reader reads it
 

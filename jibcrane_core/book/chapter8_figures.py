@@ -17,8 +17,9 @@ import pandas as pd
 from IPython.display import Markdown
 
 from ..mathematics import closed_loop as cl, scheduled as sc
-from .chapter8 import (FRACTION_DIGITS, RATIO_DIGITS, bound_text, gap_in_both, gap_percent,
-                       mrac_change_text, step_text)
+from .chapter5 import metric_quantity as step_text  # a step metric: chapter 5's digits
+from .chapter8 import (FRACTION_DIGITS, bound_text, gap_in_both, gap_percent, mrac_change_text,
+                       ratio_text)
 from .chapter8_study import N_TABLE, RATE_SCALES, T_COST_MAX, T_LTV_MAX
 from .designs import COLOURS, LABELS
 from .plots import column_figure
@@ -39,7 +40,12 @@ def _gap_cell(fraction):
 
 
 def _ratio(x):
-    return number(x, RATIO_DIGITS) if math.isfinite(float(x)) else math.nan
+    return ratio_text(x) if math.isfinite(float(x)) else math.nan
+
+
+def fraction_text(x):
+    """A fraction of the way to LQR as printed (:data:`.chapter8.FRACTION_DIGITS`), "0.070"."""
+    return number(x, FRACTION_DIGITS, zeros=True)
 
 
 def bounds_table(costs):
@@ -90,7 +96,7 @@ def toward_lqr_table(toward):
                            ("distance to LQR / Theorem 1's", dist))},
         index=pd.Index([f"{g} [{u}]" for g, u in zip(GAIN_TEX, GAIN_UNITS)], name="gain entry"))
     return book_table(
-        frame.map(lambda v: number(v, FRACTION_DIGITS)),
+        frame.map(fraction_text),
         "How far each scheduled gain entry moves from Theorem 1's constant gain toward the "
         "frozen LQR gain over the rope range: the fraction of the way (0 at Theorem 1, 1 at LQR) "
         "and the RMS distance to LQR relative to Theorem 1's.", "tbl-nb08-toward-lqr")
@@ -107,7 +113,7 @@ def toward_lqr_lines(toward):
     for n, (frac, dist) in toward.items():
         way = [WAYS[int(np.searchsorted([0.0, 0.9], f, side="right")) if f <= 1.1 else 3]
                for f in frac]
-        groups = {w: [f"{GAIN_TEX[j]} ({number(frac[j], FRACTION_DIGITS)})" for j in range(5)
+        groups = {w: [f"{GAIN_TEX[j]} ({fraction_text(frac[j])})" for j in range(5)
                       if way[j] == w]
                   for w in WAYS}
         parts = [f"{w} in {join(e)}" for w, e in groups.items() if e]
@@ -135,7 +141,7 @@ def steps_table(steps, t_final):
     def settle(v):
         return step_text(v) if math.isfinite(v) else unsettled
 
-    def step(v):  # the digits of the text (chapter8.STEP_DIGITS)
+    def step(v):  # the digits of the text (chapter 5's step metrics)
         return step_text(v) if math.isfinite(float(v)) else math.nan
 
     def change(v):  # the MRAC's change [%] as the text says it ("less than 0.05 %")
@@ -304,17 +310,18 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
                 f"nb08-max-gain-{k}": c.gain_peak[n][0],
                 f"nb08-max-gain-unit-{k}": GAIN_UNITS[c.gain_peak[n][1]],
                 f"nb08-iae-friction-{k}": s.metrics[n][1]["iae"],
+                f"nb08-iae-friction-{k}-text": step_text(s.metrics[n][1]["iae"], "m s"),
                 f"nb08-peak-u-{k}": s.metrics[n][1]["peak_u"]}
-        out[f"nb08-cost-over-lqr-{k}-text"] = number(c.cost_over_lqr[n], RATIO_DIGITS)
+        out[f"nb08-cost-over-lqr-{k}-text"] = ratio_text(c.cost_over_lqr[n])
         if c.certified[n]:
             out[f"nb08-bound-over-cost-{k}"] = float(c.bound_over_cost[n])
-            out[f"nb08-bound-over-cost-{k}-text"] = number(c.bound_over_cost[n], RATIO_DIGITS)
+            out[f"nb08-bound-over-cost-{k}-text"] = ratio_text(c.bound_over_cost[n])
         if n in c.scheduled:  # both gaps in words, with their signs (for the introduction)
             out[f"nb08-gap-words-{k}"] = gap_in_both(c.gap[n], c.gap_cost[n])
     tail = max(c.cost_tail[n] for n in c.names if c.certified[n])
     out |= {"nb08-lqr-min": float(c.J_lqr.min()), "nb08-lqr-max": c.lqr_limit,
             "nb08-th1-over-lqr": float(c.bounds["theorem1"] / c.lqr_limit),
-            "nb08-th1-over-lqr-text": number(c.bounds["theorem1"] / c.lqr_limit, RATIO_DIGITS),
+            "nb08-th1-over-lqr-text": ratio_text(c.bounds["theorem1"] / c.lqr_limit),
             "nb08-n-intervals": sc.N_CERTIFY_INTERVALS, "nb08-n-grid": c.n_grid,
             "nb08-n-lengths": len(c.l), "nb08-t-cost": c.t_cost, "nb08-t-cost-max": T_COST_MAX,
             "nb08-t-ltv-max": T_LTV_MAX, "nb08-cost-tail-max": tail,
@@ -322,6 +329,8 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
             "nb08-t-ltv": float(next(iter(ltv.values()))["t"][-1]) if ltv else 0.0,
             "nb08-ltv-xi0": cl.LTV_INITIAL_STATE[0], "nb08-ltv-gamma0": cl.LTV_INITIAL_STATE[1],
             "nb08-hoist-l0": s.profile.l_start, "nb08-hoist-l1": s.profile.l_end,
+            "nb08-hoist-l0-text": number(s.profile.l_start),  # a parameter's digits, "0.1"
+            "nb08-hoist-l1-text": number(s.profile.l_end),
             "nb08-hoist-T": s.profile.duration,
             "nb08-mrac-change-theorem1": 100 * s.mrac_change["theorem1"],
             # Markdown: the design names as the text writes them ({glue:md}`...:myst`)
@@ -341,10 +350,11 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
         "nb08-rate0-last-text": bound_text(zero[last]),
         "nb08-rate0-last-name": Markdown(LABELS[f"scheduled_{schedules[-1]}"]),
         "nb08-rate0-th1-over-lqr": float(zero["Theorem 1"] / c.lqr_limit),
-        "nb08-rate0-th1-over-lqr-text": number(zero["Theorem 1"] / c.lqr_limit, RATIO_DIGITS)}
+        "nb08-rate0-th1-over-lqr-text": ratio_text(zero["Theorem 1"] / c.lqr_limit)}
     best = s.scan["best_metrics"]
     if best is not None:
         out |= {"nb08-iae-mrac-best": best["iae"], "nb08-gamma-best": s.scan["gamma_best"],
+                "nb08-iae-mrac-best-text": step_text(best["iae"], "m s"),
                 "nb08-scheduling-verdict": scheduling_verdict(
                     {n: s.metrics[n][1]["iae"] for n in c.scheduled}, best["iae"],
                     c.scheduled)}

@@ -27,12 +27,12 @@ from ..mathematics.checks import check_reference_step
 from ..mathematics.model import UncertaintyBox
 from . import designs as book_designs
 from .chapter import chapter_setup
-from .chapter5 import DT_OUT
-from .wording import quantity
+from .chapter5 import DT_OUT, metric_quantity
+from .wording import number, quantity
 
 __all__ = ["N_TABLE", "N_GRID", "T_COST_MAX", "T_LTV_MAX", "RATE_SCALES", "validate",
            "design_names", "cost_horizon", "horizon_text", "Costs", "actual_costs", "frozen_grid",
-           "lyapunov_along_sweep", "toward_lqr_by_design", "rate_box_bounds", "Steps",
+           "lyapunov_along_sweep", "largest_rises", "toward_lqr_by_design", "rate_box_bounds", "Steps",
            "step_runs"]
 
 #: Nodes of the ``K(l)`` tables the simulator interpolates.
@@ -80,16 +80,13 @@ def cost_horizon(t_final):
 
 
 def horizon_text(t_final, which):
-    """The horizon of :func:`cost_horizon` (``which``: ``"cost"`` or ``"ltv"``) in words, with
-    why it is that long: the chapter's horizon, or the cap when that is shorter, e.g. "25 s
-    (the chapter's horizon is 30 s; the swept cost is integrated over at most 25 s)"."""
+    """The horizon of :func:`cost_horizon` (``which``: ``"cost"`` or ``"ltv"``) in words, said
+    once, with why it is that long: "30 s, the chapter's horizon", or when the cap is shorter
+    "25 s, a cap shorter than the chapter's horizon of 30 s"."""
     T = cost_horizon(t_final)[("cost", "ltv").index(which)]
     if T >= float(t_final):
-        return f"{quantity(T, 's')} (the chapter's horizon)"
-    what = ("the swept cost is integrated over at most" if which == "cost" else
-            "this check runs for at most")
-    return (f"{quantity(T, 's')} (the chapter's horizon is {quantity(t_final, 's')}; "
-            f"{what} {quantity(T, 's')})")
+        return f"{quantity(T, 's')}, the chapter's horizon"
+    return f"{quantity(T, 's')}, a cap shorter than the chapter's horizon of {quantity(t_final, 's')}"
 
 
 @dataclass
@@ -258,6 +255,13 @@ def rate_box_bounds(params, box, Q_diag, R, schedules, scales=RATE_SCALES):
     return rows, notes
 
 
+def largest_rises(ltv):
+    """The largest rise of each design's ``V`` over one output step, relative to ``V(0)``
+    (:func:`lyapunov_along_sweep`), one line per design ("0": ``V`` never increases)."""
+    return book_designs.readout({n: run["max_rise_of_V"] for n, run in ltv.items()},
+                                lambda v: number(v, 2))
+
+
 @dataclass
 class Steps:
     """Chapter 5's step for each LQ design: no friction, stick-slip, stick-slip + MRAC."""
@@ -270,6 +274,11 @@ class Steps:
     common_P: dict
     scan: dict
     profile: object
+
+    def friction_iae(self):
+        """Each design's friction IAE, LQ only, as the table prints it, one line per design."""
+        return book_designs.readout({n: m[1]["iae"] for n, m in self.metrics.items()},
+                                    lambda v: metric_quantity(v, "m s"))
 
 
 def step_runs(params, box, controllers, record, costs, r, t_final, gamma_s, sigma):

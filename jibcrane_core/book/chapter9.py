@@ -28,12 +28,13 @@ from . import stability_checks
 from .chapter import chapter_setup
 from .chapter5 import DT_OUT
 from .results import results_with_parameters
+from .wording import Readout
 
 __all__ = ["PARAMETER_NAMES", "COMMON", "DOB_STUDY_CONDITION", "EFFORT_REFERENCE", "N_LENGTHS",
            "CHAPTER5_RESULTS", "CHAPTER8_RESULTS", "Setup", "Designs", "ObserverStudy",
            "ComparisonRun", "validate", "largest_gain_entry", "build_designs",
            "observer_study", "run_comparison", "reproduction", "leader_runs", "record",
-           "mrac_best_rate", "check_invariants", "reproducibility", "REPRODUCTION_DECIMALS", "REPRODUCTION_FORMAT",
+           "mrac_best_rate", "check_invariants", "reproducibility",
            "SOURCE_WORDS", "reproduced_iae"]
 
 #: The names of chapter 9's parameters cell (validated together by :func:`validate`).
@@ -232,21 +233,16 @@ def run_comparison(setup, designs):
     return ComparisonRun(frame, table, no_friction, recs, seconds)
 
 
-#: Decimals of a friction IAE [m s] set beside chapters 8 and 5 (table and printout alike:
-#: chapter 5's fixed step shows in the fourth).
-REPRODUCTION_DECIMALS = 4
-#: The format of such an IAE, in the table of reproductions and the text that quotes it.
-REPRODUCTION_FORMAT = f"{{:z.{REPRODUCTION_DECIMALS}f}}"
 #: The sources of :func:`reproduction`'s rows in words.
 SOURCE_WORDS = {"here": "this chapter", 8: "chapter 8", 5: "chapter 5"}
 
 
 def reproduced_iae(repro, design):
-    """One row of :func:`reproduction`: source in words -> friction IAE [m s], to
-    :data:`REPRODUCTION_DECIMALS` decimals, e.g. ``{"this chapter": 7.7041, "chapter 8":
-    7.7041, "chapter 5": 7.7041}``."""
-    return {SOURCE_WORDS[k]: round(float(v), REPRODUCTION_DECIMALS)
-            for k, v in repro["rows"][design].items()}
+    """One row of :func:`reproduction` as a visible cell prints it: one line per source in
+    words, its friction IAE as the table prints it (:func:`.comparison.metric_text`), e.g.
+    "this chapter: 7.704 m s"."""
+    return Readout({SOURCE_WORDS[k]: comparison.metric_text("iae", v)
+                    for k, v in repro["rows"][design].items()})
 
 
 def reproduction(setup, res, designs=None, chapter5_path=CHAPTER5_RESULTS,

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from functools import partial
 
 import matplotlib as mpl
 import matplotlib.pyplot as plt
@@ -21,7 +22,7 @@ from matplotlib.lines import Line2D
 from ..mathematics.friction import FrictionParameters
 from ..mathematics.printed import PAPER_GAMMA_S, PAPER_SIGMA
 from . import comparison, comparison_text as say, dob_study
-from .chapter9 import EFFORT_REFERENCE, N_LENGTHS, REPRODUCTION_FORMAT, mrac_best_rate
+from .chapter9 import EFFORT_REFERENCE, N_LENGTHS, mrac_best_rate
 from .chapter5 import DT_OUT
 from .designs import COLOURS, LABELS, MARKERS, PLAIN_LABELS, UNCERTIFIED_BECAUSE, label_list
 from .plots import column_figure
@@ -30,20 +31,14 @@ from .tables import GAIN_TEX, GAIN_UNITS, book_table
 from .wording import join, number, quantity, whole_numbers
 
 __all__ = ["designs_table", "reweighting_table", "conditions_table", "observer_table",
-           "observer_choice_text",
-           "reproduced_table", "iae_table", "rms_table", "removed_table", "metrics_table",
-           "stability_table", "pareto_figure", "pareto_zooms", "pareto_zoom_note",
-           "touching_groups", "steps_figure", "steps_note", "MEAN_WINDOW_S",
-           "equal_effort_paragraph", "sensor_paragraph", "recommendation_paragraph",
-           "observer_bullets", "glue_values"]
+           "observer_choice_text", "reproduced_table", "iae_table", "rms_table", "removed_table",
+           "metrics_table", "stability_table", "pareto_figure", "pareto_zooms", "pareto_zoom_note",
+           "touching_groups", "steps_figure", "steps_note", "MEAN_WINDOW_S", "observer_bullets",
+           "equal_effort_paragraph", "sensor_paragraph", "recommendation_paragraph", "glue_values"]
 
 COND, DIR = comparison.CONDITION_LABELS, comparison.DIRECTION_LABELS
 #: Window [s] of the trailing mean of the drawn motor current (the noisy current is a band).
 MEAN_WINDOW_S = 0.2
-#: Table column -> format: the digits of :data:`comparison.METRIC_DECIMALS`, the ones the
-#: sentences quote (a final error with its sign).
-_METRIC_FORMATS = {header: comparison.metric_format(m, signed=m == "final_error")
-                   for m, (header, _) in comparison.METRIC_COLUMNS.items()}
 
 
 def designs_table(designs):
@@ -70,8 +65,7 @@ def designs_table(designs):
 
 
 def reweighting_table(designs, t_final):
-    """The re-weighting search of the equal-effort baseline, one row per solve (None when it
-    was not run)."""
+    """The re-weighting search of the equal-effort baseline, one row per solve (None: not run)."""
     rw = designs.record.reweighting
     if not rw:
         return None
@@ -82,12 +76,11 @@ def reweighting_table(designs, t_final):
         "settling [s]": (t["settling_time"] if math.isfinite(t["settling_time"]) else
                          f"not settled in {number(t_final)} s")} for t in rw["tries"]])
     return book_table(
-        frame.set_index("$c$"), "The re-weighting search: Theorem 1 with its integral weight "
+        comparison.metric_cells(frame).set_index("$c$"), "The re-weighting search: Theorem 1 with its integral weight "
         "times $c$, each solve's friction run lowering the load in the ideal world (the run "
         "that matches the peak current is the baseline; settling: into the "
         f"{number(100 * SETTLING_BAND)} % band of the step and staying).",
-        "tbl-nb09-reweighting",
-        {c: f for c, f in _METRIC_FORMATS.items() if c in frame.columns})
+        "tbl-nb09-reweighting")
 
 
 def conditions_table(setup):
@@ -130,21 +123,20 @@ def reproduced_table(repro):
     rows = {}
     for name, row in repro["rows"].items():
         label = "Theorem 1, no friction" if name == "theorem1_no_friction" else LABELS[name]
-        rows[label] = {"IAE here [m s]": row["here"],
-                       "IAE, chapter 8 [m s]": row.get(8, "–"),
-                       "IAE, chapter 5 [m s]": row.get(5, "–")}
+        iae = {k: comparison.metric_number("iae", v) for k, v in row.items()}
+        rows[label] = {"IAE here [m s]": iae["here"], "IAE, chapter 8 [m s]": iae.get(8, "–"),
+                       "IAE, chapter 5 [m s]": iae.get(5, "–")}
     frame = pd.DataFrame(rows).T
     frame.index.name = "design"
     return book_table(
         frame, "Friction IAE of the ideal rows (lowering the load) beside chapters 8 and 5 (–: "
-        "that chapter has no such run, or ran with other parameters).", "tbl-nb09-reproduced",
-        {c: REPRODUCTION_FORMAT for c in frame.columns})
+        "that chapter has no such run, or ran with other parameters).", "tbl-nb09-reproduced")
 
 
 def iae_table(res):
     """Friction IAE per design and condition, lowering / hauling up."""
     return book_table(
-        comparison.pivot_frame(res.table, "iae", comparison.metric_format("iae"), LABELS),
+        comparison.pivot_frame(res.table, "iae", partial(comparison.metric_number, "iae"), LABELS),
         "Friction IAE [m s] of the step per design and condition, lowering / hauling up, the "
         "noisy conditions averaged over the seeds (ρ: the sampled linear loop's spectral "
         "radius when it is 1 or more; unstable poles: the continuous linear loop is unstable; "
@@ -154,8 +146,8 @@ def iae_table(res):
 
 def rms_table(res):
     """RMS motor current per design and condition, lowering / hauling up."""
-    return book_table(
-        comparison.pivot_frame(res.table, "rms_current", comparison.metric_format("rms_current"), LABELS),
+    rms = partial(comparison.metric_number, "rms_current")  # the digits of the sentences
+    return book_table(comparison.pivot_frame(res.table, "rms_current", rms, LABELS),
         "RMS motor current [A] over the run per design and condition, lowering / hauling "
         "up (seeds and marks as in the IAE table).", "tbl-nb09-rms")
 
@@ -174,17 +166,21 @@ def removed_table(res):
 def metrics_table(setup, res, condition):
     """Every metric of the step under ``condition``, per design and direction (the mean over
     the seeds under a noisy condition, as the caption says)."""
-    frame = comparison.metrics_frame(res.table, condition, LABELS, setup.t_final).drop(
-        columns=["run", "linear loop stable"])  # both are in the table of the three checks
+    unsettled, horizon = f"not settled in {number(setup.t_final)} s", f"> {number(setup.t_final)}"
+    frame = comparison.metric_cells(comparison.metrics_frame(
+        res.table, condition, LABELS, setup.t_final).drop(columns=["run", "linear loop stable"]))
+    frame = frame.replace(unsettled, horizon).rename(columns=comparison.METRIC_SHORT)  # narrow
     noisy = comparison.noisy(setup.conditions[condition])
     seeds = (f" Each value is the mean over the {len(setup.seeds)} noise seeds; the table of "
              "the three checks below gives the outcome of the worst seed, in that seed's own "
              "numbers." if noisy and len(setup.seeds) > 1 else "")
     return book_table(
         frame, f"Every metric of the step with friction, {COND[condition]}, per hoist "
-        "direction (final error $r - x_p(t_{\\mathrm{final}})$; overshoot beyond $r$ in % of "
-        f"the step; settling: into the {number(100 * SETTLING_BAND)} % band of the step and "
-        f"staying).{seeds}", f"tbl-nb09-metrics-{condition}", _METRIC_FORMATS)
+        "direction: $e$ the final error $r - x_p(t_{\\mathrm{final}})$, OS the overshoot beyond $r$ "
+        f"in % of the step, $t_s$ the settling time into the {number(100 * SETTLING_BAND)} % "
+        f"band of the step and staying ({horizon}: {unsettled}), $\\hat\\gamma$ and "
+        "$\\gamma_r$ the peak and residual swing, $\\hat I$ and $I_{\\mathrm{rms}}$ the peak and "
+        f"RMS motor current.{seeds}", f"tbl-nb09-metrics-{condition}")
 
 
 def stability_table(setup, res, condition="all"):
@@ -540,7 +536,7 @@ def observer_bullets(res, setup, repro):
                       for c in dict.fromkeys(res.table["condition"])) + (
         "\n\n" + dob_study.floor_text(rows["theorem1_dob"]["here"],
                                       rows["theorem1_no_friction"]["here"], setup.dob_bandwidth,
-                                      REPRODUCTION_FORMAT, dob) if "theorem1_dob" in rows else "")
+                                      dob) if "theorem1_dob" in rows else "")
 
 
 def glue_values(setup, designs, study, res, repro):
@@ -572,8 +568,7 @@ def glue_values(setup, designs, study, res, repro):
         "nb09-reweight-c": float(rw["c"]) if rw and rw["c"] else float("nan"),
         "nb09-effort-reference": PLAIN_LABELS[EFFORT_REFERENCE],
         "nb09-effort-target": float(rw["target_peak_current"]) if rw else float("nan"),
-        "nb09-hoist-l0": number(setup.profile.l_start), "nb09-hoist-l1":
-            number(setup.profile.l_end),
+        "nb09-hoist-l0": number(setup.profile.l_start), "nb09-hoist-l1": number(setup.profile.l_end),
         "nb09-ts-ms": number(1e3 * c["sample_time"]),
         "nb09-ts-slow-ms": number(1e3 * c["slow_sample_time"]),
         "nb09-i-max": number(c["i_max"]), "nb09-force-max": number(c["k_t"] * c["i_max"]),
@@ -584,8 +579,7 @@ def glue_values(setup, designs, study, res, repro):
         "nb09-repro-8": repro["worst"][8], "nb09-repro-5": repro["worst"][5],
         "nb09-mean-window": number(MEAN_WINDOW_S),
         "nb09-pareto-zoom": pareto_zoom_note(setup, res),
-        "nb09-recommendation": PLAIN_LABELS[rec["best"]] if rec["best"] else
-            "no design qualifies",
+        "nb09-recommendation": PLAIN_LABELS[rec["best"]] if rec["best"] else "no design qualifies",
         "nb09-all-best-iae": float(rec["iae"]) if rec["best"] else float("nan"),
         "nb09-all-theorem1-iae": all_worse["theorem1"],
         "nb09-all-mrac-printed-iae": all_worse["theorem1_mrac_printed"],

@@ -30,12 +30,12 @@ import pandas as pd
 from ..mathematics import closed_loop, simulate as sim
 from ..mathematics.checks import check_count, check_positive, check_vector
 from ..mathematics.model import CraneParameters, UncertaintyBox
-from .chapter5 import DT_OUT  # the metrics' samples, as chapters 5 and 8 record them
-from .designs import Controller
+from .chapter5 import DT_OUT, metric_quantity  # DT_OUT: the metrics' samples, as chapter 5
+from .designs import Controller, label_list, readout
 from .executor import progress_bar, run_tasks
 from .stability_checks import OUTCOMES, adaptive_certificate, linear_loop_check, run_outcome
 from .tables import in_book_notation
-from .wording import best_of, number
+from .wording import Readout, best_of, number
 
 __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABELS",
            "ROW_METRICS", "OVERSHOOT_LIMIT", "conditions", "direction_of", "noisy",
@@ -43,7 +43,7 @@ __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABEL
            "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
            "no_friction_runs", "degradation_removed", "degradation_column", "removed_frame",
            "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame", "SHARE_DECIMALS", "share_text",
-           "METRIC_DECIMALS", "metric_format", "metric_text"]
+           "metric_number", "metric_text", "metric_cells", "METRIC_SHORT", "metric_readout", "recommendation_readout"]
 
 CONDITION_NAMES = ("ideal", "noise", "saturation", "sampled", "sampled_slow", "all")
 CONDITION_LABELS = {"ideal": "ideal", "noise": "noise + quantization",
@@ -335,7 +335,7 @@ def recommendation(table, condition="all", baseline="theorem1", overshoot_limit=
             if not row["settled"]:
                 why.append(row.get("outcome", "not settled"))
             if row["overshoot"] > overshoot_limit:  # said beside "not settled" too
-                why.append(f"overshoot {row['overshoot']:.3g} %")
+                why.append(f"overshoot {metric_text('overshoot', row['overshoot'])}")
             if why:
                 reasons[row.get("direction")] = why
         if reasons:
@@ -392,7 +392,7 @@ def _cell(row, column, fmt):
     of the condition is unstable."""
     if row.get("outcome") == "left the region" or not math.isfinite(row[column]):
         return "left the region" if row.get("outcome") == "left the region" else "–"
-    text = fmt.format(row[column])
+    text = fmt(row[column]) if callable(fmt) else fmt.format(row[column])
     if not row["loop_stable"]:
         check = row.get("loop_check") or {}
         mark = (f"ρ = {number(check['value'])}" if check.get("measure") == "radius" else
@@ -402,7 +402,8 @@ def _cell(row, column, fmt):
 
 
 def pivot_frame(table, column, fmt, labels):
-    """``column`` of a :func:`summary` table as design x condition text, ``fmt`` applied,
+    """``column`` of a :func:`summary` table as design x condition text, ``fmt`` (a format or
+    a function) applied,
     one cell "lowering / hauling up" when the table has both directions; a run that left the
     region reads "left the region", a value whose linear loop is unstable carries
     "(ρ = ...)" or "(unstable poles)"."""
@@ -431,28 +432,44 @@ METRIC_COLUMNS = {"iae": ("IAE [m s]", 1.0), "final_error": ("final error [mm]",
                   "peak_current": ("peak current [A]", 1.0),
                   "rms_current": ("RMS current [A]", 1.0)}
 
-#: Decimals of each metric of the comparison in the unit of its table column
-#: (:data:`METRIC_COLUMNS`: final error in mm, swing in mrad):
-#: the one rounding of the chapter's tables and of the sentences that quote them.
-METRIC_DECIMALS = {"iae": 2, "final_error": 1, "overshoot": 1, "settling_time": 1,
-                   "peak_swing": 1, "residual_swing": 2, "peak_current": 3, "rms_current": 3}
-
-
-def metric_format(metric, signed=False):
-    """The table format of ``metric`` (:data:`METRIC_DECIMALS`), e.g. "{:z.2f}"; ``signed``:
-    with a "+" on positive values (a final error)."""
-    return "{:" + ("+" if signed else "") + f"z.{METRIC_DECIMALS[metric]}f}}"
+def metric_number(metric, value, signed=False):
+    """``value`` of ``metric`` in its table column's unit (mm, mrad: :data:`METRIC_COLUMNS`) as
+    the chapter's tables and sentences print it: chapter 5's digits of a step metric, trailing
+    zeros kept (:func:`.chapter5.metric_quantity`), "2.413", "0.1800"; ``signed``: a "+" on a
+    positive value (a final error), "+304.9"; a value that is not finite in words."""
+    text = metric_quantity(value)
+    return "+" + text if signed and text[0].isdigit() and text != "0" else text
 
 
 def metric_text(metric, value):
-    """``value`` of ``metric`` (SI) as the chapter's tables print it, with the column's unit:
-    "2.41 m s", "0.190 A", "39.1 mm"; a value that is not finite in words."""
+    """``value`` of ``metric`` (SI) as the chapter's tables print it (:func:`metric_number`),
+    with the column's unit: "2.413 m s", "0.1900 A", "39.10 mm"; not finite: in words."""
     header, scale = METRIC_COLUMNS[metric]
-    x = float(value) * scale
-    if not math.isfinite(x):
-        return number(x)
-    unit = header[header.index("[") + 1:header.index("]")]
-    return f"{in_book_notation(metric_format(metric).format(x))} {unit}"
+    return metric_quantity(float(value) * scale, header[header.index("[") + 1:header.index("]")])
+
+
+def metric_cells(frame):
+    """``frame``'s metric columns (:data:`METRIC_COLUMNS`, values in their units) as the
+    sentences print them (:func:`metric_number`, a final error signed); text and missing
+    cells kept."""
+    for m, (header, _) in METRIC_COLUMNS.items():
+        if header in frame:
+            frame[header] = [metric_number(m, v, signed=m == "final_error") if not isinstance(
+                v, str) and math.isfinite(v) else v for v in frame[header]]
+    return frame
+
+
+#: Short headers of :data:`METRIC_COLUMNS` for a table of every metric (its caption the legend).
+METRIC_SHORT = {"final error [mm]": "$e$ [mm]", "overshoot [%]": "OS [%]",
+                "settling [s]": "$t_s$ [s]", "peak swing [mrad]": "$\\hat\\gamma$ [mrad]",
+                "residual swing [mrad]": "$\\gamma_r$ [mrad]", "peak current [A]": "$\\hat I$ [A]",
+                "RMS current [A]": "$I_{\\mathrm{rms}}$ [A]"}
+
+
+def metric_readout(values, metric):
+    """``values`` (design -> ``metric`` in SI) one line per design as a visible cell prints
+    them (:func:`.designs.readout`), "Theorem 1: 8.540 m s"."""
+    return readout(values, lambda v: metric_text(metric, v))
 
 
 def metrics_frame(table, condition, labels, t_final=None):
@@ -473,6 +490,13 @@ def metrics_frame(table, condition, labels, t_final=None):
     frame = pd.DataFrame(records).T
     frame.index.names = ["design", "direction"] if "direction" in rows else ["design"]
     return frame
+
+
+def recommendation_readout(rec):
+    """The verdict of :func:`recommendation` as a visible cell prints it: the recommended
+    design and the Pareto set, in book names ("none" when empty)."""
+    return Readout({"recommended": label_list([rec["best"]] if rec["best"] else [], plain=True),
+                    "Pareto set": label_list(rec["pareto"], plain=True)})
 
 
 def worse_direction(table, condition):

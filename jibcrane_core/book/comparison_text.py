@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import math
 
+from .chapter5 import METRIC_DIGITS, iae_change  # a step metric, the IAE's change [%]
 from .comparison import CONDITION_LABELS, DIRECTION_LABELS, metric_text, share_text
 from .stability_checks import SETTLING_BAND
-from .wording import change, count_phrase, factor, join, number, percent, quantity, trend
+from .wording import change, count_phrase, factor, join, number, quantity, trend
 
 __all__ = ["linear_loop_phrase", "adaptive_phrase", "outcome_phrase", "stability_entries",
            "equal_effort_text", "saturation_text", "outcome_summary", "recommendation_bullet",
@@ -189,9 +190,8 @@ def saturation_text(peaks, i_max, labels):
     below = {d: p for d, p in finite.items() if d not in at}
     limit = quantity(i_max, "A")
     if not below:
-        return (f"Under the current limit every design reaches the same largest current, "
-                f"{metric_text('peak_current', max(finite.values()))}: there the IAE cannot be "
-                "bought with current.")
+        return (f"Under the current limit every design's current reaches the limit, {limit}: "
+                "there the IAE cannot be bought with current.")
     lo, hi = min(below.values()), max(below.values())
     low, high = metric_text("peak_current", lo), metric_text("peak_current", hi)
     spread = f"at {low}" if low == high else f"between {low} and {high}"
@@ -302,14 +302,16 @@ def recommendation_bullet(rc, labels):
 
 
 def _iae_change(before, after):
-    """"friction IAE falls from 8.54 m s to 4.48 m s (−47 %)", in the tables' digits (the
-    other cases are :func:`wording.change`'s)."""
-    how = trend(before, after)
-    if how not in ("rises", "falls") or _iae(before) == _iae(after):
-        return change("friction IAE", before, after, "m s")
-    pct = percent(before, after)
+    """"friction IAE falls from 8.540 m s to 4.480 m s (−47 %)", in the tables' digits and
+    :func:`.chapter5.iae_change`'s (the other cases are :func:`wording.change`'s)."""
+    how = trend(before, after, METRIC_DIGITS)
+    if how == "unchanged":
+        return f"friction IAE stays at {_iae(before)}"
+    if how not in ("rises", "falls"):
+        return change("friction IAE", before, after, "m s", METRIC_DIGITS)
+    pct = iae_change(after / before) if before else None
     return (f"friction IAE {how} from {_iae(before)} to {_iae(after)}"
-            + (f" ({pct})" if pct else ""))
+            + (f" ({pct} %)" if pct else ""))
 
 
 def recommendation_text(rec, rec_ideal, labels, baseline="theorem1", certified=None,
@@ -370,28 +372,26 @@ def mrac_change_text(iae_lq, iae_mrac, rate_words):
     """How the paper's MRAC changes the IAE of Theorem 1, per condition.
 
     ``iae_lq``, ``iae_mrac``: a condition's phrase ("in the ideal world") -> IAE [m s].
-    Cases per condition: unchanged as printed, a relative change, or no comparison (a run
-    that left the region).
+    Cases per condition: unchanged as printed, a relative change (:func:`.chapter5.iae_change`),
+    or no comparison (a run that left the region).
     """
     parts = []
     for cond, before in iae_lq.items():
-        pct = percent(before, iae_mrac[cond])
+        pct = iae_change(iae_mrac[cond] / before) if before else None
         if pct is None:
             parts.append(f"cannot be compared {cond} ({_iae(before)} against "
                          f"{_iae(iae_mrac[cond])})")
-        elif pct == "0 %":
+        elif pct == "0":
             parts.append(f"changes by less than 0.05 % {cond}")
         else:
-            parts.append(f"changes by {pct} {cond}")
+            parts.append(f"changes by {pct} % {cond}")
     return f"With the paper's MRAC {rate_words} the friction IAE of Theorem 1 " + \
         join(parts) + "."
 
 
 def reproduction_text(worst):
-    """The agreement of the ideal rows with the chapters they reproduce.
-
-    ``worst``: chapter number -> largest relative IAE difference (NaN: not compared).
-    """
+    """The agreement of the ideal rows with the chapters they reproduce; ``worst``: chapter
+    number -> largest relative IAE difference (NaN: not compared)."""
     said = [f"{number(v, 2)} from chapter {ch}" for ch, v in worst.items() if math.isfinite(v)]
     if not said:
         return ("Without those chapters' results with these parameters there is nothing to "

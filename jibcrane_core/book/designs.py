@@ -50,13 +50,13 @@ from .chapter5 import DT_OUT
 from .chapter5_runs import GAMMA_GRID
 from .reweighting import (EFFORT_TOLERANCE, check_integral_weight, friction_runs,
                           reweighted_theorem1)
-from .wording import number
+from .wording import Readout, number
 
 __all__ = [
     "DESIGN_NAMES", "LABELS", "TEX_LABELS", "N_FROZEN_LENGTHS",
     "DOB_BANDWIDTH", "COULOMB_FF_LEVEL", "UNCERTIFIED_BECAUSE", "Controller", "DesignRecord",
     "comparison_profile", "comparison_profiles", "build_controllers",
-    "with_pointwise_mrac", "PLAIN_LABELS", "label_list", "in_book_names", "COLOURS", "MARKERS",
+    "with_pointwise_mrac", "PLAIN_LABELS", "label_list", "in_book_names", "readout", "COLOURS", "MARKERS",
 ]
 
 DESIGN_NAMES = ("theorem1", "theorem1_mrac_printed", "theorem1_mrac_best",
@@ -104,6 +104,12 @@ def in_book_names(designs):
     if isinstance(designs, dict):
         return {PLAIN_LABELS[n]: v for n, v in designs.items()}
     return [PLAIN_LABELS[n] for n in designs]
+
+
+def readout(by_design, text=str):
+    """Values keyed by design name as a visible cell prints them (a :class:`.wording.Readout`):
+    one line per design, its book name and ``text(value)``, e.g. "Theorem 1: 5670"."""
+    return Readout({PLAIN_LABELS[n]: text(v) for n, v in by_design.items()})
 
 
 #: Rope lengths of the frozen LQR table (uniform on the ``l`` range).

@@ -18,7 +18,7 @@ import pandas as pd
 
 from ..mathematics import sampled
 from ..mathematics.checks import check_vector
-from .comparison import design_comparison, summary
+from .comparison import design_comparison, metric_number, summary
 from .designs import Controller
 from .wording import number, percent, quantity
 
@@ -113,13 +113,13 @@ def bandwidth_choice_text(chosen, used, condition_label):
             f"its parameters, {quantity(used, 'rad/s')}, instead.")
 
 
-def floor_text(dob_iae, free_iae, bandwidth, iae_format, label):
+def floor_text(dob_iae, free_iae, bandwidth, label):
     """Why the observer's friction IAE is (nearly) the IAE without friction: the lumped force
     it cancels holds the friction, up to its lag. ``dob_iae``, ``free_iae`` [m s]: in the
-    ideal world, lowering the load, with the observer and without friction; ``iae_format`` how
-    the table of reproductions prints them. Cases: equal as printed; otherwise both, and the
-    change (within 0.05 % said so)."""
-    a, b = iae_format.format(dob_iae), iae_format.format(free_iae)
+    ideal world, lowering the load, with the observer and without friction, printed as the
+    table of reproductions prints them (:func:`.comparison.metric_number`). Cases: equal as
+    printed; otherwise both, and the change (within 0.05 % said so)."""
+    a, b = metric_number("iae", dob_iae), metric_number("iae", free_iae)
     cancel = ("estimates the whole lumped force $d$ on the trolley, friction included, and the "
               "command $-\\hat d/k_t$ subtracts it")
     lag = f"lag of about $1/\\omega$ = {quantity(1e3 / bandwidth, 'ms')}"
