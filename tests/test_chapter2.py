@@ -26,9 +26,9 @@ K_PAPER = [0.1127, 0.2957, 0.1228, 0.1327, -0.0236]
 
 
 def test_gain_list_uses_significant_digits():
-    assert c2.gain_list(K_OURS) == [0.16, -0.2, 0.17, 0.16, -0.033]
-    small = c2.gain_list(np.array(K_OURS) / 250)  # k_t x 250: no entry prints as 0.0
-    assert all(v != 0.0 for v in small) and small[0] == 0.00063
+    assert c2.gain_list(K_OURS) == "[0.16, −0.20, 0.17, 0.16, −0.033]"  # zeros kept
+    small = c2.gain_list(np.array(K_OURS) / 250)  # k_t x 250: no entry prints as 0
+    assert small.startswith("[6.3 × 10⁻⁴, ") and ", 0," not in small and "-" not in small
 
 
 def test_vertex_sentence_all_stable_all_dearer():
@@ -124,7 +124,8 @@ def test_margin_table_and_certificate_sentence_from_the_numpy_recheck(default_so
     # one rounding: the bound block's margin and relative margin as Table 2.3 prints them
     # (issue 35: "relative 0.0038" in the sentence beside 0.00378 in the table)
     for key in ("margin", "relative"):
-        column = c2.number_column([m[key] for m in margins.values()], c2.MARGIN_DIGITS)
+        column = c2.number_column([m[key] for m in margins.values()], c2.MARGIN_DIGITS,
+                                  zeros=True)  # a computed margin keeps its zeros (1.60)
         printed = column[list(margins).index("lmi7")]
         assert printed in text and printed in table
 
@@ -154,8 +155,10 @@ def test_riccati_oracle_agrees_with_python_control(default_solve):
         for a, b in zip(r["K"], r["K_lqr"]):
             cell = f"{a:.{d}f} / {b:.{d}f}".replace("-", "−")
             assert cell in table
+        assert c2.oracle_gains(r["K_lqr"], d) == ", ".join(
+            f"{b:.{d}f}".replace("-", "−") for b in r["K_lqr"])
     # the visible printout and the glued text use the table's digits
-    dK = c2.number(oracle.max_gain_difference, c2.DELTA_DIGITS)
+    dK = c2.number(oracle.max_gain_difference, c2.DELTA_DIGITS, zeros=True)
     assert dK in table and c2.oracle_difference(oracle) == dK
 
 
@@ -181,8 +184,9 @@ def test_gain_summary_has_the_digits_of_table_and_sentences(default_solve):
     _, _, res = default_solve
     text = c2.gain_summary(res)
     table = _text(c2.gain_table(res.K, K_PAPER))
-    for k in res.K:
-        assert c2.number(k, c2.GAIN_DIGITS) in text and c2.number(k, c2.GAIN_DIGITS) in table
+    for k in res.K:  # a computed gain keeps its trailing zeros, in both (0.1580)
+        cell = c2.number(k, c2.GAIN_DIGITS, zeros=True)
+        assert cell in text and cell in table
     bound = c2.number(res.cost_bound, c2.BOUND_DIGITS)
     assert f"bound trace Z = {bound}" in text
     assert f"our bound is {bound}." in c2.vertex_sentence(np.ones(8, bool), np.ones(8),
@@ -194,7 +198,7 @@ def test_table_numbers_do_not_break_across_lines():
     # k_t x 10^4: gains of order 10^-4 print in prose's "× 10ⁿ" form, with no-break spaces
     # (jibcrane_core.book.tables, the one home of a cell's notation)
     table = c2.gain_table(np.array(K_OURS) / 2.5e3, K_PAPER).data
-    assert "6.32\u00a0×\u00a010⁻⁵" in table and " × " not in table
+    assert "6.320\u00a0×\u00a010⁻⁵" in table and " × " not in table  # zeros kept
 
 
 def test_vertex_table_says_unbounded_not_inf():

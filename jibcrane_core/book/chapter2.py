@@ -41,7 +41,8 @@ __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sen
            "invariances", "invariance_table", "tiebreak_study", "tiebreak_table",
            "TIEBREAK_SLACKS", "INVARIANCE_NAMES", "solver_tolerance", "solver_log",
            "results_record", "GAIN_DIGITS", "BOUND_DIGITS", "DELTA_DIGITS", "MARGIN_DIGITS",
-           "ORACLE_GAIN_DIGITS", "oracle_decimals", "oracle_difference", "gain_summary"]
+           "ORACLE_GAIN_DIGITS", "oracle_decimals", "oracle_gains", "oracle_difference",
+           "gain_summary"]
 
 #: Significant digits of what the chapter prints, one home each: a gain (Table 2.1, printouts),
 #: the bound trace Z, an LMI margin (Table 2.3 and its sentence), the oracle's relative
@@ -57,9 +58,11 @@ INVARIANCE_NAMES = ("$m_j,m_p,k_t$ × 10", "$k_t$ × 10 with $R$ × 100", "$Q,R$
 
 
 def _cell(x, digits=3):
-    """:func:`~jibcrane_core.book.wording.number` for a table cell ("2.66 × 10⁻⁹"; the table
-    keeps the number on one line, :mod:`jibcrane_core.book.tables`)."""
-    return number(x, digits)
+    """:func:`~jibcrane_core.book.wording.number` for a table cell of a computed result, its
+    trailing zeros kept ("2.66 × 10⁻⁹", "0.1580"; the table keeps the number on one line,
+    :mod:`jibcrane_core.book.tables`). A parameter's cell (a vertex, a printed gain) is
+    :func:`~jibcrane_core.book.wording.number` as typed."""
+    return number(x, digits, zeros=True)
 
 
 def _relative_change(K, K_ref):
@@ -69,9 +72,10 @@ def _relative_change(K, K_ref):
 
 
 def gain_list(K, digits=2):
-    """``K`` as a printable list with ``digits`` significant digits (not decimals), e.g.
-    ``[0.16, -0.2, 0.17, 0.16, -0.033]`` or ``[0.00063, -0.0008, ...]`` for a large ``k_t``."""
-    return [float(f"{float(k):.{digits}g}") for k in np.asarray(K, dtype=float)]
+    """``K`` as printed text with ``digits`` significant digits (not decimals), its trailing
+    zeros kept, e.g. "[0.16, −0.20, 0.17, 0.16, −0.033]" or "[6.3 × 10⁻⁴, ...]" for a large
+    ``k_t``."""
+    return "[" + ", ".join(_cell(k, digits) for k in np.asarray(K, dtype=float)) + "]"
 
 
 def _dearer(cost_paper, cost_ours):
@@ -132,7 +136,7 @@ def paper_gain_summary(stable_paper, grid_stable, cost_paper, cost_ours, K_paper
         # the hedge only when some vertex has an unbounded cost
         where = "vertices" if n_finite == n else "vertices where both are finite"
         s += "; its frozen LQ cost is higher than ours at " + count_phrase(n_dearer, n_finite, where)
-    flipped = [f"{g} = {number(a, GAIN_DIGITS)} against our {number(b, GAIN_DIGITS)}"
+    flipped = [f"{g} = {number(a, GAIN_DIGITS)} against our {_cell(b, GAIN_DIGITS)}"
                for g, a, b in zip(GAIN_TEX, K_paper, K_ours) if a * b < 0]
     if flipped:
         s += (f". With {join(flipped)} it is a different point of a flat landscape, not the "
@@ -186,7 +190,7 @@ def gain_table(K, K_paper, name="tbl-nb02-gains"):
     difference ``(ours - paper) / |paper|`` of each entry."""
     K, K_paper = np.asarray(K, float), np.asarray(K_paper, float)
     frame = pd.DataFrame({"ours (Theorem 1)": [_cell(k, GAIN_DIGITS) for k in K],
-                          "paper, eq. (32)": [_cell(k, GAIN_DIGITS) for k in K_paper],
+                          "paper, eq. (32)": [number(k, GAIN_DIGITS) for k in K_paper],
                           "(ours − paper) / |paper|": [percent(b, a) for a, b in zip(K, K_paper)]},
                          index=_gain_rows())
     return book_table(frame, "Our robust gain (Theorem 1, box (29)) beside the paper's eq. (32); "
@@ -196,8 +200,8 @@ def gain_table(K, K_paper, name="tbl-nb02-gains"):
 def gain_summary(res, gain_digits=GAIN_DIGITS, bound_digits=BOUND_DIGITS):
     """A Theorem 1 result's gain and bound as printed (by default chapter 2's digits), e.g.
     "K = [0.158, −0.2012, ...] (u = −K x̃), bound trace Z = 23970"."""
-    return (f"K = [{', '.join(number(k, gain_digits) for k in res.K)}] (u = −K x̃), "
-            f"bound trace Z = {number(res.cost_bound, bound_digits)}")
+    return (f"K = {gain_list(res.K, gain_digits)} (u = −K x̃), "
+            f"bound trace Z = {number(res.cost_bound, bound_digits, zeros=True)}")
 
 
 def gain_verdict(K, K_paper):
@@ -227,7 +231,7 @@ def margin_texts(margins):
     """The cells of :func:`margin_table` by column and block: :data:`MARGIN_DIGITS` significant
     digits, one notation per column (never "0.0016" beside "4.72 × 10⁻⁵")."""
     return {col: dict(zip(margins, number_column([m[col] for m in margins.values()],
-                                                 MARGIN_DIGITS)))
+                                                 MARGIN_DIGITS, zeros=True)))
             for col in ("margin", "norm", "relative", "equilibrated")}
 
 
@@ -258,9 +262,9 @@ def certificate_sentence(info, margins, cost_bound):
     ratio = info.worst_relative_margin / info.acceptance_rel_tol
     eps = np.finfo(float).eps
     return (
-        f"The smallest margin is {number(info.worst_margin, MARGIN_DIGITS)}, on LMI {label}, a "
+        f"The smallest margin is {_cell(info.worst_margin, MARGIN_DIGITS)}, on LMI {label}, a "
         f"block whose spectral norm is {texts['norm'][worst]}, so its "
-        f"relative margin is {number(info.worst_relative_margin, MARGIN_DIGITS)}. "
+        f"relative margin is {_cell(info.worst_relative_margin, MARGIN_DIGITS)}. "
         + ("" if worst == "lmi7" else
            "It is not a margin on the bound $\\operatorname{trace}Z$ = "
            f"{number(cost_bound, BOUND_DIGITS)}, which enters through (7): there the margin is "
@@ -272,9 +276,9 @@ def certificate_sentence(info, margins, cost_bound):
         "numbers errs by the same order. The certification therefore accepts a block only if "
         f"its equilibrated margin exceeds $100\\varepsilon$ = {number(info.acceptance_rel_tol, 2)}; "
         f"the smallest relative margin here is {number(ratio, 2)} times that, the smallest "
-        f"equilibrated margin {number(info.worst_equilibrated_margin, MARGIN_DIGITS)}. With $Y$ "
+        f"equilibrated margin {_cell(info.worst_equilibrated_margin, MARGIN_DIGITS)}. With $Y$ "
         "replaced by $KX_{11}$ for the stored $K$ the smallest relative margin is "
-        f"{number(info.gain_relative_margin, MARGIN_DIGITS)}: the bound "
+        f"{_cell(info.gain_relative_margin, MARGIN_DIGITS)}: the bound "
         "$J\\le\\tilde x(0)^TX_{11}^{-1}\\tilde x(0)$ holds for that $K$ exactly. The margin "
         "measures how far the point is from the boundary of the LMI, not how tight the bound is.")
 
@@ -351,10 +355,16 @@ def oracle_decimals(oracle):
     return max(0, ORACLE_GAIN_DIGITS - 1 - (math.floor(math.log10(largest)) if largest else 0))
 
 
+def oracle_gains(K, decimals):
+    """Gains as Table 2.4 prints them, ``decimals`` decimals (:func:`oracle_decimals`) in the
+    book's notation, e.g. "50.812, 71.924, 29.095, 7.186, −10.000"."""
+    return in_book_notation(", ".join(f"{k:.{decimals}f}" for k in np.ravel(K)))
+
+
 def oracle_difference(oracle):
     """Table 2.4's largest relative gain difference as printed, or "none certified"."""
     d = oracle.max_gain_difference
-    return "none certified" if d is None else number(d, DELTA_DIGITS)
+    return "none certified" if d is None else _cell(d, DELTA_DIGITS)
 
 
 def oracle_table(oracle, name="tbl-nb02-oracle"):
@@ -364,7 +374,7 @@ def oracle_table(oracle, name="tbl-nb02-oracle"):
     d = oracle_decimals(oracle)
     for r in oracle.rows:
         col = {"Theorem 1": "certified"}
-        col |= {f"{n} [{u}]": in_book_notation(f"{a:.{d}f} / {b:.{d}f}")
+        col |= {f"{n} [{u}]": f"{oracle_gains(a, d)} / {oracle_gains(b, d)}"
                 for n, u, a, b in zip(GAIN_TEX, GAIN_UNITS, r["K"], r["K_lqr"])}
         col[r"$\Delta K$"] = _cell(_relative_change(r["K"], r["K_lqr"]), DELTA_DIGITS)
         col[r"$\Delta J$"] = _cell(r["bound"] / r["trace_P"] - 1, DELTA_DIGITS)
@@ -394,9 +404,9 @@ def vertex_table(box, max_re_paper, cost_ours, cost_paper, name="tbl-nb02-vertic
     paper's frozen loop and both frozen LQ costs (unbounded where the loop is unstable)."""
     v = box.vertices
     frame = pd.DataFrame(
-        {"$l$ [m]": [_cell(x, 3) for x in v[:, 0]],
-         r"$\dot l$ [m/s]": [_cell(x, 4) for x in v[:, 1]],
-         r"$\ddot l$ [m/s²]": [_cell(x, 5) for x in v[:, 2]],
+        {"$l$ [m]": [number(x, 3) for x in v[:, 0]],
+         r"$\dot l$ [m/s]": [number(x, 4) for x in v[:, 1]],
+         r"$\ddot l$ [m/s²]": [number(x, 5) for x in v[:, 2]],
          "max Re pole [1/s]": [_cell(x, 4) for x in max_re_paper],
          "$J$, ours": [_cost(c) for c in cost_ours],
          "$J$, paper's": [_cost(c) for c in cost_paper],
@@ -501,9 +511,9 @@ def tiebreak_table(tiebreak, name="tbl-nb02-tiebreak"):
     """Table of :func:`tiebreak_study`."""
     frame = pd.DataFrame({r"slack $\rho$": number_column(list(tiebreak), 1),
                           r"$\Delta K$ [%]": number_column(
-                              [100 * v["dK_rel"] for v in tiebreak.values()], 2),
+                              [100 * v["dK_rel"] for v in tiebreak.values()], 2, zeros=True),
                           r"$\Delta J$": number_column(
-                              [v["bound_rel"] for v in tiebreak.values()], 2),
+                              [v["bound_rel"] for v in tiebreak.values()], 2, zeros=True),
                           "step done": [v["refined"] for v in tiebreak.values()]})
     return book_table(frame, "The optional tie-break step on the robust box, against its slack "
                       "$\\rho$. $\\Delta K$: relative change of $K$; $\\Delta J$: bound / bound at "
@@ -517,11 +527,11 @@ def solver_log(res, tiebreak, joint, motor):
     """The printout of the reproducibility section: the main solve's record (status, passes,
     margins, time), the tie-break steps and the gains of two invariance solves."""
     info = res.info
-    bound, margin = (lambda x: number(x, BOUND_DIGITS)), (lambda x: number(x, MARGIN_DIGITS))
+    bound, margin = (lambda x: number(x, BOUND_DIGITS)), (lambda x: _cell(x, MARGIN_DIGITS))
     return "\n".join([
         f"status {info.status}, step {info.step!r}, refined {info.refined},",
         f"  iterations {info.iterations}, solve {info.solve_time_s:.3f} s, "
-        f"design margin {info.design_margin:g}",
+        f"design margin {number(info.design_margin)}",
         "passes: " + "; ".join(f"{a['coordinates']}: {a['status']}" for a in info.attempts),
         f"cost bound trace Z = {bound(res.cost_bound)} (trace X11^-1 = "
         f"{bound(info.trace_X11_inv)}, step-1 bound {bound(info.bound_step1)})",
@@ -530,7 +540,7 @@ def solver_log(res, tiebreak, joint, motor):
         f"  relative {margin(info.worst_relative_margin)}, equilibrated "
         f"{margin(info.worst_equilibrated_margin)}, accepted above {margin(info.acceptance_rel_tol)}",
         f"smallest margin the solver saw (scaled) {margin(min(info.scaled_margins.values()))}",
-        *(f"refine_rel {rho:g}: refined {v['refined']}" for rho, v in tiebreak.items()),
+        *(f"refine_rel {number(rho)}: refined {v['refined']}" for rho, v in tiebreak.items()),
         *(f"{what}: {gain_list(K, GAIN_DIGITS)} bound {bound(J)}" for what, K, J in (
             ("K (m_j, m_p, k_t)    ", res.K, res.cost_bound),
             ("K (10x m_j, m_p, k_t)", joint.K, joint.cost_bound),
