@@ -461,7 +461,7 @@ def test_claim_in_words_prints_significant_digits_and_names_an_undefined_ratio()
     words = chapter5.claim_in_words({"iae_ratio": 0.9991623700312764, "ess_ratio": 1.0,
                                      "swing_ratio": float("nan"), "supported": np.bool_(False),
                                      "inert": True})
-    assert words == {"iae_ratio": "0.999", "ess_ratio": "1", "swing_ratio": "undefined",
+    assert words == {"iae_ratio": "0.999", "ess_ratio": "1.00", "swing_ratio": "undefined",
                      "supported": False, "inert": True}
 
 

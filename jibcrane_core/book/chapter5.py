@@ -40,14 +40,15 @@ from ..mathematics.certify import LMICertificationError
 from ..mathematics.friction import FrictionParameters, coulomb_coefficient
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from .chapter import chapter_setup
+from .chapter2 import GAIN_DIGITS
 from . import wording
 
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
            "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_change", "iae_words", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
-           "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS", "GAIN_DECIMALS",
+           "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS", "gain_texts",
            "MRAD_PER_RAD", "PEAK_SWING_HEADER", "RESIDUAL_SWING_HEADER", "swing_quantity",
-           "factor_texts",
+           "factor_texts", "gains_in_words",
            "PERCENT_STEP", "metric_quantity"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
@@ -75,8 +76,6 @@ FACTOR_DIGITS = 3
 #: Significant digits of a step metric (IAE, final error, overshoot, swing, current): one
 #: rounding for the chapter's tables and the sentences that quote the same runs.
 METRIC_DIGITS = 4
-#: Decimals of a gain entry (SI units) in the chapter's table of gains and in its printout.
-GAIN_DECIMALS = 4
 #: The finest step [%] at which a relative change of the IAE is quoted ("0.08 % lower", never
 #: "0.084 %" beside "0.08 %": a change is printed with two significant digits, to this step).
 PERCENT_STEP = 0.01
@@ -92,8 +91,9 @@ RESIDUAL_SWING_HEADER = "residual swing [mrad]"
 
 def metric_quantity(x, unit=""):
     """A step metric with its unit as the chapter's tables and sentences print it
-    (:data:`METRIC_DIGITS`), e.g. "7.704 m s"."""
-    return wording.quantity(x, unit, METRIC_DIGITS)
+    (:data:`METRIC_DIGITS`, its trailing zeros kept: a computed result), e.g. "7.704 m s",
+    "−16.30 mm"."""
+    return wording.quantity(x, unit, METRIC_DIGITS, zeros=True)
 
 
 def factor_texts(rows):
@@ -101,7 +101,7 @@ def factor_texts(rows):
     ``lyapunov.adaptation_rate_normalisations``) as the chapter prints it: :data:`FACTOR_DIGITS`
     and one notation for all (:func:`.wording.number_column`), the column of its table and
     the text that quotes one of them. Returns normalisation name -> text."""
-    texts = wording.number_column([r["factor"] for r in rows], FACTOR_DIGITS)
+    texts = wording.number_column([r["factor"] for r in rows], FACTOR_DIGITS, zeros=True)
     return {r["normalisation"]: t for r, t in zip(rows, texts)}
 
 
@@ -313,6 +313,21 @@ def build_design(validated, *, all_gains=True):
     return Design(checked, plant, box, friction, profile, gain_name, gains, setups, refused)
 
 
+def gain_texts(design):
+    """Each gain of ``design`` (``K_1 ... K_5``) as the chapter's table and printout show it:
+    chapter 2's :data:`~jibcrane_core.book.chapter2.GAIN_DIGITS` significant digits, the
+    synthesized gain (a computed result) with its trailing zeros ("0.1580"), a printed or
+    given gain as typed ("−0.0236"). Returns gain name -> list of texts."""
+    return {name: [wording.number(k, GAIN_DIGITS, zeros=name == "synthesized") for k in K]
+            for name, K in design.gains.items()}
+
+
+def gains_in_words(design):
+    """The gains of ``design`` as a :class:`.wording.Readout`, one line per gain, entries as in
+    the chapter's table (:func:`gain_texts`)."""
+    return wording.Readout({name: ", ".join(t) for name, t in gain_texts(design).items()})
+
+
 def design(*, all_gains=True, **parameters):
     """:func:`build_design` of :func:`validate` of ``parameters`` (see both)."""
     return build_design(validate(parameters), all_gains=all_gains)
@@ -320,9 +335,10 @@ def design(*, all_gains=True, **parameters):
 
 def claim_in_words(claim_result, digits=3):
     """A :func:`claim` result as a reader reads it (a :class:`.wording.Readout`): each ratio with
-    ``digits`` significant digits (a ratio of two zeros, e.g. no residual swing in either run,
-    is "undefined"), the two flags as they are."""
-    return wording.Readout({k: v if isinstance(v, (bool, np.bool_)) else wording.number(v, digits)
+    ``digits`` significant digits, trailing zeros kept (a ratio of two zeros, e.g. no residual
+    swing in either run, is "undefined"), the two flags as they are."""
+    return wording.Readout({k: v if isinstance(v, (bool, np.bool_))
+                            else wording.number(v, digits, zeros=True)
                             for k, v in claim_result.items()})
 
 

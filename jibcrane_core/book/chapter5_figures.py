@@ -18,9 +18,9 @@ from ..mathematics.checks import ERROR_MODEL_CHOICES
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import animation, wording
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
-from .chapter5 import (GAIN_DECIMALS, METRIC_DIGITS, MRAD_PER_RAD,
+from .chapter5 import (METRIC_DIGITS, MRAD_PER_RAD,
                        PEAK_SWING_HEADER, RESIDUAL_SWING_HEADER, claim_parts, factor_texts,
-                       iae_change, metric_quantity)
+                       gain_texts, iae_change, metric_quantity)
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_WORDS,
                                   DIRECTIONS, rope_words)
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
@@ -51,14 +51,15 @@ def _gain(name):
 
 def gains_table(design):
     """The gains compared (``K_1 ... K_5``, ``u = -K x~``) and the error models with a ``P``."""
+    texts = gain_texts(design)
     frame = pd.DataFrame({
-        # the printout's decimals (K.round(GAIN_DECIMALS)), every digit of them shown
-        _gain(name): {f"$K_{j + 1}$": round(float(K[j]), GAIN_DECIMALS) for j in range(5)}
+        # the printout's texts (chapter5.gains_in_words)
+        _gain(name): {f"$K_{j + 1}$": texts[name][j] for j in range(5)}
         | {f"$P$ for the {ERROR_MODEL_LABELS[em]}": (name, em) in design.setups
            for em in ERROR_MODEL_CHOICES}
-        for name, K in design.gains.items()}).T
+        for name in design.gains}).T
     frame.index.name = "gain ($u=-K\\tilde x$)"
-    return book_table(_in_words(frame, 15), "The gains compared in this chapter and the error "
+    return book_table(frame, "The gains compared in this chapter and the error "
                       "models for which eq. (15) has a certified common $P$ (the gain is used "
                       "with those).", "tbl-nb05-gains")
 
@@ -99,13 +100,15 @@ def _rates(values):
 def _in_words(frame, digits=METRIC_DIGITS):
     """Every number of ``frame`` in words' notation (:func:`wording.number`: no e-notation, a
     true minus, no negative zero; NaN "undefined"), one notation per column
-    (:func:`wording.number_column`); text cells unchanged."""
+    (:func:`wording.number_column`); text cells unchanged. A float is a computed result and
+    keeps its trailing zeros ("−16.30" beside "−15.72"); an integer (a count) prints as is."""
     def is_number(v):
         return isinstance(v, (int, float, np.number)) and not isinstance(v, (bool, np.bool_))
 
     def column(values):
         numeric = [v for v in values if is_number(v)]
-        texts = iter(wording.number_column(numeric, digits))
+        counts = all(isinstance(v, (int, np.integer)) for v in numeric)
+        texts = iter(wording.number_column(numeric, digits, zeros=not counts))
         return [next(texts) if is_number(v) else v for v in values]
     return frame.apply(lambda col: pd.Series(column(list(col)), index=col.index, dtype=object))
 
@@ -121,20 +124,24 @@ def support_table(res):
                 st.gamma_s[st.supported[k] & st.left_box[k]]),
             # the best rate is chosen among the runs supported inside the box when there are
             # any (simulate.best_supported_rate); otherwise it comes from runs outside the box
+            # best_supported_rate falls back on the lowest IAE of any run when none is
+            # supported: that rate is not a best one, and no ratio is quoted for it
             "best $\\gamma_s$": (_rates([st.best[(name, em)]]) if st.supported_inside[k].any()
                                  else f"none inside the box (outside it: "
-                                      f"{_rates([st.best[(name, em)]])})"),
+                                      f"{_rates([st.best[(name, em)]])})"
+                                 if st.supported[k].any() else "none supported"),
             "$\\gamma_s$ where inert": _rates(st.gamma_s[st.inert[k]]),
             "IAE ratio at best $\\gamma_s$ [–]": float(
                 st.ratio["iae"][k][list(st.gamma_s).index(st.best[(name, em)])])
-            if np.isfinite(st.best[(name, em)]) else float("nan"),
+            if st.supported[k].any() else "–",
             "runs leaving the Theorem 2 box (of 8)": int(st.left_box[k].sum()),
         } for k, (name, em) in enumerate(st.keys)}).T
     frame.index.name = "gain, error model"
     return book_table(_in_words(frame, 3), "The $\\gamma_s$ study: rates (our normalisation of $P$) at which "
                       "the claim is supported or the MRAC inert, the best rate and its IAE "
-                      "ratio LQ + MRAC / LQ only, and how many of the eight runs leave the box "
-                      "on which Theorem 2 is certified.", "tbl-nb05-support")
+                      "ratio LQ + MRAC / LQ only (a dash where no rate supports the claim), and how "
+                      "many of the eight runs leave the box on which Theorem 2 is certified.",
+                      "tbl-nb05-support")
 
 
 def figs34_figure(res):
@@ -210,7 +217,7 @@ def metrics_table(res):
         exit_times.append(best["t_left_theorem2_box"][FIGURE_RUNS[2]])
     table = _metrics_frame(rows, res.design.parameters["t_final"])
     table["left the Theorem 2 box at [s]"] = ["no" if te is None
-                                              else wording.number(te, METRIC_DIGITS)
+                                              else wording.number(te, METRIC_DIGITS, zeros=True)
                                               for te in exit_times]
     return book_table(
         table, "Step metrics of the notebook's gain and error model: settling time into the "
@@ -395,7 +402,8 @@ def law_mrac_table(res):
     frame = _metrics_frame({_gamma_words(k): v for k, v in metrics.items()},
                            res.design.parameters["t_final"],
                            names=["iae", "overshoot", "steady_state_error", "peak_u"])
-    frame["$x_p$ at the horizon [m]"] = [wording.number(x, METRIC_DIGITS) for x in runs.x_p[:, -1]]
+    frame["$x_p$ at the horizon [m]"] = [wording.number(x, METRIC_DIGITS, zeros=True)
+                                          for x in runs.x_p[:, -1]]
     frame.index.name = "friction law, controller"
     return book_table(frame, "The stick-slip law against the regularised law "
                       "$f_c\\tanh(\\dot\\xi/v_\\varepsilon)$ for LQ only and LQ + MRAC at the "

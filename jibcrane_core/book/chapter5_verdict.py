@@ -38,11 +38,11 @@ def _settle_text(res, name):
         return f"settles into the 2 % band at {q(m['settling_time'], 's')}"
     lr_ = res.long_runs.get(name)
     tail = "" if lr_ is None else (
-        f"; run for {q(lr_['t_final'], 's')} it "
+        f"; run for {wording.quantity(lr_['t_final'], 's')} it "  # a horizon: as typed
         + (f"settles at {q(lr_['settling_time'], 's')}" if lr_["converged"]
            else "still has not settled")
         + f" (final error {q(1e3 * lr_['steady_state_error'], 'mm')})")
-    return (f"has not settled at {q(t_final, 's')} (final error "
+    return (f"has not settled at {wording.quantity(t_final, 's')} (final error "
             f"{q(1e3 * m['steady_state_error'], 'mm')}){tail}")
 
 
@@ -302,7 +302,8 @@ def verdict(res):
     })
     numbers.update({f"{key}-text": wording.number(numbers[key], 2) for key in (
         "nb05-gamma-min-supported", "nb05-gamma-best")})
-    numbers["nb05-needed-factor-min-text"] = wording.number(norm.needed_min, FACTOR_DIGITS)
+    numbers["nb05-needed-factor-min-text"] = wording.number(norm.needed_min, FACTOR_DIGITS,
+                                                            zeros=True)
     # the very text of the factor column of the normalisation runs' table
     numbers["nb05-factor-xi-dm-text"] = factor_texts(norm.rows).get("xi in 1/10 m", "undefined")
     other = {"paper": "augmented", "augmented": "paper"}[d.error_model]
