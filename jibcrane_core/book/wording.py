@@ -100,8 +100,7 @@ def number_column(values, digits=3, zeros=False):
     rounded = [float(f"{v:.{digits - 1}e}") for v in finite]
     if all(_is_decimal(r) for r in rounded if r != 0.0):
         return texts
-    return [_power_of_ten(v, digits, zeros) if math.isfinite(float(v)) and t != "0"
-            and not 1 <= abs(float(f"{float(v):.{digits - 1}e}")) < 10 else t
+    return [_power_of_ten(v, digits, zeros) if math.isfinite(float(v)) and t != "0" else t
             for v, t in zip(values, texts)]
 
 
