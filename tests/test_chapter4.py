@@ -228,14 +228,29 @@ def test_summary_sentence_cases(P_results, params):
     text = c4.summary_sentence(choice, "paper", 8, check, res, S)
     _no_e_notation(text)
     assert "holds at all 8 vertices" in text and "adds nothing to eq. (15)" in text
-    assert "no strict certificate exists" in c4.summary_sentence(choice, "paper", 8, check,
-                                                                 None, 0.0)
-    assert "solver failed" in c4.summary_sentence(choice, "paper", 8, check, None, S)
+    # the solver failed but the closed form, checked in numpy, certifies: the verdict holds
+    failed = c4.summary_sentence(choice, "paper", 8, check, None, S)
+    assert "holds at all 8 vertices: the closed-form certificate" in failed
+    assert "solver failure that does not change this verdict" in failed
+    assert "no certificate" not in failed
     given = chapter3.GainWithP("given", "given", K_X, K_I, "", P_results["paper"])
     assert "With the given gain and" in c4.summary_sentence(given, "paper", 8, check, res, S)
     check0 = c4.closed_form_check(params, K_X, K_I, P_results["paper"].P, G, 0.0, vertices,
                                   "paper")
-    assert "its weight block is zero" in c4.summary_sentence(choice, "paper", 8, check0, None,
-                                                             0.0)
+    zero = c4.summary_sentence(choice, "paper", 8, check0, None, 0.0)
+    assert "no strict certificate exists" in zero and "its weight block is zero" in zero
     no_P = chapter3.GainWithP("paper", None, K_X, K_I, "", None)
     assert "cannot be set up" in c4.summary_sentence(no_P, "paper", 8, None, None, S)
+
+
+def test_a_refusal_without_any_point_reads_as_not_solved():
+    # every pass a solver error (a 2.5-tonne crane's sigma = 0 solve): no margins at all
+    from jibcrane_core.mathematics.certify import LMISolverError
+    refusal = LMISolverError("solver_error", {}, "Theorem 2 not solved",
+                             attempts=[{"status": "solver_error"}] * 3)
+    best, n_optimal, n_passes = c4.refusal_passes(refusal)
+    assert np.isnan(best) and (n_optimal, n_passes) == (0, 3)
+    text = c4.sigma_zero_sentence(8, 8, n_optimal, n_passes, best)
+    _no_e_notation(text)
+    assert "No pass of the solver (3 in all) returns a point" in text
+    assert "undefined" not in text and "zero to rounding" not in text

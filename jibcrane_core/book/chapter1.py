@@ -158,7 +158,10 @@ def agreement_table(errors, n_points, name="tbl-nb01-agreement"):
                          index=pd.Index(list(AGREEMENT_ROWS.values()), name="check"))
     return book_table(frame, f"The three forms of the model compared at {n_points} points of "
                       "the box (the 8 vertices and random points): largest difference of an "
-                      "entry, or of an eigenvalue relative to the largest eigenvalue.", name)
+                      "entry relative to the largest entry, or of an eigenvalue relative to "
+                      "the largest eigenvalue and the eigenvalues' sensitivity (each scale "
+                      "taken as 1 when smaller), so that one tolerance serves any crane and "
+                      "any units.", name)
 
 
 def chord(l_grid, values, at=None):
@@ -196,10 +199,12 @@ def chord_figure(l_grid, a42, omega):
 
 
 def linearisation_sentence(n_points, error):
-    """The largest entry difference of the Jacobian of the Lagrange equations and eq. (25)."""
+    """The largest entry difference of the Jacobian of the Lagrange equations and eq. (25),
+    relative to eq. (25)'s largest entry (:func:`~jibcrane_core.mathematics.model.linearisation_error`)."""
     return (f"Over the {n_points} points the largest difference between an entry of the "
-            f"Jacobian of the Lagrange equations and the same entry of eq. (25) is "
-            f"{number(error, 2)}, the truncation error of the central differences.")
+            f"Jacobian of the Lagrange equations and the same entry of eq. (25), relative to "
+            f"the largest entry of eq. (25), is {number(error, 2)}, the truncation error of the "
+            f"central differences.")
 
 
 def row3_sentence(d_fixed, d_printed, n_at_origin):

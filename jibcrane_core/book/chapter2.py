@@ -275,8 +275,14 @@ def certificate_sentence(info, margins, cost_bound):
         f"($n=15$, $\\varepsilon$ = {number(eps, 2)}), and assembling $M$ from the stored "
         "numbers errs by the same order. The certification therefore accepts a block only if "
         f"its equilibrated margin exceeds $100\\varepsilon$ = {number(info.acceptance_rel_tol, 2)}; "
-        f"the smallest relative margin here is {number(ratio, 2)} times that, the smallest "
-        f"equilibrated margin {_cell(info.worst_equilibrated_margin, MARGIN_DIGITS)}. With $Y$ "
+        + (f"the smallest relative margin here is {number(ratio, 2)} times that, the smallest "
+           f"equilibrated margin {_cell(info.worst_equilibrated_margin, MARGIN_DIGITS)}. "
+           if ratio > 1 else
+           "the smallest relative margin here is below that, so the proof rests on the "
+           "equilibrated block $DMD$, a congruence that keeps the "
+           f"inertia of $M$ and resolves a block graded over many decades: its smallest "
+           f"margin is {_cell(info.worst_equilibrated_margin, MARGIN_DIGITS)}. ")
+        + "With $Y$ "
         "replaced by $KX_{11}$ for the stored $K$ the smallest relative margin is "
         f"{_cell(info.gain_relative_margin, MARGIN_DIGITS)}: the bound "
         "$J\\le\\tilde x(0)^TX_{11}^{-1}\\tilde x(0)$ holds for that $K$ exactly. The margin "

@@ -33,7 +33,7 @@ __all__ = ["PARAMETERS", "INVERSE_RATE_DIGITS", "MARGIN_DIGITS", "RELATIVE_MARGI
            "SPECTRUM_FLOOR", "MODEL_ROWS", "inverse_rate",
            "choose_gain",
            "vertex_matrices", "closed_form_blocks", "ClosedFormCheck", "closed_form_check",
-           "attempt", "refusal_passes", "theorem2_by_error_model", "margins_table",
+           "attempt", "refusal_passes", "theorem2_by_error_model", "verdict", "margins_table",
            "models_table", "vertex_spectra_figure", "results_record", "solver_report",
            "span_phrase", "closed_form_sentence", "margins_sentence", "no_certificate_sentence",
            "sigma_zero_sentence", "triangle_sentence", "summary_sentence"]
@@ -166,8 +166,11 @@ def attempt(solve, *args, **kwargs):
 
 
 def refusal_passes(refusal):
-    """``(best vertex margin, passes that reached the optimum, passes)`` of a refusal."""
-    best = min(v for k, v in refusal.margins.items() if k.startswith("eq23"))
+    """``(best vertex margin, passes that reached the optimum, passes)`` of a refusal; the
+    margin is NaN when no pass returned a point."""
+    # a solver that returned no point at all (every pass a solver error) has no margins: NaN
+    best = min((v for k, v in refusal.margins.items() if k.startswith("eq23")),
+               default=float("nan"))
     statuses = [a["status"] for a in getattr(refusal, "attempts", [])]
     return float(best), sum(s.startswith("optimal") for s in statuses), len(statuses)
 
@@ -186,9 +189,11 @@ def theorem2_by_error_model(plant, K_x, K_I, gamma_s, sigma, phi1_bounds, phi3_b
     dict
         error model -> ``dim_zeta``, ``n_vertices``, ``status``, ``margin``,
         ``closed_form_margin``, ``min_vertex_margin_original``, ``relative_margin``,
-        ``trace_P`` (NaN without a ``P``).
+        ``trace_P`` (NaN without a ``P``), ``closed_form_certified`` (the closed form of
+        eqs. (19), (23) strict at every vertex in numpy; absent without a ``P``).
     """
-    n_vertices = len(theorem2.theorem2_vertices(phi1_bounds, phi3_bounds, l_bounds))
+    vertices = theorem2.theorem2_vertices(phi1_bounds, phi3_bounds, l_bounds)
+    n_vertices = len(vertices)
     nan = float("nan")
     out = {}
     for em in checks.ERROR_MODEL_CHOICES:
@@ -202,16 +207,28 @@ def theorem2_by_error_model(plant, K_x, K_I, gamma_s, sigma, phi1_bounds, phi3_b
             continue
         res, _ = attempt(theorem2.theorem2_vertex_lmi, plant, K_x, K_I, P_em, gamma_s, sigma,
                          phi1_bounds, phi3_bounds, l_bounds, error_model=em)
+        check = closed_form_check(plant, K_x, K_I, P_em, gamma_s, sigma, vertices, em)
+        closed = {"closed_form_certified": bool(np.min(check.margins_original) > 0)}
         if res is None:
-            out[em] = failed | {"status": "not certified", "trace_P": float(np.trace(P_em))}
+            out[em] = failed | closed | {"status": "not certified",
+                                         "trace_P": float(np.trace(P_em))}
             continue
         out[em] = {"dim_zeta": int(res.X.shape[0]), "n_vertices": res.info["n_vertices"],
                    "status": res.info["status"], "margin": res.margin,
                    "closed_form_margin": res.closed_form_margin,
                    "min_vertex_margin_original": float(res.vertex_margins_original.min()),
                    "relative_margin": res.info["relative_margin"],
-                   "trace_P": float(np.trace(P_em))}
+                   "trace_P": float(np.trace(P_em))} | closed
     return out
+
+
+def verdict(by_model):
+    """Whether Theorem 2 holds for every error model of :func:`theorem2_by_error_model`, in
+    words: "holds" when each has a certificate checked in numpy (the solver's, or the closed
+    form's when the solver failed), else "does not hold for every error model"."""
+    certified = all(v["margin"] > 0 or v.get("closed_form_certified", False)
+                    for v in by_model.values())
+    return "holds" if certified else "does not hold for every error model"
 
 
 def _cell(x, digits=4):
@@ -416,10 +433,18 @@ def sigma_zero_sentence(n_vertices, trace, n_optimal, n_passes, best_margin,
     """The case sigma = 0, computed: the solver's best point and why it is not handed on.
 
     ``min_margin`` is the margin a Theorem 2 solve requires (its default, the package's).
+    Cases: a point re-evaluated at ``t = 0`` (the optimum reached or not); no point at all
+    (``best_margin`` NaN: every pass ended in a solver error).
     """
-    return (f"**The case $\\sigma=0$, computed.** The same program — maximise $t$ with "
+    head = (f"**The case $\\sigma=0$, computed.** The same program — maximise $t$ with "
             f"$X_s\\succeq tI$ and (23) $\\preceq -tI$ at the {n_vertices} vertices, "
-            f"$\\operatorname{{trace}}X_s$ = {trace} — is solved with $\\sigma=0$. The solver "
+            f"$\\operatorname{{trace}}X_s$ = {trace} — is solved with $\\sigma=0$. ")
+    if not np.isfinite(best_margin):
+        return (head + f"No pass of the solver ({n_passes} in all) returns a point (each "
+                "ends in a solver error), so there is nothing to "
+                "re-evaluate and no certificate is handed on. The package reports this as "
+                "*not solved*, neither *infeasible* nor a confirmation of the argument above.")
+    return (head + f"The solver "
             f"reaches its optimum in {count_phrase(n_optimal, n_passes, 'passes', spell=True)}"
             + (", at $t\\approx0$: re-evaluated with numpy, the best vertex margin of its point is "
                if n_optimal else ": re-evaluated with numpy, the best vertex margin of its points is ")
@@ -463,20 +488,29 @@ def summary_sentence(choice, error_model, n_vertices, check, t2, sigma):
     gain = ("the given gain" if choice.used == "given" else
             f"the gain of {chapter3.GAIN_LABELS.get(choice.used, choice.used)}")
     head = f"**Result.** With {gain} and the {model}, "
-    if np.min(check.margins_original) > 0:
+    closed_holds = bool(np.min(check.margins_original) > 0)
+    at_all = "at " + count_phrase(n_vertices, n_vertices, "vertices")
+    if t2 is not None:
         closed = (" The closed-form certificate built from the $P$ of eq. (15) holds at every "
                   "vertex as well, so the vertex test adds nothing to eq. (15) and "
-                  "$\\sigma>0$.")
-    else:
-        closed = (" The closed-form certificate is not strict either"
+                  "$\\sigma>0$." if closed_holds else
+                  " The closed-form certificate is not strict"
                   + (": with $\\sigma$ = 0 its weight block is zero." if sigma == 0 else "."))
-    if t2 is not None:
-        return (head + f"Theorem 2 holds at all {n_vertices} vertices: the solver's "
+        return (head + f"Theorem 2 holds {at_all}: the solver's "
                 f"certificate, re-evaluated with numpy, has a worst margin of "
                 f"{quantity(t2.margin, '1/s', MARGIN_DIGITS)}." + closed)
+    if closed_holds:
+        # the closed form is a certificate in its own right, checked in numpy
+        return (head + f"Theorem 2 holds {at_all}: the closed-form certificate built from the "
+                "$P$ of eq. (15), re-evaluated with numpy, has a worst margin of "
+                f"{quantity(np.min(check.margins_original), '1/s', MARGIN_DIGITS)}. The "
+                "solver's own search returned no certified point, a solver failure that does "
+                "not change this verdict.")
     why = ("with $\\sigma$ = 0 no strict certificate exists" if sigma == 0 else
            "the solver failed, which is not a proof that none exists")
-    return head + f"no certificate of Theorem 2 is handed on: {why}." + closed
+    return (head + f"no certificate of Theorem 2 is handed on: {why}. The closed-form "
+            "certificate is not strict either"
+            + (": with $\\sigma$ = 0 its weight block is zero." if sigma == 0 else "."))
 
 
 def solver_report(choice, error_model, t2, t2_refusal, zero_refusal):
