@@ -535,6 +535,13 @@ def test_tables_of_a_summary_follow_its_rows_and_the_checks():
     assert pivot.loc["a", "ideal"] == "2.0 / 2.5" and pivot.loc["b", "sampled"] == "5.0 / 5.5"
     assert pivot.loc["a", "sampled"] == "3.0 (ρ = 1.5) / left the region"
     assert pivot.loc["b", "ideal"] == "4.0 (unstable poles) / 4.5"
+    gone = table.copy()
+    gone.loc[2, ["iae", "outcome"]] = [np.nan, "left the region"]  # both directions left
+    assert comparison.pivot_frame(gone, "iae", "{:.1f}", {"A": "a", "B": "b"}).loc[
+        "a", "sampled"] == "left the region (both)"
+    as_printed = comparison.pivot_frame(table, "iae", lambda v: comparison.metric_number("iae", v),
+                                        {"A": "a", "B": "b"})
+    assert as_printed.loc["a", "ideal"] == "2.000 / 2.500"  # a function applied: chapter 5's digits
     metrics = comparison.metrics_frame(table, "ideal", {"A": "a", "B": "b"}, 30.0)
     assert metrics.loc[("a", "lowering"), "final error [mm]"] == 1.0
     assert metrics.loc[("b", "lowering"), "linear loop stable"] == "no"

@@ -140,8 +140,8 @@ def iae_table(res):
         "Friction IAE [m s] of the step per design and condition, lowering / hauling up, the "
         "noisy conditions averaged over the seeds (ρ: the sampled linear loop's spectral "
         "radius when it is 1 or more; unstable poles: the continuous linear loop is unstable; "
-        "the value is still the run's; left the region: the run left the admissible region).",
-        "tbl-nb09-iae")
+        "the value is still the run's; left the region: the run left the admissible region, "
+        "(both): in both directions).", "tbl-nb09-iae")
 
 
 def rms_table(res):

@@ -403,10 +403,9 @@ def _cell(row, column, fmt):
 
 def pivot_frame(table, column, fmt, labels):
     """``column`` of a :func:`summary` table as design x condition text, ``fmt`` (a format or
-    a function) applied,
-    one cell "lowering / hauling up" when the table has both directions; a run that left the
-    region reads "left the region", a value whose linear loop is unstable carries
-    "(ρ = ...)" or "(unstable poles)"."""
+    a function) applied, one cell "lowering / hauling up"; a run that left the region reads
+    "left the region" ("(both)": both directions did), a value whose linear loop is unstable
+    carries "(ρ = ...)" or "(unstable poles)"."""
     keys = ["design", "direction", "condition"] if "direction" in table else [
         "design", "condition"]
     cell = table.set_index(keys)
@@ -417,7 +416,8 @@ def pivot_frame(table, column, fmt, labels):
         for c in dict.fromkeys(table["condition"]):
             parts = [_cell(cell.loc[(n, d, c) if d is not None else (n, c)], column, fmt)
                      for d in directions]
-            out[labels[n]][CONDITION_LABELS[c]] = " / ".join(parts)
+            out[labels[n]][CONDITION_LABELS[c]] = ("left the region (both)" if len(parts) > 1 and set(
+                parts) == {"left the region"} else " / ".join(parts))  # a narrow cell
     frame = pd.DataFrame(out).T
     frame.index.name = "design"
     return frame
@@ -467,8 +467,7 @@ METRIC_SHORT = {"final error [mm]": "$e$ [mm]", "overshoot [%]": "OS [%]",
 
 
 def metric_readout(values, metric):
-    """``values`` (design -> ``metric`` in SI) one line per design as a visible cell prints
-    them (:func:`.designs.readout`), "Theorem 1: 8.540 m s"."""
+    """``values`` (design -> ``metric``, SI) one line per design (:func:`.designs.readout`)."""
     return readout(values, lambda v: metric_text(metric, v))
 
 
@@ -594,7 +593,8 @@ def removed_frame(table, no_friction, labels, baseline="theorem1"):
         for c in dict.fromkeys(table["condition"]):
             parts = [share_text(share.loc[(n, d, c)])
                      if math.isfinite(share.loc[(n, d, c)]) else "–" for d in directions]
-            out[labels[n]][CONDITION_LABELS[c]] = " / ".join(parts)
+            out[labels[n]][CONDITION_LABELS[c]] = ("left the region (both)" if len(parts) > 1 and set(
+                parts) == {"left the region"} else " / ".join(parts))  # a narrow cell
     frame = pd.DataFrame(out).T
     frame.index.name = "design"
     return frame
