@@ -117,8 +117,8 @@ def test_interior_sentence_cases():
     rows = {"paper": {"corner_min": 0.99, "affine": True},
             "augmented": {"corner_min": -0.2, "affine": False}}
     text = c3.interior_sentence(rows)
-    assert "0.99 for the paper's 4-state error (guaranteed by convexity)" in text
-    assert "−0.2 for the augmented 5-state error, not positive" in text
+    assert "0.9900 for the paper's 4-state error (guaranteed by convexity)" in text
+    assert "−0.2000 for the augmented 5-state error, not positive" in text
     assert c3.interior_sentence({}) == ""
 
 
@@ -183,7 +183,7 @@ def test_P_eigenvalues_have_one_rounding_in_sentence_summary_and_check_line(defa
     from jibcrane_core.book.wording import number
     from jibcrane_core.mathematics import lyapunov
     ev = np.linalg.eigvalsh(default_choice.P_res.P)
-    low, high = (number(v, c3.P_EIGENVALUE_DIGITS) for v in (ev[0], ev[-1]))
+    low, high = (number(v, c3.P_EIGENVALUE_DIGITS, zeros=True) for v in (ev[0], ev[-1]))
     margins = lyapunov.lyapunov_margins(CraneParameters(2.5, 1.0, 25.0), default_choice.K_x,
                                         default_choice.K_I, default_choice.P_res.P, (0.1, 0.7))
     sentence = c3.p_sentence(default_choice, "paper", margins, (0.1, 0.7))
@@ -192,10 +192,12 @@ def test_P_eigenvalues_have_one_rounding_in_sentence_summary_and_check_line(defa
     for text in (sentence, line, summary):
         assert low in text and high in text, text
     assert low == "0.598" and high == "66.2"
-    # margins that print alike are said once
-    assert "is 1 at both ends ($l$ = 0.1 and 0.7 m)" in sentence
-    assert "is 1 and 1.5 at $l$" in c3.p_sentence(default_choice, "paper", [1.0, 1.5],
-                                                  (0.1, 0.7))
+    # margins that print alike are said once; computed results keep their zeros
+    assert "is 1.000 at both ends ($l$ = 0.1 and 0.7 m)" in sentence
+    assert "is 1.000 and 1.500 at $l$" in c3.p_sentence(default_choice, "paper", [1.0, 1.5],
+                                                          (0.1, 0.7))
+    assert c3.latex_matrix([[0.862, -0.04445], [0.0, 2.5e5]], zeros=True) == (
+        r"\begin{bmatrix}0.8620 & -0.04445 \\ 0 & 2.500\times10^{5}\end{bmatrix}")
 
 
 def test_normalisation_table_has_one_notation_per_column(default_choice):

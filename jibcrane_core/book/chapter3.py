@@ -32,7 +32,7 @@ __all__ = ["GAIN_LABELS", "ERROR_MODEL_LABELS", "normalisation_label", "latex_ma
            "normalisation_frame", "normalisation_table", "GainWithP", "gain_with_common_P",
            "gain_sentence", "gain_statement", "integral_sign_readings", "integral_sign_sentence", "summary_sentence", "p_results",
            "reproducibility_text", "P_EIGENVALUE_DIGITS", "P_MARGIN_DIGITS", "p_sentence",
-           "p_check_line"]
+           "p_check_line", "margin_text"]
 
 #: The gains in words (tables and generated text).
 GAIN_LABELS = {"paper": "eq. (32)", "synthesized": "Theorem 1", "given": "given"}
@@ -42,8 +42,14 @@ _UNITS = {"10": "dm", "100": "cm", "1000": "mm"}
 #: Significant digits of the eigenvalues of ``P`` (eq. 15) wherever the book prints them
 #: (chapter 3's sentence, summary and check line, chapter 4's record).
 P_EIGENVALUE_DIGITS = 3
-#: Significant digits of a margin of eq. (15) wherever the book prints one.
+#: Significant digits of a margin of eq. (15) wherever the book prints one (:func:`margin_text`).
 P_MARGIN_DIGITS = 4
+
+
+def margin_text(margin):
+    """A margin of eq. (15) as the book prints it: :data:`P_MARGIN_DIGITS`, its trailing zeros
+    kept (a computed result: "1.000")."""
+    return number(margin, P_MARGIN_DIGITS, zeros=True)
 
 
 #: The named gains tried, in order, after the reader's when it admits no common P of eq. (15).
@@ -181,10 +187,12 @@ def normalisation_label(name, tex=True):
     return name
 
 
-def latex_matrix(M, digits=4):
+def latex_matrix(M, digits=4, zeros=False):
     """``M`` as a display-math ``bmatrix`` with ``digits`` significant digits (a vector is a
-    row): :func:`jibcrane_core.book.plots.latex_matrix`."""
-    return plots.latex_matrix(np.atleast_2d(np.asarray(M, dtype=float)), f"{{:.{digits}g}}")
+    row), trailing zeros kept if ``zeros`` (a computed result, as in
+    :func:`~jibcrane_core.book.wording.number`): :func:`jibcrane_core.book.plots.latex_matrix`."""
+    return plots.latex_matrix(np.atleast_2d(np.asarray(M, dtype=float)),
+                              f"{{:{'#' if zeros else ''}.{digits}g}}")
 
 
 def conjugate_modes(eigenvalues, zero=0.0):
@@ -307,8 +315,7 @@ def interior_table(rows, name="tbl-nb03-interior"):
 
     ``rows``: the rows of :func:`interior_check`.
     """
-    def margin(v):
-        return number(v, 6)
+    margin = margin_text
     frame = pd.DataFrame({
         ERROR_MODEL_LABELS[em]: {
             "affine in $1/l$": r["affine"],
@@ -331,7 +338,7 @@ def interior_sentence(rows):
     convexity, certified by this gain, not certified; a model without a row is left out)."""
     clauses = []
     for em, r in rows.items():
-        m = number(r["corner_min"], 6)
+        m = margin_text(r["corner_min"])
         if r["corner_min"] > 0:
             why = ("guaranteed by convexity" if r["affine"] else "a property of this gain, "
                    "not of the procedure: its $A_m(l)$ is not affine in $l$")
@@ -417,9 +424,11 @@ def gain_statement(choice, error_model, printed_sign_max_re):
     """
     name = choice.used or choice.requested
     head = gain_sentence(choice, error_model)
+    computed = name == "synthesized"  # its trailing zeros are its precision; a typed gain as typed
     return ((head + "\n\n" if head else "") +
-            f"The gain is {GAIN_LABELS[name]}: $K_x$ = ${latex_matrix(choice.K_x[None, :])}$, "
-            f"$K_I$ = {number(choice.K_I, 4)}. With the sign printed in "
+            f"The gain is {GAIN_LABELS[name]}: $K_x$ = "
+            f"${latex_matrix(choice.K_x[None, :], zeros=computed)}$, "
+            f"$K_I$ = {number(choice.K_I, 4, computed)}. With the sign printed in "
             f"eq. (33), $A_s+B_sK_x$ at $l_{{min}}$ has an eigenvalue with real part "
             f"{number(printed_sign_max_re)} 1/s: it is "
             f"{'unstable' if printed_sign_max_re > 0 else 'stable for this gain'} "
@@ -475,8 +484,8 @@ def summary_sentence(choice, error_model, rows_by_gain, tex=False):
     gain = GAIN_LABELS[choice.used]
     text = (f"With the gain of {gain}{'' if choice.status == 'requested' else ' (not the one requested)'}"
             f" and the {model}, eq. (15) has a certified common {P} at both ends of the rope "
-            f"range (smallest margin {number(choice.P_res.p_margin, P_MARGIN_DIGITS)}, "
-            f"eigenvalues of {P} {_span(ev[0], ev[-1], P_EIGENVALUE_DIGITS)})")
+            f"range (smallest margin {margin_text(choice.P_res.p_margin)}, "
+            f"eigenvalues of {P} {_span(ev[0], ev[-1], P_EIGENVALUE_DIGITS, True)})")
     factors = [r["factor"] for r in rows_by_gain.get(choice.used, [])[1:]]
     if not factors:
         return text + "."
@@ -485,9 +494,10 @@ def summary_sentence(choice, error_model, rows_by_gain, tex=False):
             "rate of ours.")
 
 
-def _span(low, high, digits=3):
-    """"from 0.6 to 66.2", or "all 1" when both print alike."""
-    a, b = number(low, digits), number(high, digits)
+def _span(low, high, digits=3, zeros=False):
+    """"from 0.6 to 66.2", or "all 1" when both print alike (``zeros``: as in
+    :func:`~jibcrane_core.book.wording.number`)."""
+    a, b = number(low, digits, zeros), number(high, digits, zeros)
     return f"all {a}" if a == b else f"from {a} to {b}"
 
 
@@ -499,14 +509,14 @@ def p_sentence(choice, error_model, margins, l_bounds):
     """
     P = choice.P_res.P
     ends = join(number(l, 4) for l in l_bounds)
-    printed = [number(m, P_MARGIN_DIGITS) for m in margins]
+    printed = [margin_text(m) for m in margins]
     at_ends = (f"is {printed[0]} at both ends ($l$ = {ends} m)" if len(set(printed)) == 1
                else f"is {join(printed)} at $l$ = {ends} m")
     return (f"For the {ERROR_MODEL_LABELS[error_model]} and the gain of "
             f"{GAIN_LABELS[choice.used]}, $P$ ({len(P)}$\\times${len(P)}) is\n\n"
-            f"$$P = {latex_matrix(P)},$$\n\n"
-            f"with eigenvalues "
-            f"{join(number(v, P_EIGENVALUE_DIGITS) for v in np.linalg.eigvalsh(P))}; the "
+            f"$$P = {latex_matrix(P, zeros=True)},$$\n\n"
+            "with eigenvalues "
+            f"{join(number(v, P_EIGENVALUE_DIGITS, True) for v in np.linalg.eigvalsh(P))}; the "
             f"margin $-\\lambda_{{max}}(A_m^TP+PA_m)$ {at_ends}; the "
             "normalisation asks for at least 1.")
 
@@ -514,8 +524,8 @@ def p_sentence(choice, error_model, margins, l_bounds):
 def p_check_line(P_res):
     """The stable, rounded printout of ``P`` checked by the notebook tests (nbval)."""
     ev = np.linalg.eigvalsh(P_res.P)
-    return (f"smallest margin of eq. (15): {number(P_res.p_margin, P_MARGIN_DIGITS)}; "
-            f"eigenvalues of P {_span(ev[0], ev[-1], P_EIGENVALUE_DIGITS)}")
+    return (f"smallest margin of eq. (15): {margin_text(P_res.p_margin)}; "
+            f"eigenvalues of P {_span(ev[0], ev[-1], P_EIGENVALUE_DIGITS, True)}")
 
 
 def p_results(choice, P_tri, refs, gamma_s):
