@@ -100,8 +100,7 @@ def number_column(values, digits=3, zeros=False):
     rounded = [float(f"{v:.{digits - 1}e}") for v in finite]
     if all(_is_decimal(r) for r in rounded if r != 0.0):
         return texts
-    return [_power_of_ten(v, digits, zeros) if math.isfinite(float(v)) and t != "0"
-            and not 1 <= abs(float(f"{float(v):.{digits - 1}e}")) < 10 else t
+    return [_power_of_ten(v, digits, zeros) if math.isfinite(float(v)) and t != "0" else t
             for v, t in zip(values, texts)]
 
 
@@ -239,9 +238,9 @@ def count_phrase(k, n, what, spell=False):
     """"all 8 vertices", "none of the 8 vertices", "3 of 8 vertices" (``what`` plural).
 
     The one home of a count of ``k`` out of ``n`` in words: every count reads "all n" when
-    ``k == n`` ("both" when n is 2), never "8 of the 8". A single item is never counted as a plural number ("none
-    of the 1 vertices"): it is "the only one of the vertices" or "none of the vertices (there
-    is only one)". ``spell``: numbers up to ten in words, as in running text ("all three
+    ``k == n`` ("both" when n is 2), never "8 of the 8". A single item is never counted as a
+    plural number ("none of the 1 vertices"): it is "the only one of the vertices" or "none
+    of the vertices (there is only one)". ``spell``: numbers up to ten in words, as in running text ("all three
     passes", "none of the five gains", "four of the five gains"); larger ones in digits.
     """
     k, n = int(k), int(n)
