@@ -240,8 +240,9 @@ def count_phrase(k, n, what, spell=False):
     The one home of a count of ``k`` out of ``n`` in words: every count reads "all n" when
     ``k == n`` ("both" when n is 2), never "8 of the 8". A single item is never counted as a
     plural number ("none of the 1 vertices"): it is "the only one of the vertices" or "none
-    of the vertices (there is only one)". ``spell``: numbers up to ten in words, as in running text ("all three
-    passes", "none of the five gains", "four of the five gains"); larger ones in digits.
+    of the vertices (there is only one)". ``spell``: numbers up to ten in words, as in
+    running text ("all three passes", "none of the five gains", "four of the five gains");
+    larger ones in digits.
     """
     k, n = int(k), int(n)
     if not 0 <= k <= n:
