@@ -64,9 +64,10 @@ def test_interval_sentence_states_the_grids_numbers():
     # float (issue 35: "201.51889292384726")
     result = chapter10.result_line(res)
     assert result.endswith(f"bound trace Z = {bound}")
-    for k in res.K:
-        entry = chapter10.wording.number(k, chapter10.GAIN_DIGITS)
-        assert entry in result and f"  - {entry}\n" in table.data
+    for k in res.K:  # a computed gain keeps its zeros ("−2.370"; chapter 2's gain_summary too)
+        entry = chapter10.wording.number(k, chapter10.GAIN_DIGITS, zeros=True)
+        assert f"  - {entry}\n" in table.data
+        assert chapter10.wording.number(k, chapter10.GAIN_DIGITS) in result
 
 
 def test_single_vertex_sentence_says_the_bound_is_the_riccati_optimum():

@@ -21,8 +21,8 @@ from .plots import column_figure
 from .tables import book_table
 
 __all__ = ["nominal_stiffness", "costs_figure", "step_runs", "steps_figure", "clip_text",
-           "costs_text", "cost_text", "grid_line", "designs_table", "record", "STEP_CLIP", "COST_DIGITS",
-           "GAIN_DIGITS", "result_line"]
+           "costs_text", "cost_text", "grid_line", "designs_table", "record", "STEP_CLIP",
+           "COST_DIGITS", "GAIN_DIGITS", "result_line"]
 
 #: The step figure's vertical range [m]: an unstable loop's response is drawn at its edge.
 STEP_CLIP = (-2.0, 4.0)
@@ -200,10 +200,12 @@ def grid_line(grid, cost_bound):
 
 def designs_table(designs):
     """Table of the designs (``{name: (K, frozen_grid result)}``): gains (:data:`GAIN_DIGITS`
-    significant digits, a true minus, no negative zero), largest cost on the grid (in words: "unbounded"
-    where a loop is unstable) and how many ``k`` each stabilises."""
+    significant digits, zeros kept as in chapter 2's printout, a true minus, no negative
+    zero), largest cost on the grid (in words: "unbounded" where a loop is unstable) and how
+    many ``k`` each stabilises."""
     frame = pd.DataFrame(
-        {**{f"$K_{i + 1}$": [wording.number(K[i], GAIN_DIGITS) for K, _ in designs.values()]
+        {**{f"$K_{i + 1}$": [wording.number(K[i], GAIN_DIGITS, zeros=True)
+                             for K, _ in designs.values()]
             for i in range(5)},
          "largest cost on the grid": [cost_text(g["actual_cost"].max())
                                       for _, g in designs.values()],
