@@ -97,12 +97,16 @@ def test_tables_have_no_e_notation_and_no_negative_zero():
     texts = [_table_text(c1.row3_table(poles, theta)),
              _table_text(c1.vertex_table(BOX.vertices, *c1.swing_modes(w))),
              _table_text(c1.agreement_table({"affine": 0.0, "open": 9.6e-16,
-                                             "closed": -0.0, "elimination": 2.8e-14}, 208))]
+                                             "closed": -0.0, "elimination": 2.8e-14}, 208, 8))]
     for text in texts:
         body = text.split("\n", 1)[1]  # the caption line may hold math
         assert not re.search(r"\de[-+]?\d", body), body
         assert not NEGATIVE_ZERO.search(body), body
     assert "9.6 × 10⁻¹⁶" in texts[2] and "−2.0218" in texts[1]
+    assert "at 208 points of the box (its 8 vertices and 200 random points)" in texts[2]
+    # a box with fixed rope speed and acceleration has two vertices, not "the 8 vertices"
+    assert "(its 2 vertices and 200 random points)" in _table_text(
+        c1.agreement_table({k: 0.0 for k in c1.AGREEMENT_ROWS}, 202, 2))
 
 
 def test_chord_of_an_affine_entry_is_the_entry():

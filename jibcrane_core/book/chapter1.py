@@ -43,7 +43,7 @@ BOX_FORMAT = f"{{:.{BOX_DIGITS}g}}"
 def check_points(box, n_random=200, seed=1):
     """The points of ``box`` the model forms are compared at, and a trolley state for each.
 
-    Returns ``(points, x0)``: ``points`` the 8 vertices then ``n_random`` uniform random
+    Returns ``(points, x0)``: ``points`` the box's vertices then ``n_random`` uniform random
     points ``(l, l', l'')``; ``x0`` one state ``[xi, 0, xi', 0]`` per point with standard
     normal trolley position and velocity (the linearisation about ``gamma = gamma' = 0``
     must not depend on them). Both from one generator seeded ``seed``.
@@ -152,13 +152,16 @@ AGREEMENT_ROWS = {"affine": "1. affine split (30) against eq. (28)",
                   "elimination": "3. descriptor form eliminated against 5-state model"}
 
 
-def agreement_table(errors, n_points, name="tbl-nb01-agreement"):
-    """The three checks of the model forms (largest difference of each) as the book's table."""
+def agreement_table(errors, n_points, n_vertices, name="tbl-nb01-agreement"):
+    """The three checks of the model forms (largest difference of each) as the book's table,
+    at ``n_points`` points of the box, its ``n_vertices`` vertices first (:func:`check_points`)."""
     frame = pd.DataFrame({"largest difference": [number(errors[k], 2) for k in AGREEMENT_ROWS]},
                          index=pd.Index(list(AGREEMENT_ROWS.values()), name="check"))
+    vertices = f"{n_vertices} {'vertex' if n_vertices == 1 else 'vertices'}"
     return book_table(frame, f"The three forms of the model compared at {n_points} points of "
-                      "the box (the 8 vertices and random points): largest difference of an "
-                      "entry, or of an eigenvalue relative to the largest eigenvalue.", name)
+                      f"the box (its {vertices} and {n_points - n_vertices} random points): "
+                      "largest difference of an entry, or of an eigenvalue relative to the "
+                      "largest eigenvalue.", name)
 
 
 def chord(l_grid, values, at=None):
