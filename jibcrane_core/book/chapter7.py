@@ -161,26 +161,23 @@ def gain_shape(K):
 
 
 def fit_numbers(params_fit, K_fit, samples, K_paper=PAPER_K):
-    """The numbers chapter 7 quotes about its best fit (glue names without ``nb07-``).
-
+    """The numbers chapter 7 quotes about its best fit, by glue name without ``nb07-``:
     ``m-j``, ``m-p``, ``k-t`` [kg, kg, N/A], ``mu = m_p/m_j``, ``b = k_t/(m_j - m_p)``,
-    ``max-err-4`` (largest ``|r_i|`` [%] of the gains other than ``K_gamma``), ``err-kg``
-    (``r_gamma`` [%]; ``err-kg-text`` in words, "−75 %"), ``r-g-paper`` and ``r-g-max`` (the
-    paper's ``K_gamma/|K_I|`` and the largest over the certified ``samples`` of the global
-    stage and the best fit ``K_fit``); ``...-text``: as the chapter's sentences print them.
+    ``max-err-4`` (the largest ``|r_i|`` [%] but ``K_gamma``'s), ``err-kg`` (``r_gamma`` [%]),
+    ``r-g-paper`` and ``r-g-max`` (the paper's ``K_gamma/|K_I|``, the largest over the
+    certified ``samples`` and ``K_fit``); ``*-text`` as the chapter prints them ("−75 %").
     """
     rel = relative_gain_error(K_fit, K_paper)
     shapes = [gain_shape(s["K"])[0] for s in samples if s["status"] == "ok" and s["K"]]
-    shapes.append(gain_shape(K_fit)[0])
+    r_g_max = float(max(s[K_GAMMA] for s in shapes + [gain_shape(K_fit)[0]]))
     m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
-    err4 = 100 * float(np.max(np.abs(np.delete(rel, K_GAMMA))))
-    r_paper, r_max = float(gain_shape(K_paper)[0, K_GAMMA]), float(max(s[K_GAMMA] for s in shapes))
-    return {"m-j": m_j, "m-p": m_p, "m-p-text": quantity(m_p, "kg", PLANT_DIGITS), "k-t": k_t,
-            "mu": m_p / m_j, "mu-text": number(m_p / m_j, COMBINATION_DIGITS), "b": k_t / (m_j - m_p),
-            "max-err-4": err4, "max-err-4-text": number(err4, ERROR_DIGITS),
-            "err-kg": 100 * float(rel[K_GAMMA]), "err-kg-text": whole_numbers(_pct(rel[K_GAMMA])),
-            "r-g-paper": r_paper, "r-g-paper-text": number(r_paper), "r-g-max": r_max,
-            "r-g-max-text": number(r_max)}
+    out = {"m-j": m_j, "m-p": m_p, "k-t": k_t, "mu": m_p / m_j, "b": k_t / (m_j - m_p),
+           "max-err-4": 100 * float(np.max(np.abs(np.delete(rel, K_GAMMA)))), "r-g-max": r_g_max,
+           "err-kg": 100 * float(rel[K_GAMMA]), "err-kg-text": whole_numbers(_pct(rel[K_GAMMA])),
+           "r-g-paper": float(gain_shape(K_paper)[0, K_GAMMA])}
+    return out | {f"{k}-text": number(out[k], digits) for k, digits in (
+        ("m-p", PLANT_DIGITS), ("mu", COMBINATION_DIGITS), ("max-err-4", ERROR_DIGITS),
+        ("r-g-paper", 3), ("r-g-max", 3))}  # the digits of the chapter's sentences
 
 
 def fit_table(K_fit, refine_rel, K_paper=PAPER_K):
