@@ -422,7 +422,7 @@ def test_ledger_sentences_with_and_without_a_recommendation():
                                 8.54, LABELS)
     assert text == ["With everything together the rule recommends design A.",
                     "Its friction IAE is 4.480 m s in the worse hoist direction, against "
-                    "8.540 m s for Theorem 1 alone and 8.540 m s with the paper's MRAC at the "
+                    "8.540 m s for Theorem 1 alone and 8.540 m s with the paper’s MRAC at the "
                     "printed rate.", "In the ideal world the best is design B, slow (2.520 m s).",
                     "Of the 3 designs, design C does not qualify with everything together."]
     several = say.ledger_sentences(_rc(failed={"C": {}, "D": {}}), _rc("ideal"), 8.54, 8.54,
@@ -433,7 +433,7 @@ def test_ledger_sentences_with_and_without_a_recommendation():
     none = say.ledger_sentences(_rc(best=None), _rc("ideal", best=None), 15.0, 15.0, LABELS)
     assert none == ["With everything together no design qualifies.",
                     "Theorem 1 alone reaches a friction IAE of 15.00 m s in the worse hoist "
-                    "direction, 15.00 m s with the paper's MRAC at the printed rate.",
+                    "direction, 15.00 m s with the paper’s MRAC at the printed rate.",
                     "In the ideal world no design qualifies."]
 
 

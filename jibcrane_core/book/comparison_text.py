@@ -479,14 +479,16 @@ def ledger_sentences(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels, dob
     ``mrac_share`` if given.
     """
     t1, mrac = _iae(theorem1_iae), _iae(mrac_printed_iae)
+    # typographic apostrophes: the introduction quotes this through {glue:text}, which is
+    # not smart-quoted
     if rec["best"] is None:
         out = ["With everything together no design qualifies.",
                f"Theorem 1 alone reaches a friction IAE of {t1} in the worse hoist direction, "
-               f"{mrac} with the paper's MRAC at the printed rate."]
+               f"{mrac} with the paper’s MRAC at the printed rate."]
     else:
         out = [f"With everything together the rule recommends {labels[rec['best']]}.",
                f"Its friction IAE is {_iae(rec['iae'])} in the worse hoist "
-               f"direction, against {t1} for Theorem 1 alone and {mrac} with the paper's MRAC "
+               f"direction, against {t1} for Theorem 1 alone and {mrac} with the paper’s MRAC "
                "at the printed rate."]
     out.append("In the ideal world no design qualifies." if rec_ideal["best"] is None else
                f"In the ideal world the best is {labels[rec_ideal['best']]} "
