@@ -204,6 +204,8 @@ PLANTED_PROSE = {
                                      "subscript", "λ_min"),
     "section number": ("<p>as shown in §2.3, the oracle</p>", "section-number", "§2"),
     "section number with a space": ("<p>see § 4</p>", "section-number", "§ 4"),
+    "straight apostrophe in pasted text": ('<p>against <span class="pasted-text">LQ only\'s'
+                                           "</span> run</p>", "straight-apostrophe", "'"),
     "negative zero in a table": (CAPTIONED.format(cell="−0.00 %"), "negative-zero", "−0.00"),
     "negative zero, ASCII minus": (CAPTIONED.format(cell="-0.0000"), "negative-zero", "-0.0000"),
     "negative zero of a complex number": (CAPTIONED.format(cell="-0.0000 +0.0000j"),
@@ -227,7 +229,8 @@ CLEAN_PROSE = (
     '<p>Set <code>t_final</code> to 40 and <code>results_path</code> to a file; the rate '
     '<span class="math notranslate nohighlight">\\(\\gamma_s\\)</span> = 5.5 × 10⁻⁵ and '
     '<span class="math">\\(K_\\gamma\\)</span> = −0.0236, a change of −0.05 % and −0.0001 m; '
-    "the information is infinite in no sense; γₛ and Kγ typed with Unicode; Section 2.3 of "
+    "the information is infinite in no sense; γₛ and Kγ typed with Unicode; the paper’s "
+    "gain; Section 2.3 of "
     'the paper; see <a href="https://example.invalid/a_b/c_d.html">https://example.invalid/a_b</a>; '
     "1_000 is a number; 10–0.5 m is a range; e.g. 2e is not a number.</p>"
     '<div class="cell_input"><div class="highlight"><pre>gamma_s = 5.5e-05  # §2</pre></div></div>'

@@ -58,6 +58,9 @@ cells and the Markdown and tables a cell displays, folded or not. They report
     a subscript typed with an underscore ("γ_s", "K_γ", "m_j"): a single letter, ``_``, and a
     subscript of at most three letters or digits. Write it as math (``$\\gamma_s$``) or, in
     text a cell generates as plain text, with a Unicode subscript ("γₛ").
+``straight-apostrophe``
+    a straight apostrophe between letters ("LQ only's"): Sphinx curls the book's own prose,
+    but not text pasted by ``{glue:text}``, so generated text that crosses pages writes "’".
 ``section-number``
     a hand-typed section number ("§2.3", "§ 4"): refer by label ({ref}), the paper's sections
     in words.
@@ -107,7 +110,7 @@ CHROMIUM_FLAGS = [
 ]
 FIGURE_MIN_RATIO = 0.75
 PROSE_KINDS = ("e-notation", "snake-case", "subscript", "section-number", "negative-zero",
-               "table-value")
+               "table-value", "straight-apostrophe")
 KINDS = ("mathjax", "raw-math", "raw-tex", "table-uncaptioned", "overflow", "code-overflow",
          "figure-shrunk", "broken-link", "number-broken", *PROSE_KINDS)
 
@@ -285,6 +288,7 @@ async (minRatio, mathjaxTimeoutMs) => {
 
 E_NOTATION = re.compile(r"(?<![\w.])[-+−]?\d+(?:\.\d+)?[eE][-+−]?\d+(?!\w)(?!\.\d)")
 TYPED_SECTION = re.compile(r"§\s?\d")
+STRAIGHT_APOSTROPHE = re.compile(r"(?<=[^\W\d_])'(?=[^\W\d_])")
 NEGATIVE_ZERO = re.compile(r"(?<![\w.])[-−]0(?:\.0+)?(?![\d.])")
 # A hyphen-minus as the sign of a number: not after a letter, digit, point or another dash.
 HYPHEN_MINUS = re.compile(r"(?<![\w.\-–−])-\.?\d[\d.]*")
@@ -315,6 +319,8 @@ def _text_defects(text: str, where: str, *, in_table: bool, names_allowed: bool)
         add("e-notation", m)
     for m in TYPED_SECTION.finditer(text):
         add("section-number", m)
+    for m in STRAIGHT_APOSTROPHE.finditer(text):
+        add("straight-apostrophe", m)
     for m in NEGATIVE_ZERO.finditer(text):
         add("negative-zero", m)
     if in_table:
