@@ -10,7 +10,7 @@ import pytest
 
 matplotlib.use("Agg")
 
-from jibcrane_core.book import chapter6, chapter6_figures, studies  # noqa: E402
+from jibcrane_core.book import chapter5, chapter6, chapter6_figures, studies  # noqa: E402
 from jibcrane_core.book.chapter import chapter_setup  # noqa: E402
 from jibcrane_core.book.chapter5 import CHAPTER5_DEFAULTS, METRIC_DIGITS  # noqa: E402
 from jibcrane_core.book.chapter5_runs import GAMMA_GRID  # noqa: E402
@@ -213,12 +213,13 @@ def test_left_box_clause_counts_in_words(n_left, n_supported, text):
     assert "of which" not in text
 
 
-def test_iae_change_range_has_one_resolution_and_a_case_for_each_outcome():
-    # a +0.03 % change beside −0.13 %: never "0 %" next to the finer end (Table 6.2's rule)
-    assert chapter6.iae_change_range([1 - 0.0013, 1.0003, 1.0]) == "−0.13 % to +0.03 %"
-    # an end that rounds to zero at the other's resolution: exact zero, or its own digits
-    assert chapter6.iae_change_range([1 - 0.0013, 1.0], " … ") == "−0.13 % … 0 %"
-    assert chapter6.iae_change_range([1 - 0.0013, 1 + 2.1e-5]) == "−0.13 % to +0.0021 %"
+def test_iae_change_range_quotes_its_ends_as_chapter5_does():
+    # the MRAC's IAE change has one rule book-wide (chapter5.iae_change): two digits to
+    # 0.01 %, "0" below 0.05 % (+0.03 % is 0 % there, as in Table 5.5)
+    assert chapter6.iae_change_range([1 - 0.0013, 1.0003, 1.0]) == "−0.13 % to 0 %"
+    assert chapter6.iae_change_range([1 - 0.00084, 1.00054]) == (
+        f"{chapter5.iae_change(1 - 0.00084)} % to {chapter5.iae_change(1.00054)} %")
+    assert chapter6.iae_change_range([1 - 0.00084, 1.00054]) == "−0.08 % to +0.05 %"
     # never "0 % to 0 %": every change below the floor, said once
     assert chapter6.iae_change_range([1 - 1e-6, 1 + 1e-6]) == "less than 0.05 % either way"
     assert chapter6.iae_change_range([0.979, 0.979]) == "−2.1 %"

@@ -24,7 +24,7 @@ import pandas as pd
 
 from ..mathematics import lq, simulate as sim
 from ..mathematics.printed import PAPER_K, PAPER_SIGMA
-from .chapter5 import CHAPTER5_DEFAULTS, METRIC_DIGITS, hoist_profile
+from .chapter5 import CHAPTER5_DEFAULTS, METRIC_DIGITS, hoist_profile, iae_change
 from .chapter5_runs import GAMMA_GRID
 from .studies import PLANT_AND_BOX, R_DECADES, friction_level, q_variants
 from .study_summaries import (claim_counts, friction_curve,
@@ -32,7 +32,7 @@ from .study_summaries import (claim_counts, friction_curve,
                               support_phrase,
                               signed_percent)
 from .tables import book_table
-from .wording import PERCENT_FLOOR, count_phrase, join, number, percent_column
+from .wording import PERCENT_FLOOR, count_phrase, join, number
 
 __all__ = ["FRICTION_SCALES", "Q_HEADER", "MC_SPREAD", "MC_PLANT_SPREAD", "StudyInputs", "study_inputs",
            "numbers", "q_label", "with_q_labels", "rate_label", "compared_rates",
@@ -53,15 +53,18 @@ _PROFILE = ("hoist_l_start", "hoist_l_end", "hoist_duration")
 Q_HEADER = r"$Q_\xi/Q_\gamma/Q_z$"
 
 
-def numbers(frame, digits=METRIC_DIGITS):
+def numbers(frame, digits=METRIC_DIGITS, zeros=False):
     """``frame`` with every numeric cell as :func:`.wording.number` text (significant digits,
-    "× 10ⁿ", no negative zero, "unbounded" for an infinite value); NaN stays missing ("–")."""
+    "× 10ⁿ", no negative zero, "unbounded" for an infinite value); NaN stays missing ("–").
+    ``zeros``: the frame holds computed results, whose floats keep their trailing zeros
+    ("0.1800"); an integer (a count) prints as is."""
     def cell(v):
         if v is None or v is pd.NA:
             return np.nan
         if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number)):
             return v
-        return np.nan if math.isnan(float(v)) else number(v, digits)
+        keep = zeros and not isinstance(v, (int, np.integer))
+        return np.nan if math.isnan(float(v)) else number(v, digits, keep)
     return frame.apply(lambda col: col.map(cell)).astype(object)
 
 
@@ -180,7 +183,7 @@ def _paper_sign_clause(ok):
         ours = ok[f"K_{j + 1}"].to_numpy(dtype=float)
         if len(ours) and k_paper != 0 and np.all(np.sign(ours) == -np.sign(k_paper)):
             entries.append(f"$K_{j + 1}$ ({'+' if k_paper > 0 else '−'}{number(abs(k_paper), 4)} "
-                           f"against {number(ours.min(), 2)} … {number(ours.max(), 2)})")
+                           f"against {number(ours.min(), 2)} to {number(ours.max(), 2)})")
     if not entries:
         return ""
     return (f" In {{numref}}`fig-nb06-qr-scaling` the gain of eq. (32) (dotted) has the opposite "
@@ -216,7 +219,7 @@ def weights_summary(qr, plant, Q_diag, q_variants_, l_bounds):
     fold = float(frozen.frozen.iloc[0] / frozen.frozen.iloc[-1]) if has else np.nan
     over = float(frozen.frozen.loc[R_mid] / abs(frozen.robust.loc[R_mid])) if has else np.nan
     table = book_table(
-        numbers(frozen).rename_axis("$R$ [–]").rename(columns={
+        numbers(frozen, zeros=True).rename_axis("$R$ [–]").rename(columns={
             "robust": "robust $K_1$ (Theorem 1) [A/m]",
             "frozen": f"frozen-$l$ Riccati $K_1$ ($l$ = {number(l_mid)} m) [A/m]",
             "cost": r"cost bound $\mathrm{tr}\,Z$ [–]"}),
@@ -224,7 +227,7 @@ def weights_summary(qr, plant, Q_diag, q_variants_, l_bounds):
         f"{Q_HEADER} = {base}.", "tbl-nb06-frozen-gain", index_format="{:g}")
     r_lo, r_hi = number(qr.R.min()), number(qr.R.max())
     text = (f"**What the weights do.** {_capital(count_phrase(int(qr.certified.sum()), len(qr), 'points'))} "
-            f"give a certified gain. Over four decades of $R$ ({r_lo} … {r_hi}) the certified "
+            f"give a certified gain. Over four decades of $R$ ({r_lo} to {r_hi}) the certified "
             f"robust gain for $Q$ = {base} moves by at most {number(100 * np.nanmax(K_spread), 2)} % "
             f"per entry and the guaranteed cost by {number(100 * cost_spread, 2)} %, while the "
             f"frozen-$l$ Riccati gain of the same weights changes by a factor "
@@ -248,38 +251,21 @@ def _simulated(frame):
                  & (frame.mrac_status == "ok")]
 
 
-def iae_change_range(iae_ratio, joiner=" to "):
+def iae_change_range(iae_ratio):
     """The range of the IAE change of LQ + MRAC against LQ only, as the text after "by".
 
-    Its two ends at one resolution (:func:`.wording.percent_column`: never "0 %" for +0.03 %
-    beside "−0.13 %"), e.g. "−0.13 % to +0.03 %", an end that rounds to zero there with its
-    own two digits ("−0.13 % to +0.0021 %"); one value when both ends print alike;
-    "less than 0.05 % either way" when every change is below :data:`.wording.PERCENT_FLOOR`;
-    "an undefined amount" for no finite ratio.
+    Its two ends by the book's one rule (:func:`.chapter5.iae_change`), e.g. "−0.13 % to 0 %";
+    one value when both ends print alike; "less than 0.05 % either way" when every change is
+    below :data:`.wording.PERCENT_FLOOR`; "an undefined amount" for no finite ratio.
     """
     ratios = np.asarray(iae_ratio, dtype=float)
     ratios = ratios[np.isfinite(ratios)]
     if not len(ratios):
         return "an undefined amount"
-    ends = (ratios.min(), ratios.max())
-    low, high = percent_column([1.0, 1.0], ends)
+    low, high = (f"{iae_change(r)} %" for r in (ratios.min(), ratios.max()))
     if low == high == "0 %":
         return f"less than {number(PERCENT_FLOOR)} % either way"
-    if low == high:
-        return low
-
-    def finer(text, ratio):
-        # an end that rounds to zero at the other end's resolution, with its own digits
-        # ("+0.0021 %"), never "0.00 %" (which reads as no change); an exact zero is "0 %"
-        if float(text.removesuffix(" %").replace("−", "-").replace("+", "")) != 0.0:
-            return text
-        pct = 100.0 * (float(ratio) - 1.0)
-        if pct == 0.0:
-            return "0 %"
-        digits = np.format_float_positional(abs(pct), precision=2, unique=False,
-                                            fractional=False, trim="-")  # never "2 × 10⁻⁴ %"
-        return f"{'+' if pct > 0 else '−'}{digits} %"
-    return f"{finer(low, ends[0])}{joiner}{finer(high, ends[1])}"
+    return low if low == high else f"{low} to {high}"
 
 
 def performance_summary(qp, base_Q, R_mid, gamma_s):
@@ -290,9 +276,9 @@ def performance_summary(qp, base_Q, R_mid, gamma_s):
         numbers(pd.DataFrame({
             "IAE, LQ only [m s]": at_R.lq_iae, "IAE, LQ + MRAC [m s]": at_R.mrac_iae,
             "$|e_{ss}|$, LQ only [mm]": 1e3 * at_R.lq_steady_state_error.abs(),
-            "peak $|u|$, LQ only [A]": at_R.lq_peak_u}).rename_axis(Q_HEADER)).assign(**{
-            # one resolution for the column: never "0 %" for +0.03 % beside "+0.054 %"
-            "IAE change by the MRAC": percent_column(np.ones(len(at_R)), at_R.iae_ratio)}),
+            "peak $|u|$, LQ only [A]": at_R.lq_peak_u}).rename_axis(Q_HEADER),
+            zeros=True).assign(**{
+            "IAE change by the MRAC [%]": [iae_change(r) or "–" for r in at_R.iae_ratio]}),
         f"Chapter 5's experiment with the gain of each $Q$ variant at $R$ = {number(R_mid)}, "
         f"LQ + MRAC at {rate_label(gamma_s)}.", "tbl-nb06-qr-performance")
     paper_q = ok[ok.Q == base_Q]
@@ -315,8 +301,10 @@ def gains_table(summary, gamma_s, sigma, refused=None):
     error models without a certified ``P`` of eq. (15) (``mrac_gains(...).attrs["refused"]``)."""
     rows = {
         em: {"IAE change at the chapter's point": signed_percent(s["iae_change_percent_at_chapter_point"]),
-             "final-error ratio at the chapter's point [–]": number(s["ratio_at_chapter_point"]["ess_ratio"]),
-             "residual-swing ratio at the chapter's point [–]": number(s["ratio_at_chapter_point"]["swing_ratio"]),
+             "final-error ratio at the chapter's point [–]": number(
+                 s["ratio_at_chapter_point"]["ess_ratio"], zeros=True),
+             "residual-swing ratio at the chapter's point [–]": number(
+                 s["ratio_at_chapter_point"]["swing_ratio"], zeros=True),
              "cells supported inside the Theorem 2 box": f"{s['supported_cells']} of {s['cells']}",
              "cells whose run left the box": str(s["left_box_cells"]),
              r"$\gamma_s$ supported for every $\sigma$": rate_list(s["gamma_s_supported_for_every_sigma"])}
@@ -344,13 +332,13 @@ def friction_summary(fl, rates):
     base = non[non.gamma_s == rates[0]].set_index("friction_scale").sort_index()
     lq_iae = base.lq_iae
     # the IAE with chapter 5's digits, as in every table of the chapter
-    shown = pd.DataFrame({("LQ only", "IAE [m s]"): lq_iae.map(lambda v: number(v, METRIC_DIGITS))})
+    shown = pd.DataFrame({("LQ only", "IAE [m s]"): lq_iae.map(lambda v: number(v, METRIC_DIGITS, zeros=True))})
     per_rate = {}
     for gs in rates:
         sub = non[non.gamma_s == gs].set_index("friction_scale").sort_index()
         per_rate[gs] = sub
         head = rate_label(gs)
-        shown[(head, "IAE ratio [–]")] = sub.iae_ratio.map(number)
+        shown[(head, "IAE ratio [–]")] = sub.iae_ratio.map(lambda v: number(v, zeros=True))
         shown[(head, "claim")] = np.where(sub.supported_inside_box, "supported",
                                           np.where(sub.left_box, "left the box", "no"))
     shown.index = [f"{s:g}" for s in shown.index]
@@ -370,14 +358,14 @@ def friction_summary(fl, rates):
     left = high.index[high.left_box.astype(bool)]
     scales = list(lq_iae.index)
     text = (f"**What friction does.** The IAE of the LQ loop goes from "
-            f"{number(lq_iae.iloc[0], METRIC_DIGITS)} m s without friction to "
-            f"{number(lq_iae.iloc[-1], METRIC_DIGITS)} m s "
+            f"{number(lq_iae.iloc[0], METRIC_DIGITS, zeros=True)} m s without friction to "
+            f"{number(lq_iae.iloc[-1], METRIC_DIGITS, zeros=True)} m s "
             f"with the friction of eq. (36) scaled by {number(scales[-1])} "
             f"({{numref}}`tbl-nb06-friction-level`). At {rate_label(rates[0])} the adaptive law "
             f"changes it by {low_change}; at {rate_label(rates[-1])} it supports the "
             f"claim inside the Theorem 2 box at {_scales(helped.index)}"
-            + (f" (IAE ratio {number(helped.iae_ratio.min())} … "
-               f"{number(helped.iae_ratio.max())} there)" if len(helped) else "")
+            + (f" (IAE ratio {number(helped.iae_ratio.min(), zeros=True)} to "
+               f"{number(helped.iae_ratio.max(), zeros=True)} there)" if len(helped) else "")
             + (f"; its run leaves the box at {_scales(left)}"
                if len(left) else "; its runs stay inside the box")
             + f". The linearised and the nonlinear crane differ by at most "
@@ -441,14 +429,14 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
     mc, ok = simulated_runs(mc)
     counts = claim_counts(mc)
     parts = monte_carlo_breakdown(mc)
-    shown = numbers(counts[list(_MC_COLUMNS)], 3).rename(columns=_MC_COLUMNS)
+    shown = numbers(counts[list(_MC_COLUMNS)], 3, zeros=True).rename(columns=_MC_COLUMNS)
     shown.index = [rate_label(gs) for gs in shown.index]
     table = book_table(
         shown.T.rename_axis("scenarios"),
         f"Monte Carlo over {mc_draws} seeded draws (seed {mc_seed}): the claim of Figs. 3–4 "
         "counted by chapter 5's rule (a run that left the box of eq. (34) is never counted as "
         "support); IAE ratio: LQ + MRAC / LQ only.", "tbl-nb06-monte-carlo")
-    cond = numbers(parts["table"], 3).set_axis(
+    cond = numbers(parts["table"], 3, zeros=True).set_axis(
         ["simulated", "supported", "left the box", "failed", "median IAE ratio [–]"], axis=1)
     cond.index = pd.MultiIndex.from_tuples(
         [(number(g, 2) if isinstance(g, float) else g, c) for g, c in cond.index],
@@ -466,14 +454,14 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
                                                     rates[-1], parts["order"])
     n_out = int((mc.status == "outside box").sum()) // len(rates)
     hi_left = int(hi.left_theorem2_box)
-    change = iae_change_range(lo_change, " … ")
+    change = iae_change_range(lo_change)
     text = (f"**Monte Carlo.** Over {mc_draws} scenarios ({int(hi.n)} simulated without "
             f"failure; {{numref}}`tbl-nb06-monte-carlo`), the adaptive law at "
             f"{rate_label(rates[0])} changes the IAE by {change} and supports the claim inside "
             f"the Theorem 2 box in {support_phrase(lo)}; at {rate_label(rates[-1])} it "
             f"supports it inside the box in "
             f"{count_phrase(int(hi.supported_inside_theorem2_box), int(hi.n), 'scenarios')} "
-            f"(median IAE ratio {number(hi.median_iae_ratio)})"
+            f"(median IAE ratio {number(hi.median_iae_ratio, zeros=True)})"
             + left_box_clause(hi_left, int(hi.supported_left_box))
             + (f" {n_out} drawn profiles left the box of eq. (29) and were not simulated."
                if n_out else "") + f" {sentence}")
@@ -526,7 +514,7 @@ def summary_text(weights, qr, gains, error_model, rates, monte_carlo):
         f"by {signed_percent(s['iae_change_percent_at_chapter_point'])} at the chapter's "
         "$(\\gamma_s, \\sigma)$; inside the Theorem 2 box "
         + (f"the claim of Figs. 3–4 is supported for every $\\sigma$ at $\\gamma_s$ = "
-           f"{rate_list(every)} " if every
+           f"{rate_list(every, 'and')} " if every
            else "no $\\gamma_s$ of the grid supports the claim of Figs. 3–4 for every $\\sigma$ ")
         + "({numref}`tbl-nb06-mrac-gains`).",
         f"* **Friction and Monte Carlo.** At {rate_label(rates[-1])} the claim is supported "
@@ -556,8 +544,11 @@ def live_sweep_table(live, name="book_small"):
     cols = {"status": "status", "param.friction_scale": "friction scale [–]", "param.R": "$R$ [–]",
             "error_parameter": "parameter named", "result.metrics.lq.iae": "IAE, LQ only [m s]",
             "result.metrics.lq_mrac.iae": "IAE, LQ + MRAC [m s]"}
+    table = live[list(cols)].set_axis(list(cols.values()), axis=1).set_index("status")
+    shown, iae = numbers(table), [cols["result.metrics.lq.iae"], cols["result.metrics.lq_mrac.iae"]]
+    shown[iae] = numbers(table[iae], zeros=True).to_numpy()  # results; the parameters as typed
     return book_table(
-        numbers(live[list(cols)].set_axis(list(cols.values()), axis=1).set_index("status")),
+        shown,
         "The points of the live papermill sweep of chapter 5 after the second "
         "call (a failed point names its parameter; –: not set, chapter 5's default).",
         "tbl-nb06-live-sweep")

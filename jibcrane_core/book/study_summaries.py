@@ -23,6 +23,7 @@ import pandas as pd
 from ..mathematics import simulate as sim
 from ..mathematics.checks import (check_choice, check_count, check_nonnegative, check_positive,
                                   check_real)
+from .chapter5 import iae_change
 from .wording import count_phrase, join, number, percent
 
 __all__ = ["iae_change_percent", "rate_list", "claim_counts", "mismatch_bins",
@@ -56,19 +57,24 @@ def iae_change_percent(iae_ratio):
     return 100.0 * (ratio - 1.0)[()]
 
 
-def rate_list(values):
+def rate_list(values, conjunction=None):
     """Rates as the text quotes them (``"0.55, 5.5"``, ``"5.5 × 10⁻⁵"``; ``"none"`` if
-    empty), two significant digits by :func:`.wording.number`."""
+    empty), two significant digits by :func:`.wording.number`; with a ``conjunction`` as a
+    sentence lists them (``"0.55 and 5.5"``, :func:`.wording.join`)."""
     if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
         raise ValueError(f"values must be a list of rates, got {values!r}")
-    return ", ".join(number(check_real(f"values[{i}]", v), 2) for i, v in enumerate(values)) \
-        or "none"
+    texts = [number(check_real(f"values[{i}]", v), 2) for i, v in enumerate(values)]
+    if not texts:
+        return "none"
+    return ", ".join(texts) if conjunction is None else join(texts, conjunction)
 
 
-def signed_percent(value, digits=2):
-    """A relative change already in per cent as text: "+1.2 %", "−0.11 %", "0 %" (below
-    0.05 %), by :func:`.wording.percent`'s rule; a value that is not finite in words."""
-    return percent(100.0, 100.0 + float(value), digits) or number(value)
+def signed_percent(value):
+    """The MRAC's IAE change against LQ only, given in per cent, as text by the book's one
+    rule for it (:func:`.chapter5.iae_change`): "−0.08 %", "+3.1 %", "0 %" (below 0.05 %); a
+    value that is not finite in words."""
+    text = iae_change(1.0 + float(value) / 100.0)
+    return number(value) if text is None else f"{text} %"
 
 
 def _ok(frame):
@@ -322,7 +328,7 @@ def mrac_gains_sentence(error_model, summary):
         if kept else "")
     return (f"With the {error_model} error model, at the chapter's point, LQ + MRAC {effect}. "
             + (f"Inside the Theorem 2 box the claim is supported for every $\\sigma$ at "
-               f"$\\gamma_s$ = {rate_list(every)} " if every
+               f"$\\gamma_s$ = {rate_list(every, 'and')} " if every
                else "Inside the Theorem 2 box no $\\gamma_s$ of the grid supports the claim for "
                "every $\\sigma$ ")
             + f"(the claim holds inside the box in "
