@@ -193,7 +193,9 @@ def test_tie_break_paragraph_cases():
     text = chapter7.tie_break_paragraph(_study(), rel)
     assert "moves $K_\\gamma$ by 7 %" in text and "far below" in text
     # the spread runs over the certified slacks: from the optimum (rho = 0) to 0.1 %
-    assert "letting the bound rise from the optimum to 0.1 % above it" in text
+    assert "etting the bound rise from the optimum to 0.1 % above it" in text
+    # the same span at both plants: one sentence naming both, not the sentence twice
+    assert text.count("etting the bound rise") == 1 and "at the best plant" in text
     assert "not a solver artefact" in text
     study = _study()
     study["diagnostics"]["default"]["tie_break"]["K"][0] = None
@@ -240,7 +242,9 @@ def test_verdict_and_implications():
     every = chapter7.implications_text(np.full(5, 0.05), summaries)
     assert "all five gains" in every and "mismatch" not in every
     none = chapter7.implications_text(np.full(5, 0.5), summaries, ["upper bound of $k_t$"])
-    assert "reproduces none of the five gains of eq. (32) within 10 % at the best plant." in none
+    assert "reproduces none of the five gains of eq. (32) within 10 % at the best plant;" in none
+    # the clause says whether the fit matches: the verdict is not said again after it
+    assert "does not match" not in text and "The best fit" not in text
     assert "but not" not in none and "caveat: the fit lies on the upper bound of $k_t$" in none
     assert "caveat" not in text
 
@@ -263,8 +267,8 @@ def test_tables_have_no_e_notation_nan_or_negative_zero(tables):
 def test_table_captions_say_the_gains_are_tie_break_points():
     scaling, _ = chapter7.identifiability_tables(_study(), 1e-4)
     # (no-break spaces keep a number whole in tables: read as spaces)
-    assert "tie-break points at slack ρ = 1 × 10⁻⁴" in scaling.data.replace("\xa0", " ")
-    assert "tie-break point of Theorem 1 at slack ρ = 1 × 10⁻⁴" in chapter7.fit_table(
+    assert "tie-break points at slack $\\rho$ = 1 × 10⁻⁴" in scaling.data.replace("\xa0", " ")
+    assert "tie-break point of Theorem 1 at slack $\\rho$ = 1 × 10⁻⁴" in chapter7.fit_table(
         PAPER, 1e-4).data.replace("\xa0", " ")
 
 

@@ -148,10 +148,9 @@ def _slack(rho):
     return number(rho, 2)
 
 
-def _cell(x, digits=3):
-    """A number for a table cell: :func:`number` ("1 × 10⁻⁴"; the table keeps it on one
-    line, :mod:`jibcrane_core.book.tables`)."""
-    return number(x, digits)
+def _cell(x, digits=3, zeros=False):
+    """:func:`number` for a table cell ("1 × 10⁻⁴"), ``zeros`` for a computed result."""
+    return number(x, digits, zeros)
 
 
 def gain_shape(K):
@@ -184,15 +183,15 @@ def fit_table(K_fit, refine_rel, K_paper=PAPER_K):
     """Table of eq. (32) beside the best fit's gain and their relative errors [%]."""
     rel = relative_gain_error(K_fit, K_paper)
     df = pd.DataFrame({"paper, eq. (32)": [_cell(v, GAIN_DIGITS) for v in K_paper],
-                       "best fit": [_cell(v, GAIN_DIGITS) for v in K_fit],
+                       "best fit": [_cell(v, GAIN_DIGITS, True) for v in K_fit],
                        "relative error [%]": [_pct(v)[:-2] for v in rel]},
                       index=list(GAIN_TEX))
     df.index.name = r"gain ($u=-K\tilde x$)"
     return book_table(df, "The paper's gain, eq. (32), and the gain of Theorem 1 at the "
                       "best-fitting plant. Like every gain of the search, the fit's is the "
-                      f"tie-break point of Theorem 1 at slack ρ = {_slack(refine_rel)} (the "
-                      "bound may rise by that fraction): the optimum is flat in K, and the "
-                      "tie-break makes K a smooth function of the plant.", "tbl-nb07-fit")
+                      f"tie-break point of Theorem 1 at slack $\\rho$ = {_slack(refine_rel)} (the "
+                      "bound may rise by that fraction): the optimum is flat in $K$, and the "
+                      "tie-break makes $K$ a smooth function of the plant.", "tbl-nb07-fit")
 
 
 def _at_bound(value, bounds):
@@ -314,7 +313,7 @@ def identifiability_tables(study, refine_rel):
         js, sens = (study["diagnostics"][label][k] for k in ("joint_scaling", "sensitivity"))
         if "error" not in js:
             for s_, K_s in zip(js["factors"], js["K"]):
-                scaling[(PLANT_LABELS[label], _cell(s_))] = [_cell(v, 5) for v in K_s]
+                scaling[(PLANT_LABELS[label], _cell(s_))] = [_cell(v, 5, True) for v in K_s]
         if "error" not in sens:
             sv = np.array(sens["singular_values"])
             weak = np.array(sens["right_singular_vectors"])[-1]
@@ -327,9 +326,9 @@ def identifiability_tables(study, refine_rel):
         "$s_1$", "$s_2$", "$s_3$", r"$v_3$: $\log m_j$", r"$\log m_p$", r"$\log k_t$"])
     sens.index.name = "plant"
     return (book_table(scaling, "Theorem 1's gain when $(m_j, m_p, k_t)$ are scaled together "
-                       f"by $s$. The gains shown are the tie-break points at slack ρ = "
+                       f"by $s$. The gains shown are the tie-break points at slack $\\rho$ = "
                        f"{_slack(refine_rel)}, the kind of gain the search compares with eq. "
-                       "(32): the optimum of Theorem 1 is flat in K (see the next section), "
+                       "(32): the optimum of Theorem 1 is flat in $K$ (see the next section), "
                        "and the tie-break picks one point of it.",
                        "tbl-nb07-scaling"),
             book_table(sens, "Singular values $s_i$ of the Jacobian $\\partial r/\\partial"
@@ -347,9 +346,9 @@ def tie_break_tables(study):
         if "error" in tb:
             continue
         for rho, K_r, ref, cb in zip(tb["slacks"], tb["K"], tb["refined"], tb["cost_bound"]):
-            gains = [_cell(v, 5) for v in K_r] if K_r is not None else [None] * 5
+            gains = [_cell(v, 5, True) for v in K_r] if K_r is not None else [None] * 5
             slack = _cell(rho, 2) + (" (tie-break failed)" if rho > 0 and not ref else "")
-            rows[(PLANT_LABELS[label], slack)] = [*gains, None if cb is None else _cell(cb, 6)]
+            rows[(PLANT_LABELS[label], slack)] = [*gains, None if cb is None else _cell(cb, 6, True)]
         if tb["spread"] is not None:
             spread[PLANT_LABELS[label]] = [_cell(100 * v, 2) for v in tb["spread"]]
     df = pd.DataFrame.from_dict(rows, orient="index",
@@ -374,7 +373,7 @@ def tie_break_paragraph(study, rel_error):
     """
     rel_error = np.asarray(rel_error, dtype=float)
     worst = int(np.argmax(np.abs(rel_error)))
-    parts, spreads = [], []
+    parts, spreads, measured = [], [], {}
     for label in ("default", "best"):
         tb = study["diagnostics"][label]["tie_break"]
         where = "At the default plant" if label == "default" else "At the best plant"
@@ -388,9 +387,14 @@ def tie_break_paragraph(study, rel_error):
         lo, hi = (number(100 * f(slacks), 2) for f in (min, max))
         span = (f"from the optimum to {hi} % above it" if min(slacks) == 0 else
                 f"from {lo} % to {hi} % above the optimum")
+        measured[label] = (span, number(sp[K_GAMMA], 2), number(np.max(np.delete(sp, K_GAMMA)), 2))
         parts.append(f"{where} letting the bound rise {span} moves $K_\\gamma$ by "
-                     f"{number(sp[K_GAMMA], 2)} % and the other gains by up to "
-                     f"{number(np.max(np.delete(sp, K_GAMMA)), 2)} %.")
+                     f"{measured[label][1]} % and the other gains by up to {measured[label][2]} %.")
+    (sd, kd, od), (sb, kb, ob) = (measured.get(k, (k,) * 3) for k in ("default", "best"))
+    if sd == sb:  # the same span at both plants: one sentence, not the same one twice
+        parts = [f"Letting the bound rise {sd} moves $K_\\gamma$ by {kd} % at the default plant "
+                 f"and by {kb} % at the best plant, and the other gains by up to "
+                 + (f"{od} % at both." if od == ob else f"{od} % and {ob} %.")]
     s = " ".join(parts)
     if spreads:
         s += (" The optimum is flat in $K$: the paper's four-digit $K$ pins the plant only as "
@@ -491,9 +495,8 @@ def implications_text(rel_error, summaries, edges=(), tolerance=GAIN_MATCH_TOLER
     first = (f"* Our Theorem 1 reproduces {_of_five(int(within.sum()))} of eq. (32) within "
              f"{tol} at the best plant"
              + (f", but not {join(missed)}" if missed and within.any() else "")
-             + ". The best fit "
-             f"{verdict(rel_error, tolerance)}; the package keeps its default plant ({default}), "
-             "which is an assumption, not a recovered value.")
+             + f"; the package keeps its default plant ({default}), which is an assumption, "
+             "not a recovered value.")
     sv = summaries["default"]["sv13"]
     second = ("* Only two plant combinations are identifiable from $K$ (mass ratio and actuator "
               "gain); the joint scale of $(m_j, m_p, k_t)$ is not." if math.isfinite(
@@ -539,7 +542,7 @@ def plant_line(params):
 
 def gain_errors_line(K, rel_error):
     """A gain and its relative errors against eq. (32) as Table 7.1 prints them."""
-    return (f"K = [{', '.join(number(k, GAIN_DIGITS) for k in K)}]\n"
+    return (f"K = [{', '.join(number(k, GAIN_DIGITS, zeros=True) for k in K)}]\n"
             f"relative errors: {', '.join(_pct(e) for e in rel_error)}")
 
 
@@ -551,7 +554,7 @@ def fit_printout(params_fit, K_fit, K_paper=PAPER_K):
              f"{number(k_t / (m_j - m_p), COMBINATION_DIGITS)} N/(A kg)",
              f"{'gain':>12} {'paper':>9} {'fit':>9} {'rel. error':>11}"]
     for name, kp, kf, e in zip(GAIN_NAMES, K_paper, K_fit, relative_gain_error(K_fit, K_paper)):
-        lines.append(f"{name:>12} {number(kp, GAIN_DIGITS):>9} {number(kf, GAIN_DIGITS):>9} "
+        lines.append(f"{name:>12} {number(kp, GAIN_DIGITS):>9} {number(kf, GAIN_DIGITS, zeros=True):>9} "
                      f"{_pct(e):>11}")
     return "\n".join(lines)
 
