@@ -427,7 +427,7 @@ def lyapunov_sentence(t, V, figure="fig-nb02-ltv"):
     ratio, horizon = V[-1] / V[0], quantity(t[-1], "s", 3)
     how = trend(1.0, ratio)
     if how == "falls":
-        s = f"Along this motion $V$ falls to {number(ratio, 2)} of its initial value in {horizon}"
+        s = f"Along this motion $V$ falls to {_cell(ratio, 2)} of its initial value in {horizon}"
     elif how == "rises":
         s = f"Along this motion $V$ rises to {number(ratio, 3)} times its initial value in {horizon}"
     else:
@@ -436,7 +436,7 @@ def lyapunov_sentence(t, V, figure="fig-nb02-ltv"):
     largest = float(step.max())
     if largest < 0:
         s += (f"; it decreases at {count_phrase(step.size, step.size, 'output steps')}, by at least "
-              f"{number(-largest, 2)} of $V(0)$")
+              f"{_cell(-largest, 2)} of $V(0)$")
     elif largest == 0:
         s += "; it never increases from one output step to the next"
     else:

@@ -25,6 +25,7 @@ from ..mathematics import checks, lyapunov, reference, theorem2
 from ..mathematics.certify import LMICertificationError
 from ..mathematics.config import THEOREM2_MIN_MARGIN
 from . import chapter3
+from .chapter2 import GAIN_DIGITS, gain_list
 from .plots import column_figure, tex_number
 from .tables import book_table
 from .wording import NUMBER_WORDS, count_phrase, number, quantity
@@ -482,7 +483,8 @@ def summary_sentence(choice, error_model, n_vertices, check, t2, sigma):
 def solver_report(choice, error_model, t2, t2_refusal, zero_refusal):
     """The reproducibility printout: gain, ``P``, the solver records and refused passes."""
     n_e = reference.error_dimension(error_model)
-    lines = [f"K_x = {choice.K_x}  K_I = {choice.K_I}", f"gain: {choice.note}",
+    lines = [f"K = {gain_list(np.r_[choice.K_x, choice.K_I], GAIN_DIGITS)} (K_x | K_I)",
+             f"gain: {choice.note}",
              f"error model {error_model!r}: e has {n_e} states, P is {n_e}x{n_e}"]
     lines += [f"gain {name!r} not used: {why}" for name, why in choice.failures.items()]
     if choice.P_res is not None:

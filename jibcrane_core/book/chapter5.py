@@ -40,15 +40,14 @@ from ..mathematics.certify import LMICertificationError
 from ..mathematics.friction import FrictionParameters, coulomb_coefficient
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from .chapter import chapter_setup
-from .chapter2 import GAIN_DIGITS
 from . import wording
 
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
            "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_change", "iae_words", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
-           "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS", "gain_texts",
+           "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS",
            "MRAD_PER_RAD", "PEAK_SWING_HEADER", "RESIDUAL_SWING_HEADER", "swing_quantity",
-           "factor_texts", "gains_in_words",
+           "factor_texts",
            "PERCENT_STEP", "metric_quantity"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
@@ -311,21 +310,6 @@ def build_design(validated, *, all_gains=True):
             setups[(name, em)] = sim.mrac_setup(plant, K, P, checked["gamma_s"],
                                                 checked["sigma"], error_model=em)
     return Design(checked, plant, box, friction, profile, gain_name, gains, setups, refused)
-
-
-def gain_texts(design):
-    """Each gain of ``design`` (``K_1 ... K_5``) as the chapter's table and printout show it:
-    chapter 2's :data:`~jibcrane_core.book.chapter2.GAIN_DIGITS` significant digits, the
-    synthesized gain (a computed result) with its trailing zeros ("0.1580"), a printed or
-    given gain as typed ("−0.0236"). Returns gain name -> list of texts."""
-    return {name: [wording.number(k, GAIN_DIGITS, zeros=name == "synthesized") for k in K]
-            for name, K in design.gains.items()}
-
-
-def gains_in_words(design):
-    """The gains of ``design`` as a :class:`.wording.Readout`, one line per gain, entries as in
-    the chapter's table (:func:`gain_texts`)."""
-    return wording.Readout({name: ", ".join(t) for name, t in gain_texts(design).items()})
 
 
 def design(*, all_gains=True, **parameters):

@@ -17,10 +17,11 @@ import pandas as pd
 from ..mathematics.checks import ERROR_MODEL_CHOICES
 from ..mathematics.printed import PAPER_GAMMA_S
 from . import animation, wording
+from .chapter2 import GAIN_DIGITS
 from .chapter3 import ERROR_MODEL_LABELS, GAIN_LABELS, normalisation_label
 from .chapter5 import (METRIC_DIGITS, MRAD_PER_RAD,
                        PEAK_SWING_HEADER, RESIDUAL_SWING_HEADER, claim_parts, factor_texts,
-                       gain_texts, iae_change, metric_quantity)
+                       iae_change, metric_quantity)
 from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTION_WORDS,
                                   DIRECTIONS, rope_words)
 from .chapter5_runs import FIGURE_RUNS, RUN_NAMES
@@ -29,7 +30,8 @@ from .plots import (BOOK_DPI, BOOK_METRIC_LABELS, COLUMN_WIDTH_IN, column_figure
                     decimal_log_axis, metrics_frame, tex_number)
 from .tables import book_table
 
-__all__ = ["gains_table", "gamma_study_figure", "support_table", "figs34_figure",
+__all__ = ["gain_texts", "gains_in_words", "gains_table",
+           "gamma_study_figure", "support_table", "figs34_figure",
            "metrics_table", "verdict_table", "detail_figure", "normalisation_runs_table",
            "drift_figure", "friction_laws_figure", "friction_laws_table", "law_mrac_table",
            "directions_table", "directions_figure", "crane_animation", "ANIMATION_FRAMES_PER_S",
@@ -47,6 +49,21 @@ _RATIO_TITLES = {"iae": "IAE", "steady_state_error": "final error $|e_{ss}|$",
 
 def _gain(name):
     return f"$K$ of {GAIN_LABELS.get(name, name)}"
+
+
+def gain_texts(design):
+    """Each gain of ``design`` (``K_1 ... K_5``) as the chapter's table and printout show it:
+    chapter 2's :data:`~jibcrane_core.book.chapter2.GAIN_DIGITS` significant digits, the
+    synthesized gain (a computed result) with its trailing zeros ("0.1580"), a printed or
+    given gain as typed ("−0.0236"). Returns gain name -> list of texts."""
+    return {name: [wording.number(k, GAIN_DIGITS, zeros=name == "synthesized") for k in K]
+            for name, K in design.gains.items()}
+
+
+def gains_in_words(design):
+    """The gains of ``design`` as a :class:`.wording.Readout`, one line per gain, entries as in
+    the chapter's table (:func:`gain_texts`)."""
+    return wording.Readout({name: ", ".join(t) for name, t in gain_texts(design).items()})
 
 
 def gains_table(design):

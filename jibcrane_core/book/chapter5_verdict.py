@@ -156,9 +156,13 @@ def _best_lines(res, rate_words):
         inert = _gammas(st.gamma_s[st.inert[k]])
         lines.append(
             f"* Over seven decades of $\\gamma_s$ ({{numref}}`tbl-nb05-support`) the claim is "
-            f"supported at {held} for this gain and error model"
+            f"supported inside the Theorem 2 box at {held} for this gain and error model"
             + (f"; the MRAC is inert at {inert}. " if inert else ". ")
-            + f"The best rate is {tex_number(res.gamma_best)}, "
+            # the best rate's pool, as Table 5.2 (simulate.best_supported_rate)
+            + ("The best rate is " if st.supported_inside[k].any() else
+               "The best rate, from runs that left the box, is " if st.supported[k].any() else
+               "No rate supports the claim; the one with the lowest IAE is ")
+            + f"{tex_number(res.gamma_best)}, "
             f"{tex_number(norm.needed, FACTOR_DIGITS)} times {rate_words} under our "
             f"normalisation ({{numref}}`tbl-nb05-verdict`). There {which}. With the MRAC at "
             f"this rate: {best['text']}.")
