@@ -209,8 +209,8 @@ def test_vertex_table_says_unbounded_not_inf():
 
 
 @pytest.mark.parametrize("V, expected", [
-    ([1.0, 0.5, 0.1], "falls to 0.1 of its initial value in 2 s; it decreases at all 2 output "
-                      "steps, by at least 0.4 of $V(0)$"),
+    ([1.0, 0.5, 0.1], "falls to 0.10 of its initial value in 2 s; it decreases at all 2 "
+                      "output steps, by at least 0.40 of $V(0)$"),  # computed: zeros kept
     ([1.0, 0.5, 0.5 + 3.2e-7], "its largest increase over one output step is 3.2 × 10⁻⁷ of "
                                "$V(0)$, a rounding error of the integration"),
     ([1.0, 1.0, 1.0], "stays at its initial value over 2 s; it never increases"),
