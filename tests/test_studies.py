@@ -217,7 +217,7 @@ def test_support_phrase_says_what_the_other_scenarios_did(supported, left, faile
     (0, 1, 0, "none of the scenarios (there is only one, and it left the box)"),
     (0, 0, 1, "none of the scenarios (there is only one, and it failed)"),
     (1, 0, 0, "the only one of the scenarios"),
-    (None, 2, 0, "none of the 2 scenarios (both left the box)"),
+    (None, 2, 0, "neither of the two scenarios (both left the box)"),
 ])
 def test_support_phrase_of_one_or_two_scenarios(supported, left, failed, want):
     n = 2 if supported is None else 1  # and of two that both left

@@ -479,8 +479,7 @@ def ledger_sentences(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels, dob
     ``mrac_share`` if given.
     """
     t1, mrac = _iae(theorem1_iae), _iae(mrac_printed_iae)
-    # typographic apostrophes: the introduction quotes this through {glue:text}, which is
-    # not smart-quoted
+    # "’": the introduction pastes this with {glue:text}, which Sphinx does not smart-quote
     if rec["best"] is None:
         out = ["With everything together no design qualifies.",
                f"Theorem 1 alone reaches a friction IAE of {t1} in the worse hoist direction, "
