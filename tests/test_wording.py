@@ -213,9 +213,3 @@ def test_number_column_keeps_the_zeros_of_every_value_alike():
         "0.1580", "0.2012", "−0.03272"]
     assert w.number_column([2.0e-9, 3.48e-8], 3, zeros=True) == ["2.00 × 10⁻⁹", "3.48 × 10⁻⁸"]
     assert w.quantity(7.7, "m s", 3, zeros=True) == "7.70 m s"
-
-
-def test_power_of_ten_column_prints_the_zeroth_power_plainly():
-    # a column in "m × 10ⁿ" (one notation) sets 5.53 beside 4.23 × 10³, never "5.53 × 10⁰"
-    assert w.number_column([5.529, 4231.0, 1e-6], 3) == ["5.53", "4.23 × 10³", "1 × 10⁻⁶"]
-    assert w.number_column([1.0, 4.2e7], 3, zeros=True) == ["1.00", "4.20 × 10⁷"]

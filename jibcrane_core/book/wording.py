@@ -74,8 +74,6 @@ def _power_of_ten(x, digits, zeros=False):
     mantissa, exponent = f"{float(x):.{digits - 1}e}".split("e")
     if "." in mantissa and not zeros:
         mantissa = mantissa.rstrip("0").rstrip(".")
-    if int(exponent) == 0:  # "5.5", never "5.5 × 10⁰" (a column or an axis of powers of ten)
-        return mantissa.replace("-", "−")
     return f"{mantissa} × 10{str(int(exponent)).translate(_SUPERSCRIPT)}".replace("-", "−")
 
 
