@@ -21,7 +21,7 @@ from .designs import COLOURS
 from .study_summaries import friction_curve
 from .plots import column_figure, decimal_log_axis
 from .tables import GAIN_UNITS
-from .wording import join, number, number_column
+from .wording import join, number
 
 __all__ = ["RATIOS", "PLOT_RESOLUTION", "rate_colour", "qr_scaling_figure",
            "performance_figure", "mrac_gains_figure", "friction_level_figure",
@@ -93,8 +93,10 @@ def performance_figure(qp_simulated):
 
 
 def _every_other(values):
-    """Every other tick label of a grid axis, the labelled ones in one notation."""
-    shown = iter(number_column(list(values)[::2], 2))
+    """Every other tick label of a grid axis, each by :func:`.wording.number` as on every log
+    axis of the book (:func:`.plots.decimal_log_axis`): "5.5", "0.055", "5.5 × 10⁻⁴", never
+    "5.5 × 10⁰"."""
+    shown = iter(number(v, 2) for v in list(values)[::2])
     return [next(shown) if i % 2 == 0 else "" for i in range(len(values))]
 
 
