@@ -74,6 +74,8 @@ def _power_of_ten(x, digits, zeros=False):
     mantissa, exponent = f"{float(x):.{digits - 1}e}".split("e")
     if "." in mantissa and not zeros:
         mantissa = mantissa.rstrip("0").rstrip(".")
+    if int(exponent) == 0:  # "1.67", never "1.67 × 10⁰" (a column of powers of ten)
+        return mantissa.replace("-", "−")
     return f"{mantissa} × 10{str(int(exponent)).translate(_SUPERSCRIPT)}".replace("-", "−")
 
 
