@@ -486,3 +486,15 @@ def test_a_run_off_the_printed_rate_is_not_called_printed():
     assert text.startswith("At this run's rate") and "printed" not in text
     assert "At this run's rate (0.0055)" in dirs5.direction_run_sentence(dirs["lowering"])
     assert "printed" not in dirs5.direction_metrics_sentence(dirs, "printed")[0]
+
+
+@pytest.mark.parametrize("friction, scale, text", [
+    ("stick-slip", 1.0, "stick-slip friction"),
+    ("stick-slip", 0.5, "stick-slip friction scaled by 0.5"),
+    ("stick-slip", 0.0, "no friction (stick-slip friction scaled by 0)"),
+    ("none", 0.0, "no friction"),
+    ("tanh", 2.0, "tanh-regularised friction scaled by 2"),
+])
+def test_friction_words_name_the_scale_of_the_law(friction, scale, text):
+    # the verdict's header said "stick-slip friction" for a run with friction_scale 0
+    assert chapter5_verdict.friction_words(friction, scale) == text

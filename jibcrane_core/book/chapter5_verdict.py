@@ -23,13 +23,24 @@ from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTIO
                                   direction_run_sentence, motion_words, profile_direction)
 from .plots import tex_number
 
-__all__ = ["PLANT_WORDS", "FRICTION_WORDS", "normalisation_summary", "direction_verdict",
-           "verdict"]
+__all__ = ["PLANT_WORDS", "FRICTION_WORDS", "friction_words", "normalisation_summary",
+           "direction_verdict", "verdict"]
 
 #: The plant models and friction laws in words (the verdict's header names them).
 PLANT_WORDS = {"nonlinear": "nonlinear crane", "linear": "linearised crane (eq. 25)"}
 FRICTION_WORDS = {"stick-slip": "stick-slip friction", "paper": "eq. (24) taken literally",
                   "tanh": "tanh-regularised friction", "none": "no friction"}
+
+def friction_words(friction, scale=1.0):
+    """The friction law of a run in words, with its scale when it is not 1 ("stick-slip
+    friction scaled by 0.5"; a law scaled by 0 is no friction)."""
+    words, scale = FRICTION_WORDS[friction], float(scale)
+    if friction == "none" or scale == 1.0:
+        return words
+    if scale == 0.0:
+        return f"no friction ({words} scaled by 0)"
+    return f"{words} scaled by {wording.number(scale)}"
+
 
 def _settle_text(res, name):
     m, t_final = res.experiment.metrics[name], res.design.parameters["t_final"]
@@ -104,7 +115,8 @@ def _verdict_header(res, printed):
     return (f"**Verdict for this run** ($K$ of {GAIN_LABELS.get(d.gain_name, d.gain_name)}, "
             f"{ERROR_MODEL_LABELS[d.error_model]}, $\\gamma_s$ = {tex_number(p['gamma_s'])}, "
             f"$\\sigma$ = {tex_number(p['sigma'])}, {PLANT_WORDS[p['plant']]}, "
-            f"{FRICTION_WORDS[p['friction']]}, {motion_words(d.profile)}): at "
+            f"{friction_words(p['friction'], p.get('friction_scale', 1.0))}, "
+            f"{motion_words(d.profile)}): at "
             f"{_rate_words(p)} the claim **{holds}** under our normalisation of $P$ (by the "
             f"rule of the study: {printed['label']}). With the MRAC: {printed['text']}.")
 
