@@ -303,3 +303,19 @@ def test_gain_scale_sentence_ratios_of_the_largest_entries():
     assert "largest of eq. (32) is 1.5 times ours" in text  # 0.2957 / 0.2012
     same = c2.gain_scale_sentence([1.0, -2.0], [2.001, 0.0], [-2.0, 1.0])
     assert "is as large as ours, and the largest of eq. (32) is as large as ours" in same
+
+
+def test_oracle_sentence_has_a_case_for_a_point_short_of_the_optimum():
+    # the millimetre crane: Theorem 1 on a frozen box certified, its gain 59 % from the Riccati
+    # gain; the chapter said nothing and the introduction said "agrees with the Riccati LQR"
+    K_lqr = np.array([1.0, 2.0, 0.5, -0.3, -1.0])
+    row = {"l": 0.4, "K": K_lqr, "K_lqr": K_lqr, "bound": 10.0, "trace_P": 10.0, "cost_K": 10.0}
+    good = c2.OracleComparison(rows=[dict(row, K=K_lqr * (1 + 1e-5))], failed=[])
+    assert "gives the Riccati gain" in c2.oracle_sentence(good)
+    assert c2.oracle_sentence(good, claim=True) == "agrees with the Riccati LQR at frozen points"
+    off = c2.OracleComparison(rows=[row, dict(row, K=K_lqr + 1.18, bound=12.0)], failed=[])
+    text = c2.oracle_sentence(off)
+    assert text.startswith("At 1 of 2 certified frozen lengths the certified point stops short")
+    assert "0.59" in text and "0.2" in text and "agrees" not in c2.oracle_sentence(off, claim=True)
+    none = c2.OracleComparison(rows=[], failed=[])
+    assert "nothing is compared" in c2.oracle_sentence(none)

@@ -8,15 +8,12 @@ page builds from them, each with a case for every outcome a re-run can meet:
   Riccati LQR, a solver failure reported, never hidden), :func:`invariances` (the three exact
   invariances against the solver's tolerance) and :func:`tiebreak_study` (the optional
   tie-break step);
-* the tables (:func:`gain_table`, :func:`margin_table`, :func:`oracle_table`,
-  :func:`vertex_table`, :func:`invariance_table`, :func:`tiebreak_table`), narrow and without
-  e-notation (the figures are in :mod:`jibcrane_core.book.chapter2_figures`);
-* the generated sentences (:func:`vertex_sentence`, :func:`paper_gain_summary`,
-  :func:`certificate_sentence`, :func:`lyapunov_sentence`, :func:`invariance_sentence`),
-  built on :mod:`jibcrane_core.book.wording`: the paper's gain unstable at some or all
-  vertices (its frozen cost is then unbounded there and is not compared), costs equal as
-  printed, a gain entry of the other sign, an invariance that holds only to more than the
-  solver's tolerance, a Lyapunov function that rises by a rounding error;
+* the tables (:func:`gain_table`, :func:`margin_table`, :func:`oracle_table`, ...), narrow
+  and without e-notation (the figures are in :mod:`jibcrane_core.book.chapter2_figures`);
+* the generated sentences (:func:`vertex_sentence`, :func:`certificate_sentence`,
+  :func:`oracle_sentence`, ...) on :mod:`jibcrane_core.book.wording`, with a case for each
+  outcome: the paper's gain unstable at some vertices, a frozen point short of the Riccati
+  optimum, an invariance only to more than the solver's tolerance, a rounding-level rise;
 * :func:`solver_log` and :func:`results_record`, the reproducibility printout and the JSON.
 """
 
@@ -35,19 +32,21 @@ from .tables import GAIN_TEX, GAIN_UNITS, book_table, in_book_notation
 from .wording import count_phrase, join, number, number_column, percent, quantity, trend
 
 __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sentence",
-           "gain_table", "gain_verdict", "gain_scale_sentence", "margin_table",
-           "margin_texts", "certificate_sentence", "OracleComparison", "riccati_oracle", "oracle_table",
-           "vertex_table", "lyapunov_sentence", "LTV_STEP_TOL",
-           "invariances", "invariance_table", "tiebreak_study", "tiebreak_table",
-           "TIEBREAK_SLACKS", "INVARIANCE_NAMES", "solver_tolerance", "solver_log",
-           "results_record", "GAIN_DIGITS", "BOUND_DIGITS", "DELTA_DIGITS", "MARGIN_DIGITS",
-           "ORACLE_GAIN_DIGITS", "oracle_decimals", "oracle_gains", "oracle_difference",
+           "gain_table", "gain_verdict", "gain_scale_sentence", "margin_table", "margin_texts",
+           "certificate_sentence", "OracleComparison", "riccati_oracle", "oracle_table",
+           "vertex_table", "lyapunov_sentence", "LTV_STEP_TOL", "invariances", "invariance_table",
+           "tiebreak_study", "tiebreak_table", "TIEBREAK_SLACKS", "INVARIANCE_NAMES",
+           "solver_tolerance", "solver_log", "results_record", "GAIN_DIGITS", "BOUND_DIGITS",
+           "DELTA_DIGITS", "MARGIN_DIGITS", "ORACLE_GAIN_DIGITS", "oracle_decimals",
+           "oracle_gains", "oracle_difference", "ORACLE_AGREEMENT", "oracle_sentence",
            "gain_summary"]
 
 #: Significant digits of what the chapter prints, one home each: a gain (Table 2.1, printouts),
 #: the bound trace Z, an LMI margin (Table 2.3 and its sentence), the oracle's relative
 #: differences (Table 2.4, glued) and the largest gain of Table 2.4 (:func:`oracle_decimals`).
 GAIN_DIGITS, BOUND_DIGITS, MARGIN_DIGITS, DELTA_DIGITS, ORACLE_GAIN_DIGITS = 4, 5, 3, 2, 5
+#: Relative gain difference up to which Theorem 1 on a frozen box "agrees" with the Riccati gain.
+ORACLE_AGREEMENT = 1e-3
 #: Largest rise of ``V`` over one output step of the LTV run, relative to ``V(0)``, that is
 #: still a rounding error of the integration (its relative tolerance is 1e-8).
 LTV_STEP_TOL = 1e-6
@@ -177,9 +176,7 @@ def invariance_sentence(rows):
             "invariance.")
 
 
-# --------------------------------------------------------------------------------------
-# Our gain beside eq. (32)
-# --------------------------------------------------------------------------------------
+# --- Our gain beside eq. (32) --------------------------------------------------------------------
 def _gain_rows():
     return pd.Index([f"{n} [{u}]" for n, u in zip(GAIN_TEX, GAIN_UNITS)],
                     name=r"gain ($u=-K\tilde x$)")
@@ -216,9 +213,7 @@ def gain_verdict(K, K_paper):
             + f", largest relative difference {number(100 * rel, 2)} %")
 
 
-# --------------------------------------------------------------------------------------
-# The certificate: LMIs (5)-(7) re-evaluated with numpy
-# --------------------------------------------------------------------------------------
+# --- The certificate: LMIs (5)-(7) re-evaluated with numpy ---------------------------------------
 def _block_label(name, index):
     """Words for a block of :func:`~jibcrane_core.mathematics.theorem1.theorem1_lmi_blocks`
     (its (5) blocks come first, in the order of the box's vertices)."""
@@ -289,9 +284,7 @@ def certificate_sentence(info, margins, cost_bound):
         "measures how far the point is from the boundary of the LMI, not how tight the bound is.")
 
 
-# --------------------------------------------------------------------------------------
-# The oracle: Theorem 1 on a frozen box against the Riccati LQR
-# --------------------------------------------------------------------------------------
+# --- The oracle: Theorem 1 on a frozen box against the Riccati LQR -------------------------------
 @dataclass(frozen=True)
 class OracleComparison:
     """Result of :func:`riccati_oracle`.
@@ -373,6 +366,30 @@ def oracle_difference(oracle):
     return "none certified" if d is None else _cell(d, DELTA_DIGITS)
 
 
+def oracle_sentence(oracle, claim=False):
+    """Whether Theorem 1 on the frozen boxes reaches the Riccati optimum (Table 2.4): a
+    sentence, or with ``claim`` a phrase for the introduction."""
+    n = len(oracle.rows)
+    off = [r for r in oracle.rows if _relative_change(r["K"], r["K_lqr"]) > ORACLE_AGREEMENT]
+    if claim:
+        return ("could not be compared with the Riccati LQR (no frozen point certified)" if not n
+                else "stops short of the Riccati optimum at some frozen points (certified, not "
+                "optimal)" if off else "agrees with the Riccati LQR at frozen points")
+    if not n:
+        return "No frozen length was certified, so nothing is compared with the Riccati LQR."
+    dK, dJ = oracle_difference(oracle), _cell(max(r["bound"] / r["trace_P"] - 1
+                                                  for r in oracle.rows), DELTA_DIGITS)
+    if not off:
+        return (f"At {count_phrase(n, n, 'certified frozen lengths')} Theorem 1 gives the "
+                f"Riccati gain to {dK} and a bound at most {dJ} above the Riccati cost, as it "
+                "must: on a frozen box the LMIs (5)–(7) are the Riccati inequality.")
+    return (f"At {count_phrase(len(off), n, 'certified frozen lengths')} the certified point "
+            f"stops short of the optimum: its gain differs from the Riccati gain by up to {dK} "
+            f"and its bound exceeds the Riccati cost by up to {dJ}. The point is still "
+            "certified (a stabilising gain with a true bound): the solver stopped short on "
+            "this problem's scaling, the LMIs are not at fault.")
+
+
 def oracle_table(oracle, name="tbl-nb02-oracle"):
     """Table of :func:`riccati_oracle`: one column per rope length, each gain as "Theorem 1 /
     LQR", the gain's relative change and the bound against the Riccati cost."""
@@ -397,9 +414,7 @@ def oracle_table(oracle, name="tbl-nb02-oracle"):
                       "$\\Delta J$: bound / $\\operatorname{trace}P_{\\mathrm{LQR}}$ − 1.", name)
 
 
-# --------------------------------------------------------------------------------------
-# The paper's gain at the vertices, the grid and the LTV run
-# --------------------------------------------------------------------------------------
+# --- The paper's gain at the vertices, the grid and the LTV run ----------------------------------
 def _cost(c):
     """A frozen LQ cost to the unit (costs are thousands here), "unbounded" if infinite."""
     return f"{c:.0f}" if math.isfinite(c) else number(c)
@@ -452,9 +467,7 @@ def lyapunov_sentence(t, V, figure="fig-nb02-ltv"):
     return s + f" ({{numref}}`{figure}`)."
 
 
-# --------------------------------------------------------------------------------------
-# Invariances and the tie-break step (Theorem 1 solved again)
-# --------------------------------------------------------------------------------------
+# --- Invariances and the tie-break step (Theorem 1 solved again) ---------------------------------
 def solver_tolerance(res):
     """The solver's tolerance of a solve (the larger of its relative gap and feasibility
     tolerances): the tolerances of the invariance and tie-break checks derive from it."""
@@ -526,9 +539,7 @@ def tiebreak_table(tiebreak, name="tbl-nb02-tiebreak"):
                       "$\\rho=0$ − 1.", name)
 
 
-# --------------------------------------------------------------------------------------
-# Reproducibility: the solver's record and the chapter's JSON
-# --------------------------------------------------------------------------------------
+# --- Reproducibility: the solver's record and the chapter's JSON ---------------------------------
 def solver_log(res, tiebreak, joint, motor):
     """The printout of the reproducibility section: the main solve's record (status, passes,
     margins, time), the tie-break steps and the gains of two invariance solves."""
