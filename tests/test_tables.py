@@ -121,3 +121,15 @@ def test_a_number_in_a_cell_is_not_broken_across_lines():
     md = table_markdown(df, "Caption.", "tbl-x")
     assert "2.4\u00a0×\u00a010⁻¹¹" in md and "−0.5\u00a0%" in md and "(2\u00a0%)" in md
     assert "a × b" in md  # only spaces inside a number are bound
+
+
+@pytest.mark.parametrize("cell, shown", [
+    ("> 30", "\\> 30"), ("# 1", "\\# 1"), ("* 2", "\\* 2"), ("+ 3", "\\+ 3"),
+    ("12. next", "12\\. next"), ("---", "\\---"),
+    ("**yes**", "**yes**"), ("30", "30"), ("−0.5", "−0.5"), ("$> 0$", "$> 0$"),
+    ("0.5 > 0.3", "0.5 > 0.3"), ("1.5", "1.5"),
+])
+def test_a_cell_that_markdown_would_read_as_a_block_is_escaped(cell, shown):
+    # chapter 9's "> 30" (not settled) printed as a block quote holding "30"
+    md = table_markdown(pd.DataFrame({"t_s [s]": [cell]}), "Caption.", "tbl-x")
+    assert md.splitlines()[-2] == "* - " + shown

@@ -92,10 +92,20 @@ def in_book_notation(text):
     return "".join(parts)
 
 
+#: A cell's start that Markdown reads as a block of its own: a quote ("> 30" would print as an
+#: indented "30"), a heading, a list item, a thematic break; and an ordered list item ("12.").
+_BLOCK_START = re.compile(r"^(?:>|#{1,6}(?=\s|$)|[*+](?=\s)|[-_*]{3,}$)")
+_ORDERED_START = re.compile(r"^(\d+)([.)])(?=\s|$)")
+
+
 def _cells(text):
     # one line per cell: a newline would end the list item of the list-table; a number is
-    # never broken across two lines of a narrow column
-    return whole_numbers(" ".join(str(text).split())) or " "
+    # never broken across two lines of a narrow column; a leading block marker is escaped
+    # (a backslash escapes punctuation only: "12\." for an ordered item)
+    text = whole_numbers(" ".join(str(text).split())) or " "
+    if _BLOCK_START.match(text):
+        return "\\" + text
+    return _ORDERED_START.sub(r"\1\\\2", text)
 
 
 def _header(label):
