@@ -475,6 +475,7 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
         "nb06-mc-friction-spread-pct": 100 * MC_SPREAD,
         "nb06-mc-high-lowering": sentence_parts["lowering"],
         "nb06-mc-high-support": support_phrase(hi),  # the introduction's
+        "nb06-mc-low-support": support_phrase(lo),
         "nb06-mc-high-hauling-up": sentence_parts["hauling_up"],
         "nb06-mc-high-mismatch-trend": sentence_parts["trend_text"],
         "nb06-mc-high-by-mismatch": "; ".join(f"{b}: {sentence_parts[b]}" for b in parts["order"])})
