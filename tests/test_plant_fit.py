@@ -24,7 +24,8 @@ from jibcrane_core.mathematics.gain_fit import (
     relative_gain_error,
 )
 from jibcrane_core.mathematics.model import UncertaintyBox
-from jibcrane_core.mathematics.plant_fit import fit_plant
+from jibcrane_core.mathematics.model import CraneParameters
+from jibcrane_core.mathematics.plant_fit import DiagnosticError, fit_plant, joint_scaling_check
 
 # The hidden plant: not the package default (2.5, 1.0, 25), mass ratio 0.25, k_t/M = 13.3.
 HIDDEN = {"m_j": 2.0, "m_p": 0.5, "k_t": 20.0}
@@ -66,6 +67,18 @@ def test_joint_scaling_leaves_K_unchanged():
     # ... while changing one of them alone does change K (the check is not vacuous).
     K_kt, _ = obj.gains(2.5, 1.0, 30.0)
     assert np.max(np.abs(relative_gain_error(K_kt, K1))) > 0.05
+
+
+def test_a_diagnostic_that_stops_says_why_and_one_that_runs_says_which_gains_are_tie_break_points():
+    """The study records the status of the synthesis that stopped a diagnostic (chapter 7
+    says "no tie-break point" or "no certified K" from it); a joint-scaling check that runs
+    records per factor whether its K is the tie-break point (Table 7.2's caption)."""
+    wide = UncertaintyBox((0.1, 0.7), (-0.2609, 0.2609), (-20.0, 20.0))  # certified infeasible
+    with pytest.raises(DiagnosticError) as err:
+        joint_scaling_check(CraneParameters(), (10.0,), wide)
+    assert err.value.status == "infeasible" and isinstance(err.value, RuntimeError)
+    ok = joint_scaling_check(CraneParameters(), (10.0,))
+    assert ok["refined"] == [True, True] and ok["factors"] == [1.0, 10.0]
 
 
 def test_failed_or_rejected_plants_are_finite_penalties():

@@ -26,12 +26,12 @@ def test_undefined_margin_and_gain():
     assert "not evaluated" in text and "does not give a finite" in text
 
 
-def _summary(js=1.2e-8, sv=(3.0, 0.1, 1e-6)):
+def _summary(js=1.2e-8, sv=(3.0, 0.01, 1e-6), status=None):
     import numpy as np
     sv = np.array(sv, dtype=float)
     return {"max_rel_diff": js, "singular_values": sv,
             "sv13": float(sv[0] / sv[2]) if sv[2] > 0 else math.inf,
-            "sv12": float(sv[0] / sv[1])}
+            "sv12": float(sv[0] / sv[1]), "sensitivity_status": status}
 
 
 def test_identifiability_paragraph_default_case():
@@ -52,6 +52,44 @@ def test_identifiability_paragraph_failed_checks_and_zero_singular_value():
     strong = identifiability_paragraph({"default": nan, "best": _summary(sv=(3.0, 1.0, 1e-6))},
                                        2.5, 0.18, "0.5 and 2")
     assert "not measured here" in strong and "still depends on the load" in strong
+
+
+def test_identifiability_has_one_threshold_in_the_paragraph_and_the_bullets():
+    """A third singular value only 13 times below the first (a fixed rope, issue 35's run):
+    neither the paragraph nor the closing bullets say two combinations are identifiable,
+    and both judge it by chapter7.WEAK_DIRECTION_RATIO (the same verdict either side of it)."""
+    from jibcrane_core.book import chapter7
+    ratio = chapter7.WEAK_DIRECTION_RATIO
+    for sv3, settled in ((3.0 / (0.5 * ratio), False), (3.0 / (2 * ratio), True)):
+        summaries = {"default": _summary(sv=(3.0, 1.8, sv3)), "best": _summary()}
+        text = chapter7.identifiability_paragraph(summaries, 2.5, 0.18, "0.1 and 10")
+        bullets = chapter7.implications_text(np.full(5, 0.5), summaries)
+        assert ("only two combinations are identifiable" in text) is settled, text
+        assert ("Only two plant combinations" in bullets) is settled
+        assert ("not settled" in text) is not settled and ("not settled" in bullets) is not settled
+        assert (" again along" in text) is settled  # the best plant's "again" needs the default's
+    # NaN singular values (the check failed) are not an infinite gap
+    nan = {k: v for k, v in _summary(math.nan, (math.nan,) * 3).items()}
+    assert not math.isinf(recovery.diagnostics_summary(
+        {"diagnostics": {"x": {"joint_scaling": {"error": "x"},
+                               "sensitivity": {"error": "x"}}}}, "x")["sv13"])
+    assert "infinitely" not in chapter7.identifiability_paragraph({"default": nan, "best": nan},
+                                                                  2.5, 0.18, "0.1 and 10")
+
+
+def test_identifiability_says_a_missing_tie_break_point_is_not_a_missing_certificate():
+    """The sensitivity stopped at a certified plant without its tie-break point (status
+    'unrefined', a 2.5-tonne crane): not "no certified K", which the study's cost contradicts."""
+    from jibcrane_core.book import chapter7
+    failed = _summary(6.3e-4, (math.nan,) * 3, status="unrefined")
+    text = chapter7.identifiability_paragraph({"default": failed, "best": failed}, 2500.0, 1e-3,
+                                              "0.1 and 10")
+    assert text.count("no tie-break point at a perturbed plant") == 2
+    assert "no certified" not in text
+    uncertified = _summary(math.nan, (math.nan,) * 3, status="infeasible")
+    text = chapter7.identifiability_paragraph({"default": uncertified, "best": uncertified},
+                                              2.5, 0.18, "0.1 and 10")
+    assert text.count("no certified $K$ at a perturbed plant") == 2
 
 
 # --------------------------------------------------------------------------------------
@@ -162,6 +200,76 @@ def test_shape_paragraph_cases():
     assert "far from" in far and "evidence" not in far and "beyond the paper's 12.5" in far
     none = chapter7.shape_paragraph(PAPER, float("nan"))
     assert "No sample" in none and "nan" not in none
+
+
+def test_shape_paragraph_judges_each_ratio_on_its_own_and_says_the_sign():
+    """A fixed rope (issue 35's run): K_xi/|K_I| 5 % from the paper's, K_xi_dot/|K_I| half of
+    it, is not "both far from"; a 2.5-tonne crane: K_gamma/|K_I| negative against the
+    paper's positive 12.5 is of the opposite sign, not "only" smaller."""
+    one = chapter7.shape_paragraph(PAPER * [1.05, 1.0, 0.5, 1.0, 1.0], 5.4)
+    assert "$K_\\xi/|K_I|$ = 5.01 is close to the paper's 4.78" in one
+    assert "but $K_{\\dot\\xi}/|K_I|$ = 2.6 is far from the paper's 5.2" in one
+    assert "far from the paper's 4.78" not in one and "evidence" not in one
+    other = chapter7.shape_paragraph(PAPER * [3.0, 1.0, 1.02, 1.0, 1.0], 5.4)
+    assert other.index("$K_{\\dot\\xi}/|K_I|$ =") < other.index("$K_\\xi/|K_I|$ =")
+    assert "is close to the paper's 5.2" in other
+    opposite = chapter7.shape_paragraph(PAPER * [3.0, 1.0, 3.0, 1.0, 1.0], -1270.0)
+    assert "reaches only" not in opposite
+    assert "$K_\\gamma/|K_I|$ has the opposite sign to the paper's 12.5" in opposite
+    assert "(at most −1270)" in opposite
+
+
+def test_fit_table_caption_says_when_the_fit_has_no_tie_break_point():
+    """A 2.5-tonne crane: the tie-break step failed at the fit (issue 35's run); the caption
+    does not call its gain the tie-break point, nor say every gain of the search is one."""
+    tied = chapter7.fit_table(PAPER, 1e-4).data
+    untied = chapter7.fit_table(PAPER, 1e-4, refined=False).data
+    assert "Like every gain" not in tied and "The fit's gain is the tie-break point" in tied
+    assert "step-1 optimum" in untied and "The fit's gain is the tie-break" not in untied
+    assert "could not be computed at this plant" in untied
+
+
+def test_tie_break_paragraph_with_every_tie_break_failed_measures_nothing():
+    """Every positive slack failed (a 2.5-tonne crane): every row is the step-1 point, the
+    zero spread is no measurement, and nothing is compared with the fit's error."""
+    study = _study(((0.0,) * 5,) * 2)
+    for label in ("default", "best"):
+        study["diagnostics"][label]["tie_break"]["refined"] = [False, False, False]
+    text = chapter7.tie_break_paragraph(study, np.array([0.05, -0.75, 0.04, 0.03, -0.06]))
+    assert text.count("the tie-break step failed at every positive slack") == 2
+    assert "moves" not in text and "0 %" not in text
+    assert "artefact" not in text and "flat" not in text and "below the fit" not in text
+    half = _study()
+    half["diagnostics"]["best"]["tie_break"]["refined"] = [False, False, False]
+    text = chapter7.tie_break_paragraph(half, np.array([0.05, -0.75, 0.04, 0.03, -0.06]))
+    assert "At the default plant letting the bound rise" in text and "flat" in text
+    assert "At the best plant the tie-break step failed" in text
+
+
+def test_scaling_table_caption_counts_rows_without_a_tie_break_point():
+    study = _study()
+    study["diagnostics"]["default"]["joint_scaling"]["refined"] = [False, False, False]
+    study["diagnostics"]["best"]["joint_scaling"]["refined"] = [True, True, True]
+    scaling, _ = chapter7.identifiability_tables(study, 1e-4)
+    assert "tie-break step failed, in three of the six rows, a gain is the step-1" in \
+        scaling.data.replace("\xa0", " ")
+    scaling, _ = chapter7.identifiability_tables(_study(), 1e-4)
+    assert "step-1" not in scaling.data
+
+
+def test_study_box_scales_with_the_held_trolley_mass():
+    """The searched m_p/m_j and k_t/m_j do not depend on fixed_m_j (a 2.5-tonne crane searched
+    m_p/m_j only up to 9.8e-4 with the absolute box); at 2.5 kg the box is the study's."""
+    assert recovery.study_bounds(2.5) == recovery.STUDY_BOUNDS == {
+        "m_j": (2.5, 2.5), "m_p": (0.025, 2.45), "k_t": (2.0, 200.0)}
+    for m_j in (2500.0, 0.04):
+        b = recovery.study_bounds(m_j)
+        assert b["m_j"] == (m_j, m_j)
+        np.testing.assert_allclose(np.array(b["m_p"]) / m_j, [0.01, 0.98], rtol=1e-15)
+        np.testing.assert_allclose(np.array(b["k_t"]) / m_j, [0.8, 80.0], rtol=1e-15)
+    assert recovery.search_settings(2500.0)["bounds"] == recovery.study_bounds(2500.0)
+    with pytest.raises(ValueError, match="fixed_m_j"):
+        recovery.study_bounds(-1.0)
 
 
 def _study(spreads=((0.03, 0.07, 0.02, 0.001, 0.04),) * 2, errors=None):

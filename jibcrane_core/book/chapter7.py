@@ -60,8 +60,10 @@ def confirmation_sentence(worst_margin, K_check, K_cached):
     return f"At the re-synthesis {margin_phrase(worst_margin)}; it {agree}."
 
 
-#: A direction this many times weaker than the strongest is one ``K`` "barely depends on".
-WEAK_DIRECTION_RATIO = 10.0
+#: A direction of the residuals' Jacobian this many times weaker than the strongest is one
+#: ``K`` "barely depends on": the threshold of every such judgement of the chapter (the
+#: joint scale unidentifiable, the mass ratio weak), in its paragraph and its closing bullets.
+WEAK_DIRECTION_RATIO = 100.0
 #: Significant digits of what the chapter prints, one home each (tables, sentences, printouts):
 #: a plant parameter (m_j, m_p, k_t), the combinations m_p/m_j and k_t/(m_j - m_p), a singular
 #: value of the residuals' Jacobian, the gains' largest change under joint scaling, a relative
@@ -75,12 +77,18 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
 
     ``summaries``: ``{"default": ..., "best": ...}``; ``m_j`` the held trolley mass [kg],
     ``mu`` the best plant's ``m_p/m_j``, ``scale_factors`` the joint-scaling factors (words).
-    Cases per plant: a check that did not run to the end (NaN: no certified ``K`` at a scaled
-    or perturbed plant), said so instead of quoting a number; a third singular value of zero
-    (an exactly unidentifiable direction); the mass ratio weak (more than
+    Cases per plant: a check that did not run to the end (NaN: no certified ``K``, or no
+    tie-break point, at a scaled or perturbed plant), said so instead of quoting a number; a
+    third singular value of zero (an exactly unidentifiable direction); the third singular
+    value more than :data:`WEAK_DIRECTION_RATIO` times below the largest (two combinations
+    identifiable) or not (not settled); the mass ratio weak (more than
     :data:`WEAK_DIRECTION_RATIO` times below the actuator gain) or not.
     """
     d, b = summaries["default"], summaries["best"]
+
+    def missing(summary):
+        return ("no tie-break point" if summary.get("sensitivity_status") == "unrefined"
+                else "no certified $K$")
 
     def js(x, where):
         return (f"change by at most {number(x, JOINT_SCALING_DIGITS)} (relative)"
@@ -94,9 +102,17 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
                 f"one singular value {number(ratio, 3)} times below the largest")
 
     sv_ok = all(math.isfinite(v) for v in d["singular_values"])
+    settled = sv_ok and d["sv13"] > WEAK_DIRECTION_RATIO  # the default plant's two combinations
     s = (f"At the default plant the gains {js(d['max_rel_diff'], 'default plant')} when all "
          f"three parameters are scaled together by {scale_factors}")
-    if sv_ok:
+    if sv_ok and d["sv13"] <= WEAK_DIRECTION_RATIO:
+        s += (", and the Jacobian of the residuals in log-parameters has singular values "
+              f"{join(number(v, SINGULAR_VALUE_DIGITS) for v in d['singular_values'])}: its "
+              f"smallest is only {number(d['sv13'], 3)} times below the largest, not the gap "
+              "of a direction $K$ does not depend on, so which plant combinations $K$ "
+              "identifies is not settled at the default plant (the finite differences of the "
+              f"Jacobian may not resolve it); $m_j$ is held at {quantity(m_j, 'kg')}.")
+    elif sv_ok:
         s += (f", and the Jacobian of the residuals in log-parameters has {below(d['sv13'])}, "
               "with right singular vector $(1, 1, 1)/\\sqrt3$: **only two combinations are "
               "identifiable**, e.g. $m_p/m_j$ and $k_t/(m_j - m_p)$ — the same two that define "
@@ -107,7 +123,7 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
               f"{number(d['sv12'], 3)} times less.")
     else:
         s += (". The sensitivity of the residuals could not be computed at the default plant "
-              "(no certified $K$ at a perturbed plant), so the identifiable combinations are "
+              f"({missing(d)} at a perturbed plant), so the identifiable combinations are "
               f"not measured here; $m_j$ is held at {quantity(m_j, 'kg')}.")
     s += f"\n\nAt the best plant joint scaling {js(b['max_rel_diff'], 'best plant')}".replace(
         "joint scaling change by", "joint scaling changes the gains by").replace(
@@ -115,14 +131,18 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
     if all(math.isfinite(v) for v in b["singular_values"]):
         sv = b["singular_values"]
         s += (f", and the Jacobian has singular values "
-              f"{join(number(v, SINGULAR_VALUE_DIGITS) for v in sv)}, the smallest again along "
+              f"{join(number(v, SINGULAR_VALUE_DIGITS) for v in sv)}")
+        if b["sv13"] <= WEAK_DIRECTION_RATIO:
+            return s + (f": the smallest is only {number(b['sv13'], 3)} times below the "
+                        "largest, so what $K$ identifies is not settled there either.")
+        s += (f", the smallest{' again' if settled else ''} along "
               f"$(1, 1, 1)/\\sqrt3$. Its mass-ratio direction is {number(b['sv12'], 3)} times "
               f"weaker than the actuator gain: with $m_p/m_j$ = {number(mu, COMBINATION_DIGITS)}, ")
         s += ("$K$ barely depends on the load any more." if b["sv12"] > WEAK_DIRECTION_RATIO
               else "$K$ still depends on the load.")
     else:
-        s += ("; the sensitivity of the residuals could not be computed there (no certified "
-              "$K$ at a perturbed plant).")
+        s += ("; the sensitivity of the residuals could not be computed there "
+              f"({missing(b)} at a perturbed plant).")
     return s
 
 
@@ -179,19 +199,26 @@ def fit_numbers(params_fit, K_fit, samples, K_paper=PAPER_K):
         ("r-g-paper", 3), ("r-g-max", 3))}  # the digits of the chapter's sentences
 
 
-def fit_table(K_fit, refine_rel, K_paper=PAPER_K):
-    """Table of eq. (32) beside the best fit's gain and their relative errors [%]."""
+def fit_table(K_fit, refine_rel, refined=True, K_paper=PAPER_K):
+    """Table of eq. (32) beside the best fit's gain and their relative errors [%]; the
+    caption says whether that gain is the tie-break point (``refined``) or, its tie-break
+    step having failed, the step-1 optimum."""
     rel = relative_gain_error(K_fit, K_paper)
     df = pd.DataFrame({"paper, eq. (32)": [_cell(v, GAIN_DIGITS) for v in K_paper],
                        "best fit": [_cell(v, GAIN_DIGITS, True) for v in K_fit],
                        "relative error [%]": [_pct(v)[:-2] for v in rel]},
                       index=list(GAIN_TEX))
     df.index.name = r"gain ($u=-K\tilde x$)"
+    slack = (f"tie-break point of Theorem 1 at slack $\\rho$ = {_slack(refine_rel)} (the bound "
+             "may rise by that fraction)")
+    how = (f"The fit's gain is the {slack}, the point the search asks of every synthesis: the "
+           "optimum is flat in $K$, and the tie-break makes $K$ a smooth function of the plant."
+           if refined else
+           f"The fit's gain is the step-1 optimum of Theorem 1: the {slack}, which the search "
+           "asks of every synthesis because the optimum is flat in $K$, could not be computed "
+           "at this plant.")
     return book_table(df, "The paper's gain, eq. (32), and the gain of Theorem 1 at the "
-                      "best-fitting plant. Like every gain of the search, the fit's is the "
-                      f"tie-break point of Theorem 1 at slack $\\rho$ = {_slack(refine_rel)} (the "
-                      "bound may rise by that fraction): the optimum is flat in $K$, and the "
-                      "tie-break makes $K$ a smooth function of the plant.", "tbl-nb07-fit")
+                      f"best-fitting plant. {how}", "tbl-nb07-fit")
 
 
 def _at_bound(value, bounds):
@@ -257,26 +284,37 @@ def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_p
 def shape_paragraph(K_fit, r_g_max, tolerance=GAIN_MATCH_TOLERANCE, K_paper=PAPER_K):
     """Chapter 7's sentences comparing the gain shape ``K_i/|K_I|`` with the paper's.
 
-    Cases: ``K_xi`` and ``K_xi'`` shapes within ``tolerance`` of the paper's or not; the
-    paper's ``K_gamma/|K_I|`` above the largest over the certified Sobol samples and the best
+    Cases: ``K_xi`` and ``K_xi'`` shapes within ``tolerance`` of the paper's, each judged on
+    its own (both, one, neither); the paper's ``K_gamma/|K_I|`` of the other sign than every
+    sample's, or above the largest over the certified Sobol samples and the best
     fit (``r_g_max``, :func:`fit_numbers`; NaN: none) or not.
     """
     fit, paper = gain_shape(K_fit)[0], gain_shape(K_paper)[0]
-    close = all(abs(fit[i] / paper[i] - 1) < tolerance for i in (0, 2))
-    s = (f"The ratios $K_\\xi/|K_I|$ = {number(fit[0])} and $K_{{\\dot\\xi}}/|K_I|$ = "
-         f"{number(fit[2])} of the best fit are {'close to' if close else 'far from'} the "
-         f"paper's {number(paper[0])} and {number(paper[2])}")
-    s += (" — evidence that the paper's $K$ is a Theorem 1 design with the weights of eq. (31)."
-          if close else ".")
+    names = {0: "$K_\\xi/|K_I|$", 2: "$K_{\\dot\\xi}/|K_I|$"}
+    near = {i: abs(fit[i] / paper[i] - 1) < tolerance for i in names}  # each on its own
+    close = all(near.values())
+    if close or not any(near.values()):
+        s = (f"The ratios {names[0]} = {number(fit[0])} and {names[2]} = {number(fit[2])} of "
+             f"the best fit are {'close to' if close else 'far from'} the paper's "
+             f"{number(paper[0])} and {number(paper[2])}")
+        s += (" — evidence that the paper's $K$ is a Theorem 1 design with the weights of eq. "
+              "(31)." if close else ".")
+    else:
+        i, j = (0, 2) if near[0] else (2, 0)
+        s = (f"Of the ratios of the best fit, {names[i]} = {number(fit[i])} is close to the "
+             f"paper's {number(paper[i])}, but {names[j]} = {number(fit[j])} is far from the "
+             f"paper's {number(paper[j])}.")
     if not math.isfinite(r_g_max):
         return s + " No sample of the search gave a certified gain to compare $K_\\gamma$ with."
+    over = "over the search's certified Sobol samples and the best fit"
+    if paper[K_GAMMA] > r_g_max and r_g_max * paper[K_GAMMA] < 0:  # every sample of the other sign
+        return s + (f" {'But' if close else 'And'} $K_\\gamma/|K_I|$ has the opposite sign to "
+                    f"the paper's {number(paper[K_GAMMA])} {over} (at most {number(r_g_max)}).")
     if paper[K_GAMMA] > r_g_max:
         return s + (f" {'But' if close else 'And'} $K_\\gamma/|K_I|$ reaches only "
-                    f"{number(r_g_max)} over the search's certified Sobol samples and the best "
-                    "fit, while the paper's is "
+                    f"{number(r_g_max)} {over}, while the paper's is "
                     f"{number(paper[K_GAMMA])}.")
-    return s + (f" $K_\\gamma/|K_I|$ reaches {number(r_g_max)} over the search's certified "
-                "Sobol samples and the best fit, "
+    return s + (f" $K_\\gamma/|K_I|$ reaches {number(r_g_max)} {over}, "
                 f"beyond the paper's {number(paper[K_GAMMA])}.")
 
 
@@ -308,10 +346,11 @@ def identifiability_tables(study, refine_rel):
     """Tables 7.2-7.3: ``K`` under joint scaling of ``(m_j, m_p, k_t)`` and the singular
     values of the residuals' Jacobian with its weakest direction, at both plants; a check
     that did not run to the end leaves its rows out."""
-    scaling, sens_rows = {}, {}
+    scaling, sens_rows, unrefined = {}, {}, 0
     for label in ("default", "best"):
         js, sens = (study["diagnostics"][label][k] for k in ("joint_scaling", "sensitivity"))
         if "error" not in js:
+            unrefined += sum(r is False for r in js.get("refined", ()))  # older caches: unsaid
             for s_, K_s in zip(js["factors"], js["K"]):
                 scaling[(PLANT_LABELS[label], _cell(s_))] = [_cell(v, 5, True) for v in K_s]
         if "error" not in sens:
@@ -325,10 +364,13 @@ def identifiability_tables(study, refine_rel):
     sens = pd.DataFrame.from_dict(sens_rows, orient="index", columns=[
         "$s_1$", "$s_2$", "$s_3$", r"$v_3$: $\log m_j$", r"$\log m_p$", r"$\log k_t$"])
     sens.index.name = "plant"
+    rows = count_phrase(unrefined, len(scaling), "rows", spell=True)
+    failed = ("" if not unrefined else
+              f" (where the tie-break step failed, in {rows}, a gain is the step-1 optimum)")
     return (book_table(scaling, "Theorem 1's gain when $(m_j, m_p, k_t)$ are scaled together "
                        f"by $s$. The gains shown are the tie-break points at slack $\\rho$ = "
-                       f"{_slack(refine_rel)}, the kind of gain the search compares with eq. "
-                       "(32): the optimum of Theorem 1 is flat in $K$ (see the next section), "
+                       f"{_slack(refine_rel)}{failed}, the kind of gain the search compares with "
+                       "eq. (32): the optimum of Theorem 1 is flat in $K$ (see the next section), "
                        "and the tie-break picks one point of it.",
                        "tbl-nb07-scaling"),
             book_table(sens, "Singular values $s_i$ of the Jacobian $\\partial r/\\partial"
@@ -368,8 +410,8 @@ def tie_break_paragraph(study, rel_error):
     """Chapter 7's paragraph on how flat Theorem 1's optimum is in ``K``, compared with the
     fit's largest gain error ``rel_error``.
 
-    Cases per plant: the spread measured or not (a slack without a certified ``K``); the
-    largest spread far below (under a third of), below, or not below the largest error.
+    Cases per plant: the spread measured or not (a slack without a certified ``K``, or the
+    tie-break step failed at every positive slack); the largest spread far below (under a third of), below, or not below the largest error.
     """
     rel_error = np.asarray(rel_error, dtype=float)
     worst = int(np.argmax(np.abs(rel_error)))
@@ -380,6 +422,11 @@ def tie_break_paragraph(study, rel_error):
         if "error" in tb or tb["spread"] is None:
             parts.append(f"{where} the spread could not be measured (no certified $K$ at "
                          "two slacks or more).")
+            continue
+        if not any(r and K is not None
+                   for rho, K, r in zip(tb["slacks"], tb["K"], tb["refined"]) if rho > 0):
+            parts.append(f"{where} the tie-break step failed at every positive slack: each "
+                         "slack gave the step-1 optimum, so the spread was not measured.")
             continue
         sp = 100 * np.asarray(tb["spread"], dtype=float)
         spreads.append(float(sp.max()))
@@ -500,7 +547,7 @@ def implications_text(rel_error, summaries, edges=(), tolerance=GAIN_MATCH_TOLER
     sv = summaries["default"]["sv13"]
     second = ("* Only two plant combinations are identifiable from $K$ (mass ratio and actuator "
               "gain); the joint scale of $(m_j, m_p, k_t)$ is not." if math.isfinite(
-                  summaries["default"]["singular_values"][0]) and sv > 100 else
+                  summaries["default"]["singular_values"][0]) and sv > WEAK_DIRECTION_RATIO else
               "* Which plant combinations $K$ identifies was not settled at the default plant "
               "(see the identifiability section).")
     caveat = (f" (with a caveat: the fit lies on the {join(edges)}, so plants beyond it were "

@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from ..mathematics.gain_fit import CONVENTIONS, PARAM_NAMES, synthesis_key
+from ..mathematics.checks import check_positive
 from ..mathematics.lq import validate_weights
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from ..mathematics.plant_fit import (fit_plant, gain_sensitivity, joint_scaling_check,
@@ -31,7 +32,9 @@ from .results import read_results, to_jsonable, write_results
 __all__ = [
     "COMMAND",
     "STUDY_BOUNDS",
+    "study_bounds",
     "SEARCH",
+    "search_settings",
     "run_plant_recovery_study",
     "recorded_syntheses",
     "read_study",
@@ -52,13 +55,31 @@ READING_LABELS = {"SI": "SI units, as printed", "Q_is_sqrt": "eq. (31) lists √
 #: The command line that writes notebook 07's cache (recorded in it).
 COMMAND = "python -m jibcrane_core.book.plant_recovery --out notebooks/data/07_plant_fit_cache.json"
 
-#: Search box of notebook 07's study with ``m_j`` held at the package default 2.5 kg:
-#: ``m_p / m_j`` from 0.01 to 0.98 and ``k_t / (m_j - m_p)`` from ~0.8 to ~8000 1/s^2.
-STUDY_BOUNDS = {"m_j": (2.5, 2.5), "m_p": (0.025, 2.45), "k_t": (2.0, 200.0)}
+def study_bounds(fixed_m_j=2.5):
+    """Search box of notebook 07's study with ``m_j`` held at ``fixed_m_j`` [kg]: ``m_p / m_j``
+    from 0.01 to 0.98 and ``k_t / m_j`` from 0.8 to 80 N/(A kg), i.e. ``k_t / (m_j - m_p)``
+    from ~0.8 to ~8000 N/(A kg). The box scales with ``m_j`` (the joint scale of the plant
+    is not identifiable from ``K``), so another held trolley mass searches the same
+    combinations; at the package default 2.5 kg it is :data:`STUDY_BOUNDS`."""
+    m_j = check_positive("fixed_m_j", fixed_m_j)
+    return {"m_j": (m_j, m_j), "m_p": (m_j * 1 / 100, m_j * 98 / 100),
+            "k_t": (m_j * 8 / 10, m_j * 80)}
 
-#: The search of the study's main fit (arguments of ``fit_plant`` besides the problem): its
-#: box, the Sobol samples of the global stage, the local runs and each run's syntheses.
-SEARCH = {"bounds": STUDY_BOUNDS, "n_sobol": 24, "n_local": 2, "local_max_evaluations": 25}
+
+#: :func:`study_bounds` at the package default ``m_j`` = 2.5 kg: m_p 0.025-2.45 kg, k_t
+#: 2-200 N/A.
+STUDY_BOUNDS = study_bounds(2.5)
+
+#: The search of the study's main fit (arguments of ``fit_plant`` besides the problem and
+#: its box, :func:`search_settings`): the Sobol samples of the global stage, the local runs
+#: and each run's syntheses.
+SEARCH = {"n_sobol": 24, "n_local": 2, "local_max_evaluations": 25}
+
+
+def search_settings(fixed_m_j=2.5):
+    """The arguments of ``fit_plant`` for the study's main fit with ``m_j`` held at
+    ``fixed_m_j``: :data:`SEARCH` and the box :func:`study_bounds`."""
+    return {"bounds": study_bounds(fixed_m_j), **SEARCH}
 
 
 def run_plant_recovery_study(cache_path=None, main_fit=None, *, box=None, Q_diag=PAPER_Q_DIAG,
@@ -88,7 +109,9 @@ def run_plant_recovery_study(cache_path=None, main_fit=None, *, box=None, Q_diag
     """
     t0 = time.perf_counter()
     box = UncertaintyBox() if box is None else box
-    bounds = dict(STUDY_BOUNDS if bounds is None else bounds)
+    if main_fit is not None:
+        fixed_m_j = main_fit.settings["fixed_m_j"]
+    bounds = dict(study_bounds(fixed_m_j) if bounds is None else bounds)
     if main_fit is None:
         main = fit_plant(PAPER_K, box, Q_diag, R, bounds=bounds, fixed_m_j=fixed_m_j, seed=seed,
                          n_sobol=n_sobol, n_local=n_local,
@@ -96,7 +119,6 @@ def run_plant_recovery_study(cache_path=None, main_fit=None, *, box=None, Q_diag
         main_time = 0.0  # inside this call's wall time
     else:
         main, main_time = main_fit, main_fit.wall_time_s
-        fixed_m_j = main.settings["fixed_m_j"]
     shared = recorded_syntheses(main.history, main.settings, box)
     common = dict(box=box, Q_diag=Q_diag, R=R, bounds=bounds, fixed_m_j=fixed_m_j,
                   seed=seed, shared_cache=shared)
@@ -127,7 +149,8 @@ def run_plant_recovery_study(cache_path=None, main_fit=None, *, box=None, Q_diag
             try:
                 d[what] = fn()
             except RuntimeError as exc:  # reported in the record, the rest is kept
-                d[what] = {"error": str(exc), "evaluations": 0}
+                d[what] = {"error": str(exc), "evaluations": 0,
+                           "status": getattr(exc, "status", None)}
         diagnostics[label] = d
     record = {
         "study": "plant recovery from eq. (32) (notebook 07)",
@@ -204,14 +227,16 @@ def diagnostics_summary(study, label):
         ``max_rel_diff`` (largest relative change of ``K`` under joint scaling, NaN if that
         check failed), ``singular_values`` (3, of the Jacobian of the residuals in
         ``log(m_j, m_p, k_t)``; NaN if it failed), ``sv13 = s1/s3`` (inf if ``s3 = 0``) and
-        ``sv12 = s1/s2``.
+        ``sv12 = s1/s2`` (both NaN if the sensitivity failed), and ``sensitivity_status``:
+        the status of the synthesis that stopped the sensitivity (``"unrefined"``: certified
+        but without its tie-break point; None if it ran to the end or the record does not say).
     """
     d = study["diagnostics"][label]
     js, sens = d["joint_scaling"], d["sensitivity"]
     sv = np.array(sens.get("singular_values", [np.nan] * 3), dtype=float)
     return {"max_rel_diff": float(js.get("max_rel_diff", np.nan)), "singular_values": sv,
-            "sv13": float(sv[0] / sv[2]) if sv[2] > 0 else float("inf"),
-            "sv12": float(sv[0] / sv[1])}
+            "sv13": float(sv[0] / sv[2]) if sv[2] > 0 or np.isnan(sv[2]) else float("inf"),
+            "sv12": float(sv[0] / sv[1]), "sensitivity_status": sens.get("status")}
 
 
 def reading_gain_error(reading, gain):

@@ -36,6 +36,7 @@ from .checks import check_bounds, check_count, check_nonnegative, check_positive
 
 __all__ = [
     "DEFAULT_BOUNDS",
+    "DiagnosticError",
     "PlantFitResult",
     "fit_plant",
     "gain_sensitivity",
@@ -45,6 +46,16 @@ __all__ = [
 
 #: Search box of the plant parameters [kg, kg, N/A] (log-uniform inside).
 DEFAULT_BOUNDS = {"m_j": (0.5, 10.0), "m_p": (0.01, 9.0), "k_t": (0.5, 500.0)}
+
+
+class DiagnosticError(RuntimeError):
+    """A diagnostic of the fit stopped at a synthesis without the gain it needs; ``status``
+    is that synthesis's (an LMI certification status, or ``"unrefined"``: certified, but
+    without the tie-break point the diagnostic compares)."""
+
+    def __init__(self, message, status):
+        super().__init__(message)
+        self.status = status
 
 
 # --------------------------------------------------------------------------------------
@@ -361,8 +372,9 @@ def gain_sensitivity(params, box=None, Q_diag=PAPER_Q_DIAG, R=1.0, *, convention
 
     Raises
     ------
-    RuntimeError
-        If a perturbed synthesis is not certified (no Jacobian without all six points).
+    DiagnosticError
+        If a perturbed synthesis is not certified, or has no tie-break point (no Jacobian
+        without all six points).
     """
     if not isinstance(params, CraneParameters):
         raise ValueError(f"params must be CraneParameters, got {type(params).__name__}")
@@ -390,8 +402,9 @@ def gain_sensitivity(params, box=None, Q_diag=PAPER_Q_DIAG, R=1.0, *, convention
             if failed is None:
                 break
         if failed is not None:
-            raise RuntimeError(f"gain_sensitivity: synthesis at {failed['params']} not "
-                               f"certified (status {failed['status']!r}) for any step")
+            raise DiagnosticError(f"gain_sensitivity: synthesis at {failed['params']} not "
+                                  f"certified (status {failed['status']!r}) for any step",
+                                  failed["status"])
         J[:, j] = (cols[0] - cols[1]) / (2 * h) / np.abs(K_ref)
         steps.append(h)
     _, s, Vt = np.linalg.svd(J)
@@ -410,23 +423,25 @@ def joint_scaling_check(params, factors=(0.1, 10.0), box=None, Q_diag=PAPER_Q_DI
     -------
     dict
         ``factors`` (including 1), ``K`` per factor (rows), ``max_rel_diff`` (largest
-        ``|K_i(s) - K_i(1)| / |K_i(1)|`` over factors and gains).
+        ``|K_i(s) - K_i(1)| / |K_i(1)|`` over factors and gains), ``refined`` per factor
+        (whether that ``K`` is the tie-break point), ``evaluations``.
     """
     if not isinstance(params, CraneParameters):
         raise ValueError(f"params must be CraneParameters, got {type(params).__name__}")
     factors = [1.0] + [check_positive("factors[i]", f) for f in factors]
     obj = GainFitObjective(PAPER_K, box, Q_diag, R, refine_rel=refine_rel)
-    Ks = []
+    Ks, refined = [], []
     for s in factors:
         K, rec = obj.gains(s * params.m_j, s * params.m_p, s * params.k_t)
+        refined.append(rec.get("refined"))
         if K is None:
-            raise RuntimeError(f"joint_scaling_check: synthesis at factor {s} not certified "
-                               f"(status {rec['status']!r})")
+            raise DiagnosticError(f"joint_scaling_check: synthesis at factor {s} not "
+                                  f"certified (status {rec['status']!r})", rec["status"])
         Ks.append(K)
     Ks = np.array(Ks)
     rel = np.abs(Ks[1:] - Ks[0]) / np.abs(Ks[0])
     return {"factors": factors, "K": Ks, "max_rel_diff": float(rel.max()),
-            "evaluations": obj.n_syntheses}
+            "refined": refined, "evaluations": obj.n_syntheses}
 
 
 # --------------------------------------------------------------------------------------
