@@ -226,6 +226,7 @@ def test_fit_table_caption_says_when_the_fit_has_no_tie_break_point():
     untied = chapter7.fit_table(PAPER, 1e-4, refined=False).data
     assert "Like every gain" not in tied and "The fit's gain is the tie-break point" in tied
     assert "step-1 optimum" in untied and "The fit's gain is the tie-break" not in untied
+    assert untied.count("Theorem 1") == 2  # the caption's opening and the step-1 optimum's
     assert "could not be computed at this plant" in untied
 
 
@@ -239,6 +240,22 @@ def test_tie_break_paragraph_with_every_tie_break_failed_measures_nothing():
     assert text.count("the tie-break step failed at every positive slack") == 2
     assert "moves" not in text and "0 %" not in text
     assert "artefact" not in text and "flat" not in text and "below the fit" not in text
+    _, spread = chapter7.tie_break_tables(study)  # no row of zeros the text calls unmeasured
+    assert spread.data.count("not measured") == 2 and "  - 0\n" not in spread.data
+
+
+def test_a_check_that_stopped_leaves_a_row_not_an_empty_table():
+    """docutils refuses a list-table with a header and no rows (the book build would fail):
+    every failed check has its row."""
+    study = _study(((0.03, 0.07, 0.02, 0.001, 0.04), None))
+    for label in ("default", "best"):
+        study["diagnostics"][label]["sensitivity"] = {"error": "x", "status": "unrefined"}
+        study["diagnostics"][label]["joint_scaling"] = {"error": "x"}
+    scaling, sens = chapter7.identifiability_tables(study, 1e-4)
+    tiebreak, spread = chapter7.tie_break_tables(study)
+    assert sens.data.count("not computed") == 2 and scaling.data.count("no certified $K$") == 2
+    assert tiebreak.data.count("no certified $K$") == 1 and spread.data.count("not measured") == 1
+    assert "step-1" not in scaling.data and "none" not in scaling.data
     half = _study()
     half["diagnostics"]["best"]["tie_break"]["refined"] = [False, False, False]
     text = chapter7.tie_break_paragraph(half, np.array([0.05, -0.75, 0.04, 0.03, -0.06]))
@@ -251,8 +268,12 @@ def test_scaling_table_caption_counts_rows_without_a_tie_break_point():
     study["diagnostics"]["default"]["joint_scaling"]["refined"] = [False, False, False]
     study["diagnostics"]["best"]["joint_scaling"]["refined"] = [True, True, True]
     scaling, _ = chapter7.identifiability_tables(study, 1e-4)
-    assert "tie-break step failed, in three of the six rows, a gain is the step-1" in \
-        scaling.data.replace("\xa0", " ")
+    assert "(in three of the six rows the tie-break step failed and the gain is the step-1 " \
+        "optimum)" in scaling.data.replace("\xa0", " ")
+    study["diagnostics"]["best"]["joint_scaling"]["refined"] = [False, False, False]
+    scaling, _ = chapter7.identifiability_tables(study, 1e-4)
+    assert "failed in all six rows: the gains shown are step-1 optima" in scaling.data
+    assert "The gains shown are the tie-break points" not in scaling.data
     scaling, _ = chapter7.identifiability_tables(_study(), 1e-4)
     assert "step-1" not in scaling.data
 

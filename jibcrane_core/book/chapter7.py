@@ -209,14 +209,13 @@ def fit_table(K_fit, refine_rel, refined=True, K_paper=PAPER_K):
                        "relative error [%]": [_pct(v)[:-2] for v in rel]},
                       index=list(GAIN_TEX))
     df.index.name = r"gain ($u=-K\tilde x$)"
-    slack = (f"tie-break point of Theorem 1 at slack $\\rho$ = {_slack(refine_rel)} (the bound "
-             "may rise by that fraction)")
-    how = (f"The fit's gain is the {slack}, the point the search asks of every synthesis: the "
-           "optimum is flat in $K$, and the tie-break makes $K$ a smooth function of the plant."
-           if refined else
-           f"The fit's gain is the step-1 optimum of Theorem 1: the {slack}, which the search "
-           "asks of every synthesis because the optimum is flat in $K$, could not be computed "
-           "at this plant.")
+    slack = (f"at slack $\\rho$ = {_slack(refine_rel)} (the bound may rise by that fraction)")
+    how = (f"The fit's gain is the tie-break point of Theorem 1 {slack}, the point the search "
+           "asks of every synthesis: the optimum is flat in $K$, and the tie-break makes $K$ a "
+           "smooth function of the plant." if refined else
+           f"The fit's gain is Theorem 1's step-1 optimum: its tie-break point {slack}, which "
+           "the search asks of every synthesis because the optimum is flat in $K$, could not "
+           "be computed at this plant.")
     return book_table(df, "The paper's gain, eq. (32), and the gain of Theorem 1 at the "
                       f"best-fitting plant. {how}", "tbl-nb07-fit")
 
@@ -345,15 +344,21 @@ PLANT_LABELS = {"default": "default plant", "best": "best fit"}
 def identifiability_tables(study, refine_rel):
     """Tables 7.2-7.3: ``K`` under joint scaling of ``(m_j, m_p, k_t)`` and the singular
     values of the residuals' Jacobian with its weakest direction, at both plants; a check
-    that did not run to the end leaves its rows out."""
-    scaling, sens_rows, unrefined = {}, {}, 0
+    that did not run to the end has one row saying so (a table is never left without rows),
+    and the caption of Table 7.2 says where the tie-break step failed (recorded per factor)."""
+    scaling, sens_rows, unrefined, solved = {}, {}, 0, 0
     for label in ("default", "best"):
         js, sens = (study["diagnostics"][label][k] for k in ("joint_scaling", "sensitivity"))
         if "error" not in js:
             unrefined += sum(r is False for r in js.get("refined", ()))  # older caches: unsaid
+            solved += len(js["factors"])
             for s_, K_s in zip(js["factors"], js["K"]):
                 scaling[(PLANT_LABELS[label], _cell(s_))] = [_cell(v, 5, True) for v in K_s]
-        if "error" not in sens:
+        else:  # a row saying so: a table is never left without rows
+            scaling[(PLANT_LABELS[label], "no certified $K$")] = [None] * 5
+        if "error" in sens:
+            sens_rows[PLANT_LABELS[label]] = ["not computed"] + [None] * 5
+        else:
             sv = np.array(sens["singular_values"])
             weak = np.array(sens["right_singular_vectors"])[-1]
             weak = weak * (np.sign(weak.sum()) or 1.0)
@@ -364,35 +369,50 @@ def identifiability_tables(study, refine_rel):
     sens = pd.DataFrame.from_dict(sens_rows, orient="index", columns=[
         "$s_1$", "$s_2$", "$s_3$", r"$v_3$: $\log m_j$", r"$\log m_p$", r"$\log k_t$"])
     sens.index.name = "plant"
-    rows = count_phrase(unrefined, len(scaling), "rows", spell=True)
+    rows = count_phrase(unrefined, solved, "rows", spell=True)
     failed = ("" if not unrefined else
-              f" (where the tie-break step failed, in {rows}, a gain is the step-1 optimum)")
+              f" (in {rows} the tie-break step failed and the gain is the step-1 optimum)")
+    shown = (f"The gains shown are the tie-break points at slack $\\rho$ = {_slack(refine_rel)}"
+             f"{failed}, the kind of gain the search compares with eq. (32): the optimum of "
+             "Theorem 1 is flat in $K$ (see the next section), and the tie-break picks one "
+             "point of it." if solved == 0 or unrefined < solved else
+             f"The tie-break step at slack $\\rho$ = {_slack(refine_rel)}, which gives the kind "
+             "of gain the search compares with eq. (32) (the optimum of Theorem 1 is flat in "
+             f"$K$, see the next section), failed in {rows}: the gains shown are step-1 optima.")
     return (book_table(scaling, "Theorem 1's gain when $(m_j, m_p, k_t)$ are scaled together "
-                       f"by $s$. The gains shown are the tie-break points at slack $\\rho$ = "
-                       f"{_slack(refine_rel)}{failed}, the kind of gain the search compares with "
-                       "eq. (32): the optimum of Theorem 1 is flat in $K$ (see the next section), "
-                       "and the tie-break picks one point of it.",
-                       "tbl-nb07-scaling"),
+                       f"by $s$. {shown}", "tbl-nb07-scaling"),
             book_table(sens, "Singular values $s_i$ of the Jacobian $\\partial r/\\partial"
                        "\\log(m_j, m_p, k_t)$ of the relative gain errors, and its weakest right "
                        "singular vector $v_3$ (tie-break gains as in the search).",
                        "tbl-nb07-sensitivity"))
 
 
+def _tie_break_measured(tb):
+    """Whether a tie-break record measured a spread: a certified ``K`` at two slacks or more,
+    and the tie-break step done at one positive slack at least (else every row is the
+    step-1 point and a zero spread measures nothing)."""
+    return ("error" not in tb and tb["spread"] is not None and any(
+        r and K is not None for rho, K, r in zip(tb["slacks"], tb["K"], tb["refined"]) if rho > 0))
+
+
 def tie_break_tables(study):
     """Tables 7.4-7.5: Theorem 1's gain at each tie-break slack and each gain's spread over
-    the slacks [%], at both plants."""
+    the slacks [%], at both plants; a plant whose spread was not measured
+    (:func:`tie_break_paragraph`'s cases) has a row saying so, not a row of zeros."""
     rows, spread = {}, {}
     for label in ("default", "best"):
         tb = study["diagnostics"][label]["tie_break"]
-        if "error" in tb:
+        if "error" in tb:  # rows saying so: a table is never left without rows
+            rows[(PLANT_LABELS[label], "no certified $K$")] = [None] * 6
+            spread[PLANT_LABELS[label]] = ["not measured"] + [None] * 4
             continue
         for rho, K_r, ref, cb in zip(tb["slacks"], tb["K"], tb["refined"], tb["cost_bound"]):
             gains = [_cell(v, 5, True) for v in K_r] if K_r is not None else [None] * 5
             slack = _cell(rho, 2) + (" (tie-break failed)" if rho > 0 and not ref else "")
             rows[(PLANT_LABELS[label], slack)] = [*gains, None if cb is None else _cell(cb, 6, True)]
-        if tb["spread"] is not None:
-            spread[PLANT_LABELS[label]] = [_cell(100 * v, 2) for v in tb["spread"]]
+        spread[PLANT_LABELS[label]] = ([_cell(100 * v, 2) for v in tb["spread"]]
+                                       if _tie_break_measured(tb) else
+                                       ["not measured"] + [None] * 4)
     df = pd.DataFrame.from_dict(rows, orient="index",
                                 columns=[*GAIN_TEX, r"bound $\operatorname{trace}Z$"])
     df.index = pd.MultiIndex.from_tuples(df.index, names=["plant", r"slack $\rho$"])
@@ -411,7 +431,8 @@ def tie_break_paragraph(study, rel_error):
     fit's largest gain error ``rel_error``.
 
     Cases per plant: the spread measured or not (a slack without a certified ``K``, or the
-    tie-break step failed at every positive slack); the largest spread far below (under a third of), below, or not below the largest error.
+    tie-break step failed at every positive slack); the largest spread far below (under a
+    third of), below, or not below the largest error.
     """
     rel_error = np.asarray(rel_error, dtype=float)
     worst = int(np.argmax(np.abs(rel_error)))
@@ -423,10 +444,9 @@ def tie_break_paragraph(study, rel_error):
             parts.append(f"{where} the spread could not be measured (no certified $K$ at "
                          "two slacks or more).")
             continue
-        if not any(r and K is not None
-                   for rho, K, r in zip(tb["slacks"], tb["K"], tb["refined"]) if rho > 0):
+        if not _tie_break_measured(tb):
             parts.append(f"{where} the tie-break step failed at every positive slack: each "
-                         "slack gave the step-1 optimum, so the spread was not measured.")
+                         "certified slack gave the step-1 optimum, so the spread was not measured.")
             continue
         sp = 100 * np.asarray(tb["spread"], dtype=float)
         spreads.append(float(sp.max()))
