@@ -1,7 +1,7 @@
 """Chapter 7's page from the plant-recovery study: its sentences (one test per case), tables,
 figures and results record on constructed study records, and the study's shared syntheses.
 
-Modules: book.chapter7, book.chapter7_figures, book.plant_recovery (the study itself: tests/test_plant_fit.py).
+Modules: book.chapter7, book.chapter7_figures, book.chapter7_readings, book.plant_recovery (the study itself: tests/test_plant_fit.py).
 """
 
 import math
@@ -100,7 +100,7 @@ import re
 import numpy as np
 import pytest
 
-from jibcrane_core.book import chapter7, chapter7_figures, plant_recovery as recovery
+from jibcrane_core.book import chapter7, chapter7_figures, chapter7_readings, plant_recovery as recovery
 from jibcrane_core.mathematics.gain_fit import (CONVENTIONS, GAIN_NAMES,
                                                 EvaluationBudgetExhausted, GainFitObjective)
 from jibcrane_core.mathematics.model import UncertaintyBox
@@ -335,9 +335,9 @@ def test_tie_break_paragraph_cases():
 
 
 def test_readings_paragraph_picks_the_lowest_cost_and_names_a_failed_reading():
-    text = chapter7.readings_paragraph(_study())
+    text = chapter7_readings.readings_paragraph(_study())
     assert "lowest fit cost (sum of squared relative errors) is “γ in degrees”" in text
-    failed = chapter7.readings_paragraph(_study(errors={"error": "none", "evaluations": 0}))
+    failed = chapter7_readings.readings_paragraph(_study(errors={"error": "none", "evaluations": 0}))
     assert "is “SI units, as printed”" in failed
     assert "“γ in degrees” no plant gave a certified $K$" in failed
     # the K_gamma error with its sign, as Table 7.6 prints it (the record's -0.75: below)
@@ -349,14 +349,14 @@ def test_relative_words_keep_the_sign_of_the_error():
     """Below or above the paper's as the signed error says, for positive and negative gains;
     a gain of the other sign is named so, not as a percentage below."""
     g = "$K_\\gamma$"
-    assert chapter7.relative_words(-0.03, 0.2957, g) == f"{g} is 3 % below the paper's"
-    assert chapter7.relative_words(0.053, 0.1127, g) == f"{g} is 5.3 % above the paper's"
+    assert chapter7_readings.relative_words(-0.03, 0.2957, g) == f"{g} is 3 % below the paper's"
+    assert chapter7_readings.relative_words(0.053, 0.1127, g) == f"{g} is 5.3 % above the paper's"
     # K_I < 0: -5.7 % is a more negative gain, below the paper's in value
-    assert chapter7.relative_words(-0.057, -0.0236, g) == f"{g} is 5.7 % below the paper's"
-    assert chapter7.relative_words(-1.04, 0.2957, g) == \
+    assert chapter7_readings.relative_words(-0.057, -0.0236, g) == f"{g} is 5.7 % below the paper's"
+    assert chapter7_readings.relative_words(-1.04, 0.2957, g) == \
         f"{g} has the opposite sign to the paper's (−104 %)"
-    assert chapter7.relative_words(1.5, -0.0236, g).startswith(f"{g} has the opposite sign")
-    assert chapter7.relative_words(1e-6, 0.2957, g).endswith("equals the paper's to the digits shown")
+    assert chapter7_readings.relative_words(1.5, -0.0236, g).startswith(f"{g} has the opposite sign")
+    assert chapter7_readings.relative_words(1e-6, 0.2957, g).endswith("equals the paper's to the digits shown")
 
 
 def test_verdict_and_implications():
@@ -384,7 +384,7 @@ E_NOTATION = re.compile(r"\d[eE][+-]?\d")
 @pytest.mark.parametrize("tables", [
     lambda s: chapter7.identifiability_tables(s, 1e-4),
     lambda s: chapter7.tie_break_tables(s),
-    lambda s: (chapter7.readings_table(s),),
+    lambda s: (chapter7_readings.readings_table(s),),
     lambda s: (chapter7.fit_table(s["main_fit"]["K_fit"], 1e-4),)])
 def test_tables_have_no_e_notation_nan_or_negative_zero(tables):
     for table in tables(_study(((0.03, 0.07, 0.02, 1e-9, 0.04), None))):

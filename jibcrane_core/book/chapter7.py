@@ -1,12 +1,12 @@
 """Chapter 7's page from the plant-recovery study: its tables and generated text (its figures
-are in :mod:`jibcrane_core.book.chapter7_figures`).
+are in :mod:`jibcrane_core.book.chapter7_figures`, the other readings of eqs. (31)-(32) in
+:mod:`jibcrane_core.book.chapter7_readings`).
 
 Everything here reads the study record of :mod:`jibcrane_core.book.plant_recovery` (the cache
 notebook 07 reads or rewrites): the best fit beside eq. (32) (:func:`fit_table`,
 :func:`fit_paragraph`, :func:`shape_paragraph`, :func:`four_gain_sentence`), what ``K`` identifies
 (:func:`identifiability_tables`, :func:`identifiability_paragraph`), how flat Theorem 1's
-optimum is (:func:`tie_break_tables`, :func:`tie_break_paragraph`), the other readings of
-eqs. (31)-(32) (:func:`readings_table`, :func:`readings_paragraph`), the closing bullets
+optimum is (:func:`tie_break_tables`, :func:`tie_break_paragraph`), the closing bullets
 (:func:`implications_text`), the reproducibility details and the results JSON
 (:func:`results_record`). Every sentence has a case for each outcome it can meet (a gain
 matched or not, the fit on a bound of the searched box, a diagnostic that did not run to
@@ -23,19 +23,17 @@ import pandas as pd
 from ..mathematics.gain_fit import GAIN_NAMES, PARAM_NAMES, relative_gain_error
 from ..mathematics.model import CraneParameters
 from ..mathematics.printed import PAPER_K
-from .plant_recovery import (GAIN_MATCH_TOLERANCE, READING_LABELS, diagnostics_summary,
-                             reading_gain_error)
+from .plant_recovery import GAIN_MATCH_TOLERANCE, diagnostics_summary
 from .tables import GAIN_TEX, book_table
-from .wording import (best_of, count_phrase, join, margin_phrase, number, percent, quantity,
+from .wording import (count_phrase, join, margin_phrase, number, quantity,
                       whole_numbers)
 
 __all__ = [
     "confirmation_sentence", "identifiability_paragraph", "WEAK_DIRECTION_RATIO", "K_GAMMA",
     "PLANT_LABELS", "gain_shape", "fit_numbers", "fit_table", "search_edges", "fit_paragraph",
     "shape_paragraph", "four_gain_sentence",
-    "identifiability_tables", "tie_break_tables", "tie_break_paragraph", "readings_table",
-    "readings_paragraph", "relative_words", "verdict", "implications_text", "study_cost_text",
-    "fit_printout", "readings_printout", "results_record", "PLANT_DIGITS", "COMBINATION_DIGITS",
+    "identifiability_tables", "tie_break_tables", "tie_break_paragraph", "verdict",
+    "signed_percent", "implications_text", "study_cost_text", "fit_printout", "results_record", "PLANT_DIGITS", "COMBINATION_DIGITS",
     "SINGULAR_VALUE_DIGITS", "JOINT_SCALING_DIGITS", "ERROR_DIGITS", "GAIN_DIGITS", "plant_line",
     "gain_errors_line",
 ]
@@ -150,8 +148,9 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
 K_GAMMA = GAIN_NAMES.index("K_gamma")
 
 
-def _pct(x, digits=None):
-    """A relative error as signed per cent in words ("−75 %", "+4.3 %")."""
+def signed_percent(x, digits=None):
+    """A relative error as signed per cent in words ("−75 %", "+4.3 %"; :data:`ERROR_DIGITS`
+    significant digits unless ``digits``), the one form of a gain error in chapter 7."""
     x = 100.0 * float(x)
     text = number(x, ERROR_DIGITS if digits is None else digits)
     return f"{'+' if x > 0 and text != '0' else ''}{text} %"
@@ -192,7 +191,8 @@ def fit_numbers(params_fit, K_fit, samples, K_paper=PAPER_K):
     m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
     out = {"m-j": m_j, "m-p": m_p, "k-t": k_t, "mu": m_p / m_j, "b": k_t / (m_j - m_p),
            "max-err-4": 100 * float(np.max(np.abs(np.delete(rel, K_GAMMA)))), "r-g-max": r_g_max,
-           "err-kg": 100 * float(rel[K_GAMMA]), "err-kg-text": whole_numbers(_pct(rel[K_GAMMA])),
+           "err-kg": 100 * float(rel[K_GAMMA]), "err-kg-text":
+           whole_numbers(signed_percent(rel[K_GAMMA])),
            "r-g-paper": float(gain_shape(K_paper)[0, K_GAMMA])}
     return out | {f"{k}-text": number(out[k], digits) for k, digits in (
         ("m-p", PLANT_DIGITS), ("mu", COMBINATION_DIGITS), ("max-err-4", ERROR_DIGITS),
@@ -206,7 +206,7 @@ def fit_table(K_fit, refine_rel, refined=True, K_paper=PAPER_K):
     rel = relative_gain_error(K_fit, K_paper)
     df = pd.DataFrame({"paper, eq. (32)": [_cell(v, GAIN_DIGITS) for v in K_paper],
                        "best fit": [_cell(v, GAIN_DIGITS, True) for v in K_fit],
-                       "relative error [%]": [_pct(v)[:-2] for v in rel]},
+                       "relative error [%]": [signed_percent(v)[:-2] for v in rel]},
                       index=list(GAIN_TEX))
     df.index.name = r"gain ($u=-K\tilde x$)"
     slack = (f"at slack $\\rho$ = {_slack(refine_rel)} (the bound may rise by that fraction)")
@@ -256,7 +256,7 @@ def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_p
     tol = f"{number(100 * tolerance)} %"
     if within.all():
         s += (f"All five gains are matched within {tol} (the largest error is "
-              f"{_pct(max(rel, key=abs))}).")
+              f"{signed_percent(max(rel, key=abs))}).")
     elif not within.any():
         s += f"None of the five gains is matched within {tol}."
     else:
@@ -269,7 +269,7 @@ def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_p
             if K_fit[i] * K_paper[i] < 0:
                 missed.append(f"{GAIN_TEX[i]} has the opposite sign")
             else:
-                missed.append(f"{GAIN_TEX[i]} is off by {_pct(rel[i])} (the paper's "
+                missed.append(f"{GAIN_TEX[i]} is off by {signed_percent(rel[i])} (the paper's "
                               f"{number(K_paper[i], 4)} is {number(K_paper[i] / K_fit[i], 2)} "
                               "times the fit's)")
         s += "; " + join(missed) + "."
@@ -471,73 +471,10 @@ def tie_break_paragraph(study, rel_error):
         how = ("far below" if max(spreads) < err / 3 else "below" if max(spreads) < err
                else "not below")
         s += (f" The spread is {how} the fit's largest error ({GAIN_TEX[worst]}, "
-              f"{_pct(rel_error[worst])})")
+              f"{signed_percent(rel_error[worst])})")
         s += (", which therefore is not a solver artefact." if how != "not below" else
               ": the mismatch may be no more than where the solver stops.")
     return s
-
-
-def readings_table(study):
-    """Table 7.6: the best fit under each reading of eqs. (31)-(32): plant, relative gain
-    errors [%] and fit cost."""
-    rows = {}
-    for name, c in {"SI": study["main_fit"], **study["conventions"]}.items():
-        label = READING_LABELS.get(name, name)
-        if "error" in c:
-            rows[label] = ["no certified $K$"] + [None] * 7
-            continue
-        rows[label] = [_cell(c["params_fit"]["m_p"], PLANT_DIGITS),
-                       _cell(c["params_fit"]["k_t"], PLANT_DIGITS),
-                       *[_cell(100 * c["rel_error"][n], ERROR_DIGITS) for n in GAIN_NAMES],
-                       _cell(c["cost"])]
-    df = pd.DataFrame.from_dict(rows, orient="index", columns=[
-        "$m_p$ [kg]", "$k_t$ [N/A]", *[f"{g} [%]" for g in GAIN_TEX], r"cost $\sum_i r_i^2$"])
-    df.index.name = "reading"
-    return book_table(df, "Best fit under each reading of eqs. (31)–(32): plant, relative gain "
-                      "errors $r_i$ and fit cost.", "tbl-nb07-readings")
-
-
-def readings_paragraph(study):
-    """Chapter 7's paragraph on the readings of eqs. (31)-(32): the one with the lowest fit
-    cost (:func:`jibcrane_core.book.wording.best_of`; none if no reading was certified), and
-    for each other reading its ``K_gamma`` error and the largest error of the other gains."""
-    readings = {"SI": study["main_fit"], **study["conventions"]}
-    costs = {n: c["cost"] for n, c in readings.items() if "error" not in c}
-    best = best_of(costs)
-    if best is None:
-        return "No reading gave a certified $K$."
-    s = (f"The reading with the lowest fit cost (sum of squared relative errors) is "
-         f"“{READING_LABELS.get(best, best)}” (fit costs: "
-         + "; ".join(f"{READING_LABELS.get(n, n)}, {number(v)}" for n, v in costs.items()) + ").")
-    for name, c in readings.items():
-        if name == "SI":
-            continue
-        label = READING_LABELS.get(name, name)
-        if "error" in c:
-            s += f" With the reading “{label}” no plant gave a certified $K$."
-            continue
-        others = {n: reading_gain_error(c, n) for n in GAIN_NAMES if n != "K_gamma"}
-        worst = max(others, key=others.get)
-        kg = GAIN_NAMES.index("K_gamma")
-        s += (f" With the reading “{label}” "
-              f"{relative_words(c['rel_error']['K_gamma'], PAPER_K[kg], GAIN_TEX[kg])} and "
-              f"the other gains are off by up to {_pct(c['rel_error'][worst])} "
-              f"({GAIN_TEX[GAIN_NAMES.index(worst)]}).")
-    return s
-
-
-def relative_words(rel, paper, what):
-    """A gain's signed relative error ``rel = (K - K_paper) / |K_paper|`` in words, against
-    the paper's value ``paper``: "$K_\\gamma$ is 66.5 % below the paper's" (signed: below means
-    a smaller value), "... equals the paper's to the digits shown", or, when the gain and the
-    paper's have opposite signs, "... has the opposite sign to the paper's (−104 %)"."""
-    rel, sign = float(rel), float(np.sign(paper))
-    if rel * sign < -1:
-        return f"{what} has the opposite sign to the paper's ({_pct(rel)})"
-    text = percent(1.0, 1.0 + rel, ERROR_DIGITS)  # "0 %" when it rounds to zero
-    if text == "0 %":
-        return f"{what} equals the paper's to the digits shown"
-    return f"{what} is {text.lstrip('+−')} {'below' if rel < 0 else 'above'} the paper's"
 
 
 def verdict(rel_error, tolerance=GAIN_MATCH_TOLERANCE):
@@ -610,7 +547,7 @@ def plant_line(params):
 def gain_errors_line(K, rel_error):
     """A gain and its relative errors against eq. (32) as Table 7.1 prints them."""
     return (f"K = [{', '.join(number(k, GAIN_DIGITS, zeros=True) for k in K)}]\n"
-            f"relative errors: {', '.join(_pct(e) for e in rel_error)}")
+            f"relative errors: {', '.join(signed_percent(e) for e in rel_error)}")
 
 
 def fit_printout(params_fit, K_fit, K_paper=PAPER_K):
@@ -622,22 +559,7 @@ def fit_printout(params_fit, K_fit, K_paper=PAPER_K):
              f"{'gain':>12} {'paper':>9} {'fit':>9} {'rel. error':>11}"]
     for name, kp, kf, e in zip(GAIN_NAMES, K_paper, K_fit, relative_gain_error(K_fit, K_paper)):
         lines.append(f"{name:>12} {number(kp, GAIN_DIGITS):>9} {number(kf, GAIN_DIGITS, zeros=True):>9} "
-                     f"{_pct(e):>11}")
-    return "\n".join(lines)
-
-
-def readings_printout(study):
-    """The rounded fit of each reading (the stable printout the notebook tests check)."""
-    lines = [f"{'reading':>20} {'m_p':>6} {'k_t':>6} "
-             + " ".join(f"{n[2:]:>9}" for n in GAIN_NAMES)]
-    for name, c in {"SI": study["main_fit"], **study["conventions"]}.items():
-        if "error" in c:
-            lines.append(f"{name:>20}  no certified K")
-            continue
-        e = [c["rel_error"][n] for n in GAIN_NAMES]
-        lines.append(f"{name:>20} {number(c['params_fit']['m_p'], PLANT_DIGITS):>6} "
-                     f"{number(c['params_fit']['k_t'], PLANT_DIGITS):>6} "
-                     + " ".join(f"{_pct(v):>9}" for v in e))
+                     f"{signed_percent(e):>11}")
     return "\n".join(lines)
 
 
