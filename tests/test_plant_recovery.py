@@ -1,7 +1,7 @@
 """Chapter 7's page from the plant-recovery study: its sentences (one test per case), tables,
 figures and results record on constructed study records, and the study's shared syntheses.
 
-Modules: book.chapter7, book.chapter7_figures, book.plant_recovery (the study itself: tests/test_plant_fit.py).
+Modules: book.chapter7, book.chapter7_figures, book.chapter7_readings, book.plant_recovery (the study itself: tests/test_plant_fit.py).
 """
 
 import math
@@ -26,12 +26,12 @@ def test_undefined_margin_and_gain():
     assert "not evaluated" in text and "does not give a finite" in text
 
 
-def _summary(js=1.2e-8, sv=(3.0, 0.1, 1e-6)):
+def _summary(js=1.2e-8, sv=(3.0, 0.01, 1e-6), status=None):
     import numpy as np
     sv = np.array(sv, dtype=float)
     return {"max_rel_diff": js, "singular_values": sv,
             "sv13": float(sv[0] / sv[2]) if sv[2] > 0 else math.inf,
-            "sv12": float(sv[0] / sv[1])}
+            "sv12": float(sv[0] / sv[1]), "sensitivity_status": status}
 
 
 def test_identifiability_paragraph_default_case():
@@ -54,6 +54,44 @@ def test_identifiability_paragraph_failed_checks_and_zero_singular_value():
     assert "not measured here" in strong and "still depends on the load" in strong
 
 
+def test_identifiability_has_one_threshold_in_the_paragraph_and_the_bullets():
+    """A third singular value only 13 times below the first (a fixed rope, issue 35's run):
+    neither the paragraph nor the closing bullets say two combinations are identifiable,
+    and both judge it by chapter7.WEAK_DIRECTION_RATIO (the same verdict either side of it)."""
+    from jibcrane_core.book import chapter7
+    ratio = chapter7.WEAK_DIRECTION_RATIO
+    for sv3, settled in ((3.0 / (0.5 * ratio), False), (3.0 / (2 * ratio), True)):
+        summaries = {"default": _summary(sv=(3.0, 1.8, sv3)), "best": _summary()}
+        text = chapter7.identifiability_paragraph(summaries, 2.5, 0.18, "0.1 and 10")
+        bullets = chapter7.implications_text(np.full(5, 0.5), summaries)
+        assert ("only two combinations are identifiable" in text) is settled, text
+        assert ("Only two plant combinations" in bullets) is settled
+        assert ("not settled" in text) is not settled and ("not settled" in bullets) is not settled
+        assert (" again along" in text) is settled  # the best plant's "again" needs the default's
+    # NaN singular values (the check failed) are not an infinite gap
+    nan = {k: v for k, v in _summary(math.nan, (math.nan,) * 3).items()}
+    assert not math.isinf(recovery.diagnostics_summary(
+        {"diagnostics": {"x": {"joint_scaling": {"error": "x"},
+                               "sensitivity": {"error": "x"}}}}, "x")["sv13"])
+    assert "infinitely" not in chapter7.identifiability_paragraph({"default": nan, "best": nan},
+                                                                  2.5, 0.18, "0.1 and 10")
+
+
+def test_identifiability_says_a_missing_tie_break_point_is_not_a_missing_certificate():
+    """The sensitivity stopped at a certified plant without its tie-break point (status
+    'unrefined', a 2.5-tonne crane): not "no certified K", which the study's cost contradicts."""
+    from jibcrane_core.book import chapter7
+    failed = _summary(6.3e-4, (math.nan,) * 3, status="unrefined")
+    text = chapter7.identifiability_paragraph({"default": failed, "best": failed}, 2500.0, 1e-3,
+                                              "0.1 and 10")
+    assert text.count("no tie-break point at a perturbed plant") == 2
+    assert "no certified" not in text
+    uncertified = _summary(math.nan, (math.nan,) * 3, status="infeasible")
+    text = chapter7.identifiability_paragraph({"default": uncertified, "best": uncertified},
+                                              2.5, 0.18, "0.1 and 10")
+    assert text.count("no certified $K$ at a perturbed plant") == 2
+
+
 # --------------------------------------------------------------------------------------
 # The study's shared syntheses, read back from a recorded history
 # --------------------------------------------------------------------------------------
@@ -62,7 +100,7 @@ import re
 import numpy as np
 import pytest
 
-from jibcrane_core.book import chapter7, chapter7_figures, plant_recovery as recovery
+from jibcrane_core.book import chapter7, chapter7_figures, chapter7_readings, plant_recovery as recovery
 from jibcrane_core.mathematics.gain_fit import (CONVENTIONS, GAIN_NAMES,
                                                 EvaluationBudgetExhausted, GainFitObjective)
 from jibcrane_core.mathematics.model import UncertaintyBox
@@ -164,6 +202,97 @@ def test_shape_paragraph_cases():
     assert "No sample" in none and "nan" not in none
 
 
+def test_shape_paragraph_judges_each_ratio_on_its_own_and_says_the_sign():
+    """A fixed rope (issue 35's run): K_xi/|K_I| 5 % from the paper's, K_xi_dot/|K_I| half of
+    it, is not "both far from"; a 2.5-tonne crane: K_gamma/|K_I| negative against the
+    paper's positive 12.5 is of the opposite sign, not "only" smaller."""
+    one = chapter7.shape_paragraph(PAPER * [1.05, 1.0, 0.5, 1.0, 1.0], 5.4)
+    assert "$K_\\xi/|K_I|$ = 5.01 is close to the paper's 4.78" in one
+    assert "but $K_{\\dot\\xi}/|K_I|$ = 2.6 is far from the paper's 5.2" in one
+    assert "far from the paper's 4.78" not in one and "evidence" not in one
+    other = chapter7.shape_paragraph(PAPER * [3.0, 1.0, 1.02, 1.0, 1.0], 5.4)
+    assert other.index("$K_{\\dot\\xi}/|K_I|$ =") < other.index("$K_\\xi/|K_I|$ =")
+    assert "is close to the paper's 5.2" in other
+    opposite = chapter7.shape_paragraph(PAPER * [3.0, 1.0, 3.0, 1.0, 1.0], -1270.0)
+    assert "reaches only" not in opposite
+    assert "$K_\\gamma/|K_I|$ has the opposite sign to the paper's 12.5" in opposite
+    assert "(at most −1270)" in opposite
+
+
+def test_fit_table_caption_says_when_the_fit_has_no_tie_break_point():
+    """A 2.5-tonne crane: the tie-break step failed at the fit (issue 35's run); the caption
+    does not call its gain the tie-break point, nor say every gain of the search is one."""
+    tied = chapter7.fit_table(PAPER, 1e-4).data
+    untied = chapter7.fit_table(PAPER, 1e-4, refined=False).data
+    assert "Like every gain" not in tied and "The fit's gain is the tie-break point" in tied
+    assert "step-1 optimum" in untied and "The fit's gain is the tie-break" not in untied
+    assert untied.count("Theorem 1") == 2  # the caption's opening and the step-1 optimum's
+    assert "could not be computed at this plant" in untied
+
+
+def test_tie_break_paragraph_with_every_tie_break_failed_measures_nothing():
+    """Every positive slack failed (a 2.5-tonne crane): every row is the step-1 point, the
+    zero spread is no measurement, and nothing is compared with the fit's error."""
+    study = _study(((0.0,) * 5,) * 2)
+    for label in ("default", "best"):
+        study["diagnostics"][label]["tie_break"]["refined"] = [False, False, False]
+    text = chapter7.tie_break_paragraph(study, np.array([0.05, -0.75, 0.04, 0.03, -0.06]))
+    assert text.count("the tie-break step failed at every positive slack") == 2
+    assert "moves" not in text and "0 %" not in text
+    assert "artefact" not in text and "flat" not in text and "below the fit" not in text
+    _, spread = chapter7.tie_break_tables(study)  # no row of zeros the text calls unmeasured
+    assert spread.data.count("not measured") == 2 and "  - 0\n" not in spread.data
+
+
+def test_a_check_that_stopped_leaves_a_row_not_an_empty_table():
+    """docutils refuses a list-table with a header and no rows (the book build would fail):
+    every failed check has its row."""
+    study = _study(((0.03, 0.07, 0.02, 0.001, 0.04), None))
+    for label in ("default", "best"):
+        study["diagnostics"][label]["sensitivity"] = {"error": "x", "status": "unrefined"}
+        study["diagnostics"][label]["joint_scaling"] = {"error": "x"}
+    scaling, sens = chapter7.identifiability_tables(study, 1e-4)
+    tiebreak, spread = chapter7.tie_break_tables(study)
+    assert sens.data.count("not computed") == 2 and scaling.data.count("no certified $K$") == 2
+    assert tiebreak.data.count("no certified $K$") == 1 and spread.data.count("not measured") == 1
+    assert "step-1" not in scaling.data and "none" not in scaling.data
+    half = _study()
+    half["diagnostics"]["best"]["tie_break"]["refined"] = [False, False, False]
+    text = chapter7.tie_break_paragraph(half, np.array([0.05, -0.75, 0.04, 0.03, -0.06]))
+    assert "At the default plant letting the bound rise" in text and "flat" in text
+    assert "At the best plant the tie-break step failed" in text
+
+
+def test_scaling_table_caption_counts_rows_without_a_tie_break_point():
+    study = _study()
+    study["diagnostics"]["default"]["joint_scaling"]["refined"] = [False, False, False]
+    study["diagnostics"]["best"]["joint_scaling"]["refined"] = [True, True, True]
+    scaling, _ = chapter7.identifiability_tables(study, 1e-4)
+    assert "(in three of the six rows the tie-break step failed and the gain is the step-1 " \
+        "optimum)" in scaling.data.replace("\xa0", " ")
+    study["diagnostics"]["best"]["joint_scaling"]["refined"] = [False, False, False]
+    scaling, _ = chapter7.identifiability_tables(study, 1e-4)
+    assert "failed in all six rows: the gains shown are step-1 optima" in scaling.data
+    assert "The gains shown are the tie-break points" not in scaling.data
+    scaling, _ = chapter7.identifiability_tables(_study(), 1e-4)
+    assert "step-1" not in scaling.data
+
+
+def test_study_box_scales_with_the_held_trolley_mass():
+    """The searched m_p/m_j and k_t/m_j do not depend on fixed_m_j (a 2.5-tonne crane searched
+    m_p/m_j only up to 9.8e-4 with the absolute box); at 2.5 kg the box is the study's."""
+    assert recovery.study_bounds(2.5) == recovery.STUDY_BOUNDS == {
+        "m_j": (2.5, 2.5), "m_p": (0.025, 2.45), "k_t": (2.0, 200.0)}
+    for m_j in (2500.0, 0.04):
+        b = recovery.study_bounds(m_j)
+        assert b["m_j"] == (m_j, m_j)
+        np.testing.assert_allclose(np.array(b["m_p"]) / m_j, [0.01, 0.98], rtol=1e-15)
+        np.testing.assert_allclose(np.array(b["k_t"]) / m_j, [0.8, 80.0], rtol=1e-15)
+    assert recovery.search_settings(2500.0)["bounds"] == recovery.study_bounds(2500.0)
+    with pytest.raises(ValueError, match="fixed_m_j"):
+        recovery.study_bounds(-1.0)
+
+
 def _study(spreads=((0.03, 0.07, 0.02, 0.001, 0.04),) * 2, errors=None):
     """A study record with the fields the chapter's text reads."""
     rel = dict(zip(GAIN_NAMES, [0.05, -0.75, 0.04, 0.03, -0.06]))
@@ -206,9 +335,9 @@ def test_tie_break_paragraph_cases():
 
 
 def test_readings_paragraph_picks_the_lowest_cost_and_names_a_failed_reading():
-    text = chapter7.readings_paragraph(_study())
+    text = chapter7_readings.readings_paragraph(_study())
     assert "lowest fit cost (sum of squared relative errors) is “γ in degrees”" in text
-    failed = chapter7.readings_paragraph(_study(errors={"error": "none", "evaluations": 0}))
+    failed = chapter7_readings.readings_paragraph(_study(errors={"error": "none", "evaluations": 0}))
     assert "is “SI units, as printed”" in failed
     assert "“γ in degrees” no plant gave a certified $K$" in failed
     # the K_gamma error with its sign, as Table 7.6 prints it (the record's -0.75: below)
@@ -220,14 +349,14 @@ def test_relative_words_keep_the_sign_of_the_error():
     """Below or above the paper's as the signed error says, for positive and negative gains;
     a gain of the other sign is named so, not as a percentage below."""
     g = "$K_\\gamma$"
-    assert chapter7.relative_words(-0.03, 0.2957, g) == f"{g} is 3 % below the paper's"
-    assert chapter7.relative_words(0.053, 0.1127, g) == f"{g} is 5.3 % above the paper's"
+    assert chapter7_readings.relative_words(-0.03, 0.2957, g) == f"{g} is 3 % below the paper's"
+    assert chapter7_readings.relative_words(0.053, 0.1127, g) == f"{g} is 5.3 % above the paper's"
     # K_I < 0: -5.7 % is a more negative gain, below the paper's in value
-    assert chapter7.relative_words(-0.057, -0.0236, g) == f"{g} is 5.7 % below the paper's"
-    assert chapter7.relative_words(-1.04, 0.2957, g) == \
+    assert chapter7_readings.relative_words(-0.057, -0.0236, g) == f"{g} is 5.7 % below the paper's"
+    assert chapter7_readings.relative_words(-1.04, 0.2957, g) == \
         f"{g} has the opposite sign to the paper's (−104 %)"
-    assert chapter7.relative_words(1.5, -0.0236, g).startswith(f"{g} has the opposite sign")
-    assert chapter7.relative_words(1e-6, 0.2957, g).endswith("equals the paper's to the digits shown")
+    assert chapter7_readings.relative_words(1.5, -0.0236, g).startswith(f"{g} has the opposite sign")
+    assert chapter7_readings.relative_words(1e-6, 0.2957, g).endswith("equals the paper's to the digits shown")
 
 
 def test_verdict_and_implications():
@@ -255,7 +384,7 @@ E_NOTATION = re.compile(r"\d[eE][+-]?\d")
 @pytest.mark.parametrize("tables", [
     lambda s: chapter7.identifiability_tables(s, 1e-4),
     lambda s: chapter7.tie_break_tables(s),
-    lambda s: (chapter7.readings_table(s),),
+    lambda s: (chapter7_readings.readings_table(s),),
     lambda s: (chapter7.fit_table(s["main_fit"]["K_fit"], 1e-4),)])
 def test_tables_have_no_e_notation_nan_or_negative_zero(tables):
     for table in tables(_study(((0.03, 0.07, 0.02, 1e-9, 0.04), None))):

@@ -1,12 +1,12 @@
 """Chapter 7's page from the plant-recovery study: its tables and generated text (its figures
-are in :mod:`jibcrane_core.book.chapter7_figures`).
+are in :mod:`jibcrane_core.book.chapter7_figures`, the other readings of eqs. (31)-(32) in
+:mod:`jibcrane_core.book.chapter7_readings`).
 
 Everything here reads the study record of :mod:`jibcrane_core.book.plant_recovery` (the cache
 notebook 07 reads or rewrites): the best fit beside eq. (32) (:func:`fit_table`,
 :func:`fit_paragraph`, :func:`shape_paragraph`, :func:`four_gain_sentence`), what ``K`` identifies
 (:func:`identifiability_tables`, :func:`identifiability_paragraph`), how flat Theorem 1's
-optimum is (:func:`tie_break_tables`, :func:`tie_break_paragraph`), the other readings of
-eqs. (31)-(32) (:func:`readings_table`, :func:`readings_paragraph`), the closing bullets
+optimum is (:func:`tie_break_tables`, :func:`tie_break_paragraph`), the closing bullets
 (:func:`implications_text`), the reproducibility details and the results JSON
 (:func:`results_record`). Every sentence has a case for each outcome it can meet (a gain
 matched or not, the fit on a bound of the searched box, a diagnostic that did not run to
@@ -23,19 +23,17 @@ import pandas as pd
 from ..mathematics.gain_fit import GAIN_NAMES, PARAM_NAMES, relative_gain_error
 from ..mathematics.model import CraneParameters
 from ..mathematics.printed import PAPER_K
-from .plant_recovery import (GAIN_MATCH_TOLERANCE, READING_LABELS, diagnostics_summary,
-                             reading_gain_error)
+from .plant_recovery import GAIN_MATCH_TOLERANCE, diagnostics_summary
 from .tables import GAIN_TEX, book_table
-from .wording import (best_of, count_phrase, join, margin_phrase, number, percent, quantity,
+from .wording import (count_phrase, join, margin_phrase, number, quantity,
                       whole_numbers)
 
 __all__ = [
     "confirmation_sentence", "identifiability_paragraph", "WEAK_DIRECTION_RATIO", "K_GAMMA",
     "PLANT_LABELS", "gain_shape", "fit_numbers", "fit_table", "search_edges", "fit_paragraph",
     "shape_paragraph", "four_gain_sentence",
-    "identifiability_tables", "tie_break_tables", "tie_break_paragraph", "readings_table",
-    "readings_paragraph", "relative_words", "verdict", "implications_text", "study_cost_text",
-    "fit_printout", "readings_printout", "results_record", "PLANT_DIGITS", "COMBINATION_DIGITS",
+    "identifiability_tables", "tie_break_tables", "tie_break_paragraph", "verdict",
+    "signed_percent", "implications_text", "study_cost_text", "fit_printout", "results_record", "PLANT_DIGITS", "COMBINATION_DIGITS",
     "SINGULAR_VALUE_DIGITS", "JOINT_SCALING_DIGITS", "ERROR_DIGITS", "GAIN_DIGITS", "plant_line",
     "gain_errors_line",
 ]
@@ -60,8 +58,10 @@ def confirmation_sentence(worst_margin, K_check, K_cached):
     return f"At the re-synthesis {margin_phrase(worst_margin)}; it {agree}."
 
 
-#: A direction this many times weaker than the strongest is one ``K`` "barely depends on".
-WEAK_DIRECTION_RATIO = 10.0
+#: A direction of the residuals' Jacobian this many times weaker than the strongest is one
+#: ``K`` "barely depends on": the threshold of every such judgement of the chapter (the
+#: joint scale unidentifiable, the mass ratio weak), in its paragraph and its closing bullets.
+WEAK_DIRECTION_RATIO = 100.0
 #: Significant digits of what the chapter prints, one home each (tables, sentences, printouts):
 #: a plant parameter (m_j, m_p, k_t), the combinations m_p/m_j and k_t/(m_j - m_p), a singular
 #: value of the residuals' Jacobian, the gains' largest change under joint scaling, a relative
@@ -75,12 +75,18 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
 
     ``summaries``: ``{"default": ..., "best": ...}``; ``m_j`` the held trolley mass [kg],
     ``mu`` the best plant's ``m_p/m_j``, ``scale_factors`` the joint-scaling factors (words).
-    Cases per plant: a check that did not run to the end (NaN: no certified ``K`` at a scaled
-    or perturbed plant), said so instead of quoting a number; a third singular value of zero
-    (an exactly unidentifiable direction); the mass ratio weak (more than
+    Cases per plant: a check that did not run to the end (NaN: no certified ``K``, or no
+    tie-break point, at a scaled or perturbed plant), said so instead of quoting a number; a
+    third singular value of zero (an exactly unidentifiable direction); the third singular
+    value more than :data:`WEAK_DIRECTION_RATIO` times below the largest (two combinations
+    identifiable) or not (not settled); the mass ratio weak (more than
     :data:`WEAK_DIRECTION_RATIO` times below the actuator gain) or not.
     """
     d, b = summaries["default"], summaries["best"]
+
+    def missing(summary):
+        return ("no tie-break point" if summary.get("sensitivity_status") == "unrefined"
+                else "no certified $K$")
 
     def js(x, where):
         return (f"change by at most {number(x, JOINT_SCALING_DIGITS)} (relative)"
@@ -94,9 +100,17 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
                 f"one singular value {number(ratio, 3)} times below the largest")
 
     sv_ok = all(math.isfinite(v) for v in d["singular_values"])
+    settled = sv_ok and d["sv13"] > WEAK_DIRECTION_RATIO  # the default plant's two combinations
     s = (f"At the default plant the gains {js(d['max_rel_diff'], 'default plant')} when all "
          f"three parameters are scaled together by {scale_factors}")
-    if sv_ok:
+    if sv_ok and d["sv13"] <= WEAK_DIRECTION_RATIO:
+        s += (", and the Jacobian of the residuals in log-parameters has singular values "
+              f"{join(number(v, SINGULAR_VALUE_DIGITS) for v in d['singular_values'])}: its "
+              f"smallest is only {number(d['sv13'], 3)} times below the largest, not the gap "
+              "of a direction $K$ does not depend on, so which plant combinations $K$ "
+              "identifies is not settled at the default plant (the finite differences of the "
+              f"Jacobian may not resolve it); $m_j$ is held at {quantity(m_j, 'kg')}.")
+    elif sv_ok:
         s += (f", and the Jacobian of the residuals in log-parameters has {below(d['sv13'])}, "
               "with right singular vector $(1, 1, 1)/\\sqrt3$: **only two combinations are "
               "identifiable**, e.g. $m_p/m_j$ and $k_t/(m_j - m_p)$ — the same two that define "
@@ -107,7 +121,7 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
               f"{number(d['sv12'], 3)} times less.")
     else:
         s += (". The sensitivity of the residuals could not be computed at the default plant "
-              "(no certified $K$ at a perturbed plant), so the identifiable combinations are "
+              f"({missing(d)} at a perturbed plant), so the identifiable combinations are "
               f"not measured here; $m_j$ is held at {quantity(m_j, 'kg')}.")
     s += f"\n\nAt the best plant joint scaling {js(b['max_rel_diff'], 'best plant')}".replace(
         "joint scaling change by", "joint scaling changes the gains by").replace(
@@ -115,14 +129,18 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
     if all(math.isfinite(v) for v in b["singular_values"]):
         sv = b["singular_values"]
         s += (f", and the Jacobian has singular values "
-              f"{join(number(v, SINGULAR_VALUE_DIGITS) for v in sv)}, the smallest again along "
+              f"{join(number(v, SINGULAR_VALUE_DIGITS) for v in sv)}")
+        if b["sv13"] <= WEAK_DIRECTION_RATIO:
+            return s + (f": the smallest is only {number(b['sv13'], 3)} times below the "
+                        "largest, so what $K$ identifies is not settled there either.")
+        s += (f", the smallest{' again' if settled else ''} along "
               f"$(1, 1, 1)/\\sqrt3$. Its mass-ratio direction is {number(b['sv12'], 3)} times "
               f"weaker than the actuator gain: with $m_p/m_j$ = {number(mu, COMBINATION_DIGITS)}, ")
         s += ("$K$ barely depends on the load any more." if b["sv12"] > WEAK_DIRECTION_RATIO
               else "$K$ still depends on the load.")
     else:
-        s += ("; the sensitivity of the residuals could not be computed there (no certified "
-              "$K$ at a perturbed plant).")
+        s += ("; the sensitivity of the residuals could not be computed there "
+              f"({missing(b)} at a perturbed plant).")
     return s
 
 
@@ -130,8 +148,9 @@ def identifiability_paragraph(summaries, m_j, mu, scale_factors):
 K_GAMMA = GAIN_NAMES.index("K_gamma")
 
 
-def _pct(x, digits=None):
-    """A relative error as signed per cent in words ("−75 %", "+4.3 %")."""
+def signed_percent(x, digits=None):
+    """A relative error as signed per cent in words ("−75 %", "+4.3 %"; :data:`ERROR_DIGITS`
+    significant digits unless ``digits``), the one form of a gain error in chapter 7."""
     x = 100.0 * float(x)
     text = number(x, ERROR_DIGITS if digits is None else digits)
     return f"{'+' if x > 0 and text != '0' else ''}{text} %"
@@ -172,26 +191,33 @@ def fit_numbers(params_fit, K_fit, samples, K_paper=PAPER_K):
     m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
     out = {"m-j": m_j, "m-p": m_p, "k-t": k_t, "mu": m_p / m_j, "b": k_t / (m_j - m_p),
            "max-err-4": 100 * float(np.max(np.abs(np.delete(rel, K_GAMMA)))), "r-g-max": r_g_max,
-           "err-kg": 100 * float(rel[K_GAMMA]), "err-kg-text": whole_numbers(_pct(rel[K_GAMMA])),
+           "err-kg": 100 * float(rel[K_GAMMA]), "err-kg-text":
+           whole_numbers(signed_percent(rel[K_GAMMA])),
            "r-g-paper": float(gain_shape(K_paper)[0, K_GAMMA])}
     return out | {f"{k}-text": number(out[k], digits) for k, digits in (
         ("m-p", PLANT_DIGITS), ("mu", COMBINATION_DIGITS), ("max-err-4", ERROR_DIGITS),
         ("r-g-paper", 3), ("r-g-max", 3))}  # the digits of the chapter's sentences
 
 
-def fit_table(K_fit, refine_rel, K_paper=PAPER_K):
-    """Table of eq. (32) beside the best fit's gain and their relative errors [%]."""
+def fit_table(K_fit, refine_rel, refined=True, K_paper=PAPER_K):
+    """Table of eq. (32) beside the best fit's gain and their relative errors [%]; the
+    caption says whether that gain is the tie-break point (``refined``) or, its tie-break
+    step having failed, the step-1 optimum."""
     rel = relative_gain_error(K_fit, K_paper)
     df = pd.DataFrame({"paper, eq. (32)": [_cell(v, GAIN_DIGITS) for v in K_paper],
                        "best fit": [_cell(v, GAIN_DIGITS, True) for v in K_fit],
-                       "relative error [%]": [_pct(v)[:-2] for v in rel]},
+                       "relative error [%]": [signed_percent(v)[:-2] for v in rel]},
                       index=list(GAIN_TEX))
     df.index.name = r"gain ($u=-K\tilde x$)"
+    slack = (f"at slack $\\rho$ = {_slack(refine_rel)} (the bound may rise by that fraction)")
+    how = (f"The fit's gain is the tie-break point of Theorem 1 {slack}, the point the search "
+           "asks of every synthesis: the optimum is flat in $K$, and the tie-break makes $K$ a "
+           "smooth function of the plant." if refined else
+           f"The fit's gain is Theorem 1's step-1 optimum: its tie-break point {slack}, which "
+           "the search asks of every synthesis because the optimum is flat in $K$, could not "
+           "be computed at this plant.")
     return book_table(df, "The paper's gain, eq. (32), and the gain of Theorem 1 at the "
-                      "best-fitting plant. Like every gain of the search, the fit's is the "
-                      f"tie-break point of Theorem 1 at slack $\\rho$ = {_slack(refine_rel)} (the "
-                      "bound may rise by that fraction): the optimum is flat in $K$, and the "
-                      "tie-break makes $K$ a smooth function of the plant.", "tbl-nb07-fit")
+                      f"best-fitting plant. {how}", "tbl-nb07-fit")
 
 
 def _at_bound(value, bounds):
@@ -230,7 +256,7 @@ def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_p
     tol = f"{number(100 * tolerance)} %"
     if within.all():
         s += (f"All five gains are matched within {tol} (the largest error is "
-              f"{_pct(max(rel, key=abs))}).")
+              f"{signed_percent(max(rel, key=abs))}).")
     elif not within.any():
         s += f"None of the five gains is matched within {tol}."
     else:
@@ -243,7 +269,7 @@ def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_p
             if K_fit[i] * K_paper[i] < 0:
                 missed.append(f"{GAIN_TEX[i]} has the opposite sign")
             else:
-                missed.append(f"{GAIN_TEX[i]} is off by {_pct(rel[i])} (the paper's "
+                missed.append(f"{GAIN_TEX[i]} is off by {signed_percent(rel[i])} (the paper's "
                               f"{number(K_paper[i], 4)} is {number(K_paper[i] / K_fit[i], 2)} "
                               "times the fit's)")
         s += "; " + join(missed) + "."
@@ -257,26 +283,37 @@ def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_p
 def shape_paragraph(K_fit, r_g_max, tolerance=GAIN_MATCH_TOLERANCE, K_paper=PAPER_K):
     """Chapter 7's sentences comparing the gain shape ``K_i/|K_I|`` with the paper's.
 
-    Cases: ``K_xi`` and ``K_xi'`` shapes within ``tolerance`` of the paper's or not; the
-    paper's ``K_gamma/|K_I|`` above the largest over the certified Sobol samples and the best
+    Cases: ``K_xi`` and ``K_xi'`` shapes within ``tolerance`` of the paper's, each judged on
+    its own (both, one, neither); the paper's ``K_gamma/|K_I|`` of the other sign than every
+    sample's, or above the largest over the certified Sobol samples and the best
     fit (``r_g_max``, :func:`fit_numbers`; NaN: none) or not.
     """
     fit, paper = gain_shape(K_fit)[0], gain_shape(K_paper)[0]
-    close = all(abs(fit[i] / paper[i] - 1) < tolerance for i in (0, 2))
-    s = (f"The ratios $K_\\xi/|K_I|$ = {number(fit[0])} and $K_{{\\dot\\xi}}/|K_I|$ = "
-         f"{number(fit[2])} of the best fit are {'close to' if close else 'far from'} the "
-         f"paper's {number(paper[0])} and {number(paper[2])}")
-    s += (" — evidence that the paper's $K$ is a Theorem 1 design with the weights of eq. (31)."
-          if close else ".")
+    names = {0: "$K_\\xi/|K_I|$", 2: "$K_{\\dot\\xi}/|K_I|$"}
+    near = {i: abs(fit[i] / paper[i] - 1) < tolerance for i in names}  # each on its own
+    close = all(near.values())
+    if close or not any(near.values()):
+        s = (f"The ratios {names[0]} = {number(fit[0])} and {names[2]} = {number(fit[2])} of "
+             f"the best fit are {'close to' if close else 'far from'} the paper's "
+             f"{number(paper[0])} and {number(paper[2])}")
+        s += (" — evidence that the paper's $K$ is a Theorem 1 design with the weights of eq. "
+              "(31)." if close else ".")
+    else:
+        i, j = (0, 2) if near[0] else (2, 0)
+        s = (f"Of the ratios of the best fit, {names[i]} = {number(fit[i])} is close to the "
+             f"paper's {number(paper[i])}, but {names[j]} = {number(fit[j])} is far from the "
+             f"paper's {number(paper[j])}.")
     if not math.isfinite(r_g_max):
         return s + " No sample of the search gave a certified gain to compare $K_\\gamma$ with."
+    over = "over the search's certified Sobol samples and the best fit"
+    if paper[K_GAMMA] > r_g_max and r_g_max * paper[K_GAMMA] < 0:  # every sample of the other sign
+        return s + (f" {'But' if close else 'And'} $K_\\gamma/|K_I|$ has the opposite sign to "
+                    f"the paper's {number(paper[K_GAMMA])} {over} (at most {number(r_g_max)}).")
     if paper[K_GAMMA] > r_g_max:
         return s + (f" {'But' if close else 'And'} $K_\\gamma/|K_I|$ reaches only "
-                    f"{number(r_g_max)} over the search's certified Sobol samples and the best "
-                    "fit, while the paper's is "
+                    f"{number(r_g_max)} {over}, while the paper's is "
                     f"{number(paper[K_GAMMA])}.")
-    return s + (f" $K_\\gamma/|K_I|$ reaches {number(r_g_max)} over the search's certified "
-                "Sobol samples and the best fit, "
+    return s + (f" $K_\\gamma/|K_I|$ reaches {number(r_g_max)} {over}, "
                 f"beyond the paper's {number(paper[K_GAMMA])}.")
 
 
@@ -307,14 +344,21 @@ PLANT_LABELS = {"default": "default plant", "best": "best fit"}
 def identifiability_tables(study, refine_rel):
     """Tables 7.2-7.3: ``K`` under joint scaling of ``(m_j, m_p, k_t)`` and the singular
     values of the residuals' Jacobian with its weakest direction, at both plants; a check
-    that did not run to the end leaves its rows out."""
-    scaling, sens_rows = {}, {}
+    that did not run to the end has one row saying so (a table is never left without rows),
+    and the caption of Table 7.2 says where the tie-break step failed (recorded per factor)."""
+    scaling, sens_rows, unrefined, solved = {}, {}, 0, 0
     for label in ("default", "best"):
         js, sens = (study["diagnostics"][label][k] for k in ("joint_scaling", "sensitivity"))
         if "error" not in js:
+            unrefined += sum(r is False for r in js.get("refined", ()))  # older caches: unsaid
+            solved += len(js["factors"])
             for s_, K_s in zip(js["factors"], js["K"]):
                 scaling[(PLANT_LABELS[label], _cell(s_))] = [_cell(v, 5, True) for v in K_s]
-        if "error" not in sens:
+        else:  # a row saying so: a table is never left without rows
+            scaling[(PLANT_LABELS[label], "no certified $K$")] = [None] * 5
+        if "error" in sens:
+            sens_rows[PLANT_LABELS[label]] = ["not computed"] + [None] * 5
+        else:
             sv = np.array(sens["singular_values"])
             weak = np.array(sens["right_singular_vectors"])[-1]
             weak = weak * (np.sign(weak.sum()) or 1.0)
@@ -325,32 +369,50 @@ def identifiability_tables(study, refine_rel):
     sens = pd.DataFrame.from_dict(sens_rows, orient="index", columns=[
         "$s_1$", "$s_2$", "$s_3$", r"$v_3$: $\log m_j$", r"$\log m_p$", r"$\log k_t$"])
     sens.index.name = "plant"
+    rows = count_phrase(unrefined, solved, "rows", spell=True)
+    failed = ("" if not unrefined else
+              f" (in {rows} the tie-break step failed and the gain is the step-1 optimum)")
+    shown = (f"The gains shown are the tie-break points at slack $\\rho$ = {_slack(refine_rel)}"
+             f"{failed}, the kind of gain the search compares with eq. (32): the optimum of "
+             "Theorem 1 is flat in $K$ (see the next section), and the tie-break picks one "
+             "point of it." if solved == 0 or unrefined < solved else
+             f"The tie-break step at slack $\\rho$ = {_slack(refine_rel)}, which gives the kind "
+             "of gain the search compares with eq. (32) (the optimum of Theorem 1 is flat in "
+             f"$K$, see the next section), failed in {rows}: the gains shown are step-1 optima.")
     return (book_table(scaling, "Theorem 1's gain when $(m_j, m_p, k_t)$ are scaled together "
-                       f"by $s$. The gains shown are the tie-break points at slack $\\rho$ = "
-                       f"{_slack(refine_rel)}, the kind of gain the search compares with eq. "
-                       "(32): the optimum of Theorem 1 is flat in $K$ (see the next section), "
-                       "and the tie-break picks one point of it.",
-                       "tbl-nb07-scaling"),
+                       f"by $s$. {shown}", "tbl-nb07-scaling"),
             book_table(sens, "Singular values $s_i$ of the Jacobian $\\partial r/\\partial"
                        "\\log(m_j, m_p, k_t)$ of the relative gain errors, and its weakest right "
                        "singular vector $v_3$ (tie-break gains as in the search).",
                        "tbl-nb07-sensitivity"))
 
 
+def _tie_break_measured(tb):
+    """Whether a tie-break record measured a spread: a certified ``K`` at two slacks or more,
+    and the tie-break step done at one positive slack at least (else every row is the
+    step-1 point and a zero spread measures nothing)."""
+    return ("error" not in tb and tb["spread"] is not None and any(
+        r and K is not None for rho, K, r in zip(tb["slacks"], tb["K"], tb["refined"]) if rho > 0))
+
+
 def tie_break_tables(study):
     """Tables 7.4-7.5: Theorem 1's gain at each tie-break slack and each gain's spread over
-    the slacks [%], at both plants."""
+    the slacks [%], at both plants; a plant whose spread was not measured
+    (:func:`tie_break_paragraph`'s cases) has a row saying so, not a row of zeros."""
     rows, spread = {}, {}
     for label in ("default", "best"):
         tb = study["diagnostics"][label]["tie_break"]
-        if "error" in tb:
+        if "error" in tb:  # rows saying so: a table is never left without rows
+            rows[(PLANT_LABELS[label], "no certified $K$")] = [None] * 6
+            spread[PLANT_LABELS[label]] = ["not measured"] + [None] * 4
             continue
         for rho, K_r, ref, cb in zip(tb["slacks"], tb["K"], tb["refined"], tb["cost_bound"]):
             gains = [_cell(v, 5, True) for v in K_r] if K_r is not None else [None] * 5
             slack = _cell(rho, 2) + (" (tie-break failed)" if rho > 0 and not ref else "")
             rows[(PLANT_LABELS[label], slack)] = [*gains, None if cb is None else _cell(cb, 6, True)]
-        if tb["spread"] is not None:
-            spread[PLANT_LABELS[label]] = [_cell(100 * v, 2) for v in tb["spread"]]
+        spread[PLANT_LABELS[label]] = ([_cell(100 * v, 2) for v in tb["spread"]]
+                                       if _tie_break_measured(tb) else
+                                       ["not measured"] + [None] * 4)
     df = pd.DataFrame.from_dict(rows, orient="index",
                                 columns=[*GAIN_TEX, r"bound $\operatorname{trace}Z$"])
     df.index = pd.MultiIndex.from_tuples(df.index, names=["plant", r"slack $\rho$"])
@@ -368,8 +430,9 @@ def tie_break_paragraph(study, rel_error):
     """Chapter 7's paragraph on how flat Theorem 1's optimum is in ``K``, compared with the
     fit's largest gain error ``rel_error``.
 
-    Cases per plant: the spread measured or not (a slack without a certified ``K``); the
-    largest spread far below (under a third of), below, or not below the largest error.
+    Cases per plant: the spread measured or not (a slack without a certified ``K``, or the
+    tie-break step failed at every positive slack); the largest spread far below (under a
+    third of), below, or not below the largest error.
     """
     rel_error = np.asarray(rel_error, dtype=float)
     worst = int(np.argmax(np.abs(rel_error)))
@@ -380,6 +443,10 @@ def tie_break_paragraph(study, rel_error):
         if "error" in tb or tb["spread"] is None:
             parts.append(f"{where} the spread could not be measured (no certified $K$ at "
                          "two slacks or more).")
+            continue
+        if not _tie_break_measured(tb):
+            parts.append(f"{where} the tie-break step failed at every positive slack: each "
+                         "certified slack gave the step-1 optimum, so the spread was not measured.")
             continue
         sp = 100 * np.asarray(tb["spread"], dtype=float)
         spreads.append(float(sp.max()))
@@ -404,73 +471,10 @@ def tie_break_paragraph(study, rel_error):
         how = ("far below" if max(spreads) < err / 3 else "below" if max(spreads) < err
                else "not below")
         s += (f" The spread is {how} the fit's largest error ({GAIN_TEX[worst]}, "
-              f"{_pct(rel_error[worst])})")
+              f"{signed_percent(rel_error[worst])})")
         s += (", which therefore is not a solver artefact." if how != "not below" else
               ": the mismatch may be no more than where the solver stops.")
     return s
-
-
-def readings_table(study):
-    """Table 7.6: the best fit under each reading of eqs. (31)-(32): plant, relative gain
-    errors [%] and fit cost."""
-    rows = {}
-    for name, c in {"SI": study["main_fit"], **study["conventions"]}.items():
-        label = READING_LABELS.get(name, name)
-        if "error" in c:
-            rows[label] = ["no certified $K$"] + [None] * 7
-            continue
-        rows[label] = [_cell(c["params_fit"]["m_p"], PLANT_DIGITS),
-                       _cell(c["params_fit"]["k_t"], PLANT_DIGITS),
-                       *[_cell(100 * c["rel_error"][n], ERROR_DIGITS) for n in GAIN_NAMES],
-                       _cell(c["cost"])]
-    df = pd.DataFrame.from_dict(rows, orient="index", columns=[
-        "$m_p$ [kg]", "$k_t$ [N/A]", *[f"{g} [%]" for g in GAIN_TEX], r"cost $\sum_i r_i^2$"])
-    df.index.name = "reading"
-    return book_table(df, "Best fit under each reading of eqs. (31)–(32): plant, relative gain "
-                      "errors $r_i$ and fit cost.", "tbl-nb07-readings")
-
-
-def readings_paragraph(study):
-    """Chapter 7's paragraph on the readings of eqs. (31)-(32): the one with the lowest fit
-    cost (:func:`jibcrane_core.book.wording.best_of`; none if no reading was certified), and
-    for each other reading its ``K_gamma`` error and the largest error of the other gains."""
-    readings = {"SI": study["main_fit"], **study["conventions"]}
-    costs = {n: c["cost"] for n, c in readings.items() if "error" not in c}
-    best = best_of(costs)
-    if best is None:
-        return "No reading gave a certified $K$."
-    s = (f"The reading with the lowest fit cost (sum of squared relative errors) is "
-         f"“{READING_LABELS.get(best, best)}” (fit costs: "
-         + "; ".join(f"{READING_LABELS.get(n, n)}, {number(v)}" for n, v in costs.items()) + ").")
-    for name, c in readings.items():
-        if name == "SI":
-            continue
-        label = READING_LABELS.get(name, name)
-        if "error" in c:
-            s += f" With the reading “{label}” no plant gave a certified $K$."
-            continue
-        others = {n: reading_gain_error(c, n) for n in GAIN_NAMES if n != "K_gamma"}
-        worst = max(others, key=others.get)
-        kg = GAIN_NAMES.index("K_gamma")
-        s += (f" With the reading “{label}” "
-              f"{relative_words(c['rel_error']['K_gamma'], PAPER_K[kg], GAIN_TEX[kg])} and "
-              f"the other gains are off by up to {_pct(c['rel_error'][worst])} "
-              f"({GAIN_TEX[GAIN_NAMES.index(worst)]}).")
-    return s
-
-
-def relative_words(rel, paper, what):
-    """A gain's signed relative error ``rel = (K - K_paper) / |K_paper|`` in words, against
-    the paper's value ``paper``: "$K_\\gamma$ is 66.5 % below the paper's" (signed: below means
-    a smaller value), "... equals the paper's to the digits shown", or, when the gain and the
-    paper's have opposite signs, "... has the opposite sign to the paper's (−104 %)"."""
-    rel, sign = float(rel), float(np.sign(paper))
-    if rel * sign < -1:
-        return f"{what} has the opposite sign to the paper's ({_pct(rel)})"
-    text = percent(1.0, 1.0 + rel, ERROR_DIGITS)  # "0 %" when it rounds to zero
-    if text == "0 %":
-        return f"{what} equals the paper's to the digits shown"
-    return f"{what} is {text.lstrip('+−')} {'below' if rel < 0 else 'above'} the paper's"
 
 
 def verdict(rel_error, tolerance=GAIN_MATCH_TOLERANCE):
@@ -500,7 +504,7 @@ def implications_text(rel_error, summaries, edges=(), tolerance=GAIN_MATCH_TOLER
     sv = summaries["default"]["sv13"]
     second = ("* Only two plant combinations are identifiable from $K$ (mass ratio and actuator "
               "gain); the joint scale of $(m_j, m_p, k_t)$ is not." if math.isfinite(
-                  summaries["default"]["singular_values"][0]) and sv > 100 else
+                  summaries["default"]["singular_values"][0]) and sv > WEAK_DIRECTION_RATIO else
               "* Which plant combinations $K$ identifies was not settled at the default plant "
               "(see the identifiability section).")
     caveat = (f" (with a caveat: the fit lies on the {join(edges)}, so plants beyond it were "
@@ -543,7 +547,7 @@ def plant_line(params):
 def gain_errors_line(K, rel_error):
     """A gain and its relative errors against eq. (32) as Table 7.1 prints them."""
     return (f"K = [{', '.join(number(k, GAIN_DIGITS, zeros=True) for k in K)}]\n"
-            f"relative errors: {', '.join(_pct(e) for e in rel_error)}")
+            f"relative errors: {', '.join(signed_percent(e) for e in rel_error)}")
 
 
 def fit_printout(params_fit, K_fit, K_paper=PAPER_K):
@@ -555,22 +559,7 @@ def fit_printout(params_fit, K_fit, K_paper=PAPER_K):
              f"{'gain':>12} {'paper':>9} {'fit':>9} {'rel. error':>11}"]
     for name, kp, kf, e in zip(GAIN_NAMES, K_paper, K_fit, relative_gain_error(K_fit, K_paper)):
         lines.append(f"{name:>12} {number(kp, GAIN_DIGITS):>9} {number(kf, GAIN_DIGITS, zeros=True):>9} "
-                     f"{_pct(e):>11}")
-    return "\n".join(lines)
-
-
-def readings_printout(study):
-    """The rounded fit of each reading (the stable printout the notebook tests check)."""
-    lines = [f"{'reading':>20} {'m_p':>6} {'k_t':>6} "
-             + " ".join(f"{n[2:]:>9}" for n in GAIN_NAMES)]
-    for name, c in {"SI": study["main_fit"], **study["conventions"]}.items():
-        if "error" in c:
-            lines.append(f"{name:>20}  no certified K")
-            continue
-        e = [c["rel_error"][n] for n in GAIN_NAMES]
-        lines.append(f"{name:>20} {number(c['params_fit']['m_p'], PLANT_DIGITS):>6} "
-                     f"{number(c['params_fit']['k_t'], PLANT_DIGITS):>6} "
-                     + " ".join(f"{_pct(v):>9}" for v in e))
+                     f"{signed_percent(e):>11}")
     return "\n".join(lines)
 
 
