@@ -530,3 +530,62 @@ def test_recommendation_speaks_of_a_lost_certificate_only_when_one_is_lost():
     assert "leave the MRAC off" in _reco(mrac={"theorem1": -0.474, "scheduled_pdlf": 0.01})
     lowers = _reco(has_P={"scheduled_pdlf": True}, mrac={"theorem1": -0.474})
     assert "by up to 47 %, for Theorem 1." in lowers and "would lose" not in lowers
+
+
+def test_margin_text_says_which_margin_certifies():
+    """A raw margin at rounding level (set A: −1.6 × 10⁻¹⁶) must not read as a violated LMI
+    when the equilibrated blocks certify the point."""
+    assert figures.margin_text(2.7e-9, 5.2e-7) == "2.7 × 10⁻⁹"
+    text = figures.margin_text(-1.6e-16, 3.1e-9)
+    _clean(text)
+    assert text.startswith("−1.6 × 10⁻¹⁶ (rounding level; certified on the equilibrated "
+                           "blocks $DMD$") and "3.1 × 10⁻⁹" in text
+    assert "D M D" in figures.margin_text(-1.6e-16, 3.1e-9, tex=False)
+
+
+def test_not_improved_design_is_a_solver_failure_not_a_property_of_the_method():
+    """Set A: the X(l) solve fell back to Theorem 1's point; "closes none of the gap" read as
+    a property of scheduling X(l), which contains the common-X design."""
+    gap = {"scheduled_common": 0.98, "scheduled_pdlf": 0.0}
+    cost = {"scheduled_common": 0.86, "scheduled_pdlf": 0.0}
+    text = c8.reading_paragraph(gap, cost, {}, ["scheduled_pdlf"])
+    _clean(text)
+    pdlf = text.split("($K(l)$, $X(l)$)")[1].split(".")[0]
+    assert "closes none" not in pdlf and "was not solved" in pdlf
+    assert "failure of the solver" in pdlf and "$K(l)$, common $X$" in pdlf
+    d = _designs()
+    paragraph = c8.costs_paragraph(SCHED, **d, not_improved=["scheduled_pdlf"])
+    assert "$K(l)$, $X(l)$ was not solved" in paragraph
+    bullet = c8.design_bullet("scheduled_pdlf", 23970.0, 2785.0, 23970.0, 0.0, 6599.0, 6599.0,
+                              {"scheduled_pdlf": -0.1, "theorem1": -0.1, "frozen_lqr": -0.2},
+                              {"scheduled_pdlf": -40, "theorem1": -40, "frozen_lqr": -200},
+                              2.3, "A s/rad", {"scheduled_pdlf": 7.7, "theorem1": 7.7},
+                              {"scheduled_pdlf": 0.2, "theorem1": 0.2}, not_improved=True)
+    assert "closes none" not in bullet and "was not solved" in bullet
+
+
+def test_rate_box_sentence_reads_no_trend_from_a_fallback_point():
+    """Set A: "+91000 %" compared a solved box with Theorem 1's point kept at the other."""
+    text = c8.rate_box_sentence("X", 1.527e9, 1.384e12, False, True)
+    _clean(text)
+    assert "not compared" in text and "%" not in text and "rises" not in text
+    cols = {"scheduled_pdlf": (1.527e9, 1.384e12, False, True)}
+    assert "not compared" in c8.reading_paragraph({"scheduled_pdlf": 0.0},
+                                                  {"scheduled_pdlf": 0.0}, cols)
+
+
+def test_toward_lqr_lines_a_gain_that_stays_at_theorem1():
+    """A design that kept Theorem 1's point has fraction 0: not "part of the way"."""
+    text = figures.toward_lqr_lines({"scheduled_pdlf": (np.zeros(5), np.ones(5)),
+                                     "scheduled_common": (np.array([0.5, 0, -0.2, 1.0, 2.0]),
+                                                          np.full(5, 0.5))})
+    pdlf, common = text.split("**$K(l)$, $X(l)$**")[1], text.split("**$K(l)$, common $X$**")[1]
+    assert pdlf.split(".")[0].strip() == ("stays at Theorem 1's gain in $K_\\xi$, $K_\\gamma$, "
+                                          "$K_{\\dot\\xi}$, $K_{\\dot\\gamma}$ and $K_I$")
+    assert "part of the way in $K_\\xi$ (0.50)" in common and "stays at Theorem 1's gain in " \
+        "$K_\\gamma$;" in common
+
+
+def test_solver_passes_not_certified_in_words():
+    assert figures._passes([{"status": "optimal"}] * 10, solved=False) == (
+        "not certified in ten passes (" + ", ".join(["optimal"] * 10) + ")")

@@ -3,6 +3,8 @@ containment of Theorem 1's feasible set (bound not above), stability on a dense 
 grid and in an LTV run at the box limits, the actual LQ cost not above the bound, the numpy certificate, bad input, and chapter 8's
 parameter validation through papermill."""
 
+import math
+
 import control
 import numpy as np
 import pytest
@@ -11,7 +13,7 @@ from numpy.testing import assert_allclose
 from jibcrane_core.mathematics import printed
 from jibcrane_core.mathematics import closed_loop as cl, scheduled as sc, theorem1
 from jibcrane_core.mathematics.scheduled_lmis import rate_corners, scheduled_lmi_blocks
-from jibcrane_core.mathematics.certify import lmi_margins
+from jibcrane_core.mathematics.certify import lmi_margins, margin_summary
 from jibcrane_core.mathematics.model import CraneParameters, UncertaintyBox, augmented_state_space
 
 CASES = {
@@ -202,7 +204,7 @@ def test_unsolved_design_returns_theorem1_point_with_a_note():
     th1 = theorem1.robust_lq_gain(params, box)
     for s in sc.SCHEDULES:
         r = sc.scheduled_lq_gain(params, box, schedule=s, theorem1=th1, max_iter=2)
-        assert r.info.step == "theorem1 fallback" and "not improved" in r.info.note
+        assert r.info.step == sc.FALLBACK_STEP and "not improved" in r.info.note
         assert all(a["status"] != "optimal" for a in r.info.attempts)
         assert_allclose(r.cost_bound, th1.cost_bound, rtol=1e-15)
         for l in (0.1, 0.4, 0.7):
@@ -211,6 +213,11 @@ def test_unsolved_design_returns_theorem1_point_with_a_note():
         blocks, signs = scheduled_lmi_blocks(params, box, printed.PAPER_Q_DIAG, 1.0, point,
                                                 r.l_nodes, s)
         assert min(lmi_margins(blocks, signs).values()) > 0 and r.info.worst_margin > 0
+        # the certified (equilibrated) margin is recorded, and the note is in words
+        eq = min(v["equilibrated"] for v in margin_summary(blocks, signs).values())
+        assert 0 < r.info.worst_equilibrated_margin <= eq * (1 + 1e-12)
+        assert "attempt(s)" not in r.info.note and "ended '" not in r.info.note  # no repr
+        assert "not certified in" in r.info.note and "attempts (last status" in r.info.note
 
 
 def test_unsolved_design_solves_theorem1_itself_for_its_fallback():
@@ -219,7 +226,7 @@ def test_unsolved_design_solves_theorem1_itself_for_its_fallback():
     params, box = CraneParameters(), UncertaintyBox()
     r = sc.scheduled_lq_gain(params, box, max_iter=2)
     th1 = theorem1.robust_lq_gain(params, box)
-    assert r.info.step == "theorem1 fallback" and r.info.worst_margin > 0
+    assert r.info.step == sc.FALLBACK_STEP and r.info.worst_margin > 0
     assert_allclose(r.K(0.4), th1.K, rtol=1e-12, atol=1e-15)
 
 
@@ -267,3 +274,23 @@ def test_toward_lqr_is_0_at_theorem1_1_at_lqr_and_linear_between():
     # a third of the way along every segment: f = 1/3, remaining distance 2/3
     fraction, distance = sc.toward_lqr(K1 + (K_lqr - K1) / 3, K1, K_lqr)
     assert np.allclose(fraction, 1 / 3, rtol=1e-12) and np.allclose(distance, 2 / 3, rtol=1e-12)
+
+
+def test_solved_design_records_its_equilibrated_margin():
+    """What the certificate tests (the equilibrated node blocks and the intervals) is recorded
+    as ``worst_equilibrated_margin``, like Theorem 1's, beside the raw ``worst_margin``."""
+    params, box = CraneParameters(), UncertaintyBox()
+    r = sc.scheduled_lq_gain(params, box, schedule="common")
+    blocks, signs = scheduled_lmi_blocks(params, box, printed.PAPER_Q_DIAG, 1.0,
+                                         (r.X11, r.X21, r.X22, r.Y, r.Z), r.l_nodes, "common")
+    eq = min(v["equilibrated"] for v in margin_summary(blocks, signs).values())
+    interval = min(v for k, v in r.info.margins.items() if k.startswith("interval"))
+    assert r.info.step != sc.FALLBACK_STEP
+    assert math.isclose(r.info.worst_equilibrated_margin, min(eq, interval), rel_tol=1e-9)
+
+
+@pytest.mark.parametrize("bounds", [(0.4, 0.4), (0.7, 0.1)])
+def test_check_l_range_names_the_parameter(bounds):
+    with pytest.raises(ValueError, match="l_bounds must span a range"):
+        sc.check_l_range("l_bounds", bounds)
+    sc.check_l_range("l_bounds", (0.1, 0.7))

@@ -1,7 +1,8 @@
 """Chapter 8's generated sentences: what robustness costs and what scheduling on ``l`` recovers.
 
-The chapter's sentences about its numbers (but the gain-entry bullets and the introduction's
-verdict, beside their table and glue in :mod:`~jibcrane_core.book.chapter8_figures`), built on
+The chapter's sentences about its numbers (but the gain-entry bullets, the introduction's
+verdict and the passages from the study's records that need the rate table's notes or the
+solver records, in :mod:`~jibcrane_core.book.chapter8_figures`), built on
 :mod:`jibcrane_core.book.wording` with a case for each outcome a re-run can meet: a gap that
 is undefined (Theorem 1 already at the frozen LQR limit), closed, not closed or widened; bounds
 equal as printed (a degenerate box); a frozen pole in the right half-plane; a peak current or a
@@ -23,15 +24,15 @@ from ..mathematics import scheduled as sc
 from .chapter5 import iae_change, metric_quantity
 from .designs import LABELS
 from .tables import GAIN_UNITS
-from .wording import Readout, best_of, change, count_phrase, join, number, percent, quantity
+from .wording import best_of, change, count_phrase, join, number, percent, quantity
 
 __all__ = ["LITTLE_CHANGE", "BOUND_DIGITS", "RATIO_DIGITS", "FRACTION_DIGITS", "ratio_text",
-           "bound_text", "gap_percent", "mrac_change_text", "gap_phrase", "gap_in_both", "pole_phrase",
-           "bound_ratio_phrase", "signed_pole", "costs_paragraph", "design_bullet",
+           "bound_text", "gap_percent", "mrac_change_text", "gap_phrase", "gap_in_both",
+           "pole_phrase", "bound_ratio_phrase", "signed_pole", "costs_paragraph", "design_bullet",
            "settling_bullet", "mrac_bullet", "best_mrac_bullet", "recommend", "recommendation",
            "reading_paragraph", "dense_grid_sentence", "ltv_sentence", "rate_box_sentence",
-           "costs_text", "checks_text", "runs_text", "reading_text",
-           "certificates", "frozen_unstable_sentence"]
+           "costs_text", "checks_text", "runs_text", "frozen_unstable_sentence",
+           "not_improved_phrase"]
 
 #: A relative change of the friction IAE below this is "little" (5 %).
 LITTLE_CHANGE = 0.05
@@ -43,6 +44,15 @@ BOUND_DIGITS = 4
 #: sentences that quote them (computed results: their trailing zeros kept, "2.40").
 RATIO_DIGITS = 3
 FRACTION_DIGITS = 2
+
+
+def not_improved_phrase(name):
+    """A design whose solve was not certified (Theorem 1's point kept): a solver failure."""
+    contains = "Theorem 1's point" + (" and every point of $K(l)$, common $X$"
+                                      if name == "scheduled_pdlf" else "")
+    return ("was not solved: no pass of its solver was certified, so it keeps Theorem 1's "
+            f"point; its LMIs hold at {contains}, so this is a failure of the solver, not a "
+            "limit of the method")
 
 
 def bound_text(x):
@@ -153,13 +163,14 @@ def bound_ratio_phrase(lo, hi):
 
 
 def costs_paragraph(labels, bounds, certified, cost_max, bound_over_cost, cost_over_lqr,
-                    gap, gap_cost, cost_frozen_max, cost_ltv, th1_over_lqr):
+                    gap, gap_cost, cost_frozen_max, cost_ltv, th1_over_lqr, not_improved=()):
     """The paragraph after the table of bounds: bounds against actual costs, then per design.
 
     ``labels`` the scheduled design names in order; the other arguments by design. Cases: a
     certified design whose actual cost exceeds its bound (a wrong certificate, said so);
     Theorem 1's bound more or less conservative than its cost of robustness; a scheduled
-    design whose worst frozen actual cost is above Theorem 1's, equal to it, or below.
+    design whose worst frozen actual cost is above Theorem 1's, equal to it, or below, or
+    ``not_improved`` (:func:`not_improved_phrase`).
     """
     cert = [n for n in bounds if certified.get(n)]
     over = [LABELS[n] for n in cert if cost_max[n] > bounds[n]]
@@ -185,6 +196,9 @@ def costs_paragraph(labels, bounds, certified, cost_max, bound_over_cost, cost_o
     w1 = cost_frozen_max["theorem1"]
     for n in labels:
         w = cost_frozen_max[n]
+        if n in not_improved:
+            s += f" {LABELS[n]} {not_improved_phrase(n)}."
+            continue
         if _same(w, w1):
             s += (f" {LABELS[n]} {gap_phrase(gap[n])} in the bound; at the worst frozen length "
                   f"its actual cost equals Theorem 1's ({bound_text(w)})")
@@ -199,20 +213,21 @@ def costs_paragraph(labels, bounds, certified, cost_max, bound_over_cost, cost_o
 
 
 def design_bullet(name, th1_bound, lqr_limit, bound, gap, cost_max, cost_max_th1, slowest,
-                  fastest, gain_peak, gain_unit, iae, peak_u):
+                  fastest, gain_peak, gain_unit, iae, peak_u, not_improved=False):
     """One bullet per scheduled design, in short sentences: its gap and bound, its worst
     frozen cost, its poles, its largest gain and its friction run, each beside Theorem 1's
     (and frozen LQR's poles).
 
     ``slowest``, ``fastest``, ``iae`` and ``peak_u`` are by design (the design's own, Theorem
-    1's and frozen LQR's are quoted); the rest are the design's values.
+    1's and frozen LQR's are quoted); the rest are the design's values (``not_improved``:
+    :func:`not_improved_phrase` first).
     """
-    label = LABELS[name]
+    head = (f"{not_improved_phrase(name)}." if not_improved else
+            f"{gap_phrase(gap)} between Theorem 1's bound and the frozen LQR limit.")
     return (
-        f"* **{label}** {gap_phrase(gap)} between Theorem 1's bound and the frozen LQR "
-        f"limit. Its bound is {bound_text(bound)}, against {bound_text(th1_bound)} for Theorem 1 "
-        f"and a limit of {bound_text(lqr_limit)}. At a frozen length its actual cost is at most "
-        f"{bound_text(cost_max)}, Theorem 1's at most {bound_text(cost_max_th1)}. On the grid of "
+        f"* **{LABELS[name]}** {head} Its bound is {bound_text(bound)}, against "
+        f"{bound_text(th1_bound)} for Theorem 1 and a limit of {bound_text(lqr_limit)}. At a "
+        f"frozen length its actual cost is at most {bound_text(cost_max)}, Theorem 1's at most {bound_text(cost_max_th1)}. On the grid of "
         f"the box {pole_phrase(slowest[name])} and its fastest is "
         f"{quantity(fastest[name], '1/s')}; Theorem 1's slowest is "
         f"{signed_pole(slowest['theorem1'])}, and frozen LQR's poles reach from "
@@ -440,26 +455,30 @@ def recommendation(best, bounds, gap, cost_frozen_max, fastest, has_P, gain_peak
     return s
 
 
-def reading_paragraph(gap, gap_cost, rate_columns):
+def reading_paragraph(gap, gap_cost, rate_columns, not_improved=()):
     """The "Reading" paragraph: what scheduling K and X closes, and the bound against the box.
 
     ``gap``/``gap_cost`` by scheduled design; ``rate_columns`` scheduled design -> ``(bound at
     |l'| box x 0, bound at the full box, zero_width)``. Cases: both designs present and the
     common Lyapunov function the main cost (X(l) closes more than twice the gain alone) or
-    not; a gap undefined; a bound unchanged as the box grows, or a box of zero width.
+    not; a gap undefined; a bound unchanged as the box grows, or a box of zero width; a
+    design ``not_improved`` (:func:`not_improved_phrase`).
     """
     parts = ["**Reading.**"]
+    closes = {n: not_improved_phrase(n) if n in not_improved else gap_in_both(gap[n], g)
+              for n, g in gap_cost.items()}
     if "scheduled_common" in gap and "scheduled_pdlf" in gap:
         gc, gp = gap["scheduled_common"], gap["scheduled_pdlf"]
         text = (f"Scheduling the gain with one Lyapunov matrix ({LABELS['scheduled_common']}) "
-                f"{gap_in_both(gc, gap_cost['scheduled_common'])}; scheduling $X(l)$ too "
-                f"({LABELS['scheduled_pdlf']}) {gap_in_both(gp, gap_cost['scheduled_pdlf'])}.")
-        if math.isfinite(gc) and math.isfinite(gp) and gp > 2 * max(gc, 0.0) and gp > 0.005:
+                f"{closes['scheduled_common']}; scheduling $X(l)$ too "
+                f"({LABELS['scheduled_pdlf']}) {closes['scheduled_pdlf']}.")
+        if (math.isfinite(gc) and math.isfinite(gp) and gp > 2 * max(gc, 0.0) and gp > 0.005
+                and not set(not_improved) & set(gap)):
             text += (" The common Lyapunov function, more than the constant gain, is what the "
                      "bound pays for here.")
         parts.append(text)
-    for n, (at_zero, full, zero_width) in rate_columns.items():
-        parts.append(rate_box_sentence(LABELS[n], at_zero, full, zero_width))
+    for n, (at_zero, full, zero_width, *fallback) in rate_columns.items():
+        parts.append(rate_box_sentence(LABELS[n], at_zero, full, zero_width, *fallback))
     parts.append(
         "No design reaches frozen LQR, in the bound or in the actual cost, and none can: at a "
         "frozen point no gain beats the Riccati cost. Frozen LQR itself carries no proof while "
@@ -467,11 +486,12 @@ def reading_paragraph(gap, gap_cost, rate_columns):
     return " ".join(p for p in parts if p)
 
 
-def rate_box_sentence(label, at_zero, full, zero_width):
+def rate_box_sentence(label, at_zero, full, zero_width, fallback=False):
     """How a design's bound moves as the |l'| box grows from zero to its full size.
 
-    Cases: a box of zero width (nothing to grow); a bound not solved (undefined); unchanged
-    as printed; otherwise "rises from A to B (+77 %)".
+    Cases: a box of zero width (nothing to grow); a bound not solved (undefined); Theorem 1's
+    point kept at either box (``fallback``: no trend); unchanged as printed; otherwise "rises
+    from A to B (+77 %)".
     """
     if zero_width:
         return (f"The $|\\dot l|$ box has zero width here, so the bound of {label} cannot "
@@ -479,6 +499,9 @@ def rate_box_sentence(label, at_zero, full, zero_width):
     if not (math.isfinite(at_zero) and math.isfinite(full)):
         return (f"The bound of {label} against the $|\\dot l|$ box is not known: a solve of "
                 "{numref}`tbl-nb08-rates` failed.")
+    if fallback:
+        return (f"The bound of {label} against the $|\\dot l|$ box is not compared: a solve of "
+                "{numref}`tbl-nb08-rates` was not certified and kept Theorem 1's point.")
     if _same(at_zero, full):
         return (f"The bound of {label} stays at {bound_text(full)} as the $|\\dot l|$ box grows "
                 "from 0 to its full size ({numref}`tbl-nb08-rates`).")
@@ -532,7 +555,7 @@ def costs_text(costs):
     return costs_paragraph(c.scheduled, c.bounds, c.certified, c.cost_max, c.bound_over_cost,
                            c.cost_over_lqr, c.gap, c.gap_cost,
                            {n: float(v.max()) for n, v in c.cost_frozen.items()}, c.cost_ltv,
-                           c.bounds["theorem1"] / c.lqr_limit)
+                           c.bounds["theorem1"] / c.lqr_limit, c.not_improved)
 
 
 def checks_text(costs, ltv, box):
@@ -554,7 +577,7 @@ def runs_text(costs, steps):
     best = recommend({n: c.bounds[n] for n in ["theorem1", *sched]}, c.certified)
     lines = [design_bullet(n, th1, c.lqr_limit, c.bounds[n], c.gap[n], worst[n],
                            worst["theorem1"], c.slowest, c.fastest, gain_peak[n],
-                           gain_unit[n], iae, peak) for n in sched]
+                           gain_unit[n], iae, peak, n in c.not_improved) for n in sched]
     lines.append(settling_bullet(sched, {n: m[0]["settling_time"]
                                          for n, m in s.metrics.items()}, c.bounds))
     lines.append(mrac_bullet(s.mrac_change))
@@ -571,29 +594,3 @@ def runs_text(costs, steps):
     choice = recommendation(best, c.bounds, c.gap, worst, c.fastest, has_P, gain_peak,
                             gain_unit, s.mrac_change, unstable)
     return "\n".join(lines), choice, best
-
-
-def reading_text(costs, rates, box, schedules):
-    """The "Reading" paragraph (:func:`reading_paragraph`) from the gaps and the rate boxes."""
-    ld_zero = box.ld_bounds[0] == box.ld_bounds[1]
-    rate_columns = {f"scheduled_{d}": (rates["l' x 0, l'' x 1"][sc.DESIGN_LABELS[d]],
-                                       rates["l' x 1, l'' x 1"][sc.DESIGN_LABELS[d]], ld_zero)
-                    for d in schedules if f"scheduled_{d}" in costs.scheduled}
-    return reading_paragraph({n: costs.gap[n] for n in costs.scheduled},
-                             {n: costs.gap_cost[n] for n in costs.scheduled}, rate_columns)
-
-
-def certificates(record):
-    """Each scheduled design's bound and certificate in words: the smallest margin of its LMIs
-    re-evaluated with numpy at the returned point (positive: met) and of its intervals."""
-    out = {}
-    for d, r_ in record.scheduled.items():
-        if isinstance(r_, str):
-            out[sc.DESIGN_LABELS[d]] = r_
-            continue
-        interval = min(v for k, v in r_.info.margins.items() if k.startswith("interval"))
-        out[sc.DESIGN_LABELS[d]] = (f"bound trace Z {bound_text(r_.cost_bound)}, smallest LMI "
-                                    f"margin {number(r_.info.worst_margin, 2)}, smallest "
-                                    f"interval margin {number(interval, 2)}")
-    return Readout(out)  # one line per design, as a reader reads it
-

@@ -18,18 +18,18 @@ from IPython.display import Markdown
 
 from ..mathematics import closed_loop as cl, scheduled as sc
 from .chapter5 import metric_quantity as step_text  # a step metric: chapter 5's digits
-from .chapter8 import (FRACTION_DIGITS, bound_text, gap_in_both, gap_percent, mrac_change_text,
-                       ratio_text)
+from .chapter8 import (FRACTION_DIGITS, bound_text, gap_in_both, gap_percent,
+                       mrac_change_text, ratio_text, reading_paragraph)
 from .chapter8_study import N_TABLE, RATE_SCALES, T_COST_MAX, T_LTV_MAX
 from .designs import COLOURS, LABELS
 from .plots import column_figure
 from .tables import GAIN_TEX, GAIN_UNITS, book_table
-from .wording import NUMBER_WORDS, PERCENT_FLOOR, count_phrase, join, number, quantity
+from .wording import NUMBER_WORDS, PERCENT_FLOOR, Readout, count_phrase, join, number, quantity
 
 __all__ = ["bounds_table", "poles_table", "toward_lqr_table", "WAYS", "toward_lqr_lines",
            "rate_table", "steps_table", "OFF_SCALE", "off_scale_notes", "ltv_figure",
            "gains_figure", "steps_figure", "scheduling_verdict", "glue_numbers", "results",
-           "reproducibility"]
+           "reproducibility", "margin_text", "certificates", "reading_text"]
 
 def _gap_cell(fraction):
     """A gap closed [%] as the text says it (:func:`chapter8.gap_percent`), with its sign."""
@@ -105,17 +105,23 @@ def toward_lqr_table(toward):
 #: Words for a fraction f of the way to LQR: f < 0, f < 0.9, f <= 1.1, beyond.
 WAYS = ("moves away from LQR", "goes part of the way", "goes about all the way",
         "goes beyond LQR")
+STAYS = "stays at Theorem 1's gain"
+#: A fraction of the way to LQR within this of zero is rounding: the entry stays at Theorem
+#: 1's gain (a design that kept Theorem 1's point has fraction 0 exactly).
+STAYS_TOL = 1e-9
 
 
 def toward_lqr_lines(toward):
-    """One bullet per scheduled design: which gain entries go how far toward LQR."""
+    """One bullet per scheduled design: which gain entries go how far toward LQR (cases: stays
+    at Theorem 1's gain, moves away, part of the way, about all the way, beyond)."""
     lines = []
     for n, (frac, dist) in toward.items():
-        way = [WAYS[int(np.searchsorted([0.0, 0.9], f, side="right")) if f <= 1.1 else 3]
+        way = [STAYS if abs(f) <= STAYS_TOL else
+               WAYS[int(np.searchsorted([0.0, 0.9], f, side="right")) if f <= 1.1 else 3]
                for f in frac]
-        groups = {w: [f"{GAIN_TEX[j]} ({fraction_text(frac[j])})" for j in range(5)
-                      if way[j] == w]
-                  for w in WAYS}
+        groups = {w: [GAIN_TEX[j] + ("" if w == STAYS else f" ({fraction_text(frac[j])})")
+                      for j in range(5) if way[j] == w]
+                  for w in (STAYS, *WAYS)}
         parts = [f"{w} in {join(e)}" for w, e in groups.items() if e]
         lines.append(f"* **{LABELS[n]}** " + "; ".join(parts) + ". It ends closer to the LQR "
                      f"gain than Theorem 1 in {count_phrase(int((dist < 1).sum()), 5, 'entries')}.")
@@ -378,6 +384,7 @@ def results(checked, schedules, record, costs, ltv, toward, rates, steps, text):
         "settling_time_no_friction": s.metrics[n][0]["settling_time"],
         "iae_friction": s.metrics[n][1]["iae"], "iae_friction_mrac": s.metrics[n][2]["iae"],
         "gap_closed": c.gap[n], "worst_margin": c.margins.get(n),
+        "worst_equilibrated_margin": c.equilibrated.get(n),
         "interval_margin": c.interval.get(n), "simulation_step_h": s.h_used[n],
         "actual_cost_frozen": [float(c.cost_frozen[n].min()), float(c.cost_frozen[n].max())],
         "actual_cost_ltv": c.cost_ltv[n], "actual_cost_ltv_tail": c.cost_tail[n],
@@ -426,11 +433,56 @@ def results(checked, schedules, record, costs, ltv, toward, rates, steps, text):
     }
 
 
-def _passes(attempts):
-    """The solver's passes in words, e.g. "solved in one pass (optimal)"."""
+def margin_text(raw, equilibrated, tex=True):
+    """The worst LMI margin of a design as it certifies it: the raw margin of the blocks in the
+    paper's coordinates (positive = satisfied), and when that is not positive (rounding level
+    on a block graded over many decades) the margin of the equilibrated blocks ``D M D`` the
+    certificate rests on (:func:`~jibcrane_core.mathematics.certify.margin_summary`).
+    """
+    if raw > 0 or not equilibrated > 0:
+        return number(raw, 2)
+    dmd = "$DMD$" if tex else "D M D"
+    return (f"{number(raw, 2)} (rounding level; certified on the equilibrated blocks {dmd}, "
+            f"whose smallest margin is {number(equilibrated, 2)})")
+
+
+def certificates(record):
+    """Each scheduled design's bound and certificate in words: the smallest margin of its LMIs
+    re-evaluated with numpy at the returned point (positive: met) and of its intervals."""
+    out = {}
+    for d, r_ in record.scheduled.items():
+        if isinstance(r_, str):
+            out[sc.DESIGN_LABELS[d]] = r_
+            continue
+        interval = min(v for k, v in r_.info.margins.items() if k.startswith("interval"))
+        margin = margin_text(r_.info.worst_margin, r_.info.worst_equilibrated_margin,
+                             tex=False)
+        out[sc.DESIGN_LABELS[d]] = (f"bound trace Z {bound_text(r_.cost_bound)}, smallest LMI "
+                                    f"margin {margin}, smallest interval margin "
+                                    f"{number(interval, 2)}")
+    return Readout(out)  # one line per design, as a reader reads it
+
+
+def reading_text(costs, rates, box, schedules, rate_notes=()):
+    """The "Reading" paragraph (:func:`reading_paragraph`) from the gaps, the rate boxes and
+    the notes of their cells (``rate_notes`` of :func:`.chapter8_study.rate_box_bounds`)."""
+    ld_zero = box.ld_bounds[0] == box.ld_bounds[1]
+    ends = ("l' x 0, l'' x 1", "l' x 1, l'' x 1")
+    rate_columns = {f"scheduled_{d}": (*(rates[k][sc.DESIGN_LABELS[d]] for k in ends), ld_zero,
+                                       any((k, sc.DESIGN_LABELS[d]) in rate_notes for k in ends))
+                    for d in schedules if f"scheduled_{d}" in costs.scheduled}
+    return reading_paragraph({n: costs.gap[n] for n in costs.scheduled},
+                             {n: costs.gap_cost[n] for n in costs.scheduled}, rate_columns,
+                             costs.not_improved)
+
+
+def _passes(attempts, solved=True):
+    """The solver's passes in words, e.g. "solved in one pass (optimal)" (``solved=False``:
+    "not certified in ten passes (...)", the solve kept Theorem 1's point)."""
     n = len(attempts)
     statuses = ", ".join(a["status"].split(":")[0].replace("_", " ") for a in attempts)
-    return (f"solved in {NUMBER_WORDS[n] if n < len(NUMBER_WORDS) else n} "
+    return (f"{'solved' if solved else 'not certified'} in "
+            f"{NUMBER_WORDS[n] if n < len(NUMBER_WORDS) else n} "
             f"pass{'' if n == 1 else 'es'} ({statuses})")
 
 
@@ -447,16 +499,19 @@ def reproducibility(record, controllers, costs, steps, rate_notes):
         err = controllers[f"scheduled_{d}"].schedule.interpolation_error(r_.K)
         out += [f"* {sched(d)}: status {r_.info.status}, {len(r_.l_nodes)} nodes of $l$ "
                 f"({', '.join(number(x) for x in r_.l_nodes)} m), worst margin "
-                f"{number(r_.info.worst_margin, 2)}, {_passes(r_.info.attempts)}"
+                f"{margin_text(r_.info.worst_margin, r_.info.worst_equilibrated_margin)}, "
+                f"{_passes(r_.info.attempts, r_.info.step != sc.FALLBACK_STEP)}"
                 + (f"; {r_.info.note}" if r_.info.note else "")
                 + f"; table error of $K(l)$ in the simulator {number(err, 2)}."]
     out += [f"* {sched(d)}: {why}." for d, why in costs.not_solved.items()]
     out.append("* Worst LMI margins (paper coordinates; positive = satisfied): " + "; ".join(
-        f"{LABELS[n]} {number(m, 2)}" + (f", smallest interval margin over $l$ "
-                                         f"{number(costs.interval[n], 2)}"
-                                         if n in costs.interval else "")
+        f"{LABELS[n]} {margin_text(m, costs.equilibrated[n])}"
+        + (f", smallest interval margin over $l$ {number(costs.interval[n], 2)}"
+           if n in costs.interval else "")
         for n, m in costs.margins.items()) + ".")
-    out.append(f"* Rate box solves: {rate_notes or 'all solved and improved'}.")
+    out.append("* Rate box solves: "
+               + ("; ".join(rate_notes.values()) if rate_notes else "all solved and improved")
+               + ".")  # "; " as the bullets above: the design labels hold commas
     out.append("* Common $P$ of eq. (15) on a grid: " + "; ".join(
         f"{sched(d)} {t}" for d, t in steps.common_P.items()) + ".")
     out.append("* Mean step of the error-controlled integration: " + "; ".join(

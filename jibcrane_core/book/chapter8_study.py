@@ -63,8 +63,7 @@ def validate(**parameters):
     t_final = checked["t_final"]
     if abs(round(t_final / 1e-3) * 1e-3 - t_final) > 1e-9 * t_final:
         raise ValueError(f"t_final must be a multiple of 1 ms, got {t_final}")
-    if box.l_bounds[1] == box.l_bounds[0]:
-        raise ValueError("l_bounds must span a range (a frozen l has nothing to schedule)")
+    sc.check_l_range("l_bounds", box.l_bounds)
     return checked, params, box, q, R
 
 
@@ -102,6 +101,9 @@ class Costs:
     X11_of: dict
     gap: dict
     margins: dict
+    #: design -> its worst equilibrated margin (``D M D``, intervals included): what the
+    #: certificate tests (positive = certified), beside the raw ``margins``
+    equilibrated: dict
     interval: dict
     l: np.ndarray
     K_lqr: np.ndarray
@@ -124,6 +126,8 @@ class Costs:
     n_grid: int = 0
     #: design -> the grid points ``(l, l', l'')`` (k, 3) at which its frozen loop is not Hurwitz
     unstable_points: dict = field(default_factory=dict)
+    #: scheduled designs whose solve was not certified and kept Theorem 1's point
+    not_improved: list = field(default_factory=list)
 
 
 def actual_costs(params, box, Q_diag, R, controllers, record, t_cost):
@@ -165,6 +169,8 @@ def actual_costs(params, box, Q_diag, R, controllers, record, t_cost):
         gap={n: sc.gap_closed(b, th1.cost_bound, lqr_limit) for n, b in bounds.items()},
         margins={"theorem1": th1.info.worst_margin} | {
             f"scheduled_{d}": r_.info.worst_margin for d, r_ in res.items()},
+        equilibrated={"theorem1": th1.info.worst_equilibrated_margin} | {
+            f"scheduled_{d}": r_.info.worst_equilibrated_margin for d, r_ in res.items()},
         interval={f"scheduled_{d}": min(v for k, v in r_.info.margins.items()
                                         if k.startswith("interval")) for d, r_ in res.items()},
         l=l, K_lqr=K_lqr, J_lqr=J_lqr, lqr_limit=lqr_limit, cost_frozen=cost_frozen,
@@ -177,7 +183,9 @@ def actual_costs(params, box, Q_diag, R, controllers, record, t_cost):
         gain_peak={n: (float(g.max()), int(np.unravel_index(np.argmax(g), g.shape)[1]))
                    for n, g in gains.items()},
         t_cost=float(t_cost),
-        not_solved={d: v for d, v in record.scheduled.items() if isinstance(v, str)})
+        not_solved={d: v for d, v in record.scheduled.items() if isinstance(v, str)},
+        not_improved=[f"scheduled_{d}" for d, r_ in res.items()
+                      if r_.info.step == sc.FALLBACK_STEP])
 
 
 def frozen_grid(params, box, costs, n=N_GRID):
@@ -229,10 +237,12 @@ def rate_box_bounds(params, box, Q_diag, R, schedules, scales=RATE_SCALES):
 
     Returns ``(rows, notes)``: rows keyed ``"l' x s1, l'' x s2"`` -> ``{"Theorem 1": bound,
     DESIGN_LABELS[d]: bound}`` (NaN: not solved, never a proof of infeasibility) and the
-    notes of solves that failed or fell back to Theorem 1's point.
+    notes of solves that failed or fell back to Theorem 1's point, keyed like the cells
+    ``(row key, column label)``.
     """
-    rows, notes = {}, []
+    rows, notes = {}, {}
     for s_ld, s_ldd in scales:
+        key = f"l' x {s_ld:g}, l'' x {s_ldd:g}"
         sub = UncertaintyBox(box.l_bounds, tuple(s_ld * np.array(box.ld_bounds)),
                              tuple(s_ldd * np.array(box.ldd_bounds)))
         try:
@@ -240,18 +250,22 @@ def rate_box_bounds(params, box, Q_diag, R, schedules, scales=RATE_SCALES):
             row = {"Theorem 1": t1.cost_bound}
         except LMISolverError as exc:  # reported, never hidden
             t1, row = None, {"Theorem 1": math.nan}
-            notes.append(f"Theorem 1 not solved for ({s_ld}, {s_ldd}): {exc.status}")
+            notes[key, "Theorem 1"] = (f"Theorem 1 not solved for ({s_ld:g}, {s_ldd:g}): "
+                                       f"{exc.status.replace('_', ' ')}")
         for d in schedules:
             try:
                 r_sub = sc.scheduled_lq_gain(params, sub, Q_diag, R, d, theorem1=t1)
                 row[sc.DESIGN_LABELS[d]] = r_sub.cost_bound
-                if r_sub.info.step == "theorem1 fallback":
-                    notes.append(f"({s_ld}, {s_ldd}) {d}: Theorem 1's point, not improved")
+                if r_sub.info.step == sc.FALLBACK_STEP:
+                    notes[key, sc.DESIGN_LABELS[d]] = (
+                        f"{book_designs.LABELS[f'scheduled_{d}']} at ({s_ld:g}, {s_ldd:g}): "
+                        "Theorem 1's point, not improved")
             except LMISolverError as exc:  # reported, never hidden
                 row[sc.DESIGN_LABELS[d]] = math.nan
-                notes.append(f"not solved ({s_ld}, {s_ldd}) {d}: {exc.status} "
-                             "(not a proof of infeasibility)")
-        rows[f"l' x {s_ld:g}, l'' x {s_ldd:g}"] = row
+                notes[key, sc.DESIGN_LABELS[d]] = (
+                    f"{book_designs.LABELS[f'scheduled_{d}']} at ({s_ld:g}, {s_ldd:g}): not "
+                    f"solved ({exc.status.replace('_', ' ')}; not a proof of infeasibility)")
+        rows[key] = row
     return rows, notes
 
 

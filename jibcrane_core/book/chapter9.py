@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mathematics import lq, simulate as sim
+from ..mathematics import lq, scheduled, simulate as sim
 from . import comparison, comparison_text as say, designs as book_designs, dob_study
 from . import stability_checks
 from .chapter import chapter_setup
@@ -98,8 +98,7 @@ def validate(values):
     q_diag, R = lq.validate_weights(checked["Q_diag"], checked["R"])
     if checked["r"] == 0:
         raise ValueError("r must be non-zero (a step of the load position)")
-    if box.l_bounds[1] == box.l_bounds[0]:
-        raise ValueError("l_bounds must span a range (a frozen l has nothing to schedule)")
+    scheduled.check_l_range("l_bounds", box.l_bounds)
     fast, slow = checked["sample_time"], checked["slow_sample_time"]
     if not slow > fast:
         raise ValueError(f"slow_sample_time must be longer than sample_time, got "

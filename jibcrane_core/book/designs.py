@@ -361,8 +361,7 @@ def build_controllers(params, box, Q_diag, R, gamma_s, sigma, r, t_final, names=
         raise ValueError(f"params must be a CraneParameters, got {params!r}")
     if not isinstance(box, UncertaintyBox):
         raise ValueError(f"box must be an UncertaintyBox, got {box!r}")
-    if not box.l_bounds[1] > box.l_bounds[0]:
-        raise ValueError("box.l_bounds must span a range (a frozen l has nothing to schedule)")
+    scheduled.check_l_range("box.l_bounds", box.l_bounds)
     q, R = lq.validate_weights(Q_diag, R)
     gamma_s, sigma = check_positive("gamma_s", gamma_s), check_nonnegative("sigma", sigma)
     dob_bandwidth = check_dob_bandwidth("dob_bandwidth", dob_bandwidth)
@@ -422,7 +421,7 @@ class _Builder:
                 self.left_out[f"scheduled_{d}"] = self.res[d]
             else:
                 self.res[d] = r_
-                how = ("Theorem 1's point, not improved" if r_.info.step == "theorem1 fallback"
+                how = ("Theorem 1's point, not improved" if r_.info.step == scheduled.FALLBACK_STEP
                        else f"solved ({r_.info.status})")
                 sched = sim.GainSchedule.from_function(r_.K, self.box.l_bounds, self.n_table)
                 self.built[f"scheduled_{d}"] = Controller(

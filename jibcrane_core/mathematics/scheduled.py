@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from .certify import LMICertificationError, LMISolverError, certify_lmis
+from .certify import LMICertificationError, LMISolverError, certify_lmis, margin_summary
 from .checks import SCHEDULE_CHOICES, check_choice, check_count, check_positive
 from .closed_loop import check_hurwitz
 from .lq import frozen_lqr, validate_weights
@@ -65,7 +65,7 @@ from .theorem1 import robust_lq_gain, solver_coordinates
 __all__ = ["SCHEDULES", "DESIGN_LABELS", "ScheduledLQResult",
            "scheduled_lq_gain", "frozen_lqr_schedule",
            "gap_closed", "toward_lqr", "scheduled_lyapunov_P", "pointwise_lyapunov_P", "N_DESIGN_NODES",
-           "N_CERTIFY_INTERVALS"]
+           "N_CERTIFY_INTERVALS", "FALLBACK_STEP", "check_l_range"]
 
 #: The scheduled designs this module solves.
 SCHEDULES = SCHEDULE_CHOICES
@@ -75,6 +75,18 @@ N_DESIGN_NODES = 5
 #: Intervals of the dense ``l`` grid on which every design is certified.
 N_CERTIFY_INTERVALS = 200
 _MAX_REFINE = 3
+#: ``info.step`` of a design that keeps Theorem 1's point: no pass of the scheduled solve was
+#: certified (a failure of the solver, not a property of the design: its LMIs hold there).
+FALLBACK_STEP = "theorem1 fallback"
+
+
+def check_l_range(name, l_bounds):
+    """Raise ``ValueError`` unless ``l_bounds`` span a range (``l_max > l_min``): a study that
+    compares scheduled gains needs an ``l`` to schedule on (:func:`scheduled_lq_gain` itself
+    accepts a frozen ``l``)."""
+    lo, hi = (float(v) for v in l_bounds)
+    if not hi > lo:
+        raise ValueError(f"{name} must span a range (a frozen l has nothing to schedule)")
 
 
 @dataclass(frozen=True)
@@ -161,8 +173,8 @@ class _Scheduled(LMIProblem):
                               {n: sg for n, _, sg in checks}, tol=certify_tol,
                               status=status, context=f"scheduled {s} (scaled)")
         point = scheduled_to_paper(aux["coords"], prog, x)
-        margins, m_int = _certify_point(self.params, self.box, self.q, self.r, point,
-                                        self.l_nodes, self.l_cert, s, status)
+        margins, m_int, m_eq = _certify_point(self.params, self.box, self.q, self.r, point,
+                                              self.l_nodes, self.l_cert, s, status)
         if isinstance(margins, list):  # intervals between the nodes not certified
             msg = f"{status} but not certified between the nodes: {margins}"
             if self.can_refine:
@@ -172,7 +184,7 @@ class _Scheduled(LMIProblem):
                      "status": msg})
             raise LMICertificationError(status, {}, msg)
         return Certified(point, margins, extra={
-            "scaled_margins": scaled,
+            "scaled_margins": scaled, "worst_equilibrated_margin": m_eq,
             "bound_step1": float(prog.trace("Z", aux["Wn"])[1:] @ x * np.trace(aux["W"]))},
             record={"interval_margin_min": m_int})
 
@@ -197,9 +209,11 @@ class _Scheduled(LMIProblem):
 def _certify_point(params, box, q, r, point, l_nodes, l_cert, schedule, status):
     """Paper-coordinate margins of a scheduled point plus its interval margins over ``l``.
 
-    Returns ``(margins, smallest interval margin)`` (``"interval[ld=..,ldd=..]"`` added
-    to the margins) or, when an interval is not certified, ``(failed, None)`` with the
-    list ``failed = [(corner, margin, l), ...]``.
+    Returns ``(margins, smallest interval margin, worst equilibrated margin)``
+    (``"interval[ld=..,ldd=..]"`` added to the margins; the last is what the certificate
+    tests: the smallest margin of the equilibrated node blocks ``D M D`` and of the
+    intervals, Theorem 1's ``worst_equilibrated_margin``) or, when an interval is not
+    certified, ``(failed, None, None)`` with the list ``failed = [(corner, margin, l), ...]``.
 
     Raises
     ------
@@ -213,10 +227,12 @@ def _certify_point(params, box, q, r, point, l_nodes, l_cert, schedule, status):
     intervals = interval_margins(params, box, q, r, point, l_cert) if len(l_cert) > 1 else {}
     failed = [(c, m, lw) for c, (m, lw, _) in intervals.items() if not m > PAPER_REL_TOL]
     if failed:
-        return failed, None
+        return failed, None, None
+    m_int = min((m for m, _, _ in intervals.values()), default=None)
+    m_eq = min(v["equilibrated"] for v in margin_summary(pb, ps).values())
     for (ld, ldd), (m, _, _) in intervals.items():
         margins[f"interval[ld={ld:.4g},ldd={ldd:.4g}]"] = m
-    return margins, min((m for m, _, _ in intervals.values()), default=None)
+    return margins, m_int, float(m_eq if m_int is None else min(m_eq, m_int))
 
 
 def _theorem1_point(theorem1):
@@ -262,20 +278,23 @@ def _theorem1_fallback(params, box, q, r, theorem1, l_cert, schedule, failure, a
     """
     point = _theorem1_point(theorem1)
     l_nodes = np.array(sorted(set(box.l_bounds)))
-    margins, _ = _certify_point(params, box, q, r, point, l_nodes, l_cert, schedule,
-                                theorem1.info.status)
+    margins, _, m_eq = _certify_point(params, box, q, r, point, l_nodes, l_cert, schedule,
+                                      theorem1.info.status)
     if isinstance(margins, list):
         raise LMISolverError(failure.status, failure.margins,
                              f"{failure}; Theorem 1's point not certified between the "
                              f"nodes: {margins}", attempts)
-    note = (f"not improved: Theorem 1's certified point (X_d1 = 0, Y_1 = 0), the "
-            f"scheduled solve ended {failure.status!r} after {len(attempts)} attempt(s)")
+    n = len(attempts)
+    note = (f"not improved: Theorem 1's certified point (X and Y constant in l); the scheduled "
+            f"solve was not certified in {n} attempt{'' if n == 1 else 's'} (last status "
+            f"{failure.status.replace('_', ' ')})")
     info = SolveInfo(solver="CLARABEL", settings=dict(theorem1.info.settings),
-                     status=theorem1.info.status, step="theorem1 fallback", iterations=None,
+                     status=theorem1.info.status, step=FALLBACK_STEP, iterations=None,
                      margins=margins, attempts=[], time_s=0.0,
                      worst_margin=float(min(margins.values())),
                      inaccurate_certified=bool(theorem1.info.inaccurate_certified), note=note,
-                     extra={"scaled_margins": {}, "bound_step1": theorem1.cost_bound})
+                     extra={"scaled_margins": {}, "worst_equilibrated_margin": m_eq,
+                            "bound_step1": theorem1.cost_bound})
     return point, l_nodes, info
 
 
