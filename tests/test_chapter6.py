@@ -224,3 +224,28 @@ def test_iae_change_range_quotes_its_ends_as_chapter5_does():
     assert chapter6.iae_change_range([1 - 1e-6, 1 + 1e-6]) == "less than 0.05 % either way"
     assert chapter6.iae_change_range([0.979, 0.979]) == "−2.1 %"
     assert chapter6.iae_change_range([np.nan]) == "an undefined amount"
+
+
+def _performance_frame(lq_status):
+    """A synthetic closed_loop_performance frame: two Q variants at three R."""
+    rows = []
+    for q_gamma in (500.0, 50.0):
+        for R, st in zip((0.01, 1.0, 100.0), lq_status):
+            rows.append(dict(Q_xi=2000.0, Q_gamma=q_gamma, Q_z=100.0, R=R, status="simulated",
+                             lq_status=st, mrac_status=st, lq_iae=2.0, mrac_iae=2.0,
+                             lq_steady_state_error=1e-4, lq_peak_u=0.2, iae_ratio=1.0,
+                             supported=False, left_box=False))
+    return pd.DataFrame(rows)
+
+
+def test_performance_summary_says_which_certified_points_it_leaves_out():
+    # a fixed rope (set B of session 14): the runs at R = 0.01 diverged and were dropped silently
+    text = chapter6.performance_summary(_performance_frame(["diverged", "ok", "ok"]),
+                                        "2000/500/100", 1.0, 5.5e-5)["text"]
+    _clean(text)
+    assert ("over the 4 of 6 certified points whose runs finished (the runs of the other 2, at "
+            "$R$ = 0.01, diverged)") in text
+    assert "at none of the 4 points" in text
+    text = chapter6.performance_summary(_performance_frame(["ok", "ok", "ok"]),
+                                        "2000/500/100", 1.0, 5.5e-5)["text"]
+    assert "over the 6 certified points," in text and "finished" not in text

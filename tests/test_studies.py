@@ -348,3 +348,18 @@ def test_in_process_and_local_cluster_give_identical_frames_and_a_killed_worker_
     finally:
         client.close()
         cluster.close()
+
+
+def test_mrac_gains_summary_gives_no_best_rate_where_none_is_supported():
+    # set B of session 14: best_supported_rate's lowest-IAE fallback was quoted as the best rate
+    def frame(supported):
+        return pd.DataFrame([dict(error_model="paper", gamma_s=gs, sigma=5e-5, iae_ratio=r,
+                                  ess_ratio=1.0, swing_ratio=1.0, mrac_iae=r, lq_iae=1.0,
+                                  supported=s, supported_inside_box=s, left_box=False,
+                                  status="simulated", lq_status="ok", mrac_status="ok")
+                             for gs, r, s in zip((5.5e-6, 5.5e-5, 5.5e-4), (0.9, 1.0, 1.1),
+                                                 supported)])
+    none = studies.mrac_gains_summary(frame([False] * 3), 5.5e-5, 5e-5)["paper"]
+    assert np.isnan(none["best_rate"])
+    some = studies.mrac_gains_summary(frame([False, True, True]), 5.5e-5, 5e-5)["paper"]
+    assert some["best_rate"] == 5.5e-5

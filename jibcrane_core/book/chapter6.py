@@ -29,7 +29,7 @@ from .chapter5_runs import GAMMA_GRID
 from .studies import PLANT_AND_BOX, R_DECADES, friction_level, q_variants
 from .study_summaries import (claim_counts, friction_curve,
                               monte_carlo_breakdown, monte_carlo_sentence, rate_list,
-                              support_phrase,
+                              run_status_words, support_phrase,
                               signed_percent)
 from .tables import book_table
 from .wording import PERCENT_FLOOR, count_phrase, join, number
@@ -268,9 +268,30 @@ def iae_change_range(iae_ratio):
     return low if low == high else f"{low} to {high}"
 
 
+def _unfinished_clause(frame, ok):
+    """Why the points of ``frame`` left out of ``ok`` (:func:`_simulated`) are, per reason, in
+    words ("" when none is), e.g. "the runs of the other 6, at $R$ = 0.01, diverged"."""
+    left = frame.drop(index=ok.index)
+    if left.empty:
+        return ""
+    reason = np.where(left.status != "simulated", left.status,
+                      np.where(left.lq_status != "ok", left.lq_status, left.mrac_status))
+    groups = [(len(rows), join([number(r) for r in sorted(set(rows.R))]), run_status_words(why))
+              for why in dict.fromkeys(reason) for rows in [left[reason == why]]]
+    if len(groups) == 1:
+        return f"the runs of the other {len(left)}, at $R$ = {groups[0][1]}, {groups[0][2]}"
+    return f"of the other {len(left)}, " + join(
+        [f"the runs of {n} at $R$ = {rs} {words}" for n, rs, words in groups])
+
+
 def performance_summary(qp, base_Q, R_mid, gamma_s):
     """Chapter 5's experiment at every weight point: the middle-``R`` table, numbers, text."""
-    ok = _simulated(with_q_labels(qp))
+    labelled = with_q_labels(qp)
+    ok = _simulated(labelled)
+    unfinished = _unfinished_clause(labelled, ok)
+    over = (f"the {len(ok)} certified points" if not unfinished else
+            f"the {len(ok)} of {len(labelled)} certified points whose runs finished "
+            f"({unfinished})")
     at_R = ok[ok.R == R_mid].set_index("Q")
     table = book_table(
         numbers(pd.DataFrame({
@@ -288,8 +309,7 @@ def performance_summary(qp, base_Q, R_mid, gamma_s):
     text = (f"**Performance against the weights.** With $Q$ = {base_Q} the IAE of the LQ loop "
             f"changes by {number(100 * spread, 2)} % over four decades of $R$. At "
             f"{rate_label(gamma_s)} the MRAC law changes the IAE by "
-            f"{ends} over the {len(ok)} "
-            f"certified points, and supports the claim of Figs. 3–4 inside the Theorem 2 box at "
+            f"{ends} over {over}, and supports the claim of Figs. 3–4 inside the Theorem 2 box at "
             f"{support_phrase({'n': len(ok), 'failed': 0, **count}, 'points')}.")
     return {"table": table, "text": text, "simulated": ok,
             "record": {"points": len(ok), **count,

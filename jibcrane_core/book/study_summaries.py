@@ -28,7 +28,21 @@ from .wording import count_phrase, join, number, percent
 
 __all__ = ["iae_change_percent", "rate_list", "claim_counts", "mismatch_bins",
            "monte_carlo_breakdown", "monte_carlo_sentence", "mrac_gains_summary",
-           "mrac_gains_sentence", "friction_curve", "signed_percent", "support_phrase"]
+           "mrac_gains_sentence", "friction_curve", "signed_percent", "support_phrase",
+           "RUN_STATUS_WORDS", "run_status_words"]
+
+#: A run's status (``simulate.STATUS_NAMES``, a study's ``status``) as the book says it after
+#: "the run(s)", e.g. "the runs diverged".
+RUN_STATUS_WORDS = {"diverged": "diverged", "non_finite": "gave non-finite values",
+                    "unstable_gain": "had an unstable frozen loop",
+                    "step_limit": "hit the solver's step limit",
+                    "outside box": "were not simulated (the profile leaves the box of eq. (29))",
+                    "no design": "had no design"}
+
+
+def run_status_words(status):
+    """:data:`RUN_STATUS_WORDS` of ``status`` ("did not finish" for one it does not know)."""
+    return RUN_STATUS_WORDS.get(str(status), "did not finish")
 
 
 def _study_frame(frame, columns=(), name="frame"):
@@ -280,7 +294,7 @@ def mrac_gains_summary(frame, gamma_s, sigma):
     ``iae_change_percent_at_chapter_point``, ``supported_cells`` (inside the box of
     eq. (34)), ``left_box_cells``, ``cells``, ``gamma_s_supported_for_every_sigma``,
     ``largest_log10_iae_change_along_sigma``, ``best_rate`` (``best_supported_rate`` at
-    ``sigma``).
+    ``sigma``; NaN when no rate supports the claim there).
     """
     _study_frame(frame, ("error_model", "gamma_s", "sigma", "iae_ratio", "supported_inside_box"))
     gamma_s, sigma = check_positive("gamma_s", gamma_s), check_nonnegative("sigma", sigma)
@@ -303,8 +317,12 @@ def mrac_gains_summary(frame, gamma_s, sigma):
                 float(v) for v in every_sigma.index[every_sigma.to_numpy()]],
             "largest_log10_iae_change_along_sigma": float(
                 np.nanmax(np.abs(np.log10(iae / iae[:, [0]])))),
+            # a best rate only where some rate supports the claim (chapter 5's rule,
+            # chapter5_figures.support_table): best_supported_rate's last pool, the lowest
+            # IAE of any run, is not a best rate
             "best_rate": sim.best_supported_rate(at_s.gamma_s, at_s.mrac_iae, at_s.supported,
-                                                 ~at_s.left_box, np.ones(len(at_s), bool))}
+                                                 ~at_s.left_box, np.ones(len(at_s), bool))
+            if at_s.supported.astype(bool).any() else float("nan")}
     return out
 
 
