@@ -249,3 +249,58 @@ def test_performance_summary_says_which_certified_points_it_leaves_out():
     text = chapter6.performance_summary(_performance_frame(["ok", "ok", "ok"]),
                                         "2000/500/100", 1.0, 5.5e-5)["text"]
     assert "over the 6 certified points," in text and "finished" not in text
+
+
+@pytest.fixture(scope="module")
+def fixed_rope():
+    # set B of session 14: one rope length, no hoisting
+    checked, plant, box = chapter_setup(**{**PARAMS, "l_bounds": [0.4, 0.4], "ld_bounds": [0, 0],
+                                          "ldd_bounds": [0, 0], "hoist_l_start": 0.4,
+                                          "hoist_l_end": 0.4})
+    return checked, plant, chapter6.study_inputs(checked, box)
+
+
+def test_a_fixed_rope_has_one_gain_and_no_hoisting(fixed_rope):
+    checked, plant, inputs = fixed_rope
+    qv = inputs.q_variants[:1]
+    qr = studies.qr_scaling(qv, [0.1, 1.0, 10.0], progress=False, **inputs.plant_and_box)
+    text = chapter6.weights_summary(qr, plant, checked["Q_diag"], qv, checked["l_bounds"])["text"]
+    _clean(text)
+    assert "times the robust one" not in text and "the two are the same gain" in text
+    draws = chapter6.monte_carlo_draws_text(checked, inputs)
+    _clean(draws)
+    assert "0.4 m to 0.4 m" not in draws and "lower the load" not in draws
+    assert "no hoisting" in draws
+
+    def counts(keys, support, n):
+        return pd.DataFrame([{"gamma_s": 5.5, "key": k, "n": n, "failed": 0,
+                              "supported_inside_theorem2_box": s_, "left_theorem2_box": 0}
+                             for k, s_ in zip(keys, support)]).set_index(["gamma_s", "key"])
+    text = studies.monte_carlo_sentence(counts(["lowering", "hauling_up"], [0, 1], 4),
+                                        counts(["a"], [1], 8), 5.5, ["a"], hoisted=False)[0]
+    assert "lowered" not in text and "hauled" not in text
+    assert "(no hoisting, so no direction), the claim is supported inside the Theorem 2 box in " \
+           "1 of 8 scenarios." in text
+
+
+def test_live_sweep_text_says_the_sweep_ignores_the_chapters_crane(setup):
+    checked, _, _ = setup
+    fixed = {"gamma_s": 5.5e-5, "friction_scale": 0.0, "extra_studies": False}
+    text = chapter6.live_sweep_text(0.0, checked, fixed)
+    _clean(text)
+    assert "(largest relative IAE difference 0)." in text and "not passed" not in text
+    heavy = {**checked, "m_j": 2500.0, "l_bounds": [1.0, 70.0]}
+    text = chapter6.live_sweep_text(5.5e-16, heavy, fixed)
+    _clean(text)
+    assert "$m_j$ and the rope-length bounds of this chapter are not passed to the sweep" in text
+
+
+def test_friction_readout_words_the_supported_scales():
+    sub = pd.DataFrame({"supported_inside_box": [False, True, True]}, index=[0.0, 1.0, 2.0])
+    none = sub.assign(supported_inside_box=False)
+    out = repr(chapter6.friction_readout(
+        {"lq_iae": [2.41, 3.7, 5.0], "per_rate": {5.5e-5: none, 5.5: sub}}, [5.5e-5, 5.5]))
+    _clean(out)
+    assert "False" not in out and "e-05" not in out
+    assert "supported inside the box at γₛ = 5.5: at friction scales 1 and 2" in out
+    assert "at no friction scale" in out and "IAE, LQ only [m s]: 2.410, 3.700, 5.000" in out

@@ -32,14 +32,14 @@ from .study_summaries import (claim_counts, friction_curve,
                               run_status_words, support_phrase,
                               signed_percent)
 from .tables import book_table
-from .wording import PERCENT_FLOOR, count_phrase, join, number
+from .wording import PERCENT_FLOOR, Readout, count_phrase, join, number
 
 __all__ = ["FRICTION_SCALES", "Q_HEADER", "MC_SPREAD", "MC_PLANT_SPREAD", "StudyInputs", "study_inputs",
            "numbers", "q_label", "with_q_labels", "rate_label", "compared_rates",
            "weights_summary", "performance_summary", "gains_table", "friction_summary",
            "simulated_runs", "monte_carlo_draws_text", "iae_change_range", "left_box_clause",
            "monte_carlo_summary",
-           "summary_text", "live_sweep_check",
+           "summary_text", "live_sweep_check", "live_sweep_text", "friction_readout",
            "live_sweep_table", "wall_time_table", "results_record"]
 
 #: Friction levels of the friction study (1 = eq. (36)).
@@ -143,16 +143,20 @@ def monte_carlo_draws_text(checked, inputs):
     return (
         "* $f_v$, $f_s$ and each of the three Coulomb levels of eq. (36) independently, "
         f"uniform within ±{number(100 * MC_SPREAD)} % of their chapter 5 values;\n"
-        f"* a far rope length uniform from {number(lo)} m to {number(hi)} m (from a third of the "
-        "way to the longest rope of the box to the longest) and a hoisting time uniform from "
-        f"{number(d_lo)} s to {number(d_hi)} s (1.125 to 2 times the chapter's hoisting time of "
-        f"{number(checked['hoist_duration'])} s), starting at "
-        f"{number(CHAPTER5_DEFAULTS['hoist_t_start'])} s;\n"
-        "* the direction: half the scenarios lower the load (the rope paid out from "
-        f"{number(checked['hoist_l_start'])} m to the far length), half haul it up (the same "
-        "profile backwards); a drawn profile outside the box of eq. (29) is reported and not "
-        "simulated;\n"
-        "* the simulated crane: $m_j$, $m_p$ and $k_t$ independently, uniform within "
+        + (f"* a far rope length uniform from {number(lo)} m to {number(hi)} m (from a third of "
+           "the way to the longest rope of the box to the longest) and a hoisting time uniform "
+           f"from {number(d_lo)} s to {number(d_hi)} s (1.125 to 2 times the chapter's hoisting "
+           f"time of {number(checked['hoist_duration'])} s), starting at "
+           f"{number(CHAPTER5_DEFAULTS['hoist_t_start'])} s;\n"
+           "* the direction: half the scenarios lower the load (the rope paid out from "
+           f"{number(checked['hoist_l_start'])} m to the far length), half haul it up (the same "
+           "profile backwards); a drawn profile outside the box of eq. (29) is reported and not "
+           "simulated;\n" if lo != hi else
+           # the far length is the start: nothing to hoist, whatever time and direction
+           f"* no hoisting: the far rope length can only be the chapter's "
+           f"{number(checked['hoist_l_start'])} m (the longest rope of the box), so every "
+           "scenario keeps the rope at that length;\n")
+        + "* the simulated crane: $m_j$, $m_p$ and $k_t$ independently, uniform within "
         f"±{number(100 * MC_PLANT_SPREAD)} % of the design's ({number(checked['m_j'])} kg, "
         f"{number(checked['m_p'])} kg, {number(checked['k_t'])} N/A), a crane with "
         "$m_j \\le m_p$ drawn again; a design gain that does not stabilise the frozen loop of a "
@@ -218,6 +222,10 @@ def weights_summary(qr, plant, Q_diag, q_variants_, l_bounds):
                 if base in at_mid.index and len(at_mid) > 1 else np.nan)
     fold = float(frozen.frozen.iloc[0] / frozen.frozen.iloc[-1]) if has else np.nan
     over = float(frozen.frozen.loc[R_mid] / abs(frozen.robust.loc[R_mid])) if has else np.nan
+    # the same gain: one rope length and the two K_1 alike to three digits at every R (the
+    # LMI solver's accuracy)
+    same = bool(has and l_bounds[0] == l_bounds[1] and np.allclose(
+        np.abs(frozen.frozen), np.abs(frozen.robust), rtol=1e-3))
     table = book_table(
         numbers(frozen, zeros=True).rename_axis("$R$ [–]").rename(columns={
             "robust": "robust $K_1$ (Theorem 1) [A/m]",
@@ -229,10 +237,14 @@ def weights_summary(qr, plant, Q_diag, q_variants_, l_bounds):
     text = (f"**What the weights do.** {_capital(count_phrase(int(qr.certified.sum()), len(qr), 'points'))} "
             f"give a certified gain. Over four decades of $R$ ({r_lo} to {r_hi}) the certified "
             f"robust gain for $Q$ = {base} moves by at most {number(100 * np.nanmax(K_spread), 2)} % "
-            f"per entry and the guaranteed cost by {number(100 * cost_spread, 2)} %, while the "
-            f"frozen-$l$ Riccati gain of the same weights changes by a factor "
-            f"{number(fold, 2)} over that range and is {number(over, 2)} times the robust one at "
-            f"$R$ = {number(R_mid)} ({{numref}}`tbl-nb06-frozen-gain`). The ratios inside $Q$ "
+            f"per entry and the guaranteed cost by {number(100 * cost_spread, 2)} %, "
+            + (f"while the frozen-$l$ Riccati gain of the same weights changes by a factor "
+               f"{number(fold, 2)} over that range and is {number(over, 2)} times the robust "
+               f"one at $R$ = {number(R_mid)}" if not same else
+               # one rope length: Theorem 1 and the frozen-l Riccati solve the same problem
+               f"as the frozen-$l$ Riccati gain of the same weights does: on a box with one rope "
+               f"length ({number(l_mid)} m) the two are the same gain")
+            + f" ({{numref}}`tbl-nb06-frozen-gain`). The ratios inside $Q$ "
             f"matter {'more' if q_effect > np.nanmax(K_spread) else 'less'}: the other variants "
             f"change the gains at $R$ = {number(R_mid)} by up to {number(100 * q_effect, 2)} %."
             + _paper_sign_clause(ok)
@@ -470,8 +482,9 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
         "tbl-nb06-monte-carlo-conditions")
     lo, hi = counts.loc[rates[0]], counts.loc[rates[-1]]
     lo_change = ok[ok.gamma_s == rates[0]].iae_ratio
+    hoisted = bool(len(mc)) and not bool((mc.l_start == mc.l_end).all())
     sentence, sentence_parts = monte_carlo_sentence(parts["by_direction"], parts["by_mismatch"],
-                                                    rates[-1], parts["order"])
+                                                    rates[-1], parts["order"], hoisted)
     n_out = int((mc.status == "outside box").sum()) // len(rates)
     hi_left = int(hi.left_theorem2_box)
     change = iae_change_range(lo_change)
@@ -515,7 +528,7 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
         "monte_carlo_sentence_parts": {f"{rates[-1]:.6g}": sentence_parts},
         "monte_carlo_rows": rows.to_dict(orient="records")}
     return {"tables": (table, conditions), "text": text, "glued": glued, "counts": counts,
-            "parts": sentence_parts, "frame": mc, "simulated": ok, "record": record}
+            "parts": sentence_parts, "hoisted": hoisted, "frame": mc, "simulated": ok, "record": record}
 
 
 def summary_text(weights, qr, gains, error_model, rates, monte_carlo):
@@ -540,9 +553,11 @@ def summary_text(weights, qr, gains, error_model, rates, monte_carlo):
         f"* **Friction and Monte Carlo.** At {rate_label(rates[-1])} the claim is supported "
         f"inside the Theorem 2 box in {support_phrase(hi, 'random scenarios')}, at "
         f"{rate_label(rates[0])} in {support_phrase(lo, 'random scenarios')} "
-        f"({{numref}}`tbl-nb06-monte-carlo`); at the higher rate, when the load is lowered, in "
-        f"{parts['lowering']}, and when it is hauled up, in {parts['hauling_up']}, with the "
-        f"gain and the MRAC designed for the chapter's crane and the simulated crane within "
+        f"({{numref}}`tbl-nb06-monte-carlo`); at the higher rate, "
+        + (f"when the load is lowered, in {parts['lowering']}, and when it is hauled up, in "
+           f"{parts['hauling_up']}" if monte_carlo.get("hoisted", True) else
+           f"with the rope at its one length (no hoisting), in {support_phrase(hi, 'scenarios')}")
+        + f", with the gain and the MRAC designed for the chapter's crane and the simulated crane within "
         f"±{number(100 * MC_PLANT_SPREAD)} % of it ({{numref}}`tbl-nb06-monte-carlo-conditions`)."])
 
 
@@ -557,6 +572,46 @@ def live_sweep_check(live, gamma_s, t_final=None):
                                 gamma_s_values=[gamma_s], **horizon)
     return float(np.max(np.abs(good["result.metrics.lq_mrac.iae"].to_numpy()
                                / in_process.mrac_iae.to_numpy() - 1)))
+
+
+#: The chapter's parameters the live sweep does not pass on (chapter 5 runs at its defaults
+#: there), as the text names them.
+_SWEEP_IGNORES = {"m_j": "$m_j$", "m_p": "$m_p$", "k_t": "$k_t$", "g": "$g$",
+                  "l_bounds": "the rope-length bounds", "ld_bounds": "the hoisting-speed bounds",
+                  "ldd_bounds": "the hoisting-acceleration bounds", "Q_diag": "$Q$", "R": "$R$",
+                  "gamma_s": r"$\gamma_s$", "sigma": r"$\sigma$", "hoist_l_start": "the rope profile",
+                  "hoist_l_end": "the rope profile", "hoist_duration": "the rope profile"}
+
+
+def live_sweep_text(difference, checked, fixed):
+    """The live sweep's check as a sentence: the largest relative IAE difference
+    ``difference`` of :func:`live_sweep_check` and, when this chapter's parameters
+    ``checked`` are not chapter 5's defaults with the spec's ``fixed`` parameters, which of
+    them the sweep does not take (it runs chapter 5 at its own defaults)."""
+    ran = {**CHAPTER5_DEFAULTS, **fixed}
+    differ = list(dict.fromkeys(
+        words for name, words in _SWEEP_IGNORES.items()
+        if name in checked and not np.allclose(np.asarray(checked[name], dtype=float),
+                                               np.asarray(ran[name], dtype=float),
+                                               rtol=1e-12, atol=0)))
+    return ("The papermill points equal the in-process study at chapter 5's defaults (largest "
+            f"relative IAE difference {number(difference)})."
+            + ("" if not differ else
+               f" Both run chapter 5 at its own defaults, not at this chapter's parameters: "
+               f"{join(differ)} of this chapter are not passed to the sweep, which shows the "
+               "workflow only."))
+
+
+def friction_readout(friction, rates):
+    """The friction study's visible readout: the LQ loop's IAE per friction scale and, per
+    rate, the friction scales at which the claim is supported inside the Theorem 2 box."""
+    out = {"IAE, LQ only [m s]": ", ".join(
+        number(v, METRIC_DIGITS, zeros=True) for v in friction["lq_iae"])}
+    for gs in rates:
+        sub = friction["per_rate"][gs]
+        out[f"supported inside the box at γₛ = {number(gs)}"] = (
+            "at " + _scales(sub.index[sub.supported_inside_box.astype(bool)]))
+    return Readout(out)
 
 
 def live_sweep_table(live, name="book_small"):

@@ -230,7 +230,7 @@ def support_phrase(row, what="scenarios"):
     return f"{text} ({'of these' if not supported else f'of the other {others}'}, {what})"
 
 
-def monte_carlo_sentence(by_direction, by_mismatch, gamma_s, order):
+def monte_carlo_sentence(by_direction, by_mismatch, gamma_s, order, hoisted=True):
     """The Monte Carlo's verdict at one rate, per direction and per crane mismatch (MyST).
 
     Parameters
@@ -242,6 +242,9 @@ def monte_carlo_sentence(by_direction, by_mismatch, gamma_s, order):
         The rate worded (a value of the frames' ``gamma_s``).
     order : sequence of str
         The mismatch bins from the smallest to the largest (:func:`mismatch_bins`).
+    hoisted : bool
+        False when no scenario moves the rope (a box with one rope length): the two
+        directions are then one, and the text says so instead of "lowered" / "hauled up".
 
     Returns
     -------
@@ -278,9 +281,15 @@ def monte_carlo_sentence(by_direction, by_mismatch, gamma_s, order):
                    "is not monotonic": "does not move monotonically with the mismatch",
                    "not measured": "cannot be followed over the mismatch (one bin only)"}[trend]
     parts.update({b: support_phrase(r) for b, r in bins}, trend=trend, trend_text=trend_words)
-    text = (f"At $\\gamma_s$ = {number(gamma_s, 2)}, when the load is lowered, the claim is "
-            f"supported inside the Theorem 2 box in {parts['lowering']}; when it is hauled up, "
-            f"in {parts['hauling_up']}. By the crane's mismatch (largest relative deviation of $m_j$, "
+    both = {k: sum(int(row(by_direction, d)[k]) for d in ("lowering", "hauling_up"))
+            for k in ("n", "failed", "supported_inside_theorem2_box", "left_theorem2_box")}
+    text = ((f"At $\\gamma_s$ = {number(gamma_s, 2)}, when the load is lowered, the claim is "
+             f"supported inside the Theorem 2 box in {parts['lowering']}; when it is hauled up, "
+             f"in {parts['hauling_up']}." if hoisted else
+             f"At $\\gamma_s$ = {number(gamma_s, 2)}, with the rope at its one length in every "
+             f"scenario (no hoisting, so no direction), the claim is supported inside the "
+             f"Theorem 2 box in {support_phrase(both)}.")
+            + f" By the crane's mismatch (largest relative deviation of $m_j$, "
             f"$m_p$, $k_t$ from the design's): "
             + "; ".join(f"{b}: {parts[b]}" for b, _ in bins)
             + f"; the supported share {trend_words}.")
