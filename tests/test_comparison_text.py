@@ -170,13 +170,17 @@ def test_equal_effort_not_matched_is_left_out():
      "between 0.1820 A and 0.2680 A, so the limit does not bind."),
     ({"A": 0.2, "B": 0.2}, 0.3, "No design reaches the current limit of 0.3 A: each peaks at "
      "0.2000 A, so the limit does not bind."),
-    ({"A": 0.3, "B": 0.25, "C": NAN}, 0.3, "1 of 2 designs reaches the current limit of 0.3 A "
-     "(design A); the other peaks at 0.2500 A."),
+    # session 14, set A: a design whose runs all left the region was dropped from the count
+    ({"A": 0.3, "B": 0.25, "C": NAN}, 0.3, "1 of 3 designs reaches the current limit of 0.3 A "
+     "(design A), design C left the admissible region; the other peaks at 0.2500 A."),
+    ({"A": 0.2, "C": NAN}, 0.3, "No design reaches the current limit of 0.3 A (design C left "
+     "the admissible region): the other peaks at 0.2000 A, so the limit does not bind."),
     ({"A": 0.3, "B": 0.25, "C": 0.2}, 0.3, "1 of 3 designs reaches the current limit of 0.3 A "
      "(design A); the others peak between 0.2000 A and 0.2500 A."),
     ({"A": NAN}, 0.3, "Under the current limit no design's run stays in the admissible "
      "region."),
-], ids=["all at the limit", "none binds", "none binds, equal", "one other", "others",
+], ids=["all at the limit", "none binds", "none binds, equal", "one other", "none, one left",
+         "others",
         "none ok"])
 def test_saturation_text(peaks, i_max, want):
     assert say.saturation_text(peaks, i_max, LABELS) == want

@@ -179,29 +179,36 @@ def equal_effort_text(rw, reference_label, built):
 
 
 def saturation_text(peaks, i_max, labels):
-    """Who reaches the current limit under saturation: every design, none, or some.
+    """Who reaches the current limit under saturation: every design, none, or some, of all
+    the designs of ``peaks`` (one whose run left the region counted and named apart).
 
     ``peaks``: design -> peak current [A] under the limit (NaN: the run left the region).
     """
     finite = {d: p for d, p in peaks.items() if math.isfinite(p)}
     if not finite:
         return "Under the current limit no design's run stays in the admissible region."
+    left = [d for d in peaks if d not in finite]
+    gone = f" ({_names(labels, left)} left the admissible region)" if left else ""
     at = [d for d, p in finite.items() if p >= i_max * (1 - 1e-6)]
     below = {d: p for d, p in finite.items() if d not in at}
     limit = quantity(i_max, "A")
     if not below:
-        return (f"Under the current limit every design's current reaches the limit, {limit}: "
-                "there the IAE cannot be bought with current.")
+        return (f"Under the current limit every design's current reaches the limit, {limit}"
+                + (f", except that {_names(labels, left)} left the admissible region" if left
+                   else "") + ": there the IAE cannot be bought with current.")
     lo, hi = min(below.values()), max(below.values())
     low, high = metric_text("peak_current", lo), metric_text("peak_current", hi)
     spread = f"at {low}" if low == high else f"between {low} and {high}"
     if not at:
-        return (f"No design reaches the current limit of {limit}: each peaks {spread}, so "
+        return (f"No design reaches the current limit of {limit}{gone}: "
+                f"{'each peaks' if not left else 'the other peaks' if len(below) == 1 else 'the others peak'} "
+                f"{spread}, so "
                 "the limit does not bind.")
-    return (f"{count_phrase(len(at), len(finite), 'designs')} "
+    return (f"{count_phrase(len(at), len(peaks), 'designs')} "
             f"{'reaches' if len(at) == 1 else 'reach'} the current limit of "
-            f"{limit} ({_names(labels, at)}); "
-            + (f"the other peaks {spread}." if len(below) == 1 else f"the others peak {spread}."))
+            f"{limit} ({_names(labels, at)}){';' if not left else ','}"
+            + (f" {_names(labels, left)} left the admissible region;" if left else "")
+            + (f" the other peaks {spread}." if len(below) == 1 else f" the others peak {spread}."))
 
 
 def outcome_summary(rows, condition_label, t_final, labels):
