@@ -363,3 +363,11 @@ def test_mrac_gains_summary_gives_no_best_rate_where_none_is_supported():
     assert np.isnan(none["best_rate"])
     some = studies.mrac_gains_summary(frame([False, True, True]), 5.5e-5, 5e-5)["paper"]
     assert some["best_rate"] == 5.5e-5
+
+
+def test_run_status_words_cover_every_status_of_the_simulator():
+    from jibcrane_core.mathematics.simulate.run import STATUS_NAMES
+    for status in STATUS_NAMES[1:]:
+        words = study_summaries.run_status_words(status)
+        assert "_" not in words and words != "did not finish", status
+    assert study_summaries.run_status_words("step_limit") == "hit the solver's step limit"

@@ -29,10 +29,11 @@ from .chapter5_runs import GAMMA_GRID
 from .studies import PLANT_AND_BOX, R_DECADES, friction_level, q_variants
 from .study_summaries import (claim_counts, friction_curve,
                               monte_carlo_breakdown, monte_carlo_sentence, rate_list,
-                              run_status_words, support_phrase,
+                              friction_readout, live_sweep_text, support_phrase,
+                              scales_phrase, unfinished_clause,
                               signed_percent)
 from .tables import book_table
-from .wording import PERCENT_FLOOR, Readout, count_phrase, join, number
+from .wording import PERCENT_FLOOR, count_phrase, join, number
 
 __all__ = ["FRICTION_SCALES", "Q_HEADER", "MC_SPREAD", "MC_PLANT_SPREAD", "StudyInputs", "study_inputs",
            "numbers", "q_label", "with_q_labels", "rate_label", "compared_rates",
@@ -280,27 +281,11 @@ def iae_change_range(iae_ratio):
     return low if low == high else f"{low} to {high}"
 
 
-def _unfinished_clause(frame, ok):
-    """Why the points of ``frame`` left out of ``ok`` (:func:`_simulated`) are, per reason, in
-    words ("" when none is), e.g. "the runs of the other 6, at $R$ = 0.01, diverged"."""
-    left = frame.drop(index=ok.index)
-    if left.empty:
-        return ""
-    reason = np.where(left.status != "simulated", left.status,
-                      np.where(left.lq_status != "ok", left.lq_status, left.mrac_status))
-    groups = [(len(rows), join([number(r) for r in sorted(set(rows.R))]), run_status_words(why))
-              for why in dict.fromkeys(reason) for rows in [left[reason == why]]]
-    if len(groups) == 1:
-        return f"the runs of the other {len(left)}, at $R$ = {groups[0][1]}, {groups[0][2]}"
-    return f"of the other {len(left)}, " + join(
-        [f"the runs of {n} at $R$ = {rs} {words}" for n, rs, words in groups])
-
-
 def performance_summary(qp, base_Q, R_mid, gamma_s):
     """Chapter 5's experiment at every weight point: the middle-``R`` table, numbers, text."""
     labelled = with_q_labels(qp)
     ok = _simulated(labelled)
-    unfinished = _unfinished_clause(labelled, ok)
+    unfinished = unfinished_clause(labelled, ok)
     over = (f"the {len(ok)} certified points" if not unfinished else
             f"the {len(ok)} of {len(labelled)} certified points whose runs finished "
             f"({unfinished})")
@@ -351,13 +336,6 @@ def gains_table(summary, gamma_s, sigma, refused=None):
     return table, notes
 
 
-def _scales(values):
-    values = list(values)
-    if not values:
-        return "no friction scale"
-    return f"friction scale{'s' if len(values) > 1 else ''} {join([number(v) for v in values])}"
-
-
 def friction_summary(fl, rates):
     """The friction study on the nonlinear crane: its table, numbers and text."""
     non = fl[fl.plant == "nonlinear"]
@@ -395,10 +373,10 @@ def friction_summary(fl, rates):
             f"with the friction of eq. (36) scaled by {number(scales[-1])} "
             f"({{numref}}`tbl-nb06-friction-level`). At {rate_label(rates[0])} the adaptive law "
             f"changes it by {low_change}; at {rate_label(rates[-1])} it supports the "
-            f"claim inside the Theorem 2 box at {_scales(helped.index)}"
+            f"claim inside the Theorem 2 box at {scales_phrase(helped.index)}"
             + (f" (IAE ratio {number(helped.iae_ratio.min(), zeros=True)} to "
                f"{number(helped.iae_ratio.max(), zeros=True)} there)" if len(helped) else "")
-            + (f"; its run leaves the box at {_scales(left)}"
+            + (f"; its run leaves the box at {scales_phrase(left)}"
                if len(left) else "; its runs stay inside the box")
             + f". The linearised and the nonlinear crane differ by at most "
             f"{number(100 * lin_vs_nonlin, 2)} % in IAE.")
@@ -572,46 +550,6 @@ def live_sweep_check(live, gamma_s, t_final=None):
                                 gamma_s_values=[gamma_s], **horizon)
     return float(np.max(np.abs(good["result.metrics.lq_mrac.iae"].to_numpy()
                                / in_process.mrac_iae.to_numpy() - 1)))
-
-
-#: The chapter's parameters the live sweep does not pass on (chapter 5 runs at its defaults
-#: there), as the text names them.
-_SWEEP_IGNORES = {"m_j": "$m_j$", "m_p": "$m_p$", "k_t": "$k_t$", "g": "$g$",
-                  "l_bounds": "the rope-length bounds", "ld_bounds": "the hoisting-speed bounds",
-                  "ldd_bounds": "the hoisting-acceleration bounds", "Q_diag": "$Q$", "R": "$R$",
-                  "gamma_s": r"$\gamma_s$", "sigma": r"$\sigma$", "hoist_l_start": "the rope profile",
-                  "hoist_l_end": "the rope profile", "hoist_duration": "the rope profile"}
-
-
-def live_sweep_text(difference, checked, fixed):
-    """The live sweep's check as a sentence: the largest relative IAE difference
-    ``difference`` of :func:`live_sweep_check` and, when this chapter's parameters
-    ``checked`` are not chapter 5's defaults with the spec's ``fixed`` parameters, which of
-    them the sweep does not take (it runs chapter 5 at its own defaults)."""
-    ran = {**CHAPTER5_DEFAULTS, **fixed}
-    differ = list(dict.fromkeys(
-        words for name, words in _SWEEP_IGNORES.items()
-        if name in checked and not np.allclose(np.asarray(checked[name], dtype=float),
-                                               np.asarray(ran[name], dtype=float),
-                                               rtol=1e-12, atol=0)))
-    return ("The papermill points equal the in-process study at chapter 5's defaults (largest "
-            f"relative IAE difference {number(difference)})."
-            + ("" if not differ else
-               f" Both run chapter 5 at its own defaults, not at this chapter's parameters: "
-               f"{join(differ)} of this chapter are not passed to the sweep, which shows the "
-               "workflow only."))
-
-
-def friction_readout(friction, rates):
-    """The friction study's visible readout: the LQ loop's IAE per friction scale and, per
-    rate, the friction scales at which the claim is supported inside the Theorem 2 box."""
-    out = {"IAE, LQ only [m s]": ", ".join(
-        number(v, METRIC_DIGITS, zeros=True) for v in friction["lq_iae"])}
-    for gs in rates:
-        sub = friction["per_rate"][gs]
-        out[f"supported inside the box at γₛ = {number(gs)}"] = (
-            "at " + _scales(sub.index[sub.supported_inside_box.astype(bool)]))
-    return Readout(out)
 
 
 def live_sweep_table(live, name="book_small"):

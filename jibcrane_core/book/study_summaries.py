@@ -23,13 +23,14 @@ import pandas as pd
 from ..mathematics import simulate as sim
 from ..mathematics.checks import (check_choice, check_count, check_nonnegative, check_positive,
                                   check_real)
-from .chapter5 import iae_change
-from .wording import count_phrase, join, number, percent
+from .chapter5 import CHAPTER5_DEFAULTS, METRIC_DIGITS, iae_change
+from .wording import Readout, count_phrase, join, number, percent
 
 __all__ = ["iae_change_percent", "rate_list", "claim_counts", "mismatch_bins",
            "monte_carlo_breakdown", "monte_carlo_sentence", "mrac_gains_summary",
            "mrac_gains_sentence", "friction_curve", "signed_percent", "support_phrase",
-           "RUN_STATUS_WORDS", "run_status_words"]
+           "RUN_STATUS_WORDS", "run_status_words", "unfinished_clause", "live_sweep_text",
+           "friction_readout", "scales_phrase"]
 
 #: A run's status (``simulate.STATUS_NAMES``, a study's ``status``) as the book says it after
 #: "the run(s)", e.g. "the runs diverged".
@@ -373,3 +374,67 @@ def friction_curve(frame, plant, gamma_s, column):
     sel = frame[(frame.plant == plant) & (frame.gamma_s == gamma_s)]
     sel = sel.sort_values("friction_scale")
     return sel.friction_scale.to_numpy(), sel[column].abs().to_numpy()
+
+
+def unfinished_clause(frame, ok):
+    """Why the points of ``frame`` left out of ``ok`` (a chapter 6 frame's simulated rows) are, per reason, in
+    words ("" when none is), e.g. "the runs of the other 6, at $R$ = 0.01, diverged"."""
+    left = frame.drop(index=ok.index)
+    if left.empty:
+        return ""
+    reason = np.where(left.status != "simulated", left.status,
+                      np.where(left.lq_status != "ok", left.lq_status, left.mrac_status))
+    groups = [(len(rows), join([number(r) for r in sorted(set(rows.R))]), run_status_words(why))
+              for why in dict.fromkeys(reason) for rows in [left[reason == why]]]
+    if len(groups) == 1:
+        return f"the runs of the other {len(left)}, at $R$ = {groups[0][1]}, {groups[0][2]}"
+    return f"of the other {len(left)}, " + join(
+        [f"the runs of {n} at $R$ = {rs} {words}" for n, rs, words in groups])
+
+
+#: The chapter's parameters the live sweep does not pass on (chapter 5 runs at its defaults
+#: there), as the text names them.
+_SWEEP_IGNORES = {"m_j": "$m_j$", "m_p": "$m_p$", "k_t": "$k_t$", "g": "$g$",
+                  "l_bounds": "the rope-length bounds", "ld_bounds": "the hoisting-speed bounds",
+                  "ldd_bounds": "the hoisting-acceleration bounds", "Q_diag": "$Q$", "R": "$R$",
+                  "gamma_s": r"$\gamma_s$", "sigma": r"$\sigma$", "hoist_l_start": "the rope profile",
+                  "hoist_l_end": "the rope profile", "hoist_duration": "the rope profile"}
+
+
+def live_sweep_text(difference, checked, fixed):
+    """The live sweep's check as a sentence: the largest relative IAE difference
+    ``difference`` of :func:`live_sweep_check` and, when this chapter's parameters
+    ``checked`` are not chapter 5's defaults with the spec's ``fixed`` parameters, which of
+    them the sweep does not take (it runs chapter 5 at its own defaults)."""
+    ran = {**CHAPTER5_DEFAULTS, **fixed}
+    differ = list(dict.fromkeys(
+        words for name, words in _SWEEP_IGNORES.items()
+        if name in checked and not np.allclose(np.asarray(checked[name], dtype=float),
+                                               np.asarray(ran[name], dtype=float),
+                                               rtol=1e-12, atol=0)))
+    return ("The papermill points equal the in-process study at chapter 5's defaults (largest "
+            f"relative IAE difference {number(difference)})."
+            + ("" if not differ else
+               f" Both run chapter 5 at its own defaults, not at this chapter's parameters: "
+               f"{join(differ)} of this chapter are not passed to the sweep, which shows the "
+               "workflow only."))
+
+
+def friction_readout(friction, rates):
+    """The friction study's visible readout: the LQ loop's IAE per friction scale and, per
+    rate, the friction scales at which the claim is supported inside the Theorem 2 box."""
+    out = {"IAE, LQ only [m s]": ", ".join(
+        number(v, METRIC_DIGITS, zeros=True) for v in friction["lq_iae"])}
+    for gs in rates:
+        sub = friction["per_rate"][gs]
+        out[f"supported inside the box at γₛ = {number(gs)}"] = (
+            "at " + scales_phrase(sub.index[sub.supported_inside_box.astype(bool)]))
+    return Readout(out)
+
+
+def scales_phrase(values):
+    """Friction scales in words: "friction scales 1 and 2", "no friction scale"."""
+    values = list(values)
+    if not values:
+        return "no friction scale"
+    return f"friction scale{'s' if len(values) > 1 else ''} {join([number(v) for v in values])}"
