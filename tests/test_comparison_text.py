@@ -555,3 +555,12 @@ def test_equal_effort_verdict_without_overshoot_says_so():
     text = say.equal_effort_verdict(rw_row, ref_row, "A", "B", "lowering")
     assert "(it does not overshoot and ends 52.70 mm from the target)" in text
     assert "0.0 %" not in text
+
+
+def test_a_run_status_is_said_in_words_never_as_its_token():
+    # session 14, set A: "hauling up, ideal: step_limit" in the reproducibility details
+    row = _outcome_row("left the region", status="step_limit")
+    assert say.outcome_phrase(row, 30.0) == (
+        "left the admissible region (hit the solver's step limit)")
+    assert say.outcome_phrase(_outcome_row("left the region"), 30.0) == (
+        "left the admissible region (diverged)")

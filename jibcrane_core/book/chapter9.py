@@ -28,6 +28,7 @@ from . import stability_checks
 from .chapter import chapter_setup
 from .chapter5 import DT_OUT
 from .results import results_with_parameters
+from .study_summaries import run_status_words
 from .wording import Readout
 
 __all__ = ["PARAMETER_NAMES", "COMMON", "DOB_STUDY_CONDITION", "EFFORT_REFERENCE", "N_LENGTHS",
@@ -420,5 +421,5 @@ def reproducibility(setup, designs, study, res):
                                                  "status"]].drop_duplicates()
     lines.append("* Runs not ok: " + ("none." if failed.empty else ""))
     lines += [f"  * {label[f['design']]}, {dirs[f['direction']]}, {cond[f['condition']]}: "
-              f"{f['status']}" for _, f in failed.iterrows()]
+              f"{run_status_words(f['status'])}" for _, f in failed.iterrows()]
     return "\n".join(lines)

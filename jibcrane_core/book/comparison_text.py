@@ -13,6 +13,7 @@ import math
 from .chapter5 import METRIC_DIGITS, iae_change  # a step metric, the IAE's change [%]
 from .comparison import CONDITION_LABELS, DIRECTION_LABELS, metric_text, share_text
 from .stability_checks import SETTLING_BAND
+from .study_summaries import run_status_words
 from .wording import change, count_phrase, factor, join, number, quantity, trend
 
 __all__ = ["linear_loop_phrase", "adaptive_phrase", "outcome_phrase", "stability_entries",
@@ -100,7 +101,7 @@ def outcome_phrase(row, t_final):
     final_error = row.get("outcome_final_error", row["final_error"])  # the worst seed's
     settling = row.get("outcome_settling_time", row["settling_time"])
     if outcome == "left the region":
-        return f"left the admissible region ({row.get('status', 'not ok')})"
+        return f"left the admissible region ({run_status_words(row.get('status', ''))})"
     if outcome == "settled":
         return (f"settled to within {100 * SETTLING_BAND:g} % of the step in "
                 f"{metric_text('settling_time', settling)}")
@@ -179,36 +180,28 @@ def equal_effort_text(rw, reference_label, built):
 
 
 def saturation_text(peaks, i_max, labels):
-    """Who reaches the current limit under saturation: every design, none, or some, of all
-    the designs of ``peaks`` (one whose run left the region counted and named apart).
-
-    ``peaks``: design -> peak current [A] under the limit (NaN: the run left the region).
-    """
-    finite = {d: p for d, p in peaks.items() if math.isfinite(p)}
-    if not finite:
+    """Who of ``peaks`` (design -> peak current [A] under the limit; NaN: the run left the
+    region, counted and named apart) reaches the current limit."""
+    if not (finite := {d: p for d, p in peaks.items() if math.isfinite(p)}):
         return "Under the current limit no design's run stays in the admissible region."
-    left = [d for d in peaks if d not in finite]
-    gone = f" ({_names(labels, left)} left the admissible region)" if left else ""
+    left = _names(labels, gone) if (gone := [d for d in peaks if d not in finite]) else ""
     at = [d for d, p in finite.items() if p >= i_max * (1 - 1e-6)]
     below = {d: p for d, p in finite.items() if d not in at}
     limit = quantity(i_max, "A")
     if not below:
-        return (f"Under the current limit every design's current reaches the limit, {limit}"
-                + (f", except that {_names(labels, left)} left the admissible region" if left
-                   else "") + ": there the IAE cannot be bought with current.")
-    lo, hi = min(below.values()), max(below.values())
-    low, high = metric_text("peak_current", lo), metric_text("peak_current", hi)
+        return (f"Under the current limit every design's current reaches the limit, {limit}" + (
+            f", except that {left} left the admissible region" if left else "")
+            + ": there the IAE cannot be bought with current.")
+    low, high = (metric_text("peak_current", f(below.values())) for f in (min, max))
     spread = f"at {low}" if low == high else f"between {low} and {high}"
+    others = "the other peaks" if len(below) == 1 else "the others peak"
     if not at:
-        return (f"No design reaches the current limit of {limit}{gone}: "
-                f"{'each peaks' if not left else 'the other peaks' if len(below) == 1 else 'the others peak'} "
-                f"{spread}, so "
-                "the limit does not bind.")
-    return (f"{count_phrase(len(at), len(peaks), 'designs')} "
-            f"{'reaches' if len(at) == 1 else 'reach'} the current limit of "
-            f"{limit} ({_names(labels, at)}){';' if not left else ','}"
-            + (f" {_names(labels, left)} left the admissible region;" if left else "")
-            + (f" the other peaks {spread}." if len(below) == 1 else f" the others peak {spread}."))
+        return (f"No design reaches the current limit of {limit}"
+                + (f" ({left} left the admissible region): {others}" if left else ": each peaks")
+                + f" {spread}, so the limit does not bind.")
+    return (f"{count_phrase(len(at), len(peaks), 'designs')} reach{'es' if len(at) == 1 else ''} "
+            f"the current limit of {limit} ({_names(labels, at)})" + (f", {left} left the "
+            "admissible region" if left else "") + f"; {others} {spread}.")
 
 
 def outcome_summary(rows, condition_label, t_final, labels):
@@ -538,8 +531,8 @@ def ledger_short(rec, theorem1_iae):
 def degradation_phrase(fraction):
     """How much of Theorem 1's friction degradation a design removes, in words.
 
-    Cases: nothing to measure (NaN: a run left the region, or no degradation); none or less (fraction <= 0, "adds to it");
-    part of it; all of it as printed; more than all (below the friction-free run)."""
+    Cases: nothing to measure (NaN: a run left the region, or no degradation); none or less
+    (<= 0, "adds to it"); part of it; all of it as printed; more than all (below friction-free)."""
     if not math.isfinite(fraction):
         return ("nothing to measure (a run left the admissible region, or Theorem 1 with "
                 "friction is not worse than without)")

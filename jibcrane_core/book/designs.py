@@ -502,8 +502,8 @@ class _Builder:
                                       "reference_peak_current": ref["peak_current"]}
         if th_c is None:
             self.left_out["theorem1_reweighted"] = (
-                f"no integral weight within {100 * EFFORT_TOLERANCE:g} % of "
-                f"{effort_reference}'s peak current in {rw['n_solves']} solves")
+                f"no integral weight within {100 * EFFORT_TOLERANCE:g} % of the peak current "
+                f"of {LABELS[effort_reference]} in {rw['n_solves']} solves")
         else:
             rw["result"] = th_c
             self.built["theorem1_reweighted"] = _constant(
