@@ -599,3 +599,12 @@ def test_worse_direction_values_and_degradation_shares_on_a_constructed_table():
     rows = comparison.direction_rows(table, "all", "lowering")
     assert {d: r["iae"] for d, r in rows.items()} == {"a": 2.0, "b": 5.0}
     assert comparison.direction_rows(table, "ideal", "lowering") == {}
+
+
+def test_a_metric_of_a_run_that_left_the_region_reads_as_the_tables_say():
+    # session 14, set A: "frozen LQR: undefined" beside "left the region" in the IAE table
+    assert comparison.metric_number("iae", float("nan")) == "left the region"
+    assert comparison.metric_text("peak_current", float("nan")) == "left the region"
+    out = repr(comparison.metric_readout({"frozen_lqr": float("nan"), "theorem1": 7.704}, "iae"))
+    assert "undefined" not in out and "frozen LQR: left the region" in out
+    assert "Theorem 1: 7.704 m s" in out

@@ -385,7 +385,8 @@ def test_equal_effort_verdict(rw_iae, ref_iae, settled, want):
 @pytest.mark.parametrize("lq, mrac, want", [
     (7.70, 7.6935, "changes by −0.08 % in the ideal world"),
     (8.5377, 8.5375, "changes by less than 0.05 % in the ideal world"),
-    (7.70, NAN, "cannot be compared in the ideal world (7.700 m s against undefined)"),
+    (7.70, NAN, "cannot be compared in the ideal world (7.700 m s against a run that "
+     "left the region)"),
 ], ids=["change", "unchanged", "left"])
 def test_mrac_change_text(lq, mrac, want):
     text = say.mrac_change_text({"in the ideal world": lq}, {"in the ideal world": mrac},

@@ -39,8 +39,7 @@ from .wording import Readout, best_of, number
 
 __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABELS",
            "ROW_METRICS", "OVERSHOOT_LIMIT", "conditions", "direction_of", "noisy",
-           "fastest_frozen_pole",
-           "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
+           "fastest_frozen_pole", "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
            "no_friction_runs", "degradation_removed", "degradation_column", "removed_frame",
            "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame", "SHARE_DECIMALS", "share_text",
            "metric_number", "metric_text", "metric_cells", "METRIC_SHORT", "metric_readout", "recommendation_readout"]
@@ -51,14 +50,12 @@ CONDITION_LABELS = {"ideal": "ideal", "noise": "noise + quantization",
                     "sampled_slow": "sampled, slow", "all": "all together"}
 #: Hoist directions: lowering the load (``l`` grows) and hauling it up (``l`` shrinks).
 DIRECTIONS = ("lowering", "hauling_up")
-DIRECTION_LABELS = {"lowering": "lowering", "hauling_up": "hauling up",
-                    "constant": "constant rope"}
+DIRECTION_LABELS = {"lowering": "lowering", "hauling_up": "hauling up", "constant": "constant rope"}
 #: Columns of a comparison row besides design, direction, condition and seed (JSON
 #: ``comparison``): the step metrics, ``settled`` (run outcome), ``loop_stable`` (the
 #: frozen linear loop of the condition), ``adaptive_certified`` (None: no adaptive loop).
-ROW_METRICS = ("iae", "final_error", "overshoot", "settling_time", "peak_swing",
-               "residual_swing", "peak_current", "rms_current", "settled", "loop_stable",
-               "adaptive_certified")
+ROW_METRICS = ("iae", "final_error", "overshoot", "settling_time", "peak_swing", "residual_swing",
+               "peak_current", "rms_current", "settled", "loop_stable", "adaptive_certified")
 #: Largest overshoot [% of |r|] the recommendation accepts.
 OVERSHOOT_LIMIT = 10.0
 _NUMERIC = ("iae", "final_error", "overshoot", "settling_time", "peak_swing",
@@ -425,18 +422,19 @@ def pivot_frame(table, column, fmt, labels):
 
 #: Book headers of the metrics of a comparison row, and their scale from SI (mm, mrad).
 METRIC_COLUMNS = {"iae": ("IAE [m s]", 1.0), "final_error": ("final error [mm]", 1e3),
-                  "overshoot": ("overshoot [%]", 1.0),
-                  "settling_time": ("settling [s]", 1.0),
+                  "overshoot": ("overshoot [%]", 1.0), "settling_time": ("settling [s]", 1.0),
                   "peak_swing": ("peak swing [mrad]", 1e3),
                   "residual_swing": ("residual swing [mrad]", 1e3),
-                  "peak_current": ("peak current [A]", 1.0),
-                  "rms_current": ("RMS current [A]", 1.0)}
+                  "peak_current": ("peak current [A]", 1.0), "rms_current": ("RMS current [A]", 1.0)}
 
 def metric_number(metric, value, signed=False):
     """``value`` of ``metric`` in its table column's unit (mm, mrad: :data:`METRIC_COLUMNS`) as
     the chapter's tables and sentences print it: chapter 5's digits of a step metric, trailing
     zeros kept (:func:`.chapter5.metric_quantity`), "2.413", "0.1800"; ``signed``: a "+" on a
-    positive value (a final error), "+304.9"; a value that is not finite in words."""
+    positive value (a final error), "+304.9"; NaN (a run that left the region: :func:`summary`)
+    "left the region", as the tables' cells (:func:`pivot_frame`); another one in words."""
+    if math.isnan(value):
+        return "left the region"
     text = metric_quantity(value)
     return "+" + text if signed and text[0].isdigit() and text != "0" else text
 
@@ -444,6 +442,8 @@ def metric_number(metric, value, signed=False):
 def metric_text(metric, value):
     """``value`` of ``metric`` (SI) as the chapter's tables print it (:func:`metric_number`),
     with the column's unit: "2.413 m s", "0.1900 A", "39.10 mm"; not finite: in words."""
+    if math.isnan(value):
+        return metric_number(metric, value)
     header, scale = METRIC_COLUMNS[metric]
     return metric_quantity(float(value) * scale, header[header.index("[") + 1:header.index("]")])
 

@@ -379,8 +379,8 @@ def mrac_change_text(iae_lq, iae_mrac, rate_words):
     for cond, before in iae_lq.items():
         pct = iae_change(iae_mrac[cond] / before) if before else None
         if pct is None:
-            parts.append(f"cannot be compared {cond} ({_iae(before)} against "
-                         f"{_iae(iae_mrac[cond])})")
+            parts.append(f"cannot be compared {cond} (" + " against ".join(_iae(v) if math.isfinite(
+                v) else "a run that left the region" for v in (before, iae_mrac[cond])) + ")")
         elif pct == "0":
             parts.append(f"changes by less than 0.05 % {cond}")
         else:
