@@ -360,3 +360,11 @@ def test_reproduction_compares_the_best_rate_with_chapter5_at_the_same_rate(tmp_
                                       chapter8_path=ch8)
         assert repro["rows"]["theorem1_mrac_best"] == expected, rate
 
+
+
+def test_gain_readout_prints_significant_digits_never_a_small_entry_as_zero():
+    # session 14, set A: K.round(3) printed K_5 ≈ −3.7e-5 as "0"
+    K = np.array([0.001234, 0.005, 0.016, 2.275, -3.7e-5])
+    designs = SimpleNamespace(controllers={"theorem1": SimpleNamespace(K=K)})
+    out = repr(chapter9.gain_readout(designs))
+    assert out == "K: [0.001234, 0.005000, 0.01600, 2.275, −3.700 × 10⁻⁵]", out

@@ -26,6 +26,7 @@ from ..mathematics import lq, simulate as sim
 from . import comparison, comparison_text as say, designs as book_designs, dob_study
 from . import stability_checks
 from .chapter import chapter_setup
+from .chapter2 import GAIN_DIGITS, gain_list
 from .chapter5 import DT_OUT
 from .results import results_with_parameters
 from .study_summaries import run_status_words
@@ -35,7 +36,7 @@ __all__ = ["PARAMETER_NAMES", "COMMON", "DOB_STUDY_CONDITION", "EFFORT_REFERENCE
            "CHAPTER5_RESULTS", "CHAPTER8_RESULTS", "Setup", "Designs", "ObserverStudy",
            "ComparisonRun", "validate", "largest_gain_entry", "build_designs",
            "observer_study", "run_comparison", "reproduction", "leader_runs", "record",
-           "mrac_best_rate", "check_invariants", "reproducibility",
+           "mrac_best_rate", "gain_readout", "check_invariants", "reproducibility",
            "SOURCE_WORDS", "reproduced_iae"]
 
 #: The names of chapter 9's parameters cell (validated together by :func:`validate`).
@@ -352,6 +353,12 @@ def record(setup, designs, study, res, repro):
         "reproduced": {"chapter8_max_relative_iae_difference": repro["worst"][8],
                        "chapter5_max_relative_iae_difference": repro["worst"][5]},
     }
+
+
+def gain_readout(designs):
+    """Theorem 1's gain as the visible cell prints it: chapter 2's significant digits
+    (:data:`.chapter2.GAIN_DIGITS`, :func:`.chapter2.gain_list`), never a small entry as 0."""
+    return Readout(K=gain_list(designs.controllers["theorem1"].K, GAIN_DIGITS))
 
 
 def mrac_best_rate(designs):
