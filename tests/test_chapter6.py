@@ -304,3 +304,18 @@ def test_friction_readout_words_the_supported_scales():
     assert "False" not in out and "e-05" not in out
     assert "supported inside the box at γₛ = 5.5: at friction scales 1 and 2" in out
     assert "at no friction scale" in out and "IAE, LQ only [m s]: 2.410, 3.700, 5.000" in out
+
+
+def test_summary_with_one_rate_compares_no_second_rate():
+    # set B of session 14: no rate supported, the chapter's rate alone was said twice
+    counts = pd.DataFrame([{"gamma_s": 5.5e-5, "n": 8, "failed": 0,
+                            "supported_inside_theorem2_box": 0, "left_theorem2_box": 0}]
+                          ).set_index("gamma_s")
+    text = chapter6.summary_text(
+        {"K_spread": np.array([0.99]), "q_effect": 11.0}, pd.DataFrame({"certified": [True]}),
+        {"paper": {"iae_change_percent_at_chapter_point": 0.0,
+                   "gamma_s_supported_for_every_sigma": []}}, "paper", [5.5e-5],
+        {"counts": counts, "parts": {}, "hoisted": False})
+    _clean(text)
+    assert text.count("5.5 × 10⁻⁵") == 1 and "higher rate" not in text
+    assert "no other rate is compared" in text and "no hoisting" in text

@@ -372,7 +372,8 @@ def friction_summary(fl, rates):
             f"{number(lq_iae.iloc[-1], METRIC_DIGITS, zeros=True)} m s "
             f"with the friction of eq. (36) scaled by {number(scales[-1])} "
             f"({{numref}}`tbl-nb06-friction-level`). At {rate_label(rates[0])} the adaptive law "
-            f"changes it by {low_change}; at {rate_label(rates[-1])} it supports the "
+            f"changes it by {low_change}; "
+            + (f"at {rate_label(rates[-1])} it" if len(rates) > 1 else "it") + " supports the "
             f"claim inside the Theorem 2 box at {scales_phrase(helped.index)}"
             + (f" (IAE ratio {number(helped.iae_ratio.min(), zeros=True)} to "
                f"{number(helped.iae_ratio.max(), zeros=True)} there)" if len(helped) else "")
@@ -469,10 +470,11 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
     text = (f"**Monte Carlo.** Over {mc_draws} scenarios ({int(hi.n)} simulated without "
             f"failure; {{numref}}`tbl-nb06-monte-carlo`), the adaptive law at "
             f"{rate_label(rates[0])} changes the IAE by {change} and supports the claim inside "
-            f"the Theorem 2 box in {support_phrase(lo)}; at {rate_label(rates[-1])} it "
-            f"supports it inside the box in "
-            f"{count_phrase(int(hi.supported_inside_theorem2_box), int(hi.n), 'scenarios')} "
-            f"(median IAE ratio {number(hi.median_iae_ratio, zeros=True)})"
+            f"the Theorem 2 box in {support_phrase(lo)}"
+            + (f"; at {rate_label(rates[-1])} it supports it inside the box in "  # a second rate
+               f"{count_phrase(int(hi.supported_inside_theorem2_box), int(hi.n), 'scenarios')}"
+               if len(rates) > 1 else "")
+            + f" (median IAE ratio {number(hi.median_iae_ratio, zeros=True)})"
             + left_box_clause(hi_left, int(hi.supported_left_box))
             + (f" {n_out} drawn profiles left the box of eq. (29) and were not simulated."
                if n_out else "") + f" {sentence}")
@@ -529,9 +531,11 @@ def summary_text(weights, qr, gains, error_model, rates, monte_carlo):
            else "no $\\gamma_s$ of the grid supports the claim of Figs. 3–4 for every $\\sigma$ ")
         + "({numref}`tbl-nb06-mrac-gains`).",
         f"* **Friction and Monte Carlo.** At {rate_label(rates[-1])} the claim is supported "
-        f"inside the Theorem 2 box in {support_phrase(hi, 'random scenarios')}, at "
-        f"{rate_label(rates[0])} in {support_phrase(lo, 'random scenarios')} "
-        f"({{numref}}`tbl-nb06-monte-carlo`); at the higher rate, "
+        f"inside the Theorem 2 box in {support_phrase(hi, 'random scenarios')}"
+        + (f", at {rate_label(rates[0])} in {support_phrase(lo, 'random scenarios')}"
+           if len(rates) > 1 else " (no rate of the grid supports the claim at the chapter's "
+           "$\\sigma$: no other rate is compared)")
+        + f" ({{numref}}`tbl-nb06-monte-carlo`); {'at the higher rate' if len(rates) > 1 else 'there'}, "
         + (f"when the load is lowered, in {parts['lowering']}, and when it is hauled up, in "
            f"{parts['hauling_up']}" if monte_carlo.get("hoisted", True) else
            f"with the rope at its one length (no hoisting), in {support_phrase(hi, 'scenarios')}")
