@@ -11,6 +11,7 @@ trolley does not break away from stick-slip friction; the frozen LQR's moves, so
 re-simulated are mostly its.
 """
 
+import math
 import numpy as np
 import pandas as pd
 import pytest
@@ -608,3 +609,10 @@ def test_a_metric_of_a_run_that_left_the_region_reads_as_the_tables_say():
     out = repr(comparison.metric_readout({"frozen_lqr": float("nan"), "theorem1": 7.704}, "iae"))
     assert "undefined" not in out and "frozen LQR: left the region" in out
     assert "Theorem 1: 7.704 m s" in out
+
+
+def test_a_tiny_friction_degradation_is_not_shared_out():
+    # session 14, set A: a 6 % degradation gave shares of 776 % and 1467 %
+    assert math.isnan(comparison.degradation_removed(96.8, 168.7, 159.4))
+    assert comparison.degradation_removed(2.4, 7.7, 2.4) == 1.0
+    assert comparison.degradation_removed(5.05, 7.7, 2.4) == pytest.approx(0.5)

@@ -154,13 +154,18 @@ def rms_table(res):
 
 def removed_table(res):
     """The share of Theorem 1's friction degradation each design removes."""
+    t1, nf, floor = res.table[res.table.design == "theorem1"], res.no_friction, comparison.DEGRADATION_FLOOR
+    small = any(i - nf[d]["iae"] <= floor * nf[d]["iae"] for d, i in zip(t1.direction, t1.iae))
     return book_table(
         comparison.removed_frame(res.table, res.no_friction, LABELS),
         "Share [%] of Theorem 1's friction degradation each design removes, per condition, "
         "lowering / hauling up: 100 brings the friction IAE down to Theorem 1's without "
         "friction in the ideal world (the last row of the table of reproductions, per "
         "direction), 0 leaves it at Theorem 1's under the same condition, a negative share "
-        "adds to it (–: a run that left the region).", "tbl-nb09-removed")
+        "adds to it (–: a run that left the region" + ("" if not small else
+        f", or Theorem 1's degradation is at most {number(100 * floor)} % of its friction-free "
+        "IAE, too small to share out: the share would measure the design's speed") + ").",
+        "tbl-nb09-removed")
 
 
 def metrics_table(setup, res, condition):

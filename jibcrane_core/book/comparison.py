@@ -7,8 +7,7 @@ sampled controller at ``sample_time`` reading noisy, quantized positions), ``sat
 (current limit and first-order current loop), ``sampled`` (at ``sample_time``),
 ``sampled_slow`` (at ``slow_sample_time``) and ``all`` (noise, quantization, saturation,
 current loop, sampled at ``sample_time``). A condition with noise runs once per seed. Each
-runs on every rope profile given (:data:`DIRECTIONS`: lowering the load, ``l`` growing, and
-hauling it up, ``l`` shrinking).
+runs on every rope profile given (:data:`DIRECTIONS`: lowering the load, hauling it up).
 
 :func:`design_comparison` returns one row per design, direction, condition and seed
 (:data:`ROW_METRICS`), in this process or as one Dask task per design; every seed is fixed
@@ -40,7 +39,7 @@ from .wording import Readout, best_of, number
 __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABELS",
            "ROW_METRICS", "OVERSHOOT_LIMIT", "conditions", "direction_of", "noisy",
            "fastest_frozen_pole", "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
-           "no_friction_runs", "degradation_removed", "degradation_column", "removed_frame",
+           "no_friction_runs", "DEGRADATION_FLOOR", "degradation_removed", "degradation_column", "removed_frame",
            "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame", "SHARE_DECIMALS", "share_text",
            "metric_number", "metric_text", "metric_cells", "METRIC_SHORT", "metric_readout", "recommendation_readout"]
 
@@ -58,9 +57,8 @@ ROW_METRICS = ("iae", "final_error", "overshoot", "settling_time", "peak_swing",
                "peak_current", "rms_current", "settled", "loop_stable", "adaptive_certified")
 #: Largest overshoot [% of |r|] the recommendation accepts.
 OVERSHOOT_LIMIT = 10.0
-_NUMERIC = ("iae", "final_error", "overshoot", "settling_time", "peak_swing",
-            "residual_swing", "peak_current", "rms_current", "cycle_amplitude",
-            "current_change", "tail_s")
+_NUMERIC = ("iae", "final_error", "overshoot", "settling_time", "peak_swing", "residual_swing",
+            "peak_current", "rms_current", "cycle_amplitude", "current_change", "tail_s")
 
 
 def conditions(noise_std, quantization, i_max, current_bandwidth, sample_time,
@@ -442,10 +440,9 @@ def metric_number(metric, value, signed=False):
 def metric_text(metric, value):
     """``value`` of ``metric`` (SI) as the chapter's tables print it (:func:`metric_number`),
     with the column's unit: "2.413 m s", "0.1900 A", "39.10 mm"; not finite: in words."""
-    if math.isnan(value):
-        return metric_number(metric, value)
     header, scale = METRIC_COLUMNS[metric]
-    return metric_quantity(float(value) * scale, header[header.index("[") + 1:header.index("]")])
+    unit = header[header.index("[") + 1:header.index("]")]
+    return metric_number(metric, value) if math.isnan(value) else metric_quantity(value * scale, unit)
 
 
 def metric_cells(frame):
@@ -547,13 +544,17 @@ def no_friction_runs(params, box, controller, profiles, r, t_final):
             for i, d in enumerate(profiles)}
 
 
+#: Smallest friction degradation of Theorem 1 shared out, relative to its friction-free IAE.
+DEGRADATION_FLOOR = 0.1
+
+
 def degradation_removed(iae, iae_friction, iae_no_friction):
     """Fraction of the friction degradation ``iae_friction - iae_no_friction`` (of Theorem 1)
     that a design with friction IAE ``iae`` removes: 1 brings it to the friction-free run, 0
-    to Theorem 1 with friction, above 1 beyond the friction-free run; NaN when there is no
-    degradation to remove (or a value is not finite)."""
+    to Theorem 1 with friction, above 1 beyond it; NaN when the degradation is not above
+    :data:`DEGRADATION_FLOOR` of ``iae_no_friction`` (or a value is not finite)."""
     gap = iae_friction - iae_no_friction
-    if not (math.isfinite(iae) and math.isfinite(gap)) or gap <= 0:
+    if not (math.isfinite(iae) and math.isfinite(gap)) or gap <= DEGRADATION_FLOOR * iae_no_friction:
         return float("nan")
     return (iae_friction - iae) / gap
 
@@ -570,8 +571,7 @@ def degradation_column(table, no_friction, baseline="theorem1"):
                       for _, row in table.iterrows()], index=table.index, dtype=float)
 
 
-#: Decimals of a share [%] of the friction degradation removed, in its table and in words.
-SHARE_DECIMALS = 0
+SHARE_DECIMALS = 0  # decimals of a share [%] of the friction degradation removed
 
 
 def share_text(fraction):

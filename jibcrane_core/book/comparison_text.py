@@ -502,8 +502,8 @@ def ledger_sentences(rec, rec_ideal, theorem1_iae, mrac_printed_iae, labels, dob
         worst = min(dob_share.values(), key=lambda f: f if math.isfinite(f) else math.inf)
         if not math.isfinite(worst):
             out.append("What the disturbance observer removes with everything together cannot "
-                       "be measured (a run left the admissible region, or Theorem 1 with "
-                       "friction is not worse than without).")
+                       "be measured (a run left the admissible region, or Theorem 1's "
+                       "friction degradation is too small to share out).")
         else:
             text = (f"With everything together the disturbance observer removes "
                     f"{degradation_phrase(worst)} in the worse direction")
@@ -534,8 +534,8 @@ def degradation_phrase(fraction):
     Cases: nothing to measure (NaN: a run left the region, or no degradation); none or less
     (<= 0, "adds to it"); part of it; all of it as printed; more than all (below friction-free)."""
     if not math.isfinite(fraction):
-        return ("nothing to measure (a run left the admissible region, or Theorem 1 with "
-                "friction is not worse than without)")
+        return ("nothing to measure (a run left the admissible region, or Theorem 1's "
+                "friction degradation is too small to share out)")
     pct = share_text(fraction)  # as the table of shares prints it
     if pct == "100":
         return "all of the friction degradation"
@@ -564,7 +564,7 @@ def _removed(share, named):
     def phrase(f):
         if not math.isfinite(f):
             return ("a share that cannot be measured (a run left the admissible region, or "
-                    "Theorem 1 with friction is not worse than without)")
+                    "Theorem 1's friction degradation is too small to share out)")
         return degradation_phrase(f)
     phrases = {d: phrase(f) for d, f in share.items()}
     first = next(iter(phrases.values()))
