@@ -246,9 +246,11 @@ def test_performance_summary_says_which_certified_points_it_leaves_out():
     assert ("over the 4 of 6 certified points whose runs finished (the runs of the other 2, at "
             "$R$ = 0.01, diverged)") in text
     assert "at none of the 4 points" in text
+    assert "% over $R$ = 1 to 100." in text  # not "four decades": the R = 0.01 runs are lost
     text = chapter6.performance_summary(_performance_frame(["ok", "ok", "ok"]),
                                         "2000/500/100", 1.0, 5.5e-5)["text"]
     assert "over the 6 certified points," in text and "finished" not in text
+    assert "over four decades of $R$" in text
 
 
 @pytest.fixture(scope="module")

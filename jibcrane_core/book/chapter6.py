@@ -304,7 +304,9 @@ def performance_summary(qp, base_Q, R_mid, gamma_s):
     ends = iae_change_range(ok.iae_ratio)
     count = sim.claim_count(ok.supported, ok.left_box)
     text = (f"**Performance against the weights.** With $Q$ = {base_Q} the IAE of the LQ loop "
-            f"changes by {number(100 * spread, 2)} % over four decades of $R$. At "
+            f"changes by {number(100 * spread, 2)} % over "
+            + ("four decades of $R$" if set(paper_q.R) == set(labelled.R) else  # a run lost
+               f"$R$ = {number(paper_q.R.min())} to {number(paper_q.R.max())}") + ". At "
             f"{rate_label(gamma_s)} the MRAC law changes the IAE by "
             f"{ends} over {over}, and supports the claim of Figs. 3–4 inside the Theorem 2 box at "
             f"{support_phrase({'n': len(ok), 'failed': 0, **count}, 'points')}.")
