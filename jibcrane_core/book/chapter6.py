@@ -534,13 +534,13 @@ def summary_text(weights, qr, gains, error_model, rates, monte_carlo):
         + "({numref}`tbl-nb06-mrac-gains`).",
         f"* **Friction and Monte Carlo.** At {rate_label(rates[-1])} the claim is supported "
         f"inside the Theorem 2 box in {support_phrase(hi, 'random scenarios')}"
-        + (f", at {rate_label(rates[0])} in {support_phrase(lo, 'random scenarios')}"
+        + (f", at {rate_label(rates[0])} in {support_phrase(lo, 'random scenarios')} ("
            if len(rates) > 1 else " (no rate of the grid supports the claim at the chapter's "
-           "$\\sigma$: no other rate is compared)")
-        + f" ({{numref}}`tbl-nb06-monte-carlo`); {'at the higher rate' if len(rates) > 1 else 'there'}, "
-        + (f"when the load is lowered, in {parts['lowering']}, and when it is hauled up, in "
-           f"{parts['hauling_up']}" if monte_carlo.get("hoisted", True) else
-           f"with the rope at its one length (no hoisting), in {support_phrase(hi, 'scenarios')}")
+           "$\\sigma$, so no other rate is compared; ")
+        + "{numref}`tbl-nb06-monte-carlo`); "
+        + (f"{'at the higher rate' if len(rates) > 1 else 'there'}, when the load is lowered, "
+           f"in {parts['lowering']}, and when it is hauled up, in {parts['hauling_up']}"
+           if monte_carlo.get("hoisted", True) else "the rope stays at its one length (no hoisting)")
         + f", with the gain and the MRAC designed for the chapter's crane and the simulated crane within "
         f"±{number(100 * MC_PLANT_SPREAD)} % of it ({{numref}}`tbl-nb06-monte-carlo-conditions`)."])
 
