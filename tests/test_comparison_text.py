@@ -170,13 +170,17 @@ def test_equal_effort_not_matched_is_left_out():
      "between 0.1820 A and 0.2680 A, so the limit does not bind."),
     ({"A": 0.2, "B": 0.2}, 0.3, "No design reaches the current limit of 0.3 A: each peaks at "
      "0.2000 A, so the limit does not bind."),
-    ({"A": 0.3, "B": 0.25, "C": NAN}, 0.3, "1 of 2 designs reaches the current limit of 0.3 A "
-     "(design A); the other peaks at 0.2500 A."),
+    # session 14, set A: a design whose runs all left the region was dropped from the count
+    ({"A": 0.3, "B": 0.25, "C": NAN}, 0.3, "1 of 3 designs reaches the current limit of 0.3 A "
+     "(design A), design C left the admissible region; the other peaks at 0.2500 A."),
+    ({"A": 0.2, "C": NAN}, 0.3, "No design reaches the current limit of 0.3 A (design C left "
+     "the admissible region): the other peaks at 0.2000 A, so the limit does not bind."),
     ({"A": 0.3, "B": 0.25, "C": 0.2}, 0.3, "1 of 3 designs reaches the current limit of 0.3 A "
      "(design A); the others peak between 0.2000 A and 0.2500 A."),
     ({"A": NAN}, 0.3, "Under the current limit no design's run stays in the admissible "
      "region."),
-], ids=["all at the limit", "none binds", "none binds, equal", "one other", "others",
+], ids=["all at the limit", "none binds", "none binds, equal", "one other", "none, one left",
+         "others",
         "none ok"])
 def test_saturation_text(peaks, i_max, want):
     assert say.saturation_text(peaks, i_max, LABELS) == want
@@ -381,7 +385,8 @@ def test_equal_effort_verdict(rw_iae, ref_iae, settled, want):
 @pytest.mark.parametrize("lq, mrac, want", [
     (7.70, 7.6935, "changes by −0.08 % in the ideal world"),
     (8.5377, 8.5375, "changes by less than 0.05 % in the ideal world"),
-    (7.70, NAN, "cannot be compared in the ideal world (7.700 m s against undefined)"),
+    (7.70, NAN, "cannot be compared in the ideal world (7.700 m s against a run that "
+     "left the region)"),
 ], ids=["change", "unchanged", "left"])
 def test_mrac_change_text(lq, mrac, want):
     text = say.mrac_change_text({"in the ideal world": lq}, {"in the ideal world": mrac},
@@ -551,3 +556,12 @@ def test_equal_effort_verdict_without_overshoot_says_so():
     text = say.equal_effort_verdict(rw_row, ref_row, "A", "B", "lowering")
     assert "(it does not overshoot and ends 52.70 mm from the target)" in text
     assert "0.0 %" not in text
+
+
+def test_a_run_status_is_said_in_words_never_as_its_token():
+    # session 14, set A: "hauling up, ideal: step_limit" in the reproducibility details
+    row = _outcome_row("left the region", status="step_limit")
+    assert say.outcome_phrase(row, 30.0) == (
+        "left the admissible region (hit the solver's step limit)")
+    assert say.outcome_phrase(_outcome_row("left the region"), 30.0) == (
+        "left the admissible region (diverged)")

@@ -29,7 +29,8 @@ from .chapter5_runs import GAMMA_GRID
 from .studies import PLANT_AND_BOX, R_DECADES, friction_level, q_variants
 from .study_summaries import (claim_counts, friction_curve,
                               monte_carlo_breakdown, monte_carlo_sentence, rate_list,
-                              support_phrase,
+                              friction_readout, live_sweep_text, support_phrase,
+                              scales_phrase, unfinished_clause,
                               signed_percent)
 from .tables import book_table
 from .wording import PERCENT_FLOOR, count_phrase, join, number
@@ -39,7 +40,7 @@ __all__ = ["FRICTION_SCALES", "Q_HEADER", "MC_SPREAD", "MC_PLANT_SPREAD", "Study
            "weights_summary", "performance_summary", "gains_table", "friction_summary",
            "simulated_runs", "monte_carlo_draws_text", "iae_change_range", "left_box_clause",
            "monte_carlo_summary",
-           "summary_text", "live_sweep_check",
+           "summary_text", "live_sweep_check", "live_sweep_text", "friction_readout",
            "live_sweep_table", "wall_time_table", "results_record"]
 
 #: Friction levels of the friction study (1 = eq. (36)).
@@ -143,16 +144,20 @@ def monte_carlo_draws_text(checked, inputs):
     return (
         "* $f_v$, $f_s$ and each of the three Coulomb levels of eq. (36) independently, "
         f"uniform within ±{number(100 * MC_SPREAD)} % of their chapter 5 values;\n"
-        f"* a far rope length uniform from {number(lo)} m to {number(hi)} m (from a third of the "
-        "way to the longest rope of the box to the longest) and a hoisting time uniform from "
-        f"{number(d_lo)} s to {number(d_hi)} s (1.125 to 2 times the chapter's hoisting time of "
-        f"{number(checked['hoist_duration'])} s), starting at "
-        f"{number(CHAPTER5_DEFAULTS['hoist_t_start'])} s;\n"
-        "* the direction: half the scenarios lower the load (the rope paid out from "
-        f"{number(checked['hoist_l_start'])} m to the far length), half haul it up (the same "
-        "profile backwards); a drawn profile outside the box of eq. (29) is reported and not "
-        "simulated;\n"
-        "* the simulated crane: $m_j$, $m_p$ and $k_t$ independently, uniform within "
+        + (f"* a far rope length uniform from {number(lo)} m to {number(hi)} m (from a third of "
+           "the way to the longest rope of the box to the longest) and a hoisting time uniform "
+           f"from {number(d_lo)} s to {number(d_hi)} s (1.125 to 2 times the chapter's hoisting "
+           f"time of {number(checked['hoist_duration'])} s), starting at "
+           f"{number(CHAPTER5_DEFAULTS['hoist_t_start'])} s;\n"
+           "* the direction: half the scenarios lower the load (the rope paid out from "
+           f"{number(checked['hoist_l_start'])} m to the far length), half haul it up (the same "
+           "profile backwards); a drawn profile outside the box of eq. (29) is reported and not "
+           "simulated;\n" if lo != hi else
+           # the far length is the start: nothing to hoist, whatever time and direction
+           f"* no hoisting: the far rope length can only be the chapter's "
+           f"{number(checked['hoist_l_start'])} m (the longest rope of the box), so every "
+           "scenario keeps the rope at that length;\n")
+        + "* the simulated crane: $m_j$, $m_p$ and $k_t$ independently, uniform within "
         f"±{number(100 * MC_PLANT_SPREAD)} % of the design's ({number(checked['m_j'])} kg, "
         f"{number(checked['m_p'])} kg, {number(checked['k_t'])} N/A), a crane with "
         "$m_j \\le m_p$ drawn again; a design gain that does not stabilise the frozen loop of a "
@@ -218,6 +223,10 @@ def weights_summary(qr, plant, Q_diag, q_variants_, l_bounds):
                 if base in at_mid.index and len(at_mid) > 1 else np.nan)
     fold = float(frozen.frozen.iloc[0] / frozen.frozen.iloc[-1]) if has else np.nan
     over = float(frozen.frozen.loc[R_mid] / abs(frozen.robust.loc[R_mid])) if has else np.nan
+    # the same gain: one rope length and the two K_1 alike to three digits at every R (the
+    # LMI solver's accuracy)
+    same = bool(has and l_bounds[0] == l_bounds[1] and np.allclose(
+        np.abs(frozen.frozen), np.abs(frozen.robust), rtol=1e-3))
     table = book_table(
         numbers(frozen, zeros=True).rename_axis("$R$ [–]").rename(columns={
             "robust": "robust $K_1$ (Theorem 1) [A/m]",
@@ -229,10 +238,14 @@ def weights_summary(qr, plant, Q_diag, q_variants_, l_bounds):
     text = (f"**What the weights do.** {_capital(count_phrase(int(qr.certified.sum()), len(qr), 'points'))} "
             f"give a certified gain. Over four decades of $R$ ({r_lo} to {r_hi}) the certified "
             f"robust gain for $Q$ = {base} moves by at most {number(100 * np.nanmax(K_spread), 2)} % "
-            f"per entry and the guaranteed cost by {number(100 * cost_spread, 2)} %, while the "
-            f"frozen-$l$ Riccati gain of the same weights changes by a factor "
-            f"{number(fold, 2)} over that range and is {number(over, 2)} times the robust one at "
-            f"$R$ = {number(R_mid)} ({{numref}}`tbl-nb06-frozen-gain`). The ratios inside $Q$ "
+            f"per entry and the guaranteed cost by {number(100 * cost_spread, 2)} %, "
+            + (f"while the frozen-$l$ Riccati gain of the same weights changes by a factor "
+               f"{number(fold, 2)} over that range and is {number(over, 2)} times the robust "
+               f"one at $R$ = {number(R_mid)}" if not same else
+               # one rope length: Theorem 1 and the frozen-l Riccati solve the same problem
+               f"as the frozen-$l$ Riccati gain of the same weights does: on a box with one rope "
+               f"length ({number(l_mid)} m) the two are the same gain")
+            + f" ({{numref}}`tbl-nb06-frozen-gain`). The ratios inside $Q$ "
             f"matter {'more' if q_effect > np.nanmax(K_spread) else 'less'}: the other variants "
             f"change the gains at $R$ = {number(R_mid)} by up to {number(100 * q_effect, 2)} %."
             + _paper_sign_clause(ok)
@@ -270,7 +283,12 @@ def iae_change_range(iae_ratio):
 
 def performance_summary(qp, base_Q, R_mid, gamma_s):
     """Chapter 5's experiment at every weight point: the middle-``R`` table, numbers, text."""
-    ok = _simulated(with_q_labels(qp))
+    labelled = with_q_labels(qp)
+    ok = _simulated(labelled)
+    unfinished = unfinished_clause(labelled, ok)
+    over = (f"the {len(ok)} certified points" if not unfinished else
+            f"the {len(ok)} of {len(labelled)} certified points whose runs finished "
+            f"({unfinished})")
     at_R = ok[ok.R == R_mid].set_index("Q")
     table = book_table(
         numbers(pd.DataFrame({
@@ -286,10 +304,11 @@ def performance_summary(qp, base_Q, R_mid, gamma_s):
     ends = iae_change_range(ok.iae_ratio)
     count = sim.claim_count(ok.supported, ok.left_box)
     text = (f"**Performance against the weights.** With $Q$ = {base_Q} the IAE of the LQ loop "
-            f"changes by {number(100 * spread, 2)} % over four decades of $R$. At "
+            f"changes by {number(100 * spread, 2)} % over "
+            + ("four decades of $R$" if set(paper_q.R) == set(labelled.R) else  # a run lost
+               f"$R$ = {number(paper_q.R.min())} to {number(paper_q.R.max())}") + ". At "
             f"{rate_label(gamma_s)} the MRAC law changes the IAE by "
-            f"{ends} over the {len(ok)} "
-            f"certified points, and supports the claim of Figs. 3–4 inside the Theorem 2 box at "
+            f"{ends} over {over}, and supports the claim of Figs. 3–4 inside the Theorem 2 box at "
             f"{support_phrase({'n': len(ok), 'failed': 0, **count}, 'points')}.")
     return {"table": table, "text": text, "simulated": ok,
             "record": {"points": len(ok), **count,
@@ -317,13 +336,6 @@ def gains_table(summary, gamma_s, sigma, refused=None):
     notes = " ".join(f"The {em} error model has no certified $P$ of eq. (15) for this gain "
                      f"({why[:120]})." for em, why in (refused or {}).items())
     return table, notes
-
-
-def _scales(values):
-    values = list(values)
-    if not values:
-        return "no friction scale"
-    return f"friction scale{'s' if len(values) > 1 else ''} {join([number(v) for v in values])}"
 
 
 def friction_summary(fl, rates):
@@ -362,11 +374,12 @@ def friction_summary(fl, rates):
             f"{number(lq_iae.iloc[-1], METRIC_DIGITS, zeros=True)} m s "
             f"with the friction of eq. (36) scaled by {number(scales[-1])} "
             f"({{numref}}`tbl-nb06-friction-level`). At {rate_label(rates[0])} the adaptive law "
-            f"changes it by {low_change}; at {rate_label(rates[-1])} it supports the "
-            f"claim inside the Theorem 2 box at {_scales(helped.index)}"
+            f"changes it by {low_change}; "
+            + (f"at {rate_label(rates[-1])} it" if len(rates) > 1 else "it") + " supports the "
+            f"claim inside the Theorem 2 box at {scales_phrase(helped.index)}"
             + (f" (IAE ratio {number(helped.iae_ratio.min(), zeros=True)} to "
                f"{number(helped.iae_ratio.max(), zeros=True)} there)" if len(helped) else "")
-            + (f"; its run leaves the box at {_scales(left)}"
+            + (f"; its run leaves the box at {scales_phrase(left)}"
                if len(left) else "; its runs stay inside the box")
             + f". The linearised and the nonlinear crane differ by at most "
             f"{number(100 * lin_vs_nonlin, 2)} % in IAE.")
@@ -450,18 +463,20 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
         "tbl-nb06-monte-carlo-conditions")
     lo, hi = counts.loc[rates[0]], counts.loc[rates[-1]]
     lo_change = ok[ok.gamma_s == rates[0]].iae_ratio
+    hoisted = bool(len(mc)) and not bool((mc.l_start == mc.l_end).all())
     sentence, sentence_parts = monte_carlo_sentence(parts["by_direction"], parts["by_mismatch"],
-                                                    rates[-1], parts["order"])
+                                                    rates[-1], parts["order"], hoisted)
     n_out = int((mc.status == "outside box").sum()) // len(rates)
     hi_left = int(hi.left_theorem2_box)
     change = iae_change_range(lo_change)
     text = (f"**Monte Carlo.** Over {mc_draws} scenarios ({int(hi.n)} simulated without "
             f"failure; {{numref}}`tbl-nb06-monte-carlo`), the adaptive law at "
             f"{rate_label(rates[0])} changes the IAE by {change} and supports the claim inside "
-            f"the Theorem 2 box in {support_phrase(lo)}; at {rate_label(rates[-1])} it "
-            f"supports it inside the box in "
-            f"{count_phrase(int(hi.supported_inside_theorem2_box), int(hi.n), 'scenarios')} "
-            f"(median IAE ratio {number(hi.median_iae_ratio, zeros=True)})"
+            f"the Theorem 2 box in {support_phrase(lo)}"
+            + (f"; at {rate_label(rates[-1])} it supports it inside the box in "  # a second rate
+               f"{count_phrase(int(hi.supported_inside_theorem2_box), int(hi.n), 'scenarios')}"
+               if len(rates) > 1 else "")
+            + f" (median IAE ratio {number(hi.median_iae_ratio, zeros=True)})"
             + left_box_clause(hi_left, int(hi.supported_left_box))
             + (f" {n_out} drawn profiles left the box of eq. (29) and were not simulated."
                if n_out else "") + f" {sentence}")
@@ -496,7 +511,7 @@ def monte_carlo_summary(mc, rates, mc_draws, mc_seed):
         "monte_carlo_sentence_parts": {f"{rates[-1]:.6g}": sentence_parts},
         "monte_carlo_rows": rows.to_dict(orient="records")}
     return {"tables": (table, conditions), "text": text, "glued": glued, "counts": counts,
-            "parts": sentence_parts, "frame": mc, "simulated": ok, "record": record}
+            "parts": sentence_parts, "hoisted": hoisted, "frame": mc, "simulated": ok, "record": record}
 
 
 def summary_text(weights, qr, gains, error_model, rates, monte_carlo):
@@ -519,11 +534,15 @@ def summary_text(weights, qr, gains, error_model, rates, monte_carlo):
            else "no $\\gamma_s$ of the grid supports the claim of Figs. 3–4 for every $\\sigma$ ")
         + "({numref}`tbl-nb06-mrac-gains`).",
         f"* **Friction and Monte Carlo.** At {rate_label(rates[-1])} the claim is supported "
-        f"inside the Theorem 2 box in {support_phrase(hi, 'random scenarios')}, at "
-        f"{rate_label(rates[0])} in {support_phrase(lo, 'random scenarios')} "
-        f"({{numref}}`tbl-nb06-monte-carlo`); at the higher rate, when the load is lowered, in "
-        f"{parts['lowering']}, and when it is hauled up, in {parts['hauling_up']}, with the "
-        f"gain and the MRAC designed for the chapter's crane and the simulated crane within "
+        f"inside the Theorem 2 box in {support_phrase(hi, 'random scenarios')}"
+        + (f", at {rate_label(rates[0])} in {support_phrase(lo, 'random scenarios')} ("
+           if len(rates) > 1 else " (no rate of the grid supports the claim at the chapter's "
+           "$\\sigma$, so no other rate is compared; ")
+        + "{numref}`tbl-nb06-monte-carlo`); "
+        + (f"{'at the higher rate' if len(rates) > 1 else 'there'}, when the load is lowered, "
+           f"in {parts['lowering']}, and when it is hauled up, in {parts['hauling_up']}"
+           if monte_carlo.get("hoisted", True) else "the rope stays at its one length (no hoisting)")
+        + f", with the gain and the MRAC designed for the chapter's crane and the simulated crane within "
         f"±{number(100 * MC_PLANT_SPREAD)} % of it ({{numref}}`tbl-nb06-monte-carlo-conditions`)."])
 
 

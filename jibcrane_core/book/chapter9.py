@@ -26,15 +26,17 @@ from ..mathematics import lq, scheduled, simulate as sim
 from . import comparison, comparison_text as say, designs as book_designs, dob_study
 from . import stability_checks
 from .chapter import chapter_setup
+from .chapter2 import GAIN_DIGITS, gain_list
 from .chapter5 import DT_OUT
 from .results import results_with_parameters
+from .study_summaries import run_status_words
 from .wording import Readout
 
 __all__ = ["PARAMETER_NAMES", "COMMON", "DOB_STUDY_CONDITION", "EFFORT_REFERENCE", "N_LENGTHS",
            "CHAPTER5_RESULTS", "CHAPTER8_RESULTS", "Setup", "Designs", "ObserverStudy",
            "ComparisonRun", "validate", "largest_gain_entry", "build_designs",
            "observer_study", "run_comparison", "reproduction", "leader_runs", "record",
-           "mrac_best_rate", "check_invariants", "reproducibility",
+           "mrac_best_rate", "gain_readout", "check_invariants", "reproducibility",
            "SOURCE_WORDS", "reproduced_iae"]
 
 #: The names of chapter 9's parameters cell (validated together by :func:`validate`).
@@ -352,6 +354,12 @@ def record(setup, designs, study, res, repro):
     }
 
 
+def gain_readout(designs):
+    """Theorem 1's gain as the visible cell prints it: chapter 2's significant digits
+    (:data:`.chapter2.GAIN_DIGITS`, :func:`.chapter2.gain_list`), never a small entry as 0."""
+    return Readout(K=gain_list(designs.controllers["theorem1"].K, GAIN_DIGITS))
+
+
 def mrac_best_rate(designs):
     """The best supported rate of the MRAC scan (chapter 5's rule), NaN when not scanned."""
     scan = designs.record.mrac_scan
@@ -419,5 +427,5 @@ def reproducibility(setup, designs, study, res):
                                                  "status"]].drop_duplicates()
     lines.append("* Runs not ok: " + ("none." if failed.empty else ""))
     lines += [f"  * {label[f['design']]}, {dirs[f['direction']]}, {cond[f['condition']]}: "
-              f"{f['status']}" for _, f in failed.iterrows()]
+              f"{run_status_words(f['status'])}" for _, f in failed.iterrows()]
     return "\n".join(lines)

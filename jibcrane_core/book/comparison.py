@@ -7,8 +7,7 @@ sampled controller at ``sample_time`` reading noisy, quantized positions), ``sat
 (current limit and first-order current loop), ``sampled`` (at ``sample_time``),
 ``sampled_slow`` (at ``slow_sample_time``) and ``all`` (noise, quantization, saturation,
 current loop, sampled at ``sample_time``). A condition with noise runs once per seed. Each
-runs on every rope profile given (:data:`DIRECTIONS`: lowering the load, ``l`` growing, and
-hauling it up, ``l`` shrinking).
+runs on every rope profile given (:data:`DIRECTIONS`: lowering the load, hauling it up).
 
 :func:`design_comparison` returns one row per design, direction, condition and seed
 (:data:`ROW_METRICS`), in this process or as one Dask task per design; every seed is fixed
@@ -39,9 +38,8 @@ from .wording import Readout, best_of, number
 
 __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABELS",
            "ROW_METRICS", "OVERSHOOT_LIMIT", "conditions", "direction_of", "noisy",
-           "fastest_frozen_pole",
-           "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
-           "no_friction_runs", "degradation_removed", "degradation_column", "removed_frame",
+           "fastest_frozen_pole", "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
+           "no_friction_runs", "DEGRADATION_FLOOR", "degradation_removed", "degradation_column", "removed_frame",
            "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame", "SHARE_DECIMALS", "share_text",
            "metric_number", "metric_text", "metric_cells", "METRIC_SHORT", "metric_readout", "recommendation_readout"]
 
@@ -51,19 +49,16 @@ CONDITION_LABELS = {"ideal": "ideal", "noise": "noise + quantization",
                     "sampled_slow": "sampled, slow", "all": "all together"}
 #: Hoist directions: lowering the load (``l`` grows) and hauling it up (``l`` shrinks).
 DIRECTIONS = ("lowering", "hauling_up")
-DIRECTION_LABELS = {"lowering": "lowering", "hauling_up": "hauling up",
-                    "constant": "constant rope"}
+DIRECTION_LABELS = {"lowering": "lowering", "hauling_up": "hauling up", "constant": "constant rope"}
 #: Columns of a comparison row besides design, direction, condition and seed (JSON
 #: ``comparison``): the step metrics, ``settled`` (run outcome), ``loop_stable`` (the
 #: frozen linear loop of the condition), ``adaptive_certified`` (None: no adaptive loop).
-ROW_METRICS = ("iae", "final_error", "overshoot", "settling_time", "peak_swing",
-               "residual_swing", "peak_current", "rms_current", "settled", "loop_stable",
-               "adaptive_certified")
+ROW_METRICS = ("iae", "final_error", "overshoot", "settling_time", "peak_swing", "residual_swing",
+               "peak_current", "rms_current", "settled", "loop_stable", "adaptive_certified")
 #: Largest overshoot [% of |r|] the recommendation accepts.
 OVERSHOOT_LIMIT = 10.0
-_NUMERIC = ("iae", "final_error", "overshoot", "settling_time", "peak_swing",
-            "residual_swing", "peak_current", "rms_current", "cycle_amplitude",
-            "current_change", "tail_s")
+_NUMERIC = ("iae", "final_error", "overshoot", "settling_time", "peak_swing", "residual_swing",
+            "peak_current", "rms_current", "cycle_amplitude", "current_change", "tail_s")
 
 
 def conditions(noise_std, quantization, i_max, current_bandwidth, sample_time,
@@ -425,18 +420,19 @@ def pivot_frame(table, column, fmt, labels):
 
 #: Book headers of the metrics of a comparison row, and their scale from SI (mm, mrad).
 METRIC_COLUMNS = {"iae": ("IAE [m s]", 1.0), "final_error": ("final error [mm]", 1e3),
-                  "overshoot": ("overshoot [%]", 1.0),
-                  "settling_time": ("settling [s]", 1.0),
+                  "overshoot": ("overshoot [%]", 1.0), "settling_time": ("settling [s]", 1.0),
                   "peak_swing": ("peak swing [mrad]", 1e3),
                   "residual_swing": ("residual swing [mrad]", 1e3),
-                  "peak_current": ("peak current [A]", 1.0),
-                  "rms_current": ("RMS current [A]", 1.0)}
+                  "peak_current": ("peak current [A]", 1.0), "rms_current": ("RMS current [A]", 1.0)}
 
 def metric_number(metric, value, signed=False):
     """``value`` of ``metric`` in its table column's unit (mm, mrad: :data:`METRIC_COLUMNS`) as
     the chapter's tables and sentences print it: chapter 5's digits of a step metric, trailing
     zeros kept (:func:`.chapter5.metric_quantity`), "2.413", "0.1800"; ``signed``: a "+" on a
-    positive value (a final error), "+304.9"; a value that is not finite in words."""
+    positive value (a final error), "+304.9"; NaN (a run that left the region: :func:`summary`)
+    "left the region", as the tables' cells (:func:`pivot_frame`); another one in words."""
+    if math.isnan(value):
+        return "left the region"
     text = metric_quantity(value)
     return "+" + text if signed and text[0].isdigit() and text != "0" else text
 
@@ -445,7 +441,8 @@ def metric_text(metric, value):
     """``value`` of ``metric`` (SI) as the chapter's tables print it (:func:`metric_number`),
     with the column's unit: "2.413 m s", "0.1900 A", "39.10 mm"; not finite: in words."""
     header, scale = METRIC_COLUMNS[metric]
-    return metric_quantity(float(value) * scale, header[header.index("[") + 1:header.index("]")])
+    unit = header[header.index("[") + 1:header.index("]")]
+    return metric_number(metric, value) if math.isnan(value) else metric_quantity(value * scale, unit)
 
 
 def metric_cells(frame):
@@ -547,13 +544,17 @@ def no_friction_runs(params, box, controller, profiles, r, t_final):
             for i, d in enumerate(profiles)}
 
 
+#: Smallest friction degradation of Theorem 1 shared out, relative to its friction-free IAE.
+DEGRADATION_FLOOR = 0.1
+
+
 def degradation_removed(iae, iae_friction, iae_no_friction):
     """Fraction of the friction degradation ``iae_friction - iae_no_friction`` (of Theorem 1)
     that a design with friction IAE ``iae`` removes: 1 brings it to the friction-free run, 0
-    to Theorem 1 with friction, above 1 beyond the friction-free run; NaN when there is no
-    degradation to remove (or a value is not finite)."""
+    to Theorem 1 with friction, above 1 beyond it; NaN when the degradation is not above
+    :data:`DEGRADATION_FLOOR` of ``iae_no_friction`` (or a value is not finite)."""
     gap = iae_friction - iae_no_friction
-    if not (math.isfinite(iae) and math.isfinite(gap)) or gap <= 0:
+    if not (math.isfinite(iae) and math.isfinite(gap)) or gap <= DEGRADATION_FLOOR * iae_no_friction:
         return float("nan")
     return (iae_friction - iae) / gap
 
@@ -570,8 +571,7 @@ def degradation_column(table, no_friction, baseline="theorem1"):
                       for _, row in table.iterrows()], index=table.index, dtype=float)
 
 
-#: Decimals of a share [%] of the friction degradation removed, in its table and in words.
-SHARE_DECIMALS = 0
+SHARE_DECIMALS = 0  # decimals of a share [%] of the friction degradation removed
 
 
 def share_text(fraction):
