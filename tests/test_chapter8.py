@@ -543,6 +543,24 @@ def test_margin_text_says_which_margin_certifies():
     assert "D M D" in figures.margin_text(-1.6e-16, 3.1e-9, tex=False)
 
 
+def test_certificates_show_one_item_per_line_under_each_design():
+    """The §8.1 readout: one line per item (a line of all items overflowed the column), the
+    equilibrated margin on its own line when the raw one is at rounding level."""
+    from types import SimpleNamespace as NS
+
+    def design(raw, eq):
+        return NS(cost_bound=20450.3, info=NS(worst_margin=raw, worst_equilibrated_margin=eq,
+                                              margins={"vertex 1": raw, "interval 3": 2.5e-8}))
+    record = NS(scheduled={"common": design(2.5e-9, 4e-7), "pdlf": design(-1.6e-16, 3.1e-9)})
+    lines = repr(figures.certificates(record)).split("\n")
+    assert lines[:4] == ["K(l), common X:", "  bound trace Z: 20450",
+                         "  smallest LMI margin: 2.5 × 10⁻⁹",
+                         "  smallest interval margin: 2.5 × 10⁻⁸"]
+    assert "  smallest LMI margin: −1.6 × 10⁻¹⁶ (rounding level)" in lines
+    assert "  smallest margin of the equilibrated blocks D M D (certifies): 3.1 × 10⁻⁹" in lines
+    assert max(map(len, lines)) <= 84
+
+
 def test_not_improved_design_is_a_solver_failure_not_a_property_of_the_method():
     """Set A: the X(l) solve fell back to Theorem 1's point; "closes none of the gap" read as
     a property of scheduling X(l), which contains the common-X design."""

@@ -220,3 +220,10 @@ def test_number_column_keeps_the_zeros_of_every_value_alike():
         "0.1580", "0.2012", "−0.03272"]
     assert w.number_column([2.0e-9, 3.48e-8], 3, zeros=True) == ["2.00 × 10⁻⁹", "3.48 × 10⁻⁸"]
     assert w.quantity(7.7, "m s", 3, zeros=True) == "7.70 m s"
+
+
+def test_readout_shows_a_nested_readout_one_indented_line_per_item():
+    inner = w.Readout({"bound trace Z": "20450", "smallest LMI margin": "2.5 × 10⁻⁹"})
+    shown = repr(w.Readout({"K(l), common X": inner, "flag": True}))
+    assert shown == ("K(l), common X:\n  bound trace Z: 20450\n"
+                     "  smallest LMI margin: 2.5 × 10⁻⁹\nflag: yes")

@@ -439,28 +439,38 @@ def margin_text(raw, equilibrated, tex=True):
     on a block graded over many decades) the margin of the equilibrated blocks ``D M D`` the
     certificate rests on (:func:`~jibcrane_core.mathematics.certify.margin_summary`).
     """
-    if raw > 0 or not equilibrated > 0:
+    if not _on_equilibrated(raw, equilibrated):
         return number(raw, 2)
     dmd = "$DMD$" if tex else "D M D"
     return (f"{number(raw, 2)} (rounding level; certified on the equilibrated blocks {dmd}, "
             f"whose smallest margin is {number(equilibrated, 2)})")
 
 
+def _on_equilibrated(raw, equilibrated):
+    """Whether a certificate rests on the equilibrated blocks: the raw margin is not positive
+    (rounding level), the equilibrated one is (:func:`margin_text`)."""
+    return not raw > 0 and equilibrated > 0
+
+
 def certificates(record):
-    """Each scheduled design's bound and certificate in words: the smallest margin of its LMIs
-    re-evaluated with numpy at the returned point (positive: met) and of its intervals."""
+    """Each scheduled design's bound and certificate in words, one item per line under the
+    design: the smallest margin of its LMIs re-evaluated with numpy at the returned point
+    (positive: met; at rounding level, that of the equilibrated blocks, which certifies) and
+    of its intervals."""
     out = {}
     for d, r_ in record.scheduled.items():
         if isinstance(r_, str):
             out[sc.DESIGN_LABELS[d]] = r_
             continue
-        interval = min(v for k, v in r_.info.margins.items() if k.startswith("interval"))
-        margin = margin_text(r_.info.worst_margin, r_.info.worst_equilibrated_margin,
-                             tex=False)
-        out[sc.DESIGN_LABELS[d]] = (f"bound trace Z {bound_text(r_.cost_bound)}, smallest LMI "
-                                    f"margin {margin}, smallest interval margin "
-                                    f"{number(interval, 2)}")
-    return Readout(out)  # one line per design, as a reader reads it
+        raw, eq = r_.info.worst_margin, r_.info.worst_equilibrated_margin
+        items = {"bound trace Z": bound_text(r_.cost_bound), "smallest LMI margin": number(raw, 2)}
+        if _on_equilibrated(raw, eq):
+            items["smallest LMI margin"] += " (rounding level)"
+            items["smallest margin of the equilibrated blocks D M D (certifies)"] = number(eq, 2)
+        items["smallest interval margin"] = number(
+            min(v for k, v in r_.info.margins.items() if k.startswith("interval")), 2)
+        out[sc.DESIGN_LABELS[d]] = Readout(items)
+    return Readout(out)  # the items of a design under its name, each line fits the column
 
 
 def reading_text(costs, rates, box, schedules, rate_notes=()):

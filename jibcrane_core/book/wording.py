@@ -322,7 +322,15 @@ def whole_numbers(text):
 class Readout(dict):
     """A mapping a visible cell shows as one line per entry, "name: value" (a name's
     underscores as spaces, a flag as "yes"/"no", an array as its entries in words'
-    notation), instead of Python's dict syntax; otherwise a ``dict``."""
+    notation), instead of Python's dict syntax; otherwise a ``dict``. A value that is a
+    ``Readout`` itself is shown under its name, one indented line per entry, so that a line
+    of several items fits the column.
+
+    >>> print(Readout({"a": Readout({"bound": 1, "margin": 2})}))
+    a:
+      bound: 1
+      margin: 2
+    """
 
     def __repr__(self):
         def text(v):
@@ -331,4 +339,10 @@ class Readout(dict):
             if isinstance(v, np.ndarray):
                 return ", ".join(number(float(x), 15) for x in v.ravel())
             return str(v)
-        return "\n".join(f"{str(k).replace('_', ' ')}: {text(v)}" for k, v in self.items())
+
+        def line(k, v):
+            name = str(k).replace("_", " ")
+            if isinstance(v, Readout):
+                return f"{name}:\n" + "\n".join("  " + x for x in repr(v).split("\n"))
+            return f"{name}: {text(v)}"
+        return "\n".join(line(k, v) for k, v in self.items())
