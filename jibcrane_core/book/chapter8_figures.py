@@ -125,7 +125,7 @@ def toward_lqr_lines(toward):
         parts = [f"{w} in {join(e)}" for w, e in groups.items() if e]
         lines.append(f"* **{LABELS[n]}** " + "; ".join(parts) + ". It ends closer to the LQR "
                      f"gain than Theorem 1 in {count_phrase(int((dist < 1).sum()), 5, 'entries')}.")
-    return "Per gain entry (fractions in brackets):\n\n" + "\n".join(lines)
+    return "Per gain entry (fractions in parentheses):\n\n" + "\n".join(lines)
 
 def rate_table(rows, schedules, lqr_limit):
     """Table 8.4: the bounds with the ``l'``, ``l''`` bounds scaled."""
@@ -269,7 +269,7 @@ def gains_figure(costs, toward):
     bar.yaxis.set_major_formatter(mticker.FuncFormatter(lambda v, _: number(v, 2)))
     bar.yaxis.set_minor_formatter(mticker.NullFormatter())
     bar.set(ylabel="ratio [–]")
-    bar.set_title("distance to LQR / Theorem 1's", fontsize=10)
+    bar.set_title("distance to LQR / Theorem 1’s", fontsize=10)
     bar.grid(alpha=0.3, axis="y")
     fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="lower center", ncol=2,
                fontsize=9, bbox_to_anchor=(0.5, 1.0))
