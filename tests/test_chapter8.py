@@ -123,6 +123,33 @@ def test_design_bullet_significant_digits_and_unstable_pole():
     assert "frozen LQR's poles reach from 23 1/s (unstable)" in text and "7.49 × 10⁻⁴ A/rad" in text
 
 
+def test_design_bullets_quote_theorem1_and_frozen_lqr_once():
+    """§8.5 repeated Theorem 1's pole and IAE and frozen LQR's poles in every bullet."""
+    args = (23970.0, 2785.0, 7717.0, 0.77, 3664.0, 6599.0,
+            {"frozen_lqr": -0.223, "theorem1": -0.275, "scheduled_pdlf": -0.246},
+            {"frozen_lqr": -1679.0, "scheduled_pdlf": -139.0}, 7.49, "A/rad",
+            {"scheduled_pdlf": 2.303, "theorem1": 7.704},
+            {"scheduled_pdlf": 0.193, "theorem1": 0.1821})
+    first = c8.design_bullet("scheduled_pdlf", *args)
+    later = c8.design_bullet("scheduled_pdlf", *args, first=False)
+    for text in (first, later):
+        _clean(text)
+        assert "−0.246 1/s" in text and "2.303 m s" in text and "Its bound is 7717" in text
+    for quoted in ("Theorem 1's slowest is −0.275 1/s", "Theorem 1 reaches 7.704 m s",
+                   "frozen LQR's poles reach from", "23970 for Theorem 1"):
+        assert quoted in first and quoted not in later
+    assert "Its bound is 7717. At a frozen length its actual cost is at most 3664. On" in later
+
+
+def test_reading_paragraph_names_the_rate_boxes_once():
+    cols = {"scheduled_common": (11510.0, 20450.0, False, False),
+            "scheduled_pdlf": (5519.0, 7717.0, False, False)}
+    text = c8.reading_paragraph({n: 0.5 for n in SCHED}, {n: 0.5 for n in SCHED}, cols)
+    _clean(text)
+    assert text.count("box grows from 0 to its full size") == 1
+    assert "7717 (+40 %) over the same range of boxes." in text
+
+
 def test_settling_bullet_unbounded_and_zero_change():
     ts = {"theorem1": 15.34, "scheduled_common": INF, "scheduled_pdlf": 15.34,
           "frozen_lqr": 18.0}
@@ -139,8 +166,8 @@ def test_settling_bullet_every_design_settles_and_none_does():
           "frozen_lqr": 17.97}
     bounds = {"theorem1": 23970.0, "scheduled_common": 20447.0, "scheduled_pdlf": 7717.0}
     assert c8.settling_bullet(SCHED, ts, bounds) == (
-        "* Without friction the load settles at 15.34 s with Theorem 1, 13.31 s with $K(l)$, "
-        "common $X$, 14.56 s with $K(l)$, $X(l)$ and 17.97 s with frozen LQR. Relative to Theorem "
+        "* Without friction the load settles with Theorem 1 in 15.34 s, with $K(l)$, common $X$ "
+        "in 13.31 s, with $K(l)$, $X(l)$ in 14.56 s and with frozen LQR in 17.97 s. Relative to Theorem "
         "1, $K(l)$, common $X$ lowers the bound by 15 % and shortens the settling time by 13 %; "
         "$K(l)$, $X(l)$ lowers the bound by 68 % and shortens the settling time by 5.1 %.")
     slower = c8.settling_bullet(SCHED, dict(ts, scheduled_pdlf=17.0),

@@ -213,29 +213,31 @@ def costs_paragraph(labels, bounds, certified, cost_max, bound_over_cost, cost_o
 
 
 def design_bullet(name, th1_bound, lqr_limit, bound, gap, cost_max, cost_max_th1, slowest,
-                  fastest, gain_peak, gain_unit, iae, peak_u, not_improved=False):
+                  fastest, gain_peak, gain_unit, iae, peak_u, not_improved=False, first=True):
     """One bullet per scheduled design, in short sentences: its gap and bound, its worst
     frozen cost, its poles, its largest gain and its friction run, each beside Theorem 1's
-    (and frozen LQR's poles).
-
-    ``slowest``, ``fastest``, ``iae`` and ``peak_u`` are by design (the design's own, Theorem
-    1's and frozen LQR's are quoted); the rest are the design's values (``not_improved``:
-    :func:`not_improved_phrase` first).
+    (and frozen LQR's poles) in the ``first`` bullet only (said once). ``slowest``,
+    ``fastest``, ``iae``, ``peak_u`` are by design; the rest are the design's values
+    (``not_improved``: :func:`not_improved_phrase` first).
     """
+    ref = (lambda text: text) if first else (lambda text: "")  # Theorem 1's, frozen LQR's
     head = (f"{not_improved_phrase(name)}." if not_improved else
             f"{gap_phrase(gap)} between Theorem 1's bound and the frozen LQR limit.")
     return (
-        f"* **{LABELS[name]}** {head} Its bound is {bound_text(bound)}, against "
-        f"{bound_text(th1_bound)} for Theorem 1 and a limit of {bound_text(lqr_limit)}. At a "
-        f"frozen length its actual cost is at most {bound_text(cost_max)}, Theorem 1's at most {bound_text(cost_max_th1)}. On the grid of "
-        f"the box {pole_phrase(slowest[name])} and its fastest is "
-        f"{quantity(fastest[name], '1/s')}; Theorem 1's slowest is "
-        f"{signed_pole(slowest['theorem1'])}, and frozen LQR's poles reach from "
-        f"{signed_pole(slowest['frozen_lqr'])} to {quantity(fastest['frozen_lqr'], '1/s')}. "
-        f"Its largest gain entry is {quantity(gain_peak, gain_unit)}. With friction its IAE is "
-        f"{metric_quantity(iae[name], 'm s')} at a peak current of "
-        f"{metric_quantity(peak_u[name], 'A')}; Theorem 1 reaches {metric_quantity(iae['theorem1'], 'm s')} at "
-        f"{metric_quantity(peak_u['theorem1'], 'A')}.")
+        f"* **{LABELS[name]}** {head} Its bound is {bound_text(bound)}"
+        + ref(f", against {bound_text(th1_bound)} for Theorem 1 and a limit of "
+              f"{bound_text(lqr_limit)}") + ". At a frozen length its actual cost is at most "
+        f"{bound_text(cost_max)}" + ref(f", Theorem 1's at most {bound_text(cost_max_th1)}")
+        + f". On the grid of the box {pole_phrase(slowest[name])} and its fastest is "
+        f"{quantity(fastest[name], '1/s')}" + ref(
+            f"; Theorem 1's slowest is {signed_pole(slowest['theorem1'])}, and frozen LQR's "
+            f"poles reach from {signed_pole(slowest['frozen_lqr'])} to "
+            f"{quantity(fastest['frozen_lqr'], '1/s')}")
+        + f". Its largest gain entry is {quantity(gain_peak, gain_unit)}. With friction its IAE "
+        f"is {metric_quantity(iae[name], 'm s')} at a peak current of "
+        f"{metric_quantity(peak_u[name], 'A')}" + ref(
+            f"; Theorem 1 reaches {metric_quantity(iae['theorem1'], 'm s')} at "
+            f"{metric_quantity(peak_u['theorem1'], 'A')}") + ".")
 
 
 def settling_bullet(labels, settling, bounds):
@@ -252,8 +254,8 @@ def settling_bullet(labels, settling, bounds):
     if not settled:
         s = "* Without friction no design settles within the horizon."
     else:
-        s = ("* Without friction the load settles at "
-             + join(f"{metric_quantity(settling[n], 's')} with {names[n]}" for n in settled)
+        s = ("* Without friction the load settles "  # each comma after a time, not a label
+             + join(f"with {names[n]} in {metric_quantity(settling[n], 's')}" for n in settled)
              + (f"; it does not settle within the horizon with {join(names[n] for n in never)}"
                 if never else "") + ".")
     rel = []
@@ -477,8 +479,9 @@ def reading_paragraph(gap, gap_cost, rate_columns, not_improved=()):
             text += (" The common Lyapunov function, more than the constant gain, is what the "
                      "bound pays for here.")
         parts.append(text)
-    for n, (at_zero, full, zero_width, *fallback) in rate_columns.items():
-        parts.append(rate_box_sentence(LABELS[n], at_zero, full, zero_width, *fallback))
+    for n, (at_zero, full, zero_width, *fallback) in rate_columns.items():  # the box once
+        said = any("box grows from 0" in p for p in parts)
+        parts.append(rate_box_sentence(LABELS[n], at_zero, full, zero_width, *fallback, again=said))
     parts.append(
         "No design reaches frozen LQR, in the bound or in the actual cost, and none can: at a "
         "frozen point no gain beats the Riccati cost. Frozen LQR itself carries no proof while "
@@ -486,13 +489,15 @@ def reading_paragraph(gap, gap_cost, rate_columns, not_improved=()):
     return " ".join(p for p in parts if p)
 
 
-def rate_box_sentence(label, at_zero, full, zero_width, fallback=False):
+def rate_box_sentence(label, at_zero, full, zero_width, fallback=False, again=False):
     """How a design's bound moves as the |l'| box grows from zero to its full size.
 
     Cases: a box of zero width (nothing to grow); a bound not solved (undefined); Theorem 1's
     point kept at either box (``fallback``: no trend); unchanged as printed; otherwise "rises
-    from A to B (+77 %)".
+    from A to B (+77 %)". ``again``: an earlier sentence named the boxes.
     """
+    grows = (" over the same range of boxes." if again else " as the $|\\dot l|$ box grows "
+             "from 0 to its full size ({numref}`tbl-nb08-rates`).")
     if zero_width:
         return (f"The $|\\dot l|$ box has zero width here, so the bound of {label} cannot "
                 f"depend on it ({bound_text(full)}).")
@@ -503,10 +508,8 @@ def rate_box_sentence(label, at_zero, full, zero_width, fallback=False):
         return (f"The bound of {label} against the $|\\dot l|$ box is not compared: a solve of "
                 "{numref}`tbl-nb08-rates` was not certified and kept Theorem 1's point.")
     if _same(at_zero, full):
-        return (f"The bound of {label} stays at {bound_text(full)} as the $|\\dot l|$ box grows "
-                "from 0 to its full size ({numref}`tbl-nb08-rates`).")
-    return (change(f"The bound of {label}", at_zero, full, digits=BOUND_DIGITS)
-            + " as the $|\\dot l|$ box grows from 0 to its full size ({numref}`tbl-nb08-rates`).")
+        return f"The bound of {label} stays at {bound_text(full)}" + grows
+    return change(f"The bound of {label}", at_zero, full, digits=BOUND_DIGITS) + grows
 
 
 def dense_grid_sentence(slowest, certified, n_grid, ld_zero_width):
@@ -577,7 +580,8 @@ def runs_text(costs, steps):
     best = recommend({n: c.bounds[n] for n in ["theorem1", *sched]}, c.certified)
     lines = [design_bullet(n, th1, c.lqr_limit, c.bounds[n], c.gap[n], worst[n],
                            worst["theorem1"], c.slowest, c.fastest, gain_peak[n],
-                           gain_unit[n], iae, peak, n in c.not_improved) for n in sched]
+                           gain_unit[n], iae, peak, n in c.not_improved, n == sched[0])
+             for n in sched]
     lines.append(settling_bullet(sched, {n: m[0]["settling_time"]
                                          for n, m in s.metrics.items()}, c.bounds))
     lines.append(mrac_bullet(s.mrac_change))
