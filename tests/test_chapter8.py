@@ -634,3 +634,19 @@ def test_toward_lqr_lines_a_gain_that_stays_at_theorem1():
 def test_solver_passes_not_certified_in_words():
     assert figures._passes([{"status": "optimal"}] * 10, solved=False) == (
         "not certified in ten passes (" + ", ".join(["optimal"] * 10) + ")")
+
+
+def test_common_P_words_say_a_failed_search_is_no_proof():
+    """§8.5's prose printed the solver's log ("Clarabel status infeasible, not a certificate")."""
+    def steps(common_P):
+        return study.Steps({}, {}, {}, {}, {}, common_P, {}, None)
+    both = steps({"common": "found (grid margin 1)",
+                  "pdlf": "not found (Clarabel status infeasible, not a certificate)"})
+    assert both.common_P_found("common") and not both.common_P_found("pdlf")
+    text = figures.common_P_words(both)
+    assert text == ("one was found for $K(l)$, common $X$; the solver found none for $K(l)$, "
+                    "$X(l)$ (a failed search, not a proof that none exists)")
+    assert "Clarabel" not in text and "status" not in text
+    assert figures.common_P_words(steps({"pdlf": "found (grid margin 0.5)"})) == (
+        "one was found for $K(l)$, $X(l)$")
+    assert figures.common_P_words(steps({})) == "no scheduled design was run"

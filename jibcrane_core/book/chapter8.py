@@ -592,7 +592,7 @@ def runs_text(costs, steps):
     if not_ok:  # reported, never asserted
         lines.append("* Runs that did not end normally: " + "; ".join(
             f"{LABELS[n]} {', '.join(st)}" for n, st in not_ok.items()) + ".")
-    has_P = {n: s.common_P.get(n[len("scheduled_"):], "").startswith("found") for n in sched}
+    has_P = {n: s.common_P_found(n[len("scheduled_"):]) for n in sched}
     unstable = {n: (len(pts), c.n_grid, bool(np.all(pts[:, 1] != 0)))
                 for n, pts in c.unstable_points.items()}
     choice = recommendation(best, c.bounds, c.gap, worst, c.fastest, has_P, gain_peak,

@@ -29,7 +29,7 @@ from .wording import NUMBER_WORDS, PERCENT_FLOOR, Readout, count_phrase, join, n
 __all__ = ["bounds_table", "poles_table", "toward_lqr_table", "WAYS", "toward_lqr_lines",
            "rate_table", "steps_table", "OFF_SCALE", "off_scale_notes", "ltv_figure",
            "gains_figure", "steps_figure", "scheduling_verdict", "glue_numbers", "results",
-           "reproducibility", "margin_text", "certificates", "reading_text"]
+           "reproducibility", "margin_text", "certificates", "reading_text", "common_P_words"]
 
 def _gap_cell(fraction):
     """A gap closed [%] as the text says it (:func:`chapter8.gap_percent`), with its sign."""
@@ -340,8 +340,7 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
             "nb08-hoist-T": s.profile.duration,
             "nb08-mrac-change-theorem1": 100 * s.mrac_change["theorem1"],
             # Markdown: the design names as the text writes them ({glue:md}`...:myst`)
-            "nb08-commonP": Markdown("; ".join(f"{LABELS[f'scheduled_{d}']}: {t}"
-                                               for d, t in s.common_P.items())),
+            "nb08-commonP": Markdown(common_P_words(s)),
             "nb08-dense-verdict": ("stable at every grid point"
                                    if all(c.slowest[n] < 0 for n in c.names if c.certified[n])
                                    else "not stable at every grid point"),
@@ -494,6 +493,18 @@ def _passes(attempts, solved=True):
     return (f"{'solved' if solved else 'not certified'} in "
             f"{NUMBER_WORDS[n] if n < len(NUMBER_WORDS) else n} "
             f"pass{'' if n == 1 else 'es'} ({statuses})")
+
+
+def common_P_words(steps):
+    """§8.5's words for whether a common ``P`` of eq. (15) was found on a grid of lengths, per
+    scheduled design (the solver's records are in :func:`reproducibility`)."""
+    found = {True: [], False: []}
+    for d in steps.common_P:
+        found[steps.common_P_found(d)].append(LABELS[f"scheduled_{d}"])
+    parts = ([f"one was found for {join(found[True])}"] if found[True] else []) + (
+        [f"the solver found none for {join(found[False])} (a failed search, not a proof that "
+         "none exists)"] if found[False] else [])
+    return "; ".join(parts) if parts else "no scheduled design was run"
 
 
 def reproducibility(record, controllers, costs, steps, rate_notes):

@@ -294,6 +294,11 @@ class Steps:
         return book_designs.readout({n: m[1]["iae"] for n, m in self.metrics.items()},
                                     lambda v: metric_quantity(v, "m s"))
 
+    def common_P_found(self, schedule):
+        """Whether a common ``P`` of eq. (15) was found on the grid for ``schedule``
+        ("common", "pdlf"); a search that found none is no proof that none exists."""
+        return self.common_P.get(schedule, "").startswith("found")
+
 
 def step_runs(params, box, controllers, record, costs, r, t_final, gamma_s, sigma):
     """Chapter 5's step while the rope is lowered, three runs per design (module notes).
