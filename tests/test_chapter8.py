@@ -514,7 +514,7 @@ def test_gains_figure_keeps_an_off_scale_design_visible_at_the_edge():
         notes[j] = sorted(t.get_text() for t in a.texts)
     assert notes[0] == ["off scale: up to 160 A/m"] and notes[1] == ["off scale: up to 400 A/rad"]
     assert notes[2] == notes[3] == []  # in scale: drawn solid, no note
-    assert notes[4] == ["off scale: down to −39 A/(m s)"]
+    assert notes[4] == ["off scale: down to −39 A/(m\u00a0s)"]
     assert fig.axes[2].lines[2].get_linestyle() == "-"
     matplotlib.pyplot.close(fig)
 

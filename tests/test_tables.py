@@ -133,3 +133,9 @@ def test_a_cell_that_markdown_would_read_as_a_block_is_escaped(cell, shown):
     # chapter 9's "> 30" (not settled) printed as a block quote holding "30"
     md = table_markdown(pd.DataFrame({"t_s [s]": [cell]}), "Caption.", "tbl-x")
     assert md.splitlines()[-2] == "* - " + shown
+
+
+def test_a_gain_unit_of_two_factors_is_not_broken_across_lines():
+    # Table 8.3's narrow first column broke "[A s/m]" after "A" (a no-break space binds it)
+    assert all(" " not in u for u in GAIN_UNITS)
+    assert GAIN_UNITS[2] == "A\u00a0s/m" and GAIN_UNITS[4] == "A/(m\u00a0s)"

@@ -24,7 +24,7 @@ __all__ = ["book_table", "table_markdown", "in_book_notation", "GAIN_TEX", "GAIN
 #: The entries of ``K`` in ``u = -K x~``, ``x~ = [xi, gamma, xi_d, gamma_d, z]``, as typeset
 #: labels, and their units (``u`` in A, ``z`` = integral of ``r - y`` in m s).
 GAIN_TEX = (r"$K_\xi$", r"$K_\gamma$", r"$K_{\dot\xi}$", r"$K_{\dot\gamma}$", r"$K_I$")
-GAIN_UNITS = ("A/m", "A/rad", "A s/m", "A s/rad", "A/(m s)")
+GAIN_UNITS = ("A/m", "A/rad", "A\u00a0s/m", "A\u00a0s/rad", "A/(m\u00a0s)")  # no-break: one unit, one line
 
 #: Labels of tables: ``tbl-`` then lower-case words joined by '-', e.g. ``tbl-nb05-verdict``.
 TABLE_NAME = re.compile(r"^tbl-[a-z0-9]+(-[a-z0-9]+)*$")
