@@ -650,3 +650,19 @@ def test_common_P_words_say_a_failed_search_is_no_proof():
     assert figures.common_P_words(steps({"pdlf": "found (grid margin 0.5)"})) == (
         "one was found for $K(l)$, $X(l)$")
     assert figures.common_P_words(steps({})) == "no scheduled design was run"
+
+
+def test_reproducibility_lists_each_in_one_notation():
+    """The folded §8.6 mixed "0.0042" with "9.7 × 10⁻⁴" and "5.5 × 10⁻⁴" with "0.0055"."""
+    from types import SimpleNamespace as NS
+    costs = NS(not_solved={}, margins={}, equilibrated={}, interval={}, t_cost=25.0,
+               cost_tail={"frozen_lqr": 0.011, "theorem1": 0.0042, "scheduled_common": 9.7e-4})
+    steps = NS(common_P={}, h_used={"frozen_lqr": 0.0077, "theorem1": 0.1},
+               scan={"gamma_best": 5.5, "gamma_grid": [5.5e-4, 5.5e-3, 5.5],
+                     "metrics": {"iae": [7.648, 7.524, 4.088]}})
+    text = figures.reproducibility(NS(scheduled={}), {}, costs, steps, {})
+    _clean(text)
+    assert "frozen LQR 1.1 × 10⁻²; Theorem 1 4.2 × 10⁻³; $K(l)$, common $X$ 9.7 × 10⁻⁴." in text
+    assert "frozen LQR 0.0077 s; Theorem 1 0.10 s." in text
+    assert ("(best $\\gamma_s$ = 5.5): $\\gamma_s$ = 5.5 × 10⁻⁴: 7.648 m s; $\\gamma_s$ = "
+            "5.5 × 10⁻³: 7.524 m s; $\\gamma_s$ = 5.5: 4.088 m s.") in text

@@ -24,7 +24,8 @@ from .chapter8_study import N_TABLE, RATE_SCALES, T_COST_MAX, T_LTV_MAX
 from .designs import COLOURS, LABELS
 from .plots import column_figure
 from .tables import GAIN_TEX, GAIN_UNITS, book_table
-from .wording import NUMBER_WORDS, PERCENT_FLOOR, Readout, count_phrase, join, number, quantity
+from .wording import (NUMBER_WORDS, PERCENT_FLOOR, Readout, count_phrase, join, number,
+                      number_column, quantity)
 
 __all__ = ["bounds_table", "poles_table", "toward_lqr_table", "WAYS", "toward_lqr_lines",
            "rate_table", "steps_table", "OFF_SCALE", "off_scale_notes", "ltv_figure",
@@ -535,14 +536,18 @@ def reproducibility(record, controllers, costs, steps, rate_notes):
                + ".")  # "; " as the bullets above: the design labels hold commas
     out.append("* Common $P$ of eq. (15) on a grid: " + "; ".join(
         f"{sched(d)} {t}" for d, t in steps.common_P.items()) + ".")
+    # each list in one notation (number_column), computed results with their zeros
+    h = dict(zip(steps.h_used, number_column(list(steps.h_used.values()), 2, zeros=True)))
     out.append("* Mean step of the error-controlled integration: " + "; ".join(
-        f"{LABELS[n]} {quantity(h, 's', 2)}" for n, h in steps.h_used.items()) + ".")
+        f"{LABELS[n]} {t} s" for n, t in h.items()) + ".")
+    tail = number_column(list(costs.cost_tail.values()), 2, zeros=True)
     out.append(f"* Swept-$l$ cost over $T$ = {quantity(costs.t_cost, 's')}; the cost after $T$ "
                "(a bound; frozen LQR: a frozen estimate): " + "; ".join(
-                   f"{LABELS[n]} {number(v, 2)}" for n, v in costs.cost_tail.items()) + ".")
+                   f"{LABELS[n]} {t}" for n, t in zip(costs.cost_tail, tail)) + ".")
     scan = steps.scan
+    rates = number_column([*scan["gamma_grid"], scan["gamma_best"]], 2)
     out.append(f"* Theorem 1 + MRAC over chapter 5's rates, friction IAE (best "
-               f"$\\gamma_s$ = {number(scan['gamma_best'], 2)}): " + "; ".join(
-                   f"$\\gamma_s$ = {number(gs, 2)}: {step_text(iae, 'm s')}"
-                   for gs, iae in zip(scan["gamma_grid"], scan["metrics"]["iae"])) + ".")
+               f"$\\gamma_s$ = {rates[-1]}): " + "; ".join(
+                   f"$\\gamma_s$ = {gs}: {step_text(iae, 'm s')}"
+                   for gs, iae in zip(rates[:-1], scan["metrics"]["iae"])) + ".")
     return "\n".join(out)
