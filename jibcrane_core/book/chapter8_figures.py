@@ -325,14 +325,15 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
             out[f"nb08-bound-over-cost-{k}-text"] = ratio_text(c.bound_over_cost[n])
         if n in c.scheduled:  # both gaps in words, with their signs (for the introduction)
             out[f"nb08-gap-words-{k}"] = gap_in_both(c.gap[n], c.gap_cost[n])
-    tail = max(c.cost_tail[n] for n in c.names if c.certified[n])
+    worst_tail = max((n for n in c.names if c.certified[n]), key=c.cost_tail.get)
+    tail = c.cost_tail[worst_tail]
     out |= {"nb08-lqr-min": float(c.J_lqr.min()), "nb08-lqr-max": c.lqr_limit,
             "nb08-th1-over-lqr": float(c.bounds["theorem1"] / c.lqr_limit),
             "nb08-th1-over-lqr-text": ratio_text(c.bounds["theorem1"] / c.lqr_limit),
             "nb08-n-intervals": sc.N_CERTIFY_INTERVALS, "nb08-n-grid": c.n_grid,
             "nb08-n-lengths": len(c.l), "nb08-t-cost": c.t_cost, "nb08-t-cost-max": T_COST_MAX,
             "nb08-t-ltv-max": T_LTV_MAX, "nb08-cost-tail-max": tail,
-            "nb08-cost-tail-max-text": number(tail, 2), "nb08-n-table": N_TABLE,
+            "nb08-cost-tail-max-text": _tail_texts(c)[worst_tail], "nb08-n-table": N_TABLE,
             "nb08-t-ltv": float(next(iter(ltv.values()))["t"][-1]) if ltv else 0.0,
             "nb08-ltv-xi0": cl.LTV_INITIAL_STATE[0], "nb08-ltv-gamma0": cl.LTV_INITIAL_STATE[1],
             "nb08-hoist-l0": s.profile.l_start, "nb08-hoist-l1": s.profile.l_end,
@@ -496,6 +497,12 @@ def _passes(attempts, solved=True):
             f"pass{'' if n == 1 else 'es'} ({statuses})")
 
 
+def _tail_texts(costs):
+    """The costs after the horizon by design, in one notation (§8.1 quotes the largest)."""
+    return dict(zip(costs.cost_tail, number_column(list(costs.cost_tail.values()), 2,
+                                                   zeros=True)))
+
+
 def common_P_words(steps):
     """§8.5's words for whether a common ``P`` of eq. (15) was found on a grid of lengths, per
     scheduled design (the solver's records are in :func:`reproducibility`)."""
@@ -540,10 +547,9 @@ def reproducibility(record, controllers, costs, steps, rate_notes):
     h = dict(zip(steps.h_used, number_column(list(steps.h_used.values()), 2, zeros=True)))
     out.append("* Mean step of the error-controlled integration: " + "; ".join(
         f"{LABELS[n]} {t} s" for n, t in h.items()) + ".")
-    tail = number_column(list(costs.cost_tail.values()), 2, zeros=True)
     out.append(f"* Swept-$l$ cost over $T$ = {quantity(costs.t_cost, 's')}; the cost after $T$ "
                "(a bound; frozen LQR: a frozen estimate): " + "; ".join(
-                   f"{LABELS[n]} {t}" for n, t in zip(costs.cost_tail, tail)) + ".")
+                   f"{LABELS[n]} {t}" for n, t in _tail_texts(costs).items()) + ".")
     scan = steps.scan
     rates = number_column([*scan["gamma_grid"], scan["gamma_best"]], 2)
     out.append(f"* Theorem 1 + MRAC over chapter 5's rates, friction IAE (best "
