@@ -551,9 +551,9 @@ def reproducibility(record, controllers, costs, steps, rate_notes):
                "(a bound; frozen LQR: a frozen estimate): " + "; ".join(
                    f"{LABELS[n]} {t}" for n, t in _tail_texts(costs).items()) + ".")
     scan = steps.scan
-    rates = number_column([*scan["gamma_grid"], scan["gamma_best"]], 2)
-    out.append(f"* Theorem 1 + MRAC over chapter 5's rates, friction IAE (best "
-               f"$\\gamma_s$ = {rates[-1]}): " + "; ".join(
+    out.append(f"* Theorem 1 + MRAC over chapter 5's rates, friction IAE (best "  # as in §8.5
+               f"$\\gamma_s$ = {number(scan['gamma_best'], 2)}): " + "; ".join(
                    f"$\\gamma_s$ = {gs}: {step_text(iae, 'm s')}"
-                   for gs, iae in zip(rates[:-1], scan["metrics"]["iae"])) + ".")
+                   for gs, iae in zip(number_column(scan["gamma_grid"], 2),
+                                      scan["metrics"]["iae"])) + ".")
     return "\n".join(out)
