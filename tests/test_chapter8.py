@@ -123,6 +123,33 @@ def test_design_bullet_significant_digits_and_unstable_pole():
     assert "frozen LQR's poles reach from 23 1/s (unstable)" in text and "7.49 × 10⁻⁴ A/rad" in text
 
 
+def test_design_bullets_quote_theorem1_and_frozen_lqr_once():
+    """§8.5 repeated Theorem 1's pole and IAE and frozen LQR's poles in every bullet."""
+    args = (23970.0, 2785.0, 7717.0, 0.77, 3664.0, 6599.0,
+            {"frozen_lqr": -0.223, "theorem1": -0.275, "scheduled_pdlf": -0.246},
+            {"frozen_lqr": -1679.0, "scheduled_pdlf": -139.0}, 7.49, "A/rad",
+            {"scheduled_pdlf": 2.303, "theorem1": 7.704},
+            {"scheduled_pdlf": 0.193, "theorem1": 0.1821})
+    first = c8.design_bullet("scheduled_pdlf", *args)
+    later = c8.design_bullet("scheduled_pdlf", *args, first=False)
+    for text in (first, later):
+        _clean(text)
+        assert "−0.246 1/s" in text and "2.303 m s" in text and "Its bound is 7717" in text
+    for quoted in ("Theorem 1's slowest is −0.275 1/s", "Theorem 1 reaches 7.704 m s",
+                   "frozen LQR's poles reach from", "23970 for Theorem 1"):
+        assert quoted in first and quoted not in later
+    assert "Its bound is 7717. At a frozen length its actual cost is at most 3664. On" in later
+
+
+def test_reading_paragraph_names_the_rate_boxes_once():
+    cols = {"scheduled_common": (11510.0, 20450.0, False, False),
+            "scheduled_pdlf": (5519.0, 7717.0, False, False)}
+    text = c8.reading_paragraph({n: 0.5 for n in SCHED}, {n: 0.5 for n in SCHED}, cols)
+    _clean(text)
+    assert text.count("box grows from 0 to its full size") == 1
+    assert "7717 (+40 %) over the same range of boxes." in text
+
+
 def test_settling_bullet_unbounded_and_zero_change():
     ts = {"theorem1": 15.34, "scheduled_common": INF, "scheduled_pdlf": 15.34,
           "frozen_lqr": 18.0}
@@ -139,8 +166,8 @@ def test_settling_bullet_every_design_settles_and_none_does():
           "frozen_lqr": 17.97}
     bounds = {"theorem1": 23970.0, "scheduled_common": 20447.0, "scheduled_pdlf": 7717.0}
     assert c8.settling_bullet(SCHED, ts, bounds) == (
-        "* Without friction the load settles at 15.34 s with Theorem 1, 13.31 s with $K(l)$, "
-        "common $X$, 14.56 s with $K(l)$, $X(l)$ and 17.97 s with frozen LQR. Relative to Theorem "
+        "* Without friction the load settles with Theorem 1 in 15.34 s, with $K(l)$, common $X$ "
+        "in 13.31 s, with $K(l)$, $X(l)$ in 14.56 s and with frozen LQR in 17.97 s. Relative to Theorem "
         "1, $K(l)$, common $X$ lowers the bound by 15 % and shortens the settling time by 13 %; "
         "$K(l)$, $X(l)$ lowers the bound by 68 % and shortens the settling time by 5.1 %.")
     slower = c8.settling_bullet(SCHED, dict(ts, scheduled_pdlf=17.0),
@@ -487,7 +514,7 @@ def test_gains_figure_keeps_an_off_scale_design_visible_at_the_edge():
         notes[j] = sorted(t.get_text() for t in a.texts)
     assert notes[0] == ["off scale: up to 160 A/m"] and notes[1] == ["off scale: up to 400 A/rad"]
     assert notes[2] == notes[3] == []  # in scale: drawn solid, no note
-    assert notes[4] == ["off scale: down to −39 A/(m s)"]
+    assert notes[4] == ["off scale: down to −39 A/(m\u00a0s)"]
     assert fig.axes[2].lines[2].get_linestyle() == "-"
     matplotlib.pyplot.close(fig)
 
@@ -543,6 +570,24 @@ def test_margin_text_says_which_margin_certifies():
     assert "D M D" in figures.margin_text(-1.6e-16, 3.1e-9, tex=False)
 
 
+def test_certificates_show_one_item_per_line_under_each_design():
+    """The §8.1 readout: one line per item (a line of all items overflowed the column), the
+    equilibrated margin on its own line when the raw one is at rounding level."""
+    from types import SimpleNamespace as NS
+
+    def design(raw, eq):
+        return NS(cost_bound=20450.3, info=NS(worst_margin=raw, worst_equilibrated_margin=eq,
+                                              margins={"vertex 1": raw, "interval 3": 2.5e-8}))
+    record = NS(scheduled={"common": design(2.5e-9, 4e-7), "pdlf": design(-1.6e-16, 3.1e-9)})
+    lines = repr(figures.certificates(record)).split("\n")
+    assert lines[:4] == ["K(l), common X:", "  bound trace Z: 20450",
+                         "  smallest LMI margin: 2.5 × 10⁻⁹",
+                         "  smallest interval margin: 2.5 × 10⁻⁸"]
+    assert "  smallest LMI margin: −1.6 × 10⁻¹⁶ (rounding level)" in lines
+    assert "  smallest margin of the equilibrated blocks D M D (certifies): 3.1 × 10⁻⁹" in lines
+    assert max(map(len, lines)) <= 84
+
+
 def test_not_improved_design_is_a_solver_failure_not_a_property_of_the_method():
     """Set A: the X(l) solve fell back to Theorem 1's point; "closes none of the gap" read as
     a property of scheduling X(l), which contains the common-X design."""
@@ -589,3 +634,35 @@ def test_toward_lqr_lines_a_gain_that_stays_at_theorem1():
 def test_solver_passes_not_certified_in_words():
     assert figures._passes([{"status": "optimal"}] * 10, solved=False) == (
         "not certified in ten passes (" + ", ".join(["optimal"] * 10) + ")")
+
+
+def test_common_P_words_say_a_failed_search_is_no_proof():
+    """§8.5's prose printed the solver's log ("Clarabel status infeasible, not a certificate")."""
+    def steps(common_P):
+        return study.Steps({}, {}, {}, {}, {}, common_P, {}, None)
+    both = steps({"common": "found (grid margin 1)",
+                  "pdlf": "not found (Clarabel status infeasible, not a certificate)"})
+    assert both.common_P_found("common") and not both.common_P_found("pdlf")
+    text = figures.common_P_words(both)
+    assert text == ("one was found for $K(l)$, common $X$; the solver found none for $K(l)$, "
+                    "$X(l)$ (a failed search, not a proof that none exists)")
+    assert "Clarabel" not in text and "status" not in text
+    assert figures.common_P_words(steps({"pdlf": "found (grid margin 0.5)"})) == (
+        "one was found for $K(l)$, $X(l)$")
+    assert figures.common_P_words(steps({})) == "no scheduled design was run"
+
+
+def test_reproducibility_lists_each_in_one_notation():
+    """The folded §8.6 mixed "0.0042" with "9.7 × 10⁻⁴" and "5.5 × 10⁻⁴" with "0.0055"."""
+    from types import SimpleNamespace as NS
+    costs = NS(not_solved={}, margins={}, equilibrated={}, interval={}, t_cost=25.0,
+               cost_tail={"frozen_lqr": 0.011, "theorem1": 0.0042, "scheduled_common": 9.7e-4})
+    steps = NS(common_P={}, h_used={"frozen_lqr": 0.0077, "theorem1": 0.1},
+               scan={"gamma_best": 5.5, "gamma_grid": [5.5e-4, 5.5e-3, 5.5],
+                     "metrics": {"iae": [7.648, 7.524, 4.088]}})
+    text = figures.reproducibility(NS(scheduled={}), {}, costs, steps, {})
+    _clean(text)
+    assert "frozen LQR 1.1 × 10⁻²; Theorem 1 4.2 × 10⁻³; $K(l)$, common $X$ 9.7 × 10⁻⁴." in text
+    assert "frozen LQR 0.0077 s; Theorem 1 0.10 s." in text
+    assert ("(best $\\gamma_s$ = 5.5): $\\gamma_s$ = 5.5 × 10⁻⁴: 7.648 m s; $\\gamma_s$ = "
+            "5.5 × 10⁻³: 7.524 m s; $\\gamma_s$ = 5.5: 4.088 m s.") in text

@@ -24,12 +24,13 @@ from .chapter8_study import N_TABLE, RATE_SCALES, T_COST_MAX, T_LTV_MAX
 from .designs import COLOURS, LABELS
 from .plots import column_figure
 from .tables import GAIN_TEX, GAIN_UNITS, book_table
-from .wording import NUMBER_WORDS, PERCENT_FLOOR, Readout, count_phrase, join, number, quantity
+from .wording import (NUMBER_WORDS, PERCENT_FLOOR, Readout, count_phrase, join, number,
+                      number_column, quantity)
 
 __all__ = ["bounds_table", "poles_table", "toward_lqr_table", "WAYS", "toward_lqr_lines",
            "rate_table", "steps_table", "OFF_SCALE", "off_scale_notes", "ltv_figure",
            "gains_figure", "steps_figure", "scheduling_verdict", "glue_numbers", "results",
-           "reproducibility", "margin_text", "certificates", "reading_text"]
+           "reproducibility", "margin_text", "certificates", "reading_text", "common_P_words"]
 
 def _gap_cell(fraction):
     """A gap closed [%] as the text says it (:func:`chapter8.gap_percent`), with its sign."""
@@ -125,7 +126,7 @@ def toward_lqr_lines(toward):
         parts = [f"{w} in {join(e)}" for w, e in groups.items() if e]
         lines.append(f"* **{LABELS[n]}** " + "; ".join(parts) + ". It ends closer to the LQR "
                      f"gain than Theorem 1 in {count_phrase(int((dist < 1).sum()), 5, 'entries')}.")
-    return "Per gain entry (fractions in brackets):\n\n" + "\n".join(lines)
+    return "Per gain entry (fractions in parentheses):\n\n" + "\n".join(lines)
 
 def rate_table(rows, schedules, lqr_limit):
     """Table 8.4: the bounds with the ``l'``, ``l''`` bounds scaled."""
@@ -269,7 +270,7 @@ def gains_figure(costs, toward):
     bar.yaxis.set_major_formatter(mticker.FuncFormatter(lambda v, _: number(v, 2)))
     bar.yaxis.set_minor_formatter(mticker.NullFormatter())
     bar.set(ylabel="ratio [–]")
-    bar.set_title("distance to LQR / Theorem 1's", fontsize=10)
+    bar.set_title("distance to LQR / Theorem 1’s", fontsize=10)
     bar.grid(alpha=0.3, axis="y")
     fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="lower center", ncol=2,
                fontsize=9, bbox_to_anchor=(0.5, 1.0))
@@ -324,14 +325,15 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
             out[f"nb08-bound-over-cost-{k}-text"] = ratio_text(c.bound_over_cost[n])
         if n in c.scheduled:  # both gaps in words, with their signs (for the introduction)
             out[f"nb08-gap-words-{k}"] = gap_in_both(c.gap[n], c.gap_cost[n])
-    tail = max(c.cost_tail[n] for n in c.names if c.certified[n])
+    worst_tail = max((n for n in c.names if c.certified[n]), key=c.cost_tail.get)
+    tail = c.cost_tail[worst_tail]
     out |= {"nb08-lqr-min": float(c.J_lqr.min()), "nb08-lqr-max": c.lqr_limit,
             "nb08-th1-over-lqr": float(c.bounds["theorem1"] / c.lqr_limit),
             "nb08-th1-over-lqr-text": ratio_text(c.bounds["theorem1"] / c.lqr_limit),
             "nb08-n-intervals": sc.N_CERTIFY_INTERVALS, "nb08-n-grid": c.n_grid,
             "nb08-n-lengths": len(c.l), "nb08-t-cost": c.t_cost, "nb08-t-cost-max": T_COST_MAX,
             "nb08-t-ltv-max": T_LTV_MAX, "nb08-cost-tail-max": tail,
-            "nb08-cost-tail-max-text": number(tail, 2), "nb08-n-table": N_TABLE,
+            "nb08-cost-tail-max-text": _tail_texts(c)[worst_tail], "nb08-n-table": N_TABLE,
             "nb08-t-ltv": float(next(iter(ltv.values()))["t"][-1]) if ltv else 0.0,
             "nb08-ltv-xi0": cl.LTV_INITIAL_STATE[0], "nb08-ltv-gamma0": cl.LTV_INITIAL_STATE[1],
             "nb08-hoist-l0": s.profile.l_start, "nb08-hoist-l1": s.profile.l_end,
@@ -340,8 +342,7 @@ def glue_numbers(costs, ltv, steps, rates, schedules):
             "nb08-hoist-T": s.profile.duration,
             "nb08-mrac-change-theorem1": 100 * s.mrac_change["theorem1"],
             # Markdown: the design names as the text writes them ({glue:md}`...:myst`)
-            "nb08-commonP": Markdown("; ".join(f"{LABELS[f'scheduled_{d}']}: {t}"
-                                               for d, t in s.common_P.items())),
+            "nb08-commonP": Markdown(common_P_words(s)),
             "nb08-dense-verdict": ("stable at every grid point"
                                    if all(c.slowest[n] < 0 for n in c.names if c.certified[n])
                                    else "not stable at every grid point"),
@@ -439,28 +440,38 @@ def margin_text(raw, equilibrated, tex=True):
     on a block graded over many decades) the margin of the equilibrated blocks ``D M D`` the
     certificate rests on (:func:`~jibcrane_core.mathematics.certify.margin_summary`).
     """
-    if raw > 0 or not equilibrated > 0:
+    if not _on_equilibrated(raw, equilibrated):
         return number(raw, 2)
     dmd = "$DMD$" if tex else "D M D"
     return (f"{number(raw, 2)} (rounding level; certified on the equilibrated blocks {dmd}, "
             f"whose smallest margin is {number(equilibrated, 2)})")
 
 
+def _on_equilibrated(raw, equilibrated):
+    """Whether a certificate rests on the equilibrated blocks: the raw margin is not positive
+    (rounding level), the equilibrated one is (:func:`margin_text`)."""
+    return not raw > 0 and equilibrated > 0
+
+
 def certificates(record):
-    """Each scheduled design's bound and certificate in words: the smallest margin of its LMIs
-    re-evaluated with numpy at the returned point (positive: met) and of its intervals."""
+    """Each scheduled design's bound and certificate in words, one item per line under the
+    design: the smallest margin of its LMIs re-evaluated with numpy at the returned point
+    (positive: met; at rounding level, that of the equilibrated blocks, which certifies) and
+    of its intervals."""
     out = {}
     for d, r_ in record.scheduled.items():
         if isinstance(r_, str):
             out[sc.DESIGN_LABELS[d]] = r_
             continue
-        interval = min(v for k, v in r_.info.margins.items() if k.startswith("interval"))
-        margin = margin_text(r_.info.worst_margin, r_.info.worst_equilibrated_margin,
-                             tex=False)
-        out[sc.DESIGN_LABELS[d]] = (f"bound trace Z {bound_text(r_.cost_bound)}, smallest LMI "
-                                    f"margin {margin}, smallest interval margin "
-                                    f"{number(interval, 2)}")
-    return Readout(out)  # one line per design, as a reader reads it
+        raw, eq = r_.info.worst_margin, r_.info.worst_equilibrated_margin
+        items = {"bound trace Z": bound_text(r_.cost_bound), "smallest LMI margin": number(raw, 2)}
+        if _on_equilibrated(raw, eq):
+            items["smallest LMI margin"] += " (rounding level)"
+            items["smallest margin of the equilibrated blocks D M D (certifies)"] = number(eq, 2)
+        items["smallest interval margin"] = number(
+            min(v for k, v in r_.info.margins.items() if k.startswith("interval")), 2)
+        out[sc.DESIGN_LABELS[d]] = Readout(items)
+    return Readout(out)  # the items of a design under its name, each line fits the column
 
 
 def reading_text(costs, rates, box, schedules, rate_notes=()):
@@ -484,6 +495,24 @@ def _passes(attempts, solved=True):
     return (f"{'solved' if solved else 'not certified'} in "
             f"{NUMBER_WORDS[n] if n < len(NUMBER_WORDS) else n} "
             f"pass{'' if n == 1 else 'es'} ({statuses})")
+
+
+def _tail_texts(costs):
+    """The costs after the horizon by design, in one notation (§8.1 quotes the largest)."""
+    return dict(zip(costs.cost_tail, number_column(list(costs.cost_tail.values()), 2,
+                                                   zeros=True)))
+
+
+def common_P_words(steps):
+    """§8.5's words for whether a common ``P`` of eq. (15) was found on a grid of lengths, per
+    scheduled design (the solver's records are in :func:`reproducibility`)."""
+    found = {True: [], False: []}
+    for d in steps.common_P:
+        found[steps.common_P_found(d)].append(LABELS[f"scheduled_{d}"])
+    parts = ([f"one was found for {join(found[True])}"] if found[True] else []) + (
+        [f"the solver found none for {join(found[False])} (a failed search, not a proof that "
+         "none exists)"] if found[False] else [])
+    return "; ".join(parts) if parts else "no scheduled design was run"
 
 
 def reproducibility(record, controllers, costs, steps, rate_notes):
@@ -514,14 +543,17 @@ def reproducibility(record, controllers, costs, steps, rate_notes):
                + ".")  # "; " as the bullets above: the design labels hold commas
     out.append("* Common $P$ of eq. (15) on a grid: " + "; ".join(
         f"{sched(d)} {t}" for d, t in steps.common_P.items()) + ".")
+    # each list in one notation (number_column), computed results with their zeros
+    h = dict(zip(steps.h_used, number_column(list(steps.h_used.values()), 2, zeros=True)))
     out.append("* Mean step of the error-controlled integration: " + "; ".join(
-        f"{LABELS[n]} {quantity(h, 's', 2)}" for n, h in steps.h_used.items()) + ".")
+        f"{LABELS[n]} {t} s" for n, t in h.items()) + ".")
     out.append(f"* Swept-$l$ cost over $T$ = {quantity(costs.t_cost, 's')}; the cost after $T$ "
                "(a bound; frozen LQR: a frozen estimate): " + "; ".join(
-                   f"{LABELS[n]} {number(v, 2)}" for n, v in costs.cost_tail.items()) + ".")
+                   f"{LABELS[n]} {t}" for n, t in _tail_texts(costs).items()) + ".")
     scan = steps.scan
-    out.append(f"* Theorem 1 + MRAC over chapter 5's rates, friction IAE (best "
+    out.append(f"* Theorem 1 + MRAC over chapter 5's rates, friction IAE (best "  # as in §8.5
                f"$\\gamma_s$ = {number(scan['gamma_best'], 2)}): " + "; ".join(
-                   f"$\\gamma_s$ = {number(gs, 2)}: {step_text(iae, 'm s')}"
-                   for gs, iae in zip(scan["gamma_grid"], scan["metrics"]["iae"])) + ".")
+                   f"$\\gamma_s$ = {gs}: {step_text(iae, 'm s')}"
+                   for gs, iae in zip(number_column(scan["gamma_grid"], 2),
+                                      scan["metrics"]["iae"])) + ".")
     return "\n".join(out)
