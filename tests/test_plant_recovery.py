@@ -156,8 +156,10 @@ def test_fit_numbers_against_hand_computed_ratios():
                _sample(None, "infeasible")]
     n = chapter7.fit_numbers({"m_j": 2.5, "m_p": 0.5, "k_t": 40.0}, K_fit, samples)
     assert n["mu"] == pytest.approx(0.2) and n["b"] == pytest.approx(40.0 / 2.0)
-    assert n["err-kg"] == pytest.approx(-75.0) and n["err-kg-text"] == "−75\u00a0%"
+    assert n["err-kg"] == pytest.approx(-75.0) and n["err-kg-text"] == "−75.0\u00a0%"
     assert n["max-err-4"] == pytest.approx(6.0)
+    # computed results keep their zeros in the sentences the introduction quotes
+    assert n["max-err-4-text"] == "6.00" and n["r-g-paper-text"] == "12.5"
     ratio_paper = PAPER_K[1] / abs(PAPER_K[4])
     assert n["r-g-paper"] == pytest.approx(ratio_paper)
     # the best fit counts too: its shape is 0.25 / 1.06 of the paper's, above the samples'
@@ -179,8 +181,8 @@ def test_fit_paragraph_cases():
     every = chapter7.fit_paragraph(plant, PAPER * 1.02, BOUNDS)
     assert "All five gains are matched within 10 %" in every and "bound" not in every
     some = chapter7.fit_paragraph(plant, PAPER * [1.05, 0.25, 1.04, 1.02, 1.06], BOUNDS)
-    assert "Four of the five gains" in some and "matched within 6 %" in some
-    assert "$K_\\gamma$ is off by −75 %" in some and "4 times the fit's" in some
+    assert "Four of the five gains" in some and "matched within 6.00 %" in some
+    assert "$K_\\gamma$ is off by −75.0 %" in some and "4.0 times the fit's" in some
     assert "None of the five gains" in chapter7.fit_paragraph(plant, PAPER * 3, BOUNDS)
     flipped = chapter7.fit_paragraph({**plant, "m_p": 0.025, "k_t": 200.0},
                                      PAPER * [-1, 1, 1, 1, 1], BOUNDS)
@@ -191,7 +193,7 @@ def test_fit_paragraph_cases():
 
 def test_shape_paragraph_cases():
     close = chapter7.shape_paragraph(PAPER * [1.0, 0.25, 1.0, 1.0, 1.0], 2.9)
-    assert "close to" in close and "evidence" in close and "reaches only 2.9" in close
+    assert "close to" in close and "evidence" in close and "reaches only 2.90" in close
     assert "But $K_\\gamma" in close
     far_short = chapter7.shape_paragraph(PAPER * [2.0, 1.0, 1.0, 1.0, 1.0], 2.9)
     # after "far from" a second shortfall is no contrast (issue 35: "far from ... But")
@@ -208,11 +210,12 @@ def test_shape_paragraph_judges_each_ratio_on_its_own_and_says_the_sign():
     paper's positive 12.5 is of the opposite sign, not "only" smaller."""
     one = chapter7.shape_paragraph(PAPER * [1.05, 1.0, 0.5, 1.0, 1.0], 5.4)
     assert "$K_\\xi/|K_I|$ = 5.01 is close to the paper's 4.78" in one
-    assert "but $K_{\\dot\\xi}/|K_I|$ = 2.6 is far from the paper's 5.2" in one
+    # computed ratios keep their zeros (issue 35: "the paper's 4.78 and 5.2")
+    assert "but $K_{\\dot\\xi}/|K_I|$ = 2.60 is far from the paper's 5.20" in one
     assert "far from the paper's 4.78" not in one and "evidence" not in one
     other = chapter7.shape_paragraph(PAPER * [3.0, 1.0, 1.02, 1.0, 1.0], 5.4)
     assert other.index("$K_{\\dot\\xi}/|K_I|$ =") < other.index("$K_\\xi/|K_I|$ =")
-    assert "is close to the paper's 5.2" in other
+    assert "is close to the paper's 5.20" in other
     opposite = chapter7.shape_paragraph(PAPER * [3.0, 1.0, 3.0, 1.0, 1.0], -1270.0)
     assert "reaches only" not in opposite
     assert "$K_\\gamma/|K_I|$ has the opposite sign to the paper's 12.5" in opposite
@@ -320,7 +323,7 @@ def _study(spreads=((0.03, 0.07, 0.02, 0.001, 0.04),) * 2, errors=None):
 def test_tie_break_paragraph_cases():
     rel = np.array([0.05, -0.75, 0.04, 0.03, -0.06])
     text = chapter7.tie_break_paragraph(_study(), rel)
-    assert "moves $K_\\gamma$ by 7 %" in text and "far below" in text
+    assert "moves $K_\\gamma$ by 7.0 %" in text and "far below" in text
     # the spread runs over the certified slacks: from the optimum (rho = 0) to 0.1 %
     assert "etting the bound rise from the optimum to 0.1 % above it" in text
     # the same span at both plants: one sentence naming both, not the sentence twice
@@ -337,22 +340,24 @@ def test_tie_break_paragraph_cases():
 def test_readings_paragraph_picks_the_lowest_cost_and_names_a_failed_reading():
     text = chapter7_readings.readings_paragraph(_study())
     assert "lowest fit cost (sum of squared relative errors) is “γ in degrees”" in text
+    # the costs in a sentence, as Table 7.6 prints them (issue 35: "(fit costs: SI units, ...")
+    assert "“γ in degrees”, at 0.300, against 0.570 to 0.900 for the others." in text
     failed = chapter7_readings.readings_paragraph(_study(errors={"error": "none", "evaluations": 0}))
-    assert "is “SI units, as printed”" in failed
+    assert "is “SI units, as printed”, at 0.570, against 0.900 for the other reading." in failed
     assert "“γ in degrees” no plant gave a certified $K$" in failed
     # the K_gamma error with its sign, as Table 7.6 prints it (the record's -0.75: below)
-    assert "“eq. (31) lists √Q” $K_\\gamma$ is 75 % below the paper's" in text
-    assert "off by up to −6 % ($K_I$)" in text
+    assert "“eq. (31) lists √Q” $K_\\gamma$ is 75.0 % below the paper's" in text
+    assert "off by up to −6.00 % ($K_I$)" in text
 
 
 def test_relative_words_keep_the_sign_of_the_error():
     """Below or above the paper's as the signed error says, for positive and negative gains;
     a gain of the other sign is named so, not as a percentage below."""
     g = "$K_\\gamma$"
-    assert chapter7_readings.relative_words(-0.03, 0.2957, g) == f"{g} is 3 % below the paper's"
-    assert chapter7_readings.relative_words(0.053, 0.1127, g) == f"{g} is 5.3 % above the paper's"
+    assert chapter7_readings.relative_words(-0.03, 0.2957, g) == f"{g} is 3.00 % below the paper's"
+    assert chapter7_readings.relative_words(0.053, 0.1127, g) == f"{g} is 5.30 % above the paper's"
     # K_I < 0: -5.7 % is a more negative gain, below the paper's in value
-    assert chapter7_readings.relative_words(-0.057, -0.0236, g) == f"{g} is 5.7 % below the paper's"
+    assert chapter7_readings.relative_words(-0.057, -0.0236, g) == f"{g} is 5.70 % below the paper's"
     assert chapter7_readings.relative_words(-1.04, 0.2957, g) == \
         f"{g} has the opposite sign to the paper's (−104 %)"
     assert chapter7_readings.relative_words(1.5, -0.0236, g).startswith(f"{g} has the opposite sign")
@@ -440,7 +445,8 @@ def test_singular_values_and_plant_have_one_rounding_in_tables_and_prose():
     cells = sens.data.replace("\xa0", " ")
     assert all(number(v, chapter7.SINGULAR_VALUE_DIGITS) in cells for v in sv)
     plant = {"m_j": 2.5, "m_p": 0.025, "k_t": 45.0312}
-    assert chapter7.plant_line(plant) == "m_j = 2.5 kg, m_p = 0.025 kg, k_t = 45.03 N/A"
+    # a printed output is plain text: subscripts in Unicode, no Python names (issue 35)
+    assert chapter7.plant_line(plant) == "mⱼ = 2.5 kg, mₚ = 0.025 kg, kₜ = 45.03 N/A"
     paragraph = chapter7.fit_paragraph(plant, PAPER * 1.02, BOUNDS)
     assert "$k_t$ = 45.03 N/A" in paragraph and "45.03" in chapter7.fit_printout(plant, PAPER)
 
@@ -460,8 +466,10 @@ def test_results_record_has_the_keys_the_rerun_page_lists():
 
 def test_study_cost_text_is_words_and_numbers():
     text = chapter7.study_cost_text(_study())
-    assert "151 syntheses" in text and "49.4 s" in text
-    assert "2 of them could not be certified" in text
+    # counts in the text, and whose: the main fit's (issue 35: "2 of them", of 151 or 54?);
+    # wall times only in the folded printout
+    assert "151 syntheses" in text and "49.4 s" not in text
+    assert "the main fit 54 of them. Of these 54, 2 could not be certified" in text
     study = _study()
     study["main_fit"]["failures"] = study["main_fit"]["unrefined"] = 0
     text = chapter7.study_cost_text(study)  # issue 35: "of which 0 could not be certified"
@@ -482,9 +490,47 @@ def test_tie_break_table_says_where_the_tie_break_failed_and_keeps_numbers_whole
 def test_four_gain_sentence_cases():
     study = _study()
     text = chapter7.four_gain_sentence(study, "{numref}`fig`")
-    assert "out of the fit ({numref}`fig`) gives" in text and "off by at most 6 %" in text
+    assert "out of the fit ({numref}`fig`) gives" in text and "off by at most 6.00 %" in text
     assert "barely moves the plant" in text and "cannot share with them" in text
     study["four_gain_fit"] = {"params_fit": {**study["main_fit"]["params_fit"], "k_t": 90.0},
                               "rel_error": dict(zip(GAIN_NAMES, [1.2, -0.7, 0.1, 0.1, 0.1]))}
     moved = chapter7.four_gain_sentence(study)
     assert "it moves the plant (by up to 100 %" in moved and "not matched within 10 %" in moved
+
+
+def test_one_rounding_of_a_gain_and_of_a_slack_on_the_page():
+    """Issue 35 (round 3): Table 7.1's 0.1186 beside Tables 7.2/7.4's 0.11862; Table 7.4's
+    slack column "0", "1 × 10⁻⁴", "0.001"; Table 7.6's unsigned "5.25" and "0.52" beside
+    Table 7.1's "+5.25": one digits home per quantity, signed errors with their zeros."""
+    from jibcrane_core.book.wording import number
+    study = _study()
+    K = [0.118617737, 0.0735437, 0.12817319, 0.13606013, -0.0249355]
+    for label in ("default", "best"):
+        study["diagnostics"][label]["tie_break"]["K"] = [K] * 3
+        study["diagnostics"][label]["joint_scaling"]["K"] = [K] * 3
+    fit = chapter7.fit_table(K, 1e-4).data
+    scaling, _ = chapter7.identifiability_tables(study, 1e-4)
+    tie, _ = chapter7.tie_break_tables(study)
+    for k in K:
+        cell = f"  - {number(k, chapter7.GAIN_DIGITS, zeros=True)}\n"
+        assert cell in fit and cell in scaling.data and cell in tie.data
+    assert "0.11862" not in scaling.data + tie.data and "0.07354\n" in tie.data
+    slacks = tie.data.replace("\xa0", " ")
+    assert "1 × 10⁻³" in slacks and "0.001" not in slacks
+    study["main_fit"]["rel_error"] = dict(zip(GAIN_NAMES, [0.0525, -0.751, 0.0052, 0.03, -0.06]))
+    readings = chapter7_readings.readings_table(study).data
+    assert "  - +5.25\n" in readings and "  - +0.520\n" in readings and "  - 0.570\n" in readings
+
+
+def test_reproducibility_printout_has_the_wall_times_and_no_raw_messages():
+    from types import SimpleNamespace
+    study = _study()
+    study["main_fit"]["local_runs"] = [
+        {"evaluations": 12, "status": 3, "message": "`xtol` termination condition is satisfied."},
+        {"evaluations": 5, "status": 7, "message": "`odd` message."}]
+    res = SimpleNamespace(K=PAPER, info=SimpleNamespace(worst_margin=2.43e-11, refined=True))
+    text = chapter7.reproducibility_printout(study, res, np.zeros(5))
+    assert "49.4 s for the study, 21 s for the main fit" in text
+    assert "local run 1: 12 syntheses, converged: step below its tolerance" in text
+    assert "local run 2: 5 syntheses, odd message." in text and "`" not in text
+    assert "tie-break done: yes" in text

@@ -23,19 +23,19 @@ import pandas as pd
 from ..mathematics.gain_fit import GAIN_NAMES, PARAM_NAMES, relative_gain_error
 from ..mathematics.model import CraneParameters
 from ..mathematics.printed import PAPER_K
-from .plant_recovery import GAIN_MATCH_TOLERANCE, diagnostics_summary
+from .plant_recovery import GAIN_MATCH_TOLERANCE, LOCAL_STOP, diagnostics_summary
 from .tables import GAIN_TEX, book_table
-from .wording import (count_phrase, join, margin_phrase, number, quantity,
+from .wording import (count_phrase, join, margin_phrase, number, number_column, quantity,
                       whole_numbers)
 
 __all__ = [
     "confirmation_sentence", "identifiability_paragraph", "WEAK_DIRECTION_RATIO", "K_GAMMA",
     "PLANT_LABELS", "gain_shape", "fit_numbers", "fit_table", "search_edges", "fit_paragraph",
-    "shape_paragraph", "four_gain_sentence",
-    "identifiability_tables", "tie_break_tables", "tie_break_paragraph", "verdict",
-    "signed_percent", "implications_text", "study_cost_text", "fit_printout", "results_record", "PLANT_DIGITS", "COMBINATION_DIGITS",
+    "shape_paragraph", "four_gain_sentence", "identifiability_tables", "tie_break_tables",
+    "tie_break_paragraph", "verdict", "signed_percent", "implications_text", "study_cost_text",
+    "fit_printout", "results_record", "PLANT_DIGITS", "COMBINATION_DIGITS",
     "SINGULAR_VALUE_DIGITS", "JOINT_SCALING_DIGITS", "ERROR_DIGITS", "GAIN_DIGITS", "plant_line",
-    "gain_errors_line",
+    "SHAPE_DIGITS", "reproducibility_printout", "gain_errors_line",
 ]
 
 
@@ -65,9 +65,9 @@ WEAK_DIRECTION_RATIO = 100.0
 #: Significant digits of what the chapter prints, one home each (tables, sentences, printouts):
 #: a plant parameter (m_j, m_p, k_t), the combinations m_p/m_j and k_t/(m_j - m_p), a singular
 #: value of the residuals' Jacobian, the gains' largest change under joint scaling, a relative
-#: gain error in per cent, and a gain.
+#: gain error in per cent, a gain (every table of gains on the page), and a gain shape K_i/|K_I|.
 (PLANT_DIGITS, COMBINATION_DIGITS, SINGULAR_VALUE_DIGITS, JOINT_SCALING_DIGITS, ERROR_DIGITS,
- GAIN_DIGITS) = 4, 3, 3, 2, 3, 4
+ GAIN_DIGITS, SHAPE_DIGITS) = 4, 3, 3, 2, 3, 4, 3
 
 
 def identifiability_paragraph(summaries, m_j, mu, scale_factors):
@@ -149,10 +149,11 @@ K_GAMMA = GAIN_NAMES.index("K_gamma")
 
 
 def signed_percent(x, digits=None):
-    """A relative error as signed per cent in words ("−75 %", "+4.3 %"; :data:`ERROR_DIGITS`
-    significant digits unless ``digits``), the one form of a gain error in chapter 7."""
+    """A relative error as signed per cent in words ("−75.1 %", "+0.520 %"; :data:`ERROR_DIGITS`
+    significant digits unless ``digits``, zeros kept), the one form of a gain error in chapter 7
+    (its tables, sentences and printouts)."""
     x = 100.0 * float(x)
-    text = number(x, ERROR_DIGITS if digits is None else digits)
+    text = number(x, ERROR_DIGITS if digits is None else digits, zeros=True)
     return f"{'+' if x > 0 and text != '0' else ''}{text} %"
 
 
@@ -165,11 +166,6 @@ def _of_five(k):
 def _slack(rho):
     """A tie-break slack in words ("0", "1 × 10⁻⁴")."""
     return number(rho, 2)
-
-
-def _cell(x, digits=3, zeros=False):
-    """:func:`number` for a table cell ("1 × 10⁻⁴"), ``zeros`` for a computed result."""
-    return number(x, digits, zeros)
 
 
 def gain_shape(K):
@@ -194,9 +190,10 @@ def fit_numbers(params_fit, K_fit, samples, K_paper=PAPER_K):
            "err-kg": 100 * float(rel[K_GAMMA]), "err-kg-text":
            whole_numbers(signed_percent(rel[K_GAMMA])),
            "r-g-paper": float(gain_shape(K_paper)[0, K_GAMMA])}
-    return out | {f"{k}-text": number(out[k], digits) for k, digits in (
-        ("m-p", PLANT_DIGITS), ("mu", COMBINATION_DIGITS), ("max-err-4", ERROR_DIGITS),
-        ("r-g-paper", 3), ("r-g-max", 3))}  # the digits of the chapter's sentences
+    return out | {f"{k}-text": number(out[k], digits, zeros) for k, digits, zeros in (
+        ("m-p", PLANT_DIGITS, False), ("mu", COMBINATION_DIGITS, False),
+        ("max-err-4", ERROR_DIGITS, True), ("r-g-paper", SHAPE_DIGITS, True),
+        ("r-g-max", SHAPE_DIGITS, True))}  # as the chapter's sentences print them
 
 
 def fit_table(K_fit, refine_rel, refined=True, K_paper=PAPER_K):
@@ -204,8 +201,8 @@ def fit_table(K_fit, refine_rel, refined=True, K_paper=PAPER_K):
     caption says whether that gain is the tie-break point (``refined``) or, its tie-break
     step having failed, the step-1 optimum."""
     rel = relative_gain_error(K_fit, K_paper)
-    df = pd.DataFrame({"paper, eq. (32)": [_cell(v, GAIN_DIGITS) for v in K_paper],
-                       "best fit": [_cell(v, GAIN_DIGITS, True) for v in K_fit],
+    df = pd.DataFrame({"paper, eq. (32)": [number(v, GAIN_DIGITS) for v in K_paper],
+                       "best fit": [number(v, GAIN_DIGITS, True) for v in K_fit],
                        "relative error [%]": [signed_percent(v)[:-2] for v in rel]},
                       index=list(GAIN_TEX))
     df.index.name = r"gain ($u=-K\tilde x$)"
@@ -263,14 +260,14 @@ def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_p
         names = [GAIN_TEX[i] for i in np.flatnonzero(within)]
         s += (f"{_of_five(len(names)).capitalize()} — {join(names)} — "
               f"{'is' if len(names) == 1 else 'are'} matched within "
-              f"{number(100 * np.max(np.abs(rel[within])), ERROR_DIGITS)} %")
+              f"{number(100 * np.max(np.abs(rel[within])), ERROR_DIGITS, zeros=True)} %")
         missed = []
         for i in np.flatnonzero(~within):
             if K_fit[i] * K_paper[i] < 0:
                 missed.append(f"{GAIN_TEX[i]} has the opposite sign")
             else:
                 missed.append(f"{GAIN_TEX[i]} is off by {signed_percent(rel[i])} (the paper's "
-                              f"{number(K_paper[i], 4)} is {number(K_paper[i] / K_fit[i], 2)} "
+                              f"{number(K_paper[i], 4)} is {number(K_paper[i] / K_fit[i], 2, True)} "
                               "times the fit's)")
         s += "; " + join(missed) + "."
     edges = search_edges(params_fit, bounds)
@@ -289,32 +286,34 @@ def shape_paragraph(K_fit, r_g_max, tolerance=GAIN_MATCH_TOLERANCE, K_paper=PAPE
     fit (``r_g_max``, :func:`fit_numbers`; NaN: none) or not.
     """
     fit, paper = gain_shape(K_fit)[0], gain_shape(K_paper)[0]
+    def num(x):  # a computed ratio: its zeros kept ("5.20")
+        return number(x, SHAPE_DIGITS, zeros=True)
     names = {0: "$K_\\xi/|K_I|$", 2: "$K_{\\dot\\xi}/|K_I|$"}
     near = {i: abs(fit[i] / paper[i] - 1) < tolerance for i in names}  # each on its own
     close = all(near.values())
     if close or not any(near.values()):
-        s = (f"The ratios {names[0]} = {number(fit[0])} and {names[2]} = {number(fit[2])} of "
+        s = (f"The ratios {names[0]} = {num(fit[0])} and {names[2]} = {num(fit[2])} of "
              f"the best fit are {'close to' if close else 'far from'} the paper's "
-             f"{number(paper[0])} and {number(paper[2])}")
+             f"{num(paper[0])} and {num(paper[2])}")
         s += (" — evidence that the paper's $K$ is a Theorem 1 design with the weights of eq. "
               "(31)." if close else ".")
     else:
         i, j = (0, 2) if near[0] else (2, 0)
-        s = (f"Of the ratios of the best fit, {names[i]} = {number(fit[i])} is close to the "
-             f"paper's {number(paper[i])}, but {names[j]} = {number(fit[j])} is far from the "
-             f"paper's {number(paper[j])}.")
+        s = (f"Of the ratios of the best fit, {names[i]} = {num(fit[i])} is close to the "
+             f"paper's {num(paper[i])}, but {names[j]} = {num(fit[j])} is far from the "
+             f"paper's {num(paper[j])}.")
     if not math.isfinite(r_g_max):
         return s + " No sample of the search gave a certified gain to compare $K_\\gamma$ with."
     over = "over the search's certified Sobol samples and the best fit"
     if paper[K_GAMMA] > r_g_max and r_g_max * paper[K_GAMMA] < 0:  # every sample of the other sign
         return s + (f" {'But' if close else 'And'} $K_\\gamma/|K_I|$ has the opposite sign to "
-                    f"the paper's {number(paper[K_GAMMA])} {over} (at most {number(r_g_max)}).")
+                    f"the paper's {num(paper[K_GAMMA])} {over} (at most {num(r_g_max)}).")
     if paper[K_GAMMA] > r_g_max:
         return s + (f" {'But' if close else 'And'} $K_\\gamma/|K_I|$ reaches only "
-                    f"{number(r_g_max)} {over}, while the paper's is "
-                    f"{number(paper[K_GAMMA])}.")
-    return s + (f" $K_\\gamma/|K_I|$ reaches {number(r_g_max)} {over}, "
-                f"beyond the paper's {number(paper[K_GAMMA])}.")
+                    f"{num(r_g_max)} {over}, while the paper's is "
+                    f"{num(paper[K_GAMMA])}.")
+    return s + (f" $K_\\gamma/|K_I|$ reaches {num(r_g_max)} {over}, "
+                f"beyond the paper's {num(paper[K_GAMMA])}.")
 
 
 def four_gain_sentence(study, figure="", tolerance=GAIN_MATCH_TOLERANCE):
@@ -330,7 +329,7 @@ def four_gain_sentence(study, figure="", tolerance=GAIN_MATCH_TOLERANCE):
     s += ": it barely moves the plant" if moved < 0.05 else (
         f": it moves the plant (by up to {number(100 * (math.exp(moved) - 1), 2)} % in $m_p$ "
         "or $k_t$)")
-    s += f", and the four fitted gains are off by at most {number(worst, ERROR_DIGITS)} %"
+    s += f", and the four fitted gains are off by at most {number(worst, ERROR_DIGITS, True)} %"
     if worst < 100 * tolerance:
         return s + (". The other four gains are matched together; $K_\\gamma$ is the one the "
                     "paper's $K$ cannot share with them under our reading of Theorem 1.")
@@ -353,7 +352,7 @@ def identifiability_tables(study, refine_rel):
             unrefined += sum(r is False for r in js.get("refined", ()))  # older caches: unsaid
             solved += len(js["factors"])
             for s_, K_s in zip(js["factors"], js["K"]):
-                scaling[(PLANT_LABELS[label], _cell(s_))] = [_cell(v, 5, True) for v in K_s]
+                scaling[(PLANT_LABELS[label], number(s_))] = [number(v, GAIN_DIGITS, True) for v in K_s]
         else:  # a row saying so: a table is never left without rows
             scaling[(PLANT_LABELS[label], "no certified $K$")] = [None] * 5
         if "error" in sens:
@@ -362,8 +361,8 @@ def identifiability_tables(study, refine_rel):
             sv = np.array(sens["singular_values"])
             weak = np.array(sens["right_singular_vectors"])[-1]
             weak = weak * (np.sign(weak.sum()) or 1.0)
-            sens_rows[PLANT_LABELS[label]] = ([_cell(v, SINGULAR_VALUE_DIGITS) for v in sv]
-                                              + [_cell(v) for v in weak])
+            sens_rows[PLANT_LABELS[label]] = ([number(v, SINGULAR_VALUE_DIGITS) for v in sv]
+                                              + [number(v) for v in weak])
     scaling = pd.DataFrame.from_dict(scaling, orient="index", columns=list(GAIN_TEX))
     scaling.index = pd.MultiIndex.from_tuples(scaling.index, names=["plant", "scale $s$"])
     sens = pd.DataFrame.from_dict(sens_rows, orient="index", columns=[
@@ -399,18 +398,19 @@ def tie_break_tables(study):
     """Tables 7.4-7.5: Theorem 1's gain at each tie-break slack and each gain's spread over
     the slacks [%], at both plants; a plant whose spread was not measured
     (:func:`tie_break_paragraph`'s cases) has a row saying so, not a row of zeros."""
-    rows, spread = {}, {}
-    for label in ("default", "best"):
-        tb = study["diagnostics"][label]["tie_break"]
+    rows, spread, tbs = {}, {}, [study["diagnostics"][k]["tie_break"] for k in PLANT_LABELS]
+    slacks = sorted({r for tb in tbs if "error" not in tb for r in tb["slacks"]})
+    slack_text = dict(zip(slacks, number_column(slacks, 2)))  # one notation in the column
+    for label, tb in zip(PLANT_LABELS, tbs):
         if "error" in tb:  # rows saying so: a table is never left without rows
             rows[(PLANT_LABELS[label], "no certified $K$")] = [None] * 6
             spread[PLANT_LABELS[label]] = ["not measured"] + [None] * 4
             continue
         for rho, K_r, ref, cb in zip(tb["slacks"], tb["K"], tb["refined"], tb["cost_bound"]):
-            gains = [_cell(v, 5, True) for v in K_r] if K_r is not None else [None] * 5
-            slack = _cell(rho, 2) + (" (tie-break failed)" if rho > 0 and not ref else "")
-            rows[(PLANT_LABELS[label], slack)] = [*gains, None if cb is None else _cell(cb, 6, True)]
-        spread[PLANT_LABELS[label]] = ([_cell(100 * v, 2) for v in tb["spread"]]
+            gains = [number(v, GAIN_DIGITS, True) for v in K_r] if K_r is not None else [None] * 5
+            slack = slack_text[rho] + (" (tie-break failed)" if rho > 0 and not ref else "")
+            rows[(PLANT_LABELS[label], slack)] = [*gains, None if cb is None else number(cb, 6, True)]
+        spread[PLANT_LABELS[label]] = ([number(100 * v, 2, True) for v in tb["spread"]]
                                        if _tie_break_measured(tb) else
                                        ["not measured"] + [None] * 4)
     df = pd.DataFrame.from_dict(rows, orient="index",
@@ -454,7 +454,8 @@ def tie_break_paragraph(study, rel_error):
         lo, hi = (number(100 * f(slacks), 2) for f in (min, max))
         span = (f"from the optimum to {hi} % above it" if min(slacks) == 0 else
                 f"from {lo} % to {hi} % above the optimum")
-        measured[label] = (span, number(sp[K_GAMMA], 2), number(np.max(np.delete(sp, K_GAMMA)), 2))
+        measured[label] = (span, *(number(v, 2, zeros=True)  # Table 7.5's digits
+                                   for v in (sp[K_GAMMA], np.max(np.delete(sp, K_GAMMA)))))
         parts.append(f"{where} letting the bound rise {span} moves $K_\\gamma$ by "
                      f"{measured[label][1]} % and the other gains by up to {measured[label][2]} %.")
     (sd, kd, od), (sb, kb, ob) = (measured.get(k, (k,) * 3) for k in ("default", "best"))
@@ -516,32 +517,42 @@ def implications_text(rel_error, summaries, edges=(), tolerance=GAIN_MATCH_TOLER
     return "\n".join(x for x in (first, second, third) if x)
 
 
-def _of_them(k, what, if_none):
-    """"2 of them could not be certified", or ``if_none`` when ``k`` is zero (not "0 of")."""
-    return if_none if int(k) == 0 else f"{int(k)} of them {what}"
-
-
 def study_cost_text(study):
     """The cost of the study in words (its reproducibility details): syntheses of Theorem 1
-    in all and in the main fit, the uncertified ones, and the wall time when it ran."""
+    in all and in the main fit, and of the main fit's the uncertified ones, those without a
+    tie-break point and the rejected samples (the wall times: :func:`reproducibility_printout`)."""
     main = study["main_fit"]
+    n, failed, untied = main["evaluations"], int(main["failures"]), int(main["unrefined"])
     return (f"The search and its diagnostics took {study['total_evaluations']} syntheses of "
-            f"Theorem 1, {number(study['total_wall_time_s'], 3)} s of wall time when the "
-            f"cache was written; the main fit took {main['evaluations']} of them "
-            f"({number(main['wall_time_s'], 3)} s); "
-            + _of_them(main["failures"], "could not be certified", "all were certified")
-            + " and " + _of_them(main["unrefined"], "had no tie-break point",
-                                 "each had its tie-break point") + "; "
-            + (f"{main['rejected']} samples were rejected" if main["rejected"] else
-               "no sample was rejected") + " (rejected: $m_p \\geq m_j$, no synthesis).")
+            f"Theorem 1, the main fit {n} of them. Of these {n}, "
+            + (f"{failed} could not be certified" if failed else "all were certified") + " and "
+            + (f"{untied} had no tie-break point" if untied else "each had its tie-break point")
+            + "; " + (f"{main['rejected']} samples were rejected" if main["rejected"] else
+                      "no sample was rejected") + " (rejected: $m_p \\geq m_j$, no synthesis).")
+
+
+def reproducibility_printout(study, res, rel_error):
+    """The folded record of the reproducibility details: the re-synthesis ``res`` of the best
+    plant (:func:`gain_errors_line`, its worst LMI margin), the study's wall times when the
+    cache was written, and how each local run of the fit stopped (:data:`LOCAL_STOP`)."""
+    main = study["main_fit"]
+    lines = [f"re-synthesised: {gain_errors_line(res.K, rel_error)}",
+             f"worst LMI margin (positive = satisfied) {number(res.info.worst_margin, 3)}, "
+             f"tie-break done: {'yes' if res.info.refined else 'no'}",
+             f"wall time when the cache was written: {number(study['total_wall_time_s'], 3)} s "
+             f"for the study, {number(main['wall_time_s'], 3)} s for the main fit"]
+    for i, run in enumerate(main["local_runs"], 1):
+        stop = LOCAL_STOP.get(run.get("status"), str(run.get("message", "")).replace("`", ""))
+        lines.append(f"local run {i}: {run['evaluations']} syntheses, {stop}")
+    return "\n".join(lines)
 
 
 def plant_line(params):
-    """A plant's m_j, m_p, k_t with units and :data:`PLANT_DIGITS`, e.g. "m_j = 2.5 kg, m_p =
-    0.025 kg, k_t = 45.03 N/A" (``params``: a CraneParameters or a mapping)."""
+    """A plant (CraneParameters or mapping) in :data:`PLANT_DIGITS` and Unicode subscripts, as
+    plain text prints it: "mⱼ = 2.5 kg, mₚ = 0.025 kg, kₜ = 45.03 N/A"."""
     get = params.get if isinstance(params, dict) else lambda k: getattr(params, k)
-    return ", ".join(f"{k} = {quantity(float(get(k)), unit, PLANT_DIGITS)}"
-                     for k, unit in zip(PARAM_NAMES, ("kg", "kg", "N/A")))
+    return ", ".join(f"{name} = {quantity(float(get(k)), unit, PLANT_DIGITS)}" for k, name, unit
+                     in zip(PARAM_NAMES, ("mⱼ", "mₚ", "kₜ"), ("kg", "kg", "N/A")))
 
 
 def gain_errors_line(K, rel_error):
@@ -553,8 +564,8 @@ def gain_errors_line(K, rel_error):
 def fit_printout(params_fit, K_fit, K_paper=PAPER_K):
     """The rounded best plant and gains (the stable printout the notebook tests check)."""
     m_j, m_p, k_t = (float(params_fit[k]) for k in PARAM_NAMES)
-    lines = [f"best plant: {plant_line(params_fit)} (m_j held)",
-             f"  m_p/m_j = {number(m_p / m_j, COMBINATION_DIGITS)},  k_t/(m_j - m_p) = "
+    lines = [f"best plant: {plant_line(params_fit)} (mⱼ held)",
+             f"  mₚ/mⱼ = {number(m_p / m_j, COMBINATION_DIGITS)},  kₜ/(mⱼ − mₚ) = "
              f"{number(k_t / (m_j - m_p), COMBINATION_DIGITS)} N/(A kg)",
              f"{'gain':>12} {'paper':>9} {'fit':>9} {'rel. error':>11}"]
     for name, kp, kf, e in zip(GAIN_NAMES, K_paper, K_fit, relative_gain_error(K_fit, K_paper)):

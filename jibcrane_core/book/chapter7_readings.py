@@ -12,17 +12,23 @@ import pandas as pd
 
 from ..mathematics.gain_fit import GAIN_NAMES
 from ..mathematics.printed import PAPER_K
-from .chapter7 import ERROR_DIGITS, PLANT_DIGITS, signed_percent
+from .chapter7 import PLANT_DIGITS, signed_percent
 from .plant_recovery import READING_LABELS, reading_gain_error
 from .tables import GAIN_TEX, book_table
-from .wording import best_of, number, percent
+from .wording import PERCENT_FLOOR, best_of, number
 
-__all__ = ["readings_table", "readings_paragraph", "relative_words", "readings_printout"]
+__all__ = ["readings_table", "readings_paragraph", "relative_words", "readings_printout",
+           "cost_text"]
+
+
+def cost_text(x):
+    """A fit cost as Table 7.6 and its paragraph print it (3 digits, zeros kept)."""
+    return number(x, 3, zeros=True)
 
 
 def readings_table(study):
     """Table 7.6: the best fit under each reading of eqs. (31)-(32): plant, relative gain
-    errors [%] and fit cost."""
+    errors [%] (signed, zeros kept, as Table 7.1: :func:`signed_percent`) and fit cost."""
     rows = {}
     for name, c in {"SI": study["main_fit"], **study["conventions"]}.items():
         label = READING_LABELS.get(name, name)
@@ -31,8 +37,8 @@ def readings_table(study):
             continue
         rows[label] = [number(c["params_fit"]["m_p"], PLANT_DIGITS),
                        number(c["params_fit"]["k_t"], PLANT_DIGITS),
-                       *[number(100 * c["rel_error"][n], ERROR_DIGITS) for n in GAIN_NAMES],
-                       number(c["cost"])]
+                       *[signed_percent(c["rel_error"][n])[:-2] for n in GAIN_NAMES],
+                       cost_text(c["cost"])]
     df = pd.DataFrame.from_dict(rows, orient="index", columns=[
         "$m_p$ [kg]", "$k_t$ [N/A]", *[f"{g} [%]" for g in GAIN_TEX], r"cost $\sum_i r_i^2$"])
     df.index.name = "reading"
@@ -42,16 +48,21 @@ def readings_table(study):
 
 def readings_paragraph(study):
     """Chapter 7's paragraph on the readings of eqs. (31)-(32): the one with the lowest fit
-    cost (:func:`jibcrane_core.book.wording.best_of`; none if no reading was certified), and
-    for each other reading its ``K_gamma`` error and the largest error of the other gains."""
+    cost (:func:`jibcrane_core.book.wording.best_of`; none if no reading was certified) beside
+    the range of the other certified readings' costs, and for each other reading its
+    ``K_gamma`` error and the largest error of the other gains."""
     readings = {"SI": study["main_fit"], **study["conventions"]}
     costs = {n: c["cost"] for n, c in readings.items() if "error" not in c}
     best = best_of(costs)
     if best is None:
         return "No reading gave a certified $K$."
+    others = [cost_text(v) for v in sorted(v for n, v in costs.items() if n != best)]
+    against = ("" if not others else f", against {others[0]} for the other reading"
+               if len(others) == 1 else f", against {others[0]} for each of the others"
+               if others[0] == others[-1] else
+               f", against {others[0]} to {others[-1]} for the others")
     s = (f"The reading with the lowest fit cost (sum of squared relative errors) is "
-         f"“{READING_LABELS.get(best, best)}” (fit costs: "
-         + "; ".join(f"{READING_LABELS.get(n, n)}, {number(v)}" for n, v in costs.items()) + ").")
+         f"“{READING_LABELS.get(best, best)}”, at {cost_text(costs[best])}{against}.")
     for name, c in readings.items():
         if name == "SI":
             continue
@@ -77,9 +88,9 @@ def relative_words(rel, paper, what):
     rel, sign = float(rel), float(np.sign(paper))
     if rel * sign < -1:
         return f"{what} has the opposite sign to the paper's ({signed_percent(rel)})"
-    text = percent(1.0, 1.0 + rel, ERROR_DIGITS)  # "0 %" when it rounds to zero
-    if text == "0 %":
+    if abs(100 * rel) < PERCENT_FLOOR:  # a rounding error's digits say nothing
         return f"{what} equals the paper's to the digits shown"
+    text = signed_percent(rel)  # Table 7.6's digits, zeros kept
     return f"{what} is {text.lstrip('+−')} {'below' if rel < 0 else 'above'} the paper's"
 
 

@@ -43,6 +43,7 @@ __all__ = [
     "diagnostics_summary",
     "reading_gain_error",
     "GAIN_MATCH_TOLERANCE",
+    "LOCAL_STOP",
 ]
 
 #: Relative error within which a fitted gain counts as matching eq. (32).
@@ -51,6 +52,13 @@ GAIN_MATCH_TOLERANCE = 0.10
 #: Words for the readings of eqs. (31)-(32) of the study (keys of its ``conventions``).
 READING_LABELS = {"SI": "SI units, as printed", "Q_is_sqrt": "eq. (31) lists √Q",
                   "gamma_in_degrees": "γ in degrees", "gamma_sign_flipped": "γ of opposite sign"}
+
+#: How a local run of the fit (scipy's ``least_squares``) stopped, by its recorded status.
+LOCAL_STOP = {-1: "stopped on improper input", 0: "stopped at its evaluation budget",
+              1: "converged: gradient below its tolerance",
+              2: "converged: cost change below its tolerance",
+              3: "converged: step below its tolerance",
+              4: "converged: cost change and step below their tolerances"}
 
 #: The command line that writes notebook 07's cache (recorded in it).
 COMMAND = "python -m jibcrane_core.book.plant_recovery --out notebooks/data/07_plant_fit_cache.json"
