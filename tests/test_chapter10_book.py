@@ -133,3 +133,26 @@ def test_table_uses_words_notation_and_record_is_json():
     assert set(record) == RECORD_KEYS
     json.dumps(record, default=lambda a: np.asarray(a).tolist())
     assert record["stable_on_grid"] == bool(grid["stable"].all())
+
+
+def test_sentence_and_printouts_say_a_count_once_and_the_single_value_by_name():
+    """Issue 35 (round 3): "all 61 values of k" three times in one paragraph, "(as
+    printed)", and "the only one of the vertices ... the only one of the grid values of k"
+    for a box that is a point."""
+    _, res, _, _, grid, nominal = _designs((0.5, 2.0))
+    text = chapter10.costs_text(grid, nominal, res.cost_bound)
+    n = len(grid["delta"])
+    assert text.count(f"all {n} values") == 1 and "as printed" not in text
+    assert "The nominal LQR gain stabilises the loop at every value of the grid as well" in text
+    cheaper = int(np.sum(nominal["actual_cost"] < grid["actual_cost"]))
+    assert ("lower than the robust gain's at each of them" in text) == (cheaper == n)
+    line = chapter10.check_line(2, "optimal", grid)
+    assert line == ("Theorem 1 on both vertices: optimal; robust gain stable at "
+                    f"all {n} values of k of the grid")
+    grid1 = _designs((1.5, 1.5))[4]  # a point: one frozen loop
+    single = chapter10.check_line(1, "optimal", grid1)
+    assert single == ("Theorem 1 on the single vertex: optimal; robust gain stable at the "
+                      "single value k = 1.5 N/m") and "only one" not in single
+    t, y = np.array([0.0, 30.0]), np.array([0.0, 0.99290001])
+    assert chapter10.step_end_line(t, y) == "output y at t = 30 s: 0.9929 m"
+    assert chapter10.step_end_line(t, np.array([0.0, 0.99])) == "output y at t = 30 s: 0.9900 m"

@@ -22,7 +22,7 @@ from .tables import book_table
 
 __all__ = ["nominal_stiffness", "costs_figure", "step_runs", "steps_figure", "clip_text",
            "costs_text", "cost_text", "grid_line", "designs_table", "record", "STEP_CLIP",
-           "COST_DIGITS", "GAIN_DIGITS", "result_line"]
+           "COST_DIGITS", "GAIN_DIGITS", "result_line", "step_end_line", "check_line"]
 
 #: The step figure's vertical range [m]: an unstable loop's response is drawn at its edge.
 STEP_CLIP = (-2.0, 4.0)
@@ -76,7 +76,7 @@ def costs_figure(grid, nominal, cost_bound, k_nominal):
     if shown.max() > 20 * shown.min():  # costs decades apart: a log scale shows them all
         ax.set_yscale("log")
     ax.set_xlabel("spring stiffness $k$ [N/m]")
-    ax.set_ylabel("LQ cost, $x(0) \\sim N(0, I)$")
+    ax.set_ylabel("LQ cost, $\\tilde x(0) \\sim N(0, I)$")
     ax.legend(fontsize=9, loc="best")
     ax.grid(alpha=0.3)
     plt.close(fig)
@@ -175,14 +175,36 @@ def costs_text(grid, nominal, cost_bound):
         nominal_text = ("There the nominal LQR gain is designed for the same $k$: its cost is "
                         f"{num(nominal['actual_cost'][0])}")
     else:
-        nominal_text = (
-            "The nominal LQR gain stabilises the loop at "
-            f"{wording.count_phrase(n_stable_nominal, n_grid, 'values of $k$')}, and its actual "
-            "cost is below the robust gain's (as printed) at "
-            f"{wording.count_phrase(n_cheaper, n_grid, 'values of $k$')}")
+        nominal_where = ("at every value of the grid" + (" as well" if n_stable == n_grid else "")
+                         if n_stable_nominal == n_grid else "at " + wording.count_phrase(
+                             n_stable_nominal, n_grid, "values of $k$"))
+        cheaper = ("at each of them" if n_cheaper == n_grid else "at none of them"
+                   if n_cheaper == 0 else f"at {n_cheaper} of them")
+        nominal_text = (f"The nominal LQR gain stabilises the loop {nominal_where}, and its "
+                        f"actual cost is lower than the robust gain's {cheaper}")
         if n_cheaper == n_grid:
             nominal_text += ": on this plant the robust gain buys a certificate, not a lower cost"
     return f"{robust}. {optimum}; {excess}. {nominal_text}."
+
+
+def step_end_line(t, y):
+    """The output at the end of a step (:func:`descriptor_loops.step_response`'s ``t, y``) in
+    words, 4 significant digits, zeros kept: "output y at t = 30 s: 0.9929 m"."""
+    return (f"output y at t = {wording.quantity(t[-1], 's')}: "
+            f"{wording.quantity(y[-1], 'm', 4, zeros=True)}")
+
+
+def check_line(n_vertices, status, grid):
+    """The stable printout of the chapter: Theorem 1's status on the box's vertices and on how
+    many values of ``k`` of the grid the robust gain is stable ("both vertices", "all 61
+    values of k"; a box that is a point: "the single vertex", "the single value k = 1.5 N/m")."""
+    k, n, n_stable = grid["delta"][:, 0], len(grid["stable"]), int(grid["stable"].sum())
+    vertices = ("the single vertex" if n_vertices == 1 else
+                wording.count_phrase(n_vertices, n_vertices, "vertices"))
+    where = (f"{'stable' if n_stable else 'unstable'} at the single value k = "
+             f"{wording.quantity(k[0], 'N/m')}" if n == 1 else
+             f"stable at {wording.count_phrase(n_stable, n, 'values of k')} of the grid")
+    return f"Theorem 1 on {vertices}: {status}; robust gain {where}"
 
 
 def grid_line(grid, cost_bound):
