@@ -147,11 +147,10 @@ def test_sentence_and_printouts_say_a_count_once_and_the_single_value_by_name():
     cheaper = int(np.sum(nominal["actual_cost"] < grid["actual_cost"]))
     assert ("lower than the robust gain's at each of them" in text) == (cheaper == n)
     line = chapter10.check_line(2, "optimal", grid)
-    assert line == ("Theorem 1 on both vertices: optimal; robust gain stable at "
-                    f"all {n} values of k of the grid")
+    assert line == f"Theorem 1 on both vertices: optimal\nrobust gain stable at all {n} grid values of k"
     grid1 = _designs((1.5, 1.5))[4]  # a point: one frozen loop
     single = chapter10.check_line(1, "optimal", grid1)
-    assert single == ("Theorem 1 on the single vertex: optimal; robust gain stable at the "
+    assert single == ("Theorem 1 on the single vertex: optimal\nrobust gain stable at the "
                       "single value k = 1.5 N/m") and "only one" not in single
     t, y = np.array([0.0, 30.0]), np.array([0.0, 0.99290001])
     assert chapter10.step_end_line(t, y) == "output y at t = 30 s: 0.9929 m"

@@ -195,16 +195,17 @@ def step_end_line(t, y):
 
 
 def check_line(n_vertices, status, grid):
-    """The stable printout of the chapter: Theorem 1's status on the box's vertices and on how
-    many values of ``k`` of the grid the robust gain is stable ("both vertices", "all 61
-    values of k"; a box that is a point: "the single vertex", "the single value k = 1.5 N/m")."""
+    """The stable printout of the chapter, two lines that fit the column: Theorem 1's status on
+    the box's vertices, and at how many values of ``k`` of the grid the robust gain is stable
+    ("both vertices", "all 61 grid values of k"; a box that is a point: "the single vertex",
+    "the single value k = 1.5 N/m")."""
     k, n, n_stable = grid["delta"][:, 0], len(grid["stable"]), int(grid["stable"].sum())
     vertices = ("the single vertex" if n_vertices == 1 else
                 wording.count_phrase(n_vertices, n_vertices, "vertices"))
     where = (f"{'stable' if n_stable else 'unstable'} at the single value k = "
              f"{wording.quantity(k[0], 'N/m')}" if n == 1 else
-             f"stable at {wording.count_phrase(n_stable, n, 'values of k')} of the grid")
-    return f"Theorem 1 on {vertices}: {status}; robust gain {where}"
+             f"stable at {wording.count_phrase(n_stable, n, 'grid values of k')}")
+    return f"Theorem 1 on {vertices}: {status}\nrobust gain {where}"
 
 
 def grid_line(grid, cost_bound):

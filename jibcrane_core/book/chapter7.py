@@ -267,8 +267,8 @@ def fit_paragraph(params_fit, K_fit, bounds, tolerance=GAIN_MATCH_TOLERANCE, K_p
                 missed.append(f"{GAIN_TEX[i]} has the opposite sign")
             else:
                 missed.append(f"{GAIN_TEX[i]} is off by {signed_percent(rel[i])} (the paper's "
-                              f"{number(K_paper[i], 4)} is {number(K_paper[i] / K_fit[i], 2, True)} "
-                              "times the fit's)")
+                              f"{number(K_paper[i], GAIN_DIGITS)} is "
+                              f"{number(K_paper[i] / K_fit[i], 2, True)} times the fit's)")
         s += "; " + join(missed) + "."
     edges = search_edges(params_fit, bounds)
     if edges:
