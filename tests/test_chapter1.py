@@ -6,12 +6,15 @@ LD = [-0.26, -0.26, 0.26, 0.26]
 
 
 def test_linearisation_sentence_has_no_e_notation():
-    assert "3.2 × 10⁻⁹" in c1.linearisation_sentence(208, 3.2e-9)
+    # the number is one word (no-break spaces: no line breaks between "×" and "10"), zeros kept
+    assert "3.2\u00a0×\u00a010⁻⁹" in c1.linearisation_sentence(208, 3.2e-9)
+    assert "is 3.0\u00a0×\u00a010⁻⁹," in c1.linearisation_sentence(208, 3e-9)
 
 
 def test_row3_sentence_cases():
     text = c1.row3_sentence(2.1e-13, 18.78, 1)
-    assert "2.1 × 10⁻¹³ 1/s" in text and "misses them by up to 18.8 1/s" in text
+    assert "to 2.1\u00a0×\u00a010⁻¹³ 1/s" in text
+    assert "misses them by up to 18.8\u00a01/s" in text
     assert "1 poles at the origin" in text
     assert c1.row3_sentence(1e-13, 1e-13, 0).endswith("so, at this point, does the printed one.")
 
@@ -74,7 +77,13 @@ def test_row3_poles_corrected_is_the_5_state_model_printed_is_not():
     # independent route: the 5-state model's own eigenvalues under u = -K x~
     A, B, _, _ = model.augmented_state_space(plant, theta)
     w = np.sort_complex(np.linalg.eigvals(A - B @ PAPER_K[None, :]))
-    np.testing.assert_allclose(poles.five_state, w, atol=1e-12)
+    np.testing.assert_allclose(np.sort_complex(poles.five_state), w, atol=1e-12)
+    # one order in every column: by real part, the member with Im > 0 of a pair first
+    for column in (poles.printed, poles.corrected, poles.five_state):
+        pairs = [i for i in range(len(column) - 1) if abs(column[i] - column[i + 1].conjugate())
+                 < 1e-9 * abs(column[i]) and column[i].imag != 0]
+        assert pairs and all(column[i].imag > 0 for i in pairs)
+        assert np.all(np.diff(column.real) > -1e-9 * np.abs(column).max())
     assert poles.distance(poles.corrected) < 1e-9
     assert poles.distance(poles.printed) > 1.0  # the typo moves the poles visibly
     assert poles.n_printed_at_origin == 2  # the copied row makes xi' an algebraic state

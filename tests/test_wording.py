@@ -149,6 +149,11 @@ def test_complex_number_has_no_negative_zero_and_pairs():
     assert w.complex_number(0.0 - 2.0j) == "−2j"
     assert w.complex_number(-11.617 + 7.56j, pair=True) == "−11.6 ± 7.56j"
     assert "e" not in w.complex_number(2.4e-11 + 3e7j)
+    # a computed pole keeps its trailing zeros in both parts; zero stays "0", not "0.000"
+    assert w.complex_number(-3.3324 - 6.0801j, 4, zeros=True) == "−3.332 − 6.080j"
+    assert w.complex_number(-11.6 + 7.5j, pair=True, zeros=True) == "−11.6 ± 7.50j"
+    assert w.complex_number(-0.25 + 1e-12j, zero=1e-9, zeros=True) == "−0.250"
+    assert w.complex_number(1e-12 + 2.0j, zero=1e-9, zeros=True) == "2.00j"
 
 
 def test_whole_numbers_joins_a_number_as_number_prints_it_and_nothing_else():

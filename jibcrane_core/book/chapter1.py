@@ -22,9 +22,9 @@ import scipy.linalg
 from ..mathematics import model
 from .plots import column_figure
 from .tables import book_table
-from .wording import complex_number, count_phrase, join, number, quantity
+from .wording import complex_number, count_phrase, join, number, quantity, whole_numbers
 
-__all__ = ["SWING_TOL", "ORIGIN_TOL", "BOX_DIGITS", "BOX_FORMAT", "check_points", "Row3Poles", "row3_poles", "row3_table",
+__all__ = ["SWING_TOL", "ORIGIN_TOL", "POLE_DIGITS", "BOX_DIGITS", "BOX_FORMAT", "check_points", "Row3Poles", "row3_poles", "row3_table",
            "swing_modes", "vertex_table", "agreement_table", "chord", "middle_chord", "chord_figure",
            "linearisation_sentence", "row3_sentence", "swing_sentence"]
 
@@ -33,6 +33,10 @@ __all__ = ["SWING_TOL", "ORIGIN_TOL", "BOX_DIGITS", "BOX_FORMAT", "check_points"
 SWING_TOL = 1e-9
 #: A pole is at the origin when its modulus is below this [1/s] (rounding of a zero pole).
 ORIGIN_TOL = 1e-6
+#: Significant digits of a computed pole [1/s] wherever chapters 1 and 3 print one (Table 1.1,
+#: the reference-model eigenvalues of chapter 3 and its slowest pole under eq. (32)'s gain),
+#: trailing zeros kept: the same pole reads "−0.264" on both pages.
+POLE_DIGITS = 3
 #: Significant digits of a point ``(l, l', l'')`` of the box (29) and of the matrices of eq. (25)
 #: at it, so that ``G``'s entry ``-m_p l''`` shows the digits of ``l''`` itself.
 BOX_DIGITS = 5
@@ -86,15 +90,20 @@ def row3_poles(params, theta, K):
     A5, B5, _, _ = model.augmented_state_space(params, theta)
 
     def finite(w):
-        return np.sort_complex(w[np.isfinite(w)])
+        # by real part, then the member of a conjugate pair with Im > 0 first, in every column:
+        # the two members' real parts may differ in the last bits, so they are compared at
+        # 10⁻⁹ of the largest modulus
+        w = w[np.isfinite(w)]
+        scale = max(1.0, float(np.abs(w).max())) if w.size else 1.0
+        return w[np.lexsort((-w.imag, np.round(w.real / scale, 9)))]
     return Row3Poles(finite(scipy.linalg.eigvals(A_printed - B_d @ K_d, E_d)),
                      finite(scipy.linalg.eigvals(A_fixed - B_d @ K_d, E_d)),
                      finite(np.linalg.eigvals(A5 - B5 @ K[None, :])))
 
 
 def _pole_cells(poles, scale):
-    # 4 significant digits; parts below the rounding of the largest pole print as 0
-    return [complex_number(z, 4, zero=1e-9 * scale) for z in poles]
+    # parts below the rounding of the largest pole print as 0
+    return [complex_number(z, POLE_DIGITS, zero=1e-9 * scale, zeros=True) for z in poles]
 
 
 def row3_table(poles, theta, name="tbl-nb01-row3"):
@@ -155,7 +164,8 @@ AGREEMENT_ROWS = {"affine": "1. affine split (30) against eq. (28)",
 def agreement_table(errors, n_points, n_vertices, name="tbl-nb01-agreement"):
     """The three checks of the model forms (largest difference of each) as the book's table,
     at ``n_points`` points of the box, its ``n_vertices`` vertices first (:func:`check_points`)."""
-    frame = pd.DataFrame({"largest difference": [number(errors[k], 2) for k in AGREEMENT_ROWS]},
+    frame = pd.DataFrame({"largest difference": [number(errors[k], 2, zeros=True)
+                                                 for k in AGREEMENT_ROWS]},
                          index=pd.Index(list(AGREEMENT_ROWS.values()), name="check"))
     vertices = f"{n_vertices} {'vertex' if n_vertices == 1 else 'vertices'}"
     return book_table(frame, f"The three forms of the model compared at {n_points} points of "
@@ -203,10 +213,11 @@ def chord_figure(l_grid, a42, omega):
 def linearisation_sentence(n_points, error):
     """The largest entry difference of the Jacobian of the Lagrange equations and eq. (25),
     relative to eq. (25)'s largest entry (:func:`~jibcrane_core.mathematics.model.linearisation_error`)."""
-    return (f"Over the {n_points} points the largest difference between an entry of the "
-            f"Jacobian of the Lagrange equations and the same entry of eq. (25), relative to "
-            f"the largest entry of eq. (25), is {number(error, 2)}, the truncation error of the "
-            f"central differences.")
+    return whole_numbers(
+        f"Over the {n_points} points the largest difference between an entry of the "
+        f"Jacobian of the Lagrange equations and the same entry of eq. (25), relative to "
+        f"the largest entry of eq. (25), is {number(error, 2, zeros=True)}, the truncation "
+        f"error of the central differences.")
 
 
 def row3_sentence(d_fixed, d_printed, n_at_origin):
@@ -221,7 +232,8 @@ def row3_sentence(d_fixed, d_printed, n_at_origin):
         s += "so, at this point, does the printed one"
     else:
         s += f"the printed one misses them by up to {quantity(d_printed, '1/s', 3)}"
-    return s + (f" and has {n_at_origin} poles at the origin." if n_at_origin else ".")
+    return whole_numbers(s + (f" and has {n_at_origin} poles at the origin." if n_at_origin
+                              else "."))
 
 
 def swing_sentence(swing_real, swing_imag, ld, vertex_numbers):

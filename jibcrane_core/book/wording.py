@@ -104,18 +104,19 @@ def number_column(values, digits=3, zeros=False):
             for v, t in zip(values, texts)]
 
 
-def complex_number(z, digits=3, zero=0.0, pair=False):
+def complex_number(z, digits=3, zero=0.0, pair=False, zeros=False):
     """A complex value in :func:`number`'s notation: "−3.33 − 6.08j", "−0.264", "2j", "0".
 
     Each part has ``digits`` significant digits; a part of magnitude at most ``zero`` (the
     caller's rounding level, e.g. of an eigenvalue at the origin) is zero and left out, as is
     an imaginary part that prints as 0, so no "−0.0000 + 0.0000j" appears. ``pair``: ``z``
-    stands for itself and its conjugate, printed "−11.6 ± 7.56j".
+    stands for itself and its conjugate, printed "−11.6 ± 7.56j". ``zeros`` keeps each part's
+    trailing zeros, as in :func:`number` (a computed pole: "−3.332 − 6.080j").
     """
     z = complex(z)
     real = z.real if abs(z.real) > zero else 0.0
     imag = z.imag if abs(z.imag) > zero else 0.0
-    real_text, imag_text = number(real, digits), number(abs(imag), digits)
+    real_text, imag_text = number(real, digits, zeros), number(abs(imag), digits, zeros)
     if imag_text == "0":
         return real_text
     sign = "±" if pair else ("−" if imag < 0 else "+")
