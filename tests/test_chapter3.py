@@ -117,7 +117,7 @@ def test_interior_sentence_cases():
     rows = {"paper": {"corner_min": 0.99, "affine": True},
             "augmented": {"corner_min": -0.2, "affine": False}}
     text = c3.interior_sentence(rows)
-    assert "0.9900 for the paper's 4-state error (guaranteed by convexity)" in text
+    assert "0.9900 for the paper’s 4-state error (guaranteed by convexity)" in text
     assert "−0.2000 for the augmented 5-state error, not positive" in text
     assert c3.interior_sentence({}) == ""
 
@@ -152,6 +152,16 @@ def test_summary_p_results_and_record_without_P():
     assert record["P"] is None and record["p_solver"]["status"] == "not solved"
     text = c3.reproducibility_text(choice, "paper", None, [], 5.5e-5, 0.0)
     assert "no sigma leakage" in text and "not used" in text
+    # the gain as typed, with a Unicode minus (no hyphen-minus, no numpy brackets)
+    assert "K_x = [0.1127, 0.2957, 0.1228, 0.1327]  K_I = −0.0236" in text
+
+
+def test_record_prints_a_typed_rope_length_as_typed(default_choice):
+    refs = [reference.reference_model(CraneParameters(2.5, 1.0, 25.0), default_choice.K_x,
+                                      default_choice.K_I, l) for l in L_BOUNDS]
+    text = c3.reproducibility_text(default_choice, "paper", None, refs, 5.5e-5, 5e-5)
+    assert "l = 0.1 m: gamma_s P B = [" in text and "l = 0.10 m" not in text
+    assert "-" not in text.split("gamma_s P B = ")[1].split("\n")[0]
 
 
 def test_gain_statement_says_what_the_printed_sign_does(default_choice):

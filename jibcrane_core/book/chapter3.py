@@ -22,12 +22,13 @@ import pandas as pd
 from ..mathematics import lyapunov, reference
 from ..mathematics.certify import LMICertificationError
 from . import plots
+from .chapter1 import POLE_DIGITS
 from .plots import column_figure, tex_number
 from .tables import book_table
 from .wording import complex_number, join, number, number_column, quantity
 
 __all__ = ["GAIN_LABELS", "ERROR_MODEL_LABELS", "normalisation_label", "latex_matrix",
-           "conjugate_modes", "eigenvalue_table", "eigenvalue_figure", "interior_check",
+           "pole_text", "FACTOR_DIGITS", "factor_texts", "conjugate_modes", "eigenvalue_table", "eigenvalue_figure", "interior_check",
            "interior_table", "interior_sentence", "normalisations_by_gain",
            "normalisation_frame", "normalisation_table", "GainWithP", "gain_with_common_P",
            "gain_sentence", "gain_statement", "integral_sign_readings", "integral_sign_sentence", "summary_sentence", "p_results",
@@ -37,13 +38,17 @@ __all__ = ["GAIN_LABELS", "ERROR_MODEL_LABELS", "normalisation_label", "latex_ma
 #: The gains in words (tables and generated text).
 GAIN_LABELS = {"paper": "eq. (32)", "synthesized": "Theorem 1", "given": "given"}
 #: The error models in words.
-ERROR_MODEL_LABELS = {"paper": "paper's 4-state error", "augmented": "augmented 5-state error"}
+ERROR_MODEL_LABELS = {"paper": "paper’s 4-state error", "augmented": "augmented 5-state error"}
 _UNITS = {"10": "dm", "100": "cm", "1000": "mm"}
 #: Significant digits of the eigenvalues of ``P`` (eq. 15) wherever the book prints them
 #: (chapter 3's sentence, summary and check line, chapter 4's record).
 P_EIGENVALUE_DIGITS = 3
 #: Significant digits of a margin of eq. (15) wherever the book prints one (:func:`margin_text`).
 P_MARGIN_DIGITS = 4
+#: Significant digits of a factor between two adaptation rates (a normalisation's rate over
+#: ours, the best or lowest supported rate over the notebook's): one rounding for the same
+#: number in chapters 3 and 5, their text, glued values and tables.
+FACTOR_DIGITS = 3
 
 
 def margin_text(margin):
@@ -207,9 +212,14 @@ def conjugate_modes(eigenvalues, zero=0.0):
     return sorted(modes, key=lambda m: (m[0].real, m[0].imag))
 
 
-def _mode_cells(eigenvalues, digits=3):
+def pole_text(value, unit="1/s"):
+    """A computed pole as the book prints it: :data:`.chapter1.POLE_DIGITS`, zeros kept."""
+    return quantity(value, unit, POLE_DIGITS, zeros=True)
+
+
+def _mode_cells(eigenvalues, digits=POLE_DIGITS):
     scale = max(1.0, float(np.abs(eigenvalues).max()))
-    return [complex_number(z, digits, zero=1e-9 * scale, pair=pair)
+    return [complex_number(z, digits, zero=1e-9 * scale, pair=pair, zeros=True)
             for z, pair in conjugate_modes(eigenvalues, zero=1e-9 * scale)]
 
 
@@ -385,6 +395,15 @@ def normalisations_by_gain(params, box, choice, l_bounds, gamma_s, error_model, 
     return rows, notes
 
 
+def factor_texts(rows):
+    """The factor of each normalisation's rate over ours (``rows`` of
+    ``lyapunov.adaptation_rate_normalisations``) as the book prints it: :data:`FACTOR_DIGITS`,
+    trailing zeros kept, and one notation for all (:func:`.wording.number_column`), the column
+    of a table and the text that quotes one of them. Returns normalisation name -> text."""
+    texts = number_column([r["factor"] for r in rows], FACTOR_DIGITS, zeros=True)
+    return {r["normalisation"]: t for r, t in zip(rows, texts)}
+
+
 def normalisation_frame(rows_by_gain, l_bounds):
     """The adaptation rate ``gamma_s |P B|`` at ``l_min`` and its factor over ours, per
     normalisation (rows) and gain (columns), as text (no e-notation).
@@ -395,8 +414,8 @@ def normalisation_frame(rows_by_gain, l_bounds):
     for gain, rows in rows_by_gain.items():
         g = GAIN_LABELS.get(gain, gain)
         # one notation per column (the rates span decades: "× 10ⁿ" for every row)
-        columns[f"rate, $K$ {g}"] = number_column([r["rate_l_min"] for r in rows])
-        columns[f"factor, $K$ {g}"] = number_column([r["factor"] for r in rows])
+        columns[f"rate, $K$ {g}"] = number_column([r["rate_l_min"] for r in rows], zeros=True)
+        columns[f"factor, $K$ {g}"] = list(factor_texts(rows).values())
     first = next(iter(rows_by_gain.values()))
     frame = pd.DataFrame(columns, index=[normalisation_label(r["normalisation"]) for r in first])
     frame.index.name = "normalisation of $P$"
@@ -457,8 +476,8 @@ def integral_sign_sentence(readings, l):
         return "stable" if max_re < 0 else "unstable"
     book, literal = readings["book"], readings["literal"]
     text = (f"At $l$ = {quantity(l, 'm', 4)} the largest real part of the closed loop is "
-            f"{quantity(book, '1/s')} with $u=-K\\tilde x$ ({verdict(book)}) and "
-            f"{quantity(literal, '1/s')} with eq. (11) read literally ({verdict(literal)})")
+            f"{pole_text(book)} with $u=-K\\tilde x$ ({verdict(book)}) and "
+            f"{pole_text(literal)} with eq. (11) read literally ({verdict(literal)})")
     if book < 0 <= literal:
         return text + ": only the book's reading stabilises the loop with this gain."
     if literal < 0 <= book:
@@ -549,11 +568,15 @@ def p_results(choice, P_tri, refs, gamma_s):
                                           for ref in refs}}
 
 
+def _numbers(values, digits=6):  # a vector of the record: a Unicode minus, 0.1 as typed
+    return "[" + ", ".join(number(v, digits) for v in np.ravel(values)) + "]"
+
+
 def reproducibility_text(choice, error_model, P_tri, refs, gamma_s, sigma):
     """The folded record of the chapter: the gain, the solver's record of eq. (15), the
     triangle-cover solve and the vector ``gamma_s P B`` the law multiplies ``phi`` by."""
     lines = [f"gain: {choice.note}",
-             f"K_x = {np.round(choice.K_x, 6)}  K_I = {round(float(choice.K_I), 6)}"]
+             f"K_x = {_numbers(choice.K_x)}  K_I = {number(choice.K_I, 6)}"]
     lines += [f"gain {name!r} not used: {why}" for name, why in choice.failures.items()]
     P_res = choice.P_res
     if P_res is not None:
@@ -569,9 +592,8 @@ def reproducibility_text(choice, error_model, P_tri, refs, gamma_s, sigma):
                       f"triangle-cover P margins: {np.round(P_tri.margins, 9)}",
                       "relative difference |P_tri - P| / |P| = "
                       f"{number(np.linalg.norm(P_tri.P - P) / np.linalg.norm(P))}"]
-        lines += [f"l = {ref.l:.2f} m: gamma_s P B = "
-                  f"{np.array2string(gamma_s * (P @ ref.B_ad[:n, 0]), precision=6)}"
-                  for ref in refs]
+        lines += [f"l = {quantity(ref.l, 'm', 6)}: gamma_s P B = "
+                  f"{_numbers(gamma_s * (P @ ref.B_ad[:n, 0]), 4)}" for ref in refs]
     lines.append(f"sigma leakage time constant 1/sigma = {quantity(1 / sigma, 's', 4)}"
                  if sigma > 0 else "no sigma leakage (sigma = 0)")
     return "\n".join(lines)

@@ -40,6 +40,7 @@ from ..mathematics.certify import LMICertificationError
 from ..mathematics.friction import FrictionParameters, coulomb_coefficient
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from .chapter import chapter_setup
+from .chapter3 import FACTOR_DIGITS, factor_texts  # chapters 3 and 5 print the same factors
 from . import wording
 
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
@@ -68,10 +69,6 @@ STEP, DT_OUT = 1e-3, 0.01  # chapter 5's RK4 step and sampling [s]
 #: The gains chapter 5 compares: Theorem 1 and eq. (32) (and a given one, named "given").
 GAIN_NAMES = ("synthesized", "paper")
 
-#: Significant digits of a factor between two adaptation rates (a normalisation's rate over
-#: ours, the best or lowest supported rate over the notebook's): one rounding for the same
-#: number in the chapter's text, its glued values and its tables.
-FACTOR_DIGITS = 3
 #: Significant digits of a step metric (IAE, final error, overshoot, swing, current): one
 #: rounding for the chapter's tables and the sentences that quote the same runs.
 METRIC_DIGITS = 4
@@ -93,15 +90,6 @@ def metric_quantity(x, unit=""):
     (:data:`METRIC_DIGITS`, its trailing zeros kept: a computed result), e.g. "7.704 m s",
     "−16.30 mm"."""
     return wording.quantity(x, unit, METRIC_DIGITS, zeros=True)
-
-
-def factor_texts(rows):
-    """The factor of each normalisation's rate over ours (``rows`` of
-    ``lyapunov.adaptation_rate_normalisations``) as the chapter prints it: :data:`FACTOR_DIGITS`
-    and one notation for all (:func:`.wording.number_column`), the column of its table and
-    the text that quotes one of them. Returns normalisation name -> text."""
-    texts = wording.number_column([r["factor"] for r in rows], FACTOR_DIGITS, zeros=True)
-    return {r["normalisation"]: t for r, t in zip(rows, texts)}
 
 
 def swing_quantity(swing):
