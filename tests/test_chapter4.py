@@ -12,7 +12,7 @@ from numpy.testing import assert_allclose
 
 from jibcrane_core.book import chapter3
 from jibcrane_core.book import chapter4 as c4
-from jibcrane_core.book.plots import check_column_figure, tex_number
+from jibcrane_core.book.plots import check_column_figure
 from jibcrane_core.book.wording import number
 from jibcrane_core.mathematics import printed, reference, theorem2
 from jibcrane_core.mathematics.certify import LMICertificationError
@@ -39,7 +39,11 @@ def test_closed_form_sentence_positive_and_not():
 def test_margins_sentence_at_least_and_below_the_closed_form():
     text = c4.margins_sentence(1.1308e-5, 1.073e-5, 1.16e-7, 1e-12)
     _no_e_notation(text)
+    # a number is one word (no-break spaces), its trailing zeros kept (a computed margin)
+    text = text.replace("\u00a0", " ")
     assert "1.131 × 10⁻⁵ 1/s" in text and "ratio 1.05" in text and "below" not in text
+    assert "against 1.070 × 10⁻⁵ 1/s" in c4.margins_sentence(1.1308e-5, 1.07e-5, 1.2e-7, 1e-12
+                                                              ).replace("\u00a0", " ")
     # the two acceptance tests, each named with its quantity (relative vs scaled, in 1/s)
     assert "relative margin exceeds 1 × 10⁻¹²" in text
     assert "scaled coordinates exceeds 1 × 10⁻⁸ 1/s" in text
@@ -67,7 +71,7 @@ def test_triangle_sentence_cases():
     same = c4.triangle_sentence(12, 1.13081e-5, 1.13079e-5, 8)
     assert "the same as at the paper's 8 vertices to the four digits shown" in same
     other = c4.triangle_sentence(12, 1.0e-5, 1.2e-5, 8)
-    assert "against 1.2 × 10⁻⁵ 1/s at the paper's 8 vertices" in other
+    assert "against 1.200 × 10⁻⁵ 1/s at the paper's 8 vertices" in other  # zeros kept
     assert c4.triangle_sentence(12, 1.0e-5, None, 8).endswith("1/s.")
 
 
@@ -160,8 +164,10 @@ def test_tables_have_no_e_notation_and_keep_numbers_on_one_line(P_results, param
     _no_e_notation(margins)
     assert "tbl-nb04-margins" in margins and "trace 8" in margins
     cells = _cells(margins)
-    # 1.131 × 10⁻⁵ as inline math (never broken across a line), vertices with a Unicode minus
-    assert r"$1.131\times10^{-5}$" in cells and not any(" × 10" in c for c in cells)
+    # 1.131 × 10⁻⁵ in the text notation of every table, one word (no-break spaces, never broken
+    # across a line), vertices with a Unicode minus
+    assert "1.131\u00a0×\u00a010⁻⁵" in cells and not any(" × 10" in c or "times" in c
+                                                       for c in cells)
     assert "−1.1" in cells and "-1.1" not in cells
     models = c4.models_table(c4.theorem2_by_error_model(params, K_X, K_I, G, S, *BOUNDS)).data
     _no_e_notation(models)
@@ -173,18 +179,17 @@ def test_tables_have_no_e_notation_and_keep_numbers_on_one_line(P_results, param
 
 def test_a_margin_has_the_same_digits_in_the_tables_and_the_sentences(P_results, params):
     """The rounding rule: Table 4.1, Table 4.2 and the sentences quote the worst margin with
-    the digits of MARGIN_DIGITS (the table's inline math and the prose's "× 10ⁿ" agree)."""
+    the digits of MARGIN_DIGITS, zeros kept, in one notation ("× 10ⁿ" text)."""
     res = theorem2.theorem2_vertex_lmi(params, K_X, K_I, P_results["paper"].P, G, S, *BOUNDS)
-    in_words = number(res.margin, c4.MARGIN_DIGITS)
-    mantissa = in_words.split(" ")[0]
-    as_math = tex_number(res.margin, c4.MARGIN_DIGITS)
-    assert as_math in _cells(c4.margins_table(res).data)
+    in_words = number(res.margin, c4.MARGIN_DIGITS, zeros=True)
+    in_cell = in_words.replace(" ", "\u00a0")
+    assert in_cell in _cells(c4.margins_table(res).data)
     models = c4.models_table(c4.theorem2_by_error_model(params, K_X, K_I, G, S, *BOUNDS)).data
-    assert as_math in _cells(models)
-    relative = number(res.info["relative_margin"], c4.RELATIVE_MARGIN_DIGITS)
+    assert in_cell in _cells(models)
+    relative = number(res.info["relative_margin"], c4.RELATIVE_MARGIN_DIGITS, zeros=True)
     sentence = c4.margins_sentence(res.margin, res.closed_form_margin,
-                                   res.info["relative_margin"], 1e-12)
-    assert in_words in sentence and relative in sentence and mantissa in as_math
+                                   res.info["relative_margin"], 1e-12).replace("\u00a0", " ")
+    assert in_words in sentence and relative in sentence
     assert in_words in c4.triangle_sentence(12, res.margin, res.margin, 8)
     choice = chapter3.GainWithP("paper", "paper", K_X, K_I, "", P_results["paper"])
     vertices = theorem2.theorem2_vertices(*BOUNDS)

@@ -27,12 +27,13 @@ from .plots import column_figure, tex_number
 from .tables import book_table
 from .wording import complex_number, join, number, number_column, quantity
 
-__all__ = ["GAIN_LABELS", "ERROR_MODEL_LABELS", "normalisation_label", "latex_matrix",
-           "pole_text", "FACTOR_DIGITS", "factor_texts", "conjugate_modes", "eigenvalue_table", "eigenvalue_figure", "interior_check",
-           "interior_table", "interior_sentence", "normalisations_by_gain",
-           "normalisation_frame", "normalisation_table", "GainWithP", "gain_with_common_P",
-           "gain_sentence", "gain_statement", "integral_sign_readings", "integral_sign_sentence", "summary_sentence", "p_results",
-           "reproducibility_text", "P_EIGENVALUE_DIGITS", "P_MARGIN_DIGITS", "p_sentence",
+__all__ = ["GAIN_LABELS", "ERROR_MODEL_LABELS", "normalisation_label", "latex_matrix", "pole_text",
+           "FACTOR_DIGITS", "factor_texts", "conjugate_modes", "eigenvalue_table",
+           "eigenvalue_figure", "interior_check", "interior_table", "interior_sentence",
+           "normalisations_by_gain", "normalisation_frame", "normalisation_table", "GainWithP",
+           "gain_with_common_P", "gain_sentence", "gain_statement", "integral_sign_readings",
+           "integral_sign_sentence", "summary_sentence", "p_results", "reproducibility_text",
+           "P_ENTRY_DIGITS", "P_EIGENVALUE_DIGITS", "P_MARGIN_DIGITS", "p_sentence",
            "p_check_line", "margin_text"]
 
 #: The gains in words (tables and generated text).
@@ -43,6 +44,8 @@ _UNITS = {"10": "dm", "100": "cm", "1000": "mm"}
 #: Significant digits of the eigenvalues of ``P`` (eq. 15) wherever the book prints them
 #: (chapter 3's sentence, summary and check line, chapter 4's record).
 P_EIGENVALUE_DIGITS = 3
+#: Significant digits of an entry of ``P`` (eq. 15): its matrix here, its largest entry in ch. 4.
+P_ENTRY_DIGITS = 4
 #: Significant digits of a margin of eq. (15) wherever the book prints one (:func:`margin_text`).
 P_MARGIN_DIGITS = 4
 #: Significant digits of a factor between two adaptation rates (a normalisation's rate over
@@ -396,10 +399,8 @@ def normalisations_by_gain(params, box, choice, l_bounds, gamma_s, error_model, 
 
 
 def factor_texts(rows):
-    """The factor of each normalisation's rate over ours (``rows`` of
-    ``lyapunov.adaptation_rate_normalisations``) as the book prints it: :data:`FACTOR_DIGITS`,
-    trailing zeros kept, and one notation for all (:func:`.wording.number_column`), the column
-    of a table and the text that quotes one of them. Returns normalisation name -> text."""
+    """Normalisation name -> its rate's factor over ours (``rows`` of ``lyapunov.adaptation_
+    rate_normalisations``) in :data:`FACTOR_DIGITS`, zeros kept, one notation for all."""
     texts = number_column([r["factor"] for r in rows], FACTOR_DIGITS, zeros=True)
     return {r["normalisation"]: t for r, t in zip(rows, texts)}
 
@@ -533,7 +534,7 @@ def p_sentence(choice, error_model, margins, l_bounds):
                else f"is {join(printed)} at $l$ = {ends} m")
     return (f"For the {ERROR_MODEL_LABELS[error_model]} and the gain of "
             f"{GAIN_LABELS[choice.used]}, $P$ ({len(P)}$\\times${len(P)}) is\n\n"
-            f"$$P = {latex_matrix(P, zeros=True)},$$\n\n"
+            f"$$P = {latex_matrix(P, P_ENTRY_DIGITS, zeros=True)},$$\n\n"
             "with eigenvalues "
             f"{join(number(v, P_EIGENVALUE_DIGITS, True) for v in np.linalg.eigvalsh(P))}; the "
             f"margin $-\\lambda_{{max}}(A_m^TP+PA_m)$ {at_ends}; the "

@@ -26,9 +26,9 @@ from ..mathematics.certify import LMICertificationError
 from ..mathematics.config import THEOREM2_MIN_MARGIN
 from . import chapter3
 from .chapter2 import GAIN_DIGITS, gain_list
-from .plots import column_figure, tex_number
+from .plots import column_figure
 from .tables import book_table
-from .wording import NUMBER_WORDS, count_phrase, number, quantity
+from .wording import NUMBER_WORDS, count_phrase, number, number_column, quantity, whole_numbers
 
 __all__ = ["PARAMETERS", "INVERSE_RATE_DIGITS", "MARGIN_DIGITS", "RELATIVE_MARGIN_DIGITS", "RATIO_DIGITS",
            "SPECTRUM_FLOOR", "MODEL_ROWS", "inverse_rate",
@@ -232,28 +232,22 @@ def verdict(by_model):
     return "holds" if certified else "does not hold for every error model"
 
 
-def _cell(x, digits=4):
-    """:func:`number` for a table cell; its "m × 10ⁿ" form as inline math, which never breaks."""
-    text = number(x, digits)
-    return tex_number(x, digits) if "×" in text else text
-
-
 def margins_table(t2):
     """Table 4.1: the margins of eq. (23) at every vertex for the solver's certificate.
 
     Columns: the vertex (``phi1``, ``phi3``, ``l``), the margin in the scaled coordinates,
-    in the paper's and relative to its block's norm there; numbers in words (no e-notation;
-    a power of ten as inline math, never broken across a line).
+    in the paper's and relative to its block's norm there; numbers in words, one notation per
+    column (:func:`.wording.number_column`), the computed margins with their trailing zeros.
     """
     v = t2.vertices
     rel = [t2.info["relative_margins_original"][f"eq23[v{i}]"] for i in range(len(v))]
     frame = pd.DataFrame(
-        {r"$\xi$ [m]": [_cell(x, 3) for x in v[:, 0]],
-         r"$\dot\xi$ [m/s]": [_cell(x, 3) for x in v[:, 1]],
-         "$l$ [m]": [_cell(x, 3) for x in v[:, 2]],
-         "$t_v$ [1/s]": [_cell(x, MARGIN_DIGITS) for x in t2.vertex_margins],
-         "$t_v^{o}$ [1/s]": [_cell(x, MARGIN_DIGITS) for x in t2.vertex_margins_original],
-         "$t_v^{o}$ relative": [_cell(x, RELATIVE_MARGIN_DIGITS) for x in rel]},
+        {r"$\xi$ [m]": number_column(v[:, 0], 3),
+         r"$\dot\xi$ [m/s]": number_column(v[:, 1], 3),
+         "$l$ [m]": number_column(v[:, 2], 3),
+         "$t_v$ [1/s]": number_column(t2.vertex_margins, MARGIN_DIGITS, zeros=True),
+         "$t_v^{o}$ [1/s]": number_column(t2.vertex_margins_original, MARGIN_DIGITS, zeros=True),
+         "$t_v^{o}$ relative": number_column(rel, RELATIVE_MARGIN_DIGITS, zeros=True)},
         index=pd.RangeIndex(1, len(v) + 1, name="vertex"))
     return book_table(
         frame, r"Margins of the LMI (23) at the vertices (35), $\phi_1=\xi$ and "
@@ -282,7 +276,7 @@ def models_table(by_model):
         if key in ("dim_zeta", "n_vertices"):
             return str(int(value))
         digits = {"trace_P": 4, "relative_margin": RELATIVE_MARGIN_DIGITS}.get(key, MARGIN_DIGITS)
-        return NOT_SOLVED if not np.isfinite(value) else _cell(value, digits)
+        return NOT_SOLVED if not np.isfinite(value) else number(value, digits, zeros=True)
     frame = pd.DataFrame(
         {chapter3.ERROR_MODEL_LABELS[em]: [cell(k, rec[k]) for k in MODEL_ROWS]
          for em, rec in by_model.items()},
@@ -305,7 +299,7 @@ def vertex_spectra_figure(check, t2, sigma):
     idx = np.arange(1, len(check.A_bars_scaled) + 1)
     certs = [(check.X_scaled, r"closed form diag$(P,I)$", "C1", "o", 0.14)]
     if t2 is not None:
-        certs.insert(0, (t2.X_scaled, r"solver's $X_s$", "C0", "s", -0.14))
+        certs.insert(0, (t2.X_scaled, r"solver’s $X_s$", "C0", "s", -0.14))
     lowest = []
     for X, label, colour, marker, dx in certs:
         spectra = [np.clip(-np.linalg.eigvalsh(A.T @ X + X @ A), SPECTRUM_FLOOR, None)
@@ -408,13 +402,14 @@ def margins_sentence(margin, closed_form_margin, relative_margin, acceptance_rel
     compare = (f"ratio {number(ratio, RATIO_DIGITS)}" if ratio >= 1 - 1e-6 else
                f"ratio {number(ratio, RATIO_DIGITS)}: below the closed form, which the solver "
                "should at least reach")
-    return (f"Every vertex margin in {{numref}}`tbl-nb04-margins` is positive: the worst is "
-            f"{quantity(margin, '1/s', MARGIN_DIGITS)} against "
-            f"{quantity(closed_form_margin, '1/s', MARGIN_DIGITS)} for the closed-form "
-            f"certificate ({compare}). Relative to the spectral norm of its block, in the "
-            f"paper's coordinates, the worst margin is "
-            f"{number(relative_margin, RELATIVE_MARGIN_DIGITS)}. A vertex is accepted only if "
-            f"this relative margin exceeds {number(acceptance_rel_tol, 1)}, far above the "
+    return whole_numbers(
+            f"Every vertex margin in {{numref}}`tbl-nb04-margins` is positive: the worst is "
+            f"{quantity(margin, '1/s', MARGIN_DIGITS, zeros=True)} against "
+            f"{quantity(closed_form_margin, '1/s', MARGIN_DIGITS, zeros=True)} for the "
+            f"closed-form certificate ({compare}). Relative to the spectral norm of its block, "
+            f"in the paper's coordinates, the worst margin is "
+            f"{number(relative_margin, RELATIVE_MARGIN_DIGITS, zeros=True)}. A vertex is "
+            f"accepted only if this relative margin exceeds {number(acceptance_rel_tol, 1)}, far above the "
             "floating-point error of its eigenvalues, and its margin in the scaled coordinates "
             f"exceeds {quantity(min_margin, '1/s', 1)}.")
 
@@ -466,13 +461,13 @@ def triangle_sentence(n_corners, margin_triangle, margin_vertices, n_vertices):
     if margin_triangle is None:
         return "With the triangle cover no certificate is found either."
     s = (f"With the triangle cover ({n_corners} vertices) the worst margin is "
-         f"{quantity(margin_triangle, '1/s', MARGIN_DIGITS)}")
+         f"{quantity(margin_triangle, '1/s', MARGIN_DIGITS, zeros=True)}")
     if margin_vertices is None:
         return s + "."
     if number(margin_triangle, MARGIN_DIGITS) == number(margin_vertices, MARGIN_DIGITS):
         return s + (f", the same as at the paper's {n_vertices} vertices to the "
                     f"{NUMBER_WORDS[MARGIN_DIGITS]} digits shown.")
-    return s + (f" against {quantity(margin_vertices, '1/s', MARGIN_DIGITS)} at the paper's "
+    return s + (f" against {quantity(margin_vertices, '1/s', MARGIN_DIGITS, zeros=True)} at the paper's "
                 f"{n_vertices} vertices.")
 
 
@@ -499,12 +494,12 @@ def summary_sentence(choice, error_model, n_vertices, check, t2, sigma):
                   + (": with $\\sigma$ = 0 its weight block is zero." if sigma == 0 else "."))
         return (head + f"Theorem 2 holds {at_all}: the solver's "
                 f"certificate, re-evaluated with numpy, has a worst margin of "
-                f"{quantity(t2.margin, '1/s', MARGIN_DIGITS)}." + closed)
+                f"{quantity(t2.margin, '1/s', MARGIN_DIGITS, zeros=True)}." + closed)
     if closed_holds:
         # the closed form is a certificate in its own right, checked in numpy
         return (head + f"Theorem 2 holds {at_all}: the closed-form certificate built from the "
                 "$P$ of eq. (15), re-evaluated with numpy, has a worst margin of "
-                f"{quantity(np.min(check.margins_original), '1/s', MARGIN_DIGITS)}. The "
+                f"{quantity(np.min(check.margins_original), '1/s', MARGIN_DIGITS, zeros=True)}. The "
                 "solver's own search returned no certified point, a solver failure that does "
                 "not change this verdict.")
     why = ("with $\\sigma$ = 0 no strict certificate exists" if sigma == 0 else
