@@ -127,14 +127,17 @@ def test_claim_parts_words_the_ratios_and_agree_with_the_rule():
     assert c["converges"] and c["residual_suppressed"]
     # a person's clause: the IAE in per cent, the factors grouped, no "×" and no "(×1)"
     assert c["text"] == ("IAE 50 % lower, final error 0.05 times and residual swing 0.1 times "
-                         "LQ only's; transient swing 2 times LQ only's, peak current unchanged")
+                         "LQ only's; transient swing 2 times LQ only's, peak current unchanged "
+                         "(within 1 %)")
     assert c["swing_text"] == ("residual swing 0.1 times and transient swing 2 times LQ only's, "
-                               "peak current unchanged")
+                               "peak current unchanged (within 1 %)")
     worse = chapter5.claim_parts({**mrac, "residual_swing": 2e-3}, lq)
     assert worse["label"] == "not supported" and "residual swing 2 times" in worse["text"]
     same = chapter5.claim_parts(lq, lq)
-    assert same["text"] == ("IAE unchanged, final error and residual swing unchanged; "
-                            "transient swing and peak current unchanged")
+    # "unchanged" says what it means (the claim rule's inert tolerance): Table 5.4 shows a
+    # residual swing 0.99 % higher beside the sentence's "unchanged"
+    assert same["text"] == ("IAE unchanged, final error and residual swing unchanged (within "
+                            "1 %); transient swing and peak current unchanged (within 1 %)")
     assert chapter5.iae_words(1.031) == "IAE 3.1 % higher"
     # the table of normalisations quotes the change as the sentence does (one rounding)
     assert chapter5.iae_words(1 - 8.38e-4) == "IAE 0.08 % lower"
@@ -461,8 +464,9 @@ def test_claim_in_words_prints_significant_digits_and_names_an_undefined_ratio()
     words = chapter5.claim_in_words({"iae_ratio": 0.9991623700312764, "ess_ratio": 1.0,
                                      "swing_ratio": float("nan"), "supported": np.bool_(False),
                                      "inert": True})
-    assert words == {"iae_ratio": "0.999", "ess_ratio": "1.00", "swing_ratio": "undefined",
-                     "supported": False, "inert": True}
+    assert words == {"IAE ratio": "0.999", "final-error ratio": "1.00",
+                     "residual-swing ratio": "undefined", "supported": False, "inert": True}
+    assert "iae" not in repr(words) and "ess" not in repr(words)
 
 
 def test_iae_by_run_names_the_runs_as_the_tables_do():

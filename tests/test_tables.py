@@ -121,6 +121,10 @@ def test_a_number_in_a_cell_is_not_broken_across_lines():
     md = table_markdown(df, "Caption.", "tbl-x")
     assert "2.4\u00a0×\u00a010⁻¹¹" in md and "−0.5\u00a0%" in md and "(2\u00a0%)" in md
     assert "a × b" in md  # only spaces inside a number are bound
+    # a no-break space the caller set stays (a header's compound unit); other runs of
+    # whitespace, a newline among them, are one space
+    md = table_markdown(pd.DataFrame({"IAE [m\u00a0s]": ["1\n  2"]}), "Caption.", "tbl-x")
+    assert "IAE [m\u00a0s]" in md and "1 2" in md
 
 
 @pytest.mark.parametrize("cell, shown", [

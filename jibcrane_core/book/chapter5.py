@@ -309,9 +309,14 @@ def claim_in_words(claim_result, digits=3):
     """A :func:`claim` result as a reader reads it (a :class:`.wording.Readout`): each ratio with
     ``digits`` significant digits, trailing zeros kept (a ratio of two zeros, e.g. no residual
     swing in either run, is "undefined"), the two flags as they are."""
-    return wording.Readout({k: v if isinstance(v, (bool, np.bool_))
+    return wording.Readout({CLAIM_WORDS.get(k, k): v if isinstance(v, (bool, np.bool_))
                             else wording.number(v, digits, zeros=True)
                             for k, v in claim_result.items()})
+
+
+#: The keys of a :func:`claim` result in words (:func:`claim_in_words`).
+CLAIM_WORDS = {"iae_ratio": "IAE ratio", "ess_ratio": "final-error ratio",
+               "swing_ratio": "residual-swing ratio"}
 
 
 def claim(mrac, lq, ok=True):
@@ -356,6 +361,9 @@ def ratio_trend(ratio):
     return "lower" if ratio < 1 else "higher"
 
 
+#: What "unchanged" means for a ratio MRAC / LQ only (:func:`ratio_trend`), said where it is used.
+UNCHANGED_WORDS = f"unchanged (within {wording.number(100 * sim.INERT_TOLERANCE)} %)"
+
 _RATIO_WORDS = {"lower": "smaller", "higher": "larger", "unchanged": "unchanged",
                 "not comparable": "not comparable"}
 
@@ -370,7 +378,7 @@ def ratio_phrase(ratio, what):
     if np.isinf(float(ratio)):
         return f"{what} larger (zero with LQ only)"
     if how == "unchanged":
-        return f"{what} unchanged"
+        return f"{what} {UNCHANGED_WORDS}"
     return f"{what} {wording.number(ratio)} times LQ only's"
 
 
@@ -392,7 +400,7 @@ def ratios_clause(items):
             other.append(ratio_phrase(ratio, what))
     parts = ([f"{wording.join(factors)} LQ only's"] if factors else []) + other
     if unchanged:
-        parts.append(f"{wording.join(unchanged)} unchanged")
+        parts.append(f"{wording.join(unchanged)} {UNCHANGED_WORDS}")
     return ", ".join(parts)
 
 

@@ -156,7 +156,9 @@ def support_table(res):
     frame.index.name = "gain, error model"
     return book_table(_in_words(frame, 3), "The $\\gamma_s$ study: rates (our normalisation of $P$) at which "
                       "the claim is supported or the MRAC inert, the best rate and its IAE "
-                      "ratio LQ + MRAC / LQ only (a dash where no rate supports the claim), and how "
+                      "ratio LQ + MRAC / LQ only (the best rate inside the box, or, where none "
+                      "there supports the claim, the best one outside it; a dash where no rate "
+                      "supports the claim), and how "
                       "many of the eight runs leave the box on which Theorem 2 is certified.",
                       "tbl-nb05-support")
 
@@ -257,7 +259,8 @@ def verdict_table(res):
     if res.extra_studies and np.isfinite(res.gamma_best):
         rows[f"LQ + MRAC, best $\\gamma_s$ = {tex_number(res.gamma_best)}"] = fm["lq_mrac_best"]
     table = pd.DataFrame({
-        label: {"IAE [m s]": m["iae"], "$|e_{ss}|$ [mm]": 1e3 * abs(m["steady_state_error"]),
+        label: {BOOK_METRIC_LABELS["iae"]: m["iae"],
+                "$|e_{ss}|$ [mm]": 1e3 * abs(m["steady_state_error"]),
                 PEAK_SWING_HEADER: MRAD_PER_RAD * m["peak_gamma"],
                 RESIDUAL_SWING_HEADER: MRAD_PER_RAD * m["residual_swing"],
                 "peak current [A]": m["peak_u"],
@@ -430,7 +433,7 @@ def law_mrac_table(res):
 def directions_table(res):
     """Figs. 3-4 in both hoist directions: LQ only, LQ + MRAC at the printed and best rate."""
     rows = {}
-    units = {"iae": "IAE [m s]", "peak_gamma": PEAK_SWING_HEADER,
+    units = {"iae": BOOK_METRIC_LABELS["iae"], "peak_gamma": PEAK_SWING_HEADER,
              "residual_swing": RESIDUAL_SWING_HEADER, "peak_u": "peak current [A]"}
     scale = {"peak_gamma": MRAD_PER_RAD, "residual_swing": MRAD_PER_RAD}  # as the sentences
     for name in DIRECTIONS:

@@ -24,7 +24,7 @@ from .chapter5_directions import (DIRECTION_METRICS, DIRECTION_PHRASES, DIRECTIO
 from .plots import tex_number
 
 __all__ = ["PLANT_WORDS", "FRICTION_WORDS", "friction_words", "normalisation_summary",
-           "direction_verdict", "verdict"]
+           "needed_factor_texts", "direction_verdict", "verdict"]
 
 #: The plant models and friction laws in words (the verdict's header names them).
 PLANT_WORDS = {"nonlinear": "nonlinear crane", "linear": "linearised crane (eq. 25)"}
@@ -102,6 +102,15 @@ def normalisation_summary(norm, tex=False):
     return text, {"n_other": n, "n_supported": len(groups["supported"]), "short": short}
 
 
+def needed_factor_texts(norm):
+    """The factors of the lowest supported and the best rate over the notebook's (``norm`` of
+    :class:`.chapter5_runs.Normalisations`), :data:`FACTOR_DIGITS`, zeros kept and one
+    notation for both ("1.00 × 10⁴", "1.00 × 10⁵"): ``{"lowest": ..., "best": ...}``."""
+    lowest, best = wording.number_column([norm.needed_min, norm.needed], FACTOR_DIGITS,
+                                         zeros=True)
+    return {"lowest": lowest, "best": best}
+
+
 def _rate_words(p):
     """"the printed rate" at the paper's gamma_s, else "this run's rate"."""
     at_printed = bool(np.isclose(p["gamma_s"], PAPER_GAMMA_S, rtol=1e-12))
@@ -174,9 +183,9 @@ def _best_lines(res, rate_words):
             + ("The best rate is " if st.supported_inside[k].any() else
                "The best rate, from runs that left the box, is " if st.supported[k].any() else
                "No rate supports the claim; the one with the lowest IAE is ")
-            + f"{tex_number(res.gamma_best)}, "
-            f"{tex_number(norm.needed, FACTOR_DIGITS)} times {rate_words} under our "
-            f"normalisation ({{numref}}`tbl-nb05-verdict`). There {which}. With the MRAC at "
+            + f"{tex_number(res.gamma_best)} ({needed_factor_texts(norm)['best']} times "
+            f"{rate_words} under our normalisation, {{numref}}`tbl-nb05-verdict`). There "
+            f"{which}. With the MRAC at "
             f"this rate: {best['text']}.")
     models, _, drift = res.drift
     for em in models:  # the notebook's error model is the LQ + MRAC line above
@@ -335,8 +344,7 @@ def verdict(res):
         f"{metric_quantity(fl['peak_u'], 'A')})")
     numbers.update({f"{key}-text": wording.number(numbers[key], 2) for key in (
         "nb05-gamma-min-supported", "nb05-gamma-best")})
-    numbers["nb05-needed-factor-min-text"] = wording.number(norm.needed_min, FACTOR_DIGITS,
-                                                            zeros=True)
+    numbers["nb05-needed-factor-min-text"] = needed_factor_texts(norm)["lowest"]
     # the very text of the factor column of the normalisation runs' table
     numbers["nb05-factor-xi-dm-text"] = factor_texts(norm.rows).get("xi in 1/10 m", "undefined")
     other = {"paper": "augmented", "augmented": "paper"}[d.error_model]

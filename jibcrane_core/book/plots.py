@@ -51,12 +51,13 @@ METRIC_LABELS = {
 }
 
 #: Column labels of the book's tables of step metrics (words, units, math as ``$...$``):
-#: ``metrics_frame(rows, labels=BOOK_METRIC_LABELS)``.
+#: ``metrics_frame(rows, labels=BOOK_METRIC_LABELS)``. A no-break space keeps the unit "m s"
+#: on one line of a narrow column.
 BOOK_METRIC_LABELS = {
     "settling_time": "settling time (2 %) [s]",
     "overshoot": "overshoot [%]",
     "steady_state_error": "final error $e_{ss}$ [m]",
-    "iae": "IAE [m s]",
+    "iae": "IAE [m\u00a0s]",
     "peak_gamma": "peak swing $\\max|\\gamma|$ [rad]",
     "residual_swing": "residual swing [rad]",
     "peak_u": "peak current $\\max|u|$ [A]",

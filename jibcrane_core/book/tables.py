@@ -101,8 +101,9 @@ _ORDERED_START = re.compile(r"^(\d+)([.)])(?=\s|$)")
 def _cells(text):
     # one line per cell: a newline would end the list item of the list-table; a number is
     # never broken across two lines of a narrow column; a leading block marker is escaped
-    # (a backslash escapes punctuation only: "12\." for an ordered item)
-    text = whole_numbers(" ".join(str(text).split())) or " "
+    # (a backslash escapes punctuation only: "12\." for an ordered item); a no-break space
+    # the caller set (the unit of "IAE [m s]") is kept: only ASCII whitespace is collapsed
+    text = whole_numbers(re.sub(r"[ \t\r\n\f\v]+", " ", str(text)).strip(" ")) or " "
     if _BLOCK_START.match(text):
         return "\\" + text
     return _ORDERED_START.sub(r"\1\\\2", text)
