@@ -128,6 +128,17 @@ def test_margin_table_and_certificate_sentence_from_the_numpy_recheck(default_so
                                   zeros=True)  # a computed margin keeps its zeros (1.60)
         printed = column[list(margins).index("lmi7")]
         assert printed in text and printed in table
+    # 100ε with the digits of the solver's record, which prints it "accepted above ..."
+    accepted = c2.number(res.info.acceptance_rel_tol, c2.MARGIN_DIGITS, zeros=True)
+    assert f"$100\\varepsilon$ = {accepted}" in text and accepted == "2.22 × 10⁻¹⁴"
+    assert f"accepted above {accepted}" in c2.solver_log(res, {}, res, res).replace("\n", " ")
+
+
+def test_slowest_poles_is_a_readable_printout():
+    poles = np.array([[-3.0 + 1j, -0.27515], [-0.3, -1.0]])
+    text = repr(c2.slowest_poles(poles, np.array([-0.26130, -2.0])))
+    assert text == ("slowest frozen pole, our gain: −0.2752 1/s\n"
+                    "slowest frozen pole, the paper’s gain: −0.2613 1/s")
 
 
 def test_riccati_oracle_agrees_with_python_control(default_solve):

@@ -29,14 +29,14 @@ from ..mathematics import closed_loop as cl, lq, theorem1
 from ..mathematics.certify import LMISolverError
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from .tables import GAIN_TEX, GAIN_UNITS, book_table, in_book_notation
-from .wording import count_phrase, join, number, number_column, percent, quantity, trend
+from .wording import Readout, count_phrase, join, number, number_column, percent, quantity, trend
 
 __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sentence",
            "gain_table", "gain_verdict", "gain_scale_sentence", "margin_table", "margin_texts",
            "certificate_sentence", "OracleComparison", "riccati_oracle", "oracle_table",
            "vertex_table", "lyapunov_sentence", "LTV_STEP_TOL", "invariances", "invariance_table",
            "tiebreak_study", "tiebreak_table", "TIEBREAK_SLACKS", "INVARIANCE_NAMES",
-           "solver_tolerance", "solver_log", "results_record", "GAIN_DIGITS", "BOUND_DIGITS",
+           "slowest_poles", "FROZEN_POLE_DIGITS", "solver_tolerance", "solver_log", "results_record", "GAIN_DIGITS", "BOUND_DIGITS",
            "DELTA_DIGITS", "MARGIN_DIGITS", "ORACLE_GAIN_DIGITS", "oracle_decimals",
            "oracle_gains", "oracle_difference", "ORACLE_AGREEMENT", "oracle_sentence",
            "gain_summary"]
@@ -44,7 +44,8 @@ __all__ = ["gain_list", "vertex_sentence", "paper_gain_summary", "invariance_sen
 #: Significant digits of what the chapter prints, one home each: a gain (Table 2.1, printouts),
 #: the bound trace Z, an LMI margin (Table 2.3 and its sentence), the oracle's relative
 #: differences (Table 2.4, glued) and the largest gain of Table 2.4 (:func:`oracle_decimals`).
-GAIN_DIGITS, BOUND_DIGITS, MARGIN_DIGITS, DELTA_DIGITS, ORACLE_GAIN_DIGITS = 4, 5, 3, 2, 5
+#: And the rightmost frozen pole [1/s] (Table 2.2, the grid's sentence, :func:`slowest_poles`).
+GAIN_DIGITS, BOUND_DIGITS, MARGIN_DIGITS, DELTA_DIGITS, ORACLE_GAIN_DIGITS, FROZEN_POLE_DIGITS = 4, 5, 3, 2, 5, 4
 #: Relative gain difference up to which Theorem 1 on a frozen box "agrees" with the Riccati gain.
 ORACLE_AGREEMENT = 1e-3
 #: Largest rise of ``V`` over one output step of the LTV run, relative to ``V(0)``, that is
@@ -267,9 +268,9 @@ def certificate_sentence(info, margins, cost_bound):
         + "Why it is a proof: the "
         "eigenvalues of a symmetric matrix computed in double precision are exact "
         "for a matrix within a few $n\\varepsilon\\lVert M\\rVert_2$ of the one evaluated "
-        f"($n=15$, $\\varepsilon$ = {number(eps, 2)}), and assembling $M$ from the stored "
+        f"($n=15$, $\\varepsilon$ = {_cell(eps, MARGIN_DIGITS)}), and assembling $M$ from the stored "
         "numbers errs by the same order. The certification therefore accepts a block only if "
-        f"its equilibrated margin exceeds $100\\varepsilon$ = {number(info.acceptance_rel_tol, 2)}; "
+        f"its equilibrated margin exceeds $100\\varepsilon$ = {_cell(info.acceptance_rel_tol, MARGIN_DIGITS)}; "
         + (f"the smallest relative margin here is {number(ratio, 2)} times that, the smallest "
            f"equilibrated margin {_cell(info.worst_equilibrated_margin, MARGIN_DIGITS)}. "
            if ratio > 1 else
@@ -420,6 +421,12 @@ def _cost(c):
     return f"{c:.0f}" if math.isfinite(c) else number(c)
 
 
+def slowest_poles(poles, poles_paper):
+    """The rightmost pole [1/s] of our gain's and the paper's frozen poles, readable."""
+    return Readout({f"slowest frozen pole, {who}": quantity(np.real(p).max(), "1/s", FROZEN_POLE_DIGITS, True)
+                    for who, p in (("our gain", poles), ("the paper’s gain", poles_paper))})
+
+
 def vertex_table(box, max_re_paper, cost_ours, cost_paper, name="tbl-nb02-vertices"):
     """Table of the paper's gain and ours at the vertices of ``box``: the rightmost pole of the
     paper's frozen loop and both frozen LQ costs (unbounded where the loop is unstable)."""
@@ -428,7 +435,7 @@ def vertex_table(box, max_re_paper, cost_ours, cost_paper, name="tbl-nb02-vertic
         {"$l$ [m]": [number(x, 3) for x in v[:, 0]],
          r"$\dot l$ [m/s]": [number(x, 4) for x in v[:, 1]],
          r"$\ddot l$ [m/s²]": [number(x, 5) for x in v[:, 2]],
-         "max Re pole [1/s]": [_cell(x, 4) for x in max_re_paper],
+         "max Re pole [1/s]": [_cell(x, FROZEN_POLE_DIGITS) for x in max_re_paper],
          "$J$, ours": [_cost(c) for c in cost_ours],
          "$J$, paper's": [_cost(c) for c in cost_paper],
          "ratio": [_cell(c / o, 3) if math.isfinite(c) else "–"
@@ -559,9 +566,9 @@ def solver_log(res, tiebreak, joint, motor):
         f"smallest margin the solver saw (scaled) {margin(min(info.scaled_margins.values()))}",
         *(f"refine_rel {number(rho)}: refined {v['refined']}" for rho, v in tiebreak.items()),
         *(f"{what}: {gain_list(K, GAIN_DIGITS)} bound {bound(J)}" for what, K, J in (
-            ("K (m_j, m_p, k_t)    ", res.K, res.cost_bound),
-            ("K (10x m_j, m_p, k_t)", joint.K, joint.cost_bound),
-            ("10 K (10 k_t, 100 R) ", 10 * motor.K, motor.cost_bound)))])
+            ("K (m_j, m_p, k_t)         ", res.K, res.cost_bound),
+            ("K (10 m_j, 10 m_p, 10 k_t)", joint.K, joint.cost_bound),
+            ("10 K (10 k_t, 100 R)      ", 10 * motor.K, motor.cost_bound)))])
 
 
 def results_record(params, box, res, K_paper, oracle, cost_ours, cost_paper, max_re_grid,
