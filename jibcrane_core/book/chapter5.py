@@ -40,6 +40,7 @@ from ..mathematics.certify import LMICertificationError
 from ..mathematics.friction import FrictionParameters, coulomb_coefficient
 from ..mathematics.model import CraneParameters, UncertaintyBox
 from .chapter import chapter_setup
+from .chapter3 import FACTOR_DIGITS, factor_texts  # chapters 3 and 5 print the same factors
 from . import wording
 
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
@@ -68,10 +69,6 @@ STEP, DT_OUT = 1e-3, 0.01  # chapter 5's RK4 step and sampling [s]
 #: The gains chapter 5 compares: Theorem 1 and eq. (32) (and a given one, named "given").
 GAIN_NAMES = ("synthesized", "paper")
 
-#: Significant digits of a factor between two adaptation rates (a normalisation's rate over
-#: ours, the best or lowest supported rate over the notebook's): one rounding for the same
-#: number in the chapter's text, its glued values and its tables.
-FACTOR_DIGITS = 3
 #: Significant digits of a step metric (IAE, final error, overshoot, swing, current): one
 #: rounding for the chapter's tables and the sentences that quote the same runs.
 METRIC_DIGITS = 4
@@ -93,15 +90,6 @@ def metric_quantity(x, unit=""):
     (:data:`METRIC_DIGITS`, its trailing zeros kept: a computed result), e.g. "7.704 m s",
     "−16.30 mm"."""
     return wording.quantity(x, unit, METRIC_DIGITS, zeros=True)
-
-
-def factor_texts(rows):
-    """The factor of each normalisation's rate over ours (``rows`` of
-    ``lyapunov.adaptation_rate_normalisations``) as the chapter prints it: :data:`FACTOR_DIGITS`
-    and one notation for all (:func:`.wording.number_column`), the column of its table and
-    the text that quotes one of them. Returns normalisation name -> text."""
-    texts = wording.number_column([r["factor"] for r in rows], FACTOR_DIGITS, zeros=True)
-    return {r["normalisation"]: t for r, t in zip(rows, texts)}
 
 
 def swing_quantity(swing):
@@ -321,9 +309,14 @@ def claim_in_words(claim_result, digits=3):
     """A :func:`claim` result as a reader reads it (a :class:`.wording.Readout`): each ratio with
     ``digits`` significant digits, trailing zeros kept (a ratio of two zeros, e.g. no residual
     swing in either run, is "undefined"), the two flags as they are."""
-    return wording.Readout({k: v if isinstance(v, (bool, np.bool_))
+    return wording.Readout({CLAIM_WORDS.get(k, k): v if isinstance(v, (bool, np.bool_))
                             else wording.number(v, digits, zeros=True)
                             for k, v in claim_result.items()})
+
+
+#: The keys of a :func:`claim` result in words (:func:`claim_in_words`).
+CLAIM_WORDS = {"iae_ratio": "IAE ratio", "ess_ratio": "final-error ratio",
+               "swing_ratio": "residual-swing ratio"}
 
 
 def claim(mrac, lq, ok=True):
@@ -368,6 +361,9 @@ def ratio_trend(ratio):
     return "lower" if ratio < 1 else "higher"
 
 
+#: What "unchanged" means for a ratio MRAC / LQ only (:func:`ratio_trend`), said where it is used.
+UNCHANGED_WORDS = f"unchanged (within {wording.number(100 * sim.INERT_TOLERANCE)} %)"
+
 _RATIO_WORDS = {"lower": "smaller", "higher": "larger", "unchanged": "unchanged",
                 "not comparable": "not comparable"}
 
@@ -382,7 +378,7 @@ def ratio_phrase(ratio, what):
     if np.isinf(float(ratio)):
         return f"{what} larger (zero with LQ only)"
     if how == "unchanged":
-        return f"{what} unchanged"
+        return f"{what} {UNCHANGED_WORDS}"
     return f"{what} {wording.number(ratio)} times LQ only's"
 
 
@@ -404,7 +400,7 @@ def ratios_clause(items):
             other.append(ratio_phrase(ratio, what))
     parts = ([f"{wording.join(factors)} LQ only's"] if factors else []) + other
     if unchanged:
-        parts.append(f"{wording.join(unchanged)} unchanged")
+        parts.append(f"{wording.join(unchanged)} {UNCHANGED_WORDS}")
     return ", ".join(parts)
 
 
