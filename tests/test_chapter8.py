@@ -488,7 +488,7 @@ def test_off_scale_notes_say_how_far_a_curve_leaves_the_panel():
     assert figures.off_scale_notes([1.0, 414.0, 5.0], 0.0, 80.0, "A/rad") == [
         ("above", 1, "off scale: up to 414 A/rad")]
     assert figures.off_scale_notes([-41.9, 90.0], -10.5, 60.0, "A/(m s)") == [
-        ("above", 1, "off scale: up to 90 A/(m s)"), ("below", 0, "off scale: down to −41.9 A/(m s)")]
+        ("above", 1, "off scale: up to 90.0 A/(m s)"), ("below", 0, "off scale: down to −41.9 A/(m s)")]
 
 
 def test_gains_figure_keeps_an_off_scale_design_visible_at_the_edge():
@@ -514,7 +514,7 @@ def test_gains_figure_keeps_an_off_scale_design_visible_at_the_edge():
         notes[j] = sorted(t.get_text() for t in a.texts)
     assert notes[0] == ["off scale: up to 160 A/m"] and notes[1] == ["off scale: up to 400 A/rad"]
     assert notes[2] == notes[3] == []  # in scale: drawn solid, no note
-    assert notes[4] == ["off scale: down to −39 A/(m\u00a0s)"]
+    assert notes[4] == ["off scale: down to −39.0 A/(m\u00a0s)"]
     assert fig.axes[2].lines[2].get_linestyle() == "-"
     matplotlib.pyplot.close(fig)
 
@@ -664,5 +664,5 @@ def test_reproducibility_lists_each_in_one_notation():
     _clean(text)
     assert "frozen LQR 1.1 × 10⁻²; Theorem 1 4.2 × 10⁻³; $K(l)$, common $X$ 9.7 × 10⁻⁴." in text
     assert "frozen LQR 0.0077 s; Theorem 1 0.10 s." in text
-    assert ("(best $\\gamma_s$ = 5.5): $\\gamma_s$ = 5.5 × 10⁻⁴: 7.648 m s; $\\gamma_s$ = "
+    assert ("Theorem 2 box $\\gamma_s$ = 5.5): $\\gamma_s$ = 5.5 × 10⁻⁴: 7.648 m s; $\\gamma_s$ = "
             "5.5 × 10⁻³: 7.524 m s; $\\gamma_s$ = 5.5: 4.088 m s.") in text

@@ -303,9 +303,9 @@ def best_mrac_bullet(gamma_best, iae_best, peak_best, iae_by_design, labels):
     q = metric_quantity
     beat = [n for n in labels if q(iae_by_design[n]) != q(iae_best)
             and iae_by_design[n] < iae_best]
-    s = (f"* Theorem 1 with the MRAC at its best rate of chapter 5's study ($\\gamma_s$ = "
-         f"{number(gamma_best, 2)}) reaches a friction IAE of {q(iae_best, 'm s')} at a "
-         f"peak current of {q(peak_best, 'A')}. ")
+    s = (f"* Theorem 1 with the MRAC at chapter 5's best rate inside the Theorem 2 box "
+         f"($\\gamma_s$ = {number(gamma_best, 2)}) reaches a friction IAE of {q(iae_best, 'm s')} "
+         f"at a peak current of {q(peak_best, 'A')}. ")
     if not beat:
         s += "No scheduled gain alone does better."
     else:

@@ -210,9 +210,11 @@ def off_scale_notes(values, low, high, unit):
     values = np.asarray(values, dtype=float)
     notes = []
     if values.max() > high:
-        notes.append(("above", int(values.argmax()), f"off scale: up to {quantity(values.max(), unit)}"))
+        notes.append(("above", int(values.argmax()),
+                      f"off scale: up to {quantity(values.max(), unit, zeros=True)}"))
     if values.min() < low:
-        notes.append(("below", int(values.argmin()), f"off scale: down to {quantity(values.min(), unit)}"))
+        notes.append(("below", int(values.argmin()),
+                      f"off scale: down to {quantity(values.min(), unit, zeros=True)}"))
     return notes
 
 
@@ -551,8 +553,8 @@ def reproducibility(record, controllers, costs, steps, rate_notes):
                "(a bound; frozen LQR: a frozen estimate): " + "; ".join(
                    f"{LABELS[n]} {t}" for n, t in _tail_texts(costs).items()) + ".")
     scan = steps.scan
-    out.append(f"* Theorem 1 + MRAC over chapter 5's rates, friction IAE (best "  # as in §8.5
-               f"$\\gamma_s$ = {number(scan['gamma_best'], 2)}): " + "; ".join(
+    out.append(f"* Theorem 1 + MRAC over chapter 5's rates, friction IAE (best inside the "
+               f"Theorem 2 box $\\gamma_s$ = {number(scan['gamma_best'], 2)}): " + "; ".join(
                    f"$\\gamma_s$ = {gs}: {step_text(iae, 'm s')}"
                    for gs, iae in zip(number_column(scan["gamma_grid"], 2),
                                       scan["metrics"]["iae"])) + ".")
