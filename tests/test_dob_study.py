@@ -59,16 +59,22 @@ def test_study_refuses_a_design_without_an_observer(dob_controller):
 
 def test_chosen_bandwidth_on_a_table_worked_by_hand():
     rows = []
-    spec = {5.0: (2.414, 0.167, True), 20.0: (2.412, 0.165, True), 50.0: (2.411, 0.167, True),
-            200.0: (2.30, 0.30, False)}  # 200: lower IAE, but one direction does not settle
+    spec = {5.0: (2.414, 0.167, True), 10.0: (2.44, 0.160, True), 20.0: (2.412, 0.165, True),
+            50.0: (2.411, 0.167, True), 200.0: (2.30, 0.30, False)}
+    # 200: lower IAE, but one direction does not settle; 10: least RMS current, but its IAE is
+    # 1.2 % above the lowest that qualifies (2.411), outside the rule's 1 %
     for w, (iae, rms, ok) in spec.items():
         for d in ("lowering", "hauling_up"):
             rows.append({"bandwidth": w, "direction": d, "condition": "noise", "iae": iae,
                          "rms_current": rms, "settled": ok or d == "lowering",
                          "loop_stable": True})
     table = pd.DataFrame(rows)
-    # 5, 20 and 50 qualify and print alike (2.41): the least RMS current wins, 20 rad/s
+    # 5, 20 and 50 are within 1 % of the lowest IAE: the least RMS current wins, 20 rad/s
+    assert dob_study.IAE_TIE == 0.01
     assert dob_study.chosen_bandwidth(table) == 20.0
+    # 10 at 0.8 % above the lowest IAE is inside the tolerance: its RMS current wins
+    assert dob_study.chosen_bandwidth(table.assign(iae=table["iae"].where(
+        table["bandwidth"] != 10.0, 2.43))) == 10.0
     assert dob_study.chosen_bandwidth(table.assign(settled=False)) is None
     assert dob_study.chosen_bandwidth(table, "ideal") is None
 

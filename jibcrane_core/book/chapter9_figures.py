@@ -97,11 +97,12 @@ def observer_table(study):
     """The observer's bandwidth study: worse-direction IAE and RMS current, settled, the
     longest stable sample time."""
     frame = dob_study.study_frame(study.table, COND)
-    frame["largest stable $T_s$ [ms]"] = frame["largest stable $T_s$ [ms]"].map(number)
+    frame["longest stable $T_s$ [ms]"] = frame["longest stable $T_s$ [ms]"].map(number)
     frame.index = pd.Index([number(w) for w in frame.index], name=frame.index.name)
-    for c in frame.columns:  # printed as the rule compares them (observer_choice_text)
+    for c in frame.columns:  # step metrics: the digits of every other table of the chapter
         if c.startswith(("IAE", "RMS")):
-            frame[c] = frame[c].map(number)
+            metric = "iae" if c.startswith("IAE") else "rms_current"
+            frame[c] = frame[c].map(partial(comparison.metric_number, metric))
     return book_table(
         frame, f"Theorem 1 + DOB against the observer's bandwidth under "
         f"{COND[study.condition]} (the first seed): friction IAE and RMS motor current in the "

@@ -5,8 +5,9 @@
 bandwidth of a grid through :func:`jibcrane_core.book.comparison.design_comparison` (both hoist
 directions, the given conditions, the same seeds), with each bandwidth's largest stable sample
 time; :func:`chosen_bandwidth` applies the rule: among the bandwidths whose runs settle with a
-stable linear loop in every direction, the lowest worse-direction IAE as printed, then the
-least RMS current (noise amplified by a fast observer costs current, not IAE).
+stable linear loop in every direction, those whose worse-direction IAE is within
+:data:`IAE_TIE` of the lowest, then the least RMS current (noise amplified by a fast observer
+costs current, not IAE).
 """
 
 from __future__ import annotations
@@ -22,11 +23,15 @@ from .comparison import design_comparison, metric_number, summary
 from .designs import Controller
 from .wording import number, percent, quantity
 
-__all__ = ["BANDWIDTH_GRID", "bandwidth_study", "chosen_bandwidth", "study_frame",
+__all__ = ["BANDWIDTH_GRID", "IAE_TIE", "bandwidth_study", "chosen_bandwidth", "study_frame",
            "bandwidth_choice_text", "floor_text"]
 
 #: Bandwidths [rad/s] of the study (a decade and a half either side of the default).
 BANDWIDTH_GRID = (5.0, 10.0, 20.0, 50.0, 100.0, 200.0)
+#: Relative tolerance of the rule's IAE: bandwidths whose worse-direction IAE is within it of
+#: the lowest count as equal (the observer cancels the friction at every bandwidth of the grid,
+#: so their IAE differ in the fourth digit), and the least RMS current decides among them.
+IAE_TIE = 0.01
 
 
 def bandwidth_study(params, box, controller, condition_options, *, r, t_final, profile,
@@ -74,7 +79,7 @@ def chosen_bandwidth(study, condition="noise"):
     if not good:
         return None
     lowest = min(v[0] for v in good.values())
-    tied = {w: v for w, v in good.items() if number(v[0]) == number(lowest)}
+    tied = {w: v for w, v in good.items() if v[0] <= lowest * (1 + IAE_TIE)}
     return min(tied, key=lambda w: (tied[w][1], w))
 
 
@@ -90,7 +95,7 @@ def study_frame(study, condition_labels):
             row[f"RMS current, {condition_labels[c]} [A]"] = float(
                 s["rms_current"].max(skipna=False))
             row[f"settled, {condition_labels[c]}"] = bool(s["settled"].all())
-        row["largest stable $T_s$ [ms]"] = 1e3 * float(sub["largest_stable_sample_time"].iloc[0])
+        row["longest stable $T_s$ [ms]"] = 1e3 * float(sub["largest_stable_sample_time"].iloc[0])
         out[float(w)] = row
     frame = pd.DataFrame(out).T
     frame.index.name = "bandwidth [rad/s]"
@@ -102,8 +107,9 @@ def bandwidth_choice_text(chosen, used, condition_label):
 
     Cases: no bandwidth qualifies; the parameter is the pick; the parameter differs."""
     rule = (f"Among the bandwidths whose runs settle with a stable linear loop in both "
-            f"directions {condition_label}, the rule takes the lowest IAE of the worse "
-            "direction (as printed), then the least RMS current")
+            f"directions {condition_label}, the rule takes those whose IAE of the worse "
+            f"direction is within {number(100 * IAE_TIE)} % of the lowest, then the least RMS "
+            "current")
     if chosen is None:
         return (rule + f": no bandwidth qualifies. The chapter runs the observer at its "
                 f"parameter, {quantity(used, 'rad/s')}.")
