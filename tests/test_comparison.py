@@ -533,16 +533,18 @@ def test_tables_of_a_summary_follow_its_rows_and_the_checks():
     table.loc[4, "settling_time"] = np.inf
     table.loc[4, "outcome"] = "not settled"
     pivot = comparison.pivot_frame(table, "iae", "{:.1f}", {"A": "a", "B": "b"})
-    assert pivot.loc["a", "ideal"] == "2.0 / 2.5" and pivot.loc["b", "sampled"] == "5.0 / 5.5"
-    assert pivot.loc["a", "sampled"] == "3.0 (ρ = 1.5) / left the region"
-    assert pivot.loc["b", "ideal"] == "4.0 (unstable poles) / 4.5"
+    # no line breaks a pair of numbers, nor a half with its mark: only after the "/" there
+    assert pivot.loc["a", "ideal"] == "2.0\u00a0/\u00a02.5"
+    assert pivot.loc["b", "sampled"] == "5.0\u00a0/\u00a05.5"
+    assert pivot.loc["a", "sampled"] == "3.0\u00a0(ρ\u00a0=\u00a01.5)\u00a0/ left the region"
+    assert pivot.loc["b", "ideal"] == "4.0\u00a0(unstable\u00a0poles)\u00a0/ 4.5"
     gone = table.copy()
     gone.loc[2, ["iae", "outcome"]] = [np.nan, "left the region"]  # both directions left
     assert comparison.pivot_frame(gone, "iae", "{:.1f}", {"A": "a", "B": "b"}).loc[
         "a", "sampled"] == "left the region (both)"
     as_printed = comparison.pivot_frame(table, "iae", lambda v: comparison.metric_number("iae", v),
                                         {"A": "a", "B": "b"})
-    assert as_printed.loc["a", "ideal"] == "2.000 / 2.500"  # a function applied: chapter 5's digits
+    assert as_printed.loc["a", "ideal"] == "2.000\u00a0/\u00a02.500"  # a function applied: chapter 5's digits
     metrics = comparison.metrics_frame(table, "ideal", {"A": "a", "B": "b"}, 30.0)
     assert metrics.loc[("a", "lowering"), "final error [mm]"] == 1.0
     assert metrics.loc[("b", "lowering"), "linear loop stable"] == "no"
@@ -578,11 +580,12 @@ def test_no_friction_runs_and_the_share_of_the_degradation_removed(controllers, 
     floor = {"lowering": {"iae": 2.0}, "hauling_up": {"iae": 2.0}}
     frame = comparison.removed_frame(table, floor, {"theorem1": "T1", "A": "a"})
     # (7 - 4.5) / (7 - 2) = 50 %; Theorem 1 itself removes none; a run that left: "–"
-    assert frame.loc["a", "ideal"] == "50 / –" and frame.loc["T1", "ideal"] == "0 / 0"
+    assert frame.loc["a", "ideal"] == "50\u00a0/\u00a0–"
+    assert frame.loc["T1", "ideal"] == "0\u00a0/\u00a00"
     # a design that adds a hair to the degradation reads 0, not a negative zero
     table.loc[2, "iae"] = 7.0 + 5e-3  # (7 - 7.005) / 5 = -0.1 %
     assert comparison.removed_frame(table, floor, {"theorem1": "T1", "A": "a"}).loc[
-        "a", "ideal"] == "0 / –"
+        "a", "ideal"] == "0\u00a0/\u00a0–"
 
 
 def test_worse_direction_values_and_degradation_shares_on_a_constructed_table():

@@ -196,8 +196,10 @@ def stability_table(setup, res, condition="all"):
     rows = res.table[res.table["condition"] == condition]
     for _, row in rows.iterrows():
         (_, loop), (_, adaptive), (_, run) = row["stability"].items()
+        verdict, _, mark = loop.partition(" (")  # "stable (ρ = 0.9997 < 1)": no break inside
         checks[(LABELS[row["design"]], DIR[row["direction"]])] = {
-            "frozen linear loop": loop, "adaptive loop": adaptive, "run": run}
+            "frozen linear loop": verdict + (" (" + comparison.unbroken(mark) if mark else ""),
+            "adaptive loop": adaptive, "run": run}
     frame = pd.DataFrame(checks).T
     frame.index.names = ["design", "direction"]
     n = len(setup.seeds)

@@ -40,7 +40,7 @@ __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABEL
            "ROW_METRICS", "OVERSHOOT_LIMIT", "conditions", "direction_of", "noisy",
            "fastest_frozen_pole", "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
            "no_friction_runs", "DEGRADATION_FLOOR", "degradation_removed", "degradation_column", "removed_frame",
-           "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame", "SHARE_DECIMALS", "share_text",
+           "conditions_frame", "pivot_frame", "pair_cell", "unbroken", "METRIC_COLUMNS", "metrics_frame", "SHARE_DECIMALS", "share_text",
            "metric_number", "metric_text", "metric_cells", "METRIC_SHORT", "metric_readout", "recommendation_readout"]
 
 CONDITION_NAMES = ("ideal", "noise", "saturation", "sampled", "sampled_slow", "all")
@@ -392,8 +392,25 @@ def _cell(row, column, fmt):
         check = row.get("loop_check") or {}
         mark = (f"ρ = {number(check['value'])}" if check.get("measure") == "radius" else
                 "unstable poles")
-        text += f" ({mark})"
+        text += f"\u00a0({unbroken(mark)})"
     return text
+
+
+def unbroken(text):
+    """``text`` with no-break spaces: a short phrase of a table cell that a line must not
+    break ("ρ = 1.08", "stable (ρ = 0.9997 < 1)"'s parenthesis)."""
+    return text.replace(" ", "\u00a0")
+
+
+def pair_cell(parts):
+    """The cell "lowering / hauling up" of ``parts`` (one text per direction): each half on
+    one line, a pair of plain numbers too ("7.704 / 7.696"); a line breaks only after the
+    "/" of halves that carry a mark ("2.619 (ρ = 1.08) /", "2.847 (ρ = 1.08)"); runs that
+    left the region in both directions "left the region (both)"."""
+    if len(parts) > 1 and set(parts) == {"left the region"}:
+        return "left the region (both)"
+    plain = not any(" " in p or "\u00a0" in p for p in parts)
+    return ("\u00a0/\u00a0" if plain else "\u00a0/ ").join(parts)
 
 
 def pivot_frame(table, column, fmt, labels):
@@ -411,8 +428,7 @@ def pivot_frame(table, column, fmt, labels):
         for c in dict.fromkeys(table["condition"]):
             parts = [_cell(cell.loc[(n, d, c) if d is not None else (n, c)], column, fmt)
                      for d in directions]
-            out[labels[n]][CONDITION_LABELS[c]] = ("left the region (both)" if len(parts) > 1 and set(
-                parts) == {"left the region"} else " / ".join(parts))  # a narrow cell
+            out[labels[n]][CONDITION_LABELS[c]] = pair_cell(parts)
     frame = pd.DataFrame(out).T
     frame.index.name = "design"
     return frame
@@ -593,8 +609,7 @@ def removed_frame(table, no_friction, labels, baseline="theorem1"):
         for c in dict.fromkeys(table["condition"]):
             parts = [share_text(share.loc[(n, d, c)])
                      if math.isfinite(share.loc[(n, d, c)]) else "–" for d in directions]
-            out[labels[n]][CONDITION_LABELS[c]] = ("left the region (both)" if len(parts) > 1 and set(
-                parts) == {"left the region"} else " / ".join(parts))  # a narrow cell
+            out[labels[n]][CONDITION_LABELS[c]] = pair_cell(parts)
     frame = pd.DataFrame(out).T
     frame.index.name = "design"
     return frame
