@@ -134,15 +134,20 @@ def reproduced_table(repro):
         "that chapter has no such run, or ran with other parameters).", "tbl-nb09-reproduced")
 
 
+#: The legend of the pivot tables' cells (friction IAE, RMS current): each caption says it whole.
+_PIVOT_MARKS = (
+    "the noisy conditions averaged over the seeds (ρ: the sampled linear loop's spectral "
+    "radius when it is 1 or more; unstable poles: the continuous linear loop is unstable; "
+    "the value is still the run's; left the region: the run left the admissible region, "
+    "(both): in both directions).")
+
+
 def iae_table(res):
     """Friction IAE per design and condition, lowering / hauling up."""
     return book_table(
         comparison.pivot_frame(res.table, "iae", partial(comparison.metric_number, "iae"), LABELS),
-        "Friction IAE [m s] of the step per design and condition, lowering / hauling up, the "
-        "noisy conditions averaged over the seeds (ρ: the sampled linear loop's spectral "
-        "radius when it is 1 or more; unstable poles: the continuous linear loop is unstable; "
-        "the value is still the run's; left the region: the run left the admissible region, "
-        "(both): in both directions).", "tbl-nb09-iae")
+        "Friction IAE [m s] of the step per design and condition, lowering / hauling up, "
+        + _PIVOT_MARKS, "tbl-nb09-iae")
 
 
 def rms_table(res):
@@ -150,7 +155,7 @@ def rms_table(res):
     rms = partial(comparison.metric_number, "rms_current")  # the digits of the sentences
     return book_table(comparison.pivot_frame(res.table, "rms_current", rms, LABELS),
         "RMS motor current [A] over the run per design and condition, lowering / hauling "
-        "up (seeds and marks as in the IAE table).", "tbl-nb09-rms")
+        "up, " + _PIVOT_MARKS, "tbl-nb09-rms")
 
 
 def removed_table(res):
@@ -161,8 +166,7 @@ def removed_table(res):
         comparison.removed_frame(res.table, res.no_friction, LABELS),
         "Share [%] of Theorem 1's friction degradation each design removes, per condition, "
         "lowering / hauling up: 100 brings the friction IAE down to Theorem 1's without "
-        "friction in the ideal world (the last row of the table of reproductions, per "
-        "direction), 0 leaves it at Theorem 1's under the same condition, a negative share "
+        "friction in the ideal world, per direction, 0 leaves it at Theorem 1's under the same condition, a negative share "
         "adds to it (–: a run that left the region" + ("" if not small else
         f", or Theorem 1's degradation is at most {number(100 * floor)} % of its friction-free "
         "IAE, too small to share out: the share would measure the design's speed") + ").",
@@ -177,9 +181,8 @@ def metrics_table(setup, res, condition):
         res.table, condition, LABELS, setup.t_final).drop(columns=["run", "linear loop stable"]))
     frame = frame.replace(unsettled, horizon).rename(columns=comparison.METRIC_SHORT)  # narrow
     noisy = comparison.noisy(setup.conditions[condition])
-    seeds = (f" Each value is the mean over the {len(setup.seeds)} noise seeds; the table of "
-             "the three checks below gives the outcome of the worst seed, in that seed's own "
-             "numbers." if noisy and len(setup.seeds) > 1 else "")
+    seeds = (f" Each value is the mean over the {len(setup.seeds)} noise seeds."
+             if noisy and len(setup.seeds) > 1 else "")
     return book_table(
         frame, f"Every metric of the step with friction, {COND[condition]}, per hoist "
         "direction: $e$ the final error $r - x_p(t_{\\mathrm{final}})$, OS the overshoot beyond $r$ "
@@ -204,8 +207,8 @@ def stability_table(setup, res, condition="all"):
     frame.index.names = ["design", "direction"]
     n = len(setup.seeds)
     worst = (f" The run is the worst of the {n} noise seeds (the worst outcome, then the "
-             "largest final error), in that seed's own numbers; the table of every metric "
-             "above gives the mean over the seeds, so their final errors differ."
+             "largest final error), in that seed's own numbers, not the mean over the seeds "
+             "(so its final error differs from the mean's)."
              if comparison.noisy(setup.conditions[condition]) and n > 1 else "")
     return book_table(
         frame, f"What was checked, {COND[condition]}, per design and hoist direction: the "
