@@ -23,7 +23,7 @@ from ..mathematics.friction import FrictionParameters
 from ..mathematics.printed import PAPER_GAMMA_S, PAPER_SIGMA
 from . import comparison, comparison_text as say, dob_study
 from .chapter9 import EFFORT_REFERENCE, N_LENGTHS, mrac_best_rate
-from .chapter5 import DT_OUT
+from .chapter5 import DT_OUT, metric_quantity
 from .designs import COLOURS, LABELS, MARKERS, PLAIN_LABELS, UNCERTIFIED_BECAUSE, label_list
 from .plots import column_figure
 from .stability_checks import SETTLING_BAND
@@ -49,7 +49,7 @@ def designs_table(designs):
         gain, i = designs.largest_gain[n]
         rows[LABELS[n]] = {
             "certified": "yes" if c.certified else "no",
-            "fastest pole [1/s]": designs.fastest_pole[n],
+            "fastest pole [1/s]": metric_quantity(designs.fastest_pole[n]),  # "−24.13"
             "largest gain": f"{GAIN_TEX[i]} = {number(gain)} {GAIN_UNITS[i]}",  # no lone ")"
             "longest stable $T_s$ [ms]": f"{number(1e3 * designs.stable_T[n])} / "
                                          f"{number(1e3 * designs.stable_T_loop[n])}"}
@@ -61,7 +61,7 @@ def designs_table(designs):
         "gain entry over the lengths of this chapter's rope profile (chapter 8 takes both "
         "over the whole box, hence its larger values), and the longest sample time at which "
         "the sampled linear loop is stable at every frozen length, without / with the "
-        "current loop.", "tbl-nb09-designs", {"fastest pole [1/s]": "{:z.0f}"})
+        "current loop.", "tbl-nb09-designs")
 
 
 def reweighting_table(designs, t_final):
