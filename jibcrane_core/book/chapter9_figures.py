@@ -86,7 +86,11 @@ def reweighting_table(designs, t_final):
 def conditions_table(setup):
     """The conditions: sampling, noise and quantization, current limit and current loop."""
     frame = comparison.conditions_frame(setup.conditions)
-    text = frame.apply(lambda col: [number(v) if math.isfinite(v) else "–" for v in col])
+    # the parameters as typed ("0.3835 mrad": 12 digits shed the unit scaling's last bits);
+    # the current loop in Hz is computed from its bandwidth in rad/s, to 3 digits
+    text = frame.apply(lambda col: [
+        "–" if not math.isfinite(v) else number(v) if col.name == "current loop [Hz]" else
+        number(v, 12) for v in col])
     return book_table(
         text, "The conditions: sampling of the controller, noise and quantization of the "
         "measured trolley position and rope angle, current limit and current-loop bandwidth "
