@@ -214,14 +214,21 @@ def test_metrics_and_stability_captions_say_which_seeds_they_show():
     res = SimpleNamespace(table=_summary_rows())
     every = ch9fig.metrics_table(setup, res, "all").data
     checks = ch9fig.stability_table(setup, res).data
-    assert "mean over the 3 noise seeds" in every and "worst seed" in every
-    assert "worst of the 3 noise seeds" in checks and "mean over the seeds" in checks
+    assert "mean over the 3 noise seeds" in every  # the text cites the checks for the worst
+    assert "worst of the 3 noise seeds" in checks and "not the mean over the seeds" in checks
+    assert "table of" not in every and "table of" not in checks  # no plain-text reference
     ideal = ch9fig.metrics_table(setup, res, "ideal").data
     assert "seed" not in ideal  # no noise, one run
     assert "not settled in 30\u00a0s" in every and "inf" not in every.split()
     assert "-0.0" not in every and "+0.0" not in every  # a final error of -0.02 mm: 0.0
     one = chapter9.validate(DEFAULTS | {"noise_seeds": 1})
     assert "seed" not in ch9fig.stability_table(one, res).data
+
+
+def test_observer_study_shows_its_pick_in_words_and_units():
+    assert repr(chapter9.ObserverStudy(None, 20.0, "noise", 1.0)) == \
+        "bandwidth the rule picks: 20 rad/s"
+    assert repr(chapter9.ObserverStudy(None, None, "noise", 1.0)).endswith("no bandwidth qualifies)")
 
 
 def test_designs_table_is_narrow_and_has_no_negative_zero():

@@ -30,7 +30,7 @@ from .chapter2 import GAIN_DIGITS, gain_list
 from .chapter5 import DT_OUT
 from .results import results_with_parameters
 from .study_summaries import run_status_words
-from .wording import Readout
+from .wording import Readout, quantity
 
 __all__ = ["PARAMETER_NAMES", "COMMON", "DOB_STUDY_CONDITION", "EFFORT_REFERENCE", "N_LENGTHS",
            "CHAPTER5_RESULTS", "CHAPTER8_RESULTS", "Setup", "Designs", "ObserverStudy",
@@ -180,6 +180,10 @@ class ObserverStudy:
     chosen: float | None
     condition: str
     seconds: float
+
+    def __repr__(self):  # what a visible cell shows: the pick in words and units
+        pick = "none (no bandwidth qualifies)" if self.chosen is None else quantity(self.chosen, "rad/s")
+        return f"bandwidth the rule picks: {pick}"
 
 
 def observer_study(setup, designs):
