@@ -83,10 +83,12 @@ def _outcome_row(outcome, **kw):
      "not settled in 30 s: final error −24.90 mm, the current still moving (its mean changes "
      "by −0.66 mA over the last 3 s)"),
     (_outcome_row("not settled"), "not settled in 30 s: final error −24.90 mm, the current at rest"),
+    (_outcome_row("not settled", final_error=0.09677),  # signed as the tables sign it
+     "not settled in 30 s: final error +96.77 mm, the current at rest"),
     (_outcome_row("limit cycle", cycle_amplitude=3.6e-3),
      "not settled in 30 s: final error −24.90 mm, in a limit cycle of amplitude 3.600 mm"),
     (_outcome_row("left the region"), "left the admissible region (diverged)"),
-], ids=["settled", "moving", "at rest", "cycle", "left"])
+], ids=["settled", "moving", "at rest", "positive", "cycle", "left"])
 def test_outcome_phrase(row, want):
     assert _clean(say.outcome_phrase(row, 30.0)) == want
 
@@ -250,7 +252,7 @@ def test_outcome_summary_when_no_load_moves_says_it_once():
     rows = {(d, dr): row for d in ("A", "B") for dr in ("lowering", "hauling_up")}
     assert say.outcome_summary(rows, "with everything together", 30.0, LABELS) == (
         "With everything together, every design's run in every direction is not settled in "
-        "30 s: final error 500.0 mm, the current at rest.")
+        "30 s: final error +500.0 mm, the current at rest.")
 
 
 @pytest.mark.parametrize("case", ["range", "same", "none", "no quantization"])

@@ -453,12 +453,16 @@ def metric_number(metric, value, signed=False):
     return "+" + text if signed and text[0].isdigit() and text != "0" else text
 
 
-def metric_text(metric, value):
+def metric_text(metric, value, signed=False):
     """``value`` of ``metric`` (SI) as the chapter's tables print it (:func:`metric_number`),
-    with the column's unit: "2.413 m s", "0.1900 A", "39.10 mm"; not finite: in words."""
+    with the column's unit: "2.413 m s", "0.1900 A", "39.10 mm", ``signed`` "+39.10 mm" (a
+    final error, signed as in the tables); not finite: in words."""
     header, scale = METRIC_COLUMNS[metric]
     unit = header[header.index("[") + 1:header.index("]")]
-    return metric_number(metric, value) if math.isnan(value) else metric_quantity(value * scale, unit)
+    if math.isnan(value):
+        return metric_number(metric, value)
+    sign = "+" if signed and metric_number(metric, value * scale, signed)[0] == "+" else ""
+    return sign + metric_quantity(value * scale, unit)
 
 
 def metric_cells(frame):

@@ -30,8 +30,8 @@ RULE_TEXT = ("a design qualifies under a condition if, in both hoist directions,
              "qualify, the lowest friction IAE of the worse direction wins")
 
 
-def _mm(x):  # a final error or an amplitude [m] in mm, as the tables print a final error
-    return metric_text("final_error", x)
+def _mm(x, signed=False):  # a final error or an amplitude [m] in mm, as the tables print it
+    return metric_text("final_error", x, signed)
 
 
 def _iae(x):
@@ -105,7 +105,7 @@ def outcome_phrase(row, t_final):
     if outcome == "settled":
         return (f"settled to within {100 * SETTLING_BAND:g} % of the step in "
                 f"{metric_text('settling_time', settling)}")
-    text = f"not settled in {number(t_final)} s: final error {_mm(final_error)}"
+    text = f"not settled in {number(t_final)} s: final error {_mm(final_error, signed=True)}"
     if outcome == "limit cycle":
         return text + f", in a limit cycle of amplitude {_mm(row['cycle_amplitude'])}"
     if row.get("current_moving"):
