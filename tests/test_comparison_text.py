@@ -270,11 +270,11 @@ def test_noise_text(case):
     text = _clean(say.noise_text(noise, plain, peak, LABELS, q, 1e-3))
     if case == "range":
         assert text.startswith("Noise and quantization change the RMS current by a factor "
-                               "between ×1 and ×2 over the noiseless sampled run; the most "
+                               "between ×1.00 and ×2.00 over the noiseless sampled run; the most "
                                "for design A, whose peak current reaches 1.200 A.")
         assert "0.384 rad/s" in text
     elif case == "same":
-        assert "of every design by the same factor, ×2" in text
+        assert "of every design by the same factor, ×2.00," in text
     elif case == "none":
         assert text.startswith("No design's runs stay in the admissible region")
     else:

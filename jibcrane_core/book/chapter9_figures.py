@@ -492,15 +492,18 @@ def equal_effort_paragraph(designs):
 def sensor_paragraph(setup, res, condition="all"):
     """What noise and the current limit do, and a summary of the runs' outcomes under
     ``condition`` (the table of the three checks lists each)."""
-    table, worse = res.table, comparison.worse_direction_values
+    table = res.table
     names = list(dict.fromkeys(table["design"]))
     peaks = {d: max(float(res.cell(d, dr, "saturation")["peak_current"])
                     for dr in setup.profiles) for d in names}
     q_gamma = setup.checked["quantization"][1]
+    runs = [(d, dr) for d in names for dr in setup.profiles]  # the factor's range: every run
+
+    def of(condition, column):
+        return {k: float(res.cell(*k, condition)[column]) for k in runs}
     return " ".join([
-        say.noise_text(worse(table, "noise", "rms_current"),
-                       worse(table, "sampled", "rms_current"),
-                       worse(table, "noise", "peak_current"), LABELS, q_gamma,
+        say.noise_text(of("noise", "rms_current"), of("sampled", "rms_current"),
+                       of("noise", "peak_current"), {k: LABELS[k[0]] for k in runs}, q_gamma,
                        setup.sample_time),
         say.saturation_text(peaks, setup.i_max, LABELS),
         say.outcome_summary({(d, dr): res.cell(d, dr, condition) for d in names

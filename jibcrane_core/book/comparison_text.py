@@ -402,8 +402,9 @@ def reproduction_text(worst):
 def noise_text(rms_noise, rms_sampled, peak_noise, labels, q_gamma, sample_time):
     """What noise and quantization do to the RMS current over the noiseless sampled run.
 
-    ``rms_noise``, ``rms_sampled``, ``peak_noise``: design -> value [A] in the worse
-    direction (NaN: the run left the region). Cases: no design runs in both conditions; every
+    ``rms_noise``, ``rms_sampled``, ``peak_noise``: run -> value [A], a run a design's (or a
+    design and direction's: ``labels`` maps the same keys), NaN: the run left the region. The
+    factors are computed results, printed with their zeros ("×1.00"). Cases: no design runs in both conditions; every
     factor the same as printed; a range with the design that amplifies most.
     """
     factors = {d: rms_noise[d] / rms_sampled[d] for d in rms_noise
@@ -415,13 +416,13 @@ def noise_text(rms_noise, rms_sampled, peak_noise, labels, q_gamma, sample_time)
     step = (f" The backward difference turns one quantization step of the rope angle into a "
             f"step of {quantity(q_gamma / sample_time, 'rad/s')} in the estimated "
             "$\\dot\\gamma$, which each gain multiplies." if q_gamma > 0 else "")
-    lo, hi = min(factors.values()), max(factors.values())
-    if number(lo) == number(hi):
+    lo, hi = (number(f, zeros=True) for f in (min(factors.values()), max(factors.values())))
+    if lo == hi:
         return (f"Noise and quantization change the RMS current of every design by the same "
-                f"factor, ×{number(lo)}, over the noiseless sampled run." + step)
+                f"factor, ×{lo}, over the noiseless sampled run." + step)
     worst = max(factors, key=factors.get)
-    return (f"Noise and quantization change the RMS current by a factor between ×{number(lo)} "
-            f"and ×{number(hi)} over the noiseless sampled run; the most for "
+    return (f"Noise and quantization change the RMS current by a factor between ×{lo} "
+            f"and ×{hi} over the noiseless sampled run; the most for "
             f"{labels[worst]}, whose peak current reaches "
             f"{metric_text('peak_current', peak_noise[worst])}." + step)
 
