@@ -183,9 +183,13 @@ def test_reweighting_table_has_no_e_notation_and_says_not_settled():
     tries = [{"c": c, "stage": "grid", "peak_current": 0.18, "rms_current": 0.14, "iae": 7.7,
               "overshoot": 0.0, "final_error": -1e-5, "settling_time": s}
              for c, s in ((1.0, 13.2), (1000.0, float("inf")))]
-    designs = SimpleNamespace(record=SimpleNamespace(reweighting={"tries": tries}))
+    designs = SimpleNamespace(record=SimpleNamespace(reweighting={"tries": tries, "c": 1000.0,
+                                                                  "matched": True}))
     text = ch9fig.reweighting_table(designs, 30.0).data
-    assert "* - 1000\n" in text and "e+" not in text
+    assert "* - 1000 (baseline)\n" in text and "e+" not in text and "* - 1\n" in text
+    assert "stage" not in text  # every row on the grid: no column saying it in every row
+    tries[1]["stage"] = "bisection"
+    assert "  - bisection\n" in ch9fig.reweighting_table(designs, 30.0).data
     assert "not settled in 30\u00a0s" in text and "inf" not in text.split()
     # the final error of -0.01 mm with chapter 5's significant digits, a true minus, and an
     # overshoot of 0 without a sign (no signed zero)

@@ -69,17 +69,21 @@ def reweighting_table(designs, t_final):
     rw = designs.record.reweighting
     if not rw:
         return None
+    baseline = rw["c"] if rw["matched"] else None
     frame = pd.DataFrame([{
-        "$c$": number(t["c"]), "stage": t["stage"], "peak current [A]": t["peak_current"],
+        "$c$": number(t["c"]) + (" (baseline)" if t["c"] == baseline else ""),
+        "stage": t["stage"], "peak current [A]": t["peak_current"],
         "RMS current [A]": t["rms_current"], "IAE [m s]": t["iae"],
         "overshoot [%]": t["overshoot"], "final error [mm]": 1e3 * t["final_error"],
         "settling [s]": (t["settling_time"] if math.isfinite(t["settling_time"]) else
                          f"not settled in {number(t_final)} s")} for t in rw["tries"]])
+    if frame["stage"].nunique() == 1:  # a grid alone: the column would say it in every row
+        frame = frame.drop(columns="stage")
     return book_table(
         comparison.metric_cells(frame).set_index("$c$"), "The re-weighting search: Theorem 1 with its integral weight "
-        "times $c$, each solve's friction run lowering the load in the ideal world (the run "
-        "that matches the peak current is the baseline; settling: into the "
-        f"{number(100 * SETTLING_BAND)} % band of the step and staying).",
+        "times $c$, each solve's friction run lowering the load in the ideal world ("
+        + ("baseline: the run that matches the peak current; " if baseline else "")
+        + f"settling: into the {number(100 * SETTLING_BAND)} % band of the step and staying).",
         "tbl-nb09-reweighting")
 
 
