@@ -161,7 +161,8 @@ def iae_table(res):
 def rms_table(res):
     """RMS motor current per design and condition, lowering / hauling up."""
     rms = partial(comparison.metric_number, "rms_current")  # the digits of the sentences
-    return book_table(comparison.pivot_frame(res.table, "rms_current", rms, LABELS),
+    # six columns of "0.1432 / 0.1431" do not fit the column: each pair breaks after its "/"
+    return book_table(comparison.pivot_frame(res.table, "rms_current", rms, LABELS, stacked=True),
         "RMS motor current [A] over the run per design and condition, lowering / hauling "
         "up, " + _PIVOT_MARKS, "tbl-nb09-rms")
 

@@ -402,22 +402,23 @@ def unbroken(text):
     return text.replace(" ", "\u00a0")
 
 
-def pair_cell(parts):
+def pair_cell(parts, stacked=False):
     """The cell "lowering / hauling up" of ``parts`` (one text per direction): each half on
     one line, a pair of plain numbers too ("7.704 / 7.696"); a line breaks only after the
-    "/" of halves that carry a mark ("2.619 (ρ = 1.08) /", "2.847 (ρ = 1.08)"); runs that
-    left the region in both directions "left the region (both)"."""
+    "/" of halves that carry a mark ("2.619 (ρ = 1.08) /", "2.847 (ρ = 1.08)") or, if
+    ``stacked`` (a table too wide for its pairs on one line), of every pair; runs that left
+    the region in both directions "left the region (both)"."""
     if len(parts) > 1 and set(parts) == {"left the region"}:
         return "left the region (both)"
-    plain = not any(" " in p or "\u00a0" in p for p in parts)
+    plain = not stacked and not any(" " in p or "\u00a0" in p for p in parts)
     return ("\u00a0/\u00a0" if plain else "\u00a0/ ").join(parts)
 
 
-def pivot_frame(table, column, fmt, labels):
+def pivot_frame(table, column, fmt, labels, stacked=False):
     """``column`` of a :func:`summary` table as design x condition text, ``fmt`` (a format or
     a function) applied, one cell "lowering / hauling up"; a run that left the region reads
     "left the region" ("(both)": both directions did), a value whose linear loop is unstable
-    carries "(ρ = ...)" or "(unstable poles)"."""
+    carries "(ρ = ...)" or "(unstable poles)"; ``stacked``: :func:`pair_cell`'s."""
     keys = ["design", "direction", "condition"] if "direction" in table else [
         "design", "condition"]
     cell = table.set_index(keys)
@@ -428,7 +429,7 @@ def pivot_frame(table, column, fmt, labels):
         for c in dict.fromkeys(table["condition"]):
             parts = [_cell(cell.loc[(n, d, c) if d is not None else (n, c)], column, fmt)
                      for d in directions]
-            out[labels[n]][CONDITION_LABELS[c]] = pair_cell(parts)
+            out[labels[n]][CONDITION_LABELS[c]] = pair_cell(parts, stacked)
     frame = pd.DataFrame(out).T
     frame.index.name = "design"
     return frame
