@@ -215,8 +215,8 @@ def test_left_box_clause_counts_in_words(n_left, n_supported, text):
 
 def test_iae_change_range_quotes_its_ends_as_chapter5_does():
     # the MRAC's IAE change has one rule book-wide (chapter5.iae_change): two digits to
-    # 0.01 %, "0" below 0.05 % (+0.03 % is 0 % there, as in Table 5.5)
-    assert chapter6.iae_change_range([1 - 0.0013, 1.0003, 1.0]) == "−0.13 % to 0 %"
+    # 0.01 %, "0" below 0.05 % (+0.03 %), said as chapter 8's tables say it
+    assert chapter6.iae_change_range([1 - 0.0013, 1.0003, 1.0]) == "−0.13 % to within ±0.05 %"
     assert chapter6.iae_change_range([1 - 0.00084, 1.00054]) == (
         f"{chapter5.iae_change(1 - 0.00084)} % to {chapter5.iae_change(1.00054)} %")
     assert chapter6.iae_change_range([1 - 0.00084, 1.00054]) == "−0.08 % to +0.05 %"
@@ -251,6 +251,11 @@ def test_performance_summary_says_which_certified_points_it_leaves_out():
                                         "2000/500/100", 1.0, 5.5e-5)["text"]
     assert "over the 6 certified points," in text and "finished" not in text
     assert "over four decades of $R$" in text
+    # an IAE change below the floor reads as chapter 8's tables read it, with the legend
+    table = chapter6.performance_summary(_performance_frame(["ok", "ok", "ok"]),
+                                         "2000/500/100", 1.0, 5.5e-5)["table"].data
+    assert "  - within ±0.05\n" in table and "(within ±0.05: a change of less than" in table
+    assert "  - 0\n" not in table
 
 
 @pytest.fixture(scope="module")

@@ -24,7 +24,8 @@ import pandas as pd
 
 from ..mathematics import lq, simulate as sim
 from ..mathematics.printed import PAPER_K, PAPER_SIGMA
-from .chapter5 import CHAPTER5_DEFAULTS, METRIC_DIGITS, hoist_profile, iae_change
+from .chapter5 import (CHAPTER5_DEFAULTS, IAE_CHANGE_WITHIN, METRIC_DIGITS, hoist_profile,
+                       iae_change)
 from .chapter5_runs import GAMMA_GRID
 from .studies import PLANT_AND_BOX, R_DECADES, friction_level, q_variants
 from .study_summaries import (claim_counts, friction_curve,
@@ -267,17 +268,20 @@ def _simulated(frame):
 def iae_change_range(iae_ratio):
     """The range of the IAE change of LQ + MRAC against LQ only, as the text after "by".
 
-    Its two ends by the book's one rule (:func:`.chapter5.iae_change`), e.g. "−0.13 % to 0 %";
-    one value when both ends print alike; "less than 0.05 % either way" when every change is
-    below :data:`.wording.PERCENT_FLOOR`; "an undefined amount" for no finite ratio.
+    Its two ends by the book's one rule (:func:`.chapter5.iae_change`), e.g. "−0.13 % to
+    within ±0.05 %" (an end below :data:`.wording.PERCENT_FLOOR`:
+    :data:`.chapter5.IAE_CHANGE_WITHIN`); one value when both ends print alike; "less than
+    0.05 % either way" when every change is below the floor; "an undefined amount" for no
+    finite ratio.
     """
     ratios = np.asarray(iae_ratio, dtype=float)
     ratios = ratios[np.isfinite(ratios)]
     if not len(ratios):
         return "an undefined amount"
-    low, high = (f"{iae_change(r)} %" for r in (ratios.min(), ratios.max()))
-    if low == high == "0 %":
+    low, high = (iae_change(r) for r in (ratios.min(), ratios.max()))
+    if low == high == "0":
         return f"less than {number(PERCENT_FLOOR)} % either way"
+    low, high = (f"{IAE_CHANGE_WITHIN if e == '0' else e} %" for e in (low, high))
     return low if low == high else f"{low} to {high}"
 
 
@@ -296,9 +300,12 @@ def performance_summary(qp, base_Q, R_mid, gamma_s):
             "$|e_{ss}|$, LQ only [mm]": 1e3 * at_R.lq_steady_state_error.abs(),
             "peak $|u|$, LQ only [A]": at_R.lq_peak_u}).rename_axis(Q_HEADER),
             zeros=True).assign(**{
-            "IAE change by the MRAC [%]": [iae_change(r) or "–" for r in at_R.iae_ratio]}),
+            "IAE change by the MRAC [%]": [
+                IAE_CHANGE_WITHIN if c == "0" else c or "–"
+                for c in map(iae_change, at_R.iae_ratio)]}),
         f"Chapter 5's experiment with the gain of each $Q$ variant at $R$ = {number(R_mid)}, "
-        f"LQ + MRAC at {rate_label(gamma_s)}.", "tbl-nb06-qr-performance")
+        f"LQ + MRAC at {rate_label(gamma_s)} ({IAE_CHANGE_WITHIN}: a change of less than "
+        f"{number(PERCENT_FLOOR)} % either way).", "tbl-nb06-qr-performance")
     paper_q = ok[ok.Q == base_Q]
     spread = float(np.ptp(paper_q.lq_iae) / paper_q.lq_iae.min()) if len(paper_q) else np.nan
     ends = iae_change_range(ok.iae_ratio)
