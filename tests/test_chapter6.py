@@ -157,7 +157,7 @@ def test_coinciding_rates_measure_the_gap_against_the_panels_height():
     # 0.1 % of 10 m s = 0.01 m s, far below 1 % of the 9 m s height: one line
     assert list(close) == [1e-4] and close[1e-4] == pytest.approx(1e-3)
     note = chapter6_figures.friction_level_note(fl, [1e-4, 1.0])
-    assert "1 × 10⁻⁴" in note and "0.1 %" in note and "lies on the LQ-only band" in note
+    assert "$\\gamma_s$ = 1 × 10⁻⁴" in note and "0.1 %" in note and "lies on the LQ-only band" in note
     # a gap of 2 % of the height is visible: no note of a coinciding curve
     fl = _friction_frame(lq, {1e-4: lq + 0.02 * 8.0, 1.0: lq * 0.5})
     assert chapter6_figures.coinciding_rates(fl, [1e-4, 1.0]) == {}

@@ -21,7 +21,7 @@ from .designs import COLOURS
 from .study_summaries import friction_curve
 from .plots import column_figure, decimal_log_axis
 from .tables import GAIN_UNITS
-from .wording import join, number
+from .wording import join, number, number_column
 
 __all__ = ["RATIOS", "PLOT_RESOLUTION", "rate_colour", "qr_scaling_figure",
            "performance_figure", "mrac_gains_figure", "friction_level_figure",
@@ -93,10 +93,10 @@ def performance_figure(qp_simulated):
 
 
 def _every_other(values):
-    """Every other tick label of a grid axis, each by :func:`.wording.number` as on every log
-    axis of the book (:func:`.plots.decimal_log_axis`): "5.5", "0.055", "5.5 × 10⁻⁴", never
-    "5.5 × 10⁰"."""
-    shown = iter(number(v, 2) for v in list(values)[::2])
+    """Every other tick label of a grid axis, all in one notation
+    (:func:`.wording.number_column`): "5.5 × 10⁻⁶", "5.5 × 10⁻⁴", "5.5 × 10⁻²", "5.5", never
+    "0.055" beside "5.5 × 10⁻⁴" nor "5.5 × 10⁰"."""
+    shown = iter(number_column(list(values)[::2], 2))
     return [next(shown) if i % 2 == 0 else "" for i in range(len(values))]
 
 
@@ -168,13 +168,14 @@ def coinciding_rates(fl, rates):
 
 def friction_level_note(fl, rates):
     """The sentence of Fig. 6.4's caption that says which LQ + MRAC curve lies on LQ only's
-    band (and by how little they differ), from :func:`coinciding_rates`; plain text (a
-    caption's ``glue:text`` is not parsed as Markdown), the rate as "γₛ"."""
+    band (and by how little they differ), from :func:`coinciding_rates`; Markdown, the rate
+    as the rest of the caption writes it (:func:`.chapter6.rate_label`): the notebook glues it
+    as ``Markdown`` and the caption cites it with ``{glue:md}`key:myst```."""
     close = coinciding_rates(fl, rates)
     if not close:
         return ("No LQ + MRAC curve of the first panel lies on the LQ-only band at every "
                 "friction level.")
-    parts = [f"γₛ = {number(gs, 2)} (the two IAEs at most {number(100 * d, 2)} % apart)"
+    parts = [f"{rate_label(gs)} (the two IAEs at most {number(100 * d, 2)} % apart)"
              for gs, d in close.items()]
     return (f"In the first panel LQ + MRAC at {join(parts)} lies on the LQ-only band, closer "
             "to it than a line's width.")
@@ -232,7 +233,8 @@ def monte_carlo_figure(mc_simulated, rates, gamma_s, seed=0):
             v = v[np.isfinite(v) & (v > 0)]
             ax.plot(v, n + rng.uniform(-0.18, 0.18, len(v)), "o", ms=3, alpha=0.6,
                     color=rate_colour(gs, gamma_s))
-            lo, hi = (number(x) for x in (v.min(), v.max())) if len(v) else ("", "")
+            # computed ratios: their zeros kept, as the tables print them ("0.998 … 1.00")
+            lo, hi = (number(x, zeros=True) for x in (v.min(), v.max())) if len(v) else ("", "")
             ticks.append(rate_label(gs) + ("\nno run" if not len(v) else f"\nall {lo}"
                                            if lo == hi else f"\n{lo} … {hi}"))
         ax.axvline(1.0, color="k", lw=0.8)
