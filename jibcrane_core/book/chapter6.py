@@ -332,7 +332,7 @@ def gains_table(summary, gamma_s, sigma, refused=None):
              "residual-swing ratio at the chapter's point [–]": number(
                  s["ratio_at_chapter_point"]["swing_ratio"], zeros=True),
              "cells supported inside the Theorem 2 box": f"{s['supported_cells']} of {s['cells']}",
-             "cells whose run left the box": str(s["left_box_cells"]),
+             "cells whose run left the box": f"{s['left_box_cells']} of {s['cells']}",
              r"$\gamma_s$ supported for every $\sigma$": rate_list(s["gamma_s_supported_for_every_sigma"])}
         for em, s in summary.items()}
     table = book_table(
