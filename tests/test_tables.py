@@ -5,7 +5,8 @@ import pytest
 
 from collections import Counter
 
-from jibcrane_core.book.tables import GAIN_TEX, GAIN_UNITS, book_table, in_book_notation, table_markdown
+from jibcrane_core.book.tables import (GAIN_TEX, GAIN_UNITS, book_table, in_book_notation, pair_cell,
+                                       table_markdown)
 from jibcrane_core.mathematics.model import CraneParameters, augmented_state_space
 
 
@@ -133,3 +134,10 @@ def test_a_cell_that_markdown_would_read_as_a_block_is_escaped(cell, shown):
     # chapter 9's "> 30" (not settled) printed as a block quote holding "30"
     md = table_markdown(pd.DataFrame({"t_s [s]": [cell]}), "Caption.", "tbl-x")
     assert md.splitlines()[-2] == "* - " + shown
+
+
+def test_pair_cell_keeps_a_pair_of_numbers_on_one_line_and_a_marked_half_whole():
+    assert pair_cell(["7.704", "7.696"]) == "7.704\u00a0/\u00a07.696"  # never "7.704 /" ⏎ "7.696"
+    marked = pair_cell(["2.619\u00a0(ρ\u00a0=\u00a01.08)", "2.847"])
+    assert marked == "2.619\u00a0(ρ\u00a0=\u00a01.08)\u00a0/ 2.847"  # breaks only after "/"
+    assert pair_cell(["0.1432", "0.1431"], stacked=True) == "0.1432\u00a0/ 0.1431"

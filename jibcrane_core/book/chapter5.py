@@ -44,12 +44,11 @@ from . import wording
 
 __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile", "merged",
            "Validated", "validate", "Design", "build_design", "design", "claim", "claim_parts",
-           "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_change", "iae_words",
-           "IAE_CHANGE_WITHIN", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
+           "claim_label", "ratio_trend", "ratio_phrase", "ratios_clause", "iae_change", "iae_words", "CREEP_PUSH", "CREEP_T", "CREEP_STEPS",
            "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS",
            "MRAD_PER_RAD", "PEAK_SWING_HEADER", "RESIDUAL_SWING_HEADER", "swing_quantity",
            "factor_texts",
-           "PERCENT_STEP", "metric_quantity"]
+           "PERCENT_STEP", "IAE_CHANGE_WITHIN", "metric_quantity"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
 CHAPTER5_DEFAULTS = {
@@ -79,6 +78,8 @@ METRIC_DIGITS = 4
 #: The finest step [%] at which a relative change of the IAE is quoted ("0.08 % lower", never
 #: "0.084 %" beside "0.08 %": a change is printed with two significant digits, to this step).
 PERCENT_STEP = 0.01
+#: :func:`iae_change`'s "0" (below 0.05 % either way) as a table cell or a range's end says it.
+IAE_CHANGE_WITHIN = f"within ±{wording.number(wording.PERCENT_FLOOR)}"
 
 
 #: Chapter 5 states a swing angle (peak or residual) in mrad, as a final error in mm: in rad
@@ -421,11 +422,6 @@ def iae_change(iae_ratio):
     # two significant digits, but no finer than PERCENT_STEP: one rounding for every change
     size = round(abs(100.0 * (float(iae_ratio) - 1.0)) / PERCENT_STEP) * PERCENT_STEP
     return f"{'−' if float(iae_ratio) < 1 else '+'}{wording.number(size, 2)}"
-
-
-#: A change of :func:`iae_change` "0" (below :data:`.wording.PERCENT_FLOOR` either way) as a
-#: table cell or the end of a range says it, book-wide: "within ±0.05".
-IAE_CHANGE_WITHIN = f"within ±{wording.number(wording.PERCENT_FLOOR)}"
 
 
 def iae_words(iae_ratio):

@@ -77,8 +77,7 @@ def reweighting_table(designs, t_final):
         "overshoot [%]": t["overshoot"], "final error [mm]": 1e3 * t["final_error"],
         "settling [s]": (t["settling_time"] if math.isfinite(t["settling_time"]) else
                          f"not settled in {number(t_final)} s")} for t in rw["tries"]])
-    if frame["stage"].nunique() == 1:  # a grid alone: the column would say it in every row
-        frame = frame.drop(columns="stage")
+    frame = frame.drop(columns="stage") if frame["stage"].nunique() == 1 else frame  # grid only
     return book_table(
         comparison.metric_cells(frame).set_index("$c$"), "The re-weighting search: Theorem 1 with its integral weight "
         "times $c$, each solve's friction run lowering the load in the ideal world ("
@@ -90,11 +89,8 @@ def reweighting_table(designs, t_final):
 def conditions_table(setup):
     """The conditions: sampling, noise and quantization, current limit and current loop."""
     frame = comparison.conditions_frame(setup.conditions)
-    # the parameters as typed ("0.3835 mrad": 12 digits shed the unit scaling's last bits);
-    # the current loop in Hz is computed from its bandwidth in rad/s, to 3 digits
-    text = frame.apply(lambda col: [
-        "–" if not math.isfinite(v) else number(v) if col.name == "current loop [Hz]" else
-        number(v, 12) for v in col])
+    text = frame.apply(lambda col: ["–" if not math.isfinite(v) else number(  # typed: 0.3835 mrad
+        v, 3 if col.name == "current loop [Hz]" else 12) for v in col])  # (Hz: computed)
     return book_table(
         text, "The conditions: sampling of the controller, noise and quantization of the "
         "measured trolley position and rope angle, current limit and current-loop bandwidth "
@@ -104,15 +100,8 @@ def conditions_table(setup):
 def observer_table(study):
     """The observer's bandwidth study: worse-direction IAE and RMS current, settled, the
     longest stable sample time."""
-    frame = dob_study.study_frame(study.table, COND)
-    frame["longest stable $T_s$ [ms]"] = frame["longest stable $T_s$ [ms]"].map(number)
-    frame.index = pd.Index([number(w) for w in frame.index], name=frame.index.name)
-    for c in frame.columns:  # step metrics: the digits of every other table of the chapter
-        if c.startswith(("IAE", "RMS")):
-            metric = "iae" if c.startswith("IAE") else "rms_current"
-            frame[c] = frame[c].map(partial(comparison.metric_number, metric))
     return book_table(
-        frame, f"Theorem 1 + DOB against the observer's bandwidth under "
+        dob_study.study_frame(study.table, COND), f"Theorem 1 + DOB against the observer's bandwidth under "
         f"{COND[study.condition]} (the first seed): friction IAE and RMS motor current in the "
         "worse hoist direction, whether both directions settle to within "
         f"{number(100 * SETTLING_BAND)} % of the step, and the longest sample time at which "
@@ -142,29 +131,26 @@ def reproduced_table(repro):
         "that chapter has no such run, or ran with other parameters).", "tbl-nb09-reproduced")
 
 
-#: The legend of the pivot tables' cells (friction IAE, RMS current): each caption says it whole.
-_PIVOT_MARKS = (
-    "the noisy conditions averaged over the seeds (ρ: the sampled linear loop's spectral "
-    "radius when it is 1 or more; unstable poles: the continuous linear loop is unstable; "
-    "the value is still the run's; left the region: the run left the admissible region, "
-    "(both): in both directions).")
+def _pivot_table(res, metric, what, name, stacked=False):
+    """``metric`` per design and condition, lowering / hauling up; the legend in each caption."""
+    return book_table(comparison.pivot_frame(
+        res.table, metric, partial(comparison.metric_number, metric), LABELS, stacked),
+        f"{what} per design and condition, lowering / hauling up, the noisy conditions "
+        "averaged over the seeds (ρ: the sampled linear loop's spectral radius when it is 1 "
+        "or more; unstable poles: the continuous linear loop is unstable; the value is still "
+        "the run's; left the region: the run left the admissible region, (both): in both "
+        "directions).", name)
 
 
 def iae_table(res):
     """Friction IAE per design and condition, lowering / hauling up."""
-    return book_table(
-        comparison.pivot_frame(res.table, "iae", partial(comparison.metric_number, "iae"), LABELS),
-        "Friction IAE [m s] of the step per design and condition, lowering / hauling up, "
-        + _PIVOT_MARKS, "tbl-nb09-iae")
+    return _pivot_table(res, "iae", "Friction IAE [m s] of the step", "tbl-nb09-iae")
 
 
 def rms_table(res):
-    """RMS motor current per design and condition, lowering / hauling up."""
-    rms = partial(comparison.metric_number, "rms_current")  # the digits of the sentences
-    # six columns of "0.1432 / 0.1431" do not fit the column: each pair breaks after its "/"
-    return book_table(comparison.pivot_frame(res.table, "rms_current", rms, LABELS, stacked=True),
-        "RMS motor current [A] over the run per design and condition, lowering / hauling "
-        "up, " + _PIVOT_MARKS, "tbl-nb09-rms")
+    """RMS motor current per design and condition (stacked pairs: six do not fit a line)."""
+    return _pivot_table(res, "rms_current", "RMS motor current [A] over the run", "tbl-nb09-rms",
+                        stacked=True)
 
 
 def removed_table(res):
@@ -175,7 +161,8 @@ def removed_table(res):
         comparison.removed_frame(res.table, res.no_friction, LABELS),
         "Share [%] of Theorem 1's friction degradation each design removes, per condition, "
         "lowering / hauling up: 100 brings the friction IAE down to Theorem 1's without "
-        "friction in the ideal world, per direction, 0 leaves it at Theorem 1's under the same condition, a negative share "
+        "friction in the ideal world, per direction, 0 leaves it at Theorem 1's under the same "
+        "condition, a negative share "
         "adds to it (–: a run that left the region" + ("" if not small else
         f", or Theorem 1's degradation is at most {number(100 * floor)} % of its friction-free "
         "IAE, too small to share out: the share would measure the design's speed") + ").",
@@ -208,10 +195,10 @@ def stability_table(setup, res, condition="all"):
     rows = res.table[res.table["condition"] == condition]
     for _, row in rows.iterrows():
         (_, loop), (_, adaptive), (_, run) = row["stability"].items()
-        verdict, _, mark = loop.partition(" (")  # "stable (ρ = 0.9997 < 1)": no break inside
+        loop = loop.replace(" = ", "\u00a0=\u00a0").replace(" < ", "\u00a0<\u00a0").replace(
+            " ≥ ", "\u00a0≥\u00a0")  # "stable (ρ = 0.9997 < 1)": no break inside the bracket
         checks[(LABELS[row["design"]], DIR[row["direction"]])] = {
-            "frozen linear loop": verdict + (" (" + comparison.unbroken(mark) if mark else ""),
-            "adaptive loop": adaptive, "run": run}
+            "frozen linear loop": loop, "adaptive loop": adaptive, "run": run}
     frame = pd.DataFrame(checks).T
     frame.index.names = ["design", "direction"]
     n = len(setup.seeds)
@@ -497,23 +484,19 @@ def equal_effort_paragraph(designs):
 def sensor_paragraph(setup, res, condition="all"):
     """What noise and the current limit do, and a summary of the runs' outcomes under
     ``condition`` (the table of the three checks lists each)."""
-    table = res.table
-    names = list(dict.fromkeys(table["design"]))
+    names = list(dict.fromkeys(res.table["design"]))
     peaks = {d: max(float(res.cell(d, dr, "saturation")["peak_current"])
                     for dr in setup.profiles) for d in names}
     q_gamma = setup.checked["quantization"][1]
     runs = [(d, dr) for d in names for dr in setup.profiles]  # the factor's range: every run
-
-    def of(condition, column):
-        return {k: float(res.cell(*k, condition)[column]) for k in runs}
+    rms, peak = ({c: {k: float(res.cell(*k, c)[m]) for k in runs} for c in ("noise", "sampled")}
+                 for m in ("rms_current", "peak_current"))
     return " ".join([
-        say.noise_text(of("noise", "rms_current"), of("sampled", "rms_current"),
-                       of("noise", "peak_current"), {k: LABELS[k[0]] for k in runs}, q_gamma,
-                       setup.sample_time),
+        say.noise_text(rms["noise"], rms["sampled"], peak["noise"],
+                       {k: LABELS[k[0]] for k in runs}, q_gamma, setup.sample_time),
         say.saturation_text(peaks, setup.i_max, LABELS),
-        say.outcome_summary({(d, dr): res.cell(d, dr, condition) for d in names
-                             for dr in setup.profiles}, "with everything together",
-                            setup.t_final, LABELS)])
+        say.outcome_summary({k: res.cell(*k, condition) for k in runs},
+                            "with everything together", setup.t_final, LABELS)])
 
 
 def _rate_words(setup):

@@ -33,14 +33,14 @@ from .chapter5 import DT_OUT, metric_quantity  # DT_OUT: the metrics' samples, a
 from .designs import Controller, label_list, readout
 from .executor import progress_bar, run_tasks
 from .stability_checks import OUTCOMES, adaptive_certificate, linear_loop_check, run_outcome
-from .tables import in_book_notation
+from .tables import in_book_notation, pair_cell
 from .wording import Readout, best_of, number
 
 __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABELS",
            "ROW_METRICS", "OVERSHOOT_LIMIT", "conditions", "direction_of", "noisy",
            "fastest_frozen_pole", "design_comparison", "summary", "qualifies", "recommendation", "worse_direction",
            "no_friction_runs", "DEGRADATION_FLOOR", "degradation_removed", "degradation_column", "removed_frame",
-           "conditions_frame", "pivot_frame", "pair_cell", "unbroken", "METRIC_COLUMNS", "metrics_frame", "SHARE_DECIMALS", "share_text",
+           "conditions_frame", "pivot_frame", "METRIC_COLUMNS", "metrics_frame", "SHARE_DECIMALS", "share_text",
            "metric_number", "metric_text", "metric_cells", "METRIC_SHORT", "metric_readout", "recommendation_readout"]
 
 CONDITION_NAMES = ("ideal", "noise", "saturation", "sampled", "sampled_slow", "all")
@@ -392,33 +392,15 @@ def _cell(row, column, fmt):
         check = row.get("loop_check") or {}
         mark = (f"ρ = {number(check['value'])}" if check.get("measure") == "radius" else
                 "unstable poles")
-        text += f"\u00a0({unbroken(mark)})"
+        text += "\u00a0(" + mark.replace(" ", "\u00a0") + ")"  # no line breaks inside
     return text
-
-
-def unbroken(text):
-    """``text`` with no-break spaces: a short phrase of a table cell that a line must not
-    break ("ρ = 1.08", "stable (ρ = 0.9997 < 1)"'s parenthesis)."""
-    return text.replace(" ", "\u00a0")
-
-
-def pair_cell(parts, stacked=False):
-    """The cell "lowering / hauling up" of ``parts`` (one text per direction): each half on
-    one line, a pair of plain numbers too ("7.704 / 7.696"); a line breaks only after the
-    "/" of halves that carry a mark ("2.619 (ρ = 1.08) /", "2.847 (ρ = 1.08)") or, if
-    ``stacked`` (a table too wide for its pairs on one line), of every pair; runs that left
-    the region in both directions "left the region (both)"."""
-    if len(parts) > 1 and set(parts) == {"left the region"}:
-        return "left the region (both)"
-    plain = not stacked and not any(" " in p or "\u00a0" in p for p in parts)
-    return ("\u00a0/\u00a0" if plain else "\u00a0/ ").join(parts)
 
 
 def pivot_frame(table, column, fmt, labels, stacked=False):
     """``column`` of a :func:`summary` table as design x condition text, ``fmt`` (a format or
     a function) applied, one cell "lowering / hauling up"; a run that left the region reads
     "left the region" ("(both)": both directions did), a value whose linear loop is unstable
-    carries "(ρ = ...)" or "(unstable poles)"; ``stacked``: :func:`pair_cell`'s."""
+    carries "(ρ = ...)" or "(unstable poles)"; ``stacked``: :func:`.tables.pair_cell`'s."""
     keys = ["design", "direction", "condition"] if "direction" in table else [
         "design", "condition"]
     cell = table.set_index(keys)
@@ -429,7 +411,8 @@ def pivot_frame(table, column, fmt, labels, stacked=False):
         for c in dict.fromkeys(table["condition"]):
             parts = [_cell(cell.loc[(n, d, c) if d is not None else (n, c)], column, fmt)
                      for d in directions]
-            out[labels[n]][CONDITION_LABELS[c]] = pair_cell(parts, stacked)
+            out[labels[n]][CONDITION_LABELS[c]] = ("left the region (both)" if len(parts) > 1 and set(
+                parts) == {"left the region"} else pair_cell(parts, stacked))  # a narrow cell
     frame = pd.DataFrame(out).T
     frame.index.name = "design"
     return frame
@@ -454,16 +437,12 @@ def metric_number(metric, value, signed=False):
     return "+" + text if signed and text[0].isdigit() and text != "0" else text
 
 
-def metric_text(metric, value, signed=False):
+def metric_text(metric, value):
     """``value`` of ``metric`` (SI) as the chapter's tables print it (:func:`metric_number`),
-    with the column's unit: "2.413 m s", "0.1900 A", "39.10 mm", ``signed`` "+39.10 mm" (a
-    final error, signed as in the tables); not finite: in words."""
+    with the column's unit: "2.413 m s", "0.1900 A", "39.10 mm"; not finite: in words."""
     header, scale = METRIC_COLUMNS[metric]
     unit = header[header.index("[") + 1:header.index("]")]
-    if math.isnan(value):
-        return metric_number(metric, value)
-    sign = "+" if signed and metric_number(metric, value * scale, signed)[0] == "+" else ""
-    return sign + metric_quantity(value * scale, unit)
+    return metric_number(metric, value) if math.isnan(value) else metric_quantity(value * scale, unit)
 
 
 def metric_cells(frame):

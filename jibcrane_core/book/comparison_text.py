@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from .chapter5 import METRIC_DIGITS, iae_change  # a step metric, the IAE's change [%]
-from .comparison import CONDITION_LABELS, DIRECTION_LABELS, metric_text, share_text
+from .comparison import CONDITION_LABELS, DIRECTION_LABELS, metric_number, metric_text, share_text
 from .stability_checks import SETTLING_BAND
 from .study_summaries import run_status_words
 from .wording import change, count_phrase, factor, join, number, quantity, trend
@@ -30,13 +30,12 @@ RULE_TEXT = ("a design qualifies under a condition if, in both hoist directions,
              "qualify, the lowest friction IAE of the worse direction wins")
 
 
-def _mm(x, signed=False):  # a final error or an amplitude [m] in mm, as the tables print it
-    return metric_text("final_error", x, signed)
+def _mm(x, signed=False):  # a final error or an amplitude [m] in mm as the tables print it
+    return ("+" if signed and metric_number("final_error", 1e3 * x, True)[0] == "+" else "") + metric_text("final_error", x)
 
 
 def _iae(x):
     return metric_text("iae", x)
-
 
 
 def _radius(rho):

@@ -84,19 +84,22 @@ def chosen_bandwidth(study, condition="noise"):
 
 
 def study_frame(study, condition_labels):
-    """The study as a table: per bandwidth, worse-direction IAE and RMS current under each
-    condition and the largest stable sample time."""
+    """The study as a table's text: per bandwidth, worse-direction IAE and RMS current under
+    each condition (the step metrics' digits, :func:`.comparison.metric_number`), settled,
+    and the longest stable sample time."""
     out = {}
     for w, sub in study.groupby("bandwidth"):
         row = {}
         for c in dict.fromkeys(sub["condition"]):
             s = sub[sub["condition"] == c]
-            row[f"IAE, {condition_labels[c]} [m s]"] = float(s["iae"].max(skipna=False))
-            row[f"RMS current, {condition_labels[c]} [A]"] = float(
-                s["rms_current"].max(skipna=False))
+            row[f"IAE, {condition_labels[c]} [m s]"] = metric_number(
+                "iae", float(s["iae"].max(skipna=False)))
+            row[f"RMS current, {condition_labels[c]} [A]"] = metric_number(
+                "rms_current", float(s["rms_current"].max(skipna=False)))
             row[f"settled, {condition_labels[c]}"] = bool(s["settled"].all())
-        row["longest stable $T_s$ [ms]"] = 1e3 * float(sub["largest_stable_sample_time"].iloc[0])
-        out[float(w)] = row
+        row["longest stable $T_s$ [ms]"] = number(
+            1e3 * float(sub["largest_stable_sample_time"].iloc[0]))
+        out[number(w)] = row
     frame = pd.DataFrame(out).T
     frame.index.name = "bandwidth [rad/s]"
     return frame

@@ -19,7 +19,8 @@ from IPython.display import Markdown
 
 from .wording import number, whole_numbers
 
-__all__ = ["book_table", "table_markdown", "in_book_notation", "GAIN_TEX", "GAIN_UNITS"]
+__all__ = ["book_table", "table_markdown", "in_book_notation", "pair_cell", "GAIN_TEX",
+           "GAIN_UNITS"]
 
 #: The entries of ``K`` in ``u = -K x~``, ``x~ = [xi, gamma, xi_d, gamma_d, z]``, as typeset
 #: labels, and their units (``u`` in A, ``z`` = integral of ``r - y`` in m s).
@@ -96,6 +97,15 @@ def in_book_notation(text):
 #: indented "30"), a heading, a list item, a thematic break; and an ordered list item ("12.").
 _BLOCK_START = re.compile(r"^(?:>|#{1,6}(?=\s|$)|[*+](?=\s)|[-_*]{3,}$)")
 _ORDERED_START = re.compile(r"^(\d+)([.)])(?=\s|$)")
+
+
+def pair_cell(parts, stacked=False):
+    """Two (or more) values of one cell joined by " / " ("lowering / hauling up"), a pair of
+    numbers on one line ("7.704 / 7.696"); a line breaks only after the "/" of parts that
+    hold a space ("2.619 (ρ = 1.08) /", "2.847 (ρ = 1.08)") or of every pair if ``stacked``
+    (a table too wide for its pairs on one line)."""
+    plain = not stacked and not any(" " in p or "\u00a0" in p for p in parts)
+    return ("\u00a0/\u00a0" if plain else "\u00a0/ ").join(parts)
 
 
 def _cells(text):
