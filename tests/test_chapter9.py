@@ -183,9 +183,13 @@ def test_reweighting_table_has_no_e_notation_and_says_not_settled():
     tries = [{"c": c, "stage": "grid", "peak_current": 0.18, "rms_current": 0.14, "iae": 7.7,
               "overshoot": 0.0, "final_error": -1e-5, "settling_time": s}
              for c, s in ((1.0, 13.2), (1000.0, float("inf")))]
-    designs = SimpleNamespace(record=SimpleNamespace(reweighting={"tries": tries}))
+    designs = SimpleNamespace(record=SimpleNamespace(reweighting={"tries": tries, "c": 1000.0,
+                                                                  "matched": True}))
     text = ch9fig.reweighting_table(designs, 30.0).data
-    assert "* - 1000\n" in text and "e+" not in text
+    assert "* - 1000 (baseline)\n" in text and "e+" not in text and "* - 1\n" in text
+    assert "stage" not in text  # every row on the grid: no column saying it in every row
+    tries[1]["stage"] = "bisection"
+    assert "  - bisection\n" in ch9fig.reweighting_table(designs, 30.0).data
     assert "not settled in 30\u00a0s" in text and "inf" not in text.split()
     # the final error of -0.01 mm with chapter 5's significant digits, a true minus, and an
     # overshoot of 0 without a sign (no signed zero)
@@ -214,14 +218,21 @@ def test_metrics_and_stability_captions_say_which_seeds_they_show():
     res = SimpleNamespace(table=_summary_rows())
     every = ch9fig.metrics_table(setup, res, "all").data
     checks = ch9fig.stability_table(setup, res).data
-    assert "mean over the 3 noise seeds" in every and "worst seed" in every
-    assert "worst of the 3 noise seeds" in checks and "mean over the seeds" in checks
+    assert "mean over the 3 noise seeds" in every  # the text cites the checks for the worst
+    assert "worst of the 3 noise seeds" in checks and "not the mean over the seeds" in checks
+    assert "table of" not in every and "table of" not in checks  # no plain-text reference
     ideal = ch9fig.metrics_table(setup, res, "ideal").data
     assert "seed" not in ideal  # no noise, one run
     assert "not settled in 30\u00a0s" in every and "inf" not in every.split()
     assert "-0.0" not in every and "+0.0" not in every  # a final error of -0.02 mm: 0.0
     one = chapter9.validate(DEFAULTS | {"noise_seeds": 1})
     assert "seed" not in ch9fig.stability_table(one, res).data
+
+
+def test_observer_study_shows_its_pick_in_words_and_units():
+    assert repr(chapter9.ObserverStudy(None, 20.0, "noise", 1.0)) == \
+        "bandwidth the rule picks: 20 rad/s"
+    assert repr(chapter9.ObserverStudy(None, None, "noise", 1.0)).endswith("no bandwidth qualifies)")
 
 
 def test_designs_table_is_narrow_and_has_no_negative_zero():

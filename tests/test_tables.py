@@ -5,7 +5,8 @@ import pytest
 
 from collections import Counter
 
-from jibcrane_core.book.tables import GAIN_TEX, GAIN_UNITS, book_table, in_book_notation, table_markdown
+from jibcrane_core.book.tables import (GAIN_TEX, GAIN_UNITS, book_table, in_book_notation, pair_cell,
+                                       table_markdown)
 from jibcrane_core.mathematics.model import CraneParameters, augmented_state_space
 
 
@@ -143,3 +144,10 @@ def test_a_gain_unit_of_two_factors_is_not_broken_across_lines():
     # Table 8.3's narrow first column broke "[A s/m]" after "A" (a no-break space binds it)
     assert all(" " not in u for u in GAIN_UNITS)
     assert GAIN_UNITS[2] == "A\u00a0s/m" and GAIN_UNITS[4] == "A/(m\u00a0s)"
+
+
+def test_pair_cell_keeps_a_pair_of_numbers_on_one_line_and_a_marked_half_whole():
+    assert pair_cell(["7.704", "7.696"]) == "7.704\u00a0/\u00a07.696"  # never "7.704 /" ⏎ "7.696"
+    marked = pair_cell(["2.619\u00a0(ρ\u00a0=\u00a01.08)", "2.847"])
+    assert marked == "2.619\u00a0(ρ\u00a0=\u00a01.08)\u00a0/ 2.847"  # breaks only after "/"
+    assert pair_cell(["0.1432", "0.1431"], stacked=True) == "0.1432\u00a0/ 0.1431"

@@ -49,7 +49,7 @@ __all__ = ["CHAPTER5_DEFAULTS", "STEP", "DT_OUT", "GAIN_NAMES", "hoist_profile",
            "Creep", "literal_creep", "creep_text", "FACTOR_DIGITS", "METRIC_DIGITS",
            "MRAD_PER_RAD", "PEAK_SWING_HEADER", "RESIDUAL_SWING_HEADER", "swing_quantity",
            "factor_texts",
-           "PERCENT_STEP", "metric_quantity"]
+           "PERCENT_STEP", "IAE_CHANGE_WITHIN", "metric_quantity"]
 
 #: Chapter 5's parameters and their defaults (its ``parameters`` cell; a test compares them).
 CHAPTER5_DEFAULTS = {
@@ -75,6 +75,8 @@ METRIC_DIGITS = 4
 #: The finest step [%] at which a relative change of the IAE is quoted ("0.08 % lower", never
 #: "0.084 %" beside "0.08 %": a change is printed with two significant digits, to this step).
 PERCENT_STEP = 0.01
+#: :func:`iae_change`'s "0" (below 0.05 % either way) as a table cell or a range's end says it.
+IAE_CHANGE_WITHIN = f"within ±{wording.number(wording.PERCENT_FLOOR)}"
 
 
 #: Chapter 5 states a swing angle (peak or residual) in mrad, as a final error in mm: in rad

@@ -23,7 +23,7 @@ from ..mathematics.friction import FrictionParameters
 from ..mathematics.printed import PAPER_GAMMA_S, PAPER_SIGMA
 from . import comparison, comparison_text as say, dob_study
 from .chapter9 import EFFORT_REFERENCE, N_LENGTHS, mrac_best_rate
-from .chapter5 import DT_OUT
+from .chapter5 import DT_OUT, metric_quantity
 from .designs import COLOURS, LABELS, MARKERS, PLAIN_LABELS, UNCERTIFIED_BECAUSE, label_list
 from .plots import column_figure
 from .stability_checks import SETTLING_BAND
@@ -49,7 +49,7 @@ def designs_table(designs):
         gain, i = designs.largest_gain[n]
         rows[LABELS[n]] = {
             "certified": "yes" if c.certified else "no",
-            "fastest pole [1/s]": designs.fastest_pole[n],
+            "fastest pole [1/s]": metric_quantity(designs.fastest_pole[n]),  # "−24.13"
             "largest gain": f"{GAIN_TEX[i]} = {number(gain)} {GAIN_UNITS[i]}",  # no lone ")"
             "longest stable $T_s$ [ms]": f"{number(1e3 * designs.stable_T[n])} / "
                                          f"{number(1e3 * designs.stable_T_loop[n])}"}
@@ -61,7 +61,7 @@ def designs_table(designs):
         "gain entry over the lengths of this chapter's rope profile (chapter 8 takes both "
         "over the whole box, hence its larger values), and the longest sample time at which "
         "the sampled linear loop is stable at every frozen length, without / with the "
-        "current loop.", "tbl-nb09-designs", {"fastest pole [1/s]": "{:z.0f}"})
+        "current loop.", "tbl-nb09-designs")
 
 
 def reweighting_table(designs, t_final):
@@ -69,24 +69,28 @@ def reweighting_table(designs, t_final):
     rw = designs.record.reweighting
     if not rw:
         return None
+    baseline = rw["c"] if rw["matched"] else None
     frame = pd.DataFrame([{
-        "$c$": number(t["c"]), "stage": t["stage"], "peak current [A]": t["peak_current"],
+        "$c$": number(t["c"]) + (" (baseline)" if t["c"] == baseline else ""),
+        "stage": t["stage"], "peak current [A]": t["peak_current"],
         "RMS current [A]": t["rms_current"], "IAE [m s]": t["iae"],
         "overshoot [%]": t["overshoot"], "final error [mm]": 1e3 * t["final_error"],
         "settling [s]": (t["settling_time"] if math.isfinite(t["settling_time"]) else
                          f"not settled in {number(t_final)} s")} for t in rw["tries"]])
+    frame = frame.drop(columns="stage") if frame["stage"].nunique() == 1 else frame  # grid only
     return book_table(
         comparison.metric_cells(frame).set_index("$c$"), "The re-weighting search: Theorem 1 with its integral weight "
-        "times $c$, each solve's friction run lowering the load in the ideal world (the run "
-        "that matches the peak current is the baseline; settling: into the "
-        f"{number(100 * SETTLING_BAND)} % band of the step and staying).",
+        "times $c$, each solve's friction run lowering the load in the ideal world ("
+        + ("baseline: the run that matches the peak current; " if baseline else "")
+        + f"settling: into the {number(100 * SETTLING_BAND)} % band of the step and staying).",
         "tbl-nb09-reweighting")
 
 
 def conditions_table(setup):
     """The conditions: sampling, noise and quantization, current limit and current loop."""
     frame = comparison.conditions_frame(setup.conditions)
-    text = frame.apply(lambda col: [number(v) if math.isfinite(v) else "–" for v in col])
+    text = frame.apply(lambda col: ["–" if not math.isfinite(v) else number(  # typed: 0.3835 mrad
+        v, 3 if col.name == "current loop [Hz]" else 12) for v in col])  # (Hz: computed)
     return book_table(
         text, "The conditions: sampling of the controller, noise and quantization of the "
         "measured trolley position and rope angle, current limit and current-loop bandwidth "
@@ -96,14 +100,8 @@ def conditions_table(setup):
 def observer_table(study):
     """The observer's bandwidth study: worse-direction IAE and RMS current, settled, the
     longest stable sample time."""
-    frame = dob_study.study_frame(study.table, COND)
-    frame["largest stable $T_s$ [ms]"] = frame["largest stable $T_s$ [ms]"].map(number)
-    frame.index = pd.Index([number(w) for w in frame.index], name=frame.index.name)
-    for c in frame.columns:  # printed as the rule compares them (observer_choice_text)
-        if c.startswith(("IAE", "RMS")):
-            frame[c] = frame[c].map(number)
     return book_table(
-        frame, f"Theorem 1 + DOB against the observer's bandwidth under "
+        dob_study.study_frame(study.table, COND), f"Theorem 1 + DOB against the observer's bandwidth under "
         f"{COND[study.condition]} (the first seed): friction IAE and RMS motor current in the "
         "worse hoist direction, whether both directions settle to within "
         f"{number(100 * SETTLING_BAND)} % of the step, and the longest sample time at which "
@@ -133,23 +131,26 @@ def reproduced_table(repro):
         "that chapter has no such run, or ran with other parameters).", "tbl-nb09-reproduced")
 
 
+def _pivot_table(res, metric, what, name, stacked=False):
+    """``metric`` per design and condition, lowering / hauling up; the legend in each caption."""
+    return book_table(comparison.pivot_frame(
+        res.table, metric, partial(comparison.metric_number, metric), LABELS, stacked),
+        f"{what} per design and condition, lowering / hauling up, the noisy conditions "
+        "averaged over the seeds (ρ: the sampled linear loop's spectral radius when it is 1 "
+        "or more; unstable poles: the continuous linear loop is unstable; the value is still "
+        "the run's; left the region: the run left the admissible region, (both): in both "
+        "directions).", name)
+
+
 def iae_table(res):
     """Friction IAE per design and condition, lowering / hauling up."""
-    return book_table(
-        comparison.pivot_frame(res.table, "iae", partial(comparison.metric_number, "iae"), LABELS),
-        "Friction IAE [m s] of the step per design and condition, lowering / hauling up, the "
-        "noisy conditions averaged over the seeds (ρ: the sampled linear loop's spectral "
-        "radius when it is 1 or more; unstable poles: the continuous linear loop is unstable; "
-        "the value is still the run's; left the region: the run left the admissible region, "
-        "(both): in both directions).", "tbl-nb09-iae")
+    return _pivot_table(res, "iae", "Friction IAE [m s] of the step", "tbl-nb09-iae")
 
 
 def rms_table(res):
-    """RMS motor current per design and condition, lowering / hauling up."""
-    rms = partial(comparison.metric_number, "rms_current")  # the digits of the sentences
-    return book_table(comparison.pivot_frame(res.table, "rms_current", rms, LABELS),
-        "RMS motor current [A] over the run per design and condition, lowering / hauling "
-        "up (seeds and marks as in the IAE table).", "tbl-nb09-rms")
+    """RMS motor current per design and condition (stacked pairs: six do not fit a line)."""
+    return _pivot_table(res, "rms_current", "RMS motor current [A] over the run", "tbl-nb09-rms",
+                        stacked=True)
 
 
 def removed_table(res):
@@ -160,8 +161,8 @@ def removed_table(res):
         comparison.removed_frame(res.table, res.no_friction, LABELS),
         "Share [%] of Theorem 1's friction degradation each design removes, per condition, "
         "lowering / hauling up: 100 brings the friction IAE down to Theorem 1's without "
-        "friction in the ideal world (the last row of the table of reproductions, per "
-        "direction), 0 leaves it at Theorem 1's under the same condition, a negative share "
+        "friction in the ideal world, per direction, 0 leaves it at Theorem 1's under the same "
+        "condition, a negative share "
         "adds to it (–: a run that left the region" + ("" if not small else
         f", or Theorem 1's degradation is at most {number(100 * floor)} % of its friction-free "
         "IAE, too small to share out: the share would measure the design's speed") + ").",
@@ -176,9 +177,8 @@ def metrics_table(setup, res, condition):
         res.table, condition, LABELS, setup.t_final).drop(columns=["run", "linear loop stable"]))
     frame = frame.replace(unsettled, horizon).rename(columns=comparison.METRIC_SHORT)  # narrow
     noisy = comparison.noisy(setup.conditions[condition])
-    seeds = (f" Each value is the mean over the {len(setup.seeds)} noise seeds; the table of "
-             "the three checks below gives the outcome of the worst seed, in that seed's own "
-             "numbers." if noisy and len(setup.seeds) > 1 else "")
+    seeds = (f" Each value is the mean over the {len(setup.seeds)} noise seeds."
+             if noisy and len(setup.seeds) > 1 else "")
     return book_table(
         frame, f"Every metric of the step with friction, {COND[condition]}, per hoist "
         "direction: $e$ the final error $r - x_p(t_{\\mathrm{final}})$, OS the overshoot beyond $r$ "
@@ -195,14 +195,16 @@ def stability_table(setup, res, condition="all"):
     rows = res.table[res.table["condition"] == condition]
     for _, row in rows.iterrows():
         (_, loop), (_, adaptive), (_, run) = row["stability"].items()
+        loop = loop.replace(" = ", "\u00a0=\u00a0").replace(" < ", "\u00a0<\u00a0").replace(
+            " ≥ ", "\u00a0≥\u00a0")  # "stable (ρ = 0.9997 < 1)": no break inside the bracket
         checks[(LABELS[row["design"]], DIR[row["direction"]])] = {
             "frozen linear loop": loop, "adaptive loop": adaptive, "run": run}
     frame = pd.DataFrame(checks).T
     frame.index.names = ["design", "direction"]
     n = len(setup.seeds)
     worst = (f" The run is the worst of the {n} noise seeds (the worst outcome, then the "
-             "largest final error), in that seed's own numbers; the table of every metric "
-             "above gives the mean over the seeds, so their final errors differ."
+             "largest final error), in that seed's own numbers, not the mean over the seeds "
+             "(so its final error differs from the mean's)."
              if comparison.noisy(setup.conditions[condition]) and n > 1 else "")
     return book_table(
         frame, f"What was checked, {COND[condition]}, per design and hoist direction: the "
@@ -482,20 +484,19 @@ def equal_effort_paragraph(designs):
 def sensor_paragraph(setup, res, condition="all"):
     """What noise and the current limit do, and a summary of the runs' outcomes under
     ``condition`` (the table of the three checks lists each)."""
-    table, worse = res.table, comparison.worse_direction_values
-    names = list(dict.fromkeys(table["design"]))
+    names = list(dict.fromkeys(res.table["design"]))
     peaks = {d: max(float(res.cell(d, dr, "saturation")["peak_current"])
                     for dr in setup.profiles) for d in names}
     q_gamma = setup.checked["quantization"][1]
+    runs = [(d, dr) for d in names for dr in setup.profiles]  # the factor's range: every run
+    rms, peak = ({c: {k: float(res.cell(*k, c)[m]) for k in runs} for c in ("noise", "sampled")}
+                 for m in ("rms_current", "peak_current"))
     return " ".join([
-        say.noise_text(worse(table, "noise", "rms_current"),
-                       worse(table, "sampled", "rms_current"),
-                       worse(table, "noise", "peak_current"), LABELS, q_gamma,
-                       setup.sample_time),
+        say.noise_text(rms["noise"], rms["sampled"], peak["noise"],
+                       {k: LABELS[k[0]] for k in runs}, q_gamma, setup.sample_time),
         say.saturation_text(peaks, setup.i_max, LABELS),
-        say.outcome_summary({(d, dr): res.cell(d, dr, condition) for d in names
-                             for dr in setup.profiles}, "with everything together",
-                            setup.t_final, LABELS)])
+        say.outcome_summary({k: res.cell(*k, condition) for k in runs},
+                            "with everything together", setup.t_final, LABELS)])
 
 
 def _rate_words(setup):

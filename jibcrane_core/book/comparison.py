@@ -33,7 +33,7 @@ from .chapter5 import DT_OUT, metric_quantity  # DT_OUT: the metrics' samples, a
 from .designs import Controller, label_list, readout
 from .executor import progress_bar, run_tasks
 from .stability_checks import OUTCOMES, adaptive_certificate, linear_loop_check, run_outcome
-from .tables import in_book_notation
+from .tables import in_book_notation, pair_cell
 from .wording import Readout, best_of, number
 
 __all__ = ["CONDITION_NAMES", "CONDITION_LABELS", "DIRECTIONS", "DIRECTION_LABELS",
@@ -392,15 +392,15 @@ def _cell(row, column, fmt):
         check = row.get("loop_check") or {}
         mark = (f"ρ = {number(check['value'])}" if check.get("measure") == "radius" else
                 "unstable poles")
-        text += f" ({mark})"
+        text += "\u00a0(" + mark.replace(" ", "\u00a0") + ")"  # no line breaks inside
     return text
 
 
-def pivot_frame(table, column, fmt, labels):
+def pivot_frame(table, column, fmt, labels, stacked=False):
     """``column`` of a :func:`summary` table as design x condition text, ``fmt`` (a format or
     a function) applied, one cell "lowering / hauling up"; a run that left the region reads
     "left the region" ("(both)": both directions did), a value whose linear loop is unstable
-    carries "(ρ = ...)" or "(unstable poles)"."""
+    carries "(ρ = ...)" or "(unstable poles)"; ``stacked``: :func:`.tables.pair_cell`'s."""
     keys = ["design", "direction", "condition"] if "direction" in table else [
         "design", "condition"]
     cell = table.set_index(keys)
@@ -412,7 +412,7 @@ def pivot_frame(table, column, fmt, labels):
             parts = [_cell(cell.loc[(n, d, c) if d is not None else (n, c)], column, fmt)
                      for d in directions]
             out[labels[n]][CONDITION_LABELS[c]] = ("left the region (both)" if len(parts) > 1 and set(
-                parts) == {"left the region"} else " / ".join(parts))  # a narrow cell
+                parts) == {"left the region"} else pair_cell(parts, stacked))  # a narrow cell
     frame = pd.DataFrame(out).T
     frame.index.name = "design"
     return frame
@@ -593,8 +593,7 @@ def removed_frame(table, no_friction, labels, baseline="theorem1"):
         for c in dict.fromkeys(table["condition"]):
             parts = [share_text(share.loc[(n, d, c)])
                      if math.isfinite(share.loc[(n, d, c)]) else "–" for d in directions]
-            out[labels[n]][CONDITION_LABELS[c]] = ("left the region (both)" if len(parts) > 1 and set(
-                parts) == {"left the region"} else " / ".join(parts))  # a narrow cell
+            out[labels[n]][CONDITION_LABELS[c]] = pair_cell(parts)
     frame = pd.DataFrame(out).T
     frame.index.name = "design"
     return frame

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from .chapter5 import METRIC_DIGITS, iae_change  # a step metric, the IAE's change [%]
-from .comparison import CONDITION_LABELS, DIRECTION_LABELS, metric_text, share_text
+from .comparison import CONDITION_LABELS, DIRECTION_LABELS, metric_number, metric_text, share_text
 from .stability_checks import SETTLING_BAND
 from .study_summaries import run_status_words
 from .wording import change, count_phrase, factor, join, number, quantity, trend
@@ -30,13 +30,12 @@ RULE_TEXT = ("a design qualifies under a condition if, in both hoist directions,
              "qualify, the lowest friction IAE of the worse direction wins")
 
 
-def _mm(x):  # a final error or an amplitude [m] in mm, as the tables print a final error
-    return metric_text("final_error", x)
+def _mm(x, signed=False):  # a final error or an amplitude [m] in mm as the tables print it
+    return ("+" if signed and metric_number("final_error", 1e3 * x, True)[0] == "+" else "") + metric_text("final_error", x)
 
 
 def _iae(x):
     return metric_text("iae", x)
-
 
 
 def _radius(rho):
@@ -105,7 +104,7 @@ def outcome_phrase(row, t_final):
     if outcome == "settled":
         return (f"settled to within {100 * SETTLING_BAND:g} % of the step in "
                 f"{metric_text('settling_time', settling)}")
-    text = f"not settled in {number(t_final)} s: final error {_mm(final_error)}"
+    text = f"not settled in {number(t_final)} s: final error {_mm(final_error, signed=True)}"
     if outcome == "limit cycle":
         return text + f", in a limit cycle of amplitude {_mm(row['cycle_amplitude'])}"
     if row.get("current_moving"):
@@ -402,8 +401,9 @@ def reproduction_text(worst):
 def noise_text(rms_noise, rms_sampled, peak_noise, labels, q_gamma, sample_time):
     """What noise and quantization do to the RMS current over the noiseless sampled run.
 
-    ``rms_noise``, ``rms_sampled``, ``peak_noise``: design -> value [A] in the worse
-    direction (NaN: the run left the region). Cases: no design runs in both conditions; every
+    ``rms_noise``, ``rms_sampled``, ``peak_noise``: run -> value [A], a run a design's (or a
+    design and direction's: ``labels`` maps the same keys), NaN: the run left the region. The
+    factors are computed results, printed with their zeros ("×1.00"). Cases: no design runs in both conditions; every
     factor the same as printed; a range with the design that amplifies most.
     """
     factors = {d: rms_noise[d] / rms_sampled[d] for d in rms_noise
@@ -415,13 +415,13 @@ def noise_text(rms_noise, rms_sampled, peak_noise, labels, q_gamma, sample_time)
     step = (f" The backward difference turns one quantization step of the rope angle into a "
             f"step of {quantity(q_gamma / sample_time, 'rad/s')} in the estimated "
             "$\\dot\\gamma$, which each gain multiplies." if q_gamma > 0 else "")
-    lo, hi = min(factors.values()), max(factors.values())
-    if number(lo) == number(hi):
+    lo, hi = (number(f, zeros=True) for f in (min(factors.values()), max(factors.values())))
+    if lo == hi:
         return (f"Noise and quantization change the RMS current of every design by the same "
-                f"factor, ×{number(lo)}, over the noiseless sampled run." + step)
+                f"factor, ×{lo}, over the noiseless sampled run." + step)
     worst = max(factors, key=factors.get)
-    return (f"Noise and quantization change the RMS current by a factor between ×{number(lo)} "
-            f"and ×{number(hi)} over the noiseless sampled run; the most for "
+    return (f"Noise and quantization change the RMS current by a factor between ×{lo} "
+            f"and ×{hi} over the noiseless sampled run; the most for "
             f"{labels[worst]}, whose peak current reaches "
             f"{metric_text('peak_current', peak_noise[worst])}." + step)
 
