@@ -183,8 +183,9 @@ def _best_lines(res, rate_words):
             + ("The best rate is " if st.supported_inside[k].any() else
                "The best rate, from runs that left the box, is " if st.supported[k].any() else
                "No rate supports the claim; the one with the lowest IAE is ")
-            + f"{tex_number(res.gamma_best)} ({needed_factor_texts(norm)['best']} times "
-            f"{rate_words} under our normalisation, {{numref}}`tbl-nb05-verdict`). There "
+            + f"{tex_number(res.gamma_best)} ({{numref}}`tbl-nb05-verdict`), "
+            f"{needed_factor_texts(norm)['best']} times {rate_words} under our "
+            "normalisation. There "
             f"{which}. With the MRAC at "
             f"this rate: {best['text']}.")
     models, _, drift = res.drift
