@@ -155,10 +155,10 @@ def vertex_table(vertices, real, imag, others, name="tbl-nb01-vertices"):
 
 
 #: Rows of :func:`agreement_table`, by the keys of its ``errors``.
-AGREEMENT_ROWS = {"affine": "1. affine split (30) against eq. (28)",
-                  "open": "2. eigenvalues, open loop",
-                  "closed": "2. eigenvalues, closed loop (eq. 32)",
-                  "elimination": "3. descriptor form eliminated against 5-state model"}
+AGREEMENT_ROWS = {"affine": "check 1: affine split (30) against eq. (28)",
+                  "open": "check 2: eigenvalues, open loop",
+                  "closed": "check 2: eigenvalues, closed loop (eq. (32))",
+                  "elimination": "check 3: descriptor form eliminated against 5-state model"}
 
 
 def agreement_table(errors, n_points, n_vertices, name="tbl-nb01-agreement"):
